@@ -1,0 +1,332 @@
+"""Speed sweeps of the normalised gear model: amplitude–frequency diagrams (MODEL.md §6).
+
+The method (Barbieri et al., IFToMM 2007; after Kahraman & Blankenship 1997) sweeps the pinion speed up
+and down, each speed starting from the previous end state, discards the transient and records the
+steady state. Here, at each Ω:
+
+1. integrate chunks of ``record_periods`` forcing periods (2π in mesh phase each) from the previous end
+   state at phase θ = 0, with ``samples_per_period`` outputs per period;
+2. the chunk is *settled* when its stroboscopic samples z_k = z(2πk) (once per mesh period, k = 0..R)
+   repeat with some period P ≤ ``max_detect_period``: max_k |z_k − z_{k−P}|∞ ≤ ``settle_tol`` (normalised
+   state units). The smallest such P is the response period (1 = period-one, 2 = period doubling, …).
+   A slow transient with per-period contraction ρ = exp(−2πζ/Ω) leaves an error ≈ settle_tol/(1−ρ);
+3. a settled chunk is the record; after ``max_periods`` without settling the last chunk is recorded with
+   ``period=None`` (non-periodic or not settled) and a message.
+
+Recorded per point (x̄ = x/b the normalised dynamic transmission error, samples uniform in θ):
+semi_amplitude (max − min)/2 of x̄; rms of x̄ − mean(x̄); harmonic amplitudes of x̄ at the mesh
+frequency multiples i = 1..n (one-sided, as gearmod.objectives); contact_loss_fraction (time fraction
+with −1 < x̄ < 1); backside_fraction (x̄ < −1); dynamic_factor max(k̄(θ) f̄(x̄))/T̄ (peak dynamic mesh
+force over the static one).
+
+Up and down sweeps run in separate processes ('spawn' context: CasADi is not fork- or thread-safe to
+share; each worker builds its integrators once, module-level cache in :mod:`gearmod.dynamics.model`).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+import multiprocessing as mp
+import os
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from ..errors import GearmodInputError
+from .model import DynamicModel, IntegratorOptions, integrate
+
+DIRECTIONS = ("up", "down")
+
+
+@dataclass(frozen=True)
+class SweepSettings:
+    """Numerical settings of a steady-state evaluation (all normalised, dimensionless).
+
+    samples_per_period : outputs per forcing period (uniform in θ) used for max/min, rms, fractions.
+    record_periods : length R of one integration chunk and of the recorded window [periods].
+    settle_tol : tolerance on stroboscopic samples for settling and period detection [-].
+    max_periods : transient periods integrated at most before recording an unsettled response.
+    max_detect_period : largest response period P looked for (needs 2P ≤ R).
+    n_output_harmonics : harmonics of x̄ reported (multiples of the mesh frequency).
+    integrator : CVODES tolerances.
+    """
+
+    samples_per_period: int = 64
+    record_periods: int = 8
+    settle_tol: float = 1e-5
+    max_periods: int = 1200
+    max_detect_period: int = 4
+    n_output_harmonics: int = 7
+    integrator: IntegratorOptions = IntegratorOptions()
+
+    def __post_init__(self):
+        for name in ("samples_per_period", "record_periods", "max_periods", "max_detect_period"):
+            v = getattr(self, name)
+            if int(v) != v or v < 1:
+                raise GearmodInputError(name, f"must be a positive integer, got {v}")
+        if self.samples_per_period < 8:
+            raise GearmodInputError("samples_per_period", f"must be >= 8, got {self.samples_per_period}")
+        if 2 * self.max_detect_period > self.record_periods:
+            raise GearmodInputError("max_detect_period", "needs 2·max_detect_period <= record_periods")
+        if not (math.isfinite(self.settle_tol) and self.settle_tol > 0):
+            raise GearmodInputError("settle_tol", f"must be finite and > 0, got {self.settle_tol}")
+        nh = self.n_output_harmonics
+        if int(nh) != nh or nh < 0 or nh > (self.samples_per_period - 1) // 2:
+            top = (self.samples_per_period - 1) // 2
+            raise GearmodInputError("n_output_harmonics", f"must be in 0..{top}")
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """Steady response at one speed (amplitudes of x̄ = x/b, dimensionless).
+
+    period is 1, 2, … (in forcing periods) or None when no period ≤ max_detect_period was found.
+    ``end_state`` (x̄, v̄) at phase 0 starts the next point of a sweep.
+    """
+
+    omega: float
+    rpm: float
+    semi_amplitude: float
+    rms: float
+    mean: float
+    harmonics: tuple
+    contact_loss_fraction: float
+    backside_fraction: float
+    dynamic_factor: float
+    period: int | None
+    periods_integrated: int
+    end_state: tuple
+    success: bool
+    message: str = ""
+    stable: bool | None = None
+
+    def to_dict(self, design: str, direction: str) -> dict:
+        """The INTERFACE.md ``dynamics --json`` point dict (non-finite numbers become null)."""
+        return {
+            "design": design,
+            "direction": direction,
+            "rpm": _json_float(self.rpm),
+            "Omega": _json_float(self.omega),
+            "semi_amplitude": _json_float(self.semi_amplitude),
+            "rms": _json_float(self.rms),
+            "contact_loss_fraction": _json_float(self.contact_loss_fraction),
+            "backside_fraction": _json_float(self.backside_fraction),
+            "dynamic_factor": _json_float(self.dynamic_factor),
+            "period": self.period,
+            "stable": self.stable,
+            "success": bool(self.success),
+            "message": self.message,
+        }
+
+
+def _json_float(v):
+    v = float(v)
+    return v if math.isfinite(v) else None
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """One sweep of one design: points in the order they were computed."""
+
+    label: str
+    direction: str
+    points: tuple
+
+    @property
+    def omega(self) -> np.ndarray:
+        return np.array([p.omega for p in self.points])
+
+    @property
+    def semi_amplitude(self) -> np.ndarray:
+        return np.array([p.semi_amplitude for p in self.points])
+
+    def to_dicts(self) -> list:
+        return [p.to_dict(self.label, self.direction) for p in self.points]
+
+
+def _failed_point(model: DynamicModel, omega: float, z0, n: int, message: str) -> PointResult:
+    nan = float("nan")
+    return PointResult(omega, float(model.rpm_from_omega(omega)), nan, nan, nan, (), nan, nan, nan,
+                       None, n, tuple(float(v) for v in np.asarray(z0).ravel()), False, message)
+
+
+def response_metrics(model: DynamicModel, theta: np.ndarray, x: np.ndarray, n_harmonics: int) -> dict:
+    """Steady-state metrics from samples x̄(θ_j) uniform over whole forcing periods.
+
+    Harmonic i of the mesh frequency sits at DFT bin i·R for a window of R periods.
+    """
+    n_periods = int(round((theta[-1] - theta[0] + (theta[1] - theta[0])) / (2 * math.pi)))
+    xm = float(np.mean(x))
+    spec = np.fft.rfft(x)
+    amps = []
+    for i in range(1, n_harmonics + 1):
+        b = i * n_periods
+        amps.append(float(2.0 * abs(spec[b]) / x.size) if b < spec.size else float("nan"))
+    force = model.stiffness_ratio(theta) * model.backlash_function(x)
+    return {
+        "semi_amplitude": float(0.5 * (np.max(x) - np.min(x))),
+        "rms": float(np.sqrt(np.mean((x - xm) ** 2))),
+        "mean": xm,
+        "harmonics": tuple(amps),
+        "contact_loss_fraction": float(np.mean((x > -1.0) & (x < 1.0))),
+        "backside_fraction": float(np.mean(x < -1.0)),
+        "dynamic_factor": float(np.max(force) / model.static_load_ratio),
+    }
+
+
+SUBHARMONIC_FACTOR = 1000.0
+
+
+def detect_period(strobes: np.ndarray, tol: float, max_period: int) -> int | None:
+    """Smallest P ≤ max_period with max_k |z_k − z_{k−P}|∞ ≤ tol over stroboscopic samples (2 × K).
+
+    P > 1 is accepted only when the lag-1 differences exceed ``SUBHARMONIC_FACTOR``·tol: a decaying free
+    oscillation (frequency 1 in τ) seen once per forcing period 2π/Ω nearly repeats after P strobes when
+    P/Ω is close to an integer, which must not be mistaken for a period-P response.
+    """
+    lag1 = None
+    for p in range(1, max_period + 1):
+        if strobes.shape[1] <= p:
+            break
+        d = np.max(np.abs(strobes[:, p:] - strobes[:, :-p]))
+        if p == 1:
+            lag1 = d
+        if d <= tol and (p == 1 or lag1 > SUBHARMONIC_FACTOR * tol):
+            return p
+    return None
+
+
+def steady_state(
+    model: DynamicModel,
+    omega: float,
+    z0=None,
+    settings: SweepSettings | None = None,
+) -> PointResult:
+    """Steady response at Ω from the state z0 = (x̄, v̄) at phase 0 (default: static x̄_s = 1 + T̄, at rest).
+
+    Never raises on a solver failure: returns ``success=False`` with the message.
+    """
+    s = settings or SweepSettings()
+    z = np.array([model.static_deflection, 0.0]) if z0 is None else np.asarray(z0, dtype=float).reshape(2)
+    M, R = s.samples_per_period, s.record_periods
+    done = 0
+    while True:
+        tr = integrate(model, omega, z, R, M, s.integrator)
+        done += R
+        if not tr.success:
+            return _failed_point(model, omega, z, done, f"Omega={omega:.6g}: {tr.message}")
+        strobes = np.column_stack([z, tr.state[:, M - 1 :: M]])
+        period = detect_period(strobes, s.settle_tol, s.max_detect_period)
+        z = tr.state[:, -1].copy()
+        if period is not None or done >= s.max_periods:
+            break
+    metrics = response_metrics(model, tr.theta_rad, tr.state[0], s.n_output_harmonics)
+    msg = "" if period is not None else f"not settled within {done} periods (non-periodic or slow transient)"
+    return PointResult(
+        omega=float(omega), rpm=float(model.rpm_from_omega(omega)), period=period, periods_integrated=done,
+        end_state=(float(z[0]), float(z[1])), success=True, message=msg, **metrics,
+    )
+
+
+def sweep(
+    model: DynamicModel,
+    omegas: Sequence[float],
+    direction: str = "up",
+    settings: SweepSettings | None = None,
+    z0=None,
+    progress: bool = False,
+    position: int = 0,
+) -> SweepResult:
+    """One sweep over ``omegas`` (sorted ascending for "up", descending for "down").
+
+    Each point starts from the previous end state at phase 0; after a failed point the next one
+    restarts from the static state. Never raises on a solver failure.
+    """
+    if direction not in DIRECTIONS:
+        raise GearmodInputError("--sweep", f"direction must be one of {DIRECTIONS}, got {direction!r}")
+    om = np.sort(np.asarray(omegas, dtype=float))
+    if om.size == 0 or not np.all(np.isfinite(om)) or om[0] <= 0:
+        raise GearmodInputError("--omega", "speeds must be a non-empty list of finite values > 0")
+    if direction == "down":
+        om = om[::-1]
+    s = settings or SweepSettings()
+    points = []
+    z = z0
+    bar = _progress_bar(len(om), f"{model.label} {direction}", progress, position)
+    for w in om:
+        pt = steady_state(model, float(w), z, s)
+        points.append(pt)
+        z = pt.end_state if pt.success else None
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return SweepResult(model.label, direction, tuple(points))
+
+
+def _progress_bar(total: int, desc: str, enabled: bool, position: int):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, position=position, leave=True)
+
+
+def _sweep_task(args):
+    model, omegas, direction, settings, progress, position = args
+    return sweep(model, omegas, direction, settings, progress=progress, position=position)
+
+
+def omega_grid(start: float, stop: float, n_points: int) -> np.ndarray:
+    """n_points equally spaced frequency ratios from start to stop (ends included)."""
+    if int(n_points) != n_points or n_points < 1:
+        raise GearmodInputError("--points", f"must be a positive integer, got {n_points}")
+    if not (math.isfinite(start) and math.isfinite(stop) and start > 0 and stop > start):
+        raise GearmodInputError("--omega", f"needs 0 < A < B, got {start}:{stop}")
+    return np.linspace(start, stop, int(n_points))
+
+
+def run_sweeps(
+    models: Sequence[DynamicModel],
+    omegas: Sequence[float] | Sequence[Sequence[float]],
+    directions: Sequence[str] = DIRECTIONS,
+    settings: SweepSettings | None = None,
+    parallel: bool = True,
+    progress: bool = True,
+    max_workers: int | None = None,
+) -> list:
+    """Sweeps of several designs in several directions, in parallel processes unless ``parallel=False``.
+
+    ``omegas`` is one Ω grid for all models or one grid per model (e.g. the same rpm range converted
+    with each design's ω_n). Returns a list of :class:`SweepResult`, ordered model by model, then
+    direction. Worker processes use the 'spawn' start method; each builds its integrator once.
+    """
+    models = list(models)
+    om = list(omegas)
+    if len(om) and np.ndim(om[0]) == 0:
+        grids = [np.asarray(om, dtype=float)] * len(models)
+    else:
+        grids = [np.asarray(g, dtype=float) for g in om]
+    if len(grids) != len(models):
+        raise GearmodInputError("omegas", "needs one grid or one grid per model")
+    for d in directions:
+        if d not in DIRECTIONS:
+            raise GearmodInputError("--sweep", f"direction must be one of {DIRECTIONS}, got {d!r}")
+    s = settings or SweepSettings()
+    pairs = [(m, g, d) for m, g in zip(models, grids, strict=True) for d in directions]
+    tasks = [(m, g, d, s, progress, k) for k, (m, g, d) in enumerate(pairs)]
+    n_workers = max_workers or min(len(tasks), os.cpu_count() or 1)
+    if not parallel or n_workers <= 1 or len(tasks) <= 1:
+        return [_sweep_task(t) for t in tasks]
+    ctx = mp.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
+        return list(pool.map(_sweep_task, tasks))
+
+
+def with_stability(result: SweepResult, stable: bool | None) -> SweepResult:
+    """A copy of a sweep whose points carry the given ``stable`` flag."""
+    pts = tuple(replace(p, stable=stable) for p in result.points)
+    return SweepResult(result.label, result.direction, pts)
