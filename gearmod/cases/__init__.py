@@ -1,0 +1,1 @@
+"""Built-in cases: TOML spec files, each with its source and assumptions written inside."""

@@ -1,0 +1,537 @@
+"""Inputs of gearmod: frozen, typed dataclasses, TOML loading/saving and validation.
+
+Spec files (TOML) carry their units in the key names (``_mm``, ``_um``, ``_deg``, ``_Nm``,
+``_MPa``); the dataclasses hold SI values with the unit in the attribute name. The one
+conversion point is :mod:`gearmod.units`.
+
+A case file has a top-level ``name``/``source``/``assumptions``, a ``[pair]`` table, a
+``[pinion]`` and a ``[gear]`` table (geometry + material), and optional
+``[modifications.pinion]`` / ``[modifications.gear]`` tables (the baseline design, same
+schema as a DESIGN file). A DESIGN file has ``case`` and ``[pinion]``/``[gear]`` tables
+with ``tip``/``root`` sub-tables and ``crowning_um`` (INTERFACE.md).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from . import units as u
+from .errors import GearmodInputError
+
+RELIEF_TYPES = {"linear": 1, "parabolic": 2}
+RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
+
+
+# --------------------------------------------------------------------------- helpers
+def _number(table: dict, key: str, where: str, *, positive=True, allow_zero=False, default=None):
+    """Read a finite real number from a TOML table, naming the field on error."""
+    name = f"{where}.{key}" if where else key
+    if key not in table:
+        if default is not None:
+            return default
+        raise GearmodInputError(name, "missing")
+    v = table[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise GearmodInputError(name, f"must be a number, got {type(v).__name__} {v!r}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise GearmodInputError(name, f"must be finite, got {v}")
+    if positive and (v < 0 or (v == 0 and not allow_zero)):
+        raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {v:g}")
+    return v
+
+
+def _integer(table: dict, key: str, where: str, lo: int):
+    name = f"{where}.{key}"
+    if key not in table:
+        raise GearmodInputError(name, "missing")
+    v = table[key]
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise GearmodInputError(name, f"must be an integer, got {v!r}")
+    if v < lo:
+        raise GearmodInputError(name, f"must be >= {lo}, got {v}")
+    return int(v)
+
+
+def _check_keys(table: Any, allowed: set[str], where: str):
+    if not isinstance(table, dict):
+        raise GearmodInputError(where, f"must be a table, got {type(table).__name__}")
+    extra = sorted(set(table) - allowed)
+    if extra:
+        raise GearmodInputError(f"{where}.{extra[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+
+def _finite_field(obj, name: str, value: float, *, positive: bool, allow_zero: bool = False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise GearmodInputError(name, f"must be a finite number, got {value!r}")
+    if positive and (value < 0 or (value == 0 and not allow_zero)):
+        raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {value:g}")
+
+
+# --------------------------------------------------------------------------- dataclasses
+@dataclass(frozen=True)
+class Material:
+    """Linear-elastic isotropic material [SI]."""
+
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    density_kg_per_m3: float = 7850.0
+
+    def __post_init__(self):
+        _finite_field(self, "youngs_modulus", self.youngs_modulus_Pa, positive=True)
+        _finite_field(self, "density", self.density_kg_per_m3, positive=True)
+        _finite_field(self, "poisson_ratio", self.poisson_ratio, positive=False)
+        if not 0.0 <= self.poisson_ratio < 0.5:
+            raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {self.poisson_ratio}")
+
+
+@dataclass(frozen=True)
+class Gear:
+    """One external involute spur gear, hob-generated (MODEL.md §1). SI units.
+
+    ``thickness_m`` is the tooth thickness on the reference circle; the generating
+    (rack) shift follows from it, s = m(π/2 + 2 x_E tan α). ``tip_round_radius_m``
+    defaults to 0.1·m (not given by the cases; a common edge-break size).
+    ``mass_kg``/``inertia_kg_m2`` are ``None`` when they are to be computed from the
+    generated section.
+    """
+
+    teeth: int
+    module_m: float
+    pressure_angle_rad: float
+    face_width_m: float
+    thickness_m: float
+    tip_diameter_m: float
+    root_diameter_m: float
+    bore_diameter_m: float
+    hob_tip_radius_m: float
+    material: Material
+    addendum_modification_m: float | None = None
+    tip_round_radius_m: float | None = None
+    mass_kg: float | None = None
+    inertia_kg_m2: float | None = None
+
+    def __post_init__(self):
+        if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
+            raise GearmodInputError("teeth", f"must be an integer >= 6, got {self.teeth!r}")
+        for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
+                     "bore_diameter_m", "hob_tip_radius_m"):
+            _finite_field(self, name, getattr(self, name), positive=True,
+                          allow_zero=name == "hob_tip_radius_m")
+        _finite_field(self, "pressure_angle", self.pressure_angle_rad, positive=True)
+        if not math.radians(5) < self.pressure_angle_rad < math.radians(40):
+            raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
+        if self.addendum_modification_m is not None:
+            _finite_field(self, "addendum_modification", self.addendum_modification_m, positive=False)
+        for name in ("tip_round_radius_m", "mass_kg", "inertia_kg_m2"):
+            v = getattr(self, name)
+            if v is not None:
+                _finite_field(self, name, v, positive=True, allow_zero=name == "tip_round_radius_m")
+        if self.root_diameter_m >= self.tip_diameter_m:
+            raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
+        if self.bore_diameter_m >= self.root_diameter_m:
+            raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
+
+    @property
+    def tip_round_m(self) -> float:
+        """Tip edge round radius [m]; default 0.1·m (documented assumption)."""
+        return 0.1 * self.module_m if self.tip_round_radius_m is None else self.tip_round_radius_m
+
+
+@dataclass(frozen=True)
+class Relief:
+    """Tip or root relief of one gear (MODEL.md §2). Roll angles [rad], magnitude [m].
+
+    kind 1 = linear (C·u), 2 = parabolic (C·u²). For a tip relief ``end_roll_rad`` is
+    unused (it is the tip); for a root relief it is the roll angle ε_re below which the
+    relief stays at its full magnitude.
+    """
+
+    kind: int
+    start_roll_rad: float
+    magnitude_m: float
+    end_roll_rad: float | None = None
+
+    def __post_init__(self):
+        if self.kind not in RELIEF_NAMES:
+            raise GearmodInputError("type", f"must be 'linear' or 'parabolic', got {self.kind!r}")
+        _finite_field(self, "start_roll_deg", self.start_roll_rad, positive=True, allow_zero=True)
+        _finite_field(self, "magnitude_um", self.magnitude_m, positive=True, allow_zero=True)
+        if self.end_roll_rad is not None:
+            _finite_field(self, "end_roll_deg", self.end_roll_rad, positive=True, allow_zero=True)
+
+
+
+
+@dataclass(frozen=True)
+class GearModifications:
+    """Micro-geometry of one gear: tip relief, root relief, lead crowning [SI]."""
+
+    tip: Relief | None = None
+    root: Relief | None = None
+    crowning_m: float = 0.0
+
+    def __post_init__(self):
+        _finite_field(self, "crowning_um", self.crowning_m, positive=True, allow_zero=True)
+
+
+@dataclass(frozen=True)
+class Modifications:
+    """Profile modifications of a pair (a DESIGN): pinion and gear."""
+
+    pinion: GearModifications = field(default_factory=GearModifications)
+    gear: GearModifications = field(default_factory=GearModifications)
+    label: str = "design"
+
+    def of(self, which: str) -> GearModifications:
+        return self.pinion if which == "pinion" else self.gear
+
+
+@dataclass(frozen=True)
+class GearPair:
+    """A spur pair: pinion (driver) and gear, centre distance, nominal torque [SI]."""
+
+    name: str
+    pinion: Gear
+    gear: Gear
+    centre_distance_m: float
+    torque_Nm: float
+    baseline: Modifications = field(default_factory=Modifications)
+    source: str = ""
+    assumptions: tuple[str, ...] = ()
+    stated_backlash_m: float | None = None
+
+    def __post_init__(self):
+        _finite_field(self, "pair.centre_distance_mm", self.centre_distance_m, positive=True)
+        if isinstance(self.torque_Nm, bool) or not isinstance(self.torque_Nm, (int, float)) \
+                or not math.isfinite(self.torque_Nm) or self.torque_Nm <= 0:
+            raise GearmodInputError("pair.torque_Nm", f"must be a finite number > 0, got {self.torque_Nm!r}")
+
+    def with_torque(self, torque_Nm: float) -> GearPair:
+        return replace(self, torque_Nm=torque_Nm)
+
+
+# --------------------------------------------------------------------------- TOML parsing
+_GEAR_KEYS = {
+    "teeth", "module_mm", "pressure_angle_deg", "face_width_mm", "thickness_mm", "tip_diameter_mm",
+    "root_diameter_mm", "bore_diameter_mm", "hob_tip_radius_mm", "addendum_modification_mm",
+    "tip_round_radius_mm", "youngs_modulus_MPa", "poisson_ratio", "density_kg_per_mm3", "mass_kg",
+    "inertia_kg_m2", "base_diameter_mm",
+}
+_PAIR_KEYS = {"centre_distance_mm", "torque_Nm", "backlash_mm"}
+_CASE_KEYS = {"name", "source", "assumptions", "pair", "pinion", "gear", "modifications"}
+_GEARMOD_KEYS = {"tip", "root", "crowning_um"}
+_RELIEF_KEYS = {"type", "start_roll_deg", "magnitude_um", "end_roll_deg"}
+
+
+def _parse_relief(t: Any, where: str, *, root: bool) -> Relief:
+    _check_keys(t, _RELIEF_KEYS, where)
+    kind_name = t.get("type", "linear")
+    if kind_name not in RELIEF_TYPES:
+        raise GearmodInputError(f"{where}.type", f"must be 'linear' or 'parabolic', got {kind_name!r}")
+    start = _number(t, "start_roll_deg", where, allow_zero=True)
+    mag = _number(t, "magnitude_um", where, allow_zero=True)
+    end = None
+    if root:
+        end = u.deg_to_rad(_number(t, "end_roll_deg", where, allow_zero=True))
+    elif "end_roll_deg" in t:
+        raise GearmodInputError(f"{where}.end_roll_deg", "a tip relief ends at the tip: remove this key")
+    return Relief(RELIEF_TYPES[kind_name], u.deg_to_rad(start), u.um_to_m(mag), end)
+
+
+def _parse_gear_mods(t: Any, where: str) -> GearModifications:
+    _check_keys(t, _GEARMOD_KEYS, where)
+    tip = _parse_relief(t["tip"], f"{where}.tip", root=False) if "tip" in t else None
+    root = _parse_relief(t["root"], f"{where}.root", root=True) if "root" in t else None
+    crown = u.um_to_m(_number(t, "crowning_um", where, allow_zero=True, default=0.0))
+    return GearModifications(tip, root, crown)
+
+
+def parse_modifications(t: Any, where: str = "", label: str = "design") -> Modifications:
+    """Modifications from a table with ``pinion`` and ``gear`` sub-tables (DESIGN schema)."""
+    prefix = f"{where}." if where else ""
+    pin = _parse_gear_mods(t.get("pinion", {}), f"{prefix}pinion")
+    gea = _parse_gear_mods(t.get("gear", {}), f"{prefix}gear")
+    return Modifications(pin, gea, label)
+
+
+def _parse_gear(t: Any, where: str) -> Gear:
+    _check_keys(t, _GEAR_KEYS, where)
+    teeth = _integer(t, "teeth", where, 6)
+    m = _number(t, "module_mm", where)
+    alpha = _number(t, "pressure_angle_deg", where)
+    x_mm = _number(t, "addendum_modification_mm", where, positive=False, default=math.nan)
+    if "thickness_mm" in t:
+        s = _number(t, "thickness_mm", where)
+    elif math.isfinite(x_mm):
+        # no thinning: s = m(π/2 + 2x tan α)
+        s = m * (math.pi / 2) + 2 * x_mm * math.tan(math.radians(alpha))
+        if s <= 0:
+            raise GearmodInputError(f"{where}.addendum_modification_mm", "gives a non-positive tooth thickness")
+    else:
+        raise GearmodInputError(f"{where}.thickness_mm", "missing (give it or addendum_modification_mm)")
+    mat = Material(
+        u.mpa_to_pa(_number(t, "youngs_modulus_MPa", where)),
+        _number(t, "poisson_ratio", where, allow_zero=True),
+        _number(t, "density_kg_per_mm3", where, default=7.85e-6) * u.KG_PER_MM3,
+    )
+    g = Gear(
+        teeth=teeth,
+        module_m=u.mm_to_m(m),
+        pressure_angle_rad=u.deg_to_rad(alpha),
+        face_width_m=u.mm_to_m(_number(t, "face_width_mm", where)),
+        thickness_m=u.mm_to_m(s),
+        tip_diameter_m=u.mm_to_m(_number(t, "tip_diameter_mm", where)),
+        root_diameter_m=u.mm_to_m(_number(t, "root_diameter_mm", where)),
+        bore_diameter_m=u.mm_to_m(_number(t, "bore_diameter_mm", where)),
+        hob_tip_radius_m=u.mm_to_m(_number(t, "hob_tip_radius_mm", where, allow_zero=True)),
+        material=mat,
+        addendum_modification_m=u.mm_to_m(x_mm) if math.isfinite(x_mm) else None,
+        tip_round_radius_m=(u.mm_to_m(_number(t, "tip_round_radius_mm", where, allow_zero=True))
+                            if "tip_round_radius_mm" in t else None),
+        mass_kg=_number(t, "mass_kg", where) if "mass_kg" in t else None,
+        inertia_kg_m2=_number(t, "inertia_kg_m2", where) if "inertia_kg_m2" in t else None,
+    )
+    if "base_diameter_mm" in t:  # a stated check value: must agree with z m cos α
+        db = _number(t, "base_diameter_mm", where)
+        calc = teeth * m * math.cos(math.radians(alpha))
+        if abs(db - calc) > 0.01:
+            raise GearmodInputError(f"{where}.base_diameter_mm",
+                                    f"stated {db} mm but z·m·cos α = {calc:.3f} mm")
+    return g
+
+
+def _rename_field(err: GearmodInputError, where: str) -> GearmodInputError:
+    """Map a dataclass field name back to the spec key."""
+    names = {
+        "module_m": "module_mm", "face_width_m": "face_width_mm", "thickness_m": "thickness_mm",
+        "tip_diameter_m": "tip_diameter_mm", "root_diameter_m": "root_diameter_mm",
+        "bore_diameter_m": "bore_diameter_mm", "hob_tip_radius_m": "hob_tip_radius_mm",
+        "tip_round_radius_m": "tip_round_radius_mm", "youngs_modulus": "youngs_modulus_MPa",
+        "density": "density_kg_per_mm3",
+    }
+    f = names.get(err.field, err.field)
+    if not f.startswith(where):
+        f = f"{where}.{f}"
+    return GearmodInputError(f, err.reason)
+
+
+def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
+    """Build a :class:`GearPair` from a parsed TOML document; geometry is validated."""
+    _check_keys(data, _CASE_KEYS, "case")
+    for tab in ("pair", "pinion", "gear"):
+        if tab not in data:
+            raise GearmodInputError(tab, "missing table")
+    _check_keys(data["pair"], _PAIR_KEYS, "pair")
+    gears = {}
+    for which in ("pinion", "gear"):
+        try:
+            gears[which] = _parse_gear(data[which], which)
+        except GearmodInputError as e:
+            raise _rename_field(e, which) from None
+    name = data.get("name", default_name)
+    if not isinstance(name, str) or not name:
+        raise GearmodInputError("name", "must be a non-empty string")
+    assumptions = data.get("assumptions", [])
+    if not isinstance(assumptions, list) or not all(isinstance(a, str) for a in assumptions):
+        raise GearmodInputError("assumptions", "must be a list of strings")
+    source = data.get("source", "")
+    if not isinstance(source, str):
+        raise GearmodInputError("source", "must be a string")
+    mods = parse_modifications(data.get("modifications", {}), "modifications", label="baseline")
+    backlash = _number(data["pair"], "backlash_mm", "pair") if "backlash_mm" in data["pair"] else None
+    pair = GearPair(
+        name=name,
+        pinion=gears["pinion"],
+        gear=gears["gear"],
+        centre_distance_m=u.mm_to_m(_number(data["pair"], "centre_distance_mm", "pair")),
+        torque_Nm=_number(data["pair"], "torque_Nm", "pair"),
+        baseline=mods,
+        source=source,
+        assumptions=tuple(assumptions),
+        stated_backlash_m=u.mm_to_m(backlash) if backlash is not None else None,
+    )
+    # geometry validation (meshing) lives with the geometry
+    from .geometry import pair_geometry
+
+    geo = pair_geometry(pair)
+    for which in ("pinion", "gear"):
+        validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
+    return pair
+
+
+def builtin_cases() -> list[str]:
+    """Names of the built-in cases shipped in gearmod/cases/."""
+    files = resources.files("gearmod.cases")
+    return sorted(p.name[:-5] for p in files.iterdir() if p.name.endswith(".toml"))
+
+
+def _read_toml(path: Path, field_name: str) -> dict:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise GearmodInputError(field_name, f"cannot read {path}: {e}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise GearmodInputError(field_name, f"malformed TOML in {path}: {e}") from None
+
+
+def load_case(case: str | Path | GearPair) -> GearPair:
+    """A built-in case by name, or a TOML spec file path; a GearPair passes through."""
+    if isinstance(case, GearPair):
+        return case
+    name = str(case)
+    if name in builtin_cases():
+        text = resources.files("gearmod.cases").joinpath(f"{name}.toml").read_text(encoding="utf-8")
+        return parse_case(tomllib.loads(text), default_name=name)
+    p = Path(name)
+    if not p.exists():
+        raise GearmodInputError("CASE", f"{name!r} is neither a built-in case ({', '.join(builtin_cases())}) "
+                                        "nor an existing file")
+    return parse_case(_read_toml(p, "CASE"), default_name=p.stem)
+
+
+def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications:
+    """Read a DESIGN file (INTERFACE.md); validated against ``pair`` when given."""
+    p = Path(path)
+    data = _read_toml(p, "--design")
+    _check_keys(data, {"case", "label", "pinion", "gear"}, "design")
+    mods = parse_modifications(data, "", label=str(data.get("label", p.stem)))
+    if pair is not None:
+        if "case" in data and data["case"] != pair.name:
+            raise GearmodInputError("design.case", f"design is for case {data['case']!r}, not {pair.name!r}")
+        from .geometry import pair_geometry
+
+        geo = pair_geometry(pair)
+        for which in ("pinion", "gear"):
+            validate_gear_modifications(mods.of(which), geo.gear(which), which)
+    return mods
+
+
+# --------------------------------------------------------------------------- validation
+def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
+    """Refuse reliefs outside the tooth or ending above their start (MODEL.md §2).
+
+    ``g`` is the :class:`gearmod.geometry.GearGeometry` of that gear. Roll angles are
+    checked against the tooth's form point and tip; the root relief must satisfy
+    form ≤ ε_re ≤ ε_rs ≤ tip, the tip relief form ≤ ε_ts ≤ tip.
+    """
+    tol = 1e-9
+    lo, hi = g.roll_form_rad, g.roll_tip_rad
+    if m.tip is not None:
+        if not lo - tol <= m.tip.start_roll_rad <= hi + tol:
+            raise GearmodInputError(
+                f"{where}.tip.start_roll_deg",
+                f"{u.rad_to_deg(m.tip.start_roll_rad):.3f} deg lies outside the tooth "
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
+    if m.root is not None:
+        r = m.root
+        if not lo - tol <= r.start_roll_rad <= hi + tol:
+            raise GearmodInputError(
+                f"{where}.root.start_roll_deg",
+                f"{u.rad_to_deg(r.start_roll_rad):.3f} deg lies outside the tooth "
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
+        end = r.end_roll_rad if r.end_roll_rad is not None else lo
+        if end > r.start_roll_rad + tol:
+            raise GearmodInputError(f"{where}.root.end_roll_deg",
+                                    f"{u.rad_to_deg(end):.3f} deg ends above its start "
+                                    f"{u.rad_to_deg(r.start_roll_rad):.3f} deg")
+        if end < lo - 0.5:  # far below the form point is a typo, not a design
+            raise GearmodInputError(f"{where}.root.end_roll_deg", "lies far below the form point")
+
+
+# --------------------------------------------------------------------------- TOML writing
+def _fmt(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
+        r = repr(float(f"{v:.12g}"))  # 12 significant digits: unit round trips read back exactly
+        return r if ("." in r or "e" in r or "inf" in r or "nan" in r) else r + ".0"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(v, (list, tuple)):
+        return "[\n" + "".join(f"    {_fmt(x)},\n" for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def _table(name: str, d: dict) -> str:
+    lines = [f"[{name}]"] + [f"{k} = {_fmt(v)}" for k, v in d.items() if v is not None]
+    return "\n".join(lines) + "\n"
+
+
+def _gear_table(g: Gear) -> dict:
+    return {
+        "teeth": g.teeth,
+        "module_mm": u.m_to_mm(g.module_m),
+        "pressure_angle_deg": u.rad_to_deg(g.pressure_angle_rad),
+        "face_width_mm": u.m_to_mm(g.face_width_m),
+        "thickness_mm": u.m_to_mm(g.thickness_m),
+        "tip_diameter_mm": u.m_to_mm(g.tip_diameter_m),
+        "root_diameter_mm": u.m_to_mm(g.root_diameter_m),
+        "bore_diameter_mm": u.m_to_mm(g.bore_diameter_m),
+        "hob_tip_radius_mm": u.m_to_mm(g.hob_tip_radius_m),
+        "addendum_modification_mm": (u.m_to_mm(g.addendum_modification_m)
+                                     if g.addendum_modification_m is not None else None),
+        "tip_round_radius_mm": u.m_to_mm(g.tip_round_radius_m) if g.tip_round_radius_m is not None else None,
+        "youngs_modulus_MPa": u.pa_to_mpa(g.material.youngs_modulus_Pa),
+        "poisson_ratio": g.material.poisson_ratio,
+        "density_kg_per_mm3": g.material.density_kg_per_m3 / u.KG_PER_MM3,
+        "mass_kg": g.mass_kg,
+        "inertia_kg_m2": g.inertia_kg_m2,
+    }
+
+
+def _relief_table(r: Relief, root: bool) -> dict:
+    d = {"type": RELIEF_NAMES[r.kind], "start_roll_deg": u.rad_to_deg(r.start_roll_rad),
+         "magnitude_um": u.m_to_um(r.magnitude_m)}
+    if root and r.end_roll_rad is not None:
+        d["end_roll_deg"] = u.rad_to_deg(r.end_roll_rad)
+    return d
+
+
+def _mods_tables(mods: Modifications, prefix: str) -> str:
+    out = []
+    for which in ("pinion", "gear"):
+        gm = mods.of(which)
+        out.append(_table(f"{prefix}{which}", {"crowning_um": u.m_to_um(gm.crowning_m)}))
+        if gm.tip is not None:
+            out.append(_table(f"{prefix}{which}.tip", _relief_table(gm.tip, False)))
+        if gm.root is not None:
+            out.append(_table(f"{prefix}{which}.root", _relief_table(gm.root, True)))
+    return "\n".join(out)
+
+
+def case_to_toml(pair: GearPair) -> str:
+    """The case as a TOML spec that :func:`load_case` reads back to an identical pair."""
+    head = [f"name = {_fmt(pair.name)}", f"source = {_fmt(pair.source)}"]
+    if pair.assumptions:
+        head.append(f"assumptions = {_fmt(list(pair.assumptions))}")
+    parts = ["\n".join(head) + "\n",
+             _table("pair", {"centre_distance_mm": u.m_to_mm(pair.centre_distance_m),
+                             "torque_Nm": float(pair.torque_Nm),
+                             "backlash_mm": (u.m_to_mm(pair.stated_backlash_m)
+                                             if pair.stated_backlash_m is not None else None)}),
+             _table("pinion", _gear_table(pair.pinion)),
+             _table("gear", _gear_table(pair.gear)),
+             _mods_tables(pair.baseline, "modifications.")]
+    return "\n".join(parts)
+
+
+def design_to_toml(mods: Modifications, case_name: str) -> str:
+    """A DESIGN file (INTERFACE.md) for ``mods``."""
+    head = f"case = {_fmt(case_name)}\nlabel = {_fmt(mods.label)}\n"
+    return head + "\n" + _mods_tables(mods, "")
+
+
+def gear_fields() -> list[str]:
+    return [f.name for f in fields(Gear)]

@@ -1,0 +1,30 @@
+"""Build of gearmod's compiled kernel.
+
+Metadata lives in pyproject.toml; this file only declares the Cython extensions
+(cython_ext/*.pyx -> gearmod._ext.*). A failed compilation fails the build: there is
+no silent pure-Python fallback in production (the NumPy twin is a test oracle).
+"""
+
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+
+extensions = [
+    Extension(
+        "gearmod._ext.lsa_kernel",
+        ["cython_ext/lsa_kernel.pyx"],
+        extra_compile_args=["-O3"],
+    ),
+]
+
+setup(
+    ext_modules=cythonize(
+        extensions,
+        language_level=3,
+        compiler_directives={
+            "boundscheck": False,
+            "wraparound": False,
+            "cdivision": True,
+            "initializedcheck": False,
+        },
+    ),
+)
