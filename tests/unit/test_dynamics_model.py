@@ -199,3 +199,70 @@ def test_failed_integration_is_a_result():
     assert [p.success for p in res.points] == [False, False]
     assert "integration failed" in res.points[0].message
     assert res.to_dicts()[0]["semi_amplitude"] is None
+
+
+# --- the dynamic design problem (pymoo) -----------------------------------------------------------------
+def _toy_problem(**kwargs):
+    from gearmod.dynamics.problem import DynamicDesignProblem, SyntheticDesignFamily
+
+    return DynamicDesignProblem(SyntheticDesignFamily(), [0.0], [1.0], omega_range=(0.9, 1.05), n_points=4,
+                                zeta=0.03, **kwargs)
+
+
+def _minimize(problem):
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.optimize import minimize
+
+    return minimize(problem, GA(pop_size=4), ("n_gen", 2), seed=3)
+
+
+def test_dynamic_problem_serial_and_starmap_identical():
+    """pymoo minimize on a 1-variable toy; a spawn Pool via StarmapParallelization gives identical F
+    (the same deterministic integrations in other processes)."""
+    import multiprocessing as mp
+    import pickle
+
+    from pymoo.parallelization.starmap import StarmapParallelization
+
+    serial = _minimize(_toy_problem())
+    assert np.all(np.isfinite(serial.pop.get("F"))) and np.all(serial.pop.get("G") <= 0)
+    with mp.get_context("spawn").Pool(2) as pool:
+        problem = _toy_problem(elementwise_runner=StarmapParallelization(pool.starmap))
+        pickle.dumps(problem)  # picklable: no CasADi object inside
+        parallel = _minimize(problem)
+    np.testing.assert_array_equal(serial.pop.get("X"), parallel.pop.get("X"))
+    np.testing.assert_array_equal(serial.pop.get("F"), parallel.pop.get("F"))
+    # the toy's response grows with the ripple x: the optimum is at the low end
+    assert serial.X[0] < 0.5
+
+
+def test_dynamic_problem_failure_is_a_constraint_violation():
+    s = SweepSettings(integrator=IntegratorOptions(max_num_steps=2))
+    problem = _toy_problem(settings=s, metric="dynamic_factor")
+    F, G, reason = problem.evaluate(np.array([[0.2]]), return_values_of=["F", "G", "reason"])
+    assert np.isfinite(F).all() and G[0, 0] > 0 and "integration failed" in reason[0]
+
+
+def test_dynamic_problem_input_errors():
+    from gearmod.dynamics.problem import DynamicDesignProblem
+
+    with pytest.raises(GearmodInputError, match="metric"):
+        _toy_problem(metric="loudness")
+    with pytest.raises(GearmodInputError, match="omega_range"):
+        DynamicDesignProblem(lambda x: None, [0.0], [1.0], omega_range=None)
+    with pytest.raises(GearmodInputError, match="xl/xu"):
+        DynamicDesignProblem(lambda x: None, [1.0], [0.0])
+
+
+@pytest.mark.slow
+def test_dynamic_problem_dask():
+    """DaskParallelization on a local process cluster gives the serial values."""
+    distributed = pytest.importorskip("distributed")
+    from pymoo.parallelization.dask import DaskParallelization
+
+    X = np.array([[0.1], [0.6]])
+    ref = _toy_problem().evaluate(X, return_values_of=["F"])
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        F = _toy_problem(elementwise_runner=DaskParallelization(client)).evaluate(X, return_values_of=["F"])
+    np.testing.assert_array_equal(F, ref)

@@ -1,0 +1,171 @@
+"""A dynamic design objective as a pymoo problem (MODEL.md §4 and §6, "beyond the method").
+
+F(x) = max over a speed range of a response metric of the normalised model (peak semi-amplitude of
+x̄ = x/b, or peak dynamic factor max k̄ f̄ / T̄), from speed sweeps (up, down or both) of the design x.
+
+A failed integration is never a NaN: the design gets the constraint violation G = fraction of failed
+points (> 0, ``n_ieq_constr = 1``; pymoo treats G ≤ 0 as feasible), F the peak over the successful
+points (or ``penalty`` when none succeeded), and ``out["reason"]`` the first failure message
+(ask for it with ``problem.evaluate(X, return_values_of=["F", "G", "reason"])``).
+
+Parallel evaluation: pass pymoo's ``elementwise_runner`` (``StarmapParallelization(pool.starmap)`` with
+a multiprocessing Pool, or ``DaskParallelization(client)``). The problem is picklable as long as
+``inputs_for_design`` is (a module-level function or a picklable callable object such as
+:class:`SyntheticDesignFamily`); the CasADi integrators are never pickled: each worker process builds
+its own once (module-level cache in :mod:`gearmod.dynamics.model`) and reuses it for every design.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from pymoo.core.problem import ElementwiseProblem
+
+from ..errors import GearmodInputError
+from ..objectives import FourierSeries
+from .inputs import DynamicInputs
+from .model import DynamicModel
+from .sweep import DIRECTIONS, SweepSettings, omega_grid, sweep
+
+METRICS = ("semi_amplitude", "dynamic_factor")
+
+
+class DynamicDesignProblem(ElementwiseProblem):
+    """Minimise the peak dynamic response over a speed range.
+
+    Parameters
+    ----------
+    inputs_for_design : callable x -> DynamicInputs
+        Builds the dynamic-model inputs of design vector x (from the contact analysis).
+    xl, xu : array-like
+        Bounds of the design vector.
+    omega_range : (float, float) or None
+        Range of Ω = ω_m/ω_n [-]. Exactly one of ``omega_range`` and ``rpm_range`` [1/min].
+    rpm_range : (float, float) or None
+        Pinion speed range [rpm]; converted with each design's own ω_n.
+    n_points : int
+        Speeds per sweep.
+    metric : {"semi_amplitude", "dynamic_factor"}
+    directions : tuple of {"up", "down"}
+        Sweeps whose points enter the peak (default both: the hysteresis upper branch counts).
+    zeta, sigma_per_m, smoothing, n_harmonics : model settings, see :class:`DynamicModel`.
+    settings : SweepSettings
+    penalty : float
+        F when no point of a design succeeded.
+    **kwargs
+        Passed to :class:`pymoo.core.problem.ElementwiseProblem` (e.g. ``elementwise_runner``).
+    """
+
+    def __init__(
+        self,
+        inputs_for_design: Callable[[np.ndarray], DynamicInputs],
+        xl,
+        xu,
+        omega_range: tuple | None = (0.7, 1.3),
+        rpm_range: tuple | None = None,
+        n_points: int = 20,
+        metric: str = "semi_amplitude",
+        directions: tuple = DIRECTIONS,
+        zeta: float = 0.01,
+        sigma_per_m: float = 1e8,
+        smoothing: str = "tanh",
+        n_harmonics: int | None = None,
+        settings: SweepSettings | None = None,
+        penalty: float = 1e3,
+        **kwargs,
+    ):
+        if not callable(inputs_for_design):
+            raise GearmodInputError("inputs_for_design", "must be callable x -> DynamicInputs")
+        xl = np.atleast_1d(np.asarray(xl, dtype=float))
+        xu = np.atleast_1d(np.asarray(xu, dtype=float))
+        if xl.shape != xu.shape or xl.ndim != 1 or not np.all(xl <= xu):
+            raise GearmodInputError("xl/xu", "bounds must be 1-D of equal length with xl <= xu")
+        if metric not in METRICS:
+            raise GearmodInputError("metric", f"must be one of {METRICS}, got {metric!r}")
+        if (omega_range is None) == (rpm_range is None):
+            raise GearmodInputError("omega_range", "give exactly one of omega_range and rpm_range")
+        rng = omega_range if omega_range is not None else rpm_range
+        omega_grid(float(rng[0]), float(rng[1]), n_points)  # validates the range and the count
+        for d in directions:
+            if d not in DIRECTIONS:
+                raise GearmodInputError("directions", f"must be in {DIRECTIONS}, got {d!r}")
+        if not (math.isfinite(penalty) and penalty > 0):
+            raise GearmodInputError("penalty", f"must be finite and > 0, got {penalty}")
+        super().__init__(n_var=len(xl), n_obj=1, n_ieq_constr=1, xl=xl, xu=xu, **kwargs)
+        self.inputs_for_design = inputs_for_design
+        self.omega_range = None if omega_range is None else (float(omega_range[0]), float(omega_range[1]))
+        self.rpm_range = None if rpm_range is None else (float(rpm_range[0]), float(rpm_range[1]))
+        self.n_points = int(n_points)
+        self.metric = metric
+        self.directions = tuple(directions)
+        self.model_kwargs = {"zeta": zeta, "sigma_per_m": sigma_per_m, "smoothing": smoothing,
+                             "n_harmonics": n_harmonics}
+        self.settings = settings or SweepSettings()
+        self.penalty = float(penalty)
+
+    def design_model(self, x) -> DynamicModel:
+        """The :class:`DynamicModel` of design x."""
+        return DynamicModel(self.inputs_for_design(np.asarray(x, dtype=float)), **self.model_kwargs)
+
+    def omegas(self, model: DynamicModel) -> np.ndarray:
+        if self.omega_range is not None:
+            return omega_grid(*self.omega_range, self.n_points)
+        return model.omega_from_rpm(np.linspace(*self.rpm_range, self.n_points))
+
+    def peak(self, x) -> tuple[float, float, str]:
+        """(F, G, reason) of design x: peak metric, failed-point fraction, first failure message."""
+        try:
+            model = self.design_model(x)
+        except GearmodInputError as exc:
+            return self.penalty, 1.0, f"invalid design: {exc}"
+        values, failed, reason = [], 0, ""
+        for d in self.directions:
+            for p in sweep(model, self.omegas(model), d, self.settings).points:
+                v = getattr(p, self.metric)
+                if p.success and math.isfinite(v):
+                    values.append(v)
+                else:
+                    failed += 1
+                    reason = reason or p.message
+        total = self.n_points * len(self.directions)
+        f = max(values) if values else self.penalty
+        return float(f), float(failed / total), reason
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        f, g, reason = self.peak(x)
+        out["F"] = f
+        out["G"] = g if g > 0 else -1.0  # −1: feasible (pymoo: G ≤ 0)
+        out["reason"] = reason
+
+
+@dataclass(frozen=True)
+class SyntheticDesignFamily:
+    """A picklable toy ``inputs_for_design`` for tests and demos (not a gear design!).
+
+    One design variable x[0] ∈ [0, 1] scales the first stiffness harmonic: k_1 = k0 (k1_min + x (k1_max −
+    k1_min)); the rest follows a kahraman-like pair (k0 [N/m], m_e [kg], b [m], T̄ [-], z1). Larger x
+    means a larger parametric excitation, so the peak response grows monotonically with x.
+    """
+
+    k0_N_per_m: float = 3.5e8
+    k1_min: float = 0.02
+    k1_max: float = 0.12
+    k2: float = 0.03
+    equivalent_mass_kg: float = 0.745
+    backlash_half_m: float = 0.068e-3
+    static_load_ratio: float = 0.2
+    pinion_teeth: int = 50
+
+    def __call__(self, x) -> DynamicInputs:
+        x0 = float(np.asarray(x, dtype=float).ravel()[0])
+        k1 = self.k1_min + x0 * (self.k1_max - self.k1_min)
+        k0 = self.k0_N_per_m
+        return DynamicInputs(
+            stiffness=FourierSeries(k0, np.array([k1, self.k2]) * k0, np.array([0.3, 1.1])),
+            equivalent_mass_kg=self.equivalent_mass_kg, backlash_half_m=self.backlash_half_m,
+            force_N=self.static_load_ratio * self.backlash_half_m * k0, pinion_teeth=self.pinion_teeth,
+            label=f"x={x0:.4g}",
+        )

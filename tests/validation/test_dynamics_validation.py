@@ -1,0 +1,103 @@
+"""Validation of the dynamic model on a kahraman1997-like pair between Ω = 0.7 and 1.3 (issue 6, MODEL.md §6).
+
+Expected behaviour (Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217; the method paper Barbieri et
+al., IFToMM 2007): loss of contact near Ω ≈ 1, a softening jump and hysteresis between the upward and
+downward sweeps, and no back-side contact at the nominal torque.
+
+PLACEHOLDER INPUTS: :func:`kahraman_inputs` is synthetic until the contact analysis provides k(t); swap
+its body for ``gearmod.analysis.dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)``. The numbers
+below are the kahraman1997 pair's (pinion 50 teeth, I = 0.0074 kg·m² and r_b = 70.475 mm for each gear,
+T1 = 340 N·m, b = 0.068 mm) with an assumed stiffness k0 = 3.5e8 N/m, k̄_1 = 0.1, k̄_2 = 0.03.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gearmod.dynamics.inputs import DynamicInputs
+from gearmod.dynamics.model import DynamicModel
+from gearmod.dynamics.orbits import continuation
+from gearmod.dynamics.sweep import omega_grid, run_sweeps
+from gearmod.objectives import FourierSeries
+
+
+def kahraman_inputs() -> DynamicInputs:
+    """kahraman1997-like DynamicInputs (placeholder, see the module docstring)."""
+    inertia_kg_m2 = 0.0074  # each gear
+    rb_m = 0.070475  # each gear
+    m_e = 1.0 / (2.0 * rb_m**2 / inertia_kg_m2)  # 1/(r_b1²/I1 + r_b2²/I2) ≈ 0.745 kg
+    k0 = 3.5e8  # N/m, placeholder
+    return DynamicInputs(
+        stiffness=FourierSeries(k0, np.array([0.1, 0.03]) * k0, np.array([0.3, 1.1])),
+        equivalent_mass_kg=m_e,
+        backlash_half_m=0.068e-3,
+        force_N=340.0 / rb_m,
+        pinion_teeth=50,
+        label="kahraman1997-like",
+    )
+
+
+ZETA = 0.01
+OMEGA = (0.7, 1.3)
+N_POINTS = 61  # spacing 0.01
+
+
+@pytest.fixture(scope="module")
+def model():
+    return DynamicModel(kahraman_inputs(), zeta=ZETA)
+
+
+@pytest.fixture(scope="module")
+def sweeps(model):
+    up, down = run_sweeps([model], omega_grid(*OMEGA, N_POINTS), ("up", "down"), parallel=True,
+                          progress=False)
+    return up, down
+
+
+def test_inputs_are_kahraman_like(model):
+    assert model.inputs.equivalent_mass_kg == pytest.approx(0.745, rel=1e-3)
+    assert 0.1 < model.static_load_ratio < 0.3
+
+
+def test_all_points_succeed_and_are_periodic(sweeps):
+    for s in sweeps:
+        assert all(p.success for p in s.points)
+        assert sum(p.period is None for p in s.points) == 0
+
+
+def test_contact_loss_near_resonance_and_no_backside(sweeps):
+    up, down = sweeps
+    for s in (up, down):
+        w = s.omega
+        loss = np.array([p.contact_loss_fraction for p in s.points])
+        assert np.all(loss[(w < 0.9) & (s.direction == "up")] == 0.0)
+        assert np.any(loss[np.abs(w - 1.0) < 0.05] > 0.1)  # contact lost near Ω ≈ 1
+        assert np.all(loss[w > 1.15] == 0.0)
+        assert all(p.backside_fraction == 0.0 for p in s.points)  # no back-side contact
+
+
+def test_softening_jump_and_hysteresis(sweeps):
+    """Upward sweep: a jump up to the contact-loss branch below Ω = 1 (softening); the downward sweep stays
+    on that branch to lower speeds, so the two sweeps differ there (hysteresis)."""
+    up, down = sweeps
+    a_up = up.semi_amplitude
+    d = np.diff(a_up)
+    i = int(np.argmax(d))
+    assert up.omega[i] < 1.0 and d[i] > 0.05  # the jump up happens below Ω = 1
+    om_dn = down.omega[::-1]
+    a_dn = down.semi_amplitude[::-1]
+    np.testing.assert_allclose(om_dn, up.omega)
+    hyst = (a_dn - a_up) > 0.05
+    assert np.any(hyst) and np.all(up.omega[hyst] < 1.0)
+    # away from the loop the sweeps agree (same attractor; settle tolerance 1e-5 → ~1e-4)
+    np.testing.assert_allclose(a_dn[up.omega > 1.1], a_up[up.omega > 1.1], atol=1e-3)
+
+
+def test_continuation_fold_at_the_upward_jump(model, sweeps):
+    up, _ = sweeps
+    res = continuation(model, *OMEGA)
+    d = np.diff(up.semi_amplitude)
+    i = int(np.argmax(d))
+    spacing = (OMEGA[1] - OMEGA[0]) / (N_POINTS - 1)
+    assert any(up.omega[i] - spacing <= f.omega <= up.omega[i + 1] + spacing for f in res.folds)
