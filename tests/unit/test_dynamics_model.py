@@ -266,3 +266,53 @@ def test_dynamic_problem_dask():
                                   dashboard_address=None) as cluster, distributed.Client(cluster) as client:
         F = _toy_problem(elementwise_runner=DaskParallelization(client)).evaluate(X, return_values_of=["F"])
     np.testing.assert_array_equal(F, ref)
+
+
+# --- CLI part and plot ----------------------------------------------------------------------------------
+def _cli_args(*argv):
+    import argparse
+
+    from gearmod.dynamics.cli import add_arguments
+
+    p = argparse.ArgumentParser()
+    add_arguments(p)
+    p.add_argument("--plot")
+    return p.parse_args(list(argv))
+
+
+@pytest.mark.parametrize(
+    ("argv", "option"),
+    [
+        (("--rpm", "3000"), "--rpm"),
+        (("--rpm", "5000:3000"), "--rpm"),
+        (("--omega", "a:b"), "--omega"),
+        (("--points", "1"), "--points"),
+        (("--zeta", "-1"), "--zeta"),
+        (("--harmonics", "9"), "--harmonics"),
+        (("--sigma", "0"), "--sigma"),
+    ],
+)
+def test_cli_errors_name_the_option(argv, option):
+    from gearmod.dynamics.cli import run
+
+    with pytest.raises(GearmodInputError, match=option):
+        run(_cli_args(*argv), [contact_loss_inputs()])
+
+
+def test_cli_run_json_and_plot(tmp_path):
+    import json
+
+    from gearmod.dynamics.cli import run
+
+    a = contact_loss_inputs()
+    b = DynamicInputs(a.stiffness, a.equivalent_mass_kg, a.backlash_half_m, a.force_N, a.pinion_teeth,
+                      np.array([1e-6, 3e-7]), label="B")
+    plot = tmp_path / "af.png"
+    args = _cli_args("--omega", "0.9:1.1", "--points", "3", "--method", "both", "--serial", "--no-progress",
+                     "--plot", str(plot))
+    doc = run(args, [a, b])
+    json.dumps(doc)
+    assert set(doc) >= {"case", "omega_n_rad_per_s", "zeta", "points", "seconds"}
+    dirs = {(p["design"], p["direction"]) for p in doc["points"]}
+    assert dirs >= {("synthetic", "up"), ("synthetic", "down"), ("B", "continuation")}
+    assert plot.stat().st_size > 10_000
