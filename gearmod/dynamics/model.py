@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import math
+import threading
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -277,7 +278,6 @@ def _cvodes_options(rtol, atol, max_num_steps) -> dict:
     }
 
 
-@functools.lru_cache(maxsize=64)
 def build_integrator(
     n_harmonics: int,
     smoothing: str,
@@ -287,11 +287,19 @@ def build_integrator(
     atol: float = 1e-10,
     max_num_steps: int = 100_000,
 ):
-    """CVODES integrator of the phase-domain model, cached per structure (once per process).
+    """CVODES integrator of the phase-domain model, cached per structure, process and thread.
 
     Call as ``F(x0=z0, p=p)["xf"]`` → array 2 × (n_periods·samples_per_period), column j the state at
-    θ = 2π (j+1)/samples_per_period.
+    θ = 2π (j+1)/samples_per_period. The cache key includes the calling thread, so that a threaded
+    runner (e.g. a Dask worker with several threads) never shares one CasADi Function between threads.
     """
+    return _build_integrator(threading.get_ident(), n_harmonics, smoothing, n_periods, samples_per_period,
+                             rtol, atol, max_num_steps)
+
+
+@functools.lru_cache(maxsize=64)
+def _build_integrator(_thread, n_harmonics, smoothing, n_periods, samples_per_period, rtol, atol,
+                      max_num_steps):
     if smoothing not in SMOOTHING_KINDS:
         raise GearmodInputError("smoothing", f"must be one of {SMOOTHING_KINDS}, got {smoothing!r}")
     z, theta, p, ode = _casadi_rhs(n_harmonics, smoothing)
@@ -304,7 +312,6 @@ def build_integrator(
     )
 
 
-@functools.lru_cache(maxsize=16)
 def build_shooting_function(
     n_harmonics: int,
     smoothing: str,
@@ -316,8 +323,13 @@ def build_shooting_function(
 
     Φ(z0) = z(θ = 2π) is the stroboscopic (Poincaré) map; ∂Φ/∂z0 is the monodromy matrix M, from
     CVODES forward sensitivities (CasADi differentiates the integrator by generating the forward
-    sensitivity system).
+    sensitivity system). Cached per structure, process and thread like :func:`build_integrator`.
     """
+    return _build_shooting_function(threading.get_ident(), n_harmonics, smoothing, rtol, atol, max_num_steps)
+
+
+@functools.lru_cache(maxsize=16)
+def _build_shooting_function(_thread, n_harmonics, smoothing, rtol, atol, max_num_steps):
     z, theta, p, ode = _casadi_rhs(n_harmonics, smoothing)
     dae = {"x": z, "t": theta, "p": p, "ode": ode}
     opts = _cvodes_options(rtol, atol, max_num_steps)

@@ -112,3 +112,12 @@ def test_continuation_input_errors(model):
         continuation(model, 1.2, 0.6)
     with pytest.raises(GearmodInputError, match="h_initial"):
         ContinuationSettings(h_initial=1.0, h_max=0.1)
+
+
+def test_exact_dead_zone_has_the_same_folds(model, branches):
+    """The exact piecewise model (reference) gives the same fold points as σ̄ = 6800: the smoothing width
+    1/σ̄ ≈ 1.5e-4 shifts the grazing geometry by ~1e-4 of b; measured agreement < 1e-5 in Ω."""
+    exact = continuation(DynamicModel(model.inputs, zeta=model.zeta, smoothing="exact"), *OMEGA_RANGE)
+    f_exact = sorted(f.omega for f in exact.folds)
+    f_tanh = sorted(f.omega for f in branches.folds)
+    np.testing.assert_allclose(f_exact, f_tanh, atol=1e-4)
