@@ -1,0 +1,295 @@
+"""pymoo problems of profile-modification design (MODEL.md §4), vectorised through the contact kernel.
+
+A problem only decodes the population's design vectors into kernel rows
+(:mod:`gearmod.problems.variables`), calls ``ContactModel.evaluate_rows`` once per torque of
+the load list, aggregates, and fills ``out["F"]``/``out["G"]``.
+
+Objectives (``F``, minimised), in edge units so that pymoo's default tolerances make sense:
+
+- ``ppte``        peak-to-peak STE over one mesh cycle [µm];
+- ``harmonics``   mean amplitude of harmonics 1..7 of the STE [µm] (MODEL.md §4, default);
+- ``harmonics-k`` mean amplitude of harmonics 1..7 of k(t) [N/µm] (the paper's other reading);
+- ``both``        (ppte, harmonics): the two-objective problem.
+
+Load list (robust design): with ``torques_Nm=(T1, T2, ...)`` each objective is the mean
+(``robust="mean"``) or the worst case (``robust="max"``) over the loads; ``None`` is the case's
+nominal torque.
+
+Constraints (``G <= 0`` feasible), always in this order:
+
+1. kernel status: 0 for a design the kernel evaluated, 1 for one it flagged (status != 0 at any
+   load, or a non-finite output). Its objectives are then the finite penalty
+   :data:`PENALTY` (never NaN) and the kernel's reason is counted in ``problem.status_counts``;
+2. with ``max_pressure_MPa``: p_max / limit − 1, p_max the largest contact pressure over the
+   mesh cycle and the loads (tip-corner contact included, as the kernel reports it).
+
+Evaluation: ``samples=M`` is the method's M-samples-per-mesh-cycle evaluation, ``samples=None``
+the kernel's converged evaluation (the default); ``stiffness`` is passed to the kernel.
+The kernel model is built once per (pair, samples, stiffness, slices) and cached in the process;
+it is not pickled with the problem (it is rebuilt on first use after unpickling), so problems and
+algorithm checkpoints stay small.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+from pymoo.core.problem import Problem
+
+from ..errors import GearmodInputError
+from ..spec import GearPair, Modifications, load_design
+from .variables import DesignSpace, make_space
+
+OBJECTIVES = ("ppte", "harmonics", "harmonics-k", "both")
+ROBUST = ("mean", "max")
+STIFFNESS = ("analytical", "fe")
+PENALTY = 1.0e3  # objective of a design the kernel cannot evaluate [µm or N/µm]: finite, far above any design
+
+_MODEL_CACHE: dict = {}
+
+
+def contact_model(pair: GearPair, samples: int | None = None, stiffness: str = "analytical",
+                  slices: int | None = None):
+    """The (cached) :class:`gearmod.contact.ContactModel` of a pair and evaluation settings."""
+    key = (pair, samples, stiffness, slices)
+    if key not in _MODEL_CACHE:
+        from ..contact import ContactModel, ContactSettings
+
+        kw = {"samples": samples, "stiffness": stiffness}
+        if slices is not None:
+            kw["slices"] = slices
+        if len(_MODEL_CACHE) >= 8:
+            _MODEL_CACHE.pop(next(iter(_MODEL_CACHE)))
+        _MODEL_CACHE[key] = ContactModel(pair, ContactSettings(**kw))
+    return _MODEL_CACHE[key]
+
+
+def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques_Nm):
+    if objective not in OBJECTIVES:
+        raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    if robust not in ROBUST:
+        raise GearmodInputError("--robust", f"must be 'mean' or 'max', got {robust!r}")
+    if stiffness not in STIFFNESS:
+        raise GearmodInputError("--stiffness", f"must be 'analytical' or 'fe', got {stiffness!r}")
+    if samples is not None:
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+            raise GearmodInputError("--samples", f"must be an integer >= 2, got {samples!r}")
+        if objective in ("harmonics", "harmonics-k", "both") and samples < 15:
+            raise GearmodInputError("--samples", f"the harmonic objective needs harmonics 1..7, i.e. at "
+                                                 f"least 15 samples per mesh cycle, got {samples}")
+    if max_pressure_MPa is not None and not (isinstance(max_pressure_MPa, (int, float))
+                                             and math.isfinite(max_pressure_MPa) and max_pressure_MPa > 0):
+        raise GearmodInputError("--max-pressure", f"must be a number > 0 [MPa], got {max_pressure_MPa!r}")
+    for t in torques_Nm:
+        if t is not None and not (isinstance(t, (int, float)) and math.isfinite(t) and t > 0):
+            raise GearmodInputError("--torques", f"each torque must be a number > 0 [N m], got {t!r}")
+
+
+class GearDesignProblem(Problem):
+    """Profile-modification design of a spur pair as a vectorised pymoo problem.
+
+    Parameters
+    ----------
+    pair : GearPair
+        The case (its baseline supplies the fixed root end rolls and crowning).
+    variables : "8" | "10" | "reparam" | DesignSpace
+        The design-vector space (:mod:`gearmod.problems.variables`).
+    relief : "linear" | "parabolic" | None
+        Relief type of all four reliefs (None: the baseline's types).
+    objective : see the module docstring (fixed by the subclasses).
+    torques_Nm : sequence of float or None
+        Load list [N m]; ``None`` entries (or ``None``) mean the case's nominal torque.
+    robust : "mean" | "max"
+        Aggregation over the load list.
+    samples : int or None
+        M samples per mesh cycle; None = converged evaluation.
+    stiffness : "analytical" | "fe"
+    max_pressure_MPa : float or None
+        Maximum contact pressure constraint [MPa].
+    model : object with ``evaluate_rows`` or None
+        A contact model to use instead of the cached :func:`contact_model` (tests, studies).
+    """
+
+    objective = "ppte"
+
+    def __init__(self, pair: GearPair, *, variables: str | int | DesignSpace = "8",
+                 relief: str | None = "linear", objective: str | None = None,
+                 torques_Nm: Sequence[float | None] | None = None, robust: str = "mean",
+                 samples: int | None = None, stiffness: str = "analytical",
+                 max_pressure_MPa: float | None = None, slices: int | None = None, model=None):
+        objective = objective or type(self).objective
+        torques = (None,) if torques_Nm is None or len(torques_Nm) == 0 else tuple(torques_Nm)
+        _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques)
+        self.pair = pair
+        self.space = variables if isinstance(variables, DesignSpace) else make_space(pair, variables, relief)
+        self.objective = objective
+        self.torques_Nm = tuple(None if t is None else float(t) for t in torques)
+        self.robust = robust
+        self.samples = None if samples is None else int(samples)
+        self.stiffness = stiffness
+        self.slices = slices
+        self.max_pressure_MPa = None if max_pressure_MPa is None else float(max_pressure_MPa)
+        self._model = model
+        self._model_given = model is not None
+        self.status_counts: Counter = Counter()
+        self.n_designs_evaluated = 0
+        n_obj = 2 if objective == "both" else 1
+        n_ieq = 1 + (self.max_pressure_MPa is not None)
+        super().__init__(n_var=self.space.n_var, n_obj=n_obj, n_ieq_constr=n_ieq,
+                         xl=self.space.xl, xu=self.space.xu, vtype=float)
+
+    # ---- the kernel
+    @property
+    def model(self):
+        if self._model is None:
+            self._model = contact_model(self.pair, self.samples, self.stiffness, self.slices)
+        return self._model
+
+    def __getstate__(self):
+        state = super().__getstate__().copy()
+        if not self._model_given:
+            state["_model"] = None  # rebuilt (from the per-process cache) on first use
+        return state
+
+    @property
+    def evaluation(self) -> str:
+        """``"sampled"`` or ``"converged"`` (INTERFACE.md ``evaluation``)."""
+        return "converged" if self.samples is None else "sampled"
+
+    @property
+    def objective_names(self) -> tuple[str, ...]:
+        return {"ppte": ("ppte_um",), "harmonics": ("harmonic_objective_um",),
+                "harmonics-k": ("k_harmonic_objective_N_per_um",),
+                "both": ("ppte_um", "harmonic_objective_um")}[self.objective]
+
+    # ---- evaluation
+    def metrics(self, X) -> dict[str, np.ndarray]:
+        """Kernel results of design vectors X (n, n_var), aggregated over the load list.
+
+        Returns arrays (n,): ``ppte_um``, ``harmonic_objective_um``,
+        ``k_harmonic_objective_N_per_um``, ``max_pressure_MPa`` (max over loads),
+        ``extended_load_fraction`` (max over loads), ``status`` (0 ok, else the first nonzero
+        kernel code, −1 for a non-finite output), and ``reasons`` (list of str, '' when ok).
+        Flagged designs carry NaN here; :meth:`_evaluate` turns them into penalties.
+        """
+        rows, kinds = self.space.decode(X)
+        rows = np.ascontiguousarray(rows, dtype=float)
+        n = len(rows)
+        per = {k: [] for k in ("ppte", "harm", "hk", "p", "ext")}
+        status = np.zeros(n, dtype=np.int64)
+        reasons = [""] * n
+        for torque in self.torques_Nm:
+            res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque)
+            per["ppte"].append(np.asarray(res.ppte_m, dtype=float) * 1e6)
+            per["harm"].append(np.asarray(res.harmonic_objective_m, dtype=float) * 1e6)
+            per["hk"].append(np.asarray(res.k_harmonic_objective_N_per_m, dtype=float) / 1e6)
+            per["p"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
+            per["ext"].append(np.asarray(res.extended_load_fraction, dtype=float))
+            st = np.asarray(res.status).astype(np.int64)
+            for i in np.flatnonzero((st != 0) & (status == 0)):
+                status[i] = st[i]
+                reasons[i] = str(res.messages.get(int(st[i]), f"kernel status {int(st[i])}"))
+        agg = np.mean if self.robust == "mean" else np.max
+        out = {"ppte_um": agg(np.vstack(per["ppte"]), axis=0),
+               "harmonic_objective_um": agg(np.vstack(per["harm"]), axis=0),
+               "k_harmonic_objective_N_per_um": agg(np.vstack(per["hk"]), axis=0),
+               "max_pressure_MPa": np.max(np.vstack(per["p"]), axis=0),
+               "extended_load_fraction": np.max(np.vstack(per["ext"]), axis=0)}
+        needed = [out[k] for k in self.objective_names]
+        if self.max_pressure_MPa is not None:
+            needed.append(out["max_pressure_MPa"])
+        finite = np.all(np.isfinite(np.vstack(needed)), axis=0)
+        for i in np.flatnonzero(~finite & (status == 0)):
+            status[i] = -1
+            reasons[i] = "non-finite kernel output"
+        out["status"] = status
+        out["reasons"] = reasons
+        self.n_designs_evaluated += n
+        return out
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        m = self.metrics(X)
+        bad = m["status"] != 0
+        F = np.column_stack([m[k] for k in self.objective_names])
+        F[bad] = PENALTY
+        G = [np.where(bad, 1.0, 0.0)]
+        if self.max_pressure_MPa is not None:
+            with np.errstate(invalid="ignore"):
+                gp = m["max_pressure_MPa"] / self.max_pressure_MPa - 1.0
+            G.append(np.where(bad, 1.0, gp))
+        for r in np.asarray(m["reasons"], dtype=object)[bad]:
+            self.status_counts[r] += 1
+        out["F"] = F
+        out["G"] = np.column_stack(G)
+
+    # ---- designs
+    def to_modifications(self, x, label: str = "design") -> Modifications:
+        return self.space.to_modifications(x, label)
+
+    def design_toml(self, x, label: str = "design") -> str:
+        """A DESIGN file (INTERFACE.md) for the design vector x."""
+        return self.space.design_toml(x, label)
+
+    def write_design(self, x, path: str | Path, label: str = "design") -> Path:
+        """Write the DESIGN file of x atomically; returns the path."""
+        from .runner import atomic_write_text
+
+        return atomic_write_text(Path(path), self.design_toml(x, label))
+
+    def x_from_design(self, design: Modifications | str | Path) -> np.ndarray:
+        """Design vector of a Modifications or a DESIGN file (validated against the case)."""
+        mods = design if isinstance(design, Modifications) else load_design(design, self.pair)
+        return self.space.from_modifications(mods)
+
+    def params(self, x) -> dict[str, float]:
+        return self.space.params(x)
+
+    def settings(self) -> dict:
+        """The problem's settings, JSON-ready (for run records)."""
+        return {"objective": self.objective, "variables": self.space.key, "relief": self.space.relief,
+                "torques_Nm": [self.pair.torque_Nm if t is None else t for t in self.torques_Nm],
+                "robust": self.robust, "evaluation": self.evaluation, "samples_per_cycle": self.samples,
+                "stiffness": self.stiffness, "max_pressure_MPa": self.max_pressure_MPa,
+                "objective_units": list(self.objective_names), "bounds": self.space.describe()}
+
+
+class PPTEProblem(GearDesignProblem):
+    """Minimise the peak-to-peak STE [µm]."""
+
+    objective = "ppte"
+
+
+class HarmonicProblem(GearDesignProblem):
+    """Minimise the mean amplitude of STE harmonics 1..7 [µm]."""
+
+    objective = "harmonics"
+
+
+class StiffnessHarmonicProblem(GearDesignProblem):
+    """Minimise the mean amplitude of mesh-stiffness harmonics 1..7 [N/µm]."""
+
+    objective = "harmonics-k"
+
+
+class PPTEHarmonicProblem(GearDesignProblem):
+    """Two objectives: PPTE and the STE harmonic objective [µm, µm]."""
+
+    objective = "both"
+
+
+PROBLEM_CLASSES = {"ppte": PPTEProblem, "harmonics": HarmonicProblem,
+                   "harmonics-k": StiffnessHarmonicProblem, "both": PPTEHarmonicProblem}
+
+
+def make_problem(pair: GearPair, objective: str = "ppte", **kw) -> GearDesignProblem:
+    """The problem of an objective name (``ppte|harmonics|harmonics-k|both``)."""
+    if objective not in PROBLEM_CLASSES:
+        if objective == "dynamic":
+            raise GearmodInputError("--objective", "'dynamic' is provided by gearmod.dynamics, not by "
+                                                   "gearmod.problems")
+        raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    return PROBLEM_CLASSES[objective](pair, **kw)

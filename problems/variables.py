@@ -1,0 +1,376 @@
+"""Design-vector spaces: a design vector (edge units: deg, µm) <-> kernel rows (SI) and DESIGN files.
+
+MODEL.md §4. Three spaces share one interface (:class:`DesignSpace`):
+
+``"8"`` — the method's 8 variables, in the order of its bit string::
+
+    tip_start_pinion [deg], tip_mag_pinion [µm], root_start_pinion [deg], root_mag_pinion [µm],
+    tip_start_gear   [deg], tip_mag_gear   [µm], root_start_gear   [deg], root_mag_gear   [µm]
+
+  Bounds from the case's geometry: a tip start between the operating pitch roll angle tan α_w
+  and that gear's tip roll; a root start between the case's root end roll (``pair.baseline``'s
+  ``end_roll``, else the form roll) and the pitch roll; magnitudes 0–40 µm. The root end roll
+  is fixed at the case's value, lead crowning at the baseline's.
+
+``"10"`` — the same plus ``root_end_pinion``, ``root_end_gear`` [deg], free between the form
+  roll and the pitch roll. A root end above the root start is clamped to the start (a
+  zero-length relief: no relief, MODEL.md §4), so every in-bound vector is a valid design.
+
+``"reparam"`` — 6 variables removing the pinion-tip/gear-root degeneracy (NOTES.md §C: in a
+  rigid-contact model only the *sum* of the pinion tip relief and the gear root relief acts on
+  the recess end of the path, and the sum of gear tip and pinion root on the approach end)::
+
+    recess_start   [deg]  pinion roll angle where the recess-end relief starts (pitch..tip),
+    recess_mag     [µm]   total C_a,pinion + C_f,gear (0..80 µm),
+    recess_split   [-]    fraction of recess_mag carried by the pinion tip relief (0..1),
+    approach_start [deg]  gear roll angle where the approach-end relief starts (pitch..tip),
+    approach_mag   [µm]   total C_a,gear + C_f,pinion (0..80 µm),
+    approach_split [-]    fraction of approach_mag carried by the gear tip relief (0..1).
+
+  Both reliefs of an end start at the same line-of-action point (the mating root start is the
+  conjugate roll angle, ε2 = (L − r_b1 ε1)/r_b2, clamped to at least the case's root end), so
+  the positions of each end are one variable and the degenerate direction is isolated in the
+  ``*_split`` variable, which acts only through what differs between the two reliefs (the part
+  of the root relief below the start of active profile, i.e. extended contact). Fixing the
+  splits (``ReparamSpace(split=1.0)``: all tip relief, the common practice) removes the
+  degeneracy completely and leaves 4 variables. The inverse map from an arbitrary 8-variable
+  design is a projection (the gear root start is replaced by the conjugate of the pinion tip
+  start); this is stated in :meth:`ReparamSpace.from_modifications`.
+
+Kernel rows follow :mod:`gearmod.modifications` (``ROW_FIELDS``, pinion first, SI); kinds are
+``[tip_p, root_p, tip_g, root_g]`` with 1 = linear, 2 = parabolic (per study: all four equal,
+from ``relief``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import units
+from ..errors import GearmodInputError
+from ..geometry import pair_geometry
+from ..modifications import design_row, row_to_modifications
+from ..spec import RELIEF_TYPES, GearPair, Modifications, design_to_toml
+
+MAG_MAX_UM = 40.0  # MODEL.md §4: magnitudes 0–40 µm
+
+NAMES_8 = ("tip_start_pinion", "tip_mag_pinion", "root_start_pinion", "root_mag_pinion",
+           "tip_start_gear", "tip_mag_gear", "root_start_gear", "root_mag_gear")
+NAMES_10 = NAMES_8 + ("root_end_pinion", "root_end_gear")
+NAMES_REPARAM = ("recess_start", "recess_mag", "recess_split",
+                 "approach_start", "approach_mag", "approach_split")
+
+# design-row columns (gearmod.modifications.ROW_FIELDS, 6 per gear, pinion first)
+_TS, _TA, _RS, _RM, _RE, _CB = range(6)
+
+
+def _deg(rad):
+    return np.asarray(rad, dtype=float) / units.DEG
+
+
+def _rad(deg):
+    return np.asarray(deg, dtype=float) * units.DEG
+
+
+def _um(m):
+    return np.asarray(m, dtype=float) * 1e6
+
+
+def _m(um):
+    return np.asarray(um, dtype=float) / 1e6
+
+
+def relief_kinds(relief: str | None, baseline_kinds: np.ndarray) -> np.ndarray:
+    """Kinds array (4,) for a study's relief type (``None``: the baseline's own kinds)."""
+    if relief is None:
+        return np.asarray(baseline_kinds, dtype=np.int64).copy()
+    if relief not in RELIEF_TYPES:
+        raise GearmodInputError("--relief", f"must be 'linear' or 'parabolic', got {relief!r}")
+    return np.full(4, RELIEF_TYPES[relief], dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class Landmarks:
+    """Roll angles [rad] and line-of-action constants of a pair used by the spaces."""
+
+    pitch: float
+    tip_p: float
+    tip_g: float
+    form_p: float
+    form_g: float
+    end_p: float  # case's root end roll (fixed in the 8-variable space)
+    end_g: float
+    rb1: float
+    rb2: float
+    loa: float
+
+    @classmethod
+    def of(cls, pair: GearPair) -> Landmarks:
+        geo = pair_geometry(pair)
+        ra = geo.roll_angles()
+
+        def end(which):
+            r = pair.baseline.of(which).root
+            if r is not None and r.end_roll_rad is not None:
+                return float(r.end_roll_rad)
+            return float(ra[which]["form"])
+
+        return cls(pitch=float(ra["pinion"]["pitch"]), tip_p=float(ra["pinion"]["tip"]),
+                   tip_g=float(ra["gear"]["tip"]), form_p=float(ra["pinion"]["form"]),
+                   form_g=float(ra["gear"]["form"]), end_p=end("pinion"), end_g=end("gear"),
+                   rb1=geo.pinion.rb, rb2=geo.gear_.rb, loa=geo.loa_length_m)
+
+
+class DesignSpace:
+    """Base class: names, units, bounds and the maps vector <-> rows <-> Modifications.
+
+    Subclasses implement :meth:`decode` (vectorised, (n, n_var) -> (n, 12) SI rows) and
+    :meth:`from_modifications`.
+    """
+
+    key: str = ""
+    names: tuple[str, ...] = ()
+    units: tuple[str, ...] = ()  # "deg" | "um" | "1" per variable
+
+    def __init__(self, pair: GearPair, relief: str | None = "linear"):
+        self.pair = pair
+        self.geo = pair_geometry(pair)
+        self.lm = Landmarks.of(pair)
+        base_row, base_kinds = design_row(pair.baseline, self.geo)
+        self.baseline_row = base_row
+        self.kinds = relief_kinds(relief, base_kinds)
+        self.relief = relief
+        self.crowning_m = (float(base_row[_CB]), float(base_row[6 + _CB]))
+
+    # ---- bounds
+    @property
+    def n_var(self) -> int:
+        return len(self.names)
+
+    @property
+    def xl(self) -> np.ndarray:
+        return self._bounds()[0]
+
+    @property
+    def xu(self) -> np.ndarray:
+        return self._bounds()[1]
+
+    def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        raise NotImplementedError
+
+    def index(self, name: str) -> int:
+        if name not in self.names:
+            raise GearmodInputError("parameter", f"unknown parameter {name!r} (this space has: "
+                                                 f"{', '.join(self.names)})")
+        return self.names.index(name)
+
+    # ---- maps
+    def decode(self, X) -> tuple[np.ndarray, np.ndarray]:
+        """Kernel rows (n, 12) [SI] and kinds (4,) of design vectors X (n, n_var) [deg, µm, -]."""
+        raise NotImplementedError
+
+    def _check_X(self, X) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, dtype=float))
+        if X.ndim != 2 or X.shape[1] != self.n_var:
+            raise GearmodInputError("design vector", f"expected {self.n_var} values "
+                                                     f"({', '.join(self.names)}), got shape {X.shape}")
+        return X
+
+    def _empty_rows(self, n: int) -> np.ndarray:
+        rows = np.empty((n, 12))
+        rows[:, _RE] = self.lm.end_p
+        rows[:, 6 + _RE] = self.lm.end_g
+        rows[:, _CB] = self.crowning_m[0]
+        rows[:, 6 + _CB] = self.crowning_m[1]
+        return rows
+
+    def to_modifications(self, x, label: str = "design") -> Modifications:
+        """The Modifications of one design vector (reliefs always present)."""
+        rows, kinds = self.decode(x)
+        return row_to_modifications(rows[0], kinds, label=label)
+
+    def from_modifications(self, mods: Modifications) -> np.ndarray:
+        """Design vector of ``mods`` (clipped into the bounds)."""
+        raise NotImplementedError
+
+    def baseline_x(self) -> np.ndarray:
+        """The case's baseline design as a vector (clipped into the bounds)."""
+        return self.from_modifications(self.pair.baseline)
+
+    def params(self, x) -> dict[str, float]:
+        """``{name: value}`` in the space's edge units (deg, µm, -)."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        return {n: float(v) for n, v in zip(self.names, x, strict=True)}
+
+    def design_toml(self, x, label: str = "design") -> str:
+        """A DESIGN file (INTERFACE.md) for one design vector."""
+        return design_to_toml(self.to_modifications(x, label), self.pair.name)
+
+    def _row_of(self, mods: Modifications) -> np.ndarray:
+        row, _ = design_row(mods, self.geo)
+        return row
+
+    def describe(self) -> list[dict]:
+        """Names, units and bounds of each variable (for run records)."""
+        xl, xu = self._bounds()
+        return [{"name": n, "unit": un, "lower": float(a), "upper": float(b)}
+                for n, un, a, b in zip(self.names, self.units, xl, xu, strict=True)]
+
+
+class MethodSpace(DesignSpace):
+    """The method's 8 variables (root end roll fixed at the case's value)."""
+
+    key = "8"
+    names = NAMES_8
+    units = ("deg", "um", "deg", "um", "deg", "um", "deg", "um")
+
+    def _bounds(self):
+        lm = self.lm
+        xl = np.array([lm.pitch, 0.0, lm.end_p, 0.0, lm.pitch, 0.0, lm.end_g, 0.0])
+        xu = np.array([lm.tip_p, MAG_MAX_UM, lm.pitch, MAG_MAX_UM, lm.tip_g, MAG_MAX_UM, lm.pitch, MAG_MAX_UM])
+        deg = np.array([u == "deg" for u in MethodSpace.units])
+        xl[deg] = _deg(xl[deg])
+        xu[deg] = _deg(xu[deg])
+        return xl, xu
+
+    def decode(self, X):
+        X = self._check_X(X)
+        rows = self._empty_rows(len(X))
+        for g in range(2):
+            c = 4 * g
+            rows[:, 6 * g + _TS] = _rad(X[:, c + 0])
+            rows[:, 6 * g + _TA] = _m(X[:, c + 1])
+            rows[:, 6 * g + _RS] = _rad(X[:, c + 2])
+            rows[:, 6 * g + _RM] = _m(X[:, c + 3])
+        return rows, self.kinds.copy()
+
+    def from_modifications(self, mods):
+        row = self._row_of(mods)
+        x = np.array([_deg(row[0]), _um(row[1]), _deg(row[2]), _um(row[3]),
+                      _deg(row[6]), _um(row[7]), _deg(row[8]), _um(row[9])], dtype=float)
+        return np.clip(x, self.xl, self.xu)
+
+
+class MethodSpace10(MethodSpace):
+    """The method's 8 variables plus the two root end rolls (form .. pitch)."""
+
+    key = "10"
+    names = NAMES_10
+    units = MethodSpace.units + ("deg", "deg")
+
+    def _bounds(self):
+        xl8, xu8 = MethodSpace._bounds(self)
+        lm = self.lm
+        # a root start may now go down to the form roll
+        xl8[2], xl8[6] = _deg(lm.form_p), _deg(lm.form_g)
+        xl = np.concatenate([xl8, _deg([lm.form_p, lm.form_g])])
+        xu = np.concatenate([xu8, _deg([lm.pitch, lm.pitch])])
+        return xl, xu
+
+    def decode(self, X):
+        X = self._check_X(X)
+        rows = self._empty_rows(len(X))
+        for g in range(2):
+            c = 4 * g
+            rows[:, 6 * g + _TS] = _rad(X[:, c + 0])
+            rows[:, 6 * g + _TA] = _m(X[:, c + 1])
+            rows[:, 6 * g + _RS] = _rad(X[:, c + 2])
+            rows[:, 6 * g + _RM] = _m(X[:, c + 3])
+            # end above start: clamp to the start (zero-length relief = no relief)
+            rows[:, 6 * g + _RE] = np.minimum(_rad(X[:, 8 + g]), rows[:, 6 * g + _RS])
+        return rows, self.kinds.copy()
+
+    def from_modifications(self, mods):
+        row = self._row_of(mods)
+        x = np.array([_deg(row[0]), _um(row[1]), _deg(row[2]), _um(row[3]),
+                      _deg(row[6]), _um(row[7]), _deg(row[8]), _um(row[9]),
+                      _deg(row[4]), _deg(row[10])], dtype=float)
+        return np.clip(x, self.xl, self.xu)
+
+
+class ReparamSpace(DesignSpace):
+    """Per-end total relief and split (module docstring): 6 variables, or 4 with fixed splits."""
+
+    key = "reparam"
+
+    def __init__(self, pair: GearPair, relief: str | None = "linear", split: float | None = None):
+        super().__init__(pair, relief)
+        if split is not None and not (isinstance(split, (int, float)) and 0.0 <= split <= 1.0):
+            raise GearmodInputError("split", f"must be in [0, 1], got {split!r}")
+        self.split = None if split is None else float(split)
+        if self.split is None:
+            self.names = NAMES_REPARAM
+            self.units = ("deg", "um", "1", "deg", "um", "1")
+        else:
+            self.names = ("recess_start", "recess_mag", "approach_start", "approach_mag")
+            self.units = ("deg", "um", "deg", "um")
+
+    def _bounds(self):
+        lm = self.lm
+        lo = {"recess_start": _deg(lm.pitch), "recess_mag": 0.0, "recess_split": 0.0,
+              "approach_start": _deg(lm.pitch), "approach_mag": 0.0, "approach_split": 0.0}
+        hi = {"recess_start": _deg(lm.tip_p), "recess_mag": 2 * MAG_MAX_UM, "recess_split": 1.0,
+              "approach_start": _deg(lm.tip_g), "approach_mag": 2 * MAG_MAX_UM, "approach_split": 1.0}
+        return (np.array([float(lo[n]) for n in self.names]), np.array([float(hi[n]) for n in self.names]))
+
+    def _conj_g(self, eps_p):
+        """Gear roll angle at the line-of-action point of pinion roll ``eps_p`` [rad]."""
+        return (self.lm.loa - self.lm.rb1 * eps_p) / self.lm.rb2
+
+    def _conj_p(self, eps_g):
+        return (self.lm.loa - self.lm.rb2 * eps_g) / self.lm.rb1
+
+    def _columns(self, X):
+        cols = {n: X[:, i] for i, n in enumerate(self.names)}
+        if self.split is not None:
+            cols["recess_split"] = np.full(len(X), self.split)
+            cols["approach_split"] = np.full(len(X), self.split)
+        return cols
+
+    def decode(self, X):
+        X = self._check_X(X)
+        c = self._columns(X)
+        lm = self.lm
+        rows = self._empty_rows(len(X))
+        ts_p = _rad(c["recess_start"])
+        ts_g = _rad(c["approach_start"])
+        rows[:, _TS] = ts_p
+        rows[:, 6 + _TS] = ts_g
+        rows[:, 6 + _RS] = np.maximum(self._conj_g(ts_p), lm.end_g)
+        rows[:, _RS] = np.maximum(self._conj_p(ts_g), lm.end_p)
+        rows[:, _TA] = _m(c["recess_split"] * c["recess_mag"])
+        rows[:, 6 + _RM] = _m((1.0 - c["recess_split"]) * c["recess_mag"])
+        rows[:, 6 + _TA] = _m(c["approach_split"] * c["approach_mag"])
+        rows[:, _RM] = _m((1.0 - c["approach_split"]) * c["approach_mag"])
+        return rows, self.kinds.copy()
+
+    def from_modifications(self, mods):
+        """Projection of an arbitrary design: the starts are the tip starts, the totals the sums
+        of the magnitudes, the splits the tip shares (0.5 when an end has no relief). The root
+        starts of the design are not represented (they become the conjugates of the tip starts)."""
+        row = self._row_of(mods)
+        rec = _um(row[_TA] + row[6 + _RM])
+        app = _um(row[6 + _TA] + row[_RM])
+        vals = {"recess_start": _deg(row[_TS]), "recess_mag": rec,
+                "recess_split": _um(row[_TA]) / rec if rec > 0 else 0.5,
+                "approach_start": _deg(row[6 + _TS]), "approach_mag": app,
+                "approach_split": _um(row[6 + _TA]) / app if app > 0 else 0.5}
+        x = np.array([float(vals[n]) for n in self.names])
+        return np.clip(x, self.xl, self.xu)
+
+
+SPACES = {"8": MethodSpace, "10": MethodSpace10, "reparam": ReparamSpace}
+
+
+def make_space(pair: GearPair, variables: str | int = "8", relief: str | None = "linear") -> DesignSpace:
+    """A design space by name: ``"8"`` (the method's), ``"10"`` (root ends free), ``"reparam"``."""
+    key = str(variables)
+    if key not in SPACES:
+        raise GearmodInputError("--variables", f"must be one of {', '.join(SPACES)}, got {variables!r}")
+    return SPACES[key](pair, relief)
+
+
+__all__ = ["DesignSpace", "MethodSpace", "MethodSpace10", "ReparamSpace", "make_space", "NAMES_8",
+           "NAMES_10", "NAMES_REPARAM", "MAG_MAX_UM", "SPACES", "relief_kinds"]

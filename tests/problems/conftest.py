@@ -1,0 +1,142 @@
+"""Fixtures of the problems tests, and a stand-in contact model until gearmod.contact lands.
+
+``gearmod.problems`` is installed from the top-level ``problems/`` directory (package-dir in
+pyproject.toml). When the package is not installed (a fresh checkout) the alias below makes
+``import gearmod.problems`` resolve to that directory, exactly as the installed layout does.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _alias_problems():
+    try:
+        import gearmod.problems  # noqa: F401
+        return
+    except ImportError:
+        pass
+    import gearmod
+
+    spec = importlib.util.spec_from_file_location(
+        "gearmod.problems", ROOT / "problems" / "__init__.py",
+        submodule_search_locations=[str(ROOT / "problems")])
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gearmod.problems"] = mod
+    gearmod.problems = mod
+    spec.loader.exec_module(mod)
+
+
+_alias_problems()
+
+
+# --------------------------------------------------------------------------- a stand-in kernel
+class FakeContactSettings:
+    """Stand-in for gearmod.contact.ContactSettings (samples=None: 'converged' = 240 samples)."""
+
+    def __init__(self, samples=15, stiffness="analytical", slices=None):
+        self.samples = samples
+        self.stiffness = stiffness
+        self.slices = slices
+
+
+class FakeResult:
+    pass
+
+
+class FakeContactModel:
+    """Stand-in for gearmod.contact.ContactModel with the same ``evaluate_rows`` contract.
+
+    The oracle model of MODEL.md §3: constant pair stiffness k, contact on the nominal path
+    only, no coupling, one slice (crowning ignored); the load sharing Σ k max(0, δ − e_j) = W
+    is solved exactly by δ = min_m (W/k + Σ_{j≤m} e_(j))/m over the sorted separations.
+    ``flag_tip_mag_pinion_m``: designs with a larger pinion tip relief get status 3 (to test
+    the status constraint).
+    """
+
+    K_PAIR_N_PER_M = 14e9 * 0.0225  # 14 N/(mm·µm) × 22.5 mm face
+
+    def __init__(self, pair, settings=None, flag_tip_mag_pinion_m=None):
+        from gearmod.geometry import pair_geometry
+
+        self.pair = pair
+        self.settings = settings or FakeContactSettings()
+        self.geo = pair_geometry(pair)
+        self.flag = flag_tip_mag_pinion_m
+        self.n_calls = 0
+
+    def evaluate_rows(self, rows, kinds, torque_Nm=None):
+        self.n_calls += 1
+        rows = np.asarray(rows, dtype=float)
+        kinds = np.asarray(kinds)
+        assert rows.ndim == 2 and rows.shape[1] == 12 and kinds.shape == (4,)
+        geo = self.geo
+        torque = self.pair.torque_Nm if torque_Nm is None else torque_Nm
+        W = torque / geo.pinion.rb
+        M = self.settings.samples or 240
+        pb, L = geo.base_pitch_m, geo.loa_length_m
+        s = np.arange(M) / M * pb
+        rho1 = geo.rho_sap1 + s[:, None] + np.arange(-1, 3)[None, :] * pb  # (M, J)
+        active = (rho1 >= geo.rho_sap1 - 1e-12) & (rho1 <= geo.rho_tip1 + 1e-12)
+        e1 = rho1 / geo.pinion.rb
+        e2 = (L - rho1) / geo.gear_.rb
+        tips = (geo.pinion.roll_tip_rad, geo.gear_.roll_tip_rad)
+
+        def removal(g, eps):
+            r = rows[:, 6 * g: 6 * g + 6, None, None]
+            ts, ta, rs, rm, re = r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4]
+            lt = tips[g] - ts
+            ut = np.where(lt > 0, np.clip((eps - ts) / np.where(lt > 0, lt, 1.0), 0, 1), 0.0)
+            lr = rs - re
+            ur = np.where(lr > 0, np.clip((rs - eps) / np.where(lr > 0, lr, 1.0), 0, 1), 0.0)
+            return ta * ut ** kinds[2 * g] + rm * ur ** kinds[2 * g + 1]
+
+        e = removal(0, e1[None]) + removal(1, e2[None])  # (n, M, J)
+        e = np.where(active[None], e, np.inf)
+        e = np.sort(e, axis=-1)
+        k = self.K_PAIR_N_PER_M
+        with np.errstate(invalid="ignore"):
+            cand = (W / k + np.cumsum(e, axis=-1)) / np.arange(1, e.shape[-1] + 1)
+        cand = np.where(np.isfinite(cand), cand, np.inf)
+        ste = cand.min(axis=-1)  # (n, M)
+        loads = k * np.clip(ste[..., None] - e, 0, None)
+        res = FakeResult()
+        res.ste_m = ste
+        res.ppte_m = ste.max(axis=1) - ste.min(axis=1)
+        x = np.fft.rfft(ste, axis=1)
+        res.ste_harmonics_m = 2 * np.abs(x[:, 1:8]) / M
+        res.harmonic_objective_m = res.ste_harmonics_m.mean(axis=1)
+        kk = W / ste
+        xk = np.fft.rfft(kk, axis=1)
+        res.k_harmonics_N_per_m = 2 * np.abs(xk[:, 1:8]) / M
+        res.k_harmonic_objective_N_per_m = res.k_harmonics_N_per_m.mean(axis=1)
+        res.max_pressure_Pa = loads.max(axis=(1, 2)) / (geo.contact_width_m * 2e-4)
+        res.extended_load_fraction = np.zeros(len(rows))
+        res.status = np.zeros(len(rows), dtype=int)
+        res.messages = {}
+        if self.flag is not None:
+            bad = rows[:, 1] > self.flag
+            res.status[bad] = 3
+            res.ppte_m[bad] = np.nan
+            res.harmonic_objective_m[bad] = np.nan
+            res.messages[3] = "fake: pinion tip relief too large"
+        return res
+
+
+@pytest.fixture(scope="session")
+def tractor():
+    from gearmod.spec import load_case
+
+    return load_case("tractor28x43")
+
+
+@pytest.fixture(scope="session")
+def fake_model(tractor):
+    return FakeContactModel(tractor, FakeContactSettings(samples=15))
