@@ -518,15 +518,16 @@ def write_outputs(record: dict, problem: GearDesignProblem, monitor: RunMonitor,
 
 
 # --------------------------------------------------------------------------- Dask
-def _run_remote(spec: RunSpec) -> dict:
-    return run_optimisation(spec, progress=False)
+def _run_remote(spec: RunSpec, out_dir=None) -> dict:
+    return run_optimisation(spec, out_dir=out_dir, progress=False)
 
 
-def run_many(specs, address: str | None = None, *, n_workers: int = 2) -> list[dict]:
+def run_many(specs, address: str | None = None, *, out_dirs=None, n_workers: int = 2) -> list[dict]:
     """Run whole optimisations on a Dask cluster; records in the order of ``specs``.
 
     ``address=None`` starts a ``LocalCluster(processes=True, n_workers=2, threads_per_worker=1)``
     for the duration of the call; otherwise connects to the scheduler at ``address``.
+    ``out_dirs`` (one per spec, or None) must be visible to the workers (a shared file system).
     """
     try:
         from dask.distributed import Client, LocalCluster
@@ -534,12 +535,15 @@ def run_many(specs, address: str | None = None, *, n_workers: int = 2) -> list[d
         raise GearmodInputError("--dask", "needs the 'distributed' extra: pip install gearmod[distributed]") \
             from None
     specs = list(specs)
+    dirs = [None] * len(specs) if out_dirs is None else [None if d is None else str(d) for d in out_dirs]
+    if len(dirs) != len(specs):
+        raise GearmodInputError("out_dirs", f"need one per run ({len(specs)}), got {len(dirs)}")
     if address is None:
         with LocalCluster(processes=True, n_workers=n_workers, threads_per_worker=1,
                           dashboard_address=None) as cluster, Client(cluster) as client:
-            return client.gather(client.map(_run_remote, specs, pure=False))
+            return client.gather(client.map(_run_remote, specs, dirs, pure=False))
     with Client(address) as client:
-        return client.gather(client.map(_run_remote, specs, pure=False))
+        return client.gather(client.map(_run_remote, specs, dirs, pure=False))
 
 
 def comparable(record: dict) -> dict:
