@@ -12,7 +12,9 @@ extensions = [
     Extension(
         "gearmod._ext.lsa_kernel",
         ["cython_ext/lsa_kernel.pyx"],
-        extra_compile_args=["-O3"],
+        # OpenMP parallelises the batch over designs (NOTES.md §F: without -fopenmp prange is serial)
+        extra_compile_args=["-O3", "-fopenmp"],
+        extra_link_args=["-fopenmp"],
     ),
 ]
 

@@ -1,0 +1,515 @@
+# cython: language_level=3
+"""Compiled load-sharing kernel of gearmod (model: gearmod/contact.py, MODEL.md §3).
+
+Evaluates batches of designs over the mesh cycle without the GIL (OpenMP over designs).
+Its NumPy twin, gearmod/_lsa_twin.py, implements the same algorithm step for step and
+is the test oracle (parity to 1e-9 relative on seeded random designs).
+"""
+
+import numpy as np
+
+cimport cython
+from cython.parallel cimport parallel, prange
+from libc.math cimport fabs, floor, log, sqrt, cos, sin, M_PI, INFINITY
+from libc.stdlib cimport malloc, free
+
+cdef double HERTZ_TOL = 1e-13
+cdef int HERTZ_MAXIT = 40
+cdef double FLOOR = 1e-9
+cdef double GOLD = 0.6180339887498949
+cdef double BIG_HALF = 0.5
+
+
+cdef struct Mesh:
+    int M
+    int J
+    int S
+    const double* gap0
+    const double* roll1
+    const double* roll2
+    const double* lam0
+    const double* pfac
+    const long* kind
+    const double* crown_z
+    double kappa
+    double cw
+    double edge
+
+
+cdef struct Design:
+    double ts1, ta1, rs1, rm1, re1, cb1
+    double ts2, ta2, rs2, rm2, re2, cb2
+    int tk1, rk1, tk2, rk2
+    double tip1, tip2, b1, b2
+
+
+cdef struct Work:
+    double* e
+    double* es
+    double* lam
+    double* lam0
+    double* F
+    double* Fold
+    double* Fw
+    double* crown
+    int* slot
+
+
+cdef inline double _pow_k(double u, int k) noexcept nogil:
+    return u if k == 1 else u * u
+
+
+cdef inline double _clip01(double u) noexcept nogil:
+    if u < 0.0:
+        return 0.0
+    if u > 1.0:
+        return 1.0
+    return u
+
+
+cdef inline double _relief(double eps, double ts, double ta, double tip, double rs, double rm,
+                           double re, int tk, int rk) noexcept nogil:
+    cdef double out = 0.0
+    cdef double tl = tip - ts
+    cdef double rl = rs - re
+    if tl > 0.0:
+        out = out + ta * _pow_k(_clip01((eps - ts) / tl), tk)
+    if rl > 0.0:
+        out = out + rm * _pow_k(_clip01((rs - eps) / rl), rk)
+    return out
+
+
+cdef double _pl_solve(int n, const double* e, const double* lam, double W, double d0,
+                      bint warm) noexcept nogil:
+    """Root of sum max(0, d - e)/lam = W: Newton on the convex piecewise-linear left side.
+
+    Cold start at the first-touching spring carrying W alone (right of the root); a warm
+    start d0 may lie on either side: one step from the left lands right of the root
+    (convexity), after which the iterates decrease monotonically to the exact root.
+    """
+    cdef int i, i0 = 0, it
+    cdef double emin = INFINITY, d, dn, s1, s2
+    if warm:
+        d = d0
+    else:
+        for i in range(n):
+            if e[i] < emin:
+                emin = e[i]
+                i0 = i
+        d = e[i0] + W * lam[i0]
+    for it in range(200):
+        s1 = 0.0
+        s2 = 0.0
+        for i in range(n):
+            if e[i] < d:
+                s1 = s1 + 1.0 / lam[i]
+                s2 = s2 + e[i] / lam[i]
+        if s1 == 0.0:  # warm start left of every spring: restart cold
+            for i in range(n):
+                if e[i] < emin:
+                    emin = e[i]
+                    i0 = i
+            d = e[i0] + W * lam[i0]
+            continue
+        dn = (W + s2) / s1
+        if it > 0 and dn >= d:
+            d = dn
+            break
+        d = dn
+    return d
+
+
+cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm,
+                 double* ste, double* ktan, double* pmax, double* ext, long* status,
+                 double* loads) noexcept nogil:
+    """Equilibrium at mesh position k (see gearmod/_lsa_twin.solve_positions).
+
+    Load-dependent Hertz by Newton: each spring's law F(λ0 − κ ln F) = d − e is linearised
+    at the current load F_n (tangent compliance λ0 − κ(ln F_n + 1), separation shifted by
+    κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve.
+    ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``.
+    """
+    cdef int J = m.J, S = m.S
+    cdef int j, s, i, it, nv = 0
+    cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / S, Fref = W / S
+    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0
+    cdef bint converged = False
+    cdef long st = 0
+    for j in range(J):
+        g0 = m.gap0[k * J + j]
+        if g0 >= BIG_HALF:
+            continue
+        r1 = m.roll1[k * J + j]
+        r2 = m.roll2[k * J + j]
+        base = g0 + _relief(r1, ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
+                  + _relief(r2, ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
+        for s in range(S):
+            w.slot[nv] = j
+            w.e[nv] = base + w.crown[s]
+            w.lam0[nv] = m.lam0[k * J + j]
+            if m.kappa == 0.0:
+                w.lam[nv] = w.lam0[nv]
+                w.es[nv] = w.e[nv]
+            else:
+                f0 = w.Fw[j * S + s] if warm else Fref
+                if f0 < floor_:
+                    f0 = floor_
+                w.lam[nv] = w.lam0[nv] - m.kappa * (log(f0) + 1.0)
+                w.es[nv] = w.e[nv] + m.kappa * f0
+            nv = nv + 1
+    for it in range(HERTZ_MAXIT):
+        d = _pl_solve(nv, w.es, w.lam, W, d, it > 0)
+        for i in range(nv):
+            w.F[i] = (d - w.es[i]) / w.lam[i] if w.es[i] < d else 0.0
+        if m.kappa == 0.0:
+            converged = True
+            break
+        if it > 0:
+            diff = 0.0
+            for i in range(nv):
+                f = fabs(w.F[i] - w.Fold[i])
+                if f > diff:
+                    diff = f
+            if diff <= HERTZ_TOL * W:
+                converged = True
+                break
+        for i in range(nv):
+            w.Fold[i] = w.F[i]
+            f0 = w.F[i] if w.F[i] > floor_ else floor_
+            w.lam[i] = w.lam0[i] - m.kappa * (log(f0) + 1.0)
+            w.es[i] = w.e[i] + m.kappa * f0
+    if not converged:
+        st = st | 1
+    s1 = 0.0
+    for j in range(J):
+        loads[j] = 0.0
+    for j in range(J * S):
+        w.Fw[j] = 0.0
+    for i in range(nv):
+        f = w.F[i]
+        j = w.slot[i]
+        if f > 0.0:
+            lt = w.lam0[i] if m.kappa == 0.0 else w.lam0[i] - m.kappa * (log(f) + 1.0)
+            s1 = s1 + 1.0 / lt
+            loads[j] = loads[j] + f
+            p = m.pfac[k * J + j] * sqrt(f)
+            if p > pm:
+                pm = p
+    i = 0
+    for j in range(J):
+        if m.gap0[k * J + j] >= BIG_HALF:
+            continue
+        for s in range(S):
+            w.Fw[j * S + s] = w.F[i]
+            i = i + 1
+        if m.kind[k * J + j] != 0:
+            ex = ex + loads[j]
+    ste[0] = d + m.cw * W
+    ktan[0] = 1.0 / (m.cw + 1.0 / s1)
+    pmax[0] = pm
+    ext[0] = ex / W
+    if d > m.edge:
+        st = st | 2
+    if not (ste[0] == ste[0]) or ste[0] == INFINITY or ste[0] == -INFINITY:
+        st = st | 4
+    status[0] = st
+
+
+cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1,
+                const double[:, ::1] roll2, const double[:, ::1] lam0, const double[:, ::1] pfac,
+                const long[:, ::1] kind, const double[::1] cz, int S):
+    cdef Mesh m
+    m.M = gap0.shape[0]
+    m.J = gap0.shape[1]
+    m.S = S
+    m.gap0 = &gap0[0, 0]
+    m.roll1 = &roll1[0, 0]
+    m.roll2 = &roll2[0, 0]
+    m.lam0 = &lam0[0, 0]
+    m.pfac = &pfac[0, 0]
+    m.kind = &kind[0, 0]
+    m.crown_z = &cz[0]
+    m.kappa = md.kappa
+    m.cw = md.windup_m_per_N
+    m.edge = md.window_edge_gap_m
+    return m
+
+
+cdef inline void _design(const double[:, ::1] rows, Py_ssize_t r, const long[::1] kinds,
+                         const double[::1] kargs, Design* d) noexcept nogil:
+    d.ts1 = rows[r, 0]; d.ta1 = rows[r, 1]; d.rs1 = rows[r, 2]; d.rm1 = rows[r, 3]
+    d.re1 = rows[r, 4]; d.cb1 = rows[r, 5]
+    d.ts2 = rows[r, 6]; d.ta2 = rows[r, 7]; d.rs2 = rows[r, 8]; d.rm2 = rows[r, 9]
+    d.re2 = rows[r, 10]; d.cb2 = rows[r, 11]
+    d.tk1 = <int>kinds[0]; d.rk1 = <int>kinds[1]; d.tk2 = <int>kinds[2]; d.rk2 = <int>kinds[3]
+    d.tip1 = kargs[0]; d.tip2 = kargs[1]; d.b1 = kargs[2]; d.b2 = kargs[3]
+
+
+cdef Work _alloc(int J, int S) noexcept nogil:
+    cdef Work w
+    cdef int n = J * S
+    w.e = <double*>malloc(n * sizeof(double))
+    w.es = <double*>malloc(n * sizeof(double))
+    w.lam = <double*>malloc(n * sizeof(double))
+    w.lam0 = <double*>malloc(n * sizeof(double))
+    w.F = <double*>malloc(n * sizeof(double))
+    w.Fold = <double*>malloc(n * sizeof(double))
+    w.Fw = <double*>malloc(n * sizeof(double))
+    w.crown = <double*>malloc(S * sizeof(double))
+    w.slot = <int*>malloc(n * sizeof(int))
+    return w
+
+
+cdef void _free(Work* w) noexcept nogil:
+    free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw)
+    free(w.crown); free(w.slot)
+
+
+cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
+    cdef int s
+    cdef double z
+    for s in range(m.S):
+        z = m.crown_z[s]
+        w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
+
+
+cdef void _top2(const double* y, int M, double sign, int* out) noexcept nogil:
+    """The two largest cyclic local maxima of sign*y (indices, -1 if absent); ties -> lower index."""
+    cdef int k, b1 = -1, b2 = -1
+    cdef double v, p, q, v1 = -INFINITY, v2 = -INFINITY
+    for k in range(M):
+        v = sign * y[k]
+        p = sign * y[(k + M - 1) % M]
+        q = sign * y[(k + 1) % M]
+        if v >= p and v >= q:
+            if v > v1:
+                b2 = b1
+                v2 = v1
+                b1 = k
+                v1 = v
+            elif v > v2:
+                b2 = k
+                v2 = v
+    out[0] = b1
+    out[1] = b2
+
+
+cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const Design* ds,
+                    double W, Work* w, double* loads, double* pmax, long* status) noexcept nogil:
+    """Golden-section refinement on the fine grid (see _lsa_twin._golden)."""
+    cdef double a = (k_star - 1.0) * stride, b = (k_star + 1.0) * stride
+    cdef double x1 = b - GOLD * (b - a), x2 = a + GOLD * (b - a)
+    cdef double g1, g2, ge, best, na, nb, nx1, nx2, ste, ktan, pm, ex
+    cdef long st
+    cdef int idx
+    cdef bint left
+    idx = (<int>floor(x1 + 0.5)) % fm.M
+    if idx < 0:
+        idx = idx + fm.M
+    _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+    g1 = sign * ste
+    if pm > pmax[0]:
+        pmax[0] = pm
+    status[0] = status[0] | st
+    idx = (<int>floor(x2 + 0.5)) % fm.M
+    if idx < 0:
+        idx = idx + fm.M
+    _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+    g2 = sign * ste
+    if pm > pmax[0]:
+        pmax[0] = pm
+    status[0] = status[0] | st
+    best = g1 if g1 > g2 else g2
+    while b - a > 2.0:
+        # equal grid points are a tie whatever the warm start gave: keep the left part
+        left = g1 >= g2 or floor(x1 + 0.5) == floor(x2 + 0.5)
+        if left:
+            na = a
+            nb = x2
+            nx1 = nb - GOLD * (nb - na)
+            nx2 = x1
+            idx = <int>floor(nx1 + 0.5)
+        else:
+            na = x1
+            nb = b
+            nx1 = x2
+            nx2 = na + GOLD * (nb - na)
+            idx = <int>floor(nx2 + 0.5)
+        idx = idx % fm.M
+        if idx < 0:
+            idx = idx + fm.M
+        _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+        ge = sign * ste
+        if pm > pmax[0]:
+            pmax[0] = pm
+        status[0] = status[0] | st
+        if left:
+            g2 = g1
+            g1 = ge
+        else:
+            g1 = g2
+            g2 = ge
+        a = na
+        b = nb
+        x1 = nx1
+        x2 = nx2
+        if ge > best:
+            best = ge
+    return sign * best
+
+
+def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
+                   double W, int nh, bint converged, int threads=1):
+    """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch)."""
+    cdef int S = coarse.crown_z_m.shape[0]
+    cdef Mesh cm = _mesh(coarse, coarse.gap0, coarse.roll1, coarse.roll2, coarse.lam0, coarse.pfac,
+                         coarse.kind, coarse.crown_z_m, S)
+    cdef Mesh fm = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac,
+                         fine.kind, fine.crown_z_m, S)
+    cdef Py_ssize_t n = rows.shape[0], r
+    cdef int M = cm.M, k, i, stride = fm.M // cm.M
+    cdef double[:, ::1] ste = np.empty((n, M))
+    cdef double[::1] ppte = np.empty(n), smean = np.empty(n), kmean = np.empty(n)
+    cdef double[::1] pmax = np.zeros(n), ext = np.zeros(n)
+    cdef double[:, ::1] sh = np.zeros((n, nh)), kh = np.zeros((n, nh))
+    cdef long[::1] status = np.zeros(n, dtype=np.int64)
+    cdef double[:, ::1] ctab = np.cos(2.0 * np.pi * np.outer(np.arange(1, nh + 1), np.arange(M)) / M)
+    cdef double[:, ::1] stab = np.sin(2.0 * np.pi * np.outer(np.arange(1, nh + 1), np.arange(M)) / M)
+    cdef Design* ds
+    cdef Work w
+    cdef double* loads
+    cdef double* sc
+    cdef long* sl
+    cdef int* kx
+    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v
+    if kinds.shape[0] != 4 or kargs.shape[0] != 4:
+        raise ValueError("kinds and kargs must have 4 entries")
+    with nogil, parallel(num_threads=threads if threads > 0 else 1):
+        # per-thread work space (pointers assigned here are private to the thread)
+        w = _alloc(cm.J, S)
+        loads = <double*>malloc(cm.J * sizeof(double))
+        ds = <Design*>malloc(sizeof(Design))
+        sc = <double*>malloc(4 * sizeof(double))
+        sl = <long*>malloc(sizeof(long))
+        kx = <int*>malloc(4 * sizeof(int))
+        for r in prange(n, schedule="static"):
+            _design(rows, r, kinds, kargs, ds)
+            _crown(&cm, ds, &w)
+            pmax[r] = 0.0
+            ext[r] = 0.0
+            status[r] = 0
+            for k in range(M):
+                _solve(&cm, k, ds, W, &w, k > 0, &sc[0], &sc[1], &sc[2], &sc[3], sl, loads)
+                ste[r, k] = sc[0]
+                if sc[2] > pmax[r]:
+                    pmax[r] = sc[2]
+                ext[r] = ext[r] + sc[3]
+                status[r] = status[r] | sl[0]
+            hi = ste[r, 0]
+            lo = ste[r, 0]
+            acc = 0.0
+            kv = 0.0
+            for k in range(M):
+                acc = acc + ste[r, k]
+                kv = kv + W / ste[r, k]
+                if ste[r, k] > hi:
+                    hi = ste[r, k]
+                if ste[r, k] < lo:
+                    lo = ste[r, k]
+            smean[r] = acc / M
+            kmean[r] = kv / M
+            ext[r] = ext[r] / M
+            if converged:
+                sc[2] = pmax[r]
+                sl[0] = status[r]
+                for i in range(2):
+                    kx[0] = -1
+                    kx[1] = -1
+                    kx[2] = -1
+                    kx[3] = -1
+                    _top2(&ste[r, 0], M, 1.0 if i == 0 else -1.0, kx)
+                    for k in range(2):
+                        if kx[k] >= 0:
+                            v = _golden(&fm, kx[k], stride, 1.0 if i == 0 else -1.0, ds, W, &w, loads, &sc[2], sl)
+                            if i == 0 and v > hi:
+                                hi = v
+                            if i == 1 and v < lo:
+                                lo = v
+                pmax[r] = sc[2]
+                status[r] = sl[0]
+            ppte[r] = hi - lo
+            for i in range(nh):
+                re_ = 0.0
+                im_ = 0.0
+                re2 = 0.0
+                im2 = 0.0
+                for k in range(M):
+                    re_ = re_ + ste[r, k] * ctab[i, k]
+                    im_ = im_ + ste[r, k] * stab[i, k]
+                    re2 = re2 + (W / ste[r, k]) * ctab[i, k]
+                    im2 = im2 + (W / ste[r, k]) * stab[i, k]
+                sh[r, i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+                kh[r, i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+        _free(&w)
+        free(loads)
+        free(ds)
+        free(sc)
+        free(sl)
+        free(kx)
+    return {
+        "ppte_m": np.asarray(ppte),
+        "ste_mean_m": np.asarray(smean),
+        "ste_harmonics_m": np.asarray(sh),
+        "k_mean_N_per_m": np.asarray(kmean),
+        "k_harmonics_N_per_m": np.asarray(kh),
+        "max_pressure_Pa": np.asarray(pmax),
+        "extended_load_fraction": np.asarray(ext),
+        "status": np.asarray(status),
+    }
+
+
+def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W):
+    """Every position of ``mesh`` for one design (same contract as the twin)."""
+    cdef int S = mesh.crown_z_m.shape[0]
+    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind,
+                        mesh.crown_z_m, S)
+    cdef int M = m.M, k
+    cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
+    cdef double[::1] ste = np.empty(M), ktan = np.empty(M), pmax = np.empty(M), ext = np.empty(M)
+    cdef double[:, ::1] loads = np.zeros((M, m.J))
+    cdef long[::1] status = np.zeros(M, dtype=np.int64)
+    cdef Design ds
+    cdef Work w
+    _design(rows, 0, kinds, kargs, &ds)
+    w = _alloc(m.J, S)
+    _crown(&m, &ds, &w)
+    for k in range(M):
+        _solve(&m, k, &ds, W, &w, k > 0, &ste[k], &ktan[k], &pmax[k], &ext[k], &status[k], &loads[k, 0])
+    _free(&w)
+    return {"ste_m": np.asarray(ste), "k_tangent_N_per_m": np.asarray(ktan), "loads_N": np.asarray(loads),
+            "max_pressure_Pa": np.asarray(pmax), "extended_load_fraction": np.asarray(ext),
+            "status": np.asarray(status)}
+
+
+def refine_extremum(fine, double[::1] row, long[::1] kinds, double[::1] kargs, double W, int k_star,
+                    int stride, double sign):
+    """Golden-section refinement around coarse index k_star on ``fine`` (cold start); for tests."""
+    cdef int S = fine.crown_z_m.shape[0]
+    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind,
+                        fine.crown_z_m, S)
+    cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
+    cdef Design ds
+    cdef Work w
+    cdef double pm = 0.0, v
+    cdef long st = 0
+    cdef int i
+    cdef double* loads = <double*>malloc(m.J * sizeof(double))
+    _design(rows, 0, kinds, kargs, &ds)
+    w = _alloc(m.J, S)
+    _crown(&m, &ds, &w)
+    for i in range(m.J * S):
+        w.Fw[i] = 0.0
+    v = _golden(&m, k_star, stride, sign, &ds, W, &w, loads, &pm, &st)
+    _free(&w)
+    free(loads)
+    return v

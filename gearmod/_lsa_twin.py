@@ -1,0 +1,262 @@
+"""NumPy twin of the Cython load-sharing kernel (cython_ext/lsa_kernel.pyx).
+
+The same algorithm, vectorised over designs instead of compiled: it is the test oracle
+of the kernel (parity to 1e-9 relative) and the baseline of the speed benchmark. It is
+never used as a silent fallback. See :mod:`gearmod.contact` for the model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+HERTZ_TOL = 1e-13  # Newton stops when max |ΔF| <= HERTZ_TOL * W
+HERTZ_MAXIT = 40
+FLOOR = 1e-9  # F floor in the log term, relative to W / S
+GOLD = 0.6180339887498949
+BIG_HALF = 0.5  # slots with gap0 >= 0.5 m are outside the window
+
+
+def _relief(eps, ts, ta, tip, rs, rm, re, tk, rk):
+    """Tip + root relief [m] at roll angles eps (n, ...) for per-design parameters (n, 1...)."""
+    tl = tip - ts
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ut = np.clip((eps - ts) / np.where(tl > 0, tl, 1.0), 0.0, 1.0)
+        rl = rs - re
+        ur = np.clip((rs - eps) / np.where(rl > 0, rl, 1.0), 0.0, 1.0)
+    out = np.where(tl > 0, ta * ut**tk, 0.0) + np.where(rl > 0, rm * ur**rk, 0.0)
+    return out
+
+
+def _separations(mesh, idx, rows, kinds, kargs):
+    """Separations e (n, J, S) at mesh positions idx (n,) for designs rows (n, 12)."""
+    tip1, tip2, b1, b2 = kargs
+    gap0 = mesh.gap0[idx]  # (n, J)
+    r1 = mesh.roll1[idx]
+    r2 = mesh.roll2[idx]
+    P = [rows[:, 6 * g: 6 * g + 6, None] for g in range(2)]
+    rel1 = _relief(r1, P[0][:, 0], P[0][:, 1], tip1, P[0][:, 2], P[0][:, 3], P[0][:, 4], kinds[0], kinds[1])
+    rel2 = _relief(r2, P[1][:, 0], P[1][:, 1], tip2, P[1][:, 2], P[1][:, 3], P[1][:, 4], kinds[2], kinds[3])
+    z = mesh.crown_z_m[None, :]
+    crown = rows[:, 5:6] * (2.0 * z / b1) ** 2 + rows[:, 11:12] * (2.0 * z / b2) ** 2  # (n, S)
+    e = (gap0 + rel1 + rel2)[:, :, None] + crown[:, None, :]
+    valid = np.broadcast_to((gap0 < BIG_HALF)[:, :, None], e.shape)
+    return e, valid
+
+
+def _pl_solve(e, lam, valid, W, d0=None):
+    """Root of Σ max(0, d − e)/λ = W per design: Newton on the convex piecewise-linear sum.
+
+    Cold start (d0 None) at the first-touching spring carrying W alone; a warm start may lie
+    on either side of the root (see the kernel's _pl_solve).
+    """
+    n = e.shape[0]
+    ef = np.where(valid, e, np.inf).reshape(n, -1)
+    lf = lam.reshape(n, -1)
+    rr = np.arange(n)
+    i0 = np.argmin(ef, axis=1)
+    cold = ef[rr, i0] + W * lf[rr, i0]
+    d = cold.copy() if d0 is None else d0.copy()
+    done = np.zeros(n, dtype=bool)
+    for it in range(200):
+        act = ef < d[:, None]
+        s1 = np.where(act, 1.0 / lf, 0.0).sum(axis=1)
+        s2 = np.where(act, ef / lf, 0.0).sum(axis=1)
+        restart = (s1 == 0.0) & ~done
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dn = (W + s2) / s1
+        stop = (dn >= d) & ~done & ~restart & (it > 0)
+        d = np.where(done, d, np.where(restart, cold, dn))
+        done |= stop
+        if done.all():
+            break
+    return d
+
+
+def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None):
+    """Equilibrium at positions idx (n,) for n designs (see the kernel's _solve).
+
+    Hertz by Newton: each spring law F(λ0 − κ ln F) = d − e is linearised at the current
+    load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n. ``Fw``
+    (n, J, S): warm-start loads (the previous position's), else W/S for every spring.
+    Returns a dict of (n, ...) arrays; ``F`` is the (n, J, S) load array for warm starts.
+    """
+    e, valid = _separations(mesh, idx, rows, kinds, kargs)
+    n, J, S = e.shape
+    lam0 = np.broadcast_to(mesh.lam0[idx][:, :, None], e.shape)
+    kappa = mesh.kappa
+    floor = FLOOR * W / S
+    status = np.zeros(n, dtype=np.int64)
+    if kappa == 0.0:
+        lam, es = lam0, e
+    else:
+        f0 = np.full(e.shape, W / S) if Fw is None else np.maximum(Fw, floor)
+        f0 = np.maximum(f0, floor)
+        lam = lam0 - kappa * (np.log(f0) + 1.0)
+        es = e + kappa * f0
+    F_old = None
+    d = None
+    F = np.zeros(e.shape)
+    active = np.ones(n, dtype=bool)  # designs still iterating
+    for it in range(HERTZ_MAXIT):
+        dn = _pl_solve(es, lam, valid, W, d)
+        Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) / lam, 0.0)
+        d = dn if d is None else np.where(active, dn, d)
+        F = np.where(active[:, None, None], Fn, F)
+        if kappa == 0.0:
+            break
+        if F_old is not None:
+            diff = np.abs(F - F_old).reshape(n, -1).max(axis=1)
+            active &= ~(diff <= HERTZ_TOL * W)
+            if not active.any():
+                break
+        F_old = F.copy()
+        f0 = np.maximum(F, floor)
+        lam = np.where(active[:, None, None], lam0 - kappa * (np.log(f0) + 1.0), lam)
+        es = np.where(active[:, None, None], e + kappa * f0, es)
+    else:
+        status[active] |= 1
+    cw = mesh.windup_m_per_N
+    ste = d + cw * W
+    act = F > 0.0
+    with np.errstate(divide="ignore"):
+        lam_t = lam0 - kappa * (np.log(np.where(act, F, 1.0)) + 1.0) if kappa else lam0
+    s1 = np.where(act, 1.0 / lam_t, 0.0).reshape(n, -1).sum(axis=1)
+    ktan = 1.0 / (cw + 1.0 / s1)
+    loads = F.sum(axis=2)
+    pmax = (mesh.pfac[idx][:, :, None] * np.sqrt(F)).reshape(n, -1).max(axis=1)
+    ext = np.where(mesh.kind[idx] != 0, loads, 0.0).sum(axis=1) / W
+    status |= np.where(d > mesh.window_edge_gap_m, 2, 0)
+    status |= np.where(np.isfinite(ste), 0, 4)
+    return {"ste": ste, "ktan": ktan, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F": F}
+
+
+def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
+    """Golden-section refinement of the STE extremum (sign +1 max, −1 min) per design.
+
+    The bracket is two coarse intervals around the coarse extremum k_star, on the fine
+    grid (index = floor(x + 0.5) mod M_fine); all brackets shrink alike, so every design
+    takes the same number of steps. Returns (extremum [m], max pressure, status).
+    """
+    Mf = fine.n_positions
+
+    state = {"F": F_warm}
+
+    def g(x):
+        idx = np.mod(np.floor(x + 0.5).astype(np.int64), Mf)
+        r = solve_positions(fine, idx, rows, kinds, kargs, W, state["F"])
+        state["F"] = r["F"]
+        return sign * r["ste"], r
+
+    a = (k_star - 1.0) * stride
+    b = (k_star + 1.0) * stride
+    x1 = b - GOLD * (b - a)
+    x2 = a + GOLD * (b - a)
+    g1, r1 = g(x1)
+    g2, r2 = g(x2)
+    best = np.maximum(g1, g2)
+    pmax = np.maximum(r1["pmax"], r2["pmax"])
+    status = r1["status"] | r2["status"]
+    while (b - a > 2.0).any():
+        # equal grid points are a tie whatever the warm start gave: keep the left part
+        left = (g1 >= g2) | (np.floor(x1 + 0.5) == np.floor(x2 + 0.5))
+        na = np.where(left, a, x1)
+        nb = np.where(left, x2, b)
+        nx1 = np.where(left, nb - GOLD * (nb - na), x2)
+        nx2 = np.where(left, x1, na + GOLD * (nb - na))
+        ge, re_ = g(np.where(left, nx1, nx2))
+        g1, g2 = np.where(left, ge, g2), np.where(left, g1, ge)
+        a, b, x1, x2 = na, nb, nx1, nx2
+        best = np.maximum(best, ge)
+        pmax = np.maximum(pmax, re_["pmax"])
+        status |= re_["status"]
+    return sign * best, pmax, status, state["F"]
+
+
+def _top2(y):
+    """Indices (n, 2) of the two largest cyclic local maxima of y (n, M); -1 if absent."""
+    n, M = y.shape
+    loc = (y >= np.roll(y, 1, axis=1)) & (y >= np.roll(y, -1, axis=1))
+    out = np.full((n, 2), -1, dtype=np.int64)
+    for i in range(n):
+        ks = np.flatnonzero(loc[i])
+        order = sorted(ks, key=lambda k: (-y[i, k], k))
+        picked = []
+        for k in order:  # strictly decreasing values, as the kernel (equal values: the first)
+            if not picked or y[i, k] < y[i, picked[-1]]:
+                picked.append(k)
+            if len(picked) == 2:
+                break
+        out[i, :len(picked)] = picked
+    return out
+
+
+def _harmonics(y, nh):
+    """One-sided amplitudes 2|X_i|/M of harmonics 1..nh along the last axis."""
+    M = y.shape[-1]
+    X = np.fft.rfft(y, axis=-1)
+    return 2.0 * np.abs(X[..., 1: nh + 1]) / M
+
+
+def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
+    """Objectives of n designs: PPTE, STE/k harmonics, pressure, extended load, status."""
+    n = rows.shape[0]
+    M = coarse.n_positions
+    ste = np.empty((n, M))
+    pmax = np.zeros(n)
+    ext = np.zeros(n)
+    status = np.zeros(n, dtype=np.int64)
+    Fw = None
+    for k in range(M):
+        r = solve_positions(coarse, np.full(n, k), rows, kinds, kargs, W, Fw)
+        Fw = r["F"]
+        ste[:, k] = r["ste"]
+        pmax = np.maximum(pmax, r["pmax"])
+        ext += r["ext"]
+        status |= r["status"]
+    hi = ste.max(axis=1)
+    lo = ste.min(axis=1)
+    if converged:
+        stride = fine.n_positions // M
+        for sign in (1.0, -1.0):
+            tops = _top2(sign * ste)
+            for t in range(2):
+                has = tops[:, t] >= 0
+                if not has.any():
+                    continue
+                v, p_, s_, Fn = _golden(fine, rows, kinds, kargs, W, np.where(has, tops[:, t], 0), stride, sign, Fw)
+                Fw = np.where(has[:, None, None], Fn, Fw)
+                if sign > 0:
+                    hi = np.where(has, np.maximum(hi, v), hi)
+                else:
+                    lo = np.where(has, np.minimum(lo, v), lo)
+                pmax = np.where(has, np.maximum(pmax, p_), pmax)
+                status |= np.where(has, s_, 0)
+    k = W / ste
+    out = {
+        "ppte_m": hi - lo,
+        "ste_mean_m": ste.mean(axis=1),
+        "ste_harmonics_m": _harmonics(ste, nh),
+        "k_mean_N_per_m": k.mean(axis=1),
+        "k_harmonics_N_per_m": _harmonics(k, nh),
+        "max_pressure_Pa": pmax,
+        "extended_load_fraction": ext / M,
+        "status": status,
+    }
+    return out
+
+
+def evaluate_positions(mesh, row, kinds, kargs, W):
+    """Every position of ``mesh`` for one design: STE, tangent stiffness, loads, pressure."""
+    M = mesh.n_positions
+    rows = np.asarray(row, dtype=float)[None, :]
+    keys = ("ste", "ktan", "loads", "pmax", "ext", "status")
+    acc = {k: [] for k in keys}
+    Fw = None
+    for k in range(M):  # sequential, warm-started like the kernel
+        r = solve_positions(mesh, np.array([k]), rows, kinds, kargs, W, Fw)
+        Fw = r["F"]
+        for key in keys:
+            acc[key].append(r[key][0])
+    return {"ste_m": np.array(acc["ste"]), "k_tangent_N_per_m": np.array(acc["ktan"]),
+            "loads_N": np.array(acc["loads"]), "max_pressure_Pa": np.array(acc["pmax"]),
+            "extended_load_fraction": np.array(acc["ext"]), "status": np.array(acc["status"])}

@@ -1,0 +1,185 @@
+"""Fast analytical tooth-pair compliance (MODEL.md §3, NOTES.md §A).
+
+Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N]):
+
+- tooth bending, shear, axial compression by the potential-energy method integrated
+  over the real generated tooth (trochoid + involute), the tooth a cantilever on its
+  centreline fixed where the fillet meets the root circle (Yang & Lin 1987; Tian 2004;
+  Ma, Song, Pang & Wen 2014, Eng. Fail. Anal. 44:179)::
+
+      q_b = ∫ [cosβ (y_c − y) − x_c sinβ]² / (E' (2/3) h³) dy
+      q_s = ∫ 1.2 cos²β / (G 2h) dy,       q_a = ∫ sin²β / (E' 2h) dy
+
+  E' = E/(1−ν²) in plane strain (default; plane stress E' = E), G = E/(2(1+ν)).
+- fillet-foundation (body) compliance of Sainsot, Velex & Duverger 2004 (J. Mech. Des.
+  126:748), with S_f = 2 r_f θ_f (arc) and u_f measured on the centreline from the root
+  circle r_f to where the load line crosses it::
+
+      q_f = cos²β / E · [L*(u_f/S_f)² + M*(u_f/S_f) + P*(1 + Q* tan²β)]
+
+- the wind-up of the gear body between bore and root circle, *shared by all loaded
+  teeth* (NOTES.md §A): torsion of the plane annulus r_i..r_f under the torque F r_b,
+  θ = F r_b (1/r_i² − 1/r_f²)/(4π G L), seen along the line of action as
+  c_w = r_b² (1/r_i² − 1/r_f²) / (4π G L) [m/N]. Sainsot's formula was fitted to single
+  loaded teeth on a body clamped at the bore, so it already contains this wind-up once;
+  gearmod splits it into a local part (q_f − c_w L, per tooth) and the shared c_w acting
+  on the sum of the loads. A single loaded tooth thus sees Sainsot exactly; two loaded
+  teeth share the body rotation. Where q_f < c_w L the local part is clipped at 0 and a
+  warning flag is set (outside Sainsot's fit).
+- Hertzian contact approach of Weber (Cornell 1981, J. Mech. Des. 103:447), load
+  dependent, per body i: δ_H = Σ_i 2F(1−ν_i²)/(π E_i L) [ln(2h_i/a) − ν_i/(2(1−ν_i))],
+  with h_i the tooth half-thickness at the contact point (the reference depth of the beam
+  model) and a = sqrt(4 F R/(π L E*)) the Hertz half-width, 1/E* = Σ (1−ν_i²)/E_i,
+  R the relative radius of curvature (roll distances of the involutes; the tip round
+  radius at a tip corner). Written as δ_H = F (A − κ ln F) with κ = ½ Σ 2(1−ν_i²)/(π E_i L).
+  Option ``hertz="constant"``: Yang & Lin's 1/k_h = 4(1−ν²)/(π E L) (load independent).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import GearGeometry
+
+# Sainsot, Velex & Duverger 2004, Table 1: X* = A/θf² + B hf² + C hf/θf + D/θf + E hf + F
+_SAINSOT = {
+    "L": (-5.574e-5, -1.9986e-3, -2.3015e-4, 4.7702e-3, 0.0271, 6.8045),
+    "M": (60.111e-5, 28.100e-3, -83.431e-4, -9.9256e-3, 0.1624, 0.9086),
+    "P": (-50.952e-5, 185.50e-3, 0.0538e-4, 53.300e-3, 0.2895, 0.9236),
+    "Q": (-6.2042e-5, 9.0889e-3, -4.0964e-4, 7.8297e-3, -0.1472, 0.6904),
+}
+# Range of the fit [verify in FE, issue 4]: warn outside it
+SAINSOT_HF_RANGE = (1.4, 7.0)
+SAINSOT_THETA_RANGE_DEG = (2.5, 12.0)
+
+
+def sainsot_coefficients(theta_f: float, h_f: float) -> dict[str, float]:
+    """L*, M*, P*, Q* of Sainsot et al. 2004 for θ_f [rad] and h_f = r_f / r_int [-]."""
+    out = {}
+    for k, (A, B, C, D, E, F) in _SAINSOT.items():
+        out[k] = A / theta_f**2 + B * h_f**2 + C * h_f / theta_f + D / theta_f + E * h_f + F
+    return out
+
+
+@dataclass(frozen=True)
+class ToothCompliance:
+    """Per-unit-width compliances of one tooth along its flank, tabulated over roll angle.
+
+    Arrays indexed like ``roll_rad`` (roll angle of the contact point on the involute,
+    extended below the form point for corner contacts of the mate). Units: q_* [m²/N]
+    (compliance × face width), ``half_thickness_m`` h at the contact point [m].
+    """
+
+    roll_rad: np.ndarray
+    q_bending: np.ndarray
+    q_shear: np.ndarray
+    q_axial: np.ndarray
+    q_foundation: np.ndarray
+    half_thickness_m: np.ndarray
+    windup_q: float  # c_w × L [m²/N], shared body wind-up per unit width
+    in_sainsot_range: bool
+
+    @property
+    def q_tooth(self) -> np.ndarray:
+        return self.q_bending + self.q_shear + self.q_axial
+
+    @property
+    def q_local(self) -> np.ndarray:
+        """Tooth + local foundation (Sainsot minus the shared wind-up, clipped ≥ 0)."""
+        return self.q_tooth + np.maximum(self.q_foundation - self.windup_q, 0.0)
+
+    def at(self, roll, what: str = "q_local"):
+        return np.interp(roll, self.roll_rad, getattr(self, what))
+
+
+def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 240,
+                     roll_lo: float | None = None, shared_windup: bool = True) -> ToothCompliance:
+    """Tabulate the potential-energy + Sainsot compliances of one tooth (module docstring).
+
+    Parameters
+    ----------
+    g : GearGeometry
+    plane : "strain" | "stress"
+    n_roll : number of roll-angle samples from ``roll_lo`` (default: 70 % of the form
+        roll angle) to the tip-round tangency.
+    shared_windup : split Sainsot's term into local + shared body wind-up (default) or
+        keep it all local (``False``: the body coupling is then absent).
+    """
+    mat = g.gear.material
+    E, nu = mat.youngs_modulus_Pa, mat.poisson_ratio
+    Ep = E / (1.0 - nu**2) if plane == "strain" else E
+    G = E / (2.0 * (1.0 + nu))
+    lo = 0.7 * g.roll_form_rad if roll_lo is None else roll_lo
+    hi = g.tip_round["tangency_roll"]
+    eps = np.linspace(lo, hi, n_roll)
+    R = g.radius_at_roll(eps)
+    psi = g.half_angle(R)
+    xc, yc = R * np.sin(psi), R * np.cos(psi)
+    beta = np.arctan(eps) - psi  # load angle to the normal of the centreline
+    yy, hh = g.half_thickness_table(600)
+    y0 = yy[0]
+    qb = np.empty_like(eps)
+    qs = np.empty_like(eps)
+    qa = np.empty_like(eps)
+    cb, sb = np.cos(beta), np.sin(beta)
+    for k in range(len(eps)):
+        mask = yy <= yc[k]
+        y = np.append(yy[mask], yc[k])
+        h = np.interp(y, yy, hh)
+        arm = cb[k] * (yc[k] - y) - xc[k] * sb[k]
+        qb[k] = np.trapezoid(arm**2 / (Ep * (2.0 / 3.0) * h**3), y)
+        qs[k] = np.trapezoid(1.2 * cb[k] ** 2 / (G * 2.0 * h) * np.ones_like(y), y)
+        qa[k] = np.trapezoid(sb[k] ** 2 / (Ep * 2.0 * h) * np.ones_like(y), y)
+    theta_f = g.root_half_angle
+    h_f = g.rf / g.ri
+    co = sainsot_coefficients(theta_f, h_f)
+    S_f = 2.0 * g.rf * theta_f
+    u_f = yc - xc * np.tan(beta) - g.rf
+    ratio = u_f / S_f
+    qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
+    L_unit = 1.0
+    windup = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G * L_unit) if shared_windup else 0.0
+    in_range = (SAINSOT_HF_RANGE[0] <= h_f <= SAINSOT_HF_RANGE[1]
+                and SAINSOT_THETA_RANGE_DEG[0] <= math.degrees(theta_f) <= SAINSOT_THETA_RANGE_DEG[1]
+                and bool(np.all(qf >= windup)))
+    return ToothCompliance(eps, qb, qs, qa, qf, xc, windup, in_range)
+
+
+def windup_compliance(g: GearGeometry, width_m: float) -> float:
+    """Shared body wind-up c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L) along the LOA [m/N]."""
+    mat = g.gear.material
+    G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
+    return g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G * width_m)
+
+
+def hertz_constant_q(E1: float, nu1: float, E2: float, nu2: float) -> float:
+    """Yang & Lin constant Hertz compliance per unit width, 4(1−ν²)/(πE) per body pair [m²/N].
+
+    For dissimilar materials the mean of the two bodies' values is used.
+    """
+    return 0.5 * (4 * (1 - nu1**2) / (math.pi * E1) + 4 * (1 - nu2**2) / (math.pi * E2))
+
+
+def weber_terms(h1, h2, R, E1, nu1, E2, nu2, width_m):
+    """Coefficients (A, κ) of Weber's approach δ_H = F (A − κ ln F) for a width L [m].
+
+    δ_H = Σ_i c_i F [ln(2h_i) − ½ ln(4R/(π E* L)) − ν_i/(2(1−ν_i))] − (½Σ c_i) F ln F,
+    c_i = 2(1−ν_i²)/(π E_i L). F in newtons; A [m/N], κ [m/N].
+    """
+    Estar = 1.0 / ((1 - nu1**2) / E1 + (1 - nu2**2) / E2)
+    c1 = 2 * (1 - nu1**2) / (math.pi * E1 * width_m)
+    c2 = 2 * (1 - nu2**2) / (math.pi * E2 * width_m)
+    half_log_a = 0.5 * np.log(4.0 * R / (math.pi * Estar * width_m))
+    A = (c1 * (np.log(2 * h1) - half_log_a - nu1 / (2 * (1 - nu1)))
+         + c2 * (np.log(2 * h2) - half_log_a - nu2 / (2 * (1 - nu2))))
+    kappa = 0.5 * (c1 + c2)
+    return A, kappa
+
+
+def hertz_pressure_factor(R, E1, nu1, E2, nu2, width_m):
+    """p0 = P sqrt(F): P = sqrt(E*/(π L R)) for two cylinders (Johnson 1985, §4.2) [Pa/√N]."""
+    Estar = 1.0 / ((1 - nu1**2) / E1 + (1 - nu2**2) / E2)
+    return np.sqrt(Estar / (math.pi * width_m * R))

@@ -1,0 +1,449 @@
+"""Loaded tooth contact analysis over one mesh cycle (MODEL.md §3, NOTES.md §A–B).
+
+Mesh position s ∈ [0, p_b) is the pinion roll distance travelled since a pair entered at
+the start of active profile (phase 0). Candidate tooth pairs ("slots") j have their
+nominal contact at pinion roll distance ρ1 = ρ_SAP1 + s + j p_b, for every j whose point
+lies in the *extended* window: beyond the path ends the tip-round corner of one gear can
+still touch the mating flank when deflection closes its kinematic gap (NOTES.md §B).
+
+Kinematic gap of a tip corner (round of radius r_t, centre C) against the mating involute
+flank: in world coordinates (pinion centre at the origin, gear centre at (a, 0), line of
+action through T1 = r_b1(cos α_w, sin α_w) with direction u = (sin α_w, −cos α_w)), each
+flank family satisfies γ(P) = χ_P − inv α(P), χ the polar angle about the gear's centre;
+the pinion flank of slot j has γ1 = α_w − ρ1/r_b1, the gear flank γ2 = π + α_w − ρ2/r_b2,
+ρ2 = L − ρ1. Parallel involutes lie r_b Δγ apart along their common normal, so the gap of
+the corner is r_b(γ_flank − γ(C)) − r_t, exactly; it is zero where the round meets the
+involute and grows roughly with the square of the distance past the path end.
+
+Equilibrium at each position: each slot × face slice is a spring with initial
+separation e = kinematic gap + pinion relief + gear relief + crowning (MODEL.md §2) and
+secant compliance λ = q_local/L_s + A − κ ln F (load-dependent Weber Hertz term; see
+:mod:`gearmod.compliance.analytical`). The body wind-up c_w of both gears is shared by all
+loaded teeth: all contacts act (to within the angle of a corner contact's normal to the
+line of action, < 2°, neglected) along the line of action, so its effect is the common
+series term c_w ΣF = c_w W and the complementarity problem
+
+    F ≥ 0,   δ − e − λF ≥ ... (gap ≥ 0),   F·gap = 0,   ΣF = W
+
+reduces to the monotone piecewise-linear equation Σ max(0, δ_loc − e)/λ = W, solved
+exactly by Newton from the right (active set); the Hertz load dependence by a fixed-point
+iteration on λ until the loads change by less than 1e-10 W. STE δ = δ_loc + c_w W along
+the line of action [m]; secant stiffness k = W/δ; tangent stiffness 1/(c_w + 1/Σ 1/λ_t).
+
+Slices: the contact width (overlap of the faces, aligned at their centres) is cut into
+S equal slices; crowning acts per slice on each gear's own face. Slices are coupled only
+through the shared body wind-up (no plate coupling across the face: a documented choice
+that slightly over-concentrates crowned loads).
+
+Sampling: ``samples=M`` evaluates the method's M equally spaced positions (phase 0 = a pair
+at the SAP). ``samples=None`` (default) is the converged evaluation: a uniform coarse grid
+of 64 positions (harmonics from it) plus golden-section refinement of the STE maximum and
+minimum on a fine grid of 4096 positions per cycle (a spacing of p_b/4096 bounds the PPTE
+error at a kink by slope × p_b/8192, < 0.01 µm for the built-in cases; tested).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from . import units as u
+from .compliance.analytical import (
+    hertz_constant_q,
+    hertz_pressure_factor,
+    tooth_compliance,
+    weber_terms,
+    windup_compliance,
+)
+from .errors import GearmodInputError
+from .geometry import PairGeometry, inv, pair_geometry
+from .modifications import ROW_LENGTH, design_row
+from .spec import GearPair, Modifications
+
+BIG_GAP_M = 1.0  # separation of slots outside the extended window [m]: never loaded
+N_HARMONICS = 7
+CONVERGED_COARSE = 64
+CONVERGED_FINE = 4096
+
+STATUS_OK = 0
+STATUS_HERTZ = 1
+STATUS_WINDOW = 2
+STATUS_NONFINITE = 4
+STATUS_MESSAGES = {
+    STATUS_HERTZ: "Hertz fixed-point iteration did not converge",
+    STATUS_WINDOW: "deflection exceeds the extended-contact window (load too high for the modelled corner zone)",
+    STATUS_NONFINITE: "non-finite result (design outside the tooth?)",
+}
+
+
+def status_message(code: int) -> str:
+    return "; ".join(m for b, m in STATUS_MESSAGES.items() if code & b) or "ok"
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Settings of the contact model.
+
+    samples : M positions per mesh cycle (method), or None for the converged evaluation.
+    slices : face slices S (crowning acts only with S > 1).
+    hertz : "weber" (load dependent, default) or "constant" (Yang & Lin).
+    plane : "strain" (default) or "stress" for the tooth beam.
+    extended_contact : include tip-corner contacts outside the nominal path.
+    body_coupling : split Sainsot's foundation into local + shared wind-up.
+    stiffness : "analytical" or "fe" (finite-element compliances, issue 4).
+    window_gap_um : kinematic gap [µm] that bounds the extended-contact window.
+    oracle_stiffness_N_per_m : if set, the kernel's oracle mode: constant pair stiffness
+        (per pair, whole width), nominal path only, no coupling, one slice (MODEL.md §3).
+    """
+
+    samples: int | None = None
+    slices: int = 10
+    hertz: str = "weber"
+    plane: str = "strain"
+    extended_contact: bool = True
+    body_coupling: bool = True
+    stiffness: str = "analytical"
+    window_gap_um: float = 150.0
+    oracle_stiffness_N_per_m: float | None = None
+
+    def __post_init__(self):
+        if self.samples is not None:
+            if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 2:
+                raise GearmodInputError("--samples", f"must be an integer >= 2, got {self.samples!r}")
+        if isinstance(self.slices, bool) or not isinstance(self.slices, int) or not 1 <= self.slices <= 200:
+            raise GearmodInputError("slices", f"must be an integer in 1..200, got {self.slices!r}")
+        if self.hertz not in ("weber", "constant"):
+            raise GearmodInputError("hertz", f"must be 'weber' or 'constant', got {self.hertz!r}")
+        if self.plane not in ("strain", "stress"):
+            raise GearmodInputError("plane", f"must be 'strain' or 'stress', got {self.plane!r}")
+        if self.stiffness not in ("analytical", "fe"):
+            raise GearmodInputError("--stiffness", f"must be 'analytical' or 'fe', got {self.stiffness!r}")
+        if not (math.isfinite(self.window_gap_um) and self.window_gap_um > 0):
+            raise GearmodInputError("window_gap_um", "must be a finite number > 0")
+        if self.oracle_stiffness_N_per_m is not None and not (
+                math.isfinite(self.oracle_stiffness_N_per_m) and self.oracle_stiffness_N_per_m > 0):
+            raise GearmodInputError("oracle_stiffness_N_per_m", "must be a finite number > 0")
+
+    @property
+    def oracle(self) -> bool:
+        return self.oracle_stiffness_N_per_m is not None
+
+    @property
+    def n_slices(self) -> int:
+        return 1 if self.oracle else self.slices
+
+    @property
+    def evaluation(self) -> str:
+        return "converged" if self.samples is None else "sampled"
+
+
+# --------------------------------------------------------------------------- mesh data
+@dataclass(frozen=True)
+class MeshData:
+    """Design-independent data at a grid of mesh positions (arrays (M, J), C-contiguous).
+
+    ``gap0`` kinematic gap [m] (BIG_GAP_M outside the window); ``roll1``/``roll2`` roll
+    angles [rad] where the pinion/gear relief is evaluated; ``lam0`` slice secant compliance
+    without the log term [m/N] (q_local/L_s + A); ``pfac`` Hertz pressure factor [Pa/√N];
+    ``kind`` 0 nominal path, 1 approach corner (gear tip), 2 recess corner (pinion tip).
+    """
+
+    positions_m: np.ndarray
+    gap0: np.ndarray
+    roll1: np.ndarray
+    roll2: np.ndarray
+    lam0: np.ndarray
+    pfac: np.ndarray
+    kind: np.ndarray
+    below_form: np.ndarray
+    crown_z_m: np.ndarray  # slice centres from the contact-width centre [m]
+    kappa: float  # Weber log coefficient per slice [m/N] (0 for constant Hertz)
+    windup_m_per_N: float  # shared series compliance c_w1 + c_w2 [m/N]
+    window_edge_gap_m: float
+
+    @property
+    def n_positions(self) -> int:
+        return self.gap0.shape[0]
+
+    @property
+    def n_slots(self) -> int:
+        return self.gap0.shape[1]
+
+
+def _corner_gaps(geo: PairGeometry, rho1: np.ndarray):
+    """Kinematic corner gaps and touch roll angles for slots at pinion roll distances ρ1.
+
+    Returns (gap_approach, roll1_touch, gap_recess, roll2_touch) [m, rad] (module docstring).
+    """
+    p, g = geo.pinion, geo.gear_
+    aw, L, a = geo.alpha_w, geo.loa_length_m, geo.a
+    rho2 = L - rho1
+    g1 = aw - rho1 / p.rb
+    g2 = math.pi + aw - rho2 / g.rb
+    # approach: gear tip round centre C2 against the pinion flank
+    tr2 = g.tip_round
+    Rc2, rt2 = tr2["centre_radius"], tr2["radius"]
+    chi2 = g2 + rt2 / g.rb + float(inv(math.acos(g.rb / Rc2)))
+    cx, cy = a + Rc2 * np.cos(chi2), Rc2 * np.sin(chi2)
+    R1 = np.hypot(cx, cy)
+    v1 = np.sqrt(np.maximum((R1 / p.rb) ** 2 - 1.0, 0.0))
+    gam1 = np.arctan2(cy, cx) - (v1 - np.arctan(v1))
+    gap_a = p.rb * (g1 - gam1) - rt2
+    roll1_touch = v1 - (gap_a + rt2) / p.rb
+    # recess: pinion tip round centre C1 against the gear flank
+    tr1 = p.tip_round
+    Rc1, rt1 = tr1["centre_radius"], tr1["radius"]
+    chi1 = g1 + rt1 / p.rb + float(inv(math.acos(p.rb / Rc1)))
+    dx, dy = Rc1 * np.cos(chi1) - a, Rc1 * np.sin(chi1)
+    R2 = np.hypot(dx, dy)
+    v2 = np.sqrt(np.maximum((R2 / g.rb) ** 2 - 1.0, 0.0))
+    chi2p = math.pi + np.arctan2(-dy, -dx)
+    gam2 = chi2p - (v2 - np.arctan(v2))
+    gap_r = g.rb * (g2 - gam2) - rt1
+    roll2_touch = v2 - (gap_r + rt1) / g.rb
+    return gap_a, roll1_touch, gap_r, roll2_touch
+
+
+class ContactModel:
+    """Contact analysis of one pair under one set of settings (compliances cached).
+
+    Modifications never change the compliances: build once per geometry, then evaluate
+    any number of designs with :meth:`evaluate_rows` (the Cython kernel) or
+    :meth:`analyze` (full per-position output).
+    """
+
+    def __init__(self, pair: GearPair | str, settings: ContactSettings | None = None):
+        from .spec import load_case
+
+        self.pair = load_case(pair)
+        self.settings = settings or ContactSettings()
+        self.geo = pair_geometry(self.pair)
+        if self.settings.stiffness == "fe":
+            raise GearmodInputError("--stiffness", "the finite-element compliances are not available yet "
+                                                   "(issue 4); use 'analytical'")
+
+    def __getstate__(self):
+        d = self.__dict__.copy()
+        for k in ("_mesh_cache",):
+            d.pop(k, None)
+        return d
+
+    # ---- compliance tables
+    @cached_property
+    def tooth_tables(self):
+        s = self.settings
+        return (tooth_compliance(self.geo.pinion, plane=s.plane, shared_windup=s.body_coupling),
+                tooth_compliance(self.geo.gear_, plane=s.plane, shared_windup=s.body_coupling))
+
+    @cached_property
+    def window(self) -> tuple[int, int, float, float]:
+        """(j_lo, j_hi, ρ1_min, ρ1_max): slots and extended window on the pinion roll distance."""
+        geo = self.geo
+        pb = geo.base_pitch_m
+        lo, hi = geo.rho_sap1, geo.rho_tip1
+        if not self.settings.extended_contact or self.settings.oracle:
+            rmin, rmax = lo, hi
+        else:
+            gcut = u.um_to_m(self.settings.window_gap_um)
+            t1, t2 = self.tooth_tables
+            grid = np.linspace(0.0, 1.5 * pb, 3001)
+            ga, r1t, _, _ = _corner_gaps(geo, lo - grid)
+            ok = (ga < gcut) & (r1t > t1.roll_rad[0])
+            na = int(np.argmin(ok)) if not ok.all() else len(grid) - 1
+            _, _, gr, r2t = _corner_gaps(geo, hi + grid)
+            ok = (gr < gcut) & (r2t > t2.roll_rad[0])
+            nr = int(np.argmin(ok)) if not ok.all() else len(grid) - 1
+            rmin, rmax = lo - grid[max(na - 1, 0)], hi + grid[max(nr - 1, 0)]
+        j_lo = -int(math.ceil((lo - rmin) / pb)) - 1
+        j_hi = int(math.ceil((rmax - lo) / pb)) + 1
+        return j_lo, j_hi, rmin, rmax
+
+    def mesh_data(self, n_positions: int) -> MeshData:
+        """Design-independent data at ``n_positions`` equally spaced positions (cached)."""
+        cache = self.__dict__.setdefault("_mesh_cache", {})
+        if n_positions not in cache:
+            cache[n_positions] = self._build_mesh(n_positions)
+        return cache[n_positions]
+
+    def _build_mesh(self, M: int) -> MeshData:
+        geo, st = self.geo, self.settings
+        p, g = geo.pinion, geo.gear_
+        pb, L = geo.base_pitch_m, geo.loa_length_m
+        j_lo, j_hi, rmin, rmax = self.window
+        s = np.arange(M) * pb / M
+        j = np.arange(j_lo, j_hi + 1)
+        rho1 = geo.rho_sap1 + s[:, None] + j[None, :] * pb
+        rho2 = L - rho1
+        eps_t1, eps_t2 = p.tip_round["tangency_roll"], g.tip_round["tangency_roll"]
+        roll1 = rho1 / p.rb
+        roll2 = rho2 / g.rb
+        kind = np.zeros(rho1.shape, dtype=np.int64)
+        gap0 = np.zeros(rho1.shape)
+        in_window = (rho1 >= rmin - 1e-12) & (rho1 <= rmax + 1e-12)
+        if st.oracle:
+            nominal = (rho1 >= geo.rho_sap1) & (rho1 <= geo.rho_tip1)
+            gap0[~nominal] = BIG_GAP_M
+            k_pair = st.oracle_stiffness_N_per_m
+            lam0 = np.full(rho1.shape, 1.0 / k_pair)
+            pfac = np.zeros(rho1.shape)
+            return MeshData(s, np.ascontiguousarray(gap0), np.ascontiguousarray(roll1),
+                            np.ascontiguousarray(roll2), np.ascontiguousarray(lam0), pfac,
+                            kind, np.zeros(rho1.shape, dtype=bool), np.zeros(1), 0.0, 0.0, BIG_GAP_M)
+        ga, r1t, gr, r2t = _corner_gaps(geo, rho1)
+        appr = roll2 > eps_t2
+        rec = roll1 > eps_t1
+        kind[appr] = 1
+        kind[rec] = 2
+        gap0[appr] = ga[appr]
+        gap0[rec] = gr[rec]
+        roll1 = np.where(appr, r1t, np.where(rec, eps_t1, roll1))
+        roll2 = np.where(rec, r2t, np.where(appr, eps_t2, roll2))
+        t1, t2 = self.tooth_tables
+        valid = in_window & (roll1 >= t1.roll_rad[0]) & (roll2 >= t2.roll_rad[0]) & (gap0 >= -1e-9)
+        if not st.extended_contact:
+            valid &= kind == 0
+        gap0 = np.where(valid, np.maximum(gap0, 0.0), BIG_GAP_M)
+        below_form = valid & ((roll1 < p.roll_form_rad) | (roll2 < g.roll_form_rad))
+        r1c = np.clip(roll1, t1.roll_rad[0], t1.roll_rad[-1])
+        r2c = np.clip(roll2, t2.roll_rad[0], t2.roll_rad[-1])
+        S = st.n_slices
+        Ls = geo.contact_width_m / S
+        q = t1.at(r1c) + t2.at(r2c)
+        m1, m2 = p.gear.material, g.gear.material
+        E1, n1, E2, n2 = m1.youngs_modulus_Pa, m1.poisson_ratio, m2.youngs_modulus_Pa, m2.poisson_ratio
+        # curvature radii: involute roll distances; a tip corner uses its round radius
+        R1 = np.where(kind == 2, p.tip_round["radius"], p.rb * np.maximum(r1c, 1e-6))
+        R2 = np.where(kind == 1, g.tip_round["radius"], g.rb * np.maximum(r2c, 1e-6))
+        Reff = R1 * R2 / (R1 + R2)
+        if st.hertz == "weber":
+            h1 = t1.at(r1c, "half_thickness_m")
+            h2 = t2.at(r2c, "half_thickness_m")
+            A, kappa = weber_terms(h1, h2, Reff, E1, n1, E2, n2, Ls)
+        else:
+            A, kappa = hertz_constant_q(E1, n1, E2, n2) / Ls * np.ones_like(q), 0.0
+        lam0 = q / Ls + A
+        pfac = hertz_pressure_factor(Reff, E1, n1, E2, n2, Ls)
+        zc = (np.arange(S) + 0.5) * Ls - geo.contact_width_m / 2.0
+        cw = (windup_compliance(p, geo.contact_width_m) + windup_compliance(g, geo.contact_width_m)
+              if st.body_coupling else 0.0)
+        edge = u.um_to_m(st.window_gap_um) if st.extended_contact else BIG_GAP_M
+        c = np.ascontiguousarray
+        return MeshData(s, c(gap0), c(roll1), c(roll2), c(lam0), c(pfac), c(kind), below_form,
+                        c(zc), float(kappa), float(cw), float(edge))
+
+    # ---- design encoding
+    def rows_of(self, mods: Modifications | None) -> tuple[np.ndarray, np.ndarray]:
+        row, kinds = design_row(mods, self.geo)
+        return row[None, :], kinds
+
+    def _kernel_args(self):
+        geo = self.geo
+        return np.array([geo.pinion.roll_tip_rad, geo.gear_.roll_tip_rad,
+                         geo.pinion.gear.face_width_m, geo.gear_.gear.face_width_m])
+
+    # ---- evaluation
+    def evaluate_rows(self, rows, kinds, torque_Nm: float | None = None, *, backend: str = "cython"):
+        """Objectives of a batch of designs (rows (n, 12) SI, kinds (4,)): a BatchResult."""
+        rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
+        if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
+            raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
+        kinds = np.ascontiguousarray(np.asarray(kinds, dtype=np.int64))
+        if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
+            raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
+        W = self._load(torque_Nm)
+        if self.settings.samples is None:
+            coarse, fine = self.mesh_data(CONVERGED_COARSE), self.mesh_data(CONVERGED_FINE)
+        else:
+            coarse = fine = self.mesh_data(self.settings.samples)
+        if self.settings.samples is not None and self.settings.samples < 2 * N_HARMONICS + 1:
+            nh = (self.settings.samples - 1) // 2
+        else:
+            nh = N_HARMONICS
+        if backend == "cython":
+            from ._ext import lsa_kernel as impl
+        elif backend == "numpy":
+            from . import _lsa_twin as impl
+        else:
+            raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+        out = impl.evaluate_batch(coarse, fine, rows, kinds, self._kernel_args(), W, nh,
+                                  self.settings.samples is None)
+        return BatchResult(W=W, n_harmonics=nh, evaluation=self.settings.evaluation, **out)
+
+    def _load(self, torque_Nm: float | None) -> float:
+        t = self.pair.torque_Nm if torque_Nm is None else torque_Nm
+        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating)) or not math.isfinite(t) or t <= 0:
+            raise GearmodInputError("--torque", f"must be a finite number > 0, got {t!r}")
+        return float(t) / self.geo.pinion.rb
+
+    def analyze(self, mods: Modifications | None = None, torque_Nm: float | None = None,
+                *, backend: str = "cython", n_positions: int | None = None) -> Analysis:
+        """Full per-position output of one design (STE, k, loads, pressure) and objectives.
+
+        Positions: the method's M samples when ``settings.samples`` is set, else a uniform
+        grid of ``n_positions`` (default 256) for display, and the converged objectives.
+        """
+        rows, kinds = self.rows_of(mods)
+        W = self._load(torque_Nm)
+        M = self.settings.samples if self.settings.samples is not None else (n_positions or 256)
+        mesh = self.mesh_data(M)
+        if backend == "cython":
+            from ._ext import lsa_kernel as impl
+        else:
+            from . import _lsa_twin as impl
+        det = impl.evaluate_positions(mesh, rows[0], kinds, self._kernel_args(), W)
+        batch = self.evaluate_rows(rows, kinds, torque_Nm, backend=backend)
+        return Analysis(self, mods, W, mesh, det, batch)
+
+
+@dataclass
+class BatchResult:
+    """Objectives of n designs (SI). ``status`` 0 = ok, else bit flags (STATUS_MESSAGES)."""
+
+    W: float
+    n_harmonics: int
+    evaluation: str
+    ppte_m: np.ndarray
+    ste_mean_m: np.ndarray
+    ste_harmonics_m: np.ndarray
+    k_mean_N_per_m: np.ndarray
+    k_harmonics_N_per_m: np.ndarray
+    max_pressure_Pa: np.ndarray
+    extended_load_fraction: np.ndarray
+    status: np.ndarray
+    messages: dict = field(default_factory=lambda: dict(STATUS_MESSAGES))
+
+    @property
+    def harmonic_objective_m(self) -> np.ndarray:
+        """Mean amplitude of STE harmonics 1..7 [m] (MODEL.md §4)."""
+        return self.ste_harmonics_m.mean(axis=1)
+
+    @property
+    def k_harmonic_objective_N_per_m(self) -> np.ndarray:
+        return self.k_harmonics_N_per_m.mean(axis=1)
+
+
+@dataclass
+class Analysis:
+    """One design analysed at every position of a grid, plus its objectives."""
+
+    model: ContactModel
+    mods: Modifications | None
+    W: float
+    mesh: MeshData
+    detail: dict
+    batch: BatchResult
+
+    @property
+    def ste_m(self) -> np.ndarray:
+        return self.detail["ste_m"]
+
+    @property
+    def k_N_per_m(self) -> np.ndarray:
+        return self.W / self.detail["ste_m"]
+
+    @property
+    def loads_N(self) -> np.ndarray:
+        return self.detail["loads_N"]
