@@ -86,6 +86,8 @@ def check_problem(problem, *, n_samples: int = 12, seed: int = 0, run: bool = Tr
             fails.append(f"variable order {space.names} != {want}")
         if space.key == "reparam" and not set(space.names) <= set(NAMES_REPARAM):
             fails.append(f"unexpected reparametrised names {space.names}")
+    if fails:  # nothing can be sampled within broken bounds
+        raise ConformanceError(f"{type(problem).__name__}: " + "; ".join(fails))
     X = _samples(problem, n_samples, seed)
     out1 = problem.evaluate(X, return_values_of=["F", "G"], return_as_dictionary=True)
     out2 = problem.evaluate(X, return_values_of=["F", "G"], return_as_dictionary=True)

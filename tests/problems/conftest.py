@@ -140,3 +140,73 @@ def tractor():
 @pytest.fixture(scope="session")
 def fake_model(tractor):
     return FakeContactModel(tractor, FakeContactSettings(samples=15))
+
+
+def real_kernel_available() -> bool:
+    try:
+        from gearmod.contact import ContactModel, ContactSettings  # noqa: F401
+    except Exception:
+        return False
+    return True
+
+
+@pytest.fixture(scope="session")
+def real_model(tractor):
+    """The real contact kernel at the method's 15 samples (skips until gearmod.contact lands)."""
+    if not real_kernel_available():
+        pytest.skip("gearmod.contact (the contact kernel) is not available yet")
+    from gearmod.problems.problems import contact_model
+
+    return contact_model(tractor, 15, "analytical")
+
+
+@pytest.fixture(scope="session", params=["fake", "real"])
+def any_model(request, tractor):
+    """Both kernels: the fake (always) and the real one (when it is there)."""
+    if request.param == "fake":
+        return FakeContactModel(tractor, FakeContactSettings(samples=15))
+    return request.getfixturevalue("real_model")
+
+
+@pytest.fixture(scope="session")
+def make_fake(tractor):
+    """Factory of fake models: ``make_fake(samples=15, flag_tip_mag_pinion_m=None)``."""
+
+    def make(samples=15, **kw):
+        return FakeContactModel(tractor, FakeContactSettings(samples=samples), **kw)
+
+    return make
+
+
+def make_worker_alias():
+    """A function (pickled by value: it is local) that gives a Dask worker the same
+    ``gearmod.problems`` alias when the package is not installed."""
+    root = str(ROOT)
+
+    def alias():
+        import importlib.util as iu
+        import sys as _sys
+
+        if root not in _sys.path:
+            _sys.path.insert(0, root)
+        try:
+            import gearmod.problems  # noqa: F401
+            return "installed"
+        except ImportError:
+            pass
+        import gearmod
+
+        spec = iu.spec_from_file_location("gearmod.problems", root + "/problems/__init__.py",
+                                          submodule_search_locations=[root + "/problems"])
+        mod = iu.module_from_spec(spec)
+        _sys.modules["gearmod.problems"] = mod
+        gearmod.problems = mod
+        spec.loader.exec_module(mod)
+        return "aliased"
+
+    return alias
+
+
+@pytest.fixture(scope="session")
+def worker_alias():
+    return make_worker_alias()

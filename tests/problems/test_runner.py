@@ -1,0 +1,84 @@
+"""Runs by name: records, files, resume = uninterrupted, Dask = serial (real kernel, M = 15)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from gearmod.errors import GearmodInputError
+from gearmod.problems.runner import (
+    RunInterrupted,
+    RunSpec,
+    comparable,
+    resume_run,
+    run_many,
+    run_optimisation,
+)
+from gearmod.spec import load_design
+
+KEYS = {"case", "algorithm", "objective", "n_evals", "seconds", "seed", "best", "front", "history",
+        "design_file", "settings", "versions", "baseline", "evaluation", "samples_per_cycle"}
+
+
+def test_record_and_files(tractor, real_model, tmp_path):
+    spec = RunSpec(case="tractor28x43", algorithm="ga", samples=15, generations=6, seed=3)
+    rec = run_optimisation(spec, out_dir=tmp_path)
+    assert KEYS <= set(rec)
+    assert rec["n_evals"] == 300 and rec["encoding"] == "binary" and rec["evaluation"] == "sampled"
+    assert set(rec["versions"]) >= {"gearmod", "pymoo", "numpy"}
+    assert list(rec["best"]["params"]) == ["tip_start_pinion", "tip_mag_pinion", "root_start_pinion",
+                                           "root_mag_pinion", "tip_start_gear", "tip_mag_gear",
+                                           "root_start_gear", "root_mag_gear"]
+    assert rec["best"]["ppte_um"] == pytest.approx(rec["history"]["best"][-1], rel=1e-12)
+    assert rec["history"]["n_evals"] == [50, 100, 150, 200, 250, 300]
+    assert np.all(np.diff(rec["history"]["best"]) <= 0)
+    for f in ("record.json", "history.csv", "designs.csv", "best_design.toml", "checkpoint.pkl", "spec.json"):
+        assert (tmp_path / f).exists()
+    assert json.loads((tmp_path / "record.json").read_text())["n_evals"] == 300
+    mods = load_design(rec["design_file"], tractor)  # accepted as analyze/dynamics accept it
+    assert mods.pinion.tip.magnitude_m == pytest.approx(rec["best"]["params"]["tip_mag_pinion"] * 1e-6, rel=1e-11)
+
+
+def test_two_objective_record_has_front_and_hypervolume(real_model, tmp_path):
+    spec = RunSpec(algorithm="nsga2", objective="both", samples=15, generations=4, pop=20, seed=2)
+    rec = run_optimisation(spec, out_dir=tmp_path)
+    h = rec["history"]
+    assert len(h["reference_point"]) == 2 and len(h["hypervolume"]) == 4
+    assert np.all(np.diff(h["hypervolume"]) >= 0) and h["hypervolume"][-1] > 0
+    pp = [e["ppte_um"] for e in rec["front"]]
+    hh = [e["harmonic_objective_um"] for e in rec["front"]]
+    assert pp == sorted(pp) and all(b <= a + 1e-12 for a, b in zip(hh, hh[1:], strict=False))
+    assert rec["best"] == rec["front"][0]
+
+
+@pytest.mark.parametrize("algorithm, objective", [("ga", "ppte"), ("nsga2", "both")])
+def test_resume_equals_uninterrupted(real_model, tmp_path, algorithm, objective):
+    spec = RunSpec(algorithm=algorithm, objective=objective, samples=15, generations=8, pop=20, seed=11)
+    full = run_optimisation(spec)
+    with pytest.raises(RunInterrupted):
+        run_optimisation(spec, out_dir=tmp_path, _stop_after=3)
+    with pytest.raises(RunInterrupted):  # interrupted twice
+        resume_run(tmp_path, _stop_after=5)
+    resumed = resume_run(tmp_path)
+    assert comparable(resumed) == comparable(full)
+
+
+def test_dask_equals_serial(real_model, worker_alias):
+    specs = [RunSpec(algorithm="ga", samples=15, generations=4, pop=10, seed=s) for s in (1, 2)] + \
+        [RunSpec(algorithm="de", samples=15, evals=60, seed=3)]
+    serial = [run_optimisation(s) for s in specs]
+    # the default LocalCluster(processes=True, n_workers=2, threads_per_worker=1); the worker
+    # setup gives the workers the gearmod.problems alias when gearmod is not pip-installed
+    remote = run_many(specs, worker_setup=worker_alias)
+    assert [comparable(r) for r in remote] == [comparable(r) for r in serial]
+
+
+def test_bad_run_options():
+    with pytest.raises(GearmodInputError, match="--algorithm"):
+        RunSpec(algorithm="annealing")
+    with pytest.raises(GearmodInputError, match="--encoding"):
+        RunSpec(algorithm="de", encoding="binary")
+    with pytest.raises(GearmodInputError, match="--pop"):
+        RunSpec(pop=0)
+    with pytest.raises(GearmodInputError, match="--resume"):
+        resume_run("/nonexistent/dir")

@@ -1,0 +1,57 @@
+"""The heuristic sweep: 2·50² + 2·41² evaluations, full grids with end points, best carried forward."""
+
+import numpy as np
+import pytest
+from pymoo.optimize import minimize
+
+from gearmod.errors import GearmodInputError
+from gearmod.problems.gray import GrayBinaryProblem
+from gearmod.problems.problems import PPTEHarmonicProblem, PPTEProblem
+from gearmod.problems.sweep import N_SWEEP_EVALS, HeuristicSweep
+
+
+class Counting:
+    """Wraps a model and records every design row it is asked for."""
+
+    def __init__(self, model):
+        self.model, self.rows, self.calls = model, [], 0
+
+    def evaluate_rows(self, rows, kinds, torque_Nm=None):
+        self.calls += 1
+        self.rows.append(np.array(rows))
+        return self.model.evaluate_rows(rows, kinds, torque_Nm=torque_Nm)
+
+
+def test_sweep_visits_exactly_8362_designs(tractor, fake_model):
+    counting = Counting(fake_model)
+    problem = PPTEProblem(tractor, model=counting, samples=15)
+    res = minimize(problem, HeuristicSweep(), seed=1)
+    alg = res.algorithm
+    assert N_SWEEP_EVALS == 2 * 50**2 + 2 * 41**2 == 8362
+    assert alg.evaluator.n_eval == 8362
+    assert counting.calls == 4  # each grid one vectorised evaluation
+    assert [len(r) for r in counting.rows] == [2500, 1681, 2500, 1681]
+    assert len(alg.maps) == 4
+    x0 = problem.space.baseline_x()
+    prev = x0
+    for k, m in enumerate(alg.maps):
+        ia, ib = problem.space.index(m["x"]), problem.space.index(m["y"])
+        n = len(m["x_values"])
+        assert m["values"].shape == (n, n)
+        assert m["x_values"][0] == problem.xl[ia] and m["x_values"][-1] == problem.xu[ia]  # end points
+        assert m["y_values"][0] == problem.xl[ib] and m["y_values"][-1] == problem.xu[ib]
+        # the other parameters were held at the previous step's best
+        others = np.setdiff1d(np.arange(8), [ia, ib])
+        np.testing.assert_array_equal(m["best"][others], prev[others])
+        assert m["best_value"] == pytest.approx(np.nanmin(m["values"]))
+        prev = m["best"]
+    assert float(res.F[0]) == pytest.approx(min(m["best_value"] for m in alg.maps))
+
+
+def test_sweep_refuses_what_it_cannot_do(tractor, fake_model):
+    with pytest.raises(GearmodInputError, match="single-objective"):
+        minimize(PPTEHarmonicProblem(tractor, model=fake_model, samples=15), HeuristicSweep())
+    with pytest.raises(GearmodInputError, match="real-coded"):
+        minimize(GrayBinaryProblem(PPTEProblem(tractor, model=fake_model, samples=15)), HeuristicSweep())
+    with pytest.raises(GearmodInputError, match="needs parameter"):
+        minimize(PPTEProblem(tractor, variables="reparam", model=fake_model, samples=15), HeuristicSweep())
