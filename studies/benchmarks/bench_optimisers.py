@@ -1,0 +1,120 @@
+"""Benchmark: the method's GA (2 500 evaluations) and the full sweep (8 362) on one core.
+
+Targets (issue 5): each under 2 s at the method's 15 samples per mesh cycle and under 10 s with
+the converged evaluation, on tractor28x43 (PPTE objective, the method's 8 variables). The kernel
+model is built before timing (a once-per-geometry cost, reported separately). Threads are
+pinned to one (OMP/MKL/OpenBLAS) before numpy is imported. Prints a table and writes a JSON
+of the numbers to ``studies/out/bench_optimisers.json`` (``--quick``: one repeat, for CI).
+
+Run: ``python studies/benchmarks/bench_optimisers.py [--repeats N] [--quick]``
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+TARGETS_S = {15: 2.0, None: 10.0}
+
+
+def _source_checkout_alias():
+    """Resolve ``gearmod.problems`` from ``problems/`` when gearmod is not pip-installed."""
+    import importlib.util
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    try:
+        import gearmod.problems  # noqa: F401
+        return
+    except ImportError:
+        pass
+    import gearmod
+
+    spec = importlib.util.spec_from_file_location("gearmod.problems", root / "problems" / "__init__.py",
+                                                  submodule_search_locations=[str(root / "problems")])
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["gearmod.problems"] = mod
+    gearmod.problems = mod
+    spec.loader.exec_module(mod)
+
+
+def _pin_one_core():
+    try:
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
+    except (AttributeError, OSError):  # not Linux
+        pass
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "out" / "bench_optimisers.json"))
+    args = ap.parse_args(argv)
+    repeats = 1 if args.quick else args.repeats
+    _pin_one_core()
+    _source_checkout_alias()
+
+    from pymoo.optimize import minimize
+
+    from gearmod.problems import GrayBinaryProblem, HeuristicSweep, MethodGA, make_problem
+    from gearmod.problems.problems import contact_model
+    from gearmod.spec import load_case
+
+    pair = load_case("tractor28x43")
+    rows = []
+    for samples in (15, None):
+        t = time.perf_counter()
+        contact_model(pair, samples, "analytical")
+        build = time.perf_counter() - t
+        problem = make_problem(pair, "ppte", samples=samples)
+        base = float(problem.evaluate(problem.space.baseline_x()[None], return_values_of=["F"])[0, 0])
+        for name in ("ga", "sweep"):
+            times, res = [], None
+            for _ in range(repeats):
+                if name == "ga":
+                    prob, alg = GrayBinaryProblem(problem), MethodGA()
+                else:
+                    prob, alg = problem, HeuristicSweep()
+                t = time.perf_counter()
+                res = minimize(prob, alg, seed=1)
+                times.append(time.perf_counter() - t)
+            n = int(res.algorithm.evaluator.n_eval)
+            best = min(times)
+            target = TARGETS_S[samples]
+            rows.append({"algorithm": name, "evaluation": "converged" if samples is None else f"M={samples}",
+                         "n_evals": n, "seconds": best, "us_per_eval": 1e6 * best / n, "target_s": target,
+                         "ratio_to_target": best / target, "model_build_s": build,
+                         "baseline_ppte_um": base, "best_ppte_um": float(res.F[0])})
+    print(f"{'algorithm':9s} {'evaluation':10s} {'evals':>6s} {'time [s]':>9s} {'us/eval':>8s} "
+          f"{'target':>7s} {'t/target':>8s} {'PPTE base -> best [um]':>24s}")
+    for r in rows:
+        print(f"{r['algorithm']:9s} {r['evaluation']:10s} {r['n_evals']:6d} {r['seconds']:9.3f} "
+              f"{r['us_per_eval']:8.1f} {r['target_s']:7.1f} {r['ratio_to_target']:8.3f} "
+              f"{r['baseline_ppte_um']:11.3f} -> {r['best_ppte_um']:.3f}")
+    ga = {r["evaluation"]: r for r in rows if r["algorithm"] == "ga"}
+    sw = {r["evaluation"]: r for r in rows if r["algorithm"] == "sweep"}
+    for ev in ga:
+        print(f"{ev}: sweep/GA time ratio {sw[ev]['seconds'] / ga[ev]['seconds']:.2f} "
+              f"(evaluation ratio {sw[ev]['n_evals'] / ga[ev]['n_evals']:.2f})")
+    doc = {"case": "tractor28x43", "objective": "ppte", "repeats": repeats, "rows": rows}
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(doc, indent=2))
+    for r in rows:  # sanity of what is shown
+        assert r["n_evals"] == (2500 if r["algorithm"] == "ga" else 8362), r
+        assert r["best_ppte_um"] < r["baseline_ppte_um"], r
+    return doc
+
+
+if __name__ == "__main__":
+    main()
