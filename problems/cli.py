@@ -32,8 +32,11 @@ from .runner import ALGORITHMS, RunSpec, resume_run, run_many, run_optimisation
 from .variables import SPACES
 
 MAP_OBJECTIVES = ("ppte", "harmonics", "harmonics-k")
-MAP_VALUE_KEYS = {"ppte": "ppte_um", "harmonics": "harmonic_objective_um",
-                  "harmonics-k": "k_harmonic_objective_N_per_um"}
+MAP_VALUE_KEYS = {
+    "ppte": "ppte_um",
+    "harmonics": "harmonic_objective_um",
+    "harmonics-k": "k_harmonic_objective_N_per_um",
+}
 RELIEF_SCALE = "relief_scale"  # Harris-map family: all relief magnitudes of the base design × s
 
 
@@ -50,7 +53,9 @@ def torques_of(args) -> tuple | None:
         try:
             vals = tuple(float(v) for v in items if str(v).strip() != "")
         except ValueError:
-            raise GearmodInputError("--torques", f"must be numbers separated by commas, got {raw!r}") from None
+            raise GearmodInputError(
+                "--torques", f"must be numbers separated by commas, got {raw!r}"
+            ) from None
         if not vals or any(not math.isfinite(v) or v <= 0 for v in vals):
             raise GearmodInputError("--torques", f"each torque must be > 0 [N m], got {raw!r}")
         return vals
@@ -80,19 +85,41 @@ def _samples(args):
 # --------------------------------------------------------------------------- optimize
 def add_optimize_arguments(parser) -> None:
     """Options of ``gearmod optimize`` that gearmod.problems owns (see the module docstring)."""
-    parser.add_argument("--objective", default="ppte", help=f"objective: {'|'.join(OBJECTIVES)} (default ppte)")
-    parser.add_argument("--algorithm", default="ga", help=f"optimiser: {'|'.join(ALGORITHMS)} (ga = the method's)")
-    parser.add_argument("--encoding", default=None, help="binary|real (ga, nsga2); default binary for ga, real else")
+    parser.add_argument(
+        "--objective", default="ppte", help=f"objective: {'|'.join(OBJECTIVES)} (default ppte)"
+    )
+    parser.add_argument(
+        "--algorithm", default="ga", help=f"optimiser: {'|'.join(ALGORITHMS)} (ga = the method's)"
+    )
+    parser.add_argument(
+        "--encoding", default=None, help="binary|real (ga, nsga2); default binary for ga, real else"
+    )
     parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACES)} (default 8)")
     parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic (default linear)")
-    parser.add_argument("--generations", type=int, default=None, help="generations (default 50 for ga, nsga2)")
+    parser.add_argument(
+        "--generations", type=int, default=None, help="generations (default 50 for ga, nsga2)"
+    )
     parser.add_argument("--pop", type=int, default=None, help="population size (default 50 for ga, nsga2)")
-    parser.add_argument("--evals", type=int, default=None, help="evaluation budget (default 2500 for de/cmaes/pso)")
-    parser.add_argument("--max-pressure", dest="max_pressure", type=float, default=None, metavar="MPA",
-                        help="maximum contact pressure constraint [MPa]")
+    parser.add_argument(
+        "--evals", type=int, default=None, help="evaluation budget (default 2500 for de/cmaes/pso)"
+    )
+    parser.add_argument(
+        "--max-pressure",
+        dest="max_pressure",
+        type=float,
+        default=None,
+        metavar="MPA",
+        help="maximum contact pressure constraint [MPa]",
+    )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
-    parser.add_argument("--dask", nargs="?", const="local", default=None, metavar="ADDRESS",
-                        help="run on a Dask cluster (a local one without ADDRESS)")
+    parser.add_argument(
+        "--dask",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster (a local one without ADDRESS)",
+    )
 
 
 def spec_from_args(args) -> RunSpec:
@@ -101,18 +128,33 @@ def spec_from_args(args) -> RunSpec:
     design = _opt(args, "design")
     start = None
     if isinstance(design, Modifications):
-        prob = make_problem(pair, "ppte", variables=_opt(args, "variables", "8"),
-                            relief=_opt(args, "relief", "linear"), model=_NoModel())
+        prob = make_problem(
+            pair,
+            "ppte",
+            variables=_opt(args, "variables", "8"),
+            relief=_opt(args, "relief", "linear"),
+            model=_NoModel(),
+        )
         start = tuple(float(v) for v in prob.space.from_modifications(design))
     seed = _opt(args, "seed")
-    return RunSpec(case=pair, objective=_opt(args, "objective", "ppte"), algorithm=_opt(args, "algorithm", "ga"),
-                   encoding=_opt(args, "encoding"), variables=str(_opt(args, "variables", "8")),
-                   relief=_opt(args, "relief", "linear"), torques_Nm=torques_of(args),
-                   robust=_opt(args, "robust") or "mean", samples=_samples(args),
-                   stiffness=_opt(args, "stiffness") or "analytical",
-                   max_pressure_MPa=_opt(args, "max_pressure"), seed=1 if seed is None else int(seed),
-                   pop=_opt(args, "pop"), generations=_opt(args, "generations"), evals=_opt(args, "evals"),
-                   start=start)
+    return RunSpec(
+        case=pair,
+        objective=_opt(args, "objective", "ppte"),
+        algorithm=_opt(args, "algorithm", "ga"),
+        encoding=_opt(args, "encoding"),
+        variables=str(_opt(args, "variables", "8")),
+        relief=_opt(args, "relief", "linear"),
+        torques_Nm=torques_of(args),
+        robust=_opt(args, "robust") or "mean",
+        samples=_samples(args),
+        stiffness=_opt(args, "stiffness") or "analytical",
+        max_pressure_MPa=_opt(args, "max_pressure"),
+        seed=1 if seed is None else int(seed),
+        pop=_opt(args, "pop"),
+        generations=_opt(args, "generations"),
+        evals=_opt(args, "evals"),
+        start=start,
+    )
 
 
 class _NoModel:
@@ -132,8 +174,10 @@ def run_optimize(args) -> dict:
         out = Path(resume)
     else:
         spec = spec_from_args(args)
-        out = Path(_opt(args, "out") or Path("gearmod-out") /
-                   f"{spec.case_name}-{spec.objective}-{spec.algorithm}-s{spec.seed}")
+        out = Path(
+            _opt(args, "out")
+            or Path("gearmod-out") / f"{spec.case_name}-{spec.objective}-{spec.algorithm}-s{spec.seed}"
+        )
         dask = _opt(args, "dask")
         if dask:
             rec = run_many([spec], address=None if dask == "local" else dask, out_dirs=[out])[0]
@@ -148,17 +192,22 @@ def run_optimize(args) -> dict:
 
 def format_optimize(rec: dict) -> str:
     """Human-readable summary of an optimize record."""
-    lines = [f"case {rec['case']}: {rec['algorithm']} ({rec.get('encoding')}) on {rec['objective']}, "
-             f"{rec['n_evals']} evaluations in {rec['seconds']:.2f} s, seed {rec['seed']} "
-             f"({rec.get('evaluation')}{'' if rec.get('samples_per_cycle') is None else ' M=%d' % rec['samples_per_cycle']})"]
+    m = rec.get("samples_per_cycle")
+    lines = [
+        f"case {rec['case']}: {rec['algorithm']} ({rec.get('encoding')}) on {rec['objective']}, "
+        f"{rec['n_evals']} evaluations in {rec['seconds']:.2f} s, seed {rec['seed']} "
+        f"({rec.get('evaluation')}{'' if m is None else f' M={m}'})"
+    ]
 
     def row(tag, e):
         if e is None:
             return f"  {tag:9s} (none feasible)"
         p = e.get("ppte_um")
         h = e.get("harmonic_objective_um")
-        return (f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} um, harmonic objective "
-                f"{h if h is None else f'{h:.4f}'} um")
+        return (
+            f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} um, harmonic objective "
+            f"{h if h is None else f'{h:.4f}'} um"
+        )
 
     lines.append(row("baseline", rec.get("baseline")))
     lines.append(row("optimised", rec.get("best")))
@@ -206,8 +255,9 @@ def plot_optimize(rec: dict, path) -> Path:
         ax.set_xlabel("evaluations")
         ax.set_ylabel(f"best so far: {key}")
         ax.legend()
-    ax.set_title(f"{rec['case']}: {rec['algorithm']} on {rec['objective']} "
-                 f"({rec.get('evaluation')})", fontsize=9)
+    ax.set_title(
+        f"{rec['case']}: {rec['algorithm']} on {rec['objective']} ({rec.get('evaluation')})", fontsize=9
+    )
     fig.tight_layout()
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -219,11 +269,19 @@ def plot_optimize(rec: dict, path) -> Path:
 # --------------------------------------------------------------------------- map
 def add_map_arguments(parser) -> None:
     """Options of ``gearmod map`` that gearmod.problems owns."""
-    parser.add_argument("--x", dest="x", default="tip_mag_pinion",
-                        help="parameter on the x axis (a design parameter name, or 'torque' for a Harris map)")
-    parser.add_argument("--y", dest="y", default=None,
-                        help="parameter on the y axis (default: the gear counterpart of --x; "
-                             f"'{RELIEF_SCALE}' for a Harris map)")
+    parser.add_argument(
+        "--x",
+        dest="x",
+        default="tip_mag_pinion",
+        help="parameter on the x axis (a design parameter name, or 'torque' for a Harris map)",
+    )
+    parser.add_argument(
+        "--y",
+        dest="y",
+        default=None,
+        help="parameter on the y axis (default: the gear counterpart of --x; "
+        f"'{RELIEF_SCALE}' for a Harris map)",
+    )
     parser.add_argument("--grid", type=int, default=21, help="grid points per axis (default 21)")
     parser.add_argument("--objective", default="ppte", help=f"objective: {'|'.join(MAP_OBJECTIVES)}")
     parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACES)}")
@@ -244,24 +302,34 @@ def run_map(args) -> dict:
     pair = _pair(args)
     objective = _opt(args, "objective", "ppte") or "ppte"
     if objective not in MAP_OBJECTIVES:
-        raise GearmodInputError("--objective", f"map objective must be one of {', '.join(MAP_OBJECTIVES)}, "
-                                               f"got {objective!r}")
+        raise GearmodInputError(
+            "--objective", f"map objective must be one of {', '.join(MAP_OBJECTIVES)}, got {objective!r}"
+        )
     n = _opt(args, "grid", 21)
     if isinstance(n, bool) or not isinstance(n, int) or n < 2 or n > 401:
         raise GearmodInputError("--grid", f"must be an integer in 2..401, got {n!r}")
     xname = _opt(args, "x", "tip_mag_pinion")
     yname = _opt(args, "y") or (RELIEF_SCALE if xname == "torque" else _counterpart(xname))
     torques = torques_of(args)
-    kw = {"variables": str(_opt(args, "variables", "8")), "relief": _opt(args, "relief", "linear"),
-          "robust": _opt(args, "robust") or "mean", "samples": _samples(args),
-          "stiffness": _opt(args, "stiffness") or "analytical", "model": _opt(args, "_model")}
+    kw = {
+        "variables": str(_opt(args, "variables", "8")),
+        "relief": _opt(args, "relief", "linear"),
+        "robust": _opt(args, "robust") or "mean",
+        "samples": _samples(args),
+        "stiffness": _opt(args, "stiffness") or "analytical",
+        "model": _opt(args, "_model"),
+    }
     if yname == "torque":
         raise GearmodInputError("--y", "torque goes on the x axis (--x torque) of a Harris map")
     design = _opt(args, "design")
     key = MAP_VALUE_KEYS[objective]
     if xname == "torque":
         T0 = pair.torque_Nm
-        xv = np.asarray(torques, dtype=float) if torques and len(torques) > 1 else np.linspace(0.1, 2.0, n) * T0
+        xv = (
+            np.asarray(torques, dtype=float)
+            if torques and len(torques) > 1
+            else np.linspace(0.1, 2.0, n) * T0
+        )
         prob = make_problem(pair, objective, torques_Nm=None, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
@@ -294,12 +362,22 @@ def run_map(args) -> dict:
         best = {"x": float(xv[j]), "y": float(yv[i]), "value_um": float(vals[i, j])}
         if xname != "torque":
             best["params"] = prob.params(X[i * len(xv) + j])
-    doc = {"case": pair.name, "x": xname, "y": yname, "x_values": [float(v) for v in xv],
-           "y_values": [float(v) for v in yv], "objective": objective, "value_key": key,
-           "values_um": [[None if not math.isfinite(v) else float(v) for v in r] for r in vals],
-           "best": best, "x_unit": x_unit, "evaluation": prob.evaluation,
-           "samples_per_cycle": prob.samples, "harris": xname == "torque",
-           "base_params": prob.params(base)}
+    doc = {
+        "case": pair.name,
+        "x": xname,
+        "y": yname,
+        "x_values": [float(v) for v in xv],
+        "y_values": [float(v) for v in yv],
+        "objective": objective,
+        "value_key": key,
+        "values_um": [[None if not math.isfinite(v) else float(v) for v in r] for r in vals],
+        "best": best,
+        "x_unit": x_unit,
+        "evaluation": prob.evaluation,
+        "samples_per_cycle": prob.samples,
+        "harris": xname == "torque",
+        "base_params": prob.params(base),
+    }
     plot = _opt(args, "plot")
     if plot:
         doc["plot_file"] = str(plot_map(doc, plot))
@@ -324,11 +402,14 @@ def _family(prob, base, yname: str, n: int):
 
 def format_map(doc: dict) -> str:
     b = doc.get("best")
-    head = (f"case {doc['case']}: {doc['objective']} map over {doc['x']} × {doc['y']} "
-            f"({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']})")
+    head = (
+        f"case {doc['case']}: {doc['objective']} map over {doc['x']} × {doc['y']} "
+        f"({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']})"
+    )
     if b is None:
         return head + "\n  no evaluable point"
-    return head + f"\n  best {doc['value_key']} = {b['value_um']:.4f} at {doc['x']}={b['x']:.4g}, {doc['y']}={b['y']:.4g}"
+    where = f"{doc['x']}={b['x']:.4g}, {doc['y']}={b['y']:.4g}"
+    return head + f"\n  best {doc['value_key']} = {b['value_um']:.4f} at {where}"
 
 
 def plot_map(doc: dict, path) -> Path:
@@ -340,8 +421,13 @@ def plot_map(doc: dict, path) -> Path:
     if doc.get("harris"):
         cmap = plt.get_cmap("viridis")
         for i, y in enumerate(yv):
-            ax.plot(xv, V[i], color=cmap(i / max(1, len(yv) - 1)), lw=1.0,
-                    label=f"{doc['y']}={y:.3g}" if i in (0, len(yv) - 1) or len(yv) <= 6 else None)
+            ax.plot(
+                xv,
+                V[i],
+                color=cmap(i / max(1, len(yv) - 1)),
+                lw=1.0,
+                label=f"{doc['y']}={y:.3g}" if i in (0, len(yv) - 1) or len(yv) <= 6 else None,
+            )
         ax.set_xlabel("pinion torque [N m]")
         ax.set_ylabel(doc["value_key"])
         ax.legend(fontsize=7)

@@ -58,8 +58,12 @@ def _short_run(problem, seed):
         from pymoo.operators.mutation.bitflip import BitflipMutation
         from pymoo.operators.sampling.rnd import BinaryRandomSampling
 
-        alg = NSGA2(pop_size=8, sampling=BinaryRandomSampling(), crossover=SinglePointCrossover(),
-                    mutation=BitflipMutation())
+        alg = NSGA2(
+            pop_size=8,
+            sampling=BinaryRandomSampling(),
+            crossover=SinglePointCrossover(),
+            mutation=BitflipMutation(),
+        )
     elif problem.n_obj == 1:
         alg = GA(pop_size=8)
     else:
@@ -102,8 +106,10 @@ def check_problem(problem, *, n_samples: int = 12, seed: int = 0, run: bool = Tr
             fails.append(f"G shape {G.shape} != {(len(X), problem.n_ieq_constr)}")
         if not np.all(np.isfinite(G)):
             fails.append("non-finite G for in-bound samples")
-    if not (np.array_equal(out1["F"], out2["F"]) and
-            (problem.n_ieq_constr == 0 or np.array_equal(out1["G"], out2["G"]))):
+    if not (
+        np.array_equal(out1["F"], out2["F"])
+        and (problem.n_ieq_constr == 0 or np.array_equal(out1["G"], out2["G"]))
+    ):
         fails.append("evaluation is not deterministic")
     if run:
         a, b = _short_run(problem, seed + 1), _short_run(problem, seed + 1)
@@ -121,5 +127,10 @@ def check_problem(problem, *, n_samples: int = 12, seed: int = 0, run: bool = Tr
             fails.append(f"DESIGN round trip {x} -> {x2}")
     if fails:
         raise ConformanceError(f"{type(problem).__name__}: " + "; ".join(fails))
-    return {"problem": type(problem).__name__, "n_var": n, "n_obj": problem.n_obj,
-            "n_ieq_constr": problem.n_ieq_constr, "n_samples": len(X)}
+    return {
+        "problem": type(problem).__name__,
+        "n_var": n,
+        "n_obj": problem.n_obj,
+        "n_ieq_constr": problem.n_ieq_constr,
+        "n_samples": len(X),
+    }

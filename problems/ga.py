@@ -96,9 +96,17 @@ class MethodGA(GeneticAlgorithm):
     floor_fraction : fitness floor as a fraction of the population's objective window.
     """
 
-    def __init__(self, pop_size: int = POP_SIZE, *, encoding: str = "binary",
-                 p_crossover: float = P_CROSSOVER, p_mutation: float = P_MUTATION_PER_BIT,
-                 floor_fraction: float = FLOOR_FRACTION, termination=None, **kwargs):
+    def __init__(
+        self,
+        pop_size: int = POP_SIZE,
+        *,
+        encoding: str = "binary",
+        p_crossover: float = P_CROSSOVER,
+        p_mutation: float = P_MUTATION_PER_BIT,
+        floor_fraction: float = FLOOR_FRACTION,
+        termination=None,
+        **kwargs,
+    ):
         if encoding not in ("binary", "real"):
             raise GearmodInputError("--encoding", f"must be 'binary' or 'real', got {encoding!r}")
         if isinstance(pop_size, bool) or not isinstance(pop_size, (int, np.integer)) or pop_size < 2:
@@ -109,20 +117,31 @@ class MethodGA(GeneticAlgorithm):
         else:
             sampling, mutation = FloatRandomSampling(), PolynomialMutation(prob=1.0, eta=20)
         super().__init__(
-            pop_size=int(pop_size), sampling=sampling, selection=RouletteWheelSelection(floor_fraction),
-            crossover=SinglePointCrossover(prob=p_crossover), mutation=mutation, survival=None,
-            n_offsprings=int(pop_size), eliminate_duplicates=NoDuplicateElimination(),
-            termination=termination if termination is not None else ("n_gen", N_GENERATIONS), **kwargs)
+            pop_size=int(pop_size),
+            sampling=sampling,
+            selection=RouletteWheelSelection(floor_fraction),
+            crossover=SinglePointCrossover(prob=p_crossover),
+            mutation=mutation,
+            survival=None,
+            n_offsprings=int(pop_size),
+            eliminate_duplicates=NoDuplicateElimination(),
+            termination=termination if termination is not None else ("n_gen", N_GENERATIONS),
+            **kwargs,
+        )
 
     def _setup(self, problem, **kwargs):
         if problem.n_obj != 1:
-            raise GearmodInputError("--algorithm", "the method's GA is single-objective: use nsga2 for "
-                                                   "--objective both")
+            raise GearmodInputError(
+                "--algorithm", "the method's GA is single-objective: use nsga2 for --objective both"
+            )
         is_bool = problem.vtype is bool
         if (self.encoding == "binary") != is_bool:
-            raise GearmodInputError("--encoding", f"a {self.encoding} GA needs a "
-                                                  f"{'bit-string' if self.encoding == 'binary' else 'real'} "
-                                                  "problem")
+            raise GearmodInputError(
+                "--encoding",
+                f"a {self.encoding} GA needs a "
+                f"{'bit-string' if self.encoding == 'binary' else 'real'} "
+                "problem",
+            )
 
     def _advance(self, infills=None, **kwargs):
         # generational replacement: the children replace the parents

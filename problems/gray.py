@@ -63,8 +63,15 @@ class GrayBinaryProblem(Problem):
         self.offsets = np.concatenate([[0], np.cumsum(bits)]).astype(int)
         self.lo = np.asarray(problem.xl, dtype=float)
         self.hi = np.asarray(problem.xu, dtype=float)
-        super().__init__(n_var=int(sum(bits)), n_obj=problem.n_obj, n_ieq_constr=problem.n_ieq_constr,
-                         n_eq_constr=problem.n_eq_constr, xl=0, xu=1, vtype=bool)
+        super().__init__(
+            n_var=int(sum(bits)),
+            n_obj=problem.n_obj,
+            n_ieq_constr=problem.n_ieq_constr,
+            n_eq_constr=problem.n_eq_constr,
+            xl=0,
+            xu=1,
+            vtype=bool,
+        )
 
     # delegate the design helpers of the wrapped problem
     def __getattr__(self, name):
@@ -85,8 +92,8 @@ class GrayBinaryProblem(Problem):
             raise GearmodInputError("bits", f"expected {self.n_var} bits per string, got {B.shape[1]}")
         X = np.empty((len(B), len(self.bits)))
         for j, n in enumerate(self.bits):
-            k = gray_to_int(B[:, self.offsets[j]:self.offsets[j + 1]])
-            X[:, j] = self.lo[j] + (self.hi[j] - self.lo[j]) * k / (2.0 ** n - 1.0)
+            k = gray_to_int(B[:, self.offsets[j] : self.offsets[j + 1]])
+            X[:, j] = self.lo[j] + (self.hi[j] - self.lo[j]) * k / (2.0**n - 1.0)
         return X
 
     def encode(self, X) -> np.ndarray:
@@ -96,8 +103,8 @@ class GrayBinaryProblem(Problem):
         for j, n in enumerate(self.bits):
             span = self.hi[j] - self.lo[j]
             t = (np.clip(X[:, j], self.lo[j], self.hi[j]) - self.lo[j]) / span if span > 0 else 0.0 * X[:, j]
-            k = np.rint(t * (2.0 ** n - 1.0)).astype(np.int64)
-            B[:, self.offsets[j]:self.offsets[j + 1]] = int_to_gray(k, n)
+            k = np.rint(t * (2.0**n - 1.0)).astype(np.int64)
+            B[:, self.offsets[j] : self.offsets[j + 1]] = int_to_gray(k, n)
         return B
 
     def _evaluate(self, B, out, *args, **kwargs):

@@ -52,8 +52,9 @@ PENALTY = 1.0e3  # objective of a design the kernel cannot evaluate [µm or N/µ
 _MODEL_CACHE: dict = {}
 
 
-def contact_model(pair: GearPair, samples: int | None = None, stiffness: str = "analytical",
-                  slices: int | None = None):
+def contact_model(
+    pair: GearPair, samples: int | None = None, stiffness: str = "analytical", slices: int | None = None
+):
     """The (cached) :class:`gearmod.contact.ContactModel` of a pair and evaluation settings."""
     key = (pair, samples, stiffness, slices)
     if key not in _MODEL_CACHE:
@@ -68,6 +69,14 @@ def contact_model(pair: GearPair, samples: int | None = None, stiffness: str = "
     return _MODEL_CACHE[key]
 
 
+def _reason(code: int, messages: dict) -> str:
+    """The kernel's reason for a status code: its own entry, else the messages of its bit flags."""
+    if code in messages:
+        return str(messages[code])
+    bits = [str(m) for b, m in sorted(messages.items()) if isinstance(b, int) and b > 0 and code & b]
+    return "; ".join(bits) if bits else f"kernel status {code}"
+
+
 def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques_Nm):
     if objective not in OBJECTIVES:
         raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -79,10 +88,16 @@ def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torq
         if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
             raise GearmodInputError("--samples", f"must be an integer >= 2, got {samples!r}")
         if objective in ("harmonics", "harmonics-k", "both") and samples < 15:
-            raise GearmodInputError("--samples", f"the harmonic objective needs harmonics 1..7, i.e. at "
-                                                 f"least 15 samples per mesh cycle, got {samples}")
-    if max_pressure_MPa is not None and not (isinstance(max_pressure_MPa, (int, float))
-                                             and math.isfinite(max_pressure_MPa) and max_pressure_MPa > 0):
+            raise GearmodInputError(
+                "--samples",
+                f"the harmonic objective needs harmonics 1..7, i.e. at "
+                f"least 15 samples per mesh cycle, got {samples}",
+            )
+    if max_pressure_MPa is not None and not (
+        isinstance(max_pressure_MPa, (int, float))
+        and math.isfinite(max_pressure_MPa)
+        and max_pressure_MPa > 0
+    ):
         raise GearmodInputError("--max-pressure", f"must be a number > 0 [MPa], got {max_pressure_MPa!r}")
     for t in torques_Nm:
         if t is not None and not (isinstance(t, (int, float)) and math.isfinite(t) and t > 0):
@@ -116,11 +131,21 @@ class GearDesignProblem(Problem):
 
     objective = "ppte"
 
-    def __init__(self, pair: GearPair, *, variables: str | int | DesignSpace = "8",
-                 relief: str | None = "linear", objective: str | None = None,
-                 torques_Nm: Sequence[float | None] | None = None, robust: str = "mean",
-                 samples: int | None = None, stiffness: str = "analytical",
-                 max_pressure_MPa: float | None = None, slices: int | None = None, model=None):
+    def __init__(
+        self,
+        pair: GearPair,
+        *,
+        variables: str | int | DesignSpace = "8",
+        relief: str | None = "linear",
+        objective: str | None = None,
+        torques_Nm: Sequence[float | None] | None = None,
+        robust: str = "mean",
+        samples: int | None = None,
+        stiffness: str = "analytical",
+        max_pressure_MPa: float | None = None,
+        slices: int | None = None,
+        model=None,
+    ):
         objective = objective or type(self).objective
         torques = (None,) if torques_Nm is None or len(torques_Nm) == 0 else tuple(torques_Nm)
         _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques)
@@ -139,8 +164,14 @@ class GearDesignProblem(Problem):
         self.n_designs_evaluated = 0
         n_obj = 2 if objective == "both" else 1
         n_ieq = 1 + (self.max_pressure_MPa is not None)
-        super().__init__(n_var=self.space.n_var, n_obj=n_obj, n_ieq_constr=n_ieq,
-                         xl=self.space.xl, xu=self.space.xu, vtype=float)
+        super().__init__(
+            n_var=self.space.n_var,
+            n_obj=n_obj,
+            n_ieq_constr=n_ieq,
+            xl=self.space.xl,
+            xu=self.space.xu,
+            vtype=float,
+        )
 
     # ---- the kernel
     @property
@@ -162,9 +193,12 @@ class GearDesignProblem(Problem):
 
     @property
     def objective_names(self) -> tuple[str, ...]:
-        return {"ppte": ("ppte_um",), "harmonics": ("harmonic_objective_um",),
-                "harmonics-k": ("k_harmonic_objective_N_per_um",),
-                "both": ("ppte_um", "harmonic_objective_um")}[self.objective]
+        return {
+            "ppte": ("ppte_um",),
+            "harmonics": ("harmonic_objective_um",),
+            "harmonics-k": ("k_harmonic_objective_N_per_um",),
+            "both": ("ppte_um", "harmonic_objective_um"),
+        }[self.objective]
 
     # ---- evaluation
     def metrics(self, X) -> dict[str, np.ndarray]:
@@ -190,15 +224,18 @@ class GearDesignProblem(Problem):
             per["p"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
             per["ext"].append(np.asarray(res.extended_load_fraction, dtype=float))
             st = np.asarray(res.status).astype(np.int64)
+            messages = getattr(res, "messages", {}) or {}
             for i in np.flatnonzero((st != 0) & (status == 0)):
                 status[i] = st[i]
-                reasons[i] = str(res.messages.get(int(st[i]), f"kernel status {int(st[i])}"))
+                reasons[i] = _reason(int(st[i]), messages)
         agg = np.mean if self.robust == "mean" else np.max
-        out = {"ppte_um": agg(np.vstack(per["ppte"]), axis=0),
-               "harmonic_objective_um": agg(np.vstack(per["harm"]), axis=0),
-               "k_harmonic_objective_N_per_um": agg(np.vstack(per["hk"]), axis=0),
-               "max_pressure_MPa": np.max(np.vstack(per["p"]), axis=0),
-               "extended_load_fraction": np.max(np.vstack(per["ext"]), axis=0)}
+        out = {
+            "ppte_um": agg(np.vstack(per["ppte"]), axis=0),
+            "harmonic_objective_um": agg(np.vstack(per["harm"]), axis=0),
+            "k_harmonic_objective_N_per_um": agg(np.vstack(per["hk"]), axis=0),
+            "max_pressure_MPa": np.max(np.vstack(per["p"]), axis=0),
+            "extended_load_fraction": np.max(np.vstack(per["ext"]), axis=0),
+        }
         needed = [out[k] for k in self.objective_names]
         if self.max_pressure_MPa is not None:
             needed.append(out["max_pressure_MPa"])
@@ -250,11 +287,19 @@ class GearDesignProblem(Problem):
 
     def settings(self) -> dict:
         """The problem's settings, JSON-ready (for run records)."""
-        return {"objective": self.objective, "variables": self.space.key, "relief": self.space.relief,
-                "torques_Nm": [self.pair.torque_Nm if t is None else t for t in self.torques_Nm],
-                "robust": self.robust, "evaluation": self.evaluation, "samples_per_cycle": self.samples,
-                "stiffness": self.stiffness, "max_pressure_MPa": self.max_pressure_MPa,
-                "objective_units": list(self.objective_names), "bounds": self.space.describe()}
+        return {
+            "objective": self.objective,
+            "variables": self.space.key,
+            "relief": self.space.relief,
+            "torques_Nm": [self.pair.torque_Nm if t is None else t for t in self.torques_Nm],
+            "robust": self.robust,
+            "evaluation": self.evaluation,
+            "samples_per_cycle": self.samples,
+            "stiffness": self.stiffness,
+            "max_pressure_MPa": self.max_pressure_MPa,
+            "objective_units": list(self.objective_names),
+            "bounds": self.space.describe(),
+        }
 
 
 class PPTEProblem(GearDesignProblem):
@@ -281,15 +326,20 @@ class PPTEHarmonicProblem(GearDesignProblem):
     objective = "both"
 
 
-PROBLEM_CLASSES = {"ppte": PPTEProblem, "harmonics": HarmonicProblem,
-                   "harmonics-k": StiffnessHarmonicProblem, "both": PPTEHarmonicProblem}
+PROBLEM_CLASSES = {
+    "ppte": PPTEProblem,
+    "harmonics": HarmonicProblem,
+    "harmonics-k": StiffnessHarmonicProblem,
+    "both": PPTEHarmonicProblem,
+}
 
 
 def make_problem(pair: GearPair, objective: str = "ppte", **kw) -> GearDesignProblem:
     """The problem of an objective name (``ppte|harmonics|harmonics-k|both``)."""
     if objective not in PROBLEM_CLASSES:
         if objective == "dynamic":
-            raise GearmodInputError("--objective", "'dynamic' is provided by gearmod.dynamics, not by "
-                                                   "gearmod.problems")
+            raise GearmodInputError(
+                "--objective", "'dynamic' is provided by gearmod.dynamics, not by gearmod.problems"
+            )
         raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     return PROBLEM_CLASSES[objective](pair, **kw)

@@ -55,7 +55,9 @@ def list_problems() -> list[str]:
 
 def get_benchmark(name: str) -> BenchmarkProblem:
     if name not in REGISTRY:
-        raise GearmodInputError("problem", f"unknown benchmark problem {name!r} (known: {', '.join(list_problems())})")
+        raise GearmodInputError(
+            "problem", f"unknown benchmark problem {name!r} (known: {', '.join(list_problems())})"
+        )
     return REGISTRY[name]
 
 

@@ -99,8 +99,12 @@ def versions() -> dict:
         gm = version("gearmod")
     except Exception:  # not installed (a source checkout)
         gm = "0.1.0+src"
-    return {"gearmod": gm, "pymoo": pymoo.__version__, "numpy": np.__version__,
-            "python": sys.version.split()[0]}
+    return {
+        "gearmod": gm,
+        "pymoo": pymoo.__version__,
+        "numpy": np.__version__,
+        "python": sys.version.split()[0],
+    }
 
 
 # --------------------------------------------------------------------------- the spec
@@ -128,13 +132,16 @@ class RunSpec:
 
     def __post_init__(self):
         if self.algorithm not in ALGORITHMS:
-            raise GearmodInputError("--algorithm", f"must be one of {', '.join(ALGORITHMS)}, "
-                                                   f"got {self.algorithm!r}")
+            raise GearmodInputError(
+                "--algorithm", f"must be one of {', '.join(ALGORITHMS)}, got {self.algorithm!r}"
+            )
         enc = self.resolved_encoding
         if enc not in ENCODINGS:
             raise GearmodInputError("--encoding", f"must be 'binary' or 'real', got {self.encoding!r}")
         if enc == "binary" and self.algorithm not in ("ga", "nsga2"):
-            raise GearmodInputError("--encoding", f"binary encoding is for ga and nsga2, not {self.algorithm}")
+            raise GearmodInputError(
+                "--encoding", f"binary encoding is for ga and nsga2, not {self.algorithm}"
+            )
         for name in ("pop", "generations", "evals"):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1):
@@ -153,8 +160,14 @@ class RunSpec:
         return self.case.name if isinstance(self.case, GearPair) else str(self.case)
 
     def to_json(self) -> dict:
-        d = asdict(self) if not isinstance(self.case, GearPair) else {
-            **{k: getattr(self, k) for k in self.__dataclass_fields__ if k != "case"}, "case": self.case.name}
+        d = (
+            asdict(self)
+            if not isinstance(self.case, GearPair)
+            else {
+                **{k: getattr(self, k) for k in self.__dataclass_fields__ if k != "case"},
+                "case": self.case.name,
+            }
+        )
         d["encoding"] = self.resolved_encoding
         if d.get("torques_Nm") is not None:
             d["torques_Nm"] = list(d["torques_Nm"])
@@ -177,12 +190,22 @@ class RunSpec:
 def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]:
     """The real-coded problem and the one the algorithm sees (Gray wrapper for binary)."""
     pair = load_case(spec.case)
-    problem = make_problem(pair, spec.objective, variables=spec.variables, relief=spec.relief,
-                           torques_Nm=spec.torques_Nm, robust=spec.robust, samples=spec.samples,
-                           stiffness=spec.stiffness, max_pressure_MPa=spec.max_pressure_MPa, model=model)
+    problem = make_problem(
+        pair,
+        spec.objective,
+        variables=spec.variables,
+        relief=spec.relief,
+        torques_Nm=spec.torques_Nm,
+        robust=spec.robust,
+        samples=spec.samples,
+        stiffness=spec.stiffness,
+        max_pressure_MPa=spec.max_pressure_MPa,
+        model=model,
+    )
     if spec.algorithm in ("ga", "de", "cmaes", "pso", "sweep") and problem.n_obj != 1:
-        raise GearmodInputError("--algorithm", f"{spec.algorithm} is single-objective: use nsga2 for "
-                                               "--objective both")
+        raise GearmodInputError(
+            "--algorithm", f"{spec.algorithm} is single-objective: use nsga2 for --objective both"
+        )
     algo_problem = GrayBinaryProblem(problem) if spec.resolved_encoding == "binary" else problem
     return problem, algo_problem
 
@@ -210,16 +233,22 @@ def build_algorithm(spec: RunSpec, problem: GearDesignProblem):
         from pymoo.algorithms.moo.nsga2 import NSGA2
 
         if spec.resolved_encoding == "binary":
-            alg = NSGA2(pop_size=spec.pop or 50, sampling=BinaryRandomSampling(),
-                        crossover=SinglePointCrossover(prob=0.6),
-                        mutation=BitflipMutation(prob=1.0, prob_var=0.033), eliminate_duplicates=True)
+            alg = NSGA2(
+                pop_size=spec.pop or 50,
+                sampling=BinaryRandomSampling(),
+                crossover=SinglePointCrossover(prob=0.6),
+                mutation=BitflipMutation(prob=1.0, prob_var=0.033),
+                eliminate_duplicates=True,
+            )
         else:
             alg = NSGA2(pop_size=spec.pop or 50)
         return alg, budget(default_gen=50)
     if a == "sweep":
         if spec.generations is not None or spec.evals is not None or spec.pop is not None:
-            raise GearmodInputError("--algorithm", "the sweep has a fixed budget (8362 evaluations): "
-                                                   "--generations/--evals/--pop do not apply")
+            raise GearmodInputError(
+                "--algorithm",
+                "the sweep has a fixed budget (8362 evaluations): --generations/--evals/--pop do not apply",
+            )
         return HeuristicSweep(start=start), None
     if a == "de":
         from pymoo.algorithms.soo.nonconvex.de import DE
@@ -247,12 +276,18 @@ def _entry(problem: GearDesignProblem, X) -> list[dict]:
             v = float(m[key][i])
             return v if ok and math.isfinite(v) else None
 
-        out.append({"params": problem.params(x), "ppte_um": val("ppte_um"),
-                    "harmonic_objective_um": val("harmonic_objective_um"),
-                    "k_harmonic_objective_N_per_um": val("k_harmonic_objective_N_per_um"),
-                    "max_pressure_MPa": val("max_pressure_MPa"),
-                    "extended_load_fraction": val("extended_load_fraction"),
-                    "status": int(m["status"][i]), "reason": m["reasons"][i] or None})
+        out.append(
+            {
+                "params": problem.params(x),
+                "ppte_um": val("ppte_um"),
+                "harmonic_objective_um": val("harmonic_objective_um"),
+                "k_harmonic_objective_N_per_um": val("k_harmonic_objective_N_per_um"),
+                "max_pressure_MPa": val("max_pressure_MPa"),
+                "extended_load_fraction": val("extended_load_fraction"),
+                "status": int(m["status"][i]),
+                "reason": m["reasons"][i] or None,
+            }
+        )
     return out
 
 
@@ -260,9 +295,12 @@ def reference_point(problem: GearDesignProblem) -> np.ndarray:
     """1.1·max(F(baseline), F(unmodified)) per objective (the hypervolume reference)."""
     base = problem.space.baseline_x()
     pair = problem.pair
-    unmod = problem.space.from_modifications(Modifications(
-        GearModifications(crowning_m=pair.baseline.pinion.crowning_m),
-        GearModifications(crowning_m=pair.baseline.gear.crowning_m)))
+    unmod = problem.space.from_modifications(
+        Modifications(
+            GearModifications(crowning_m=pair.baseline.pinion.crowning_m),
+            GearModifications(crowning_m=pair.baseline.gear.crowning_m),
+        )
+    )
     F = problem.evaluate(np.vstack([base, unmod]), return_values_of=["F"])
     F = np.where(F >= 1e3, np.nan, F)  # flagged designs carry the penalty
     ref = 1.1 * np.nanmax(F, axis=0)
@@ -344,9 +382,14 @@ class RunMonitor:
             if self.bar is None:
                 from tqdm import tqdm
 
-                self.bar = tqdm(total=self.total, unit=self.unit, file=sys.stderr, leave=False,
-                                desc=f"{self.spec.algorithm} {self.spec.objective}",
-                                initial=self.generation - 1)
+                self.bar = tqdm(
+                    total=self.total,
+                    unit=self.unit,
+                    file=sys.stderr,
+                    leave=False,
+                    desc=f"{self.spec.algorithm} {self.spec.objective}",
+                    initial=self.generation - 1,
+                )
             self.bar.update(1)
             self.bar.set_postfix_str(f"evals={n_eval} {'best' if self.n_obj == 1 else 'hv'}={value:.4g}")
         if self.out_dir is not None:
@@ -380,8 +423,15 @@ class RunInterrupted(RuntimeError):
 
 
 # --------------------------------------------------------------------------- running
-def run_optimisation(spec: RunSpec, *, out_dir: str | Path | None = None, progress: bool = False,
-                     model=None, resume: bool = False, _stop_after: int | None = None) -> dict:
+def run_optimisation(
+    spec: RunSpec,
+    *,
+    out_dir: str | Path | None = None,
+    progress: bool = False,
+    model=None,
+    resume: bool = False,
+    _stop_after: int | None = None,
+) -> dict:
     """Run one optimisation and return its record (module docstring).
 
     ``resume=True`` continues from ``out_dir/checkpoint.pkl`` when it exists.
@@ -430,31 +480,54 @@ def run_optimisation(spec: RunSpec, *, out_dir: str | Path | None = None, progre
     return record
 
 
-def resume_run(out_dir: str | Path, *, progress: bool = False, model=None, case: GearPair | None = None,
-               _stop_after: int | None = None) -> dict:
+def resume_run(
+    out_dir: str | Path,
+    *,
+    progress: bool = False,
+    model=None,
+    case: GearPair | None = None,
+    _stop_after: int | None = None,
+) -> dict:
     """Continue the checkpointed run in ``out_dir`` (``--resume DIR``)."""
     out = Path(out_dir)
     if not (out / SPEC_FILE).exists():
         raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
     spec = RunSpec.from_json(json.loads((out / SPEC_FILE).read_text()), case=case)
-    return run_optimisation(spec, out_dir=out, progress=progress, model=model, resume=True,
-                            _stop_after=_stop_after)
+    return run_optimisation(
+        spec, out_dir=out, progress=progress, model=model, resume=True, _stop_after=_stop_after
+    )
 
 
 def make_record(spec: RunSpec, problem: GearDesignProblem, algorithm, monitor: RunMonitor) -> dict:
-    rec = {"case": problem.pair.name, "algorithm": spec.algorithm, "encoding": spec.resolved_encoding,
-           "objective": spec.objective, "seed": int(spec.seed),
-           "settings": {**problem.settings(), "pop": spec.pop, "generations": spec.generations,
-                        "evals": spec.evals, "algorithm_class": type(algorithm).__name__},
-           "evaluation": problem.evaluation, "samples_per_cycle": problem.samples,
-           "versions": versions(), "n_evals": int(algorithm.evaluator.n_eval),
-           "n_generations": int(monitor.generation), "seconds": float(monitor.seconds())}
+    rec = {
+        "case": problem.pair.name,
+        "algorithm": spec.algorithm,
+        "encoding": spec.resolved_encoding,
+        "objective": spec.objective,
+        "seed": int(spec.seed),
+        "settings": {
+            **problem.settings(),
+            "pop": spec.pop,
+            "generations": spec.generations,
+            "evals": spec.evals,
+            "algorithm_class": type(algorithm).__name__,
+        },
+        "evaluation": problem.evaluation,
+        "samples_per_cycle": problem.samples,
+        "versions": versions(),
+        "n_evals": int(algorithm.evaluator.n_eval),
+        "n_generations": int(monitor.generation),
+        "seconds": float(monitor.seconds()),
+    }
     rec["baseline"] = _entry(problem, problem.space.baseline_x())[0]
     if problem.n_obj == 1:
         rec["best"] = None if monitor.best_X is None else _entry(problem, monitor.best_X)[0]
         rec["front"] = None
-        rec["history"] = {"n_evals": monitor.n_evals, "best": monitor.values,
-                          "objective": problem.objective_names[0]}
+        rec["history"] = {
+            "n_evals": monitor.n_evals,
+            "best": monitor.values,
+            "objective": problem.objective_names[0],
+        }
     else:
         if monitor.archive_X is None:
             rec["front"], rec["best"] = [], None
@@ -462,16 +535,26 @@ def make_record(spec: RunSpec, problem: GearDesignProblem, algorithm, monitor: R
             order = np.lexsort((monitor.archive_F[:, 1], monitor.archive_F[:, 0]))
             rec["front"] = _entry(problem, monitor.archive_X[order])
             rec["best"] = rec["front"][0]
-        rec["history"] = {"n_evals": monitor.n_evals, "hypervolume": monitor.values,
-                          "reference_point": [float(v) for v in monitor.ref_point],
-                          "objectives": list(problem.objective_names)}
+        rec["history"] = {
+            "n_evals": monitor.n_evals,
+            "hypervolume": monitor.values,
+            "reference_point": [float(v) for v in monitor.ref_point],
+            "objectives": list(problem.objective_names),
+        }
     rec["status_counts"] = dict(problem.status_counts)
     if isinstance(algorithm, HeuristicSweep):
-        rec["maps"] = [{"x": m["x"], "y": m["y"], "x_values": m["x_values"].tolist(),
-                        "y_values": m["y_values"].tolist(),
-                        "values": np.where(m["feasible"], m["values"], np.nan).tolist(),
-                        "best": problem.params(m["best"]), "best_value": m["best_value"]}
-                       for m in algorithm.maps]
+        rec["maps"] = [
+            {
+                "x": m["x"],
+                "y": m["y"],
+                "x_values": m["x_values"].tolist(),
+                "y_values": m["y_values"].tolist(),
+                "values": np.where(m["feasible"], m["values"], np.nan).tolist(),
+                "best": problem.params(m["best"]),
+                "best_value": m["best_value"],
+            }
+            for m in algorithm.maps
+        ]
     rec["design_file"] = None
     return _jsonable(rec)
 
@@ -507,12 +590,23 @@ def write_outputs(record: dict, problem: GearDesignProblem, monitor: RunMonitor,
     rows = record["front"] if problem.n_obj == 2 else ([record["best"]] if record["best"] else [])
     buf = io.StringIO()
     w = csv.writer(buf)
-    cols = ["ppte_um", "harmonic_objective_um", "k_harmonic_objective_N_per_um", "max_pressure_MPa",
-            "extended_load_fraction", "status"]
+    cols = [
+        "ppte_um",
+        "harmonic_objective_um",
+        "k_harmonic_objective_N_per_um",
+        "max_pressure_MPa",
+        "extended_load_fraction",
+        "status",
+    ]
     w.writerow(["rank", *problem.space.names, *cols])
     for i, e in enumerate(rows):
-        w.writerow([i, *[repr(e["params"][n]) for n in problem.space.names],
-                    *["" if e[c] is None else repr(e[c]) for c in cols]])
+        w.writerow(
+            [
+                i,
+                *[repr(e["params"][n]) for n in problem.space.names],
+                *["" if e[c] is None else repr(e[c]) for c in cols],
+            ]
+        )
     atomic_write_text(out / "designs.csv", buf.getvalue())
     atomic_write_text(out / "record.json", json.dumps(record, indent=2))
 
@@ -522,8 +616,9 @@ def _run_remote(spec: RunSpec, out_dir=None) -> dict:
     return run_optimisation(spec, out_dir=out_dir, progress=False)
 
 
-def run_many(specs, address: str | None = None, *, out_dirs=None, n_workers: int = 2,
-             worker_setup=None) -> list[dict]:
+def run_many(
+    specs, address: str | None = None, *, out_dirs=None, n_workers: int = 2, worker_setup=None
+) -> list[dict]:
     """Run whole optimisations on a Dask cluster; records in the order of ``specs``.
 
     ``address=None`` starts a ``LocalCluster(processes=True, n_workers=2, threads_per_worker=1)``
@@ -534,8 +629,9 @@ def run_many(specs, address: str | None = None, *, out_dirs=None, n_workers: int
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:  # pragma: no cover - the optional extra
-        raise GearmodInputError("--dask", "needs the 'distributed' extra: pip install gearmod[distributed]") \
-            from None
+        raise GearmodInputError(
+            "--dask", "needs the 'distributed' extra: pip install gearmod[distributed]"
+        ) from None
     specs = list(specs)
     dirs = [None] * len(specs) if out_dirs is None else [None if d is None else str(d) for d in out_dirs]
     if len(dirs) != len(specs):
@@ -547,8 +643,12 @@ def run_many(specs, address: str | None = None, *, out_dirs=None, n_workers: int
         return client.gather(client.map(_run_remote, specs, dirs, pure=False))
 
     if address is None:
-        with LocalCluster(processes=True, n_workers=n_workers, threads_per_worker=1,
-                          dashboard_address=None) as cluster, Client(cluster) as client:
+        with (
+            LocalCluster(
+                processes=True, n_workers=n_workers, threads_per_worker=1, dashboard_address=None
+            ) as cluster,
+            Client(cluster) as client,
+        ):
             return dispatch(client)
     with Client(address) as client:
         return dispatch(client)
@@ -559,5 +659,16 @@ def comparable(record: dict) -> dict:
     return {k: v for k, v in record.items() if k not in ("seconds", "versions", "design_file")}
 
 
-__all__ = ["RunSpec", "run_optimisation", "resume_run", "run_many", "build_problem", "build_algorithm",
-           "comparable", "RunInterrupted", "atomic_write_text", "atomic_write_bytes", "ALGORITHMS"]
+__all__ = [
+    "RunSpec",
+    "run_optimisation",
+    "resume_run",
+    "run_many",
+    "build_problem",
+    "build_algorithm",
+    "comparable",
+    "RunInterrupted",
+    "atomic_write_text",
+    "atomic_write_bytes",
+    "ALGORITHMS",
+]

@@ -70,17 +70,22 @@ class HeuristicSweep(Algorithm):
     def _setup(self, problem, **kwargs):
         space = getattr(problem, "space", None)
         if space is None or problem.vtype is bool:
-            raise GearmodInputError("--algorithm", "the sweep runs on the real-coded problem "
-                                                   "(use --encoding real or leave the default)")
+            raise GearmodInputError(
+                "--algorithm",
+                "the sweep runs on the real-coded problem (use --encoding real or leave the default)",
+            )
         if problem.n_obj != 1:
-            raise GearmodInputError("--algorithm", "the sweep is single-objective: use nsga2 for "
-                                                   "--objective both")
+            raise GearmodInputError(
+                "--algorithm", "the sweep is single-objective: use nsga2 for --objective both"
+            )
         self._idx = []
         for a, b, _ in self.steps:
             for name in (a, b):
                 if name not in space.names:
-                    raise GearmodInputError("--variables", f"the sweep needs parameter {name!r}; "
-                                                           f"this space has {', '.join(space.names)}")
+                    raise GearmodInputError(
+                        "--variables",
+                        f"the sweep needs parameter {name!r}; this space has {', '.join(space.names)}",
+                    )
             self._idx.append((space.index(a), space.index(b)))
         start = space.baseline_x() if self.start is None else self.start
         self.current = np.clip(np.asarray(start, dtype=float), problem.xl, problem.xu)
@@ -119,10 +124,18 @@ class HeuristicSweep(Algorithm):
         F, CV, X = pop.get("F"), pop.get("CV"), pop.get("X")
         i = best_index(F[:, 0], CV[:, 0])
         xa, xb = self.grid_values(k)
-        self.maps.append({"x": a, "y": b, "x_values": xa, "y_values": xb,
-                          "values": F[:, 0].reshape(n, n).copy(),
-                          "feasible": (CV[:, 0] <= 0).reshape(n, n),
-                          "best": X[i].copy(), "best_value": float(F[i, 0])})
+        self.maps.append(
+            {
+                "x": a,
+                "y": b,
+                "x_values": xa,
+                "y_values": xb,
+                "values": F[:, 0].reshape(n, n).copy(),
+                "feasible": (CV[:, 0] <= 0).reshape(n, n),
+                "best": X[i].copy(),
+                "best_value": float(F[i, 0]),
+            }
+        )
         self.current = X[i].copy()
         self.pop = pop
         self.step += 1

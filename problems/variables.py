@@ -56,11 +56,25 @@ from ..spec import RELIEF_TYPES, GearPair, Modifications, design_to_toml
 
 MAG_MAX_UM = 40.0  # MODEL.md §4: magnitudes 0–40 µm
 
-NAMES_8 = ("tip_start_pinion", "tip_mag_pinion", "root_start_pinion", "root_mag_pinion",
-           "tip_start_gear", "tip_mag_gear", "root_start_gear", "root_mag_gear")
+NAMES_8 = (
+    "tip_start_pinion",
+    "tip_mag_pinion",
+    "root_start_pinion",
+    "root_mag_pinion",
+    "tip_start_gear",
+    "tip_mag_gear",
+    "root_start_gear",
+    "root_mag_gear",
+)
 NAMES_10 = NAMES_8 + ("root_end_pinion", "root_end_gear")
-NAMES_REPARAM = ("recess_start", "recess_mag", "recess_split",
-                 "approach_start", "approach_mag", "approach_split")
+NAMES_REPARAM = (
+    "recess_start",
+    "recess_mag",
+    "recess_split",
+    "approach_start",
+    "approach_mag",
+    "approach_split",
+)
 
 # design-row columns (gearmod.modifications.ROW_FIELDS, 6 per gear, pinion first)
 _TS, _TA, _RS, _RM, _RE, _CB = range(6)
@@ -117,10 +131,18 @@ class Landmarks:
                 return float(r.end_roll_rad)
             return float(ra[which]["form"])
 
-        return cls(pitch=float(ra["pinion"]["pitch"]), tip_p=float(ra["pinion"]["tip"]),
-                   tip_g=float(ra["gear"]["tip"]), form_p=float(ra["pinion"]["form"]),
-                   form_g=float(ra["gear"]["form"]), end_p=end("pinion"), end_g=end("gear"),
-                   rb1=geo.pinion.rb, rb2=geo.gear_.rb, loa=geo.loa_length_m)
+        return cls(
+            pitch=float(ra["pinion"]["pitch"]),
+            tip_p=float(ra["pinion"]["tip"]),
+            tip_g=float(ra["gear"]["tip"]),
+            form_p=float(ra["pinion"]["form"]),
+            form_g=float(ra["gear"]["form"]),
+            end_p=end("pinion"),
+            end_g=end("gear"),
+            rb1=geo.pinion.rb,
+            rb2=geo.gear_.rb,
+            loa=geo.loa_length_m,
+        )
 
 
 class DesignSpace:
@@ -162,8 +184,9 @@ class DesignSpace:
 
     def index(self, name: str) -> int:
         if name not in self.names:
-            raise GearmodInputError("parameter", f"unknown parameter {name!r} (this space has: "
-                                                 f"{', '.join(self.names)})")
+            raise GearmodInputError(
+                "parameter", f"unknown parameter {name!r} (this space has: {', '.join(self.names)})"
+            )
         return self.names.index(name)
 
     # ---- maps
@@ -174,8 +197,10 @@ class DesignSpace:
     def _check_X(self, X) -> np.ndarray:
         X = np.atleast_2d(np.asarray(X, dtype=float))
         if X.ndim != 2 or X.shape[1] != self.n_var:
-            raise GearmodInputError("design vector", f"expected {self.n_var} values "
-                                                     f"({', '.join(self.names)}), got shape {X.shape}")
+            raise GearmodInputError(
+                "design vector",
+                f"expected {self.n_var} values ({', '.join(self.names)}), got shape {X.shape}",
+            )
         return X
 
     def _empty_rows(self, n: int) -> np.ndarray:
@@ -215,8 +240,10 @@ class DesignSpace:
     def describe(self) -> list[dict]:
         """Names, units and bounds of each variable (for run records)."""
         xl, xu = self._bounds()
-        return [{"name": n, "unit": un, "lower": float(a), "upper": float(b)}
-                for n, un, a, b in zip(self.names, self.units, xl, xu, strict=True)]
+        return [
+            {"name": n, "unit": un, "lower": float(a), "upper": float(b)}
+            for n, un, a, b in zip(self.names, self.units, xl, xu, strict=True)
+        ]
 
 
 class MethodSpace(DesignSpace):
@@ -229,7 +256,9 @@ class MethodSpace(DesignSpace):
     def _bounds(self):
         lm = self.lm
         xl = np.array([lm.pitch, 0.0, lm.end_p, 0.0, lm.pitch, 0.0, lm.end_g, 0.0])
-        xu = np.array([lm.tip_p, MAG_MAX_UM, lm.pitch, MAG_MAX_UM, lm.tip_g, MAG_MAX_UM, lm.pitch, MAG_MAX_UM])
+        xu = np.array(
+            [lm.tip_p, MAG_MAX_UM, lm.pitch, MAG_MAX_UM, lm.tip_g, MAG_MAX_UM, lm.pitch, MAG_MAX_UM]
+        )
         deg = np.array([u == "deg" for u in MethodSpace.units])
         xl[deg] = _deg(xl[deg])
         xu[deg] = _deg(xu[deg])
@@ -248,8 +277,19 @@ class MethodSpace(DesignSpace):
 
     def from_modifications(self, mods):
         row = self._row_of(mods)
-        x = np.array([_deg(row[0]), _um(row[1]), _deg(row[2]), _um(row[3]),
-                      _deg(row[6]), _um(row[7]), _deg(row[8]), _um(row[9])], dtype=float)
+        x = np.array(
+            [
+                _deg(row[0]),
+                _um(row[1]),
+                _deg(row[2]),
+                _um(row[3]),
+                _deg(row[6]),
+                _um(row[7]),
+                _deg(row[8]),
+                _um(row[9]),
+            ],
+            dtype=float,
+        )
         return np.clip(x, self.xl, self.xu)
 
 
@@ -284,9 +324,21 @@ class MethodSpace10(MethodSpace):
 
     def from_modifications(self, mods):
         row = self._row_of(mods)
-        x = np.array([_deg(row[0]), _um(row[1]), _deg(row[2]), _um(row[3]),
-                      _deg(row[6]), _um(row[7]), _deg(row[8]), _um(row[9]),
-                      _deg(row[4]), _deg(row[10])], dtype=float)
+        x = np.array(
+            [
+                _deg(row[0]),
+                _um(row[1]),
+                _deg(row[2]),
+                _um(row[3]),
+                _deg(row[6]),
+                _um(row[7]),
+                _deg(row[8]),
+                _um(row[9]),
+                _deg(row[4]),
+                _deg(row[10]),
+            ],
+            dtype=float,
+        )
         return np.clip(x, self.xl, self.xu)
 
 
@@ -309,10 +361,22 @@ class ReparamSpace(DesignSpace):
 
     def _bounds(self):
         lm = self.lm
-        lo = {"recess_start": _deg(lm.pitch), "recess_mag": 0.0, "recess_split": 0.0,
-              "approach_start": _deg(lm.pitch), "approach_mag": 0.0, "approach_split": 0.0}
-        hi = {"recess_start": _deg(lm.tip_p), "recess_mag": 2 * MAG_MAX_UM, "recess_split": 1.0,
-              "approach_start": _deg(lm.tip_g), "approach_mag": 2 * MAG_MAX_UM, "approach_split": 1.0}
+        lo = {
+            "recess_start": _deg(lm.pitch),
+            "recess_mag": 0.0,
+            "recess_split": 0.0,
+            "approach_start": _deg(lm.pitch),
+            "approach_mag": 0.0,
+            "approach_split": 0.0,
+        }
+        hi = {
+            "recess_start": _deg(lm.tip_p),
+            "recess_mag": 2 * MAG_MAX_UM,
+            "recess_split": 1.0,
+            "approach_start": _deg(lm.tip_g),
+            "approach_mag": 2 * MAG_MAX_UM,
+            "approach_split": 1.0,
+        }
         return (np.array([float(lo[n]) for n in self.names]), np.array([float(hi[n]) for n in self.names]))
 
     def _conj_g(self, eps_p):
@@ -353,10 +417,14 @@ class ReparamSpace(DesignSpace):
         row = self._row_of(mods)
         rec = _um(row[_TA] + row[6 + _RM])
         app = _um(row[6 + _TA] + row[_RM])
-        vals = {"recess_start": _deg(row[_TS]), "recess_mag": rec,
-                "recess_split": _um(row[_TA]) / rec if rec > 0 else 0.5,
-                "approach_start": _deg(row[6 + _TS]), "approach_mag": app,
-                "approach_split": _um(row[6 + _TA]) / app if app > 0 else 0.5}
+        vals = {
+            "recess_start": _deg(row[_TS]),
+            "recess_mag": rec,
+            "recess_split": _um(row[_TA]) / rec if rec > 0 else 0.5,
+            "approach_start": _deg(row[6 + _TS]),
+            "approach_mag": app,
+            "approach_split": _um(row[6 + _TA]) / app if app > 0 else 0.5,
+        }
         x = np.array([float(vals[n]) for n in self.names])
         return np.clip(x, self.xl, self.xu)
 
@@ -372,5 +440,16 @@ def make_space(pair: GearPair, variables: str | int = "8", relief: str | None = 
     return SPACES[key](pair, relief)
 
 
-__all__ = ["DesignSpace", "MethodSpace", "MethodSpace10", "ReparamSpace", "make_space", "NAMES_8",
-           "NAMES_10", "NAMES_REPARAM", "MAG_MAX_UM", "SPACES", "relief_kinds"]
+__all__ = [
+    "DesignSpace",
+    "MethodSpace",
+    "MethodSpace10",
+    "ReparamSpace",
+    "make_space",
+    "NAMES_8",
+    "NAMES_10",
+    "NAMES_REPARAM",
+    "MAG_MAX_UM",
+    "SPACES",
+    "relief_kinds",
+]

@@ -34,13 +34,17 @@ def _source_checkout_alias():
         sys.path.insert(0, str(root))
     try:
         import gearmod.problems  # noqa: F401
+
         return
     except ImportError:
         pass
     import gearmod
 
-    spec = importlib.util.spec_from_file_location("gearmod.problems", root / "problems" / "__init__.py",
-                                                  submodule_search_locations=[str(root / "problems")])
+    spec = importlib.util.spec_from_file_location(
+        "gearmod.problems",
+        root / "problems" / "__init__.py",
+        submodule_search_locations=[str(root / "problems")],
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules["gearmod.problems"] = mod
     gearmod.problems = mod
@@ -58,16 +62,18 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "out" / "bench_optimisers.json"))
+    ap.add_argument(
+        "--out", default=str(Path(__file__).resolve().parents[1] / "out" / "bench_optimisers.json")
+    )
     args = ap.parse_args(argv)
     repeats = 1 if args.quick else args.repeats
     _pin_one_core()
     _source_checkout_alias()
 
-    from pymoo.optimize import minimize
-
     from gearmod.problems import GrayBinaryProblem, HeuristicSweep, MethodGA, make_problem
     from gearmod.problems.problems import contact_model
+    from pymoo.optimize import minimize
+
     from gearmod.spec import load_case
 
     pair = load_case("tractor28x43")
@@ -91,21 +97,37 @@ def main(argv=None) -> dict:
             n = int(res.algorithm.evaluator.n_eval)
             best = min(times)
             target = TARGETS_S[samples]
-            rows.append({"algorithm": name, "evaluation": "converged" if samples is None else f"M={samples}",
-                         "n_evals": n, "seconds": best, "us_per_eval": 1e6 * best / n, "target_s": target,
-                         "ratio_to_target": best / target, "model_build_s": build,
-                         "baseline_ppte_um": base, "best_ppte_um": float(res.F[0])})
-    print(f"{'algorithm':9s} {'evaluation':10s} {'evals':>6s} {'time [s]':>9s} {'us/eval':>8s} "
-          f"{'target':>7s} {'t/target':>8s} {'PPTE base -> best [um]':>24s}")
+            rows.append(
+                {
+                    "algorithm": name,
+                    "evaluation": "converged" if samples is None else f"M={samples}",
+                    "n_evals": n,
+                    "seconds": best,
+                    "us_per_eval": 1e6 * best / n,
+                    "target_s": target,
+                    "ratio_to_target": best / target,
+                    "model_build_s": build,
+                    "baseline_ppte_um": base,
+                    "best_ppte_um": float(res.F[0]),
+                }
+            )
+    print(
+        f"{'algorithm':9s} {'evaluation':10s} {'evals':>6s} {'time [s]':>9s} {'us/eval':>8s} "
+        f"{'target':>7s} {'t/target':>8s} {'PPTE base -> best [um]':>24s}"
+    )
     for r in rows:
-        print(f"{r['algorithm']:9s} {r['evaluation']:10s} {r['n_evals']:6d} {r['seconds']:9.3f} "
-              f"{r['us_per_eval']:8.1f} {r['target_s']:7.1f} {r['ratio_to_target']:8.3f} "
-              f"{r['baseline_ppte_um']:11.3f} -> {r['best_ppte_um']:.3f}")
+        print(
+            f"{r['algorithm']:9s} {r['evaluation']:10s} {r['n_evals']:6d} {r['seconds']:9.3f} "
+            f"{r['us_per_eval']:8.1f} {r['target_s']:7.1f} {r['ratio_to_target']:8.3f} "
+            f"{r['baseline_ppte_um']:11.3f} -> {r['best_ppte_um']:.3f}"
+        )
     ga = {r["evaluation"]: r for r in rows if r["algorithm"] == "ga"}
     sw = {r["evaluation"]: r for r in rows if r["algorithm"] == "sweep"}
     for ev in ga:
-        print(f"{ev}: sweep/GA time ratio {sw[ev]['seconds'] / ga[ev]['seconds']:.2f} "
-              f"(evaluation ratio {sw[ev]['n_evals'] / ga[ev]['n_evals']:.2f})")
+        print(
+            f"{ev}: sweep/GA time ratio {sw[ev]['seconds'] / ga[ev]['seconds']:.2f} "
+            f"(evaluation ratio {sw[ev]['n_evals'] / ga[ev]['n_evals']:.2f})"
+        )
     doc = {"case": "tractor28x43", "objective": "ppte", "repeats": repeats, "rows": rows}
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

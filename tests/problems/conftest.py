@@ -20,14 +20,17 @@ ROOT = Path(__file__).resolve().parents[2]
 def _alias_problems():
     try:
         import gearmod.problems  # noqa: F401
+
         return
     except ImportError:
         pass
     import gearmod
 
     spec = importlib.util.spec_from_file_location(
-        "gearmod.problems", ROOT / "problems" / "__init__.py",
-        submodule_search_locations=[str(ROOT / "problems")])
+        "gearmod.problems",
+        ROOT / "problems" / "__init__.py",
+        submodule_search_locations=[str(ROOT / "problems")],
+    )
     mod = importlib.util.module_from_spec(spec)
     sys.modules["gearmod.problems"] = mod
     gearmod.problems = mod
@@ -90,7 +93,7 @@ class FakeContactModel:
         tips = (geo.pinion.roll_tip_rad, geo.gear_.roll_tip_rad)
 
         def removal(g, eps):
-            r = rows[:, 6 * g: 6 * g + 6, None, None]
+            r = rows[:, 6 * g : 6 * g + 6, None, None]
             ts, ta, rs, rm, re = r[:, 0], r[:, 1], r[:, 2], r[:, 3], r[:, 4]
             lt = tips[g] - ts
             ut = np.where(lt > 0, np.clip((eps - ts) / np.where(lt > 0, lt, 1.0), 0, 1), 0.0)
@@ -191,13 +194,17 @@ def make_worker_alias():
             _sys.path.insert(0, root)
         try:
             import gearmod.problems  # noqa: F401
+
             return "installed"
         except ImportError:
             pass
         import gearmod
 
-        spec = iu.spec_from_file_location("gearmod.problems", root + "/problems/__init__.py",
-                                          submodule_search_locations=[root + "/problems"])
+        spec = iu.spec_from_file_location(
+            "gearmod.problems",
+            root + "/problems/__init__.py",
+            submodule_search_locations=[root + "/problems"],
+        )
         mod = iu.module_from_spec(spec)
         _sys.modules["gearmod.problems"] = mod
         gearmod.problems = mod

@@ -1,15 +1,21 @@
 """The same problem solved by the method's GA, NSGA-II, the sweep, DE, CMA-ES and PSO."""
 
 import pytest
-
 from gearmod.problems.runner import RunSpec, run_optimisation
 
 
-@pytest.mark.parametrize("algorithm, encoding, budget", [
-    ("ga", "binary", {"generations": 6}), ("ga", "real", {"generations": 6}),
-    ("nsga2", "binary", {"generations": 6}), ("nsga2", "real", {"generations": 6}),
-    ("de", None, {"evals": 300}), ("cmaes", None, {"evals": 300}), ("pso", None, {"evals": 300}),
-])
+@pytest.mark.parametrize(
+    "algorithm, encoding, budget",
+    [
+        ("ga", "binary", {"generations": 6}),
+        ("ga", "real", {"generations": 6}),
+        ("nsga2", "binary", {"generations": 6}),
+        ("nsga2", "real", {"generations": 6}),
+        ("de", None, {"evals": 300}),
+        ("cmaes", None, {"evals": 300}),
+        ("pso", None, {"evals": 300}),
+    ],
+)
 def test_every_optimiser_improves_on_random_designs(real_model, algorithm, encoding, budget):
     rec = run_optimisation(RunSpec(algorithm=algorithm, encoding=encoding, samples=15, seed=1, **budget))
     assert rec["n_evals"] >= 250

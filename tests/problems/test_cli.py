@@ -5,8 +5,6 @@ import json
 
 import numpy as np
 import pytest
-
-from gearmod.errors import GearmodInputError
 from gearmod.problems.cli import (
     add_map_arguments,
     add_optimize_arguments,
@@ -15,10 +13,22 @@ from gearmod.problems.cli import (
     run_map,
     run_optimize,
 )
+
+from gearmod.errors import GearmodInputError
 from gearmod.spec import load_design
 
-OPTIMIZE_KEYS = {"case", "algorithm", "objective", "n_evals", "seconds", "seed", "best", "front", "history",
-                 "design_file"}
+OPTIMIZE_KEYS = {
+    "case",
+    "algorithm",
+    "objective",
+    "n_evals",
+    "seconds",
+    "seed",
+    "best",
+    "front",
+    "history",
+    "design_file",
+}
 MAP_KEYS = {"x", "y", "x_values", "y_values", "objective", "values_um", "best"}
 
 
@@ -45,9 +55,25 @@ def _args(tractor, add, argv):
 
 
 def test_optimize_json_document(tractor, real_model, tmp_path):
-    a = _args(tractor, add_optimize_arguments,
-              ["--algorithm", "ga", "--generations", "4", "--samples", "15", "--seed", "2", "--json",
-               "--out", str(tmp_path), "--plot", str(tmp_path / "conv.png")])
+    a = _args(
+        tractor,
+        add_optimize_arguments,
+        [
+            "--algorithm",
+            "ga",
+            "--generations",
+            "4",
+            "--samples",
+            "15",
+            "--seed",
+            "2",
+            "--json",
+            "--out",
+            str(tmp_path),
+            "--plot",
+            str(tmp_path / "conv.png"),
+        ],
+    )
     doc = run_optimize(a)
     assert OPTIMIZE_KEYS <= set(doc)
     json.dumps(doc)  # JSON-ready
@@ -58,10 +84,32 @@ def test_optimize_json_document(tractor, real_model, tmp_path):
 
 
 def test_optimize_both_with_pareto_plot_and_load_list(tractor, real_model, tmp_path):
-    a = _args(tractor, add_optimize_arguments,
-              ["--algorithm", "nsga2", "--objective", "both", "--generations", "3", "--pop", "12",
-               "--samples", "15", "--torques", "300,470.72", "--robust", "max", "--max-pressure", "5000",
-               "--out", str(tmp_path), "--plot", str(tmp_path / "front.png")])
+    a = _args(
+        tractor,
+        add_optimize_arguments,
+        [
+            "--algorithm",
+            "nsga2",
+            "--objective",
+            "both",
+            "--generations",
+            "3",
+            "--pop",
+            "12",
+            "--samples",
+            "15",
+            "--torques",
+            "300,470.72",
+            "--robust",
+            "max",
+            "--max-pressure",
+            "5000",
+            "--out",
+            str(tmp_path),
+            "--plot",
+            str(tmp_path / "front.png"),
+        ],
+    )
     doc = run_optimize(a)
     assert doc["front"] and doc["settings"]["torques_Nm"] == [300.0, 470.72]
     assert doc["settings"]["robust"] == "max" and doc["settings"]["max_pressure_MPa"] == 5000.0
@@ -69,21 +117,31 @@ def test_optimize_both_with_pareto_plot_and_load_list(tractor, real_model, tmp_p
 
 
 def test_optimize_resume(tractor, real_model, tmp_path):
-    a = _args(tractor, add_optimize_arguments,
-              ["--generations", "3", "--samples", "15", "--out", str(tmp_path), "--json"])
+    a = _args(
+        tractor,
+        add_optimize_arguments,
+        ["--generations", "3", "--samples", "15", "--out", str(tmp_path), "--json"],
+    )
     first = run_optimize(a)
     b = _args(tractor, add_optimize_arguments, ["--resume", str(tmp_path), "--json"])
     again = run_optimize(b)  # a finished run resumes to the same result
     assert again["best"] == first["best"] and again["n_evals"] == first["n_evals"]
 
 
-@pytest.mark.parametrize("argv, field", [
-    (["--algorithm", "simplex"], "--algorithm"), (["--objective", "noise"], "--objective"),
-    (["--encoding", "binary", "--algorithm", "pso"], "--encoding"), (["--variables", "12"], "--variables"),
-    (["--relief", "cubic"], "--relief"), (["--algorithm", "ga", "--objective", "both"], "--algorithm"),
-    (["--torques", "100,abc"], "--torques"), (["--max-pressure", "-1"], "--max-pressure"),
-    (["--generations", "0"], "--generations"),
-])
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--algorithm", "simplex"], "--algorithm"),
+        (["--objective", "noise"], "--objective"),
+        (["--encoding", "binary", "--algorithm", "pso"], "--encoding"),
+        (["--variables", "12"], "--variables"),
+        (["--relief", "cubic"], "--relief"),
+        (["--algorithm", "ga", "--objective", "both"], "--algorithm"),
+        (["--torques", "100,abc"], "--torques"),
+        (["--max-pressure", "-1"], "--max-pressure"),
+        (["--generations", "0"], "--generations"),
+    ],
+)
 def test_optimize_bad_options(tractor, real_model, tmp_path, argv, field):
     a = _args(tractor, add_optimize_arguments, [*argv, "--samples", "15", "--out", str(tmp_path / "x")])
     with pytest.raises(GearmodInputError, match=field):
@@ -92,8 +150,22 @@ def test_optimize_bad_options(tractor, real_model, tmp_path, argv, field):
 
 
 def test_design_map(tractor, real_model, tmp_path):
-    a = _args(tractor, add_map_arguments, ["--x", "tip_start_pinion", "--y", "tip_start_gear", "--grid", "9",
-                                           "--samples", "15", "--plot", str(tmp_path / "map.png")])
+    a = _args(
+        tractor,
+        add_map_arguments,
+        [
+            "--x",
+            "tip_start_pinion",
+            "--y",
+            "tip_start_gear",
+            "--grid",
+            "9",
+            "--samples",
+            "15",
+            "--plot",
+            str(tmp_path / "map.png"),
+        ],
+    )
     doc = run_map(a)
     assert MAP_KEYS <= set(doc)
     v = np.array(doc["values_um"], dtype=float)
@@ -104,8 +176,11 @@ def test_design_map(tractor, real_model, tmp_path):
 
 
 def test_harris_map(tractor, real_model, tmp_path):
-    a = _args(tractor, add_map_arguments, ["--x", "torque", "--grid", "5", "--samples", "15",
-                                           "--plot", str(tmp_path / "harris.png")])
+    a = _args(
+        tractor,
+        add_map_arguments,
+        ["--x", "torque", "--grid", "5", "--samples", "15", "--plot", str(tmp_path / "harris.png")],
+    )
     doc = run_map(a)
     assert doc["y"] == "relief_scale" and len(doc["x_values"]) == 5 and len(doc["y_values"]) == 5
     v = np.array(doc["values_um"], dtype=float)
@@ -113,10 +188,16 @@ def test_harris_map(tractor, real_model, tmp_path):
     assert (tmp_path / "harris.png").exists()
 
 
-@pytest.mark.parametrize("argv, field", [
-    (["--x", "nonsense"], "parameter"), (["--x", "tip_mag_pinion", "--y", "tip_mag_pinion"], "--y"),
-    (["--grid", "1"], "--grid"), (["--objective", "both"], "--objective"), (["--y", "torque"], "--y"),
-])
+@pytest.mark.parametrize(
+    "argv, field",
+    [
+        (["--x", "nonsense"], "parameter"),
+        (["--x", "tip_mag_pinion", "--y", "tip_mag_pinion"], "--y"),
+        (["--grid", "1"], "--grid"),
+        (["--objective", "both"], "--objective"),
+        (["--y", "torque"], "--y"),
+    ],
+)
 def test_map_bad_options(tractor, real_model, argv, field):
     a = _args(tractor, add_map_arguments, [*argv, "--samples", "15"])
     with pytest.raises(GearmodInputError, match=field):

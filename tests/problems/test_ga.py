@@ -5,13 +5,12 @@ probability below 1e-5 per check); all draws are seeded, so the tests are determ
 """
 
 import numpy as np
-from pymoo.core.population import Population
-from pymoo.core.problem import Problem
-from pymoo.optimize import minimize
-
 from gearmod.problems.ga import MethodGA, RouletteWheelSelection, windowed_fitness
 from gearmod.problems.gray import GrayBinaryProblem
 from gearmod.problems.problems import PPTEProblem
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.optimize import minimize
 
 Z = 4.5
 

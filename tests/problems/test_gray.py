@@ -1,11 +1,10 @@
 """Gray encoding: round trip exact to one quantum, adjacent codes one bit apart, 68 bits."""
 
 import numpy as np
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
 from gearmod.problems.gray import GrayBinaryProblem, gray_to_int, int_to_gray
 from gearmod.problems.problems import PPTEProblem
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def test_adjacent_codes_differ_by_one_bit():

@@ -4,12 +4,12 @@ import pickle
 
 import numpy as np
 import pytest
-
-from gearmod.errors import GearmodInputError
 from gearmod.problems.conformance import ConformanceError, check_problem
 from gearmod.problems.gray import GrayBinaryProblem
 from gearmod.problems.problems import PENALTY, PROBLEM_CLASSES, PPTEProblem, make_problem
 from gearmod.problems.registry import get_problem, list_problems
+
+from gearmod.errors import GearmodInputError
 
 
 @pytest.mark.parametrize("variables", ["8", "10", "reparam"])
@@ -22,8 +22,14 @@ def test_conformance_of_every_problem_class(tractor, any_model, objective, varia
 
 
 def test_conformance_with_pressure_constraint_and_load_list(tractor, any_model):
-    p = PPTEProblem(tractor, model=any_model, samples=15, max_pressure_MPa=1500.0,
-                    torques_Nm=(300.0, 470.72), robust="max")
+    p = PPTEProblem(
+        tractor,
+        model=any_model,
+        samples=15,
+        max_pressure_MPa=1500.0,
+        torques_Nm=(300.0, 470.72),
+        robust="max",
+    )
     check_problem(p, n_samples=4, run=False)
     assert p.n_ieq_constr == 2
 
@@ -46,9 +52,16 @@ def test_objectives_in_um(tractor, fake_model):
 
 def test_load_list_mean_and_max(tractor, fake_model):
     x = PPTEProblem(tractor, model=fake_model).space.baseline_x()[None]
-    one = [PPTEProblem(tractor, model=fake_model, torques_Nm=(t,)).evaluate(x, return_values_of=["F"])[0, 0] for t in (200.0, 600.0)]
-    mean = PPTEProblem(tractor, model=fake_model, torques_Nm=(200.0, 600.0)).evaluate(x, return_values_of=["F"])[0, 0]
-    worst = PPTEProblem(tractor, model=fake_model, torques_Nm=(200.0, 600.0), robust="max").evaluate(x, return_values_of=["F"])[0, 0]
+    one = [
+        PPTEProblem(tractor, model=fake_model, torques_Nm=(t,)).evaluate(x, return_values_of=["F"])[0, 0]
+        for t in (200.0, 600.0)
+    ]
+    mean = PPTEProblem(tractor, model=fake_model, torques_Nm=(200.0, 600.0)).evaluate(
+        x, return_values_of=["F"]
+    )[0, 0]
+    worst = PPTEProblem(tractor, model=fake_model, torques_Nm=(200.0, 600.0), robust="max").evaluate(
+        x, return_values_of=["F"]
+    )[0, 0]
     assert mean == pytest.approx(np.mean(one), rel=1e-12) and worst == pytest.approx(max(one), rel=1e-12)
 
 
@@ -70,12 +83,19 @@ def test_pressure_constraint(tractor, fake_model):
     assert out["G"].shape == (1, 2) and out["G"][0, 0] == 0 and out["G"][0, 1] > 0
 
 
-@pytest.mark.parametrize("kw, field", [
-    ({"objective": "speed"}, "--objective"), ({"robust": "median"}, "--robust"),
-    ({"stiffness": "magic"}, "--stiffness"), ({"samples": 1}, "--samples"),
-    ({"objective": "harmonics", "samples": 10}, "--samples"), ({"max_pressure_MPa": -3.0}, "--max-pressure"),
-    ({"torques_Nm": (100.0, -1.0)}, "--torques"), ({"variables": "7"}, "--variables"),
-])
+@pytest.mark.parametrize(
+    "kw, field",
+    [
+        ({"objective": "speed"}, "--objective"),
+        ({"robust": "median"}, "--robust"),
+        ({"stiffness": "magic"}, "--stiffness"),
+        ({"samples": 1}, "--samples"),
+        ({"objective": "harmonics", "samples": 10}, "--samples"),
+        ({"max_pressure_MPa": -3.0}, "--max-pressure"),
+        ({"torques_Nm": (100.0, -1.0)}, "--torques"),
+        ({"variables": "7"}, "--variables"),
+    ],
+)
 def test_bad_options(tractor, fake_model, kw, field):
     kw = {"objective": "ppte", **kw}
     with pytest.raises(GearmodInputError, match=field):
@@ -102,3 +122,13 @@ def test_registry(fake_model):
     assert p.n_obj == 2 and p.n_var == 6 and p.samples == 15
     with pytest.raises(GearmodInputError, match="unknown benchmark"):
         get_problem("nope")
+
+
+def test_real_kernel_flags_become_constraint_violations(tractor, real_model):
+    # 2000 N m: the deflection exceeds the kernel's extended-contact window (its status flag)
+    p = PPTEProblem(tractor, samples=15, torques_Nm=(470.72, 2000.0))
+    X = np.vstack([p.space.baseline_x(), p.xl])
+    out = p.evaluate(X, return_as_dictionary=True)
+    assert np.all(np.isfinite(out["F"])) and np.all(out["G"][:, 0] > 0)
+    assert sum(p.status_counts.values()) == 2
+    assert all("window" in r for r in p.status_counts)

@@ -4,8 +4,6 @@ import json
 
 import numpy as np
 import pytest
-
-from gearmod.errors import GearmodInputError
 from gearmod.problems.runner import (
     RunInterrupted,
     RunSpec,
@@ -14,10 +12,27 @@ from gearmod.problems.runner import (
     run_many,
     run_optimisation,
 )
+
+from gearmod.errors import GearmodInputError
 from gearmod.spec import load_design
 
-KEYS = {"case", "algorithm", "objective", "n_evals", "seconds", "seed", "best", "front", "history",
-        "design_file", "settings", "versions", "baseline", "evaluation", "samples_per_cycle"}
+KEYS = {
+    "case",
+    "algorithm",
+    "objective",
+    "n_evals",
+    "seconds",
+    "seed",
+    "best",
+    "front",
+    "history",
+    "design_file",
+    "settings",
+    "versions",
+    "baseline",
+    "evaluation",
+    "samples_per_cycle",
+}
 
 
 def test_record_and_files(tractor, real_model, tmp_path):
@@ -26,9 +41,16 @@ def test_record_and_files(tractor, real_model, tmp_path):
     assert KEYS <= set(rec)
     assert rec["n_evals"] == 300 and rec["encoding"] == "binary" and rec["evaluation"] == "sampled"
     assert set(rec["versions"]) >= {"gearmod", "pymoo", "numpy"}
-    assert list(rec["best"]["params"]) == ["tip_start_pinion", "tip_mag_pinion", "root_start_pinion",
-                                           "root_mag_pinion", "tip_start_gear", "tip_mag_gear",
-                                           "root_start_gear", "root_mag_gear"]
+    assert list(rec["best"]["params"]) == [
+        "tip_start_pinion",
+        "tip_mag_pinion",
+        "root_start_pinion",
+        "root_mag_pinion",
+        "tip_start_gear",
+        "tip_mag_gear",
+        "root_start_gear",
+        "root_mag_gear",
+    ]
     assert rec["best"]["ppte_um"] == pytest.approx(rec["history"]["best"][-1], rel=1e-12)
     assert rec["history"]["n_evals"] == [50, 100, 150, 200, 250, 300]
     assert np.all(np.diff(rec["history"]["best"]) <= 0)
@@ -36,7 +58,9 @@ def test_record_and_files(tractor, real_model, tmp_path):
         assert (tmp_path / f).exists()
     assert json.loads((tmp_path / "record.json").read_text())["n_evals"] == 300
     mods = load_design(rec["design_file"], tractor)  # accepted as analyze/dynamics accept it
-    assert mods.pinion.tip.magnitude_m == pytest.approx(rec["best"]["params"]["tip_mag_pinion"] * 1e-6, rel=1e-11)
+    assert mods.pinion.tip.magnitude_m == pytest.approx(
+        rec["best"]["params"]["tip_mag_pinion"] * 1e-6, rel=1e-11
+    )
 
 
 def test_two_objective_record_has_front_and_hypervolume(real_model, tmp_path):
@@ -64,8 +88,9 @@ def test_resume_equals_uninterrupted(real_model, tmp_path, algorithm, objective)
 
 
 def test_dask_equals_serial(real_model, worker_alias):
-    specs = [RunSpec(algorithm="ga", samples=15, generations=4, pop=10, seed=s) for s in (1, 2)] + \
-        [RunSpec(algorithm="de", samples=15, evals=60, seed=3)]
+    specs = [RunSpec(algorithm="ga", samples=15, generations=4, pop=10, seed=s) for s in (1, 2)] + [
+        RunSpec(algorithm="de", samples=15, evals=60, seed=3)
+    ]
     serial = [run_optimisation(s) for s in specs]
     # the default LocalCluster(processes=True, n_workers=2, threads_per_worker=1); the worker
     # setup gives the workers the gearmod.problems alias when gearmod is not pip-installed

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
-from pymoo.optimize import minimize
-
-from gearmod.errors import GearmodInputError
 from gearmod.problems.gray import GrayBinaryProblem
 from gearmod.problems.problems import PPTEHarmonicProblem, PPTEProblem
 from gearmod.problems.sweep import N_SWEEP_EVALS, HeuristicSweep
+from pymoo.optimize import minimize
+
+from gearmod.errors import GearmodInputError
 
 
 class Counting:
@@ -34,7 +34,7 @@ def test_sweep_visits_exactly_8362_designs(tractor, fake_model):
     assert len(alg.maps) == 4
     x0 = problem.space.baseline_x()
     prev = x0
-    for k, m in enumerate(alg.maps):
+    for m in alg.maps:
         ia, ib = problem.space.index(m["x"]), problem.space.index(m["y"])
         n = len(m["x_values"])
         assert m["values"].shape == (n, n)

@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from gearmod.problems.variables import NAMES_8, NAMES_10, ReparamSpace, make_space
 
 from gearmod.errors import GearmodInputError
 from gearmod.geometry import pair_geometry
 from gearmod.modifications import design_row
-from gearmod.problems.variables import NAMES_8, NAMES_10, ReparamSpace, make_space
 from gearmod.spec import load_design
 
 
@@ -20,8 +20,11 @@ def test_method_order_and_bounds(tractor):
     # CASES.md: tip start pitch..tip, root start root end (14.43 / 20.58 deg)..pitch, 0..40 um
     np.testing.assert_allclose(s.xl, [pitch, 0, 14.43, 0, pitch, 0, 20.58, 0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(
-        s.xu, [math.degrees(ra["pinion"]["tip"]), 40, pitch, 40, math.degrees(ra["gear"]["tip"]), 40, pitch, 40],
-        rtol=0, atol=1e-9)
+        s.xu,
+        [math.degrees(ra["pinion"]["tip"]), 40, pitch, 40, math.degrees(ra["gear"]["tip"]), 40, pitch, 40],
+        rtol=0,
+        atol=1e-9,
+    )
     x0 = s.baseline_x()
     np.testing.assert_allclose(x0, [30.16, 16, 23.47, 16, 29.21, 18, 25.21, 18], atol=1e-9)
     assert np.all((s.xl <= x0) & (x0 <= s.xu))
@@ -83,4 +86,6 @@ def test_design_file_round_trip(tractor, tmp_path, key):
     p = tmp_path / "d.toml"
     p.write_text(s.design_toml(x))
     mods = load_design(p, tractor)  # validated against the case, as analyze/dynamics do
-    np.testing.assert_allclose(s.decode(s.from_modifications(mods))[0], s.decode(x)[0], rtol=1e-10, atol=1e-16)
+    np.testing.assert_allclose(
+        s.decode(s.from_modifications(mods))[0], s.decode(x)[0], rtol=1e-10, atol=1e-16
+    )
