@@ -370,6 +370,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef int M = cm.M, k, i, stride = fm.M // cm.M
     cdef double[:, ::1] ste = np.empty((n, M))
     cdef double[::1] ppte = np.empty(n), smean = np.empty(n), kmean = np.empty(n)
+    cdef double[::1] smax = np.empty(n), smin = np.empty(n)
     cdef double[::1] pmax = np.zeros(n), ext = np.zeros(n)
     cdef double[:, ::1] sh = np.zeros((n, nh)), kh = np.zeros((n, nh))
     cdef long[::1] status = np.zeros(n, dtype=np.int64)
@@ -438,6 +439,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
                 pmax[r] = sc[2]
                 status[r] = sl[0]
             ppte[r] = hi - lo
+            smax[r] = hi
+            smin[r] = lo
             for i in range(nh):
                 re_ = 0.0
                 im_ = 0.0
@@ -458,6 +461,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
         free(kx)
     return {
         "ppte_m": np.asarray(ppte),
+        "ste_max_m": np.asarray(smax),
+        "ste_min_m": np.asarray(smin),
         "ste_mean_m": np.asarray(smean),
         "ste_harmonics_m": np.asarray(sh),
         "k_mean_N_per_m": np.asarray(kmean),

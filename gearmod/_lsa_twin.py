@@ -234,6 +234,8 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
     k = W / ste
     out = {
         "ppte_m": hi - lo,
+        "ste_max_m": hi,
+        "ste_min_m": lo,
         "ste_mean_m": ste.mean(axis=1),
         "ste_harmonics_m": _harmonics(ste, nh),
         "k_mean_N_per_m": k.mean(axis=1),

@@ -207,6 +207,12 @@ def _corner_gaps(geo: PairGeometry, rho1: np.ndarray):
     return gap_a, roll1_touch, gap_r, roll2_touch
 
 
+def _smoothstep(x):
+    """C¹ step 0 → 1 on [0, 1] (3x² − 2x³), clipped outside."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 class ContactModel:
     """Contact analysis of one pair under one set of settings (compliances cached).
 
@@ -314,9 +320,19 @@ class ContactModel:
         q = t1.at(r1c) + t2.at(r2c)
         m1, m2 = p.gear.material, g.gear.material
         E1, n1, E2, n2 = m1.youngs_modulus_Pa, m1.poisson_ratio, m2.youngs_modulus_Pa, m2.poisson_ratio
-        # curvature radii: involute roll distances; a tip corner uses its round radius
-        R1 = np.where(kind == 2, p.tip_round["radius"], p.rb * np.maximum(r1c, 1e-6))
-        R2 = np.where(kind == 1, g.tip_round["radius"], g.rb * np.maximum(r2c, 1e-6))
+        # Curvature radii: involute roll distances; the tip round radius at a corner. The
+        # curvature jumps where the round meets the involute; a Hertz contact straddles
+        # that point over its width, so 1/R is blended smoothly over ±a_ref (the Hertz
+        # half-width of the full load on one pair at the pitch point) around it.
+        a_ref = self._hertz_half_width()
+        past1 = rho1 - p.rb * eps_t1  # roll distance past the pinion round tangency
+        past2 = rho2 - g.rb * eps_t2
+        w1 = _smoothstep((past1 + a_ref) / (2 * a_ref))
+        w2 = _smoothstep((past2 + a_ref) / (2 * a_ref))
+        inv1 = p.rb * np.maximum(np.minimum(r1c, eps_t1), 1e-6)
+        inv2 = g.rb * np.maximum(np.minimum(r2c, eps_t2), 1e-6)
+        R1 = 1.0 / ((1 - w1) / inv1 + w1 / p.tip_round["radius"])
+        R2 = 1.0 / ((1 - w2) / inv2 + w2 / g.tip_round["radius"])
         Reff = R1 * R2 / (R1 + R2)
         if st.hertz == "weber":
             h1 = t1.at(r1c, "half_thickness_m")
@@ -333,6 +349,16 @@ class ContactModel:
         c = np.ascontiguousarray
         return MeshData(s, c(gap0), c(roll1), c(roll2), c(lam0), c(pfac), c(kind), below_form,
                         c(zc), float(kappa), float(cw), float(edge))
+
+    def _hertz_half_width(self) -> float:
+        """Hertz half-width [m] of the nominal load W on one pair at the pitch point."""
+        geo = self.geo
+        m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
+        Es = 1.0 / ((1 - m1.poisson_ratio**2) / m1.youngs_modulus_Pa + (1 - m2.poisson_ratio**2) / m2.youngs_modulus_Pa)
+        rp1 = geo.rw1 * math.sin(geo.alpha_w)
+        rp2 = geo.rw2 * math.sin(geo.alpha_w)
+        R = rp1 * rp2 / (rp1 + rp2)
+        return math.sqrt(4.0 * geo.normal_load_N * R / (math.pi * geo.contact_width_m * Es))
 
     # ---- design encoding
     def rows_of(self, mods: Modifications | None) -> tuple[np.ndarray, np.ndarray]:
@@ -406,6 +432,8 @@ class BatchResult:
     n_harmonics: int
     evaluation: str
     ppte_m: np.ndarray
+    ste_max_m: np.ndarray
+    ste_min_m: np.ndarray
     ste_mean_m: np.ndarray
     ste_harmonics_m: np.ndarray
     k_mean_N_per_m: np.ndarray

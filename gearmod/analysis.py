@@ -1,0 +1,159 @@
+"""High-level analysis of a case and a design: the numbers ``gearmod analyze`` reports.
+
+Ties geometry → compliance → contact → objectives together and converts to the edge
+units of INTERFACE.md (µm, mm, deg, MPa). Also builds the inputs of the dynamic model
+(MODEL.md §6): the Fourier expansion of k(t) = W/STE from the method's 20 samples per
+mesh cycle, the equivalent mass and the backlash.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import units as u
+from .compliance.iso6336 import iso6336_stiffness
+from .contact import ContactModel, ContactSettings, status_message
+from .dynamics.inputs import DynamicInputs
+from .errors import GearmodInputError
+from .objectives import fourier_series
+from .spec import GearPair, Modifications, load_case
+
+ROLL_KEYS = ("form", "sap", "lpstc", "pitch", "hpstc", "tip")
+
+
+def geometry_summary(pair: GearPair) -> dict:
+    """Geometry keys of ``analyze --json`` (INTERFACE.md)."""
+    model_geo = ContactModel(pair, ContactSettings(samples=15, slices=1)).geo
+    ra = model_geo.roll_angles()
+    return {
+        "case": pair.name,
+        "contact_ratio": model_geo.contact_ratio,
+        "operating_pressure_angle_deg": u.rad_to_deg(model_geo.alpha_w),
+        "base_pitch_mm": u.m_to_mm(model_geo.base_pitch_m),
+        "path_of_contact_mm": u.m_to_mm(model_geo.path_of_contact_m),
+        "backlash_circumferential_mm": u.m_to_mm(model_geo.backlash_circumferential_m),
+        "backlash_loa_um": u.m_to_um(model_geo.backlash_loa_m),
+        "equivalent_mass_kg": model_geo.equivalent_mass_kg,
+        "roll_angles_deg": {w: {k: (u.rad_to_deg(ra[w][k]) if ra[w][k] is not None else None) for k in ROLL_KEYS}
+                            for w in ("pinion", "gear")},
+        "single_contact_zone": model_geo.contact_ratio < 2.0,
+        "gears": {w: _gear_summary(model_geo.gear(w)) for w in ("pinion", "gear")},
+        "assumptions": list(pair.assumptions),
+    }
+
+
+def _gear_summary(g) -> dict:
+    return {
+        "generating_shift_mm": u.m_to_mm(g.generating_shift_m),
+        "rack_addendum_mm": u.m_to_mm(g.rack_addendum_m),
+        "form_diameter_mm": 2 * u.m_to_mm(g.r_form),
+        "tip_thickness_mm": u.m_to_mm(g.thickness_at(g.ra)),
+        "bore_diameter_mm": u.m_to_mm(g.gear.bore_diameter_m),
+        "tip_round_radius_mm": u.m_to_mm(g.gear.tip_round_m),
+        "mass_kg": g.mass_kg,
+        "inertia_kg_m2": g.inertia_kg_m2,
+        "mass_source": "given" if g.gear.mass_kg is not None else "generated section",
+    }
+
+
+def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_Nm: float | None = None,
+            settings: ContactSettings | None = None, model: ContactModel | None = None) -> dict:
+    """Everything ``gearmod analyze --json`` prints (INTERFACE.md keys), SI converted to edge units."""
+    pair = load_case(pair)
+    model = model or ContactModel(pair, settings or ContactSettings())
+    st = model.settings
+    if torque_Nm is None:
+        torque_Nm = pair.torque_Nm
+    an = model.analyze(mods, torque_Nm)
+    b = an.batch
+    geo = model.geo
+    iso = iso6336_stiffness(geo, torque_Nm)
+    k0 = float(b.k_mean_N_per_m[0])
+    hi, lo = float(b.ste_max_m[0]), float(b.ste_min_m[0])
+    out = geometry_summary(pair)
+    out.update({
+        "torque_Nm": float(torque_Nm),
+        "normal_load_N": an.W,
+        "evaluation": st.evaluation,
+        "samples_per_cycle": st.samples,
+        "stiffness_model": st.stiffness,
+        "slices": st.n_slices,
+        "hertz": st.hertz,
+        "ppte_um": u.m_to_um(float(b.ppte_m[0])),
+        "ste_mean_um": u.m_to_um(float(b.ste_mean_m[0])),
+        "ste_max_um": u.m_to_um(hi),
+        "ste_min_um": u.m_to_um(lo),
+        "ste_harmonics_um": [u.m_to_um(float(v)) for v in b.ste_harmonics_m[0]],
+        "harmonic_objective_um": u.m_to_um(float(b.harmonic_objective_m[0])),
+        "k0_N_per_m": k0,
+        "k_pp_N_per_m": an.W / lo - an.W / hi,
+        "k_harmonics_N_per_m": [float(v) for v in b.k_harmonics_N_per_m[0]],
+        "k_harmonic_objective_N_per_m": float(b.k_harmonic_objective_N_per_m[0]),
+        "omega_n_rad_per_s": math.sqrt(k0 / geo.equivalent_mass_kg),
+        "mesh_stiffness_per_width_N_per_mm_um": k0 / geo.contact_width_m / 1e9,
+        "iso6336_c_prime_N_per_mm_um": iso["c_prime_N_per_mm_um"],
+        "iso6336_c_gamma_alpha_N_per_mm_um": iso["c_gamma_alpha_N_per_mm_um"],
+        "max_contact_pressure_MPa": u.pa_to_mpa(float(b.max_pressure_Pa[0])),
+        "extended_contact_load_fraction": float(b.extended_load_fraction[0]),
+        "status": int(b.status[0]),
+        "status_message": status_message(int(b.status[0])),
+        "design": mods.label if mods is not None else "unmodified",
+    })
+    det = an.detail
+    pb = geo.base_pitch_m
+    kind = an.mesh.kind
+    positions = []
+    for k in range(an.mesh.n_positions):
+        loads = det["loads_N"][k]
+        pairs = [{"slot": int(j), "load_N": float(loads[j]), "share": float(loads[j] / an.W),
+                  "extended": bool(kind[k, j] != 0)}
+                 for j in range(len(loads)) if loads[j] > 0.0]
+        positions.append({
+            "position_mm": u.m_to_mm(float(an.mesh.positions_m[k])),
+            "phase_rad": 2 * math.pi * float(an.mesh.positions_m[k]) / pb,
+            "ste_um": u.m_to_um(float(det["ste_m"][k])),
+            "k_N_per_m": float(an.W / det["ste_m"][k]),
+            "k_tangent_N_per_m": float(det["k_tangent_N_per_m"][k]),
+            "max_contact_pressure_MPa": u.pa_to_mpa(float(det["max_pressure_Pa"][k])),
+            "pairs": pairs,
+        })
+    out["positions"] = positions
+    out["positions_note"] = ("the method's samples" if st.samples is not None else
+                             f"{an.mesh.n_positions} display positions; objectives from the converged evaluation")
+    return out
+
+
+def dynamic_inputs(pair: GearPair | str, mods: Modifications | None = None, *, n_harmonics: int = 5,
+                   samples: int = 20, torque_Nm: float | None = None,
+                   settings: ContactSettings | None = None, label: str | None = None,
+                   model: ContactModel | None = None) -> DynamicInputs:
+    """Inputs of the dynamic model from the contact analysis (MODEL.md §6).
+
+    k(θ) = W/STE at ``samples`` equally spaced mesh positions (phase 0 = a pair at the
+    SAP; the method uses 20), expanded to ``n_harmonics`` (5 for kahraman1997 as the
+    method, ≥ 7 for tractor28x43). b = half the clearance along the line of action; the
+    equivalent mass from the gears' inertias (given, or from the generated section).
+    """
+    pair = load_case(pair)
+    if n_harmonics > (samples - 1) // 2:
+        raise GearmodInputError("--harmonics", f"{samples} samples resolve at most {(samples - 1) // 2} harmonics")
+    base = settings or ContactSettings()
+    st = ContactSettings(samples=samples, slices=base.slices, hertz=base.hertz, plane=base.plane,
+                         extended_contact=base.extended_contact, body_coupling=base.body_coupling,
+                         stiffness=base.stiffness)
+    model = model if (model is not None and model.settings == st) else ContactModel(pair, st)
+    an = model.analyze(mods, torque_Nm)
+    ste = an.ste_m
+    k = an.W / ste
+    geo = model.geo
+    return DynamicInputs(
+        stiffness=fourier_series(k, n_harmonics, field="--harmonics"),
+        equivalent_mass_kg=geo.equivalent_mass_kg,
+        backlash_half_m=geo.backlash_loa_m / 2.0,
+        force_N=an.W,
+        pinion_teeth=geo.pinion.z,
+        ste_harmonics_m=np.asarray(an.batch.ste_harmonics_m[0]),
+        label=label or (mods.label if mods is not None else "unmodified"),
+    )
