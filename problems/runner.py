@@ -58,7 +58,7 @@ from ..spec import GearModifications, GearPair, Modifications, load_case
 from .ga import MethodGA
 from .gray import GrayBinaryProblem
 from .problems import GearDesignProblem, make_problem
-from .sweep import HeuristicSweep
+from .sweep import SWEEP_STEPS, HeuristicSweep
 
 ALGORITHMS = ("ga", "nsga2", "sweep", "de", "cmaes", "pso")
 ENCODINGS = ("binary", "real")
@@ -244,6 +244,10 @@ def build_algorithm(spec: RunSpec, problem: GearDesignProblem):
             alg = NSGA2(pop_size=spec.pop or 50)
         return alg, budget(default_gen=50)
     if a == "sweep":
+        missing = [n for s in SWEEP_STEPS for n in s[:2] if n not in problem.space.names]
+        if missing:
+            raise GearmodInputError("--variables", f"the sweep needs the method's parameters "
+                                                   f"({', '.join(missing)} missing): use --variables 8 or 10")
         if spec.generations is not None or spec.evals is not None or spec.pop is not None:
             raise GearmodInputError(
                 "--algorithm",
@@ -438,7 +442,10 @@ def run_optimisation(
     """
     problem, algo_problem = build_problem(spec, model)
     decode = algo_problem.decode if isinstance(algo_problem, GrayBinaryProblem) else (lambda X: X)
+    fresh = None
     out = None if out_dir is None else Path(out_dir)
+    if not (resume and out is not None and (out / CHECKPOINT).exists()):
+        fresh = build_algorithm(spec, problem)  # validates everything before anything is written
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         if not resume or not (out / SPEC_FILE).exists():
@@ -458,7 +465,7 @@ def run_optimisation(
         finally:
             monitor.close()
     else:
-        algorithm, termination = build_algorithm(spec, problem)
+        algorithm, termination = fresh
         ref = reference_point(problem) if problem.n_obj == 2 else None
         if termination is None:
             total, unit = len(algorithm.steps), "grid"

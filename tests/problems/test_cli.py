@@ -140,13 +140,15 @@ def test_optimize_resume(tractor, real_model, tmp_path):
         (["--torques", "100,abc"], "--torques"),
         (["--max-pressure", "-1"], "--max-pressure"),
         (["--generations", "0"], "--generations"),
+        (["--algorithm", "sweep", "--variables", "reparam"], "--variables"),
+        (["--algorithm", "sweep", "--generations", "3"], "--algorithm"),
     ],
 )
 def test_optimize_bad_options(tractor, real_model, tmp_path, argv, field):
     a = _args(tractor, add_optimize_arguments, [*argv, "--samples", "15", "--out", str(tmp_path / "x")])
     with pytest.raises(GearmodInputError, match=field):
         run_optimize(a)
-    assert not (tmp_path / "x" / "record.json").exists()  # nothing written half-way
+    assert not (tmp_path / "x").exists()  # nothing written half-way
 
 
 def test_design_map(tractor, real_model, tmp_path):
