@@ -27,9 +27,10 @@ With ``out_dir`` a run writes ``record.json``, ``history.csv``, ``designs.csv``,
 ``best_design.toml`` (a DESIGN file) and, after every generation, ``checkpoint.pkl``: the pickled
 pymoo algorithm (its ``random_state`` included; the kernel model is not pickled) written
 atomically (temporary file + ``os.replace``), with ``spec.json``. :func:`resume_run` continues
-from it and ends with the same result as an uninterrupted run with the same seed (the run is a
-deterministic function of the algorithm state; exact for ga, nsga2, sweep, de, pso; CMA-ES draws
-from its own vendored generator seeded at setup, which is pickled with it).
+from it and ends with the same result as an uninterrupted run with the same seed: the run is a
+deterministic function of the pickled algorithm state (checked for ga, nsga2, sweep, de, pso).
+CMA-ES (pymoo's vendored ``cma``) does not continue correctly from an unpickled state, so a
+``cmaes`` run is resumed by re-running it from its seed (same result, the time is spent again).
 
 :func:`run_many` dispatches whole runs to a Dask cluster (``dask.distributed``, the optional
 ``distributed`` extra): a ``LocalCluster(processes=True, n_workers=2, threads_per_worker=1)``
@@ -65,6 +66,7 @@ ENCODINGS = ("binary", "real")
 DEFAULT_EVALS = 2500
 CHECKPOINT = "checkpoint.pkl"
 SPEC_FILE = "spec.json"
+RERUN_ON_RESUME = ("cmaes",)
 
 
 # --------------------------------------------------------------------------- files
@@ -444,6 +446,10 @@ def run_optimisation(
     decode = algo_problem.decode if isinstance(algo_problem, GrayBinaryProblem) else (lambda X: X)
     fresh = None
     out = None if out_dir is None else Path(out_dir)
+    # CMA-ES (pymoo's vendored cma) does not continue correctly from an unpickled state: it is
+    # resumed by re-running from its seed, which gives the same result (the run is deterministic)
+    if spec.algorithm in RERUN_ON_RESUME:
+        resume = False
     if not (resume and out is not None and (out / CHECKPOINT).exists()):
         fresh = build_algorithm(spec, problem)  # validates everything before anything is written
     if out is not None:

@@ -75,14 +75,24 @@ def test_two_objective_record_has_front_and_hypervolume(real_model, tmp_path):
     assert rec["best"] == rec["front"][0]
 
 
-@pytest.mark.parametrize("algorithm, objective", [("ga", "ppte"), ("nsga2", "both")])
-def test_resume_equals_uninterrupted(real_model, tmp_path, algorithm, objective):
-    spec = RunSpec(algorithm=algorithm, objective=objective, samples=15, generations=8, pop=20, seed=11)
+@pytest.mark.parametrize(
+    "algorithm, objective, budget",
+    [
+        ("ga", "ppte", {"generations": 8, "pop": 20}),
+        ("nsga2", "both", {"generations": 8, "pop": 20}),
+        ("de", "ppte", {"evals": 200}),
+        ("pso", "ppte", {"evals": 200}),
+        ("cmaes", "ppte", {"evals": 200}),
+        ("sweep", "ppte", {}),
+    ],
+)
+def test_resume_equals_uninterrupted(real_model, tmp_path, algorithm, objective, budget):
+    spec = RunSpec(algorithm=algorithm, objective=objective, samples=15, seed=11, **budget)
     full = run_optimisation(spec)
     with pytest.raises(RunInterrupted):
-        run_optimisation(spec, out_dir=tmp_path, _stop_after=3)
+        run_optimisation(spec, out_dir=tmp_path, _stop_after=1)
     with pytest.raises(RunInterrupted):  # interrupted twice
-        resume_run(tmp_path, _stop_after=5)
+        resume_run(tmp_path, _stop_after=3)
     resumed = resume_run(tmp_path)
     assert comparable(resumed) == comparable(full)
 
