@@ -1,4 +1,8 @@
-"""Fixtures of the problems tests, and a stand-in contact model until gearmod.contact lands.
+"""Fixtures of the problems tests: the real kernel (M = 15) and a small fake with its interface.
+
+The fake (``FakeContactModel``) tests the problem machinery where a controlled kernel is
+needed (designs it flags, call counting); conformance and integration tests run on the real
+``gearmod.contact.ContactModel`` (``real_model``, ``any_model``).
 
 ``gearmod.problems`` is installed from the top-level ``problems/`` directory (package-dir in
 pyproject.toml). When the package is not installed (a fresh checkout) the alias below makes
