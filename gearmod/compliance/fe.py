@@ -1,0 +1,449 @@
+"""Finite-element reference compliances of a spur pair (MODEL.md §3, NOTES.md §A; issue 4).
+
+Model
+-----
+Each gear is a plane-strain (default; plane stress optional) linear-elastic body on its
+real generated shape — the *whole* gear, all teeth, bore circle clamped
+(:mod:`gearmod.compliance.fe_mesh`), meshed by gmsh, assembled and solved by scikit-fem
+with quadratic vector elements (``ElementVector(ElementTriP2())``), unit thickness, so
+every compliance is per unit face width [m²/N].
+
+Influence coefficients (per gear). A unit normal load (along the inward flank normal,
+which on the involute is the line of action) is applied at the point P(ε_a) of the
+loaded flank of tooth 0, for ε_a on a roll-angle grid covering the flank from 70 % of
+the form roll angle (the mate's tip-corner contacts reach below the form point; there
+the point lies on the fillet at the radius r_b sqrt(1 + ε²)) to the tip-round
+tangency. Measured:
+
+- self term g₀(ε) = n(ε)·u(Q(ε)) at the *reference point* Q = P + d n, a depth d inside
+  the flank along the inward normal, with d = h(ε) the tooth half-thickness at the
+  contact point — the same depth h_i that the kernel's Weber term uses (analytical.py:
+  δ_H = Σ 2F(1−ν²)/(πEL)[ln(2h_i/a) − ν/(2(1−ν))] is the approach of the surface to
+  the point at depth h_i under a Hertzian strip). The total contact compliance of a slot
+  is therefore g₀(ε₁) + g₀(ε₂) (FE, per gear) + the kernel's load-dependent Weber term:
+  Hertz is counted once, and the FE never has to resolve the contact singularity (the
+  point load and a Hertzian strip of half-width a ≪ d give the same field at Q to
+  O((a/d)²), < 1 % here). This is the approach of Vedmar (1981) and Andersson &
+  Vedmar (2003): FE far field at a reference depth + analytical near field.
+- cross terms g_t(ε_a → ε_b) = n_b·u(P_b) at the surface point of roll angle ε_b on
+  tooth t ≠ 0 (no singularity there). Loads and measurements use the same point
+  functionals, so the discrete Betti reciprocity g_t(a→b) = g_{−t}(b→a) holds up to the
+  mesh asymmetry, and the tables are symmetrised by it.
+
+Rotational symmetry makes one gear's coefficients a function of the tooth offset t and
+the two roll angles only: one factorisation and ``n_roll`` right-hand sides per gear.
+
+Pair matrix. Slot j (pinion roll distance ρ_SAP1 + s + j p_b) meets pinion tooth j and
+gear tooth −j in the frames above (tooth +1 lies on the loaded-flank side; the pinion
+turns so that its tooth +1 is ahead on the path, the driven gear the other way), so for a
+load at slot l measured at slot j:
+
+    C[k, j, l] = g¹_{j−l}(ε₁ₗ → ε₁ⱼ) + g²_{l−j}(ε₂ₗ → ε₂ⱼ),  C[k, j, j] = g¹₀(ε₁ⱼ) + g²₀(ε₂ⱼ)
+
+(bilinear interpolation in the roll-angle tables). The body wind-up, shared by all
+loaded teeth (NOTES.md §A), is inside C; the kernel's separate series term c_w is 0.
+
+Slices. The 2-D model is one plane-strain slab per face slice of width L_s: slice
+compliance matrix C/L_s, slices not coupled to each other (they share only the approach
+δ). Compared with the fast model, which shares the wind-up across all slices, this lets
+crowned loads concentrate a little more (documented choice).
+
+Cache. Tables are keyed by a hash of the gear's input data, the mesh settings, the roll
+grid, the plane option and FE_VERSION; looked up in the shipped fixtures
+(``gearmod/compliance/data/``), then in ``$GEARMOD_CACHE`` (default
+``$XDG_CACHE_HOME/gearmod`` or ``~/.cache/gearmod``), else built and written there.
+gmsh and scikit-fem are imported lazily (the ``fe`` extra); a cached or shipped table
+needs neither.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..contact import BIG_GAP_M, MeshData
+from ..errors import GearmodInputError
+from ..geometry import GearGeometry
+from .analytical import tooth_compliance
+from .fe_mesh import FEMeshSettings, build_mesh, require_fe
+
+FE_VERSION = 1
+N_ROLL = 36
+DATA_DIR = Path(__file__).with_name("data")
+STATUS_LCP = 8  # coupled kernel: active-set pivoting did not converge
+
+
+# --------------------------------------------------------------------------- solver
+def lame_plane(E: float, nu: float, plane: str) -> tuple[float, float]:
+    """Lamé (λ, μ) of the 2-D problem: 3-D values in plane strain, λ* = 2λμ/(λ+2μ) in plane stress."""
+    lam = E * nu / ((1 + nu) * (1 - 2 * nu))
+    mu = E / (2 * (1 + nu))
+    if plane == "stress":
+        lam = 2 * lam * mu / (lam + 2 * mu)
+    return lam, mu
+
+
+def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_dir, *, plane="strain"):
+    """Linear elasticity on a triangle mesh with P2 vector elements, unit thickness.
+
+    Parameters
+    ----------
+    p, t : mesh nodes (2, N) [m] and triangles (3, n) (straight-sided)
+    E, nu : Young's modulus [Pa], Poisson's ratio
+    clamped : callable x (2, n) -> bool, boundary facets whose DOFs are fixed
+    load_xy, load_dir : (n_l, 2) unit point loads [N per m of thickness] and directions
+    probe_xy, probe_dir : (n_p, 2) points and directions of the measured displacement
+    Returns (n_p, n_l) displacements [m per N/m] and an info dict.
+    """
+    _, skfem = require_fe()
+    from scipy.sparse.linalg import splu
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm, condense
+    from skfem.models.elasticity import linear_elasticity
+
+    mesh = MeshTri(np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(t, dtype=np.int64))
+    basis = Basis(mesh, ElementVector(ElementTriP2()))
+    lam, mu = lame_plane(E, nu, plane)
+    K = asm(linear_elasticity(lam, mu), basis)
+    facets = mesh.facets_satisfying(clamped, boundaries_only=True)
+    D = basis.get_dofs(facets=facets).all()
+    I = basis.complement_dofs(D)
+    nl, npr = len(load_xy), len(probe_xy)
+    PL = basis.probes(np.asarray(load_xy, dtype=float).T).tocsr()  # rows: x comps, then y comps
+    B = (PL[:nl].T.multiply(load_dir[:, 0]) + PL[nl:].T.multiply(load_dir[:, 1])).tocsc()
+    KII = K[I][:, I].tocsc()
+    lu = splu(KII, permc_spec="COLAMD")
+    U = np.zeros((basis.N, nl))
+    U[I] = lu.solve(np.asarray(B[I].todense()))
+    PP = basis.probes(np.asarray(probe_xy, dtype=float).T).tocsr()
+    ux, uy = PP[:npr] @ U, PP[npr:] @ U
+    out = ux * probe_dir[:, 0:1] + uy * probe_dir[:, 1:2]
+    # sanity: every point found inside the mesh (probes reproduce the coordinates)
+    X = basis.doflocs[0]
+    bad_l = np.abs(PL[:nl] @ X - load_xy[:, 0]).max()
+    bad_p = np.abs(PP[:npr] @ X - probe_xy[:, 0]).max()
+    if max(bad_l, bad_p) > 1e-9:
+        raise RuntimeError(f"FE point outside the mesh (coordinate error {max(bad_l, bad_p):.2e} m)")
+    return out, {"n_nodes": int(mesh.p.shape[1]), "n_triangles": int(mesh.t.shape[1]), "n_dofs": int(basis.N)}
+
+
+# --------------------------------------------------------------------------- flank points
+def flank_points(g: GearGeometry, eps: np.ndarray, inset_m: float):
+    """Points on the loaded (right) flank of tooth 0 at roll angles eps and inward normals.
+
+    ε above the form roll angle: the involute point; below: the fillet point at the same
+    radius r_b sqrt(1 + ε²) (clipped to the root circle). The point is moved ``inset_m``
+    inside along the normal so that it lies in the straight-sided mesh (chord sagitta of
+    the curved boundary). Returns (P (n, 2), n_in (n, 2)).
+    """
+    prof = g.right_flank(n_fillet=600, n_involute=1200, n_round=4)
+    nfi = 600 + 1200 - 1
+    xy = prof[:nfi]
+    R = np.hypot(xy[:, 0], xy[:, 1])
+    keep = np.concatenate([[True], np.diff(R) > 0])
+    xy, R = xy[keep], R[keep]
+    tan = np.gradient(xy, axis=0)
+    tan /= np.linalg.norm(tan, axis=1)[:, None]
+    nrm = np.column_stack([-tan[:, 1], tan[:, 0]])  # tangent rotated +90°: points into the tooth
+    Rq = np.clip(g.radius_at_roll(eps), R[0], R[-1])
+    P = np.column_stack([np.interp(Rq, R, xy[:, 0]), np.interp(Rq, R, xy[:, 1])])
+    n = np.column_stack([np.interp(Rq, R, nrm[:, 0]), np.interp(Rq, R, nrm[:, 1])])
+    n /= np.linalg.norm(n, axis=1)[:, None]
+    return P + inset_m * n, n
+
+
+def _rot(pts: np.ndarray, k: int, z: int) -> np.ndarray:
+    a = -2.0 * math.pi * k / z
+    c, s = math.cos(a), math.sin(a)
+    return pts @ np.array([[c, -s], [s, c]]).T
+
+
+# --------------------------------------------------------------------------- tables
+@dataclass(frozen=True)
+class GearFETable:
+    """FE influence coefficients of one gear per unit face width [m²/N].
+
+    ``self_q[a]`` g₀(ε_a) at the reference depth ``depth_m[a]``; ``cross_q[T + t, a, b]``
+    g_t(ε_a → ε_b) for tooth offsets t = −T..T (t = 0 row unused: NaN).
+    """
+
+    roll_rad: np.ndarray
+    self_q: np.ndarray
+    cross_q: np.ndarray
+    depth_m: np.ndarray
+    meta: dict
+
+    @property
+    def T(self) -> int:
+        return (self.cross_q.shape[0] - 1) // 2
+
+    def self_at(self, eps):
+        return np.interp(eps, self.roll_rad, self.self_q)
+
+    def cross_at(self, t, ea, eb):
+        """Bilinear interpolation of g_t(ε_a → ε_b); |t| clipped to T (beyond: the far-field value)."""
+        T = self.T
+        tt = np.clip(np.asarray(t), -T, T) + T
+        x = self.roll_rad
+        ea = np.clip(ea, x[0], x[-1])
+        eb = np.clip(eb, x[0], x[-1])
+        ia = np.clip(np.searchsorted(x, ea) - 1, 0, len(x) - 2)
+        ib = np.clip(np.searchsorted(x, eb) - 1, 0, len(x) - 2)
+        wa = (ea - x[ia]) / (x[ia + 1] - x[ia])
+        wb = (eb - x[ib]) / (x[ib + 1] - x[ib])
+        G = self.cross_q
+        return ((1 - wa) * (1 - wb) * G[tt, ia, ib] + wa * (1 - wb) * G[tt, ia + 1, ib]
+                + (1 - wa) * wb * G[tt, ia, ib + 1] + wa * wb * G[tt, ia + 1, ib + 1])
+
+
+def roll_grid(g: GearGeometry, n_roll: int = N_ROLL) -> np.ndarray:
+    """Roll-angle grid of the tables: the analytical table's range (0.7 ε_form .. tip-round tangency)."""
+    return np.linspace(0.7 * g.roll_form_rad, g.tip_round["tangency_roll"], n_roll)
+
+
+def table_key(g: GearGeometry, st: FEMeshSettings, n_roll: int, plane: str) -> str:
+    """Hash of everything the table depends on (gear data, mesh settings, grid, plane, version)."""
+    blob = json.dumps({"gear": repr(g.gear), "mesh": st.key(), "n_roll": n_roll, "plane": plane,
+                       "version": FE_VERSION}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def cache_dir() -> Path:
+    env = os.environ.get("GEARMOD_CACHE")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "gearmod"
+
+
+def build_gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_roll: int = N_ROLL,
+                     plane: str = "strain") -> GearFETable:
+    """Mesh the whole gear and compute its influence tables (module docstring). Slow: seconds."""
+    st = st or FEMeshSettings()
+    t0 = time.perf_counter()
+    p, t, minfo = build_mesh(g, st)
+    t_mesh = time.perf_counter() - t0
+    eps = roll_grid(g, n_roll)
+    inset = 0.02 * minfo["h_load_m"]
+    P, n = flank_points(g, eps, inset)
+    tc = tooth_compliance(g, plane=plane)
+    depth = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    Q = P + (depth - inset)[:, None] * n
+    T = st.n_measured
+    probes = [Q]
+    dirs = [n]
+    for k in range(-T, T + 1):
+        if k == 0:
+            continue
+        probes.append(_rot(P, k, g.z))
+        dirs.append(_rot(n, k, g.z))
+    mat = g.gear.material
+    ri = g.ri
+
+    def clamped(x):
+        return np.hypot(x[0], x[1]) < ri * (1.0 + 1e-3)
+
+    U, sinfo = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio, clamped, P, n,
+                                 np.vstack(probes), np.vstack(dirs), plane=plane)
+    na = len(eps)
+    self_q = np.diag(U[:na])
+    cross = np.full((2 * T + 1, na, na), np.nan)
+    row = na
+    for k in range(-T, T + 1):
+        if k == 0:
+            continue
+        cross[T + k] = U[row: row + na].T  # [a (load), b (measure)]
+        row += na
+    for k in range(1, T + 1):  # Betti: g_t(a→b) = g_{−t}(b→a)
+        s = 0.5 * (cross[T + k] + cross[T - k].T)
+        cross[T + k], cross[T - k] = s, s.T
+    meta = {**minfo, **sinfo, "t_mesh_s": t_mesh, "t_total_s": time.perf_counter() - t0,
+            "mesh": st.key(), "plane": plane, "version": FE_VERSION, "gear": g.name}
+    return GearFETable(eps, self_q, cross, depth, meta)
+
+
+def save_table(tab: GearFETable, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, roll_rad=tab.roll_rad, self_q=tab.self_q, cross_q=tab.cross_q,
+                        depth_m=tab.depth_m, meta=json.dumps(tab.meta))
+    os.replace(tmp, path)
+
+
+def load_table(path: Path) -> GearFETable:
+    with np.load(path, allow_pickle=False) as d:
+        return GearFETable(d["roll_rad"], d["self_q"], d["cross_q"], d["depth_m"], json.loads(str(d["meta"])))
+
+
+def gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_roll: int = N_ROLL,
+               plane: str = "strain", build: bool = True) -> GearFETable:
+    """The gear's FE table: shipped fixture, else disk cache, else built (and cached)."""
+    st = st or FEMeshSettings()
+    name = f"fe_{table_key(g, st, n_roll, plane)}.npz"
+    for d in (DATA_DIR, cache_dir()):
+        f = d / name
+        if f.exists():
+            return load_table(f)
+    if not build:
+        raise FileNotFoundError(name)
+    require_fe()
+    tab = build_gear_table(g, st, n_roll=n_roll, plane=plane)
+    try:
+        save_table(tab, cache_dir() / name)
+    except OSError:  # read-only cache: keep the result in memory only
+        pass
+    return tab
+
+
+# --------------------------------------------------------------------------- pair data
+@dataclass(frozen=True)
+class FEMeshData(MeshData):
+    """MeshData with the coupled FE compliance ``C`` (M, J, J) per unit face width [m²/N].
+
+    ``lam0`` holds the diagonal per slice, C[k, j, j]/L_s + Hertz constant part, as the
+    uncoupled kernel's; the coupled kernel takes the off-diagonals C[k, j, l]/L_s
+    (``slice_width_m`` L_s). ``windup_m_per_N`` is 0: the wind-up is inside C.
+    """
+
+    C: np.ndarray = None
+    slice_width_m: float = 1.0
+
+
+def pair_matrix(geo, t1: GearFETable, t2: GearFETable, roll1, roll2) -> np.ndarray:
+    """C[k, j, l] (module docstring) for roll angles (M, J) of the slots [m²/N]."""
+    M, J = roll1.shape
+    jj = np.arange(J)
+    dj = jj[:, None] - jj[None, :]  # j − l (measure j, load l)
+    ea1 = roll1[:, None, :]  # load at l
+    eb1 = roll1[:, :, None]  # measure at j
+    ea2, eb2 = roll2[:, None, :], roll2[:, :, None]
+    C = t1.cross_at(dj[None], np.broadcast_to(ea1, (M, J, J)), np.broadcast_to(eb1, (M, J, J))) \
+        + t2.cross_at(-dj[None], np.broadcast_to(ea2, (M, J, J)), np.broadcast_to(eb2, (M, J, J)))
+    diag = t1.self_at(roll1) + t2.self_at(roll2)
+    C[:, jj, jj] = diag
+    C = 0.5 * (C + np.transpose(C, (0, 2, 1)))
+    return np.ascontiguousarray(C)
+
+
+def fe_tables(model, fe_settings: FEMeshSettings | None = None, *, build: bool = True):
+    """(pinion table, gear table) for a ContactModel (cached on the model)."""
+    key = ("_fe_tables", fe_settings)
+    cache = model.__dict__.setdefault("_fe_cache", {})
+    if key not in cache:
+        plane = model.settings.plane
+        cache[key] = (gear_table(model.geo.pinion, fe_settings, plane=plane, build=build),
+                      gear_table(model.geo.gear_, fe_settings, plane=plane, build=build))
+    return cache[key]
+
+
+def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FEMeshData:
+    """MeshData of ``model`` at M positions with the FE coupled compliance (cached on the model).
+
+    Gaps, roll angles, kinds, pressure factors and the Hertz constant part come from
+    ``model.mesh_data(M)`` (the analytical path, unchanged); lam0's tooth part and the
+    wind-up are replaced by the FE matrix.
+    """
+    cache = model.__dict__.setdefault("_fe_cache", {})
+    key = ("mesh", M, fe_settings)
+    if key in cache:
+        return cache[key]
+    base = model.mesh_data(M)
+    t1, t2 = fe_tables(model, fe_settings)
+    geo = model.geo
+    S = model.settings.n_slices
+    Ls = geo.contact_width_m / S
+    ta1, ta2 = model.tooth_tables
+    r1c = np.clip(base.roll1, ta1.roll_rad[0], ta1.roll_rad[-1])
+    r2c = np.clip(base.roll2, ta2.roll_rad[0], ta2.roll_rad[-1])
+    hertz_A = base.lam0 - (ta1.at(r1c) + ta2.at(r2c)) / Ls  # Hertz constant part of the kernel's λ0
+    C = pair_matrix(geo, t1, t2, r1c, r2c)
+    J = C.shape[1]
+    jj = np.arange(J)
+    lam0 = np.ascontiguousarray(C[:, jj, jj] / Ls + hertz_A)
+    fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
+    fields.update(lam0=lam0, windup_m_per_N=0.0, C=C, slice_width_m=float(Ls))
+    out = FEMeshData(**fields)
+    cache[key] = out
+    return out
+
+
+def with_coupling(mesh: MeshData, C: np.ndarray | None = None) -> FEMeshData:
+    """A MeshData with an explicit coupling matrix (tests: C = 0 off the diagonal reproduces
+    the uncoupled kernel, the shared wind-up then staying in ``windup_m_per_N``)."""
+    M, J = mesh.gap0.shape
+    S = mesh.crown_z_m.shape[0]
+    if C is None:
+        C = np.zeros((M, J, J))
+    fields = {f: getattr(mesh, f) for f in MeshData.__dataclass_fields__}
+    width = float(2 * abs(mesh.crown_z_m[0])) if S == 1 else float(mesh.crown_z_m[1] - mesh.crown_z_m[0])
+    return FEMeshData(**fields, C=np.ascontiguousarray(C, dtype=float), slice_width_m=width or 1.0)
+
+
+# --------------------------------------------------------------------------- evaluation
+def _impl(backend: str):
+    if backend == "cython":
+        from .._ext import lsa_coupled as impl
+    elif backend == "numpy":
+        from .. import _lsa_coupled_twin as impl
+    else:
+        raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+    return impl
+
+
+def _prepare(model, rows, kinds):
+    from ..modifications import ROW_LENGTH
+
+    rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
+    if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
+        raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
+    kinds = np.ascontiguousarray(np.asarray(kinds, dtype=np.int64))
+    if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
+        raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
+    return rows, kinds
+
+
+def evaluate_batch_fe(model, rows, kinds, torque_Nm: float | None = None, backend: str = "cython",
+                      *, fe_settings: FEMeshSettings | None = None, threads: int = 1) -> dict:
+    """Objectives of a batch of designs with the coupled FE compliances.
+
+    Same contract and keys as ``_lsa_twin.evaluate_batch`` (ppte_m, ste_mean_m,
+    ste_harmonics_m, k_mean_N_per_m, k_harmonics_N_per_m, max_pressure_Pa,
+    extended_load_fraction, status) plus ``W`` and ``n_harmonics``; status bit 8
+    (STATUS_LCP) flags a coupled solve whose pivoting did not converge.
+    """
+    from ..contact import CONVERGED_COARSE, CONVERGED_FINE, N_HARMONICS
+
+    rows, kinds = _prepare(model, rows, kinds)
+    impl = _impl(backend)
+    W = model._load(torque_Nm)
+    st = model.settings
+    if st.samples is None:
+        coarse, fine = fe_mesh_data(model, CONVERGED_COARSE, fe_settings), fe_mesh_data(model, CONVERGED_FINE,
+                                                                                          fe_settings)
+    else:
+        coarse = fine = fe_mesh_data(model, st.samples, fe_settings)
+    nh = (st.samples - 1) // 2 if st.samples is not None and st.samples < 2 * N_HARMONICS + 1 else N_HARMONICS
+    kw = {"threads": threads} if backend == "cython" else {}
+    out = impl.evaluate_batch(coarse, fine, rows, kinds, model._kernel_args(), W, nh, st.samples is None, **kw)
+    out["W"] = W
+    out["n_harmonics"] = nh
+    return out
+
+
+def evaluate_positions_fe(model, row, kinds, torque_Nm: float | None = None, n_positions: int = 256,
+                          backend: str = "cython", *, fe_settings: FEMeshSettings | None = None) -> dict:
+    """Every position of an ``n_positions`` grid for one design (STE, k, loads, pressure)."""
+    rows, kinds = _prepare(model, row, kinds)
+    mesh = fe_mesh_data(model, n_positions, fe_settings)
+    return _impl(backend).evaluate_positions(mesh, rows[0], kinds, model._kernel_args(), model._load(torque_Nm))
+
+
+__all__ = ["FEMeshSettings", "GearFETable", "FEMeshData", "build_gear_table", "gear_table", "fe_mesh_data",
+           "evaluate_batch_fe", "evaluate_positions_fe", "pair_matrix", "with_coupling", "solve_point_loads",
+           "BIG_GAP_M"]
