@@ -23,14 +23,16 @@ cdef double BIG_HALF = 0.5
 cdef struct Mesh:
     int M
     int J
-    int S
+    int S  # face slices of the model (floor and cold-start loads are per slice of W/S)
+    int Su  # slices actually solved (weight > 0, contact.MeshData.slice_weight)
     const double* gap0
     const double* roll1
     const double* roll2
     const double* lam0
     const double* pfac
     const long* kind
-    const double* crown_z
+    const double* crown_z  # (Su,) face positions of the solved slices
+    const double* swt  # (Su,) their multiplicities
     double kappa
     double cw
     double edge
@@ -44,14 +46,18 @@ cdef struct Design:
 
 
 cdef struct Work:
-    double* e
-    double* es
-    double* lam
+    double* e  # separation of each spring (slot x solved slice)
+    double* es  # separation shifted by the Hertz linearisation (kappa F_n)
+    double* lam  # tangent compliance of the linearisation
+    double* ilam  # 1 / lam
+    double* wil  # weight / lam
+    double* wt  # weight (multiplicity) of each spring
     double* lam0
     double* F
     double* Fold
-    double* Fw
-    double* crown
+    double* Fw  # (J, Su) warm-start loads
+    double* crown  # (Su,)
+    double* kv  # (M,) stiffness samples of the batch loop
     int* slot
 
 
@@ -79,16 +85,20 @@ cdef inline double _relief(double eps, double ts, double ta, double tip, double 
     return out
 
 
-cdef double _pl_solve(int n, const double* e, const double* lam, double W, double d0,
-                      bint warm) noexcept nogil:
-    """Root of sum max(0, d - e)/lam = W: Newton on the convex piecewise-linear left side.
+cdef inline double _pl_solve(int n, const double* e, const double* lam, const double* wil, double W, double d0, bint warm) noexcept nogil:
+    """Root of sum w max(0, d - e)/lam = W: Newton on the convex piecewise-linear left side.
 
     Cold start at the first-touching spring carrying W alone (right of the root); a warm
     start d0 may lie on either side: one step from the left lands right of the root
     (convexity), after which the iterates decrease monotonically to the exact root.
+
+    Early exit (not in the twin, result bitwise identical): when no separation lies
+    between the current iterate and the Newton step, the active set at the step is the
+    one just summed, so the twin's confirming pass would recompute the same sums in the
+    same order and return the same value; it is skipped.
     """
     cdef int i, i0 = 0, it
-    cdef double emin = INFINITY, d, dn, s1, s2
+    cdef double emin = INFINITY, d, dn, s1, s2, elo, ehi, ei
     if warm:
         d = d0
     else:
@@ -100,10 +110,17 @@ cdef double _pl_solve(int n, const double* e, const double* lam, double W, doubl
     for it in range(200):
         s1 = 0.0
         s2 = 0.0
+        elo = -INFINITY  # largest active separation
+        ehi = INFINITY  # smallest inactive separation
         for i in range(n):
-            if e[i] < d:
-                s1 = s1 + 1.0 / lam[i]
-                s2 = s2 + e[i] / lam[i]
+            ei = e[i]
+            if ei < d:
+                s1 = s1 + wil[i]
+                s2 = s2 + ei * wil[i]
+                if ei > elo:
+                    elo = ei
+            elif ei < ehi:
+                ehi = ei
         if s1 == 0.0:  # warm start left of every spring: restart cold
             for i in range(n):
                 if e[i] < emin:
@@ -116,10 +133,12 @@ cdef double _pl_solve(int n, const double* e, const double* lam, double W, doubl
             d = dn
             break
         d = dn
+        if elo < dn and ehi >= dn:  # same active set at dn: the next pass returns dn again
+            break
     return d
 
 
-cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm,
+cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm, bint detail,
                  double* ste, double* ktan, double* pmax, double* ext, long* status,
                  double* loads) noexcept nogil:
     """Equilibrium at mesh position k (see gearmod/_lsa_twin.solve_positions).
@@ -127,85 +146,113 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     Load-dependent Hertz by Newton: each spring's law F(λ0 − κ ln F) = d − e is linearised
     at the current load F_n (tangent compliance λ0 − κ(ln F_n + 1), separation shifted by
     κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve.
-    ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``.
+    ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``. Springs
+    at the load floor (unloaded ones) share log(floor), computed once. ``ktan`` and the
+    per-slot ``loads`` are only computed with ``detail`` (the batch needs neither; the
+    extended-load fraction is accumulated directly).
     """
-    cdef int J = m.J, S = m.S
-    cdef int j, s, i, it, nv = 0
-    cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / S, Fref = W / S
-    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0
+    cdef int J = m.J, Su = m.Su
+    cdef int j, s, i, it, nv = 0, kJ = k * J
+    cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
+    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
+    cdef double lfl1 = 0.0
+    cdef double* tmp
     cdef bint converged = False
     cdef long st = 0
+    if kap != 0.0:
+        lfl1 = log(floor_) + 1.0
     for j in range(J):
-        g0 = m.gap0[k * J + j]
+        g0 = m.gap0[kJ + j]
         if g0 >= BIG_HALF:
             continue
-        r1 = m.roll1[k * J + j]
-        r2 = m.roll2[k * J + j]
+        r1 = m.roll1[kJ + j]
+        r2 = m.roll2[kJ + j]
         base = g0 + _relief(r1, ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
                   + _relief(r2, ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
-        for s in range(S):
+        l0 = m.lam0[kJ + j]
+        for s in range(Su):
+            ev = base + w.crown[s]
             w.slot[nv] = j
-            w.e[nv] = base + w.crown[s]
-            w.lam0[nv] = m.lam0[k * J + j]
-            if m.kappa == 0.0:
-                w.lam[nv] = w.lam0[nv]
-                w.es[nv] = w.e[nv]
+            w.e[nv] = ev
+            w.lam0[nv] = l0
+            w.wt[nv] = m.swt[s]
+            if kap == 0.0:
+                lam = l0
+                w.es[nv] = ev
             else:
-                f0 = w.Fw[j * S + s] if warm else Fref
-                if f0 < floor_:
+                f0 = w.Fw[j * Su + s] if warm else Fref
+                if f0 <= floor_:
                     f0 = floor_
-                w.lam[nv] = w.lam0[nv] - m.kappa * (log(f0) + 1.0)
-                w.es[nv] = w.e[nv] + m.kappa * f0
+                    lam = l0 - kap * lfl1
+                else:
+                    lam = l0 - kap * (log(f0) + 1.0)
+                w.es[nv] = ev + kap * f0
+            w.lam[nv] = lam
+            w.ilam[nv] = 1.0 / lam
+            w.wil[nv] = m.swt[s] * w.ilam[nv]
             nv = nv + 1
     for it in range(HERTZ_MAXIT):
-        d = _pl_solve(nv, w.es, w.lam, W, d, it > 0)
+        d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0)
+        diff = 0.0
         for i in range(nv):
-            w.F[i] = (d - w.es[i]) / w.lam[i] if w.es[i] < d else 0.0
-        if m.kappa == 0.0:
-            converged = True
-            break
-        if it > 0:
-            diff = 0.0
-            for i in range(nv):
-                f = fabs(w.F[i] - w.Fold[i])
+            f = (d - w.es[i]) * w.ilam[i] if w.es[i] < d else 0.0
+            w.F[i] = f
+            if it > 0:
+                f = fabs(f - w.Fold[i])
                 if f > diff:
                     diff = f
-            if diff <= HERTZ_TOL * W:
-                converged = True
-                break
+        if kap == 0.0 or (it > 0 and diff <= HERTZ_TOL * W):
+            converged = True
+            break
         for i in range(nv):
-            w.Fold[i] = w.F[i]
-            f0 = w.F[i] if w.F[i] > floor_ else floor_
-            w.lam[i] = w.lam0[i] - m.kappa * (log(f0) + 1.0)
-            w.es[i] = w.e[i] + m.kappa * f0
+            f0 = w.F[i]
+            if f0 <= floor_:
+                f0 = floor_
+                lam = w.lam0[i] - kap * lfl1
+            else:
+                lam = w.lam0[i] - kap * (log(f0) + 1.0)
+            w.lam[i] = lam
+            w.es[i] = w.e[i] + kap * f0
+            w.ilam[i] = 1.0 / lam
+            w.wil[i] = w.wt[i] * w.ilam[i]
+        tmp = w.Fold  # F becomes the previous iterate
+        w.Fold = w.F
+        w.F = tmp
     if not converged:
         st = st | 1
     s1 = 0.0
-    for j in range(J):
-        loads[j] = 0.0
-    for j in range(J * S):
-        w.Fw[j] = 0.0
-    for i in range(nv):
-        f = w.F[i]
-        j = w.slot[i]
-        if f > 0.0:
-            lt = w.lam0[i] if m.kappa == 0.0 else w.lam0[i] - m.kappa * (log(f) + 1.0)
-            s1 = s1 + 1.0 / lt
-            loads[j] = loads[j] + f
-            p = m.pfac[k * J + j] * sqrt(f)
-            if p > pm:
-                pm = p
     i = 0
     for j in range(J):
-        if m.gap0[k * J + j] >= BIG_HALF:
+        if m.gap0[kJ + j] >= BIG_HALF:
+            for s in range(Su):
+                w.Fw[j * Su + s] = 0.0
+            if detail:
+                loads[j] = 0.0
             continue
-        for s in range(S):
-            w.Fw[j * S + s] = w.F[i]
+        lj = 0.0
+        fm = 0.0
+        for s in range(Su):
+            f = w.F[i]
+            w.Fw[j * Su + s] = f
+            if f > 0.0:
+                lj = lj + w.wt[i] * f
+                if f > fm:
+                    fm = f
+                if detail:
+                    lt = w.lam0[i] if kap == 0.0 else w.lam0[i] - kap * (log(f) + 1.0)
+                    s1 = s1 + w.wt[i] / lt
             i = i + 1
-        if m.kind[k * J + j] != 0:
-            ex = ex + loads[j]
+        if detail:
+            loads[j] = lj
+        if fm > 0.0:  # pfac sqrt(F) is monotone in F: the slot's largest load gives its peak
+            p = m.pfac[kJ + j] * sqrt(fm)
+            if p > pm:
+                pm = p
+        if m.kind[kJ + j] != 0:
+            ex = ex + lj
     ste[0] = d + m.cw * W
-    ktan[0] = 1.0 / (m.cw + 1.0 / s1)
+    if detail:
+        ktan[0] = 1.0 / (m.cw + 1.0 / s1)
     pmax[0] = pm
     ext[0] = ex / W
     if d > m.edge:
@@ -215,13 +262,22 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     status[0] = st
 
 
+def _solved_slices(md):
+    """(positions, weights) of the slices the kernel solves (weight > 0), float64 arrays."""
+    w = np.asarray(md.slice_weight, dtype=np.float64)
+    sel = np.flatnonzero(w > 0.0)
+    return (np.ascontiguousarray(np.asarray(md.crown_z_m, dtype=np.float64)[sel]),
+            np.ascontiguousarray(w[sel]))
+
+
 cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1,
                 const double[:, ::1] roll2, const double[:, ::1] lam0, const double[:, ::1] pfac,
-                const long[:, ::1] kind, const double[::1] cz, int S):
+                const long[:, ::1] kind, const double[::1] cz, const double[::1] sw):
     cdef Mesh m
     m.M = gap0.shape[0]
     m.J = gap0.shape[1]
-    m.S = S
+    m.S = md.crown_z_m.shape[0]
+    m.Su = cz.shape[0]
     m.gap0 = &gap0[0, 0]
     m.roll1 = &roll1[0, 0]
     m.roll2 = &roll2[0, 0]
@@ -229,6 +285,7 @@ cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1
     m.pfac = &pfac[0, 0]
     m.kind = &kind[0, 0]
     m.crown_z = &cz[0]
+    m.swt = &sw[0]
     m.kappa = md.kappa
     m.cw = md.windup_m_per_N
     m.edge = md.window_edge_gap_m
@@ -245,30 +302,34 @@ cdef inline void _design(const double[:, ::1] rows, Py_ssize_t r, const long[::1
     d.tip1 = kargs[0]; d.tip2 = kargs[1]; d.b1 = kargs[2]; d.b2 = kargs[3]
 
 
-cdef Work _alloc(int J, int S) noexcept nogil:
+cdef Work _alloc(int J, int S, int M) noexcept nogil:
     cdef Work w
     cdef int n = J * S
     w.e = <double*>malloc(n * sizeof(double))
     w.es = <double*>malloc(n * sizeof(double))
     w.lam = <double*>malloc(n * sizeof(double))
+    w.ilam = <double*>malloc(n * sizeof(double))
+    w.wil = <double*>malloc(n * sizeof(double))
+    w.wt = <double*>malloc(n * sizeof(double))
     w.lam0 = <double*>malloc(n * sizeof(double))
     w.F = <double*>malloc(n * sizeof(double))
     w.Fold = <double*>malloc(n * sizeof(double))
     w.Fw = <double*>malloc(n * sizeof(double))
     w.crown = <double*>malloc(S * sizeof(double))
+    w.kv = <double*>malloc((M if M > 0 else 1) * sizeof(double))
     w.slot = <int*>malloc(n * sizeof(int))
     return w
 
 
 cdef void _free(Work* w) noexcept nogil:
-    free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw)
-    free(w.crown); free(w.slot)
+    free(w.e); free(w.es); free(w.lam); free(w.ilam); free(w.wil); free(w.wt); free(w.lam0)
+    free(w.F); free(w.Fold); free(w.Fw); free(w.crown); free(w.kv); free(w.slot)
 
 
 cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
     cdef int s
     cdef double z
-    for s in range(m.S):
+    for s in range(m.Su):
         z = m.crown_z[s]
         w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
 
@@ -306,7 +367,7 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
     idx = (<int>floor(x1 + 0.5)) % fm.M
     if idx < 0:
         idx = idx + fm.M
-    _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
     g1 = sign * ste
     if pm > pmax[0]:
         pmax[0] = pm
@@ -314,7 +375,7 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
     idx = (<int>floor(x2 + 0.5)) % fm.M
     if idx < 0:
         idx = idx + fm.M
-    _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
     g2 = sign * ste
     if pm > pmax[0]:
         pmax[0] = pm
@@ -338,7 +399,7 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
         idx = idx % fm.M
         if idx < 0:
             idx = idx + fm.M
-        _solve(fm, idx, ds, W, w, True, &ste, &ktan, &pm, &ex, &st, loads)
+        _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
         ge = sign * ste
         if pm > pmax[0]:
             pmax[0] = pm
@@ -361,13 +422,18 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1):
     """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch)."""
-    cdef int S = coarse.crown_z_m.shape[0]
+    if fine.crown_z_m.shape[0] != coarse.crown_z_m.shape[0]:
+        raise ValueError("coarse and fine meshes must have the same slices")
+    czc, swc = _solved_slices(coarse)
+    czf, swf = _solved_slices(fine)
     cdef Mesh cm = _mesh(coarse, coarse.gap0, coarse.roll1, coarse.roll2, coarse.lam0, coarse.pfac,
-                         coarse.kind, coarse.crown_z_m, S)
+                         coarse.kind, czc, swc)
     cdef Mesh fm = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac,
-                         fine.kind, fine.crown_z_m, S)
+                         fine.kind, czf, swf)
+    if fm.Su != cm.Su or fm.J != cm.J:
+        raise ValueError("coarse and fine meshes must have the same slots and solved slices")
     cdef Py_ssize_t n = rows.shape[0], r
-    cdef int M = cm.M, k, i, stride = fm.M // cm.M
+    cdef int M = cm.M, k, i, stride = fm.M // cm.M, Su = cm.Su
     cdef double[:, ::1] ste = np.empty((n, M))
     cdef double[::1] ppte = np.empty(n), smean = np.empty(n), kmean = np.empty(n)
     cdef double[::1] smax = np.empty(n), smin = np.empty(n)
@@ -382,12 +448,12 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef double* sc
     cdef long* sl
     cdef int* kx
-    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v
+    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn
     if kinds.shape[0] != 4 or kargs.shape[0] != 4:
         raise ValueError("kinds and kargs must have 4 entries")
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         # per-thread work space (pointers assigned here are private to the thread)
-        w = _alloc(cm.J, S)
+        w = _alloc(cm.J, Su, M)
         loads = <double*>malloc(cm.J * sizeof(double))
         ds = <Design*>malloc(sizeof(Design))
         sc = <double*>malloc(4 * sizeof(double))
@@ -400,7 +466,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
             ext[r] = 0.0
             status[r] = 0
             for k in range(M):
-                _solve(&cm, k, ds, W, &w, k > 0, &sc[0], &sc[1], &sc[2], &sc[3], sl, loads)
+                _solve(&cm, k, ds, W, &w, k > 0, False, &sc[0], &sc[1], &sc[2], &sc[3], sl, loads)
                 ste[r, k] = sc[0]
                 if sc[2] > pmax[r]:
                     pmax[r] = sc[2]
@@ -411,12 +477,14 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
             acc = 0.0
             kv = 0.0
             for k in range(M):
-                acc = acc + ste[r, k]
-                kv = kv + W / ste[r, k]
-                if ste[r, k] > hi:
-                    hi = ste[r, k]
-                if ste[r, k] < lo:
-                    lo = ste[r, k]
+                y = ste[r, k]
+                w.kv[k] = W / y
+                acc = acc + y
+                kv = kv + w.kv[k]
+                if y > hi:
+                    hi = y
+                if y < lo:
+                    lo = y
             smean[r] = acc / M
             kmean[r] = kv / M
             ext[r] = ext[r] / M
@@ -447,10 +515,13 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
                 re2 = 0.0
                 im2 = 0.0
                 for k in range(M):
-                    re_ = re_ + ste[r, k] * ctab[i, k]
-                    im_ = im_ + ste[r, k] * stab[i, k]
-                    re2 = re2 + (W / ste[r, k]) * ctab[i, k]
-                    im2 = im2 + (W / ste[r, k]) * stab[i, k]
+                    y = ste[r, k]
+                    c = ctab[i, k]
+                    sn = stab[i, k]
+                    re_ = re_ + y * c
+                    im_ = im_ + y * sn
+                    re2 = re2 + w.kv[k] * c
+                    im2 = im2 + w.kv[k] * sn
                 sh[r, i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
                 kh[r, i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
         _free(&w)
@@ -475,9 +546,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
 
 def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W):
     """Every position of ``mesh`` for one design (same contract as the twin)."""
-    cdef int S = mesh.crown_z_m.shape[0]
-    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind,
-                        mesh.crown_z_m, S)
+    cz, sw = _solved_slices(mesh)
+    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind, cz, sw)
     cdef int M = m.M, k
     cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
     cdef double[::1] ste = np.empty(M), ktan = np.empty(M), pmax = np.empty(M), ext = np.empty(M)
@@ -486,10 +556,10 @@ def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs
     cdef Design ds
     cdef Work w
     _design(rows, 0, kinds, kargs, &ds)
-    w = _alloc(m.J, S)
+    w = _alloc(m.J, m.Su, 0)
     _crown(&m, &ds, &w)
     for k in range(M):
-        _solve(&m, k, &ds, W, &w, k > 0, &ste[k], &ktan[k], &pmax[k], &ext[k], &status[k], &loads[k, 0])
+        _solve(&m, k, &ds, W, &w, k > 0, True, &ste[k], &ktan[k], &pmax[k], &ext[k], &status[k], &loads[k, 0])
     _free(&w)
     return {"ste_m": np.asarray(ste), "k_tangent_N_per_m": np.asarray(ktan), "loads_N": np.asarray(loads),
             "max_pressure_Pa": np.asarray(pmax), "extended_load_fraction": np.asarray(ext),
@@ -499,9 +569,8 @@ def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs
 def refine_extremum(fine, double[::1] row, long[::1] kinds, double[::1] kargs, double W, int k_star,
                     int stride, double sign):
     """Golden-section refinement around coarse index k_star on ``fine`` (cold start); for tests."""
-    cdef int S = fine.crown_z_m.shape[0]
-    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind,
-                        fine.crown_z_m, S)
+    cz, sw = _solved_slices(fine)
+    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind, cz, sw)
     cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
     cdef Design ds
     cdef Work w
@@ -510,9 +579,9 @@ def refine_extremum(fine, double[::1] row, long[::1] kinds, double[::1] kargs, d
     cdef int i
     cdef double* loads = <double*>malloc(m.J * sizeof(double))
     _design(rows, 0, kinds, kargs, &ds)
-    w = _alloc(m.J, S)
+    w = _alloc(m.J, m.Su, 0)
     _crown(&m, &ds, &w)
-    for i in range(m.J * S):
+    for i in range(m.J * m.Su):
         w.Fw[i] = 0.0
     v = _golden(&m, k_star, stride, sign, &ds, W, &w, loads, &pm, &st)
     _free(&w)

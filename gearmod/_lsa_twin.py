@@ -27,8 +27,26 @@ def _relief(eps, ts, ta, tip, rs, rm, re, tk, rk):
     return out
 
 
-def _separations(mesh, idx, rows, kinds, kargs):
-    """Separations e (n, J, S) at mesh positions idx (n,) for designs rows (n, 12)."""
+def _solved_slices(mesh):
+    """Solved slices: (positions, weights, full_to_solved) — weight > 0 (MeshData.slice_weight).
+
+    ``full_to_solved`` (S,) maps every slice to the solved one it copies (a weight-0 slice
+    s is the mirror of slice S−1−s, see gearmod.contact._slice_weights).
+    """
+    w = np.asarray(mesh.slice_weight, dtype=float)
+    S = w.shape[0]
+    sel = np.flatnonzero(w > 0.0)
+    pos = np.full(S, -1, dtype=np.int64)
+    pos[sel] = np.arange(sel.shape[0])
+    full = np.array([pos[s] if w[s] > 0.0 else pos[S - 1 - s] for s in range(S)], dtype=np.int64)
+    return np.asarray(mesh.crown_z_m, dtype=float)[sel], w[sel], full
+
+
+def _separations(mesh, idx, rows, kinds, kargs, solved=False):
+    """Separations e (n, J, S) at mesh positions idx (n,) for designs rows (n, 12).
+
+    With ``solved`` only the solved slices (weight > 0): (e (n, J, Su), valid, weights).
+    """
     tip1, tip2, b1, b2 = kargs
     gap0 = mesh.gap0[idx]  # (n, J)
     r1 = mesh.roll1[idx]
@@ -36,22 +54,30 @@ def _separations(mesh, idx, rows, kinds, kargs):
     P = [rows[:, 6 * g: 6 * g + 6, None] for g in range(2)]
     rel1 = _relief(r1, P[0][:, 0], P[0][:, 1], tip1, P[0][:, 2], P[0][:, 3], P[0][:, 4], kinds[0], kinds[1])
     rel2 = _relief(r2, P[1][:, 0], P[1][:, 1], tip2, P[1][:, 2], P[1][:, 3], P[1][:, 4], kinds[2], kinds[3])
-    z = mesh.crown_z_m[None, :]
+    if solved:
+        zs, wts, _ = _solved_slices(mesh)
+    else:
+        zs = np.asarray(mesh.crown_z_m, dtype=float)
+    z = zs[None, :]
     crown = rows[:, 5:6] * (2.0 * z / b1) ** 2 + rows[:, 11:12] * (2.0 * z / b2) ** 2  # (n, S)
     e = (gap0 + rel1 + rel2)[:, :, None] + crown[:, None, :]
     valid = np.broadcast_to((gap0 < BIG_HALF)[:, :, None], e.shape)
-    return e, valid
+    return (e, valid, wts) if solved else (e, valid)
 
 
-def _pl_solve(e, lam, valid, W, d0=None):
-    """Root of Σ max(0, d − e)/λ = W per design: Newton on the convex piecewise-linear sum.
+def _pl_solve(e, lam, wil, valid, W, d0=None):
+    """Root of Σ w max(0, d − e)/λ = W per design: Newton on the convex piecewise-linear sum.
 
-    Cold start (d0 None) at the first-touching spring carrying W alone; a warm start may lie
-    on either side of the root (see the kernel's _pl_solve).
+    ``wil`` = w/λ (w the slice weight). Cold start (d0 None) at the first-touching spring
+    carrying W alone; a warm start may lie on either side of the root (see the kernel's
+    _pl_solve). The kernel skips the confirming pass when no separation lies between an
+    iterate and its Newton step; that pass would return the same value, so the result is
+    the same as here.
     """
     n = e.shape[0]
     ef = np.where(valid, e, np.inf).reshape(n, -1)
     lf = lam.reshape(n, -1)
+    wf = wil.reshape(n, -1)
     rr = np.arange(n)
     i0 = np.argmin(ef, axis=1)
     cold = ef[rr, i0] + W * lf[rr, i0]
@@ -59,8 +85,8 @@ def _pl_solve(e, lam, valid, W, d0=None):
     done = np.zeros(n, dtype=bool)
     for it in range(200):
         act = ef < d[:, None]
-        s1 = np.where(act, 1.0 / lf, 0.0).sum(axis=1)
-        s2 = np.where(act, ef / lf, 0.0).sum(axis=1)
+        s1 = np.where(act, wf, 0.0).sum(axis=1)
+        s2 = np.where(act, ef * wf, 0.0).sum(axis=1)
         restart = (s1 == 0.0) & ~done
         with np.errstate(divide="ignore", invalid="ignore"):
             dn = (W + s2) / s1
@@ -72,16 +98,23 @@ def _pl_solve(e, lam, valid, W, d0=None):
     return d
 
 
-def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None):
+def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     """Equilibrium at positions idx (n,) for n designs (see the kernel's _solve).
 
     Hertz by Newton: each spring law F(λ0 − κ ln F) = d − e is linearised at the current
     load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n. ``Fw``
-    (n, J, S): warm-start loads (the previous position's), else W/S for every spring.
-    Returns a dict of (n, ...) arrays; ``F`` is the (n, J, S) load array for warm starts.
+    (n, J, Su) or (n, J, S): warm-start loads (the previous position's), else W/S for every
+    spring. Only the solved slices (weight > 0) are carried; each counts ``weight`` times in
+    the sums (load balance, slot loads, tangent stiffness). Returns a dict of (n, ...)
+    arrays; ``F`` (n, J, S) the loads of every slice, ``F_solved`` (n, J, Su) those of the
+    solved slices (the warm start of the next position); ``F`` and ``ktan`` only with
+    ``detail``.
     """
-    e, valid = _separations(mesh, idx, rows, kinds, kargs)
-    n, J, S = e.shape
+    e, valid, wts = _separations(mesh, idx, rows, kinds, kargs, solved=True)
+    n, J, Su = e.shape
+    S = mesh.crown_z_m.shape[0]
+    if Fw is not None and Fw.shape[2] != Su:
+        Fw = Fw[:, :, np.flatnonzero(np.asarray(mesh.slice_weight) > 0.0)]
     lam0 = np.broadcast_to(mesh.lam0[idx][:, :, None], e.shape)
     kappa = mesh.kappa
     floor = FLOOR * W / S
@@ -93,13 +126,15 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None):
         f0 = np.maximum(f0, floor)
         lam = lam0 - kappa * (np.log(f0) + 1.0)
         es = e + kappa * f0
+    ilam = 1.0 / lam
+    wil = wts * ilam
     F_old = None
     d = None
     F = np.zeros(e.shape)
     active = np.ones(n, dtype=bool)  # designs still iterating
     for it in range(HERTZ_MAXIT):
-        dn = _pl_solve(es, lam, valid, W, d)
-        Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) / lam, 0.0)
+        dn = _pl_solve(es, lam, wil, valid, W, d)
+        Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) * ilam, 0.0)
         d = dn if d is None else np.where(active, dn, d)
         F = np.where(active[:, None, None], Fn, F)
         if kappa == 0.0:
@@ -113,21 +148,28 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None):
         f0 = np.maximum(F, floor)
         lam = np.where(active[:, None, None], lam0 - kappa * (np.log(f0) + 1.0), lam)
         es = np.where(active[:, None, None], e + kappa * f0, es)
+        ilam = 1.0 / lam
+        wil = wts * ilam
     else:
         status[active] |= 1
     cw = mesh.windup_m_per_N
     ste = d + cw * W
     act = F > 0.0
-    with np.errstate(divide="ignore"):
-        lam_t = lam0 - kappa * (np.log(np.where(act, F, 1.0)) + 1.0) if kappa else lam0
-    s1 = np.where(act, 1.0 / lam_t, 0.0).reshape(n, -1).sum(axis=1)
-    ktan = 1.0 / (cw + 1.0 / s1)
-    loads = F.sum(axis=2)
+    out = {}
+    if detail:
+        with np.errstate(divide="ignore"):
+            lam_t = lam0 - kappa * (np.log(np.where(act, F, 1.0)) + 1.0) if kappa else lam0
+        s1 = np.where(act, wts / lam_t, 0.0).reshape(n, -1).sum(axis=1)
+        out["ktan"] = 1.0 / (cw + 1.0 / s1)
+    loads = (F * wts).sum(axis=2)
     pmax = (mesh.pfac[idx][:, :, None] * np.sqrt(F)).reshape(n, -1).max(axis=1)
     ext = np.where(mesh.kind[idx] != 0, loads, 0.0).sum(axis=1) / W
     status |= np.where(d > mesh.window_edge_gap_m, 2, 0)
     status |= np.where(np.isfinite(ste), 0, 4)
-    return {"ste": ste, "ktan": ktan, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F": F}
+    if detail:
+        out["F"] = F if Su == S else F[:, :, _solved_slices(mesh)[2]]
+    out.update({"ste": ste, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F_solved": F})
+    return out
 
 
 def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
@@ -143,8 +185,8 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
 
     def g(x):
         idx = np.mod(np.floor(x + 0.5).astype(np.int64), Mf)
-        r = solve_positions(fine, idx, rows, kinds, kargs, W, state["F"])
-        state["F"] = r["F"]
+        r = solve_positions(fine, idx, rows, kinds, kargs, W, state["F"], detail=False)
+        state["F"] = r["F_solved"]
         return sign * r["ste"], r
 
     a = (k_star - 1.0) * stride
@@ -207,8 +249,8 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
     status = np.zeros(n, dtype=np.int64)
     Fw = None
     for k in range(M):
-        r = solve_positions(coarse, np.full(n, k), rows, kinds, kargs, W, Fw)
-        Fw = r["F"]
+        r = solve_positions(coarse, np.full(n, k), rows, kinds, kargs, W, Fw, detail=False)
+        Fw = r["F_solved"]
         ste[:, k] = r["ste"]
         pmax = np.maximum(pmax, r["pmax"])
         ext += r["ext"]
@@ -256,7 +298,7 @@ def evaluate_positions(mesh, row, kinds, kargs, W):
     Fw = None
     for k in range(M):  # sequential, warm-started like the kernel
         r = solve_positions(mesh, np.array([k]), rows, kinds, kargs, W, Fw)
-        Fw = r["F"]
+        Fw = r["F_solved"]
         for key in keys:
             acc[key].append(r[key][0])
     return {"ste_m": np.array(acc["ste"]), "k_tangent_N_per_m": np.array(acc["ktan"]),

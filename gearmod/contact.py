@@ -149,6 +149,8 @@ class MeshData:
     angles [rad] where the pinion/gear relief is evaluated; ``lam0`` slice secant compliance
     without the log term [m/N] (q_local/L_s + A); ``pfac`` Hertz pressure factor [Pa/√N];
     ``kind`` 0 nominal path, 1 approach corner (gear tip), 2 recess corner (pinion tip).
+    ``slice_weight`` (S,): the kernel solves only slices of weight > 0 and counts each
+    ``weight`` times in every sum over springs (see :func:`_slice_weights`).
     """
 
     positions_m: np.ndarray
@@ -160,6 +162,7 @@ class MeshData:
     kind: np.ndarray
     below_form: np.ndarray
     crown_z_m: np.ndarray  # slice centres from the contact-width centre [m]
+    slice_weight: np.ndarray  # (S,) multiplicity of each slice in the solve: 2, 1 or 0 (a mirror)
     kappa: float  # Weber log coefficient per slice [m/N] (0 for constant Hertz)
     windup_m_per_N: float  # shared series compliance c_w1 + c_w2 [m/N]
     window_edge_gap_m: float
@@ -205,6 +208,27 @@ def _corner_gaps(geo: PairGeometry, rho1: np.ndarray):
     gap_r = g.rb * (g2 - gam2) - rt1
     roll2_touch = v2 - (gap_r + rt1) / g.rb
     return gap_a, roll1_touch, gap_r, roll2_touch
+
+
+def _slice_weights(zc: np.ndarray, width_m: float) -> np.ndarray:
+    """Multiplicity of each face slice in the equilibrium sums (2, 1, or 0 for a mirror).
+
+    Every per-slice term of the model is even in the face coordinate z measured from the
+    contact-width centre: the faces are aligned at their centres, crowning is C_b (2z/b)²
+    on each gear's own face, and the compliances (q_local/L_s + A − κ ln F) do not depend
+    on z. Slices at ±z therefore have identical separations, compliances and loads, and
+    slice S−1−s is solved as a second copy of slice s (weight 2, the mirror weight 0).
+    Slices without a mirror (the centre one for odd S) keep weight 1. A future term that
+    is not even in z must give every slice weight 1 here.
+    """
+    S = len(zc)
+    w = np.ones(S)
+    tol = 1e-9 * width_m
+    for s in range(S // 2):
+        m = S - 1 - s
+        if abs(zc[s] + zc[m]) <= tol:
+            w[s], w[m] = 2.0, 0.0
+    return w
 
 
 def _smoothstep(x):
@@ -297,7 +321,8 @@ class ContactModel:
             pfac = np.zeros(rho1.shape)
             return MeshData(s, np.ascontiguousarray(gap0), np.ascontiguousarray(roll1),
                             np.ascontiguousarray(roll2), np.ascontiguousarray(lam0), pfac,
-                            kind, np.zeros(rho1.shape, dtype=bool), np.zeros(1), 0.0, 0.0, BIG_GAP_M)
+                            kind, np.zeros(rho1.shape, dtype=bool), np.zeros(1), np.ones(1), 0.0, 0.0,
+                            BIG_GAP_M)
         ga, r1t, gr, r2t = _corner_gaps(geo, rho1)
         appr = roll2 > eps_t2
         rec = roll1 > eps_t1
@@ -348,7 +373,7 @@ class ContactModel:
         edge = u.um_to_m(st.window_gap_um) if st.extended_contact else BIG_GAP_M
         c = np.ascontiguousarray
         return MeshData(s, c(gap0), c(roll1), c(roll2), c(lam0), c(pfac), c(kind), below_form,
-                        c(zc), float(kappa), float(cw), float(edge))
+                        c(zc), _slice_weights(zc, geo.contact_width_m), float(kappa), float(cw), float(edge))
 
     def _hertz_half_width(self) -> float:
         """Hertz half-width [m] of the nominal load W on one pair at the pitch point."""
