@@ -189,7 +189,8 @@ def _format_analyze(d: dict) -> str:
     ra = d["roll_angles_deg"]
     lines = [
         f"case {d['case']}  design {d['design']}  T1 = {d['torque_Nm']:.2f} N m  (W = {d['normal_load_N']:.1f} N)",
-        f"contact ratio {d['contact_ratio']:.4f}   operating pressure angle {d['operating_pressure_angle_deg']:.3f} deg",
+        f"contact ratio {d['contact_ratio']:.4f}   operating pressure angle "
+        f"{d['operating_pressure_angle_deg']:.3f} deg",
         f"backlash along LOA 2b = {d['backlash_loa_um']:.1f} um   equivalent mass {d['equivalent_mass_kg']:.4f} kg",
         "roll angles [deg]      form     SAP   LPSTC   pitch   HPSTC     tip",
     ]
@@ -282,8 +283,9 @@ def _format_dynamics(doc: dict) -> str:
     lines.append(f"{'design':14s} {'dir':12s} {'rpm':>9s} {'Omega':>7s} {'semi-amp':>9s} {'loss':>6s} "
                  f"{'back':>6s} {'DF':>6s} ok")
     for q in pts:
+        amp = q["semi_amplitude"] if q["semi_amplitude"] is not None else float("nan")
         lines.append(f"{str(q['design'])[:14]:14s} {q['direction'][:12]:12s} {q['rpm'] or 0:9.0f} "
-                     f"{q['Omega']:7.4f} {q['semi_amplitude'] if q['semi_amplitude'] is not None else float('nan'):9.4f} "
+                     f"{q['Omega']:7.4f} {amp:9.4f} "
                      f"{q['contact_loss_fraction'] or 0:6.3f} {q['backside_fraction'] or 0:6.3f} "
                      f"{q['dynamic_factor'] if q['dynamic_factor'] is not None else float('nan'):6.3f} "
                      f"{'y' if q['success'] else 'FAIL ' + str(q['message'])}")

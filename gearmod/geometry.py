@@ -341,7 +341,8 @@ class GearGeometry:
             raise GearmodInputError(f"{n}.tip_diameter_mm", "tip lies below the form circle")
         if float(self.half_angle(self.ra)) <= 0.0:
             raise GearmodInputError(f"{n}.tip_diameter_mm",
-                                    f"pointed tip (thickness at the tip {u.m_to_mm(self.thickness_at(self.ra)):.3f} mm)")
+                                    "pointed tip (thickness at the tip "
+                                    f"{u.m_to_mm(self.thickness_at(self.ra)):.3f} mm)")
         if g.tip_round_m <= 0.0:
             raise GearmodInputError(f"{n}.tip_round_radius_mm",
                                     "must be > 0: a sharp tip corner has an unbounded Hertz pressure")

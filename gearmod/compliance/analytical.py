@@ -120,7 +120,6 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
     xc, yc = R * np.sin(psi), R * np.cos(psi)
     beta = np.arctan(eps) - psi  # load angle to the normal of the centreline
     yy, hh = g.half_thickness_table(600)
-    y0 = yy[0]
     qb = np.empty_like(eps)
     qs = np.empty_like(eps)
     qa = np.empty_like(eps)

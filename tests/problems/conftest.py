@@ -5,43 +5,17 @@ needed (designs it flags, call counting); conformance and integration tests run 
 ``gearmod.contact.ContactModel`` (``real_model``, ``any_model``).
 
 ``gearmod.problems`` is installed from the top-level ``problems/`` directory (package-dir in
-pyproject.toml). When the package is not installed (a fresh checkout) the alias below makes
-``import gearmod.problems`` resolve to that directory, exactly as the installed layout does.
+pyproject.toml); the tests need the installed package (README test command).
 """
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def _alias_problems():
-    try:
-        import gearmod.problems  # noqa: F401
-
-        return
-    except ImportError:
-        pass
-    import gearmod
-
-    spec = importlib.util.spec_from_file_location(
-        "gearmod.problems",
-        ROOT / "problems" / "__init__.py",
-        submodule_search_locations=[str(ROOT / "problems")],
-    )
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules["gearmod.problems"] = mod
-    gearmod.problems = mod
-    spec.loader.exec_module(mod)
-
-
-_alias_problems()
 
 
 # --------------------------------------------------------------------------- a stand-in kernel
@@ -184,40 +158,3 @@ def make_fake(tractor):
 
     return make
 
-
-def make_worker_alias():
-    """A function (pickled by value: it is local) that gives a Dask worker the same
-    ``gearmod.problems`` alias when the package is not installed."""
-    root = str(ROOT)
-
-    def alias():
-        import importlib.util as iu
-        import sys as _sys
-
-        if root not in _sys.path:
-            _sys.path.insert(0, root)
-        try:
-            import gearmod.problems  # noqa: F401
-
-            return "installed"
-        except ImportError:
-            pass
-        import gearmod
-
-        spec = iu.spec_from_file_location(
-            "gearmod.problems",
-            root + "/problems/__init__.py",
-            submodule_search_locations=[root + "/problems"],
-        )
-        mod = iu.module_from_spec(spec)
-        _sys.modules["gearmod.problems"] = mod
-        gearmod.problems = mod
-        spec.loader.exec_module(mod)
-        return "aliased"
-
-    return alias
-
-
-@pytest.fixture(scope="session")
-def worker_alias():
-    return make_worker_alias()

@@ -97,14 +97,14 @@ def test_resume_equals_uninterrupted(real_model, tmp_path, algorithm, objective,
     assert comparable(resumed) == comparable(full)
 
 
-def test_dask_equals_serial(real_model, worker_alias):
+def test_dask_equals_serial(real_model):
     specs = [RunSpec(algorithm="ga", samples=15, generations=4, pop=10, seed=s) for s in (1, 2)] + [
         RunSpec(algorithm="de", samples=15, evals=60, seed=3)
     ]
     serial = [run_optimisation(s) for s in specs]
     # the default LocalCluster(processes=True, n_workers=2, threads_per_worker=1); the worker
     # setup gives the workers the gearmod.problems alias when gearmod is not pip-installed
-    remote = run_many(specs, worker_setup=worker_alias)
+    remote = run_many(specs)
     assert [comparable(r) for r in remote] == [comparable(r) for r in serial]
 
 

@@ -1,13 +1,11 @@
-"""Validation of the dynamic model on a kahraman1997-like pair between Ω = 0.7 and 1.3 (issue 6, MODEL.md §6).
+"""Validation of the dynamic model on kahraman1997 between Ω = 0.7 and 1.3 (issue 6, MODEL.md §6).
 
 Expected behaviour (Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217; the method paper Barbieri et
 al., IFToMM 2007): loss of contact near Ω ≈ 1, a softening jump and hysteresis between the upward and
 downward sweeps, and no back-side contact at the nominal torque.
 
-PLACEHOLDER INPUTS: :func:`kahraman_inputs` is synthetic until the contact analysis provides k(t); swap
-its body for ``gearmod.analysis.dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)``. The numbers
-below are the kahraman1997 pair's (pinion 50 teeth, I = 0.0074 kg·m² and r_b = 70.475 mm for each gear,
-T1 = 340 N·m, b = 0.068 mm) with an assumed stiffness k0 = 3.5e8 N/m, k̄_1 = 0.1, k̄_2 = 0.03.
+Inputs: the real contact analysis of the built-in case (analytical stiffness, 20 samples per mesh cycle,
+5 harmonics as the method; equivalent mass from the stated inertias, backlash from the geometry).
 """
 
 from __future__ import annotations
@@ -15,27 +13,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from gearmod.analysis import dynamic_inputs
 from gearmod.dynamics.inputs import DynamicInputs
 from gearmod.dynamics.model import DynamicModel
 from gearmod.dynamics.orbits import continuation
 from gearmod.dynamics.sweep import omega_grid, run_sweeps
-from gearmod.objectives import FourierSeries
 
 
 def kahraman_inputs() -> DynamicInputs:
-    """kahraman1997-like DynamicInputs (placeholder, see the module docstring)."""
-    inertia_kg_m2 = 0.0074  # each gear
-    rb_m = 0.070475  # each gear
-    m_e = 1.0 / (2.0 * rb_m**2 / inertia_kg_m2)  # 1/(r_b1²/I1 + r_b2²/I2) ≈ 0.745 kg
-    k0 = 3.5e8  # N/m, placeholder
-    return DynamicInputs(
-        stiffness=FourierSeries(k0, np.array([0.1, 0.03]) * k0, np.array([0.3, 1.1])),
-        equivalent_mass_kg=m_e,
-        backlash_half_m=0.068e-3,
-        force_N=340.0 / rb_m,
-        pinion_teeth=50,
-        label="kahraman1997-like",
-    )
+    """DynamicInputs of kahraman1997 from the contact analysis (k(t) from 20 samples, 5 harmonics)."""
+    return dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)
 
 
 ZETA = 0.01

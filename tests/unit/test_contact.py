@@ -1,0 +1,170 @@
+"""Loaded tooth contact: closed-form oracles, invariants, extended contact (MODEL.md §3, NOTES.md §C)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gearmod import _lsa_twin as twin
+from gearmod.compliance.iso6336 import iso6336_stiffness
+from gearmod.contact import ContactModel, ContactSettings
+from gearmod.errors import GearmodInputError
+from gearmod.modifications import design_row
+from gearmod.spec import GearModifications, Modifications, Relief, load_case
+
+K_ORACLE = 3.0e8  # N/m, constant pair stiffness of the oracle mode
+
+
+def _long_relief_row(model, depth_m):
+    """Linear tip relief on both gears from each gear's HPSTC, depth E (NOTES.md §C)."""
+    ra = model.geo.roll_angles()
+    row, kinds = design_row(None, model.geo)
+    row = row.copy()
+    row[0], row[1] = ra["pinion"]["hpstc"], depth_m
+    row[6], row[7] = ra["gear"]["hpstc"], depth_m
+    return row[None, :], kinds
+
+
+@pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
+@pytest.mark.parametrize("samples", [15, 200, None])
+def test_oracle_ppte_is_half_single_pair_deflection(case, samples):
+    # constant pair stiffness k, 1 < ε_α < 2, no modification: PPTE = W/(2k) exactly
+    m = ContactModel(case, ContactSettings(samples=samples, oracle_stiffness_N_per_m=K_ORACLE))
+    res = m.evaluate_rows(*m.rows_of(None))
+    assert res.ppte_m[0] == pytest.approx(res.W / (2 * K_ORACLE), rel=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["cython", "numpy"])
+def test_oracle_long_relief_v_shape(backend):
+    # Harris 1958; Velex & Maatar 1996: long relief of depth E = W_d/k gives PPTE = |W − W_d|/(2k)
+    m = ContactModel("kahraman1997", ContactSettings(samples=60, oracle_stiffness_N_per_m=K_ORACLE))
+    W_d = m.geo.normal_load_N
+    rows, kinds = _long_relief_row(m, W_d / K_ORACLE)
+    rb = m.geo.pinion.rb
+    for ratio in (0.3, 0.6, 0.9, 1.0, 1.2, 1.7):
+        res = m.evaluate_rows(rows, kinds, torque_Nm=ratio * W_d * rb, backend=backend)
+        expected = abs(ratio * W_d - W_d) / (2 * K_ORACLE)
+        assert res.ppte_m[0] == pytest.approx(expected, abs=1e-16, rel=1e-11)
+
+
+def test_oracle_ste_proportional_to_load():
+    m = ContactModel("tractor28x43", ContactSettings(samples=30, oracle_stiffness_N_per_m=K_ORACLE))
+    a = m.analyze(None, torque_Nm=100.0).ste_m
+    b = m.analyze(None, torque_Nm=350.0).ste_m
+    assert np.allclose(b, 3.5 * a, rtol=1e-13)
+
+
+def test_full_model_ste_not_proportional_to_load():
+    # Hertz (Weber) stiffens with load and extended contact grows: STE/W decreases with W
+    m = ContactModel("kahraman1997", ContactSettings(samples=20, slices=1))
+    lo = m.analyze(Modifications(), torque_Nm=100.0).ste_m / 100.0
+    hi = m.analyze(Modifications(), torque_Nm=400.0).ste_m / 400.0
+    assert np.all(hi < lo)
+
+
+@pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
+def test_ste_periodic_over_mesh_cycle(case):
+    # positions wrap at one base pitch: the jump across the wrap is no larger than
+    # neighbouring steps of a dense grid (a missing or duplicated pair would jump by microns)
+    m = ContactModel(case, ContactSettings(samples=1024, slices=4))
+    ste = m.analyze(load_case(case).baseline).ste_m
+    steps = np.abs(np.diff(ste))
+    assert abs(ste[0] - ste[-1]) <= 3 * steps.max() + 1e-12
+
+
+def test_zero_relief_equals_unmodified():
+    pair = load_case("tractor28x43")
+    m = ContactModel(pair, ContactSettings(samples=20, slices=3))
+    ra = m.geo.roll_angles()
+    zero = Modifications(
+        GearModifications(Relief(1, ra["pinion"]["pitch"], 0.0), Relief(2, ra["pinion"]["sap"], 0.0,
+                                                                          m.geo.pinion.roll_form_rad)),
+        GearModifications(Relief(2, m.geo.gear_.roll_tip_rad, 12e-6), Relief(1, ra["gear"]["pitch"], 0.0,
+                                                                            ra["gear"]["pitch"])),
+    )  # zero magnitudes, or zero length (gear tip relief starting at the tip, root ending at its start)
+    a = m.evaluate_rows(*m.rows_of(zero))
+    b = m.evaluate_rows(*m.rows_of(Modifications()))
+    assert a.ppte_m[0] == b.ppte_m[0]
+    assert np.array_equal(a.ste_harmonics_m, b.ste_harmonics_m)
+
+
+def test_extended_contact_switches_on_with_load():
+    m = ContactModel("kahraman1997", ContactSettings(samples=40, slices=1))
+    fr = [m.evaluate_rows(*m.rows_of(Modifications()), torque_Nm=t).extended_load_fraction[0]
+          for t in (1.0, 50.0, 340.0, 1000.0)]
+    assert fr[0] < 1e-3  # almost no corner contact at 1 N m
+    assert fr[0] < fr[1] < fr[2] < fr[3]
+    assert fr[2] > 0.02  # the nominal load reaches beyond the path ends (NOTES.md §A)
+    off = ContactModel("kahraman1997", ContactSettings(samples=40, slices=1, extended_contact=False))
+    assert off.evaluate_rows(*off.rows_of(Modifications())).extended_load_fraction[0] == 0.0
+
+
+def test_complementarity_of_the_coupled_solution():
+    # loads ≥ 0, gaps ≥ 0, load·gap = 0 and ΣF = W at every position (NumPy twin exposes F)
+    pair = load_case("tractor28x43")
+    m = ContactModel(pair, ContactSettings(samples=25, slices=6))
+    mesh = m.mesh_data(25)
+    rows, kinds = m.rows_of(pair.baseline)
+    W = m.geo.normal_load_N
+    kargs = m._kernel_args()
+    for k in range(25):
+        idx = np.array([k])
+        r = twin.solve_positions(mesh, idx, rows, kinds, kargs, W)
+        e, valid = twin._separations(mesh, idx, rows, kinds, kargs)
+        F = r["F"]
+        d = r["ste"][0] - mesh.windup_m_per_N * W
+        floor = twin.FLOOR * W / e.shape[2]
+        lam = mesh.lam0[k][None, :, None] - mesh.kappa * np.log(np.maximum(F, floor))
+        gap = e - d + lam * F  # separation left after elastic approach
+        assert F.min() >= 0.0
+        assert F.sum() == pytest.approx(W, rel=1e-12)
+        act = F > 0
+        # spring law satisfied to the Newton tolerance (1e-13 W on loads → ~1e-20 m)
+        assert np.abs(gap[act]).max() < 1e-12
+        assert (gap[~act & valid] >= -1e-15).all()
+
+
+def test_sampled_vs_converged_labelled():
+    s = ContactModel("tractor28x43", ContactSettings(samples=15))
+    c = ContactModel("tractor28x43", ContactSettings())
+    assert s.evaluate_rows(*s.rows_of(None)).evaluation == "sampled"
+    assert c.evaluate_rows(*c.rows_of(None)).evaluation == "converged"
+
+
+def test_harmonics_refused_below_15_samples():
+    from gearmod.objectives import harmonic_amplitudes
+
+    with pytest.raises(GearmodInputError, match="samples"):
+        harmonic_amplitudes(np.zeros(14), 7)
+
+
+@pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
+def test_single_pair_stiffness_in_iso_band(case):
+    # ISO 6336-1 method B c′ is the single-pair stiffness per face width of *solid* disc gears.
+    # Both cases have 40 mm bores: NOTES.md §A (finite-element study) puts the body wind-up at
+    # 1/4–1/3 of the mesh compliance, which c′ omits, and method B itself scatters by about
+    # ±10 % (ISO 6336-1 §9). Band: [(2/3)·0.9, 1.05] = [0.6, 1.05] × c′. Unmodified pair at the
+    # operating pitch point (single contact for both cases), nominal load.
+    m = ContactModel(case, ContactSettings(samples=400))
+    geo = m.geo
+    an = m.analyze(Modifications())
+    s_pitch = geo.rw1 * math.sin(geo.alpha_w) - geo.rho_sap1
+    k = int(round(s_pitch / geo.base_pitch_m * 400)) % 400
+    assert np.count_nonzero(an.loads_N[k]) == 1  # single contact there
+    c_ours = an.W / an.ste_m[k] / geo.contact_width_m / 1e9  # N/(mm µm)
+    c_iso = iso6336_stiffness(geo)["c_prime_N_per_mm_um"]
+    assert 0.6 <= c_ours / c_iso <= 1.05
+
+
+def test_bad_settings_and_rows():
+    with pytest.raises(GearmodInputError, match="--samples"):
+        ContactSettings(samples=1)
+    with pytest.raises(GearmodInputError, match="slices"):
+        ContactSettings(slices=0)
+    m = ContactModel("kahraman1997", ContactSettings(samples=15, slices=1))
+    with pytest.raises(GearmodInputError, match="rows must have shape"):
+        m.evaluate_rows(np.zeros((2, 5)), np.array([1, 1, 1, 1]))
+    with pytest.raises(GearmodInputError, match="kinds"):
+        m.evaluate_rows(m.rows_of(None)[0], np.array([1, 3, 1, 1]))
+    with pytest.raises(GearmodInputError, match="--torque"):
+        m.evaluate_rows(*m.rows_of(None), torque_Nm=-1.0)
