@@ -1,10 +1,10 @@
 """Spec files, DESIGN files, built-in cases and bad input (INTERFACE.md, MODEL.md §1–2)."""
 
 import math
+import tomllib
 
 import numpy as np
 import pytest
-import tomllib
 
 from gearmod.errors import GearmodInputError
 from gearmod.geometry import pair_geometry
