@@ -16,6 +16,13 @@ extensions = [
         extra_compile_args=["-O3", "-fopenmp"],
         extra_link_args=["-fopenmp"],
     ),
+    Extension(
+        "gearmod._ext.lsa_coupled",
+        ["cython_ext/lsa_coupled.pyx"],
+        # coupled (FE) load sharing, issue 4; same flags as the uncoupled kernel
+        extra_compile_args=["-O3", "-fopenmp"],
+        extra_link_args=["-fopenmp"],
+    ),
 ]
 
 setup(

@@ -104,11 +104,13 @@ def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_d
     """
     _, skfem = require_fe()
     from scipy.sparse.linalg import splu
-    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm, condense
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm
     from skfem.models.elasticity import linear_elasticity
 
     mesh = MeshTri(np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(t, dtype=np.int64))
     basis = Basis(mesh, ElementVector(ElementTriP2()))
+    load_xy = _inside(mesh, np.asarray(load_xy, dtype=float), np.asarray(load_dir, dtype=float))
+    probe_xy = _inside(mesh, np.asarray(probe_xy, dtype=float), np.asarray(probe_dir, dtype=float))
     lam, mu = lame_plane(E, nu, plane)
     K = asm(linear_elasticity(lam, mu), basis)
     facets = mesh.facets_satisfying(clamped, boundaries_only=True)
@@ -131,6 +133,35 @@ def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_d
     if max(bad_l, bad_p) > 1e-9:
         raise RuntimeError(f"FE point outside the mesh (coordinate error {max(bad_l, bad_p):.2e} m)")
     return out, {"n_nodes": int(mesh.p.shape[1]), "n_triangles": int(mesh.t.shape[1]), "n_dofs": int(basis.N)}
+
+
+def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_steps: int = 60):
+    """Move points that fall outside the straight-sided mesh inwards along ``inward``.
+
+    A point on the curved flank can lie outside the chord of a coarse boundary element
+    (sagitta h²/(8ρ)); it is moved in steps of ``step_m`` doubling each time (at most
+    ``max_steps``) until an element contains it. The displacement fields measured there
+    are smooth, so the shift (≤ the sagitta) is immaterial.
+    """
+    finder = mesh.element_finder()
+    out = xy.copy()
+    try:
+        finder(out[:, 0], out[:, 1])
+        return out
+    except ValueError:
+        pass
+    for i in range(len(out)):
+        step = step_m
+        for _ in range(max_steps):
+            try:
+                finder(out[i: i + 1, 0], out[i: i + 1, 1])
+                break
+            except ValueError:
+                out[i] += step * inward[i]
+                step *= 1.5
+        else:
+            raise RuntimeError(f"FE point {xy[i]} could not be moved inside the mesh")
+    return out
 
 
 # --------------------------------------------------------------------------- flank points
@@ -209,7 +240,15 @@ def roll_grid(g: GearGeometry, n_roll: int = N_ROLL) -> np.ndarray:
 
 def table_key(g: GearGeometry, st: FEMeshSettings, n_roll: int, plane: str) -> str:
     """Hash of everything the table depends on (gear data, mesh settings, grid, plane, version)."""
-    blob = json.dumps({"gear": repr(g.gear), "mesh": st.key(), "n_roll": n_roll, "plane": plane,
+    gr = g.gear
+    shape = {  # the inputs that set the 2-D shape and the material (rounded: immune to float noise)
+        "teeth": gr.teeth, "module_m": gr.module_m, "alpha_rad": gr.pressure_angle_rad,
+        "thickness_m": gr.thickness_m, "da_m": gr.tip_diameter_m, "df_m": gr.root_diameter_m,
+        "bore_m": gr.bore_diameter_m, "hob_tip_m": gr.hob_tip_radius_m, "tip_round_m": g.tip_round["radius"],
+        "E_Pa": gr.material.youngs_modulus_Pa, "nu": gr.material.poisson_ratio,
+    }
+    shape = {k: (round(float(v), 12) if isinstance(v, float) else v) for k, v in shape.items()}
+    blob = json.dumps({"gear": shape, "mesh": st.key(), "n_roll": n_roll, "plane": plane,
                        "version": FE_VERSION}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
