@@ -74,7 +74,7 @@ from ..geometry import GearGeometry
 from .analytical import tooth_compliance
 from .fe_mesh import FEMeshSettings, build_mesh, require_fe
 
-FE_VERSION = 1
+FE_VERSION = 2  # bump when the tables' definition changes (invalidates caches)
 N_ROLL = 36
 DATA_DIR = Path(__file__).with_name("data")
 STATUS_LCP = 8  # coupled kernel: active-set pivoting did not converge
@@ -234,8 +234,14 @@ class GearFETable:
 
 
 def roll_grid(g: GearGeometry, n_roll: int = N_ROLL) -> np.ndarray:
-    """Roll-angle grid of the tables: the analytical table's range (0.7 ε_form .. tip-round tangency)."""
-    return np.linspace(0.7 * g.roll_form_rad, g.tip_round["tangency_roll"], n_roll)
+    """Roll-angle grid of the tables: the analytical table's range (0.7 ε_form .. tip-round tangency),
+    starting no lower than just above the root circle when r_b < r_f (no flank exists below
+    it; the tables are held constant there)."""
+    lo = 0.7 * g.roll_form_rad
+    if g.rb < g.rf:
+        e_rf = float(g.roll(g.rf))
+        lo = max(lo, e_rf + 0.1 * (g.roll_form_rad - e_rf))
+    return np.linspace(lo, g.tip_round["tangency_roll"], n_roll)
 
 
 def table_key(g: GearGeometry, st: FEMeshSettings, n_roll: int, plane: str) -> str:

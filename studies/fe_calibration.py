@@ -1,0 +1,216 @@
+"""Fast analytical compliance vs the finite-element reference (issue 4, MODEL.md §3).
+
+For both built-in cases: single-pair compliance along the path of contact, mean mesh
+stiffness, stiffness peak-to-peak and PPTE (unmodified and baseline design), fast model
+(gearmod.compliance.analytical through the uncoupled kernel) vs FE (whole-gear plane-strain
+tables through the coupled kernel). Writes ``fe_calibration.json``, ``fe_calibration.md``
+and figures under ``--out``; the full mode adds the mesh convergence study (three
+refinements, gmsh + scikit-fem needed) and the shared-vs-local split of the FE body
+compliance behind the proposed correction.
+
+    python studies/fe_calibration.py --out studies/out/fe            # full (≈ 2 min)
+    python studies/fe_calibration.py --quick --out /tmp/fe_quick     # shipped fixtures only (CI)
+
+Assumptions shown with every number: bore diameters as in the case files (kahraman1997:
+40 mm, an assumption of the case; NOTES.md §A: the mean stiffness depends strongly on it),
+plane strain, the case's nominal torque, 10 face slices.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gearmod.compliance import fe
+from gearmod.contact import ContactModel, ContactSettings
+from gearmod.spec import load_case
+
+CASES = ("kahraman1997", "tractor28x43")
+BANDS = {"pair_compliance": 0.05, "ppte": 0.10}  # issue 4: fix the fast model beyond these
+
+
+def single_pair(model: ContactModel, n: int = 41) -> dict:
+    """Structural single-pair compliance per unit width along the nominal path [m²/N].
+
+    Fast: q_local1 + q_local2 + c_w1 L + c_w2 L (a single loaded pair sees all of
+    Sainsot's foundation). FE: g¹₀(ε₁) + g²₀(ε₂) at the reference depth. Hertz is the same
+    Weber term in both models and is left out.
+    """
+    geo = model.geo
+    t1, t2 = model.tooth_tables
+    f1, f2 = fe.fe_tables(model)
+    rho1 = np.linspace(geo.rho_sap1, geo.rho_tip1, n)
+    e1 = rho1 / geo.pinion.rb
+    e2 = (geo.loa_length_m - rho1) / geo.gear_.rb
+    q_fast = t1.at(e1) + t2.at(e2) + t1.windup_q + t2.windup_q
+    q_fe = f1.self_at(e1) + f2.self_at(e2)
+    # coupling between neighbouring pairs (slot j, load at j±1) at the same path positions
+    pb = geo.base_pitch_m
+    e1n = (rho1 - pb) / geo.pinion.rb
+    e2n = (geo.loa_length_m - rho1 + pb) / geo.gear_.rb
+    c_fe = f1.cross_at(1, e1n, e1) + f2.cross_at(-1, e2n, e2)
+    c_fast = np.full_like(rho1, t1.windup_q + t2.windup_q)
+    return {"rho1_m": rho1, "q_fast": q_fast, "q_fe": q_fe, "c_fe": c_fe, "c_fast": c_fast}
+
+
+def cycle(model: ContactModel, mods, n_positions: int) -> dict:
+    """STE and secant stiffness over one mesh cycle, and converged objectives, both models."""
+    rows, kinds = model.rows_of(mods)
+    W = model._load(None)
+    fast_det = model.analyze(mods, n_positions=n_positions).detail
+    fast = model.evaluate_rows(rows, kinds)
+    fe_det = fe.evaluate_positions_fe(model, rows[0], kinds, n_positions=n_positions)
+    fe_b = fe.evaluate_batch_fe(model, rows, kinds)
+    out = {}
+    for name, det, b in (("fast", fast_det, fast), ("fe", fe_det, fe_b)):
+        ste = np.asarray(det["ste_m"])
+        k = W / ste
+        ppte = float(np.asarray(b.ppte_m if hasattr(b, "ppte_m") else b["ppte_m"])[0])
+        kmean = float(np.asarray(b.k_mean_N_per_m if hasattr(b, "k_mean_N_per_m") else b["k_mean_N_per_m"])[0])
+        ext = float(np.asarray(b.extended_load_fraction if hasattr(b, "extended_load_fraction")
+                               else b["extended_load_fraction"])[0])
+        out[name] = {"ste_m": ste, "k_N_per_m": k, "loads_N": np.asarray(det["loads_N"]), "ppte_m": ppte,
+                     "k_mean_N_per_m": kmean, "k_pp_N_per_m": float(k.max() - k.min()),
+                     "extended_load_fraction": ext}
+    return out
+
+
+def convergence(case: str, refines=(1.0, 1.5, 2.0)) -> list[dict]:
+    """Mean single-pair compliance along the path for three mesh refinements (gmsh run)."""
+    model = ContactModel(case)
+    geo = model.geo
+    rho1 = np.linspace(geo.rho_sap1, geo.rho_tip1, 21)
+    e1, e2 = rho1 / geo.pinion.rb, (geo.loa_length_m - rho1) / geo.gear_.rb
+    res = []
+    for r in refines:
+        st = fe.FEMeshSettings(refine=r)
+        t0 = time.perf_counter()
+        a = fe.build_gear_table(geo.pinion, st)
+        b = a if geo.pinion.gear == geo.gear_.gear else fe.build_gear_table(geo.gear_, st)
+        q = a.self_at(e1) + b.self_at(e2)
+        c = a.cross_at(1, e1 - geo.base_pitch_m / geo.pinion.rb, e1) + b.cross_at(-1, e2 + geo.base_pitch_m /
+                                                                                   geo.gear_.rb, e2)
+        res.append({"refine": r, "q_mean": float(q.mean()), "c_mean": float(c.mean()),
+                    "n_dofs": a.meta["n_dofs"] + (0 if b is a else b.meta["n_dofs"]),
+                    "time_s": time.perf_counter() - t0})
+    return res
+
+
+def _rel(a, b):
+    return (a - b) / b
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("studies/out/fe_calibration"))
+    ap.add_argument("--quick", action="store_true", help="shipped fixtures only, 64 positions, no gmsh")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    n_pos = 64 if args.quick else 256
+    report = {"settings": {"plane": "strain", "slices": 10, "positions": n_pos, "mesh": fe.FEMeshSettings().key(),
+                           "evaluation": "converged"}, "cases": {}}
+    figs = []
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    for case in CASES:
+        pair = load_case(case)
+        model = ContactModel(case, ContactSettings())
+        # make sure the shipped fixtures are used (quick mode must not run gmsh)
+        fe.fe_tables(model, build=not args.quick)
+        sp = single_pair(model)
+        err = _rel(sp["q_fast"], sp["q_fe"])
+        rc = {"bore_diameter_mm": [pair.pinion.bore_diameter_m * 1e3, pair.gear.bore_diameter_m * 1e3],
+              "torque_Nm": pair.torque_Nm,
+              "pair_compliance": {"fe_mean_m2_per_N": float(sp["q_fe"].mean()),
+                                  "fast_mean_m2_per_N": float(sp["q_fast"].mean()),
+                                  "rel_err_mean": float(err.mean()), "rel_err_max_abs": float(np.abs(err).max()),
+                                  "rel_err_at_ends": [float(err[0]), float(err[-1])]},
+              "neighbour_coupling": {"fe_mean_m2_per_N": float(sp["c_fe"].mean()),
+                                     "fast_m2_per_N": float(sp["c_fast"][0]),
+                                     "ratio_fe_over_fast": float(sp["c_fe"].mean() / sp["c_fast"][0])},
+              "designs": {}}
+        fig, ax = plt.subplots(1, 2, figsize=(11, 4))
+        ax[0].plot(sp["rho1_m"] * 1e3, sp["q_fe"] * 1e9, label="FE self (ref. depth)")
+        ax[0].plot(sp["rho1_m"] * 1e3, sp["q_fast"] * 1e9, "--", label="fast: PE + Sainsot")
+        ax[0].plot(sp["rho1_m"] * 1e3, sp["c_fe"] * 1e9, label="FE coupling to the next pair")
+        ax[0].plot(sp["rho1_m"] * 1e3, sp["c_fast"] * 1e9, "--", label="fast: shared wind-up")
+        ax[0].set_xlabel("pinion roll distance [mm]")
+        ax[0].set_ylabel("compliance × width [mm²/N ×1e-3]")
+        ax[0].set_title(f"{case}: single pair (bore {rc['bore_diameter_mm'][0]:.0f} mm)")
+        ax[0].legend(fontsize=7)
+        for label, mods in (("unmodified", None), ("baseline", pair.baseline)):
+            if label == "baseline" and mods == type(pair.baseline)():
+                continue
+            cy = cycle(model, mods, n_pos)
+            d = {}
+            for key in ("k_mean_N_per_m", "k_pp_N_per_m", "ppte_m", "extended_load_fraction"):
+                d[key] = {"fast": cy["fast"][key], "fe": cy["fe"][key],
+                          "rel_err": _rel(cy["fast"][key], cy["fe"][key]) if cy["fe"][key] else None}
+            rc["designs"][label] = d
+            s = np.arange(n_pos) / n_pos
+            ax[1].plot(s, cy["fe"]["k_N_per_m"] * 1e-6, label=f"FE {label}")
+            ax[1].plot(s, cy["fast"]["k_N_per_m"] * 1e-6, "--", label=f"fast {label}")
+        ax[1].set_xlabel("mesh position [cycles]")
+        ax[1].set_ylabel("secant mesh stiffness [N/µm]")
+        ax[1].legend(fontsize=7)
+        fig.tight_layout()
+        f = args.out / f"fe_calibration_{case}.png"
+        fig.savefig(f, dpi=120)
+        plt.close(fig)
+        figs.append(f.name)
+        if not args.quick:
+            rc["convergence"] = convergence(case)
+        report["cases"][case] = rc
+    report["figures"] = figs
+    (args.out / "fe_calibration.json").write_text(json.dumps(report, indent=2))
+    (args.out / "fe_calibration.md").write_text(markdown(report))
+    print(markdown(report))
+    # sanity of what is shown
+    for case, rc in report["cases"].items():
+        pc = rc["pair_compliance"]
+        assert 1e-12 < pc["fe_mean_m2_per_N"] < 1e-9, case
+        for d in rc["designs"].values():
+            assert d["k_mean_N_per_m"]["fe"] > 0 and math.isfinite(d["ppte_m"]["fe"])
+        for cv in rc.get("convergence", []):
+            assert abs(cv["q_mean"] / rc["convergence"][-1]["q_mean"] - 1) < 0.02, "mesh not converged"
+    return 0
+
+
+def markdown(rep: dict) -> str:
+    L = ["# Fast model vs FE reference (issue 4)", "",
+         f"plane strain, {rep['settings']['slices']} slices, converged evaluation, nominal torque; "
+         "bore diameters as in the case files (kahraman1997: 40 mm assumed).", "",
+         "| case | quantity | fast | FE | fast/FE − 1 | band |", "|---|---|---|---|---|---|"]
+    for case, rc in rep["cases"].items():
+        pc = rc["pair_compliance"]
+        L.append(f"| {case} | single-pair compliance, path mean [1e-11 m²/N] | {pc['fast_mean_m2_per_N'] * 1e11:.3f} "
+                 f"| {pc['fe_mean_m2_per_N'] * 1e11:.3f} | {pc['rel_err_mean']:+.1%} (max {pc['rel_err_max_abs']:.1%}) "
+                 f"| 5 % |")
+        nc = rc["neighbour_coupling"]
+        L.append(f"| {case} | coupling to the neighbour pair [1e-11 m²/N] | {nc['fast_m2_per_N'] * 1e11:.3f} "
+                 f"| {nc['fe_mean_m2_per_N'] * 1e11:.3f} | {1 / nc['ratio_fe_over_fast'] - 1:+.1%} | – |")
+        for label, d in rc["designs"].items():
+            for key, unit, scale, band in (("k_mean_N_per_m", "N/µm", 1e-6, "–"), ("k_pp_N_per_m", "N/µm", 1e-6, "–"),
+                                           ("ppte_m", "µm", 1e6, "10 %"), ("extended_load_fraction", "–", 1, "–")):
+                v = d[key]
+                re = f"{v['rel_err']:+.1%}" if v["rel_err"] is not None else "–"
+                L.append(f"| {case} | {label}: {key} [{unit}] | {v['fast'] * scale:.3f} | {v['fe'] * scale:.3f} | {re} "
+                         f"| {band} |")
+        for cv in rc.get("convergence", []):
+            L.append(f"| {case} | mesh refine {cv['refine']}: pair compliance [1e-11 m²/N], {cv['n_dofs']} DOF, "
+                     f"{cv['time_s']:.1f} s | | {cv['q_mean'] * 1e11:.4f} | "
+                     f"{cv['q_mean'] / rc['convergence'][-1]['q_mean'] - 1:+.2%} vs finest | 2 % |")
+    return "\n".join(L) + "\n"
+
+
+if __name__ == "__main__":
+    sys.exit(main())
