@@ -86,7 +86,7 @@ def _samples(args):
 def add_optimize_arguments(parser) -> None:
     """Options of ``gearmod optimize`` that gearmod.problems owns (see the module docstring)."""
     parser.add_argument(
-        "--objective", default="ppte", help=f"objective: {'|'.join(OBJECTIVES)} (default ppte)"
+        "--objective", default="ppte", help=f"objective: {'|'.join(OBJECTIVES + ('dynamic',))} (default ppte)"
     )
     parser.add_argument(
         "--algorithm", default="ga", help=f"optimiser: {'|'.join(ALGORITHMS)} (ga = the method's)"
@@ -112,6 +112,15 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    g = parser.add_argument_group("dynamic objective (--objective dynamic)")
+    g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
+                   help="pinion speed range [rpm] (default 500:22000)")
+    g.add_argument("--omega", dest="dyn_omega", default=None, metavar="A:B", help="range of Ω = ω_m/ω_n")
+    g.add_argument("--points", dest="dyn_points", type=int, default=None, metavar="N", help="speeds per sweep (20)")
+    g.add_argument("--metric", dest="dyn_metric", default=None, metavar="semi_amplitude|dynamic_factor")
+    g.add_argument("--harmonics", dest="dyn_harmonics", type=int, default=None, metavar="N",
+                   help="k(t) harmonics (5 kahraman1997, else 7)")
+    g.add_argument("--zeta", dest="dyn_zeta", type=float, default=None, metavar="Z", help="damping ratio (0.01)")
     parser.add_argument(
         "--dask",
         nargs="?",
@@ -172,6 +181,23 @@ def run_optimize(args) -> dict:
     if resume:
         rec = resume_run(resume, progress=progress, model=model, case=_pair(args))
         out = Path(resume)
+    elif _opt(args, "objective") == "dynamic":
+        from .dynamic import run_dynamic_optimisation
+
+        if _opt(args, "max_pressure") is not None or (torques_of(args) or (None,))[1:]:
+            raise GearmodInputError("--objective", "dynamic takes one --torque; --torques/--max-pressure do not apply")
+        spec = spec_from_args(args)
+        out = Path(_opt(args, "out") or Path("gearmod-out") / f"{spec.case_name}-dynamic-{spec.algorithm}-s{spec.seed}")
+        rpm = _opt(args, "dyn_rpm")
+        omega = _opt(args, "dyn_omega")
+        from ..dynamics.cli import parse_range
+
+        rec = run_dynamic_optimisation(
+            spec, rpm_range=parse_range(rpm, "--rpm") if rpm else None,
+            omega_range=parse_range(omega, "--omega") if omega else None,
+            n_points=int(_opt(args, "dyn_points") or 20), metric=_opt(args, "dyn_metric") or "semi_amplitude",
+            n_harmonics=_opt(args, "dyn_harmonics"), zeta=float(_opt(args, "dyn_zeta") or 0.01),
+            out_dir=out, progress=progress, dask=_opt(args, "dask"))
     else:
         spec = spec_from_args(args)
         out = Path(
@@ -204,9 +230,10 @@ def format_optimize(rec: dict) -> str:
             return f"  {tag:9s} (none feasible)"
         p = e.get("ppte_um")
         h = e.get("harmonic_objective_um")
+        dyn = e.get("dynamic_peak")
         return (
             f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} um, harmonic objective "
-            f"{h if h is None else f'{h:.4f}'} um"
+            f"{h if h is None else f'{h:.4f}'} um" + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
         )
 
     lines.append(row("baseline", rec.get("baseline")))

@@ -339,7 +339,7 @@ def make_problem(pair: GearPair, objective: str = "ppte", **kw) -> GearDesignPro
     if objective not in PROBLEM_CLASSES:
         if objective == "dynamic":
             raise GearmodInputError(
-                "--objective", "'dynamic' is provided by gearmod.dynamics, not by gearmod.problems"
+                "--objective", "'dynamic' is an elementwise problem: use gearmod.problems.dynamic.make_dynamic_problem"
             )
         raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     return PROBLEM_CLASSES[objective](pair, **kw)

@@ -1,0 +1,196 @@
+"""The dynamic design objective (``optimize --objective dynamic``; MODEL.md §4, "beyond the method").
+
+F(x) = peak of a response metric (semi-amplitude of x̄ = x/b, or the dynamic factor) over a
+speed range of the nonlinear one-degree-of-freedom model, for the design vector x of one of the
+design spaces of :mod:`gearmod.problems.variables`. Each evaluation runs the contact analysis of
+the design (k(t) from ``samples`` positions per mesh cycle, ``n_harmonics`` harmonics), builds the
+CasADi model and sweeps it up and down (:class:`gearmod.dynamics.problem.DynamicDesignProblem`).
+
+The problem is an ``ElementwiseProblem``: evaluations are independent and costly (a fraction of
+a second each), so they are dispatched with pymoo's parallelisation — a process pool
+(``StarmapParallelization``) by default, or a Dask cluster (``DaskParallelization``) with
+``--dask``. Every worker process keeps one contact model and one CasADi integrator per model
+structure (module-level caches), built on its first design. Results do not depend on the
+back-end: each design's value is a deterministic function of x.
+
+Resuming is not offered for this objective (its runs are short and evaluation-bound); the run
+record holds the same keys as the other objectives, plus ``dynamic`` settings.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..contact import ContactModel, ContactSettings
+from ..errors import GearmodInputError
+from ..spec import GearPair, load_case
+from .variables import make_space
+
+_MODELS: dict = {}  # per process: (pair, settings) -> ContactModel
+DEFAULT_DYNAMIC_EVALS = 200
+
+
+@dataclass(frozen=True)
+class DesignDynamics:
+    """Picklable map design vector → :class:`~gearmod.dynamics.inputs.DynamicInputs`."""
+
+    pair: GearPair
+    variables: str = "8"
+    relief: str | None = "linear"
+    n_harmonics: int = 7
+    samples: int = 20
+    torque_Nm: float | None = None
+    stiffness: str = "analytical"
+
+    def _model(self) -> ContactModel:
+        st = ContactSettings(samples=self.samples, stiffness=self.stiffness)
+        key = (self.pair, st)
+        if key not in _MODELS:
+            _MODELS[key] = ContactModel(self.pair, st)
+        return _MODELS[key]
+
+    def __call__(self, x):
+        from ..analysis import dynamic_inputs
+
+        space = make_space(self.pair, self.variables, self.relief)
+        mods = space.to_modifications(np.asarray(x, dtype=float))
+        model = self._model()
+        return dynamic_inputs(self.pair, mods, n_harmonics=self.n_harmonics, samples=self.samples,
+                              torque_Nm=self.torque_Nm, settings=model.settings, model=model)
+
+
+def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: str | None = "linear",
+                         rpm_range=None, omega_range=None, n_points: int = 20, metric: str = "semi_amplitude",
+                         n_harmonics: int | None = None, samples: int | None = None, zeta: float = 0.01,
+                         torque_Nm: float | None = None, stiffness: str = "analytical", elementwise_runner=None):
+    """The dynamic design problem of a case (default range: the method's 500–22000 rpm)."""
+    from ..dynamics.problem import DynamicDesignProblem
+
+    pair = load_case(pair)
+    if n_harmonics is None:
+        n_harmonics = 5 if pair.name == "kahraman1997" else 7
+    if samples is None:
+        samples = max(20, 2 * n_harmonics + 1)
+    if rpm_range is None and omega_range is None:
+        rpm_range = (500.0, 22000.0)
+    space = make_space(pair, variables, relief)
+    kw = {"elementwise_runner": elementwise_runner} if elementwise_runner is not None else {}
+    prob = DynamicDesignProblem(
+        DesignDynamics(pair, str(variables), relief, int(n_harmonics), int(samples), torque_Nm, stiffness),
+        space.xl, space.xu, omega_range=omega_range, rpm_range=rpm_range, n_points=n_points, metric=metric,
+        zeta=zeta, n_harmonics=n_harmonics, **kw)
+    prob.space = space  # for the Gray wrapper and the records
+    return prob
+
+
+def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points: int = 20,
+                             metric: str = "semi_amplitude", n_harmonics: int | None = None, zeta: float = 0.01,
+                             out_dir: str | Path | None = None, progress: bool = False, dask: str | None = None,
+                             processes: int = 2) -> dict:
+    """Run ``spec`` (a :class:`~gearmod.problems.runner.RunSpec` with objective "dynamic")."""
+    from pymoo.optimize import minimize
+
+    from .gray import GrayBinaryProblem
+    from .runner import atomic_write_text, build_algorithm, versions
+
+    if spec.algorithm in ("nsga2", "sweep"):
+        raise GearmodInputError("--algorithm", f"{spec.algorithm} does not apply to the single dynamic objective: "
+                                               "use ga, de, cmaes or pso")
+    pair = load_case(spec.case)
+    t0 = time.perf_counter()
+    client = cluster = pool = None
+    try:
+        if dask:
+            from dask.distributed import Client, LocalCluster
+            from pymoo.parallelization.dask import DaskParallelization
+
+            if dask == "local":
+                cluster = LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
+                                       dashboard_address=None)
+                client = Client(cluster)
+            else:
+                client = Client(dask)
+            runner = DaskParallelization(client)
+        else:
+            import multiprocessing as mp
+
+            from pymoo.parallelization.starmap import StarmapParallelization
+
+            pool = mp.get_context("spawn").Pool(processes)
+            runner = StarmapParallelization(pool.starmap)
+        prob = make_dynamic_problem(pair, variables=spec.variables, relief=spec.relief, rpm_range=rpm_range,
+                                    omega_range=omega_range, n_points=n_points, metric=metric,
+                                    n_harmonics=n_harmonics, samples=spec.samples, zeta=zeta,
+                                    torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None),
+                                    stiffness=spec.stiffness, elementwise_runner=runner)
+        algo_problem = GrayBinaryProblem(prob) if spec.resolved_encoding == "binary" else prob
+        algorithm, termination = build_algorithm(spec, prob)
+        if spec.evals is None and spec.generations is None:
+            termination = ("n_eval", DEFAULT_DYNAMIC_EVALS)
+        history = []
+
+        def cb(alg):
+            F = alg.pop.get("F")
+            G = alg.pop.get("G")
+            ok = (G <= 0).all(axis=1) if G is not None and G.size else np.ones(len(F), dtype=bool)
+            cur = float(F[ok, 0].min()) if ok.any() else math.inf
+            prev = history[-1]["best"] if history else math.inf
+            history.append({"n_evals": int(alg.evaluator.n_eval), "best": min(prev, cur)})
+            if progress:
+                import sys
+
+                sys.stderr.write(f"dynamic {spec.algorithm}: {alg.evaluator.n_eval} evals, best {min(prev, cur):.4f}\n")
+
+        res = minimize(algo_problem, algorithm, termination, seed=int(spec.seed), callback=cb)
+        X = res.X if res.X is not None else res.pop.get("X")[0]
+        x = algo_problem.decode(np.atleast_2d(X))[0] if isinstance(algo_problem, GrayBinaryProblem) else np.asarray(X)
+        n_evals = int(res.algorithm.evaluator.n_eval)
+        peak, g, reason = prob.peak(x)
+        x0 = prob.space.baseline_x()
+        peak0, g0, _ = prob.peak(x0)
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    space = prob.space
+    mods = space.to_modifications(x, label="best")
+    model = ContactModel(pair, ContactSettings(samples=spec.samples, stiffness=spec.stiffness))
+    br = model.evaluate_rows(*model.rows_of(mods), torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None))
+    br0 = model.evaluate_rows(*model.rows_of(space.to_modifications(x0, label="baseline")),
+                              torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None))
+    record = {
+        "case": pair.name, "algorithm": spec.algorithm, "encoding": spec.resolved_encoding,
+        "objective": "dynamic", "seed": int(spec.seed), "n_evals": n_evals,
+        "seconds": time.perf_counter() - t0, "versions": versions(),
+        "evaluation": "sampled" if spec.samples is not None else "converged",
+        "best": {"params": space.params(x), "dynamic_peak": peak, "dynamic_failed_fraction": g,
+                 "dynamic_reason": reason or None,
+                 "ppte_um": float(br.ppte_m[0]) * 1e6, "harmonic_objective_um": float(br.harmonic_objective_m[0]) * 1e6},
+        "baseline": {"params": space.params(x0), "dynamic_peak": peak0, "dynamic_failed_fraction": g0,
+                     "ppte_um": float(br0.ppte_m[0]) * 1e6,
+                     "harmonic_objective_um": float(br0.harmonic_objective_m[0]) * 1e6},
+        "history": history,
+        "dynamic": {"metric": metric, "rpm_range": rpm_range, "omega_range": omega_range, "n_points": n_points,
+                    "zeta": zeta, "n_harmonics": prob.model_kwargs["n_harmonics"],
+                    "backend": "dask" if dask else f"processes({processes})"},
+        "design_file": None,
+    }
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        f = out / "best_design.toml"
+        atomic_write_text(f, space.design_toml(x, label="best"))
+        record["design_file"] = str(f)
+        import json
+
+        atomic_write_text(out / "record.json", json.dumps(record, indent=1, default=str))
+    return record
