@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from gearmod import _lsa_twin as twin
 from gearmod.compliance.iso6336 import iso6336_stiffness
@@ -168,3 +170,62 @@ def test_bad_settings_and_rows():
         m.evaluate_rows(m.rows_of(None)[0], np.array([1, 3, 1, 1]))
     with pytest.raises(GearmodInputError, match="--torque"):
         m.evaluate_rows(*m.rows_of(None), torque_Nm=-1.0)
+
+
+def test_swapping_identical_pair_changes_nothing_in_contact():
+    from dataclasses import replace
+
+    pair = load_case("kahraman1997")
+    swapped = replace(pair, pinion=pair.gear, gear=pair.pinion)
+    a = ContactModel(pair, ContactSettings(samples=20, slices=3))
+    b = ContactModel(swapped, ContactSettings(samples=20, slices=3))
+    ra, rb = (m.evaluate_rows(*m.rows_of(Modifications())) for m in (a, b))
+    assert ra.ppte_m[0] == rb.ppte_m[0] and np.array_equal(ra.ste_harmonics_m, rb.ste_harmonics_m)
+
+
+def test_double_triple_contact_pair_is_evaluated():
+    # ε_α ≈ 2.35 (z = 80/120, α = 16°): two or three pairs share the load; loads sum to W
+    from gearmod.spec import Gear, GearPair, Material
+
+    m, alpha = 2e-3, math.radians(16.0)
+
+    def g(z):
+        r = z * m / 2
+        return Gear(teeth=z, module_m=m, pressure_angle_rad=alpha, face_width_m=0.02, thickness_m=m * math.pi / 2,
+                    tip_diameter_m=2 * (r + 1.1 * m), root_diameter_m=2 * (r - 1.35 * m), bore_diameter_m=0.05,
+                    hob_tip_radius_m=0.2 * m, material=Material(206e9, 0.3, 7850.0))
+
+    pair = GearPair("tall", g(80), g(120), 0.2 + 2e-5, 300.0)
+    model = ContactModel(pair, ContactSettings(samples=40, slices=2))
+    assert 2.0 < model.geo.contact_ratio < 2.5
+    an = model.analyze(Modifications())
+    n_loaded = np.count_nonzero(an.loads_N > 0, axis=1)
+    assert n_loaded.min() >= 2 and n_loaded.max() >= 3
+    assert np.allclose(an.loads_N.sum(axis=1), an.W, rtol=1e-12)
+    assert np.all(np.isfinite(an.ste_m)) and np.all(an.ste_m > 0)
+
+
+_TRACTOR = ContactModel("tractor28x43", ContactSettings(samples=15, slices=3))
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(u=st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), kinds=st.lists(st.sampled_from([1, 2]), min_size=4,
+                                                                                 max_size=4),
+       torque=st.floats(20.0, 1200.0))
+def test_random_designs_give_positive_finite_stiffness(u, kinds, torque):
+    # property (STYLE.md 11): any in-bound design, any load: STE > 0, k > 0, finite, status ok
+    m = _TRACTOR
+    geo = m.geo
+    ra = geo.roll_angles()
+    row, _ = design_row(load_case("tractor28x43").baseline, geo)
+    row = row.copy()
+    for g, w in ((0, "pinion"), (1, "gear")):
+        row[6 * g + 0] = ra[w]["pitch"] + u[4 * g] * (ra[w]["tip"] - ra[w]["pitch"])
+        row[6 * g + 1] = 40e-6 * u[4 * g + 1]
+        row[6 * g + 2] = row[6 * g + 4] + u[4 * g + 2] * (ra[w]["pitch"] - row[6 * g + 4])
+        row[6 * g + 3] = 40e-6 * u[4 * g + 3]
+    res = m.evaluate_rows(row[None, :], np.array(kinds), torque_Nm=torque)
+    assert res.status[0] == 0
+    assert np.isfinite(res.ppte_m[0]) and res.ppte_m[0] >= 0
+    assert res.ste_min_m[0] > 0 and res.k_mean_N_per_m[0] > 0
+    assert np.all(np.isfinite(res.ste_harmonics_m)) and np.all(np.isfinite(res.k_harmonics_N_per_m))
