@@ -64,6 +64,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--slices", type=int, default=10, metavar="S", help="face slices (default 10)")
     p.add_argument("--hertz", default="weber", metavar="weber|constant")
+    p.add_argument("--plane", default="strain", metavar="strain|stress", help="tooth beam model (default strain)")
     p = sub.add_parser("map", help="two-parameter design map or Harris map")
     _common(p)
     prob_cli.add_map_arguments(p)
@@ -161,7 +162,8 @@ def cmd_analyze(args):
     if mods is None:
         mods = pair.baseline
     torques = _torque_list(args)
-    st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=args.slices, hertz=args.hertz)
+    st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=args.slices, hertz=args.hertz,
+                         plane=args.plane)
     if args.plot:
         from .plots import _check_path
 
