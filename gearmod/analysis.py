@@ -68,6 +68,7 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
         torque_Nm = pair.torque_Nm
     an = model.analyze(mods, torque_Nm)
     b = an.batch
+    _check_physical(an, torque_Nm)
     geo = model.geo
     iso = iso6336_stiffness(geo, torque_Nm)
     k0 = float(b.k_mean_N_per_m[0])
@@ -125,6 +126,23 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     return out
 
 
+def _check_physical(an, torque_Nm: float) -> None:
+    """Refuse a result the contact model cannot give: non-finite or non-positive STE/stiffness.
+
+    Issue 8 fuzzing: at T1 = 1e300 N m (kahraman1997) the kernel returned status 0 with a
+    negative mean stiffness and infinite harmonics, and ``analyze`` crashed in sqrt(k0/m). The
+    load is outside the model's range; the user gets the field and the reason instead.
+    """
+    b = an.batch
+    vals = [an.detail["ste_m"], b.ste_min_m, b.ste_max_m, b.k_mean_N_per_m, b.ste_harmonics_m,
+            b.k_harmonics_N_per_m, b.max_pressure_Pa]
+    finite = all(np.all(np.isfinite(np.asarray(v, dtype=float))) for v in vals)
+    if not finite or np.min(an.detail["ste_m"]) <= 0 or float(b.ste_min_m[0]) <= 0 or float(b.k_mean_N_per_m[0]) <= 0:
+        raise GearmodInputError("torque_Nm", f"{torque_Nm:g} N m: the contact model gives a non-physical result "
+                                             f"for this load and design (status: {status_message(int(b.status[0]))}; "
+                                             "STE or stiffness non-finite or <= 0): outside the model's range")
+
+
 def dynamic_inputs(pair: GearPair | str, mods: Modifications | None = None, *, n_harmonics: int = 5,
                    samples: int = 20, torque_Nm: float | None = None,
                    settings: ContactSettings | None = None, label: str | None = None,
@@ -145,6 +163,7 @@ def dynamic_inputs(pair: GearPair | str, mods: Modifications | None = None, *, n
                          stiffness=base.stiffness)
     model = model if (model is not None and model.settings == st) else ContactModel(pair, st)
     an = model.analyze(mods, torque_Nm)
+    _check_physical(an, pair.torque_Nm if torque_Nm is None else torque_Nm)
     ste = an.ste_m
     k = an.W / ste
     geo = model.geo

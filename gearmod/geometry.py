@@ -30,6 +30,12 @@ from . import units as u
 from .errors import GearmodInputError
 from .spec import Gear, GearPair
 
+# r_f/r_i above this is refused (GearGeometry.validate). The body model (Sainsot's foundation,
+# fitted for r_f/r_i 1.4..7, and the wind-up r_b²(1/r_i² − 1/r_f²)) diverges as r_i -> 0: a
+# 1e-218 mm bore overflowed (OverflowError, issue 8 fuzzing), and beyond ~10 the tractor pair's
+# k0 falls steeply (×0.08 at 16, PPTE 60 µm instead of 3 µm): outside the model, not a design.
+MAX_ROOT_TO_BORE = 10.0
+
 
 def inv(a):
     """Involute function inv α = tan α − α [rad]."""
@@ -323,6 +329,11 @@ class GearGeometry:
         g, n = self.gear, self.name
         if self.rf <= self.ri:
             raise GearmodInputError(f"{n}.bore_diameter_mm", "bore reaches the root circle")
+        if self.rf > MAX_ROOT_TO_BORE * self.ri:
+            raise GearmodInputError(f"{n}.bore_diameter_mm",
+                                    f"too small: root/bore diameter ratio {self.rf / self.ri:.3g} > "
+                                    f"{MAX_ROOT_TO_BORE:g} (the body model needs a bore; Sainsot's fit "
+                                    "covers 1.4..7)")
         xc, _ = self._rack_round_centre
         if xc > math.pi * self.m / 2.0 + 1e-12:
             raise GearmodInputError(f"{n}.hob_tip_radius_mm",

@@ -232,7 +232,7 @@ _RELIEF_KEYS = {"type", "start_roll_deg", "magnitude_um", "end_roll_deg"}
 def _parse_relief(t: Any, where: str, *, root: bool) -> Relief:
     _check_keys(t, _RELIEF_KEYS, where)
     kind_name = t.get("type", "linear")
-    if kind_name not in RELIEF_TYPES:
+    if not isinstance(kind_name, str) or kind_name not in RELIEF_TYPES:  # a list is unhashable
         raise GearmodInputError(f"{where}.type", f"must be 'linear' or 'parabolic', got {kind_name!r}")
     start = _number(t, "start_roll_deg", where, allow_zero=True)
     mag = _number(t, "magnitude_um", where, allow_zero=True)
@@ -255,6 +255,8 @@ def _parse_gear_mods(t: Any, where: str) -> GearModifications:
 def parse_modifications(t: Any, where: str = "", label: str = "design") -> Modifications:
     """Modifications from a table with ``pinion`` and ``gear`` sub-tables (DESIGN schema)."""
     prefix = f"{where}." if where else ""
+    if not isinstance(t, dict):
+        raise GearmodInputError(where or "design", f"must be a table, got {type(t).__name__}")
     pin = _parse_gear_mods(t.get("pinion", {}), f"{prefix}pinion")
     gea = _parse_gear_mods(t.get("gear", {}), f"{prefix}gear")
     return Modifications(pin, gea, label)
@@ -343,6 +345,8 @@ def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
     source = data.get("source", "")
     if not isinstance(source, str):
         raise GearmodInputError("source", "must be a string")
+    if "modifications" in data:  # only pinion/gear tables: an extra key is a typo, not ignored
+        _check_keys(data["modifications"], {"pinion", "gear"}, "modifications")
     mods = parse_modifications(data.get("modifications", {}), "modifications", label="baseline")
     backlash = _number(data["pair"], "backlash_mm", "pair") if "backlash_mm" in data["pair"] else None
     pair = GearPair(
@@ -402,7 +406,10 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
     p = Path(path)
     data = _read_toml(p, "--design")
     _check_keys(data, {"case", "label", "pinion", "gear"}, "design")
-    mods = parse_modifications(data, "", label=str(data.get("label", p.stem)))
+    label = data.get("label", p.stem)
+    if not isinstance(label, str):
+        raise GearmodInputError("design.label", f"must be a string, got {label!r}")
+    mods = parse_modifications(data, "", label=label)
     if pair is not None:
         if "case" in data and data["case"] != pair.name:
             raise GearmodInputError("design.case", f"design is for case {data['case']!r}, not {pair.name!r}")
@@ -424,6 +431,17 @@ def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
     """
     tol = 1e-9
     lo, hi = g.roll_form_rad, g.roll_tip_rad
+    # a removal deeper than a module is no profile modification (it removes the tooth); without
+    # this bound 1e300 um overflowed the kernel's harmonics to inf (issue 8 fuzzing)
+    limit_um = u.m_to_um(g.m)
+    for name, rel in (("tip", m.tip), ("root", m.root)):
+        if rel is not None and u.m_to_um(rel.magnitude_m) > limit_um:
+            raise GearmodInputError(f"{where}.{name}.magnitude_um",
+                                    f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
+                                    f"({limit_um:g} um): not a profile modification")
+    if u.m_to_um(m.crowning_m) > limit_um:
+        raise GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than the "
+                                                        f"module ({limit_um:g} um)")
     if m.tip is not None:
         if not lo - tol <= m.tip.start_roll_rad <= hi + tol:
             raise GearmodInputError(

@@ -1,0 +1,203 @@
+"""Shared helpers of the reliability suite (issue 8).
+
+- :func:`fuzz` runs a hypothesis test body ``n`` times with deterministic settings: no example
+  database (nothing written to the tree), no deadline (no test depends on wall time),
+  ``derandomize=True`` in the default (CI) profile so that a CI failure is reproducible, and
+  random exploration in the ``slow`` profile. Each call counts the examples it really ran in
+  :data:`FUZZ_COUNTS`; the totals are printed at the end of the session (terminal summary).
+- :func:`to_toml` serialises a (possibly hostile) nested dict as TOML text (tomllib only reads).
+- :func:`run_cli` calls ``gearmod.cli.main`` in-process and returns (status, stdout, stderr);
+  :func:`assert_error_line` and :func:`assert_finite_json` state the error and output contracts
+  of INTERFACE.md.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import os
+import sys
+from collections import Counter
+from pathlib import Path
+
+import pytest
+from hypothesis import HealthCheck, Phase, settings
+
+ROOT = Path(__file__).resolve().parents[2]
+FUZZ_COUNTS: Counter = Counter()
+SLOW_FACTOR = 10  # the slow profile runs this many times more examples
+
+# --------------------------------------------------------------------------- hypothesis
+_BASE = dict(
+    deadline=None,
+    database=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much, HealthCheck.data_too_large,
+                           HealthCheck.function_scoped_fixture],
+    print_blob=True,
+)
+
+
+def fuzz_settings(n: int, *, slow: bool = False) -> settings:
+    """Settings of one fuzz test: ``n`` examples (×SLOW_FACTOR and random when ``slow``)."""
+    if slow:
+        return settings(max_examples=n * SLOW_FACTOR, derandomize=False, **_BASE)
+    return settings(max_examples=n, derandomize=True, phases=[Phase.explicit, Phase.generate, Phase.shrink],
+                    **_BASE)
+
+
+def fuzz(name: str, n: int, strategy, body, *, slow: bool = False) -> int:
+    """Run ``body(example)`` on ``n`` examples of ``strategy``; returns (and records) the count."""
+    from hypothesis import given
+
+    ran = [0]
+
+    @fuzz_settings(n, slow=slow)
+    @given(strategy)
+    def inner(example):
+        ran[0] += 1
+        body(example)
+
+    inner()
+    FUZZ_COUNTS[name] += ran[0]
+    return ran[0]
+
+
+PROFILES = [pytest.param(False, id="ci"), pytest.param(True, id="long", marks=pytest.mark.slow)]
+
+
+def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    if FUZZ_COUNTS:
+        tr = terminalreporter
+        tr.section("gearmod fuzz cases (hypothesis examples run)")
+        for k, v in sorted(FUZZ_COUNTS.items()):
+            tr.write_line(f"{k:40s} {v:7d}")
+        tr.write_line(f"{'total':40s} {sum(FUZZ_COUNTS.values()):7d}")
+
+
+# --------------------------------------------------------------------------- TOML writer
+def _key(k) -> str:
+    k = str(k)
+    if k and all(c.isalnum() or c in "-_" for c in k):
+        return k
+    return json.dumps(k)  # a basic string is a valid quoted key
+
+
+def _val(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        r = repr(v)
+        return r if any(c in r for c in ".eE") else r + ".0"
+    if isinstance(v, str):
+        return json.dumps(v)  # JSON string escapes are valid TOML basic-string escapes
+    if isinstance(v, (_dt.datetime, _dt.date, _dt.time)):
+        return v.isoformat()
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_val(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_val(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))
+
+
+def to_toml(d: dict, prefix: str = "") -> str:
+    """TOML text of a nested dict (scalars first, then sub-tables)."""
+    lines, subs = [], []
+    for k, v in d.items():
+        if isinstance(v, dict) and v is not None:
+            subs.append((k, v))
+        else:
+            lines.append(f"{_key(k)} = {_val(v)}")
+    out = []
+    if prefix:
+        out.append(f"[{prefix}]")
+    out += lines
+    text = "\n".join(out) + ("\n" if out else "")
+    for k, v in subs:
+        text += "\n" + to_toml(v, f"{prefix}.{_key(k)}" if prefix else _key(k))
+    return text
+
+
+# --------------------------------------------------------------------------- CLI contract
+def run_cli(capsys, argv) -> tuple[int, str, str]:
+    from gearmod.cli import main
+
+    capsys.readouterr()
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_error_line(code: int, out: str, err: str, field: str | None = None):
+    """INTERFACE.md: exit 2, ONE stderr line 'gearmod: error: <field>: <reason>', nothing on stdout."""
+    assert code == 2, (code, err[-2000:])
+    lines = err.strip("\n").splitlines()
+    assert len(lines) == 1, err[-3000:]
+    assert lines[0].startswith("gearmod: error: "), lines[0]
+    assert "Traceback" not in err
+    body = lines[0][len("gearmod: error: "):]
+    assert ": " in body and body.split(": ", 1)[1].strip(), f"no field: reason in {lines[0]!r}"
+    if field is not None:
+        assert field in body.split(": ", 1)[0], (field, lines[0])
+    assert out == ""
+
+
+def _nonfinite(x, path="$"):
+    if isinstance(x, dict):
+        for k, v in x.items():
+            yield from _nonfinite(v, f"{path}.{k}")
+    elif isinstance(x, list):
+        for i, v in enumerate(x):
+            yield from _nonfinite(v, f"{path}[{i}]")
+    elif isinstance(x, float) and not math.isfinite(x):
+        yield path
+
+
+def assert_finite_json(text: str) -> dict:
+    """One strict JSON document (no NaN/Infinity tokens) whose numbers are all finite."""
+
+    def bad_constant(c):
+        raise AssertionError(f"non-finite JSON constant {c}")
+
+    doc = json.loads(text, parse_constant=bad_constant)
+    bad = list(_nonfinite(doc))
+    assert not bad, bad[:10]
+    return doc
+
+
+# --------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="session")
+def tractor():
+    from gearmod.spec import load_case
+
+    return load_case("tractor28x43")
+
+
+@pytest.fixture(scope="session")
+def kahraman():
+    from gearmod.spec import load_case
+
+    return load_case("kahraman1997")
+
+
+def builtin_toml(name: str) -> dict:
+    import tomllib
+    from importlib import resources
+
+    return tomllib.loads(resources.files("gearmod.cases").joinpath(f"{name}.toml").read_text(encoding="utf-8"))
+
+
+def subprocess_env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONWARNINGS"] = "error::RuntimeWarning"  # a numpy RuntimeWarning in a real run is an error
+    env.pop("PYTHONHASHSEED", None)
+    return env
+
+
+PY = sys.executable
