@@ -1,0 +1,215 @@
+"""Validation of the finite-element reference (issue 4) and of the fast model against it.
+
+FE tests (gmsh / scikit-fem, marker ``fe``) skip cleanly without the ``fe`` extra; the
+fast-model bands use the shipped fixtures only (gearmod/compliance/data/), never gmsh.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gearmod.compliance import fe
+from gearmod.contact import ContactModel
+from gearmod.spec import load_case
+
+CASES = ("kahraman1997", "tractor28x43")
+
+
+def _have_fe() -> bool:
+    try:
+        import gmsh  # noqa: F401
+        import skfem  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_fe = pytest.mark.skipif(not _have_fe(), reason="needs the fe extra (gmsh, scikit-fem)")
+
+
+@pytest.fixture(autouse=True)
+def _no_home_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("GEARMOD_CACHE", str(tmp_path / "cache"))
+
+
+# --------------------------------------------------------------------------- FE solver
+@pytest.mark.fe
+@needs_fe
+def test_cantilever_tip_deflection_timoshenko():
+    """Plane-strain cantilever L = 10 h, clamped face, parabolic end shear (resultant P).
+
+    Reference: Timoshenko beam δ = P L³/(3 E' I) + P L/(κ G A), E' = E/(1−ν²), κ = 5/6
+    (Timoshenko & Goodier 1970 §21; the exact solution's shear term lies between κ = 2/3
+    and 5/6 depending on how the root is held). For L/h = 10 the shear term is 0.9 % of δ,
+    so the root condition moves δ by < 0.3 %; P2 elements on a 60 × 6 grid add < 0.5 %.
+    Tolerance 1.5 %.
+    """
+    from skfem import MeshTri
+
+    E, nu, L, h = 2.06e11, 0.3, 0.1, 0.01
+    mesh = MeshTri.init_tensor(np.linspace(0, L, 61), np.linspace(-h / 2, h / 2, 7))
+    ys = np.linspace(-h / 2, h / 2, 41)
+    wq = 1.5 / h * (1 - (2 * ys / h) ** 2)  # parabolic shear density with unit resultant
+    wts = wq * np.gradient(ys)  # trapezoid-like weights
+    wts /= wts.sum()
+    load_xy = np.column_stack([np.full_like(ys, L - 1e-9), ys])
+    load_dir = np.tile([0.0, 1.0], (len(ys), 1))
+    probe = np.array([[L - 1e-9, 0.0]])
+    U, _ = fe.solve_point_loads(mesh.p, mesh.t, E, nu, lambda x: x[0] < 1e-12, load_xy, load_dir,
+                                probe, np.array([[0.0, 1.0]]))
+    delta = float(U[0] @ wts)
+    Ep = E / (1 - nu**2)
+    G = E / (2 * (1 + nu))
+    I, A = h**3 / 12, h
+    ref = L**3 / (3 * Ep * I) + L / (5 / 6 * G * A)
+    assert delta == pytest.approx(ref, rel=0.015), f"FE {delta:.4e} vs Timoshenko {ref:.4e} m/(N/m)"
+
+
+def _pair_compliance(model: ContactModel, t1, t2, n=21):
+    geo = model.geo
+    rho1 = np.linspace(geo.rho_sap1, geo.rho_tip1, n)
+    e1, e2 = rho1 / geo.pinion.rb, (geo.loa_length_m - rho1) / geo.gear_.rb
+    pb = geo.base_pitch_m
+    q = t1.self_at(e1) + t2.self_at(e2)
+    c = t1.cross_at(1, e1 - pb / geo.pinion.rb, e1) + t2.cross_at(-1, e2 + pb / geo.gear_.rb, e2)
+    return float(q.mean()), float(c.mean())
+
+
+@pytest.mark.fe
+@needs_fe
+def test_mesh_convergence_kahraman():
+    """Two refinements (sizes ÷1 → ÷1.6) change the mean single-pair compliance and the
+    neighbour coupling by < 2 % (issue 4). Identical pinion and gear: one table per level."""
+    model = ContactModel("kahraman1997")
+    g = model.geo.pinion
+    res = []
+    for r in (1.0, 1.6):
+        t = fe.build_gear_table(g, fe.FEMeshSettings(refine=r))
+        res.append(_pair_compliance(model, t, t))
+    (q0, c0), (q1, c1) = res
+    assert abs(q0 / q1 - 1) < 0.02 and abs(c0 / c1 - 1) < 0.02, res
+
+
+@pytest.mark.fe
+@needs_fe
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES)
+def test_mesh_convergence_three_levels(case):
+    """Refinements 1 → 1.5 → 2: successive changes < 2 %, and shrinking (convergence)."""
+    model = ContactModel(case)
+    res = []
+    for r in (1.0, 1.5, 2.0):
+        st = fe.FEMeshSettings(refine=r)
+        t1 = fe.build_gear_table(model.geo.pinion, st)
+        t2 = fe.build_gear_table(model.geo.gear_, st)
+        res.append(_pair_compliance(model, t1, t2)[0])
+    d1, d2 = abs(res[0] / res[1] - 1), abs(res[1] / res[2] - 1)
+    assert d1 < 0.02 and d2 < 0.02, res
+
+
+@pytest.mark.fe
+@needs_fe
+def test_shipped_fixture_is_current():
+    """The shipped fixture equals a fresh build (same key): the fixtures are not stale.
+
+    Tolerance 1e-6: the same mesh and solve, only BLAS/threading rounding differs.
+    """
+    model = ContactModel("tractor28x43")
+    g = model.geo.pinion
+    shipped = fe.gear_table(g, build=False)
+    fresh = fe.build_gear_table(g)
+    assert np.allclose(fresh.self_q, shipped.self_q, rtol=1e-6)
+    assert np.allclose(fresh.cross_q[fresh.T + 1], shipped.cross_q[shipped.T + 1], rtol=1e-6)
+
+
+# --------------------------------------------------------------------------- FE physics sanity
+@pytest.mark.parametrize("case", CASES)
+def test_fe_tables_physics(case):
+    """Shipped tables: compliances positive, rising to the tip; neighbour coupling positive,
+    decaying with tooth distance and symmetric by Betti (g_t(a→b) = g_−t(b→a))."""
+    model = ContactModel(case)
+    for t in fe.fe_tables(model, build=False):
+        assert (t.self_q > 0).all()
+        assert t.self_q[-1] > 2 * t.self_q[len(t.self_q) // 3]
+        T = t.T
+        mid = slice(len(t.roll_rad) // 4, 3 * len(t.roll_rad) // 4)
+        d1, d2, d3 = (np.diag(t.cross_q[T + k])[mid] for k in (1, 2, 3))
+        assert (d1 > d2).all() and (d2 > d3).all() and (d3 > 0).all()
+        assert np.allclose(t.cross_q[T + 1], t.cross_q[T - 1].T, rtol=1e-12)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_fe_windup_share_matches_notes(case):
+    """NOTES.md §A: the body wind-up common to the loaded teeth is a quarter to a third of the
+    mesh compliance (earlier throw-away FE study). Here: neighbour coupling / (single-pair
+    structural + Hertz at the nominal load) in 0.2–0.45 (band widened for the different
+    reference split of the two studies)."""
+    model = ContactModel(case)
+    t1, t2 = fe.fe_tables(model, build=False)
+    q, c = _pair_compliance(model, t1, t2)
+    mesh = model.mesh_data(16)
+    Ls = model.geo.contact_width_m / model.settings.n_slices
+    hertz_q = float(np.median((mesh.lam0 - (model.tooth_tables[0].at(mesh.roll1) + model.tooth_tables[1].at(
+        mesh.roll2)) / Ls)[mesh.gap0 < 0.5])) * Ls
+    W_per_width = model._load(None) / model.geo.contact_width_m
+    hertz_q -= mesh.kappa * Ls * math.log(W_per_width * Ls)  # secant Weber at the nominal load
+    share = c / (q + hertz_q)
+    assert 0.2 < share < 0.45, share
+
+
+# --------------------------------------------------------------------------- fast model vs FE
+def _compare(case, mods):
+    model = ContactModel(case)
+    rows, kinds = model.rows_of(mods)
+    fast = model.evaluate_rows(rows, kinds)
+    ref = fe.evaluate_batch_fe(model, rows, kinds)
+    return {"ppte": float(fast.ppte_m[0] / ref["ppte_m"][0] - 1),
+            "k_mean": float(fast.k_mean_N_per_m[0] / ref["k_mean_N_per_m"][0] - 1)}
+
+
+def _single_pair_err(case):
+    model = ContactModel(case)
+    geo = model.geo
+    t1, t2 = model.tooth_tables
+    f1, f2 = fe.fe_tables(model, build=False)
+    rho1 = np.linspace(geo.rho_sap1, geo.rho_tip1, 41)
+    e1, e2 = rho1 / geo.pinion.rb, (geo.loa_length_m - rho1) / geo.gear_.rb
+    q_fast = t1.at(e1) + t2.at(e2) + t1.windup_q + t2.windup_q
+    q_fe = f1.self_at(e1) + f2.self_at(e2)
+    return q_fast / q_fe - 1
+
+
+# Stated bands of the current fast model against the FE reference (measured by
+# studies/fe_calibration.py; issue 4 report). They are regression guards, wider than
+# the issue's targets (5 % / 10 %) until the proposed analytical correction lands:
+BANDS = {
+    "kahraman1997": {"pair": (0.05, 0.16), "k_mean": (-0.05, 0.08), "ppte_unmod": (0.25, 0.70)},
+    "tractor28x43": {"pair": (0.10, 0.24), "k_mean": (-0.12, 0.0), "ppte_unmod": (0.30, 0.80),
+                     "ppte_base": (-0.80, -0.40)},
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_fast_model_within_stated_bands(case):
+    b = BANDS[case]
+    err = _single_pair_err(case)
+    lo, hi = b["pair"]
+    assert lo < err.mean() < hi and np.abs(err).max() < hi + 0.02, err
+    un = _compare(case, None)
+    assert b["k_mean"][0] < un["k_mean"] < b["k_mean"][1], un
+    assert b["ppte_unmod"][0] < un["ppte"] < b["ppte_unmod"][1], un
+    if "ppte_base" in b:
+        base = _compare(case, load_case(case).baseline)
+        assert b["ppte_base"][0] < base["ppte"] < b["ppte_base"][1], base
+
+
+@pytest.mark.xfail(reason="issue 4 targets (pair compliance 5 %, PPTE 10 %): the fast model is off by "
+                          "11-19 % / 48-62 % until the proposed analytical correction is applied", strict=False)
+@pytest.mark.parametrize("case", CASES)
+def test_fast_model_within_issue_targets(case):
+    err = _single_pair_err(case)
+    assert np.abs(err).max() < 0.05
+    assert abs(_compare(case, None)["ppte"]) < 0.10
