@@ -158,7 +158,7 @@ class Relief:
     end_roll_rad: float | None = None
 
     def __post_init__(self):
-        if self.kind not in RELIEF_NAMES:
+        if isinstance(self.kind, bool) or not isinstance(self.kind, int) or self.kind not in RELIEF_NAMES:
             raise GearmodInputError("type", f"must be 'linear' or 'parabolic', got {self.kind!r}")
         _finite_field(self, "start_roll_deg", self.start_roll_rad, positive=True, allow_zero=True)
         _finite_field(self, "magnitude_um", self.magnitude_m, positive=True, allow_zero=True)
@@ -207,6 +207,13 @@ class GearPair:
     stated_backlash_m: float | None = None
 
     def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:  # also the cache key of pair_geometry
+            raise GearmodInputError("name", f"must be a non-empty string, got {self.name!r}")
+        for which in ("pinion", "gear"):
+            if not isinstance(getattr(self, which), Gear):
+                raise GearmodInputError(which, f"must be a Gear, got {type(getattr(self, which)).__name__}")
+        if not isinstance(self.baseline, Modifications):
+            raise GearmodInputError("modifications", f"must be Modifications, got {type(self.baseline).__name__}")
         _finite_field(self, "pair.centre_distance_mm", self.centre_distance_m, positive=True)
         if isinstance(self.torque_Nm, bool) or not isinstance(self.torque_Nm, (int, float)) \
                 or not math.isfinite(self.torque_Nm) or self.torque_Nm <= 0:
