@@ -5,11 +5,19 @@ the case, the objective, the design space, the relief type and the evaluation mo
 from the case's geometry (:mod:`gearmod.problems.variables`); ``best_known`` holds the best
 objective value found so far by a study (``None`` until a study fills it, with its source), so
 that a study can report the gap to it.
+
+Best known values (``best_known``, with the design vector ``best_known_x`` in the space's edge
+units) and, for two-objective problems, reference fronts (``reference_front``: non-dominated
+(PPTE, harmonic) pairs in µm, sorted by PPTE; ``reference_point`` and ``best_known_hv``: the
+hypervolume of that front, ``pymoo.indicators.hv.HV``, with that reference point) come from
+``studies/s08_optimiser_benchmark.py`` (:data:`KNOWN`; the study prints how it found them).
+For a two-objective problem ``best_known`` is the least PPTE on the reference front. Values are
+in the problem's own evaluation (``samples``: 15 = the method's sampled evaluation).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..errors import GearmodInputError
 from ..spec import load_case
@@ -28,11 +36,19 @@ class BenchmarkProblem:
     samples: int | None = 15
     best_known: float | None = None  # objective units (µm); filled by studies
     best_known_source: str = ""
+    best_known_x: tuple | None = None  # design vector of best_known (deg, µm)
+    reference_front: tuple | None = None  # ((ppte_um, harmonic_um), ...) for two objectives
+    reference_point: tuple | None = None  # hypervolume reference point of best_known_hv
+    best_known_hv: float | None = None
 
     def problem(self, model=None, **overrides) -> GearDesignProblem:
         kw = {"variables": self.variables, "relief": self.relief, "samples": self.samples, "model": model}
         kw.update(overrides)
         return make_problem(load_case(self.case), self.objective, **kw)
+
+
+# Filled from studies/s08_optimiser_benchmark.py (see the module docstring).
+KNOWN: dict[str, dict] = {}
 
 
 def _entries():
@@ -43,7 +59,18 @@ def _entries():
                 out.append(BenchmarkProblem(f"{case}-{obj}-{var}", case, obj, var))
         out.append(BenchmarkProblem(f"{case}-ppte-8-parabolic", case, "ppte", "8", "parabolic"))
         out.append(BenchmarkProblem(f"{case}-ppte-8-converged", case, "ppte", "8", "linear", None))
+    out = [replace(e, **_known(e.name)) for e in out]
     return {e.name: e for e in out}
+
+
+def _known(name: str) -> dict:
+    k = dict(KNOWN.get(name, {}))
+    for key in ("best_known_x", "reference_point"):
+        if k.get(key) is not None:
+            k[key] = tuple(float(v) for v in k[key])
+    if k.get("reference_front") is not None:
+        k["reference_front"] = tuple((float(a), float(b)) for a, b in k["reference_front"])
+    return k
 
 
 REGISTRY: dict[str, BenchmarkProblem] = _entries()
