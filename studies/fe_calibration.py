@@ -102,6 +102,90 @@ def convergence(case: str, refines=(1.0, 1.5, 2.0)) -> list[dict]:
     return res
 
 
+def structure_check(model: ContactModel, pair) -> dict:
+    """Is the fast kernel's structure (local terms + one shared series term) adequate?
+
+    Feed the *uncoupled* kernel the FE values — local = g₀¹ + g₀² − (N¹ + N²), shared
+    c_s = N¹ + N² (N the FE neighbour coupling, mean over the mid flank) — and compare
+    PPTE and mean stiffness with the fully coupled FE. Small differences mean that fixing
+    the sizes of the fast model's terms is enough; no new coupling structure is needed.
+    """
+    import dataclasses
+
+    from gearmod._ext import lsa_kernel
+    from gearmod.contact import CONVERGED_COARSE, CONVERGED_FINE
+
+    f1, f2 = fe.fe_tables(model)
+    t1, t2 = model.tooth_tables
+    L = model.geo.contact_width_m
+    Ls = L / model.settings.n_slices
+
+    def ncoup(t):
+        d = np.diag(t.cross_q[t.T + 1])
+        return float(d[len(d) // 4: 3 * len(d) // 4].mean())
+
+    N1, N2 = ncoup(f1), ncoup(f2)
+
+    def md(M):
+        base = model.mesh_data(M)
+        r1 = np.clip(base.roll1, t1.roll_rad[0], t1.roll_rad[-1])
+        r2 = np.clip(base.roll2, t2.roll_rad[0], t2.roll_rad[-1])
+        A = base.lam0 - (t1.at(r1) + t2.at(r2)) / Ls
+        q = f1.self_at(r1) - N1 + f2.self_at(r2) - N2
+        return dataclasses.replace(base, lam0=np.ascontiguousarray(q / Ls + A), windup_m_per_N=(N1 + N2) / L)
+
+    out = {"N_pinion_m2_per_N": N1, "N_gear_m2_per_N": N2}
+    W = model._load(None)
+    for label, mods in (("unmodified", None), ("baseline", pair.baseline)):
+        rows, kinds = model.rows_of(mods)
+        a = lsa_kernel.evaluate_batch(md(CONVERGED_COARSE), md(CONVERGED_FINE), rows, kinds, model._kernel_args(),
+                                      W, 7, True)
+        ref = fe.evaluate_batch_fe(model, rows, kinds)
+        out[label] = {"ppte_rel_err": float(a["ppte_m"][0] / ref["ppte_m"][0] - 1),
+                      "k_mean_rel_err": float(a["k_mean_N_per_m"][0] / ref["k_mean_N_per_m"][0] - 1)}
+    return out
+
+
+def bore_sweep(case: str) -> list[dict]:
+    """FE vs analytical terms of one gear for several bores (basis of the proposed fit).
+
+    Per gear: b = least-squares factor of Sainsot's term in S_FE ≈ 0.9 B + b q_f along the
+    path (B the PE beam terms), and ρ = (N − c_w) E, the rim part of the FE neighbour
+    coupling N beyond the annulus torsion c_w.
+    """
+    import dataclasses
+
+    from gearmod.compliance.analytical import tooth_compliance
+    from gearmod.geometry import pair_geometry
+
+    pair = load_case(case)
+    out = []
+    for which in ("pinion", "gear"):
+        if which == "gear" and pair.gear == pair.pinion:
+            continue
+        g0 = getattr(pair, which)
+        rf = g0.root_diameter_m / 2
+        for frac in (0.35, 0.55, 0.75):
+            bd = 2 * frac * rf
+            geo = pair_geometry(dataclasses.replace(pair, **{which: dataclasses.replace(g0, bore_diameter_m=bd)}))
+            g = geo.pinion if which == "pinion" else geo.gear_
+            ft = fe.gear_table(g)
+            tc = tooth_compliance(g)
+            if which == "pinion":
+                lo, hi = geo.rho_sap1 / g.rb, geo.rho_tip1 / g.rb
+            else:
+                lo, hi = (geo.loa_length_m - geo.rho_tip1) / g.rb, geo.rho_tip2 / g.rb
+            e = np.linspace(lo, hi, 30)
+            B, Qf, S = tc.at(e, "q_tooth"), tc.at(e, "q_foundation"), ft.self_at(e)
+            d = np.diag(ft.cross_q[ft.T + 1])
+            N = float(d[len(d) // 4: 3 * len(d) // 4].mean())
+            E = g.gear.material.youngs_modulus_Pa
+            out.append({"gear": which, "z": g.z, "bore_mm": bd * 1e3, "h_f": g.rf / g.ri,
+                        "b_foundation": float(((S - 0.9 * B) @ Qf) / (Qf @ Qf)), "rho_rim": (N - tc.windup_q) * E,
+                        "N_m2_per_N": N, "c_w_m2_per_N": tc.windup_q})
+    return out
+
+
 def _rel(a, b):
     return (a - b) / b
 
@@ -144,12 +228,12 @@ def main(argv=None) -> int:
         ax[0].plot(sp["rho1_m"] * 1e3, sp["c_fe"] * 1e9, label="FE coupling to the next pair")
         ax[0].plot(sp["rho1_m"] * 1e3, sp["c_fast"] * 1e9, "--", label="fast: shared wind-up")
         ax[0].set_xlabel("pinion roll distance [mm]")
-        ax[0].set_ylabel("compliance × width [mm²/N ×1e-3]")
+        ax[0].set_ylabel("compliance × width [1e-9 m²/N]")
         ax[0].set_title(f"{case}: single pair (bore {rc['bore_diameter_mm'][0]:.0f} mm)")
         ax[0].legend(fontsize=7)
         for label, mods in (("unmodified", None), ("baseline", pair.baseline)):
-            if label == "baseline" and mods == type(pair.baseline)():
-                continue
+            if label == "baseline" and np.array_equal(model.rows_of(mods)[0], model.rows_of(None)[0]):
+                continue  # the case has no baseline modifications
             cy = cycle(model, mods, n_pos)
             d = {}
             for key in ("k_mean_N_per_m", "k_pp_N_per_m", "ppte_m", "extended_load_fraction"):
@@ -167,8 +251,10 @@ def main(argv=None) -> int:
         fig.savefig(f, dpi=120)
         plt.close(fig)
         figs.append(f.name)
+        rc["structure_check"] = structure_check(model, pair)
         if not args.quick:
             rc["convergence"] = convergence(case)
+            rc["bore_sweep"] = bore_sweep(case)
         report["cases"][case] = rc
     report["figures"] = figs
     (args.out / "fe_calibration.json").write_text(json.dumps(report, indent=2))
@@ -205,6 +291,15 @@ def markdown(rep: dict) -> str:
                 re = f"{v['rel_err']:+.1%}" if v["rel_err"] is not None else "–"
                 L.append(f"| {case} | {label}: {key} [{unit}] | {v['fast'] * scale:.3f} | {v['fe'] * scale:.3f} | {re} "
                          f"| {band} |")
+        sc = rc.get("structure_check")
+        if sc:
+            for label in ("unmodified", "baseline"):
+                L.append(f"| {case} | uncoupled kernel fed the FE local + shared terms, {label}: PPTE / k_mean "
+                         f"vs coupled FE | | | {sc[label]['ppte_rel_err']:+.1%} / {sc[label]['k_mean_rel_err']:+.1%} "
+                         "| – |")
+        for bs in rc.get("bore_sweep", []):
+            L.append(f"| {case} | bore sweep {bs['gear']} z={bs['z']} bore {bs['bore_mm']:.0f} mm (h_f {bs['h_f']:.2f}): "
+                     f"Sainsot factor b / rim term ρ | | {bs['b_foundation']:.3f} / {bs['rho_rim']:.3f} | | – |")
         for cv in rc.get("convergence", []):
             L.append(f"| {case} | mesh refine {cv['refine']}: pair compliance [1e-11 m²/N], {cv['n_dofs']} DOF, "
                      f"{cv['time_s']:.1f} s | | {cv['q_mean'] * 1e11:.4f} | "

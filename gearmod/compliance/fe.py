@@ -394,6 +394,8 @@ def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FE
     ``model.mesh_data(M)`` (the analytical path, unchanged); lam0's tooth part and the
     wind-up are replaced by the FE matrix.
     """
+    if model.settings.oracle:
+        raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
     cache = model.__dict__.setdefault("_fe_cache", {})
     key = ("mesh", M, fe_settings)
     if key in cache:
@@ -459,8 +461,9 @@ def evaluate_batch_fe(model, rows, kinds, torque_Nm: float | None = None, backen
 
     Same contract and keys as ``_lsa_twin.evaluate_batch`` (ppte_m, ste_mean_m,
     ste_harmonics_m, k_mean_N_per_m, k_harmonics_N_per_m, max_pressure_Pa,
-    extended_load_fraction, status) plus ``W`` and ``n_harmonics``; status bit 8
-    (STATUS_LCP) flags a coupled solve whose pivoting did not converge.
+    extended_load_fraction, status, and ste_max_m/ste_min_m); status bit 8 (STATUS_LCP)
+    flags a coupled solve whose pivoting did not converge. W [N] and the number of
+    harmonics follow ContactModel's rules (``model._load``; ⌊(M−1)/2⌋ below M = 15).
     """
     from ..contact import CONVERGED_COARSE, CONVERGED_FINE, N_HARMONICS
 
@@ -475,10 +478,7 @@ def evaluate_batch_fe(model, rows, kinds, torque_Nm: float | None = None, backen
         coarse = fine = fe_mesh_data(model, st.samples, fe_settings)
     nh = (st.samples - 1) // 2 if st.samples is not None and st.samples < 2 * N_HARMONICS + 1 else N_HARMONICS
     kw = {"threads": threads} if backend == "cython" else {}
-    out = impl.evaluate_batch(coarse, fine, rows, kinds, model._kernel_args(), W, nh, st.samples is None, **kw)
-    out["W"] = W
-    out["n_harmonics"] = nh
-    return out
+    return impl.evaluate_batch(coarse, fine, rows, kinds, model._kernel_args(), W, nh, st.samples is None, **kw)
 
 
 def evaluate_positions_fe(model, row, kinds, torque_Nm: float | None = None, n_positions: int = 256,

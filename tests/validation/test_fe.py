@@ -182,13 +182,15 @@ def _single_pair_err(case):
     return q_fast / q_fe - 1
 
 
-# Stated bands of the current fast model against the FE reference (measured by
-# studies/fe_calibration.py; issue 4 report). They are regression guards, wider than
-# the issue's targets (5 % / 10 %) until the proposed analytical correction lands:
+# Stated bands of the fast model against the FE reference: upper bounds of |fast/FE − 1|
+# measured by studies/fe_calibration.py on the analytical model as of issue 4 (pair
+# compliance +11 % / +18 %, k_mean +3 % / −5 %, PPTE +48 % / +54 % / −62 %) with a margin:
+# regression guards, so the fast model may only get closer. The issue's targets (5 % / 10 %)
+# are the xfail test below, which passes with the proposed correction (/tmp/analytical_fix.diff
+# in the issue-4 report: pair ≤ 1.5 %, PPTE ≤ 4 %).
 BANDS = {
-    "kahraman1997": {"pair": (0.05, 0.16), "k_mean": (-0.05, 0.08), "ppte_unmod": (0.25, 0.70)},
-    "tractor28x43": {"pair": (0.10, 0.24), "k_mean": (-0.12, 0.0), "ppte_unmod": (0.30, 0.80),
-                     "ppte_base": (-0.80, -0.40)},
+    "kahraman1997": {"pair": 0.16, "k_mean": 0.08, "ppte_unmod": 0.70},
+    "tractor28x43": {"pair": 0.24, "k_mean": 0.12, "ppte_unmod": 0.80, "ppte_base": 0.80},
 }
 
 
@@ -196,18 +198,18 @@ BANDS = {
 def test_fast_model_within_stated_bands(case):
     b = BANDS[case]
     err = _single_pair_err(case)
-    lo, hi = b["pair"]
-    assert lo < err.mean() < hi and np.abs(err).max() < hi + 0.02, err
+    assert np.abs(err).max() < b["pair"] + 0.02 and abs(err.mean()) < b["pair"], err
     un = _compare(case, None)
-    assert b["k_mean"][0] < un["k_mean"] < b["k_mean"][1], un
-    assert b["ppte_unmod"][0] < un["ppte"] < b["ppte_unmod"][1], un
+    assert abs(un["k_mean"]) < b["k_mean"], un
+    assert abs(un["ppte"]) < b["ppte_unmod"], un
     if "ppte_base" in b:
         base = _compare(case, load_case(case).baseline)
-        assert b["ppte_base"][0] < base["ppte"] < b["ppte_base"][1], base
+        assert abs(base["ppte"]) < b["ppte_base"], base
 
 
 @pytest.mark.xfail(reason="issue 4 targets (pair compliance 5 %, PPTE 10 %): the fast model is off by "
-                          "11-19 % / 48-62 % until the proposed analytical correction is applied", strict=False)
+                          "11-19 % / 48-62 % until the proposed analytical correction is applied "
+                          "(then this test passes: XPASS)", strict=False)
 @pytest.mark.parametrize("case", CASES)
 def test_fast_model_within_issue_targets(case):
     err = _single_pair_err(case)
