@@ -235,7 +235,7 @@ def _solve(mesh, k, ds, W, Fw, warm):
     loads = np.zeros(J)
     s1 = 0.0
     pm = 0.0
-    for b, s in enumerate(su):
+    for b in range(len(su)):
         act = np.flatnonzero(F[:, b] > 0.0)
         if act.size:
             Mt = Cs[np.ix_(act, act)].copy()
@@ -324,8 +324,8 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
     J = coarse.gap0.shape[1]
     S = coarse.crown_z_m.shape[0]
     stride = fine.gap0.shape[0] // M
-    out = {k: np.zeros(n) for k in ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "k_mean_N_per_m", "max_pressure_Pa",
-                                     "extended_load_fraction")}
+    out = {k: np.zeros(n) for k in ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "k_mean_N_per_m",
+                                     "max_pressure_Pa", "extended_load_fraction")}
     out["ste_harmonics_m"] = np.zeros((n, nh))
     out["k_harmonics_N_per_m"] = np.zeros((n, nh))
     out["status"] = np.zeros(n, dtype=np.int64)

@@ -298,7 +298,8 @@ def markdown(rep: dict) -> str:
                          f"vs coupled FE | | | {sc[label]['ppte_rel_err']:+.1%} / {sc[label]['k_mean_rel_err']:+.1%} "
                          "| – |")
         for bs in rc.get("bore_sweep", []):
-            L.append(f"| {case} | bore sweep {bs['gear']} z={bs['z']} bore {bs['bore_mm']:.0f} mm (h_f {bs['h_f']:.2f}): "
+            L.append(f"| {case} | bore sweep {bs['gear']} z={bs['z']} bore {bs['bore_mm']:.0f} mm "
+                     f"(h_f {bs['h_f']:.2f}): "
                      f"Sainsot factor b / rim term ρ | | {bs['b_foundation']:.3f} / {bs['rho_rim']:.3f} | | – |")
         for cv in rc.get("convergence", []):
             L.append(f"| {case} | mesh refine {cv['refine']}: pair compliance [1e-11 m²/N], {cv['n_dofs']} DOF, "

@@ -24,7 +24,7 @@ tangency. Measured:
   Hertz is counted once, and the FE never has to resolve the contact singularity (the
   point load and a Hertzian strip of half-width a ≪ d give the same field at Q to
   O((a/d)²), < 1 % here). This is the approach of Vedmar (1981) and Andersson &
-  Vedmar (2003): FE far field at a reference depth + analytical near field.
+  Vedmar (2003) [verify]: FE far field at a reference depth + analytical near field.
 - cross terms g_t(ε_a → ε_b) = n_b·u(P_b) at the surface point of roll angle ε_b on
   tooth t ≠ 0 (no singularity there). Loads and measurements use the same point
   functionals, so the discrete Betti reciprocity g_t(a→b) = g_{−t}(b→a) holds up to the

@@ -167,7 +167,7 @@ def build_mesh(g: GearGeometry, st: FEMeshSettings):
         ntags, coords, _ = gmsh.model.mesh.getNodes()
         etypes, etags, enodes = gmsh.model.mesh.getElements(2)
         tri = None
-        for et, en in zip(etypes, enodes):
+        for et, en in zip(etypes, enodes, strict=True):
             if et == 2:
                 tri = np.asarray(en, dtype=np.int64).reshape(-1, 3)
         if tri is None:
