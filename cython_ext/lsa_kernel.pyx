@@ -31,6 +31,8 @@ cdef struct Mesh:
     const double* lam0
     const double* pfac
     const long* kind
+    const double* lfl  # (M, J) compliance of a spring at the load floor: lam0 - kappa (ln floor + 1)
+    const double* ilfl  # (M, J) its inverse
     const double* crown_z  # (Su,) face positions of the solved slices
     const double* swt  # (Su,) their multiplicities
     double kappa
@@ -147,7 +149,8 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     at the current load F_n (tangent compliance λ0 − κ(ln F_n + 1), separation shifted by
     κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve.
     ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``. Springs
-    at the load floor (unloaded ones) share log(floor), computed once. ``ktan`` and the
+    at the load floor (unloaded ones) take the compliance and its inverse from the mesh
+    tables ``lfl``/``ilfl`` (same formula, evaluated once per batch). ``ktan`` and the
     per-slot ``loads`` are only computed with ``detail`` (the batch needs neither; the
     extended-load fraction is accumulated directly).
     """
@@ -155,12 +158,10 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     cdef int j, s, i, it, nv = 0, kJ = k * J
     cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
-    cdef double lfl1 = 0.0
+    cdef double il, lfl, ilfl
     cdef double* tmp
     cdef bint converged = False
     cdef long st = 0
-    if kap != 0.0:
-        lfl1 = log(floor_) + 1.0
     for j in range(J):
         g0 = m.gap0[kJ + j]
         if g0 >= BIG_HALF:
@@ -170,6 +171,8 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
         base = g0 + _relief(r1, ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
                   + _relief(r2, ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
         l0 = m.lam0[kJ + j]
+        lfl = m.lfl[kJ + j]
+        ilfl = m.ilfl[kJ + j]
         for s in range(Su):
             ev = base + w.crown[s]
             w.slot[nv] = j
@@ -178,18 +181,21 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
             w.wt[nv] = m.swt[s]
             if kap == 0.0:
                 lam = l0
+                il = ilfl
                 w.es[nv] = ev
             else:
                 f0 = w.Fw[j * Su + s] if warm else Fref
                 if f0 <= floor_:
                     f0 = floor_
-                    lam = l0 - kap * lfl1
+                    lam = lfl
+                    il = ilfl
                 else:
                     lam = l0 - kap * (log(f0) + 1.0)
+                    il = 1.0 / lam
                 w.es[nv] = ev + kap * f0
             w.lam[nv] = lam
-            w.ilam[nv] = 1.0 / lam
-            w.wil[nv] = m.swt[s] * w.ilam[nv]
+            w.ilam[nv] = il
+            w.wil[nv] = m.swt[s] * il
             nv = nv + 1
     for it in range(HERTZ_MAXIT):
         d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0)
@@ -206,15 +212,17 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
             break
         for i in range(nv):
             f0 = w.F[i]
-            if f0 <= floor_:
+            if f0 <= floor_:  # unloaded: the tabulated floor compliance (no log, no division)
                 f0 = floor_
-                lam = w.lam0[i] - kap * lfl1
+                lam = m.lfl[kJ + w.slot[i]]
+                il = m.ilfl[kJ + w.slot[i]]
             else:
                 lam = w.lam0[i] - kap * (log(f0) + 1.0)
+                il = 1.0 / lam
             w.lam[i] = lam
             w.es[i] = w.e[i] + kap * f0
-            w.ilam[i] = 1.0 / lam
-            w.wil[i] = w.wt[i] * w.ilam[i]
+            w.ilam[i] = il
+            w.wil[i] = w.wt[i] * il
         tmp = w.Fold  # F becomes the previous iterate
         w.Fold = w.F
         w.F = tmp
@@ -270,9 +278,21 @@ def _solved_slices(md):
             np.ascontiguousarray(w[sel]))
 
 
+def _floor_tables(md, double W):
+    """(lfl, ilfl) (M, J): compliance at the load floor FLOOR W/S, lam0 - kappa (ln floor + 1), and 1/it."""
+    lam0 = np.asarray(md.lam0, dtype=np.float64)
+    if md.kappa == 0.0:
+        lfl = np.ascontiguousarray(lam0)
+    else:
+        floor_ = FLOOR * W / md.crown_z_m.shape[0]
+        lfl = np.ascontiguousarray(lam0 - md.kappa * (np.log(floor_) + 1.0))
+    return lfl, np.ascontiguousarray(1.0 / lfl)
+
+
 cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1,
                 const double[:, ::1] roll2, const double[:, ::1] lam0, const double[:, ::1] pfac,
-                const long[:, ::1] kind, const double[::1] cz, const double[::1] sw):
+                const long[:, ::1] kind, const double[::1] cz, const double[::1] sw,
+                const double[:, ::1] lfl, const double[:, ::1] ilfl):
     cdef Mesh m
     m.M = gap0.shape[0]
     m.J = gap0.shape[1]
@@ -284,6 +304,8 @@ cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1
     m.lam0 = &lam0[0, 0]
     m.pfac = &pfac[0, 0]
     m.kind = &kind[0, 0]
+    m.lfl = &lfl[0, 0]
+    m.ilfl = &ilfl[0, 0]
     m.crown_z = &cz[0]
     m.swt = &sw[0]
     m.kappa = md.kappa
@@ -426,10 +448,12 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
         raise ValueError("coarse and fine meshes must have the same slices")
     czc, swc = _solved_slices(coarse)
     czf, swf = _solved_slices(fine)
+    lflc, ilflc = _floor_tables(coarse, W)
+    lflf, ilflf = (lflc, ilflc) if fine is coarse else _floor_tables(fine, W)
     cdef Mesh cm = _mesh(coarse, coarse.gap0, coarse.roll1, coarse.roll2, coarse.lam0, coarse.pfac,
-                         coarse.kind, czc, swc)
+                         coarse.kind, czc, swc, lflc, ilflc)
     cdef Mesh fm = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac,
-                         fine.kind, czf, swf)
+                         fine.kind, czf, swf, lflf, ilflf)
     if fm.Su != cm.Su or fm.J != cm.J:
         raise ValueError("coarse and fine meshes must have the same slots and solved slices")
     cdef Py_ssize_t n = rows.shape[0], r
@@ -547,7 +571,9 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
 def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W):
     """Every position of ``mesh`` for one design (same contract as the twin)."""
     cz, sw = _solved_slices(mesh)
-    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind, cz, sw)
+    lfl, ilfl = _floor_tables(mesh, W)
+    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind, cz, sw,
+                        lfl, ilfl)
     cdef int M = m.M, k
     cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
     cdef double[::1] ste = np.empty(M), ktan = np.empty(M), pmax = np.empty(M), ext = np.empty(M)
@@ -570,7 +596,9 @@ def refine_extremum(fine, double[::1] row, long[::1] kinds, double[::1] kargs, d
                     int stride, double sign):
     """Golden-section refinement around coarse index k_star on ``fine`` (cold start); for tests."""
     cz, sw = _solved_slices(fine)
-    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind, cz, sw)
+    lfl, ilfl = _floor_tables(fine, W)
+    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind, cz, sw,
+                        lfl, ilfl)
     cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
     cdef Design ds
     cdef Work w
