@@ -212,7 +212,8 @@ def main(argv=None) -> dict:
     check(err_s < 0.2, f"5-harmonic fit misses the samples by {err_s:.3f} k0")
     check(0.5 < k0 / iso_cg < 2.0, f"k0 / ISO c_γα·b = {k0 / iso_cg:.2f}: not within a factor 2 of ISO 6336")
     ks = [s["k0_N_per_m"] for s in sens]
-    check(all(b > a for a, b in zip(ks, ks[1:], strict=False)), "k0 must grow as the bore shrinks the rim less")
+    check(all(b > a for a, b in zip(ks, ks[1:], strict=False)),
+          "k0 must grow with the bore (body clamped at the bore: a larger bore shortens the wind-up path)")
     check(abs(k40 - k0) / k0 < 1e-9, "the 40 mm bore run must reproduce the case's k0")
     check(abs(doc["k0_dense_N_per_m"] - k0) / k0 < 0.05, "20-sample k0 and dense k0 disagree by > 5 %")
     print(f"{NAME}: k0 = {k0 / 1e6:.1f} N/µm, k_pp = {doc['k_pp_N_per_m'] / 1e6:.1f} N/µm "

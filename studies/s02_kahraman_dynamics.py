@@ -8,7 +8,7 @@ period-one branches that fold where the sweeps jump?
 
 What it computes: upward and downward sweeps (each point from the previous end state, transients
 discarded, settled by stroboscopic period detection) over Ω = 0.5–1.3 (full: 161 points; quick:
-0.85–1.15, 16 points), the steady semi-amplitude of x̄ = x/b, contact-loss and back-side fractions and
+0.85–1.15, 13 points), the steady semi-amplitude of x̄ = x/b, contact-loss and back-side fractions and
 dynamic factor; pseudo-arclength continuation of the period-one orbits with Floquet stability and
 folds over the same range; the linear check of MODEL.md §6 at the top of the range (harmonic 1 of
 the response vs T̄ k̄_1 / sqrt((1 − Ω²)² + (2ζΩ)²)).
@@ -29,7 +29,8 @@ JSON ``s02_kahraman_dynamics.json`` keys:
   contact loss), max_semi_amplitude, max_dynamic_factor, max_backside_fraction,
   superharmonic_half (largest up-sweep amplitude for Ω < 0.6, full mode only),
   linear_check {Omega, harmonic1, predicted, rel_error},
-  continuation: {seconds, branches: [{n_orbits, Omega_min, Omega_max, success, message, n_unstable}],
+  continuation: {seconds, branches: [{n_orbits, Omega_min, Omega_max, success, message, n_unstable,
+  orbits: [{Omega, semi_amplitude, stable, contact_loss_fraction}] in arclength order}],
   folds: [{Omega, semi_amplitude}]}, figures, seconds.
 """
 
@@ -67,7 +68,7 @@ def main(argv=None) -> dict:
     pair = load_case("kahraman1997")
     inputs = dynamic_inputs(pair, None, n_harmonics=N_HARMONICS, samples=SAMPLES, label="kahraman1997")
     model = DynamicModel(inputs, zeta=ZETA)
-    lo, hi, n = (0.85, 1.15, 16) if args.quick else (0.5, 1.3, 161)
+    lo, hi, n = (0.85, 1.15, 13) if args.quick else (0.5, 1.3, 161)
     omegas = omega_grid(lo, hi, n)
     up, down = run_sweeps([model], omegas, ("up", "down"), parallel=True, progress=False)
     t_sweep = time.perf_counter() - t0
@@ -103,7 +104,10 @@ def main(argv=None) -> dict:
         ok = np.array([o.success for o in b.orbits], dtype=bool)
         branches.append({"n_orbits": len(b.orbits), "Omega_min": float(b.omega[ok].min()) if ok.any() else None,
                          "Omega_max": float(b.omega[ok].max()) if ok.any() else None, "success": bool(b.success),
-                         "message": b.message, "n_unstable": int(np.sum(~b.stable[ok]))})
+                         "message": b.message, "n_unstable": int(np.sum(~b.stable[ok])),
+                         "orbits": [{"Omega": o.omega, "semi_amplitude": o.semi_amplitude, "stable": o.stable,
+                                     "contact_loss_fraction": o.contact_loss_fraction}
+                                    for o in b.orbits if o.success]})
     folds = [{"Omega": f.omega, "semi_amplitude": f.semi_amplitude} for f in cont.folds]
 
     def pdict(p):
