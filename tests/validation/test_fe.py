@@ -80,9 +80,28 @@ def _pair_compliance(model: ContactModel, t1, t2, n=21):
 
 @pytest.mark.fe
 @needs_fe
+def test_mesh_convergence_tractor_pinion():
+    """Two refinements (sizes ÷1 → ÷1.6) change the pinion's part of the pair compliance
+    along its path (self term and coupling to the next pair) by < 2 % (issue 4). The
+    smallest gear keeps this under 20 s; the pair-level checks are the slow tests below."""
+    model = ContactModel("tractor28x43")
+    geo = model.geo
+    g = geo.pinion
+    e = np.linspace(geo.rho_sap1, geo.rho_tip1, 21) / g.rb
+    res = []
+    for r in (1.0, 1.6):
+        t = fe.build_gear_table(g, fe.FEMeshSettings(refine=r))
+        res.append((float(t.self_at(e).mean()), float(t.cross_at(1, e - geo.base_pitch_m / g.rb, e).mean())))
+    (q0, c0), (q1, c1) = res
+    assert abs(q0 / q1 - 1) < 0.02 and abs(c0 / c1 - 1) < 0.02, res
+
+
+@pytest.mark.fe
+@needs_fe
+@pytest.mark.slow
 def test_mesh_convergence_kahraman():
-    """Two refinements (sizes ÷1 → ÷1.6) change the mean single-pair compliance and the
-    neighbour coupling by < 2 % (issue 4). Identical pinion and gear: one table per level."""
+    """Two refinements (÷1 → ÷1.6) change the mean single-pair compliance and the neighbour
+    coupling by < 2 % (identical pinion and gear: one table per level)."""
     model = ContactModel("kahraman1997")
     g = model.geo.pinion
     res = []
