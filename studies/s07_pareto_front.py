@@ -60,9 +60,11 @@ def nondominated(F):
 
 
 def union_front(Fs, Xs):
-    F = np.vstack(Fs)
+    # objectives rounded to 1e-9 µm: the M = 15 PPTE plateau's values differ by ~1e-14 µm
+    # (floating-point noise), which would otherwise keep dominated designs on the front
+    F = np.round(np.vstack(Fs), 9)
     X = np.vstack(Xs)
-    _, u = np.unique(np.round(F, 12), axis=0, return_index=True)
+    _, u = np.unique(F, axis=0, return_index=True)
     u = np.sort(u)
     F, X = F[u], X[u]
     k = nondominated(F)

@@ -368,8 +368,10 @@ def main(argv=None):
             for f in bench.reference_front:
                 pts.append(tuple(f))
                 px.append(None)
-        P = np.array(pts, dtype=float)
-        _, uniq = np.unique(np.round(P, 12), axis=0, return_index=True)
+        # dominance on objectives rounded to 1e-9 µm: the M = 15 PPTE has a plateau whose "different"
+        # values differ by ~1e-14 µm (floating-point noise), which would keep dominated designs
+        P = np.round(np.array(pts, dtype=float), 9)
+        _, uniq = np.unique(P, axis=0, return_index=True)
         uniq = np.sort(uniq)
         P = P[uniq]
         PX = [px[i] for i in uniq]
@@ -556,6 +558,8 @@ def main(argv=None):
             C.check(a["final_gap"]["min"] >= -1e-9, f"{pn}: {alg} gap >= 0 (reference front contains all)")
     doc["seconds"] = time.perf_counter() - t_start
     path = C.write_json(out / f"{NAME}.json", doc)
+    (out / "s08_registry_known.txt").write_text(
+        "# paste into problems/registry.py (KNOWN)\nKNOWN = " + repr(C._clean(doc["registry"])) + "\n")
     print(f"wrote {path} ({doc['seconds']:.1f} s)")
     return doc
 
