@@ -377,59 +377,65 @@ cdef void _top2(const double* y, int M, double sign, int* out) noexcept nogil:
     out[1] = b2
 
 
+cdef enum:
+    GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
+
+
+cdef inline double _gold_eval(const Mesh* fm, double x, double sign, const Design* ds, double W,
+                              Work* w, double* loads, double* pmax, long* status, int* cidx,
+                              double* cval, int* nc) noexcept nogil:
+    """sign * STE at fine index floor(x + 0.5) mod M; an index already evaluated in this
+    search returns its first value (no solve; pressure and status already counted)."""
+    cdef int idx = (<int>floor(x + 0.5)) % fm.M, c
+    cdef double ste, ktan, pm, ex, g
+    cdef long st
+    if idx < 0:
+        idx = idx + fm.M
+    for c in range(nc[0]):
+        if cidx[c] == idx:
+            return cval[c]
+    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
+    g = sign * ste
+    if pm > pmax[0]:
+        pmax[0] = pm
+    status[0] = status[0] | st
+    if nc[0] < GCACHE:
+        cidx[nc[0]] = idx
+        cval[nc[0]] = g
+        nc[0] = nc[0] + 1
+    return g
+
+
 cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const Design* ds,
                     double W, Work* w, double* loads, double* pmax, long* status) noexcept nogil:
     """Golden-section refinement on the fine grid (see _lsa_twin._golden)."""
     cdef double a = (k_star - 1.0) * stride, b = (k_star + 1.0) * stride
     cdef double x1 = b - GOLD * (b - a), x2 = a + GOLD * (b - a)
-    cdef double g1, g2, ge, best, na, nb, nx1, nx2, ste, ktan, pm, ex
-    cdef long st
-    cdef int idx
+    cdef double g1, g2, ge, best, na, nb, nx1, nx2
+    cdef int cidx[GCACHE]
+    cdef double cval[GCACHE]
+    cdef int nc = 0
     cdef bint left
-    idx = (<int>floor(x1 + 0.5)) % fm.M
-    if idx < 0:
-        idx = idx + fm.M
-    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
-    g1 = sign * ste
-    if pm > pmax[0]:
-        pmax[0] = pm
-    status[0] = status[0] | st
-    idx = (<int>floor(x2 + 0.5)) % fm.M
-    if idx < 0:
-        idx = idx + fm.M
-    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
-    g2 = sign * ste
-    if pm > pmax[0]:
-        pmax[0] = pm
-    status[0] = status[0] | st
+    g1 = _gold_eval(fm, x1, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
+    g2 = _gold_eval(fm, x2, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
     best = g1 if g1 > g2 else g2
     while b - a > 2.0:
-        # equal grid points are a tie whatever the warm start gave: keep the left part
+        # equal grid points are a tie: keep the left part
         left = g1 >= g2 or floor(x1 + 0.5) == floor(x2 + 0.5)
         if left:
             na = a
             nb = x2
             nx1 = nb - GOLD * (nb - na)
             nx2 = x1
-            idx = <int>floor(nx1 + 0.5)
+            ge = _gold_eval(fm, nx1, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
+            g2 = g1
+            g1 = ge
         else:
             na = x1
             nb = b
             nx1 = x2
             nx2 = na + GOLD * (nb - na)
-            idx = <int>floor(nx2 + 0.5)
-        idx = idx % fm.M
-        if idx < 0:
-            idx = idx + fm.M
-        _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
-        ge = sign * ste
-        if pm > pmax[0]:
-            pmax[0] = pm
-        status[0] = status[0] | st
-        if left:
-            g2 = g1
-            g1 = ge
-        else:
+            ge = _gold_eval(fm, nx2, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
             g1 = g2
             g2 = ge
         a = na

@@ -172,46 +172,65 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     return out
 
 
+GCACHE = 64  # golden-section evaluations remembered per search (as the kernel)
+
+
 def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
     """Golden-section refinement of the STE extremum (sign +1 max, −1 min) per design.
 
     The bracket is two coarse intervals around the coarse extremum k_star, on the fine
     grid (index = floor(x + 0.5) mod M_fine); all brackets shrink alike, so every design
-    takes the same number of steps. Returns (extremum [m], max pressure, status).
+    takes the same number of steps. An index already evaluated in this search returns its
+    first value (the kernel does not solve it again; here the solve of that design is
+    discarded: value, pressure, status and warm-start loads are left as they were).
+    Returns (extremum [m], max pressure, status, warm-start loads).
     """
     Mf = fine.n_positions
-
-    state = {"F": F_warm}
+    n = rows.shape[0]
+    rr = np.arange(n)
+    cidx = np.full((n, GCACHE), -1, dtype=np.int64)
+    cval = np.zeros((n, GCACHE))
+    nc = np.zeros(n, dtype=np.int64)
+    state = {"F": F_warm, "pmax": np.zeros(n), "status": np.zeros(n, dtype=np.int64)}
 
     def g(x):
         idx = np.mod(np.floor(x + 0.5).astype(np.int64), Mf)
+        hit = cidx == idx[:, None]
+        dup = hit.any(axis=1)
+        cached = cval[rr, np.argmax(hit, axis=1)]
+        if dup.all():
+            return cached
         r = solve_positions(fine, idx, rows, kinds, kargs, W, state["F"], detail=False)
-        state["F"] = r["F_solved"]
-        return sign * r["ste"], r
+        new = ~dup
+        state["F"] = np.where(new[:, None, None], r["F_solved"], state["F"]) if dup.any() else r["F_solved"]
+        state["pmax"] = np.where(new, np.maximum(state["pmax"], r["pmax"]), state["pmax"])
+        state["status"] = np.where(new, state["status"] | r["status"], state["status"])
+        val = np.where(dup, cached, sign * r["ste"])
+        put = new & (nc < GCACHE)
+        cidx[rr[put], nc[put]] = idx[put]
+        cval[rr[put], nc[put]] = val[put]
+        nc[put] += 1
+        return val
 
     a = (k_star - 1.0) * stride
     b = (k_star + 1.0) * stride
     x1 = b - GOLD * (b - a)
     x2 = a + GOLD * (b - a)
-    g1, r1 = g(x1)
-    g2, r2 = g(x2)
+    g1 = g(x1)
+    g2 = g(x2)
     best = np.maximum(g1, g2)
-    pmax = np.maximum(r1["pmax"], r2["pmax"])
-    status = r1["status"] | r2["status"]
     while (b - a > 2.0).any():
-        # equal grid points are a tie whatever the warm start gave: keep the left part
+        # equal grid points are a tie: keep the left part
         left = (g1 >= g2) | (np.floor(x1 + 0.5) == np.floor(x2 + 0.5))
         na = np.where(left, a, x1)
         nb = np.where(left, x2, b)
         nx1 = np.where(left, nb - GOLD * (nb - na), x2)
         nx2 = np.where(left, x1, na + GOLD * (nb - na))
-        ge, re_ = g(np.where(left, nx1, nx2))
+        ge = g(np.where(left, nx1, nx2))
         g1, g2 = np.where(left, ge, g2), np.where(left, g1, ge)
         a, b, x1, x2 = na, nb, nx1, nx2
         best = np.maximum(best, ge)
-        pmax = np.maximum(pmax, re_["pmax"])
-        status |= re_["status"]
-    return sign * best, pmax, status, state["F"]
+    return sign * best, state["pmax"], state["status"], state["F"]
 
 
 def _top2(y):
