@@ -10,6 +10,7 @@ compliance behind the proposed correction.
 
     python studies/fe_calibration.py --out studies/out/fe            # full (≈ 2 min)
     python studies/fe_calibration.py --quick --out /tmp/fe_quick     # shipped fixtures only (CI)
+    python studies/fe_calibration.py --build-fixtures                # re-bless gearmod/compliance/data/
 
 Assumptions shown with every number: bore diameters as in the case files (kahraman1997:
 40 mm, an assumption of the case; NOTES.md §A: the mean stiffness depends strongly on it),
@@ -194,7 +195,18 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("studies/out/fe_calibration"))
     ap.add_argument("--quick", action="store_true", help="shipped fixtures only, 64 positions, no gmsh")
+    ap.add_argument("--build-fixtures", action="store_true",
+                    help="rebuild the shipped coarse-mesh tables in gearmod/compliance/data/ and exit")
     args = ap.parse_args(argv)
+    if args.build_fixtures:
+        for case in CASES:
+            model = ContactModel(case)
+            for g in (model.geo.pinion, model.geo.gear_):
+                st = fe.FEMeshSettings()
+                name = f"fe_{fe.table_key(g, st, fe.N_ROLL, 'strain')}.npz"
+                fe.save_table(fe.build_gear_table(g, st), fe.DATA_DIR / name)
+                print(case, g.name, name)
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     n_pos = 64 if args.quick else 256
     report = {"settings": {"plane": "strain", "slices": 10, "positions": n_pos, "mesh": fe.FEMeshSettings().key(),
