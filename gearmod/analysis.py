@@ -64,6 +64,11 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     pair = load_case(pair)
     model = model or ContactModel(pair, settings or ContactSettings())
     st = model.settings
+    if st.samples is not None and st.samples < 3:
+        # 2 samples resolve no harmonic: the harmonic objective was the mean of an empty array
+        # (NaN and a RuntimeWarning; issue 8 fuzzing of `analyze --samples 2`)
+        raise GearmodInputError("--samples", f"analyze needs at least 3 samples per mesh cycle (one STE "
+                                             f"harmonic), got {st.samples}")
     if torque_Nm is None:
         torque_Nm = pair.torque_Nm
     an = model.analyze(mods, torque_Nm)

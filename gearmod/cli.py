@@ -314,6 +314,8 @@ def main(argv=None) -> int:
         msg = str(e).replace("\n", " ")
         sys.stderr.write(f"gearmod: error: {msg}\n")
         return 2
+    except SystemExit as e:  # argparse --help / --version: main(argv) returns the status, never raises
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     except KeyboardInterrupt:
         sys.stderr.write("gearmod: interrupted\n")
         return 130

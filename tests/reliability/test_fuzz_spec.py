@@ -81,7 +81,7 @@ def mutated(draw, base: dict, n_max: int = 3):
             v = parent[key] * f
             parent[key] = int(v) if isinstance(parent[key], int) else float(v)
         elif op == "nudge" and isinstance(parent[key], float):
-            parent[key] = float(np.nextafter(parent[key], draw(st.sampled_from([-math.inf, math.inf]))))
+            parent[key] = math.nextafter(parent[key], draw(st.sampled_from([-math.inf, math.inf])))
         elif op == "add":
             tgt = parent[key] if isinstance(parent[key], dict) else parent
             tgt[draw(key_names)] = draw(hostile_value)
@@ -377,9 +377,9 @@ def relief_at_bounds(draw, lm):
         how = draw(st.sampled_from(["exact", "ulp_in", "ulp_out", "tol_in", "tol_out", "far"]))
         out_dir = -1.0 if v == lo else 1.0
         if how == "ulp_in":
-            v = float(np.nextafter(v, -out_dir * math.inf))
+            v = math.nextafter(v, -out_dir * math.inf)
         elif how == "ulp_out":
-            v = float(np.nextafter(v, out_dir * math.inf))
+            v = math.nextafter(v, out_dir * math.inf)
         elif how == "tol_in":
             v -= out_dir * 1e-7
         elif how == "tol_out":

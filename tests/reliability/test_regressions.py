@@ -36,9 +36,11 @@ def test_huge_torque_is_an_error_not_math_domain_error(kahraman):
     from gearmod.analysis import analyze, dynamic_inputs
     from gearmod.contact import ContactSettings
 
-    with pytest.raises(GearmodInputError, match="torque_Nm"):
+    # refused by analysis._check_physical ("torque_Nm") or by the contact model's own load range
+    # ("--torque"), whichever comes first
+    with pytest.raises(GearmodInputError, match="torque"):
         analyze(kahraman, None, torque_Nm=1e300, settings=ContactSettings(samples=15, slices=1))
-    with pytest.raises(GearmodInputError, match="torque_Nm"):
+    with pytest.raises(GearmodInputError, match="torque"):
         dynamic_inputs(kahraman, None, torque_Nm=1e300, samples=20)
 
 
@@ -46,7 +48,7 @@ def test_huge_torque_cli(capsys):
     from .conftest import assert_error_line, run_cli
 
     assert_error_line(*run_cli(capsys, ["analyze", "kahraman1997", "--samples", "15", "--slices", "1",
-                                        "--torque", "1e300", "--json"]), field="torque_Nm")
+                                        "--torque", "1e300", "--json"]), field="torque")
 
 
 def test_modifications_table_of_wrong_type():
@@ -101,3 +103,16 @@ def test_design_label_must_be_a_string(tmp_path, tractor):
     f.write_text("label = [1, 2]\n")
     with pytest.raises(GearmodInputError, match=r"design\.label"):
         load_design(f, tractor)
+
+
+def test_analyze_two_samples_is_an_error(capsys, tractor):
+    """analyze --samples 2: 'Mean of empty slice' RuntimeWarning and a NaN harmonic objective."""
+    from gearmod.analysis import analyze
+    from gearmod.contact import ContactSettings
+
+    from .conftest import assert_error_line, run_cli
+
+    with pytest.raises(GearmodInputError, match="--samples"):
+        analyze(tractor, None, settings=ContactSettings(samples=2, slices=1))
+    assert_error_line(*run_cli(capsys, ["analyze", "tractor28x43", "--samples", "2"]), field="--samples")
+    analyze(tractor, None, settings=ContactSettings(samples=3, slices=1))  # one harmonic: fine
