@@ -90,6 +90,10 @@ STATUS_MESSAGES = {
 }
 
 
+def _is_real(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
 def status_message(code: int) -> str:
     return "; ".join(m for b, m in STATUS_MESSAGES.items() if code & b) or "ok"
 
@@ -132,11 +136,16 @@ class ContactSettings:
             raise GearmodInputError("plane", f"must be 'strain' or 'stress', got {self.plane!r}")
         if self.stiffness not in ("analytical", "fe"):
             raise GearmodInputError("--stiffness", f"must be 'analytical' or 'fe', got {self.stiffness!r}")
-        if not (math.isfinite(self.window_gap_um) and self.window_gap_um > 0):
-            raise GearmodInputError("window_gap_um", "must be a finite number > 0")
+        if not (_is_real(self.window_gap_um) and math.isfinite(self.window_gap_um) and self.window_gap_um > 0):
+            raise GearmodInputError("window_gap_um", f"must be a finite number > 0, got {self.window_gap_um!r}")
         if self.oracle_stiffness_N_per_m is not None and not (
-                math.isfinite(self.oracle_stiffness_N_per_m) and self.oracle_stiffness_N_per_m > 0):
-            raise GearmodInputError("oracle_stiffness_N_per_m", "must be a finite number > 0")
+                _is_real(self.oracle_stiffness_N_per_m) and math.isfinite(self.oracle_stiffness_N_per_m)
+                and self.oracle_stiffness_N_per_m > 0):
+            raise GearmodInputError("oracle_stiffness_N_per_m",
+                                    f"must be a finite number > 0, got {self.oracle_stiffness_N_per_m!r}")
+        for name in ("extended_contact", "body_coupling"):
+            if not isinstance(getattr(self, name), bool):
+                raise GearmodInputError(name, f"must be true or false, got {getattr(self, name)!r}")
 
     @property
     def oracle(self) -> bool:
@@ -246,6 +255,28 @@ def _smoothstep(x):
     """C¹ step 0 → 1 on [0, 1] (3x² − 2x³), clipped outside."""
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3.0 - 2.0 * x)
+
+
+def _validate_rows(rows: np.ndarray) -> None:
+    """Design rows must be finite, with non-negative roll angles, magnitudes and crowning."""
+    from .modifications import ROW_FIELDS
+
+    bad = ~np.isfinite(rows)
+    if bad.any():
+        i, c = np.argwhere(bad)[0]
+        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
+                                f"must be finite, got {rows[i, c]}")
+    neg = rows < 0
+    if neg.any():
+        i, c = np.argwhere(neg)[0]
+        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
+                                f"must be >= 0 (a modification removes material), got {rows[i, c]:g}")
+    big = rows[:, [1, 3, 5, 7, 9, 11]] > 1e-3
+    if big.any():
+        i, c = np.argwhere(big)[0]
+        c = [1, 3, 5, 7, 9, 11][c]
+        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
+                                f"{rows[i, c]:g} m is not a micro-geometry modification (> 1 mm)")
 
 
 class ContactModel:
@@ -412,9 +443,11 @@ class ContactModel:
         rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
         if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
             raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
-        kinds = np.ascontiguousarray(np.asarray(kinds, dtype=np.int64))
+        kinds = np.asarray(kinds)
         if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
             raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
+        kinds = np.ascontiguousarray(kinds, dtype=np.int64)
+        _validate_rows(rows)
         W = self._load(torque_Nm)
         if self.settings.samples is None:
             coarse, fine = self.mesh_data(CONVERGED_COARSE), self.mesh_data(CONVERGED_FINE)
@@ -436,9 +469,27 @@ class ContactModel:
 
     def _load(self, torque_Nm: float | None) -> float:
         t = self.pair.torque_Nm if torque_Nm is None else torque_Nm
-        if isinstance(t, bool) or not isinstance(t, (int, float, np.floating)) or not math.isfinite(t) or t <= 0:
+        if not _is_real(t) or not math.isfinite(t) or t <= 0:
             raise GearmodInputError("--torque", f"must be a finite number > 0, got {t!r}")
-        return float(t) / self.geo.pinion.rb
+        W = float(t) / self.geo.pinion.rb
+        if W > self.max_load_N:
+            raise GearmodInputError("--torque", f"{float(t):.4g} N m is beyond the range of the contact model "
+                                                f"(Weber's Hertz approach stays physical up to "
+                                                f"{self.max_load_N * self.geo.pinion.rb:.4g} N m)")
+        return W
+
+    @cached_property
+    def max_load_N(self) -> float:
+        """Largest normal load [N] for which every spring's Weber compliance stays positive.
+
+        λ_t = λ0 − κ(ln F + 1) > 0 ⇔ F < exp(λ0/κ − 1) per slice; the whole load W on one slice
+        is the worst case. (Orders of magnitude above any gear load: a guard against nonsense.)
+        """
+        mesh = self.mesh_data(self.settings.samples or CONVERGED_COARSE)
+        if mesh.kappa == 0.0:
+            return math.inf
+        lam = mesh.lam0[mesh.gap0 < 0.5 * BIG_GAP_M]
+        return float(np.exp(lam.min() / mesh.kappa - 1.0))
 
     def analyze(self, mods: Modifications | None = None, torque_Nm: float | None = None,
                 *, backend: str = "cython", n_positions: int | None = None) -> Analysis:

@@ -111,7 +111,7 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
 
             if dask == "local":
                 cluster = LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
-                                       dashboard_address=None)
+                                       dashboard_address=":0")
                 client = Client(cluster)
             else:
                 client = Client(dask)

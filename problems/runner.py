@@ -658,7 +658,7 @@ def run_many(
     if address is None:
         with (
             LocalCluster(
-                processes=True, n_workers=n_workers, threads_per_worker=1, dashboard_address=None
+                processes=True, n_workers=n_workers, threads_per_worker=1, dashboard_address=":0"
             ) as cluster,
             Client(cluster) as client,
         ):

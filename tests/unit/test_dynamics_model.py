@@ -263,7 +263,7 @@ def test_dynamic_problem_dask():
     X = np.array([[0.1], [0.6]])
     ref = _toy_problem().evaluate(X, return_values_of=["F"])
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         F = _toy_problem(elementwise_runner=DaskParallelization(client)).evaluate(X, return_values_of=["F"])
     np.testing.assert_array_equal(F, ref)
 
