@@ -15,6 +15,8 @@ from libc.stdlib cimport malloc, free
 
 cdef double HERTZ_TOL = 1e-13
 cdef int HERTZ_MAXIT = 40
+cdef double HERTZ_QUAD = 1e-6  # predictive stop only once the load changes are below this x W ...
+cdef double HERTZ_PRED = 1e-3  # ... and the predicted next change is below this x HERTZ_TOL x W
 cdef double FLOOR = 1e-9
 cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
@@ -148,6 +150,10 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     Load-dependent Hertz by Newton: each spring's law F(λ0 − κ ln F) = d − e is linearised
     at the current load F_n (tangent compliance λ0 − κ(ln F_n + 1), separation shifted by
     κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve.
+    Stops when the loads change by <= HERTZ_TOL W, or earlier when the observed quadratic
+    rate (C = Δ_n / Δ_{n-1}²) predicts a next change Δ_n³/Δ_{n-1}² <= 1e-3 HERTZ_TOL W
+    (with Δ_n <= 1e-6 W and contracting): that saves the confirming pass of most solves
+    and leaves the loads within ~1e-16 W of the fixed point.
     ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``. Springs
     at the load floor (unloaded ones) take the compliance and its inverse from the mesh
     tables ``lfl``/``ilfl`` (same formula, evaluated once per batch). ``ktan`` and the
@@ -158,7 +164,7 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
     cdef int j, s, i, it, nv = 0, kJ = k * J
     cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
-    cdef double il, lfl, ilfl
+    cdef double il, lfl, ilfl, dprev = INFINITY
     cdef double* tmp
     cdef bint converged = False
     cdef long st = 0
@@ -210,6 +216,13 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
         if kap == 0.0 or (it > 0 and diff <= HERTZ_TOL * W):
             converged = True
             break
+        # predictive stop (as the twin): Newton converges quadratically, the next change is
+        # about C diff^2 with C = diff / dprev^2 observed; stop when that is negligible
+        if it > 1 and diff < dprev and diff <= HERTZ_QUAD * W \
+                and diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev:
+            converged = True
+            break
+        dprev = diff
         for i in range(nv):
             f0 = w.F[i]
             if f0 <= floor_:  # unloaded: the tabulated floor compliance (no log, no division)

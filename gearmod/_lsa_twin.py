@@ -11,6 +11,8 @@ import numpy as np
 
 HERTZ_TOL = 1e-13  # Newton stops when max |ΔF| <= HERTZ_TOL * W
 HERTZ_MAXIT = 40
+HERTZ_QUAD = 1e-6  # predictive stop (kernel's _solve) once the load changes are below this x W
+HERTZ_PRED = 1e-3  # ... and the predicted next change Δ³/Δ_prev² is below this x HERTZ_TOL x W
 FLOOR = 1e-9  # F floor in the log term, relative to W / S
 GOLD = 0.6180339887498949
 BIG_HALF = 0.5  # slots with gap0 >= 0.5 m are outside the window
@@ -102,7 +104,9 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     """Equilibrium at positions idx (n,) for n designs (see the kernel's _solve).
 
     Hertz by Newton: each spring law F(λ0 − κ ln F) = d − e is linearised at the current
-    load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n. ``Fw``
+    load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n. Stops
+    per design when the loads change by <= HERTZ_TOL W or, as the kernel, when the observed
+    quadratic rate predicts a negligible next change (see the kernel's _solve). ``Fw``
     (n, J, Su) or (n, J, S): warm-start loads (the previous position's), else W/S for every
     spring. Only the solved slices (weight > 0) are carried; each counts ``weight`` times in
     the sums (load balance, slot loads, tangent stiffness). Returns a dict of (n, ...)
@@ -132,6 +136,7 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     d = None
     F = np.zeros(e.shape)
     active = np.ones(n, dtype=bool)  # designs still iterating
+    dprev = np.full(n, np.inf)
     for it in range(HERTZ_MAXIT):
         dn = _pl_solve(es, lam, wil, valid, W, d)
         Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) * ilam, 0.0)
@@ -141,7 +146,12 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
             break
         if F_old is not None:
             diff = np.abs(F - F_old).reshape(n, -1).max(axis=1)
-            active &= ~(diff <= HERTZ_TOL * W)
+            conv = diff <= HERTZ_TOL * W
+            with np.errstate(invalid="ignore"):
+                pred = ((it > 1) & (diff < dprev) & (diff <= HERTZ_QUAD * W)
+                        & (diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev))
+            dprev = np.where(active, diff, dprev)
+            active &= ~(conv | pred)
             if not active.any():
                 break
         F_old = F.copy()
