@@ -30,7 +30,7 @@ JSON ``s01_kahraman_stiffness.json`` keys:
   extended_contact_load_fraction, samples_k_N_per_m (the 20 values), sample_phase_rad,
   bore_sensitivity: list of {bore_mm, k0_N_per_m, k_pp_N_per_m, omega_n_rad_per_s, k0_rel_to_40mm},
   fe: "FE: not available" or {k0_N_per_m, k_pp_N_per_m, omega_n_rad_per_s, k0_fe_over_fast},
-  figures (file names), seconds.
+  figures (file names), provenance {commit, dirty (uncommitted package paths)}, seconds.
 """
 
 from __future__ import annotations
@@ -46,6 +46,28 @@ NAME = "s01_kahraman_stiffness"
 SAMPLES = 20
 N_HARMONICS = 5
 DENSE = 256
+
+
+def provenance() -> dict:
+    """Which code produced a study's numbers: the git commit and the uncommitted paths of the package.
+
+    The studies run on the working tree (an editable install), which other engineers change at the same
+    time; a number is reproducible from ``commit`` only when ``dirty`` is empty.
+    """
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+
+    def git(*a):
+        try:
+            return subprocess.run(["git", *a], cwd=root, capture_output=True, text=True, timeout=10).stdout
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    dirty = [ln[3:] for ln in git("status", "--porcelain", "--", "gearmod", "problems", "cython_ext").splitlines()
+             if ln[:2] != "??" and ln.strip()]
+    return {"commit": git("rev-parse", "HEAD").strip() or None, "dirty": dirty}
 
 
 def _with_bore(pair, bore_mm: float):
@@ -71,7 +93,6 @@ def main(argv=None) -> dict:
     args = parser(NAME, __doc__.splitlines()[0]).parse_args(argv)
     t0 = time.perf_counter()
     out = out_dir(args, NAME)
-    np.random.seed(args.seed)  # nothing random here; seeded for uniformity
 
     from gearmod import units as u
     from gearmod.analysis import analyze
@@ -201,7 +222,7 @@ def main(argv=None) -> dict:
         "extended_contact_load_fraction": conv["extended_contact_load_fraction"],
         "samples_k_N_per_m": k, "sample_phase_rad": th_s,
         "bore_sensitivity": sens, "fe": fe,
-        "figures": [f1.name, f2.name],
+        "figures": [f1.name, f2.name], "provenance": provenance(),
         "seconds": time.perf_counter() - t0,
     }
     write_json(out / f"{NAME}.json", doc)

@@ -10,8 +10,9 @@ What it computes: upward and downward sweeps (each point from the previous end s
 discarded, settled by stroboscopic period detection) over Ω = 0.5–1.3 (full: 161 points; quick:
 0.85–1.15, 13 points), the steady semi-amplitude of x̄ = x/b, contact-loss and back-side fractions and
 dynamic factor; pseudo-arclength continuation of the period-one orbits with Floquet stability and
-folds over the same range; the linear check of MODEL.md §6 at the top of the range (harmonic 1 of
-the response vs T̄ k̄_1 / sqrt((1 − Ω²)² + (2ζΩ)²)).
+folds over the same range; the coexisting attractors at Ω = 0.8 (steady states from displaced
+starts); the linear check of MODEL.md §6 at the top of the range (harmonic 1 of the response vs
+T̄ k̄_1 / sqrt((1 − Ω²)² + (2ζΩ)²)).
 
 Run: ``python studies/s02_kahraman_dynamics.py [--quick] [--out DIR]``
 
@@ -29,9 +30,13 @@ JSON ``s02_kahraman_dynamics.json`` keys:
   contact loss), max_semi_amplitude, max_dynamic_factor, max_backside_fraction,
   superharmonic_half (largest up-sweep amplitude for Ω < 0.6, full mode only),
   linear_check {Omega, harmonic1, predicted, rel_error},
+  coexisting_attractors_Omega_0_8: [{x0, semi_amplitude, mean, period, contact_loss_fraction,
+  backside_fraction, success}] steady states at Ω = 0.8 from the static state and from x̄0 = −5, 8,
+  5 (at rest): no contact loss, single-sided and double-sided (back-side impact) attractors coexist,
   continuation: {seconds, branches: [{n_orbits, Omega_min, Omega_max, success, message, n_unstable,
   orbits: [{Omega, semi_amplitude, stable, contact_loss_fraction}] in arclength order}],
-  folds: [{Omega, semi_amplitude}]}, figures, seconds.
+  folds: [{Omega, semi_amplitude}]}, figures, provenance
+  {commit, dirty}, seconds.
 """
 
 from __future__ import annotations
@@ -57,12 +62,20 @@ def main(argv=None) -> dict:
     args = parser(NAME, __doc__.splitlines()[0]).parse_args(argv)
     t0 = time.perf_counter()
     out = out_dir(args, NAME)
-    np.random.seed(args.seed)  # deterministic integration; seeded for uniformity
+
+    from s01_kahraman_stiffness import provenance
 
     from gearmod import units as u
     from gearmod.analysis import dynamic_inputs
-    from gearmod.dynamics import ContinuationSettings, DynamicModel, continuation, omega_grid, run_sweeps
-    from gearmod.dynamics.plots import plot_amplitude_frequency
+    from gearmod.dynamics import (
+        ContinuationSettings,
+        DynamicModel,
+        continuation,
+        omega_grid,
+        run_sweeps,
+        steady_state,
+    )
+    from gearmod.dynamics.plots import amplitude_frequency_figure
     from gearmod.spec import load_case
 
     pair = load_case("kahraman1997")
@@ -78,6 +91,14 @@ def main(argv=None) -> dict:
     cs = ContinuationSettings(max_steps=150 if args.quick else 600, newton_tol=1e-7, rtol=1e-9, atol=1e-11,
                               samples_per_period=64, h_min=1e-4)
     cont = continuation(model, lo, hi, cs)
+    # coexisting attractors at Ω = 0.8 (below the jump): the sweeps sit on the no-contact-loss orbit; start
+    # from displaced states to find the single-sided (contact-loss) and double-sided (back-side impact) ones
+    coexist = []
+    for x0 in (None, -5.0, 8.0, 5.0):
+        p = steady_state(model, 0.8, None if x0 is None else (x0, 0.0))
+        coexist.append({"x0": model.static_deflection if x0 is None else x0, "semi_amplitude": p.semi_amplitude, "mean": p.mean, "period": p.period,
+                        "contact_loss_fraction": p.contact_loss_fraction, "backside_fraction": p.backside_fraction,
+                        "success": p.success})
 
     # ---------------------------------------------------------------- numbers
     w = up.omega
@@ -116,11 +137,16 @@ def main(argv=None) -> dict:
                 "dynamic_factor": p.dynamic_factor, "period": p.period, "success": p.success}
 
     # ---------------------------------------------------------------- figures
-    f1 = out / f"{NAME}_af.png"
-    plot_amplitude_frequency(f1, [model], [[up, down]], [cont], x_axis="Omega", n_superharmonics=3,
-                             title=f"kahraman1997, {pair.torque_Nm:.0f} N m, ζ = {ZETA}, k(t) from {SAMPLES} "
-                                   f"samples, {N_HARMONICS} harmonics, ω_n = {model.omega_n_rad_per_s:.0f} rad/s")
     P = plt()
+    title = (f"kahraman1997, {pair.torque_Nm:.0f} N m, ζ = {ZETA}, k(t) from {SAMPLES} samples, "
+             f"{N_HARMONICS} harmonics, ω_n = {model.omega_n_rad_per_s:.0f} rad/s")
+    fig = amplitude_frequency_figure([model], [[up, down]], [cont], x_axis="Omega", n_superharmonics=3, title=title)
+    f1 = out / f"{NAME}_af.png"
+    fig.savefig(f1, dpi=130)
+    fig.axes[0].set_ylim(0, 1.1 * max(p.semi_amplitude for p in list(up.points) + list(down.points)))
+    f1z = out / f"{NAME}_af_zoom.png"  # the sweeps' range (the continuation also finds large double-sided orbits)
+    fig.savefig(f1z, dpi=130)
+    P.close(fig)
     fig, (ax1, ax2) = P.subplots(2, 1, figsize=(8, 6), sharex=True)
     ax1.plot(w, loss_up, "^-", ms=3, lw=0.8, label="contact lost, up")
     ax1.plot(wd, loss_dn, "v-", ms=3, lw=0.8, mfc="none", label="contact lost, down")
@@ -161,8 +187,10 @@ def main(argv=None) -> dict:
         "linear_check": {"Omega": top.omega, "harmonic1": h1, "predicted": pred, "rel_error": abs(h1 - pred) / pred},
         "continuation": {"seconds": cont.seconds, "branches": branches, "folds": folds},
         "sweep_seconds": t_sweep,
-        "figures": [f1.name, f2.name],
+        "coexisting_attractors_Omega_0_8": coexist,
+        "figures": [f1.name, f1z.name, f2.name],
         "seconds": time.perf_counter() - t0,
+        "provenance": provenance(),
     }
     write_json(out / f"{NAME}.json", doc)
 
@@ -177,10 +205,15 @@ def main(argv=None) -> dict:
     check(doc["linear_check"]["rel_error"] < 0.25,
           f"linear check at Ω={top.omega:.2f}: harmonic 1 {h1:.4f} vs {pred:.4f}")
     check(len(folds) >= 1, "continuation must find the fold of the jump")
+    amps = sorted(c["semi_amplitude"] for c in coexist)
+    check(all(c["success"] for c in coexist) and amps[-1] - amps[0] > 0.1,
+          "coexisting attractors expected at Ω = 0.8 (below the jump, inside the hysteresis loop)")
+    check(max(c["backside_fraction"] for c in coexist) > 0, "the largest attractor at Ω = 0.8 has back-side impacts")
     check(any(abs(f["Omega"] - w[iu]) < 0.05 for f in folds), "a fold must lie at the upward jump")
     print(f"{NAME}: jump up at Ω={doc['jump_up_Omega']:.3f} (+{doc['jump_up_size']:.2f}), down at "
           f"Ω={doc['jump_down_Omega']}; hysteresis {doc['hysteresis_Omega']}; contact loss up "
-          f"{doc['contact_loss_Omega_up']} down {doc['contact_loss_Omega_down']}; max a={doc['max_semi_amplitude']:.2f} "
+          f"{doc['contact_loss_Omega_up']} down {doc['contact_loss_Omega_down']}; "
+          f"max a={doc['max_semi_amplitude']:.2f} "
           f"DF={doc['max_dynamic_factor']:.2f}; folds {[round(f['Omega'], 3) for f in folds]}; "
           f"{doc['seconds']:.1f} s")
     return doc

@@ -22,7 +22,8 @@ JSON ``s03_tractor_sweep.json`` keys:
   unmodified_ppte_um, steps: list of {x, y, n, start {x, y}, best {x, y}, best_ppte_um} (a step's grid
   need not contain the point it starts from, so its best can be worse than the previous step's; the
   optimum is the best over all steps), steps_worsened (how many steps ended above the previous best),
-  maps (x, y, x_values, y_values, values_um; rows follow y), design_file, figures, seconds.
+  maps (x, y, x_values, y_values, values_um; rows follow y), design_file, figures, provenance
+  {commit, dirty}, seconds.
 """
 
 from __future__ import annotations
@@ -41,9 +42,9 @@ LABELS = {"tip_start": "tip start roll [deg]", "tip_mag": "tip magnitude [µm]",
 
 def run_sweep(quick: bool, samples: int | None = None, pair=None):
     """The sweep on tractor28x43: (problem, pymoo result, steps, seconds). Deterministic (no seed)."""
+    from gearmod.problems import SWEEP_STEPS, HeuristicSweep, make_problem
     from pymoo.optimize import minimize
 
-    from gearmod.problems import SWEEP_STEPS, HeuristicSweep, make_problem
     from gearmod.spec import load_case
 
     pair = pair or load_case(CASE)
@@ -70,10 +71,11 @@ def main(argv=None) -> dict:
     args = parser(NAME, __doc__.splitlines()[0]).parse_args(argv)
     t0 = time.perf_counter()
     out = out_dir(args, NAME)
-    np.random.seed(args.seed)  # the sweep is deterministic
+
+    from gearmod.problems import make_problem
+    from s01_kahraman_stiffness import provenance
 
     from gearmod.contact import ContactModel, ContactSettings
-    from gearmod.problems import make_problem
 
     problem, res, steps, t_sweep = run_sweep(args.quick)
     alg = res.algorithm
@@ -138,6 +140,7 @@ def main(argv=None) -> dict:
     fig.savefig(f2, dpi=130)
     P.close(fig)
 
+    seq = [base["ppte_um"]] + [r["best_ppte_um"] for r in step_rows]
     doc = {
         "case": CASE, "torque_Nm": pair.torque_Nm, "objective": "ppte", "evaluation": problem.evaluation,
         "relief": problem.space.relief, "mode": "quick" if args.quick else "full", "seed": args.seed,
@@ -145,12 +148,12 @@ def main(argv=None) -> dict:
         "baseline": base, "best": best, "ppte_reduction": 1.0 - best["ppte_um"] / base["ppte_um"],
         "unmodified_ppte_um": float(unmod.batch.ppte_m[0] * 1e6),
         "steps": step_rows,
-        "steps_worsened": int(sum(b > a + 1e-12 for a, b in zip([base["ppte_um"]] + [r["best_ppte_um"] for r in step_rows],
-                                                                   [r["best_ppte_um"] for r in step_rows], strict=False))),
+        "steps_worsened": int(sum(b > a + 1e-12 for a, b in zip(seq[:-1], seq[1:], strict=True))),
         "maps": [{"x": m["x"], "y": m["y"], "x_values": m["x_values"], "y_values": m["y_values"],
                   "values_um": np.where(m["feasible"], m["values"], 1e3)} for m in alg.maps],
         "design_file": design_file.name, "figures": [f1.name, f2.name],
         "seconds": time.perf_counter() - t0,
+        "provenance": provenance(),
     }
     write_json(out / f"{NAME}.json", doc)
 
@@ -164,9 +167,11 @@ def main(argv=None) -> dict:
     check(doc["n_evals"] == sum(n * n for n in doc["grid"]), "evaluation count = sum of the grids")
     if not args.quick:
         check(doc["n_evals"] == 8362, "the method's sweep costs 8362 evaluations")
-    print(f"{NAME}: PPTE {base['ppte_um']:.3f} → {best['ppte_um']:.3f} µm (converged; -{100 * doc['ppte_reduction']:.0f} %), "
-          f"at 15 samples {base['ppte_15_um']:.3f} → {best['ppte_15_um']:.3f} µm; steps {[round(v, 3) for v in vals]}; "
-          f"{doc['n_evals']} evals in {t_sweep:.1f} s; extended-contact load {100 * best['extended_load_fraction']:.1f} %")
+    print(f"{NAME}: PPTE {base['ppte_um']:.3f} → {best['ppte_um']:.3f} µm (converged; "
+          f"-{100 * doc['ppte_reduction']:.0f} %), "
+          f"at 15 samples {base['ppte_15_um']:.3f} → {best['ppte_15_um']:.3f} µm; "
+          f"steps {[round(v, 3) for v in vals]}; {doc['n_evals']} evals in {t_sweep:.1f} s; "
+          f"extended-contact load {100 * best['extended_load_fraction']:.1f} %")
     return doc
 
 

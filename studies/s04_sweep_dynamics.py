@@ -23,7 +23,8 @@ JSON ``s04_sweep_dynamics.json`` keys:
   all_success, sweeps {up, down}: [{rpm, Omega, semi_amplitude, dynamic_factor,
   contact_loss_fraction, backside_fraction}]},
   peak_ratio (optimised / original peak semi-amplitude), dynamic_factor_ratio, rms_ratio,
-  figures, seconds.
+  figures, provenance {commit, dirty},
+  seconds.
 """
 
 from __future__ import annotations
@@ -95,12 +96,12 @@ def main(argv=None) -> dict:
     args = parser(NAME, __doc__.splitlines()[0]).parse_args(argv)
     t0 = time.perf_counter()
     out = out_dir(args, NAME)
-    np.random.seed(args.seed)  # the sweep and the integration are deterministic
 
+    from gearmod.problems import make_problem
+    from s01_kahraman_stiffness import provenance
     from s03_tractor_sweep import run_sweep
 
     from gearmod.dynamics.plots import plot_amplitude_frequency
-    from gearmod.problems import make_problem
 
     problem, res, _, _ = run_sweep(args.quick)
     pair = problem.pair
@@ -151,7 +152,8 @@ def main(argv=None) -> dict:
         "peak_ratio": b["peak_semi_amplitude"] / o["peak_semi_amplitude"],
         "dynamic_factor_ratio": b["max_dynamic_factor"] / o["max_dynamic_factor"],
         "rms_ratio": b["rms_mean"] / o["rms_mean"],
-        "figures": [f1.name, f2.name], "seconds": time.perf_counter() - t0,
+        "figures": [f1.name, f2.name], "provenance": provenance(),
+        "seconds": time.perf_counter() - t0,
     }
     write_json(out / f"{NAME}.json", doc)
 
@@ -160,7 +162,8 @@ def main(argv=None) -> dict:
     for lab, d in doc_designs.items():
         check(np.isfinite(d["peak_semi_amplitude"]) and d["peak_semi_amplitude"] > 0, f"{lab}: finite peak")
         check(d["max_dynamic_factor"] >= 1.0, f"{lab}: the dynamic factor cannot be below 1")
-    print(f"{NAME}: PPTE {o['ppte_um']:.3f} → {b['ppte_um']:.3f} µm; peak semi-amplitude {o['peak_semi_amplitude']:.3f} "
+    print(f"{NAME}: PPTE {o['ppte_um']:.3f} → {b['ppte_um']:.3f} µm; "
+          f"peak semi-amplitude {o['peak_semi_amplitude']:.3f} "
           f"@ {o['peak_rpm']:.0f} rpm → {b['peak_semi_amplitude']:.3f} @ {b['peak_rpm']:.0f} rpm; max DF "
           f"{o['max_dynamic_factor']:.2f} → {b['max_dynamic_factor']:.2f}; mean RMS ratio {doc['rms_ratio']:.2f}; "
           f"Ω=1 at {o['resonance_rpm']:.0f} / {b['resonance_rpm']:.0f} rpm; {doc['seconds']:.1f} s")

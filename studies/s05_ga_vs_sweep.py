@@ -23,7 +23,8 @@ JSON ``s05_ga_vs_sweep.json`` keys:
   sweep), evals_to_sweep_level (per seed: evaluations at which best-so-far first reached the sweep's
   PPTE, null if never)}, best_ga_seed,
   dynamics {original, sweep, ga}: {peak_semi_amplitude, peak_rpm, max_dynamic_factor, rms_mean,
-  superharmonic_peaks, ste_harmonics_um, k_bar}, figures, seconds.
+  superharmonic_peaks, ste_harmonics_um, k_bar}, figures, provenance {commit, dirty},
+  seconds.
 """
 
 from __future__ import annotations
@@ -56,12 +57,11 @@ def main(argv=None) -> dict:
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     out = out_dir(args, NAME)
-    np.random.seed(args.seed)
-
-    from s03_tractor_sweep import run_sweep
-    from s04_sweep_dynamics import dynamic_models, summarize, sweep_designs
 
     from gearmod.problems.runner import RunSpec, run_many, run_optimisation
+    from s01_kahraman_stiffness import provenance
+    from s03_tractor_sweep import run_sweep
+    from s04_sweep_dynamics import dynamic_models, summarize, sweep_designs
 
     n_seeds, gens = (2, 20) if args.quick else (10, None)
     seeds = [args.seed + k for k in range(n_seeds)]
@@ -116,6 +116,7 @@ def main(argv=None) -> dict:
     ax.axhline(sweep_ppte, color="k", ls=":", lw=0.8)
     ax.axhline(base_ppte, color="0.5", ls="--", lw=0.8, label=f"original {base_ppte:.3f} µm")
     ax.set_xscale("log")
+    ax.set_xlim(40, None)
     ax.set_xlabel("design evaluations")
     ax.set_ylabel("best-so-far PPTE (converged) [µm]")
     ax.set_ylim(min(pp.min(), sweep_ppte) * 0.95, base_ppte * 1.6)
@@ -151,7 +152,8 @@ def main(argv=None) -> dict:
                "evals_to_sweep_level": reach},
         "best_ga_seed": runs[ib]["seed"],
         "dynamics": dyn, "n_speeds": n_pts,
-        "figures": [f1.name, f2.name], "seconds": time.perf_counter() - t0,
+        "figures": [f1.name, f2.name], "provenance": provenance(),
+        "seconds": time.perf_counter() - t0,
     }
     write_json(out / f"{NAME}.json", doc)
 

@@ -30,7 +30,8 @@ JSON ``s09_sampling_sensitivity.json`` keys:
   offset_spread_um (max − min over offsets), params}} for original, sweep_conv, sweep_m15,
   ga_conv_s<seed>, ga_m15_s<seed>,
   m15_optimum_converged_rank: how the M=15 optima rank on the converged PPTE against the converged optima,
-  offset_check_max_error_um (offset-0 subset vs the kernel's M = 15 PPTE), figures, seconds.
+  offset_check_max_error_um (offset-0 subset vs the kernel's M = 15 PPTE), figures, provenance {commit, dirty},
+  seconds.
 """
 
 from __future__ import annotations
@@ -52,11 +53,12 @@ def main(argv=None) -> dict:
     out = out_dir(args, NAME)
     rng = np.random.default_rng(args.seed)
 
+    from gearmod.problems import make_problem
+    from gearmod.problems.runner import RunSpec, run_optimisation
+    from s01_kahraman_stiffness import provenance
     from s03_tractor_sweep import run_sweep
 
     from gearmod.contact import ContactModel, ContactSettings
-    from gearmod.problems import make_problem
-    from gearmod.problems.runner import RunSpec, run_optimisation
     from gearmod.spec import load_case
 
     pair = load_case(CASE)
@@ -174,6 +176,7 @@ def main(argv=None) -> dict:
                    "gap_um": {"median": q(gap_r, 50), "q95": q(gap_r, 95), "max": float(gap_r.max())}},
         "designs": doc_d, "m15_optimum_converged_rank": rank, "n_optima": len(allopt),
         "offset_check_max_error_um": off_err, "figures": [f1.name, f2.name],
+        "provenance": provenance(),
         "seconds": time.perf_counter() - t0,
     }
     write_json(out / f"{NAME}.json", doc)
