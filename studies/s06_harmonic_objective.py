@@ -17,17 +17,20 @@ uniform rpm grid refined around each Ω = 1/i, i = 1..7 (the superharmonic reson
 only ~2ζ/i wide); the STE harmonic content is drawn beside, with the Ω = 1/i markers.
 
 Superharmonic peak i = the largest semi-amplitude of x/b over both sweeps within ±4 % of
-Ω = 1/i (Ω = ω_m/ω_n with each design's own ω_n).
+Ω = 1/i (Ω = ω_m/ω_n with each design's own ω_n), beside the first-order (linear, no contact
+loss) prediction T̄ k̄_i / (2ζ) of the response at harmonic i when iΩ = 1 (MODEL.md §6).
 
 JSON keys (``s06_harmonic_objective.json``)
 -------------------------------------------
 ``study``, ``mode``, ``case``, ``seeds``, ``samples_per_cycle`` (15), ``ga_settings``, ``seconds``,
+``provenance`` {commit, dirty, source},
 ``runs`` {"harmonics": [{seed, n_evals, seconds, harmonic_objective_um, ppte_um}], "ppte": [...]},
 ``designs`` {label: {``params`` (deg, µm), ``source``, ``harmonic_objective_um``, ``ppte_um``,
 ``ste_harmonics_um`` (1..7, M = 15), ``harmonic_objective_um_converged``, ``ppte_um_converged``,
 ``ste_harmonics_um_converged``, ``dynamics`` {omega_n_rad_per_s, static_load_ratio, k_bar (1..7),
 ste_harmonics_um_20 (what the plot shows), max_semi_amplitude, Omega_at_max, rpm_at_max,
-max_contact_loss_fraction, max_dynamic_factor, superharmonic_peaks [{i, Omega, semi_amplitude}],
+max_contact_loss_fraction, max_dynamic_factor, superharmonic_peaks [{i, Omega, rpm, semi_amplitude,
+linear_prediction}],
 n_points, n_failed}}}, ``rpm_range``, ``improvement`` {harmonic objective ratios sampled/converged,
 peak ratios}.
 Figures: ``s06_dynamics.png`` (amplitude–frequency, STE harmonics beside, Ω = 1/i markers),
@@ -53,6 +56,31 @@ CASE = "tractor28x43"
 RPM = (500.0, 22000.0)
 N_SUPER = 7
 WINDOW = 0.04
+
+
+def provenance() -> dict:
+    """Which code produced the numbers: {commit, dirty (uncommitted package paths), source}.
+
+    The studies normally run on the shared working tree, where a number is reproducible from
+    ``commit`` only when ``dirty`` is empty. A clean snapshot (``git archive <commit>``, kernel
+    built in place) carries its commit in a ``SNAPSHOT_COMMIT`` file at its root.
+    """
+    import subprocess
+
+    root = C.ROOT.parent
+    snap = root / "SNAPSHOT_COMMIT"
+    if snap.exists():
+        return {"commit": snap.read_text().strip(), "dirty": [], "source": f"clean snapshot at {root}"}
+
+    def git(*a):
+        try:
+            return subprocess.run(["git", *a], cwd=root, capture_output=True, text=True, timeout=10).stdout
+        except (OSError, subprocess.SubprocessError):
+            return ""
+
+    dirty = [ln[3:] for ln in git("status", "--porcelain", "--", "gearmod", "problems", "cython_ext").splitlines()
+             if ln[:2] != "??" and ln.strip()]
+    return {"commit": git("rev-parse", "HEAD").strip() or None, "dirty": dirty, "source": f"working tree {root}"}
 
 
 def dynamic_grid(model, n_uniform: int, n_refine: int, rpm=RPM) -> np.ndarray:
@@ -99,7 +127,10 @@ def dynamics_of(pair, designs, *, quick: bool, out_png: Path, title: str, rpm=RP
             win = [p for p in ok if abs(p.omega * i - 1.0) <= WINDOW * (1 + 1e-9)]
             if win:
                 q = max(win, key=lambda p: p.semi_amplitude)
-                peaks.append({"i": i, "Omega": q.omega, "rpm": q.rpm, "semi_amplitude": q.semi_amplitude})
+                # first-order perturbation (MODEL.md §6): harmonic i at iΩ = 1 has amplitude T̄ k̄_i / (2ζ)
+                lin = m.static_load_ratio * abs(m.k_bar[i - 1]) / (2.0 * m.zeta)
+                peaks.append({"i": i, "Omega": q.omega, "rpm": q.rpm, "semi_amplitude": q.semi_amplitude,
+                              "linear_prediction": float(lin)})
         out[m.label] = {
             "omega_n_rad_per_s": m.omega_n_rad_per_s,
             "static_load_ratio": m.static_load_ratio,
@@ -286,6 +317,7 @@ def main(argv=None):
         C.check(d["dynamics"]["n_failed"] == 0, f"{label}: every dynamic point integrated")
         C.check(len(d["dynamics"]["superharmonic_peaks"]) >= (2 if args.quick else N_SUPER),
                 f"{label}: superharmonic windows sampled")
+    doc["provenance"] = provenance()
     doc["seconds"] = time.perf_counter() - t_start
     path = C.write_json(out / f"{NAME}.json", doc)
     print(f"wrote {path} ({doc['seconds']:.1f} s)")

@@ -20,7 +20,8 @@ original get amplitude–frequency curves (500–22000 rpm, 7 stiffness harmonic
 
 JSON keys (``s07_pareto_front.json``)
 -------------------------------------
-``study``, ``mode``, ``case``, ``seeds``, ``nsga2`` {pop, generations, n_evals per seed},
+``study``, ``mode``,
+``provenance`` {commit, dirty, source} (study 6), ``case``, ``seeds``, ``nsga2`` {pop, generations, n_evals per seed},
 ``samples_per_cycle`` (15), ``seconds``, ``original`` {ppte_um, harmonic_objective_um,
 ppte_worst_um (50–120 %), and ``*_converged``},
 ``front_harmonic`` {objectives ["ppte_um", "harmonic_objective_um"], ``front`` [[f1, f2], ...]
@@ -313,6 +314,9 @@ def main(argv=None):
     C.check(FB[0, 0] < F0[0], "front B's min-nominal end beats the original on nominal PPTE")
     C.check(FB[-1, 1] < R0[0, 1], "front B's min-worst end beats the original on worst-case PPTE")
     C.check(np.all(FB[:, 1] >= FB[:, 0] - 1e-12), "worst case over a load list holding the nominal >= nominal")
+    from s06_harmonic_objective import provenance
+
+    doc["provenance"] = provenance()
     doc["seconds"] = time.perf_counter() - t_start
     path = C.write_json(out / f"{NAME}.json", doc)
     print(f"wrote {path} ({doc['seconds']:.1f} s)")

@@ -39,7 +39,8 @@ Measures
 
 JSON keys (``s08_optimiser_benchmark.json``)
 --------------------------------------------
-``study``, ``mode`` ("quick"/"full"), ``case``, ``seeds``, ``budget_evals``, ``samples_per_cycle``
+``study``, ``mode`` ("quick"/"full"),
+``provenance`` {commit, dirty, source} (study 6), ``case``, ``seeds``, ``budget_evals``, ``samples_per_cycle``
 (15), ``evaluation`` ("sampled"; ``*_converged`` values are converged re-evaluations),
 ``seconds``, ``dask`` ({"n_workers", "n_runs"}), ``eval_grid``, and ``problems``: {registry name:
 {``objective``, ``kind`` ("single"/"front"), ``baseline`` {objective values}, ...}}.
@@ -556,6 +557,9 @@ def main(argv=None):
         C.check(e["hv_reference"] > e["hv_baseline"], f"{pn}: the front dominates more than the baseline")
         for alg, a in e["algorithms"].items():
             C.check(a["final_gap"]["min"] >= -1e-9, f"{pn}: {alg} gap >= 0 (reference front contains all)")
+    from s06_harmonic_objective import provenance
+
+    doc["provenance"] = provenance()
     doc["seconds"] = time.perf_counter() - t_start
     path = C.write_json(out / f"{NAME}.json", doc)
     (out / "s08_registry_known.txt").write_text(

@@ -23,7 +23,8 @@ saw) and with the converged evaluation (``*_converged``: the physical answer).
 
 JSON keys (``s10_robustness.json``)
 -----------------------------------
-``study``, ``mode``, ``case``, ``nominal_torque_Nm``, ``torque_fractions`` (grid), ``mc``
+``study``, ``mode``,
+``provenance`` {commit, dirty, source} (study 6), ``case``, ``nominal_torque_Nm``, ``torque_fractions`` (grid), ``mc``
 {n_draws, scatter_um (2), distribution, seed, torque_fractions (band grid)}, ``seconds``,
 ``designs`` {label: {``source``, ``params`` (deg, µm), ``nominal`` {ppte_um_sampled,
 ppte_um_converged, harmonic_objective_um_sampled, harmonic_objective_um_converged},
@@ -250,6 +251,9 @@ def main(argv=None):
         "evaluation": "*_sampled: M = 15 (the method); *_converged: converged",
         "designs": res, "ranking_by_converged_p95_under_scatter": ranking,
     }
+    from s06_harmonic_objective import provenance
+
+    doc["provenance"] = provenance()
     doc["seconds"] = time.perf_counter() - t_start
     path = C.write_json(out / f"{NAME}.json", doc)
     print("ranking (converged p95 under scatter):", ranking)
