@@ -83,10 +83,12 @@ STATUS_OK = 0
 STATUS_HERTZ = 1
 STATUS_WINDOW = 2
 STATUS_NONFINITE = 4
+STATUS_LCP = 8
 STATUS_MESSAGES = {
     STATUS_HERTZ: "Hertz fixed-point iteration did not converge",
     STATUS_WINDOW: "deflection exceeds the extended-contact window (load too high for the modelled corner zone)",
     STATUS_NONFINITE: "non-finite result (design outside the tooth?)",
+    STATUS_LCP: "coupled (FE) complementarity pivoting did not converge",
 }
 
 
@@ -293,13 +295,10 @@ class ContactModel:
         self.pair = load_case(pair)
         self.settings = settings or ContactSettings()
         self.geo = pair_geometry(self.pair)
-        if self.settings.stiffness == "fe":
-            raise GearmodInputError("--stiffness", "the finite-element compliances are not available yet "
-                                                   "(issue 4); use 'analytical'")
 
     def __getstate__(self):
         d = self.__dict__.copy()
-        for k in ("_mesh_cache",):
+        for k in ("_mesh_cache", "_fe_cache"):
             d.pop(k, None)
         return d
 
@@ -463,6 +462,11 @@ class ContactModel:
             from . import _lsa_twin as impl
         else:
             raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+        if self.settings.stiffness == "fe":  # coupled FE compliances (gearmod.compliance.fe, issue 4)
+            from .compliance.fe import evaluate_batch_fe
+
+            out = evaluate_batch_fe(self, rows, kinds, torque_Nm, backend=backend)
+            return BatchResult(W=W, n_harmonics=nh, evaluation=self.settings.evaluation, **out)
         out = impl.evaluate_batch(coarse, fine, rows, kinds, self._kernel_args(), W, nh,
                                   self.settings.samples is None)
         return BatchResult(W=W, n_harmonics=nh, evaluation=self.settings.evaluation, **out)
@@ -501,12 +505,18 @@ class ContactModel:
         rows, kinds = self.rows_of(mods)
         W = self._load(torque_Nm)
         M = self.settings.samples if self.settings.samples is not None else (n_positions or 256)
-        mesh = self.mesh_data(M)
-        if backend == "cython":
-            from ._ext import lsa_kernel as impl
+        if self.settings.stiffness == "fe":
+            from .compliance.fe import evaluate_positions_fe, fe_mesh_data
+
+            mesh = fe_mesh_data(self, M)
+            det = evaluate_positions_fe(self, rows[0], kinds, torque_Nm, n_positions=M, backend=backend)
         else:
-            from . import _lsa_twin as impl
-        det = impl.evaluate_positions(mesh, rows[0], kinds, self._kernel_args(), W)
+            mesh = self.mesh_data(M)
+            if backend == "cython":
+                from ._ext import lsa_kernel as impl
+            else:
+                from . import _lsa_twin as impl
+            det = impl.evaluate_positions(mesh, rows[0], kinds, self._kernel_args(), W)
         batch = self.evaluate_rows(rows, kinds, torque_Nm, backend=backend)
         return Analysis(self, mods, W, mesh, det, batch)
 

@@ -26,6 +26,20 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
   on the sum of the loads. A single loaded tooth thus sees Sainsot exactly; two loaded
   teeth share the body rotation. Where q_f < c_w L the local part is clipped at 0 and a
   warning flag is set (outside Sainsot's fit).
+- calibration against the whole-gear plane-strain FE reference (issue 4,
+  studies/fe_calibration.py; fitted corrections, the documented last resort — physics
+  first: the FE showed the kernel's structure, local per-tooth terms in series with one
+  body term shared by the loaded teeth, reproduces the fully coupled FE to 1–2 % in PPTE
+  and mean stiffness once both terms have the FE values; what is wrong is their size):
+  * PE beam terms × BEAM_FE_FACTOR = 0.90 (the cantilever clamped at r_f cos θ_f is 10 %
+    too compliant against FE on all gears tested);
+  * Sainsot's term × b(h_f, z) = 1.127 − 0.559/h_f − 2.700/z (it over-predicts the
+    single-tooth body compliance, most for thin rims; fit on 19 gear/bore variants of the
+    built-in gears, z = 28/43/50, m = 3 mm, h_f = 1.26–4.69, max abs residual 0.051);
+  * shared body term c_s = c_w + ρ(h_f, z)/E per unit width, ρ = 2.139 − 1.856/h_f² − 19.19/z
+    (FE neighbour-tooth coupling; the annulus torsion c_w alone is 40–60 % of it — the rest
+    is rim deformation under the loaded tooth felt by its neighbours; residual ≤ 8 % for
+    h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28).
 - Hertzian contact approach of Weber (Cornell 1981, J. Mech. Des. 103:447), load
   dependent, per body i: δ_H = Σ_i 2F(1−ν_i²)/(π E_i L) [ln(2h_i/a) − ν_i/(2(1−ν_i))],
   with h_i the tooth half-thickness at the contact point (the reference depth of the beam
@@ -54,6 +68,21 @@ _SAINSOT = {
 # Range of the fit [verify in FE, issue 4]: warn outside it
 SAINSOT_HF_RANGE = (1.4, 7.0)
 SAINSOT_THETA_RANGE_DEG = (2.5, 12.0)
+# FE calibration (issue 4; studies/fe_calibration.py, bore sweep): see the module docstring
+BEAM_FE_FACTOR = 0.90
+FOUNDATION_FE_FIT = (1.127, -0.559, -2.700)  # b = c0 + c1/h_f + c2/z
+SHARED_RIM_FIT = (2.139, -1.856, -19.19)  # rho = c0 + c1/h_f² + c2/z
+
+
+def foundation_fe_factor(h_f: float, z: int) -> float:
+    c0, c1, c2 = FOUNDATION_FE_FIT
+    return c0 + c1 / h_f + c2 / z
+
+
+def shared_rim_term(h_f: float, z: int) -> float:
+    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L))."""
+    c0, c1, c2 = SHARED_RIM_FIT
+    return max(c0 + c1 / h_f**2 + c2 / z, 0.0)
 
 
 def sainsot_coefficients(theta_f: float, h_f: float) -> dict[str, float]:
@@ -139,8 +168,10 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
     u_f = yc - xc * np.tan(beta) - g.rf
     ratio = u_f / S_f
     qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
+    qf = foundation_fe_factor(h_f, g.z) * qf
+    qb, qs, qa = BEAM_FE_FACTOR * qb, BEAM_FE_FACTOR * qs, BEAM_FE_FACTOR * qa
     L_unit = 1.0
-    windup = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G * L_unit) if shared_windup else 0.0
+    windup = windup_compliance(g, L_unit) if shared_windup else 0.0
     in_range = (SAINSOT_HF_RANGE[0] <= h_f <= SAINSOT_HF_RANGE[1]
                 and SAINSOT_THETA_RANGE_DEG[0] <= math.degrees(theta_f) <= SAINSOT_THETA_RANGE_DEG[1]
                 and bool(np.all(qf >= windup)))
@@ -148,10 +179,13 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
 
 
 def windup_compliance(g: GearGeometry, width_m: float) -> float:
-    """Shared body wind-up c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L) along the LOA [m/N]."""
+    """Shared body compliance along the LOA [m/N]: annulus torsion c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L)
+    plus the FE-calibrated rim term ρ(h_f, z)/(E L) (module docstring)."""
     mat = g.gear.material
     G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
-    return g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G * width_m)
+    torsion = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
+    rim = shared_rim_term(g.rf / g.ri, g.z) / mat.youngs_modulus_Pa  # FE calibration (issue 4)
+    return (torsion + rim) / width_m
 
 
 def hertz_constant_q(E1: float, nu1: float, E2: float, nu2: float) -> float:

@@ -125,8 +125,8 @@ def test_registry(fake_model):
 
 
 def test_real_kernel_flags_become_constraint_violations(tractor, real_model):
-    # 2000 N m: the deflection exceeds the kernel's extended-contact window (its status flag)
-    p = PPTEProblem(tractor, samples=15, torques_Nm=(470.72, 2000.0))
+    # 6000 N m: the deflection exceeds the kernel's extended-contact window (its status flag)
+    p = PPTEProblem(tractor, samples=15, torques_Nm=(470.72, 6000.0))
     X = np.vstack([p.space.baseline_x(), p.xl])
     out = p.evaluate(X, return_as_dictionary=True)
     assert np.all(np.isfinite(out["F"])) and np.all(out["G"][:, 0] > 0)

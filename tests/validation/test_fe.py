@@ -201,15 +201,13 @@ def _single_pair_err(case):
     return q_fast / q_fe - 1
 
 
-# Stated bands of the fast model against the FE reference: upper bounds of |fast/FE − 1|
-# measured by studies/fe_calibration.py on the analytical model as of issue 4 (pair
-# compliance +11 % / +18 %, k_mean +3 % / −5 %, PPTE +48 % / +54 % / −62 %) with a margin:
-# regression guards, so the fast model may only get closer. The issue's targets (5 % / 10 %)
-# are the xfail test below, which passes with the proposed correction (/tmp/analytical_fix.diff
-# in the issue-4 report: pair ≤ 1.5 %, PPTE ≤ 4 %).
+# Bands of the fast model against the FE reference. The fast model carries the FE calibration
+# of gearmod/compliance/analytical.py (issue 4; studies/fe_calibration.py): measured after it,
+# pair compliance ≤ 1.8 %, PPTE ≤ 4.2 %, k_mean ≤ 0.8 % (both cases, unmodified and baseline).
+# The bands are the issue's targets (pair compliance 5 %, PPTE 10 %) and 3 % on k_mean.
 BANDS = {
-    "kahraman1997": {"pair": 0.16, "k_mean": 0.08, "ppte_unmod": 0.70},
-    "tractor28x43": {"pair": 0.24, "k_mean": 0.12, "ppte_unmod": 0.80, "ppte_base": 0.80},
+    "kahraman1997": {"pair": 0.05, "k_mean": 0.03, "ppte_unmod": 0.10},
+    "tractor28x43": {"pair": 0.05, "k_mean": 0.03, "ppte_unmod": 0.10, "ppte_base": 0.10},
 }
 
 
@@ -217,7 +215,7 @@ BANDS = {
 def test_fast_model_within_stated_bands(case):
     b = BANDS[case]
     err = _single_pair_err(case)
-    assert np.abs(err).max() < b["pair"] + 0.02 and abs(err.mean()) < b["pair"], err
+    assert np.abs(err).max() < b["pair"], err
     un = _compare(case, None)
     assert abs(un["k_mean"]) < b["k_mean"], un
     assert abs(un["ppte"]) < b["ppte_unmod"], un
@@ -226,9 +224,6 @@ def test_fast_model_within_stated_bands(case):
         assert abs(base["ppte"]) < b["ppte_base"], base
 
 
-@pytest.mark.xfail(reason="issue 4 targets (pair compliance 5 %, PPTE 10 %): the fast model is off by "
-                          "11-19 % / 48-62 % until the proposed analytical correction is applied "
-                          "(then this test passes: XPASS)", strict=False)
 @pytest.mark.parametrize("case", CASES)
 def test_fast_model_within_issue_targets(case):
     err = _single_pair_err(case)
