@@ -1,11 +1,10 @@
 """The method's GA on tractor28x43 (MODEL.md §5; issue 5): optimum at least 2× below the baseline PPTE.
 
 Same evaluation mode for both numbers: the real kernel at the method's M = 15 samples per mesh
-cycle. Seed 1. Over seeds 1..10 the method's GA (2 500 evaluations) reached ratios 1.49..2.12
-(kernel of commit 3a276e3: 5 of 10 >= 2, two more at 1.99; seed 1: 2.81 -> 1.364 um, 2.06); the
-best PPTE found by the 8 362-point sweep and by DE with 8 000 evaluations is 1.326 um (ratio
-2.12), so 2x sits within 6 % of the best known design at this setting. The criterion checks that
-the GA gets close to the optimum, with one pinned seed; a kernel change can move it.
+cycle. Seed 1. With the FE-calibrated fast model (commit "Fast model calibrated against the
+whole-gear FE reference") the baseline PPTE is 8.10 µm and the method's GA (2 500 evaluations)
+reaches 1.35–1.44 µm over seeds 1..5 (ratios 5.6–6.0; the 8 362-point sweep reaches 1.48 µm), so
+the 2× criterion of the issue has a wide margin; it fails only if the GA or the kernel breaks.
 """
 
 from gearmod.problems.runner import RunSpec, run_optimisation
