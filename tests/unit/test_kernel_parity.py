@@ -107,7 +107,9 @@ def test_evaluate_positions_kernel_equals_twin():
 
 @pytest.mark.parametrize("case", CASES)
 def test_converged_ppte_matches_dense_evaluation(case):
-    # golden refinement on the fine grid vs brute force at every one of the 4096 positions
+    # golden refinement on the fine grid vs brute force at every one of the 4096 positions.
+    # Not a proof for every design: the top-two coarse selection can skip a narrow kink
+    # extremum (1 of 100 random tractor designs: 0.05 µm, see the contact.py docstring).
     m = ContactModel(case, ContactSettings(slices=10))
     rows, kinds = random_rows(m, 4, seed=99)
     res = m.evaluate_rows(rows, kinds)
@@ -117,3 +119,18 @@ def test_converged_ppte_matches_dense_evaluation(case):
 
         ste = kernel.evaluate_positions(dense, row, kinds, m._kernel_args(), res.W)["ste_m"]
         assert abs(res.ppte_m[i] - (ste.max() - ste.min())) < 0.01e-6
+
+
+def test_threads_give_identical_results():
+    # OpenMP over designs: every design is solved by one thread with its own work space
+    from gearmod._ext import lsa_kernel as kernel
+    from gearmod.contact import CONVERGED_COARSE
+
+    m = ContactModel("tractor28x43", ContactSettings(slices=10))
+    rows, kinds = random_rows(m, 64, seed=8)
+    args = (m.mesh_data(CONVERGED_COARSE), m.mesh_data(CONVERGED_FINE), rows, kinds, m._kernel_args(),
+            m._load(None), 7, True)
+    one = kernel.evaluate_batch(*args, threads=1)
+    many = kernel.evaluate_batch(*args, threads=3)
+    for k in one:
+        np.testing.assert_array_equal(one[k], many[k])
