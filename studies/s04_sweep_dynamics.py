@@ -20,8 +20,9 @@ JSON ``s04_sweep_dynamics.json`` keys:
   ste_harmonics_um, peak_semi_amplitude, peak_rpm, peak_Omega, max_dynamic_factor,
   rms_mean (mean over the speeds of the up sweep's RMS of x̄), contact_loss_rpm ([min, max] or null),
   max_backside_fraction, superharmonic_peaks ({"1/i": max semi-amplitude within ±4 % of Ω = 1/i}),
-  all_success, sweeps {up, down}: [{rpm, Omega, semi_amplitude, dynamic_factor,
-  contact_loss_fraction, backside_fraction}]},
+  all_success, not_period_one_rpm {up, down} (speeds whose response is not period-one, e.g. the
+  period-2 principal parametric resonance near Ω = 2), sweeps {up, down}: [{rpm, Omega,
+  semi_amplitude, dynamic_factor, contact_loss_fraction, backside_fraction, period, success}]},
   peak_ratio (optimised / original peak semi-amplitude), dynamic_factor_ratio, rms_ratio,
   figures, provenance {commit, dirty},
   seconds.
@@ -74,7 +75,8 @@ def summarize(model, up, down) -> dict:
     def rows(s):
         return [{"rpm": p.rpm, "Omega": p.omega, "semi_amplitude": p.semi_amplitude,
                  "dynamic_factor": p.dynamic_factor, "contact_loss_fraction": p.contact_loss_fraction,
-                 "backside_fraction": p.backside_fraction, "success": p.success} for p in s.points]
+                 "backside_fraction": p.backside_fraction, "period": p.period, "success": p.success}
+                for p in s.points]
 
     return {
         "k0_N_per_m": float(model.inputs.stiffness.mean), "k_bar": model.k_bar,
@@ -88,6 +90,7 @@ def summarize(model, up, down) -> dict:
         "contact_loss_rpm": [float(min(loss)), float(max(loss))] if loss else None,
         "max_backside_fraction": float(max(p.backside_fraction for p in ok)),
         "superharmonic_peaks": sup, "all_success": all(p.success for p in pts),
+        "not_period_one_rpm": {s.direction: [float(p.rpm) for p in s.points if p.period != 1] for s in (up, down)},
         "sweeps": {"up": rows(up), "down": rows(down)},
     }
 
