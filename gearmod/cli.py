@@ -311,7 +311,7 @@ def main(argv=None) -> int:
         COMMANDS[args.command](args)
         return 0
     except GearmodInputError as e:
-        msg = str(e).replace("\n", " ")
+        msg = " ".join(str(e).splitlines())  # ONE line: a key may hold \r, \v, \x1c, \u2028 ... (issue 8)
         sys.stderr.write(f"gearmod: error: {msg}\n")
         return 2
     except SystemExit as e:  # argparse --help / --version: main(argv) returns the status, never raises

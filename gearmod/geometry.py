@@ -517,6 +517,13 @@ class PairGeometry:
                     f"the {mate} tip reaches below the {which}'s form circle (SAP roll "
                     f"{u.rad_to_deg(ra[which]['sap']):.2f} deg < form roll {u.rad_to_deg(ra[which]['form']):.2f} "
                     "deg): tip interference")
+        for which, gg in (("pinion", p), ("gear", g)):  # tiny given/derived inertia overflowed r_b²/I (issue 8)
+            with np.errstate(all="ignore"):
+                term = gg.rb**2 / gg.inertia_kg_m2
+            if not (np.isfinite(term) and term > 0 and np.isfinite(gg.mass_kg) and gg.mass_kg > 0):
+                field = "inertia_kg_m2" if gg.gear.inertia_kg_m2 is not None else "density_kg_per_mm3"
+                raise GearmodInputError(f"{which}.{field}", f"gives a mass {gg.mass_kg:g} kg / inertia "
+                                                            f"{gg.inertia_kg_m2:g} kg m^2 the dynamics cannot use")
         if self.backlash_circumferential_m < 0:
             raise GearmodInputError("pair.centre_distance_mm",
                                     f"negative backlash ({u.m_to_mm(self.backlash_circumferential_m):.4f} mm): "

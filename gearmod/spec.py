@@ -26,6 +26,14 @@ from .errors import GearmodInputError
 RELIEF_TYPES = {"linear": 1, "parabolic": 2}
 RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
 
+# Plausibility bounds (issue 8 fuzzing: 5e-324 MPa / kg/mm³ or 1e308 N m passed the "finite, > 0"
+# checks and overflowed downstream). Generous: polymers (E ≈ 1–3 GPa, ρ ≈ 1000–1500 kg/m³) to
+# carbides (E ≈ 700 GPa, ρ ≈ 15 000 kg/m³); the largest gearboxes carry ~1e7 N m.
+YOUNGS_RANGE_PA = (1e8, 1e13)
+DENSITY_RANGE_KG_PER_M3 = (10.0, 1e5)
+MAX_TORQUE_NM = 1e9
+MAX_ADDENDUM_MODIFICATION_MODULES = 5.0
+
 
 # --------------------------------------------------------------------------- helpers
 def _number(table: dict, key: str, where: str, *, positive=True, allow_zero=False, default=None):
@@ -88,6 +96,14 @@ class Material:
         _finite_field(self, "poisson_ratio", self.poisson_ratio, positive=False)
         if not 0.0 <= self.poisson_ratio < 0.5:
             raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {self.poisson_ratio}")
+        lo, hi = YOUNGS_RANGE_PA
+        if not lo <= self.youngs_modulus_Pa <= hi:
+            raise GearmodInputError("youngs_modulus", f"{self.youngs_modulus_Pa / 1e6:g} MPa is not a gear "
+                                                      f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa)")
+        lo, hi = DENSITY_RANGE_KG_PER_M3
+        if not lo <= self.density_kg_per_m3 <= hi:
+            raise GearmodInputError("density", f"{self.density_kg_per_m3:g} kg/m^3 is not a gear material "
+                                               f"(allowed {lo:g} .. {hi:g} kg/m^3)")
 
 
 @dataclass(frozen=True)
@@ -128,6 +144,10 @@ class Gear:
             raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
         if self.addendum_modification_m is not None:
             _finite_field(self, "addendum_modification", self.addendum_modification_m, positive=False)
+            if abs(self.addendum_modification_m) > MAX_ADDENDUM_MODIFICATION_MODULES * self.module_m:
+                raise GearmodInputError("addendum_modification_mm",
+                                        f"|x m| = {abs(self.addendum_modification_m) * 1e3:g} mm exceeds "
+                                        f"{MAX_ADDENDUM_MODIFICATION_MODULES:g} modules")
         for name in ("tip_round_radius_m", "mass_kg", "inertia_kg_m2"):
             v = getattr(self, name)
             if v is not None:
@@ -218,6 +238,9 @@ class GearPair:
         if isinstance(self.torque_Nm, bool) or not isinstance(self.torque_Nm, (int, float)) \
                 or not math.isfinite(self.torque_Nm) or self.torque_Nm <= 0:
             raise GearmodInputError("pair.torque_Nm", f"must be a finite number > 0, got {self.torque_Nm!r}")
+        if self.torque_Nm > MAX_TORQUE_NM:
+            raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m exceeds {MAX_TORQUE_NM:g} N m: "
+                                                      "not a gear load")
 
     def with_torque(self, torque_Nm: float) -> GearPair:
         return replace(self, torque_Nm=torque_Nm)

@@ -3,7 +3,8 @@
 - :func:`fuzz` runs a hypothesis test body ``n`` times with deterministic settings: no example
   database (nothing written to the tree), no deadline (no test depends on wall time),
   ``derandomize=True`` in the default (CI) profile so that a CI failure is reproducible, and
-  random exploration in the ``slow`` profile. Each call counts the examples it really ran in
+  random exploration in the ``slow`` profile (``GEARMOD_FUZZ_LONG=1 python -m pytest tests/reliability
+  -m slow``). Each call counts the examples it really ran in
   :data:`FUZZ_COUNTS`; the totals are printed at the end of the session (terminal summary).
 - :func:`to_toml` serialises a (possibly hostile) nested dict as TOML text (tomllib only reads).
 - :func:`run_cli` calls ``gearmod.cli.main`` in-process and returns (status, stdout, stderr);
@@ -63,7 +64,12 @@ def fuzz(name: str, n: int, strategy, body, *, slow: bool = False) -> int:
     return ran[0]
 
 
-PROFILES = [pytest.param(False, id="ci"), pytest.param(True, id="long", marks=pytest.mark.slow)]
+LONG = bool(os.environ.get("GEARMOD_FUZZ_LONG"))
+# the long profile (×SLOW_FACTOR examples, random seeds, ~5 min) is marked slow AND runs only with
+# GEARMOD_FUZZ_LONG=1, so that the plain `python -m pytest` of CI keeps the fuzz time under ~2 min
+PROFILES = [pytest.param(False, id="ci"),
+            pytest.param(True, id="long", marks=[pytest.mark.slow, pytest.mark.skipif(
+                not LONG, reason="long fuzz profile: set GEARMOD_FUZZ_LONG=1 (and -m slow)")])]
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):

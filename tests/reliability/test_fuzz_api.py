@@ -3,8 +3,9 @@
 Gear, Material, GearPair (+ pair_geometry), Relief, GearModifications, ContactSettings and
 ContactModel.evaluate_rows with random arguments: every failure is a GearmodInputError (an
 unknown keyword is Python's TypeError, tested separately); every success is finite. For
-evaluate_rows, a row the kernel cannot evaluate must carry a nonzero status flag; a row with
-status 0 has finite, physical (> 0) STE and stiffness.
+evaluate_rows, a batch with a row outside the kernel's domain is refused (GearmodInputError), a row
+the kernel cannot evaluate carries a nonzero status flag, and a row with status 0 has finite,
+physical (> 0) STE and stiffness.
 
 Fuzz cases per run (CI profile; ×10 in the ``slow`` profile): Material 100, Gear 150,
 GearPair 100, Relief + GearModifications 100, ContactSettings 100, evaluate_rows 60 batches of
@@ -186,12 +187,10 @@ def test_fuzz_contact_settings(slow):
     fuzz("api.ContactSettings", 100, _SETTINGS_SAFE, body, slow=slow)
 
 
-@pytest.mark.xfail(strict=True, raises=TypeError,
-                   reason="gearmod/contact.py ContactSettings.__post_init__: math.isfinite(window_gap_um) / "
-                          "math.isfinite(oracle_stiffness_N_per_m) on a non-number (a str) raises TypeError "
-                          "instead of GearmodInputError (contact.py is not ours to edit)")
-@pytest.mark.parametrize("kw", [{"window_gap_um": "150"}, {"oracle_stiffness_N_per_m": "1e9"}])
+@pytest.mark.parametrize("kw", [{"window_gap_um": "150"}, {"oracle_stiffness_N_per_m": "1e9"},
+                                {"extended_contact": "yes"}])
 def test_contact_settings_non_number_gap(kw):
+    """Found by this fuzzing: math.isfinite("150") raised TypeError (fixed in contact.py by its owner)."""
     from gearmod.contact import ContactSettings
 
     with pytest.raises(GearmodInputError):
@@ -220,9 +219,7 @@ def _row_value(col):
     realistic = {0: (0.4, 0.65), 1: (0.0, 60e-6), 2: (0.2, 0.5), 3: (0.0, 60e-6), 4: (0.2, 0.4), 5: (0.0, 30e-6)}
     lo, hi = realistic[col % 6]
     return st.one_of(st.floats(lo, hi), st.floats(lo, hi), st.sampled_from([lo, hi, 0.0]),
-                     st.sampled_from([math.nan, math.inf, 1e300, 1e3, 1e-3, 5e-324]))
-    # negative values (material added, outside every constructor's domain) are not fuzzed here: the
-    # kernel evaluates them with status 0 (test_kernel_validates_row_values, xfail)
+                     st.sampled_from([math.nan, math.inf, -math.inf, 1e300, -1e300, 1e3, 1e-3, -1e-6, 5e-324]))
 
 
 ROWS = st.lists(st.tuples(*[_row_value(c) for c in range(12)]), min_size=1, max_size=8)
@@ -283,27 +280,27 @@ def test_evaluate_rows_bad_shapes(models, shape):
     assert len(res.status) == 0  # an empty batch is an empty result
 
 
-@pytest.mark.xfail(strict=True, reason="gearmod/contact.py + kernel (cython_ext/lsa_kernel.pyx, _lsa_twin.py): "
-                                       "kahraman1997 baseline at T1 = 1e100 N m returns status 0 with "
-                                       "k_mean_N_per_m < 0 and ste_min_m < 0 (1e300 N m: inf STE harmonics); "
-                                       "it should carry a status flag (STATUS_NONFINITE or a new one)")
 @pytest.mark.parametrize("torque", [1e100, 1e300])
 def test_kernel_flags_absurd_torque(kahraman, torque):
     from gearmod.contact import ContactModel, ContactSettings
 
+    """Found by this fuzzing: at 1e100 N m the kernel returned status 0 with k_mean < 0 (1e300: inf
+    harmonics). Now refused by the contact model's load range (contact.py, its owner's fix)."""
     m = ContactModel(kahraman, ContactSettings(samples=15, slices=1))
     rows, kinds = m.rows_of(kahraman.baseline)
-    check_batch(m.evaluate_rows(rows, kinds, torque), rows)
+    try:
+        res = m.evaluate_rows(rows, kinds, torque)
+    except GearmodInputError as e:
+        assert "torque" in e.field
+        return
+    check_batch(res, rows)
 
 
-@pytest.mark.xfail(strict=True, reason="gearmod/contact.py evaluate_rows does not validate row values: a "
-                                       "negative relief magnitude (tip_mag = -1e-3 m, material added) is "
-                                       "evaluated with status 0 (PPTE 905 um), a NaN gear tip start with "
-                                       "zero magnitude with status 0, and a gear crowning of -1e300 m with "
-                                       "status 0 and inf STE harmonics, instead of GearmodInputError or a "
-                                       "status flag")
 @pytest.mark.parametrize("col, value", [(1, -1e-3), (6, math.nan), (11, -5e-6), (11, -1e300)])
 def test_kernel_validates_row_values(models, tractor, col, value):
+    """Found by this fuzzing: negative magnitudes, a NaN start of a zero relief and a crowning of
+    -1e300 m were evaluated with status 0 (the last with inf harmonics); now refused (contact.py,
+    its owner's _validate_rows)."""
     m = models["sampled"]
     rows, kinds = m.rows_of(tractor.baseline)
     rows = rows.copy()

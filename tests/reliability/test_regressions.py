@@ -116,3 +116,49 @@ def test_analyze_two_samples_is_an_error(capsys, tractor):
         analyze(tractor, None, settings=ContactSettings(samples=2, slices=1))
     assert_error_line(*run_cli(capsys, ["analyze", "tractor28x43", "--samples", "2"]), field="--samples")
     analyze(tractor, None, settings=ContactSettings(samples=3, slices=1))  # one harmonic: fine
+
+
+@pytest.mark.parametrize("table, key, value, field", [
+    ("pinion", "density_kg_per_mm3", 5e-324, "pinion.density_kg_per_mm3"),  # overflow in r_b²/I
+    ("pinion", "youngs_modulus_MPa", 5e-324, "pinion.youngs_modulus_MPa"),  # divide by zero in compliance
+    ("pinion", "addendum_modification_mm", 1e300, "pinion.addendum_modification_mm"),  # OverflowError in ISO 6336
+    ("pair", "torque_Nm", 1.7976931348623157e308, "pair.torque_Nm"),  # inf Hertz half-width in contact
+])
+def test_implausible_spec_values_are_refused(table, key, value, field):
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("tractor28x43")
+    d[table][key] = value
+    with pytest.raises(GearmodInputError, match=field.replace(".", r"\.")):
+        parse_case(d)
+
+
+def test_tiny_given_inertia_is_refused():
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("kahraman1997")
+    d["gear"]["inertia_kg_m2"] = 5e-324
+    with pytest.raises(GearmodInputError, match=r"gear\.inertia_kg_m2"):
+        parse_case(d)
+
+
+def test_polymer_gear_material_is_still_accepted():
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("tractor28x43")
+    d["gear"]["youngs_modulus_MPa"] = 3000.0  # POM / PA66
+    d["gear"]["density_kg_per_mm3"] = 1.4e-6
+    parse_case(d)
+
+
+@pytest.mark.parametrize("sep", ["\r", "\x0b", "\x0c", "\x1c", "\x85", "\u2028", "\r\n"])
+def test_error_with_a_line_separator_in_a_key_stays_one_line(capsys, tmp_path, sep):
+    """A TOML key holding '\\r' (or another line separator) split the error into two lines."""
+    from .conftest import assert_error_line, run_cli, to_toml
+
+    d = builtin_toml("tractor28x43")
+    d[f"x{sep}y"] = 1
+    f = tmp_path / "c.toml"
+    f.write_text(to_toml(d))
+    code, out, err = run_cli(capsys, ["show", str(f)])
+    assert_error_line(code, out, err, field="case.")
