@@ -502,7 +502,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
         sc = <double*>malloc(4 * sizeof(double))
         sl = <long*>malloc(sizeof(long))
         kx = <int*>malloc(4 * sizeof(int))
-        for r in prange(n, schedule="static"):
+        for r in prange(n, schedule="dynamic", chunksize=16):  # a descheduled thread does not stall the rest
             _design(rows, r, kinds, kargs, ds)
             _crown(&cm, ds, &w)
             pmax[r] = 0.0

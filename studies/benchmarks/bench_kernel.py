@@ -7,9 +7,14 @@ kernel throughput (OpenMP over designs, all cores).
 
 Designs: seeded random tip/root reliefs (0–40 µm, anywhere on the profile) and crowning
 (0–20 µm) on both built-in cases. Mesh data (a once-per-geometry cost) are built before
-timing. Kernel times are the best of ``--repeats`` (the twin, vectorised over the same
-designs: best of up to 3), interleaved so that load from other processes hits both
-alike; the ratio is twin time / kernel time of the same run. Writes
+timing. Per-core figures use the process CPU time of single-threaded runs (time spent
+descheduled by other processes does not count; wall-clock figures are in the JSON);
+kernel times are the best of ``--repeats`` (the twin, vectorised over the same designs:
+best of up to 3), interleaved with the twin's; the ratio is twin CPU time / kernel CPU
+time of the same run. The twin gains per design from larger batches (NumPy overhead per
+call is amortised), so it is also timed on the first ``--twin-small`` (200) designs, the
+batch size of the issue's measurements; the verdict uses the full batch. The
+multi-thread figure is wall-clock throughput. Writes
 ``studies/out/bench_kernel.json``.
 
 Run: ``python studies/benchmarks/bench_kernel.py [--designs N] [--repeats R] [--quick]``
@@ -76,13 +81,11 @@ def batch_args(model: ContactModel, rows, kinds):
             model._load(None), nh, st.samples is None)
 
 
-def best_time(fn, repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+def timed(fn) -> tuple[float, float]:
+    """(wall, process CPU) seconds of one call."""
+    t, c = time.perf_counter(), time.process_time()
+    fn()
+    return time.perf_counter() - t, time.process_time() - c
 
 
 def main(argv=None):
@@ -91,6 +94,8 @@ def main(argv=None):
     ap.add_argument("--repeats", type=int, default=5, help="timing repeats, best taken (default 5)")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1,
                     help="threads of the multi-thread kernel run (default: all cores)")
+    ap.add_argument("--twin-small", type=int, default=200,
+                    help="also time the twin on the first N designs (the issue's 200-design runs)")
     ap.add_argument("--quick", action="store_true", help="400 designs, 2 repeats (CI smoke run)")
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "out" / "bench_kernel.json")
     a = ap.parse_args(argv)
@@ -99,6 +104,7 @@ def main(argv=None):
     records = []
     print(f"{n} designs per case, best of {reps}; kernel threads=1 (per core) and threads={a.threads}")
     print(f"{'setting':28s} {'case':14s} {'kernel/s':>10s} {'twin/s':>9s} {'ratio':>6s} "
+          f"{'twin' + str(min(a.twin_small, n)) + '/s':>10s} {'ratio':>6s} "
           f"{'kernel {0} thr/s'.format(a.threads):>16s} {'max rel':>9s}")
     for key, st in SETTINGS.items():
         for case in CASES:
@@ -106,34 +112,45 @@ def main(argv=None):
             rows, kinds = random_rows(m, n, seed=2026)
             args = batch_args(m, rows, kinds)
             kernel.evaluate_batch(*args[:2], rows[:4], *args[3:])  # warm up (page in meshes)
-            # interleaved (kernel, twin, kernel multi-thread) so a load burst hits all alike
-            tk = tt = tm = float("inf")
+            # interleaved (kernel, twin, kernel multi-thread) so a load burst hits all alike;
+            # per-core figures from process CPU time (single-threaded runs), multi-thread wall
+            ns = min(a.twin_small, n)
+            small = args[:2] + (rows[:ns],) + args[3:]
+            tk = tt = tm = wk = ts = float("inf")
             for rep in range(reps):
-                tk = min(tk, best_time(lambda: kernel.evaluate_batch(*args, threads=1), 1))
+                w_, c_ = timed(lambda: kernel.evaluate_batch(*args, threads=1))
+                tk, wk = min(tk, c_), min(wk, w_)
                 if rep < max(1, min(reps, 3)):
-                    tt = min(tt, best_time(lambda: twin.evaluate_batch(*args), 1))
-                tm = min(tm, best_time(lambda: kernel.evaluate_batch(*args, threads=a.threads), 1))
+                    tt = min(tt, timed(lambda: twin.evaluate_batch(*args))[1])
+                    ts = min(ts, timed(lambda: twin.evaluate_batch(*small))[1])
+                tm = min(tm, timed(lambda: kernel.evaluate_batch(*args, threads=a.threads))[0])
             rk = kernel.evaluate_batch(*args, threads=1)
             rt = twin.evaluate_batch(*args)
             rel = max(float(np.max(np.abs(rk[k] - rt[k]) / np.maximum(np.abs(rt[k]), 1e-300)))
                       for k in ("ppte_m", "ste_mean_m", "k_mean_N_per_m", "max_pressure_Pa"))
             rec = {"setting": key, "label": LABELS[key], "case": case, "designs": n,
-                   "kernel_designs_per_s": n / tk, "twin_designs_per_s": n / tt, "ratio": tt / tk,
+                   "kernel_designs_per_s": n / tk, "kernel_designs_per_s_wall": n / wk,
+                   "twin_designs_per_s": n / tt, "ratio": tt / tk,
+                   "twin_small_designs": ns, "twin_small_designs_per_s": ns / ts,
+                   "ratio_small": (ts / ns) / (tk / n),
                    "threads": a.threads, "kernel_mt_designs_per_s": n / tm, "max_rel_diff": rel,
                    "target_designs_per_s": TARGETS[key]}
             records.append(rec)
             print(f"{LABELS[key]:28s} {case:14s} {n / tk:10.0f} {n / tt:9.0f} {tt / tk:6.1f} "
-                  f"{n / tm:16.0f} {rel:9.1e}")
+                  f"{ns / ts:10.0f} {rec['ratio_small']:6.1f} {n / tm:16.0f} {rel:9.1e}")
     print()
     ok = True
     for key in SETTINGS:
         rs = [r for r in records if r["setting"] == key]
         worst = min(r["kernel_designs_per_s"] for r in rs)
         ratio = min(r["ratio"] for r in rs)
+        ratio_s = min(r["ratio_small"] for r in rs)
         good = worst >= TARGETS[key] and ratio >= RATIO_TARGET
         ok &= good
-        print(f"{LABELS[key]}: slowest case {worst:.0f} designs/s (target {TARGETS[key]:.0f}), "
-              f"smallest ratio {ratio:.1f}x (target {RATIO_TARGET:.0f}x): {'met' if good else 'NOT met'}")
+        print(f"{LABELS[key]}: slowest case {worst:.0f} designs/s per core (target {TARGETS[key]:.0f}); "
+              f"smallest ratio {ratio:.1f}x vs the twin on all {n} designs, {ratio_s:.1f}x vs the twin on "
+              f"{rs[0]['twin_small_designs']} (target {RATIO_TARGET:.0f}x): {'met' if good else 'NOT met'} "
+              f"(judged on the {n}-design ratio)")
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok),
                                  "cpu_count": os.cpu_count()}, indent=2))
