@@ -125,3 +125,37 @@ def test_run_record_counts_the_flagged_designs(tractor, tmp_path):
     import json
 
     assert json.loads((tmp_path / "record.json").read_text())["status_counts"] == rec["status_counts"]
+
+
+# --------------------------------------------------------------------------- the dynamic objective
+def test_dynamic_problem_designs_beyond_the_bounds_are_violations():
+    """DynamicDesignProblem: an invalid design (the contact model refuses it) gets G = 1, the finite
+    penalty and its reason — no exception, no NaN."""
+    from gearmod.problems.dynamic import make_dynamic_problem
+
+    prob = make_dynamic_problem("kahraman1997", omega_range=(0.9, 1.05), n_points=2, samples=20)
+    mags = [i for i, nme in enumerate(prob.space.names) if "mag" in nme]
+    X = np.vstack([prob.xl - 1.0, prob.xu + 1.0, prob.xu])
+    X[1, mags] = 5000.0  # 5 mm reliefs
+    F, G, R = prob.evaluate(X, return_values_of=["F", "G", "reason"])
+    assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
+    assert G[0, 0] > 0 and G[1, 0] > 0 and F[0, 0] == prob.penalty and F[1, 0] == prob.penalty
+    assert "invalid design" in str(R[0]) and "invalid design" in str(R[1])
+
+
+@pytest.mark.xfail(strict=True, reason="problems/dynamic.py run_dynamic_optimisation: the run record of "
+                                       "--objective dynamic has no status_counts (failed sweeps / invalid "
+                                       "designs are not counted), and its history starts at best = inf "
+                                       "when no design is feasible (record.json is then written with "
+                                       "json.dumps(default=str): a non-strict 'Infinity' token)")
+def test_dynamic_run_record_counts_failures(capsys, tmp_path):
+    from .conftest import run_cli
+
+    code, out, err = run_cli(capsys, ["optimize", "kahraman1997", "--objective", "dynamic", "--algorithm", "de",
+                                      "--evals", "4", "--pop", "4", "--omega", "0.9:1.05", "--points", "2",
+                                      "--samples", "20", "--out", str(tmp_path), "--json"])
+    assert code == 0, err[-2000:]
+    import json
+
+    rec = json.loads(out)
+    assert "status_counts" in rec
