@@ -3,7 +3,17 @@
 
 Evaluates batches of designs over the mesh cycle without the GIL (OpenMP over designs).
 Its NumPy twin, gearmod/_lsa_twin.py, implements the same algorithm step for step and
-is the test oracle (parity to 1e-9 relative on seeded random designs).
+is the test oracle (parity to 1e-9 relative on seeded random designs;
+tests/unit/test_kernel_parity.py). Speed (studies/benchmarks/bench_kernel.py):
+
+- mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
+- 1/λ is stored per spring (multiplications in the Newton sums and loads), unloaded
+  springs take the tabulated floor compliance (no log, no division);
+- the piecewise-linear Newton skips its confirming pass when the active set cannot
+  change (bitwise the same result); the Hertz Newton stops predictively once its
+  observed quadratic rate makes the next change negligible (twin alike);
+- the golden section reuses values of repeated fine indices (twin alike);
+- batch mode computes neither the tangent stiffness nor per-slot loads.
 """
 
 import numpy as np

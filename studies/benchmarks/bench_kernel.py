@@ -30,6 +30,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXP
 import argparse  # noqa: E402
 import json  # noqa: E402
 import time  # noqa: E402
+from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
@@ -105,7 +106,7 @@ def main(argv=None):
     print(f"{n} designs per case, best of {reps}; kernel threads=1 (per core) and threads={a.threads}")
     print(f"{'setting':28s} {'case':14s} {'kernel/s':>10s} {'twin/s':>9s} {'ratio':>6s} "
           f"{'twin' + str(min(a.twin_small, n)) + '/s':>10s} {'ratio':>6s} "
-          f"{'kernel {0} thr/s'.format(a.threads):>16s} {'max rel':>9s}")
+          f"{f'kernel {a.threads} thr/s':>16s} {'max rel':>9s}")
     for key, st in SETTINGS.items():
         for case in CASES:
             m = ContactModel(case, st)
@@ -118,12 +119,12 @@ def main(argv=None):
             small = args[:2] + (rows[:ns],) + args[3:]
             tk = tt = tm = wk = ts = float("inf")
             for rep in range(reps):
-                w_, c_ = timed(lambda: kernel.evaluate_batch(*args, threads=1))
+                w_, c_ = timed(partial(kernel.evaluate_batch, *args, threads=1))
                 tk, wk = min(tk, c_), min(wk, w_)
                 if rep < max(1, min(reps, 3)):
-                    tt = min(tt, timed(lambda: twin.evaluate_batch(*args))[1])
-                    ts = min(ts, timed(lambda: twin.evaluate_batch(*small))[1])
-                tm = min(tm, timed(lambda: kernel.evaluate_batch(*args, threads=a.threads))[0])
+                    tt = min(tt, timed(partial(twin.evaluate_batch, *args))[1])
+                    ts = min(ts, timed(partial(twin.evaluate_batch, *small))[1])
+                tm = min(tm, timed(partial(kernel.evaluate_batch, *args, threads=a.threads))[0])
             rk = kernel.evaluate_batch(*args, threads=1)
             rt = twin.evaluate_batch(*args)
             rel = max(float(np.max(np.abs(rk[k] - rt[k]) / np.maximum(np.abs(rt[k]), 1e-300)))
