@@ -23,8 +23,9 @@ Measures
   evaluation grid (a run's value at e is its best after the last generation with n_eval <= e;
   a run that stopped early, e.g. CMA-ES on its own tolerances, keeps its last value);
 - targets 1.05 x and 1.01 x the best known value f* (the least value seen by any run, the sweep,
-  random search, or stored in the registry); evaluations to target = n_eval of the first
-  generation whose best reaches it (an upper bound by less than one generation);
+  random search, or the registry's best known design re-evaluated on the current model);
+  evaluations to target = n_eval of the first generation whose best reaches it (an upper bound by
+  less than one generation);
 - ECDF: fraction of runs that reached each target by e evaluations;
 - expected running time ERT = (evaluations of all runs until success or their end) / #successes
   (Hansen et al., COCO; ``null`` when no run succeeded). It is the fair measure for algorithms
@@ -292,12 +293,17 @@ def main(argv=None):
                  for alg, rs in runs_by_alg.items() for r in rs if r["best"] is not None]
         cands.append((sweep["best"][key], "sweep", sweep["best"]["params"]))
         cands += [(r["best"], "random", prob.params(r["best_x"])) for r in rnd]
-        if bench.best_known is not None:
-            bx = dict(zip(prob.space.names, bench.best_known_x, strict=True)) if bench.best_known_x else None
-            cands.append((bench.best_known, f"registry: {bench.best_known_source}", bx))
         fstar, fsrc, fx = min(cands, key=lambda c: c[0])
+        # the registry's design, re-evaluated on the current model (a stored value may be stale after a
+        # model change), counts only when this study did not reach it (ties within 1e-9 relative)
+        reg_now = None
+        if bench.best_known_x is not None:
+            bx = np.array(bench.best_known_x, dtype=float)
+            reg_now = float(prob.metrics(bx[None])[key][0])
+            if reg_now < fstar * (1 - 1e-9):
+                fstar, fsrc, fx = reg_now, f"registry design ({bench.best_known_source})", prob.params(bx)
         entry["best_known"] = {"value": fstar, "source": fsrc, "params": fx,
-                               "registry_before": bench.best_known}
+                               "registry_before": bench.best_known, "registry_design_now": reg_now}
         targets = {f"{t:.2f}": t * fstar for t in TARGETS}
         entry["targets"] = targets
         xs = x_of(prob, sweep["best"]["params"])
@@ -365,10 +371,13 @@ def main(argv=None):
             for f, x in zip(r["front_F"], r["front_X"], strict=True):
                 pts.append(tuple(f))
                 px.append(x)
-        if bench.reference_front:
-            for f in bench.reference_front:
-                pts.append(tuple(f))
-                px.append(None)
+        # the registry's front designs, re-evaluated on the current model (their stored values may be stale)
+        if getattr(bench, "reference_front_x", None):
+            XRF = np.array(bench.reference_front_x, dtype=float)
+            mr = prob.metrics(XRF)
+            for i in np.flatnonzero(mr["status"] == 0):
+                pts.append((mr["ppte_um"][i], mr["harmonic_objective_um"][i]))
+                px.append(XRF[i])
         # dominance on objectives rounded to 1e-9 µm: the M = 15 PPTE has a plateau whose "different"
         # values differ by ~1e-14 µm (floating-point noise), which would keep dominated designs
         P = np.round(np.array(pts, dtype=float), 9)
@@ -427,6 +436,7 @@ def main(argv=None):
         entry["tests"] = rank_tests(finals)
         doc["problems"][pn] = entry
         doc["registry"][pn] = {"reference_front": RF.tolist(), "reference_point": ref.tolist(),
+                               "reference_front_x": [None if x is None else [float(v) for v in x] for x in RX],
                                "best_known_hv": hv_ref, "best_known": float(RF[:, 0].min()),
                                "best_known_source": f"{NAME} (non-dominated union of all runs)"}
 
