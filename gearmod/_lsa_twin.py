@@ -243,21 +243,31 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
     return sign * best, state["pmax"], state["status"], state["F"]
 
 
-def _top2(y):
-    """Indices (n, 2) of the two largest cyclic local maxima of y (n, M); -1 if absent."""
+NTOP = 3  # coarse local extrema refined in converged mode (kernel: NTOP)
+
+
+def _topk(y):
+    """Indices (n, NTOP) of the best cyclic local maxima of y (n, M), best first; -1 if absent.
+
+    The kernel's scan: local maxima in index order, each inserted before the first kept value it
+    strictly exceeds.
+    """
     n, M = y.shape
     loc = (y >= np.roll(y, 1, axis=1)) & (y >= np.roll(y, -1, axis=1))
-    out = np.full((n, 2), -1, dtype=np.int64)
-    for i in range(n):
-        ks = np.flatnonzero(loc[i])
-        order = sorted(ks, key=lambda k: (-y[i, k], k))
-        picked = []
-        for k in order:  # strictly decreasing values, as the kernel (equal values: the first)
-            if not picked or y[i, k] < y[i, picked[-1]]:
-                picked.append(k)
-            if len(picked) == 2:
-                break
-        out[i, :len(picked)] = picked
+    out = np.full((n, NTOP), -1, dtype=np.int64)
+    for r in range(n):
+        vals = [-np.inf] * NTOP
+        idx = [-1] * NTOP
+        for k in np.flatnonzero(loc[r]):
+            v = y[r, k]
+            for i in range(NTOP):
+                if v > vals[i]:
+                    vals.insert(i, v)
+                    idx.insert(i, int(k))
+                    vals.pop()
+                    idx.pop()
+                    break
+        out[r] = idx
     return out
 
 
@@ -289,8 +299,8 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
     if converged:
         stride = fine.n_positions // M
         for sign in (1.0, -1.0):
-            tops = _top2(sign * ste)
-            for t in range(2):
+            tops = _topk(sign * ste)
+            for t in range(NTOP):
                 has = tops[:, t] >= 0
                 if not has.any():
                     continue

@@ -37,9 +37,9 @@ that slightly over-concentrates crowned loads).
 
 Sampling: ``samples=M`` evaluates the method's M equally spaced positions (phase 0 = a pair
 at the SAP). ``samples=None`` (default) is the converged evaluation: a uniform coarse grid
-of 64 positions (harmonics from it) plus golden-section refinement of the STE maximum and
-minimum on a fine grid of 4096 positions per cycle (a spacing of p_b/4096 bounds the PPTE
-error at a kink by slope × p_b/8192, < 0.01 µm for the built-in cases; tested).
+of 64 positions (harmonics from it) plus golden-section refinement, on a fine grid of 4096
+positions per cycle, around each of the three best coarse local maxima and minima of the STE
+(a spacing of p_b/4096 bounds the PPTE error at a kink by slope × p_b/8192).
 
 Coarse grid size, evidence (2026-12, 100 random designs per case: tip/root reliefs
 0–40 µm anywhere on the profile, crowning 0–20 µm, 10 slices; against a brute-force
@@ -47,10 +47,12 @@ evaluation at all 4096 positions): with 64 coarse points the STE harmonics 1..7 
 within 0.44 % (tractor28x43) / 0.30 % (kahraman1997) of the dense ones relative to the
 largest harmonic, the mean-harmonic objective within 0.43 % / 0.24 %; with 32 points
 1.6 % / 1.5 % and 1.9 % / 1.8 %, beyond the 1 % bound, so 64 is kept. PPTE: mean error
-0.0005 µm for both sizes, but one tractor design had 0.050 µm (64 and 32 alike): its
-global STE minimum is a narrow kink whose coarse neighbours lie above two other coarse
-local minima, so the top-two selection does not refine it (a known limit, not a grid
-spacing effect).
+0.0005 µm for both sizes, but one tractor design had 0.050 µm (64 and 32 alike) when only
+the two best coarse extrema were refined: its global STE minimum is a narrow kink whose
+coarse neighbours lie above two other coarse local minima. Refining the best three removes
+it: on 100 other random designs per case (4 slices) the converged PPTE is within 0.002 µm
+of the 4096-position brute force (max 2e-14 µm tractor28x43, 0.0019 µm kahraman1997), at
+~10 % more cost.
 """
 
 from __future__ import annotations
