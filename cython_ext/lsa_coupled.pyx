@@ -473,24 +473,31 @@ cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
         w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
 
 
-cdef void _top2(const double* y, int M, double sign, int* out) noexcept nogil:
-    cdef int k, b1 = -1, b2 = -1
-    cdef double v, p, q, v1 = -INFINITY, v2 = -INFINITY
+cdef enum:
+    NTOP = 3  # coarse local extrema refined in converged mode (as lsa_kernel.pyx)
+
+
+cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
+    """The NTOP best cyclic local maxima of sign*y, best first (lsa_kernel.pyx's _topk)."""
+    cdef int k, i, j
+    cdef double v, p, q
+    cdef double vals[NTOP]
+    for i in range(NTOP):
+        out[i] = -1
+        vals[i] = -INFINITY
     for k in range(M):
         v = sign * y[k]
         p = sign * y[(k + M - 1) % M]
         q = sign * y[(k + 1) % M]
         if v >= p and v >= q:
-            if v > v1:
-                b2 = b1
-                v2 = v1
-                b1 = k
-                v1 = v
-            elif v > v2:
-                b2 = k
-                v2 = v
-    out[0] = b1
-    out[1] = b2
+            for i in range(NTOP):
+                if v > vals[i]:
+                    for j in range(NTOP - 1, i, -1):
+                        vals[j] = vals[j - 1]
+                        out[j] = out[j - 1]
+                    vals[i] = v
+                    out[i] = k
+                    break
 
 
 cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const Design* ds,
@@ -621,10 +628,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
                 sc[2] = pmax[r]
                 sl[0] = status[r]
                 for i in range(2):
-                    kx[0] = -1
-                    kx[1] = -1
-                    _top2(&ste[r, 0], M, 1.0 if i == 0 else -1.0, kx)
-                    for k in range(2):
+                    _topk(&ste[r, 0], M, 1.0 if i == 0 else -1.0, kx)
+                    for k in range(NTOP):
                         if kx[k] >= 0:
                             v = _golden(&fm, kx[k], stride, 1.0 if i == 0 else -1.0, ds, W, &w, loads,
                                         &sc[2], sl)

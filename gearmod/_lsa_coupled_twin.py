@@ -266,19 +266,11 @@ def _solve(mesh, k, ds, W, Fw, warm):
     return ste, ktan, pm, ex / W, status, loads
 
 
-def _top2(y, sign):
-    b1 = b2 = -1
-    v1 = v2 = -math.inf
-    M = len(y)
-    for k in range(M):
-        v, p, q = sign * y[k], sign * y[(k - 1) % M], sign * y[(k + 1) % M]
-        if v >= p and v >= q:
-            if v > v1:
-                b2, v2 = b1, v1
-                b1, v1 = k, v
-            elif v > v2:
-                b2, v2 = k, v
-    return b1, b2
+def _topk(y, sign):
+    """The kernel's scan: the 3 best cyclic local maxima of sign*y, best first (-1 if absent)."""
+    from ._lsa_twin import _topk as topk
+
+    return tuple(int(k) for k in topk((sign * np.asarray(y))[None, :])[0])
 
 
 def _golden(fine, k_star, stride, sign, ds, W, Fw, acc):
@@ -350,7 +342,7 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
         if converged:
             acc = [pm, st]
             for i, sign in enumerate((1.0, -1.0)):
-                for kx in _top2(ste, sign):
+                for kx in _topk(ste, sign):
                     if kx >= 0:
                         v = _golden(fine, kx, stride, sign, ds, W, Fw, acc)
                         if i == 0 and v > hi:
