@@ -261,26 +261,39 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
-def _validate_rows(rows: np.ndarray) -> None:
-    """Design rows must be finite, with non-negative roll angles, magnitudes and crowning."""
+def row_domain_errors(rows: np.ndarray) -> list:
+    """Per design row: None if inside the kernel's domain, else a GearmodInputError saying why.
+
+    The domain: finite numbers, non-negative roll angles, magnitudes and crowning (a
+    modification removes material), magnitudes and crowning below 1 mm (micro-geometry).
+    """
     from .modifications import ROW_FIELDS
 
-    bad = ~np.isfinite(rows)
-    if bad.any():
-        i, c = np.argwhere(bad)[0]
-        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
-                                f"must be finite, got {rows[i, c]}")
-    neg = rows < 0
-    if neg.any():
-        i, c = np.argwhere(neg)[0]
-        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
-                                f"must be >= 0 (a modification removes material), got {rows[i, c]:g}")
-    big = rows[:, [1, 3, 5, 7, 9, 11]] > 1e-3
-    if big.any():
-        i, c = np.argwhere(big)[0]
-        c = [1, 3, 5, 7, 9, 11][c]
-        raise GearmodInputError(f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}",
-                                f"{rows[i, c]:g} m is not a micro-geometry modification (> 1 mm)")
+    rows = np.atleast_2d(rows)
+    mags = np.zeros(rows.shape[1], dtype=bool)
+    mags[[1, 3, 5, 7, 9, 11]] = True
+    with np.errstate(invalid="ignore"):
+        bad = ~np.isfinite(rows) | (rows < 0) | (mags & (rows > 1e-3))
+    out = [None] * len(rows)
+    for i in np.flatnonzero(bad.any(axis=1)):
+        c = int(np.flatnonzero(bad[i])[0])
+        v = rows[i, c]
+        name = f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}"
+        if not np.isfinite(v):
+            reason = f"must be finite, got {v}"
+        elif v < 0:
+            reason = f"must be >= 0 (a modification removes material), got {v:g}"
+        else:
+            reason = f"{v:g} m is not a micro-geometry modification (> 1 mm)"
+        out[i] = GearmodInputError(name, reason)
+    return out
+
+
+def _validate_rows(rows: np.ndarray) -> None:
+    """Raise the first :func:`row_domain_errors` error, if any."""
+    for e in row_domain_errors(rows):
+        if e is not None:
+            raise e
 
 
 class ContactModel:

@@ -88,6 +88,17 @@ def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: 
     return prob
 
 
+def _finite(x):
+    """JSON-safe copy: non-finite floats become None (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points: int = 20,
                              metric: str = "semi_amplitude", n_harmonics: int | None = None, zeta: float = 0.01,
                              out_dir: str | Path | None = None, progress: bool = False, dask: str | None = None,
@@ -133,18 +144,23 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
         if spec.evals is None and spec.generations is None:
             termination = ("n_eval", DEFAULT_DYNAMIC_EVALS)
         history = []
+        flagged = {"count": 0}
 
         def cb(alg):
-            F = alg.pop.get("F")
-            G = alg.pop.get("G")
+            # the designs evaluated in this generation: the offspring (the initial population first)
+            pop = alg.off if (getattr(alg, "off", None) is not None and alg.n_gen > 1) else alg.pop
+            F = pop.get("F")
+            G = pop.get("G")
             ok = (G <= 0).all(axis=1) if G is not None and G.size else np.ones(len(F), dtype=bool)
+            flagged["count"] += int((~ok).sum())
             cur = float(F[ok, 0].min()) if ok.any() else math.inf
-            prev = history[-1]["best"] if history else math.inf
-            history.append({"n_evals": int(alg.evaluator.n_eval), "best": min(prev, cur)})
+            prev = history[-1]["best"] if history and history[-1]["best"] is not None else math.inf
+            best = min(prev, cur)
+            history.append({"n_evals": int(alg.evaluator.n_eval), "best": best if math.isfinite(best) else None})
             if progress:
                 import sys
 
-                sys.stderr.write(f"dynamic {spec.algorithm}: {alg.evaluator.n_eval} evals, best {min(prev, cur):.4f}\n")
+                sys.stderr.write(f"dynamic {spec.algorithm}: {alg.evaluator.n_eval} evals, best {best:.4f}\n")
 
         res = minimize(algo_problem, algorithm, termination, seed=int(spec.seed), callback=cb)
         X = res.X if res.X is not None else res.pop.get("X")[0]
@@ -180,6 +196,8 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
                      "ppte_um": float(br0.ppte_m[0]) * 1e6,
                      "harmonic_objective_um": float(br0.harmonic_objective_m[0]) * 1e6},
         "history": history,
+        "status_counts": ({"invalid design or failed dynamic integration (G > 0)": flagged["count"]}
+                          if flagged["count"] else {}),
         "dynamic": {"metric": metric, "rpm_range": rpm_range, "omega_range": omega_range, "n_points": n_points,
                     "zeta": zeta, "n_harmonics": prob.model_kwargs["n_harmonics"],
                     "backend": "dask" if dask else f"processes({processes})"},
@@ -193,5 +211,5 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
         record["design_file"] = str(f)
         import json
 
-        atomic_write_text(out / "record.json", json.dumps(record, indent=1, default=str))
-    return record
+        atomic_write_text(out / "record.json", json.dumps(_finite(record), indent=1, default=str, allow_nan=False))
+    return _finite(record)

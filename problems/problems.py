@@ -211,11 +211,25 @@ class GearDesignProblem(Problem):
         Flagged designs carry NaN here; :meth:`_evaluate` turns them into penalties.
         """
         rows, kinds = self.space.decode(X)
-        rows = np.ascontiguousarray(rows, dtype=float)
+        rows = np.array(rows, dtype=float)
         n = len(rows)
         per = {k: [] for k in ("ppte", "harm", "hk", "p", "ext")}
         status = np.zeros(n, dtype=np.int64)
         reasons = [""] * n
+        # designs outside the kernel's domain (beyond the bounds: negative or huge reliefs) are
+        # flagged, not sent to the kernel: the rest of the population is still evaluated
+        from ..contact import row_domain_errors
+
+        outside = np.zeros(n, dtype=bool)
+        for i, err in enumerate(row_domain_errors(rows)):
+            if err is not None:
+                outside[i] = True
+                status[i] = -2
+                reasons[i] = f"design outside the modelled domain: {err}"
+        if outside.any():
+            safe, _ = self.space.decode(np.atleast_2d(self.space.baseline_x()))
+            rows[outside] = safe[0]
+        rows = np.ascontiguousarray(rows)
         for torque in self.torques_Nm:
             res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque)
             per["ppte"].append(np.asarray(res.ppte_m, dtype=float) * 1e6)
@@ -236,6 +250,8 @@ class GearDesignProblem(Problem):
             "max_pressure_MPa": np.max(np.vstack(per["p"]), axis=0),
             "extended_load_fraction": np.max(np.vstack(per["ext"]), axis=0),
         }
+        for v in out.values():
+            v[outside] = np.nan
         needed = [out[k] for k in self.objective_names]
         if self.max_pressure_MPa is not None:
             needed.append(out["max_pressure_MPa"])

@@ -460,7 +460,11 @@ def run_optimisation(
     from pymoo.optimize import minimize
 
     if resume and ckpt is not None and ckpt.exists():
-        algorithm = pickle.loads(ckpt.read_bytes())
+        try:
+            algorithm = pickle.loads(ckpt.read_bytes())
+        except Exception as e:  # a truncated or foreign file: say so, never a traceback
+            raise GearmodInputError("--resume", f"{ckpt} is damaged ({type(e).__name__}: {e}); "
+                                                "delete it to restart the run from its seed") from None
         algorithm.problem = algo_problem
         algorithm.n_iter += 1  # the checkpoint was taken inside _post_advance, before its increment
         monitor = algorithm.callback
@@ -505,7 +509,13 @@ def resume_run(
     out = Path(out_dir)
     if not (out / SPEC_FILE).exists():
         raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
-    spec = RunSpec.from_json(json.loads((out / SPEC_FILE).read_text()), case=case)
+    try:
+        spec = RunSpec.from_json(json.loads((out / SPEC_FILE).read_text()), case=case)
+    except GearmodInputError:
+        raise
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as e:
+        raise GearmodInputError("--resume", f"{out / SPEC_FILE} is damaged or not a gearmod run spec: "
+                                            f"{type(e).__name__}: {e}") from None
     return run_optimisation(
         spec, out_dir=out, progress=progress, model=model, resume=True, _stop_after=_stop_after
     )
