@@ -63,7 +63,8 @@ def test_serial_equals_dask_local_cluster(tmp_path):
     serial = _run(argv + ["--out", str(tmp_path / "serial")], tmp_path)
     dask = _run(argv + ["--out", str(tmp_path / "dask"), "--dask"], tmp_path)
     assert _comparable(dask) == _comparable(serial)
-    assert (tmp_path / "dask" / "best_design.toml").read_bytes() == (tmp_path / "serial" / "best_design.toml").read_bytes()
+    d, s = (tmp_path / w / "best_design.toml" for w in ("dask", "serial"))
+    assert d.read_bytes() == s.read_bytes()
 
 
 # --------------------------------------------------------------------------- dynamic ElementwiseProblem

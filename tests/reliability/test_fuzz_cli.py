@@ -5,8 +5,9 @@ Every run either succeeds (exit 0; with ``--json`` one strict JSON document on s
 are all finite) or fails with exit status 2, exactly one stderr line ``gearmod: error: <field>:
 <reason>``, nothing on stdout, and nothing written to ``--out`` (INTERFACE.md, Errors).
 
-Fuzz cases per run (CI profile, derandomised; ×10 in the ``slow`` profile): option grammar 120,
-random tokens 80, case/design files through the CLI 40 — 240 in-process CLI runs, plus 9 real
+Fuzz cases per run (CI profile, derandomised; ×10 with random seeds in the long ``slow``
+profile, GEARMOD_FUZZ_LONG=1): option grammar 120, random tokens 80, case files through the CLI
+40 — 240 in-process CLI runs, plus 10 valid runs of every algorithm/command and 9 real
 subprocesses. Costly paths are bounded by construction (``--samples``/``--generations``/``--pop``
 /``--grid``/``--points`` drawn from small or invalid values; ``dynamics`` always ``--serial`` and
 ``--method sweep``; no ``--dask``): pseudo-arclength continuation and Dask are exercised elsewhere.
@@ -239,7 +240,8 @@ SUBPROCESS_CASES = [
 ]
 
 
-@pytest.mark.parametrize("argv, status, field", SUBPROCESS_CASES, ids=[" ".join(a[1:4]) for a, _, _ in SUBPROCESS_CASES])
+@pytest.mark.parametrize("argv, status, field", SUBPROCESS_CASES,
+                         ids=[" ".join(a[1:4]) for a, _, _ in SUBPROCESS_CASES])
 def test_cli_subprocess(argv, status, field, tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_bytes(b"name = \"x\"\n[pair\n\xff")

@@ -3,10 +3,11 @@
 Every input either loads (a validated GearPair / Modifications whose analysis is finite) or
 raises :class:`gearmod.errors.GearmodInputError` naming a field; nothing else may escape.
 
-Fuzz cases per run (hypothesis ``max_examples``; CI profile, derandomised; the ``slow`` profile
-runs ×10 with random seeds): case-dict mutations 150 per built-in case (300), raw TOML text 150,
-edge-of-meshing geometry 60 + 40, DESIGN mutations 150, reliefs at the bounds 120 — 820 in all
-(the session prints the examples actually run in its terminal summary).
+Fuzz cases per run (hypothesis ``max_examples``; CI profile, derandomised; the long ``slow``
+profile, GEARMOD_FUZZ_LONG=1, runs ×10 with random seeds): case-dict mutations 150 per built-in
+case (300), raw TOML text 150, edge-of-meshing geometry 60 + 40 (the pointed-tip space holds only
+96 distinct examples), DESIGN mutations 150, reliefs at the bounds 120 — 820 in all. The session
+prints the examples actually run in its terminal summary (whole suite: 1670 CI, ~16 400 long).
 """
 
 from __future__ import annotations
