@@ -32,6 +32,7 @@ RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
 YOUNGS_RANGE_PA = (1e8, 1e13)
 DENSITY_RANGE_KG_PER_M3 = (10.0, 1e5)
 MAX_TORQUE_NM = 1e9
+MIN_TORQUE_NM = 1e-6  # 5e-324 N m made the Hertz half-width 0 (0/0 in the contact mesh)
 MAX_ADDENDUM_MODIFICATION_MODULES = 5.0
 
 
@@ -238,9 +239,9 @@ class GearPair:
         if isinstance(self.torque_Nm, bool) or not isinstance(self.torque_Nm, (int, float)) \
                 or not math.isfinite(self.torque_Nm) or self.torque_Nm <= 0:
             raise GearmodInputError("pair.torque_Nm", f"must be a finite number > 0, got {self.torque_Nm!r}")
-        if self.torque_Nm > MAX_TORQUE_NM:
-            raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m exceeds {MAX_TORQUE_NM:g} N m: "
-                                                      "not a gear load")
+        if not MIN_TORQUE_NM <= self.torque_Nm <= MAX_TORQUE_NM:
+            raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m is not a gear load (allowed "
+                                                      f"{MIN_TORQUE_NM:g} .. {MAX_TORQUE_NM:g} N m)")
 
     def with_torque(self, torque_Nm: float) -> GearPair:
         return replace(self, torque_Nm=torque_Nm)

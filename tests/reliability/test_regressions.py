@@ -123,6 +123,7 @@ def test_analyze_two_samples_is_an_error(capsys, tractor):
     ("pinion", "youngs_modulus_MPa", 5e-324, "pinion.youngs_modulus_MPa"),  # divide by zero in compliance
     ("pinion", "addendum_modification_mm", 1e300, "pinion.addendum_modification_mm"),  # OverflowError in ISO 6336
     ("pair", "torque_Nm", 1.7976931348623157e308, "pair.torque_Nm"),  # inf Hertz half-width in contact
+    ("pair", "torque_Nm", 5e-324, "pair.torque_Nm"),  # zero Hertz half-width: 0/0 in contact._build_mesh
 ])
 def test_implausible_spec_values_are_refused(table, key, value, field):
     from gearmod.spec import parse_case
