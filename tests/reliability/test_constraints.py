@@ -72,14 +72,10 @@ def test_flag_reason_is_the_kernels(problem):
         "non-finite kernel output"
 
 
-@pytest.mark.xfail(strict=True, reason="problems/problems.py GearDesignProblem.metrics passes the whole "
-                                       "population to ContactModel.evaluate_rows, which (contact.py "
-                                       "_validate_rows) raises GearmodInputError for ONE row outside its "
-                                       "domain (a magnitude < 0 or > 1 mm, from a design beyond the bounds, "
-                                       "e.g. xl - 1 or a 5000 um relief): the whole evaluation crashes "
-                                       "instead of that row getting G > 0 with a reason")
 @pytest.mark.parametrize("case", ["below_xl", "above_xu_5mm", "negative_magnitude"])
 def test_designs_beyond_the_bounds_are_violations(problem, case):
+    """Found by these tests: ONE row outside the kernel's domain (a magnitude < 0 or > 1 mm) made
+    evaluate_rows raise for the whole population; fixed in f62d6ff (problems owner)."""
     X = np.repeat(problem.space.baseline_x()[None, :], 3, axis=0)
     mags = [i for i, nme in enumerate(problem.space.names) if "mag" in nme]
     if case == "below_xl":
@@ -143,13 +139,10 @@ def test_dynamic_problem_designs_beyond_the_bounds_are_violations():
     assert "invalid design" in str(R[0]) and "invalid design" in str(R[1])
 
 
-@pytest.mark.xfail(strict=True, reason="problems/dynamic.py run_dynamic_optimisation: the run record of "
-                                       "--objective dynamic has no status_counts (failed sweeps / invalid "
-                                       "designs are not counted), and its history starts at best = inf "
-                                       "when no design is feasible (record.json is then written with "
-                                       "json.dumps(default=str): a non-strict 'Infinity' token)")
 def test_dynamic_run_record_counts_failures(capsys, tmp_path):
-    from .conftest import run_cli
+    """Found by these tests: the dynamic run record had no status_counts and could hold inf
+    (non-strict 'Infinity' in record.json); fixed in f62d6ff (problems owner)."""
+    from .conftest import assert_finite_json, run_cli
 
     code, out, err = run_cli(capsys, ["optimize", "kahraman1997", "--objective", "dynamic", "--algorithm", "de",
                                       "--evals", "4", "--pop", "4", "--omega", "0.9:1.05", "--points", "2",
@@ -157,5 +150,7 @@ def test_dynamic_run_record_counts_failures(capsys, tmp_path):
     assert code == 0, err[-2000:]
     import json
 
-    rec = json.loads(out)
-    assert "status_counts" in rec
+    rec = assert_finite_json(out)
+    assert isinstance(rec["status_counts"], dict)
+    assert_finite_json((tmp_path / "record.json").read_text())
+    json.dumps(rec, allow_nan=False)

@@ -150,12 +150,10 @@ def test_resume_of_a_missing_or_corrupt_directory_is_an_input_error(tmp_path, ca
                       field="--resume")
 
 
-@pytest.mark.xfail(strict=True, reason="problems/runner.py resume_run: a corrupt spec.json ('{not json' -> "
-                                       "json.JSONDecodeError), a spec.json with an unknown key (TypeError from "
-                                       "RunSpec(**d)) or a truncated checkpoint.pkl (pickle.UnpicklingError / "
-                                       "EOFError) escapes as a traceback instead of GearmodInputError('--resume')")
 @pytest.mark.parametrize("damage", ["spec_not_json", "spec_unknown_key", "checkpoint_truncated"])
 def test_resume_of_a_damaged_directory_is_an_input_error(tmp_path, capsys, damage):
+    """Found by these tests: a corrupt spec.json (JSONDecodeError), an unknown spec key (TypeError)
+    or a truncated checkpoint.pkl (UnpicklingError) escaped as tracebacks; fixed in f62d6ff."""
     from .conftest import assert_error_line, run_cli
 
     d = tmp_path / "run"
