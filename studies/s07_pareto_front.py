@@ -13,7 +13,9 @@ feasible non-dominated designs seen). Front A through :func:`gearmod.problems.ru
 problems: PPTE at the nominal torque, and PPTE worst case (``robust="max"``) over 50, 60, ...,
 120 % of it. Both ends and the knee of each front are marked: the knee is the front point
 farthest from the chord between the two ends in objectives normalised by the front's range
-(Das 1999; with < 3 points the point nearest the normalised ideal). Every marked design is
+(Das 1999; with < 3 points the point nearest the normalised ideal). Because the M = 15 front is
+nearly degenerate (the sampled PPTE has a floor that designs of low harmonic content reach, study
+8), front A is also computed with the converged evaluation (NSGA-II, up to 3 seeds). Every marked design is
 re-evaluated with the converged evaluation (``*_converged``). Front A's marked designs and the
 original get amplitude–frequency curves (500–22000 rpm, 7 stiffness harmonics from 20 samples,
 ζ = 0.01, up and down sweeps; as study 6); front B's marked designs get PPTE against torque.
@@ -28,6 +30,8 @@ ppte_worst_um (50–120 %), and ``*_converged``},
 (M = 15, sorted by f1), ``front_converged`` (the same designs, converged), ``n_points``,
 ``hypervolume`` (reference point 1.1·original), ``marked`` {"min_ppte", "knee", "min_harmonic":
 {index, F, F_converged, params, dynamics {...as study 6}}}},
+``front_harmonic_converged`` {the same with the converged evaluation, up to 3 seeds: front, front_sampled,
+n_points, seeds, marked {F_converged, F_sampled, params, dynamics, dynamics_label}},
 ``front_robust`` {objectives ["ppte_nominal_um", "ppte_worst_50_120_um"], torques_Nm, front,
 front_converged, n_points, hypervolume, marked {... with ``ppte_vs_torque_um`` (M = 15) and
 ``ppte_vs_torque_um_converged`` on ``torque_grid_Nm``}}, ``original_dynamics``.
@@ -197,6 +201,23 @@ def main(argv=None):
                          "params": space.params(XA[i])}
     print("front A:", len(FA), "points;", {k: [round(v, 4) for v in m["F"]] for k, m in marked_a.items()}, flush=True)
 
+    # ---- front A with the converged evaluation (the M = 15 front is nearly degenerate: study 8)
+    FK, XK = [], []
+    for s in seeds[: max(1, min(3, n_seeds))]:
+        rec = run_optimisation(RunSpec(case=CASE, objective="both", algorithm="nsga2", samples=None, seed=s,
+                                       pop=pop, generations=gens))
+        FK.append(np.array([[e["ppte_um"], e["harmonic_objective_um"]] for e in rec["front"]]))
+        XK.append(np.array([[e["params"][n] for n in space.names] for e in rec["front"]]))
+        print(f"front A (converged) seed {s}: {len(rec['front'])} points", flush=True)
+    FK, XK = union_front(FK, XK)
+    FKs = fb("sampled", XK)
+    marked_k = {}
+    for key, i in (("min_ppte", 0), ("knee", knee_index(FK)), ("min_harmonic", len(FK) - 1)):
+        marked_k[key] = {"index": int(i), "F_converged": FK[i].tolist(), "F_sampled": FKs[i].tolist(),
+                         "params": space.params(XK[i])}
+    print("front A converged:", len(FK), "points;",
+          {k: [round(v, 4) for v in m["F_converged"]] for k, m in marked_k.items()}, flush=True)
+
     # ---- front B: PPTE nominal vs worst case over 50–120 % (direct pymoo, archive callback)
     FB, XB, n_evals_b = [], [], []
     for s in seeds:
@@ -231,13 +252,25 @@ def main(argv=None):
     print("front B:", len(FB), "points;", {k: [round(v, 4) for v in m["F"]] for k, m in marked_b.items()}, flush=True)
 
     # ---- dynamics of front A's marked designs and the original
-    labels = {"original": x0, "min PPTE": XA[marked_a["min_ppte"]["index"]],
-              "knee": XA[marked_a["knee"]["index"]], "min harmonic": XA[marked_a["min_harmonic"]["index"]]}
+    # (designs that coincide, e.g. on a one-point front, are swept once)
+    labels = {"original": x0}
+    alias = {}
+    for tag, marked, XX in (("M=15", marked_a, XA), ("conv", marked_k, XK)):
+        for key, lab in (("min_ppte", "min PPTE"), ("knee", "knee"), ("min_harmonic", "min harmonic")):
+            x = XX[marked[key]["index"]]
+            same = [k for k, v in labels.items() if np.allclose(v, x, rtol=0, atol=1e-9)]
+            name = f"{lab} ({tag})"
+            if same:
+                alias[(tag, key)] = same[0]
+            else:
+                labels[name] = x
+                alias[(tag, key)] = name
     mods = [(lab, space.to_modifications(x, lab)) for lab, x in labels.items()]
     dyn, _, _ = dynamics_of(pair, mods, quick=args.quick, out_png=out / "s07_dynamics.png",
-                            title=f"{CASE}: marked designs of the PPTE–harmonic front")
-    for key, lab in (("min_ppte", "min PPTE"), ("knee", "knee"), ("min_harmonic", "min harmonic")):
-        marked_a[key]["dynamics"] = dyn[lab]
+                            title=f"{CASE}: marked designs of the PPTE–harmonic fronts (M = 15, converged)")
+    for (tag, key), lab in alias.items():
+        (marked_a if tag == "M=15" else marked_k)[key]["dynamics"] = dyn[lab]
+        (marked_a if tag == "M=15" else marked_k)[key]["dynamics_label"] = lab
     for lab, d in dyn.items():
         print(f"{lab:13s} max semi-amp {d['max_semi_amplitude']:.3f} at Ω {d['Omega_at_max']:.3f}; "
               f"contact loss max {d['max_contact_loss_fraction']:.3f}", flush=True)
@@ -251,6 +284,9 @@ def main(argv=None):
         m = marked_a[key]
         ax.plot(*m["F"], mk, ms=10, color="k", mfc="none", label=key)
         ax.plot(*m["F_converged"], mk, ms=8, color="C3", mfc="none")
+    ax.plot(FK[:, 0], FK[:, 1], "s-", ms=3, lw=0.8, color="C2", label=f"front, converged ({len(FK)} designs)")
+    for key, mk in zip(marked_k, ("s", "*", "D"), strict=True):
+        ax.plot(*marked_k[key]["F_converged"], mk, ms=10, color="C2", mfc="none")
     ax.plot(*F0, "P", ms=9, color="0.4", label="original (M = 15)")
     ax.set_xlabel("PPTE [µm]")
     ax.set_ylabel("mean STE harmonic 1..7 [µm]")
@@ -299,6 +335,10 @@ def main(argv=None):
         "front_harmonic": {"objectives": ["ppte_um", "harmonic_objective_um"], "front": FA, "front_converged": FAc,
                            "n_points": len(FA), "reference_point": ref_a, "hypervolume": hva, "marked": marked_a,
                            "params": [space.params(x) for x in XA]},
+        "front_harmonic_converged": {"objectives": ["ppte_um", "harmonic_objective_um"], "evaluation": "converged",
+                                     "front": FK, "front_sampled": FKs, "n_points": len(FK),
+                                     "seeds": seeds[: max(1, min(3, n_seeds))], "marked": marked_k,
+                                     "params": [space.params(x) for x in XK]},
         "front_robust": {"objectives": ["ppte_nominal_um", "ppte_worst_50_120_um"], "torques_Nm": list(torques),
                          "front": FB, "front_converged": FBc, "n_points": len(FB), "reference_point": ref_b,
                          "hypervolume": hvb, "marked": marked_b, "torque_grid_Nm": tgrid,
@@ -309,6 +349,8 @@ def main(argv=None):
     for name, F in (("A", FA), ("B", FB)):
         C.check(len(F) >= 1 and np.all(np.isfinite(F)), f"front {name} has finite points")
         C.check(len(nondominated(F)) == len(F), f"front {name} is non-dominated")
+    C.check(len(nondominated(FK)) == len(FK) and np.all(np.isfinite(FK)), "converged front A is non-dominated")
+    C.check(FK[0, 0] < F0c[0] and FK[-1, 1] < F0c[1], "converged front A's ends beat the original (converged)")
     C.check(FA[0, 0] < F0[0], "front A's min-PPTE end beats the original on PPTE")
     C.check(FA[-1, 1] < F0[1], "front A's min-harmonic end beats the original on the harmonic objective")
     C.check(FB[0, 0] < F0[0], "front B's min-nominal end beats the original on nominal PPTE")

@@ -113,11 +113,11 @@ def collect_designs(pair, space, seed: int, quick: bool) -> dict:
 
 def main(argv=None):
     p = C.parser(NAME, __doc__.splitlines()[0])
-    p.add_argument("--draws", type=int, default=None, help="Monte Carlo draws (quick 24, full 400)")
+    p.add_argument("--draws", type=int, default=None, help="Monte Carlo draws (quick 24, full 1000)")
     args = p.parse_args(argv)
     out = C.out_dir(args, NAME)
     t_start = time.perf_counter()
-    n_draws = args.draws or (24 if args.quick else 400)
+    n_draws = args.draws or (24 if args.quick else 1000)
 
     from gearmod.problems.problems import make_problem
 
