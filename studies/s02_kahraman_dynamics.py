@@ -96,9 +96,9 @@ def main(argv=None) -> dict:
     coexist = []
     for x0 in (None, -5.0, 8.0, 5.0):
         p = steady_state(model, 0.8, None if x0 is None else (x0, 0.0))
-        coexist.append({"x0": model.static_deflection if x0 is None else x0, "semi_amplitude": p.semi_amplitude, "mean": p.mean, "period": p.period,
-                        "contact_loss_fraction": p.contact_loss_fraction, "backside_fraction": p.backside_fraction,
-                        "success": p.success})
+        coexist.append({"x0": model.static_deflection if x0 is None else x0, "semi_amplitude": p.semi_amplitude,
+                        "mean": p.mean, "period": p.period, "contact_loss_fraction": p.contact_loss_fraction,
+                        "backside_fraction": p.backside_fraction, "success": p.success})
 
     # ---------------------------------------------------------------- numbers
     w = up.omega
