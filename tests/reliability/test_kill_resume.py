@@ -174,3 +174,22 @@ def test_resume_of_a_damaged_directory_is_an_input_error(tmp_path, capsys, damag
     except Exception as e:  # the traceback a user would see
         pytest.fail(f"{type(e).__name__}: {e}")
     assert_error_line(code, out, err, field="--resume")
+
+
+@pytest.mark.xfail(strict=True, reason="problems/runner.py: atomic_write_bytes leaves its mkstemp file "
+                                       "'.checkpoint.pkl.<random>.tmp' when the process is SIGKILLed between "
+                                       "mkstemp and os.replace (seen in 1 of 15 random kills of a real run); "
+                                       "neither --resume nor the end of the run removes such stale temporary "
+                                       "files, so they accumulate (~30 kB each) in the run directory")
+def test_resume_removes_stale_temporary_files(tmp_path, capsys):
+    from .conftest import run_cli
+
+    d = tmp_path / "run"
+    code, _, err = run_cli(capsys, ["optimize", "tractor28x43", "--samples", "15", "--generations", "2",
+                                    "--out", str(d), "--json"])
+    assert code == 0, err
+    stale = d / ".checkpoint.pkl.k1ll3d.tmp"  # what a writer killed mid-write leaves behind
+    stale.write_bytes((d / "checkpoint.pkl").read_bytes()[:100])
+    code, _, err = run_cli(capsys, ["optimize", "tractor28x43", "--resume", str(d), "--json"])
+    assert code == 0, err
+    assert not stale.exists()
