@@ -17,8 +17,9 @@ failure:
 
 from __future__ import annotations
 
-import numpy as np
 import tomllib
+
+import numpy as np
 
 from ..spec import parse_modifications
 from .gray import GrayBinaryProblem
