@@ -7,10 +7,11 @@ are all finite) or fails with exit status 2, exactly one stderr line ``gearmod: 
 
 Fuzz cases per run (CI profile, derandomised; ×10 with random seeds in the long ``slow``
 profile, GEARMOD_FUZZ_LONG=1): option grammar 120, random tokens 80, case files through the CLI
-40 — 240 in-process CLI runs, plus 10 valid runs of every algorithm/command and 9 real
-subprocesses. Costly paths are bounded by construction (``--samples``/``--generations``/``--pop``
-/``--grid``/``--points`` drawn from small or invalid values; ``dynamics`` always ``--serial`` and
-``--method sweep``; no ``--dask``): pseudo-arclength continuation and Dask are exercised elsewhere.
+40, DESIGN files through analyze/optimize --design 40 — 280 in-process CLI runs, plus 10 valid
+runs of every algorithm/command and 9 real subprocesses. Costly paths are bounded by construction
+(``--samples``/``--generations``/``--pop``/``--grid``/``--points`` drawn from small or invalid
+values; ``dynamics`` always ``--serial`` and ``--method sweep``; no ``--dask``): pseudo-arclength
+continuation and Dask are exercised elsewhere.
 """
 
 from __future__ import annotations
@@ -224,6 +225,30 @@ def test_fuzz_cli_case_files(slow, capsys, tmp_path):
             check_analysis_doc(d)
 
     fuzz("cli.case_files", 40, st.tuples(mutated(base), st.sampled_from(["show", "analyze"])), body, slow=slow)
+
+
+@pytest.mark.parametrize("slow", PROFILES)
+def test_fuzz_cli_design_files(slow, capsys, tmp_path, tractor):
+    """Mutated DESIGN files through analyze/dynamics --design: exit 0 with finite JSON, or exit 2."""
+    from .test_fuzz_spec import _design_doc, check_analysis_doc, mutated
+
+    base = _design_doc(tractor)
+    f = tmp_path / "d.toml"
+
+    def body(ex):
+        doc, cmd = ex
+        f.write_text(to_toml(doc))
+        if cmd == "analyze":
+            argv = ["analyze", "tractor28x43", "--design", str(f), "--samples", "15", "--slices", "1", "--json"]
+        else:
+            argv = ["optimize", "tractor28x43", "--design", str(f), "--algorithm", "cmaes", "--samples", "15",
+                    "--evals", "4", "--out", str(tmp_path / "o"), "--json"]
+        code, d = check_run(capsys, argv)
+        if code == 0 and cmd == "analyze":
+            check_analysis_doc(d)
+
+    fuzz("cli.design_files", 40, st.tuples(mutated(base), st.sampled_from(["analyze", "analyze", "optimize"])),
+         body, slow=slow)
 
 
 # --------------------------------------------------------------------------- real subprocesses

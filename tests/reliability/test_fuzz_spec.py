@@ -7,7 +7,7 @@ Fuzz cases per run (hypothesis ``max_examples``; CI profile, derandomised; the l
 profile, GEARMOD_FUZZ_LONG=1, runs ×10 with random seeds): case-dict mutations 150 per built-in
 case (300), raw TOML text 150, edge-of-meshing geometry 60 + 40 (the pointed-tip space holds only
 96 distinct examples), DESIGN mutations 150, reliefs at the bounds 120 — 820 in all. The session
-prints the examples actually run in its terminal summary (whole suite: 1670 CI, ~16 400 long).
+prints the examples actually run in its terminal summary (whole suite: 1710 CI, ~16 800 long).
 """
 
 from __future__ import annotations
