@@ -50,14 +50,15 @@ class BenchmarkProblem:
 
 
 # Filled from studies/s08_optimiser_benchmark.py, full mode (20 seeds x 2 500 evaluations of the method's GA,
-# DE, CMA-ES, PSO, NSGA-II and random search, plus the sweep), run on a clean snapshot of commit caa25d8 (the
-# FE-calibrated fast model of d0d7474). The study writes the block to paste (s08_registry_known.txt); objective
-# values in µm, design vectors in deg/µm. These are golden values of the current model:
+# DE, CMA-ES, PSO, NSGA-II and random search, plus the sweep), run on a clean snapshot of commit c0da95e (the
+# FE-calibrated fast model of d0d7474, the refined converged evaluation of 161143c; the M = 15 entries were
+# identical at caa25d8, before 161143c). The study writes the block to paste (s08_registry_known.txt);
+# objective values in µm, design vectors in deg/µm. These are golden values of the current model:
 # tests/studies/test_studies_part2.py re-evaluates them and says when they are stale.
 KNOWN: dict[str, dict] = {
     "tractor28x43-ppte-8": {
         "best_known": 1.2812997535781636,
-        "best_known_source": "s08_optimiser_benchmark at caa25d8 (pso seed 17)",
+        "best_known_source": "s08_optimiser_benchmark at c0da95e (pso seed 17)",
         "best_known_x": [
             27.4899311816,
             1.55284351799,
@@ -71,7 +72,7 @@ KNOWN: dict[str, dict] = {
     },
     "tractor28x43-harmonics-8": {
         "best_known": 0.1271999205219153,
-        "best_known_source": "s08_optimiser_benchmark at caa25d8 (pso seed 2)",
+        "best_known_source": "s08_optimiser_benchmark at c0da95e (pso seed 2)",
         "best_known_x": [
             31.1242387109,
             13.4749055699,
@@ -81,6 +82,20 @@ KNOWN: dict[str, dict] = {
             15.2573611946,
             27.4768070565,
             0.956342908953,
+        ],
+    },
+    "tractor28x43-ppte-8-converged": {
+        "best_known": 1.3274317762896448,
+        "best_known_source": "s08_optimiser_benchmark at c0da95e (cmaes seed 15)",
+        "best_known_x": [
+            31.450409624,
+            7.93959156576,
+            24.4049702682,
+            39.1701357172,
+            29.5050034381,
+            3.16571073179,
+            23.0332674079,
+            12.0625832661,
         ],
     },
     "tractor28x43-both-8": {
@@ -278,7 +293,7 @@ KNOWN: dict[str, dict] = {
         "reference_point": [10.9863281007, 1.52180193298],
         "best_known": 1.281299754,
         "best_known_hv": 13.5330217411,
-        "best_known_source": "s08_optimiser_benchmark at caa25d8 (non-dominated union of all runs' designs)",
+        "best_known_source": "s08_optimiser_benchmark at c0da95e (non-dominated union of all runs' designs)",
     },
 }
 
