@@ -38,10 +38,12 @@ def _comparable(doc: dict) -> dict:
 
 
 def _mtime(p: Path):
+    """Identity of the file's current version: os.replace gives a new inode (coarse mtimes may tie)."""
     try:
-        return p.stat().st_mtime_ns
+        st = p.stat()
     except FileNotFoundError:
         return None
+    return st.st_ino, st.st_mtime_ns, st.st_size
 
 
 def _start(argv, cwd):
