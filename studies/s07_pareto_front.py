@@ -287,10 +287,16 @@ def main(argv=None):
     ax.plot(FK[:, 0], FK[:, 1], "s-", ms=3, lw=0.8, color="C2", label=f"front, converged ({len(FK)} designs)")
     for key, mk in zip(marked_k, ("s", "*", "D"), strict=True):
         ax.plot(*marked_k[key]["F_converged"], mk, ms=10, color="C2", mfc="none")
-    ax.plot(*F0, "P", ms=9, color="0.4", label="original (M = 15)")
+    # zoom on the fronts; the original (far off) is named in the title
+    allF = np.vstack([FA, FAc, FK])
+    lo, hi = allF.min(axis=0), allF.max(axis=0)
+    pad = 0.08 * np.maximum(hi - lo, 1e-3)
+    ax.set_xlim(lo[0] - pad[0], hi[0] + pad[0])
+    ax.set_ylim(lo[1] - pad[1], hi[1] + pad[1])
     ax.set_xlabel("PPTE [µm]")
     ax.set_ylabel("mean STE harmonic 1..7 [µm]")
-    ax.set_title(f"{CASE}: NSGA-II, {n_seeds} seeds × {pop}×{gens}", fontsize=9)
+    ax.set_title(f"{CASE}: NSGA-II, {n_seeds} seeds × {pop}×{gens} (original: PPTE {F0[0]:.2f}, "
+                 f"harmonic {F0[1]:.3f} µm at M = 15)", fontsize=8)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
