@@ -34,6 +34,9 @@ DENSITY_RANGE_KG_PER_M3 = (10.0, 1e5)
 MAX_TORQUE_NM = 1e9
 MIN_TORQUE_NM = 1e-6  # 5e-324 N m made the Hertz half-width 0 (0/0 in the contact mesh)
 MAX_ADDENDUM_MODIFICATION_MODULES = 5.0
+MODULE_RANGE_M = (1e-5, 1.0)  # 0.01 mm .. 1000 mm; a 1e297 mm module overflowed (OverflowError)
+FACE_WIDTH_RANGE_MODULES = (0.01, 1000.0)  # b/m; a 1e-300 mm face overflowed the Hertz terms
+MIN_TIP_ROUND_MODULES = 1e-3  # a 1e-300 mm tip round overflowed 1/R (a sharp corner is refused anyway)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -140,6 +143,13 @@ class Gear:
                      "bore_diameter_m", "hob_tip_radius_m"):
             _finite_field(self, name, getattr(self, name), positive=True,
                           allow_zero=name == "hob_tip_radius_m")
+        if not MODULE_RANGE_M[0] <= self.module_m <= MODULE_RANGE_M[1]:
+            raise GearmodInputError("module_m", f"{self.module_m * 1e3:g} mm is outside {MODULE_RANGE_M[0] * 1e3:g} "
+                                                f".. {MODULE_RANGE_M[1] * 1e3:g} mm")
+        lo, hi = FACE_WIDTH_RANGE_MODULES
+        if not lo * self.module_m <= self.face_width_m <= hi * self.module_m:
+            raise GearmodInputError("face_width_m", f"{self.face_width_m * 1e3:g} mm is outside {lo:g} .. {hi:g} "
+                                                    "modules")
         _finite_field(self, "pressure_angle", self.pressure_angle_rad, positive=True)
         if not math.radians(5) < self.pressure_angle_rad < math.radians(40):
             raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
@@ -153,6 +163,10 @@ class Gear:
             v = getattr(self, name)
             if v is not None:
                 _finite_field(self, name, v, positive=True, allow_zero=name == "tip_round_radius_m")
+        rt = self.tip_round_radius_m
+        if rt is not None and 0 < rt < MIN_TIP_ROUND_MODULES * self.module_m:
+            raise GearmodInputError("tip_round_radius_m", f"{rt * 1e3:g} mm is below {MIN_TIP_ROUND_MODULES:g} "
+                                                          "module: effectively a sharp corner")
         if self.root_diameter_m >= self.tip_diameter_m:
             raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
         if self.bore_diameter_m >= self.root_diameter_m:

@@ -163,3 +163,33 @@ def test_error_with_a_line_separator_in_a_key_stays_one_line(capsys, tmp_path, s
     f.write_text(to_toml(d))
     code, out, err = run_cli(capsys, ["show", str(f)])
     assert_error_line(code, out, err, field="case.")
+
+
+@pytest.mark.parametrize("key, value, field", [
+    ("face_width_mm", 6.548415341397778e-307, "gear.face_width_mm"),  # overflow in the Hertz terms (contact.py)
+    ("tip_round_radius_mm", 1e-300, "gear.tip_round_radius_mm"),  # overflow in 1/R (contact.py)
+    ("face_width_mm", 1e12, "gear.face_width_mm"),
+])
+def test_gear_dimensions_relative_to_the_module(key, value, field):
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("tractor28x43")
+    d["gear"][key] = value
+    with pytest.raises(GearmodInputError, match=field.replace(".", r"\.")):
+        parse_case(d)
+
+
+@pytest.mark.parametrize("scale", [1e-300, 1e300])
+def test_whole_pair_scaled_out_of_range(scale):
+    """Every length ×1e300 raised OverflowError (34, 'Numerical result out of range')."""
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("tractor28x43")
+    d.pop("modifications")
+    for tab in ("pinion", "gear"):
+        for k in list(d[tab]):
+            if k.endswith("_mm"):
+                d[tab][k] *= scale
+    d["pair"]["centre_distance_mm"] *= scale
+    with pytest.raises(GearmodInputError, match=r"module_mm"):
+        parse_case(d)
