@@ -44,7 +44,10 @@ hostile_scalar = st.one_of(
 hostile_value = st.one_of(hostile_scalar, st.dictionaries(st.sampled_from(["a", "type", "teeth"]), hostile_scalar,
                                                           max_size=2))
 key_names = st.one_of(st.sampled_from(["teeth", "module_mm", "type", "tip", "root", "pinion", "gear", "pair",
-                                       "magnitude_um", "end_roll_deg", "extra", "Teeth", "module"]),
+                                       "magnitude_um", "end_roll_deg", "extra", "Teeth", "module",
+                                       # optional keys: adding them with hostile values reaches their checks
+                                       "tip_round_radius_mm", "mass_kg", "inertia_kg_m2", "base_diameter_mm",
+                                       "backlash_mm", "addendum_modification_mm", "crowning_um", "label"]),
                       st.text(min_size=1, max_size=8))
 
 
