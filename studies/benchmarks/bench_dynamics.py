@@ -1,9 +1,9 @@
 """Benchmark of the dynamic model (issue 6): a 200-point up+down sweep, the continuation over the same
 range, and the same sweep with scipy ``solve_ivp`` as the baseline, in one run.
 
-Inputs: kahraman1997-like PLACEHOLDERS (see tests/validation/test_dynamics_validation.py) until the
-contact analysis provides k(t): 50-tooth pinion, m_e ≈ 0.745 kg, k0 = 3.5e8 N/m, k̄_1 = 0.1, k̄_2 = 0.03,
-b = 0.068 mm, T_g = 340/0.070475 N, ζ = 0.01, σ = 1e8 1/m (σ̄ = 6800), Ω = 0.7 … 1.3.
+Inputs: kahraman1997 from the contact analysis (gearmod.analysis.dynamic_inputs: k(t) from 20 samples
+per mesh cycle, 5 harmonics as the method; m_e from the stated inertias; b from the geometry),
+ζ = 0.01, σ = 1e8 1/m (σ̄ = σ·b), Ω = 0.7 … 1.3.
 
 scipy baseline: the same settle-and-record loop (same chunks of periods, settle tolerance, outputs and
 tolerances rtol 1e-8 / atol 1e-10) with ``solve_ivp(method="LSODA")`` on the NumPy twin of the ODE, run
@@ -31,13 +31,13 @@ from gearmod.dynamics.inputs import DynamicInputs
 from gearmod.dynamics.model import DynamicModel
 from gearmod.dynamics.orbits import continuation
 from gearmod.dynamics.sweep import SweepSettings, detect_period, omega_grid, run_sweeps, steady_state
-from gearmod.objectives import FourierSeries
 
 
 def kahraman_like() -> DynamicInputs:
-    rb, inertia, k0 = 0.070475, 0.0074, 3.5e8
-    return DynamicInputs(FourierSeries(k0, np.array([0.1, 0.03]) * k0, np.array([0.3, 1.1])),
-                         1.0 / (2 * rb**2 / inertia), 0.068e-3, 340.0 / rb, 50, label="kahraman1997-like")
+    """kahraman1997's DynamicInputs from the contact analysis (20 samples, 5 harmonics)."""
+    from gearmod.analysis import dynamic_inputs
+
+    return dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)
 
 
 def scipy_steady_state(model: DynamicModel, omega: float, z0, s: SweepSettings) -> tuple[float, int]:
