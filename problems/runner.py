@@ -454,6 +454,10 @@ def run_optimisation(
         fresh = build_algorithm(spec, problem)  # validates everything before anything is written
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
+        # a writer killed between mkstemp and os.replace leaves ".<name>.<random>.tmp": no live
+        # writer can own one now (one run per directory), so they are removed
+        for stale in out.glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
         if not resume or not (out / SPEC_FILE).exists():
             atomic_write_text(out / SPEC_FILE, json.dumps(spec.to_json(), indent=2))
     ckpt = None if out is None else out / CHECKPOINT

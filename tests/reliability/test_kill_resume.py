@@ -178,11 +178,6 @@ def test_resume_of_a_damaged_directory_is_an_input_error(tmp_path, capsys, damag
     assert_error_line(code, out, err, field="--resume")
 
 
-@pytest.mark.xfail(strict=True, reason="problems/runner.py: atomic_write_bytes leaves its mkstemp file "
-                                       "'.checkpoint.pkl.<random>.tmp' when the process is SIGKILLed between "
-                                       "mkstemp and os.replace (seen in 1 of 15 random kills of a real run); "
-                                       "neither --resume nor the end of the run removes such stale temporary "
-                                       "files, so they accumulate (~30 kB each) in the run directory")
 def test_resume_removes_stale_temporary_files(tmp_path, capsys):
     from .conftest import run_cli
 
