@@ -15,11 +15,8 @@ from cython.parallel cimport parallel, prange
 from libc.math cimport fabs, floor, log, sqrt, cos, sin, M_PI, INFINITY
 from libc.stdlib cimport malloc, free
 
-cdef double HERTZ_TOL = 1e-13
-cdef int HERTZ_MAXIT = 40
-cdef double FLOOR = 1e-9
-cdef double GOLD = 0.6180339887498949
-cdef double BIG_HALF = 0.5
+include "_lsa_common.pxi"
+
 cdef int LCP_MAXIT = 200
 cdef double GAP_TOL = 1e-12
 
@@ -44,13 +41,6 @@ cdef struct Mesh:
     double edge
 
 
-cdef struct Design:
-    double ts1, ta1, rs1, rm1, re1, cb1
-    double ts2, ta2, rs2, rm2, re2, cb2
-    int tk1, rk1, tk2, rk2
-    double tip1, tip2, b1, b2
-
-
 cdef struct Work:
     int* vs       # valid slots (nv)
     double* e     # (nv*Su) index a*Su + b
@@ -71,30 +61,6 @@ cdef struct Work:
     double* av    # (J*Su) M^-1 1 of each block
     double* bv    # (J*Su) M^-1 e of each block
     int* idx      # (J,)
-
-
-cdef inline double _pow_k(double u, int k) noexcept nogil:
-    return u if k == 1 else u * u
-
-
-cdef inline double _clip01(double u) noexcept nogil:
-    if u < 0.0:
-        return 0.0
-    if u > 1.0:
-        return 1.0
-    return u
-
-
-cdef inline double _relief(double eps, double ts, double ta, double tip, double rs, double rm,
-                           double re, int tk, int rk) noexcept nogil:
-    cdef double out = 0.0
-    cdef double tl = tip - ts
-    cdef double rl = rs - re
-    if tl > 0.0:
-        out = out + ta * _pow_k(_clip01((eps - ts) / tl), tk)
-    if rl > 0.0:
-        out = out + rm * _pow_k(_clip01((rs - eps) / rl), rk)
-    return out
 
 
 cdef void _gauss2(int n, double* A, double* b1, double* b2) noexcept nogil:
@@ -421,16 +387,6 @@ cdef Mesh _mesh(object md, _MeshHold h):
     return m
 
 
-cdef inline void _design(const double[:, ::1] rows, Py_ssize_t r, const long[::1] kinds,
-                         const double[::1] kargs, Design* d) noexcept nogil:
-    d.ts1 = rows[r, 0]; d.ta1 = rows[r, 1]; d.rs1 = rows[r, 2]; d.rm1 = rows[r, 3]
-    d.re1 = rows[r, 4]; d.cb1 = rows[r, 5]
-    d.ts2 = rows[r, 6]; d.ta2 = rows[r, 7]; d.rs2 = rows[r, 8]; d.rm2 = rows[r, 9]
-    d.re2 = rows[r, 10]; d.cb2 = rows[r, 11]
-    d.tk1 = <int>kinds[0]; d.rk1 = <int>kinds[1]; d.tk2 = <int>kinds[2]; d.rk2 = <int>kinds[3]
-    d.tip1 = kargs[0]; d.tip2 = kargs[1]; d.b1 = kargs[2]; d.b2 = kargs[3]
-
-
 cdef Work _alloc(int J, int Su) noexcept nogil:
     cdef Work w
     cdef int n = J * Su
@@ -473,31 +429,6 @@ cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
         w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
 
 
-cdef enum:
-    NTOP = 3  # coarse local extrema refined in converged mode (as lsa_kernel.pyx)
-
-
-cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
-    """The NTOP best cyclic local maxima of sign*y, best first (lsa_kernel.pyx's _topk)."""
-    cdef int k, i, j
-    cdef double v, p, q
-    cdef double vals[NTOP]
-    for i in range(NTOP):
-        out[i] = -1
-        vals[i] = -INFINITY
-    for k in range(M):
-        v = sign * y[k]
-        p = sign * y[(k + M - 1) % M]
-        q = sign * y[(k + 1) % M]
-        if v >= p and v >= q:
-            for i in range(NTOP):
-                if v > vals[i]:
-                    for j in range(NTOP - 1, i, -1):
-                        vals[j] = vals[j - 1]
-                        out[j] = out[j - 1]
-                    vals[i] = v
-                    out[i] = k
-                    break
 
 
 cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const Design* ds,
