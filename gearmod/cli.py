@@ -237,16 +237,10 @@ def cmd_optimize(args):
     from .problems import cli as prob_cli
     from .spec import load_case
 
-    args.case = load_case(args.case) if not getattr(args, "resume", None) else _maybe_case(args.case)
+    args.case = load_case(args.case)
     args.design = _load_designs(args, args.case)
     doc = prob_cli.run_optimize(args)
     _emit(args, doc, prob_cli.format_optimize(doc))
-
-
-def _maybe_case(name):
-    from .spec import load_case
-
-    return load_case(name)
 
 
 def cmd_dynamics(args):

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from . import units as u
 from .errors import GearmodInputError
 
 
@@ -121,4 +120,4 @@ def plot_analysis(doc: dict, path, *, n_harmonics: int = 7) -> Path:
     return p
 
 
-__all__ = ["plot_mesh", "plot_analysis", "u"]
+__all__ = ["plot_mesh", "plot_analysis"]

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -594,7 +594,3 @@ def design_to_toml(mods: Modifications, case_name: str) -> str:
     """A DESIGN file (INTERFACE.md) for ``mods``."""
     head = f"case = {_fmt(case_name)}\nlabel = {_fmt(mods.label)}\n"
     return head + "\n" + _mods_tables(mods, "")
-
-
-def gear_fields() -> list[str]:
-    return [f.name for f in fields(Gear)]
