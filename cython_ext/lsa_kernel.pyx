@@ -549,28 +549,3 @@ def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs
     return {"ste_m": np.asarray(ste), "k_tangent_N_per_m": np.asarray(ktan), "loads_N": np.asarray(loads),
             "max_pressure_Pa": np.asarray(pmax), "extended_load_fraction": np.asarray(ext),
             "status": np.asarray(status)}
-
-
-def refine_extremum(fine, double[::1] row, long[::1] kinds, double[::1] kargs, double W, int k_star,
-                    int stride, double sign):
-    """Golden-section refinement around coarse index k_star on ``fine`` (cold start); for tests."""
-    cz, sw = _solved_slices(fine)
-    lfl, ilfl = _floor_tables(fine, W)
-    cdef Mesh m = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac, fine.kind, cz, sw,
-                        lfl, ilfl)
-    cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
-    cdef Design ds
-    cdef Work w
-    cdef double pm = 0.0, v
-    cdef long st = 0
-    cdef int i
-    cdef double* loads = <double*>malloc(m.J * sizeof(double))
-    _design(rows, 0, kinds, kargs, &ds)
-    w = _alloc(m.J, m.Su, 0)
-    _crown(&m, &ds, &w)
-    for i in range(m.J * m.Su):
-        w.Fw[i] = 0.0
-    v = _golden(&m, k_star, stride, sign, &ds, W, &w, loads, &pm, &st)
-    _free(&w)
-    free(loads)
-    return v

@@ -92,12 +92,6 @@ def _load_designs(args, pair):
     return load_design(d, pair)
 
 
-def _settings(args, **extra):
-    from .contact import ContactSettings
-
-    return ContactSettings(samples=args.samples, stiffness=args.stiffness, **extra)
-
-
 def _emit(args, doc: dict, text: str):
     if args.json:
         sys.stdout.write(json.dumps(_jsonable(doc), indent=1, allow_nan=False) + "\n")
