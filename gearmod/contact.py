@@ -18,8 +18,9 @@ involute and grows roughly with the square of the distance past the path end.
 Equilibrium at each position: each slot × face slice is a spring with initial
 separation e = kinematic gap + pinion relief + gear relief + crowning (MODEL.md §2) and
 secant compliance λ = q_local/L_s + A − κ ln F (load-dependent Weber Hertz term; see
-:mod:`gearmod.compliance.analytical`). The body wind-up c_w of both gears is shared by all
-loaded teeth: all contacts act (to within the angle of a corner contact's normal to the
+:mod:`gearmod.compliance.analytical`). The body compliance c_w of both gears (annulus
+wind-up plus the FE-calibrated rim term, :func:`~gearmod.compliance.analytical.windup_compliance`)
+is shared by all loaded teeth: all contacts act (to within the angle of a corner contact's normal to the
 line of action, < 2°, neglected) along the line of action, so its effect is the common
 series term c_w ΣF = c_w W and the complementarity problem
 
