@@ -5,8 +5,23 @@ Metadata lives in pyproject.toml; this file only declares the Cython extensions
 no silent pure-Python fallback in production (the NumPy twin is a test oracle).
 """
 
+import hashlib
+from pathlib import Path
+
 from Cython.Build import cythonize
 from setuptools import Extension, setup
+
+
+def _source_hash() -> str:
+    """Digest of the kernel sources, compiled in as SOURCE_HASH (same as gearmod._source_tree.source_hash)."""
+    h = hashlib.sha256()
+    for p in sorted((Path(__file__).resolve().parent / "cython_ext").glob("*.px[id]")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+MACROS = [("GEARMOD_SRC_HASH", f'"{_source_hash()}"')]
 
 extensions = [
     Extension(
@@ -15,6 +30,7 @@ extensions = [
         # OpenMP parallelises the batch over designs (NOTES.md §F: without -fopenmp prange is serial)
         extra_compile_args=["-O3", "-fopenmp"],
         extra_link_args=["-fopenmp"],
+        define_macros=MACROS,
     ),
     Extension(
         "gearmod._ext.lsa_coupled",
@@ -22,6 +38,7 @@ extensions = [
         # coupled (FE) load sharing, issue 4; same flags as the uncoupled kernel
         extra_compile_args=["-O3", "-fopenmp"],
         extra_link_args=["-fopenmp"],
+        define_macros=MACROS,
     ),
 ]
 

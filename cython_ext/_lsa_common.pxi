@@ -85,3 +85,15 @@ cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
                     vals[i] = v
                     out[i] = k
                     break
+
+
+cdef extern from *:
+    """
+    #ifndef GEARMOD_SRC_HASH
+    #define GEARMOD_SRC_HASH "unknown"
+    #endif
+    """
+    const char* GEARMOD_SRC_HASH
+
+# digest of cython_ext/ at build time (setup.py); gearmod._ext.load compares it with the sources
+SOURCE_HASH = GEARMOD_SRC_HASH.decode("ascii")

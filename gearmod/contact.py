@@ -473,7 +473,9 @@ class ContactModel:
         else:
             nh = N_HARMONICS
         if backend == "cython":
-            from ._ext import lsa_kernel as impl
+            from ._ext import load
+
+            impl = load("lsa_kernel")
         elif backend == "numpy":
             from . import _lsa_twin as impl
         else:
@@ -529,7 +531,9 @@ class ContactModel:
         else:
             mesh = self.mesh_data(M)
             if backend == "cython":
-                from ._ext import lsa_kernel as impl
+                from ._ext import load
+
+                impl = load("lsa_kernel")
             else:
                 from . import _lsa_twin as impl
             det = impl.evaluate_positions(mesh, rows[0], kinds, self._kernel_args(), W)

@@ -1,0 +1,41 @@
+"""Compiled kernels (built from cython_ext/ by setup.py).
+
+In a source checkout whose kernel was not built in place (``python setup.py build_ext
+--inplace`` or ``pip install -e .``) but which pip installed with ``pip install .``, the
+installed copy's compiled kernels are used, provided they were built from the same kernel
+sources (the digest compiled in as ``SOURCE_HASH``, see :mod:`gearmod._source_tree`).
+"""
+
+from pathlib import Path as _Path
+
+_here = _Path(__file__).resolve().parent
+if not any(_here.glob("lsa_kernel*.so")) and not any(_here.glob("lsa_kernel*.pyd")):
+    from .._source_tree import installed_ext_dir as _installed
+
+    _dir = _installed()
+    if _dir is not None:
+        __path__.append(str(_dir))  # noqa: F821 - the package's own __path__
+
+
+def load(name: str):
+    """Import the compiled kernel ``name``; in a source checkout refuse one built from other sources.
+
+    Raises ImportError naming the fix when the binary's compiled-in ``SOURCE_HASH`` differs from
+    the digest of ``cython_ext/`` (an edited kernel not rebuilt, or a stale ``pip install .``).
+    """
+    import importlib
+
+    from .._source_tree import is_source_checkout, source_hash
+
+    try:
+        mod = importlib.import_module(f"{__name__}.{name}")
+    except ImportError as exc:
+        raise ImportError(f"gearmod's compiled kernel {name!r} is not built: run `pip install -e .` "
+                          f"(or `python setup.py build_ext --inplace`) in the repository root ({exc})") from exc
+    if is_source_checkout():
+        built, current = getattr(mod, "SOURCE_HASH", "unknown"), source_hash()
+        if built != current:
+            raise ImportError(f"gearmod's compiled kernel {name!r} was built from other sources "
+                              f"(digest {built}, cython_ext/ is {current}): rebuild it with "
+                              "`python setup.py build_ext --inplace` or reinstall")
+    return mod

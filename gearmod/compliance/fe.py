@@ -435,7 +435,9 @@ def with_coupling(mesh: MeshData, C: np.ndarray | None = None) -> FEMeshData:
 # --------------------------------------------------------------------------- evaluation
 def _impl(backend: str):
     if backend == "cython":
-        from .._ext import lsa_coupled as impl
+        from .._ext import load
+
+        impl = load("lsa_coupled")
     elif backend == "numpy":
         from .. import _lsa_coupled_twin as impl
     else:
