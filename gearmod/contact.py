@@ -82,25 +82,19 @@ N_HARMONICS = 7
 CONVERGED_COARSE = 64
 CONVERGED_FINE = 4096
 
-STATUS_OK = 0
-STATUS_HERTZ = 1
-STATUS_WINDOW = 2
-STATUS_NONFINITE = 4
-STATUS_LCP = 8
-STATUS_MESSAGES = {
-    STATUS_HERTZ: "Hertz fixed-point iteration did not converge",
-    STATUS_WINDOW: "deflection exceeds the extended-contact window (load too high for the modelled corner zone)",
-    STATUS_NONFINITE: "non-finite result (design outside the tooth?)",
-    STATUS_LCP: "coupled (FE) complementarity pivoting did not converge",
-}
+from .status import (  # noqa: E402,F401 - re-exported: the flags are defined in gearmod.status
+    STATUS_HERTZ,
+    STATUS_LCP,
+    STATUS_MESSAGES,
+    STATUS_NONFINITE,
+    STATUS_OK,
+    STATUS_WINDOW,
+    status_message,
+)
 
 
 def _is_real(x) -> bool:
     return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
-
-
-def status_message(code: int) -> str:
-    return "; ".join(m for b, m in STATUS_MESSAGES.items() if code & b) or "ok"
 
 
 @dataclass(frozen=True)
