@@ -9,21 +9,18 @@ the sum of the pinion and gear amounts at the two contact points.
 - k = 1 linear, k = 2 parabolic; a zero-length relief is no relief;
 - lead crowning C_b (2ζ/b)², ζ the face position from the gear's own face centre.
 
-The design row (the kernel's input) holds, per gear (pinion first), six SI numbers:
-``tip_start_roll_rad, tip_mag_m, root_start_roll_rad, root_mag_m, root_end_roll_rad,
-crowning_m``; the relief kinds are a separate int array ``[tip_p, root_p, tip_g, root_g]``.
+The design row (the kernel's input) holds, per gear (pinion first), six SI numbers; the
+layout is defined once in :mod:`gearmod.design_batch`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .design_batch import GEAR_FIELDS as ROW_FIELDS  # noqa: F401 - re-exported; the layout is design_batch's
+from .design_batch import ROW_LENGTH
 from .errors import GearmodInputError
 from .spec import GearModifications, Modifications, Relief
-
-ROW_FIELDS = ("tip_start_roll_rad", "tip_mag_m", "root_start_roll_rad", "root_mag_m",
-              "root_end_roll_rad", "crowning_m")
-ROW_LENGTH = 2 * len(ROW_FIELDS)
 
 
 def tip_relief(eps, start_rad: float, mag_m: float, tip_rad: float, kind: int):
