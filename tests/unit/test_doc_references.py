@@ -12,6 +12,7 @@ follow them. ``docs/_refmap.tsv`` maps the old citations to the new ones.
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -65,13 +66,14 @@ def anchors(page: Path) -> set[str]:
 
 
 def repository_files() -> list[Path]:
+    """Text files of the repository (code, docs, TOML), build and output folders pruned."""
     files = []
-    for p in ROOT.rglob("*"):
-        rel = p.relative_to(ROOT)
-        if any(part in SKIP_DIRS or part.endswith(".egg-info") for part in rel.parts[:-1]):
-            continue
-        if p.is_file() and p.suffix in SUFFIXES and p.resolve() != THIS:
-            files.append(p)
+    for here, dirs, names in os.walk(ROOT):
+        dirs[:] = [d for d in dirs if d not in SKIP_DIRS and not d.endswith(".egg-info")]
+        for name in names:
+            p = Path(here) / name
+            if p.suffix in SUFFIXES and p.resolve() != THIS:
+                files.append(p)
     return sorted(files)
 
 
