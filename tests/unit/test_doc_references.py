@@ -137,11 +137,14 @@ def spec_citations(files) -> list[str]:
     return out
 
 
-def test_slugify_follows_the_github_rule():
-    assert slugify("ISO 6336-1 method B") == "iso-6336-1-method-b"
-    assert slugify("Sampled and converged evaluation") == "sampled-and-converged-evaluation"
-    assert slugify("`gearmod map` (design maps)") == "gearmod-map-design-maps"
-    assert slugify("Kernel and twin") == "kernel-and-twin"
+@pytest.mark.parametrize("heading, slug", [
+    ("ISO 6336-1 method B", "iso-6336-1-method-b"),
+    ("The method's genetic algorithm", "the-methods-genetic-algorithm"),
+    ("`gearmod map` (design maps)", "gearmod-map-design-maps"),
+    ("NSGA-II and other pymoo algorithms", "nsga-ii-and-other-pymoo-algorithms"),
+])
+def test_slugify_follows_the_github_rule(heading, slug):
+    assert slugify(heading) == slug
 
 
 def test_refmap_targets_exist():
