@@ -4,12 +4,15 @@ A problem only decodes the population's design vectors into kernel rows
 (:mod:`gearmod.problems.variables`), calls ``ContactModel.evaluate_rows`` once per torque of
 the load list, aggregates, and fills ``out["F"]``/``out["G"]``.
 
-Objectives (``F``, minimised), in edge units so that pymoo's default tolerances make sense:
+Objectives (``F``, minimised), in edge units so that pymoo's default tolerances make sense, come
+from the objective registry (:mod:`gearmod.objectives`, one file per objective); today:
 
 - ``ppte``        peak-to-peak STE over one mesh cycle [µm];
 - ``harmonics``   mean amplitude of harmonics 1..7 of the STE [µm] (MODEL.md §4, default);
 - ``harmonics-k`` mean amplitude of harmonics 1..7 of k(t) [N/µm] (the paper's other reading);
-- ``both``        (ppte, harmonics): the two-objective problem.
+- ``both``        (ppte, harmonics): the two-objective problem (``gearmod.objectives.COMBINATIONS``).
+
+Any other registered objective is a problem of the same class, built by :func:`make_problem`.
 
 Load list (robust design): with ``torques_Nm=(T1, T2, ...)`` each objective is the mean
 (``robust="mean"``) or the worst case (``robust="max"``) over the loads; ``None`` is the case's
@@ -40,11 +43,13 @@ from pathlib import Path
 import numpy as np
 from pymoo.core.problem import Problem
 
+from .. import objectives as registry
 from ..errors import GearmodInputError
+from ..io import atomic_write_text
 from ..spec import GearPair, Modifications, load_design
 from .variables import DesignSpace, make_space
 
-OBJECTIVES = ("ppte", "harmonics", "harmonics-k", "both")
+OBJECTIVES = registry.problem_names()  # the registry's objectives, then "both"
 ROBUST = ("mean", "max")
 STIFFNESS = ("analytical", "fe")
 PENALTY = 1.0e3  # objective of a design the kernel cannot evaluate [µm or N/µm]: finite, far above any design
@@ -78,8 +83,7 @@ def _reason(code: int, messages: dict) -> str:
 
 
 def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques_Nm):
-    if objective not in OBJECTIVES:
-        raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    objs = registry.resolve(objective)  # GearmodInputError("--objective", ...) for an unknown name
     if robust not in ROBUST:
         raise GearmodInputError("--robust", f"must be 'mean' or 'max', got {robust!r}")
     if stiffness not in STIFFNESS:
@@ -87,12 +91,13 @@ def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torq
     if samples is not None:
         if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
             raise GearmodInputError("--samples", f"must be an integer >= 2, got {samples!r}")
-        if objective in ("harmonics", "harmonics-k", "both") and samples < 15:
-            raise GearmodInputError(
-                "--samples",
-                f"the harmonic objective needs harmonics 1..7, i.e. at "
-                f"least 15 samples per mesh cycle, got {samples}",
-            )
+        for obj in objs:
+            if samples < obj.min_samples:
+                raise GearmodInputError(
+                    "--samples",
+                    f"the {obj.name} objective needs {obj.min_samples_reason}, i.e. at "
+                    f"least {obj.min_samples} samples per mesh cycle, got {samples}",
+                )
     if max_pressure_MPa is not None and not (
         isinstance(max_pressure_MPa, (int, float))
         and math.isfinite(max_pressure_MPa)
@@ -162,7 +167,7 @@ class GearDesignProblem(Problem):
         self._model_given = model is not None
         self.status_counts: Counter = Counter()
         self.n_designs_evaluated = 0
-        n_obj = 2 if objective == "both" else 1
+        n_obj = len(self.objectives)
         n_ieq = 1 + (self.max_pressure_MPa is not None)
         super().__init__(
             n_var=self.space.n_var,
@@ -192,28 +197,62 @@ class GearDesignProblem(Problem):
         return "converged" if self.samples is None else "sampled"
 
     @property
+    def objectives(self) -> tuple[registry.Objective, ...]:
+        """The registry's objectives of this problem, in the order of ``F``'s columns."""
+        return registry.resolve(self.objective)
+
+    @property
     def objective_names(self) -> tuple[str, ...]:
-        return {
-            "ppte": ("ppte_um",),
-            "harmonics": ("harmonic_objective_um",),
-            "harmonics-k": ("k_harmonic_objective_N_per_um",),
-            "both": ("ppte_um", "harmonic_objective_um"),
-        }[self.objective]
+        """The JSON keys of the problem's objectives (``ppte_um``, ...), in ``F``'s order."""
+        return tuple(o.key for o in self.objectives)
+
+    def objective_evaluation(self) -> dict[str, str]:
+        """Evaluation label of every registered objective's value in this problem's evaluation.
+
+        A value computed from refined extrema (PPTE) is as converged as the run; one computed
+        from uniform samples (a harmonic of the coarse grid) is ``"sampled"`` in every run.
+        """
+        return {o.key: o.evaluation(self.evaluation) for o in registry.objectives()}
+
+    def _requests(self) -> dict:
+        """The ``evaluate_rows`` keywords asking for the optional result fields the objectives need."""
+        kw = {k: True for o in self.objectives for k in o.requests()}
+        if kw:
+            import inspect
+
+            try:
+                params = inspect.signature(self.model.evaluate_rows).parameters
+            except (TypeError, ValueError):
+                params = {}
+            takes_any = any(p.kind is p.VAR_KEYWORD for p in params.values())
+            for k in kw:
+                if k not in params and not takes_any:
+                    need = [o.name for o in self.objectives if k in o.requests()]
+                    raise registry.ObjectiveUnavailable(
+                        "--objective", f"{', '.join(need)} needs the kernel option {k}=True, which this "
+                                       "contact model's evaluate_rows does not take")
+        return kw
 
     # ---- evaluation
     def metrics(self, X) -> dict[str, np.ndarray]:
         """Kernel results of design vectors X (n, n_var), aggregated over the load list.
 
-        Returns arrays (n,): ``ppte_um``, ``harmonic_objective_um``,
-        ``k_harmonic_objective_N_per_um``, ``max_pressure_MPa`` (max over loads),
+        Returns arrays (n,): one per registered objective its kernel result can provide, under the
+        objective's key (``ppte_um``, ``harmonic_objective_um``, ``k_harmonic_objective_N_per_um``,
+        ...; mean or max over the loads as ``robust``), ``max_pressure_MPa`` (max over loads),
         ``extended_load_fraction`` (max over loads), ``status`` (0 ok, else the first nonzero
-        kernel code, −1 for a non-finite output), and ``reasons`` (list of str, '' when ok).
-        Flagged designs carry NaN here; :meth:`_evaluate` turns them into penalties.
+        kernel code, −1 for a non-finite output, −2 outside the modelled domain), and ``reasons``
+        (list of str, '' when ok). Flagged designs carry NaN here; :meth:`_evaluate` turns them
+        into penalties. The problem's own objectives must be provided (else
+        :class:`gearmod.objectives.ObjectiveUnavailable`); another registered objective whose need
+        the result does not meet (an optional kernel field not asked for) is left out.
         """
         rows, kinds = self.space.decode(X)
         rows = np.array(rows, dtype=float)
         n = len(rows)
-        per = {k: [] for k in ("ppte", "harm", "hk", "p", "ext")}
+        every = registry.objectives()
+        per = {o.key: [] for o in every}
+        per["max_pressure_MPa"], per["extended_load_fraction"] = [], []
         status = np.zeros(n, dtype=np.int64)
         reasons = [""] * n
         # designs outside the kernel's domain (beyond the bounds: negative or huge reliefs) are
@@ -230,26 +269,24 @@ class GearDesignProblem(Problem):
             safe, _ = self.space.decode(np.atleast_2d(self.space.baseline_x()))
             rows[outside] = safe[0]
         rows = np.ascontiguousarray(rows)
+        requests = self._requests()
+        mine = {o.key for o in self.objectives}
         for torque in self.torques_Nm:
-            res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque)
-            per["ppte"].append(np.asarray(res.ppte_m, dtype=float) * 1e6)
-            per["harm"].append(np.asarray(res.harmonic_objective_m, dtype=float) * 1e6)
-            per["hk"].append(np.asarray(res.k_harmonic_objective_N_per_m, dtype=float) / 1e6)
-            per["p"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
-            per["ext"].append(np.asarray(res.extended_load_fraction, dtype=float))
+            res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque, **requests)
+            for o in every:
+                if o.key in mine or o.available(res):
+                    per[o.key].append(o(res))
+            per["max_pressure_MPa"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
+            per["extended_load_fraction"].append(np.asarray(res.extended_load_fraction, dtype=float))
             st = np.asarray(res.status).astype(np.int64)
             messages = getattr(res, "messages", {}) or {}
             for i in np.flatnonzero((st != 0) & (status == 0)):
                 status[i] = st[i]
                 reasons[i] = _reason(int(st[i]), messages)
         agg = np.mean if self.robust == "mean" else np.max
-        out = {
-            "ppte_um": agg(np.vstack(per["ppte"]), axis=0),
-            "harmonic_objective_um": agg(np.vstack(per["harm"]), axis=0),
-            "k_harmonic_objective_N_per_um": agg(np.vstack(per["hk"]), axis=0),
-            "max_pressure_MPa": np.max(np.vstack(per["p"]), axis=0),
-            "extended_load_fraction": np.max(np.vstack(per["ext"]), axis=0),
-        }
+        out = {o.key: agg(np.vstack(per[o.key]), axis=0) for o in every if len(per[o.key]) == len(self.torques_Nm)}
+        out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
+        out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
         for v in out.values():
             v[outside] = np.nan
         needed = [out[k] for k in self.objective_names]
@@ -289,8 +326,6 @@ class GearDesignProblem(Problem):
 
     def write_design(self, x, path: str | Path, label: str = "design") -> Path:
         """Write the DESIGN file of x atomically; returns the path."""
-        from .runner import atomic_write_text
-
         return atomic_write_text(Path(path), self.design_toml(x, label))
 
     def x_from_design(self, design: Modifications | str | Path) -> np.ndarray:
@@ -348,14 +383,16 @@ PROBLEM_CLASSES = {
     "harmonics-k": StiffnessHarmonicProblem,
     "both": PPTEHarmonicProblem,
 }
+"""The named problem classes; every other registered objective is a :class:`GearDesignProblem`."""
 
 
 def make_problem(pair: GearPair, objective: str = "ppte", **kw) -> GearDesignProblem:
-    """The problem of an objective name (``ppte|harmonics|harmonics-k|both``)."""
-    if objective not in PROBLEM_CLASSES:
-        if objective == "dynamic":
-            raise GearmodInputError(
-                "--objective", "'dynamic' is an elementwise problem: use gearmod.problems.dynamic.make_dynamic_problem"
-            )
-        raise GearmodInputError("--objective", f"must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
-    return PROBLEM_CLASSES[objective](pair, **kw)
+    """The problem of an objective name (a registered objective, or ``both``)."""
+    if objective == "dynamic":
+        raise GearmodInputError(
+            "--objective", "'dynamic' is an elementwise problem: use gearmod.problems.dynamic.make_dynamic_problem"
+        )
+    registry.resolve(objective)  # GearmodInputError("--objective", ...) for an unknown name
+    if objective in PROBLEM_CLASSES:
+        return PROBLEM_CLASSES[objective](pair, **kw)
+    return GearDesignProblem(pair, objective=objective, **kw)

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import GearmodInputError
+from ..errors import GearmodInputError
 
 
 @dataclass(frozen=True)
