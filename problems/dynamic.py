@@ -28,6 +28,7 @@ import numpy as np
 
 from ..contact import ContactModel, ContactSettings
 from ..errors import GearmodInputError
+from ..io import atomic_write_text, to_json
 from ..spec import GearPair, load_case
 from .variables import make_space
 
@@ -89,14 +90,8 @@ def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: 
 
 
 def _finite(x):
-    """JSON-safe copy: non-finite floats become None (strict JSON)."""
-    if isinstance(x, dict):
-        return {k: _finite(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_finite(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
+    """JSON-safe copy: non-finite floats become None (strict JSON; :func:`gearmod.io.to_json`)."""
+    return to_json(x, nonfinite="null")
 
 
 def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points: int = 20,
@@ -107,7 +102,7 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
     from pymoo.optimize import minimize
 
     from .gray import GrayBinaryProblem
-    from .runner import atomic_write_text, build_algorithm, versions
+    from .runner import build_algorithm, versions
 
     if spec.algorithm in ("nsga2", "sweep"):
         raise GearmodInputError("--algorithm", f"{spec.algorithm} does not apply to the single dynamic objective: "
