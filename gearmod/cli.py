@@ -8,14 +8,13 @@ one line ``gearmod: error: <field>: <reason>`` on stderr.
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 import time
-from pathlib import Path
 
 from . import __version__
+from .cli_args import torques_of
 from .errors import GearmodInputError
+from .io import dumps
 
 
 class _Parser(argparse.ArgumentParser):
@@ -94,31 +93,9 @@ def _load_designs(args, pair):
 
 def _emit(args, doc: dict, text: str):
     if args.json:
-        sys.stdout.write(json.dumps(_jsonable(doc), indent=1, allow_nan=False) + "\n")
+        sys.stdout.write(dumps(doc, indent=1))  # strict JSON: a non-finite number is null
     else:
         sys.stdout.write(text.rstrip() + "\n")
-
-
-def _jsonable(x):
-    import numpy as np
-
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating,)):
-        x = float(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, Path):
-        return str(x)
-    return x
 
 
 # --------------------------------------------------------------------------- commands
@@ -175,8 +152,6 @@ def cmd_analyze(args):
 
 
 def _torque_list(args):
-    from .problems.cli import torques_of
-
     t = torques_of(args)
     return list(t) if t else [None]
 
@@ -249,7 +224,7 @@ def cmd_dynamics(args):
         designs = [pair.baseline]
     elif not isinstance(designs, list):
         designs = [designs]
-    nh = args.harmonics if args.harmonics is not None else (5 if pair.name == "kahraman1997" else 7)
+    nh = args.harmonics if args.harmonics is not None else pair.dynamic_harmonics
     samples = args.samples or max(20, 2 * nh + 1)
     torque = args.torque
     st = ContactSettings(samples=samples, stiffness=args.stiffness)

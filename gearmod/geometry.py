@@ -28,7 +28,7 @@ import numpy as np
 
 from . import units as u
 from .errors import GearmodInputError
-from .spec import Gear, GearPair
+from .spec_types import Gear, GearPair
 
 # r_f/r_i above this is refused (GearGeometry.validate). The body model (Sainsot's foundation,
 # fitted for r_f/r_i 1.4..7, and the wind-up r_b²(1/r_i² − 1/r_f²)) diverges as r_i -> 0: a

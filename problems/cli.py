@@ -25,47 +25,25 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import objectives as registry
+from ..cli_args import parse_range, torques_of
 from ..errors import GearmodInputError
 from ..spec import GearPair, Modifications
+from .algorithms import ALGORITHMS
+from .distributed import run_many
+from .optimise import resume_run, run_optimisation
 from .problems import OBJECTIVES, make_problem
-from .runner import ALGORITHMS, RunSpec, resume_run, run_many, run_optimisation
+from .runspec import RunSpec
 from .variables import SPACES
 
-MAP_OBJECTIVES = ("ppte", "harmonics", "harmonics-k")
-MAP_VALUE_KEYS = {
-    "ppte": "ppte_um",
-    "harmonics": "harmonic_objective_um",
-    "harmonics-k": "k_harmonic_objective_N_per_um",
-}
+MAP_OBJECTIVES = registry.names()  # every registered objective; "both" is not a map
+MAP_VALUE_KEYS = {o.name: o.key for o in registry.objectives()}
 RELIEF_SCALE = "relief_scale"  # Harris-map family: all relief magnitudes of the base design × s
 
 
 # --------------------------------------------------------------------------- shared parsing
 def _opt(args, name, default=None):
     return getattr(args, name, default)
-
-
-def torques_of(args) -> tuple | None:
-    """Load list [N m] from ``--torques A,B,...`` (string or list) or ``--torque`` (None: nominal)."""
-    raw = _opt(args, "torques")
-    if raw is not None and raw != "":
-        items = raw.split(",") if isinstance(raw, str) else list(raw)
-        try:
-            vals = tuple(float(v) for v in items if str(v).strip() != "")
-        except ValueError:
-            raise GearmodInputError(
-                "--torques", f"must be numbers separated by commas, got {raw!r}"
-            ) from None
-        if not vals or any(not math.isfinite(v) or v <= 0 for v in vals):
-            raise GearmodInputError("--torques", f"each torque must be > 0 [N m], got {raw!r}")
-        return vals
-    t = _opt(args, "torque")
-    if t is not None:
-        t = float(t)
-        if not math.isfinite(t) or t <= 0:
-            raise GearmodInputError("--torque", f"must be > 0 [N m], got {t}")
-        return (t,)
-    return None
 
 
 def _pair(args) -> GearPair:
@@ -119,7 +97,7 @@ def add_optimize_arguments(parser) -> None:
     g.add_argument("--points", dest="dyn_points", type=int, default=None, metavar="N", help="speeds per sweep (20)")
     g.add_argument("--metric", dest="dyn_metric", default=None, metavar="semi_amplitude|dynamic_factor")
     g.add_argument("--harmonics", dest="dyn_harmonics", type=int, default=None, metavar="N",
-                   help="k(t) harmonics (5 kahraman1997, else 7)")
+                   help="k(t) harmonics (default: the case's [analysis] n_harmonics, else 7)")
     g.add_argument("--zeta", dest="dyn_zeta", type=float, default=None, metavar="Z", help="damping ratio (0.01)")
     parser.add_argument(
         "--dask",
@@ -190,8 +168,6 @@ def run_optimize(args) -> dict:
         out = Path(_opt(args, "out") or Path("gearmod-out") / f"{spec.case_name}-dynamic-{spec.algorithm}-s{spec.seed}")
         rpm = _opt(args, "dyn_rpm")
         omega = _opt(args, "dyn_omega")
-        from ..dynamics.cli import parse_range
-
         rec = run_dynamic_optimisation(
             spec, rpm_range=parse_range(rpm, "--rpm") if rpm else None,
             omega_range=parse_range(omega, "--omega") if omega else None,
@@ -256,20 +232,30 @@ def _plt():
     return plt
 
 
+def _axis_label(key: str) -> str:
+    """'<description> [<unit>]' of an objective key (the key itself for another one)."""
+    try:
+        o = registry.by_key(key)
+    except KeyError:
+        return key
+    return f"{o.description} [{o.unit.replace('_per_', '/').replace('um', 'µm')}]"
+
+
 def plot_optimize(rec: dict, path) -> Path:
     """Convergence curve (one objective) or Pareto front (two) of a run record."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
     if rec.get("front") is not None:
-        fr = [(e["ppte_um"], e["harmonic_objective_um"]) for e in rec["front"] if e["ppte_um"] is not None]
+        kx, ky = rec["history"].get("objectives", ["ppte_um", "harmonic_objective_um"])[:2]
+        fr = [(e[kx], e[ky]) for e in rec["front"] if e.get(kx) is not None and e.get(ky) is not None]
         if fr:
             a = np.array(fr)
             ax.plot(a[:, 0], a[:, 1], "o-", ms=4, label="front")
         b = rec.get("baseline") or {}
-        if b.get("ppte_um") is not None:
-            ax.plot(b["ppte_um"], b["harmonic_objective_um"], "ks", label="baseline")
-        ax.set_xlabel("PPTE [µm]")
-        ax.set_ylabel("harmonic objective (STE 1..7) [µm]")
+        if b.get(kx) is not None and b.get(ky) is not None:
+            ax.plot(b[kx], b[ky], "ks", label="baseline")
+        ax.set_xlabel(_axis_label(kx))
+        ax.set_ylabel(_axis_label(ky))
         ax.legend()
     else:
         h = rec["history"]
@@ -310,7 +296,7 @@ def add_map_arguments(parser) -> None:
         f"'{RELIEF_SCALE}' for a Harris map)",
     )
     parser.add_argument("--grid", type=int, default=21, help="grid points per axis (default 21)")
-    parser.add_argument("--objective", default="ppte", help=f"objective: {'|'.join(MAP_OBJECTIVES)}")
+    parser.add_argument("--objective", default="ppte", help=f"objective: {'|'.join(MAP_OBJECTIVES)} (default ppte)")
     parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACES)}")
     parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic")
 

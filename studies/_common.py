@@ -9,13 +9,11 @@ the sanity of what it shows with :func:`check` (a failed check exits with status
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+from gearmod.io import atomic_write_text, dumps, to_json
 
 ROOT = Path(__file__).resolve().parent
 
@@ -36,29 +34,15 @@ def out_dir(args, name: str) -> Path:
 
 
 def _clean(x):
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _clean(x.tolist())
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        raise ValueError(f"non-finite number in a study result: {x}")
-    if isinstance(x, Path):
-        return str(x)
-    return x
+    """Plain JSON values of a study's numbers; a non-finite number raises (gearmod.io.to_json)."""
+    return to_json(x, nonfinite="error")
 
 
 def write_json(path: Path, doc: dict) -> Path:
     """Write the study's numbers (refuses NaN/inf: a study never reports a silent NaN)."""
     doc = dict(doc)
     doc.setdefault("written_at_unix_s", time.time())
-    tmp = path.with_suffix(".tmp")
-    tmp.write_text(json.dumps(_clean(doc), indent=1, allow_nan=False) + "\n")
-    tmp.replace(path)
-    return path
+    return atomic_write_text(path, dumps(doc, nonfinite="error", indent=1))
 
 
 def check(condition: bool, message: str) -> None:

@@ -1,0 +1,229 @@
+"""The input data types of gearmod: frozen, typed, self-validating dataclasses [SI].
+
+:class:`Material`, :class:`Gear`, :class:`Relief`, :class:`GearModifications`,
+:class:`Modifications`, :class:`GearPair` and their plausibility bounds. They depend on nothing
+but the units and the error type, so that :mod:`gearmod.geometry` (which derives the geometry of
+a pair) and :mod:`gearmod.spec` (which reads, validates and writes case and DESIGN files, and
+re-exports these names) both build on them without importing each other in a cycle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from .errors import GearmodInputError
+
+RELIEF_TYPES = {"linear": 1, "parabolic": 2}
+RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
+
+# Plausibility bounds (issue 8 fuzzing: 5e-324 MPa / kg/mm³ or 1e308 N m passed the "finite, > 0"
+# checks and overflowed downstream). Generous: polymers (E ≈ 1–3 GPa, ρ ≈ 1000–1500 kg/m³) to
+# carbides (E ≈ 700 GPa, ρ ≈ 15 000 kg/m³); the largest gearboxes carry ~1e7 N m.
+YOUNGS_RANGE_PA = (1e8, 1e13)
+DENSITY_RANGE_KG_PER_M3 = (10.0, 1e5)
+MAX_TORQUE_NM = 1e9
+MIN_TORQUE_NM = 1e-6  # 5e-324 N m made the Hertz half-width 0 (0/0 in the contact mesh)
+MAX_ADDENDUM_MODIFICATION_MODULES = 5.0
+MODULE_RANGE_M = (1e-5, 1.0)  # 0.01 mm .. 1000 mm; a 1e297 mm module overflowed (OverflowError)
+FACE_WIDTH_RANGE_MODULES = (0.01, 1000.0)  # b/m; a 1e-300 mm face overflowed the Hertz terms
+DEFAULT_N_HARMONICS = 7  # k(t) harmonics of the dynamic model without a case value (MODEL.md §6: "≥ 7")
+N_HARMONICS_RANGE = (1, 50)  # assumption: generous; the dynamic model needs 2n + 1 samples per mesh cycle
+MIN_TIP_ROUND_MODULES = 1e-3  # a 1e-300 mm tip round overflowed 1/R (a sharp corner is refused anyway)
+
+
+def _finite_field(obj, name: str, value: float, *, positive: bool, allow_zero: bool = False):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise GearmodInputError(name, f"must be a finite number, got {value!r}")
+    if positive and (value < 0 or (value == 0 and not allow_zero)):
+        raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {value:g}")
+
+
+# --------------------------------------------------------------------------- dataclasses
+@dataclass(frozen=True)
+class Material:
+    """Linear-elastic isotropic material [SI]."""
+
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    density_kg_per_m3: float = 7850.0
+
+    def __post_init__(self):
+        _finite_field(self, "youngs_modulus", self.youngs_modulus_Pa, positive=True)
+        _finite_field(self, "density", self.density_kg_per_m3, positive=True)
+        _finite_field(self, "poisson_ratio", self.poisson_ratio, positive=False)
+        if not 0.0 <= self.poisson_ratio < 0.5:
+            raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {self.poisson_ratio}")
+        lo, hi = YOUNGS_RANGE_PA
+        if not lo <= self.youngs_modulus_Pa <= hi:
+            raise GearmodInputError("youngs_modulus", f"{self.youngs_modulus_Pa / 1e6:g} MPa is not a gear "
+                                                      f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa)")
+        lo, hi = DENSITY_RANGE_KG_PER_M3
+        if not lo <= self.density_kg_per_m3 <= hi:
+            raise GearmodInputError("density", f"{self.density_kg_per_m3:g} kg/m^3 is not a gear material "
+                                               f"(allowed {lo:g} .. {hi:g} kg/m^3)")
+
+
+@dataclass(frozen=True)
+class Gear:
+    """One external involute spur gear, hob-generated (MODEL.md §1). SI units.
+
+    ``thickness_m`` is the tooth thickness on the reference circle; the generating
+    (rack) shift follows from it, s = m(π/2 + 2 x_E tan α). ``tip_round_radius_m``
+    defaults to 0.1·m (not given by the cases; a common edge-break size).
+    ``mass_kg``/``inertia_kg_m2`` are ``None`` when they are to be computed from the
+    generated section.
+    """
+
+    teeth: int
+    module_m: float
+    pressure_angle_rad: float
+    face_width_m: float
+    thickness_m: float
+    tip_diameter_m: float
+    root_diameter_m: float
+    bore_diameter_m: float
+    hob_tip_radius_m: float
+    material: Material
+    addendum_modification_m: float | None = None
+    tip_round_radius_m: float | None = None
+    mass_kg: float | None = None
+    inertia_kg_m2: float | None = None
+
+    def __post_init__(self):
+        if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
+            raise GearmodInputError("teeth", f"must be an integer >= 6, got {self.teeth!r}")
+        for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
+                     "bore_diameter_m", "hob_tip_radius_m"):
+            _finite_field(self, name, getattr(self, name), positive=True,
+                          allow_zero=name == "hob_tip_radius_m")
+        if not MODULE_RANGE_M[0] <= self.module_m <= MODULE_RANGE_M[1]:
+            raise GearmodInputError("module_m", f"{self.module_m * 1e3:g} mm is outside {MODULE_RANGE_M[0] * 1e3:g} "
+                                                f".. {MODULE_RANGE_M[1] * 1e3:g} mm")
+        lo, hi = FACE_WIDTH_RANGE_MODULES
+        if not lo * self.module_m <= self.face_width_m <= hi * self.module_m:
+            raise GearmodInputError("face_width_m", f"{self.face_width_m * 1e3:g} mm is outside {lo:g} .. {hi:g} "
+                                                    "modules")
+        _finite_field(self, "pressure_angle", self.pressure_angle_rad, positive=True)
+        if not math.radians(5) < self.pressure_angle_rad < math.radians(40):
+            raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
+        if self.addendum_modification_m is not None:
+            _finite_field(self, "addendum_modification", self.addendum_modification_m, positive=False)
+            if abs(self.addendum_modification_m) > MAX_ADDENDUM_MODIFICATION_MODULES * self.module_m:
+                raise GearmodInputError("addendum_modification_mm",
+                                        f"|x m| = {abs(self.addendum_modification_m) * 1e3:g} mm exceeds "
+                                        f"{MAX_ADDENDUM_MODIFICATION_MODULES:g} modules")
+        for name in ("tip_round_radius_m", "mass_kg", "inertia_kg_m2"):
+            v = getattr(self, name)
+            if v is not None:
+                _finite_field(self, name, v, positive=True, allow_zero=name == "tip_round_radius_m")
+        rt = self.tip_round_radius_m
+        if rt is not None and 0 < rt < MIN_TIP_ROUND_MODULES * self.module_m:
+            raise GearmodInputError("tip_round_radius_m", f"{rt * 1e3:g} mm is below {MIN_TIP_ROUND_MODULES:g} "
+                                                          "module: effectively a sharp corner")
+        if self.root_diameter_m >= self.tip_diameter_m:
+            raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
+        if self.bore_diameter_m >= self.root_diameter_m:
+            raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
+
+    @property
+    def tip_round_m(self) -> float:
+        """Tip edge round radius [m]; default 0.1·m (documented assumption)."""
+        return 0.1 * self.module_m if self.tip_round_radius_m is None else self.tip_round_radius_m
+
+
+@dataclass(frozen=True)
+class Relief:
+    """Tip or root relief of one gear (MODEL.md §2). Roll angles [rad], magnitude [m].
+
+    kind 1 = linear (C·u), 2 = parabolic (C·u²). For a tip relief ``end_roll_rad`` is
+    unused (it is the tip); for a root relief it is the roll angle ε_re below which the
+    relief stays at its full magnitude.
+    """
+
+    kind: int
+    start_roll_rad: float
+    magnitude_m: float
+    end_roll_rad: float | None = None
+
+    def __post_init__(self):
+        if isinstance(self.kind, bool) or not isinstance(self.kind, int) or self.kind not in RELIEF_NAMES:
+            raise GearmodInputError("type", f"must be 'linear' or 'parabolic', got {self.kind!r}")
+        _finite_field(self, "start_roll_deg", self.start_roll_rad, positive=True, allow_zero=True)
+        _finite_field(self, "magnitude_um", self.magnitude_m, positive=True, allow_zero=True)
+        if self.end_roll_rad is not None:
+            _finite_field(self, "end_roll_deg", self.end_roll_rad, positive=True, allow_zero=True)
+
+
+
+
+@dataclass(frozen=True)
+class GearModifications:
+    """Micro-geometry of one gear: tip relief, root relief, lead crowning [SI]."""
+
+    tip: Relief | None = None
+    root: Relief | None = None
+    crowning_m: float = 0.0
+
+    def __post_init__(self):
+        _finite_field(self, "crowning_um", self.crowning_m, positive=True, allow_zero=True)
+
+
+@dataclass(frozen=True)
+class Modifications:
+    """Profile modifications of a pair (a DESIGN): pinion and gear."""
+
+    pinion: GearModifications = field(default_factory=GearModifications)
+    gear: GearModifications = field(default_factory=GearModifications)
+    label: str = "design"
+
+    def of(self, which: str) -> GearModifications:
+        return self.pinion if which == "pinion" else self.gear
+
+
+@dataclass(frozen=True)
+class GearPair:
+    """A spur pair: pinion (driver) and gear, centre distance, nominal torque [SI]."""
+
+    name: str
+    pinion: Gear
+    gear: Gear
+    centre_distance_m: float
+    torque_Nm: float
+    baseline: Modifications = field(default_factory=Modifications)
+    source: str = ""
+    assumptions: tuple[str, ...] = ()
+    stated_backlash_m: float | None = None
+    n_harmonics: int | None = None  # the case file's optional [analysis] n_harmonics
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name:  # also the cache key of pair_geometry
+            raise GearmodInputError("name", f"must be a non-empty string, got {self.name!r}")
+        for which in ("pinion", "gear"):
+            if not isinstance(getattr(self, which), Gear):
+                raise GearmodInputError(which, f"must be a Gear, got {type(getattr(self, which)).__name__}")
+        if not isinstance(self.baseline, Modifications):
+            raise GearmodInputError("modifications", f"must be Modifications, got {type(self.baseline).__name__}")
+        _finite_field(self, "pair.centre_distance_mm", self.centre_distance_m, positive=True)
+        if isinstance(self.torque_Nm, bool) or not isinstance(self.torque_Nm, (int, float)) \
+                or not math.isfinite(self.torque_Nm) or self.torque_Nm <= 0:
+            raise GearmodInputError("pair.torque_Nm", f"must be a finite number > 0, got {self.torque_Nm!r}")
+        if not MIN_TORQUE_NM <= self.torque_Nm <= MAX_TORQUE_NM:
+            raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m is not a gear load (allowed "
+                                                      f"{MIN_TORQUE_NM:g} .. {MAX_TORQUE_NM:g} N m)")
+
+        if self.n_harmonics is not None:
+            lo, hi = N_HARMONICS_RANGE
+            if isinstance(self.n_harmonics, bool) or not isinstance(self.n_harmonics, int) \
+                    or not lo <= self.n_harmonics <= hi:
+                raise GearmodInputError("analysis.n_harmonics", f"must be an integer in {lo}..{hi}, "
+                                                                f"got {self.n_harmonics!r}")
+
+    @property
+    def dynamic_harmonics(self) -> int:
+        """Harmonics of k(t) the dynamic model uses by default for this case: the case file's
+        ``[analysis] n_harmonics`` (5 for kahraman1997, the method's), else :data:`DEFAULT_N_HARMONICS`."""
+        return DEFAULT_N_HARMONICS if self.n_harmonics is None else self.n_harmonics
+
+    def with_torque(self, torque_Nm: float) -> GearPair:
+        return replace(self, torque_Nm=torque_Nm)
