@@ -99,3 +99,38 @@ def test_entry_points(tmp_path):
     r = subprocess.run(["gearmod", "analyze", "tractor28x43", "--torque", "nan"], capture_output=True,
                        text=True, cwd=tmp_path, timeout=120)
     assert r.returncode == 2 and r.stderr.startswith("gearmod: error: --torque") and "Traceback" not in r.stderr
+
+
+def test_shared_option_parsers():
+    """torques_of / parse_range live in gearmod.cli_args, used by every CLI module."""
+    import argparse
+
+    from gearmod.problems import cli as prob_cli
+
+    from gearmod import cli_args
+    from gearmod.dynamics.cli import parse_range as dyn_parse_range
+    from gearmod.errors import GearmodInputError
+
+    assert prob_cli.torques_of is cli_args.torques_of
+    ns = argparse.Namespace
+    assert cli_args.torques_of(ns(torques="300, 470.72", torque=None)) == (300.0, 470.72)
+    assert cli_args.torques_of(ns(torques=None, torque=250)) == (250.0,)
+    assert cli_args.torques_of(ns(torques=None, torque=None)) is None
+    for bad, field in ((ns(torques="1,x", torque=None), "--torques"), (ns(torques="0", torque=None), "--torques"),
+                       (ns(torques=None, torque=-1.0), "--torque")):
+        with pytest.raises(GearmodInputError) as e:
+            cli_args.torques_of(bad)
+        assert e.value.field == field
+    assert cli_args.parse_range("500:22000", "--rpm") == (500.0, 22000.0) == dyn_parse_range("500:22000", "--rpm")
+    for text in ("5", "a:b", "3:2", "0:1", "1:inf"):
+        with pytest.raises(GearmodInputError) as e:
+            cli_args.parse_range(text, "--omega")
+        assert e.value.field == "--omega"
+
+
+def test_dynamics_harmonics_default_from_the_case(capsys):
+    """kahraman1997's [analysis] n_harmonics = 5 is the dynamics command's default."""
+    code, out, err = run(capsys, "dynamics", "kahraman1997", "--json", "--rpm", "3000:3100", "--points", "2")
+    assert code == 0, err
+    d = json.loads(out)
+    assert [x["n_harmonics"] for x in d["designs"]] == [5]

@@ -163,3 +163,54 @@ def test_design_row_round_trip():
     assert np.array_equal(row, row2) and np.array_equal(kinds, kinds2)
     none_row, _ = design_row(Modifications(), geo)
     assert none_row[1] == 0 and none_row[3] == 0 and none_row[7] == 0 and none_row[9] == 0
+
+
+# --------------------------------------------------------------------------- [analysis] per-case defaults
+def _case_doc(name="tractor28x43"):
+    return tomllib.loads(case_to_toml(load_case(name)))
+
+
+def test_case_harmonic_count_from_the_case_file():
+    # kahraman1997 states 5 harmonics of k(t) (the method's); a case without [analysis] gets 7
+    assert load_case("kahraman1997").n_harmonics == 5 and load_case("kahraman1997").dynamic_harmonics == 5
+    assert load_case("tractor28x43").n_harmonics is None and load_case("tractor28x43").dynamic_harmonics == 7
+    doc = _case_doc()
+    doc["analysis"] = {"n_harmonics": 9}
+    pair = parse_case(doc)
+    assert pair.dynamic_harmonics == 9
+    assert parse_case(tomllib.loads(case_to_toml(pair))) == pair  # written back by `gearmod show`
+    assert "[analysis]\nn_harmonics = 9" in case_to_toml(pair)
+
+
+@pytest.mark.parametrize(
+    "table, field, reason",
+    [
+        ({"n_harmonics": 0}, "analysis.n_harmonics", ">= 1"),
+        ({"n_harmonics": 51}, "analysis.n_harmonics", "1..50"),
+        ({"n_harmonics": 5.0}, "analysis.n_harmonics", "integer"),
+        ({"n_harmonics": True}, "analysis.n_harmonics", "integer"),
+        ({"harmonics": 5}, "analysis.harmonics", "unknown key"),
+        ("five", "analysis", "must be a table"),
+    ],
+)
+def test_bad_analysis_table(table, field, reason):
+    doc = _case_doc()
+    doc["analysis"] = table
+    with pytest.raises(GearmodInputError) as e:
+        parse_case(doc)
+    assert e.value.field == field and reason in e.value.reason
+
+
+def test_geometry_does_not_import_spec():
+    """spec builds on geometry (validation); geometry builds on the data types only (no cycle)."""
+    import ast
+    from pathlib import Path
+
+    import gearmod.geometry
+    import gearmod.spec_types
+
+    for mod in (gearmod.geometry, gearmod.spec_types):
+        tree = ast.parse(Path(mod.__file__).read_text(encoding="utf-8"))
+        imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+        assert "spec" not in imported and "gearmod.spec" not in imported
+    assert gearmod.spec_types.GearPair is __import__("gearmod.spec").spec.GearPair
