@@ -254,6 +254,5 @@ def test_cli_choices_follow_the_registry():
     assert all(cli.MAP_VALUE_KEYS[n] == registry.get(n).key for n in cli.MAP_OBJECTIVES)
     p = argparse.ArgumentParser()
     cli.add_optimize_arguments(p)
-    help_text = p.format_help()
-    for n in cli.OBJECTIVES:
-        assert n in help_text
+    (action,) = [a for a in p._actions if a.dest == "objective"]
+    assert action.help.split()[1].split("|") == [*registry.problem_names(), "dynamic"]
