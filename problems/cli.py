@@ -207,9 +207,14 @@ def format_optimize(rec: dict) -> str:
         p = e.get("ppte_um")
         h = e.get("harmonic_objective_um")
         dyn = e.get("dynamic_peak")
+        hist = rec.get("history")
+        own = [hist.get("objective")] if isinstance(hist, dict) else []
+        own += list(hist.get("objectives", [])) if isinstance(hist, dict) else []
+        extra = "".join(f", {k} {e[k]:.4f}" for k in own
+                        if k and k not in ("ppte_um", "harmonic_objective_um") and e.get(k) is not None)
         return (
             f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} um, harmonic objective "
-            f"{h if h is None else f'{h:.4f}'} um" + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
+            f"{h if h is None else f'{h:.4f}'} um" + extra + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
         )
 
     lines.append(row("baseline", rec.get("baseline")))

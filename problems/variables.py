@@ -49,6 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import units
+from ..design_batch import GEAR_FIELDS, ROW_LENGTH, gear_column
 from ..errors import GearmodInputError
 from ..geometry import pair_geometry
 from ..modifications import design_row, row_to_modifications
@@ -76,8 +77,9 @@ NAMES_REPARAM = (
     "approach_split",
 )
 
-# design-row columns (gearmod.modifications.ROW_FIELDS, 6 per gear, pinion first)
-_TS, _TA, _RS, _RM, _RE, _CB = range(6)
+# the six fields of one gear's columns of a kernel row, by their gearmod.design_batch names
+_TS, _TA, _RS, _RM, _RE, _CB = GEAR_FIELDS
+_c = gear_column  # _c(g, field): the kernel-row column of field of gear g (0 pinion, 1 gear)
 
 
 def _deg(rad):
@@ -164,7 +166,7 @@ class DesignSpace:
         self.baseline_row = base_row
         self.kinds = relief_kinds(relief, base_kinds)
         self.relief = relief
-        self.crowning_m = (float(base_row[_CB]), float(base_row[6 + _CB]))
+        self.crowning_m = (float(base_row[_c(0, _CB)]), float(base_row[_c(1, _CB)]))
 
     # ---- bounds
     @property
@@ -204,11 +206,11 @@ class DesignSpace:
         return X
 
     def _empty_rows(self, n: int) -> np.ndarray:
-        rows = np.empty((n, 12))
-        rows[:, _RE] = self.lm.end_p
-        rows[:, 6 + _RE] = self.lm.end_g
-        rows[:, _CB] = self.crowning_m[0]
-        rows[:, 6 + _CB] = self.crowning_m[1]
+        rows = np.empty((n, ROW_LENGTH))
+        rows[:, _c(0, _RE)] = self.lm.end_p
+        rows[:, _c(1, _RE)] = self.lm.end_g
+        rows[:, _c(0, _CB)] = self.crowning_m[0]
+        rows[:, _c(1, _CB)] = self.crowning_m[1]
         return rows
 
     def to_modifications(self, x, label: str = "design") -> Modifications:
@@ -269,24 +271,24 @@ class MethodSpace(DesignSpace):
         rows = self._empty_rows(len(X))
         for g in range(2):
             c = 4 * g
-            rows[:, 6 * g + _TS] = _rad(X[:, c + 0])
-            rows[:, 6 * g + _TA] = _m(X[:, c + 1])
-            rows[:, 6 * g + _RS] = _rad(X[:, c + 2])
-            rows[:, 6 * g + _RM] = _m(X[:, c + 3])
+            rows[:, _c(g, _TS)] = _rad(X[:, c + 0])
+            rows[:, _c(g, _TA)] = _m(X[:, c + 1])
+            rows[:, _c(g, _RS)] = _rad(X[:, c + 2])
+            rows[:, _c(g, _RM)] = _m(X[:, c + 3])
         return rows, self.kinds.copy()
 
     def from_modifications(self, mods):
         row = self._row_of(mods)
         x = np.array(
             [
-                _deg(row[0]),
-                _um(row[1]),
-                _deg(row[2]),
-                _um(row[3]),
-                _deg(row[6]),
-                _um(row[7]),
-                _deg(row[8]),
-                _um(row[9]),
+                _deg(row[_c(0, _TS)]),
+                _um(row[_c(0, _TA)]),
+                _deg(row[_c(0, _RS)]),
+                _um(row[_c(0, _RM)]),
+                _deg(row[_c(1, _TS)]),
+                _um(row[_c(1, _TA)]),
+                _deg(row[_c(1, _RS)]),
+                _um(row[_c(1, _RM)]),
             ],
             dtype=float,
         )
@@ -314,28 +316,28 @@ class MethodSpace10(MethodSpace):
         rows = self._empty_rows(len(X))
         for g in range(2):
             c = 4 * g
-            rows[:, 6 * g + _TS] = _rad(X[:, c + 0])
-            rows[:, 6 * g + _TA] = _m(X[:, c + 1])
-            rows[:, 6 * g + _RS] = _rad(X[:, c + 2])
-            rows[:, 6 * g + _RM] = _m(X[:, c + 3])
+            rows[:, _c(g, _TS)] = _rad(X[:, c + 0])
+            rows[:, _c(g, _TA)] = _m(X[:, c + 1])
+            rows[:, _c(g, _RS)] = _rad(X[:, c + 2])
+            rows[:, _c(g, _RM)] = _m(X[:, c + 3])
             # end above start: clamp to the start (zero-length relief = no relief)
-            rows[:, 6 * g + _RE] = np.minimum(_rad(X[:, 8 + g]), rows[:, 6 * g + _RS])
+            rows[:, _c(g, _RE)] = np.minimum(_rad(X[:, 8 + g]), rows[:, _c(g, _RS)])
         return rows, self.kinds.copy()
 
     def from_modifications(self, mods):
         row = self._row_of(mods)
         x = np.array(
             [
-                _deg(row[0]),
-                _um(row[1]),
-                _deg(row[2]),
-                _um(row[3]),
-                _deg(row[6]),
-                _um(row[7]),
-                _deg(row[8]),
-                _um(row[9]),
-                _deg(row[4]),
-                _deg(row[10]),
+                _deg(row[_c(0, _TS)]),
+                _um(row[_c(0, _TA)]),
+                _deg(row[_c(0, _RS)]),
+                _um(row[_c(0, _RM)]),
+                _deg(row[_c(1, _TS)]),
+                _um(row[_c(1, _TA)]),
+                _deg(row[_c(1, _RS)]),
+                _um(row[_c(1, _RM)]),
+                _deg(row[_c(0, _RE)]),
+                _deg(row[_c(1, _RE)]),
             ],
             dtype=float,
         )
@@ -400,14 +402,14 @@ class ReparamSpace(DesignSpace):
         rows = self._empty_rows(len(X))
         ts_p = _rad(c["recess_start"])
         ts_g = _rad(c["approach_start"])
-        rows[:, _TS] = ts_p
-        rows[:, 6 + _TS] = ts_g
-        rows[:, 6 + _RS] = np.maximum(self._conj_g(ts_p), lm.end_g)
-        rows[:, _RS] = np.maximum(self._conj_p(ts_g), lm.end_p)
-        rows[:, _TA] = _m(c["recess_split"] * c["recess_mag"])
-        rows[:, 6 + _RM] = _m((1.0 - c["recess_split"]) * c["recess_mag"])
-        rows[:, 6 + _TA] = _m(c["approach_split"] * c["approach_mag"])
-        rows[:, _RM] = _m((1.0 - c["approach_split"]) * c["approach_mag"])
+        rows[:, _c(0, _TS)] = ts_p
+        rows[:, _c(1, _TS)] = ts_g
+        rows[:, _c(1, _RS)] = np.maximum(self._conj_g(ts_p), lm.end_g)
+        rows[:, _c(0, _RS)] = np.maximum(self._conj_p(ts_g), lm.end_p)
+        rows[:, _c(0, _TA)] = _m(c["recess_split"] * c["recess_mag"])
+        rows[:, _c(1, _RM)] = _m((1.0 - c["recess_split"]) * c["recess_mag"])
+        rows[:, _c(1, _TA)] = _m(c["approach_split"] * c["approach_mag"])
+        rows[:, _c(0, _RM)] = _m((1.0 - c["approach_split"]) * c["approach_mag"])
         return rows, self.kinds.copy()
 
     def from_modifications(self, mods):
@@ -415,15 +417,15 @@ class ReparamSpace(DesignSpace):
         of the magnitudes, the splits the tip shares (0.5 when an end has no relief). The root
         starts of the design are not represented (they become the conjugates of the tip starts)."""
         row = self._row_of(mods)
-        rec = _um(row[_TA] + row[6 + _RM])
-        app = _um(row[6 + _TA] + row[_RM])
+        rec = _um(row[_c(0, _TA)] + row[_c(1, _RM)])
+        app = _um(row[_c(1, _TA)] + row[_c(0, _RM)])
         vals = {
-            "recess_start": _deg(row[_TS]),
+            "recess_start": _deg(row[_c(0, _TS)]),
             "recess_mag": rec,
-            "recess_split": _um(row[_TA]) / rec if rec > 0 else 0.5,
-            "approach_start": _deg(row[6 + _TS]),
+            "recess_split": _um(row[_c(0, _TA)]) / rec if rec > 0 else 0.5,
+            "approach_start": _deg(row[_c(1, _TS)]),
             "approach_mag": app,
-            "approach_split": _um(row[6 + _TA]) / app if app > 0 else 0.5,
+            "approach_split": _um(row[_c(1, _TA)]) / app if app > 0 else 0.5,
         }
         x = np.array([float(vals[n]) for n in self.names])
         return np.clip(x, self.xl, self.xu)
