@@ -1,7 +1,7 @@
 """Build of gearmod's compiled kernel.
 
 Metadata lives in pyproject.toml; this file only declares the Cython extensions
-(cython_ext/*.pyx -> gearmod._ext.*). A failed compilation fails the build: there is
+(cython_ext/lsa_kernel.pyx -> gearmod._ext.lsa_kernel, both solvers). A failed compilation fails the build: there is
 no silent pure-Python fallback in production (the NumPy twin is a test oracle).
 """
 
@@ -28,14 +28,6 @@ extensions = [
         "gearmod._ext.lsa_kernel",
         ["cython_ext/lsa_kernel.pyx"],
         # OpenMP parallelises the batch over designs (NOTES.md §F: without -fopenmp prange is serial)
-        extra_compile_args=["-O3", "-fopenmp"],
-        extra_link_args=["-fopenmp"],
-        define_macros=MACROS,
-    ),
-    Extension(
-        "gearmod._ext.lsa_coupled",
-        ["cython_ext/lsa_coupled.pyx"],
-        # coupled (FE) load sharing, issue 4; same flags as the uncoupled kernel
         extra_compile_args=["-O3", "-fopenmp"],
         extra_link_args=["-fopenmp"],
         define_macros=MACROS,

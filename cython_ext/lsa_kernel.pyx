@@ -1,31 +1,96 @@
 # cython: language_level=3
-"""Compiled load-sharing kernel of gearmod (model: gearmod/contact.py, MODEL.md §3).
+"""Compiled contact engine of gearmod: one per-design driver, two per-position solvers.
 
-Evaluates batches of designs over the mesh cycle without the GIL (OpenMP over designs).
-Its NumPy twin, gearmod/_lsa_twin.py, implements the same algorithm step for step and
-is the test oracle (parity to 1e-9 relative on seeded random designs;
-tests/unit/test_kernel_parity.py). Speed (studies/benchmarks/bench_kernel.py):
+Model: gearmod/contact.py (springs) and gearmod/compliance/fe.py (coupled FE compliances).
+Evaluates batches of designs over the mesh cycle without the GIL (OpenMP over designs). Its
+NumPy twin, gearmod/_lsa_twin.py, implements the same algorithm step for step and is the test
+oracle (parity to 1e-9 relative on seeded random designs; tests/unit/test_kernel_parity.py,
+tests/unit/test_coupled_lcp.py).
+
+Structure
+---------
+- ONE driver per design (``_design_batch``): coarse scan of the M positions (warm-started
+  from the previous position), statistics (mean STE and stiffness, extrema), in converged
+  mode golden-section refinement around the NTOP best coarse local maxima and minima on the
+  fine grid (with its evaluation cache), harmonics of STE and stiffness (on request,
+  default on), the coarse STE samples (on request).
+- TWO per-position solvers behind one BLOCK interface (``_solve_block``: B designs, design
+  b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
+  ``SOLVER_SPRINGS`` local slice springs in series with the shared body term (the
+  piecewise-linear Newton on Σ w max(0, d − e)/λ = W), ``SOLVER_COUPLED`` the full
+  influence-matrix complementarity problem (primal active-set LCP, ``--stiffness fe``).
+  The driver calls it with B = 1 today; the interface lets a later change evaluate several
+  designs in lockstep.
+
+Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one rule:
+
+- golden section: both solvers reuse the value of a fine index already evaluated in the
+  same search (no second solve; pressure and status were counted the first time);
+- OpenMP: ``schedule="dynamic", chunksize=16`` for both (a descheduled thread does not stall
+  the rest; every design is solved by one thread, so results do not depend on it);
+- Hertz Newton: one stopping rule (``_hertz_done``) for both: loads change by <= HERTZ_TOL W,
+  or the predictive stop once the observed quadratic rate makes the next change negligible;
+- load floor: a load ``<= FLOOR W/S`` is at the floor, and takes the tabulated floor
+  compliance ``lfl`` (the same formula, evaluated once per batch) in both solvers;
+- ``slice_weight`` is a required MeshData field for both (no silent "all ones" default);
+- every exit sets a status bit: Hertz cap STATUS_HERTZ, beyond the window STATUS_WINDOW,
+  non-finite STATUS_NONFINITE, LCP cap STATUS_LCP, piecewise-linear Newton cap
+  STATUS_PL_MAXIT, and STATUS_ALLOC when a thread could not allocate its work space inside
+  the nogil block (that thread's designs are returned as NaN with this bit; nothing is solved
+  with a NULL pointer). The flags' values come from gearmod.status.
+
+Speed (studies/benchmarks/bench_kernel.py):
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
-- 1/λ is stored per spring (multiplications in the Newton sums and loads), unloaded
-  springs take the tabulated floor compliance (no log, no division);
-- the piecewise-linear Newton skips its confirming pass when the active set cannot
-  change (bitwise the same result); the Hertz Newton stops predictively once its
-  observed quadratic rate makes the next change negligible (twin alike);
-- the golden section reuses values of repeated fine indices (twin alike);
-- batch mode computes neither the tangent stiffness nor per-slot loads.
+- springs: 1/λ is stored per spring, unloaded springs take the tabulated floor compliance
+  (no log, no division); the piecewise-linear Newton skips its confirming pass when the
+  active set cannot change (bitwise the same result, the twin has the same test);
+- batch mode computes neither the tangent stiffness nor per-slot loads (springs).
 """
 
 import numpy as np
 
 cimport cython
 from cython.parallel cimport parallel, prange
-from libc.math cimport fabs, floor, log, sqrt, cos, sin, M_PI, INFINITY
+from libc.math cimport fabs, floor, log, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
 
+from gearmod import status as _st
+
+# status bits (values from gearmod.status, the one place they are defined)
+cdef long ST_HERTZ = _st.STATUS_HERTZ
+cdef long ST_WINDOW = _st.STATUS_WINDOW
+cdef long ST_NONFINITE = _st.STATUS_NONFINITE
+cdef long ST_LCP = _st.STATUS_LCP
+cdef long ST_PL_MAXIT = _st.STATUS_PL_MAXIT
+cdef long ST_ALLOC = _st.STATUS_ALLOC
+
+cdef double HERTZ_TOL = 1e-13
+cdef int HERTZ_MAXIT = 40
 cdef double HERTZ_QUAD = 1e-6  # predictive stop only once the load changes are below this x W ...
 cdef double HERTZ_PRED = 1e-3  # ... and the predicted next change is below this x HERTZ_TOL x W
-include "_lsa_common.pxi"
+cdef double FLOOR = 1e-9
+cdef double GOLD = 0.6180339887498949
+cdef double BIG_HALF = 0.5
+cdef int LCP_MAXIT = 200
+cdef double GAP_TOL = 1e-12
+PL_MAXIT = 200  # piecewise-linear Newton cap (a test may lower it: evaluate_*(_pl_maxit=...))
+SOLVERS = ("springs", "coupled")
+
+# Converged mode refines the NTOP best coarse local maxima (and minima): a narrow kink whose
+# coarse samples sit below two other local extrema is still found (gearmod/contact.py docstring).
+cdef enum:
+    NTOP = 3
+    GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
+    SOLVER_SPRINGS = 0
+    SOLVER_COUPLED = 1
+
+
+cdef struct Design:
+    double ts1, ta1, rs1, rm1, re1, cb1
+    double ts2, ta2, rs2, rm2, re2, cb2
+    int tk1, rk1, tk2, rk2
+    double tip1, tip2, b1, b2
 
 
 cdef struct Mesh:
@@ -33,6 +98,8 @@ cdef struct Mesh:
     int J
     int S  # face slices of the model (floor and cold-start loads are per slice of W/S)
     int Su  # slices actually solved (weight > 0, contact.MeshData.slice_weight)
+    int solver  # SOLVER_SPRINGS or SOLVER_COUPLED
+    int pl_maxit
     const double* gap0
     const double* roll1
     const double* roll2
@@ -43,41 +110,164 @@ cdef struct Mesh:
     const double* ilfl  # (M, J) its inverse
     const double* crown_z  # (Su,) face positions of the solved slices
     const double* swt  # (Su,) their multiplicities
+    const double* C  # (M, J, J) coupling per unit width (coupled solver; NULL for springs)
+    double Ls  # slice width (coupled: the slice matrix is C / Ls)
     double kappa
     double cw
     double edge
 
 
 cdef struct Work:
-    double* e  # separation of each spring (slot x solved slice)
+    # one design's work space (n = J x Su springs); both solvers
+    double* e  # separation of each spring
     double* es  # separation shifted by the Hertz linearisation (kappa F_n)
     double* lam  # tangent compliance of the linearisation
+    double* lam0  # springs: per spring; coupled: per valid slot
+    double* F
+    double* Fold
+    double* Fw  # (J, Su) warm-start loads (the previous solve's)
+    double* crown  # (Su,)
+    double* kv  # (M,) stiffness samples of the batch loop
+    double* loads  # (J,) per-slot loads (coupled; springs with detail)
+    # springs
     double* ilam  # 1 / lam
     double* wil  # weight / lam
     double* wt  # weight (multiplicity) of each spring
-    double* lam0
-    double* F
-    double* Fold
-    double* Fw  # (J, Su) warm-start loads
-    double* crown  # (Su,)
-    double* kv  # (M,) stiffness samples of the batch loop
     int* slot
+    # coupled
+    int* vs  # valid slots (nv)
+    double* Cs  # (J*J) off-diagonal coupling per slice among valid slots, a*J + c
+    double* Fs
+    double* Fst
+    int* A  # free-set flags
+    double* Mat  # (J*J) block matrix
+    double* r1
+    double* r2
+    double* av  # M^-1 1 of each block
+    double* bv  # M^-1 e of each block
+    int* idx
+    # per-design scalars of the driver
+    Design ds
+    int kx[NTOP]
 
 
-cdef inline double _pl_solve(int n, const double* e, const double* lam, const double* wil, double W, double d0, bint warm) noexcept nogil:
+# --------------------------------------------------------------------------- shared pieces
+cdef inline double _pow_k(double u, int k) noexcept nogil:
+    return u if k == 1 else u * u
+
+
+cdef inline double _clip01(double u) noexcept nogil:
+    if u < 0.0:
+        return 0.0
+    if u > 1.0:
+        return 1.0
+    return u
+
+
+cdef inline double _relief(double eps, double ts, double ta, double tip, double rs, double rm,
+                           double re, int tk, int rk) noexcept nogil:
+    """Tip + root relief [m] at roll angle eps (gearmod/modifications.py)."""
+    cdef double out = 0.0
+    cdef double tl = tip - ts
+    cdef double rl = rs - re
+    if tl > 0.0:
+        out = out + ta * _pow_k(_clip01((eps - ts) / tl), tk)
+    if rl > 0.0:
+        out = out + rm * _pow_k(_clip01((rs - eps) / rl), rk)
+    return out
+
+
+cdef inline double _base_sep(const Mesh* m, int kj, const Design* ds) noexcept nogil:
+    """Kinematic gap + pinion relief + gear relief of slot entry kj = k*J + j."""
+    return m.gap0[kj] \
+        + _relief(m.roll1[kj], ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
+        + _relief(m.roll2[kj], ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
+
+
+cdef inline void _design(const double* row, const long* kinds, const double* kargs, Design* d) noexcept nogil:
+    """One design row in the gearmod.design_batch layout (pinion then gear: tip_start_roll_rad,
+    tip_mag_m, root_start_roll_rad, root_mag_m, root_end_roll_rad, crowning_m) and the kinds."""
+    d.ts1 = row[0]; d.ta1 = row[1]; d.rs1 = row[2]; d.rm1 = row[3]; d.re1 = row[4]; d.cb1 = row[5]
+    d.ts2 = row[6]; d.ta2 = row[7]; d.rs2 = row[8]; d.rm2 = row[9]; d.re2 = row[10]; d.cb2 = row[11]
+    d.tk1 = <int>kinds[0]; d.rk1 = <int>kinds[1]; d.tk2 = <int>kinds[2]; d.rk2 = <int>kinds[3]
+    d.tip1 = kargs[0]; d.tip2 = kargs[1]; d.b1 = kargs[2]; d.b2 = kargs[3]
+
+
+cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
+    cdef int s
+    cdef double z
+    for s in range(m.Su):
+        z = m.crown_z[s]
+        w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
+
+
+cdef inline bint _hertz_done(int it, double diff, double dprev, double W) noexcept nogil:
+    """The Hertz Newton's stopping rule (both solvers; twin: _hertz_done).
+
+    Stop when the loads changed by <= HERTZ_TOL W, or earlier when the observed quadratic
+    rate (C = Δ_n / Δ_{n-1}²) predicts a next change Δ_n³/Δ_{n-1}² <= 1e-3 HERTZ_TOL W (with
+    Δ_n <= 1e-6 W and contracting): that saves the confirming pass of most solves and leaves
+    the loads within ~1e-16 W of the fixed point. ``diff`` is meaningful for it > 0.
+    """
+    if it > 0 and diff <= HERTZ_TOL * W:
+        return True
+    return it > 1 and diff < dprev and diff <= HERTZ_QUAD * W \
+        and diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev
+
+
+cdef inline void _finish(const Mesh* m, double d, double W, double* ste, long* st) noexcept nogil:
+    """STE = δ + c_w W and the window / non-finite status bits (both solvers)."""
+    ste[0] = d + m.cw * W
+    if d > m.edge:
+        st[0] = st[0] | ST_WINDOW
+    if not (ste[0] == ste[0]) or ste[0] == INFINITY or ste[0] == -INFINITY:
+        st[0] = st[0] | ST_NONFINITE
+
+
+cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
+    """The NTOP largest cyclic local maxima of sign*y, best first (indices, -1 if absent).
+
+    A scan in index order inserting each local maximum before the first kept one it strictly
+    exceeds (so ties keep the lower index first); the twin's _topk is the same scan.
+    """
+    cdef int k, i, j
+    cdef double v, p, q
+    cdef double vals[NTOP]
+    for i in range(NTOP):
+        out[i] = -1
+        vals[i] = -INFINITY
+    for k in range(M):
+        v = sign * y[k]
+        p = sign * y[(k + M - 1) % M]
+        q = sign * y[(k + 1) % M]
+        if v >= p and v >= q:
+            for i in range(NTOP):
+                if v > vals[i]:
+                    for j in range(NTOP - 1, i, -1):
+                        vals[j] = vals[j - 1]
+                        out[j] = out[j - 1]
+                    vals[i] = v
+                    out[i] = k
+                    break
+
+
+# --------------------------------------------------------------------------- solver (a): springs
+cdef inline double _pl_solve(int n, const double* e, const double* lam, const double* wil, double W, double d0,
+                             bint warm, int maxit, long* st) noexcept nogil:
     """Root of sum w max(0, d - e)/lam = W: Newton on the convex piecewise-linear left side.
 
     Cold start at the first-touching spring carrying W alone (right of the root); a warm
     start d0 may lie on either side: one step from the left lands right of the root
     (convexity), after which the iterates decrease monotonically to the exact root.
 
-    Early exit (not in the twin, result bitwise identical): when no separation lies
-    between the current iterate and the Newton step, the active set at the step is the
-    one just summed, so the twin's confirming pass would recompute the same sums in the
-    same order and return the same value; it is skipped.
+    Early exit (the twin has the same test): when no separation lies between the current
+    iterate and the Newton step, the active set at the step is the one just summed, so a
+    confirming pass would recompute the same sums in the same order and return the same
+    value; it is skipped. Running out of ``maxit`` passes sets STATUS_PL_MAXIT.
     """
     cdef int i, i0 = 0, it
     cdef double emin = INFINITY, d, dn, s1, s2, elo, ehi, ei
+    cdef bint done = False
     if warm:
         d = d0
     else:
@@ -86,7 +276,7 @@ cdef inline double _pl_solve(int n, const double* e, const double* lam, const do
                 emin = e[i]
                 i0 = i
         d = e[i0] + W * lam[i0]
-    for it in range(200):
+    for it in range(maxit):
         s1 = 0.0
         s2 = 0.0
         elo = -INFINITY  # largest active separation
@@ -110,47 +300,42 @@ cdef inline double _pl_solve(int n, const double* e, const double* lam, const do
         dn = (W + s2) / s1
         if it > 0 and dn >= d:
             d = dn
+            done = True
             break
         d = dn
         if elo < dn and ehi >= dn:  # same active set at dn: the next pass returns dn again
+            done = True
             break
+    if not done:
+        st[0] = st[0] | ST_PL_MAXIT
     return d
 
 
-cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm, bint detail,
-                 double* ste, double* ktan, double* pmax, double* ext, long* status,
-                 double* loads) noexcept nogil:
-    """Equilibrium at mesh position k (see gearmod/_lsa_twin.solve_positions).
+cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm, bint detail,
+                         double* ste, double* ktan, double* pmax, double* ext, long* status,
+                         double* loads) noexcept nogil:
+    """Equilibrium at mesh position k, local springs + shared body term (twin: _solve_springs).
 
     Load-dependent Hertz by Newton: each spring's law F(λ0 − κ ln F) = d − e is linearised
     at the current load F_n (tangent compliance λ0 − κ(ln F_n + 1), separation shifted by
-    κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve.
-    Stops when the loads change by <= HERTZ_TOL W, or earlier when the observed quadratic
-    rate (C = Δ_n / Δ_{n-1}²) predicts a next change Δ_n³/Δ_{n-1}² <= 1e-3 HERTZ_TOL W
-    (with Δ_n <= 1e-6 W and contracting): that saves the confirming pass of most solves
-    and leaves the loads within ~1e-16 W of the fixed point.
-    ``w.Fw`` holds the warm-start loads (the previous position's) when ``warm``. Springs
-    at the load floor (unloaded ones) take the compliance and its inverse from the mesh
-    tables ``lfl``/``ilfl`` (same formula, evaluated once per batch). ``ktan`` and the
-    per-slot ``loads`` are only computed with ``detail`` (the batch needs neither; the
+    κ F_n), which keeps every iterate an exact piecewise-linear complementarity solve; stop
+    rule ``_hertz_done``. ``w.Fw`` holds the warm-start loads when ``warm``. Springs at the
+    load floor take the compliance and its inverse from the mesh tables ``lfl``/``ilfl``.
+    ``ktan`` and the per-slot ``loads`` only with ``detail`` (the batch needs neither; the
     extended-load fraction is accumulated directly).
     """
     cdef int J = m.J, Su = m.Su
     cdef int j, s, i, it, nv = 0, kJ = k * J
-    cdef double g0, r1, r2, base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
+    cdef double base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
     cdef double il, lfl, ilfl, dprev = INFINITY
     cdef double* tmp
     cdef bint converged = False
     cdef long st = 0
     for j in range(J):
-        g0 = m.gap0[kJ + j]
-        if g0 >= BIG_HALF:
+        if m.gap0[kJ + j] >= BIG_HALF:
             continue
-        r1 = m.roll1[kJ + j]
-        r2 = m.roll2[kJ + j]
-        base = g0 + _relief(r1, ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
-                  + _relief(r2, ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
+        base = _base_sep(m, kJ + j, ds)
         l0 = m.lam0[kJ + j]
         lfl = m.lfl[kJ + j]
         ilfl = m.ilfl[kJ + j]
@@ -179,7 +364,7 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
             w.wil[nv] = m.swt[s] * il
             nv = nv + 1
     for it in range(HERTZ_MAXIT):
-        d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0)
+        d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0, m.pl_maxit, &st)
         diff = 0.0
         for i in range(nv):
             f = (d - w.es[i]) * w.ilam[i] if w.es[i] < d else 0.0
@@ -188,19 +373,13 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
                 f = fabs(f - w.Fold[i])
                 if f > diff:
                     diff = f
-        if kap == 0.0 or (it > 0 and diff <= HERTZ_TOL * W):
-            converged = True
-            break
-        # predictive stop (as the twin): Newton converges quadratically, the next change is
-        # about C diff^2 with C = diff / dprev^2 observed; stop when that is negligible
-        if it > 1 and diff < dprev and diff <= HERTZ_QUAD * W \
-                and diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev:
+        if kap == 0.0 or _hertz_done(it, diff, dprev, W):
             converged = True
             break
         dprev = diff
         for i in range(nv):
             f0 = w.F[i]
-            if f0 <= floor_:  # unloaded: the tabulated floor compliance (no log, no division)
+            if f0 <= floor_:  # at the floor: the tabulated floor compliance (no log, no division)
                 f0 = floor_
                 lam = m.lfl[kJ + w.slot[i]]
                 il = m.ilfl[kJ + w.slot[i]]
@@ -215,7 +394,7 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
         w.Fold = w.F
         w.F = tmp
     if not converged:
-        st = st | 1
+        st = st | ST_HERTZ
     s1 = 0.0
     i = 0
     for j in range(J):
@@ -246,101 +425,362 @@ cdef void _solve(const Mesh* m, int k, const Design* ds, double W, Work* w, bint
                 pm = p
         if m.kind[kJ + j] != 0:
             ex = ex + lj
-    ste[0] = d + m.cw * W
     if detail:
         ktan[0] = 1.0 / (m.cw + 1.0 / s1)
     pmax[0] = pm
     ext[0] = ex / W
-    if d > m.edge:
-        st = st | 2
-    if not (ste[0] == ste[0]) or ste[0] == INFINITY or ste[0] == -INFINITY:
-        st = st | 4
+    _finish(m, d, W, ste, &st)
     status[0] = st
 
 
-def _solved_slices(md):
-    """(positions, weights) of the slices the kernel solves (weight > 0), float64 arrays."""
-    w = np.asarray(md.slice_weight, dtype=np.float64)
-    sel = np.flatnonzero(w > 0.0)
-    return (np.ascontiguousarray(np.asarray(md.crown_z_m, dtype=np.float64)[sel]),
-            np.ascontiguousarray(w[sel]))
+# --------------------------------------------------------------------------- solver (b): coupled
+cdef void _gauss2(int n, double* A, double* b1, double* b2) noexcept nogil:
+    """Solve A x = b for two right-hand sides in place (partial pivoting; as the twin)."""
+    cdef int c, r, p, q
+    cdef double mx, f, tmp
+    for c in range(n):
+        p = c
+        mx = fabs(A[c * n + c])
+        for r in range(c + 1, n):
+            if fabs(A[r * n + c]) > mx:
+                mx = fabs(A[r * n + c])
+                p = r
+        if p != c:
+            for q in range(n):
+                tmp = A[c * n + q]
+                A[c * n + q] = A[p * n + q]
+                A[p * n + q] = tmp
+            tmp = b1[c]; b1[c] = b1[p]; b1[p] = tmp
+            tmp = b2[c]; b2[c] = b2[p]; b2[p] = tmp
+        for r in range(c + 1, n):
+            f = A[r * n + c] / A[c * n + c]
+            for q in range(c, n):
+                A[r * n + q] = A[r * n + q] - f * A[c * n + q]
+            b1[r] = b1[r] - f * b1[c]
+            b2[r] = b2[r] - f * b2[c]
+    for r in range(n - 1, -1, -1):
+        f = 0.0
+        tmp = 0.0
+        for q in range(r + 1, n):
+            f = f + A[r * n + q] * b1[q]
+            tmp = tmp + A[r * n + q] * b2[q]
+        b1[r] = (b1[r] - f) / A[r * n + r]
+        b2[r] = (b2[r] - tmp) / A[r * n + r]
 
 
-def _floor_tables(md, double W):
-    """(lfl, ilfl) (M, J): compliance at the load floor FLOOR W/S, lam0 - kappa (ln floor + 1), and 1/it."""
-    lam0 = np.asarray(md.lam0, dtype=np.float64)
-    if md.kappa == 0.0:
-        lfl = np.ascontiguousarray(lam0)
+cdef bint _lcp(int nv, int Su, int J, const double* ws, double W, bint warm, Work* w,
+               double* d_out) noexcept nogil:
+    """Primal active-set solve (see _lsa_twin.lcp_solve); loads in w.F; False at the LCP cap."""
+    cdef int a, b, c, n, i, it, jm, sm, i0
+    cdef double sa, sb, d = 0.0, g, gmin, tol, alpha, t, emin, sumA, sumB
+    cdef bint neg
+    if not warm:
+        emin = INFINITY
+        i0 = 0
+        for b in range(Su):
+            for a in range(nv):
+                if w.es[a * Su + b] < emin:
+                    emin = w.es[a * Su + b]
+                    i0 = b * nv + a
+        for i in range(nv * Su):
+            w.F[i] = 0.0
+        b = i0 // nv
+        a = i0 - b * nv
+        w.F[a * Su + b] = W / ws[b]
     else:
-        floor_ = FLOOR * W / md.crown_z_m.shape[0]
-        lfl = np.ascontiguousarray(lam0 - md.kappa * (np.log(floor_) + 1.0))
-    return lfl, np.ascontiguousarray(1.0 / lfl)
+        for i in range(nv * Su):
+            w.F[i] = w.Fst[i]
+    for i in range(nv * Su):
+        w.A[i] = 1 if w.F[i] > 0.0 else 0
+    for it in range(LCP_MAXIT):
+        sa = 0.0
+        sb = 0.0
+        for b in range(Su):
+            n = 0
+            for a in range(nv):
+                if w.A[a * Su + b]:
+                    w.idx[n] = a
+                    n = n + 1
+            if n == 0:
+                continue
+            for a in range(n):
+                for c in range(n):
+                    w.Mat[a * n + c] = w.Cs[w.idx[a] * J + w.idx[c]] if a != c else w.lam[w.idx[a] * Su + b]
+                w.r1[a] = 1.0
+                w.r2[a] = w.es[w.idx[a] * Su + b]
+            _gauss2(n, w.Mat, w.r1, w.r2)
+            sumA = 0.0
+            sumB = 0.0
+            for a in range(n):
+                w.av[w.idx[a] * Su + b] = w.r1[a]
+                w.bv[w.idx[a] * Su + b] = w.r2[a]
+                sumA = sumA + w.r1[a]
+                sumB = sumB + w.r2[a]
+            sa = sa + ws[b] * sumA
+            sb = sb + ws[b] * sumB
+        d = (W + sb) / sa
+        neg = False
+        for i in range(nv * Su):
+            if w.A[i]:
+                w.Fs[i] = d * w.av[i] - w.bv[i]
+                if w.Fs[i] < 0.0:
+                    neg = True
+            else:
+                w.Fs[i] = 0.0
+        if not neg:
+            for i in range(nv * Su):
+                w.F[i] = w.Fs[i]
+            gmin = 0.0
+            jm = -1
+            sm = -1
+            tol = -GAP_TOL * fabs(d)
+            for b in range(Su):
+                for a in range(nv):
+                    if w.A[a * Su + b]:
+                        continue
+                    g = w.es[a * Su + b]
+                    for c in range(nv):
+                        if c != a:
+                            g = g + w.Cs[a * J + c] * w.F[c * Su + b]
+                    g = g - d
+                    if g < tol and g < gmin:
+                        gmin = g
+                        jm = a
+                        sm = b
+            if jm < 0:
+                d_out[0] = d
+                return True
+            w.A[jm * Su + sm] = 1
+            continue
+        alpha = 1.0
+        jm = -1
+        sm = -1
+        for b in range(Su):
+            for a in range(nv):
+                i = a * Su + b
+                if w.A[i] and w.Fs[i] < 0.0:
+                    t = w.F[i] / (w.F[i] - w.Fs[i])
+                    if t < alpha:
+                        alpha = t
+                        jm = a
+                        sm = b
+        for i in range(nv * Su):
+            w.F[i] = w.F[i] + alpha * (w.Fs[i] - w.F[i]) if w.A[i] else 0.0
+        if jm < 0:
+            for b in range(Su):
+                for a in range(nv):
+                    if jm < 0 and w.A[a * Su + b] and w.Fs[a * Su + b] < 0.0:
+                        jm = a
+                        sm = b
+        w.F[jm * Su + sm] = 0.0
+        w.A[jm * Su + sm] = 0
+    d_out[0] = d
+    return False
 
 
-cdef Mesh _mesh(object md, const double[:, ::1] gap0, const double[:, ::1] roll1,
-                const double[:, ::1] roll2, const double[:, ::1] lam0, const double[:, ::1] pfac,
-                const long[:, ::1] kind, const double[::1] cz, const double[::1] sw,
-                const double[:, ::1] lfl, const double[:, ::1] ilfl):
-    cdef Mesh m
-    m.M = gap0.shape[0]
-    m.J = gap0.shape[1]
-    m.S = md.crown_z_m.shape[0]
-    m.Su = cz.shape[0]
-    m.gap0 = &gap0[0, 0]
-    m.roll1 = &roll1[0, 0]
-    m.roll2 = &roll2[0, 0]
-    m.lam0 = &lam0[0, 0]
-    m.pfac = &pfac[0, 0]
-    m.kind = &kind[0, 0]
-    m.lfl = &lfl[0, 0]
-    m.ilfl = &ilfl[0, 0]
-    m.crown_z = &cz[0]
-    m.swt = &sw[0]
-    m.kappa = md.kappa
-    m.cw = md.windup_m_per_N
-    m.edge = md.window_edge_gap_m
-    return m
+cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm, bint detail,
+                         double* ste, double* ktan, double* pmax, double* ext, long* status,
+                         double* loads) noexcept nogil:
+    """Equilibrium at mesh position k with the full influence matrix (twin: _solve_coupled).
+
+    Springs (slot, solved slice) with the uncoupled solver's separations, per slice the
+    matrix C/L_s off the diagonal and the Hertz-linearised λ_t on it; the LCP by the primal
+    active-set method warm-started from the previous solve's loads (rescaled to W); Hertz by
+    the same Newton linearisation and stop rule as the springs solver. ``ktan`` only with
+    ``detail``; ``loads`` (J,) always (the extended-load fraction needs them).
+    """
+    cdef int J = m.J, Su = m.Su
+    cdef int j, b, a, c, i, it, nv = 0, n, kJ = k * J
+    cdef double base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S, f0, f, tot, diff
+    cdef double s1 = 0.0, pm = 0.0, ex = 0.0, p, sumA, dprev = INFINITY, kap = m.kappa
+    cdef bint converged = False, ok, wstart
+    cdef long st = 0
+    for j in range(J):
+        if m.gap0[kJ + j] < BIG_HALF:
+            w.vs[nv] = j
+            nv = nv + 1
+    for a in range(nv):
+        j = w.vs[a]
+        base = _base_sep(m, kJ + j, ds)
+        w.lam0[a] = m.lam0[kJ + j]
+        for b in range(Su):
+            w.e[a * Su + b] = base + w.crown[b]
+            if kap == 0.0:
+                w.lam[a * Su + b] = w.lam0[a]
+                w.es[a * Su + b] = w.e[a * Su + b]
+            else:
+                f0 = w.Fw[j * Su + b] if warm else Fref
+                if f0 <= floor_:
+                    f0 = floor_
+                    w.lam[a * Su + b] = m.lfl[kJ + j]
+                else:
+                    w.lam[a * Su + b] = w.lam0[a] - kap * (log(f0) + 1.0)
+                w.es[a * Su + b] = w.e[a * Su + b] + kap * f0
+        for c in range(nv):
+            w.Cs[a * J + c] = m.C[(kJ + j) * J + w.vs[c]] / m.Ls if c != a else 0.0
+    wstart = False
+    if warm:
+        tot = 0.0
+        for a in range(nv):
+            for b in range(Su):
+                f = w.Fw[w.vs[a] * Su + b]
+                w.Fst[a * Su + b] = f if f > 0.0 else 0.0
+                tot = tot + w.Fst[a * Su + b] * m.swt[b]
+        if tot > 0.0:
+            wstart = True
+            for i in range(nv * Su):
+                w.Fst[i] = w.Fst[i] * (W / tot)
+    for it in range(HERTZ_MAXIT):
+        ok = _lcp(nv, Su, J, m.swt, W, wstart, w, &d)
+        if not ok:
+            st = st | ST_LCP
+        for i in range(nv * Su):
+            w.Fst[i] = w.F[i]
+        wstart = True
+        diff = 0.0
+        if it > 0:
+            for i in range(nv * Su):
+                f = fabs(w.F[i] - w.Fold[i])
+                if f > diff:
+                    diff = f
+        if kap == 0.0 or _hertz_done(it, diff, dprev, W):
+            converged = True
+            break
+        dprev = diff
+        for i in range(nv * Su):
+            w.Fold[i] = w.F[i]
+            f0 = w.F[i]
+            if f0 <= floor_:
+                f0 = floor_
+                w.lam[i] = m.lfl[kJ + w.vs[i // Su]]
+            else:
+                w.lam[i] = w.lam0[i // Su] - kap * (log(f0) + 1.0)
+            w.es[i] = w.e[i] + kap * f0
+    if not converged:
+        st = st | ST_HERTZ
+    for j in range(J):
+        loads[j] = 0.0
+    for b in range(Su):
+        if detail:
+            n = 0
+            for a in range(nv):
+                if w.F[a * Su + b] > 0.0:
+                    w.idx[n] = a
+                    n = n + 1
+            if n > 0:
+                for a in range(n):
+                    for c in range(n):
+                        if a != c:
+                            w.Mat[a * n + c] = w.Cs[w.idx[a] * J + w.idx[c]]
+                        elif kap != 0.0:
+                            w.Mat[a * n + c] = w.lam0[w.idx[a]] - kap * (log(w.F[w.idx[a] * Su + b]) + 1.0)
+                        else:
+                            w.Mat[a * n + c] = w.lam0[w.idx[a]]
+                    w.r1[a] = 1.0
+                    w.r2[a] = 0.0
+                _gauss2(n, w.Mat, w.r1, w.r2)
+                sumA = 0.0
+                for a in range(n):
+                    sumA = sumA + w.r1[a]
+                s1 = s1 + m.swt[b] * sumA
+        for a in range(nv):
+            f = w.F[a * Su + b]
+            if f > 0.0:
+                j = w.vs[a]
+                loads[j] = loads[j] + m.swt[b] * f
+                p = m.pfac[kJ + j] * sqrt(f)
+                if p > pm:
+                    pm = p
+    for i in range(J * Su):
+        w.Fw[i] = 0.0
+    for a in range(nv):
+        j = w.vs[a]
+        for b in range(Su):
+            w.Fw[j * Su + b] = w.F[a * Su + b]
+        if m.kind[kJ + j] != 0:
+            ex = ex + loads[j]
+    if detail:
+        ktan[0] = 1.0 / (m.cw + 1.0 / s1)
+    pmax[0] = pm
+    ext[0] = ex / W
+    _finish(m, d, W, ste, &st)
+    status[0] = st
 
 
-cdef Work _alloc(int J, int S, int M) noexcept nogil:
+# --------------------------------------------------------------------------- block interface
+cdef void _solve_block(const Mesh* m, int B, const int* k, Work* w, double W, bint warm, bint detail,
+                       double* ste, double* ktan, double* pmax, double* ext, long* status,
+                       double* loads) noexcept nogil:
+    """Equilibrium of a block of B designs (structure of arrays): design b, with its design
+    and work space in w[b] (its warm-start loads travel with it), at mesh position k[b].
+    Outputs (B,) arrays (``ktan`` only with ``detail``) and ``loads`` (B, J)."""
+    cdef int b
+    for b in range(B):
+        if m.solver == SOLVER_COUPLED:
+            _solve_coupled(m, k[b], &w[b].ds, W, &w[b], warm, detail, &ste[b], &ktan[b], &pmax[b], &ext[b],
+                           &status[b], &loads[b * m.J])
+        else:
+            _solve_springs(m, k[b], &w[b].ds, W, &w[b], warm, detail, &ste[b], &ktan[b], &pmax[b], &ext[b],
+                           &status[b], &loads[b * m.J])
+
+
+cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
+    """One design's work space; check it with _alloc_ok (``fail``: tests of the failure path)."""
     cdef Work w
-    cdef int n = J * S
-    w.e = <double*>malloc(n * sizeof(double))
-    w.es = <double*>malloc(n * sizeof(double))
-    w.lam = <double*>malloc(n * sizeof(double))
-    w.ilam = <double*>malloc(n * sizeof(double))
-    w.wil = <double*>malloc(n * sizeof(double))
-    w.wt = <double*>malloc(n * sizeof(double))
-    w.lam0 = <double*>malloc(n * sizeof(double))
-    w.F = <double*>malloc(n * sizeof(double))
-    w.Fold = <double*>malloc(n * sizeof(double))
-    w.Fw = <double*>malloc(n * sizeof(double))
-    w.crown = <double*>malloc(S * sizeof(double))
+    cdef int n = J * Su, i
+    cdef size_t nb = (<size_t>n) * sizeof(double)
+    w.e = <double*>malloc(nb)
+    w.es = <double*>malloc(nb)
+    w.lam = <double*>malloc(nb)
+    w.lam0 = <double*>malloc(nb)
+    w.F = <double*>malloc(nb)
+    w.Fold = <double*>malloc(nb)
+    w.Fw = <double*>malloc(nb)
+    w.crown = <double*>malloc(Su * sizeof(double))
     w.kv = <double*>malloc((M if M > 0 else 1) * sizeof(double))
+    w.loads = <double*>malloc(J * sizeof(double))
+    w.ilam = <double*>malloc(nb)
+    w.wil = <double*>malloc(nb)
+    w.wt = <double*>malloc(nb)
     w.slot = <int*>malloc(n * sizeof(int))
+    w.vs = <int*>malloc(J * sizeof(int))
+    w.Cs = <double*>malloc(J * J * sizeof(double))
+    w.Fs = <double*>malloc(nb)
+    w.Fst = <double*>malloc(nb)
+    w.A = <int*>malloc(n * sizeof(int))
+    w.Mat = <double*>malloc(J * J * sizeof(double))
+    w.r1 = <double*>malloc(J * sizeof(double))
+    w.r2 = <double*>malloc(J * sizeof(double))
+    w.av = <double*>malloc(nb)
+    w.bv = <double*>malloc(nb)
+    w.idx = <int*>malloc(J * sizeof(int))
+    if fail:
+        free(w.Fw)
+        w.Fw = NULL
+    if w.Fw != NULL:
+        for i in range(n):
+            w.Fw[i] = 0.0
     return w
 
 
+cdef bint _alloc_ok(const Work* w) noexcept nogil:
+    return not (w.e == NULL or w.es == NULL or w.lam == NULL or w.lam0 == NULL or w.F == NULL
+                or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.loads == NULL
+                or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.slot == NULL or w.vs == NULL
+                or w.Cs == NULL or w.Fs == NULL or w.Fst == NULL or w.A == NULL or w.Mat == NULL
+                or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL)
+
+
 cdef void _free(Work* w) noexcept nogil:
-    free(w.e); free(w.es); free(w.lam); free(w.ilam); free(w.wil); free(w.wt); free(w.lam0)
-    free(w.F); free(w.Fold); free(w.Fw); free(w.crown); free(w.kv); free(w.slot)
+    free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw); free(w.crown)
+    free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.slot); free(w.vs); free(w.Cs)
+    free(w.Fs); free(w.Fst); free(w.A); free(w.Mat); free(w.r1); free(w.r2); free(w.av); free(w.bv)
+    free(w.idx)
 
 
-cdef inline void _crown(const Mesh* m, const Design* d, Work* w) noexcept nogil:
-    cdef int s
-    cdef double z
-    for s in range(m.Su):
-        z = m.crown_z[s]
-        w.crown[s] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
-
-
-cdef enum:
-    GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
-
-
-cdef inline double _gold_eval(const Mesh* fm, double x, double sign, const Design* ds, double W,
-                              Work* w, double* loads, double* pmax, long* status, int* cidx,
-                              double* cval, int* nc) noexcept nogil:
+# --------------------------------------------------------------------------- driver
+cdef inline double _gold_eval(const Mesh* fm, double x, double sign, double W, Work* w, double* pmax,
+                              long* status, int* cidx, double* cval, int* nc) noexcept nogil:
     """sign * STE at fine index floor(x + 0.5) mod M; an index already evaluated in this
     search returns its first value (no solve; pressure and status already counted)."""
     cdef int idx = (<int>floor(x + 0.5)) % fm.M, c
@@ -351,7 +791,7 @@ cdef inline double _gold_eval(const Mesh* fm, double x, double sign, const Desig
     for c in range(nc[0]):
         if cidx[c] == idx:
             return cval[c]
-    _solve(fm, idx, ds, W, w, True, False, &ste, &ktan, &pm, &ex, &st, loads)
+    _solve_block(fm, 1, &idx, w, W, True, False, &ste, &ktan, &pm, &ex, &st, w.loads)
     g = sign * ste
     if pm > pmax[0]:
         pmax[0] = pm
@@ -363,8 +803,8 @@ cdef inline double _gold_eval(const Mesh* fm, double x, double sign, const Desig
     return g
 
 
-cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const Design* ds,
-                    double W, Work* w, double* loads, double* pmax, long* status) noexcept nogil:
+cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double W, Work* w,
+                    double* pmax, long* status) noexcept nogil:
     """Golden-section refinement on the fine grid (see _lsa_twin._golden)."""
     cdef double a = (k_star - 1.0) * stride, b = (k_star + 1.0) * stride
     cdef double x1 = b - GOLD * (b - a), x2 = a + GOLD * (b - a)
@@ -373,8 +813,8 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
     cdef double cval[GCACHE]
     cdef int nc = 0
     cdef bint left
-    g1 = _gold_eval(fm, x1, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
-    g2 = _gold_eval(fm, x2, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
+    g1 = _gold_eval(fm, x1, sign, W, w, pmax, status, cidx, cval, &nc)
+    g2 = _gold_eval(fm, x2, sign, W, w, pmax, status, cidx, cval, &nc)
     best = g1 if g1 > g2 else g2
     while b - a > 2.0:
         # equal grid points are a tie: keep the left part
@@ -384,7 +824,7 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
             nb = x2
             nx1 = nb - GOLD * (nb - na)
             nx2 = x1
-            ge = _gold_eval(fm, nx1, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
+            ge = _gold_eval(fm, nx1, sign, W, w, pmax, status, cidx, cval, &nc)
             g2 = g1
             g1 = ge
         else:
@@ -392,7 +832,7 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
             nb = b
             nx1 = x2
             nx2 = na + GOLD * (nb - na)
-            ge = _gold_eval(fm, nx2, sign, ds, W, w, loads, pmax, status, cidx, cval, &nc)
+            ge = _gold_eval(fm, nx2, sign, W, w, pmax, status, cidx, cval, &nc)
             g1 = g2
             g2 = ge
         a = na
@@ -404,148 +844,283 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, const D
     return sign * best
 
 
+cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int nh, bint converged,
+                        bint harmonics, const double* ctab, const double* stab, double* ste,
+                        double* ppte, double* smax, double* smin, double* smean, double* kmean,
+                        double* pmax, double* ext, long* status, double* sh, double* kh) noexcept nogil:
+    """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
+    (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
+    cdef int M = cm.M, k, i, stride = fm.M // cm.M
+    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
+    cdef long t_
+    _crown(cm, &w.ds, w)
+    pmax[0] = 0.0
+    ext[0] = 0.0
+    status[0] = 0
+    for k in range(M):
+        _solve_block(cm, 1, &k, w, W, k > 0, False, &s_, &kt, &p_, &e_, &t_, w.loads)
+        ste[k] = s_
+        if p_ > pmax[0]:
+            pmax[0] = p_
+        ext[0] = ext[0] + e_
+        status[0] = status[0] | t_
+    hi = ste[0]
+    lo = ste[0]
+    acc = 0.0
+    kv = 0.0
+    for k in range(M):
+        y = ste[k]
+        w.kv[k] = W / y
+        acc = acc + y
+        kv = kv + w.kv[k]
+        if y > hi:
+            hi = y
+        if y < lo:
+            lo = y
+    smean[0] = acc / M
+    kmean[0] = kv / M
+    ext[0] = ext[0] / M
+    if converged:
+        for i in range(2):
+            _topk(ste, M, 1.0 if i == 0 else -1.0, w.kx)
+            for k in range(NTOP):
+                if w.kx[k] >= 0:
+                    v = _golden(fm, w.kx[k], stride, 1.0 if i == 0 else -1.0, W, w, pmax, status)
+                    if i == 0 and v > hi:
+                        hi = v
+                    if i == 1 and v < lo:
+                        lo = v
+    ppte[0] = hi - lo
+    smax[0] = hi
+    smin[0] = lo
+    if harmonics:
+        for i in range(nh):
+            re_ = 0.0
+            im_ = 0.0
+            re2 = 0.0
+            im2 = 0.0
+            for k in range(M):
+                y = ste[k]
+                c = ctab[i * M + k]
+                sn = stab[i * M + k]
+                re_ = re_ + y * c
+                im_ = im_ + y * sn
+                re2 = re2 + w.kv[k] * c
+                im2 = im2 + w.kv[k] * sn
+            sh[i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+            kh[i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+
+
+cdef class _MeshHold:
+    """Keeps the (contiguous) arrays a Mesh struct points into alive."""
+    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C
+
+
+def _solver_of(md, solver):
+    """The solver for mesh data ``md``: 'coupled' when it carries a coupling matrix C, else 'springs'."""
+    if solver is None:
+        solver = "coupled" if getattr(md, "C", None) is not None else "springs"
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if solver == "coupled" and getattr(md, "C", None) is None:
+        raise ValueError("the coupled solver needs mesh data with a coupling matrix C (compliance.fe.FEMeshData)")
+    return solver
+
+
+cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) except *:
+    cdef Mesh m
+    cdef const double[:, ::1] gap0
+    cdef const double[:, ::1] roll1
+    cdef const double[:, ::1] roll2
+    cdef const double[:, ::1] lam0
+    cdef const double[:, ::1] pfac
+    cdef const long[:, ::1] kind
+    cdef const double[:, ::1] lfl
+    cdef const double[:, ::1] ilfl
+    cdef const double[::1] cz
+    cdef const double[::1] sw
+    cdef const double[:, :, ::1] C
+    S = md.crown_z_m.shape[0]
+    wt = np.asarray(md.slice_weight, dtype=np.float64)
+    if wt.shape != (S,):
+        raise ValueError(f"slice_weight must have shape ({S},), got {wt.shape}")
+    sel = np.flatnonzero(wt > 0.0)
+    h.gap0 = np.ascontiguousarray(md.gap0, dtype=np.float64)
+    h.roll1 = np.ascontiguousarray(md.roll1, dtype=np.float64)
+    h.roll2 = np.ascontiguousarray(md.roll2, dtype=np.float64)
+    h.lam0 = np.ascontiguousarray(md.lam0, dtype=np.float64)
+    h.pfac = np.ascontiguousarray(md.pfac, dtype=np.float64)
+    h.kind = np.ascontiguousarray(md.kind, dtype=np.int64)
+    h.cz = np.ascontiguousarray(np.asarray(md.crown_z_m, dtype=np.float64)[sel])
+    h.sw = np.ascontiguousarray(wt[sel])
+    # compliance at the load floor FLOOR W/S, lam0 - kappa (ln floor + 1), and its inverse
+    if md.kappa == 0.0:
+        h.lfl = h.lam0
+    else:
+        h.lfl = np.ascontiguousarray(h.lam0 - md.kappa * (np.log(FLOOR * W / S) + 1.0))
+    h.ilfl = np.ascontiguousarray(1.0 / h.lfl)
+    gap0 = h.gap0
+    roll1 = h.roll1
+    roll2 = h.roll2
+    lam0 = h.lam0
+    pfac = h.pfac
+    kind = h.kind
+    lfl = h.lfl
+    ilfl = h.ilfl
+    cz = h.cz
+    sw = h.sw
+    m.M = gap0.shape[0]
+    m.J = gap0.shape[1]
+    m.S = S
+    m.Su = cz.shape[0]
+    m.solver = SOLVER_COUPLED if solver == "coupled" else SOLVER_SPRINGS
+    m.pl_maxit = pl_maxit
+    m.gap0 = &gap0[0, 0]
+    m.roll1 = &roll1[0, 0]
+    m.roll2 = &roll2[0, 0]
+    m.lam0 = &lam0[0, 0]
+    m.pfac = &pfac[0, 0]
+    m.kind = &kind[0, 0]
+    m.lfl = &lfl[0, 0]
+    m.ilfl = &ilfl[0, 0]
+    m.crown_z = &cz[0]
+    m.swt = &sw[0]
+    m.C = NULL
+    m.Ls = 1.0
+    if m.solver == SOLVER_COUPLED:
+        h.C = np.ascontiguousarray(md.C, dtype=np.float64)
+        if h.C.shape != (m.M, m.J, m.J):
+            raise ValueError(f"C must have shape ({m.M}, {m.J}, {m.J}), got {h.C.shape}")
+        C = h.C
+        m.C = &C[0, 0, 0]
+        m.Ls = md.slice_width_m
+    m.kappa = md.kappa
+    m.cw = md.windup_m_per_N
+    m.edge = md.window_edge_gap_m
+    return m
+
+
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
-                   double W, int nh, bint converged, int threads=1):
-    """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch)."""
+                   double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
+                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
+    """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch).
+
+    ``rows`` (n, 12) in the gearmod.design_batch layout, ``kinds`` (4,), ``kargs`` (4,) =
+    (tip roll pinion, tip roll gear, face width pinion, face width gear) (ContactModel.kernel_args).
+    ``solver`` 'springs' or 'coupled' (default: 'coupled' when the mesh data carry C).
+    ``harmonics`` False leaves ``ste_harmonics_m``/``k_harmonics_N_per_m`` None (not computed);
+    ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
+    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure).
+    """
+    solver = _solver_of(coarse, solver)
+    _solver_of(fine, solver)  # the fine mesh must suit the same solver
     if fine.crown_z_m.shape[0] != coarse.crown_z_m.shape[0]:
         raise ValueError("coarse and fine meshes must have the same slices")
-    czc, swc = _solved_slices(coarse)
-    czf, swf = _solved_slices(fine)
-    lflc, ilflc = _floor_tables(coarse, W)
-    lflf, ilflf = (lflc, ilflc) if fine is coarse else _floor_tables(fine, W)
-    cdef Mesh cm = _mesh(coarse, coarse.gap0, coarse.roll1, coarse.roll2, coarse.lam0, coarse.pfac,
-                         coarse.kind, czc, swc, lflc, ilflc)
-    cdef Mesh fm = _mesh(fine, fine.gap0, fine.roll1, fine.roll2, fine.lam0, fine.pfac,
-                         fine.kind, czf, swf, lflf, ilflf)
+    if kinds.shape[0] != 4 or kargs.shape[0] != 4:
+        raise ValueError("kinds and kargs must have 4 entries")
+    if rows.shape[1] != 12:
+        raise ValueError(f"rows must have 12 columns, got {rows.shape[1]}")
+    if _pl_maxit < 1:
+        raise ValueError("_pl_maxit must be >= 1")
+    cdef _MeshHold hc = _MeshHold(), hf = _MeshHold()
+    cdef Mesh cm = _mesh(coarse, hc, W, solver, _pl_maxit)
+    cdef Mesh fm = cm if fine is coarse else _mesh(fine, hf, W, solver, _pl_maxit)
     if fm.Su != cm.Su or fm.J != cm.J:
         raise ValueError("coarse and fine meshes must have the same slots and solved slices")
     cdef Py_ssize_t n = rows.shape[0], r
-    cdef int M = cm.M, k, i, stride = fm.M // cm.M, Su = cm.Su
+    cdef int M = cm.M, Su = cm.Su, nhh = nh if harmonics else 0, k
     cdef double[:, ::1] ste = np.empty((n, M))
     cdef double[::1] ppte = np.empty(n), smean = np.empty(n), kmean = np.empty(n)
     cdef double[::1] smax = np.empty(n), smin = np.empty(n)
     cdef double[::1] pmax = np.zeros(n), ext = np.zeros(n)
-    cdef double[:, ::1] sh = np.zeros((n, nh)), kh = np.zeros((n, nh))
+    cdef double[:, ::1] sh = np.zeros((n, max(nhh, 1))), kh = np.zeros((n, max(nhh, 1)))
     cdef long[::1] status = np.zeros(n, dtype=np.int64)
-    cdef double[:, ::1] ctab = np.cos(2.0 * np.pi * np.outer(np.arange(1, nh + 1), np.arange(M)) / M)
-    cdef double[:, ::1] stab = np.sin(2.0 * np.pi * np.outer(np.arange(1, nh + 1), np.arange(M)) / M)
-    cdef Design* ds
+    cdef double[:, ::1] ctab = np.ascontiguousarray(
+        np.cos(2.0 * np.pi * np.outer(np.arange(1, max(nhh, 1) + 1), np.arange(M)) / M))
+    cdef double[:, ::1] stab = np.ascontiguousarray(
+        np.sin(2.0 * np.pi * np.outer(np.arange(1, max(nhh, 1) + 1), np.arange(M)) / M))
     cdef Work w
-    cdef double* loads
-    cdef double* sc
-    cdef long* sl
-    cdef int* kx
-    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn
-    if kinds.shape[0] != 4 or kargs.shape[0] != 4:
-        raise ValueError("kinds and kargs must have 4 entries")
+    cdef bint ok
+    cdef double nan = np.nan
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
-        # per-thread work space (pointers assigned here are private to the thread)
-        w = _alloc(cm.J, Su, M)
-        loads = <double*>malloc(cm.J * sizeof(double))
-        ds = <Design*>malloc(sizeof(Design))
-        sc = <double*>malloc(4 * sizeof(double))
-        sl = <long*>malloc(sizeof(long))
-        kx = <int*>malloc(4 * sizeof(int))
+        # per-thread work space (variables assigned here are private to the thread)
+        w = _alloc(cm.J, Su, M, _fail_alloc)
+        ok = _alloc_ok(&w)
         for r in prange(n, schedule="dynamic", chunksize=16):  # a descheduled thread does not stall the rest
-            _design(rows, r, kinds, kargs, ds)
-            _crown(&cm, ds, &w)
-            pmax[r] = 0.0
-            ext[r] = 0.0
-            status[r] = 0
-            for k in range(M):
-                _solve(&cm, k, ds, W, &w, k > 0, False, &sc[0], &sc[1], &sc[2], &sc[3], sl, loads)
-                ste[r, k] = sc[0]
-                if sc[2] > pmax[r]:
-                    pmax[r] = sc[2]
-                ext[r] = ext[r] + sc[3]
-                status[r] = status[r] | sl[0]
-            hi = ste[r, 0]
-            lo = ste[r, 0]
-            acc = 0.0
-            kv = 0.0
-            for k in range(M):
-                y = ste[r, k]
-                w.kv[k] = W / y
-                acc = acc + y
-                kv = kv + w.kv[k]
-                if y > hi:
-                    hi = y
-                if y < lo:
-                    lo = y
-            smean[r] = acc / M
-            kmean[r] = kv / M
-            ext[r] = ext[r] / M
-            if converged:
-                sc[2] = pmax[r]
-                sl[0] = status[r]
-                for i in range(2):
-                    _topk(&ste[r, 0], M, 1.0 if i == 0 else -1.0, kx)
-                    for k in range(NTOP):
-                        if kx[k] >= 0:
-                            v = _golden(&fm, kx[k], stride, 1.0 if i == 0 else -1.0, ds, W, &w, loads, &sc[2], sl)
-                            if i == 0 and v > hi:
-                                hi = v
-                            if i == 1 and v < lo:
-                                lo = v
-                pmax[r] = sc[2]
-                status[r] = sl[0]
-            ppte[r] = hi - lo
-            smax[r] = hi
-            smin[r] = lo
-            for i in range(nh):
-                re_ = 0.0
-                im_ = 0.0
-                re2 = 0.0
-                im2 = 0.0
+            if not ok:  # no work space: nothing is solved, the design is flagged
+                status[r] = ST_ALLOC
+                ppte[r] = nan
+                smax[r] = nan
+                smin[r] = nan
+                smean[r] = nan
+                kmean[r] = nan
+                pmax[r] = nan
+                ext[r] = nan
                 for k in range(M):
-                    y = ste[r, k]
-                    c = ctab[i, k]
-                    sn = stab[i, k]
-                    re_ = re_ + y * c
-                    im_ = im_ + y * sn
-                    re2 = re2 + w.kv[k] * c
-                    im2 = im2 + w.kv[k] * sn
-                sh[r, i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
-                kh[r, i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+                    ste[r, k] = nan
+                for k in range(nhh):
+                    sh[r, k] = nan
+                    kh[r, k] = nan
+                continue
+            _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds)
+            _design_batch(&cm, &fm, &w, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0], &ste[r, 0],
+                          &ppte[r], &smax[r], &smin[r], &smean[r], &kmean[r], &pmax[r], &ext[r], &status[r],
+                          &sh[r, 0], &kh[r, 0])
         _free(&w)
-        free(loads)
-        free(ds)
-        free(sc)
-        free(sl)
-        free(kx)
-    return {
+    out = {
         "ppte_m": np.asarray(ppte),
         "ste_max_m": np.asarray(smax),
         "ste_min_m": np.asarray(smin),
         "ste_mean_m": np.asarray(smean),
-        "ste_harmonics_m": np.asarray(sh),
+        "ste_harmonics_m": np.asarray(sh)[:, :nh] if harmonics else None,
         "k_mean_N_per_m": np.asarray(kmean),
-        "k_harmonics_N_per_m": np.asarray(kh),
+        "k_harmonics_N_per_m": np.asarray(kh)[:, :nh] if harmonics else None,
         "max_pressure_Pa": np.asarray(pmax),
         "extended_load_fraction": np.asarray(ext),
         "status": np.asarray(status),
     }
+    if ste_samples:
+        out["ste_samples_m"] = np.asarray(ste)
+    return out
 
 
-def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W):
-    """Every position of ``mesh`` for one design (same contract as the twin)."""
-    cz, sw = _solved_slices(mesh)
-    lfl, ilfl = _floor_tables(mesh, W)
-    cdef Mesh m = _mesh(mesh, mesh.gap0, mesh.roll1, mesh.roll2, mesh.lam0, mesh.pfac, mesh.kind, cz, sw,
-                        lfl, ilfl)
+def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W, *, solver=None,
+                       int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
+    """Every position of ``mesh`` for one design (same contract as the twin); MemoryError when
+    the work space cannot be allocated."""
+    solver = _solver_of(mesh, solver)
+    if kinds.shape[0] != 4 or kargs.shape[0] != 4 or row.shape[0] != 12:
+        raise ValueError("row must have 12 entries, kinds and kargs 4")
+    if _pl_maxit < 1:
+        raise ValueError("_pl_maxit must be >= 1")
+    cdef _MeshHold h = _MeshHold()
+    cdef Mesh m = _mesh(mesh, h, W, solver, _pl_maxit)
     cdef int M = m.M, k
-    cdef double[:, ::1] rows = np.ascontiguousarray(np.asarray(row)[None, :])
     cdef double[::1] ste = np.empty(M), ktan = np.empty(M), pmax = np.empty(M), ext = np.empty(M)
     cdef double[:, ::1] loads = np.zeros((M, m.J))
     cdef long[::1] status = np.zeros(M, dtype=np.int64)
-    cdef Design ds
-    cdef Work w
-    _design(rows, 0, kinds, kargs, &ds)
-    w = _alloc(m.J, m.Su, 0)
-    _crown(&m, &ds, &w)
+    cdef Work w = _alloc(m.J, m.Su, 0, _fail_alloc)
+    if not _alloc_ok(&w):
+        _free(&w)
+        raise MemoryError("gearmod kernel: cannot allocate the work space (STATUS_ALLOC)")
+    _design(&row[0], &kinds[0], &kargs[0], &w.ds)
+    _crown(&m, &w.ds, &w)
     for k in range(M):
-        _solve(&m, k, &ds, W, &w, k > 0, True, &ste[k], &ktan[k], &pmax[k], &ext[k], &status[k], &loads[k, 0])
+        _solve_block(&m, 1, &k, &w, W, k > 0, True, &ste[k], &ktan[k], &pmax[k], &ext[k], &status[k],
+                     &loads[k, 0])
     _free(&w)
     return {"ste_m": np.asarray(ste), "k_tangent_N_per_m": np.asarray(ktan), "loads_N": np.asarray(loads),
             "max_pressure_Pa": np.asarray(pmax), "extended_load_fraction": np.asarray(ext),
             "status": np.asarray(status)}
+
+
+cdef extern from *:
+    """
+    #ifndef GEARMOD_SRC_HASH
+    #define GEARMOD_SRC_HASH "unknown"
+    #endif
+    """
+    const char* GEARMOD_SRC_HASH
+
+# digest of cython_ext/ at build time (setup.py); gearmod._ext.load compares it with the sources
+SOURCE_HASH = GEARMOD_SRC_HASH.decode("ascii")

@@ -437,7 +437,7 @@ def _impl(backend: str):
     if backend == "cython":
         from .._ext import load
 
-        impl = load("lsa_coupled")
+        impl = load("lsa_kernel")
     elif backend == "numpy":
         from .. import _lsa_coupled_twin as impl
     else:
