@@ -1,21 +1,71 @@
-"""NumPy twin of the Cython load-sharing kernel (cython_ext/lsa_kernel.pyx).
+"""NumPy twin of the compiled contact engine (cython_ext/lsa_kernel.pyx).
 
-The same algorithm, vectorised over designs instead of compiled: it is the test oracle
-of the kernel (parity to 1e-9 relative) and the baseline of the speed benchmark. It is
-never used as a silent fallback. See :mod:`gearmod.contact` for the model.
+The same algorithm, written in NumPy: it is the test oracle of the kernel (parity to 1e-9
+relative) and the baseline of the speed benchmark. It is never used as a silent fallback.
+See :mod:`gearmod.contact` (springs) and :mod:`gearmod.compliance.fe` (coupled) for the model.
+
+The same split as the kernel:
+
+- ONE driver (:func:`evaluate_batch`): coarse scan warm-started position by position,
+  statistics, golden-section refinement with its evaluation cache (converged mode),
+  harmonics (on request, default on), the coarse STE samples (on request). Vectorised over
+  designs: every design of the batch advances in lockstep (the brackets shrink alike).
+- per-position solvers behind one block interface (:func:`solve_block`: B designs, design b
+  at mesh position idx[b], warm-start loads (B, J, Su)):
+  ``"springs"`` (:func:`solve_springs`, vectorised over the block) local slice springs in
+  series with the shared body term; ``"coupled"`` (:func:`solve_coupled`, one design at a
+  time) the full influence-matrix complementarity problem (:func:`lcp_solve`).
+
+The kernel's choices (one rule for both solvers, see its docstring) hold here: the golden
+cache, the Hertz stop rule :func:`_hertz_done` (with the predictive stop), a load ``<=``
+FLOOR W/S is at the floor, ``slice_weight`` is required, every iteration cap sets its status
+bit (gearmod.status).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+
+from .design_batch import gear_column
+from .status import STATUS_HERTZ, STATUS_LCP, STATUS_NONFINITE, STATUS_PL_MAXIT, STATUS_WINDOW
 
 HERTZ_TOL = 1e-13  # Newton stops when max |ΔF| <= HERTZ_TOL * W
 HERTZ_MAXIT = 40
-HERTZ_QUAD = 1e-6  # predictive stop (kernel's _solve) once the load changes are below this x W
+HERTZ_QUAD = 1e-6  # predictive stop once the load changes are below this x W
 HERTZ_PRED = 1e-3  # ... and the predicted next change Δ³/Δ_prev² is below this x HERTZ_TOL x W
 FLOOR = 1e-9  # F floor in the log term, relative to W / S
 GOLD = 0.6180339887498949
 BIG_HALF = 0.5  # slots with gap0 >= 0.5 m are outside the window
+PL_MAXIT = 200  # piecewise-linear Newton cap (STATUS_PL_MAXIT)
+LCP_MAXIT = 200  # active-set pivoting cap (STATUS_LCP)
+GAP_TOL = 1e-12  # relative to |δ|: a gap above −GAP_TOL |δ| counts as open
+SOLVERS = ("springs", "coupled")
+
+# design-row columns (gearmod.design_batch layout), per gear
+_TS, _TA, _RS, _RM, _RE, _CB = (gear_column(0, f) for f in ("tip_start_roll_rad", "tip_mag_m", "root_start_roll_rad",
+                                                               "root_mag_m", "root_end_roll_rad", "crowning_m"))
+_G2 = gear_column(1, "tip_start_roll_rad")  # offset of the gear's fields
+
+
+def _solver_of(mesh, solver=None) -> str:
+    if solver is None:
+        solver = "coupled" if getattr(mesh, "C", None) is not None else "springs"
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+    if solver == "coupled" and getattr(mesh, "C", None) is None:
+        raise ValueError("the coupled solver needs mesh data with a coupling matrix C (compliance.fe.FEMeshData)")
+    return solver
+
+
+def _hertz_done(it, diff, dprev, W):
+    """The Hertz Newton's stop rule (the kernel's _hertz_done; arrays or scalars)."""
+    conv = (it > 0) & (diff <= HERTZ_TOL * W)
+    with np.errstate(invalid="ignore"):
+        pred = ((it > 1) & (diff < dprev) & (diff <= HERTZ_QUAD * W)
+                & (diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev))
+    return conv | pred
 
 
 def _relief(eps, ts, ta, tip, rs, rm, re, tk, rk):
@@ -53,28 +103,31 @@ def _separations(mesh, idx, rows, kinds, kargs, solved=False):
     gap0 = mesh.gap0[idx]  # (n, J)
     r1 = mesh.roll1[idx]
     r2 = mesh.roll2[idx]
-    P = [rows[:, 6 * g: 6 * g + 6, None] for g in range(2)]
-    rel1 = _relief(r1, P[0][:, 0], P[0][:, 1], tip1, P[0][:, 2], P[0][:, 3], P[0][:, 4], kinds[0], kinds[1])
-    rel2 = _relief(r2, P[1][:, 0], P[1][:, 1], tip2, P[1][:, 2], P[1][:, 3], P[1][:, 4], kinds[2], kinds[3])
+    P = [rows[:, g * _G2: g * _G2 + _G2, None] for g in range(2)]
+    rel1 = _relief(r1, P[0][:, _TS], P[0][:, _TA], tip1, P[0][:, _RS], P[0][:, _RM], P[0][:, _RE],
+                   kinds[0], kinds[1])
+    rel2 = _relief(r2, P[1][:, _TS], P[1][:, _TA], tip2, P[1][:, _RS], P[1][:, _RM], P[1][:, _RE],
+                   kinds[2], kinds[3])
     if solved:
         zs, wts, _ = _solved_slices(mesh)
     else:
         zs = np.asarray(mesh.crown_z_m, dtype=float)
     z = zs[None, :]
-    crown = rows[:, 5:6] * (2.0 * z / b1) ** 2 + rows[:, 11:12] * (2.0 * z / b2) ** 2  # (n, S)
+    crown = rows[:, _CB: _CB + 1] * (2.0 * z / b1) ** 2 + rows[:, _G2 + _CB: _G2 + _CB + 1] * (2.0 * z / b2) ** 2
     e = (gap0 + rel1 + rel2)[:, :, None] + crown[:, None, :]
     valid = np.broadcast_to((gap0 < BIG_HALF)[:, :, None], e.shape)
     return (e, valid, wts) if solved else (e, valid)
 
 
-def _pl_solve(e, lam, wil, valid, W, d0=None):
+# --------------------------------------------------------------------------- solver (a): springs
+def _pl_solve(e, lam, wil, valid, W, d0=None, maxit=PL_MAXIT):
     """Root of Σ w max(0, d − e)/λ = W per design: Newton on the convex piecewise-linear sum.
 
     ``wil`` = w/λ (w the slice weight). Cold start (d0 None) at the first-touching spring
     carrying W alone; a warm start may lie on either side of the root (see the kernel's
-    _pl_solve). The kernel skips the confirming pass when no separation lies between an
-    iterate and its Newton step; that pass would return the same value, so the result is
-    the same as here.
+    _pl_solve). Stops when the step does not decrease, or (as the kernel) when no separation
+    lies between an iterate and its Newton step (the next pass would return the same value).
+    Returns (d, capped): ``capped`` the designs that ran out of ``maxit`` passes.
     """
     n = e.shape[0]
     ef = np.where(valid, e, np.inf).reshape(n, -1)
@@ -85,34 +138,34 @@ def _pl_solve(e, lam, wil, valid, W, d0=None):
     cold = ef[rr, i0] + W * lf[rr, i0]
     d = cold.copy() if d0 is None else d0.copy()
     done = np.zeros(n, dtype=bool)
-    for it in range(200):
+    for it in range(maxit):
         act = ef < d[:, None]
         s1 = np.where(act, wf, 0.0).sum(axis=1)
         s2 = np.where(act, ef * wf, 0.0).sum(axis=1)
+        elo = np.where(act, ef, -np.inf).max(axis=1)  # largest active separation
+        ehi = np.where(act, np.inf, ef).min(axis=1)  # smallest inactive separation
         restart = (s1 == 0.0) & ~done
         with np.errstate(divide="ignore", invalid="ignore"):
             dn = (W + s2) / s1
-        stop = (dn >= d) & ~done & ~restart & (it > 0)
+        stop = (((dn >= d) & (it > 0)) | ((elo < dn) & (ehi >= dn))) & ~done & ~restart
         d = np.where(done, d, np.where(restart, cold, dn))
         done |= stop
         if done.all():
             break
-    return d
+    return d, ~done
 
 
-def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
-    """Equilibrium at positions idx (n,) for n designs (see the kernel's _solve).
+def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_maxit=PL_MAXIT):
+    """Equilibrium at positions idx (n,) for n designs, local springs (the kernel's _solve_springs).
 
     Hertz by Newton: each spring law F(λ0 − κ ln F) = d − e is linearised at the current
-    load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n. Stops
-    per design when the loads change by <= HERTZ_TOL W or, as the kernel, when the observed
-    quadratic rate predicts a negligible next change (see the kernel's _solve). ``Fw``
-    (n, J, Su) or (n, J, S): warm-start loads (the previous position's), else W/S for every
-    spring. Only the solved slices (weight > 0) are carried; each counts ``weight`` times in
-    the sums (load balance, slot loads, tangent stiffness). Returns a dict of (n, ...)
-    arrays; ``F`` (n, J, S) the loads of every slice, ``F_solved`` (n, J, Su) those of the
-    solved slices (the warm start of the next position); ``F`` and ``ktan`` only with
-    ``detail``.
+    load F_n: tangent compliance λ0 − κ(ln F_n + 1), separation shifted by κ F_n; stop rule
+    :func:`_hertz_done` per design. ``Fw`` (n, J, Su) or (n, J, S): warm-start loads (the
+    previous position's), else W/S for every spring. Only the solved slices (weight > 0) are
+    carried; each counts ``weight`` times in the sums (load balance, slot loads, tangent
+    stiffness). Returns a dict of (n, ...) arrays; ``F`` (n, J, S) the loads of every slice,
+    ``F_solved`` (n, J, Su) those of the solved slices (the warm start of the next position);
+    ``F`` and ``ktan`` only with ``detail``.
     """
     e, valid, wts = _separations(mesh, idx, rows, kinds, kargs, solved=True)
     n, J, Su = e.shape
@@ -138,7 +191,8 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     active = np.ones(n, dtype=bool)  # designs still iterating
     dprev = np.full(n, np.inf)
     for it in range(HERTZ_MAXIT):
-        dn = _pl_solve(es, lam, wil, valid, W, d)
+        dn, capped = _pl_solve(es, lam, wil, valid, W, d, pl_maxit)
+        status[active & capped] |= STATUS_PL_MAXIT
         Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) * ilam, 0.0)
         d = dn if d is None else np.where(active, dn, d)
         F = np.where(active[:, None, None], Fn, F)
@@ -146,12 +200,9 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
             break
         if F_old is not None:
             diff = np.abs(F - F_old).reshape(n, -1).max(axis=1)
-            conv = diff <= HERTZ_TOL * W
-            with np.errstate(invalid="ignore"):
-                pred = ((it > 1) & (diff < dprev) & (diff <= HERTZ_QUAD * W)
-                        & (diff * diff * diff <= HERTZ_PRED * HERTZ_TOL * W * dprev * dprev))
+            stop = _hertz_done(it, diff, dprev, W)
             dprev = np.where(active, diff, dprev)
-            active &= ~(conv | pred)
+            active &= ~stop
             if not active.any():
                 break
         F_old = F.copy()
@@ -161,7 +212,7 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
         ilam = 1.0 / lam
         wil = wts * ilam
     else:
-        status[active] |= 1
+        status[active] |= STATUS_HERTZ
     cw = mesh.windup_m_per_N
     ste = d + cw * W
     act = F > 0.0
@@ -174,25 +225,263 @@ def solve_positions(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     loads = (F * wts).sum(axis=2)
     pmax = (mesh.pfac[idx][:, :, None] * np.sqrt(F)).reshape(n, -1).max(axis=1)
     ext = np.where(mesh.kind[idx] != 0, loads, 0.0).sum(axis=1) / W
-    status |= np.where(d > mesh.window_edge_gap_m, 2, 0)
-    status |= np.where(np.isfinite(ste), 0, 4)
+    status |= np.where(d > mesh.window_edge_gap_m, STATUS_WINDOW, 0)
+    status |= np.where(np.isfinite(ste), 0, STATUS_NONFINITE)
     if detail:
         out["F"] = F if Su == S else F[:, :, _solved_slices(mesh)[2]]
     out.update({"ste": ste, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F_solved": F})
     return out
 
 
+solve_positions = solve_springs  # former name (tests/unit/test_contact.py)
+
+
+# --------------------------------------------------------------------------- solver (b): coupled
+def _block_solve(Ms, rhs1, rhs2):
+    """Solve Ms x = rhs for two right-hand sides (Gaussian elimination, partial pivoting)."""
+    n = Ms.shape[0]
+    A = Ms.copy()
+    b = np.column_stack([rhs1, rhs2]).astype(float)
+    for c in range(n):
+        p = c + int(np.argmax(np.abs(A[c:, c])))
+        if p != c:
+            A[[c, p]] = A[[p, c]]
+            b[[c, p]] = b[[p, c]]
+        for r in range(c + 1, n):
+            f = A[r, c] / A[c, c]
+            A[r, c:] -= f * A[c, c:]
+            b[r] -= f * b[c]
+    x = np.zeros_like(b)
+    for r in range(n - 1, -1, -1):
+        x[r] = (b[r] - A[r, r + 1:] @ x[r + 1:]) / A[r, r]
+    return x[:, 0], x[:, 1]
+
+
+def lcp_solve(es, lam, Cs, w, W, F0):
+    """Primal active-set solve of the coupled LCP at one position.
+
+    Model: springs i = (slot j, face slice s) with separations e, the slot compliance matrix
+    per slice C[k]/L_s off the diagonal and the Hertz-linearised λ_t on it. The LCP
+
+        gap = e + M F − δ ≥ 0,   F ≥ 0,   Fᵀ gap = 0,   Σ_s w_s Σ_j F_js = W
+
+    (M block-diagonal over slices, w_s the slice multiplicities) is, with M symmetric
+    positive definite, the KKT system of the strictly convex QP min Σ_s w_s (½ F_sᵀ M_s F_s
+    + e_sᵀ F_s) s.t. F ≥ 0, Σ w F = W (δ its multiplier), solved exactly by a primal
+    active-set method (Lawson–Hanson pivoting, one index in or out per step): for a free set
+    A, per slice F_s = δ M_s⁻¹1 − M_s⁻¹ e_s and δ = (W + Σ w 1ᵀM⁻¹e)/(Σ w 1ᵀM⁻¹1).
+
+    es (nv, Su) shifted separations, lam (nv, Su) diagonal compliances, Cs (nv, nv)
+    off-diagonal slot coupling per slice (zero diagonal), w (Su,) slice weights, F0
+    (nv, Su) feasible start (F ≥ 0, Σ w F = W) or None (cold: the first-touching spring
+    carries W). Returns (F, δ, iterations, converged).
+    """
+    nv, Su = es.shape
+    if F0 is None:
+        i0 = int(np.argmin(es.T.reshape(-1)))  # slice-major flat index, first minimum
+        s0, j0 = divmod(i0, nv)
+        F = np.zeros((nv, Su))
+        F[j0, s0] = W / w[s0]
+    else:
+        F = F0.copy()
+    A = F > 0.0
+    d = 0.0
+    for it in range(LCP_MAXIT):
+        # equality-constrained solve on the free set
+        Fs = np.zeros((nv, Su))
+        a_list, b_list = [], []
+        sa = 0.0
+        sb = 0.0
+        for s in range(Su):
+            idx = np.flatnonzero(A[:, s])
+            if idx.size == 0:
+                a_list.append(None)
+                b_list.append(None)
+                continue
+            Ms = Cs[np.ix_(idx, idx)].copy()
+            Ms[np.arange(idx.size), np.arange(idx.size)] = lam[idx, s]
+            a, b = _block_solve(Ms, np.ones(idx.size), es[idx, s])
+            a_list.append(a)
+            b_list.append(b)
+            sa += w[s] * a.sum()
+            sb += w[s] * b.sum()
+        d = (W + sb) / sa
+        for s in range(Su):
+            if a_list[s] is not None:
+                idx = np.flatnonzero(A[:, s])
+                Fs[idx, s] = d * a_list[s] - b_list[s]
+        neg = A & (Fs < 0.0)
+        if not neg.any():
+            F = Fs
+            # gaps of the fixed springs
+            gmin = 0.0
+            jm, sm = -1, -1
+            tol = -GAP_TOL * abs(d)
+            for s in range(Su):
+                for j in range(nv):
+                    if A[j, s]:
+                        continue
+                    g = es[j, s] + Cs[j] @ F[:, s] - d
+                    if g < tol and g < gmin:
+                        gmin, jm, sm = g, j, s
+            if jm < 0:
+                return F, d, it + 1, True
+            A[jm, sm] = True
+            continue
+        # step towards Fs until the first free load reaches zero; drop it
+        alpha = 1.0
+        jm, sm = -1, -1
+        for s in range(Su):
+            for j in range(nv):
+                if neg[j, s]:
+                    t = F[j, s] / (F[j, s] - Fs[j, s])
+                    if t < alpha:
+                        alpha, jm, sm = t, j, s
+        F = np.where(A, F + alpha * (Fs - F), 0.0)
+        if jm < 0:  # cannot happen (some Fs < 0 ≤ F); guard
+            jm, sm = np.argwhere(neg)[0]
+        F[jm, sm] = 0.0
+        A[jm, sm] = False
+        F[~A] = 0.0
+    return F, d, LCP_MAXIT, False
+
+
+def _solve_coupled_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
+    """Equilibrium of one design at position k (the kernel's _solve_coupled).
+
+    ``Fw`` (J, Su) warm-start loads of the solved slices or None (cold). Returns (ste, ktan,
+    pmax, ext, status, loads (J,), F_solved (J, Su), F (nv, Su), δ, valid slots).
+    """
+    J = mesh.gap0.shape[1]
+    S = mesh.crown_z_m.shape[0]
+    zs, w, _ = _solved_slices(mesh)
+    Su = w.shape[0]
+    kappa = mesh.kappa
+    cw = mesh.windup_m_per_N
+    floor_ = FLOOR * W / S
+    Fref = W / S
+    warm = Fw is not None
+    vs = np.flatnonzero(mesh.gap0[k] < BIG_HALF)
+    nv = vs.size
+    e3, _ = _separations(mesh, np.array([k]), np.asarray(row, dtype=float)[None, :], kinds, kargs)
+    e = e3[0][np.ix_(vs, np.flatnonzero(np.asarray(mesh.slice_weight) > 0.0))]
+    lam0 = mesh.lam0[k, vs]
+    Cs = mesh.C[k][np.ix_(vs, vs)] / mesh.slice_width_m
+    np.fill_diagonal(Cs, 0.0)
+    lam0b = np.repeat(lam0[:, None], Su, axis=1)
+    if kappa == 0.0:
+        lam, es = lam0b.copy(), e.copy()
+    else:
+        f0 = np.maximum(Fw[vs] if warm else np.full((nv, Su), Fref), floor_)
+        lam = lam0b - kappa * (np.log(f0) + 1.0)
+        es = e + kappa * f0
+    # feasible warm start of the active set: the previous loads rescaled to W
+    Fst = None
+    if warm:
+        F0 = np.maximum(Fw[vs], 0.0)
+        tot = float((F0 * w[None, :]).sum())
+        if tot > 0.0:
+            Fst = F0 * (W / tot)
+    status = 0
+    converged = False
+    Fold = None
+    d = 0.0
+    dprev = math.inf
+    for it in range(HERTZ_MAXIT):
+        F, d, _, ok = lcp_solve(es, lam, Cs, w, W, Fst)
+        if not ok:
+            status |= STATUS_LCP
+        Fst = F
+        diff = float(np.abs(F - Fold).max()) if it > 0 and F.size else 0.0
+        if kappa == 0.0 or _hertz_done(it, diff, dprev, W):
+            converged = True
+            break
+        dprev = diff
+        Fold = F.copy()
+        f0 = np.maximum(F, floor_)
+        lam = lam0b - kappa * (np.log(f0) + 1.0)
+        es = e + kappa * f0
+    if not converged:
+        status |= STATUS_HERTZ
+    loads = np.zeros(J)
+    s1 = 0.0
+    pm = 0.0
+    for b in range(Su):
+        act = np.flatnonzero(F[:, b] > 0.0)
+        if detail and act.size:
+            Mt = Cs[np.ix_(act, act)].copy()
+            lt = lam0[act] - (kappa * (np.log(F[act, b]) + 1.0) if kappa != 0.0 else 0.0)
+            Mt[np.arange(act.size), np.arange(act.size)] = lt
+            a, _ = _block_solve(Mt, np.ones(act.size), np.zeros(act.size))
+            s1 += w[b] * a.sum()
+        for a_, j in enumerate(vs):
+            f = F[a_, b]
+            if f > 0.0:
+                loads[j] += w[b] * f
+                p = mesh.pfac[k, j] * math.sqrt(f)
+                if p > pm:
+                    pm = p
+    Fsol = np.zeros((J, Su))
+    Fsol[vs] = F
+    ex = float(sum(loads[j] for j in vs if mesh.kind[k, j] != 0))
+    ste = d + cw * W
+    ktan = (1.0 / (cw + 1.0 / s1) if s1 > 0 else float("nan")) if detail else float("nan")
+    if d > mesh.window_edge_gap_m:
+        status |= STATUS_WINDOW
+    if not math.isfinite(ste):
+        status |= STATUS_NONFINITE
+    return ste, ktan, pm, ex / W, status, loads, Fsol, F, d, vs
+
+
+def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
+    """Equilibrium at positions idx (n,) for n designs with the full influence matrix (same
+    dict as :func:`solve_springs`; ``F`` the loads of every slice only with ``detail``)."""
+    n = rows.shape[0]
+    J = mesh.gap0.shape[1]
+    _, _, full = _solved_slices(mesh)
+    Su = int(full.max()) + 1
+    out = {"ste": np.empty(n), "ktan": np.empty(n), "pmax": np.empty(n), "ext": np.empty(n),
+           "status": np.zeros(n, dtype=np.int64), "loads": np.zeros((n, J)), "F_solved": np.zeros((n, J, Su))}
+    for r in range(n):
+        ste, kt, pm, ex, st, ld, Fs, *_ = _solve_coupled_one(mesh, int(idx[r]), rows[r], kinds, kargs, W,
+                                                            None if Fw is None else Fw[r], detail)
+        out["ste"][r], out["ktan"][r], out["pmax"][r], out["ext"][r], out["status"][r] = ste, kt, pm, ex, st
+        out["loads"][r], out["F_solved"][r] = ld, Fs
+    if detail:
+        out["F"] = out["F_solved"][:, :, full]
+    else:
+        del out["ktan"]
+    return out
+
+
+def solve_block(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, *, solver=None, pl_maxit=PL_MAXIT):
+    """The block interface of the solvers: B designs rows (B, 12), design b at position idx[b],
+    warm-start loads Fw (B, J, Su) or None (cold). ``solver`` 'springs' or 'coupled' (default:
+    'coupled' when the mesh data carry C)."""
+    if _solver_of(mesh, solver) == "coupled":
+        return solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw, detail)
+    return solve_springs(mesh, idx, rows, kinds, kargs, W, Fw, detail, pl_maxit)
+
+
+def gaps_and_loads(mesh, k, row, kinds, kargs, W):
+    """Coupled solver, cold start at position k: loads F (nv, Su), δ, the valid slots and the
+    solved slices (tests of the complementarity conditions)."""
+    *_, F, d, vs = _solve_coupled_one(mesh, k, row, kinds, kargs, W, None)
+    return F, d, list(vs), np.flatnonzero(np.asarray(mesh.slice_weight) > 0.0)
+
+
+# --------------------------------------------------------------------------- driver
 GCACHE = 64  # golden-section evaluations remembered per search (as the kernel)
 
 
-def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
+def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
     """Golden-section refinement of the STE extremum (sign +1 max, −1 min) per design.
 
     The bracket is two coarse intervals around the coarse extremum k_star, on the fine
     grid (index = floor(x + 0.5) mod M_fine); all brackets shrink alike, so every design
     takes the same number of steps. An index already evaluated in this search returns its
-    first value (the kernel does not solve it again; here the solve of that design is
-    discarded: value, pressure, status and warm-start loads are left as they were).
+    first value (the kernel does not solve it again; here only the other designs are
+    solved: value, pressure, status and warm-start loads of a cached design stay as they were).
     Returns (extremum [m], max pressure, status, warm-start loads).
     """
     Mf = fine.n_positions
@@ -210,12 +499,22 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm):
         cached = cval[rr, np.argmax(hit, axis=1)]
         if dup.all():
             return cached
-        r = solve_positions(fine, idx, rows, kinds, kargs, W, state["F"], detail=False)
         new = ~dup
-        state["F"] = np.where(new[:, None, None], r["F_solved"], state["F"]) if dup.any() else r["F_solved"]
-        state["pmax"] = np.where(new, np.maximum(state["pmax"], r["pmax"]), state["pmax"])
-        state["status"] = np.where(new, state["status"] | r["status"], state["status"])
-        val = np.where(dup, cached, sign * r["ste"])
+        if dup.any():
+            sel = np.flatnonzero(new)
+            r = solve(fine, idx[sel], rows[sel], kinds, kargs, W, state["F"][sel], detail=False)
+            F = state["F"].copy()
+            F[sel] = r["F_solved"]
+            state["F"] = F
+            ste, pm, st = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
+            ste[sel], pm[sel], st[sel] = r["ste"], r["pmax"], r["status"]
+        else:
+            r = solve(fine, idx, rows, kinds, kargs, W, state["F"], detail=False)
+            state["F"] = r["F_solved"]
+            ste, pm, st = r["ste"], r["pmax"], r["status"]
+        state["pmax"] = np.where(new, np.maximum(state["pmax"], pm), state["pmax"])
+        state["status"] = np.where(new, state["status"] | st, state["status"])
+        val = np.where(dup, cached, sign * ste)
         put = new & (nc < GCACHE)
         cidx[rr[put], nc[put]] = idx[put]
         cval[rr[put], nc[put]] = val[put]
@@ -278,8 +577,20 @@ def _harmonics(y, nh):
     return 2.0 * np.abs(X[..., 1: nh + 1]) / M
 
 
-def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
-    """Objectives of n designs: PPTE, STE/k harmonics, pressure, extended load, status."""
+def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver=None, harmonics=True,
+                   ste_samples=False, _pl_maxit=PL_MAXIT):
+    """Objectives of n designs: PPTE, STE/k harmonics, pressure, extended load, status.
+
+    Same contract as the kernel's evaluate_batch (``solver``, ``harmonics``, ``ste_samples``,
+    the test-only ``_pl_maxit``).
+    """
+    solver = _solver_of(coarse, solver)
+    _solver_of(fine, solver)
+
+    def solve(mesh, idx, rows_, kinds_, kargs_, W_, Fw, detail):
+        return solve_block(mesh, idx, rows_, kinds_, kargs_, W_, Fw, detail, solver=solver, pl_maxit=_pl_maxit)
+
+    rows = np.atleast_2d(np.asarray(rows, dtype=float))
     n = rows.shape[0]
     M = coarse.n_positions
     ste = np.empty((n, M))
@@ -288,7 +599,7 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
     status = np.zeros(n, dtype=np.int64)
     Fw = None
     for k in range(M):
-        r = solve_positions(coarse, np.full(n, k), rows, kinds, kargs, W, Fw, detail=False)
+        r = solve(coarse, np.full(n, k), rows, kinds, kargs, W, Fw, False)
         Fw = r["F_solved"]
         ste[:, k] = r["ste"]
         pmax = np.maximum(pmax, r["pmax"])
@@ -304,7 +615,8 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
                 has = tops[:, t] >= 0
                 if not has.any():
                     continue
-                v, p_, s_, Fn = _golden(fine, rows, kinds, kargs, W, np.where(has, tops[:, t], 0), stride, sign, Fw)
+                v, p_, s_, Fn = _golden(fine, rows, kinds, kargs, W, np.where(has, tops[:, t], 0), stride, sign, Fw,
+                                        solve)
                 Fw = np.where(has[:, None, None], Fn, Fw)
                 if sign > 0:
                     hi = np.where(has, np.maximum(hi, v), hi)
@@ -318,17 +630,19 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged):
         "ste_max_m": hi,
         "ste_min_m": lo,
         "ste_mean_m": ste.mean(axis=1),
-        "ste_harmonics_m": _harmonics(ste, nh),
+        "ste_harmonics_m": _harmonics(ste, nh) if harmonics else None,
         "k_mean_N_per_m": k.mean(axis=1),
-        "k_harmonics_N_per_m": _harmonics(k, nh),
+        "k_harmonics_N_per_m": _harmonics(k, nh) if harmonics else None,
         "max_pressure_Pa": pmax,
         "extended_load_fraction": ext / M,
         "status": status,
     }
+    if ste_samples:
+        out["ste_samples_m"] = ste
     return out
 
 
-def evaluate_positions(mesh, row, kinds, kargs, W):
+def evaluate_positions(mesh, row, kinds, kargs, W, *, solver=None, _pl_maxit=PL_MAXIT):
     """Every position of ``mesh`` for one design: STE, tangent stiffness, loads, pressure."""
     M = mesh.n_positions
     rows = np.asarray(row, dtype=float)[None, :]
@@ -336,7 +650,7 @@ def evaluate_positions(mesh, row, kinds, kargs, W):
     acc = {k: [] for k in keys}
     Fw = None
     for k in range(M):  # sequential, warm-started like the kernel
-        r = solve_positions(mesh, np.array([k]), rows, kinds, kargs, W, Fw)
+        r = solve_block(mesh, np.array([k]), rows, kinds, kargs, W, Fw, solver=solver, pl_maxit=_pl_maxit)
         Fw = r["F_solved"]
         for key in keys:
             acc[key].append(r[key][0])

@@ -65,6 +65,7 @@ from functools import cached_property
 import numpy as np
 
 from . import units as u
+from .compliance import fe as _fe
 from .compliance.analytical import (
     hertz_constant_q,
     hertz_pressure_factor,
@@ -72,22 +73,31 @@ from .compliance.analytical import (
     weber_terms,
     windup_compliance,
 )
+from .design_batch import COLUMN_NAMES, MAGNITUDE_COLUMNS
+from .engine import (  # noqa: F401 - BIG_GAP_M .. MeshData re-exported (defined in gearmod.engine)
+    BIG_GAP_M,
+    CONVERGED_COARSE,
+    CONVERGED_FINE,
+    N_HARMONICS,
+    KernelInputs,
+    MeshData,
+    as_batch,
+    n_harmonics,
+    run_batch,
+    run_positions,
+)
 from .errors import GearmodInputError
 from .geometry import PairGeometry, inv, pair_geometry
-from .modifications import ROW_LENGTH, design_row
+from .modifications import design_row
 from .spec import GearPair, Modifications
-
-BIG_GAP_M = 1.0  # separation of slots outside the extended window [m]: never loaded
-N_HARMONICS = 7
-CONVERGED_COARSE = 64
-CONVERGED_FINE = 4096
-
-from .status import (  # noqa: E402,F401 - re-exported: the flags are defined in gearmod.status
+from .status import (  # noqa: F401 - re-exported: the flags are defined in gearmod.status
+    STATUS_ALLOC,
     STATUS_HERTZ,
     STATUS_LCP,
     STATUS_MESSAGES,
     STATUS_NONFINITE,
     STATUS_OK,
+    STATUS_PL_MAXIT,
     STATUS_WINDOW,
     status_message,
 )
@@ -160,39 +170,42 @@ class ContactSettings:
 
 
 # --------------------------------------------------------------------------- mesh data
-@dataclass(frozen=True)
-class MeshData:
-    """Design-independent data at a grid of mesh positions (arrays (M, J), C-contiguous).
+class ModelCache:
+    """Design-independent data memoised on a :class:`ContactModel` (public, documented cache).
 
-    ``gap0`` kinematic gap [m] (BIG_GAP_M outside the window); ``roll1``/``roll2`` roll
-    angles [rad] where the pinion/gear relief is evaluated; ``lam0`` slice secant compliance
-    without the log term [m/N] (q_local/L_s + A); ``pfac`` Hertz pressure factor [Pa/√N];
-    ``kind`` 0 nominal path, 1 approach corner (gear tip), 2 recess corner (pinion tip).
-    ``slice_weight`` (S,): the kernel solves only slices of weight > 0 and counts each
-    ``weight`` times in every sum over springs (see :func:`_slice_weights`).
+    Keys in use: ``("mesh", M)`` the analytical :class:`MeshData` at M positions
+    (:meth:`ContactModel.mesh_data`); ``("fe_tables", fe_settings)`` the pinion and gear FE
+    tables and ``("fe_mesh", M, fe_settings)`` the FE mesh data (:mod:`gearmod.compliance.fe`).
+    :meth:`get` returns an entry, building and storing it on first use; an entry may be replaced
+    (``cache[key] = value``, e.g. a test's modified MeshData) or the cache cleared. It is not
+    pickled with the model (a worker rebuilds what it needs).
     """
 
-    positions_m: np.ndarray
-    gap0: np.ndarray
-    roll1: np.ndarray
-    roll2: np.ndarray
-    lam0: np.ndarray
-    pfac: np.ndarray
-    kind: np.ndarray
-    below_form: np.ndarray
-    crown_z_m: np.ndarray  # slice centres from the contact-width centre [m]
-    slice_weight: np.ndarray  # (S,) multiplicity of each slice in the solve: 2, 1 or 0 (a mirror)
-    kappa: float  # Weber log coefficient per slice [m/N] (0 for constant Hertz)
-    windup_m_per_N: float  # shared series compliance c_w1 + c_w2 [m/N]
-    window_edge_gap_m: float
+    def __init__(self):
+        self._data: dict = {}
 
-    @property
-    def n_positions(self) -> int:
-        return self.gap0.shape[0]
+    def get(self, key, build):
+        """The entry ``key``; ``build()`` makes and stores it when absent."""
+        try:
+            return self._data[key]
+        except KeyError:
+            value = self._data[key] = build()
+            return value
 
-    @property
-    def n_slots(self) -> int:
-        return self.gap0.shape[1]
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __setitem__(self, key, value):
+        self._data[key] = value
+
+    def __contains__(self, key) -> bool:
+        return key in self._data
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def clear(self) -> None:
+        self._data.clear()
 
 
 def _corner_gaps(geo: PairGeometry, rho1: np.ndarray):
@@ -262,18 +275,16 @@ def row_domain_errors(rows: np.ndarray) -> list:
     The domain: finite numbers, non-negative roll angles, magnitudes and crowning (a
     modification removes material), magnitudes and crowning below 1 mm (micro-geometry).
     """
-    from .modifications import ROW_FIELDS
-
     rows = np.atleast_2d(rows)
     mags = np.zeros(rows.shape[1], dtype=bool)
-    mags[[1, 3, 5, 7, 9, 11]] = True
+    mags[list(MAGNITUDE_COLUMNS)] = True
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(rows) | (rows < 0) | (mags & (rows > 1e-3))
     out = [None] * len(rows)
     for i in np.flatnonzero(bad.any(axis=1)):
         c = int(np.flatnonzero(bad[i])[0])
         v = rows[i, c]
-        name = f"design[{i}].{'pinion' if c < 6 else 'gear'}.{ROW_FIELDS[c % 6]}"
+        name = f"design[{i}].{COLUMN_NAMES[c]}"
         if not np.isfinite(v):
             reason = f"must be finite, got {v}"
         elif v < 0:
@@ -297,6 +308,11 @@ class ContactModel:
     Modifications never change the compliances: build once per geometry, then evaluate
     any number of designs with :meth:`evaluate_rows` (the Cython kernel) or
     :meth:`analyze` (full per-position output).
+
+    Public kernel-input API (nothing outside the engine needs private state):
+    :meth:`load_N` (torque → normal load), :attr:`kernel_args`, :meth:`kernel_inputs`
+    (a :class:`~gearmod.engine.KernelInputs`), :meth:`mesh_data` / :meth:`fe_mesh_data`, and
+    :attr:`cache` (a :class:`ModelCache` of the design-independent data).
     """
 
     def __init__(self, pair: GearPair | str, settings: ContactSettings | None = None):
@@ -305,12 +321,16 @@ class ContactModel:
         self.pair = load_case(pair)
         self.settings = settings or ContactSettings()
         self.geo = pair_geometry(self.pair)
+        self.cache = ModelCache()
 
     def __getstate__(self):
         d = self.__dict__.copy()
-        for k in ("_mesh_cache", "_fe_cache"):
-            d.pop(k, None)
+        d.pop("cache", None)
         return d
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.cache = ModelCache()
 
     # ---- compliance tables
     @cached_property
@@ -343,11 +363,12 @@ class ContactModel:
         return j_lo, j_hi, rmin, rmax
 
     def mesh_data(self, n_positions: int) -> MeshData:
-        """Design-independent data at ``n_positions`` equally spaced positions (cached)."""
-        cache = self.__dict__.setdefault("_mesh_cache", {})
-        if n_positions not in cache:
-            cache[n_positions] = self._build_mesh(n_positions)
-        return cache[n_positions]
+        """Design-independent data at ``n_positions`` equally spaced positions (cached: ``cache[("mesh", M)]``)."""
+        return self.cache.get(("mesh", n_positions), lambda: self._build_mesh(n_positions))
+
+    def fe_mesh_data(self, n_positions: int, fe_settings=None):
+        """MeshData with the coupled FE compliance at ``n_positions`` (gearmod.compliance.fe.fe_mesh_data)."""
+        return _fe.fe_mesh_data(self, n_positions, fe_settings)
 
     def _build_mesh(self, M: int) -> MeshData:
         geo, st = self.geo, self.settings
@@ -441,49 +462,60 @@ class ContactModel:
         row, kinds = design_row(mods, self.geo)
         return row[None, :], kinds
 
-    def _kernel_args(self):
+    @property
+    def kernel_args(self) -> np.ndarray:
+        """(4,) the per-pair numbers of the kernel: pinion and gear tip roll angle [rad], face widths [m]."""
         geo = self.geo
         return np.array([geo.pinion.roll_tip_rad, geo.gear_.roll_tip_rad,
                          geo.pinion.gear.face_width_m, geo.gear_.gear.face_width_m])
 
+    def _kernel_args(self):
+        """Former private form of :attr:`kernel_args` (kept for studies/fe_calibration.py)."""
+        return self.kernel_args
+
+    def kernel_inputs(self, torque_Nm: float | None = None, *, stiffness: str | None = None,
+                      fe_settings=None) -> KernelInputs:
+        """Everything the kernel needs besides the designs, at ``torque_Nm`` (default: the pair's).
+
+        ``stiffness`` 'analytical' (springs solver) or 'fe' (coupled solver on the FE mesh data),
+        default the settings'; ``fe_settings`` the FE mesh settings (default mesh).
+        """
+        st = self.settings
+        stiffness = st.stiffness if stiffness is None else stiffness
+        if stiffness not in ("analytical", "fe"):
+            raise GearmodInputError("--stiffness", f"must be 'analytical' or 'fe', got {stiffness!r}")
+        W = self.load_N(torque_Nm)
+        if stiffness == "fe":
+            def md(M):
+                return _fe.fe_mesh_data(self, M, fe_settings)
+        else:
+            md = self.mesh_data
+        if st.samples is None:
+            coarse, fine = md(CONVERGED_COARSE), md(CONVERGED_FINE)
+        else:
+            coarse = fine = md(st.samples)
+        return KernelInputs(coarse, fine, self.kernel_args, W, n_harmonics(st.samples), st.samples is None,
+                            "coupled" if stiffness == "fe" else "springs")
+
     # ---- evaluation
-    def evaluate_rows(self, rows, kinds, torque_Nm: float | None = None, *, backend: str = "cython"):
-        """Objectives of a batch of designs (rows (n, 12) SI, kinds (4,)): a BatchResult."""
-        rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
-        if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
-            raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
-        kinds = np.asarray(kinds)
-        if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
-            raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
-        kinds = np.ascontiguousarray(kinds, dtype=np.int64)
-        _validate_rows(rows)
-        W = self._load(torque_Nm)
-        if self.settings.samples is None:
-            coarse, fine = self.mesh_data(CONVERGED_COARSE), self.mesh_data(CONVERGED_FINE)
-        else:
-            coarse = fine = self.mesh_data(self.settings.samples)
-        if self.settings.samples is not None and self.settings.samples < 2 * N_HARMONICS + 1:
-            nh = (self.settings.samples - 1) // 2
-        else:
-            nh = N_HARMONICS
-        if backend == "cython":
-            from ._ext import load
+    def evaluate_rows(self, rows, kinds=None, torque_Nm: float | None = None, *, backend: str = "cython",
+                      harmonics: bool = True, ste_samples: bool = False, threads: int = 1) -> BatchResult:
+        """Objectives of a batch of designs: a BatchResult.
 
-            impl = load("lsa_kernel")
-        elif backend == "numpy":
-            from . import _lsa_twin as impl
-        else:
-            raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
-        if self.settings.stiffness == "fe":  # coupled FE compliances (gearmod.compliance.fe, issue 4)
-            from .compliance.fe import evaluate_batch_fe
+        ``rows`` a :class:`~gearmod.design_batch.DesignBatch` (then no ``kinds``), or rows (n, 12)
+        SI in its layout with ``kinds`` (4,). ``harmonics`` False skips the STE and stiffness
+        harmonics (their fields are None); ``ste_samples`` True adds ``ste_samples_m`` (n, M),
+        the STE at the M coarse positions. ``threads`` OpenMP threads of the compiled kernel.
+        """
+        batch = as_batch(rows, kinds)
+        _validate_rows(batch.rows)
+        inputs = self.kernel_inputs(torque_Nm)
+        out = run_batch(inputs, batch, backend=backend, threads=threads, harmonics=harmonics,
+                        ste_samples=ste_samples)
+        return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)
 
-            out = evaluate_batch_fe(self, rows, kinds, torque_Nm, backend=backend)
-            return BatchResult(W=W, n_harmonics=nh, evaluation=self.settings.evaluation, **out)
-        out = impl.evaluate_batch(coarse, fine, rows, kinds, self._kernel_args(), W, nh,
-                                  self.settings.samples is None)
-        return BatchResult(W=W, n_harmonics=nh, evaluation=self.settings.evaluation, **out)
-
-    def _load(self, torque_Nm: float | None) -> float:
+    def load_N(self, torque_Nm: float | None = None) -> float:
+        """Normal load W [N] along the line of action for a pinion torque [N m] (default: the pair's)."""
         t = self.pair.torque_Nm if torque_Nm is None else torque_Nm
         if not _is_real(t) or not math.isfinite(t) or t <= 0:
             raise GearmodInputError("--torque", f"must be a finite number > 0, got {t!r}")
@@ -493,6 +525,10 @@ class ContactModel:
                                                 f"(Weber's Hertz approach stays physical up to "
                                                 f"{self.max_load_N * self.geo.pinion.rb:.4g} N m)")
         return W
+
+    def _load(self, torque_Nm: float | None) -> float:
+        """Former private form of :meth:`load_N` (kept for studies/fe_calibration.py, tests/validation/test_fe.py)."""
+        return self.load_N(torque_Nm)
 
     @cached_property
     def max_load_N(self) -> float:
@@ -515,29 +551,21 @@ class ContactModel:
         grid of ``n_positions`` (default 256) for display, and the converged objectives.
         """
         rows, kinds = self.rows_of(mods)
-        W = self._load(torque_Nm)
+        W = self.load_N(torque_Nm)
         M = self.settings.samples if self.settings.samples is not None else (n_positions or 256)
-        if self.settings.stiffness == "fe":
-            from .compliance.fe import evaluate_positions_fe, fe_mesh_data
-
-            mesh = fe_mesh_data(self, M)
-            det = evaluate_positions_fe(self, rows[0], kinds, torque_Nm, n_positions=M, backend=backend)
-        else:
-            mesh = self.mesh_data(M)
-            if backend == "cython":
-                from ._ext import load
-
-                impl = load("lsa_kernel")
-            else:
-                from . import _lsa_twin as impl
-            det = impl.evaluate_positions(mesh, rows[0], kinds, self._kernel_args(), W)
+        mesh = self.fe_mesh_data(M) if self.settings.stiffness == "fe" else self.mesh_data(M)
+        det = run_positions(mesh, rows[0], kinds, self.kernel_args, W, backend=backend)
         batch = self.evaluate_rows(rows, kinds, torque_Nm, backend=backend)
         return Analysis(self, mods, W, mesh, det, batch)
 
 
 @dataclass
 class BatchResult:
-    """Objectives of n designs (SI). ``status`` 0 = ok, else bit flags (STATUS_MESSAGES)."""
+    """Objectives of n designs (SI). ``status`` 0 = ok, else bit flags (STATUS_MESSAGES).
+
+    ``ste_harmonics_m``/``k_harmonics_N_per_m`` (n, n_harmonics) are None when evaluated with
+    ``harmonics=False``; ``ste_samples_m`` (n, M) is set only with ``ste_samples=True``.
+    """
 
     W: float
     n_harmonics: int
@@ -553,15 +581,22 @@ class BatchResult:
     extended_load_fraction: np.ndarray
     status: np.ndarray
     messages: dict = field(default_factory=lambda: dict(STATUS_MESSAGES))
+    ste_samples_m: np.ndarray | None = None  # (n, M) STE at the coarse positions, on request
 
     @property
     def harmonic_objective_m(self) -> np.ndarray:
         """Mean amplitude of STE harmonics 1..7 [m] (MODEL.md §4)."""
-        return self.ste_harmonics_m.mean(axis=1)
+        return _computed(self.ste_harmonics_m, "ste_harmonics_m").mean(axis=1)
 
     @property
     def k_harmonic_objective_N_per_m(self) -> np.ndarray:
-        return self.k_harmonics_N_per_m.mean(axis=1)
+        return _computed(self.k_harmonics_N_per_m, "k_harmonics_N_per_m").mean(axis=1)
+
+
+def _computed(a, name):
+    if a is None:
+        raise ValueError(f"{name} was not computed: evaluate_rows(..., harmonics=True)")
+    return a
 
 
 @dataclass

@@ -48,6 +48,13 @@ compliance matrix C/L_s, slices not coupled to each other (they share only the a
 δ). Compared with the fast model, which shares the wind-up across all slices, this lets
 crowned loads concentrate a little more (documented choice).
 
+Engine. This module never imports :mod:`gearmod.contact`: the model is passed in and used
+through its public kernel-input API (``model.geo``, ``model.settings``, ``model.mesh_data``,
+``model.tooth_tables``, ``model.load_N``, ``model.kernel_args``, ``model.kernel_inputs``,
+``model.cache``); the shared pieces (MeshData, the kernel call) live in :mod:`gearmod.engine`.
+The FE tables and mesh data are memoised in ``model.cache`` (keys ``("fe_tables", fe_settings)``,
+``("fe_mesh", M, fe_settings)``). The coupled solve is the kernel's ``coupled`` solver.
+
 Cache. Tables are keyed by a hash of the gear's input data, the mesh settings, the roll
 grid, the plane option and FE_VERSION; looked up in the shipped fixtures
 (``gearmod/compliance/data/``), then in ``$GEARMOD_CACHE`` (default
@@ -68,16 +75,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..contact import BIG_GAP_M, MeshData
+from ..engine import BIG_GAP_M, MeshData, as_batch, kernel, run_batch, run_positions
 from ..errors import GearmodInputError
 from ..geometry import GearGeometry
+from ..status import STATUS_LCP  # noqa: F401 - re-exported: coupled solver's pivoting hit its cap
 from .analytical import tooth_compliance
 from .fe_mesh import FEMeshSettings, build_mesh, require_fe
 
 FE_VERSION = 2  # bump when the tables' definition changes (invalidates caches)
 N_ROLL = 36
 DATA_DIR = Path(__file__).with_name("data")
-STATUS_LCP = 8  # coupled kernel: active-set pivoting did not converge
 
 
 # --------------------------------------------------------------------------- solver
@@ -377,14 +384,11 @@ def pair_matrix(geo, t1: GearFETable, t2: GearFETable, roll1, roll2) -> np.ndarr
 
 
 def fe_tables(model, fe_settings: FEMeshSettings | None = None, *, build: bool = True):
-    """(pinion table, gear table) for a ContactModel (cached on the model)."""
-    key = ("_fe_tables", fe_settings)
-    cache = model.__dict__.setdefault("_fe_cache", {})
-    if key not in cache:
-        plane = model.settings.plane
-        cache[key] = (gear_table(model.geo.pinion, fe_settings, plane=plane, build=build),
-                      gear_table(model.geo.gear_, fe_settings, plane=plane, build=build))
-    return cache[key]
+    """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``)."""
+    plane = model.settings.plane
+    return model.cache.get(("fe_tables", fe_settings),
+                           lambda: (gear_table(model.geo.pinion, fe_settings, plane=plane, build=build),
+                                    gear_table(model.geo.gear_, fe_settings, plane=plane, build=build)))
 
 
 def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FEMeshData:
@@ -396,10 +400,10 @@ def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FE
     """
     if model.settings.oracle:
         raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
-    cache = model.__dict__.setdefault("_fe_cache", {})
-    key = ("mesh", M, fe_settings)
-    if key in cache:
-        return cache[key]
+    return model.cache.get(("fe_mesh", M, fe_settings), lambda: _build_fe_mesh_data(model, M, fe_settings))
+
+
+def _build_fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None) -> FEMeshData:
     base = model.mesh_data(M)
     t1, t2 = fe_tables(model, fe_settings)
     geo = model.geo
@@ -415,9 +419,7 @@ def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FE
     lam0 = np.ascontiguousarray(C[:, jj, jj] / Ls + hertz_A)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
     fields.update(lam0=lam0, windup_m_per_N=0.0, C=C, slice_width_m=float(Ls))
-    out = FEMeshData(**fields)
-    cache[key] = out
-    return out
+    return FEMeshData(**fields)
 
 
 def with_coupling(mesh: MeshData, C: np.ndarray | None = None) -> FEMeshData:
@@ -433,62 +435,31 @@ def with_coupling(mesh: MeshData, C: np.ndarray | None = None) -> FEMeshData:
 
 
 # --------------------------------------------------------------------------- evaluation
-def _impl(backend: str):
-    if backend == "cython":
-        from .._ext import load
+def evaluate_batch_fe(model, rows, kinds=None, torque_Nm: float | None = None, backend: str = "cython",
+                      *, fe_settings: FEMeshSettings | None = None, threads: int = 1, harmonics: bool = True,
+                      ste_samples: bool = False) -> dict:
+    """Objectives of a batch of designs with the coupled FE compliances (the kernel's coupled solver).
 
-        impl = load("lsa_kernel")
-    elif backend == "numpy":
-        from .. import _lsa_coupled_twin as impl
-    else:
-        raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
-    return impl
-
-
-def _prepare(model, rows, kinds):
-    from ..modifications import ROW_LENGTH
-
-    rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
-    if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
-        raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
-    kinds = np.ascontiguousarray(np.asarray(kinds, dtype=np.int64))
-    if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
-        raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
-    return rows, kinds
-
-
-def evaluate_batch_fe(model, rows, kinds, torque_Nm: float | None = None, backend: str = "cython",
-                      *, fe_settings: FEMeshSettings | None = None, threads: int = 1) -> dict:
-    """Objectives of a batch of designs with the coupled FE compliances.
-
-    Same contract and keys as ``_lsa_twin.evaluate_batch`` (ppte_m, ste_mean_m,
+    Same contract and keys as the kernel's ``evaluate_batch`` (ppte_m, ste_mean_m,
     ste_harmonics_m, k_mean_N_per_m, k_harmonics_N_per_m, max_pressure_Pa,
-    extended_load_fraction, status, and ste_max_m/ste_min_m); status bit 8 (STATUS_LCP)
-    flags a coupled solve whose pivoting did not converge. W [N] and the number of
-    harmonics follow ContactModel's rules (``model._load``; ⌊(M−1)/2⌋ below M = 15).
+    extended_load_fraction, status, and ste_max_m/ste_min_m); status bit STATUS_LCP flags
+    a coupled solve whose pivoting did not converge. W [N] and the number of harmonics follow
+    ContactModel's rules (``model.kernel_inputs``). ``rows`` a DesignBatch or rows with ``kinds``.
     """
-    from ..contact import CONVERGED_COARSE, CONVERGED_FINE, N_HARMONICS
-
-    rows, kinds = _prepare(model, rows, kinds)
-    impl = _impl(backend)
-    W = model._load(torque_Nm)
-    st = model.settings
-    if st.samples is None:
-        coarse, fine = fe_mesh_data(model, CONVERGED_COARSE, fe_settings), fe_mesh_data(model, CONVERGED_FINE,
-                                                                                          fe_settings)
-    else:
-        coarse = fine = fe_mesh_data(model, st.samples, fe_settings)
-    nh = (st.samples - 1) // 2 if st.samples is not None and st.samples < 2 * N_HARMONICS + 1 else N_HARMONICS
-    kw = {"threads": threads} if backend == "cython" else {}
-    return impl.evaluate_batch(coarse, fine, rows, kinds, model._kernel_args(), W, nh, st.samples is None, **kw)
+    batch = as_batch(rows, kinds)
+    kernel(backend)  # an unknown backend is refused before any work
+    inputs = model.kernel_inputs(torque_Nm, stiffness="fe", fe_settings=fe_settings)
+    return run_batch(inputs, batch, backend=backend, threads=threads, harmonics=harmonics, ste_samples=ste_samples)
 
 
-def evaluate_positions_fe(model, row, kinds, torque_Nm: float | None = None, n_positions: int = 256,
+def evaluate_positions_fe(model, row, kinds=None, torque_Nm: float | None = None, n_positions: int = 256,
                           backend: str = "cython", *, fe_settings: FEMeshSettings | None = None) -> dict:
     """Every position of an ``n_positions`` grid for one design (STE, k, loads, pressure)."""
-    rows, kinds = _prepare(model, row, kinds)
+    batch = as_batch(row, kinds)
+    kernel(backend)
     mesh = fe_mesh_data(model, n_positions, fe_settings)
-    return _impl(backend).evaluate_positions(mesh, rows[0], kinds, model._kernel_args(), model._load(torque_Nm))
+    return run_positions(mesh, batch.rows[0], batch.kinds, model.kernel_args, model.load_N(torque_Nm),
+                         backend=backend)
 
 
 __all__ = ["FEMeshSettings", "GearFETable", "FEMeshData", "build_gear_table", "gear_table", "fe_mesh_data",

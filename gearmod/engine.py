@@ -1,0 +1,138 @@
+"""The contact engine's shared pieces: mesh data, kernel inputs, the kernel call.
+
+Both the fast model (:mod:`gearmod.contact`) and the FE compliances (:mod:`gearmod.compliance.fe`)
+import this module; neither imports the other's internals (``contact`` uses ``compliance.fe``
+for its FE mesh data, ``compliance.fe`` never imports ``contact``).
+
+- :class:`MeshData`: the design-independent arrays at a grid of mesh positions;
+- :class:`KernelInputs`: everything the kernel needs besides the designs (the coarse and fine
+  mesh data, the four per-pair numbers ``kargs``, the load W, the number of harmonics, the
+  evaluation mode, the solver);
+- :func:`kernel`: the compiled kernel (``gearmod._ext.load``) or its NumPy twin;
+- :func:`run_batch` / :func:`run_positions`: one call of the kernel on a design batch.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .design_batch import ROW_LENGTH, DesignBatch
+from .errors import GearmodInputError
+
+BIG_GAP_M = 1.0  # separation of slots outside the extended window [m]: never loaded
+N_HARMONICS = 7
+CONVERGED_COARSE = 64
+CONVERGED_FINE = 4096
+BACKENDS = ("cython", "numpy")
+
+
+@dataclass(frozen=True)
+class MeshData:
+    """Design-independent data at a grid of mesh positions (arrays (M, J), C-contiguous).
+
+    ``gap0`` kinematic gap [m] (BIG_GAP_M outside the window); ``roll1``/``roll2`` roll
+    angles [rad] where the pinion/gear relief is evaluated; ``lam0`` slice secant compliance
+    without the log term [m/N] (q_local/L_s + A); ``pfac`` Hertz pressure factor [Pa/√N];
+    ``kind`` 0 nominal path, 1 approach corner (gear tip), 2 recess corner (pinion tip).
+    ``slice_weight`` (S,): the kernel solves only slices of weight > 0 and counts each
+    ``weight`` times in every sum over springs (see ``gearmod.contact._slice_weights``); a
+    required field of both solvers.
+    """
+
+    positions_m: np.ndarray
+    gap0: np.ndarray
+    roll1: np.ndarray
+    roll2: np.ndarray
+    lam0: np.ndarray
+    pfac: np.ndarray
+    kind: np.ndarray
+    below_form: np.ndarray
+    crown_z_m: np.ndarray  # slice centres from the contact-width centre [m]
+    slice_weight: np.ndarray  # (S,) multiplicity of each slice in the solve: 2, 1 or 0 (a mirror)
+    kappa: float  # Weber log coefficient per slice [m/N] (0 for constant Hertz)
+    windup_m_per_N: float  # shared series compliance c_w1 + c_w2 [m/N]
+    window_edge_gap_m: float
+
+    @property
+    def n_positions(self) -> int:
+        return self.gap0.shape[0]
+
+    @property
+    def n_slots(self) -> int:
+        return self.gap0.shape[1]
+
+
+@dataclass(frozen=True)
+class KernelInputs:
+    """Everything the kernel needs besides the designs (public form of the kernel arguments).
+
+    ``coarse``/``fine``: mesh data of the coarse scan and of the golden refinement (the same
+    object in sampled mode); ``kargs`` (4,) [pinion tip roll rad, gear tip roll rad, pinion
+    face width m, gear face width m]; ``W`` the normal load [N]; ``n_harmonics`` harmonics
+    1..n of STE and stiffness; ``converged`` golden refinement on ``fine``; ``solver``
+    'springs' (local springs + shared body term) or 'coupled' (FE influence matrix).
+    """
+
+    coarse: MeshData
+    fine: MeshData
+    kargs: np.ndarray
+    W: float
+    n_harmonics: int
+    converged: bool
+    solver: str
+
+    def args(self) -> tuple:
+        """The positional arguments of ``evaluate_batch`` after the designs' rows and kinds."""
+        return (self.kargs, self.W, self.n_harmonics, self.converged)
+
+
+def n_harmonics(samples: int | None) -> int:
+    """Harmonics computed from M coarse samples: N_HARMONICS, ⌊(M−1)/2⌋ below M = 2·N_HARMONICS + 1."""
+    if samples is not None and samples < 2 * N_HARMONICS + 1:
+        return (samples - 1) // 2
+    return N_HARMONICS
+
+
+def kernel(backend: str = "cython"):
+    """The kernel module: the compiled ``gearmod._ext.lsa_kernel`` or the NumPy twin ``gearmod._lsa_twin``."""
+    if backend == "cython":
+        from ._ext import load
+
+        return load("lsa_kernel")
+    if backend == "numpy":
+        from . import _lsa_twin
+
+        return _lsa_twin
+    raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+
+
+def as_batch(rows, kinds=None) -> DesignBatch:
+    """A DesignBatch from a DesignBatch or from (rows (n, 12), kinds (4,)); GearmodInputError if malformed."""
+    if isinstance(rows, DesignBatch):
+        if kinds is not None:
+            raise GearmodInputError("relief type", "give the kinds once: inside the DesignBatch")
+        rows, kinds = rows.rows, rows.kinds
+    rows = np.ascontiguousarray(np.atleast_2d(np.asarray(rows, dtype=float)))
+    if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
+        raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
+    kinds = np.asarray(kinds)
+    if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
+        raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
+    return DesignBatch.of(rows, kinds)  # no copy of rows (already contiguous float64)
+
+
+def run_batch(inputs: KernelInputs, batch: DesignBatch, *, backend: str = "cython", threads: int = 1,
+              harmonics: bool = True, ste_samples: bool = False) -> dict:
+    """One kernel call on ``batch``: the dict of evaluate_batch (keys of BatchResult)."""
+    impl = kernel(backend)
+    kw = {"threads": threads} if backend == "cython" else {}
+    return impl.evaluate_batch(inputs.coarse, inputs.fine, batch.rows, batch.kinds, *inputs.args(),
+                               solver=inputs.solver, harmonics=harmonics, ste_samples=ste_samples, **kw)
+
+
+def run_positions(mesh: MeshData, row, kinds, kargs, W: float, *, backend: str = "cython") -> dict:
+    """Every position of ``mesh`` for one design (STE, tangent stiffness, loads, pressure, status)."""
+    return kernel(backend).evaluate_positions(mesh, np.ascontiguousarray(row, dtype=np.float64),
+                                              np.ascontiguousarray(kinds, dtype=np.int64), kargs, W)
