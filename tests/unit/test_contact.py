@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 from gearmod import _lsa_twin as twin
 from gearmod.compliance.iso6336 import iso6336_stiffness
 from gearmod.contact import ContactModel, ContactSettings
+from gearmod.design_batch import DesignBatch
 from gearmod.errors import GearmodInputError
 from gearmod.modifications import design_row
 from gearmod.spec import GearModifications, Modifications, Relief, load_case
@@ -21,10 +22,10 @@ def _long_relief_row(model, depth_m):
     """Linear tip relief on both gears from each gear's HPSTC, depth E (NOTES.md §C)."""
     ra = model.geo.roll_angles()
     row, kinds = design_row(None, model.geo)
-    row = row.copy()
-    row[0], row[1] = ra["pinion"]["hpstc"], depth_m
-    row[6], row[7] = ra["gear"]["hpstc"], depth_m
-    return row[None, :], kinds
+    batch = DesignBatch.of(row.copy(), kinds)
+    batch.pinion.tip_start_roll_rad, batch.pinion.tip_mag_m = ra["pinion"]["hpstc"], depth_m
+    batch.gear.tip_start_roll_rad, batch.gear.tip_mag_m = ra["gear"]["hpstc"], depth_m
+    return batch.rows, batch.kinds
 
 
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
@@ -108,10 +109,10 @@ def test_complementarity_of_the_coupled_solution():
     mesh = m.mesh_data(25)
     rows, kinds = m.rows_of(pair.baseline)
     W = m.geo.normal_load_N
-    kargs = m._kernel_args()
+    kargs = m.kernel_args
     for k in range(25):
         idx = np.array([k])
-        r = twin.solve_positions(mesh, idx, rows, kinds, kargs, W)
+        r = twin.solve_springs(mesh, idx, rows, kinds, kargs, W)
         e, valid = twin._separations(mesh, idx, rows, kinds, kargs)
         F = r["F"]
         d = r["ste"][0] - mesh.windup_m_per_N * W
@@ -218,13 +219,14 @@ def test_random_designs_give_positive_finite_stiffness(u, kinds, torque):
     geo = m.geo
     ra = geo.roll_angles()
     row, _ = design_row(load_case("tractor28x43").baseline, geo)
-    row = row.copy()
+    batch = DesignBatch.of(row.copy(), kinds)
     for g, w in ((0, "pinion"), (1, "gear")):
-        row[6 * g + 0] = ra[w]["pitch"] + u[4 * g] * (ra[w]["tip"] - ra[w]["pitch"])
-        row[6 * g + 1] = 40e-6 * u[4 * g + 1]
-        row[6 * g + 2] = row[6 * g + 4] + u[4 * g + 2] * (ra[w]["pitch"] - row[6 * g + 4])
-        row[6 * g + 3] = 40e-6 * u[4 * g + 3]
-    res = m.evaluate_rows(row[None, :], np.array(kinds), torque_Nm=torque)
+        v = getattr(batch, w)
+        v.tip_start_roll_rad = ra[w]["pitch"] + u[4 * g] * (ra[w]["tip"] - ra[w]["pitch"])
+        v.tip_mag_m = 40e-6 * u[4 * g + 1]
+        v.root_start_roll_rad = v.root_end_roll_rad + u[4 * g + 2] * (ra[w]["pitch"] - v.root_end_roll_rad)
+        v.root_mag_m = 40e-6 * u[4 * g + 3]
+    res = m.evaluate_rows(batch, torque_Nm=torque)
     assert res.status[0] == 0
     assert np.isfinite(res.ppte_m[0]) and res.ppte_m[0] >= 0
     assert res.ste_min_m[0] > 0 and res.k_mean_N_per_m[0] > 0

@@ -8,14 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from gearmod import _lsa_coupled_twin as ct
 from gearmod import _lsa_twin
+from gearmod import _lsa_twin as ct  # the twin's coupled solver: chosen for mesh data that carry C
+from gearmod._ext import lsa_kernel as cy  # a missing extension fails (build: python setup.py build_ext --inplace)
 from gearmod.compliance import fe
 from gearmod.contact import CONVERGED_COARSE, CONVERGED_FINE, ContactModel, ContactSettings
+from gearmod.design_batch import DesignBatch
 from gearmod.errors import GearmodInputError
 from gearmod.spec import load_case
-
-cy = pytest.importorskip("gearmod._ext.lsa_coupled", reason="build the extension: python setup.py build_ext --inplace")
+from gearmod.status import STATUS_ALLOC
 
 CASES = ("kahraman1997", "tractor28x43")
 PARITY = 1e-9  # twin and kernel run the same arithmetic; differences are rounding only (STYLE.md §5)
@@ -30,13 +31,17 @@ def random_rows(model: ContactModel, n: int, seed: int):
     """Seeded random designs around the case's baseline: reliefs 0–40 µm, crowning 0–20 µm."""
     rng = np.random.default_rng(seed)
     row, kinds = model.rows_of(load_case(model.pair.name).baseline)
-    rows = np.repeat(row, n, axis=0)
+    b = DesignBatch.of(np.repeat(row, n, axis=0), kinds)
     p, g = model.geo.pinion, model.geo.gear_
-    rows[:, 0] = rng.uniform(p.roll_form_rad + 0.5 * (p.roll_tip_rad - p.roll_form_rad), p.roll_tip_rad, n)
-    rows[:, 6] = rng.uniform(g.roll_form_rad + 0.5 * (g.roll_tip_rad - g.roll_form_rad), g.roll_tip_rad, n)
-    rows[:, [1, 3, 7, 9]] = rng.uniform(0.0, 40e-6, (n, 4))
-    rows[:, [5, 11]] = rng.uniform(0.0, 20e-6, (n, 2))
-    return np.ascontiguousarray(rows), kinds
+    b.pinion.tip_start_roll_rad = rng.uniform(p.roll_form_rad + 0.5 * (p.roll_tip_rad - p.roll_form_rad),
+                                              p.roll_tip_rad, n)
+    b.gear.tip_start_roll_rad = rng.uniform(g.roll_form_rad + 0.5 * (g.roll_tip_rad - g.roll_form_rad),
+                                            g.roll_tip_rad, n)
+    mags = rng.uniform(0.0, 40e-6, (n, 4))
+    b.pinion.tip_mag_m, b.pinion.root_mag_m, b.gear.tip_mag_m, b.gear.root_mag_m = mags.T
+    crown = rng.uniform(0.0, 20e-6, (n, 2))
+    b.pinion.crowning_m, b.gear.crowning_m = crown.T
+    return b.rows, b.kinds
 
 
 def _close(a, b, tol=PARITY, what=""):
@@ -52,15 +57,15 @@ def test_zero_coupling_equals_uncoupled_kernel(case, samples):
     the shared wind-up kept as the series term: the coupled LCP is the uncoupled problem."""
     model = ContactModel(case, ContactSettings(samples=samples))
     rows, kinds = random_rows(model, 3, seed=7)
-    W = model._load(None)
+    W = model.load_N()
     Mc = CONVERGED_COARSE if samples is None else samples
     Mf = CONVERGED_FINE if samples is None else samples
     coarse, fine = model.mesh_data(Mc), model.mesh_data(Mf)
     nh = 7
-    ref = _lsa_twin.evaluate_batch(coarse, fine, rows, kinds, model._kernel_args(), W, nh, samples is None)
+    ref = _lsa_twin.evaluate_batch(coarse, fine, rows, kinds, model.kernel_args, W, nh, samples is None)
     cc, cf = fe.with_coupling(coarse), fe.with_coupling(fine)
     for impl in (ct, cy):
-        out = impl.evaluate_batch(cc, cf, rows, kinds, model._kernel_args(), W, nh, samples is None)
+        out = impl.evaluate_batch(cc, cf, rows, kinds, model.kernel_args, W, nh, samples is None)
         for k in set(ref) & set(out):
             _close(out[k], ref[k], what=f"{impl.__name__}.{k}")
 
@@ -70,17 +75,18 @@ def test_zero_coupling_positions_equal_uncoupled(case):
     model = ContactModel(case)
     rows, kinds = random_rows(model, 1, seed=3)
     mesh = model.mesh_data(48)
-    W = model._load(None)
-    ref = _lsa_twin.evaluate_positions(mesh, rows[0], kinds, model._kernel_args(), W)
-    out = cy.evaluate_positions(fe.with_coupling(mesh), rows[0], kinds, model._kernel_args(), W)
+    W = model.load_N()
+    ref = _lsa_twin.evaluate_positions(mesh, rows[0], kinds, model.kernel_args, W)
+    out = cy.evaluate_positions(fe.with_coupling(mesh), rows[0], kinds, model.kernel_args, W)
     for k in ("ste_m", "k_tangent_N_per_m", "loads_N", "max_pressure_Pa", "extended_load_fraction"):
         _close(out[k], ref[k], what=k)
 
 
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("samples", [15, None])
-def test_kernel_equals_twin_on_fe_data(case, samples):
-    model = ContactModel(case, ContactSettings(samples=samples))
+@pytest.mark.parametrize("slices", [10, 3, 1])
+def test_kernel_equals_twin_on_fe_data(case, samples, slices):
+    model = ContactModel(case, ContactSettings(samples=samples, slices=slices))
     rows, kinds = random_rows(model, 4, seed=11)
     a = fe.evaluate_batch_fe(model, rows, kinds, backend="numpy")
     b = fe.evaluate_batch_fe(model, rows, kinds, backend="cython")
@@ -110,12 +116,12 @@ def test_lcp_complementarity(case):
     model = ContactModel(case)
     rows, kinds = random_rows(model, 2, seed=13)
     mesh = fe.fe_mesh_data(model, 40)
-    W = model._load(None)
-    kargs = model._kernel_args()
+    W = model.load_N()
+    kargs = model.kernel_args
     for r in range(rows.shape[0]):
         for k in range(0, 40, 3):
             F, d, vs, su = ct.gaps_and_loads(mesh, k, rows[r], kinds, kargs, W)
-            wts = np.asarray(mesh.slice_weight)[su] if hasattr(mesh, "slice_weight") else np.ones(len(su))
+            wts = np.asarray(mesh.slice_weight)[su]
             e, _ = _separations(mesh, k, rows[r], kinds, kargs, vs, su)
             Ls = mesh.slice_width_m
             C = mesh.C[k][np.ix_(vs, vs)] / Ls
@@ -152,12 +158,14 @@ def test_two_equal_coupled_springs_closed_form():
     fields = {f: getattr(mesh, f) for f in type(mesh).__dataclass_fields__}
     fields.update(gap0=gap0, lam0=lam0, windup_m_per_N=0.0)
     m2 = fe.FEMeshData(**fields, C=C, slice_width_m=1.0)
-    rows = np.zeros((1, 12))
-    rows[0, [0, 6]] = 10.0  # tip reliefs start beyond the tip: none
-    rows[0, [2, 4, 8, 10]] = -1.0
+    design = DesignBatch.zeros(1)
+    design.pinion.tip_start_roll_rad = design.gear.tip_start_roll_rad = 10.0  # tip reliefs beyond the tip: none
+    for v in (design.pinion, design.gear):
+        v.root_start_roll_rad = v.root_end_roll_rad = -1.0
+    rows = design.rows
     W = 1000.0
     for impl in (ct, cy):
-        out = impl.evaluate_positions(m2, rows[0], np.array([1, 1, 1, 1]), model._kernel_args(), W)
+        out = impl.evaluate_positions(m2, rows[0], np.array([1, 1, 1, 1]), model.kernel_args, W)
         assert np.allclose(out["loads_N"][:, 1:3], W / 2, rtol=1e-12)
         assert np.allclose(out["ste_m"], (a + b) * W / 2, rtol=1e-12)
         assert np.allclose(out["k_tangent_N_per_m"], 2.0 / (a + b), rtol=1e-12)
@@ -196,3 +204,31 @@ def test_fixtures_need_no_fe_extra():
         t1, t2 = fe.fe_tables(model, build=False)
         assert np.isfinite(t1.self_q).all() and np.isfinite(t2.self_q).all()
         assert (t1.self_q > 0).all()
+
+
+@pytest.mark.parametrize("backend", ["cython", "numpy"])
+def test_coupled_pl_and_lcp_status_and_alloc(backend):
+    """The coupled solver through the one driver: the LCP cap flag is a named bit (never hit on
+    these designs), the harmonics are optional, the STE samples come on request."""
+    from gearmod.status import STATUS_LCP
+
+    model = ContactModel("kahraman1997", ContactSettings(samples=15, slices=3))
+    rows, kinds = random_rows(model, 3, seed=2)
+    full = fe.evaluate_batch_fe(model, rows, kinds, backend=backend)
+    lean = fe.evaluate_batch_fe(model, DesignBatch.of(rows, kinds), backend=backend,
+                                harmonics=False, ste_samples=True)
+    assert not (full["status"] & STATUS_LCP).any()
+    assert lean["ste_harmonics_m"] is None and lean["ste_samples_m"].shape == (3, 15)
+    np.testing.assert_array_equal(lean["ppte_m"], full["ppte_m"])
+    np.testing.assert_allclose(lean["ste_samples_m"].mean(axis=1), full["ste_mean_m"], rtol=1e-14)
+
+
+def test_coupled_allocation_failure_is_reported():
+    model = ContactModel("tractor28x43", ContactSettings(samples=15, slices=2))
+    rows, kinds = random_rows(model, 3, seed=1)
+    inp = model.kernel_inputs(stiffness="fe")
+    assert inp.solver == "coupled"
+    out = cy.evaluate_batch(inp.coarse, inp.fine, rows, kinds, *inp.args(), _fail_alloc=True)
+    assert (out["status"] == STATUS_ALLOC).all() and np.isnan(out["ppte_m"]).all()
+    with pytest.raises(MemoryError):
+        cy.evaluate_positions(inp.coarse, rows[0], kinds, inp.kargs, inp.W, _fail_alloc=True)

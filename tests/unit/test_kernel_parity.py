@@ -10,12 +10,15 @@ PPTE is within 0.01 µm of a brute-force evaluation at 4096 positions.
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gearmod.contact import CONVERGED_FINE, ContactModel, ContactSettings
+from gearmod.contact import CONVERGED_COARSE, CONVERGED_FINE, ContactModel, ContactSettings
+from gearmod.design_batch import DesignBatch
 from gearmod.modifications import design_row
+from gearmod.status import STATUS_ALLOC, STATUS_PL_MAXIT
 
 CASES = ("tractor28x43", "kahraman1997")
 KEYS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
@@ -29,16 +32,16 @@ def random_rows(model: ContactModel, n: int, seed: int):
     geo = model.geo
     ra = geo.roll_angles()
     row0, kinds = design_row(model.pair.baseline, geo)
-    rows = np.tile(row0, (n, 1))
-    for g, w in ((0, "pinion"), (1, "gear")):
-        gg = geo.gear(w)
-        rows[:, 6 * g + 0] = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
-        rows[:, 6 * g + 1] = rng.uniform(0.0, 40e-6, n)
-        rows[:, 6 * g + 4] = gg.roll_form_rad
-        rows[:, 6 * g + 2] = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
-        rows[:, 6 * g + 3] = rng.uniform(0.0, 40e-6, n)
-        rows[:, 6 * g + 5] = rng.uniform(0.0, 20e-6, n)
-    return rows, kinds
+    batch = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
+    for w in ("pinion", "gear"):
+        gg, v = geo.gear(w), getattr(batch, w)
+        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
+        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.root_end_roll_rad = gg.roll_form_rad
+        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
+        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.crowning_m = rng.uniform(0.0, 20e-6, n)
+    return batch.rows, batch.kinds
 
 
 def assert_same(a, b, rtol=RTOL):
@@ -63,11 +66,14 @@ def test_kernel_equals_twin(case, settings, n):
     assert_same(c, t)
 
 
+@pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("settings", [ContactSettings(samples=20, slices=5),
-                                      ContactSettings(samples=16, slices=4, hertz="constant")],
-                         ids=["odd-slices", "constant-hertz"])
-def test_kernel_equals_twin_other_settings(settings):
-    m = ContactModel("tractor28x43", settings)
+                                      ContactSettings(samples=16, slices=4, hertz="constant"),
+                                      ContactSettings(samples=15, slices=10),
+                                      ContactSettings(slices=3)],
+                         ids=["odd-slices", "constant-hertz", "sampled15-S10", "converged-S3"])
+def test_kernel_equals_twin_other_settings(case, settings):
+    m = ContactModel(case, settings)
     rows, kinds = random_rows(m, 100, seed=3)
     assert_same(m.evaluate_rows(rows, kinds), m.evaluate_rows(rows, kinds, backend="numpy"))
 
@@ -81,11 +87,11 @@ def test_slice_symmetry_equals_every_slice(slices, monkeypatch):
     assert w.sum() == slices and (w == 0).sum() == slices // 2
     rows, kinds = random_rows(m, 50, seed=11)
     sym = m.evaluate_rows(rows, kinds)
-    m._mesh_cache[24] = dataclasses.replace(mesh, slice_weight=np.ones(slices))
+    m.cache[("mesh", 24)] = dataclasses.replace(mesh, slice_weight=np.ones(slices))
     full = m.evaluate_rows(rows, kinds)
     assert_same(sym, full, rtol=1e-11)
     det_full = m.analyze(None).detail
-    m._mesh_cache.clear()
+    m.cache.clear()
     det_sym = m.analyze(None).detail
     np.testing.assert_allclose(det_sym["loads_N"], det_full["loads_N"], rtol=1e-9, atol=1e-9 * m.geo.normal_load_N)
     np.testing.assert_allclose(det_sym["k_tangent_N_per_m"], det_full["k_tangent_N_per_m"], rtol=1e-11)
@@ -99,8 +105,8 @@ def test_evaluate_positions_kernel_equals_twin():
     rows, kinds = random_rows(m, 2, seed=5)
     mesh = m.mesh_data(64)
     for row in rows:
-        a = kernel.evaluate_positions(mesh, row, kinds, m._kernel_args(), m._load(None))
-        b = twin.evaluate_positions(mesh, row, kinds, m._kernel_args(), m._load(None))
+        a = kernel.evaluate_positions(mesh, row, kinds, m.kernel_args, m.load_N())
+        b = twin.evaluate_positions(mesh, row, kinds, m.kernel_args, m.load_N())
         for k in a:
             np.testing.assert_allclose(a[k], b[k], rtol=RTOL, atol=0)
 
@@ -117,7 +123,7 @@ def test_converged_ppte_matches_dense_evaluation(case):
     for i, row in enumerate(rows):
         from gearmod._ext import lsa_kernel as kernel
 
-        ste = kernel.evaluate_positions(dense, row, kinds, m._kernel_args(), res.W)["ste_m"]
+        ste = kernel.evaluate_positions(dense, row, kinds, m.kernel_args, res.W)["ste_m"]
         assert abs(res.ppte_m[i] - (ste.max() - ste.min())) < 0.01e-6
 
 
@@ -128,9 +134,134 @@ def test_threads_give_identical_results():
 
     m = ContactModel("tractor28x43", ContactSettings(slices=10))
     rows, kinds = random_rows(m, 64, seed=8)
-    args = (m.mesh_data(CONVERGED_COARSE), m.mesh_data(CONVERGED_FINE), rows, kinds, m._kernel_args(),
-            m._load(None), 7, True)
+    args = (m.mesh_data(CONVERGED_COARSE), m.mesh_data(CONVERGED_FINE), rows, kinds, m.kernel_args,
+            m.load_N(), 7, True)
     one = kernel.evaluate_batch(*args, threads=1)
     many = kernel.evaluate_batch(*args, threads=3)
     for k in one:
         np.testing.assert_array_equal(one[k], many[k])
+
+
+# --------------------------------------------------------------------------- engine contract
+def test_design_batch_equals_rows_and_kinds():
+    m = ContactModel("kahraman1997", ContactSettings(samples=15, slices=4))
+    rows, kinds = random_rows(m, 20, seed=4)
+    a = m.evaluate_rows(rows, kinds)
+    b = m.evaluate_rows(DesignBatch.of(rows, kinds))
+    assert_same(a, b, rtol=0.0)
+
+
+@pytest.mark.parametrize("backend", ["cython", "numpy"])
+def test_harmonics_on_request_and_ste_samples(backend):
+    m = ContactModel("tractor28x43", ContactSettings(slices=4))
+    rows, kinds = random_rows(m, 12, seed=21)
+    full = m.evaluate_rows(rows, kinds, backend=backend)
+    lean = m.evaluate_rows(rows, kinds, backend=backend, harmonics=False, ste_samples=True)
+    assert full.ste_samples_m is None
+    assert lean.ste_harmonics_m is None and lean.k_harmonics_N_per_m is None
+    with pytest.raises(ValueError, match="harmonics"):
+        _ = lean.harmonic_objective_m
+    for k in KEYS:
+        if "harmonics" not in k:
+            np.testing.assert_array_equal(getattr(lean, k), getattr(full, k))
+    np.testing.assert_array_equal(lean.status, full.status)
+    s = lean.ste_samples_m
+    assert s.shape == (12, CONVERGED_COARSE)
+    # the samples are the coarse grid the statistics came from: mean, and extrema bounded by the refined ones
+    np.testing.assert_allclose(s.mean(axis=1), full.ste_mean_m, rtol=1e-14)
+    assert (s.max(axis=1) <= full.ste_max_m).all() and (s.min(axis=1) >= full.ste_min_m).all()
+    np.testing.assert_allclose(twin_harmonics(s, full.n_harmonics), full.ste_harmonics_m, rtol=1e-9,
+                               atol=1e-9 * full.ste_harmonics_m.max())
+
+
+def twin_harmonics(y, nh):
+    from gearmod import _lsa_twin
+
+    return _lsa_twin._harmonics(y, nh)
+
+
+def test_ste_samples_kernel_equals_twin():
+    m = ContactModel("kahraman1997", ContactSettings(samples=15, slices=10))
+    rows, kinds = random_rows(m, 50, seed=31)
+    a = m.evaluate_rows(rows, kinds, ste_samples=True).ste_samples_m
+    b = m.evaluate_rows(rows, kinds, ste_samples=True, backend="numpy").ste_samples_m
+    np.testing.assert_allclose(a, b, rtol=RTOL, atol=0)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_pl_iteration_cap_sets_its_status_bit(case):
+    # a cap of one piecewise-linear Newton pass: solves that need more must say so (STATUS_PL_MAXIT),
+    # in the kernel and in the twin alike; the default cap is never reached on these designs
+    from gearmod import _lsa_twin as twin
+    from gearmod._ext import lsa_kernel as kernel
+
+    m = ContactModel(case, ContactSettings(samples=15, slices=4))
+    rows, kinds = random_rows(m, 40, seed=17)
+    inp = m.kernel_inputs()
+    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
+    ok = kernel.evaluate_batch(*args)
+    assert not (ok["status"] & STATUS_PL_MAXIT).any()
+    capped = kernel.evaluate_batch(*args, _pl_maxit=1)
+    capped_twin = twin.evaluate_batch(*args, _pl_maxit=1)
+    assert (capped["status"] & STATUS_PL_MAXIT).all()
+    np.testing.assert_array_equal(capped["status"], capped_twin["status"])
+    det = kernel.evaluate_positions(inp.coarse, rows[0], kinds, inp.kargs, inp.W, _pl_maxit=1)
+    assert (det["status"] & STATUS_PL_MAXIT).any()
+    assert not (kernel.evaluate_positions(inp.coarse, rows[0], kinds, inp.kargs, inp.W)["status"]).any()
+
+
+def test_allocation_failure_is_reported_not_solved():
+    # the nogil block checks every malloc: a thread without work space flags its designs
+    # (STATUS_ALLOC, NaN objectives) instead of writing through a NULL pointer; the with-GIL
+    # per-position entry raises MemoryError. The failure is forced through a test-only flag.
+    from gearmod._ext import lsa_kernel as kernel
+
+    m = ContactModel("tractor28x43", ContactSettings(samples=15, slices=2))
+    rows, kinds = random_rows(m, 5, seed=1)
+    inp = m.kernel_inputs()
+    out = kernel.evaluate_batch(inp.coarse, inp.fine, rows, kinds, *inp.args(), threads=2, _fail_alloc=True)
+    assert (out["status"] == STATUS_ALLOC).all()
+    assert np.isnan(out["ppte_m"]).all() and np.isnan(out["ste_harmonics_m"]).all()
+    with pytest.raises(MemoryError):
+        kernel.evaluate_positions(inp.coarse, rows[0], kinds, inp.kargs, inp.W, _fail_alloc=True)
+
+
+# --------------------------------------------------------------------------- results unchanged
+REF = Path(__file__).resolve().parents[1] / "data" / "engine_reference.npz"
+REF_KEYS = KEYS + ("status",)
+REF_SETTINGS = {  # tag: (settings, designs); recorded with the two former kernels (commit d65e71f)
+    "s15S1": (ContactSettings(samples=15, slices=1), 12),
+    "s15S10": (ContactSettings(samples=15, slices=10), 12),
+    "convS10": (ContactSettings(slices=10), 12),
+    "fe_s15S10": (ContactSettings(samples=15, slices=10, stiffness="fe"), 12),
+    "fe_convS10": (ContactSettings(slices=10, stiffness="fe"), 3),
+    "fe_convS5": (ContactSettings(slices=5, stiffness="fe"), 3),
+}
+
+
+@pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
+@pytest.mark.parametrize("tag", list(REF_SETTINGS))
+def test_results_unchanged_from_the_former_kernels(case, tag):
+    """BatchResult fields of seeded designs and analyze() of the baseline, as the former kernels
+    (lsa_kernel + lsa_coupled before their unification) gave them. Tolerance 1e-12 relative: the
+    springs solver is bit-identical; the coupled one now reuses golden-section values and stops
+    its Hertz Newton predictively (loads within ~1e-16 W of the fixed point), measured 3.5e-14."""
+    ref = np.load(REF)
+    st, n = REF_SETTINGS[tag]
+    m = ContactModel(case, st)
+    rows, kinds = random_rows(m, n, seed=20261216)
+    res = m.evaluate_rows(rows, kinds)
+    got = {f"batch/{k}": getattr(res, k) for k in REF_KEYS}
+    if tag != "fe_convS5":
+        a = m.analyze(m.pair.baseline)
+        got.update({f"analyze/{k}": a.detail[k] for k in ("ste_m", "k_tangent_N_per_m", "loads_N",
+                                                          "max_pressure_Pa", "extended_load_fraction", "status")})
+        got.update({f"analyze_batch/{k}": getattr(a.batch, k) for k in REF_KEYS})
+    for key, x in got.items():
+        want = ref[f"{case}/{tag}/{key.removeprefix('batch/')}"]
+        if key.endswith("status"):
+            np.testing.assert_array_equal(x, want, err_msg=key)
+            continue
+        scale = np.abs(want).max() if "harmonics" in key else np.maximum(np.abs(want), 1e-300)
+        err = float(np.max(np.abs(np.asarray(x) - want) / scale)) if want.size else 0.0
+        assert err <= 1e-12, f"{key}: max relative difference {err:.2e}"
