@@ -1,23 +1,25 @@
-"""Benchmark: designs/s of the compiled load-sharing kernel and of its NumPy twin.
+"""Benchmark: the compiled contact engine against the former kernel (built from git) in the same run.
 
-Targets (issue 3, one core, threads=1): (a) the method's 15 samples with 1 face slice
-≥ 200 000 designs/s; (b) the converged evaluation with 10 face slices ≥ 20 000 designs/s;
-the kernel ≥ 20× the NumPy twin measured in the same run. Also prints the multi-thread
-kernel throughput (OpenMP over designs, all cores).
+The former springs kernel (``cython_ext/lsa_kernel.pyx`` + ``_lsa_common.pxi`` at
+``--baseline-ref``, default d65e71f, the commit before the two kernels were unified) is
+extracted with ``git show``, compiled once with the same flags as setup.py into a cache folder
+under the system temp directory (``lsa_kernel_base``, ~30 s the first time), and timed
+interleaved with the current kernel on the same designs, meshes and arguments:
+
+(a) the method's 15 samples, 1 face slice; (b) the converged evaluation, 10 slices;
+(c) 15 samples, 10 slices.
+
+Per setting and case: median process CPU time of ``--repeats`` single-threaded runs each
+(time spent descheduled by other processes does not count), the throughput ratio
+new/former of the medians (target >= 0.97: the unification must not cost speed), and the
+largest relative difference of the outputs (the springs solver is bit-identical: 0).
+With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
+Writes ``studies/out/bench_kernel.json``.
 
 Designs: seeded random tip/root reliefs (0–40 µm, anywhere on the profile) and crowning
-(0–20 µm) on both built-in cases. Mesh data (a once-per-geometry cost) are built before
-timing. Per-core figures use the process CPU time of single-threaded runs (time spent
-descheduled by other processes does not count; wall-clock figures are in the JSON);
-kernel times are the best of ``--repeats`` (the twin, vectorised over the same designs:
-best of up to 3), interleaved with the twin's; the ratio is twin CPU time / kernel CPU
-time of the same run. The twin gains per design from larger batches (NumPy overhead per
-call is amortised), so it is also timed on the first ``--twin-small`` (200) designs, the
-batch size of the issue's measurements; the verdict uses the full batch. The
-multi-thread figure is wall-clock throughput. Writes
-``studies/out/bench_kernel.json``.
+(0–20 µm) on both built-in cases; mesh data are built before timing.
 
-Run: ``python studies/benchmarks/bench_kernel.py [--designs N] [--repeats R] [--quick]``
+Run: ``python studies/benchmarks/bench_kernel.py [--scale F] [--repeats R] [--twin]`` (~1 min)
 """
 
 from __future__ import annotations
@@ -28,29 +30,63 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXP
     os.environ.setdefault(_v, "1")
 
 import argparse  # noqa: E402
+import importlib.util  # noqa: E402
 import json  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
-from functools import partial  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
 from gearmod import _lsa_twin as twin  # noqa: E402
-from gearmod._ext import lsa_kernel as kernel  # noqa: E402
-from gearmod.contact import (  # noqa: E402
-    CONVERGED_COARSE,
-    CONVERGED_FINE,
-    N_HARMONICS,
-    ContactModel,
-    ContactSettings,
-)
+from gearmod._ext import load  # noqa: E402
+from gearmod.contact import ContactModel, ContactSettings  # noqa: E402
+from gearmod.design_batch import DesignBatch  # noqa: E402
 from gearmod.modifications import design_row  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[2]
 CASES = ("tractor28x43", "kahraman1997")
-SETTINGS = {"a": ContactSettings(samples=15, slices=1), "b": ContactSettings(slices=10)}
-LABELS = {"a": "(a) 15 samples, 1 slice", "b": "(b) converged, 10 slices"}
-TARGETS = {"a": 200_000.0, "b": 20_000.0}
-RATIO_TARGET = 20.0
+SETTINGS = {"a": ContactSettings(samples=15, slices=1), "b": ContactSettings(slices=10),
+            "c": ContactSettings(samples=15, slices=10)}
+LABELS = {"a": "(a) 15 samples, 1 slice", "b": "(b) converged, 10 slices", "c": "(c) 15 samples, 10 slices"}
+DESIGNS = {"a": 20000, "b": 1000, "c": 8000}  # ~50 ms per run on one core
+RATIO_TARGET = 0.97  # new / former throughput
+TWIN_TARGET = 20.0
+KEYS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
+        "k_harmonics_N_per_m", "max_pressure_Pa", "extended_load_fraction")
+
+_SETUP = '''
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+setup(ext_modules=cythonize([Extension("lsa_kernel_base", ["lsa_kernel_base.pyx"],
+      extra_compile_args=["-O3", "-fopenmp"], extra_link_args=["-fopenmp"])], language_level=3,
+      compiler_directives={"boundscheck": False, "wraparound": False, "cdivision": True,
+                           "initializedcheck": False}), script_args=["build_ext", "--inplace", "-q"])
+'''
+
+
+def baseline_kernel(ref: str):
+    """The former kernel at git ``ref``, compiled once into <tmp>/gearmod_bench_base_<commit> and imported."""
+    commit = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short=12", ref], check=True,
+                            capture_output=True, text=True).stdout.strip()
+    d = Path(tempfile.gettempdir()) / f"gearmod_bench_base_{commit}"
+    if not list(d.glob("lsa_kernel_base*.so")):
+        d.mkdir(parents=True, exist_ok=True)
+        for src, dst in (("cython_ext/lsa_kernel.pyx", "lsa_kernel_base.pyx"),
+                         ("cython_ext/_lsa_common.pxi", "_lsa_common.pxi")):
+            text = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:{src}"], check=True,
+                                  capture_output=True, text=True).stdout
+            (d / dst).write_text(text)
+        (d / "setup_base.py").write_text(_SETUP)
+        print(f"compiling the former kernel at {commit} in {d} ...", flush=True)
+        subprocess.run([sys.executable, "setup_base.py"], cwd=d, check=True, capture_output=True)
+    so = next(d.glob("lsa_kernel_base*.so"))
+    spec = importlib.util.spec_from_file_location("lsa_kernel_base", so)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod, commit
 
 
 def random_rows(model: ContactModel, n: int, seed: int):
@@ -58,103 +94,86 @@ def random_rows(model: ContactModel, n: int, seed: int):
     geo = model.geo
     ra = geo.roll_angles()
     row0, kinds = design_row(model.pair.baseline, geo)
-    rows = np.tile(row0, (n, 1))
-    for g, w in ((0, "pinion"), (1, "gear")):
-        gg = geo.gear(w)
-        rows[:, 6 * g + 0] = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
-        rows[:, 6 * g + 1] = rng.uniform(0.0, 40e-6, n)
-        rows[:, 6 * g + 4] = gg.roll_form_rad
-        rows[:, 6 * g + 2] = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
-        rows[:, 6 * g + 3] = rng.uniform(0.0, 40e-6, n)
-        rows[:, 6 * g + 5] = rng.uniform(0.0, 20e-6, n)
-    return np.ascontiguousarray(rows), kinds
+    batch = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
+    for w in ("pinion", "gear"):
+        gg, v = geo.gear(w), getattr(batch, w)
+        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
+        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.root_end_roll_rad = gg.roll_form_rad
+        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
+        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.crowning_m = rng.uniform(0.0, 20e-6, n)
+    return batch
 
 
-def batch_args(model: ContactModel, rows, kinds):
-    """The arguments ContactModel.evaluate_rows passes to evaluate_batch (same meshes, nh)."""
-    st = model.settings
-    if st.samples is None:
-        coarse, fine = model.mesh_data(CONVERGED_COARSE), model.mesh_data(CONVERGED_FINE)
-    else:
-        coarse = fine = model.mesh_data(st.samples)
-    nh = (st.samples - 1) // 2 if st.samples is not None and st.samples < 2 * N_HARMONICS + 1 else N_HARMONICS
-    return (coarse, fine, rows, np.ascontiguousarray(kinds, dtype=np.int64), model._kernel_args(),
-            model._load(None), nh, st.samples is None)
-
-
-def timed(fn) -> tuple[float, float]:
-    """(wall, process CPU) seconds of one call."""
-    t, c = time.perf_counter(), time.process_time()
+def cpu(fn) -> float:
+    c = time.process_time()
     fn()
-    return time.perf_counter() - t, time.process_time() - c
+    return time.process_time() - c
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--designs", type=int, default=2000, help="designs per case and setting (default 2000)")
-    ap.add_argument("--repeats", type=int, default=5, help="timing repeats, best taken (default 5)")
-    ap.add_argument("--threads", type=int, default=os.cpu_count() or 1,
-                    help="threads of the multi-thread kernel run (default: all cores)")
-    ap.add_argument("--twin-small", type=int, default=200,
-                    help="also time the twin on the first N designs (the issue's 200-design runs)")
-    ap.add_argument("--quick", action="store_true", help="400 designs, 2 repeats (CI smoke run)")
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "out" / "bench_kernel.json")
+    ap.add_argument("--scale", type=float, default=1.0,
+                    help="designs per case: scale x (a) 20000, (b) 1000, (c) 8000 (default 1)")
+    ap.add_argument("--repeats", type=int, default=9, help="timing repeats, median taken (default 9)")
+    ap.add_argument("--baseline-ref", default="d65e71f", help="git ref of the former kernel (default d65e71f)")
+    ap.add_argument("--twin", action="store_true", help="also time the NumPy twin (slow)")
+    ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_kernel.json")
     a = ap.parse_args(argv)
-    n, reps = (400, 2) if a.quick else (a.designs, a.repeats)
-
+    new = load("lsa_kernel")
+    base, commit = baseline_kernel(a.baseline_ref)
+    reps = a.repeats
+    print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
+          f"median of {reps} CPU times, threads=1; former kernel: {commit}")
+    print(f"{'setting':28s} {'case':14s} {'new/s':>10s} {'former/s':>10s} {'new/former':>10s} {'max rel':>8s}"
+          + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
     records = []
-    print(f"{n} designs per case, best of {reps}; kernel threads=1 (per core) and threads={a.threads}")
-    print(f"{'setting':28s} {'case':14s} {'kernel/s':>10s} {'twin/s':>9s} {'ratio':>6s} "
-          f"{'twin' + str(min(a.twin_small, n)) + '/s':>10s} {'ratio':>6s} "
-          f"{f'kernel {a.threads} thr/s':>16s} {'max rel':>9s}")
     for key, st in SETTINGS.items():
+        n = max(4, round(DESIGNS[key] * a.scale))
         for case in CASES:
             m = ContactModel(case, st)
-            rows, kinds = random_rows(m, n, seed=2026)
-            args = batch_args(m, rows, kinds)
-            kernel.evaluate_batch(*args[:2], rows[:4], *args[3:])  # warm up (page in meshes)
-            # interleaved (kernel, twin, kernel multi-thread) so a load burst hits all alike;
-            # per-core figures from process CPU time (single-threaded runs), multi-thread wall
-            ns = min(a.twin_small, n)
-            small = args[:2] + (rows[:ns],) + args[3:]
-            tk = tt = tm = wk = ts = float("inf")
-            for rep in range(reps):
-                w_, c_ = timed(partial(kernel.evaluate_batch, *args, threads=1))
-                tk, wk = min(tk, c_), min(wk, w_)
-                if rep < max(1, min(reps, 3)):
-                    tt = min(tt, timed(partial(twin.evaluate_batch, *args))[1])
-                    ts = min(ts, timed(partial(twin.evaluate_batch, *small))[1])
-                tm = min(tm, timed(partial(kernel.evaluate_batch, *args, threads=a.threads))[0])
-            rk = kernel.evaluate_batch(*args, threads=1)
-            rt = twin.evaluate_batch(*args)
-            rel = max(float(np.max(np.abs(rk[k] - rt[k]) / np.maximum(np.abs(rt[k]), 1e-300)))
-                      for k in ("ppte_m", "ste_mean_m", "k_mean_N_per_m", "max_pressure_Pa"))
-            rec = {"setting": key, "label": LABELS[key], "case": case, "designs": n,
-                   "kernel_designs_per_s": n / tk, "kernel_designs_per_s_wall": n / wk,
-                   "twin_designs_per_s": n / tt, "ratio": tt / tk,
-                   "twin_small_designs": ns, "twin_small_designs_per_s": ns / ts,
-                   "ratio_small": (ts / ns) / (tk / n),
-                   "threads": a.threads, "kernel_mt_designs_per_s": n / tm, "max_rel_diff": rel,
-                   "target_designs_per_s": TARGETS[key]}
+            b = random_rows(m, n, seed=2026)
+            inp = m.kernel_inputs()
+            args = (inp.coarse, inp.fine, b.rows, b.kinds, *inp.args())
+            new.evaluate_batch(*args[:2], b.rows[:4], *args[3:])  # warm up (page in meshes)
+            base.evaluate_batch(*args[:2], b.rows[:4], *args[3:])
+            tn, tb = [], []
+            for rep in range(reps):  # interleaved, alternating order, so a load burst hits both alike
+                first, second = (new, base) if rep % 2 == 0 else (base, new)
+                t1 = cpu(lambda k=first, x=args: k.evaluate_batch(*x, threads=1))
+                t2 = cpu(lambda k=second, x=args: k.evaluate_batch(*x, threads=1))
+                (tn if first is new else tb).append(t1)
+                (tb if first is new else tn).append(t2)
+            mn, mb = float(np.median(tn)), float(np.median(tb))
+            rn, rb = new.evaluate_batch(*args), base.evaluate_batch(*args)
+            rel = max(float(np.max(np.abs(rn[k] - rb[k]) / np.maximum(np.abs(rb[k]), 1e-300))) for k in KEYS)
+            same_status = bool(np.array_equal(rn["status"], rb["status"]))
+            rec = {"setting": key, "label": LABELS[key], "case": case, "designs": n, "repeats": reps,
+                   "new_cpu_median_s": mn, "former_cpu_median_s": mb, "new_designs_per_s": n / mn,
+                   "former_designs_per_s": n / mb, "ratio_new_over_former": mb / mn, "max_rel_diff": rel,
+                   "status_identical": same_status, "former_commit": commit}
+            line = f"{LABELS[key]:28s} {case:14s} {n / mn:10.0f} {n / mb:10.0f} {mb / mn:10.3f} {rel:8.1e}"
+            if a.twin:
+                nt = min(n, 200)
+                targs = (inp.coarse, inp.fine, b.rows[:nt], b.kinds, *inp.args())
+                tt = cpu(lambda x=targs: twin.evaluate_batch(*x))
+                rec.update(twin_designs_per_s=nt / tt, ratio_kernel_over_twin=(tt / nt) / (mn / n))
+                line += f" {nt / tt:8.0f} {rec['ratio_kernel_over_twin']:11.1f}"
             records.append(rec)
-            print(f"{LABELS[key]:28s} {case:14s} {n / tk:10.0f} {n / tt:9.0f} {tt / tk:6.1f} "
-                  f"{ns / ts:10.0f} {rec['ratio_small']:6.1f} {n / tm:16.0f} {rel:9.1e}")
+            print(line, flush=True)
     print()
     ok = True
     for key in SETTINGS:
         rs = [r for r in records if r["setting"] == key]
-        worst = min(r["kernel_designs_per_s"] for r in rs)
-        ratio = min(r["ratio"] for r in rs)
-        ratio_s = min(r["ratio_small"] for r in rs)
-        good = worst >= TARGETS[key] and ratio >= RATIO_TARGET
+        worst = min(r["ratio_new_over_former"] for r in rs)
+        good = worst >= RATIO_TARGET and all(r["status_identical"] for r in rs)
         ok &= good
-        print(f"{LABELS[key]}: slowest case {worst:.0f} designs/s per core (target {TARGETS[key]:.0f}); "
-              f"smallest ratio {ratio:.1f}x vs the twin on all {n} designs, {ratio_s:.1f}x vs the twin on "
-              f"{rs[0]['twin_small_designs']} (target {RATIO_TARGET:.0f}x): {'met' if good else 'NOT met'} "
-              f"(judged on the {n}-design ratio)")
+        print(f"{LABELS[key]}: smallest throughput ratio new/former {worst:.3f} (target >= {RATIO_TARGET}); "
+              f"largest output difference {max(r['max_rel_diff'] for r in rs):.1e}: {'met' if good else 'NOT met'}")
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok),
-                                 "cpu_count": os.cpu_count()}, indent=2))
+    a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok), "cpu_count": os.cpu_count()},
+                                indent=2))
     print(f"wrote {a.out}")
 
 
