@@ -1,6 +1,6 @@
 """Benchmark of the FE path (issue 4): time to build the FE compliances of each built-in
-case (gmsh + scikit-fem, coarse default mesh, no cache) and designs/s of the coupled kernel
-at 15 samples on one core, against the uncoupled kernel and the NumPy twin in the same run.
+case (gmsh + scikit-fem, coarse default mesh, no cache) and designs/s of the kernel's coupled
+solver at 15 samples on one core, against its springs solver and the NumPy twin in the same run.
 
     PYTHONPATH=. python studies/benchmarks/bench_fe.py [--designs 20000] [--no-build]
 """
@@ -14,11 +14,14 @@ import time
 
 import numpy as np
 
-from gearmod import _lsa_coupled_twin as twin
-from gearmod._ext import lsa_coupled, lsa_kernel
+from gearmod import _lsa_twin as twin
+from gearmod._ext import load
 from gearmod.compliance import fe
 from gearmod.contact import ContactModel, ContactSettings
+from gearmod.design_batch import DesignBatch
 from gearmod.spec import load_case
+
+lsa_kernel = load("lsa_kernel")
 
 CASES = ("kahraman1997", "tractor28x43")
 
@@ -26,13 +29,17 @@ CASES = ("kahraman1997", "tractor28x43")
 def designs(model, n, seed=0):
     rng = np.random.default_rng(seed)
     row, kinds = model.rows_of(load_case(model.pair.name).baseline)
-    rows = np.repeat(row, n, axis=0)
+    b = DesignBatch.of(np.repeat(row, n, axis=0), kinds)
     p, g = model.geo.pinion, model.geo.gear_
-    rows[:, 0] = rng.uniform(p.roll_form_rad + 0.5 * (p.roll_tip_rad - p.roll_form_rad), p.roll_tip_rad, n)
-    rows[:, 6] = rng.uniform(g.roll_form_rad + 0.5 * (g.roll_tip_rad - g.roll_form_rad), g.roll_tip_rad, n)
-    rows[:, [1, 3, 7, 9]] = rng.uniform(0.0, 40e-6, (n, 4))
-    rows[:, [5, 11]] = rng.uniform(0.0, 20e-6, (n, 2))
-    return np.ascontiguousarray(rows), kinds
+    b.pinion.tip_start_roll_rad = rng.uniform(p.roll_form_rad + 0.5 * (p.roll_tip_rad - p.roll_form_rad),
+                                              p.roll_tip_rad, n)
+    b.gear.tip_start_roll_rad = rng.uniform(g.roll_form_rad + 0.5 * (g.roll_tip_rad - g.roll_form_rad),
+                                            g.roll_tip_rad, n)
+    mags = rng.uniform(0.0, 40e-6, (n, 4))
+    b.pinion.tip_mag_m, b.pinion.root_mag_m, b.gear.tip_mag_m, b.gear.root_mag_m = mags.T
+    crown = rng.uniform(0.0, 20e-6, (n, 2))
+    b.pinion.crowning_m, b.gear.crowning_m = crown.T
+    return b.rows, b.kinds
 
 
 def main(argv=None):
@@ -54,16 +61,16 @@ def main(argv=None):
     for case in CASES:
         model = ContactModel(case, ContactSettings(samples=15))
         rows, kinds = designs(model, a.designs)
-        W = model._load(None)
+        W = model.load_N()
         md = fe.fe_mesh_data(model, 15)
         an = model.mesh_data(15)
-        ka = model._kernel_args()
-        lsa_coupled.evaluate_batch(md, md, rows[:100], kinds, ka, W, 7, False)  # warm-up
+        ka = model.kernel_args
+        lsa_kernel.evaluate_batch(md, md, rows[:100], kinds, ka, W, 7, False)  # warm-up (coupled: md carries C)
         t0 = time.perf_counter()
-        lsa_coupled.evaluate_batch(md, md, rows, kinds, ka, W, 7, False, threads=1)
+        lsa_kernel.evaluate_batch(md, md, rows, kinds, ka, W, 7, False, threads=1, solver="coupled")
         t_c = time.perf_counter() - t0
         t0 = time.perf_counter()
-        lsa_kernel.evaluate_batch(an, an, rows, kinds, ka, W, 7, False, threads=1)
+        lsa_kernel.evaluate_batch(an, an, rows, kinds, ka, W, 7, False, threads=1, solver="springs")
         t_u = time.perf_counter() - t0
         nt = 20
         t0 = time.perf_counter()
