@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .design_batch import GEAR_FIELDS as ROW_FIELDS  # noqa: F401 - re-exported; the layout is design_batch's
-from .design_batch import ROW_LENGTH
+from .design_batch import N_GEAR_FIELDS, ROW_LENGTH
 from .errors import GearmodInputError
 from .spec import GearModifications, Modifications, Relief
 
@@ -76,7 +76,7 @@ def row_to_modifications(row, kinds, label: str = "design") -> Modifications:
         raise GearmodInputError("design", f"a design row has {ROW_LENGTH} numbers, got shape {row.shape}")
     gm = []
     for g in range(2):
-        ts, ta, rs, rm, re, cb = (float(v) for v in row[6 * g: 6 * g + 6])
+        ts, ta, rs, rm, re, cb = (float(v) for v in row[g * N_GEAR_FIELDS: (g + 1) * N_GEAR_FIELDS])
         gm.append(GearModifications(
             tip=Relief(int(kinds[2 * g]), ts, ta),
             root=Relief(int(kinds[2 * g + 1]), rs, rm, re),

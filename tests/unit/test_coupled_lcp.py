@@ -232,3 +232,15 @@ def test_coupled_allocation_failure_is_reported():
     assert (out["status"] == STATUS_ALLOC).all() and np.isnan(out["ppte_m"]).all()
     with pytest.raises(MemoryError):
         cy.evaluate_positions(inp.coarse, rows[0], kinds, inp.kargs, inp.W, _fail_alloc=True)
+
+
+def test_coupled_threads_give_identical_results():
+    # OpenMP over designs, one driver for both solvers: each design has its own work space
+    model = ContactModel("kahraman1997", ContactSettings(samples=15, slices=4))
+    rows, kinds = random_rows(model, 40, seed=9)
+    inp = model.kernel_inputs(stiffness="fe")
+    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
+    one = cy.evaluate_batch(*args, threads=1)
+    many = cy.evaluate_batch(*args, threads=3)
+    for k in one:
+        np.testing.assert_array_equal(one[k], many[k])
