@@ -265,3 +265,22 @@ def test_results_unchanged_from_the_former_kernels(case, tag):
         scale = np.abs(want).max() if "harmonics" in key else np.maximum(np.abs(want), 1e-300)
         err = float(np.max(np.abs(np.asarray(x) - want) / scale)) if want.size else 0.0
         assert err <= 1e-12, f"{key}: max relative difference {err:.2e}"
+
+
+@pytest.mark.parametrize("stiffness", ["analytical", "fe"])
+def test_block_interface_designs_at_different_positions(stiffness):
+    # the solvers' block interface: B designs, each at its own position with its own warm start,
+    # give what each design gives alone (the lockstep driver of a later speed issue relies on it)
+    from gearmod import _lsa_twin as twin
+
+    m = ContactModel("tractor28x43", ContactSettings(samples=15, slices=3))
+    rows, kinds = random_rows(m, 3, seed=6)
+    inp = m.kernel_inputs(stiffness=stiffness)
+    idx = np.array([0, 5, 9])
+    warm = twin.solve_block(inp.coarse, idx - 1, rows, kinds, inp.kargs, inp.W)["F_solved"]
+    block = twin.solve_block(inp.coarse, idx, rows, kinds, inp.kargs, inp.W, warm)
+    for b in range(3):
+        one = twin.solve_block(inp.coarse, idx[b:b + 1], rows[b:b + 1], kinds, inp.kargs, inp.W, warm[b:b + 1])
+        for k in ("ste", "ktan", "pmax", "ext", "status", "loads", "F_solved"):
+            np.testing.assert_array_equal(block[k][b], one[k][0], err_msg=k)
+    assert len(set(block["ste"])) == 3  # three different equilibria were solved
