@@ -55,8 +55,7 @@ def extra_objective(monkeypatch):
 
 
 class SamplesModel:
-    """The real kernel plus the optional ``ste_samples_m`` field on request (``ste_samples=True``),
-    computed by the kernel's own single-design analysis at the same M samples."""
+    """The real kernel, recording whether the optional ``ste_samples_m`` field was requested."""
 
     def __init__(self, model):
         self.inner = model
@@ -65,13 +64,17 @@ class SamplesModel:
 
     def evaluate_rows(self, rows, kinds, torque_Nm=None, *, ste_samples=False):
         self.requests.append(ste_samples)
-        res = self.inner.evaluate_rows(rows, kinds, torque_Nm=torque_Nm)
-        if not ste_samples:
-            return res
-        from gearmod.modifications import row_to_modifications
+        return self.inner.evaluate_rows(rows, kinds, torque_Nm=torque_Nm, ste_samples=ste_samples)
 
-        ste = np.vstack([self.inner.analyze(row_to_modifications(r, kinds), torque_Nm).ste_m for r in rows])
-        return _with(res, ste_samples_m=ste)
+
+class LegacyModel:
+    """A kernel whose ``evaluate_rows`` has no ``ste_samples`` keyword (an older kernel)."""
+
+    def __init__(self, model):
+        self.inner, self.settings = model, model.settings
+
+    def evaluate_rows(self, rows, kinds, torque_Nm=None):
+        return self.inner.evaluate_rows(rows, kinds, torque_Nm=torque_Nm)
 
 
 class StrippedModel:
@@ -196,7 +199,7 @@ def test_optional_kernel_field_is_requested_only_when_needed(tractor, model15, e
     assert wrapped.requests == [False]
     assert e[extra_objective.key] is None and e["ppte_um"] is not None  # not asked for: skipped, not wrong
     # a kernel without the keyword: a clear error naming the objective, not a TypeError
-    r = make_problem(tractor, extra_objective.name, samples=15, model=model15)
+    r = make_problem(tractor, extra_objective.name, samples=15, model=LegacyModel(model15))
     with pytest.raises(ObjectiveUnavailable, match="test-ste-pp needs the kernel option ste_samples=True"):
         r.metrics(np.atleast_2d(r.space.baseline_x()))
 

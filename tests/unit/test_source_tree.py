@@ -46,7 +46,7 @@ def test_a_kernel_built_from_other_sources_is_refused(tmp_path):
                                                               "__pycache__", ".benchmarks"))
     if not any((dst / "gearmod" / "_ext").glob("lsa_kernel*.so")):
         pytest.fail("the compiled kernel is not built in place (pip install -e . builds it)")
-    with open(dst / "cython_ext" / "_lsa_common.pxi", "a") as fh:
+    with open(dst / "cython_ext" / "lsa_kernel.pyx", "a") as fh:
         fh.write("\n# edited\n")
     r = _run(dst)
     assert r.returncode != 0
