@@ -1,9 +1,9 @@
 """High-level analysis of a case and a design: the numbers ``gearmod analyze`` reports.
 
 Ties geometry → compliance → contact → objectives together and converts to the edge
-units of INTERFACE.md (µm, mm, deg, MPa). Also builds the inputs of the dynamic model
-(MODEL.md §6): the Fourier expansion of k(t) = W/STE from the method's 20 samples per
-mesh cycle, the equivalent mass and the backlash.
+units of INTERFACE.md (µm, mm, deg, MPa). The inputs of the dynamic model are built from
+this analysis by :func:`gearmod.dynamics.inputs.dynamic_inputs` (this module does not import
+the dynamics).
 """
 
 from __future__ import annotations
@@ -15,9 +15,7 @@ import numpy as np
 from . import units as u
 from .compliance.iso6336 import iso6336_stiffness
 from .contact import ContactModel, ContactSettings, status_message
-from .dynamics.inputs import DynamicInputs
 from .errors import GearmodInputError
-from .objectives import fourier_series
 from .spec import GearPair, Modifications, load_case
 
 ROLL_KEYS = ("form", "sap", "lpstc", "pitch", "hpstc", "tip")
@@ -148,36 +146,15 @@ def _check_physical(an, torque_Nm: float) -> None:
                                              "STE or stiffness non-finite or <= 0): outside the model's range")
 
 
-def dynamic_inputs(pair: GearPair | str, mods: Modifications | None = None, *, n_harmonics: int = 5,
-                   samples: int = 20, torque_Nm: float | None = None,
-                   settings: ContactSettings | None = None, label: str | None = None,
-                   model: ContactModel | None = None) -> DynamicInputs:
-    """Inputs of the dynamic model from the contact analysis (MODEL.md §6).
+def __getattr__(name: str):
+    """``gearmod.analysis.dynamic_inputs``: the former location, resolved on first use only.
 
-    k(θ) = W/STE at ``samples`` equally spaced mesh positions (phase 0 = a pair at the
-    SAP; the method uses 20), expanded to ``n_harmonics`` (5 for kahraman1997 as the
-    method, ≥ 7 for tractor28x43). b = half the clearance along the line of action; the
-    equivalent mass from the gears' inertias (given, or from the generated section).
+    The construction of the dynamic model's inputs moved to :func:`gearmod.dynamics.inputs.dynamic_inputs`
+    (the dynamics depends on the analysis, not the reverse); importing this module never imports
+    :mod:`gearmod.dynamics`. Kept until its remaining callers use the new location.
     """
-    pair = load_case(pair)
-    if n_harmonics > (samples - 1) // 2:
-        raise GearmodInputError("--harmonics", f"{samples} samples resolve at most {(samples - 1) // 2} harmonics")
-    base = settings or ContactSettings()
-    st = ContactSettings(samples=samples, slices=base.slices, hertz=base.hertz, plane=base.plane,
-                         extended_contact=base.extended_contact, body_coupling=base.body_coupling,
-                         stiffness=base.stiffness)
-    model = model if (model is not None and model.settings == st) else ContactModel(pair, st)
-    an = model.analyze(mods, torque_Nm)
-    _check_physical(an, pair.torque_Nm if torque_Nm is None else torque_Nm)
-    ste = an.ste_m
-    k = an.W / ste
-    geo = model.geo
-    return DynamicInputs(
-        stiffness=fourier_series(k, n_harmonics, field="--harmonics"),
-        equivalent_mass_kg=geo.equivalent_mass_kg,
-        backlash_half_m=geo.backlash_loa_m / 2.0,
-        force_N=an.W,
-        pinion_teeth=geo.pinion.z,
-        ste_harmonics_m=np.asarray(an.batch.ste_harmonics_m[0]),
-        label=label or (mods.label if mods is not None else "unmodified"),
-    )
+    if name == "dynamic_inputs":
+        from .dynamics.inputs import dynamic_inputs
+
+        return dynamic_inputs
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -4,7 +4,7 @@ F(x) = peak of a response metric (semi-amplitude of x̄ = x/b, or the dynamic fa
 speed range of the nonlinear one-degree-of-freedom model, for the design vector x of one of the
 design spaces of :mod:`gearmod.problems.variables`. Each evaluation runs the contact analysis of
 the design (k(t) from ``samples`` positions per mesh cycle, ``n_harmonics`` harmonics), builds the
-CasADi model and sweeps it up and down (:class:`gearmod.dynamics.problem.DynamicDesignProblem`).
+CasADi model and sweeps it up and down (:class:`gearmod.problems.dynamic_problem.DynamicDesignProblem`).
 
 The problem is an ``ElementwiseProblem``: evaluations are independent and costly (a fraction of
 a second each), so they are dispatched with pymoo's parallelisation — a process pool
@@ -55,7 +55,7 @@ class DesignDynamics:
         return _MODELS[key]
 
     def __call__(self, x):
-        from ..analysis import dynamic_inputs
+        from ..dynamics.inputs import dynamic_inputs
 
         space = make_space(self.pair, self.variables, self.relief)
         mods = space.to_modifications(np.asarray(x, dtype=float))
@@ -69,7 +69,7 @@ def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: 
                          n_harmonics: int | None = None, samples: int | None = None, zeta: float = 0.01,
                          torque_Nm: float | None = None, stiffness: str = "analytical", elementwise_runner=None):
     """The dynamic design problem of a case (default range: the method's 500–22000 rpm)."""
-    from ..dynamics.problem import DynamicDesignProblem
+    from .dynamic_problem import DynamicDesignProblem
 
     pair = load_case(pair)
     if n_harmonics is None:

@@ -66,7 +66,6 @@ def main(argv=None) -> dict:
     from s01_kahraman_stiffness import provenance
 
     from gearmod import units as u
-    from gearmod.analysis import dynamic_inputs
     from gearmod.dynamics import (
         ContinuationSettings,
         DynamicModel,
@@ -75,6 +74,7 @@ def main(argv=None) -> dict:
         run_sweeps,
         steady_state,
     )
+    from gearmod.dynamics.inputs import dynamic_inputs
     from gearmod.dynamics.plots import amplitude_frequency_figure
     from gearmod.spec import load_case
 

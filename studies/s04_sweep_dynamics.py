@@ -44,8 +44,8 @@ RPM = (500.0, 22000.0)
 
 def dynamic_models(pair, designs: dict):
     """{label: DynamicModel} of Modifications (or None) at the study settings."""
-    from gearmod.analysis import dynamic_inputs
     from gearmod.dynamics import DynamicModel
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     return {lab: DynamicModel(dynamic_inputs(pair, mods, n_harmonics=N_HARMONICS, samples=SAMPLES, label=lab),
                               zeta=ZETA) for lab, mods in designs.items()}

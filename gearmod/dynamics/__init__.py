@@ -1,14 +1,19 @@
-"""Nonlinear dynamics of the spur-gear mesh (MODEL.md §6): the normalised one-degree-of-freedom model
-with backlash on CasADi/CVODES, speed sweeps, periodic orbits (shooting, Floquet multipliers,
-pseudo-arclength continuation) and a dynamic design objective for pymoo.
+"""Nonlinear dynamics of the spur-gear mesh (MODEL.md §6): the n-state dynamic-system interface
+(:mod:`gearmod.dynamics.system`: one symbolic CasADi right-hand side, CVODES), the normalised
+one-degree-of-freedom model with backlash (:mod:`gearmod.dynamics.model`), a four-state torsional
+chain (:mod:`gearmod.dynamics.chain`), speed sweeps and periodic orbits (shooting, Floquet multipliers,
+pseudo-arclength continuation) for any such system, and the inputs from the contact analysis
+(:func:`dynamic_inputs`).
 
-Plots (:mod:`gearmod.dynamics.plots`), the CLI part (:mod:`gearmod.dynamics.cli`) and the pymoo problem
-(:mod:`gearmod.dynamics.problem`) are imported on demand to keep matplotlib and pymoo out of the
-model's import.
+Plots (:mod:`gearmod.dynamics.plots`) and the CLI part (:mod:`gearmod.dynamics.cli`) are imported on
+demand to keep matplotlib out of the model's import; pymoo is never imported here (the dynamic design
+problem is :mod:`gearmod.problems.dynamic_problem`).
 """
 
-from .inputs import DynamicInputs
-from .model import DynamicModel, IntegratorOptions, Trajectory, build_integrator, integrate
+from .chain import TorsionalChainModel
+from .inputs import DynamicInputs, dynamic_inputs
+from .mesh import GearMeshSystem
+from .model import DynamicModel, build_integrator
 from .orbits import (
     Branch,
     ContinuationResult,
@@ -28,6 +33,7 @@ from .sweep import (
     steady_state,
     sweep,
 )
+from .system import DynamicSystem, IntegratorOptions, Trajectory, integrate, shooting_function
 
 __all__ = [
     "Branch",
@@ -35,20 +41,25 @@ __all__ = [
     "ContinuationSettings",
     "DynamicInputs",
     "DynamicModel",
+    "DynamicSystem",
     "FoldPoint",
+    "GearMeshSystem",
     "IntegratorOptions",
     "PeriodicOrbit",
     "PointResult",
     "SweepResult",
     "SweepSettings",
+    "TorsionalChainModel",
     "Trajectory",
     "build_integrator",
     "continuation",
     "continue_branch",
+    "dynamic_inputs",
     "integrate",
     "omega_grid",
     "run_sweeps",
     "shoot",
+    "shooting_function",
     "steady_state",
     "sweep",
 ]

@@ -1,20 +1,23 @@
 """Period-one orbits by shooting, Floquet stability and pseudo-arclength continuation in Ω.
 
-Beyond the method (MODEL.md §6): a periodic orbit of the phase-domain model (see :mod:`.model`) is a
-fixed point of the period map Φ(z0; Ω) = z(θ = 2π), z = (x̄, v̄) at phase 0. Shooting solves
+Beyond the method (MODEL.md §6): a periodic orbit of a phase-domain system with n states (any
+:class:`~gearmod.dynamics.system.DynamicSystem`, e.g. the 1-DOF model of :mod:`.model` with z = (x̄, v̄))
+is a fixed point of the period map Φ(z0; Ω) = z(θ = 2π), z the state at phase 0. Shooting solves
 H(z0) = Φ(z0) − z0 = 0 by Newton with the monodromy matrix M = ∂Φ/∂z0 from CVODES forward
 sensitivities (CasADi's derivative of the integrator). The Floquet multipliers μ are the eigenvalues
 of M; the orbit is asymptotically stable when all |μ| < 1. Liouville's formula gives the check
+det M = exp(∫ tr J dθ); for the 1-DOF model
 
-    det M = exp(∫ tr J dθ) = exp(−2ζ·2π/Ω) = exp(−2ζ T),     T = 2π/Ω the period in τ
+    det M = exp(−2ζ·2π/Ω) = exp(−2ζ T),     T = 2π/Ω the period in τ
 
 (NOTES.md §C), independent of the orbit. In 2-D the multipliers are a complex pair on |μ| = sqrt(det M)
 or two reals; a fold (saddle-node, the jump point of a sweep) is where a real multiplier crosses +1,
 a period doubling where one crosses −1.
 
 Continuation (Keller's pseudo-arclength; e.g. Seydel, *Practical Bifurcation and Stability Analysis*,
-3rd ed., Springer 2010, §4.5): unknowns u = (x̄0, v̄0, Ω), tangent t ⟂ rows of [M − I | ∂Φ/∂Ω] (the
-cross product of the two rows, oriented along the previous tangent), predictor u_p = u + h t, corrector
+3rd ed., Springer 2010, §4.5): unknowns u = (z0, Ω) ∈ R^(n+1), tangent t spanning the null space of the
+n × (n+1) matrix [M − I | ∂Φ/∂Ω] (for n = 2 the cross product of its two rows; else the last right
+singular vector), oriented along the previous tangent, predictor u_p = u + h t, corrector
 Newton on {H(u) = 0, t·(u − u_p) = 0}. Folds are detected where the Ω-component of the tangent changes
 sign and located by linear interpolation of t_Ω along the arc. Steps adapt to the Newton count.
 """
@@ -27,15 +30,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import GearmodInputError
-from .model import TWO_PI, DynamicModel, IntegratorOptions, build_shooting_function, integrate
 from .sweep import SweepSettings, response_metrics, steady_state
+from .system import TWO_PI, DynamicSystem, IntegratorOptions, integrate, shooting_function
 
 
 @dataclass(frozen=True)
 class ContinuationSettings:
     """Settings of shooting and continuation (normalised units).
 
-    h_initial, h_min, h_max : arclength steps in (x̄0, v̄0, Ω) space [-].
+    h_initial, h_min, h_max : arclength steps in (z0, Ω) space [-].
     newton_tol : ‖H‖∞ accepted as converged [-] (10–100× the integrator tolerance, NOTES.md §E).
     newton_max_iter : corrector iterations before the step is halved.
     max_steps : continuation steps at most per branch.
@@ -93,7 +96,7 @@ class PeriodicOrbit:
         """T = 2π/Ω, the forcing period in τ = ω_n t [-]."""
         return TWO_PI / self.omega
 
-    def to_dict(self, model: DynamicModel, design: str, direction: str = "continuation") -> dict:
+    def to_dict(self, model: DynamicSystem, design: str, direction: str = "continuation") -> dict:
         """The INTERFACE.md ``dynamics --json`` point dict (period 1, ``stable`` from the multipliers)."""
 
         def f(v):
@@ -153,16 +156,16 @@ class ContinuationResult:
     def folds(self) -> tuple:
         return tuple(f for b in self.branches for f in b.folds)
 
-    def to_dicts(self, model: DynamicModel) -> list:
+    def to_dicts(self, model: DynamicSystem) -> list:
         return [o.to_dict(model, self.label) for b in self.branches for o in b.orbits]
 
 
 class _PeriodMap:
     """Φ, ∂Φ/∂z0 and ∂Φ/∂Ω for one model (the CasADi Function is cached per structure and process)."""
 
-    def __init__(self, model: DynamicModel, settings: ContinuationSettings):
+    def __init__(self, model: DynamicSystem, settings: ContinuationSettings):
         self.model = model
-        self.F = build_shooting_function(model.n_harmonics, model.smoothing, settings.rtol, settings.atol)
+        self.F = shooting_function(model, settings.rtol, settings.atol)
         self.q = model.parameters(1.0)[1:]
 
     def __call__(self, z, omega):
@@ -181,12 +184,12 @@ def _orbit_from(model, omega, z, M, res, iters, settings, message="") -> Periodi
     tr = integrate(model, omega, z, 1, settings.samples_per_period,
                    IntegratorOptions(rtol=settings.rtol, atol=settings.atol))
     if tr.success:
-        met = response_metrics(model, tr.theta_rad, tr.state[0], 0)
+        met = response_metrics(model, tr.theta_rad, model.deflection(tr.state), 0)
     else:
         met = dict.fromkeys(("semi_amplitude", "rms", "contact_loss_fraction", "backside_fraction",
                              "dynamic_factor"), float("nan"))
     return PeriodicOrbit(
-        omega=float(omega), state0=(float(z[0]), float(z[1])), monodromy=M,
+        omega=float(omega), state0=tuple(float(v) for v in z), monodromy=M,
         multipliers=tuple(complex(m) for m in mult), stable=bool(np.all(np.abs(mult) < 1.0)),
         semi_amplitude=met["semi_amplitude"], rms=met["rms"],
         contact_loss_fraction=met["contact_loss_fraction"], backside_fraction=met["backside_fraction"],
@@ -196,7 +199,7 @@ def _orbit_from(model, omega, z, M, res, iters, settings, message="") -> Periodi
 
 
 def shoot(
-    model: DynamicModel,
+    model: DynamicSystem,
     omega: float,
     z_guess=None,
     settings: ContinuationSettings | None = None,
@@ -210,10 +213,11 @@ def shoot(
     s = settings or ContinuationSettings()
     if z_guess is None:
         pt = steady_state(model, omega, None, SweepSettings())
-        z_guess = pt.end_state if pt.success else (model.static_deflection, 0.0)
+        z_guess = pt.end_state if pt.success else model.static_state()
+    n = model.n_states
     pm = _PeriodMap(model, s)
-    z = np.asarray(z_guess, dtype=float).reshape(2).copy()
-    nan2 = np.full((2, 2), np.nan)
+    z = np.asarray(z_guess, dtype=float).reshape(n).copy()
+    nan2 = np.full((n, n), np.nan)
     res = float("inf")
     for it in range(1, max_iter + 1):
         try:
@@ -224,26 +228,31 @@ def shoot(
         if res <= s.newton_tol:
             return _orbit_from(model, omega, z, M, res, it, s)
         try:
-            dz = np.linalg.solve(M - np.eye(2), -H)
+            dz = np.linalg.solve(M - np.eye(n), -H)
         except np.linalg.LinAlgError:
             return _fail_orbit(omega, z, M, it, "singular shooting Jacobian (fold point?)")
-        n = np.max(np.abs(dz))
-        if n > 0.5:
-            dz *= 0.5 / n
+        step = np.max(np.abs(dz))
+        if step > 0.5:
+            dz *= 0.5 / step
         z = z + dz
     return _fail_orbit(omega, z, nan2, max_iter, f"Newton did not converge (residual {res:.3g})")
 
 
 def _fail_orbit(omega, z, M, iters, message) -> PeriodicOrbit:
     nan = float("nan")
-    return PeriodicOrbit(float(omega), (float(z[0]), float(z[1])), M, (), False, nan, nan, nan, nan, nan,
+    return PeriodicOrbit(float(omega), tuple(float(v) for v in z), M, (), False, nan, nan, nan, nan, nan,
                          nan, int(iters), False, message)
 
 
 def _tangent(M, dO, t_prev):
-    A = np.hstack([M - np.eye(2), dO.reshape(2, 1)])
-    t = np.cross(A[0], A[1])
-    n = np.linalg.norm(t)
+    """Unit null vector of [M − I | ∂Φ/∂Ω] (n × (n+1)) oriented along ``t_prev``."""
+    k = M.shape[0]
+    A = np.hstack([M - np.eye(k), dO.reshape(k, 1)])
+    if k == 2:  # the cross product of the two rows (exact in 3-D)
+        t = np.cross(A[0], A[1])
+        n = np.linalg.norm(t)
+    else:
+        n = float("nan")
     if not (math.isfinite(n) and n > 0):
         _, _, vt = np.linalg.svd(A)
         t = vt[-1]
@@ -255,7 +264,7 @@ def _tangent(M, dO, t_prev):
 
 
 def continue_branch(
-    model: DynamicModel,
+    model: DynamicSystem,
     orbit: PeriodicOrbit,
     omega_min: float,
     omega_max: float,
@@ -268,15 +277,18 @@ def continue_branch(
     if not orbit.success:
         return Branch((orbit,), (), False, orbit.message)
     pm = _PeriodMap(model, s)
-    u = np.array([orbit.state0[0], orbit.state0[1], orbit.omega])
-    H, M, dO = pm(u[:2], u[2])
-    t = _tangent(M, dO, np.array([0.0, 0.0, float(np.sign(direction) or 1.0)]))
+    n = model.n_states
+    u = np.array([*orbit.state0, orbit.omega])
+    H, M, dO = pm(u[:n], u[n])
+    e = np.zeros(n + 1)
+    e[n] = float(np.sign(direction) or 1.0)
+    t = _tangent(M, dO, e)
     orbits = [orbit]
-    tO = [t[2]]
+    tO = [t[n]]
     h = s.h_initial
     message, ok = "left the range", True
     for _ in range(s.max_steps):
-        if not (omega_min <= u[2] <= omega_max):
+        if not (omega_min <= u[n] <= omega_max):
             break
         accepted = False
         while h >= s.h_min:
@@ -286,18 +298,18 @@ def continue_branch(
             it = 0
             try:
                 for it in range(1, s.newton_max_iter + 1):
-                    H, M, dO = pm(v[:2], v[2])
+                    H, M, dO = pm(v[:n], v[n])
                     r = np.concatenate([H, [np.dot(t, v - up)]])
                     if np.max(np.abs(r)) <= s.newton_tol and it > 1:
                         conv = True
                         break
-                    J = np.vstack([np.hstack([M - np.eye(2), dO.reshape(2, 1)]), t])
+                    J = np.vstack([np.hstack([M - np.eye(n), dO.reshape(n, 1)]), t])
                     dv = np.linalg.solve(J, -r)
                     v = v + dv
-                    if np.max(np.abs(dv)) > 4 * h + 1e-3 or v[2] <= 0:
+                    if np.max(np.abs(dv)) > 4 * h + 1e-3 or v[n] <= 0:
                         break
                     if np.max(np.abs(dv)) < 1e-3 * s.newton_tol:
-                        H, M, dO = pm(v[:2], v[2])
+                        H, M, dO = pm(v[:n], v[n])
                         conv = np.max(np.abs(H)) <= s.newton_tol
                         break
             except (RuntimeError, np.linalg.LinAlgError):
@@ -311,22 +323,22 @@ def continue_branch(
                 break
             h *= 0.5
         if not accepted:
-            ok, message = False, f"step size below {s.h_min:g} at Omega={u[2]:.6g}"
+            ok, message = False, f"step size below {s.h_min:g} at Omega={u[n]:.6g}"
             break
         u, t = v, t_new
-        orbits.append(_orbit_from(model, u[2], u[:2], M, float(np.max(np.abs(H))), it, s))
-        tO.append(t[2])
+        orbits.append(_orbit_from(model, u[n], u[:n], M, float(np.max(np.abs(H))), it, s))
+        tO.append(t[n])
         if it <= 3:
             h = min(1.5 * h, s.h_max)
     else:
-        ok, message = False, f"max_steps={s.max_steps} reached at Omega={u[2]:.6g}"
+        ok, message = False, f"max_steps={s.max_steps} reached at Omega={u[n]:.6g}"
     folds = []
     for i in range(len(tO) - 1):
         if tO[i] * tO[i + 1] < 0:
             w = tO[i] / (tO[i] - tO[i + 1])  # t_Ω linear along the arc between the two orbits
             a, b = orbits[i], orbits[i + 1]
             # Ω(σ) along the arc with dΩ/ds linear: extremum at σ = w, Ω_a + Δs·t_Ω,a·w/2
-            ds = math.hypot(b.state0[0] - a.state0[0], b.state0[1] - a.state0[1], b.omega - a.omega)
+            ds = math.hypot(*(sb - sa for sa, sb in zip(a.state0, b.state0, strict=True)), b.omega - a.omega)
             om = a.omega + ds * tO[i] * w / 2.0
             amp = a.semi_amplitude + w * (b.semi_amplitude - a.semi_amplitude)
             folds.append(FoldPoint(float(om), float(amp), i))
@@ -334,7 +346,7 @@ def continue_branch(
 
 
 def continuation(
-    model: DynamicModel,
+    model: DynamicSystem,
     omega_min: float,
     omega_max: float,
     settings: ContinuationSettings | None = None,

@@ -17,10 +17,11 @@ Recorded per point (x̄ = x/b the normalised dynamic transmission error, samples
 semi_amplitude (max − min)/2 of x̄; rms of x̄ − mean(x̄); harmonic amplitudes of x̄ at the mesh
 frequency multiples i = 1..n (one-sided, as gearmod.objectives); contact_loss_fraction (time fraction
 with −1 < x̄ < 1); backside_fraction (x̄ < −1); dynamic_factor max(k̄(θ) f̄(x̄))/T̄ (peak dynamic mesh
-force over the static one).
+force over the static one). Any :class:`~gearmod.dynamics.system.DynamicSystem` can be swept (n states;
+x̄ is its ``deflection`` output, the force its ``mesh_force``).
 
 Up and down sweeps run in separate processes ('spawn' context: CasADi is not fork- or thread-safe to
-share; each worker builds its integrators once, module-level cache in :mod:`gearmod.dynamics.model`).
+share; each worker builds its integrators once, module-level cache in :mod:`gearmod.dynamics.system`).
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import GearmodInputError
-from .model import DynamicModel, IntegratorOptions, integrate
+from .system import DynamicSystem, IntegratorOptions, integrate
 
 DIRECTIONS = ("up", "down")
 
@@ -84,7 +85,7 @@ class PointResult:
     """Steady response at one speed (amplitudes of x̄ = x/b, dimensionless).
 
     period is 1, 2, … (in forcing periods) or None when no period ≤ max_detect_period was found.
-    ``end_state`` (x̄, v̄) at phase 0 starts the next point of a sweep.
+    ``end_state`` (the n states, e.g. (x̄, v̄)) at phase 0 starts the next point of a sweep.
     """
 
     omega: float
@@ -147,14 +148,16 @@ class SweepResult:
         return [p.to_dict(self.label, self.direction) for p in self.points]
 
 
-def _failed_point(model: DynamicModel, omega: float, z0, n: int, message: str) -> PointResult:
+def _failed_point(model: DynamicSystem, omega: float, z0, n: int, message: str) -> PointResult:
     nan = float("nan")
     return PointResult(omega, float(model.rpm_from_omega(omega)), nan, nan, nan, (), nan, nan, nan,
                        None, n, tuple(float(v) for v in np.asarray(z0).ravel()), False, message)
 
 
-def response_metrics(model: DynamicModel, theta: np.ndarray, x: np.ndarray, n_harmonics: int) -> dict:
+def response_metrics(model: DynamicSystem, theta: np.ndarray, x: np.ndarray, n_harmonics: int) -> dict:
     """Steady-state metrics from samples x̄(θ_j) uniform over whole forcing periods.
+
+    ``x`` is the system's response coordinate (:meth:`DynamicSystem.deflection` of the states).
 
     Harmonic i of the mesh frequency sits at DFT bin i·R for a window of R periods.
     """
@@ -165,7 +168,7 @@ def response_metrics(model: DynamicModel, theta: np.ndarray, x: np.ndarray, n_ha
     for i in range(1, n_harmonics + 1):
         b = i * n_periods
         amps.append(float(2.0 * abs(spec[b]) / x.size) if b < spec.size else float("nan"))
-    force = model.stiffness_ratio(theta) * model.backlash_function(x)
+    force = model.mesh_force(theta, x)
     return {
         "semi_amplitude": float(0.5 * (np.max(x) - np.min(x))),
         "rms": float(np.sqrt(np.mean((x - xm) ** 2))),
@@ -173,7 +176,7 @@ def response_metrics(model: DynamicModel, theta: np.ndarray, x: np.ndarray, n_ha
         "harmonics": tuple(amps),
         "contact_loss_fraction": float(np.mean((x > -1.0) & (x < 1.0))),
         "backside_fraction": float(np.mean(x < -1.0)),
-        "dynamic_factor": float(np.max(force) / model.static_load_ratio),
+        "dynamic_factor": float(np.max(force) / model.static_mesh_force),
     }
 
 
@@ -181,7 +184,7 @@ SUBHARMONIC_FACTOR = 1000.0
 
 
 def detect_period(strobes: np.ndarray, tol: float, max_period: int) -> int | None:
-    """Smallest P ≤ max_period with max_k |z_k − z_{k−P}|∞ ≤ tol over stroboscopic samples (2 × K).
+    """Smallest P ≤ max_period with max_k |z_k − z_{k−P}|∞ ≤ tol over stroboscopic samples (n × K).
 
     P > 1 is accepted only when the lag-1 differences exceed ``SUBHARMONIC_FACTOR``·tol: a decaying free
     oscillation (frequency 1 in τ) seen once per forcing period 2π/Ω nearly repeats after P strobes when
@@ -200,17 +203,17 @@ def detect_period(strobes: np.ndarray, tol: float, max_period: int) -> int | Non
 
 
 def steady_state(
-    model: DynamicModel,
+    model: DynamicSystem,
     omega: float,
     z0=None,
     settings: SweepSettings | None = None,
 ) -> PointResult:
-    """Steady response at Ω from the state z0 = (x̄, v̄) at phase 0 (default: static x̄_s = 1 + T̄, at rest).
+    """Steady response at Ω from the state z0 at phase 0 (default: the static state, e.g. x̄_s = 1 + T̄ at rest).
 
     Never raises on a solver failure: returns ``success=False`` with the message.
     """
     s = settings or SweepSettings()
-    z = np.array([model.static_deflection, 0.0]) if z0 is None else np.asarray(z0, dtype=float).reshape(2)
+    z = model.static_state() if z0 is None else np.asarray(z0, dtype=float).reshape(model.n_states)
     M, R = s.samples_per_period, s.record_periods
     done = 0
     while True:
@@ -223,16 +226,16 @@ def steady_state(
         z = tr.state[:, -1].copy()
         if period is not None or done >= s.max_periods:
             break
-    metrics = response_metrics(model, tr.theta_rad, tr.state[0], s.n_output_harmonics)
+    metrics = response_metrics(model, tr.theta_rad, model.deflection(tr.state), s.n_output_harmonics)
     msg = "" if period is not None else f"not settled within {done} periods (non-periodic or slow transient)"
     return PointResult(
         omega=float(omega), rpm=float(model.rpm_from_omega(omega)), period=period, periods_integrated=done,
-        end_state=(float(z[0]), float(z[1])), success=True, message=msg, **metrics,
+        end_state=tuple(float(v) for v in z), success=True, message=msg, **metrics,
     )
 
 
 def sweep(
-    model: DynamicModel,
+    model: DynamicSystem,
     omegas: Sequence[float],
     direction: str = "up",
     settings: SweepSettings | None = None,
@@ -290,7 +293,7 @@ def omega_grid(start: float, stop: float, n_points: int) -> np.ndarray:
 
 
 def run_sweeps(
-    models: Sequence[DynamicModel],
+    models: Sequence[DynamicSystem],
     omegas: Sequence[float] | Sequence[Sequence[float]],
     directions: Sequence[str] = DIRECTIONS,
     settings: SweepSettings | None = None,

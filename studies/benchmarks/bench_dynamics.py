@@ -1,7 +1,7 @@
 """Benchmark of the dynamic model (issue 6): a 200-point up+down sweep, the continuation over the same
 range, and the same sweep with scipy ``solve_ivp`` as the baseline, in one run.
 
-Inputs: kahraman1997 from the contact analysis (gearmod.analysis.dynamic_inputs: k(t) from 20 samples
+Inputs: kahraman1997 from the contact analysis (gearmod.dynamics.inputs.dynamic_inputs: k(t) from 20 samples
 per mesh cycle, 5 harmonics as the method; m_e from the stated inertias; b from the geometry),
 ζ = 0.01, σ = 1e8 1/m (σ̄ = σ·b), Ω = 0.7 … 1.3.
 
@@ -35,7 +35,7 @@ from gearmod.dynamics.sweep import SweepSettings, detect_period, omega_grid, run
 
 def kahraman_like() -> DynamicInputs:
     """kahraman1997's DynamicInputs from the contact analysis (20 samples, 5 harmonics)."""
-    from gearmod.analysis import dynamic_inputs
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     return dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)
 

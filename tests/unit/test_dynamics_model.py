@@ -203,7 +203,7 @@ def test_failed_integration_is_a_result():
 
 # --- the dynamic design problem (pymoo) -----------------------------------------------------------------
 def _toy_problem(**kwargs):
-    from gearmod.dynamics.problem import DynamicDesignProblem, SyntheticDesignFamily
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem, SyntheticDesignFamily
 
     return DynamicDesignProblem(SyntheticDesignFamily(), [0.0], [1.0], omega_range=(0.9, 1.05), n_points=4,
                                 zeta=0.03, **kwargs)
@@ -244,7 +244,7 @@ def test_dynamic_problem_failure_is_a_constraint_violation():
 
 
 def test_dynamic_problem_input_errors():
-    from gearmod.dynamics.problem import DynamicDesignProblem
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem
 
     with pytest.raises(GearmodInputError, match="metric"):
         _toy_problem(metric="loudness")

@@ -13,8 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gearmod.analysis import dynamic_inputs
-from gearmod.dynamics.inputs import DynamicInputs
+from gearmod.dynamics.inputs import DynamicInputs, dynamic_inputs
 from gearmod.dynamics.model import DynamicModel
 from gearmod.dynamics.orbits import continuation
 from gearmod.dynamics.sweep import omega_grid, run_sweeps

@@ -1,5 +1,7 @@
 """A dynamic design objective as a pymoo problem (MODEL.md §4 and §6, "beyond the method").
 
+(Formerly ``gearmod.dynamics.problem``: the dynamics package no longer imports pymoo.)
+
 F(x) = max over a speed range of a response metric of the normalised model (peak semi-amplitude of
 x̄ = x/b, or peak dynamic factor max k̄ f̄ / T̄), from speed sweeps (up, down or both) of the design x.
 
@@ -12,7 +14,7 @@ Parallel evaluation: pass pymoo's ``elementwise_runner`` (``StarmapParallelizati
 a multiprocessing Pool, or ``DaskParallelization(client)``). The problem is picklable as long as
 ``inputs_for_design`` is (a module-level function or a picklable callable object such as
 :class:`SyntheticDesignFamily`); the CasADi integrators are never pickled: each worker process builds
-its own once (module-level cache in :mod:`gearmod.dynamics.model`) and reuses it for every design.
+its own once (module-level cache in :mod:`gearmod.dynamics.system`) and reuses it for every design.
 """
 
 from __future__ import annotations
@@ -24,11 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 from pymoo.core.problem import ElementwiseProblem
 
+from ..dynamics.inputs import DynamicInputs
+from ..dynamics.model import DynamicModel
+from ..dynamics.sweep import DIRECTIONS, SweepSettings, omega_grid, sweep
 from ..errors import GearmodInputError
 from ..objectives import FourierSeries
-from .inputs import DynamicInputs
-from .model import DynamicModel
-from .sweep import DIRECTIONS, SweepSettings, omega_grid, sweep
 
 METRICS = ("semi_amplitude", "dynamic_factor")
 

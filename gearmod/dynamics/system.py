@@ -1,0 +1,335 @@
+"""The dynamic-system interface: n states, a parameter vector and ONE symbolic right-hand side.
+
+A :class:`DynamicSystem` is a periodically forced ODE written in the normalised time τ = ω_n t,
+
+    dz/dτ = f(θ, z, p),        θ = Ω τ the forcing (mesh) phase [rad],    z ∈ R^n,
+
+with the parameter vector p = [Ω, q] (``parameter_names``; Ω = ω_m/ω_n always first). Every concrete
+system implements f once, as a CasADi expression (:meth:`DynamicSystem.symbolic_rhs`); everything
+else is derived from it:
+
+* the phase-domain ODE integrated by CVODES, dz/dθ = f(θ, z, p)/Ω, whose forcing period is 2π at every
+  speed, so ONE CasADi ``integrator`` per system *structure* (the part of the system that changes the
+  symbolic graph: number of states and harmonics, backlash kind) serves every speed and design;
+* the period map and its Jacobians (:func:`shooting_function`) for shooting and Floquet multipliers;
+* the NumPy right-hand side :meth:`DynamicSystem.rhs_phase` (the same CasADi expression, evaluated
+  numerically through a ``casadi.Function``) for scipy references and post-processing, and the numeric
+  response outputs (:meth:`DynamicSystem.deflection`, :meth:`DynamicSystem.mesh_force`).
+
+There is no hand-written NumPy copy of the model: the expressions of a structure are built once per
+process and thread and cached. CasADi Functions must never be called from several threads at once —
+parallelism in gearmod uses processes; the cache key includes the calling thread.
+
+The response outputs of a gear system: the normalised dynamic transmission error x̄ = δ/b (the mesh
+deflection along the line of action over the half backlash b, a linear combination of the states), and
+the normalised elastic mesh force k̄(θ) f̄(x̄) whose static value is ``static_mesh_force`` (T̄).
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+import threading
+from collections.abc import Hashable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..errors import GearmodInputError
+
+TWO_PI = 2.0 * math.pi
+
+
+def finite_positive(value, field_name: str, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite float > 0 (≥ 0 with ``allow_zero``), else GearmodInputError(field_name)."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as exc:
+        raise GearmodInputError(field_name, f"must be a number, got {value!r}") from exc
+    if not math.isfinite(v):
+        raise GearmodInputError(field_name, f"must be finite, got {v}")
+    if v < 0.0 or (v == 0.0 and not allow_zero):
+        raise GearmodInputError(field_name, f"must be {'>= 0' if allow_zero else '> 0'}, got {v}")
+    return v
+
+
+@dataclass(frozen=True)
+class IntegratorOptions:
+    """CVODES tolerances and step limit (relative, absolute on the normalised state, steps per output).
+
+    ``max_num_steps`` applies per output interval in CasADi (NOTES.md §E).
+    """
+
+    rtol: float = 1e-8
+    atol: float = 1e-10
+    max_num_steps: int = 100_000
+
+    def __post_init__(self):
+        finite_positive(self.rtol, "rtol")
+        finite_positive(self.atol, "atol")
+        if int(self.max_num_steps) < 1:
+            raise GearmodInputError("max_num_steps", f"must be >= 1, got {self.max_num_steps}")
+
+
+class DynamicSystem(abc.ABC):
+    """A periodically forced n-state system dz/dτ = f(θ, z, p), θ = Ωτ, p = [Ω, q] (see the module).
+
+    Subclasses implement the abstract members. :meth:`symbolic_rhs`, :meth:`symbolic_deflection` and
+    :meth:`symbolic_mesh_force` must depend on the instance only through :attr:`structure` (numbers
+    enter through the symbolic p): their CasADi graphs are built once per structure and reused for
+    every instance of the same class and structure.
+    """
+
+    # --- to implement -----------------------------------------------------------------------------
+    @property
+    @abc.abstractmethod
+    def state_names(self) -> tuple:
+        """Names of the n states, in order (normalised, dimensionless)."""
+
+    @property
+    @abc.abstractmethod
+    def parameter_names(self) -> tuple:
+        """Names of the entries of p; ``parameter_names[0] == "Omega"``."""
+
+    @abc.abstractmethod
+    def parameters(self, omega: float) -> np.ndarray:
+        """The numeric parameter vector p = [Ω, q] at the frequency ratio Ω (GearmodInputError if Ω ≤ 0)."""
+
+    @property
+    @abc.abstractmethod
+    def structure(self) -> Hashable:
+        """Everything that changes the symbolic graph (not the numbers): the cache key of the Functions."""
+
+    @abc.abstractmethod
+    def symbolic_rhs(self, theta, z, p):
+        """dz/dτ as a CasADi SX column of length n, from the symbols θ (scalar), z (n) and p."""
+
+    @abc.abstractmethod
+    def symbolic_deflection(self, z):
+        """The response coordinate x̄ (normalised mesh deflection δ/b) as a CasADi SX scalar of z."""
+
+    @abc.abstractmethod
+    def symbolic_mesh_force(self, theta, xbar, p):
+        """The normalised elastic mesh force k̄(θ) f̄(x̄) as a CasADi SX scalar."""
+
+    @property
+    @abc.abstractmethod
+    def static_mesh_force(self) -> float:
+        """The static value of :meth:`symbolic_mesh_force` (T̄): the reference of the dynamic factor."""
+
+    @abc.abstractmethod
+    def static_state(self) -> np.ndarray:
+        """The static equilibrium z_s with the mean stiffness (start of sweeps and shooting), shape (n,)."""
+
+    @property
+    @abc.abstractmethod
+    def label(self) -> str:
+        """Name of the design, for results, plots and JSON."""
+
+    @abc.abstractmethod
+    def rpm_from_omega(self, omega):
+        """Pinion speed [rpm] for the frequency ratio Ω."""
+
+    # --- derived ----------------------------------------------------------------------------------
+    @property
+    def n_states(self) -> int:
+        return len(self.state_names)
+
+    @property
+    def n_parameters(self) -> int:
+        return len(self.parameter_names)
+
+    @property
+    def cache_key(self) -> tuple:
+        """(class, structure): identifies the symbolic graphs of this system."""
+        cls = type(self)
+        return (cls.__module__, cls.__qualname__, self.structure)
+
+    @property
+    def tag(self) -> str:
+        """A short name for CasADi Functions (alphanumeric and underscores)."""
+        s = "_".join(str(v) for v in (self.structure if isinstance(self.structure, tuple) else (self.structure,)))
+        return "".join(c if c.isalnum() else "_" for c in f"{type(self).__name__}_{s}")
+
+    def symbols(self) -> dict:
+        """Fresh symbols and the phase-domain ODE: {"x": z, "t": θ, "p": p, "ode": f(θ, z, p)/Ω}."""
+        z = ca.SX.sym("z", self.n_states)
+        theta = ca.SX.sym("theta")
+        p = ca.SX.sym("p", self.n_parameters)
+        rhs = self.symbolic_rhs(theta, z, p)
+        if rhs.shape != (self.n_states, 1):
+            raise GearmodInputError("symbolic_rhs", f"must be a column of {self.n_states} entries, got {rhs.shape}")
+        return {"x": z, "t": theta, "p": p, "ode": rhs / p[0]}
+
+    def integrator(self, n_periods: int, samples_per_period: int, options: IntegratorOptions | None = None):
+        """The cached CVODES integrator over ``n_periods`` forcing periods with ``samples_per_period``
+        outputs per period (θ_j = 2π j / samples_per_period, j = 1..n_periods·samples_per_period)."""
+        return phase_integrator(self, n_periods, samples_per_period, options)
+
+    def rhs_phase(self, theta, z, omega):
+        """dz/dθ = f(θ, z, p)/Ω evaluated numerically (the CasADi expression, not a copy), shape (n,)."""
+        F = _numeric(self)["rhs"]
+        return np.asarray(F(float(theta), np.asarray(z, dtype=float).reshape(self.n_states),
+                            self.parameters(omega)), dtype=float).ravel()
+
+    def deflection(self, state) -> np.ndarray:
+        """x̄ of states given as columns (n × N) or one state (n,) [-]."""
+        s = np.asarray(state, dtype=float)
+        one = s.ndim == 1
+        s = s.reshape(self.n_states, -1)
+        out = np.asarray(_numeric(self)["deflection"](s), dtype=float).ravel()
+        return out[0] if one else out
+
+    def mesh_force(self, theta_rad, xbar) -> np.ndarray:
+        """k̄(θ) f̄(x̄) [-] at phases θ [rad] and deflections x̄ (broadcast, the shape of the result)."""
+        th, x = np.broadcast_arrays(np.asarray(theta_rad, dtype=float), np.asarray(xbar, dtype=float))
+        return evaluate_elementwise(_numeric(self)["mesh_force"], th, x, self.parameters(1.0))
+
+
+def evaluate_elementwise(F, *args):
+    """Evaluate a CasADi Function of scalar inputs elementwise over equally shaped arrays.
+
+    The last argument is the (column) parameter vector, passed unchanged. The arrays are laid out as
+    one row (CasADi evaluates a Function on horizontally repeated inputs once per column).
+    """
+    *arrays, p = args
+    shape = np.shape(arrays[0])
+    rows = [np.asarray(a, dtype=float).reshape(1, -1) for a in arrays]
+    if rows[0].size == 0:
+        return np.zeros(shape)
+    return np.asarray(F(*rows, p), dtype=float).reshape(shape)
+
+
+# --- caches: one set of CasADi Functions per (thread, structure) -------------------------------------------
+_CACHE: dict = {}
+_CACHE_LIMIT = 256
+
+
+def _cached(key, build):
+    key = (threading.get_ident(), *key)
+    f = _CACHE.get(key)
+    if f is None:
+        if len(_CACHE) >= _CACHE_LIMIT:
+            _CACHE.pop(next(iter(_CACHE)))
+        f = _CACHE[key] = build()
+    return f
+
+
+def cvodes_options(rtol, atol, max_num_steps) -> dict:
+    return {
+        "reltol": rtol,
+        "abstol": atol,
+        "max_num_steps": max_num_steps,
+        "disable_internal_warnings": True,
+        "verbose": False,
+        "print_stats": False,
+        "show_eval_warnings": False,
+    }
+
+
+def _numeric(system: DynamicSystem) -> dict:
+    """The numeric twins of a system: rhs (θ, z, p) ↦ dz/dθ, deflection z ↦ x̄, mesh_force (θ, x̄, p)."""
+
+    def build():
+        d = system.symbols()
+        theta, z, p = d["t"], d["x"], d["p"]
+        xs = ca.SX.sym("xbar")
+        return {
+            "rhs": ca.Function(f"rhs_{system.tag}", [theta, z, p], [d["ode"]]),
+            "deflection": ca.Function(f"deflection_{system.tag}", [z], [system.symbolic_deflection(z)]),
+            "mesh_force": ca.Function(f"mesh_force_{system.tag}", [theta, xs, p],
+                                      [system.symbolic_mesh_force(theta, xs, p)]),
+        }
+
+    return _cached(("numeric", system.cache_key), build)
+
+
+def integrator_from_symbols(name: str, symbols: dict, n_periods: int, samples_per_period: int, rtol: float,
+                            atol: float, max_num_steps: int):
+    """CVODES integrator of a phase-domain DAE dict with outputs at θ_j = 2π j / samples_per_period."""
+    n_out = n_periods * samples_per_period
+    tout = [TWO_PI * (j + 1) / samples_per_period for j in range(n_out)]
+    return ca.integrator(name, "cvodes", symbols, 0.0, tout, cvodes_options(rtol, atol, max_num_steps))
+
+
+def phase_integrator(system: DynamicSystem, n_periods: int, samples_per_period: int,
+                     options: IntegratorOptions | None = None):
+    """Cached CVODES integrator of ``system``: ``F(x0=z0, p=p)["xf"]`` → n × (n_periods·samples_per_period),
+    column j the state at θ = 2π (j+1)/samples_per_period."""
+    o = options or IntegratorOptions()
+    args = (int(n_periods), int(samples_per_period), float(o.rtol), float(o.atol), int(o.max_num_steps))
+    return _cached(("integrator", system.cache_key, *args),
+                   lambda: integrator_from_symbols(f"{system.tag}_{args[0]}x{args[1]}", system.symbols(), *args))
+
+
+def shooting_from_symbols(name: str, symbols: dict, rtol: float, atol: float, max_num_steps: int):
+    """Period map and its derivatives: (z0, Ω, q) ↦ (Φ, ∂Φ/∂z0, ∂Φ/∂Ω), q = p without Ω (see
+    :func:`shooting_function`)."""
+    opts = cvodes_options(rtol, atol, max_num_steps)
+    opts["fsens_err_con"] = True
+    integ = ca.integrator(f"period_{name}", "cvodes", symbols, 0.0, [TWO_PI], opts)
+    n = symbols["x"].shape[0]
+    z0 = ca.MX.sym("z0", n)
+    om = ca.MX.sym("Omega")
+    q = ca.MX.sym("q", symbols["p"].shape[0] - 1)
+    zf = integ(x0=z0, p=ca.vertcat(om, q))["xf"]
+    return ca.Function(
+        f"shoot_{name}", [z0, om, q],
+        [zf, ca.jacobian(zf, z0), ca.jacobian(zf, om)],
+        ["z0", "Omega", "q"], ["zf", "M", "dzf_dOmega"],
+    )
+
+
+def shooting_function(system: DynamicSystem, rtol: float = 1e-10, atol: float = 1e-12,
+                      max_num_steps: int = 100_000):
+    """Period map of ``system`` and its derivatives: (z0, Ω, q) ↦ (Φ, ∂Φ/∂z0, ∂Φ/∂Ω).
+
+    Φ(z0) = z(θ = 2π) is the stroboscopic (Poincaré) map; ∂Φ/∂z0 is the monodromy matrix M (n × n), from
+    CVODES forward sensitivities (CasADi differentiates the integrator by generating the forward
+    sensitivity system). Cached per structure, process and thread.
+    """
+    args = (float(rtol), float(atol), int(max_num_steps))
+    return _cached(("shooting", system.cache_key, *args),
+                   lambda: shooting_from_symbols(system.tag, system.symbols(), *args))
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """Samples of one integration: θ_j [rad] and states z_j (n × N columns); success flag and message."""
+
+    theta_rad: np.ndarray
+    state: np.ndarray
+    success: bool
+    message: str = ""
+
+
+def integrate(
+    model: DynamicSystem,
+    omega: float,
+    z0,
+    n_periods: int,
+    samples_per_period: int = 64,
+    options: IntegratorOptions | None = None,
+) -> Trajectory:
+    """Integrate ``n_periods`` forcing periods from z0 at phase 0; never raises on a solver failure.
+
+    Returns the states at θ_j = 2πj/samples_per_period, j = 1..n_periods·samples_per_period
+    (shape n × N). A CVODES failure gives ``success=False`` with the solver's message.
+    """
+    p = model.parameters(omega)
+    n = model.n_states
+    theta = TWO_PI * np.arange(1, n_periods * samples_per_period + 1) / samples_per_period
+    z0 = np.asarray(z0, dtype=float).reshape(n)
+    if not np.all(np.isfinite(z0)):
+        return Trajectory(theta, np.full((n, theta.size), np.nan), False, "non-finite initial state")
+    F = model.integrator(n_periods, samples_per_period, options)
+    try:
+        xf = np.asarray(F(x0=z0, p=p)["xf"], dtype=float).reshape(n, -1)
+    except RuntimeError as exc:  # CVODES failure (too many steps, convergence, ...)
+        msg = str(exc).strip().splitlines()
+        return Trajectory(theta, np.full((n, theta.size), np.nan), False,
+                          "integration failed: " + (msg[-1] if msg else "CVODES error"))
+    if not np.all(np.isfinite(xf)):
+        return Trajectory(theta, xf, False, "integration produced non-finite states")
+    return Trajectory(theta, xf, True, "")
