@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import abc
 import math
+import re
 import threading
 from collections.abc import Hashable
 from dataclasses import dataclass
@@ -150,7 +151,7 @@ class DynamicSystem(abc.ABC):
     def tag(self) -> str:
         """A short name for CasADi Functions (alphanumeric and underscores)."""
         s = "_".join(str(v) for v in (self.structure if isinstance(self.structure, tuple) else (self.structure,)))
-        return "".join(c if c.isalnum() else "_" for c in f"{type(self).__name__}_{s}")
+        return re.sub(r"_+", "_", "".join(c if c.isalnum() else "_" for c in f"{type(self).__name__}_{s}")).strip("_")
 
     def symbols(self) -> dict:
         """Fresh symbols and the phase-domain ODE: {"x": z, "t": θ, "p": p, "ode": f(θ, z, p)/Ω}."""
@@ -168,10 +169,13 @@ class DynamicSystem(abc.ABC):
         return phase_integrator(self, n_periods, samples_per_period, options)
 
     def rhs_phase(self, theta, z, omega):
-        """dz/dθ = f(θ, z, p)/Ω evaluated numerically (the CasADi expression, not a copy), shape (n,)."""
-        F = _numeric(self)["rhs"]
-        return np.asarray(F(float(theta), np.asarray(z, dtype=float).reshape(self.n_states),
-                            self.parameters(omega)), dtype=float).ravel()
+        """dz/dθ = f(θ, z, p)/Ω evaluated numerically (the CasADi expression, not a copy), shape (n,).
+
+        Low call overhead (≈ 1 µs plus building p, through ``casadi.Function.buffer``) for scipy
+        integrators, which call it at every step.
+        """
+        return _numeric(self)["rhs_eval"](float(theta), np.asarray(z, dtype=float).reshape(self.n_states),
+                                          self.parameters(omega))
 
     def deflection(self, state) -> np.ndarray:
         """x̄ of states given as columns (n × N) or one state (n,) [-]."""
@@ -185,6 +189,34 @@ class DynamicSystem(abc.ABC):
         """k̄(θ) f̄(x̄) [-] at phases θ [rad] and deflections x̄ (broadcast, the shape of the result)."""
         th, x = np.broadcast_arrays(np.asarray(theta_rad, dtype=float), np.asarray(xbar, dtype=float))
         return evaluate_elementwise(_numeric(self)["mesh_force"], th, x, self.parameters(1.0))
+
+
+class BufferedFunction:
+    """Repeated evaluation of a CasADi Function with dense inputs and outputs through ``Function.buffer``
+    (preallocated NumPy buffers; the Python call overhead of ``F(...)`` is ~100× larger). Returns a copy
+    of the first output, flattened. Not thread-safe: keep one per thread (as the caches here do)."""
+
+    def __init__(self, F):
+        self._F = F
+        self._args = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
+        self._res = [np.zeros(F.nnz_out(i)) for i in range(F.n_out())]
+        for i in range(F.n_in()):
+            if F.nnz_in(i) != F.numel_in(i):
+                raise ValueError(f"input {i} of {F.name()} is not dense")
+        for i in range(F.n_out()):
+            if F.nnz_out(i) != F.numel_out(i):
+                raise ValueError(f"output {i} of {F.name()} is not dense")
+        self._buf, self._eval = F.buffer()
+        for i, a in enumerate(self._args):
+            self._buf.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buf.set_res(i, memoryview(r))
+
+    def __call__(self, *args):
+        for a, v in zip(self._args, args, strict=True):
+            a[:] = v
+        self._eval()
+        return self._res[0].copy()
 
 
 def evaluate_elementwise(F, *args):
@@ -235,8 +267,10 @@ def _numeric(system: DynamicSystem) -> dict:
         d = system.symbols()
         theta, z, p = d["t"], d["x"], d["p"]
         xs = ca.SX.sym("xbar")
+        rhs = ca.Function(f"rhs_{system.tag}", [theta, z, p], [ca.densify(d["ode"])])
         return {
-            "rhs": ca.Function(f"rhs_{system.tag}", [theta, z, p], [d["ode"]]),
+            "rhs": rhs,
+            "rhs_eval": BufferedFunction(rhs),
             "deflection": ca.Function(f"deflection_{system.tag}", [z], [system.symbolic_deflection(z)]),
             "mesh_force": ca.Function(f"mesh_force_{system.tag}", [theta, xs, p],
                                       [system.symbolic_mesh_force(theta, xs, p)]),

@@ -6,10 +6,11 @@ per mesh cycle, 5 harmonics as the method; m_e from the stated inertias; b from 
 ζ = 0.01, σ = 1e8 1/m (σ̄ = σ·b), Ω = 0.7 … 1.3.
 
 scipy baseline: the same settle-and-record loop (same chunks of periods, settle tolerance, outputs and
-tolerances rtol 1e-8 / atol 1e-10) with ``solve_ivp(method="LSODA")`` on the NumPy twin of the ODE, run
-on a subset of the sweep's points, each starting from the CasADi sweep's previous end state (so both
-integrate the same transients). The scipy time of the full sweep is extrapolated from the subset by the
-number of integrated periods, and compared with CasADi timed serially on the same subset.
+tolerances rtol 1e-8 / atol 1e-10) with ``solve_ivp(method="LSODA")`` on ``rhs_phase`` (the same CasADi
+right-hand side, evaluated numerically), run on a subset of the sweep's points, each starting from the
+CasADi sweep's previous end state (so both integrate the same transients). The scipy time of the full
+sweep is extrapolated from the subset by the number of integrated periods, and compared with CasADi
+timed serially on the same subset.
 
 Run: ``PYTHONPATH=. python studies/benchmarks/bench_dynamics.py [--points 200] [--subset 10] [--json FILE]``.
 Targets: sweep ≤ 20 s, continuation ≤ 10 s, CasADi ≥ 10× scipy. Wall times depend on the machine;

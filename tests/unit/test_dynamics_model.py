@@ -131,7 +131,8 @@ def test_linear_limit_first_order_amplitude(omega):
 
 # --- CasADi against scipy -------------------------------------------------------------------------------
 def test_casadi_matches_scipy_solve_ivp():
-    """Same ODE (the NumPy twin ``rhs_phase``), same start, 30 periods at a contact-loss point Ω = 1.
+    """Same ODE (``rhs_phase``: the CasADi expression evaluated numerically), same start, 30 periods at a
+    contact-loss point Ω = 1: checks the CVODES integration against an independent integrator.
 
     CVODES at rtol 1e-10 and scipy LSODA at rtol 1e-10 both resolve the state to ~1e-8; the trajectory
     is attracting, so errors do not grow: 1e-6 on the normalised state is a safe bound.
