@@ -236,15 +236,19 @@ def evaluate_elementwise(F, *args):
 # --- caches: one set of CasADi Functions per (thread, structure) -------------------------------------------
 _CACHE: dict = {}
 _CACHE_LIMIT = 256
+_CACHE_LOCK = threading.Lock()
 
 
 def _cached(key, build):
+    """The cached value of ``key`` for the calling thread, built by ``build()`` on a miss (oldest evicted)."""
     key = (threading.get_ident(), *key)
     f = _CACHE.get(key)
     if f is None:
-        if len(_CACHE) >= _CACHE_LIMIT:
-            _CACHE.pop(next(iter(_CACHE)))
-        f = _CACHE[key] = build()
+        f = build()  # outside the lock: the key is this thread's, no other thread builds it
+        with _CACHE_LOCK:
+            while len(_CACHE) >= _CACHE_LIMIT:
+                _CACHE.pop(next(iter(_CACHE)))
+            _CACHE[key] = f
     return f
 
 
