@@ -1,15 +1,16 @@
 """Benchmark of the dynamic model (issue 6): a 200-point up+down sweep, the continuation over the same
 range, and the same sweep with scipy ``solve_ivp`` as the baseline, in one run.
 
-Inputs: kahraman1997 from the contact analysis (gearmod.analysis.dynamic_inputs: k(t) from 20 samples
+Inputs: kahraman1997 from the contact analysis (gearmod.dynamics.inputs.dynamic_inputs: k(t) from 20 samples
 per mesh cycle, 5 harmonics as the method; m_e from the stated inertias; b from the geometry),
 ζ = 0.01, σ = 1e8 1/m (σ̄ = σ·b), Ω = 0.7 … 1.3.
 
 scipy baseline: the same settle-and-record loop (same chunks of periods, settle tolerance, outputs and
-tolerances rtol 1e-8 / atol 1e-10) with ``solve_ivp(method="LSODA")`` on the NumPy twin of the ODE, run
-on a subset of the sweep's points, each starting from the CasADi sweep's previous end state (so both
-integrate the same transients). The scipy time of the full sweep is extrapolated from the subset by the
-number of integrated periods, and compared with CasADi timed serially on the same subset.
+tolerances rtol 1e-8 / atol 1e-10) with ``solve_ivp(method="LSODA")`` on ``rhs_phase`` (the same CasADi
+right-hand side, evaluated numerically), run on a subset of the sweep's points, each starting from the
+CasADi sweep's previous end state (so both integrate the same transients). The scipy time of the full
+sweep is extrapolated from the subset by the number of integrated periods, and compared with CasADi
+timed serially on the same subset.
 
 Run: ``PYTHONPATH=. python studies/benchmarks/bench_dynamics.py [--points 200] [--subset 10] [--json FILE]``.
 Targets: sweep ≤ 20 s, continuation ≤ 10 s, CasADi ≥ 10× scipy. Wall times depend on the machine;
@@ -35,7 +36,7 @@ from gearmod.dynamics.sweep import SweepSettings, detect_period, omega_grid, run
 
 def kahraman_like() -> DynamicInputs:
     """kahraman1997's DynamicInputs from the contact analysis (20 samples, 5 harmonics)."""
-    from gearmod.analysis import dynamic_inputs
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     return dynamic_inputs("kahraman1997", n_harmonics=5, samples=20)
 

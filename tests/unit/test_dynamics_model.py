@@ -131,7 +131,8 @@ def test_linear_limit_first_order_amplitude(omega):
 
 # --- CasADi against scipy -------------------------------------------------------------------------------
 def test_casadi_matches_scipy_solve_ivp():
-    """Same ODE (the NumPy twin ``rhs_phase``), same start, 30 periods at a contact-loss point Ω = 1.
+    """Same ODE (``rhs_phase``: the CasADi expression evaluated numerically), same start, 30 periods at a
+    contact-loss point Ω = 1: checks the CVODES integration against an independent integrator.
 
     CVODES at rtol 1e-10 and scipy LSODA at rtol 1e-10 both resolve the state to ~1e-8; the trajectory
     is attracting, so errors do not grow: 1e-6 on the normalised state is a safe bound.
@@ -203,7 +204,7 @@ def test_failed_integration_is_a_result():
 
 # --- the dynamic design problem (pymoo) -----------------------------------------------------------------
 def _toy_problem(**kwargs):
-    from gearmod.dynamics.problem import DynamicDesignProblem, SyntheticDesignFamily
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem, SyntheticDesignFamily
 
     return DynamicDesignProblem(SyntheticDesignFamily(), [0.0], [1.0], omega_range=(0.9, 1.05), n_points=4,
                                 zeta=0.03, **kwargs)
@@ -244,7 +245,7 @@ def test_dynamic_problem_failure_is_a_constraint_violation():
 
 
 def test_dynamic_problem_input_errors():
-    from gearmod.dynamics.problem import DynamicDesignProblem
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem
 
     with pytest.raises(GearmodInputError, match="metric"):
         _toy_problem(metric="loudness")
