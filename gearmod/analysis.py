@@ -145,16 +145,3 @@ def _check_physical(an, torque_Nm: float) -> None:
                                              f"for this load and design (status: {status_message(int(b.status[0]))}; "
                                              "STE or stiffness non-finite or <= 0): outside the model's range")
 
-
-def __getattr__(name: str):
-    """``gearmod.analysis.dynamic_inputs``: the former location, resolved on first use only.
-
-    The construction of the dynamic model's inputs moved to :func:`gearmod.dynamics.inputs.dynamic_inputs`
-    (the dynamics depends on the analysis, not the reverse); importing this module never imports
-    :mod:`gearmod.dynamics`. Kept until its remaining callers use the new location.
-    """
-    if name == "dynamic_inputs":
-        from .dynamics.inputs import dynamic_inputs
-
-        return dynamic_inputs
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -213,9 +213,9 @@ def cmd_optimize(args):
 
 
 def cmd_dynamics(args):
-    from .analysis import dynamic_inputs
     from .contact import ContactSettings
     from .dynamics import cli as dyn_cli
+    from .dynamics.inputs import dynamic_inputs
     from .spec import load_case
 
     pair = load_case(args.case)

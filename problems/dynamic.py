@@ -74,7 +74,7 @@ def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: 
 
     pair = load_case(pair)
     if n_harmonics is None:
-        n_harmonics = 5 if pair.name == "kahraman1997" else 7
+        n_harmonics = pair.dynamic_harmonics
     if samples is None:
         samples = max(20, 2 * n_harmonics + 1)
     if rpm_range is None and omega_range is None:

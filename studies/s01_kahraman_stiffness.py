@@ -78,8 +78,8 @@ def _with_bore(pair, bore_mm: float):
 
 def _stiffness(pair, stiffness: str = "analytical"):
     """(k samples [N/m], Fourier series, dense k [N/m], Analysis of the samples, DynamicInputs)."""
-    from gearmod.analysis import dynamic_inputs
     from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     model = ContactModel(pair, ContactSettings(samples=SAMPLES, stiffness=stiffness))
     an = model.analyze(None)

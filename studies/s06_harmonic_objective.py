@@ -100,8 +100,8 @@ def dynamics_of(pair, designs, *, quick: bool, out_png: Path, title: str, rpm=RP
     designs: list of (label, Modifications | None). k(t) from 20 samples, 7 harmonics, ζ = 0.01.
     Quick mode: 10 uniform points, 2 per superharmonic window, upward sweep only, in-process.
     """
-    from gearmod.analysis import dynamic_inputs
     from gearmod.dynamics import DynamicModel, SweepSettings, run_sweeps
+    from gearmod.dynamics.inputs import dynamic_inputs
     from gearmod.dynamics.plots import plot_amplitude_frequency
 
     models = []

@@ -13,12 +13,12 @@ multipliers), ``both``.
 from __future__ import annotations
 
 import argparse
-import math
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
+from ..cli_args import parse_range  # noqa: F401 - re-exported: the one parser of A:B ranges
 from ..errors import GearmodInputError
 from .inputs import DynamicInputs
 from .model import SMOOTHING_KINDS, DynamicModel
@@ -51,20 +51,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     g.add_argument("--serial", action="store_true", help="run the sweeps in this process (no worker pool)")
     g.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     return parser
-
-
-def parse_range(text: str, option: str) -> tuple[float, float]:
-    """'A:B' → (A, B) with 0 < A < B, both finite; else GearmodInputError(option, ...)."""
-    parts = str(text).split(":")
-    if len(parts) != 2:
-        raise GearmodInputError(option, f"expected A:B, got {text!r}")
-    try:
-        a, b = float(parts[0]), float(parts[1])
-    except ValueError as exc:
-        raise GearmodInputError(option, f"expected two numbers A:B, got {text!r}") from exc
-    if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= a:
-        raise GearmodInputError(option, f"needs finite 0 < A < B, got {text!r}")
-    return a, b
 
 
 _FIELD_TO_OPTION = {"zeta": "--zeta", "sigma_per_m": "--sigma", "n_harmonics": "--harmonics",

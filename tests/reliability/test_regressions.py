@@ -33,8 +33,9 @@ def test_tiny_bore_is_refused_not_overflow(tractor):
 
 def test_huge_torque_is_an_error_not_math_domain_error(kahraman):
     """pair.torque_Nm = 1e300: the kernel returned k_mean < 0 (status 0) and analyze died in sqrt."""
-    from gearmod.analysis import analyze, dynamic_inputs
+    from gearmod.analysis import analyze
     from gearmod.contact import ContactSettings
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     # refused by analysis._check_physical ("torque_Nm") or by the contact model's own load range
     # ("--torque"), whichever comes first

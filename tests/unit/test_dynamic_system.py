@@ -290,10 +290,11 @@ def test_import_layering(statement, absent):
     assert proc.returncode == 0, proc.stderr[-2000:]
 
 
-def test_former_dynamic_inputs_location_resolves_to_the_new_one():
+def test_dynamic_inputs_live_in_the_dynamics_only():
+    """The analysis no longer offers dynamic_inputs (its callers use gearmod.dynamics.inputs)."""
     import gearmod.analysis as analysis
     from gearmod.dynamics.inputs import dynamic_inputs
 
-    assert analysis.dynamic_inputs is dynamic_inputs
-    with pytest.raises(AttributeError):
-        analysis.no_such_name  # noqa: B018
+    assert callable(dynamic_inputs)
+    assert not hasattr(analysis, "dynamic_inputs")
+
