@@ -125,6 +125,12 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
             "max_contact_pressure_MPa": u.pa_to_mpa(float(det["max_pressure_Pa"][k])),
             "pairs": pairs,
         })
+    # validity of the FE-calibrated fast model for this pair (issue 11 item 7): status 64 + messages, no
+    # Python warning; the FE and oracle stiffness models do not use the calibration
+    from .compliance.calibration import validity_summary
+
+    out.update(validity_summary(geo, model.tooth_tables) if st.stiffness == "analytical" and not st.oracle
+               else {"validity_status": 0, "model_warnings": []})
     out["positions"] = positions
     out["positions_note"] = ("the method's samples" if st.samples is not None else
                              f"{an.mesh.n_positions} display positions; objectives from the converged evaluation")

@@ -26,8 +26,10 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
   on the sum of the loads. A single loaded tooth thus sees Sainsot exactly; two loaded
   teeth share the body rotation. Where q_f < c_w L the local part is clipped at 0 and a
   warning flag is set (outside Sainsot's fit).
-- calibration against the whole-gear plane-strain FE reference (issue 4,
-  studies/fe_calibration.py; fitted corrections, the documented last resort — physics
+- calibration against the whole-gear plane-strain FE reference (issue 4; the coefficients,
+  fit set, residuals, validity range and provenance are data: ``data/calibration.json``,
+  read by :mod:`gearmod.compliance.calibration`; ``studies/fit_calibration.py`` re-derives
+  them from the uncalibrated model, ``calibration=None``; fitted corrections, the documented last resort — physics
   first: the FE showed the kernel's structure, local per-tooth terms in series with one
   body term shared by the loaded teeth, reproduces the fully coupled FE to 1–2 % in PPTE
   and mean stiffness once both terms have the FE values; what is wrong is their size):
@@ -57,6 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import GearGeometry
+from .calibration import resolve as resolve_calibration
 
 # Sainsot, Velex & Duverger 2004, Table 1: X* = A/θf² + B hf² + C hf/θf + D/θf + E hf + F
 _SAINSOT = {
@@ -65,24 +68,30 @@ _SAINSOT = {
     "P": (-50.952e-5, 185.50e-3, 0.0538e-4, 53.300e-3, 0.2895, 0.9236),
     "Q": (-6.2042e-5, 9.0889e-3, -4.0964e-4, 7.8297e-3, -0.1472, 0.6904),
 }
-# Range of the fit [verify in FE, issue 4]: warn outside it
+# Range of the fit [verify in FE, issue 4]: gearmod.compliance.calibration.validity reports it
 SAINSOT_HF_RANGE = (1.4, 7.0)
 SAINSOT_THETA_RANGE_DEG = (2.5, 12.0)
-# FE calibration (issue 4; studies/fe_calibration.py, bore sweep): see the module docstring
-BEAM_FE_FACTOR = 0.90
-FOUNDATION_FE_FIT = (1.127, -0.559, -2.700)  # b = c0 + c1/h_f + c2/z
-SHARED_RIM_FIT = (2.139, -1.856, -19.19)  # rho = c0 + c1/h_f² + c2/z
+# FE calibration (issue 4): coefficients in data/calibration.json (module docstring). The old
+# module constants BEAM_FE_FACTOR, FOUNDATION_FE_FIT (b = c0 + c1/h_f + c2/z) and SHARED_RIM_FIT
+# (rho = c0 + c1/h_f² + c2/z) remain readable (module __getattr__, from that file).
+_CALIBRATION_NAMES = {"BEAM_FE_FACTOR": "beam_factor", "FOUNDATION_FE_FIT": "foundation",
+                      "SHARED_RIM_FIT": "shared_rim"}
 
 
-def foundation_fe_factor(h_f: float, z: int) -> float:
-    c0, c1, c2 = FOUNDATION_FE_FIT
-    return c0 + c1 / h_f + c2 / z
+def __getattr__(name):
+    if name in _CALIBRATION_NAMES:
+        return getattr(resolve_calibration("fe"), _CALIBRATION_NAMES[name])
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def shared_rim_term(h_f: float, z: int) -> float:
-    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L))."""
-    c0, c1, c2 = SHARED_RIM_FIT
-    return max(c0 + c1 / h_f**2 + c2 / z, 0.0)
+def foundation_fe_factor(h_f: float, z: int, calibration="fe") -> float:
+    """Factor b(h_f, z) = c0 + c1/h_f + c2/z of Sainsot's term (1 for ``calibration=None``)."""
+    return resolve_calibration(calibration).foundation_factor(h_f, z)
+
+
+def shared_rim_term(h_f: float, z: int, calibration="fe") -> float:
+    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L)); 0 uncalibrated."""
+    return resolve_calibration(calibration).rim_term(h_f, z)
 
 
 def sainsot_coefficients(theta_f: float, h_f: float) -> dict[str, float]:
@@ -125,7 +134,8 @@ class ToothCompliance:
 
 
 def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 240,
-                     roll_lo: float | None = None, shared_windup: bool = True) -> ToothCompliance:
+                     roll_lo: float | None = None, shared_windup: bool = True,
+                     calibration="fe") -> ToothCompliance:
     """Tabulate the potential-energy + Sainsot compliances of one tooth (module docstring).
 
     Parameters
@@ -136,7 +146,11 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
         roll angle) to the tip-round tangency.
     shared_windup : split Sainsot's term into local + shared body wind-up (default) or
         keep it all local (``False``: the body coupling is then absent).
+    calibration : ``"fe"`` (default) the shipped FE calibration (``data/calibration.json``);
+        ``None`` or ``"none"`` the uncalibrated terms (beam × 1, Sainsot × 1, no rim term);
+        or a :class:`gearmod.compliance.calibration.Calibration`.
     """
+    cal = resolve_calibration(calibration)
     mat = g.gear.material
     E, nu = mat.youngs_modulus_Pa, mat.poisson_ratio
     Ep = E / (1.0 - nu**2) if plane == "strain" else E
@@ -168,23 +182,24 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
     u_f = yc - xc * np.tan(beta) - g.rf
     ratio = u_f / S_f
     qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
-    qf = foundation_fe_factor(h_f, g.z) * qf
-    qb, qs, qa = BEAM_FE_FACTOR * qb, BEAM_FE_FACTOR * qs, BEAM_FE_FACTOR * qa
+    qf = cal.foundation_factor(h_f, g.z) * qf
+    beam = cal.beam_factor
+    qb, qs, qa = beam * qb, beam * qs, beam * qa
     L_unit = 1.0
-    windup = windup_compliance(g, L_unit) if shared_windup else 0.0
+    windup = windup_compliance(g, L_unit, calibration=cal) if shared_windup else 0.0
     in_range = (SAINSOT_HF_RANGE[0] <= h_f <= SAINSOT_HF_RANGE[1]
                 and SAINSOT_THETA_RANGE_DEG[0] <= math.degrees(theta_f) <= SAINSOT_THETA_RANGE_DEG[1]
                 and bool(np.all(qf >= windup)))
     return ToothCompliance(eps, qb, qs, qa, qf, xc, windup, in_range)
 
 
-def windup_compliance(g: GearGeometry, width_m: float) -> float:
+def windup_compliance(g: GearGeometry, width_m: float, calibration="fe") -> float:
     """Shared body compliance along the LOA [m/N]: annulus torsion c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L)
-    plus the FE-calibrated rim term ρ(h_f, z)/(E L) (module docstring)."""
+    plus the FE-calibrated rim term ρ(h_f, z)/(E L) (module docstring; ρ = 0 for ``calibration=None``)."""
     mat = g.gear.material
     G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
     torsion = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
-    rim = shared_rim_term(g.rf / g.ri, g.z) / mat.youngs_modulus_Pa  # FE calibration (issue 4)
+    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z) / mat.youngs_modulus_Pa  # issue 4
     return (torsion + rim) / width_m
 
 

@@ -1,0 +1,284 @@
+"""FE calibration of the fast compliance model, as data, and its validity check (issue 11, item 7).
+
+The fast model (:mod:`gearmod.compliance.analytical`) multiplies three of its terms by factors
+fitted against gearmod's own whole-gear plane-strain FE reference (:mod:`gearmod.compliance.fe`):
+
+- the potential-energy beam terms (bending, shear, axial) by a constant β;
+- Sainsot's fillet-foundation term by b(h_f, z) = c0 + c1/h_f + c2/z;
+- the shared body term gains a rim part ρ(h_f, z)/(E L), ρ = max(c0 + c1/h_f² + c2/z, 0),
+
+with h_f = r_f / r_i (root over bore radius, dimensionless) and z the number of teeth. The
+coefficients, the fit set (gears, FE settings, the FE reference values the fit used),
+residuals per gear, validity range and provenance live in ``data/calibration.json``
+(schema described in ``data/README.md``); ``studies/fit_calibration.py`` re-derives the
+coefficients from the uncalibrated model and that FE reference.
+
+All calibrated terms are dimensionless (E·q of a plane-strain body is invariant under a
+uniform scaling of its shape), so the fit's range is stated in module-normalised quantities
+and the module itself is not limited.
+
+This module imports only the standard library at import time; the JSON is read once
+(:func:`current`), lazily.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..status import STATUS_OK, STATUS_OUTSIDE_FIT
+
+DATA_FILE = Path(__file__).with_name("data") / "calibration.json"
+SCHEMA = "gearmod-compliance-calibration"
+SCHEMA_VERSION = 1
+NONE = "none"  # the switch value of the uncalibrated model
+_REL_TOL = 1e-9  # range comparisons: float noise only
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """The coefficients of the FE calibration (module docstring).
+
+    beam_factor : β, multiplies the PE bending, shear and axial compliances [-]
+    foundation : (c0, c1, c2) of b(h_f, z) = c0 + c1/h_f + c2/z [-]
+    shared_rim : (c0, c1, c2) of ρ(h_f, z) = max(c0 + c1/h_f² + c2/z, 0) [-]
+    """
+
+    beam_factor: float
+    foundation: tuple[float, float, float]
+    shared_rim: tuple[float, float, float]
+
+    def foundation_factor(self, h_f: float, z: int) -> float:
+        c0, c1, c2 = self.foundation
+        return c0 + c1 / h_f + c2 / z
+
+    def rim_term(self, h_f: float, z: int) -> float:
+        c0, c1, c2 = self.shared_rim
+        return max(c0 + c1 / h_f**2 + c2 / z, 0.0)
+
+
+#: the uncalibrated model: β = 1, b = 1, ρ = 0 (``calibration=None`` or ``"none"``)
+UNCALIBRATED = Calibration(1.0, (1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+
+
+def read(path: Path | str = DATA_FILE) -> dict:
+    """The calibration document (JSON) at ``path``, schema checked."""
+    doc = json.loads(Path(path).read_text(encoding="utf-8"))
+    if doc.get("schema") != SCHEMA or doc.get("schema_version") != SCHEMA_VERSION:
+        raise ValueError(f"{path}: not a {SCHEMA} document of schema_version {SCHEMA_VERSION} "
+                         f"(schema {doc.get('schema')!r}, version {doc.get('schema_version')!r})")
+    return doc
+
+
+def from_document(doc: dict) -> Calibration:
+    co = doc["coefficients"]
+    return Calibration(float(co["beam_factor"]["value"]),
+                       tuple(float(v) for v in co["foundation"]["values"]),
+                       tuple(float(v) for v in co["shared_rim"]["values"]))
+
+
+@functools.lru_cache(maxsize=1)
+def document() -> dict:
+    """The shipped calibration document (read once)."""
+    return read(DATA_FILE)
+
+
+@functools.lru_cache(maxsize=1)
+def current() -> Calibration:
+    """The shipped calibration (read once from ``data/calibration.json``)."""
+    return from_document(document())
+
+
+def resolve(calibration) -> Calibration:
+    """The Calibration a compliance function's ``calibration`` argument names.
+
+    ``"fe"`` (default): the shipped FE calibration; ``None`` or ``"none"``: the uncalibrated
+    model (β = 1, b = 1, ρ = 0); a :class:`Calibration`: itself.
+    """
+    if isinstance(calibration, Calibration):
+        return calibration
+    if calibration is None or calibration == NONE:
+        return UNCALIBRATED
+    if calibration == "fe":
+        return current()
+    raise ValueError(f"calibration must be 'fe', 'none', None or a Calibration, got {calibration!r}")
+
+
+# --------------------------------------------------------------------------- validity
+def gear_quantities(g) -> dict:
+    """The module-normalised quantities of a GearGeometry the validity range is stated in."""
+    return {
+        "teeth": int(g.z),
+        "rim_ratio_h_f": g.rf / g.ri,
+        "pressure_angle_deg": math.degrees(g.alpha),
+        "generating_shift_x": g.generating_shift_m / g.m,
+        "poisson_ratio": float(g.gear.material.poisson_ratio),
+    }
+
+
+#: how each checked quantity is named to the user, and how its user value is shown
+_DESCRIBE = {
+    "teeth": ("number of teeth z", "{:d}", "{:g}"),
+    "rim_ratio_h_f": ("rim ratio h_f = root diameter / bore diameter", "{:.3f}", "{:.3f}"),
+    "pressure_angle_deg": ("pressure angle [deg]", "{:g}", "{:g}"),
+    "generating_shift_x": ("generating profile shift x_E [modules]", "{:.3f}", "{:.3f}"),
+    "poisson_ratio": ("Poisson's ratio", "{:g}", "{:g}"),
+}
+
+
+def _inside(v: float, lo: float, hi: float) -> bool:
+    tol = _REL_TOL * max(abs(lo), abs(hi), 1.0)
+    return lo - tol <= v <= hi + tol
+
+
+@dataclass(frozen=True)
+class GearValidity:
+    """Validity of the fast model for one gear: inside the FE fit's range, inside Sainsot's."""
+
+    gear: str  # "pinion" | "gear"
+    quantities: dict
+    inside_fit: bool
+    inside_sainsot: bool
+    reasons: tuple[str, ...]
+
+    @property
+    def status(self) -> int:
+        return STATUS_OK if self.inside_fit and self.inside_sainsot else STATUS_OUTSIDE_FIT
+
+
+def gear_validity(g, which: str, *, doc: dict | None = None, tooth_table=None) -> GearValidity:
+    """Validity of one GearGeometry ``g`` (``which`` = "pinion"/"gear", used in the messages).
+
+    ``tooth_table``: the gear's :class:`~gearmod.compliance.analytical.ToothCompliance` when the
+    caller has it (its ``in_sainsot_range`` is read), else it is computed.
+    """
+    from .analytical import SAINSOT_HF_RANGE, SAINSOT_THETA_RANGE_DEG, tooth_compliance
+
+    doc = doc or document()
+    q = gear_quantities(g)
+    reasons = []
+    inside_fit = True
+    rng = doc["validity"]["checked"]
+    for key, (lo, hi) in rng.items():
+        v = q[key]
+        if not _inside(v, lo, hi):
+            inside_fit = False
+            name, fv, fr = _DESCRIBE[key]
+            where = (f" (root diameter {g.rf * 2e3:g} mm, bore diameter {g.ri * 2e3:g} mm)"
+                     if key == "rim_ratio_h_f" else "")
+            span = f"{fr.format(lo)}" if lo == hi else f"{fr.format(lo)} .. {fr.format(hi)}"
+            reasons.append(f"{which}: {name} = {fv.format(v)}{where} is outside the FE calibration's range "
+                           f"{span}; the calibrated compliance is an extrapolation")
+    tc = tooth_table if tooth_table is not None else tooth_compliance(g)
+    inside_sainsot = bool(tc.in_sainsot_range)
+    if not inside_sainsot:
+        h_f = q["rim_ratio_h_f"]
+        theta = math.degrees(g.root_half_angle)
+        parts = []
+        if not SAINSOT_HF_RANGE[0] <= h_f <= SAINSOT_HF_RANGE[1]:
+            parts.append(f"rim ratio h_f = {h_f:.3f} (root diameter {g.rf * 2e3:g} mm, bore diameter "
+                         f"{g.ri * 2e3:g} mm) outside {SAINSOT_HF_RANGE[0]:g} .. {SAINSOT_HF_RANGE[1]:g}")
+        if not SAINSOT_THETA_RANGE_DEG[0] <= theta <= SAINSOT_THETA_RANGE_DEG[1]:
+            parts.append(f"root half angle θ_f = {theta:.2f} deg outside {SAINSOT_THETA_RANGE_DEG[0]:g} .. "
+                         f"{SAINSOT_THETA_RANGE_DEG[1]:g} deg")
+        if not parts:
+            parts.append("the foundation compliance falls below the shared body wind-up on part of the flank "
+                         "(local part clipped at 0)")
+        reasons.append(f"{which}: outside the range of Sainsot's foundation formula: " + "; ".join(parts))
+    return GearValidity(which, q, inside_fit, inside_sainsot, tuple(reasons))
+
+
+def validity(pair, tooth_tables=None) -> list[GearValidity]:
+    """Validity of the fast model for each gear of a pair (a GearPair, case name or PairGeometry).
+
+    A gear is outside when one of the fit's checked quantities (``validity.checked`` of
+    ``data/calibration.json``: z, h_f, pressure angle, generating shift, Poisson's ratio)
+    lies outside the range of the fit set, or when Sainsot's formula is applied outside its
+    own range (h_f, θ_f, or a foundation term below the shared wind-up:
+    ``ToothCompliance.in_sainsot_range``). Identical gears are reported once ("pinion").
+    ``tooth_tables``: (pinion, gear) ToothCompliance of the model in use (``ContactModel.tooth_tables``),
+    else computed with the defaults.
+    """
+    from ..geometry import PairGeometry, pair_geometry
+    from ..spec import load_case
+
+    geo = pair if isinstance(pair, PairGeometry) else pair_geometry(load_case(pair))
+    t1, t2 = tooth_tables if tooth_tables is not None else (None, None)
+    out = [gear_validity(geo.pinion, "pinion", tooth_table=t1)]
+    if geo.gear_.gear != geo.pinion.gear:
+        out.append(gear_validity(geo.gear_, "gear", tooth_table=t2))
+    return out
+
+
+def validity_summary(pair, tooth_tables=None) -> dict:
+    """``{"validity_status": 64 | 0, "model_warnings": [messages]}`` of :func:`validity`."""
+    v = validity(pair, tooth_tables)
+    warnings = [r for gv in v for r in gv.reasons]
+    return {"validity_status": STATUS_OUTSIDE_FIT if warnings else STATUS_OK, "model_warnings": warnings}
+
+
+
+
+# --------------------------------------------------------------------------- fit (studies/fit_calibration.py)
+def fit_path(geo, which: str, n: int = 30):
+    """Roll angles [rad] of ``which`` gear along the nominal path of contact, ``n`` points."""
+    import numpy as np
+
+    if which == "pinion":
+        g = geo.pinion
+        lo, hi = geo.rho_sap1 / g.rb, geo.rho_tip1 / g.rb
+    else:
+        g = geo.gear_
+        lo, hi = (geo.loa_length_m - geo.rho_tip1) / g.rb, geo.rho_tip2 / g.rb
+    return np.linspace(lo, hi, n)
+
+
+def neighbour_coupling(cross_next_diag) -> float:
+    """FE neighbour coupling N [m²/N]: mean over the mid half of the flank of g₊₁(ε → ε)."""
+    import numpy as np
+
+    d = np.asarray(cross_next_diag, dtype=float)
+    return float(d[len(d) // 4: 3 * len(d) // 4].mean())
+
+
+def fit_targets(g, roll_rad, self_q, cross_next_diag, eps, beam_factor: float) -> dict:
+    """Per-gear targets of the fit from the uncalibrated model and the FE reference.
+
+    b = least-squares factor of Sainsot's term in S_FE ≈ β B + b q_f along ``eps`` (B the
+    uncalibrated PE beam terms, q_f Sainsot's uncalibrated term, S_FE the FE self term at the
+    reference depth); ρ = (N − c_w) E, the rim part of the FE neighbour coupling N beyond the
+    annulus torsion c_w (the uncalibrated shared term). Also β_ls, the joint least-squares
+    (β, b) of S_FE ≈ β B + b q_f (a diagnostic of the fixed β).
+    """
+    import numpy as np
+
+    from .analytical import tooth_compliance
+
+    tc = tooth_compliance(g, calibration=None)
+    B, Qf = tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation")
+    S = np.interp(eps, roll_rad, self_q)
+    E = g.gear.material.youngs_modulus_Pa
+    N = neighbour_coupling(cross_next_diag)
+    b = float(((S - beam_factor * B) @ Qf) / (Qf @ Qf))
+    joint = np.linalg.lstsq(np.column_stack([B, Qf]), S, rcond=None)[0]
+    return {"b": b, "rho": (N - tc.windup_q) * E, "beta_ls": float(joint[0]), "b_ls": float(joint[1]),
+            "N_m2_per_N": N, "c_w_m2_per_N": float(tc.windup_q)}
+
+
+def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """Least squares of b on (1, 1/h_f, 1/z) and ρ on (1, 1/h_f², 1/z) over the fit set."""
+    import numpy as np
+
+    h_f, z = np.asarray(h_f, dtype=float), np.asarray(z, dtype=float)
+    one = np.ones_like(h_f)
+    cb = np.linalg.lstsq(np.column_stack([one, 1 / h_f, 1 / z]), np.asarray(b, dtype=float), rcond=None)[0]
+    cr = np.linalg.lstsq(np.column_stack([one, 1 / h_f**2, 1 / z]), np.asarray(rho, dtype=float), rcond=None)[0]
+    return tuple(float(v) for v in cb), tuple(float(v) for v in cr)
+
+
+__all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "document", "read", "from_document",
+           "resolve", "gear_quantities", "gear_validity", "validity", "validity_summary",
+           "fit_path", "fit_targets", "fit_coefficients", "neighbour_coupling"]
