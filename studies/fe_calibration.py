@@ -33,7 +33,7 @@ from gearmod.contact import ContactModel, ContactSettings
 from gearmod.spec import load_case
 
 CASES = ("kahraman1997", "tractor28x43")
-BANDS = {"pair_compliance": 0.05, "ppte": 0.10}  # issue 4: fix the fast model beyond these
+BANDS = {"pair_compliance": 0.05, "ppte": 0.10}  # issue 4 targets: checks() fails beyond these
 
 
 def single_pair(model: ContactModel, n: int = 41) -> dict:
@@ -148,17 +148,20 @@ def structure_check(model: ContactModel, pair) -> dict:
 
 
 def bore_sweep(case: str) -> list[dict]:
-    """FE vs analytical terms of one gear for several bores (basis of the proposed fit).
+    """FE vs the UNCALIBRATED analytical terms of one gear for several bores (basis of the fit).
 
-    Per gear: b = least-squares factor of Sainsot's term in S_FE ≈ 0.9 B + b q_f along the
-    path (B the PE beam terms), and ρ = (N − c_w) E, the rim part of the FE neighbour
-    coupling N beyond the annulus torsion c_w.
+    Per gear (gearmod.compliance.calibration.fit_targets, as studies/fit_calibration.py):
+    b = least-squares factor of Sainsot's uncalibrated term in S_FE ≈ β B + b q_f along the path
+    (B the uncalibrated PE beam terms, β the shipped beam factor), and ρ = (N − c_w) E, the rim
+    part of the FE neighbour coupling N beyond the annulus torsion c_w; next to them the shipped
+    fit's b(h_f, z) and ρ(h_f, z).
     """
     import dataclasses
 
-    from gearmod.compliance.analytical import tooth_compliance
+    from gearmod.compliance import calibration as cal
     from gearmod.geometry import pair_geometry
 
+    shipped = cal.current()
     pair = load_case(case)
     out = []
     for which in ("pinion", "gear"):
@@ -171,20 +174,45 @@ def bore_sweep(case: str) -> list[dict]:
             geo = pair_geometry(dataclasses.replace(pair, **{which: dataclasses.replace(g0, bore_diameter_m=bd)}))
             g = geo.pinion if which == "pinion" else geo.gear_
             ft = fe.gear_table(g)
-            tc = tooth_compliance(g)
-            if which == "pinion":
-                lo, hi = geo.rho_sap1 / g.rb, geo.rho_tip1 / g.rb
-            else:
-                lo, hi = (geo.loa_length_m - geo.rho_tip1) / g.rb, geo.rho_tip2 / g.rb
-            e = np.linspace(lo, hi, 30)
-            B, Qf, S = tc.at(e, "q_tooth"), tc.at(e, "q_foundation"), ft.self_at(e)
-            d = np.diag(ft.cross_q[ft.T + 1])
-            N = float(d[len(d) // 4: 3 * len(d) // 4].mean())
-            E = g.gear.material.youngs_modulus_Pa
-            out.append({"gear": which, "z": g.z, "bore_mm": bd * 1e3, "h_f": g.rf / g.ri,
-                        "b_foundation": float(((S - 0.9 * B) @ Qf) / (Qf @ Qf)), "rho_rim": (N - tc.windup_q) * E,
-                        "N_m2_per_N": N, "c_w_m2_per_N": tc.windup_q})
+            t = cal.fit_targets(g, ft.roll_rad, ft.self_q, np.diag(ft.cross_q[ft.T + 1]), cal.fit_path(geo, which),
+                                shipped.beam_factor)
+            h_f = g.rf / g.ri
+            out.append({"gear": which, "z": g.z, "bore_mm": bd * 1e3, "h_f": h_f,
+                        "b_foundation": t["b"], "rho_rim": t["rho"],
+                        "b_fit": shipped.foundation_factor(h_f, g.z), "rho_fit": shipped.rim_term(h_f, g.z),
+                        "N_m2_per_N": t["N_m2_per_N"], "c_w_m2_per_N": t["c_w_m2_per_N"]})
     return out
+
+
+def checks(report: dict) -> list[str]:
+    """Sanity and band checks of a report; the messages of the failed ones (empty: all passed).
+
+    Bands (``BANDS``, the issue-4 targets): single-pair compliance fast vs FE within
+    ``pair_compliance`` everywhere along the path, PPTE within ``ppte`` for every design.
+    """
+    bad = []
+    for case, rc in report["cases"].items():
+        pc = rc["pair_compliance"]
+        if not 1e-12 < pc["fe_mean_m2_per_N"] < 1e-9:
+            bad.append(f"{case}: FE single-pair compliance {pc['fe_mean_m2_per_N']:.3e} m²/N outside 1e-12..1e-9")
+        if not pc["rel_err_max_abs"] < BANDS["pair_compliance"]:
+            bad.append(f"{case}: single-pair compliance fast vs FE {pc['rel_err_max_abs']:.1%} beyond the band "
+                       f"{BANDS['pair_compliance']:.0%}")
+        for label, d in rc["designs"].items():
+            if not (d["k_mean_N_per_m"]["fe"] > 0 and math.isfinite(d["ppte_m"]["fe"])):
+                bad.append(f"{case} {label}: FE k_mean {d['k_mean_N_per_m']['fe']} / PPTE {d['ppte_m']['fe']} "
+                           "not positive and finite")
+            re = d["ppte_m"]["rel_err"]
+            if re is None or not abs(re) < BANDS["ppte"]:
+                bad.append(f"{case} {label}: PPTE fast vs FE {re if re is None else f'{re:+.1%}'} beyond the band "
+                           f"{BANDS['ppte']:.0%}")
+        conv = rc.get("convergence", [])
+        for cv in conv:
+            dq = cv["q_mean"] / conv[-1]["q_mean"] - 1
+            if not abs(dq) < 0.02:
+                bad.append(f"{case}: mesh refine {cv['refine']} changes the pair compliance by {dq:+.2%} vs the "
+                           "finest (mesh not converged, band 2 %)")
+    return bad
 
 
 def _rel(a, b):
@@ -272,14 +300,10 @@ def main(argv=None) -> int:
     (args.out / "fe_calibration.json").write_text(json.dumps(report, indent=2))
     (args.out / "fe_calibration.md").write_text(markdown(report))
     print(markdown(report))
-    # sanity of what is shown
-    for case, rc in report["cases"].items():
-        pc = rc["pair_compliance"]
-        assert 1e-12 < pc["fe_mean_m2_per_N"] < 1e-9, case
-        for d in rc["designs"].values():
-            assert d["k_mean_N_per_m"]["fe"] > 0 and math.isfinite(d["ppte_m"]["fe"])
-        for cv in rc.get("convergence", []):
-            assert abs(cv["q_mean"] / rc["convergence"][-1]["q_mean"] - 1) < 0.02, "mesh not converged"
+    failed = checks(report)
+    if failed:
+        sys.stderr.write("fe_calibration: check failed:\n  " + "\n  ".join(failed) + "\n")
+        return 1
     return 0
 
 
@@ -292,13 +316,14 @@ def markdown(rep: dict) -> str:
         pc = rc["pair_compliance"]
         L.append(f"| {case} | single-pair compliance, path mean [1e-11 m²/N] | {pc['fast_mean_m2_per_N'] * 1e11:.3f} "
                  f"| {pc['fe_mean_m2_per_N'] * 1e11:.3f} | {pc['rel_err_mean']:+.1%} (max {pc['rel_err_max_abs']:.1%}) "
-                 f"| 5 % |")
+                 f"| {BANDS['pair_compliance']:.0%} |")
         nc = rc["neighbour_coupling"]
         L.append(f"| {case} | coupling to the neighbour pair [1e-11 m²/N] | {nc['fast_m2_per_N'] * 1e11:.3f} "
                  f"| {nc['fe_mean_m2_per_N'] * 1e11:.3f} | {1 / nc['ratio_fe_over_fast'] - 1:+.1%} | – |")
         for label, d in rc["designs"].items():
             for key, unit, scale, band in (("k_mean_N_per_m", "N/µm", 1e-6, "–"), ("k_pp_N_per_m", "N/µm", 1e-6, "–"),
-                                           ("ppte_m", "µm", 1e6, "10 %"), ("extended_load_fraction", "–", 1, "–")):
+                                           ("ppte_m", "µm", 1e6, f"{BANDS['ppte']:.0%}"),
+                                           ("extended_load_fraction", "–", 1, "–")):
                 v = d[key]
                 re = f"{v['rel_err']:+.1%}" if v["rel_err"] is not None else "–"
                 L.append(f"| {case} | {label}: {key} [{unit}] | {v['fast'] * scale:.3f} | {v['fe'] * scale:.3f} | {re} "
@@ -312,7 +337,8 @@ def markdown(rep: dict) -> str:
         for bs in rc.get("bore_sweep", []):
             L.append(f"| {case} | bore sweep {bs['gear']} z={bs['z']} bore {bs['bore_mm']:.0f} mm "
                      f"(h_f {bs['h_f']:.2f}): "
-                     f"Sainsot factor b / rim term ρ | | {bs['b_foundation']:.3f} / {bs['rho_rim']:.3f} | | – |")
+                     f"Sainsot factor b / rim term ρ (uncalibrated terms) | {bs['b_fit']:.3f} / {bs['rho_fit']:.3f} "
+                     f"| {bs['b_foundation']:.3f} / {bs['rho_rim']:.3f} | | – |")
         for cv in rc.get("convergence", []):
             L.append(f"| {case} | mesh refine {cv['refine']}: pair compliance [1e-11 m²/N], {cv['n_dofs']} DOF, "
                      f"{cv['time_s']:.1f} s | | {cv['q_mean'] * 1e11:.4f} | "

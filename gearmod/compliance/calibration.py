@@ -104,7 +104,9 @@ def resolve(calibration) -> Calibration:
         return UNCALIBRATED
     if calibration == "fe":
         return current()
-    raise ValueError(f"calibration must be 'fe', 'none', None or a Calibration, got {calibration!r}")
+    from ..errors import GearmodInputError
+
+    raise GearmodInputError("calibration", f"must be 'fe', 'none', None or a Calibration, got {calibration!r}")
 
 
 # --------------------------------------------------------------------------- validity
