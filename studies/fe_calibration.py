@@ -5,8 +5,10 @@ stiffness, stiffness peak-to-peak and PPTE (unmodified and baseline design), fas
 (gearmod.compliance.analytical through the uncoupled kernel) vs FE (whole-gear plane-strain
 tables through the coupled kernel). Writes ``fe_calibration.json``, ``fe_calibration.md``
 and figures under ``--out``; the full mode adds the mesh convergence study (three
-refinements, gmsh + scikit-fem needed) and the shared-vs-local split of the FE body
-compliance behind the proposed correction.
+refinements, gmsh + scikit-fem needed) and a bore sweep: the FE against the UNCALIBRATED
+terms (``calibration=None``) next to the shipped fit (studies/fit_calibration.py re-derives the
+fit itself). The checks (``checks``: FE values plausible, fast vs FE within ``BANDS``, mesh
+converged) end the script with status 1 and their messages when one fails.
 
     python studies/fe_calibration.py --out studies/out/fe            # full (≈ 2 min)
     python studies/fe_calibration.py --quick --out /tmp/fe_quick     # shipped fixtures only (CI)

@@ -118,7 +118,7 @@ class ToothCompliance:
     q_foundation: np.ndarray
     half_thickness_m: np.ndarray
     windup_q: float  # c_w × L [m²/N], shared body wind-up per unit width
-    in_sainsot_range: bool
+    in_sainsot_range: bool  # read by gearmod.compliance.calibration.validity (analyze's model_warnings)
 
     @property
     def q_tooth(self) -> np.ndarray:
