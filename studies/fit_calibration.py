@@ -263,7 +263,7 @@ def main(argv=None) -> int:
         print(f"{t['coefficient']:18s} {t['shipped']:>10g} {t['refit']:>12.6g} {t['rel_diff']:>+10.2e}"
               f"{'' if t['reproduced'] else '  NOT REPRODUCED'}")
     rows = fit["rows"]
-    diffs = [r["fe_reference_rebuilt_max_rel_diff"] for r in rows if r["fe_reference_rebuilt_max_rel_diff"]]
+    diffs = [r["fe_reference_rebuilt_max_rel_diff"] for r in rows if r["fe_reference_rebuilt_max_rel_diff"] is not None]
     if diffs:
         print(f"rebuilt FE reference vs stored: max rel diff {max(diffs):.2e}")
     print(f"fit set {len(rows)} gears; max |b model - target| "
