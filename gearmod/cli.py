@@ -184,6 +184,8 @@ def _format_analyze(d: dict) -> str:
         f"max contact pressure {d['max_contact_pressure_MPa']:.0f} MPa   load in extended contact "
         f"{100 * d['extended_contact_load_fraction']:.2f} %   status: {d['status_message']}",
     ]
+    for w in d.get("model_warnings", []):
+        lines.append(f"warning: {w}")
     for r in d.get("load_range", []):
         lines.append(f"  T1 {r['torque_Nm']:9.2f} N m: PPTE {r['ppte_um']:.3f} um, harmonics "
                      f"{r['harmonic_objective_um']:.4f} um")

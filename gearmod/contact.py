@@ -469,10 +469,6 @@ class ContactModel:
         return np.array([geo.pinion.roll_tip_rad, geo.gear_.roll_tip_rad,
                          geo.pinion.gear.face_width_m, geo.gear_.gear.face_width_m])
 
-    def _kernel_args(self):
-        """Former private form of :attr:`kernel_args` (kept for studies/fe_calibration.py)."""
-        return self.kernel_args
-
     def kernel_inputs(self, torque_Nm: float | None = None, *, stiffness: str | None = None,
                       fe_settings=None) -> KernelInputs:
         """Everything the kernel needs besides the designs, at ``torque_Nm`` (default: the pair's).
@@ -525,10 +521,6 @@ class ContactModel:
                                                 f"(Weber's Hertz approach stays physical up to "
                                                 f"{self.max_load_N * self.geo.pinion.rb:.4g} N m)")
         return W
-
-    def _load(self, torque_Nm: float | None) -> float:
-        """Former private form of :meth:`load_N` (kept for studies/fe_calibration.py, tests/validation/test_fe.py)."""
-        return self.load_N(torque_Nm)
 
     @cached_property
     def max_load_N(self) -> float:

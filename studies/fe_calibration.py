@@ -65,7 +65,7 @@ def single_pair(model: ContactModel, n: int = 41) -> dict:
 def cycle(model: ContactModel, mods, n_positions: int) -> dict:
     """STE and secant stiffness over one mesh cycle, and converged objectives, both models."""
     rows, kinds = model.rows_of(mods)
-    W = model._load(None)
+    W = model.load_N()
     fast_det = model.analyze(mods, n_positions=n_positions).detail
     fast = model.evaluate_rows(rows, kinds)
     fe_det = fe.evaluate_positions_fe(model, rows[0], kinds, n_positions=n_positions)
@@ -115,7 +115,7 @@ def structure_check(model: ContactModel, pair) -> dict:
     """
     import dataclasses
 
-    from gearmod._ext import lsa_kernel
+    from gearmod._ext import load
     from gearmod.contact import CONVERGED_COARSE, CONVERGED_FINE
 
     f1, f2 = fe.fe_tables(model)
@@ -138,10 +138,10 @@ def structure_check(model: ContactModel, pair) -> dict:
         return dataclasses.replace(base, lam0=np.ascontiguousarray(q / Ls + A), windup_m_per_N=(N1 + N2) / L)
 
     out = {"N_pinion_m2_per_N": N1, "N_gear_m2_per_N": N2}
-    W = model._load(None)
+    W = model.load_N()
     for label, mods in (("unmodified", None), ("baseline", pair.baseline)):
         rows, kinds = model.rows_of(mods)
-        a = lsa_kernel.evaluate_batch(md(CONVERGED_COARSE), md(CONVERGED_FINE), rows, kinds, model._kernel_args(),
+        a = load("lsa_kernel").evaluate_batch(md(CONVERGED_COARSE), md(CONVERGED_FINE), rows, kinds, model.kernel_args,
                                       W, 7, True)
         ref = fe.evaluate_batch_fe(model, rows, kinds)
         out[label] = {"ppte_rel_err": float(a["ppte_m"][0] / ref["ppte_m"][0] - 1),

@@ -239,3 +239,21 @@ def test_fe_calibration_quick_passes_its_checks(tmp_path):
     design["ppte_m"]["rel_err"] = -2 * mod.BANDS["ppte"]
     msgs = mod.checks(bad)
     assert len(msgs) == 2 and "single-pair compliance" in msgs[0] and "PPTE" in msgs[1]
+
+
+def test_cli_summary_prints_the_model_warning(tmp_path):
+    """A thin pinion rim outside the fit and Sainsot ranges: `gearmod analyze` prints the warning lines."""
+    import subprocess
+    import sys
+
+    from gearmod.spec import case_to_toml
+
+    d = case_dict("tractor28x43")
+    d["pinion"]["bore_diameter_mm"] = 79.1 / 1.30  # h_f = 1.30: below Sainsot's 1.4 (see the test above)
+    case = tmp_path / "thin_rim.toml"
+    case.write_text(case_to_toml(parse_case(d)))
+    r = subprocess.run([sys.executable, "-m", "gearmod", "analyze", str(case), "--samples", "15", "--unmodified"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-800:]
+    warn = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: ")]
+    assert len(warn) == 1 and "Sainsot" in warn[0], r.stdout[-800:]

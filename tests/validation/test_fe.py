@@ -173,7 +173,7 @@ def test_fe_windup_share_matches_notes(case):
     Ls = model.geo.contact_width_m / model.settings.n_slices
     hertz_q = float(np.median((mesh.lam0 - (model.tooth_tables[0].at(mesh.roll1) + model.tooth_tables[1].at(
         mesh.roll2)) / Ls)[mesh.gap0 < 0.5])) * Ls
-    W_per_width = model._load(None) / model.geo.contact_width_m
+    W_per_width = model.load_N() / model.geo.contact_width_m
     hertz_q -= mesh.kappa * Ls * math.log(W_per_width * Ls)  # secant Weber at the nominal load
     share = c / (q + hertz_q)
     assert 0.2 < share < 0.45, share
