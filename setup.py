@@ -27,7 +27,8 @@ extensions = [
     Extension(
         "gearmod._ext.lsa_kernel",
         ["cython_ext/lsa_kernel.pyx"],
-        # OpenMP parallelises the batch over designs (NOTES.md §F: without -fopenmp prange is serial)
+        # OpenMP parallelises the batch over designs
+        # (docs/architecture.md#building-the-kernel: without -fopenmp prange is serial)
         extra_compile_args=["-O3", "-fopenmp"],
         extra_link_args=["-fopenmp"],
         define_macros=MACROS,

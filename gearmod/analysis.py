@@ -1,7 +1,7 @@
 """High-level analysis of a case and a design: the numbers ``gearmod analyze`` reports.
 
 Ties geometry → compliance → contact → objectives together and converts to the edge
-units of INTERFACE.md (µm, mm, deg, MPa). The inputs of the dynamic model are built from
+units of docs/contract.md (µm, mm, deg, MPa). The inputs of the dynamic model are built from
 this analysis by :func:`gearmod.dynamics.inputs.dynamic_inputs` (this module does not import
 the dynamics).
 """
@@ -22,7 +22,7 @@ ROLL_KEYS = ("form", "sap", "lpstc", "pitch", "hpstc", "tip")
 
 
 def geometry_summary(pair: GearPair) -> dict:
-    """Geometry keys of ``analyze --json`` (INTERFACE.md)."""
+    """Geometry keys of ``analyze --json`` (docs/contract.md)."""
     model_geo = ContactModel(pair, ContactSettings(samples=15, slices=1)).geo
     ra = model_geo.roll_angles()
     return {
@@ -58,7 +58,7 @@ def _gear_summary(g) -> dict:
 
 def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_Nm: float | None = None,
             settings: ContactSettings | None = None, model: ContactModel | None = None) -> dict:
-    """Everything ``gearmod analyze --json`` prints (INTERFACE.md keys), SI converted to edge units."""
+    """Everything ``gearmod analyze --json`` prints (docs/contract.md keys), SI converted to edge units."""
     pair = load_case(pair)
     model = model or ContactModel(pair, settings or ContactSettings())
     st = model.settings

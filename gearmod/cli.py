@@ -1,4 +1,4 @@
-"""The ``gearmod`` command line (INTERFACE.md).
+"""The ``gearmod`` command line (docs/contract.md).
 
 Human-readable output by default; ``--json`` prints one JSON document on stdout and
 nothing else there (progress bars go to stderr). Bad input ends with exit status 2 and

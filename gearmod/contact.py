@@ -1,10 +1,10 @@
-"""Loaded tooth contact analysis over one mesh cycle (MODEL.md §3, NOTES.md §A–B).
+"""Loaded tooth contact analysis over one mesh cycle (docs/theory.md#loaded-contact).
 
 Mesh position s ∈ [0, p_b) is the pinion roll distance travelled since a pair entered at
 the start of active profile (phase 0). Candidate tooth pairs ("slots") j have their
 nominal contact at pinion roll distance ρ1 = ρ_SAP1 + s + j p_b, for every j whose point
 lies in the *extended* window: beyond the path ends the tip-round corner of one gear can
-still touch the mating flank when deflection closes its kinematic gap (NOTES.md §B).
+still touch the mating flank when deflection closes its kinematic gap (docs/theory.md#extended-contact).
 
 Kinematic gap of a tip corner (round of radius r_t, centre C) against the mating involute
 flank: in world coordinates (pinion centre at the origin, gear centre at (a, 0), line of
@@ -16,7 +16,7 @@ the corner is r_b(γ_flank − γ(C)) − r_t, exactly; it is zero where the rou
 involute and grows roughly with the square of the distance past the path end.
 
 Equilibrium at each position: each slot × face slice is a spring with initial
-separation e = kinematic gap + pinion relief + gear relief + crowning (MODEL.md §2) and
+separation e = kinematic gap + pinion relief + gear relief + crowning (docs/theory.md#profile-modifications) and
 secant compliance λ = q_local/L_s + A − κ ln F (load-dependent Weber Hertz term; see
 :mod:`gearmod.compliance.analytical`). The body compliance c_w of both gears (annulus
 wind-up plus the FE-calibrated rim term, :func:`~gearmod.compliance.analytical.windup_compliance`)
@@ -120,7 +120,7 @@ class ContactSettings:
     stiffness : "analytical" or "fe" (finite-element compliances, issue 4).
     window_gap_um : kinematic gap [µm] that bounds the extended-contact window.
     oracle_stiffness_N_per_m : if set, the kernel's oracle mode: constant pair stiffness
-        (per pair, whole width), nominal path only, no coupling, one slice (MODEL.md §3).
+        (per pair, whole width), nominal path only, no coupling, one slice (docs/theory.md#loaded-contact).
     """
 
     samples: int | None = None
@@ -577,7 +577,7 @@ class BatchResult:
 
     @property
     def harmonic_objective_m(self) -> np.ndarray:
-        """Mean amplitude of STE harmonics 1..7 [m] (MODEL.md §4)."""
+        """Mean amplitude of STE harmonics 1..7 [m] (docs/theory.md#objectives)."""
         return _computed(self.ste_harmonics_m, "ste_harmonics_m").mean(axis=1)
 
     @property

@@ -1,6 +1,6 @@
 """Profile modifications as material removal and separations along the line of action.
 
-MODEL.md §2. A modification is material removed normal to the involute; along the line
+docs/theory.md#profile-modifications. A modification is material removed normal to the involute; along the line
 of action it appears as an initial separation. For a contacting pair the separation is
 the sum of the pinion and gear amounts at the two contact points.
 

@@ -10,7 +10,7 @@ A case file has a top-level ``name``/``source``/``assumptions``, a ``[pair]`` ta
 schema as a DESIGN file) and an optional ``[analysis]`` table of per-case analysis defaults:
 ``n_harmonics`` (integer 1..50), the harmonics of k(t) the dynamic model uses when
 ``--harmonics`` is not given (default 7; ``GearPair.dynamic_harmonics``). A DESIGN file has
-``case`` and ``[pinion]``/``[gear]`` tables with ``tip``/``root`` sub-tables and ``crowning_um`` (INTERFACE.md).
+``case`` and ``[pinion]``/``[gear]`` tables with ``tip``/``root`` sub-tables and ``crowning_um`` (docs/contract.md).
 """
 
 from __future__ import annotations
@@ -305,7 +305,7 @@ def load_case(case: str | Path | GearPair) -> GearPair:
 
 
 def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications:
-    """Read a DESIGN file (INTERFACE.md); validated against ``pair`` when given."""
+    """Read a DESIGN file (docs/contract.md); validated against ``pair`` when given."""
     p = Path(path)
     data = _read_toml(p, "--design")
     _check_keys(data, {"case", "label", "pinion", "gear"}, "design")
@@ -324,7 +324,7 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
 
 # --------------------------------------------------------------------------- validation
 def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
-    """Refuse reliefs outside the tooth or ending above their start (MODEL.md §2).
+    """Refuse reliefs outside the tooth or ending above their start (docs/theory.md#profile-modifications).
 
     ``g`` is the :class:`gearmod.geometry.GearGeometry` of that gear. Roll angles are
     checked against the tooth's form point and tip; the root relief must satisfy
@@ -448,6 +448,6 @@ def case_to_toml(pair: GearPair) -> str:
 
 
 def design_to_toml(mods: Modifications, case_name: str) -> str:
-    """A DESIGN file (INTERFACE.md) for ``mods``."""
+    """A DESIGN file (docs/contract.md) for ``mods``."""
     head = f"case = {_fmt(case_name)}\nlabel = {_fmt(mods.label)}\n"
     return head + "\n" + _mods_tables(mods, "")

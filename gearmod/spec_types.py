@@ -27,7 +27,7 @@ MIN_TORQUE_NM = 1e-6  # 5e-324 N m made the Hertz half-width 0 (0/0 in the conta
 MAX_ADDENDUM_MODIFICATION_MODULES = 5.0
 MODULE_RANGE_M = (1e-5, 1.0)  # 0.01 mm .. 1000 mm; a 1e297 mm module overflowed (OverflowError)
 FACE_WIDTH_RANGE_MODULES = (0.01, 1000.0)  # b/m; a 1e-300 mm face overflowed the Hertz terms
-DEFAULT_N_HARMONICS = 7  # k(t) harmonics of the dynamic model without a case value (MODEL.md §6: "≥ 7")
+DEFAULT_N_HARMONICS = 7  # k(t) harmonics of the dynamic model without a case value (docs/theory.md#dynamics: "≥ 7")
 N_HARMONICS_RANGE = (1, 50)  # assumption: generous; the dynamic model needs 2n + 1 samples per mesh cycle
 MIN_TIP_ROUND_MODULES = 1e-3  # a 1e-300 mm tip round overflowed 1/R (a sharp corner is refused anyway)
 
@@ -66,7 +66,7 @@ class Material:
 
 @dataclass(frozen=True)
 class Gear:
-    """One external involute spur gear, hob-generated (MODEL.md §1). SI units.
+    """One external involute spur gear, hob-generated (docs/theory.md#geometry). SI units.
 
     ``thickness_m`` is the tooth thickness on the reference circle; the generating
     (rack) shift follows from it, s = m(π/2 + 2 x_E tan α). ``tip_round_radius_m``
@@ -134,7 +134,7 @@ class Gear:
 
 @dataclass(frozen=True)
 class Relief:
-    """Tip or root relief of one gear (MODEL.md §2). Roll angles [rad], magnitude [m].
+    """Tip or root relief of one gear (docs/theory.md#profile-modifications). Roll angles [rad], magnitude [m].
 
     kind 1 = linear (C·u), 2 = parabolic (C·u²). For a tip relief ``end_roll_rad`` is
     unused (it is the tip); for a root relief it is the roll angle ε_re below which the

@@ -1,4 +1,4 @@
-"""``gearmod optimize`` and ``gearmod map``: argument builders and runners (INTERFACE.md).
+"""``gearmod optimize`` and ``gearmod map``: argument builders and runners (docs/contract.md).
 
 The main CLI (``gearmod/cli.py``) owns the common options (CASE as ``args.case`` — a loaded
 GearPair —, ``--json``, ``--plot``, ``--out``, ``--seed``, ``--torque``, ``--torques``,
@@ -152,7 +152,7 @@ class _NoModel:
 
 
 def run_optimize(args) -> dict:
-    """Run ``gearmod optimize`` and return its JSON document (INTERFACE.md keys and more)."""
+    """Run ``gearmod optimize`` and return its JSON document (docs/contract.md keys and more)."""
     resume = _opt(args, "resume")
     progress = not _opt(args, "json", False)
     model = _opt(args, "_model")

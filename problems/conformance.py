@@ -1,4 +1,4 @@
-"""The conformance check every problem class of gearmod.problems must pass (STYLE.md item 12).
+"""The conformance check every problem class of gearmod.problems must pass (docs/architecture.md#conventions).
 
 :func:`check_problem` verifies, and reports in one :class:`ConformanceError` listing every
 failure:

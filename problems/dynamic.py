@@ -1,4 +1,4 @@
-"""The dynamic design objective (``optimize --objective dynamic``; MODEL.md §4, "beyond the method").
+"""The dynamic design objective (``optimize --objective dynamic``; docs/theory.md#objectives, "beyond the method").
 
 F(x) = peak of a response metric (semi-amplitude of x̄ = x/b, or the dynamic factor) over a
 speed range of the nonlinear one-degree-of-freedom model, for the design vector x of one of the

@@ -1,4 +1,4 @@
-"""A dynamic design objective as a pymoo problem (MODEL.md §4 and §6, "beyond the method").
+"""A dynamic design objective as a pymoo problem (docs/theory.md#dynamic-design-objective, "beyond the method").
 
 (Formerly ``gearmod.dynamics.problem``: the dynamics package no longer imports pymoo.)
 

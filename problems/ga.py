@@ -1,4 +1,4 @@
-"""The method's genetic algorithm (MODEL.md §5) as a pymoo ``GeneticAlgorithm``.
+"""The method's genetic algorithm (docs/theory.md#optimisers) as a pymoo ``GeneticAlgorithm``.
 
 Binary strings (on a :class:`~gearmod.problems.gray.GrayBinaryProblem`), population 50,
 fitness-proportional (roulette-wheel) selection on windowed fitness, single-point crossover with

@@ -1,4 +1,4 @@
-"""Gray-coded binary wrapper of a real-coded problem (MODEL.md §5, the method's encoding).
+"""Gray-coded binary wrapper of a real-coded problem (docs/theory.md#optimisers, the method's encoding).
 
 Each variable, in the problem's variable order, is an n-bit Gray code (most significant bit
 first): 11 bits for a roll angle, 6 for a magnitude (and 6 for a split fraction of the

@@ -1,4 +1,4 @@
-"""pymoo problems of profile-modification design (MODEL.md §4), vectorised through the contact kernel.
+"""pymoo problems of profile-modification design (docs/theory.md#objectives), vectorised through the contact kernel.
 
 A problem only decodes the population's design vectors into kernel rows
 (:mod:`gearmod.problems.variables`), calls ``ContactModel.evaluate_rows`` once per torque of
@@ -8,7 +8,7 @@ Objectives (``F``, minimised), in edge units so that pymoo's default tolerances 
 from the objective registry (:mod:`gearmod.objectives`, one file per objective); today:
 
 - ``ppte``        peak-to-peak STE over one mesh cycle [µm];
-- ``harmonics``   mean amplitude of harmonics 1..7 of the STE [µm] (MODEL.md §4, default);
+- ``harmonics``   mean amplitude of harmonics 1..7 of the STE [µm] (docs/theory.md#objectives, default);
 - ``harmonics-k`` mean amplitude of harmonics 1..7 of k(t) [N/µm] (the paper's other reading);
 - ``both``        (ppte, harmonics): the two-objective problem (``gearmod.objectives.COMBINATIONS``).
 
@@ -193,7 +193,7 @@ class GearDesignProblem(Problem):
 
     @property
     def evaluation(self) -> str:
-        """``"sampled"`` or ``"converged"`` (INTERFACE.md ``evaluation``)."""
+        """``"sampled"`` or ``"converged"`` (docs/contract.md ``evaluation``)."""
         return "converged" if self.samples is None else "sampled"
 
     @property
@@ -321,7 +321,7 @@ class GearDesignProblem(Problem):
         return self.space.to_modifications(x, label)
 
     def design_toml(self, x, label: str = "design") -> str:
-        """A DESIGN file (INTERFACE.md) for the design vector x."""
+        """A DESIGN file (docs/contract.md) for the design vector x."""
         return self.space.design_toml(x, label)
 
     def write_design(self, x, path: str | Path, label: str = "design") -> Path:

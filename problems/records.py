@@ -1,6 +1,6 @@
 """Run records: the JSON document of a run and its files (record.json, history.csv, designs.csv).
 
-The record (a JSON-ready dict, INTERFACE.md ``optimize --json`` keys plus more) holds case,
+The record (a JSON-ready dict, docs/contract.md ``optimize --json`` keys plus more) holds case,
 objective, algorithm, settings, seed, versions (gearmod, pymoo, numpy), ``n_evals`` (designs
 evaluated by the algorithm), ``seconds`` (wall time, summed over resumed segments), ``best``
 (params in deg/µm and one value per registered objective under its key — ``ppte_um``,

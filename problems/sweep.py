@@ -1,4 +1,4 @@
-"""The heuristic sweep (MODEL.md §5) as a pymoo ``Algorithm``.
+"""The heuristic sweep (docs/theory.md#optimisers) as a pymoo ``Algorithm``.
 
 From the case's baseline design, four steps, each a full grid over two parameters (pinion ×
 gear, end points included) with the others held at the current best:

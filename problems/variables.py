@@ -1,6 +1,6 @@
 """Design-vector spaces: a design vector (edge units: deg, µm) <-> kernel rows (SI) and DESIGN files.
 
-MODEL.md §4. Three spaces share one interface (:class:`DesignSpace`):
+docs/theory.md#design-variables. Three spaces share one interface (:class:`DesignSpace`):
 
 ``"8"`` — the method's 8 variables, in the order of its bit string::
 
@@ -14,9 +14,9 @@ MODEL.md §4. Three spaces share one interface (:class:`DesignSpace`):
 
 ``"10"`` — the same plus ``root_end_pinion``, ``root_end_gear`` [deg], free between the form
   roll and the pitch roll. A root end above the root start is clamped to the start (a
-  zero-length relief: no relief, MODEL.md §4), so every in-bound vector is a valid design.
+  zero-length relief: no relief, docs/theory.md#design-variables), so every in-bound vector is a valid design.
 
-``"reparam"`` — 6 variables removing the pinion-tip/gear-root degeneracy (NOTES.md §C: in a
+``"reparam"`` — 6 variables removing the pinion-tip/gear-root degeneracy (docs/theory.md#closed-form-checks: in a
   rigid-contact model only the *sum* of the pinion tip relief and the gear root relief acts on
   the recess end of the path, and the sum of gear tip and pinion root on the approach end)::
 
@@ -55,7 +55,7 @@ from ..geometry import pair_geometry
 from ..modifications import design_row, row_to_modifications
 from ..spec import RELIEF_TYPES, GearPair, Modifications, design_to_toml
 
-MAG_MAX_UM = 40.0  # MODEL.md §4: magnitudes 0–40 µm
+MAG_MAX_UM = 40.0  # docs/theory.md#design-variables: magnitudes 0–40 µm
 
 NAMES_8 = (
     "tip_start_pinion",
@@ -232,7 +232,7 @@ class DesignSpace:
         return {n: float(v) for n, v in zip(self.names, x, strict=True)}
 
     def design_toml(self, x, label: str = "design") -> str:
-        """A DESIGN file (INTERFACE.md) for one design vector."""
+        """A DESIGN file (docs/contract.md) for one design vector."""
         return design_to_toml(self.to_modifications(x, label), self.pair.name)
 
     def _row_of(self, mods: Modifications) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""Fast analytical compliance vs the finite-element reference (issue 4, MODEL.md §3).
+"""Fast analytical compliance vs the finite-element reference (issue 4, docs/theory.md#loaded-contact).
 
 For both built-in cases: single-pair compliance along the path of contact, mean mesh
 stiffness, stiffness peak-to-peak and PPTE (unmodified and baseline design), fast model
@@ -15,7 +15,7 @@ converged) end the script with status 1 and their messages when one fails.
     python studies/fe_calibration.py --build-fixtures                # re-bless gearmod/compliance/data/
 
 Assumptions shown with every number: bore diameters as in the case files (kahraman1997:
-40 mm, an assumption of the case; NOTES.md §A: the mean stiffness depends strongly on it),
+40 mm, an assumption of the case; docs/theory.md#tooth-compliance: the mean stiffness depends strongly on it),
 plane strain, the case's nominal torque, 10 face slices.
 """
 

@@ -1,4 +1,4 @@
-"""Study 1 — mesh stiffness of the validation pair kahraman1997 (issue 7 item 1, MODEL.md §3).
+"""Study 1 — mesh stiffness of the validation pair kahraman1997 (issue 7 item 1, docs/theory.md#loaded-contact).
 
 Question: what mesh stiffness k(t) does gearmod give the dynamic model of the validation pair, how
 well does the method's 5-harmonic Fourier fit of 20 samples represent it, how does it compare with

@@ -1,4 +1,4 @@
-"""Study 2 — dynamic validation: amplitude–frequency diagram of kahraman1997 (issue 7 item 2, MODEL.md §6).
+"""Study 2 — dynamic validation: amplitude–frequency diagram of kahraman1997 (issue 7 item 2, docs/theory.md#dynamics).
 
 Question: does gearmod's one-degree-of-freedom model with backlash, fed with the contact model's own
 k(t) (20 samples, 5 harmonics, as the method), show the behaviour of Kahraman & Blankenship's
@@ -11,7 +11,7 @@ discarded, settled by stroboscopic period detection) over Ω = 0.5–1.3 (full: 
 0.85–1.15, 13 points), the steady semi-amplitude of x̄ = x/b, contact-loss and back-side fractions and
 dynamic factor; pseudo-arclength continuation of the period-one orbits with Floquet stability and
 folds over the same range; the coexisting attractors at Ω = 0.8 (steady states from displaced
-starts); the linear check of MODEL.md §6 at the top of the range (harmonic 1 of the response vs
+starts); the linear check of docs/theory.md#dynamics at the top of the range (harmonic 1 of the response vs
 T̄ k̄_1 / sqrt((1 − Ω²)² + (2ζΩ)²)).
 
 Run: ``python studies/s02_kahraman_dynamics.py [--quick] [--out DIR]``

@@ -1,4 +1,4 @@
-"""Study 3 — the method's heuristic sweep on tractor28x43 (issue 7 item 3, MODEL.md §5).
+"""Study 3 — the method's heuristic sweep on tractor28x43 (issue 7 item 3, docs/theory.md#optimisers).
 
 Question: starting from the case's original (baseline) reliefs, what does the method's four-step grid
 sweep (tip start 50×50, tip magnitude 41×41, root start 50×50, root magnitude 41×41, pinion × gear,

@@ -1,4 +1,4 @@
-"""Study 4 — dynamic effect of the sweep's design on tractor28x43 (issue 7 item 4, MODEL.md §6).
+"""Study 4 — dynamic effect of the sweep's design on tractor28x43 (issue 7 item 4, docs/theory.md#dynamics).
 
 Question: does the heuristic sweep's PPTE optimum (study 3) also vibrate less than the original
 reliefs when the pinion speed is swept over 500–22000 rpm (the method's range)?

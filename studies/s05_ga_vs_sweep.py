@@ -1,4 +1,4 @@
-"""Study 5 — the method's GA against the heuristic sweep on tractor28x43 (issue 7 item 5, MODEL.md §5).
+"""Study 5 — the method's GA against the heuristic sweep on tractor28x43 (issue 7 item 5, docs/theory.md#optimisers).
 
 Question: with the same problem (PPTE at the nominal torque, the method's 8 variables, linear reliefs,
 gearmod's converged evaluation), how good is the method's binary GA (Gray-coded 68 bits, population

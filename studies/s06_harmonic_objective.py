@@ -1,9 +1,9 @@
 """Study 6: the method's GA on the harmonic objective, and what it does to the dynamic response.
 
-Question: when the method's GA minimises the mean amplitude of STE harmonics 1..7 (MODEL.md §4)
+Question: when the method's GA minimises the mean amplitude of STE harmonics 1..7 (docs/theory.md#objectives)
 instead of the PPTE on ``tractor28x43``, how much harmonic content does it remove, which
 harmonics, and do the superharmonic resonances Ω = 1/i of the dynamic response (which the i-th
-STE/stiffness harmonic drives, MODEL.md §6) come down with it?
+STE/stiffness harmonic drives, docs/theory.md#dynamics) come down with it?
 
 Method: the method's GA (binary Gray code, 68 bits, population 50, roulette on windowed
 fitness, single-point crossover 0.6, bit-flip 0.033/bit, 50 generations = 2 500 evaluations) at
@@ -18,7 +18,7 @@ only ~2ζ/i wide); the STE harmonic content is drawn beside, with the Ω = 1/i m
 
 Superharmonic peak i = the largest semi-amplitude of x/b over both sweeps within ±4 % of
 Ω = 1/i (Ω = ω_m/ω_n with each design's own ω_n), beside the first-order (linear, no contact
-loss) prediction T̄ k̄_i / (2ζ) of the response at harmonic i when iΩ = 1 (MODEL.md §6).
+loss) prediction T̄ k̄_i / (2ζ) of the response at harmonic i when iΩ = 1 (docs/theory.md#dynamics).
 
 JSON keys (``s06_harmonic_objective.json``)
 -------------------------------------------
@@ -127,7 +127,7 @@ def dynamics_of(pair, designs, *, quick: bool, out_png: Path, title: str, rpm=RP
             win = [p for p in ok if abs(p.omega * i - 1.0) <= WINDOW * (1 + 1e-9)]
             if win:
                 q = max(win, key=lambda p: p.semi_amplitude)
-                # first-order perturbation (MODEL.md §6): harmonic i at iΩ = 1 has amplitude T̄ k̄_i / (2ζ)
+                # first-order perturbation (docs/theory.md#dynamics): harmonic i at iΩ = 1 has amplitude T̄ k̄_i / (2ζ)
                 lin = m.static_load_ratio * abs(m.k_bar[i - 1]) / (2.0 * m.zeta)
                 peaks.append({"i": i, "Omega": q.omega, "rpm": q.rpm, "semi_amplitude": q.semi_amplitude,
                               "linear_prediction": float(lin)})

@@ -1,4 +1,4 @@
-"""Study 9 — sampling sensitivity of the PPTE on tractor28x43 (issue 7 item 9, MODEL.md §3).
+"""Study 9 — sampling sensitivity of the PPTE on tractor28x43 (issue 7 item 9, docs/theory.md#loaded-contact).
 
 Question: the method evaluates the STE at M = 15 equally spaced positions per mesh cycle. How far is
 that from the converged PPTE (contact entry/exit kinks resolved) for the same designs, and does an

@@ -1,4 +1,4 @@
-"""Fast analytical tooth-pair compliance (MODEL.md §3, NOTES.md §A).
+"""Fast analytical tooth-pair compliance (docs/theory.md#tooth-compliance).
 
 Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N]):
 
@@ -18,7 +18,7 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
       q_f = cos²β / E · [L*(u_f/S_f)² + M*(u_f/S_f) + P*(1 + Q* tan²β)]
 
 - the wind-up of the gear body between bore and root circle, *shared by all loaded
-  teeth* (NOTES.md §A): torsion of the plane annulus r_i..r_f under the torque F r_b,
+  teeth* (docs/theory.md#tooth-compliance): torsion of the plane annulus r_i..r_f under the torque F r_b,
   θ = F r_b (1/r_i² − 1/r_f²)/(4π G L), seen along the line of action as
   c_w = r_b² (1/r_i² − 1/r_f²) / (4π G L) [m/N]. Sainsot's formula was fitted to single
   loaded teeth on a body clamped at the bore, so it already contains this wind-up once;

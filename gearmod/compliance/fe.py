@@ -1,4 +1,4 @@
-"""Finite-element reference compliances of a spur pair (MODEL.md §3, NOTES.md §A; issue 4).
+"""Finite-element reference compliances of a spur pair (docs/theory.md#finite-element-reference; issue 4).
 
 Model
 -----
@@ -41,7 +41,7 @@ load at slot l measured at slot j:
     C[k, j, l] = g¹_{j−l}(ε₁ₗ → ε₁ⱼ) + g²_{l−j}(ε₂ₗ → ε₂ⱼ),  C[k, j, j] = g¹₀(ε₁ⱼ) + g²₀(ε₂ⱼ)
 
 (bilinear interpolation in the roll-angle tables). The body wind-up, shared by all
-loaded teeth (NOTES.md §A), is inside C; the kernel's separate series term c_w is 0.
+loaded teeth (docs/theory.md#tooth-compliance), is inside C; the kernel's separate series term c_w is 0.
 
 Slices. The 2-D model is one plane-strain slab per face slice of width L_s: slice
 compliance matrix C/L_s, slices not coupled to each other (they share only the approach

@@ -1,6 +1,6 @@
 """gmsh meshing of a whole gear on its real generated shape (issue 4).
 
-Choice (NOTES.md §A): the *whole gear* is meshed — every tooth on its generated outline
+Choice (docs/theory.md#tooth-compliance): the *whole gear* is meshed — every tooth on its generated outline
 (trochoidal fillet + involute + tip round, :meth:`GearGeometry.right_flank`), the body
 down to the bore circle, which is clamped. A sector would need cut-face conditions that
 reproduce the wind-up of the whole body; the whole gear needs none and costs little

@@ -1,4 +1,4 @@
-"""ISO 6336-1:2019 method B single-pair and mesh stiffness (NOTES.md §A), for comparison.
+"""ISO 6336-1:2019 method B single-pair and mesh stiffness (docs/theory.md#tooth-compliance), for comparison.
 
 q′ = C1 + C2/z_n1 + C3/z_n2 + C4 x1 + C5 x1/z_n1 + C6 x2 + C7 x2/z_n2 + C8 x1² + C9 x2²
 [mm·µm/N]; c′_th = 1/q′; c′ = c′_th C_M C_R C_B cos β with C_M = 0.8, C_R = 1 (solid

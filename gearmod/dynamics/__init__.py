@@ -1,4 +1,4 @@
-"""Nonlinear dynamics of the spur-gear mesh (MODEL.md §6): the n-state dynamic-system interface
+"""Nonlinear dynamics of the spur-gear mesh (docs/theory.md#dynamics): the n-state dynamic-system interface
 (:mod:`gearmod.dynamics.system`: one symbolic CasADi right-hand side, CVODES), the normalised
 one-degree-of-freedom model with backlash (:mod:`gearmod.dynamics.model`), a four-state torsional
 chain (:mod:`gearmod.dynamics.chain`), speed sweeps and periodic orbits (shooting, Floquet multipliers,

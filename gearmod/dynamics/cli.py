@@ -1,4 +1,4 @@
-"""The ``gearmod dynamics`` sub-command: options and execution (INTERFACE.md).
+"""The ``gearmod dynamics`` sub-command: options and execution (docs/contract.md).
 
 The main CLI adds CASE, ``--design`` (repeatable), ``--torque``, ``--json``, ``--plot`` and ``--out``,
 turns the case and designs into a list of :class:`DynamicInputs`, then calls :func:`run`, and fills in

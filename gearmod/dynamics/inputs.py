@@ -1,4 +1,4 @@
-"""What the dynamic model needs from the contact analysis (MODEL.md §6), and how it is built.
+"""What the dynamic model needs from the contact analysis (docs/theory.md#dynamics), and how it is built.
 
 :func:`dynamic_inputs` fills :class:`DynamicInputs` from a case and a design (the contact analysis:
 k(t) = W/STE, the equivalent mass, the backlash); the dynamic models themselves only see these
@@ -66,7 +66,7 @@ def dynamic_inputs(pair: GearPair | str, mods: Modifications | None = None, *, n
                    samples: int = 20, torque_Nm: float | None = None,
                    settings: ContactSettings | None = None, label: str | None = None,
                    model: ContactModel | None = None) -> DynamicInputs:
-    """Inputs of the dynamic model from the contact analysis (MODEL.md §6).
+    """Inputs of the dynamic model from the contact analysis (docs/theory.md#dynamics).
 
     k(θ) = W/STE at ``samples`` equally spaced mesh positions (phase 0 = a pair at the
     SAP; the method uses 20), expanded to ``n_harmonics`` (5 for kahraman1997 as the

@@ -1,6 +1,6 @@
 """The spur-gear mesh law shared by every gear system: k̄(θ) f̄(x̄), written once, symbolically.
 
-Physics (MODEL.md §6; Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217–226; the method paper
+Physics (docs/theory.md#dynamics; Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217–226; the method paper
 Barbieri, Bonori, Scagliarini & Pellicano, 12th IFToMM World Congress, Besançon, 2007). The elastic
 mesh force along the line of action is k(t) f(x) [N], x the mesh deflection [m] (dynamic transmission
 error), b the half backlash [m], k0 the mean stiffness [N/m]. Normalised (x̄ = x/b, force over b k0):

@@ -1,6 +1,6 @@
 """Normalised one-degree-of-freedom spur-gear model with backlash, integrated with CasADi (CVODES).
 
-Physics (MODEL.md §6; Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217–226; the method paper
+Physics (docs/theory.md#dynamics; Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217–226; the method paper
 Barbieri, Bonori, Scagliarini & Pellicano, 12th IFToMM World Congress, Besançon, 2007).
 Rigid disks coupled along the line of action by the mesh stiffness k(t) [N/m] and a constant mesh
 damping c [N·s/m]:
@@ -27,7 +27,7 @@ with all varying quantities in the parameter vector
     p = [Ω, ζ, T̄, σ̄, k̄_1..k̄_N, φ_1..φ_N].
 
 The integrators are cached per process and thread; CasADi Functions must never be called from several
-threads at once — parallelism in gearmod uses processes (NOTES.md §E).
+threads at once — parallelism in gearmod uses processes (docs/theory.md#numerical-integration).
 """
 
 
@@ -73,7 +73,7 @@ def one_dof_rhs(theta, z, p, n_harmonics: int, smoothing: str):
 
 @dataclass(frozen=True)
 class DynamicModel(GearMeshSystem):
-    """The normalised model x̄'' + 2ζx̄' + k̄(Ωτ) f̄(x̄) = T̄ of MODEL.md §6, built from :class:`DynamicInputs`.
+    """The normalised model x̄'' + 2ζx̄' + k̄(Ωτ) f̄(x̄) = T̄ of docs/theory.md#dynamics, built from :class:`DynamicInputs`.
 
     Parameters
     ----------

@@ -1,6 +1,6 @@
 """Period-one orbits by shooting, Floquet stability and pseudo-arclength continuation in Ω.
 
-Beyond the method (MODEL.md §6): a periodic orbit of a phase-domain system with n states (any
+Beyond the method (docs/theory.md#dynamics): a periodic orbit of a phase-domain system with n states (any
 :class:`~gearmod.dynamics.system.DynamicSystem`, e.g. the 1-DOF model of :mod:`.model` with z = (x̄, v̄))
 is a fixed point of the period map Φ(z0; Ω) = z(θ = 2π), z the state at phase 0. Shooting solves
 H(z0) = Φ(z0) − z0 = 0 by Newton with the monodromy matrix M = ∂Φ/∂z0 from CVODES forward
@@ -10,7 +10,8 @@ det M = exp(∫ tr J dθ); for the 1-DOF model
 
     det M = exp(−2ζ·2π/Ω) = exp(−2ζ T),     T = 2π/Ω the period in τ
 
-(NOTES.md §C), independent of the orbit. In 2-D the multipliers are a complex pair on |μ| = sqrt(det M)
+(docs/theory.md#closed-form-checks), independent of the orbit. In 2-D the multipliers are a
+complex pair on |μ| = sqrt(det M)
 or two reals; a fold (saddle-node, the jump point of a sweep) is where a real multiplier crosses +1,
 a period doubling where one crosses −1.
 
@@ -39,7 +40,8 @@ class ContinuationSettings:
     """Settings of shooting and continuation (normalised units).
 
     h_initial, h_min, h_max : arclength steps in (z0, Ω) space [-].
-    newton_tol : ‖H‖∞ accepted as converged [-] (10–100× the integrator tolerance, NOTES.md §E).
+    newton_tol : ‖H‖∞ accepted as converged [-] (10–100× the integrator tolerance,
+        docs/theory.md#numerical-integration).
     newton_max_iter : corrector iterations before the step is halved.
     max_steps : continuation steps at most per branch.
     samples_per_period : outputs per period to evaluate amplitude and fractions of each orbit.
@@ -97,7 +99,7 @@ class PeriodicOrbit:
         return TWO_PI / self.omega
 
     def to_dict(self, model: DynamicSystem, design: str, direction: str = "continuation") -> dict:
-        """The INTERFACE.md ``dynamics --json`` point dict (period 1, ``stable`` from the multipliers)."""
+        """The docs/contract.md ``dynamics --json`` point dict (period 1, ``stable`` from the multipliers)."""
 
         def f(v):
             v = float(v)

@@ -1,4 +1,4 @@
-"""Amplitude–frequency diagram of the dynamic model (MODEL.md §6; the method paper's last figure).
+"""Amplitude–frequency diagram of the dynamic model (docs/theory.md#dynamics; the method paper's last figure).
 
 Semi-amplitude of x̄ = x/b against Ω = ω_m/ω_n (or pinion rpm) for upward (▲) and downward (▼)
 sweeps, continuation branches (solid stable, dashed unstable, ✕ folds), vertical markers at the

@@ -1,4 +1,4 @@
-"""Speed sweeps of the normalised gear model: amplitude–frequency diagrams (MODEL.md §6).
+"""Speed sweeps of the normalised gear model: amplitude–frequency diagrams (docs/theory.md#dynamics).
 
 The method (Barbieri et al., IFToMM 2007; after Kahraman & Blankenship 1997) sweeps the pinion speed up
 and down, each speed starting from the previous end state, discards the transient and records the
@@ -105,7 +105,7 @@ class PointResult:
     stable: bool | None = None
 
     def to_dict(self, design: str, direction: str) -> dict:
-        """The INTERFACE.md ``dynamics --json`` point dict (non-finite numbers become null)."""
+        """The docs/contract.md ``dynamics --json`` point dict (non-finite numbers become null)."""
         return {
             "design": design,
             "direction": direction,

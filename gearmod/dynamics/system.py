@@ -59,7 +59,7 @@ def finite_positive(value, field_name: str, *, allow_zero: bool = False) -> floa
 class IntegratorOptions:
     """CVODES tolerances and step limit (relative, absolute on the normalised state, steps per output).
 
-    ``max_num_steps`` applies per output interval in CasADi (NOTES.md §E).
+    ``max_num_steps`` applies per output interval in CasADi (docs/theory.md#numerical-integration).
     """
 
     rtol: float = 1e-8

@@ -1,6 +1,6 @@
 """Objectives over one mesh cycle: PPTE, harmonic amplitudes, Fourier expansions.
 
-Conventions (MODEL.md §3–4): a periodic signal y sampled at M equally spaced mesh
+Conventions (docs/theory.md#fourier-convention): a periodic signal y sampled at M equally spaced mesh
 positions over one mesh cycle is expanded as
 
     y(θ) = c0 + Σ_{i=1..N} c_i cos(i θ − φ_i),      θ = mesh phase ∈ [0, 2π),

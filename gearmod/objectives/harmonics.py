@@ -1,4 +1,4 @@
-"""``harmonics``: the mean amplitude of harmonics 1..7 of the STE [µm] (MODEL.md §4, the default).
+"""``harmonics``: the mean amplitude of harmonics 1..7 of the STE [µm] (docs/theory.md#objectives, the default).
 
 The harmonics are those of the uniformly sampled STE (the converged evaluation's 64-position
 coarse grid, or the method's M samples): "uniform samples", i.e. "sampled" in every run.
@@ -10,7 +10,7 @@ import numpy as np
 
 from .registry import Objective, register
 
-N_HARMONICS = 7  # harmonics 1..7 (MODEL.md §4)
+N_HARMONICS = 7  # harmonics 1..7 (docs/theory.md#objectives)
 MIN_SAMPLES = 2 * N_HARMONICS + 1  # M samples resolve harmonics up to (M - 1) // 2
 
 

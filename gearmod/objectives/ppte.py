@@ -1,4 +1,4 @@
-"""``ppte``: the peak-to-peak static transmission error over one mesh cycle [µm] (MODEL.md §4).
+"""``ppte``: the peak-to-peak static transmission error over one mesh cycle [µm] (docs/theory.md#objectives).
 
 In the converged evaluation the kernel refines the STE extrema on its fine grid, so the value is
 as converged as the run ("refined extrema"); at M samples it is the peak-to-peak of the samples.

@@ -35,7 +35,7 @@ class FakeResult:
 class FakeContactModel:
     """Stand-in for gearmod.contact.ContactModel with the same ``evaluate_rows`` contract.
 
-    The oracle model of MODEL.md §3: constant pair stiffness k, contact on the nominal path
+    The oracle model of docs/theory.md#loaded-contact: constant pair stiffness k, contact on the nominal path
     only, no coupling, one slice (crowning ignored); the load sharing Σ k max(0, δ − e_j) = W
     is solved exactly by δ = min_m (W/k + Σ_{j≤m} e_(j))/m over the sorted separations.
     ``flag_tip_mag_pinion_m``: designs with a larger pinion tip relief get status 3 (to test

@@ -1,4 +1,4 @@
-"""The method's GA operators, measured statistically (MODEL.md §5).
+"""The method's GA operators, measured statistically (docs/theory.md#optimisers).
 
 Tolerances: counts are binomial; each check allows 4.5 standard deviations (a false failure
 probability below 1e-5 per check); all draws are seeded, so the tests are deterministic.

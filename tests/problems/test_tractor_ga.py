@@ -1,4 +1,4 @@
-"""The method's GA on tractor28x43 (MODEL.md §5; issue 5): optimum at least 2× below the baseline PPTE.
+"""The method's GA on tractor28x43 (docs/theory.md#optimisers; issue 5): optimum at least 2× below the baseline PPTE.
 
 Same evaluation mode for both numbers: the real kernel at the method's M = 15 samples per mesh
 cycle. Seed 1. With the FE-calibrated fast model (commit "Fast model calibrated against the

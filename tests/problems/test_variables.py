@@ -17,7 +17,7 @@ def test_method_order_and_bounds(tractor):
     assert s.names == NAMES_8
     ra = pair_geometry(tractor).roll_angles()
     pitch = math.degrees(ra["pinion"]["pitch"])
-    # CASES.md: tip start pitch..tip, root start root end (14.43 / 20.58 deg)..pitch, 0..40 um
+    # docs/cases.md: tip start pitch..tip, root start root end (14.43 / 20.58 deg)..pitch, 0..40 um
     np.testing.assert_allclose(s.xl, [pitch, 0, 14.43, 0, pitch, 0, 20.58, 0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(
         s.xu,

@@ -9,7 +9,7 @@
 - :func:`to_toml` serialises a (possibly hostile) nested dict as TOML text (tomllib only reads).
 - :func:`run_cli` calls ``gearmod.cli.main`` in-process and returns (status, stdout, stderr);
   :func:`assert_error_line` and :func:`assert_finite_json` state the error and output contracts
-  of INTERFACE.md.
+  of docs/contract.md.
 """
 
 from __future__ import annotations
@@ -141,7 +141,7 @@ def run_cli(capsys, argv) -> tuple[int, str, str]:
 
 
 def assert_error_line(code: int, out: str, err: str, field: str | None = None):
-    """INTERFACE.md: exit 2, ONE stderr line 'gearmod: error: <field>: <reason>', nothing on stdout."""
+    """docs/contract.md: exit 2, ONE stderr line 'gearmod: error: <field>: <reason>', nothing on stdout."""
     assert code == 2, (code, err[-2000:])
     lines = err.strip("\n").splitlines()
     assert len(lines) == 1, err[-3000:]

@@ -3,7 +3,7 @@ subprocesses.
 
 Every run either succeeds (exit 0; with ``--json`` one strict JSON document on stdout whose numbers
 are all finite) or fails with exit status 2, exactly one stderr line ``gearmod: error: <field>:
-<reason>``, nothing on stdout, and nothing written to ``--out`` (INTERFACE.md, Errors).
+<reason>``, nothing on stdout, and nothing written to ``--out`` (docs/contract.md, Errors).
 
 Fuzz cases per run (CI profile, derandomised; ×10 with random seeds in the long ``slow``
 profile, GEARMOD_FUZZ_LONG=1): option grammar 120, random tokens 80, case files through the CLI

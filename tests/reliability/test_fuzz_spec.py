@@ -109,7 +109,7 @@ _MAY_BE_NONE = {"lpstc", "hpstc", "samples_per_cycle"}
 
 
 def check_analysis_doc(doc, path="$"):
-    """Every number of an analysis document is finite (None only where INTERFACE.md allows it)."""
+    """Every number of an analysis document is finite (None only where docs/contract.md allows it)."""
     if isinstance(doc, dict):
         for k, v in doc.items():
             if v is None:

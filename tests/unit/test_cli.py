@@ -1,4 +1,4 @@
-"""The command line and its JSON contract (INTERFACE.md)."""
+"""The command line and its JSON contract (docs/contract.md)."""
 
 import json
 import subprocess

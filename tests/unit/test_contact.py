@@ -1,4 +1,4 @@
-"""Loaded tooth contact: closed-form oracles, invariants, extended contact (MODEL.md §3, NOTES.md §C)."""
+"""Loaded tooth contact: closed-form oracles, invariants, extended contact (docs/theory.md#closed-form-checks)."""
 
 import math
 
@@ -19,7 +19,7 @@ K_ORACLE = 3.0e8  # N/m, constant pair stiffness of the oracle mode
 
 
 def _long_relief_row(model, depth_m):
-    """Linear tip relief on both gears from each gear's HPSTC, depth E (NOTES.md §C)."""
+    """Linear tip relief on both gears from each gear's HPSTC, depth E (docs/theory.md#closed-form-checks)."""
     ra = model.geo.roll_angles()
     row, kinds = design_row(None, model.geo)
     batch = DesignBatch.of(row.copy(), kinds)
@@ -97,7 +97,7 @@ def test_extended_contact_switches_on_with_load():
           for t in (1.0, 50.0, 340.0, 1000.0)]
     assert fr[0] < 1e-3  # almost no corner contact at 1 N m
     assert fr[0] < fr[1] < fr[2] < fr[3]
-    assert fr[2] > 0.02  # the nominal load reaches beyond the path ends (NOTES.md §A)
+    assert fr[2] > 0.02  # the nominal load reaches beyond the path ends (docs/theory.md#tooth-compliance)
     off = ContactModel("kahraman1997", ContactSettings(samples=40, slices=1, extended_contact=False))
     assert off.evaluate_rows(*off.rows_of(Modifications())).extended_load_fraction[0] == 0.0
 
@@ -144,7 +144,7 @@ def test_harmonics_refused_below_15_samples():
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
 def test_single_pair_stiffness_in_iso_band(case):
     # ISO 6336-1 method B c′ is the single-pair stiffness per face width of *solid* disc gears.
-    # Both cases have 40 mm bores: NOTES.md §A (finite-element study) puts the body wind-up at
+    # Both cases have 40 mm bores: docs/theory.md#tooth-compliance (finite-element study) puts the body wind-up at
     # 1/4–1/3 of the mesh compliance, which c′ omits, and method B itself scatters by about
     # ±10 % (ISO 6336-1 §9). Band: [(2/3)·0.9, 1.05] = [0.6, 1.05] × c′. Unmodified pair at the
     # operating pitch point (single contact for both cases), nominal load.
@@ -214,7 +214,7 @@ _TRACTOR = ContactModel("tractor28x43", ContactSettings(samples=15, slices=3))
                                                                                  max_size=4),
        torque=st.floats(20.0, 1200.0))
 def test_random_designs_give_positive_finite_stiffness(u, kinds, torque):
-    # property (STYLE.md 11): any in-bound design, any load: STE > 0, k > 0, finite, status ok
+    # property (docs/architecture.md#conventions): any in-bound design, any load: STE > 0, k > 0, finite, status ok
     m = _TRACTOR
     geo = m.geo
     ra = geo.roll_angles()

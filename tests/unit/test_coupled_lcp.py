@@ -19,7 +19,8 @@ from gearmod.spec import load_case
 from gearmod.status import STATUS_ALLOC
 
 CASES = ("kahraman1997", "tractor28x43")
-PARITY = 1e-9  # twin and kernel run the same arithmetic; differences are rounding only (STYLE.md §5)
+# twin and kernel run the same arithmetic; differences are rounding only (docs/architecture.md#kernel-and-twin)
+PARITY = 1e-9
 
 
 @pytest.fixture(autouse=True)

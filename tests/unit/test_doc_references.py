@@ -164,7 +164,6 @@ def test_links_between_docs_pages_resolve():
     assert not problems, "\n".join(problems)
 
 
-@pytest.mark.xfail(strict=True, reason="references are replaced after the engine merge")
 def test_no_spec_citations_and_no_broken_docs_references():
     """No file cites the spec's pages; every docs/x.md#anchor citation resolves."""
     files = repository_files()

@@ -1,4 +1,4 @@
-"""Unit tests of the normalised gear model (gearmod.dynamics.model / .sweep), MODEL.md §6.
+"""Unit tests of the normalised gear model (gearmod.dynamics.model / .sweep), docs/theory.md#dynamics.
 
 Synthetic inputs only (the contact analysis is not needed): k0 = 1e8 N/m, m_e = 1 kg, b = 0.1 mm, so
 σ̄ = σ·b = 1e4 at the default σ = 1e8 1/m and T̄ = T_g/(b k0).
@@ -110,7 +110,7 @@ def test_backlash_function_limits():
 def test_linear_limit_first_order_amplitude(omega):
     """Small ripple, no contact loss: harmonic-1 amplitude of x̄ against first-order perturbation.
 
-    Derivation (MODEL.md §6): with x̄ > 1 throughout, f̄(x̄) = x̄ − 1 (tanh saturated, σ̄ = 1e4). Put
+    Derivation (docs/theory.md#dynamics): with x̄ > 1 throughout, f̄(x̄) = x̄ − 1 (tanh saturated, σ̄ = 1e4). Put
     x̄ = 1 + T̄ + y: (1 + k̄ cos(Ωτ − φ))(T̄ + y) = T̄ gives y'' + 2ζy' + y = −k̄ T̄ cos(Ωτ − φ) − k̄ cos(·) y.
     Dropping the last (second-order) term, |y_1| = T̄ k̄ / sqrt((1 − Ω²)² + (2ζΩ)²).
     Tolerance: the neglected term feeds back to harmonic 1 only at relative order (k̄A)(k̄A'), A, A' the

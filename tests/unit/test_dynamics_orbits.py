@@ -46,7 +46,10 @@ def sweeps(model):
 
 
 def test_liouville_determinant(branches):
-    """det M = exp(−2ζT), T = 2π/Ω (NOTES.md §C). Sensitivities at CVODES rtol 1e-10: measured ≲ 1e-8."""
+    """det M = exp(−2ζT), T = 2π/Ω (docs/theory.md#closed-form-checks).
+
+    Sensitivities at CVODES rtol 1e-10: measured ≲ 1e-8.
+    """
     orbits = [o for b in branches.branches for o in b.orbits]
     assert len(orbits) > 10
     for o in orbits:

@@ -1,4 +1,4 @@
-"""Geometry of the pair: involute identities, generation, landmarks, backlash (MODEL.md §1)."""
+"""Geometry of the pair: involute identities, generation, landmarks, backlash (docs/theory.md#geometry)."""
 
 import math
 from dataclasses import replace
@@ -46,7 +46,7 @@ def test_involute_identities(case):
 
 
 def test_tractor_thickness_from_addendum_modification():
-    # CASES.md: s = m(π/2 + 2x tan α) reproduces the stated thicknesses (6.115 / 6.713 mm, 3 decimals)
+    # docs/cases.md: s = m(π/2 + 2x tan α) reproduces the stated thicknesses (6.115 / 6.713 mm, 3 decimals)
     pair = load_case("tractor28x43")
     for gear, s_mm in ((pair.pinion, 6.115), (pair.gear, 6.713)):
         x = gear.addendum_modification_m
@@ -59,9 +59,9 @@ def test_tractor_thickness_from_addendum_modification():
 
 def test_kahraman_backlash_and_infeed():
     geo = pair_geometry(load_case("kahraman1997"))
-    # CASES.md: stated circumferential backlash 0.1447 mm; tolerance 0.002 mm from the issue
+    # docs/cases.md: stated circumferential backlash 0.1447 mm; tolerance 0.002 mm from the issue
     assert geo.backlash_circumferential_m * 1e3 == pytest.approx(0.1447, abs=0.002)
-    # rack infeed x_E m ≈ −0.10 mm (CASES.md)
+    # rack infeed x_E m ≈ −0.10 mm (docs/cases.md)
     assert geo.pinion.generating_shift_m * 1e3 == pytest.approx(-0.10, abs=0.005)
     # standard centre distance: operating = reference pressure angle
     assert math.degrees(geo.alpha_w) == pytest.approx(20.0, abs=1e-9)

@@ -1,4 +1,4 @@
-"""Spec files, DESIGN files, built-in cases and bad input (INTERFACE.md, MODEL.md §1–2)."""
+"""Spec files, DESIGN files, built-in cases and bad input (docs/contract.md, docs/theory.md#geometry)."""
 
 import math
 import tomllib

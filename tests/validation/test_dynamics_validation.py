@@ -1,4 +1,4 @@
-"""Validation of the dynamic model on kahraman1997 between Ω = 0.7 and 1.3 (issue 6, MODEL.md §6).
+"""Validation of the dynamic model on kahraman1997 between Ω = 0.7 and 1.3 (issue 6, docs/theory.md#dynamics).
 
 Expected behaviour (Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217; the method paper Barbieri et
 al., IFToMM 2007): loss of contact near Ω ≈ 1, a softening jump and hysteresis between the upward and

@@ -1,8 +1,9 @@
 """Extended contact of kahraman1997 against the finite-element findings.
 
-NOTES.md §A (an earlier plane-strain FE study of the built-in pairs, whole gear, bore clamped): with the
-body coupling, extended contact at the kahraman1997 load reaches about 1 mm beyond both ends of the path.
-Band for "about 1 mm": 0.7–1.5 mm. NOTES adds that no position is then in true single contact; gearmod's
+docs/theory.md#tooth-compliance (an earlier plane-strain FE study of the built-in pairs, whole gear, bore
+clamped): with the body coupling, extended contact at the kahraman1997 load reaches about 1 mm
+beyond both ends of the path.
+Band for "about 1 mm": 0.7–1.5 mm. That study also found no position then in true single contact; gearmod's
 own FE reference (gearmod.compliance.fe, shipped fixtures) finds single contact over ~5 % of the cycle,
 so the fast model is held to gearmod's FE instead: single-contact fraction within 3 points and the
 reach beyond the path within 15 % (the FE-calibrated fast model's compliance agrees to ~2 %,

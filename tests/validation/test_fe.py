@@ -162,7 +162,7 @@ def test_fe_tables_physics(case):
 
 @pytest.mark.parametrize("case", CASES)
 def test_fe_windup_share_matches_notes(case):
-    """NOTES.md §A: the body wind-up common to the loaded teeth is a quarter to a third of the
+    """docs/theory.md#tooth-compliance: the body wind-up common to the loaded teeth is a quarter to a third of the
     mesh compliance (earlier throw-away FE study). Here: neighbour coupling / (single-pair
     structural + Hertz at the nominal load) in 0.2–0.45 (band widened for the different
     reference split of the two studies)."""
