@@ -56,7 +56,8 @@ JSON ``s11_case_readings.json`` keys:
   datum_offset {delta_deg_converged, delta_deg_m15, delta_loa_mm, slope_um_per_deg},
   uncertainty {fe_original_ppte_um, fe_sweep_ppte_um, rel_fe_original, rel_m15_original,
   rel_fe_sweep, total_rel_original}, spread {original_um [min, max], sweep_um [min, max]} over the
-  readings that keep the gearmod model, static_threshold {original, sweep, ga}: T̄,
+  readings that keep the gearmod model, ga_vs_sweep {n_readings, ga_best_below_sweep,
+  ga_median_below_sweep (keys of the readings)}, static_threshold {original, sweep, ga}: T̄,
   speed_axis: [{key, description, Omega_at_500, Omega_at_22000, resonance_in_range,
   omega_n_for_fig10_rad_per_s, k0_for_fig10_N_per_um, k0_ratio_to_gearmod, k0_ratio_to_iso}],
   omega_n_rad_per_s, k0_N_per_m, iso_c_gamma_alpha_b_N_per_m, counts {...}},
@@ -419,7 +420,7 @@ def main(argv=None) -> dict:
     seeds = [args.seed] if args.quick else [args.seed + k for k in range(10)]
     gens = 10 if args.quick else None
 
-    rows, ga_cache, variants = [], {}, {}
+    rows, ga_cache, variants, ga_cache_by_key = [], {}, {}, {}
     for rd in readings(pair, geo):
         variants[rd["key"]] = rd["pair"]
         valid, reason, text = text_checks(rd["table"], ra)
@@ -442,6 +443,7 @@ def main(argv=None) -> dict:
             else:
                 ga = ga_of(vp, seeds, gens)
                 ga_cache[key] = (rd["key"], ga)
+                ga_cache_by_key[rd["key"]] = ga
                 row["ga"], row["ga_same_as"] = ga, None
             row["vs_paper_ga"] = ga["best_ppte_um"] / p_ga
         rows.append(row)
@@ -456,6 +458,12 @@ def main(argv=None) -> dict:
         return min(ok, key=lambda r: abs(math.log(r[field] / p_orig)))["key"]
 
     closest_original = {"converged": closest("original_ppte_um"), "m15": closest("original_ppte_15_um")}
+    # the paper's conclusion (Sec. V) under every reading: the GA's best (and median) PPTE below the sweep's
+    ga_vs_sweep = {"n_readings": len(ok),
+                   "ga_best_below_sweep": [r["key"] for r in ok if r["vs_paper_ga"] * p_ga < r["sweep"]["ppte_um"]],
+                   "ga_median_below_sweep": [r["key"] for r in ok
+                                             if (r["ga"] or ga_cache_by_key[r["ga_same_as"]])["median_ppte_um"]
+                                             < r["sweep"]["ppte_um"]]}
 
     # the model's own uncertainty on the tractor numbers
     from gearmod.problems import make_problem
@@ -539,6 +547,7 @@ def main(argv=None) -> dict:
     doc = {
         "mode": "quick" if args.quick else "full", "seed": args.seed, "paper": PAPER,
         "tractor": {"landmarks_deg": ra, "readings": rows, "closest_original": closest_original,
+                    "ga_vs_sweep": ga_vs_sweep,
                     "datum_offset": datum, "uncertainty": unc, "spread": spread, "static_threshold": thr,
                     "speed_axis": axis["rows"], "omega_n_rad_per_s": axis["omega_n_rad_per_s"],
                     "k0_N_per_m": axis["k0_N_per_m"], "equivalent_mass_kg": axis["equivalent_mass_kg"],
@@ -576,6 +585,8 @@ def main(argv=None) -> dict:
               "the method's sweep grids × 15 samples must equal the paper's 125 430 FE computations")
         check(kah["bore_for_kpp_mm"] is None or abs(kah["bore_for_kpp_mm"] - kah["bore_for_omega_mm"]) > 5.0,
               "one bore must not match both the paper's ω_n and its k(t) peak-to-peak (else the bore explains both)")
+        check(len(ga_vs_sweep["ga_best_below_sweep"]) > len(ok) / 2,
+              "the GA's best must beat the sweep under most readings (paper, Sec. V)")
         check(case["ga"]["median_ppte_15_um"] <= case["sweep"]["ppte_15_opt_um"]
               and case["ga"]["best_ppte_um"] <= case["sweep"]["ppte_um"],
               "the method's GA must beat the sweep (paper, Sec. V) at 2 500 vs 8 362 evaluations")

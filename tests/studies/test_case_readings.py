@@ -47,8 +47,8 @@ def test_s11_case_readings_quick(tmp_path):
     assert doc["mode"] == "quick" and "commit" in doc["provenance"]
 
     t = doc["tractor"]
-    for key in ("landmarks_deg", "readings", "closest_original", "datum_offset", "uncertainty", "spread",
-                "static_threshold", "speed_axis", "counts"):
+    for key in ("landmarks_deg", "readings", "closest_original", "ga_vs_sweep", "datum_offset", "uncertainty",
+                "spread", "static_threshold", "speed_axis", "counts"):
         assert key in t, key
     rows = {r["key"]: r for r in t["readings"]}
     # the paper's quoted numbers are carried with their place in the paper
@@ -67,7 +67,9 @@ def test_s11_case_readings_quick(tmp_path):
     assert abs(rows["case"]["original_ppte_um"] - 8.134) < 0.01
     # readings that only move the crowning or tip round leave the relief table as stated
     assert rows["no_crowning"]["relief_table_deg_um"] == rows["case"]["relief_table_deg_um"]
-    assert set(t["closest_original"].values()) <= {k for k, r in rows.items() if r["valid"]}
+    valid = {k for k, r in rows.items() if r["valid"]}
+    assert set(t["closest_original"].values()) <= valid
+    assert t["ga_vs_sweep"]["n_readings"] == len(valid) and set(t["ga_vs_sweep"]["ga_best_below_sweep"]) <= valid
     # the datum offset reproduces the paper's original PPTE by moving the tip starts later (positive)
     assert t["datum_offset"]["delta_deg_converged"] > 0 and t["datum_offset"]["slope_um_per_deg_at_case"] < 0
     # sweep grids × 15 samples: the paper's count is a fixed arithmetic fact of the method's grids
