@@ -14,7 +14,7 @@ What it computes:
 
 1. tractor28x43, original reliefs of the case table under each reading (roll-angle datum: base-circle
    roll (the case), pressure angle, roll distance over the reference or operating pitch radius,
-   measured from the SAP or from the form point; pinion/gear columns swapped; relief starts at the
+   measured from the SAP, the form point or the pitch point; pinion/gear columns swapped; relief starts at the
    single-contact points HPSTC/LPSTC; root ends at the SAP (the paper's sentence) or at the form
    point; magnitudes reached at the tip-round tangency or measured circumferentially; tip edge
    round 0.05 / 0.15 / 0.6 mm instead of the 0.1·m = 0.3 mm default; no crowning; bore 30 / 50 mm
@@ -164,6 +164,8 @@ def readings(pair, geo) -> list[dict]:
         _map_rolls(T, lambda w, v: ra[w]["sap"] + v))
     add("from_form", "roll-angle datum", "measured from the begin of the involute (ε = ε_form + value)",
         _map_rolls(T, lambda w, v: ra[w]["form"] + v))
+    add("from_pitch", "roll-angle datum", "degrees of rotation from the pitch point (ε = ε_pitch + value)",
+        _map_rolls(T, lambda w, v: ra[w]["pitch"] + v))
     add("swapped", "hand", "pinion and gear columns of the relief table exchanged",
         {"pinion": T["gear"], "gear": T["pinion"]})
     add("starts_at_single_contact", "relief start",
@@ -459,11 +461,13 @@ def main(argv=None) -> dict:
 
     closest_original = {"converged": closest("original_ppte_um"), "m15": closest("original_ppte_15_um")}
     # the paper's conclusion (Sec. V) under every reading: the GA's best (and median) PPTE below the sweep's
+    def ga_for(r):
+        return r["ga"] or ga_cache_by_key[r["ga_same_as"]]
+
     ga_vs_sweep = {"n_readings": len(ok),
-                   "ga_best_below_sweep": [r["key"] for r in ok if r["vs_paper_ga"] * p_ga < r["sweep"]["ppte_um"]],
+                   "ga_best_below_sweep": [r["key"] for r in ok if ga_for(r)["best_ppte_um"] < r["sweep"]["ppte_um"]],
                    "ga_median_below_sweep": [r["key"] for r in ok
-                                             if (r["ga"] or ga_cache_by_key[r["ga_same_as"]])["median_ppte_um"]
-                                             < r["sweep"]["ppte_um"]]}
+                                             if ga_for(r)["median_ppte_um"] < r["sweep"]["ppte_um"]]}
 
     # the model's own uncertainty on the tractor numbers
     from gearmod.problems import make_problem
@@ -561,8 +565,14 @@ def main(argv=None) -> dict:
     # ---------------------------------------------------------------- checks of the study's question
     check(case["valid"] and case["text"]["c1_tip_starts_in_range"] and case["text"]["c2_root_starts_in_range"],
           "the case reading must put the tabulated starts in the ranges the paper's text gives")
-    check(not by["from_sap"]["valid"] and not by["from_form"]["valid"],
-          "roll angles measured from the SAP or the form point must fall off the tooth (they are excluded)")
+    check(not any(by[k]["valid"] for k in ("from_sap", "from_form", "from_pitch")),
+          "roll angles measured from the SAP, the form point or the pitch point must fall off the tooth")
+    best_gap = min(abs(r["vs_paper_original"] - 1.0) for r in ok)
+    check(best_gap > unc["total_rel_original"],
+          f"a single reading reproduces the paper's original PPTE within the model's uncertainty ({best_gap:.3f}): "
+          "the docs say none does")
+    check(datum["slope_um_per_deg_at_case"] < 0 and datum["delta_deg_converged"] is not None,
+          "the original PPTE must fall as the tip reliefs start later, and reach the paper's value within 3 deg")
     gap = abs(case["original_ppte_um"] / p_orig - 1.0)
     check(gap > 2 * unc["total_rel_original"],
           f"the case's original PPTE differs from the paper's by {100 * gap:.0f} %, not more than twice the model's "
@@ -583,6 +593,9 @@ def main(argv=None) -> dict:
     if not args.quick:
         check(counts["sweep_fe_computations_at_15"] == PAPER["sweep_fe_computations"]["value"],
               "the method's sweep grids × 15 samples must equal the paper's 125 430 FE computations")
+        b = kah["best"]
+        check(max(abs(b["err_omega"]), abs(b["err_kpp"])) < 0.02,
+              "some unstated (bore, tip edge) of kahraman1997 must give both the paper's ω_n and k_pp within 2 %")
         check(kah["bore_for_kpp_mm"] is None or abs(kah["bore_for_kpp_mm"] - kah["bore_for_omega_mm"]) > 5.0,
               "one bore must not match both the paper's ω_n and its k(t) peak-to-peak (else the bore explains both)")
         check(len(ga_vs_sweep["ga_best_below_sweep"]) > len(ok) / 2,
