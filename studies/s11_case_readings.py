@@ -50,20 +50,28 @@ JSON ``s11_case_readings.json`` keys:
   c2_root_starts_in_range, c3_root_end_minus_sap_deg [pinion, gear]}, relief_table_deg_um
   {pinion, gear: {tip_start, tip_mag, root_start, root_end, root_mag}}, original_ppte_um,
   original_ppte_15_um, vs_paper_original (ratio), sweep {ppte_um, ppte_15_um, n_evals,
-  ppte_15_opt_um (optimised at 15 samples)}, ga {seeds, best_ppte_um, median_ppte_um,
-  best_ppte_15_um, median_ppte_15_um, n_evals_per_run} or null (same problem as another reading:
-  ga_same_as), vs_paper_sweep, vs_paper_ga}], closest_original {converged, m15},
-  datum_offset {delta_deg_converged, delta_deg_m15, delta_loa_mm, slope_um_per_deg},
+  ppte_15_opt_um (optimised at 15 samples)}, ga {seeds, best_ppte_um, median_ppte_um, all_ppte_um,
+  best_ppte_15_um, median_ppte_15_um, all_ppte_15_um, best_params, n_evals_per_run} or null (the
+  same problem as the reading named in ga_same_as), vs_paper_sweep, vs_paper_ga}],
+  closest_original {converged, m15},
+  datum_offset {delta_deg_converged, delta_deg_m15, delta_loa_mm_pinion, slope_um_per_deg_at_case},
   uncertainty {fe_original_ppte_um, fe_sweep_ppte_um, rel_fe_original, rel_m15_original,
   rel_fe_sweep, total_rel_original}, spread {original_um [min, max], sweep_um [min, max]} over the
   readings that keep the gearmod model, ga_vs_sweep {n_readings, ga_best_below_sweep,
   ga_median_below_sweep (keys of the readings)}, static_threshold {original, sweep, ga}: T̄,
   speed_axis: [{key, description, Omega_at_500, Omega_at_22000, resonance_in_range,
-  omega_n_for_fig10_rad_per_s, k0_for_fig10_N_per_um, k0_ratio_to_gearmod, k0_ratio_to_iso}],
-  omega_n_rad_per_s, k0_N_per_m, iso_c_gamma_alpha_b_N_per_m, counts {...}},
+  omega_n_over_7_in_range, omega_n_for_fig10_rad_per_s, k0_for_fig10_N_per_um, k0_ratio_to_gearmod,
+  k0_ratio_to_iso}], omega_n_rad_per_s, k0_N_per_m, equivalent_mass_kg, iso_c_gamma_alpha_b_N_per_m,
+  counts {sweep_evaluations, sweep_fe_computations_at_15, paper_sweep_fe_computations,
+  paper_ga_evaluations_at_15, paper_ga_evaluations_per_iteration_at_15, gearmod_ga_evaluations,
+  paper_fe_computations_per_evaluation_at_2500, paper_ga_over_sweep_cost, gearmod_ga_over_sweep_cost},
+  sweep_grid},
   kahraman {grid: [{bore_mm, tip_round_mm, k0_N_per_m, k_pp_N_per_m, omega_n_mean_rad_per_s,
-  omega_n_max_rad_per_s, err_omega, err_kpp}], best, bore_for_omega_mm, bore_for_kpp_mm,
-  bore_from_mass_mm, bore_from_inertia_mm (null: no bore gives it), fe {k0_N_per_m, k_pp_N_per_m}},
+  omega_n_max_rad_per_s, err_omega, err_kpp, err_omega_from_max}], best, bore_for_omega_mm,
+  bore_for_kpp_mm, bore_from_mass_mm, bore_from_inertia_mm (null: no bore gives it),
+  section_inertia_at_15mm_kg_m2, section_mass_at_40mm_kg, section_inertia_at_40mm_kg_m2, case
+  {k0_N_per_m, k_pp_N_per_m, omega_n_mean_rad_per_s, omega_n_max_rad_per_s},
+  fe {k0_N_per_m, k_pp_N_per_m}, rel_fe_k0, rel_fe_kpp},
   figures, provenance {commit, dirty}, seconds.
 """
 

@@ -63,8 +63,15 @@ def test_s11_case_readings_quick(tmp_path):
             assert r["sweep"]["ppte_um"] <= r["original_ppte_um"] + 1e-9
         else:
             assert r["invalid_reason"] and "original_ppte_um" not in r
-    # the built-in case is evaluated unchanged: the "case" reading is the case (study 3's 8.134 µm)
-    assert abs(rows["case"]["original_ppte_um"] - 8.134) < 0.01
+    # the "case" reading is the built-in case itself, unchanged: the same PPTE as analysing the case directly
+    from gearmod.analysis import analyze
+    from gearmod.contact import ContactSettings
+    from gearmod.spec import load_case
+
+    pair = load_case("tractor28x43")
+    for key, samples in (("original_ppte_um", None), ("original_ppte_15_um", 15)):
+        direct = analyze(pair, pair.baseline, settings=ContactSettings(samples=samples))["ppte_um"]
+        assert abs(rows["case"][key] - direct) <= 1e-9 * direct, (key, rows["case"][key], direct)
     # readings that only move the crowning or tip round leave the relief table as stated
     assert rows["no_crowning"]["relief_table_deg_um"] == rows["case"]["relief_table_deg_um"]
     valid = {k for k, r in rows.items() if r["valid"]}
