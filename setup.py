@@ -15,7 +15,7 @@ from setuptools import Extension, setup
 def _source_hash() -> str:
     """Digest of the kernel sources, compiled in as SOURCE_HASH (same as gearmod._source_tree.source_hash)."""
     h = hashlib.sha256()
-    for p in sorted((Path(__file__).resolve().parent / "cython_ext").glob("*.px[id]")):
+    for p in sorted((Path(__file__).resolve().parent / "cython_ext").glob("*.p[xy][xid]")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]

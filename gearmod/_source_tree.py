@@ -52,13 +52,13 @@ def install_problems_finder() -> None:
 
 
 def source_hash(folder: Path = KERNEL_SOURCES) -> str:
-    """SHA-256 (first 16 hex digits) of the kernel sources ``*.pyx`` and ``*.pxi``, in name order.
+    """SHA-256 (first 16 hex digits) of the kernel sources (``*.pyx``, ``*.pxi``, ``*.pxd``), in name order.
 
     setup.py compiles the same digest into the extension (``SOURCE_HASH``), so a binary can be
     matched with the sources it was built from.
     """
     h = hashlib.sha256()
-    for p in sorted(folder.glob("*.px[id]")):
+    for p in sorted(folder.glob("*.p[xy][xid]")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     return h.hexdigest()[:16]

@@ -69,3 +69,16 @@ def test_the_finder_is_inactive_for_an_installed_layout(tmp_path):
         assert not _source_tree.is_source_checkout()
     finally:
         _source_tree.PACKAGE_DIR, _source_tree.ROOT = orig
+
+
+def test_the_source_digest_covers_every_kernel_source():
+    """The digest must change when any .pyx/.pxi/.pxd changes (an empty glob once hashed nothing)."""
+    import hashlib
+
+    from gearmod import _source_tree
+
+    sources = sorted(_source_tree.KERNEL_SOURCES.glob("*.p[xy][xid]"))
+    assert any(p.suffix == ".pyx" for p in sources)
+    assert _source_tree.source_hash() != hashlib.sha256(b"").hexdigest()[:16]
+    assert len(sources) == len(list(_source_tree.KERNEL_SOURCES.glob("*.pyx"))) + len(
+        list(_source_tree.KERNEL_SOURCES.glob("*.px[id]")))
