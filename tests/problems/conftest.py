@@ -123,27 +123,57 @@ def fake_model(tractor):
     return FakeContactModel(tractor, FakeContactSettings(samples=15))
 
 
-def real_kernel_available() -> bool:
-    try:
-        from gearmod.contact import ContactModel, ContactSettings  # noqa: F401
-    except Exception:
-        return False
-    return True
-
-
 @pytest.fixture(scope="session")
 def real_model(tractor):
-    """The real contact kernel at the method's 15 samples (skips until gearmod.contact lands)."""
-    if not real_kernel_available():
-        pytest.skip("gearmod.contact (the contact kernel) is not available yet")
+    """The real contact kernel at the method's 15 samples.
+
+    No skip: the kernel is part of the package (a missing or stale build is an ImportError that
+    fails the tests using it, with the rebuild instruction in its message).
+    """
     from gearmod.problems.problems import contact_model
 
     return contact_model(tractor, 15, "analytical")
 
 
+class RandomSearch:
+    """Random search with the budget and seed of a run: the baseline an optimiser must beat.
+
+    ``n`` designs drawn uniformly in the problem's box (``problem.space`` bounds ``xl``..``xu``, the
+    box every algorithm searches) by ``numpy.random.default_rng(seed)``, evaluated in one batch
+    by the same problem. Flagged designs carry the problem's penalty (F >= 1e3), as for the
+    algorithms.
+    """
+
+    @staticmethod
+    def designs(problem, n: int, seed: int) -> np.ndarray:
+        return np.random.default_rng(seed).uniform(problem.xl, problem.xu, (int(n), problem.n_var))
+
+    def best(self, problem, n: int, seed: int) -> float:
+        """Least objective (PPTE [µm] for the ppte problem) of ``n`` random designs."""
+        F = problem.evaluate(self.designs(problem, n, seed), return_values_of=["F"])
+        return float(F[:, 0].min())
+
+    def hypervolume(self, problem, n: int, seed: int, ref_point) -> float:
+        """Hypervolume (pymoo HV, reference ``ref_point``) of the non-dominated feasible random designs."""
+        from pymoo.indicators.hv import HV
+        from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
+
+        F = problem.evaluate(self.designs(problem, n, seed), return_values_of=["F"])
+        F = F[np.all(F < 1e3, axis=1)]
+        if len(F) == 0:
+            return 0.0
+        front = NonDominatedSorting().do(F, only_non_dominated_front=True)
+        return float(HV(ref_point=np.asarray(ref_point, dtype=float))(F[front]))
+
+
+@pytest.fixture(scope="session")
+def random_search():
+    return RandomSearch()
+
+
 @pytest.fixture(scope="session", params=["fake", "real"])
 def any_model(request, tractor):
-    """Both kernels: the fake (always) and the real one (when it is there)."""
+    """Both kernels: the fake and the real one."""
     if request.param == "fake":
         return FakeContactModel(tractor, FakeContactSettings(samples=15))
     return request.getfixturevalue("real_model")

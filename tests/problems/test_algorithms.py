@@ -1,7 +1,37 @@
-"""The same problem solved by the method's GA, NSGA-II, the sweep, DE, CMA-ES and PSO."""
+"""The same problem solved by the method's GA, NSGA-II, the sweep, DE, CMA-ES and PSO: the record.
 
+Whether each algorithm is better than random search is tested in test_efficacy.py and
+test_tractor_ga.py. Here: the record of a short run reports what the algorithm really found.
+The kernel is wrapped by a recorder that sees every design the run evaluates (the algorithm's
+and the record's re-evaluations), so the record's best PPTE must be the least PPTE the kernel
+returned (to rounding of the ×1e6 unit change): this fails if the monitor tracks the wrong
+design (e.g. the last generation's best of the non-elitist GA instead of the best ever seen).
+"""
+
+import math
+
+import numpy as np
 import pytest
 from gearmod.problems.runner import RunSpec, run_optimisation
+
+
+class RecordingModel:
+    """The real kernel, recording the PPTE [µm] of every design it evaluates (flagged: +inf)."""
+
+    def __init__(self, model):
+        self.model = model
+        self.ppte_um: list[np.ndarray] = []
+        self.n_rows = 0
+
+    def __getattr__(self, name):
+        return getattr(self.model, name)
+
+    def evaluate_rows(self, rows, kinds, torque_Nm=None):
+        res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque_Nm)
+        ok = np.asarray(res.status) == 0
+        self.ppte_um.append(np.where(ok, np.asarray(res.ppte_m) * 1e6, np.inf))
+        self.n_rows += len(rows)
+        return res
 
 
 @pytest.mark.parametrize(
@@ -9,22 +39,51 @@ from gearmod.problems.runner import RunSpec, run_optimisation
     [
         ("ga", "binary", {"generations": 6}),
         ("ga", "real", {"generations": 6}),
-        ("nsga2", "binary", {"generations": 6}),
-        ("nsga2", "real", {"generations": 6}),
         ("de", None, {"evals": 300}),
         ("cmaes", None, {"evals": 300}),
         ("pso", None, {"evals": 300}),
+        ("sweep", None, {}),
     ],
 )
-def test_every_optimiser_improves_on_random_designs(real_model, algorithm, encoding, budget):
-    rec = run_optimisation(RunSpec(algorithm=algorithm, encoding=encoding, samples=15, seed=1, **budget))
-    assert rec["n_evals"] >= 250
+def test_record_best_is_the_best_design_evaluated(real_model, algorithm, encoding, budget):
+    rec_model = RecordingModel(real_model)
+    rec = run_optimisation(
+        RunSpec(algorithm=algorithm, encoding=encoding, samples=15, seed=1, **budget), model=rec_model
+    )
+    seen = np.concatenate(rec_model.ppte_um)
+    # the record re-evaluates the best and the baseline outside the algorithm's count
+    assert rec_model.n_rows == rec["n_evals"] + 2
+    if algorithm == "sweep":
+        assert rec["n_evals"] == 8362 and len(rec["maps"]) == 4
+    else:
+        assert rec["n_evals"] >= 250
     assert rec["best"]["status"] == 0
-    # a short run lands far below the worst designs of the space (PPTE of random designs: 4..30 µm)
-    assert rec["best"]["ppte_um"] < 0.8 * rec["baseline"]["ppte_um"] + 1.0
+    assert rec["best"]["ppte_um"] == pytest.approx(float(seen.min()), rel=1e-12)
+    # the history ends at the best (best-so-far curve)
+    assert rec["history"]["best"][-1] == pytest.approx(rec["best"]["ppte_um"], rel=1e-12)
 
 
-def test_sweep_on_the_same_problem(real_model):
-    rec = run_optimisation(RunSpec(algorithm="sweep", samples=15))
-    assert rec["n_evals"] == 8362 and len(rec["maps"]) == 4
-    assert rec["best"]["ppte_um"] < rec["baseline"]["ppte_um"]
+@pytest.mark.parametrize("encoding", ["binary", "real"])
+def test_nsga2_front_is_non_dominated_among_all_designs_evaluated(real_model, encoding):
+    """Every design the run evaluated is dominated by (or equal to) a member of the record's front."""
+    calls = []
+
+    class Both(RecordingModel):
+        def evaluate_rows(self, rows, kinds, torque_Nm=None):
+            res = super().evaluate_rows(rows, kinds, torque_Nm=torque_Nm)
+            ok = np.asarray(res.status) == 0
+            calls.append(np.where(ok, np.asarray(res.harmonic_objective_m) * 1e6, np.inf))
+            return res
+
+    m = Both(real_model)
+    rec = run_optimisation(
+        RunSpec(algorithm="nsga2", encoding=encoding, objective="both", samples=15, seed=1, generations=6), model=m
+    )
+    seen = np.column_stack([np.concatenate(m.ppte_um), np.concatenate(calls)])
+    seen = seen[np.all(np.isfinite(seen), axis=1)]
+    front = np.array([[e["ppte_um"], e["harmonic_objective_um"]] for e in rec["front"]])
+    assert len(front) >= 2
+    tol = 1e-9
+    for f in seen:
+        assert np.any(np.all(front <= f + tol * np.abs(f), axis=1)), f"design {f} not covered by the front"
+    assert all(math.isfinite(v) for v in rec["history"]["hypervolume"])

@@ -1,0 +1,106 @@
+"""Every optimiser offered against random search with the same budget and seeds (issue 20).
+
+Problem: tractor28x43, PPTE (or PPTE + harmonic objective for NSGA-II), the method's 8 variables,
+the real kernel at M = 15 samples per mesh cycle. Random search (``random_search`` fixture):
+the run's own number of evaluations (``n_evals`` of its record), drawn uniformly in the same box
+(``problem.xl``..``problem.xu``) with ``numpy.random.default_rng(seed)``, seeds 1..10 as the runs.
+
+Statistic (single objective): the median over seeds 1..10 of the best PPTE an algorithm finds
+must be strictly below the *best* of the ten random searches. Why this margin is robust: if an
+algorithm were no better than random search, its ten results and random search's ten would be
+exchangeable, and the median of one sample falls below the minimum of the other only if the
+five smallest of the twenty values all come from it: probability C(15,5)/C(20,10) = 3003/184756
+= 1.6 %. Ties (PPTE at M = 15 takes a few repeated values near the optimum, e.g. 1.353 and
+1.443 µm) count against the algorithm (strict ``<``). Multi-objective (NSGA-II): the same test
+on the hypervolume (pymoo HV, the run's reference point 1.1·max(F(baseline), F(unmodified))):
+the median hypervolume must exceed the largest of the ten random searches'.
+
+Measured on this branch (``python -m pytest tests/problems/test_efficacy.py -s`` prints them),
+median [range] over seeds 1..10, algorithm vs random search at the same budget:
+
+===========  =======  ======================  ======================
+algorithm    evals    algorithm               random search
+===========  =======  ======================  ======================
+ga (real)    2500     1.353 [1.353..1.443]    1.560 [1.443..1.648] µm
+de           1000     1.353 [1.352..1.443]    1.601 [1.471..2.016] µm
+cmaes        ≤ 500    1.353 [1.353..1.353]    1.917 [1.471..2.225] µm
+pso          500      1.353 [1.353..1.443]    1.817 [1.471..2.225] µm
+nsga2 (bin)  1000     HV 13.07 [12.76..13.24]  HV 12.26 [11.61..12.56]
+nsga2 (real) 1000     HV 13.01 [12.47..13.14]  HV 12.26 [11.61..12.56]
+sweep        8362     1.475 (deterministic)   1.449 [1.353..1.606] µm
+===========  =======  ======================  ======================
+
+The method's GA (binary, 2 500 evaluations) is tested the same way in test_tractor_ga.py.
+The heuristic sweep is *not* better than random search with its budget (it lands at the 6th of
+11 places): a strict expected failure records it, and turns into a failure if the sweep
+improves (or random search gets worse) so that the test is revisited.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gearmod.problems.runner import RunSpec, build_problem, run_optimisation
+
+SEEDS = range(1, 11)
+
+SINGLE = [
+    pytest.param("ga", "real", {"generations": 50}, id="ga-real-2500"),
+    pytest.param("de", None, {"evals": 1000}, id="de-1000"),
+    pytest.param("cmaes", None, {"evals": 500}, id="cmaes-500"),
+    pytest.param("pso", None, {"evals": 500}, id="pso-500"),
+]
+
+
+def _summary(v) -> str:
+    v = np.asarray(v, dtype=float)
+    return f"median {np.median(v):.4g} [{v.min():.4g}..{v.max():.4g}]"
+
+
+def compare_single(algorithm, encoding, budget, random_search):
+    """(algorithm bests, random bests) over SEEDS; both at the run's own n_evals."""
+    problem, _ = build_problem(RunSpec(samples=15))
+    alg, rnd = [], []
+    for seed in SEEDS:
+        rec = run_optimisation(RunSpec(algorithm=algorithm, encoding=encoding, samples=15, seed=seed, **budget))
+        assert rec["best"]["status"] == 0
+        alg.append(rec["best"]["ppte_um"])
+        rnd.append(random_search.best(problem, rec["n_evals"], seed))
+    return np.array(alg), np.array(rnd)
+
+
+@pytest.mark.parametrize("algorithm, encoding, budget", SINGLE)
+def test_optimiser_beats_random_search(real_model, random_search, algorithm, encoding, budget):
+    alg, rnd = compare_single(algorithm, encoding, budget, random_search)
+    msg = f"{algorithm}: {_summary(alg)} µm; random search: {_summary(rnd)} µm"
+    print(msg)
+    assert np.median(alg) < rnd.min(), msg
+
+
+@pytest.mark.parametrize("encoding", ["binary", "real"])
+def test_nsga2_hypervolume_beats_random_search(real_model, random_search, encoding):
+    problem, _ = build_problem(RunSpec(samples=15, objective="both", algorithm="nsga2"))
+    alg, rnd = [], []
+    for seed in SEEDS:
+        rec = run_optimisation(
+            RunSpec(algorithm="nsga2", encoding=encoding, objective="both", samples=15, seed=seed, generations=20)
+        )
+        ref = rec["history"]["reference_point"]
+        alg.append(rec["history"]["hypervolume"][-1])
+        rnd.append(random_search.hypervolume(problem, rec["n_evals"], seed, ref))
+    alg, rnd = np.array(alg), np.array(rnd)
+    msg = f"nsga2 {encoding}: HV {_summary(alg)}; random search: HV {_summary(rnd)}"
+    print(msg)
+    assert np.median(alg) > rnd.max(), msg
+
+
+@pytest.mark.xfail(strict=True, reason="measured: the sweep (1.475 µm) is not better than random search "
+                                       "with its 8362 evaluations (median 1.449 µm over seeds 1..10)")
+def test_sweep_beats_random_search(real_model, random_search):
+    problem, _ = build_problem(RunSpec(samples=15))
+    rec = run_optimisation(RunSpec(algorithm="sweep", samples=15))
+    rnd = np.array([random_search.best(problem, rec["n_evals"], seed) for seed in SEEDS])
+    msg = f"sweep {rec['best']['ppte_um']:.4g} µm; random search ({rec['n_evals']} evals): {_summary(rnd)} µm"
+    print(msg)
+    # deterministic: it must beat at least 9 of the 10 random searches (the 10th percentile)
+    assert rec["best"]["ppte_um"] < np.quantile(rnd, 0.1), msg
