@@ -87,3 +87,29 @@ def test_nsga2_front_is_non_dominated_among_all_designs_evaluated(real_model, en
     for f in seen:
         assert np.any(np.all(front <= f + tol * np.abs(f), axis=1)), f"design {f} not covered by the front"
     assert all(math.isfinite(v) for v in rec["history"]["hypervolume"])
+
+
+def test_pso_swarm_of_two_runs_under_warnings_as_errors(real_model):
+    """pymoo's adaptive PSO overflows in exp for a swarm of 2 (problems/algorithm_fixes.py).
+
+    The fixed class runs under the project's warnings-as-errors and gives pymoo's numbers exactly
+    (pymoo's own class, with the overflow warning ignored, is the reference).
+    """
+    import warnings
+
+    from gearmod.problems.algorithm_fixes import PSO
+    from gearmod.problems.runner import build_problem
+    from pymoo.algorithms.soo.nonconvex.pso import PSO as PymooPSO
+    from pymoo.optimize import minimize
+
+    problem, _ = build_problem(RunSpec(algorithm="pso", samples=15))
+    with pytest.raises(RuntimeWarning, match="overflow encountered in exp"):
+        minimize(problem, PymooPSO(pop_size=2), ("n_gen", 4), seed=1)
+    fixed = minimize(problem, PSO(pop_size=2), ("n_gen", 4), seed=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref = minimize(problem, PymooPSO(pop_size=2), ("n_gen", 4), seed=1)
+    assert fixed.algorithm.w == 0.0  # the limit 1/(1 + inf) the degenerate swarm gives
+    np.testing.assert_array_equal(fixed.X, ref.X)
+    np.testing.assert_array_equal(fixed.F, ref.F)
+    assert type(fixed.algorithm).__name__ == "PSO"  # records keep settings.algorithm_class
