@@ -24,25 +24,95 @@ def test_inv_function_and_inverse():
         assert inv_inverse(float(inv(x))) == pytest.approx(x, abs=1e-13)
 
 
+def _planar_mesh(pair):
+    """The landmarks of a pair by construction in the plane, from the case's raw numbers only.
+
+    Pinion centre O1 = (0, 0), gear centre O2 = (a, 0); base radii z m cos α / 2 and tip radii
+    from the tip diameters. The line of action is the internal common tangent of the base
+    circles, T1 = r_b1 (cos θ, sin θ), T2 = O2 − r_b2 (cos θ, sin θ) with (T2 − T1) ⊥ (cos θ, sin θ).
+    Its crossings with the tip circles (brentq) give the end points of contact, its crossing
+    with the centre line the pitch point; the base pitch is the arc of the base circle between
+    adjacent teeth, 2π r_b / z. Returns pinion/gear roll distances measured from T1 / T2 [m].
+    """
+    from scipy.optimize import brentq
+
+    p, g, a = pair.pinion, pair.gear, pair.centre_distance_m
+    rb1 = p.teeth * p.module_m * math.cos(p.pressure_angle_rad) / 2
+    rb2 = g.teeth * g.module_m * math.cos(g.pressure_angle_rad) / 2
+    ra1, ra2 = p.tip_diameter_m / 2, g.tip_diameter_m / 2
+    theta = brentq(lambda t: a * math.cos(t) - rb1 - rb2, 0.0, math.pi / 2)
+    u = np.array([math.cos(theta), math.sin(theta)])
+    T1, T2 = rb1 * u, np.array([a, 0.0]) - rb2 * u
+    L = float(np.linalg.norm(T2 - T1))
+    d = (T2 - T1) / L
+
+    def P(s):
+        return T1 + s * d
+
+    rho_eap = brentq(lambda s: np.linalg.norm(P(s)) - ra1, 0.0, L)  # pinion tip on the LOA
+    rho_sap = brentq(lambda s: np.linalg.norm(P(s) - np.array([a, 0.0])) - ra2, 0.0, L)  # gear tip
+    rho_pitch = brentq(lambda s: P(s)[1], 0.0, L)  # the LOA crosses the centre line
+    pb = 2 * math.pi * rb1 / p.teeth
+    return dict(rb1=rb1, rb2=rb2, L=L, pb=pb, eap=rho_eap, sap=rho_sap, pitch=rho_pitch)
+
+
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
-def test_involute_identities(case):
-    geo = pair_geometry(load_case(case))
-    p, g = geo.pinion, geo.gear_
-    assert geo.base_pitch_m == pytest.approx(math.pi * p.m * math.cos(p.alpha), rel=1e-15)
-    assert p.base_pitch_m == pytest.approx(g.base_pitch_m, rel=1e-15)
-    # both operating pitch points have the roll angle tan α_w
-    for gg, rw in ((p, geo.rw1), (g, geo.rw2)):
-        assert float(gg.roll(rw)) == pytest.approx(math.tan(geo.alpha_w), rel=1e-12)
+def test_landmarks_against_a_planar_construction(case):
+    pair = load_case(case)
+    geo, c = pair_geometry(pair), _planar_mesh(pair)
+    rb1, rb2, L, pb = c["rb1"], c["rb2"], c["L"], c["pb"]
     ra = geo.roll_angles()
-    pb = geo.base_pitch_m
-    for which, gg in (("pinion", p), ("gear", g)):
+    # brentq's default xtol 2e-12 m on roll distances of ~10 mm: relative 1e-9
+    tol = 1e-9
+    assert geo.base_pitch_m == pytest.approx(pb, rel=1e-13)
+    assert geo.loa_length_m == pytest.approx(L, rel=1e-13)
+    assert ra["pinion"]["tip"] * rb1 == pytest.approx(c["eap"], rel=tol)
+    assert ra["pinion"]["sap"] * rb1 == pytest.approx(c["sap"], rel=tol)
+    assert ra["pinion"]["pitch"] * rb1 == pytest.approx(c["pitch"], rel=tol)
+    # gear roll distances are measured from T2: the gear sees the path reversed
+    assert ra["gear"]["tip"] * rb2 == pytest.approx(L - c["sap"], rel=tol)
+    assert ra["gear"]["sap"] * rb2 == pytest.approx(L - c["eap"], rel=tol)
+    assert ra["gear"]["pitch"] * rb2 == pytest.approx(L - c["pitch"], rel=tol)
+    # single-tooth contact: one base pitch in from each end of the path of contact
+    assert ra["pinion"]["lpstc"] * rb1 == pytest.approx(c["eap"] - pb, rel=tol)
+    assert ra["pinion"]["hpstc"] * rb1 == pytest.approx(c["sap"] + pb, rel=tol)
+    assert ra["gear"]["lpstc"] * rb2 == pytest.approx(L - c["sap"] - pb, rel=tol)
+    assert ra["gear"]["hpstc"] * rb2 == pytest.approx(L - c["eap"] + pb, rel=tol)
+    assert geo.contact_ratio == pytest.approx((c["eap"] - c["sap"]) / pb, rel=tol)
+    for which in ("pinion", "gear"):
         r = ra[which]
-        assert r["lpstc"] == pytest.approx(r["tip"] - pb / gg.rb, rel=1e-12)  # LPSTC = EAP − p_b
-        assert r["hpstc"] == pytest.approx(r["sap"] + pb / gg.rb, rel=1e-12)  # HPSTC = SAP + p_b
         assert r["form"] < r["sap"] < r["lpstc"] < r["pitch"] < r["hpstc"] < r["tip"]
-    # the pinion SAP and the gear EAP are the same point of the line of action
-    assert p.rb * ra["pinion"]["sap"] + g.rb * ra["gear"]["tip"] == pytest.approx(geo.loa_length_m, rel=1e-12)
-    assert geo.contact_ratio == pytest.approx(geo.path_of_contact_m / pb, rel=1e-15)
+
+
+@pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
+def test_involute_flank_points_lie_on_the_involute(case):
+    """Point-by-point distance of the generated flank to the involute of the base circle.
+
+    Reference curve: the involute unwound from the base circle, I(t) = r_b (cos t + t sin t,
+    sin t − t cos t) in a frame where it starts at polar angle 0, rotated so that it passes
+    through the flank's point at the reference radius (r = z m / 2, where the tooth thickness
+    is the given s): the flank there is at polar angle s/(2r) from the centreline. Only the
+    case's raw numbers (z, m, α, s, tip diameter) enter the reference.
+    """
+    pair = load_case(case)
+    geo = pair_geometry(pair)
+    for gg, gear in ((geo.pinion, pair.pinion), (geo.gear_, pair.gear)):
+        rb = gear.teeth * gear.module_m * math.cos(gear.pressure_angle_rad) / 2
+        r = gear.teeth * gear.module_m / 2
+        pts = gg.involute_points(gg.r_form, gg.ra, 50)
+        t = np.linspace(0.0, math.sqrt((gear.tip_diameter_m / (2 * rb)) ** 2 - 1) * 1.05, 200001)
+        curve = rb * np.column_stack([np.cos(t) + t * np.sin(t), np.sin(t) - t * np.cos(t)])
+        # polar angle of I at radius r (from its start), then the rotation onto the flank
+        t_r = math.sqrt((r / rb) ** 2 - 1)
+        phi_r = t_r - math.atan(t_r)
+        flank_r = math.pi / 2 - gear.thickness_m / (2 * r)  # polar angle (from +x) of the flank at r
+        rot = flank_r - phi_r  # the flank's polar angle grows with radius, as I's does
+        c, s = math.cos(rot), math.sin(rot)
+        ref = curve @ np.array([[c, s], [-s, c]])
+        dist = np.array([np.min(np.linalg.norm(ref - q, axis=1)) for q in pts])
+        # the dense reference has spacing r_b·t·Δt ≤ 0.1 µm: a point on the curve is within
+        # 0.05 µm of it (measured max 0.043 µm)
+        assert dist.max() < 1e-7, f"{gear.teeth} teeth: flank {dist.max() * 1e6:.3f} µm off the involute"
 
 
 def test_tractor_thickness_from_addendum_modification():
@@ -158,13 +228,18 @@ def test_high_contact_ratio_has_no_single_contact_landmarks():
     assert ra["pinion"]["lpstc"] is None and ra["gear"]["hpstc"] is None
 
 
-def test_swapping_identical_pair_changes_nothing():
-    pair = load_case("kahraman1997")
+def test_swapping_pinion_and_gear_swaps_the_geometry():
+    """tractor28x43 (28/43 teeth, different shifts and tips): the swapped pair's pinion is the gear."""
+    pair = load_case("tractor28x43")
+    assert pair.pinion != pair.gear
     swapped = replace(pair, pinion=pair.gear, gear=pair.pinion)
     a, b = pair_geometry(pair), pair_geometry(swapped)
-    assert a.roll_angles() == b.roll_angles()
-    assert a.backlash_loa_m == b.backlash_loa_m
-    assert a.equivalent_mass_kg == b.equivalent_mass_kg
+    ra, rb = a.roll_angles(), b.roll_angles()
+    assert ra["pinion"] != ra["gear"]  # the two gears' landmarks differ
+    assert rb["pinion"] == ra["gear"] and rb["gear"] == ra["pinion"]
+    for name in ("backlash_loa_m", "equivalent_mass_kg", "contact_ratio", "loa_length_m", "alpha_w"):
+        assert getattr(b, name) == pytest.approx(getattr(a, name), rel=1e-13), name
+    assert b.rho_sap1 == pytest.approx(a.loa_length_m - a.rho_tip1, rel=1e-13)
 
 
 # --------------------------------------------------------------------------- bad input
