@@ -172,15 +172,33 @@ def test_bad_settings_and_rows():
         m.evaluate_rows(*m.rows_of(None), torque_Nm=-1.0)
 
 
-def test_swapping_identical_pair_changes_nothing_in_contact():
+def test_swapping_pinion_and_gear_gives_the_same_transmission_error():
+    """tractor28x43 (28/43 teeth, different shifts, tips and reliefs) driven from the other gear.
+
+    Swapped pair: pinion ↔ gear, their modifications swapped, torque ×r_b2/r_b1 (the same normal
+    load). Static, frictionless: the same tooth pairs carry the same loads, met in the reverse
+    order along the line of action, so the PPTE and the STE harmonic amplitudes are the same.
+    The residual is the sampling grid of the mesh cycle (anchored at each driver's SAP: the two
+    grids are offset unless ε_α·M is an integer): measured 9e-6 and 1.4e-7 relative on the converged
+    PPTE, 1.5e-5 and 7.9e-6 of the largest harmonic at M = 600; the tolerance 1e-4 is ~7× these.
+    """
     from dataclasses import replace
 
-    pair = load_case("kahraman1997")
-    swapped = replace(pair, pinion=pair.gear, gear=pair.pinion)
-    a = ContactModel(pair, ContactSettings(samples=20, slices=3))
-    b = ContactModel(swapped, ContactSettings(samples=20, slices=3))
-    ra, rb = (m.evaluate_rows(*m.rows_of(Modifications())) for m in (a, b))
-    assert ra.ppte_m[0] == rb.ppte_m[0] and np.array_equal(ra.ste_harmonics_m, rb.ste_harmonics_m)
+    pair = load_case("tractor28x43")
+    assert pair.pinion != pair.gear and pair.baseline.pinion != pair.baseline.gear
+    a = ContactModel(pair, ContactSettings(samples=None, slices=1))
+    rb1, rb2 = a.geo.pinion.rb, a.geo.gear_.rb
+    swapped = replace(pair, pinion=pair.gear, gear=pair.pinion, torque_Nm=pair.torque_Nm * rb2 / rb1,
+                      baseline=Modifications(pair.baseline.gear, pair.baseline.pinion))
+    for samples, key, tol in ((None, "ppte_m", 1e-4), (600, "ste_harmonics_m", 1e-4)):
+        a = ContactModel(pair, ContactSettings(samples=samples, slices=1))
+        b = ContactModel(swapped, ContactSettings(samples=samples, slices=1))
+        for mods in (Modifications(), pair.baseline):
+            ra = a.evaluate_rows(*a.rows_of(mods))
+            rb = b.evaluate_rows(*b.rows_of(Modifications(mods.gear, mods.pinion)))
+            assert ra.status[0] == 0 and rb.status[0] == 0
+            va, vb = getattr(ra, key)[0], getattr(rb, key)[0]
+            assert np.max(np.abs(va - vb)) <= tol * np.max(np.abs(va)), (samples, key, va, vb)
 
 
 def test_double_triple_contact_pair_is_evaluated():
