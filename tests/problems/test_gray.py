@@ -37,8 +37,39 @@ def test_round_trip_within_one_quantum(tractor, fake_model, u):
     np.testing.assert_array_equal(gp.decode(gp.encode(back[None]))[0], back)
 
 
-def test_decode_formula():
-    # k/(2^n - 1): code of k = 5 on 6 bits over [0, 63] decodes to 5
-    g = int_to_gray(np.array([5]), 6)
-    assert gray_to_int(g)[0] == 5
+# the reflected binary (Gray) code of 0..7, as tabulated from its definition (each code is the
+# previous one with one bit changed, the lower half mirrored into the upper half with the MSB set)
+GRAY_3 = ["000", "001", "011", "010", "110", "111", "101", "100"]
+
+
+def test_gray_codes_match_the_table():
+    g = int_to_gray(np.arange(8), 3)
+    assert ["".join("1" if b else "0" for b in row) for row in g] == GRAY_3
+    np.testing.assert_array_equal(gray_to_int(np.array([[c == "1" for c in code] for code in GRAY_3])), np.arange(8))
     assert g.dtype == bool
+
+
+def _decode_by_hand(bits, lo, hi, widths):
+    """x_j = lo_j + (hi_j − lo_j)·k_j/(2^n_j − 1), k_j the binary value of the Gray field j.
+
+    Binary digits from the Gray digits MSB first: b_0 = g_0, b_i = b_(i−1) XOR g_i; k by int(·, 2).
+    """
+    out, i = [], 0
+    for j, n in enumerate(widths):
+        field, i = bits[i : i + n], i + n
+        b, prev = [], 0
+        for gbit in field:
+            prev ^= int(gbit)
+            b.append(str(prev))
+        k = int("".join(b), 2)
+        out.append(lo[j] + (hi[j] - lo[j]) * k / (2**n - 1))
+    return out
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(st.booleans(), min_size=68, max_size=68))
+def test_decode_formula(tractor, fake_model, bits):
+    gp = GrayBinaryProblem(PPTEProblem(tractor, model=fake_model, samples=15))
+    x = gp.decode(np.array([bits]))[0]
+    ref = _decode_by_hand(bits, gp.lo, gp.hi, gp.bits)
+    np.testing.assert_allclose(x, ref, rtol=1e-15, atol=0)
