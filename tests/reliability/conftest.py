@@ -3,9 +3,10 @@
 - :func:`fuzz` runs a hypothesis test body ``n`` times with deterministic settings: no example
   database (nothing written to the tree), no deadline (no test depends on wall time),
   ``derandomize=True`` in the default (CI) profile so that a CI failure is reproducible, and
-  random exploration in the ``slow`` profile (``GEARMOD_FUZZ_LONG=1 python -m pytest tests/reliability
-  -m slow``). Each call counts the examples it really ran in
-  :data:`FUZZ_COUNTS`; the totals are printed at the end of the session (terminal summary).
+  random exploration in the long profile (``GEARMOD_FUZZ_LONG=1 python -m pytest tests/reliability
+  -k long``; not collected without the variable). Each call counts the examples it really ran in
+  :data:`FUZZ_COUNTS` and those that reached the success path in :data:`VALID_COUNTS` (with a
+  minimum per test); the totals are printed at the end of the session (terminal summary).
 - :func:`to_toml` serialises a (possibly hostile) nested dict as TOML text (tomllib only reads).
 - :func:`run_cli` calls ``gearmod.cli.main`` in-process and returns (status, stdout, stderr);
   :func:`assert_error_line` and :func:`assert_finite_json` state the error and output contracts
@@ -27,6 +28,7 @@ from hypothesis import HealthCheck, Phase, settings
 
 ROOT = Path(__file__).resolve().parents[2]
 FUZZ_COUNTS: Counter = Counter()
+VALID_COUNTS: Counter = Counter()  # examples that reached the success path
 SLOW_FACTOR = 10  # the slow profile runs this many times more examples
 
 # --------------------------------------------------------------------------- hypothesis
@@ -47,38 +49,51 @@ def fuzz_settings(n: int, *, slow: bool = False) -> settings:
                     **_BASE)
 
 
-def fuzz(name: str, n: int, strategy, body, *, slow: bool = False) -> int:
-    """Run ``body(example)`` on ``n`` examples of ``strategy``; returns (and records) the count."""
+def fuzz(name: str, n: int, strategy, body, *, slow: bool = False, min_valid: int = 0) -> int:
+    """Run ``body(example)`` on ``n`` examples of ``strategy``; returns (and records) the count.
+
+    ``body`` returns a true value when the example reached the success path (a valid input whose
+    result was checked) and a false one (``None``) when it was refused with the expected error.
+    At least ``min_valid`` examples must reach the success path (in either profile: some spaces of
+    valid inputs are finite), so that "every success is finite" is tested on successes; the counts
+    are recorded in :data:`VALID_COUNTS`.
+    """
     from hypothesis import given
 
     ran = [0]
+    valid = [0]
 
     @fuzz_settings(n, slow=slow)
     @given(strategy)
     def inner(example):
         ran[0] += 1
-        body(example)
+        if body(example):
+            valid[0] += 1
 
     inner()
     FUZZ_COUNTS[name] += ran[0]
+    VALID_COUNTS[name] += valid[0]
+    assert valid[0] >= min_valid, (f"{name}: only {valid[0]} of {ran[0]} examples reached the success path "
+                                   f"(need {min_valid})")
     return ran[0]
 
 
 LONG = bool(os.environ.get("GEARMOD_FUZZ_LONG"))
-# the long profile (×SLOW_FACTOR examples, random seeds, ~5 min) is marked slow AND runs only with
-# GEARMOD_FUZZ_LONG=1, so that the plain `python -m pytest` of CI keeps the fuzz time under ~2 min
-PROFILES = [pytest.param(False, id="ci"),
-            pytest.param(True, id="long", marks=[pytest.mark.slow, pytest.mark.skipif(
-                not LONG, reason="long fuzz profile: set GEARMOD_FUZZ_LONG=1 (and -m slow)")])]
+# The long profile (×SLOW_FACTOR examples, random seeds: a nightly run, ~10 min on 2 cores) exists only
+# with GEARMOD_FUZZ_LONG=1: `GEARMOD_FUZZ_LONG=1 python -m pytest tests/reliability -k long`. Without
+# it the long tests are not collected at all (not skipped), so that the plain `python -m pytest` of CI
+# keeps the fuzz time under ~1 min and `-ra` reports no skip.
+PROFILES = [pytest.param(False, id="ci")] + (
+    [pytest.param(True, id="long", marks=[pytest.mark.slow])] if LONG else [])
 
 
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
     if FUZZ_COUNTS:
         tr = terminalreporter
-        tr.section("gearmod fuzz cases (hypothesis examples run)")
+        tr.section("gearmod fuzz cases (hypothesis examples run, of which valid: reached the success path)")
         for k, v in sorted(FUZZ_COUNTS.items()):
-            tr.write_line(f"{k:40s} {v:7d}")
-        tr.write_line(f"{'total':40s} {sum(FUZZ_COUNTS.values()):7d}")
+            tr.write_line(f"{k:40s} {v:7d} {VALID_COUNTS[k]:7d}")
+        tr.write_line(f"{'total':40s} {sum(FUZZ_COUNTS.values()):7d} {sum(VALID_COUNTS.values()):7d}")
 
 
 # --------------------------------------------------------------------------- TOML writer

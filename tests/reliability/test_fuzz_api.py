@@ -63,8 +63,33 @@ def test_fuzz_material(slow):
             return
         _assert_finite_dataclass(m)
         assert m.youngs_modulus_Pa > 0 and 0 <= m.poisson_ratio < 0.5 and m.density_kg_per_m3 > 0
+        return True
 
-    fuzz("api.Material", 100, st.tuples(near(2.06e11), near(0.3), near(7850.0)), body, slow=slow)
+    valid = st.tuples(st.floats(1e11, 3e11), st.floats(0.2, 0.35), st.floats(2e3, 9e3))
+    fuzz("api.Material", 100, st.one_of(valid, st.tuples(near(2.06e11), near(0.3), near(7850.0))), body, slow=slow,
+         min_valid=30)
+
+
+def _valid_gear_strategy():
+    """Gears within ±0.3 % of the tractor pinion (and its optional fields near valid values)."""
+    from dataclasses import asdict
+
+    from gearmod.spec import load_case
+
+    g = load_case("tractor28x43").pinion
+    kw = {k: v for k, v in asdict(g).items() if k != "material"}
+
+    def around(v, rel=0.003):
+        return st.floats(v * (1 - rel), v * (1 + rel))
+
+    return st.fixed_dictionaries({
+        "teeth": st.just(g.teeth),
+        **{k: around(v) for k, v in kw.items() if isinstance(v, float)},
+        "material": st.just(g.material),
+        "tip_round_radius_m": st.one_of(st.none(), st.floats(1e-4, 4e-4)),
+        "mass_kg": st.one_of(st.none(), st.floats(0.5, 2.0)),
+        "inertia_kg_m2": st.one_of(st.none(), st.floats(1e-4, 1e-2)),
+    })
 
 
 def _gear_strategy():
@@ -102,8 +127,9 @@ def test_fuzz_gear(slow):
             assert e.field
             return
         _assert_finite_dataclass(g)
+        return True
 
-    fuzz("api.Gear", 150, _gear_strategy(), body, slow=slow)
+    fuzz("api.Gear", 150, st.one_of(_valid_gear_strategy(), _gear_strategy()), body, slow=slow, min_valid=40)
 
 
 @pytest.mark.parametrize("slow", PROFILES)
@@ -121,6 +147,15 @@ def test_fuzz_gear_pair(slow, tractor):
         "baseline": st.one_of(st.just(Modifications()), st.just(tractor.baseline), st.none(), st.just("x")),
         "pinion_scale": st.sampled_from([1.0, 1.0, 0.999, 1.001, 0.9, 1.5]),
     })
+    a = tractor.centre_distance_m
+    valid = st.fixed_dictionaries({
+        "name": st.just("p"),
+        "centre_distance_m": st.floats(a, a * 1.002),
+        "torque_Nm": st.floats(50.0, 2000.0),
+        "baseline": st.sampled_from([Modifications(), tractor.baseline]),
+        "pinion_scale": st.sampled_from([1.0, 0.999, 1.001]),
+    })
+    strat = st.one_of(valid, strat)
 
     def body(kw):
         s = kw.pop("pinion_scale")
@@ -133,8 +168,9 @@ def test_fuzz_gear_pair(slow, tractor):
             assert e.field
             return
         check_analysis_doc(doc)
+        return True
 
-    fuzz("api.GearPair", 100, strat, body, slow=slow)
+    fuzz("api.GearPair", 100, strat, body, slow=slow, min_valid=30)
 
 
 # --------------------------------------------------------------------------- reliefs
@@ -144,6 +180,10 @@ def test_fuzz_relief(slow):
 
     strat = st.tuples(st.one_of(st.sampled_from([1, 2, 0, 3, -1]), num), near(0.5), near(1e-5),
                       st.one_of(st.none(), near(0.3)), near(1e-5))
+
+    valid = st.tuples(st.sampled_from([1, 2]), st.floats(0.2, 0.7), st.floats(0.0, 5e-5),
+                      st.one_of(st.none(), st.floats(0.05, 0.19)), st.floats(0.0, 3e-5))
+    strat = st.one_of(valid, strat)
 
     def body(a):
         kind, start, mag, end, crown = a
@@ -156,8 +196,9 @@ def test_fuzz_relief(slow):
         _assert_finite_dataclass(r)
         assert r.kind in (1, 2) and r.magnitude_m >= 0 and r.start_roll_rad >= 0
         assert math.isfinite(gm.crowning_m) and gm.crowning_m >= 0
+        return True
 
-    fuzz("api.Relief", 100, strat, body, slow=slow)
+    fuzz("api.Relief", 100, strat, body, slow=slow, min_valid=30)
 
 
 # --------------------------------------------------------------------------- ContactSettings
@@ -184,8 +225,9 @@ def test_fuzz_contact_settings(slow):
             return
         assert s.samples is None or (isinstance(s.samples, int) and s.samples >= 2)
         assert math.isfinite(s.window_gap_um) and s.window_gap_um > 0
+        return True
 
-    fuzz("api.ContactSettings", 100, _SETTINGS_SAFE, body, slow=slow)
+    fuzz("api.ContactSettings", 100, _SETTINGS_SAFE, body, slow=slow, min_valid=10)
 
 
 @pytest.mark.parametrize("kw", [{"window_gap_um": "150"}, {"oracle_stiffness_N_per_m": "1e9"},
@@ -247,6 +289,22 @@ def check_batch(res, rows):
             assert arrays["ppte_m"][i, 0] >= 0
 
 
+def valid_batches(pair):
+    """Batches of designs inside the method's design space (rows and kinds of its decoding)."""
+    from gearmod.problems.variables import make_space
+
+    space = make_space(pair, "8", "linear")
+
+    @st.composite
+    def batch(draw):
+        n = draw(st.integers(1, 8))
+        u = np.array(draw(st.lists(st.lists(st.floats(0.0, 1.0), min_size=8, max_size=8), min_size=n, max_size=n)))
+        rows, kinds = space.decode(space.xl + u * (space.xu - space.xl))
+        return [tuple(r) for r in np.asarray(rows)], list(kinds), draw(st.one_of(st.none(), st.floats(50.0, 2000.0)))
+
+    return batch()
+
+
 @pytest.mark.parametrize("slow", PROFILES)
 @pytest.mark.parametrize("evaluation", ["sampled", "converged"])
 def test_fuzz_evaluate_rows(slow, evaluation, models):
@@ -261,8 +319,10 @@ def test_fuzz_evaluate_rows(slow, evaluation, models):
             assert e.field
             return
         check_batch(res, rows)
+        return bool(np.any(np.asarray(res.status) == 0))  # a row evaluated and checked
 
-    fuzz(f"api.evaluate_rows[{evaluation}]", 30, st.tuples(ROWS, KINDS, TORQUE), body, slow=slow)
+    fuzz(f"api.evaluate_rows[{evaluation}]", 30, st.one_of(valid_batches(model.pair), st.tuples(ROWS, KINDS, TORQUE)),
+         body, slow=slow, min_valid=10)
 
 
 @pytest.mark.parametrize("shape", [(12,), (0, 12), (3, 11), (2, 13), (2, 6, 2), ()])

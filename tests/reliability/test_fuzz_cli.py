@@ -161,8 +161,9 @@ def test_fuzz_cli_grammar(slow, capsys, files, tmp_path, monkeypatch):
             from .test_fuzz_spec import check_analysis_doc
 
             check_analysis_doc(doc)
+        return code == 0
 
-    fuzz("cli.grammar", 120, argv_grammar(), body, slow=slow)
+    fuzz("cli.grammar", 120, argv_grammar(), body, slow=slow, min_valid=20)
     print("cli.grammar exit codes", codes, "successes by command", dict(ok))
     assert codes[0] > 0 and codes[2] > 0
 
@@ -190,9 +191,16 @@ def test_fuzz_cli_tokens(slow, capsys, tmp_path, monkeypatch):
             assert_error_line(code, out, err)
         elif code == 2:  # 'gearmod' with no command prints the help on stderr
             assert not [t for t in tokens if t not in ("--", "")] or err.startswith("usage:"), (tokens, err)
+        return code == 0
 
-    fuzz("cli.tokens", 80, st.lists(TOKENS, max_size=5).filter(
-        lambda t: not ({"optimize", "dynamics", "map"} & set(t))), body, slow=slow)
+    # valid command lines reach exit 0
+    valid = st.one_of(
+        st.sampled_from([["cases"], ["cases", "--json"], ["--version"], ["--help"]]),
+        st.tuples(st.just("show"), st.sampled_from(["tractor28x43", "kahraman1997"]),
+                  st.sampled_from([[], ["--json"]])).map(lambda t: [t[0], t[1], *t[2]]),
+        st.sampled_from(["analyze", "map", "optimize", "dynamics", "show", "cases"]).map(lambda c: [c, "--help"]))
+    fuzz("cli.tokens", 80, st.one_of(valid, st.lists(TOKENS, max_size=5).filter(
+        lambda t: not ({"optimize", "dynamics", "map"} & set(t)))), body, slow=slow, min_valid=10)
 
 
 def test_help_and_version_return_exit_status(capsys):
@@ -223,8 +231,10 @@ def test_fuzz_cli_case_files(slow, capsys, tmp_path):
         code, d = check_run(capsys, argv)
         if code == 0 and cmd == "analyze":
             check_analysis_doc(d)
+        return code == 0
 
-    fuzz("cli.case_files", 40, st.tuples(mutated(base), st.sampled_from(["show", "analyze"])), body, slow=slow)
+    fuzz("cli.case_files", 40, st.tuples(mutated(base), st.sampled_from(["show", "analyze"])), body, slow=slow,
+         min_valid=4)
 
 
 @pytest.mark.parametrize("slow", PROFILES)
@@ -246,9 +256,10 @@ def test_fuzz_cli_design_files(slow, capsys, tmp_path, tractor):
         code, d = check_run(capsys, argv)
         if code == 0 and cmd == "analyze":
             check_analysis_doc(d)
+        return code == 0
 
     fuzz("cli.design_files", 40, st.tuples(mutated(base), st.sampled_from(["analyze", "analyze", "optimize"])),
-         body, slow=slow)
+         body, slow=slow, min_valid=6)
 
 
 # --------------------------------------------------------------------------- real subprocesses

@@ -153,8 +153,9 @@ def test_fuzz_case_dict(case, slow, tmp_path):
     def body(doc):
         r = expect_case(to_toml(doc), tmp_path)
         stats["ok" if r is not None else "error"] += 1
+        return r is not None
 
-    n = fuzz(f"spec.case_dict[{case}]", 150, mutated(base), body, slow=slow)
+    n = fuzz(f"spec.case_dict[{case}]", 150, mutated(base), body, slow=slow, min_valid=10)
     assert n > 0 and stats["error"] > 0  # the fuzzer did reach the error paths
 
 
@@ -208,7 +209,7 @@ def broken_text(draw):
 
 @pytest.mark.parametrize("slow", PROFILES)
 def test_fuzz_case_text(slow, tmp_path):
-    fuzz("spec.case_text", 150, broken_text(), lambda t: expect_case(t, tmp_path), slow=slow)
+    fuzz("spec.case_text", 150, broken_text(), lambda t: expect_case(t, tmp_path), slow=slow, min_valid=15)
 
 
 def test_unreadable_case_files(tmp_path):
@@ -286,9 +287,11 @@ def test_fuzz_contact_ratio_just_above_one(slow):
             return
         assert pair_geometry(pair).contact_ratio >= 1.0
         check_pair_health(pair)
+        return True
 
     fuzz("spec.edge.contact_ratio", 60,
-         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.floats(0.0, 1.0)), body, slow=slow)
+         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.floats(0.0, 1.0)), body, slow=slow,
+         min_valid=10)
 
 
 @pytest.mark.parametrize("slow", PROFILES)
@@ -308,11 +311,20 @@ def test_fuzz_tip_just_short_of_pointed(slow):
     d0 = base["pinion"]["tip_diameter_mm"]
     lo, hi = _bisect(lambda d: land(d) > 0, d0, d0 * 1.5)
 
+    # the tip round must fit on the tip land (a land of ~3 radii): with the smallest round allowed
+    # (0.001 module) the last valid tip is ~0.015 mm short of pointed. Distances 10^-e mm span
+    # e in [-0.5, 12], two draws in three in [-0.5, 1.8] (where the valid side lies), two in three
+    # on the inner side; the case's own 0.3 mm round fits only ~1 mm short of pointed
+    module_mm = base["pinion"]["module_mm"]
+    rounds = [None, 0.0010001 * module_mm, 0.0010001 * module_mm, 0.01]
+
     def body(ex):
-        k, side, da = ex
-        d = lo + side * 10.0 ** (-k)
+        e, side, da, tip_round = ex
+        d = lo + side * 10.0 ** (-e)
         doc = copy.deepcopy(base)
         doc["pinion"]["tip_diameter_mm"] = d
+        if tip_round is not None:
+            doc["pinion"]["tip_round_radius_mm"] = tip_round
         doc["pair"]["centre_distance_mm"] = base["pair"]["centre_distance_mm"] + da
         doc.pop("modifications", None)
         try:
@@ -321,10 +333,13 @@ def test_fuzz_tip_just_short_of_pointed(slow):
             assert e.field.startswith(("pinion.", "gear.", "pair.", "contact_ratio")), e
             return
         check_pair_health(pair)
+        return True
 
-    fuzz("spec.edge.pointed_tip", 40,
-         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.sampled_from([0.0, 0.5, 1.0, 2.0])),
-         body, slow=slow)
+    fuzz("spec.edge.pointed_tip", 60,
+         st.tuples(st.one_of(st.floats(-0.5, 1.8), st.floats(-0.5, 1.8), st.floats(1.8, 12.0)),
+                   st.sampled_from([-1.0, -1.0, 1.0]),
+                   st.sampled_from([0.0, 0.5, 1.0, 2.0]), st.sampled_from(rounds)),
+         body, slow=slow, min_valid=10)
 
 
 # --------------------------------------------------------------------------- 4. DESIGN files
@@ -361,7 +376,8 @@ def check_design_health(pair, mods):
 @pytest.mark.parametrize("slow", PROFILES)
 def test_fuzz_design_file(slow, tmp_path, tractor):
     base = _design_doc(tractor)
-    fuzz("spec.design_file", 150, mutated(base), lambda d: expect_design(to_toml(d), tmp_path, tractor), slow=slow)
+    fuzz("spec.design_file", 150, mutated(base), lambda d: expect_design(to_toml(d), tmp_path, tractor), slow=slow,
+         min_valid=20)
 
 
 def _landmarks(pair):
@@ -416,8 +432,9 @@ def test_fuzz_reliefs_at_bounds(slow, tmp_path, tractor):
     def body(doc):
         r = expect_design(to_toml(doc), tmp_path, tractor)
         stats["ok" if r is not None else "err"] += 1
+        return r is not None
 
-    fuzz("spec.design_bounds", 120, relief_at_bounds(lm), body, slow=slow)
+    fuzz("spec.design_bounds", 120, relief_at_bounds(lm), body, slow=slow, min_valid=8)
     assert stats["ok"] > 0 and stats["err"] > 0
 
 
