@@ -13,7 +13,9 @@ What it computes (nominal torque 340 N m, unmodified teeth, analytical complianc
 - ISO 6336-1 method B c′ and c_γα times the contact width, beside k0;
 - bore sensitivity: k0 and ω_n for bore diameters 30/40/50/60 mm (full mode: every 5 mm from 30 to
   60), with the given mass and inertia held fixed (they are the source's), so only the stiffness moves;
-- the finite-element reference when ``ContactSettings(stiffness="fe")`` works, else "FE: not available".
+- the finite-element reference (``ContactSettings(stiffness="fe")``) whenever the ``fe`` extra (scikit-fem,
+  gmsh) is installed: a failure of it is a failure of the study, and its k0 must agree with the fast
+  (FE-calibrated) model within 10 % (measured 0.8 %); without the extra, "FE: not available (...)".
 
 Run: ``python studies/s01_kahraman_stiffness.py [--quick] [--out DIR]``
 
@@ -29,7 +31,8 @@ JSON ``s01_kahraman_stiffness.json`` keys:
   c_prime_N_per_m, c_gamma_alpha_N_per_m (times the contact width)}, k0_over_iso_c_gamma_alpha,
   extended_contact_load_fraction, samples_k_N_per_m (the 20 values), sample_phase_rad,
   bore_sensitivity: list of {bore_mm, k0_N_per_m, k_pp_N_per_m, omega_n_rad_per_s, k0_rel_to_40mm},
-  fe: "FE: not available" or {k0_N_per_m, k_pp_N_per_m, omega_n_rad_per_s, k0_fe_over_fast},
+  fe: "FE: not available (the fe extra is not installed)" or {k0_N_per_m, k_pp_N_per_m, omega_n_rad_per_s,
+  k0_fe_over_fast, k_harmonics_N_per_m},
   figures (file names), provenance {commit, dirty (uncommitted package paths)}, seconds.
 """
 
@@ -68,6 +71,13 @@ def provenance() -> dict:
     dirty = [ln[3:] for ln in git("status", "--porcelain", "--", "gearmod", "problems", "cython_ext").splitlines()
              if ln[:2] != "??" and ln.strip()]
     return {"commit": git("rev-parse", "HEAD").strip() or None, "dirty": dirty}
+
+
+def fe_extra_installed() -> bool:
+    """True when the optional ``fe`` extra (scikit-fem, gmsh) can be imported."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("skfem", "gmsh"))
 
 
 def _with_bore(pair, bore_mm: float):
@@ -137,17 +147,16 @@ def main(argv=None) -> dict:
     for s in sens:
         s["k0_rel_to_40mm"] = s["k0_N_per_m"] / k40
 
-    # finite-element reference, if it has landed
-    fe = "FE: not available"
+    # finite-element reference: whenever the optional extra is installed (no exception is swallowed)
     fe_curve = None
-    try:
+    if fe_extra_installed():
         kf, sf, densef, anf, dif = _stiffness(pair, "fe")
         fe = {"k0_N_per_m": float(sf.mean), "k_pp_N_per_m": float(kf.max() - kf.min()),
               "omega_n_rad_per_s": dif.omega_n_rad_per_s, "k0_fe_over_fast": float(sf.mean) / k0,
               "k_harmonics_N_per_m": sf.amplitudes}
         fe_curve = (kf, densef)
-    except Exception as exc:  # the FE reference (another engineer's issue 4) is optional here
-        fe = f"FE: not available ({type(exc).__name__}: {str(exc).splitlines()[0][:160]})"
+    else:
+        fe = "FE: not available (the fe extra, scikit-fem and gmsh, is not installed)"
 
     # ---------------------------------------------------------------- figures
     P = plt()
@@ -237,6 +246,10 @@ def main(argv=None) -> dict:
           "k0 must grow with the bore (body clamped at the bore: a larger bore shortens the wind-up path)")
     check(abs(k40 - k0) / k0 < 1e-9, "the 40 mm bore run must reproduce the case's k0")
     check(abs(doc["k0_dense_N_per_m"] - k0) / k0 < 0.05, "20-sample k0 and dense k0 disagree by > 5 %")
+    if isinstance(fe, dict):
+        # the fast model's body term is calibrated against this FE reference: they must agree
+        # (measured k0_FE / k0_fast = 1.008); 10 % is the study's tolerance, not the calibration's
+        check(0.9 < fe["k0_fe_over_fast"] < 1.1, f"FE k0 / fast k0 = {fe['k0_fe_over_fast']:.3f}: not within 10 %")
     print(f"{NAME}: k0 = {k0 / 1e6:.1f} N/µm, k_pp = {doc['k_pp_N_per_m'] / 1e6:.1f} N/µm "
           f"({100 * doc['k_pp_over_k0']:.0f} %), ω_n = {omega_n:.0f} rad/s ({res_rpm:.0f} rpm at Ω=1), "
           f"ISO c_γα·b = {iso_cg / 1e6:.1f} N/µm; bore 30→60 mm: k0 ×{ks[-1] / ks[0]:.2f}; "

@@ -23,7 +23,8 @@ JSON ``s04_sweep_dynamics.json`` keys:
   all_success, not_period_one_rpm {up, down} (speeds whose response is not period-one, e.g. the
   period-2 principal parametric resonance near Ω = 2), sweeps {up, down}: [{rpm, Omega,
   semi_amplitude, dynamic_factor, contact_loss_fraction, backside_fraction, period, success}]},
-  peak_ratio (optimised / original peak semi-amplitude), dynamic_factor_ratio, rms_ratio,
+  peak_ratio (optimised / original peak semi-amplitude), dynamic_factor_ratio, dynamic_factor_excess_ratio
+  ((DF_opt − 1)/(DF_orig − 1): the dynamic part of the load), rms_ratio,
   figures, provenance {commit, dirty},
   seconds.
 """
@@ -154,6 +155,7 @@ def main(argv=None) -> dict:
         "designs": doc_designs,
         "peak_ratio": b["peak_semi_amplitude"] / o["peak_semi_amplitude"],
         "dynamic_factor_ratio": b["max_dynamic_factor"] / o["max_dynamic_factor"],
+        "dynamic_factor_excess_ratio": (b["max_dynamic_factor"] - 1.0) / (o["max_dynamic_factor"] - 1.0),
         "rms_ratio": b["rms_mean"] / o["rms_mean"],
         "figures": [f1.name, f2.name], "provenance": provenance(),
         "seconds": time.perf_counter() - t0,
@@ -162,6 +164,14 @@ def main(argv=None) -> dict:
 
     check(o["all_success"] and b["all_success"], "every sweep point must integrate")
     check(b["ppte_um"] < o["ppte_um"], "the optimised design must beat the original on PPTE")
+    # the study's question, with the answer it found and a margin (quick mode, 8 speeds: peak ratio
+    # 0.21, dynamic-factor excess ratio 0.26): the PPTE optimum vibrates at most half as much
+    check(o["max_dynamic_factor"] > 1.0, "the original's dynamic factor must exceed 1 (a dynamic load at all)")
+    check(doc["peak_ratio"] < 0.5, f"peak semi-amplitude ratio {doc['peak_ratio']:.2f}: the PPTE optimum does not "
+                                   "halve the vibration")
+    check(doc["dynamic_factor_excess_ratio"] < 0.5,
+          f"dynamic-factor excess ratio {doc['dynamic_factor_excess_ratio']:.2f}: the PPTE optimum does not halve "
+          "the dynamic load")
     for lab, d in doc_designs.items():
         check(np.isfinite(d["peak_semi_amplitude"]) and d["peak_semi_amplitude"] > 0, f"{lab}: finite peak")
         check(d["max_dynamic_factor"] >= 1.0, f"{lab}: the dynamic factor cannot be below 1")

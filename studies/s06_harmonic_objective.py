@@ -32,7 +32,10 @@ ste_harmonics_um_20 (what the plot shows), max_semi_amplitude, Omega_at_max, rpm
 max_contact_loss_fraction, max_dynamic_factor, superharmonic_peaks [{i, Omega, rpm, semi_amplitude,
 linear_prediction}],
 n_points, n_failed}}}, ``rpm_range``, ``improvement`` {harmonic objective ratios sampled/converged,
-peak ratios}.
+``max_semi_amplitude_ratio``, ``superharmonic_peak_ratio`` and ``linear_prediction_ratio`` {i: harmonic
+design / original}}. The study checks its answer: the primary resonance peak falls with the first
+harmonic (ratio < 0.2) and follows the linear prediction's ratio within a factor 2, and the median
+superharmonic peak ratio is below 0.75.
 Figures: ``s06_dynamics.png`` (amplitude–frequency, STE harmonics beside, Ω = 1/i markers),
 ``s06_harmonics.png`` (STE harmonics at M = 15 and converged; superharmonic peaks vs k̄_i),
 ``s06_ste.png`` (STE over one mesh cycle, converged), ``s06_convergence.png`` (GA best-so-far).
@@ -288,11 +291,12 @@ def main(argv=None):
 
     # ---- numbers and checks
     o, h = designs["original"], designs["GA harmonic"]
-    peak_ratio = {}
-    po = {q["i"]: q["semi_amplitude"] for q in o["dynamics"]["superharmonic_peaks"]}
+    peak_ratio, linear_ratio = {}, {}
+    po = {q["i"]: q for q in o["dynamics"]["superharmonic_peaks"]}
     for q in h["dynamics"]["superharmonic_peaks"]:
         if q["i"] in po:
-            peak_ratio[str(q["i"])] = q["semi_amplitude"] / po[q["i"]]
+            peak_ratio[str(q["i"])] = q["semi_amplitude"] / po[q["i"]]["semi_amplitude"]
+            linear_ratio[str(q["i"])] = q["linear_prediction"] / po[q["i"]]["linear_prediction"]
     doc = {
         "study": NAME, "mode": "quick" if args.quick else "full", "case": CASE, "seeds": seeds,
         "samples_per_cycle": 15, "evaluation": "sampled (M = 15); *_converged keys: converged",
@@ -307,11 +311,25 @@ def main(argv=None):
             "harmonic_ratio_converged": h["harmonic_objective_um_converged"] / o["harmonic_objective_um_converged"],
             "max_semi_amplitude_ratio": h["dynamics"]["max_semi_amplitude"] / o["dynamics"]["max_semi_amplitude"],
             "superharmonic_peak_ratio": peak_ratio,
+            "linear_prediction_ratio": linear_ratio,
         },
     }
     C.check(h["harmonic_objective_um"] < o["harmonic_objective_um"],
             "the harmonic design beats the original on the harmonic objective (M = 15)")
     C.check(designs["GA PPTE"]["ppte_um"] < o["ppte_um"], "the PPTE design beats the original on PPTE (M = 15)")
+    # the study's question: do the resonances come down with the harmonic content, as the
+    # first-order prediction T̄ k̄_i/(2ζ) says? (quick mode: primary peak ratio 0.030 against the
+    # linear prediction's 0.024, i.e. 1.23 times it; median peak ratio over i = 1..7 0.46)
+    C.check("1" in peak_ratio, "the primary resonance window Ω = 1 was sampled for both designs")
+    if "1" in peak_ratio:
+        C.check(peak_ratio["1"] < 0.2, f"primary resonance peak ratio {peak_ratio['1']:.3f}: not removed with "
+                                       "the first harmonic")
+        rr = peak_ratio["1"] / linear_ratio["1"]
+        # factor 2: the prediction has no contact loss and no coupling between harmonics
+        C.check(0.5 < rr < 2.0, f"primary peak ratio / linear-prediction ratio = {rr:.2f}: not within a factor 2")
+    C.check(float(np.median(list(peak_ratio.values()))) < 0.75,
+            f"median superharmonic peak ratio {np.median(list(peak_ratio.values())):.2f}: the resonances do not "
+            "come down with the harmonic content")
     for label, d in designs.items():
         C.check(d["status"] == 0 and d["status_converged"] == 0, f"{label}: kernel status 0")
         C.check(d["dynamics"]["n_failed"] == 0, f"{label}: every dynamic point integrated")

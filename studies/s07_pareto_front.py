@@ -28,7 +28,8 @@ JSON keys (``s07_pareto_front.json``)
 ppte_worst_um (50–120 %), and ``*_converged``},
 ``front_harmonic`` {objectives ["ppte_um", "harmonic_objective_um"], ``front`` [[f1, f2], ...]
 (M = 15, sorted by f1), ``front_converged`` (the same designs, converged), ``n_points``,
-``hypervolume`` (reference point 1.1·original), ``marked`` {"min_ppte", "knee", "min_harmonic":
+``hypervolume`` (reference point 1.1·original), ``random_search`` {n_evals, seed, front_size, hypervolume}
+(uniform random designs, the same total budget; the front must beat it), ``marked`` {"min_ppte", "knee", "min_harmonic":
 {index, F, F_converged, params, dynamics {...as study 6}}}},
 ``front_harmonic_converged`` {the same with the converged evaluation, up to 3 seeds: front, front_sampled,
 n_points, seeds, marked {F_converged, F_sampled, params, dynamics, dynamics_label}},
@@ -330,8 +331,23 @@ def main(argv=None):
     fig.savefig(out / "s07_front_robust.png", dpi=120)
     plt.close(fig)
 
-    # ---- checks and JSON
+    # ---- random search with the same budget (all seeds' evaluations) and the first seed: the
+    # front NSGA-II finds must dominate more than the front of as many uniform random designs
+    def random_front(Ffun, n, ref):
+        X = space.xl + np.random.default_rng(seeds[0]).random((n, space.n_var)) * (space.xu - space.xl)
+        F = Ffun(X)
+        F = F[np.all(np.isfinite(F), axis=1)]
+        F = F[nondominated(F)]
+        return {"n_evals": n, "seed": seeds[0], "front_size": len(F), "hypervolume": float(HV(ref_point=ref)(F))}
+
     hva, hvb = float(HV(ref_point=ref_a)(FA)), float(HV(ref_point=ref_b)(FB))
+    rnd_a = random_front(lambda X: fb("sampled", X), int(sum(n_evals_a)), ref_a)
+
+    def rob_F(X):
+        F, bad = rob["sampled"].F(X)
+        return np.where(np.asarray(bad)[:, None], np.nan, F)
+
+    rnd_b = random_front(rob_F, int(sum(n_evals_b)), ref_b)
     doc = {
         "study": NAME, "mode": "quick" if args.quick else "full", "case": CASE, "seeds": seeds,
         "nsga2": {"pop": pop, "generations": gens, "n_evals_front_harmonic": n_evals_a,
@@ -340,6 +356,7 @@ def main(argv=None):
         "original": original,
         "front_harmonic": {"objectives": ["ppte_um", "harmonic_objective_um"], "front": FA, "front_converged": FAc,
                            "n_points": len(FA), "reference_point": ref_a, "hypervolume": hva, "marked": marked_a,
+                           "random_search": rnd_a,
                            "params": [space.params(x) for x in XA]},
         "front_harmonic_converged": {"objectives": ["ppte_um", "harmonic_objective_um"], "evaluation": "converged",
                                      "front": FK, "front_sampled": FKs, "n_points": len(FK),
@@ -347,21 +364,23 @@ def main(argv=None):
                                      "params": [space.params(x) for x in XK]},
         "front_robust": {"objectives": ["ppte_nominal_um", "ppte_worst_50_120_um"], "torques_Nm": list(torques),
                          "front": FB, "front_converged": FBc, "n_points": len(FB), "reference_point": ref_b,
-                         "hypervolume": hvb, "marked": marked_b, "torque_grid_Nm": tgrid,
+                         "hypervolume": hvb, "marked": marked_b, "torque_grid_Nm": tgrid, "random_search": rnd_b,
                          "original_ppte_vs_torque_um": curves0["sampled"],
                          "original_ppte_vs_torque_um_converged": curves0["converged"]},
         "original_dynamics": dyn["original"],
     }
     for name, F in (("A", FA), ("B", FB)):
         C.check(len(F) >= 1 and np.all(np.isfinite(F)), f"front {name} has finite points")
-        C.check(len(nondominated(F)) == len(F), f"front {name} is non-dominated")
-    C.check(len(nondominated(FK)) == len(FK) and np.all(np.isfinite(FK)), "converged front A is non-dominated")
+    C.check(np.all(np.isfinite(FK)), "converged front A has finite points")
+    # the fronts answer the questions only if NSGA-II found more than random search would have
+    # (quick mode, 1 seed of 50 x 20 = 1 000 evaluations: HV A 5.84 vs random 5.02, B 71.4 vs random 59.2)
+    C.check(hva > rnd_a["hypervolume"], f"front A: HV {hva:.4g} not above random search's {rnd_a['hypervolume']:.4g}")
+    C.check(hvb > rnd_b["hypervolume"], f"front B: HV {hvb:.4g} not above random search's {rnd_b['hypervolume']:.4g}")
     C.check(FK[0, 0] < F0c[0] and FK[-1, 1] < F0c[1], "converged front A's ends beat the original (converged)")
     C.check(FA[0, 0] < F0[0], "front A's min-PPTE end beats the original on PPTE")
     C.check(FA[-1, 1] < F0[1], "front A's min-harmonic end beats the original on the harmonic objective")
     C.check(FB[0, 0] < F0[0], "front B's min-nominal end beats the original on nominal PPTE")
     C.check(FB[-1, 1] < R0[0, 1], "front B's min-worst end beats the original on worst-case PPTE")
-    C.check(np.all(FB[:, 1] >= FB[:, 0] - 1e-12), "worst case over a load list holding the nominal >= nominal")
     from s06_harmonic_objective import provenance
 
     doc["provenance"] = provenance()

@@ -50,10 +50,13 @@ Single-objective entries: ``best_known`` {value, source, params}, ``targets`` {"
 seconds, best, best_converged, evals_to_target {"1.05", "1.01"}}], ``final`` {median, q1, q3, min,
 max}, ``final_converged`` {median, min, max}, ``curve`` {median, q1, q3} on eval_grid, ``ecdf``
 {target: fractions on eval_grid}, ``success`` {target: fraction}, ``ert`` {target: evals|null}}},
-``tests`` {kruskal {H, p}, pairwise [{a, b, U, p, p_holm, median_a, median_b}]}.
+``tests`` {kruskal {H, p}, pairwise [{a, b, U, p, p_holm, median_a, median_b}]}, ``vs_random`` {name:
+{median, random_median, random_best, median_ratio, beats_random, mannwhitney_p_less}} (random search
+with the runs' own seeds and budget; :func:`versus_random`).
 Front entries: ``reference_point``, ``reference_front`` [[ppte, harm], ...], ``hv_reference``,
 ``hv_baseline``, ``gap_targets`` {"5%", "1%"}, ``algorithms`` {name: {runs [{seed, n_evals, hv,
-gap, front_size, evals_to_target}], final_gap, curve (gap), ecdf, success, ert}}, ``tests``.
+gap, front_size, evals_to_target}], final_gap, curve (gap), ecdf, success, ert}}, ``tests``,
+``vs_random`` (on the HV gap).
 ``registry``: the best known values and reference fronts to store in problems/registry.py.
 
 Figures: ``s08_best_so_far.png``, ``s08_ecdf.png``, ``s08_front_hv.png``, ``s08_final.png``.
@@ -142,6 +145,32 @@ def curve(M):
             c = c[np.isfinite(c)]
             col.append(float(np.percentile(c, q)) if len(c) == len(M) else None)
         out[key] = col
+    return out
+
+
+def versus_random(finals: dict) -> dict:
+    """Each algorithm against uniform random search with the same budget and seeds.
+
+    ``finals``: {algorithm: final values over the seeds, lower is better (best objective, or the HV
+    gap)}, with a "random" entry. Criterion (as tests/problems/test_efficacy.py): the algorithm's
+    median must be strictly below the best of the random searches; with n seeds each, an
+    algorithm no better than random search passes it with probability <= C(2n - k, n - k)/C(2n, n),
+    k = ceil(n/2) (1.6 % for n = 10, 1e-3 for n = 20). Also the one-sided Mann-Whitney U p-value
+    (``scipy.stats.mannwhitneyu``, alternative "less") and the ratio of the medians.
+    """
+    from scipy.stats import mannwhitneyu
+
+    rnd = np.asarray(finals["random"], dtype=float)
+    out = {}
+    for alg, v in finals.items():
+        if alg == "random":
+            continue
+        v = np.asarray(v, dtype=float)
+        p = float(mannwhitneyu(v, rnd, alternative="less").pvalue) if len(v) > 1 and len(rnd) > 1 else None
+        med_r = float(np.median(rnd))
+        out[alg] = {"median": float(np.median(v)), "random_median": med_r, "random_best": float(rnd.min()),
+                    "median_ratio": float(np.median(v)) / med_r if med_r > 0 else None,
+                    "beats_random": bool(np.median(v) < rnd.min()), "mannwhitney_p_less": p}
     return out
 
 
@@ -286,7 +315,7 @@ def main(argv=None):
                               "value_converged": float(cprob.metrics(prob.space.baseline_x()[None])[ckey][0])},
                  "algorithms": {}}
         runs_by_alg = {alg: [recs[(pn, alg, s)] for s in seeds] for alg in SINGLE_ALGS}
-        rnd = [random_search(prob, budget, 10_000 + s) for s in seeds]
+        rnd = [random_search(prob, budget, s) for s in seeds]  # the runs' seeds
         sweep = recs[(pn, "sweep", 0)]
         # best known
         cands = [(r["best"][key], f"{alg} seed {r['seed']}", r["best"]["params"])
@@ -339,6 +368,7 @@ def main(argv=None):
                 a_doc["ert"][k] = ert(tt, [r["n_evals"] for r in runs])
             entry["algorithms"][alg] = a_doc
         entry["tests"] = rank_tests(finals)
+        entry["vs_random"] = versus_random(finals)
         doc["problems"][pn] = entry
         doc["registry"][pn] = {"best_known": fstar, "best_known_source": f"{NAME} ({fsrc})",
                                "best_known_x": [float(fx[n]) for n in prob.space.names] if fx else None}
@@ -356,7 +386,7 @@ def main(argv=None):
         ref = np.asarray(recs[(pn, FRONT_ALGS[0], seeds[0])]["history"]["reference_point"])
         ref_local = reference_point(prob)
         hv = HV(ref_point=ref)
-        rnd = [random_search(prob, budget, 20_000 + s) for s in seeds]
+        rnd = [random_search(prob, budget, s) for s in seeds]  # the runs' seeds
         # reference front: every design any run reported, both objectives at M = 15
         pts, px = [], []
         for (pn2, _alg, _s), r in recs.items():
@@ -434,6 +464,7 @@ def main(argv=None):
                   f"success@1% {a_doc['success']['1%']:.2f} ERT@1% {a_doc['ert']['1%']} "
                   f"front size median {np.median([r['front_size'] for r in runs]):.0f}", flush=True)
         entry["tests"] = rank_tests(finals)
+        entry["vs_random"] = versus_random(finals)
         doc["problems"][pn] = entry
         doc["registry"][pn] = {"reference_front": RF.tolist(), "reference_point": ref.tolist(),
                                "reference_front_x": [None if x is None else [float(v) for v in x] for x in RX],
@@ -547,26 +578,29 @@ def main(argv=None):
     fig.savefig(out / "s08_final.png", dpi=120)
     plt.close(fig)
 
-    # ---- sanity checks
+    # ---- checks of the study's question: better than random search at the same budget and seeds
+    # (full mode, >= 10 seeds: every optimiser by the rank criterion of versus_random; quick mode,
+    # 2 seeds of 300 evaluations, where the method's GA and NSGA-II are not yet better than random
+    # search: the winner of each single-objective problem must be)
+    n_full = len(seeds) >= 10 and not args.quick
     for pn in single:
         e = doc["problems"][pn]
-        for alg, a in e["algorithms"].items():
-            if alg == "random":
-                continue
-            # quick mode (a few hundred evaluations) only asks the best run to beat the baseline
-            stat = "min" if args.quick else "median"
-            C.check(a["final"][stat] < e["baseline"]["value"],
-                    f"{pn}: {alg} {stat} beats the baseline ({a['final'][stat]} vs {e['baseline']['value']})")
+        vr = e["vs_random"]
+        if n_full:
+            for alg, v in vr.items():
+                C.check(v["beats_random"], f"{pn}: {alg} median {v['median']:.4g} is not below random search's "
+                                           f"best {v['random_best']:.4g} ({len(seeds)} seeds, {budget} evaluations)")
+        winner = min(vr, key=lambda a: vr[a]["median"])
+        C.check(vr[winner]["beats_random"], f"{pn}: the best optimiser ({winner}, median {vr[winner]['median']:.4g}) "
+                                            f"is not below random search's best {vr[winner]['random_best']:.4g}")
         C.check(e["sweep"]["best"] < e["baseline"]["value"], f"{pn}: the sweep beats the baseline")
-        C.check(e["best_known"]["value"] <= min(a["final"]["min"] for a in e["algorithms"].values()) + 1e-12,
-                f"{pn}: f* is the least value seen")
     for pn in fronts:
         e = doc["problems"][pn]
-        RF = np.array(e["reference_front"])
-        C.check(len(_nondominated(RF)) == len(RF), f"{pn}: reference front non-dominated")
         C.check(e["hv_reference"] > e["hv_baseline"], f"{pn}: the front dominates more than the baseline")
-        for alg, a in e["algorithms"].items():
-            C.check(a["final_gap"]["min"] >= -1e-9, f"{pn}: {alg} gap >= 0 (reference front contains all)")
+        if n_full:
+            for alg, v in e["vs_random"].items():
+                C.check(v["beats_random"], f"{pn}: {alg} median HV gap {v['median']:.4g} is not below random "
+                                           f"search's best {v['random_best']:.4g}")
     from s06_harmonic_objective import provenance
 
     doc["provenance"] = provenance()

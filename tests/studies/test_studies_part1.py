@@ -65,7 +65,15 @@ def test_s01_kahraman_stiffness(tmp_path):
     k0s = [s["k0_N_per_m"] for s in d["bore_sensitivity"]]
     assert [s["bore_mm"] for s in d["bore_sensitivity"]] == [30.0, 40.0, 50.0, 60.0]
     assert k0s == sorted(k0s)  # the body is clamped at the bore: a larger bore shortens the wind-up path
-    assert isinstance(d["fe"], (str, dict))
+    # the FE extra is part of the test environment: its reference must have run (no "not available")
+    import importlib.util
+
+    if all(importlib.util.find_spec(m) is not None for m in ("skfem", "gmsh")):
+        assert isinstance(d["fe"], dict), d["fe"]
+        assert 0.9 < d["fe"]["k0_fe_over_fast"] < 1.1
+        assert d["fe"]["k_pp_N_per_m"] > 0 and len(d["fe"]["k_harmonics_N_per_m"]) == 5
+    else:
+        assert d["fe"].startswith("FE: not available (the fe extra")
 
 
 def test_s02_kahraman_dynamics(tmp_path):
@@ -93,10 +101,12 @@ def test_s03_tractor_sweep(tmp_path):
 
 def test_s04_sweep_dynamics(tmp_path):
     d = run_study("s04_sweep_dynamics", tmp_path)
-    assert_keys(d, ["designs", "peak_ratio", "dynamic_factor_ratio", "rpm_range"])
+    assert_keys(d, ["designs", "peak_ratio", "dynamic_factor_ratio", "dynamic_factor_excess_ratio", "rpm_range"])
     assert_finite(d)
     o, b = d["designs"]["original"], d["designs"]["optimised"]
-    assert b["ppte_um"] < o["ppte_um"]
+    # the study's question: does the PPTE optimum vibrate less? (measured 0.21 and 0.26; margin 0.5)
+    assert d["peak_ratio"] == b["peak_semi_amplitude"] / o["peak_semi_amplitude"] and d["peak_ratio"] < 0.5
+    assert d["dynamic_factor_excess_ratio"] < 0.5 and o["max_dynamic_factor"] > 1.0
     for x in (o, b):
         assert x["all_success"] and x["peak_semi_amplitude"] > 0 and len(x["k_bar"]) >= 7
         assert len(x["sweeps"]["up"]) == d["n_points"]

@@ -1,7 +1,11 @@
 """Quick modes of studies 6, 7, 8 and 10 (issue 7): each runs as CI runs it, in a subprocess, and
-the JSON it writes is checked: keys present, numbers finite, the optimised design better than the
-original on its own objective, fronts non-dominated. The four subprocesses start together (one
-module fixture) so the wall time is that of the slowest (about half a minute on two cores).
+the JSON it writes is checked: keys present, numbers finite, and each study's answer to its own
+question (s06: the resonances come down with the harmonic content, as the linear prediction says;
+s07: the fronts beat random search with the same budget; s08: the winner beats random search with
+the same budget and seeds). Checks that hold by construction (a front is non-dominated and
+sorted, f* is the least value seen, a worst case is >= its nominal, p05 <= median <= p95) are
+not made. The four subprocesses start together (one module fixture) so the wall time is that of
+the slowest.
 
 Also (a golden check, re-blessed on purpose): the best known values that study 8 recorded in
 :mod:`gearmod.problems.registry` are reproduced by re-evaluating their design vectors on the
@@ -81,8 +85,16 @@ def test_s06_harmonic_objective(quick_runs):
     _all_finite(doc)
     d = doc["designs"]
     assert set(d) == {"original", "GA harmonic", "GA PPTE"}
-    assert d["GA harmonic"]["harmonic_objective_um"] < d["original"]["harmonic_objective_um"]
-    assert d["GA PPTE"]["ppte_um"] < d["original"]["ppte_um"]
+    imp = doc["improvement"]
+    # the question: the harmonic content goes (measured ratio 0.20 at M = 15, 0.24 converged) and
+    # the primary resonance with it, as the first-order prediction says (peak ratio 0.030 vs 0.024)
+    assert imp["harmonic_ratio_sampled"] < 0.5 and imp["harmonic_ratio_converged"] < 0.5
+    pr, lr = imp["superharmonic_peak_ratio"], imp["linear_prediction_ratio"]
+    assert pr["1"] < 0.2 and 0.5 < pr["1"] / lr["1"] < 2.0
+    assert np.median(list(pr.values())) < 0.75
+    po = {q["i"]: q for q in d["original"]["dynamics"]["superharmonic_peaks"]}
+    for q in d["GA harmonic"]["dynamics"]["superharmonic_peaks"]:  # the ratios are of the reported peaks
+        assert pr[str(q["i"])] == pytest.approx(q["semi_amplitude"] / po[q["i"]]["semi_amplitude"], rel=1e-12)
     for v in d.values():
         assert len(v["ste_harmonics_um"]) == 7 and len(v["ste_harmonics_um_converged"]) == 7
         assert np.isclose(np.mean(v["ste_harmonics_um"]), v["harmonic_objective_um"], rtol=1e-9)
@@ -97,19 +109,22 @@ def test_s07_pareto_front(quick_runs):
     doc, out = _get(quick_runs, "s07_pareto_front")
     assert {"front_harmonic", "front_robust", "original", "nsga2", "original_dynamics"} <= set(doc)
     _all_finite(doc)
+    from pymoo.indicators.hv import HV
+
     o = doc["original"]
     A, B = doc["front_harmonic"], doc["front_robust"]
-    for fr in (A, B):
+    for fr, evals in ((A, doc["nsga2"]["n_evals_front_harmonic"]), (B, doc["nsga2"]["n_evals_front_robust"])):
         F = np.array(fr["front"])
         assert F.ndim == 2 and F.shape[1] == 2 and len(F) == fr["n_points"] >= 1
-        assert np.all(np.diff(F[:, 0]) >= 0)
-        _nondominated(F)
         assert np.array(fr["front_converged"]).shape == F.shape
-        assert fr["hypervolume"] > 0
+        # the reported hypervolume is that of the reported front ...
+        assert fr["hypervolume"] == pytest.approx(float(HV(ref_point=np.array(fr["reference_point"]))(F)), rel=1e-9)
+        # ... and above random search's with the same budget (the question needs a real front)
+        rs = fr["random_search"]
+        assert rs["n_evals"] == sum(evals) and fr["hypervolume"] > rs["hypervolume"] > 0
     FA, FB = np.array(A["front"]), np.array(B["front"])
     assert FA[0, 0] < o["ppte_um"] and FA[-1, 1] < o["harmonic_objective_um"]
     assert FB[0, 0] < o["ppte_um"] and FB[-1, 1] < o["ppte_worst_um"]
-    assert np.all(FB[:, 1] >= FB[:, 0] - 1e-9)  # the load list holds the nominal torque
     assert set(A["marked"]) == {"min_ppte", "knee", "min_harmonic"}
     assert all("dynamics" in m for m in A["marked"].values())
     for f in ("s07_front_harmonic.png", "s07_dynamics.png", "s07_front_robust.png"):
@@ -125,26 +140,29 @@ def test_s08_optimiser_benchmark(quick_runs):
     assert {"tractor28x43-ppte-8", "tractor28x43-harmonics-8", "tractor28x43-both-8"} <= set(probs)
     n_grid = len(doc["eval_grid"])
     for name, e in probs.items():
+        vr = e["vs_random"]
+        assert set(vr) == set(e["algorithms"]) - {"random"}
+        key = "final" if e["kind"] == "single" else "final_gap"
+        for alg, v in vr.items():  # the comparison is of the reported runs, random search with their seeds
+            assert v["median"] == pytest.approx(e["algorithms"][alg][key]["median"], rel=1e-12)
+            assert v["random_best"] == pytest.approx(e["algorithms"]["random"][key]["min"], rel=1e-12)
+            assert v["beats_random"] == (v["median"] < v["random_best"])
         if e["kind"] == "single":
             base = e["baseline"]["value"]
-            assert e["best_known"]["value"] < base
             assert e["sweep"]["best"] < base
             assert set(e["targets"]) == {"1.05", "1.01"}
             assert set(e["algorithms"]) == {"ga", "de", "cmaes", "pso", "nsga2", "random"}
-            for alg, a in e["algorithms"].items():
+            for a in e["algorithms"].values():
                 assert len(a["runs"]) == len(doc["seeds"])
-                assert len(a["ecdf"]["1.01"]) == n_grid and np.all(np.diff(a["ecdf"]["1.01"]) >= 0)
-                if alg != "random":
-                    assert a["final"]["min"] < base, f"{name}: {alg} never beat the original"
-                assert a["final"]["min"] >= e["best_known"]["value"] - 1e-12
+                assert len(a["ecdf"]["1.01"]) == n_grid
+            # the question (which optimiser is best at equal budget): the winner beats random search
+            # (quick mode: CMA-ES median 1.353 vs random best 2.016 µm on PPTE, 0.169 vs 0.219 µm on harmonics)
+            winner = min(vr, key=lambda a: vr[a]["median"])
+            assert vr[winner]["beats_random"], (name, winner, vr[winner])
             assert 0 <= e["tests"]["kruskal"]["p"] <= 1
             assert all(0 <= q["p_holm"] <= 1 for q in e["tests"]["pairwise"])
         else:
-            RF = np.array(e["reference_front"])
-            _nondominated(RF)
             assert e["hv_reference"] > e["hv_baseline"]
-            for a in e["algorithms"].values():
-                assert a["final_gap"]["min"] >= -1e-9
     for f in ("s08_best_so_far.png", "s08_ecdf.png", "s08_front_hv.png", "s08_final.png"):
         assert (out / f).stat().st_size > 0
 
@@ -165,7 +183,10 @@ def test_s10_robustness(quick_runs):
             assert len(v["torque"][f"ppte_um_{tag}"]) == n
             mc = v["mc_nominal"][tag]
             assert mc["n_failed"] == 0 and len(mc["values"]) == doc["mc"]["n_draws"]
-            assert mc["p05"] <= mc["median"] <= mc["p95"] <= mc["max"]
+            # the summary is of the reported draws (numpy's default percentiles)
+            vals = np.array(mc["values"], dtype=float)
+            assert mc["median"] == pytest.approx(float(np.median(vals)), rel=1e-12)
+            assert mc["p95"] == pytest.approx(float(np.percentile(vals, 95)), rel=1e-12)
     for f in ("s10_torque.png", "s10_scatter.png"):
         assert (out / f).stat().st_size > 0
 
@@ -174,8 +195,7 @@ def test_registry_best_known_values_reproduce():
     from gearmod.problems.registry import REGISTRY, get_problem
 
     filled = [b for b in REGISTRY.values() if b.best_known_x is not None]
-    if not filled:
-        pytest.skip("the registry holds no best known designs (study 8 not yet re-run on this model)")
+    assert filled, "the registry holds no best known designs: run studies/s08_optimiser_benchmark.py"
     for b in filled:
         p = get_problem(b.name)
         F = p.evaluate(np.array([b.best_known_x]), return_as_dictionary=True)["F"]
