@@ -10,7 +10,9 @@ physical (> 0) STE and stiffness.
 Fuzz cases per run (hypothesis max_examples; CI profile, derandomised; ×10 with random seeds in the
 long profile, GEARMOD_FUZZ_LONG=1): Material 100, Gear 150, GearPair 100, Relief +
 GearModifications 100, ContactSettings 100, evaluate_rows 30 batches of 1..8 rows on each of two
-evaluations (sampled M=15 and converged) — 610 examples. Whole suite: 1710 (CI), ~16 800 (long).
+evaluations (sampled M=15 and converged) — 610 examples. Whole suite: 1730 (CI), ~17 000 (long).
+Each strategy mixes realistic inputs (near the tractor pinion, inside the method's design space)
+with hostile ones, and each test asserts a minimum number of examples on the success path.
 """
 
 from __future__ import annotations

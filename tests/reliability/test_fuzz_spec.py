@@ -5,9 +5,10 @@ raises :class:`gearmod.errors.GearmodInputError` naming a field; nothing else ma
 
 Fuzz cases per run (hypothesis ``max_examples``; CI profile, derandomised; the long ``slow``
 profile, GEARMOD_FUZZ_LONG=1, runs ×10 with random seeds): case-dict mutations 150 per built-in
-case (300), raw TOML text 150, edge-of-meshing geometry 60 + 40 (the pointed-tip space holds only
-96 distinct examples), DESIGN mutations 150, reliefs at the bounds 120 — 820 in all. The session
-prints the examples actually run in its terminal summary (whole suite: 1710 CI, ~16 800 long).
+case (300), raw TOML text 150, edge-of-meshing geometry 60 + 60, DESIGN mutations 150, reliefs at
+the bounds 120 — 840 in all. Each test asserts a minimum number of examples that reached the
+success path (``fuzz(min_valid=...)``). The session prints the examples run and the valid ones in
+its terminal summary (whole suite: 1730 CI, ~17 000 long).
 """
 
 from __future__ import annotations
