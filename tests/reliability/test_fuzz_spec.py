@@ -458,3 +458,17 @@ def test_design_wrong_case_and_types(tmp_path, tractor):
         f.write_text(text)
         with pytest.raises(GearmodInputError, match=field.replace(".", r"\.")):
             load_design(f, tractor)
+
+
+@pytest.mark.xfail(strict=True, reason="found by the long fuzz profile: spec accepts relief magnitudes up to one "
+                                       "module (3 mm here), the kernel refuses > 1 mm under an internal field name "
+                                       "(design[0].pinion.tip_mag_m); fix in gearmod/spec.py or gearmod/contact.py")
+def test_relief_deeper_than_1_mm_is_refused_by_the_design_loader(tmp_path, tractor):
+    """A DESIGN the loader accepts must analyse; a 1001 µm tip relief is refused by the kernel only."""
+    doc = _design_doc(tractor)
+    doc["pinion"]["tip"]["magnitude_um"] = 1001.0
+    try:
+        mods = expect_design(to_toml(doc), tmp_path, tractor)
+    except GearmodInputError as e:  # the analysis refused what the loader accepted
+        raise AssertionError(f"loaded, then refused by the analysis as {e.field!r}") from e
+    assert mods is None  # refused by the loader, naming the user's field (checked in expect_design)
