@@ -372,10 +372,14 @@ def main(argv=None):
     for name, F in (("A", FA), ("B", FB)):
         C.check(len(F) >= 1 and np.all(np.isfinite(F)), f"front {name} has finite points")
     C.check(np.all(np.isfinite(FK)), "converged front A has finite points")
-    # the fronts answer the questions only if NSGA-II found more than random search would have
-    # (quick mode, 1 seed of 50 x 20 = 1 000 evaluations: HV A 5.84 vs random 5.02, B 71.4 vs random 59.2)
-    C.check(hva > rnd_a["hypervolume"], f"front A: HV {hva:.4g} not above random search's {rnd_a['hypervolume']:.4g}")
-    C.check(hvb > rnd_b["hypervolume"], f"front B: HV {hvb:.4g} not above random search's {rnd_b['hypervolume']:.4g}")
+    # the fronts answer the questions only if NSGA-II found clearly more than random search would
+    # have: 5 % more hypervolume (quick mode, 1 seed of 50 x 20 = 1 000 evaluations: A 5.84 vs
+    # random 5.02, x1.16; B 71.4 vs 59.2, x1.21). A strict ">" is not enough: NSGA-II's first
+    # population is random search's first 50 designs (the same generator and seed), so an NSGA-II
+    # that never improves on them ties with random search up to the rounding of the record
+    for name, hv, rs in (("A", hva, rnd_a), ("B", hvb, rnd_b)):
+        C.check(hv >= 1.05 * rs["hypervolume"],
+                f"front {name}: HV {hv:.4g} is not 5 % above random search's {rs['hypervolume']:.4g}")
     C.check(FK[0, 0] < F0c[0] and FK[-1, 1] < F0c[1], "converged front A's ends beat the original (converged)")
     C.check(FA[0, 0] < F0[0], "front A's min-PPTE end beats the original on PPTE")
     C.check(FA[-1, 1] < F0[1], "front A's min-harmonic end beats the original on the harmonic objective")

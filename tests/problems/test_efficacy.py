@@ -31,9 +31,10 @@ sweep        8362     1.475 (deterministic)   1.449 [1.353..1.606] µm
 ===========  =======  ======================  ======================
 
 The method's GA (binary, 2 500 evaluations) is tested the same way in test_tractor_ga.py.
-The heuristic sweep is *not* better than random search with its budget (it lands at the 6th of
-11 places): a strict expected failure records it, and turns into a failure if the sweep
-improves (or random search gets worse) so that the test is revisited.
+The heuristic sweep (deterministic) must be below 0.95 × the median of the ten random searches
+with its 8 362 evaluations. It is *not* better than random search at all (1.475 µm against a
+median of 1.449 µm: 6th of 11): a strict expected failure records this finding, and turns into a
+failure if the sweep improves (or random search gets worse) so that the test is revisited.
 """
 
 from __future__ import annotations
@@ -102,5 +103,5 @@ def test_sweep_beats_random_search(real_model, random_search):
     rnd = np.array([random_search.best(problem, rec["n_evals"], seed) for seed in SEEDS])
     msg = f"sweep {rec['best']['ppte_um']:.4g} µm; random search ({rec['n_evals']} evals): {_summary(rnd)} µm"
     print(msg)
-    # deterministic: it must beat at least 9 of the 10 random searches (the 10th percentile)
-    assert rec["best"]["ppte_um"] < np.quantile(rnd, 0.1), msg
+    # deterministic: it must be clearly below the median random search (5 % margin)
+    assert rec["best"]["ppte_um"] < 0.95 * np.median(rnd), msg

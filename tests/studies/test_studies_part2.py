@@ -119,9 +119,10 @@ def test_s07_pareto_front(quick_runs):
         assert np.array(fr["front_converged"]).shape == F.shape
         # the reported hypervolume is that of the reported front ...
         assert fr["hypervolume"] == pytest.approx(float(HV(ref_point=np.array(fr["reference_point"]))(F)), rel=1e-9)
-        # ... and above random search's with the same budget (the question needs a real front)
+        # ... and 5 % above random search's with the same budget (the question needs a real front;
+        # measured x1.16 and x1.21 in quick mode)
         rs = fr["random_search"]
-        assert rs["n_evals"] == sum(evals) and fr["hypervolume"] > rs["hypervolume"] > 0
+        assert rs["n_evals"] == sum(evals) and fr["hypervolume"] >= 1.05 * rs["hypervolume"] > 0
     FA, FB = np.array(A["front"]), np.array(B["front"])
     assert FA[0, 0] < o["ppte_um"] and FA[-1, 1] < o["harmonic_objective_um"]
     assert FB[0, 0] < o["ppte_um"] and FB[-1, 1] < o["ppte_worst_um"]
