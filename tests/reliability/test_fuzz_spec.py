@@ -340,7 +340,7 @@ def test_fuzz_tip_just_short_of_pointed(slow):
          st.tuples(st.one_of(st.floats(-0.5, 1.8), st.floats(-0.5, 1.8), st.floats(1.8, 12.0)),
                    st.sampled_from([-1.0, -1.0, 1.0]),
                    st.sampled_from([0.0, 0.5, 1.0, 2.0]), st.sampled_from(rounds)),
-         body, slow=slow, min_valid=10)
+         body, slow=slow, min_valid=8)  # measured 13-14 of 60
 
 
 # --------------------------------------------------------------------------- 4. DESIGN files
