@@ -334,15 +334,15 @@ def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
     lo, hi = g.roll_form_rad, g.roll_tip_rad
     # a removal deeper than a module is no profile modification (it removes the tooth); without
     # this bound 1e300 um overflowed the kernel's harmonics to inf (issue 8 fuzzing)
-    limit_um = u.m_to_um(g.m)
+    limit_um = min(u.m_to_um(g.m), 1000.0)  # the kernel's micro-geometry domain ends at 1 mm
     for name, rel in (("tip", m.tip), ("root", m.root)):
         if rel is not None and u.m_to_um(rel.magnitude_m) > limit_um:
             raise GearmodInputError(f"{where}.{name}.magnitude_um",
-                                    f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
-                                    f"({limit_um:g} um): not a profile modification")
+                                    f"{u.m_to_um(rel.magnitude_m):g} um is deeper than "
+                                    f"{limit_um:g} um (the module, at most 1 mm): not a profile modification")
     if u.m_to_um(m.crowning_m) > limit_um:
-        raise GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than the "
-                                                        f"module ({limit_um:g} um)")
+        raise GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than "
+                                                        f"{limit_um:g} um (the module, at most 1 mm)")
     if m.tip is not None:
         if not lo - tol <= m.tip.start_roll_rad <= hi + tol:
             raise GearmodInputError(

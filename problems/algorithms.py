@@ -97,7 +97,7 @@ def _build_cmaes(spec, problem, start):
 
 
 def _build_pso(spec, problem, start):
-    from pymoo.algorithms.soo.nonconvex.pso import PSO
+    from .algorithm_fixes import PSO  # pymoo's PSO without its overflow warning on tiny swarms
 
     return PSO(pop_size=spec.pop or PSO_SWARM)
 

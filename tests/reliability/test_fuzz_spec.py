@@ -5,9 +5,10 @@ raises :class:`gearmod.errors.GearmodInputError` naming a field; nothing else ma
 
 Fuzz cases per run (hypothesis ``max_examples``; CI profile, derandomised; the long ``slow``
 profile, GEARMOD_FUZZ_LONG=1, runs ×10 with random seeds): case-dict mutations 150 per built-in
-case (300), raw TOML text 150, edge-of-meshing geometry 60 + 40 (the pointed-tip space holds only
-96 distinct examples), DESIGN mutations 150, reliefs at the bounds 120 — 820 in all. The session
-prints the examples actually run in its terminal summary (whole suite: 1710 CI, ~16 800 long).
+case (300), raw TOML text 150, edge-of-meshing geometry 60 + 60, DESIGN mutations 150, reliefs at
+the bounds 120 — 840 in all. Each test asserts a minimum number of examples that reached the
+success path (``fuzz(min_valid=...)``). The session prints the examples run and the valid ones in
+its terminal summary (whole suite: 1730 CI, ~17 000 long).
 """
 
 from __future__ import annotations
@@ -153,8 +154,9 @@ def test_fuzz_case_dict(case, slow, tmp_path):
     def body(doc):
         r = expect_case(to_toml(doc), tmp_path)
         stats["ok" if r is not None else "error"] += 1
+        return r is not None
 
-    n = fuzz(f"spec.case_dict[{case}]", 150, mutated(base), body, slow=slow)
+    n = fuzz(f"spec.case_dict[{case}]", 150, mutated(base), body, slow=slow, min_valid=10)
     assert n > 0 and stats["error"] > 0  # the fuzzer did reach the error paths
 
 
@@ -208,7 +210,7 @@ def broken_text(draw):
 
 @pytest.mark.parametrize("slow", PROFILES)
 def test_fuzz_case_text(slow, tmp_path):
-    fuzz("spec.case_text", 150, broken_text(), lambda t: expect_case(t, tmp_path), slow=slow)
+    fuzz("spec.case_text", 150, broken_text(), lambda t: expect_case(t, tmp_path), slow=slow, min_valid=15)
 
 
 def test_unreadable_case_files(tmp_path):
@@ -286,9 +288,11 @@ def test_fuzz_contact_ratio_just_above_one(slow):
             return
         assert pair_geometry(pair).contact_ratio >= 1.0
         check_pair_health(pair)
+        return True
 
     fuzz("spec.edge.contact_ratio", 60,
-         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.floats(0.0, 1.0)), body, slow=slow)
+         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.floats(0.0, 1.0)), body, slow=slow,
+         min_valid=10)
 
 
 @pytest.mark.parametrize("slow", PROFILES)
@@ -308,11 +312,20 @@ def test_fuzz_tip_just_short_of_pointed(slow):
     d0 = base["pinion"]["tip_diameter_mm"]
     lo, hi = _bisect(lambda d: land(d) > 0, d0, d0 * 1.5)
 
+    # the tip round must fit on the tip land (a land of ~3 radii): with the smallest round allowed
+    # (0.001 module) the last valid tip is ~0.015 mm short of pointed. Distances 10^-e mm span
+    # e in [-0.5, 12], two draws in three in [-0.5, 1.8] (where the valid side lies), two in three
+    # on the inner side; the case's own 0.3 mm round fits only ~1 mm short of pointed
+    module_mm = base["pinion"]["module_mm"]
+    rounds = [None, 0.0010001 * module_mm, 0.0010001 * module_mm, 0.01]
+
     def body(ex):
-        k, side, da = ex
-        d = lo + side * 10.0 ** (-k)
+        e, side, da, tip_round = ex
+        d = lo + side * 10.0 ** (-e)
         doc = copy.deepcopy(base)
         doc["pinion"]["tip_diameter_mm"] = d
+        if tip_round is not None:
+            doc["pinion"]["tip_round_radius_mm"] = tip_round
         doc["pair"]["centre_distance_mm"] = base["pair"]["centre_distance_mm"] + da
         doc.pop("modifications", None)
         try:
@@ -321,10 +334,13 @@ def test_fuzz_tip_just_short_of_pointed(slow):
             assert e.field.startswith(("pinion.", "gear.", "pair.", "contact_ratio")), e
             return
         check_pair_health(pair)
+        return True
 
-    fuzz("spec.edge.pointed_tip", 40,
-         st.tuples(st.integers(1, 12), st.sampled_from([-1.0, 1.0]), st.sampled_from([0.0, 0.5, 1.0, 2.0])),
-         body, slow=slow)
+    fuzz("spec.edge.pointed_tip", 60,
+         st.tuples(st.one_of(st.floats(-0.5, 1.8), st.floats(-0.5, 1.8), st.floats(1.8, 12.0)),
+                   st.sampled_from([-1.0, -1.0, 1.0]),
+                   st.sampled_from([0.0, 0.5, 1.0, 2.0]), st.sampled_from(rounds)),
+         body, slow=slow, min_valid=8)  # measured 13-14 of 60
 
 
 # --------------------------------------------------------------------------- 4. DESIGN files
@@ -361,7 +377,8 @@ def check_design_health(pair, mods):
 @pytest.mark.parametrize("slow", PROFILES)
 def test_fuzz_design_file(slow, tmp_path, tractor):
     base = _design_doc(tractor)
-    fuzz("spec.design_file", 150, mutated(base), lambda d: expect_design(to_toml(d), tmp_path, tractor), slow=slow)
+    fuzz("spec.design_file", 150, mutated(base), lambda d: expect_design(to_toml(d), tmp_path, tractor), slow=slow,
+         min_valid=20)
 
 
 def _landmarks(pair):
@@ -416,8 +433,9 @@ def test_fuzz_reliefs_at_bounds(slow, tmp_path, tractor):
     def body(doc):
         r = expect_design(to_toml(doc), tmp_path, tractor)
         stats["ok" if r is not None else "err"] += 1
+        return r is not None
 
-    fuzz("spec.design_bounds", 120, relief_at_bounds(lm), body, slow=slow)
+    fuzz("spec.design_bounds", 120, relief_at_bounds(lm), body, slow=slow, min_valid=8)
     assert stats["ok"] > 0 and stats["err"] > 0
 
 
@@ -440,3 +458,15 @@ def test_design_wrong_case_and_types(tmp_path, tractor):
         f.write_text(text)
         with pytest.raises(GearmodInputError, match=field.replace(".", r"\.")):
             load_design(f, tractor)
+
+
+def test_relief_deeper_than_1_mm_is_refused_by_the_design_loader(tmp_path, tractor):
+    """A DESIGN the loader accepts must analyse: a 1001 µm tip relief (found by the long fuzz profile: the
+    loader's bound was one module, 3 mm here, while the kernel's domain ends at 1 mm) is refused by the loader."""
+    doc = _design_doc(tractor)
+    doc["pinion"]["tip"]["magnitude_um"] = 1001.0
+    try:
+        mods = expect_design(to_toml(doc), tmp_path, tractor)
+    except GearmodInputError as e:  # the analysis refused what the loader accepted
+        raise AssertionError(f"loaded, then refused by the analysis as {e.field!r}") from e
+    assert mods is None  # refused by the loader, naming the user's field (checked in expect_design)
