@@ -1,0 +1,340 @@
+"""Reading and checking a run folder for ``gearmod report``.
+
+A run folder holds ``record.json``, the JSON document of the command that made it:
+
+- ``optimize --out DIR`` writes it itself (with ``history.csv``, ``designs.csv``,
+  ``best_design.toml``, ``spec.json``, ``checkpoint.pkl``), for every algorithm and objective,
+  the dynamic objective included;
+- ``map``, ``dynamics`` and ``analyze`` print it with ``--json``; saved as ``record.json``
+  (:func:`gearmod.report.save_run_json`, or ``gearmod map ... --json > DIR/record.json``)
+  the folder is a run folder too. An ``analyze`` folder may also hold the DESIGN file it
+  analysed as ``design.toml`` (its relief chart is then drawn).
+
+The kind of a record is its ``"command"`` key when present (written by ``save_run_json``),
+else recognised by its keys. Every problem is a :class:`~gearmod.errors.GearmodInputError`
+naming ``RUN_DIR`` (the folder) or ``record.json:<key path>`` (the damaged entry).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+
+from ..errors import GearmodInputError
+
+RECORD = "record.json"
+KINDS = ("optimize", "map", "dynamics", "analyze")
+#: keys that identify each kind of record (all must be present)
+SIGNATURES = {
+    "optimize": ("algorithm", "objective", "n_evals", "baseline"),
+    "map": ("x", "y", "x_values", "y_values", "values_um"),
+    "dynamics": ("points", "zeta"),
+    "analyze": ("positions", "roll_angles_deg", "ppte_um"),
+}
+
+
+@dataclass
+class RunFolder:
+    """A checked run folder: its kind, record and the files beside it."""
+
+    path: Path
+    kind: str
+    record: dict
+    files: dict = field(default_factory=dict)  # name -> size [bytes]
+    record_sha256: str = ""
+    record_mtime_utc: str = ""
+    spec: dict | None = None  # optimize: spec.json when present
+    design_toml: str | None = None  # analyze: design.toml when present
+
+    def provenance(self) -> dict:
+        return {
+            "run folder": str(self.path.resolve()),
+            "record": f"{RECORD} (sha256 {self.record_sha256[:16]}…, modified {self.record_mtime_utc})",
+            "files": ", ".join(f"{n} ({s} B)" for n, s in sorted(self.files.items())),
+        }
+
+
+def _bad(where: str, reason: str) -> GearmodInputError:
+    return GearmodInputError(f"{RECORD}:{where}" if where else RECORD, reason)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(float(v))
+
+
+def need(doc: dict, key: str, where: str, kinds, *, optional: bool = False, nullable: bool = False):
+    """``doc[key]`` checked against ``kinds`` ("num", "int", "str", "dict", "list", "bool")."""
+    path = f"{where}.{key}" if where else key
+    if key not in doc:
+        if optional:
+            return None
+        raise _bad(path, "missing")
+    v = doc[key]
+    if v is None and (nullable or optional):
+        return None
+    kinds = (kinds,) if isinstance(kinds, str) else kinds
+    ok = {
+        "num": _is_num,
+        "int": lambda x: isinstance(x, int) and not isinstance(x, bool),
+        "str": lambda x: isinstance(x, str),
+        "dict": lambda x: isinstance(x, dict),
+        "list": lambda x: isinstance(x, list),
+        "bool": lambda x: isinstance(x, bool),
+    }
+    if not any(ok[k](v) for k in kinds):
+        want = " or ".join({"num": "a finite number", "int": "an integer", "str": "a string", "dict": "an object",
+                            "list": "a list", "bool": "true/false"}[k] for k in kinds)
+        raise _bad(path, f"must be {want}{' or null' if nullable else ''}, got {_short(v)}")
+    return v
+
+
+def num_list(doc: dict, key: str, where: str, *, nullable_items: bool = True, optional: bool = False):
+    v = need(doc, key, where, "list", optional=optional)
+    if v is None:
+        return None
+    for i, x in enumerate(v):
+        if not (_is_num(x) or (nullable_items and x is None)):
+            raise _bad(f"{where}.{key}[{i}]" if where else f"{key}[{i}]", f"must be a number, got {_short(x)}")
+    return v
+
+
+def _short(v) -> str:
+    s = repr(v)
+    return s if len(s) <= 40 else s[:37] + "..."
+
+
+def detect_kind(doc) -> str:
+    """The kind of a record (see the module docstring) or a GearmodInputError for a foreign file."""
+    if not isinstance(doc, dict):
+        raise _bad("", f"must be a JSON object (a gearmod run record), got a {type(doc).__name__}")
+    cmd = doc.get("command")
+    if cmd is not None:
+        if cmd not in KINDS:
+            raise _bad("command", f"must be one of {', '.join(KINDS)}, got {_short(cmd)}")
+        return cmd
+    for kind, keys in SIGNATURES.items():
+        if all(k in doc for k in keys):
+            return kind
+    raise GearmodInputError("RUN_DIR", f"{RECORD} is not a gearmod run record (none of the keys of an optimize, "
+                                       "map, dynamics or analyze record)")
+
+
+# --------------------------------------------------------------------------- per-kind checks
+def _check_entry(e, where: str, names: tuple | None) -> None:
+    if not isinstance(e, dict):
+        raise _bad(where, f"must be an object (a design entry), got {_short(e)}")
+    params = need(e, "params", where, "dict")
+    for k, v in params.items():
+        if not _is_num(v):
+            raise _bad(f"{where}.params.{k}", f"must be a number, got {_short(v)}")
+    if names is not None and tuple(params) != tuple(names):
+        raise _bad(f"{where}.params", f"keys {', '.join(params)} differ from the run's design variables "
+                                      f"({', '.join(names)})")
+    for k in ("ppte_um", "harmonic_objective_um", "k_harmonic_objective_N_per_um", "max_pressure_MPa",
+              "extended_load_fraction", "dynamic_peak"):
+        need(e, k, where, "num", optional=True, nullable=True)
+    need(e, "status", where, "int", optional=True)
+
+
+def check_optimize(doc: dict) -> None:
+    for k in ("case", "algorithm", "objective"):
+        need(doc, k, "", "str")
+    need(doc, "n_evals", "", "int")
+    need(doc, "seed", "", "int", optional=True)
+    need(doc, "settings", "", "dict", optional=True)
+    need(doc, "versions", "", "dict", optional=True)
+    _check_entry(doc["baseline"], "baseline", None)
+    names = tuple(doc["baseline"]["params"])
+    best = need(doc, "best", "", "dict", nullable=True)
+    if best is not None:
+        _check_entry(best, "best", names)
+    front = need(doc, "front", "", "list", optional=True, nullable=True)
+    if front is not None:
+        for i, e in enumerate(front):
+            _check_entry(e, f"front[{i}]", names)
+    h = need(doc, "history", "", ("dict", "list"))
+    if isinstance(h, list):  # the dynamic objective: [{"n_evals", "best"}, ...]
+        for i, p in enumerate(h):
+            if not isinstance(p, dict):
+                raise _bad(f"history[{i}]", f"must be an object, got {_short(p)}")
+            need(p, "n_evals", f"history[{i}]", "int")
+            need(p, "best", f"history[{i}]", "num", nullable=True)
+    else:
+        n = num_list(h, "n_evals", "history", nullable_items=False)
+        key = "hypervolume" if "hypervolume" in h else "best"
+        v = num_list(h, key, "history")
+        if len(v) != len(n):
+            raise _bad(f"history.{key}", f"has {len(v)} values for {len(n)} evaluation counts")
+    if doc["objective"] == "both" and front is None:
+        raise _bad("front", "missing: a two-objective record holds its Pareto front")
+
+
+def check_map(doc: dict) -> None:
+    need(doc, "case", "", "str")
+    for k in ("x", "y", "objective"):
+        need(doc, k, "", "str")
+    xv = num_list(doc, "x_values", "", nullable_items=False)
+    yv = num_list(doc, "y_values", "", nullable_items=False)
+    vals = need(doc, "values_um", "", "list")
+    if len(vals) != len(yv):
+        raise _bad("values_um", f"has {len(vals)} rows for {len(yv)} y values")
+    for i, row in enumerate(vals):
+        if not isinstance(row, list) or len(row) != len(xv):
+            raise _bad(f"values_um[{i}]", f"must be a list of {len(xv)} numbers or nulls")
+        for j, v in enumerate(row):
+            if not (v is None or _is_num(v)):
+                raise _bad(f"values_um[{i}][{j}]", f"must be a number or null, got {_short(v)}")
+    best = need(doc, "best", "", "dict", optional=True, nullable=True)
+    if best is not None:
+        for k in ("x", "y", "value_um"):
+            need(best, k, "best", "num")
+        p = need(best, "params", "best", "dict", optional=True)
+        for k, v in (p or {}).items():
+            if not _is_num(v):
+                raise _bad(f"best.params.{k}", f"must be a number, got {_short(v)}")
+
+
+def check_dynamics(doc: dict) -> None:
+    need(doc, "case", "", "str")
+    need(doc, "zeta", "", "num")
+    pts = need(doc, "points", "", "list")
+    for i, p in enumerate(pts):
+        w = f"points[{i}]"
+        if not isinstance(p, dict):
+            raise _bad(w, f"must be an object, got {_short(p)}")
+        need(p, "design", w, "str")
+        need(p, "direction", w, "str")
+        need(p, "Omega", w, "num")
+        for k in ("rpm", "semi_amplitude", "dynamic_factor", "contact_loss_fraction"):
+            need(p, k, w, "num", optional=True, nullable=True)
+
+
+def check_analyze(doc: dict) -> None:
+    for k in ("case", "design"):
+        need(doc, k, "", "str")
+    for k in ("ppte_um", "torque_Nm", "normal_load_N"):
+        need(doc, k, "", "num")
+    need(doc, "roll_angles_deg", "", "dict")
+    pos = need(doc, "positions", "", "list")
+    if len(pos) < 2:
+        raise _bad("positions", f"needs at least 2 mesh positions, got {len(pos)}")
+    for i, q in enumerate(pos):
+        w = f"positions[{i}]"
+        if not isinstance(q, dict):
+            raise _bad(w, f"must be an object, got {_short(q)}")
+        for k in ("position_mm", "ste_um", "k_N_per_m"):
+            need(q, k, w, "num")
+        prs = need(q, "pairs", w, "list")
+        for j, pr in enumerate(prs):
+            if not isinstance(pr, dict):
+                raise _bad(f"{w}.pairs[{j}]", f"must be an object, got {_short(pr)}")
+            need(pr, "slot", f"{w}.pairs[{j}]", "int")
+            need(pr, "share", f"{w}.pairs[{j}]", "num")
+
+
+CHECKS = {"optimize": check_optimize, "map": check_map, "dynamics": check_dynamics, "analyze": check_analyze}
+
+
+# --------------------------------------------------------------------------- loading
+def load_run(run_dir) -> RunFolder:
+    """Check and read a run folder (module docstring); GearmodInputError on any problem."""
+    if run_dir is None or str(run_dir) == "":
+        raise GearmodInputError("RUN_DIR", "missing: give the folder of a gearmod run")
+    p = Path(run_dir)
+    if not p.exists():
+        raise GearmodInputError("RUN_DIR", f"{p} does not exist")
+    if not p.is_dir():
+        raise GearmodInputError("RUN_DIR", f"{p} is not a folder (give the folder that holds {RECORD})")
+    rp = p / RECORD
+    if not rp.is_file():
+        raise GearmodInputError("RUN_DIR", f"{p} is not a gearmod run folder (no {RECORD}; see docs/report.md for "
+                                           "the accepted folders)")
+    try:
+        raw = rp.read_bytes()
+    except OSError as e:
+        raise GearmodInputError("RUN_DIR", f"cannot read {rp}: {e.strerror or e}") from None
+    try:
+        doc = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+    except (UnicodeDecodeError, ValueError) as e:
+        msg = " ".join(str(e).split())
+        raise _bad("", f"damaged ({rp}: not valid JSON: {msg})") from None
+    kind = detect_kind(doc)
+    try:
+        CHECKS[kind](doc)
+    except RecursionError:  # pragma: no cover - absurdly nested JSON
+        raise _bad("", "damaged (nested too deeply)") from None
+    files = {}
+    for f in sorted(p.iterdir()):
+        if f.is_file() and not f.name.startswith("."):
+            try:
+                files[f.name] = f.stat().st_size
+            except OSError:
+                pass
+    st = rp.stat()
+    run = RunFolder(
+        path=p, kind=kind, record=doc, files=files, record_sha256=hashlib.sha256(raw).hexdigest(),
+        record_mtime_utc=datetime.fromtimestamp(st.st_mtime, UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
+    )
+    if kind == "optimize" and (p / "spec.json").is_file():
+        try:
+            spec = json.loads((p / "spec.json").read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as e:
+            raise GearmodInputError("spec.json", f"damaged ({p / 'spec.json'}: {' '.join(str(e).split())})") from None
+        if not isinstance(spec, dict):
+            raise GearmodInputError("spec.json", f"must be a JSON object, got a {type(spec).__name__}")
+        run.spec = spec
+    if kind == "analyze" and (p / "design.toml").is_file():
+        try:
+            run.design_toml = (p / "design.toml").read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise GearmodInputError("design.toml", f"cannot read {p / 'design.toml'}: {e}") from None
+    return run
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not valid strict JSON")
+
+
+def save_run_json(doc: dict, folder, *, command: str | None = None) -> Path:
+    """Save a command's ``--json`` document as ``folder/record.json`` (a run folder for the report).
+
+    ``command`` ("map", "dynamics", "analyze", "optimize") is stored as the record's
+    ``"command"`` key unless the document has one; strict JSON, written atomically
+    (:func:`gearmod.io.write_json`). Returns the path of ``record.json``.
+    """
+    from ..io import write_json
+
+    if not isinstance(doc, dict):
+        raise GearmodInputError("doc", f"must be a JSON object (dict), got {type(doc).__name__}")
+    if command is not None:
+        if command not in KINDS:
+            raise GearmodInputError("command", f"must be one of {', '.join(KINDS)}, got {command!r}")
+        doc = {**doc, "command": doc.get("command", command)}
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise GearmodInputError("--out", f"{folder} exists and is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        return write_json(folder / RECORD, doc)
+    except OSError as e:
+        raise GearmodInputError("--out", f"cannot write {folder / RECORD}: {e.strerror or e}") from None
+
+
+def check_out_path(out, run_dir: Path) -> Path:
+    """The report's file name (default RUN_DIR/report.html), checked before any work is done."""
+    p = Path(out) if out is not None else Path(run_dir) / "report.html"
+    if p.exists() and p.is_dir():
+        raise GearmodInputError("--out", f"{p} is a folder: give a file name ending in .html")
+    if p.suffix.lower() not in (".html", ".htm"):
+        raise GearmodInputError("--out", f"{p}: use a file name ending in .html")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise GearmodInputError("--out", f"folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise GearmodInputError("--out", f"{p} is not writable")
+    return p
