@@ -138,7 +138,7 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
             continue
         r = d.record.get("ppte_um")
         if r is not None and math.isfinite(d.panels["ppte_um"]):
-            worst = max(worst, abs(d.panels["ppte_um"] - r) / max(abs(r), 1e-12))
+            worst = max(worst, abs(r - d.panels["ppte_um"]) / max(abs(d.panels["ppte_um"]), 1e-12))
     single_load = len((rec.get("settings") or {}).get("torques_Nm") or [None]) <= 1
     if worst > 1e-6 and single_load:
         ctx.notes.append(f"the re-analysis differs from the record (PPTE up to {100 * worst:.2g} % apart): the run "
