@@ -386,16 +386,16 @@ def explorer(ctx, designs, base, *, multi: bool, pos_mm, relief_x, dyn_note: str
                "setTimeout(() => URL.revokeObjectURL(a.href), 2000);}")
     pick = "const ix = src.selected.indices; const i = ix.length ? ix[0] : dflt; const lab = src.data.label[i];"
     b_all = Button(label="Download the table (CSV)", width=230, name="download_table_csv")
-    b_all.js_on_event("button_click", CustomJS(args={"text": all_csv, "case": case},
-                                               code=save_js + "save(case + '-designs.csv', text, 'text/csv');"))
+    b_all.js_on_event("button_click", CustomJS(args={"text": all_csv, "case_name": case},
+                                               code=save_js + "save(case_name + '-designs.csv', text, 'text/csv');"))
     b_csv = Button(label="Selected design as CSV", width=200, name="download_design_csv")
     b_csv.js_on_event("button_click", CustomJS(
-        args={"src": src, "dflt": default, "case": case},
-        code=save_js + pick + "save(case + '-' + lab.replace(/ /g, '-') + '.csv', src.data.csv[i], 'text/csv');"))
+        args={"src": src, "dflt": default, "case_name": case},
+        code=save_js + pick + "save(case_name + '-' + lab.replace(/ /g, '-') + '.csv', src.data.csv[i], 'text/csv');"))
     b_toml = Button(label="Selected design as DESIGN file (TOML)", width=260, name="download_design_toml")
     b_toml.js_on_event("button_click", CustomJS(
-        args={"src": src, "dflt": default, "case": case},
-        code=save_js + pick + "save(case + '-' + lab.replace(/ /g, '-') + '.toml', src.data.toml[i], "
+        args={"src": src, "dflt": default, "case_name": case},
+        code=save_js + pick + "save(case_name + '-' + lab.replace(/ /g, '-') + '.toml', src.data.toml[i], "
                               "'application/toml');"))
 
     # ---- the glue: selection -> panels
