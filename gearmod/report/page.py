@@ -211,7 +211,7 @@ TABLE_COLS = (("ppte_um", "PPTE [µm]", "0.0000"), ("harmonic_objective_um", "ha
 
 def explorer(ctx, designs, base, *, multi: bool, pos_mm, relief_x, dyn_note: str, case: str):
     """Front (two objectives) or best design, the click panels and the table with downloads."""
-    from bokeh.layouts import column, row
+    from bokeh.layouts import column, gridplot, row
     from bokeh.models import (
         Button,
         CDSView,
@@ -368,7 +368,7 @@ def explorer(ctx, designs, base, *, multi: bool, pos_mm, relief_x, dyn_note: str
             dy.line(f32(c["rpm"]), f32(c["semi_amplitude"]), line_color=BASE, line_dash=dash, line_width=1,
                     legend_label=f"baseline, {direction}")
     _legend(dy)
-    dy_note = div(f"<p>{esc(dyn_note)}</p>", width=NARROW)
+    dy_note = div(f"<p>{esc(dyn_note)}</p>")
 
     # ---- table and downloads
     fmt_cols = [TableColumn(field="label", title="design", width=80), TableColumn(field="marks", title="marks")]
@@ -408,7 +408,9 @@ def explorer(ctx, designs, base, *, multi: bool, pos_mm, relief_x, dyn_note: str
     src.selected.js_on_change("indices", cb)
 
     top = row(*figs, info) if figs else row(info)
-    grid = column(row(ste, kk, sh), row(rel[0], rel[1], column(dy, dy_note)))
+    # one toolbar for the six panels (fewer toolbars: the page renders faster)
+    grid = column(gridplot([[ste, kk, sh], [rel[0], rel[1], dy]], merge_tools=True, toolbar_location="right"),
+                  dy_note)
     return column(div("<h2>" + ("Pareto front" if multi else "Best design") + " and the selected design against "
                       "the baseline</h2><p>Selected design in red, baseline dashed grey. " +
                       ("Click a front point or a table row." if multi else "Select a table row.") + "</p>"),
