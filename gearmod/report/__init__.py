@@ -136,6 +136,10 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
         except GearmodInputError as e:
             ctx.notes.append(f"{d.label}: not analysed ({e})")
             continue
+        # a record without them (the dynamic objective): the table takes the re-analysis' values
+        fill = {"max_pressure_MPa": d.panels["max_contact_pressure_MPa"],
+                "extended_load_fraction": d.panels["extended_contact_load_fraction"]}
+        d.record = {**d.record, **{k: v for k, v in fill.items() if d.record.get(k) is None}}
         r = d.record.get("ppte_um")
         if r is not None and math.isfinite(d.panels["ppte_um"]):
             worst = max(worst, abs(r - d.panels["ppte_um"]) / max(abs(d.panels["ppte_um"]), 1e-12))
@@ -155,12 +159,13 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
         dyn_note = (f"Amplitude–frequency curves of the marked designs and the baseline ({st['source']}: {rng}, "
                     f"{st['n_points']} speeds up and down, ζ = {st['zeta']:g}); other designs have none.")
     st = rec.get("settings") or {}
+    algo = ", ".join(str(v) for v in (rec.get("encoding"), st.get("algorithm_class")) if v)
     settings = {
-        "algorithm": f"{rec['algorithm']} ({rec.get('encoding')}, {st.get('algorithm_class', '')})",
+        "algorithm": f"{rec['algorithm']} ({algo})",
         "objective": rec["objective"], "seed": rec.get("seed"), "evaluations": rec["n_evals"],
         "generations": rec.get("n_generations"), "wall time [s]": rec.get("seconds"),
-        "evaluation": f"{rec.get('evaluation')} (samples per cycle {ctx.samples})",
-        "variables / relief": f"{st.get('variables', D.space_key_of(ctx.space.names))} / {st.get('relief', '')}",
+        "evaluation": str(rec.get("evaluation")) + ("" if ctx.samples is None else f", {ctx.samples} samples/cycle"),
+        "variables / relief": f"{D.space_key_of(ctx.space.names)} / {ctx.space.relief}",
         "loads [N m]": st.get("torques_Nm") or ctx.torque_Nm, "robust": st.get("robust"),
         "stiffness": ctx.stiffness, "max pressure constraint [MPa]": st.get("max_pressure_MPa"),
         "re-analysis": f"{ctx.slices} face slices, T1 = {ctx.torque_Nm:g} N m",

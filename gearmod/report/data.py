@@ -249,9 +249,14 @@ def dynamic_settings(run) -> dict:
     from ..dynamics.cli import DEFAULT_OMEGA
 
     if isinstance(dyn, dict):
-        return {"rpm_range": dyn.get("rpm_range"), "omega_range": dyn.get("omega_range"),
-                "n_points": int(dyn.get("n_points") or DYN_POINTS), "zeta": float(dyn.get("zeta") or 0.01),
-                "n_harmonics": dyn.get("n_harmonics"), "source": "the run's dynamic objective settings"}
+        rpm, om = dyn.get("rpm_range"), dyn.get("omega_range")
+        if not rpm and not om:
+            rpm = [500.0, 22000.0]  # make_dynamic_problem's default: the method's 500-22000 rpm
+        n = dyn.get("n_points")
+        return {"rpm_range": rpm, "omega_range": om,
+                "n_points": max(int(n) if isinstance(n, int) else 0, DYN_POINTS),
+                "zeta": float(dyn.get("zeta") or 0.01), "n_harmonics": dyn.get("n_harmonics"),
+                "source": "the run's dynamic-objective range, ζ and harmonics"}
     return {"rpm_range": None, "omega_range": list(DEFAULT_OMEGA), "n_points": DYN_POINTS, "zeta": 0.01,
             "n_harmonics": None, "source": "coarse default sweep"}
 

@@ -124,3 +124,12 @@ def models_by_name(html: str) -> dict:
 def bokeh_models():
     """models_by_name(html) -> {name: attributes} of the report's Bokeh document."""
     return models_by_name
+
+
+@pytest.fixture(scope="session")
+def dynamic_run(tmp_path_factory) -> Path:
+    """A (tiny) run of the dynamic objective: its record has no settings and a list history."""
+    d = tmp_path_factory.mktemp("runs") / "dynamic"
+    gearmod("optimize", "kahraman1997", "--objective", "dynamic", "--algorithm", "de", "--pop", "4",
+            "--generations", "1", "--points", "3", "--json", "--out", d)
+    return d

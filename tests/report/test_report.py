@@ -258,3 +258,20 @@ def test_nan_free_inline_numbers(nsga_report):
     html = _html(nsga_report)
     doc = re.search(r'<script type="application/json"[^>]*>(.*?)</script>', html, re.S).group(1)
     json.loads(doc, parse_constant=lambda c: (_ for _ in ()).throw(ValueError(c)))
+
+
+def test_dynamic_objective_run(dynamic_run, tmp_path, bokeh_models):
+    rec = json.loads((dynamic_run / "record.json").read_text())
+    assert isinstance(rec["history"], list) and "settings" not in rec
+    m = bokeh_models(_html(make_report(dynamic_run, tmp_path / "dynobj.html")))
+    d = m["designs"]["data"]
+    assert list(d["label"]) == ["best", "baseline"]
+    assert d["dynamic_peak"][0] == pytest.approx(rec["best"]["dynamic_peak"], rel=1e-12)
+    # the record has no contact pressure: the table takes the re-analysis' (finite, positive)
+    assert np.all(np.asarray(d["max_pressure_MPa"], dtype=float) > 0)
+    ste = np.asarray(m["panels"]["data"]["ste"][0], dtype=float)
+    # converged evaluation: the PPTE comes from extrema refined on 4096 positions per cycle, the
+    # panel shows 128 of them, so its range is a lower bound of the PPTE; 2 % bounds the miss of a
+    # kink between display positions (slope x p_b/256; observed 0.3 % for this design)
+    rng = ste.max() - ste.min()
+    assert rng <= rec["best"]["ppte_um"] * (1 + 1e-6) and rng >= 0.98 * rec["best"]["ppte_um"]
