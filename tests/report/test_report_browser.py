@@ -179,3 +179,13 @@ def test_downloads_of_the_table_and_of_a_design(browser, report, nsga_run, tmp_p
         assert pg.blocked == [], pg.blocked
     finally:
         pg.close()
+
+
+def test_missing_browser_skips_only_outside_ci(monkeypatch, tmp_path):
+    monkeypatch.setitem(globals(), "CHROMIUM", str(tmp_path / "no-chromium"))
+    monkeypatch.delenv("CI", raising=False)
+    with pytest.raises(pytest.skip.Exception):
+        _require_browser()
+    monkeypatch.setenv("CI", "1")
+    with pytest.raises(pytest.fail.Exception, match="CI: .* is missing"):
+        _require_browser()
