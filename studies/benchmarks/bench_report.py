@@ -15,7 +15,9 @@ Bokeh's document is idle and that every figure has a canvas of non-zero size; th
 where that holds is "rendered". The baseline measured in the same run is a minimal Bokeh page
 (one scatter plot, the same inlined BokehJS); its render time and the ratio are printed too.
 
-Run: ``python studies/benchmarks/bench_report.py [--loads 3] [--keep DIR]``
+Run: ``python studies/benchmarks/bench_report.py [--loads 3] [--keep DIR]``. With these settings the
+tractor front is small (PPTE and the harmonic objective hardly conflict at 15 samples); a larger
+front: ``--case kahraman1997 --samples 0 --slices 10`` (converged evaluation, ~200 designs).
 """
 
 from __future__ import annotations
@@ -55,16 +57,16 @@ PROBE = """
 """
 
 
-def make_run(out: Path) -> tuple[dict, float]:
+def make_run(out: Path, case: str, samples: int | None, slices: int) -> tuple[dict, float]:
     from gearmod.problems.problems import contact_model
     from gearmod.problems.runner import RunSpec, run_optimisation
 
     from gearmod.spec import load_case
 
-    pair = load_case("tractor28x43")
-    spec = RunSpec(case=pair, objective="both", algorithm="nsga2", pop=100, generations=100, samples=15, seed=1)
+    pair = load_case(case)
+    spec = RunSpec(case=pair, objective="both", algorithm="nsga2", pop=100, generations=100, samples=samples, seed=1)
     t0 = time.perf_counter()
-    rec = run_optimisation(spec, out_dir=out, model=contact_model(pair, 15, "analytical", 1))
+    rec = run_optimisation(spec, out_dir=out, model=contact_model(pair, samples, "analytical", slices))
     return rec, time.perf_counter() - t0
 
 
@@ -101,6 +103,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--loads", type=int, default=3, help="page loads for the median (default 3)")
     ap.add_argument("--keep", default=None, metavar="DIR", help="keep the run folder and the report in DIR")
+    ap.add_argument("--case", default="tractor28x43", help="the case (default tractor28x43)")
+    ap.add_argument("--samples", type=int, default=15, help="samples per mesh cycle; 0 = converged (default 15)")
+    ap.add_argument("--slices", type=int, default=1, help="face slices of run and report (default 1)")
     a = ap.parse_args(argv)
     from playwright.sync_api import sync_playwright
 
@@ -109,13 +114,15 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(a.keep) if a.keep else Path(tmp)
         root.mkdir(parents=True, exist_ok=True)
-        rec, t_run = make_run(root / "run")
+        samples = a.samples or None
+        rec, t_run = make_run(root / "run", a.case, samples, a.slices)
         t0 = time.perf_counter()
-        html = make_report(root / "run", root / "report.html", slices=1)
+        html = make_report(root / "run", root / "report.html", slices=a.slices)
         t_rep = time.perf_counter() - t0
         size_mb = html.stat().st_size / 1e6
         base = minimal_page(root / "minimal.html")
-        print(f"run: tractor28x43 nsga2 pop 100 x 100 generations, samples 15, 1 slice: {rec['n_evals']} evaluations "
+        print(f"run: {a.case} nsga2 pop 100 x 100 generations, samples {samples or 'converged'}, {a.slices} "
+              f"slice(s): {rec['n_evals']} evaluations "
               f"in {t_run:.1f} s, front of {len(rec['front'])} designs")
         print(f"report: {html} made in {t_rep:.1f} s")
         verdict = "PASS" if size_mb <= SIZE_TARGET_MB else "FAIL"

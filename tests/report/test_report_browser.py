@@ -123,9 +123,9 @@ def test_page_renders_offline_and_a_click_on_the_front_changes_the_panels(browse
         before = pg.js("() => Array.from(Bokeh.documents[0].get_model_by_name('ste_selected').data.y)")
         x, y = pg.point_xy(j)
         pg.page.mouse.move(x, y)  # hovering shows the design's variables with their units
-        tip = pg.page.get_by_text("tip_mag_pinion").first
-        tip.wait_for(timeout=5_000)
-        assert "µm" in pg.js("() => document.body.innerText") or tip.is_visible()
+        mag = json.loads((nsga_run / "record.json").read_text())["front"][j]["params"]["tip_mag_pinion"]
+        pg.page.get_by_text("tip_mag_pinion").first.wait_for(timeout=5_000)
+        pg.page.get_by_text(f"{mag:.3f} µm").first.wait_for(timeout=5_000)  # the value with its unit
         pg.page.mouse.click(x, y)
         pg.page.wait_for_function("(j) => Bokeh.documents[0].get_model_by_name('designs').selected.indices"
                                   ".includes(j)", arg=j, timeout=5_000)
