@@ -123,6 +123,8 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
     ctx = D.optimize_context(run, case, slices)
     designs, base = D.optimize_designs(run, ctx)
     multi = rec.get("front") is not None
+    if not designs:
+        ctx.notes.append("the run found no feasible design: " + ("the front is empty" if multi else "no best design"))
     keep = set(D.panel_indices(designs))
     if len(keep) < len(designs):
         ctx.notes.append(f"the front has {len(designs)} designs: click panels for {len(keep)} of them "

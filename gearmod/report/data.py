@@ -156,7 +156,8 @@ def optimize_designs(run, ctx: Context) -> tuple[list[Design], Design]:
     if rec.get("front") is not None:
         for i, e in enumerate(rec["front"]):
             out.append(Design(f"front {i}", e["params"], e))
-        F = np.array([[_num(d.record.get("ppte_um")), _num(d.record.get("harmonic_objective_um"))] for d in out])
+        F = np.array([[_num(d.record.get("ppte_um")), _num(d.record.get("harmonic_objective_um"))] for d in out],
+                     dtype=float).reshape(-1, 2)
         ok = np.all(np.isfinite(F), axis=1)
         idx = np.flatnonzero(ok)
         knee, e1, e2 = knee_and_extremes(F[ok]) if len(idx) else (None, None, None)

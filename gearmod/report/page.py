@@ -319,8 +319,9 @@ def explorer(ctx, designs, base, *, multi: bool, pos_mm, relief_x, dyn_note: str
         tips = [("design", "@label"), ("marks", "@marks"), ("PPTE", "@ppte_um{0.0000} µm"),
                 ("harmonic objective", "@harmonic_objective_um{0.00000} µm")]
         tips += [(n, f"@{{{n}}}{{0.000}} {un}") for n, un in zip(names, units, strict=True)]
-        fp.x_range.renderers = [r]  # the view fits the front; the baseline may lie outside it (zoom out)
-        fp.y_range.renderers = [r]
+        if designs:  # the view fits the front; the baseline may lie outside it (zoom out)
+            fp.x_range.renderers = [r]
+            fp.y_range.renderers = [r]
         fp.add_tools(HoverTool(renderers=[r], tooltips=tips))
         fp.select_one(TapTool).renderers = [r]
         _legend(fp)

@@ -145,6 +145,14 @@ def test_single_objective_report_has_best_and_baseline(ga_run, tmp_path, bokeh_m
     assert all(m["panels"]["data"]["has"])
 
 
+def test_run_without_a_feasible_design(nsga_run, tmp_path, bokeh_models):
+    run = _damaged(nsga_run, tmp_path, lambda r: r.update(front=[], best=None))
+    html = _html(make_report(run, tmp_path / "none.html"))
+    assert "the run found no feasible design: the front is empty" in html
+    d = bokeh_models(html)["designs"]["data"]
+    assert list(d["label"]) == ["baseline"]
+
+
 @pytest.mark.parametrize("kind", ["map", "dynamics", "analyze"])
 def test_json_run_folders(json_runs, kind, tmp_path, bokeh_models):
     folder = json_runs[kind]
