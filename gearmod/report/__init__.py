@@ -176,8 +176,10 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
     if rec.get("dynamic"):
         settings["dynamic objective"] = rec["dynamic"]
     bounds = st.get("bounds")
-    extra = ({f"{b['name']} [{page.UNITS.get(b['unit'], b['unit'])}]": f"{b['lower']:.4g} .. {b['upper']:.4g}"
-              for b in bounds} if bounds else None)
+    extra = None
+    if isinstance(bounds, list) and all(isinstance(b, dict) for b in bounds):  # informative only: shown as given
+        extra = {f"{b.get('name')} [{page.UNITS.get(b.get('unit'), b.get('unit'))}]":
+                 f"{page.fmt(b.get('lower'))} .. {page.fmt(b.get('upper'))}" for b in bounds}
     b = rec.get("best") or {}
     summary = (f"{page.esc(rec['algorithm'])} on <b>{page.esc(rec['objective'])}</b>, {rec['n_evals']} evaluations; "
                f"baseline PPTE {page.fmt(rec['baseline'].get('ppte_um'), '.4f')} µm, best PPTE "

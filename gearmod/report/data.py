@@ -97,6 +97,8 @@ def optimize_context(run, case_opt, slices_opt) -> Context:
     if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 3):
         raise GearmodInputError("record.json:samples_per_cycle", f"must be an integer >= 3 or null, got {samples!r}")
     stiffness = st.get("stiffness", spec.get("stiffness", "analytical"))
+    if stiffness not in ("analytical", "fe"):
+        raise GearmodInputError("record.json:settings.stiffness", f"must be 'analytical' or 'fe', got {stiffness!r}")
     slices = _slices(slices_opt, st)
     torques = st.get("torques_Nm") or spec.get("torques_Nm") or [pair.torque_Nm]
     torque = float(torques[0]) if torques and isinstance(torques[0], (int, float)) else pair.torque_Nm
@@ -172,9 +174,13 @@ def optimize_designs(run, ctx: Context) -> tuple[list[Design], Design]:
     elif rec.get("best") is not None:
         out.append(Design("best", rec["best"]["params"], rec["best"], ["best"]))
     base = Design("baseline", rec["baseline"]["params"], rec["baseline"], ["baseline"])
-    for d in [*out, base]:
+    for i, d in enumerate([*out, base]):
         x = np.array([d.params[n] for n in space.names], dtype=float)
-        d.mods = space.to_modifications(x, label=d.label.replace(" ", "-"))
+        try:
+            d.mods = space.to_modifications(x, label=d.label.replace(" ", "-"))
+        except GearmodInputError as e:
+            where = "baseline" if d is base else ("best" if rec.get("front") is None else f"front[{i}]")
+            raise GearmodInputError(f"record.json:{where}.params", f"not a design of this case ({e})") from None
         d.toml = design_to_toml(d.mods, ctx.pair.name)
     # the record's baseline is the case's design as a vector of the run's space (clipped into the
     # bounds, the run's relief type): analysed through the space like the others, as the runner did

@@ -528,8 +528,8 @@ def map_figure(doc: dict):
                  tools=TOOLS + ",hover")
         for i, y in enumerate(yv):
             c = Viridis256[int(round(255 * i / max(1, len(yv) - 1)))]
-            p.line(xv, V[i], line_color=c, line_width=1.2,
-                   legend_label=f"{doc['y']} = {y:.3g}" if i in (0, len(yv) - 1) else None)
+            kw = {"legend_label": f"{doc['y']} = {y:.3g}"} if i in (0, len(yv) - 1) else {}
+            p.line(xv, V[i], line_color=c, line_width=1.2, **kw)
         _legend(p)
         return p
     dx = (xv[-1] - xv[0]) / max(1, len(xv) - 1)

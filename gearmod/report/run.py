@@ -178,8 +178,14 @@ def check_map(doc: dict) -> None:
     need(doc, "case", "", "str")
     for k in ("x", "y", "objective"):
         need(doc, k, "", "str")
+    need(doc, "value_key", "", "str", optional=True)
+    need(doc, "harris", "", "bool", optional=True)
+    need(doc, "x_unit", "", "str", optional=True)
     xv = num_list(doc, "x_values", "", nullable_items=False)
     yv = num_list(doc, "y_values", "", nullable_items=False)
+    for key, v in (("x_values", xv), ("y_values", yv)):
+        if len(v) < 2 or any(b <= a for a, b in zip(v, v[1:], strict=False)) or not math.isfinite(v[-1] - v[0]):
+            raise _bad(key, "must be at least 2 increasing numbers of finite span (the map's grid)")
     vals = need(doc, "values_um", "", "list")
     if len(vals) != len(yv):
         raise _bad("values_um", f"has {len(vals)} rows for {len(yv)} y values")

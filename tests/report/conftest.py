@@ -58,13 +58,14 @@ def json_runs(tmp_path_factory) -> dict:
     root = tmp_path_factory.mktemp("jsonruns")
     docs = {
         "map": gearmod("map", "kahraman1997", "--grid", "5", "--samples", "15", "--json"),
+        "harris": gearmod("map", "kahraman1997", "--x", "torque", "--grid", "4", "--samples", "15", "--json"),
         "dynamics": gearmod("dynamics", "kahraman1997", "--points", "4", "--serial", "--no-progress", "--json"),
         "analyze": gearmod("analyze", "kahraman1997", "--samples", "15", "--slices", "1", "--json"),
     }
     out = {}
     for kind, text in docs.items():
         out[kind] = root / kind
-        save_run_json(json.loads(text), out[kind], command=kind)
+        save_run_json(json.loads(text), out[kind], command="map" if kind == "harris" else kind)
     return out
 
 

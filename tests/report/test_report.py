@@ -153,16 +153,16 @@ def test_run_without_a_feasible_design(nsga_run, tmp_path, bokeh_models):
     assert list(d["label"]) == ["baseline"]
 
 
-@pytest.mark.parametrize("kind", ["map", "dynamics", "analyze"])
+@pytest.mark.parametrize("kind", ["map", "harris", "dynamics", "analyze"])
 def test_json_run_folders(json_runs, kind, tmp_path, bokeh_models):
     folder = json_runs[kind]
     doc = json.loads((folder / "record.json").read_text())
-    assert doc["command"] == kind
+    assert doc["command"] == ("map" if kind == "harris" else kind)
     html = _html(make_report(folder, tmp_path / f"{kind}.html"))
     _self_contained(html)
     m = bokeh_models(html)
     assert "geometry" in m
-    assert {"map": "map", "dynamics": "dynamics", "analyze": "ste_panel"}[kind] in m
+    assert {"map": "map", "harris": "map", "dynamics": "dynamics", "analyze": "ste_panel"}[kind] in m
 
 
 def test_analyze_folder_with_its_design_file_draws_the_reliefs(json_runs, tmp_path, bokeh_models):
