@@ -12,16 +12,10 @@ import sys
 import time
 
 from . import __version__
+from .cli_args import Parser as _Parser  # noqa: E402 - argparse with the one-line error contract
 from .cli_args import torques_of
 from .errors import GearmodInputError
 from .io import dumps
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with the one-line error contract."""
-
-    def error(self, message):  # noqa: D401 - argparse hook
-        raise GearmodInputError(self.prog.split()[-1] if " " in self.prog else "arguments", message)
 
 
 def _common(p: argparse.ArgumentParser, *, case=True, design=True, torque=True, multi_design=False):
@@ -73,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("dynamics", help="amplitude-frequency diagram of the dynamic model")
     _common(p, multi_design=True)
     dyn_cli.add_arguments(p)
+    from . import report as report_cli
+
+    report_cli.add_parser(sub)
     return ap
 
 
@@ -261,8 +258,14 @@ def _format_dynamics(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def cmd_report(args):
+    from .report import cmd_report as run
+
+    run(args)
+
+
 COMMANDS = {"cases": cmd_cases, "show": cmd_show, "analyze": cmd_analyze, "map": cmd_map,
-            "optimize": cmd_optimize, "dynamics": cmd_dynamics}
+            "optimize": cmd_optimize, "dynamics": cmd_dynamics, "report": cmd_report}
 
 
 def main(argv=None) -> int:

@@ -8,6 +8,7 @@ path imports this module).
 
 from __future__ import annotations
 
+import argparse
 import math
 
 from .errors import GearmodInputError
@@ -50,3 +51,10 @@ def parse_range(text: str, option: str) -> tuple[float, float]:
     if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= a:
         raise GearmodInputError(option, f"needs finite 0 < A < B, got {text!r}")
     return a, b
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with the one-line error contract: a usage error is a GearmodInputError naming the command."""
+
+    def error(self, message):  # noqa: D401 - argparse hook
+        raise GearmodInputError(self.prog.split()[-1] if " " in self.prog else "arguments", message)

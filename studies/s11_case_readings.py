@@ -376,8 +376,8 @@ def kahraman(quick: bool) -> dict:
 
 # --------------------------------------------------------------------------- speed axis
 def speed_axis(pair, mods, geo) -> dict:
-    from gearmod.analysis import dynamic_inputs
     from gearmod.compliance.iso6336 import iso6336_stiffness
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     di = dynamic_inputs(pair, mods, n_harmonics=7, samples=20)
     wn, me, k0 = di.omega_n_rad_per_s, di.equivalent_mass_kg, float(di.stiffness.mean)
@@ -403,7 +403,7 @@ def speed_axis(pair, mods, geo) -> dict:
 
 
 def static_threshold(pair, mods) -> float:
-    from gearmod.analysis import dynamic_inputs
+    from gearmod.dynamics.inputs import dynamic_inputs
 
     return dynamic_inputs(pair, mods, n_harmonics=7, samples=20).static_load_ratio
 

@@ -59,7 +59,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import GearGeometry
-from .calibration import resolve as resolve_calibration
+from .calibration_data import resolve as resolve_calibration
 
 # Sainsot, Velex & Duverger 2004, Table 1: X* = A/θf² + B hf² + C hf/θf + D/θf + E hf + F
 _SAINSOT = {

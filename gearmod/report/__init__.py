@@ -71,7 +71,7 @@ def cmd_report(args) -> dict:
 
 def main(argv=None) -> int:
     """``gearmod report`` on its own (tests, ``python -m``): exit status 0, or 2 with one error line."""
-    from ..cli import _Parser
+    from ..cli_args import Parser as _Parser
 
     try:
         ap = add_arguments(_Parser(prog="gearmod report", description="a run as one HTML page"))

@@ -270,8 +270,8 @@ def dynamic_settings(run) -> dict:
 
 def sweep_designs(ctx: Context, designs: list[Design], settings: dict) -> None:
     """Amplitude–frequency curves (semi-amplitude of x/b against pinion speed, up and down) of ``designs``."""
-    from ..analysis import dynamic_inputs
     from ..contact import ContactSettings
+    from ..dynamics.inputs import dynamic_inputs
     from ..dynamics.model import DynamicModel
     from ..dynamics.sweep import SweepSettings, run_sweeps
 
