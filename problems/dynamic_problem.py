@@ -8,7 +8,10 @@ x̄ = x/b, or peak dynamic factor max k̄ f̄ / T̄), from speed sweeps (up, dow
 A failed integration is never a NaN: the design gets the constraint violation G = fraction of failed
 points (> 0, ``n_ieq_constr = 1``; pymoo treats G ≤ 0 as feasible), F the peak over the successful
 points (or ``penalty`` when none succeeded), and ``out["reason"]`` the first failure message
-(ask for it with ``problem.evaluate(X, return_values_of=["F", "G", "reason"])``).
+(ask for it with ``problem.evaluate(X, return_values_of=["F", "G", "reason"])``). A design whose
+every point succeeded has G = 0, as a design the kernel evaluated in the static problems
+(:class:`gearmod.problems.problems.GearDesignProblem`: G is the scaled, signed slack everywhere, 0 for
+an evaluated design, positive for a flagged one).
 
 Parallel evaluation: pass pymoo's ``elementwise_runner`` (``StarmapParallelization(pool.starmap)`` with
 a multiprocessing Pool, or ``DaskParallelization(client)``). The problem is picklable as long as
@@ -139,7 +142,7 @@ class DynamicDesignProblem(ElementwiseProblem):
     def _evaluate(self, x, out, *args, **kwargs):
         f, g, reason = self.peak(x)
         out["F"] = f
-        out["G"] = g if g > 0 else -1.0  # −1: feasible (pymoo: G ≤ 0)
+        out["G"] = g  # the failed fraction: 0 when every point succeeded (feasible, pymoo: G ≤ 0)
         out["reason"] = reason
 
 

@@ -55,6 +55,9 @@ STIFFNESS = ("analytical", "fe")
 PENALTY = 1.0e3  # objective of a design the kernel cannot evaluate [µm or N/µm]: finite, far above any design
 
 _MODEL_CACHE: dict = {}
+# pymoo Problem keywords a gearmod problem sets itself (the others pass through **kwargs)
+_FIXED_PROBLEM_KEYWORDS = frozenset({"n_var", "n_obj", "n_ieq_constr", "n_eq_constr", "n_constr", "xl", "xu",
+                                     "vtype", "vars", "elementwise"})
 
 
 def contact_model(
@@ -112,26 +115,55 @@ def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torq
 class GearDesignProblem(Problem):
     """Profile-modification design of a spur pair as a vectorised pymoo problem.
 
+    ``F`` (minimised) holds the objectives in edge units (µm, or N/µm for ``harmonics-k``), in the
+    order of :attr:`objective_names`; ``G`` (``G <= 0`` feasible, pymoo's convention) holds scaled,
+    signed slacks: column 0 is the kernel status (0 for an evaluated design, 1 for one the
+    kernel flagged, whose objectives are then :data:`PENALTY`), column 1 (with
+    ``max_pressure_MPa``) is ``p_max / limit - 1``, negative by the design's margin.
+
     Parameters
     ----------
     pair : GearPair
-        The case (its baseline supplies the fixed root end rolls and crowning).
-    variables : "8" | "10" | "reparam" | DesignSpace
-        The design-vector space (:mod:`gearmod.problems.variables`).
-    relief : "linear" | "parabolic" | None
+        The case (:func:`gearmod.load_case`); its baseline supplies the fixed root end rolls
+        and crowning.
+    variables : {"8", "10", "reparam"} or DesignSpace, default "8"
+        The design-vector space (:mod:`gearmod.problems.variables`): the method's 8 variables
+        (start roll [deg] and magnitude [µm] of the four reliefs), 10 with free root ends, or
+        the reparametrised space.
+    relief : {"linear", "parabolic"} or None, default "linear"
         Relief type of all four reliefs (None: the baseline's types).
-    objective : see the module docstring (fixed by the subclasses).
-    torques_Nm : sequence of float or None
-        Load list [N m]; ``None`` entries (or ``None``) mean the case's nominal torque.
-    robust : "mean" | "max"
-        Aggregation over the load list.
-    samples : int or None
-        M samples per mesh cycle; None = converged evaluation.
-    stiffness : "analytical" | "fe"
-    max_pressure_MPa : float or None
-        Maximum contact pressure constraint [MPa].
-    model : object with ``evaluate_rows`` or None
+    objective : str, optional
+        A registered objective (``ppte``, ``harmonics``, ``harmonics-k``, ...) or ``both``;
+        fixed by the subclasses (:class:`PPTEProblem`: ``ppte``).
+    torques_Nm : sequence of float or None, optional
+        Load list [N m] (robust design); ``None`` entries (or ``None``) mean the case's
+        nominal torque.
+    robust : {"mean", "max"}, default "mean"
+        Aggregation of each objective over the load list.
+    samples : int or None, default None
+        The method's M samples per mesh cycle (``evaluation = "sampled"``; the paper uses 15),
+        or None for the kernel's converged evaluation (the default, as the CLI).
+    stiffness : {"analytical", "fe"}, default "analytical"
+        Tooth-pair compliance model (``fe`` needs the finite-element extra).
+    max_pressure_MPa : float or None, optional
+        Maximum contact pressure constraint [MPa] (adds the second column of ``G``).
+    slices : int or None, optional
+        Face slices of the contact model (None: the model's default, 10); 1 is quicker and
+        ignores crowning.
+    model : object with ``evaluate_rows``, optional
         A contact model to use instead of the cached :func:`contact_model` (tests, studies).
+    **kwargs
+        Passed to :class:`pymoo.core.problem.Problem` (``callback``, ``elementwise_runner``,
+        ``replace_nan_values_by``, ``exclude_from_serialization``, ``strict``, ...). The
+        problem's own dimensions (``n_var``, ``n_obj``, ``n_ieq_constr``, ``xl``, ``xu``,
+        ``vtype``, ``elementwise``) are fixed by the options above and refused here.
+
+    Examples
+    --------
+    >>> import gearmod
+    >>> pr = gearmod.PPTEProblem(gearmod.load_case("tractor28x43"), samples=15, slices=1)
+    >>> pr.n_var, pr.n_obj, pr.n_ieq_constr, pr.evaluation
+    (8, 1, 1, 'sampled')
     """
 
     objective = "ppte"
@@ -150,7 +182,13 @@ class GearDesignProblem(Problem):
         max_pressure_MPa: float | None = None,
         slices: int | None = None,
         model=None,
+        **kwargs,
     ):
+        """Build the problem; the parameters are those of the class docstring."""
+        fixed = sorted(set(kwargs) & _FIXED_PROBLEM_KEYWORDS)
+        if fixed:
+            raise GearmodInputError(fixed[0], "is fixed by the design space and the objective; it cannot be "
+                                              "passed to a gearmod problem")
         objective = objective or type(self).objective
         torques = (None,) if torques_Nm is None or len(torques_Nm) == 0 else tuple(torques_Nm)
         _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques)
@@ -176,6 +214,7 @@ class GearDesignProblem(Problem):
             xl=self.space.xl,
             xu=self.space.xu,
             vtype=float,
+            **kwargs,
         )
 
     # ---- the kernel
@@ -354,25 +393,45 @@ class GearDesignProblem(Problem):
 
 
 class PPTEProblem(GearDesignProblem):
-    """Minimise the peak-to-peak STE [µm]."""
+    """Minimise the peak-to-peak STE [µm] (docs/theory.md#objectives): one objective.
+
+    The parameters are those of :class:`GearDesignProblem` (``objective`` is ``"ppte"``).
+
+    Examples
+    --------
+    >>> import gearmod
+    >>> pr = gearmod.PPTEProblem(gearmod.load_case("tractor28x43"), samples=15, slices=1)
+    >>> F = pr.evaluate(pr.space.baseline_x()[None, :], return_as_dictionary=True)["F"]
+    >>> F.shape, bool(F[0, 0] > 0)
+    ((1, 1), True)
+    """
 
     objective = "ppte"
 
 
 class HarmonicProblem(GearDesignProblem):
-    """Minimise the mean amplitude of STE harmonics 1..7 [µm]."""
+    """Minimise the mean amplitude of STE harmonics 1..7 [µm] (docs/theory.md#objectives).
+
+    The parameters are those of :class:`GearDesignProblem` (``objective`` is ``"harmonics"``).
+    """
 
     objective = "harmonics"
 
 
 class StiffnessHarmonicProblem(GearDesignProblem):
-    """Minimise the mean amplitude of mesh-stiffness harmonics 1..7 [N/µm]."""
+    """Minimise the mean amplitude of mesh-stiffness harmonics 1..7 [N/µm] (the paper's other reading).
+
+    The parameters are those of :class:`GearDesignProblem` (``objective`` is ``"harmonics-k"``).
+    """
 
     objective = "harmonics-k"
 
 
 class PPTEHarmonicProblem(GearDesignProblem):
-    """Two objectives: PPTE and the STE harmonic objective [µm, µm]."""
+    """Two objectives: PPTE and the STE harmonic objective [µm, µm] (a Pareto front with NSGA-II).
+
+    The parameters are those of :class:`GearDesignProblem` (``objective`` is ``"both"``).
+    """
 
     objective = "both"
 

@@ -1,7 +1,14 @@
 """Named benchmark problems: ``<case>-<objective>-<variables>[-<relief>][-m<samples>]``.
 
 Each entry fixes everything a benchmark study needs to compare optimisers on equal terms:
-the case, the objective, the design space, the relief type and the evaluation mode. Bounds come
+the case, the objective, the design space, the relief type and the evaluation mode.
+
+Evaluation: a name without ``-m<samples>`` is the converged evaluation (``samples=None``), the
+default of the problem classes (:class:`gearmod.problems.PPTEProblem`) and of the CLI, so that
+``get_problem("tractor28x43-ppte-8")`` and ``PPTEProblem(load_case("tractor28x43"))`` are the same
+problem; ``-m15`` is the method's sampled evaluation (15 samples per mesh cycle), the one study 8
+benchmarks the optimisers on. ``<...>-converged`` is kept as an alias of the unsuffixed name.
+(In 0.1.0 the unsuffixed names were the M = 15 problems: those are the ``-m15`` names now.) Bounds come
 from the case's geometry (:mod:`gearmod.problems.variables`); ``best_known`` holds the best
 objective value found so far by a study (``None`` until a study fills it, with its source), so
 that a study can report the gap to it.
@@ -34,7 +41,7 @@ class BenchmarkProblem:
     objective: str
     variables: str = "8"
     relief: str = "linear"
-    samples: int | None = 15
+    samples: int | None = None  # None: converged (the classes' and the CLI's default); 15: the method's M
     best_known: float | None = None  # objective units (µm); filled by studies
     best_known_source: str = ""
     best_known_x: tuple | None = None  # design vector of best_known (deg, µm)
@@ -44,6 +51,7 @@ class BenchmarkProblem:
     best_known_hv: float | None = None
 
     def problem(self, model=None, **overrides) -> GearDesignProblem:
+        """The pymoo problem of this entry; ``overrides`` are :class:`GearDesignProblem` keywords."""
         kw = {"variables": self.variables, "relief": self.relief, "samples": self.samples, "model": model}
         kw.update(overrides)
         return make_problem(load_case(self.case), self.objective, **kw)
@@ -52,11 +60,12 @@ class BenchmarkProblem:
 # Filled from studies/s08_optimiser_benchmark.py, full mode (20 seeds x 2 500 evaluations of the method's GA,
 # DE, CMA-ES, PSO, NSGA-II and random search, plus the sweep), run on a clean snapshot of commit c0da95e (the
 # FE-calibrated fast model of d0d7474, the refined converged evaluation of 161143c; the M = 15 entries were
-# identical at caa25d8, before 161143c). The study writes the block to paste (s08_registry_known.txt);
+# identical at caa25d8, before 161143c), where the M = 15 entries were named without "-m15" and the converged
+# one "-converged" (renamed here, values unchanged). The study writes the block to paste (s08_registry_known.txt);
 # objective values in µm, design vectors in deg/µm. These are golden values of the current model:
 # tests/studies/test_studies_part2.py re-evaluates them and says when they are stale.
 KNOWN: dict[str, dict] = {
-    "tractor28x43-ppte-8": {
+    "tractor28x43-ppte-8-m15": {
         "best_known": 1.2812997535781636,
         "best_known_source": "s08_optimiser_benchmark at c0da95e (pso seed 17)",
         "best_known_x": [
@@ -70,7 +79,7 @@ KNOWN: dict[str, dict] = {
             20.8006627224,
         ],
     },
-    "tractor28x43-harmonics-8": {
+    "tractor28x43-harmonics-8-m15": {
         "best_known": 0.1271999205219153,
         "best_known_source": "s08_optimiser_benchmark at c0da95e (pso seed 2)",
         "best_known_x": [
@@ -84,7 +93,7 @@ KNOWN: dict[str, dict] = {
             0.956342908953,
         ],
     },
-    "tractor28x43-ppte-8-converged": {
+    "tractor28x43-ppte-8": {
         "best_known": 1.3274317762896448,
         "best_known_source": "s08_optimiser_benchmark at c0da95e (cmaes seed 15)",
         "best_known_x": [
@@ -98,7 +107,7 @@ KNOWN: dict[str, dict] = {
             12.0625832661,
         ],
     },
-    "tractor28x43-both-8": {
+    "tractor28x43-both-8-m15": {
         "reference_front": [
             [1.281299754, 0.194709446],
             [1.281551558, 0.191222679],
@@ -298,20 +307,34 @@ KNOWN: dict[str, dict] = {
 }
 
 
+SAMPLED = 15  # the method's samples per mesh cycle: the ``-m15`` entries
+ALIASES = {"-converged": ""}  # suffix kept for older scripts -> the canonical (converged) name
+
+
 def _entries():
     out = []
     for case in ("tractor28x43", "kahraman1997"):
+        base = []
         for obj in ("ppte", "harmonics", "both"):
             for var in ("8", "10", "reparam"):
-                out.append(BenchmarkProblem(f"{case}-{obj}-{var}", case, obj, var))
-        out.append(BenchmarkProblem(f"{case}-ppte-8-parabolic", case, "ppte", "8", "parabolic"))
+                base.append(BenchmarkProblem(f"{case}-{obj}-{var}", case, obj, var))
+        base.append(BenchmarkProblem(f"{case}-ppte-8-parabolic", case, "ppte", "8", "parabolic"))
+        for e in base:
+            out += [e, replace(e, name=f"{e.name}-m{SAMPLED}", samples=SAMPLED)]
         out.append(BenchmarkProblem(f"{case}-ppte-8-converged", case, "ppte", "8", "linear", None))
     out = [replace(e, **_known(e.name)) for e in out]
     return {e.name: e for e in out}
 
 
+def _canonical(name: str) -> str:
+    for suffix, to in ALIASES.items():
+        if name.endswith(suffix):
+            return name[: -len(suffix)] + to
+    return name
+
+
 def _known(name: str) -> dict:
-    k = dict(KNOWN.get(name, {}))
+    k = dict(KNOWN.get(_canonical(name), {}))
     for key in ("best_known_x", "reference_point"):
         if k.get(key) is not None:
             k[key] = tuple(float(v) for v in k[key])
@@ -338,5 +361,10 @@ def get_benchmark(name: str) -> BenchmarkProblem:
 
 
 def get_problem(name: str, model=None, **overrides) -> GearDesignProblem:
-    """The pymoo problem of a registered name (e.g. ``"tractor28x43-ppte-8"``)."""
+    """The pymoo problem of a registered name.
+
+    ``"tractor28x43-ppte-8"`` is the converged evaluation (as ``PPTEProblem(pair)`` and the CLI),
+    ``"tractor28x43-ppte-8-m15"`` the method's 15 samples per mesh cycle; ``overrides`` are
+    :class:`GearDesignProblem` keywords (``samples=``, ``slices=``, pymoo's keywords, ...).
+    """
     return get_benchmark(name).problem(model=model, **overrides)
