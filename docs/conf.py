@@ -48,6 +48,7 @@ myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "colon_fence"]
 myst_heading_anchors = 3
 myst_fence_as_directive = ["mermaid"]
 myst_dmath_double_inline = True
+smartquotes_action = "qe"  # quotes and ellipses; "--flag" stays two hyphens (no en dash)
 
 # autodoc + napoleon (numpy style)
 autodoc_member_order = "bysource"
