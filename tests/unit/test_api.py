@@ -65,7 +65,9 @@ def test_help_shows_the_real_parameters_not_pymoos(name):
     assert {"variables", "relief", "samples", "slices", "torques_Nm", "max_pressure_MPa", "kwargs"} <= set(params)
     assert params["samples"].default is None  # converged, as the CLI
     text = pydoc.render_doc(cls, renderer=pydoc.plaintext)
-    assert "samples" in text and "Parameters" in (cls.__doc__ or "") + (gearmod.GearDesignProblem.__doc__ or "")
+    assert "samples: 'int | None' = None" in text  # help() shows gearmod's signature ...
+    assert "the parameters are those of the class docstring" in text  # ... and its own __init__ doc
+    assert "samples : int or None" in gearmod.GearDesignProblem.__doc__  # the numpy Parameters section
     assert "n_var: Number of variables" not in text  # pymoo's constructor docstring no longer inherited
 
 
