@@ -11,8 +11,8 @@ as a reference line, and uniform random search at the same budget (in this proce
 the floor every optimiser must beat. In full mode the converged-evaluation PPTE problem
 (``tractor28x43-ppte-8-converged``) is benchmarked too.
 
-Problems are the registry's (:mod:`gearmod.problems.registry`): ``tractor28x43-ppte-8``,
-``tractor28x43-harmonics-8``, ``tractor28x43-both-8`` (8 variables, linear reliefs, the method's
+Problems are the registry's (:mod:`gearmod.problems.registry`): ``tractor28x43-ppte-8-m15``,
+``tractor28x43-harmonics-8-m15``, ``tractor28x43-both-8-m15`` (8 variables, linear reliefs, the method's
 M = 15 samples per mesh cycle: ``evaluation = "sampled"``). Each run's best design is also
 re-evaluated with the converged evaluation (``*_converged``): the optimisers only ever see the
 sampled value.
@@ -258,10 +258,10 @@ def main(argv=None):
     n_seeds = args.seeds or (2 if args.quick else 20)
     budget = args.evals or (300 if args.quick else 2500)
     seeds = [args.seed + k for k in range(n_seeds)]
-    single = ["tractor28x43-ppte-8", "tractor28x43-harmonics-8"]
+    single = ["tractor28x43-ppte-8-m15", "tractor28x43-harmonics-8-m15"]
     if not args.quick:
         single.append("tractor28x43-ppte-8-converged")
-    fronts = ["tractor28x43-both-8"]
+    fronts = ["tractor28x43-both-8-m15"]
 
     from gearmod.problems.problems import make_problem
     from gearmod.problems.registry import get_benchmark, get_problem
@@ -546,7 +546,7 @@ def main(argv=None):
     ax1.set_ylabel("hypervolume gap to the reference front")
     ax1.grid(True, which="both", alpha=0.3)
     ax1.legend(fontsize=7)
-    ax1.set_title("tractor28x43-both-8 (M = 15)", fontsize=9)
+    ax1.set_title("tractor28x43-both-8-m15 (M = 15)", fontsize=9)
     ax2.set_xlabel("PPTE [µm]")
     ax2.set_ylabel("mean STE harmonic 1..7 [µm]")
     ax2.grid(True, alpha=0.3)

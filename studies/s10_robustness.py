@@ -103,7 +103,7 @@ def collect_designs(pair, space, seed: int, quick: bool) -> dict:
         F, X = union_front([F], [X])
         out["Pareto knee"] = (X[knee_index(F)], f"knee of an NSGA-II {pop}x{g} front (seed {seed}), M = 15, run here")
     if not quick:
-        for name, label in (("tractor28x43-ppte-8", "best known M=15"),
+        for name, label in (("tractor28x43-ppte-8-m15", "best known M=15"),
                             ("tractor28x43-ppte-8-converged", "best known converged")):
             b = get_benchmark(name)
             if b.best_known_x is not None:

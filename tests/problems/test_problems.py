@@ -118,7 +118,7 @@ def test_design_round_trip_through_the_problem(tractor, fake_model, tmp_path):
 
 def test_registry(fake_model):
     assert "tractor28x43-ppte-8" in list_problems()
-    p = get_problem("tractor28x43-both-reparam", model=fake_model)
+    p = get_problem("tractor28x43-both-reparam-m15", model=fake_model)
     assert p.n_obj == 2 and p.n_var == 6 and p.samples == 15
     with pytest.raises(GearmodInputError, match="unknown benchmark"):
         get_problem("nope")

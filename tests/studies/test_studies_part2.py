@@ -138,7 +138,7 @@ def test_s08_optimiser_benchmark(quick_runs):
     _all_finite(doc)
     assert doc["dask"]["n_workers"] == 2
     probs = doc["problems"]
-    assert {"tractor28x43-ppte-8", "tractor28x43-harmonics-8", "tractor28x43-both-8"} <= set(probs)
+    assert {"tractor28x43-ppte-8-m15", "tractor28x43-harmonics-8-m15", "tractor28x43-both-8-m15"} <= set(probs)
     n_grid = len(doc["eval_grid"])
     for name, e in probs.items():
         vr = e["vs_random"]
