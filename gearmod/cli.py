@@ -14,7 +14,9 @@ import time
 from . import __version__
 from .cli_args import torques_of
 from .errors import GearmodInputError
+from .exit_status import GearmodExit
 from .io import dumps
+from .spec_errors import SpecErrors
 
 
 class _Parser(argparse.ArgumentParser):
@@ -34,21 +36,27 @@ def _common(p: argparse.ArgumentParser, *, case=True, design=True, torque=True, 
     p.add_argument("--samples", type=int, default=None, metavar="M",
                    help="the method's M samples per mesh cycle (default: converged evaluation)")
     p.add_argument("--stiffness", default="analytical", metavar="analytical|fe")
-    if design:
+    if design and multi_design:  # several designs compared in one run, in the order baseline, unmodified, files
+        p.add_argument("--design", action="append", default=None, metavar="FILE",
+                       help="DESIGN file (TOML); repeatable, combinable with --baseline/--unmodified")
+        p.add_argument("--baseline", action="store_true", help="the case's own modifications (default)")
+        p.add_argument("--unmodified", action="store_true", help="no modifications")
+    elif design:
         g = p.add_mutually_exclusive_group()
-        g.add_argument("--design", action="append" if multi_design else "store", default=None, metavar="FILE",
-                       help="DESIGN file (TOML)" + (" (repeatable)" if multi_design else ""))
+        g.add_argument("--design", default=None, metavar="FILE", help="DESIGN file (TOML)")
         g.add_argument("--baseline", action="store_true", help="the case's own modifications (default)")
         g.add_argument("--unmodified", action="store_true", help="no modifications")
     p.add_argument("--seed", type=int, default=None, metavar="S")
-    p.add_argument("--out", default=None, metavar="DIR", help="directory for files, figures, checkpoints")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="directory for the JSON document, figures (and an optimisation's checkpoints)")
     p.add_argument("--plot", default=None, metavar="FILE.png")
     p.add_argument("--json", action="store_true", help="print one JSON document on stdout")
+    p.add_argument("--no-progress", action="store_true", help="no progress output on stderr")
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .dynamics import cli as dyn_cli
-    from .problems import cli as prob_cli
+    """The parser of every sub-command; imports neither NumPy, pymoo nor CasADi (docs/contract.md#start-up)."""
+    from . import cli_args
 
     ap = _Parser(prog="gearmod", description="Spur-gear profile-modification design (gearmod)")
     ap.add_argument("--version", action="version", version=f"gearmod {__version__}")
@@ -59,26 +67,42 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("case", metavar="CASE")
     p.add_argument("--plot", default=None, metavar="FILE.png", help="meshing teeth with contact landmarks")
     p.add_argument("--json", action="store_true", help="geometry summary as JSON instead of TOML")
+    p = sub.add_parser("new-case", help="write a consistent case spec from teeth, module, shifts, face widths")
+    cli_args.add_new_case_arguments(p)
     p = sub.add_parser("analyze", help="geometry, STE and mesh stiffness over one mesh cycle")
-    _common(p)
+    _common(p, multi_design=True)
     p.add_argument("--slices", type=int, default=10, metavar="S", help="face slices (default 10)")
     p.add_argument("--hertz", default="weber", metavar="weber|constant")
     p.add_argument("--plane", default="strain", metavar="strain|stress", help="tooth beam model (default strain)")
     p = sub.add_parser("map", help="two-parameter design map or Harris map")
     _common(p)
-    prob_cli.add_map_arguments(p)
+    cli_args.add_map_arguments(p)
     p = sub.add_parser("optimize", help="design optimisation (pymoo)")
     _common(p)
-    prob_cli.add_optimize_arguments(p)
+    cli_args.add_optimize_arguments(p)
     p = sub.add_parser("dynamics", help="amplitude-frequency diagram of the dynamic model")
     _common(p, multi_design=True)
-    dyn_cli.add_arguments(p)
+    cli_args.add_dynamics_arguments(p)
     return ap
 
 
 # --------------------------------------------------------------------------- helpers
+def _uses_baseline(args) -> bool:
+    """True when the run uses the case's own reliefs (so they are validated with the case)."""
+    if args.command == "optimize":
+        return True  # the record compares with the baseline
+    return bool(getattr(args, "baseline", False)) or (not getattr(args, "unmodified", False)
+                                                      and not getattr(args, "design", None))
+
+
+def _load_case(args):
+    from .spec import load_case
+
+    return load_case(args.case, baseline=_uses_baseline(args))
+
+
 def _load_designs(args, pair):
-    """args.design -> Modifications (or list for dynamics); None means the baseline."""
+    """args.design -> Modifications (map, optimize); None means the baseline."""
     from .spec import Modifications, load_design
 
     if getattr(args, "unmodified", False):
@@ -87,8 +111,39 @@ def _load_designs(args, pair):
     if d is None:
         return None
     if isinstance(d, list):
-        return [load_design(f, pair) for f in d]
+        if len(d) != 1:
+            raise GearmodInputError("--design", f"{args.command} takes one design, got {len(d)}")
+        d = d[0]
     return load_design(d, pair)
+
+
+def _design_list(args, pair) -> list:
+    """--baseline, --unmodified, --design FILE ... (in that order) as Modifications; none: the baseline."""
+    from dataclasses import replace
+
+    from .spec import Modifications, load_design
+
+    out = []
+    if getattr(args, "baseline", False):
+        out.append(pair.baseline)
+    if getattr(args, "unmodified", False):
+        out.append(Modifications(label="unmodified"))
+    from .spec_errors import ErrorCollector
+
+    c = ErrorCollector()
+    for f in getattr(args, "design", None) or []:
+        with c:
+            out.append(load_design(f, pair))
+    c.check()
+    if not out:
+        out.append(pair.baseline)
+    seen: dict[str, int] = {}
+    labelled = []
+    for m in out:  # unique labels: the comparison is keyed by them
+        n = seen.get(m.label, 0)
+        seen[m.label] = n + 1
+        labelled.append(m if n == 0 else replace(m, label=f"{m.label}#{n + 1}"))
+    return labelled
 
 
 def _emit(args, doc: dict, text: str):
@@ -98,19 +153,94 @@ def _emit(args, doc: dict, text: str):
         sys.stdout.write(text.rstrip() + "\n")
 
 
-# --------------------------------------------------------------------------- commands
-def cmd_cases(args):
-    from .spec import builtin_cases, load_case
+def _out_dir(args):
+    """``--out DIR`` as a Path (created), or None."""
+    out = getattr(args, "out", None)
+    if not out:
+        return None
+    from pathlib import Path
 
-    cases = [{"name": n, "source": load_case(n).source} for n in builtin_cases()]
-    _emit(args, {"cases": cases}, "\n".join(f"{c['name']:16s} {c['source'][:90]}" for c in cases))
+    p = Path(out)
+    if p.exists() and not p.is_dir():
+        raise GearmodInputError("--out", f"{out} exists and is not a directory")
+    p.mkdir(parents=True, exist_ok=True)
+    return p
+
+
+def _figure_path(args, out, name: str):
+    """--plot FILE, else DIR/<name>.png with --out DIR, else None (checked before the run)."""
+    from .plots import _check_path
+
+    if getattr(args, "plot", None):
+        return _check_path(args.plot)
+    if out is not None:
+        return out / f"{name}.png"
+    return None
+
+
+def _write_doc(out, name: str, doc: dict) -> None:
+    if out is not None:
+        from .io import write_json
+
+        doc["json_file"] = str(out / f"{name}.json")
+        write_json(out / f"{name}.json", doc)
+
+
+def _finish(doc: dict) -> None:
+    """Exit status after the output is written (gearmod/exit_status.py): 4 infeasible, 5 outside validity."""
+    from . import exit_status as es
+
+    if doc.get("infeasible"):
+        raise es.GearmodExit(es.INFEASIBLE, "no feasible result: " + "; ".join(doc.get("infeasible_reasons") or []))
+    if doc.get("outside_validity"):
+        raise es.GearmodExit(es.OUTSIDE_VALIDITY,
+                             "outside the model's validity: " + "; ".join(doc.get("outside_validity_reasons") or []))
+
+
+def _validity(docs) -> list[str]:
+    """Reasons an analysis lies outside the model: kernel status flags, then calibration warnings."""
+    reasons = []
+    for d in docs:
+        tag = f"{d['design']} at T1 = {d['torque_Nm']:.6g} N m"
+        if d.get("status"):
+            reasons.append(f"{tag}: {d['status_message']} (status {d['status']})")
+        for w in d.get("model_warnings") or []:
+            if w not in reasons:
+                reasons.append(w)
+    return reasons
+
+
+# --------------------------------------------------------------------------- commands
+def _wrap(text: str, width: int, indent: int) -> str:
+    import textwrap
+
+    return textwrap.fill(text, width=width, initial_indent="", subsequent_indent=" " * indent,
+                         break_long_words=False, break_on_hyphens=False)
+
+
+def cmd_cases(args):
+    import tomllib
+    from importlib import resources
+
+    from .spec import builtin_cases
+
+    cases = []
+    for n in builtin_cases():  # name and source only: no geometry, no NumPy (start-up)
+        data = tomllib.loads(resources.files("gearmod.cases").joinpath(f"{n}.toml").read_text(encoding="utf-8"))
+        cases.append({"name": n, "source": data.get("source", "")})
+    _emit(args, {"cases": cases},
+          "\n".join(f"{c['name']:16s} " + _wrap(c["source"], 100 - 17, 17) for c in cases))
 
 
 def cmd_show(args):
+    from .spec import case_to_toml, load_case
+
+    if not args.json and not args.plot:  # TOML only: a built-in case needs no geometry (no NumPy)
+        sys.stdout.write(case_to_toml(load_case(args.case, geometry=False)))
+        return
     from .analysis import geometry_summary
     from .geometry import pair_geometry
     from .plots import plot_mesh
-    from .spec import case_to_toml, load_case
 
     pair = load_case(args.case)
     doc = geometry_summary(pair)
@@ -122,33 +252,89 @@ def cmd_show(args):
         sys.stdout.write(case_to_toml(pair))
 
 
+def cmd_new_case(args):
+    from pathlib import Path
+
+    from .io import atomic_write_text
+    from .new_case import new_case_toml
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".toml":
+        raise GearmodInputError("--out", f"{args.out}: use a .toml file name")
+    if out.exists() and not args.force:
+        raise GearmodInputError("--out", f"{args.out} exists (give --force to overwrite)")
+    text = new_case_toml(teeth=args.teeth, module_mm=args.module, pressure_angle_deg=args.pressure_angle,
+                         shift=args.shift, face_width_mm=args.face_width, torque_Nm=args.torque,
+                         name=args.name or out.stem, backlash_mm=args.backlash, bore_diameter_mm=args.bore)
+    atomic_write_text(out, text)
+    if args.json:
+        _emit(args, {"case_file": str(out), "toml": text}, "")
+    else:
+        sys.stdout.write(f"wrote {out} (check it with: gearmod analyze {out})\n")
+
+
+_ROBUST = ("mean", "max")
+
+
 def cmd_analyze(args):
     from .analysis import analyze
-    from .contact import ContactSettings
-    from .plots import plot_analysis
-    from .spec import load_case
+    from .contact import ContactModel, ContactSettings
 
-    pair = load_case(args.case)
-    mods = _load_designs(args, pair)
-    if mods is None:
-        mods = pair.baseline
+    pair = _load_case(args)
+    designs = _design_list(args, pair)
     torques = _torque_list(args)
+    if args.robust is not None and args.robust not in _ROBUST:
+        raise GearmodInputError("--robust", f"must be mean or max, got {args.robust!r}")
     st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=args.slices, hertz=args.hertz,
                          plane=args.plane)
-    if args.plot:
-        from .plots import _check_path
+    out = _out_dir(args)
+    fig = _figure_path(args, out, "analyze")
+    model = None
+    per_design = []
+    for mods in designs:
+        docs = []
+        for t in torques:
+            d = analyze(pair, mods, torque_Nm=t, settings=st, model=model)
+            docs.append(d)
+            if model is None:
+                model = ContactModel(pair, st)
+        per_design.append(docs)
+    doc = _analyze_doc(per_design, args.robust)
+    if fig is not None:
+        from .plots import plot_analysis
 
-        _check_path(args.plot)
-    docs = [analyze(pair, mods, torque_Nm=t, settings=st) for t in torques]
-    doc = docs[0]
-    if len(docs) > 1:
-        doc = dict(docs[0])
-        doc["load_range"] = [{k: d[k] for k in ("torque_Nm", "ppte_um", "harmonic_objective_um", "k0_N_per_m",
-                                                "max_contact_pressure_MPa", "extended_contact_load_fraction")}
-                             for d in docs]
-    if args.plot:
-        doc["plot"] = str(plot_analysis(docs[0], args.plot))
+        doc["plot"] = str(plot_analysis(doc, fig, others=[d[0] for d in per_design[1:]]))
+    _write_doc(out, "analyze", doc)
     _emit(args, doc, _format_analyze(doc))
+    _finish(doc)
+
+
+def _analyze_doc(per_design, robust) -> dict:
+    keys = ("torque_Nm", "ppte_um", "harmonic_objective_um", "k0_N_per_m", "max_contact_pressure_MPa",
+            "extended_contact_load_fraction", "status")
+
+    def one(docs):
+        d = dict(docs[0])
+        if len(docs) > 1:
+            d["load_range"] = [{k: x[k] for k in keys} for x in docs]
+            agg = {"aggregate": robust or "mean"}
+            for k in ("ppte_um", "harmonic_objective_um"):
+                vals = [x[k] for x in docs]
+                agg[k] = max(vals) if agg["aggregate"] == "max" else sum(vals) / len(vals)
+                agg[f"{k}_max"] = max(vals)
+                agg[f"{k}_mean"] = sum(vals) / len(vals)
+                agg[f"{k}_max_at_torque_Nm"] = docs[vals.index(max(vals))]["torque_Nm"]
+            d["robust"] = agg
+        return d
+
+    designs = [one(docs) for docs in per_design]
+    doc = dict(designs[0])
+    if len(designs) > 1:
+        doc["designs"] = designs
+    reasons = _validity([x for docs in per_design for x in docs])
+    doc["outside_validity"] = bool(reasons)
+    doc["outside_validity_reasons"] = reasons
+    return doc
 
 
 def _torque_list(args):
@@ -188,81 +374,89 @@ def _format_analyze(d: dict) -> str:
         lines.append(f"warning: {w}")
     for r in d.get("load_range", []):
         lines.append(f"  T1 {r['torque_Nm']:9.2f} N m: PPTE {r['ppte_um']:.3f} um, harmonics "
-                     f"{r['harmonic_objective_um']:.4f} um")
+                     f"{r['harmonic_objective_um']:.4f} um, max pressure {r['max_contact_pressure_MPa']:.0f} MPa"
+                     + ("" if not r.get("status") else "  OUTSIDE THE MODEL"))
+    if d.get("robust"):
+        lines.append(_robust_line(d["robust"], len(d["load_range"])))
+    if d.get("designs"):
+        lines.append("comparison of designs (first load):")
+        lines.append(f"  {'design':16s} {'PPTE [um]':>10s} {'harmonic [um]':>14s} {'k0 [N/um]':>10s} "
+                     f"{'p_max [MPa]':>12s}" + (f" {'robust PPTE [um]':>17s}" if d.get("robust") else "")
+                     + "  status")
+        for x in d["designs"]:
+            rob = f" {x['robust']['ppte_um']:17.3f}" if x.get("robust") else ""
+            lines.append(f"  {str(x['design'])[:16]:16s} {x['ppte_um']:10.3f} {x['harmonic_objective_um']:14.4f} "
+                         f"{x['k0_N_per_m'] / 1e6:10.2f} {x['max_contact_pressure_MPa']:12.0f}{rob}  "
+                         f"{x['status_message']}")
+    if d.get("outside_validity"):
+        lines.append("OUTSIDE THE MODEL'S VALIDITY (exit status 5):")
+        lines += [f"  - {r}" for r in d["outside_validity_reasons"]]
     if "plot" in d:
         lines.append(f"figure: {d['plot']}")
+    if d.get("json_file"):
+        lines.append(f"JSON: {d['json_file']}")
     return "\n".join(lines)
+
+
+def _robust_line(r: dict, n: int) -> str:
+    return (f"over {n} loads ({r['aggregate']}): PPTE {r['ppte_um']:.3f} um, harmonic objective "
+            f"{r['harmonic_objective_um']:.4f} um   [PPTE max {r['ppte_um_max']:.3f} um at T1 = "
+            f"{r['ppte_um_max_at_torque_Nm']:.2f} N m, mean {r['ppte_um_mean']:.3f} um]")
 
 
 def cmd_map(args):
     from .problems import cli as prob_cli
-    from .spec import load_case
 
-    args.case = load_case(args.case)
+    args.case = _load_case(args)
     args.design = _load_designs(args, args.case)
+    out = _out_dir(args)
+    fig = _figure_path(args, out, "map")
+    if fig is not None:
+        args.plot = str(fig)
     doc = prob_cli.run_map(args)
+    _write_doc(out, "map", doc)
     _emit(args, doc, prob_cli.format_map(doc))
+    _finish(doc)
 
 
 def cmd_optimize(args):
     from .problems import cli as prob_cli
-    from .spec import load_case
 
-    args.case = load_case(args.case)
+    args.case = _load_case(args)
     args.design = _load_designs(args, args.case)
     doc = prob_cli.run_optimize(args)
     _emit(args, doc, prob_cli.format_optimize(doc))
+    _finish(doc)
 
 
 def cmd_dynamics(args):
     from .contact import ContactSettings
     from .dynamics import cli as dyn_cli
     from .dynamics.inputs import dynamic_inputs
-    from .spec import load_case
 
-    pair = load_case(args.case)
-    designs = _load_designs(args, pair)
-    if designs is None:
-        designs = [pair.baseline]
-    elif not isinstance(designs, list):
-        designs = [designs]
+    pair = _load_case(args)
+    designs = _design_list(args, pair)
     nh = args.harmonics if args.harmonics is not None else pair.dynamic_harmonics
     samples = args.samples or max(20, 2 * nh + 1)
     torque = args.torque
     st = ContactSettings(samples=samples, stiffness=args.stiffness)
-    if args.plot:
-        from .plots import _check_path
-
-        _check_path(args.plot)
+    out = _out_dir(args)
+    fig = _figure_path(args, out, "af")
+    if fig is not None:
+        args.plot = str(fig)
     inputs = [dynamic_inputs(pair, d, n_harmonics=nh, samples=samples, torque_Nm=torque, settings=st,
                              label=d.label if d is not None else "baseline") for d in designs]
     t0 = time.perf_counter()
+    args.title = pair.name
     doc = dyn_cli.run(args, inputs)
     doc["case"] = pair.name
     doc.setdefault("seconds", time.perf_counter() - t0)
-    _emit(args, doc, _format_dynamics(doc))
+    _write_doc(out, "dynamics", doc)
+    _emit(args, doc, dyn_cli.format_summary(doc, table=getattr(args, "table", False)))
 
 
-def _format_dynamics(doc: dict) -> str:
-    pts = doc.get("points", [])
-    lines = [f"case {doc['case']}  omega_n {doc.get('omega_n_rad_per_s', float('nan')):.0f} rad/s  "
-             f"zeta {doc.get('zeta')}  {len(pts)} points  {doc.get('seconds', 0):.1f} s"]
-    lines.append(f"{'design':14s} {'dir':12s} {'rpm':>9s} {'Omega':>7s} {'semi-amp':>9s} {'loss':>6s} "
-                 f"{'back':>6s} {'DF':>6s} ok")
-    for q in pts:
-        amp = q["semi_amplitude"] if q["semi_amplitude"] is not None else float("nan")
-        lines.append(f"{str(q['design'])[:14]:14s} {q['direction'][:12]:12s} {q['rpm'] or 0:9.0f} "
-                     f"{q['Omega']:7.4f} {amp:9.4f} "
-                     f"{q['contact_loss_fraction'] or 0:6.3f} {q['backside_fraction'] or 0:6.3f} "
-                     f"{q['dynamic_factor'] if q['dynamic_factor'] is not None else float('nan'):6.3f} "
-                     f"{'y' if q['success'] else 'FAIL ' + str(q['message'])}")
-    if doc.get("plot"):
-        lines.append(f"figure: {doc['plot']}")
-    return "\n".join(lines)
-
-
-COMMANDS = {"cases": cmd_cases, "show": cmd_show, "analyze": cmd_analyze, "map": cmd_map,
-            "optimize": cmd_optimize, "dynamics": cmd_dynamics}
+COMMANDS = {"cases": cmd_cases, "show": cmd_show, "new-case": cmd_new_case, "analyze": cmd_analyze,
+            "map": cmd_map, "optimize": cmd_optimize, "dynamics": cmd_dynamics}
 
 
 def main(argv=None) -> int:
@@ -275,6 +469,14 @@ def main(argv=None) -> int:
             return 2
         COMMANDS[args.command](args)
         return 0
+    except GearmodExit as e:  # outputs written; the status says infeasible / outside validity (exit_status.py)
+        if e.message:
+            sys.stderr.write(f"gearmod: {' '.join(e.message.splitlines())}\n")
+        return e.status
+    except SpecErrors as e:  # every error of a spec at once: one line each
+        for x in e.errors:
+            sys.stderr.write(f"gearmod: error: {' '.join(str(x).splitlines())}\n")
+        return 2
     except GearmodInputError as e:
         msg = " ".join(str(e).splitlines())  # ONE line: a key may hold \r, \v, \x1c, \u2028 ... (issue 8)
         sys.stderr.write(f"gearmod: error: {msg}\n")

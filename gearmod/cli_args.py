@@ -50,3 +50,132 @@ def parse_range(text: str, option: str) -> tuple[float, float]:
     if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= a:
         raise GearmodInputError(option, f"needs finite 0 < A < B, got {text!r}")
     return a, b
+
+
+# --------------------------------------------------------------------------- argument builders
+# The parser of every sub-command is built without NumPy, pymoo or CasADi (start-up of ``gearmod
+# cases``/``show``, docs/contract.md#start-up): the choices below are plain names, checked against
+# the registries they mirror by tests/unit/test_startup.py.
+PROBLEM_OBJECTIVES = ("ppte", "harmonics", "harmonics-k", "harmonic-max", "both")  # problems.OBJECTIVES
+MAP_OBJECTIVE_NAMES = ("ppte", "harmonics", "harmonics-k", "harmonic-max")  # objectives.registry.names()
+ALGORITHM_NAMES = ("ga", "nsga2", "sweep", "de", "cmaes", "pso")  # problems.algorithms.ALGORITHMS
+SPACE_NAMES = ("8", "10", "reparam")  # problems.variables.SPACES
+SMOOTHING_NAMES = ("tanh", "exact")  # gearmod.dynamics.mesh.SMOOTHING_KINDS
+DEFAULT_OMEGA = (0.5, 1.3)
+DYNAMICS_METHODS = ("sweep", "continuation", "both")
+DYNAMICS_SWEEPS = ("up", "down", "both")
+RELIEF_SCALE = "relief_scale"  # Harris-map family: all relief magnitudes of the base design × s
+
+
+def add_optimize_arguments(parser) -> None:
+    """Options of ``gearmod optimize`` that gearmod.problems owns (see gearmod.problems.cli)."""
+    parser.add_argument(
+        "--objective", default="ppte", help=f"objective: {'|'.join(PROBLEM_OBJECTIVES + ('dynamic',))} (default ppte)"
+    )
+    parser.add_argument(
+        "--algorithm", default="ga", help=f"optimiser: {'|'.join(ALGORITHM_NAMES)} (ga = the method's)"
+    )
+    parser.add_argument(
+        "--encoding", default=None, help="binary|real (ga, nsga2); default binary for ga, real else"
+    )
+    parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACE_NAMES)} (default 8)")
+    parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic (default linear)")
+    parser.add_argument(
+        "--generations", type=int, default=None, help="generations (default 50 for ga, nsga2)"
+    )
+    parser.add_argument("--pop", type=int, default=None, help="population size (default 50 for ga, nsga2)")
+    parser.add_argument(
+        "--evals", type=int, default=None, help="evaluation budget (default 2500 for de/cmaes/pso)"
+    )
+    parser.add_argument(
+        "--max-pressure",
+        dest="max_pressure",
+        type=float,
+        default=None,
+        metavar="MPA",
+        help="maximum contact pressure constraint [MPa]",
+    )
+    parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    g = parser.add_argument_group("dynamic objective (--objective dynamic)")
+    g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
+                   help="pinion speed range [rpm] (default 500:22000)")
+    g.add_argument("--omega", dest="dyn_omega", default=None, metavar="A:B", help="range of Ω = ω_m/ω_n")
+    g.add_argument("--points", dest="dyn_points", type=int, default=None, metavar="N", help="speeds per sweep (20)")
+    g.add_argument("--metric", dest="dyn_metric", default=None, metavar="semi_amplitude|dynamic_factor")
+    g.add_argument("--harmonics", dest="dyn_harmonics", type=int, default=None, metavar="N",
+                   help="k(t) harmonics (default: the case's [analysis] n_harmonics, else 7)")
+    g.add_argument("--zeta", dest="dyn_zeta", type=float, default=None, metavar="Z", help="damping ratio (0.01)")
+    parser.add_argument(
+        "--dask",
+        nargs="?",
+        const="local",
+        default=None,
+        metavar="ADDRESS",
+        help="run on a Dask cluster (a local one without ADDRESS)",
+    )
+
+
+def add_map_arguments(parser) -> None:
+    """Options of ``gearmod map`` that gearmod.problems owns."""
+    parser.add_argument(
+        "--x",
+        dest="x",
+        default="tip_mag_pinion",
+        help="parameter on the x axis (a design parameter name, or 'torque' for a Harris map)",
+    )
+    parser.add_argument(
+        "--y",
+        dest="y",
+        default=None,
+        help="parameter on the y axis (default: the gear counterpart of --x; "
+        f"'{RELIEF_SCALE}' for a Harris map)",
+    )
+    parser.add_argument("--grid", type=int, default=21, help="grid points per axis (default 21)")
+    parser.add_argument("--objective", default="ppte",
+                        help=f"objective: {'|'.join(MAP_OBJECTIVE_NAMES)} (default ppte)")
+    parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACE_NAMES)}")
+    parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic")
+
+
+def add_dynamics_arguments(parser):
+    """The ``dynamics`` options (not CASE/--design/--json/--plot/--out/--torque: the main CLI's)."""
+    g = parser.add_argument_group("dynamics")
+    rng = g.add_mutually_exclusive_group()
+    rng.add_argument("--rpm", metavar="A:B", help="pinion speed range [rpm]")
+    rng.add_argument("--omega", metavar="A:B",
+                     help=f"range of Ω = ω_m/ω_n [-] (default {DEFAULT_OMEGA[0]}:{DEFAULT_OMEGA[1]})")
+    g.add_argument("--points", type=int, default=100, metavar="N", help="speeds per sweep (default 100)")
+    g.add_argument("--sweep", choices=DYNAMICS_SWEEPS, default="both", help="sweep direction(s) (default both)")
+    g.add_argument("--method", choices=DYNAMICS_METHODS, default="sweep",
+                   help="sweep, continuation of periodic orbits, or both (default sweep)")
+    g.add_argument("--zeta", type=float, default=0.01, metavar="Z", help="mesh damping ratio (default 0.01)")
+    g.add_argument("--harmonics", type=int, default=None, metavar="N",
+                   help="stiffness harmonics kept in k(t) (default: all the analysis provides)")
+    g.add_argument("--sigma", type=float, default=1e8, metavar="S",
+                   help="backlash smoothing σ [1/m], σ̄ = σ·b (default 1e8, the method's)")
+    g.add_argument("--smoothing", choices=SMOOTHING_NAMES, default="tanh",
+                   help="tanh-smoothed backlash or the exact piecewise dead zone (default tanh)")
+    g.add_argument("--serial", action="store_true", help="run the sweeps in this process (no worker pool)")
+    g.add_argument("--table", action="store_true", help="print the table of every speed after the summary")
+    if not any("--no-progress" in a.option_strings for a in parser._actions):
+        g.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    return parser
+
+
+def add_new_case_arguments(parser) -> None:
+    """Options of ``gearmod new-case`` (gearmod.new_case; one value, or one per gear: pinion gear)."""
+    parser.add_argument("--teeth", type=int, nargs="+", required=True, metavar="Z", help="teeth of pinion and gear")
+    parser.add_argument("--module", type=float, required=True, metavar="MM", help="module [mm]")
+    parser.add_argument("--pressure-angle", type=float, default=20.0, metavar="DEG",
+                        help="reference pressure angle [deg] (default 20)")
+    parser.add_argument("--shift", type=float, nargs="+", default=[0.0], metavar="X",
+                        help="profile-shift coefficients x [-] (default 0)")
+    parser.add_argument("--face-width", type=float, nargs="+", required=True, metavar="MM", help="face widths [mm]")
+    parser.add_argument("--torque", type=float, required=True, metavar="NM", help="nominal pinion torque [N m]")
+    parser.add_argument("--backlash", type=float, default=0.1, metavar="MM",
+                        help="normal backlash [mm] set by the centre distance (default 0.1)")
+    parser.add_argument("--bore", type=float, nargs="+", default=None, metavar="MM",
+                        help="bore diameters [mm] (default: half the root diameter)")
+    parser.add_argument("--name", default=None, help="case name (default: the file's stem)")
+    parser.add_argument("--out", required=True, metavar="FILE.toml", help="the spec file to write")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing file")

@@ -2,7 +2,8 @@
 
 - :func:`atomic_write_bytes` / :func:`atomic_write_text`: a temporary file in the target's
   folder, flushed and fsynced, then ``os.replace`` — a reader never sees a half-written file,
-  and a writer killed midway leaves only a ``.<name>.<random>.tmp`` file behind.
+  and a writer killed midway leaves only a ``.<name>.<random>.tmp`` file behind. The file gets
+  the mode ``0o666 & ~umask`` that ``open()`` would give it (not mkstemp's private 0600).
 - :func:`to_json` converts NumPy scalars and arrays, paths, tuples and non-string keys to
   plain JSON values; non-finite floats become ``null`` (``nonfinite="null"``, run records and
   CLI output, where a missing value is documented as null) or raise (``nonfinite="error"``,
@@ -18,6 +19,7 @@ import json
 import math
 import os
 import tempfile
+import threading
 from pathlib import Path, PurePath
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "to_json", "dumps", "write_json"]
@@ -29,6 +31,8 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        if hasattr(os, "fchmod"):  # mkstemp creates 0600; a run file gets the mode open() would give it
+            os.fchmod(fd, 0o666 & ~_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -39,6 +43,25 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             os.unlink(tmp)
         raise
     return path
+
+
+def _umask() -> int:
+    """The process umask. Read from /proc (Linux) without changing it; elsewhere set-and-restore
+    ``os.umask`` under a lock (the only portable way to read it)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    with _UMASK_LOCK:
+        old = os.umask(0o022)
+        os.umask(old)
+    return old
+
+
+_UMASK_LOCK = threading.Lock()
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

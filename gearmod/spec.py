@@ -23,7 +23,8 @@ from typing import Any
 
 from . import units as u
 from .errors import GearmodInputError
-from .geometry import pair_geometry
+from .spec_errors import ErrorCollector as _Collect
+from .spec_errors import SpecErrors
 from .spec_types import (
     DEFAULT_N_HARMONICS,
     DENSITY_RANGE_KG_PER_M3,
@@ -72,7 +73,15 @@ __all__ = [
     "validate_gear_modifications",
     "case_to_toml",
     "design_to_toml",
+    "SpecErrors",
 ]
+
+
+def pair_geometry(pair):
+    """:func:`gearmod.geometry.pair_geometry`, imported on first use (NumPy stays out of ``gearmod cases``)."""
+    from .geometry import pair_geometry as _pair_geometry
+
+    return _pair_geometry(pair)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -110,8 +119,10 @@ def _check_keys(table: Any, allowed: set[str], where: str):
     if not isinstance(table, dict):
         raise GearmodInputError(where, f"must be a table, got {type(table).__name__}")
     extra = sorted(set(table) - allowed)
-    if extra:
-        raise GearmodInputError(f"{where}.{extra[0]}", f"unknown key (allowed: {', '.join(sorted(allowed))})")
+    c = _Collect()
+    for key in extra:
+        c.errors.append(GearmodInputError(f"{where}.{key}", f"unknown key (allowed: {', '.join(sorted(allowed))})"))
+    c.check()
 
 
 # --------------------------------------------------------------------------- TOML parsing
@@ -144,10 +155,20 @@ def _parse_relief(t: Any, where: str, *, root: bool) -> Relief:
 
 
 def _parse_gear_mods(t: Any, where: str) -> GearModifications:
-    _check_keys(t, _GEARMOD_KEYS, where)
-    tip = _parse_relief(t["tip"], f"{where}.tip", root=False) if "tip" in t else None
-    root = _parse_relief(t["root"], f"{where}.root", root=True) if "root" in t else None
-    crown = u.um_to_m(_number(t, "crowning_um", where, allow_zero=True, default=0.0))
+    c = _Collect()
+    with c:
+        _check_keys(t, _GEARMOD_KEYS, where)
+    if not isinstance(t, dict):
+        c.check()
+    tip = root = None
+    crown = 0.0
+    with c:
+        tip = _parse_relief(t["tip"], f"{where}.tip", root=False) if "tip" in t else None
+    with c:
+        root = _parse_relief(t["root"], f"{where}.root", root=True) if "root" in t else None
+    with c:
+        crown = u.um_to_m(_number(t, "crowning_um", where, allow_zero=True, default=0.0))
+    c.check()
     return GearModifications(tip, root, crown)
 
 
@@ -156,8 +177,12 @@ def parse_modifications(t: Any, where: str = "", label: str = "design") -> Modif
     prefix = f"{where}." if where else ""
     if not isinstance(t, dict):
         raise GearmodInputError(where or "design", f"must be a table, got {type(t).__name__}")
-    pin = _parse_gear_mods(t.get("pinion", {}), f"{prefix}pinion")
-    gea = _parse_gear_mods(t.get("gear", {}), f"{prefix}gear")
+    c = _Collect()
+    with c:
+        pin = _parse_gear_mods(t.get("pinion", {}), f"{prefix}pinion")
+    with c:
+        gea = _parse_gear_mods(t.get("gear", {}), f"{prefix}gear")
+    c.check()
     return Modifications(pin, gea, label)
 
 
@@ -222,53 +247,85 @@ def _rename_field(err: GearmodInputError, where: str) -> GearmodInputError:
     return GearmodInputError(f, err.reason)
 
 
-def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
-    """Build a :class:`GearPair` from a parsed TOML document; geometry is validated."""
-    _check_keys(data, _CASE_KEYS, "case")
+def parse_case(data: Any, *, default_name: str = "case", geometry: bool = True, baseline: bool = True) -> GearPair:
+    """Build a :class:`GearPair` from a parsed TOML document; geometry is validated.
+
+    Every error of the document is reported at once (:class:`SpecErrors` when several).
+    ``geometry=False`` skips the meshing checks (``gearmod show`` of a built-in case, which the tests
+    validate); ``baseline=False`` skips the check of the case's own reliefs against the tooth (a run
+    with ``--unmodified`` or ``--design`` does not use them).
+    """
+    c = _Collect()
+    with c:
+        _check_keys(data, _CASE_KEYS, "case")
+    if not isinstance(data, dict):
+        c.check()
     for tab in ("pair", "pinion", "gear"):
         if tab not in data:
-            raise GearmodInputError(tab, "missing table")
-    _check_keys(data["pair"], _PAIR_KEYS, "pair")
+            c.errors.append(GearmodInputError(tab, "missing table"))
+    with c:
+        if "pair" in data:
+            _check_keys(data["pair"], _PAIR_KEYS, "pair")
     gears = {}
     for which in ("pinion", "gear"):
-        try:
-            gears[which] = _parse_gear(data[which], which)
-        except GearmodInputError as e:
-            raise _rename_field(e, which) from None
+        with c:
+            try:
+                if which in data:
+                    gears[which] = _parse_gear(data[which], which)
+            except SpecErrors as e:
+                raise SpecErrors([_rename_field(x, which) for x in e.errors]) from None
+            except GearmodInputError as e:
+                raise _rename_field(e, which) from None
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
-        raise GearmodInputError("name", "must be a non-empty string")
+        c.errors.append(GearmodInputError("name", "must be a non-empty string"))
     assumptions = data.get("assumptions", [])
     if not isinstance(assumptions, list) or not all(isinstance(a, str) for a in assumptions):
-        raise GearmodInputError("assumptions", "must be a list of strings")
+        c.errors.append(GearmodInputError("assumptions", "must be a list of strings"))
     source = data.get("source", "")
     if not isinstance(source, str):
-        raise GearmodInputError("source", "must be a string")
-    if "modifications" in data:  # only pinion/gear tables: an extra key is a typo, not ignored
-        _check_keys(data["modifications"], {"pinion", "gear"}, "modifications")
-    mods = parse_modifications(data.get("modifications", {}), "modifications", label="baseline")
-    backlash = _number(data["pair"], "backlash_mm", "pair") if "backlash_mm" in data["pair"] else None
-    n_harmonics = None
-    if "analysis" in data:
-        _check_keys(data["analysis"], _ANALYSIS_KEYS, "analysis")
-        if "n_harmonics" in data["analysis"]:
-            n_harmonics = _integer(data["analysis"], "n_harmonics", "analysis", N_HARMONICS_RANGE[0])
+        c.errors.append(GearmodInputError("source", "must be a string"))
+    mods = None
+    with c:
+        if "modifications" in data:  # only pinion/gear tables: an extra key is a typo, not ignored
+            _check_keys(data["modifications"], {"pinion", "gear"}, "modifications")
+        mods = parse_modifications(data.get("modifications", {}), "modifications", label="baseline")
+    ptab = data.get("pair") if isinstance(data.get("pair"), dict) else None
+    backlash = n_harmonics = centre = torque = None
+    if ptab is not None:
+        with c:
+            backlash = _number(ptab, "backlash_mm", "pair") if "backlash_mm" in ptab else None
+        with c:
+            centre = u.mm_to_m(_number(ptab, "centre_distance_mm", "pair"))
+        with c:
+            torque = _number(ptab, "torque_Nm", "pair")
+    with c:
+        if "analysis" in data:
+            _check_keys(data["analysis"], _ANALYSIS_KEYS, "analysis")
+            if "n_harmonics" in data["analysis"]:
+                n_harmonics = _integer(data["analysis"], "n_harmonics", "analysis", N_HARMONICS_RANGE[0])
+    c.check()
     pair = GearPair(
         name=name,
         pinion=gears["pinion"],
         gear=gears["gear"],
-        centre_distance_m=u.mm_to_m(_number(data["pair"], "centre_distance_mm", "pair")),
-        torque_Nm=_number(data["pair"], "torque_Nm", "pair"),
+        centre_distance_m=centre,
+        torque_Nm=torque,
         baseline=mods,
         source=source,
         assumptions=tuple(assumptions),
         stated_backlash_m=u.mm_to_m(backlash) if backlash is not None else None,
         n_harmonics=n_harmonics,
     )
+    if not geometry:
+        return pair
     # geometry validation (meshing) lives with the geometry
     geo = pair_geometry(pair)
-    for which in ("pinion", "gear"):
-        validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
+    if baseline:
+        for which in ("pinion", "gear"):
+            with c:
+                validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
+        c.check()
     return pair
 
 
@@ -289,19 +346,22 @@ def _read_toml(path: Path, field_name: str) -> dict:
         raise GearmodInputError(field_name, f"malformed TOML in {path}: {e}") from None
 
 
-def load_case(case: str | Path | GearPair) -> GearPair:
-    """A built-in case by name, or a TOML spec file path; a GearPair passes through."""
+def load_case(case: str | Path | GearPair, *, baseline: bool = True, geometry: bool = True) -> GearPair:
+    """A built-in case by name, or a TOML spec file path; a GearPair passes through.
+
+    ``baseline``/``geometry``: see :func:`parse_case` (``geometry=False`` applies to built-in cases only:
+    a user's file is always checked)."""
     if isinstance(case, GearPair):
         return case
     name = str(case)
     if name in builtin_cases():
         text = resources.files("gearmod.cases").joinpath(f"{name}.toml").read_text(encoding="utf-8")
-        return parse_case(tomllib.loads(text), default_name=name)
+        return parse_case(tomllib.loads(text), default_name=name, geometry=geometry, baseline=baseline)
     p = Path(name)
     if not p.exists():
         raise GearmodInputError("CASE", f"{name!r} is neither a built-in case ({', '.join(builtin_cases())}) "
                                         "nor an existing file")
-    return parse_case(_read_toml(p, "CASE"), default_name=p.stem)
+    return parse_case(_read_toml(p, "CASE"), default_name=p.stem, baseline=baseline)
 
 
 def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications:
@@ -317,8 +377,11 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
         if "case" in data and data["case"] != pair.name:
             raise GearmodInputError("design.case", f"design is for case {data['case']!r}, not {pair.name!r}")
         geo = pair_geometry(pair)
+        c = _Collect()
         for which in ("pinion", "gear"):
-            validate_gear_modifications(mods.of(which), geo.gear(which), which)
+            with c:
+                validate_gear_modifications(mods.of(which), geo.gear(which), which)
+        c.check()
     return mods
 
 
@@ -332,37 +395,39 @@ def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
     """
     tol = 1e-9
     lo, hi = g.roll_form_rad, g.roll_tip_rad
+    c = _Collect()  # every refused relief at once (a case edited to new teeth/module has several)
     # a removal deeper than a module is no profile modification (it removes the tooth); without
     # this bound 1e300 um overflowed the kernel's harmonics to inf (issue 8 fuzzing)
     limit_um = u.m_to_um(g.m)
     for name, rel in (("tip", m.tip), ("root", m.root)):
         if rel is not None and u.m_to_um(rel.magnitude_m) > limit_um:
-            raise GearmodInputError(f"{where}.{name}.magnitude_um",
-                                    f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
-                                    f"({limit_um:g} um): not a profile modification")
+            c.errors.append(GearmodInputError(f"{where}.{name}.magnitude_um",
+                                              f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
+                                              f"({limit_um:g} um): not a profile modification"))
     if u.m_to_um(m.crowning_m) > limit_um:
-        raise GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than the "
-                                                        f"module ({limit_um:g} um)")
+        c.errors.append(GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than "
+                                                                  f"the module ({limit_um:g} um)"))
     if m.tip is not None:
         if not lo - tol <= m.tip.start_roll_rad <= hi + tol:
-            raise GearmodInputError(
+            c.errors.append(GearmodInputError(
                 f"{where}.tip.start_roll_deg",
                 f"{u.rad_to_deg(m.tip.start_roll_rad):.3f} deg lies outside the tooth "
-                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)"))
     if m.root is not None:
         r = m.root
         if not lo - tol <= r.start_roll_rad <= hi + tol:
-            raise GearmodInputError(
+            c.errors.append(GearmodInputError(
                 f"{where}.root.start_roll_deg",
                 f"{u.rad_to_deg(r.start_roll_rad):.3f} deg lies outside the tooth "
-                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)"))
         end = r.end_roll_rad if r.end_roll_rad is not None else lo
         if end > r.start_roll_rad + tol:
-            raise GearmodInputError(f"{where}.root.end_roll_deg",
-                                    f"{u.rad_to_deg(end):.3f} deg ends above its start "
-                                    f"{u.rad_to_deg(r.start_roll_rad):.3f} deg")
-        if end < lo - 0.5:  # far below the form point is a typo, not a design
-            raise GearmodInputError(f"{where}.root.end_roll_deg", "lies far below the form point")
+            c.errors.append(GearmodInputError(f"{where}.root.end_roll_deg",
+                                              f"{u.rad_to_deg(end):.3f} deg ends above its start "
+                                              f"{u.rad_to_deg(r.start_roll_rad):.3f} deg"))
+        elif end < lo - 0.5:  # far below the form point is a typo, not a design
+            c.errors.append(GearmodInputError(f"{where}.root.end_roll_deg", "lies far below the form point"))
+    c.check()
 
 
 # --------------------------------------------------------------------------- TOML writing

@@ -104,9 +104,9 @@ class RunMonitor:
         self.values.append(value)
         if self.progress:
             if self.bar is None:
-                from tqdm import tqdm
+                from ..progress import progress_bar  # tqdm on a terminal, plain lines otherwise
 
-                self.bar = tqdm(
+                self.bar = progress_bar(
                     total=self.total,
                     unit=self.unit,
                     file=sys.stderr,

@@ -26,19 +26,22 @@ from pathlib import Path
 import numpy as np
 
 from .. import objectives as registry
-from ..cli_args import parse_range, torques_of
+from ..cli_args import (  # noqa: F401 - the argument builders are re-exported (defined without NumPy)
+    RELIEF_SCALE,
+    add_map_arguments,
+    add_optimize_arguments,
+    parse_range,
+    torques_of,
+)
 from ..errors import GearmodInputError
 from ..spec import GearPair, Modifications
-from .algorithms import ALGORITHMS
 from .distributed import run_many
 from .optimise import resume_run, run_optimisation
-from .problems import OBJECTIVES, make_problem
+from .problems import make_problem
 from .runspec import RunSpec
-from .variables import SPACES
 
 MAP_OBJECTIVES = registry.names()  # every registered objective; "both" is not a map
 MAP_VALUE_KEYS = {o.name: o.key for o in registry.objectives()}
-RELIEF_SCALE = "relief_scale"  # Harris-map family: all relief magnitudes of the base design × s
 
 
 # --------------------------------------------------------------------------- shared parsing
@@ -61,54 +64,6 @@ def _samples(args):
 
 
 # --------------------------------------------------------------------------- optimize
-def add_optimize_arguments(parser) -> None:
-    """Options of ``gearmod optimize`` that gearmod.problems owns (see the module docstring)."""
-    parser.add_argument(
-        "--objective", default="ppte", help=f"objective: {'|'.join(OBJECTIVES + ('dynamic',))} (default ppte)"
-    )
-    parser.add_argument(
-        "--algorithm", default="ga", help=f"optimiser: {'|'.join(ALGORITHMS)} (ga = the method's)"
-    )
-    parser.add_argument(
-        "--encoding", default=None, help="binary|real (ga, nsga2); default binary for ga, real else"
-    )
-    parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACES)} (default 8)")
-    parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic (default linear)")
-    parser.add_argument(
-        "--generations", type=int, default=None, help="generations (default 50 for ga, nsga2)"
-    )
-    parser.add_argument("--pop", type=int, default=None, help="population size (default 50 for ga, nsga2)")
-    parser.add_argument(
-        "--evals", type=int, default=None, help="evaluation budget (default 2500 for de/cmaes/pso)"
-    )
-    parser.add_argument(
-        "--max-pressure",
-        dest="max_pressure",
-        type=float,
-        default=None,
-        metavar="MPA",
-        help="maximum contact pressure constraint [MPa]",
-    )
-    parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
-    g = parser.add_argument_group("dynamic objective (--objective dynamic)")
-    g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
-                   help="pinion speed range [rpm] (default 500:22000)")
-    g.add_argument("--omega", dest="dyn_omega", default=None, metavar="A:B", help="range of Ω = ω_m/ω_n")
-    g.add_argument("--points", dest="dyn_points", type=int, default=None, metavar="N", help="speeds per sweep (20)")
-    g.add_argument("--metric", dest="dyn_metric", default=None, metavar="semi_amplitude|dynamic_factor")
-    g.add_argument("--harmonics", dest="dyn_harmonics", type=int, default=None, metavar="N",
-                   help="k(t) harmonics (default: the case's [analysis] n_harmonics, else 7)")
-    g.add_argument("--zeta", dest="dyn_zeta", type=float, default=None, metavar="Z", help="damping ratio (0.01)")
-    parser.add_argument(
-        "--dask",
-        nargs="?",
-        const="local",
-        default=None,
-        metavar="ADDRESS",
-        help="run on a Dask cluster (a local one without ADDRESS)",
-    )
-
-
 def spec_from_args(args) -> RunSpec:
     """The RunSpec of parsed ``optimize`` arguments (validated)."""
     pair = _pair(args)
@@ -154,7 +109,7 @@ class _NoModel:
 def run_optimize(args) -> dict:
     """Run ``gearmod optimize`` and return its JSON document (docs/contract.md keys and more)."""
     resume = _opt(args, "resume")
-    progress = not _opt(args, "json", False)
+    progress = not _opt(args, "json", False) and not _opt(args, "no_progress", False)
     model = _opt(args, "_model")
     if resume:
         rec = resume_run(resume, progress=progress, model=model, case=_pair(args))
@@ -183,21 +138,67 @@ def run_optimize(args) -> dict:
         dask = _opt(args, "dask")
         if dask:
             rec = run_many([spec], address=None if dask == "local" else dask, out_dirs=[out])[0]
+            rec["dask"] = "local cluster (2 workers)" if dask == "local" else str(dask)
         else:
             rec = run_optimisation(spec, out_dir=out, progress=progress, model=model)
-    plot = _opt(args, "plot")
-    if plot:
-        rec["plot_file"] = str(plot_optimize(rec, plot))
+    if _opt(args, "objective") == "dynamic" and _opt(args, "dask"):
+        rec["dask"] = "local cluster" if _opt(args, "dask") == "local" else str(_opt(args, "dask"))
+    plot = _opt(args, "plot") or (out / "optimize.png")  # the run folder always holds its figure
+    rec["plot_file"] = str(plot_optimize(rec, plot))
     rec["out_dir"] = str(out)
+    _feasibility(rec)
     return rec
+
+
+def _feasibility(rec: dict) -> None:
+    """``infeasible`` and its counted reasons when no design satisfied the constraints (exit status 4).
+
+    The kernel's refusals are the record's ``status_counts``; every other evaluated design of an
+    infeasible run violated ``--max-pressure`` (the only other constraint)."""
+    rec["infeasible"] = rec.get("best") is None
+    reasons = []
+    if rec["infeasible"]:
+        counts = dict(rec.get("status_counts") or {})
+        n = int(rec.get("n_evals") or 0)
+        kernel = sum(int(v) for v in counts.values())
+        pmax = (rec.get("settings") or {}).get("max_pressure_MPa")
+        if pmax is not None and n > kernel:
+            b = (rec.get("baseline") or {}).get("max_pressure_MPa")
+            reasons.append(f"{n - kernel} of {n} designs exceed --max-pressure {pmax:g} MPa"
+                           + ("" if b is None else f" (the baseline's maximum contact pressure is {b:.0f} MPa)"))
+        reasons += [f"{v} of {n} designs: {k}" for k, v in sorted(counts.items(), key=lambda kv: -kv[1])]
+        if not reasons:
+            reasons.append(f"none of {n} evaluated designs is feasible")
+    rec["infeasible_reasons"] = reasons
+    rec["outside_validity"] = False  # a feasible optimum has kernel status 0 (docs/contract.md#outside-validity)
+    rec["outside_validity_reasons"] = []
+
+
+_UNIT_TEXT = {"um": "µm", "deg": "deg", "mm": "mm", "N m": "N m", "-": ""}
+
+
+def _param_units(rec: dict) -> dict:
+    return {b["name"]: b.get("unit", "") for b in (rec.get("settings") or {}).get("bounds", [])}
+
+
+def _front_index(rec: dict) -> int | None:
+    """Index of the front point that became ``best`` (and the design file), or None."""
+    best, front = rec.get("best"), rec.get("front")
+    if not best or not front:
+        return None
+    for i, e in enumerate(front):
+        if e.get("params") == best.get("params"):
+            return i
+    return None
 
 
 def format_optimize(rec: dict) -> str:
     """Human-readable summary of an optimize record."""
     m = rec.get("samples_per_cycle")
+    where = f" on Dask ({rec['dask']})" if rec.get("dask") else ""
     lines = [
         f"case {rec['case']}: {rec['algorithm']} ({rec.get('encoding')}) on {rec['objective']}, "
-        f"{rec['n_evals']} evaluations in {rec['seconds']:.2f} s, seed {rec['seed']} "
+        f"{rec['n_evals']} evaluations in {rec['seconds']:.2f} s{where}, seed {rec['seed']} "
         f"({rec.get('evaluation')}{'' if m is None else f' M={m}'})"
     ]
 
@@ -207,24 +208,38 @@ def format_optimize(rec: dict) -> str:
         p = e.get("ppte_um")
         h = e.get("harmonic_objective_um")
         dyn = e.get("dynamic_peak")
+        pr = e.get("max_pressure_MPa")
         hist = rec.get("history")
         own = [hist.get("objective")] if isinstance(hist, dict) else []
         own += list(hist.get("objectives", [])) if isinstance(hist, dict) else []
         extra = "".join(f", {k} {e[k]:.4f}" for k in own
                         if k and k not in ("ppte_um", "harmonic_objective_um") and e.get(k) is not None)
         return (
-            f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} um, harmonic objective "
-            f"{h if h is None else f'{h:.4f}'} um" + extra + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
+            f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} µm, harmonic objective "
+            f"{h if h is None else f'{h:.4f}'} µm" + extra + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
+            + ("" if pr is None else f", max contact pressure {pr:.0f} MPa")
         )
 
     lines.append(row("baseline", rec.get("baseline")))
     lines.append(row("optimised", rec.get("best")))
     if rec.get("best"):
-        lines.append("  " + ", ".join(f"{k}={v:.3f}" for k, v in rec["best"]["params"].items()))
+        units = _param_units(rec)
+        lines.append("  " + ", ".join(f"{k} = {v:.3f} {_UNIT_TEXT.get(units.get(k, ''), units.get(k, ''))}".rstrip()
+                                      for k, v in rec["best"]["params"].items()))
     if rec.get("front"):
-        lines.append(f"  Pareto front: {len(rec['front'])} designs")
+        i = _front_index(rec)
+        pick = "" if i is None else (f"; best_design = front point {i + 1} of {len(rec['front'])} "
+                                     f"(the least {rec['history'].get('objectives', ['?'])[0]})")
+        lines.append(f"  Pareto front: {len(rec['front'])} designs{pick}")
+    if rec.get("infeasible"):
+        lines.append("NO FEASIBLE DESIGN (exit status 4):")
+        lines += [f"  - {r}" for r in rec.get("infeasible_reasons", [])]
     if rec.get("design_file"):
         lines.append(f"  design file: {rec['design_file']}")
+    if rec.get("plot_file"):
+        lines.append(f"  figure: {rec['plot_file']}")
+    if rec.get("out_dir"):
+        lines.append(f"  run folder: {rec['out_dir']}")
     return "\n".join(lines)
 
 
@@ -246,33 +261,69 @@ def _axis_label(key: str) -> str:
     return f"{o.description} [{o.unit.replace('_per_', '/').replace('um', 'µm')}]"
 
 
+_PARAM_WORDS = {"tip": "tip relief", "root": "root relief", "start": "start roll angle", "mag": "magnitude",
+                "end": "end roll angle", "len": "length", "crown": "crowning"}
+
+
+def _param_label(name: str, unit) -> str:
+    """'pinion tip relief magnitude [µm]' of 'tip_mag_pinion' (the name itself when not of that form)."""
+    u = _u(unit)
+    parts = name.split("_")
+    if name == RELIEF_SCALE:
+        return "relief scale s (every relief magnitude × s) [-]"
+    if name == "torque":
+        return "pinion torque [N m]"
+    if len(parts) >= 3 and parts[-1] in ("pinion", "gear") and parts[0] in _PARAM_WORDS:
+        words = " ".join(_PARAM_WORDS.get(w, w) for w in parts[:-1])
+        return f"{parts[-1]} {words}" + (f" [{u}]" if u else "")
+    return name + (f" [{u}]" if u else "")
+
+
 def plot_optimize(rec: dict, path) -> Path:
-    """Convergence curve (one objective) or Pareto front (two) of a run record."""
+    """Convergence curve (one objective) or Pareto front (two) of a run record.
+
+    The front is drawn at its own scale, the chosen best design ringed; the baseline, usually far
+    from the front, is shown with the front in an inset (whole picture)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4), dpi=120)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5), dpi=120)
     if rec.get("front") is not None:
         kx, ky = rec["history"].get("objectives", ["ppte_um", "harmonic_objective_um"])[:2]
         fr = [(e[kx], e[ky]) for e in rec["front"] if e.get(kx) is not None and e.get(ky) is not None]
+        b = rec.get("baseline") or {}
+        has_b = b.get(kx) is not None and b.get(ky) is not None
         if fr:
             a = np.array(fr)
-            ax.plot(a[:, 0], a[:, 1], "o-", ms=4, label="front")
-        b = rec.get("baseline") or {}
-        if b.get(kx) is not None and b.get(ky) is not None:
+            ax.plot(a[:, 0], a[:, 1], "o-", ms=4, label=f"Pareto front ({len(a)} designs)")
+            i = _front_index(rec)
+            if i is not None and i < len(a):
+                ax.plot(a[i, 0], a[i, 1], "o", ms=11, mfc="none", mec="r", mew=1.5,
+                        label="best_design (least " + _axis_label(kx).split(" [")[0] + ")")
+            if has_b:
+                ins = ax.inset_axes([0.58, 0.55, 0.4, 0.42])
+                ins.plot(a[:, 0], a[:, 1], "o-", ms=2, lw=0.8)
+                ins.plot(b[kx], b[ky], "ks", ms=5)
+                ins.annotate("baseline", (b[kx], b[ky]), textcoords="offset points", xytext=(-4, -10),
+                             ha="right", fontsize=7)
+                ins.set_title("with the baseline", fontsize=7)
+                ins.tick_params(labelsize=6)
+                ax.plot([], [], "ks", label=f"baseline ({b[kx]:.3g}, {b[ky]:.3g}; inset)")
+        elif has_b:
             ax.plot(b[kx], b[ky], "ks", label="baseline")
         ax.set_xlabel(_axis_label(kx))
         ax.set_ylabel(_axis_label(ky))
-        ax.legend()
+        ax.legend(fontsize=7, loc="lower left")
     else:
         h = rec["history"]
         y = [np.nan if v is None else v for v in h["best"]]
-        ax.step(h["n_evals"], y, where="post", label=rec["algorithm"])
+        ax.step(h["n_evals"], y, where="post", label=f"{rec['algorithm']}: best so far")
         b = rec.get("baseline") or {}
         key = h.get("objective", "ppte_um")
         if b.get(key) is not None:
-            ax.axhline(b[key], color="k", ls="--", lw=0.8, label="baseline")
-        ax.set_xlabel("evaluations")
-        ax.set_ylabel(f"best so far: {key}")
-        ax.legend()
+            ax.axhline(b[key], color="k", ls="--", lw=0.8, label=f"baseline {b[key]:.4g}")
+        ax.set_xlabel("evaluations [-]")
+        ax.set_ylabel(f"best so far: {_axis_label(key)}")
+        ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
     ax.set_title(
         f"{rec['case']}: {rec['algorithm']} on {rec['objective']} ({rec.get('evaluation')})", fontsize=9
     )
@@ -282,28 +333,6 @@ def plot_optimize(rec: dict, path) -> Path:
     fig.savefig(p)
     plt.close(fig)
     return p
-
-
-# --------------------------------------------------------------------------- map
-def add_map_arguments(parser) -> None:
-    """Options of ``gearmod map`` that gearmod.problems owns."""
-    parser.add_argument(
-        "--x",
-        dest="x",
-        default="tip_mag_pinion",
-        help="parameter on the x axis (a design parameter name, or 'torque' for a Harris map)",
-    )
-    parser.add_argument(
-        "--y",
-        dest="y",
-        default=None,
-        help="parameter on the y axis (default: the gear counterpart of --x; "
-        f"'{RELIEF_SCALE}' for a Harris map)",
-    )
-    parser.add_argument("--grid", type=int, default=21, help="grid points per axis (default 21)")
-    parser.add_argument("--objective", default="ppte", help=f"objective: {'|'.join(MAP_OBJECTIVES)} (default ppte)")
-    parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACES)}")
-    parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic")
 
 
 def _counterpart(name: str) -> str:
@@ -352,11 +381,15 @@ def run_map(args) -> dict:
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
         vals = np.empty((len(yv), len(xv)))
+        codes = []
         for j, T in enumerate(xv):
             prob_t = make_problem(pair, objective, torques_Nm=(float(T),), **kw)
             m = prob_t.metrics(X)
             vals[:, j] = np.where(m["status"] == 0, m[key], np.nan)
+            codes.append(np.asarray(m["status"]))
+        codes = np.concatenate(codes)
         x_unit = "N m"
+        y_unit = "-" if yname == RELIEF_SCALE else prob.space.units[prob.space.index(yname)]
     else:
         prob = make_problem(pair, objective, torques_Nm=torques, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
@@ -372,7 +405,9 @@ def run_map(args) -> dict:
         X[:, ix], X[:, iy] = A.ravel(), B.ravel()
         m = prob.metrics(X)
         vals = np.where(m["status"] == 0, m[key], np.nan).reshape(n, n)
+        codes = np.asarray(m["status"])
         x_unit = prob.space.units[ix]
+        y_unit = prob.space.units[iy]
     finite = np.isfinite(vals)
     best = None
     if np.any(finite):
@@ -391,15 +426,36 @@ def run_map(args) -> dict:
         "values_um": [[None if not math.isfinite(v) else float(v) for v in r] for r in vals],
         "best": best,
         "x_unit": x_unit,
+        "y_unit": y_unit,
+        "value_unit": registry.by_key(key).unit,
         "evaluation": prob.evaluation,
         "samples_per_cycle": prob.samples,
         "harris": xname == "torque",
         "base_params": prob.params(base),
+        "base_label": "baseline" if design is None else getattr(design, "label", "design"),
+        "nominal_torque_Nm": float(pair.torque_Nm),
+        "excluded_points": _excluded(codes),
     }
+    doc["infeasible"] = best is None
+    doc["infeasible_reasons"] = [f"{c} of {codes.size} points: {r}" for r, c in doc["excluded_points"].items()]
+    doc["outside_validity"] = False  # excluded points are left out (null), never reported as values
+    doc["outside_validity_reasons"] = []
     plot = _opt(args, "plot")
     if plot:
         doc["plot_file"] = str(plot_map(doc, plot))
     return doc
+
+
+def _excluded(codes) -> dict:
+    """Points left out of a map (null values), counted by the reason of their status code."""
+    from ..status import status_message
+
+    out: dict[str, int] = {}
+    for c in np.asarray(codes, dtype=np.int64).ravel():
+        if c != 0:
+            r = status_message(int(c))
+            out[r] = out.get(r, 0) + 1
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
 
 def _family(prob, base, yname: str, n: int):
@@ -418,48 +474,83 @@ def _family(prob, base, yname: str, n: int):
     return yv, X
 
 
+def _u(unit) -> str:
+    if unit in (None, "-"):
+        return ""
+    return str(unit).replace("_per_", "/").replace("um", "µm")
+
+
 def format_map(doc: dict) -> str:
     b = doc.get("best")
+    n_pts = len(doc["x_values"]) * len(doc["y_values"])
     head = (
-        f"case {doc['case']}: {doc['objective']} map over {doc['x']} × {doc['y']} "
-        f"({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']})"
-    )
+        f"case {doc['case']}: {doc['objective']} map over {doc['x']} [{_u(doc.get('x_unit'))}] × {doc['y']} "
+        f"[{_u(doc.get('y_unit'))}] ({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']})"
+    ).replace(" []", "")
+    lines = [head]
     if b is None:
-        return head + "\n  no evaluable point"
-    where = f"{doc['x']}={b['x']:.4g}, {doc['y']}={b['y']:.4g}"
-    return head + f"\n  best {doc['value_key']} = {b['value_um']:.4f} at {where}"
+        lines.append("  no evaluable point (exit status 4):")
+    else:
+        xu, yu = _u(doc.get("x_unit")), _u(doc.get("y_unit"))
+        where = f"{doc['x']} = {b['x']:.4g} {xu}, {doc['y']} = {b['y']:.4g} {yu}".replace("  ", " ").rstrip()
+        lines.append(f"  best {doc['value_key']} = {b['value_um']:.4f} {_u(doc.get('value_unit'))} at {where}")
+    ex = doc.get("excluded_points") or {}
+    if ex:
+        if b is not None:
+            lines.append(f"  {sum(ex.values())} of {n_pts} points left out (outside the model):")
+        lines += [f"    {c} × {r}" for r, c in ex.items()]
+    if doc.get("plot_file"):
+        lines.append(f"  figure: {doc['plot_file']}")
+    if doc.get("json_file"):
+        lines.append(f"  JSON: {doc['json_file']}")
+    return "\n".join(lines)
 
 
 def plot_map(doc: dict, path) -> Path:
-    """Contour design map with its best point, or the Harris map (PPTE vs load per relief)."""
+    """Contour design map with its best point and the base design, or the Harris map (the objective
+    against load per relief, coloured by the family parameter, nominal torque and base design marked)."""
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=120)
+    fig, ax = plt.subplots(figsize=(6.5, 4.8), dpi=120)
     V = np.array([[np.nan if v is None else v for v in r] for r in doc["values_um"]], dtype=float)
     xv, yv = np.array(doc["x_values"]), np.array(doc["y_values"])
+    vlabel = _axis_label(doc["value_key"])
+    base = doc.get("base_params") or {}
+    blabel = doc.get("base_label", "baseline")
     if doc.get("harris"):
+        import matplotlib as mpl
+
         cmap = plt.get_cmap("viridis")
+        norm = mpl.colors.Normalize(vmin=float(yv.min()), vmax=float(yv.max()))
         for i, y in enumerate(yv):
-            ax.plot(
-                xv,
-                V[i],
-                color=cmap(i / max(1, len(yv) - 1)),
-                lw=1.0,
-                label=f"{doc['y']}={y:.3g}" if i in (0, len(yv) - 1) or len(yv) <= 6 else None,
-            )
+            ax.plot(xv, V[i], color=cmap(norm(y)), lw=1.0)
+        ref = 1.0 if doc["y"] == RELIEF_SCALE else base.get(doc["y"])
+        if ref is not None and len(yv):
+            i = int(np.argmin(np.abs(yv - ref)))
+            ax.plot(xv, V[i], "k-", lw=2.2, label=f"{blabel} ({doc['y']} = {yv[i]:.3g})")
+        T0 = doc.get("nominal_torque_Nm")
+        if T0 is not None:
+            ax.axvline(T0, color="r", ls="--", lw=1, label=f"nominal torque {T0:.4g} N m")
+        sm = mpl.cm.ScalarMappable(norm=norm, cmap=cmap)
+        fig.colorbar(sm, ax=ax, label=_param_label(doc["y"], doc.get("y_unit")))
         ax.set_xlabel("pinion torque [N m]")
-        ax.set_ylabel(doc["value_key"])
-        ax.legend(fontsize=7)
+        ax.set_ylabel(vlabel)
+        ax.legend(fontsize=7, loc="best")
     else:
         if np.any(np.isfinite(V)):
             cs = ax.contourf(xv, yv, np.ma.masked_invalid(V), levels=20, cmap="viridis")
-            fig.colorbar(cs, ax=ax, label=doc["value_key"])
+            fig.colorbar(cs, ax=ax, label=vlabel)
+        if np.any(~np.isfinite(V)):
+            ax.contourf(xv, yv, (~np.isfinite(V)).astype(float), levels=[0.5, 1.5], colors="none", hatches=["xx"])
+            ax.plot([], [], "s", mfc="none", mec="0.4", label="outside the model (left out)")
         b = doc.get("best")
         if b is not None:
-            ax.plot(b["x"], b["y"], "r*", ms=12, label=f"best {b['value_um']:.3g}")
-            ax.legend(fontsize=8)
-        ax.set_xlabel(doc["x"])
-        ax.set_ylabel(doc["y"])
-    ax.set_title(f"{doc['case']}: {doc['objective']} ({doc['evaluation']})", fontsize=9)
+            ax.plot(b["x"], b["y"], "r*", ms=13, label=f"best {b['value_um']:.4g} {_u(doc.get('value_unit'))}")
+        if doc["x"] in base and doc["y"] in base:
+            ax.plot(base[doc["x"]], base[doc["y"]], "ws", mec="k", ms=8, label=blabel)
+        ax.legend(fontsize=7, loc="best")
+        ax.set_xlabel(_param_label(doc["x"], doc.get("x_unit")))
+        ax.set_ylabel(_param_label(doc["y"], doc.get("y_unit")))
+    ax.set_title(f"{doc['case']}: {doc['objective']} map ({doc['evaluation']})", fontsize=9)
     fig.tight_layout()
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -18,39 +18,28 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..cli_args import parse_range  # noqa: F401 - re-exported: the one parser of A:B ranges
+from ..cli_args import (
+    DEFAULT_OMEGA,
+    DYNAMICS_METHODS,
+    DYNAMICS_SWEEPS,
+    add_dynamics_arguments,
+    parse_range,  # noqa: F401 - re-exported: the one parser of A:B ranges
+)
 from ..errors import GearmodInputError
 from .inputs import DynamicInputs
-from .model import SMOOTHING_KINDS, DynamicModel
+from .model import DynamicModel
 from .orbits import continuation
 from .sweep import run_sweeps
 
-DEFAULT_OMEGA = (0.5, 1.3)
-METHODS = ("sweep", "continuation", "both")
-SWEEPS = ("up", "down", "both")
+METHODS = DYNAMICS_METHODS
+SWEEPS = DYNAMICS_SWEEPS
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Add the ``dynamics`` options (not CASE/--design/--json/--plot/--out/--torque: the main CLI's)."""
-    g = parser.add_argument_group("dynamics")
-    rng = g.add_mutually_exclusive_group()
-    rng.add_argument("--rpm", metavar="A:B", help="pinion speed range [rpm]")
-    rng.add_argument("--omega", metavar="A:B",
-                     help=f"range of Ω = ω_m/ω_n [-] (default {DEFAULT_OMEGA[0]}:{DEFAULT_OMEGA[1]})")
-    g.add_argument("--points", type=int, default=100, metavar="N", help="speeds per sweep (default 100)")
-    g.add_argument("--sweep", choices=SWEEPS, default="both", help="sweep direction(s) (default both)")
-    g.add_argument("--method", choices=METHODS, default="sweep",
-                   help="sweep, continuation of periodic orbits, or both (default sweep)")
-    g.add_argument("--zeta", type=float, default=0.01, metavar="Z", help="mesh damping ratio (default 0.01)")
-    g.add_argument("--harmonics", type=int, default=None, metavar="N",
-                   help="stiffness harmonics kept in k(t) (default: all the analysis provides)")
-    g.add_argument("--sigma", type=float, default=1e8, metavar="S",
-                   help="backlash smoothing σ [1/m], σ̄ = σ·b (default 1e8, the method's)")
-    g.add_argument("--smoothing", choices=SMOOTHING_KINDS, default="tanh",
-                   help="tanh-smoothed backlash or the exact piecewise dead zone (default tanh)")
-    g.add_argument("--serial", action="store_true", help="run the sweeps in this process (no worker pool)")
-    g.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
-    return parser
+    """Add the ``dynamics`` options (not CASE/--design/--json/--plot/--out/--torque: the main CLI's).
+
+    Defined in :mod:`gearmod.cli_args` (built without NumPy or CasADi, for the CLI's start-up)."""
+    return add_dynamics_arguments(parser)
 
 
 _FIELD_TO_OPTION = {"zeta": "--zeta", "sigma_per_m": "--sigma", "n_harmonics": "--harmonics",
@@ -126,7 +115,8 @@ def run(args, inputs_list: Sequence[DynamicInputs]) -> dict:
         from .plots import plot_amplitude_frequency
 
         plot_amplitude_frequency(plot_path, models, sweeps_by_model, conts,
-                                 x_axis="rpm" if args.rpm is not None else "Omega")
+                                 x_axis="rpm" if args.rpm is not None else "Omega",
+                                 title=getattr(args, "title", "") or "")
     return {
         "case": None,
         "omega_n_rad_per_s": models[0].omega_n_rad_per_s,
@@ -134,5 +124,88 @@ def run(args, inputs_list: Sequence[DynamicInputs]) -> dict:
         "points": points,
         "seconds": time.perf_counter() - t0,
         "designs": designs,
+        "x_axis": "rpm" if args.rpm is not None else "Omega",
         "plot": str(plot_path) if plot_path else None,
     }
+
+
+def _jump(pts):
+    """Largest amplitude change between neighbouring speeds of one sweep: (Ω_from, Ω_to, a_from, a_to)."""
+    ok = [q for q in pts if q["success"] and q["semi_amplitude"] is not None]
+    best = None
+    for p, q in zip(ok, ok[1:], strict=False):
+        d = abs(q["semi_amplitude"] - p["semi_amplitude"])
+        if best is None or d > best[0]:
+            best = (d, p, q)
+    return None if best is None else best[1:]
+
+
+def _speed(q, rpm: bool) -> str:
+    return f"{q['rpm']:.0f} rpm (Ω {q['Omega']:.3f})" if rpm and q.get("rpm") is not None else f"Ω {q['Omega']:.3f}"
+
+
+def summary_lines(doc: dict) -> list[str]:
+    """One line per design: peak semi-amplitude, the jumps of the up and down sweeps, the contact-loss range.
+
+    The jump of a sweep is the largest change of semi-amplitude between neighbouring speeds (the
+    jump-down of an upward sweep, the jump-up of a downward one, for a softening backlash resonance);
+    the contact-loss range is the span of speeds with a contact-loss fraction above zero.
+    """
+    rpm = bool(doc.get("x_axis") == "rpm")
+    lines = []
+    designs = [d["design"] for d in doc.get("designs", [])] or sorted({q["design"] for q in doc.get("points", [])})
+    for name in designs:
+        pts = [q for q in doc.get("points", []) if q["design"] == name]
+        ok = [q for q in pts if q["success"] and q["semi_amplitude"] is not None]
+        if not ok:
+            lines.append(f"{name}: no successful point ({len(pts)} tried)")
+            continue
+        pk = max(ok, key=lambda q: q["semi_amplitude"])
+        parts = [f"peak semi-amplitude x/b {pk['semi_amplitude']:.3f} at {_speed(pk, rpm)} ({pk['direction']})"]
+        for direction in ("up", "down", "continuation"):
+            j = _jump([q for q in pts if q["direction"] == direction])
+            if j is not None and direction != "continuation":
+                p, q = j
+                parts.append(f"{direction}-sweep jump {p['semi_amplitude']:.3f}→{q['semi_amplitude']:.3f} between "
+                             f"{_speed(p, rpm)} and {_speed(q, rpm)}")
+        loss = [q for q in ok if (q.get("contact_loss_fraction") or 0) > 0]
+        if loss:
+            lo = min(loss, key=lambda q: q["Omega"])
+            hi = max(loss, key=lambda q: q["Omega"])
+            parts.append(f"contact loss from {_speed(lo, rpm)} to {_speed(hi, rpm)} "
+                         f"(max {100 * max(q['contact_loss_fraction'] for q in loss):.0f} % of the period)")
+        else:
+            parts.append("no contact loss")
+        failed = len(pts) - len(ok)
+        if failed:
+            parts.append(f"{failed} of {len(pts)} points FAILED")
+        lines.append(f"{name}: " + "; ".join(parts))
+    return lines
+
+
+def format_summary(doc: dict, *, table: bool = False) -> str:
+    """Human-readable ``dynamics`` output: a head line, the summary line per design, the table on request."""
+    pts = doc.get("points", [])
+    lines = [f"case {doc['case']}  omega_n {doc.get('omega_n_rad_per_s', float('nan')):.0f} rad/s  "
+             f"zeta {doc.get('zeta')}  {len(pts)} points  {doc.get('seconds', 0):.1f} s"]
+    lines += summary_lines(doc)
+    if table:
+        lines.append("columns: rpm = pinion speed [rpm]; Omega = ω_m/ω_n [-]; semi-amp = semi-amplitude of x/b [-]; "
+                     "loss = fraction of the period without contact [-]; back = fraction in back-side contact [-]; "
+                     "DF = dynamic factor [-]")
+        lines.append(f"{'design':14s} {'dir':12s} {'rpm':>9s} {'Omega':>7s} {'semi-amp':>9s} {'loss':>6s} "
+                     f"{'back':>6s} {'DF':>6s} ok")
+        for q in pts:
+            amp = q["semi_amplitude"] if q["semi_amplitude"] is not None else float("nan")
+            lines.append(f"{str(q['design'])[:14]:14s} {q['direction'][:12]:12s} {q['rpm'] or 0:9.0f} "
+                         f"{q['Omega']:7.4f} {amp:9.4f} "
+                         f"{q['contact_loss_fraction'] or 0:6.3f} {q['backside_fraction'] or 0:6.3f} "
+                         f"{q['dynamic_factor'] if q['dynamic_factor'] is not None else float('nan'):6.3f} "
+                         f"{'y' if q['success'] else 'FAIL ' + str(q['message'])}")
+    else:
+        lines.append("(the table of every speed: --table)")
+    if doc.get("plot"):
+        lines.append(f"figure: {doc['plot']}")
+    if doc.get("json_file"):
+        lines.append(f"JSON: {doc['json_file']}")
+    return "\n".join(lines)

@@ -273,9 +273,9 @@ def sweep(
 def _progress_bar(total: int, desc: str, enabled: bool, position: int):
     if not enabled:
         return None
-    from tqdm import tqdm
+    from ..progress import progress_bar  # tqdm on a terminal, plain lines otherwise
 
-    return tqdm(total=total, desc=desc, file=sys.stderr, position=position, leave=True)
+    return progress_bar(total=total, desc=desc, file=sys.stderr, position=position, leave=True)
 
 
 def _sweep_task(args):
