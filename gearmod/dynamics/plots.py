@@ -67,6 +67,7 @@ def amplitude_frequency_figure(
         return om if x_axis == "Omega" else model.rpm_from_omega(om)
 
     xmin, xmax = np.inf, -np.inf
+    loss_labelled: set = set()
     for k, model in enumerate(models):
         c = colors[k % len(colors)]
         name = model.label
@@ -78,6 +79,11 @@ def amplitude_frequency_figure(
             marker = "^" if s.direction == "up" else "v"
             ax.plot(x, s.semi_amplitude[ok], marker, color=c, ms=3.5, ls="none",
                     mfc="none" if s.direction == "down" else c, label=f"{name} sweep {s.direction}")
+            loss = np.array([(p.contact_loss_fraction or 0) > 0 for p in s.points], dtype=bool) & ok
+            if loss.any():  # contact loss (x/b outside the band of contact for part of the period)
+                ax.plot(xv(model, s.omega[loss]), s.semi_amplitude[loss], "o", ms=7, mfc="none", mec="k", mew=0.6,
+                        ls="none", label=None if "loss" in loss_labelled else "contact loss (ringed)")
+                loss_labelled.add("loss")
             xmin, xmax = min(xmin, x.min()), max(xmax, x.max())
         res = continuations[k]
         if res is not None:
@@ -101,18 +107,26 @@ def amplitude_frequency_figure(
                 xmin, xmax = min(xmin, x.min()), max(xmax, x.max())
     n_sup = n_superharmonics if n_superharmonics is not None else max(1, max(m.n_harmonics for m in models))
     ref = models[0]
+    span = (xmax - xmin) if np.isfinite(xmin) and xmax > xmin else 1.0
+    last_in_row: list[float] = []
     for i in range(1, n_sup + 1):
         xi = float(xv(ref, 1.0 / i))
         if not np.isfinite(xmin) or xmin <= xi <= xmax:
             ax.axvline(xi, color="0.6", lw=0.8, ls=":")
+            # labels of close markers (1/7, 1/6, 1/5 ...) are stacked in rows instead of overlapping
+            row = next((r for r, xl in enumerate(last_in_row) if abs(xi - xl) > 0.045 * span), len(last_in_row))
+            if row == len(last_in_row):
+                last_in_row.append(xi)
+            last_in_row[row] = xi
             ax.annotate(f"1/{i}" if i > 1 else "1", (xi, 1.0), xycoords=("data", "axes fraction"),
+                        xytext=(0, 1 + 9 * row), textcoords="offset points",
                         ha="center", va="bottom", fontsize=8, color="0.4")
     ax.set_xlabel("Ω = ω_m/ω_n [-]" if x_axis == "Omega" else f"pinion speed [rpm] (ω_n of {ref.label})")
     ax.set_ylabel("semi-amplitude of x/b [-]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="best")
     if title:
-        ax.set_title(title, loc="left", fontsize=10)
+        fig.suptitle(title, x=0.01, ha="left", fontsize=10)
     if axs is not None:
         n = max(s.size for s in ste)
         width = 0.8 / len(models)
