@@ -211,10 +211,11 @@ def _validity(docs) -> list[str]:
 
 
 # --------------------------------------------------------------------------- commands
-def _wrap(text: str, width: int, indent: int) -> str:
+def _wrap(head: str, text: str, width: int = 100) -> str:
+    """``head`` then ``text`` wrapped at word boundaries to ``width`` columns, continuation lines indented."""
     import textwrap
 
-    return textwrap.fill(text, width=width, initial_indent="", subsequent_indent=" " * indent,
+    return textwrap.fill(text or "-", width=width, initial_indent=head, subsequent_indent=" " * len(head),
                          break_long_words=False, break_on_hyphens=False)
 
 
@@ -229,7 +230,7 @@ def cmd_cases(args):
         data = tomllib.loads(resources.files("gearmod.cases").joinpath(f"{n}.toml").read_text(encoding="utf-8"))
         cases.append({"name": n, "source": data.get("source", "")})
     _emit(args, {"cases": cases},
-          "\n".join(f"{c['name']:16s} " + _wrap(c["source"], 100 - 17, 17) for c in cases))
+          "\n".join(_wrap(f"{c['name']:16s} ", c["source"]) for c in cases))
 
 
 def cmd_show(args):

@@ -230,7 +230,7 @@ def format_optimize(rec: dict) -> str:
         i = _front_index(rec)
         pick = "" if i is None else (f"; best_design = front point {i + 1} of {len(rec['front'])} "
                                      f"(the least {rec['history'].get('objectives', ['?'])[0]})")
-        lines.append(f"  Pareto front: {len(rec['front'])} designs{pick}")
+        lines.append(f"  Pareto front: {len(rec['front'])} design{'' if len(rec['front']) == 1 else 's'}{pick}")
     if rec.get("infeasible"):
         lines.append("NO FEASIBLE DESIGN (exit status 4):")
         lines += [f"  - {r}" for r in rec.get("infeasible_reasons", [])]

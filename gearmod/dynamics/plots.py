@@ -126,7 +126,7 @@ def amplitude_frequency_figure(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, loc="best")
     if title:
-        fig.suptitle(title, x=0.01, ha="left", fontsize=10)
+        fig.suptitle(f"{title}: amplitude–frequency diagram", x=0.01, ha="left", fontsize=10)
     if axs is not None:
         n = max(s.size for s in ste)
         width = 0.8 / len(models)
@@ -138,6 +138,7 @@ def amplitude_frequency_figure(
         axs.set_xlabel("STE harmonic i")
         axs.set_ylabel("amplitude [µm]")
         axs.set_title("STE harmonics", fontsize=10)
+        axs.legend(fontsize=7)
         axs.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
     return fig
