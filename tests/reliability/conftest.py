@@ -141,16 +141,20 @@ def run_cli(capsys, argv) -> tuple[int, str, str]:
 
 
 def assert_error_line(code: int, out: str, err: str, field: str | None = None):
-    """docs/contract.md: exit 2, ONE stderr line 'gearmod: error: <field>: <reason>', nothing on stdout."""
+    """docs/contract.md: exit 2, one stderr line 'gearmod: error: <field>: <reason>' per error (a spec's
+    errors are all reported at once), nothing on stdout."""
     assert code == 2, (code, err[-2000:])
     lines = err.strip("\n").splitlines()
-    assert len(lines) == 1, err[-3000:]
-    assert lines[0].startswith("gearmod: error: "), lines[0]
+    assert lines, err[-3000:]
     assert "Traceback" not in err
-    body = lines[0][len("gearmod: error: "):]
-    assert ": " in body and body.split(": ", 1)[1].strip(), f"no field: reason in {lines[0]!r}"
+    fields = []
+    for line in lines:
+        assert line.startswith("gearmod: error: "), line
+        body = line[len("gearmod: error: "):]
+        assert ": " in body and body.split(": ", 1)[1].strip(), f"no field: reason in {line!r}"
+        fields.append(body.split(": ", 1)[0])
     if field is not None:
-        assert field in body.split(": ", 1)[0], (field, lines[0])
+        assert any(field in f for f in fields), (field, lines)
     assert out == ""
 
 

@@ -133,7 +133,7 @@ def check_run(capsys, argv, out_dir=None):
     existed = out_dir is not None and out_dir.exists() and any(out_dir.iterdir())
     code, out, err = run_cli(capsys, argv)
     assert "Traceback" not in err, err[-3000:]
-    if code == 0:
+    if code in (0, 4, 5):  # done; 4 infeasible, 5 outside the model's validity (gearmod/exit_status.py)
         if "--json" in argv:
             return code, assert_finite_json(out)
         return code, None
@@ -185,7 +185,7 @@ def test_fuzz_cli_tokens(slow, capsys, tmp_path, monkeypatch):
             tokens = tokens + ["--samples", "15"] if "--samples" not in tokens else tokens
         code, out, err = run_cli(capsys, tokens)
         assert "Traceback" not in err
-        assert code in (0, 2), (tokens, code, err[-2000:])
+        assert code in (0, 2, 4, 5), (tokens, code, err[-2000:])  # 4, 5: gearmod/exit_status.py
         if code == 2 and err.startswith("gearmod: error:"):
             assert_error_line(code, out, err)
         elif code == 2:  # 'gearmod' with no command prints the help on stderr
