@@ -179,3 +179,4 @@ def add_new_case_arguments(parser) -> None:
     parser.add_argument("--name", default=None, help="case name (default: the file's stem)")
     parser.add_argument("--out", required=True, metavar="FILE.toml", help="the spec file to write")
     parser.add_argument("--force", action="store_true", help="overwrite an existing file")
+    parser.add_argument("--json", action="store_true", help="print {case_file, toml} as JSON")
