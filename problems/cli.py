@@ -526,7 +526,9 @@ def plot_map(doc: dict, path) -> Path:
         ref = 1.0 if doc["y"] == RELIEF_SCALE else base.get(doc["y"])
         if ref is not None and len(yv):
             i = int(np.argmin(np.abs(yv - ref)))
-            ax.plot(xv, V[i], "k-", lw=2.2, label=f"{blabel} ({doc['y']} = {yv[i]:.3g})")
+            exact = abs(yv[i] - ref) <= 1e-9 * max(1.0, abs(ref))
+            ax.plot(xv, V[i], "k-", lw=2.2, label=f"{blabel} ({doc['y']} = {yv[i]:.3g})" if exact else
+                    f"nearest to {blabel} ({doc['y']} = {yv[i]:.3g}; {blabel}: {ref:.3g})")
         T0 = doc.get("nominal_torque_Nm")
         if T0 is not None:
             ax.axvline(T0, color="r", ls="--", lw=1, label=f"nominal torque {T0:.4g} N m")
