@@ -1,4 +1,4 @@
-"""``gearmod new-case``: a consistent case spec from a few inputs (docs/contract.md#new-case).
+"""``gearmod new-case``: a consistent case spec from a few inputs (docs/contract.md#gearmod-new-case).
 
 From the teeth z, the module m, the pressure angle α, the profile-shift coefficients x and the face
 widths b of a spur pair it derives every other geometric field of a case file:

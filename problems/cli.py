@@ -170,7 +170,8 @@ def _feasibility(rec: dict) -> None:
         if not reasons:
             reasons.append(f"none of {n} evaluated designs is feasible")
     rec["infeasible_reasons"] = reasons
-    rec["outside_validity"] = False  # a feasible optimum has kernel status 0 (docs/contract.md#outside-validity)
+    # a feasible optimum has kernel status 0 (docs/contract.md#outside-the-models-validity)
+    rec["outside_validity"] = False
     rec["outside_validity_reasons"] = []
 
 
@@ -319,9 +320,10 @@ def plot_optimize(rec: dict, path) -> Path:
         b = rec.get("baseline") or {}
         key = h.get("objective", "ppte_um")
         if b.get(key) is not None:
-            ax.axhline(b[key], color="k", ls="--", lw=0.8, label=f"baseline {b[key]:.4g}")
+            unit = _axis_label(key).rsplit("[", 1)[-1].rstrip("]") if "[" in _axis_label(key) else ""
+            ax.axhline(b[key], color="k", ls="--", lw=0.8, label=f"baseline {b[key]:.4g} {unit}".rstrip())
         ax.set_xlabel("evaluations [-]")
-        ax.set_ylabel(f"best so far: {_axis_label(key)}")
+        ax.set_ylabel(_axis_label(key))
         ax.legend(fontsize=8)
     ax.grid(True, alpha=0.3)
     ax.set_title(

@@ -1,7 +1,7 @@
 """The CLI tells the truth (issue 14 item 3): exit statuses, reasons, --out, summaries, units, file modes, progress.
 
 Exit statuses are gearmod/exit_status.py's table: 4 infeasible (reasons counted), 5 outside the model's
-validity (flagged in the summary and the JSON, docs/contract.md#outside-validity).
+validity (flagged in the summary and the JSON, docs/contract.md#outside-the-models-validity).
 """
 
 from __future__ import annotations
