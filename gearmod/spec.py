@@ -323,8 +323,7 @@ def parse_case(data: Any, *, default_name: str = "case", geometry: bool = True, 
     geo = pair_geometry(pair)
     if baseline:
         for which in ("pinion", "gear"):
-            with c:
-                validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
+            _validate_each_relief(mods.of(which), geo.gear(which), f"modifications.{which}", c)
         c.check()
     return pair
 
@@ -379,13 +378,24 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
         geo = pair_geometry(pair)
         c = _Collect()
         for which in ("pinion", "gear"):
-            with c:
-                validate_gear_modifications(mods.of(which), geo.gear(which), which)
+            _validate_each_relief(mods.of(which), geo.gear(which), which, c)
         c.check()
     return mods
 
 
 # --------------------------------------------------------------------------- validation
+def _validate_each_relief(m: GearModifications, g, where: str, c) -> None:
+    """:func:`validate_gear_modifications` of the tip relief, the root relief and the crowning one at a
+    time inside the collector ``c``, so that every refused relief of a gear is reported."""
+    from dataclasses import replace
+
+    parts = (replace(m, root=None, crowning_m=0.0), replace(m, tip=None, crowning_m=0.0),
+             replace(m, tip=None, root=None))
+    for part in parts:
+        with c:
+            validate_gear_modifications(part, g, where)
+
+
 def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
     """Refuse reliefs outside the tooth or ending above their start (docs/theory.md#profile-modifications).
 
@@ -395,39 +405,37 @@ def validate_gear_modifications(m: GearModifications, g, where: str) -> None:
     """
     tol = 1e-9
     lo, hi = g.roll_form_rad, g.roll_tip_rad
-    c = _Collect()  # every refused relief at once (a case edited to new teeth/module has several)
     # a removal deeper than a module is no profile modification (it removes the tooth); without
     # this bound 1e300 um overflowed the kernel's harmonics to inf (issue 8 fuzzing)
     limit_um = u.m_to_um(g.m)
     for name, rel in (("tip", m.tip), ("root", m.root)):
         if rel is not None and u.m_to_um(rel.magnitude_m) > limit_um:
-            c.errors.append(GearmodInputError(f"{where}.{name}.magnitude_um",
-                                              f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
-                                              f"({limit_um:g} um): not a profile modification"))
+            raise GearmodInputError(f"{where}.{name}.magnitude_um",
+                                    f"{u.m_to_um(rel.magnitude_m):g} um is deeper than the module "
+                                    f"({limit_um:g} um): not a profile modification")
     if u.m_to_um(m.crowning_m) > limit_um:
-        c.errors.append(GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than "
-                                                                  f"the module ({limit_um:g} um)"))
+        raise GearmodInputError(f"{where}.crowning_um", f"{u.m_to_um(m.crowning_m):g} um is deeper than the "
+                                                        f"module ({limit_um:g} um)")
     if m.tip is not None:
         if not lo - tol <= m.tip.start_roll_rad <= hi + tol:
-            c.errors.append(GearmodInputError(
+            raise GearmodInputError(
                 f"{where}.tip.start_roll_deg",
                 f"{u.rad_to_deg(m.tip.start_roll_rad):.3f} deg lies outside the tooth "
-                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)"))
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
     if m.root is not None:
         r = m.root
         if not lo - tol <= r.start_roll_rad <= hi + tol:
-            c.errors.append(GearmodInputError(
+            raise GearmodInputError(
                 f"{where}.root.start_roll_deg",
                 f"{u.rad_to_deg(r.start_roll_rad):.3f} deg lies outside the tooth "
-                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)"))
+                f"(form {u.rad_to_deg(lo):.3f} .. tip {u.rad_to_deg(hi):.3f} deg)")
         end = r.end_roll_rad if r.end_roll_rad is not None else lo
         if end > r.start_roll_rad + tol:
-            c.errors.append(GearmodInputError(f"{where}.root.end_roll_deg",
-                                              f"{u.rad_to_deg(end):.3f} deg ends above its start "
-                                              f"{u.rad_to_deg(r.start_roll_rad):.3f} deg"))
-        elif end < lo - 0.5:  # far below the form point is a typo, not a design
-            c.errors.append(GearmodInputError(f"{where}.root.end_roll_deg", "lies far below the form point"))
-    c.check()
+            raise GearmodInputError(f"{where}.root.end_roll_deg",
+                                    f"{u.rad_to_deg(end):.3f} deg ends above its start "
+                                    f"{u.rad_to_deg(r.start_roll_rad):.3f} deg")
+        if end < lo - 0.5:  # far below the form point is a typo, not a design
+            raise GearmodInputError(f"{where}.root.end_roll_deg", "lies far below the form point")
 
 
 # --------------------------------------------------------------------------- TOML writing
