@@ -216,8 +216,8 @@ def format_optimize(rec: dict) -> str:
         extra = "".join(f", {k} {e[k]:.4f}" for k in own
                         if k and k not in ("ppte_um", "harmonic_objective_um") and e.get(k) is not None)
         return (
-            f"  {tag:9s} PPTE {p if p is None else f'{p:.3f}'} µm, harmonic objective "
-            f"{h if h is None else f'{h:.4f}'} µm" + extra + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
+            f"  {tag:9s} PPTE {'n/a' if p is None else f'{p:.3f} µm'}, harmonic objective "
+            f"{'n/a' if h is None else f'{h:.4f} µm'}" + extra + ("" if dyn is None else f", dynamic peak {dyn:.4f}")
             + ("" if pr is None else f", max contact pressure {pr:.0f} MPa")
         )
 
