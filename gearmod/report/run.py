@@ -5,8 +5,9 @@ A run folder holds ``record.json``, the JSON document of the command that made i
 - ``optimize --out DIR`` writes it itself (with ``history.csv``, ``designs.csv``,
   ``best_design.toml``, ``spec.json``, ``checkpoint.pkl``), for every algorithm and objective,
   the dynamic objective included;
-- ``map``, ``dynamics`` and ``analyze`` print it with ``--json``; saved as ``record.json``
-  (:func:`gearmod.report.save_run_json`, or ``gearmod map ... --json > DIR/record.json``)
+- ``map``, ``dynamics`` and ``analyze`` write it with ``--out DIR`` (``DIR/<command>.json``), or
+  print it with ``--json``, saved as ``record.json`` (:func:`gearmod.report.save_run_json`, or
+  ``gearmod map ... --json > DIR/record.json``)
   the folder is a run folder too. An ``analyze`` folder may also hold the DESIGN file it
   analysed as ``design.toml`` (its relief chart is then drawn).
 
@@ -257,9 +258,16 @@ def load_run(run_dir) -> RunFolder:
     if not p.is_dir():
         raise GearmodInputError("RUN_DIR", f"{p} is not a folder (give the folder that holds {RECORD})")
     rp = p / RECORD
-    if not rp.is_file():
-        raise GearmodInputError("RUN_DIR", f"{p} is not a gearmod run folder (no {RECORD}; see docs/report.md for "
-                                           "the accepted folders)")
+    if not rp.is_file():  # `gearmod analyze|map|dynamics --out DIR` write DIR/<command>.json
+        written = [p / f"{k}.json" for k in KINDS if k != "optimize" and (p / f"{k}.json").is_file()]
+        if len(written) == 1:
+            rp = written[0]
+        elif len(written) > 1:
+            raise GearmodInputError("RUN_DIR", f"{p} holds the output of several commands "
+                                               f"({', '.join(w.name for w in written)}): give one folder per run")
+        else:
+            raise GearmodInputError("RUN_DIR", f"{p} is not a gearmod run folder (no {RECORD} and no "
+                                               "analyze.json, map.json or dynamics.json; see docs/report.md)")
     try:
         raw = rp.read_bytes()
     except OSError as e:

@@ -283,3 +283,21 @@ def test_dynamic_objective_run(dynamic_run, tmp_path, bokeh_models):
     # kink between display positions (slope x p_b/256; observed 0.3 % for this design)
     rng = ste.max() - ste.min()
     assert rng <= rec["best"]["ppte_um"] * (1 + 1e-6) and rng >= 0.98 * rec["best"]["ppte_um"]
+
+
+@pytest.mark.parametrize("argv", [
+    ["analyze", "tractor28x43", "--samples", "15"],
+    ["map", "tractor28x43", "--x", "tip_mag_pinion", "--y", "tip_mag_gear", "--grid", "4", "--samples", "15"],
+])
+def test_a_folder_written_by_out_is_a_run_folder(tmp_path, argv):
+    """`gearmod analyze|map --out DIR` writes DIR/<command>.json: the report takes that folder as it is."""
+    from gearmod.cli import main as cli_main
+    from gearmod.report import main as report_main
+
+    out = tmp_path / "run"
+    assert cli_main([*argv, "--out", str(out), "--no-progress"]) == 0
+    assert (out / f"{argv[0]}.json").is_file()
+    assert report_main([str(out), "--out", str(tmp_path / "r.html")]) == 0
+    assert (tmp_path / "r.html").stat().st_size > 100_000
+    (out / "record.json").write_text("{}")  # a record.json wins over <command>.json: and this one is damaged
+    assert report_main([str(out), "--out", str(tmp_path / "r2.html")]) == 2
