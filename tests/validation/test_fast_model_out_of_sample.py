@@ -138,8 +138,8 @@ def test_shipped_oos_fixture_is_current(oos_cache):
     geo = ContactModel(oos_gears.pair(NAMES[0])).geo
     shipped = fe.gear_table(geo.pinion, build=False)
     fresh = fe.build_gear_table(geo.pinion)
-    assert np.allclose(fresh.self_q, shipped.self_q, rtol=1e-6)
-    assert np.allclose(fresh.cross_q[fresh.T + 1], shipped.cross_q[shipped.T + 1], rtol=1e-6)
+    assert np.allclose(fresh.self_q, shipped.self_q, rtol=1e-6, atol=0)
+    assert np.allclose(fresh.cross_q[fresh.T + 1], shipped.cross_q[shipped.T + 1], rtol=1e-6, atol=0)
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -1,12 +1,16 @@
-"""Validation of the finite-element reference (issue 4) and of the fast model against it.
+"""Validation of the finite-element reference (issue 4) and regression checks of the fast model against it.
 
-FE tests (gmsh / scikit-fem, marker ``fe``) skip cleanly without the ``fe`` extra; the
-fast-model bands use the shipped fixtures only (gearmod/compliance/data/), never gmsh.
+FE tests (gmsh / scikit-fem, marker ``fe``) skip without the ``fe`` extra only outside CI: with ``CI``
+set (any CI service sets it) a missing extra is a failure, not a skip (issue 20). The fast-model checks
+here use the shipped fixtures only (gearmod/compliance/data/), never gmsh; they run on the gears the
+calibration was fitted to, so they are REGRESSION tests, not validation: the out-of-sample comparison is
+tests/validation/test_fast_model_out_of_sample.py.
 """
 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -27,7 +31,10 @@ def _have_fe() -> bool:
     return True
 
 
-needs_fe = pytest.mark.skipif(not _have_fe(), reason="needs the fe extra (gmsh, scikit-fem)")
+# outside CI a missing extra skips (a developer without gmsh); in CI it fails (the README's test command
+# installs the extra): the skip cannot hide a broken install there
+needs_fe = pytest.mark.skipif(not _have_fe() and not os.environ.get("CI"),
+                              reason="needs the fe extra (gmsh, scikit-fem); in CI a missing extra fails")
 
 
 @pytest.fixture(autouse=True)
@@ -134,14 +141,15 @@ def test_mesh_convergence_three_levels(case):
 def test_shipped_fixture_is_current():
     """The shipped fixture equals a fresh build (same key): the fixtures are not stale.
 
-    Tolerance 1e-6: the same mesh and solve, only BLAS/threading rounding differs.
+    Tolerance 1e-6: the same mesh and solve, only BLAS/threading rounding differs (atol=0: numpy's default
+    atol 1e-8 exceeds every compliance, ~1e-11 m²/N, and made this check vacuous).
     """
     model = ContactModel("tractor28x43")
     g = model.geo.pinion
     shipped = fe.gear_table(g, build=False)
     fresh = fe.build_gear_table(g)
-    assert np.allclose(fresh.self_q, shipped.self_q, rtol=1e-6)
-    assert np.allclose(fresh.cross_q[fresh.T + 1], shipped.cross_q[shipped.T + 1], rtol=1e-6)
+    assert np.allclose(fresh.self_q, shipped.self_q, rtol=1e-6, atol=0)
+    assert np.allclose(fresh.cross_q[fresh.T + 1], shipped.cross_q[shipped.T + 1], rtol=1e-6, atol=0)
 
 
 # --------------------------------------------------------------------------- FE physics sanity
@@ -160,12 +168,16 @@ def test_fe_tables_physics(case):
         assert np.allclose(t.cross_q[T + 1], t.cross_q[T - 1].T, rtol=1e-12)
 
 
-@pytest.mark.parametrize("case", CASES)
-def test_fe_windup_share_matches_notes(case):
-    """docs/theory.md#tooth-compliance: the body wind-up common to the loaded teeth is a quarter to a third of the
-    mesh compliance (earlier throw-away FE study). Here: neighbour coupling / (single-pair
-    structural + Hertz at the nominal load) in 0.2–0.45 (band widened for the different
-    reference split of the two studies)."""
+# Wind-up share: a REGRESSION VALUE, not a validation. The "quarter to a third of the mesh compliance"
+# of docs/theory.md#tooth-compliance comes from an earlier throw-away FE study of this project (its own
+# output, labelled there "to guide the models, not targets"), not from a quotable source. Measured with
+# the shipped tables: kahraman1997 0.346, tractor28x43 0.305 (neighbour coupling / (single-pair
+# structural + secant Hertz at the nominal load)); tolerance ±0.02 around each (the tables change only
+# with FE_VERSION or the mesh settings, which re-bless the fixtures).
+WINDUP_SHARE = {"kahraman1997": 0.346, "tractor28x43": 0.305}
+
+
+def windup_share(case) -> float:
     model = ContactModel(case)
     t1, t2 = fe.fe_tables(model, build=False)
     q, c = _pair_compliance(model, t1, t2)
@@ -175,8 +187,14 @@ def test_fe_windup_share_matches_notes(case):
         mesh.roll2)) / Ls)[mesh.gap0 < 0.5])) * Ls
     W_per_width = model.load_N() / model.geo.contact_width_m
     hertz_q -= mesh.kappa * Ls * math.log(W_per_width * Ls)  # secant Weber at the nominal load
-    share = c / (q + hertz_q)
-    assert 0.2 < share < 0.45, share
+    return c / (q + hertz_q)
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_fe_windup_share_regression(case):
+    """The FE's shared body wind-up share (WINDUP_SHARE comment: regression value, not validation)."""
+    share = windup_share(case)
+    assert abs(share - WINDUP_SHARE[case]) < 0.02, share
 
 
 # --------------------------------------------------------------------------- fast model vs FE
@@ -201,19 +219,22 @@ def _single_pair_err(case):
     return q_fast / q_fe - 1
 
 
-# Bands of the fast model against the FE reference. The fast model carries the FE calibration
-# of gearmod/compliance/analytical.py (issue 4; studies/fe_calibration.py): measured after it,
-# pair compliance ≤ 1.8 %, PPTE ≤ 4.2 %, k_mean ≤ 0.8 % (both cases, unmodified and baseline).
-# The bands are the issue's targets (pair compliance 5 %, PPTE 10 %) and 3 % on k_mean.
-BANDS = {
-    "kahraman1997": {"pair": 0.05, "k_mean": 0.03, "ppte_unmod": 0.10},
-    "tractor28x43": {"pair": 0.05, "k_mean": 0.03, "ppte_unmod": 0.10, "ppte_base": 0.10},
+# REGRESSION values of the fast model against the FE on the gears the calibration was fitted to (the
+# fit set of gearmod/compliance/data/calibration.json contains these case gears and bores): in-sample,
+# so NOT a validation (tests/validation/test_fast_model_out_of_sample.py is). Measured at this commit
+# (``fast/FE - 1``): max single-pair compliance error kahraman1997 1.78 %, tractor28x43 1.56 %; k_mean
+# -0.83 % / -0.48 %; PPTE unmodified +3.34 % / +4.20 %, tractor28x43 baseline -3.88 %. Tolerance:
+# measured + about 0.5 point (1 point on PPTE, whose converged value moves with the position grid).
+REGRESSION = {
+    "kahraman1997": {"pair": 0.023, "k_mean": 0.013, "ppte_unmod": 0.044},
+    "tractor28x43": {"pair": 0.021, "k_mean": 0.010, "ppte_unmod": 0.052, "ppte_base": 0.049},
 }
 
 
 @pytest.mark.parametrize("case", CASES)
-def test_fast_model_within_stated_bands(case):
-    b = BANDS[case]
+def test_fast_model_in_sample_regression(case):
+    """In-sample regression of the fast model against the FE it was calibrated on (REGRESSION comment)."""
+    b = REGRESSION[case]
     err = _single_pair_err(case)
     assert np.abs(err).max() < b["pair"], err
     un = _compare(case, None)
@@ -222,10 +243,3 @@ def test_fast_model_within_stated_bands(case):
     if "ppte_base" in b:
         base = _compare(case, load_case(case).baseline)
         assert abs(base["ppte"]) < b["ppte_base"], base
-
-
-@pytest.mark.parametrize("case", CASES)
-def test_fast_model_within_issue_targets(case):
-    err = _single_pair_err(case)
-    assert np.abs(err).max() < 0.05
-    assert abs(_compare(case, None)["ppte"]) < 0.10
