@@ -1,8 +1,15 @@
-"""Validation of the dynamic model on kahraman1997 between Ω = 0.7 and 1.3 (issue 6, docs/theory.md#dynamics).
+"""Behaviour of the dynamic model on kahraman1997 between Ω = 0.7 and 1.3 (issue 6, docs/theory.md#dynamics).
 
-Expected behaviour (Kahraman & Blankenship, J. Appl. Mech. 64 (1997) 217; the method paper Barbieri et
-al., IFToMM 2007): loss of contact near Ω ≈ 1, a softening jump and hysteresis between the upward and
-downward sweeps, and no back-side contact at the nominal torque.
+NOT a validation: no published number is compared. Kahraman & Blankenship (J. Appl. Mech. 64 (1997)
+217) measured this pair, and the method paper (Barbieri et al., IFToMM 2007, Sec. III) compares its
+model with their curves only as a figure ("In Fig. 5 the comparison between the present model and
+Ref. [1] shows that the present theory is accurate"); the only numbers it quotes for the pair are its
+own model's (ω_n = 1.983·10^4 rad/s, a 20-position stiffness peak-to-peak of 6.121·10^7 N/m), compared
+with gearmod's in studies/s11_case_readings.py and docs/REPRODUCTION.md. These tests check the
+qualitative behaviour such an oscillator with clearance shows (the phenomena the paper and the
+experiments describe): loss of contact near Ω ≈ 1, a softening jump and hysteresis between the upward
+and downward sweeps, no back-side contact at the nominal torque, a continuation fold at the jump.
+The equivalent-mass value is a regression value (from the stated inertias, docs/cases.md).
 
 Inputs: the real contact analysis of the built-in case (analytical stiffness, 20 samples per mesh cycle,
 5 harmonics as the method; equivalent mass from the stated inertias, backlash from the geometry).
