@@ -22,8 +22,10 @@ JSON ``s03_tractor_sweep.json`` keys:
   unmodified_ppte_um, steps: list of {x, y, n, start {x, y}, best {x, y}, best_ppte_um} (a step's grid
   need not contain the point it starts from, so its best can be worse than the previous step's; the
   optimum is the best over all steps), steps_worsened (how many steps ended above the previous best),
-  maps (x, y, x_values, y_values, values_um; rows follow y), design_file, figures, provenance
-  {commit, dirty}, seconds.
+  maps (x, y, x_values, y_values, values_um; rows follow y), design_file, design_file_ppte_um (the
+  written design read back and evaluated), map_minima_um (minimum of each map), second_pass {ppte_um,
+  n_evals, gain (1 − second/best)}: the same four steps again from the optimum (how far the one-pass
+  sweep is from a fixed point), figures, provenance {commit, dirty}, seconds.
 """
 
 from __future__ import annotations
@@ -140,6 +142,22 @@ def main(argv=None) -> dict:
     fig.savefig(f2, dpi=130)
     P.close(fig)
 
+    # the study's own question, checked below: the maps are what the steps report, the written design file
+    # is the optimum, and how far the one-pass sweep is from a fixed point (a second pass from its optimum)
+    from gearmod.problems import HeuristicSweep
+    from pymoo.optimize import minimize
+
+    from gearmod.spec import load_design
+
+    res2 = minimize(problem, HeuristicSweep(steps=steps, start=xb), seed=1)
+    x2 = np.asarray(res2.X, dtype=float).reshape(-1)
+    second = {"ppte_um": float(problem.metrics(x2[None])["ppte_um"][0]),
+              "n_evals": int(res2.algorithm.evaluator.n_eval)}
+    second["gain"] = 1.0 - second["ppte_um"] / best["ppte_um"]
+    dm = ContactModel(pair, ContactSettings()).analyze(load_design(design_file, pair))
+    design_file_ppte = float(dm.batch.ppte_m[0] * 1e6)
+    map_minima = [float(np.min(np.where(m["feasible"], m["values"], np.inf))) for m in alg.maps]
+
     seq = [base["ppte_um"]] + [r["best_ppte_um"] for r in step_rows]
     doc = {
         "case": CASE, "torque_Nm": pair.torque_Nm, "objective": "ppte", "evaluation": problem.evaluation,
@@ -151,7 +169,8 @@ def main(argv=None) -> dict:
         "steps_worsened": int(sum(b > a + 1e-12 for a, b in zip(seq[:-1], seq[1:], strict=True))),
         "maps": [{"x": m["x"], "y": m["y"], "x_values": m["x_values"], "y_values": m["y_values"],
                   "values_um": np.where(m["feasible"], m["values"], 1e3)} for m in alg.maps],
-        "design_file": design_file.name, "figures": [f1.name, f2.name],
+        "design_file": design_file.name, "design_file_ppte_um": design_file_ppte, "map_minima_um": map_minima,
+        "second_pass": second, "figures": [f1.name, f2.name],
         "seconds": time.perf_counter() - t0,
         "provenance": provenance(),
     }
@@ -159,8 +178,17 @@ def main(argv=None) -> dict:
 
     # ---------------------------------------------------------------- sanity of what it shows
     check(base["status"] == 0 and best["status"] == 0, "baseline and optimum must evaluate cleanly")
-    check(best["ppte_um"] < base["ppte_um"], "the sweep must beat the original design on PPTE")
     vals = [s["best_ppte_um"] for s in step_rows]
+    # what the study shows must be what it reports: each step's best is its map's minimum, and the written
+    # design file evaluates (read back, converged) to the optimum's PPTE (measured 1e-10 µm; bound 1e-6 µm)
+    check(np.allclose(map_minima, vals, rtol=0, atol=1e-12), "each step's best must be the minimum of its map")
+    check(abs(design_file_ppte - best["ppte_um"]) < 1e-6,
+          f"the design file must reproduce the optimum ({design_file_ppte:.6f} vs {best['ppte_um']:.6f} µm)")
+    # how converged the method's one-pass sweep is: a second pass of the same four steps from its optimum.
+    # REGRESSION VALUE (a measured finding, not a property the method claims): full grids 7.4 % lower
+    # (1.842 -> 1.705 µm), quick grids 0 %; bound 10 %
+    check(0.0 <= second["gain"] + 1e-12 and second["gain"] < 0.10,
+          f"a second sweep pass from the optimum changes its PPTE by {100 * second['gain']:+.1f} % (bound 0..10 %)")
     # a step's grid need not contain the point carried into it (the grid is fixed by the bounds), so a
     # step's best can be worse than the previous one: the optimum is the best over all steps
     check(abs(min(vals) - best["ppte_um"]) < 1e-9, "the optimum is the best over all steps")

@@ -21,7 +21,9 @@ JSON ``s05_ga_vs_sweep.json`` keys:
   ga {runs: [{seed, ppte_um, n_evals, seconds, params}], best_ppte_um, median_ppte_um, worst_ppte_um,
   q1_ppte_um, q3_ppte_um, mean_seconds, n_evals_per_run, beats_sweep (how many seeds end below the
   sweep), evals_to_sweep_level (per seed: evaluations at which best-so-far first reached the sweep's
-  PPTE, null if never)}, best_ga_seed,
+  PPTE, null if never), median_evals_to_sweep_level (null: the median run never reached it)},
+  random_search {best_ppte_um (per GA run: best of as many uniform random designs, same seed),
+  median_ppte_um}, best_ga_seed,
   dynamics {original, sweep, ga}: {peak_semi_amplitude, peak_rpm, max_dynamic_factor, rms_mean,
   superharmonic_peaks, ste_harmonics_um, k_bar}, figures, provenance {commit, dirty},
   seconds.
@@ -86,6 +88,14 @@ def main(argv=None) -> dict:
         h = r["history"]
         hit = [n for n, v in zip(h["n_evals"], h["best"], strict=True) if v is not None and v <= sweep_ppte]
         reach.append(int(hit[0]) if hit else None)
+    # random search with each GA run's budget and seed (uniform in the bounds): the reference the GA must beat
+    # for its PPTE to say anything about the GA (issue 20: "beats the original" is no test of an optimiser)
+    rand = []
+    for r in runs:
+        rng = np.random.default_rng(r["seed"])
+        Xr = problem.xl + rng.random((r["n_evals"], problem.n_var)) * (problem.xu - problem.xl)
+        rand.append(float(np.nanmin(np.asarray(problem.metrics(Xr)["ppte_um"], dtype=float))))
+    reach_med = float(np.median([np.inf if v is None else v for v in reach]))
     ib = int(np.argmin(pp))
     names = problem.space.names
     xg = np.array([runs[ib]["params"][nm] for nm in names])
@@ -149,7 +159,9 @@ def main(argv=None) -> dict:
                "worst_ppte_um": float(pp.max()), "q1_ppte_um": float(np.percentile(pp, 25)),
                "q3_ppte_um": float(np.percentile(pp, 75)), "mean_seconds": float(np.mean([r["seconds"] for r in runs])),
                "n_evals_per_run": int(runs[0]["n_evals"]), "beats_sweep": int(np.sum(pp < sweep_ppte)),
-               "evals_to_sweep_level": reach},
+               "evals_to_sweep_level": reach,
+               "median_evals_to_sweep_level": reach_med if np.isfinite(reach_med) else None},
+        "random_search": {"best_ppte_um": rand, "median_ppte_um": float(np.median(rand))},
         "best_ga_seed": runs[ib]["seed"],
         "dynamics": dyn, "n_speeds": n_pts,
         "figures": [f1.name, f2.name], "provenance": provenance(),
@@ -158,11 +170,24 @@ def main(argv=None) -> dict:
     write_json(out / f"{NAME}.json", doc)
 
     check(np.all(np.isfinite(pp)), "finite GA results")
-    check(np.all(pp < base_ppte), "every GA run must beat the original design on PPTE")
-    check(sweep_ppte < base_ppte, "the sweep must beat the original design on PPTE")
+    # the study's question: how good is the GA, against the sweep, in PPTE and evaluations. Against random
+    # search with the same budget and seeds first (measured: full median 1.735 vs 1.953 µm, -11 %; quick
+    # 2.053 vs 2.203 µm, -7 %): the GA's median must be at least 3 % below random search's median
+    rs_med = doc["random_search"]["median_ppte_um"]
+    check(np.median(pp) < 0.97 * rs_med,
+          f"the GA's median PPTE {np.median(pp):.3f} µm must be 3 % below random search's {rs_med:.3f} µm "
+          "(same evaluations, same seeds)")
     check(all(d["all_success"] for d in dyn.values()), "every dynamic sweep point must integrate")
     if not args.quick:
         check(all(r["n_evals"] == 2500 for r in runs), "the method's GA costs 2 500 evaluations per run")
+        # the paper's claim (Sec. V: "the peak to peak of the static transmission error is slightly reduced
+        # with respect to the Heuristic method", "the computational cost is reduced"), median over the seeds: the
+        # GA reaches the sweep's PPTE with fewer evaluations than the sweep uses, and ends at or below it
+        # (measured: 9 of 10 seeds below the sweep, reached after 400-2 250 of the sweep's 8 362 evaluations)
+        check(reach_med < sweep_n, f"the median GA run must reach the sweep's PPTE in fewer than its {sweep_n} "
+                                   f"evaluations (median {reach_med})")
+        check(np.median(pp) <= sweep_ppte, f"the GA's median PPTE {np.median(pp):.3f} µm must not exceed the "
+                                           f"sweep's {sweep_ppte:.3f} µm")
     g = doc["ga"]
     print(f"{NAME}: original {base_ppte:.3f} µm; sweep {sweep_ppte:.3f} µm ({sweep_n} evals, {t_sweep:.1f} s); "
           f"GA {n_seeds} seeds best/median/worst {g['best_ppte_um']:.3f}/{g['median_ppte_um']:.3f}/"

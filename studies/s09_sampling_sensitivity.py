@@ -30,6 +30,7 @@ JSON ``s09_sampling_sensitivity.json`` keys:
   offset_spread_um (max − min over offsets), params}} for original, sweep_conv, sweep_m15,
   ga_conv_s<seed>, ga_m15_s<seed>,
   m15_optimum_converged_rank: how the M=15 optima rank on the converged PPTE against the converged optima,
+  median_gap_um / median_converged_ppte_um {m15_optima, converged_optima}: medians over each kind of optimum,
   offset_check_max_error_um (offset-0 subset vs the kernel's M = 15 PPTE), figures, provenance {commit, dirty},
   seconds.
 """
@@ -167,6 +168,11 @@ def main(argv=None) -> dict:
     def q(a, p):
         return float(np.percentile(a, p))
 
+    gap15 = float(np.median([doc_d[n]["gap_um"] for n in m15_names]))
+    gapc = float(np.median([doc_d[n]["gap_um"] for n in conv_names]))
+    conv15 = float(np.median([doc_d[n]["ppte_converged_um"] for n in m15_names]))
+    convc = float(np.median([doc_d[n]["ppte_converged_um"] for n in conv_names]))
+
     doc = {
         "case": CASE, "mode": "quick" if args.quick else "full", "seed": args.seed, "n_random": n_rand,
         "random": {"ratio_15_over_converged": {"min": float(ratio.min()), "q05": q(ratio, 5), "median": q(ratio, 50),
@@ -175,6 +181,8 @@ def main(argv=None) -> dict:
                    "max_excess_um": float(max(0.0, np.max(r15[ok] - rc[ok]))),
                    "gap_um": {"median": q(gap_r, 50), "q95": q(gap_r, 95), "max": float(gap_r.max())}},
         "designs": doc_d, "m15_optimum_converged_rank": rank, "n_optima": len(allopt),
+        "median_gap_um": {"m15_optima": gap15, "converged_optima": gapc},
+        "median_converged_ppte_um": {"m15_optima": conv15, "converged_optima": convc},
         "offset_check_max_error_um": off_err, "figures": [f1.name, f2.name],
         "provenance": provenance(),
         "seconds": time.perf_counter() - t0,
@@ -188,15 +196,17 @@ def main(argv=None) -> dict:
     # evaluation is exact to ~0.01 µm (one known narrow-kink design 0.05 µm, gearmod.contact docstring)
     check(doc["random"]["max_excess_um"] < 0.06,
           f"a 15-sample PPTE exceeds the converged one by {doc['random']['max_excess_um']:.3f} µm")
-    base = doc_d["original"]
-    for name, d in doc_d.items():
-        if name == "original":
-            continue
-        own = d["ppte_converged_um"] if d["optimised_with"] == "converged" else d["ppte_15_um"]
-        ref = base["ppte_converged_um"] if d["optimised_with"] == "converged" else base["ppte_15_um"]
-        check(own < ref, f"{name} must beat the original on its own objective ({own:.3f} vs {ref:.3f} µm)")
+    # the study's question: does an optimiser of the 15-sample PPTE exploit the sampling grid? Measured
+    # (median over the optima of each kind; full: sweep + 5 GA seeds, quick: sweep + 1 seed): the M = 15
+    # optima's sampling gap (converged - M15) is 1.7x (full: 0.58 vs 0.35 µm) / 3.3x (quick) that of the
+    # converged optima, and their converged PPTE 11 % (full: 2.00 vs 1.80 µm) / 36 % (quick) worse. Bounds:
+    # gap ratio > 1.3, converged PPTE of the M15 optima above the converged optima's
+    check(gap15 > 1.3 * gapc, f"the M = 15 optima's median sampling gap {gap15:.3f} µm must exceed 1.3 x the "
+                              f"converged optima's {gapc:.3f} µm (the optimiser exploits the sampling grid)")
+    check(conv15 > convc, f"evaluated converged, the M = 15 optima (median {conv15:.3f} µm) must be worse than the "
+                          f"converged optima ({convc:.3f} µm)")
     s15, sc = doc_d["sweep_m15"], doc_d["sweep_conv"]
-    check(sc["ppte_converged_um"] <= s15["ppte_converged_um"] + 1e-9 or args.quick,
+    check(sc["ppte_converged_um"] <= s15["ppte_converged_um"] + 1e-9,
           "the converged sweep must be at least as good as the M15 sweep on the converged PPTE")
     print(f"{NAME}: random designs M15/converged median {doc['random']['ratio_15_over_converged']['median']:.3f} "
           f"(5 % {doc['random']['ratio_15_over_converged']['q05']:.3f}); "

@@ -2,9 +2,10 @@
 
 Every study writes ``<name>.json`` under ``--out`` and exits with status 1 when one of its own sanity
 checks fails (studies/_common.py ``check``). Here: exit status 0, the documented keys present, every
-number finite (the JSON writer refuses NaN/inf, and this re-checks the parsed document), and the
-optimised design better than the original on its own objective. The quick modes are coarse by design
-(few grid points, generations, speeds), so the assertions are on structure and direction, not values.
+number finite (the JSON writer refuses NaN/inf, and this re-checks the parsed document), and checks of
+each study's own question (issue 20: "better than the original" says nothing about an optimiser). The
+quick modes are coarse by design (few grid points, generations, speeds), so those checks use bounds
+measured on the quick modes, stated beside them.
 """
 
 from __future__ import annotations
@@ -93,7 +94,13 @@ def test_s03_tractor_sweep(tmp_path):
     d = run_study("s03_tractor_sweep", tmp_path)
     assert_keys(d, ["baseline", "best", "steps", "maps", "n_evals", "design_file"])
     assert_finite(d)
-    assert d["best"]["ppte_um"] < d["baseline"]["ppte_um"]
+    # the study's own question (issue 20: not "beats the original"): the maps show what the steps report,
+    # the written design is the optimum, and a second pass from it gains little (quick grids: measured 0 %)
+    assert d["map_minima_um"] == [s["best_ppte_um"] for s in d["steps"]]
+    assert d["best"]["ppte_um"] == min(d["map_minima_um"])
+    assert abs(d["design_file_ppte_um"] - d["best"]["ppte_um"]) < 1e-6
+    assert 0.0 <= d["second_pass"]["gain"] + 1e-12 and d["second_pass"]["gain"] < 0.10
+    assert d["second_pass"]["n_evals"] == d["n_evals"]
     assert len(d["maps"]) == 4 and len(d["steps"]) == 4
     assert d["n_evals"] == sum(n * n for n in d["grid"])
     assert (tmp_path / "s03_tractor_sweep" / d["design_file"]).exists()
@@ -117,8 +124,10 @@ def test_s05_ga_vs_sweep(tmp_path):
     assert_keys(d, ["ga", "sweep", "baseline_ppte_um", "dynamics"])
     assert_finite(d)
     assert len(d["ga"]["runs"]) == len(d["seeds"]) == 2
-    assert all(r["ppte_um"] < d["baseline_ppte_um"] for r in d["ga"]["runs"])
-    assert d["sweep"]["ppte_um"] < d["baseline_ppte_um"]
+    # the GA against random search with the same budget and seeds (measured quick: 2.053 vs 2.203 µm)
+    rs = d["random_search"]
+    assert len(rs["best_ppte_um"]) == 2 and rs["median_ppte_um"] > 0
+    assert d["ga"]["median_ppte_um"] < 0.97 * rs["median_ppte_um"]
     assert set(d["dynamics"]) == {"original", "sweep", "ga"}
 
 
@@ -127,13 +136,15 @@ def test_s09_sampling_sensitivity(tmp_path):
     assert_keys(d, ["random", "designs", "m15_optimum_converged_rank", "offset_check_max_error_um"])
     assert_finite(d)
     des = d["designs"]
-    base = des["original"]
-    for name, x in des.items():
-        if name == "original":
-            continue
-        key = "ppte_converged_um" if x["optimised_with"] == "converged" else "ppte_15_um"
-        assert x[key] < base[key], name  # better than the original on its own objective
+    for x in des.values():
         assert len(x["offset_ppte_15_um"]) == 16
+    # the study's question: the M = 15 optimum exploits the sampling grid (measured quick: median gap 1.17
+    # vs 0.36 µm; converged PPTE 2.73 vs 1.98 µm)
+    g, c = d["median_gap_um"], d["median_converged_ppte_um"]
+    assert g["m15_optima"] > 1.3 * g["converged_optima"]
+    assert c["m15_optima"] > c["converged_optima"]
+    assert des["sweep_conv"]["ppte_converged_um"] <= des["sweep_m15"]["ppte_converged_um"]
+    assert d["random"]["max_excess_um"] < 0.06  # the 15 samples are a subset of the cycle
     assert d["offset_check_max_error_um"] < 1e-6
 
 
