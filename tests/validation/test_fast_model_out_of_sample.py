@@ -117,7 +117,7 @@ def test_fixture_keys_match_the_geometry():
     want = {f for n in NAMES for f in oos_gears.fixture_names(n)}
     assert want == shipped
     total = sum(f.stat().st_size for f in oos_gears.DATA.glob("fe_*.npz"))
-    assert total < 400_000
+    assert total < 300_000  # small fixtures (issue 20 brief: < 300 kB); measured 270 187 bytes
 
 
 def _have_fe() -> bool:
