@@ -258,7 +258,7 @@ def test_dynamic_problem_input_errors():
 @pytest.mark.slow
 def test_dynamic_problem_dask():
     """DaskParallelization on a local process cluster gives the serial values."""
-    distributed = pytest.importorskip("distributed")
+    import distributed  # the distributed extra is in the README test install: missing is a failure
     from pymoo.parallelization.dask import DaskParallelization
 
     X = np.array([[0.1], [0.6]])
