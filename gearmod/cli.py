@@ -265,27 +265,94 @@ COMMANDS = {"cases": cmd_cases, "show": cmd_show, "analyze": cmd_analyze, "map":
             "optimize": cmd_optimize, "dynamics": cmd_dynamics}
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).splitlines())  # ONE line: a key may hold \r, \v, \x1c, \u2028 ... (issue 8)
+
+
+def _check_paths_first(args) -> None:
+    """--plot of every command is checked before any computation (issue 12); so is --out not a folder."""
+    from .paths import check_plot_path
+
+    if getattr(args, "plot", None):
+        check_plot_path(args.plot)
+    out = getattr(args, "out", None)
+    if out:
+        if "\x00" in str(out):
+            raise GearmodInputError("--out", "the path contains a NUL character")
+        from pathlib import Path
+
+        if Path(out).exists() and not Path(out).is_dir():
+            from .exit_status import OS, GearmodExit
+
+            raise GearmodExit(OS, f"--out: {out} exists and is not a folder")
+
+
+def _quiet_stdout() -> None:
+    """After a failed write to stdout (closed pipe, /dev/full) send the rest to /dev/null, so that the
+    interpreter's final flush does not fail again (Python docs, "Note on SIGPIPE")."""
+    import os
+
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):  # captured stdout (tests): nothing to redirect
+        pass
+
+
 def main(argv=None) -> int:
-    """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status."""
+    """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status (gearmod.exit_status)."""
+    from .exit_status import INPUT, INTERNAL, INTERRUPTED, OS, GearmodExit
+
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not args.command:
             parser.print_help(sys.stderr)
-            return 2
+            return INPUT
+        _check_paths_first(args)
         COMMANDS[args.command](args)
+        try:
+            sys.stdout.flush()  # a full disk or closed stdout is an OS error, not an exit-time traceback
+        except BrokenPipeError:
+            _quiet_stdout()
+        except OSError as e:
+            _quiet_stdout()
+            sys.stderr.write(f"gearmod: error: stdout: {e.strerror or e}\n")
+            return OS
         return 0
     except GearmodInputError as e:
-        msg = " ".join(str(e).splitlines())  # ONE line: a key may hold \r, \v, \x1c, \u2028 ... (issue 8)
-        sys.stderr.write(f"gearmod: error: {msg}\n")
-        return 2
+        sys.stderr.write(f"gearmod: error: {_one_line(e)}\n")
+        return INPUT
+    except GearmodExit as e:
+        if e.message:
+            prefix = "gearmod: error: " if e.status in (INPUT, OS) else "gearmod: "
+            sys.stderr.write(f"{prefix}{_one_line(e.message)}\n")
+        return e.status
     except SystemExit as e:  # argparse --help / --version: main(argv) returns the status, never raises
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     except KeyboardInterrupt:
         sys.stderr.write("gearmod: interrupted\n")
-        return 130
+        return INTERRUPTED
     except BrokenPipeError:
+        _quiet_stdout()
         return 0
+    except OSError as e:  # an OS / output error: one line naming the path, its own status
+        where = e.filename if e.filename is not None else "stdout"
+        if e.filename is None:
+            _quiet_stdout()
+        sys.stderr.write(f"gearmod: error: {_one_line(where)}: {_one_line(e.strerror or e)}\n")
+        return OS
+    except MemoryError:
+        sys.stderr.write("gearmod: error: out of memory (reduce --samples, --pop, --points or --harmonics)\n")
+        return OS
+    except Exception as e:  # a bug: one line asking for a report; GEARMOD_DEBUG=1 shows the traceback
+        import os
+
+        if os.environ.get("GEARMOD_DEBUG"):
+            raise
+        sys.stderr.write(f"gearmod: internal error ({type(e).__name__}: {_one_line(e)[:300]}); please report it "
+                         "(GEARMOD_DEBUG=1 shows the traceback)\n")
+        return INTERNAL
 
 
 if __name__ == "__main__":  # pragma: no cover

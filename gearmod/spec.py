@@ -28,6 +28,7 @@ from .spec_types import (
     DEFAULT_N_HARMONICS,
     DENSITY_RANGE_KG_PER_M3,
     FACE_WIDTH_RANGE_MODULES,
+    MASS_RANGE_OF_DISC,
     MAX_ADDENDUM_MODIFICATION_MODULES,
     MAX_TORQUE_NM,
     MIN_TIP_ROUND_MODULES,
@@ -204,7 +205,43 @@ def _parse_gear(t: Any, where: str) -> Gear:
         if abs(db - calc) > 0.01:
             raise GearmodInputError(f"{where}.base_diameter_mm",
                                     f"stated {db} mm but z·m·cos α = {calc:.3f} mm")
+    _check_mass_inertia(g, where)
     return g
+
+
+def _check_mass_inertia(g: Gear, where: str) -> None:
+    """A stated mass / inertia within :data:`MASS_RANGE_OF_DISC` of a solid disc (tip diameter × face width)."""
+    r_a = g.tip_diameter_m / 2
+    m_disc = g.material.density_kg_per_m3 * math.pi * r_a**2 * g.face_width_m
+    lo, hi = MASS_RANGE_OF_DISC
+    for key, v, ref, unit in (("mass_kg", g.mass_kg, m_disc, "kg"),
+                              ("inertia_kg_m2", g.inertia_kg_m2, m_disc * r_a**2 / 2, "kg m^2")):
+        if v is not None and not lo * ref <= v <= hi * ref:
+            raise GearmodInputError(f"{where}.{key}", f"{v:g} {unit} is implausible for this gear: a solid disc of "
+                                                      f"its tip diameter and face width has {ref:.4g} {unit} "
+                                                      f"(allowed {lo:g} .. {hi:g} times that)")
+
+
+MAX_NAME_BYTES = 255  # a case name is a folder-name component and a TOML string
+
+
+def _check_text(v: str, field: str, *, max_bytes: int = MAX_NAME_BYTES) -> None:
+    """A name or label: no control characters (NUL included), at most ``max_bytes`` UTF-8 bytes."""
+    bad = [c for c in v if ord(c) < 32 or 0x7F <= ord(c) < 0xA0 or c in "\u2028\u2029"]
+    if bad:
+        raise GearmodInputError(field, f"must not contain control characters (found U+{ord(bad[0]):04X})")
+    try:
+        n = len(v.encode("utf-8"))
+    except UnicodeEncodeError:
+        raise GearmodInputError(field, "is not valid Unicode text (a lone surrogate)") from None
+    if n > max_bytes:
+        raise GearmodInputError(field, f"is {n} bytes long; the limit is {max_bytes} bytes")
+
+
+#: a stated backlash_mm must agree with the computed circumferential backlash j_t to within
+#: max(BACKLASH_TOL_MM, BACKLASH_TOL_REL · j_t): stated values are rounded to ~0.01 mm
+BACKLASH_TOL_MM = 0.01
+BACKLASH_TOL_REL = 0.05
 
 
 def _rename_field(err: GearmodInputError, where: str) -> GearmodInputError:
@@ -238,6 +275,7 @@ def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
     name = data.get("name", default_name)
     if not isinstance(name, str) or not name:
         raise GearmodInputError("name", "must be a non-empty string")
+    _check_text(name, "name")
     assumptions = data.get("assumptions", [])
     if not isinstance(assumptions, list) or not all(isinstance(a, str) for a in assumptions):
         raise GearmodInputError("assumptions", "must be a list of strings")
@@ -269,6 +307,13 @@ def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
     geo = pair_geometry(pair)
     for which in ("pinion", "gear"):
         validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
+    if backlash is not None:  # a stated value is used: as a check of the geometry (like base_diameter_mm)
+        jt = u.m_to_mm(geo.backlash_circumferential_m)
+        if abs(backlash - jt) > max(BACKLASH_TOL_MM, BACKLASH_TOL_REL * jt):
+            raise GearmodInputError("pair.backlash_mm", f"stated {backlash:g} mm but the tooth thicknesses and centre "
+                                                        f"distance give a circumferential backlash j_t = {jt:.4f} mm "
+                                                        "(gearmod's dynamics uses the computed one): correct the "
+                                                        "thicknesses or centre distance, or remove backlash_mm")
     return pair
 
 
@@ -279,14 +324,16 @@ def builtin_cases() -> list[str]:
 
 
 def _read_toml(path: Path, field_name: str) -> dict:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        raise GearmodInputError(field_name, f"cannot read {path}: {e}") from None
+    """A TOML file: a regular file of at most :data:`gearmod.paths.MAX_INPUT_BYTES` (docs/contract.md#file-limits)."""
+    from .paths import read_input_text
+
+    text = read_input_text(path, field_name)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise GearmodInputError(field_name, f"malformed TOML in {path}: {e}") from None
+    except RecursionError:  # arrays/inline tables nested ~1000 deep
+        raise GearmodInputError(field_name, f"{path} nests arrays or tables too deeply") from None
 
 
 def load_case(case: str | Path | GearPair) -> GearPair:
@@ -297,6 +344,8 @@ def load_case(case: str | Path | GearPair) -> GearPair:
     if name in builtin_cases():
         text = resources.files("gearmod.cases").joinpath(f"{name}.toml").read_text(encoding="utf-8")
         return parse_case(tomllib.loads(text), default_name=name)
+    if "\x00" in name:
+        raise GearmodInputError("CASE", "the name contains a NUL character")
     p = Path(name)
     if not p.exists():
         raise GearmodInputError("CASE", f"{name!r} is neither a built-in case ({', '.join(builtin_cases())}) "
@@ -312,6 +361,10 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
     label = data.get("label", p.stem)
     if not isinstance(label, str):
         raise GearmodInputError("design.label", f"must be a string, got {label!r}")
+    _check_text(label, "design.label")
+    if "pinion" not in data and "gear" not in data:  # an empty file is no design (issue 12), not "unmodified"
+        raise GearmodInputError("--design", f"{p} defines no modifications (no [pinion] or [gear] table); "
+                                            "use --unmodified for the pair without modifications")
     mods = parse_modifications(data, "", label=label)
     if pair is not None:
         if "case" in data and data["case"] != pair.name:
@@ -376,11 +429,15 @@ def _fmt(v) -> str:
             return "inf" if v > 0 else ("-inf" if v < 0 else "nan")
         r = repr(float(f"{v:.12g}"))  # 12 significant digits: unit round trips read back exactly
         return r if ("." in r or "e" in r or "inf" in r or "nan" in r) else r + ".0"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+    if isinstance(v, str):  # every control character escaped: the TOML always reads back
+        return '"' + "".join(_ESCAPES.get(c) or (f"\\u{ord(c):04X}" if ord(c) < 32 or ord(c) == 0x7F else c)
+                             for c in v) + '"'
     if isinstance(v, (list, tuple)):
         return "[\n" + "".join(f"    {_fmt(x)},\n" for x in v) + "]"
     raise TypeError(type(v))
+
+
+_ESCAPES = {"\\": "\\\\", '"': '\\"', "\n": "\\n", "\t": "\\t", "\r": "\\r"}
 
 
 def _table(name: str, d: dict) -> str:

@@ -20,7 +20,14 @@ RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
 # Plausibility bounds (issue 8 fuzzing: 5e-324 MPa / kg/mm³ or 1e308 N m passed the "finite, > 0"
 # checks and overflowed downstream). Generous: polymers (E ≈ 1–3 GPa, ρ ≈ 1000–1500 kg/m³) to
 # carbides (E ≈ 700 GPa, ρ ≈ 15 000 kg/m³); the largest gearboxes carry ~1e7 N m.
-YOUNGS_RANGE_PA = (1e8, 1e13)
+# Young's modulus: from soft engineering polymers (UHMW-PE ≈ 0.7 GPa; POM, PA66 ≈ 3 GPa) to diamond
+# (≈ 1200 GPa). The lower bound 500 MPa refuses a steel's 206 GPa typed in GPa into the MPa field
+# (issue 12: "E = 206" passed as 206 MPa).
+YOUNGS_RANGE_PA = (5e8, 1.5e12)
+# a stated mass / rotary inertia against a solid disc of the tip diameter and face width (issue 12:
+# implausible values gave absurd natural frequencies marked ok). Generous: a rim gear can weigh a
+# small fraction of its disc, a gear shrunk on a shaft with a hub several times it.
+MASS_RANGE_OF_DISC = (0.02, 50.0)
 DENSITY_RANGE_KG_PER_M3 = (10.0, 1e5)
 MAX_TORQUE_NM = 1e9
 MIN_TORQUE_NM = 1e-6  # 5e-324 N m made the Hertz half-width 0 (0/0 in the contact mesh)
@@ -56,8 +63,9 @@ class Material:
             raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {self.poisson_ratio}")
         lo, hi = YOUNGS_RANGE_PA
         if not lo <= self.youngs_modulus_Pa <= hi:
+            hint = " (a steel is about 206000 MPa: was it given in GPa?)" if self.youngs_modulus_Pa < lo else ""
             raise GearmodInputError("youngs_modulus", f"{self.youngs_modulus_Pa / 1e6:g} MPa is not a gear "
-                                                      f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa)")
+                                                      f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa){hint}")
         lo, hi = DENSITY_RANGE_KG_PER_M3
         if not lo <= self.density_kg_per_m3 <= hi:
             raise GearmodInputError("density", f"{self.density_kg_per_m3:g} kg/m^3 is not a gear material "

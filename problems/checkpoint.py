@@ -1,9 +1,13 @@
 """Checkpoints of a run: the per-generation monitor, the pickled algorithm and the run's spec file.
 
 After every generation :class:`RunMonitor` (a pymoo callback) updates the history and the front
-archive, draws the progress bar and, with an output directory, pickles the algorithm — its
-``random_state`` included, its problem (and so the kernel model) not — atomically to
-``checkpoint.pkl`` (:func:`gearmod.io.atomic_write_bytes`). ``spec.json`` holds the run's
+archive and draws the progress bar; with an output directory it pickles the algorithm — its
+``random_state`` included, its problem (and so the kernel model) not —, signs it
+(:mod:`gearmod.problems.identity`) and writes it atomically to ``checkpoint.pkl``
+(:func:`gearmod.io.atomic_write_bytes`) when :data:`CHECKPOINT_SECONDS` have passed since the last
+checkpoint (``$GEARMOD_CHECKPOINT_SECONDS``; 0: every generation) and after the last generation. The
+run is a deterministic function of the pickled state, so a resume from any checkpoint gives the same
+result; a kill loses at most that interval of work. ``spec.json`` holds the run's
 :class:`~gearmod.problems.runspec.RunSpec`. :func:`load_checkpoint` and :func:`read_spec` read
 them back for :func:`gearmod.problems.optimise.resume_run`, naming ``--resume`` when a file is
 damaged.
@@ -26,6 +30,23 @@ from .runspec import RunSpec
 
 CHECKPOINT = "checkpoint.pkl"
 SPEC_FILE = "spec.json"
+CHECKPOINT_SECONDS = 30.0  # default interval between checkpoints [s] (every generation cost +45 % on a GA run)
+
+
+def checkpoint_interval() -> float:
+    """Seconds between checkpoints: ``$GEARMOD_CHECKPOINT_SECONDS`` (>= 0) or :data:`CHECKPOINT_SECONDS`."""
+    import os
+
+    v = os.environ.get("GEARMOD_CHECKPOINT_SECONDS")
+    if v is None or v == "":
+        return CHECKPOINT_SECONDS
+    try:
+        f = float(v)
+    except ValueError:
+        f = math.nan
+    if not (math.isfinite(f) and f >= 0):
+        raise GearmodInputError("GEARMOD_CHECKPOINT_SECONDS", f"must be a number of seconds >= 0, got {v!r}")
+    return f
 
 
 class RunInterrupted(RuntimeError):
@@ -65,10 +86,13 @@ class RunMonitor:
         self.stop_after = stop_after
         self.bar = None
         self.t0 = time.perf_counter()
+        self.last_checkpoint = time.monotonic()
+        self.interval_s = checkpoint_interval() if out_dir is not None else math.inf
+        self.spec_hash = getattr(self, "spec_hash", "")
 
     def __getstate__(self):
         d = self.__dict__.copy()
-        for k in ("bar", "decode", "out_dir", "stop_after", "t0"):
+        for k in ("bar", "decode", "out_dir", "stop_after", "t0", "last_checkpoint", "interval_s"):
             d[k] = None
         return d
 
@@ -116,10 +140,18 @@ class RunMonitor:
                 )
             self.bar.update(1)
             self.bar.set_postfix_str(f"evals={n_eval} {'best' if self.n_obj == 1 else 'hv'}={value:.4g}")
-        if self.out_dir is not None:
+        if self.out_dir is not None and self._due(algorithm):
             self.checkpoint(algorithm)
         if self.stop_after is not None and self.generation >= self.stop_after:
             raise RunInterrupted(self.generation)
+
+    def _due(self, algorithm) -> bool:
+        if self.stop_after is not None and self.generation >= self.stop_after:
+            return True
+        term = getattr(algorithm, "termination", None)
+        if term is not None and term.has_terminated():  # updated before the callback (pymoo _post_advance)
+            return True
+        return time.monotonic() - self.last_checkpoint >= self.interval_s
 
     def checkpoint(self, algorithm):
         """Pickle the algorithm (without its problem) atomically to ``out_dir/checkpoint.pkl``."""
@@ -134,7 +166,10 @@ class RunMonitor:
         finally:
             algorithm.problem = problem
             self.seconds_before = saved
-        atomic_write_bytes(self.out_dir / CHECKPOINT, blob)
+        from .identity import sign
+
+        atomic_write_bytes(self.out_dir / CHECKPOINT, sign(blob, self.spec_hash))
+        self.last_checkpoint = time.monotonic()
 
     def close(self):
         if self.bar is not None:
@@ -142,18 +177,29 @@ class RunMonitor:
             self.bar = None
 
 
-def load_checkpoint(path: Path):
-    """The pickled algorithm of a checkpoint; ``GearmodInputError('--resume', ...)`` when it is damaged."""
+def load_checkpoint(path: Path, spec_hash: str = "", *, trust: bool = False):
+    """The pickled algorithm of a checkpoint, its signature verified first (:func:`identity.verify`);
+    ``GearmodInputError('--resume', ...)`` when it is foreign, of another run or damaged."""
+    from .identity import verify
+
     try:
-        return pickle.loads(Path(path).read_bytes())
+        blob = Path(path).read_bytes()
+    except OSError as e:
+        raise GearmodInputError("--resume", f"cannot read {path}: {e.strerror or e}") from None
+    payload = verify(blob, Path(path), spec_hash, trust=trust)
+    try:
+        return pickle.loads(payload)
     except Exception as e:  # a truncated or foreign file: say so, never a traceback
         raise GearmodInputError("--resume", f"{path} is damaged ({type(e).__name__}: {e}); "
                                             "delete it to restart the run from its seed") from None
 
 
-def write_spec(out: Path, spec: RunSpec) -> Path:
-    """``out/spec.json``: the run's spec (atomic write)."""
-    return atomic_write_text(Path(out) / SPEC_FILE, json.dumps(spec.to_json(), indent=2))
+def write_spec(out: Path, spec: RunSpec, options: dict | None = None) -> Path:
+    """``out/spec.json``: the run's spec, plus the objective's extra ``options`` (atomic write)."""
+    d = spec.to_json()
+    if options is not None:
+        d["options"] = options
+    return atomic_write_text(Path(out) / SPEC_FILE, json.dumps(d, indent=2))
 
 
 def read_spec(out: Path, case=None) -> RunSpec:
@@ -161,8 +207,25 @@ def read_spec(out: Path, case=None) -> RunSpec:
     out = Path(out)
     if not (out / SPEC_FILE).exists():
         raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
+    return read_spec_options(out, case)[0]
+
+
+def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
+    """(RunSpec, the objective's extra options or None) of a run directory (``spec.json``)."""
+    out = Path(out)
+    if not (out / SPEC_FILE).exists():
+        raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
     try:
-        return RunSpec.from_json(json.loads((out / SPEC_FILE).read_text()), case=case)
+        d = json.loads((out / SPEC_FILE).read_text())
+        if not isinstance(d, dict):
+            raise ValueError("not a JSON object")
+        missing = sorted(set(RunSpec.__dataclass_fields__) - set(d) - {"label"})
+        if missing:  # a spec.json of {} started a default run (issue 12)
+            raise GearmodInputError("--resume", f"{out / SPEC_FILE} is incomplete (missing {', '.join(missing)})")
+        options = d.pop("options", None)
+        if options is not None and not isinstance(options, dict):
+            raise ValueError("options is not a JSON object")
+        return RunSpec.from_json(d, case=case), options
     except GearmodInputError:
         raise
     except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as e:

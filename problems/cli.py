@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import objectives as registry
-from ..cli_args import parse_range, torques_of
+from ..cli_args import torques_of
 from ..errors import GearmodInputError
 from ..spec import GearPair, Modifications
 from .algorithms import ALGORITHMS
@@ -90,6 +90,9 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    parser.add_argument("--trust-checkpoint", dest="trust_checkpoint", action="store_true",
+                        help="with --resume: accept a checkpoint signed by another user or machine (unpickling "
+                             "it runs code: only for a folder whose author you trust)")
     g = parser.add_argument_group("dynamic objective (--objective dynamic)")
     g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
                    help="pinion speed range [rpm] (default 500:22000)")
@@ -156,30 +159,39 @@ def run_optimize(args) -> dict:
     resume = _opt(args, "resume")
     progress = not _opt(args, "json", False)
     model = _opt(args, "_model")
+    trust = bool(_opt(args, "trust_checkpoint", False))
+    if trust and not resume:
+        raise GearmodInputError("--trust-checkpoint", "only applies with --resume")
     if resume:
-        rec = resume_run(resume, progress=progress, model=model, case=_pair(args))
+        from .checkpoint import read_spec_options
+        from .identity import check_resume_flags
+
         out = Path(resume)
+        if not out.is_dir():
+            raise GearmodInputError("--resume", f"{out} is not a run folder")
+        stored, options = read_spec_options(out)
+        check_resume_flags(args, stored, options, out)  # a flag that differs from the run's is refused
+        if stored.objective == "dynamic":
+            from .dynamic import run_dynamic_optimisation
+
+            spec, _ = read_spec_options(out, case=_pair(args))
+            rec = run_dynamic_optimisation(spec, options=options or {}, out_dir=out, progress=progress,
+                                           dask=_opt(args, "dask"), resume=True, trust=trust)
+        else:
+            rec = resume_run(resume, progress=progress, model=model, case=_pair(args), trust=trust)
     elif _opt(args, "objective") == "dynamic":
         from .dynamic import run_dynamic_optimisation
+        from .dynamic_run import raw_options
 
         if _opt(args, "max_pressure") is not None or (torques_of(args) or (None,))[1:]:
             raise GearmodInputError("--objective", "dynamic takes one --torque; --torques/--max-pressure do not apply")
         spec = spec_from_args(args)
-        out = Path(_opt(args, "out") or Path("gearmod-out") / f"{spec.case_name}-dynamic-{spec.algorithm}-s{spec.seed}")
-        rpm = _opt(args, "dyn_rpm")
-        omega = _opt(args, "dyn_omega")
-        rec = run_dynamic_optimisation(
-            spec, rpm_range=parse_range(rpm, "--rpm") if rpm else None,
-            omega_range=parse_range(omega, "--omega") if omega else None,
-            n_points=int(_opt(args, "dyn_points") or 20), metric=_opt(args, "dyn_metric") or "semi_amplitude",
-            n_harmonics=_opt(args, "dyn_harmonics"), zeta=float(_opt(args, "dyn_zeta") or 0.01),
-            out_dir=out, progress=progress, dask=_opt(args, "dask"))
+        out = Path(_opt(args, "out") or Path("gearmod-out") / _default_folder(spec, "dynamic"))
+        rec = run_dynamic_optimisation(spec, options=raw_options(args), out_dir=out, progress=progress,
+                                       dask=_opt(args, "dask"))
     else:
         spec = spec_from_args(args)
-        out = Path(
-            _opt(args, "out")
-            or Path("gearmod-out") / f"{spec.case_name}-{spec.objective}-{spec.algorithm}-s{spec.seed}"
-        )
+        out = Path(_opt(args, "out") or Path("gearmod-out") / _default_folder(spec, spec.objective))
         dask = _opt(args, "dask")
         if dask:
             rec = run_many([spec], address=None if dask == "local" else dask, out_dirs=[out])[0]
@@ -190,6 +202,13 @@ def run_optimize(args) -> dict:
         rec["plot_file"] = str(plot_optimize(rec, plot))
     rec["out_dir"] = str(out)
     return rec
+
+
+def _default_folder(spec, objective: str) -> str:
+    """``<case>-<objective>-<algorithm>-s<seed>``, the case name made one safe path component (issue 12)."""
+    from ..paths import folder_component
+
+    return folder_component(f"{spec.case_name}-{objective}-{spec.algorithm}-s{spec.seed}")
 
 
 def format_optimize(rec: dict) -> str:

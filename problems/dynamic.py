@@ -13,14 +13,17 @@ a second each), so they are dispatched with pymoo's parallelisation — a proces
 structure (module-level caches), built on its first design. Results do not depend on the
 back-end: each design's value is a deterministic function of x.
 
-Resuming is not offered for this objective (its runs are short and evaluation-bound); the run
-record holds the same keys as the other objectives, plus ``dynamic`` settings.
+A run has the static runs' contract (:mod:`gearmod.problems.dynamic_run`): its options are validated
+and the baseline's model is built before any evaluation; ``--out`` is locked and holds ``spec.json``
+(with the raw ``options``) and ``identity.json`` from the start; signed checkpoints are written as the
+run goes and ``--resume`` continues one (the same result as an uninterrupted run); a run whose best design
+is not feasible (every design failed or was flagged) writes its record and ends with status 4 (infeasible).
+The run record holds the same keys as the other objectives, plus ``dynamic`` settings.
 """
 
 from __future__ import annotations
 
-import math
-import time
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,20 +100,57 @@ def _finite(x):
 def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points: int = 20,
                              metric: str = "semi_amplitude", n_harmonics: int | None = None, zeta: float = 0.01,
                              out_dir: str | Path | None = None, progress: bool = False, dask: str | None = None,
-                             processes: int = 2) -> dict:
-    """Run ``spec`` (a :class:`~gearmod.problems.runner.RunSpec` with objective "dynamic")."""
-    from pymoo.optimize import minimize
+                             processes: int = 2, options: dict | None = None, resume: bool = False,
+                             trust: bool = False, _stop_after: int | None = None) -> dict:
+    """Run ``spec`` (a :class:`~gearmod.problems.runner.RunSpec` with objective "dynamic").
 
+    ``options``: the raw CLI options (:func:`gearmod.problems.dynamic_run.raw_options`); without them
+    the keyword arguments are used. ``resume`` continues the checkpoint in ``out_dir``.
+    """
+    from ..exit_status import INFEASIBLE, GearmodExit
+    from ..paths import RunLock, prepare_out_dir
+    from . import dynamic_run as dr
+    from .checkpoint import CHECKPOINT, write_spec
     from .gray import GrayBinaryProblem
+    from .identity import check_identity, read_identity, run_identity, write_identity
     from .runner import build_algorithm, versions
 
     if spec.algorithm in ("nsga2", "sweep"):
         raise GearmodInputError("--algorithm", f"{spec.algorithm} does not apply to the single dynamic objective: "
                                                "use ga, de, cmaes or pso")
     pair = load_case(spec.case)
-    t0 = time.perf_counter()
+    if options is None:
+        options = {"rpm": rpm_range, "omega": omega_range, "points": n_points, "metric": metric,
+                   "harmonics": n_harmonics, "zeta": zeta}
+        options = {k: (list(v) if isinstance(v, tuple) else v) for k, v in options.items()}
+    opt = dr.parse_options(options, pair, spec.samples)  # validation first
+    rpm_range, omega_range, n_points, metric = opt["rpm_range"], opt["omega_range"], opt["n_points"], opt["metric"]
+    n_harmonics, zeta = opt["n_harmonics"], opt["zeta"]
+    build_algorithm(spec, make_dynamic_problem(pair, variables=spec.variables, relief=spec.relief,
+                                               rpm_range=rpm_range, omega_range=omega_range, n_points=n_points,
+                                               metric=metric, n_harmonics=n_harmonics, samples=spec.samples,
+                                               zeta=zeta, stiffness=spec.stiffness))  # validates the algorithm
+    ident = run_identity(spec, extra=options, pair=pair)
+    out = lock = None
+    if out_dir is not None:
+        out = prepare_out_dir(out_dir)
+        lock = RunLock(out).acquire()
     client = cluster = pool = None
     try:
+        if out is not None:
+            for stale in out.glob(".*.tmp"):  # this process holds the lock: no live writer owns one
+                stale.unlink(missing_ok=True)
+            stored = read_identity(out) if resume else None
+            if resume and stored is None and (out / CHECKPOINT).exists() and not trust:
+                raise GearmodInputError("--resume", f"{out} has a checkpoint but no identity.json: delete "
+                                                    f"{CHECKPOINT} to restart it from its seed")
+            if stored is not None:
+                check_identity(stored, ident, out)
+            if not resume:
+                (out / CHECKPOINT).unlink(missing_ok=True)
+            if not resume or stored is None:
+                write_spec(out, spec, options)
+                write_identity(out, ident)
         if dask:
             from dask.distributed import Client, LocalCluster
             from pymoo.parallelization.dask import DaskParallelization
@@ -134,30 +174,16 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
                                     n_harmonics=n_harmonics, samples=spec.samples, zeta=zeta,
                                     torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None),
                                     stiffness=spec.stiffness, elementwise_runner=runner)
+        dr.check_model(prob)  # a setting the model refuses is an input error, not a penalty value
         algo_problem = GrayBinaryProblem(prob) if spec.resolved_encoding == "binary" else prob
         algorithm, termination = build_algorithm(spec, prob)
         if spec.evals is None and spec.generations is None:
             termination = ("n_eval", DEFAULT_DYNAMIC_EVALS)
-        history = []
-        flagged = {"count": 0}
-
-        def cb(alg):
-            # the designs evaluated in this generation: the offspring (the initial population first)
-            pop = alg.off if (getattr(alg, "off", None) is not None and alg.n_gen > 1) else alg.pop
-            F = pop.get("F")
-            G = pop.get("G")
-            ok = (G <= 0).all(axis=1) if G is not None and G.size else np.ones(len(F), dtype=bool)
-            flagged["count"] += int((~ok).sum())
-            cur = float(F[ok, 0].min()) if ok.any() else math.inf
-            prev = history[-1]["best"] if history and history[-1]["best"] is not None else math.inf
-            best = min(prev, cur)
-            history.append({"n_evals": int(alg.evaluator.n_eval), "best": best if math.isfinite(best) else None})
-            if progress:
-                import sys
-
-                sys.stderr.write(f"dynamic {spec.algorithm}: {alg.evaluator.n_eval} evals, best {best:.4f}\n")
-
-        res = minimize(algo_problem, algorithm, termination, seed=int(spec.seed), callback=cb)
+        res, monitor = dr.minimize_resumable(algo_problem, algorithm, termination, seed=int(spec.seed),
+                                             monitor=dr.DynamicMonitor(spec.algorithm, ident["spec_hash"]),
+                                             out=out, resume=resume, trust=trust, progress=progress,
+                                             stop_after=_stop_after)
+        history, flagged = monitor.history, {"count": monitor.flagged}
         X = res.X if res.X is not None else res.pop.get("X")[0]
         x = algo_problem.decode(np.atleast_2d(X))[0] if isinstance(algo_problem, GrayBinaryProblem) else np.asarray(X)
         n_evals = int(res.algorithm.evaluator.n_eval)
@@ -172,6 +198,8 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
             client.close()
         if cluster is not None:
             cluster.close()
+        if lock is not None and sys.exc_info()[0] is not None:  # an error: free the folder now
+            lock.release()
     space = prob.space
     mods = space.to_modifications(x, label="best")
     model = ContactModel(pair, ContactSettings(samples=spec.samples, stiffness=spec.stiffness))
@@ -181,7 +209,7 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
     record = {
         "case": pair.name, "algorithm": spec.algorithm, "encoding": spec.resolved_encoding,
         "objective": "dynamic", "seed": int(spec.seed), "n_evals": n_evals,
-        "seconds": time.perf_counter() - t0, "versions": versions(),
+        "seconds": monitor.seconds(), "versions": versions(),
         "evaluation": "sampled" if spec.samples is not None else "converged",
         "best": {"params": space.params(x), "dynamic_peak": peak, "dynamic_failed_fraction": g,
                  "dynamic_reason": reason or None,
@@ -201,10 +229,16 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        f = out / "best_design.toml"
-        atomic_write_text(f, space.design_toml(x, label="best"))
-        record["design_file"] = str(f)
+        if g <= 0 and res.X is not None:  # an infeasible "best" is no design to write
+            f = out / "best_design.toml"
+            atomic_write_text(f, space.design_toml(x, label="best"))
+            record["design_file"] = str(f)
         import json
 
         atomic_write_text(out / "record.json", json.dumps(_finite(record), indent=1, default=str, allow_nan=False))
+    if lock is not None:
+        lock.release()
+    if g > 0 or res.X is None:
+        raise GearmodExit(INFEASIBLE, f"no feasible design: {reason or 'every design was flagged'} "
+                                      f"(record{'' if out_dir is None else ' in ' + str(out_dir)})")
     return _finite(record)

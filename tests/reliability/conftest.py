@@ -26,6 +26,11 @@ import pytest
 from hypothesis import HealthCheck, Phase, settings
 
 ROOT = Path(__file__).resolve().parents[2]
+# the checkpoint key (gearmod.problems.identity) of this test session: never the user's own
+if not os.environ.get("GEARMOD_CHECKPOINT_KEY"):
+    import tempfile
+
+    os.environ["GEARMOD_CHECKPOINT_KEY"] = str(Path(tempfile.mkdtemp(prefix="gearmod-key-")) / "checkpoint.key")
 FUZZ_COUNTS: Counter = Counter()
 SLOW_FACTOR = 10  # the slow profile runs this many times more examples
 

@@ -46,8 +46,16 @@ def _mtime(p: Path):
     return st.st_ino, st.st_mtime_ns, st.st_size
 
 
+def _env(every_generation: bool = True) -> dict:
+    """Subprocess environment; checkpoints after every generation, so that kills fall part way."""
+    env = subprocess_env()
+    if every_generation:
+        env["GEARMOD_CHECKPOINT_SECONDS"] = "0"
+    return env
+
+
 def _start(argv, cwd):
-    return subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=subprocess_env())
+    return subprocess.Popen(argv, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=_env())
 
 
 def _kill_after_checkpoints(proc, ckpt: Path, n_replacements: int) -> bool:
@@ -75,8 +83,13 @@ def _assert_no_corrupt_files(out: Path):
     for f in out.iterdir():
         if f.name.startswith(".") and f.name.endswith(".tmp"):
             continue  # a write cut by SIGKILL before os.replace: never read under a final name
+        if f.name == ".gearmod.lock":  # the run folder's advisory lock (released by the kernel on SIGKILL)
+            continue
         if f.name == "checkpoint.pkl":
-            alg = pickle.loads(f.read_bytes())
+            from gearmod.problems.identity import verify
+
+            ident = json.loads((out / "identity.json").read_text())
+            alg = pickle.loads(verify(f.read_bytes(), f, ident["spec_hash"]))  # signed by this user's key
             assert alg.callback is not None and alg.n_iter >= 1
         elif f.suffix == ".json":
             json.loads(f.read_text())

@@ -1,0 +1,252 @@
+"""Run identity and authenticated checkpoints (issue 12; docs/contract.md#resuming-a-run).
+
+Identity. Every run folder holds ``identity.json``: the gearmod version, the algorithm, the run's
+settings (the :class:`~gearmod.problems.runspec.RunSpec` fields but the case, plus the dynamic
+objective's options), the case name and the case digest (SHA-256 of the canonical case TOML,
+:func:`gearmod.spec.case_to_toml`), and ``spec_hash``, the SHA-256 of all of them. The hash is also
+written into every checkpoint. ``--resume`` rebuilds the identity from ``spec.json`` and the CASE given
+and refuses, in one line naming what differs, a folder whose identity, spec or checkpoint disagree.
+
+Authentication. A checkpoint is a pickle (the pymoo algorithm is a large object graph); unpickling
+runs code, so a checkpoint is signed: ``MAGIC``, one JSON header line ``{"spec_hash", "hmac"}``, then
+the pickle; the HMAC-SHA256 covers the spec hash and the pickle and is keyed with a per-user key kept
+outside every run folder, ``$GEARMOD_CHECKPOINT_KEY`` (a file path) or
+``$XDG_CONFIG_HOME/gearmod/checkpoint.key`` (``~/.config/gearmod/checkpoint.key``), 32 random bytes
+created with mode 0600 on first use. The signature is verified BEFORE anything is unpickled; a
+checkpoint made by another user or on another machine (another key) is refused unless
+``--trust-checkpoint`` is given, which states that the folder's author is trusted to run code as you.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import hmac
+import json
+import os
+import secrets
+from pathlib import Path
+
+from ..errors import GearmodInputError
+from ..exit_status import OS, GearmodExit
+
+MAGIC = b"gearmod-checkpoint-v1\n"
+IDENTITY_FILE = "identity.json"
+TRUST_FLAG = "--trust-checkpoint"
+MAX_HEADER_BYTES = 4096
+
+
+# --------------------------------------------------------------------------- identity
+def _sha256(text: str) -> str:
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def case_digest(pair) -> str:
+    """SHA-256 of the canonical TOML of a case (:func:`gearmod.spec.case_to_toml`)."""
+    from ..spec import case_to_toml, load_case
+
+    return _sha256(case_to_toml(load_case(pair)))
+
+
+def gearmod_version() -> str:
+    from .records import versions
+
+    return versions()["gearmod"]
+
+
+def run_identity(spec, extra: dict | None = None, pair=None) -> dict:
+    """The identity of a run (module docstring); ``extra``: objective-specific options (dynamic)."""
+    settings = {k: v for k, v in spec.to_json().items() if k not in ("case", "label")}
+    if extra:
+        settings["options"] = extra
+    ident = {
+        "gearmod": gearmod_version(),
+        "algorithm": spec.algorithm,
+        "settings": settings,
+        "case": spec.case_name,
+        "case_digest": case_digest(spec.case if pair is None else pair),
+    }
+    ident["spec_hash"] = _sha256(json.dumps(ident, sort_keys=True, separators=(",", ":")))
+    return ident
+
+
+def _differences(stored: dict, current: dict, prefix: str = ""):
+    for k in sorted(set(stored) | set(current)):
+        if k == "spec_hash":
+            continue
+        a, b = stored.get(k), current.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            yield from _differences(a, b, f"{prefix}{k}.")
+        elif a != b:
+            yield f"{prefix}{k}", a, b
+
+
+def check_identity(stored: dict, current: dict, where: Path) -> None:
+    """Refuse (one line naming the first difference) a run whose identity differs from ``current``."""
+    diffs = list(_differences(stored, current))
+    if not diffs:
+        return
+    key, a, b = diffs[0]
+    what = {"case_digest": "the CASE given is not the case of this run (its content differs)",
+            "gearmod": "the run was made by another gearmod version"}.get(key, f"{key} differs")
+    more = f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else ""
+    raise GearmodInputError("--resume", f"{where} belongs to another run: {what}: stored {a!r}, "
+                                        f"now {b!r}{more}")
+
+
+def write_identity(out: Path, ident: dict) -> Path:
+    from ..io import atomic_write_text
+
+    return atomic_write_text(Path(out) / IDENTITY_FILE, json.dumps(ident, indent=2, sort_keys=True))
+
+
+def read_identity(out: Path) -> dict | None:
+    p = Path(out) / IDENTITY_FILE
+    if not p.exists():
+        return None
+    try:
+        d = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise GearmodInputError("--resume", f"{p} is damaged ({type(e).__name__}: {e})") from None
+    if not isinstance(d, dict) or not isinstance(d.get("spec_hash"), str):
+        raise GearmodInputError("--resume", f"{p} is not a gearmod run identity")
+    return d
+
+
+# --------------------------------------------------------------------------- the key
+def key_path() -> Path:
+    env = os.environ.get("GEARMOD_CHECKPOINT_KEY")
+    if env:
+        return Path(env)
+    base = os.environ.get("XDG_CONFIG_HOME") or os.path.join(os.path.expanduser("~"), ".config")
+    return Path(base) / "gearmod" / "checkpoint.key"
+
+
+def user_key() -> bytes:
+    """The per-user checkpoint key (created 0600 on first use); GearmodExit(OS) if it cannot be."""
+    p = key_path()
+    try:
+        try:
+            data = p.read_bytes()
+        except FileNotFoundError:
+            p.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+            try:
+                fd = os.open(p, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+            except FileExistsError:  # another run created it meanwhile
+                return p.read_bytes()
+            with os.fdopen(fd, "wb") as f:
+                f.write(secrets.token_bytes(32))
+                f.flush()
+                os.fsync(f.fileno())
+            data = p.read_bytes()
+    except OSError as e:
+        raise GearmodExit(OS, f"checkpoint key {p}: {e.strerror or e} (set XDG_CONFIG_HOME or "
+                              "GEARMOD_CHECKPOINT_KEY to a writable place outside the run folder)") from None
+    if len(data) < 16:
+        raise GearmodExit(OS, f"checkpoint key {p} is too short ({len(data)} bytes): delete it to make a new one")
+    return data
+
+
+def _mac(key: bytes, spec_hash: str, payload: bytes) -> str:
+    return hmac.new(key, spec_hash.encode("ascii") + b"\n" + payload, hashlib.sha256).hexdigest()
+
+
+# --------------------------------------------------------------------------- signed blobs
+def sign(payload: bytes, spec_hash: str) -> bytes:
+    """The checkpoint file's bytes: MAGIC, header line, payload."""
+    header = json.dumps({"spec_hash": spec_hash, "hmac": _mac(user_key(), spec_hash, payload)})
+    return MAGIC + header.encode("ascii") + b"\n" + payload
+
+
+def verify(blob: bytes, path: Path, spec_hash: str, *, trust: bool = False) -> bytes:
+    """The payload of a signed checkpoint, verified BEFORE it is unpickled (module docstring)."""
+    if not blob.startswith(MAGIC):
+        if trust:
+            return blob  # a foreign or older unsigned pickle, explicitly trusted
+        raise GearmodInputError("--resume", f"{path} is not a signed gearmod checkpoint; it is not unpickled "
+                                            f"(unpickling runs code): pass {TRUST_FLAG} only if you trust its "
+                                            "author, or delete it to restart the run from its seed")
+    rest = blob[len(MAGIC):]
+    nl = rest.find(b"\n", 0, MAX_HEADER_BYTES)
+    try:
+        if nl < 0:
+            raise ValueError("no header line")
+        header = json.loads(rest[:nl].decode("ascii"))
+        stored_hash, mac = str(header["spec_hash"]), str(header["hmac"])
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as e:
+        raise GearmodInputError("--resume", f"{path} is damaged (bad header: {e}); delete it to restart the "
+                                            "run from its seed") from None
+    payload = rest[nl + 1:]
+    if stored_hash != spec_hash:
+        raise GearmodInputError("--resume", f"{path} belongs to another run (spec hash {stored_hash[:12]}…, "
+                                            f"this run's is {spec_hash[:12]}…): it is not resumed")
+    if not hmac.compare_digest(mac, _mac(user_key(), stored_hash, payload)):
+        if trust:
+            return payload
+        raise GearmodInputError("--resume", f"{path}: signature does not match your checkpoint key ({key_path()}): "
+                                            "made by another user or machine, or altered; it is not unpickled. "
+                                            f"Pass {TRUST_FLAG} only if you trust its author to run code as you")
+    return payload
+
+
+# --------------------------------------------------------------------------- flags on --resume
+#: flags that may be given with ``--resume`` and differ from the run's (docs/contract.md#resuming-a-run):
+#: they change how the run is shown or where it computes, never what it computes
+RESUME_FREE_FLAGS = ("--plot", "--json", "--no-progress", "--dask", "--trust-checkpoint")
+
+# dest -> (flag, default of the parser, spec field | ("options", key))
+_RESUME_CHECKED = {
+    "objective": ("--objective", "ppte", "objective"),
+    "algorithm": ("--algorithm", "ga", "algorithm"),
+    "encoding": ("--encoding", None, "resolved_encoding"),
+    "variables": ("--variables", "8", "variables"),
+    "relief": ("--relief", "linear", "relief"),
+    "robust": ("--robust", None, "robust"),
+    "samples": ("--samples", None, "samples"),
+    "stiffness": ("--stiffness", "analytical", "stiffness"),
+    "max_pressure": ("--max-pressure", None, "max_pressure_MPa"),
+    "seed": ("--seed", None, "seed"),
+    "pop": ("--pop", None, "pop"),
+    "generations": ("--generations", None, "generations"),
+    "evals": ("--evals", None, "evals"),
+    "dyn_rpm": ("--rpm", None, ("options", "rpm")),
+    "dyn_omega": ("--omega", None, ("options", "omega")),
+    "dyn_points": ("--points", None, ("options", "points")),
+    "dyn_metric": ("--metric", None, ("options", "metric")),
+    "dyn_harmonics": ("--harmonics", None, ("options", "harmonics")),
+    "dyn_zeta": ("--zeta", None, ("options", "zeta")),
+}
+
+
+def check_resume_flags(args, spec, options: dict | None, out: Path) -> None:
+    """Refuse a flag given with ``--resume`` that differs from the run's own (one line naming it)."""
+    from ..cli_args import torques_of
+
+    free = ", ".join(RESUME_FREE_FLAGS)
+
+    def refuse(flag, stored, given):
+        raise GearmodInputError(flag, f"differs from the run being resumed ({out} was made with {stored!r}, "
+                                      f"given {given!r}); with --resume only {free} may change")
+
+    for dest, (flag, default, field) in _RESUME_CHECKED.items():
+        given = getattr(args, dest, default)
+        if given is None or given == default:
+            continue
+        if isinstance(field, tuple):
+            stored = (options or {}).get(field[1])
+        else:
+            stored = getattr(spec, field)
+        if isinstance(stored, float) or isinstance(given, float):
+            same = stored is not None and float(stored) == float(given)
+        else:
+            same = str(stored) == str(given)
+        if not same:
+            refuse(flag, stored, given)
+    given_t = torques_of(args)
+    if given_t and tuple(float(t) for t in given_t) != tuple(float(t) for t in (spec.torques_Nm or ())):
+        refuse("--torques" if getattr(args, "torques", None) else "--torque", spec.torques_Nm, tuple(given_t))
+    for dest, flag in (("design", "--design"), ("unmodified", "--unmodified"), ("baseline", "--baseline")):
+        if getattr(args, dest, None):
+            raise GearmodInputError(flag, "the start design belongs to the run: not with --resume")
+    o = getattr(args, "out", None)
+    if o is not None and Path(o).resolve() != Path(out).resolve():
+        raise GearmodInputError("--out", f"--resume continues in its own folder {out}, not {o}")
