@@ -270,9 +270,11 @@ def _one_line(text) -> str:
 
 
 def _check_paths_first(args) -> None:
-    """--plot of every command is checked before any computation (issue 12); so is --out not a folder."""
+    """Size flags (gearmod.limits), --plot and --out of every command are checked before any computation."""
+    from .limits import check_size_flags
     from .paths import check_plot_path
 
+    check_size_flags(args)
     if getattr(args, "plot", None):
         check_plot_path(args.plot)
     out = getattr(args, "out", None)

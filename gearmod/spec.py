@@ -362,9 +362,6 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
     if not isinstance(label, str):
         raise GearmodInputError("design.label", f"must be a string, got {label!r}")
     _check_text(label, "design.label")
-    if "pinion" not in data and "gear" not in data:  # an empty file is no design (issue 12), not "unmodified"
-        raise GearmodInputError("--design", f"{p} defines no modifications (no [pinion] or [gear] table); "
-                                            "use --unmodified for the pair without modifications")
     mods = parse_modifications(data, "", label=label)
     if pair is not None:
         if "case" in data and data["case"] != pair.name:
@@ -372,6 +369,9 @@ def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications
         geo = pair_geometry(pair)
         for which in ("pinion", "gear"):
             validate_gear_modifications(mods.of(which), geo.gear(which), which)
+    if "pinion" not in data and "gear" not in data:  # an empty file is no design (issue 12), not "unmodified"
+        raise GearmodInputError("--design", f"{p} defines no modifications (no [pinion] or [gear] table); "
+                                            "use --unmodified for the pair without modifications")
     return mods
 
 

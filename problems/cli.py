@@ -379,7 +379,7 @@ def run_map(args) -> dict:
     else:
         prob = make_problem(pair, objective, torques_Nm=torques, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
-        ix, iy = prob.space.index(xname), prob.space.index(yname) if yname != RELIEF_SCALE else None
+        ix, iy = prob.space.index(xname, "--x"), prob.space.index(yname, "--y") if yname != RELIEF_SCALE else None
         if iy is None:
             raise GearmodInputError("--y", f"'{RELIEF_SCALE}' is for a Harris map (--x torque)")
         if ix == iy:
@@ -430,7 +430,7 @@ def _family(prob, base, yname: str, n: int):
         X = np.repeat(base[None, :], n, axis=0)
         X[:, mags] = np.clip(base[mags][None, :] * yv[:, None], prob.xl[mags], prob.xu[mags])
         return yv, X
-    iy = prob.space.index(yname)
+    iy = prob.space.index(yname, "--y")
     yv = np.linspace(prob.xl[iy], prob.xu[iy], n)
     X = np.repeat(base[None, :], n, axis=0)
     X[:, iy] = yv

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import GearmodInputError
+from ..limits import MAX_POINTS
 from ..spec import N_HARMONICS_RANGE
 
-MAX_POINTS = 2000  # speeds per sweep: each is a shooting/integration of the model (time, not memory)
 METRICS = ("semi_amplitude", "dynamic_factor")
 OPTION_KEYS = ("rpm", "omega", "points", "metric", "harmonics", "zeta")
 

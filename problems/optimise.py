@@ -43,27 +43,27 @@ def run_optimisation(
     signature checked; ``trust`` accepts a checkpoint signed with another key).
     """
     problem, algo_problem = build_problem(spec, model)  # validates the spec before any folder is made
+    from_checkpoint = (resume and out_dir is not None and spec.algorithm not in RERUN_ON_RESUME
+                       and (Path(out_dir) / CHECKPOINT).exists())
+    fresh = None if from_checkpoint else build_algorithm(spec, problem)  # validates the algorithm's options
     out = None if out_dir is None else prepare_out_dir(out_dir)
     lock = None if out is None else RunLock(out).acquire()
     try:
-        return _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_problem)
+        return _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_problem, fresh)
     finally:
         if lock is not None:
             lock.release()
 
 
-def _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_problem) -> dict:
+def _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_problem, fresh) -> dict:
     from .identity import check_identity, read_identity, run_identity, write_identity
 
     decode = algo_problem.decode if isinstance(algo_problem, GrayBinaryProblem) else (lambda X: X)
-    fresh = None
     # CMA-ES (pymoo's vendored cma) does not continue correctly from an unpickled state: it is
     # resumed by re-running from its seed, which gives the same result (the run is deterministic)
     resuming = resume  # the identity is checked even when the run is re-run from its seed
     if spec.algorithm in RERUN_ON_RESUME:
         resume = False
-    if not (resume and out is not None and (out / CHECKPOINT).exists()):
-        fresh = build_algorithm(spec, problem)  # validates everything before anything is written
     ident = None
     if out is not None:
         ident = run_identity(spec, pair=problem.pair)
@@ -106,7 +106,7 @@ def _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_p
         finally:
             monitor.close()
     else:
-        algorithm, termination = fresh
+        algorithm, termination = fresh if fresh is not None else build_algorithm(spec, problem)
         ref = reference_point(problem) if problem.n_obj > 1 else None
         if termination is None:
             total, unit = len(algorithm.steps), "grid"

@@ -184,12 +184,34 @@ class DesignSpace:
     def _bounds(self) -> tuple[np.ndarray, np.ndarray]:
         raise NotImplementedError
 
-    def index(self, name: str) -> int:
+    def index(self, name: str, field: str = "parameter") -> int:
+        """Position of a parameter; ``field`` names the user's flag in the error (``--x``, ``--y``)."""
         if name not in self.names:
             raise GearmodInputError(
-                "parameter", f"unknown parameter {name!r} (this space has: {', '.join(self.names)})"
+                field, f"unknown parameter {name!r} (this space has: {', '.join(self.names)})"
             )
         return self.names.index(name)
+
+    def bound_errors(self, X, rtol: float = 1e-9) -> list[str | None]:
+        """Per design vector: None inside the bounds, else why not, in the parameter's own units.
+
+        A vector beyond the bounds (a tip-relief start above the tip, a root-relief start below the
+        form point, ...) is not a design of this space (issue 12): the problems turn it into a
+        constraint violation with this reason, and :meth:`design_toml` refuses it. ``rtol`` (of each
+        range) absorbs rounding of vectors placed on a bound.
+        """
+        X = self._check_X(X)
+        xl, xu = self._bounds()
+        tol = rtol * np.maximum(1.0, np.abs(xu - xl))
+        out: list[str | None] = [None] * len(X)
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(X) | (X < xl - tol) | (X > xu + tol)
+        for i in np.flatnonzero(bad.any(axis=1)):
+            j = int(np.flatnonzero(bad[i])[0])
+            unit = {"1": ""}.get(self.units[j], f" {self.units[j]}")
+            out[i] = (f"{self.names[j]} = {X[i, j]:g}{unit} is outside the design space "
+                      f"[{xl[j]:g}, {xu[j]:g}]{unit}")
+        return out
 
     # ---- maps
     def decode(self, X) -> tuple[np.ndarray, np.ndarray]:
@@ -232,7 +254,11 @@ class DesignSpace:
         return {n: float(v) for n, v in zip(self.names, x, strict=True)}
 
     def design_toml(self, x, label: str = "design") -> str:
-        """A DESIGN file (docs/contract.md) for one design vector."""
+        """A DESIGN file (docs/contract.md) for one design vector inside the bounds (else GearmodInputError)."""
+        err = self.bound_errors(x, rtol=1e-6)[0]
+        if err is not None:
+            raise GearmodInputError(err.split(" = ", 1)[0], "the design " + err.split(" = ", 1)[1]
+                                    .replace(" is outside", " lies outside") + ": no DESIGN file is written")
         return design_to_toml(self.to_modifications(x, label), self.pair.name)
 
     def _row_of(self, mods: Modifications) -> np.ndarray:

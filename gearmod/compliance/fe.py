@@ -328,9 +328,27 @@ def save_table(tab: GearFETable, path: Path) -> None:
     os.replace(tmp, path)
 
 
+class DamagedTable(ValueError):
+    """An FE table file that cannot be read or fails its checks (issue 12)."""
+
+
 def load_table(path: Path) -> GearFETable:
-    with np.load(path, allow_pickle=False) as d:
-        return GearFETable(d["roll_rad"], d["self_q"], d["cross_q"], d["depth_m"], json.loads(str(d["meta"])))
+    """Read an FE table; :class:`DamagedTable` when the file is truncated, foreign or inconsistent."""
+    import zipfile
+
+    try:
+        with np.load(path, allow_pickle=False) as d:
+            tab = GearFETable(d["roll_rad"], d["self_q"], d["cross_q"], d["depth_m"], json.loads(str(d["meta"])))
+    except (zipfile.BadZipFile, OSError, EOFError, KeyError, ValueError, TypeError) as e:
+        raise DamagedTable(f"{path}: {type(e).__name__}: {e}") from None
+    n = tab.roll_rad.shape[0] if tab.roll_rad.ndim == 1 else -1
+    ok = (n >= 2 and tab.self_q.shape == (n,) and tab.depth_m.shape == (n,) and tab.cross_q.ndim == 3
+          and tab.cross_q.shape[1:] == (n, n) and isinstance(tab.meta, dict)
+          and tab.meta.get("version") == FE_VERSION and np.all(np.isfinite(tab.roll_rad))
+          and np.all(np.isfinite(tab.self_q)) and np.all(tab.self_q > 0) and np.all(np.isfinite(tab.depth_m)))
+    if not ok:
+        raise DamagedTable(f"{path}: inconsistent shapes, values or version")
+    return tab
 
 
 def gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_roll: int = N_ROLL,
@@ -341,7 +359,21 @@ def gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_roll: int
     for d in (DATA_DIR, cache_dir()):
         f = d / name
         if f.exists():
-            return load_table(f)
+            try:
+                return load_table(f)
+            except DamagedTable as e:
+                if d == DATA_DIR:  # a shipped table: the installation is damaged
+                    from ..exit_status import OS, GearmodExit
+
+                    raise GearmodExit(OS, f"the FE table shipped with gearmod is damaged ({e}): reinstall "
+                                          "gearmod") from None
+                import sys
+
+                sys.stderr.write(f"gearmod: the FE cache file {f} is damaged; rebuilding it\n")
+                try:
+                    f.unlink()
+                except OSError:
+                    pass
     if not build:
         raise FileNotFoundError(name)
     require_fe()

@@ -77,7 +77,35 @@ PROFILES = [pytest.param(False, id="ci"),
                 not LONG, reason="long fuzz profile: set GEARMOD_FUZZ_LONG=1 (and -m slow)")])]
 
 
+# --------------------------------------------------------------------------- red-team counts (issue 12)
+REDTEAM_CLASSES = ("1 run identity", "2 untrusted checkpoints", "3 dynamic objective", "4 output paths",
+                   "5 bounded inputs", "6 values accepted but wrong", "7 API bounds", "8 messages")
+GOOD_OUTCOMES = ("refused", "accepted")
+BAD_OUTCOMES = ("traceback", "hang", "silent_wrong", "data_loss")
+REDTEAM: dict = {c: Counter() for c in REDTEAM_CLASSES}
+
+
+def redteam(cls: str, outcome: str) -> str:
+    """Count one hostile case of class ``cls`` (a REDTEAM_CLASSES prefix such as "3") and its outcome."""
+    full = next(c for c in REDTEAM_CLASSES if c.startswith(cls))
+    assert outcome in GOOD_OUTCOMES + BAD_OUTCOMES, outcome
+    REDTEAM[full]["tried"] += 1
+    REDTEAM[full][outcome] += 1
+    return outcome
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    if any(REDTEAM[c]["tried"] for c in REDTEAM_CLASSES):
+        tr = terminalreporter
+        tr.section("gearmod red-team cases per class (issue 12)")
+        cols = ("tried",) + GOOD_OUTCOMES + BAD_OUTCOMES
+        tr.write_line(f"{'class':30s}" + "".join(f"{c:>13s}" for c in cols))
+        for c in REDTEAM_CLASSES:
+            tr.write_line(f"{c:30s}" + "".join(f"{REDTEAM[c][k]:13d}" for k in cols))
+        tot = Counter()
+        for c in REDTEAM_CLASSES:
+            tot.update(REDTEAM[c])
+        tr.write_line(f"{'total':30s}" + "".join(f"{tot[k]:13d}" for k in cols))
     if FUZZ_COUNTS:
         tr = terminalreporter
         tr.section("gearmod fuzz cases (hypothesis examples run)")

@@ -1,0 +1,51 @@
+"""Upper bounds of the CLI's size flags, from memory estimates (issue 12; docs/contract.md#file-limits).
+
+Without bounds ``--samples 1e9`` or ``--pop 1e9`` ran out of memory (more than 4 GB) or raised
+deep inside NumPy. Each bound is refused before any computation with one line naming the flag.
+
+Memory of the contact analysis, measured (``/usr/bin/time -f %M gearmod analyze tractor28x43
+--samples M --json``, 10 slices): 139 MB at M = 16384, 390 MB at M = 65536, i.e. about
+:data:`BYTES_PER_SAMPLE_SLICE` = 520 bytes per sample and face slice above a ~60 MB base. The
+estimate ``samples × slices × 520 B`` (× the population for ``optimize``, whose kernel evaluates a
+generation at once: an assumption, the rows are independent) is bounded by :data:`MAX_ESTIMATE_BYTES`.
+"""
+
+from __future__ import annotations
+
+from .errors import GearmodInputError
+
+BYTES_PER_SAMPLE_SLICE = 520  # measured, see the module docstring
+MAX_ESTIMATE_BYTES = 2 * 1024**3  # 2 GiB
+MAX_SAMPLES = 65536  # 390 MB measured with 10 slices
+MAX_SLICES = 200
+MAX_POP = 10000
+MAX_GENERATIONS = 1_000_000
+MAX_EVALS = 100_000_000
+MAX_POINTS = 2000  # speeds per sweep; each is an integration of the dynamic model
+MAX_HARMONICS = 50  # gearmod.spec_types.N_HARMONICS_RANGE
+
+
+def _int(args, dest):
+    v = getattr(args, dest, None)
+    return v if isinstance(v, int) and not isinstance(v, bool) else None
+
+
+def check_size_flags(args) -> None:
+    """Refuse a size flag above its bound, or a combination whose memory estimate exceeds the limit."""
+    for dest, flag, hi in (("samples", "--samples", MAX_SAMPLES), ("slices", "--slices", MAX_SLICES),
+                           ("pop", "--pop", MAX_POP), ("generations", "--generations", MAX_GENERATIONS),
+                           ("evals", "--evals", MAX_EVALS), ("points", "--points", MAX_POINTS),
+                           ("dyn_points", "--points", MAX_POINTS), ("harmonics", "--harmonics", MAX_HARMONICS),
+                           ("dyn_harmonics", "--harmonics", MAX_HARMONICS)):
+        v = _int(args, dest)
+        if v is not None and v > hi:
+            raise GearmodInputError(flag, f"{v} is above the limit {hi} (docs/contract.md#file-limits)")
+    samples = _int(args, "samples")
+    if samples is not None:
+        slices = _int(args, "slices") or 10
+        rows = _int(args, "pop") or 1
+        est = samples * slices * rows * BYTES_PER_SAMPLE_SLICE
+        if est > MAX_ESTIMATE_BYTES:
+            what = "--samples × --slices" + (" × --pop" if rows > 1 else "")
+            raise GearmodInputError("--samples", f"{what} needs about {est / 1024**3:.1f} GiB (limit "
+                                                 f"{MAX_ESTIMATE_BYTES / 1024**3:g} GiB): use fewer samples")
