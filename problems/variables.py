@@ -259,6 +259,7 @@ class DesignSpace:
         if err is not None:
             raise GearmodInputError(err.split(" = ", 1)[0], "the design " + err.split(" = ", 1)[1]
                                     .replace(" is outside", " lies outside") + ": no DESIGN file is written")
+        x = np.clip(np.asarray(x, dtype=float).reshape(-1), self.xl, self.xu)  # rounding onto a bound: on it
         return design_to_toml(self.to_modifications(x, label), self.pair.name)
 
     def _row_of(self, mods: Modifications) -> np.ndarray:

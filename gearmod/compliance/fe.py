@@ -337,7 +337,7 @@ def load_table(path: Path) -> GearFETable:
     import zipfile
 
     try:
-        with np.load(path, allow_pickle=False) as d:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as d:  # our handle: closed on a bad zip too
             tab = GearFETable(d["roll_rad"], d["self_q"], d["cross_q"], d["depth_m"], json.loads(str(d["meta"])))
     except (zipfile.BadZipFile, OSError, EOFError, KeyError, ValueError, TypeError) as e:
         raise DamagedTable(f"{path}: {type(e).__name__}: {e}") from None
