@@ -6,7 +6,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import pytest
 from hypothesis import strategies as st
@@ -14,7 +13,7 @@ from hypothesis import strategies as st
 from gearmod.exit_status import OS
 
 from .conftest import PROFILES, PY, builtin_toml, fuzz, redteam, subprocess_env, to_toml
-from .redteam import HANG_S, assert_unchanged, cli_case, digest_tree, sub_case
+from .redteam import assert_unchanged, cli_case, digest_tree, sub_case
 
 TINY = ["--samples", "15", "--pop", "4", "--generations", "1"]
 
@@ -166,9 +165,7 @@ def test_fifo_case_and_design_do_not_block(tmp_path):
 @pytest.mark.parametrize("dev", ["/dev/zero", "/dev/urandom"])
 def test_character_device_is_not_read(tmp_path, dev):
     """Issue: a character device as CASE filled memory at 0.5 GB/s."""
-    t = time.monotonic()
-    sub_case("5", ["show", dev], tmp_path, field="CASE")
-    assert time.monotonic() - t < HANG_S
+    sub_case("5", ["show", dev], tmp_path, field="CASE")  # a read of the device would exceed HANG_S (a hang)
 
 
 def test_folder_large_file_and_deep_nesting_are_refused(tmp_path, capsys):
