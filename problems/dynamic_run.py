@@ -83,6 +83,10 @@ def check_model(prob) -> None:
     try:
         prob.design_model(prob.space.baseline_x())
     except GearmodInputError as e:
+        if e.field == "backlash_half_m":
+            from ..dynamics.cli import NO_BACKLASH
+
+            raise GearmodInputError("pair.centre_distance_mm", NO_BACKLASH) from None
         raise GearmodInputError(_MODEL_FIELDS.get(e.field, e.field), e.reason) from None
 
 

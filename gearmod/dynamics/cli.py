@@ -53,6 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return parser
 
 
+NO_BACKLASH = ("the pair has no backlash (j_t = 0 from the tooth thicknesses and the centre distance): the "
+               "dynamic model needs a backlash b > 0")
 _FIELD_TO_OPTION = {"zeta": "--zeta", "sigma_per_m": "--sigma", "n_harmonics": "--harmonics",
                     "smoothing": "--smoothing"}
 
@@ -65,6 +67,8 @@ def build_models(args, inputs_list: Sequence[DynamicInputs]) -> list[DynamicMode
             models.append(DynamicModel(inp, zeta=args.zeta, sigma_per_m=args.sigma,
                                        n_harmonics=args.harmonics, smoothing=args.smoothing))
         except GearmodInputError as exc:
+            if exc.field == "backlash_half_m":  # the user's field, not the model's (issue 12)
+                raise GearmodInputError("pair.centre_distance_mm", NO_BACKLASH) from exc
             if exc.field in _FIELD_TO_OPTION:
                 raise GearmodInputError(_FIELD_TO_OPTION[exc.field], exc.reason) from exc
             raise

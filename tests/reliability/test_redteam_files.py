@@ -249,3 +249,20 @@ def test_reading_is_bounded_in_size_and_kind(tmp_path):
     if sys.platform.startswith("linux"):
         with pytest.raises(GearmodInputError, match="regular file"):
             read_input_text("/dev/zero", "CASE")
+
+
+@pytest.mark.parametrize("err", [(28, "No space left on device"), (13, "Permission denied"),
+                                 (30, "Read-only file system")])
+def test_full_disk_or_unwritable_folder_is_one_line(tmp_path, capsys, monkeypatch, err):
+    """Issue: a full disk or an unwritable folder was a traceback. (Running as root, the tests cannot make a
+    folder unwritable; the OSError the system raises is injected at the record write.)"""
+    from gearmod.problems import records
+
+    def fail(path, text):
+        raise OSError(err[0], err[1], str(path))
+
+    monkeypatch.setattr(records, "atomic_write_text", fail)
+    out = tmp_path / "R"
+    _, _, msg = cli_case(capsys, "4", ["optimize", "tractor28x43", *TINY, "--out", out, "--json"], field=str(out),
+                         status=OS)
+    assert err[1] in msg

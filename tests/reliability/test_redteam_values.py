@@ -246,3 +246,17 @@ def test_corrupt_fe_cache_is_rebuilt_or_refused(tmp_path, monkeypatch, tractor):
     ok = e.value.status == OS and "reinstall" in e.value.message
     redteam("8", "refused" if ok else "silent_wrong")
     assert ok
+
+
+def test_no_backlash_names_the_users_field():
+    """Issue: with no backlash the dynamics failed naming an internal field (`backlash_half_m`)."""
+    import argparse
+
+    from gearmod.problems.dynamic_problem import SyntheticDesignFamily
+
+    from gearmod.dynamics.cli import build_models
+
+    inp = SyntheticDesignFamily(backlash_half_m=0.0)([0.5])
+    args = argparse.Namespace(zeta=0.01, sigma=1e8, harmonics=None, smoothing="tanh")
+    e = _refused("8", lambda: build_models(args, [inp]), "pair.centre_distance_mm")
+    assert "backlash" in e.reason and "backlash_half_m" not in str(e)
