@@ -125,6 +125,9 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    parser.add_argument("--trust-checkpoint", dest="trust_checkpoint", action="store_true",
+                        help="with --resume: accept a checkpoint signed by another user or machine (unpickling "
+                             "it runs code: only for a folder whose author you trust)")
     g = parser.add_argument_group("dynamic objective (--objective dynamic)")
     g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
                    help="pinion speed range [rpm] (default 500:22000)")

@@ -27,6 +27,11 @@ import pytest
 from hypothesis import HealthCheck, Phase, settings
 
 ROOT = Path(__file__).resolve().parents[2]
+# the checkpoint key (gearmod.problems.identity) of this test session: never the user's own
+if not os.environ.get("GEARMOD_CHECKPOINT_KEY"):
+    import tempfile
+
+    os.environ["GEARMOD_CHECKPOINT_KEY"] = str(Path(tempfile.mkdtemp(prefix="gearmod-key-")) / "checkpoint.key")
 FUZZ_COUNTS: Counter = Counter()
 VALID_COUNTS: Counter = Counter()  # examples that reached the success path
 SLOW_FACTOR = 10  # the slow profile runs this many times more examples
@@ -87,7 +92,35 @@ PROFILES = [pytest.param(False, id="ci")] + (
     [pytest.param(True, id="long", marks=[pytest.mark.slow])] if LONG else [])
 
 
+# --------------------------------------------------------------------------- red-team counts (issue 12)
+REDTEAM_CLASSES = ("1 run identity", "2 untrusted checkpoints", "3 dynamic objective", "4 output paths",
+                   "5 bounded inputs", "6 values accepted but wrong", "7 API bounds", "8 messages")
+GOOD_OUTCOMES = ("refused", "accepted")
+BAD_OUTCOMES = ("traceback", "hang", "silent_wrong", "data_loss")
+REDTEAM: dict = {c: Counter() for c in REDTEAM_CLASSES}
+
+
+def redteam(cls: str, outcome: str) -> str:
+    """Count one hostile case of class ``cls`` (a REDTEAM_CLASSES prefix such as "3") and its outcome."""
+    full = next(c for c in REDTEAM_CLASSES if c.startswith(cls))
+    assert outcome in GOOD_OUTCOMES + BAD_OUTCOMES, outcome
+    REDTEAM[full]["tried"] += 1
+    REDTEAM[full][outcome] += 1
+    return outcome
+
+
 def pytest_terminal_summary(terminalreporter, exitstatus, config):
+    if any(REDTEAM[c]["tried"] for c in REDTEAM_CLASSES):
+        tr = terminalreporter
+        tr.section("gearmod red-team cases per class (issue 12)")
+        cols = ("tried",) + GOOD_OUTCOMES + BAD_OUTCOMES
+        tr.write_line(f"{'class':30s}" + "".join(f"{c:>13s}" for c in cols))
+        for c in REDTEAM_CLASSES:
+            tr.write_line(f"{c:30s}" + "".join(f"{REDTEAM[c][k]:13d}" for k in cols))
+        tot = Counter()
+        for c in REDTEAM_CLASSES:
+            tot.update(REDTEAM[c])
+        tr.write_line(f"{'total':30s}" + "".join(f"{tot[k]:13d}" for k in cols))
     if FUZZ_COUNTS:
         tr = terminalreporter
         tr.section("gearmod fuzz cases (hypothesis examples run, of which valid: reached the success path)")
