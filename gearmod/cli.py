@@ -64,9 +64,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--slices", type=int, default=10, metavar="S", help="face slices (default 10)")
     p.add_argument("--hertz", default="weber", metavar="weber|constant")
     p.add_argument("--plane", default="strain", metavar="strain|stress", help="tooth beam model (default strain)")
+    _scatter_arguments(p, sensitivity=True)
     p = sub.add_parser("map", help="two-parameter design map or Harris map")
     _common(p)
     prob_cli.add_map_arguments(p)
+    _scatter_arguments(p)
     p = sub.add_parser("optimize", help="design optimisation (pymoo)")
     _common(p)
     prob_cli.add_optimize_arguments(p)
@@ -74,6 +76,20 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p, multi_design=True)
     dyn_cli.add_arguments(p)
     return ap
+
+
+def _scatter_arguments(p, sensitivity=False):
+    """``--scatter SPEC --draws N`` (analyze, map; docs/contract.md#scatter) and ``--sensitivity`` (analyze)."""
+    g = p.add_argument_group("scatter (gearmod.scatter)")
+    g.add_argument("--scatter", default=None, metavar="SPEC",
+                   help="evaluate under scatter, e.g. magnitude=2um,start=0.5deg,edge=0.1:0.5mm,torque=0.8:1.2")
+    g.add_argument("--draws", type=int, default=None, metavar="N", help="scatter draws (default 200; map 32)")
+    if sensitivity:
+        g.add_argument("--sensitivity", action="store_true",
+                       help="dPPTE/dx of every design variable and assumption (central differences)")
+    else:
+        g.add_argument("--robust-stat", dest="robust_stat", default=None, metavar="mean|q50|q95|max",
+                       help="statistic of the map values under --scatter (default q95)")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -146,6 +162,17 @@ def cmd_analyze(args):
         doc["load_range"] = [{k: d[k] for k in ("torque_Nm", "ppte_um", "harmonic_objective_um", "k0_N_per_m",
                                                 "max_contact_pressure_MPa", "extended_contact_load_fraction")}
                              for d in docs]
+    if args.draws is not None and args.scatter is None:
+        raise GearmodInputError("--draws", "applies only with --scatter")
+    if args.scatter is not None:
+        from .scatter import analyze_scatter
+
+        doc.update(analyze_scatter(pair, mods, args.scatter, 200 if args.draws is None else args.draws,
+                                   1 if args.seed is None else args.seed, settings=st, torque_Nm=torques[0]))
+    if args.sensitivity:
+        from .sensitivity import sensitivity
+
+        doc["sensitivity"] = sensitivity(pair, mods, settings=st, torque_Nm=torques[0])
     if args.plot:
         doc["plot"] = str(plot_analysis(docs[0], args.plot))
     _emit(args, doc, _format_analyze(doc))
@@ -189,9 +216,28 @@ def _format_analyze(d: dict) -> str:
     for r in d.get("load_range", []):
         lines.append(f"  T1 {r['torque_Nm']:9.2f} N m: PPTE {r['ppte_um']:.3f} um, harmonics "
                      f"{r['harmonic_objective_um']:.4f} um")
+    lines += _format_extras(d)
     if "plot" in d:
         lines.append(f"figure: {d['plot']}")
     return "\n".join(lines)
+
+
+def _format_extras(d: dict) -> list:
+    """Lines of the scatter and sensitivity keys (gearmod.scatter, gearmod.sensitivity)."""
+    out = []
+    if "scatter" in d:
+        sc, p, h = d["scatter"], d["scatter_ppte_um"], d["scatter_harmonic_objective_um"]
+        out.append(f"scatter {sc['spec']} ({sc['draws']} draws, seed {sc['seed']}, {sc['variants']} variants, "
+                   f"{sc['flagged_draws']} flagged):")
+        if p["mean"] is not None:
+            out.append(f"  PPTE mean {p['mean']:.3f}  q50 {p['q50']:.3f}  q95 {p['q95']:.3f}  max {p['max']:.3f} um")
+            out.append(f"  harmonic objective mean {h['mean']:.4f}  q95 {h['q95']:.4f} um")
+    if "sensitivity" in d:
+        out.append("sensitivity of PPTE (central difference; one-sided - / + where they differ):")
+        for name, e in d["sensitivity"].items():
+            side = "" if e["smooth"] else f"   (- {e['backward']:.4g}, + {e['forward']:.4g})"
+            out.append(f"  {name:24s} {e['central']:10.4g} {e['unit']}{side}")
+    return out
 
 
 def cmd_map(args):

@@ -90,6 +90,7 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    add_robust_arguments(parser)
     g = parser.add_argument_group("dynamic objective (--objective dynamic)")
     g.add_argument("--rpm", dest="dyn_rpm", default=None, metavar="A:B",
                    help="pinion speed range [rpm] (default 500:22000)")
@@ -141,7 +142,32 @@ def spec_from_args(args) -> RunSpec:
         generations=_opt(args, "generations"),
         evals=_opt(args, "evals"),
         start=start,
+        **robust_from_args(args),
     )
+
+
+def add_robust_arguments(parser) -> None:
+    """``--robust-scatter SPEC --robust-stat mean|q50|q95|max --draws N`` (docs/contract.md#scatter)."""
+    g = parser.add_argument_group("robust objective (a statistic under scatter, gearmod.scatter)")
+    g.add_argument("--robust-scatter", dest="robust_scatter", default=None, metavar="SPEC",
+                   help="objective = statistic of the objective under these scatter draws")
+    g.add_argument("--robust-stat", dest="robust_stat", default=None, metavar="mean|q50|q95|max",
+                   help="statistic over the draws (default q95)")
+    if not any(a.dest == "draws" for a in parser._actions):
+        g.add_argument("--draws", dest="draws", type=int, default=None, metavar="N",
+                       help="scatter draws (default 32 for optimize, 200 for analyze)")
+
+
+def robust_from_args(args) -> dict:
+    """RunSpec fields of the robust objective (empty without --robust-scatter)."""
+    sc = _opt(args, "robust_scatter")
+    if sc is None:
+        for flag in ("robust_stat", "draws"):
+            if _opt(args, flag) is not None and _opt(args, "scatter") is None:
+                raise GearmodInputError(f"--{flag.replace('_', '-')}", "applies only with --robust-scatter")
+        return {}
+    stat = _opt(args, "robust_stat") or "q95"
+    return {"robust_scatter": sc, "robust_stat": stat, "draws": _opt(args, "draws")}
 
 
 class _NoModel:

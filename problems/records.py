@@ -81,6 +81,9 @@ def entries(problem: GearDesignProblem, X) -> list[dict]:
         e["extended_load_fraction"] = val("extended_load_fraction")
         e["status"] = int(m["status"][i])
         e["reason"] = m["reasons"][i] or None
+        if "flagged_draws" in m:  # a robust problem (problems/robust.py): its objectives are a statistic
+            e["robust"] = {"statistic": problem.stat, "flagged_draws": int(m["flagged_draws"][i]),
+                           **{k: val(k) for k in m if k.rsplit("_", 1)[-1] in ("mean", "q50", "q95", "max")}}
         out.append(e)
     return out
 

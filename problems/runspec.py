@@ -34,6 +34,9 @@ class RunSpec:
     evals: int | None = None
     start: tuple | None = None  # start design vector (sweep, cmaes); default the baseline
     label: str = field(default="")
+    robust_scatter: str | None = None  # --robust-scatter SPEC (gearmod.scatter); None: the nominal objective
+    robust_stat: str = "q95"  # --robust-stat mean|q50|q95|max
+    draws: int | None = None  # --draws N of the robust objective (default problems.robust.DEFAULT_DRAWS)
 
     def __post_init__(self):
         if self.algorithm not in ALGORITHMS:
@@ -98,7 +101,13 @@ class RunSpec:
 def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]:
     """The real-coded problem and the one the algorithm sees (Gray wrapper for binary)."""
     pair = load_case(spec.case)
-    problem = make_problem(
+    robust_kw, factory = {}, make_problem
+    if spec.robust_scatter is not None:  # the robust objective (problems/robust.py): draws seeded by the run's seed
+        from .robust import make_robust_problem as factory
+
+        robust_kw = {"scatter": spec.robust_scatter, "stat": spec.robust_stat, "draws": spec.draws,
+                     "scatter_seed": spec.seed}
+    problem = factory(
         pair,
         spec.objective,
         variables=spec.variables,
@@ -109,6 +118,7 @@ def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]
         stiffness=spec.stiffness,
         max_pressure_MPa=spec.max_pressure_MPa,
         model=model,
+        **robust_kw,
     )
     if not REGISTRY[spec.algorithm].multi_objective and problem.n_obj != 1:
         raise GearmodInputError(
