@@ -334,7 +334,18 @@ def perturb_rows(rows: np.ndarray, draws: ScatterDraws) -> np.ndarray:
 
 
 def variant_pair(pair, draws: ScatterDraws, v: int):
-    """(pair, torque factor) of variant v: the pair with its geometry/compliance quantities set."""
+    """(pair, torque factor) of variant v: the pair with its geometry/compliance quantities set.
+
+    GearmodInputError("--scatter", ...) when the variant leaves the case's domain."""
+    try:
+        return _variant_pair(pair, draws, v)
+    except GearmodInputError as e:
+        if e.field == FIELD:
+            raise
+        raise GearmodInputError(FIELD, f"variant {v} leaves the case's domain ({e.field}: {e.reason})") from None
+
+
+def _variant_pair(pair, draws: ScatterDraws, v: int):
     factor = 1.0
     gears = {"pinion": pair.pinion, "gear": pair.gear}
     for name, vals in draws.variant_values.items():
@@ -359,10 +370,7 @@ def variant_pair(pair, draws: ScatterDraws, v: int):
             else:
                 g = replace(g, **{q.gear_field: value})
             gears[w] = g
-    try:
-        return replace(pair, pinion=gears["pinion"], gear=gears["gear"]), factor
-    except GearmodInputError as e:
-        raise GearmodInputError(FIELD, f"variant {v} leaves the case's domain ({e.field}: {e.reason})") from None
+    return replace(pair, pinion=gears["pinion"], gear=gears["gear"]), factor
 
 
 # --------------------------------------------------------------------------- evaluation
@@ -386,8 +394,12 @@ class ScatterEvaluator:
         for v in range(self.draws.n_variants):
             pv, factor = variant_pair(self.pair, self.draws, v)
             if pv not in self._models:
-                self._models[pv] = (model if (model is not None and pv == self.pair)
-                                    else ContactModel(pv, self.settings))
+                try:
+                    self._models[pv] = (model if (model is not None and pv == self.pair)
+                                        else ContactModel(pv, self.settings))
+                except GearmodInputError as e:
+                    raise GearmodInputError(FIELD, f"variant {v} leaves the case's domain ({e.field}: "
+                                                   f"{e.reason})") from None
             self.variants.append((self._models[pv], factor))
         self.n_models = len(self._models)
 

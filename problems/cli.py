@@ -367,6 +367,7 @@ def run_map(args) -> dict:
         raise GearmodInputError("--y", "torque goes on the x axis (--x torque) of a Harris map")
     design = _opt(args, "design")
     key = MAP_VALUE_KEYS[objective]
+    new_problem = _map_factory(args)  # make_problem, or the robust problem under --scatter
     if xname == "torque":
         T0 = pair.torque_Nm
         xv = (
@@ -374,17 +375,17 @@ def run_map(args) -> dict:
             if torques and len(torques) > 1
             else np.linspace(0.1, 2.0, n) * T0
         )
-        prob = make_problem(pair, objective, torques_Nm=None, **kw)
+        prob = new_problem(pair, objective, torques_Nm=None, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
         vals = np.empty((len(yv), len(xv)))
         for j, T in enumerate(xv):
-            prob_t = make_problem(pair, objective, torques_Nm=(float(T),), **kw)
+            prob_t = new_problem(pair, objective, torques_Nm=(float(T),), **kw)
             m = prob_t.metrics(X)
             vals[:, j] = np.where(m["status"] == 0, m[key], np.nan)
         x_unit = "N m"
     else:
-        prob = make_problem(pair, objective, torques_Nm=torques, **kw)
+        prob = new_problem(pair, objective, torques_Nm=torques, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         ix, iy = prob.space.index(xname), prob.space.index(yname) if yname != RELIEF_SCALE else None
         if iy is None:
@@ -422,10 +423,31 @@ def run_map(args) -> dict:
         "harris": xname == "torque",
         "base_params": prob.params(base),
     }
+    if hasattr(prob, "stat"):  # --scatter: the values are a statistic over the draws
+        doc["scatter"] = {k: prob.settings()[k] for k in ("robust_scatter", "robust_stat", "draws", "scatter_seed",
+                                                          "scatter_variants")}
     plot = _opt(args, "plot")
     if plot:
         doc["plot_file"] = str(plot_map(doc, plot))
     return doc
+
+
+def _map_factory(args):
+    """make_problem, or under ``--scatter SPEC`` the robust problem whose values are ``--robust-stat``
+    (default q95) of the objective over ``--draws`` (default 32) common draws seeded by ``--seed``."""
+    sc = _opt(args, "scatter")
+    if sc is None:
+        for flag in ("draws", "robust_stat"):
+            if _opt(args, flag) is not None:
+                raise GearmodInputError(f"--{flag.replace('_', '-')}", "applies only with --scatter")
+        return make_problem
+    from functools import partial
+
+    from .robust import make_robust_problem
+
+    seed = _opt(args, "seed")
+    return partial(make_robust_problem, scatter=sc, stat=_opt(args, "robust_stat") or "q95",
+                   draws=_opt(args, "draws"), scatter_seed=1 if seed is None else int(seed))
 
 
 def _family(prob, base, yname: str, n: int):
