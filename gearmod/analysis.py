@@ -129,6 +129,10 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
 
     out.update(validity_summary(geo, model.tooth_tables) if st.stiffness == "analytical" and not st.oracle
                else {"validity_status": 0, "model_warnings": []})
+    if st.stiffness == "analytical" and not st.oracle:  # nominal path and tip edge apart (gearmod.pressures)
+        from .pressures import pressure_summary
+
+        out["pressures"] = pressure_summary(model, mods, torque_Nm)
     out["positions"] = positions
     out["positions_note"] = ("the method's samples" if st.samples is not None else
                              f"{an.mesh.n_positions} display positions; objectives from the converged evaluation")

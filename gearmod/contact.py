@@ -239,6 +239,13 @@ def _corner_gaps(geo: PairGeometry, rho1: np.ndarray):
     gam2 = chi2p - (v2 - np.arctan(v2))
     gap_r = g.rb * (g2 - gam2) - rt1
     roll2_touch = v2 - (gap_r + rt1) / g.rb
+    if tr2.get("kind") == "chamfer" or tr1.get("kind") == "chamfer":  # the whole edge (gearmod.tip_edge)
+        from .tip_edge import edge_contact
+
+        if tr2.get("kind") == "chamfer":
+            gap_a, roll1_touch, _ = edge_contact(geo, rho1, "approach")
+        if tr1.get("kind") == "chamfer":
+            gap_r, roll2_touch, _ = edge_contact(geo, rho1, "recess")
     return gap_a, roll1_touch, gap_r, roll2_touch
 
 
@@ -430,6 +437,10 @@ class ContactModel:
         inv2 = g.rb * np.maximum(np.minimum(r2c, eps_t2), 1e-6)
         R1 = 1.0 / ((1 - w1) / inv1 + w1 / p.tip_round["radius"])
         R2 = 1.0 / ((1 - w2) / inv2 + w2 / g.tip_round["radius"])
+        if p.tip_round.get("kind") == "chamfer" or g.tip_round.get("kind") == "chamfer":
+            from .tip_edge import chamfer_radii
+
+            R1, R2 = chamfer_radii(geo, rho1, roll1, roll2, appr, rec, a_ref, R1, R2)
         Reff = R1 * R2 / (R1 + R2)
         if st.hertz == "weber":
             h1 = t1.at(r1c, "half_thickness_m")

@@ -188,6 +188,10 @@ class GearGeometry:
         ``tangency_radius``. The centre lies on the involute offset r_t inside the flank
         (parallel involutes are r_b·Δγ apart along their common normal).
         """
+        if self.gear.tip_edge == "chamfer":  # corner 1 of the chamfer and the edge's samples (gearmod.tip_edge)
+            from .tip_edge import chamfer_geometry
+
+            return chamfer_geometry(self)
         rt = self.gear.tip_round_m
         Rc = self.ra - rt
         if Rc <= self.rb:
@@ -242,6 +246,13 @@ class GearGeometry:
         fil = self.fillet_points(n_fillet)
         tr = self.tip_round
         inv_pts = self.involute_points(self.r_form, tr["tangency_radius"], n_involute)
+        if tr.get("kind") == "chamfer":  # corner 1, flat, corner 2 (gearmod.tip_edge), then the land
+            edge = tr["edge"]["points"]
+            edge = edge[np.linspace(0, len(edge) - 1, max(3 * n_round, 6)).round().astype(int)][1:]
+            a_end = math.atan2(edge[-1][0], edge[-1][1])
+            land_ang = np.linspace(a_end, 0.0, 4)[1:]
+            land = self.ra * np.column_stack([np.sin(land_ang), np.cos(land_ang)])
+            return np.vstack([fil, inv_pts[1:], edge, land])
         # round: from the tangency point to the tip-circle tangency, about its centre
         Rc, chi = tr["centre_radius"], tr["centre_angle"]
         cxy = np.array([Rc * math.sin(chi), Rc * math.cos(chi)])
@@ -354,6 +365,10 @@ class GearGeometry:
             raise GearmodInputError(f"{n}.tip_diameter_mm",
                                     "pointed tip (thickness at the tip "
                                     f"{u.m_to_mm(self.thickness_at(self.ra)):.3f} mm)")
+        if g.tip_edge == "chamfer":
+            if self.tip_round["tangency_radius"] <= self.r_form:
+                raise GearmodInputError(f"{n}.chamfer_leg_mm", "the chamfer reaches below the form circle")
+            return
         if g.tip_round_m <= 0.0:
             raise GearmodInputError(f"{n}.tip_round_radius_mm",
                                     "must be > 0: a sharp tip corner has an unbounded Hertz pressure")

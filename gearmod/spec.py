@@ -42,6 +42,7 @@ from .spec_types import (
     GearPair,
     Material,
     Modifications,
+    Rating,
     Relief,
 )
 
@@ -120,9 +121,11 @@ _GEAR_KEYS = {
     "root_diameter_mm", "bore_diameter_mm", "hob_tip_radius_mm", "addendum_modification_mm",
     "tip_round_radius_mm", "youngs_modulus_MPa", "poisson_ratio", "density_kg_per_mm3", "mass_kg",
     "inertia_kg_m2", "base_diameter_mm",
+    "tip_edge", "chamfer_leg_mm", "chamfer_angle_deg", "chamfer_corner_radius_mm",  # gearmod.tip_edge
 }
 _PAIR_KEYS = {"centre_distance_mm", "torque_Nm", "backlash_mm"}
-_CASE_KEYS = {"name", "source", "assumptions", "pair", "pinion", "gear", "modifications", "analysis"}
+_CASE_KEYS = {"name", "source", "assumptions", "pair", "pinion", "gear", "modifications", "analysis", "rating"}
+_RATING_KEYS = {"sigma_Hlim_MPa", "K_A", "Z_NT", "S_Hmin", "Z_L", "Z_v", "Z_R", "Z_W", "Z_X"}
 _ANALYSIS_KEYS = {"n_harmonics"}
 _GEARMOD_KEYS = {"tip", "root", "crowning_um"}
 _RELIEF_KEYS = {"type", "start_roll_deg", "magnitude_um", "end_roll_deg"}
@@ -197,6 +200,7 @@ def _parse_gear(t: Any, where: str) -> Gear:
                             if "tip_round_radius_mm" in t else None),
         mass_kg=_number(t, "mass_kg", where) if "mass_kg" in t else None,
         inertia_kg_m2=_number(t, "inertia_kg_m2", where) if "inertia_kg_m2" in t else None,
+        **_tip_edge_fields(t, where),
     )
     if "base_diameter_mm" in t:  # a stated check value: must agree with z m cos α
         db = _number(t, "base_diameter_mm", where)
@@ -207,6 +211,21 @@ def _parse_gear(t: Any, where: str) -> Gear:
     return g
 
 
+def _tip_edge_fields(t: dict, where: str) -> dict:
+    """``tip_edge`` and the chamfer keys of a [pinion]/[gear] table (docs/cases.md#tip-edge)."""
+    out = {}
+    if "tip_edge" in t:
+        if not isinstance(t["tip_edge"], str):
+            raise GearmodInputError(f"{where}.tip_edge", f"must be \"round\" or \"chamfer\", got {t['tip_edge']!r}")
+        out["tip_edge"] = t["tip_edge"]
+    for key, field, conv in (("chamfer_leg_mm", "chamfer_leg_m", u.mm_to_m),
+                             ("chamfer_angle_deg", "chamfer_angle_rad", u.deg_to_rad),
+                             ("chamfer_corner_radius_mm", "chamfer_corner_radius_m", u.mm_to_m)):
+        if key in t:
+            out[field] = conv(_number(t, key, where))
+    return out
+
+
 def _rename_field(err: GearmodInputError, where: str) -> GearmodInputError:
     """Map a dataclass field name back to the spec key."""
     names = {
@@ -214,7 +233,8 @@ def _rename_field(err: GearmodInputError, where: str) -> GearmodInputError:
         "tip_diameter_m": "tip_diameter_mm", "root_diameter_m": "root_diameter_mm",
         "bore_diameter_m": "bore_diameter_mm", "hob_tip_radius_m": "hob_tip_radius_mm",
         "tip_round_radius_m": "tip_round_radius_mm", "youngs_modulus": "youngs_modulus_MPa",
-        "density": "density_kg_per_mm3",
+        "density": "density_kg_per_mm3", "chamfer_leg_m": "chamfer_leg_mm",
+        "chamfer_angle_rad": "chamfer_angle_deg", "chamfer_corner_radius_m": "chamfer_corner_radius_mm",
     }
     f = names.get(err.field, err.field)
     if not f.startswith(where):
@@ -264,12 +284,20 @@ def parse_case(data: Any, *, default_name: str = "case") -> GearPair:
         assumptions=tuple(assumptions),
         stated_backlash_m=u.mm_to_m(backlash) if backlash is not None else None,
         n_harmonics=n_harmonics,
+        rating=_parse_rating(data["rating"]) if "rating" in data else None,
     )
     # geometry validation (meshing) lives with the geometry
     geo = pair_geometry(pair)
     for which in ("pinion", "gear"):
         validate_gear_modifications(mods.of(which), geo.gear(which), f"modifications.{which}")
     return pair
+
+
+def _parse_rating(t) -> Rating:
+    """The ``[rating]`` table (docs/cases.md#rating): σ_Hlim [MPa] and the ISO 6336-2 style factors."""
+    _check_keys(t, _RATING_KEYS, "rating")
+    kw = {k: _number(t, k, "rating") for k in _RATING_KEYS - {"sigma_Hlim_MPa"} if k in t}
+    return Rating(sigma_Hlim_Pa=u.mpa_to_pa(_number(t, "sigma_Hlim_MPa", "rating")), **kw)
 
 
 def builtin_cases() -> list[str]:
@@ -407,7 +435,18 @@ def _gear_table(g: Gear) -> dict:
         "density_kg_per_mm3": g.material.density_kg_per_m3 / u.KG_PER_MM3,
         "mass_kg": g.mass_kg,
         "inertia_kg_m2": g.inertia_kg_m2,
+        **({} if g.tip_edge == "round" else {
+            "tip_edge": g.tip_edge, "chamfer_leg_mm": u.m_to_mm(g.chamfer_leg_m),
+            "chamfer_angle_deg": u.rad_to_deg(g.chamfer_angle_rad),
+            "chamfer_corner_radius_mm": (u.m_to_mm(g.chamfer_corner_radius_m)
+                                         if g.chamfer_corner_radius_m is not None else None)}),
     }
+
+
+def _rating_table(r) -> dict:
+    d = {"sigma_Hlim_MPa": u.pa_to_mpa(r.sigma_Hlim_Pa)}
+    d.update({k: float(getattr(r, k)) for k in ("K_A", "Z_NT", "S_Hmin", "Z_L", "Z_v", "Z_R", "Z_W", "Z_X")})
+    return d
 
 
 def _relief_table(r: Relief, root: bool) -> dict:
@@ -441,6 +480,7 @@ def case_to_toml(pair: GearPair) -> str:
                              "backlash_mm": (u.m_to_mm(pair.stated_backlash_m)
                                              if pair.stated_backlash_m is not None else None)}),
              *([_table("analysis", {"n_harmonics": pair.n_harmonics})] if pair.n_harmonics is not None else []),
+             *([_table("rating", _rating_table(pair.rating))] if pair.rating is not None else []),
              _table("pinion", _gear_table(pair.pinion)),
              _table("gear", _gear_table(pair.gear)),
              _mods_tables(pair.baseline, "modifications.")]

@@ -89,8 +89,13 @@ class Gear:
     tip_round_radius_m: float | None = None
     mass_kg: float | None = None
     inertia_kg_m2: float | None = None
+    tip_edge: str = "round"  # "round" (tip_round_radius_m) or "chamfer" (gearmod.tip_edge)
+    chamfer_leg_m: float | None = None
+    chamfer_angle_rad: float | None = None
+    chamfer_corner_radius_m: float | None = None
 
     def __post_init__(self):
+        _check_tip_edge(self)
         if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
             raise GearmodInputError("teeth", f"must be an integer >= 6, got {self.teeth!r}")
         for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
@@ -127,9 +132,47 @@ class Gear:
             raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
 
     @property
+    def chamfer_corner_m(self) -> float:
+        """Corner radius of both corners of a chamfer [m]; default 0.05·m (an assumption)."""
+        return 0.05 * self.module_m if self.chamfer_corner_radius_m is None else self.chamfer_corner_radius_m
+
+    @property
     def tip_round_m(self) -> float:
         """Tip edge round radius [m]; default 0.1·m (documented assumption)."""
         return 0.1 * self.module_m if self.tip_round_radius_m is None else self.tip_round_radius_m
+
+
+TIP_EDGES = ("round", "chamfer")
+CHAMFER_ANGLE_RANGE_DEG = (1.0, 80.0)  # assumption: a break of the edge, neither the flank (0) nor the tip (90)
+
+
+def _check_tip_edge(g) -> None:
+    """The tip-edge fields (docs/cases.md#tip-edge): a round, or a chamfer with its leg, angle and corner radius."""
+    if g.tip_edge not in TIP_EDGES:
+        raise GearmodInputError("tip_edge", f"must be 'round' or 'chamfer', got {g.tip_edge!r}")
+    given = [n for n in ("chamfer_leg_m", "chamfer_angle_rad", "chamfer_corner_radius_m") if getattr(g, n) is not None]
+    if g.tip_edge == "round":
+        if given:
+            raise GearmodInputError(given[0], "applies only with tip_edge = \"chamfer\"")
+        return
+    if g.tip_round_radius_m is not None:
+        raise GearmodInputError("tip_round_radius_m", "is for tip_edge = \"round\" (a chamfer has a corner radius)")
+    for n in ("chamfer_leg_m", "chamfer_angle_rad"):
+        if getattr(g, n) is None:
+            raise GearmodInputError(n, "missing: a chamfer needs its leg length and angle")
+    for n in given:
+        _finite_field(g, n, getattr(g, n), positive=True)
+    lo, hi = (math.radians(x) for x in CHAMFER_ANGLE_RANGE_DEG)
+    if not lo <= g.chamfer_angle_rad <= hi:
+        lo_d, hi_d = CHAMFER_ANGLE_RANGE_DEG
+        raise GearmodInputError("chamfer_angle_rad", f"{math.degrees(g.chamfer_angle_rad):g} deg is outside "
+                                                     f"{lo_d:g} .. {hi_d:g}")
+    m = g.module_m
+    if g.chamfer_corner_radius_m is not None and g.chamfer_corner_radius_m < MIN_TIP_ROUND_MODULES * m:
+        raise GearmodInputError("chamfer_corner_radius_m", "is below 0.001 module: effectively a sharp corner")
+    if g.chamfer_leg_m < 2.5 * g.chamfer_corner_m:
+        raise GearmodInputError("chamfer_leg_m", f"{g.chamfer_leg_m * 1e3:g} mm is too short for corners of "
+                                                 f"{g.chamfer_corner_m * 1e3:g} mm (at least 2.5 corner radii)")
 
 
 @dataclass(frozen=True)
@@ -181,6 +224,41 @@ class Modifications:
         return self.pinion if which == "pinion" else self.gear
 
 
+RATING_FACTORS = ("K_A", "Z_NT", "S_Hmin", "Z_L", "Z_v", "Z_R", "Z_W", "Z_X")
+
+
+@dataclass(frozen=True)
+class Rating:
+    """Contact-stress rating inputs of a pair (the case file's ``[rating]``; docs/cases.md#rating).
+
+    ``sigma_Hlim_Pa`` the allowable stress number σ_Hlim; ``K_A`` application factor, ``Z_NT`` life
+    factor, ``S_Hmin`` minimum safety factor, ``Z_L Z_v Z_R Z_W Z_X`` the other influence factors
+    (1 unless given). Allowable σ_HP = σ_Hlim Z_NT Z_L Z_v Z_R Z_W Z_X / S_Hmin.
+    """
+
+    sigma_Hlim_Pa: float
+    K_A: float = 1.0
+    Z_NT: float = 1.0
+    S_Hmin: float = 1.0
+    Z_L: float = 1.0
+    Z_v: float = 1.0
+    Z_R: float = 1.0
+    Z_W: float = 1.0
+    Z_X: float = 1.0
+
+    def __post_init__(self):
+        _finite_field(self, "rating.sigma_Hlim_MPa", self.sigma_Hlim_Pa, positive=True)
+        for n in RATING_FACTORS:
+            _finite_field(self, f"rating.{n}", getattr(self, n), positive=True)
+            if not 0.1 <= getattr(self, n) <= 10.0:  # assumption: generous bounds of a rating factor
+                raise GearmodInputError(f"rating.{n}", f"{getattr(self, n):g} is outside 0.1 .. 10")
+
+    @property
+    def allowable_Pa(self) -> float:
+        return (self.sigma_Hlim_Pa * self.Z_NT * self.Z_L * self.Z_v * self.Z_R * self.Z_W * self.Z_X
+                / self.S_Hmin)
+
+
 @dataclass(frozen=True)
 class GearPair:
     """A spur pair: pinion (driver) and gear, centre distance, nominal torque [SI]."""
@@ -195,6 +273,7 @@ class GearPair:
     assumptions: tuple[str, ...] = ()
     stated_backlash_m: float | None = None
     n_harmonics: int | None = None  # the case file's optional [analysis] n_harmonics
+    rating: Rating | None = None  # the case file's optional [rating] (gearmod.pressures)
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name:  # also the cache key of pair_geometry
@@ -212,6 +291,8 @@ class GearPair:
             raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m is not a gear load (allowed "
                                                       f"{MIN_TORQUE_NM:g} .. {MAX_TORQUE_NM:g} N m)")
 
+        if self.rating is not None and not isinstance(self.rating, Rating):
+            raise GearmodInputError("rating", f"must be a Rating, got {type(self.rating).__name__}")
         if self.n_harmonics is not None:
             lo, hi = N_HARMONICS_RANGE
             if isinstance(self.n_harmonics, bool) or not isinstance(self.n_harmonics, int) \
