@@ -153,6 +153,8 @@ def add_robust_arguments(parser) -> None:
                    help="objective = statistic of the objective under these scatter draws")
     g.add_argument("--robust-stat", dest="robust_stat", default=None, metavar="mean|q50|q95|max",
                    help="statistic over the draws (default q95)")
+    g.add_argument("--sigma-h", dest="sigma_h", action="store_true",
+                   help="constraint: nominal-path Hertz pressure at T*K_A <= sigma_HP of the case's [rating]")
     if not any(a.dest == "draws" for a in parser._actions):
         g.add_argument("--draws", dest="draws", type=int, default=None, metavar="N",
                        help="scatter draws (default 32 for optimize, 200 for analyze)")
@@ -161,13 +163,14 @@ def add_robust_arguments(parser) -> None:
 def robust_from_args(args) -> dict:
     """RunSpec fields of the robust objective (empty without --robust-scatter)."""
     sc = _opt(args, "robust_scatter")
+    rated = {"sigma_h": True} if _opt(args, "sigma_h") else {}
     if sc is None:
         for flag in ("robust_stat", "draws"):
             if _opt(args, flag) is not None and _opt(args, "scatter") is None:
                 raise GearmodInputError(f"--{flag.replace('_', '-')}", "applies only with --robust-scatter")
-        return {}
+        return rated
     stat = _opt(args, "robust_stat") or "q95"
-    return {"robust_scatter": sc, "robust_stat": stat, "draws": _opt(args, "draws")}
+    return {"robust_scatter": sc, "robust_stat": stat, "draws": _opt(args, "draws"), **rated}
 
 
 class _NoModel:

@@ -81,6 +81,8 @@ def entries(problem: GearDesignProblem, X) -> list[dict]:
         e["extended_load_fraction"] = val("extended_load_fraction")
         e["status"] = int(m["status"][i])
         e["reason"] = m["reasons"][i] or None
+        if "sigma_H_max_MPa" in m:  # --sigma-h (problems/rating.py)
+            e["sigma_H_max_MPa"] = val("sigma_H_max_MPa")
         if "flagged_draws" in m:  # a robust problem (problems/robust.py): its objectives are a statistic
             e["robust"] = {"statistic": problem.stat, "flagged_draws": int(m["flagged_draws"][i]),
                            **{k: val(k) for k in m if k.rsplit("_", 1)[-1] in ("mean", "q50", "q95", "max")}}

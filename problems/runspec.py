@@ -37,6 +37,7 @@ class RunSpec:
     robust_scatter: str | None = None  # --robust-scatter SPEC (gearmod.scatter); None: the nominal objective
     robust_stat: str = "q95"  # --robust-stat mean|q50|q95|max
     draws: int | None = None  # --draws N of the robust objective (default problems.robust.DEFAULT_DRAWS)
+    sigma_h: bool = False  # --sigma-h: the nominal-path sigma_H constraint of the case's [rating] (problems/rating.py)
 
     def __post_init__(self):
         if self.algorithm not in ALGORITHMS:
@@ -107,6 +108,12 @@ def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]
 
         robust_kw = {"scatter": spec.robust_scatter, "stat": spec.robust_stat, "draws": spec.draws,
                      "scatter_seed": spec.seed}
+    if spec.sigma_h:
+        from functools import partial
+
+        from .rating import make_rated_problem
+
+        factory = partial(make_rated_problem, under_scatter=spec.robust_scatter is not None)
     problem = factory(
         pair,
         spec.objective,
