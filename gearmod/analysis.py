@@ -49,7 +49,12 @@ def _gear_summary(g) -> dict:
         "form_diameter_mm": 2 * u.m_to_mm(g.r_form),
         "tip_thickness_mm": u.m_to_mm(g.thickness_at(g.ra)),
         "bore_diameter_mm": u.m_to_mm(g.gear.bore_diameter_m),
-        "tip_round_radius_mm": u.m_to_mm(g.gear.tip_round_m),
+        "tip_round_radius_mm": u.m_to_mm(g.gear.tip_round_m) if g.gear.tip_edge == "round" else None,
+        "tip_edge": g.gear.tip_edge,
+        **({} if g.gear.tip_edge == "round" else {
+            "chamfer_leg_mm": u.m_to_mm(g.gear.chamfer_leg_m),
+            "chamfer_angle_deg": u.rad_to_deg(g.gear.chamfer_angle_rad),
+            "chamfer_corner_radius_mm": u.m_to_mm(g.gear.chamfer_corner_m)}),
         "mass_kg": g.mass_kg,
         "inertia_kg_m2": g.inertia_kg_m2,
         "mass_source": "given" if g.gear.mass_kg is not None else "generated section",

@@ -492,6 +492,10 @@ class ContactModel:
         if stiffness not in ("analytical", "fe"):
             raise GearmodInputError("--stiffness", f"must be 'analytical' or 'fe', got {stiffness!r}")
         W = self.load_N(torque_Nm)
+        if stiffness == "fe" and "chamfer" in (self.pair.pinion.tip_edge, self.pair.gear.tip_edge):
+            # the FE table cache key (compliance/fe.table_key) does not hold the chamfer's leg and angle yet
+            raise GearmodInputError("--stiffness", "FE compliances of a chamfered tip edge are not supported yet: "
+                                                   "use --stiffness analytical")
         if stiffness == "fe":
             def md(M):
                 return _fe.fe_mesh_data(self, M, fe_settings)

@@ -100,7 +100,8 @@ QUANTITIES: dict[str, Quantity] = {q.name: q for q in (
                       gear_column(1, "tip_start_roll_rad"), gear_column(1, "root_start_roll_rad"))),
     Quantity("crowning", "row", "length", "lead crowning (pinion, gear)", columns=_cols("crowning_m")),
     Quantity("torque", "variant", "factor", "factor on the nominal torque", lower=1e-3),
-    Quantity("edge", "variant", "length", "tip-edge round radius (pinion, gear)", gear_field="tip_round_radius_m",
+    Quantity("edge", "variant", "length", "tip-edge size: round radius, or a chamfer's leg (pinion, gear)",
+             gear_field="tip_round_radius_m",
              lower=1e-6),
     Quantity("bore", "variant", "length", "bore diameter (pinion, gear)", gear_field="bore_diameter_m", lower=1e-4),
     Quantity("E", "variant", "modulus", "Young's modulus (pinion, gear)", gear_field="youngs_modulus_Pa",
@@ -359,7 +360,7 @@ def _variant_pair(pair, draws: ScatterDraws, v: int):
             if q.gear_field == "youngs_modulus_Pa":
                 nominal = g.material.youngs_modulus_Pa
             elif q.gear_field == "tip_round_radius_m":
-                nominal = g.tip_round_m
+                nominal = g.tip_round_m if g.tip_edge == "round" else g.chamfer_leg_m
             else:
                 nominal = getattr(g, q.gear_field)
             x = float(vals[v, gi])
@@ -367,6 +368,8 @@ def _variant_pair(pair, draws: ScatterDraws, v: int):
             value = max(value, q.lower)
             if q.gear_field == "youngs_modulus_Pa":
                 g = replace(g, material=replace(g.material, youngs_modulus_Pa=value))
+            elif q.gear_field == "tip_round_radius_m" and g.tip_edge == "chamfer":
+                g = replace(g, chamfer_leg_m=value)  # a chamfer's size: its leg
             else:
                 g = replace(g, **{q.gear_field: value})
             gears[w] = g

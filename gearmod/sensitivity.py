@@ -48,14 +48,16 @@ def _entry(f0, fp, fm, h, unit):
 
 
 def _gear_value(g, name):
-    return {"bore": g.bore_diameter_m, "tip_edge": g.tip_round_m, "E": g.material.youngs_modulus_Pa,
+    edge = g.tip_round_m if g.tip_edge == "round" else g.chamfer_leg_m  # a chamfer's size: its leg
+    return {"bore": g.bore_diameter_m, "tip_edge": edge, "E": g.material.youngs_modulus_Pa,
             "face_width": g.face_width_m}[name]
 
 
 def _with(g, name, v):
     if name == "E":
         return replace(g, material=replace(g.material, youngs_modulus_Pa=v))
-    field = {"bore": "bore_diameter_m", "tip_edge": "tip_round_radius_m", "face_width": "face_width_m"}[name]
+    field = {"bore": "bore_diameter_m", "tip_edge": "tip_round_radius_m" if g.tip_edge == "round" else "chamfer_leg_m",
+             "face_width": "face_width_m"}[name]
     return replace(g, **{field: v})
 
 

@@ -218,3 +218,23 @@ def test_pressure_split_and_rating():
     assert d["sigma_H_ok"] == (d["sigma_H_max_MPa"] <= 1650.0)
     back = parse_case(tomllib.loads(case_to_toml(rated)))
     assert back.rating == rated.rating
+
+
+def test_chamfer_in_scatter_sensitivity_and_summary():
+    """The edge quantity of a chamfer is its leg; FE compliance of a chamfer is refused, not wrong."""
+    from gearmod.analysis import geometry_summary
+    from gearmod.scatter import make_draws, parse_scatter, variant_pair
+    from gearmod.sensitivity import sensitivity
+
+    pc = _chamfer(PAIR, leg_mm=0.5)
+    d = make_draws(parse_scatter("edge=0.4:0.6mm"), 4, 1)
+    legs = [variant_pair(pc, d, v)[0].gear.chamfer_leg_m for v in range(4)]
+    assert all(0.4e-3 <= x <= 0.6e-3 for x in legs) and len(set(legs)) == 4
+    m = ContactModel(pc, ContactSettings(samples=15, slices=1))
+    s = sensitivity(pc, PAIR.baseline, model=m)
+    assert s["gear.tip_edge"]["nominal"] == pytest.approx(0.5)
+    g = geometry_summary(pc)["gears"]["gear"]
+    assert g["tip_edge"] == "chamfer" and g["chamfer_leg_mm"] == pytest.approx(0.5) and g["tip_round_radius_mm"] is None
+    with pytest.raises(GearmodInputError) as e:
+        ContactModel(pc, ContactSettings(samples=15, stiffness="fe")).kernel_inputs()
+    assert e.value.field == "--stiffness"
