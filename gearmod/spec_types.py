@@ -95,7 +95,6 @@ class Gear:
     chamfer_corner_radius_m: float | None = None
 
     def __post_init__(self):
-        _check_tip_edge(self)
         if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
             raise GearmodInputError("teeth", f"must be an integer >= 6, got {self.teeth!r}")
         for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
@@ -130,6 +129,7 @@ class Gear:
             raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
         if self.bore_diameter_m >= self.root_diameter_m:
             raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
+        _check_tip_edge(self)
 
     @property
     def chamfer_corner_m(self) -> float:
