@@ -68,9 +68,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--slices", type=int, default=10, metavar="S", help="face slices (default 10)")
     p.add_argument("--hertz", default="weber", metavar="weber|constant")
     p.add_argument("--plane", default="strain", metavar="strain|stress", help="tooth beam model (default strain)")
+    _scatter_arguments(p, sensitivity=True)
     p = sub.add_parser("map", help="two-parameter design map or Harris map")
     _common(p)
     cli_args.add_map_arguments(p)
+    _scatter_arguments(p)
     p = sub.add_parser("optimize", help="design optimisation (pymoo)")
     _common(p)
     cli_args.add_optimize_arguments(p)
@@ -81,6 +83,20 @@ def build_parser() -> argparse.ArgumentParser:
 
     report_cli.add_parser(sub)
     return ap
+
+
+def _scatter_arguments(p, sensitivity=False):
+    """``--scatter SPEC --draws N`` (analyze, map; docs/contract.md#scatter) and ``--sensitivity`` (analyze)."""
+    g = p.add_argument_group("scatter (gearmod.scatter)")
+    g.add_argument("--scatter", default=None, metavar="SPEC",
+                   help="evaluate under scatter, e.g. magnitude=2um,start=0.5deg,edge=0.1:0.5mm,torque=0.8:1.2")
+    g.add_argument("--draws", type=int, default=None, metavar="N", help="scatter draws (default 200; map 32)")
+    if sensitivity:
+        g.add_argument("--sensitivity", action="store_true",
+                       help="dPPTE/dx of every design variable and assumption (central differences)")
+    else:
+        g.add_argument("--robust-stat", dest="robust_stat", default=None, metavar="mean|q50|q95|max",
+                       help="statistic of the map values under --scatter (default q95)")
 
 
 # --------------------------------------------------------------------------- helpers
@@ -281,6 +297,8 @@ def cmd_analyze(args):
     pair = _load_case(args)
     designs = _design_list(args, pair)
     torques = _torque_list(args)
+    if args.draws is not None and args.scatter is None:
+        raise GearmodInputError("--draws", "applies only with --scatter")
     if args.robust is not None and args.robust not in _ROBUST:
         raise GearmodInputError("--robust", f"must be mean or max, got {args.robust!r}")
     st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=args.slices, hertz=args.hertz,
@@ -298,6 +316,15 @@ def cmd_analyze(args):
                 model = ContactModel(pair, st)
         per_design.append(docs)
     doc = _analyze_doc(per_design, args.robust)
+    if args.scatter is not None:  # the first design under scatter (docs/contract.md#scatter)
+        from .scatter import analyze_scatter
+
+        doc.update(analyze_scatter(pair, designs[0], args.scatter, 200 if args.draws is None else args.draws,
+                                   1 if args.seed is None else args.seed, settings=st, torque_Nm=torques[0]))
+    if args.sensitivity:
+        from .sensitivity import sensitivity
+
+        doc["sensitivity"] = sensitivity(pair, designs[0], settings=st, torque_Nm=torques[0])
     if fig is not None:
         from .plots import plot_analysis
 
@@ -389,6 +416,7 @@ def _format_analyze(d: dict) -> str:
     if d.get("outside_validity"):
         lines.append("OUTSIDE THE MODEL'S VALIDITY (exit status 5):")
         lines += [f"  - {r}" for r in d["outside_validity_reasons"]]
+    lines += _format_extras(d)
     if "plot" in d:
         lines.append(f"figure: {d['plot']}")
     if d.get("json_file"):
@@ -400,6 +428,24 @@ def _robust_line(r: dict, n: int) -> str:
     return (f"over {n} loads ({r['aggregate']}): PPTE {r['ppte_um']:.3f} um, harmonic objective "
             f"{r['harmonic_objective_um']:.4f} um   [PPTE max {r['ppte_um_max']:.3f} um at T1 = "
             f"{r['ppte_um_max_at_torque_Nm']:.2f} N m, mean {r['ppte_um_mean']:.3f} um]")
+
+
+def _format_extras(d: dict) -> list:
+    """Lines of the scatter and sensitivity keys (gearmod.scatter, gearmod.sensitivity)."""
+    out = []
+    if "scatter" in d:
+        sc, p, h = d["scatter"], d["scatter_ppte_um"], d["scatter_harmonic_objective_um"]
+        out.append(f"scatter {sc['spec']} ({sc['draws']} draws, seed {sc['seed']}, {sc['variants']} variants, "
+                   f"{sc['flagged_draws']} flagged):")
+        if p["mean"] is not None:
+            out.append(f"  PPTE mean {p['mean']:.3f}  q50 {p['q50']:.3f}  q95 {p['q95']:.3f}  max {p['max']:.3f} um")
+            out.append(f"  harmonic objective mean {h['mean']:.4f}  q95 {h['q95']:.4f} um")
+    if "sensitivity" in d:
+        out.append("sensitivity of PPTE (central difference; one-sided - / + where they differ):")
+        for name, e in d["sensitivity"].items():
+            side = "" if e["smooth"] else f"   (- {e['backward']:.4g}, + {e['forward']:.4g})"
+            out.append(f"  {name:24s} {e['central']:10.4g} {e['unit']}{side}")
+    return out
 
 
 def cmd_map(args):

@@ -125,6 +125,7 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    add_robust_arguments(parser)
     parser.add_argument("--trust-checkpoint", dest="trust_checkpoint", action="store_true",
                         help="with --resume: accept a checkpoint signed by another user or machine (unpickling "
                              "it runs code: only for a folder whose author you trust)")
@@ -219,3 +220,17 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message):  # noqa: D401 - argparse hook
         raise GearmodInputError(self.prog.split()[-1] if " " in self.prog else "arguments", message)
+
+
+def add_robust_arguments(parser) -> None:
+    """``--robust-scatter SPEC --robust-stat mean|q50|q95|max --draws N`` (docs/contract.md#scatter)."""
+    g = parser.add_argument_group("robust objective (a statistic under scatter, gearmod.scatter)")
+    g.add_argument("--robust-scatter", dest="robust_scatter", default=None, metavar="SPEC",
+                   help="objective = statistic of the objective under these scatter draws")
+    g.add_argument("--robust-stat", dest="robust_stat", default=None, metavar="mean|q50|q95|max",
+                   help="statistic over the draws (default q95)")
+    g.add_argument("--sigma-h", dest="sigma_h", action="store_true",
+                   help="constraint: nominal-path Hertz pressure at T*K_A <= sigma_HP of the case's [rating]")
+    if not any(a.dest == "draws" for a in parser._actions):
+        g.add_argument("--draws", dest="draws", type=int, default=None, metavar="N",
+                       help="scatter draws (default 32 for optimize, 200 for analyze)")

@@ -30,6 +30,7 @@ from ..cli_args import (  # noqa: F401 - the argument builders are re-exported (
     RELIEF_SCALE,
     add_map_arguments,
     add_optimize_arguments,
+    add_robust_arguments,
     parse_range,
     torques_of,
 )
@@ -96,7 +97,21 @@ def spec_from_args(args) -> RunSpec:
         generations=_opt(args, "generations"),
         evals=_opt(args, "evals"),
         start=start,
+        **robust_from_args(args),
     )
+
+
+def robust_from_args(args) -> dict:
+    """RunSpec fields of the robust objective (empty without --robust-scatter)."""
+    sc = _opt(args, "robust_scatter")
+    rated = {"sigma_h": True} if _opt(args, "sigma_h") else {}
+    if sc is None:
+        for flag in ("robust_stat", "draws"):
+            if _opt(args, flag) is not None and _opt(args, "scatter") is None:
+                raise GearmodInputError(f"--{flag.replace('_', '-')}", "applies only with --robust-scatter")
+        return rated
+    stat = _opt(args, "robust_stat") or "q95"
+    return {"robust_scatter": sc, "robust_stat": stat, "draws": _opt(args, "draws"), **rated}
 
 
 class _NoModel:
@@ -388,6 +403,7 @@ def run_map(args) -> dict:
         raise GearmodInputError("--y", "torque goes on the x axis (--x torque) of a Harris map")
     design = _opt(args, "design")
     key = MAP_VALUE_KEYS[objective]
+    new_problem = _map_factory(args)  # make_problem, or the robust problem under --scatter
     if xname == "torque":
         T0 = pair.torque_Nm
         xv = (
@@ -395,13 +411,13 @@ def run_map(args) -> dict:
             if torques and len(torques) > 1
             else np.linspace(0.1, 2.0, n) * T0
         )
-        prob = make_problem(pair, objective, torques_Nm=None, **kw)
+        prob = new_problem(pair, objective, torques_Nm=None, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
         vals = np.empty((len(yv), len(xv)))
         codes = []
         for j, T in enumerate(xv):
-            prob_t = make_problem(pair, objective, torques_Nm=(float(T),), **kw)
+            prob_t = new_problem(pair, objective, torques_Nm=(float(T),), **kw)
             m = prob_t.metrics(X)
             vals[:, j] = np.where(m["status"] == 0, m[key], np.nan)
             codes.append(np.asarray(m["status"]))
@@ -409,7 +425,7 @@ def run_map(args) -> dict:
         x_unit = "N m"
         y_unit = "-" if yname == RELIEF_SCALE else prob.space.units[prob.space.index(yname)]
     else:
-        prob = make_problem(pair, objective, torques_Nm=torques, **kw)
+        prob = new_problem(pair, objective, torques_Nm=torques, **kw)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         ix, iy = prob.space.index(xname, "--x"), prob.space.index(yname, "--y") if yname != RELIEF_SCALE else None
         if iy is None:
@@ -458,6 +474,9 @@ def run_map(args) -> dict:
     doc["infeasible_reasons"] = [f"{c} of {codes.size} points: {r}" for r, c in doc["excluded_points"].items()]
     doc["outside_validity"] = False  # excluded points are left out (null), never reported as values
     doc["outside_validity_reasons"] = []
+    if hasattr(prob, "stat"):  # --scatter: the values are a statistic over the draws
+        doc["scatter"] = {k: prob.settings()[k] for k in ("robust_scatter", "robust_stat", "draws", "scatter_seed",
+                                                          "scatter_variants")}
     plot = _opt(args, "plot")
     if plot:
         doc["plot_file"] = str(plot_map(doc, plot))
@@ -474,6 +493,24 @@ def _excluded(codes) -> dict:
             r = status_message(int(c))
             out[r] = out.get(r, 0) + 1
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
+
+
+def _map_factory(args):
+    """make_problem, or under ``--scatter SPEC`` the robust problem whose values are ``--robust-stat``
+    (default q95) of the objective over ``--draws`` (default 32) common draws seeded by ``--seed``."""
+    sc = _opt(args, "scatter")
+    if sc is None:
+        for flag in ("draws", "robust_stat"):
+            if _opt(args, flag) is not None:
+                raise GearmodInputError(f"--{flag.replace('_', '-')}", "applies only with --scatter")
+        return make_problem
+    from functools import partial
+
+    from .robust import make_robust_problem
+
+    seed = _opt(args, "seed")
+    return partial(make_robust_problem, scatter=sc, stat=_opt(args, "robust_stat") or "q95",
+                   draws=_opt(args, "draws"), scatter_seed=1 if seed is None else int(seed))
 
 
 def _family(prob, base, yname: str, n: int):
