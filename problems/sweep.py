@@ -11,6 +11,12 @@ the start, not a candidate). The grids are kept in ``algorithm.maps`` (design ma
 rows follow the gear parameter, columns the pinion one). The optimum is the best design
 evaluated over all steps. ``termination.force_termination`` is set after the last step.
 
+Speed: each grid is evaluated as whole arrays, ``problem.evaluate(X)`` on the grid's (n², n_var)
+design matrix (pymoo's public problem call; ``algorithm.evaluator.n_eval`` counts the n² designs),
+and the pymoo Population of a step is built once, from the grid's best point only: building and
+reading one pymoo Individual per grid point cost three times the kernel time of the whole sweep.
+``algorithm.pop`` therefore holds the step's best design, ``algorithm.maps`` every grid value.
+
 The sweep needs the real-coded problem of the method's parameter names (8 or 10 variables;
 extra variables are held at the start design) and one objective.
 """
@@ -19,6 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 from pymoo.core.algorithm import Algorithm
+from pymoo.core.individual import Individual
 from pymoo.core.population import Population
 from pymoo.core.termination import NoTermination
 from pymoo.util.optimum import filter_optimum
@@ -32,6 +39,19 @@ SWEEP_STEPS = (
     ("root_mag_pinion", "root_mag_gear", 41),
 )
 N_SWEEP_EVALS = sum(n * n for _, _, n in SWEEP_STEPS)  # 8362
+
+
+def _cv(G: np.ndarray) -> np.ndarray:
+    """(n, 1) constraint violation of each row of G as pymoo's Individual computes it (its default
+    configuration: the sum of the positive parts), for a whole grid at once."""
+    cfg = Individual.default_config()["cv_ieq"]
+    c = np.maximum(0.0, G - cfg["eps"])
+    if cfg["scale"] is not None:
+        c = c / cfg["scale"]
+    if cfg["pow"] is not None:
+        c = c ** cfg["pow"]
+    cv = cfg["func"](c, axis=1) if c.shape[1] else np.zeros(len(G))
+    return np.asarray(cv, dtype=float).reshape(-1, 1)
 
 
 def best_index(F, CV) -> int:
@@ -95,33 +115,40 @@ class HeuristicSweep(Algorithm):
         xl, xu = self.problem.xl, self.problem.xu
         return np.linspace(xl[ia], xu[ia], n), np.linspace(xl[ib], xu[ib], n)
 
-    def _grid(self, k: int) -> Population:
+    def _grid(self, k: int) -> np.ndarray:
+        """The (n², n_var) design matrix of step k (the other parameters at the current best)."""
         ia, ib = self._idx[k]
         xa, xb = self.grid_values(k)
         A, B = np.meshgrid(xa, xb)  # rows follow the gear (y) parameter
         X = np.repeat(self.current[None, :], A.size, axis=0)
         X[:, ia] = A.ravel()
         X[:, ib] = B.ravel()
-        return Population.new("X", X)
+        return X
 
     def _initialize_infill(self):
         self.step = 0
         self.maps = []
-        return self._grid(0)
+        return None  # the grids are evaluated as arrays in _advance (module docstring)
 
     def _initialize_advance(self, infills=None, **kwargs):
-        self._take(infills)
+        self._take()
 
     def _infill(self):
-        return self._grid(self.step)
+        return None
 
     def _advance(self, infills=None, **kwargs):
-        self._take(infills)
+        self._take()
 
-    def _take(self, pop):
+    def _take(self):
         k = self.step
         a, b, n = self.steps[k]
-        F, CV, X = pop.get("F"), pop.get("CV"), pop.get("X")
+        X = self._grid(k)
+        out = self.problem.evaluate(X, return_values_of=["F", "G"], return_as_dictionary=True)
+        self.evaluator.n_eval += len(X)
+        F = np.asarray(out["F"], dtype=float).reshape(len(X), -1)
+        G = out.get("G")
+        G = np.zeros((len(X), 0)) if G is None else np.asarray(G, dtype=float).reshape(len(X), -1)
+        CV = _cv(G)
         i = best_index(F[:, 0], CV[:, 0])
         xa, xb = self.grid_values(k)
         self.maps.append(
@@ -137,7 +164,13 @@ class HeuristicSweep(Algorithm):
             }
         )
         self.current = X[i].copy()
+        best = {"X": X[i : i + 1], "F": F[i : i + 1], "G": G[i : i + 1]}
+        pop = Population.new(**best)
+        pop.set("n_gen", self.n_iter, "n_iter", self.n_iter)
+        for ind in pop:
+            ind.evaluated.update(k for k in best if k != "X")
         self.pop = pop
+        self.off = pop
         self.step += 1
         if self.step >= len(self.steps):
             self.termination.force_termination = True

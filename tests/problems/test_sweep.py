@@ -55,3 +55,55 @@ def test_sweep_refuses_what_it_cannot_do(tractor, fake_model):
         minimize(GrayBinaryProblem(PPTEProblem(tractor, model=fake_model, samples=15)), HeuristicSweep())
     with pytest.raises(GearmodInputError, match="needs parameter"):
         minimize(PPTEProblem(tractor, variables="reparam", model=fake_model, samples=15), HeuristicSweep())
+
+
+class PerIndividualSweep(HeuristicSweep):
+    """The former sweep: each grid a pymoo Population of one Individual per point, evaluated by
+    pymoo's Evaluator (the reference the array sweep must reproduce)."""
+
+    def _pop(self, k):
+        from pymoo.core.population import Population
+
+        return Population.new("X", self._grid(k))
+
+    def _initialize_infill(self):
+        self.step = 0
+        self.maps = []
+        return self._pop(0)
+
+    def _initialize_advance(self, infills=None, **kwargs):
+        self._take_pop(infills)
+
+    def _infill(self):
+        return self._pop(self.step)
+
+    def _advance(self, infills=None, **kwargs):
+        self._take_pop(infills)
+
+    def _take_pop(self, pop):
+        from gearmod.problems.sweep import best_index
+
+        k = self.step
+        a, b, n = self.steps[k]
+        F, CV, X = pop.get("F"), pop.get("CV"), pop.get("X")
+        i = best_index(F[:, 0], CV[:, 0])
+        self.maps.append({"values": F[:, 0].reshape(n, n).copy(), "best": X[i].copy(), "best_value": float(F[i, 0])})
+        self.current = X[i].copy()
+        self.pop = pop
+        self.step += 1
+        if self.step >= len(self.steps):
+            self.termination.force_termination = True
+
+
+@pytest.mark.parametrize("which", ["fake", "real"])
+def test_array_sweep_equals_the_per_individual_sweep(which, tractor, fake_model, request):
+    model = fake_model if which == "fake" else request.getfixturevalue("real_model")
+    new = minimize(PPTEProblem(tractor, model=model, samples=15), HeuristicSweep(), seed=1)
+    old = minimize(PPTEProblem(tractor, model=model, samples=15), PerIndividualSweep(), seed=1)
+    assert new.algorithm.evaluator.n_eval == old.algorithm.evaluator.n_eval == N_SWEEP_EVALS
+    np.testing.assert_array_equal(np.atleast_2d(new.X), np.atleast_2d(old.X))
+    np.testing.assert_array_equal(np.atleast_1d(new.F).ravel(), np.atleast_1d(old.F).ravel())
+    for m_new, m_old in zip(new.algorithm.maps, old.algorithm.maps, strict=True):
+        np.testing.assert_array_equal(m_new["values"], m_old["values"])
+        np.testing.assert_array_equal(m_new["best"], m_old["best"])
+        assert m_new["best_value"] == m_old["best_value"]
