@@ -269,6 +269,31 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+def _magnitude_mask(ncol: int) -> np.ndarray:
+    mags = np.zeros(ncol, dtype=bool)
+    mags[list(MAGNITUDE_COLUMNS)] = True
+    return mags
+
+
+_MAGS = None
+
+
+def rows_outside_domain(rows: np.ndarray) -> np.ndarray:
+    """(n,) bool: True for a design row outside the kernel's domain (see :func:`row_domain_errors`).
+
+    Whole-array test (a few µs for a population): finite, non-negative, magnitudes and
+    crowning at most 1 mm.
+    """
+    global _MAGS
+    rows = np.atleast_2d(rows)
+    if _MAGS is None or _MAGS.shape[0] != rows.shape[1]:
+        _MAGS = _magnitude_mask(rows.shape[1])
+    with np.errstate(invalid="ignore"):
+        ok = (rows >= 0) & (~_MAGS | (rows <= 1e-3))  # NaN compares False: not ok
+        ok &= np.isfinite(rows)
+    return ~ok.all(axis=1)
+
+
 def row_domain_errors(rows: np.ndarray) -> list:
     """Per design row: None if inside the kernel's domain, else a GearmodInputError saying why.
 
@@ -276,11 +301,13 @@ def row_domain_errors(rows: np.ndarray) -> list:
     modification removes material), magnitudes and crowning below 1 mm (micro-geometry).
     """
     rows = np.atleast_2d(rows)
-    mags = np.zeros(rows.shape[1], dtype=bool)
-    mags[list(MAGNITUDE_COLUMNS)] = True
+    out = [None] * len(rows)
+    outside = rows_outside_domain(rows)
+    if not outside.any():
+        return out
+    mags = _magnitude_mask(rows.shape[1])
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(rows) | (rows < 0) | (mags & (rows > 1e-3))
-    out = [None] * len(rows)
     for i in np.flatnonzero(bad.any(axis=1)):
         c = int(np.flatnonzero(bad[i])[0])
         v = rows[i, c]
@@ -297,6 +324,8 @@ def row_domain_errors(rows: np.ndarray) -> list:
 
 def _validate_rows(rows: np.ndarray) -> None:
     """Raise the first :func:`row_domain_errors` error, if any."""
+    if not rows_outside_domain(rows).any():
+        return
     for e in row_domain_errors(rows):
         if e is not None:
             raise e
@@ -495,13 +524,14 @@ class ContactModel:
 
     # ---- evaluation
     def evaluate_rows(self, rows, kinds=None, torque_Nm: float | None = None, *, backend: str = "cython",
-                      harmonics: bool = True, ste_samples: bool = False, threads: int = 1) -> BatchResult:
+                      harmonics: bool = True, ste_samples: bool = False, threads: int | None = None) -> BatchResult:
         """Objectives of a batch of designs: a BatchResult.
 
         ``rows`` a :class:`~gearmod.design_batch.DesignBatch` (then no ``kinds``), or rows (n, 12)
         SI in its layout with ``kinds`` (4,). ``harmonics`` False skips the STE and stiffness
         harmonics (their fields are None); ``ste_samples`` True adds ``ste_samples_m`` (n, M),
-        the STE at the M coarse positions. ``threads`` OpenMP threads of the compiled kernel.
+        the STE at the M coarse positions. ``threads`` OpenMP threads of the compiled kernel
+        (default None: :func:`gearmod.engine.auto_threads` chooses; results do not depend on it).
         """
         batch = as_batch(rows, kinds)
         _validate_rows(batch.rows)

@@ -9,11 +9,15 @@ for its FE mesh data, ``compliance.fe`` never imports ``contact``).
   mesh data, the four per-pair numbers ``kargs``, the load W, the number of harmonics, the
   evaluation mode, the solver);
 - :func:`kernel`: the compiled kernel (``gearmod._ext.load``) or its NumPy twin;
-- :func:`run_batch` / :func:`run_positions`: one call of the kernel on a design batch.
+- :func:`run_batch` / :func:`run_positions`: one call of the kernel on a design batch;
+- :func:`auto_threads`: the kernel threads a batch gets when the caller does not say
+  (docs/architecture.md#kernel-threads).
 """
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +30,10 @@ N_HARMONICS = 7
 CONVERGED_COARSE = 64
 CONVERGED_FINE = 4096
 BACKENDS = ("cython", "numpy")
+# Smallest batch that gets more than one kernel thread by default (auto_threads), in units of
+# solved springs x positions x designs: below it the threads' start-up and hand-over cost more
+# than they gain (studies/benchmarks/bench_public_path.py --threads measures the break-even).
+AUTO_THREADS_MIN_WORK = 200_000
 
 
 @dataclass(frozen=True)
@@ -95,17 +103,70 @@ def n_harmonics(samples: int | None) -> int:
     return N_HARMONICS
 
 
+_KERNEL = {}
+
+
 def kernel(backend: str = "cython"):
-    """The kernel module: the compiled ``gearmod._ext.lsa_kernel`` or the NumPy twin ``gearmod._lsa_twin``."""
+    """The kernel module: the compiled ``gearmod._ext.lsa_kernel`` or the NumPy twin ``gearmod._lsa_twin``.
+
+    The compiled kernel is loaded (and its build checked against the sources) once per process.
+    """
+    if backend in _KERNEL:
+        return _KERNEL[backend]
     if backend == "cython":
         from ._ext import load
 
-        return load("lsa_kernel")
-    if backend == "numpy":
-        from . import _lsa_twin
+        mod = load("lsa_kernel")
+    elif backend == "numpy":
+        from . import _lsa_twin as mod
+    else:
+        raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+    _KERNEL[backend] = mod
+    return mod
 
-        return _lsa_twin
-    raise GearmodInputError("backend", f"must be 'cython' or 'numpy', got {backend!r}")
+
+def available_cores() -> int:
+    """Cores this process may run on: its CPU affinity (``os.sched_getaffinity``) where the OS has one,
+    capped by ``OMP_NUM_THREADS`` when that is set to a positive integer."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        n = os.cpu_count() or 1
+    env = os.environ.get("OMP_NUM_THREADS", "").split(",")[0].strip()
+    if env.isdigit() and int(env) > 0:
+        n = min(n, int(env))
+    return max(1, n)
+
+
+def _in_dask_worker() -> bool:
+    """True inside a Dask ``distributed`` worker (its parallelism is the workers, one thread each)."""
+    dist = sys.modules.get("distributed")  # never imported here: only a process that uses Dask has it
+    if dist is None:
+        return False
+    try:
+        dist.get_worker()
+    except (ValueError, AttributeError):
+        return False
+    return True
+
+
+def auto_threads(n_designs: int, inputs: KernelInputs) -> int:
+    """Kernel threads for a batch when the caller does not choose (docs/architecture.md#kernel-threads).
+
+    min(available cores, ``OMP_NUM_THREADS``), 1 inside a Dask worker, and 1 for a batch whose work
+    (designs × coarse positions × slots × solved slices, ×2 for the converged refinement) is below
+    :data:`AUTO_THREADS_MIN_WORK`, so a small batch never pays for threads it cannot use. The
+    results do not depend on the thread count (every design is solved by one thread).
+    """
+    c = inputs.coarse
+    work = n_designs * c.n_positions * c.n_slots * int((c.slice_weight > 0).sum()) * (2 if inputs.converged else 1)
+    if work < AUTO_THREADS_MIN_WORK:
+        return 1
+    if _in_dask_worker():
+        return 1
+    cores = available_cores()
+    # at least ~AUTO_THREADS_MIN_WORK / 2 of work per thread
+    return max(1, min(cores, int(work // (AUTO_THREADS_MIN_WORK // 2))))
 
 
 def as_batch(rows, kinds=None) -> DesignBatch:
@@ -118,16 +179,22 @@ def as_batch(rows, kinds=None) -> DesignBatch:
     if rows.ndim != 2 or rows.shape[1] != ROW_LENGTH:
         raise GearmodInputError("design", f"rows must have shape (n, {ROW_LENGTH}), got {rows.shape}")
     kinds = np.asarray(kinds)
-    if kinds.shape != (4,) or not np.isin(kinds, (1, 2)).all():
+    if kinds.shape != (4,) or not ((kinds == 1) | (kinds == 2)).all():
         raise GearmodInputError("relief type", "kinds must be 4 values in {1 (linear), 2 (parabolic)}")
     return DesignBatch.of(rows, kinds)  # no copy of rows (already contiguous float64)
 
 
-def run_batch(inputs: KernelInputs, batch: DesignBatch, *, backend: str = "cython", threads: int = 1,
+def run_batch(inputs: KernelInputs, batch: DesignBatch, *, backend: str = "cython", threads: int | None = None,
               harmonics: bool = True, ste_samples: bool = False) -> dict:
-    """One kernel call on ``batch``: the dict of evaluate_batch (keys of BatchResult)."""
+    """One kernel call on ``batch``: the dict of evaluate_batch (keys of BatchResult).
+
+    ``threads`` OpenMP threads of the compiled kernel; None chooses them (:func:`auto_threads`).
+    """
     impl = kernel(backend)
-    kw = {"threads": threads} if backend == "cython" else {}
+    if backend == "cython":
+        kw = {"threads": auto_threads(len(batch.rows), inputs) if threads is None else threads}
+    else:
+        kw = {}
     return impl.evaluate_batch(inputs.coarse, inputs.fine, batch.rows, batch.kinds, *inputs.args(),
                                solver=inputs.solver, harmonics=harmonics, ste_samples=ste_samples, **kw)
 

@@ -55,6 +55,8 @@ STIFFNESS = ("analytical", "fe")
 PENALTY = 1.0e3  # objective of a design the kernel cannot evaluate [µm or N/µm]: finite, far above any design
 
 _MODEL_CACHE: dict = {}
+# kernel result fields computed only with evaluate_rows(harmonics=True)
+HARMONIC_FIELDS = ("ste_harmonics_m", "k_harmonics_N_per_m")
 
 
 def contact_model(
@@ -187,6 +189,7 @@ class GearDesignProblem(Problem):
 
     def __getstate__(self):
         state = super().__getstate__().copy()
+        state.pop("_takes_cache", None)  # keyed by the model's id: meaningless in another process
         if not self._model_given:
             state["_model"] = None  # rebuilt (from the per-process cache) on first use
         return state
@@ -233,8 +236,27 @@ class GearDesignProblem(Problem):
                                        "contact model's evaluate_rows does not take")
         return kw
 
+    def _takes(self, keyword: str) -> bool:
+        """Whether the contact model's ``evaluate_rows`` accepts ``keyword`` (cached per model)."""
+        model = self.model
+        cache = self.__dict__.setdefault("_takes_cache", {})
+        key = (id(model), keyword)
+        if key not in cache:
+            import inspect
+
+            try:
+                params = inspect.signature(model.evaluate_rows).parameters
+            except (TypeError, ValueError):
+                params = {}
+            cache[key] = keyword in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+        return cache[key]
+
+    def needs_harmonics(self) -> bool:
+        """Whether an objective of this problem needs the kernel's harmonics (:data:`HARMONIC_FIELDS`)."""
+        return any(f in HARMONIC_FIELDS for o in self.objectives for f in o.needs)
+
     # ---- evaluation
-    def metrics(self, X) -> dict[str, np.ndarray]:
+    def metrics(self, X, *, complete: bool = True) -> dict[str, np.ndarray]:
         """Kernel results of design vectors X (n, n_var), aggregated over the load list.
 
         Returns arrays (n,): one per registered objective its kernel result can provide, under the
@@ -246,6 +268,11 @@ class GearDesignProblem(Problem):
         into penalties. The problem's own objectives must be provided (else
         :class:`gearmod.objectives.ObjectiveUnavailable`); another registered objective whose need
         the result does not meet (an optional kernel field not asked for) is left out.
+
+        ``complete`` True (the default: run records, maps) asks the kernel for every result
+        every registered objective needs; False (the optimiser's ``_evaluate``) skips the
+        harmonics when no objective of the problem needs them (a model whose ``evaluate_rows``
+        takes ``harmonics=``), so objectives computed from them are left out.
         """
         rows, kinds = self.space.decode(X)
         rows = np.array(rows, dtype=float)
@@ -257,19 +284,20 @@ class GearDesignProblem(Problem):
         reasons = [""] * n
         # designs outside the kernel's domain (beyond the bounds: negative or huge reliefs) are
         # flagged, not sent to the kernel: the rest of the population is still evaluated
-        from ..contact import row_domain_errors
+        from ..contact import row_domain_errors, rows_outside_domain
 
-        outside = np.zeros(n, dtype=bool)
-        for i, err in enumerate(row_domain_errors(rows)):
-            if err is not None:
-                outside[i] = True
-                status[i] = -2
-                reasons[i] = f"design outside the modelled domain: {err}"
+        outside = rows_outside_domain(rows)
         if outside.any():
+            for i, err in enumerate(row_domain_errors(rows)):
+                if err is not None:
+                    status[i] = -2
+                    reasons[i] = f"design outside the modelled domain: {err}"
             safe, _ = self.space.decode(np.atleast_2d(self.space.baseline_x()))
             rows[outside] = safe[0]
         rows = np.ascontiguousarray(rows)
         requests = self._requests()
+        if not complete and not self.needs_harmonics() and self._takes("harmonics"):
+            requests["harmonics"] = False
         mine = {o.key for o in self.objectives}
         for torque in self.torques_Nm:
             res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque, **requests)
@@ -302,7 +330,7 @@ class GearDesignProblem(Problem):
         return out
 
     def _evaluate(self, X, out, *args, **kwargs):
-        m = self.metrics(X)
+        m = self.metrics(X, complete=False)
         bad = m["status"] != 0
         F = np.column_stack([m[k] for k in self.objective_names])
         F[bad] = PENALTY

@@ -4,9 +4,20 @@ In a source checkout whose kernel was not built in place (``python setup.py buil
 --inplace`` or ``pip install -e .``) but which pip installed with ``pip install .``, the
 installed copy's compiled kernels are used, provided they were built from the same kernel
 sources (the digest compiled in as ``SOURCE_HASH``, see :mod:`gearmod._source_tree`).
+
+Importing this package sets ``OMP_WAIT_POLICY=passive`` unless ``OMP_WAIT_POLICY`` or
+``GOMP_SPINCOUNT`` is already set (idle kernel threads sleep, they do not spin).
 """
 
+import os as _os
 from pathlib import Path as _Path
+
+# Idle OpenMP threads sleep instead of spinning after a threaded kernel call (libgomp's default
+# spins for a while, burning a core another process could use). Set before the kernel's OpenMP
+# runtime starts (it reads the environment once, when the kernel is first imported), and only when
+# the user chose no wait policy of their own (docs/architecture.md#kernel-threads).
+if "OMP_WAIT_POLICY" not in _os.environ and "GOMP_SPINCOUNT" not in _os.environ:
+    _os.environ["OMP_WAIT_POLICY"] = "passive"
 
 _here = _Path(__file__).resolve().parent
 if not any(_here.glob("lsa_kernel*.so")) and not any(_here.glob("lsa_kernel*.pyd")):
