@@ -76,9 +76,10 @@ def baseline_kernel(ref: str):
         d.mkdir(parents=True, exist_ok=True)
         for src, dst in (("cython_ext/lsa_kernel.pyx", "lsa_kernel_base.pyx"),
                          ("cython_ext/_lsa_common.pxi", "_lsa_common.pxi")):
-            text = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:{src}"], check=True,
-                                  capture_output=True, text=True).stdout
-            (d / dst).write_text(text)
+            got = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:{src}"],
+                                 capture_output=True, text=True)
+            if got.returncode == 0:  # _lsa_common.pxi exists only before the kernels were unified
+                (d / dst).write_text(got.stdout)
         (d / "setup_base.py").write_text(_SETUP)
         print(f"compiling the former kernel at {commit} in {d} ...", flush=True)
         subprocess.run([sys.executable, "setup_base.py"], cwd=d, check=True, capture_output=True)
