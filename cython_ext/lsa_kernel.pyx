@@ -51,15 +51,6 @@ Speed (studies/benchmarks/bench_kernel.py):
 import numpy as np
 
 cimport cython
-
-cdef extern from *:
-    """
-    /* log and sqrt need not set errno (the kernel never reads it): GCC may then schedule them
-       like any arithmetic. The values are the same IEEE results (not -ffast-math). */
-    #if defined(__GNUC__) && !defined(__clang__)
-    #pragma GCC optimize ("no-math-errno")
-    #endif
-    """
 from cython.parallel cimport parallel, prange
 from libc.math cimport fabs, floor, log, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
@@ -83,7 +74,6 @@ cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
 cdef int LCP_MAXIT = 200
 cdef double GAP_TOL = 1e-12
-BLOCK = 4  # designs per lockstep block (springs coarse scan; evaluate_batch(_block=...)), <= LANES
 PL_MAXIT = 200  # piecewise-linear Newton cap (a test may lower it: evaluate_*(_pl_maxit=...))
 SOLVERS = ("springs", "coupled")
 
@@ -91,7 +81,6 @@ SOLVERS = ("springs", "coupled")
 # coarse samples sit below two other local extrema is still found (gearmod/contact.py docstring).
 cdef enum:
     NTOP = 3
-    LANES = 4  # lanes of a lockstep block (the springs solver's coarse scan)
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
     SOLVER_SPRINGS = 0
     SOLVER_COUPLED = 1
@@ -789,362 +778,6 @@ cdef void _free(Work* w) noexcept nogil:
     free(w.idx)
 
 
-# --------------------------------------------------------------------------- lockstep springs block
-cdef struct BWork:
-    # B designs in lockstep, structure of arrays: spring i of lane b at [i * B + b]
-    int B
-    double* e
-    double* es
-    double* lam
-    double* ilam
-    double* wil
-    double* lam0
-    double* wt
-    double* F
-    double* Fold
-    int* slot
-    double* Fw  # ((j * Su + s) * B + b) warm-start loads
-    double* crown  # (s * B + b)
-    # per lane
-    int* nvb
-    int* kJ
-    int* run
-    int* hact
-    int* old
-    double* d
-    double* dprev
-    double* diff
-    double* s1
-    double* s2
-    double* elo
-    double* ehi
-    double* emin
-    int* i0
-    int* done
-    long* st
-    double* ste
-    double* pm
-    double* ex
-    Design* ds
-    int* act  # lanes in use
-    int* kk  # their mesh positions
-
-
-cdef BWork _balloc(int J, int Su, bint fail) noexcept nogil:
-    cdef BWork w
-    cdef int B = LANES
-    cdef size_t nb = (<size_t>(J * Su * B)) * sizeof(double)
-    cdef size_t lb = (<size_t>B) * sizeof(double), li = (<size_t>B) * sizeof(int)
-    cdef int i
-    w.B = B
-    w.e = <double*>malloc(nb); w.es = <double*>malloc(nb); w.lam = <double*>malloc(nb)
-    w.ilam = <double*>malloc(nb); w.wil = <double*>malloc(nb); w.lam0 = <double*>malloc(nb)
-    w.wt = <double*>malloc(nb); w.F = <double*>malloc(nb); w.Fold = <double*>malloc(nb)
-    w.slot = <int*>malloc((<size_t>(J * Su * B)) * sizeof(int))
-    w.Fw = <double*>malloc(nb); w.crown = <double*>malloc((<size_t>(Su * B)) * sizeof(double))
-    w.nvb = <int*>malloc(li); w.kJ = <int*>malloc(li); w.run = <int*>malloc(li); w.hact = <int*>malloc(li)
-    w.old = <int*>malloc(li); w.i0 = <int*>malloc(li); w.done = <int*>malloc(li)
-    w.d = <double*>malloc(lb); w.dprev = <double*>malloc(lb); w.diff = <double*>malloc(lb)
-    w.s1 = <double*>malloc(lb); w.s2 = <double*>malloc(lb); w.elo = <double*>malloc(lb)
-    w.ehi = <double*>malloc(lb); w.emin = <double*>malloc(lb); w.ste = <double*>malloc(lb)
-    w.pm = <double*>malloc(lb); w.ex = <double*>malloc(lb)
-    w.st = <long*>malloc((<size_t>B) * sizeof(long))
-    w.ds = <Design*>malloc((<size_t>B) * sizeof(Design))
-    w.act = <int*>malloc(li)
-    w.kk = <int*>malloc(li)
-    if fail:
-        free(w.Fw)
-        w.Fw = NULL
-    if w.Fw != NULL:
-        for i in range(J * Su * B):
-            w.Fw[i] = 0.0
-    return w
-
-
-cdef bint _balloc_ok(const BWork* w) noexcept nogil:
-    return not (w.e == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL or w.wil == NULL
-                or w.lam0 == NULL or w.wt == NULL or w.F == NULL or w.Fold == NULL or w.slot == NULL
-                or w.Fw == NULL or w.crown == NULL or w.nvb == NULL or w.kJ == NULL or w.run == NULL
-                or w.hact == NULL or w.old == NULL or w.i0 == NULL or w.done == NULL or w.d == NULL
-                or w.dprev == NULL or w.diff == NULL or w.s1 == NULL or w.s2 == NULL or w.elo == NULL
-                or w.ehi == NULL or w.emin == NULL or w.ste == NULL or w.pm == NULL or w.ex == NULL
-                or w.st == NULL or w.ds == NULL or w.act == NULL or w.kk == NULL)
-
-
-cdef void _bfree(BWork* w) noexcept nogil:
-    free(w.e); free(w.es); free(w.lam); free(w.ilam); free(w.wil); free(w.lam0); free(w.wt); free(w.F)
-    free(w.Fold); free(w.slot); free(w.Fw); free(w.crown); free(w.nvb); free(w.kJ); free(w.run)
-    free(w.hact); free(w.old); free(w.i0); free(w.done); free(w.d); free(w.dprev); free(w.diff)
-    free(w.s1); free(w.s2); free(w.elo); free(w.ehi); free(w.emin); free(w.ste); free(w.pm); free(w.ex)
-    free(w.st); free(w.ds); free(w.act); free(w.kk)
-
-
-cdef inline void _bcrown(const Mesh* m, BWork* w, int b) noexcept nogil:
-    """Lane b's crowning drop per solved slice (the same expression as _crown)."""
-    cdef int s
-    cdef double z
-    cdef const Design* d = &w.ds[b]
-    for s in range(m.Su):
-        z = m.crown_z[s]
-        w.crown[s * LANES + b] = d.cb1 * (2.0 * z / d.b1) * (2.0 * z / d.b1) \
-            + d.cb2 * (2.0 * z / d.b2) * (2.0 * z / d.b2)
-
-
-cdef inline void _bcold(const double* es, const double* lam, int nv, int b, double W, double* emin, int* i0,
-                        double* d) noexcept nogil:
-    """_pl_solve's cold start for lane b: the first-touching spring carrying W alone."""
-    cdef int i
-    for i in range(nv):
-        if es[i * LANES + b] < emin[b]:
-            emin[b] = es[i * LANES + b]
-            i0[b] = i
-    d[b] = es[i0[b] * LANES + b] + W * lam[i0[b] * LANES + b]
-
-
-cdef inline void _pl_block(const double* es, const double* lam, const double* wil, const int* nvb, int nmax,
-                           double W, bint warm, int maxit, int* run, double* dio, long* st) noexcept nogil:
-    """_pl_solve for the lanes with ``run`` set, in lockstep (the same passes, sums in the same
-    order, the same exits per lane: bitwise _pl_solve's result); ``dio`` the lanes' start and
-    result. A lane's springs beyond its count are padding (separation +inf: never active,
-    never the smallest inactive)."""
-    cdef int i, b, it, nrun = 0
-    cdef double ei, dn, wl
-    cdef bint act_
-    cdef double d[LANES]
-    cdef double s1[LANES]
-    cdef double s2[LANES]
-    cdef double elo[LANES]
-    cdef double ehi[LANES]
-    cdef double emin[LANES]
-    cdef int i0[LANES]
-    cdef int done[LANES]
-    for b in range(LANES):
-        emin[b] = INFINITY
-        i0[b] = 0
-        done[b] = 0
-        d[b] = dio[b]
-        if run[b]:
-            nrun = nrun + 1
-            if not warm:
-                _bcold(es, lam, nvb[b], b, W, emin, i0, d)
-    for it in range(maxit):
-        if nrun == 0:
-            break
-        for b in range(LANES):
-            s1[b] = 0.0
-            s2[b] = 0.0
-            elo[b] = -INFINITY
-            ehi[b] = INFINITY
-        for i in range(nmax):
-            for b in range(LANES):  # branch-free (selects): the same sums, exactly
-                ei = es[i * LANES + b]
-                wl = wil[i * LANES + b]
-                act_ = ei < d[b]
-                s1[b] = s1[b] + (wl if act_ else 0.0)
-                s2[b] = s2[b] + (ei * wl if act_ else 0.0)
-                elo[b] = ei if (act_ and ei > elo[b]) else elo[b]
-                ehi[b] = ei if (not act_ and ei < ehi[b]) else ehi[b]
-        for b in range(LANES):
-            if not run[b]:
-                continue
-            if s1[b] == 0.0:  # warm start left of every spring: restart cold
-                _bcold(es, lam, nvb[b], b, W, emin, i0, d)
-                continue
-            dn = (W + s2[b]) / s1[b]
-            if it > 0 and dn >= d[b]:
-                d[b] = dn
-                done[b] = 1
-                run[b] = 0
-                nrun = nrun - 1
-                continue
-            d[b] = dn
-            if elo[b] < dn and ehi[b] >= dn:
-                done[b] = 1
-                run[b] = 0
-                nrun = nrun - 1
-    for b in range(LANES):
-        dio[b] = d[b]
-        if run[b] and not done[b]:
-            st[b] = st[b] | ST_PL_MAXIT
-            run[b] = 0
-
-
-cdef void _springs_block(const Mesh* m, const int* k, const int* act, BWork* w, double W, bint warm) noexcept nogil:
-    """_solve_springs (detail off) for the lanes of ``w`` with ``act`` set, lane b at mesh
-    position k[b], in lockstep: the lanes' Hertz Newton chains and piecewise-linear Newton
-    passes are interleaved (independent divisions and logarithms overlap), each lane doing
-    exactly _solve_springs' operations in its order (bitwise the same results). Outputs in
-    w.ste, w.pm, w.ex, w.st; warm-start loads in w.Fw. Layout: spring i of lane b at
-    [i * LANES + b]."""
-    cdef int J = m.J, Su = m.Su
-    cdef int j, s, i, b, it, nv, kJ, nmax = 0, idx, nact
-    cdef double base, floor_ = FLOOR * W / m.S, Fref = W / m.S
-    cdef double f, f0, lj, fm, l0, lam, ev, kap = m.kappa, il, lfl, ilfl, p, pm, ex, fo
-    cdef double* e = w.e
-    cdef double* es = w.es
-    cdef double* lm = w.lam
-    cdef double* ilam = w.ilam
-    cdef double* wil = w.wil
-    cdef double* lam0 = w.lam0
-    cdef double* wt = w.wt
-    cdef double* F = w.F
-    cdef double* Fold = w.Fold
-    cdef double* Fw = w.Fw
-    cdef int* slot = w.slot
-    cdef int nvb[LANES]
-    cdef int kJb[LANES]
-    cdef int hact[LANES]
-    cdef int run[LANES]
-    cdef double d[LANES]
-    cdef double dprev[LANES]
-    cdef double diff[LANES]
-    cdef long st[LANES]
-    for b in range(LANES):
-        st[b] = 0
-        nvb[b] = 0
-        hact[b] = 0
-        kJb[b] = 0
-        d[b] = 0.0
-        dprev[b] = INFINITY
-        if not act[b]:
-            continue
-        kJ = k[b] * J
-        kJb[b] = kJ
-        nv = 0
-        for j in range(J):
-            if m.gap0[kJ + j] >= BIG_HALF:
-                continue
-            base = _base_sep(m, kJ + j, &w.ds[b])
-            l0 = m.lam0[kJ + j]
-            lfl = m.lfl[kJ + j]
-            ilfl = m.ilfl[kJ + j]
-            for s in range(Su):
-                idx = nv * LANES + b
-                ev = base + w.crown[s * LANES + b]
-                slot[idx] = j
-                e[idx] = ev
-                lam0[idx] = l0
-                wt[idx] = m.swt[s]
-                if kap == 0.0:
-                    lam = l0
-                    il = ilfl
-                    es[idx] = ev
-                else:
-                    f0 = Fw[(j * Su + s) * LANES + b] if warm else Fref
-                    if f0 <= floor_:
-                        f0 = floor_
-                        lam = lfl
-                        il = ilfl
-                    else:
-                        lam = l0 - kap * (log(f0) + 1.0)
-                        il = 1.0 / lam
-                    es[idx] = ev + kap * f0
-                lm[idx] = lam
-                ilam[idx] = il
-                wil[idx] = m.swt[s] * il
-                F[idx] = 0.0
-                nv = nv + 1
-        nvb[b] = nv
-        hact[b] = 1
-        if nv > nmax:
-            nmax = nv
-    for b in range(LANES):  # padding up to the longest lane: never loaded
-        for i in range(nvb[b], nmax):
-            idx = i * LANES + b
-            slot[idx] = 0
-            e[idx] = INFINITY
-            es[idx] = INFINITY
-            lm[idx] = 1.0
-            ilam[idx] = 0.0
-            wil[idx] = 0.0
-            lam0[idx] = 1.0
-            wt[idx] = 0.0
-            F[idx] = 0.0
-    for it in range(HERTZ_MAXIT):
-        nact = 0
-        for b in range(LANES):
-            run[b] = hact[b]
-            diff[b] = 0.0
-            nact = nact + hact[b]
-        if nact == 0:
-            break
-        _pl_block(es, lm, wil, nvb, nmax, W, it > 0, m.pl_maxit, run, d, st)
-        for i in range(nmax):
-            for b in range(LANES):
-                if hact[b]:
-                    idx = i * LANES + b
-                    f = (d[b] - es[idx]) * ilam[idx] if es[idx] < d[b] else 0.0
-                    fo = F[idx]
-                    Fold[idx] = fo
-                    F[idx] = f
-                    if it > 0:
-                        f = fabs(f - fo)
-                        if f > diff[b]:
-                            diff[b] = f
-        nact = 0
-        for b in range(LANES):
-            if hact[b]:
-                if kap == 0.0 or _hertz_done(it, diff[b], dprev[b], W):
-                    hact[b] = 0
-                else:
-                    dprev[b] = diff[b]
-                    nact = nact + 1
-        if nact == 0:
-            break
-        for i in range(nmax):
-            for b in range(LANES):
-                if hact[b]:
-                    idx = i * LANES + b
-                    f0 = F[idx]
-                    if f0 <= floor_:  # at the floor: the tabulated floor compliance (no log, no division)
-                        f0 = floor_
-                        lam = m.lfl[kJb[b] + slot[idx]]
-                        il = m.ilfl[kJb[b] + slot[idx]]
-                    else:
-                        lam = lam0[idx] - kap * (log(f0) + 1.0)
-                        il = 1.0 / lam
-                    lm[idx] = lam
-                    es[idx] = e[idx] + kap * f0
-                    ilam[idx] = il
-                    wil[idx] = wt[idx] * il
-    for b in range(LANES):
-        if not act[b]:
-            continue
-        # Hertz cap: _solve_springs' loads are then the previous iterate's (its swapped buffers)
-        if hact[b]:
-            st[b] = st[b] | ST_HERTZ
-        kJ = kJb[b]
-        pm = 0.0
-        ex = 0.0
-        i = 0
-        for j in range(J):
-            if m.gap0[kJ + j] >= BIG_HALF:
-                for s in range(Su):
-                    Fw[(j * Su + s) * LANES + b] = 0.0
-                continue
-            lj = 0.0
-            fm = 0.0
-            for s in range(Su):
-                idx = i * LANES + b
-                f = Fold[idx] if hact[b] else F[idx]
-                Fw[(j * Su + s) * LANES + b] = f
-                if f > 0.0:
-                    lj = lj + wt[idx] * f
-                    if f > fm:
-                        fm = f
-                i = i + 1
-            if fm > 0.0:
-                p = m.pfac[kJ + j] * sqrt(fm)
-                if p > pm:
-                    pm = p
-            if m.kind[kJ + j] != 0:
-                ex = ex + lj
-        w.pm[b] = pm
-        w.ex[b] = ex / W
-        w.st[b] = st[b]
-        _finish(m, d[b], W, &w.ste[b], &w.st[b])
-
-
 # --------------------------------------------------------------------------- driver
 cdef inline double _gold_eval(const Mesh* fm, double x, double sign, double W, Work* w, double* pmax,
                               long* status, int* cidx, double* cval, int* nc) noexcept nogil:
@@ -1211,56 +844,26 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
     return sign * best
 
 
-cdef void _scan_block(const Mesh* cm, BWork* bw, double W, double* ste, Py_ssize_t ldste, double* pmax,
-                      double* ext, long* status) noexcept nogil:
-    """The coarse scan of the bw.B (<= LANES) designs in ``bw.ds`` in lockstep (springs solver):
-    row b of ``ste`` (leading dimension ``ldste``), ``pmax[b]``, ``status[b]`` and the sum over
-    positions of the extended-load fraction in ``ext[b]``, as _design_batch's own scan sets them."""
-    cdef int B = bw.B, k, b
-    for b in range(LANES):
-        bw.act[b] = 1 if b < B else 0
-    for b in range(B):
-        _bcrown(cm, bw, b)
-        pmax[b] = 0.0
-        ext[b] = 0.0
-        status[b] = 0
-    for k in range(cm.M):
-        for b in range(LANES):
-            bw.kk[b] = k
-        _springs_block(cm, bw.kk, bw.act, bw, W, k > 0)
-        for b in range(B):
-            ste[b * ldste + k] = bw.ste[b]
-            if bw.pm[b] > pmax[b]:
-                pmax[b] = bw.pm[b]
-            ext[b] = ext[b] + bw.ex[b]
-            status[b] = status[b] | bw.st[b]
-
-
 cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int nh, bint converged,
                         bint harmonics, const double* ctab, const double* stab, double* ste,
                         double* ppte, double* smax, double* smin, double* smean, double* kmean,
-                        double* pmax, double* ext, long* status, double* sh, double* kh,
-                        bint scanned) noexcept nogil:
+                        double* pmax, double* ext, long* status, double* sh, double* kh) noexcept nogil:
     """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
-    (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row.
-    ``scanned``: the coarse scan was done in lockstep (``_scan_block``): ``ste``, ``pmax``,
-    ``status`` and the sum of the extended-load fractions in ``ext`` are set, ``w.Fw`` holds
-    the loads of the last coarse position."""
+    (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
     cdef int M = cm.M, k, i, stride = fm.M // cm.M
     cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
     cdef long t_
     _crown(cm, &w.ds, w)
-    if not scanned:
-        pmax[0] = 0.0
-        ext[0] = 0.0
-        status[0] = 0
-        for k in range(M):
-            _solve_block(cm, 1, &k, w, W, k > 0, False, &s_, &kt, &p_, &e_, &t_, w.loads)
-            ste[k] = s_
-            if p_ > pmax[0]:
-                pmax[0] = p_
-            ext[0] = ext[0] + e_
-            status[0] = status[0] | t_
+    pmax[0] = 0.0
+    ext[0] = 0.0
+    status[0] = 0
+    for k in range(M):
+        _solve_block(cm, 1, &k, w, W, k > 0, False, &s_, &kt, &p_, &e_, &t_, w.loads)
+        ste[k] = s_
+        if p_ > pmax[0]:
+            pmax[0] = p_
+        ext[0] = ext[0] + e_
+        status[0] = status[0] | t_
     hi = ste[0]
     lo = ste[0]
     acc = 0.0
@@ -1399,7 +1002,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
 
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
-                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, int _block=BLOCK):
+                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
     """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch).
 
     ``rows`` (n, 12) in the gearmod.design_batch layout, ``kinds`` (4,), ``kargs`` (4,) =
@@ -1407,9 +1010,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``solver`` 'springs' or 'coupled' (default: 'coupled' when the mesh data carry C).
     ``harmonics`` False leaves ``ste_harmonics_m``/``k_harmonics_N_per_m`` None (not computed);
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
-    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
-    ``_block``: test-only, designs per lockstep block of the springs solver's coarse scan (0: the
-    one-design-at-a-time scan; every value gives bitwise the same results).
+    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure).
     """
     solver = _solver_of(coarse, solver)
     _solver_of(fine, solver)  # the fine mesh must suit the same solver
@@ -1421,8 +1022,6 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
         raise ValueError(f"rows must have 12 columns, got {rows.shape[1]}")
     if _pl_maxit < 1:
         raise ValueError("_pl_maxit must be >= 1")
-    if _block < 0 or _block > LANES:
-        raise ValueError(f"_block must be in 0..{LANES}")
     cdef _MeshHold hc = _MeshHold(), hf = _MeshHold()
     cdef Mesh cm = _mesh(coarse, hc, W, solver, _pl_maxit)
     cdef Mesh fm = cm if fine is coarse else _mesh(fine, hf, W, solver, _pl_maxit)
@@ -1441,57 +1040,32 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef double[:, ::1] stab = np.ascontiguousarray(
         np.sin(2.0 * np.pi * np.outer(np.arange(1, max(nhh, 1) + 1), np.arange(M)) / M))
     cdef Work w
-    cdef BWork bw
     cdef bint ok
     cdef double nan = np.nan
-    # springs: designs in lockstep blocks of L for the coarse scan (the block of design r is
-    # r // L whatever the thread count, and each lane is solved exactly as alone)
-    cdef int L = _block if (_block > 0 and cm.solver == SOLVER_SPRINGS) else 1
-    cdef bint lock = _block > 0 and cm.solver == SOLVER_SPRINGS
-    cdef Py_ssize_t nblk = (n + L - 1) // L, q, r0
-    cdef int Bb, b, chunk = 16 // L if L < 16 else 1
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         # per-thread work space (variables assigned here are private to the thread)
         w = _alloc(cm.J, Su, M, _fail_alloc)
-        bw = _balloc(cm.J, Su, _fail_alloc)
-        ok = _alloc_ok(&w) and _balloc_ok(&bw)
-        for q in prange(nblk, schedule="dynamic", chunksize=chunk):  # a descheduled thread does not stall the rest
-            r0 = q * L
-            Bb = L if n - r0 > L else <int>(n - r0)
-            if not ok:  # no work space: nothing is solved, the designs are flagged
-                for b in range(Bb):
-                    r = r0 + b
-                    status[r] = ST_ALLOC
-                    ppte[r] = nan
-                    smax[r] = nan
-                    smin[r] = nan
-                    smean[r] = nan
-                    kmean[r] = nan
-                    pmax[r] = nan
-                    ext[r] = nan
-                    for k in range(M):
-                        ste[r, k] = nan
-                    for k in range(nhh):
-                        sh[r, k] = nan
-                        kh[r, k] = nan
+        ok = _alloc_ok(&w)
+        for r in prange(n, schedule="dynamic", chunksize=16):  # a descheduled thread does not stall the rest
+            if not ok:  # no work space: nothing is solved, the design is flagged
+                status[r] = ST_ALLOC
+                ppte[r] = nan
+                smax[r] = nan
+                smin[r] = nan
+                smean[r] = nan
+                kmean[r] = nan
+                pmax[r] = nan
+                ext[r] = nan
+                for k in range(M):
+                    ste[r, k] = nan
+                for k in range(nhh):
+                    sh[r, k] = nan
+                    kh[r, k] = nan
                 continue
-            if lock:
-                bw.B = Bb
-                for b in range(Bb):
-                    _design(&rows[r0 + b, 0], &kinds[0], &kargs[0], &bw.ds[b])
-                _scan_block(&cm, &bw, W, &ste[r0, 0], M, &pmax[r0], &ext[r0], &status[r0])
-            for b in range(Bb):
-                r = r0 + b
-                if lock:
-                    w.ds = bw.ds[b]
-                    for k in range(cm.J * Su):  # the design's loads at the last coarse position
-                        w.Fw[k] = bw.Fw[k * LANES + b]
-                else:
-                    _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds)
-                _design_batch(&cm, &fm, &w, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0], &ste[r, 0],
-                              &ppte[r], &smax[r], &smin[r], &smean[r], &kmean[r], &pmax[r], &ext[r], &status[r],
-                              &sh[r, 0], &kh[r, 0], lock)
-        _bfree(&bw)
+            _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds)
+            _design_batch(&cm, &fm, &w, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0], &ste[r, 0],
+                          &ppte[r], &smax[r], &smin[r], &smean[r], &kmean[r], &pmax[r], &ext[r], &status[r],
+                          &sh[r, 0], &kh[r, 0])
         _free(&w)
     out = {
         "ppte_m": np.asarray(ppte),
