@@ -1000,6 +1000,50 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     return m
 
 
+cdef class _MeshEntry:
+    """A built Mesh struct with the arrays it points into (the per-call cache of _mesh_cached)."""
+    cdef Mesh m
+    cdef _MeshHold h
+    cdef object md
+
+
+_MESH_CACHE = {}
+_TRIG_CACHE = {}
+_CACHE_MAX = 16
+
+
+cdef _MeshEntry _mesh_cached(object md, double W, str solver, int pl_maxit):
+    """_mesh of (md, W, solver, pl_maxit), built once: mesh data are immutable (frozen dataclasses),
+    the entry keeps ``md`` alive so its id is not reused while cached. The caller holds the
+    entry for as long as it uses the struct (an eviction then frees nothing in use)."""
+    key = (id(md), W, solver, pl_maxit)
+    cdef _MeshEntry e = _MESH_CACHE.get(key)
+    if e is None or e.md is not md:
+        e = _MeshEntry()
+        e.h = _MeshHold()
+        e.m = _mesh(md, e.h, W, solver, pl_maxit)
+        e.md = md
+        if len(_MESH_CACHE) >= _CACHE_MAX:
+            _MESH_CACHE.pop(next(iter(_MESH_CACHE)))
+        _MESH_CACHE[key] = e
+    return e
+
+
+def _trig(int nh, int M):
+    """(cos, sin) tables (nh, M) of harmonics 1..nh at M samples, computed once per (nh, M)."""
+    key = (nh, M)
+    t = _TRIG_CACHE.get(key)
+    if t is None:
+        ang = 2.0 * np.pi * np.outer(np.arange(1, nh + 1), np.arange(M)) / M
+        t = (np.ascontiguousarray(np.cos(ang)), np.ascontiguousarray(np.sin(ang)))
+        for a in t:
+            a.setflags(write=False)
+        if len(_TRIG_CACHE) >= _CACHE_MAX:
+            _TRIG_CACHE.pop(next(iter(_TRIG_CACHE)))
+        _TRIG_CACHE[key] = t
+    return t
+
+
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
                    bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
@@ -1022,9 +1066,10 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
         raise ValueError(f"rows must have 12 columns, got {rows.shape[1]}")
     if _pl_maxit < 1:
         raise ValueError("_pl_maxit must be >= 1")
-    cdef _MeshHold hc = _MeshHold(), hf = _MeshHold()
-    cdef Mesh cm = _mesh(coarse, hc, W, solver, _pl_maxit)
-    cdef Mesh fm = cm if fine is coarse else _mesh(fine, hf, W, solver, _pl_maxit)
+    cdef _MeshEntry ec = _mesh_cached(coarse, W, solver, _pl_maxit)
+    cdef _MeshEntry ef = ec if fine is coarse else _mesh_cached(fine, W, solver, _pl_maxit)
+    cdef Mesh cm = ec.m
+    cdef Mesh fm = ef.m
     if fm.Su != cm.Su or fm.J != cm.J:
         raise ValueError("coarse and fine meshes must have the same slots and solved slices")
     cdef Py_ssize_t n = rows.shape[0], r
@@ -1035,10 +1080,9 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef double[::1] pmax = np.zeros(n), ext = np.zeros(n)
     cdef double[:, ::1] sh = np.zeros((n, max(nhh, 1))), kh = np.zeros((n, max(nhh, 1)))
     cdef long[::1] status = np.zeros(n, dtype=np.int64)
-    cdef double[:, ::1] ctab = np.ascontiguousarray(
-        np.cos(2.0 * np.pi * np.outer(np.arange(1, max(nhh, 1) + 1), np.arange(M)) / M))
-    cdef double[:, ::1] stab = np.ascontiguousarray(
-        np.sin(2.0 * np.pi * np.outer(np.arange(1, max(nhh, 1) + 1), np.arange(M)) / M))
+    tabs = _trig(max(nhh, 1), M)
+    cdef const double[:, ::1] ctab = tabs[0]
+    cdef const double[:, ::1] stab = tabs[1]
     cdef Work w
     cdef bint ok
     cdef double nan = np.nan
