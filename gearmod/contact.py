@@ -175,7 +175,8 @@ class ModelCache:
 
     Keys in use: ``("mesh", M)`` the analytical :class:`MeshData` at M positions
     (:meth:`ContactModel.mesh_data`); ``("fe_tables", fe_settings)`` the pinion and gear FE
-    tables and ``("fe_mesh", M, fe_settings)`` the FE mesh data (:mod:`gearmod.compliance.fe`).
+    tables and ``("fe_mesh", M, fe_settings)`` the FE mesh data (:mod:`gearmod.compliance.fe`);
+    ``("kernel_inputs", torque)`` the analytical kernel inputs of :meth:`ContactModel.evaluate_rows`.
     :meth:`get` returns an entry, building and storing it on first use; an entry may be replaced
     (``cache[key] = value``, e.g. a test's modified MeshData) or the cache cleared. It is not
     pickled with the model (a worker rebuilds what it needs).
@@ -522,6 +523,26 @@ class ContactModel:
         return KernelInputs(coarse, fine, self.kernel_args, W, n_harmonics(st.samples), st.samples is None,
                             "coupled" if stiffness == "fe" else "springs")
 
+    def _kernel_inputs_cached(self, torque_Nm) -> KernelInputs:
+        """:meth:`kernel_inputs` at ``torque_Nm`` for the settings' analytical stiffness, kept in
+        :attr:`cache` (key ``("kernel_inputs", torque_Nm)``) while its mesh data are still the
+        cache's entries (a replaced ``("mesh", M)`` entry rebuilds it)."""
+        st = self.settings
+        try:
+            hash(torque_Nm)
+        except TypeError:
+            return self.kernel_inputs(torque_Nm)  # raises the input error
+        if st.stiffness != "analytical":
+            return self.kernel_inputs(torque_Nm)
+        mc, mf = (CONVERGED_COARSE, CONVERGED_FINE) if st.samples is None else (st.samples, st.samples)
+        key = ("kernel_inputs", torque_Nm)
+        inp = self.cache._data.get(key)
+        if inp is None or inp.coarse is not self.cache._data.get(("mesh", mc)) \
+                or inp.fine is not self.cache._data.get(("mesh", mf)):
+            inp = self.kernel_inputs(torque_Nm)
+            self.cache[key] = inp
+        return inp
+
     # ---- evaluation
     def evaluate_rows(self, rows, kinds=None, torque_Nm: float | None = None, *, backend: str = "cython",
                       harmonics: bool = True, ste_samples: bool = False, threads: int | None = None) -> BatchResult:
@@ -535,7 +556,7 @@ class ContactModel:
         """
         batch = as_batch(rows, kinds)
         _validate_rows(batch.rows)
-        inputs = self.kernel_inputs(torque_Nm)
+        inputs = self._kernel_inputs_cached(torque_Nm)
         out = run_batch(inputs, batch, backend=backend, threads=threads, harmonics=harmonics,
                         ste_samples=ste_samples)
         return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)
