@@ -277,6 +277,9 @@ def _magnitude_mask(ncol: int) -> np.ndarray:
 
 
 _MAGS = None
+# the magnitude columns as a strided view (every second column of the 12-column layout)
+_MAG_SLICE = slice(1, None, 2)
+assert tuple(range(len(COLUMN_NAMES)))[_MAG_SLICE] == tuple(MAGNITUDE_COLUMNS)
 
 
 def rows_outside_domain(rows: np.ndarray) -> np.ndarray:
@@ -287,6 +290,11 @@ def rows_outside_domain(rows: np.ndarray) -> np.ndarray:
     """
     global _MAGS
     rows = np.atleast_2d(rows)
+    if rows.size and rows.shape[1] == len(COLUMN_NAMES):
+        # fast path, three reductions: every entry >= 0 and finite (NaN fails both), magnitudes <= 1 mm
+        lo, hi = rows.min(), rows.max()
+        if lo >= 0.0 and hi < np.inf and rows[:, _MAG_SLICE].max() <= 1e-3:
+            return np.zeros(len(rows), dtype=bool)
     if _MAGS is None or _MAGS.shape[0] != rows.shape[1]:
         _MAGS = _magnitude_mask(rows.shape[1])
     with np.errstate(invalid="ignore"):

@@ -311,10 +311,16 @@ class GearDesignProblem(Problem):
             for i in np.flatnonzero((st != 0) & (status == 0)):
                 status[i] = st[i]
                 reasons[i] = _reason(int(st[i]), messages)
-        agg = np.mean if self.robust == "mean" else np.max
-        out = {o.key: agg(np.vstack(per[o.key]), axis=0) for o in every if len(per[o.key]) == len(self.torques_Nm)}
-        out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
-        out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
+        if len(self.torques_Nm) == 1:  # one load: the mean or max over one value is the value (a copy)
+            out = {o.key: np.array(per[o.key][0], dtype=float) for o in every if len(per[o.key]) == 1}
+            out["max_pressure_MPa"] = np.array(per["max_pressure_MPa"][0], dtype=float)
+            out["extended_load_fraction"] = np.array(per["extended_load_fraction"][0], dtype=float)
+        else:
+            agg = np.mean if self.robust == "mean" else np.max
+            out = {o.key: agg(np.vstack(per[o.key]), axis=0) for o in every
+                   if len(per[o.key]) == len(self.torques_Nm)}
+            out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
+            out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
         for v in out.values():
             v[outside] = np.nan
         needed = [out[k] for k in self.objective_names]

@@ -1,10 +1,15 @@
 """Benchmark: the method's GA (2 500 evaluations) and the full sweep (8 362) on one core.
 
-Targets (issue 5): each under 2 s at the method's 15 samples per mesh cycle and under 10 s with
-the converged evaluation, on tractor28x43 (PPTE objective, the method's 8 variables). The kernel
-model is built before timing (a once-per-geometry cost, reported separately). Threads are
-pinned to one (OMP/MKL/OpenBLAS) before numpy is imported. Prints a table and writes a JSON
-of the numbers to ``studies/out/bench_optimisers.json`` (``--quick``: one repeat, for CI).
+Targets: issue 5, each under 2 s at the method's 15 samples per mesh cycle and under 10 s with
+the converged evaluation; issue 13, the sweep under 0.1 s (15 samples) and 0.3 s (converged),
+on tractor28x43 (PPTE objective, the method's 8 variables). Times are the median process CPU
+time of ``--repeats`` runs (default 11). ``sweep-main`` is main's sweep (cbe0ba7: one pymoo
+Individual per grid point, evaluated by pymoo's Evaluator; reproduced here as
+:class:`PerIndividualSweep`), timed in the same run: the printed ratio main/new is the
+speed-up of evaluating each grid as whole arrays (both give the same optimum, checked). The
+kernel model is built before timing (a once-per-geometry cost, reported separately). Threads
+are pinned to one (OMP/MKL/OpenBLAS) before numpy is imported. Prints a table and writes a
+JSON of the numbers to ``studies/out/bench_optimisers.json`` (``--quick``: one repeat, for CI).
 
 Run: ``python studies/benchmarks/bench_optimisers.py [--repeats N] [--quick]``
 """
@@ -18,10 +23,51 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXP
 
 import argparse  # noqa: E402
 import json  # noqa: E402
+import statistics  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 TARGETS_S = {15: 2.0, None: 10.0}
+SWEEP_TARGETS_S = {15: 0.1, None: 0.3}  # issue 13
+
+
+def per_individual_sweep():
+    """main's sweep (before issue 13): each grid a pymoo Population evaluated by the Evaluator."""
+    from gearmod.problems.sweep import HeuristicSweep, best_index
+    from pymoo.core.population import Population
+
+    class PerIndividualSweep(HeuristicSweep):
+        def _pop(self, k):
+            return Population.new("X", self._grid(k))
+
+        def _initialize_infill(self):
+            self.step = 0
+            self.maps = []
+            return self._pop(0)
+
+        def _initialize_advance(self, infills=None, **kwargs):
+            self._take_pop(infills)
+
+        def _infill(self):
+            return self._pop(self.step)
+
+        def _advance(self, infills=None, **kwargs):
+            self._take_pop(infills)
+
+        def _take_pop(self, pop):
+            k = self.step
+            n = self.steps[k][2]
+            F, CV, X = pop.get("F"), pop.get("CV"), pop.get("X")
+            i = best_index(F[:, 0], CV[:, 0])
+            self.maps.append({"values": F[:, 0].reshape(n, n).copy(), "best": X[i].copy(),
+                              "best_value": float(F[i, 0])})
+            self.current = X[i].copy()
+            self.pop = pop
+            self.step += 1
+            if self.step >= len(self.steps):
+                self.termination.force_termination = True
+
+    return PerIndividualSweep()
 
 
 def _source_checkout_alias():
@@ -60,7 +106,7 @@ def _pin_one_core():
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=11, help="runs per timing, median CPU time (default 11)")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument(
         "--out", default=str(Path(__file__).resolve().parents[1] / "out" / "bench_optimisers.json")
@@ -70,6 +116,7 @@ def main(argv=None) -> dict:
     _pin_one_core()
     _source_checkout_alias()
 
+    import numpy as np
     from gearmod.problems import GrayBinaryProblem, HeuristicSweep, MethodGA, make_problem
     from gearmod.problems.problems import contact_model
     from pymoo.optimize import minimize
@@ -84,19 +131,23 @@ def main(argv=None) -> dict:
         build = time.perf_counter() - t
         problem = make_problem(pair, "ppte", samples=samples)
         base = float(problem.evaluate(problem.space.baseline_x()[None], return_values_of=["F"])[0, 0])
-        for name in ("ga", "sweep"):
+        results = {}
+        for name in ("ga", "sweep", "sweep-main"):
             times, res = [], None
             for _ in range(repeats):
                 if name == "ga":
                     prob, alg = GrayBinaryProblem(problem), MethodGA()
-                else:
+                elif name == "sweep":
                     prob, alg = problem, HeuristicSweep()
-                t = time.perf_counter()
+                else:
+                    prob, alg = problem, per_individual_sweep()
+                t = time.process_time()
                 res = minimize(prob, alg, seed=1)
-                times.append(time.perf_counter() - t)
+                times.append(time.process_time() - t)
+            results[name] = res
             n = int(res.algorithm.evaluator.n_eval)
-            best = min(times)
-            target = TARGETS_S[samples]
+            best = statistics.median(times)
+            target = TARGETS_S[samples] if name == "ga" else SWEEP_TARGETS_S[samples]
             rows.append(
                 {
                     "algorithm": name,
@@ -111,6 +162,10 @@ def main(argv=None) -> dict:
                     "best_ppte_um": float(res.F[0]),
                 }
             )
+        same = bool(np.array_equal(np.ravel(results["sweep"].X), np.ravel(results["sweep-main"].X))
+                    and float(results["sweep"].F[0]) == float(results["sweep-main"].F[0]))
+        rows[-2]["same_optimum_as_main"] = rows[-1]["same_optimum_as_main"] = same
+    print(f"median CPU time of {repeats} runs, one core")
     print(
         f"{'algorithm':9s} {'evaluation':10s} {'evals':>6s} {'time [s]':>9s} {'us/eval':>8s} "
         f"{'target':>7s} {'t/target':>8s} {'PPTE base -> best [um]':>24s}"
@@ -123,6 +178,14 @@ def main(argv=None) -> dict:
         )
     ga = {r["evaluation"]: r for r in rows if r["algorithm"] == "ga"}
     sw = {r["evaluation"]: r for r in rows if r["algorithm"] == "sweep"}
+    sm = {r["evaluation"]: r for r in rows if r["algorithm"] == "sweep-main"}
+    for ev in sw:
+        print(
+            f"{ev}: sweep {sw[ev]['seconds']:.3f} s (target <= {sw[ev]['target_s']} s: "
+            f"{'met' if sw[ev]['seconds'] <= sw[ev]['target_s'] else 'NOT met'}); main's per-individual sweep "
+            f"{sm[ev]['seconds']:.3f} s; speed-up main/new {sm[ev]['seconds'] / sw[ev]['seconds']:.2f}x; "
+            f"same optimum: {sw[ev]['same_optimum_as_main']}"
+        )
     for ev in ga:
         print(
             f"{ev}: sweep/GA time ratio {sw[ev]['seconds'] / ga[ev]['seconds']:.2f} "
@@ -134,6 +197,7 @@ def main(argv=None) -> dict:
     out.write_text(json.dumps(doc, indent=2))
     for r in rows:  # sanity of what is shown
         assert r["n_evals"] == (2500 if r["algorithm"] == "ga" else 8362), r
+        assert r.get("same_optimum_as_main", True), r
         assert r["best_ppte_um"] < r["baseline_ppte_um"], r
     return doc
 

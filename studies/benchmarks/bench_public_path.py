@@ -1,0 +1,209 @@
+"""Benchmark: the public pymoo path against the raw kernel call, and the kernel's threads.
+
+Part 1 (one thread, ``OMP_NUM_THREADS=1`` set before import). At the same settings
+(tractor28x43, the method's 15 samples per mesh cycle, the problems' default slices) and on
+the same seeded random design vectors, the median process CPU time of ``--repeats`` calls of
+
+- ``PPTEProblem.evaluate(X)`` (pymoo's problem call: decode, domain check, kernel, objectives);
+- the raw kernel ``evaluate_batch`` on the already decoded rows (``harmonics`` as the problem
+  asks for them: off for PPTE);
+- a trivial pymoo problem of the same shape (``_evaluate`` fills zeros): pymoo's own cost;
+
+at N = 50, 100, 1000, 20000 designs, printed with the ratio problem/kernel (issue-13 target
+<= 1.1 for N >= 1000). The fixed cost per call is the intercept of a least-squares line
+through (N, time) at N = 50, 100, 1000 for each path; gearmod's fixed cost beyond pymoo's own
+is intercept(problem) - intercept(trivial) (target <= 30 µs).
+
+Part 2 (``--threads``, default on): wall-clock medians of the kernel at N = 100, 5000, 20000
+with 1 and 2 threads and with the automatic choice (``gearmod.engine.auto_threads``), printed
+as ratios to one thread (target >= 1.7 for N >= 5000 on 2 idle cores; the automatic choice must
+never be slower than one thread on small batches). Wall time, not CPU time: threads spend more
+CPU to finish sooner. Needs the process's CPU affinity to allow 2 cores.
+
+Run: ``python studies/benchmarks/bench_public_path.py [--repeats R] [--no-threads]`` (~1 min).
+Writes ``studies/out/bench_public_path.json``.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import json  # noqa: E402
+import statistics  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+SIZES = (50, 100, 1000, 20000)
+FIT_SIZES = (50, 100, 1000)
+THREAD_SIZES = (100, 5000, 20000)
+RATIO_TARGET = 1.1
+FIXED_TARGET_US = 30.0
+THREAD_TARGET = 1.7
+
+
+def _median_cpu(fn, reps: int) -> float:
+    ts = []
+    for _ in range(reps):
+        t = time.process_time()
+        fn()
+        ts.append(time.process_time() - t)
+    return statistics.median(ts)
+
+
+def _median_wall(fn, reps: int) -> float:
+    ts = []
+    for _ in range(reps):
+        t = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t)
+    return statistics.median(ts)
+
+
+def _reps_for(n: int) -> int:
+    """Calls per timed block: small batches are repeated (a call of 50 designs takes ~0.1 ms) so
+    that a block takes about as long as one call of 1000 designs; times are per call."""
+    return max(1, 1000 // n)
+
+
+def _intercept(ns, ts) -> float:
+    a = np.vstack([np.ones(len(ns)), np.asarray(ns, dtype=float)]).T
+    return float(np.linalg.lstsq(a, np.asarray(ts), rcond=None)[0][0])
+
+
+def main(argv=None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=11, help="timing repeats, median taken (default 11)")
+    ap.add_argument("--no-threads", action="store_true", help="skip part 2 (threads)")
+    ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_public_path.json")
+    a = ap.parse_args(argv)
+
+    from gearmod._source_tree import install_problems_finder
+
+    install_problems_finder()
+    from gearmod.problems import make_problem
+    from pymoo.core.problem import Problem
+
+    from gearmod import engine
+    from gearmod.spec import load_case
+
+    pair = load_case("tractor28x43")
+    prob = make_problem(pair, "ppte", samples=15)
+    rng = np.random.default_rng(2026)
+    Xall = prob.xl + rng.random((max(SIZES), prob.n_var)) * (prob.xu - prob.xl)
+    model = prob.model
+    inp = model.kernel_inputs()
+    kern = engine.kernel()
+    harm = prob.needs_harmonics()
+
+    class Trivial(Problem):
+        def __init__(self):
+            super().__init__(n_var=prob.n_var, n_obj=prob.n_obj, n_ieq_constr=prob.n_ieq_constr,
+                             xl=prob.xl, xu=prob.xu, vtype=float)
+
+        def _evaluate(self, X, out, *args, **kwargs):
+            out["F"] = np.zeros((len(X), self.n_obj))
+            out["G"] = np.zeros((len(X), self.n_ieq_constr))
+
+    triv = Trivial()
+    print(f"part 1: tractor28x43, 15 samples, {inp.coarse.crown_z_m.shape[0]} slices, one thread; "
+          f"median CPU time of {a.repeats} repeats (blocks of calls for small N)")
+    print(f"{'N':>6s} {'problem us':>11s} {'kernel us':>10s} {'pymoo us':>9s} {'problem/kernel':>15s}")
+    rows = []
+    for n in SIZES:
+        X = np.ascontiguousarray(Xall[:n])
+        r, kinds = prob.space.decode(X)
+        r = np.ascontiguousarray(r, dtype=float)
+        k = _reps_for(n)
+
+        def p_call(X=X, k=k):
+            for _ in range(k):
+                prob.evaluate(X)
+
+        def k_call(r=r, kinds=kinds, k=k):
+            for _ in range(k):
+                kern.evaluate_batch(inp.coarse, inp.fine, r, kinds, *inp.args(), threads=1, harmonics=harm)
+
+        def t_call(X=X, k=k):
+            for _ in range(k):
+                triv.evaluate(X)
+
+        p_call(), k_call(), t_call()  # warm up
+        tp, tk, tt = [], [], []
+        for _ in range(a.repeats):  # interleaved
+            tp.append(_median_cpu(p_call, 1) / k)
+            tk.append(_median_cpu(k_call, 1) / k)
+            tt.append(_median_cpu(t_call, 1) / k)
+        mp, mk, mt = statistics.median(tp), statistics.median(tk), statistics.median(tt)
+        rows.append({"N": n, "problem_s": mp, "kernel_s": mk, "pymoo_trivial_s": mt,
+                     "ratio_problem_over_kernel": mp / mk})
+        print(f"{n:6d} {mp * 1e6:11.1f} {mk * 1e6:10.1f} {mt * 1e6:9.1f} {mp / mk:15.3f}", flush=True)
+    fit = [r for r in rows if r["N"] in FIT_SIZES]
+    ns = [r["N"] for r in fit]
+    ip = _intercept(ns, [r["problem_s"] for r in fit])
+    ik = _intercept(ns, [r["kernel_s"] for r in fit])
+    it = _intercept(ns, [r["pymoo_trivial_s"] for r in fit])
+    fixed = (ip - it) * 1e6
+    worst = max(r["ratio_problem_over_kernel"] for r in rows if r["N"] >= 1000)
+    print(f"fixed cost per call (intercept over N = {', '.join(map(str, FIT_SIZES))}): problem {ip * 1e6:.1f} us, "
+          f"kernel {ik * 1e6:.1f} us, pymoo's own {it * 1e6:.1f} us")
+    print(f"gearmod's fixed cost beyond pymoo's own: {fixed:.1f} us (target <= {FIXED_TARGET_US:.0f} us: "
+          f"{'met' if fixed <= FIXED_TARGET_US else 'NOT met'})")
+    print(f"largest problem/kernel ratio for N >= 1000: {worst:.3f} (target <= {RATIO_TARGET}: "
+          f"{'met' if worst <= RATIO_TARGET else 'NOT met'})")
+    doc = {"part1": {"rows": rows, "intercept_problem_s": ip, "intercept_kernel_s": ik,
+                     "intercept_pymoo_s": it, "fixed_beyond_pymoo_us": fixed, "worst_ratio_n_ge_1000": worst}}
+
+    if not a.no_threads:
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            cores = os.cpu_count() or 1
+        print(f"\npart 2: kernel threads (wall time medians of {a.repeats}); cores in affinity: {cores}")
+        print(f"{'N':>6s} {'1 thread ms':>12s} {'2 threads':>10s} {'auto':>6s} {'2/1 speed-up':>13s} "
+              f"{'auto/1 speed-up':>16s}")
+        trows = []
+        os.environ.pop("OMP_NUM_THREADS", None)  # auto_threads reads it: let it see the affinity
+        for n in THREAD_SIZES:
+            X = np.ascontiguousarray(Xall[:n])
+            r, kinds = prob.space.decode(X)
+            r = np.ascontiguousarray(r, dtype=float)
+            auto = engine.auto_threads(n, inp)
+            k = _reps_for(n) if n < 1000 else 1
+
+            def call(th, r=r, kinds=kinds, k=k):
+                for _ in range(k):
+                    kern.evaluate_batch(inp.coarse, inp.fine, r, kinds, *inp.args(), threads=th, harmonics=harm)
+
+            call(2)
+            t1, t2, ta = [], [], []
+            for _ in range(a.repeats):
+                t1.append(_median_wall(lambda: call(1), 1) / k)
+                t2.append(_median_wall(lambda: call(2), 1) / k)
+                ta.append(_median_wall(lambda th=auto: call(th), 1) / k)
+            m1, m2, ma = statistics.median(t1), statistics.median(t2), statistics.median(ta)
+            trows.append({"N": n, "one_s": m1, "two_s": m2, "auto_threads": auto, "auto_s": ma,
+                          "speedup_two": m1 / m2, "speedup_auto": m1 / ma})
+            print(f"{n:6d} {m1 * 1e3:12.3f} {m2 * 1e3:10.3f} {auto:6d} {m1 / m2:13.2f} {m1 / ma:16.2f}", flush=True)
+        big = min(r["speedup_two"] for r in trows if r["N"] >= 5000)
+        print(f"smallest 2-thread speed-up for N >= 5000: {big:.2f} (target >= {THREAD_TARGET} on 2 idle cores: "
+              f"{'met' if big >= THREAD_TARGET else 'NOT met'}; a loaded machine gives less)")
+        doc["part2"] = {"rows": trows, "cores": cores, "smallest_speedup_n_ge_5000": big}
+    a.out.parent.mkdir(parents=True, exist_ok=True)
+    a.out.write_text(json.dumps(doc, indent=2))
+    print(f"wrote {a.out}")
+    return doc
+
+
+if __name__ == "__main__":
+    main()
