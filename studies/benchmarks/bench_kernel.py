@@ -1,18 +1,21 @@
-"""Benchmark: the compiled contact engine against the former kernel (built from git) in the same run.
+"""Benchmark: the compiled contact engine against main's kernel (built from git) in the same run.
 
-The former springs kernel (``cython_ext/lsa_kernel.pyx`` + ``_lsa_common.pxi`` at
-``--baseline-ref``, default d65e71f, the commit before the two kernels were unified) is
-extracted with ``git show``, compiled once with the same flags as setup.py into a cache folder
-under the system temp directory (``lsa_kernel_base``, ~30 s the first time), and timed
-interleaved with the current kernel on the same designs, meshes and arguments:
+main's kernel (``cython_ext/lsa_kernel.pyx``, and ``_lsa_common.pxi`` where it exists, at
+``--baseline-ref``, default cbe0ba7, main before issue 13) is extracted with ``git show``,
+compiled once with the same flags as setup.py into a cache folder under the system temp
+directory (``lsa_kernel_base``, ~30 s the first time), and timed interleaved with the current
+kernel on the same designs, meshes and arguments:
 
 (a) the method's 15 samples, 1 face slice; (b) the converged evaluation, 10 slices;
 (c) 15 samples, 10 slices.
 
-Per setting and case: median process CPU time of ``--repeats`` single-threaded runs each
-(time spent descheduled by other processes does not count), the throughput ratio
-new/former of the medians (target >= 0.97: the unification must not cost speed), and the
-largest relative difference of the outputs (the springs solver is bit-identical: 0).
+Per setting and case: median process CPU time of ``--repeats`` (default 11) single-threaded
+runs each (time spent descheduled by other processes does not count), the throughput ratio
+new/main of the medians (issue-13 targets: (a) >= 2, (b) >= 2, (c) >= 2.5), and the largest
+relative difference of the outputs (the springs solver is bit-identical: 0).
+With ``--instructions`` the instructions per design of both kernels' batch loops (the OpenMP
+body ``evaluate_batch._omp_fn.0``) are counted by callgrind (deterministic; valgrind needed,
+~1 min per setting) on ``--cg-designs`` designs of tractor28x43.
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
 Writes ``studies/out/bench_kernel.json``.
 
@@ -52,7 +55,7 @@ SETTINGS = {"a": ContactSettings(samples=15, slices=1), "b": ContactSettings(sli
             "c": ContactSettings(samples=15, slices=10)}
 LABELS = {"a": "(a) 15 samples, 1 slice", "b": "(b) converged, 10 slices", "c": "(c) 15 samples, 10 slices"}
 DESIGNS = {"a": 20000, "b": 1000, "c": 8000}  # ~50 ms per run on one core
-RATIO_TARGET = 0.97  # new / former throughput
+RATIO_TARGET = {"a": 2.0, "b": 2.0, "c": 2.5}  # issue 13: new / main throughput
 TWIN_TARGET = 20.0
 KEYS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
         "k_harmonics_N_per_m", "max_pressure_Pa", "extended_load_fraction")
@@ -117,17 +120,22 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scale", type=float, default=1.0,
                     help="designs per case: scale x (a) 20000, (b) 1000, (c) 8000 (default 1)")
-    ap.add_argument("--repeats", type=int, default=9, help="timing repeats, median taken (default 9)")
-    ap.add_argument("--baseline-ref", default="d65e71f", help="git ref of the former kernel (default d65e71f)")
+    ap.add_argument("--repeats", type=int, default=11, help="timing repeats, median taken (default 11)")
+    ap.add_argument("--baseline-ref", default="cbe0ba7", help="git ref of main's kernel (default cbe0ba7)")
+    ap.add_argument("--instructions", action="store_true", help="also count instructions per design (callgrind)")
+    ap.add_argument("--cg-designs", type=int, default=200, help="designs per callgrind run (default 200)")
+    ap.add_argument("--cg-child", nargs=2, metavar=("SETTING", "N"), help=argparse.SUPPRESS)
     ap.add_argument("--twin", action="store_true", help="also time the NumPy twin (slow)")
     ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_kernel.json")
     a = ap.parse_args(argv)
+    if a.cg_child:
+        return _cg_child(a.cg_child[0], int(a.cg_child[1]), a.baseline_ref)
     new = load("lsa_kernel")
     base, commit = baseline_kernel(a.baseline_ref)
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
-    print(f"{'setting':28s} {'case':14s} {'new/s':>10s} {'former/s':>10s} {'new/former':>10s} {'max rel':>8s}"
+    print(f"{'setting':28s} {'case':14s} {'new/s':>10s} {'main/s':>10s} {'new/main':>10s} {'max rel':>8s}"
           + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
     records = []
     for key, st in SETTINGS.items():
@@ -168,14 +176,54 @@ def main(argv=None):
     for key in SETTINGS:
         rs = [r for r in records if r["setting"] == key]
         worst = min(r["ratio_new_over_former"] for r in rs)
-        good = worst >= RATIO_TARGET and all(r["status_identical"] for r in rs)
+        good = worst >= RATIO_TARGET[key] and all(r["status_identical"] for r in rs)
         ok &= good
-        print(f"{LABELS[key]}: smallest throughput ratio new/former {worst:.3f} (target >= {RATIO_TARGET}); "
+        print(f"{LABELS[key]}: smallest throughput ratio new/main {worst:.3f} (target >= {RATIO_TARGET[key]}); "
               f"largest output difference {max(r['max_rel_diff'] for r in rs):.1e}: {'met' if good else 'NOT met'}")
+    instr = {}
+    if a.instructions:
+        print(f"\ninstructions per design (callgrind, tractor28x43, {a.cg_designs} designs, batch loop only)")
+        for key in SETTINGS:
+            instr[key] = _instructions(key, a.cg_designs, a.baseline_ref)
+            i = instr[key]
+            print(f"{LABELS[key]:28s} new {i['new']:12.0f}  main {i['main']:12.0f}  "
+                  f"main/new {i['main'] / i['new']:.3f}",
+                  flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
-    a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok), "cpu_count": os.cpu_count()},
-                                indent=2))
+    a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok), "cpu_count": os.cpu_count(),
+                                 "instructions_per_design": instr}, indent=2))
     print(f"wrote {a.out}")
+
+
+def _cg_child(key: str, n: int, ref: str):
+    """Under callgrind: one call of each kernel on n designs of tractor28x43 at setting ``key``."""
+    new = load("lsa_kernel")
+    base, _ = baseline_kernel(ref)
+    m = ContactModel("tractor28x43", SETTINGS[key])
+    b = random_rows(m, n, seed=2026)
+    inp = m.kernel_inputs()
+    for k in (new, base):
+        k.evaluate_batch(inp.coarse, inp.fine, b.rows, b.kinds, *inp.args(), threads=1)
+
+
+def _instructions(key: str, n: int, ref: str) -> dict:
+    """Instructions per design of both kernels' OpenMP batch bodies, from callgrind's inclusive costs."""
+    baseline_kernel(ref)  # build outside valgrind
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "cg.out"
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                        "--toggle-collect=*evaluate_batch._omp_fn.0", sys.executable, __file__,
+                        "--cg-child", key, str(n), "--baseline-ref", ref],
+                       check=True, capture_output=True, env=env, cwd=str(ROOT))
+        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
+                             capture_output=True, text=True).stdout
+    got = {}
+    for line in ann.splitlines():
+        if "evaluate_batch._omp_fn.0" in line:
+            ir = float(line.split()[0].replace(",", ""))
+            got["main" if "lsa_kernel_base" in line else "new"] = ir / n
+    return got
 
 
 if __name__ == "__main__":
