@@ -307,10 +307,11 @@ class GearDesignProblem(Problem):
             per["max_pressure_MPa"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
             per["extended_load_fraction"].append(np.asarray(res.extended_load_fraction, dtype=float))
             st = np.asarray(res.status).astype(np.int64)
-            messages = getattr(res, "messages", {}) or {}
-            for i in np.flatnonzero((st != 0) & (status == 0)):
-                status[i] = st[i]
-                reasons[i] = _reason(int(st[i]), messages)
+            if st.any():
+                messages = getattr(res, "messages", {}) or {}
+                for i in np.flatnonzero((st != 0) & (status == 0)):
+                    status[i] = st[i]
+                    reasons[i] = _reason(int(st[i]), messages)
         if len(self.torques_Nm) == 1:  # one load: the mean or max over one value is the value (a copy)
             out = {o.key: np.array(per[o.key][0], dtype=float) for o in every if len(per[o.key]) == 1}
             out["max_pressure_MPa"] = np.array(per["max_pressure_MPa"][0], dtype=float)
@@ -321,15 +322,17 @@ class GearDesignProblem(Problem):
                    if len(per[o.key]) == len(self.torques_Nm)}
             out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
             out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
-        for v in out.values():
-            v[outside] = np.nan
+        if outside.any():
+            for v in out.values():
+                v[outside] = np.nan
         needed = [out[k] for k in self.objective_names]
         if self.max_pressure_MPa is not None:
             needed.append(out["max_pressure_MPa"])
         finite = np.all(np.isfinite(np.vstack(needed)), axis=0)
-        for i in np.flatnonzero(~finite & (status == 0)):
-            status[i] = -1
-            reasons[i] = "non-finite kernel output"
+        if not finite.all():
+            for i in np.flatnonzero(~finite & (status == 0)):
+                status[i] = -1
+                reasons[i] = "non-finite kernel output"
         out["status"] = status
         out["reasons"] = reasons
         self.n_designs_evaluated += n
@@ -345,8 +348,9 @@ class GearDesignProblem(Problem):
             with np.errstate(invalid="ignore"):
                 gp = m["max_pressure_MPa"] / self.max_pressure_MPa - 1.0
             G.append(np.where(bad, 1.0, gp))
-        for r in np.asarray(m["reasons"], dtype=object)[bad]:
-            self.status_counts[r] += 1
+        if bad.any():
+            for r in np.asarray(m["reasons"], dtype=object)[bad]:
+                self.status_counts[r] += 1
         out["F"] = F
         out["G"] = np.column_stack(G)
 

@@ -12,7 +12,9 @@ the same seeded random design vectors, the median process CPU time of ``--repeat
 at N = 50, 100, 1000, 20000 designs, printed with the ratio problem/kernel (issue-13 target
 <= 1.1 for N >= 1000). The fixed cost per call is the intercept of a least-squares line
 through (N, time) at N = 50, 100, 1000 for each path; gearmod's fixed cost beyond pymoo's own
-is intercept(problem) - intercept(trivial) (target <= 30 µs).
+is intercept(problem) - intercept(trivial) (target <= 30 µs); as the intercept is fragile on a
+loaded machine, the paired median of problem - kernel - trivial at N = 50 (gearmod's Python
+around the kernel call) is printed too.
 
 Part 2 (``--threads``, default on): wall-clock medians of the kernel at N = 100, 5000, 20000
 with 1 and 2 threads and with the automatic choice (``gearmod.engine.auto_threads``), printed
@@ -145,8 +147,9 @@ def main(argv=None) -> dict:
             tk.append(_median_cpu(k_call, 1) / k)
             tt.append(_median_cpu(t_call, 1) / k)
         mp, mk, mt = statistics.median(tp), statistics.median(tk), statistics.median(tt)
+        outside = statistics.median([p - q - t for p, q, t in zip(tp, tk, tt, strict=True)])
         rows.append({"N": n, "problem_s": mp, "kernel_s": mk, "pymoo_trivial_s": mt,
-                     "ratio_problem_over_kernel": mp / mk})
+                     "ratio_problem_over_kernel": mp / mk, "outside_kernel_s": outside})
         print(f"{n:6d} {mp * 1e6:11.1f} {mk * 1e6:10.1f} {mt * 1e6:9.1f} {mp / mk:15.3f}", flush=True)
     fit = [r for r in rows if r["N"] in FIT_SIZES]
     ns = [r["N"] for r in fit]
@@ -159,10 +162,14 @@ def main(argv=None) -> dict:
           f"kernel {ik * 1e6:.1f} us, pymoo's own {it * 1e6:.1f} us")
     print(f"gearmod's fixed cost beyond pymoo's own: {fixed:.1f} us (target <= {FIXED_TARGET_US:.0f} us: "
           f"{'met' if fixed <= FIXED_TARGET_US else 'NOT met'})")
+    out50 = rows[0]["outside_kernel_s"] * 1e6
+    print(f"paired: problem - kernel - pymoo's own at N = {rows[0]['N']}: {out50:.1f} us per call "
+          "(gearmod's Python around the kernel call; the kernel's own fixed cost is in its intercept)")
     print(f"largest problem/kernel ratio for N >= 1000: {worst:.3f} (target <= {RATIO_TARGET}: "
           f"{'met' if worst <= RATIO_TARGET else 'NOT met'})")
     doc = {"part1": {"rows": rows, "intercept_problem_s": ip, "intercept_kernel_s": ik,
-                     "intercept_pymoo_s": it, "fixed_beyond_pymoo_us": fixed, "worst_ratio_n_ge_1000": worst}}
+                     "intercept_pymoo_s": it, "fixed_beyond_pymoo_us": fixed,
+                     "outside_kernel_n50_us": out50, "worst_ratio_n_ge_1000": worst}}
 
     if not a.no_threads:
         try:
