@@ -284,3 +284,33 @@ def test_block_interface_designs_at_different_positions(stiffness):
         for k in ("ste", "ktan", "pmax", "ext", "status", "loads", "F_solved"):
             np.testing.assert_array_equal(block[k][b], one[k][0], err_msg=k)
     assert len(set(block["ste"])) == 3  # three different equilibria were solved
+
+
+def test_kernel_mesh_cache_follows_the_mesh_data_object():
+    """The kernel keeps the C view of a mesh data object between calls: a new object (here a
+    replaced gap, as a study or test would make it) must be used, not the cached view, and the
+    harmonics must come from tables of the right size (15 samples here, then 64 coarse)."""
+    from gearmod import _lsa_twin as twin
+    from gearmod.engine import kernel
+
+    k = kernel()
+    m = ContactModel("tractor28x43", ContactSettings(samples=15, slices=1))
+    rows, kinds = random_rows(m, 8, seed=5)
+    inp = m.kernel_inputs()
+    first = k.evaluate_batch(inp.coarse, inp.fine, rows, kinds, *inp.args())
+    md2 = dataclasses.replace(inp.coarse, gap0=np.where(inp.coarse.gap0 < 0.5, inp.coarse.gap0 + 2e-6,
+                                                         inp.coarse.gap0))
+    again = k.evaluate_batch(md2, md2, rows, kinds, *inp.args())
+    ref = twin.evaluate_batch(md2, md2, rows, kinds, *inp.args())
+    assert not np.array_equal(again["ste_mean_m"], first["ste_mean_m"])
+    for key in KEYS:
+        np.testing.assert_allclose(again[key], ref[key], rtol=RTOL, atol=0, err_msg=key)
+    # the first object is still served correctly (its own cached view)
+    np.testing.assert_array_equal(k.evaluate_batch(inp.coarse, inp.fine, rows, kinds, *inp.args())["ppte_m"],
+                                  first["ppte_m"])
+    mc = ContactModel("tractor28x43", ContactSettings(slices=1))
+    ic = mc.kernel_inputs()
+    conv = k.evaluate_batch(ic.coarse, ic.fine, rows, kinds, *ic.args())
+    tconv = twin.evaluate_batch(ic.coarse, ic.fine, rows, kinds, *ic.args())
+    np.testing.assert_allclose(conv["ste_harmonics_m"], tconv["ste_harmonics_m"], rtol=1e-9,
+                               atol=1e-9 * np.max(np.abs(tconv["ste_harmonics_m"])))
