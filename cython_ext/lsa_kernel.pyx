@@ -45,7 +45,9 @@ Speed (studies/benchmarks/bench_kernel.py):
 - springs: 1/λ is stored per spring, unloaded springs take the tabulated floor compliance
   (no log, no division); the piecewise-linear Newton skips its confirming pass when the
   active set cannot change (bitwise the same result, the twin has the same test);
-- batch mode computes neither the tangent stiffness nor per-slot loads (springs).
+- batch mode computes neither the tangent stiffness nor per-slot loads (springs);
+- per-call costs once: the Mesh struct of each mesh data object (and load) and the harmonic
+  trig tables are cached between calls (``_mesh_cached``, ``_trig``); harmonics only on request.
 """
 
 import numpy as np
