@@ -175,7 +175,8 @@ class ModelCache:
 
     Keys in use: ``("mesh", M)`` the analytical :class:`MeshData` at M positions
     (:meth:`ContactModel.mesh_data`); ``("fe_tables", fe_settings)`` the pinion and gear FE
-    tables and ``("fe_mesh", M, fe_settings)`` the FE mesh data (:mod:`gearmod.compliance.fe`).
+    tables and ``("fe_mesh", M, fe_settings)`` the FE mesh data (:mod:`gearmod.compliance.fe`);
+    ``("kernel_inputs", torque)`` the analytical kernel inputs of :meth:`ContactModel.evaluate_rows`.
     :meth:`get` returns an entry, building and storing it on first use; an entry may be replaced
     (``cache[key] = value``, e.g. a test's modified MeshData) or the cache cleared. It is not
     pickled with the model (a worker rebuilds what it needs).
@@ -276,6 +277,39 @@ def _smoothstep(x):
     return x * x * (3.0 - 2.0 * x)
 
 
+def _magnitude_mask(ncol: int) -> np.ndarray:
+    mags = np.zeros(ncol, dtype=bool)
+    mags[list(MAGNITUDE_COLUMNS)] = True
+    return mags
+
+
+_MAGS = None
+# the magnitude columns as a strided view (every second column of the 12-column layout)
+_MAG_SLICE = slice(1, None, 2)
+assert tuple(range(len(COLUMN_NAMES)))[_MAG_SLICE] == tuple(MAGNITUDE_COLUMNS)
+
+
+def rows_outside_domain(rows: np.ndarray) -> np.ndarray:
+    """(n,) bool: True for a design row outside the kernel's domain (see :func:`row_domain_errors`).
+
+    Whole-array test (a few µs for a population): finite, non-negative, magnitudes and
+    crowning at most 1 mm.
+    """
+    global _MAGS
+    rows = np.atleast_2d(rows)
+    if rows.size and rows.shape[1] == len(COLUMN_NAMES):
+        # fast path, three reductions: every entry >= 0 and finite (NaN fails both), magnitudes <= 1 mm
+        lo, hi = rows.min(), rows.max()
+        if lo >= 0.0 and hi < np.inf and rows[:, _MAG_SLICE].max() <= 1e-3:
+            return np.zeros(len(rows), dtype=bool)
+    if _MAGS is None or _MAGS.shape[0] != rows.shape[1]:
+        _MAGS = _magnitude_mask(rows.shape[1])
+    with np.errstate(invalid="ignore"):
+        ok = (rows >= 0) & (~_MAGS | (rows <= 1e-3))  # NaN compares False: not ok
+        ok &= np.isfinite(rows)
+    return ~ok.all(axis=1)
+
+
 def row_domain_errors(rows: np.ndarray) -> list:
     """Per design row: None if inside the kernel's domain, else a GearmodInputError saying why.
 
@@ -283,11 +317,13 @@ def row_domain_errors(rows: np.ndarray) -> list:
     modification removes material), magnitudes and crowning below 1 mm (micro-geometry).
     """
     rows = np.atleast_2d(rows)
-    mags = np.zeros(rows.shape[1], dtype=bool)
-    mags[list(MAGNITUDE_COLUMNS)] = True
+    out = [None] * len(rows)
+    outside = rows_outside_domain(rows)
+    if not outside.any():
+        return out
+    mags = _magnitude_mask(rows.shape[1])
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(rows) | (rows < 0) | (mags & (rows > 1e-3))
-    out = [None] * len(rows)
     for i in np.flatnonzero(bad.any(axis=1)):
         c = int(np.flatnonzero(bad[i])[0])
         v = rows[i, c]
@@ -304,6 +340,8 @@ def row_domain_errors(rows: np.ndarray) -> list:
 
 def _validate_rows(rows: np.ndarray) -> None:
     """Raise the first :func:`row_domain_errors` error, if any."""
+    if not rows_outside_domain(rows).any():
+        return
     for e in row_domain_errors(rows):
         if e is not None:
             raise e
@@ -508,19 +546,40 @@ class ContactModel:
         return KernelInputs(coarse, fine, self.kernel_args, W, n_harmonics(st.samples), st.samples is None,
                             "coupled" if stiffness == "fe" else "springs")
 
+    def _kernel_inputs_cached(self, torque_Nm) -> KernelInputs:
+        """:meth:`kernel_inputs` at ``torque_Nm`` for the settings' analytical stiffness, kept in
+        :attr:`cache` (key ``("kernel_inputs", torque_Nm)``) while its mesh data are still the
+        cache's entries (a replaced ``("mesh", M)`` entry rebuilds it)."""
+        st = self.settings
+        try:
+            hash(torque_Nm)
+        except TypeError:
+            return self.kernel_inputs(torque_Nm)  # raises the input error
+        if st.stiffness != "analytical":
+            return self.kernel_inputs(torque_Nm)
+        mc, mf = (CONVERGED_COARSE, CONVERGED_FINE) if st.samples is None else (st.samples, st.samples)
+        key = ("kernel_inputs", torque_Nm)
+        inp = self.cache._data.get(key)
+        if inp is None or inp.coarse is not self.cache._data.get(("mesh", mc)) \
+                or inp.fine is not self.cache._data.get(("mesh", mf)):
+            inp = self.kernel_inputs(torque_Nm)
+            self.cache[key] = inp
+        return inp
+
     # ---- evaluation
     def evaluate_rows(self, rows, kinds=None, torque_Nm: float | None = None, *, backend: str = "cython",
-                      harmonics: bool = True, ste_samples: bool = False, threads: int = 1) -> BatchResult:
+                      harmonics: bool = True, ste_samples: bool = False, threads: int | None = None) -> BatchResult:
         """Objectives of a batch of designs: a BatchResult.
 
         ``rows`` a :class:`~gearmod.design_batch.DesignBatch` (then no ``kinds``), or rows (n, 12)
         SI in its layout with ``kinds`` (4,). ``harmonics`` False skips the STE and stiffness
         harmonics (their fields are None); ``ste_samples`` True adds ``ste_samples_m`` (n, M),
-        the STE at the M coarse positions. ``threads`` OpenMP threads of the compiled kernel.
+        the STE at the M coarse positions. ``threads`` OpenMP threads of the compiled kernel
+        (default None: :func:`gearmod.engine.auto_threads` chooses; results do not depend on it).
         """
         batch = as_batch(rows, kinds)
         _validate_rows(batch.rows)
-        inputs = self.kernel_inputs(torque_Nm)
+        inputs = self._kernel_inputs_cached(torque_Nm)
         out = run_batch(inputs, batch, backend=backend, threads=threads, harmonics=harmonics,
                         ste_samples=ste_samples)
         return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)

@@ -59,6 +59,9 @@ _MODEL_CACHE: dict = {}
 _FIXED_PROBLEM_KEYWORDS = frozenset({"n_var", "n_obj", "n_ieq_constr", "n_eq_constr", "n_constr", "xl", "xu",
                                      "vtype", "vars", "elementwise"})
 
+# kernel result fields computed only with evaluate_rows(harmonics=True)
+HARMONIC_FIELDS = ("ste_harmonics_m", "k_harmonics_N_per_m")
+
 
 def contact_model(
     pair: GearPair, samples: int | None = None, stiffness: str = "analytical", slices: int | None = None
@@ -226,6 +229,7 @@ class GearDesignProblem(Problem):
 
     def __getstate__(self):
         state = super().__getstate__().copy()
+        state.pop("_takes_cache", None)  # keyed by the model's id: meaningless in another process
         if not self._model_given:
             state["_model"] = None  # rebuilt (from the per-process cache) on first use
         return state
@@ -272,8 +276,27 @@ class GearDesignProblem(Problem):
                                        "contact model's evaluate_rows does not take")
         return kw
 
+    def _takes(self, keyword: str) -> bool:
+        """Whether the contact model's ``evaluate_rows`` accepts ``keyword`` (cached per model)."""
+        model = self.model
+        cache = self.__dict__.setdefault("_takes_cache", {})
+        key = (id(model), keyword)
+        if key not in cache:
+            import inspect
+
+            try:
+                params = inspect.signature(model.evaluate_rows).parameters
+            except (TypeError, ValueError):
+                params = {}
+            cache[key] = keyword in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+        return cache[key]
+
+    def needs_harmonics(self) -> bool:
+        """Whether an objective of this problem needs the kernel's harmonics (:data:`HARMONIC_FIELDS`)."""
+        return any(f in HARMONIC_FIELDS for o in self.objectives for f in o.needs)
+
     # ---- evaluation
-    def metrics(self, X) -> dict[str, np.ndarray]:
+    def metrics(self, X, *, complete: bool = True) -> dict[str, np.ndarray]:
         """Kernel results of design vectors X (n, n_var), aggregated over the load list.
 
         Returns arrays (n,): one per registered objective its kernel result can provide, under the
@@ -285,6 +308,11 @@ class GearDesignProblem(Problem):
         into penalties. The problem's own objectives must be provided (else
         :class:`gearmod.objectives.ObjectiveUnavailable`); another registered objective whose need
         the result does not meet (an optional kernel field not asked for) is left out.
+
+        ``complete`` True (the default: run records, maps) asks the kernel for every result
+        every registered objective needs; False (the optimiser's ``_evaluate``) skips the
+        harmonics when no objective of the problem needs them (a model whose ``evaluate_rows``
+        takes ``harmonics=``), so objectives computed from them are left out.
         """
         rows, kinds = self.space.decode(X)
         rows = np.array(rows, dtype=float)
@@ -296,19 +324,32 @@ class GearDesignProblem(Problem):
         reasons = [""] * n
         # designs outside the kernel's domain (beyond the bounds: negative or huge reliefs) are
         # flagged, not sent to the kernel: the rest of the population is still evaluated
-        from ..contact import row_domain_errors
+        from ..contact import row_domain_errors, rows_outside_domain
 
-        outside = np.zeros(n, dtype=bool)
-        for i, err in enumerate(row_domain_errors(rows)):
-            if err is not None:
-                outside[i] = True
-                status[i] = -2
-                reasons[i] = f"design outside the modelled domain: {err}"
+        # vectors beyond the design space's bounds (a tip-relief start above the tip, ...) are
+        # constraint violations with a reason (issue 12), never scored as feasible designs
+        X2 = np.atleast_2d(np.asarray(X, dtype=float))
+        xl, xu = self.xl, self.xu
+        tol = 1e-9 * np.maximum(1.0, np.abs(xu - xl))
+        with np.errstate(invalid="ignore"):
+            beyond = (~np.isfinite(X2) | (X2 < xl - tol) | (X2 > xu + tol)).any(axis=1)
+        if beyond.any():
+            for i, err in enumerate(self.space.bound_errors(X2)):
+                if err is not None:
+                    status[i] = -2
+                    reasons[i] = f"design outside the design space: {err}"
+        outside = rows_outside_domain(rows) | beyond
         if outside.any():
+            for i, err in enumerate(row_domain_errors(rows)):
+                if err is not None and not beyond[i]:
+                    status[i] = -2
+                    reasons[i] = f"design outside the modelled domain: {err}"
             safe, _ = self.space.decode(np.atleast_2d(self.space.baseline_x()))
             rows[outside] = safe[0]
         rows = np.ascontiguousarray(rows)
         requests = self._requests()
+        if not complete and not self.needs_harmonics() and self._takes("harmonics"):
+            requests["harmonics"] = False
         mine = {o.key for o in self.objectives}
         for torque in self.torques_Nm:
             res = self.model.evaluate_rows(rows, kinds, torque_Nm=torque, **requests)
@@ -318,30 +359,39 @@ class GearDesignProblem(Problem):
             per["max_pressure_MPa"].append(np.asarray(res.max_pressure_Pa, dtype=float) / 1e6)
             per["extended_load_fraction"].append(np.asarray(res.extended_load_fraction, dtype=float))
             st = np.asarray(res.status).astype(np.int64)
-            messages = getattr(res, "messages", {}) or {}
-            for i in np.flatnonzero((st != 0) & (status == 0)):
-                status[i] = st[i]
-                reasons[i] = _reason(int(st[i]), messages)
-        agg = np.mean if self.robust == "mean" else np.max
-        out = {o.key: agg(np.vstack(per[o.key]), axis=0) for o in every if len(per[o.key]) == len(self.torques_Nm)}
-        out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
-        out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
-        for v in out.values():
-            v[outside] = np.nan
+            if st.any():
+                messages = getattr(res, "messages", {}) or {}
+                for i in np.flatnonzero((st != 0) & (status == 0)):
+                    status[i] = st[i]
+                    reasons[i] = _reason(int(st[i]), messages)
+        if len(self.torques_Nm) == 1:  # one load: the mean or max over one value is the value (a copy)
+            out = {o.key: np.array(per[o.key][0], dtype=float) for o in every if len(per[o.key]) == 1}
+            out["max_pressure_MPa"] = np.array(per["max_pressure_MPa"][0], dtype=float)
+            out["extended_load_fraction"] = np.array(per["extended_load_fraction"][0], dtype=float)
+        else:
+            agg = np.mean if self.robust == "mean" else np.max
+            out = {o.key: agg(np.vstack(per[o.key]), axis=0) for o in every
+                   if len(per[o.key]) == len(self.torques_Nm)}
+            out["max_pressure_MPa"] = np.max(np.vstack(per["max_pressure_MPa"]), axis=0)
+            out["extended_load_fraction"] = np.max(np.vstack(per["extended_load_fraction"]), axis=0)
+        if outside.any():
+            for v in out.values():
+                v[outside] = np.nan
         needed = [out[k] for k in self.objective_names]
         if self.max_pressure_MPa is not None:
             needed.append(out["max_pressure_MPa"])
         finite = np.all(np.isfinite(np.vstack(needed)), axis=0)
-        for i in np.flatnonzero(~finite & (status == 0)):
-            status[i] = -1
-            reasons[i] = "non-finite kernel output"
+        if not finite.all():
+            for i in np.flatnonzero(~finite & (status == 0)):
+                status[i] = -1
+                reasons[i] = "non-finite kernel output"
         out["status"] = status
         out["reasons"] = reasons
         self.n_designs_evaluated += n
         return out
 
     def _evaluate(self, X, out, *args, **kwargs):
-        m = self.metrics(X)
+        m = self.metrics(X, complete=False)
         bad = m["status"] != 0
         F = np.column_stack([m[k] for k in self.objective_names])
         F[bad] = PENALTY
@@ -350,8 +400,9 @@ class GearDesignProblem(Problem):
             with np.errstate(invalid="ignore"):
                 gp = m["max_pressure_MPa"] / self.max_pressure_MPa - 1.0
             G.append(np.where(bad, 1.0, gp))
-        for r in np.asarray(m["reasons"], dtype=object)[bad]:
-            self.status_counts[r] += 1
+        if bad.any():
+            for r in np.asarray(m["reasons"], dtype=object)[bad]:
+                self.status_counts[r] += 1
         out["F"] = F
         out["G"] = np.column_stack(G)
 

@@ -159,6 +159,23 @@ def test_vectors_beyond_the_bounds_are_named_and_not_written(problem, tmp_path):
     _refused("7", lambda: problem.write_design(nan, tmp_path / "d.toml"), "tip_mag_pinion")
 
 
+def test_vectors_beyond_the_bounds_are_constraint_violations(problem):
+    """Issue: vectors beyond the bounds were scored feasible with a PPTE better than the baseline.
+    Now they get G > 0, the penalty and a reason naming the parameter in its units; the in-bounds
+    rows of the same population are unaffected (same F as evaluated alone)."""
+    x = problem.space.baseline_x()
+    above_tip = x.copy()
+    above_tip[problem.space.index("tip_start_pinion")] = problem.xu[0] + 3.0
+    X = np.vstack([x, above_tip])
+    out = problem.evaluate(X, return_as_dictionary=True)
+    alone = problem.evaluate(x[None, :], return_as_dictionary=True)
+    assert out["G"][0, 0] <= 0 and out["G"][1, 0] > 0
+    assert out["F"][0, 0] == alone["F"][0, 0] and out["F"][1, 0] > out["F"][0, 0]
+    m = problem.metrics(X)
+    assert m["status"][1] == -2 and "tip_start_pinion" in m["reasons"][1] and "deg" in m["reasons"][1]
+    redteam("7", "refused")
+
+
 @pytest.mark.parametrize("slow", PROFILES)
 def test_fuzz_design_vectors(slow, problem, tmp_path):
     """Class-7 fuzzer: vectors around and beyond the bounds. Inside: the DESIGN file written reads back
