@@ -23,6 +23,11 @@ class GearmodInputError(ValueError):
         self.reason = reason
         super().__init__(f"{field}: {reason}")
 
+    def __reduce__(self):
+        # picklable with its two arguments: an error raised in a Dask or process-pool worker reaches
+        # the client as itself (one line), not as an unpickling failure with worker traceback text
+        return (type(self), (self.field, self.reason))
+
 
 class GearmodSolverError(RuntimeError):
     """A numerical solver failed on input that passed validation."""

@@ -49,3 +49,6 @@ class GearmodExit(Exception):
         self.status = int(status)
         self.message = message
         super().__init__(message)
+
+    def __reduce__(self):
+        return (type(self), (self.status, self.message))

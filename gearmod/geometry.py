@@ -522,8 +522,11 @@ class PairGeometry:
             raise GearmodInputError("pair.centre_distance_mm", "a tip reaches beyond the mating tangent point "
                                                                "(interference)")
         if self.contact_ratio < 1.0:
-            raise GearmodInputError("contact_ratio", f"{self.contact_ratio:.4f} < 1: the pair cannot mesh "
-                                                     "continuously")
+            raise GearmodInputError(
+                "pair.centre_distance_mm",
+                f"with the tip diameters {u.m_to_mm(2 * p.ra):.3f} / {u.m_to_mm(2 * g.ra):.3f} mm the transverse "
+                f"contact ratio is {self.contact_ratio:.4f} < 1: the pair cannot mesh continuously (reduce the "
+                "centre distance or enlarge the tip diameters)")
         ra = self.roll_angles()
         for which, mate in (("pinion", "gear"), ("gear", "pinion")):
             if ra[which]["sap"] < ra[which]["form"]:

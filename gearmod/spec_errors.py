@@ -27,6 +27,9 @@ class SpecErrors(GearmodInputError):
     def __str__(self) -> str:
         return "\n".join(str(e) for e in self.errors)
 
+    def __reduce__(self):
+        return (type(self), (self.errors,))
+
 
 class ErrorCollector:
     """Collects the errors of several independent checks: ``with c: check()`` records a

@@ -272,7 +272,7 @@ def test_fuzz_contact_ratio_just_above_one(slow):
     # the limit is the contact ratio (not some other check)
     edge = _pair_of(_with_tips(base, base["pinion"]["tip_diameter_mm"] - lo, base["gear"]["tip_diameter_mm"] - lo))
     assert 1.0 <= pair_geometry(edge).contact_ratio < 1.0 + 1e-6
-    with pytest.raises(GearmodInputError, match="contact_ratio"):
+    with pytest.raises(GearmodInputError, match="contact ratio is .* < 1"):
         _pair_of(_with_tips(base, base["pinion"]["tip_diameter_mm"] - hi, base["gear"]["tip_diameter_mm"] - hi))
     check_pair_health(edge)
 
@@ -331,7 +331,7 @@ def test_fuzz_tip_just_short_of_pointed(slow):
         try:
             pair = _pair_of(doc)
         except GearmodInputError as e:
-            assert e.field.startswith(("pinion.", "gear.", "pair.", "contact_ratio")), e
+            assert e.field.startswith(("pinion.", "gear.", "pair.")), e
             return
         check_pair_health(pair)
         return True

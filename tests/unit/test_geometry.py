@@ -257,7 +257,7 @@ def test_contact_ratio_below_one():
     p = _tractor()
     short = replace(p.pinion, tip_diameter_m=0.0875)
     short_g = replace(p.gear, tip_diameter_m=0.1345)
-    with pytest.raises(GearmodInputError, match="contact_ratio"):
+    with pytest.raises(GearmodInputError, match="contact ratio is .* < 1"):
         pair_geometry(replace(p, pinion=short, gear=short_g))
 
 
