@@ -286,6 +286,8 @@ def _plt():
 
 def _axis_label(key: str) -> str:
     """'<description> [<unit>]' of an objective key (the key itself for another one)."""
+    if key == "dynamic_peak":
+        return "dynamic peak (the --metric over the speed range) [-]"
     try:
         o = registry.by_key(key)
     except KeyError:
@@ -346,6 +348,9 @@ def plot_optimize(rec: dict, path) -> Path:
         ax.legend(fontsize=7, loc="lower left")
     else:
         h = rec["history"]
+        if isinstance(h, list):  # the dynamic objective's history: one {n_evals, best} per generation
+            h = {"n_evals": [e.get("n_evals") for e in h], "best": [e.get("best") for e in h],
+                 "objective": "dynamic_peak"}
         y = [np.nan if v is None else v for v in h["best"]]
         ax.step(h["n_evals"], y, where="post", label=f"{rec['algorithm']}: best so far")
         b = rec.get("baseline") or {}

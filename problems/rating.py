@@ -33,8 +33,8 @@ class SigmaHMixin:
     def sigma_HP_MPa(self) -> float:
         return self.pair.rating.allowable_Pa / 1e6
 
-    def metrics(self, X):
-        m = super().metrics(X)
+    def metrics(self, X, *, complete: bool = True):
+        m = super().metrics(X, complete=complete)
         rows, kinds = self.space.decode(X)
         rows = np.array(rows, dtype=float)
         bad = np.array([e is not None for e in row_domain_errors(rows)], dtype=bool)

@@ -62,7 +62,8 @@ class RobustProblem(GearDesignProblem):
                                                settings=settings, model=m if settings is not None else None)
         return self._evaluator
 
-    def metrics(self, X) -> dict[str, np.ndarray]:
+    def metrics(self, X, *, complete: bool = True) -> dict[str, np.ndarray]:
+        # ``complete`` (GearDesignProblem.metrics): the robust statistic always evaluates every objective
         rows, kinds = self.space.decode(X)
         rows = np.array(rows, dtype=float)
         n, N = len(rows), self.n_draws
