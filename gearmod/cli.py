@@ -522,7 +522,7 @@ def _check_paths_first(args) -> None:
     if getattr(args, "plot", None):
         check_plot_path(args.plot)
     out = getattr(args, "out", None)
-    if out:
+    if out and args.command != "new-case":  # new-case's --out is the spec FILE it writes
         if "\x00" in str(out):
             raise GearmodInputError("--out", "the path contains a NUL character")
         from pathlib import Path

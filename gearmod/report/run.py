@@ -267,7 +267,7 @@ def load_run(run_dir) -> RunFolder:
                                                f"({', '.join(w.name for w in written)}): give one folder per run")
         else:
             raise GearmodInputError("RUN_DIR", f"{p} is not a gearmod run folder (no {RECORD} and no "
-                                               "analyze.json, map.json or dynamics.json; see docs/report.md)")
+                                               "analyze.json, map.json or dynamics.json; see docs/guide/report.md)")
     try:
         raw = rp.read_bytes()
     except OSError as e:
