@@ -19,6 +19,7 @@ record holds the same keys as the other objectives, plus ``dynamic`` settings.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass
@@ -94,6 +95,50 @@ def _finite(x):
     return to_json(x, nonfinite="null")
 
 
+def _open_backend(stack: contextlib.ExitStack, dask: str | None, processes: int):
+    """(pymoo elementwise runner, submit(fn, *args) -> result getter) of the back-end, closed by ``stack``.
+
+    Every process, cluster and client is entered into ``stack``: they are shut down when the run
+    ends, also on an error or an interrupt (a process pool is terminated, not joined, after an error).
+    """
+    if dask:
+        from dask.distributed import Client, LocalCluster
+        from pymoo.parallelization.dask import DaskParallelization
+
+        if dask == "local":
+            cluster = stack.enter_context(LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
+                                                       dashboard_address=":0"))
+            client = stack.enter_context(Client(cluster))
+        else:
+            client = stack.enter_context(Client(dask))
+
+        def submit(fn, *args):
+            return client.submit(fn, *args, pure=False).result
+
+        return DaskParallelization(client), submit
+    import multiprocessing as mp
+
+    from pymoo.parallelization.starmap import StarmapParallelization
+
+    pool = mp.get_context("spawn").Pool(processes)
+    stack.push(lambda exc_type, exc, tb: _close_pool(pool, failed=exc_type is not None))
+
+    def submit(fn, *args):
+        return pool.apply_async(fn, args).get
+
+    return StarmapParallelization(pool.starmap), submit
+
+
+def _close_pool(pool, failed: bool) -> bool:
+    """Close and join ``pool``; terminate it instead when the run is left on an exception (not suppressed)."""
+    if failed:
+        pool.terminate()
+    else:
+        pool.close()
+    pool.join()
+    return False
+
+
 def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points: int = 20,
                              metric: str = "semi_amplitude", n_harmonics: int | None = None, zeta: float = 0.01,
                              out_dir: str | Path | None = None, progress: bool = False, dask: str | None = None,
@@ -109,31 +154,15 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
                                                "use ga, de, cmaes or pso")
     pair = load_case(spec.case)
     t0 = time.perf_counter()
-    client = cluster = pool = None
-    try:
-        if dask:
-            from dask.distributed import Client, LocalCluster
-            from pymoo.parallelization.dask import DaskParallelization
-
-            if dask == "local":
-                cluster = LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")
-                client = Client(cluster)
-            else:
-                client = Client(dask)
-            runner = DaskParallelization(client)
-        else:
-            import multiprocessing as mp
-
-            from pymoo.parallelization.starmap import StarmapParallelization
-
-            pool = mp.get_context("spawn").Pool(processes)
-            runner = StarmapParallelization(pool.starmap)
+    with contextlib.ExitStack() as stack:
+        runner, submit = _open_backend(stack, dask, processes)
         prob = make_dynamic_problem(pair, variables=spec.variables, relief=spec.relief, rpm_range=rpm_range,
                                     omega_range=omega_range, n_points=n_points, metric=metric,
                                     n_harmonics=n_harmonics, samples=spec.samples, zeta=zeta,
                                     torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None),
                                     stiffness=spec.stiffness, elementwise_runner=runner)
+        x0 = prob.space.baseline_x()
+        baseline = submit(prob.peak, x0)  # the baseline's sweeps run on a worker beside the optimisation
         algo_problem = GrayBinaryProblem(prob) if spec.resolved_encoding == "binary" else prob
         algorithm, termination = build_algorithm(spec, prob)
         if spec.evals is None and spec.generations is None:
@@ -161,17 +190,8 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
         X = res.X if res.X is not None else res.pop.get("X")[0]
         x = algo_problem.decode(np.atleast_2d(X))[0] if isinstance(algo_problem, GrayBinaryProblem) else np.asarray(X)
         n_evals = int(res.algorithm.evaluator.n_eval)
-        peak, g, reason = prob.peak(x)
-        x0 = prob.space.baseline_x()
-        peak0, g0, _ = prob.peak(x0)
-    finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
+        peak, g, reason = prob.peak_of(x)  # evaluated by the optimiser: no new sweep
+        peak0, g0, _ = baseline()
     space = prob.space
     mods = space.to_modifications(x, label="best")
     model = ContactModel(pair, ContactSettings(samples=spec.samples, stiffness=spec.stiffness))

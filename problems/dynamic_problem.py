@@ -96,7 +96,9 @@ class DynamicDesignProblem(ElementwiseProblem):
                 raise GearmodInputError("directions", f"must be in {DIRECTIONS}, got {d!r}")
         if not (math.isfinite(penalty) and penalty > 0):
             raise GearmodInputError("penalty", f"must be finite and > 0, got {penalty}")
+        kwargs.setdefault("exclude_from_serialization", ["evaluated"])  # the record stays in this process
         super().__init__(n_var=len(xl), n_obj=1, n_ieq_constr=1, xl=xl, xu=xu, **kwargs)
+        self.evaluated = {}  # design bytes -> (F, G, reason) of the designs this problem evaluated
         self.inputs_for_design = inputs_for_design
         self.omega_range = None if omega_range is None else (float(omega_range[0]), float(omega_range[1]))
         self.rpm_range = None if rpm_range is None else (float(rpm_range[0]), float(rpm_range[1]))
@@ -136,11 +138,43 @@ class DynamicDesignProblem(ElementwiseProblem):
         f = max(values) if values else self.penalty
         return float(f), float(failed / total), reason
 
+    def _evaluate_elementwise(self, X, out, *args, **kwargs):
+        """pymoo's elementwise evaluation (serial or through ``elementwise_runner``), then the (F, G, reason)
+        of every design recorded in :attr:`evaluated` in the calling process, for :meth:`known_peak`."""
+        super()._evaluate_elementwise(X, out, *args, **kwargs)
+        F, G, R = out.get("F"), out.get("G"), out.get("reason")
+        if F is None or G is None:
+            return
+        if self.evaluated is None:  # an unpickled copy
+            self.evaluated = {}
+        for k, x in enumerate(np.atleast_2d(np.asarray(X, dtype=float))):
+            g = float(np.ravel(G[k])[0])
+            self.evaluated[_design_key(x)] = (float(np.ravel(F[k])[0]), g if g > 0 else 0.0,
+                                              "" if R is None else str(R[k]))
+
+    def known_peak(self, x) -> tuple[float, float, str] | None:
+        """(F, G, reason) of design x as :meth:`peak` returned it when this problem evaluated x, or None.
+
+        The values come from the evaluations already done (e.g. by the optimiser's workers): asking for
+        the best design of a run costs no new sweep.
+        """
+        return (self.evaluated or {}).get(_design_key(x))
+
+    def peak_of(self, x) -> tuple[float, float, str]:
+        """:meth:`known_peak` when x was evaluated already, else :meth:`peak` (a new sweep)."""
+        known = self.known_peak(x)
+        return known if known is not None else self.peak(x)
+
     def _evaluate(self, x, out, *args, **kwargs):
         f, g, reason = self.peak(x)
         out["F"] = f
         out["G"] = g if g > 0 else -1.0  # −1: feasible (pymoo: G ≤ 0)
         out["reason"] = reason
+
+
+def _design_key(x) -> bytes:
+    """The exact design vector as bytes (float64): the key of :attr:`DynamicDesignProblem.evaluated`."""
+    return np.ascontiguousarray(np.asarray(x, dtype=np.float64).ravel()).tobytes()
 
 
 @dataclass(frozen=True)
