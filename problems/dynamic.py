@@ -129,6 +129,11 @@ def _open_backend(stack: contextlib.ExitStack, dask: str | None, processes: int)
     return StarmapParallelization(pool.starmap), submit
 
 
+def _peak(prob, x):
+    """``prob.peak(x)`` (a module-level function: what a worker runs is found by name, not by method)."""
+    return prob.peak(x)
+
+
 def _close_pool(pool, failed: bool) -> bool:
     """Close and join ``pool``; terminate it instead when the run is left on an exception (not suppressed)."""
     if failed:
@@ -162,7 +167,7 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
                                     torque_Nm=(spec.torques_Nm[0] if spec.torques_Nm else None),
                                     stiffness=spec.stiffness, elementwise_runner=runner)
         x0 = prob.space.baseline_x()
-        baseline = submit(prob.peak, x0)  # the baseline's sweeps run on a worker beside the optimisation
+        baseline = submit(_peak, prob, x0)  # the baseline's sweeps run on a worker beside the optimisation
         algo_problem = GrayBinaryProblem(prob) if spec.resolved_encoding == "binary" else prob
         algorithm, termination = build_algorithm(spec, prob)
         if spec.evals is None and spec.generations is None:

@@ -22,6 +22,8 @@ x̄ is its ``deflection`` output, the force its ``mesh_force``).
 
 Up and down sweeps run in separate processes ('spawn' context: CasADi is not fork- or thread-safe to
 share; each worker builds its integrators once, module-level cache in :mod:`gearmod.dynamics.system`).
+A sweep is sequential in Ω (each point starts from the previous end state: the hysteresis), so the
+unit of parallel work is one design × direction; the sweeps are handed to the workers longest first.
 """
 
 from __future__ import annotations
@@ -326,7 +328,11 @@ def run_sweeps(
         return [_sweep_task(t) for t in tasks]
     ctx = mp.get_context("spawn")
     with cf.ProcessPoolExecutor(max_workers=n_workers, mp_context=ctx) as pool:
-        return list(pool.map(_sweep_task, tasks))
+        # longest first (the number of speeds estimates a sweep's cost): a free worker takes the next
+        # largest sweep, so short sweeps fill in at the end instead of one long sweep starting last
+        order = sorted(range(len(tasks)), key=lambda k: -len(tasks[k][1]))
+        futures = {k: pool.submit(_sweep_task, tasks[k]) for k in order}
+        return [futures[k].result() for k in range(len(tasks))]
 
 
 def with_stability(result: SweepResult, stable: bool | None) -> SweepResult:
