@@ -3,8 +3,9 @@
 Beyond the method (docs/theory.md#dynamics): a periodic orbit of a phase-domain system with n states (any
 :class:`~gearmod.dynamics.system.DynamicSystem`, e.g. the 1-DOF model of :mod:`.model` with z = (x̄, v̄))
 is a fixed point of the period map Φ(z0; Ω) = z(θ = 2π), z the state at phase 0. Shooting solves
-H(z0) = Φ(z0) − z0 = 0 by Newton with the monodromy matrix M = ∂Φ/∂z0 from CVODES forward
-sensitivities (CasADi's derivative of the integrator). The Floquet multipliers μ are the eigenvalues
+H(z0) = Φ(z0) − z0 = 0 by Newton with the monodromy matrix M = ∂Φ/∂z0 from the variational
+equations, integrated by CVODES with the state (:func:`.system.shooting_from_symbols`). The Floquet
+multipliers μ are the eigenvalues
 of M; the orbit is asymptotically stable when all |μ| < 1. Liouville's formula gives the check
 det M = exp(∫ tr J dθ); for the 1-DOF model
 
@@ -45,7 +46,7 @@ class ContinuationSettings:
     newton_max_iter : corrector iterations before the step is halved.
     max_steps : continuation steps at most per branch.
     samples_per_period : outputs per period to evaluate amplitude and fractions of each orbit.
-    rtol, atol : CVODES tolerances of the sensitivity integration.
+    rtol, atol : CVODES tolerances of the period map (state and variational equations).
     """
 
     h_initial: float = 0.01
