@@ -92,7 +92,9 @@ def test_dynamic_interrupted_then_resumed_is_bit_identical(dynamic_runs, tmp_pat
     R = tmp_path / "cut"
     shutil.copytree(d / "cut", R)
     _, out, _ = cli_case(capsys, "3", ["optimize", "kahraman1997", "--resume", R, "--json"], refuse=False)
-    resumed = json.loads(out)
+    json.loads(out)  # the CLI printed one JSON document (it adds presentation keys: compare the records)
+    resumed = json.loads((R / "record.json").read_text())
+    full = json.loads((d / "full" / "record.json").read_text())
     drop = ("design_file", "out_dir", "plot_file")
     a = {k: v for k, v in comparable(resumed).items() if k not in drop}
     b = {k: v for k, v in comparable(full).items() if k not in drop}
@@ -123,6 +125,9 @@ def test_no_feasible_design_is_an_error(tmp_path, monkeypatch):
     from gearmod.exit_status import GearmodExit
 
     monkeypatch.setattr(DynamicDesignProblem, "peak", lambda self, x: (self.penalty, 1.0, "integration failed"))
+    # the record takes the best design's peak from the optimiser's own evaluations (made in worker
+    # processes, which this patch does not reach): make that lookup report the failure too
+    monkeypatch.setattr(DynamicDesignProblem, "peak_of", lambda self, x: (self.penalty, 1.0, "integration failed"))
     spec = RunSpec(case="kahraman1997", objective="dynamic", algorithm="de", pop=2, generations=1, samples=20)
     with pytest.raises(GearmodExit) as e:
         run_dynamic_optimisation(spec, options={"omega": "0.9:1.05", "points": 2}, out_dir=tmp_path / "D",
