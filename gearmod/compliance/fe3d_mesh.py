@@ -1,0 +1,240 @@
+"""gmsh (OpenCASCADE) mesh of a spur-gear *segment* for the 3-D FE reference (issue 17, groundwork).
+
+Geometry. The 2-D section is the one the whole-gear 2-D model meshes
+(:mod:`gearmod.compliance.fe_mesh`): every tooth on its rack-generated outline (trochoidal
+fillet + involute + tip round, :meth:`GearGeometry.right_flank`, the same curve segments
+``fe_mesh._flank_segments``), here only for the teeth k = −(T+1) .. T+1 with
+
+    T = ⌈ε_α⌉,  2T + 1 ≥ 5 loaded (measured) teeth + one buffer tooth at each cut,
+
+closed by two radial *cut lines* through the space centres outside the buffer teeth and an
+arc at the rim radius r_in = max(r_i, r_f − rim·m) (``rim=None``: the bore r_i). The section
+is extruded along z over the face width b (OCC ``extrude``), then meshed with linear
+tetrahedra (scikit-fem adds the P2 mid-side nodes, straight-sided).
+
+Boundary conditions (stated here, applied in :mod:`gearmod.compliance.fe3d`):
+
+- rim face r = r_in ("bore" group): clamped. With the default rim thickness (3 m below the
+  root) the segment supplies the *local* tooth terms (bending, shear, foundation, neighbour
+  coupling through the rim); the body wind-up is the 2-D whole-gear model's term
+  (docs/theory.md#3-d-finite-element-reference-groundwork), so it is not counted twice.
+- cut faces ("cut" group): traction-free. A symmetric (roller) condition would be exact only
+  for loads symmetric about the cut and a clamp would stiffen the buffer tooth's rim; the
+  buffer tooth keeps each cut 1½ pitches from the outermost measured flank, where the
+  measured coefficients are insensitive to it (checked in tests/validation/test_fe3d.py).
+- end faces z = 0, b and every flank: traction-free.
+
+Frame: gear centre at the origin, tooth 0 on +y, tooth k rotated clockwise by 2πk/z (as
+:mod:`gearmod.compliance.fe_mesh`), loaded on its right flank (x > 0); z along the axis,
+0 ≤ z ≤ b.
+
+Mesh sizes (fractions of m, divided by ``refine``): ``h_load`` within a band of the loaded
+flank of tooth 0 (Distance + Threshold on the flank surfaces), ``h_flank`` on the right flanks
+of the other measured teeth, ``h_body`` elsewhere. gmsh is imported lazily (``fe`` extra).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import GearmodInputError
+from ..geometry import GearGeometry
+from .fe_mesh import _flank_segments, _rot, require_fe
+
+
+@dataclass(frozen=True)
+class SegmentMeshSettings:
+    """Mesh settings of the 3-D segment (sizes × m; see the module docstring).
+
+    h_load, h_flank, h_body : element sizes at the loaded flank, the other measured flanks, elsewhere
+    refine : all sizes divided by it (mesh convergence)
+    rim : rim thickness below the root circle [× m]; None: down to the bore
+    n_measured : T, measured teeth on each side of tooth 0; None: ⌈ε_α⌉ of the pair (at least 2)
+    """
+
+    h_load: float = 0.35
+    h_flank: float = 0.7
+    h_body: float = 1.4
+    refine: float = 1.0
+    rim: float | None = 3.0
+    n_measured: int | None = None
+
+    def key(self) -> dict:
+        return asdict(self)
+
+
+def n_measured_for(contact_ratio: float) -> int:
+    """T = ⌈ε_α⌉, at least 2 (so 2T + 1 ≥ 5 loaded teeth)."""
+    if not math.isfinite(contact_ratio) or contact_ratio <= 0:
+        raise GearmodInputError("contact_ratio", f"must be a positive number, got {contact_ratio!r}")
+    return max(2, math.ceil(contact_ratio - 1e-9))
+
+
+def rim_radius(g: GearGeometry, st: SegmentMeshSettings) -> float:
+    """r_in = max(r_i, r_f − rim·m) [m]; rim None → r_i."""
+    if st.rim is None:
+        return g.ri
+    if not st.rim > 0:
+        raise GearmodInputError("rim", f"rim thickness must be > 0 (× module), got {st.rim!r}")
+    return max(g.ri, g.rf - st.rim * g.m)
+
+
+def _section_curves(g: GearGeometry, T: int):
+    """Segment outline as point arrays (clockwise, consecutive arrays share end points).
+
+    Returns (segs, kinds): kinds[i] = (tooth index, segment name) with names ``round``,
+    ``involute``, ``fillet``, ``root`` of the right half and ``L...`` of the left half.
+    """
+    names = ["round", "involute", "fillet", "root"]
+    segs, kinds = [], []
+    for k in range(-(T + 1), T + 2):
+        right = _flank_segments(g, abs(k) <= T + 1)
+        left = [s[::-1] * np.array([-1.0, 1.0]) for s in right[::-1]]
+        for nm, s in zip(["Lroot", "Lfillet", "Linvolute", "Lround"] + names, left + right, strict=True):
+            segs.append(_rot(s, k, g.z))
+            kinds.append((k, nm))
+    return segs, kinds
+
+
+def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings, T: int, *, dim: int = 3):
+    """Mesh the segment; returns (p (dim, N) [m], t (dim+1, n), info).
+
+    ``dim=3``: tetrahedra of the extruded segment, 0 ≤ z ≤ face_width_m. ``dim=2``: triangles of
+    the same section (the 2-D segment with the same boundary conditions, for comparisons).
+    ``info``: sizes [m], r_in, the angular positions of the cuts, the physical-group names.
+    """
+    if not (math.isfinite(face_width_m) and face_width_m > 0):
+        raise GearmodInputError("face_width_mm", f"must be > 0, got {face_width_m!r}")
+    if 2 * T + 3 >= g.z:
+        raise GearmodInputError("teeth", f"the segment needs {2 * T + 3} teeth, the gear has {g.z}")
+    gmsh, _ = require_fe()
+    m = g.m
+    hl, hf, hb = (x * m / st.refine for x in (st.h_load, st.h_flank, st.h_body))
+    r_in = rim_radius(g, st)
+    segs, kinds = _section_curves(g, T)
+    if gmsh.isInitialized():
+        gmsh.finalize()
+    gmsh.initialize(interruptible=False)
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.option.setNumber("General.NumThreads", 1)
+        gmsh.model.add(f"segment_{g.name}")
+        occ = gmsh.model.occ
+        starts = [occ.addPoint(s[0, 0], s[0, 1], 0.0) for s in segs]
+        end = occ.addPoint(segs[-1][-1, 0], segs[-1][-1, 1], 0.0)
+        curves, ckind = [], []
+        for i, s in enumerate(segs):
+            nxt = starts[i + 1] if i + 1 < len(segs) else end
+            tags = [starts[i]] + [occ.addPoint(q[0], q[1], 0.0) for q in s[1:-1]] + [nxt]
+            curves.append(occ.addSpline(tags) if len(tags) > 2 else occ.addLine(tags[0], tags[1]))
+            ckind.append(kinds[i])
+        a_end = math.atan2(segs[-1][-1, 1], segs[-1][-1, 0])
+        a_start = math.atan2(segs[0][0, 1], segs[0][0, 0])
+        c0 = occ.addPoint(0.0, 0.0, 0.0)
+        pe = occ.addPoint(r_in * math.cos(a_end), r_in * math.sin(a_end), 0.0)
+        ps = occ.addPoint(r_in * math.cos(a_start), r_in * math.sin(a_start), 0.0)
+        a_mid = 0.5 * (a_start + a_end) if a_start > a_end else 0.5 * (a_start + a_end) + math.pi
+        pm = occ.addPoint(r_in * math.cos(a_mid), r_in * math.sin(a_mid), 0.0)
+        cut_r = occ.addLine(end, pe)
+        arc1 = occ.addCircleArc(pe, c0, pm)
+        arc2 = occ.addCircleArc(pm, c0, ps)
+        cut_l = occ.addLine(ps, starts[0])
+        loop = occ.addCurveLoop(curves + [cut_r, arc1, arc2, cut_l])
+        surf = occ.addPlaneSurface([loop])
+        ckind += [(None, "cut"), (None, "bore"), (None, "bore"), (None, "cut")]
+        all_curves = curves + [cut_r, arc1, arc2, cut_l]
+        occ.synchronize()
+        com_c = np.array([occ.getCenterOfMass(1, c)[:2] for c in all_curves])
+        if dim == 3:
+            out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m)
+            occ.synchronize()
+            vol = [t for d, t in out if d == 3]
+            lateral = [t for d, t in out if d == 2]
+            groups: dict[str, list[int]] = {"cut": [], "bore": [], "loaded_flank": [], "measured_flanks": []}
+            for s in lateral:
+                cm = np.array(occ.getCenterOfMass(2, s)[:2])
+                i = int(np.argmin(np.linalg.norm(com_c - cm, axis=1)))
+                k, nm = ckind[i]
+                if nm in ("cut", "bore"):
+                    groups[nm].append(s)
+                elif nm in ("involute", "fillet") and k == 0:
+                    groups["loaded_flank"].append(s)
+                elif nm in ("involute", "fillet") and abs(k) <= T:
+                    groups["measured_flanks"].append(s)
+            for nm, tags in groups.items():
+                gmsh.model.addPhysicalGroup(2, tags, name=nm)
+            gmsh.model.addPhysicalGroup(3, vol, name="segment")
+            f = gmsh.model.mesh.field
+            d_load = f.add("Distance")
+            f.setNumbers(d_load, "SurfacesList", groups["loaded_flank"])
+            f.setNumber(d_load, "Sampling", 60)
+            d_fl = f.add("Distance")
+            f.setNumbers(d_fl, "SurfacesList", groups["measured_flanks"])
+            f.setNumber(d_fl, "Sampling", 30)
+        else:
+            groups = {}
+            f = gmsh.model.mesh.field
+            d_load = f.add("Distance")
+            f.setNumbers(d_load, "CurvesList", [c for c, (k, nm) in zip(all_curves, ckind, strict=True)
+                                                if k == 0 and nm in ("involute", "fillet")])
+            f.setNumber(d_load, "Sampling", 200)
+            d_fl = f.add("Distance")
+            f.setNumbers(d_fl, "CurvesList", [c for c, (k, nm) in zip(all_curves, ckind, strict=True)
+                                              if k is not None and k != 0 and abs(k) <= T
+                                              and nm in ("involute", "fillet")])
+            f.setNumber(d_fl, "Sampling", 100)
+        th_load = f.add("Threshold")
+        f.setNumber(th_load, "InField", d_load)
+        f.setNumber(th_load, "SizeMin", hl)
+        f.setNumber(th_load, "SizeMax", hb)
+        f.setNumber(th_load, "DistMin", 2 * hl)
+        f.setNumber(th_load, "DistMax", 2 * hl + 2.0 * (hb - hl))
+        th_fl = f.add("Threshold")
+        f.setNumber(th_fl, "InField", d_fl)
+        f.setNumber(th_fl, "SizeMin", hf)
+        f.setNumber(th_fl, "SizeMax", hb)
+        f.setNumber(th_fl, "DistMin", hf)
+        f.setNumber(th_fl, "DistMax", hf + 2.0 * (hb - hf))
+        fmin = f.add("Min")
+        f.setNumbers(fmin, "FieldsList", [th_load, th_fl])
+        f.setAsBackgroundMesh(fmin)
+        gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
+        gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", 0)
+        gmsh.option.setNumber("Mesh.Algorithm", 6)
+        gmsh.option.setNumber("Mesh.Algorithm3D", 1)
+        gmsh.model.mesh.generate(dim)
+        ntags, coords, _ = gmsh.model.mesh.getNodes()
+        etypes, _, enodes = gmsh.model.mesh.getElements(dim)
+        want = 4 if dim == 3 else 2  # gmsh element types: 4 tetrahedron, 2 triangle
+        cells = None
+        for et, en in zip(etypes, enodes, strict=True):
+            if et == want:
+                cells = np.asarray(en, dtype=np.int64).reshape(-1, dim + 1)
+        if cells is None:
+            raise RuntimeError("gmsh produced no elements")
+    finally:
+        gmsh.finalize()
+    xyz = np.asarray(coords).reshape(-1, 3)[:, :dim]
+    order = np.full(int(np.max(ntags)) + 1, -1, dtype=np.int64)
+    order[np.asarray(ntags, dtype=np.int64)] = np.arange(len(ntags))
+    t = order[cells]
+    used = np.unique(t)
+    remap = np.full(len(xyz), -1, dtype=np.int64)
+    remap[used] = np.arange(len(used))
+    p = xyz[used].T.copy()
+    t = remap[t].T.copy()
+    if dim == 2:  # counter-clockwise triangles
+        a = p[:, t[1]] - p[:, t[0]]
+        b = p[:, t[2]] - p[:, t[0]]
+        neg = a[0] * b[1] - a[1] * b[0] < 0
+        t[1, neg], t[2, neg] = t[2, neg].copy(), t[1, neg].copy()
+    info = {"h_load_m": hl, "h_flank_m": hf, "h_body_m": hb, "r_in_m": r_in, "T": T,
+            "cut_angles_rad": [a_start, a_end], "groups": sorted(groups), "face_width_m": face_width_m}
+    return p, t, info
+
+
+__all__ = ["SegmentMeshSettings", "build_segment", "n_measured_for", "rim_radius"]
