@@ -1,0 +1,423 @@
+"""3-D linear-elastic FE reference of a spur-gear segment: influence coefficients over a flank grid
+(docs/theory.md#3-d-finite-element-reference-groundwork; issue 17, groundwork — not yet coupled to the kernel).
+
+Model. The segment of :mod:`gearmod.compliance.fe3d_mesh` (2T+1 measured teeth + one buffer
+tooth at each cut, rim clamped, cut faces and ends free), isotropic linear elasticity
+(Lamé λ = Eν/((1+ν)(1−2ν)), μ = E/(2(1+ν)), E [Pa] and ν from the spec), quadratic tetrahedra
+``ElementVector(ElementTetP2())`` assembled by scikit-fem with ``intorder=2`` (exact for the
+straight-sided P2 stiffness: the integrand ∇φ·∇φ is of degree 2).
+
+Flank grid. Profile positions: the roll angles ε_a of :func:`gearmod.compliance.fe.roll_grid`
+(same range as the 2-D tables); face cells: n_face equal intervals [z_j, z_j + Δz] of the face
+width b. Cell (a, j) is the segment {P(ε_a)} × [z_j, z_j+Δz] of the contact line (spur: parallel
+to the axis) on the loaded flank of tooth 0.
+
+Load. A uniform line pressure 1/Δz [N/m] along the cell, total 1 N, along the inward normal
+n(ε_a) (the line of action on the involute), applied as a Gauss–Legendre sum of point loads
+(``n_quad`` per cell). A line load in 3-D is the 2-D point load of :mod:`gearmod.compliance.fe`
+spread over Δz, so per unit length the kernel's Weber/Hertz term (analytical.py, per length
+L = Δz) stays the near field: the FE never resolves the contact singularity.
+
+Measurement. The cell-averaged normal displacement (the same Gauss–Legendre average along the
+cell) at the reference depth d(ε_b) (the tooth half-thickness, as the 2-D tables and the kernel's
+Weber term) below every cell (b, l) of tooth 0 (``self_q[a, j, b, l]``, load at (a, j)) and of the
+neighbour teeth k = −T..T, k ≠ 0 (``cross_q[T+k, a, j, b, l]``; the grid rotated by 2πk/z). The
+approach at cell l is then the kernel's Weber term of its own load (surface relative to the
+depth point) plus n·u of the depth point under all loads: one definition for the diagonal, the
+face coupling and the neighbour teeth (the 2-D tables measure neighbours on the surface; at a
+remote load the two differ by the strain over d, negligible there).
+
+The depth d is finite and Δz ≥ d is required (:func:`influence` refuses smaller cells): the
+average over a cell of length Δz of the field at depth d of a line load of the same length
+then differs from the per-length plane-strain value by the end effect of the cell, which
+the face-coupling terms of the neighbouring cells supply; no near-field correction is applied.
+
+Only tooth 0 is loaded (n_profile × n_face right-hand sides, not teeth × grid): loads on tooth
+k follow by rotational invariance, g_k(a→b) meaning load on tooth 0 at a, measured on tooth k at
+b. Reciprocity g_k(a→b) = g_{−k}(b→a) (Betti, with rotational invariance) and the symmetry of
+the tooth-0 block are imposed by symmetrisation; they hold only approximately before it (the
+load sits on the surface, the measurement at depth d; the segment is not rotationally
+invariant; the mesh is not symmetric), and the relative asymmetry before it is recorded in
+``meta["reciprocity_rel"]`` (tooth 0, then k = 1..T).
+
+Units: coefficients are displacements [m] per newton of cell load [m/N]; multiply by Δz for
+the per-length compliance [m²/N] of the 2-D tables.
+
+Cache: keyed by a hash of the gear's shape inputs, the face width, the mesh settings, the grid
+and FE3D_VERSION; an npz (no pickle) in ``$GEARMOD_CACHE`` (same directory as the 2-D tables),
+written atomically with :func:`gearmod.io.atomic_write_bytes`.
+
+Solver (:func:`solve_spd`): CHOLMOD (scikit-sparse) when importable, else AMG-preconditioned CG
+(pyamg, rigid-body near-null space) above ``AMG_MIN_DOFS``, else SuperLU; measured in
+studies/benchmarks/bench_fe3d.py (docs/REPRODUCTION.md#3-d-fe-groundwork).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import GearmodInputError
+from ..geometry import GearGeometry
+from ..io import atomic_write_bytes
+from .analytical import tooth_compliance
+from .fe import cache_dir, flank_points, roll_grid
+from .fe3d_mesh import SegmentMeshSettings, build_segment, n_measured_for, require_fe
+
+FE3D_VERSION = 1
+AMG_MIN_DOFS = 60_000  # below it SuperLU is faster than AMG-CG for ~30 right-hand sides (bench_fe3d.py)
+SOLVERS = ("auto", "cholmod", "amg", "superlu")
+
+
+# --------------------------------------------------------------------------- elasticity
+def lame(E: float, nu: float) -> tuple[float, float]:
+    """3-D Lamé constants (λ, μ) [Pa] of an isotropic material."""
+    if not (math.isfinite(E) and E > 0):
+        raise GearmodInputError("youngs_modulus_MPa", f"must be > 0, got {E!r}")
+    if not (math.isfinite(nu) and -1.0 < nu < 0.5):
+        raise GearmodInputError("poisson_ratio", f"must lie in (-1, 0.5), got {nu!r}")
+    return E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+
+
+def assemble(p, t, E: float, nu: float, *, order: int = 2):
+    """(basis, K) of linear elasticity on a tetrahedral mesh, P2 (order 2) or P1 vector elements."""
+    _, skfem = require_fe()
+    from skfem import Basis, ElementTetP1, ElementTetP2, ElementVector, MeshTet, asm
+    from skfem.models.elasticity import linear_elasticity
+
+    mesh = MeshTet(np.ascontiguousarray(p, dtype=float), np.ascontiguousarray(t, dtype=np.int64))
+    elem = ElementTetP2() if order == 2 else ElementTetP1()
+    basis = Basis(mesh, ElementVector(elem), intorder=2 if order == 2 else 1)
+    lam, mu = lame(E, nu)
+    return basis, asm(linear_elasticity(lam, mu), basis)
+
+
+def _rigid_modes(X: np.ndarray, comp: np.ndarray) -> np.ndarray:
+    """Six rigid-body modes at DOFs with coordinates X (3, n) and components comp (n,) ∈ {0,1,2}."""
+    B = np.zeros((X.shape[1], 6))
+    for c in range(3):
+        B[comp == c, c] = 1.0
+    x, y, z = X
+    B[comp == 0, 3], B[comp == 1, 3] = -y[comp == 0], x[comp == 1]
+    B[comp == 1, 4], B[comp == 2, 4] = -z[comp == 1], y[comp == 2]
+    B[comp == 0, 5], B[comp == 2, 5] = z[comp == 0], -x[comp == 2]
+    return B
+
+
+def solve_spd(A, B, method: str = "auto", *, near_null=None, rtol: float = 1e-10):
+    """Solve A X = B for a sparse SPD A and dense B (n, k); returns (X, info).
+
+    method: ``cholmod`` (scikit-sparse), ``amg`` (pyamg smoothed aggregation as the CG
+    preconditioner, ``near_null`` the rigid-body modes, relative residual ``rtol``), ``superlu``
+    (scipy), ``auto`` (cholmod if importable, else amg if importable and n ≥ AMG_MIN_DOFS, else
+    superlu). info: method used, factor/setup and solve times [s], CG iterations.
+    """
+    if method not in SOLVERS:
+        raise GearmodInputError("solver", f"unknown solver {method!r}; choose one of {', '.join(SOLVERS)}")
+    import scipy.sparse as sp
+
+    A = sp.csc_matrix(A)
+    B = np.asarray(B, dtype=float)
+    if method == "auto":
+        method = _auto_method(A.shape[0])
+    t0 = time.perf_counter()
+    its: list[int] = []
+    if method == "cholmod":
+        try:
+            from sksparse.cholmod import cholesky
+        except ImportError as exc:
+            raise GearmodInputError("solver", "cholmod needs scikit-sparse (pip install scikit-sparse)") from exc
+        F = cholesky(A)
+        t1 = time.perf_counter()
+        X = F(B)
+    elif method == "amg":
+        try:
+            import pyamg
+        except ImportError as exc:
+            raise GearmodInputError("solver", "amg needs pyamg (pip install pyamg)") from exc
+        from scipy.sparse.linalg import cg
+
+        ml = pyamg.smoothed_aggregation_solver(A.tocsr(), B=near_null, symmetry="symmetric", max_coarse=500)
+        M = ml.aspreconditioner(cycle="V")
+        t1 = time.perf_counter()
+        X = np.zeros_like(B)
+        for i in range(B.shape[1]):
+            n_it = [0]
+
+            def count(_x, n_it=n_it):
+                n_it[0] += 1
+
+            X[:, i], flag = cg(A, B[:, i], M=M, rtol=rtol, maxiter=2000, callback=count)
+            if flag != 0:
+                raise RuntimeError(f"AMG-CG did not converge (flag {flag}) on right-hand side {i}")
+            its.append(n_it[0])
+    else:
+        from scipy.sparse.linalg import splu
+
+        lu = splu(A, permc_spec="MMD_AT_PLUS_A")
+        t1 = time.perf_counter()
+        X = lu.solve(B)
+    t2 = time.perf_counter()
+    info = {"solver": method, "t_factor_s": t1 - t0, "t_solve_s": t2 - t1}
+    if its:
+        info["cg_iterations_max"] = max(its)
+    return X, info
+
+
+def _auto_method(n: int) -> str:
+    try:
+        import sksparse.cholmod  # noqa: F401
+        return "cholmod"
+    except ImportError:
+        pass
+    if n >= AMG_MIN_DOFS:
+        try:
+            import pyamg  # noqa: F401
+            return "amg"
+        except ImportError:
+            pass
+    return "superlu"
+
+
+# --------------------------------------------------------------------------- point functionals
+def _inside(mesh, xyz: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_steps: int = 60) -> np.ndarray:
+    """Move points outside the straight-sided mesh inwards along ``inward`` (chord sagitta of curved faces)."""
+    finder = mesh.element_finder()
+    out = xyz.copy()
+    try:
+        finder(*out.T)
+        return out
+    except ValueError:
+        pass
+    for i in range(len(out)):
+        step = step_m
+        for _ in range(max_steps):
+            try:
+                finder(*out[i: i + 1].T)
+                break
+            except ValueError:
+                out[i] += step * inward[i]
+                step *= 1.5
+        else:
+            raise RuntimeError(f"FE point {xyz[i]} could not be moved inside the mesh")
+    return out
+
+
+def functionals(basis, pts: np.ndarray, dirs: np.ndarray, weights: np.ndarray):
+    """Sparse (n_f, N) rows f_i(u) = Σ_q w_q dirs_i·u(pts[i, q]) (pts (n_f, n_q, 3), dirs (n_f, 3))."""
+    import scipy.sparse as sp
+
+    nf, nq, _ = pts.shape
+    flat = pts.reshape(-1, 3)
+    dflat = np.repeat(dirs, nq, axis=0)
+    flat = _inside(basis.mesh, flat, dflat)
+    P = basis.probes(flat.T).tocsr()  # rows: x components of all points, then y, then z
+    npt = flat.shape[0]
+    X = basis.doflocs
+    err = max(float(np.abs(P[c * npt:(c + 1) * npt] @ X[c] - flat[:, c]).max()) for c in range(3))
+    if err > 1e-9:
+        raise RuntimeError(f"FE point outside the mesh (coordinate error {err:.2e} m)")
+    rows = np.repeat(np.arange(nf), nq)
+    cols = np.arange(npt)
+    w = np.tile(weights, nf)
+    F = None
+    for c in range(3):
+        Ac = sp.csr_matrix((w * dflat[:, c], (rows, cols)), shape=(nf, npt))
+        Fc = Ac @ P[c * npt:(c + 1) * npt]
+        F = Fc if F is None else F + Fc
+    return F.tocsr()
+
+
+def _rotz(xyz: np.ndarray, k: int, z: int) -> np.ndarray:
+    a = -2.0 * math.pi * k / z
+    c, s = math.cos(a), math.sin(a)
+    R = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return xyz @ R.T
+
+
+# --------------------------------------------------------------------------- influence coefficients
+@dataclass(frozen=True)
+class SegmentInfluence:
+    """Influence coefficients of one gear's segment over the flank grid [m/N] (module docstring).
+
+    roll_rad (n_a,), z_edges_m (n_f + 1,), depth_m (n_a,), self_q (n_a, n_f, n_a, n_f),
+    cross_q (2T+1, n_a, n_f, n_a, n_f) (row T, the centre tooth, NaN), meta (dict).
+    """
+
+    roll_rad: np.ndarray
+    z_edges_m: np.ndarray
+    depth_m: np.ndarray
+    self_q: np.ndarray
+    cross_q: np.ndarray
+    meta: dict
+
+    @property
+    def T(self) -> int:
+        return (self.cross_q.shape[0] - 1) // 2
+
+    @property
+    def dz_m(self) -> float:
+        return float(self.z_edges_m[1] - self.z_edges_m[0])
+
+    def line_load_compliance(self, a: int) -> np.ndarray:
+        """Per-length compliance [m²/N] of each face cell l at profile position a under a uniform line
+        load q over the whole face at ε_a: 1 N on every cell is q = 1/Δz [N/m], so the cell-averaged
+        depth displacement Σ_j self_q[a, j, a, l] divided by q."""
+        S = self.self_q[a, :, a, :]  # [load j, measure l]
+        return S.sum(axis=0) * self.dz_m  # q = 1 N per cell over Δz: u per (N/m) = u · Δz
+
+
+def _shape_key(g: GearGeometry) -> dict:
+    gr = g.gear
+    shape = {"teeth": gr.teeth, "module_m": gr.module_m, "alpha_rad": gr.pressure_angle_rad,
+             "thickness_m": gr.thickness_m, "da_m": gr.tip_diameter_m, "df_m": gr.root_diameter_m,
+             "bore_m": gr.bore_diameter_m, "hob_tip_m": gr.hob_tip_radius_m, "tip_round_m": g.tip_round["radius"],
+             "E_Pa": gr.material.youngs_modulus_Pa, "nu": gr.material.poisson_ratio}
+    return {k: (round(float(v), 12) if isinstance(v, float) else v) for k, v in shape.items()}
+
+
+def influence_key(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings, T: int, n_profile: int,
+                  n_face: int, n_quad: int, order: int) -> str:
+    """Hash of everything the coefficients depend on (geometry, face width, mesh, grid, version)."""
+    blob = json.dumps({"gear": _shape_key(g), "b": round(float(face_width_m), 12), "mesh": st.key(), "T": T,
+                       "grid": [n_profile, n_face, n_quad], "order": order, "version": FE3D_VERSION},
+                      sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def build_influence(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings | None = None, *,
+                    T: int = 2, n_profile: int = 6, n_face: int = 4, n_quad: int = 6, order: int = 2,
+                    solver: str = "auto") -> SegmentInfluence:
+    """Mesh the segment, assemble, solve the n_profile × n_face right-hand sides, measure (module docstring)."""
+    st = st or SegmentMeshSettings()
+    for name, v, lo in (("n_profile", n_profile, 2), ("n_face", n_face, 1), ("n_quad", n_quad, 1)):
+        if not (isinstance(v, int) and v >= lo):
+            raise GearmodInputError(name, f"must be an integer >= {lo}, got {v!r}")
+    if order not in (1, 2):
+        raise GearmodInputError("order", f"element order must be 1 or 2, got {order!r}")
+    t0 = time.perf_counter()
+    p, t, minfo = build_segment(g, face_width_m, st, T)
+    t_mesh = time.perf_counter() - t0
+    eps = roll_grid(g, n_profile)
+    inset = 0.02 * minfo["h_load_m"]
+    P2, n2 = flank_points(g, eps, inset)
+    tc = tooth_compliance(g, plane="strain")
+    depth = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    dz = face_width_m / n_face
+    if dz < float(depth.max()):
+        raise GearmodInputError("n_face", f"face cell Δz = {dz * 1e3:.3g} mm is below the reference depth "
+                                f"d = {depth.max() * 1e3:.3g} mm; use at most {int(face_width_m // depth.max())} cells")
+    z_edges = np.linspace(0.0, face_width_m, n_face + 1)
+    xg, wg = np.polynomial.legendre.leggauss(n_quad)
+    zq = (z_edges[:-1, None] + 0.5 * dz * (xg[None, :] + 1.0))  # (n_f, n_q)
+    w = 0.5 * wg  # weights of the cell average (sum 1)
+
+    def grid(P, shift):  # (n_a * n_f, n_q, 3) points, cell order (a, j)
+        xy = P + shift
+        pts = np.empty((len(eps), n_face, n_quad, 3))
+        pts[..., 0] = xy[:, None, None, 0]
+        pts[..., 1] = xy[:, None, None, 1]
+        pts[..., 2] = zq[None]
+        return pts.reshape(-1, n_quad, 3)
+
+    n3 = np.column_stack([n2, np.zeros(len(eps))])
+    ncell = len(eps) * n_face
+    dirs = np.repeat(n3, n_face, axis=0)
+    surf = grid(P2, 0.0)
+    deep = grid(P2, (depth - inset)[:, None] * n2)
+    E, nu = g.gear.material.youngs_modulus_Pa, g.gear.material.poisson_ratio
+    t1 = time.perf_counter()
+    basis, K = assemble(p, t, E, nu, order=order)
+    t_asm = time.perf_counter() - t1
+    F_load = functionals(basis, surf, dirs, w)
+    F_deep = functionals(basis, deep, dirs, w)
+    F_nb = {}
+    for k in range(-T, T + 1):
+        if k:
+            F_nb[k] = functionals(basis, _rotz(deep.reshape(-1, 3), k, g.z).reshape(deep.shape),
+                                  _rotz(dirs, k, g.z), w)
+    r_in = minfo["r_in_m"]
+    clamped = basis.mesh.facets_satisfying(lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6),
+                                           boundaries_only=True)
+    D = basis.get_dofs(facets=clamped).all()
+    I = basis.complement_dofs(D)
+    KII = K[I][:, I]
+    comp = np.zeros(basis.N, dtype=np.int64)
+    for c in range(3):
+        comp[basis.nodal_dofs[c]] = c
+        if basis.edge_dofs.size:
+            comp[basis.edge_dofs[c]] = c
+    rhs = np.asarray(F_load[:, I].T.todense())
+    U = np.zeros((basis.N, ncell))
+    Ui, sinfo = solve_spd(KII, rhs, solver, near_null=_rigid_modes(basis.doflocs[:, I], comp[I]))
+    U[I] = Ui
+    self_flat = np.asarray(F_deep @ U).T.copy()  # [load, measure]
+    asym = [float(np.abs(self_flat - self_flat.T).max() / np.abs(self_flat).max())]
+    self_flat = 0.5 * (self_flat + self_flat.T)
+    shp = (len(eps), n_face, len(eps), n_face)
+    cross = np.full((2 * T + 1,) + shp, np.nan)
+    raw = {k: np.asarray(F @ U).T for k, F in F_nb.items()}  # [load, measure]
+    scale = max(float(np.abs(r).max()) for r in raw.values())
+    for k in range(1, T + 1):
+        asym.append(float(np.abs(raw[k] - raw[-k].T).max() / scale))
+        s = 0.5 * (raw[k] + raw[-k].T)
+        cross[T + k], cross[T - k] = s.reshape(shp), s.T.reshape(shp)
+    meta = {**{k: v for k, v in minfo.items() if k != "groups"}, **sinfo, "n_dofs": int(basis.N),
+            "n_free_dofs": int(len(I)), "n_nodes": int(basis.mesh.p.shape[1]), "n_tets": int(basis.mesh.t.shape[1]),
+            "t_mesh_s": t_mesh, "t_assemble_s": t_asm, "t_total_s": time.perf_counter() - t0,
+            "mesh": st.key(), "order": order, "n_quad": n_quad, "reciprocity_rel": asym,
+            "version": FE3D_VERSION, "gear": g.name}
+    return SegmentInfluence(eps, z_edges, depth, self_flat.reshape(shp), cross, meta)
+
+
+def save_influence(tab: SegmentInfluence, path) -> None:
+    """Write the coefficients as an npz (no pickle; meta as a JSON string), atomically."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, roll_rad=tab.roll_rad, z_edges_m=tab.z_edges_m, depth_m=tab.depth_m,
+                        self_q=tab.self_q, cross_q=tab.cross_q, meta=json.dumps(tab.meta))
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_influence(path) -> SegmentInfluence:
+    with np.load(path, allow_pickle=False) as d:
+        return SegmentInfluence(d["roll_rad"], d["z_edges_m"], d["depth_m"], d["self_q"], d["cross_q"],
+                                json.loads(str(d["meta"])))
+
+
+def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMeshSettings | None = None, *,
+              contact_ratio: float | None = None, n_profile: int = 6, n_face: int = 4, n_quad: int = 6,
+              order: int = 2, solver: str = "auto", build: bool = True) -> SegmentInfluence:
+    """The segment's coefficients from the disk cache, else built and cached (``$GEARMOD_CACHE``).
+
+    face_width_m: default the gear's face width; T: ``st.n_measured``, else ⌈contact_ratio⌉ (≥ 2).
+    """
+    st = st or SegmentMeshSettings()
+    b = float(g.gear.face_width_m if face_width_m is None else face_width_m)
+    if st.n_measured is not None:
+        T = int(st.n_measured)
+    elif contact_ratio is not None:
+        T = n_measured_for(contact_ratio)
+    else:
+        T = 2
+    path = cache_dir() / f"fe3d_{influence_key(g, b, st, T, n_profile, n_face, n_quad, order)}.npz"
+    if path.exists():
+        return load_influence(path)
+    if not build:
+        raise FileNotFoundError(path.name)
+    tab = build_influence(g, b, st, T=T, n_profile=n_profile, n_face=n_face, n_quad=n_quad, order=order,
+                          solver=solver)
+    try:
+        save_influence(tab, path)
+    except OSError:  # read-only cache: keep the result in memory only
+        pass
+    return tab
+
+
+__all__ = ["FE3D_VERSION", "SegmentInfluence", "SegmentMeshSettings", "assemble", "build_influence",
+           "functionals", "influence", "influence_key", "lame", "load_influence", "save_influence", "solve_spd"]
