@@ -420,4 +420,26 @@ def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMes
 
 
 __all__ = ["FE3D_VERSION", "SegmentInfluence", "SegmentMeshSettings", "assemble", "build_influence",
+           "segment_compliance_2d",
            "functionals", "influence", "influence_key", "lame", "load_influence", "save_influence", "solve_spd"]
+
+
+# --------------------------------------------------------------------------- 2-D segment (comparisons)
+def segment_compliance_2d(g: GearGeometry, st: SegmentMeshSettings, T: int, eps, *, plane: str = "strain"):
+    """Per-length compliance [m²/N] of the 2-D segment (same section, rim clamped, cuts free) under a
+    unit line load at P(ε) along n, measured at the reference depth d(ε): the 2-D counterpart of
+    :meth:`SegmentInfluence.line_load_compliance` (P2 triangles, :func:`gearmod.compliance.fe.solve_point_loads`)."""
+    from .fe import solve_point_loads
+
+    p, t, minfo = build_segment(g, 1.0, st, T, dim=2)
+    eps = np.asarray(eps, dtype=float)
+    inset = 0.02 * minfo["h_load_m"]
+    P, n = flank_points(g, eps, inset)
+    tc = tooth_compliance(g, plane="strain")
+    depth = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    Q = P + (depth - inset)[:, None] * n
+    r_in = minfo["r_in_m"]
+    mat = g.gear.material
+    U, info = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio,
+                                lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6), P, n, Q, n, plane=plane)
+    return np.diag(U).copy(), info

@@ -53,6 +53,9 @@ class SegmentMeshSettings:
     refine : all sizes divided by it (mesh convergence)
     rim : rim thickness below the root circle [× m]; None: down to the bore
     n_measured : T, measured teeth on each side of tooth 0; None: ⌈ε_α⌉ of the pair (at least 2)
+    n_layers : None: unstructured tetrahedra (3-D size fields); an integer: the 2-D section mesh
+        (2-D size fields) extruded in n_layers equal layers, each prism split into 3 tetrahedra —
+        coarse along the face, where the fields of a spur segment vary slowly (wide segments)
     """
 
     h_load: float = 0.35
@@ -61,6 +64,7 @@ class SegmentMeshSettings:
     refine: float = 1.0
     rim: float | None = 3.0
     n_measured: int | None = None
+    n_layers: int | None = None
 
     def key(self) -> dict:
         return asdict(self)
@@ -148,8 +152,14 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         all_curves = curves + [cut_r, arc1, arc2, cut_l]
         occ.synchronize()
         com_c = np.array([occ.getCenterOfMass(1, c)[:2] for c in all_curves])
+        if st.n_layers is not None and not (isinstance(st.n_layers, int) and st.n_layers >= 1):
+            raise GearmodInputError("n_layers", f"must be a positive integer or None, got {st.n_layers!r}")
+        layered = dim == 3 and st.n_layers is not None
         if dim == 3:
-            out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m)
+            if layered:
+                out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m, numElements=[st.n_layers])
+            else:
+                out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m)
             occ.synchronize()
             vol = [t for d, t in out if d == 3]
             lateral = [t for d, t in out if d == 2]
@@ -167,7 +177,10 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
             for nm, tags in groups.items():
                 gmsh.model.addPhysicalGroup(2, tags, name=nm)
             gmsh.model.addPhysicalGroup(3, vol, name="segment")
-            f = gmsh.model.mesh.field
+        else:
+            groups = {}
+        f = gmsh.model.mesh.field
+        if dim == 3 and not layered:
             d_load = f.add("Distance")
             f.setNumbers(d_load, "SurfacesList", groups["loaded_flank"])
             f.setNumber(d_load, "Sampling", 60)
@@ -175,8 +188,6 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
             f.setNumbers(d_fl, "SurfacesList", groups["measured_flanks"])
             f.setNumber(d_fl, "Sampling", 30)
         else:
-            groups = {}
-            f = gmsh.model.mesh.field
             d_load = f.add("Distance")
             f.setNumbers(d_load, "CurvesList", [c for c, (k, nm) in zip(all_curves, ckind, strict=True)
                                                 if k == 0 and nm in ("involute", "fillet")])
@@ -232,7 +243,7 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         b = p[:, t[2]] - p[:, t[0]]
         neg = a[0] * b[1] - a[1] * b[0] < 0
         t[1, neg], t[2, neg] = t[2, neg].copy(), t[1, neg].copy()
-    info = {"h_load_m": hl, "h_flank_m": hf, "h_body_m": hb, "r_in_m": r_in, "T": T,
+    info = {"h_load_m": hl, "h_flank_m": hf, "h_body_m": hb, "r_in_m": r_in, "T": T, "n_layers": st.n_layers,
             "cut_angles_rad": [a_start, a_end], "groups": sorted(groups), "face_width_m": face_width_m}
     return p, t, info
 
