@@ -1,0 +1,233 @@
+"""Validation of the 3-D FE groundwork (issue 17): solver, segment influence coefficients, cache.
+
+FE tests (gmsh / scikit-fem, marker ``fe``) skip cleanly without the ``fe`` extra. The coarse
+segment build (≈ 20 k P2 DOFs) is shared by a module fixture; the wide segment (b/m = 20) is
+``slow``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gearmod.errors import GearmodInputError
+
+
+def _have_fe() -> bool:
+    try:
+        import gmsh  # noqa: F401
+        import skfem  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_fe = pytest.mark.skipif(not _have_fe(), reason="needs the fe extra (gmsh, scikit-fem)")
+pytestmark = [pytest.mark.fe, needs_fe]
+
+COARSE = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+
+
+@pytest.fixture(autouse=True)
+def _no_home_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("GEARMOD_CACHE", str(tmp_path / "cache"))
+
+
+def _pinion():
+    from gearmod.contact import ContactModel
+
+    model = ContactModel("kahraman1997")
+    return model.geo.pinion, model.geo.contact_ratio
+
+
+def _box(L, h, nx, ny):
+    from skfem import MeshTet
+
+    return MeshTet.init_tensor(np.linspace(0, L, nx + 1), np.linspace(-h / 2, h / 2, ny + 1),
+                               np.linspace(-h / 2, h / 2, ny + 1))
+
+
+def test_cantilever_3d_timoshenko():
+    """Square prismatic cantilever L = 10 h, root face clamped, parabolic end shear τ(y) (resultant P = 1 N).
+
+    Reference: Timoshenko beam δ = P L³/(3 E I) + P L/(κ G A), κ = 10(1+ν)/(12+11ν) for a
+    rectangle (Cowper, J. Appl. Mech. 33 (1966) 335-340). δ is the work-conjugate end
+    deflection ∫τ u_y dA / P. For L/h = 10 the shear term is 0.8 % of δ, so κ's uncertainty
+    and the fully clamped root (it also stops the Poisson contraction there: a stiffening of
+    order ν² h/L ≈ 1 %, Timoshenko & Goodier 1970 §21 for the plane case) move δ by ≲ 1 %; P2
+    tetrahedra on 20 × 3 × 3 boxes add < 0.5 % (halving the boxes changes δ by less). Tolerance 2 %.
+    """
+    from skfem import FacetBasis, LinearForm, asm
+
+    from gearmod.compliance import fe3d
+
+    E, nu, L, h = 2.06e11, 0.3, 0.1, 0.01
+    mesh = _box(L, h, 20, 3)
+    basis, K = fe3d.assemble(mesh.p, mesh.t, E, nu)
+    end = mesh.facets_satisfying(lambda x: x[0] > L - 1e-12)
+    fb = FacetBasis(mesh, basis.elem, facets=end, intorder=4)
+
+    @LinearForm
+    def shear(v, w):
+        y = w.x[1]
+        return 1.5 / h**2 * (1 - (2 * y / h) ** 2) * v[1]  # unit resultant over the h × h face
+
+    f = asm(shear, fb)
+    D = basis.get_dofs(mesh.facets_satisfying(lambda x: x[0] < 1e-12)).all()
+    I = basis.complement_dofs(D)
+    U = np.zeros(basis.N)
+    U[I] = fe3d.solve_spd(K[I][:, I], f[I][:, None], "superlu")[0][:, 0]
+    delta = float(f @ U)
+    G = E / (2 * (1 + nu))
+    kappa = 10 * (1 + nu) / (12 + 11 * nu)
+    ref = L**3 / (3 * E * h**4 / 12) + L / (kappa * G * h * h)
+    assert delta == pytest.approx(ref, rel=0.02), f"FE {delta:.4e} vs Timoshenko {ref:.4e} m/N"
+
+
+def test_solvers_agree_and_betti_holds():
+    """The same load/measure functionals give a symmetric response matrix (Betti) with every
+    available solver, and the solvers agree. AMG-CG runs to a relative residual 1e-10, so both
+    hold to 1e-6 (a solver that stopped early or a wrong functional row breaks them)."""
+    from gearmod.compliance import fe3d
+
+    mesh = _box(0.1, 0.01, 10, 2)
+    basis, K = fe3d.assemble(mesh.p, mesh.t, 2.06e11, 0.3)
+    rng = np.random.default_rng(3)
+    pts = np.column_stack([rng.uniform(0.02, 0.1, 5), rng.uniform(-0.005, 0.005, 5),
+                           np.full(5, 0.005)])[:, None, :]
+    dirs = rng.normal(size=(5, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    F = fe3d.functionals(basis, pts, dirs, np.ones(1))
+    D = basis.get_dofs(mesh.facets_satisfying(lambda x: x[0] < 1e-12)).all()
+    I = basis.complement_dofs(D)
+    B = np.asarray(F[:, I].T.todense())
+    methods = ["superlu", "amg"]
+    try:
+        import sksparse.cholmod  # noqa: F401
+        methods.append("cholmod")
+    except ImportError:
+        pass
+    try:
+        import pyamg  # noqa: F401
+    except ImportError:
+        methods.remove("amg")
+    comp = np.zeros(basis.N, dtype=np.int64)
+    for c in range(3):
+        comp[basis.nodal_dofs[c]] = c
+        comp[basis.edge_dofs[c]] = c
+    nn = fe3d._rigid_modes(basis.doflocs[:, I], comp[I])
+    Gs = {}
+    for m in methods:
+        X, info = fe3d.solve_spd(K[I][:, I], B, m, near_null=nn)
+        assert info["solver"] == m
+        Gs[m] = B.T @ X
+    for m, G in Gs.items():
+        assert np.abs(G - G.T).max() <= 1e-6 * np.abs(G).max(), m
+        assert np.abs(G - Gs["superlu"]).max() <= 1e-6 * np.abs(G).max(), m
+    with pytest.raises(GearmodInputError):
+        fe3d.solve_spd(K[I][:, I], B, "lu")
+
+
+@pytest.fixture(scope="module")
+def coarse_segment(tmp_path_factory):
+    """Coarse kahraman1997 pinion segment, b = 20 mm, 3 profile × 3 face cells (built once, < 60 s)."""
+    from gearmod.compliance import fe3d
+
+    g, eps_a = _pinion()
+    st = fe3d.SegmentMeshSettings(**COARSE)
+    mp = pytest.MonkeyPatch()
+    mp.setenv("GEARMOD_CACHE", str(tmp_path_factory.mktemp("fe3d_cache")))
+    try:
+        tab = fe3d.influence(g, 0.02, st, contact_ratio=eps_a, n_profile=3, n_face=3)
+        again = fe3d.influence(g, 0.02, st, contact_ratio=eps_a, n_profile=3, n_face=3, build=False)
+        files = sorted(fe3d.cache_dir().glob("fe3d_*.npz"))
+    finally:
+        mp.undo()
+    return g, st, tab, again, files
+
+
+def test_segment_coefficients_physical(coarse_segment):
+    """Signs and ordering that any correct model has: compliances positive, growing from the root
+    to the tip (bending lever), at a profile position the loaded cell's response above that of the
+    other face cells (decay along the face), and neighbour responses smaller than the loaded tooth's."""
+    _, _, tab, _, _ = coarse_segment
+    assert tab.T == 2 and tab.self_q.shape == (3, 3, 3, 3) and tab.cross_q.shape == (5, 3, 3, 3, 3)
+    diag = np.array([[tab.self_q[a, j, a, j] for j in range(3)] for a in range(3)])
+    assert (diag > 0).all()
+    assert (np.diff(diag, axis=0) > 0).all(), diag
+    for a in range(3):
+        for j in range(3):
+            assert tab.self_q[a, j, a, j] >= tab.self_q[a, j, a, :].max() * (1 - 1e-12)
+    assert np.nanmax(np.abs(tab.cross_q)) < diag.max()
+    assert np.isnan(tab.cross_q[tab.T]).all()
+    assert tab.meta["n_dofs"] > 0 and tab.meta["solver"] in ("cholmod", "amg", "superlu")
+
+
+def test_reciprocity_symmetrised(coarse_segment):
+    """The tables obey g_k(a→b) = g_{−k}(b→a) and the tooth-0 block's symmetry after the
+    symmetrisation, and the raw asymmetry it removed is recorded for tooth 0 and each k."""
+    _, _, tab, _, _ = coarse_segment
+    n = 9
+    S = tab.self_q.reshape(n, n)
+    assert np.allclose(S, S.T, rtol=0, atol=1e-14 * np.abs(S).max())
+    T = tab.T
+    for k in range(1, T + 1):
+        A = tab.cross_q[T + k].reshape(n, n)
+        B = tab.cross_q[T - k].reshape(n, n)
+        assert np.allclose(A, B.T, rtol=0, atol=1e-14 * np.abs(A).max())
+    rec = tab.meta["reciprocity_rel"]
+    assert len(rec) == T + 1 and all(np.isfinite(rec))
+
+
+def test_cache_round_trip(coarse_segment):
+    """The second call reads the npz written by the first (no build allowed), bit for bit; the key
+    changes with the mesh settings."""
+    from gearmod.compliance import fe3d
+
+    g, st, tab, again, files = coarse_segment
+    assert len(files) == 1
+    for name in ("roll_rad", "z_edges_m", "depth_m", "self_q", "cross_q"):
+        np.testing.assert_array_equal(getattr(tab, name), getattr(again, name))
+    assert again.meta == tab.meta
+    k1 = fe3d.influence_key(g, 0.02, st, 2, 3, 3, 6, 2)
+    k2 = fe3d.influence_key(g, 0.02, fe3d.SegmentMeshSettings(**{**COARSE, "h_load": 0.5}), 2, 3, 3, 6, 2)
+    assert files[0].name == f"fe3d_{k1}.npz" and k1 != k2
+    with pytest.raises(FileNotFoundError):
+        fe3d.influence(g, 0.021, st, n_profile=3, n_face=3, build=False)
+
+
+def test_input_errors():
+    from gearmod.compliance import fe3d
+
+    g, _ = _pinion()
+    st = fe3d.SegmentMeshSettings(**COARSE)
+    with pytest.raises(GearmodInputError, match="n_face"):
+        fe3d.build_influence(g, 0.02, st, n_face=10)  # Δz = 2 mm < d ≈ 3.2 mm
+    with pytest.raises(GearmodInputError, match="poisson_ratio"):
+        fe3d.lame(2e11, 0.5)
+    with pytest.raises(GearmodInputError, match="teeth"):
+        fe3d.build_influence(g, 0.02, st, T=30)
+
+
+@pytest.mark.slow
+def test_wide_segment_mid_face_matches_2d_and_end_ratio():
+    """b/m = 20 segment (kahraman1997 pinion, b = 60 mm), uniform line load over the face.
+
+    (i) Mid-face compliance within 3 % of the 2-D plane-strain segment with the same section,
+    the same in-plane mesh (the 3-D mesh is the 2-D one extruded in layers) and the same BCs
+    (issue 17 check; far from the ends of a b/m = 20 face the state is plane strain).
+    (ii) face-end / mid-face ratio ≥ 1 (the free end face relaxes the plane-strain constraint)
+    and below the 2-D plane-stress / plane-strain ratio (the end cell is at most in plane stress).
+    """
+    from gearmod.compliance import fe3d
+
+    g, _ = _pinion()
+    st = fe3d.SegmentMeshSettings(h_load=0.5, h_flank=1.0, h_body=2.0, n_layers=10)
+    tab = fe3d.build_influence(g, 0.06, st, T=2, n_profile=3, n_face=5)
+    c_strain, _ = fe3d.segment_compliance_2d(g, st, 2, tab.roll_rad, plane="strain")
+    c_stress, _ = fe3d.segment_compliance_2d(g, st, 2, tab.roll_rad, plane="stress")
+    for a in range(3):
+        c = tab.line_load_compliance(a)
+        mid, end = c[2], 0.5 * (c[0] + c[-1])
+        assert mid == pytest.approx(c_strain[a], rel=0.03), (a, mid, c_strain[a])
+        assert 1.0 <= end / mid <= c_stress[a] / c_strain[a], (a, end / mid, c_stress[a] / c_strain[a])
