@@ -9,7 +9,10 @@ meshing and assembly, measured alone as the ``none`` row) is its own. Times: fac
 AMG setup) and the solve of all right-hand sides; the ratio column is the total against SuperLU
 measured in the same run.
 
-Run: ``PYTHONPATH=. python studies/benchmarks/bench_fe3d.py [--meshes coarse medium] [--json FILE]``.
+``--convergence``: instead, the mesh-convergence rows (refine 1, 1.5, 2 of the coarse mesh, layers
+4 × refine): the mid-face compliance under a uniform line load at three profile positions.
+
+Run: ``PYTHONPATH=. python studies/benchmarks/bench_fe3d.py [--meshes coarse medium] [--convergence] [--json FILE]``.
 Wall times depend on the machine and its load; nothing here is a test.
 """
 
@@ -65,14 +68,40 @@ print(json.dumps(out))
 """
 
 
+def convergence() -> list[dict]:
+    """Mid-face line-load compliance at refine 1, 1.5, 2 (coarse mesh, CHOLMOD if installed)."""
+    import time
+
+    from gearmod.compliance import fe3d
+    from gearmod.contact import ContactModel
+
+    g = ContactModel("kahraman1997").geo.pinion
+    rows = []
+    for r in (1.0, 1.5, 2.0):
+        st = fe3d.SegmentMeshSettings(**{**MESHES["coarse"]["st"], "n_layers": round(4 * r), "refine": r})
+        t0 = time.perf_counter()
+        tab = fe3d.build_influence(g, 0.02, st, T=2, n_profile=3, n_face=3)
+        rows.append({"refine": r, "n_layers": st.n_layers, "n_dofs": tab.meta["n_dofs"],
+                     "mid_face_m2_per_N": [float(tab.line_load_compliance(a)[1]) for a in range(3)],
+                     "own_cell_m_per_N": [float(tab.self_q[a, 1, a, 1]) for a in range(3)],
+                     "reciprocity_rel": tab.meta["reciprocity_rel"], "solver": tab.meta["solver"],
+                     "t_build_s": time.perf_counter() - t0})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--meshes", nargs="+", default=list(MESHES), choices=list(MESHES))
     ap.add_argument("--solvers", nargs="+", default=["none", "superlu", "amg", "cholmod"])
     ap.add_argument("--timeout", type=float, default=600.0, help="per solver run [s]")
     ap.add_argument("--json", help="write the rows here")
+    ap.add_argument("--convergence", action="store_true", help="mesh-convergence rows instead")
     args = ap.parse_args(argv)
     rows = []
+    if args.convergence:
+        rows = convergence()
+        args.meshes = []
     for mname in args.meshes:
         base = None
         for s in args.solvers:
