@@ -20,8 +20,10 @@ Boundary conditions (stated here, applied in :mod:`gearmod.compliance.fe3d`):
   (docs/theory.md#3-d-finite-element-reference-groundwork), so it is not counted twice.
 - cut faces ("cut" group): traction-free. A symmetric (roller) condition would be exact only
   for loads symmetric about the cut and a clamp would stiffen the buffer tooth's rim; the
-  buffer tooth keeps each cut 1½ pitches from the outermost measured flank, where the
-  measured coefficients are insensitive to it (checked in tests/validation/test_fe3d.py).
+  buffer tooth keeps each cut 1½ pitches from the outermost measured flank. Adding a tooth at
+  each cut moves the loaded tooth's own coefficients by 0.5 % and the k = ±1 coefficients by 1.9 %
+  (tests/validation/test_fe3d.py), but the outermost measured teeth k = ±T by 12 %: one buffer
+  tooth does not isolate those (open point).
 - end faces z = 0, b and every flank: traction-free.
 
 Frame: gear centre at the origin, tooth 0 on +y, tooth k rotated clockwise by 2πk/z (as

@@ -231,3 +231,22 @@ def test_wide_segment_mid_face_matches_2d_and_end_ratio():
         mid, end = c[2], 0.5 * (c[0] + c[-1])
         assert mid == pytest.approx(c_strain[a], rel=0.03), (a, mid, c_strain[a])
         assert 1.0 <= end / mid <= c_stress[a] / c_strain[a], (a, end / mid, c_stress[a] / c_strain[a])
+
+
+def test_one_buffer_tooth_isolates_the_cut(coarse_segment):
+    """One more tooth at each cut (T = 3 instead of 2, same mesh sizes) barely changes the loaded
+    tooth's own-cell coefficient and the first neighbours' (k = ±1) coefficients: measured 0.5 % and
+    1.9 % on this mesh. Bounds: the issue's 2 % mesh-convergence criterion for the self term, 3 % for
+    k = ±1, whose coefficients are ≤ 1/3 of the self term's at the same cell (so ≤ 1 % of the total).
+    The outermost measured teeth (k = ±T) are not covered: next to the buffer tooth they move by
+    12 % (docs/theory.md#3-d-finite-element-reference-groundwork)."""
+    from gearmod.compliance import fe3d
+
+    g, st, tab, _, _ = coarse_segment
+    big = fe3d.build_influence(g, 0.02, st, T=3, n_profile=3, n_face=3)
+    own = np.array([tab.self_q[a, 1, a, 1] for a in range(3)])
+    own_big = np.array([big.self_q[a, 1, a, 1] for a in range(3)])
+    assert np.abs(own / own_big - 1).max() <= 0.02, own / own_big - 1
+    for k in (1, -1):
+        A, B = tab.cross_q[tab.T + k], big.cross_q[big.T + k]
+        assert np.abs(A - B).max() <= 0.03 * np.abs(B).max(), (k, np.abs(A - B).max() / np.abs(B).max())
