@@ -55,7 +55,8 @@ def test_cantilever_3d_timoshenko():
     deflection ∫τ u_y dA / P. For L/h = 10 the shear term is 0.8 % of δ, so κ's uncertainty
     and the fully clamped root (it also stops the Poisson contraction there: a stiffening of
     order ν² h/L ≈ 1 %, Timoshenko & Goodier 1970 §21 for the plane case) move δ by ≲ 1 %; P2
-    tetrahedra on 20 × 3 × 3 boxes add < 0.5 % (halving the boxes changes δ by less). Tolerance 2 %.
+    tetrahedra on 20 × 3 × 3 boxes add < 0.5 % (halving the boxes changes δ by 0.24 %). Measured
+    −1.0 % (−0.8 % on 40 × 6 × 6 boxes). Tolerance 2 %.
     """
     from skfem import FacetBasis, LinearForm, asm
 
