@@ -62,14 +62,23 @@ def test_huge_reliefs_are_violations_not_nan(problem, mag):
 
 
 def test_flag_reason_is_the_kernels(problem):
+    """Reliefs of 999 µm lie outside the design space (0..40 µm): the reason names the parameter in
+    its units (issue 12, class 7). The same rows sent to the kernel directly are flagged by the kernel,
+    and the problems' reason for that code is the kernel's own message."""
+    from gearmod.problems.problems import _reason
+
+    from gearmod.contact import STATUS_MESSAGES
+
     X = problem.space.baseline_x()[None, :].copy()
     X[0, [i for i, nme in enumerate(problem.space.names) if "mag" in nme]] = 999.0
     m = problem.metrics(X)
-    assert m["status"][0] != 0 and m["reasons"][0]
-    from gearmod.contact import STATUS_MESSAGES
-
-    assert any(msg in m["reasons"][0] for msg in STATUS_MESSAGES.values()) or m["reasons"][0] == \
-        "non-finite kernel output"
+    assert m["status"][0] != 0 and "outside the design space" in m["reasons"][0] and " um" in m["reasons"][0]
+    rows, kinds = problem.space.decode(X)
+    res = problem.model.evaluate_rows(rows, kinds)
+    code = int(res.status[0])
+    assert code != 0 or not np.isfinite(res.ppte_m[0]) or res.ppte_m[0] > 1e-4
+    if code != 0:
+        assert any(msg in _reason(code, res.messages) for msg in STATUS_MESSAGES.values())
 
 
 @pytest.mark.parametrize("case", ["below_xl", "above_xu_5mm", "negative_magnitude"])

@@ -21,7 +21,8 @@ import pytest
 
 from .conftest import assert_finite_json, subprocess_env
 
-IGNORE = ("seconds", "versions", "design_file", "out_dir", "plot_file")
+# "dask" says where the run computed (the one intended difference between the two runs compared below)
+IGNORE = ("seconds", "versions", "design_file", "out_dir", "plot_file", "dask")
 RUN = ["gearmod", "optimize", "tractor28x43", "--samples", "15", "--json"]
 
 

@@ -147,7 +147,7 @@ def check_run(capsys, argv, out_dir=None):
 def test_fuzz_cli_grammar(slow, capsys, files, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # optimize without --out writes ./gearmod-out
     n = [0]
-    codes = {0: 0, 2: 0}
+    codes = Counter()  # exit statuses: 0 done, 2 input error, 3 OS, 4 infeasible, 5 outside validity
     ok = Counter()
 
     def body(argv):

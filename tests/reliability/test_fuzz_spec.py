@@ -327,6 +327,7 @@ def test_fuzz_tip_just_short_of_pointed(slow):
         if tip_round is not None:
             doc["pinion"]["tip_round_radius_mm"] = tip_round
         doc["pair"]["centre_distance_mm"] = base["pair"]["centre_distance_mm"] + da
+        doc["pair"].pop("backlash_mm", None)  # the stated backlash is checked against the geometry: not this test
         doc.pop("modifications", None)
         try:
             pair = _pair_of(doc)

@@ -29,7 +29,9 @@ from .conftest import assert_finite_json, subprocess_env
 BASE = ["gearmod", "optimize", "tractor28x43", "--objective", "ppte", "--algorithm", "ga", "--samples", "15",
         "--seed", "3"]
 GENERATIONS = 300
-IGNORE = ("seconds", "versions", "design_file", "out_dir", "plot_file")
+# the last four: the CLI's verdict added to the printed document (gearmod/exit_status.py), not the run's data
+IGNORE = ("seconds", "versions", "design_file", "out_dir", "plot_file",
+          "infeasible", "infeasible_reasons", "outside_validity", "outside_validity_reasons")
 HANG_S = 900  # only bounds a hung subprocess
 
 
@@ -99,6 +101,9 @@ def _assert_no_corrupt_files(out: Path):
             tomllib.loads(f.read_text())
         elif f.suffix == ".csv":
             assert f.read_text().endswith("\n")
+        elif f.suffix == ".png":  # the run's figure (optimize.png): a complete PNG ends with its IEND chunk
+            data = f.read_bytes()
+            assert data.startswith(b"\x89PNG") and data.endswith(b"IEND\xaeB`\x82"), f.name
         else:
             pytest.fail(f"unexpected file {f.name}")
 

@@ -88,12 +88,12 @@ def test_relief_deeper_than_module_is_refused(tmp_path, tractor):
 
     f = tmp_path / "d.toml"
     f.write_text("[pinion.tip]\nstart_roll_deg = 30.0\nmagnitude_um = 1e300\n")
-    with pytest.raises(GearmodInputError, match=r"pinion\.tip\.magnitude_um: .* deeper than the module"):
+    with pytest.raises(GearmodInputError, match=r"pinion\.tip\.magnitude_um: .* deeper than .*the module"):
         load_design(f, tractor)
-    f.write_text("[gear]\ncrowning_um = 3000.1\n")
+    f.write_text("[gear]\ncrowning_um = 1000.1\n")  # the bound is min(module, 1 mm): 1 mm for m = 3 mm
     with pytest.raises(GearmodInputError, match=r"gear\.crowning_um"):
         load_design(f, tractor)
-    f.write_text("[gear]\ncrowning_um = 3000.0\n")  # exactly one module: accepted
+    f.write_text("[gear]\ncrowning_um = 1000.0\n")  # exactly the kernel's 1 mm domain: accepted
     load_design(f, tractor)
 
 

@@ -254,6 +254,8 @@ def test_cli_summary_prints_the_model_warning(tmp_path):
     case.write_text(case_to_toml(parse_case(d)))
     r = subprocess.run([sys.executable, "-m", "gearmod", "analyze", str(case), "--samples", "15", "--unmodified"],
                        capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr[-800:]
+    # outside Sainsot's range is outside the model's validity: exit status 5 (gearmod/exit_status.py)
+    assert r.returncode == 5, r.stderr[-800:]
+    assert "outside the model's validity" in r.stderr and "Sainsot" in r.stderr
     warn = [ln for ln in r.stdout.splitlines() if ln.startswith("warning: ")]
     assert len(warn) == 1 and "Sainsot" in warn[0], r.stdout[-800:]
