@@ -143,10 +143,15 @@ def check_plot_path(path, flag: str = "--plot") -> Path:
     if p.suffix.lower() not in PLOT_SUFFIXES:
         raise GearmodInputError(flag, f"{path}: use a .png, .pdf or .svg file name")
     parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise GearmodInputError(flag, f"{parent} does not exist (or is not a folder)")
+    # a missing folder is created, as for --out (the README's main job plots into gearmod-out/ before
+    # the run folder exists); the nearest existing ancestor must be a writable folder
+    anc = parent
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    if not anc.is_dir():
+        raise GearmodInputError(flag, f"{anc} is not a folder")
     if p.is_dir():
         raise GearmodInputError(flag, f"{p} is a folder")
-    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+    if not os.access(anc, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise GearmodExit(OS, f"{flag}: {p} is not writable")
     return p

@@ -7,8 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GearmodInputError
-
 
 def _plt():
     import matplotlib
@@ -20,12 +18,10 @@ def _plt():
 
 
 def _check_path(path) -> Path:
-    p = Path(path)
-    if p.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise GearmodInputError("--plot", f"{path}: use a .png, .pdf or .svg file name")
-    if p.parent and not p.parent.exists():
-        raise GearmodInputError("--plot", f"{p.parent} does not exist")
-    return p
+    """The one --plot check (gearmod.paths.check_plot_path): suffix, a writable place, not a folder."""
+    from .paths import check_plot_path
+
+    return check_plot_path(path)
 
 
 def _rot(pts: np.ndarray, ang: float, centre=(0.0, 0.0)) -> np.ndarray:
@@ -119,6 +115,7 @@ def plot_mesh(geo, path, *, position_m: float = 0.0, mods=None) -> Path:
                  f"pinion left, gear right (lines: tip —, root - -, base ··· circles)", fontsize=9)
     ax.legend(loc="lower left", fontsize=7)
     fig.tight_layout()
+    p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p, dpi=130)
     plt.close(fig)
     return p
@@ -193,6 +190,7 @@ def plot_analysis(doc: dict, path, *, n_harmonics: int = 7, others=()) -> Path:
         fig.text(0.5, 0.5, "OUTSIDE THE MODEL'S VALIDITY", ha="center", va="center", fontsize=22, color="red",
                  alpha=0.35, rotation=20)
     fig.tight_layout()
+    p.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(p, dpi=130)
     plt.close(fig)
     return p

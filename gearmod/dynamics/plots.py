@@ -149,6 +149,9 @@ def plot_amplitude_frequency(path, models, sweeps=(), continuations=(), x_axis="
     """Write the amplitude–frequency diagram to ``path`` (format from the extension); returns the path."""
     fig = amplitude_frequency_figure(models, sweeps, continuations, x_axis, n_superharmonics, title)
     try:
+        from pathlib import Path
+
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=130)
     finally:
         plt.close(fig)

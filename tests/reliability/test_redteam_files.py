@@ -103,12 +103,13 @@ def test_stdout_to_a_full_device(tmp_path):
 @pytest.mark.parametrize("cmd", [["show", "tractor28x43"], ["analyze", "tractor28x43", "--samples", "15"],
                                  ["map", "tractor28x43", "--samples", "15", "--grid", "3"],
                                  ["optimize", "tractor28x43", *TINY], ["dynamics", "kahraman1997", "--points", "2"]])
-@pytest.mark.parametrize("plot", ["fig.txt", "missing-dir/fig.png", "."])
+@pytest.mark.parametrize("plot", ["fig.txt", "afile/fig.png", "."])
 def test_plot_paths_are_checked_first_everywhere(tmp_path, capsys, monkeypatch, cmd, plot):
     """Issue: --plot was checked by some commands only, and only after the whole computation."""
     import gearmod.contact as contact
 
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "afile").write_text("x")  # a --plot "folder" that is a file (a missing folder is created)
 
     def no_computation(*a, **k):  # the refusal must come before any contact analysis
         raise AssertionError("computed before checking --plot")
@@ -266,3 +267,17 @@ def test_full_disk_or_unwritable_folder_is_one_line(tmp_path, capsys, monkeypatc
     _, _, msg = cli_case(capsys, "4", ["optimize", "tractor28x43", *TINY, "--out", out, "--json"], field=str(out),
                          status=OS)
     assert err[1] in msg
+
+
+def test_plot_into_a_folder_that_does_not_exist_yet_is_created(tmp_path, capsys):
+    """The README's main job plots into gearmod-out/ before the run folder exists: a missing folder
+    under a writable one is created (as for --out); a path under a FILE is refused up front."""
+    from gearmod.cli import main
+
+    fig = tmp_path / "new" / "sub" / "mesh.png"
+    assert main(["show", "tractor28x43", "--plot", str(fig)]) == 0
+    assert fig.stat().st_size > 1000
+    blocker = tmp_path / "afile"
+    blocker.write_text("x")
+    assert main(["show", "tractor28x43", "--plot", str(blocker / "mesh.png")]) == 2
+    assert "--plot" in capsys.readouterr().err
