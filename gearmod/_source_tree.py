@@ -65,23 +65,27 @@ def source_hash(folder: Path = KERNEL_SOURCES) -> str:
 
 
 def installed_ext_dir() -> Path | None:
-    """``gearmod/_ext`` of a distribution pip installed from this checkout, or None."""
+    """``gearmod/_ext`` of a distribution pip installed from this checkout, or None.
+
+    Every installed distribution named gearmod is looked at (the checkout's own ``gearmod.egg-info``,
+    which a build leaves in the current directory, comes first on ``sys.path`` and has no
+    ``direct_url.json``).
+    """
     try:
-        from importlib.metadata import PackageNotFoundError, distribution
+        from importlib.metadata import distributions
     except ImportError:  # pragma: no cover - Python >= 3.8 always has it
         return None
-    try:
-        dist = distribution("gearmod")
-    except PackageNotFoundError:
-        return None
-    try:
-        info = json.loads(dist.read_text("direct_url.json") or "null")
-    except (OSError, ValueError):
-        return None
-    if not isinstance(info, dict) or info.get("dir_info", {}).get("editable"):
-        return None
-    url = info.get("url", "")
-    if not url.startswith("file://") or Path(url[len("file://"):]).resolve() != ROOT:
-        return None
-    ext = Path(dist.locate_file("gearmod/_ext"))
-    return ext if ext.is_dir() and ext.resolve() != (PACKAGE_DIR / "_ext") else None
+    for dist in distributions(name="gearmod"):
+        try:
+            info = json.loads(dist.read_text("direct_url.json") or "null")
+        except (OSError, ValueError):
+            continue
+        if not isinstance(info, dict) or info.get("dir_info", {}).get("editable"):
+            continue
+        url = info.get("url", "")
+        if not url.startswith("file://") or Path(url[len("file://"):]).resolve() != ROOT:
+            continue
+        ext = Path(dist.locate_file("gearmod/_ext"))
+        if ext.is_dir() and ext.resolve() != (PACKAGE_DIR / "_ext").resolve():
+            return ext
+    return None
