@@ -82,3 +82,33 @@ def test_the_source_digest_covers_every_kernel_source():
     assert _source_tree.source_hash() != hashlib.sha256(b"").hexdigest()[:16]
     assert len(sources) == len(list(_source_tree.KERNEL_SOURCES.glob("*.pyx"))) + len(
         list(_source_tree.KERNEL_SOURCES.glob("*.px[id]")))
+
+
+def test_the_installed_kernel_is_found_behind_the_checkouts_own_egg_info(tmp_path, monkeypatch):
+    """`pip install .` leaves gearmod.egg-info in the checkout (first on sys.path, no direct_url.json):
+    the distribution that pip installed from this checkout is still the one whose kernel is used."""
+    import importlib.metadata as md
+    import json as _json
+
+    from gearmod import _source_tree
+
+    ext = tmp_path / "site" / "gearmod" / "_ext"
+    ext.mkdir(parents=True)
+
+    class Dist:
+        def __init__(self, direct):
+            self.direct = direct
+
+        def read_text(self, name):
+            return self.direct if name == "direct_url.json" else None
+
+        def locate_file(self, rel):
+            return tmp_path / "site" / rel
+
+    egg = Dist(None)
+    other = Dist(_json.dumps({"url": "file:///elsewhere", "dir_info": {}}))
+    ours = Dist(_json.dumps({"url": f"file://{_source_tree.ROOT}", "dir_info": {}}))
+    monkeypatch.setattr(md, "distributions", lambda name=None: [egg, other, ours])
+    assert _source_tree.installed_ext_dir() == ext
+    monkeypatch.setattr(md, "distributions", lambda name=None: [egg, other])
+    assert _source_tree.installed_ext_dir() is None
