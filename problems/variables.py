@@ -293,32 +293,30 @@ class MethodSpace(DesignSpace):
         xu[deg] = _deg(xu[deg])
         return xl, xu
 
-    def decode(self, X):
-        X = self._check_X(X)
-        rows = self._empty_rows(len(X))
+    @staticmethod
+    def _fill8(X, rows) -> None:
+        """The method's 8 variables (per gear: tip start, tip magnitude, root start, root magnitude) into rows."""
         for g in range(2):
             c = 4 * g
             rows[:, _c(g, _TS)] = _rad(X[:, c + 0])
             rows[:, _c(g, _TA)] = _m(X[:, c + 1])
             rows[:, _c(g, _RS)] = _rad(X[:, c + 2])
             rows[:, _c(g, _RM)] = _m(X[:, c + 3])
+
+    @staticmethod
+    def _x8(row) -> list[float]:
+        """Inverse of :meth:`_fill8` for one design row [deg, µm]."""
+        return [f(row[_c(g, col)]) for g in range(2)
+                for f, col in ((_deg, _TS), (_um, _TA), (_deg, _RS), (_um, _RM))]
+
+    def decode(self, X):
+        X = self._check_X(X)
+        rows = self._empty_rows(len(X))
+        self._fill8(X, rows)
         return rows, self.kinds.copy()
 
     def from_modifications(self, mods):
-        row = self._row_of(mods)
-        x = np.array(
-            [
-                _deg(row[_c(0, _TS)]),
-                _um(row[_c(0, _TA)]),
-                _deg(row[_c(0, _RS)]),
-                _um(row[_c(0, _RM)]),
-                _deg(row[_c(1, _TS)]),
-                _um(row[_c(1, _TA)]),
-                _deg(row[_c(1, _RS)]),
-                _um(row[_c(1, _RM)]),
-            ],
-            dtype=float,
-        )
+        x = np.array(self._x8(self._row_of(mods)), dtype=float)
         return np.clip(x, self.xl, self.xu)
 
 
@@ -341,33 +339,14 @@ class MethodSpace10(MethodSpace):
     def decode(self, X):
         X = self._check_X(X)
         rows = self._empty_rows(len(X))
-        for g in range(2):
-            c = 4 * g
-            rows[:, _c(g, _TS)] = _rad(X[:, c + 0])
-            rows[:, _c(g, _TA)] = _m(X[:, c + 1])
-            rows[:, _c(g, _RS)] = _rad(X[:, c + 2])
-            rows[:, _c(g, _RM)] = _m(X[:, c + 3])
-            # end above start: clamp to the start (zero-length relief = no relief)
+        self._fill8(X, rows)
+        for g in range(2):  # end above start: clamp to the start (zero-length relief = no relief)
             rows[:, _c(g, _RE)] = np.minimum(_rad(X[:, 8 + g]), rows[:, _c(g, _RS)])
         return rows, self.kinds.copy()
 
     def from_modifications(self, mods):
         row = self._row_of(mods)
-        x = np.array(
-            [
-                _deg(row[_c(0, _TS)]),
-                _um(row[_c(0, _TA)]),
-                _deg(row[_c(0, _RS)]),
-                _um(row[_c(0, _RM)]),
-                _deg(row[_c(1, _TS)]),
-                _um(row[_c(1, _TA)]),
-                _deg(row[_c(1, _RS)]),
-                _um(row[_c(1, _RM)]),
-                _deg(row[_c(0, _RE)]),
-                _deg(row[_c(1, _RE)]),
-            ],
-            dtype=float,
-        )
+        x = np.array(self._x8(row) + [_deg(row[_c(0, _RE)]), _deg(row[_c(1, _RE)])], dtype=float)
         return np.clip(x, self.xl, self.xu)
 
 
