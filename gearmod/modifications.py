@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from .design_batch import GEAR_FIELDS as ROW_FIELDS  # noqa: F401 - re-exported; the layout is design_batch's
-from .design_batch import N_GEAR_FIELDS, ROW_LENGTH
+from .design_batch import N_GEAR_FIELDS, ROW_LENGTH, DesignBatch
 from .errors import GearmodInputError
 from .spec import GearModifications, Modifications, Relief
 
@@ -90,3 +90,26 @@ def profile_removal(eps, m: GearModifications, roll_tip_rad: float, roll_form_ra
     row, tk, rk = gear_row(m, roll_tip_rad, roll_form_rad)
     ts, ta, rs, rm, re, _ = row
     return tip_relief(eps, ts, ta, roll_tip_rad, tk) + root_relief(eps, rs, rm, re, rk)
+
+
+def random_designs(geo, baseline, n: int, seed: int):
+    """n seeded random designs (a :class:`~gearmod.design_batch.DesignBatch`) around ``baseline``.
+
+    Per gear: tip relief from a uniform roll between the pitch point and the tip, magnitude 0–40 µm;
+    root relief from a uniform roll between the form point and the pitch point down to the form point,
+    0–40 µm; crowning 0–20 µm; relief kinds from ``baseline``. The sample the kernel tests and
+    benchmarks share (tests/unit/test_kernel_parity.py, test_threads.py, studies/benchmarks/bench_kernel.py).
+    """
+    rng = np.random.default_rng(seed)
+    ra = geo.roll_angles()
+    row0, kinds = design_row(baseline, geo)
+    batch = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
+    for w in ("pinion", "gear"):
+        gg, v = geo.gear(w), getattr(batch, w)
+        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
+        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.root_end_roll_rad = gg.roll_form_rad
+        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
+        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
+        v.crowning_m = rng.uniform(0.0, 20e-6, n)
+    return batch

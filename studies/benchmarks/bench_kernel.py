@@ -46,8 +46,7 @@ import numpy as np  # noqa: E402
 from gearmod import _lsa_twin as twin  # noqa: E402
 from gearmod._ext import load  # noqa: E402
 from gearmod.contact import ContactModel, ContactSettings  # noqa: E402
-from gearmod.design_batch import DesignBatch  # noqa: E402
-from gearmod.modifications import design_row  # noqa: E402
+from gearmod.modifications import random_designs  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = ("tractor28x43", "kahraman1997")
@@ -94,20 +93,7 @@ def baseline_kernel(ref: str):
 
 
 def random_rows(model: ContactModel, n: int, seed: int):
-    rng = np.random.default_rng(seed)
-    geo = model.geo
-    ra = geo.roll_angles()
-    row0, kinds = design_row(model.pair.baseline, geo)
-    batch = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
-    for w in ("pinion", "gear"):
-        gg, v = geo.gear(w), getattr(batch, w)
-        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
-        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.root_end_roll_rad = gg.roll_form_rad
-        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
-        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.crowning_m = rng.uniform(0.0, 20e-6, n)
-    return batch
+    return random_designs(model.geo, model.pair.baseline, n, seed)
 
 
 def cpu(fn) -> float:

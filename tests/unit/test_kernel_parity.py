@@ -17,7 +17,7 @@ import pytest
 
 from gearmod.contact import CONVERGED_COARSE, CONVERGED_FINE, ContactModel, ContactSettings
 from gearmod.design_batch import DesignBatch
-from gearmod.modifications import design_row
+from gearmod.modifications import random_designs
 from gearmod.status import STATUS_ALLOC, STATUS_PL_MAXIT
 
 CASES = ("tractor28x43", "kahraman1997")
@@ -28,19 +28,7 @@ RTOL = 1e-9
 
 def random_rows(model: ContactModel, n: int, seed: int):
     """n random designs: tip and root reliefs (0–40 µm) anywhere on the profile, crowning 0–20 µm."""
-    rng = np.random.default_rng(seed)
-    geo = model.geo
-    ra = geo.roll_angles()
-    row0, kinds = design_row(model.pair.baseline, geo)
-    batch = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
-    for w in ("pinion", "gear"):
-        gg, v = geo.gear(w), getattr(batch, w)
-        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
-        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.root_end_roll_rad = gg.roll_form_rad
-        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
-        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.crowning_m = rng.uniform(0.0, 20e-6, n)
+    batch = random_designs(model.geo, model.pair.baseline, n, seed)
     return batch.rows, batch.kinds
 
 

@@ -16,7 +16,7 @@ import pytest
 from gearmod import engine
 from gearmod.contact import ContactModel, ContactSettings
 from gearmod.design_batch import DesignBatch
-from gearmod.modifications import design_row
+from gearmod.modifications import random_designs
 
 ROOT = Path(__file__).resolve().parents[2]
 FIELDS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
@@ -24,21 +24,8 @@ FIELDS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "
 
 
 def _batch(model: ContactModel, n: int, seed: int) -> DesignBatch:
-    """Seeded random tip/root reliefs and crowning on both members."""
-    rng = np.random.default_rng(seed)
-    geo = model.geo
-    ra = geo.roll_angles()
-    row0, kinds = design_row(model.pair.baseline, geo)
-    b = DesignBatch.of(np.tile(row0, (n, 1)), kinds)
-    for w in ("pinion", "gear"):
-        gg, v = geo.gear(w), getattr(b, w)
-        v.tip_start_roll_rad = rng.uniform(ra[w]["pitch"], ra[w]["tip"], n)
-        v.tip_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.root_end_roll_rad = gg.roll_form_rad
-        v.root_start_roll_rad = rng.uniform(gg.roll_form_rad, ra[w]["pitch"], n)
-        v.root_mag_m = rng.uniform(0.0, 40e-6, n)
-        v.crowning_m = rng.uniform(0.0, 20e-6, n)
-    return b
+    """Seeded random tip/root reliefs and crowning on both members (gearmod.modifications.random_designs)."""
+    return random_designs(model.geo, model.pair.baseline, n, seed)
 
 
 @pytest.mark.parametrize("settings", [ContactSettings(samples=15, slices=10), ContactSettings(slices=3)],
