@@ -143,7 +143,7 @@ def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_d
 
 
 def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_steps: int = 60):
-    """Move points that fall outside the straight-sided mesh inwards along ``inward``.
+    """Move points that fall outside the straight-sided mesh inwards along ``inward`` (2-D or 3-D points).
 
     A point on the curved flank can lie outside the chord of a coarse boundary element
     (sagitta h²/(8ρ)); it is moved in steps of ``step_m`` doubling each time (at most
@@ -153,7 +153,7 @@ def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_
     finder = mesh.element_finder()
     out = xy.copy()
     try:
-        finder(out[:, 0], out[:, 1])
+        finder(*out.T)
         return out
     except ValueError:
         pass
@@ -161,7 +161,7 @@ def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_
         step = step_m
         for _ in range(max_steps):
             try:
-                finder(out[i: i + 1, 0], out[i: i + 1, 1])
+                finder(*out[i: i + 1].T)
                 break
             except ValueError:
                 out[i] += step * inward[i]

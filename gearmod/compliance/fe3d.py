@@ -67,7 +67,7 @@ from ..errors import GearmodInputError
 from ..geometry import GearGeometry
 from ..io import atomic_write_bytes
 from .analytical import tooth_compliance
-from .fe import cache_dir, flank_points, roll_grid
+from .fe import _inside, cache_dir, flank_points, roll_grid
 from .fe3d_mesh import SegmentMeshSettings, build_segment, n_measured_for, require_fe
 
 FE3D_VERSION = 1
@@ -186,29 +186,6 @@ def _auto_method(n: int) -> str:
 
 
 # --------------------------------------------------------------------------- point functionals
-def _inside(mesh, xyz: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_steps: int = 60) -> np.ndarray:
-    """Move points outside the straight-sided mesh inwards along ``inward`` (chord sagitta of curved faces)."""
-    finder = mesh.element_finder()
-    out = xyz.copy()
-    try:
-        finder(*out.T)
-        return out
-    except ValueError:
-        pass
-    for i in range(len(out)):
-        step = step_m
-        for _ in range(max_steps):
-            try:
-                finder(*out[i: i + 1].T)
-                break
-            except ValueError:
-                out[i] += step * inward[i]
-                step *= 1.5
-        else:
-            raise RuntimeError(f"FE point {xyz[i]} could not be moved inside the mesh")
-    return out
-
-
 def functionals(basis, pts: np.ndarray, dirs: np.ndarray, weights: np.ndarray):
     """Sparse (n_f, N) rows f_i(u) = Σ_q w_q dirs_i·u(pts[i, q]) (pts (n_f, n_q, 3), dirs (n_f, 3))."""
     import scipy.sparse as sp
