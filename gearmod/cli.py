@@ -79,9 +79,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("dynamics", help="amplitude-frequency diagram of the dynamic model")
     _common(p, multi_design=True)
     cli_args.add_dynamics_arguments(p)
-    from . import report as report_cli
-
-    report_cli.add_parser(sub)
+    p = sub.add_parser("report", help="a run as one self-contained interactive HTML page")
+    cli_args.add_report_arguments(p)
     return ap
 
 

@@ -33,19 +33,10 @@ __all__ = ["add_parser", "cmd_report", "main", "make_report", "save_run_json", "
 
 # --------------------------------------------------------------------------- command line
 def add_arguments(p):
-    """The options of ``gearmod report`` on an argparse parser."""
-    p.add_argument("run_dir", metavar="RUN_DIR", nargs="?", default=None,
-                   help="folder of a run: optimize --out, or a map/dynamics/analyze --json saved as record.json")
-    p.add_argument("--out", default=None, metavar="FILE.html", help="the report (default RUN_DIR/report.html)")
-    p.add_argument("--dynamics", action="store_true",
-                   help="compute amplitude-frequency curves of the marked designs (extremes, knee, best) and the "
-                        "baseline (coarse sweeps; optimize runs)")
-    p.add_argument("--case", default=None, metavar="CASE",
-                   help="the case (built-in name or TOML spec) when the run's case is not built-in")
-    p.add_argument("--slices", type=int, default=None, metavar="S",
-                   help="face slices of the re-analysis (default: the run's, else 10 as optimize uses)")
-    p.add_argument("--json", action="store_true", help="print one JSON document (path, size, kind) on stdout")
-    return p
+    """The options of ``gearmod report`` on an argparse parser (defined in gearmod.cli_args, importable light)."""
+    from ..cli_args import add_report_arguments
+
+    return add_report_arguments(p)
 
 
 def add_parser(sub):
