@@ -115,7 +115,7 @@ def test_known_peak_records_every_evaluated_design():
 
 @pytest.mark.slow
 def test_dask_run_closes_cluster_and_workers():
-    pytest.importorskip("dask.distributed")
+    import dask.distributed  # noqa: F401 - the distributed extra is in the README test install
     from gearmod.problems.dynamic import run_dynamic_optimisation
 
     rec = run_dynamic_optimisation(_spec(), omega_range=(0.9, 1.05), n_points=2, dask="local", processes=2)
@@ -124,7 +124,7 @@ def test_dask_run_closes_cluster_and_workers():
 
 
 def test_dask_run_many_closes_cluster_and_workers():
-    pytest.importorskip("dask.distributed")
+    import dask.distributed  # noqa: F401 - the distributed extra is in the README test install
     from gearmod.problems.distributed import run_many
     from gearmod.problems.runspec import RunSpec
 

@@ -22,7 +22,9 @@ def _have_fe() -> bool:
     return True
 
 
-needs_fe = pytest.mark.skipif(not _have_fe(), reason="needs the fe extra (gmsh, scikit-fem)")
+# skips only off CI: the README test command installs the fe extra, so a missing gmsh is a failure there
+needs_fe = pytest.mark.skipif(not _have_fe() and not __import__("os").environ.get("CI"),
+                              reason="needs the fe extra (gmsh, scikit-fem)")
 pytestmark = [pytest.mark.fe, needs_fe]
 
 COARSE = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
