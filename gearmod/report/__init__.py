@@ -15,7 +15,8 @@ The page (Bokeh, inlined with its data: it opens without any network) shows
 The design data of the panels are computed when the report is made (the contact analysis of
 every front design and of the baseline with the run's settings). Run folders of ``map``,
 ``dynamics`` and ``analyze`` are those commands' ``--out DIR`` (``DIR/<command>.json``), or the JSON
-they print with ``--json`` saved as ``record.json`` (:func:`save_run_json`); see :mod:`gearmod.report.run` and docs/guide/report.md.
+they print with ``--json`` saved as ``record.json`` (:func:`save_run_json`); see
+:mod:`gearmod.report.run` and docs/guide/report.md.
 """
 
 from __future__ import annotations
