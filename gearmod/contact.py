@@ -135,7 +135,8 @@ class ContactSettings:
     extended_contact : include tip-corner contacts outside the nominal path.
     body_coupling : split Sainsot's foundation into local + shared wind-up.
     stiffness : "analytical", "fe" (2-D finite-element compliances, issue 4) or "fe3d" (3-D FE
-        flank-grid tables with along-face coupling, gearmod.compliance.fe3d_pair; spur, NumPy twin).
+        flank-grid tables with along-face coupling, gearmod.compliance.fe3d_pair; spur and helical,
+        NumPy twin).
     window_gap_um : kinematic gap [µm] that bounds the extended-contact window.
     oracle_stiffness_N_per_m : if set, the kernel's oracle mode: constant pair stiffness
         (per pair, whole width), nominal path only, no coupling, one slice (docs/theory.md#loaded-contact).
@@ -537,12 +538,14 @@ class ContactModel:
 
     def fe_mesh_data(self, n_positions: int, fe_settings=None):
         """MeshData with the coupled FE compliance at ``n_positions`` (gearmod.compliance.fe.fe_mesh_data)."""
-        self._refuse_fe()
+        self._refuse_fe("fe")
         return _fe.fe_mesh_data(self, n_positions, fe_settings)
 
-    def _refuse_fe(self) -> None:
-        """The pairs the 2-D FE tables cannot serve: helical, chamfered tip edge (``--stiffness``)."""
-        if self.helix[2]:
+    def _refuse_fe(self, stiffness: str | None = None) -> None:
+        """The pairs the FE tables cannot serve (``--stiffness``): helical for the 2-D ``fe`` tables (``fe3d``
+        has helical tables, gearmod.compliance.fe3d_pair), a chamfered tip edge for both."""
+        stiffness = self.settings.stiffness if stiffness is None else stiffness
+        if self.helix[2] and stiffness != "fe3d":
             raise GearmodInputError("--stiffness", f"--stiffness {self.settings.stiffness}: FE compliances of helical "
                                                    "pairs are not supported yet (the FE tables are of a spur tooth): "
                                                    "use --stiffness analytical")
@@ -735,13 +738,13 @@ class ContactModel:
             raise GearmodInputError("--stiffness", f"must be 'analytical', 'fe' or 'fe3d', got {stiffness!r}")
         W = self.load_N(torque_Nm)
         if stiffness == "fe3d":
-            self._refuse_fe()
+            self._refuse_fe("fe3d")
             from .compliance import fe3d_pair
 
             def md(M):
                 return fe3d_pair.fe3d_mesh_data(self, M)
         elif stiffness == "fe":
-            self._refuse_fe()
+            self._refuse_fe("fe")
             def md(M):
                 return _fe.fe_mesh_data(self, M, fe_settings)
         elif self.elastic:

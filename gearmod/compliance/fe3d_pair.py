@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import limits
 from ..errors import GearmodInputError
 from .fe import FEMeshData, hertz_constant_part
 
@@ -57,7 +58,10 @@ def _profile_weights(roll: np.ndarray, grid: np.ndarray) -> np.ndarray:
 
 
 def _gear_part(tab, roll: np.ndarray, sign: int) -> np.ndarray:
-    """(nv, S, nv, S) [measure j, s, load l, t] of one gear for slot roll angles ``roll`` (nv,)."""
+    """(nv, S, nv, S) [measure j, s, load l, t] of one gear for slot roll angles ``roll`` (nv,) (spur)
+    or (nv, S) (helical: one roll angle per face cell, :func:`_gear_part_phased`)."""
+    if np.ndim(roll) == 2:
+        return _gear_part_phased(tab, roll, sign)
     nv = roll.shape[0]
     S = tab.self_q.shape[1]
     T = tab.T
@@ -72,6 +76,31 @@ def _gear_part(tab, roll: np.ndarray, sign: int) -> np.ndarray:
                 k = int(np.clip(sign * (j - l_), -T, T))
                 blk = np.einsum("a,atbs,b->st", wp[l_], tab.cross_q[T + k], wp[j])
             out[j, :, l_, :] = blk
+    return out
+
+
+def _gear_part_phased(tab, roll: np.ndarray, sign: int) -> np.ndarray:
+    """(nv, S, nv, S) [measure j, s, load l, t] of one gear of a helical pair, ``roll`` (nv, S) the roll
+    angle of each spring's contact point (slot j, slice s: the slice's own phase, module docstring).
+
+    Entry (j, s; l, t) = Σ_a Σ_b w_a(ε_lt) g[a, c(t), b, c(s)] w_b(ε_js): the table's cell (a, c) is
+    the piece of the contact line through roll angle ε_a at the cell centre, so each spring's cell is
+    interpolated at its own roll angle (linear in the profile direction, clipped). c(s) = S − 1 − s:
+    the table's face coordinate runs opposite to the pair's slice coordinate (module docstring,
+    Helical pairs), for the pinion's and the gear's tables alike."""
+    nv, S = roll.shape
+    T = tab.T
+    wp = _profile_weights(roll.reshape(-1), tab.roll_rad).reshape(nv, S, -1)
+    rev = slice(None, None, -1)
+    selfq = tab.self_q[:, rev, :, rev]
+    out = np.zeros((nv, S, nv, S))
+    for j in range(nv):  # measure
+        for l_ in range(nv):  # load
+            if j == l_:
+                g = selfq
+            else:
+                g = tab.cross_q[T + int(np.clip(sign * (j - l_), -T, T))][:, rev, :, rev]
+            out[j, :, l_, :] = np.einsum("ta,atbs,sb->st", wp[l_], g, wp[j])
     return out
 
 
@@ -157,10 +186,23 @@ def build_body_table(g, tab3d, *, plane: str = "strain"):
 
 
 def _body_part(btab, roll: np.ndarray, sign: int, S: int, b: float) -> np.ndarray:
-    """(nv, S, nv, S) body contribution [m/N]: B_t(ε_l → ε_j)/b on every cell pair (module docstring)."""
+    """(nv, S, nv, S) body contribution [m/N]: B_t(ε_l → ε_j)/b on every cell pair (module docstring).
+    Helical (``roll`` (nv, S)): each spring at its own roll angle; within one tooth (j = l) the 2-D table
+    holds only B(ε → ε), so cells s ≠ t at different roll angles take √(B(ε_s) B(ε_t)) (an assumption,
+    no source: symmetric, positive semi-definite, B itself at equal roll angles)."""
     r = np.asarray(roll, dtype=float)
     nv = r.shape[0]
     jj = np.arange(nv)
+    if r.ndim == 2:
+        rf = r.reshape(-1)  # flat j·S + s
+        n = rf.shape[0]
+        sl = np.repeat(jj, S)
+        dj = sl[:, None] - sl[None, :]
+        Bm = btab.cross_at(sign * dj, np.broadcast_to(rf[None, :], (n, n)), np.broadcast_to(rf[:, None], (n, n)))
+        sb = np.sqrt(np.maximum(btab.self_at(rf), 0.0))
+        same = dj == 0
+        Bm[same] = np.outer(sb, sb)[same]
+        return (Bm / b).reshape(nv, S, nv, S)
     dj = jj[:, None] - jj[None, :]  # measure j − load l
     Bm = btab.cross_at(sign * dj, np.broadcast_to(r[None, :], (nv, nv)), np.broadcast_to(r[:, None], (nv, nv)))
     Bm[jj, jj] = btab.self_at(r)
@@ -168,14 +210,19 @@ def _body_part(btab, roll: np.ndarray, sign: int, S: int, b: float) -> np.ndarra
 
 
 def pair_matrix_3d(tab1, tab2, roll1: np.ndarray, roll2: np.ndarray, *, face_coupling: bool = True,
-                   body=None) -> np.ndarray:
+                   body=None, cos2_beta_b: float = 1.0) -> np.ndarray:
     """Compliance matrix (nv·S, nv·S) [m/N] of the springs (slot j, face cell s), flat index j·S + s,
     for the pinion/gear tables ``tab1``/``tab2`` (:class:`~gearmod.compliance.fe3d.SegmentInfluence`)
-    at the slots' roll angles ``roll1``/``roll2`` (nv,). ``face_coupling`` False keeps only the
-    entries of equal face cells (s = t): independent slices."""
+    at the slots' roll angles ``roll1``/``roll2`` (nv,), or, helical, the springs' own roll angles
+    (nv, S). ``face_coupling`` False keeps only the entries of equal face cells (s = t): independent
+    slices. ``cos2_beta_b`` cos²β_b: the tables' normal compliances (normal load, normal displacement)
+    are divided by it, the transverse projection of the contact model (module docstring); the 2-D
+    body term is transverse already. 1 (spur) leaves every value as it was."""
     if tab1.self_q.shape[1] != tab2.self_q.shape[1] or not np.allclose(tab1.z_edges_m, tab2.z_edges_m):
         raise GearmodInputError("--stiffness", "fe3d: the pinion and gear tables have different face grids")
     C = _gear_part(tab1, np.asarray(roll1, float), +1) + _gear_part(tab2, np.asarray(roll2, float), -1)
+    if cos2_beta_b != 1.0:
+        C = C / cos2_beta_b
     nv, S = C.shape[:2]
     if body is not None:
         b = float(tab1.z_edges_m[-1] - tab1.z_edges_m[0])
@@ -190,7 +237,8 @@ def solve_position(C: np.ndarray, e: np.ndarray, hertz_A: np.ndarray, kappa: flo
                    *, floor: float = 1e-9, hertz_maxit: int = 60):
     """Equilibrium at one position of springs (nv, S): separations ``e`` (nv, S) [m], full compliance
     ``C`` (nv·S, nv·S) [m/N], Hertz constant part ``hertz_A`` (nv,) [m/N] and log coefficient
-    ``kappa`` [m/N] (the kernel's λ = λ₀ − κ(ln F + 1) linearisation), normal load W [N].
+    ``kappa`` [m/N] (the kernel's λ = λ₀ − κ(ln F + 1) linearisation), normal load W [N]; helical:
+    ``hertz_A`` (nv, S), one per spring, and the transverse quantities of the contact model.
 
     Returns (F (nv, S) [N], δ [m], converged). Solved with :func:`gearmod._lsa_twin.lcp_solve`
     on one flattened slice."""
@@ -198,7 +246,8 @@ def solve_position(C: np.ndarray, e: np.ndarray, hertz_A: np.ndarray, kappa: flo
 
     nv, S = e.shape
     n = nv * S
-    diag0 = np.diag(C).copy() + np.repeat(np.asarray(hertz_A, float), S)
+    hA = np.asarray(hertz_A, float)
+    diag0 = np.diag(C).copy() + (hA.reshape(-1) if hA.ndim == 2 else np.repeat(hA, S))
     Cs = C.copy()
     np.fill_diagonal(Cs, 0.0)
     ef = e.reshape(n, 1)
@@ -227,21 +276,33 @@ def solve_position(C: np.ndarray, e: np.ndarray, hertz_A: np.ndarray, kappa: flo
 
 
 def fe3d_model_inputs(model, M: int):
-    """(mesh data with every slice solved, hertz_A (M, J) [m/N]) of a ContactModel whose n_slices equals
-    the tables' n_face: the analytical path's gaps and roll angles, the Hertz constant part per slot."""
+    """(mesh data with every slice solved, hertz_A (M, J) [m/N], or (M, J, S) for a helical pair) of a
+    ContactModel whose n_slices equals the tables' n_face: the analytical path's gaps and roll angles,
+    the Hertz constant part per slot (helical: per spring, transverse, as
+    :func:`gearmod.compliance.face_coupling.elastic_mesh_data`: λ₀ minus the tooth term q/(L_s cos²β_b))."""
     mesh = model.unmirrored(model.mesh_data(M))
-    return mesh, hertz_constant_part(model, mesh)[0]
+    if not mesh.phased:
+        return mesh, hertz_constant_part(model, mesh)[0]
+    beta_b = model.helix[0]
+    Ls = model.geo.contact_width_m / model.settings.n_slices
+    ta1, ta2 = model.tooth_tables
+    r1c = np.clip(mesh.roll1, ta1.roll_rad[0], ta1.roll_rad[-1])
+    r2c = np.clip(mesh.roll2, ta2.roll_rad[0], ta2.roll_rad[-1])
+    return mesh, mesh.lam0 - (ta1.at(r1c) + ta2.at(r2c)) / (Ls * math.cos(beta_b) ** 2)
+
+
+def cos2_beta_b(model) -> float:
+    """cos²β_b of the transverse projection (1.0 for spur: the spur values unchanged)."""
+    beta_b, _, phased = model.helix
+    return math.cos(beta_b) ** 2 if phased else 1.0
 
 
 def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool = True, torque_Nm=None,
              body=None):
-    """STE δ(k) [m] and loads F (M, J, S) [N] over M positions of one design with the fe3d coupled solve.
-    Spur pairs only (``--stiffness``)."""
+    """STE δ(k) [m] (transverse, along the line of action) and loads F (M, J, S) [N] over M positions of
+    one design with the fe3d coupled solve; spur and helical pairs (module docstring)."""
     from .._lsa_twin import BIG_HALF, _separations
 
-    if model.helix[2]:
-        raise GearmodInputError("--stiffness", "fe3d compliances of helical pairs are not supported yet "
-                                               "(the 3-D tables are of a spur segment): use --stiffness analytical")
     S = tab1.self_q.shape[1]
     if model.settings.n_slices != S:
         raise GearmodInputError("--stiffness", f"fe3d: n_slices must equal the tables' face cells ({S}), "
@@ -250,14 +311,17 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
     mesh, hertz_A = fe3d_model_inputs(model, M)
     rows, kinds = model.rows_of(mods)
     J = mesh.gap0.shape[1]
+    cb2 = cos2_beta_b(model)
     ste = np.empty(M)
     Fall = np.zeros((M, J, S))
     ok = True
     for k in range(M):
-        vs = np.flatnonzero(mesh.gap0[k] < BIG_HALF)
+        inw = mesh.gap0[k] < BIG_HALF
+        vs = np.flatnonzero(inw.any(axis=1) if mesh.phased else inw)
         e3, _ = _separations(mesh, np.array([k]), rows, kinds, model.kernel_args)
         e = e3[0][vs]
-        C = pair_matrix_3d(tab1, tab2, mesh.roll1[k, vs], mesh.roll2[k, vs], face_coupling=face_coupling, body=body)
+        C = pair_matrix_3d(tab1, tab2, mesh.roll1[k, vs], mesh.roll2[k, vs], face_coupling=face_coupling, body=body,
+                           cos2_beta_b=cb2)
         F, d, okk = solve_position(C, e, hertz_A[k, vs], float(mesh.kappa), W)
         ok &= okk
         ste[k] = d
@@ -277,29 +341,32 @@ TABLE_GRID = dict(n_profile=3, n_quad=6, order=2, betti_check=True)
 
 
 def fe3d_tables(model, *, build: bool = True):
-    """(pinion, gear) 3-D tables of ``model`` (cached on it): n_face = the model's slices, each gear's own
-    face width as the table's (spur pairs with equal face widths only). From ``$GEARMOD_CACHE`` when
-    present, else built (needs the fe extra; seconds to a minute per gear on the coarse mesh)."""
+    """(pinion, gear) 3-D tables of ``model`` (cached on it): n_face = the model's slices, the common
+    face width b_c as the table's face width for both gears (module docstring, Face widths), helical
+    gears with their own hand (the gear's the pinion's opposite). From ``$GEARMOD_CACHE`` when present
+    (keyed by the gear's shape incl. β, the face width, the mesh, the grid and the hand), else built
+    (needs the fe extra; 5–10 s per gear on the coarse mesh, docs/REPRODUCTION.md)."""
     from .fe3d import influence
-    from .fe3d_mesh import SegmentMeshSettings
+    from .fe3d_mesh import SegmentMeshSettings, gear_hand_sign
 
     def make():
         geo = model.geo
         S = model.settings.n_slices
-        b1, b2 = geo.pinion.gear.face_width_m, geo.gear_.gear.face_width_m
-        if abs(b1 - b2) > 1e-12 or abs(geo.contact_width_m - b1) > 1e-12:
-            raise GearmodInputError("--stiffness", "fe3d needs equal face widths of pinion and gear "
-                                                   f"({b1 * 1e3:g} vs {b2 * 1e3:g} mm) in this version")
+        phased = model.helix[2]
+        b = geo.contact_width_m
         st = SegmentMeshSettings(**TABLE_MESH)
         depth = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
-        if b1 / S < depth:
-            raise GearmodInputError("--slices", f"with --stiffness fe3d a face cell b/slices = {b1 / S * 1e3:.3g} mm "
+        if b / S < depth:
+            raise GearmodInputError("--slices", f"with --stiffness fe3d a face cell b/slices = {b / S * 1e3:.3g} mm "
                                                 f"must be at least the reference depth {depth * 1e3:.3g} mm: "
-                                                f"use at most {int(b1 // depth)} slices")
+                                                f"use at most {int(b // depth)} slices")
+        # helical: T = ⌈ε_γ⌉ (fe3d_mesh: 2⌈ε_γ⌉ + 1 measured teeth); spur: ε_α, as before
+        eps = geo.total_contact_ratio if phased else geo.contact_ratio
         out = []
-        for g in (geo.pinion, geo.gear_):
+        for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
+            hand = gear_hand_sign(geo, which) if phased else None
             try:
-                out.append(influence(g, b1, st, contact_ratio=geo.contact_ratio, n_face=S, build=build, **TABLE_GRID))
+                out.append(influence(g, b, st, contact_ratio=eps, n_face=S, build=build, hand=hand, **TABLE_GRID))
             except FileNotFoundError as exc:
                 raise GearmodInputError("--stiffness", f"fe3d: no cached 3-D table ({exc}) and building it is off"
                                         ) from exc
@@ -336,12 +403,21 @@ def fe3d_mesh_data(model, M: int):
         body = model.cache.get(("fe3d_body", model.settings.n_slices),
                                lambda: (body_table(model.geo.pinion, t1), body_table(model.geo.gear_, t2)))
         mesh, hertz_A = fe3d_model_inputs(model, M)
+        phased = bool(mesh.phased)
+        cb2 = cos2_beta_b(model)
         J = mesh.gap0.shape[1]
         S = mesh.crown_z_m.shape[0]
+        need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
+        if need > limits.MAX_ESTIMATE_BYTES:
+            raise GearmodInputError("--stiffness", f"fe3d at {S} slices and {M} positions needs a "
+                                                   f"{need / 1024**3:.1f} GiB spring matrix (positions × "
+                                                   f"(slots·slices)², {J} slots; limit "
+                                                   f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
+                                                   "--slices or --samples")
         Cf = np.empty((M, J * S, J * S))
         for k in range(M):
-            C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body)
-            C[np.arange(J * S), np.arange(J * S)] += np.repeat(hertz_A[k], S)
+            C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body, cos2_beta_b=cb2)
+            C[np.arange(J * S), np.arange(J * S)] += hertz_A[k].reshape(-1) if phased else np.repeat(hertz_A[k], S)
             Cf[k] = C
         fields = {f: getattr(mesh, f) for f in mesh.__dataclass_fields__}
         Ls = model.geo.contact_width_m / S
