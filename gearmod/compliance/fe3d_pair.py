@@ -1,5 +1,5 @@
-"""Coupled contact over the 3-D FE flank grid of a spur pair (issue 17 item 3, first step; not yet
-wired to the CLI: ``--stiffness fe3d`` is not accepted yet).
+"""Coupled contact over the 3-D FE flank grid of a spur or helical pair (``--stiffness fe3d``, issue 17
+item 3; docs/theory.md#3-d-fe-pairs-fe3d).
 
 Springs i = (slot j, face cell s): the contact line of each slot is cut into the n_face cells of the
 3-D tables (:mod:`gearmod.compliance.fe3d`), so the slices of the contact model are the tables'
@@ -28,6 +28,36 @@ width). The 2-D segment solve needs the fe extra (gmsh, 0.7 s per gear); it is d
 
 Assumption (stated): the gear's face coordinate runs in the same direction as the pinion's (a spur
 tooth's table is mirror-symmetric in z up to mesh noise).
+
+Face widths: both tables are built over the common face width b_c (the contact width), cut into the
+model's S slices. Assumption (no source): the overhang of a wider gear (helical28x45's pinion: 1 mm
+at each end) is left out, so its stiffening of the end cells is not counted; for equal face widths
+(and every spur pair accepted before) nothing changes.
+
+Helical pairs (derived; docs/theory.md#3-d-fe-pairs-fe3d). The mesh data are the fast model's phased
+ones: spring (j, s) is at the roll angles ``roll1[k, j, s]``, ``roll2[k, j, s]`` of slice s's own
+phase (offset h z_s tan β_b along the transverse path). The tables' cell (a, c) is the piece of the
+contact line through roll angle ε_a at the cell centre (:func:`gearmod.compliance.fe3d._cell_grid`:
+ε(z) = ε_a − θ'(z − z_c), θ' = h_g tan β / r the gear's twist, h_g its hand sign, the gear's the
+pinion's opposite), so every entry is interpolated at the springs' own roll angles in the profile
+direction. Face coordinate: in the contact model the pinion's roll grows along the slices as
+dε₁/dz_s = h tan β_b / r_b1 = +θ'₁ and the gear's as dε₂/dz_s = −h tan β_b / r_b2 = +θ'₂, while
+along a table's contact line dε/dz = −θ'; the table's z therefore runs opposite to the slice
+coordinate for both gears, z_table = b_c/2 − z_s, cell c(s) = S − 1 − s (checked in
+tests/unit/test_fe3d_helical_pair.py). Reversing it instead (a zig-zag contact line) moves k0 by
++1.0 % and the PPTE by −6 % on helical28x45 (measured), so the direction matters: the acute and
+obtuse face ends of a helical tooth differ.
+Projection: the tables are normal compliances (unit load along the flank's 3-D normal, which lies in
+the plane of action at β_b to the transverse line of action; the normal displacement measured); the
+contact model works in the transverse line of action (F_n = F_t / cos β_b, δ_t = δ_n / cos β_b,
+docs/theory.md#helical-contact), so the tooth entries are divided by cos²β_b, as the fast model's
+λ₀ is; the Hertz part is the fast model's transverse one, λ₀ − (q₁ + q₂)/(L_s cos²β_b) per spring
+(as :func:`gearmod.compliance.face_coupling.elastic_mesh_data`). The 2-D body/rim term is of the
+transverse section under a transverse load, so it enters unprojected (assumption: the rim deforms as a
+plane transverse section; the axial load component F_n sin β_b is not applied to the body). Within
+one tooth the body table holds only B(ε → ε); two cells at different roll angles take √(B(ε_s) B(ε_t))
+(:func:`_body_part`, an assumption). β → 0 approaches the spur pair of the same transverse section
+(studies/fe3d_helical_pair.py: k0 within 0.02 % at β = 0.5°); β = 0 is the spur code, unchanged.
 
 The equilibrium at one position is the coupled LCP of :func:`gearmod._lsa_twin.lcp_solve` with the
 (j, s) springs flattened into one slice (Su = 1, weight 1) and the full matrix: the face coupling
@@ -291,6 +321,22 @@ def fe3d_model_inputs(model, M: int):
     return mesh, mesh.lam0 - (ta1.at(r1c) + ta2.at(r2c)) / (Ls * math.cos(beta_b) ** 2)
 
 
+def check_tables(model, tab1, tab2) -> None:
+    """Refuse (``--stiffness``) 3-D tables of another helix angle or hand than the pair's gears (a spur
+    segment's tables on a helical pair, or a helical gear's tables of the wrong hand)."""
+    from .fe3d_mesh import gear_hand_sign
+
+    geo = model.geo
+    for which, g, tab in (("pinion", geo.pinion, tab1), ("gear", geo.gear_, tab2)):
+        beta = float(tab.meta.get("helix_angle_rad", 0.0))
+        want = gear_hand_sign(geo, which) if g.helix_angle_rad else None
+        hand = tab.meta.get("hand") if beta else None
+        if abs(beta - g.helix_angle_rad) > 1e-12 or hand != want:
+            raise GearmodInputError("--stiffness", f"fe3d: the {which}'s 3-D table is of a segment with helix angle "
+                                                   f"{math.degrees(beta):g} deg (hand {hand}), the pair's {which} has "
+                                                   f"{math.degrees(g.helix_angle_rad):g} deg (hand {want})")
+
+
 def cos2_beta_b(model) -> float:
     """cos²β_b of the transverse projection (1.0 for spur: the spur values unchanged)."""
     beta_b, _, phased = model.helix
@@ -307,6 +353,7 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
     if model.settings.n_slices != S:
         raise GearmodInputError("--stiffness", f"fe3d: n_slices must equal the tables' face cells ({S}), "
                                                f"got {model.settings.n_slices}")
+    check_tables(model, tab1, tab2)
     W = model.load_N(torque_Nm)
     mesh, hertz_A = fe3d_model_inputs(model, M)
     rows, kinds = model.rows_of(mods)
@@ -370,6 +417,7 @@ def fe3d_tables(model, *, build: bool = True):
             except FileNotFoundError as exc:
                 raise GearmodInputError("--stiffness", f"fe3d: no cached 3-D table ({exc}) and building it is off"
                                         ) from exc
+        check_tables(model, *out)
         return tuple(out)
 
     return model.cache.get(("fe3d_tables", model.settings.n_slices), make)
@@ -381,6 +429,20 @@ def max_face_cells(geo) -> int:
     stiffness 'fe3d' caps its slices at it (the slices reported are the ones used)."""
     d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
     return max(1, int(geo.contact_width_m // d))
+
+
+def n_slots(model) -> int:
+    """The slots J of the model's mesh data without building them (ContactModel._build_mesh: the window's
+    slots, plus on a helical pair ⌈max|h z_s tan β_b| / p_b⌉ at each end for the slices' phases)."""
+    j_lo, j_hi, _, _ = model.window
+    beta_b, _, phased = model.helix
+    S = model.settings.n_slices
+    extra = 0
+    if phased and S > 1:
+        bc = model.geo.contact_width_m
+        zmax = bc / 2.0 - bc / S / 2.0
+        extra = int(math.ceil(zmax * math.tan(beta_b) / model.geo.base_pitch_m))
+    return j_hi - j_lo + 1 + 2 * extra
 
 
 def tooth_depth(g) -> np.ndarray:
@@ -397,6 +459,14 @@ def fe3d_mesh_data(model, M: int):
     constant part on the diagonal; no separate wind-up (the body term replaces it)."""
     if model.settings.oracle:
         raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
+    J, S = n_slots(model), model.settings.n_slices
+    need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
+    if need > limits.MAX_ESTIMATE_BYTES:
+        raise GearmodInputError("--stiffness", f"fe3d at {S} slices and {M} positions needs a "
+                                               f"{need / 1024**3:.1f} GiB spring matrix (positions × "
+                                               f"(slots·slices)², {J} slots; limit "
+                                               f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
+                                               "--slices or --samples")
 
     def make():
         t1, t2 = fe3d_tables(model)
@@ -407,13 +477,6 @@ def fe3d_mesh_data(model, M: int):
         cb2 = cos2_beta_b(model)
         J = mesh.gap0.shape[1]
         S = mesh.crown_z_m.shape[0]
-        need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
-        if need > limits.MAX_ESTIMATE_BYTES:
-            raise GearmodInputError("--stiffness", f"fe3d at {S} slices and {M} positions needs a "
-                                                   f"{need / 1024**3:.1f} GiB spring matrix (positions × "
-                                                   f"(slots·slices)², {J} slots; limit "
-                                                   f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
-                                                   "--slices or --samples")
         Cf = np.empty((M, J * S, J * S))
         for k in range(M):
             C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body, cos2_beta_b=cb2)
@@ -435,4 +498,4 @@ class FE3DMeshData(FEMeshData):
 
     C_full: np.ndarray = None
 
-__all__ += ["FE3DMeshData", "fe3d_mesh_data", "fe3d_tables"]
+__all__ += ["FE3DMeshData", "check_tables", "cos2_beta_b", "fe3d_mesh_data", "fe3d_tables"]
