@@ -1,0 +1,128 @@
+"""`--stiffness fe3d` on helical pairs without meshing (gearmod.compliance.fe3d_pair): the tables' face
+coordinate against the contact model's slice phases, the per-spring interpolation against the spur
+one, and the bad inputs. The FE comparisons are tests/validation/test_fe3d_helical_pair.py."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gearmod.errors import GearmodInputError
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "tests" / "data" / "fe3d"
+M = 16
+
+
+@pytest.fixture(scope="module")
+def spur_table(tmp_path_factory):
+    """The shipped coarse spur table (kahraman1997 pinion, 3 face cells), mirror-symmetrised along the face."""
+    from gearmod.compliance import fe3d
+
+    spec = importlib.util.spec_from_file_location("fe3d_fixture", ROOT / "studies" / "fe3d_fixture.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    cache = tmp_path_factory.mktemp("fe3d") / "cache"
+    shutil.copytree(DATA, cache)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("GEARMOD_CACHE", str(cache))
+        g, st, eps_a = mod.fixture_inputs()
+        tab = fe3d.influence(g, mod.FACE_WIDTH_M, st, contact_ratio=eps_a, build=False, **mod.GRID)
+    rev = slice(None, None, -1)
+    sym = dataclasses.replace(tab, self_q=0.5 * (tab.self_q + tab.self_q[:, rev, :, rev]),
+                              cross_q=0.5 * (tab.cross_q + tab.cross_q[:, :, rev, :, rev]))
+    return sym
+
+
+def test_table_face_coordinate_runs_opposite_to_the_slices():
+    """Along the slices of one slot the contact model's roll angles grow as dε₁/dz_s = +θ'₁ (pinion) and
+    dε₂/dz_s = +θ'₂ (gear), θ' the gears' twist (fe3d_mesh.twist_rate, the gear of the opposite hand),
+    while along a table cell's contact line dε/dz = −θ' (fe3d._cell_grid; straightness checked in
+    tests/validation/test_fe3d_helical.py): so the table's z runs opposite to z_s, the reversal
+    fe3d_pair._gear_part_phased applies. Tolerance 1e-9 relative: both are the same closed-form
+    quantities (tan β_b = tan β r_b / r), differences of roll angles of order 1e-2 rad."""
+    from gearmod.compliance.fe3d_mesh import gear_hand_sign, twist_rate
+    from gearmod.contact import ContactModel, ContactSettings
+
+    model = ContactModel("helical28x45", ContactSettings(samples=M, slices=8))
+    geo = model.geo
+    mesh = model.mesh_data(M)
+    assert mesh.phased
+    dz = float(mesh.crown_z_m[1] - mesh.crown_z_m[0])
+    nominal = (mesh.kind == 0) & (mesh.gap0 < 1.0)
+    ok = nominal[:, :, 1:] & nominal[:, :, :-1]
+    assert ok.sum() > 50
+    for roll, which, g in ((mesh.roll1, "pinion", geo.pinion), (mesh.roll2, "gear", geo.gear_)):
+        rate = np.diff(roll, axis=2)[ok] / dz
+        tw = twist_rate(g, gear_hand_sign(geo, which))
+        np.testing.assert_allclose(rate, tw, rtol=1e-9)
+    # the same with a left-hand pinion: both signs flip, the reversal stays
+    left = dataclasses.replace(model.pair, pinion_hand="left", name="helical28x45-left")
+    ml = ContactModel(left, ContactSettings(samples=M, slices=8))
+    ok_l = (ml.mesh_data(M).kind == 0)[:, :, 1:] & (ml.mesh_data(M).gap0 < 1.0)[:, :, 1:]
+    ok_l &= (ml.mesh_data(M).kind == 0)[:, :, :-1] & (ml.mesh_data(M).gap0 < 1.0)[:, :, :-1]
+    rate = np.diff(ml.mesh_data(M).roll1, axis=2)[ok_l] / dz
+    np.testing.assert_allclose(rate, twist_rate(ml.geo.pinion, gear_hand_sign(ml.geo, "pinion")), rtol=1e-9)
+    assert gear_hand_sign(ml.geo, "pinion") == -1
+
+
+def test_phased_interpolation_equals_the_spur_one_at_equal_roll_angles(spur_table):
+    """With every slice of a slot at the slot's roll angle and a table mirror-symmetric along the face
+    (so the reversal of the face coordinate is immaterial), the per-spring (helical) assembly equals
+    the per-slot (spur) one, tooth and body parts, to rounding (1e-13 relative: sums of the same
+    products in another order)."""
+    from gearmod.compliance import fe3d_pair as fp
+    from gearmod.compliance.fe import GearFETable
+
+    tab = spur_table
+    S = tab.self_q.shape[1]
+    rng = np.random.default_rng(3)
+    roll = np.sort(rng.uniform(tab.roll_rad[0], tab.roll_rad[-1], 4))
+    wide = np.repeat(roll[:, None], S, axis=1)
+    for sign in (1, -1):
+        a = fp._gear_part(tab, roll, sign)
+        b = fp._gear_part(tab, wide, sign)
+        np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13 * np.abs(a).max())
+    na, T = 5, 2
+    grid = np.linspace(tab.roll_rad[0], tab.roll_rad[-1], na)
+    cross = rng.uniform(0.1, 1.0, (2 * T + 1, na, na)) * 1e-12
+    body = GearFETable(grid, rng.uniform(1.0, 2.0, na) * 1e-11, cross, np.full(na, 1e-3), {})
+    np.testing.assert_allclose(fp._body_part(body, wide, 1, S, 0.02), fp._body_part(body, roll, 1, S, 0.02),
+                               rtol=1e-13)
+    # at different roll angles within one tooth: √(B_s B_t), symmetric positive semi-definite
+    r2 = wide + np.linspace(0.0, 0.05, S)[None, :]
+    Bp = fp._body_part(body, r2, 1, S, 0.02).reshape(4 * S, 4 * S)
+    blk = Bp[:S, :S]
+    np.testing.assert_allclose(blk, blk.T, rtol=1e-14)
+    assert np.linalg.eigvalsh(blk).min() > -1e-12 * np.abs(blk).max()
+
+
+def test_bad_inputs_name_their_flag(spur_table):
+    """Too many slices for the tables (a face cell below the reference depth), a spur segment's tables on
+    a helical pair, a spring matrix above the memory limit, and the 2-D fe tables on a helical pair:
+    one GearmodInputError each naming the flag; nothing is built."""
+    from gearmod.compliance import fe3d_pair as fp
+    from gearmod.contact import ContactModel, ContactSettings
+
+    helical = ContactModel("helical28x45", ContactSettings(samples=M, slices=12))
+    with pytest.raises(GearmodInputError, match="--slices") as ei:
+        fp.fe3d_tables(helical, build=False)
+    assert "at most 8 slices" in str(ei.value)
+    three = ContactModel("helical28x45", ContactSettings(samples=M, slices=3))
+    with pytest.raises(GearmodInputError, match="--stiffness") as ei:
+        fp.ste_fe3d(three, spur_table, spur_table)
+    assert "helix angle" in str(ei.value)
+    big = ContactModel("helical28x45", ContactSettings(samples=100_000, slices=8, stiffness="fe3d"))
+    with pytest.raises(GearmodInputError, match="--stiffness") as ei:
+        fp.fe3d_mesh_data(big, 100_000)
+    assert "GiB" in str(ei.value) and "--samples" in str(ei.value)
+    with pytest.raises(GearmodInputError, match="--stiffness") as ei:
+        ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe"))
+    assert "helical" in str(ei.value)
+    # fe3d slices are capped at the tables' limit, reported as the slices used (as for spur pairs)
+    assert ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe3d")).settings.slices == 8
