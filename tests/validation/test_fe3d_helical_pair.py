@@ -1,0 +1,155 @@
+"""`--stiffness fe3d` on helical pairs (gearmod.compliance.fe3d_pair) against the fast model, and its
+continuity in β (issue 17 items 1 and 3, the helical part).
+
+The module fixture builds helical28x45's coarse 3-D tables (fe3d_pair.TABLE_MESH, 8 face cells, ≈ 27 k
+P2 DOFs per gear) and 2-D body tables into a temporary cache: about 20 s on one idle core. Numbers
+are docs/REPRODUCTION.md#3-d-fe-helical-pairs (studies/fe3d_helical_pair.py).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))  # the helpers of tests/validation (import mode importlib)
+from fast_vs_fe import needs_fe  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+M = 16
+CASE = "helical28x45"
+pytestmark = needs_fe
+
+
+def _study():
+    spec = importlib.util.spec_from_file_location("fe3d_helical_pair", ROOT / "studies" / "fe3d_helical_pair.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(ROOT / "studies"))
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fe3d_helical") / "cache"
+    d.mkdir()
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("GEARMOD_CACHE", str(d))
+        yield d
+
+
+def _ppte_k0(pair, **kw):
+    from gearmod.contact import ContactModel, ContactSettings
+
+    m = ContactModel(pair, ContactSettings(samples=M, slices=8, **kw))
+    b = m.evaluate_rows(*m.rows_of(None))
+    assert b.status[0] == 0
+    return float(b.ppte_m[0]), float(b.k_mean_N_per_m[0])
+
+
+def test_helical28x45_against_the_fast_model(cache):
+    """k0 and PPTE of the unmodified, aligned helical28x45 (β = 15°, 8 slices, 16 samples): fe3d against
+    the fast model with independent slices and with --face-coupling elastic.
+
+    Measured: k0 fe3d 531.98 N/µm; independent +2.83 %, elastic +6.56 %; PPTE fe3d 1.1045 µm,
+    independent −0.065 µm, elastic −0.125 µm. Independent slices meet issue 17's targets against
+    the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm); elastic does
+    not (its fit is of spur segments; recorded, not hidden). Bands: the measured value ± 1.5 points
+    (k0) / ± 0.05 µm (PPTE), the coarse tables' own uncertainty (issue 17's mesh-convergence target,
+    2 % in k0 and PPTE, is not shown for them) and so that a sign error in the projection (cos²β_b:
+    ±7 % in k0) or a reversed face coordinate (PPTE −6 %, measured) fails."""
+    p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
+    pi, ki = _ppte_k0(CASE)
+    pe, ke = _ppte_k0(CASE, face_coupling="elastic")
+    assert 0.0133 <= ki / k3 - 1 <= 0.0433, ki / k3
+    assert -0.115e-6 <= pi - p3 <= -0.015e-6, pi - p3
+    assert abs(pi - p3) <= 0.1e-6  # issue 17's target on |ΔPPTE| (0.1 µm), met by the independent slices
+    assert 0.0506 <= ke / k3 - 1 <= 0.0806, ke / k3
+    assert -0.175e-6 <= pe - p3 <= -0.075e-6, pe - p3
+
+
+def test_helical_matrix_symmetric_positive_and_the_twin_path(cache):
+    """The assembled (J·S)² matrices are symmetric and positive definite at every position (the Hertz
+    part on the diagonal included); the twin's full-matrix path (run_positions on fe3d mesh data)
+    equals the module-level solve (fe3d_pair.ste_fe3d: its own assembly and Hertz iteration) to 1e-9
+    relative (the Hertz stop rule; both exact active-set LCP solves), and the batch's sampled PPTE is
+    the peak-to-peak of those STEs."""
+    from gearmod.compliance import fe3d_pair as fp
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.engine import run_positions
+
+    model = ContactModel(CASE, ContactSettings(samples=M, stiffness="fe3d"))
+    md = fp.fe3d_mesh_data(model, M)
+    assert md.phased and md.C_full.shape[1] == md.gap0.shape[1] * 8
+    for k in range(M):
+        C = md.C_full[k]
+        assert np.array_equal(C, C.T)
+        assert np.linalg.eigvalsh(C).min() > 0
+    row, kinds = model.rows_of(None)
+    det = run_positions(md, row[0], kinds, model.kernel_args, model.load_N(), backend="cython")
+    t1, t2 = fp.fe3d_tables(model)
+    body = (fp.body_table(model.geo.pinion, t1), fp.body_table(model.geo.gear_, t2))
+    ste, F, W, ok = fp.ste_fe3d(model, t1, t2, None, M, body=body)
+    assert ok and (det["status"] == 0).all()
+    np.testing.assert_allclose(det["ste_m"], ste, rtol=1e-9, atol=0)
+    assert F.sum(axis=(1, 2)) == pytest.approx(np.full(M, W), rel=1e-12)
+    b = model.evaluate_rows(row, kinds)
+    assert b.ppte_m[0] == pytest.approx(np.ptp(ste), rel=1e-9)
+    # the face carries load at every cell, the contact lines sweeping across the face
+    assert (F.sum(axis=(0, 1)) > 0.05 * W * M / 8).all()
+
+
+def test_cli_analyze_map_dynamics_helical_fe3d(cache, tmp_path, monkeypatch):
+    """`gearmod analyze/map/dynamics helical28x45 --stiffness fe3d` from the cache: exit 0, the settings
+    reported, the analyze k0 the module's (1e-9: the same sampled evaluation), the map's unmodified
+    point its PPTE, the dynamics' natural frequency from that k0."""
+    monkeypatch.setenv("PYTHONPATH", str(ROOT))
+    p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
+
+    def run(*args):
+        r = subprocess.run([sys.executable, "-m", "gearmod", *args, "--samples", str(M), "--json", "--no-progress"],
+                           capture_output=True, text=True, cwd=tmp_path, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return json.loads(r.stdout)
+
+    d = run("analyze", CASE, "--stiffness", "fe3d")
+    assert d["stiffness_model"] == "fe3d" and d["slices"] == 8 and d["status"] == 0
+    assert d["k0_N_per_m"] == pytest.approx(k3, rel=1e-9)
+    assert d["ppte_um"] == pytest.approx(p3 * 1e6, rel=1e-9)
+    mp = run("map", CASE, "--stiffness", "fe3d", "--x", "tip_start_pinion", "--y", "tip_mag_pinion", "--grid", "3")
+    vals = np.asarray(mp["values_um"])
+    assert vals[0, 0] == pytest.approx(p3 * 1e6, rel=1e-9)  # tip relief of zero magnitude
+    assert np.ptp(vals) > 0.1  # the relief acts through the fe3d path
+    dy = run("dynamics", CASE, "--stiffness", "fe3d")
+    assert dy["omega_n_rad_per_s"] == pytest.approx(d["omega_n_rad_per_s"], rel=1e-12)
+
+
+@pytest.mark.slow
+def test_small_beta_approaches_the_spur_pair(cache):
+    """Continuity in β: helical pairs with helical28x45's transverse section (gearmod.helical_variant)
+    at β = 0.5° and 3° against the spur pair of that section (studies/fe3d_helical_pair.spur_section),
+    all fe3d, 8 slices, 16 samples. Measured k0 −0.011 % (0.5°), +0.12 % (3°); PPTE +0.04 %, −3.8 %.
+    Bound at 0.5°: 0.1 % in k0 and 0.5 % in PPTE — the β = 0.5° segment differs from the spur
+    prism by a twist of 0.2° over the face, a β² effect (the segment's own mid-face compliance moves
+    by < 0.1 % at β = 2.5°, docs/REPRODUCTION.md, helical segment); and the gap grows with β."""
+    from gearmod.helical_variant import helical_variant
+    from gearmod.spec import load_case
+
+    study = _study()
+    spur = study.spur_section(load_case(CASE))
+    ps, ks = _ppte_k0(spur, stiffness="fe3d")
+    out = {}
+    for b in (0.5, 3.0):
+        pair = helical_variant(spur, math.radians(b), "right", name=f"{CASE}-beta{b:g}")
+        out[b] = _ppte_k0(pair, stiffness="fe3d")
+    p05, k05 = out[0.5]
+    assert abs(k05 / ks - 1) < 1e-3, k05 / ks
+    assert abs(p05 / ps - 1) < 5e-3, p05 / ps
+    assert abs(out[3.0][1] / ks - 1) > abs(k05 / ks - 1)
+    assert abs(out[3.0][0] / ps - 1) > abs(p05 / ps - 1)
