@@ -1,6 +1,6 @@
 """`--stiffness fe3d` on helical pairs against the fast model: k0 and PPTE of helical28x45 (β = 15°)
 and of helical pairs with helical28x45's transverse section at small β, down to the spur pair
-(β = 0, the same transverse section): continuity in β (docs/REPRODUCTION.md#3-d-fe-helical-pairs).
+(β = 0, the same transverse section): continuity in β (docs/REPRODUCTION.md, 3-D FE: helical pairs).
 
 Command: ``PYTHONPATH=. nice -n 10 python studies/fe3d_helical_pair.py [--quick]`` (cold cache:
 about 20 s of FE builds per helical pair, 10 s for the spur pair, on one core; the tables go to

@@ -1,5 +1,5 @@
 """Coupled contact over the 3-D FE flank grid of a spur or helical pair (``--stiffness fe3d``, issue 17
-item 3; docs/theory.md#3-d-fe-pairs-fe3d).
+item 3; docs/theory.md#helical-pairs-with-fe3d).
 
 Springs i = (slot j, face cell s): the contact line of each slot is cut into the n_face cells of the
 3-D tables (:mod:`gearmod.compliance.fe3d`), so the slices of the contact model are the tables'
@@ -34,7 +34,7 @@ model's S slices. Assumption (no source): the overhang of a wider gear (helical2
 at each end) is left out, so its stiffening of the end cells is not counted; for equal face widths
 (and every spur pair accepted before) nothing changes.
 
-Helical pairs (derived; docs/theory.md#3-d-fe-pairs-fe3d). The mesh data are the fast model's phased
+Helical pairs (derived; docs/theory.md#helical-pairs-with-fe3d). The mesh data are the fast model's phased
 ones: spring (j, s) is at the roll angles ``roll1[k, j, s]``, ``roll2[k, j, s]`` of slice s's own
 phase (offset h z_s tan β_b along the transverse path). The tables' cell (a, c) is the piece of the
 contact line through roll angle ε_a at the cell centre (:func:`gearmod.compliance.fe3d._cell_grid`:

@@ -58,9 +58,10 @@ def test_helical28x45_against_the_fast_model(cache):
     the fast model with independent slices and with --face-coupling elastic.
 
     Measured: k0 fe3d 531.98 N/µm; independent +2.83 %, elastic +6.56 %; PPTE fe3d 1.1045 µm,
-    independent −0.065 µm, elastic −0.125 µm. Independent slices meet issue 17's targets against
-    the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm); elastic does
-    not (its fit is of spur segments; recorded, not hidden). Bands: the measured value ± 1.5 points
+    independent −0.065 µm, elastic −0.125 µm. At these 16 samples independent slices meet issue 17's
+    targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm),
+    elastic does not (its fit is of spur segments); converged the independent PPTE gap is −0.120 µm,
+    outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden). Bands: the measured value ± 1.5 points
     (k0) / ± 0.05 µm (PPTE), the coarse tables' own uncertainty (issue 17's mesh-convergence target,
     2 % in k0 and PPTE, is not shown for them) and so that a sign error in the projection (cos²β_b:
     ±7 % in k0) or a reversed face coordinate (PPTE −6 %, measured) fails."""
