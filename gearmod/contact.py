@@ -546,9 +546,9 @@ class ContactModel:
         has helical tables, gearmod.compliance.fe3d_pair), a chamfered tip edge for both."""
         stiffness = self.settings.stiffness if stiffness is None else stiffness
         if self.helix[2] and stiffness != "fe3d":
-            raise GearmodInputError("--stiffness", f"--stiffness {stiffness}: the 2-D FE tables are of a spur tooth and "
-                                                   "do not serve a helical pair: use --stiffness fe3d (the 3-D tables "
-                                                   "of a helical segment) or analytical")
+            raise GearmodInputError("--stiffness", f"--stiffness {stiffness}: the 2-D FE tables are of a spur tooth "
+                                                   "and do not serve a helical pair: use --stiffness fe3d (the 3-D "
+                                                   "tables of a helical segment) or analytical")
         if "chamfer" in (self.pair.pinion.tip_edge, self.pair.gear.tip_edge):
             # the FE table cache key (compliance/fe.table_key) does not hold the chamfer's leg and angle yet
             raise GearmodInputError("--stiffness", "FE compliances of a chamfered tip edge are not supported yet: "

@@ -60,12 +60,13 @@ def pairs(quick: bool):
 
 
 def evaluate(pair, samples):
-    from gearmod.contact import ContactModel, ContactSettings
     from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
 
     S = fe3d_pair.max_face_cells(ContactModel(pair).geo)
     row = {}
-    for label, kw in (("fe3d", dict(stiffness="fe3d")), ("independent", {}), ("elastic", dict(face_coupling="elastic"))):
+    models = (("fe3d", dict(stiffness="fe3d")), ("independent", {}), ("elastic", dict(face_coupling="elastic")))
+    for label, kw in models:
         t0 = time.perf_counter()
         m = ContactModel(pair, ContactSettings(samples=samples, slices=S, **kw))
         b = m.evaluate_rows(*m.rows_of(None))

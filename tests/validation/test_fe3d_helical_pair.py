@@ -61,8 +61,8 @@ def test_helical28x45_against_the_fast_model(cache):
     independent −0.065 µm, elastic −0.125 µm. At these 16 samples independent slices meet issue 17's
     targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm),
     elastic does not (its fit is of spur segments); converged the independent PPTE gap is −0.120 µm,
-    outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden). Bands: the measured value ± 1.5 points
-    (k0) / ± 0.05 µm (PPTE), the coarse tables' own uncertainty (issue 17's mesh-convergence target,
+    outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden).
+    Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the coarse tables' own uncertainty (issue 17's mesh-convergence target,
     2 % in k0 and PPTE, is not shown for them) and so that a sign error in the projection (cos²β_b:
     ±7 % in k0) or a reversed face coordinate (PPTE −6 %, measured) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
@@ -123,7 +123,8 @@ def test_cli_analyze_map_dynamics_helical_fe3d(cache, tmp_path, monkeypatch):
     assert d["stiffness_model"] == "fe3d" and d["slices"] == 8 and d["status"] == 0
     assert d["k0_N_per_m"] == pytest.approx(k3, rel=1e-9)
     assert d["ppte_um"] == pytest.approx(p3 * 1e6, rel=1e-9)
-    mp = run("map", CASE, "--stiffness", "fe3d", "--x", "tip_start_pinion", "--y", "tip_mag_pinion", "--grid", "3")
+    mp = run("map", CASE, "--stiffness", "fe3d", "--x", "tip_start_pinion", "--y", "tip_mag_pinion",
+             "--grid", "3")
     vals = np.asarray(mp["values_um"])
     assert vals[0, 0] == pytest.approx(p3 * 1e6, rel=1e-9)  # tip relief of zero magnitude
     assert np.ptp(vals) > 0.1  # the relief acts through the fe3d path
