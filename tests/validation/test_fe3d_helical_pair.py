@@ -62,8 +62,9 @@ def test_helical28x45_against_the_fast_model(cache):
     targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm),
     elastic does not (its fit is of spur segments); converged the independent PPTE gap is −0.120 µm,
     outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden).
-    Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the coarse tables' own uncertainty (issue 17's mesh-convergence target,
-    2 % in k0 and PPTE, is not shown for them) and so that a sign error in the projection (cos²β_b:
+    Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the coarse tables' own
+    uncertainty (issue 17's mesh-convergence target, 2 % in k0 and PPTE, is not shown for them), and
+    so that a sign error in the projection (cos²β_b:
     ±7 % in k0) or a reversed face coordinate (PPTE −6 %, measured) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
