@@ -64,8 +64,8 @@ def test_helical28x45_against_the_fast_model(cache):
     outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden).
     Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the coarse tables' own
     uncertainty (issue 17's mesh-convergence target, 2 % in k0 and PPTE, is not shown for them), and
-    so that a sign error in the projection (cos²β_b:
-    ±7 % in k0) or a reversed face coordinate (PPTE −6 %, measured) fails."""
+    so that an omitted normal → transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a
+    reversed face coordinate (fe3d k0 +1.0 %, PPTE −6.2 %, measured) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
