@@ -225,9 +225,10 @@ def test_design_files_with_valid_lead_keys_run(case, tmp_path, capsys):
 @pytest.mark.parametrize("command", ["analyze", "map", "optimize"])
 def test_fe_stiffness_of_a_helical_pair_is_refused(command, tmp_path, capsys):
     """Found by this suite: `analyze --stiffness fe` of a helical pair raised a ValueError (map and optimize
-    refused it); `fe3d` (the 3-D FE tables, spur only) is refused for a helical pair the same way."""
+    refused it). `fe3d` takes helical pairs since its helical tables (tests/validation/test_fe3d_helical_pair.py
+    runs analyze, map and dynamics with it); the refusal of `fe` points at it."""
     budget = {"analyze": [], "map": ["--grid", "2"], "optimize": ["--generations", "1", "--pop", "2"]}[command]
-    for value, why in (("fe", "helical"), ("fe3d", "helical")):
+    for value, why in (("fe", "fe3d"),):
         _, _, err = cli_case(capsys, CLS, [command, "helical28x45", *FAST, *budget, "--out", tmp_path / value,
                                            "--stiffness", value], field="--stiffness")
         assert why in err
