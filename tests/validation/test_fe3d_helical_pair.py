@@ -156,3 +156,27 @@ def test_small_beta_approaches_the_spur_pair(cache):
     assert abs(p05 / ps - 1) < 5e-3, p05 / ps
     assert abs(out[3.0][1] / ks - 1) > abs(k05 / ks - 1)
     assert abs(out[3.0][0] / ps - 1) > abs(p05 / ps - 1)
+
+
+@pytest.mark.slow
+def test_left_hand_pair_is_the_mirrored_right_hand_pair(cache):
+    """helical28x45 with a left-hand pinion (left-hand tables of both gears' opposite hands, phases of the
+    opposite sign) is the right-hand pair mirrored along the face: STE position by position within
+    0.5 % — the left-hand segment is the right-hand one mirrored within 0.32 % (own tooth) / 0.43 %
+    (neighbour) on the coarse mesh (tests/validation/test_fe3d_helical.py, its mesh is not mirrored).
+    Measured 0.06 % (STE), k0 −0.04 %, PPTE −0.08 %."""
+    import dataclasses
+
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.spec import load_case
+
+    right = load_case(CASE)
+    left = dataclasses.replace(right, pinion_hand="left", name=f"{CASE}-left")
+    ste = []
+    for pair in (right, left):
+        m = ContactModel(pair, ContactSettings(samples=M, stiffness="fe3d"))
+        a = m.analyze(None)
+        assert (a.detail["status"] == 0).all()
+        ste.append(np.asarray(a.ste_m))
+    np.testing.assert_allclose(ste[1], ste[0], rtol=5e-3)
+    assert abs(np.ptp(ste[1]) / np.ptp(ste[0]) - 1) < 5e-3
