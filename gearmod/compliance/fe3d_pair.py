@@ -122,16 +122,12 @@ def _gear_part_phased(tab, roll: np.ndarray, sign: int) -> np.ndarray:
     T = tab.T
     wp = _profile_weights(roll.reshape(-1), tab.roll_rad).reshape(nv, S, -1)
     rev = slice(None, None, -1)
-    selfq = tab.self_q[:, rev, :, rev]
-    out = np.zeros((nv, S, nv, S))
-    for j in range(nv):  # measure
-        for l_ in range(nv):  # load
-            if j == l_:
-                g = selfq
-            else:
-                g = tab.cross_q[T + int(np.clip(sign * (j - l_), -T, T))][:, rev, :, rev]
-            out[j, :, l_, :] = np.einsum("ta,atbs,sb->st", wp[l_], g, wp[j])
-    return out
+    # blocks [a, t, b, s] of the tooth offsets −T..T (row T: the loaded tooth's own block), cells reversed
+    stack = np.concatenate([tab.cross_q[:T], tab.self_q[None], tab.cross_q[T + 1:]])[:, :, rev, :, rev]
+    jj = np.arange(nv)
+    off = np.where(jj[:, None] == jj[None, :], 0, np.clip(sign * (jj[:, None] - jj[None, :]), -T, T)) + T
+    # out[j, s, l, t] = Σ_a Σ_b wp[l, t, a] g_(j−l)[a, t, b, s] wp[j, s, b]
+    return np.einsum("lta,jlatbs,jsb->jslt", wp, stack[off], wp, optimize=True)
 
 
 BODY_VERSION = 1
@@ -263,6 +259,67 @@ def pair_matrix_3d(tab1, tab2, roll1: np.ndarray, roll2: np.ndarray, *, face_cou
     return 0.5 * (C + C.T)
 
 
+def _bilinear(btab, off: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(K, n, n) [measure, load] = ``btab.cross_at(off, r[load], r[measure])`` for the springs' roll angles
+    r (K, n) and tooth-offset rows ``off`` (n, n) (+T), the interpolation indices found once per spring."""
+    x = btab.roll_rad
+    rc = np.clip(r, x[0], x[-1])
+    i = np.clip(np.searchsorted(x, rc) - 1, 0, len(x) - 2)
+    w = (rc - x[i]) / (x[i + 1] - x[i])
+    G = btab.cross_q
+    ia, wa = i[:, None, :], w[:, None, :]  # load: columns
+    ib, wb = i[:, :, None], w[:, :, None]  # measure: rows
+    o = off[None]
+    return ((1 - wa) * (1 - wb) * G[o, ia, ib] + wa * (1 - wb) * G[o, ia + 1, ib]
+            + (1 - wa) * wb * G[o, ia, ib + 1] + wa * wb * G[o, ia + 1, ib + 1])
+
+
+def pair_matrices_phased(tab1, tab2, roll1: np.ndarray, roll2: np.ndarray, *, body=None, cos2_beta_b: float = 1.0,
+                         chunk: int = 256) -> np.ndarray:
+    """:func:`pair_matrix_3d` of a helical pair at K positions at once: roll angles (K, J, S) of every
+    spring of every slot, returns (K, J·S, J·S) [m/N] (the same entries, summed in another order:
+    equal to rounding, tests/unit/test_fe3d_helical_pair.py). ``chunk`` positions per einsum."""
+    if tab1.self_q.shape[1] != tab2.self_q.shape[1] or not np.allclose(tab1.z_edges_m, tab2.z_edges_m):
+        raise GearmodInputError("--stiffness", "fe3d: the pinion and gear tables have different face grids")
+    r1, r2 = np.asarray(roll1, float), np.asarray(roll2, float)
+    K, J, S = r1.shape
+    n = J * S
+    b = float(tab1.z_edges_m[-1] - tab1.z_edges_m[0])
+    jj = np.arange(J)
+    rev = slice(None, None, -1)
+    parts = []
+    for tab, sign in ((tab1, +1), (tab2, -1)):
+        T = tab.T
+        stack = np.concatenate([tab.cross_q[:T], tab.self_q[None], tab.cross_q[T + 1:]])[:, :, rev, :, rev]
+        off = np.where(jj[:, None] == jj[None, :], 0, np.clip(sign * (jj[:, None] - jj[None, :]), -T, T)) + T
+        parts.append((tab, stack[off]))
+    same = np.repeat(jj, S)[:, None] == np.repeat(jj, S)[None, :]
+    bparts = []
+    sl = np.repeat(jj, S)
+    for btab, sign in zip(body or (), (+1, -1), strict=False):
+        Tb = btab.T
+        offb = np.clip(sign * (sl[:, None] - sl[None, :]), -Tb, Tb) + Tb  # (n, n) [measure, load]
+        bparts.append((btab, offb))
+    out = np.empty((K, n, n))
+    for k0 in range(0, K, chunk):
+        ks = slice(k0, min(K, k0 + chunk))
+        kk = ks.stop - ks.start
+        C = np.zeros((kk, J, S, J, S))
+        for (tab, G), r in zip(parts, (r1[ks], r2[ks]), strict=True):
+            wp = _profile_weights(r.reshape(-1), tab.roll_rad).reshape(kk, J, S, -1)
+            C += np.einsum("klta,jlatbs,kjsb->kjslt", wp, G, wp, optimize=True)
+        if cos2_beta_b != 1.0:
+            C /= cos2_beta_b
+        C = C.reshape(kk, n, n)
+        for (btab, offb), r in zip(bparts, (r1[ks], r2[ks]), strict=False):
+            Bm = _bilinear(btab, offb, r.reshape(kk, n))
+            sb = np.sqrt(np.maximum(btab.self_at(r.reshape(kk, n)), 0.0))
+            Bm = np.where(same[None], sb[:, :, None] * sb[:, None, :], Bm)
+            C += Bm / b
+        out[ks] = 0.5 * (C + C.transpose(0, 2, 1))
+    return out
+
+
 def solve_position(C: np.ndarray, e: np.ndarray, hertz_A: np.ndarray, kappa: float, W: float,
                    *, floor: float = 1e-9, hertz_maxit: int = 60):
     """Equilibrium at one position of springs (nv, S): separations ``e`` (nv, S) [m], full compliance
@@ -376,7 +433,8 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
     return ste, Fall, W, ok
 
 
-__all__ = ["body_table", "build_body_table", "pair_matrix_3d", "solve_position", "ste_fe3d", "fe3d_model_inputs"]
+__all__ = ["body_table", "build_body_table", "pair_matrix_3d", "pair_matrices_phased", "solve_position", "ste_fe3d",
+           "fe3d_model_inputs"]
 
 
 # --------------------------------------------------------------------------- ContactModel path (--stiffness fe3d)
@@ -477,11 +535,15 @@ def fe3d_mesh_data(model, M: int):
         cb2 = cos2_beta_b(model)
         J = mesh.gap0.shape[1]
         S = mesh.crown_z_m.shape[0]
-        Cf = np.empty((M, J * S, J * S))
-        for k in range(M):
-            C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body, cos2_beta_b=cb2)
-            C[np.arange(J * S), np.arange(J * S)] += hertz_A[k].reshape(-1) if phased else np.repeat(hertz_A[k], S)
-            Cf[k] = C
+        if phased:  # all positions at once (the spur loop below is kept as it was: bit-identical)
+            Cf = pair_matrices_phased(t1, t2, mesh.roll1, mesh.roll2, body=body, cos2_beta_b=cb2)
+            Cf[:, np.arange(J * S), np.arange(J * S)] += hertz_A.reshape(M, J * S)
+        else:
+            Cf = np.empty((M, J * S, J * S))
+            for k in range(M):
+                C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body)
+                C[np.arange(J * S), np.arange(J * S)] += np.repeat(hertz_A[k], S)
+                Cf[k] = C
         fields = {f: getattr(mesh, f) for f in mesh.__dataclass_fields__}
         Ls = model.geo.contact_width_m / S
         fields.update(windup_m_per_N=0.0, C=np.zeros((M, J, J)), slice_width_m=float(Ls))

@@ -126,3 +126,35 @@ def test_bad_inputs_name_their_flag(spur_table):
     assert "helical" in str(ei.value)
     # fe3d slices are capped at the tables' limit, reported as the slices used (as for spur pairs)
     assert ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe3d")).settings.slices == 8
+
+
+def test_batched_assembly_equals_the_per_position_one(spur_table):
+    """fe3d_mesh_data assembles a helical pair's matrices for all positions at once
+    (fe3d_pair.pair_matrices_phased: einsum over the tooth blocks, the body table's bilinear
+    interpolation with indices per spring); it equals pair_matrix_3d position by position, with the
+    projection and a body table, to rounding (1e-13 of the largest entry: the same products summed
+    in another order), at random per-spring roll angles (some outside the grids: clipped alike)."""
+    from gearmod.compliance import fe3d_pair as fp
+    from gearmod.compliance.fe import GearFETable
+
+    tab = spur_table
+    S = tab.self_q.shape[1]
+    rng = np.random.default_rng(7)
+    K, J = 5, 4
+    lo, hi = tab.roll_rad[0], tab.roll_rad[-1]
+    r1 = rng.uniform(lo - 0.05, hi + 0.05, (K, J, S))
+    r2 = rng.uniform(lo - 0.05, hi + 0.05, (K, J, S))
+    na, T = 7, 2
+    grid = np.linspace(lo, hi, na)
+
+    def body(seed):
+        g = np.random.default_rng(seed)
+        cross = g.uniform(0.1, 1.0, (2 * T + 1, na, na)) * 1e-12
+        cross[T] = np.nan
+        return GearFETable(grid, g.uniform(1.0, 2.0, na) * 1e-11, cross, np.full(na, 1e-3), {})
+
+    bodies = (body(1), body(2))
+    got = fp.pair_matrices_phased(tab, tab, r1, r2, body=bodies, cos2_beta_b=0.94, chunk=2)
+    for k in range(K):
+        ref = fp.pair_matrix_3d(tab, tab, r1[k], r2[k], body=bodies, cos2_beta_b=0.94)
+        np.testing.assert_allclose(got[k], ref, rtol=0, atol=1e-13 * np.abs(ref).max())
