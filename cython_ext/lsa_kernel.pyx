@@ -87,6 +87,7 @@ cdef enum:
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
     SOLVER_SPRINGS = 0
     SOLVER_COUPLED = 1
+    SOLVER_FULL = 2  # coupled mesh data with a full (slot x slice) matrix C_full (_full_solver.pxi)
 
 
 cdef struct Design:
@@ -125,6 +126,7 @@ cdef struct Mesh:
     const double* swt  # (Su,) their multiplicities
     const double* C  # (M, J, J) coupling per unit width (coupled solver; NULL for springs)
     double Ls  # slice width (coupled: the slice matrix is C / Ls)
+    const double* Cf  # (M, J*Su, J*Su) full spring matrix C_full (SOLVER_FULL; NULL otherwise)
     double kappa
     double cw
     double edge
@@ -160,6 +162,14 @@ cdef struct Work:
     double* av  # M^-1 1 of each block
     double* bv  # M^-1 e of each block
     int* idx
+    # full (SOLVER_FULL; _alloc_full: NULL and nfull 0 for the other solvers)
+    int nfull  # n = J*Su springs
+    double* fC  # (n*n) off-diagonal full matrix among the valid springs
+    double* fM  # (n*n) matrix of the free set
+    double* fr1
+    double* fr2
+    int* fidx  # free set
+    int* fg  # matrix index j*Su + s of each valid spring
     # per-design scalars of the driver
     Design ds
     int kx[NTOP]
@@ -849,6 +859,10 @@ cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work*
     status[0] = st
 
 
+# --------------------------------------------------------------------------- solver (c): full matrix
+include "_full_solver.pxi"
+
+
 # --------------------------------------------------------------------------- block interface
 cdef void _solve_block(const Mesh* m, int B, const int* k, Work* w, double W, bint warm, bint detail,
                        double* ste, double* ktan, double* pmax, double* ext, long* status,
@@ -858,7 +872,10 @@ cdef void _solve_block(const Mesh* m, int B, const int* k, Work* w, double W, bi
     Outputs (B,) arrays (``ktan`` only with ``detail``) and ``loads`` (B, J)."""
     cdef int b
     for b in range(B):
-        if m.solver == SOLVER_COUPLED:
+        if m.solver == SOLVER_FULL:
+            _solve_full(m, k[b], &w[b].ds, W, &w[b], warm, detail, &ste[b], &ktan[b], &pmax[b], &ext[b],
+                        &status[b], &loads[b * m.J])
+        elif m.solver == SOLVER_COUPLED:
             _solve_coupled(m, k[b], &w[b].ds, W, &w[b], warm, detail, &ste[b], &ktan[b], &pmax[b], &ext[b],
                            &status[b], &loads[b * m.J])
         else:
@@ -866,8 +883,9 @@ cdef void _solve_block(const Mesh* m, int B, const int* k, Work* w, double W, bi
                            &status[b], &loads[b * m.J])
 
 
-cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
-    """One design's work space; check it with _alloc_ok (``fail``: tests of the failure path)."""
+cdef Work _alloc(int J, int Su, int M, bint fail, bint full) noexcept nogil:
+    """One design's work space; check it with _alloc_ok (``fail``: tests of the failure path;
+    ``full``: with the full solver's (_alloc_full)."""
     cdef Work w
     cdef int n = J * Su, i
     cdef size_t nb = (<size_t>n) * sizeof(double)
@@ -897,6 +915,7 @@ cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
     w.av = <double*>malloc(nb)
     w.bv = <double*>malloc(nb)
     w.idx = <int*>malloc(J * sizeof(int))
+    _alloc_full(&w, n if full else 0)
     if fail:
         free(w.Fw)
         w.Fw = NULL
@@ -911,7 +930,8 @@ cdef bint _alloc_ok(const Work* w) noexcept nogil:
                 or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.loads == NULL
                 or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
                 or w.Cs == NULL or w.Fs == NULL or w.Fst == NULL or w.A == NULL or w.Mat == NULL
-                or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL)
+                or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL
+                or not _full_ok(w))
 
 
 cdef void _free(Work* w) noexcept nogil:
@@ -919,6 +939,7 @@ cdef void _free(Work* w) noexcept nogil:
     free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
     free(w.Fs); free(w.Fst); free(w.A); free(w.Mat); free(w.r1); free(w.r2); free(w.av); free(w.bv)
     free(w.idx)
+    _free_full(w)
 
 
 # --------------------------------------------------------------------------- driver
@@ -1056,7 +1077,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
 
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
-    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq
+    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, Cf
 
 
 def _solver_of(md, solver):
@@ -1088,6 +1109,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     cdef const int[::1] voff
     cdef const int[::1] vq
     cdef const double[:, :, ::1] C
+    cdef const double[:, :, ::1] Cf
     S = md.crown_z_m.shape[0]
     wt = np.asarray(md.slice_weight, dtype=np.float64)
     if wt.shape != (S,):
@@ -1095,7 +1117,10 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     sel = np.flatnonzero(wt > 0.0)
     phased = bool(getattr(md, "phased", False))
     shape = np.shape(md.gap0)
-    if phased and solver == "coupled":
+    full = solver == "coupled" and getattr(md, "C_full", None) is not None
+    if full and not (wt == 1.0).all():
+        raise ValueError("full-matrix mesh data solve every slice (slice weights 1)")
+    if phased and solver == "coupled" and not full:
         raise ValueError("the coupled (FE) solver has no phased (helical) mesh data: use the springs solver")
     if phased:
         if len(shape) != 3 or shape[2] != S:
@@ -1154,7 +1179,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.S = S
     m.Su = cz.shape[0]
     m.phased = 1 if phased else 0
-    m.solver = SOLVER_COUPLED if solver == "coupled" else SOLVER_SPRINGS
+    m.solver = (SOLVER_FULL if full else SOLVER_COUPLED) if solver == "coupled" else SOLVER_SPRINGS
     m.pl_maxit = pl_maxit
     m.gap0 = &gap0[0]
     m.roll1 = &roll1[0]
@@ -1183,7 +1208,14 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.voff = &voff[0]
     m.swt = &sw[0]
     m.C = NULL
+    m.Cf = NULL
     m.Ls = 1.0
+    if m.solver == SOLVER_FULL:  # the full matrix C_full (its C field is unused)
+        h.Cf = np.ascontiguousarray(md.C_full, dtype=np.float64)
+        if h.Cf.shape != (m.M, m.J * S, m.J * S):
+            raise ValueError(f"C_full must have shape ({m.M}, {m.J * S}, {m.J * S}), got {h.Cf.shape}")
+        Cf = h.Cf
+        m.Cf = &Cf[0, 0, 0]
     if m.solver == SOLVER_COUPLED:
         h.C = np.ascontiguousarray(md.C, dtype=np.float64)
         if h.C.shape != (m.M, m.J, m.J):
@@ -1269,6 +1301,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef Mesh fm = ef.m
     if fm.Su != cm.Su or fm.J != cm.J:
         raise ValueError("coarse and fine meshes must have the same slots and solved slices")
+    if fm.solver != cm.solver:
+        raise ValueError("coarse and fine meshes must both carry a full spring matrix C_full, or neither")
     cdef Py_ssize_t n = rows.shape[0], r
     cdef int M = cm.M, Su = cm.Su, nhh = nh if harmonics else 0, k
     cdef double[:, ::1] ste = np.empty((n, M))
@@ -1285,7 +1319,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef double nan = np.nan
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         # per-thread work space (variables assigned here are private to the thread)
-        w = _alloc(cm.J, Su, M, _fail_alloc)
+        w = _alloc(cm.J, Su, M, _fail_alloc, cm.solver == SOLVER_FULL)
         ok = _alloc_ok(&w)
         for r in prange(n, schedule="dynamic", chunksize=16):  # a descheduled thread does not stall the rest
             if not ok:  # no work space: nothing is solved, the design is flagged
@@ -1342,7 +1376,7 @@ def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs
     cdef double[:, :, ::1] sload = np.zeros((M, m.J, m.Su))
     cdef long[::1] status = np.zeros(M, dtype=np.int64)
     cdef int q
-    cdef Work w = _alloc(m.J, m.Su, 0, _fail_alloc)
+    cdef Work w = _alloc(m.J, m.Su, 0, _fail_alloc, m.solver == SOLVER_FULL)
     if not _alloc_ok(&w):
         _free(&w)
         raise MemoryError("gearmod kernel: cannot allocate the work space (STATUS_ALLOC)")
