@@ -342,8 +342,8 @@ def lcp_solve(es, lam, Cs, w, W, F0):
         # equality-constrained solve on the free set
         Fs = np.zeros((nv, Su))
         a_list, b_list = [], []
-        sa = 0.0
-        sb = 0.0
+        sa = np.float64(0.0)  # an empty free set (non-finite loads) divides as the kernel: inf/NaN, flagged
+        sb = np.float64(0.0)
         for s in range(Su):
             idx = np.flatnonzero(A[:, s])
             if idx.size == 0:
@@ -357,7 +357,8 @@ def lcp_solve(es, lam, Cs, w, W, F0):
             b_list.append(b)
             sa += w[s] * a.sum()
             sb += w[s] * b.sum()
-        d = (W + sb) / sa
+        with np.errstate(divide="ignore", invalid="ignore"):
+            d = (W + sb) / sa
         for s in range(Su):
             if a_list[s] is not None:
                 idx = np.flatnonzero(A[:, s])
@@ -504,7 +505,7 @@ def _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
     [m/N], flat index j·S + s, Hertz constant part on its diagonal (gearmod.compliance.fe3d_pair):
     the springs (slot, slice) flattened into one slice of :func:`lcp_solve`, so the face and
     neighbour-tooth coupling enter one complementarity problem. Every slice is solved (weights 1).
-    Numpy twin only (the compiled kernel has no such path; gearmod.engine routes it here). Phased
+    The kernel's SOLVER_FULL (cython_ext/_full_solver.pxi) is this step for step. Phased
     (helical) mesh data: a slot is solved when any of its slices is in the window (its other slices
     keep their BIG_GAP_M separations and stay unloaded); pressure and extended load per slice."""
     J = mesh.gap0.shape[1]

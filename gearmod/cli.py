@@ -32,7 +32,7 @@ def _common(p: argparse.ArgumentParser, *, case=True, design=True, torque=True, 
     p.add_argument("--stiffness", default="analytical", metavar="analytical|fe|fe3d")
     p.add_argument("--face-coupling", dest="face_coupling", default="independent", metavar="independent|elastic",
                    help="elastic coupling of the face slices (default independent; elastic: analytical stiffness, "
-                        "NumPy twin, not yet validated on a population)")
+                        "full-matrix solve, not yet validated on a population)")
     if design and multi_design:  # several designs compared in one run, in the order baseline, unmodified, files
         p.add_argument("--design", action="append", default=None, metavar="FILE",
                        help="DESIGN file (TOML); repeatable, combinable with --baseline/--unmodified")

@@ -36,7 +36,7 @@ S equal slices; crowning acts per slice on each gear's own face. By default (fac
 "independent") slices are coupled only through the shared body wind-up (a documented choice: against
 the 3-D FE it under-concentrates misaligned loads); "elastic" couples them through the tooth's influence
 function along the face (gearmod.compliance.face_coupling.elastic_mesh_data, a full spring matrix
-solved by the NumPy twin; docs/theory.md#in-the-contact-model).
+solved by the compiled kernel's full-matrix solver; docs/theory.md#in-the-contact-model).
 
 Sampling: ``samples=M`` evaluates the method's M equally spaced positions (phase 0 = a pair
 at the SAP). ``samples=None`` (default) is the converged evaluation: a uniform coarse grid
@@ -135,15 +135,16 @@ class ContactSettings:
     extended_contact : include tip-corner contacts outside the nominal path.
     body_coupling : split Sainsot's foundation into local + shared wind-up.
     stiffness : "analytical", "fe" (2-D finite-element compliances, issue 4) or "fe3d" (3-D FE
-        flank-grid tables with along-face coupling, gearmod.compliance.fe3d_pair; spur, NumPy twin).
+        flank-grid tables with along-face coupling, gearmod.compliance.fe3d_pair; spur; the kernel's
+        full-matrix solver).
     window_gap_um : kinematic gap [µm] that bounds the extended-contact window.
     oracle_stiffness_N_per_m : if set, the kernel's oracle mode: constant pair stiffness
         (per pair, whole width), nominal path only, no coupling, one slice (docs/theory.md#loaded-contact).
     face_coupling : elastic coupling of the face slices besides the shared body term (``--face-coupling``):
         "independent" (default: slices are independent springs, docs/theory.md#face-slices) or
         "elastic" (the tooth's influence function along the face fitted to the 3-D FE,
-        gearmod.compliance.face_coupling; analytical stiffness only, solved by the NumPy twin's
-        full-matrix path; opt-in: not yet validated on a population of gears).
+        gearmod.compliance.face_coupling; analytical stiffness only, solved by the compiled kernel's
+        full-matrix solver; opt-in: not yet validated on a population of gears).
     """
 
     samples: int | None = None
@@ -829,7 +830,6 @@ class ContactModel:
         if symmetric is None:
             symmetric = rows_lead_symmetric(rows)
         inputs, work = self._inputs_and_work(torque_Nm, symmetric)
-        backend = _engine.full_matrix_backend(inputs.coarse, backend)  # fe3d: the NumPy twin only
         impl = _engine.kernel(backend)
         if backend == "cython":
             if threads is None:  # auto_threads without its per-call work sum when the batch is small

@@ -211,21 +211,12 @@ def as_batch(rows, kinds=None) -> DesignBatch:
     return DesignBatch.of(rows, kinds)  # no copy of rows (already contiguous float64)
 
 
-def full_matrix_backend(mesh, backend: str) -> str:
-    """'numpy' for mesh data with a full (slot × slice) spring matrix ``C_full`` (--stiffness fe3d:
-    only the NumPy twin solves it), else ``backend`` (an unknown one is refused by :func:`kernel`)."""
-    if getattr(mesh, "C_full", None) is not None and backend in ("cython", "numpy"):
-        return "numpy"
-    return backend
-
-
 def run_batch(inputs: KernelInputs, batch: DesignBatch, *, backend: str = "cython", threads: int | None = None,
               harmonics: bool = True, ste_samples: bool = False) -> dict:
     """One kernel call on ``batch``: the dict of evaluate_batch (keys of BatchResult).
 
     ``threads`` OpenMP threads of the compiled kernel; None chooses them (:func:`auto_threads`).
     """
-    backend = full_matrix_backend(inputs.coarse, backend)
     impl = kernel(backend)
     if backend == "cython":
         kw = {"threads": auto_threads(len(batch.rows), inputs) if threads is None else threads}
@@ -237,6 +228,5 @@ def run_batch(inputs: KernelInputs, batch: DesignBatch, *, backend: str = "cytho
 
 def run_positions(mesh: MeshData, row, kinds, kargs, W: float, *, backend: str = "cython") -> dict:
     """Every position of ``mesh`` for one design (STE, tangent stiffness, loads, pressure, status)."""
-    backend = full_matrix_backend(mesh, backend)
     return kernel(backend).evaluate_positions(mesh, np.ascontiguousarray(row, dtype=np.float64),
                                               np.ascontiguousarray(kinds, dtype=np.int64), kargs, W)

@@ -4,8 +4,9 @@ function and the slice coupling matrix (docs/theory.md#elastic-coupling-along-th
 Used by the contact model with ``ContactSettings.face_coupling = "elastic"`` (``--face-coupling
 elastic``, opt-in: the population validation of issue 17 item 6 is not done, so "independent" stays
 the default): :func:`elastic_mesh_data` builds the full (slot × slice) spring matrix from the
-analytical per-width compliances and :func:`coupling_matrix`, solved by the full-matrix path of the
-NumPy twin (the one of ``--stiffness fe3d``).
+analytical per-width compliances and :func:`coupling_matrix`, solved by the compiled kernel's
+full-matrix solver (SOLVER_FULL, cython_ext/_full_solver.pxi; its NumPy twin
+``gearmod._lsa_twin._solve_full_one`` is the test oracle), as ``--stiffness fe3d``.
 
 Model. The deflection of the tooth, measured where the kernel's FE tables measure it (the
 normal displacement at the reference depth d, the tooth half-thickness, below the contact line),
@@ -248,7 +249,8 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     """The mesh data of ``ContactSettings.face_coupling = "elastic"`` at M positions
     (docs/theory.md#elastic-coupling-along-the-face): the analytical mesh data with every slice
     solved and the full spring matrix ``C_full`` (M, J·S, J·S) [m/N] (flat index j·S + s) of the
-    NumPy twin's full-matrix solve (``gearmod._lsa_twin._solve_full_one``, as ``--stiffness fe3d``).
+    kernel's full-matrix solve (SOLVER_FULL; twin ``gearmod._lsa_twin._solve_full_one``), as
+    ``--stiffness fe3d``.
     Slot j's block is
 
         C_j[s, t] = (√(q¹_s q¹_t) A¹_st + √(q²_s q²_t) A²_st) / cos²β_b + δ_st H_s,

@@ -324,7 +324,7 @@ def tooth_depth(g) -> np.ndarray:
 
 
 def fe3d_mesh_data(model, M: int):
-    """MeshData with the full spring matrix ``C_full`` (M, J·S, J·S) [m/N] for the twin's full coupled
+    """MeshData with the full spring matrix ``C_full`` (M, J·S, J·S) [m/N] for the kernel's full coupled
     solve (cached on the model): gaps, roll angles, pressure factors from the analytical path (every
     slice solved), tooth + neighbour + face coupling from the 3-D tables, the 2-D body term, the Hertz
     constant part on the diagonal; no separate wind-up (the body term replaces it)."""
@@ -355,7 +355,8 @@ def fe3d_mesh_data(model, M: int):
 class FE3DMeshData(FEMeshData):
     """:class:`~gearmod.compliance.fe.FEMeshData` with the full spring matrix ``C_full`` (M, J·S, J·S)
     [m/N], flat index j·S + s, Hertz constant part on the diagonal (the ``C`` field is zero and
-    unused). Solved by the NumPy twin only (gearmod._lsa_twin._solve_full_one)."""
+    unused). Solved by the compiled kernel's full-matrix solver (SOLVER_FULL, cython_ext/_full_solver.pxi;
+    twin gearmod._lsa_twin._solve_full_one, the test oracle)."""
 
     C_full: np.ndarray = None
 

@@ -1,8 +1,9 @@
 """The elastic face coupling in the contact model (``ContactSettings.face_coupling = "elastic"``,
 ``--face-coupling elastic``; gearmod.compliance.face_coupling.elastic_mesh_data, issue 17 item 4).
 
-The elastic mesh data carry a full (slot × slice) spring matrix solved by the NumPy twin's full-matrix
-path (the one of ``--stiffness fe3d``); the comparison against the 3-D FE reference is in
+The elastic mesh data carry a full (slot × slice) spring matrix solved by the compiled kernel's
+full-matrix solver (SOLVER_FULL, the one of ``--stiffness fe3d``; its parity with the NumPy twin is in
+tests/unit/test_full_solver.py); the comparison against the 3-D FE reference is in
 tests/validation/test_face_coupling_fe3d.py.
 """
 
@@ -51,7 +52,8 @@ def _rows(model, crowning_m=0.0):
 
 @pytest.mark.parametrize("case,fma_um,crown_um", [("kahraman1997", 20.0, 0.0), ("kahraman1997", 0.0, 15.0),
                                                    ("helical28x45", 10.0, 5.0)])
-def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um):
+@pytest.mark.parametrize("backend", ["cython", "numpy"])  # the kernel's full solver and its twin
+def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backend):
     """Elastic coupling with A = diag(1/L_s) (the uncoupled kernel) is the independent model: same
     PPTE, STE and k0 to 1e-9 relative against the compiled kernel's springs solver (the full-matrix
     LCP and the springs' piecewise-linear Newton are exact solves of the same problem; the residual is
@@ -62,7 +64,7 @@ def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um):
     ela = _uncoupled(ContactModel(pair, ContactSettings(samples=M, face_coupling="elastic")))
     rows, kinds = _rows(ind, crown_um * 1e-6)
     a = ind.evaluate_rows(rows, kinds, backend="cython")
-    b = ela.evaluate_rows(rows, kinds, backend="numpy")
+    b = ela.evaluate_rows(rows, kinds, backend=backend)
     assert b.status[0] == 0 and a.status[0] == 0
     for f in ("ppte_m", "ste_max_m", "ste_min_m", "k_mean_N_per_m", "max_pressure_Pa"):
         np.testing.assert_allclose(getattr(b, f), getattr(a, f), rtol=1e-9, err_msg=f)

@@ -208,8 +208,8 @@ def test_missing_table_without_gmsh_is_refused_naming_stiffness(tmp_path, monkey
 
 
 def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch):
-    """The twin's full-matrix solver (_lsa_twin._solve_full_one, via --stiffness fe3d mesh data) equals
-    the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz iteration) position by
+    """The kernel's full-matrix solver (SOLVER_FULL) and its twin (_lsa_twin._solve_full_one), via --stiffness
+    fe3d mesh data, equal the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz iteration) position by
     position, and the batch evaluation (warm-started positions) gives the same sampled PPTE, to 1e-9
     relative (the Hertz stop rule's tolerance; both exact active-set LCP solves)."""
     from gearmod.compliance import fe3d_pair as fp
@@ -223,10 +223,15 @@ def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch
     assert md.C_full.shape[1:] == (md.gap0.shape[1] * 3,) * 2
     row, kinds = model.rows_of(None)
     W = model.load_N()
-    det = run_positions(md, row[0], kinds, model.kernel_args, W, backend="cython")  # routed to the twin
+    det = run_positions(md, row[0], kinds, model.kernel_args, W, backend="cython")  # the kernel's full solver
+    twin = run_positions(md, row[0], kinds, model.kernel_args, W, backend="numpy")
+    for k in det:  # the compiled full-matrix solver = its twin (rounding only: 1e-9, as test_full_solver.py)
+        np.testing.assert_allclose(det[k], twin[k], rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(twin[k])), err_msg=k)
     bt = fp.body_table(g, tab, build=False)
     ste, _, _, ok = fp.ste_fe3d(model, tab, tab, None, M, body=(bt, bt))
     assert ok and (det["status"] == 0).all()
     np.testing.assert_allclose(det["ste_m"], ste, rtol=1e-9, atol=0)
     b = model.evaluate_rows(row, kinds)
     assert b.ppte_m[0] == pytest.approx(np.ptp(ste), rel=1e-9)
+    bt_ = model.evaluate_rows(row, kinds, backend="numpy")
+    assert b.ppte_m[0] == pytest.approx(bt_.ppte_m[0], rel=1e-9)
