@@ -209,9 +209,9 @@ def test_missing_table_without_gmsh_is_refused_naming_stiffness(tmp_path, monkey
 
 def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch):
     """The kernel's full-matrix solver (SOLVER_FULL) and its twin (_lsa_twin._solve_full_one), via --stiffness
-    fe3d mesh data, equal the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz iteration) position by
-    position, and the batch evaluation (warm-started positions) gives the same sampled PPTE, to 1e-9
-    relative (the Hertz stop rule's tolerance; both exact active-set LCP solves)."""
+    fe3d mesh data, equal the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz
+    iteration) position by position, and the batch evaluation (warm-started positions) gives the same
+    sampled PPTE, to 1e-9 relative (the Hertz stop rule's tolerance; both exact active-set LCP solves)."""
     from gearmod.compliance import fe3d_pair as fp
     from gearmod.contact import ContactModel, ContactSettings
     from gearmod.engine import run_positions
