@@ -1,5 +1,5 @@
 # Included by cython_ext/lsa_kernel.pyx (textually: it uses the kernel's Mesh, Work, _base_sep,
-# _base_sep_r, _gauss2, _hertz_done, _finish and constants).
+# _base_sep_r, _hertz_done, _finish and constants).
 #
 # Solver (c): SOLVER_FULL, the full (slot x slice) spring matrix.
 #
@@ -24,6 +24,84 @@
 # active-set index vectors), only when the mesh data are full-matrix ones.
 
 from libc.math cimport NAN
+
+
+cdef void _gauss2_skip(int n, double* A, double* b1, double* b2) noexcept nogil:
+    """_gauss2 (Gaussian elimination with partial pivoting, two right-hand sides, as the twin's
+    _block_solve) skipping the updates of rows whose multiplier is exactly zero: subtracting
+    0 x A[c, q] leaves a finite entry unchanged, so the result is the same bit for bit on finite
+    matrices, and a block-diagonal matrix (--face-coupling elastic: no coupling between slots,
+    springs ordered slot by slot) costs the sum of its blocks' eliminations, not the whole one's."""
+    cdef int c, r, p, q
+    cdef double mx, f, tmp, piv
+    for c in range(n):
+        p = c
+        mx = fabs(A[c * n + c])
+        for r in range(c + 1, n):
+            if fabs(A[r * n + c]) > mx:
+                mx = fabs(A[r * n + c])
+                p = r
+        if p != c:
+            for q in range(n):
+                tmp = A[c * n + q]
+                A[c * n + q] = A[p * n + q]
+                A[p * n + q] = tmp
+            tmp = b1[c]; b1[c] = b1[p]; b1[p] = tmp
+            tmp = b2[c]; b2[c] = b2[p]; b2[p] = tmp
+        piv = A[c * n + c]
+        for r in range(c + 1, n):
+            if A[r * n + c] == 0.0:
+                continue
+            f = A[r * n + c] / piv
+            for q in range(c, n):
+                A[r * n + q] = A[r * n + q] - f * A[c * n + q]
+            b1[r] = b1[r] - f * b1[c]
+            b2[r] = b2[r] - f * b2[c]
+    for r in range(n - 1, -1, -1):
+        f = 0.0
+        tmp = 0.0
+        for q in range(r + 1, n):
+            f = f + A[r * n + q] * b1[q]
+            tmp = tmp + A[r * n + q] * b2[q]
+        b1[r] = (b1[r] - f) / A[r * n + r]
+        b2[r] = (b2[r] - tmp) / A[r * n + r]
+
+
+cdef void _free_solve(int n, int na, const double* diag, const double* rhs2, bint blk, int S,
+                      Work* w) noexcept nogil:
+    """M_A x = (1, rhs2_A) on the free set A = w.fidx[:na] (ascending): M_A has w.fC off the diagonal
+    and ``diag`` on it; x in w.fr1, w.fr2 (in fidx order). ``blk`` (Mesh.fblk): the matrix has no
+    coupling between different slots, so M_A is block-diagonal by slot (springs a S + s, slot-major)
+    and each block is eliminated on its own: the same pivots and the same nonzero arithmetic as
+    _gauss2_skip on the whole M_A (whose zero multipliers it skips), without visiting the zeros."""
+    cdef int a, c, a0, a1, nb, bl, ia
+    cdef const double* row
+    if not blk:
+        for a in range(na):
+            ia = w.fidx[a]
+            row = &w.fC[ia * n]
+            for c in range(na):
+                w.fM[a * na + c] = row[w.fidx[c]] if a != c else diag[ia]
+            w.fr1[a] = 1.0
+            w.fr2[a] = rhs2[ia]
+        _gauss2_skip(na, w.fM, w.fr1, w.fr2)
+        return
+    a0 = 0
+    while a0 < na:
+        bl = w.fidx[a0] // S
+        a1 = a0 + 1
+        while a1 < na and w.fidx[a1] // S == bl:
+            a1 = a1 + 1
+        nb = a1 - a0
+        for a in range(nb):
+            ia = w.fidx[a0 + a]
+            row = &w.fC[ia * n]
+            for c in range(nb):
+                w.fM[a * nb + c] = row[w.fidx[a0 + c]] if a != c else diag[ia]
+            w.fr1[a0 + a] = 1.0
+            w.fr2[a0 + a] = rhs2[ia]
+        _gauss2_skip(nb, w.fM, &w.fr1[a0], &w.fr2[a0])
+        a0 = a1
 
 
 cdef void _alloc_full(Work* w, int n) noexcept nogil:
@@ -63,15 +141,16 @@ cdef inline void _free_full(Work* w) noexcept nogil:
     w.nfull = 0
 
 
-cdef bint _lcp_full(int n, double W, bint warm, Work* w, double* d_out) noexcept nogil:
+cdef bint _lcp_full(int n, int S, bint blk, double W, bint warm, Work* w, double* d_out) noexcept nogil:
     """Primal active-set solve of the flattened LCP (twin: lcp_solve with one block of weight 1).
 
     Springs i < n with shifted separations w.es, diagonal compliances w.lam and the off-diagonal
     matrix w.fC (n x n, zero diagonal). Cold start (``warm`` False): the first-touching spring
     carries W; warm: the feasible start w.Fst (F >= 0, sum F = W). Loads in w.F, delta in d_out;
-    False at the LCP_MAXIT cap (the caller sets STATUS_LCP).
+    False at the LCP_MAXIT cap (the caller sets STATUS_LCP). ``blk``: no coupling between slots
+    (_free_solve; a gap sums the loads of its own slot only: the other terms are exact zeros).
     """
-    cdef int a, c, na, i, ia, it, jm, i0
+    cdef int a, c, na, i, ia, it, jm, i0, c0, c1, cb
     cdef double sa, sb, d = 0.0, g, gmin, tol, alpha, t, emin
     cdef const double* row
     cdef bint neg
@@ -96,14 +175,7 @@ cdef bint _lcp_full(int n, double W, bint warm, Work* w, double* d_out) noexcept
             if w.A[i]:
                 w.fidx[na] = i
                 na = na + 1
-        for a in range(na):
-            ia = w.fidx[a]
-            row = &w.fC[ia * n]
-            for c in range(na):
-                w.fM[a * na + c] = row[w.fidx[c]] if a != c else w.lam[ia]
-            w.fr1[a] = 1.0
-            w.fr2[a] = w.es[ia]
-        _gauss2(na, w.fM, w.fr1, w.fr2)
+        _free_solve(n, na, w.lam, w.es, blk, S, w)
         sa = 0.0
         sb = 0.0
         for a in range(na):
@@ -125,12 +197,23 @@ cdef bint _lcp_full(int n, double W, bint warm, Work* w, double* d_out) noexcept
             gmin = 0.0
             jm = -1
             tol = -GAP_TOL * fabs(d)
+            c0 = 0
+            c1 = 0 if blk else na
+            cb = -1
             for i in range(n):
                 if w.A[i]:
                     continue
                 g = w.es[i]
                 row = &w.fC[i * n]
-                for c in range(na):
+                if blk and i // S != cb:  # the free springs of i's slot: fidx[c0:c1] (both ascending)
+                    cb = i // S
+                    c0 = c1
+                    while c0 < na and w.fidx[c0] // S < cb:
+                        c0 = c0 + 1
+                    c1 = c0
+                    while c1 < na and w.fidx[c1] // S == cb:
+                        c1 = c1 + 1
+                for c in range(c0, c1):
                     g = g + row[w.fidx[c]] * w.F[w.fidx[c]]
                 g = g - d
                 if g < tol and g < gmin:
@@ -174,7 +257,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
     ``ktan`` only with ``detail`` (NaN when nothing is loaded); ``loads`` (J,) always.
     """
     cdef int J = m.J, S = m.Su, N = m.J * m.Su, kJ = k * m.J
-    cdef int j, s, a, c, i, it, nv = 0, n, na, q, gi
+    cdef int j, s, a, c, i, it, nv = 0, n, na, q, gi, c0, c1
     cdef double floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
     cdef double d = 0.0, f0, f, tot, diff, dprev = INFINITY, s1 = 0.0, pm = 0.0, ex = 0.0, p, base = 0.0
     cdef double ev, l0
@@ -228,9 +311,11 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
                     f0 = floor_
                 w.lam[i] = l0 - kap * (log(f0) + 1.0)
                 w.es[i] = ev + kap * f0
-    for a in range(n):
+    for a in range(n):  # the off-diagonal matrix (m.fblk: only the slot blocks, the rest is never read)
         row = &Ck[w.fg[a] * N]
-        for c in range(n):
+        c0 = (a // S) * S if m.fblk else 0
+        c1 = c0 + S if m.fblk else n
+        for c in range(c0, c1):
             w.fC[a * n + c] = row[w.fg[c]] if a != c else 0.0
     # feasible warm start of the active set: the previous loads rescaled to W
     wstart = False
@@ -246,7 +331,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
             for i in range(n):
                 w.Fst[i] = w.Fst[i] * f
     for it in range(HERTZ_MAXIT):
-        ok = _lcp_full(n, W, wstart, w, &d)
+        ok = _lcp_full(n, S, m.fblk, W, wstart, w, &d)
         if not ok:
             st = st | ST_LCP
         for i in range(n):
@@ -274,22 +359,12 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
     if detail:  # tangent stiffness: 1ᵀ M_t⁻¹ 1 over the loaded springs
         na = 0
         for i in range(n):
+            w.Fold[i] = 0.0  # second right-hand side: zeros
             if w.F[i] > 0.0:
                 w.fidx[na] = i
                 na = na + 1
-        for a in range(na):
-            row = &w.fC[w.fidx[a] * n]
-            for c in range(na):
-                if a != c:
-                    w.fM[a * na + c] = row[w.fidx[c]]
-                elif kap != 0.0:
-                    w.fM[a * na + c] = w.lam0[w.fidx[a]] - kap * (log(w.F[w.fidx[a]]) + 1.0)
-                else:
-                    w.fM[a * na + c] = w.lam0[w.fidx[a]]
-            w.fr1[a] = 1.0
-            w.fr2[a] = 0.0
-        if na > 0:
-            _gauss2(na, w.fM, w.fr1, w.fr2)
+                w.Fs[i] = w.lam0[i] - kap * (log(w.F[i]) + 1.0) if kap != 0.0 else w.lam0[i]
+        _free_solve(n, na, w.Fs, w.Fold, m.fblk, S, w)
         for a in range(na):
             s1 = s1 + w.fr1[a]
         ktan[0] = 1.0 / (m.cw + 1.0 / s1) if na > 0 and s1 > 0.0 else NAN

@@ -127,6 +127,7 @@ cdef struct Mesh:
     const double* C  # (M, J, J) coupling per unit width (coupled solver; NULL for springs)
     double Ls  # slice width (coupled: the slice matrix is C / Ls)
     const double* Cf  # (M, J*Su, J*Su) full spring matrix C_full (SOLVER_FULL; NULL otherwise)
+    int fblk  # SOLVER_FULL: 1 when C_full couples no two different slots (block-diagonal by slot)
     double kappa
     double cw
     double edge
@@ -1209,6 +1210,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.swt = &sw[0]
     m.C = NULL
     m.Cf = NULL
+    m.fblk = 0
     m.Ls = 1.0
     if m.solver == SOLVER_FULL:  # the full matrix C_full (its C field is unused)
         h.Cf = np.ascontiguousarray(md.C_full, dtype=np.float64)
@@ -1216,6 +1218,8 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
             raise ValueError(f"C_full must have shape ({m.M}, {m.J * S}, {m.J * S}), got {h.Cf.shape}")
         Cf = h.Cf
         m.Cf = &Cf[0, 0, 0]
+        Cr = h.Cf.reshape(m.M, m.J, S, m.J, S)
+        m.fblk = 0 if any(np.any(Cr[:, j, :, l, :]) for j in range(m.J) for l in range(m.J) if j != l) else 1
     if m.solver == SOLVER_COUPLED:
         h.C = np.ascontiguousarray(md.C, dtype=np.float64)
         if h.C.shape != (m.M, m.J, m.J):
