@@ -23,6 +23,8 @@
 # J*Su entries, = J*S here) plus the fields allocated by _alloc_full (the n x n matrices and the
 # active-set index vectors), only when the mesh data are full-matrix ones.
 
+import weakref
+
 from libc.math cimport NAN
 
 
@@ -390,3 +392,26 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
     ext[0] = ex / W
     _finish(m, d, W, ste, &st)
     status[0] = st
+
+
+_FBLK_CACHE = {}
+
+
+def _slot_blocks(md, Cf, int M, int J, int S):
+    """1 when the full matrix Cf (M, J*S, J*S) couples no two different slots (Mesh.fblk), else 0;
+    remembered per mesh data object (a weak reference: the scan reads all of Cf once, not per load)."""
+    hit = _FBLK_CACHE.get(id(md))
+    if hit is not None and hit[0]() is md:
+        return hit[1]
+    Cr = Cf.reshape(M, J, S, J, S)
+    pairs = [(j, l) for j in range(J) for l in range(J) if j != l]
+    flag = 0 if any(np.any(Cr[0, j, :, l, :]) for j, l in pairs) \
+        or any(np.any(Cr[:, j, :, l, :]) for j, l in pairs) else 1
+    try:
+        ref = weakref.ref(md)
+    except TypeError:  # not weakly referenceable: not remembered
+        return flag
+    if len(_FBLK_CACHE) >= _CACHE_MAX:
+        _FBLK_CACHE.pop(next(iter(_FBLK_CACHE)))
+    _FBLK_CACHE[id(md)] = (ref, flag)
+    return flag

@@ -18,7 +18,9 @@ Structure
   b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
   ``SOLVER_SPRINGS`` local slice springs in series with the shared body term (the
   piecewise-linear Newton on Σ w max(0, d − e)/λ = W), ``SOLVER_COUPLED`` the full
-  influence-matrix complementarity problem (primal active-set LCP, ``--stiffness fe``).
+  influence-matrix complementarity problem (primal active-set LCP, ``--stiffness fe``),
+  and a third, ``SOLVER_FULL`` (cython_ext/_full_solver.pxi: the same LCP over the full
+  (slot x slice) matrix C_full of --stiffness fe3d and --face-coupling elastic).
   The driver calls it with B = 1 today; the interface lets a later change evaluate several
   designs in lockstep.
 
@@ -1218,8 +1220,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
             raise ValueError(f"C_full must have shape ({m.M}, {m.J * S}, {m.J * S}), got {h.Cf.shape}")
         Cf = h.Cf
         m.Cf = &Cf[0, 0, 0]
-        Cr = h.Cf.reshape(m.M, m.J, S, m.J, S)
-        m.fblk = 0 if any(np.any(Cr[:, j, :, l, :]) for j in range(m.J) for l in range(m.J) if j != l) else 1
+        m.fblk = _slot_blocks(md, h.Cf, m.M, m.J, S)
     if m.solver == SOLVER_COUPLED:
         h.C = np.ascontiguousarray(md.C, dtype=np.float64)
         if h.C.shape != (m.M, m.J, m.J):

@@ -175,3 +175,40 @@ def test_refusals():
     plain = dataclasses.replace(mesh, C_full=None)
     with pytest.raises(ValueError, match="C_full"):
         cy.evaluate_batch(mesh, plain, *args)
+
+
+@pytest.mark.parametrize("samples", [16, None])
+def test_slot_coupled_matrix_equals_twin(samples):
+    """The general path (Mesh.fblk 0: the free set solved as one system, a gap summed over every loaded
+    spring): the elastic matrix plus a symmetric coupling between neighbouring slots (a constant, 10 % of
+    the matrix's mean |entry|; the result checked positive definite) equals the twin to 1e-9; the elastic
+    matrix itself is block-diagonal by slot (fblk 1)."""
+    model = _model("kahraman1997", samples, fma_um=12.0, slices=5)
+    rows, kinds = random_rows(model, 3, seed=17)
+    Mc, Mf = (CONVERGED_COARSE, CONVERGED_FINE) if samples is None else (samples, samples)
+    W = model.load_N()
+    meshes = []
+    for M in dict.fromkeys((Mc, Mf)):
+        md = model.elastic_mesh_data(M)
+        J, S = md.gap0.shape[1], md.crown_z_m.shape[0]
+        assert cy._slot_blocks(md, md.C_full, M, J, S) == 1
+        Cr = md.C_full.reshape(M, J, S, J, S).copy()
+        off = 0.1 * np.abs(md.C_full).mean()
+        for j in range(J - 1):
+            Cr[:, j, :, j + 1, :] = Cr[:, j + 1, :, j, :] = off
+        Cf = np.ascontiguousarray(Cr.reshape(M, J * S, J * S))
+        assert (np.linalg.eigvalsh(Cf) > 0).all()  # still a convex QP: the LCP has one solution
+        md2 = dataclasses.replace(md, C_full=Cf)
+        assert cy._slot_blocks(md2, md2.C_full, M, J, S) == 0
+        meshes.append(md2)
+    coarse, fine = meshes[0], meshes[-1]
+    args = (coarse, fine, rows, kinds, model.kernel_args, W, 7, samples is None)
+    ref = tw.evaluate_batch(*args)
+    out = cy.evaluate_batch(*args)
+    for k in ref:
+        _close(out[k], ref[k], k)
+    assert (out["status"] == 0).all()
+    pos_ref = tw.evaluate_positions(coarse, rows[0], kinds, model.kernel_args, W)
+    pos = cy.evaluate_positions(coarse, rows[0], kinds, model.kernel_args, W)
+    for k in pos_ref:
+        _close(pos[k], pos_ref[k], f"positions {k}")
