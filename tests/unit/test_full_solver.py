@@ -212,3 +212,19 @@ def test_slot_coupled_matrix_equals_twin(samples):
     pos = cy.evaluate_positions(coarse, rows[0], kinds, model.kernel_args, W)
     for k in pos_ref:
         _close(pos[k], pos_ref[k], f"positions {k}")
+
+
+def test_analysis_never_calls_the_twin(monkeypatch):
+    """The production path of elastic mesh data (evaluate_rows and the per-position detail of analyze)
+    runs the compiled solver: the twin's full-matrix solve is made to fail and is never reached."""
+    def fail(*a, **k):
+        raise AssertionError("the NumPy twin was called")
+
+    monkeypatch.setattr(tw, "_solve_full_one", fail)
+    monkeypatch.setattr(tw, "evaluate_batch", fail)
+    monkeypatch.setattr(tw, "evaluate_positions", fail)
+    model = _model("kahraman1997", 12, fma_um=10.0, slices=4)
+    rows, kinds = random_rows(model, 2, seed=4)
+    assert (model.evaluate_rows(rows, kinds).status == 0).all()
+    res = model.analyze(None)
+    assert np.isfinite(res.detail["slice_loads_N"]).all()
