@@ -235,3 +235,31 @@ def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch
     assert b.ppte_m[0] == pytest.approx(np.ptp(ste), rel=1e-9)
     bt_ = model.evaluate_rows(row, kinds, backend="numpy")
     assert b.ppte_m[0] == pytest.approx(bt_.ppte_m[0], rel=1e-9)
+
+
+def test_kernel_full_solver_equals_twin_on_random_designs(setup, monkeypatch):
+    """--stiffness fe3d mesh data (neighbour-tooth coupling: the general path of the kernel's full
+    solver, the free set as one system) on seeded random designs (tip/root reliefs, crowning), sampled:
+    every batch output of the compiled solver equals the twin's to 1e-9 relative (rounding only)."""
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.design_batch import DesignBatch
+
+    monkeypatch.setenv("GEARMOD_CACHE", str(setup_cache[0]))
+    model = ContactModel("kahraman1997", ContactSettings(slices=3, samples=M, stiffness="fe3d"))
+    row, kinds = model.rows_of(None)
+    rng = np.random.default_rng(21)
+    n = 4
+    b = DesignBatch.of(np.repeat(row, n, axis=0), kinds)
+    for v, g in ((b.pinion, model.geo.pinion), (b.gear, model.geo.gear_)):
+        v.tip_start_roll_rad = rng.uniform(g.roll_form_rad + 0.6 * (g.roll_tip_rad - g.roll_form_rad),
+                                           g.roll_tip_rad, n)
+        v.tip_mag_m = rng.uniform(0.0, 30e-6, n)
+        v.crowning_m = rng.uniform(0.0, 15e-6, n)
+    a = model.evaluate_rows(b)
+    t = model.evaluate_rows(b, backend="numpy")
+    assert (a.status == 0).all() and (t.status == 0).all()
+    for f in ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
+              "k_harmonics_N_per_m", "max_pressure_Pa", "extended_load_fraction"):
+        x, y = np.asarray(getattr(a, f)), np.asarray(getattr(t, f))
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), f
+    assert np.ptp(a.ppte_m) > 0  # the designs differ
