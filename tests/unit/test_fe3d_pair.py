@@ -208,10 +208,10 @@ def test_missing_table_without_gmsh_is_refused_naming_stiffness(tmp_path, monkey
 
 
 def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch):
-    """The twin's full-matrix solver (_lsa_twin._solve_full_one, via --stiffness fe3d mesh data) equals
-    the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz iteration) position by
-    position, and the batch evaluation (warm-started positions) gives the same sampled PPTE, to 1e-9
-    relative (the Hertz stop rule's tolerance; both exact active-set LCP solves)."""
+    """The kernel's full-matrix solver (SOLVER_FULL) and its twin (_lsa_twin._solve_full_one), via --stiffness
+    fe3d mesh data, equal the module-level solve (fe3d_pair.ste_fe3d: its own assembly loop and Hertz
+    iteration) position by position, and the batch evaluation (warm-started positions) gives the same
+    sampled PPTE, to 1e-9 relative (the Hertz stop rule's tolerance; both exact active-set LCP solves)."""
     from gearmod.compliance import fe3d_pair as fp
     from gearmod.contact import ContactModel, ContactSettings
     from gearmod.engine import run_positions
@@ -223,10 +223,43 @@ def test_twin_full_path_equals_the_module_solve_and_its_batch(setup, monkeypatch
     assert md.C_full.shape[1:] == (md.gap0.shape[1] * 3,) * 2
     row, kinds = model.rows_of(None)
     W = model.load_N()
-    det = run_positions(md, row[0], kinds, model.kernel_args, W, backend="cython")  # routed to the twin
+    det = run_positions(md, row[0], kinds, model.kernel_args, W, backend="cython")  # the kernel's full solver
+    twin = run_positions(md, row[0], kinds, model.kernel_args, W, backend="numpy")
+    for k in det:  # the compiled full-matrix solver = its twin (rounding only: 1e-9, as test_full_solver.py)
+        np.testing.assert_allclose(det[k], twin[k], rtol=1e-9, atol=1e-9 * np.nanmax(np.abs(twin[k])), err_msg=k)
     bt = fp.body_table(g, tab, build=False)
     ste, _, _, ok = fp.ste_fe3d(model, tab, tab, None, M, body=(bt, bt))
     assert ok and (det["status"] == 0).all()
     np.testing.assert_allclose(det["ste_m"], ste, rtol=1e-9, atol=0)
     b = model.evaluate_rows(row, kinds)
     assert b.ppte_m[0] == pytest.approx(np.ptp(ste), rel=1e-9)
+    bt_ = model.evaluate_rows(row, kinds, backend="numpy")
+    assert b.ppte_m[0] == pytest.approx(bt_.ppte_m[0], rel=1e-9)
+
+
+def test_kernel_full_solver_equals_twin_on_random_designs(setup, monkeypatch):
+    """--stiffness fe3d mesh data (neighbour-tooth coupling: the general path of the kernel's full
+    solver, the free set as one system) on seeded random designs (tip/root reliefs, crowning), sampled:
+    every batch output of the compiled solver equals the twin's to 1e-9 relative (rounding only)."""
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.design_batch import DesignBatch
+
+    monkeypatch.setenv("GEARMOD_CACHE", str(setup_cache[0]))
+    model = ContactModel("kahraman1997", ContactSettings(slices=3, samples=M, stiffness="fe3d"))
+    row, kinds = model.rows_of(None)
+    rng = np.random.default_rng(21)
+    n = 4
+    b = DesignBatch.of(np.repeat(row, n, axis=0), kinds)
+    for v, g in ((b.pinion, model.geo.pinion), (b.gear, model.geo.gear_)):
+        v.tip_start_roll_rad = rng.uniform(g.roll_form_rad + 0.6 * (g.roll_tip_rad - g.roll_form_rad),
+                                           g.roll_tip_rad, n)
+        v.tip_mag_m = rng.uniform(0.0, 30e-6, n)
+        v.crowning_m = rng.uniform(0.0, 15e-6, n)
+    a = model.evaluate_rows(b)
+    t = model.evaluate_rows(b, backend="numpy")
+    assert (a.status == 0).all() and (t.status == 0).all()
+    for f in ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
+              "k_harmonics_N_per_m", "max_pressure_Pa", "extended_load_fraction"):
+        x, y = np.asarray(getattr(a, f)), np.asarray(getattr(t, f))
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), f
+    assert np.ptp(a.ppte_m) > 0  # the designs differ
