@@ -48,19 +48,232 @@ import numpy as np  # noqa: E402
 from _common import out_dir, parser, write_json  # noqa: E402
 
 NAME = "s14_fe3d_population"
-QUICK = [dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=0.0), dict(z=50, x=0.2, rim=1.5, b_over_m=5.0, beta_deg=0.0),
-         dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=15.0)]
-FULL_AXES = dict(z=(18, 28, 50), x=(-0.2, 0.0, 0.4), rim=(1.2, 3.0), b_over_m=(4.0, 10.0, 20.0),
-                 beta_deg=(0.0, 15.0, 30.0))
+
+# ----------------------------------------------------------------------------- the spur population
+#: levels of the axes (m = 3 mm, α = 20°, the kahraman1997 material and hob tip radius)
+Z_LEVELS = (18, 25, 35, 50, 70)
+X_LEVELS = (-0.2, 0.0, 0.25, 0.5)
+HF_LEVELS = (1.25, 1.40)  # dedendum h_f / m (the generating rack's addendum)
+SR_LEVELS = (1.2, 2.0, 3.0, 5.0)  # rim thickness s_R / m below the root circle (bore d_i = d_f − 2 s_R m)
+B_LEVELS = (3.0, 6.0, 10.0, 20.0)  # face width b / m
+LOADS_N_PER_MM = (120.0, 360.0)  # load intensity F_bn / b [N/mm] (normal load per face width)
+N_GEARS = 32
+MAX_SLICES = 10  # the fast model's default slices; capped at fe3d_pair.max_face_cells (Δz ≥ d)
+QUICK_IDS = (0, 1)  # quick mode: the first gear of each half at b/m = 3 (cheapest table)
+SEGMENT_ROWS = [dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=15.0),
+                dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=30.0),
+                dict(z=50, x=0.2, rim=1.5, b_over_m=10.0, beta_deg=15.0),
+                dict(z=50, x=0.2, rim=1.5, b_over_m=10.0, beta_deg=30.0)]
 
 
-def population(quick: bool) -> list[dict]:
-    if quick:
-        return [dict(p) for p in QUICK]
-    keys = list(FULL_AXES)
-    return [dict(zip(keys, v, strict=True)) for v in itertools.product(*FULL_AXES.values())]
+def population() -> list[dict]:
+    """The 32 spur gears (pinion = gear), a deterministic lattice over the axes.
+
+    Gear i = 2j + s (j = 0..15, s = i mod 2; s = 0 the fit half, s = 1 the held-out half):
+    z = Z[(j + 2s) mod 5], b/m = B[(j + s) mod 4], x = X[(⌊j/4⌋ + j + 2s) mod 4],
+    s_R/m = SR[(3⌊j/4⌋ + j + 1 + s) mod 4], h_f/m = HF[(⌊j/8⌋ + j + s) mod 2]: within each half j runs
+    over 0..15, so every level of every axis occurs in both halves (tests/studies/test_s14.py).
+    Shift rule: the geometry module refuses undercut teeth. The rack's straight flank ends
+    h_f m − ρ_f(1 − sin α) above its datum line (ρ_f = 0.25 m the hob tip radius), so no undercut
+    needs x ≥ x_min = h_f/m − ρ_f(1 − sin α)/m − z sin²α/2 (the usual condition for the
+    straight flank's end to stay outside the base circle's tangent point, derived here; assumption:
+    no source quoted). Where x_min + 0.02 > X[0] (z = 18 here) the levels are mapped linearly onto
+    [x_min + 0.02, X[-1]] (order kept); ``x_level`` keeps the lattice level."""
+    out = []
+    for i in range(N_GEARS):
+        j, s = divmod(i, 2)
+        z = Z_LEVELS[(j + 2 * s) % 5]
+        hf = HF_LEVELS[(j // 8 + j + s) % 2]
+        x = X_LEVELS[(j // 4 + j + 2 * s) % 4]
+        lo = hf - 0.25 * (1 - math.sin(ALPHA)) - z * math.sin(ALPHA) ** 2 / 2 + 0.02  # ρ_f = 0.25 m (kahraman1997)
+        x_level = x
+        if lo > X_LEVELS[0]:  # map the levels onto [x_min + 0.02, X_max] (order and distinctness kept)
+            x = round(lo + (x - X_LEVELS[0]) * (X_LEVELS[-1] - lo) / (X_LEVELS[-1] - X_LEVELS[0]), 3)
+        out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=x, x_level=x_level, hf=hf, sR=SR_LEVELS[(3 * (j // 4) + j + 1 + s) % 4],
+                        b_over_m=B_LEVELS[(j + s) % 4]))
+    return out
 
 
+ALPHA = math.radians(20.0)
+BACKLASH_M = 20e-6  # circumferential backlash allowance (assumption): the zero-backlash pair fails the check
+
+
+def pop_id(p: dict) -> str:
+    from gearmod.compliance import fe3d_pair
+
+    base = f"g{p['i']:02d}_z{p['z']}_x{p['x']:+.3f}_hf{p['hf']:.2f}_sR{p['sR']:.1f}_b{p['b_over_m']:.0f}"
+    mesh = fe3d_pair.TABLE_MESH
+    if mesh.get("refine", 1.0) != 1.0 or mesh["n_layers"] != 4:  # a convergence-check mesh (--mesh)
+        base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
+    return base
+
+
+def set_table_mesh(spec: str) -> dict:
+    """``--mesh REFINE:LAYERS``: replace refine and n_layers of the mesh ``--stiffness fe3d`` builds its
+    tables on (the module attribute gearmod.compliance.fe3d_pair.TABLE_MESH, read at each table build;
+    the disk cache is keyed by the mesh, so the tables do not mix). For the convergence rows only."""
+    from gearmod.compliance import fe3d_pair
+
+    try:
+        ref, lay = spec.split(":")
+        ref, lay = float(ref), int(lay)
+    except ValueError as exc:
+        raise SystemExit(f"--mesh: expected REFINE:LAYERS (e.g. 1.5:6), got {spec!r}") from exc
+    if not (ref >= 1.0 and lay >= 1):
+        raise SystemExit(f"--mesh: refine must be >= 1 and layers >= 1, got {spec!r}")
+    fe3d_pair.TABLE_MESH = dict(fe3d_pair.TABLE_MESH, refine=ref, n_layers=lay)
+    return fe3d_pair.TABLE_MESH
+
+
+def spur_pair(p: dict):
+    """The GearPair of population gear ``p`` (pinion = gear): the kahraman1997 pinion (m = 3 mm,
+    α = 20°, steel, hob tip radius 0.25 m) with z teeth, shift x, dedendum h_f, rim s_R, face b.
+
+    Standard proportions (assumption, not the case's): tip d_a = m(z + 2 + 2x) (addendum 1 m, no tip
+    shortening), root d_f = m(z + 2x − 2h_f), reference tooth thickness s = m(π/2 + 2x tan α)
+    (zero backlash), bore d_i = d_f − 2 s_R m, centre distance from the operating pressure angle
+    inv α_w = inv α + 2 tan α (x₁ + x₂)/(z₁ + z₂) (ISO 21771); torque set per load by the study."""
+    from gearmod.spec import load_case
+
+    pair = load_case("kahraman1997")
+    g0 = pair.pinion
+    m, z, x, hf = g0.module_m, int(p["z"]), float(p["x"]), float(p["hf"])
+    df = m * (z + 2 * x - 2 * hf)
+    g = dataclasses.replace(g0, teeth=z, tip_diameter_m=m * (z + 2 + 2 * x), root_diameter_m=df,
+                            thickness_m=m * (math.pi / 2 + 2 * x * math.tan(ALPHA)) - BACKLASH_M / 2,
+                            bore_diameter_m=df - 2 * p["sR"] * m, face_width_m=p["b_over_m"] * m,
+                            addendum_modification_m=None)
+    a_w = m * z * math.cos(ALPHA) / math.cos(_alpha_w(ALPHA, 2 * x / (2 * z)))
+    return dataclasses.replace(pair, name=pop_id(p), pinion=g, gear=g, centre_distance_m=a_w)
+
+
+def _inv(a):
+    return math.tan(a) - a
+
+
+def _alpha_w(at, xsum_over_zsum):
+    """Operating pressure angle: inv α_w = inv α_t + 2 tan α (x₁+x₂)/(z₁+z₂) by bisection [rad]."""
+    target = _inv(at) + 2 * math.tan(ALPHA) * xsum_over_zsum
+    lo, hi = 0.1, 1.2
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _inv(mid) < target else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def relieved(geo, delta_m: float):
+    """The relieved design: on both gears a linear tip relief of magnitude C_a = δ̄ (the mean
+    deflection W / k0 of the unmodified pair, fast model, independent slices, at that load) over the
+    roll length (ε_α − 1) p_b from the tip ("long" relief: it starts where the mating tooth's
+    single-contact region begins), and a lead crowning C_β = δ̄ / 2 (so that the face coupling
+    matters). Assumption: a typical relieved design, not an optimum."""
+    from gearmod.spec import GearModifications, Modifications, Relief
+
+    def one(gg):
+        start = gg.roll_tip_rad - (geo.contact_ratio - 1.0) * geo.base_pitch_m / gg.rb
+        return GearModifications(tip=Relief(1, start, delta_m), crowning_m=0.5 * delta_m)
+
+    return Modifications(one(geo.pinion), one(geo.gear_), label="relieved")
+
+
+#: the models compared: the 3-D reference, the 2-D whole-gear FE (plane strain; splits the fast model's
+#: error into its 2-D calibration error, fast − fe, and the 3-D effect, fe − fe3d), the fast model
+MODELS = (("fe3d", dict(stiffness="fe3d")), ("fe", dict(stiffness="fe")), ("independent", dict()),
+          ("elastic", dict(face_coupling="elastic")))
+
+
+def run_pop_gear(p: dict) -> dict:
+    """k0 and PPTE of gear ``p`` under both loads, unmodified and relieved, for the 3-D reference
+    (``stiffness="fe3d"``) and the fast model (analytical, independent and elastic face coupling),
+    all at the converged evaluation with the same slices S = min(10, max_face_cells)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    t0 = time.perf_counter()
+    pair = spur_pair(p)
+    probe = ContactModel(pair, ContactSettings())
+    S = min(MAX_SLICES, fe3d_pair.max_face_cells(probe.geo))
+    models = {name: ContactModel(pair, ContactSettings(slices=S, **kw)) for name, kw in MODELS}
+    geo = probe.geo
+    b = geo.contact_width_m
+    from gearmod.compliance.calibration import validity_summary
+
+    v = validity_summary(geo, models["independent"].tooth_tables)
+    row = {"id": pop_id(p), **p, "m_mm": 3.0, "slices": S, "contact_ratio": geo.contact_ratio,
+           "rim_ratio_rf_over_ri": pair.pinion.root_diameter_m / pair.pinion.bore_diameter_m,
+           "calibration_in_range": v["validity_status"] == 0, "calibration_warnings": v["model_warnings"],
+           "d_f_mm": pair.pinion.root_diameter_m * 1e3, "d_i_mm": pair.pinion.bore_diameter_m * 1e3, "loads": []}
+    for w in LOADS_N_PER_MM:
+        W = w * 1e3 * b
+        T = W * geo.pinion.rb
+        res = {"w_N_per_mm": w, "torque_Nm": T, "W_N": W}
+        base = models["independent"].evaluate_rows(*models["independent"].rows_of(None), T)
+        delta = W / float(base.k_mean_N_per_m[0])
+        mods = relieved(geo, delta)
+        res["relief_um"] = delta * 1e6
+        for name, mdl in models.items():
+            for label, mm in (("unmod", None), ("relieved", mods)):
+                r = mdl.evaluate_rows(*mdl.rows_of(mm), T)
+                if int(r.status[0]) != 0:
+                    raise RuntimeError(f"{name} {label} at {w} N/mm: status {int(r.status[0])}")
+                res[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
+                                          "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+        row["loads"].append(res)
+    t1, _ = fe3d_pair.fe3d_tables(models["fe3d"])
+    row.update(n_dofs=int(t1.meta["n_dofs"]), solver=t1.meta.get("solver"), T=int(t1.meta["T"]),
+               table_build_s=float(t1.meta.get("t_total_s", float("nan"))), mesh=dict(fe3d_pair.TABLE_MESH))
+    row["t_s"] = time.perf_counter() - t0
+    return row
+
+
+def errors(row: dict) -> list[dict]:
+    """Per load: the fast models' relative k0 error and PPTE error against fe3d (unmodified and relieved),
+    the PPTE error also relative to the fe3d unmodified PPTE, and whether the target is met."""
+    out = []
+    for ld in row["loads"]:
+        ref_u, ref_r = ld["fe3d_unmod"], ld["fe3d_relieved"]
+        e = {"w_N_per_mm": ld["w_N_per_mm"]}
+        for name in FAST + ("fe",):
+            for lab, ref in (("unmod", ref_u), ("relieved", ref_r)):
+                f = ld[f"{name}_{lab}"]
+                dk = f["k0_N_per_m"] / ref["k0_N_per_m"] - 1.0
+                dp = f["ppte_um"] - ref["ppte_um"]
+                e[f"{name}_{lab}"] = {"dk0_rel": dk, "dppte_um": dp, "dppte_rel_unmod": dp / ref_u["ppte_um"],
+                                      "ok_k0": abs(dk) <= K0_TARGET,
+                                      "ok_ppte": abs(dp) <= max(PPTE_TARGET_REL * ref_u["ppte_um"], PPTE_TARGET_UM)}
+        out.append(e)
+    return out
+
+
+FAST = ("independent", "elastic")  # the fast model's two face couplings (the "fe" rows are diagnostics)
+K0_TARGET = 0.03  # issue 17 item 6: k0 within 3 %
+PPTE_TARGET_REL, PPTE_TARGET_UM = 0.05, 0.1  # |ΔPPTE| ≤ 5 % of the unmodified PPTE or ≤ 0.1 µm
+
+
+def summary(rows: list[dict]) -> dict:
+    """Per half and fast model: the maxima over gears and loads of |Δk0|/k0 and |ΔPPTE| (µm and
+    relative to the unmodified fe3d PPTE), unmodified and relieved; the gears failing a target."""
+    out = {}
+    for half in ("fit", "held-out"):
+        rs = [r for r in rows if r["half"] == half and "error" not in r]
+        h = {"n_gears": len(rs)}
+        for name in FAST + ("fe",):
+            for lab in ("unmod", "relieved"):
+                es = [(r["id"], e["w_N_per_mm"], e[f"{name}_{lab}"]) for r in rs for e in errors(r)]
+                if not es:
+                    continue
+                h[f"{name}_{lab}"] = {
+                    "max_abs_dk0_rel": max(abs(v["dk0_rel"]) for _, _, v in es),
+                    "mean_dk0_rel": float(np.mean([v["dk0_rel"] for _, _, v in es])),
+                    "max_abs_dppte_um": max(abs(v["dppte_um"]) for _, _, v in es),
+                    "max_abs_dppte_rel_unmod": max(abs(v["dppte_rel_unmod"]) for _, _, v in es),
+                    "fail_k0": sorted({f"{i}@{w:g}" for i, w, v in es if not v["ok_k0"]}),
+                    "fail_ppte": sorted({f"{i}@{w:g}" for i, w, v in es if not v["ok_ppte"]})}
+        out[half] = h
+    return out
+
+
+# ----------------------------------------------------------------------------- helical segment rows (scaffold)
 def gear_id(p: dict) -> str:
     base = f"z{p['z']}_x{p['x']:+.2f}_rim{p['rim']:.2f}_b{p['b_over_m']:.1f}"
     beta = float(p.get("beta_deg", 0.0))
@@ -109,7 +322,7 @@ def variant(p: dict):
     return geo.pinion, geo.total_contact_ratio, geo.hand_sign
 
 
-def run_gear(p: dict, quick: bool) -> dict:
+def run_segment(p: dict, quick: bool) -> dict:
     from gearmod.compliance import fe3d
 
     t0 = time.perf_counter()
@@ -138,61 +351,189 @@ def run_gear(p: dict, quick: bool) -> dict:
     return row
 
 
-def table(rows: list[dict]) -> str:
-    head = ("| gear | z | x | rim/m | b/m | β [°] | DOFs | c3d/c2d root, mid, tip | end/mid root, mid, tip |\n"
-            "|---|---|---|---|---|---|---|---|---|\n")
-    body = []
+
+
+def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
+    out = ["# s14 — fast model against the 3-D FE reference (issue 17 item 6)", "",
+           "Per gear and load: Δk0 = k0_fast / k0_fe3d − 1 [%] and ΔPPTE = PPTE_fast − PPTE_fe3d [µm], "
+           "independent slices (ind) and face_coupling=\"elastic\" (ela), unmodified (u) and relieved (r); "
+           "fe: the 2-D whole-gear plane-strain FE (`--stiffness fe`) against fe3d, a diagnostic (the 3-D effect). "
+           "A `*` marks a miss of the target (|Δk0| > 3 %; |ΔPPTE| > max(5 % of the unmodified fe3d PPTE, 0.1 µm)).",
+           "", "| gear | half | z | x | h_f/m | s_R/m | b/m | S | DOFs | w [N/mm] | k0 fe3d [N/µm] | Δk0 ind u, r | "
+           "Δk0 ela u, r | Δk0 fe u | PPTE fe3d u, r [µm] | ΔPPTE ind u, r | ΔPPTE ela u, r | ΔPPTE fe u, r |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
-            body.append(f"| {r['id']} | {r['z']} | {r['x']} | {r['rim']} | {r['b_over_m']} "
-                        f"| {r.get('beta_deg', 0.0)} | — "
-                        f"| error: {r['error']} | |")
+            out.append(f"| {r['id']} | {r['half']} | {r['z']} | {r['x']} | {r['hf']} | {r['sR']} | {r['b_over_m']} "
+                       f"| | | | error: {r['error']} | | | | | | | |")
             continue
-        f = ", ".join(f"{v:.3f}" for v in r["c3d_over_c2d"])
-        e = ", ".join(f"{v:.3f}" for v in r["end_over_mid"])
-        body.append(f"| {r['id']} | {r['z']} | {r['x']:+.2f} | {r['rim']:.2f} | {r['b_over_m']:.1f} "
-                    f"| {r.get('beta_deg', 0.0):g} | {r['n_dofs']} | {f} | {e} |")
-    return head + "\n".join(body) + "\n"
+        for ld, e in zip(r["loads"], errors(r), strict=True):
+            def k(n):
+                return ", ".join(f"{100 * e[f'{n}_{lab}']['dk0_rel']:+.2f}{'' if e[f'{n}_{lab}']['ok_k0'] else '*'}"
+                                 for lab in ("unmod", "relieved"))
+
+            def pp(n):
+                return ", ".join(f"{e[f'{n}_{lab}']['dppte_um']:+.3f}{'' if e[f'{n}_{lab}']['ok_ppte'] else '*'}"
+                                 for lab in ("unmod", "relieved"))
+            out.append(f"| {r['id']} | {r['half']} | {r['z']} | {r['x']:+.3f} | {r['hf']:.2f} | {r['sR']:.1f} "
+                       f"| {r['b_over_m']:g} | {r['slices']} | {r['n_dofs']} | {ld['w_N_per_mm']:g} "
+                       f"| {ld['fe3d_unmod']['k0_N_per_m'] / 1e6:.1f} | {k('independent')} | {k('elastic')} "
+                       f"| {100 * e['fe_unmod']['dk0_rel']:+.2f} "
+                       f"| {ld['fe3d_unmod']['ppte_um']:.3f}, {ld['fe3d_relieved']['ppte_um']:.3f} "
+                       f"| {pp('independent')} | {pp('elastic')} | {pp('fe')} |")
+    out += ["", "## Maxima over gears and loads", "",
+            "| half | model | design | max abs Δk0 [%] | mean Δk0 [%] | max abs ΔPPTE [µm] | max abs ΔPPTE / PPTE_u "
+            "[%] | gears missing k0 | gears missing PPTE |", "|---|---|---|---|---|---|---|---|---|"]
+    for half, h in summ.items():
+        for key, v in h.items():
+            if key == "n_gears":
+                continue
+            name, lab = key.split("_")
+            out.append(f"| {half} ({h['n_gears']}) | {name} | {lab} | {100 * v['max_abs_dk0_rel']:.2f} "
+                       f"| {100 * v['mean_dk0_rel']:+.2f} | {v['max_abs_dppte_um']:.3f} "
+                       f"| {100 * v['max_abs_dppte_rel_unmod']:.1f} | {len(v['fail_k0'])} | {len(v['fail_ppte'])} |")
+    if seg_rows:
+        out += ["", "## Helical segments: c3d / c2d (the thin-slice check; no pair solve)", "",
+                "| gear | z | x | rim/m | b/m | β [°] | DOFs | c3d/c2d root, mid, tip | end/mid root, mid, tip |",
+                "|---|---|---|---|---|---|---|---|---|"]
+        for r in seg_rows:
+            if "error" in r:
+                out.append(f"| {r['id']} | {r['z']} | {r['x']} | {r['rim']} | {r['b_over_m']} | {r['beta_deg']} "
+                           f"| — | error: {r['error']} | |")
+                continue
+            f = ", ".join(f"{v:.3f}" for v in r["c3d_over_c2d"])
+            e = ", ".join(f"{v:.3f}" for v in r["end_over_mid"])
+            out.append(f"| {r['id']} | {r['z']} | {r['x']:+.2f} | {r['rim']:.2f} | {r['b_over_m']:.1f} "
+                       f"| {r['beta_deg']:g} | {r['n_dofs']} | {f} | {e} |")
+    return "\n".join(out) + "\n"
 
 
-def main(argv=None) -> int:
-    ap = parser(NAME, __doc__.splitlines()[0])
-    ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
-    args = ap.parse_args(argv)
-    out = out_dir(args, NAME)
-    path = out / "rows.jsonl"
-    if args.fresh and path.exists():
-        path.unlink()
+def figure(rows: list[dict], path: Path) -> None:
+    """fast vs fe3d k0 (unmodified) and PPTE (unmodified and relieved), fit half open, held-out filled."""
+    from _common import plt as _plt
+
+    plt = _plt()
+    fig, ax = plt.subplots(1, 2, figsize=(11, 4.6))
+    for r in rows:
+        if "error" in r:
+            continue
+        fill = r["half"] == "held-out"
+        for ld in r["loads"]:
+            kf = ld["fe3d_unmod"]["k0_N_per_m"] / 1e6
+            for name, mk in (("independent", "o"), ("elastic", "s")):
+                c = "C0" if name == "independent" else "C1"
+                ax[0].plot(kf, ld[f"{name}_unmod"]["k0_N_per_m"] / 1e6, mk, mfc=c if fill else "none", mec=c, ms=5)
+                for lab, c2 in (("unmod", c), ("relieved", "C2" if name == "independent" else "C3")):
+                    ax[1].plot(ld[f"fe3d_{lab}"]["ppte_um"], ld[f"{name}_{lab}"]["ppte_um"], mk,
+                               mfc=c2 if fill else "none", mec=c2, ms=5)
+    for a, lab in ((ax[0], "k0 [N/µm]"), (ax[1], "PPTE [µm]")):
+        lo, hi = a.get_xlim()
+        xx = np.array([min(lo, a.get_ylim()[0]), max(hi, a.get_ylim()[1])])
+        a.plot(xx, xx, "k-", lw=0.8)
+        if a is ax[0]:
+            a.fill_between(xx, 0.97 * xx, 1.03 * xx, color="0.85", zorder=0, label="±3 %")
+        a.set_xlabel(f"3-D FE reference (--stiffness fe3d) {lab}")
+        a.set_ylabel(f"fast model {lab}")
+    from matplotlib.lines import Line2D
+
+    h = [Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="independent slices"),
+         Line2D([], [], ls="", marker="s", mec="C1", mfc="C1", label="face_coupling=elastic"),
+         Line2D([], [], ls="", marker="o", mec="k", mfc="none", label="fit half (open)"),
+         Line2D([], [], ls="", marker="o", mec="k", mfc="k", label="held-out half (filled)")]
+    ax[0].legend(handles=h, fontsize=7, loc="upper left")
+    ax[0].set_title("k0, unmodified, both loads")
+    ax[1].legend(handles=[Line2D([], [], ls="", marker="o", mec=c, mfc=c, label=t) for c, t in
+                          (("C0", "unmodified, ind."), ("C1", "unmodified, ela."), ("C2", "relieved, ind."),
+                           ("C3", "relieved, ela."))], fontsize=7, loc="upper left")
+    ax[1].set_title("PPTE, both loads")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def _read_rows(path: Path) -> dict:
     done = {}
     if path.exists():
         for line in path.read_text().splitlines():
             if line.strip():
                 r = json.loads(line)
                 done[r["id"]] = r
+    return done
+
+
+def main(argv=None) -> int:
+    ap = parser(NAME, __doc__.splitlines()[0])
+    ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
+    ap.add_argument("--no-segments", action="store_true", help="skip the helical segment rows (c3d/c2d)")
+    ap.add_argument("--gears", default=None, help="comma-separated population indices to run (default all)")
+    ap.add_argument("--mesh", default=None, metavar="REFINE:LAYERS",
+                    help="3-D table mesh override for a convergence check: fe3d_pair.TABLE_MESH with refine and "
+                         "n_layers replaced (default: the --stiffness fe3d mesh)")
+    args = ap.parse_args(argv)
+    if args.mesh:
+        set_table_mesh(args.mesh)
+    out = out_dir(args, NAME)
+    path, seg_path = out / "rows.jsonl", out / "segment_rows.jsonl"
+    if args.fresh:
+        for pth in (path, seg_path):
+            if pth.exists():
+                pth.unlink()
+    done, seg_done = _read_rows(path), _read_rows(seg_path)
+    pop = population()
+    if args.quick:
+        pop = [dict(pop[i], b_over_m=3.0) for i in QUICK_IDS]
+    if args.gears:
+        pop = [pop[int(i)] for i in args.gears.split(",")]
     rows = []
-    for p in population(args.quick):
-        gid = gear_id(p)
+    for p in pop:
+        gid = pop_id(p)
         if gid in done:
             rows.append(done[gid])
             continue
         try:
-            r = run_gear(p, args.quick)
+            r = run_pop_gear(p)
         except Exception as exc:  # one bad gear must not stop the population (recorded, not hidden)
             r = {"id": gid, **p, "error": f"{type(exc).__name__}: {exc}"}
         with path.open("a") as fh:
             fh.write(json.dumps(r) + "\n")
         rows.append(r)
-        print(json.dumps({k: r[k] for k in ("id", "c3d_over_c2d", "end_over_mid", "error") if k in r}), flush=True)
-    (out / "table.md").write_text(table(rows))
+        if "error" in r:
+            print(json.dumps({"id": gid, "error": r["error"]}), flush=True)
+        else:
+            e = errors(r)
+            print(json.dumps({"id": gid, "t_s": round(r["t_s"], 1), "n_dofs": r["n_dofs"],
+                              "dk0_ind_%": [round(100 * x["independent_unmod"]["dk0_rel"], 2) for x in e],
+                              "dppte_ind_um": [round(x["independent_relieved"]["dppte_um"], 3) for x in e]}),
+                  flush=True)
+    seg_rows = []
+    if not args.quick and not args.no_segments:
+        for p in SEGMENT_ROWS:
+            gid = gear_id(p)
+            if gid in seg_done:
+                seg_rows.append(seg_done[gid])
+                continue
+            try:
+                r = run_segment(p, False)
+            except Exception as exc:
+                r = {"id": gid, **p, "error": f"{type(exc).__name__}: {exc}"}
+            with seg_path.open("a") as fh:
+                fh.write(json.dumps(r) + "\n")
+            seg_rows.append(r)
+            print(json.dumps({k: r[k] for k in ("id", "c3d_over_c2d", "end_over_mid", "error") if k in r}), flush=True)
+    summ = summary(rows)
+    (out / "table.md").write_text(table(rows, seg_rows, summ))
     ok = [r for r in rows if "error" not in r]
+    if ok:
+        figure(rows, out / f"{NAME}.png")
     from s06_harmonic_objective import provenance
 
-    rng = None
-    if ok:
-        vals = [v for r in ok for v in r["c3d_over_c2d"]]
-        rng = [float(np.min(vals)), float(np.max(vals))]
-    write_json(out / f"{NAME}.json", {"study": NAME, "provenance": provenance(), "quick": args.quick,
-                                      "n_gears": len(rows), "n_ok": len(ok), "rows": rows, "c3d_over_c2d_range": rng})
+    write_json(out / f"{NAME}.json", {
+        "study": NAME, "provenance": provenance(), "quick": args.quick, "n_gears": len(rows), "n_ok": len(ok),
+        "axes": {"z": Z_LEVELS, "x": X_LEVELS, "hf_over_m": HF_LEVELS, "sR_over_m": SR_LEVELS, "b_over_m": B_LEVELS,
+                 "load_N_per_mm": LOADS_N_PER_MM},
+        "targets": {"k0_rel": K0_TARGET, "ppte_rel_unmod": PPTE_TARGET_REL, "ppte_um": PPTE_TARGET_UM},
+        "correction": None, "summary": summ, "rows": rows, "errors": {r["id"]: errors(r) for r in ok},
+        "segment_rows": seg_rows})
     print(f"{len(ok)}/{len(rows)} gears; table in {out / 'table.md'}")
     return 0 if ok else 1
 

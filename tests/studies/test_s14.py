@@ -1,10 +1,17 @@
-"""Study 14 (issue 17 population scaffold) quick mode: the table is written, the numbers are
-physical, and a rerun resumes (skips the gears already in rows.jsonl) instead of recomputing."""
+"""Study 14 (issue 17 item 6: the fast model against the 3-D FE reference on a population of gears).
+
+- the population and its split (no FE): >= 30 distinct gears, the fit and held-out halves disjoint,
+  each half covering every level of every axis;
+- quick mode (two spur gears at b/m = 3, one per half, the --stiffness fe3d tables, ~20 s): k0 of the
+  fast model and of the 3-D reference within a stated band, the relieved design lowering the PPTE in
+  every model, the JSON summary per half, the figure, and a rerun that resumes (skips the gears already
+  in rows.jsonl) instead of recomputing.
+"""
 
 from __future__ import annotations
 
+import importlib.util
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -12,7 +19,43 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
-pytestmark = pytest.mark.fe
+
+
+def _study():
+    spec = importlib.util.spec_from_file_location("s14_fe3d_population", ROOT / "studies" / "s14_fe3d_population.py")
+    mod = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(ROOT / "studies"))
+    try:
+        spec.loader.exec_module(mod)
+    finally:
+        sys.path.remove(str(ROOT / "studies"))
+    return mod
+
+
+def test_s14_population_split_is_disjoint_and_spans_the_axes():
+    s14 = _study()
+    pop = s14.population()
+    ids = [s14.pop_id(p) for p in pop]
+    assert len(pop) >= 30 and len(set(ids)) == len(ids)
+    keys = ("z", "hf", "sR", "b_over_m")
+    assert len({tuple(p[k] for k in keys + ("x",)) for p in pop}) == len(pop)  # distinct gears, not only ids
+    fit = [p for p in pop if p["half"] == "fit"]
+    held = [p for p in pop if p["half"] == "held-out"]
+    assert len(fit) + len(held) == len(pop) and not {s14.pop_id(p) for p in fit} & {s14.pop_id(p) for p in held}
+    assert abs(len(fit) - len(held)) <= 1
+    for half in (fit, held):  # every level of every axis in both halves (x by its lattice level)
+        assert {p["z"] for p in half} == set(s14.Z_LEVELS)
+        assert {p["x_level"] for p in half} == set(s14.X_LEVELS)
+        assert {p["hf"] for p in half} == set(s14.HF_LEVELS)
+        assert {p["sR"] for p in half} == set(s14.SR_LEVELS)
+        assert {p["b_over_m"] for p in half} == set(s14.B_LEVELS)
+    # the issue's ranges: z from <= 18 to >= 50, b/m = 3..20, thin rims, two load levels
+    assert min(s14.Z_LEVELS) <= 18 and max(s14.Z_LEVELS) >= 50
+    assert min(s14.B_LEVELS) <= 3 and max(s14.B_LEVELS) >= 20 and min(s14.SR_LEVELS) <= 1.5
+    assert len(s14.LOADS_N_PER_MM) >= 2
+    # the shift rule keeps x above the undercut limit where the lattice level is below it
+    for p in pop:
+        assert p["x"] >= p["x_level"] - 1e-12
 
 
 def _run(out):
@@ -22,28 +65,30 @@ def _run(out):
     return r
 
 
+@pytest.mark.fe
 def test_s14_quick_and_resume(tmp_path):
     _run(tmp_path)
     doc = json.loads((tmp_path / "s14_fe3d_population.json").read_text())
-    assert doc["n_gears"] == doc["n_ok"] == 3
+    assert doc["n_gears"] == doc["n_ok"] == 2
+    assert {r["half"] for r in doc["rows"]} == {"fit", "held-out"}
+    assert set(doc["summary"]) == {"fit", "held-out"} and doc["summary"]["held-out"]["n_gears"] == 1
     for row in doc["rows"]:
-        # a narrow face (b/m = 5) is more compliant than plane strain and at most as soft as plane
-        # stress (≤ 10 % for ν = 0.3: 1/(1 − ν²) = 1.099 bounds the bending part). The helical gear
-        # (β = 15°) compares its normal compliance with the transverse section's (the thin-slice
-        # assumption): allow in addition the normal/transverse projection 1/cos²β_b (β_b = 14.08°:
-        # 1.063, docs/theory.md#helical-contact), the largest factor between them in that model.
-        # Measured: spur 1.01-1.08, helical 1.072, 1.094, 1.109.
-        top = 1.10 if row["beta_deg"] == 0.0 else 1.10 / math.cos(math.asin(math.sin(math.radians(15.0))
-                                                                             * math.cos(math.radians(20.0)))) ** 2
-        assert all(1.0 <= r <= top for r in row["c3d_over_c2d"]), row
-        # end/mid: a REGRESSION band, not a validation (no source bounds it): measured 0.972-1.022 on the
-        # three quick gears (docs/REPRODUCTION.md, s14 rows), ±10 % about 1 leaves ~7 points of margin
-        assert all(0.9 <= r <= 1.1 for r in row["end_over_mid"]), row
-    helical = [r for r in doc["rows"] if r["beta_deg"] == 15.0]
-    spur = [r for r in doc["rows"] if r["id"] == "z28_x+0.00_rim3.00_b5.0"]
-    assert len(helical) == 1 and len(spur) == 1 and helical[0]["c3d_mid_m2_per_N"] != spur[0]["c3d_mid_m2_per_N"]
+        assert row["n_dofs"] > 10_000 and row["slices"] >= 1
+        for ld in row["loads"]:
+            ratio = ld["independent_unmod"]["k0_N_per_m"] / ld["fe3d_unmod"]["k0_N_per_m"]
+            # Band with sources: the fast model's k0 holds within ±2.5 % of the 2-D plane-strain FE
+            # (issue 17's statement of the calibration), and a face of finite width is at most as soft
+            # as plane stress: the bending part of the compliance grows by <= 1/(1 − ν²) = 1.099
+            # (ν = 0.3). So 0.975 <= k0_fast / k0_fe3d <= 1.099 × 1.025 = 1.127.
+            # Measured (b/m = 3, both loads): 1.071, 1.075 (z = 18) and 1.041, 1.042 (z = 35).
+            assert 0.975 <= ratio <= 1.127, (row["id"], ld["w_N_per_mm"], ratio)
+            for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
+                assert ld[f"{model}_relieved"]["ppte_um"] < ld[f"{model}_unmod"]["ppte_um"], (row["id"], model)
+            # a higher load deflects more: the PPTE of the unmodified pair grows with the load
+        assert row["loads"][1]["fe3d_unmod"]["ppte_um"] > row["loads"][0]["fe3d_unmod"]["ppte_um"]
+    assert (tmp_path / "s14_fe3d_population.png").stat().st_size > 10_000
     lines = (tmp_path / "rows.jsonl").read_text().splitlines()
-    assert len(lines) == 3 and (tmp_path / "table.md").read_text().count("\n") == 5
+    assert len(lines) == 2
     r = _run(tmp_path)  # resumes: nothing recomputed, nothing appended
     assert (tmp_path / "rows.jsonl").read_text().splitlines() == lines
-    assert r.stdout.strip().splitlines()[-1].startswith("3/3 gears")
+    assert r.stdout.strip().splitlines()[-1].startswith("2/2 gears")
