@@ -1,41 +1,61 @@
-"""Population of gears against the 3-D FE reference (issue 17, item 6) — SCAFFOLD.
+"""Population validation of the fast model against the 3-D FE reference (issue 17, items 6 and 8).
 
-What it does now, per gear of the population (variants of the kahraman1997 pinion: teeth z,
-profile shift x, rim thickness s_R/m below the root circle, face width b/m, helix angle β
-(right-hand pinion, the spec's module, pressure angle and thickness then normal); pinion = gear):
+Population (:func:`population`): 32 spur pairs, pinion = gear (one table per gear serves both, so the
+3-D build is paid once; unequal pairs are not covered), variants of the kahraman1997 pinion
+(m = 3 mm, α = 20°, steel E = 206 GPa, ν = 0.3, hob tip radius 0.25 m) over the axes
+z ∈ {18, 25, 35, 50, 70}, profile shift x ∈ {−0.2, 0, 0.25, 0.5} (raised above the undercut limit
+where needed: z = 18), dedendum h_f/m ∈ {1.25, 1.40} (the root circle d_f = m(z + 2x − 2h_f)), rim
+thickness s_R/m ∈ {1.2, 2, 3, 5} below the root circle (the bore d_i = d_f − 2 s_R m; 1.2 is a thin
+rim), face width b/m ∈ {3, 6, 10, 20}, each gear at two load intensities F_bn/b = 120 and 360 N/mm.
+Helix angle: β = 0 only for the k0 / PPTE comparison (``--stiffness fe3d`` refuses helical pairs in
+this version); four helical segments (β = 15°, 30°) keep the scaffold's c3d/c2d thin-slice check.
 
-- the 3-D segment (gearmod.compliance.fe3d, coarse mesh) under a uniform line load over the face at
-  the root, middle and tip of the roll grid: the mid-face compliance c3d and the face-end / mid-face
-  ratio (:func:`gearmod.compliance.fe3d.depth_line_load_compliance`);
-- the 2-D segment with the same section and boundary conditions in plane strain, c2d
-  (:func:`gearmod.compliance.fe3d.segment_compliance_2d`): c3d / c2d is the 3-D effect at this width;
-  for a helical gear c2d is the transverse section's and c3d the helical segment's normal
-  compliance per unit face width, so c3d / c2d tests the kernel's thin-slice assumption (the
-  transverse section's compliance taken as a slice's normal one, docs/theory.md#helical-contact);
-- full mode only: the face-coupling fit of studies/fe3d_face_coupling.py for this gear (β, ℓ₁, ℓ₂ at
-  the three profile positions), against the shipped fit (gearmod/compliance/data/face_coupling.json).
+Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half (16 + 16). The
+lattice puts every level of every axis in both halves (tests/studies/test_s14.py checks it).
 
-What it does NOT do yet (the issue's targets, not claimed): the fast model's k0 and PPTE against
-the 3-D reference with the coupled solve (``--stiffness fe3d`` does not exist yet), the
-face-coupling fit of helical gears (full mode fits β = 0 gears only), a relieved design, the split
-into a fit half and a held-out half.
+Per gear and load, the converged evaluation of four models at the same slices S = min(10, ⌊b/d⌋)
+(``fe3d_pair.max_face_cells``: Δz ≥ the reference depth d, the fe3d tables' requirement), through the
+library API (ContactModel.evaluate_rows, as ``gearmod analyze --stiffness ...`` builds its model):
+``stiffness="fe3d"`` (the 3-D reference: coupled complementarity solve over the flank grid, the
+TABLE_MESH coarse tables), ``stiffness="fe"`` (2-D whole-gear plane strain FE, a diagnostic: fast − fe
+is the fast model's 2-D calibration error, fe − fe3d the 3-D effect), the fast model with independent
+slices and with ``face_coupling="elastic"``; each unmodified and with the relieved design of
+:func:`relieved` (linear tip relief C_a = δ̄ over the roll length (ε_α − 1) p_b from the tip on both
+gears plus crowning C_β = δ̄/2, δ̄ = W/k0 of the unmodified fast model at that load).
 
-JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``,
-``n_ok``, ``rows`` (per gear: id, z, x, rim, b_over_m, beta_deg, contact_ratio (ε_γ), T, n_dofs, solver, roll_rad,
-c3d_mid_m2_per_N, c2d_strain_m2_per_N, c3d_over_c2d, end_over_mid, full mode face_coupling, t_s;
-or error), ``c3d_over_c2d_range``.
+Reported (:func:`summary`): per half and fast model, the maximum over gears and loads of |Δk0|/k0
+(target ≤ 3 %) and |ΔPPTE| (target ≤ 5 % of the unmodified fe3d PPTE or ≤ 0.1 µm), the gears missing
+a target. No correction is fitted (the summary's ``correction`` is null): see docs/REPRODUCTION.md
+(s14 rows) for why and for the numbers.
 
-Resumable: every finished gear is one line of ``rows.jsonl`` in the output folder; a rerun skips the
-gears already there (``--fresh`` starts over). Writes ``table.md`` and ``s14_fe3d_population.json``.
+Mesh: ``--mesh REFINE:LAYERS`` rebuilds the tables on a finer mesh for a convergence check of the
+pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another ``--out``).
 
-Run: ``PYTHONPATH=. nice -n 15 python studies/s14_fe3d_population.py [--quick] [--out DIR]``
-(``--quick``: 3 gears, one helical, coarse mesh, b/m = 5, about a minute on the 2-core machine).
+JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``, ``n_ok``,
+``axes``, ``targets``, ``correction`` (null), ``width_effect_diagnostic`` (:func:`width_effect`),
+``summary`` (per half and the held-out gears without thin rims: ``n_gears``, ``n_in_calibration_range``
+and per model_design (models independent, elastic and the diagnostic fe)
+``max_abs_dk0_rel``, ``mean_dk0_rel``, ``max_abs_dppte_um``, ``max_abs_dppte_rel_unmod``, ``fail_k0``,
+``fail_ppte``), ``rows`` (per gear: the axes, ``half``, ``slices``, ``contact_ratio``,
+``rim_ratio_rf_over_ri``, ``calibration_in_range`` / ``calibration_warnings`` (the fast model's fit
+range, gearmod.compliance.calibration), ``n_dofs``, ``T``, ``mesh``, ``t_s`` and ``loads``: per load
+``w_N_per_mm``, ``torque_Nm``, ``W_N``, ``relief_um`` and per model_design ``k0_N_per_m``, ``ppte_um``,
+``ste_mean_um``; or ``error``), ``errors`` (per gear and load the relative k0 and PPTE errors),
+``segment_rows`` (the helical c3d/c2d rows of the scaffold).
+
+Resumable: every finished gear is one line of ``rows.jsonl`` (helical segments: ``segment_rows.jsonl``)
+in the output folder; a rerun skips the gears already there (``--fresh`` starts over). Writes
+``table.md``, ``s14_fe3d_population.png`` (fast vs fe3d k0 and PPTE, fit half open, held-out filled)
+and ``s14_fe3d_population.json``.
+
+Run: ``GEARMOD_CACHE=... PYTHONPATH=. taskset -c 1 nice -n 10 python studies/s14_fe3d_population.py
+[--quick] [--out DIR] [--gears 0,5] [--mesh 1.5:6] [--no-segments]`` (``--quick``: gears 0 and 1 at
+b/m = 3, one per half, about 20 s).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import json
 import math
 import sys
@@ -89,8 +109,8 @@ def population() -> list[dict]:
         x_level = x
         if lo > X_LEVELS[0]:  # map the levels onto [x_min + 0.02, X_max] (order and distinctness kept)
             x = round(lo + (x - X_LEVELS[0]) * (X_LEVELS[-1] - lo) / (X_LEVELS[-1] - X_LEVELS[0]), 3)
-        out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=x, x_level=x_level, hf=hf, sR=SR_LEVELS[(3 * (j // 4) + j + 1 + s) % 4],
-                        b_over_m=B_LEVELS[(j + s) % 4]))
+        out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=x, x_level=x_level, hf=hf,
+                        sR=SR_LEVELS[(3 * (j // 4) + j + 1 + s) % 4], b_over_m=B_LEVELS[(j + s) % 4]))
     return out
 
 
@@ -245,6 +265,7 @@ def errors(row: dict) -> list[dict]:
     return out
 
 
+THIN_RIM_RATIO = 1.1  # r_f / r_i below it: a thin rim (the diagnostic subset of summary())
 FAST = ("independent", "elastic")  # the fast model's two face couplings (the "fe" rows are diagnostics)
 K0_TARGET = 0.03  # issue 17 item 6: k0 within 3 %
 PPTE_TARGET_REL, PPTE_TARGET_UM = 0.05, 0.1  # |ΔPPTE| ≤ 5 % of the unmodified PPTE or ≤ 0.1 µm
@@ -252,11 +273,15 @@ PPTE_TARGET_REL, PPTE_TARGET_UM = 0.05, 0.1  # |ΔPPTE| ≤ 5 % of the unmodifie
 
 def summary(rows: list[dict]) -> dict:
     """Per half and fast model: the maxima over gears and loads of |Δk0|/k0 and |ΔPPTE| (µm and
-    relative to the unmodified fe3d PPTE), unmodified and relieved; the gears failing a target."""
+    relative to the unmodified fe3d PPTE), unmodified and relieved; the gears failing a target.
+    Also the held-out gears without the thin rims (r_f/r_i ≥ THIN_RIM_RATIO), a stated diagnostic subset:
+    the fast model's rim term is calibrated for r_f/r_i ≥ 1.262 (gearmod/compliance/data/calibration.json)
+    and fails far outside it (results in docs/REPRODUCTION.md)."""
     out = {}
-    for half in ("fit", "held-out"):
-        rs = [r for r in rows if r["half"] == half and "error" not in r]
-        h = {"n_gears": len(rs)}
+    for half in ("fit", "held-out", "held-out, r_f/r_i >= 1.1"):
+        rs = [r for r in rows if r["half"] == half.split(",")[0] and "error" not in r
+              and (r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO or "r_f" not in half)]
+        h = {"n_gears": len(rs), "n_in_calibration_range": sum(bool(r["calibration_in_range"]) for r in rs)}
         for name in FAST + ("fe",):
             for lab in ("unmod", "relieved"):
                 es = [(r["id"], e["w_N_per_mm"], e[f"{name}_{lab}"]) for r in rs for e in errors(r)]
@@ -286,7 +311,8 @@ def variant(p: dict):
 
     Standard rack proportions (assumption, not the case's), m, α the normal ones, m_t = m / cos β:
     tip d_a = m_t z + 2m(1 + x), root d_f = m_t z − 2m(1.25 − x), normal tooth thickness on the
-    reference circle s = m(π/2 + 2x tan α), bore d_i = d_f − 2 (rim + 0.5) m (the segment's
+    reference circle s = m(π/2 + 2x tan α) − j/2 (j = BACKLASH_M: the zero-backlash β = 30° pair
+    failed the backlash check on rounding), bore d_i = d_f − 2 (rim + 0.5) m (the segment's
     clamped rim face lies ``rim`` modules below the root circle, inside the bore's material),
     centre distance from the transverse operating pressure angle
     inv α_wt = inv α_t + 2 tan α (x₁ + x₂)/(z₁ + z₂) (β = 0: the spur values as before)."""
@@ -302,7 +328,7 @@ def variant(p: dict):
     df = m * (z - 2.5 + 2 * x) if beta == 0.0 else mt * z - 2 * m * (1.25 - x)
     da = m * (z + 2 + 2 * x) if beta == 0.0 else mt * z + 2 * m * (1 + x)
     g = dataclasses.replace(g0, teeth=z, tip_diameter_m=da, root_diameter_m=df,
-                            thickness_m=m * (math.pi / 2 + 2 * x * math.tan(alpha)),
+                            thickness_m=m * (math.pi / 2 + 2 * x * math.tan(alpha)) - BACKLASH_M / 2,
                             bore_diameter_m=df - 2 * (p["rim"] + 0.5) * m, face_width_m=p["b_over_m"] * m,
                             addendum_modification_m=None)
 
@@ -353,6 +379,44 @@ def run_segment(p: dict, quick: bool) -> dict:
 
 
 
+def width_effect(rows: list[dict]) -> dict | None:
+    """The 3-D width effect, fitted on the fit half only: k0_fe / k0_fe3d − 1 = a + c m/b (least squares
+    over the fit half's gears and loads; the face ends of a finite face are softer than plane strain, so
+    the effect is expected to fall as m/b — an assumed form, not from a source), and the fast model's
+    held-out k0 error if divided by that factor: a DIAGNOSTIC of how much of the fast model's error is the
+    3-D width effect (applied to k0 only, not to the PPTE, not wired into the model, not shipped)."""
+    def pts(half):
+        out = []
+        for r in rows:
+            if r["half"] != half or "error" in r:
+                continue
+            for ld in r["loads"]:
+                out.append((1.0 / r["b_over_m"], ld["fe_unmod"]["k0_N_per_m"] / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+                            ld["independent_unmod"]["k0_N_per_m"] / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+                            r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO, r["id"]))
+        return out
+
+    fit, held = pts("fit"), pts("held-out")
+    if len({p[0] for p in fit}) < 2 or not held:
+        return None
+    x = np.array([p[0] for p in fit])
+    y = np.array([p[1] for p in fit])
+    (a, c), *_ = np.linalg.lstsq(np.c_[np.ones_like(x), x], y, rcond=None)
+    corr = [(1.0 + p[2]) / (1.0 + a + c * p[0]) - 1.0 for p in held]
+    thick = [e for e, p in zip(corr, held, strict=True) if p[3]]
+    return {"form": "k0_fe / k0_fe3d - 1 = a + c m/b", "a": float(a), "c": float(c),
+            "b_over_m_range": [float(1.0 / x.max()), float(1.0 / x.min())],
+            "fit_residual_max": float(np.abs(a + c * x - y).max()),
+            "held_out_max_abs_dk0_rel_raw": max(abs(p[2]) for p in held),
+            "held_out_max_abs_dk0_rel_width_corrected": max(abs(e) for e in corr),
+            "held_out_no_thin_rim_max_abs_dk0_rel_raw": max((abs(p[2]) for p in held if p[3]), default=None),
+            "held_out_no_thin_rim_max_abs_dk0_rel_width_corrected": max((abs(e) for e in thick), default=None)}
+
+
+def _pct(v) -> str:
+    return "—" if v is None else f"{100 * v:.2f} %"
+
+
 def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
     out = ["# s14 — fast model against the 3-D FE reference (issue 17 item 6)", "",
            "Per gear and load: Δk0 = k0_fast / k0_fe3d − 1 [%] and ΔPPTE = PPTE_fast − PPTE_fe3d [µm], "
@@ -368,11 +432,11 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
                        f"| | | | error: {r['error']} | | | | | | | |")
             continue
         for ld, e in zip(r["loads"], errors(r), strict=True):
-            def k(n):
+            def k(n, e=e):
                 return ", ".join(f"{100 * e[f'{n}_{lab}']['dk0_rel']:+.2f}{'' if e[f'{n}_{lab}']['ok_k0'] else '*'}"
                                  for lab in ("unmod", "relieved"))
 
-            def pp(n):
+            def pp(n, e=e):
                 return ", ".join(f"{e[f'{n}_{lab}']['dppte_um']:+.3f}{'' if e[f'{n}_{lab}']['ok_ppte'] else '*'}"
                                  for lab in ("unmod", "relieved"))
             out.append(f"| {r['id']} | {r['half']} | {r['z']} | {r['x']:+.3f} | {r['hf']:.2f} | {r['sR']:.1f} "
@@ -386,12 +450,22 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
             "[%] | gears missing k0 | gears missing PPTE |", "|---|---|---|---|---|---|---|---|---|"]
     for half, h in summ.items():
         for key, v in h.items():
-            if key == "n_gears":
+            if key.startswith("n_"):
                 continue
             name, lab = key.split("_")
             out.append(f"| {half} ({h['n_gears']}) | {name} | {lab} | {100 * v['max_abs_dk0_rel']:.2f} "
                        f"| {100 * v['mean_dk0_rel']:+.2f} | {v['max_abs_dppte_um']:.3f} "
                        f"| {100 * v['max_abs_dppte_rel_unmod']:.1f} | {len(v['fail_k0'])} | {len(v['fail_ppte'])} |")
+    we = width_effect(rows)
+    if we:
+        out += ["", "## Diagnostic: the 3-D width effect (fitted on the fit half; not a shipped correction)", "",
+                f"k0_fe / k0_fe3d − 1 = a + c m/b: a = {100 * we['a']:+.2f} %, c = {100 * we['c']:.2f} % "
+                f"(b/m {we['b_over_m_range'][0]:g}–{we['b_over_m_range'][1]:g}, fit residual ≤ "
+                f"{100 * we['fit_residual_max']:.2f} %). Held-out max |Δk0| of the fast model (independent): raw "
+                f"{100 * we['held_out_max_abs_dk0_rel_raw']:.2f} %, divided by the width factor "
+                f"{100 * we['held_out_max_abs_dk0_rel_width_corrected']:.2f} %; without the thin rims "
+                f"(r_f/r_i < {THIN_RIM_RATIO}) {_pct(we['held_out_no_thin_rim_max_abs_dk0_rel_raw'])} → "
+                f"{_pct(we['held_out_no_thin_rim_max_abs_dk0_rel_width_corrected'])}."]
     if seg_rows:
         out += ["", "## Helical segments: c3d / c2d (the thin-slice check; no pair solve)", "",
                 "| gear | z | x | rim/m | b/m | β [°] | DOFs | c3d/c2d root, mid, tip | end/mid root, mid, tip |",
@@ -532,7 +606,8 @@ def main(argv=None) -> int:
         "axes": {"z": Z_LEVELS, "x": X_LEVELS, "hf_over_m": HF_LEVELS, "sR_over_m": SR_LEVELS, "b_over_m": B_LEVELS,
                  "load_N_per_mm": LOADS_N_PER_MM},
         "targets": {"k0_rel": K0_TARGET, "ppte_rel_unmod": PPTE_TARGET_REL, "ppte_um": PPTE_TARGET_UM},
-        "correction": None, "summary": summ, "rows": rows, "errors": {r["id"]: errors(r) for r in ok},
+        "correction": None, "width_effect_diagnostic": width_effect(rows), "summary": summ, "rows": rows,
+        "errors": {r["id"]: errors(r) for r in ok},
         "segment_rows": seg_rows})
     print(f"{len(ok)}/{len(rows)} gears; table in {out / 'table.md'}")
     return 0 if ok else 1

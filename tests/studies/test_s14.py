@@ -71,7 +71,12 @@ def test_s14_quick_and_resume(tmp_path):
     doc = json.loads((tmp_path / "s14_fe3d_population.json").read_text())
     assert doc["n_gears"] == doc["n_ok"] == 2
     assert {r["half"] for r in doc["rows"]} == {"fit", "held-out"}
-    assert set(doc["summary"]) == {"fit", "held-out"} and doc["summary"]["held-out"]["n_gears"] == 1
+    summ = doc["summary"]
+    assert set(summ) == {"fit", "held-out", "held-out, r_f/r_i >= 1.1"} and summ["held-out"]["n_gears"] == 1
+    # the held-out maximum is the held-out gear's own worst load (one gear per half in quick mode)
+    held = next(r for r in doc["rows"] if r["half"] == "held-out")
+    worst = max(abs(e["independent_unmod"]["dk0_rel"]) for e in doc["errors"][held["id"]])
+    assert summ["held-out"]["independent_unmod"]["max_abs_dk0_rel"] == pytest.approx(worst, rel=1e-12)
     for row in doc["rows"]:
         assert row["n_dofs"] > 10_000 and row["slices"] >= 1
         for ld in row["loads"]:
