@@ -447,7 +447,7 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
                        f"| {pp('independent')} | {pp('elastic')} | {pp('fe')} |")
     out += ["", "## Maxima over gears and loads", "",
             "| half | model | design | max abs Δk0 [%] | mean Δk0 [%] | max abs ΔPPTE [µm] | max abs ΔPPTE / PPTE_u "
-            "[%] | gears missing k0 | gears missing PPTE |", "|---|---|---|---|---|---|---|---|---|"]
+            "[%] | gear-loads missing k0 | gear-loads missing PPTE |", "|---|---|---|---|---|---|---|---|---|"]
     for half, h in summ.items():
         for key, v in h.items():
             if key.startswith("n_"):
@@ -483,45 +483,62 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
 
 
 def figure(rows: list[dict], path: Path) -> None:
-    """fast vs fe3d k0 (unmodified) and PPTE (unmodified and relieved), fit half open, held-out filled."""
+    """Fast vs fe3d: k0 (unmodified), k0_fast / k0_fe3d against b/m (thin rims r_f/r_i < THIN_RIM_RATIO
+    marked ×; the 2-D fe as a diagnostic), PPTE (unmodified and relieved); fit half open, held-out filled.
+    Unmodified, the elastic and independent couplings coincide (uniform load along the face)."""
     from _common import plt as _plt
+    from matplotlib.lines import Line2D
 
     plt = _plt()
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.8))
     for r in rows:
         if "error" in r:
             continue
         fill = r["half"] == "held-out"
+        thin = r["rim_ratio_rf_over_ri"] < THIN_RIM_RATIO
         for ld in r["loads"]:
-            kf = ld["fe3d_unmod"]["k0_N_per_m"] / 1e6
-            for name, mk in (("independent", "o"), ("elastic", "s")):
-                c = "C0" if name == "independent" else "C1"
-                ax[0].plot(kf, ld[f"{name}_unmod"]["k0_N_per_m"] / 1e6, mk, mfc=c if fill else "none", mec=c, ms=5)
+            kf = ld["fe3d_unmod"]["k0_N_per_m"]
+            for name, mk, c in (("independent", "o", "C0"), ("elastic", "s", "C1")):
+                ax[0].plot(kf / 1e6, ld[f"{name}_unmod"]["k0_N_per_m"] / 1e6, mk, mfc=c if fill else "none", mec=c,
+                           ms=5)
                 for lab, c2 in (("unmod", c), ("relieved", "C2" if name == "independent" else "C3")):
-                    ax[1].plot(ld[f"fe3d_{lab}"]["ppte_um"], ld[f"{name}_{lab}"]["ppte_um"], mk,
+                    ax[2].plot(ld[f"fe3d_{lab}"]["ppte_um"], ld[f"{name}_{lab}"]["ppte_um"], mk,
                                mfc=c2 if fill else "none", mec=c2, ms=5)
-    for a, lab in ((ax[0], "k0 [N/µm]"), (ax[1], "PPTE [µm]")):
+            x = r["b_over_m"] * (1.0 + 0.03 * (ld["w_N_per_mm"] > LOADS_N_PER_MM[0]))
+            ax[1].plot(x, ld["independent_unmod"]["k0_N_per_m"] / kf, "x" if thin else "o",
+                       mfc="C0" if fill else "none", mec="C0", color="C0", ms=6)
+            ax[1].plot(x, ld["fe_unmod"]["k0_N_per_m"] / kf, "^", mfc="C4" if fill else "none", mec="C4", ms=5)
+    for a, lab in ((ax[0], "k0 [N/µm]"), (ax[2], "PPTE [µm]")):
         lo, hi = a.get_xlim()
         xx = np.array([min(lo, a.get_ylim()[0]), max(hi, a.get_ylim()[1])])
         a.plot(xx, xx, "k-", lw=0.8)
-        if a is ax[0]:
-            a.fill_between(xx, 0.97 * xx, 1.03 * xx, color="0.85", zorder=0, label="±3 %")
         a.set_xlabel(f"3-D FE reference (--stiffness fe3d) {lab}")
         a.set_ylabel(f"fast model {lab}")
-    from matplotlib.lines import Line2D
-
+    ax[1].set_xscale("log")
+    ax[1].minorticks_off()
+    ax[1].set_xticks(B_LEVELS, [f"{b:g}" for b in B_LEVELS])
+    ax[1].axhspan(1 - K0_TARGET, 1 + K0_TARGET, color="0.85", zorder=0)
+    ax[1].axhline(1.0, color="k", lw=0.8)
+    ax[1].set_xlabel("face width b/m (two loads side by side)")
+    ax[1].set_ylabel("k0 / k0_fe3d (unmodified)")
+    ax[1].set_title("k0 ratio; grey: the ±3 % target")
+    ax[1].legend(handles=[Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="fast model (ind.)"),
+                          Line2D([], [], ls="", marker="x", color="C0",
+                                 label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO}"),
+                          Line2D([], [], ls="", marker="^", mec="C4", mfc="C4", label="2-D FE (fe), diagnostic")],
+                 fontsize=7, loc="lower left")
     h = [Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="independent slices"),
          Line2D([], [], ls="", marker="s", mec="C1", mfc="C1", label="face_coupling=elastic"),
          Line2D([], [], ls="", marker="o", mec="k", mfc="none", label="fit half (open)"),
          Line2D([], [], ls="", marker="o", mec="k", mfc="k", label="held-out half (filled)")]
     ax[0].legend(handles=h, fontsize=7, loc="upper left")
     ax[0].set_title("k0, unmodified, both loads")
-    ax[1].legend(handles=[Line2D([], [], ls="", marker="o", mec=c, mfc=c, label=t) for c, t in
+    ax[2].legend(handles=[Line2D([], [], ls="", marker="o", mec=c, mfc=c, label=t) for c, t in
                           (("C0", "unmodified, ind."), ("C1", "unmodified, ela."), ("C2", "relieved, ind."),
                            ("C3", "relieved, ela."))], fontsize=7, loc="upper left")
-    ax[1].set_title("PPTE, both loads")
+    ax[2].set_title("PPTE, both loads")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
