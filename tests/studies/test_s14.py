@@ -81,12 +81,13 @@ def test_s14_quick_and_resume(tmp_path):
         assert row["n_dofs"] > 10_000 and row["slices"] >= 1
         for ld in row["loads"]:
             ratio = ld["independent_unmod"]["k0_N_per_m"] / ld["fe3d_unmod"]["k0_N_per_m"]
-            # Band with sources: the fast model's k0 holds within ±2.5 % of the 2-D plane-strain FE
-            # (issue 17's statement of the calibration), and a face of finite width is at most as soft
-            # as plane stress: the bending part of the compliance grows by <= 1/(1 − ν²) = 1.099
-            # (ν = 0.3). So 0.975 <= k0_fast / k0_fe3d <= 1.099 × 1.025 = 1.127.
+            # Band: (1) the fast model's k0 against the 2-D plane-strain FE, within ±3 % on these two gears
+            # (issue 17 states ±2.5 % out of sample except thin rims; this study's fe diagnostic measures
+            # +2.6, +2.8 % (z = 18) and −2.3 % (z = 35)); (2) a face of finite width is at most as soft as
+            # plane stress: the elastic compliance grows by <= 1/(1 − ν²) = 1.099 (ν = 0.3), and the 3-D
+            # reference is not stiffer than plane strain. So 0.97 <= k0_fast / k0_fe3d <= 1.099 × 1.03.
             # Measured (b/m = 3, both loads): 1.071, 1.075 (z = 18) and 1.041, 1.042 (z = 35).
-            assert 0.975 <= ratio <= 1.127, (row["id"], ld["w_N_per_mm"], ratio)
+            assert 0.97 <= ratio <= 1.099 * 1.03, (row["id"], ld["w_N_per_mm"], ratio)
             for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
                 assert ld[f"{model}_relieved"]["ppte_um"] < ld[f"{model}_unmod"]["ppte_um"], (row["id"], model)
             # a higher load deflects more: the PPTE of the unmodified pair grows with the load
