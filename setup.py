@@ -6,7 +6,9 @@ gearmod._ext.problem_path, the problems' per-call decode and checks). A failed c
 no silent pure-Python fallback in production (the NumPy twin is a test oracle).
 """
 
+import ctypes.util
 import hashlib
+import platform
 from pathlib import Path
 
 from Cython.Build import cythonize
@@ -22,6 +24,21 @@ def _source_hash() -> str:
     return h.hexdigest()[:16]
 
 
+def _libmvec() -> bool:
+    """glibc's vector math library is there (Linux x86-64, glibc >= 2.22): the kernel's Hertz
+    logarithms may use its AVX2 log, chosen at run time on CPUs that have AVX2 (lsa_kernel gm_vlog)."""
+    if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
+        return False
+    lib, ver = platform.libc_ver()
+    try:
+        if lib != "glibc" or tuple(int(v) for v in ver.split(".")[:2]) < (2, 22):
+            return False
+    except ValueError:
+        return False
+    return ctypes.util.find_library("mvec") is not None
+
+
+MVEC = _libmvec()
 MACROS = [("GEARMOD_SRC_HASH", f'"{_source_hash()}"')]
 
 extensions = [
@@ -30,9 +47,11 @@ extensions = [
         ["cython_ext/lsa_kernel.pyx"],
         # OpenMP parallelises the batch over designs
         # (docs/architecture.md#building-the-kernel: without -fopenmp prange is serial)
+        # no -march: the AVX2 vector log is one function with a target attribute, used only
+        # where the CPU has AVX2 (cython_ext/lsa_kernel.pyx gm_vlog)
         extra_compile_args=["-O3", "-fopenmp"],
-        extra_link_args=["-fopenmp"],
-        define_macros=MACROS,
+        extra_link_args=["-fopenmp"] + (["-lmvec"] if MVEC else []),
+        define_macros=MACROS + ([("GEARMOD_MVEC", "1")] if MVEC else []),
     ),
     Extension(
         "gearmod._ext.problem_path",

@@ -57,6 +57,63 @@ from cython.parallel cimport parallel, prange
 from libc.math cimport fabs, floor, log, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
 
+cdef extern from *:
+    """
+    /* Natural log of n doubles for the Hertz linearisation (_linearise). glibc's libmvec
+       _ZGVdN4v_log (AVX2, four per call; a short tail is padded with 1.0, so every value of a
+       call goes through the same routine) for n >= gm_vlog_min when the build links libmvec
+       (GEARMOD_MVEC, setup.py: Linux x86-64 glibc) AND the CPU has AVX2
+       (__builtin_cpu_supports, checked once at import); otherwise the C library's scalar log. No -march flag: only this function is compiled
+       for AVX2 (target attribute), and it runs only on a CPU that has it. */
+    #include <math.h>
+    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
+    #include <immintrin.h>
+    __m256d _ZGVdN4v_log(__m256d);
+    static int gm_vlog_on = 0;
+    static int gm_vlog_avail(void) { __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0; }
+    __attribute__((target("avx2"))) static void gm_vlog_avx2(int n, double* x) {
+        /* the arguments are read one by one (the empty asm keeps gcc from merging them into a
+           vector load): they were just stored one by one, and a wide load of narrow stores
+           stalls store forwarding (measured: ~20 ns a call) */
+        int i = 0, r;
+        double a0, a1, a2, a3;
+        __m256d v;
+        __m128d lo, hi;
+        for (; i + 4 <= n; i += 4) {
+            a0 = x[i]; a1 = x[i + 1]; a2 = x[i + 2]; a3 = x[i + 3];
+            __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2), "+x"(a3));
+            _mm256_storeu_pd(x + i, _ZGVdN4v_log(_mm256_set_pd(a3, a2, a1, a0)));
+        }
+        r = n - i;
+        if (r > 0) {
+            a0 = x[i];
+            a1 = r > 1 ? x[i + 1] : 1.0;
+            a2 = r > 2 ? x[i + 2] : 1.0;
+            __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2));
+            v = _ZGVdN4v_log(_mm256_set_pd(1.0, a2, a1, a0));
+            lo = _mm256_castpd256_pd128(v);
+            hi = _mm256_extractf128_pd(v, 1);
+            _mm_storel_pd(x + i, lo);
+            if (r > 1) _mm_storeh_pd(x + i + 1, lo);
+            if (r > 2) _mm_storel_pd(x + i + 2, hi);
+        }
+    }
+    #else
+    static int gm_vlog_on = 0;
+    static int gm_vlog_avail(void) { return 0; }
+    static void gm_vlog_avx2(int n, double* x) { (void)n; (void)x; }
+    #endif
+    static const int gm_vlog_min = 4;  /* fewer: the scalar log (a vector call costs about three) */
+    static void gm_vlog(int n, double* x) {
+        int i;
+        if (gm_vlog_on && n >= gm_vlog_min) { gm_vlog_avx2(n, x); return; }
+        for (i = 0; i < n; i++) x[i] = log(x[i]);
+    }
+    """
+    int gm_vlog_on
+    int gm_vlog_avail() nogil
+    void gm_vlog(int n, double* x) noexcept nogil
+
 from gearmod import status as _st
 from gearmod.design_batch import N_KINDS, ROW_LENGTH
 
@@ -77,6 +134,7 @@ cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
 cdef int LCP_MAXIT = 200
 cdef double GAP_TOL = 1e-12
+gm_vlog_on = gm_vlog_avail()  # the vector log wherever the build and the CPU have it (_vector_log)
 PL_MAXIT = 200  # piecewise-linear Newton cap (a test may lower it: evaluate_*(_pl_maxit=...))
 SOLVERS = ("springs", "coupled")
 
@@ -96,7 +154,7 @@ cdef struct Design:
     double eim2, eil2, eiim2, eiil2, hs2
     int tk1, rk1, tk2, rk2, ek1, ek2
     double tip1, tip2, b1, b2
-    double itl1, irl1, itl2, irl2  # 1 / relief lengths (0: no relief), for the phased path
+    double itl1, irl1, itl2, irl2  # 1 / relief lengths (0: no relief), set by _crown
 
 
 cdef struct Mesh:
@@ -107,8 +165,8 @@ cdef struct Mesh:
     int solver  # SOLVER_SPRINGS or SOLVER_COUPLED
     int pl_maxit
     int phased  # 1: gap0 .. kind are (M, J, Su) (a per-slice phase, helical), 0: (M, J)
-    const int* voff  # phased: (M + 1,) offsets into vq of each position's springs inside the window
-    const int* vq  # phased: their mesh index (kJ + j) Su + s, in (j, s) order
+    const int* voff  # (M + 1,) offsets into vq of each position's entries inside the window
+    const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
     const double* gap0
     const double* roll1
     const double* roll2
@@ -146,6 +204,8 @@ cdef struct Work:
     double* ilam  # 1 / lam
     double* wil  # weight / lam
     double* wt  # weight (multiplicity) of each spring
+    double* f0  # the loads the set-up's linearisation starts from (warm start or W/S)
+    double* fl  # the logarithms of a linearisation (_linearise)
     int* slot
     int* mi  # mesh-array index of each spring (kJ + j; phased (kJ + j) Su + s)
     # coupled
@@ -178,23 +238,11 @@ cdef inline double _clip01(double u) noexcept nogil:
     return u
 
 
-cdef inline double _relief(double eps, double ts, double ta, double tip, double rs, double rm,
-                           double re, int tk, int rk) noexcept nogil:
-    """Tip + root relief [m] at roll angle eps (gearmod/modifications.py)."""
-    cdef double out = 0.0
-    cdef double tl = tip - ts
-    cdef double rl = rs - re
-    if tl > 0.0:
-        out = out + ta * _pow_k(_clip01((eps - ts) / tl), tk)
-    if rl > 0.0:
-        out = out + rm * _pow_k(_clip01((rs - eps) / rl), rk)
-    return out
-
-
 cdef inline double _relief_r(double eps, double ts, double ta, double itl, double rs, double rm, double irl,
                              int tk, int rk) noexcept nogil:
-    """_relief with the reciprocal lengths of the design (0: no relief); the phased path's (one
-    rounding away from _relief: the twin parity is 1e-9)."""
+    """Tip + root relief [m] at roll angle eps (gearmod/modifications.py), with the design's
+    reciprocal relief lengths itl, irl (0: no relief; one rounding away from the twin's division,
+    whose parity is 1e-9)."""
     cdef double out = 0.0
     if itl > 0.0:
         out = ta * _pow_k(_clip01((eps - ts) * itl), tk)
@@ -204,17 +252,16 @@ cdef inline double _relief_r(double eps, double ts, double ta, double itl, doubl
 
 
 cdef inline double _base_sep_r(const Mesh* m, int q, const Design* ds) noexcept nogil:
-    """_base_sep of the phased path (reciprocal relief lengths)."""
+    """Kinematic gap + pinion relief + gear relief of mesh entry q (reciprocal relief lengths)."""
     return m.gap0[q] \
         + _relief_r(m.roll1[q], ds.ts1, ds.ta1, ds.itl1, ds.rs1, ds.rm1, ds.irl1, ds.tk1, ds.rk1) \
         + _relief_r(m.roll2[q], ds.ts2, ds.ta2, ds.itl2, ds.rs2, ds.rm2, ds.irl2, ds.tk2, ds.rk2)
 
 
 cdef inline double _base_sep(const Mesh* m, int kj, const Design* ds) noexcept nogil:
-    """Kinematic gap + pinion relief + gear relief of slot entry kj = k*J + j."""
-    return m.gap0[kj] \
-        + _relief(m.roll1[kj], ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
-        + _relief(m.roll2[kj], ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
+    """Kinematic gap + pinion relief + gear relief of slot entry kj = k*J + j (the design's
+    reciprocal relief lengths, _crown: no division per position)."""
+    return _base_sep_r(m, kj, ds)
 
 
 cdef inline void _design(const double* row, const long* kinds, const double* kargs, Design* d) noexcept nogil:
@@ -247,13 +294,12 @@ cdef inline double _lead1(double z, double b, double cb, double eim, double eil,
 
 cdef inline void _crown(const Mesh* m, Design* d, Work* w) noexcept nogil:
     """Per solved slice: the lead separation of both gears (each on its own face) + MeshData.lead_gap_m.
-    For a phased mesh also the design's reciprocal relief lengths (_relief_r)."""
+    Also the design's reciprocal relief lengths (_relief_r), hoisted out of the position loop."""
     cdef int s
-    if m.phased:
-        d.itl1 = 1.0 / (d.tip1 - d.ts1) if d.tip1 - d.ts1 > 0.0 and d.ta1 != 0.0 else 0.0
-        d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
-        d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
-        d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
+    d.itl1 = 1.0 / (d.tip1 - d.ts1) if d.tip1 - d.ts1 > 0.0 and d.ta1 != 0.0 else 0.0
+    d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
+    d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
+    d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
     for s in range(m.Su):
         w.crown[s] = _lead1(m.fz1[s], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
             + _lead1(m.fz2[s], d.b2, d.cb2, d.eim2, d.eil2, d.eiim2, d.eiil2, d.hs2, d.ek2, -m.hand) \
@@ -311,13 +357,39 @@ cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
 
 
 # --------------------------------------------------------------------------- solver (a): springs
+cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, double floor_) noexcept nogil:
+    """The Hertz linearisation of springs 0..nv-1 at loads F: tangent compliance
+    λ = λ0 − κ(ln F + 1), its inverse, weight / λ, separation shifted by κ F; a load at or below
+    the floor takes the floor and the tabulated floor compliance (no log, no division). The
+    logarithms are taken together (gm_vlog: vectorised where available; twin: np.log)."""
+    cdef int i
+    cdef double f0, lam, il, kap = m.kappa
+    for i in range(nv):
+        f0 = F[i]
+        w.fl[i] = 1.0 if f0 <= floor_ else f0
+    gm_vlog(nv, w.fl)
+    for i in range(nv):
+        f0 = F[i]
+        if f0 <= floor_:
+            f0 = floor_
+            lam = m.lfl[w.mi[i]]
+            il = m.ilfl[w.mi[i]]
+        else:
+            lam = w.lam0[i] - kap * (w.fl[i] + 1.0)
+            il = 1.0 / lam
+        w.lam[i] = lam
+        w.es[i] = w.e[i] + kap * f0
+        w.ilam[i] = il
+        w.wil[i] = w.wt[i] * il
+
+
 cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm,
                         int* nv_out) noexcept nogil:
     """The springs of position k of a phased mesh (helical: gap, roll angles, compliance per
     slot AND slice, index (kJ + j) Su + s); the same quantities as the spur loop of
     _solve_springs, spring order (j, s) (twin: _separations with a phased mesh)."""
     cdef int J = m.J, Su = m.Su, j, s, q, nv = 0, t, js
-    cdef double ev, l0, f0, lam, il, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
+    cdef double ev, l0, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
     for t in range(m.voff[k], m.voff[k + 1]):  # the springs inside the window (precomputed list)
         q = m.vq[t]
         js = q - k * J * Su
@@ -331,23 +403,15 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
         w.lam0[nv] = l0
         w.wt[nv] = m.swt[s]
         if kap == 0.0:
-            lam = l0
-            il = m.ilfl[q]
             w.es[nv] = ev
+            w.lam[nv] = l0
+            w.ilam[nv] = m.ilfl[q]
+            w.wil[nv] = m.swt[s] * m.ilfl[q]
         else:
-            f0 = w.Fw[j * Su + s] if warm else Fref
-            if f0 <= floor_:
-                f0 = floor_
-                lam = m.lfl[q]
-                il = m.ilfl[q]
-            else:
-                lam = l0 - kap * (log(f0) + 1.0)
-                il = 1.0 / lam
-            w.es[nv] = ev + kap * f0
-        w.lam[nv] = lam
-        w.ilam[nv] = il
-        w.wil[nv] = m.swt[s] * il
+            w.f0[nv] = w.Fw[j * Su + s] if warm else Fref
         nv = nv + 1
+    if kap != 0.0:
+        _linearise(m, w, nv, w.f0, floor_)
     nv_out[0] = nv
 
 
@@ -458,48 +522,39 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
     extended-load fraction is accumulated directly).
     """
     cdef int J = m.J, Su = m.Su
-    cdef int j, s, i, it, nv = 0, kJ = k * J
+    cdef int j, s, i, it, nv = 0, kJ = k * J, t, kj
     cdef double base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
-    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
-    cdef double il, lfl, ilfl, dprev = INFINITY
+    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, lj, fm, l0, ev, kap = m.kappa
+    cdef double ilfl, dprev = INFINITY
     cdef double* tmp
     cdef bint converged = False
     cdef long st = 0
     if m.phased:
         _setup_phased(m, k, ds, W, w, warm, &nv)
     else:
-        for j in range(J):
-            if m.gap0[kJ + j] >= BIG_HALF:
-                continue
-            base = _base_sep(m, kJ + j, ds)
-            l0 = m.lam0[kJ + j]
-            lfl = m.lfl[kJ + j]
-            ilfl = m.ilfl[kJ + j]
+        for t in range(m.voff[k], m.voff[k + 1]):  # the slots inside the window (precomputed list)
+            kj = m.vq[t]
+            j = kj - kJ
+            base = _base_sep(m, kj, ds)
+            l0 = m.lam0[kj]
+            ilfl = m.ilfl[kj]
             for s in range(Su):
                 ev = base + w.crown[s]
                 w.slot[nv] = j
-                w.mi[nv] = kJ + j
+                w.mi[nv] = kj
                 w.e[nv] = ev
                 w.lam0[nv] = l0
                 w.wt[nv] = m.swt[s]
                 if kap == 0.0:
-                    lam = l0
-                    il = ilfl
                     w.es[nv] = ev
+                    w.lam[nv] = l0
+                    w.ilam[nv] = ilfl
+                    w.wil[nv] = m.swt[s] * ilfl
                 else:
-                    f0 = w.Fw[j * Su + s] if warm else Fref
-                    if f0 <= floor_:
-                        f0 = floor_
-                        lam = lfl
-                        il = ilfl
-                    else:
-                        lam = l0 - kap * (log(f0) + 1.0)
-                        il = 1.0 / lam
-                    w.es[nv] = ev + kap * f0
-                w.lam[nv] = lam
-                w.ilam[nv] = il
-                w.wil[nv] = m.swt[s] * il
+                    w.f0[nv] = w.Fw[j * Su + s] if warm else Fref
                 nv = nv + 1
+        if kap != 0.0:
+            _linearise(m, w, nv, w.f0, floor_)
     for it in range(HERTZ_MAXIT):
         d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0, m.pl_maxit, &st)
         diff = 0.0
@@ -514,19 +569,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
             converged = True
             break
         dprev = diff
-        for i in range(nv):
-            f0 = w.F[i]
-            if f0 <= floor_:  # at the floor: the tabulated floor compliance (no log, no division)
-                f0 = floor_
-                lam = m.lfl[w.mi[i]]
-                il = m.ilfl[w.mi[i]]
-            else:
-                lam = w.lam0[i] - kap * (log(f0) + 1.0)
-                il = 1.0 / lam
-            w.lam[i] = lam
-            w.es[i] = w.e[i] + kap * f0
-            w.ilam[i] = il
-            w.wil[i] = w.wt[i] * il
+        _linearise(m, w, nv, w.F, floor_)  # at the new loads
         tmp = w.Fold  # F becomes the previous iterate
         w.Fold = w.F
         w.F = tmp
@@ -539,13 +582,15 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         _finish(m, d, W, ste, &st)
         status[0] = st
         return
-    for j in range(J):
-        if m.gap0[kJ + j] >= BIG_HALF:
-            for s in range(Su):
-                w.Fw[j * Su + s] = 0.0
-            if detail:
-                loads[j] = 0.0
-            continue
+    for i in range(J * Su):  # slots outside the window: no warm-start load
+        w.Fw[i] = 0.0
+    if detail:
+        for j in range(J):
+            loads[j] = 0.0
+    i = 0
+    for t in range(m.voff[k], m.voff[k + 1]):
+        kj = m.vq[t]
+        j = kj - kJ
         lj = 0.0
         fm = 0.0
         for s in range(Su):
@@ -562,10 +607,10 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         if detail:
             loads[j] = lj
         if fm > 0.0:  # pfac sqrt(F) is monotone in F: the slot's largest load gives its peak
-            p = m.pfac[kJ + j] * sqrt(fm)
+            p = m.pfac[kj] * sqrt(fm)
             if p > pm:
                 pm = p
-        if m.kind[kJ + j] != 0:
+        if m.kind[kj] != 0:
             ex = ex + lj
     if detail:
         ktan[0] = 1.0 / (m.cw + 1.0 / s1)
@@ -884,6 +929,8 @@ cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
     w.ilam = <double*>malloc(nb)
     w.wil = <double*>malloc(nb)
     w.wt = <double*>malloc(nb)
+    w.f0 = <double*>malloc(nb)
+    w.fl = <double*>malloc(nb)
     w.slot = <int*>malloc(n * sizeof(int))
     w.mi = <int*>malloc(n * sizeof(int))
     w.vs = <int*>malloc(J * sizeof(int))
@@ -909,14 +956,14 @@ cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
 cdef bint _alloc_ok(const Work* w) noexcept nogil:
     return not (w.e == NULL or w.es == NULL or w.lam == NULL or w.lam0 == NULL or w.F == NULL
                 or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.loads == NULL
-                or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
+                or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.f0 == NULL or w.fl == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
                 or w.Cs == NULL or w.Fs == NULL or w.Fst == NULL or w.A == NULL or w.Mat == NULL
                 or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL)
 
 
 cdef void _free(Work* w) noexcept nogil:
     free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw); free(w.crown)
-    free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
+    free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.f0); free(w.fl); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
     free(w.Fs); free(w.Fst); free(w.A); free(w.Mat); free(w.r1); free(w.r2); free(w.av); free(w.bv)
     free(w.idx)
 
@@ -1059,6 +1106,16 @@ cdef class _MeshHold:
     cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq
 
 
+def _vector_log(on=None):
+    """Whether the Hertz linearisation takes its logarithms with the vector log (glibc libmvec,
+    AVX2; see gm_vlog); ``on`` True/False switches it (False: the C library's log; True only
+    where available) and returns the new state. Not thread-safe: for tests and benchmarks."""
+    global gm_vlog_on
+    if on is not None:
+        gm_vlog_on = 1 if on and gm_vlog_avail() else 0
+    return bool(gm_vlog_on)
+
+
 def _solver_of(md, solver):
     """The solver for mesh data ``md``: 'coupled' when it carries a coupling matrix C, else 'springs'."""
     if solver is None:
@@ -1169,14 +1226,13 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.fz2 = &fz2[0]
     m.lgap = &lg[0]
     m.hand = float(getattr(md, "hand_sign", 1.0))
-    # phased: each position's springs inside the window, in (j, s) order (flat mesh index q)
-    if phased:
-        inside = (h.gap0 < BIG_HALF).reshape(m.M, -1)
-        h.vq = np.ascontiguousarray(np.flatnonzero(inside.reshape(-1)).astype(np.int32))
-        h.voff = np.ascontiguousarray(np.concatenate([[0], np.cumsum(inside.sum(axis=1))]).astype(np.int32))
-    else:
+    # each position's entries inside the window (flat mesh index: phased (kJ + j) Su + s in (j, s)
+    # order, else the slot entry kJ + j in slot order): the solvers skip the others without a test
+    inside = (h.gap0 < BIG_HALF).reshape(m.M, -1)
+    h.vq = np.ascontiguousarray(np.flatnonzero(inside.reshape(-1)).astype(np.int32))
+    if h.vq.shape[0] == 0:
         h.vq = np.zeros(1, dtype=np.int32)
-        h.voff = np.zeros(m.M + 1, dtype=np.int32)
+    h.voff = np.ascontiguousarray(np.concatenate([[0], np.cumsum(inside.sum(axis=1))]).astype(np.int32))
     vq = h.vq
     voff = h.voff
     m.vq = &vq[0]
