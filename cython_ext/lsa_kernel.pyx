@@ -42,6 +42,11 @@ Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one
 Speed (studies/benchmarks/bench_kernel.py):
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
+- the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a
+  time by glibc's AVX2 vector log where the build and the CPU have it (``gm_vlog_avx2``, runtime
+  dispatch, no -march flag; 4+ springs), else by the C library's log;
+- per design the reciprocal relief lengths (``_crown``), per mesh the list of each position's
+  entries inside the window (``Mesh.voff``/``vq``): no division and no window test per position;
 - springs: 1/λ is stored per spring, unloaded springs take the tabulated floor compliance
   (no log, no division); the piecewise-linear Newton skips its confirming pass when the
   active set cannot change (bitwise the same result, the twin has the same test);
@@ -59,7 +64,7 @@ from libc.stdlib cimport malloc, free
 
 cdef extern from *:
     """
-    /* Natural log of n doubles for the Hertz linearisation (_linearise). glibc's libmvec
+    /* Natural log of n doubles for the Hertz linearisation (_linearise): glibc's libmvec
        _ZGVdN4v_log (AVX2, four per call; a short tail is padded with 1.0, so every value of a
        call goes through the same routine) for n >= gm_vlog_min when the build links libmvec
        (GEARMOD_MVEC, setup.py: Linux x86-64 glibc) AND the CPU has AVX2
@@ -98,21 +103,18 @@ cdef extern from *:
             if (r > 2) _mm_storel_pd(x + i + 2, hi);
         }
     }
-    #else
+    #else  /* no libmvec: never called (gm_vlog_use is 0) */
     static int gm_vlog_on = 0;
     static int gm_vlog_avail(void) { return 0; }
     static void gm_vlog_avx2(int n, double* x) { (void)n; (void)x; }
     #endif
     static const int gm_vlog_min = 4;  /* fewer: the scalar log (a vector call costs about three) */
-    static void gm_vlog(int n, double* x) {
-        int i;
-        if (gm_vlog_on && n >= gm_vlog_min) { gm_vlog_avx2(n, x); return; }
-        for (i = 0; i < n; i++) x[i] = log(x[i]);
-    }
+    static inline int gm_vlog_use(int n) { return gm_vlog_on && n >= gm_vlog_min; }
     """
     int gm_vlog_on
     int gm_vlog_avail() nogil
-    void gm_vlog(int n, double* x) noexcept nogil
+    int gm_vlog_use(int n) noexcept nogil
+    void gm_vlog_avx2(int n, double* x) noexcept nogil
 
 from gearmod import status as _st
 from gearmod.design_batch import N_KINDS, ROW_LENGTH
@@ -360,14 +362,17 @@ cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
 cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, double floor_) noexcept nogil:
     """The Hertz linearisation of springs 0..nv-1 at loads F: tangent compliance
     λ = λ0 − κ(ln F + 1), its inverse, weight / λ, separation shifted by κ F; a load at or below
-    the floor takes the floor and the tabulated floor compliance (no log, no division). The
-    logarithms are taken together (gm_vlog: vectorised where available; twin: np.log)."""
+    the floor takes the floor and the tabulated floor compliance (no log, no division). With
+    gm_vlog_use the logarithms are taken together by the vector log (gm_vlog_avx2), else one by
+    one (C library; twin: np.log)."""
     cdef int i
     cdef double f0, lam, il, kap = m.kappa
-    for i in range(nv):
-        f0 = F[i]
-        w.fl[i] = 1.0 if f0 <= floor_ else f0
-    gm_vlog(nv, w.fl)
+    cdef bint vec = gm_vlog_use(nv)
+    if vec:
+        for i in range(nv):
+            f0 = F[i]
+            w.fl[i] = 1.0 if f0 <= floor_ else f0
+        gm_vlog_avx2(nv, w.fl)
     for i in range(nv):
         f0 = F[i]
         if f0 <= floor_:
@@ -375,7 +380,7 @@ cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, dou
             lam = m.lfl[w.mi[i]]
             il = m.ilfl[w.mi[i]]
         else:
-            lam = w.lam0[i] - kap * (w.fl[i] + 1.0)
+            lam = w.lam0[i] - kap * ((w.fl[i] if vec else log(f0)) + 1.0)
             il = 1.0 / lam
         w.lam[i] = lam
         w.es[i] = w.e[i] + kap * f0
@@ -1108,7 +1113,7 @@ cdef class _MeshHold:
 
 def _vector_log(on=None):
     """Whether the Hertz linearisation takes its logarithms with the vector log (glibc libmvec,
-    AVX2; see gm_vlog); ``on`` True/False switches it (False: the C library's log; True only
+    AVX2; see gm_vlog_avx2); ``on`` True/False switches it (False: the C library's log; True only
     where available) and returns the new state. Not thread-safe: for tests and benchmarks."""
     global gm_vlog_on
     if on is not None:

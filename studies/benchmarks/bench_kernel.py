@@ -10,19 +10,26 @@ kernel on the same designs, meshes and arguments:
 (c) 15 samples, 10 slices.
 
 Per setting and case: median process CPU time of ``--repeats`` (default 11) single-threaded
-runs each (time spent descheduled by other processes does not count), the throughput ratio
-new/main of the medians (issue-13 targets: (a) >= 2, (b) >= 2, (c) >= 2.5), and the largest
-relative difference of the outputs (the springs solver is bit-identical: 0).
+runs each (time spent descheduled by other processes does not count) of four calls: the new
+kernel without harmonics (``harmonics=False``: what a PPTE objective asks for since issue 13) and
+with them, main's kernel with them (what main's PPTE path computed: it always asked for the
+harmonics) and without. Ratios new/main of the medians: ``ppte`` (new without / main with: the
+PPTE objective's cost before and after; the headline, issue-13 targets (a) >= 2, (b) >= 2,
+(c) >= 2.5), ``harm`` (both with harmonics) and ``noharm`` (both without: the same work), and
+the largest relative difference of the outputs (the new kernel's logarithms may come from the
+AVX2 vector log, lsa_kernel ``_vector_log``: last-bit differences; 0 otherwise).
 With ``--instructions`` the instructions per design of both kernels' batch loops (the OpenMP
-body ``evaluate_batch._omp_fn.0``) are counted by callgrind (deterministic; valgrind needed,
-~1 min per setting) on ``--cg-designs`` designs of tractor28x43.
+body ``evaluate_batch._omp_fn.0``) with and without harmonics are counted by callgrind
+(deterministic; valgrind needed, ~1 min per setting) on ``--cg-designs`` designs of
+tractor28x43 (the libm/libmvec logarithms they call included).
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
 Writes ``studies/out/bench_kernel.json``.
 
 Designs: seeded random tip/root reliefs (0–40 µm, anywhere on the profile) and crowning
 (0–20 µm) on both built-in cases; mesh data are built before timing.
 
-Run: ``python studies/benchmarks/bench_kernel.py [--scale F] [--repeats R] [--twin]`` (~1 min)
+Run: ``python studies/benchmarks/bench_kernel.py [--scale F] [--repeats R] [--twin] [--instructions]`` (~2 min;
+``taskset -c 0`` pins it to one core)
 """
 
 from __future__ import annotations
@@ -124,19 +131,20 @@ def main(argv=None):
     ap.add_argument("--baseline-ref", default="cbe0ba7", help="git ref of main's kernel (default cbe0ba7)")
     ap.add_argument("--instructions", action="store_true", help="also count instructions per design (callgrind)")
     ap.add_argument("--cg-designs", type=int, default=200, help="designs per callgrind run (default 200)")
-    ap.add_argument("--cg-child", nargs=2, metavar=("SETTING", "N"), help=argparse.SUPPRESS)
+    ap.add_argument("--cg-child", nargs=3, metavar=("SETTING", "N", "HARMONICS"), help=argparse.SUPPRESS)
     ap.add_argument("--twin", action="store_true", help="also time the NumPy twin (slow)")
     ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_kernel.json")
     a = ap.parse_args(argv)
     if a.cg_child:
-        return _cg_child(a.cg_child[0], int(a.cg_child[1]), a.baseline_ref)
+        return _cg_child(a.cg_child[0], int(a.cg_child[1]), a.cg_child[2] == "1", a.baseline_ref)
     new = load("lsa_kernel")
     base, commit = baseline_kernel(a.baseline_ref)
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
-    print(f"{'setting':28s} {'case':14s} {'new/s':>10s} {'main/s':>10s} {'new/main':>10s} {'max rel':>8s}"
-          + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
+    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}")
+    print(f"{'setting':28s} {'case':14s} {'new/s':>9s} {'main/s':>9s} {'ppte':>6s} {'harm':>6s} {'noharm':>6s}"
+          f" {'max rel':>8s}" + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
     records = []
     for key, st in SETTINGS.items():
         n = max(4, round(DESIGNS[key] * a.scale))
@@ -148,27 +156,34 @@ def main(argv=None):
             bargs = base_args(base, args)
             new.evaluate_batch(*args[:2], b.rows[:4], *args[3:])  # warm up (page in meshes)
             base.evaluate_batch(*bargs[:2], bargs[2][:4], *bargs[3:])
-            tn, tb = [], []
-            for rep in range(reps):  # interleaved, alternating order, so a load burst hits both alike
-                first, second = (new, base) if rep % 2 == 0 else (base, new)
-                t1 = cpu(lambda k=first, a=args, ba=bargs: k.evaluate_batch(*(a if k is new else ba), threads=1))
-                t2 = cpu(lambda k=second, a=args, ba=bargs: k.evaluate_batch(*(a if k is new else ba), threads=1))
-                (tn if first is new else tb).append(t1)
-                (tb if first is new else tn).append(t2)
-            mn, mb = float(np.median(tn)), float(np.median(tb))
+            calls = {"new": (new, args, False), "new_h": (new, args, True), "main_h": (base, bargs, True),
+                     "main": (base, bargs, False)}
+            t = {c: [] for c in calls}
+            order = list(calls)
+            for rep in range(reps):  # interleaved, alternating order, so a load burst hits all alike
+                for c in (order if rep % 2 == 0 else order[::-1]):
+                    k, x, h = calls[c]
+                    t[c].append(cpu(lambda k=k, x=x, h=h: k.evaluate_batch(*x, threads=1, harmonics=h)))
+            med = {c: float(np.median(v)) for c, v in t.items()}
             rn, rb = new.evaluate_batch(*args), base.evaluate_batch(*bargs)
             rel = max(float(np.max(np.abs(rn[k] - rb[k]) / np.maximum(np.abs(rb[k]), 1e-300))) for k in KEYS)
             same_status = bool(np.array_equal(rn["status"], rb["status"]))
+            ratio = {"ppte": med["main_h"] / med["new"], "harm": med["main_h"] / med["new_h"],
+                     "noharm": med["main"] / med["new"]}
             rec = {"setting": key, "label": LABELS[key], "case": case, "designs": n, "repeats": reps,
-                   "new_cpu_median_s": mn, "former_cpu_median_s": mb, "new_designs_per_s": n / mn,
-                   "former_designs_per_s": n / mb, "ratio_new_over_former": mb / mn, "max_rel_diff": rel,
-                   "status_identical": same_status, "former_commit": commit}
-            line = f"{LABELS[key]:28s} {case:14s} {n / mn:10.0f} {n / mb:10.0f} {mb / mn:10.3f} {rel:8.1e}"
+                   "cpu_median_s": med, "new_designs_per_s": n / med["new"],
+                   "new_with_harmonics_designs_per_s": n / med["new_h"],
+                   "former_designs_per_s": n / med["main_h"], "former_without_harmonics_designs_per_s": n / med["main"],
+                   "ratio_new_over_former": ratio["ppte"], "ratio_with_harmonics": ratio["harm"],
+                   "ratio_without_harmonics": ratio["noharm"], "max_rel_diff": rel,
+                   "status_identical": same_status, "former_commit": commit, "vector_log": bool(new._vector_log())}
+            line = (f"{LABELS[key]:28s} {case:14s} {n / med['new']:9.0f} {n / med['main_h']:9.0f} "
+                    f"{ratio['ppte']:6.3f} {ratio['harm']:6.3f} {ratio['noharm']:6.3f} {rel:8.1e}")
             if a.twin:
                 nt = min(n, 200)
                 targs = (inp.coarse, inp.fine, b.rows[:nt], b.kinds, *inp.args())
                 tt = cpu(lambda x=targs: twin.evaluate_batch(*x))
-                rec.update(twin_designs_per_s=nt / tt, ratio_kernel_over_twin=(tt / nt) / (mn / n))
+                rec.update(twin_designs_per_s=nt / tt, ratio_kernel_over_twin=(tt / nt) / (med["new_h"] / n))
                 line += f" {nt / tt:8.0f} {rec['ratio_kernel_over_twin']:11.1f}"
             records.append(rec)
             print(line, flush=True)
@@ -179,24 +194,27 @@ def main(argv=None):
         worst = min(r["ratio_new_over_former"] for r in rs)
         good = worst >= RATIO_TARGET[key] and all(r["status_identical"] for r in rs)
         ok &= good
-        print(f"{LABELS[key]}: smallest throughput ratio new/main {worst:.3f} (target >= {RATIO_TARGET[key]}); "
-              f"largest output difference {max(r['max_rel_diff'] for r in rs):.1e}: {'met' if good else 'NOT met'}")
+        print(f"{LABELS[key]}: smallest ratio new/main, PPTE objective (new without harmonics, main with) "
+              f"{worst:.3f} (target >= {RATIO_TARGET[key]}), both with harmonics "
+              f"{min(r['ratio_with_harmonics'] for r in rs):.3f}, both without "
+              f"{min(r['ratio_without_harmonics'] for r in rs):.3f}; largest output difference "
+              f"{max(r['max_rel_diff'] for r in rs):.1e}: {'met' if good else 'NOT met'}")
     instr = {}
     if a.instructions:
         print(f"\ninstructions per design (callgrind, tractor28x43, {a.cg_designs} designs, batch loop only)")
         for key in SETTINGS:
             instr[key] = _instructions(key, a.cg_designs, a.baseline_ref)
             i = instr[key]
-            print(f"{LABELS[key]:28s} new {i['new']:12.0f}  main {i['main']:12.0f}  "
-                  f"main/new {i['main'] / i['new']:.3f}",
-                  flush=True)
+            print(f"{LABELS[key]:28s} without harmonics: new {i['new']:9.0f} main {i['main']:9.0f}; "
+                  f"with: new {i['new_h']:9.0f} main {i['main_h']:9.0f}; main with / new without "
+                  f"{i['main_h'] / i['new']:.3f}", flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"records": records, "targets_met": bool(ok), "cpu_count": os.cpu_count(),
                                  "instructions_per_design": instr}, indent=2))
     print(f"wrote {a.out}")
 
 
-def _cg_child(key: str, n: int, ref: str):
+def _cg_child(key: str, n: int, harmonics: bool, ref: str):
     """Under callgrind: one call of each kernel on n designs of tractor28x43 at setting ``key``."""
     new = load("lsa_kernel")
     base, _ = baseline_kernel(ref)
@@ -206,26 +224,28 @@ def _cg_child(key: str, n: int, ref: str):
     args = (inp.coarse, inp.fine, b.rows, b.kinds, *inp.args())
     bargs = base_args(base, args)
     for k, x in ((new, args), (base, bargs)):
-        k.evaluate_batch(*x, threads=1)
+        k.evaluate_batch(*x, threads=1, harmonics=harmonics)
 
 
 def _instructions(key: str, n: int, ref: str) -> dict:
-    """Instructions per design of both kernels' OpenMP batch bodies, from callgrind's inclusive costs."""
+    """Instructions per design of both kernels' OpenMP batch bodies (inclusive callgrind costs),
+    without harmonics (keys new, main) and with them (new_h, main_h)."""
     baseline_kernel(ref)  # build outside valgrind
-    with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "cg.out"
-        env = dict(os.environ, PYTHONPATH=str(ROOT))
-        subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                        "--toggle-collect=*evaluate_batch._omp_fn.0", sys.executable, __file__,
-                        "--cg-child", key, str(n), "--baseline-ref", ref],
-                       check=True, capture_output=True, env=env, cwd=str(ROOT))
-        ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
-                             capture_output=True, text=True).stdout
     got = {}
-    for line in ann.splitlines():
-        if "evaluate_batch._omp_fn.0" in line:
-            ir = float(line.split()[0].replace(",", ""))
-            got["main" if "lsa_kernel_base" in line else "new"] = ir / n
+    for harm in (False, True):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "cg.out"
+            env = dict(os.environ, PYTHONPATH=str(ROOT))
+            subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
+                            "--toggle-collect=*evaluate_batch._omp_fn.0", sys.executable, __file__,
+                            "--cg-child", key, str(n), "1" if harm else "0", "--baseline-ref", ref],
+                           check=True, capture_output=True, env=env, cwd=str(ROOT))
+            ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
+                                 capture_output=True, text=True).stdout
+        for line in ann.splitlines():
+            if "evaluate_batch._omp_fn.0" in line:
+                ir = float(line.split()[0].replace(",", ""))
+                got[("main" if "lsa_kernel_base" in line else "new") + ("_h" if harm else "")] = ir / n
     return got
 
 
