@@ -76,37 +76,43 @@ cdef extern from *:
     __m256d _ZGVdN4v_log(__m256d);
     static int gm_vlog_on = 0;
     static int gm_vlog_avail(void) { __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0; }
-    __attribute__((target("avx2"))) static void gm_vlog_avx2(int n, double* x) {
-        /* the arguments are read one by one (the empty asm keeps gcc from merging them into a
-           vector load): they were just stored one by one, and a wide load of narrow stores
-           stalls store forwarding (measured: ~20 ns a call) */
+    __attribute__((target("avx2"))) static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
+        /* y = ln F, a load at or below floor_ taking ln 1 (the caller uses the floor tables
+           there); NaN stays NaN. Whole groups of four are loaded as vectors; a short tail is
+           read one by one (the empty asm keeps gcc from merging the reads into a vector load:
+           values stored one by one just before would stall store forwarding, ~20 ns a call) */
         int i = 0, r;
-        double a0, a1, a2, a3;
+        double a0, a1, a2;
+        const __m256d one = _mm256_set1_pd(1.0), fl = _mm256_set1_pd(floor_);
         __m256d v;
         __m128d lo, hi;
         for (; i + 4 <= n; i += 4) {
-            a0 = x[i]; a1 = x[i + 1]; a2 = x[i + 2]; a3 = x[i + 3];
-            __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2), "+x"(a3));
-            _mm256_storeu_pd(x + i, _ZGVdN4v_log(_mm256_set_pd(a3, a2, a1, a0)));
+            v = _mm256_loadu_pd(F + i);
+            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
+            _mm256_storeu_pd(y + i, _ZGVdN4v_log(v));
         }
         r = n - i;
         if (r > 0) {
-            a0 = x[i];
-            a1 = r > 1 ? x[i + 1] : 1.0;
-            a2 = r > 2 ? x[i + 2] : 1.0;
+            a0 = F[i];
+            a1 = r > 1 ? F[i + 1] : 1.0;
+            a2 = r > 2 ? F[i + 2] : 1.0;
             __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2));
-            v = _ZGVdN4v_log(_mm256_set_pd(1.0, a2, a1, a0));
+            v = _mm256_set_pd(1.0, a2, a1, a0);
+            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
+            v = _ZGVdN4v_log(v);
             lo = _mm256_castpd256_pd128(v);
             hi = _mm256_extractf128_pd(v, 1);
-            _mm_storel_pd(x + i, lo);
-            if (r > 1) _mm_storeh_pd(x + i + 1, lo);
-            if (r > 2) _mm_storel_pd(x + i + 2, hi);
+            _mm_storel_pd(y + i, lo);
+            if (r > 1) _mm_storeh_pd(y + i + 1, lo);
+            if (r > 2) _mm_storel_pd(y + i + 2, hi);
         }
     }
     #else  /* no libmvec: never called (gm_vlog_use is 0) */
     static int gm_vlog_on = 0;
     static int gm_vlog_avail(void) { return 0; }
-    static void gm_vlog_avx2(int n, double* x) { (void)n; (void)x; }
+    static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
+        (void)n; (void)F; (void)floor_; (void)y;
+    }
     #endif
     static const int gm_vlog_min = 4;  /* fewer: the scalar log (a vector call costs about three) */
     static inline int gm_vlog_use(int n) { return gm_vlog_on && n >= gm_vlog_min; }
@@ -114,7 +120,7 @@ cdef extern from *:
     int gm_vlog_on
     int gm_vlog_avail() nogil
     int gm_vlog_use(int n) noexcept nogil
-    void gm_vlog_avx2(int n, double* x) noexcept nogil
+    void gm_vlog_avx2(int n, const double* F, double floor_, double* y) noexcept nogil
 
 from gearmod import status as _st
 from gearmod.design_batch import N_KINDS, ROW_LENGTH
@@ -369,10 +375,7 @@ cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, dou
     cdef double f0, lam, il, kap = m.kappa
     cdef bint vec = gm_vlog_use(nv)
     if vec:
-        for i in range(nv):
-            f0 = F[i]
-            w.fl[i] = 1.0 if f0 <= floor_ else f0
-        gm_vlog_avx2(nv, w.fl)
+        gm_vlog_avx2(nv, F, floor_, w.fl)
     for i in range(nv):
         f0 = F[i]
         if f0 <= floor_:
