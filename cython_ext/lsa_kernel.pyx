@@ -175,6 +175,8 @@ cdef struct Mesh:
     int phased  # 1: gap0 .. kind are (M, J, Su) (a per-slice phase, helical), 0: (M, J)
     const int* voff  # (M + 1,) offsets into vq of each position's entries inside the window
     const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
+    const int* vj  # phased: their slot j
+    const int* vs  # phased: their solved slice s
     const double* gap0
     const double* roll1
     const double* roll2
@@ -396,13 +398,12 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
     """The springs of position k of a phased mesh (helical: gap, roll angles, compliance per
     slot AND slice, index (kJ + j) Su + s); the same quantities as the spur loop of
     _solve_springs, spring order (j, s) (twin: _separations with a phased mesh)."""
-    cdef int J = m.J, Su = m.Su, j, s, q, nv = 0, t, js
+    cdef int j, s, q, nv = 0, t, kb = k * m.J * m.Su
     cdef double ev, l0, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
     for t in range(m.voff[k], m.voff[k + 1]):  # the springs inside the window (precomputed list)
         q = m.vq[t]
-        js = q - k * J * Su
-        j = js // Su
-        s = js - j * Su
+        j = m.vj[t]
+        s = m.vs[t]
         ev = _base_sep_r(m, q, ds) + w.crown[s]
         l0 = m.lam0[q]
         w.slot[nv] = j
@@ -416,7 +417,7 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
             w.ilam[nv] = m.ilfl[q]
             w.wil[nv] = m.swt[s] * m.ilfl[q]
         else:
-            w.f0[nv] = w.Fw[j * Su + s] if warm else Fref
+            w.f0[nv] = w.Fw[q - kb] if warm else Fref
         nv = nv + 1
     if kap != 0.0:
         _linearise(m, w, nv, w.f0, floor_)
@@ -1111,7 +1112,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
 
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
-    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq
+    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, vj, vs
 
 
 def _vector_log(on=None):
@@ -1152,6 +1153,8 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     cdef const double[::1] lg
     cdef const int[::1] voff
     cdef const int[::1] vq
+    cdef const int[::1] vj
+    cdef const int[::1] vs
     cdef const double[:, :, ::1] C
     S = md.crown_z_m.shape[0]
     wt = np.asarray(md.slice_weight, dtype=np.float64)
@@ -1241,9 +1244,16 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     if h.vq.shape[0] == 0:
         h.vq = np.zeros(1, dtype=np.int32)
     h.voff = np.ascontiguousarray(np.concatenate([[0], np.cumsum(inside.sum(axis=1))]).astype(np.int32))
+    js = h.vq % (m.J * m.Su) if phased else h.vq
+    h.vj = np.ascontiguousarray((js // m.Su if phased else js % m.J).astype(np.int32))
+    h.vs = np.ascontiguousarray((js % m.Su if phased else np.zeros_like(js)).astype(np.int32))
     vq = h.vq
+    vj = h.vj
+    vs = h.vs
     voff = h.voff
     m.vq = &vq[0]
+    m.vj = &vj[0]
+    m.vs = &vs[0]
     m.voff = &voff[0]
     m.swt = &sw[0]
     m.C = NULL
