@@ -399,7 +399,9 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
     slot AND slice, index (kJ + j) Su + s); the same quantities as the spur loop of
     _solve_springs, spring order (j, s) (twin: _separations with a phased mesh)."""
     cdef int j, s, q, nv = 0, t, kb = k * m.J * m.Su
-    cdef double ev, l0, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
+    cdef double ev, l0, f0, lam, il, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
+    # enough springs for the vector log: their start loads first, one _linearise after the loop
+    cdef bint vec = kap != 0.0 and gm_vlog_use(m.voff[k + 1] - m.voff[k])
     for t in range(m.voff[k], m.voff[k + 1]):  # the springs inside the window (precomputed list)
         q = m.vq[t]
         j = m.vj[t]
@@ -411,15 +413,28 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
         w.e[nv] = ev
         w.lam0[nv] = l0
         w.wt[nv] = m.swt[s]
-        if kap == 0.0:
-            w.es[nv] = ev
-            w.lam[nv] = l0
-            w.ilam[nv] = m.ilfl[q]
-            w.wil[nv] = m.swt[s] * m.ilfl[q]
-        else:
+        if vec:
             w.f0[nv] = w.Fw[q - kb] if warm else Fref
+        else:  # in the same pass (_linearise's scalar branch, one spring)
+            if kap == 0.0:
+                f0 = 0.0
+                lam = l0
+                il = m.ilfl[q]
+            else:
+                f0 = w.Fw[q - kb] if warm else Fref
+                if f0 <= floor_:
+                    f0 = floor_
+                    lam = m.lfl[q]
+                    il = m.ilfl[q]
+                else:
+                    lam = l0 - kap * (log(f0) + 1.0)
+                    il = 1.0 / lam
+            w.es[nv] = ev + kap * f0
+            w.lam[nv] = lam
+            w.ilam[nv] = il
+            w.wil[nv] = m.swt[s] * il
         nv = nv + 1
-    if kap != 0.0:
+    if vec:
         _linearise(m, w, nv, w.f0, floor_)
     nv_out[0] = nv
 
@@ -534,18 +549,20 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
     cdef int j, s, i, it, nv = 0, kJ = k * J, t, kj
     cdef double base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, lj, fm, l0, ev, kap = m.kappa
-    cdef double ilfl, dprev = INFINITY
+    cdef double f0, lam, il, lfl, ilfl, dprev = INFINITY
     cdef double* tmp
-    cdef bint converged = False
+    cdef bint converged = False, vec
     cdef long st = 0
     if m.phased:
         _setup_phased(m, k, ds, W, w, warm, &nv)
     else:
+        vec = kap != 0.0 and gm_vlog_use((m.voff[k + 1] - m.voff[k]) * Su)
         for t in range(m.voff[k], m.voff[k + 1]):  # the slots inside the window (precomputed list)
             kj = m.vq[t]
             j = kj - kJ
             base = _base_sep(m, kj, ds)
             l0 = m.lam0[kj]
+            lfl = m.lfl[kj]
             ilfl = m.ilfl[kj]
             for s in range(Su):
                 ev = base + w.crown[s]
@@ -554,15 +571,28 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
                 w.e[nv] = ev
                 w.lam0[nv] = l0
                 w.wt[nv] = m.swt[s]
-                if kap == 0.0:
-                    w.es[nv] = ev
-                    w.lam[nv] = l0
-                    w.ilam[nv] = ilfl
-                    w.wil[nv] = m.swt[s] * ilfl
-                else:
+                if vec:
                     w.f0[nv] = w.Fw[j * Su + s] if warm else Fref
+                else:  # in the same pass (_linearise's scalar branch, one spring)
+                    if kap == 0.0:
+                        f0 = 0.0
+                        lam = l0
+                        il = ilfl
+                    else:
+                        f0 = w.Fw[j * Su + s] if warm else Fref
+                        if f0 <= floor_:
+                            f0 = floor_
+                            lam = lfl
+                            il = ilfl
+                        else:
+                            lam = l0 - kap * (log(f0) + 1.0)
+                            il = 1.0 / lam
+                    w.es[nv] = ev + kap * f0
+                    w.lam[nv] = lam
+                    w.ilam[nv] = il
+                    w.wil[nv] = m.swt[s] * il
                 nv = nv + 1
-        if kap != 0.0:
+        if vec:
             _linearise(m, w, nv, w.f0, floor_)
     for it in range(HERTZ_MAXIT):
         d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0, m.pl_maxit, &st)

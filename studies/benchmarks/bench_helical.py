@@ -4,8 +4,9 @@ The helical pair is :func:`gearmod.helical_variant.helical_variant` of a built-i
 (same transverse section), unmodified baseline plus seeded random tip/root reliefs and crowning
 (``gearmod.modifications.random_designs``), and the same designs on the spur case (20 slices, mirrored:
 10 solved) as the baseline of the same run. Per pair: median process CPU time of ``--repeats``
-single-threaded runs (default 11), designs/s and the ratio helical/spur. Writes
-``studies/out/bench_helical.json``.
+single-threaded runs (default 11), designs/s and the ratio helical/spur, for the PPTE objective's
+call (``harmonics=False``: a PPTE problem asks for no harmonics; the target is read there) and
+with the harmonics (what the run records and maps ask for). Writes ``studies/out/bench_helical.json``.
 
 Run: ``python studies/benchmarks/bench_helical.py [--designs N] [--repeats R]`` (~30 s)
 """
@@ -34,12 +35,12 @@ ROOT = Path(__file__).resolve().parents[2]
 TARGET = 10_000.0  # issue 16: designs/s per core, 20 slices, converged
 
 
-def _rate(model, batch, repeats):
+def _rate(model, batch, repeats, harmonics):
     model.evaluate_rows(batch.rows[:4], batch.kinds, threads=1)  # mesh data built before timing
     ts = []
     for _ in range(repeats):
         c = time.process_time()
-        model.evaluate_rows(batch, threads=1)
+        model.evaluate_rows(batch, threads=1, harmonics=harmonics)
         ts.append(time.process_time() - c)
     return len(batch) / float(np.median(ts))
 
@@ -52,17 +53,20 @@ def main(argv=None):
     a = ap.parse_args(argv)
     st = ContactSettings(slices=20)
     recs = []
-    print(f"{'case':14s} {'helical/s':>10s} {'spur/s':>10s} {'ratio':>7s}  target {TARGET:.0f}/s")
+    print(f"{'case':14s} {'harmonics':>9s} {'helical/s':>10s} {'spur/s':>10s} {'ratio':>7s}  target {TARGET:.0f}/s")
     for case in ("tractor28x43", "kahraman1997"):
         sp = load_case(case)
         hm = ContactModel(helical_variant(sp, math.radians(15.0)), st)
         sm = ContactModel(sp, st)
         b = random_designs(sm.geo, sp.baseline, a.designs, seed=2026)
-        h, s = _rate(hm, b, a.repeats), _rate(sm, b, a.repeats)
-        recs.append({"case": case, "helix_angle_deg": 15.0, "slices": 20, "designs": a.designs,
-                     "repeats": a.repeats, "helical_designs_per_s": h, "spur_designs_per_s": s,
-                     "target_met": h >= TARGET})
-        print(f"{case:14s} {h:10.0f} {s:10.0f} {h / s:7.3f}  {'met' if h >= TARGET else 'NOT met'}", flush=True)
+        for harm in (False, True):
+            h, s = _rate(hm, b, a.repeats, harm), _rate(sm, b, a.repeats, harm)
+            recs.append({"case": case, "helix_angle_deg": 15.0, "slices": 20, "designs": a.designs,
+                         "repeats": a.repeats, "harmonics": harm, "helical_designs_per_s": h,
+                         "spur_designs_per_s": s, "target_met": h >= TARGET})
+            verdict = ("met" if h >= TARGET else "NOT met") if not harm else "(records and maps)"
+            print(f"{case:14s} {'with' if harm else 'without':>9s} {h:10.0f} {s:10.0f} {h / s:7.3f}  {verdict}",
+                  flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"records": recs}, indent=2))
     print(f"wrote {a.out}")

@@ -21,10 +21,13 @@ K = load("lsa_kernel")
 FIELDS = ("ppte_m", "ste_max_m", "ste_min_m", "ste_mean_m", "ste_harmonics_m", "k_mean_N_per_m",
           "k_harmonics_N_per_m", "max_pressure_Pa", "extended_load_fraction")
 # the two logs differ in the last bit (measured here: <= 2.2e-16 relative on 1024 arguments from
-# 1e-6 to 2e7); the outputs then differ by rounding only (largest seen on these designs: ~1e-13,
-# in the near-zero harmonics); 1e-11 relative is 100x above that and 100x inside the twin parity
-# (1e-9, tests/unit/test_kernel_parity.py)
+# 1e-6 to 2e7); the outputs then differ by rounding only: <= ~1e-13 relative where a value is of
+# its field's size; a near-zero value (the extended-load fraction of a barely touching spring,
+# a small harmonic) is a difference of nearly equal numbers, so it is held absolutely, to 1e-12
+# of its field's largest magnitude. 1e-11 relative is 100x above the largest difference seen and
+# 100x inside the twin parity (1e-9, tests/unit/test_kernel_parity.py)
 RTOL = 1e-11
+ATOL_OF_SCALE = 1e-12
 
 
 def _models():
@@ -58,7 +61,9 @@ def test_vector_and_scalar_log_agree(kind, restore_vector_log):
     sca = m.evaluate_rows(b, threads=1)
     np.testing.assert_array_equal(vec.status, sca.status)
     for f in FIELDS:
-        np.testing.assert_allclose(getattr(vec, f), getattr(sca, f), rtol=RTOL, atol=0.0, err_msg=f)
+        ref = getattr(sca, f)
+        np.testing.assert_allclose(getattr(vec, f), ref, rtol=RTOL, atol=ATOL_OF_SCALE * np.max(np.abs(ref)),
+                                   err_msg=f)
 
 
 @pytest.mark.parametrize("kind", ["spur", "helical"])
