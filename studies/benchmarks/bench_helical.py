@@ -8,7 +8,12 @@ single-threaded runs (default 11), designs/s and the ratio helical/spur, for the
 call (``harmonics=False``: a PPTE problem asks for no harmonics; the target is read there) and
 with the harmonics (what the run records and maps ask for). Writes ``studies/out/bench_helical.json``.
 
-Run: ``python studies/benchmarks/bench_helical.py [--designs N] [--repeats R]`` (~30 s)
+With ``--baseline-ref REF`` the helical kernel call (no harmonics) is also timed against the kernel
+at git ``REF`` (built as ``bench_kernel.py`` builds its baseline), interleaved in the same process,
+and the ratio new/REF printed.
+
+Run: ``python studies/benchmarks/bench_helical.py [--designs N] [--repeats R] [--baseline-ref REF]``
+(~30 s; ``taskset -c 0`` pins it to one core)
 """
 
 from __future__ import annotations
@@ -45,10 +50,34 @@ def _rate(model, batch, repeats, harmonics):
     return len(batch) / float(np.median(ts))
 
 
+def _versus(ref, model, batch, repeats):
+    """Median CPU-time ratio REF / new of the kernel call without harmonics (interleaved)."""
+    import sys
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from bench_kernel import baseline_kernel
+
+    from gearmod._ext import load
+
+    new = load("lsa_kernel")
+    base, commit = baseline_kernel(ref)
+    inp = model.kernel_inputs()
+    args = (inp.coarse, inp.fine, batch.rows, batch.kinds, *inp.args())
+    ts = {"new": [], "base": []}
+    for rep in range(repeats):
+        for name in (("new", "base") if rep % 2 == 0 else ("base", "new")):
+            k = new if name == "new" else base
+            c = time.process_time()
+            k.evaluate_batch(*args, threads=1, harmonics=False)
+            ts[name].append(time.process_time() - c)
+    return float(np.median(ts["base"]) / np.median(ts["new"])), commit
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=1000)
     ap.add_argument("--repeats", type=int, default=11)
+    ap.add_argument("--baseline-ref", default=None, help="also time against the kernel at this git ref")
     ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_helical.json")
     a = ap.parse_args(argv)
     st = ContactSettings(slices=20)
@@ -67,6 +96,10 @@ def main(argv=None):
             verdict = ("met" if h >= TARGET else "NOT met") if not harm else "(records and maps)"
             print(f"{case:14s} {'with' if harm else 'without':>9s} {h:10.0f} {s:10.0f} {h / s:7.3f}  {verdict}",
                   flush=True)
+        if a.baseline_ref:
+            ratio, commit = _versus(a.baseline_ref, hm, b, a.repeats)
+            recs[-1].update(baseline_commit=commit, kernel_ratio_new_over_baseline=ratio)
+            print(f"{case:14s} helical kernel call without harmonics, new / {commit}: {ratio:.3f}", flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)
     a.out.write_text(json.dumps({"records": recs}, indent=2))
     print(f"wrote {a.out}")
