@@ -3,8 +3,9 @@
 main's kernel (``cython_ext/lsa_kernel.pyx``, and ``_lsa_common.pxi`` where it exists, at
 ``--baseline-ref``, default cbe0ba7, main before issue 13) is extracted with ``git show``,
 compiled once with the same flags as setup.py into a cache folder under the system temp
-directory (``lsa_kernel_base``, ~30 s the first time), and timed interleaved with the current
-kernel on the same designs, meshes and arguments:
+directory (``lsa_kernel_base``, ~30 s the first time; without libmvec, so a baseline that has the
+vector log runs its scalar log), and timed interleaved with the current kernel on the same
+designs, meshes and arguments:
 
 (a) the method's 15 samples, 1 face slice; (b) the converged evaluation, 10 slices;
 (c) 15 samples, 10 slices.
