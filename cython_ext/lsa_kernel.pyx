@@ -52,7 +52,8 @@ Speed (studies/benchmarks/bench_kernel.py):
   active set cannot change (bitwise the same result, the twin has the same test);
 - batch mode computes neither the tangent stiffness nor per-slot loads (springs);
 - per-call costs once: the Mesh struct of each mesh data object (and load) and the harmonic
-  trig tables are cached between calls (``_mesh_cached``, ``_trig``); harmonics only on request.
+  trig tables are cached between calls (``_mesh_cached``, ``_trig``); harmonics only on request,
+  with the samples k and M − k paired (half the products; rounding differs from the plain sum).
 """
 
 import numpy as np
@@ -209,6 +210,7 @@ cdef struct Work:
     double* Fw  # (J, Su) warm-start loads (the previous solve's)
     double* crown  # (Su,)
     double* kv  # (M,) stiffness samples of the batch loop
+    double* hy  # (4 (M/2 + 1),) paired sample sums/differences of the harmonics (STE, stiffness)
     double* loads  # (J,) per-slot loads (coupled; springs with detail)
     # springs
     double* ilam  # 1 / lam
@@ -964,6 +966,7 @@ cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
     w.Fw = <double*>malloc(nb)
     w.crown = <double*>malloc(Su * sizeof(double))
     w.kv = <double*>malloc((M if M > 0 else 1) * sizeof(double))
+    w.hy = <double*>malloc(4 * (M // 2 + 1) * sizeof(double))
     w.loads = <double*>malloc(J * sizeof(double))
     w.ilam = <double*>malloc(nb)
     w.wil = <double*>malloc(nb)
@@ -994,7 +997,7 @@ cdef Work _alloc(int J, int Su, int M, bint fail) noexcept nogil:
 
 cdef bint _alloc_ok(const Work* w) noexcept nogil:
     return not (w.e == NULL or w.es == NULL or w.lam == NULL or w.lam0 == NULL or w.F == NULL
-                or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.loads == NULL
+                or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.hy == NULL or w.loads == NULL
                 or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.f0 == NULL or w.fl == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
                 or w.Cs == NULL or w.Fs == NULL or w.Fst == NULL or w.A == NULL or w.Mat == NULL
                 or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL)
@@ -1002,7 +1005,7 @@ cdef bint _alloc_ok(const Work* w) noexcept nogil:
 
 cdef void _free(Work* w) noexcept nogil:
     free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw); free(w.crown)
-    free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.f0); free(w.fl); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
+    free(w.kv); free(w.hy); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.f0); free(w.fl); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
     free(w.Fs); free(w.Fst); free(w.A); free(w.Mat); free(w.r1); free(w.r2); free(w.av); free(w.bv)
     free(w.idx)
 
@@ -1079,7 +1082,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
                         double* pmax, double* ext, long* status, double* sh, double* kh) noexcept nogil:
     """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
     (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
-    cdef int M = cm.M, k, i, stride = fm.M // cm.M
+    cdef int M = cm.M, k, i, stride = fm.M // cm.M, hp
     cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
     cdef long t_
     _crown(cm, &w.ds, w)
@@ -1123,19 +1126,32 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     smax[0] = hi
     smin[0] = lo
     if harmonics:
+        # samples k and M - k paired (cos even, sin odd in k): sums and differences once, then
+        # half the products per harmonic; k = 0 and, for even M, k = M/2 alone
+        hp = (M - 1) // 2
+        for k in range(1, hp + 1):
+            w.hy[4 * k] = ste[k] + ste[M - k]
+            w.hy[4 * k + 1] = ste[k] - ste[M - k]
+            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
         for i in range(nh):
-            re_ = 0.0
+            re_ = ste[0]
             im_ = 0.0
-            re2 = 0.0
+            re2 = w.kv[0]
             im2 = 0.0
-            for k in range(M):
-                y = ste[k]
+            for k in range(1, hp + 1):
                 c = ctab[i * M + k]
                 sn = stab[i * M + k]
-                re_ = re_ + y * c
-                im_ = im_ + y * sn
-                re2 = re2 + w.kv[k] * c
-                im2 = im2 + w.kv[k] * sn
+                re_ = re_ + w.hy[4 * k] * c
+                im_ = im_ + w.hy[4 * k + 1] * sn
+                re2 = re2 + w.hy[4 * k + 2] * c
+                im2 = im2 + w.hy[4 * k + 3] * sn
+            if 2 * hp + 2 == M:  # the Nyquist sample
+                k = hp + 1
+                re_ = re_ + ste[k] * ctab[i * M + k]
+                im_ = im_ + ste[k] * stab[i * M + k]
+                re2 = re2 + w.kv[k] * ctab[i * M + k]
+                im2 = im2 + w.kv[k] * stab[i * M + k]
             sh[i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
             kh[i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
 
