@@ -44,12 +44,18 @@ Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one
 Speed (studies/benchmarks/bench_kernel.py):
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
+- the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a
+  time by glibc's AVX2 vector log where the build and the CPU have it (``gm_vlog_avx2``, runtime
+  dispatch, no -march flag; 4+ springs), else by the C library's log;
+- per design the reciprocal relief lengths (``_crown``), per mesh the list of each position's
+  entries inside the window (``Mesh.voff``/``vq``): no division and no window test per position;
 - springs: 1/λ is stored per spring, unloaded springs take the tabulated floor compliance
   (no log, no division); the piecewise-linear Newton skips its confirming pass when the
   active set cannot change (bitwise the same result, the twin has the same test);
 - batch mode computes neither the tangent stiffness nor per-slot loads (springs);
 - per-call costs once: the Mesh struct of each mesh data object (and load) and the harmonic
-  trig tables are cached between calls (``_mesh_cached``, ``_trig``); harmonics only on request.
+  trig tables are cached between calls (``_mesh_cached``, ``_trig``); harmonics only on request,
+  with the samples k and M − k paired (half the products; rounding differs from the plain sum).
 """
 
 import numpy as np
@@ -58,6 +64,66 @@ cimport cython
 from cython.parallel cimport parallel, prange
 from libc.math cimport fabs, floor, log, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
+
+cdef extern from *:
+    """
+    /* Natural log of n doubles for the Hertz linearisation (_linearise): glibc's libmvec
+       _ZGVdN4v_log (AVX2, four per call; a short tail is padded with 1.0, so every value of a
+       call goes through the same routine) for n >= gm_vlog_min when the build links libmvec
+       (GEARMOD_MVEC, setup.py: Linux x86-64 glibc) AND the CPU has AVX2
+       (__builtin_cpu_supports, checked once at import); otherwise the C library's scalar log. No -march flag: only this function is compiled
+       for AVX2 (target attribute), and it runs only on a CPU that has it. */
+    #include <math.h>
+    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
+    #include <immintrin.h>
+    __m256d _ZGVdN4v_log(__m256d);
+    static int gm_vlog_on = 0;
+    static int gm_vlog_avail(void) { __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0; }
+    __attribute__((target("avx2"))) static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
+        /* y = ln F, a load at or below floor_ taking ln 1 (the caller uses the floor tables
+           there); NaN stays NaN. Whole groups of four are loaded as vectors; a short tail is
+           read one by one (the empty asm keeps gcc from merging the reads into a vector load:
+           values stored one by one just before would stall store forwarding, ~20 ns a call) */
+        int i = 0, r;
+        double a0, a1, a2;
+        const __m256d one = _mm256_set1_pd(1.0), fl = _mm256_set1_pd(floor_);
+        __m256d v;
+        __m128d lo, hi;
+        for (; i + 4 <= n; i += 4) {
+            v = _mm256_loadu_pd(F + i);
+            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
+            _mm256_storeu_pd(y + i, _ZGVdN4v_log(v));
+        }
+        r = n - i;
+        if (r > 0) {
+            a0 = F[i];
+            a1 = r > 1 ? F[i + 1] : 1.0;
+            a2 = r > 2 ? F[i + 2] : 1.0;
+            __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2));
+            v = _mm256_set_pd(1.0, a2, a1, a0);
+            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
+            v = _ZGVdN4v_log(v);
+            lo = _mm256_castpd256_pd128(v);
+            hi = _mm256_extractf128_pd(v, 1);
+            _mm_storel_pd(y + i, lo);
+            if (r > 1) _mm_storeh_pd(y + i + 1, lo);
+            if (r > 2) _mm_storel_pd(y + i + 2, hi);
+        }
+    }
+    #else  /* no libmvec: never called (gm_vlog_use is 0) */
+    static int gm_vlog_on = 0;
+    static int gm_vlog_avail(void) { return 0; }
+    static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
+        (void)n; (void)F; (void)floor_; (void)y;
+    }
+    #endif
+    static const int gm_vlog_min = 4;  /* fewer: the scalar log (a vector call costs about three) */
+    static inline int gm_vlog_use(int n) { return gm_vlog_on && n >= gm_vlog_min; }
+    """
+    int gm_vlog_on
+    int gm_vlog_avail() nogil
+    int gm_vlog_use(int n) noexcept nogil
+    void gm_vlog_avx2(int n, const double* F, double floor_, double* y) noexcept nogil
 
 from gearmod import status as _st
 from gearmod.design_batch import N_KINDS, ROW_LENGTH
@@ -79,6 +145,7 @@ cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
 cdef int LCP_MAXIT = 200
 cdef double GAP_TOL = 1e-12
+gm_vlog_on = gm_vlog_avail()  # the vector log wherever the build and the CPU have it (_vector_log)
 PL_MAXIT = 200  # piecewise-linear Newton cap (a test may lower it: evaluate_*(_pl_maxit=...))
 SOLVERS = ("springs", "coupled")
 
@@ -99,7 +166,7 @@ cdef struct Design:
     double eim2, eil2, eiim2, eiil2, hs2
     int tk1, rk1, tk2, rk2, ek1, ek2
     double tip1, tip2, b1, b2
-    double itl1, irl1, itl2, irl2  # 1 / relief lengths (0: no relief), for the phased path
+    double itl1, irl1, itl2, irl2  # 1 / relief lengths (0: no relief), set by _crown
 
 
 cdef struct Mesh:
@@ -110,8 +177,10 @@ cdef struct Mesh:
     int solver  # SOLVER_SPRINGS or SOLVER_COUPLED
     int pl_maxit
     int phased  # 1: gap0 .. kind are (M, J, Su) (a per-slice phase, helical), 0: (M, J)
-    const int* voff  # phased: (M + 1,) offsets into vq of each position's springs inside the window
-    const int* vq  # phased: their mesh index (kJ + j) Su + s, in (j, s) order
+    const int* voff  # (M + 1,) offsets into vq of each position's entries inside the window
+    const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
+    const int* vj  # phased: their slot j
+    const int* vs  # phased: their solved slice s
     const double* gap0
     const double* roll1
     const double* roll2
@@ -146,11 +215,14 @@ cdef struct Work:
     double* Fw  # (J, Su) warm-start loads (the previous solve's)
     double* crown  # (Su,)
     double* kv  # (M,) stiffness samples of the batch loop
+    double* hy  # (4 (M/2 + 1),) paired sample sums/differences of the harmonics (STE, stiffness)
     double* loads  # (J,) per-slot loads (coupled; springs with detail)
     # springs
     double* ilam  # 1 / lam
     double* wil  # weight / lam
     double* wt  # weight (multiplicity) of each spring
+    double* f0  # the loads the set-up's linearisation starts from (warm start or W/S)
+    double* fl  # the logarithms of a linearisation (_linearise)
     int* slot
     int* mi  # mesh-array index of each spring (kJ + j; phased (kJ + j) Su + s)
     # coupled
@@ -191,23 +263,11 @@ cdef inline double _clip01(double u) noexcept nogil:
     return u
 
 
-cdef inline double _relief(double eps, double ts, double ta, double tip, double rs, double rm,
-                           double re, int tk, int rk) noexcept nogil:
-    """Tip + root relief [m] at roll angle eps (gearmod/modifications.py)."""
-    cdef double out = 0.0
-    cdef double tl = tip - ts
-    cdef double rl = rs - re
-    if tl > 0.0:
-        out = out + ta * _pow_k(_clip01((eps - ts) / tl), tk)
-    if rl > 0.0:
-        out = out + rm * _pow_k(_clip01((rs - eps) / rl), rk)
-    return out
-
-
 cdef inline double _relief_r(double eps, double ts, double ta, double itl, double rs, double rm, double irl,
                              int tk, int rk) noexcept nogil:
-    """_relief with the reciprocal lengths of the design (0: no relief); the phased path's (one
-    rounding away from _relief: the twin parity is 1e-9)."""
+    """Tip + root relief [m] at roll angle eps (gearmod/modifications.py), with the design's
+    reciprocal relief lengths itl, irl (0: no relief; one rounding away from the twin's division,
+    whose parity is 1e-9)."""
     cdef double out = 0.0
     if itl > 0.0:
         out = ta * _pow_k(_clip01((eps - ts) * itl), tk)
@@ -217,17 +277,16 @@ cdef inline double _relief_r(double eps, double ts, double ta, double itl, doubl
 
 
 cdef inline double _base_sep_r(const Mesh* m, int q, const Design* ds) noexcept nogil:
-    """_base_sep of the phased path (reciprocal relief lengths)."""
+    """Kinematic gap + pinion relief + gear relief of mesh entry q (reciprocal relief lengths)."""
     return m.gap0[q] \
         + _relief_r(m.roll1[q], ds.ts1, ds.ta1, ds.itl1, ds.rs1, ds.rm1, ds.irl1, ds.tk1, ds.rk1) \
         + _relief_r(m.roll2[q], ds.ts2, ds.ta2, ds.itl2, ds.rs2, ds.rm2, ds.irl2, ds.tk2, ds.rk2)
 
 
 cdef inline double _base_sep(const Mesh* m, int kj, const Design* ds) noexcept nogil:
-    """Kinematic gap + pinion relief + gear relief of slot entry kj = k*J + j."""
-    return m.gap0[kj] \
-        + _relief(m.roll1[kj], ds.ts1, ds.ta1, ds.tip1, ds.rs1, ds.rm1, ds.re1, ds.tk1, ds.rk1) \
-        + _relief(m.roll2[kj], ds.ts2, ds.ta2, ds.tip2, ds.rs2, ds.rm2, ds.re2, ds.tk2, ds.rk2)
+    """Kinematic gap + pinion relief + gear relief of slot entry kj = k*J + j (the design's
+    reciprocal relief lengths, _crown: no division per position)."""
+    return _base_sep_r(m, kj, ds)
 
 
 cdef inline void _design(const double* row, const long* kinds, const double* kargs, Design* d) noexcept nogil:
@@ -260,13 +319,12 @@ cdef inline double _lead1(double z, double b, double cb, double eim, double eil,
 
 cdef inline void _crown(const Mesh* m, Design* d, Work* w) noexcept nogil:
     """Per solved slice: the lead separation of both gears (each on its own face) + MeshData.lead_gap_m.
-    For a phased mesh also the design's reciprocal relief lengths (_relief_r)."""
+    Also the design's reciprocal relief lengths (_relief_r), hoisted out of the position loop."""
     cdef int s
-    if m.phased:
-        d.itl1 = 1.0 / (d.tip1 - d.ts1) if d.tip1 - d.ts1 > 0.0 and d.ta1 != 0.0 else 0.0
-        d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
-        d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
-        d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
+    d.itl1 = 1.0 / (d.tip1 - d.ts1) if d.tip1 - d.ts1 > 0.0 and d.ta1 != 0.0 else 0.0
+    d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
+    d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
+    d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
     for s in range(m.Su):
         w.crown[s] = _lead1(m.fz1[s], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
             + _lead1(m.fz2[s], d.b2, d.cb2, d.eim2, d.eil2, d.eiim2, d.eiil2, d.hs2, d.ek2, -m.hand) \
@@ -324,18 +382,45 @@ cdef void _topk(const double* y, int M, double sign, int* out) noexcept nogil:
 
 
 # --------------------------------------------------------------------------- solver (a): springs
+cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, double floor_) noexcept nogil:
+    """The Hertz linearisation of springs 0..nv-1 at loads F: tangent compliance
+    λ = λ0 − κ(ln F + 1), its inverse, weight / λ, separation shifted by κ F; a load at or below
+    the floor takes the floor and the tabulated floor compliance (no log, no division). With
+    gm_vlog_use the logarithms are taken together by the vector log (gm_vlog_avx2), else one by
+    one (C library; twin: np.log)."""
+    cdef int i
+    cdef double f0, lam, il, kap = m.kappa
+    cdef bint vec = gm_vlog_use(nv)
+    if vec:
+        gm_vlog_avx2(nv, F, floor_, w.fl)
+    for i in range(nv):
+        f0 = F[i]
+        if f0 <= floor_:
+            f0 = floor_
+            lam = m.lfl[w.mi[i]]
+            il = m.ilfl[w.mi[i]]
+        else:
+            lam = w.lam0[i] - kap * ((w.fl[i] if vec else log(f0)) + 1.0)
+            il = 1.0 / lam
+        w.lam[i] = lam
+        w.es[i] = w.e[i] + kap * f0
+        w.ilam[i] = il
+        w.wil[i] = w.wt[i] * il
+
+
 cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* w, bint warm,
                         int* nv_out) noexcept nogil:
     """The springs of position k of a phased mesh (helical: gap, roll angles, compliance per
     slot AND slice, index (kJ + j) Su + s); the same quantities as the spur loop of
     _solve_springs, spring order (j, s) (twin: _separations with a phased mesh)."""
-    cdef int J = m.J, Su = m.Su, j, s, q, nv = 0, t, js
+    cdef int j, s, q, nv = 0, t, kb = k * m.J * m.Su
     cdef double ev, l0, f0, lam, il, floor_ = FLOOR * W / m.S, Fref = W / m.S, kap = m.kappa
+    # enough springs for the vector log: their start loads first, one _linearise after the loop
+    cdef bint vec = kap != 0.0 and gm_vlog_use(m.voff[k + 1] - m.voff[k])
     for t in range(m.voff[k], m.voff[k + 1]):  # the springs inside the window (precomputed list)
         q = m.vq[t]
-        js = q - k * J * Su
-        j = js // Su
-        s = js - j * Su
+        j = m.vj[t]
+        s = m.vs[t]
         ev = _base_sep_r(m, q, ds) + w.crown[s]
         l0 = m.lam0[q]
         w.slot[nv] = j
@@ -343,24 +428,29 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
         w.e[nv] = ev
         w.lam0[nv] = l0
         w.wt[nv] = m.swt[s]
-        if kap == 0.0:
-            lam = l0
-            il = m.ilfl[q]
-            w.es[nv] = ev
-        else:
-            f0 = w.Fw[j * Su + s] if warm else Fref
-            if f0 <= floor_:
-                f0 = floor_
-                lam = m.lfl[q]
+        if vec:
+            w.f0[nv] = w.Fw[q - kb] if warm else Fref
+        else:  # in the same pass (_linearise's scalar branch, one spring)
+            if kap == 0.0:
+                f0 = 0.0
+                lam = l0
                 il = m.ilfl[q]
             else:
-                lam = l0 - kap * (log(f0) + 1.0)
-                il = 1.0 / lam
+                f0 = w.Fw[q - kb] if warm else Fref
+                if f0 <= floor_:
+                    f0 = floor_
+                    lam = m.lfl[q]
+                    il = m.ilfl[q]
+                else:
+                    lam = l0 - kap * (log(f0) + 1.0)
+                    il = 1.0 / lam
             w.es[nv] = ev + kap * f0
-        w.lam[nv] = lam
-        w.ilam[nv] = il
-        w.wil[nv] = m.swt[s] * il
+            w.lam[nv] = lam
+            w.ilam[nv] = il
+            w.wil[nv] = m.swt[s] * il
         nv = nv + 1
+    if vec:
+        _linearise(m, w, nv, w.f0, floor_)
     nv_out[0] = nv
 
 
@@ -471,48 +561,54 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
     extended-load fraction is accumulated directly).
     """
     cdef int J = m.J, Su = m.Su
-    cdef int j, s, i, it, nv = 0, kJ = k * J
+    cdef int j, s, i, it, nv = 0, kJ = k * J, t, kj
     cdef double base, d = 0.0, floor_ = FLOOR * W / m.S, Fref = W / m.S
-    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, f0, lj, fm, l0, lam, ev, kap = m.kappa
-    cdef double il, lfl, ilfl, dprev = INFINITY
+    cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, lj, fm, l0, ev, kap = m.kappa
+    cdef double f0, lam, il, lfl, ilfl, dprev = INFINITY
     cdef double* tmp
-    cdef bint converged = False
+    cdef bint converged = False, vec
     cdef long st = 0
     if m.phased:
         _setup_phased(m, k, ds, W, w, warm, &nv)
     else:
-        for j in range(J):
-            if m.gap0[kJ + j] >= BIG_HALF:
-                continue
-            base = _base_sep(m, kJ + j, ds)
-            l0 = m.lam0[kJ + j]
-            lfl = m.lfl[kJ + j]
-            ilfl = m.ilfl[kJ + j]
+        vec = kap != 0.0 and gm_vlog_use((m.voff[k + 1] - m.voff[k]) * Su)
+        for t in range(m.voff[k], m.voff[k + 1]):  # the slots inside the window (precomputed list)
+            kj = m.vq[t]
+            j = kj - kJ
+            base = _base_sep(m, kj, ds)
+            l0 = m.lam0[kj]
+            lfl = m.lfl[kj]
+            ilfl = m.ilfl[kj]
             for s in range(Su):
                 ev = base + w.crown[s]
                 w.slot[nv] = j
-                w.mi[nv] = kJ + j
+                w.mi[nv] = kj
                 w.e[nv] = ev
                 w.lam0[nv] = l0
                 w.wt[nv] = m.swt[s]
-                if kap == 0.0:
-                    lam = l0
-                    il = ilfl
-                    w.es[nv] = ev
-                else:
-                    f0 = w.Fw[j * Su + s] if warm else Fref
-                    if f0 <= floor_:
-                        f0 = floor_
-                        lam = lfl
+                if vec:
+                    w.f0[nv] = w.Fw[j * Su + s] if warm else Fref
+                else:  # in the same pass (_linearise's scalar branch, one spring)
+                    if kap == 0.0:
+                        f0 = 0.0
+                        lam = l0
                         il = ilfl
                     else:
-                        lam = l0 - kap * (log(f0) + 1.0)
-                        il = 1.0 / lam
+                        f0 = w.Fw[j * Su + s] if warm else Fref
+                        if f0 <= floor_:
+                            f0 = floor_
+                            lam = lfl
+                            il = ilfl
+                        else:
+                            lam = l0 - kap * (log(f0) + 1.0)
+                            il = 1.0 / lam
                     w.es[nv] = ev + kap * f0
-                w.lam[nv] = lam
-                w.ilam[nv] = il
-                w.wil[nv] = m.swt[s] * il
+                    w.lam[nv] = lam
+                    w.ilam[nv] = il
+                    w.wil[nv] = m.swt[s] * il
                 nv = nv + 1
+        if vec:
+            _linearise(m, w, nv, w.f0, floor_)
     for it in range(HERTZ_MAXIT):
         d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0, m.pl_maxit, &st)
         diff = 0.0
@@ -527,19 +623,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
             converged = True
             break
         dprev = diff
-        for i in range(nv):
-            f0 = w.F[i]
-            if f0 <= floor_:  # at the floor: the tabulated floor compliance (no log, no division)
-                f0 = floor_
-                lam = m.lfl[w.mi[i]]
-                il = m.ilfl[w.mi[i]]
-            else:
-                lam = w.lam0[i] - kap * (log(f0) + 1.0)
-                il = 1.0 / lam
-            w.lam[i] = lam
-            w.es[i] = w.e[i] + kap * f0
-            w.ilam[i] = il
-            w.wil[i] = w.wt[i] * il
+        _linearise(m, w, nv, w.F, floor_)  # at the new loads
         tmp = w.Fold  # F becomes the previous iterate
         w.Fold = w.F
         w.F = tmp
@@ -552,13 +636,15 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         _finish(m, d, W, ste, &st)
         status[0] = st
         return
-    for j in range(J):
-        if m.gap0[kJ + j] >= BIG_HALF:
-            for s in range(Su):
-                w.Fw[j * Su + s] = 0.0
-            if detail:
-                loads[j] = 0.0
-            continue
+    for i in range(J * Su):  # slots outside the window: no warm-start load
+        w.Fw[i] = 0.0
+    if detail:
+        for j in range(J):
+            loads[j] = 0.0
+    i = 0
+    for t in range(m.voff[k], m.voff[k + 1]):
+        kj = m.vq[t]
+        j = kj - kJ
         lj = 0.0
         fm = 0.0
         for s in range(Su):
@@ -575,10 +661,10 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         if detail:
             loads[j] = lj
         if fm > 0.0:  # pfac sqrt(F) is monotone in F: the slot's largest load gives its peak
-            p = m.pfac[kJ + j] * sqrt(fm)
+            p = m.pfac[kj] * sqrt(fm)
             if p > pm:
                 pm = p
-        if m.kind[kJ + j] != 0:
+        if m.kind[kj] != 0:
             ex = ex + lj
     if detail:
         ktan[0] = 1.0 / (m.cw + 1.0 / s1)
@@ -901,10 +987,13 @@ cdef Work _alloc(int J, int Su, int M, bint fail, bint full) noexcept nogil:
     w.Fw = <double*>malloc(nb)
     w.crown = <double*>malloc(Su * sizeof(double))
     w.kv = <double*>malloc((M if M > 0 else 1) * sizeof(double))
+    w.hy = <double*>malloc(4 * (M // 2 + 1) * sizeof(double))
     w.loads = <double*>malloc(J * sizeof(double))
     w.ilam = <double*>malloc(nb)
     w.wil = <double*>malloc(nb)
     w.wt = <double*>malloc(nb)
+    w.f0 = <double*>malloc(nb)
+    w.fl = <double*>malloc(nb)
     w.slot = <int*>malloc(n * sizeof(int))
     w.mi = <int*>malloc(n * sizeof(int))
     w.vs = <int*>malloc(J * sizeof(int))
@@ -930,8 +1019,8 @@ cdef Work _alloc(int J, int Su, int M, bint fail, bint full) noexcept nogil:
 
 cdef bint _alloc_ok(const Work* w) noexcept nogil:
     return not (w.e == NULL or w.es == NULL or w.lam == NULL or w.lam0 == NULL or w.F == NULL
-                or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.loads == NULL
-                or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
+                or w.Fold == NULL or w.Fw == NULL or w.crown == NULL or w.kv == NULL or w.hy == NULL or w.loads == NULL
+                or w.ilam == NULL or w.wil == NULL or w.wt == NULL or w.f0 == NULL or w.fl == NULL or w.slot == NULL or w.mi == NULL or w.vs == NULL
                 or w.Cs == NULL or w.Fs == NULL or w.Fst == NULL or w.A == NULL or w.Mat == NULL
                 or w.r1 == NULL or w.r2 == NULL or w.av == NULL or w.bv == NULL or w.idx == NULL
                 or not _full_ok(w))
@@ -939,7 +1028,7 @@ cdef bint _alloc_ok(const Work* w) noexcept nogil:
 
 cdef void _free(Work* w) noexcept nogil:
     free(w.e); free(w.es); free(w.lam); free(w.lam0); free(w.F); free(w.Fold); free(w.Fw); free(w.crown)
-    free(w.kv); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
+    free(w.kv); free(w.hy); free(w.loads); free(w.ilam); free(w.wil); free(w.wt); free(w.f0); free(w.fl); free(w.slot); free(w.mi); free(w.vs); free(w.Cs)
     free(w.Fs); free(w.Fst); free(w.A); free(w.Mat); free(w.r1); free(w.r2); free(w.av); free(w.bv)
     free(w.idx)
     _free_full(w)
@@ -1017,7 +1106,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
                         double* pmax, double* ext, long* status, double* sh, double* kh) noexcept nogil:
     """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
     (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
-    cdef int M = cm.M, k, i, stride = fm.M // cm.M
+    cdef int M = cm.M, k, i, stride = fm.M // cm.M, hp
     cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
     cdef long t_
     _crown(cm, &w.ds, w)
@@ -1061,26 +1150,49 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     smax[0] = hi
     smin[0] = lo
     if harmonics:
+        # samples k and M - k paired (cos even, sin odd in k): sums and differences once, then
+        # half the products per harmonic; k = 0 and, for even M, k = M/2 alone
+        hp = (M - 1) // 2
+        for k in range(1, hp + 1):
+            w.hy[4 * k] = ste[k] + ste[M - k]
+            w.hy[4 * k + 1] = ste[k] - ste[M - k]
+            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
         for i in range(nh):
-            re_ = 0.0
+            re_ = ste[0]
             im_ = 0.0
-            re2 = 0.0
+            re2 = w.kv[0]
             im2 = 0.0
-            for k in range(M):
-                y = ste[k]
+            for k in range(1, hp + 1):
                 c = ctab[i * M + k]
                 sn = stab[i * M + k]
-                re_ = re_ + y * c
-                im_ = im_ + y * sn
-                re2 = re2 + w.kv[k] * c
-                im2 = im2 + w.kv[k] * sn
+                re_ = re_ + w.hy[4 * k] * c
+                im_ = im_ + w.hy[4 * k + 1] * sn
+                re2 = re2 + w.hy[4 * k + 2] * c
+                im2 = im2 + w.hy[4 * k + 3] * sn
+            if 2 * hp + 2 == M:  # the Nyquist sample
+                k = hp + 1
+                re_ = re_ + ste[k] * ctab[i * M + k]
+                im_ = im_ + ste[k] * stab[i * M + k]
+                re2 = re2 + w.kv[k] * ctab[i * M + k]
+                im2 = im2 + w.kv[k] * stab[i * M + k]
             sh[i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
             kh[i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
 
 
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
-    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, Cf
+    cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, vj, vs, Cf
+
+
+def _vector_log(on=None):
+    """Whether the Hertz linearisation takes its logarithms with the vector log (glibc libmvec,
+    AVX2; see gm_vlog_avx2); ``on`` True/False switches it (False: the C library's log; True only
+    where available) and returns the new state. Not thread-safe: for tests and benchmarks."""
+    global gm_vlog_on
+    if on is not None:
+        gm_vlog_on = 1 if on and gm_vlog_avail() else 0
+    return bool(gm_vlog_on)
 
 
 def _solver_of(md, solver):
@@ -1111,6 +1223,8 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     cdef const double[::1] lg
     cdef const int[::1] voff
     cdef const int[::1] vq
+    cdef const int[::1] vj
+    cdef const int[::1] vs
     cdef const double[:, :, ::1] C
     cdef const double[:, :, ::1] Cf
     S = md.crown_z_m.shape[0]
@@ -1197,17 +1311,23 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.fz2 = &fz2[0]
     m.lgap = &lg[0]
     m.hand = float(getattr(md, "hand_sign", 1.0))
-    # phased: each position's springs inside the window, in (j, s) order (flat mesh index q)
-    if phased:
-        inside = (h.gap0 < BIG_HALF).reshape(m.M, -1)
-        h.vq = np.ascontiguousarray(np.flatnonzero(inside.reshape(-1)).astype(np.int32))
-        h.voff = np.ascontiguousarray(np.concatenate([[0], np.cumsum(inside.sum(axis=1))]).astype(np.int32))
-    else:
+    # each position's entries inside the window (flat mesh index: phased (kJ + j) Su + s in (j, s)
+    # order, else the slot entry kJ + j in slot order): the solvers skip the others without a test
+    inside = (h.gap0 < BIG_HALF).reshape(m.M, -1)
+    h.vq = np.ascontiguousarray(np.flatnonzero(inside.reshape(-1)).astype(np.int32))
+    if h.vq.shape[0] == 0:
         h.vq = np.zeros(1, dtype=np.int32)
-        h.voff = np.zeros(m.M + 1, dtype=np.int32)
+    h.voff = np.ascontiguousarray(np.concatenate([[0], np.cumsum(inside.sum(axis=1))]).astype(np.int32))
+    js = h.vq % (m.J * m.Su) if phased else h.vq
+    h.vj = np.ascontiguousarray((js // m.Su if phased else js % m.J).astype(np.int32))
+    h.vs = np.ascontiguousarray((js % m.Su if phased else np.zeros_like(js)).astype(np.int32))
     vq = h.vq
+    vj = h.vj
+    vs = h.vs
     voff = h.voff
     m.vq = &vq[0]
+    m.vj = &vj[0]
+    m.vs = &vs[0]
     m.voff = &voff[0]
     m.swt = &sw[0]
     m.C = NULL
