@@ -80,6 +80,28 @@ LOADS_N_PER_MM = (120.0, 360.0)  # load intensity F_bn / b [N/mm] (normal load p
 N_GEARS = 32
 MAX_SLICES = 10  # the fast model's default slices; capped at fe3d_pair.max_face_cells (Δz ≥ d)
 QUICK_IDS = (0, 1)  # quick mode: the first gear of each half at b/m = 3 (cheapest table)
+#: the helical gears (i = 32..51, the same split rule: even i the fit half, odd the held-out half; each half
+#: has β = 15° and 30°), pinion right-hand, gear left-hand, pinion = gear otherwise; m, α the normal ones.
+HELICAL = (dict(z=25, x=0.0, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=15.0),
+           dict(z=35, x=0.25, hf=1.25, sR=2.0, b_over_m=6.0, beta_deg=15.0),
+           dict(z=50, x=0.0, hf=1.40, sR=1.2, b_over_m=10.0, beta_deg=30.0),
+           dict(z=25, x=0.25, hf=1.40, sR=5.0, b_over_m=10.0, beta_deg=30.0),
+           dict(z=35, x=0.5, hf=1.25, sR=5.0, b_over_m=3.0, beta_deg=30.0),
+           dict(z=50, x=0.0, hf=1.25, sR=1.2, b_over_m=3.0, beta_deg=15.0),
+           dict(z=18, x=0.25, hf=1.40, sR=2.0, b_over_m=6.0, beta_deg=15.0),
+           dict(z=18, x=0.0, hf=1.40, sR=3.0, b_over_m=10.0, beta_deg=30.0),
+           dict(z=70, x=-0.2, hf=1.25, sR=2.0, b_over_m=20.0, beta_deg=15.0),
+           dict(z=70, x=0.5, hf=1.40, sR=1.2, b_over_m=20.0, beta_deg=30.0),
+           dict(z=25, x=0.5, hf=1.40, sR=1.2, b_over_m=20.0, beta_deg=30.0),
+           dict(z=50, x=-0.2, hf=1.25, sR=5.0, b_over_m=20.0, beta_deg=15.0),
+           dict(z=70, x=0.25, hf=1.40, sR=3.0, b_over_m=3.0, beta_deg=30.0),
+           dict(z=25, x=0.0, hf=1.25, sR=2.0, b_over_m=3.0, beta_deg=30.0),
+           dict(z=50, x=-0.2, hf=1.40, sR=5.0, b_over_m=10.0, beta_deg=15.0),
+           dict(z=70, x=0.25, hf=1.40, sR=3.0, b_over_m=10.0, beta_deg=15.0),
+           dict(z=50, x=0.25, hf=1.25, sR=1.2, b_over_m=6.0, beta_deg=30.0),
+           dict(z=35, x=0.5, hf=1.25, sR=1.2, b_over_m=6.0, beta_deg=30.0),
+           dict(z=35, x=-0.2, hf=1.25, sR=2.0, b_over_m=20.0, beta_deg=30.0),
+           dict(z=50, x=0.5, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=30.0))
 SEGMENT_ROWS = [dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=15.0),
                 dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=30.0),
                 dict(z=50, x=0.2, rim=1.5, b_over_m=10.0, beta_deg=15.0),
@@ -111,6 +133,9 @@ def population() -> list[dict]:
             x = round(lo + (x - X_LEVELS[0]) * (X_LEVELS[-1] - lo) / (X_LEVELS[-1] - X_LEVELS[0]), 3)
         out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=x, x_level=x_level, hf=hf,
                         sR=SR_LEVELS[(3 * (j // 4) + j + 1 + s) % 4], b_over_m=B_LEVELS[(j + s) % 4]))
+    for k, h in enumerate(HELICAL):  # the helical gears, i = 32.., the same split rule (i mod 2)
+        i = N_GEARS + k
+        out.append(dict(i=i, half="fit" if i % 2 == 0 else "held-out", x_level=h["x"], **h))
     return out
 
 
@@ -122,6 +147,8 @@ def pop_id(p: dict) -> str:
     from gearmod.compliance import fe3d_pair
 
     base = f"g{p['i']:02d}_z{p['z']}_x{p['x']:+.3f}_hf{p['hf']:.2f}_sR{p['sR']:.1f}_b{p['b_over_m']:.0f}"
+    if p.get("beta_deg", 0.0):  # helical gears; the spur ids unchanged (resumable rows)
+        base += f"_beta{p['beta_deg']:g}"
     mesh = fe3d_pair.TABLE_MESH
     if mesh.get("refine", 1.0) != 1.0 or mesh["n_layers"] != 4:  # a convergence-check mesh (--mesh)
         base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
@@ -158,13 +185,19 @@ def spur_pair(p: dict):
     pair = load_case("kahraman1997")
     g0 = pair.pinion
     m, z, x, hf = g0.module_m, int(p["z"]), float(p["x"]), float(p["hf"])
-    df = m * (z + 2 * x - 2 * hf)
-    g = dataclasses.replace(g0, teeth=z, tip_diameter_m=m * (z + 2 + 2 * x), root_diameter_m=df,
+    beta = math.radians(float(p.get("beta_deg", 0.0)))
+    mt = m / math.cos(beta)  # transverse module (β = 0: m)
+    at = math.atan(math.tan(ALPHA) / math.cos(beta)) if beta else ALPHA  # transverse pressure angle
+    df = mt * z + 2 * m * (x - hf)
+    g = dataclasses.replace(g0, teeth=z, tip_diameter_m=mt * z + 2 * m * (1 + x), root_diameter_m=df,
                             thickness_m=m * (math.pi / 2 + 2 * x * math.tan(ALPHA)) - BACKLASH_M / 2,
                             bore_diameter_m=df - 2 * p["sR"] * m, face_width_m=p["b_over_m"] * m,
                             addendum_modification_m=None)
-    a_w = m * z * math.cos(ALPHA) / math.cos(_alpha_w(ALPHA, 2 * x / (2 * z)))
-    return dataclasses.replace(pair, name=pop_id(p), pinion=g, gear=g, centre_distance_m=a_w)
+    a_w = mt * z * math.cos(at) / math.cos(_alpha_w(at, 2 * x / (2 * z)))
+    changes = dict(name=pop_id(p), pinion=g, gear=g, centre_distance_m=a_w)
+    if beta:
+        changes.update(helix_angle_rad=beta, pinion_hand="right")  # the gear left-hand (external pair)
+    return dataclasses.replace(pair, **changes)
 
 
 def _inv(a):
@@ -213,7 +246,8 @@ def run_pop_gear(p: dict) -> dict:
     pair = spur_pair(p)
     probe = ContactModel(pair, ContactSettings())
     S = min(MAX_SLICES, fe3d_pair.max_face_cells(probe.geo))
-    models = {name: ContactModel(pair, ContactSettings(slices=S, **kw)) for name, kw in MODELS}
+    models = {name: ContactModel(pair, ContactSettings(slices=S, **kw)) for name, kw in MODELS
+              if not (name == "fe" and pair.helix_angle_rad)}  # fe refuses helical pairs: recorded absent
     geo = probe.geo
     b = geo.contact_width_m
     from gearmod.compliance.calibration import validity_summary
@@ -223,8 +257,14 @@ def run_pop_gear(p: dict) -> dict:
            "rim_ratio_rf_over_ri": pair.pinion.root_diameter_m / pair.pinion.bore_diameter_m,
            "calibration_in_range": v["validity_status"] == 0, "calibration_warnings": v["model_warnings"],
            "d_f_mm": pair.pinion.root_diameter_m * 1e3, "d_i_mm": pair.pinion.bore_diameter_m * 1e3, "loads": []}
+    if "fe" not in models:
+        row["absent_models"] = {"fe": "--stiffness fe refuses helical pairs (2-D tables of a spur tooth)"}
+    if pair.helix_angle_rad:
+        row.update(beta_deg=float(p["beta_deg"]), overlap_ratio=geo.overlap_ratio,
+                   total_contact_ratio=geo.total_contact_ratio)
+    cbb = math.cos(geo.base_helix_angle_rad)  # 1 for spur
     for w in LOADS_N_PER_MM:
-        W = w * 1e3 * b
+        W = w * 1e3 * b * cbb  # transverse base force; the normal one F_bn = W / cos β_b = w b
         T = W * geo.pinion.rb
         res = {"w_N_per_mm": w, "torque_Nm": T, "W_N": W}
         base = models["independent"].evaluate_rows(*models["independent"].rows_of(None), T)
@@ -254,6 +294,8 @@ def errors(row: dict) -> list[dict]:
         ref_u, ref_r = ld["fe3d_unmod"], ld["fe3d_relieved"]
         e = {"w_N_per_mm": ld["w_N_per_mm"]}
         for name in FAST + ("fe",):
+            if f"{name}_unmod" not in ld:  # fe on a helical gear: absent (it refuses helical pairs)
+                continue
             for lab, ref in (("unmod", ref_u), ("relieved", ref_r)):
                 f = ld[f"{name}_{lab}"]
                 dk = f["k0_N_per_m"] / ref["k0_N_per_m"] - 1.0
@@ -276,15 +318,19 @@ def summary(rows: list[dict]) -> dict:
     relative to the unmodified fe3d PPTE), unmodified and relieved; the gears failing a target.
     Also the held-out gears without the thin rims (r_f/r_i ≥ THIN_RIM_RATIO), a stated diagnostic subset:
     the fast model's rim term is calibrated for r_f/r_i ≥ 1.262 (gearmod/compliance/data/calibration.json)
-    and fails far outside it (results in docs/REPRODUCTION.md)."""
+    and fails far outside it (results in docs/REPRODUCTION.md). And the held-out half split into its spur
+    and its helical gears (the fe rows: spur gears only, fe refuses helical pairs)."""
+    subsets = (("fit", lambda r: True), ("held-out", lambda r: True),
+               ("held-out, r_f/r_i >= 1.1", lambda r: r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO),
+               ("held-out, spur", lambda r: not r.get("beta_deg")), ("held-out, helical", lambda r: r.get("beta_deg")))
     out = {}
-    for half in ("fit", "held-out", "held-out, r_f/r_i >= 1.1"):
-        rs = [r for r in rows if r["half"] == half.split(",")[0] and "error" not in r
-              and (r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO or "r_f" not in half)]
+    for half, keep in subsets:
+        rs = [r for r in rows if r["half"] == half.split(",")[0] and "error" not in r and keep(r)]
         h = {"n_gears": len(rs), "n_in_calibration_range": sum(bool(r["calibration_in_range"]) for r in rs)}
         for name in FAST + ("fe",):
             for lab in ("unmod", "relieved"):
-                es = [(r["id"], e["w_N_per_mm"], e[f"{name}_{lab}"]) for r in rs for e in errors(r)]
+                es = [(r["id"], e["w_N_per_mm"], e[f"{name}_{lab}"]) for r in rs for e in errors(r)
+                      if f"{name}_{lab}" in e]
                 if not es:
                     continue
                 h[f"{name}_{lab}"] = {
@@ -388,7 +434,7 @@ def width_effect(rows: list[dict]) -> dict | None:
     def pts(half):
         out = []
         for r in rows:
-            if r["half"] != half or "error" in r:
+            if r["half"] != half or "error" in r or "fe_unmod" not in r["loads"][0]:  # spur gears only
                 continue
             for ld in r["loads"]:
                 out.append((1.0 / r["b_over_m"], ld["fe_unmod"]["k0_N_per_m"] / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
@@ -421,15 +467,16 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
     out = ["# s14 — fast model against the 3-D FE reference (issue 17 item 6)", "",
            "Per gear and load: Δk0 = k0_fast / k0_fe3d − 1 [%] and ΔPPTE = PPTE_fast − PPTE_fe3d [µm], "
            "independent slices (ind) and face_coupling=\"elastic\" (ela), unmodified (u) and relieved (r); "
-           "fe: the 2-D whole-gear plane-strain FE (`--stiffness fe`) against fe3d, a diagnostic (the 3-D effect). "
+           "fe: the 2-D whole-gear plane-strain FE (`--stiffness fe`) against fe3d, a diagnostic (the 3-D effect; "
+           "— on the helical gears: `fe` refuses helical pairs). "
            "A `*` marks a miss of the target (|Δk0| > 3 %; |ΔPPTE| > max(5 % of the unmodified fe3d PPTE, 0.1 µm)).",
-           "", "| gear | half | z | x | h_f/m | s_R/m | b/m | S | DOFs | w [N/mm] | k0 fe3d [N/µm] | Δk0 ind u, r | "
+           "", "| gear | half | β [°] | z | x | h_f/m | s_R/m | b/m | S | DOFs | w [N/mm] | k0 fe3d [N/µm] | Δk0 ind u, r | "
            "Δk0 ela u, r | Δk0 fe u | PPTE fe3d u, r [µm] | ΔPPTE ind u, r | ΔPPTE ela u, r | ΔPPTE fe u, r |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if "error" in r:
-            out.append(f"| {r['id']} | {r['half']} | {r['z']} | {r['x']} | {r['hf']} | {r['sR']} | {r['b_over_m']} "
-                       f"| | | | error: {r['error']} | | | | | | | |")
+            out.append(f"| {r['id']} | {r['half']} | {r.get('beta_deg', 0):g} | {r['z']} | {r['x']} | {r['hf']} "
+                       f"| {r['sR']} | {r['b_over_m']} | | | | error: {r['error']} | | | | | | | |")
             continue
         for ld, e in zip(r["loads"], errors(r), strict=True):
             def k(n, e=e):
@@ -437,12 +484,16 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
                                  for lab in ("unmod", "relieved"))
 
             def pp(n, e=e):
+                if f"{n}_unmod" not in e:
+                    return "—"
                 return ", ".join(f"{e[f'{n}_{lab}']['dppte_um']:+.3f}{'' if e[f'{n}_{lab}']['ok_ppte'] else '*'}"
                                  for lab in ("unmod", "relieved"))
-            out.append(f"| {r['id']} | {r['half']} | {r['z']} | {r['x']:+.3f} | {r['hf']:.2f} | {r['sR']:.1f} "
+            dfe = f"{100 * e['fe_unmod']['dk0_rel']:+.2f}" if "fe_unmod" in e else "—"
+            out.append(f"| {r['id']} | {r['half']} | {r.get('beta_deg', 0):g} | {r['z']} | {r['x']:+.3f} | {r['hf']:.2f} "
+                       f"| {r['sR']:.1f} "
                        f"| {r['b_over_m']:g} | {r['slices']} | {r['n_dofs']} | {ld['w_N_per_mm']:g} "
                        f"| {ld['fe3d_unmod']['k0_N_per_m'] / 1e6:.1f} | {k('independent')} | {k('elastic')} "
-                       f"| {100 * e['fe_unmod']['dk0_rel']:+.2f} "
+                       f"| {dfe} "
                        f"| {ld['fe3d_unmod']['ppte_um']:.3f}, {ld['fe3d_relieved']['ppte_um']:.3f} "
                        f"| {pp('independent')} | {pp('elastic')} | {pp('fe')} |")
     out += ["", "## Maxima over gears and loads", "",
@@ -505,9 +556,11 @@ def figure(rows: list[dict], path: Path) -> None:
                     ax[2].plot(ld[f"fe3d_{lab}"]["ppte_um"], ld[f"{name}_{lab}"]["ppte_um"], mk,
                                mfc=c2 if fill else "none", mec=c2, ms=5)
             x = r["b_over_m"] * (1.0 + 0.03 * (ld["w_N_per_mm"] > LOADS_N_PER_MM[0]))
-            ax[1].plot(x, ld["independent_unmod"]["k0_N_per_m"] / kf, "x" if thin else "o",
-                       mfc="C0" if fill else "none", mec="C0", color="C0", ms=6)
-            ax[1].plot(x, ld["fe_unmod"]["k0_N_per_m"] / kf, "^", mfc="C4" if fill else "none", mec="C4", ms=5)
+            c1 = "C5" if r.get("beta_deg") else "C0"  # helical gears: C5
+            ax[1].plot(x, ld["independent_unmod"]["k0_N_per_m"] / kf, "x" if thin else ("D" if r.get("beta_deg") else "o"),
+                       mfc=c1 if fill else "none", mec=c1, color=c1, ms=6)
+            if "fe_unmod" in ld:  # spur gears only (fe refuses helical pairs)
+                ax[1].plot(x, ld["fe_unmod"]["k0_N_per_m"] / kf, "^", mfc="C4" if fill else "none", mec="C4", ms=5)
     for a, lab in ((ax[0], "k0 [N/µm]"), (ax[2], "PPTE [µm]")):
         lo, hi = a.get_xlim()
         xx = np.array([min(lo, a.get_ylim()[0]), max(hi, a.get_ylim()[1])])
@@ -523,8 +576,9 @@ def figure(rows: list[dict], path: Path) -> None:
     ax[1].set_ylabel("k0 / k0_fe3d (unmodified)")
     ax[1].set_title("k0 ratio; grey: the ±3 % target")
     ax[1].legend(handles=[Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="fast model (ind.)"),
+                          Line2D([], [], ls="", marker="D", mec="C5", mfc="C5", label="fast (ind.), helical β = 15°, 30°"),
                           Line2D([], [], ls="", marker="x", color="C0",
-                                 label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO}"),
+                                 label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO} (helical: C5)"),
                           Line2D([], [], ls="", marker="^", mec="C4", mfc="C4", label="2-D FE (fe), diagnostic")],
                  fontsize=7, loc="lower left")
     h = [Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="independent slices"),
