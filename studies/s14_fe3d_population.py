@@ -1,24 +1,32 @@
 """Population validation of the fast model against the 3-D FE reference (issue 17, items 6 and 8).
 
-Population (:func:`population`): 32 spur pairs, pinion = gear (one table per gear serves both, so the
-3-D build is paid once; unequal pairs are not covered), variants of the kahraman1997 pinion
+Population (:func:`population`): 32 spur pairs and 20 helical pairs (:data:`HELICAL`), pinion = gear
+(spur: one table per gear serves both, so the 3-D build is paid once; unequal pairs are not covered),
+variants of the kahraman1997 pinion
 (m = 3 mm, α = 20°, steel E = 206 GPa, ν = 0.3, hob tip radius 0.25 m) over the axes
 z ∈ {18, 25, 35, 50, 70}, profile shift x ∈ {−0.2, 0, 0.25, 0.5} (raised above the undercut limit
 where needed: z = 18), dedendum h_f/m ∈ {1.25, 1.40} (the root circle d_f = m(z + 2x − 2h_f)), rim
 thickness s_R/m ∈ {1.2, 2, 3, 5} below the root circle (the bore d_i = d_f − 2 s_R m; 1.2 is a thin
-rim), face width b/m ∈ {3, 6, 10, 20}, each gear at two load intensities F_bn/b = 120 and 360 N/mm.
-Helix angle: β = 0 only for the k0 / PPTE comparison (``--stiffness fe3d`` refuses helical pairs in
-this version); four helical segments (β = 15°, 30°) keep the scaffold's c3d/c2d thin-slice check.
+rim), face width b/m ∈ {3, 6, 10, 20}, each gear at two load intensities F_bn/b = 120 and 360 N/mm
+(the normal load per face width: on a helical pair the transverse base force is F_bn cos β_b).
+Helix angle: the 32 spur gears β = 0; the helical gears β = 15° and 30° (pinion right-hand, gear
+left-hand; m, α the normal module and pressure angle, the same levels of z, x, h_f, s_R, b/m, chosen by
+hand so that both halves hold both angles). The five helical gears with the thin rim s_R = 1.2 m at
+β = 30° are error rows: the fe3d table build raises (a point of the reference functional falls about
+0.5 mm inside the bore; docs/REPRODUCTION.md, Study 14); recorded, not hidden, not replaced. Four helical
+segments (β = 15°, 30°) keep the earlier c3d/c2d thin-slice check.
 
-Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half (16 + 16). The
-lattice puts every level of every axis in both halves (tests/studies/test_s14.py checks it).
+Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half (16 + 16 spur,
+10 + 10 helical, i = 32..51). The lattice puts every level of every axis in both halves, and both halves
+hold β = 15° and 30° gears (tests/studies/test_s14.py checks it).
 
 Per gear and load, the converged evaluation of four models at the same slices S = min(10, ⌊b/d⌋)
 (``fe3d_pair.max_face_cells``: Δz ≥ the reference depth d, the fe3d tables' requirement), through the
 library API (ContactModel.evaluate_rows, as ``gearmod analyze --stiffness ...`` builds its model):
 ``stiffness="fe3d"`` (the 3-D reference: coupled complementarity solve over the flank grid, the
 TABLE_MESH coarse tables), ``stiffness="fe"`` (2-D whole-gear plane strain FE, a diagnostic: fast − fe
-is the fast model's 2-D calibration error, fe − fe3d the 3-D effect), the fast model with independent
+is the fast model's 2-D calibration error, fe − fe3d the 3-D effect; spur gears only: it refuses helical
+pairs, so a helical row has no fe entries and ``absent_models`` says why), the fast model with independent
 slices and with ``face_coupling="elastic"``; each unmodified and with the relieved design of
 :func:`relieved` (linear tip relief C_a = δ̄ over the roll length (ε_α − 1) p_b from the tip on both
 gears plus crowning C_β = δ̄/2, δ̄ = W/k0 of the unmodified fast model at that load).
@@ -33,15 +41,17 @@ pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another `
 
 JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``, ``n_ok``,
 ``axes``, ``targets``, ``correction`` (null), ``width_effect_diagnostic`` (:func:`width_effect`),
-``summary`` (per half and the held-out gears without thin rims: ``n_gears``, ``n_in_calibration_range``
+``summary`` (per half, the held-out gears without thin rims, the held-out spur and the held-out helical
+gears: ``n_gears``, ``n_in_calibration_range``
 and per model_design (models independent, elastic and the diagnostic fe)
 ``max_abs_dk0_rel``, ``mean_dk0_rel``, ``max_abs_dppte_um``, ``max_abs_dppte_rel_unmod``, ``fail_k0``,
-``fail_ppte``), ``rows`` (per gear: the axes, ``half``, ``slices``, ``contact_ratio``,
+``fail_ppte``), ``rows`` (per gear: the axes (helical: ``beta_deg``, ``overlap_ratio``, ``total_contact_ratio``,
+``absent_models``), ``half``, ``slices``, ``contact_ratio``,
 ``rim_ratio_rf_over_ri``, ``calibration_in_range`` / ``calibration_warnings`` (the fast model's fit
 range, gearmod.compliance.calibration), ``n_dofs``, ``T``, ``mesh``, ``t_s`` and ``loads``: per load
 ``w_N_per_mm``, ``torque_Nm``, ``W_N``, ``relief_um`` and per model_design ``k0_N_per_m``, ``ppte_um``,
 ``ste_mean_um``; or ``error``), ``errors`` (per gear and load the relative k0 and PPTE errors),
-``segment_rows`` (the helical c3d/c2d rows of the scaffold).
+``segment_rows`` (the helical segments' c3d/c2d rows, the thin-slice check).
 
 Resumable: every finished gear is one line of ``rows.jsonl`` (helical segments: ``segment_rows.jsonl``)
 in the output folder; a rerun skips the gears already there (``--fresh`` starts over). Writes
@@ -109,7 +119,8 @@ SEGMENT_ROWS = [dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=15.0),
 
 
 def population() -> list[dict]:
-    """The 32 spur gears (pinion = gear), a deterministic lattice over the axes.
+    """The 32 spur gears (pinion = gear), a deterministic lattice over the axes, then the helical gears
+    of :data:`HELICAL` (i = 32.., the half by i mod 2 as the spur ones; x_level = x, no shift mapping).
 
     Gear i = 2j + s (j = 0..15, s = i mod 2; s = 0 the fit half, s = 1 the held-out half):
     z = Z[(j + 2s) mod 5], b/m = B[(j + s) mod 4], x = X[(⌊j/4⌋ + j + 2s) mod 4],
@@ -176,10 +187,12 @@ def spur_pair(p: dict):
     """The GearPair of population gear ``p`` (pinion = gear): the kahraman1997 pinion (m = 3 mm,
     α = 20°, steel, hob tip radius 0.25 m) with z teeth, shift x, dedendum h_f, rim s_R, face b.
 
-    Standard proportions (assumption, not the case's): tip d_a = m(z + 2 + 2x) (addendum 1 m, no tip
-    shortening), root d_f = m(z + 2x − 2h_f), reference tooth thickness s = m(π/2 + 2x tan α)
-    (zero backlash), bore d_i = d_f − 2 s_R m, centre distance from the operating pressure angle
-    inv α_w = inv α + 2 tan α (x₁ + x₂)/(z₁ + z₂) (ISO 21771); torque set per load by the study."""
+    Standard proportions (assumption, not the case's): tip d_a = m_t z + 2m(1 + x) (addendum 1 m, no tip
+    shortening), root d_f = m_t z + 2m(x − h_f), normal reference tooth thickness s = m(π/2 + 2x tan α)
+    − j/2 (j = BACKLASH_M), bore d_i = d_f − 2 s_R m, centre distance a_w = m_t z cos α_t / cos α_wt from
+    the operating pressure angle inv α_wt = inv α_t + 2 tan α (x₁ + x₂)/(z₁ + z₂) (ISO 21771), with
+    m_t = m / cos β, tan α_t = tan α / cos β (spur: m_t = m, α_t = α). Helical (β > 0): pinion right-hand,
+    gear left-hand. Torque set per load by the study."""
     from gearmod.spec import load_case
 
     pair = load_case("kahraman1997")
@@ -344,7 +357,7 @@ def summary(rows: list[dict]) -> dict:
     return out
 
 
-# ----------------------------------------------------------------------------- helical segment rows (scaffold)
+# ----------------------------------------------------------------------------- helical segment rows (c3d / c2d)
 def gear_id(p: dict) -> str:
     base = f"z{p['z']}_x{p['x']:+.2f}_rim{p['rim']:.2f}_b{p['b_over_m']:.1f}"
     beta = float(p.get("beta_deg", 0.0))
@@ -426,7 +439,8 @@ def run_segment(p: dict, quick: bool) -> dict:
 
 
 def width_effect(rows: list[dict]) -> dict | None:
-    """The 3-D width effect, fitted on the fit half only: k0_fe / k0_fe3d − 1 = a + c m/b (least squares
+    """The 3-D width effect (spur gears only: fe refuses helical pairs), fitted on the fit half only:
+    k0_fe / k0_fe3d − 1 = a + c m/b (least squares
     over the fit half's gears and loads; the face ends of a finite face are softer than plane strain, so
     the effect is expected to fall as m/b — an assumed form, not from a source), and the fast model's
     held-out k0 error if divided by that factor: a DIAGNOSTIC of how much of the fast model's error is the
@@ -470,7 +484,8 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
            "fe: the 2-D whole-gear plane-strain FE (`--stiffness fe`) against fe3d, a diagnostic (the 3-D effect; "
            "— on the helical gears: `fe` refuses helical pairs). "
            "A `*` marks a miss of the target (|Δk0| > 3 %; |ΔPPTE| > max(5 % of the unmodified fe3d PPTE, 0.1 µm)).",
-           "", "| gear | half | β [°] | z | x | h_f/m | s_R/m | b/m | S | DOFs | w [N/mm] | k0 fe3d [N/µm] | Δk0 ind u, r | "
+           "", "| gear | half | β [°] | z | x | h_f/m | s_R/m | b/m | S | DOFs | w [N/mm] | k0 fe3d [N/µm] "
+           "| Δk0 ind u, r | "
            "Δk0 ela u, r | Δk0 fe u | PPTE fe3d u, r [µm] | ΔPPTE ind u, r | ΔPPTE ela u, r | ΔPPTE fe u, r |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
@@ -489,7 +504,8 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
                 return ", ".join(f"{e[f'{n}_{lab}']['dppte_um']:+.3f}{'' if e[f'{n}_{lab}']['ok_ppte'] else '*'}"
                                  for lab in ("unmod", "relieved"))
             dfe = f"{100 * e['fe_unmod']['dk0_rel']:+.2f}" if "fe_unmod" in e else "—"
-            out.append(f"| {r['id']} | {r['half']} | {r.get('beta_deg', 0):g} | {r['z']} | {r['x']:+.3f} | {r['hf']:.2f} "
+            out.append(f"| {r['id']} | {r['half']} | {r.get('beta_deg', 0):g} | {r['z']} | {r['x']:+.3f} "
+                       f"| {r['hf']:.2f} "
                        f"| {r['sR']:.1f} "
                        f"| {r['b_over_m']:g} | {r['slices']} | {r['n_dofs']} | {ld['w_N_per_mm']:g} "
                        f"| {ld['fe3d_unmod']['k0_N_per_m'] / 1e6:.1f} | {k('independent')} | {k('elastic')} "
@@ -512,7 +528,9 @@ def table(rows: list[dict], seg_rows: list[dict], summ: dict) -> str:
         out += ["", "## Diagnostic: the 3-D width effect (fitted on the fit half; not a shipped correction)", "",
                 f"k0_fe / k0_fe3d − 1 = a + c m/b: a = {100 * we['a']:+.2f} %, c = {100 * we['c']:.2f} % "
                 f"(b/m {we['b_over_m_range'][0]:g}–{we['b_over_m_range'][1]:g}, fit residual ≤ "
-                f"{100 * we['fit_residual_max']:.2f} %). Held-out max |Δk0| of the fast model (independent): raw "
+                f"{100 * we['fit_residual_max']:.2f} %). Spur gears only (fe refuses helical pairs). "
+                f"Held-out max |Δk0| "
+                f"of the fast model (independent): raw "
                 f"{100 * we['held_out_max_abs_dk0_rel_raw']:.2f} %, divided by the width factor "
                 f"{100 * we['held_out_max_abs_dk0_rel_width_corrected']:.2f} %; without the thin rims "
                 f"(r_f/r_i < {THIN_RIM_RATIO}) {_pct(we['held_out_no_thin_rim_max_abs_dk0_rel_raw'])} → "
@@ -557,7 +575,8 @@ def figure(rows: list[dict], path: Path) -> None:
                                mfc=c2 if fill else "none", mec=c2, ms=5)
             x = r["b_over_m"] * (1.0 + 0.03 * (ld["w_N_per_mm"] > LOADS_N_PER_MM[0]))
             c1 = "C5" if r.get("beta_deg") else "C0"  # helical gears: C5
-            ax[1].plot(x, ld["independent_unmod"]["k0_N_per_m"] / kf, "x" if thin else ("D" if r.get("beta_deg") else "o"),
+            mk1 = "x" if thin else ("D" if r.get("beta_deg") else "o")
+            ax[1].plot(x, ld["independent_unmod"]["k0_N_per_m"] / kf, mk1,
                        mfc=c1 if fill else "none", mec=c1, color=c1, ms=6)
             if "fe_unmod" in ld:  # spur gears only (fe refuses helical pairs)
                 ax[1].plot(x, ld["fe_unmod"]["k0_N_per_m"] / kf, "^", mfc="C4" if fill else "none", mec="C4", ms=5)
@@ -576,7 +595,8 @@ def figure(rows: list[dict], path: Path) -> None:
     ax[1].set_ylabel("k0 / k0_fe3d (unmodified)")
     ax[1].set_title("k0 ratio; grey: the ±3 % target")
     ax[1].legend(handles=[Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="fast model (ind.)"),
-                          Line2D([], [], ls="", marker="D", mec="C5", mfc="C5", label="fast (ind.), helical β = 15°, 30°"),
+                          Line2D([], [], ls="", marker="D", mec="C5", mfc="C5",
+                                 label="fast (ind.), helical β = 15°, 30°"),
                           Line2D([], [], ls="", marker="x", color="C0",
                                  label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO} (helical: C5)"),
                           Line2D([], [], ls="", marker="^", mec="C4", mfc="C4", label="2-D FE (fe), diagnostic")],

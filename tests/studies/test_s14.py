@@ -1,7 +1,7 @@
 """Study 14 (issue 17 item 6: the fast model against the 3-D FE reference on a population of gears).
 
 - the population and its split (no FE): >= 30 distinct gears, the fit and held-out halves disjoint,
-  each half covering every level of every axis;
+  each half covering every level of every axis and holding helical gears at β = 15° and 30°;
 - quick mode (two spur gears at b/m = 3, one per half, the --stiffness fe3d tables, ~20 s): k0 of the
   fast model and of the 3-D reference within a stated band, the relieved design lowering the PPTE in
   every model, the JSON summary per half, the figure, and a rerun that resumes (skips the gears already
@@ -38,7 +38,8 @@ def test_s14_population_split_is_disjoint_and_spans_the_axes():
     ids = [s14.pop_id(p) for p in pop]
     assert len(pop) >= 30 and len(set(ids)) == len(ids)
     keys = ("z", "hf", "sR", "b_over_m")
-    assert len({tuple(p[k] for k in keys + ("x",)) for p in pop}) == len(pop)  # distinct gears, not only ids
+    distinct = {tuple(p[k] for k in keys + ("x",)) + (p.get("beta_deg", 0.0),) for p in pop}
+    assert len(distinct) == len(pop)  # distinct gears, not only ids
     fit = [p for p in pop if p["half"] == "fit"]
     held = [p for p in pop if p["half"] == "held-out"]
     assert len(fit) + len(held) == len(pop) and not {s14.pop_id(p) for p in fit} & {s14.pop_id(p) for p in held}
@@ -49,6 +50,9 @@ def test_s14_population_split_is_disjoint_and_spans_the_axes():
         assert {p["hf"] for p in half} == set(s14.HF_LEVELS)
         assert {p["sR"] for p in half} == set(s14.SR_LEVELS)
         assert {p["b_over_m"] for p in half} == set(s14.B_LEVELS)
+        # issue 17 item 6 asks for β = 0–30°: spur and both helix angles in each half
+        assert {p.get("beta_deg", 0.0) for p in half} == {0.0, 15.0, 30.0}
+        assert sum(p.get("beta_deg", 0.0) > 0 for p in half) >= 4
     # the issue's ranges: z from <= 18 to >= 50, b/m = 3..20, thin rims, two load levels
     assert min(s14.Z_LEVELS) <= 18 and max(s14.Z_LEVELS) >= 50
     assert min(s14.B_LEVELS) <= 3 and max(s14.B_LEVELS) >= 20 and min(s14.SR_LEVELS) <= 1.5
@@ -72,7 +76,9 @@ def test_s14_quick_and_resume(tmp_path):
     assert doc["n_gears"] == doc["n_ok"] == 2
     assert {r["half"] for r in doc["rows"]} == {"fit", "held-out"}
     summ = doc["summary"]
-    assert set(summ) == {"fit", "held-out", "held-out, r_f/r_i >= 1.1"} and summ["held-out"]["n_gears"] == 1
+    assert set(summ) == {"fit", "held-out", "held-out, r_f/r_i >= 1.1", "held-out, spur", "held-out, helical"}
+    assert summ["held-out"]["n_gears"] == summ["held-out, spur"]["n_gears"] == 1  # quick mode: spur gears only
+    assert summ["held-out, helical"]["n_gears"] == 0
     # the held-out maximum is the held-out gear's own worst load (one gear per half in quick mode)
     held = next(r for r in doc["rows"] if r["half"] == "held-out")
     worst = max(abs(e["independent_unmod"]["dk0_rel"]) for e in doc["errors"][held["id"]])
