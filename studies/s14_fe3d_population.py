@@ -41,8 +41,8 @@ pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another `
 
 JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``, ``n_ok``,
 ``axes``, ``targets``, ``correction`` (null), ``width_effect_diagnostic`` (:func:`width_effect`),
-``summary`` (per half, the held-out gears without thin rims, the held-out spur and the held-out helical
-gears: ``n_gears``, ``n_in_calibration_range``
+``summary`` (per half, the held-out gears without thin rims, the held-out spur gears (all and without
+thin rims) and the held-out helical gears: ``n_gears``, ``n_in_calibration_range``
 and per model_design (models independent, elastic and the diagnostic fe)
 ``max_abs_dk0_rel``, ``mean_dk0_rel``, ``max_abs_dppte_um``, ``max_abs_dppte_rel_unmod``, ``fail_k0``,
 ``fail_ppte``), ``rows`` (per gear: the axes (helical: ``beta_deg``, ``overlap_ratio``, ``total_contact_ratio``,
@@ -332,10 +332,14 @@ def summary(rows: list[dict]) -> dict:
     Also the held-out gears without the thin rims (r_f/r_i ≥ THIN_RIM_RATIO), a stated diagnostic subset:
     the fast model's rim term is calibrated for r_f/r_i ≥ 1.262 (gearmod/compliance/data/calibration.json)
     and fails far outside it (results in docs/REPRODUCTION.md). And the held-out half split into its spur
-    and its helical gears (the fe rows: spur gears only, fe refuses helical pairs)."""
+    gears (all, and without thin rims) and its helical gears (the fe rows: spur gears only, fe refuses
+    helical pairs)."""
     subsets = (("fit", lambda r: True), ("held-out", lambda r: True),
                ("held-out, r_f/r_i >= 1.1", lambda r: r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO),
-               ("held-out, spur", lambda r: not r.get("beta_deg")), ("held-out, helical", lambda r: r.get("beta_deg")))
+               ("held-out, spur", lambda r: not r.get("beta_deg")),
+               ("held-out, spur, r_f/r_i >= 1.1",
+                lambda r: not r.get("beta_deg") and r["rim_ratio_rf_over_ri"] >= THIN_RIM_RATIO),
+               ("held-out, helical", lambda r: r.get("beta_deg")))
     out = {}
     for half, keep in subsets:
         rs = [r for r in rows if r["half"] == half.split(",")[0] and "error" not in r and keep(r)]

@@ -76,7 +76,8 @@ def test_s14_quick_and_resume(tmp_path):
     assert doc["n_gears"] == doc["n_ok"] == 2
     assert {r["half"] for r in doc["rows"]} == {"fit", "held-out"}
     summ = doc["summary"]
-    assert set(summ) == {"fit", "held-out", "held-out, r_f/r_i >= 1.1", "held-out, spur", "held-out, helical"}
+    assert set(summ) == {"fit", "held-out", "held-out, r_f/r_i >= 1.1", "held-out, spur",
+                         "held-out, spur, r_f/r_i >= 1.1", "held-out, helical"}
     assert summ["held-out"]["n_gears"] == summ["held-out, spur"]["n_gears"] == 1  # quick mode: spur gears only
     assert summ["held-out, helical"]["n_gears"] == 0
     # the held-out maximum is the held-out gear's own worst load (one gear per half in quick mode)
