@@ -1,6 +1,6 @@
 """Population validation of the fast model against the 3-D FE reference (issue 17, items 6 and 8).
 
-Population (:func:`population`): 32 spur pairs and 20 helical pairs (:data:`HELICAL`), pinion = gear
+Population (:func:`population`): 32 spur pairs and 22 helical pairs (:data:`HELICAL`), pinion = gear
 (spur: one table per gear serves both, so the 3-D build is paid once; unequal pairs are not covered),
 variants of the kahraman1997 pinion
 (m = 3 mm, α = 20°, steel E = 206 GPa, ν = 0.3, hob tip radius 0.25 m) over the axes
@@ -17,7 +17,7 @@ hand so that both halves hold both angles). The five helical gears with the thin
 segments (β = 15°, 30°) keep the earlier c3d/c2d thin-slice check.
 
 Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half (16 + 16 spur,
-10 + 10 helical, i = 32..51). The lattice puts every level of every axis in both halves, and both halves
+11 + 11 helical, i = 32..53). The lattice puts every level of every axis in both halves, and both halves
 hold β = 15° and 30° gears (tests/studies/test_s14.py checks it).
 
 Per gear and load, the converged evaluation of four models at the same slices S = min(10, ⌊b/d⌋)
@@ -90,7 +90,7 @@ LOADS_N_PER_MM = (120.0, 360.0)  # load intensity F_bn / b [N/mm] (normal load p
 N_GEARS = 32
 MAX_SLICES = 10  # the fast model's default slices; capped at fe3d_pair.max_face_cells (Δz ≥ d)
 QUICK_IDS = (0, 1)  # quick mode: the first gear of each half at b/m = 3 (cheapest table)
-#: the helical gears (i = 32..51, the same split rule: even i the fit half, odd the held-out half; each half
+#: the helical gears (i = 32..53, the same split rule: even i the fit half, odd the held-out half; each half
 #: has β = 15° and 30°), pinion right-hand, gear left-hand, pinion = gear otherwise; m, α the normal ones.
 HELICAL = (dict(z=25, x=0.0, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=15.0),
            dict(z=35, x=0.25, hf=1.25, sR=2.0, b_over_m=6.0, beta_deg=15.0),
@@ -111,7 +111,9 @@ HELICAL = (dict(z=25, x=0.0, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=15.0),
            dict(z=50, x=0.25, hf=1.25, sR=1.2, b_over_m=6.0, beta_deg=30.0),
            dict(z=35, x=0.5, hf=1.25, sR=1.2, b_over_m=6.0, beta_deg=30.0),
            dict(z=35, x=-0.2, hf=1.25, sR=2.0, b_over_m=20.0, beta_deg=30.0),
-           dict(z=50, x=0.5, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=30.0))
+           dict(z=50, x=0.5, hf=1.25, sR=3.0, b_over_m=6.0, beta_deg=30.0),
+           dict(z=35, x=0.0, hf=1.25, sR=3.0, b_over_m=3.0, beta_deg=15.0),
+           dict(z=25, x=0.25, hf=1.40, sR=5.0, b_over_m=3.0, beta_deg=15.0))
 SEGMENT_ROWS = [dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=15.0),
                 dict(z=28, x=0.0, rim=3.0, b_over_m=5.0, beta_deg=30.0),
                 dict(z=50, x=0.2, rim=1.5, b_over_m=10.0, beta_deg=15.0),
@@ -602,7 +604,7 @@ def figure(rows: list[dict], path: Path) -> None:
                           Line2D([], [], ls="", marker="D", mec="C5", mfc="C5",
                                  label="fast (ind.), helical β = 15°, 30°"),
                           Line2D([], [], ls="", marker="x", color="C0",
-                                 label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO} (helical: C5)"),
+                                 label=f"fast, thin rim r_f/r_i < {THIN_RIM_RATIO} (helical: brown)"),
                           Line2D([], [], ls="", marker="^", mec="C4", mfc="C4", label="2-D FE (fe), diagnostic")],
                  fontsize=7, loc="lower left")
     h = [Line2D([], [], ls="", marker="o", mec="C0", mfc="C0", label="independent slices"),
