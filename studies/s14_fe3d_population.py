@@ -203,8 +203,11 @@ def spur_pair(p: dict):
     beta = math.radians(float(p.get("beta_deg", 0.0)))
     mt = m / math.cos(beta)  # transverse module (β = 0: m)
     at = math.atan(math.tan(ALPHA) / math.cos(beta)) if beta else ALPHA  # transverse pressure angle
-    df = mt * z + 2 * m * (x - hf)
-    g = dataclasses.replace(g0, teeth=z, tip_diameter_m=mt * z + 2 * m * (1 + x), root_diameter_m=df,
+    if beta:
+        df, da = mt * z + 2 * m * (x - hf), mt * z + 2 * m * (1 + x)
+    else:  # spur: the same values, in the same floating-point operations as the spur rows were built with
+        df, da = m * (z + 2 * x - 2 * hf), m * (z + 2 + 2 * x)
+    g = dataclasses.replace(g0, teeth=z, tip_diameter_m=da, root_diameter_m=df,
                             thickness_m=m * (math.pi / 2 + 2 * x * math.tan(ALPHA)) - BACKLASH_M / 2,
                             bore_diameter_m=df - 2 * p["sR"] * m, face_width_m=p["b_over_m"] * m,
                             addendum_modification_m=None)
