@@ -142,6 +142,28 @@ def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_d
     return out, {"n_nodes": int(mesh.p.shape[1]), "n_triangles": int(mesh.t.shape[1]), "n_dofs": int(basis.N)}
 
 
+class FEPointOutside(RuntimeError):
+    """A load or measurement point of an FE table that no element contains, even after :func:`_inside`
+    moved it inwards (``point`` [m], 2-D or 3-D): the body the point was meant for is not meshed
+    there (e.g. a reference depth below a thin rim). Callers that know the user's flag turn it into
+    a GearmodInputError (:func:`refused_point`)."""
+
+    def __init__(self, point):
+        self.point = np.asarray(point, dtype=float)
+        super().__init__(f"FE point {self.point} could not be moved inside the mesh")
+
+
+def refused_point(exc: FEPointOutside, flag: str, model_name: str, which: str, g: GearGeometry) -> GearmodInputError:
+    """The input error of an FE table whose point lies outside the meshed body, naming ``flag``, the gear
+    and the point's radius against the bore and root radii (the thin-rim case, issue 17 population)."""
+    r = float(np.hypot(exc.point[0], exc.point[1]))
+    return GearmodInputError(flag, f"{model_name}: a load or reference point of the {which}'s FE model lies "
+                                   f"outside its meshed body ({r * 1e3:.2f} mm from the axis; bore radius "
+                                   f"{g.ri * 1e3:.2f} mm, root radius {g.rf * 1e3:.2f} mm): the contact "
+                                   "points' reference depth reaches below the rim. Use --stiffness analytical, "
+                                   f"or a thicker rim ({which}.bore_diameter_mm)")
+
+
 def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_steps: int = 60):
     """Move points that fall outside the straight-sided mesh inwards along ``inward`` (2-D or 3-D points).
 
@@ -167,7 +189,7 @@ def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_
                 out[i] += step * inward[i]
                 step *= 1.5
         else:
-            raise RuntimeError(f"FE point {xy[i]} could not be moved inside the mesh")
+            raise FEPointOutside(xy[i])
     return out
 
 
@@ -421,9 +443,16 @@ def pair_matrix(geo, t1: GearFETable, t2: GearFETable, roll1, roll2) -> np.ndarr
 def fe_tables(model, fe_settings: FEMeshSettings | None = None, *, build: bool = True):
     """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``)."""
     plane = model.settings.plane
-    return model.cache.get(("fe_tables", fe_settings),
-                           lambda: (gear_table(model.geo.pinion, fe_settings, plane=plane, build=build),
-                                    gear_table(model.geo.gear_, fe_settings, plane=plane, build=build)))
+    def make():
+        out = []
+        for which, g in (("pinion", model.geo.pinion), ("gear", model.geo.gear_)):
+            try:
+                out.append(gear_table(g, fe_settings, plane=plane, build=build))
+            except FEPointOutside as exc:
+                raise refused_point(exc, "--stiffness", "fe", which, g) from exc
+        return tuple(out)
+
+    return model.cache.get(("fe_tables", fe_settings), make)
 
 
 def fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None = None) -> FEMeshData:

@@ -73,7 +73,7 @@ import numpy as np
 
 from .. import limits
 from ..errors import GearmodInputError
-from .fe import FEMeshData, hertz_constant_part
+from .fe import FEMeshData, FEPointOutside, hertz_constant_part, refused_point
 
 
 def _profile_weights(roll: np.ndarray, grid: np.ndarray) -> np.ndarray:
@@ -475,6 +475,8 @@ def fe3d_tables(model, *, build: bool = True):
             except FileNotFoundError as exc:
                 raise GearmodInputError("--stiffness", f"fe3d: no cached 3-D table ({exc}) and building it is off"
                                         ) from exc
+            except FEPointOutside as exc:
+                raise refused_point(exc, "--stiffness", "fe3d", which, g) from exc
         check_tables(model, *out)
         return tuple(out)
 
@@ -510,6 +512,17 @@ def tooth_depth(g) -> np.ndarray:
     return np.asarray(tooth_compliance(g, plane="strain").half_thickness_m)
 
 
+def _body_tables(model, t1, t2):
+    """(pinion, gear) :func:`body_table`, a point outside a 2-D body refused naming --stiffness."""
+    out = []
+    for which, g, t in (("pinion", model.geo.pinion, t1), ("gear", model.geo.gear_, t2)):
+        try:
+            out.append(body_table(g, t))
+        except FEPointOutside as exc:
+            raise refused_point(exc, "--stiffness", "fe3d", which, g) from exc
+    return tuple(out)
+
+
 def fe3d_mesh_data(model, M: int):
     """MeshData with the full spring matrix ``C_full`` (M, J·S, J·S) [m/N] for the kernel's full coupled
     solve (cached on the model): gaps, roll angles, pressure factors from the analytical path (every
@@ -528,8 +541,7 @@ def fe3d_mesh_data(model, M: int):
 
     def make():
         t1, t2 = fe3d_tables(model)
-        body = model.cache.get(("fe3d_body", model.settings.n_slices),
-                               lambda: (body_table(model.geo.pinion, t1), body_table(model.geo.gear_, t2)))
+        body = model.cache.get(("fe3d_body", model.settings.n_slices), lambda: _body_tables(model, t1, t2))
         mesh, hertz_A = fe3d_model_inputs(model, M)
         phased = bool(mesh.phased)
         cb2 = cos2_beta_b(model)
