@@ -34,6 +34,12 @@ BACKENDS = ("cython", "numpy")
 # solved springs x positions x designs: below it the threads' start-up and hand-over cost more
 # than they gain (studies/benchmarks/bench_public_path.py --threads measures the break-even).
 AUTO_THREADS_MIN_WORK = 200_000
+# Full-matrix mesh data (``C_full``: --face-coupling elastic, --stiffness fe3d) cost more per unit of
+# design_work than the springs solver: measured 2026-12-16 on kahraman1997 converged, elastic 9.5x the
+# independent slices' time per design at 2x their work units (4.75), and 5.8-11x at equal units on
+# helical28x45 (studies/benchmarks/bench_face_coupling.py); 5 is the lower end, so an elastic batch of
+# 20 designs (1.74x on 2 threads, measured then) gets its second thread.
+FULL_MATRIX_WORK_FACTOR = 5
 
 
 @dataclass(frozen=True)
@@ -165,9 +171,11 @@ def _in_dask_worker() -> bool:
 
 def design_work(inputs: KernelInputs) -> int:
     """The work of one design in :func:`auto_threads`' units: coarse positions × slots × solved
-    slices (weight > 0), ×2 for the converged refinement."""
+    slices (weight > 0), ×2 for the converged refinement, ×:data:`FULL_MATRIX_WORK_FACTOR` for
+    full-matrix mesh data (the compiled full-matrix solver)."""
     c = inputs.coarse
-    return c.n_positions * c.n_slots * int((c.slice_weight > 0).sum()) * (2 if inputs.converged else 1)
+    w = c.n_positions * c.n_slots * int((c.slice_weight > 0).sum()) * (2 if inputs.converged else 1)
+    return w * FULL_MATRIX_WORK_FACTOR if getattr(c, "C_full", None) is not None else w
 
 
 def auto_threads(n_designs: int, inputs: KernelInputs) -> int:

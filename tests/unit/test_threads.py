@@ -52,6 +52,22 @@ def test_auto_threads_small_batches_get_one_thread(monkeypatch):
     assert engine.auto_threads(20000, inp) == 8
 
 
+def test_full_matrix_batches_count_their_heavier_solve(monkeypatch):
+    """An elastic batch's work carries FULL_MATRIX_WORK_FACTOR (its solver costs 4.75-11x the springs
+    solver per work unit, engine.py): 20 converged kahraman1997 designs, 1.74x faster on 2 threads when
+    measured, get 2 threads; without the factor they were below the threshold and got 1."""
+    monkeypatch.setattr(engine, "available_cores", lambda: 2)
+    el = ContactModel("kahraman1997", ContactSettings(face_coupling="elastic")).kernel_inputs()
+    ind = ContactModel("kahraman1997", ContactSettings(slices=el.coarse.crown_z_m.shape[0])).kernel_inputs()
+    c = el.coarse
+    units = c.n_positions * c.n_slots * int((c.slice_weight > 0).sum()) * 2
+    assert engine.design_work(el) == engine.FULL_MATRIX_WORK_FACTOR * units
+    assert 20 * units < engine.AUTO_THREADS_MIN_WORK <= 20 * engine.design_work(el)
+    assert engine.auto_threads(20, el) == 2
+    assert engine.auto_threads(1, el) == 1
+    assert engine.design_work(ind) < engine.design_work(el)
+
+
 def test_auto_threads_respects_affinity_and_omp_num_threads(monkeypatch):
     inp = _inputs()
     if not hasattr(os, "sched_getaffinity"):
