@@ -579,6 +579,22 @@ class ContactModel:
         lead_gap = h * fma * zc / bc + abs(fma) / 2.0
         return zc, fp, lead_gap
 
+    def _phase_slots(self, zc) -> int:
+        """Slots added at each end of the window of a helical pair for its slices' phases h z_s tan β_b
+        (0 for spur or one slice); ``zc`` the slice centres of :meth:`_slice_layout`."""
+        beta_b, hand, phased = self.helix
+        if not phased or self.settings.n_slices <= 1:
+            return 0
+        shift = hand * zc * math.tan(beta_b)  # roll distance of each slice's phase [m]
+        return int(math.ceil(np.abs(shift).max() / self.geo.base_pitch_m))
+
+    @property
+    def n_slots(self) -> int:
+        """The slots J of this model's mesh data, without building them (the window's slots plus
+        :meth:`_phase_slots` at each end): memory checks before a dense (slot·slice)² matrix."""
+        j_lo, j_hi, _, _ = self.window
+        return j_hi - j_lo + 1 + 2 * self._phase_slots(self._slice_layout()[0])
+
     def _build_mesh(self, M: int) -> MeshData:
         """Mesh data at M positions (module docstring; helical: docs/theory.md#helical-contact).
 
@@ -597,7 +613,7 @@ class ContactModel:
         s = np.arange(M) * pb / M
         if phased:
             shift = hand * zc * math.tan(beta_b)  # roll distance of each slice's phase [m]
-            extra = int(math.ceil(np.abs(shift).max() / pb)) if S > 1 else 0
+            extra = self._phase_slots(zc)
             j = np.arange(j_lo - extra, j_hi + extra + 1)
             J = j.shape[0]
             # (M, J, S) flattened to (M, J*S): every step below is elementwise

@@ -119,15 +119,21 @@ def _gear_part_phased(tab, roll: np.ndarray, sign: int) -> np.ndarray:
     the table's face coordinate runs opposite to the pair's slice coordinate (module docstring,
     Helical pairs), for the pinion's and the gear's tables alike."""
     nv, S = roll.shape
-    T = tab.T
     wp = _profile_weights(roll.reshape(-1), tab.roll_rad).reshape(nv, S, -1)
+    # out[j, s, l, t] = Σ_a Σ_b wp[l, t, a] g_(j−l)[a, t, b, s] wp[j, s, b]
+    return np.einsum("lta,jlatbs,jsb->jslt", wp, _slot_blocks(tab, sign, nv), wp, optimize=True)
+
+
+def _slot_blocks(tab, sign: int, nv: int) -> np.ndarray:
+    """(nv, nv, A, S, A, S) [measure j, load l, a, t, b, s] the table's block of tooth offset
+    sign·(j − l) (clipped to ±T; j = l the loaded tooth's own block ``self_q``), face cells reversed
+    (c(s) = S − 1 − s, module docstring, Helical pairs)."""
+    T = tab.T
     rev = slice(None, None, -1)
-    # blocks [a, t, b, s] of the tooth offsets −T..T (row T: the loaded tooth's own block), cells reversed
     stack = np.concatenate([tab.cross_q[:T], tab.self_q[None], tab.cross_q[T + 1:]])[:, :, rev, :, rev]
     jj = np.arange(nv)
     off = np.where(jj[:, None] == jj[None, :], 0, np.clip(sign * (jj[:, None] - jj[None, :]), -T, T)) + T
-    # out[j, s, l, t] = Σ_a Σ_b wp[l, t, a] g_(j−l)[a, t, b, s] wp[j, s, b]
-    return np.einsum("lta,jlatbs,jsb->jslt", wp, stack[off], wp, optimize=True)
+    return stack[off]
 
 
 BODY_VERSION = 1
@@ -286,13 +292,7 @@ def pair_matrices_phased(tab1, tab2, roll1: np.ndarray, roll2: np.ndarray, *, bo
     n = J * S
     b = float(tab1.z_edges_m[-1] - tab1.z_edges_m[0])
     jj = np.arange(J)
-    rev = slice(None, None, -1)
-    parts = []
-    for tab, sign in ((tab1, +1), (tab2, -1)):
-        T = tab.T
-        stack = np.concatenate([tab.cross_q[:T], tab.self_q[None], tab.cross_q[T + 1:]])[:, :, rev, :, rev]
-        off = np.where(jj[:, None] == jj[None, :], 0, np.clip(sign * (jj[:, None] - jj[None, :]), -T, T)) + T
-        parts.append((tab, stack[off]))
+    parts = [(tab, _slot_blocks(tab, sign, J)) for tab, sign in ((tab1, +1), (tab2, -1))]
     same = np.repeat(jj, S)[:, None] == np.repeat(jj, S)[None, :]
     bparts = []
     sl = np.repeat(jj, S)
@@ -491,20 +491,6 @@ def max_face_cells(geo) -> int:
     return max(1, int(geo.contact_width_m // d))
 
 
-def n_slots(model) -> int:
-    """The slots J of the model's mesh data without building them (ContactModel._build_mesh: the window's
-    slots, plus on a helical pair ⌈max|h z_s tan β_b| / p_b⌉ at each end for the slices' phases)."""
-    j_lo, j_hi, _, _ = model.window
-    beta_b, _, phased = model.helix
-    S = model.settings.n_slices
-    extra = 0
-    if phased and S > 1:
-        bc = model.geo.contact_width_m
-        zmax = bc / 2.0 - bc / S / 2.0
-        extra = int(math.ceil(zmax * math.tan(beta_b) / model.geo.base_pitch_m))
-    return j_hi - j_lo + 1 + 2 * extra
-
-
 def tooth_depth(g) -> np.ndarray:
     """The reference depths d(ε) [m] (the tooth half-thickness, as the 2-D tables; fe3d docstring)."""
     from .analytical import tooth_compliance
@@ -530,7 +516,7 @@ def fe3d_mesh_data(model, M: int):
     constant part on the diagonal; no separate wind-up (the body term replaces it)."""
     if model.settings.oracle:
         raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
-    J, S = n_slots(model), model.settings.n_slices
+    J, S = model.n_slots, model.settings.n_slices
     need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
     if need > limits.MAX_ESTIMATE_BYTES:
         raise GearmodInputError("--stiffness", f"fe3d at {S} slices and {M} positions needs a "
