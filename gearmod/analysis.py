@@ -91,6 +91,10 @@ def _gear_summary(g) -> dict:
         "mass_kg": g.mass_kg,
         "inertia_kg_m2": g.inertia_kg_m2,
         "mass_source": "given" if g.gear.mass_kg is not None else "generated section",
+        **({} if not g.gear.has_web else {  # docs/cases.md#web-and-hub
+            "web_thickness_mm": u.m_to_mm(g.gear.web_thickness_m),
+            "web_offset_mm": u.m_to_mm(g.gear.web_offset_m or 0.0),
+            "hub_diameter_mm": u.m_to_mm(g.gear.hub_diameter_m)}),
     }
 
 
@@ -169,6 +173,9 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
 
     out.update(validity_summary(geo, model.tooth_tables) if st.stiffness == "analytical" and not st.oracle
                else {"validity_status": 0, "model_warnings": []})
+    from .compliance.web_body import web_model_warnings  # a web the stiffness model ignores (docs/cases.md)
+
+    out["model_warnings"] = list(out["model_warnings"]) + web_model_warnings(geo, st.stiffness)
     if st.stiffness == "analytical" and not st.oracle:  # nominal path and tip edge apart (gearmod.pressures)
         from .pressures import pressure_summary
 

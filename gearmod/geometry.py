@@ -368,19 +368,48 @@ class GearGeometry:
         return {"area_m2": area, "polar_moment_m4": jz}
 
     @property
+    def r_hub(self) -> float:
+        """Hub radius [m] of a gear with a web (docs/cases.md#web-and-hub): where the web ends and the
+        (rigid) hub begins; the bore radius r_i of a solid disc (the clamp of the FE models either way)."""
+        return self.gear.hub_diameter_m / 2.0 if self.gear.has_web else self.ri
+
+    def web_z_range(self, face_width_m: float | None = None) -> tuple[float, float] | None:
+        """(z₀, z₁) [m] of the web across a face 0 ≤ z ≤ b (b the gear's face width unless given): the web's
+        mid-plane at b/2 + e (e = ``web_offset_m``), thickness t_w; None for a solid disc."""
+        if not self.gear.has_web:
+            return None
+        b = self.gear.face_width_m if face_width_m is None else face_width_m
+        c, h = b / 2.0 + (self.gear.web_offset_m or 0.0), self.gear.web_thickness_m / 2.0
+        return max(0.0, c - h), min(b, c + h)
+
+    def _web_mass_inertia(self) -> tuple[float, float]:
+        """Mass [kg] and polar inertia [kg m²] of the web annulus r_hub..r_i over its thickness t_w
+        (ρ π (r_i² − r_h²) t_w and ρ π (r_i⁴ − r_h⁴) t_w / 2); 0 without a web. The hub is rigid in the
+        FE models and its size is not given: it is not included (an assumption; state the mass to
+        include it)."""
+        if not self.gear.has_web:
+            return 0.0, 0.0
+        rho, tw, ri, rh = self.gear.material.density_kg_per_m3, self.gear.web_thickness_m, self.ri, self.r_hub
+        return rho * math.pi * (ri**2 - rh**2) * tw, rho * math.pi * (ri**4 - rh**4) * tw / 2.0
+
+    @property
     def mass_kg(self) -> float:
-        """Given mass, else ρ · area · face width of the generated section [kg]."""
+        """Given mass, else ρ · area · face width of the generated section [kg] (plus a web's annulus,
+        :meth:`_web_mass_inertia`)."""
         if self.gear.mass_kg is not None:
             return self.gear.mass_kg
-        return self.gear.material.density_kg_per_m3 * self.section_properties["area_m2"] * self.gear.face_width_m
+        m = self.gear.material.density_kg_per_m3 * self.section_properties["area_m2"] * self.gear.face_width_m
+        return m + self._web_mass_inertia()[0] if self.gear.has_web else m
 
     @property
     def inertia_kg_m2(self) -> float:
-        """Given rotary inertia, else ρ · J_z · face width of the generated section [kg m²]."""
+        """Given rotary inertia, else ρ · J_z · face width of the generated section [kg m²] (plus a web's
+        annulus, :meth:`_web_mass_inertia`)."""
         if self.gear.inertia_kg_m2 is not None:
             return self.gear.inertia_kg_m2
-        return (self.gear.material.density_kg_per_m3 * self.section_properties["polar_moment_m4"]
-                * self.gear.face_width_m)
+        j = (self.gear.material.density_kg_per_m3 * self.section_properties["polar_moment_m4"]
+             * self.gear.face_width_m)
+        return j + self._web_mass_inertia()[1] if self.gear.has_web else j
 
     def thickness_at(self, radius: float) -> float:
         """Circular tooth thickness at radius R on the involute: 2 R ψ(R) [m]."""

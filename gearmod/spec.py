@@ -139,6 +139,7 @@ _GEAR_KEYS = {
     "tip_round_radius_mm", "youngs_modulus_MPa", "poisson_ratio", "density_kg_per_mm3", "mass_kg",
     "inertia_kg_m2", "base_diameter_mm", "hand",
     "tip_edge", "chamfer_leg_mm", "chamfer_angle_deg", "chamfer_corner_radius_mm",  # gearmod.tip_edge
+    "web_thickness_mm", "web_offset_mm", "hub_diameter_mm",  # a rim on a web (docs/cases.md#web-and-hub)
 }
 _PAIR_KEYS = {"centre_distance_mm", "torque_Nm", "backlash_mm", "helix_angle_deg", "axial_offset_mm",
               "misalignment_um"}
@@ -261,6 +262,7 @@ def _parse_gear(t: Any, where: str, beta: float = 0.0) -> Gear:
         mass_kg=_number(t, "mass_kg", where) if "mass_kg" in t else None,
         inertia_kg_m2=_number(t, "inertia_kg_m2", where) if "inertia_kg_m2" in t else None,
         **_tip_edge_fields(t, where),
+        **_web_fields(t, where),
     )
     if "base_diameter_mm" in t:  # a stated check value: must agree with z m cos α
         db = _number(t, "base_diameter_mm", where)
@@ -321,6 +323,18 @@ def _tip_edge_fields(t: dict, where: str) -> dict:
                              ("chamfer_corner_radius_mm", "chamfer_corner_radius_m", u.mm_to_m)):
         if key in t:
             out[field] = conv(_number(t, key, where))
+    return out
+
+
+def _web_fields(t: dict, where: str) -> dict:
+    """The web keys of a [pinion]/[gear] table (docs/cases.md#web-and-hub), only those given (a solid
+    disc's Gear has none set)."""
+    out = {}
+    for key, field, kw in (("web_thickness_mm", "web_thickness_m", {}),
+                           ("web_offset_mm", "web_offset_m", {"positive": False}),
+                           ("hub_diameter_mm", "hub_diameter_m", {})):
+        if key in t:
+            out[field] = u.mm_to_m(_number(t, key, where, **kw))
     return out
 
 
@@ -663,6 +677,9 @@ def _gear_table(g: Gear) -> dict:
             "chamfer_angle_deg": u.rad_to_deg(g.chamfer_angle_rad),
             "chamfer_corner_radius_mm": (u.m_to_mm(g.chamfer_corner_radius_m)
                                          if g.chamfer_corner_radius_m is not None else None)}),
+        **({} if not g.has_web else {
+            "web_thickness_mm": u.m_to_mm(g.web_thickness_m), "hub_diameter_mm": u.m_to_mm(g.hub_diameter_m),
+            "web_offset_mm": u.m_to_mm(g.web_offset_m) if g.web_offset_m is not None else None}),
     }
 
 

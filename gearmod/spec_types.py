@@ -101,6 +101,9 @@ class Gear:
     chamfer_leg_m: float | None = None
     chamfer_angle_rad: float | None = None
     chamfer_corner_radius_m: float | None = None
+    web_thickness_m: float | None = None  # a web below the rim (docs/cases.md#web-and-hub); None: solid disc
+    web_offset_m: float | None = None
+    hub_diameter_m: float | None = None
 
     def __post_init__(self):
         if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
@@ -138,6 +141,12 @@ class Gear:
         if self.bore_diameter_m >= self.root_diameter_m:
             raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
         _check_tip_edge(self)
+        _check_web(self)
+
+    @property
+    def has_web(self) -> bool:
+        """True when the gear body is a rim on a web (``web_thickness_m`` given), not a solid disc."""
+        return self.web_thickness_m is not None
 
     @property
     def chamfer_corner_m(self) -> float:
@@ -148,6 +157,43 @@ class Gear:
     def tip_round_m(self) -> float:
         """Tip edge round radius [m]; default 0.1·m (documented assumption)."""
         return 0.1 * self.module_m if self.tip_round_radius_m is None else self.tip_round_radius_m
+
+
+WEB_KEYS = ("web_thickness_mm", "web_offset_mm", "hub_diameter_mm")
+
+
+def _check_web(g) -> None:
+    """The web fields (docs/cases.md#web-and-hub): a web of axial thickness t_w (0 < t_w <= b) whose
+    mid-plane lies ``web_offset_m`` from the face centre (the web inside the face: |e| + t_w/2 <= b/2),
+    from the rim's inner diameter (``bore_diameter_m``) down to the hub diameter (< the bore)."""
+    given = {n: getattr(g, n) for n in ("web_thickness_m", "web_offset_m", "hub_diameter_m")}
+    if g.web_thickness_m is None:
+        for n, key in (("hub_diameter_m", "hub_diameter_mm"), ("web_offset_m", "web_offset_mm")):
+            if given[n] is not None:
+                raise GearmodInputError(key, "applies only with web_thickness_mm (a rim on a web); a solid "
+                                             "disc has neither")
+        return
+    for n, key in (("web_thickness_m", "web_thickness_mm"), ("web_offset_m", "web_offset_mm"),
+                   ("hub_diameter_m", "hub_diameter_mm")):
+        v = given[n]
+        if v is None:
+            if key == "hub_diameter_mm":
+                raise GearmodInputError(key, "missing: a web (web_thickness_mm) needs the hub diameter it ends at")
+            continue
+        _finite_field(g, key, v, positive=key != "web_offset_mm")
+    b, tw = g.face_width_m, g.web_thickness_m
+    if tw > b * (1.0 + 1e-12):
+        raise GearmodInputError("web_thickness_mm", f"{tw * 1e3:g} mm is thicker than the face width "
+                                                    f"{b * 1e3:g} mm")
+    if g.hub_diameter_m >= g.bore_diameter_m:
+        raise GearmodInputError("hub_diameter_mm", f"{g.hub_diameter_m * 1e3:g} mm must be smaller than "
+                                                   f"bore_diameter_mm ({g.bore_diameter_m * 1e3:g} mm), which with "
+                                                   "a web is the rim's inner diameter: the hub lies inside the rim")
+    e = g.web_offset_m or 0.0
+    if abs(e) + tw / 2 > b / 2 * (1.0 + 1e-12):
+        raise GearmodInputError("web_offset_mm", f"an offset of {e * 1e3:g} mm puts the {tw * 1e3:g} mm web outside "
+                                                 f"the {b * 1e3:g} mm face (|offset| + thickness/2 must be at most "
+                                                 "half the face width)")
 
 
 TIP_EDGES = ("round", "chamfer")

@@ -78,7 +78,8 @@ from ..geometry import GearGeometry
 from ..io import atomic_write_bytes
 from .analytical import tooth_compliance
 from .fe import _inside, cache_dir, flank_points, roll_grid
-from .fe3d_mesh import SegmentMeshSettings, build_segment, n_measured_for, require_fe, twist_rate
+from .fe3d_mesh import SegmentMeshSettings, build_segment, clamp_2d, n_measured_for, require_fe, twist_rate
+from .web_body import web_key
 
 FE3D_VERSION = 2  # 2: surface (work-conjugate) cross terms, near-field-corrected diagonal
 AMG_MIN_DOFS = 60_000  # below it SuperLU is faster than AMG-CG for ~30 right-hand sides (bench_fe3d.py)
@@ -315,6 +316,7 @@ def _shape_key(g: GearGeometry) -> dict:
              "E_Pa": gr.material.youngs_modulus_Pa, "nu": gr.material.poisson_ratio}
     if g.helix_angle_rad != 0.0:  # a helical tooth is not the prism of a spur one (spur keys unchanged)
         shape["helix_angle_rad"] = g.helix_angle_rad
+    shape.update(web_key(g))  # a web's inputs (docs/cases.md#web-and-hub); a solid disc's keys unchanged
     return {k: (round(float(v), 12) if isinstance(v, float) else v) for k, v in shape.items()}
 
 
@@ -440,15 +442,17 @@ def clamped_dofs(basis, minfo: dict, st: SegmentMeshSettings) -> np.ndarray:
     r_in = minfo["r_in_m"]
     mesh = basis.mesh
     facets = [mesh.facets_satisfying(lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6), boundaries_only=True)]
-    if st.cut == "clamped":
+    web = minfo.get("web_z_m") is not None  # a web: its part of the cuts (r < r_i) clamped too (fe3d_mesh)
+    if st.cut == "clamped" or web:
         # boundary facets whose vertices all lie on a cut: the radial plane at the cut's angle a (z = 0),
         # turned by θ'z along a helical face (vertices, not facet midpoints: a twisted cut is curved)
         tw = minfo.get("twist_rad_per_m", 0.0)
         bf = mesh.boundary_facets()
         x, y, z = mesh.p
+        below = np.hypot(x, y) < minfo["r_rim_m"] * (1.0 + 1e-9) if st.cut != "clamped" else True
         for a in minfo["cut_angles_rad"]:
             ang = a + tw * z
-            on = (np.abs(x * np.sin(ang) - y * np.cos(ang)) < 1e-9) & (x * np.cos(ang) + y * np.sin(ang) > 0)
+            on = (np.abs(x * np.sin(ang) - y * np.cos(ang)) < 1e-9) & (x * np.cos(ang) + y * np.sin(ang) > 0) & below
             facets.append(bf[on[mesh.facets[:, bf]].all(axis=0)])
     return basis.get_dofs(facets=np.unique(np.concatenate(facets))).all()
 
@@ -516,11 +520,11 @@ def body_term_2d(g: GearGeometry, eps, *, rim: float | None = 3.0, T: int = 2, p
     The 3-D segment's compliance plus B is then the whole gear's: each part counted once (the
     local terms cancel in the difference because both 2-D models mesh the loaded tooth alike).
     Returns (B, whole, segment) arrays over ``eps``."""
-    from .fe import gear_table
     from .fe_mesh import FEMeshSettings
+    from .web_body import whole_gear_table
 
     fs = FEMeshSettings()
-    whole_tab = gear_table(g, plane=plane)
+    whole_tab = whole_gear_table(g, plane=plane)  # a web: its thickness field, hub clamped (web_body)
     eps = np.asarray(eps, dtype=float)
     whole = np.interp(eps, whole_tab.roll_rad, whole_tab.self_q)
     st = SegmentMeshSettings(h_load=fs.h_load, h_flank=fs.h_flank, h_body=fs.h_body, rim=rim)
@@ -570,7 +574,7 @@ def segment_compliance_2d(g: GearGeometry, st: SegmentMeshSettings, T: int, eps,
     """Per-length compliance [m²/N] of the 2-D segment (same section, rim clamped, cuts free) under a
     unit line load at P(ε) along n, measured at the reference depth d(ε): the 2-D counterpart of
     :meth:`SegmentInfluence.line_load_compliance` (P2 triangles, :func:`gearmod.compliance.fe.solve_point_loads`)."""
-    from .fe import solve_point_loads
+    from .web_body import solve_point_loads_web
 
     p, t, minfo = build_segment(g, 1.0, st, T, dim=2)
     eps = np.asarray(eps, dtype=float)
@@ -580,7 +584,6 @@ def segment_compliance_2d(g: GearGeometry, st: SegmentMeshSettings, T: int, eps,
     depth = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
     Q = P + (depth - inset)[:, None] * n
     r_in = minfo["r_in_m"]
-    mat = g.gear.material
-    U, info = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio,
-                                lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6), P, n, Q, n, plane=plane)
+    clamped = clamp_2d(minfo) if g.gear.has_web else (lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6))
+    U, info = solve_point_loads_web(g, p, t, clamped, P, n, Q, n, plane=plane)
     return np.diag(U).copy(), info

@@ -30,6 +30,16 @@ Boundary conditions (stated here, applied in :mod:`gearmod.compliance.fe3d`):
   (k = ±T) coefficients move 12 % resp. 26 %, but they are 2 % of the own-cell term; a user who
   needs them to a few per cent sets ``n_buffer=2``.
 - end faces z = 0, b and every flank: traction-free.
+- a gear with a web (``web_thickness_mm``, docs/cases.md#web-and-hub): the section carries the whole
+  rim down to r_i (``bore_diameter_mm``/2, the rim's inner radius) and below it the web sector down to
+  the hub radius; the rim part is extruded over the face, the web part only over z₀ ≤ z ≤ z₁ (its
+  thickness about its offset mid-plane; layered meshes only, the web's faces are layer boundaries).
+  Clamped: the hub face r = r_hub (the hub rigid, an assumption) *and the web's part of the cut faces*
+  (r < r_i); the rim's part of the cuts stays free. Reason (measured, tractor28x43's gear with a
+  108 mm rim on a 60 mm hub, 2-D): with free web cuts the sector bends as a fan, a mode the whole web
+  does not have — the 2-D segment is 1.4–3.4 times as compliant as the 2-D whole gear, so "segment +
+  (whole − segment)" would subtract large numbers; with the web cuts clamped the segment is 52–91 % of
+  the whole gear (t_w 4–22.5 mm), and the whole-gear correction is positive, as for a solid disc.
 
 Frame: gear centre at the origin, tooth 0 on +y, tooth k rotated clockwise by 2πk/z (as
 :mod:`gearmod.compliance.fe_mesh`), loaded on its right flank (x > 0); z along the axis,
@@ -97,7 +107,11 @@ def n_measured_for(contact_ratio: float) -> int:
 
 
 def rim_radius(g: GearGeometry, st: SegmentMeshSettings) -> float:
-    """r_in = max(r_i, r_f − rim·m) [m]; rim None → r_i."""
+    """The clamped radius r_in [m]: max(r_i, r_f − rim·m); rim None → r_i. A gear with a web
+    (docs/cases.md#web-and-hub): the hub radius, whatever ``rim`` says — the segment carries its whole
+    rim (down to r_i, the rim's inner radius) and the web sector below it (:func:`build_segment`)."""
+    if g.gear.has_web:
+        return g.r_hub
     if st.rim is None:
         return g.ri
     if not st.rim > 0:
@@ -189,6 +203,8 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
     m = g.m
     hl, hf, hb = (x * m / st.refine for x in (st.h_load, st.h_flank, st.h_body))
     r_in = rim_radius(g, st)
+    web = g.gear.has_web
+    z_web = g.web_z_range(face_width_m) if web else None
     segs, kinds = _section_curves(g, T, st.n_buffer)
     with gmsh_session(f"segment_{g.name}") as gmsh:
         occ = gmsh.model.occ
@@ -203,30 +219,51 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         a_end = math.atan2(segs[-1][-1, 1], segs[-1][-1, 0])
         a_start = math.atan2(segs[0][0, 1], segs[0][0, 0])
         c0 = occ.addPoint(0.0, 0.0, 0.0)
-        pe = occ.addPoint(r_in * math.cos(a_end), r_in * math.sin(a_end), 0.0)
-        ps = occ.addPoint(r_in * math.cos(a_start), r_in * math.sin(a_start), 0.0)
         a_mid = 0.5 * (a_start + a_end) if a_start > a_end else 0.5 * (a_start + a_end) + math.pi
-        pm = occ.addPoint(r_in * math.cos(a_mid), r_in * math.sin(a_mid), 0.0)
+        r_rim = g.ri if web else r_in  # a web: the rim ends at the bore (its inner diameter), the web below
+
+        def arc_points(r):
+            return [occ.addPoint(r * math.cos(a), r * math.sin(a), 0.0) for a in (a_end, a_mid, a_start)]
+
+        pe, pm, ps = arc_points(r_rim)
         cut_r = occ.addLine(end, pe)
         arc1 = occ.addCircleArc(pe, c0, pm)
         arc2 = occ.addCircleArc(pm, c0, ps)
         cut_l = occ.addLine(ps, starts[0])
         loop = occ.addCurveLoop(curves + [cut_r, arc1, arc2, cut_l])
         surf = occ.addPlaneSurface([loop])
-        ckind += [(None, "cut"), (None, "bore"), (None, "bore"), (None, "cut")]
+        surfs = [surf]
+        ckind += [(None, "cut"), (None, "rim" if web else "bore"), (None, "rim" if web else "bore"), (None, "cut")]
         all_curves = curves + [cut_r, arc1, arc2, cut_l]
+        if web:  # the web sector r_hub .. r_i between the same cut lines, sharing the rim's inner arc
+            he, hm, hs = arc_points(r_in)
+            wc = [occ.addLine(pe, he), occ.addCircleArc(he, c0, hm), occ.addCircleArc(hm, c0, hs),
+                  occ.addLine(hs, ps)]
+            surfs.append(occ.addPlaneSurface([occ.addCurveLoop(wc + [arc2, arc1])]))
+            ckind += [(None, "cut"), (None, "bore"), (None, "bore"), (None, "cut")]
+            all_curves += wc
         occ.synchronize()
         com_c = np.array([occ.getCenterOfMass(1, c)[:2] for c in all_curves])
         if st.n_layers is not None and not (isinstance(st.n_layers, int) and st.n_layers >= 1):
             raise GearmodInputError("n_layers", f"must be a positive integer or None, got {st.n_layers!r}")
         layered = dim == 3 and st.n_layers is not None
+        if web and dim == 3 and not layered:
+            raise GearmodInputError("n_layers", "a segment with a web is meshed in layers (give n_layers): its web "
+                                                "ends at layer boundaries")
+        web_vol: list[int] = []
         if dim == 3:
-            if layered:
+            if web:
+                n_lay, heights = _web_layers(st.n_layers, face_width_m, z_web)
+                out = occ.extrude([(2, s_) for s_ in surfs], 0.0, 0.0, face_width_m, numElements=n_lay,
+                                  heights=heights)
+            elif layered:
                 out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m, numElements=[st.n_layers])
             else:
                 out = occ.extrude([(2, surf)], 0.0, 0.0, face_width_m)
             occ.synchronize()
             vol = [t for d, t in out if d == 3]
+            if web:  # the second volume is the web's (extruded over the whole face; cut to z_web below)
+                web_vol = vol[1:]
             lateral = [t for d, t in out if d == 2]
             groups: dict[str, list[int]] = {"cut": [], "bore": [], "loaded_flank": [], "measured_flanks": []}
             for s in lateral:
@@ -240,7 +277,7 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
                 elif nm in ("involute", "fillet") and abs(k) <= T:
                     groups["measured_flanks"].append(s)
             for nm, tags in groups.items():
-                gmsh.model.addPhysicalGroup(2, tags, name=nm)
+                gmsh.model.addPhysicalGroup(2, sorted(set(tags)), name=nm)
             gmsh.model.addPhysicalGroup(3, vol, name="segment")
         else:
             groups = {}
@@ -292,6 +329,13 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
                 cells = np.asarray(en, dtype=np.int64).reshape(-1, dim + 1)
         if cells is None:
             raise RuntimeError("gmsh produced no elements")
+        if web_vol:  # drop the web's layers outside its thickness (the layers end at z_web exactly)
+            drop = []
+            for v in web_vol:
+                et_v, _, en_v = gmsh.model.mesh.getElements(3, v)
+                drop += [np.asarray(en, dtype=np.int64).reshape(-1, 4) for et, en in zip(et_v, en_v, strict=True)
+                         if et == 4]
+            cells = _drop_outside_web(cells, np.concatenate(drop), ntags, coords, z_web)
     xyz = np.asarray(coords).reshape(-1, 3)[:, :dim]
     if twist_rad_per_m != 0.0:
         xyz = _twist_nodes(xyz, twist_rad_per_m)
@@ -302,9 +346,50 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         neg = a[0] * b[1] - a[1] * b[0] < 0
         t[1, neg], t[2, neg] = t[2, neg].copy(), t[1, neg].copy()
     info = {"h_load_m": hl, "h_flank_m": hf, "h_body_m": hb, "r_in_m": r_in, "T": T, "n_layers": st.n_layers,
+            "r_rim_m": g.ri if web else r_in, "web_z_m": list(z_web) if web else None,
             "cut_angles_rad": [a_start, a_end], "groups": sorted(groups), "face_width_m": face_width_m,
             "twist_rad_per_m": float(twist_rad_per_m)}
     return p, t, info
+
+
+def clamp_2d(minfo: dict):
+    """The clamped boundary of a 2-D segment (``build_segment(dim=2)``'s info): x (2, n) → bool, the arc
+    r = r_in, and for a gear with a web also the web's part of the two cut lines (r < r_i), as the 3-D
+    segment's :func:`gearmod.compliance.fe3d.clamped_dofs` (the web cut condition, module docstring)."""
+    r_in, r_rim, web = minfo["r_in_m"], minfo["r_rim_m"], minfo.get("web_z_m") is not None
+    angles = minfo["cut_angles_rad"]
+
+    def clamped(x):
+        r = np.hypot(x[0], x[1])
+        out = r < r_in * (1.0 + 1e-6)
+        if web:
+            for a in angles:
+                out = out | ((np.abs(x[0] * np.sin(a) - x[1] * np.cos(a)) < 1e-9 * r_rim) & (r < r_rim * (1 + 1e-9)))
+        return out
+
+    return clamped
+
+
+def _web_layers(n_layers: int, b: float, z_web: tuple[float, float]) -> tuple[list[int], list[float]]:
+    """Layer counts and cumulative heights (fractions of b) of a webbed segment's extrusion: the face cut
+    at the web's faces z₀, z₁ (empty pieces left out), each piece n_layers·(length/b) layers rounded, at
+    least 1, so that the web's faces are layer boundaries."""
+    edges = [0.0] + [z for z in z_web if 1e-9 * b < z < b * (1 - 1e-9)] + [b]
+    n = [max(1, round(n_layers * (z1 - z0) / b)) for z0, z1 in zip(edges[:-1], edges[1:], strict=True)]
+    return n, [z / b for z in edges[1:]]
+
+
+def _drop_outside_web(cells: np.ndarray, web_cells: np.ndarray, ntags, coords, z_web) -> np.ndarray:
+    """``cells`` without the tetrahedra of the web volume whose centroid lies outside z₀ ≤ z ≤ z₁ (the
+    web's layers end there, so the cut is exact)."""
+    xyz = np.asarray(coords).reshape(-1, 3)
+    order = np.full(int(np.max(ntags)) + 1, -1, dtype=np.int64)
+    order[np.asarray(ntags, dtype=np.int64)] = np.arange(len(ntags))
+    zc = xyz[order[web_cells], 2].mean(axis=1)
+    out = web_cells[(zc < z_web[0]) | (zc > z_web[1])]
+    bad = {tuple(sorted(c)) for c in out.tolist()}
+    keep = np.array([tuple(sorted(c)) not in bad for c in cells.tolist()])
+    return cells[keep]
 
 
 def build_block(length_m: float, height_m: float, width_m: float, size_m: float):
@@ -328,5 +413,5 @@ def build_block(length_m: float, height_m: float, width_m: float, size_m: float)
     return compact_mesh(np.asarray(coords).reshape(-1, 3), ntags, cells)
 
 
-__all__ = ["SegmentMeshSettings", "build_block", "build_segment", "gear_hand_sign", "n_measured_for", "rim_radius",
+__all__ = ["SegmentMeshSettings", "build_block", "clamp_2d", "build_segment", "gear_hand_sign", "n_measured_for", "rim_radius",
            "twist_rate"]

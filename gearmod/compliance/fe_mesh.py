@@ -122,10 +122,13 @@ def compact_mesh(xyz: np.ndarray, ntags, cells: np.ndarray) -> tuple[np.ndarray,
     return xyz[used].T.copy(), remap[t].T.copy()
 
 
-def build_mesh(g: GearGeometry, st: FEMeshSettings):
+def build_mesh(g: GearGeometry, st: FEMeshSettings, *, web: bool = False):
     """Mesh the whole gear with gmsh; returns (p (2, N) [m], t (3, n_tri), info dict).
 
     ``info["loaded_flank"]``: dense polyline of the loaded flank (tooth 0, right side).
+    ``web`` (a gear with a web, docs/cases.md#web-and-hub; :mod:`gearmod.compliance.web_body`): the
+    inner circle is the hub's (r_hub) and the rim's inner circle r_i is an interior line of the mesh,
+    so that every triangle lies in the rim or in the web; False: the mesh as it always was.
     """
     z, m = g.z, g.m
     hl, hf, ht, hb = (x * m / st.refine for x in (st.h_load, st.h_flank, st.h_tooth, st.h_body))
@@ -151,11 +154,15 @@ def build_mesh(g: GearGeometry, st: FEMeshSettings):
                 flank_curves.setdefault(kk, []).append(c)
         outer = geo.addCurveLoop(curves)
         c0 = geo.addPoint(0.0, 0.0, 0.0)
-        ri = g.ri
-        bp = [geo.addPoint(ri * math.cos(a), ri * math.sin(a), 0.0) for a in np.arange(4) * math.pi / 2]
-        arcs = [geo.addCircleArc(bp[i], c0, bp[(i + 1) % 4]) for i in range(4)]
-        inner = geo.addCurveLoop(arcs)
+
+        def circle(r):
+            bp = [geo.addPoint(r * math.cos(a), r * math.sin(a), 0.0) for a in np.arange(4) * math.pi / 2]
+            return geo.addCurveLoop([geo.addCircleArc(bp[i], c0, bp[(i + 1) % 4]) for i in range(4)])
+
+        inner = circle(g.ri)
         geo.addPlaneSurface([outer, inner])
+        if web:
+            geo.addPlaneSurface([inner, circle(g.r_hub)])
         geo.synchronize()
         f = gmsh.model.mesh.field
         d_load = f.add("Distance")

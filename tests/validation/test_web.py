@@ -1,0 +1,117 @@
+"""A gear with a web in the FE models (docs/theory.md#web-and-hub; issue 17 item 1): the 2-D whole gear
+with a thickness field, the 3-D segment carrying the web sector, and --stiffness fe3d's k0.
+
+Gear: tractor28x43's 43-tooth gear (b = 22.5 mm, root diameter 126.2 mm) on a rim of inner diameter
+108 mm (3 modules below the root) on a web ending at a 60 mm hub; coarse fe3d tables (the shipped
+TABLE_MESH), 3 slices, 16 samples. Each build is cached per test (tmp cache); < 60 s in all.
+"""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))  # the helpers of tests/validation (import mode importlib)
+from fast_vs_fe import needs_fe  # noqa: E402
+
+pytestmark = [pytest.mark.fe, needs_fe]
+
+
+@pytest.fixture(autouse=True)
+def _tmp_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("GEARMOD_CACHE", str(tmp_path / "cache"))
+
+
+def _pair(tw=None, hub=60.0, bore=108.0, off=0.0):
+    from gearmod.spec import case_to_toml, load_case, parse_case
+
+    d = tomllib.loads(case_to_toml(load_case("tractor28x43")))
+    d["gear"]["bore_diameter_mm"] = bore
+    if tw is not None:
+        d["gear"].update(web_thickness_mm=tw, hub_diameter_mm=hub, web_offset_mm=off)
+    return parse_case(d)
+
+
+def _k0(pair):
+    from gearmod.contact import ContactModel, ContactSettings
+
+    m = ContactModel(pair, ContactSettings(slices=3, samples=16, stiffness="fe3d"))
+    return float(m.evaluate_rows(*m.rows_of(None)).k_mean_N_per_m[0])
+
+
+def test_web_as_thick_as_the_face_is_the_solid_disc_and_thinner_webs_are_softer():
+    """(i) t_w = b with the hub at D is the solid disc with its bore at D: the 2-D whole-gear tables
+    agree within 0.5 % (the same model, t(r) = b everywhere; only the mesh differs by the interior circle
+    at the rim radius: measured ≤ 0.13 %), and fe3d's k0 within 2 % — there the two compositions differ
+    (solid: the segment clamped 3 modules below the root + the 2-D whole-gear body term; web: the
+    segment down to the hub with the web's cuts clamped + its own body term), so the bound is the coarse
+    mesh's discretisation error (≈ 1 %, tests/validation/test_fe3d.py::test_mesh_convergence_k0) twice;
+    measured −0.60 %. (ii) a thinner web lowers k0 (measured 3.89, 3.18 e8 N/m at t_w = 22.5, 8 mm);
+    (iii) a web offset by 5 mm from the face centre lowers it further (3.04 e8: the rim overhangs one side
+    and the offset web bends out of its plane, which only the 3-D segment has)."""
+    from gearmod.compliance.fe import gear_table
+    from gearmod.compliance.web_body import whole_gear_table
+    from gearmod.geometry import pair_geometry
+
+    solid, full = _pair(bore=60.0), _pair(tw=22.5)
+    ts = gear_table(pair_geometry(solid).gear_)
+    tw = whole_gear_table(pair_geometry(full).gear_)
+    np.testing.assert_allclose(tw.self_q, ts.self_q, rtol=5e-3)
+    k_solid, k_full = _k0(solid), _k0(full)
+    assert k_full == pytest.approx(k_solid, rel=0.02), k_full / k_solid - 1
+    k8, k8_off = _k0(_pair(tw=8.0)), _k0(_pair(tw=8.0, off=5.0))
+    assert k8 < k_full and k8_off < k8, (k_full, k8, k8_off)
+
+
+def test_web_body_term_is_counted_once():
+    """No double counting for the webbed gear (as test_fe3d.py::test_body_term_counts_once for the solid):
+    B = 2-D whole gear (thickness field, hub clamped) − 2-D segment (the same section, thickness field and
+    clamp, the web's cuts clamped), and the split should not depend on where the segment is cut: a second
+    buffer tooth moves B by ≤ 8 % of the whole gear's compliance at each load point (measured 3.0, 3.5,
+    1.4 % at t_w = b, 4.9, 5.2, 2.7 % at t_w = 8 mm: the clamped web cuts are a stiffening whose effect depends on their position, ten
+    times the solid disc's 0.31 %; a documented limitation, docs/theory.md#web-and-hub). Physical: 0 < B < whole
+    (the web cuts clamped: a positive whole-gear correction; with free web cuts the segment was 1.4–3.4
+    times the whole gear, fe3d_mesh docstring), and B grows as the web thins (more body wind-up)."""
+    from gearmod.compliance import fe3d
+    from gearmod.compliance.fe_mesh import FEMeshSettings
+    from gearmod.geometry import pair_geometry
+
+    fs = FEMeshSettings()
+    prev = None
+    for tw in (22.5, 8.0):
+        g = pair_geometry(_pair(tw=tw)).gear_
+        eps = fe3d.roll_grid(g, 3)
+        B, whole, seg = fe3d.body_term_2d(g, eps)
+        assert (B > 0).all() and (B < whole).all(), (tw, B / whole)
+        st2 = fe3d.SegmentMeshSettings(h_load=fs.h_load, h_flank=fs.h_flank, h_body=fs.h_body, n_buffer=2)
+        seg2, _ = fe3d.segment_compliance_2d(g, st2, 2, eps)
+        assert (np.abs((whole - seg2) - B) <= 0.08 * whole).all(), np.abs(seg2 - seg) / whole
+        if prev is not None:
+            assert (B > prev).all(), (B, prev)
+        prev = B
+
+
+def test_web_segment_mesh_and_unstructured_refusal():
+    """The 3-D segment carries the web only over its thickness about its offset mid-plane (nodes below the
+    rim radius lie in z₀..z₁), conforming at the rim (no duplicate nodes); an unstructured (n_layers None)
+    webbed segment is refused naming n_layers."""
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, build_segment
+    from gearmod.errors import GearmodInputError
+    from gearmod.geometry import pair_geometry
+
+    g = pair_geometry(_pair(tw=8.0, off=3.0)).gear_
+    p, t, info = build_segment(g, 0.0225, SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4), 2)
+    z0, z1 = info["web_z_m"]
+    assert (z0, z1) == pytest.approx((0.01025, 0.01825))
+    r = np.hypot(p[0], p[1])
+    below = r < info["r_rim_m"] * (1 - 1e-9)
+    assert below.any() and p[2][below].min() >= z0 - 1e-12 and p[2][below].max() <= z1 + 1e-12
+    assert r.min() == pytest.approx(0.030)
+    assert len(np.unique(np.round(p.T, 10), axis=0)) == p.shape[1]
+    with pytest.raises(GearmodInputError, match="layers") as ei:
+        build_segment(g, 0.0225, SegmentMeshSettings(), 2)
+    assert ei.value.field == "n_layers"
