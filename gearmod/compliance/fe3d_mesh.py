@@ -364,7 +364,8 @@ def clamp_2d(minfo: dict):
         out = r < r_in * (1.0 + 1e-6)
         if web:
             for a in angles:
-                out = out | ((np.abs(x[0] * np.sin(a) - x[1] * np.cos(a)) < 1e-9 * r_rim) & (r < r_rim * (1 + 1e-9)))
+                on_cut = np.abs(x[0] * np.sin(a) - x[1] * np.cos(a)) < 1e-9 * r_rim
+                out = out | (on_cut & (r < r_rim * (1 + 1e-9)))
         return out
 
     return clamped
@@ -413,5 +414,6 @@ def build_block(length_m: float, height_m: float, width_m: float, size_m: float)
     return compact_mesh(np.asarray(coords).reshape(-1, 3), ntags, cells)
 
 
-__all__ = ["SegmentMeshSettings", "build_block", "clamp_2d", "build_segment", "gear_hand_sign", "n_measured_for", "rim_radius",
+__all__ = ["SegmentMeshSettings", "build_block", "build_segment", "clamp_2d", "gear_hand_sign", "n_measured_for",
+           "rim_radius",
            "twist_rate"]

@@ -72,7 +72,8 @@ def test_web_body_term_is_counted_once():
     B = 2-D whole gear (thickness field, hub clamped) − 2-D segment (the same section, thickness field and
     clamp, the web's cuts clamped), and the split should not depend on where the segment is cut: a second
     buffer tooth moves B by ≤ 8 % of the whole gear's compliance at each load point (measured 3.0, 3.5,
-    1.4 % at t_w = b, 4.9, 5.2, 2.7 % at t_w = 8 mm: the clamped web cuts are a stiffening whose effect depends on their position, ten
+    1.4 % at t_w = b, 4.9, 5.2, 2.7 % at t_w = 8 mm: the clamped web cuts are a stiffening whose effect
+    depends on their position, ten
     times the solid disc's 0.31 %; a documented limitation, docs/theory.md#web-and-hub). Physical: 0 < B < whole
     (the web cuts clamped: a positive whole-gear correction; with free web cuts the segment was 1.4–3.4
     times the whole gear, fe3d_mesh docstring), and B grows as the web thins (more body wind-up)."""
@@ -104,7 +105,8 @@ def test_web_segment_mesh_and_unstructured_refusal():
     from gearmod.geometry import pair_geometry
 
     g = pair_geometry(_pair(tw=8.0, off=3.0)).gear_
-    p, t, info = build_segment(g, 0.0225, SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4), 2)
+    st = SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+    p, t, info = build_segment(g, 0.0225, st, 2)
     z0, z1 = info["web_z_m"]
     assert (z0, z1) == pytest.approx((0.01025, 0.01825))
     r = np.hypot(p[0], p[1])
