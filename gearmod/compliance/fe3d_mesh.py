@@ -321,21 +321,20 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         gmsh.option.setNumber("Mesh.Algorithm3D", 1)
         gmsh.model.mesh.generate(dim)
         ntags, coords, _ = gmsh.model.mesh.getNodes()
-        etypes, _, enodes = gmsh.model.mesh.getElements(dim)
+        etypes, etags, enodes = gmsh.model.mesh.getElements(dim)
         want = 4 if dim == 3 else 2  # gmsh element types: 4 tetrahedron, 2 triangle
         cells = None
-        for et, en in zip(etypes, enodes, strict=True):
+        for et, tg, en in zip(etypes, etags, enodes, strict=True):
             if et == want:
                 cells = np.asarray(en, dtype=np.int64).reshape(-1, dim + 1)
+                cell_tags = np.asarray(tg, dtype=np.int64)
         if cells is None:
             raise RuntimeError("gmsh produced no elements")
         if web_vol:  # drop the web's layers outside its thickness (the layers end at z_web exactly)
-            drop = []
-            for v in web_vol:
-                et_v, _, en_v = gmsh.model.mesh.getElements(3, v)
-                drop += [np.asarray(en, dtype=np.int64).reshape(-1, 4) for et, en in zip(et_v, en_v, strict=True)
-                         if et == 4]
-            cells = _drop_outside_web(cells, np.concatenate(drop), ntags, coords, z_web)
+            web_tags = np.concatenate([np.asarray(tg, dtype=np.int64) for v in web_vol
+                                       for et, tg in zip(*gmsh.model.mesh.getElements(3, v)[:2], strict=True)
+                                       if et == 4])
+            cells = _drop_outside_web(cells, cell_tags, web_tags, ntags, coords, z_web)
     xyz = np.asarray(coords).reshape(-1, 3)[:, :dim]
     if twist_rad_per_m != 0.0:
         xyz = _twist_nodes(xyz, twist_rad_per_m)
@@ -380,17 +379,16 @@ def _web_layers(n_layers: int, b: float, z_web: tuple[float, float]) -> tuple[li
     return n, [z / b for z in edges[1:]]
 
 
-def _drop_outside_web(cells: np.ndarray, web_cells: np.ndarray, ntags, coords, z_web) -> np.ndarray:
-    """``cells`` without the tetrahedra of the web volume whose centroid lies outside z₀ ≤ z ≤ z₁ (the
-    web's layers end there, so the cut is exact)."""
+def _drop_outside_web(cells: np.ndarray, cell_tags: np.ndarray, web_tags: np.ndarray, ntags, coords,
+                      z_web) -> np.ndarray:
+    """``cells`` (gmsh element tags ``cell_tags``) without the tetrahedra of the web volume (tags
+    ``web_tags``) whose centroid lies outside z₀ ≤ z ≤ z₁ (the web's layers end there: the cut is exact)."""
     xyz = np.asarray(coords).reshape(-1, 3)
     order = np.full(int(np.max(ntags)) + 1, -1, dtype=np.int64)
     order[np.asarray(ntags, dtype=np.int64)] = np.arange(len(ntags))
-    zc = xyz[order[web_cells], 2].mean(axis=1)
-    out = web_cells[(zc < z_web[0]) | (zc > z_web[1])]
-    bad = {tuple(sorted(c)) for c in out.tolist()}
-    keep = np.array([tuple(sorted(c)) not in bad for c in cells.tolist()])
-    return cells[keep]
+    zc = xyz[order[cells], 2].mean(axis=1)
+    outside = (zc < z_web[0]) | (zc > z_web[1])
+    return cells[~(np.isin(cell_tags, web_tags) & outside)]
 
 
 def build_block(length_m: float, height_m: float, width_m: float, size_m: float):

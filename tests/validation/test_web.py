@@ -117,3 +117,30 @@ def test_web_segment_mesh_and_unstructured_refusal():
     with pytest.raises(GearmodInputError, match="layers") as ei:
         build_segment(g, 0.0225, SegmentMeshSettings(), 2)
     assert ei.value.field == "n_layers"
+
+
+def test_composed_web_compliance_does_not_depend_on_the_cut():
+    """The double-counting check of the composition itself: 3-D segment (local, neighbour and web terms)
+    + B (2-D whole − 2-D segment) under a uniform line load, face-averaged, with one and with two buffer
+    teeth at each cut (3-D and 2-D segments alike). Each part moves with the cut (3-D segment 2–5 %, B
+    17–33 %: the clamped web cuts) but the sum must not: bound 2 % (issue 17 item 5's convergence
+    criterion); measured 0.45, 1.23, 0.59 % (t_w = 8 mm, root → tip), 0.09–0.13 % at t_w = b, 0.03–0.43 %
+    for the solid disc."""
+    from dataclasses import replace
+
+    from gearmod.compliance import fe3d
+    from gearmod.compliance.fe_mesh import FEMeshSettings
+    from gearmod.geometry import pair_geometry
+
+    fs = FEMeshSettings()
+    g = pair_geometry(_pair(tw=8.0)).gear_
+    st3 = fe3d.SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+    st2 = fe3d.SegmentMeshSettings(h_load=fs.h_load, h_flank=fs.h_flank, h_body=fs.h_body)
+    composed = []
+    for nb in (1, 2):
+        tab = fe3d.build_influence(g, g.gear.face_width_m, replace(st3, n_buffer=nb), T=2, n_profile=3, n_face=3)
+        _, whole, _ = fe3d.body_term_2d(g, tab.roll_rad)
+        seg2, _ = fe3d.segment_compliance_2d(g, replace(st2, n_buffer=nb), 2, tab.roll_rad)
+        c3 = np.array([tab.line_load_compliance(a).mean() for a in range(3)])
+        composed.append(c3 + whole - seg2)
+    np.testing.assert_allclose(composed[1], composed[0], rtol=0.02)
