@@ -7,8 +7,9 @@ diameter 108 mm (``bore_diameter_mm``, 3 modules below the root) on a web ending
 by 5 mm; references: the solid disc with a 60 mm bore (what t_w = b must reproduce) and with a 108 mm
 bore (the rim clamped at its inner diameter: what ``--stiffness analytical`` assumes for every web).
 Models: ``fe3d`` (the coarse tables of gearmod.compliance.fe3d_pair.TABLE_MESH, 3 slices, 16 samples)
-and ``analytical`` (the fast model: ignores the web, says so in analyze's model_warnings). The case's
-own design (its baseline reliefs and crowning), nominal torque.
+``fe`` (2-D: the web in its plane only, a thickness field) and ``analytical`` (the fast model: ignores
+the web); the last two say so in analyze's model_warnings. Unmodified and the case's own design (its
+baseline reliefs and crowning), nominal torque; k0 is the kernel's mean mesh stiffness of the design.
 
 Command: ``PYTHONPATH=. taskset -c 1 nice -n 10 python studies/fe3d_web.py [--quick]`` (cold cache:
 about 3–7 s of FE builds per variant on one core). ``--quick``: t_w = 22.5 and 8 mm and the 60 mm solid
@@ -44,12 +45,13 @@ def evaluate(p) -> dict:
     from gearmod.contact import ContactModel, ContactSettings
 
     row = {}
-    for label, kw in (("fe3d", dict(stiffness="fe3d")), ("analytical", {})):
+    for label, kw in (("fe3d", dict(stiffness="fe3d")), ("fe", dict(stiffness="fe")), ("analytical", {})):
         t0 = time.perf_counter()
         m = ContactModel(p, ContactSettings(samples=16, slices=3, **kw))
-        b = m.evaluate_rows(*m.rows_of(None))
-        row[label] = {"k0_N_per_m": float(b.k_mean_N_per_m[0]), "ppte_um": float(b.ppte_m[0] * 1e6),
-                      "status": int(b.status[0]), "t_s": time.perf_counter() - t0}
+        for design, mods in (("unmodified", None), ("baseline", p.baseline)):
+            b = m.evaluate_rows(*m.rows_of(mods))
+            row[f"{label}_{design}"] = {"k0_N_per_m": float(b.k_mean_N_per_m[0]), "ppte_um": float(b.ppte_m[0] * 1e6),
+                                        "status": int(b.status[0]), "t_s": time.perf_counter() - t0}
     return row
 
 
@@ -63,11 +65,13 @@ def main(argv=None) -> int:
         r = evaluate(pair(tw, bore, off))
         r.update(web_thickness_mm=tw, bore_diameter_mm=bore, web_offset_mm=off, hub_diameter_mm=HUB_MM if tw else None)
         rows[label] = r
-        f, a = r["fe3d"], r["analytical"]
-        print(f"{label:24s} fe3d k0 {f['k0_N_per_m'] / 1e6:7.2f} N/um  PPTE {f['ppte_um']:7.4f} um   analytical k0 "
-              f"{a['k0_N_per_m'] / 1e6:7.2f} N/um  PPTE {a['ppte_um']:7.4f} um   ({f['t_s']:.1f} s)", flush=True)
-        check(f["status"] == 0, f"fe3d status {f['status']} for {label}")
-    k = {lb: r["fe3d"]["k0_N_per_m"] for lb, r in rows.items()}
+        for design in ("unmodified", "baseline"):
+            f, e, a = (r[f"{lb}_{design}"] for lb in ("fe3d", "fe", "analytical"))
+            print(f"{label:24s} {design:10s} k0 fe3d / fe / analytical {f['k0_N_per_m'] / 1e6:7.2f} / "
+                  f"{e['k0_N_per_m'] / 1e6:7.2f} / {a['k0_N_per_m'] / 1e6:7.2f} N/um   PPTE {f['ppte_um']:7.4f} / "
+                  f"{e['ppte_um']:7.4f} / {a['ppte_um']:7.4f} um", flush=True)
+            check(f["status"] == 0, f"fe3d status {f['status']} for {label}")
+    k = {lb: r["fe3d_unmodified"]["k0_N_per_m"] for lb, r in rows.items()}
     doc = {"rows": rows, "full_web_vs_solid_rel": k["web 22.5 mm"] / k["solid, bore 60 mm"] - 1.0}
     print(f"t_w = b against the solid disc (bore = hub): {100 * doc['full_web_vs_solid_rel']:+.2f} % in k0")
     check(abs(doc["full_web_vs_solid_rel"]) < 0.02, "t_w = b reproduces the solid disc within 2 %")

@@ -441,13 +441,17 @@ def pair_matrix(geo, t1: GearFETable, t2: GearFETable, roll1, roll2) -> np.ndarr
 
 
 def fe_tables(model, fe_settings: FEMeshSettings | None = None, *, build: bool = True):
-    """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``)."""
+    """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``); a gear
+    with a web: the 2-D model with its thickness field (:func:`gearmod.compliance.web_body.whole_gear_table`;
+    a solid disc's table is :func:`gear_table`'s, unchanged)."""
+    from .web_body import whole_gear_table
+
     plane = model.settings.plane
     def make():
         out = []
         for which, g in (("pinion", model.geo.pinion), ("gear", model.geo.gear_)):
             try:
-                out.append(gear_table(g, fe_settings, plane=plane, build=build))
+                out.append(whole_gear_table(g, fe_settings, plane=plane, build=build))
             except FEPointOutside as exc:
                 raise refused_point(exc, "--stiffness", "fe", which, g) from exc
         return tuple(out)

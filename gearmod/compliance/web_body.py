@@ -11,6 +11,9 @@ model is the solid disc with its bore at r_hub, element for element (tests/valid
 The mesh has the circle r_i as an interior line (:func:`gearmod.compliance.fe_mesh.build_mesh` with
 ``web=True``), so each triangle is in the rim or the web and t is constant on it.
 
+Used as the whole-gear table of ``--stiffness fe`` (:func:`gearmod.compliance.fe.fe_tables`) and of
+the fe3d body term, through :func:`whole_gear_table` (a solid disc: the solid tables, unchanged).
+
 What it misses (stated): a 2-D model with a thickness field is a plane model of a plate — it has the
 web's in-plane (membrane) stiffness only. An offset web (``web_offset_mm`` ≠ 0) carries a tooth load
 that is not in its mid-plane by bending out of its plane too, and any web lets the rim twist about
@@ -172,16 +175,23 @@ def whole_gear_table(g: GearGeometry, st=None, *, plane: str = "strain", build: 
 
 
 def web_model_warnings(geo, stiffness: str) -> list[str]:
-    """The ``model_warnings`` of a pair with a web for a stiffness model that ignores it (docs/cases.md#web-and-hub):
-    ``analytical`` (and its ``oracle``) and the 2-D ``fe`` model treat the body as the solid disc down to
-    ``bore_diameter_mm`` (the rim's inner diameter), clamped there — stiffer than the rim on its web;
-    ``fe3d`` models the web (no warning)."""
+    """The ``model_warnings`` of a pair with a web (docs/cases.md#web-and-hub), one per webbed gear:
+    ``analytical`` (and its oracle) ignores the web — its body is the solid disc down to
+    ``bore_diameter_mm`` (the rim's inner diameter), clamped there, stiffer than the rim on its web; the
+    2-D ``fe`` model has the web in its plane only (the thickness field of :func:`whole_gear_table`: no rim
+    overhang beside the web, no out-of-plane bending of an offset web); ``fe3d`` models both (none)."""
     if stiffness == "fe3d":
         return []
     out = []
     for which in ("pinion", "gear"):
         g = geo.gear(which).gear
-        if g.has_web:
+        if not g.has_web:
+            continue
+        if stiffness == "fe":
+            out.append(f"{which}: --stiffness fe has the web ({which}.web_thickness_mm) in its plane only (a 2-D "
+                       "thickness field): no rim overhang beside the web and no out-of-plane bending of an offset "
+                       "web, so k0 is high; --stiffness fe3d models both")
+        else:
             out.append(f"{which}: the web ({which}.web_thickness_mm, hub_diameter_mm) is ignored by --stiffness "
                        f"{stiffness}: its body is the solid disc down to bore_diameter_mm "
                        f"({g.bore_diameter_m * 1e3:g} mm, the rim's inner diameter), clamped there, so k0 is high "

@@ -144,3 +144,21 @@ def test_composed_web_compliance_does_not_depend_on_the_cut():
         c3 = np.array([tab.line_load_compliance(a).mean() for a in range(3)])
         composed.append(c3 + whole - seg2)
     np.testing.assert_allclose(composed[1], composed[0], rtol=0.02)
+
+
+def test_fe_2d_model_has_the_web_in_its_plane_and_says_what_it_misses():
+    """--stiffness fe uses the thickness-field table for a webbed gear: t_w = b is the solid disc with its
+    bore at the hub (k0 within 0.1 %: the same model, another mesh; measured +0.005 %), a thinner web is
+    softer (339.35 against 402.34 N/µm at 8 mm), a solid pair is untouched (gear_table's own table), and
+    analyze warns that the model has the web in its plane only."""
+    from gearmod.analysis import analyze
+    from gearmod.contact import ContactModel, ContactSettings
+
+    def k0(pair):
+        m = ContactModel(pair, ContactSettings(slices=3, samples=16, stiffness="fe"))
+        return float(m.evaluate_rows(*m.rows_of(None)).k_mean_N_per_m[0])
+
+    k_solid, k_full, k8 = k0(_pair(bore=60.0)), k0(_pair(tw=22.5)), k0(_pair(tw=8.0))
+    assert k_full == pytest.approx(k_solid, rel=1e-3) and k8 < k_full
+    d = analyze(_pair(tw=8.0), settings=ContactSettings(slices=3, samples=16, stiffness="fe"))
+    assert any("--stiffness fe has the web" in w for w in d["model_warnings"]), d["model_warnings"]
