@@ -11,8 +11,8 @@ Models: ``fe3d`` (the coarse tables of gearmod.compliance.fe3d_pair.TABLE_MESH, 
 the web); the last two say so in analyze's model_warnings. Unmodified and the case's own design (its
 baseline reliefs and crowning), nominal torque; k0 is the kernel's mean mesh stiffness of the design.
 
-Command: ``PYTHONPATH=. taskset -c 1 nice -n 10 python studies/fe3d_web.py [--quick]`` (cold cache:
-about 3–7 s of FE builds per variant on one core). ``--quick``: t_w = 22.5 and 8 mm and the 60 mm solid
+Command: ``PYTHONPATH=. taskset -c 1 nice -n 10 python studies/fe3d_web.py [--quick]`` (from an empty
+cache: 70 s wall, 55 s CPU on one core, 2026-12-16). ``--quick``: t_w = 22.5 and 8 mm and the 60 mm solid
 disc only. Writes ``fe3d_web.json``.
 """
 

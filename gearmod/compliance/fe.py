@@ -81,6 +81,7 @@ from ..geometry import GearGeometry
 from ..status import STATUS_LCP  # noqa: F401 - re-exported: coupled solver's pivoting hit its cap
 from .analytical import tooth_compliance
 from .fe_mesh import FEMeshSettings, build_mesh, require_fe
+from .web_body import thickness_factor, web_key
 
 FE_VERSION = 2  # bump when the tables' definition changes (invalidates caches)
 N_ROLL = 36
@@ -97,8 +98,11 @@ def lame_plane(E: float, nu: float, plane: str) -> tuple[float, float]:
     return lam, mu
 
 
-def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_dir, *, plane="strain"):
-    """Linear elasticity on a triangle mesh with P2 vector elements, unit thickness.
+def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_dir, *, plane="strain",
+                      thickness=None):
+    """Linear elasticity on a triangle mesh with P2 vector elements, unit thickness (``thickness`` None), or
+    the relative thickness per triangle ``thickness`` (n,) of a gear with a web
+    (:func:`gearmod.compliance.web_body.thickness_factor`, docs/theory.md#web-and-hub).
 
     Parameters
     ----------
@@ -119,7 +123,12 @@ def solve_point_loads(p, t, E, nu, clamped, load_xy, load_dir, probe_xy, probe_d
     load_xy = _inside(mesh, np.asarray(load_xy, dtype=float), np.asarray(load_dir, dtype=float))
     probe_xy = _inside(mesh, np.asarray(probe_xy, dtype=float), np.asarray(probe_dir, dtype=float))
     lam, mu = lame_plane(E, nu, plane)
-    K = asm(linear_elasticity(lam, mu), basis)
+    if thickness is None:
+        K = asm(linear_elasticity(lam, mu), basis)
+    else:
+        from .web_body import weighted_elasticity
+
+        K = weighted_elasticity(basis, lam, mu, thickness)
     facets = mesh.facets_satisfying(clamped, boundaries_only=True)
     D = basis.get_dofs(facets=facets).all()
     I = basis.complement_dofs(D)
@@ -286,6 +295,7 @@ def table_key(g: GearGeometry, st: FEMeshSettings, n_roll: int, plane: str) -> s
         "E_Pa": gr.material.youngs_modulus_Pa, "nu": gr.material.poisson_ratio,
     }
     shape = {k: (round(float(v), 12) if isinstance(v, float) else v) for k, v in shape.items()}
+    shape.update(web_key(g))  # a web's inputs (docs/cases.md#web-and-hub); a solid disc's keys unchanged
     blob = json.dumps({"gear": shape, "mesh": st.key(), "n_roll": n_roll, "plane": plane,
                        "version": FE_VERSION}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
@@ -304,7 +314,8 @@ def build_gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_rol
     """Mesh the whole gear and compute its influence tables (module docstring). Slow: seconds."""
     st = st or FEMeshSettings()
     t0 = time.perf_counter()
-    p, t, minfo = build_mesh(g, st)
+    web = g.gear.has_web  # a rim on a web: the web's thickness field, the hub clamped (web_body)
+    p, t, minfo = build_mesh(g, st, web=True) if web else build_mesh(g, st)
     t_mesh = time.perf_counter() - t0
     eps = roll_grid(g, n_roll)
     inset = 0.02 * minfo["h_load_m"]
@@ -321,13 +332,14 @@ def build_gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_rol
         probes.append(_rot(P, k, g.z))
         dirs.append(_rot(n, k, g.z))
     mat = g.gear.material
-    ri = g.ri
+    ri = g.r_hub  # the bore radius r_i of a solid disc
 
     def clamped(x):
         return np.hypot(x[0], x[1]) < ri * (1.0 + 1e-3)
 
     U, sinfo = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio, clamped, P, n,
-                                 np.vstack(probes), np.vstack(dirs), plane=plane)
+                                 np.vstack(probes), np.vstack(dirs), plane=plane,
+                                 thickness=thickness_factor(g, p, t) if web else None)
     na = len(eps)
     self_q = np.diag(U[:na])
     cross = np.full((2 * T + 1, na, na), np.nan)
@@ -441,17 +453,13 @@ def pair_matrix(geo, t1: GearFETable, t2: GearFETable, roll1, roll2) -> np.ndarr
 
 
 def fe_tables(model, fe_settings: FEMeshSettings | None = None, *, build: bool = True):
-    """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``); a gear
-    with a web: the 2-D model with its thickness field (:func:`gearmod.compliance.web_body.whole_gear_table`;
-    a solid disc's table is :func:`gear_table`'s, unchanged)."""
-    from .web_body import whole_gear_table
-
+    """(pinion table, gear table) for a ContactModel (cached: ``model.cache[("fe_tables", fe_settings)]``)."""
     plane = model.settings.plane
     def make():
         out = []
         for which, g in (("pinion", model.geo.pinion), ("gear", model.geo.gear_)):
             try:
-                out.append(whole_gear_table(g, fe_settings, plane=plane, build=build))
+                out.append(gear_table(g, fe_settings, plane=plane, build=build))
             except FEPointOutside as exc:
                 raise refused_point(exc, "--stiffness", "fe", which, g) from exc
         return tuple(out)

@@ -520,11 +520,11 @@ def body_term_2d(g: GearGeometry, eps, *, rim: float | None = 3.0, T: int = 2, p
     The 3-D segment's compliance plus B is then the whole gear's: each part counted once (the
     local terms cancel in the difference because both 2-D models mesh the loaded tooth alike).
     Returns (B, whole, segment) arrays over ``eps``."""
+    from .fe import gear_table
     from .fe_mesh import FEMeshSettings
-    from .web_body import whole_gear_table
 
     fs = FEMeshSettings()
-    whole_tab = whole_gear_table(g, plane=plane)  # a web: its thickness field, hub clamped (web_body)
+    whole_tab = gear_table(g, plane=plane)  # a web: its thickness field, hub clamped (web_body)
     eps = np.asarray(eps, dtype=float)
     whole = np.interp(eps, whole_tab.roll_rad, whole_tab.self_q)
     st = SegmentMeshSettings(h_load=fs.h_load, h_flank=fs.h_flank, h_body=fs.h_body, rim=rim)
@@ -574,7 +574,8 @@ def segment_compliance_2d(g: GearGeometry, st: SegmentMeshSettings, T: int, eps,
     """Per-length compliance [m²/N] of the 2-D segment (same section, rim clamped, cuts free) under a
     unit line load at P(ε) along n, measured at the reference depth d(ε): the 2-D counterpart of
     :meth:`SegmentInfluence.line_load_compliance` (P2 triangles, :func:`gearmod.compliance.fe.solve_point_loads`)."""
-    from .web_body import solve_point_loads_web
+    from .fe import solve_point_loads
+    from .web_body import thickness_factor
 
     p, t, minfo = build_segment(g, 1.0, st, T, dim=2)
     eps = np.asarray(eps, dtype=float)
@@ -585,5 +586,7 @@ def segment_compliance_2d(g: GearGeometry, st: SegmentMeshSettings, T: int, eps,
     Q = P + (depth - inset)[:, None] * n
     r_in = minfo["r_in_m"]
     clamped = clamp_2d(minfo) if g.gear.has_web else (lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6))
-    U, info = solve_point_loads_web(g, p, t, clamped, P, n, Q, n, plane=plane)
+    mat = g.gear.material
+    U, info = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio, clamped, P, n, Q, n, plane=plane,
+                                thickness=thickness_factor(g, p, t) if g.gear.has_web else None)
     return np.diag(U).copy(), info

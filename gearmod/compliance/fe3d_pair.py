@@ -148,11 +148,10 @@ def body_table(g, tab3d, *, plane: str = "strain", build: bool = True):
     import json
 
     from ..io import atomic_write_bytes
-    from .fe import GearFETable, cache_dir
+    from .fe import GearFETable, cache_dir, gear_table
     from .fe3d import _shape_key
-    from .web_body import whole_gear_table
 
-    whole = whole_gear_table(g, plane=plane)  # a web: the 2-D model with its thickness field (web_body)
+    whole = gear_table(g, plane=plane)  # a web: the 2-D model with its thickness field (web_body)
     d = {"gear": _shape_key(g), "r_in": round(float(tab3d.meta["r_in_m"]), 12), "T": int(tab3d.meta["T"]),
          "whole_mesh": whole.meta.get("mesh"), "plane": plane, "version": BODY_VERSION}
     key = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
@@ -176,12 +175,12 @@ def build_body_table(g, tab3d, *, plane: str = "strain"):
     """Body/rim table (a :class:`gearmod.compliance.fe.GearFETable`, per unit width [m²/N]) of gear
     ``g`` for the 3-D segment table ``tab3d``: 2-D whole gear − 2-D segment, on the whole gear's roll
     grid and tooth offsets |t| ≤ T of the 3-D table (module docstring)."""
-    from .fe import GearFETable, _rot, flank_points
+    from .fe import GearFETable, _rot, flank_points, gear_table, solve_point_loads
     from .fe3d_mesh import SegmentMeshSettings, build_segment, clamp_2d
     from .fe_mesh import FEMeshSettings
-    from .web_body import solve_point_loads_web, whole_gear_table
+    from .web_body import thickness_factor
 
-    whole = whole_gear_table(g, plane=plane)
+    whole = gear_table(g, plane=plane)
     T = min(tab3d.T, whole.T)
     fs = FEMeshSettings()
     m3 = tab3d.meta
@@ -201,7 +200,10 @@ def build_body_table(g, tab3d, *, plane: str = "strain"):
             probes.append(_rot(P, k, g.z))
             dirs.append(_rot(n, k, g.z))
     clamped = clamp_2d(minfo) if g.gear.has_web else (lambda x: np.hypot(x[0], x[1]) < r_in * (1.0 + 1e-6))
-    U, _ = solve_point_loads_web(g, p, t, clamped, P, n, np.vstack(probes), np.vstack(dirs), plane=plane)
+    mat = g.gear.material
+    h = thickness_factor(g, p, t) if g.gear.has_web else None
+    U, _ = solve_point_loads(p, t, mat.youngs_modulus_Pa, mat.poisson_ratio, clamped, P, n, np.vstack(probes),
+                             np.vstack(dirs), plane=plane, thickness=h)
     na = len(eps)
     seg_self = np.diag(U[:na]).copy()
     cross = np.full((2 * T + 1, na, na), np.nan)

@@ -54,12 +54,11 @@ def test_web_as_thick_as_the_face_is_the_solid_disc_and_thinner_webs_are_softer(
     (iii) a web offset by 5 mm from the face centre lowers it further (3.04 e8: the rim overhangs one side
     and the offset web bends out of its plane, which only the 3-D segment has)."""
     from gearmod.compliance.fe import gear_table
-    from gearmod.compliance.web_body import whole_gear_table
     from gearmod.geometry import pair_geometry
 
     solid, full = _pair(bore=60.0), _pair(tw=22.5)
     ts = gear_table(pair_geometry(solid).gear_)
-    tw = whole_gear_table(pair_geometry(full).gear_)
+    tw = gear_table(pair_geometry(full).gear_)
     np.testing.assert_allclose(tw.self_q, ts.self_q, rtol=5e-3)
     k_solid, k_full = _k0(solid), _k0(full)
     assert k_full == pytest.approx(k_solid, rel=0.02), k_full / k_solid - 1
