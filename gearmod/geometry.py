@@ -425,6 +425,11 @@ class GearGeometry:
                                     f"too small: root/bore diameter ratio {self.rf / self.ri:.3g} > "
                                     f"{MAX_ROOT_TO_BORE:g} (the body model needs a bore; Sainsot's fit "
                                     "covers 1.4..7)")
+        if g.has_web and self.rf > MAX_ROOT_TO_BORE * self.r_hub:  # the FE models clamp the hub (web_body)
+            raise GearmodInputError(f"{n}.hub_diameter_mm",
+                                    f"too small: root/hub diameter ratio {self.rf / self.r_hub:.3g} > "
+                                    f"{MAX_ROOT_TO_BORE:g} (the clamped hub is the body's bore in the FE models, "
+                                    "with the bore's limit)")
         xc, _ = self._rack_round_centre
         if xc > math.pi * self.m / 2.0 + 1e-12:
             raise GearmodInputError(f"{n}.hob_tip_radius_mm",

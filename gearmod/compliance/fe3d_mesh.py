@@ -370,12 +370,16 @@ def clamp_2d(minfo: dict):
     return clamped
 
 
+WEB_MIN_LAYERS = 2  # P2 layers across the web's thickness at least (its bending; measured in fe3d_mesh docstring)
+
+
 def _web_layers(n_layers: int, b: float, z_web: tuple[float, float]) -> tuple[list[int], list[float]]:
     """Layer counts and cumulative heights (fractions of b) of a webbed segment's extrusion: the face cut
     at the web's faces z₀, z₁ (empty pieces left out), each piece n_layers·(length/b) layers rounded, at
-    least 1, so that the web's faces are layer boundaries."""
+    least 1 (the web's piece at least WEB_MIN_LAYERS), so that the web's faces are layer boundaries."""
     edges = [0.0] + [z for z in z_web if 1e-9 * b < z < b * (1 - 1e-9)] + [b]
-    n = [max(1, round(n_layers * (z1 - z0) / b)) for z0, z1 in zip(edges[:-1], edges[1:], strict=True)]
+    n = [max(WEB_MIN_LAYERS if z_web[0] <= 0.5 * (z0 + z1) <= z_web[1] else 1, round(n_layers * (z1 - z0) / b))
+         for z0, z1 in zip(edges[:-1], edges[1:], strict=True)]
     return n, [z / b for z in edges[1:]]
 
 

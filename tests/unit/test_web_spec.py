@@ -71,6 +71,7 @@ def test_web_adds_its_annulus_to_mass_and_inertia():
     (dict(hub_diameter_mm=60.0), "gear.hub_diameter_mm", "applies only with web_thickness_mm"),
     (dict(web_offset_mm=1.0), "gear.web_offset_mm", "applies only with web_thickness_mm"),
     (dict(web_thickness_mm=8.0, bore_diameter_mm=108.0), "gear.hub_diameter_mm", "missing"),
+    (dict(WEB, hub_diameter_mm=12.0), "gear.hub_diameter_mm", "too small: root/hub diameter ratio"),
 ])
 def test_bad_web_values_name_the_key(gear, field, reason):
     with pytest.raises(GearmodInputError) as ei:

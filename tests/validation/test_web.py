@@ -51,7 +51,7 @@ def test_web_as_thick_as_the_face_is_the_solid_disc_and_thinner_webs_are_softer(
     segment down to the hub with the web's cuts clamped + its own body term), so the bound is the coarse
     mesh's discretisation error (≈ 1 %, tests/validation/test_fe3d.py::test_mesh_convergence_k0) twice;
     measured −0.60 %. (ii) a thinner web lowers k0 (measured 3.89, 3.18 e8 N/m at t_w = 22.5, 8 mm);
-    (iii) a web offset by 5 mm from the face centre lowers it further (3.04 e8: the rim overhangs one side
+    (iii) a web offset by 5 mm from the face centre lowers it further (3.03 e8: the rim overhangs one side
     and the offset web bends out of its plane, which only the 3-D segment has)."""
     from gearmod.compliance.fe import gear_table
     from gearmod.geometry import pair_geometry
@@ -122,8 +122,8 @@ def test_composed_web_compliance_does_not_depend_on_the_cut():
     """The double-counting check of the composition itself: 3-D segment (local, neighbour and web terms)
     + B (2-D whole − 2-D segment) under a uniform line load, face-averaged, with one and with two buffer
     teeth at each cut (3-D and 2-D segments alike). Each part moves with the cut (3-D segment 2–5 %, B
-    17–33 %: the clamped web cuts) but the sum must not: bound 2 % (issue 17 item 5's convergence
-    criterion); measured 0.45, 1.23, 0.59 % (t_w = 8 mm, root → tip), 0.09–0.13 % at t_w = b, 0.03–0.43 %
+    14–25 %: the clamped web cuts) but the sum must not: bound 2 % (issue 17 item 5's convergence
+    criterion); measured 0.46, 1.25, 0.60 % (t_w = 8 mm, root → tip), 0.09–0.13 % at t_w = b, 0.03–0.43 %
     for the solid disc."""
     from dataclasses import replace
 
