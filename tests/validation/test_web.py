@@ -161,3 +161,23 @@ def test_fe_2d_model_has_the_web_in_its_plane_and_says_what_it_misses():
     assert k_full == pytest.approx(k_solid, rel=1e-3) and k8 < k_full
     d = analyze(_pair(tw=8.0), settings=ContactSettings(slices=3, samples=16, stiffness="fe"))
     assert any("--stiffness fe has the web" in w for w in d["model_warnings"]), d["model_warnings"]
+
+
+def test_weighted_form_with_unit_thickness_is_scikit_fems_elasticity():
+    """The web's weighted plane-elasticity form with h = 1 on every triangle is scikit-fem's
+    linear_elasticity (the same integrand; equal to rounding, 1e-12 of the largest entry), and h = 1/2 halves
+    it: the thickness field enters linearly, so t_w = b is the solid disc's stiffness."""
+    from skfem import Basis, ElementTriP2, ElementVector, MeshTri, asm
+    from skfem.models.elasticity import linear_elasticity
+
+    from gearmod.compliance.fe import lame_plane
+    from gearmod.compliance.web_body import weighted_elasticity
+
+    mesh = MeshTri.init_circle(2)
+    basis = Basis(mesh, ElementVector(ElementTriP2()))
+    lam, mu = lame_plane(206e9, 0.3, "strain")
+    K0 = asm(linear_elasticity(lam, mu), basis)
+    K1 = weighted_elasticity(basis, lam, mu, np.ones(mesh.t.shape[1]))
+    scale = abs(K0).max()
+    assert abs(K1 - K0).max() <= 1e-12 * scale
+    assert abs(weighted_elasticity(basis, lam, mu, np.full(mesh.t.shape[1], 0.5)) - 0.5 * K0).max() <= 1e-12 * scale
