@@ -321,7 +321,8 @@ def _shape_key(g: GearGeometry) -> dict:
 
 
 def influence_key(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings, T: int, n_profile: int,
-                  n_face: int, n_quad: int, order: int, betti_check: bool = False, hand: int | None = None) -> str:
+                  n_face: int, n_quad: int, order: int, betti_check: bool = False, hand: int | None = None,
+                  web_shift_m: float = 0.0) -> str:
     """Hash of everything the coefficients depend on (geometry, face width, mesh, grid, version;
     ``betti_check`` adds diagnostics to the meta; a helical gear adds its hand, spur keys unchanged)."""
     d = {"gear": _shape_key(g), "b": round(float(face_width_m), 12), "mesh": st.key(), "T": T,
@@ -330,13 +331,16 @@ def influence_key(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
     if g.helix_angle_rad != 0.0:
         twist_rate(g, hand)  # refuses a missing hand
         d["hand"] = int(hand)
+    if g.gear.has_web and web_shift_m != 0.0:  # the web's place on the face meshed (fe3d_mesh.web_z_table)
+        d["web_shift_m"] = round(float(web_shift_m), 12)
     blob = json.dumps(d, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 
 
 def build_influence(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings | None = None, *,
                     T: int = 2, n_profile: int = 6, n_face: int = 4, n_quad: int = 6, order: int = 2,
-                    solver: str = "auto", betti_check: bool = False, hand: int | None = None) -> SegmentInfluence:
+                    solver: str = "auto", betti_check: bool = False, hand: int | None = None,
+                    web_shift_m: float = 0.0) -> SegmentInfluence:
     """Mesh the segment, assemble, solve the n_profile × n_face right-hand sides, measure (module docstring).
 
     ``betti_check``: also load the cells of tooth +1 (doubling the right-hand sides) and record
@@ -355,7 +359,7 @@ def build_influence(g: GearGeometry, face_width_m: float, st: SegmentMeshSetting
     if order not in (1, 2):
         raise GearmodInputError("order", f"element order must be 1 or 2, got {order!r}")
     t0 = time.perf_counter()
-    p, t, minfo = build_segment(g, face_width_m, st, T, twist_rad_per_m=twist)
+    p, t, minfo = build_segment(g, face_width_m, st, T, twist_rad_per_m=twist, web_shift_m=web_shift_m)
     t_mesh = time.perf_counter() - t0
     eps = roll_grid(g, n_profile)
     inset = 0.02 * minfo["h_load_m"]
@@ -475,7 +479,7 @@ def load_influence(path) -> SegmentInfluence:
 def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMeshSettings | None = None, *,
               contact_ratio: float | None = None, n_profile: int = 6, n_face: int = 4, n_quad: int = 6,
               order: int = 2, solver: str = "auto", build: bool = True,
-              betti_check: bool = False, hand: int | None = None) -> SegmentInfluence:
+              betti_check: bool = False, hand: int | None = None, web_shift_m: float = 0.0) -> SegmentInfluence:
     """The segment's coefficients from the disk cache, else built and cached (``$GEARMOD_CACHE``).
 
     face_width_m: default the gear's face width; T: ``st.n_measured``, else ⌈contact_ratio⌉ (≥ 2)
@@ -489,14 +493,14 @@ def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMes
         T = n_measured_for(contact_ratio)
     else:
         T = 2
-    key = influence_key(g, b, st, T, n_profile, n_face, n_quad, order, betti_check, hand)
+    key = influence_key(g, b, st, T, n_profile, n_face, n_quad, order, betti_check, hand, web_shift_m)
     path = cache_dir() / f"fe3d_{key}.npz"
     if path.exists():
         return load_influence(path)
     if not build:
         raise FileNotFoundError(path.name)
     tab = build_influence(g, b, st, T=T, n_profile=n_profile, n_face=n_face, n_quad=n_quad, order=order,
-                          solver=solver, betti_check=betti_check, hand=hand)
+                          solver=solver, betti_check=betti_check, hand=hand, web_shift_m=web_shift_m)
     try:
         save_influence(tab, path)
     except OSError:  # read-only cache: keep the result in memory only

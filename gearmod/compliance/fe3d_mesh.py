@@ -177,7 +177,7 @@ def _twist_nodes(xyz: np.ndarray, twist: float) -> np.ndarray:
 
 
 def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings, T: int, *, dim: int = 3,
-                  twist_rad_per_m: float = 0.0):
+                  twist_rad_per_m: float = 0.0, web_shift_m: float = 0.0):
     """Mesh the segment; returns (p (dim, N) [m], t (dim+1, n), info).
 
     ``dim=3``: tetrahedra of the extruded segment, 0 ≤ z ≤ face_width_m. ``dim=2``: triangles of
@@ -190,8 +190,9 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
     in the spur mesh, and with θ' = 0 the mesh is the spur one bit for bit. The shear this
     imposes on an element of axial size h is h tan β · R/r at radius R (≤ 0.7 h at β = 30°
     at the tip), well within what P2 tetrahedra tolerate.
+    ``web_shift_m``: a webbed gear's face centre in the frame of the face meshed (:func:`web_z_table`).
     ``info``: sizes [m], r_in, the angular positions of the cuts (at z = 0), the physical-group
-    names, the twist.
+    names, the twist; a webbed gear's rim radius r_i and web z range.
     """
     if not (math.isfinite(face_width_m) and face_width_m > 0):
         raise GearmodInputError("face_width_mm", f"must be > 0, got {face_width_m!r}")
@@ -204,7 +205,7 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
     hl, hf, hb = (x * m / st.refine for x in (st.h_load, st.h_flank, st.h_body))
     r_in = rim_radius(g, st)
     web = g.gear.has_web
-    z_web = g.web_z_range(face_width_m) if web else None
+    z_web = web_z_table(g, face_width_m, web_shift_m) if web and dim == 3 else None
     segs, kinds = _section_curves(g, T, st.n_buffer)
     with gmsh_session(f"segment_{g.name}") as gmsh:
         occ = gmsh.model.occ
@@ -345,7 +346,7 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         neg = a[0] * b[1] - a[1] * b[0] < 0
         t[1, neg], t[2, neg] = t[2, neg].copy(), t[1, neg].copy()
     info = {"h_load_m": hl, "h_flank_m": hf, "h_body_m": hb, "r_in_m": r_in, "T": T, "n_layers": st.n_layers,
-            "r_rim_m": g.ri if web else r_in, "web_z_m": list(z_web) if web else None,
+            "r_rim_m": g.ri if web else r_in, "web_z_m": list(z_web) if z_web else ([] if web else None),
             "cut_angles_rad": [a_start, a_end], "groups": sorted(groups), "face_width_m": face_width_m,
             "twist_rad_per_m": float(twist_rad_per_m)}
     return p, t, info
@@ -368,6 +369,28 @@ def clamp_2d(minfo: dict):
         return out
 
     return clamped
+
+
+def web_z_table(g: GearGeometry, face_width_m: float, shift_m: float = 0.0) -> tuple[float, float]:
+    """(z₀, z₁) [m] of the web in the segment's frame 0 ≤ z ≤ b (b = ``face_width_m``, the face meshed).
+
+    The web's mid-plane lies at e = ``web_offset_m`` from the gear's face centre, which lies at ``shift_m``
+    from the centre of the face meshed (fe3d: the common face, ``PairGeometry.face_centre_offsets_m``),
+    z growing from end I to end II. A spur segment's z is the pair's (the loaded flank on +x by the tooth's
+    mirror symmetry); a helical segment keeps the gear's hand, its frame turned about the tooth's radial
+    axis, so z_table = b/2 − z_pair (:mod:`gearmod.compliance.fe3d_pair`, Helical pairs: cell S − 1 − s)
+    and the offset enters with its sign reversed. The web is clipped to the face meshed; a web wholly
+    outside it is refused (``web_offset_mm``)."""
+    b = face_width_m
+    e = (g.gear.web_offset_m or 0.0) + shift_m
+    if g.helix_angle_rad != 0.0:
+        e = -e
+    c, h = b / 2.0 + e, g.gear.web_thickness_m / 2.0
+    z0, z1 = max(0.0, c - h), min(b, c + h)
+    if z1 - z0 <= 1e-6 * b:
+        raise GearmodInputError("web_offset_mm", f"{g.name}: the web lies outside the {b * 1e3:g} mm face the 3-D "
+                                                 "model meshes (the common face of the pair)")
+    return z0, z1
 
 
 WEB_MIN_LAYERS = 2  # P2 layers across the web's thickness at least (its bending; measured in fe3d_mesh docstring)
@@ -417,5 +440,4 @@ def build_block(length_m: float, height_m: float, width_m: float, size_m: float)
 
 
 __all__ = ["SegmentMeshSettings", "build_block", "build_segment", "clamp_2d", "gear_hand_sign", "n_measured_for",
-           "rim_radius",
-           "twist_rate"]
+           "rim_radius", "twist_rate", "web_z_table"]

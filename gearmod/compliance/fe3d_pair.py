@@ -470,10 +470,12 @@ def fe3d_tables(model, *, build: bool = True):
         # helical: T = ⌈ε_γ⌉ (fe3d_mesh: 2⌈ε_γ⌉ + 1 measured teeth); spur: ε_α, as before
         eps = geo.total_contact_ratio if phased else geo.contact_ratio
         out = []
-        for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
+        for k, (which, g) in enumerate((("pinion", geo.pinion), ("gear", geo.gear_))):
             hand = gear_hand_sign(geo, which) if phased else None
+            shift = geo.face_centre_offsets_m[k] if g.gear.has_web else 0.0  # the web's place on the common face
             try:
-                out.append(influence(g, b, st, contact_ratio=eps, n_face=S, build=build, hand=hand, **TABLE_GRID))
+                out.append(influence(g, b, st, contact_ratio=eps, n_face=S, build=build, hand=hand,
+                                     web_shift_m=shift, **TABLE_GRID))
             except FileNotFoundError as exc:
                 raise GearmodInputError("--stiffness", f"fe3d: no cached 3-D table ({exc}) and building it is off"
                                         ) from exc

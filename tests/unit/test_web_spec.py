@@ -91,3 +91,23 @@ def test_analytical_model_warns_that_it_ignores_the_web():
     assert "web_thickness_mm" not in d["gears"]["pinion"]
     plain = analyze("tractor28x43", settings=ContactSettings(samples=8, slices=2))
     assert not any("web" in w for w in plain["model_warnings"])
+
+
+def test_web_place_in_the_segment_frame():
+    """fe3d_mesh.web_z_table: a spur segment's z is the pair's (web at b/2 + e + the gear's face-centre
+    shift); a helical segment's frame is turned (z_table = b/2 − z_pair, fe3d_pair's reversed cells), so the
+    offset is mirrored; a web beyond the face meshed is refused naming web_offset_mm."""
+    from gearmod.compliance.fe3d_mesh import web_z_table
+    from gearmod.geometry import pair_geometry
+
+    g = pair_geometry(parse_case(_doc(**dict(WEB, web_offset_mm=3.0)))).gear_
+    assert web_z_table(g, 0.0225) == pytest.approx((0.01025, 0.01825))
+    assert web_z_table(g, 0.0225, -0.002) == pytest.approx((0.00825, 0.01625))
+    assert web_z_table(g, 0.0225, 0.006) == pytest.approx((0.01625, 0.0225))  # clipped to the face
+    with pytest.raises(GearmodInputError) as ei:
+        web_z_table(g, 0.0225, 0.02)
+    assert ei.value.field == "web_offset_mm"
+    d = tomllib.loads(case_to_toml(load_case("helical28x45")))
+    d["gear"].update(bore_diameter_mm=115.1, web_thickness_mm=10.0, hub_diameter_mm=60.0, web_offset_mm=3.0)
+    h = pair_geometry(parse_case(d)).gear_
+    assert web_z_table(h, 0.03) == pytest.approx((0.007, 0.017))
