@@ -68,7 +68,8 @@ class SegmentMeshSettings:
 
     h_load, h_flank, h_body : element sizes at the loaded flank, the other measured flanks, elsewhere
     refine : all sizes divided by it (mesh convergence)
-    rim : rim thickness below the root circle [× m]; None: down to the bore
+    rim : rim thickness below the root circle [× m]; None: down to the bore (a gear with a web: not used,
+        the segment carries its whole rim and the web sector, :func:`rim_radius`)
     n_measured : T, measured teeth on each side of tooth 0; None: ⌈ε_γ⌉ of the pair (at least 2)
     n_layers : None: unstructured tetrahedra (3-D size fields); an integer: the 2-D section mesh
         (2-D size fields) extruded in n_layers equal layers, each prism split into 3 tetrahedra —
