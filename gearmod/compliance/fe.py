@@ -198,10 +198,22 @@ def flank_points(g: GearGeometry, eps: np.ndarray, inset_m: float):
     """Points on the loaded (right) flank of tooth 0 at roll angles eps and inward normals.
 
     ε above the form roll angle: the involute point; below: the fillet point at the same
-    radius r_b sqrt(1 + ε²) (clipped to the root circle). The point is moved ``inset_m``
-    inside along the normal so that it lies in the straight-sided mesh (chord sagitta of
-    the curved boundary). Returns (P (n, 2), n_in (n, 2)).
+    radius r_b sqrt(1 + ε²) (clipped to the root circle). Where the grid start was raised for the
+    rim (:func:`grid_start`, a thin rim), ε below that start is held at it: a contact-line piece of a
+    helical cell reaching below the grid's first point is represented by that point, as the tables
+    are held constant below their grid (tables that build without the raise are unchanged). The
+    point is moved ``inset_m`` inside along the normal so that it lies in the straight-sided mesh
+    (chord sagitta of the curved boundary). Returns (P (n, 2), n_in (n, 2)).
     """
+    eps = np.asarray(eps, dtype=float)
+    lo, raised = grid_start(g)
+    if raised:
+        eps = np.maximum(eps, lo)
+    return _flank_points_raw(g, eps, inset_m)
+
+
+def _flank_points_raw(g: GearGeometry, eps: np.ndarray, inset_m: float):
+    """:func:`flank_points` without the grid-start hold (the geometry itself)."""
     prof = g.right_flank(n_fillet=600, n_involute=1200, n_round=4)
     nfi = 600 + 1200 - 1
     xy = prof[:nfi]
@@ -265,12 +277,58 @@ class GearFETable:
 def roll_grid(g: GearGeometry, n_roll: int = N_ROLL) -> np.ndarray:
     """Roll-angle grid of the tables: the analytical table's range (0.7 ε_form .. tip-round tangency),
     starting no lower than just above the root circle when r_b < r_f (no flank exists below
-    it; the tables are held constant there)."""
+    it; the tables are held constant there), and no lower than where the reference point lies in the
+    rim (:func:`grid_start`)."""
+    return np.linspace(grid_start(g)[0], g.tip_round["tangency_roll"], n_roll)
+
+
+#: the reference point Q(ε) = P + d n of the grid's first point must lie at least this fraction of its
+#: depth d above the bore (:func:`grid_start`); 10 % covers the ≤ 4 % larger depths d(ε) of the helical
+#: quadrature points held at the grid start (population of docs/REPRODUCTION.md, Study 14)
+RIM_MARGIN_OF_DEPTH = 0.1
+
+
+def _reference_radius(g: GearGeometry, eps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Radius |Q(ε)| of the reference points Q = P + d(ε) n (d the half-thickness, module docstring) and d."""
+    P, n = _flank_points_raw(g, eps, 0.0)
+    tc = tooth_compliance(g, plane="strain")
+    d = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    Q = P + d[:, None] * n
+    return np.hypot(Q[:, 0], Q[:, 1]), d
+
+
+def grid_start(g: GearGeometry) -> tuple[float, bool]:
+    """(ε_0, raised): the first roll angle of the tables' grid [rad], and whether it was raised for the rim.
+
+    The default start is 0.7 ε_form, or just above the root circle when r_b < r_f (:func:`roll_grid`).
+    Rule (thin rims, issue 17 population): the reference point Q(ε_0) = P(ε_0) + d n at the depth d = h(ε_0)
+    must lie in the rim with a margin, |Q| ≥ r_i + RIM_MARGIN_OF_DEPTH · d; near the root the inward
+    normal of the fillet points almost radially, so with d = the half-thickness it reaches through a rim
+    thinner than d (β = 30° at s_R = 1.2 m: Q up to 0.45 mm inside the bore). Where the default start
+    violates it, ε_0 is raised to the lowest roll angle that meets it (|Q| rises with ε towards the form
+    point: ≈ 0.5 mm per 0.005 rad on those gears). The depth stays d = h(ε) at every table point, so the
+    FE measures where the kernel's Weber term ln(2h/a) puts its reference depth (the near field counted
+    once, module docstring); what changes is only that the tables are held constant from ε_0 down
+    (as below the root circle already), which the contact path does not reach when ε_0 stays below the
+    start of active profile. Gears meeting the rule at the default start are unchanged (their cached
+    tables stay valid). Where no roll angle up to the form point meets it, the default start is kept and
+    the table build ends in the clean :class:`FEPointOutside` error."""
     lo = 0.7 * g.roll_form_rad
     if g.rb < g.rf:
         e_rf = float(g.roll(g.rf))
         lo = max(lo, e_rf + 0.1 * (g.roll_form_rad - e_rf))
-    return np.linspace(lo, g.tip_round["tangency_roll"], n_roll)
+    r0, d0 = _reference_radius(g, np.array([lo]))
+    if r0[0] >= g.ri + RIM_MARGIN_OF_DEPTH * d0[0]:
+        return float(lo), False
+    e = np.linspace(lo, g.roll_form_rad, 201)
+    r, d = _reference_radius(g, e)
+    ok = np.flatnonzero(r >= g.ri + RIM_MARGIN_OF_DEPTH * d)
+    if len(ok) == 0:
+        return float(lo), False
+    k = int(ok[0])  # linear interpolation of the crossing between samples k - 1 and k
+    f0 = r[k - 1] - g.ri - RIM_MARGIN_OF_DEPTH * d[k - 1]
+    f1 = r[k] - g.ri - RIM_MARGIN_OF_DEPTH * d[k]
+    return float(e[k - 1] + (e[k] - e[k - 1]) * (-f0) / (f1 - f0)) + 1e-9, True
 
 
 def table_key(g: GearGeometry, st: FEMeshSettings, n_roll: int, plane: str) -> str:
