@@ -251,6 +251,8 @@ def document(old: dict, fit: dict) -> dict:
             "note": NOTE,
             **({"extended": extended} if extended else {}),
         },
+        # the population extension (studies/fit_population_extension.py) is kept as it is
+        **({"population_extension": old["population_extension"]} if "population_extension" in old else {}),
         "provenance": {"script": "studies/fit_calibration.py", "commit": _git_commit(),
                        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
                        "coefficients_first_fitted": "commit d0d7474 (2026-12-13)",

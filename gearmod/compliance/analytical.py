@@ -99,9 +99,10 @@ def foundation_fe_factor(h_f: float, z: int, calibration="fe") -> float:
     return resolve_calibration(calibration).foundation_factor(h_f, z)
 
 
-def shared_rim_term(h_f: float, z: int, calibration="fe") -> float:
-    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L)); 0 uncalibrated."""
-    return resolve_calibration(calibration).rim_term(h_f, z)
+def shared_rim_term(h_f: float, z: int, calibration="fe", rim_modules: float | None = None) -> float:
+    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L)); 0 uncalibrated.
+    ``rim_modules`` s_R/m (:func:`rim_modules`): the population extension's floor for z < 28 needs it."""
+    return resolve_calibration(calibration).rim_term(h_f, z, rim_modules)
 
 
 def sainsot_coefficients(theta_f: float, h_f: float) -> dict[str, float]:
@@ -218,9 +219,15 @@ def windup_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: 
     mat = g.gear.material
     G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
     torsion = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
-    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z) / mat.youngs_modulus_Pa  # issue 4
+    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z, rim_modules(g)) / mat.youngs_modulus_Pa
     rim *= plane_factor(mat.poisson_ratio, plane)
     return (torsion + rim) / width_m
+
+
+def rim_modules(g: GearGeometry) -> float:
+    """Rim thickness below the root circle in modules, s_R/m = (r_f − r_i)/m [-] (m the module of the section
+    the 2-D terms are of: transverse for a helical gear); the calibration's rim floor reads it."""
+    return (g.rf - g.ri) / g.m
 
 
 def hertz_constant_q(E1: float, nu1: float, E2: float, nu2: float) -> float:

@@ -9,6 +9,7 @@ fitted against gearmod's own whole-gear plane-strain FE reference (:mod:`gearmod
 - the potential-energy beam terms (bending, shear, axial) by a constant β;
 - Sainsot's fillet-foundation term by b(h_f, z) = c0 + c1/h_f + c2/z;
 - the shared body term gains a rim part ρ(h_f, z)/(E L), ρ = max(c0 + c1/h_f² + c2/z, 0),
+- outside the fit's range, the population extension (:class:`Extension`: thin rims and few teeth),
 
 with h_f = r_f / r_i (root over bore radius, dimensionless) and z the number of teeth. The
 coefficients, the fit set (gears, FE settings, the FE reference values the fit used),
@@ -45,19 +46,57 @@ class Calibration:
     beam_factor : β, multiplies the PE bending, shear and axial compliances [-]
     foundation : (c0, c1, c2) of b(h_f, z) = c0 + c1/h_f + c2/z [-]
     shared_rim : (c0, c1, c2) of ρ(h_f, z) = max(c0 + c1/h_f² + c2/z, 0) [-]
+    extension : the population extension outside the fit's range (issue 17; ``population_extension``
+        of ``data/calibration.json``, :class:`Extension`); None: none (the terms above alone)
     """
 
     beam_factor: float
     foundation: tuple[float, float, float]
     shared_rim: tuple[float, float, float]
+    extension: Extension | None = None
 
     def foundation_factor(self, h_f: float, z: int) -> float:
         c0, c1, c2 = self.foundation
-        return c0 + c1 / h_f + c2 / z
+        b = c0 + c1 / h_f + c2 / z
+        if self.extension is not None:
+            b = max(b + self.extension.foundation_hinge(h_f), 0.0)  # ≥ 0: the hinge extrapolated to h_f → 1
+        return b
 
-    def rim_term(self, h_f: float, z: int) -> float:
+    def rim_term(self, h_f: float, z: int, rim_modules: float | None = None) -> float:
+        """ρ [-]; ``rim_modules`` s_R/m = (r_f − r_i)/m, the rim thickness in modules (the extension's rim
+        floor for z below the fit's range needs it; None: no floor)."""
         c0, c1, c2 = self.shared_rim
-        return max(c0 + c1 / h_f**2 + c2 / z, 0.0)
+        rho = c0 + c1 / h_f**2 + c2 / z
+        if self.extension is not None and rim_modules is not None:
+            rho = max(rho, self.extension.rim_floor(z, rim_modules))
+        return max(rho, 0.0)
+
+
+@dataclass(frozen=True)
+class Extension:
+    """The population extension of the calibration (issue 17, docs/theory.md#calibration-population-extension):
+    two terms fitted on the fit half of the 2-D FE population (docs/REPRODUCTION.md, Study 14), each zero
+    inside the range of the original fit, so every gear inside it keeps its compliance bit for bit.
+
+    - thin rims, h_f < h_f0 (h_f0 = 1.262, the fit set's smallest): b += c_h (1/h_f − 1/h_f0), continuous at
+      h_f0. Sainsot's formula (fitted for h_f ≥ 1.4) keeps the foundation of a thick body while a rim
+      clamped at the bore stiffens as it thins (2-D FE: b 0.57 at h_f 1.26, 0.23–0.27 at h_f 1.04);
+    - few teeth, z < z0 (z0 = 28, the fit set's smallest): ρ ≥ k s_R/m, a rim coupling at least
+      proportional to the rim thickness in modules (2-D FE: ρ/(s_R/m) = 0.10–0.16 on the population; the
+      c2/z term of ρ, fitted on z = 28–50, falls to ≈ 0 at z = 18 where the FE has 0.31–0.33). A step at
+      z0: at z = 28 the floor exceeds the fitted ρ only on thin rims (recorded in the data: ``z0_jump_max``).
+    """
+
+    h_f0: float
+    c_h: float
+    z0: int
+    k: float
+
+    def foundation_hinge(self, h_f: float) -> float:
+        return self.c_h * max(0.0, 1.0 / h_f - 1.0 / self.h_f0)
+
+    def rim_floor(self, z: int, rim_modules: float) -> float:
+        return self.k * rim_modules if z < self.z0 else 0.0
 
 
 #: the uncalibrated model: β = 1, b = 1, ρ = 0 (``calibration=None`` or ``"none"``)
@@ -75,9 +114,14 @@ def read(path: Path | str = DATA_FILE) -> dict:
 
 def from_document(doc: dict) -> Calibration:
     co = doc["coefficients"]
+    ext = doc.get("population_extension")
+    extension = None
+    if ext is not None:
+        v = ext["values"]
+        extension = Extension(float(v["h_f0"]), float(v["c_h"]), int(v["z0"]), float(v["k"]))
     return Calibration(float(co["beam_factor"]["value"]),
                        tuple(float(v) for v in co["foundation"]["values"]),
-                       tuple(float(v) for v in co["shared_rim"]["values"]))
+                       tuple(float(v) for v in co["shared_rim"]["values"]), extension)
 
 
 @functools.lru_cache(maxsize=1)
