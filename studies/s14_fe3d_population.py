@@ -275,6 +275,7 @@ def run_pop_gear(p: dict) -> dict:
            "rim_ratio_rf_over_ri": pair.pinion.root_diameter_m / pair.pinion.bore_diameter_m,
            "calibration_in_range": v["validity_status"] == 0, "calibration_warnings": v["model_warnings"],
            "d_f_mm": pair.pinion.root_diameter_m * 1e3, "d_i_mm": pair.pinion.bore_diameter_m * 1e3, "loads": []}
+    row.update(extension_range_and_terms(geo.pinion))
     if "fe" not in models:
         row["absent_models"] = {"fe": "--stiffness fe refuses helical pairs (2-D tables of a spur tooth)"}
     if pair.helix_angle_rad:
@@ -302,6 +303,21 @@ def run_pop_gear(p: dict) -> dict:
                table_build_s=float(t1.meta.get("t_total_s", float("nan"))), mesh=dict(fe3d_pair.TABLE_MESH))
     row["t_s"] = time.perf_counter() - t0
     return row
+
+
+def extension_range_and_terms(g) -> dict:
+    """Whether gear ``g`` lies in the range of the calibration's population extension (fitted on this study's
+    fit half: z, h_f and s_R/m of its gears; calibration.json ``population_extension.range``) and which of
+    its terms act on it (``thin_rim_foundation``: h_f < h_f0; ``rim_floor``: z < z0)."""
+    from gearmod.compliance.calibration_data import current, document
+
+    ext, blk = current().extension, document().get("population_extension")
+    if ext is None or blk is None:
+        return {"extension_in_range": False, "extension_terms": []}
+    q = {"teeth": g.z, "rim_ratio_h_f": g.rf / g.ri, "rim_modules": (g.rf - g.ri) / g.m}
+    inside = all(lo - 1e-9 <= q[k] <= hi + 1e-9 for k, (lo, hi) in blk["range"].items())
+    terms = [n for n, on in (("thin_rim_foundation", q["rim_ratio_h_f"] < ext.h_f0), ("rim_floor", g.z < ext.z0)) if on]
+    return {"extension_in_range": inside, "extension_terms": terms}
 
 
 def errors(row: dict) -> list[dict]:
