@@ -50,7 +50,12 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
   * shared body term c_s = c_w + ρ(h_f, z)/E per unit width, ρ = 2.139 − 1.856/h_f² − 19.19/z
     (FE neighbour-tooth coupling; the annulus torsion c_w alone is 40–60 % of it — the rest
     is rim deformation under the loaded tooth felt by its neighbours; residual ≤ 8 % for
-    h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28).
+    h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28);
+  * outside that range, the population extension (issue 17; docs/theory.md, Calibration: population
+    extension; :class:`gearmod.compliance.calibration_data.Extension`): thin rims h_f < 1.262
+    b += c_h (1/h_f − 1/1.262), c_h = −1.786; z < 28 ρ ≥ k s_R/m (:func:`rim_modules`), k = 0.152; fitted
+    on the fit half of the population's spur gears against the 2-D FE (an assumption in form, no source),
+    zero inside the range above.
 - Hertzian contact approach of Weber (Cornell 1981, J. Mech. Des. 103:447), load
   dependent, per body i: δ_H = Σ_i 2F(1−ν_i²)/(π E_i L) [ln(2h_i/a) − ν_i/(2(1−ν_i))],
   with h_i the tooth half-thickness at the contact point (the reference depth of the beam
