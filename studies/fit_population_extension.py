@@ -25,7 +25,8 @@ no source is quoted for either.
 Needs the 2-D FE tables of the 32 spur gears (``--stiffness fe`` builds them; cached in
 ``$GEARMOD_CACHE``, about 2 s each when missing). Run:
 ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_population_extension.py [--write]``
-(``--write`` stores the block ``population_extension`` in calibration.json, the rest unchanged).
+(``--write`` stores the block ``population_extension`` in calibration.json, the rest unchanged);
+``--tilt 13,4,26,3``: the fixed-β diagnostic (:func:`tilt_diagnostic`, docs/REPRODUCTION.md Study 14).
 """
 
 from __future__ import annotations
@@ -135,6 +136,56 @@ def report(rows: list[dict], v: dict) -> dict:
     return {"residuals": res, "summary": summ, "range": rng}
 
 
+def tilt_diagnostic(ids, rows_path: Path) -> list[dict]:
+    """The fast model's unmodified k0 and PPTE against fe3d (and the 2-D fe's PPTE) with the shipped calibration
+    and with the gear's own joint least-squares (β_ls, b_ls) of S_FE ≈ β B + b q_f (fit_targets; ρ the
+    gear's target): a DIAGNOSTIC of the fixed β = 0.9 (the shipped fit's choice). With β fixed, b absorbs
+    the beam's share, so the fast single-tooth compliance is tilted along the flank (too soft near the root,
+    too stiff near the tip: the single/double contact step too large). Not shipped. ``rows_path``: the
+    s14 rows.jsonl with the fe3d and fe numbers."""
+    import s14_fe3d_population as s14
+
+    from gearmod.compliance import calibration_data as cd
+    from gearmod.compliance import fe, fe3d_pair
+    from gearmod.compliance.calibration import current, fit_path, fit_targets
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.geometry import pair_geometry
+
+    done = {json.loads(line)["i"]: json.loads(line) for line in rows_path.read_text().splitlines() if line.strip()}
+    base = current()
+    out = []
+    for i in ids:
+        p = s14.population()[i]
+        pair = s14.spur_pair(p)
+        geo = pair_geometry(pair)
+        g = geo.pinion
+        tab = fe.gear_table(g, build=False)
+        nd = np.array([tab.cross_at(1, e, e) for e in tab.roll_rad])
+        t = fit_targets(g, tab.roll_rad, tab.self_q, nd, fit_path(geo, "pinion", 30), base.beam_factor)
+        h_f = g.rf / g.ri
+        (_, f1, f2), (_, r1, r2) = base.foundation, base.shared_rim
+        joint = cd.Calibration(t["beta_ls"], (t["b_ls"] - f1 / h_f - f2 / g.z, f1, f2),
+                               (t["rho"] - r1 / h_f**2 - r2 / g.z, r1, r2))
+        row = {"i": i, "beta_ls": t["beta_ls"], "b_ls": t["b_ls"]}
+        for name, c in (("shipped", base), ("joint", joint)):
+            orig = cd.current
+            cd.current = lambda c=c: c  # the model reads the calibration through current()
+            try:
+                m = ContactModel(pair, ContactSettings(slices=min(10, fe3d_pair.max_face_cells(geo))))
+                res = []
+                for ld in done[i]["loads"]:
+                    r = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+                    res.append({"w_N_per_mm": ld["w_N_per_mm"],
+                                "dk0_rel": float(r.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1,
+                                "dppte_um": float(r.ppte_m[0]) * 1e6 - ld["fe3d_unmod"]["ppte_um"],
+                                "fe_dppte_um": ld["fe_unmod"]["ppte_um"] - ld["fe3d_unmod"]["ppte_um"]})
+            finally:
+                cd.current = orig
+            row[name] = res
+        out.append(row)
+    return out
+
+
 def _git_commit() -> str:
     try:
         return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
@@ -146,7 +197,14 @@ def _git_commit() -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true", help="store the block population_extension in calibration.json")
+    ap.add_argument("--tilt", default=None, metavar="IDS",
+                    help="comma-separated population indices: print the fixed-β diagnostic (tilt_diagnostic) and exit")
+    ap.add_argument("--rows", type=Path, default=Path(__file__).resolve().parent / "out" / "s14_fe3d_population"
+                    / "rows.jsonl", help="the s14 rows.jsonl the --tilt diagnostic compares with")
     args = ap.parse_args(argv)
+    if args.tilt:
+        print(json.dumps(tilt_diagnostic([int(i) for i in args.tilt.split(",")], args.rows), indent=1))
+        return 0
     rows = gear_rows()
     v = fit(rows)
     rep = report(rows, v)

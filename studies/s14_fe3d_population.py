@@ -12,9 +12,10 @@ rim), face width b/m ∈ {3, 6, 10, 20}, each gear at two load intensities F_bn/
 Helix angle: the 32 spur gears β = 0; the helical gears β = 15° and 30° (pinion right-hand, gear
 left-hand; m, α the normal module and pressure angle, the same levels of z, x, h_f, s_R, b/m, chosen by
 hand so that both halves hold both angles). The five helical gears with the thin rim s_R = 1.2 m at
-β = 30° are error rows: the fe3d table build raises (a point of the reference functional falls about
-0.5 mm inside the bore; docs/REPRODUCTION.md, Study 14); recorded, not hidden, not replaced. Four helical
-segments (β = 15°, 30°) keep the earlier c3d/c2d thin-slice check.
+β = 30° were error rows (a point of the reference functional fell up to 0.45 mm inside the bore); the
+FE tables' grid start on thin rims (gearmod.compliance.fe.grid_start) now keeps it in the rim, and they
+are computed (docs/REPRODUCTION.md, Study 14). Four helical segments (β = 15°, 30°) keep the earlier
+c3d/c2d thin-slice check.
 
 Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half (16 + 16 spur,
 11 + 11 helical, i = 32..53). The lattice puts every level of every axis in both halves, and both halves
@@ -33,14 +34,16 @@ gears plus crowning C_β = δ̄/2, δ̄ = W/k0 of the unmodified fast model at t
 
 Reported (:func:`summary`): per half and fast model, the maximum over gears and loads of |Δk0|/k0
 (target ≤ 3 %) and |ΔPPTE| (target ≤ 5 % of the unmodified fe3d PPTE or ≤ 0.1 µm), the gears missing
-a target. No correction is fitted (the summary's ``correction`` is null): see docs/REPRODUCTION.md
-(s14 rows) for why and for the numbers.
+a target. The fast model carries the calibration's population extension (gearmod/compliance/data/
+calibration.json ``population_extension``), fitted on this study's fit half against the 2-D FE by
+studies/fit_population_extension.py; the JSON's ``correction`` names it and its values, each row records
+``extension_in_range`` and ``extension_terms`` (docs/REPRODUCTION.md, Study 14).
 
 Mesh: ``--mesh REFINE:LAYERS`` rebuilds the tables on a finer mesh for a convergence check of the
 pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another ``--out``).
 
 JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``, ``n_ok``,
-``axes``, ``targets``, ``correction`` (null), ``width_effect_diagnostic`` (:func:`width_effect`),
+``axes``, ``targets``, ``correction`` (:func:`correction`), ``width_effect_diagnostic`` (:func:`width_effect`),
 ``summary`` (per half, the held-out gears without thin rims, the held-out spur gears (all and without
 thin rims) and the held-out helical gears: ``n_gears``, ``n_in_calibration_range``
 and per model_design (models independent, elastic and the diagnostic fe)
@@ -318,6 +321,18 @@ def extension_range_and_terms(g) -> dict:
     inside = all(lo - 1e-9 <= q[k] <= hi + 1e-9 for k, (lo, hi) in blk["range"].items())
     terms = [n for n, on in (("thin_rim_foundation", q["rim_ratio_h_f"] < ext.h_f0), ("rim_floor", g.z < ext.z0)) if on]
     return {"extension_in_range": inside, "extension_terms": terms}
+
+
+def correction() -> dict | None:
+    """The fitted correction the fast model carries: the calibration's population extension (values, range,
+    what it was fitted on), or None when the calibration has none."""
+    from gearmod.compliance.calibration_data import document
+
+    blk = document().get("population_extension")
+    if blk is None:
+        return None
+    return {"what": "calibration.json population_extension (studies/fit_population_extension.py)",
+            **{k: blk[k] for k in ("form", "values", "fitted_on", "range", "z0_jump_max", "summary")}}
 
 
 def errors(row: dict) -> list[dict]:
@@ -722,7 +737,7 @@ def main(argv=None) -> int:
         "axes": {"z": Z_LEVELS, "x": X_LEVELS, "hf_over_m": HF_LEVELS, "sR_over_m": SR_LEVELS, "b_over_m": B_LEVELS,
                  "load_N_per_mm": LOADS_N_PER_MM},
         "targets": {"k0_rel": K0_TARGET, "ppte_rel_unmod": PPTE_TARGET_REL, "ppte_um": PPTE_TARGET_UM},
-        "correction": None, "width_effect_diagnostic": width_effect(rows), "summary": summ, "rows": rows,
+        "correction": correction(), "width_effect_diagnostic": width_effect(rows), "summary": summ, "rows": rows,
         "errors": {r["id"]: errors(r) for r in ok},
         "segment_rows": seg_rows})
     print(f"{len(ok)}/{len(rows)} gears; table in {out / 'table.md'}")
