@@ -101,7 +101,8 @@ def test_s14_quick_and_resume(tmp_path):
             # +2.6, +2.8 % (z = 18) and −2.3 % (z = 35)); (2) a face of finite width is at most as soft as
             # plane stress: the elastic compliance grows by <= 1/(1 − ν²) = 1.099 (ν = 0.3), and the 3-D
             # reference is not stiffer than plane strain. So 0.97 <= k0_fast / k0_fe3d <= 1.099 × 1.03.
-            # Measured (b/m = 3, both loads): 1.071, 1.075 (z = 18) and 1.041, 1.042 (z = 35).
+            # Measured (b/m = 3, both loads; the fast model with the calibration's population extension):
+            # 1.052, 1.053 (z = 18) and 1.063, 1.064 (z = 35); before it 1.071, 1.075 and 1.041, 1.042.
             assert 0.97 <= ratio <= 1.099 * 1.03, (row["id"], ld["w_N_per_mm"], ratio)
             for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
                 assert ld[f"{model}_relieved"]["ppte_um"] < ld[f"{model}_unmod"]["ppte_um"], (row["id"], model)
