@@ -13,7 +13,8 @@ which on the involute is the line of action) is applied at the point P(ε_a) of 
 loaded flank of tooth 0, for ε_a on a roll-angle grid covering the flank from 70 % of
 the form roll angle (the mate's tip-corner contacts reach below the form point; there
 the point lies on the fillet at the radius r_b sqrt(1 + ε²)) to the tip-round
-tangency. Measured:
+tangency; on thin rims the grid starts no lower than where the reference point below lies in the rim
+(:func:`grid_start`). Measured:
 
 - self term g₀(ε) = n(ε)·u(Q(ε)) at the *reference point* Q = P + d n, a depth d inside
   the flank along the inward normal, with d = h(ε) the tooth half-thickness at the
