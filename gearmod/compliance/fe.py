@@ -66,6 +66,7 @@ needs neither.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -298,6 +299,7 @@ def _reference_radius(g: GearGeometry, eps: np.ndarray) -> tuple[np.ndarray, np.
     return np.hypot(Q[:, 0], Q[:, 1]), d
 
 
+@functools.lru_cache(maxsize=64)  # a GearGeometry is hashable (frozen); ~15 ms per gear otherwise
 def grid_start(g: GearGeometry) -> tuple[float, bool]:
     """(ε_0, raised): the first roll angle of the tables' grid [rad], and whether it was raised for the rim.
 
