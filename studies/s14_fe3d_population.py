@@ -168,6 +168,8 @@ def pop_id(p: dict) -> str:
     mesh = fe3d_pair.TABLE_MESH
     if mesh.get("refine", 1.0) != 1.0 or mesh["n_layers"] != 4:  # a convergence-check mesh (--mesh)
         base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
+    if fe3d_pair.TABLE_GRID["n_profile"] != 3:  # a convergence check of the profile grid (--profile)
+        base += f"_prof{fe3d_pair.TABLE_GRID['n_profile']}"
     return base
 
 
@@ -186,6 +188,18 @@ def set_table_mesh(spec: str) -> dict:
         raise SystemExit(f"--mesh: refine must be >= 1 and layers >= 1, got {spec!r}")
     fe3d_pair.TABLE_MESH = dict(fe3d_pair.TABLE_MESH, refine=ref, n_layers=lay)
     return fe3d_pair.TABLE_MESH
+
+
+def set_table_profile(n: int) -> dict:
+    """``--profile N``: the number of profile positions of the 3-D tables ``--stiffness fe3d`` builds
+    (gearmod.compliance.fe3d_pair.TABLE_GRID n_profile, default 3; read at each table build, the disk cache
+    keyed by it). For the convergence check of the reference in the profile direction only."""
+    from gearmod.compliance import fe3d_pair
+
+    if not (isinstance(n, int) and n >= 2):
+        raise SystemExit(f"--profile: an integer >= 2, got {n!r}")
+    fe3d_pair.TABLE_GRID = dict(fe3d_pair.TABLE_GRID, n_profile=n)
+    return fe3d_pair.TABLE_GRID
 
 
 def spur_pair(p: dict):
@@ -302,7 +316,8 @@ def run_pop_gear(p: dict) -> dict:
                                           "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
         row["loads"].append(res)
     t1, _ = fe3d_pair.fe3d_tables(models["fe3d"])
-    row.update(n_dofs=int(t1.meta["n_dofs"]), solver=t1.meta.get("solver"), T=int(t1.meta["T"]),
+    row.update(n_profile=int(len(t1.roll_rad)), n_dofs=int(t1.meta["n_dofs"]), solver=t1.meta.get("solver"),
+               T=int(t1.meta["T"]),
                table_build_s=float(t1.meta.get("t_total_s", float("nan"))), mesh=dict(fe3d_pair.TABLE_MESH))
     row["t_s"] = time.perf_counter() - t0
     return row
@@ -674,9 +689,14 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh", default=None, metavar="REFINE:LAYERS",
                     help="3-D table mesh override for a convergence check: fe3d_pair.TABLE_MESH with refine and "
                          "n_layers replaced (default: the --stiffness fe3d mesh)")
+    ap.add_argument("--profile", type=int, default=None, metavar="N",
+                    help="profile positions of the 3-D tables for a convergence check (default: the --stiffness "
+                         "fe3d grid, 3)")
     args = ap.parse_args(argv)
     if args.mesh:
         set_table_mesh(args.mesh)
+    if args.profile:
+        set_table_profile(args.profile)
     out = out_dir(args, NAME)
     path, seg_path = out / "rows.jsonl", out / "segment_rows.jsonl"
     if args.fresh:
