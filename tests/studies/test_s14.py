@@ -114,3 +114,19 @@ def test_s14_quick_and_resume(tmp_path):
     r = _run(tmp_path)  # resumes: nothing recomputed, nothing appended
     assert (tmp_path / "rows.jsonl").read_text().splitlines() == lines
     assert r.stdout.strip().splitlines()[-1].startswith("2/2 gears")
+
+
+def test_s14_profile_option_keeps_its_rows_apart(monkeypatch):
+    """``--profile N`` (the reference's profile-grid check) changes the 3-D tables' grid and the row ids, so a
+    convergence run never resumes from, or mixes with, rows of the default grid; bad values are refused."""
+    from gearmod.compliance import fe3d_pair
+
+    s14 = _study()
+    p = s14.population()[0]
+    monkeypatch.setattr(fe3d_pair, "TABLE_GRID", dict(fe3d_pair.TABLE_GRID))
+    default_id = s14.pop_id(p)
+    assert fe3d_pair.TABLE_GRID["n_profile"] == 3 and "_prof" not in default_id
+    s14.set_table_profile(9)
+    assert fe3d_pair.TABLE_GRID["n_profile"] == 9 and s14.pop_id(p) == default_id + "_prof9"
+    with pytest.raises(SystemExit, match="--profile"):
+        s14.set_table_profile(1)
