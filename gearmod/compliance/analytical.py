@@ -50,7 +50,12 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
   * shared body term c_s = c_w + ρ(h_f, z)/E per unit width, ρ = 2.139 − 1.856/h_f² − 19.19/z
     (FE neighbour-tooth coupling; the annulus torsion c_w alone is 40–60 % of it — the rest
     is rim deformation under the loaded tooth felt by its neighbours; residual ≤ 8 % for
-    h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28).
+    h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28);
+  * outside that range, the population extension (issue 17; docs/theory.md, Calibration: population
+    extension; :class:`gearmod.compliance.calibration_data.Extension`): thin rims h_f < 1.262
+    b += c_h (1/h_f − 1/1.262), c_h = −1.786; z < 28 ρ ≥ k s_R/m (:func:`rim_modules`), k = 0.152; fitted
+    on the fit half of the population's spur gears against the 2-D FE (an assumption in form, no source),
+    zero inside the range above.
 - Hertzian contact approach of Weber (Cornell 1981, J. Mech. Des. 103:447), load
   dependent, per body i: δ_H = Σ_i 2F(1−ν_i²)/(π E_i L) [ln(2h_i/a) − ν_i/(2(1−ν_i))],
   with h_i the tooth half-thickness at the contact point (the reference depth of the beam
@@ -99,9 +104,10 @@ def foundation_fe_factor(h_f: float, z: int, calibration="fe") -> float:
     return resolve_calibration(calibration).foundation_factor(h_f, z)
 
 
-def shared_rim_term(h_f: float, z: int, calibration="fe") -> float:
-    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L)); 0 uncalibrated."""
-    return resolve_calibration(calibration).rim_term(h_f, z)
+def shared_rim_term(h_f: float, z: int, calibration="fe", rim_modules: float | None = None) -> float:
+    """Dimensionless rim part ρ of the shared body compliance (c_s = c_w + ρ/(E L)); 0 uncalibrated.
+    ``rim_modules`` s_R/m (:func:`rim_modules`): the population extension's floor for z < 28 needs it."""
+    return resolve_calibration(calibration).rim_term(h_f, z, rim_modules)
 
 
 def sainsot_coefficients(theta_f: float, h_f: float) -> dict[str, float]:
@@ -218,9 +224,15 @@ def windup_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: 
     mat = g.gear.material
     G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
     torsion = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
-    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z) / mat.youngs_modulus_Pa  # issue 4
+    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z, rim_modules(g)) / mat.youngs_modulus_Pa
     rim *= plane_factor(mat.poisson_ratio, plane)
     return (torsion + rim) / width_m
+
+
+def rim_modules(g: GearGeometry) -> float:
+    """Rim thickness below the root circle in modules, s_R/m = (r_f − r_i)/m [-] (m the module of the section
+    the 2-D terms are of: transverse for a helical gear); the calibration's rim floor reads it."""
+    return (g.rf - g.ri) / g.m
 
 
 def hertz_constant_q(E1: float, nu1: float, E2: float, nu2: float) -> float:

@@ -84,6 +84,14 @@ def test_s14_quick_and_resume(tmp_path):
     held = next(r for r in doc["rows"] if r["half"] == "held-out")
     worst = max(abs(e["independent_unmod"]["dk0_rel"]) for e in doc["errors"][held["id"]])
     assert summ["held-out"]["independent_unmod"]["max_abs_dk0_rel"] == pytest.approx(worst, rel=1e-12)
+    # the fast model's fitted correction is the calibration's population extension, named with its values;
+    # quick mode's gears: g00 (z = 18, h_f 1.345) takes the rim floor, g01 (z = 35, h_f 1.225) the thin-rim term
+    from gearmod.compliance.calibration_data import document
+
+    assert doc["correction"]["values"] == document()["population_extension"]["values"]
+    terms = {r["i"]: r["extension_terms"] for r in doc["rows"]}
+    assert terms == {0: ["rim_floor"], 1: ["thin_rim_foundation"]}
+    assert all(r["extension_in_range"] for r in doc["rows"])
     for row in doc["rows"]:
         assert row["n_dofs"] > 10_000 and row["slices"] >= 1
         for ld in row["loads"]:
@@ -93,7 +101,8 @@ def test_s14_quick_and_resume(tmp_path):
             # +2.6, +2.8 % (z = 18) and −2.3 % (z = 35)); (2) a face of finite width is at most as soft as
             # plane stress: the elastic compliance grows by <= 1/(1 − ν²) = 1.099 (ν = 0.3), and the 3-D
             # reference is not stiffer than plane strain. So 0.97 <= k0_fast / k0_fe3d <= 1.099 × 1.03.
-            # Measured (b/m = 3, both loads): 1.071, 1.075 (z = 18) and 1.041, 1.042 (z = 35).
+            # Measured (b/m = 3, both loads; the fast model with the calibration's population extension):
+            # 1.052, 1.053 (z = 18) and 1.063, 1.064 (z = 35); before it 1.071, 1.075 and 1.041, 1.042.
             assert 0.97 <= ratio <= 1.099 * 1.03, (row["id"], ld["w_N_per_mm"], ratio)
             for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
                 assert ld[f"{model}_relieved"]["ppte_um"] < ld[f"{model}_unmod"]["ppte_um"], (row["id"], model)
@@ -105,3 +114,19 @@ def test_s14_quick_and_resume(tmp_path):
     r = _run(tmp_path)  # resumes: nothing recomputed, nothing appended
     assert (tmp_path / "rows.jsonl").read_text().splitlines() == lines
     assert r.stdout.strip().splitlines()[-1].startswith("2/2 gears")
+
+
+def test_s14_profile_option_keeps_its_rows_apart(monkeypatch):
+    """``--profile N`` (the reference's profile-grid check) changes the 3-D tables' grid and the row ids, so a
+    convergence run never resumes from, or mixes with, rows of the default grid; bad values are refused."""
+    from gearmod.compliance import fe3d_pair
+
+    s14 = _study()
+    p = s14.population()[0]
+    monkeypatch.setattr(fe3d_pair, "TABLE_GRID", dict(fe3d_pair.TABLE_GRID))
+    default_id = s14.pop_id(p)
+    assert fe3d_pair.TABLE_GRID["n_profile"] == 3 and "_prof" not in default_id
+    s14.set_table_profile(9)
+    assert fe3d_pair.TABLE_GRID["n_profile"] == 9 and s14.pop_id(p) == default_id + "_prof9"
+    with pytest.raises(SystemExit, match="--profile"):
+        s14.set_table_profile(1)
