@@ -318,15 +318,20 @@ cdef inline double _lead1(double z, double b, double cb, double eim, double eil,
 
 
 cdef inline void _crown(const Mesh* m, Design* d, Work* w) noexcept nogil:
-    """Per solved slice: the lead separation of both gears (each on its own face) + MeshData.lead_gap_m.
-    Also the design's reciprocal relief lengths (_relief_r), hoisted out of the position loop."""
+    _crown_to(m, d, w.crown)
+
+
+cdef inline void _crown_to(const Mesh* m, Design* d, double* crown) noexcept nogil:
+    """Per solved slice: the lead separation of both gears (each on its own face) + MeshData.lead_gap_m
+    (into ``crown`` (Su,)). Also the design's reciprocal relief lengths (_relief_r), hoisted out of
+    the position loop."""
     cdef int s
     d.itl1 = 1.0 / (d.tip1 - d.ts1) if d.tip1 - d.ts1 > 0.0 and d.ta1 != 0.0 else 0.0
     d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
     d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
     d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
     for s in range(m.Su):
-        w.crown[s] = _lead1(m.fz1[s], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
+        crown[s] = _lead1(m.fz1[s], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
             + _lead1(m.fz2[s], d.b2, d.cb2, d.eim2, d.eil2, d.eiim2, d.eiil2, d.hs2, d.ek2, -m.hand) \
             + m.lgap[s]
 
@@ -1180,6 +1185,10 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
             kh[i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
 
 
+# --------------------------------------------------------------------------- lockstep springs solver
+include "_lanes.pxi"
+
+
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
     cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, vj, vs, Cf
@@ -1400,7 +1409,7 @@ def _trig(int nh, int M):
 
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
-                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
+                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, bint _lanes=True):
     """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch).
 
     ``rows`` (n, 22) in the gearmod.design_batch layout, ``kinds`` (6,), ``kargs`` (4,) =
@@ -1408,7 +1417,9 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``solver`` 'springs' or 'coupled' (default: 'coupled' when the mesh data carry C).
     ``harmonics`` False leaves ``ste_harmonics_m``/``k_harmonics_N_per_m`` None (not computed);
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
-    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure).
+    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
+    ``_lanes`` False: the springs solver one design at a time (test-only: the lockstep blocks of
+    LANES designs, the default, give the same results bit for bit).
     """
     solver = _solver_of(coarse, solver)
     _solver_of(fine, solver)  # the fine mesh must suit the same solver
@@ -1442,6 +1453,10 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef Work w
     cdef bint ok
     cdef double nan = np.nan
+    if _lanes and cm.solver == SOLVER_SPRINGS:
+        _batch_lanes(&cm, &fm, rows, kinds, kargs, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0],
+                     threads, _fail_alloc, ste, ppte, smax, smin, smean, kmean, pmax, ext, status, sh, kh)
+        n = 0  # done: the loop below has nothing to do
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         # per-thread work space (variables assigned here are private to the thread)
         w = _alloc(cm.J, Su, M, _fail_alloc, cm.solver == SOLVER_FULL)

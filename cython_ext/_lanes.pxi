@@ -1,0 +1,763 @@
+# Included by cython_ext/lsa_kernel.pyx (textually: it uses the kernel's Mesh, Design, _base_sep,
+# _base_sep_r, _crown, _finish, _topk and constants).
+#
+# Lockstep springs solver: LANES designs solved together (issue 13: the kernel is instruction-bound,
+# one design's Newton chain gives the CPU nothing to overlap; several designs per instruction do).
+#
+# Work arrays are structure-of-arrays [spring][lane] (index i * LANES + b). Every lane performs the
+# operations of the scalar solver (_solve_springs, _pl_solve, _linearise) in the same order: the
+# conditional updates are selects (a lane whose spring is inactive adds +0.0, which leaves a sum
+# unchanged bit for bit), a lane that has finished is frozen (its loads and its iterate d are no
+# longer written). So each lane's result equals the scalar solver's bit for bit, whatever the other
+# lanes of its block are (tests/unit/test_kernel_lanes.py), and so does not depend on the block
+# composition or the thread count.
+#
+# The arithmetic is written with GCC vector extensions (4 doubles): in the baseline build they are
+# two SSE2 operations each; ``gm_hertz_avx2`` is the same code compiled for AVX2 (target attribute,
+# no FMA: no contraction, IEEE results equal to the baseline's), chosen at run time where the CPU
+# has AVX2 (``gm_isa``; GEARMOD_KERNEL_ISA=baseline|avx2 overrides it, _kernel_isa() for tests).
+#
+# Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
+# vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
+# fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
+# solver's.
+#
+# Converged mode: each lane runs its own golden-section state machine (the scalar _golden's sequence
+# of fine indices and cache rule); lanes at different fine positions are gathered into one block
+# padded to the block's largest spring count with inert springs (separation +inf, weight 0, inverse
+# compliance 0, load 0: never active, contributing +0.0 to every sum).
+
+cdef extern from *:
+    """
+    #include <math.h>
+    #include <stdlib.h>
+    #define GM_L 4
+    typedef double gm_v __attribute__((vector_size(32)));
+    typedef long long gm_i __attribute__((vector_size(32)));
+    #define GM_LD(p) (*(const gm_v*)(p))
+    #define GM_ST(p, v) (*(gm_v*)(p) = (v))
+    #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
+    #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
+    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
+    static int gm_avx2_avail(void) {
+    #if defined(__x86_64__) && defined(__GNUC__)
+        __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
+    #else
+        return 0;
+    #endif
+    }
+    static double* gm_amalloc(size_t n) {  /* 32-byte aligned doubles (vector loads) */
+        void* p = NULL;
+        if (n == 0) n = 1;
+        if (posix_memalign(&p, 32, n * sizeof(double)) != 0) return NULL;
+        return (double*)p;
+    }
+    static inline __attribute__((always_inline)) int gm_all(gm_i m) {
+        return (m[0] & m[1] & m[2] & m[3]) != 0;
+    }
+    /* the Hertz linearisation of rows 0..nv-1 at loads F (scalar: _linearise / the set-up pass) */
+    static inline __attribute__((always_inline)) void gm_lin_body(
+            int nv, const int* nvl, int kap0, double kap, double floor_, const double* e,
+            const double* lam0, const double* lfl, const double* ilfl, const double* wt, const double* F,
+            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin) {
+        int i, b, vec_all = 1;
+        const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
+        const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v f, f0, lt, it, il;
+        gm_i m;
+        if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
+            for (i = 0; i < nv; i++) {
+                il = GM_LD(ilfl + i * GM_L);
+                GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * zero);
+                GM_ST(lam + i * GM_L, GM_LD(lam0 + i * GM_L));
+                GM_ST(ilam + i * GM_L, il);
+                GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+            }
+            return;
+        }
+        for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
+        if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
+        if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
+            for (b = 0; b < GM_L; b++) {
+                if (vlog && nvl[b] >= vmin) continue;
+                for (i = 0; i < nvl[b]; i++) {
+                    double x = F[i * GM_L + b];
+                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : log(x);
+                }
+            }
+        }
+        for (i = 0; i < nv; i++) {
+            f = GM_LD(F + i * GM_L);
+            m = f <= vfl;
+            f0 = GM_SEL(m, vfl, f);
+            lt = GM_LD(lam0 + i * GM_L) - vk * (GM_LD(fl + i * GM_L) + one);
+            it = one / lt;
+            il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+            GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+            GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * f0);
+            GM_ST(ilam + i * GM_L, il);
+            GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+        }
+    }
+    /* the piecewise-linear Newton of every live lane (scalar: _pl_solve); returns the lanes that
+       ran out of maxit passes */
+    static inline __attribute__((always_inline)) gm_i gm_pl_body(
+            int nv, const double* es, const double* lam, const double* wil, double W, gm_v* dio,
+            int warm, int maxit, gm_i pd) {
+        int i, it;
+        const gm_v vW = {W, W, W, W}, inf = {INFINITY, INFINITY, INFINITY, INFINITY};
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v d = *dio, emin = inf, lmin = zero, dcold, ei, wi, s1, s2, elo, ehi, dn, nd;
+        gm_i a, lt, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
+        for (i = 0; i < nv; i++) {  /* cold start: the first-touching spring carrying W alone */
+            ei = GM_LD(es + i * GM_L);
+            lt = ei < emin;
+            emin = GM_SEL(lt, ei, emin);
+            lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
+        }
+        dcold = emin + vW * lmin;
+        if (!warm) d = GM_SEL(pd, d, dcold);
+        for (it = 0; it < maxit; it++) {
+            s1 = zero;
+            s2 = zero;
+            elo = -inf;
+            ehi = inf;
+            for (i = 0; i < nv; i++) {
+                ei = GM_LD(es + i * GM_L);
+                wi = GM_LD(wil + i * GM_L);
+                a = ei < d;
+                s1 = s1 + GM_AND(a, wi);
+                s2 = s2 + GM_AND(a, ei * wi);
+                elo = GM_SEL(a & (ei > elo), ei, elo);
+                ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+            }
+            live = ~pd;
+            z = s1 == zero;
+            dn = (vW + s2) / s1;
+            c1 = (dn >= d) & (it > 0 ? all : none);
+            c2 = (elo < dn) & (ehi >= dn);
+            nd = GM_SEL(z, dcold, dn);  /* warm start left of every spring: restart cold */
+            d = GM_SEL(live, nd, d);
+            pd = pd | (live & ~z & (c1 | c2));
+            if (gm_all(pd)) break;
+        }
+        *dio = d;
+        return ~pd;
+    }
+    /* Hertz Newton of LANES designs (scalar: the loop of _solve_springs); F in: start loads,
+       out: loads; stp/sth: per-lane PL-cap and Hertz-cap flags (0/1) */
+    static inline __attribute__((always_inline)) void gm_hertz_body(
+            int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
+            const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
+            double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
+            double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin) {
+        int i, it, b;
+        const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
+        const gm_v vtol = {htolW, htolW, htolW, htolW}, vq = {hquadW, hquadW, hquadW, hquadW};
+        const gm_v vp = {hpredTW, hpredTW, hpredTW, hpredTW};
+        const gm_i sgn = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+                          0x7fffffffffffffffLL};
+        const gm_i all = {-1, -1, -1, -1}, none = {0, 0, 0, 0};
+        gm_v d = zero, dprev = inf, diff, esi, fn, f, df;
+        gm_i hd, conv = none, plc = none, live, done;
+        hd = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin);
+        for (it = 0; it < hmax; it++) {
+            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd);
+            diff = zero;
+            for (i = 0; i < nv; i++) {
+                esi = GM_LD(es + i * GM_L);
+                fn = GM_AND(esi < d, (d - esi) * GM_LD(ilam + i * GM_L));
+                f = GM_LD(F + i * GM_L);
+                if (it > 0) {
+                    df = (gm_v)(((gm_i)(fn - f)) & sgn);
+                    diff = GM_SEL(df > diff, df, diff);
+                }
+                GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
+            }
+            live = ~hd;
+            if (kap0) {
+                done = all;
+            } else {
+                done = ((diff <= vtol) & (it > 0 ? all : none))
+                    | ((diff < dprev) & (diff <= vq) & (diff * diff * diff <= vp * dprev * dprev) & (it > 1 ? all : none));
+            }
+            conv = conv | (live & done);
+            hd = hd | (live & done);
+            dprev = GM_SEL(live, diff, dprev);
+            if (gm_all(hd)) break;
+            gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin);
+        }
+        for (b = 0; b < GM_L; b++) {
+            dout[b] = d[b];
+            stp[b] = act[b] && plc[b] ? 1 : 0;
+            sth[b] = act[b] && !conv[b] ? 1 : 0;
+        }
+    }
+    #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
+        double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
+        const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
+        int plmax, int hmax, double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, \
+        int vlog, int vmin
+    #define GM_HERTZ_PASS nv, nvl, act, kap0, kap, W, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, \
+        wil, plmax, hmax, htolW, hquadW, hpredTW, dout, stp, sth, vlog, vmin
+    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    #else
+    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    #endif
+    static inline void gm_hertz(GM_HERTZ_ARGS) {
+        if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
+    }
+    """
+    int gm_isa
+    int gm_avx2_avail() nogil
+    double* gm_amalloc(size_t n) noexcept nogil
+    void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
+                  const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
+                  double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
+                  double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth,
+                  int vlog, int vmin) noexcept nogil
+    int gm_vlog_min
+
+
+cdef enum:
+    LANES = 4  # designs per lockstep block (GM_L)
+    GSTATE_NEW = 0  # golden-section lane states: start the next search
+    GSTATE_G1 = 1  # waiting for the value at x1
+    GSTATE_G2 = 2  # ... at x2
+    GSTATE_GE = 3  # ... at the new interior point
+    GSTATE_DONE = 4  # all searches of the lane done
+
+
+cdef struct Gold:
+    # one lane's golden-section state (scalar: the locals of _golden and the loop of _design_batch)
+    int state, srch, idx, nc
+    int kx[2 * NTOP]  # the searches: NTOP maxima then NTOP minima (coarse indices, -1 absent)
+    int cidx[GCACHE]
+    double cval[GCACHE]
+    double a, b, x, x1, x2, g1, g2, best, na, nb, nx1, nx2, sign, hi, lo
+    bint left
+
+
+cdef struct LaneWork:
+    # one thread's work space for a block of LANES designs (n = J x Su springs per design)
+    int n
+    double* e
+    double* lam0
+    double* lfl
+    double* ilfl
+    double* wt
+    double* F
+    double* fl
+    double* es
+    double* lam
+    double* ilam
+    double* wil
+    double* Fw  # (LANES, n) warm-start loads of each lane (lane-major)
+    double* crown  # (LANES, Su)
+    double* ste  # (LANES, M) coarse STE of each lane
+    double* kv  # (M,) stiffness samples (one lane at a time)
+    double* hy  # (4 (M/2 + 1),)
+    Design ds[LANES]
+    Gold g[LANES]
+    # the block's outputs (per lane; sh/kh (LANES, max(nh, 1)))
+    double o_ppte[LANES]
+    double o_smax[LANES]
+    double o_smin[LANES]
+    double o_smean[LANES]
+    double o_kmean[LANES]
+    double o_pmax[LANES]
+    double o_ext[LANES]
+    long o_st[LANES]
+    double* o_sh
+    double* o_kh
+
+
+cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
+    cdef LaneWork w
+    cdef int n = J * Su, i
+    cdef size_t nl = (<size_t>n) * LANES
+    w.n = n
+    w.e = gm_amalloc(nl)
+    w.lam0 = gm_amalloc(nl)
+    w.lfl = gm_amalloc(nl)
+    w.ilfl = gm_amalloc(nl)
+    w.wt = gm_amalloc(nl)
+    w.F = gm_amalloc(nl)
+    w.fl = gm_amalloc(nl)
+    w.es = gm_amalloc(nl)
+    w.lam = gm_amalloc(nl)
+    w.ilam = gm_amalloc(nl)
+    w.wil = gm_amalloc(nl)
+    w.Fw = gm_amalloc(nl)
+    w.crown = gm_amalloc((<size_t>Su) * LANES)
+    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * LANES)
+    w.kv = gm_amalloc(M if M > 0 else 1)
+    w.hy = gm_amalloc(4 * (M // 2 + 1))
+    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    if fail:
+        free(w.Fw)
+        w.Fw = NULL
+    if w.fl != NULL:
+        for i in range(n * LANES):
+            w.fl[i] = 0.0
+    return w
+
+
+cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
+    return not (w.e == NULL or w.lam0 == NULL or w.lfl == NULL or w.ilfl == NULL or w.wt == NULL
+                or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
+                or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
+                or w.hy == NULL or w.o_sh == NULL or w.o_kh == NULL)
+
+
+cdef void _lfree(LaneWork* w) noexcept nogil:
+    free(w.e); free(w.lam0); free(w.lfl); free(w.ilfl); free(w.wt); free(w.F); free(w.fl); free(w.es)
+    free(w.lam); free(w.ilam); free(w.wil); free(w.Fw); free(w.crown); free(w.ste); free(w.kv); free(w.hy)
+    free(w.o_sh); free(w.o_kh)
+
+
+cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
+    """Springs of position k (design-independent)."""
+    if m.phased:
+        return m.voff[k + 1] - m.voff[k]
+    return (m.voff[k + 1] - m.voff[k]) * m.Su
+
+
+cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, double W, bint warm,
+                  double* ste, double* pmax, double* ext, long* status) noexcept nogil:
+    """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
+    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
+    keep their warm-start loads and outputs."""
+    cdef int L = LANES, J = m.J, Su = m.Su, n = w.n
+    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1
+    cdef int nvl[LANES]
+    cdef int stp[LANES]
+    cdef int sth[LANES]
+    cdef double dl[LANES]
+    cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
+    cdef double* Fwb
+    cdef double* cr
+    cdef long st
+    for b in range(L):
+        nvl[b] = _lane_nv(m, k[b]) if act[b] else 0
+        if nvl[b] > nvmax:
+            nvmax = nvl[b]
+    for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
+        i = 0
+        if act[b]:
+            Fwb = w.Fw + b * n
+            cr = w.crown + b * Su
+            if m.phased:
+                kb = k[b] * J * Su
+                for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                    q = m.vq[t]
+                    s = m.vs[t]
+                    o = i * L + b
+                    w.e[o] = _base_sep_r(m, q, &w.ds[b]) + cr[s]
+                    w.lam0[o] = m.lam0[q]
+                    w.lfl[o] = m.lfl[q]
+                    w.ilfl[o] = m.ilfl[q]
+                    w.wt[o] = m.swt[s]
+                    w.F[o] = Fwb[q - kb] if warm else Fref
+                    i = i + 1
+            else:
+                kJ = k[b] * J
+                for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                    kj = m.vq[t]
+                    j = kj - kJ
+                    base = _base_sep(m, kj, &w.ds[b])
+                    l0 = m.lam0[kj]
+                    lfl_ = m.lfl[kj]
+                    ilfl_ = m.ilfl[kj]
+                    for s in range(Su):
+                        o = i * L + b
+                        w.e[o] = base + cr[s]
+                        w.lam0[o] = l0
+                        w.lfl[o] = lfl_
+                        w.ilfl[o] = ilfl_
+                        w.wt[o] = m.swt[s]
+                        w.F[o] = Fwb[j * Su + s] if warm else Fref
+                        i = i + 1
+        for i in range(i, nvmax):
+            o = i * L + b
+            w.e[o] = INFINITY
+            w.lam0[o] = 1.0
+            w.lfl[o] = 1.0
+            w.ilfl[o] = 0.0
+            w.wt[o] = 0.0
+            w.F[o] = 0.0
+    gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
+             w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
+             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_vlog_min)
+    for b in range(L):  # collect (scalar: the tail of _solve_springs / _collect_phased)
+        if not act[b]:
+            continue
+        st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
+        Fwb = w.Fw + b * n
+        for i in range(J * Su):
+            Fwb[i] = 0.0
+        pm = 0.0
+        ex = 0.0
+        i = 0
+        if m.phased:
+            kb = k[b] * J * Su
+            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                q = m.vq[t]
+                f = w.F[i * L + b]
+                Fwb[q - kb] = f
+                if f > 0.0:
+                    p = m.pfac[q] * sqrt(f)
+                    if p > pm:
+                        pm = p
+                    if m.kind[q] != 0:
+                        ex = ex + w.wt[i * L + b] * f
+                i = i + 1
+        else:
+            kJ = k[b] * J
+            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                kj = m.vq[t]
+                j = kj - kJ
+                lj = 0.0
+                fm = 0.0
+                for s in range(Su):
+                    f = w.F[i * L + b]
+                    Fwb[j * Su + s] = f
+                    if f > 0.0:
+                        lj = lj + w.wt[i * L + b] * f
+                        if f > fm:
+                            fm = f
+                    i = i + 1
+                if fm > 0.0:
+                    p = m.pfac[kj] * sqrt(fm)
+                    if p > pm:
+                        pm = p
+                if m.kind[kj] != 0:
+                    ex = ex + lj
+        pmax[b] = pm
+        ext[b] = ex / W
+        _finish(m, dl[b], W, &ste[b], &st)
+        status[b] = st
+
+
+cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
+    """Advance lane g's golden-section searches up to the next fine index that needs a solve
+    (returned; -1 when all its searches are done). Cache hits are consumed here (scalar: _gold_eval
+    returns the remembered value)."""
+    cdef int idx, c, ks
+    cdef bint hit
+    while True:
+        if g.state == GSTATE_DONE:
+            return -1
+        if g.state == GSTATE_NEW:
+            if g.srch >= 2 * NTOP:
+                g.state = GSTATE_DONE
+                return -1
+            ks = g.kx[g.srch]
+            if ks < 0:
+                g.srch = g.srch + 1
+                continue
+            g.sign = 1.0 if g.srch < NTOP else -1.0
+            g.a = (ks - 1.0) * stride
+            g.b = (ks + 1.0) * stride
+            g.x1 = g.b - GOLD * (g.b - g.a)
+            g.x2 = g.a + GOLD * (g.b - g.a)
+            g.nc = 0
+            g.state = GSTATE_G1
+            g.x = g.x1
+        idx = (<int>floor(g.x + 0.5)) % fm.M
+        if idx < 0:
+            idx = idx + fm.M
+        hit = False
+        for c in range(g.nc):
+            if g.cidx[c] == idx:
+                hit = True
+                _gapply(g, g.cval[c])
+                break
+        if not hit:
+            g.idx = idx
+            return idx
+
+
+cdef void _gapply(Gold* g, double val) noexcept nogil:
+    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden)."""
+    cdef double v, ge
+    if g.state == GSTATE_G1:
+        g.g1 = val
+        g.state = GSTATE_G2
+        g.x = g.x2
+        return
+    if g.state == GSTATE_G2:
+        g.g2 = val
+        g.best = g.g1 if g.g1 > g.g2 else g.g2
+    else:  # GSTATE_GE
+        ge = val
+        if g.left:
+            g.g2 = g.g1
+            g.g1 = ge
+        else:
+            g.g1 = g.g2
+            g.g2 = ge
+        g.a = g.na
+        g.b = g.nb
+        g.x1 = g.nx1
+        g.x2 = g.nx2
+        if ge > g.best:
+            g.best = ge
+    if g.b - g.a > 2.0:
+        # equal grid points are a tie: keep the left part
+        g.left = g.g1 >= g.g2 or floor(g.x1 + 0.5) == floor(g.x2 + 0.5)
+        if g.left:
+            g.na = g.a
+            g.nb = g.x2
+            g.nx1 = g.nb - GOLD * (g.nb - g.na)
+            g.nx2 = g.x1
+            g.x = g.nx1
+        else:
+            g.na = g.x1
+            g.nb = g.b
+            g.nx1 = g.x2
+            g.nx2 = g.na + GOLD * (g.nb - g.na)
+            g.x = g.nx2
+        g.state = GSTATE_GE
+        return
+    v = g.sign * g.best
+    if g.srch < NTOP:
+        if v > g.hi:
+            g.hi = v
+    elif v < g.lo:
+        g.lo = v
+    g.srch = g.srch + 1
+    g.state = GSTATE_NEW
+
+
+cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, int nh, bint converged,
+                        bint harmonics, const double* ctab, const double* stab, double* ppte, double* smax,
+                        double* smin, double* smean, double* kmean, double* pmax, double* ext, long* status,
+                        double* sh, double* kh) noexcept nogil:
+    """The per-design driver (_design_batch) for the LANES designs w.ds of a block, in lockstep:
+    the coarse scan (every lane at the same position), statistics, golden refinement (each lane
+    its own searches), harmonics. Outputs (LANES,) arrays, ``sh``/``kh`` (LANES, max(nh, 1)),
+    the coarse STE of lane b in w.ste[b * M:]."""
+    cdef int M = cm.M, L = LANES, nhm = nh if nh > 0 else 1, stride = fm.M // cm.M
+    cdef int k, b, i, c, hp
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
+    cdef double hi, lo, acc, kv, y, re_, im_, re2, im2, cc, sn, g
+    cdef double* ste
+    cdef bint any_
+    cdef Gold* gl
+    for b in range(L):
+        _crown_to(cm, &w.ds[b], w.crown + b * cm.Su)
+        pmax[b] = 0.0
+        ext[b] = 0.0
+        status[b] = 0
+        act[b] = 1
+    for k in range(M):
+        for b in range(L):
+            kk[b] = k
+        _lsolve(cm, w, kk, act, W, k > 0, s_, p_, e_, t_)
+        for b in range(L):
+            w.ste[b * M + k] = s_[b]
+            if p_[b] > pmax[b]:
+                pmax[b] = p_[b]
+            ext[b] = ext[b] + e_[b]
+            status[b] = status[b] | t_[b]
+    for b in range(L):
+        ste = w.ste + b * M
+        hi = ste[0]
+        lo = ste[0]
+        acc = 0.0
+        kv = 0.0
+        for k in range(M):
+            y = ste[k]
+            acc = acc + y
+            kv = kv + W / y
+            if y > hi:
+                hi = y
+            if y < lo:
+                lo = y
+        smean[b] = acc / M
+        kmean[b] = kv / M
+        ext[b] = ext[b] / M
+        smax[b] = hi
+        smin[b] = lo
+    if converged:
+        any_ = False
+        for b in range(L):
+            gl = &w.g[b]
+            ste = w.ste + b * M
+            _topk(ste, M, 1.0, gl.kx)
+            _topk(ste, M, -1.0, &gl.kx[NTOP])
+            gl.state = GSTATE_NEW
+            gl.srch = 0
+            gl.hi = smax[b]
+            gl.lo = smin[b]
+            kk[b] = _gnext(fm, gl, stride)
+            act[b] = 1 if kk[b] >= 0 else 0
+            any_ = any_ or act[b]
+        while any_:
+            for b in range(L):  # an inactive lane's position is unused: keep it a valid index
+                if not act[b]:
+                    kk[b] = 0
+            _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
+            any_ = False
+            for b in range(L):
+                if not act[b]:
+                    continue
+                gl = &w.g[b]
+                g = gl.sign * s_[b]
+                if p_[b] > pmax[b]:
+                    pmax[b] = p_[b]
+                status[b] = status[b] | t_[b]
+                if gl.nc < GCACHE:
+                    gl.cidx[gl.nc] = gl.idx
+                    gl.cval[gl.nc] = g
+                    gl.nc = gl.nc + 1
+                _gapply(gl, g)
+                kk[b] = _gnext(fm, gl, stride)
+                act[b] = 1 if kk[b] >= 0 else 0
+                any_ = any_ or act[b]
+        for b in range(L):
+            smax[b] = w.g[b].hi
+            smin[b] = w.g[b].lo
+    for b in range(L):
+        ppte[b] = smax[b] - smin[b]
+    if not harmonics:
+        return
+    hp = (M - 1) // 2
+    for b in range(L):
+        ste = w.ste + b * M
+        for k in range(M):
+            w.kv[k] = W / ste[k]
+        for k in range(1, hp + 1):
+            w.hy[4 * k] = ste[k] + ste[M - k]
+            w.hy[4 * k + 1] = ste[k] - ste[M - k]
+            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
+        for i in range(nh):
+            re_ = ste[0]
+            im_ = 0.0
+            re2 = w.kv[0]
+            im2 = 0.0
+            for k in range(1, hp + 1):
+                cc = ctab[i * M + k]
+                sn = stab[i * M + k]
+                re_ = re_ + w.hy[4 * k] * cc
+                im_ = im_ + w.hy[4 * k + 1] * sn
+                re2 = re2 + w.hy[4 * k + 2] * cc
+                im2 = im2 + w.hy[4 * k + 3] * sn
+            if 2 * hp + 2 == M:  # the Nyquist sample
+                k = hp + 1
+                re_ = re_ + ste[k] * ctab[i * M + k]
+                im_ = im_ + ste[k] * stab[i * M + k]
+                re2 = re2 + w.kv[k] * ctab[i * M + k]
+                im2 = im2 + w.kv[k] * stab[i * M + k]
+            sh[b * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+            kh[b * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+
+
+cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows, const long[::1] kinds,
+                       const double[::1] kargs, double W, int nh, bint converged, bint harmonics,
+                       const double* ctab, const double* stab, int threads, bint fail, double[:, ::1] ste,
+                       double[::1] ppte, double[::1] smax, double[::1] smin, double[::1] smean,
+                       double[::1] kmean, double[::1] pmax, double[::1] ext, long[::1] status,
+                       double[:, ::1] sh, double[:, ::1] kh) noexcept:
+    """evaluate_batch of the springs solver in lockstep blocks of LANES designs (OpenMP over blocks).
+    A block's leftover lanes (n not a multiple of LANES) hold copies of its first design and are
+    discarded: a lane's result does not depend on the other lanes, so neither on the block
+    composition nor on the thread count."""
+    cdef Py_ssize_t n = rows.shape[0], nblk = (n + LANES - 1) // LANES, blk, r, r0
+    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i
+    cdef LaneWork w
+    cdef bint ok
+    cdef double nan = np.nan
+    if n == 0:
+        return
+    with nogil, parallel(num_threads=threads if threads > 0 else 1):
+        w = _lalloc(cm.J, cm.Su, M, nh, fail)
+        ok = _lalloc_ok(&w)
+        for blk in prange(nblk, schedule="dynamic", chunksize=4):  # a descheduled thread does not stall the rest
+            r0 = blk * LANES
+            if not ok:  # no work space: nothing is solved, the designs are flagged
+                for b in range(LANES):
+                    r = r0 + b
+                    if r >= n:
+                        break
+                    status[r] = ST_ALLOC
+                    ppte[r] = nan
+                    smax[r] = nan
+                    smin[r] = nan
+                    smean[r] = nan
+                    kmean[r] = nan
+                    pmax[r] = nan
+                    ext[r] = nan
+                    for k in range(M):
+                        ste[r, k] = nan
+                    for k in range(nh):
+                        sh[r, k] = nan
+                        kh[r, k] = nan
+                continue
+            for b in range(LANES):
+                r = r0 + b if r0 + b < n else r0
+                _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
+            _design_lanes(cm, fm, &w, W, nh, converged, harmonics, ctab, stab, w.o_ppte, w.o_smax, w.o_smin,
+                          w.o_smean, w.o_kmean, w.o_pmax, w.o_ext, w.o_st, w.o_sh, w.o_kh)
+            for b in range(LANES):
+                r = r0 + b
+                if r >= n:
+                    break
+                ppte[r] = w.o_ppte[b]
+                smax[r] = w.o_smax[b]
+                smin[r] = w.o_smin[b]
+                smean[r] = w.o_smean[b]
+                kmean[r] = w.o_kmean[b]
+                pmax[r] = w.o_pmax[b]
+                ext[r] = w.o_ext[b]
+                status[r] = w.o_st[b]
+                for k in range(M):
+                    ste[r, k] = w.ste[b * M + k]
+                for i in range(nh):
+                    sh[r, i] = w.o_sh[b * nhm + i]
+                    kh[r, i] = w.o_kh[b * nhm + i]
+        _lfree(&w)
+
+
+KERNEL_ISAS = ("auto", "baseline", "avx2")
+
+
+def _kernel_isa(isa=None):
+    """The instruction set of the lockstep solver in use, 'baseline' (SSE2) or 'avx2'; ``isa``
+    'auto' | 'baseline' | 'avx2' switches it (ValueError for 'avx2' on a CPU without it). Not
+    thread-safe: for tests and benchmarks (the environment variable GEARMOD_KERNEL_ISA chooses it
+    at import)."""
+    global gm_isa
+    if isa is not None:
+        if isa not in KERNEL_ISAS:
+            raise ValueError(f"kernel ISA must be one of {KERNEL_ISAS}, got {isa!r}")
+        if isa == "avx2" and not gm_avx2_avail():
+            raise ValueError("kernel ISA 'avx2': this CPU has no AVX2")
+        gm_isa = (1 if gm_avx2_avail() else 0) if isa == "auto" else (1 if isa == "avx2" else 0)
+    return "avx2" if gm_isa else "baseline"
+
+
+def _isa_from_env():
+    import os
+
+    from gearmod.errors import GearmodInputError
+
+    v = os.environ.get("GEARMOD_KERNEL_ISA", "auto").strip().lower() or "auto"
+    try:
+        _kernel_isa(v)
+    except ValueError as exc:
+        raise GearmodInputError("environment variable GEARMOD_KERNEL_ISA", f"{v!r}: {exc}") from None
+
+
+_isa_from_env()
