@@ -194,6 +194,108 @@ cdef extern from *:
             sth[b] = act[b] && !conv[b] ? 1 : 0;
         }
     }
+    /* tip + root relief of one gear for four lanes (scalar: _relief_r); P: that gear's (ts, ta, itl,
+       rs, rm, irl) x lane */
+    static inline __attribute__((always_inline)) gm_v gm_relief4(gm_v eps, const double* P, int tk, int rk) {
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0}, one = {1.0, 1.0, 1.0, 1.0};
+        gm_v u, v, out, itl = GM_LD(P + 8), irl = GM_LD(P + 20);
+        u = (eps - GM_LD(P)) * itl;
+        u = GM_SEL(u < zero, zero, u);
+        u = GM_SEL(u > one, one, u);
+        if (tk != 1) u = u * u;
+        out = GM_SEL(itl > zero, GM_LD(P + 4) * u, zero);
+        v = (GM_LD(P + 12) - eps) * irl;
+        v = GM_SEL(v < zero, zero, v);
+        v = GM_SEL(v > one, one, v);
+        if (rk != 1) v = v * v;
+        return GM_SEL(irl > zero, out + GM_LD(P + 16) * v, out);
+    }
+    static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
+    static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
+        gm_v r = {sqrt(x[0]), sqrt(x[1]), sqrt(x[2]), sqrt(x[3])};
+        return r;
+    }
+    /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
+       (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
+    static int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
+            double* lfl, double* ilfl, double* wt, double* F) {
+        int t, q, s, i = 0, j;
+        gm_v base, fr = gm_splat(Fref);
+        for (t = t0; t < t1; t++) {
+            q = vq[t];
+            base = gm_splat(gap0[q]) + gm_relief4(gm_splat(roll1[q]), P, kd[0], kd[1])
+                + gm_relief4(gm_splat(roll2[q]), P + 24, kd[2], kd[3]);
+            if (phased) {
+                s = vs[t];
+                GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
+                GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
+                GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
+                GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                GM_ST(wt + i * GM_L, gm_splat(swt[s]));
+                GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (q - kb) * GM_L) : fr);
+                i++;
+            } else {
+                j = q - kb;
+                for (s = 0; s < Su; s++) {
+                    GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
+                    GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
+                    GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
+                    GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                    GM_ST(wt + i * GM_L, gm_splat(swt[s]));
+                    GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (j * Su + s) * GM_L) : fr);
+                    i++;
+                }
+            }
+        }
+        return i;
+    }
+    /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
+       position (scalar: the tail of _solve_springs / _collect_phased) */
+    static void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
+            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
+            double* pm4, double* ex4) {
+        int t, q, s, i = 0, j;
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v f, pm = zero, ex = zero, lj, fm, p;
+        gm_i pos;
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        i = 0;
+        for (t = t0; t < t1; t++) {
+            q = vq[t];
+            if (phased) {
+                f = GM_LD(F + i * GM_L);
+                GM_ST(Fw + (q - kb) * GM_L, f);
+                pos = f > zero;
+                p = gm_splat(pfac[q]) * gm_sqrt4(f);
+                pm = GM_SEL(pos & (p > pm), p, pm);
+                if (kind[q] != 0) ex = ex + GM_AND(pos, GM_LD(wt + i * GM_L) * f);
+                i++;
+            } else {
+                j = q - kb;
+                lj = zero;
+                fm = zero;
+                for (s = 0; s < Su; s++) {
+                    f = GM_LD(F + i * GM_L);
+                    GM_ST(Fw + (j * Su + s) * GM_L, f);
+                    pos = f > zero;
+                    lj = lj + GM_AND(pos, GM_LD(wt + i * GM_L) * f);
+                    fm = GM_SEL(pos & (f > fm), f, fm);
+                    i++;
+                }
+                pos = fm > zero;
+                p = gm_splat(pfac[q]) * gm_sqrt4(fm);
+                pm = GM_SEL(pos & (p > pm), p, pm);
+                if (kind[q] != 0) ex = ex + lj;
+            }
+        }
+        for (i = 0; i < GM_L; i++) {
+            pm4[i] = pm[i];
+            ex4[i] = ex[i];
+        }
+    }
     #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
         double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
         const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
@@ -220,6 +322,30 @@ cdef extern from *:
                   double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth,
                   int vlog, int vmin) noexcept nogil
     int gm_vlog_min
+    int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
+                       const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
+                       const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+                       const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
+                       double* lfl, double* ilfl, double* wt, double* F) noexcept nogil
+    void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
+                         const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
+                         double* pm4, double* ex4) noexcept nogil
+
+
+# the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
+# call over the block); gm_vlog_min: the scalar solver's rule (its results bit for bit; _lane_log)
+cdef int gm_lane_vmin = 0
+
+
+def _lane_log(str rule=None):
+    """'block' (default: the vector log for every lane) or 'scalar' (the scalar solver's rule: a lane
+    with fewer than gm_vlog_min springs takes the C library's log); test-only switch, returns the rule."""
+    global gm_lane_vmin
+    if rule is not None:
+        if rule not in ("block", "scalar"):
+            raise ValueError(f"rule must be 'block' or 'scalar', got {rule!r}")
+        gm_lane_vmin = 0 if rule == "block" else gm_vlog_min
+    return "block" if gm_lane_vmin == 0 else "scalar"
 
 
 cdef enum:
@@ -255,8 +381,11 @@ cdef struct LaneWork:
     double* lam
     double* ilam
     double* wil
-    double* Fw  # (LANES, n) warm-start loads of each lane (lane-major)
-    double* crown  # (LANES, Su)
+    double* Fw  # (n, LANES) warm-start loads of each lane ([spring][lane])
+    double* crown  # (Su, LANES)
+    double* ctmp  # (Su,) one lane's crown
+    double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
+    int kd[4]  # relief kinds tk1, rk1, tk2, rk2 (one per batch)
     double* ste  # (LANES, M) coarse STE of each lane
     double* kv  # (M,) stiffness samples (one lane at a time)
     double* hy  # (4 (M/2 + 1),)
@@ -293,6 +422,8 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.wil = gm_amalloc(nl)
     w.Fw = gm_amalloc(nl)
     w.crown = gm_amalloc((<size_t>Su) * LANES)
+    w.ctmp = gm_amalloc(Su)
+    w.P = gm_amalloc(12 * LANES)
     w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * LANES)
     w.kv = gm_amalloc(M if M > 0 else 1)
     w.hy = gm_amalloc(4 * (M // 2 + 1))
@@ -311,13 +442,13 @@ cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
     return not (w.e == NULL or w.lam0 == NULL or w.lfl == NULL or w.ilfl == NULL or w.wt == NULL
                 or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
                 or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
-                or w.hy == NULL or w.o_sh == NULL or w.o_kh == NULL)
+                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL)
 
 
 cdef void _lfree(LaneWork* w) noexcept nogil:
     free(w.e); free(w.lam0); free(w.lfl); free(w.ilfl); free(w.wt); free(w.F); free(w.fl); free(w.es)
     free(w.lam); free(w.ilam); free(w.wil); free(w.Fw); free(w.crown); free(w.ste); free(w.kv); free(w.hy)
-    free(w.o_sh); free(w.o_kh)
+    free(w.o_sh); free(w.o_kh); free(w.ctmp); free(w.P)
 
 
 cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
@@ -331,75 +462,101 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
                   double* ste, double* pmax, double* ext, long* status) noexcept nogil:
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
     scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
-    keep their warm-start loads and outputs."""
+    keep their warm-start loads and outputs. All lanes active at one position (the coarse scan):
+    the vectorised gather and collect (gm_gather_same, gm_collect_same)."""
     cdef int L = LANES, J = m.J, Su = m.Su, n = w.n
-    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1
+    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1, nv
     cdef int nvl[LANES]
     cdef int stp[LANES]
     cdef int sth[LANES]
     cdef double dl[LANES]
+    cdef double pm4[LANES]
+    cdef double ex4[LANES]
     cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
-    cdef double* Fwb
-    cdef double* cr
     cdef long st
+    cdef bint same = True
     for b in range(L):
         nvl[b] = _lane_nv(m, k[b]) if act[b] else 0
         if nvl[b] > nvmax:
             nvmax = nvl[b]
-    for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
-        i = 0
-        if act[b]:
-            Fwb = w.Fw + b * n
-            cr = w.crown + b * Su
-            if m.phased:
-                kb = k[b] * J * Su
-                for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                    q = m.vq[t]
-                    s = m.vs[t]
-                    o = i * L + b
-                    w.e[o] = _base_sep_r(m, q, &w.ds[b]) + cr[s]
-                    w.lam0[o] = m.lam0[q]
-                    w.lfl[o] = m.lfl[q]
-                    w.ilfl[o] = m.ilfl[q]
-                    w.wt[o] = m.swt[s]
-                    w.F[o] = Fwb[q - kb] if warm else Fref
-                    i = i + 1
-            else:
-                kJ = k[b] * J
-                for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                    kj = m.vq[t]
-                    j = kj - kJ
-                    base = _base_sep(m, kj, &w.ds[b])
-                    l0 = m.lam0[kj]
-                    lfl_ = m.lfl[kj]
-                    ilfl_ = m.ilfl[kj]
-                    for s in range(Su):
+        same = same and act[b] and k[b] == k[0]
+    if same:
+        kb = k[0] * J * (Su if m.phased else 1)
+        nv = gm_gather_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, m.vq, m.vs, m.gap0, m.roll1,
+                            m.roll2, m.lam0, m.lfl, m.ilfl, m.swt, w.P, w.kd, w.crown, w.Fw, warm, Fref,
+                            w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
+        if nv == 0:  # no spring in the window (not a valid mesh): one inert row, as below
+            nv = 1
+            for b in range(L):
+                w.e[b] = INFINITY
+                w.lam0[b] = 1.0
+                w.lfl[b] = 1.0
+                w.ilfl[b] = 0.0
+                w.wt[b] = 0.0
+                w.F[b] = 0.0
+        nvmax = nv
+    else:
+        for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
+            i = 0
+            if act[b]:
+                if m.phased:
+                    kb = k[b] * J * Su
+                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                        q = m.vq[t]
+                        s = m.vs[t]
                         o = i * L + b
-                        w.e[o] = base + cr[s]
-                        w.lam0[o] = l0
-                        w.lfl[o] = lfl_
-                        w.ilfl[o] = ilfl_
+                        w.e[o] = _base_sep_r(m, q, &w.ds[b]) + w.crown[s * L + b]
+                        w.lam0[o] = m.lam0[q]
+                        w.lfl[o] = m.lfl[q]
+                        w.ilfl[o] = m.ilfl[q]
                         w.wt[o] = m.swt[s]
-                        w.F[o] = Fwb[j * Su + s] if warm else Fref
+                        w.F[o] = w.Fw[(q - kb) * L + b] if warm else Fref
                         i = i + 1
-        for i in range(i, nvmax):
-            o = i * L + b
-            w.e[o] = INFINITY
-            w.lam0[o] = 1.0
-            w.lfl[o] = 1.0
-            w.ilfl[o] = 0.0
-            w.wt[o] = 0.0
-            w.F[o] = 0.0
+                else:
+                    kJ = k[b] * J
+                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                        kj = m.vq[t]
+                        j = kj - kJ
+                        base = _base_sep(m, kj, &w.ds[b])
+                        l0 = m.lam0[kj]
+                        lfl_ = m.lfl[kj]
+                        ilfl_ = m.ilfl[kj]
+                        for s in range(Su):
+                            o = i * L + b
+                            w.e[o] = base + w.crown[s * L + b]
+                            w.lam0[o] = l0
+                            w.lfl[o] = lfl_
+                            w.ilfl[o] = ilfl_
+                            w.wt[o] = m.swt[s]
+                            w.F[o] = w.Fw[(j * Su + s) * L + b] if warm else Fref
+                            i = i + 1
+            for i in range(i, nvmax):
+                o = i * L + b
+                w.e[o] = INFINITY
+                w.lam0[o] = 1.0
+                w.lfl[o] = 1.0
+                w.ilfl[o] = 0.0
+                w.wt[o] = 0.0
+                w.F[o] = 0.0
     gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
              w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
-             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_vlog_min)
+             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_lane_vmin)
+    if same:
+        gm_collect_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, J * Su, m.vq, m.pfac, m.kind, w.wt,
+                        w.F, w.Fw, pm4, ex4)
+        for b in range(L):
+            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
+            pmax[b] = pm4[b]
+            ext[b] = ex4[b] / W
+            _finish(m, dl[b], W, &ste[b], &st)
+            status[b] = st
+        return
     for b in range(L):  # collect (scalar: the tail of _solve_springs / _collect_phased)
         if not act[b]:
             continue
         st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-        Fwb = w.Fw + b * n
         for i in range(J * Su):
-            Fwb[i] = 0.0
+            w.Fw[i * L + b] = 0.0
         pm = 0.0
         ex = 0.0
         i = 0
@@ -408,7 +565,7 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
             for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
                 q = m.vq[t]
                 f = w.F[i * L + b]
-                Fwb[q - kb] = f
+                w.Fw[(q - kb) * L + b] = f
                 if f > 0.0:
                     p = m.pfac[q] * sqrt(f)
                     if p > pm:
@@ -425,7 +582,7 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
                 fm = 0.0
                 for s in range(Su):
                     f = w.F[i * L + b]
-                    Fwb[j * Su + s] = f
+                    w.Fw[(j * Su + s) * L + b] = f
                     if f > 0.0:
                         lj = lj + w.wt[i * L + b] * f
                         if f > fm:
@@ -555,11 +712,29 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
     cdef bint any_
     cdef Gold* gl
     for b in range(L):
-        _crown_to(cm, &w.ds[b], w.crown + b * cm.Su)
+        _crown_to(cm, &w.ds[b], w.ctmp)
+        for i in range(cm.Su):
+            w.crown[i * L + b] = w.ctmp[i]
+        w.P[b] = w.ds[b].ts1
+        w.P[4 + b] = w.ds[b].ta1
+        w.P[8 + b] = w.ds[b].itl1
+        w.P[12 + b] = w.ds[b].rs1
+        w.P[16 + b] = w.ds[b].rm1
+        w.P[20 + b] = w.ds[b].irl1
+        w.P[24 + b] = w.ds[b].ts2
+        w.P[28 + b] = w.ds[b].ta2
+        w.P[32 + b] = w.ds[b].itl2
+        w.P[36 + b] = w.ds[b].rs2
+        w.P[40 + b] = w.ds[b].rm2
+        w.P[44 + b] = w.ds[b].irl2
         pmax[b] = 0.0
         ext[b] = 0.0
         status[b] = 0
         act[b] = 1
+    w.kd[0] = w.ds[0].tk1
+    w.kd[1] = w.ds[0].rk1
+    w.kd[2] = w.ds[0].tk2
+    w.kd[3] = w.ds[0].rk2
     for k in range(M):
         for b in range(L):
             kk[b] = k
