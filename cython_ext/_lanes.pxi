@@ -217,7 +217,7 @@ cdef extern from *:
     }
     /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
        (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
-    static int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
+    static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
             const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
             const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
             const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
@@ -254,7 +254,7 @@ cdef extern from *:
     }
     /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
        position (scalar: the tail of _solve_springs / _collect_phased) */
-    static void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
+    static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
             const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
             double* pm4, double* ex4) {
         int t, q, s, i = 0, j;
@@ -311,6 +311,32 @@ cdef extern from *:
     #endif
     static inline void gm_hertz(GM_HERTZ_ARGS) {
         if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
+    }
+    #define GM_GATHER_ARGS int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs, \
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
+            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0, \
+            double* lfl, double* ilfl, double* wt, double* F
+    #define GM_GATHER_PASS phased, t0, t1, kb, Su, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
+            crown, Fw, warm, Fref, e, lam0, lfl, ilfl, wt, F
+    #define GM_COLLECT_ARGS int phased, int t0, int t1, int kb, int Su, int n, const int* vq, \
+            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
+            double* pm4, double* ex4
+    #define GM_COLLECT_PASS phased, t0, t1, kb, Su, n, vq, pfac, kind, wt, F, Fw, pm4, ex4
+    static int gm_gather_base(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    static void gm_collect_base(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    __attribute__((target("avx2"))) static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #else
+    static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #endif
+    static inline int gm_gather_same(GM_GATHER_ARGS) {
+        return gm_isa ? gm_gather_avx2(GM_GATHER_PASS) : gm_gather_base(GM_GATHER_PASS);
+    }
+    static inline void gm_collect_same(GM_COLLECT_ARGS) {
+        if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS); else gm_collect_base(GM_COLLECT_PASS);
     }
     """
     int gm_isa
