@@ -39,6 +39,13 @@ cdef extern from *:
     #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
     #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
     static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
+    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
+    #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
+    #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
+    #else
+    #define GM_DIRECT 0
+    #define GM_VLOG4(x) (x)
+    #endif
     static int gm_avx2_avail(void) {
     #if defined(__x86_64__) && defined(__GNUC__)
         __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
@@ -55,11 +62,28 @@ cdef extern from *:
     static inline __attribute__((always_inline)) int gm_all(gm_i m) {
         return (m[0] & m[1] & m[2] & m[3]) != 0;
     }
+    static inline __attribute__((always_inline)) int gm_none(gm_i m) {
+        return (m[0] | m[1] | m[2] | m[3]) == 0;
+    }
+    /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
+    static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
+                                                              gm_v vW, gm_v* dcold) {
+        int i;
+        gm_v ei, emin = {INFINITY, INFINITY, INFINITY, INFINITY}, lmin = {0.0, 0.0, 0.0, 0.0};
+        gm_i lt;
+        for (i = 0; i < nv; i++) {
+            ei = GM_LD(es + i * GM_L);
+            lt = ei < emin;
+            emin = GM_SEL(lt, ei, emin);
+            lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
+        }
+        *dcold = emin + vW * lmin;
+    }
     /* the Hertz linearisation of rows 0..nv-1 at loads F (scalar: _linearise / the set-up pass) */
     static inline __attribute__((always_inline)) void gm_lin_body(
             int nv, const int* nvl, int kap0, double kap, double floor_, const double* e,
             const double* lam0, const double* lfl, const double* ilfl, const double* wt, const double* F,
-            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin) {
+            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin, int direct) {
         int i, b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
         const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
@@ -76,6 +100,21 @@ cdef extern from *:
             return;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
+        if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
+            for (i = 0; i < nv; i++) {
+                f = GM_LD(F + i * GM_L);
+                m = f <= vfl;
+                f0 = GM_SEL(m, vfl, f);
+                lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
+                it = one / lt;
+                il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+                GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * f0);
+                GM_ST(ilam + i * GM_L, il);
+                GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+            }
+            return;
+        }
         if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
         if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
             for (b = 0; b < GM_L; b++) {
@@ -107,16 +146,14 @@ cdef extern from *:
         int i, it;
         const gm_v vW = {W, W, W, W}, inf = {INFINITY, INFINITY, INFINITY, INFINITY};
         const gm_v zero = {0.0, 0.0, 0.0, 0.0};
-        gm_v d = *dio, emin = inf, lmin = zero, dcold, ei, wi, s1, s2, elo, ehi, dn, nd;
+        gm_v d = *dio, emin = inf, lmin = zero, dcold = zero, ei, wi, s1, s2, elo, ehi, dn, nd;
         gm_i a, lt, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
-        for (i = 0; i < nv; i++) {  /* cold start: the first-touching spring carrying W alone */
-            ei = GM_LD(es + i * GM_L);
-            lt = ei < emin;
-            emin = GM_SEL(lt, ei, emin);
-            lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
+        int have_cold = 0;
+        if (!warm) {
+            gm_cold(nv, es, lam, vW, &dcold);
+            have_cold = 1;
+            d = GM_SEL(pd, d, dcold);
         }
-        dcold = emin + vW * lmin;
-        if (!warm) d = GM_SEL(pd, d, dcold);
         for (it = 0; it < maxit; it++) {
             s1 = zero;
             s2 = zero;
@@ -136,7 +173,11 @@ cdef extern from *:
             dn = (vW + s2) / s1;
             c1 = (dn >= d) & (it > 0 ? all : none);
             c2 = (elo < dn) & (ehi >= dn);
-            nd = GM_SEL(z, dcold, dn);  /* warm start left of every spring: restart cold */
+            if (!have_cold && !gm_none(live & z)) {  /* warm start left of every spring: restart cold */
+                gm_cold(nv, es, lam, vW, &dcold);
+                have_cold = 1;
+            }
+            nd = GM_SEL(z, dcold, dn);
             d = GM_SEL(live, nd, d);
             pd = pd | (live & ~z & (c1 | c2));
             if (gm_all(pd)) break;
@@ -150,7 +191,8 @@ cdef extern from *:
             int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
             const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
             double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
-            double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin) {
+            double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin,
+            int direct) {
         int i, it, b;
         const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
         const gm_v vtol = {htolW, htolW, htolW, htolW}, vq = {hquadW, hquadW, hquadW, hquadW};
@@ -161,7 +203,7 @@ cdef extern from *:
         gm_v d = zero, dprev = inf, diff, esi, fn, f, df;
         gm_i hd, conv = none, plc = none, live, done;
         hd = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
-        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin);
+        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct);
         for (it = 0; it < hmax; it++) {
             plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd);
             diff = zero;
@@ -186,7 +228,7 @@ cdef extern from *:
             hd = hd | (live & done);
             dprev = GM_SEL(live, diff, dprev);
             if (gm_all(hd)) break;
-            gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin);
+            gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct);
         }
         for (b = 0; b < GM_L; b++) {
             dout[b] = d[b];
@@ -303,11 +345,11 @@ cdef extern from *:
         int vlog, int vmin
     #define GM_HERTZ_PASS nv, nvl, act, kap0, kap, W, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, \
         wil, plmax, hmax, htolW, hquadW, hpredTW, dout, stp, sth, vlog, vmin
-    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
     #else
-    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS); }
+    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
     #endif
     static inline void gm_hertz(GM_HERTZ_ARGS) {
         if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
