@@ -1409,7 +1409,7 @@ def _trig(int nh, int M):
 
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
-                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, bint _lanes=True):
+                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, _lanes=None):
     """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch).
 
     ``rows`` (n, 22) in the gearmod.design_batch layout, ``kinds`` (6,), ``kargs`` (4,) =
@@ -1418,8 +1418,10 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``harmonics`` False leaves ``ste_harmonics_m``/``k_harmonics_N_per_m`` None (not computed);
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
     ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
-    ``_lanes`` False: the springs solver one design at a time (test-only: the lockstep blocks of
-    LANES designs, the default, give the same results bit for bit).
+    ``_lanes`` (test-only): the springs solver in lockstep blocks of LANES designs (True) or one
+    design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` 'avx2'),
+    else one at a time (the blocks' SSE2 build is slower than the scalar solver). Both give the same
+    results bit for bit with the same logarithms (``_lane_log('scalar')``; tests/unit/test_kernel_lanes.py).
     """
     solver = _solver_of(coarse, solver)
     _solver_of(fine, solver)  # the fine mesh must suit the same solver
@@ -1453,6 +1455,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef Work w
     cdef bint ok
     cdef double nan = np.nan
+    if _lanes is None:
+        _lanes = gm_isa == 1
     if _lanes and cm.solver == SOLVER_SPRINGS:
         _batch_lanes(&cm, &fm, rows, kinds, kargs, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0],
                      threads, _fail_alloc, ste, ppte, smax, smin, smean, kmean, pmax, ext, status, sh, kh)

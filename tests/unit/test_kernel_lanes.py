@@ -1,0 +1,140 @@
+"""The lockstep springs solver (cython_ext/_lanes.pxi): LANES designs per block, one result per lane.
+
+Every lane performs the scalar solver's operations in the same order (selects instead of branches,
++0.0 for an inactive spring, finished lanes frozen), so with the same logarithms a lane's result
+equals the scalar solver's bit for bit, whatever the other lanes of its block are. The AVX2 clone and
+the baseline (SSE2) build of the same code give the same IEEE results (no FMA contraction).
+"""
+
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gearmod._ext import load
+from gearmod.contact import ContactModel, ContactSettings
+from gearmod.helical_variant import helical_variant
+from gearmod.modifications import random_designs
+from gearmod.spec import load_case
+
+K = load("lsa_kernel")
+ROOT = Path(__file__).resolve().parents[2]
+AVX2 = K._kernel_isa() == "avx2"
+
+
+def _models():
+    sp = load_case("tractor28x43")
+    return {
+        "s15_S1": ContactModel("kahraman1997", ContactSettings(samples=15, slices=1)),
+        "s15_S10": ContactModel("tractor28x43", ContactSettings(samples=15, slices=10)),
+        "conv_S4": ContactModel("kahraman1997", ContactSettings(slices=4)),
+        "helical_conv_S8": ContactModel(helical_variant(sp, math.radians(15.0)), ContactSettings(slices=8)),
+    }
+
+
+MODELS = _models()
+
+
+def _args(m, n, seed):
+    b = random_designs(m.geo, m.pair.baseline, n, seed=seed)
+    inp = m.kernel_inputs()
+    return (inp.coarse, inp.fine, b.rows, b.kinds, *inp.args())
+
+
+def _same(a, b, where):
+    for k, v in a.items():
+        if v is None:
+            assert b[k] is None, (where, k)
+            continue
+        np.testing.assert_array_equal(v, b[k], err_msg=f"{where}: {k}")
+
+
+@pytest.fixture
+def restore():
+    isa, rule, vlog = K._kernel_isa(), K._lane_log(), K._vector_log()
+    yield
+    K._kernel_isa(isa)
+    K._lane_log(rule)
+    K._vector_log(vlog)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_lanes_equal_the_scalar_solver_bit_for_bit(name, restore):
+    # same logarithms as the scalar solver (its rule: the vector log from gm_vlog_min springs on)
+    K._lane_log("scalar")
+    m = MODELS[name]
+    args = _args(m, 37, seed=3)  # 37: a block with leftover lanes
+    lanes = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
+    scalar = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=False)
+    _same(lanes, scalar, name)
+
+
+@pytest.mark.parametrize("name", list(MODELS))
+def test_a_lane_does_not_depend_on_its_block(name, restore):
+    # the default block log: design r alone (its block padded with copies of it), at another place
+    # in a shuffled batch, and on 3 threads gives the same bits
+    m = MODELS[name]
+    args = _args(m, 13, seed=5)
+    ref = K.evaluate_batch(*args, threads=1, _lanes=True)
+    perm = np.random.default_rng(1).permutation(13)
+    shuf = K.evaluate_batch(*args[:2], np.ascontiguousarray(args[2][perm]), *args[3:], threads=3, _lanes=True)
+    for r in (0, 6, 12):
+        one = K.evaluate_batch(*args[:2], np.ascontiguousarray(args[2][r:r + 1]), *args[3:], threads=1, _lanes=True)
+        i = int(np.flatnonzero(perm == r)[0])
+        for k, v in ref.items():
+            if v is None:
+                continue
+            np.testing.assert_array_equal(one[k][0], v[r], err_msg=f"{name} {k} alone, design {r}")
+            np.testing.assert_array_equal(shuf[k][i], v[r], err_msg=f"{name} {k} shuffled, design {r}")
+
+
+@pytest.mark.skipif(not AVX2, reason="this CPU has no AVX2: only the baseline build of the lanes runs")
+@pytest.mark.parametrize("name", list(MODELS))
+def test_avx2_and_baseline_builds_agree_bit_for_bit(name, restore):
+    m = MODELS[name]
+    args = _args(m, 21, seed=7)
+    K._kernel_isa("avx2")
+    a = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
+    K._kernel_isa("baseline")
+    b = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
+    _same(a, b, name)
+
+
+def test_default_path_follows_the_isa(restore):
+    # default: lockstep blocks on AVX2, the scalar solver on the baseline ISA (same bits with the
+    # scalar log rule, so the switch is checked through the block log's last-bit differences
+    # where the vector log exists, and through the equality otherwise)
+    m = MODELS["s15_S1"]
+    args = _args(m, 9, seed=2)
+    K._kernel_isa("baseline")
+    _same(K.evaluate_batch(*args, threads=1), K.evaluate_batch(*args, threads=1, _lanes=False), "baseline")
+    if AVX2:
+        K._kernel_isa("avx2")
+        _same(K.evaluate_batch(*args, threads=1), K.evaluate_batch(*args, threads=1, _lanes=True), "avx2")
+
+
+def test_isa_switch_rejects_unknown_names(restore):
+    with pytest.raises(ValueError, match="kernel ISA must be one of"):
+        K._kernel_isa("sse9")
+    with pytest.raises(ValueError, match="rule must be"):
+        K._lane_log("fast")
+    assert K._kernel_isa("baseline") == "baseline"
+    assert K._kernel_isa("auto") == ("avx2" if AVX2 else "baseline")
+
+
+def test_bad_isa_environment_variable_is_one_clear_error():
+    code = ("from gearmod.errors import GearmodInputError\n"
+            "try:\n    from gearmod._ext import load; load('lsa_kernel')\n"
+            "except GearmodInputError as e:\n    print('ERR', e)\n")
+    env = dict(os.environ, GEARMOD_KERNEL_ISA="avx512", PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(ROOT))
+    assert out.returncode == 0, out.stderr
+    assert "ERR environment variable GEARMOD_KERNEL_ISA: 'avx512'" in out.stdout
+    env["GEARMOD_KERNEL_ISA"] = "baseline"
+    out = subprocess.run([sys.executable, "-c", "from gearmod._ext import load; print(load('lsa_kernel')._kernel_isa())"],
+                         capture_output=True, text=True, env=env, cwd=str(ROOT))
+    assert out.stdout.strip() == "baseline", out.stderr
