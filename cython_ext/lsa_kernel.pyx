@@ -21,8 +21,16 @@ Structure
   influence-matrix complementarity problem (primal active-set LCP, ``--stiffness fe``),
   and a third, ``SOLVER_FULL`` (cython_ext/_full_solver.pxi: the same LCP over the full
   (slot x slice) matrix C_full of --stiffness fe3d and --face-coupling elastic).
-  The driver calls it with B = 1 today; the interface lets a later change evaluate several
-  designs in lockstep.
+  The scalar driver calls it with B = 1; the springs solver's batch runs in lockstep blocks
+  instead (below, cython_ext/_lanes.pxi).
+- the springs solver's batch in LOCKSTEP blocks of LANES = 4 designs (``_batch_lanes``,
+  ``_design_lanes``, ``_lsolve``; cython_ext/_lanes.pxi): the same driver steps per lane (coarse
+  scan with every lane at the same position, statistics, each lane's own golden-section searches at
+  its own fine positions, harmonics), work arrays [spring][lane], the Newton iterations as selects on
+  GCC vector extensions, finished lanes frozen. A lane's result equals the scalar driver's bit for
+  bit given the same logarithms, so it does not depend on the other designs of its block or on the
+  thread count. Used where the CPU has AVX2 (runtime dispatch, ``_kernel_isa``); elsewhere the
+  scalar driver (``_design_batch``) runs.
 
 Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one rule:
 
@@ -42,6 +50,12 @@ Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one
   with a NULL pointer). The flags' values come from gearmod.status.
 
 Speed (studies/benchmarks/bench_kernel.py):
+
+- lockstep blocks of 4 designs (above): the kernel is instruction-bound, so the gain comes from
+  doing four designs per instruction (AVX2: 4 doubles per operation; the code is compiled a second
+  time for AVX2 through a ``target`` attribute, without FMA, so no contraction and IEEE results equal
+  to the baseline build's; no -march flag). Their Hertz logarithms are one vector-log call over the
+  block (``_lane_log``; the scalar rule below gives the scalar driver's bits);
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
 - the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a

@@ -20,7 +20,8 @@ PPTE objective's cost before and after; the headline, issue-13 targets (a) >= 2,
 the largest relative difference of the outputs (the new kernel's logarithms may come from the
 AVX2 vector log, lsa_kernel ``_vector_log``: last-bit differences; 0 otherwise).
 With ``--instructions`` the instructions per design of both kernels' batch loops (the OpenMP
-body ``evaluate_batch._omp_fn.0``) with and without harmonics are counted by callgrind
+bodies ``evaluate_batch._omp_fn.0`` and, for the lockstep springs solver, ``_batch_lanes._omp_fn.0``)
+with and without harmonics are counted by callgrind
 (deterministic; valgrind needed, ~1 min per setting) on ``--cg-designs`` designs of
 tractor28x43 (the libm/libmvec logarithms they call included).
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
@@ -143,7 +144,8 @@ def main(argv=None):
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
-    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}")
+    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}; "
+          f"lockstep ISA: {_isa(new)} (GEARMOD_KERNEL_ISA)")
     print(f"{'setting':28s} {'case':14s} {'new/s':>9s} {'main/s':>9s} {'ppte':>6s} {'harm':>6s} {'noharm':>6s}"
           f" {'max rel':>8s}" + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
     records = []
@@ -177,7 +179,8 @@ def main(argv=None):
                    "former_designs_per_s": n / med["main_h"], "former_without_harmonics_designs_per_s": n / med["main"],
                    "ratio_new_over_former": ratio["ppte"], "ratio_with_harmonics": ratio["harm"],
                    "ratio_without_harmonics": ratio["noharm"], "max_rel_diff": rel,
-                   "status_identical": same_status, "former_commit": commit, "vector_log": bool(new._vector_log())}
+                   "status_identical": same_status, "former_commit": commit, "vector_log": bool(new._vector_log()),
+                   "kernel_isa": _isa(new)}
             line = (f"{LABELS[key]:28s} {case:14s} {n / med['new']:9.0f} {n / med['main_h']:9.0f} "
                     f"{ratio['ppte']:6.3f} {ratio['harm']:6.3f} {ratio['noharm']:6.3f} {rel:8.1e}")
             if a.twin:
@@ -215,6 +218,11 @@ def main(argv=None):
     print(f"wrote {a.out}")
 
 
+def _isa(kernel) -> str:
+    """The lockstep solver's instruction set ('avx2' | 'baseline'; 'none' before it existed)."""
+    return kernel._kernel_isa() if hasattr(kernel, "_kernel_isa") else "none"
+
+
 def _cg_child(key: str, n: int, harmonics: bool, ref: str):
     """Under callgrind: one call of each kernel on n designs of tractor28x43 at setting ``key``."""
     new = load("lsa_kernel")
@@ -238,15 +246,17 @@ def _instructions(key: str, n: int, ref: str) -> dict:
             out = Path(tmp) / "cg.out"
             env = dict(os.environ, PYTHONPATH=str(ROOT))
             subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                            "--toggle-collect=*evaluate_batch._omp_fn.0", sys.executable, __file__,
+                            "--toggle-collect=*evaluate_batch._omp_fn.0", "--toggle-collect=*_batch_lanes._omp_fn.0",
+                            sys.executable, __file__,
                             "--cg-child", key, str(n), "1" if harm else "0", "--baseline-ref", ref],
                            check=True, capture_output=True, env=env, cwd=str(ROOT))
             ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
                                  capture_output=True, text=True).stdout
-        for line in ann.splitlines():
-            if "evaluate_batch._omp_fn.0" in line:
+        for line in ann.splitlines():  # a kernel's batch loop: its evaluate_batch body + its lockstep body
+            if "evaluate_batch._omp_fn.0" in line or "_batch_lanes._omp_fn.0" in line:
                 ir = float(line.split()[0].replace(",", ""))
-                got[("main" if "lsa_kernel_base" in line else "new") + ("_h" if harm else "")] = ir / n
+                k = ("main" if "lsa_kernel_base" in line else "new") + ("_h" if harm else "")
+                got[k] = got.get(k, 0.0) + ir / n
     return got
 
 
