@@ -36,6 +36,7 @@ cdef extern from *:
     typedef long long gm_i __attribute__((vector_size(32)));
     #define GM_LD(p) (*(const gm_v*)(p))
     #define GM_ST(p, v) (*(gm_v*)(p) = (v))
+    #define GM_V4(x) ((gm_v){(x), (x), (x), (x)})
     #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
     #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
     static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
@@ -294,6 +295,60 @@ cdef extern from *:
         }
         return i;
     }
+    /* the springs of four lanes at their own positions of a spur (not phased) mesh (golden-section
+       refinement; scalar: the set-up loop of _solve_springs): lane b's nsl[b] window slots from entry
+       t0[b] (nsl[b] = 0: lane not active), Su rows per slot, inert rows (separation +inf, weight 0,
+       inverse compliance 0, load 0) after a lane's last slot. Returns the row count. */
+    static inline __attribute__((always_inline)) int gm_gather_spur_body(const int* t0, const int* nsl,
+            const int* kb, int Su, const int* vq, const double* gap0, const double* roll1,
+            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
+            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+            double* F) {
+        int t, s, b, q, i, nt = 0, jb[GM_L];
+        const gm_v inf = GM_V4(INFINITY), one = GM_V4(1.0), fr = GM_V4(Fref);
+        gm_v g0, r1, r2, l0, lf, il, base, f;
+        gm_i in;
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        if (nt == 0) {  /* no lane active: one inert row */
+            GM_ST(e, inf); GM_ST(lam0, one); GM_ST(lfl, one); GM_ST(ilfl, GM_V4(0.0));
+            GM_ST(wt, GM_V4(0.0)); GM_ST(F, GM_V4(0.0));
+            return 1;
+        }
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                jb[b] = (q - kb[b]) * Su;
+                g0[b] = gap0[q];
+                r1[b] = roll1[q];
+                r2[b] = roll2[q];
+                l0[b] = lam0m[q];
+                lf[b] = lflm[q];
+                il[b] = ilflm[q];
+            }
+            base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
+            l0 = GM_SEL(in, l0, one);
+            lf = GM_SEL(in, lf, one);
+            il = GM_AND(in, il);
+            for (s = 0; s < Su; s++) {
+                i = (t * Su + s) * GM_L;
+                GM_ST(e + i, GM_SEL(in, base + GM_LD(crown + s * GM_L), inf));
+                GM_ST(lam0 + i, l0);
+                GM_ST(lfl + i, lf);
+                GM_ST(ilfl + i, il);
+                GM_ST(wt + i, GM_AND(in, GM_V4(swt[s])));
+                if (warm) {
+                    for (b = 0; b < GM_L; b++) f[b] = in[b] ? Fw[(jb[b] + s) * GM_L + b] : 0.0;
+                } else {
+                    f = GM_AND(in, fr);
+                }
+                GM_ST(F + i, f);
+            }
+        }
+        return nt * Su;
+    }
     /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
@@ -380,6 +435,22 @@ cdef extern from *:
     static inline void gm_collect_same(GM_COLLECT_ARGS) {
         if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS); else gm_collect_base(GM_COLLECT_PASS);
     }
+    #define GM_GSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, const int* vq, \
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
+            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
+            double* ilfl, double* wt, double* F
+    #define GM_GSPUR_PASS t0, nsl, kb, Su, vq, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
+            crown, Fw, Fref, warm, e, lam0, lfl, ilfl, wt, F
+    static int gm_gspur_base(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #else
+    static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #endif
+    static inline int gm_gather_spur(GM_GSPUR_ARGS) {
+        return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
+    }
     """
     int gm_isa
     int gm_avx2_avail() nogil
@@ -395,6 +466,12 @@ cdef extern from *:
                        const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
                        const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
                        double* lfl, double* ilfl, double* wt, double* F) noexcept nogil
+    int gm_gather_spur(const int* t0, const int* nsl, const int* kb, int Su, const int* vq,
+                       const double* gap0, const double* roll1, const double* roll2,
+                       const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
+                       const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
+                       int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+                       double* F) noexcept nogil
     void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
                          const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
                          double* pm4, double* ex4) noexcept nogil
@@ -540,6 +617,9 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
     cdef double dl[LANES]
     cdef double pm4[LANES]
     cdef double ex4[LANES]
+    cdef int t0[LANES]
+    cdef int nsl[LANES]
+    cdef int kbl[LANES]
     cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
     cdef long st
     cdef bint same = True
@@ -563,6 +643,13 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
                 w.wt[b] = 0.0
                 w.F[b] = 0.0
         nvmax = nv
+    elif not m.phased:  # spur, lanes at their own positions: slot by slot, vectorised
+        for b in range(L):
+            t0[b] = m.voff[k[b]] if act[b] else 0
+            nsl[b] = nvl[b] // Su
+            kbl[b] = k[b] * J
+        nvmax = gm_gather_spur(t0, nsl, kbl, Su, m.vq, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl, m.swt,
+                               w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
     else:
         for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
             i = 0
