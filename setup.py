@@ -1,7 +1,9 @@
 """Build of gearmod's compiled kernel.
 
 Metadata lives in pyproject.toml; this file only declares the Cython extensions
-(cython_ext/lsa_kernel.pyx -> gearmod._ext.lsa_kernel, both solvers; cython_ext/problem_path.pyx ->
+(cython_ext/lsa_kernel.pyx -> gearmod._ext.lsa_kernel, all solvers; it includes cython_ext/_full_solver.pxi and
+cython_ext/_lanes.pxi, the lockstep springs solver whose AVX2 clone is a target attribute chosen at run time, no
+-march flag; cython_ext/problem_path.pyx ->
 gearmod._ext.problem_path, the problems' per-call decode and checks). A failed compilation fails the build: there is
 no silent pure-Python fallback in production (the NumPy twin is a test oracle).
 """

@@ -54,11 +54,22 @@ cdef extern from *:
         return 0;
     #endif
     }
-    static double* gm_amalloc(size_t n) {  /* 32-byte aligned doubles (vector loads) */
+    static double* gm_amalloc(size_t n) {  /* 32-byte aligned doubles (vector loads); gm_afree */
         void* p = NULL;
         if (n == 0) n = 1;
+    #ifdef _WIN32
+        p = _aligned_malloc(n * sizeof(double), 32);
+    #else
         if (posix_memalign(&p, 32, n * sizeof(double)) != 0) return NULL;
+    #endif
         return (double*)p;
+    }
+    static void gm_afree(void* p) {
+    #ifdef _WIN32
+        _aligned_free(p);
+    #else
+        free(p);
+    #endif
     }
     static inline __attribute__((always_inline)) int gm_all(gm_i m) {
         return (m[0] & m[1] & m[2] & m[3]) != 0;
@@ -455,6 +466,7 @@ cdef extern from *:
     int gm_isa
     int gm_avx2_avail() nogil
     double* gm_amalloc(size_t n) noexcept nogil
+    void gm_afree(void* p) noexcept nogil
     void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
                   const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
                   double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
@@ -575,7 +587,7 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
     w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
     if fail:
-        free(w.Fw)
+        gm_afree(w.Fw)
         w.Fw = NULL
     if w.fl != NULL:
         for i in range(n * LANES):
@@ -591,9 +603,10 @@ cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
 
 
 cdef void _lfree(LaneWork* w) noexcept nogil:
-    free(w.e); free(w.lam0); free(w.lfl); free(w.ilfl); free(w.wt); free(w.F); free(w.fl); free(w.es)
-    free(w.lam); free(w.ilam); free(w.wil); free(w.Fw); free(w.crown); free(w.ste); free(w.kv); free(w.hy)
-    free(w.o_sh); free(w.o_kh); free(w.ctmp); free(w.P)
+    gm_afree(w.e); gm_afree(w.lam0); gm_afree(w.lfl); gm_afree(w.ilfl); gm_afree(w.wt); gm_afree(w.F)
+    gm_afree(w.fl); gm_afree(w.es); gm_afree(w.lam); gm_afree(w.ilam); gm_afree(w.wil); gm_afree(w.Fw)
+    gm_afree(w.crown); gm_afree(w.ste); gm_afree(w.kv); gm_afree(w.hy); gm_afree(w.o_sh); gm_afree(w.o_kh)
+    gm_afree(w.ctmp); gm_afree(w.P)
 
 
 cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:

@@ -252,11 +252,16 @@ def _instructions(key: str, n: int, ref: str) -> dict:
                            check=True, capture_output=True, env=env, cwd=str(ROOT))
             ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
                                  capture_output=True, text=True).stdout
+        seen = {}  # (kernel, function) -> inclusive Ir (callgrind_annotate may list a function twice)
         for line in ann.splitlines():  # a kernel's batch loop: its evaluate_batch body + its lockstep body
-            if "evaluate_batch._omp_fn.0" in line or "_batch_lanes._omp_fn.0" in line:
-                ir = float(line.split()[0].replace(",", ""))
-                k = ("main" if "lsa_kernel_base" in line else "new") + ("_h" if harm else "")
-                got[k] = got.get(k, 0.0) + ir / n
+            for fn in ("evaluate_batch._omp_fn.0", "_batch_lanes._omp_fn.0"):
+                if fn in line:
+                    kern = "main" if "lsa_kernel_base" in line else "new"
+                    ir = float(line.split()[0].replace(",", ""))
+                    seen[(kern, fn)] = max(seen.get((kern, fn), 0.0), ir)
+        for (kern, _), ir in seen.items():
+            k = kern + ("_h" if harm else "")
+            got[k] = got.get(k, 0.0) + ir / n
     return got
 
 
