@@ -135,6 +135,6 @@ def test_bad_isa_environment_variable_is_one_clear_error():
     assert out.returncode == 0, out.stderr
     assert "ERR environment variable GEARMOD_KERNEL_ISA: 'avx512'" in out.stdout
     env["GEARMOD_KERNEL_ISA"] = "baseline"
-    out = subprocess.run([sys.executable, "-c", "from gearmod._ext import load; print(load('lsa_kernel')._kernel_isa())"],
-                         capture_output=True, text=True, env=env, cwd=str(ROOT))
+    code = "from gearmod._ext import load; print(load('lsa_kernel')._kernel_isa())"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(ROOT))
     assert out.stdout.strip() == "baseline", out.stderr
