@@ -1,6 +1,6 @@
 """Benchmark: the compiled contact engine against main's kernel (built from git) in the same run.
 
-main's kernel (``cython_ext/lsa_kernel.pyx``, and ``_lsa_common.pxi`` where it exists, at
+main's kernel (``cython_ext/lsa_kernel.pyx`` and the ``.pxi`` files it includes, at
 ``--baseline-ref``, default cbe0ba7, main before issue 13) is extracted with ``git show``,
 compiled once with the same flags as setup.py into a cache folder under the system temp
 directory (``lsa_kernel_base``, ~30 s the first time; without libmvec, so a baseline that has the
@@ -86,12 +86,15 @@ def baseline_kernel(ref: str):
     d = Path(tempfile.gettempdir()) / f"gearmod_bench_base_{commit}"
     if not list(d.glob("lsa_kernel_base*.so")):
         d.mkdir(parents=True, exist_ok=True)
-        for src, dst in (("cython_ext/lsa_kernel.pyx", "lsa_kernel_base.pyx"),
-                         ("cython_ext/_lsa_common.pxi", "_lsa_common.pxi")):
+        names = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", commit, "cython_ext/"],
+                               check=True, capture_output=True, text=True).stdout.split()
+        # the kernel and every file it includes (_lsa_common.pxi before the kernels were unified,
+        # _full_solver.pxi, _lanes.pxi since)
+        for src in ["cython_ext/lsa_kernel.pyx"] + [x for x in names if x.endswith(".pxi")]:
+            dst = "lsa_kernel_base.pyx" if src.endswith("lsa_kernel.pyx") else Path(src).name
             got = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:{src}"],
-                                 capture_output=True, text=True)
-            if got.returncode == 0:  # _lsa_common.pxi exists only before the kernels were unified
-                (d / dst).write_text(got.stdout)
+                                 check=True, capture_output=True, text=True)
+            (d / dst).write_text(got.stdout)
         (d / "setup_base.py").write_text(_SETUP)
         print(f"compiling the former kernel at {commit} in {d} ...", flush=True)
         subprocess.run([sys.executable, "setup_base.py"], cwd=d, check=True, capture_output=True)
