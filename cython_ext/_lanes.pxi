@@ -80,7 +80,7 @@ cdef extern from *:
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
                                                               gm_v vW, gm_v* dcold) {
-        int i;
+        long i;
         gm_v ei, emin = {INFINITY, INFINITY, INFINITY, INFINITY}, lmin = {0.0, 0.0, 0.0, 0.0};
         gm_i lt;
         for (i = 0; i < nv; i++) {
@@ -92,15 +92,19 @@ cdef extern from *:
         *dcold = emin + vW * lmin;
     }
     /* the Hertz linearisation of rows 0..nv-1 at loads F (scalar: _linearise / the set-up pass) */
-    static inline __attribute__((always_inline)) void gm_lin_body(
+    static inline __attribute__((always_inline)) int gm_lin_body(
             int nv, const int* nvl, int kap0, double kap, double floor_, const double* e,
             const double* lam0, const double* lfl, const double* ilfl, const double* wt, const double* F,
-            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin, int direct) {
-        int i, b, vec_all = 1;
+            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin, int direct,
+            int fuse, gm_v d, gm_v* acc) {
+        /* fuse: also the sums of the next PL Newton's first pass at d (acc: s1, s2, elo, ehi; the same
+           operations in the same row order as gm_pl_body's pass); returns 1 when they were taken */
+        long i;
+        int b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
         const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
-        gm_v f, f0, lt, it, il;
-        gm_i m;
+        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = GM_V4(-INFINITY), ehi = GM_V4(INFINITY);
+        gm_i m, a;
         if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
             for (i = 0; i < nv; i++) {
                 il = GM_LD(ilfl + i * GM_L);
@@ -109,7 +113,7 @@ cdef extern from *:
                 GM_ST(ilam + i * GM_L, il);
                 GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
             }
-            return;
+            return 0;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
         if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
@@ -121,11 +125,26 @@ cdef extern from *:
                 it = one / lt;
                 il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
                 GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
-                GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * f0);
+                ei = GM_LD(e + i * GM_L) + vk * f0;
+                wi = GM_LD(wt + i * GM_L) * il;
+                GM_ST(es + i * GM_L, ei);
                 GM_ST(ilam + i * GM_L, il);
-                GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+                GM_ST(wil + i * GM_L, wi);
+                if (fuse) {
+                    a = ei < d;
+                    s1 = s1 + GM_AND(a, wi);
+                    s2 = s2 + GM_AND(a, ei * wi);
+                    elo = GM_SEL(a & (ei > elo), ei, elo);
+                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+                }
             }
-            return;
+            if (fuse) {
+                acc[0] = s1;
+                acc[1] = s2;
+                acc[2] = elo;
+                acc[3] = ehi;
+            }
+            return fuse;
         }
         if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
         if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
@@ -149,13 +168,16 @@ cdef extern from *:
             GM_ST(ilam + i * GM_L, il);
             GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
         }
+        return 0;
     }
     /* the piecewise-linear Newton of every live lane (scalar: _pl_solve); returns the lanes that
        ran out of maxit passes */
     static inline __attribute__((always_inline)) gm_i gm_pl_body(
             int nv, const double* es, const double* lam, const double* wil, double W, gm_v* dio,
-            int warm, int maxit, gm_i pd) {
-        int i, it;
+            int warm, int maxit, gm_i pd, const gm_v* pre) {
+        /* pre: the first pass's sums at d, taken by gm_lin_body (NULL: none) */
+        long i;
+        int it;
         const gm_v vW = {W, W, W, W}, inf = {INFINITY, INFINITY, INFINITY, INFINITY};
         const gm_v zero = {0.0, 0.0, 0.0, 0.0};
         gm_v d = *dio, emin = inf, lmin = zero, dcold = zero, ei, wi, s1, s2, elo, ehi, dn, nd;
@@ -167,6 +189,12 @@ cdef extern from *:
             d = GM_SEL(pd, d, dcold);
         }
         for (it = 0; it < maxit; it++) {
+            if (it == 0 && pre) {
+                s1 = pre[0];
+                s2 = pre[1];
+                elo = pre[2];
+                ehi = pre[3];
+            } else {
             s1 = zero;
             s2 = zero;
             elo = -inf;
@@ -179,6 +207,7 @@ cdef extern from *:
                 s2 = s2 + GM_AND(a, ei * wi);
                 elo = GM_SEL(a & (ei > elo), ei, elo);
                 ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+            }
             }
             live = ~pd;
             z = s1 == zero;
@@ -205,7 +234,8 @@ cdef extern from *:
             double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
             double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin,
             int direct) {
-        int i, it, b;
+        long i;
+        int it, b;
         const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
         const gm_v vtol = {htolW, htolW, htolW, htolW}, vq = {hquadW, hquadW, hquadW, hquadW};
         const gm_v vp = {hpredTW, hpredTW, hpredTW, hpredTW};
@@ -215,9 +245,12 @@ cdef extern from *:
         gm_v d = zero, dprev = inf, diff, esi, fn, f, df;
         gm_i hd, conv = none, plc = none, live, done;
         hd = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
-        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct);
+        gm_v acc[4];
+        int fused = 0;
+        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct,
+                    0, d, acc);
         for (it = 0; it < hmax; it++) {
-            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd);
+            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL);
             diff = zero;
             for (i = 0; i < nv; i++) {
                 esi = GM_LD(es + i * GM_L);
@@ -240,7 +273,8 @@ cdef extern from *:
             hd = hd | (live & done);
             dprev = GM_SEL(live, diff, dprev);
             if (gm_all(hd)) break;
-            gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct);
+            fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog,
+                                vmin, direct, 1, d, acc);
         }
         for (b = 0; b < GM_L; b++) {
             dout[b] = d[b];
