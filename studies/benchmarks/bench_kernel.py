@@ -1,6 +1,6 @@
 """Benchmark: the compiled contact engine against main's kernel (built from git) in the same run.
 
-main's kernel (``cython_ext/lsa_kernel.pyx``, and ``_lsa_common.pxi`` where it exists, at
+main's kernel (``cython_ext/lsa_kernel.pyx`` and the ``.pxi`` files it includes, at
 ``--baseline-ref``, default cbe0ba7, main before issue 13) is extracted with ``git show``,
 compiled once with the same flags as setup.py into a cache folder under the system temp
 directory (``lsa_kernel_base``, ~30 s the first time; without libmvec, so a baseline that has the
@@ -20,7 +20,8 @@ PPTE objective's cost before and after; the headline, issue-13 targets (a) >= 2,
 the largest relative difference of the outputs (the new kernel's logarithms may come from the
 AVX2 vector log, lsa_kernel ``_vector_log``: last-bit differences; 0 otherwise).
 With ``--instructions`` the instructions per design of both kernels' batch loops (the OpenMP
-body ``evaluate_batch._omp_fn.0``) with and without harmonics are counted by callgrind
+bodies ``evaluate_batch._omp_fn.0`` and, for the lockstep springs solver, ``_batch_lanes._omp_fn.0``)
+with and without harmonics are counted by callgrind
 (deterministic; valgrind needed, ~1 min per setting) on ``--cg-designs`` designs of
 tractor28x43 (the libm/libmvec logarithms they call included).
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
@@ -85,12 +86,15 @@ def baseline_kernel(ref: str):
     d = Path(tempfile.gettempdir()) / f"gearmod_bench_base_{commit}"
     if not list(d.glob("lsa_kernel_base*.so")):
         d.mkdir(parents=True, exist_ok=True)
-        for src, dst in (("cython_ext/lsa_kernel.pyx", "lsa_kernel_base.pyx"),
-                         ("cython_ext/_lsa_common.pxi", "_lsa_common.pxi")):
+        names = subprocess.run(["git", "-C", str(ROOT), "ls-tree", "--name-only", commit, "cython_ext/"],
+                               check=True, capture_output=True, text=True).stdout.split()
+        # the kernel and every file it includes (_lsa_common.pxi before the kernels were unified,
+        # _full_solver.pxi, _lanes.pxi since)
+        for src in ["cython_ext/lsa_kernel.pyx"] + [x for x in names if x.endswith(".pxi")]:
+            dst = "lsa_kernel_base.pyx" if src.endswith("lsa_kernel.pyx") else Path(src).name
             got = subprocess.run(["git", "-C", str(ROOT), "show", f"{commit}:{src}"],
-                                 capture_output=True, text=True)
-            if got.returncode == 0:  # _lsa_common.pxi exists only before the kernels were unified
-                (d / dst).write_text(got.stdout)
+                                 check=True, capture_output=True, text=True)
+            (d / dst).write_text(got.stdout)
         (d / "setup_base.py").write_text(_SETUP)
         print(f"compiling the former kernel at {commit} in {d} ...", flush=True)
         subprocess.run([sys.executable, "setup_base.py"], cwd=d, check=True, capture_output=True)
@@ -143,7 +147,8 @@ def main(argv=None):
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
-    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}")
+    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}; "
+          f"lockstep ISA: {_isa(new)} (GEARMOD_KERNEL_ISA)")
     print(f"{'setting':28s} {'case':14s} {'new/s':>9s} {'main/s':>9s} {'ppte':>6s} {'harm':>6s} {'noharm':>6s}"
           f" {'max rel':>8s}" + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))
     records = []
@@ -177,7 +182,8 @@ def main(argv=None):
                    "former_designs_per_s": n / med["main_h"], "former_without_harmonics_designs_per_s": n / med["main"],
                    "ratio_new_over_former": ratio["ppte"], "ratio_with_harmonics": ratio["harm"],
                    "ratio_without_harmonics": ratio["noharm"], "max_rel_diff": rel,
-                   "status_identical": same_status, "former_commit": commit, "vector_log": bool(new._vector_log())}
+                   "status_identical": same_status, "former_commit": commit, "vector_log": bool(new._vector_log()),
+                   "kernel_isa": _isa(new)}
             line = (f"{LABELS[key]:28s} {case:14s} {n / med['new']:9.0f} {n / med['main_h']:9.0f} "
                     f"{ratio['ppte']:6.3f} {ratio['harm']:6.3f} {ratio['noharm']:6.3f} {rel:8.1e}")
             if a.twin:
@@ -215,6 +221,11 @@ def main(argv=None):
     print(f"wrote {a.out}")
 
 
+def _isa(kernel) -> str:
+    """The lockstep solver's instruction set ('avx2' | 'baseline'; 'none' before it existed)."""
+    return kernel._kernel_isa() if hasattr(kernel, "_kernel_isa") else "none"
+
+
 def _cg_child(key: str, n: int, harmonics: bool, ref: str):
     """Under callgrind: one call of each kernel on n designs of tractor28x43 at setting ``key``."""
     new = load("lsa_kernel")
@@ -238,15 +249,22 @@ def _instructions(key: str, n: int, ref: str) -> dict:
             out = Path(tmp) / "cg.out"
             env = dict(os.environ, PYTHONPATH=str(ROOT))
             subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                            "--toggle-collect=*evaluate_batch._omp_fn.0", sys.executable, __file__,
+                            "--toggle-collect=*evaluate_batch._omp_fn.0", "--toggle-collect=*_batch_lanes._omp_fn.0",
+                            sys.executable, __file__,
                             "--cg-child", key, str(n), "1" if harm else "0", "--baseline-ref", ref],
                            check=True, capture_output=True, env=env, cwd=str(ROOT))
             ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
                                  capture_output=True, text=True).stdout
-        for line in ann.splitlines():
-            if "evaluate_batch._omp_fn.0" in line:
-                ir = float(line.split()[0].replace(",", ""))
-                got[("main" if "lsa_kernel_base" in line else "new") + ("_h" if harm else "")] = ir / n
+        seen = {}  # (kernel, function) -> inclusive Ir (callgrind_annotate may list a function twice)
+        for line in ann.splitlines():  # a kernel's batch loop: its evaluate_batch body + its lockstep body
+            for fn in ("evaluate_batch._omp_fn.0", "_batch_lanes._omp_fn.0"):
+                if fn in line:
+                    kern = "main" if "lsa_kernel_base" in line else "new"
+                    ir = float(line.split()[0].replace(",", ""))
+                    seen[(kern, fn)] = max(seen.get((kern, fn), 0.0), ir)
+        for (kern, _), ir in seen.items():
+            k = kern + ("_h" if harm else "")
+            got[k] = got.get(k, 0.0) + ir / n
     return got
 
 

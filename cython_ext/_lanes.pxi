@@ -1,0 +1,1140 @@
+# Included by cython_ext/lsa_kernel.pyx (textually: it uses the kernel's Mesh, Design, _base_sep,
+# _base_sep_r, _crown, _finish, _topk and constants).
+#
+# Lockstep springs solver: LANES designs solved together (issue 13: the kernel is instruction-bound,
+# one design's Newton chain gives the CPU nothing to overlap; several designs per instruction do).
+#
+# Work arrays are structure-of-arrays [spring][lane] (index i * LANES + b). Every lane performs the
+# operations of the scalar solver (_solve_springs, _pl_solve, _linearise) in the same order: the
+# conditional updates are selects (a lane whose spring is inactive adds +0.0, which leaves a sum
+# unchanged bit for bit), a lane that has finished is frozen (its loads and its iterate d are no
+# longer written). So each lane's result equals the scalar solver's bit for bit, whatever the other
+# lanes of its block are (tests/unit/test_kernel_lanes.py), and so does not depend on the block
+# composition or the thread count.
+#
+# The arithmetic is written with GCC vector extensions (4 doubles): in the baseline build they are
+# two SSE2 operations each; ``gm_hertz_avx2`` is the same code compiled for AVX2 (target attribute,
+# no FMA: no contraction, IEEE results equal to the baseline's), chosen at run time where the CPU
+# has AVX2 (``gm_isa``; GEARMOD_KERNEL_ISA=baseline|avx2 overrides it, _kernel_isa() for tests).
+#
+# Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
+# vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
+# fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
+# solver's.
+#
+# Converged mode: each lane runs its own golden-section state machine (the scalar _golden's sequence
+# of fine indices and cache rule); lanes at different fine positions are gathered into one block
+# padded to the block's largest spring count with inert springs (separation +inf, weight 0, inverse
+# compliance 0, load 0: never active, contributing +0.0 to every sum).
+
+cdef extern from *:
+    """
+    #include <math.h>
+    #include <stdlib.h>
+    #define GM_L 4
+    typedef double gm_v __attribute__((vector_size(32)));
+    typedef long long gm_i __attribute__((vector_size(32)));
+    #define GM_LD(p) (*(const gm_v*)(p))
+    #define GM_ST(p, v) (*(gm_v*)(p) = (v))
+    #define GM_V4(x) ((gm_v){(x), (x), (x), (x)})
+    #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
+    #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
+    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
+    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
+    #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
+    #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
+    #else
+    #define GM_DIRECT 0
+    #define GM_VLOG4(x) (x)
+    #endif
+    static int gm_avx2_avail(void) {
+    #if defined(__x86_64__) && defined(__GNUC__)
+        __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
+    #else
+        return 0;
+    #endif
+    }
+    static double* gm_amalloc(size_t n) {  /* 32-byte aligned doubles (vector loads); gm_afree */
+        void* p = NULL;
+        if (n == 0) n = 1;
+    #ifdef _WIN32
+        p = _aligned_malloc(n * sizeof(double), 32);
+    #else
+        if (posix_memalign(&p, 32, n * sizeof(double)) != 0) return NULL;
+    #endif
+        return (double*)p;
+    }
+    static void gm_afree(void* p) {
+    #ifdef _WIN32
+        _aligned_free(p);
+    #else
+        free(p);
+    #endif
+    }
+    static inline __attribute__((always_inline)) int gm_all(gm_i m) {
+        return (m[0] & m[1] & m[2] & m[3]) != 0;
+    }
+    static inline __attribute__((always_inline)) int gm_none(gm_i m) {
+        return (m[0] | m[1] | m[2] | m[3]) == 0;
+    }
+    /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
+    static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
+                                                              gm_v vW, gm_v* dcold) {
+        long i;
+        gm_v ei, emin = {INFINITY, INFINITY, INFINITY, INFINITY}, lmin = {0.0, 0.0, 0.0, 0.0};
+        gm_i lt;
+        for (i = 0; i < nv; i++) {
+            ei = GM_LD(es + i * GM_L);
+            lt = ei < emin;
+            emin = GM_SEL(lt, ei, emin);
+            lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
+        }
+        *dcold = emin + vW * lmin;
+    }
+    /* the Hertz linearisation of rows 0..nv-1 at loads F (scalar: _linearise / the set-up pass) */
+    static inline __attribute__((always_inline)) int gm_lin_body(
+            int nv, const int* nvl, int kap0, double kap, double floor_, const double* e,
+            const double* lam0, const double* lfl, const double* ilfl, const double* wt, const double* F,
+            double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin, int direct,
+            int fuse, gm_v d, gm_v* acc) {
+        /* fuse: also the sums of the next PL Newton's first pass at d (acc: s1, s2, elo, ehi; the same
+           operations in the same row order as gm_pl_body's pass); returns 1 when they were taken */
+        long i;
+        int b, vec_all = 1;
+        const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
+        const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = GM_V4(-INFINITY), ehi = GM_V4(INFINITY);
+        gm_i m, a;
+        if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
+            for (i = 0; i < nv; i++) {
+                il = GM_LD(ilfl + i * GM_L);
+                GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * zero);
+                GM_ST(lam + i * GM_L, GM_LD(lam0 + i * GM_L));
+                GM_ST(ilam + i * GM_L, il);
+                GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+            }
+            return 0;
+        }
+        for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
+        if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
+            for (i = 0; i < nv; i++) {
+                f = GM_LD(F + i * GM_L);
+                m = f <= vfl;
+                f0 = GM_SEL(m, vfl, f);
+                lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
+                it = one / lt;
+                il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+                GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                ei = GM_LD(e + i * GM_L) + vk * f0;
+                wi = GM_LD(wt + i * GM_L) * il;
+                GM_ST(es + i * GM_L, ei);
+                GM_ST(ilam + i * GM_L, il);
+                GM_ST(wil + i * GM_L, wi);
+                if (fuse) {
+                    a = ei < d;
+                    s1 = s1 + GM_AND(a, wi);
+                    s2 = s2 + GM_AND(a, ei * wi);
+                    elo = GM_SEL(a & (ei > elo), ei, elo);
+                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+                }
+            }
+            if (fuse) {
+                acc[0] = s1;
+                acc[1] = s2;
+                acc[2] = elo;
+                acc[3] = ehi;
+            }
+            return fuse;
+        }
+        if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
+        if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
+            for (b = 0; b < GM_L; b++) {
+                if (vlog && nvl[b] >= vmin) continue;
+                for (i = 0; i < nvl[b]; i++) {
+                    double x = F[i * GM_L + b];
+                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : log(x);
+                }
+            }
+        }
+        for (i = 0; i < nv; i++) {
+            f = GM_LD(F + i * GM_L);
+            m = f <= vfl;
+            f0 = GM_SEL(m, vfl, f);
+            lt = GM_LD(lam0 + i * GM_L) - vk * (GM_LD(fl + i * GM_L) + one);
+            it = one / lt;
+            il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+            GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+            GM_ST(es + i * GM_L, GM_LD(e + i * GM_L) + vk * f0);
+            GM_ST(ilam + i * GM_L, il);
+            GM_ST(wil + i * GM_L, GM_LD(wt + i * GM_L) * il);
+        }
+        return 0;
+    }
+    /* the piecewise-linear Newton of every live lane (scalar: _pl_solve); returns the lanes that
+       ran out of maxit passes */
+    static inline __attribute__((always_inline)) gm_i gm_pl_body(
+            int nv, const double* es, const double* lam, const double* wil, double W, gm_v* dio,
+            int warm, int maxit, gm_i pd, const gm_v* pre) {
+        /* pre: the first pass's sums at d, taken by gm_lin_body (NULL: none) */
+        long i;
+        int it;
+        const gm_v vW = {W, W, W, W}, inf = {INFINITY, INFINITY, INFINITY, INFINITY};
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v d = *dio, emin = inf, lmin = zero, dcold = zero, ei, wi, s1, s2, elo, ehi, dn, nd;
+        gm_i a, lt, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
+        int have_cold = 0;
+        if (!warm) {
+            gm_cold(nv, es, lam, vW, &dcold);
+            have_cold = 1;
+            d = GM_SEL(pd, d, dcold);
+        }
+        for (it = 0; it < maxit; it++) {
+            if (it == 0 && pre) {
+                s1 = pre[0];
+                s2 = pre[1];
+                elo = pre[2];
+                ehi = pre[3];
+            } else {
+            s1 = zero;
+            s2 = zero;
+            elo = -inf;
+            ehi = inf;
+            for (i = 0; i < nv; i++) {
+                ei = GM_LD(es + i * GM_L);
+                wi = GM_LD(wil + i * GM_L);
+                a = ei < d;
+                s1 = s1 + GM_AND(a, wi);
+                s2 = s2 + GM_AND(a, ei * wi);
+                elo = GM_SEL(a & (ei > elo), ei, elo);
+                ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+            }
+            }
+            live = ~pd;
+            z = s1 == zero;
+            dn = (vW + s2) / s1;
+            c1 = (dn >= d) & (it > 0 ? all : none);
+            c2 = (elo < dn) & (ehi >= dn);
+            if (!have_cold && !gm_none(live & z)) {  /* warm start left of every spring: restart cold */
+                gm_cold(nv, es, lam, vW, &dcold);
+                have_cold = 1;
+            }
+            nd = GM_SEL(z, dcold, dn);
+            d = GM_SEL(live, nd, d);
+            pd = pd | (live & ~z & (c1 | c2));
+            if (gm_all(pd)) break;
+        }
+        *dio = d;
+        return ~pd;
+    }
+    /* Hertz Newton of LANES designs (scalar: the loop of _solve_springs); F in: start loads,
+       out: loads; stp/sth: per-lane PL-cap and Hertz-cap flags (0/1) */
+    static inline __attribute__((always_inline)) void gm_hertz_body(
+            int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
+            const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
+            double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
+            double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin,
+            int direct) {
+        long i;
+        int it, b;
+        const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
+        const gm_v vtol = {htolW, htolW, htolW, htolW}, vq = {hquadW, hquadW, hquadW, hquadW};
+        const gm_v vp = {hpredTW, hpredTW, hpredTW, hpredTW};
+        const gm_i sgn = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
+                          0x7fffffffffffffffLL};
+        const gm_i all = {-1, -1, -1, -1}, none = {0, 0, 0, 0};
+        gm_v d = zero, dprev = inf, diff, esi, fn, f, df;
+        gm_i hd, conv = none, plc = none, live, done;
+        hd = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        gm_v acc[4];
+        int fused = 0;
+        gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct,
+                    0, d, acc);
+        for (it = 0; it < hmax; it++) {
+            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL);
+            diff = zero;
+            for (i = 0; i < nv; i++) {
+                esi = GM_LD(es + i * GM_L);
+                fn = GM_AND(esi < d, (d - esi) * GM_LD(ilam + i * GM_L));
+                f = GM_LD(F + i * GM_L);
+                if (it > 0) {
+                    df = (gm_v)(((gm_i)(fn - f)) & sgn);
+                    diff = GM_SEL(df > diff, df, diff);
+                }
+                GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
+            }
+            live = ~hd;
+            if (kap0) {
+                done = all;
+            } else {
+                done = ((diff <= vtol) & (it > 0 ? all : none))
+                    | ((diff < dprev) & (diff <= vq) & (diff * diff * diff <= vp * dprev * dprev) & (it > 1 ? all : none));
+            }
+            conv = conv | (live & done);
+            hd = hd | (live & done);
+            dprev = GM_SEL(live, diff, dprev);
+            if (gm_all(hd)) break;
+            fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog,
+                                vmin, direct, 1, d, acc);
+        }
+        for (b = 0; b < GM_L; b++) {
+            dout[b] = d[b];
+            stp[b] = act[b] && plc[b] ? 1 : 0;
+            sth[b] = act[b] && !conv[b] ? 1 : 0;
+        }
+    }
+    /* tip + root relief of one gear for four lanes (scalar: _relief_r); P: that gear's (ts, ta, itl,
+       rs, rm, irl) x lane */
+    static inline __attribute__((always_inline)) gm_v gm_relief4(gm_v eps, const double* P, int tk, int rk) {
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0}, one = {1.0, 1.0, 1.0, 1.0};
+        gm_v u, v, out, itl = GM_LD(P + 8), irl = GM_LD(P + 20);
+        u = (eps - GM_LD(P)) * itl;
+        u = GM_SEL(u < zero, zero, u);
+        u = GM_SEL(u > one, one, u);
+        if (tk != 1) u = u * u;
+        out = GM_SEL(itl > zero, GM_LD(P + 4) * u, zero);
+        v = (GM_LD(P + 12) - eps) * irl;
+        v = GM_SEL(v < zero, zero, v);
+        v = GM_SEL(v > one, one, v);
+        if (rk != 1) v = v * v;
+        return GM_SEL(irl > zero, out + GM_LD(P + 16) * v, out);
+    }
+    static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
+    static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
+        gm_v r = {sqrt(x[0]), sqrt(x[1]), sqrt(x[2]), sqrt(x[3])};
+        return r;
+    }
+    /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
+       (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
+    static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
+            double* lfl, double* ilfl, double* wt, double* F) {
+        int t, q, s, i = 0, j;
+        gm_v base, fr = gm_splat(Fref);
+        for (t = t0; t < t1; t++) {
+            q = vq[t];
+            base = gm_splat(gap0[q]) + gm_relief4(gm_splat(roll1[q]), P, kd[0], kd[1])
+                + gm_relief4(gm_splat(roll2[q]), P + 24, kd[2], kd[3]);
+            if (phased) {
+                s = vs[t];
+                GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
+                GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
+                GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
+                GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                GM_ST(wt + i * GM_L, gm_splat(swt[s]));
+                GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (q - kb) * GM_L) : fr);
+                i++;
+            } else {
+                j = q - kb;
+                for (s = 0; s < Su; s++) {
+                    GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
+                    GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
+                    GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
+                    GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                    GM_ST(wt + i * GM_L, gm_splat(swt[s]));
+                    GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (j * Su + s) * GM_L) : fr);
+                    i++;
+                }
+            }
+        }
+        return i;
+    }
+    /* the springs of four lanes at their own positions of a spur (not phased) mesh (golden-section
+       refinement; scalar: the set-up loop of _solve_springs): lane b's nsl[b] window slots from entry
+       t0[b] (nsl[b] = 0: lane not active), Su rows per slot, inert rows (separation +inf, weight 0,
+       inverse compliance 0, load 0) after a lane's last slot. Returns the row count. */
+    static inline __attribute__((always_inline)) int gm_gather_spur_body(const int* t0, const int* nsl,
+            const int* kb, int Su, const int* vq, const double* gap0, const double* roll1,
+            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
+            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+            double* F) {
+        int t, s, b, q, i, nt = 0, jb[GM_L];
+        const gm_v inf = GM_V4(INFINITY), one = GM_V4(1.0), fr = GM_V4(Fref);
+        gm_v g0, r1, r2, l0, lf, il, base, f;
+        gm_i in;
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        if (nt == 0) {  /* no lane active: one inert row */
+            GM_ST(e, inf); GM_ST(lam0, one); GM_ST(lfl, one); GM_ST(ilfl, GM_V4(0.0));
+            GM_ST(wt, GM_V4(0.0)); GM_ST(F, GM_V4(0.0));
+            return 1;
+        }
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                jb[b] = (q - kb[b]) * Su;
+                g0[b] = gap0[q];
+                r1[b] = roll1[q];
+                r2[b] = roll2[q];
+                l0[b] = lam0m[q];
+                lf[b] = lflm[q];
+                il[b] = ilflm[q];
+            }
+            base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
+            l0 = GM_SEL(in, l0, one);
+            lf = GM_SEL(in, lf, one);
+            il = GM_AND(in, il);
+            for (s = 0; s < Su; s++) {
+                i = (t * Su + s) * GM_L;
+                GM_ST(e + i, GM_SEL(in, base + GM_LD(crown + s * GM_L), inf));
+                GM_ST(lam0 + i, l0);
+                GM_ST(lfl + i, lf);
+                GM_ST(ilfl + i, il);
+                GM_ST(wt + i, GM_AND(in, GM_V4(swt[s])));
+                if (warm) {
+                    for (b = 0; b < GM_L; b++) f[b] = in[b] ? Fw[(jb[b] + s) * GM_L + b] : 0.0;
+                } else {
+                    f = GM_AND(in, fr);
+                }
+                GM_ST(F + i, f);
+            }
+        }
+        return nt * Su;
+    }
+    /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
+       position (scalar: the tail of _solve_springs / _collect_phased) */
+    static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
+            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
+            double* pm4, double* ex4) {
+        int t, q, s, i = 0, j;
+        const gm_v zero = {0.0, 0.0, 0.0, 0.0};
+        gm_v f, pm = zero, ex = zero, lj, fm, p;
+        gm_i pos;
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        i = 0;
+        for (t = t0; t < t1; t++) {
+            q = vq[t];
+            if (phased) {
+                f = GM_LD(F + i * GM_L);
+                GM_ST(Fw + (q - kb) * GM_L, f);
+                pos = f > zero;
+                p = gm_splat(pfac[q]) * gm_sqrt4(f);
+                pm = GM_SEL(pos & (p > pm), p, pm);
+                if (kind[q] != 0) ex = ex + GM_AND(pos, GM_LD(wt + i * GM_L) * f);
+                i++;
+            } else {
+                j = q - kb;
+                lj = zero;
+                fm = zero;
+                for (s = 0; s < Su; s++) {
+                    f = GM_LD(F + i * GM_L);
+                    GM_ST(Fw + (j * Su + s) * GM_L, f);
+                    pos = f > zero;
+                    lj = lj + GM_AND(pos, GM_LD(wt + i * GM_L) * f);
+                    fm = GM_SEL(pos & (f > fm), f, fm);
+                    i++;
+                }
+                pos = fm > zero;
+                p = gm_splat(pfac[q]) * gm_sqrt4(fm);
+                pm = GM_SEL(pos & (p > pm), p, pm);
+                if (kind[q] != 0) ex = ex + lj;
+            }
+        }
+        for (i = 0; i < GM_L; i++) {
+            pm4[i] = pm[i];
+            ex4[i] = ex[i];
+        }
+    }
+    #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
+        double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
+        const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
+        int plmax, int hmax, double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, \
+        int vlog, int vmin
+    #define GM_HERTZ_PASS nv, nvl, act, kap0, kap, W, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, \
+        wil, plmax, hmax, htolW, hquadW, hpredTW, dout, stp, sth, vlog, vmin
+    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
+    #else
+    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
+    #endif
+    static inline void gm_hertz(GM_HERTZ_ARGS) {
+        if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
+    }
+    #define GM_GATHER_ARGS int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs, \
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
+            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0, \
+            double* lfl, double* ilfl, double* wt, double* F
+    #define GM_GATHER_PASS phased, t0, t1, kb, Su, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
+            crown, Fw, warm, Fref, e, lam0, lfl, ilfl, wt, F
+    #define GM_COLLECT_ARGS int phased, int t0, int t1, int kb, int Su, int n, const int* vq, \
+            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
+            double* pm4, double* ex4
+    #define GM_COLLECT_PASS phased, t0, t1, kb, Su, n, vq, pfac, kind, wt, F, Fw, pm4, ex4
+    static int gm_gather_base(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    static void gm_collect_base(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    __attribute__((target("avx2"))) static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #else
+    static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #endif
+    static inline int gm_gather_same(GM_GATHER_ARGS) {
+        return gm_isa ? gm_gather_avx2(GM_GATHER_PASS) : gm_gather_base(GM_GATHER_PASS);
+    }
+    static inline void gm_collect_same(GM_COLLECT_ARGS) {
+        if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS); else gm_collect_base(GM_COLLECT_PASS);
+    }
+    #define GM_GSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, const int* vq, \
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
+            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
+            double* ilfl, double* wt, double* F
+    #define GM_GSPUR_PASS t0, nsl, kb, Su, vq, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
+            crown, Fw, Fref, warm, e, lam0, lfl, ilfl, wt, F
+    static int gm_gspur_base(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #else
+    static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    #endif
+    static inline int gm_gather_spur(GM_GSPUR_ARGS) {
+        return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
+    }
+    """
+    int gm_isa
+    int gm_avx2_avail() nogil
+    double* gm_amalloc(size_t n) noexcept nogil
+    void gm_afree(void* p) noexcept nogil
+    void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
+                  const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
+                  double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
+                  double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth,
+                  int vlog, int vmin) noexcept nogil
+    int gm_vlog_min
+    int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
+                       const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
+                       const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+                       const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
+                       double* lfl, double* ilfl, double* wt, double* F) noexcept nogil
+    int gm_gather_spur(const int* t0, const int* nsl, const int* kb, int Su, const int* vq,
+                       const double* gap0, const double* roll1, const double* roll2,
+                       const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
+                       const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
+                       int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+                       double* F) noexcept nogil
+    void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
+                         const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
+                         double* pm4, double* ex4) noexcept nogil
+
+
+# the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
+# call over the block); gm_vlog_min: the scalar solver's rule (its results bit for bit; _lane_log)
+cdef int gm_lane_vmin = 0
+
+
+def _lane_log(str rule=None):
+    """'block' (default: the vector log for every lane) or 'scalar' (the scalar solver's rule: a lane
+    with fewer than gm_vlog_min springs takes the C library's log); test-only switch, returns the rule."""
+    global gm_lane_vmin
+    if rule is not None:
+        if rule not in ("block", "scalar"):
+            raise ValueError(f"rule must be 'block' or 'scalar', got {rule!r}")
+        gm_lane_vmin = 0 if rule == "block" else gm_vlog_min
+    return "block" if gm_lane_vmin == 0 else "scalar"
+
+
+cdef enum:
+    LANES = 4  # designs per lockstep block (GM_L)
+    GSTATE_NEW = 0  # golden-section lane states: start the next search
+    GSTATE_G1 = 1  # waiting for the value at x1
+    GSTATE_G2 = 2  # ... at x2
+    GSTATE_GE = 3  # ... at the new interior point
+    GSTATE_DONE = 4  # all searches of the lane done
+
+
+cdef struct Gold:
+    # one lane's golden-section state (scalar: the locals of _golden and the loop of _design_batch)
+    int state, srch, idx, nc
+    int kx[2 * NTOP]  # the searches: NTOP maxima then NTOP minima (coarse indices, -1 absent)
+    int cidx[GCACHE]
+    double cval[GCACHE]
+    double a, b, x, x1, x2, g1, g2, best, na, nb, nx1, nx2, sign, hi, lo
+    bint left
+
+
+cdef struct LaneWork:
+    # one thread's work space for a block of LANES designs (n = J x Su springs per design)
+    int n
+    double* e
+    double* lam0
+    double* lfl
+    double* ilfl
+    double* wt
+    double* F
+    double* fl
+    double* es
+    double* lam
+    double* ilam
+    double* wil
+    double* Fw  # (n, LANES) warm-start loads of each lane ([spring][lane])
+    double* crown  # (Su, LANES)
+    double* ctmp  # (Su,) one lane's crown
+    double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
+    int kd[4]  # relief kinds tk1, rk1, tk2, rk2 (one per batch)
+    double* ste  # (LANES, M) coarse STE of each lane
+    double* kv  # (M,) stiffness samples (one lane at a time)
+    double* hy  # (4 (M/2 + 1),)
+    Design ds[LANES]
+    Gold g[LANES]
+    # the block's outputs (per lane; sh/kh (LANES, max(nh, 1)))
+    double o_ppte[LANES]
+    double o_smax[LANES]
+    double o_smin[LANES]
+    double o_smean[LANES]
+    double o_kmean[LANES]
+    double o_pmax[LANES]
+    double o_ext[LANES]
+    long o_st[LANES]
+    double* o_sh
+    double* o_kh
+
+
+cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
+    cdef LaneWork w
+    cdef int n = J * Su, i
+    cdef size_t nl = (<size_t>n) * LANES
+    w.n = n
+    w.e = gm_amalloc(nl)
+    w.lam0 = gm_amalloc(nl)
+    w.lfl = gm_amalloc(nl)
+    w.ilfl = gm_amalloc(nl)
+    w.wt = gm_amalloc(nl)
+    w.F = gm_amalloc(nl)
+    w.fl = gm_amalloc(nl)
+    w.es = gm_amalloc(nl)
+    w.lam = gm_amalloc(nl)
+    w.ilam = gm_amalloc(nl)
+    w.wil = gm_amalloc(nl)
+    w.Fw = gm_amalloc(nl)
+    w.crown = gm_amalloc((<size_t>Su) * LANES)
+    w.ctmp = gm_amalloc(Su)
+    w.P = gm_amalloc(12 * LANES)
+    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * LANES)
+    w.kv = gm_amalloc(M if M > 0 else 1)
+    w.hy = gm_amalloc(4 * (M // 2 + 1))
+    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    if fail:
+        gm_afree(w.Fw)
+        w.Fw = NULL
+    if w.fl != NULL:
+        for i in range(n * LANES):
+            w.fl[i] = 0.0
+    return w
+
+
+cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
+    return not (w.e == NULL or w.lam0 == NULL or w.lfl == NULL or w.ilfl == NULL or w.wt == NULL
+                or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
+                or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
+                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL)
+
+
+cdef void _lfree(LaneWork* w) noexcept nogil:
+    gm_afree(w.e); gm_afree(w.lam0); gm_afree(w.lfl); gm_afree(w.ilfl); gm_afree(w.wt); gm_afree(w.F)
+    gm_afree(w.fl); gm_afree(w.es); gm_afree(w.lam); gm_afree(w.ilam); gm_afree(w.wil); gm_afree(w.Fw)
+    gm_afree(w.crown); gm_afree(w.ste); gm_afree(w.kv); gm_afree(w.hy); gm_afree(w.o_sh); gm_afree(w.o_kh)
+    gm_afree(w.ctmp); gm_afree(w.P)
+
+
+cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
+    """Springs of position k (design-independent)."""
+    if m.phased:
+        return m.voff[k + 1] - m.voff[k]
+    return (m.voff[k + 1] - m.voff[k]) * m.Su
+
+
+cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, double W, bint warm,
+                  double* ste, double* pmax, double* ext, long* status) noexcept nogil:
+    """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
+    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
+    keep their warm-start loads and outputs. All lanes active at one position (the coarse scan):
+    the vectorised gather and collect (gm_gather_same, gm_collect_same)."""
+    cdef int L = LANES, J = m.J, Su = m.Su, n = w.n
+    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1, nv
+    cdef int nvl[LANES]
+    cdef int stp[LANES]
+    cdef int sth[LANES]
+    cdef double dl[LANES]
+    cdef double pm4[LANES]
+    cdef double ex4[LANES]
+    cdef int t0[LANES]
+    cdef int nsl[LANES]
+    cdef int kbl[LANES]
+    cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
+    cdef long st
+    cdef bint same = True
+    for b in range(L):
+        nvl[b] = _lane_nv(m, k[b]) if act[b] else 0
+        if nvl[b] > nvmax:
+            nvmax = nvl[b]
+        same = same and act[b] and k[b] == k[0]
+    if same:
+        kb = k[0] * J * (Su if m.phased else 1)
+        nv = gm_gather_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, m.vq, m.vs, m.gap0, m.roll1,
+                            m.roll2, m.lam0, m.lfl, m.ilfl, m.swt, w.P, w.kd, w.crown, w.Fw, warm, Fref,
+                            w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
+        if nv == 0:  # no spring in the window (not a valid mesh): one inert row, as below
+            nv = 1
+            for b in range(L):
+                w.e[b] = INFINITY
+                w.lam0[b] = 1.0
+                w.lfl[b] = 1.0
+                w.ilfl[b] = 0.0
+                w.wt[b] = 0.0
+                w.F[b] = 0.0
+        nvmax = nv
+    elif not m.phased:  # spur, lanes at their own positions: slot by slot, vectorised
+        for b in range(L):
+            t0[b] = m.voff[k[b]] if act[b] else 0
+            nsl[b] = nvl[b] // Su
+            kbl[b] = k[b] * J
+        nvmax = gm_gather_spur(t0, nsl, kbl, Su, m.vq, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl, m.swt,
+                               w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
+    else:
+        for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
+            i = 0
+            if act[b]:
+                if m.phased:
+                    kb = k[b] * J * Su
+                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                        q = m.vq[t]
+                        s = m.vs[t]
+                        o = i * L + b
+                        w.e[o] = _base_sep_r(m, q, &w.ds[b]) + w.crown[s * L + b]
+                        w.lam0[o] = m.lam0[q]
+                        w.lfl[o] = m.lfl[q]
+                        w.ilfl[o] = m.ilfl[q]
+                        w.wt[o] = m.swt[s]
+                        w.F[o] = w.Fw[(q - kb) * L + b] if warm else Fref
+                        i = i + 1
+                else:
+                    kJ = k[b] * J
+                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                        kj = m.vq[t]
+                        j = kj - kJ
+                        base = _base_sep(m, kj, &w.ds[b])
+                        l0 = m.lam0[kj]
+                        lfl_ = m.lfl[kj]
+                        ilfl_ = m.ilfl[kj]
+                        for s in range(Su):
+                            o = i * L + b
+                            w.e[o] = base + w.crown[s * L + b]
+                            w.lam0[o] = l0
+                            w.lfl[o] = lfl_
+                            w.ilfl[o] = ilfl_
+                            w.wt[o] = m.swt[s]
+                            w.F[o] = w.Fw[(j * Su + s) * L + b] if warm else Fref
+                            i = i + 1
+            for i in range(i, nvmax):
+                o = i * L + b
+                w.e[o] = INFINITY
+                w.lam0[o] = 1.0
+                w.lfl[o] = 1.0
+                w.ilfl[o] = 0.0
+                w.wt[o] = 0.0
+                w.F[o] = 0.0
+    gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
+             w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
+             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_lane_vmin)
+    if same:
+        gm_collect_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, J * Su, m.vq, m.pfac, m.kind, w.wt,
+                        w.F, w.Fw, pm4, ex4)
+        for b in range(L):
+            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
+            pmax[b] = pm4[b]
+            ext[b] = ex4[b] / W
+            _finish(m, dl[b], W, &ste[b], &st)
+            status[b] = st
+        return
+    for b in range(L):  # collect (scalar: the tail of _solve_springs / _collect_phased)
+        if not act[b]:
+            continue
+        st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
+        for i in range(J * Su):
+            w.Fw[i * L + b] = 0.0
+        pm = 0.0
+        ex = 0.0
+        i = 0
+        if m.phased:
+            kb = k[b] * J * Su
+            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                q = m.vq[t]
+                f = w.F[i * L + b]
+                w.Fw[(q - kb) * L + b] = f
+                if f > 0.0:
+                    p = m.pfac[q] * sqrt(f)
+                    if p > pm:
+                        pm = p
+                    if m.kind[q] != 0:
+                        ex = ex + w.wt[i * L + b] * f
+                i = i + 1
+        else:
+            kJ = k[b] * J
+            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
+                kj = m.vq[t]
+                j = kj - kJ
+                lj = 0.0
+                fm = 0.0
+                for s in range(Su):
+                    f = w.F[i * L + b]
+                    w.Fw[(j * Su + s) * L + b] = f
+                    if f > 0.0:
+                        lj = lj + w.wt[i * L + b] * f
+                        if f > fm:
+                            fm = f
+                    i = i + 1
+                if fm > 0.0:
+                    p = m.pfac[kj] * sqrt(fm)
+                    if p > pm:
+                        pm = p
+                if m.kind[kj] != 0:
+                    ex = ex + lj
+        pmax[b] = pm
+        ext[b] = ex / W
+        _finish(m, dl[b], W, &ste[b], &st)
+        status[b] = st
+
+
+cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
+    """Advance lane g's golden-section searches up to the next fine index that needs a solve
+    (returned; -1 when all its searches are done). Cache hits are consumed here (scalar: _gold_eval
+    returns the remembered value)."""
+    cdef int idx, c, ks
+    cdef bint hit
+    while True:
+        if g.state == GSTATE_DONE:
+            return -1
+        if g.state == GSTATE_NEW:
+            if g.srch >= 2 * NTOP:
+                g.state = GSTATE_DONE
+                return -1
+            ks = g.kx[g.srch]
+            if ks < 0:
+                g.srch = g.srch + 1
+                continue
+            g.sign = 1.0 if g.srch < NTOP else -1.0
+            g.a = (ks - 1.0) * stride
+            g.b = (ks + 1.0) * stride
+            g.x1 = g.b - GOLD * (g.b - g.a)
+            g.x2 = g.a + GOLD * (g.b - g.a)
+            g.nc = 0
+            g.state = GSTATE_G1
+            g.x = g.x1
+        idx = (<int>floor(g.x + 0.5)) % fm.M
+        if idx < 0:
+            idx = idx + fm.M
+        hit = False
+        for c in range(g.nc):
+            if g.cidx[c] == idx:
+                hit = True
+                _gapply(g, g.cval[c])
+                break
+        if not hit:
+            g.idx = idx
+            return idx
+
+
+cdef void _gapply(Gold* g, double val) noexcept nogil:
+    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden)."""
+    cdef double v, ge
+    if g.state == GSTATE_G1:
+        g.g1 = val
+        g.state = GSTATE_G2
+        g.x = g.x2
+        return
+    if g.state == GSTATE_G2:
+        g.g2 = val
+        g.best = g.g1 if g.g1 > g.g2 else g.g2
+    else:  # GSTATE_GE
+        ge = val
+        if g.left:
+            g.g2 = g.g1
+            g.g1 = ge
+        else:
+            g.g1 = g.g2
+            g.g2 = ge
+        g.a = g.na
+        g.b = g.nb
+        g.x1 = g.nx1
+        g.x2 = g.nx2
+        if ge > g.best:
+            g.best = ge
+    if g.b - g.a > 2.0:
+        # equal grid points are a tie: keep the left part
+        g.left = g.g1 >= g.g2 or floor(g.x1 + 0.5) == floor(g.x2 + 0.5)
+        if g.left:
+            g.na = g.a
+            g.nb = g.x2
+            g.nx1 = g.nb - GOLD * (g.nb - g.na)
+            g.nx2 = g.x1
+            g.x = g.nx1
+        else:
+            g.na = g.x1
+            g.nb = g.b
+            g.nx1 = g.x2
+            g.nx2 = g.na + GOLD * (g.nb - g.na)
+            g.x = g.nx2
+        g.state = GSTATE_GE
+        return
+    v = g.sign * g.best
+    if g.srch < NTOP:
+        if v > g.hi:
+            g.hi = v
+    elif v < g.lo:
+        g.lo = v
+    g.srch = g.srch + 1
+    g.state = GSTATE_NEW
+
+
+cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, int nh, bint converged,
+                        bint harmonics, const double* ctab, const double* stab, double* ppte, double* smax,
+                        double* smin, double* smean, double* kmean, double* pmax, double* ext, long* status,
+                        double* sh, double* kh) noexcept nogil:
+    """The per-design driver (_design_batch) for the LANES designs w.ds of a block, in lockstep:
+    the coarse scan (every lane at the same position), statistics, golden refinement (each lane
+    its own searches), harmonics. Outputs (LANES,) arrays, ``sh``/``kh`` (LANES, max(nh, 1)),
+    the coarse STE of lane b in w.ste[b * M:]."""
+    cdef int M = cm.M, L = LANES, nhm = nh if nh > 0 else 1, stride = fm.M // cm.M
+    cdef int k, b, i, c, hp
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
+    cdef double hi, lo, acc, kv, y, re_, im_, re2, im2, cc, sn, g
+    cdef double* ste
+    cdef bint any_
+    cdef Gold* gl
+    for b in range(L):
+        _crown_to(cm, &w.ds[b], w.ctmp)
+        for i in range(cm.Su):
+            w.crown[i * L + b] = w.ctmp[i]
+        w.P[b] = w.ds[b].ts1
+        w.P[4 + b] = w.ds[b].ta1
+        w.P[8 + b] = w.ds[b].itl1
+        w.P[12 + b] = w.ds[b].rs1
+        w.P[16 + b] = w.ds[b].rm1
+        w.P[20 + b] = w.ds[b].irl1
+        w.P[24 + b] = w.ds[b].ts2
+        w.P[28 + b] = w.ds[b].ta2
+        w.P[32 + b] = w.ds[b].itl2
+        w.P[36 + b] = w.ds[b].rs2
+        w.P[40 + b] = w.ds[b].rm2
+        w.P[44 + b] = w.ds[b].irl2
+        pmax[b] = 0.0
+        ext[b] = 0.0
+        status[b] = 0
+        act[b] = 1
+    w.kd[0] = w.ds[0].tk1
+    w.kd[1] = w.ds[0].rk1
+    w.kd[2] = w.ds[0].tk2
+    w.kd[3] = w.ds[0].rk2
+    for k in range(M):
+        for b in range(L):
+            kk[b] = k
+        _lsolve(cm, w, kk, act, W, k > 0, s_, p_, e_, t_)
+        for b in range(L):
+            w.ste[b * M + k] = s_[b]
+            if p_[b] > pmax[b]:
+                pmax[b] = p_[b]
+            ext[b] = ext[b] + e_[b]
+            status[b] = status[b] | t_[b]
+    for b in range(L):
+        ste = w.ste + b * M
+        hi = ste[0]
+        lo = ste[0]
+        acc = 0.0
+        kv = 0.0
+        for k in range(M):
+            y = ste[k]
+            acc = acc + y
+            kv = kv + W / y
+            if y > hi:
+                hi = y
+            if y < lo:
+                lo = y
+        smean[b] = acc / M
+        kmean[b] = kv / M
+        ext[b] = ext[b] / M
+        smax[b] = hi
+        smin[b] = lo
+    if converged:
+        any_ = False
+        for b in range(L):
+            gl = &w.g[b]
+            ste = w.ste + b * M
+            _topk(ste, M, 1.0, gl.kx)
+            _topk(ste, M, -1.0, &gl.kx[NTOP])
+            gl.state = GSTATE_NEW
+            gl.srch = 0
+            gl.hi = smax[b]
+            gl.lo = smin[b]
+            kk[b] = _gnext(fm, gl, stride)
+            act[b] = 1 if kk[b] >= 0 else 0
+            any_ = any_ or act[b]
+        while any_:
+            for b in range(L):  # an inactive lane's position is unused: keep it a valid index
+                if not act[b]:
+                    kk[b] = 0
+            _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
+            any_ = False
+            for b in range(L):
+                if not act[b]:
+                    continue
+                gl = &w.g[b]
+                g = gl.sign * s_[b]
+                if p_[b] > pmax[b]:
+                    pmax[b] = p_[b]
+                status[b] = status[b] | t_[b]
+                if gl.nc < GCACHE:
+                    gl.cidx[gl.nc] = gl.idx
+                    gl.cval[gl.nc] = g
+                    gl.nc = gl.nc + 1
+                _gapply(gl, g)
+                kk[b] = _gnext(fm, gl, stride)
+                act[b] = 1 if kk[b] >= 0 else 0
+                any_ = any_ or act[b]
+        for b in range(L):
+            smax[b] = w.g[b].hi
+            smin[b] = w.g[b].lo
+    for b in range(L):
+        ppte[b] = smax[b] - smin[b]
+    if not harmonics:
+        return
+    hp = (M - 1) // 2
+    for b in range(L):
+        ste = w.ste + b * M
+        for k in range(M):
+            w.kv[k] = W / ste[k]
+        for k in range(1, hp + 1):
+            w.hy[4 * k] = ste[k] + ste[M - k]
+            w.hy[4 * k + 1] = ste[k] - ste[M - k]
+            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
+        for i in range(nh):
+            re_ = ste[0]
+            im_ = 0.0
+            re2 = w.kv[0]
+            im2 = 0.0
+            for k in range(1, hp + 1):
+                cc = ctab[i * M + k]
+                sn = stab[i * M + k]
+                re_ = re_ + w.hy[4 * k] * cc
+                im_ = im_ + w.hy[4 * k + 1] * sn
+                re2 = re2 + w.hy[4 * k + 2] * cc
+                im2 = im2 + w.hy[4 * k + 3] * sn
+            if 2 * hp + 2 == M:  # the Nyquist sample
+                k = hp + 1
+                re_ = re_ + ste[k] * ctab[i * M + k]
+                im_ = im_ + ste[k] * stab[i * M + k]
+                re2 = re2 + w.kv[k] * ctab[i * M + k]
+                im2 = im2 + w.kv[k] * stab[i * M + k]
+            sh[b * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+            kh[b * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+
+
+cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows, const long[::1] kinds,
+                       const double[::1] kargs, double W, int nh, bint converged, bint harmonics,
+                       const double* ctab, const double* stab, int threads, bint fail, double[:, ::1] ste,
+                       double[::1] ppte, double[::1] smax, double[::1] smin, double[::1] smean,
+                       double[::1] kmean, double[::1] pmax, double[::1] ext, long[::1] status,
+                       double[:, ::1] sh, double[:, ::1] kh) noexcept:
+    """evaluate_batch of the springs solver in lockstep blocks of LANES designs (OpenMP over blocks).
+    A block's leftover lanes (n not a multiple of LANES) hold copies of its first design and are
+    discarded: a lane's result does not depend on the other lanes, so neither on the block
+    composition nor on the thread count."""
+    cdef Py_ssize_t n = rows.shape[0], nblk = (n + LANES - 1) // LANES, blk, r, r0
+    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i
+    cdef LaneWork w
+    cdef bint ok
+    cdef double nan = np.nan
+    if n == 0:
+        return
+    with nogil, parallel(num_threads=threads if threads > 0 else 1):
+        w = _lalloc(cm.J, cm.Su, M, nh, fail)
+        ok = _lalloc_ok(&w)
+        for blk in prange(nblk, schedule="dynamic", chunksize=4):  # a descheduled thread does not stall the rest
+            r0 = blk * LANES
+            if not ok:  # no work space: nothing is solved, the designs are flagged
+                for b in range(LANES):
+                    r = r0 + b
+                    if r >= n:
+                        break
+                    status[r] = ST_ALLOC
+                    ppte[r] = nan
+                    smax[r] = nan
+                    smin[r] = nan
+                    smean[r] = nan
+                    kmean[r] = nan
+                    pmax[r] = nan
+                    ext[r] = nan
+                    for k in range(M):
+                        ste[r, k] = nan
+                    for k in range(nh):
+                        sh[r, k] = nan
+                        kh[r, k] = nan
+                continue
+            for b in range(LANES):
+                r = r0 + b if r0 + b < n else r0
+                _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
+            _design_lanes(cm, fm, &w, W, nh, converged, harmonics, ctab, stab, w.o_ppte, w.o_smax, w.o_smin,
+                          w.o_smean, w.o_kmean, w.o_pmax, w.o_ext, w.o_st, w.o_sh, w.o_kh)
+            for b in range(LANES):
+                r = r0 + b
+                if r >= n:
+                    break
+                ppte[r] = w.o_ppte[b]
+                smax[r] = w.o_smax[b]
+                smin[r] = w.o_smin[b]
+                smean[r] = w.o_smean[b]
+                kmean[r] = w.o_kmean[b]
+                pmax[r] = w.o_pmax[b]
+                ext[r] = w.o_ext[b]
+                status[r] = w.o_st[b]
+                for k in range(M):
+                    ste[r, k] = w.ste[b * M + k]
+                for i in range(nh):
+                    sh[r, i] = w.o_sh[b * nhm + i]
+                    kh[r, i] = w.o_kh[b * nhm + i]
+        _lfree(&w)
+
+
+KERNEL_ISAS = ("auto", "baseline", "avx2")
+
+
+def _kernel_isa(isa=None):
+    """The instruction set of the lockstep solver in use, 'baseline' (SSE2) or 'avx2'; ``isa``
+    'auto' | 'baseline' | 'avx2' switches it (ValueError for 'avx2' on a CPU without it). Not
+    thread-safe: for tests and benchmarks (the environment variable GEARMOD_KERNEL_ISA chooses it
+    at import)."""
+    global gm_isa
+    if isa is not None:
+        if isa not in KERNEL_ISAS:
+            raise ValueError(f"kernel ISA must be one of {KERNEL_ISAS}, got {isa!r}")
+        if isa == "avx2" and not gm_avx2_avail():
+            raise ValueError("kernel ISA 'avx2': this CPU has no AVX2")
+        gm_isa = (1 if gm_avx2_avail() else 0) if isa == "auto" else (1 if isa == "avx2" else 0)
+    return "avx2" if gm_isa else "baseline"
+
+
+def _isa_from_env():
+    import os
+
+    from gearmod.errors import GearmodInputError
+
+    v = os.environ.get("GEARMOD_KERNEL_ISA", "auto").strip().lower() or "auto"
+    try:
+        _kernel_isa(v)
+    except ValueError as exc:
+        raise GearmodInputError("environment variable GEARMOD_KERNEL_ISA", f"{v!r}: {exc}") from None
+
+
+_isa_from_env()
