@@ -1,5 +1,6 @@
 """Regenerate the shipped coarse 3-D FE fixture (tests/data/fe3d/): the kahraman1997 pinion segment
-with the coarse test mesh, b = 20 mm, 3 profile × 3 face cells, Betti diagnostics on.
+with the coarse test mesh, b = 20 mm, the profile grid of ``--stiffness fe3d`` (fe3d_pair.TABLE_GRID,
+9 positions) × 3 face cells, Betti diagnostics on.
 
 The files are written under their cache names: the 3-D table ``fe3d_<influence_key>.npz`` and the
 2-D body/rim table of --stiffness fe3d ``fe3dbody_<key>.npz``, so pointing ``GEARMOD_CACHE`` at
@@ -24,7 +25,9 @@ OUT = ROOT / "tests" / "data" / "fe3d"
 # the coarse mesh of tests/validation/test_fe3d.py (COARSE, B_COARSE)
 MESH = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
 FACE_WIDTH_M = 0.02
-GRID = dict(n_profile=3, n_face=3, n_quad=6, order=2, betti_check=True)
+# the grid of --stiffness fe3d (fe3d_pair.TABLE_GRID: 9 profile positions, docs/REPRODUCTION.md Study 14) with
+# 3 face cells, so `analyze kahraman1997 --stiffness fe3d --slices 3` reads the fixture without meshing
+GRID = dict(n_profile=9, n_face=3, n_quad=6, order=2, betti_check=True)
 
 
 def fixture_inputs():

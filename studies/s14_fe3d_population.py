@@ -159,6 +159,11 @@ ALPHA = math.radians(20.0)
 BACKLASH_M = 20e-6  # circumferential backlash allowance (assumption): the zero-backlash pair fails the check
 
 
+#: the shipped profile grid of the --stiffness fe3d tables (fe3d_pair.TABLE_GRID n_profile; 3 before 2026-12-16,
+#: whose rows carry ``_prof3``): row ids mark only a different grid
+DEFAULT_PROFILE = 9
+
+
 def pop_id(p: dict) -> str:
     from gearmod.compliance import fe3d_pair
 
@@ -168,7 +173,7 @@ def pop_id(p: dict) -> str:
     mesh = fe3d_pair.TABLE_MESH
     if mesh.get("refine", 1.0) != 1.0 or mesh["n_layers"] != 4:  # a convergence-check mesh (--mesh)
         base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
-    if fe3d_pair.TABLE_GRID["n_profile"] != 3:  # a convergence check of the profile grid (--profile)
+    if fe3d_pair.TABLE_GRID["n_profile"] != DEFAULT_PROFILE:  # a profile-grid convergence check (--profile)
         base += f"_prof{fe3d_pair.TABLE_GRID['n_profile']}"
     return base
 
@@ -192,7 +197,7 @@ def set_table_mesh(spec: str) -> dict:
 
 def set_table_profile(n: int) -> dict:
     """``--profile N``: the number of profile positions of the 3-D tables ``--stiffness fe3d`` builds
-    (gearmod.compliance.fe3d_pair.TABLE_GRID n_profile, default 3; read at each table build, the disk cache
+    (gearmod.compliance.fe3d_pair.TABLE_GRID n_profile, default 9; read at each table build, the disk cache
     keyed by it). For the convergence check of the reference in the profile direction only."""
     from gearmod.compliance import fe3d_pair
 
@@ -691,7 +696,7 @@ def main(argv=None) -> int:
                          "n_layers replaced (default: the --stiffness fe3d mesh)")
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="profile positions of the 3-D tables for a convergence check (default: the --stiffness "
-                         "fe3d grid, 3)")
+                         "fe3d grid, 9)")
     args = ap.parse_args(argv)
     if args.mesh:
         set_table_mesh(args.mesh)

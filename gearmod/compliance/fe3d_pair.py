@@ -441,10 +441,12 @@ __all__ = ["body_table", "build_body_table", "pair_matrix_3d", "pair_matrices_ph
 
 # --------------------------------------------------------------------------- ContactModel path (--stiffness fe3d)
 # The 3-D tables --stiffness fe3d uses: the coarse mesh of the shipped fixture (studies/fe3d_fixture.py,
-# tests/validation/test_fe3d.py COARSE), 3 profile positions, the contact model's slices as face cells.
-# Assumption: the coarse mesh is not shown converged (issue 17 item 5 is open).
+# tests/validation/test_fe3d.py COARSE), 9 profile positions, the contact model's slices as face cells.
+# Convergence (docs/REPRODUCTION.md, Study 14, measured on population gears): the mesh within 1.1 % in k0 and
+# 0.12 µm in PPTE of 1.5x finer sections or 3x more layers; 9 profile positions within 0.3 % in k0 and
+# 0.02 µm in PPTE of 13 (3 positions, the grid before 2026-12-16: up to 3.8 % and 0.13 µm).
 TABLE_MESH = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
-TABLE_GRID = dict(n_profile=3, n_quad=6, order=2, betti_check=True)
+TABLE_GRID = dict(n_profile=9, n_quad=6, order=2, betti_check=True)
 
 
 def fe3d_tables(model, *, build: bool = True):

@@ -125,8 +125,11 @@ def test_s14_profile_option_keeps_its_rows_apart(monkeypatch):
     p = s14.population()[0]
     monkeypatch.setattr(fe3d_pair, "TABLE_GRID", dict(fe3d_pair.TABLE_GRID))
     default_id = s14.pop_id(p)
-    assert fe3d_pair.TABLE_GRID["n_profile"] == 3 and "_prof" not in default_id
+    # the shipped grid is the converged one (9 positions, docs/REPRODUCTION.md Study 14) and its ids carry no mark
+    assert fe3d_pair.TABLE_GRID["n_profile"] == s14.DEFAULT_PROFILE == 9 and "_prof" not in default_id
+    s14.set_table_profile(3)
+    assert fe3d_pair.TABLE_GRID["n_profile"] == 3 and s14.pop_id(p) == default_id + "_prof3"
     s14.set_table_profile(9)
-    assert fe3d_pair.TABLE_GRID["n_profile"] == 9 and s14.pop_id(p) == default_id + "_prof9"
+    assert s14.pop_id(p) == default_id
     with pytest.raises(SystemExit, match="--profile"):
         s14.set_table_profile(1)

@@ -29,7 +29,12 @@ def _script():
 
 def test_fixture_key_matches_the_code():
     """Exactly one shipped table, named by the key the code computes for the fixture's inputs."""
-    key = _script().fixture_key()
+    from gearmod.compliance import fe3d_pair
+
+    mod = _script()
+    # the fixture has the grid of --stiffness fe3d (so the CLI reads it at --slices 3 without meshing)
+    assert {k: mod.GRID[k] for k in fe3d_pair.TABLE_GRID} == fe3d_pair.TABLE_GRID and mod.GRID["n_face"] == 3
+    key = mod.fixture_key()
     files = sorted(p.name for p in DATA.glob("fe3d_*.npz"))
     assert files == [f"fe3d_{key}.npz"], (
         f"shipped {files}, the code's key is {key}: regenerate with "

@@ -132,7 +132,8 @@ def test_k0_within_band_of_the_2d_fe(setup):
     within −6 %..+2 % of the 2-D FE ('fe') result on the same positions. Band: the 3-D segment
     with free face ends lies between plane strain (the 2-D FE here) and plane stress, which issue 17
     measured as k0 −4 % for the 2-D FE; plus 2 % for the coarse 3-D mesh (issue 17's convergence
-    target, both directions). Measured −2.4 % (fe3d 246.5, fe 252.5, analytical 250.3 MN/m)."""
+    target, both directions). Measured −0.6 % (fe3d 251.0, fe 252.5, analytical 250.3 MN/m; the fixture's
+    9 profile positions; with the earlier 3: −2.4 %, fe3d 246.5)."""
     from gearmod.compliance import fe3d_pair as fp
     from gearmod.contact import ContactModel, ContactSettings
 
@@ -189,7 +190,7 @@ def test_cli_analyze_fe3d_from_the_cache(setup, tmp_path, monkeypatch):
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["stiffness_model"] == "fe3d" and d["slices"] == 3
-    assert 240e6 < d["k0_N_per_m"] < 256e6  # fe3d 248.3 N/um measured; the band of the test above
+    assert 240e6 < d["k0_N_per_m"] < 256e6  # fe3d 252.9 N/um measured (3 profile positions: 248.3); the band above
 
 
 def test_missing_table_without_gmsh_is_refused_naming_stiffness(tmp_path, monkeypatch):
