@@ -6,7 +6,7 @@ Command: ``PYTHONPATH=. nice -n 10 python studies/fe3d_helical_pair.py [--quick]
 about 20 s of FE builds per helical pair, 10 s for the spur pair, on one core; the tables go to
 ``$GEARMOD_CACHE``). ``--quick``: helical28x45 only, sampled. Writes ``fe3d_helical_pair.json``.
 
-Models: ``fe3d`` (the coarse 3-D tables of gearmod.compliance.fe3d_pair.TABLE_MESH, slices = face
+Models: ``fe3d`` (the 3-D tables of gearmod.compliance.fe3d_pair.TABLE_MESH and TABLE_GRID, slices = face
 cells = the most the reference depth allows, 8 here), ``analytical`` with independent slices (the
 default fast model) and with ``--face-coupling elastic``; all unmodified, nominal torque, aligned.
 """

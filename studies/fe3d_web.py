@@ -6,7 +6,7 @@ diameter 108 mm (``bore_diameter_mm``, 3 modules below the root) on a web ending
 (``hub_diameter_mm``, rigid), web thickness t_w = 22.5 (= b), 16, 12, 8, 5 mm centred, and 8 mm offset
 by 5 mm; references: the solid disc with a 60 mm bore (what t_w = b must reproduce) and with a 108 mm
 bore (the rim clamped at its inner diameter: what ``--stiffness analytical`` assumes for every web).
-Models: ``fe3d`` (the coarse tables of gearmod.compliance.fe3d_pair.TABLE_MESH, 3 slices, 16 samples)
+Models: ``fe3d`` (the tables of gearmod.compliance.fe3d_pair.TABLE_MESH and TABLE_GRID, 3 slices, 16 samples)
 ``fe`` (2-D: the web in its plane only, a thickness field) and ``analytical`` (the fast model: ignores
 the web); the last two say so in analyze's model_warnings. Unmodified and the case's own design (its
 baseline reliefs and crowning), nominal torque; k0 is the kernel's mean mesh stiffness of the design.

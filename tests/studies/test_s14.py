@@ -2,7 +2,7 @@
 
 - the population and its split (no FE): >= 30 distinct gears, the fit and held-out halves disjoint,
   each half covering every level of every axis and holding helical gears at β = 15° and 30°;
-- quick mode (two spur gears at b/m = 3, one per half, the --stiffness fe3d tables, ~20 s): k0 of the
+- quick mode (two spur gears at b/m = 3, one per half, the --stiffness fe3d tables, ~30–70 s): k0 of the
   fast model and of the 3-D reference within a stated band, the relieved design lowering the PPTE in
   every model, the JSON summary per half, the figure, and a rerun that resumes (skips the gears already
   in rows.jsonl) instead of recomputing.
@@ -101,8 +101,9 @@ def test_s14_quick_and_resume(tmp_path):
             # +2.6, +2.8 % (z = 18) and −2.3 % (z = 35)); (2) a face of finite width is at most as soft as
             # plane stress: the elastic compliance grows by <= 1/(1 − ν²) = 1.099 (ν = 0.3), and the 3-D
             # reference is not stiffer than plane strain. So 0.97 <= k0_fast / k0_fe3d <= 1.099 × 1.03.
-            # Measured (b/m = 3, both loads; the fast model with the calibration's population extension):
-            # 1.052, 1.053 (z = 18) and 1.063, 1.064 (z = 35); before it 1.071, 1.075 and 1.041, 1.042.
+            # Measured (b/m = 3, both loads; the fast model with the calibration's population extension,
+            # the 9-position fe3d tables): 1.013, 1.014 (z = 18) and 1.028, 1.030 (z = 35); with the earlier
+            # 3-position tables 1.052, 1.053 and 1.063, 1.064; before the extension 1.071, 1.075 and 1.041, 1.042.
             assert 0.97 <= ratio <= 1.099 * 1.03, (row["id"], ld["w_N_per_mm"], ratio)
             for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
                 assert ld[f"{model}_relieved"]["ppte_um"] < ld[f"{model}_unmod"]["ppte_um"], (row["id"], model)

@@ -1,8 +1,8 @@
 """`--stiffness fe3d` on helical pairs (gearmod.compliance.fe3d_pair) against the fast model, and its
 continuity in β (issue 17 items 1 and 3, the helical part).
 
-The module fixture builds helical28x45's coarse 3-D tables (fe3d_pair.TABLE_MESH, 8 face cells, ≈ 27 k
-P2 DOFs per gear) and 2-D body tables into a temporary cache: about 20 s on one idle core. Numbers
+The module fixture builds helical28x45's coarse 3-D tables (fe3d_pair.TABLE_MESH and TABLE_GRID: 9 profile
+× 8 face cells, ≈ 27 k P2 DOFs per gear) and 2-D body tables into a temporary cache: about 40 s on one core. Numbers
 are docs/REPRODUCTION.md#3-d-fe-helical-pairs (studies/fe3d_helical_pair.py).
 """
 
@@ -57,23 +57,26 @@ def test_helical28x45_against_the_fast_model(cache):
     """k0 and PPTE of the unmodified, aligned helical28x45 (β = 15°, 8 slices, 16 samples): fe3d against
     the fast model with independent slices and with --face-coupling elastic.
 
-    Measured: k0 fe3d 531.98 N/µm; independent +2.83 %, elastic +6.56 %; PPTE fe3d 1.1045 µm,
-    independent −0.065 µm, elastic −0.125 µm. At these 16 samples independent slices meet issue 17's
-    targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm),
-    elastic does not (its fit is of spur segments); converged the independent PPTE gap is −0.120 µm,
-    outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs; recorded, not hidden).
-    Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the coarse tables' own
-    uncertainty (issue 17's mesh-convergence target, 2 % in k0 and PPTE, is not shown for them), and
-    so that an omitted normal → transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a
-    reversed face coordinate (fe3d k0 +1.0 %, PPTE −6.2 %, measured) fails."""
+    Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID): k0 fe3d 535.50 N/µm; independent
+    +2.16 %, elastic +5.86 %; PPTE fe3d 1.1032 µm, independent −0.064 µm, elastic −0.124 µm (with the
+    earlier 3 positions: 531.98 N/µm, +2.83 %, +6.56 %; 1.1045 µm, −0.065, −0.125 µm). At these 16 samples
+    independent slices meet issue 17's targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of
+    the unmodified PPTE or 0.1 µm), elastic does not (its fit is of spur segments); converged the
+    independent PPTE gap is −0.121 µm, outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs;
+    recorded, not hidden).
+    Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the tables' own uncertainty (the
+    mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
+    gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal →
+    transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a reversed face coordinate (fe3d k0
+    +1.0 %, PPTE −6.2 %, measured; both with 3 profile positions) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
-    assert 0.0133 <= ki / k3 - 1 <= 0.0433, ki / k3
-    assert -0.115e-6 <= pi - p3 <= -0.015e-6, pi - p3
+    assert 0.0066 <= ki / k3 - 1 <= 0.0366, ki / k3
+    assert -0.114e-6 <= pi - p3 <= -0.014e-6, pi - p3
     assert abs(pi - p3) <= 0.1e-6  # issue 17's target on |ΔPPTE| (0.1 µm), met by the independent slices
-    assert 0.0506 <= ke / k3 - 1 <= 0.0806, ke / k3
-    assert -0.175e-6 <= pe - p3 <= -0.075e-6, pe - p3
+    assert 0.0436 <= ke / k3 - 1 <= 0.0736, ke / k3
+    assert -0.174e-6 <= pe - p3 <= -0.074e-6, pe - p3
 
 
 def test_helical_matrix_symmetric_positive_and_the_twin_path(cache):
@@ -137,7 +140,8 @@ def test_cli_analyze_map_dynamics_helical_fe3d(cache, tmp_path, monkeypatch):
 def test_small_beta_approaches_the_spur_pair(cache):
     """Continuity in β: helical pairs with helical28x45's transverse section (gearmod.helical_variant)
     at β = 0.5° and 3° against the spur pair of that section (studies/fe3d_helical_pair.spur_section),
-    all fe3d, 8 slices, 16 samples. Measured k0 −0.011 % (0.5°), +0.12 % (3°); PPTE +0.04 %, −3.8 %.
+    all fe3d, 8 slices, 16 samples. Measured k0 −0.029 % (0.5°), +0.033 % (3°); PPTE +0.04 %, −2.6 %
+    (9 profile positions; with 3: −0.011 %, +0.12 %; +0.04 %, −3.8 %).
     Bound at 0.5°: 0.1 % in k0 and 0.5 % in PPTE — the β = 0.5° segment differs from the spur
     prism by a twist of 0.2° over the face, a β² effect (the segment's own mid-face compliance moves
     by < 0.1 % at β = 2.5°, docs/REPRODUCTION.md, helical segment); and the gap grows with β."""

@@ -2,8 +2,8 @@
 with a thickness field, the 3-D segment carrying the web sector, and --stiffness fe3d's k0.
 
 Gear: tractor28x43's 43-tooth gear (b = 22.5 mm, root diameter 126.2 mm) on a rim of inner diameter
-108 mm (3 modules below the root) on a web ending at a 60 mm hub; coarse fe3d tables (the shipped
-TABLE_MESH), 3 slices, 16 samples. Each build is cached per test (tmp cache); < 60 s in all.
+108 mm (3 modules below the root) on a web ending at a 60 mm hub; the fe3d tables of --stiffness fe3d
+(TABLE_MESH, TABLE_GRID), 3 slices, 16 samples. Each build is cached per test (tmp cache); < 60 s in all.
 """
 
 from __future__ import annotations
@@ -50,9 +50,10 @@ def test_web_as_thick_as_the_face_is_the_solid_disc_and_thinner_webs_are_softer(
     (solid: the segment clamped 3 modules below the root + the 2-D whole-gear body term; web: the
     segment down to the hub with the web's cuts clamped + its own body term), so the bound is the coarse
     mesh's discretisation error (≈ 1 %, tests/validation/test_fe3d.py::test_mesh_convergence_k0) twice;
-    measured −0.60 %. (ii) a thinner web lowers k0 (measured 3.89, 3.18 e8 N/m at t_w = 22.5, 8 mm);
-    (iii) a web offset by 5 mm from the face centre lowers it further (3.03 e8: the rim overhangs one side
-    and the offset web bends out of its plane, which only the 3-D segment has)."""
+    measured −0.65 % (9 profile positions; −0.60 % with 3). (ii) a thinner web lowers k0 (measured 3.95,
+    3.22 e8 N/m at t_w = 22.5, 8 mm); (iii) a web offset by 5 mm from the face centre lowers it further
+    (3.08 e8: the rim overhangs one side and the offset web bends out of its plane, which only the 3-D
+    segment has)."""
     from gearmod.compliance.fe import gear_table
     from gearmod.geometry import pair_geometry
 
