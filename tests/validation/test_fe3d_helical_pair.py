@@ -168,7 +168,9 @@ def test_left_hand_pair_is_the_mirrored_right_hand_pair(cache):
     opposite sign) is the right-hand pair mirrored along the face: STE position by position within
     0.5 % — the left-hand segment is the right-hand one mirrored within 0.32 % (own tooth) / 0.43 %
     (neighbour) on the coarse mesh (tests/validation/test_fe3d_helical.py, its mesh is not mirrored).
-    Measured 0.06 % (STE), k0 −0.04 %, PPTE −0.08 %."""
+    Measured with the 9-position tables 0.05 % (STE), k0 −0.02 %, PPTE −0.46 % (close to the bound: the
+    PPTE is a difference of extremes, more sensitive to the mesh's asymmetry; with 3 positions 0.06 %,
+    −0.04 %, −0.08 %)."""
     import dataclasses
 
     from gearmod.contact import ContactModel, ContactSettings
