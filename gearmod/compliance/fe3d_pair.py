@@ -454,7 +454,7 @@ def fe3d_tables(model, *, build: bool = True):
     face width b_c as the table's face width for both gears (module docstring, Face widths), helical
     gears with their own hand (the gear's the pinion's opposite). From ``$GEARMOD_CACHE`` when present
     (keyed by the gear's shape incl. β, the face width, the mesh, the grid and the hand), else built
-    (needs the fe extra; 6–15 s per gear with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14)."""
+    (needs the fe extra; 2–16 s per table with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14)."""
     from .fe3d import influence
     from .fe3d_mesh import SegmentMeshSettings, gear_hand_sign
 
