@@ -2,7 +2,7 @@
 shipped coarse 3-D table (tests/data/fe3d: the kahraman1997 pinion, 9 profile × 3 face cells; the pair is 50:50 so
 the same table serves the gear) and its 2-D body/rim table: no meshing.
 
-One gear, one face width (b/m = 6.7), the coarse 3-D mesh (not shown converged, issue 17 item 5): a check
+One gear, one face width (b/m = 6.7), the coarse 3-D mesh (TABLE_MESH; converged on population gears, Study 14): a check
 of the direction and size of the coupling's effect, not a validation on a population (issue 17 item 6).
 """
 
