@@ -2,7 +2,7 @@
 continuity in β (issue 17 items 1 and 3, the helical part).
 
 The module fixture builds helical28x45's coarse 3-D tables (fe3d_pair.TABLE_MESH and TABLE_GRID: 9 profile
-× 8 face cells, ≈ 27 k P2 DOFs per gear) and 2-D body tables into a temporary cache: about 40 s on one core. Numbers
+× 8 face cells, ≈ 27 k P2 DOFs per gear) and 2-D body tables into a temporary cache: about 15 s on one core. Numbers
 are docs/REPRODUCTION.md#3-d-fe-helical-pairs (studies/fe3d_helical_pair.py).
 """
 
