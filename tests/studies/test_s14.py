@@ -10,7 +10,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import subprocess
 import sys
@@ -21,19 +20,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _study():
-    spec = importlib.util.spec_from_file_location("s14_fe3d_population", ROOT / "studies" / "s14_fe3d_population.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(ROOT / "studies"))
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path.remove(str(ROOT / "studies"))
-    return mod
-
-
-def test_s14_population_split_is_disjoint_and_spans_the_axes():
-    s14 = _study()
+def test_s14_population_split_is_disjoint_and_spans_the_axes(load_study):
+    s14 = load_study("s14_fe3d_population")
     pop = s14.population()
     ids = [s14.pop_id(p) for p in pop]
     assert len(pop) >= 30 and len(set(ids)) == len(ids)
@@ -117,12 +105,12 @@ def test_s14_quick_and_resume(tmp_path):
     assert r.stdout.strip().splitlines()[-1].startswith("2/2 gears")
 
 
-def test_s14_profile_option_keeps_its_rows_apart(monkeypatch):
+def test_s14_profile_option_keeps_its_rows_apart(monkeypatch, load_study):
     """``--profile N`` (the reference's profile-grid check) changes the 3-D tables' grid and the row ids, so a
     convergence run never resumes from, or mixes with, rows of the default grid; bad values are refused."""
     from gearmod.compliance import fe3d_pair
 
-    s14 = _study()
+    s14 = load_study("s14_fe3d_population")
     p = s14.population()[0]
     monkeypatch.setattr(fe3d_pair, "TABLE_GRID", dict(fe3d_pair.TABLE_GRID))
     default_id = s14.pop_id(p)

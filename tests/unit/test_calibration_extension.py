@@ -12,15 +12,10 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 def _cal():
@@ -96,22 +91,10 @@ def test_the_analytical_model_applies_both_terms():
     assert an.windup_compliance(g, 1.0) == pytest.approx(torsion + rho / E, rel=1e-12)
 
 
-def _fit_script():
-    spec = importlib.util.spec_from_file_location("fit_population_extension",
-                                                  ROOT / "studies" / "fit_population_extension.py")
-    mod = importlib.util.module_from_spec(spec)
-    sys.path.insert(0, str(ROOT / "studies"))
-    try:
-        spec.loader.exec_module(mod)
-    finally:
-        sys.path.remove(str(ROOT / "studies"))
-    return mod
-
-
-def test_refit_from_the_stored_targets_reproduces_the_shipped_values_from_the_fit_half_only():
+def test_refit_from_the_stored_targets_reproduces_the_shipped_values_from_the_fit_half_only(load_study):
     from gearmod.compliance.calibration_data import document
 
-    fp = _fit_script()
+    fp = load_study("fit_population_extension")
     block = document()["population_extension"]
     r0, r1, r2 = _cal().shared_rim
     rows = [{"half": e["half"], "z": e["z"], "h_f": e["h_f"], "rim_modules": e["rim_modules"],
