@@ -175,13 +175,9 @@ def _out_dir(args):
     out = getattr(args, "out", None)
     if not out:
         return None
-    from pathlib import Path
+    from .paths import prepare_out_dir
 
-    p = Path(out)
-    if p.exists() and not p.is_dir():
-        raise GearmodInputError("--out", f"{out} exists and is not a directory")
-    p.mkdir(parents=True, exist_ok=True)
-    return p
+    return prepare_out_dir(out)  # a file, device or uncreatable path: one line naming --out, status OS
 
 
 def _figure_path(args, out, name: str):

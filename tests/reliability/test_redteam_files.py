@@ -83,13 +83,18 @@ def test_lock_of_a_killed_run_is_not_stale(tmp_path, capsys):
     cli_case(capsys, "4", ["optimize", "tractor28x43", *TINY, "--out", out, "--json"], refuse=False)
 
 
-def test_out_is_a_file_or_a_device(tmp_path, capsys):
-    """Issue: --out being a file or /dev/null was a traceback; now one line and the OS status."""
+@pytest.mark.parametrize("cmd", [["optimize", "tractor28x43", *TINY], ["analyze", "tractor28x43", "--samples", "15"],
+                                 ["map", "tractor28x43", "--samples", "15", "--grid", "3"],
+                                 ["dynamics", "kahraman1997", "--points", "2"]])
+def test_out_is_a_file_or_a_device(tmp_path, capsys, cmd):
+    """Issue: --out being a file or /dev/null was a traceback; now one line naming --out and the OS
+    status, on every command with --out (analyze, map and dynamics used to name only the path, or
+    give the input status for a file, 2026-12-16)."""
     f = tmp_path / "file"
     f.write_text("x")
-    for out in (f, "/dev/null"):
-        cli_case(capsys, "4", ["optimize", "tractor28x43", *TINY, "--out", out], field="--out", status=OS)
-    cli_case(capsys, "4", ["optimize", "tractor28x43", *TINY, "--out", f / "sub"], field="--out", status=OS)
+    for out in (f, "/dev/null", f / "sub"):
+        _, _, err = cli_case(capsys, "4", [*cmd, "--out", out], field="--out", status=OS)
+        assert str(out) in err
 
 
 @pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
