@@ -46,8 +46,10 @@ def torques_of(args) -> tuple | None:
     raw = getattr(args, "torques", None)
     if raw is not None and raw != "":
         items = raw.split(",") if isinstance(raw, str) else list(raw)
+        if any(str(v).strip() == "" for v in items):  # '1,,2' or '1,': a lost value, not silently dropped
+            raise GearmodInputError("--torques", f"has an empty item: {raw!r} (numbers separated by commas)")
         try:
-            vals = tuple(float(v) for v in items if str(v).strip() != "")
+            vals = tuple(float(v) for v in items)
         except ValueError:
             raise GearmodInputError(
                 "--torques", f"must be numbers separated by commas, got {raw!r}"

@@ -117,6 +117,8 @@ def test_shared_option_parsers():
     assert cli_args.torques_of(ns(torques=None, torque=250)) == (250.0,)
     assert cli_args.torques_of(ns(torques=None, torque=None)) is None
     for bad, field in ((ns(torques="1,x", torque=None), "--torques"), (ns(torques="0", torque=None), "--torques"),
+                       (ns(torques="100,,200", torque=None), "--torques"),
+                       (ns(torques="100,", torque=None), "--torques"),
                        (ns(torques=None, torque=-1.0), "--torque")):
         with pytest.raises(GearmodInputError) as e:
             cli_args.torques_of(bad)
