@@ -657,7 +657,8 @@ class ContactModel:
         r2c = np.clip(roll2, t2.roll_rad[0], t2.roll_rad[-1])
         S = st.n_slices
         Ls = geo.contact_width_m / S
-        q = t1.at(r1c) + t2.at(r2c)
+        f1, f2 = self.axial_factors  # helical narrow faces (docs/theory.md#helical-narrow-faces-axial-deflection)
+        q = f1 * t1.at(r1c) + f2 * t2.at(r2c)
         m1, m2 = p.gear.material, g.gear.material
         E1, n1, E2, n2 = m1.youngs_modulus_Pa, m1.poisson_ratio, m2.youngs_modulus_Pa, m2.poisson_ratio
         # Curvature radii: involute roll distances; the tip round radius at a corner. The
@@ -713,6 +714,20 @@ class ContactModel:
                         float(kappa), float(cw), float(edge), phased=phased,
                         face_pos_m=np.ascontiguousarray(face_pos), lead_gap_m=np.ascontiguousarray(lead_gap),
                         hand_sign=hand)
+
+    @cached_property
+    def axial_factors(self) -> tuple[float, float]:
+        """(1 + φ₁, 1 + φ₂): the factors on the pinion's and the gear's analytical tooth compliance of a
+        helical pair for the excess axial deflection of narrow helical teeth (1.0 for spur pairs and the
+        oracle; :func:`gearmod.compliance.face_coupling.axial_factor`,
+        docs/theory.md#helical-narrow-faces-axial-deflection). ``--stiffness fe3d`` removes the factored
+        tooth term (the 3-D tables hold the tooth's 3-D response); ``--face-coupling elastic`` couples it."""
+        beta_b, _, phased = self.helix
+        if not phased:
+            return 1.0, 1.0
+        from .compliance.face_coupling import axial_factor
+
+        return tuple(1.0 + axial_factor(g, beta_b, g.gear.face_width_m) for g in (self.geo.pinion, self.geo.gear_))
 
     def _hertz_half_width(self) -> float:
         """Hertz half-width [m] of the nominal load W on one pair at the pitch point."""

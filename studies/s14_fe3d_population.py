@@ -328,6 +328,89 @@ def run_pop_gear(p: dict) -> dict:
     return row
 
 
+def refresh_fast(row: dict) -> dict:
+    """``--refresh-fast``: gear ``row`` (a finished row of rows.jsonl) with only its fast-model entries
+    (independent and elastic, unmodified and relieved) evaluated again with the current fast model; the
+    fe3d and fe entries, the slices and the relieved design (``relief_um``: δ̄ of the fast model the row
+    was run with) are kept, so the references are the same designs. For a change of the fast model
+    (the helical narrow-face axial factor, docs/REPRODUCTION.md Study 14) without rebuilding or re-solving the FE."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    if "error" in row:
+        return row
+    p = {k: row[k] for k in ("i", "half", "z", "x", "x_level", "hf", "sR", "b_over_m") if k in row}
+    if row.get("beta_deg"):
+        p["beta_deg"] = row["beta_deg"]
+    pair = spur_pair(p)
+    new = json.loads(json.dumps(row))
+    models = {name: ContactModel(pair, ContactSettings(slices=int(row["slices"]), **kw)) for name, kw in MODELS
+              if name in FAST}
+    for ld in new["loads"]:
+        mods = relieved(models["independent"].geo, ld["relief_um"] * 1e-6)
+        for name, mdl in models.items():
+            for label, mm in (("unmod", None), ("relieved", mods)):
+                r = mdl.evaluate_rows(*mdl.rows_of(mm), ld["torque_Nm"])
+                if int(r.status[0]) != 0:
+                    raise RuntimeError(f"{name} {label} at {ld['w_N_per_mm']} N/mm: status {int(r.status[0])}")
+                ld[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
+                                         "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+    from gearmod.compliance.face_coupling import axial_coefficients
+
+    new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients())}
+    return new
+
+
+def axial_share(p: dict) -> dict:
+    """``--axial-share``: the split of the 3-D reference's normal depth displacement of gear ``p``'s pinion into
+    its axial part u_z n_z and the rest (diagnostic of the narrow-face axial factor, docs/theory.md#helical-
+    narrow-faces-axial-deflection). The pinion's segment of the ``--stiffness fe3d`` table (TABLE_MESH, 9
+    profile positions, the study's S face cells) is solved for the cells' normal loads (as
+    gearmod.compliance.fe3d.build_influence, SuperLU) and measured at the reference depth twice: along the
+    contact normal n (the table's functional) and along its axial part (0, 0, n_z). Per profile position (2nd,
+    middle, next-to-last of the grid) and face cell under a uniform line load at that position: the per-length
+    compliance [m²/N] and the axial share; sin²β_b beside it (the share of a tooth deflecting along n)."""
+    import scipy.sparse.linalg as spla
+
+    from gearmod.compliance import fe3d, fe3d_pair
+    from gearmod.compliance.fe import roll_grid
+    from gearmod.compliance.fe3d_mesh import (
+        SegmentMeshSettings,
+        build_segment,
+        gear_hand_sign,
+        n_measured_for,
+        twist_rate,
+    )
+    from gearmod.contact import ContactModel, ContactSettings
+
+    geo = ContactModel(spur_pair(p), ContactSettings()).geo
+    S = min(MAX_SLICES, fe3d_pair.max_face_cells(geo))
+    g, b = geo.pinion, geo.contact_width_m
+    helical = bool(geo.base_helix_angle_rad)
+    tw = twist_rate(g, gear_hand_sign(geo, "pinion")) if helical else 0.0
+    st = SegmentMeshSettings(**fe3d_pair.TABLE_MESH)
+    T = n_measured_for(geo.total_contact_ratio if helical else geo.contact_ratio)
+    pts, tets, minfo = build_segment(g, b, st, T, twist_rad_per_m=tw)
+    eps = roll_grid(g, DEFAULT_PROFILE)
+    surf, deep, dirs, w = fe3d._cell_grid(g, eps, np.linspace(0.0, b, S + 1), fe3d_pair.TABLE_GRID["n_quad"],
+                                          0.02 * minfo["h_load_m"], tw)
+    basis, K = fe3d.assemble(pts, tets, g.gear.material.youngs_modulus_Pa, g.gear.material.poisson_ratio)
+    axial = dirs.copy()
+    axial[..., :2] = 0.0
+    F_load, F_n, F_z = (fe3d.functionals(basis, x, d, w) for x, d in ((surf, dirs), (deep, dirs), (deep, axial)))
+    I = basis.complement_dofs(fe3d.clamped_dofs(basis, minfo, st))
+    U = np.zeros((basis.N, F_load.shape[0]))
+    U[I] = spla.splu(K[I][:, I].tocsc()).solve(np.asarray(F_load[:, I].T.todense()))
+    n_a = len(eps)
+    Dn, Dz = (np.asarray(F @ U).T.reshape(n_a, S, n_a, S) for F in (F_n, F_z))
+    out = []
+    for a in (1, n_a // 2, n_a - 2):
+        tot, ax = Dn[a, :, a, :].sum(axis=0) * (b / S), Dz[a, :, a, :].sum(axis=0) * (b / S)
+        out.append({"roll_rad": float(eps[a]), "compliance_m2_per_N": tot.tolist(), "axial_share": (ax / tot).tolist()})
+    return {"id": pop_id(p), "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"], "sR": p["sR"],
+            "z": p["z"], "S": S, "n_dofs": int(basis.N), "sin2_beta_b": math.sin(geo.base_helix_angle_rad) ** 2,
+            "profile_rows": out}
+
+
 def extension_range_and_terms(g) -> dict:
     """Whether gear ``g`` lies in the range of the calibration's population extension (fitted on this study's
     fit half: z, h_f and s_R/m of its gears; calibration.json ``population_extension.range``) and which of
@@ -686,6 +769,36 @@ def _read_rows(path: Path) -> dict:
     return done
 
 
+def _refresh_fast_main(args) -> int:
+    """``--refresh-fast``: read the rows of the output folder, re-evaluate their fast-model entries
+    (:func:`refresh_fast`), write rows.jsonl, table.md and the JSON to the folder ``<out>_fast`` (or
+    ``<out>_fast_noaxial`` with ``--no-axial``) beside it; the FE rows are not touched."""
+    src = out_dir(args, NAME)
+    done = _read_rows(src / "rows.jsonl")
+    if not done:
+        raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
+    dst = src.parent / (src.name + ("_fast_noaxial" if args.no_axial else "_fast"))
+    dst.mkdir(parents=True, exist_ok=True)
+    want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
+    rows = []
+    for gid, r in done.items():
+        if want is not None and gid not in want:
+            continue
+        rows.append(refresh_fast(r))
+    (dst / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    summ = summary(rows)
+    (dst / "table.md").write_text(table(rows, [], summ))
+    write_json(dst / f"{NAME}.json", {"study": NAME, "refreshed_from": str(src), "n_gears": len(rows),
+                                      "targets": {"k0_rel": K0_TARGET, "ppte_rel_unmod": PPTE_TARGET_REL,
+                                                  "ppte_um": PPTE_TARGET_UM},
+                                      "summary": summ, "rows": rows})
+    print(json.dumps({k: {m: {q: v[m][q] for q in ("max_abs_dk0_rel", "max_abs_dppte_um")} for m in v
+                          if isinstance(v[m], dict)} for k, v in summ.items() if k in ("fit", "held-out, spur",
+                                                                                        "held-out, helical")}))
+    print(f"{len(rows)} gears; table in {dst / 'table.md'}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = parser(NAME, __doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
@@ -697,7 +810,31 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="profile positions of the 3-D tables for a convergence check (default: the --stiffness "
                          "fe3d grid, 9)")
+    ap.add_argument("--refresh-fast", action="store_true",
+                    help="re-evaluate only the fast-model entries of the rows already in --out (fe3d, fe and the "
+                         "relieved designs kept) and write them to <out>/../<name>_fast/; no FE is run")
+    ap.add_argument("--axial-share", default=None, metavar="IDS",
+                    help="diagnostic: the axial share of the 3-D reference's normal displacement of these gears' "
+                         "pinions (writes axial_share.json in --out; no pair solve)")
+    ap.add_argument("--no-axial", action="store_true",
+                    help="the fast model without the helical narrow-face axial factor (face_coupling.json "
+                         "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
     args = ap.parse_args(argv)
+    if args.no_axial:
+        from gearmod.compliance import face_coupling
+
+        face_coupling.AXIAL_OVERRIDE = (0.0, 1.0)
+    if args.refresh_fast:
+        return _refresh_fast_main(args)
+    if args.axial_share:
+        out = out_dir(args, NAME)
+        rows = [axial_share(population()[int(i)]) for i in args.axial_share.split(",")]
+        for r in rows:
+            print(json.dumps({"id": r["id"], "sin2_beta_b": round(r["sin2_beta_b"], 4),
+                              "axial_share": [[round(v, 3) for v in x["axial_share"]] for x in r["profile_rows"]]}))
+        write_json(out / "axial_share.json",
+                   {"study": NAME, "what": "axial share of the fe3d normal depth displacement", "rows": rows})
+        return 0
     if args.mesh:
         set_table_mesh(args.mesh)
     if args.profile:

@@ -287,7 +287,8 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
 
     r1 = np.clip(per_slice(mesh.roll1), t1.roll_rad[0], t1.roll_rad[-1])
     r2 = np.clip(per_slice(mesh.roll2), t2.roll_rad[0], t2.roll_rad[-1])
-    q1, q2 = t1.at(r1), t2.at(r2)
+    f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
+    q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
     H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
     if gear_matrices is None:
         gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
@@ -311,5 +312,48 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     return FE3DMeshData(**fields, C_full=np.ascontiguousarray(Cf))
 
 
-__all__ = ["DATA_FILE", "blend", "coupling_matrix", "data", "elastic_mesh_data", "gear_face_matrices", "kernel",
-           "line_response", "params", "profile_fraction"]
+# --------------------------------------------------------------------------- helical narrow faces: axial deflection
+#: (C, n) of :func:`axial_factor` in use when not None (studies: before/after and the fit); the shipped values
+#: are ``data()["helical_axial_deflection"]["values"]``
+AXIAL_OVERRIDE: tuple[float, float] | None = None
+
+
+def axial_coefficients() -> tuple[float, float]:
+    """(C, n) of :func:`axial_factor`: :data:`AXIAL_OVERRIDE` when set, else the shipped fit
+    (``face_coupling.json`` ``helical_axial_deflection``; C = 0 when the block is absent)."""
+    if AXIAL_OVERRIDE is not None:
+        return float(AXIAL_OVERRIDE[0]), float(AXIAL_OVERRIDE[1])
+    blk = data().get("helical_axial_deflection")
+    return (float(blk["values"]["C"]), float(blk["values"]["n"])) if blk else (0.0, 1.0)
+
+
+def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, float] | None = None) -> float:
+    """φ (dimensionless) of a helical gear's narrow face: the fast model's tooth compliance is multiplied by
+    1 + φ (docs/theory.md#helical-narrow-faces-axial-deflection),
+
+        φ = C sin²β_b ((r_a − r_i) / b)ⁿ,
+
+    r_a the tip radius, r_i the bore radius (where the FE reference clamps the gear), b the gear's face
+    width [m], β_b the base helix angle [rad]. Zero for spur gears.
+
+    What the 3-D FE shows (docs/REPRODUCTION.md Study 14, helical narrow faces): under the normal load of a
+    face cell, the axial part u_z n_z of the normal displacement at the reference depth is sin²β_b of it on
+    wide faces (b/m = 20: 0.20–0.25 at β = 30°, sin²β_b = 0.22), as for a tooth deflecting along its flank
+    normal — the transverse projection of the fast model (docs/theory.md#helical-contact) — and grows on
+    narrow faces (b/m = 3: 0.34–0.56 at β = 30°, 0.14 at 15°), nearly the same share at every profile
+    position: the narrow tooth (and the body under it) deflects axially under the axial load component
+    F_n sin β_b more than a wide one. That excess multiplies the tooth compliance. The form (the share
+    ∝ sin²β_b, the axial load's work on the axial displacement, and a power of the lever (r_a − r_i) over the
+    face width, the axial bending of the body between the bore and the tip as a plate of thickness b) is an
+    assumption, not taken from a source; C and n are fitted to the 3-D FE reference's k0 on the fit half of
+    Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_tilt.py)."""
+    c, n = axial_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
+    sb = math.sin(float(beta_b_rad))
+    if c == 0.0 or sb == 0.0:
+        return 0.0
+    lever = max(float(g.ra) - float(g.ri), 0.0)
+    return c * sb * sb * (lever / float(face_width_m)) ** n
+
+
+__all__ = ["DATA_FILE", "AXIAL_OVERRIDE", "axial_coefficients", "axial_factor", "blend", "coupling_matrix", "data",
+           "elastic_mesh_data", "gear_face_matrices", "kernel", "line_response", "params", "profile_fraction"]

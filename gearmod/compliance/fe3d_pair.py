@@ -377,7 +377,11 @@ def fe3d_model_inputs(model, M: int):
     ta1, ta2 = model.tooth_tables
     r1c = np.clip(mesh.roll1, ta1.roll_rad[0], ta1.roll_rad[-1])
     r2c = np.clip(mesh.roll2, ta2.roll_rad[0], ta2.roll_rad[-1])
-    return mesh, mesh.lam0 - (ta1.at(r1c) + ta2.at(r2c)) / (Ls * math.cos(beta_b) ** 2)
+    # the fast model's tooth term with its narrow-face axial factors (ContactModel.axial_factors): the 3-D tables
+    # hold the tooth's 3-D response, so the factored term is what they replace
+    f1, f2 = model.axial_factors
+    q = f1 * ta1.at(r1c) + f2 * ta2.at(r2c)
+    return mesh, mesh.lam0 - q / (Ls * math.cos(beta_b) ** 2)
 
 
 def check_tables(model, tab1, tab2) -> None:

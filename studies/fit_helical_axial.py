@@ -1,0 +1,123 @@
+"""Fit the helical narrow-face axial-deflection factor of the fast model to the 3-D FE reference (issue 17 item 6).
+
+Theory: docs/theory.md, section "Helical narrow faces: axial deflection"; the factor is
+gearmod.compliance.face_coupling.axial_factor,
+
+    q_tooth → (1 + φ) q_tooth,   φ = C sin²β_b ((r_a − r_i) / b)ⁿ    (each gear),
+
+on the fast model's tooth compliance of helical pairs (zero for spur). C and n by least squares
+(scipy.optimize.least_squares) of the relative k0 error k0_fast / k0_fe3d − 1 of the unmodified pair,
+independent slices, both loads, over the helical gears of the FIT HALF of Study 14 only (even indices,
+11 gears); the fe3d k0 are the rows of studies/out/s14_fe3d_population/rows.jsonl (the 9-position
+reference, same slices). The held-out half's errors are reported, not used. The PPTE is not fitted.
+
+Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--write]``
+(about 2–4 min; ``--write`` stores the block ``helical_axial_deflection`` in
+gearmod/compliance/data/face_coupling.json, the rest unchanged).
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+
+ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
+X0 = (1.0, 1.0)  # start (an assumption; the fit is insensitive to it, least_squares converges from it)
+
+
+def helical_rows(path: Path, half: str) -> list[tuple[dict, dict]]:
+    """(population entry, row) of the helical gears of ``half`` with a finished row."""
+    import s14_fe3d_population as s14
+
+    done = s14._read_rows(path)
+    out = []
+    for p in s14.population():
+        r = done.get(s14.pop_id(p))
+        if p.get("beta_deg") and p["half"] == half and r is not None and "error" not in r:
+            out.append((p, r))
+    return out
+
+
+def k0_errors(gears, C: float, n: float) -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, independent slices, each load) with the term (C, n)."""
+    import s14_fe3d_population as s14
+
+    from gearmod.compliance import face_coupling
+    from gearmod.contact import ContactModel, ContactSettings
+
+    face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
+    try:
+        out = []
+        for p, r in gears:
+            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"])))
+            for ld in r["loads"]:
+                res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+                out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
+        return np.array(out)
+    finally:
+        face_coupling.AXIAL_OVERRIDE = None
+
+
+def stats(e: np.ndarray) -> dict:
+    return {"max_abs_dk0_rel": float(np.abs(e).max()), "rms_dk0_rel": float(np.sqrt(np.mean(e * e))),
+            "mean_dk0_rel": float(e.mean())}
+
+
+def main(argv=None) -> int:
+    from scipy.optimize import least_squares
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true",
+                    help="store the block helical_axial_deflection in face_coupling.json")
+    ap.add_argument("--rows", type=Path, default=ROWS,
+                    help="Study 14 rows.jsonl with the fe3d k0 (default: %(default)s)")
+    args = ap.parse_args(argv)
+    fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
+    if not fit:
+        raise SystemExit(f"no helical fit-half rows in {args.rows}")
+    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1]), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
+                        diff_step=1e-3, xtol=1e-4, ftol=1e-6)
+    C, n = (round(float(v), 4) for v in sol.x)
+    summ = {"fit_half": {"before": stats(k0_errors(fit, 0.0, n)), "after": stats(k0_errors(fit, C, n))},
+            "held_out_half": {"before": stats(k0_errors(held, 0.0, n)), "after": stats(k0_errors(held, C, n))}}
+    import s14_fe3d_population as s14
+
+    from gearmod.geometry import pair_geometry
+
+    geos = [pair_geometry(s14.spur_pair(p)).pinion for p, _ in fit]
+    ratio = [(g.ra - g.ri) / g.gear.face_width_m for g in geos]
+    block = {"form": "q_tooth -> (1 + phi) q_tooth, phi = C sin^2(beta_b) ((r_a - r_i) / b)^n, each gear of a helical "
+                     "pair (gearmod.compliance.face_coupling.axial_factor; docs/theory.md)",
+             "values": {"C": C, "n": n},
+             "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
+                           "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
+                           "date": datetime.date.today().isoformat(),
+                           "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                                                    text=True).stdout.strip()},
+             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
+                       "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
+                       "note": "solid discs clamped at the bore (the FE reference); webs and other supports are "
+                               "outside the fit"},
+             "summary": summ}
+    print(json.dumps(block, indent=1))
+    if args.write:
+        from gearmod.compliance import face_coupling
+        from gearmod.io import write_json
+
+        doc = json.loads(face_coupling.DATA_FILE.read_text())
+        doc["helical_axial_deflection"] = block
+        write_json(face_coupling.DATA_FILE, doc, nonfinite="error")
+        print(f"wrote helical_axial_deflection to {face_coupling.DATA_FILE}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
