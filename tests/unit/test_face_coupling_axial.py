@@ -1,0 +1,108 @@
+"""The helical narrow-face axial-deflection factor of the fast model (gearmod.compliance.face_coupling.axial_factor;
+docs/theory.md#helical-narrow-faces-axial-deflection): zero for spur, the documented formula, where it enters
+the analytical λ₀, and that --stiffness fe3d's Hertz part does not see it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gearmod.compliance import face_coupling
+from gearmod.contact import ContactModel, ContactSettings
+
+
+@pytest.fixture
+def no_axial(monkeypatch):
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (0.0, 1.0))
+
+
+def test_shipped_block_has_values_range_and_fit():
+    blk = face_coupling.data()["helical_axial_deflection"]
+    C, n = face_coupling.axial_coefficients()
+    assert (C, n) == (blk["values"]["C"], blk["values"]["n"])
+    assert C > 0.0 and n > 0.0
+    assert blk["range"]["beta_deg"] == [15.0, 30.0] and blk["range"]["b_over_m"] == [3.0, 20.0]
+    # fitted on the fit half only (even population indices, g32..g52)
+    assert all(int(g[1:3]) % 2 == 0 for g in blk["fitted_on"]["gears"])
+    s = blk["summary"]["held_out_half"]
+    assert s["after"]["max_abs_dk0_rel"] < s["before"]["max_abs_dk0_rel"]
+
+
+def test_spur_pairs_unchanged_bit_for_bit(monkeypatch):
+    m = ContactModel("kahraman1997", ContactSettings(slices=4))
+    assert m.axial_factors == (1.0, 1.0)
+    assert face_coupling.axial_factor(m.geo.pinion, 0.0, m.geo.pinion.gear.face_width_m) == 0.0
+    lam = m.mesh_data(64).lam0
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (5.0, 1.0))  # any coefficient: spur has β_b = 0
+    m2 = ContactModel("kahraman1997", ContactSettings(slices=4))
+    assert np.array_equal(m2.mesh_data(64).lam0, lam)
+
+
+def test_formula_on_helical28x45():
+    m = ContactModel("helical28x45", ContactSettings(slices=4))
+    C, n = face_coupling.axial_coefficients()
+    sb2 = math.sin(m.geo.base_helix_angle_rad) ** 2
+    for g, f in zip((m.geo.pinion, m.geo.gear_), m.axial_factors, strict=True):
+        phi = C * sb2 * ((g.ra - g.ri) / g.gear.face_width_m) ** n  # the documented form, written out
+        assert f == pytest.approx(1.0 + phi, rel=1e-12)
+        assert f > 1.0
+
+
+def test_factor_falls_with_face_width_and_grows_with_helix_angle():
+    g = ContactModel("helical28x45").geo.pinion
+    b = g.gear.face_width_m
+    f = [face_coupling.axial_factor(g, math.radians(14.0), w) for w in (0.5 * b, b, 2 * b)]
+    assert f[0] > f[1] > f[2] > 0.0
+    assert face_coupling.axial_factor(g, math.radians(28.0), b) > f[1]
+
+
+def test_enters_lam0_as_the_factored_tooth_term(monkeypatch):
+    """λ₀ with the factor minus λ₀ without it is (φ₁ q₁ + φ₂ q₂) / (L_s cos²β_b) at every spring."""
+    S, M = 4, 32
+    with_f = ContactModel("helical28x45", ContactSettings(slices=S))
+    a = with_f.mesh_data(M)
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (0.0, 1.0))
+    without = ContactModel("helical28x45", ContactSettings(slices=S))
+    b0 = without.mesh_data(M)
+    assert without.axial_factors == (1.0, 1.0)
+    t1, t2 = with_f.tooth_tables
+    r1 = np.clip(a.roll1, t1.roll_rad[0], t1.roll_rad[-1])
+    r2 = np.clip(a.roll2, t2.roll_rad[0], t2.roll_rad[-1])
+    (f1, f2), cb2 = with_f.axial_factors, math.cos(with_f.geo.base_helix_angle_rad) ** 2
+    Ls = with_f.geo.contact_width_m / S
+    want = ((f1 - 1.0) * t1.at(r1) + (f2 - 1.0) * t2.at(r2)) / (Ls * cb2)
+    valid = a.gap0 < 1.0  # springs in the window (BIG_GAP_M elsewhere)
+    assert np.allclose((a.lam0 - b0.lam0)[valid], want[valid], rtol=1e-9, atol=0.0)
+    assert (a.lam0 - b0.lam0)[valid].min() > 0.0
+
+
+def test_fe3d_hertz_part_does_not_see_the_factor(monkeypatch):
+    """--stiffness fe3d replaces the factored tooth term by the 3-D tables: its Hertz constant part is the
+    same with and without the factor (no FE build needed: fe3d_model_inputs uses the analytical mesh data)."""
+    from gearmod.compliance import fe3d_pair
+
+    st = ContactSettings(slices=2, stiffness="fe3d")
+    _, hA = fe3d_pair.fe3d_model_inputs(ContactModel("helical28x45", st), 16)
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (0.0, 1.0))
+    _, hB = fe3d_pair.fe3d_model_inputs(ContactModel("helical28x45", st), 16)
+    assert np.allclose(hA, hB, rtol=1e-12, atol=0.0)
+
+
+def test_elastic_coupling_uses_the_factored_tooth_term(no_axial):
+    """With the factor off the elastic matrix is the one of the unfactored q; with it the tooth part grows by
+    the factors (a uniform load: the diagonal blocks' row sums times L_s grow as λ₀ does)."""
+    st = ContactSettings(slices=3, face_coupling="elastic")
+    base = ContactModel("helical28x45", st)
+    Cb = base.elastic_mesh_data(16).C_full
+    face_coupling.AXIAL_OVERRIDE = None
+    withf = ContactModel("helical28x45", st)
+    Cf = withf.elastic_mesh_data(16).C_full
+    assert Cf.shape == Cb.shape
+    d = np.einsum("kii->ki", Cf) - np.einsum("kii->ki", Cb)
+    lam = (withf.mesh_data(16).lam0 - base.mesh_data(16).lam0).reshape(d.shape)
+    # every spring in the window: the diagonal grows, by no more than the independent model's λ₀ does
+    valid = withf.unmirrored(withf.mesh_data(16)).gap0.reshape(d.shape) < 1.0
+    assert (d[valid] > 0).all()
+    assert (d[valid] <= lam[valid] * (1 + 1e-9)).all()
