@@ -411,6 +411,105 @@ def axial_share(p: dict) -> dict:
             "profile_rows": out}
 
 
+def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) -> list[dict]:
+    """``--slice-check``: gear ``p`` at 360 N/mm (the row's torque and relieved design) with S slices: the fast
+    model (independent slices; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the 3-D reference at
+    the S its tables allow (S ≤ the study's; tables built when missing). Δk0 against the row's fe3d k0; PPTE
+    unmodified and relieved [µm]."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    ld = row["loads"][-1]
+    out = []
+    for S in slices:
+        for name in ("independent",) + (("fe3d",) if fe3d else ()):
+            kw = {"stiffness": "fe3d"} if name == "fe3d" else {}
+            m = ContactModel(pair, ContactSettings(slices=S, **kw))
+            if name == "fe3d" and S > fe3d_pair.max_face_cells(m.geo):
+                continue
+            mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+            a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+            b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
+                        "dk0_rel_vs_row_fe3d": float(a.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6})
+    return out
+
+
+def face_ends(p: dict) -> list[dict]:
+    """``--face-ends``: from gear ``p``'s --stiffness fe3d tables (the study's S face cells; cached or built),
+    per gear (pinion, gear) and interior profile position ε_a: the per-length compliance of each end cell under
+    a uniform load along the contact line through (ε_a, that cell's centre) over the compliance of the mid cell
+    under the line through (ε_a, the mid cell's centre) — only the cells whose roll angle lies on the table's
+    flank are loaded (the tooth-0 block ``self_q``, profile interpolation as fe3d_pair). ``end0`` is the
+    table's z = 0 end (the pair's slice S − 1, fe3d_pair's c(s) = S − 1 − s)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe3d_mesh import gear_hand_sign, twist_rate
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = min(MAX_SLICES, fe3d_pair.max_face_cells(ContactModel(pair, ContactSettings()).geo))
+    m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    out = []
+    for which, tab, g in zip(("pinion", "gear"), fe3d_pair.fe3d_tables(m), (m.geo.pinion, m.geo.gear_), strict=True):
+        tw = twist_rate(g, gear_hand_sign(m.geo, which)) if m.helix[2] else 0.0
+        ze = tab.z_edges_m
+        zc = 0.5 * (ze[1:] + ze[:-1])
+
+        def line(eps0, z0, tab=tab, tw=tw, zc=zc, ze=ze):
+            eps = eps0 - tw * (zc - z0)
+            on = (eps >= tab.roll_rad[0]) & (eps <= tab.roll_rad[-1])
+            wl = fe3d_pair._profile_weights(eps, tab.roll_rad)
+            return np.einsum("ta,atbs,sb->s", wl * on[:, None], tab.self_q, wl) * (ze[1] - ze[0])
+
+        mid = S // 2
+        for a in range(1, len(tab.roll_rad) - 1):
+            e = float(tab.roll_rad[a])
+            cm = line(e, zc[mid])[mid]
+            out.append({"id": pop_id(p), "gear": which, "S": S, "dz_over_m": float(ze[1] / (p.get("m_mm", 3.0) * 1e-3)),
+                        "roll_rad": e, "end0_over_mid": float(line(e, zc[0])[0] / cm),
+                        "endB_over_mid": float(line(e, zc[-1])[-1] / cm)})
+    return out
+
+
+def end_depth_check(face_width_m: float = 0.02, n_face: int = 3) -> dict:
+    """``--end-depth``: the spur end / mid-face ratio under a uniform line load (the coarse test segment of
+    tests/validation/test_fe3d.py: kahraman1997 pinion, b = 20 mm, 3 face cells, 3 profile positions, the
+    COARSE mesh) measured at 0, 0.25, 0.5, 1, 1.5 and 2 reference depths d below the flank (the same load; the
+    normal displacement averaged over each cell): is end / mid < 1 the depth point's near field?"""
+    import scipy.sparse.linalg as spla
+
+    from gearmod.compliance import fe3d
+    from gearmod.compliance.analytical import tooth_compliance
+    from gearmod.compliance.fe import roll_grid
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, build_segment
+    from gearmod.geometry import pair_geometry
+    from gearmod.spec import load_case
+
+    g = pair_geometry(load_case("kahraman1997")).pinion
+    st = SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+    pts, tets, minfo = build_segment(g, face_width_m, st, 2)
+    eps = roll_grid(g, 3)
+    surf, _, dirs, w = fe3d._cell_grid(g, eps, np.linspace(0, face_width_m, n_face + 1), 6,
+                                       0.02 * minfo["h_load_m"], 0.0)
+    basis, K = fe3d.assemble(pts, tets, g.gear.material.youngs_modulus_Pa, g.gear.material.poisson_ratio)
+    F = fe3d.functionals(basis, surf, dirs, w)
+    I = basis.complement_dofs(fe3d.clamped_dofs(basis, minfo, st))
+    U = np.zeros((basis.N, F.shape[0]))
+    U[I] = spla.splu(K[I][:, I].tocsc()).solve(np.asarray(F[:, I].T.todense()))
+    tc = tooth_compliance(g, plane="strain")
+    d = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    n_a = len(eps)
+    out = {"face_width_m": face_width_m, "n_face": n_face, "n_dofs": int(basis.N), "ratios": {}}
+    for fac in (0.0, 0.25, 0.5, 1.0, 1.5, 2.0):
+        P = (surf.reshape(n_a, n_face, -1, 3) + fac * d[:, None, None, None] * dirs.reshape(n_a, n_face, -1, 3))
+        D = np.asarray(fe3d.functionals(basis, P.reshape(surf.shape), dirs, w) @ U).T.reshape(n_a, n_face, n_a, n_face)
+        c = [D[a, :, a, :].sum(axis=0) for a in range(n_a)]
+        out["ratios"][f"{fac:g}d"] = [float(0.5 * (x[0] + x[-1]) / x[n_face // 2]) for x in c]
+    return out
+
+
 def extension_range_and_terms(g) -> dict:
     """Whether gear ``g`` lies in the range of the calibration's population extension (fitted on this study's
     fit half: z, h_f and s_R/m of its gears; calibration.json ``population_extension.range``) and which of
@@ -813,6 +912,14 @@ def main(argv=None) -> int:
     ap.add_argument("--refresh-fast", action="store_true",
                     help="re-evaluate only the fast-model entries of the rows already in --out (fe3d, fe and the "
                          "relieved designs kept) and write them to <out>/../<name>_fast/; no FE is run")
+    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..",
+                    help="diagnostic: the fast model (and with --with-fe3d the 3-D reference) of these gears at "
+                         "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
+    ap.add_argument("--with-fe3d", action="store_true", help="with --slice-check: also fe3d (S <= its maximum)")
+    ap.add_argument("--face-ends", default=None, metavar="IDS",
+                    help="diagnostic: end-cell / mid-face compliance of these gears' fe3d tables (diagnostics.json)")
+    ap.add_argument("--end-depth", action="store_true",
+                    help="diagnostic: spur end / mid-face ratio of the coarse test segment at several depths")
     ap.add_argument("--axial-share", default=None, metavar="IDS",
                     help="diagnostic: the axial share of the 3-D reference's normal displacement of these gears' "
                          "pinions (writes axial_share.json in --out; no pair solve)")
@@ -826,6 +933,23 @@ def main(argv=None) -> int:
         face_coupling.AXIAL_OVERRIDE = (0.0, 1.0)
     if args.refresh_fast:
         return _refresh_fast_main(args)
+    if args.slice_check or args.face_ends or args.end_depth:
+        out, res = out_dir(args, NAME), {}
+        done = _read_rows(out / "rows.jsonl")
+        if args.slice_check:
+            ids, _, sl = args.slice_check.partition(":")
+            res["slice_check"] = [x for i in ids.split(",") for x in
+                                  slice_check(population()[int(i)], [int(v) for v in sl.split(",")],
+                                              done[pop_id(population()[int(i)])], fe3d=args.with_fe3d)]
+        if args.face_ends:
+            res["face_ends"] = [x for i in args.face_ends.split(",") for x in face_ends(population()[int(i)])]
+        if args.end_depth:
+            res["end_depth"] = end_depth_check()
+        for k, v in res.items():
+            for x in (v if isinstance(v, list) else [v]):
+                print(json.dumps({k: x}))
+        write_json(out / "diagnostics.json", {"study": NAME, **res})
+        return 0
     if args.axial_share:
         out = out_dir(args, NAME)
         rows = [axial_share(population()[int(i)]) for i in args.axial_share.split(",")]
