@@ -64,6 +64,16 @@ and ``s14_fe3d_population.json``.
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. taskset -c 1 nice -n 10 python studies/s14_fe3d_population.py
 [--quick] [--out DIR] [--gears 0,5] [--mesh 1.5:6] [--no-segments]`` (``--quick``: gears 0 and 1 at
 b/m = 3, one per half, about 20 s).
+
+Fast model only (docs/REPRODUCTION.md Study 14, helical narrow faces): ``--refresh-fast`` re-evaluates the
+fast-model entries of the rows in ``--out`` with the current fast model (:func:`refresh_fast`; the fe3d and fe
+entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n))
+and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
+helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
+Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
+``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
+``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
+``face_ends``, ``end_depth``) in ``--out``.
 """
 
 from __future__ import annotations

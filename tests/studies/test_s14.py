@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -122,3 +123,45 @@ def test_s14_profile_option_keeps_its_rows_apart(monkeypatch, load_study):
     assert s14.pop_id(p) == default_id
     with pytest.raises(SystemExit, match="--profile"):
         s14.set_table_profile(1)
+
+
+def test_s14_refresh_fast_reevaluates_only_the_fast_entries(monkeypatch, load_study):
+    """--refresh-fast (no FE): a row whose fast entries were computed without the helical axial factor is
+    reproduced by refresh_fast with the factor off (to rounding), and with the shipped factor only the fast
+    entries change (a narrow helical gear, g45: softer, so k0 falls), the other models' entries and the
+    relieved design kept as they were."""
+    s14 = load_study("s14_fe3d_population")
+    from gearmod.compliance import face_coupling
+    from gearmod.contact import ContactModel, ContactSettings
+
+    p = s14.population()[45]  # β = 30°, b/m = 3 (held-out)
+    assert p["beta_deg"] == 30.0 and p["b_over_m"] == 3.0
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (0.0, 1.0))
+    pair = s14.spur_pair(p)
+    S = 2
+    row = {"id": s14.pop_id(p), **p, "slices": S, "loads": []}
+    for w in (360.0,):
+        mdl = {n: ContactModel(pair, ContactSettings(slices=S, **kw)) for n, kw in s14.MODELS if n in s14.FAST}
+        geo = mdl["independent"].geo
+        W = w * 1e3 * geo.contact_width_m * np.cos(geo.base_helix_angle_rad)
+        T = W * geo.pinion.rb
+        ld = {"w_N_per_mm": w, "torque_Nm": T, "W_N": W, "relief_um": 9.0,
+              "fe3d_unmod": {"k0_N_per_m": 1.5e8, "ppte_um": 7.0, "ste_mean_um": 20.0}}  # carried, not used
+        for n, m in mdl.items():
+            for lab, mods in (("unmod", None), ("relieved", s14.relieved(geo, 9e-6))):
+                r = m.evaluate_rows(*m.rows_of(mods), T)
+                ld[f"{n}_{lab}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
+                                    "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+        row["loads"].append(ld)
+    same = s14.refresh_fast(row)
+    for a, b in zip(same["loads"], row["loads"], strict=True):
+        for k in ("independent_unmod", "independent_relieved", "elastic_unmod", "elastic_relieved"):
+            for q in ("k0_N_per_m", "ppte_um"):
+                assert a[k][q] == pytest.approx(b[k][q], rel=1e-12)
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", None)
+    new = s14.refresh_fast(row)
+    assert new["fast_refreshed"]["helical_axial_C_n"] == list(face_coupling.axial_coefficients())
+    a, b = new["loads"][0], row["loads"][0]
+    assert a["fe3d_unmod"] == b["fe3d_unmod"] and a["relief_um"] == b["relief_um"]
+    for k in ("independent_unmod", "elastic_unmod", "independent_relieved"):
+        assert a[k]["k0_N_per_m"] < 0.97 * b[k]["k0_N_per_m"]  # φ = 0.45 on each gear of g45 (b/m = 3, β = 30°)
