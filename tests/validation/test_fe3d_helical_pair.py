@@ -57,26 +57,28 @@ def test_helical28x45_against_the_fast_model(cache):
     """k0 and PPTE of the unmodified, aligned helical28x45 (β = 15°, 8 slices, 16 samples): fe3d against
     the fast model with independent slices and with --face-coupling elastic.
 
-    Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID): k0 fe3d 535.50 N/µm; independent
-    +2.16 %, elastic +5.86 %; PPTE fe3d 1.1032 µm, independent −0.064 µm, elastic −0.124 µm (with the
-    earlier 3 positions: 531.98 N/µm, +2.83 %, +6.56 %; 1.1045 µm, −0.065, −0.125 µm). At these 16 samples
-    independent slices meet issue 17's targets against the 3-D reference (k0 within 3 %, |ΔPPTE| ≤ 5 % of
-    the unmodified PPTE or 0.1 µm), elastic does not (its fit is of spur segments); converged the
-    independent PPTE gap is −0.121 µm, outside them too (docs/REPRODUCTION.md, 3-D FE: helical pairs;
-    recorded, not hidden).
+    Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model with the helical
+    narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.056 / 1.125 here):
+    k0 fe3d 535.50 N/µm; independent −1.64 %, elastic +2.05 %; PPTE fe3d 1.1032 µm, independent
+    −0.035 µm, elastic −0.056 µm (before the factor: +2.16 %, +5.86 %; −0.064, −0.124 µm). Both couplings
+    meet issue 17's targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified
+    PPTE or 0.1 µm; converged too: −1.64 % / −0.068 µm and +2.05 % / −0.041 µm, docs/REPRODUCTION.md
+    Study 14). helical28x45 is not among the gears the factor was fitted on.
     Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the tables' own uncertainty (the
     mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
     gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal →
-    transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a reversed face coordinate (fe3d k0
-    +1.0 %, PPTE −6.2 %, measured; both with 3 profile positions) fails."""
+    transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured), a reversed face coordinate (fe3d k0
+    +1.0 %, PPTE −6.2 %, measured; both with 3 profile positions) or the factor left out (+3.8 points in
+    the independent k0) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
-    assert 0.0066 <= ki / k3 - 1 <= 0.0366, ki / k3
-    assert -0.114e-6 <= pi - p3 <= -0.014e-6, pi - p3
-    assert abs(pi - p3) <= 0.1e-6  # issue 17's target on |ΔPPTE| (0.1 µm), met by the independent slices
-    assert 0.0436 <= ke / k3 - 1 <= 0.0736, ke / k3
-    assert -0.174e-6 <= pe - p3 <= -0.074e-6, pe - p3
+    assert -0.0314 <= ki / k3 - 1 <= -0.0014, ki / k3
+    assert -0.085e-6 <= pi - p3 <= 0.015e-6, pi - p3
+    assert 0.0055 <= ke / k3 - 1 <= 0.0355, ke / k3
+    assert -0.106e-6 <= pe - p3 <= -0.006e-6, pe - p3
+    for k, dp in ((ki, pi - p3), (ke, pe - p3)):  # issue 17's targets, met by both couplings
+        assert abs(k / k3 - 1) <= 0.03 and abs(dp) <= 0.1e-6
 
 
 def test_helical_matrix_symmetric_positive_and_the_twin_path(cache):
