@@ -364,9 +364,10 @@ def refresh_fast(row: dict) -> dict:
                     raise RuntimeError(f"{name} {label} at {ld['w_N_per_mm']} N/mm: status {int(r.status[0])}")
                 ld[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
                                          "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
-    from gearmod.compliance.face_coupling import axial_coefficients
+    from gearmod.compliance.face_coupling import axial_coefficients, axial_range_warnings
 
-    new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients())}
+    new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
+                             "axial_range_warnings": axial_range_warnings(models["independent"].geo)}
     return new
 
 

@@ -355,5 +355,31 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     return c * sb * sb * (lever / float(face_width_m)) ** n
 
 
-__all__ = ["DATA_FILE", "AXIAL_OVERRIDE", "axial_coefficients", "axial_factor", "blend", "coupling_matrix", "data",
-           "elastic_mesh_data", "gear_face_matrices", "kernel", "line_response", "params", "profile_fraction"]
+
+def axial_range_warnings(geo) -> list[str]:
+    """Messages for a helical pair (``PairGeometry``) outside the range of the shipped axial-factor fit
+    (``helical_axial_deflection.range``: β, b/m and (r_a − r_i)/b of its fit gears; a gear on a web is
+    outside: the fit is of solid discs clamped at the bore); empty for spur pairs and inside the range."""
+    beta_b = float(geo.base_helix_angle_rad)
+    blk = data().get("helical_axial_deflection")
+    if beta_b == 0.0 or not blk:
+        return []
+    rng, out = blk["range"], []
+    beta = math.degrees(float(geo.pinion.helix_angle_rad))
+    lo, hi = rng["beta_deg"]
+    if not lo - 1e-9 <= beta <= hi + 1e-9:
+        out.append(f"helix angle {beta:.3g} deg outside the axial factor's fit range {lo:g} .. {hi:g} deg")
+    for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
+        b = float(g.gear.face_width_m)
+        for key, v in (("b_over_m", b / float(g.normal_module_m)), ("lever_over_b", (float(g.ra) - float(g.ri)) / b)):
+            lo, hi = rng[key]
+            if not lo - 1e-9 <= v <= hi + 1e-9:
+                out.append(f"{which}: {key} = {v:.3g} outside the axial factor's fit range {lo:g} .. {hi:g}")
+        if g.gear.has_web:
+            out.append(f"{which}: on a web; the axial factor was fitted on solid discs clamped at the bore")
+    return out
+
+
+__all__ = ["AXIAL_OVERRIDE", "DATA_FILE", "axial_coefficients", "axial_factor", "axial_range_warnings", "blend",
+           "coupling_matrix", "data", "elastic_mesh_data", "gear_face_matrices", "kernel", "line_response", "params",
+           "profile_fraction"]

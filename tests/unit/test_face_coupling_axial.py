@@ -4,6 +4,7 @@ the analytical λ₀, and that --stiffness fe3d's Hertz part does not see it."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -106,3 +107,17 @@ def test_elastic_coupling_uses_the_factored_tooth_term(no_axial):
     valid = withf.unmirrored(withf.mesh_data(16)).gap0.reshape(d.shape) < 1.0
     assert (d[valid] > 0).all()
     assert (d[valid] <= lam[valid] * (1 + 1e-9)).all()
+
+
+def test_range_warnings_name_what_is_outside(monkeypatch):
+    """Inside the fit's range (helical28x45: β 15°, b/m 10, levers inside) no message; spur none; a helical pair
+    with a narrower face than the fit's b/m = 3 is named, with the value and the range."""
+    from gearmod.spec import load_case
+
+    assert face_coupling.axial_range_warnings(ContactModel("kahraman1997").geo) == []
+    assert face_coupling.axial_range_warnings(ContactModel("helical28x45").geo) == []
+    pair = load_case("helical28x45")
+    narrow = dataclasses.replace(pair, pinion=dataclasses.replace(pair.pinion, face_width_m=0.006),
+                                 gear=dataclasses.replace(pair.gear, face_width_m=0.006))
+    msgs = face_coupling.axial_range_warnings(ContactModel(narrow).geo)
+    assert any(m.startswith("pinion: b_over_m = 2") and "3 .. 20" in m for m in msgs), msgs
