@@ -346,13 +346,19 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     ∝ sin²β_b, the axial load's work on the axial displacement, and a power of the lever (r_a − r_i) over the
     face width, the axial bending of the body between the bore and the tip as a plate of thickness b) is an
     assumption, not taken from a source; C and n are fitted to the 3-D FE reference's k0 on the fit half of
-    Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_tilt.py)."""
+    Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_axial.py).
+    With the shipped coefficients, (r_a − r_i)/b above the fit's largest (``range.lever_over_b``, 2.42) is held
+    at it — a face narrower than the fit's gears gets the factor of the narrowest fitted one, not a power-law
+    extrapolation (φ would grow without bound as b → 0); :func:`axial_range_warnings` names such a pair."""
     c, n = axial_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
     sb = math.sin(float(beta_b_rad))
     if c == 0.0 or sb == 0.0:
         return 0.0
-    lever = max(float(g.ra) - float(g.ri), 0.0)
-    return c * sb * sb * (lever / float(face_width_m)) ** n
+    ratio = max(float(g.ra) - float(g.ri), 0.0) / float(face_width_m)
+    blk = data().get("helical_axial_deflection")
+    if blk and coeff is None:  # beyond the fit's largest lever / face width: held at it (not extrapolated)
+        ratio = min(ratio, float(blk["range"]["lever_over_b"][1]))
+    return c * sb * sb * ratio ** n
 
 
 

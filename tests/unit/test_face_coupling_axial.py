@@ -121,3 +121,17 @@ def test_range_warnings_name_what_is_outside(monkeypatch):
                                  gear=dataclasses.replace(pair.gear, face_width_m=0.006))
     msgs = face_coupling.axial_range_warnings(ContactModel(narrow).geo)
     assert any(m.startswith("pinion: b_over_m = 2") and "3 .. 20" in m for m in msgs), msgs
+
+
+def test_factor_held_at_the_fit_edge_for_narrower_faces():
+    """Beyond the fit's largest (r_a − r_i)/b the shipped factor is held (a 0.1 mm face does not get a factor of
+    hundreds); with explicit coefficients the bare formula."""
+    g = ContactModel("helical28x45").geo.pinion
+    top = face_coupling.data()["helical_axial_deflection"]["range"]["lever_over_b"][1]
+    b_edge = (g.ra - g.ri) / top
+    bb = math.radians(14.0)
+    edge = face_coupling.axial_factor(g, bb, b_edge)
+    assert face_coupling.axial_factor(g, bb, 1e-4) == pytest.approx(edge, rel=1e-12)
+    assert face_coupling.axial_factor(g, bb, 1.01 * b_edge) < face_coupling.axial_factor(g, bb, b_edge)
+    C, n = face_coupling.axial_coefficients()
+    assert face_coupling.axial_factor(g, bb, 1e-4, (C, n)) > 100 * face_coupling.axial_factor(g, bb, b_edge)
