@@ -212,3 +212,34 @@ def test_left_hand_is_the_mirror_and_difference_is_second_order():
         bore_only = len(fe3d.clamped_dofs(basis, minfo, fe3d.SegmentMeshSettings(**COARSE)))
         assert counts[-1] > bore_only
     assert counts[0] == counts[1]
+
+
+@pytest.mark.fe
+@needs_fe
+def test_narrow_helical_face_deflects_axially_beyond_sin2_beta_b():
+    """The FE evidence of the fast model's narrow-face axial factor (gearmod.compliance.face_coupling.axial_factor,
+    docs/theory.md#helical-narrow-faces-axial-deflection): on Study 14's g45 (β = 30°, b/m = 3, the --stiffness
+    fe3d table's segment, 19 953 P2 DOFs, ≈ 20 s) the axial part u_z n_z of the normal depth displacement under a
+    uniform load is well above sin²β_b = 0.221, the share of a tooth deflecting along its flank normal (measured
+    0.34–0.41; the bound 0.30 leaves the mesh's 1 % and more), at every profile position; and on the spur g16 it
+    is zero (no axial normal component). The ratio (1 − sin²β_b)/(1 − share) it implies, 1.17–1.32, brackets
+    the fast model's k0 miss on g45 before the factor (+22 %, docs/REPRODUCTION.md Study 14)."""
+    import importlib.util
+
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("s14", root / "studies" / "s14_fe3d_population.py")
+    s14 = importlib.util.module_from_spec(spec)
+    sys.path.insert(0, str(root / "studies"))
+    try:
+        spec.loader.exec_module(s14)
+        pop = s14.population()
+        hel, spur = s14.axial_share(pop[45]), s14.axial_share(pop[16])
+    finally:
+        sys.path.remove(str(root / "studies"))
+    assert hel["sin2_beta_b"] == pytest.approx(0.2208, abs=1e-3)
+    shares = np.array([r["axial_share"] for r in hel["profile_rows"]])
+    assert shares.min() >= 0.30, shares
+    assert shares.max() <= 0.5, shares  # not a measurement fault: below the thicker-rim g36's 0.56
+    ratio = (1 - hel["sin2_beta_b"]) / (1 - shares)
+    assert ratio.min() > 1.1 and ratio.max() < 1.4, ratio
+    assert np.abs([r["axial_share"] for r in spur["profile_rows"]]).max() <= 1e-9
