@@ -64,6 +64,16 @@ and ``s14_fe3d_population.json``.
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. taskset -c 1 nice -n 10 python studies/s14_fe3d_population.py
 [--quick] [--out DIR] [--gears 0,5] [--mesh 1.5:6] [--no-segments]`` (``--quick``: gears 0 and 1 at
 b/m = 3, one per half, about 20 s).
+
+Fast model only (docs/REPRODUCTION.md Study 14, helical narrow faces): ``--refresh-fast`` re-evaluates the
+fast-model entries of the rows in ``--out`` with the current fast model (:func:`refresh_fast`; the fe3d and fe
+entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n))
+and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
+helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
+Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
+``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
+``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
+``face_ends``, ``end_depth``) in ``--out``.
 """
 
 from __future__ import annotations
@@ -326,6 +336,189 @@ def run_pop_gear(p: dict) -> dict:
                table_build_s=float(t1.meta.get("t_total_s", float("nan"))), mesh=dict(fe3d_pair.TABLE_MESH))
     row["t_s"] = time.perf_counter() - t0
     return row
+
+
+def refresh_fast(row: dict) -> dict:
+    """``--refresh-fast``: gear ``row`` (a finished row of rows.jsonl) with only its fast-model entries
+    (independent and elastic, unmodified and relieved) evaluated again with the current fast model; the
+    fe3d and fe entries, the slices and the relieved design (``relief_um``: δ̄ of the fast model the row
+    was run with) are kept, so the references are the same designs. For a change of the fast model
+    (the helical narrow-face axial factor, docs/REPRODUCTION.md Study 14) without rebuilding or re-solving the FE."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    if "error" in row:
+        return row
+    p = {k: row[k] for k in ("i", "half", "z", "x", "x_level", "hf", "sR", "b_over_m") if k in row}
+    if row.get("beta_deg"):
+        p["beta_deg"] = row["beta_deg"]
+    pair = spur_pair(p)
+    new = json.loads(json.dumps(row))
+    models = {name: ContactModel(pair, ContactSettings(slices=int(row["slices"]), **kw)) for name, kw in MODELS
+              if name in FAST}
+    for ld in new["loads"]:
+        mods = relieved(models["independent"].geo, ld["relief_um"] * 1e-6)
+        for name, mdl in models.items():
+            for label, mm in (("unmod", None), ("relieved", mods)):
+                r = mdl.evaluate_rows(*mdl.rows_of(mm), ld["torque_Nm"])
+                if int(r.status[0]) != 0:
+                    raise RuntimeError(f"{name} {label} at {ld['w_N_per_mm']} N/mm: status {int(r.status[0])}")
+                ld[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
+                                         "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+    from gearmod.compliance.face_coupling import axial_coefficients, axial_range_warnings
+
+    new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
+                             "axial_range_warnings": axial_range_warnings(models["independent"].geo)}
+    return new
+
+
+def axial_share(p: dict) -> dict:
+    """``--axial-share``: the split of the 3-D reference's normal depth displacement of gear ``p``'s pinion into
+    its axial part u_z n_z and the rest (diagnostic of the narrow-face axial factor, docs/theory.md#helical-
+    narrow-faces-axial-deflection). The pinion's segment of the ``--stiffness fe3d`` table (TABLE_MESH, 9
+    profile positions, the study's S face cells) is solved for the cells' normal loads (as
+    gearmod.compliance.fe3d.build_influence, SuperLU) and measured at the reference depth twice: along the
+    contact normal n (the table's functional) and along its axial part (0, 0, n_z). Per profile position (2nd,
+    middle, next-to-last of the grid) and face cell under a uniform line load at that position: the per-length
+    compliance [m²/N] and the axial share; sin²β_b beside it (the share of a tooth deflecting along n)."""
+    import scipy.sparse.linalg as spla
+
+    from gearmod.compliance import fe3d, fe3d_pair
+    from gearmod.compliance.fe import roll_grid
+    from gearmod.compliance.fe3d_mesh import (
+        SegmentMeshSettings,
+        build_segment,
+        gear_hand_sign,
+        n_measured_for,
+        twist_rate,
+    )
+    from gearmod.contact import ContactModel, ContactSettings
+
+    geo = ContactModel(spur_pair(p), ContactSettings()).geo
+    S = min(MAX_SLICES, fe3d_pair.max_face_cells(geo))
+    g, b = geo.pinion, geo.contact_width_m
+    helical = bool(geo.base_helix_angle_rad)
+    tw = twist_rate(g, gear_hand_sign(geo, "pinion")) if helical else 0.0
+    st = SegmentMeshSettings(**fe3d_pair.TABLE_MESH)
+    T = n_measured_for(geo.total_contact_ratio if helical else geo.contact_ratio)
+    pts, tets, minfo = build_segment(g, b, st, T, twist_rad_per_m=tw)
+    eps = roll_grid(g, DEFAULT_PROFILE)
+    surf, deep, dirs, w = fe3d._cell_grid(g, eps, np.linspace(0.0, b, S + 1), fe3d_pair.TABLE_GRID["n_quad"],
+                                          0.02 * minfo["h_load_m"], tw)
+    basis, K = fe3d.assemble(pts, tets, g.gear.material.youngs_modulus_Pa, g.gear.material.poisson_ratio)
+    axial = dirs.copy()
+    axial[..., :2] = 0.0
+    F_load, F_n, F_z = (fe3d.functionals(basis, x, d, w) for x, d in ((surf, dirs), (deep, dirs), (deep, axial)))
+    I = basis.complement_dofs(fe3d.clamped_dofs(basis, minfo, st))
+    U = np.zeros((basis.N, F_load.shape[0]))
+    U[I] = spla.splu(K[I][:, I].tocsc()).solve(np.asarray(F_load[:, I].T.todense()))
+    n_a = len(eps)
+    Dn, Dz = (np.asarray(F @ U).T.reshape(n_a, S, n_a, S) for F in (F_n, F_z))
+    out = []
+    for a in (1, n_a // 2, n_a - 2):
+        tot, ax = Dn[a, :, a, :].sum(axis=0) * (b / S), Dz[a, :, a, :].sum(axis=0) * (b / S)
+        out.append({"roll_rad": float(eps[a]), "compliance_m2_per_N": tot.tolist(), "axial_share": (ax / tot).tolist()})
+    return {"id": pop_id(p), "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"], "sR": p["sR"],
+            "z": p["z"], "S": S, "n_dofs": int(basis.N), "sin2_beta_b": math.sin(geo.base_helix_angle_rad) ** 2,
+            "profile_rows": out}
+
+
+def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) -> list[dict]:
+    """``--slice-check``: gear ``p`` at 360 N/mm (the row's torque and relieved design) with S slices: the fast
+    model (independent slices; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the 3-D reference at
+    the S its tables allow (S ≤ the study's; tables built when missing). Δk0 against the row's fe3d k0; PPTE
+    unmodified and relieved [µm]."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    ld = row["loads"][-1]
+    out = []
+    for S in slices:
+        for name in ("independent",) + (("fe3d",) if fe3d else ()):
+            kw = {"stiffness": "fe3d"} if name == "fe3d" else {}
+            m = ContactModel(pair, ContactSettings(slices=S, **kw))
+            if name == "fe3d" and S > fe3d_pair.max_face_cells(m.geo):
+                continue
+            mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+            a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+            b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
+                        "dk0_rel_vs_row_fe3d": float(a.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6})
+    return out
+
+
+def face_ends(p: dict) -> list[dict]:
+    """``--face-ends``: from gear ``p``'s --stiffness fe3d tables (the study's S face cells; cached or built),
+    per gear (pinion, gear) and interior profile position ε_a: the per-length compliance of each end cell under
+    a uniform load along the contact line through (ε_a, that cell's centre) over the compliance of the mid cell
+    under the line through (ε_a, the mid cell's centre) — only the cells whose roll angle lies on the table's
+    flank are loaded (the tooth-0 block ``self_q``, profile interpolation as fe3d_pair). ``end0`` is the
+    table's z = 0 end (the pair's slice S − 1, fe3d_pair's c(s) = S − 1 − s)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe3d_mesh import gear_hand_sign, twist_rate
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = min(MAX_SLICES, fe3d_pair.max_face_cells(ContactModel(pair, ContactSettings()).geo))
+    m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    out = []
+    for which, tab, g in zip(("pinion", "gear"), fe3d_pair.fe3d_tables(m), (m.geo.pinion, m.geo.gear_), strict=True):
+        tw = twist_rate(g, gear_hand_sign(m.geo, which)) if m.helix[2] else 0.0
+        ze = tab.z_edges_m
+        zc = 0.5 * (ze[1:] + ze[:-1])
+
+        def line(eps0, z0, tab=tab, tw=tw, zc=zc, ze=ze):
+            eps = eps0 - tw * (zc - z0)
+            on = (eps >= tab.roll_rad[0]) & (eps <= tab.roll_rad[-1])
+            wl = fe3d_pair._profile_weights(eps, tab.roll_rad)
+            return np.einsum("ta,atbs,sb->s", wl * on[:, None], tab.self_q, wl) * (ze[1] - ze[0])
+
+        mid = S // 2
+        for a in range(1, len(tab.roll_rad) - 1):
+            e = float(tab.roll_rad[a])
+            cm = line(e, zc[mid])[mid]
+            out.append({"id": pop_id(p), "gear": which, "S": S, "dz_over_m": float(ze[1] / (p.get("m_mm", 3.0) * 1e-3)),
+                        "roll_rad": e, "end0_over_mid": float(line(e, zc[0])[0] / cm),
+                        "endB_over_mid": float(line(e, zc[-1])[-1] / cm)})
+    return out
+
+
+def end_depth_check(face_width_m: float = 0.02, n_face: int = 3) -> dict:
+    """``--end-depth``: the spur end / mid-face ratio under a uniform line load (the coarse test segment of
+    tests/validation/test_fe3d.py: kahraman1997 pinion, b = 20 mm, 3 face cells, 3 profile positions, the
+    COARSE mesh) measured at 0, 0.25, 0.5, 1, 1.5 and 2 reference depths d below the flank (the same load; the
+    normal displacement averaged over each cell): is end / mid < 1 the depth point's near field?"""
+    import scipy.sparse.linalg as spla
+
+    from gearmod.compliance import fe3d
+    from gearmod.compliance.analytical import tooth_compliance
+    from gearmod.compliance.fe import roll_grid
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, build_segment
+    from gearmod.geometry import pair_geometry
+    from gearmod.spec import load_case
+
+    g = pair_geometry(load_case("kahraman1997")).pinion
+    st = SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+    pts, tets, minfo = build_segment(g, face_width_m, st, 2)
+    eps = roll_grid(g, 3)
+    surf, _, dirs, w = fe3d._cell_grid(g, eps, np.linspace(0, face_width_m, n_face + 1), 6,
+                                       0.02 * minfo["h_load_m"], 0.0)
+    basis, K = fe3d.assemble(pts, tets, g.gear.material.youngs_modulus_Pa, g.gear.material.poisson_ratio)
+    F = fe3d.functionals(basis, surf, dirs, w)
+    I = basis.complement_dofs(fe3d.clamped_dofs(basis, minfo, st))
+    U = np.zeros((basis.N, F.shape[0]))
+    U[I] = spla.splu(K[I][:, I].tocsc()).solve(np.asarray(F[:, I].T.todense()))
+    tc = tooth_compliance(g, plane="strain")
+    d = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
+    n_a = len(eps)
+    out = {"face_width_m": face_width_m, "n_face": n_face, "n_dofs": int(basis.N), "ratios": {}}
+    for fac in (0.0, 0.25, 0.5, 1.0, 1.5, 2.0):
+        P = (surf.reshape(n_a, n_face, -1, 3) + fac * d[:, None, None, None] * dirs.reshape(n_a, n_face, -1, 3))
+        D = np.asarray(fe3d.functionals(basis, P.reshape(surf.shape), dirs, w) @ U).T.reshape(n_a, n_face, n_a, n_face)
+        c = [D[a, :, a, :].sum(axis=0) for a in range(n_a)]
+        out["ratios"][f"{fac:g}d"] = [float(0.5 * (x[0] + x[-1]) / x[n_face // 2]) for x in c]
+    return out
 
 
 def extension_range_and_terms(g) -> dict:
@@ -686,6 +879,36 @@ def _read_rows(path: Path) -> dict:
     return done
 
 
+def _refresh_fast_main(args) -> int:
+    """``--refresh-fast``: read the rows of the output folder, re-evaluate their fast-model entries
+    (:func:`refresh_fast`), write rows.jsonl, table.md and the JSON to the folder ``<out>_fast`` (or
+    ``<out>_fast_noaxial`` with ``--no-axial``) beside it; the FE rows are not touched."""
+    src = out_dir(args, NAME)
+    done = _read_rows(src / "rows.jsonl")
+    if not done:
+        raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
+    dst = src.parent / (src.name + ("_fast_noaxial" if args.no_axial else "_fast"))
+    dst.mkdir(parents=True, exist_ok=True)
+    want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
+    rows = []
+    for gid, r in done.items():
+        if want is not None and gid not in want:
+            continue
+        rows.append(refresh_fast(r))
+    (dst / "rows.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    summ = summary(rows)
+    (dst / "table.md").write_text(table(rows, [], summ))
+    write_json(dst / f"{NAME}.json", {"study": NAME, "refreshed_from": str(src), "n_gears": len(rows),
+                                      "targets": {"k0_rel": K0_TARGET, "ppte_rel_unmod": PPTE_TARGET_REL,
+                                                  "ppte_um": PPTE_TARGET_UM},
+                                      "summary": summ, "rows": rows})
+    print(json.dumps({k: {m: {q: v[m][q] for q in ("max_abs_dk0_rel", "max_abs_dppte_um")} for m in v
+                          if isinstance(v[m], dict)} for k, v in summ.items() if k in ("fit", "held-out, spur",
+                                                                                        "held-out, helical")}))
+    print(f"{len(rows)} gears; table in {dst / 'table.md'}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = parser(NAME, __doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
@@ -697,7 +920,56 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="profile positions of the 3-D tables for a convergence check (default: the --stiffness "
                          "fe3d grid, 9)")
+    ap.add_argument("--refresh-fast", action="store_true",
+                    help="re-evaluate only the fast-model entries of the rows already in --out (fe3d, fe and the "
+                         "relieved designs kept) and write them to <out>/../<name>_fast/; no FE is run")
+    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..",
+                    help="diagnostic: the fast model (and with --with-fe3d the 3-D reference) of these gears at "
+                         "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
+    ap.add_argument("--with-fe3d", action="store_true", help="with --slice-check: also fe3d (S <= its maximum)")
+    ap.add_argument("--face-ends", default=None, metavar="IDS",
+                    help="diagnostic: end-cell / mid-face compliance of these gears' fe3d tables (diagnostics.json)")
+    ap.add_argument("--end-depth", action="store_true",
+                    help="diagnostic: spur end / mid-face ratio of the coarse test segment at several depths")
+    ap.add_argument("--axial-share", default=None, metavar="IDS",
+                    help="diagnostic: the axial share of the 3-D reference's normal displacement of these gears' "
+                         "pinions (writes axial_share.json in --out; no pair solve)")
+    ap.add_argument("--no-axial", action="store_true",
+                    help="the fast model without the helical narrow-face axial factor (face_coupling.json "
+                         "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
     args = ap.parse_args(argv)
+    if args.no_axial:
+        from gearmod.compliance import face_coupling
+
+        face_coupling.AXIAL_OVERRIDE = (0.0, 1.0)
+    if args.refresh_fast:
+        return _refresh_fast_main(args)
+    if args.slice_check or args.face_ends or args.end_depth:
+        out, res = out_dir(args, NAME), {}
+        done = _read_rows(out / "rows.jsonl")
+        if args.slice_check:
+            ids, _, sl = args.slice_check.partition(":")
+            res["slice_check"] = [x for i in ids.split(",") for x in
+                                  slice_check(population()[int(i)], [int(v) for v in sl.split(",")],
+                                              done[pop_id(population()[int(i)])], fe3d=args.with_fe3d)]
+        if args.face_ends:
+            res["face_ends"] = [x for i in args.face_ends.split(",") for x in face_ends(population()[int(i)])]
+        if args.end_depth:
+            res["end_depth"] = end_depth_check()
+        for k, v in res.items():
+            for x in (v if isinstance(v, list) else [v]):
+                print(json.dumps({k: x}))
+        write_json(out / "diagnostics.json", {"study": NAME, **res})
+        return 0
+    if args.axial_share:
+        out = out_dir(args, NAME)
+        rows = [axial_share(population()[int(i)]) for i in args.axial_share.split(",")]
+        for r in rows:
+            print(json.dumps({"id": r["id"], "sin2_beta_b": round(r["sin2_beta_b"], 4),
+                              "axial_share": [[round(v, 3) for v in x["axial_share"]] for x in r["profile_rows"]]}))
+        write_json(out / "axial_share.json",
+                   {"study": NAME, "what": "axial share of the fe3d normal depth displacement", "rows": rows})
+        return 0
     if args.mesh:
         set_table_mesh(args.mesh)
     if args.profile:
