@@ -135,3 +135,21 @@ def test_factor_held_at_the_fit_edge_for_narrower_faces():
     assert face_coupling.axial_factor(g, bb, 1.01 * b_edge) < face_coupling.axial_factor(g, bb, b_edge)
     C, n = face_coupling.axial_coefficients()
     assert face_coupling.axial_factor(g, bb, 1e-4, (C, n)) > 100 * face_coupling.axial_factor(g, bb, b_edge)
+
+
+def test_analyze_reports_the_range_warnings():
+    """analyze's model_warnings carry the axial factor's range messages for the fast model (validity status 64,
+    the CLI's exit status 5), none inside the range; --stiffness fe3d does not depend on the factor (above)."""
+    from gearmod.analysis import analyze
+    from gearmod.spec import load_case
+    from gearmod.status import STATUS_OUTSIDE_FIT
+
+    st = ContactSettings(samples=8, slices=2)
+    inside = analyze(load_case("helical28x45"), settings=st)
+    assert not any("axial factor" in w for w in inside["model_warnings"]), inside["model_warnings"]
+    pair = load_case("helical28x45")
+    narrow = dataclasses.replace(pair, pinion=dataclasses.replace(pair.pinion, face_width_m=0.006),
+                                 gear=dataclasses.replace(pair.gear, face_width_m=0.006))
+    d = analyze(narrow, settings=st)
+    assert any(w.startswith("helical axial factor: pinion: b_over_m = 2") for w in d["model_warnings"]), d
+    assert d["validity_status"] == STATUS_OUTSIDE_FIT
