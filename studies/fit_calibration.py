@@ -45,6 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
 from gearmod.compliance import calibration as cal
 from gearmod.compliance import fe
 from gearmod.geometry import pair_geometry
@@ -88,79 +90,108 @@ def fe_reference_of(table: fe.GearFETable) -> dict:
             "cross_next_diag_m2_per_N": np.diag(table.cross_q[table.T + 1]).tolist()}
 
 
+def population_fit_half():
+    """(entry id, PairGeometry, GearGeometry, population index) of the FIT HALF (even indices) of the spur
+    population of studies/s14_fe3d_population.py (the held-out half never enters the fit)."""
+    import s14_fe3d_population as s14
+
+    out = []
+    for p in s14.population()[: s14.N_GEARS]:
+        if p["half"] != "fit":
+            continue
+        geo = pair_geometry(s14.spur_pair(p))
+        out.append((f"s14_fe3d_population/{s14.pop_id(p)}", geo, geo.pinion, p["i"]))
+    return out
+
+
+def _row(eid, case, which, rule, geo, g, ref, shipped, key, fixture, half):
+    from gearmod.compliance.analytical import rim_modules, tooth_compliance
+
+    eps = cal.fit_path(geo, which, N_PATH)
+    h_f = g.rf / g.ri
+    t = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps,
+                        shipped.beam_factor_at(h_f))
+    B, Q, S = cal.joint_terms(g, ref["roll_rad"], ref["self_q_m2_per_N"], eps)
+    # residuals of the shipped (calibrated) fast model against the FE, this gear
+    tc = tooth_compliance(g, calibration=shipped)
+    q_fast = tc.at(eps, "q_tooth") + tc.at(eps, "q_foundation")  # one loaded tooth sees all of Sainsot
+    err = q_fast / S - 1
+    s_r = rim_modules(g)
+    b_model, rho_model = shipped.foundation_factor(h_f, g.z, s_r), shipped.rim_term(h_f, g.z, s_r)
+    gr = g.gear
+    row = {
+        "id": eid, "case": case, "gear": which, "bore_rule": rule, "half": half,
+        "z": int(g.z), "module_mm": gr.module_m * 1e3, "h_f": h_f, "rim_modules": s_r,
+        "x_generating_shift": g.generating_shift_m / g.m,
+        "x_addendum_modification": (None if gr.addendum_modification_m is None
+                                    else gr.addendum_modification_m / gr.module_m),
+        "bore_diameter_mm": gr.bore_diameter_m * 1e3, "root_diameter_mm": gr.root_diameter_m * 1e3,
+        "tip_diameter_mm": gr.tip_diameter_m * 1e3, "thickness_mm": gr.thickness_m * 1e3,
+        "hob_tip_radius_mm": gr.hob_tip_radius_m * 1e3,
+        "pressure_angle_deg": math.degrees(gr.pressure_angle_rad),
+        "youngs_modulus_MPa": gr.material.youngs_modulus_Pa * 1e-6, "poisson_ratio": gr.material.poisson_ratio,
+        "root_half_angle_deg": math.degrees(g.root_half_angle),
+        "fe_table_key": key, "shipped_fixture": fixture,
+        "targets": {"b": t["b"], "rho": t["rho"]},
+        "diagnostics": {"beta_ls": t["beta_ls"], "b_ls": t["b_ls"], "N_m2_per_N": t["N_m2_per_N"],
+                        "c_w_m2_per_N": t["c_w_m2_per_N"], "beta_model": shipped.beam_factor_at(h_f)},
+        "residuals": {
+            "b_model_minus_target": b_model - t["b"],
+            "rho_model_over_target_minus_1": rho_model / t["rho"] - 1,
+            "single_tooth_fast_over_fe_minus_1": {"mean": float(err.mean()), "max_abs": float(np.abs(err).max())},
+            "neighbour_coupling_fast_over_fe_minus_1": tc.windup_q / t["N_m2_per_N"] - 1,
+        },
+        "fe_reference": ref,
+    }
+    joint = {"half": half, "h_f": h_f, "z": int(g.z), "rim_modules": s_r, "B": B, "Q": Q, "S": S}
+    return row, joint
+
+
 def run_fit(doc: dict, quick: bool) -> dict:
     """Targets per gear and the refitted coefficients (FE from ``doc`` in quick mode, else rebuilt)."""
     shipped = cal.from_document(doc)
     stored = {e["id"]: e for e in doc.get("fit_set", [])}
-    rows = []
-    for case, which, bore_m, rule in fit_set():
-        geo, g = variant(case, which, bore_m)
-        eid = entry_id(case, which, bore_m)
-        key = fe.table_key(g, fe.FEMeshSettings(), fe.N_ROLL, "strain")
-        fixture = (fe.DATA_DIR / f"fe_{key}.npz").exists()
+    rows, joint, diffs = [], [], []
+
+    def reference(eid, g):
         if quick:
             if eid not in stored:
                 raise SystemExit(f"fit_calibration --quick: {eid} has no stored FE reference in "
                                  f"{cal.DATA_FILE}; run the full mode with --write")
-            ref = stored[eid]["fe_reference"]
-            ref_diff = None
-        else:
-            ref = fe_reference_of(fe.gear_table(g))
-            old = stored.get(eid, {}).get("fe_reference")
-            ref_diff = None if old is None else max(
-                float(np.max(np.abs(np.asarray(ref[k]) / np.asarray(old[k]) - 1))) for k in ref)
-        eps = cal.fit_path(geo, which, N_PATH)
-        t = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps,
-                            shipped.beam_factor)
-        # residuals of the shipped (calibrated) fast model against the FE, this gear
-        from gearmod.compliance.analytical import tooth_compliance
+            return stored[eid]["fe_reference"]
+        ref = fe_reference_of(fe.gear_table(g))
+        old = stored.get(eid, {}).get("fe_reference")
+        if old is not None:
+            diffs.append(max(float(np.max(np.abs(np.asarray(ref[k]) / np.asarray(old[k]) - 1))) for k in ref))
+        return ref
 
-        tc = tooth_compliance(g)
-        q_fast = tc.at(eps, "q_tooth") + tc.at(eps, "q_foundation")  # one loaded tooth sees all of Sainsot
-        q_fe = np.interp(eps, ref["roll_rad"], ref["self_q_m2_per_N"])
-        err = q_fast / q_fe - 1
-        h_f = g.rf / g.ri
-        b_model, rho_model = shipped.foundation_factor(h_f, g.z), shipped.rim_term(h_f, g.z)
-        gr = g.gear
-        rows.append({
-            "id": eid, "case": case, "gear": which, "bore_rule": rule,
-            "z": int(g.z), "module_mm": gr.module_m * 1e3, "h_f": h_f,
-            "x_generating_shift": g.generating_shift_m / g.m,
-            "x_addendum_modification": (None if gr.addendum_modification_m is None
-                                        else gr.addendum_modification_m / gr.module_m),
-            "bore_diameter_mm": bore_m * 1e3, "root_diameter_mm": gr.root_diameter_m * 1e3,
-            "tip_diameter_mm": gr.tip_diameter_m * 1e3, "thickness_mm": gr.thickness_m * 1e3,
-            "hob_tip_radius_mm": gr.hob_tip_radius_m * 1e3,
-            "pressure_angle_deg": math.degrees(gr.pressure_angle_rad),
-            "youngs_modulus_MPa": gr.material.youngs_modulus_Pa * 1e-6, "poisson_ratio": gr.material.poisson_ratio,
-            "root_half_angle_deg": math.degrees(g.root_half_angle),
-            "fe_table_key": key, "shipped_fixture": fixture,
-            "targets": {"b": t["b"], "rho": t["rho"]},
-            "diagnostics": {"beta_ls": t["beta_ls"], "b_ls": t["b_ls"], "N_m2_per_N": t["N_m2_per_N"],
-                            "c_w_m2_per_N": t["c_w_m2_per_N"]},
-            "residuals": {
-                "b_model_minus_target": b_model - t["b"],
-                "rho_model_over_target_minus_1": rho_model / t["rho"] - 1,
-                "single_tooth_fast_over_fe_minus_1": {"mean": float(err.mean()), "max_abs": float(np.abs(err).max())},
-                "neighbour_coupling_fast_over_fe_minus_1": tc.windup_q / t["N_m2_per_N"] - 1,
-            },
-            "fe_reference": ref,
-            "fe_reference_rebuilt_max_rel_diff": ref_diff,
-        })
-    cb, cr = cal.fit_coefficients([r["h_f"] for r in rows], [r["z"] for r in rows],
-                                  [r["targets"]["b"] for r in rows], [r["targets"]["rho"] for r in rows])
-    return {"rows": rows, "foundation": cb, "shared_rim": cr}
+    items = [(entry_id(case, which, bore_m), case, which, rule, *variant(case, which, bore_m), "original")
+             for case, which, bore_m, rule in fit_set()]
+    items += [(eid, "s14_fe3d_population", "pinion", f"population gear {i} (fit half)", geo, g, "fit")
+              for eid, geo, g, i in population_fit_half()]
+    for eid, case, which, rule, geo, g, half in items:
+        key = fe.table_key(g, fe.FEMeshSettings(), fe.N_ROLL, "strain")
+        fixture = (fe.DATA_DIR / f"fe_{key}.npz").exists()
+        row, j = _row(eid, case, which, rule, geo, g, reference(eid, g), shipped, key, fixture, half)
+        rows.append(row)
+        joint.append(j)
+    beam, found = cal.fit_joint(joint)
+    orig = [r for r in rows if r["half"] == "original"]  # ρ: the original fit (its target does not depend on β)
+    _, cr = cal.fit_coefficients([r["h_f"] for r in orig], [r["z"] for r in orig],
+                                 [r["targets"]["b"] for r in orig], [r["targets"]["rho"] for r in orig])
+    return {"rows": rows, "joint": joint, "beam_factor": beam, "foundation": found, "shared_rim": cr,
+            "rebuilt_max_rel_diff": max(diffs) if diffs else None}
 
 
 def compare(doc: dict, fit: dict) -> tuple[list[dict], list[str]]:
     """Refit vs shipped, per coefficient; failures where the rounded refit differs from the shipped value."""
     table, failures = [], []
-    for name in ("foundation", "shared_rim"):
+    for name in ("beam_factor", "foundation", "shared_rim"):
         co = doc["coefficients"][name]
         for i, (v, d, f) in enumerate(zip(co["values"], co["decimals"], fit[name], strict=True)):
             ok = round(f, d) == v
-            table.append({"coefficient": f"{name}[c{i}]", "shipped": v, "decimals": d, "refit": f,
-                          "rel_diff": f / v - 1, "reproduced": ok})
+            table.append({"coefficient": f"{name}[{'a' if name == 'beam_factor' else 'c'}{i}]", "shipped": v,
+                          "decimals": d, "refit": f, "rel_diff": f / v - 1, "reproduced": ok})
             if not ok:
                 failures.append(f"{name} c{i}: refit {f:.6g} rounds to {round(f, d)} at {d} decimals, "
                                 f"shipped {v}")
@@ -185,8 +216,6 @@ def document(old: dict, fit: dict) -> dict:
     """The calibration document rewritten from a full fit (the coefficient values of ``old`` kept)."""
     co = old["coefficients"]
     rows = fit["rows"]
-    for r in rows:
-        r.pop("fe_reference_rebuilt_max_rel_diff", None)
 
     def span(key):
         v = [r[key] for r in rows]
@@ -207,18 +236,24 @@ def document(old: dict, fit: dict) -> dict:
                        "(gearmod/compliance/analytical.py); see gearmod/compliance/data/README.md.",
         "coefficients": {
             "beam_factor": {
-                "value": co["beam_factor"]["value"], "form": "beta (constant)",
+                "form": "beta = a0 + a1/h_f", "basis": ["1", "1/h_f"],
+                "values": co["beam_factor"]["values"], "decimals": co["beam_factor"]["decimals"],
                 "multiplies": "the potential-energy bending, shear and axial compliances q_b, q_s, q_a",
-                "fitted": False,
-                "note": "fixed round value: the PE cantilever clamped at r_f cos(theta_f) is about 10 % too "
-                        "compliant against the FE; fit_set[].diagnostics.beta_ls is the per-gear joint "
-                        "least-squares beta of S_FE = beta B + b q_f (a check, not the value used)"},
+                "fitted": True,
+                "target": "joint least squares with the foundation factor (fit_method.joint)",
+                "assumption": "the form in 1/h_f is an assumption (no source): the per-gear joint least-squares "
+                              "beta (fit_set[].diagnostics.beta_ls) rises from 0.86 to 1.11 as h_f falls from "
+                              "4.7 to 1.04 and shows no trend in z, x or the dedendum at a given h_f"},
             "foundation": {
-                "form": "b = c0 + c1/h_f + c2/z", "basis": ["1", "1/h_f", "1/z"],
+                "form": "b = max(c0 + c1/h_f + c2/z + c3/(s_R/m), 0)", "basis": ["1", "1/h_f", "1/z", "1/(s_R/m)"],
                 "values": co["foundation"]["values"], "decimals": co["foundation"]["decimals"],
                 "multiplies": "Sainsot, Velex & Duverger (2004) fillet-foundation compliance q_f",
                 "fitted": True,
-                "target": "per gear: least-squares factor b of q_f in S_FE = beta B + b q_f along the path"},
+                "target": "joint least squares with the beam factor (fit_method.joint); fit_set[].targets.b is "
+                          "the per-gear factor b of q_f in S_FE = beta(h_f) B + b q_f along the path (a check)",
+                "assumption": "the 1/(s_R/m) term (s_R/m = (r_f - r_i)/m, the rim thickness in modules) is an "
+                              "assumption (no source): it replaces the earlier thin-rim hinge in 1/h_f, which "
+                              "put a 5-module rim of z = 70 (h_f 1.17) among the thin rims"},
             "shared_rim": {
                 "form": "rho = max(c0 + c1/h_f^2 + c2/z, 0)", "basis": ["1", "1/h_f^2", "1/z"],
                 "values": co["shared_rim"]["values"], "decimals": co["shared_rim"]["decimals"],
@@ -232,15 +267,23 @@ def document(old: dict, fit: dict) -> dict:
             "path_points": N_PATH,
             "path": "pinion: SAP..tip roll angle of the pair; gear: (LOA - rho_tip1)/r_b .. rho_tip2/r_b",
             "least_squares": "numpy.linalg.lstsq, unweighted, over fit_set",
+            "joint": "beam_factor and foundation: one linear least squares of S_FE = beta(h_f) B + b(h_f, z, "
+                     "s_R/m) q_f over the path points of every fit_set entry (half 'original': the 19 bore "
+                     "variants; half 'fit': the even-indexed spur gears of studies/s14_fe3d_population.py; "
+                     "the held-out half never enters), each row divided by S_FE (relative residuals; "
+                     "gearmod.compliance.calibration.fit_joint). shared_rim: least squares over the 'original' "
+                     "entries (its target does not depend on beta); the population extension adds its rim floor",
             "reproduction": "each refitted coefficient rounded to its 'decimals' equals the shipped value",
         },
         "fe_settings": {"solver": "gearmod.compliance.fe (gmsh mesh, scikit-fem P2, plane strain, bore clamped)",
                         "mesh": fe.FEMeshSettings().key(), "n_roll": fe.N_ROLL, "plane": "strain",
                         "fe_version": fe.FE_VERSION},
-        "fit_set_note": "reconstructed: the original fit (commit d0d7474) did not record its 19 variants; this is "
-                        "the 19-variant subset of the bore-sweep fractions 0.35/0.55/0.75 and round bores "
-                        "30..110 mm that reproduces all six coefficients and the residuals documented then "
-                        "(studies/fit_calibration.py docstring)",
+        "fit_set_note": "half 'original': reconstructed: the original fit (commit d0d7474) did not record its 19 "
+                        "variants; this is the 19-variant subset of the bore-sweep fractions 0.35/0.55/0.75 and "
+                        "round bores 30..110 mm that reproduces the six coefficients of that fit and the residuals "
+                        "documented then (studies/fit_calibration.py docstring). half 'fit': the 16 fit-half spur "
+                        "gears of the population study (issue 17 item 6), added to the joint fit of beta and b "
+                        "(2026-12-16)",
         "fit_set": rows,
         "validity": {
             "checked": checked,
@@ -260,31 +303,58 @@ def document(old: dict, fit: dict) -> dict:
     }
 
 
+def with_refitted_values(doc: dict, fit: dict) -> dict:
+    """``doc`` with the beam_factor, foundation and shared_rim values replaced by the refit, rounded to their
+    decimals (4), the population extension's thin-rim hinge set to 0 (superseded by the 1/(s_R/m) term)."""
+    import copy
+
+    new = copy.deepcopy(doc)
+    for name in ("beam_factor", "foundation", "shared_rim"):
+        co = new["coefficients"].setdefault(name, {})
+        co.pop("value", None)
+        dec = co.get("decimals") or [4] * len(fit[name])
+        if len(dec) != len(fit[name]):
+            dec = [4] * len(fit[name])
+        co["decimals"] = dec
+        co["values"] = [round(v, d) for v, d in zip(fit[name], dec, strict=True)]
+    if "population_extension" in new:
+        new["population_extension"]["values"]["c_h"] = 0.0
+    return new
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="studies/fit_calibration.py", description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="FE reference stored in calibration.json (no gmsh)")
     ap.add_argument("--out", type=Path, default=None, help="folder of fit_calibration.json (default: none)")
     ap.add_argument("--write", action="store_true", help="full mode, then rewrite gearmod/compliance/data/"
                                                          "calibration.json (coefficient values kept)")
+    ap.add_argument("--refit", action="store_true", help="with --write: store the refitted coefficient values "
+                                                         "(rounded to their decimals) instead of keeping them")
     args = ap.parse_args(argv)
     if args.write and args.quick:
         ap.error("--write needs the full mode (FE rebuilt)")
+    if args.refit and not args.write:
+        ap.error("--refit needs --write")
     doc = cal.read(cal.DATA_FILE)
     fit = run_fit(doc, quick=args.quick)
+    if args.refit:
+        doc = with_refitted_values(doc, fit)
+        fit = run_fit(doc, quick=False)  # residuals of the refitted model (cached FE tables)
     table, failures = compare(doc, fit)
     print(f"{'coefficient':18s} {'shipped':>10s} {'refit':>12s} {'rel diff':>10s}")
     for t in table:
         print(f"{t['coefficient']:18s} {t['shipped']:>10g} {t['refit']:>12.6g} {t['rel_diff']:>+10.2e}"
               f"{'' if t['reproduced'] else '  NOT REPRODUCED'}")
     rows = fit["rows"]
-    diffs = [r["fe_reference_rebuilt_max_rel_diff"] for r in rows if r["fe_reference_rebuilt_max_rel_diff"] is not None]
-    if diffs:
-        print(f"rebuilt FE reference vs stored: max rel diff {max(diffs):.2e}")
-    print(f"fit set {len(rows)} gears; max |b model - target| "
-          f"{max(abs(r['residuals']['b_model_minus_target']) for r in rows):.4f}; "
-          f"max |rho model/target - 1| {max(abs(r['residuals']['rho_model_over_target_minus_1']) for r in rows):.3f}; "
-          f"beta_ls {min(r['diagnostics']['beta_ls'] for r in rows):.3f} .. "
-          f"{max(r['diagnostics']['beta_ls'] for r in rows):.3f}")
+    if fit["rebuilt_max_rel_diff"] is not None:
+        print(f"rebuilt FE reference vs stored: max rel diff {fit['rebuilt_max_rel_diff']:.2e}")
+    for half in ("original", "fit"):
+        hs = [r for r in rows if r["half"] == half]
+        print(f"fit set {half}: {len(hs)} gears; single-tooth fast/FE - 1 max abs "
+              f"{max(r['residuals']['single_tooth_fast_over_fe_minus_1']['max_abs'] for r in hs):.4f}, |mean| max "
+              f"{max(abs(r['residuals']['single_tooth_fast_over_fe_minus_1']['mean']) for r in hs):.4f}; "
+              f"beta_ls {min(r['diagnostics']['beta_ls'] for r in hs):.3f} .. "
+              f"{max(r['diagnostics']['beta_ls'] for r in hs):.3f}")
     if args.out is not None:
         args.out.mkdir(parents=True, exist_ok=True)
         rep = {"mode": "quick" if args.quick else "full", "coefficients": table, "failures": failures,

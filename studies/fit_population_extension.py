@@ -65,14 +65,21 @@ def gear_rows(build: bool = True) -> list[dict]:
         g = geo.pinion
         tab = fe.gear_table(g, build=build)
         nd = np.array([tab.cross_at(1, e, e) for e in tab.roll_rad])
-        t = fit_targets(g, tab.roll_rad, tab.self_q, nd, fit_path(geo, "pinion", 30), cal.beam_factor)
         h_f = g.rf / g.ri
-        c0, c1, c2 = cal.foundation
+        t = fit_targets(g, tab.roll_rad, tab.self_q, nd, fit_path(geo, "pinion", 30), cal.beam_factor_at(h_f))
         r0, r1, r2 = cal.shared_rim
+        s_r = rim_modules(g)
         out.append({"id": s14.pop_id(p), "i": p["i"], "half": p["half"], "z": g.z, "h_f": h_f,
-                    "rim_modules": rim_modules(g), "b_target": t["b"], "rho_target": t["rho"],
-                    "b_fitted_form": c0 + c1 / h_f + c2 / g.z, "rho_fitted_form": r0 + r1 / h_f**2 + r2 / g.z})
+                    "rim_modules": s_r, "b_target": t["b"], "rho_target": t["rho"],
+                    "b_fitted_form": base_foundation(cal, h_f, g.z, s_r),
+                    "rho_fitted_form": r0 + r1 / h_f**2 + r2 / g.z})
     return out
+
+
+def base_foundation(cal, h_f: float, z: int, s_r: float) -> float:
+    """The calibration's foundation form without the extension (its hinge), unclipped."""
+    c = cal.foundation
+    return c[0] + c[1] / h_f + c[2] / z + (c[3] / s_r if len(c) > 3 else 0.0)
 
 
 def _b(r, c_h):
@@ -85,10 +92,11 @@ def _rho(r, k):
 
 
 def fit(rows: list[dict]) -> dict:
+    """The extension's values from the fit half: the rim floor k (least squares on K_GRID); the thin-rim hinge
+    c_h is 0 since the joint refit of β(h_f) and b(h_f, z, s_R/m) on the original set and this fit half
+    (studies/fit_calibration.py) carries the thin rims in its 1/(s_R/m) term."""
     fit_rows = [r for r in rows if r["half"] == "fit"]
-    A = np.array([max(0.0, 1.0 / r["h_f"] - 1.0 / H_F0) for r in fit_rows])
-    y = np.array([r["b_target"] - r["b_fitted_form"] for r in fit_rows])
-    c_h = round(float(A @ y / (A @ A)), 3)
+    c_h = 0.0
     sse = [sum((_rho(r, k) - r["rho_target"]) ** 2 for r in fit_rows) for k in K_GRID]
     k = float(K_GRID[int(np.argmin(sse))])
     return {"h_f0": H_F0, "c_h": c_h, "z0": Z0, "k": k}
@@ -161,11 +169,9 @@ def tilt_diagnostic(ids, rows_path: Path) -> list[dict]:
         g = geo.pinion
         tab = fe.gear_table(g, build=False)
         nd = np.array([tab.cross_at(1, e, e) for e in tab.roll_rad])
-        t = fit_targets(g, tab.roll_rad, tab.self_q, nd, fit_path(geo, "pinion", 30), base.beam_factor)
         h_f = g.rf / g.ri
-        (_, f1, f2), (_, r1, r2) = base.foundation, base.shared_rim
-        joint = cd.Calibration(t["beta_ls"], (t["b_ls"] - f1 / h_f - f2 / g.z, f1, f2),
-                               (t["rho"] - r1 / h_f**2 - r2 / g.z, r1, r2))
+        t = fit_targets(g, tab.roll_rad, tab.self_q, nd, fit_path(geo, "pinion", 30), base.beam_factor_at(h_f))
+        joint = cd.Calibration(t["beta_ls"], (t["b_ls"], 0.0, 0.0), (t["rho"], 0.0, 0.0))
         row = {"i": i, "beta_ls": t["beta_ls"], "b_ls": t["b_ls"]}
         for name, c in (("shipped", base), ("joint", joint)):
             orig = cd.current

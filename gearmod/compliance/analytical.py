@@ -199,8 +199,8 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
     u_f = yc - xc * np.tan(beta) - g.rf
     ratio = u_f / S_f
     qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
-    qf = f2d * cal.foundation_factor(h_f, g.z) * qf
-    beam = cal.beam_factor
+    qf = f2d * cal.foundation_factor(h_f, g.z, rim_modules(g)) * qf
+    beam = cal.beam_factor_at(h_f)
     qb, qs, qa = beam * qb, beam * qs, beam * qa
     L_unit = 1.0
     windup = windup_compliance(g, L_unit, calibration=cal, plane=plane) if shared_windup else 0.0

@@ -186,6 +186,47 @@ def fit_targets(g, roll_rad, self_q, cross_next_diag, eps, beam_factor: float) -
             "N_m2_per_N": N, "c_w_m2_per_N": float(tc.windup_q)}
 
 
+#: which fit set entries the joint fit uses: the original 19 bore variants and the population's fit half
+JOINT_FIT_HALVES = ("original", "fit")
+
+
+def joint_terms(g, roll_rad, self_q, eps):
+    """(B, Q_f, S) along ``eps``: the uncalibrated PE beam terms, Sainsot's uncalibrated term and the FE self
+    term at the reference depth [m²/N] (the inputs of :func:`fit_joint`)."""
+    import numpy as np
+
+    tc = tooth_compliance(g, calibration=None)
+    return tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation"), np.interp(eps, roll_rad, self_q)
+
+
+def _joint_design(e):
+    import numpy as np
+
+    h, z, s = e["h_f"], e["z"], e["rim_modules"]
+    B, Q, S = (np.asarray(e[k], dtype=float) for k in ("B", "Q", "S"))
+    cols = [B, B / h, Q, Q / h, Q / z, Q / s]
+    return np.column_stack(cols) / S[:, None]
+
+
+def fit_joint(entries) -> tuple[tuple[float, float], tuple[float, float, float, float]]:
+    """The joint least squares of the beam factor and the foundation factor (docs/theory.md, Calibration):
+
+        S_FE ≈ β(h_f) B + b(h_f, z, s_R/m) Q_f,   β = a0 + a1/h_f,   b = c0 + c1/h_f + c2/z + c3/(s_R/m)
+
+    relative residuals (each row divided by S_FE) along the path of every entry with ``half`` in
+    :data:`JOINT_FIT_HALVES` (entries of other halves — the population's held-out half — are ignored);
+    ``entries``: dicts with ``half``, ``h_f``, ``z``, ``rim_modules`` and the arrays ``B``, ``Q``, ``S`` of
+    :func:`joint_terms`. Returns ((a0, a1), (c0, c1, c2, c3)), unrounded."""
+    import numpy as np
+
+    use = [e for e in entries if e["half"] in JOINT_FIT_HALVES]
+    if not use:
+        raise ValueError("fit_joint: no entry of the fit halves " + ", ".join(JOINT_FIT_HALVES))
+    A = np.vstack([_joint_design(e) for e in use])
+    p = np.linalg.lstsq(A, np.ones(len(A)), rcond=None)[0]
+    return (float(p[0]), float(p[1])), tuple(float(v) for v in p[2:])
+
+
 def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """Least squares of b on (1, 1/h_f, 1/z) and ρ on (1, 1/h_f², 1/z) over the fit set."""
     import numpy as np
@@ -199,4 +240,4 @@ def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[
 
 __all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "document", "read", "from_document",
            "resolve", "gear_quantities", "gear_validity", "validity", "validity_summary",
-           "fit_path", "fit_targets", "fit_coefficients", "neighbour_coupling"]
+           "fit_path", "fit_targets", "fit_coefficients", "fit_joint", "joint_terms", "neighbour_coupling"]

@@ -43,24 +43,36 @@ _REL_TOL = 1e-9  # range comparisons: float noise only
 class Calibration:
     """The coefficients of the FE calibration (module docstring).
 
-    beam_factor : β, multiplies the PE bending, shear and axial compliances [-]
-    foundation : (c0, c1, c2) of b(h_f, z) = c0 + c1/h_f + c2/z [-]
+    beam_factor : a0 of the beam factor β(h_f) = a0 + a1/h_f, multiplies the PE bending, shear and axial
+        compliances [-] (``beam_hf`` = a1; a1 = 0: the constant β of the first fit)
+    foundation : (c0, c1, c2[, c3]) of b(h_f, z, s_R/m) = c0 + c1/h_f + c2/z [+ c3/(s_R/m)] [-]
     shared_rim : (c0, c1, c2) of ρ(h_f, z) = max(c0 + c1/h_f² + c2/z, 0) [-]
     extension : the population extension outside the fit's range (issue 17; ``population_extension``
         of ``data/calibration.json``, :class:`Extension`); None: none (the terms above alone)
+    beam_hf : a1 of β(h_f) [-]
     """
 
     beam_factor: float
-    foundation: tuple[float, float, float]
+    foundation: tuple[float, ...]
     shared_rim: tuple[float, float, float]
     extension: Extension | None = None
+    beam_hf: float = 0.0
 
-    def foundation_factor(self, h_f: float, z: int) -> float:
-        c0, c1, c2 = self.foundation
+    def beam_factor_at(self, h_f: float) -> float:
+        """β(h_f) = a0 + a1/h_f [-] (h_f = r_f/r_i)."""
+        return self.beam_factor + self.beam_hf / h_f
+
+    def foundation_factor(self, h_f: float, z: int, rim_modules: float | None = None) -> float:
+        """b [-]; ``rim_modules`` s_R/m (needed when the foundation form has its rim-thickness terms c3, c4)."""
+        c0, c1, c2 = self.foundation[:3]
         b = c0 + c1 / h_f + c2 / z
+        if len(self.foundation) > 3:
+            if rim_modules is None:
+                raise ValueError("this calibration's foundation factor needs the rim thickness s_R/m")
+            b += self.foundation[3] / rim_modules
         if self.extension is not None:
-            b = max(b + self.extension.foundation_hinge(h_f), 0.0)  # ≥ 0: the hinge extrapolated to h_f → 1
-        return b
+            b = b + self.extension.foundation_hinge(h_f)
+        return max(b, 0.0)  # ≥ 0: the fitted forms extrapolated to h_f → 1
 
     def rim_term(self, h_f: float, z: int, rim_modules: float | None = None) -> float:
         """ρ [-]; ``rim_modules`` s_R/m = (r_f − r_i)/m, the rim thickness in modules (the extension's rim
@@ -119,9 +131,10 @@ def from_document(doc: dict) -> Calibration:
     if ext is not None:
         v = ext["values"]
         extension = Extension(float(v["h_f0"]), float(v["c_h"]), int(v["z0"]), float(v["k"]))
-    return Calibration(float(co["beam_factor"]["value"]),
-                       tuple(float(v) for v in co["foundation"]["values"]),
-                       tuple(float(v) for v in co["shared_rim"]["values"]), extension)
+    beam = co["beam_factor"]
+    a0, a1 = (float(beam["value"]), 0.0) if "values" not in beam else (float(v) for v in beam["values"])
+    return Calibration(a0, tuple(float(v) for v in co["foundation"]["values"]),
+                       tuple(float(v) for v in co["shared_rim"]["values"]), extension, a1)
 
 
 @functools.lru_cache(maxsize=1)
