@@ -154,13 +154,14 @@ def bore_sweep(case: str) -> list[dict]:
 
     Per gear (gearmod.compliance.calibration.fit_targets, as studies/fit_calibration.py):
     b = least-squares factor of Sainsot's uncalibrated term in S_FE ≈ β B + b q_f along the path
-    (B the uncalibrated PE beam terms, β the shipped beam factor), and ρ = (N − c_w) E, the rim
+    (B the uncalibrated PE beam terms, β the shipped beam factor β(h_f)), and ρ = (N − c_w) E, the rim
     part of the FE neighbour coupling N beyond the annulus torsion c_w; next to them the shipped
-    fit's b(h_f, z) and ρ(h_f, z).
+    fit's b(h_f, z, s_R/m) and ρ(h_f, z).
     """
     import dataclasses
 
     from gearmod.compliance import calibration as cal
+    from gearmod.compliance.analytical import rim_modules
     from gearmod.geometry import pair_geometry
 
     shipped = cal.current()
@@ -176,12 +177,13 @@ def bore_sweep(case: str) -> list[dict]:
             geo = pair_geometry(dataclasses.replace(pair, **{which: dataclasses.replace(g0, bore_diameter_m=bd)}))
             g = geo.pinion if which == "pinion" else geo.gear_
             ft = fe.gear_table(g)
-            t = cal.fit_targets(g, ft.roll_rad, ft.self_q, np.diag(ft.cross_q[ft.T + 1]), cal.fit_path(geo, which),
-                                shipped.beam_factor)
             h_f = g.rf / g.ri
+            t = cal.fit_targets(g, ft.roll_rad, ft.self_q, np.diag(ft.cross_q[ft.T + 1]), cal.fit_path(geo, which),
+                                shipped.beam_factor_at(h_f))
+            s_r = rim_modules(g)
             out.append({"gear": which, "z": g.z, "bore_mm": bd * 1e3, "h_f": h_f,
                         "b_foundation": t["b"], "rho_rim": t["rho"],
-                        "b_fit": shipped.foundation_factor(h_f, g.z), "rho_fit": shipped.rim_term(h_f, g.z),
+                        "b_fit": shipped.foundation_factor(h_f, g.z, s_r), "rho_fit": shipped.rim_term(h_f, g.z, s_r),
                         "N_m2_per_N": t["N_m2_per_N"], "c_w_m2_per_N": t["c_w_m2_per_N"]})
     return out
 

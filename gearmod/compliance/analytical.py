@@ -86,22 +86,32 @@ _SAINSOT = {
 # Range of the fit [verify in FE, issue 4]: gearmod.compliance.calibration.validity reports it
 SAINSOT_HF_RANGE = (1.4, 7.0)
 SAINSOT_THETA_RANGE_DEG = (2.5, 12.0)
-# FE calibration (issue 4): coefficients in data/calibration.json (module docstring). The old
-# module constants BEAM_FE_FACTOR, FOUNDATION_FE_FIT (b = c0 + c1/h_f + c2/z) and SHARED_RIM_FIT
-# (rho = c0 + c1/h_f² + c2/z) remain readable (module __getattr__, from that file).
-_CALIBRATION_NAMES = {"BEAM_FE_FACTOR": "beam_factor", "FOUNDATION_FE_FIT": "foundation",
-                      "SHARED_RIM_FIT": "shared_rim"}
+# FE calibration (issue 4, refitted for issue 17): coefficients in data/calibration.json (module docstring).
+# The module constants BEAM_FE_FIT (a0, a1 of β = a0 + a1/h_f), FOUNDATION_FE_FIT (c0..c3 of
+# b = c0 + c1/h_f + c2/z + c3/(s_R/m)) and SHARED_RIM_FIT (rho = c0 + c1/h_f² + c2/z) are readable (module
+# __getattr__, from that file). The constant BEAM_FE_FACTOR = 0.90 of the first fit is gone (β depends on h_f).
 
 
 def __getattr__(name):
-    if name in _CALIBRATION_NAMES:
-        return getattr(resolve_calibration("fe"), _CALIBRATION_NAMES[name])
+    cal = resolve_calibration("fe") if name in ("BEAM_FE_FIT", "FOUNDATION_FE_FIT", "SHARED_RIM_FIT") else None
+    if name == "BEAM_FE_FIT":
+        return (cal.beam_factor, cal.beam_hf)
+    if name == "FOUNDATION_FE_FIT":
+        return cal.foundation
+    if name == "SHARED_RIM_FIT":
+        return cal.shared_rim
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def foundation_fe_factor(h_f: float, z: int, calibration="fe") -> float:
-    """Factor b(h_f, z) = c0 + c1/h_f + c2/z of Sainsot's term (1 for ``calibration=None``)."""
-    return resolve_calibration(calibration).foundation_factor(h_f, z)
+def beam_fe_factor(h_f: float, calibration="fe") -> float:
+    """Beam factor β(h_f) = a0 + a1/h_f of the PE beam terms [-] (1 for ``calibration=None``)."""
+    return resolve_calibration(calibration).beam_factor_at(h_f)
+
+
+def foundation_fe_factor(h_f: float, z: int, calibration="fe", rim_modules: float | None = None) -> float:
+    """Factor b(h_f, z, s_R/m) = c0 + c1/h_f + c2/z + c3/(s_R/m) of Sainsot's term (1 for ``calibration=None``);
+    ``rim_modules`` s_R/m (:func:`rim_modules`), needed by the shipped calibration."""
+    return resolve_calibration(calibration).foundation_factor(h_f, z, rim_modules)
 
 
 def shared_rim_term(h_f: float, z: int, calibration="fe", rim_modules: float | None = None) -> float:

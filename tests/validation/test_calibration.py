@@ -1,6 +1,7 @@
 """The FE calibration as data (issue 11, item 7): gearmod/compliance/data/calibration.json.
 
-- the coefficients the fast model uses come from the file and are the historical values;
+- the coefficients the fast model uses come from the file (the joint refit of issue 17: β(h_f), b(h_f, z,
+  s_R/m); ρ the historical values);
 - the ``calibration=None`` switch gives the uncalibrated terms (each correction exactly removed);
 - studies/fit_calibration.py --quick re-derives the coefficients from the uncalibrated model and
   the stored FE reference and reproduces the shipped values at their stated decimals;
@@ -44,10 +45,11 @@ def case_dict(name: str) -> dict:
 def test_document_schema_and_entries():
     doc = cal.read(cal.DATA_FILE)
     assert doc["schema_version"] == cal.SCHEMA_VERSION
-    assert isinstance(doc["fit_set"], list) and len(doc["fit_set"]) == 19
+    assert isinstance(doc["fit_set"], list) and len(doc["fit_set"]) == 19 + 16  # original + population fit half
+    assert sum(e["half"] == "original" for e in doc["fit_set"]) == 19
     for e in doc["fit_set"]:
-        for key in ("id", "case", "gear", "z", "module_mm", "h_f", "x_generating_shift", "bore_diameter_mm",
-                    "fe_table_key", "targets", "residuals", "fe_reference"):
+        for key in ("id", "case", "gear", "half", "z", "module_mm", "h_f", "rim_modules", "x_generating_shift",
+                    "bore_diameter_mm", "fe_table_key", "targets", "residuals", "fe_reference"):
             assert key in e, (e.get("id"), key)
         assert len(e["fe_reference"]["roll_rad"]) == fe.N_ROLL
     assert doc["fe_settings"]["mesh"] == fe.FEMeshSettings().key()
@@ -63,12 +65,14 @@ def test_read_refuses_another_schema_version(tmp_path):
         cal.read(f)
 
 
-def test_coefficients_are_the_historical_values():
-    # the values of gearmod/compliance/analytical.py before they became data (commit d0d7474):
-    # every existing result depends on them being bit-identical
-    assert an.BEAM_FE_FACTOR == 0.90
-    assert an.FOUNDATION_FE_FIT == (1.127, -0.559, -2.700)
+def test_coefficients_are_the_shipped_values():
+    # β and b: the joint refit of 2026-12-16 (issue 17 item 6; studies/fit_calibration.py --write --refit);
+    # ρ: the values of gearmod/compliance/analytical.py before they became data (commit d0d7474)
+    assert an.BEAM_FE_FIT == (0.8342, 0.2371)
+    assert an.FOUNDATION_FE_FIT == (1.0894, -0.6421, 1.0649, -0.4703)
     assert an.SHARED_RIM_FIT == (2.139, -1.856, -19.19)
+    with pytest.raises(AttributeError):
+        an.BEAM_FE_FACTOR  # noqa: B018 - the constant β of the first fit is gone
     assert cal.current() is cal.current()  # read once
 
 
@@ -81,16 +85,17 @@ def test_uncalibrated_switch_removes_each_correction_exactly():
         c = an.tooth_compliance(gg)
         u = an.tooth_compliance(gg, calibration=None)
         assert an.tooth_compliance(gg, calibration="none").q_bending.tolist() == u.q_bending.tolist()
-        h_f = gg.rf / gg.ri
+        h_f, s = gg.rf / gg.ri, an.rim_modules(gg)
         for k in ("q_bending", "q_shear", "q_axial"):
-            assert np.array_equal(getattr(c, k), 0.90 * getattr(u, k))
-        assert np.array_equal(c.q_foundation, an.foundation_fe_factor(h_f, gg.z) * u.q_foundation)
+            assert np.array_equal(getattr(c, k), an.beam_fe_factor(h_f) * getattr(u, k))
+        assert np.array_equal(c.q_foundation, an.foundation_fe_factor(h_f, gg.z, rim_modules=s) * u.q_foundation)
         E = gg.gear.material.youngs_modulus_Pa
         rho = an.shared_rim_term(h_f, gg.z)
         assert rho > 0
         assert math.isclose(c.windup_q - u.windup_q, rho / E, rel_tol=1e-12)
         assert an.shared_rim_term(h_f, gg.z, calibration=None) == 0.0
         assert an.foundation_fe_factor(h_f, gg.z, calibration=None) == 1.0
+        assert an.beam_fe_factor(h_f, calibration=None) == 1.0
     with pytest.raises(GearmodInputError, match="calibration"):
         an.tooth_compliance(geo.pinion, calibration="magic")
 
@@ -103,19 +108,19 @@ def test_fit_script_reproduces_the_shipped_coefficients(tmp_path):
     rep = json.loads((tmp_path / "fit_calibration.json").read_text())
     doc = cal.read(cal.DATA_FILE)
     got = {t["coefficient"]: t for t in rep["coefficients"]}
-    assert len(got) == 6
-    for name in ("foundation", "shared_rim"):
+    assert len(got) == 2 + 4 + 3
+    for name in ("beam_factor", "foundation", "shared_rim"):
         co = doc["coefficients"][name]
         for i, (v, d) in enumerate(zip(co["values"], co["decimals"], strict=True)):
-            f = got[f"{name}[c{i}]"]["refit"]
-            # the shipped values are the fit rounded to `decimals` (3, or 2 for -19.19: 4 significant
-            # digits except c1 of b, written -0.559): the refit must round to them
+            f = got[f"{name}[{'a' if name == 'beam_factor' else 'c'}{i}]"]["refit"]
+            # the shipped values are the fit rounded to `decimals` (β, b: 4; ρ: 3, or 2 for -19.19,
+            # 4 significant digits): the refit must round to them
             assert round(f, d) == v, (name, i, f, v)
             assert abs(f / v - 1) < 1e-3, (name, i, f, v)
 
 
 def test_fit_recomputes_targets_from_the_uncalibrated_model():
-    """A refit with a perturbed beam factor moves b: the targets are computed, not read."""
+    """A refit with a perturbed beam factor moves b: the targets are computed, not read (β(h_f) shipped)."""
     doc = cal.read(cal.DATA_FILE)
     e = doc["fit_set"][0]
     spec = importlib.util.spec_from_file_location("fit_calibration", ROOT / "studies" / "fit_calibration.py")
@@ -124,10 +129,12 @@ def test_fit_recomputes_targets_from_the_uncalibrated_model():
     geo, g = mod.variant(e["case"], e["gear"], e["bore_diameter_mm"] * 1e-3)
     ref = e["fe_reference"]
     eps = cal.fit_path(geo, e["gear"], mod.N_PATH)
-    t = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps, 0.90)
+    beta = cal.current().beam_factor_at(g.rf / g.ri)
+    t = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps, beta)
     assert t["b"] == pytest.approx(e["targets"]["b"], rel=1e-12)
     assert t["rho"] == pytest.approx(e["targets"]["rho"], rel=1e-12)
-    t2 = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps, 0.80)
+    t2 = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps,
+                         beta - 0.1)
     assert t2["b"] > t["b"] + 0.01
 
 
@@ -154,7 +161,7 @@ def test_builtin_cases_inside_the_range(case):
 
 def test_thin_rim_outside_fit_and_sainsot():
     d = case_dict("tractor28x43")
-    d["pinion"]["bore_diameter_mm"] = 79.1 - 2 * 3.0  # rim of one module: h_f = 39.55 / 36.55 = 1.082
+    d["pinion"]["bore_diameter_mm"] = 77.0  # rim of 0.7 modules: h_f = 39.55 / 38.5 = 1.027 (fit set: >= 1.036)
     pair = parse_case(d)
     v = cal.validity(pair)
     assert not v[0].inside_fit and not v[0].inside_sainsot and v[0].status == STATUS_OUTSIDE_FIT
@@ -162,13 +169,13 @@ def test_thin_rim_outside_fit_and_sainsot():
     s = cal.validity_summary(pair)
     assert s["validity_status"] == STATUS_OUTSIDE_FIT
     fit_msg, sainsot_msg = s["model_warnings"]
-    assert "rim ratio h_f" in fit_msg and "1.082" in fit_msg and "1.262 .. 4.689" in fit_msg
-    assert "bore diameter 73.1 mm" in fit_msg
+    assert "rim ratio h_f" in fit_msg and "1.027" in fit_msg and "1.036 .. 4.689" in fit_msg
+    assert "bore diameter 77 mm" in fit_msg
     assert "Sainsot" in sainsot_msg and "1.4 .. 7" in sainsot_msg
 
 
 def test_rim_between_fit_and_sainsot_limits():
-    """h_f = 1.30 lies inside the fit set (down to 1.262) but below Sainsot's 1.4: only Sainsot warns."""
+    """h_f = 1.30 lies inside the fit set (down to 1.036) but below Sainsot's 1.4: only Sainsot warns."""
     d = case_dict("tractor28x43")
     d["pinion"]["bore_diameter_mm"] = 79.1 / 1.30
     s = cal.validity_summary(parse_case(d))
@@ -180,13 +187,17 @@ def test_many_teeth_outside_the_fit():
     d = case_dict("kahraman1997")
     for k in ("pinion", "gear"):
         t = d[k]
-        t.update(teeth=60, tip_diameter_mm=186.0, root_diameter_mm=170.68)  # kahraman's tooth on z = 60
+        # kahraman's tooth on z = 80, bore 100 mm (h_f = 2.31, inside the fit's h_f range)
+        t.update(teeth=80, tip_diameter_mm=246.0, root_diameter_mm=230.68, bore_diameter_mm=100.0)
         t.pop("base_diameter_mm")
-    d["pair"]["centre_distance_mm"] = 180.0
+    d["pair"]["centre_distance_mm"] = 240.0
     s = cal.validity_summary(parse_case(d))
     assert s["validity_status"] == STATUS_OUTSIDE_FIT
-    assert s["model_warnings"] == ["pinion: number of teeth z = 60 is outside the FE calibration's range 28 .. 50; "
-                                   "the calibrated compliance is an extrapolation"]
+    fit_msg, sainsot_msg = s["model_warnings"]
+    assert fit_msg == ("pinion: number of teeth z = 80 is outside the FE calibration's range 18 .. 70; "
+                       "the calibrated compliance is an extrapolation")
+    # at z = 80 the root half angle (2.17 deg) is below Sainsot's range as well (z = 70: 2.3-2.4 deg)
+    assert "root half angle" in sainsot_msg and "2.5 .. 12 deg" in sainsot_msg
 
 
 def test_module_is_not_limited():
@@ -207,7 +218,7 @@ def test_module_is_not_limited():
 
 def test_analyze_reports_validity():
     d = case_dict("tractor28x43")
-    d["pinion"]["bore_diameter_mm"] = 73.1
+    d["pinion"]["bore_diameter_mm"] = 77.0
     d.pop("modifications", None)
     out = analyze(parse_case(d))
     assert out["validity_status"] == STATUS_OUTSIDE_FIT

@@ -43,7 +43,7 @@ from fast_vs_fe import failures  # noqa: E402
 
 from gearmod.compliance import calibration as cal  # noqa: E402
 from gearmod.compliance import fe  # noqa: E402
-from gearmod.compliance.analytical import tooth_compliance  # noqa: E402
+from gearmod.compliance.analytical import rim_modules, tooth_compliance  # noqa: E402
 from gearmod.contact import ContactModel  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,13 +83,14 @@ def gear_residuals(geo, which: str, table) -> dict:
     shipped = cal.current()
     eps = cal.fit_path(geo, which, N_PATH)
     cross = np.diag(table.cross_q[table.T + 1])
-    t = cal.fit_targets(g, table.roll_rad, table.self_q, cross, eps, shipped.beam_factor)
+    h_f = g.rf / g.ri
+    t = cal.fit_targets(g, table.roll_rad, table.self_q, cross, eps, shipped.beam_factor_at(h_f))
     tc = tooth_compliance(g)
     err = (tc.at(eps, "q_tooth") + tc.at(eps, "q_foundation")) / np.interp(eps, table.roll_rad, table.self_q) - 1
-    h_f = g.rf / g.ri
+    s_r = rim_modules(g)
     return {"alpha_deg": math.degrees(g.alpha), "z": int(g.z), "h_f": h_f,
-            "b_model_minus_target": shipped.foundation_factor(h_f, g.z) - t["b"],
-            "rho_model_over_target_minus_1": shipped.rim_term(h_f, g.z) / t["rho"] - 1,
+            "b_model_minus_target": shipped.foundation_factor(h_f, g.z, s_r) - t["b"],
+            "rho_model_over_target_minus_1": shipped.rim_term(h_f, g.z, s_r) / t["rho"] - 1,
             "single_tooth_max_abs": float(np.abs(err).max()), "beta_ls": t["beta_ls"]}
 
 
