@@ -5,7 +5,8 @@ built-in spur cases, recorded at commit 65e200d (before the helical code of issu
 leaves the spur numbers as they were. A deliberate change of the fast model (the calibration refit of issue 17
 item 6: β(h_f), b(h_f, z, s_R/m)) moves the analysis numbers; this script re-records them:
 
-- ``show`` (geometry) must be exactly the recorded one (checked; the script refuses to write otherwise);
+- ``show`` (geometry): its recorded keys must be exactly the recorded values (checked; the script refuses
+  to write otherwise);
 - ``analyze``: the values of the RECORDED keys only are replaced by today's output (keys added since stay
   out of the fixture, as before), and ``note`` says when and why.
 
@@ -58,7 +59,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     ref = json.loads(FIXTURE.read_text())
     for case in CASES:
-        if _run(["show", case]) != ref["show"][case]:
+        if recorded_keys(ref["show"][case], _run(["show", case]), case) != ref["show"][case]:
             raise SystemExit(f"gearmod show {case}: the geometry differs from the recorded one; not re-recording")
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip() or "unknown"
