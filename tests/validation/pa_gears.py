@@ -48,8 +48,8 @@ FAMILIES = {
 }
 ALPHAS = {"a20": 20.0, "a225": 22.5, "a25": 25.0}
 #: the pairs whose FE tables are shipped (tests/data/fe_pa/) and checked by the tests
-SHIPPED = ("hel28x45_t", "pa28x45_a225", "pa50x50_a225", "pa30x43_a225", "pa50x50_a25")
-CONTROLS = ("pa28x45_a20", "pa50x50_a20", "pa30x43_a20", "pa28x45_a25", "pa30x43_a25")
+SHIPPED = ("hel28x45_t", "pa28x45_a225", "pa50x50_a225", "pa30x43_a225", "pa50x50_a25", "pa30x43_a25")
+CONTROLS = ("pa28x45_a20", "pa50x50_a20", "pa30x43_a20", "pa28x45_a25")
 PAIRS = SHIPPED + CONTROLS
 
 

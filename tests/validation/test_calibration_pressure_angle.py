@@ -177,8 +177,9 @@ def test_refit_keeps_the_extension():
 
 def test_range_ends_where_the_evidence_ends(measured):
     """Above the range a shipped pair misses a target (so the range is not widened further without new
-    evidence); inside it none does."""
-    assert all(failures(measured[n]) for n in ABOVE), {n: failures(measured[n]) for n in ABOVE}
+    evidence); inside it none does. (Since the calibration refit of issue 17 pa50x50_a25 meets the targets,
+    pa30x43_a25 misses the PPTE one: any shipped pair above the range missing is the claim.)"""
+    assert any(failures(measured[n]) for n in ABOVE), {n: failures(measured[n]) for n in ABOVE}
     assert not any(failures(measured[n]) for n in INSIDE), {n: failures(measured[n]) for n in INSIDE}
 
 
@@ -213,7 +214,7 @@ def test_fixture_keys_match_the_geometry():
     want = {f for n in NAMES for f in pa_gears.fixture_names(n)}
     assert want == shipped
     total = sum(f.stat().st_size for f in pa_gears.DATA.glob("fe_*.npz"))
-    assert total < 500_000  # small fixtures: 8 tables of about 53 kB each
+    assert total < 600_000  # small fixtures: 10 tables of about 53 kB each
 
 
 @pytest.mark.fe
@@ -329,8 +330,9 @@ def record(rows: list[dict], lo: float, hi: float, convergence: list[dict] | Non
                     "the 20 deg out-of-sample check (single-pair compliance 5 %, k_mean 3 %, |dPPTE| <= "
                     "max(5 % of the unmodified PPTE, 0.1 um), unmodified and a 15 um tip-relieved design). "
                     "Up to 22.5 deg every pair meets every target and every gear's residuals lie inside the fit "
-                    "set's; at 25 deg two of three pairs miss the PPTE target, so the range stops at 22.5 deg. "
-                    "The PPTE error grows with alpha (about 0.2-0.3 um at 22.5 deg against 0.01-0.18 um for the "
+                    "set's; at 25 deg a pair misses the PPTE target (results[].misses_targets), so the range stops at "
+                    "22.5 deg. "
+                    "The PPTE error grows with alpha (up to about 0.3 um at 22.5 deg against up to 0.19 um for the "
                     "20 deg controls of the same gears): an FE comparison, not a validation against measurement.",
         "command": "python tests/validation/pa_gears.py --build; GEARMOD_CACHE=<folder with the 20/25 deg "
                    "control tables: python tests/validation/pa_gears.py --build <names> there> "
@@ -339,8 +341,11 @@ def record(rows: list[dict], lo: float, hi: float, convergence: list[dict] | Non
         "commit": commit, "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "results": rows,
     }
+    old = next((x for x in doc["validity"].get("extended", []) if x["quantity"] == "pressure_angle_deg"), {})
     if convergence:
         ext["mesh_convergence"] = convergence
+    elif "mesh_convergence" in old:  # the FE reference's own mesh error: independent of the fast model, kept
+        ext["mesh_convergence"] = old["mesh_convergence"]
     v = doc["validity"]
     v["extended"] = [x for x in v.get("extended", []) if x["quantity"] != "pressure_angle_deg"] + [ext]
     v["checked"]["pressure_angle_deg"] = [min(min(fit), lo), max(max(fit), hi)]
