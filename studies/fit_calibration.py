@@ -9,27 +9,31 @@ gearmod.compliance.calibration) are refitted here from
   (gearmod.compliance.fe, default coarse mesh, 36 roll angles): the self term at the
   reference depth and the coupling to the next tooth.
 
-Per gear: b = least-squares factor of Sainsot's term in S_FE ≈ β B + b q_f along the path of
-contact (30 points), with the beam factor β = 0.90 fixed; ρ = (N − c_w) E, the rim part of the
-FE neighbour coupling N (mean over the mid half of the flank) beyond the annulus torsion c_w.
-Then least squares b ≈ c0 + c1/h_f + c2/z and ρ ≈ c0 + c1/h_f² + c2/z over the fit set. The
-check: every refitted coefficient, rounded to the decimals the shipped value is written with,
-equals the shipped value.
+Beam and foundation factors (issue 17 item 6): ONE joint least squares over every fit-set gear's path of
+contact (30 points), S_FE ≈ β(h_f) B + b(h_f, z, s_R/m) q_f with β = a0 + a1/h_f and
+b = c0 + c1/h_f + c2/z + c3/(s_R/m), each row divided by S_FE (gearmod.compliance.calibration.fit_joint).
+Per gear the targets are still reported: b = least-squares factor of Sainsot's term at the shipped β(h_f);
+ρ = (N − c_w) E, the rim part of the FE neighbour coupling N (mean over the mid half of the flank) beyond
+the annulus torsion c_w; ρ ≈ c0 + c1/h_f² + c2/z is fitted on the original 19 gears (its target does not
+depend on β). The check: every refitted coefficient, rounded to the decimals the shipped value is written
+with, equals the shipped value.
 
-The fit set (19 gear/bore variants of the built-in gears, m = 3 mm, z = 28/43/50,
-h_f = 1.26–4.69) was not recorded when the coefficients were first fitted (commit d0d7474);
-it is reconstructed: the bore fractions 0.35/0.55/0.75 of the root radius of the study's bore
-sweep for each gear plus round bores, the 19-variant subset of (those + 30..110 mm bores) that
-reproduces all six shipped coefficients and the documented residuals (max |Δb| 0.051; ρ within
-8 % for h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28). Only the three case bores (40 mm) are shipped FE
-fixtures (gearmod/compliance/data/fe_*.npz); the other 16 FE tables are built with gmsh (cached
-in $GEARMOD_CACHE). The FE reference values of the whole fit set are stored in
+The fit set has two halves. "fit": the 16 even-indexed spur gears of the population study
+(studies/s14_fe3d_population.py; the odd-indexed held-out half never enters); "original": the 19
+gear/bore variants of the built-in gears (m = 3 mm, z = 28/43/50, h_f = 1.26–4.69), not recorded when
+the coefficients were first fitted (commit d0d7474) and reconstructed: the bore fractions 0.35/0.55/0.75
+of the root radius of the study's bore sweep for each gear plus round bores, the 19-variant subset of
+(those + 30..110 mm bores) that reproduced the six coefficients of that first fit (β = 0.90 fixed) and its
+documented residuals. Only the three case bores (40 mm) are shipped FE fixtures
+(gearmod/compliance/data/fe_*.npz); the other 32 FE tables are built with gmsh (cached in
+$GEARMOD_CACHE, about 2 s each). The FE reference values of the whole fit set are stored in
 calibration.json, so the quick mode re-derives the fit with neither gmsh nor a cache.
 
     python studies/fit_calibration.py --quick --out /tmp/fit   # stored FE reference (seconds)
     python studies/fit_calibration.py --out studies/out/fit     # FE rebuilt with gmsh (≈ 1 min)
     python studies/fit_calibration.py --write                   # full, then rewrite calibration.json
                                                                 # (coefficient values kept)
+    python studies/fit_calibration.py --write --refit           # ... storing the refitted values
 """
 
 from __future__ import annotations

@@ -42,20 +42,21 @@ Per unit face width (q [m²/N]; a slice of width L_s has compliance q / L_s [m/N
   first: the FE showed the kernel's structure, local per-tooth terms in series with one
   body term shared by the loaded teeth, reproduces the fully coupled FE to 1–2 % in PPTE
   and mean stiffness once both terms have the FE values; what is wrong is their size):
-  * PE beam terms × BEAM_FE_FACTOR = 0.90 (the cantilever clamped at r_f cos θ_f is 10 %
-    too compliant against FE on all gears tested);
-  * Sainsot's term × b(h_f, z) = 1.127 − 0.559/h_f − 2.700/z (it over-predicts the
-    single-tooth body compliance, most for thin rims; fit on 19 gear/bore variants of the
-    built-in gears, z = 28/43/50, m = 3 mm, h_f = 1.26–4.69, max abs residual 0.051);
+  * PE beam terms × β(h_f) = 0.8342 + 0.2371/h_f and Sainsot's term × b(h_f, z, s_R/m) = max(1.0894 −
+    0.6421/h_f + 1.0649/z − 0.4703/(s_R/m), 0) (:func:`rim_modules`), one joint least squares of the FE
+    self term S_FE ≈ β B + b q_f along the path on 19 gear/bore variants of the built-in gears (z = 28/43/50,
+    m = 3 mm, h_f = 1.26–4.69) and the fit half of the population study (z = 18–70, h_f = 1.04–1.46, rims
+    1.2–5 modules; issue 17); the forms are assumptions (no source): the FE's per-gear β rises from 0.86 to
+    1.11 as h_f falls, a constant β tilts the single-tooth compliance along the flank (docs/theory.md, FE
+    calibration);
   * shared body term c_s = c_w + ρ(h_f, z)/E per unit width, ρ = 2.139 − 1.856/h_f² − 19.19/z
     (FE neighbour-tooth coupling; the annulus torsion c_w alone is 40–60 % of it — the rest
     is rim deformation under the loaded tooth felt by its neighbours; residual ≤ 8 % for
     h_f ≥ 1.5, 14 % at h_f = 1.33, z = 28);
-  * outside that range, the population extension (issue 17; docs/theory.md, Calibration: population
-    extension; :class:`gearmod.compliance.calibration_data.Extension`): thin rims h_f < 1.262
-    b += c_h (1/h_f − 1/1.262), c_h = −1.786; z < 28 ρ ≥ k s_R/m (:func:`rim_modules`), k = 0.152; fitted
-    on the fit half of the population's spur gears against the 2-D FE (an assumption in form, no source),
-    zero inside the range above.
+  * for z < 28, the population extension's rim floor (issue 17; docs/theory.md, Calibration: population
+    extension; :class:`gearmod.compliance.calibration_data.Extension`): ρ ≥ k s_R/m, k = 0.152, fitted on
+    the fit half of the population's spur gears against the 2-D FE (an assumption in form, no source);
+    its thin-rim hinge is 0 since the joint refit.
 - Hertzian contact approach of Weber (Cornell 1981, J. Mech. Des. 103:447), load
   dependent, per body i: δ_H = Σ_i 2F(1−ν_i²)/(π E_i L) [ln(2h_i/a) − ν_i/(2(1−ν_i))],
   with h_i the tooth half-thickness at the contact point (the reference depth of the beam

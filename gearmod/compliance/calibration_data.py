@@ -6,12 +6,15 @@ The validity check and the fit helpers live in :mod:`gearmod.compliance.calibrat
 The fast model (:mod:`gearmod.compliance.analytical`) multiplies three of its terms by factors
 fitted against gearmod's own whole-gear plane-strain FE reference (:mod:`gearmod.compliance.fe`):
 
-- the potential-energy beam terms (bending, shear, axial) by a constant β;
-- Sainsot's fillet-foundation term by b(h_f, z) = c0 + c1/h_f + c2/z;
+- the potential-energy beam terms (bending, shear, axial) by β(h_f) = a0 + a1/h_f;
+- Sainsot's fillet-foundation term by b(h_f, z, s_R/m) = max(c0 + c1/h_f + c2/z + c3/(s_R/m), 0)
+  (β and b one joint least squares; the earlier three-term b and constant β are still read);
 - the shared body term gains a rim part ρ(h_f, z)/(E L), ρ = max(c0 + c1/h_f² + c2/z, 0),
-- outside the fit's range, the population extension (:class:`Extension`: thin rims and few teeth),
+- outside the fit's range, the population extension (:class:`Extension`: few teeth; its thin-rim hinge is
+  0 since the joint refit),
 
-with h_f = r_f / r_i (root over bore radius, dimensionless) and z the number of teeth. The
+with h_f = r_f / r_i (root over bore radius, dimensionless), z the number of teeth and s_R/m the rim
+thickness below the root circle in modules. The
 coefficients, the fit set (gears, FE settings, the FE reference values the fit used),
 residuals per gear, validity range and provenance live in ``data/calibration.json``
 (schema described in ``data/README.md``); ``studies/fit_calibration.py`` re-derives the
