@@ -15,14 +15,16 @@ controls of the same construction are printed when their tables are in $GEARMOD_
 ``python tests/validation/pa_gears.py --build pa28x45_a20 ...`` into that folder; ``--record`` writes the
 measurement into calibration.json ``validity.extended``): the table is in
 docs/theory.md#calibration-validity-in-pressure-angle. Up to 22.5° every pair meets every target below; at
-25° pa50x50_a25 misses the PPTE target (+0.33 / −0.35 µm against 0.24 µm), so the range stops at 22.5°.
+25° pa30x43_a25 misses the PPTE target (+0.44 µm against 0.34 µm; since the calibration refit of issue 17
+pa50x50_a25 meets it), so the range stops at 22.5°.
 
 Tolerances. Pair level: the targets of the 20° out-of-sample check (its docstring: single-pair compliance
 5 % = issue 4's band; k_mean within 3 % and |ΔPPTE| ≤ max(5 % of the unmodified PPTE, 0.1 µm) = the
 project's 3-D FE issue targets; k_pp 6 % a REGRESSION VALUE, see TOL_K_PP). Per gear: the fit set's own worst residuals
 (calibration.json ``fit_set[].residuals``, read at run time, not copied): |b model − target| ≤ max over the
-fit set (0.051), |ρ model / target − 1| ≤ max over the fit set (0.135), single-tooth max |fast/FE − 1| ≤
-max over the fit set (0.134) — "within the fit set's residual band" is the claim that extends
+fit set (0.057), |ρ model / target − 1| ≤ max over the fit set (0.35), single-tooth max |fast/FE − 1| ≤
+max over the fit set (0.084; the fit set since the joint refit: the original 19 gears and the population's
+fit half) — "within the fit set's residual band" is the claim that extends
 ``validity.checked.pressure_angle_deg`` to 20 .. 25°.
 """
 

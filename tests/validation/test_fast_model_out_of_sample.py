@@ -1,7 +1,8 @@
 """The fast compliance model against gearmod's FE on gears OUTSIDE the calibration's fit set (issue 20).
 
 The fast model's FE calibration (gearmod/compliance/data/calibration.json) was fitted on 19 bore
-variants of the built-in gears (z = 28, 43, 50, m = 3 mm). The three pairs of
+variants of the built-in gears (z = 28, 43, 50, m = 3 mm) and, since issue 17, the fit half of the spur
+population of studies/s14_fe3d_population.py (the kahraman1997 tooth, m = 3 mm, z = 18–70). The three pairs of
 tests/validation/oos_gears.py have other teeth numbers (30–47), modules (3, 3.5, 4 mm), profile
 shifts (0–0.8) and rims (h_f 1.5–3.5), all inside the fit's checked validity range: this compares the
 fit's generalisation with gearmod's own whole-gear plane-strain FE (shipped tables,
@@ -10,18 +11,17 @@ is a test of the calibration out of sample, not a validation against measurement
 
 Measured (``python tests/validation/test_fast_model_out_of_sample.py`` prints the table; converged
 evaluation, nominal torque, 10 slices; relieved design = oos_gears.relief, 15 µm linear tip relief on
-the last 35 % of each tip's roll range):
+the last 35 % of each tip's roll range), after the joint refit of β(h_f) and b (issue 17, 2026-12-16):
 
     pair           single-pair |  k_mean fast/FE−1  | k_pp   | PPTE fast/FE − 1 (FE PPTE; fast − FE)
                    max |fast/FE−1| unmod / relieved  | unmod  | unmodified            / relieved
-    oos_32x40_m4   4.8 %       | +1.6 % / +1.2 %    | +2.6 % | −0.6 % (7.90; −0.05 µm) / −7.2 % (2.11; −0.15 µm)
-    oos_36x47_m3   4.1 %       | +1.2 % / +0.9 %    | +2.6 % | +0.1 % (7.49; +0.01 µm) / −7.3 % (1.90; −0.14 µm)
-    oos_30x40_m4   4.6 %       | +1.3 % / +1.0 %    | +2.3 % | −0.5 % (8.15; −0.04 µm) / −9.7 % (1.83; −0.18 µm)
+    oos_32x40_m4   3.3 %       | +1.2 % / +1.0 %    | +1.5 % | −1.0 % (7.90; −0.08 µm) / −6.7 % (2.11; −0.14 µm)
+    oos_36x47_m3   2.6 %       | +1.1 % / +0.8 %    | +2.2 % | +0.0 % (7.49; +0.00 µm) / −4.5 % (1.90; −0.09 µm)
+    oos_30x40_m4   2.8 %       | +0.8 % / +0.6 %    | +1.4 % | −0.4 % (8.15; −0.03 µm) / −6.6 % (1.83; −0.12 µm)
 
-Honest reading: out of sample the single-pair compliance error is 2.5–3 × the in-sample one (1.6–1.8 %
-on the fit gears) and close to its 5 % band; the relieved design's PPTE is 7–10 % low (0.14–0.18 µm),
-inside the PPTE target only through its "5 % of the unmodified PPTE" part (0.37–0.41 µm), not its
-0.1 µm part.
+(before the refit: single-pair 4.1–4.8 %, relieved PPTE 7–10 % low.) Honest reading: the relieved design's
+PPTE is 4.5–6.7 % low (0.09–0.14 µm), inside the PPTE target through its "5 % of the unmodified PPTE" part
+(0.37–0.41 µm), and its 0.1 µm part on one pair of three.
 
 Tolerances. k_mean (k0) within 3 % and |ΔPPTE| ≤ max(5 % of the unmodified PPTE, 0.1 µm) are the
 targets the project's 3-D FE issue sets for the fast model against the FE (as quoted in issue 20's

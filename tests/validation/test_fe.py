@@ -211,13 +211,14 @@ def _single_pair_err(case):
 
 # REGRESSION values of the fast model against the FE on the gears the calibration was fitted to (the
 # fit set of gearmod/compliance/data/calibration.json contains these case gears and bores): in-sample,
-# so NOT a validation (tests/validation/test_fast_model_out_of_sample.py is). Measured at this commit
-# (``fast/FE - 1``): max single-pair compliance error kahraman1997 1.78 %, tractor28x43 1.56 %; k_mean
-# -0.83 % / -0.48 %; PPTE unmodified +3.34 % / +4.20 %, tractor28x43 baseline -3.88 %. Tolerance:
-# measured + about 0.5 point (1 point on PPTE, whose converged value moves with the position grid).
+# so NOT a validation (tests/validation/test_fast_model_out_of_sample.py is). Measured after the joint
+# refit of β(h_f) and b (issue 17, 2026-12-16; ``fast/FE - 1``): max single-pair compliance error
+# kahraman1997 0.78 %, tractor28x43 1.69 %; k_mean -0.25 % / -0.82 %; PPTE unmodified +1.77 % / +3.46 %,
+# tractor28x43 baseline -4.00 % (before the refit: 1.78 / 1.56 %, -0.83 / -0.48 %, +3.34 / +4.20 %, -3.88 %).
+# Tolerance: measured + about 0.5 point (1 point on PPTE, whose converged value moves with the position grid).
 REGRESSION = {
-    "kahraman1997": {"pair": 0.023, "k_mean": 0.013, "ppte_unmod": 0.044},
-    "tractor28x43": {"pair": 0.021, "k_mean": 0.010, "ppte_unmod": 0.052, "ppte_base": 0.049},
+    "kahraman1997": {"pair": 0.013, "k_mean": 0.008, "ppte_unmod": 0.028},
+    "tractor28x43": {"pair": 0.022, "k_mean": 0.013, "ppte_unmod": 0.045, "ppte_base": 0.050},
 }
 
 
