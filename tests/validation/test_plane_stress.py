@@ -3,14 +3,15 @@ model's plane-stress option consistent with the FE, or remove it").
 
 The plane-strain FE tables are shipped; the plane-stress ones are built here (gmsh + scikit-fem, a few
 seconds per gear) into a temporary ``GEARMOD_CACHE``. Converged evaluation, 10 slices; unmodified and the
-case's own (relieved) design. Measured (2026-12, docs/theory.md#plane-strain-or-plane-stress), strain → stress:
+case's own (relieved) design. Measured (2026-12; the fast column after the calibration refit of issue 17,
+docs/theory.md#plane-strain-or-plane-stress), strain → stress:
 
 =============================  ===================  ===================  ==================
 pair, design                   FE k0 / PPTE         fast k0 / PPTE       before (beam only)
 =============================  ===================  ===================  ==================
-kahraman1997 unmodified        −4.15 % / +7.02 %    −5.36 % / +7.78 %    −0.76 % / +0.41 %
-tractor28x43 unmodified        −4.52 % / +5.92 %    −5.08 % / +4.99 %    −0.71 % / −0.08 %
-tractor28x43 baseline          −3.45 % / −6.12 %    −3.83 % / −5.56 %    −0.49 % / +0.65 %
+kahraman1997 unmodified        −4.15 % / +7.02 %    −5.34 % / +7.74 %    −0.76 % / +0.41 %
+tractor28x43 unmodified        −4.52 % / +5.92 %    −5.04 % / +4.90 %    −0.71 % / −0.08 %
+tractor28x43 baseline          −3.45 % / −6.12 %    −3.79 % / −5.39 %    −0.49 % / +0.65 %
 =============================  ===================  ===================  ==================
 """
 
