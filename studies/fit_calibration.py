@@ -247,7 +247,8 @@ def document(old: dict, fit: dict) -> dict:
                 "target": "joint least squares with the foundation factor (fit_method.joint)",
                 "assumption": "the form in 1/h_f is an assumption (no source): the per-gear joint least-squares "
                               "beta (fit_set[].diagnostics.beta_ls) rises from 0.86 to 1.11 as h_f falls from "
-                              "4.7 to 1.04 and shows no trend in z, x or the dedendum at a given h_f"},
+                              "4.7 to 1.04; 1/h_f alone explains it to rms 0.019 (a constant: 0.062), adding z, "
+                              "x, the dedendum, s_R/m or the root half angle lowers that by at most 0.004"},
             "foundation": {
                 "form": "b = max(c0 + c1/h_f + c2/z + c3/(s_R/m), 0)", "basis": ["1", "1/h_f", "1/z", "1/(s_R/m)"],
                 "values": co["foundation"]["values"], "decimals": co["foundation"]["decimals"],
