@@ -225,7 +225,8 @@ def document(old: dict, fit: dict) -> dict:
         v = [r[key] for r in rows]
         return [min(v), max(v)]
 
-    checked = {"teeth": span("z"), "rim_ratio_h_f": span("h_f"), "pressure_angle_deg": span("pressure_angle_deg"),
+    checked = {"teeth": span("z"), "rim_ratio_h_f": span("h_f"), "rim_modules": span("rim_modules"),
+               "pressure_angle_deg": span("pressure_angle_deg"),
                "generating_shift_x": span("x_generating_shift"), "poisson_ratio": span("poisson_ratio")}
     # a checked range widened beyond the fit set by recorded out-of-sample evidence (validity.extended,
     # written by its check, e.g. tests/validation/test_calibration_pressure_angle.py --record) is kept

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from ..status import STATUS_OK, STATUS_OUTSIDE_FIT
-from .analytical import SAINSOT_HF_RANGE, SAINSOT_THETA_RANGE_DEG, tooth_compliance
+from .analytical import SAINSOT_HF_RANGE, SAINSOT_THETA_RANGE_DEG, rim_modules, tooth_compliance
 from .calibration_data import (  # noqa: F401 - re-exported
     _REL_TOL,
     DATA_FILE,
@@ -35,6 +35,7 @@ def gear_quantities(g) -> dict:
     return {
         "teeth": int(g.z),
         "rim_ratio_h_f": g.rf / g.ri,
+        "rim_modules": rim_modules(g),
         "pressure_angle_deg": math.degrees(g.alpha),
         "generating_shift_x": g.generating_shift_m / g.m,
         "poisson_ratio": float(g.gear.material.poisson_ratio),
@@ -45,6 +46,8 @@ def gear_quantities(g) -> dict:
 _DESCRIBE = {
     "teeth": ("number of teeth z", "{:d}", "{:g}"),
     "rim_ratio_h_f": ("rim ratio h_f = root diameter / bore diameter", "{:.3f}", "{:.3f}"),
+    "rim_modules": ("rim thickness below the root circle s_R/m = (root diameter − bore diameter)/(2 m) [modules]",
+                    "{:.2f}", "{:.2f}"),
     "pressure_angle_deg": ("pressure angle [deg]", "{:g}", "{:g}"),
     "generating_shift_x": ("generating profile shift x_E [modules]", "{:.3f}", "{:.3f}"),
     "poisson_ratio": ("Poisson's ratio", "{:g}", "{:g}"),
@@ -83,12 +86,12 @@ def gear_validity(g, which: str, *, doc: dict | None = None, tooth_table=None) -
     inside_fit = True
     rng = doc["validity"]["checked"]
     for key, (lo, hi) in rng.items():
-        v = q[key]
+        v = q[key]  # the document's checked quantities (rim_modules since the joint refit of issue 17)
         if not _inside(v, lo, hi):
             inside_fit = False
             name, fv, fr = _DESCRIBE[key]
             where = (f" (root diameter {g.rf * 2e3:g} mm, bore diameter {g.ri * 2e3:g} mm)"
-                     if key == "rim_ratio_h_f" else "")
+                     if key in ("rim_ratio_h_f", "rim_modules") else "")
             span = f"{fr.format(lo)}" if lo == hi else f"{fr.format(lo)} .. {fr.format(hi)}"
             reasons.append(f"{which}: {name} = {fv.format(v)}{where} is outside the FE calibration's range "
                            f"{span}; the calibrated compliance is an extrapolation")
@@ -115,7 +118,8 @@ def validity(pair, tooth_tables=None) -> list[GearValidity]:
     """Validity of the fast model for each gear of a pair (a GearPair, case name or PairGeometry).
 
     A gear is outside when one of the fit's checked quantities (``validity.checked`` of
-    ``data/calibration.json``: z, h_f, pressure angle, generating shift, Poisson's ratio)
+    ``data/calibration.json``: z, h_f, rim thickness s_R/m, pressure angle, generating shift, Poisson's
+    ratio)
     lies outside the range of the fit set, or when Sainsot's formula is applied outside its
     own range (h_f, θ_f, or a foundation term below the shared wind-up:
     ``ToothCompliance.in_sainsot_range``). Identical gears are reported once ("pinion").

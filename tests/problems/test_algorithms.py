@@ -77,8 +77,9 @@ def test_nsga2_front_is_non_dominated_among_all_designs_evaluated(real_model, en
 
     m = Both(real_model)
     rec = run_optimisation(
-        RunSpec(algorithm="nsga2", encoding=encoding, objective="both", samples=15, seed=1, generations=6), model=m
-    )
+        RunSpec(algorithm="nsga2", encoding=encoding, objective="both", samples=15, seed=1, generations=10), model=m
+    )  # 10 generations: with 6 the binary run's front had one member after the calibration refit of issue 17
+    #    (measured fronts: binary 1 at 6 and 8 generations, 3 at 10; real 4, 5, 3)
     seen = np.column_stack([np.concatenate(m.ppte_um), np.concatenate(calls)])
     seen = seen[np.all(np.isfinite(seen), axis=1)]
     front = np.array([[e["ppte_um"], e["harmonic_objective_um"]] for e in rec["front"]])

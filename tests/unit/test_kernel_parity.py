@@ -227,13 +227,26 @@ REF_SETTINGS = {  # tag: (settings, designs); recorded with the two former kerne
 }
 
 
+#: the fast model's FE calibration the reference was recorded with (commit d65e71f: β = 0.90, b(h_f, z),
+#: ρ(h_f, z); gearmod/compliance/data/calibration.json before the joint refit of issue 17 item 6). The
+#: reference pins the kernels, not the calibration: the analytical tags are evaluated with it.
+def _former_calibration():
+    from gearmod.compliance.calibration_data import Calibration
+
+    return Calibration(0.90, (1.127, -0.559, -2.700), (2.139, -1.856, -19.19))
+
+
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
 @pytest.mark.parametrize("tag", list(REF_SETTINGS))
-def test_results_unchanged_from_the_former_kernels(case, tag):
+def test_results_unchanged_from_the_former_kernels(case, tag, monkeypatch):
     """BatchResult fields of seeded designs and analyze() of the baseline, as the former kernels
     (lsa_kernel + lsa_coupled before their unification) gave them. Tolerance 1e-12 relative: the
     springs solver is bit-identical; the coupled one now reuses golden-section values and stops
-    its Hertz Newton predictively (loads within ~1e-16 W of the fixed point), measured 3.5e-14."""
+    its Hertz Newton predictively (loads within ~1e-16 W of the fixed point), measured 3.5e-14.
+    The fast model's compliance is computed with the calibration of the reference (_former_calibration)."""
+    from gearmod.compliance import calibration_data
+
+    monkeypatch.setattr(calibration_data, "current", _former_calibration)
     ref = np.load(REF)
     st, n = REF_SETTINGS[tag]
     m = ContactModel(case, st)

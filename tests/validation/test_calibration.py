@@ -161,17 +161,30 @@ def test_builtin_cases_inside_the_range(case):
 
 def test_thin_rim_outside_fit_and_sainsot():
     d = case_dict("tractor28x43")
-    d["pinion"]["bore_diameter_mm"] = 77.0  # rim of 0.7 modules: h_f = 39.55 / 38.5 = 1.027 (fit set: >= 1.036)
+    d["pinion"]["bore_diameter_mm"] = 77.0  # rim of 0.35 modules: h_f = 39.55 / 38.5 = 1.027 (fit set: >= 1.036)
     pair = parse_case(d)
     v = cal.validity(pair)
     assert not v[0].inside_fit and not v[0].inside_sainsot and v[0].status == STATUS_OUTSIDE_FIT
     assert v[1].status == 0
     s = cal.validity_summary(pair)
     assert s["validity_status"] == STATUS_OUTSIDE_FIT
-    fit_msg, sainsot_msg = s["model_warnings"]
+    fit_msg, rim_msg, sainsot_msg = s["model_warnings"]
     assert "rim ratio h_f" in fit_msg and "1.027" in fit_msg and "1.036 .. 4.689" in fit_msg
     assert "bore diameter 77 mm" in fit_msg
+    assert "rim thickness" in rim_msg and "0.35" in rim_msg and "1.20 .. 18.45" in rim_msg
     assert "Sainsot" in sainsot_msg and "1.4 .. 7" in sainsot_msg
+
+
+def test_rim_thinner_than_the_fit_set_with_h_f_inside():
+    """h_f inside the fit set but a rim below its thinnest (1.2 modules): the foundation factor's 1/(s_R/m)
+    term would extrapolate (to b = 0 for rims below about 0.6-1.0 m), so the rim thickness is checked too."""
+    d = case_dict("kahraman1997")
+    df = d["pinion"]["root_diameter_mm"]
+    d["pinion"]["bore_diameter_mm"] = df - 2 * 1.0 * 3.0  # a one-module rim
+    v = cal.validity(parse_case(d))[0]
+    assert 1.036 < v.quantities["rim_ratio_h_f"] < 4.689 and v.quantities["rim_modules"] == pytest.approx(1.0)
+    fit_msgs = [r for r in v.reasons if "FE calibration's range" in r]
+    assert len(fit_msgs) == 1 and "rim thickness below the root circle s_R/m" in fit_msgs[0], v.reasons
 
 
 def test_rim_between_fit_and_sainsot_limits():
@@ -222,7 +235,8 @@ def test_analyze_reports_validity():
     d.pop("modifications", None)
     out = analyze(parse_case(d))
     assert out["validity_status"] == STATUS_OUTSIDE_FIT
-    assert len(out["model_warnings"]) == 2 and all(w.startswith("pinion: ") for w in out["model_warnings"])
+    # h_f and s_R/m outside the fit set, and Sainsot's range
+    assert len(out["model_warnings"]) == 3 and all(w.startswith("pinion: ") for w in out["model_warnings"])
     json.dumps(out, allow_nan=False)
     ok = analyze("kahraman1997")
     assert ok["validity_status"] == 0 and ok["model_warnings"] == []
