@@ -200,8 +200,8 @@ def test_many_teeth_outside_the_fit():
     d = case_dict("kahraman1997")
     for k in ("pinion", "gear"):
         t = d[k]
-        # kahraman's tooth on z = 80, bore 100 mm (h_f = 2.31, inside the fit's h_f range)
-        t.update(teeth=80, tip_diameter_mm=246.0, root_diameter_mm=230.68, bore_diameter_mm=100.0)
+        # kahraman's tooth on z = 80, bore 140.68 mm (h_f = 1.64, s_R = 15 m: inside the fit's ranges)
+        t.update(teeth=80, tip_diameter_mm=246.0, root_diameter_mm=230.68, bore_diameter_mm=140.68)
         t.pop("base_diameter_mm")
     d["pair"]["centre_distance_mm"] = 240.0
     s = cal.validity_summary(parse_case(d))
