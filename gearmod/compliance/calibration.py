@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 
 from ..status import STATUS_OK, STATUS_OUTSIDE_FIT
-from .analytical import SAINSOT_HF_RANGE, SAINSOT_THETA_RANGE_DEG, tooth_compliance
+from .analytical import SAINSOT_HF_RANGE, SAINSOT_THETA_RANGE_DEG, rim_modules, tooth_compliance
 from .calibration_data import (  # noqa: F401 - re-exported
     _REL_TOL,
     DATA_FILE,
@@ -35,6 +35,7 @@ def gear_quantities(g) -> dict:
     return {
         "teeth": int(g.z),
         "rim_ratio_h_f": g.rf / g.ri,
+        "rim_modules": rim_modules(g),
         "pressure_angle_deg": math.degrees(g.alpha),
         "generating_shift_x": g.generating_shift_m / g.m,
         "poisson_ratio": float(g.gear.material.poisson_ratio),
@@ -45,6 +46,8 @@ def gear_quantities(g) -> dict:
 _DESCRIBE = {
     "teeth": ("number of teeth z", "{:d}", "{:g}"),
     "rim_ratio_h_f": ("rim ratio h_f = root diameter / bore diameter", "{:.3f}", "{:.3f}"),
+    "rim_modules": ("rim thickness below the root circle s_R/m = (root diameter − bore diameter)/(2 m) [modules]",
+                    "{:.2f}", "{:.2f}"),
     "pressure_angle_deg": ("pressure angle [deg]", "{:g}", "{:g}"),
     "generating_shift_x": ("generating profile shift x_E [modules]", "{:.3f}", "{:.3f}"),
     "poisson_ratio": ("Poisson's ratio", "{:g}", "{:g}"),
@@ -83,12 +86,12 @@ def gear_validity(g, which: str, *, doc: dict | None = None, tooth_table=None) -
     inside_fit = True
     rng = doc["validity"]["checked"]
     for key, (lo, hi) in rng.items():
-        v = q[key]
+        v = q[key]  # the document's checked quantities (rim_modules since the joint refit of issue 17)
         if not _inside(v, lo, hi):
             inside_fit = False
             name, fv, fr = _DESCRIBE[key]
             where = (f" (root diameter {g.rf * 2e3:g} mm, bore diameter {g.ri * 2e3:g} mm)"
-                     if key == "rim_ratio_h_f" else "")
+                     if key in ("rim_ratio_h_f", "rim_modules") else "")
             span = f"{fr.format(lo)}" if lo == hi else f"{fr.format(lo)} .. {fr.format(hi)}"
             reasons.append(f"{which}: {name} = {fv.format(v)}{where} is outside the FE calibration's range "
                            f"{span}; the calibrated compliance is an extrapolation")
@@ -115,7 +118,8 @@ def validity(pair, tooth_tables=None) -> list[GearValidity]:
     """Validity of the fast model for each gear of a pair (a GearPair, case name or PairGeometry).
 
     A gear is outside when one of the fit's checked quantities (``validity.checked`` of
-    ``data/calibration.json``: z, h_f, pressure angle, generating shift, Poisson's ratio)
+    ``data/calibration.json``: z, h_f, rim thickness s_R/m, pressure angle, generating shift, Poisson's
+    ratio)
     lies outside the range of the fit set, or when Sainsot's formula is applied outside its
     own range (h_f, θ_f, or a foundation term below the shared wind-up:
     ``ToothCompliance.in_sainsot_range``). Identical gears are reported once ("pinion").
@@ -186,6 +190,47 @@ def fit_targets(g, roll_rad, self_q, cross_next_diag, eps, beam_factor: float) -
             "N_m2_per_N": N, "c_w_m2_per_N": float(tc.windup_q)}
 
 
+#: which fit set entries the joint fit uses: the original 19 bore variants and the population's fit half
+JOINT_FIT_HALVES = ("original", "fit")
+
+
+def joint_terms(g, roll_rad, self_q, eps):
+    """(B, Q_f, S) along ``eps``: the uncalibrated PE beam terms, Sainsot's uncalibrated term and the FE self
+    term at the reference depth [m²/N] (the inputs of :func:`fit_joint`)."""
+    import numpy as np
+
+    tc = tooth_compliance(g, calibration=None)
+    return tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation"), np.interp(eps, roll_rad, self_q)
+
+
+def _joint_design(e):
+    import numpy as np
+
+    h, z, s = e["h_f"], e["z"], e["rim_modules"]
+    B, Q, S = (np.asarray(e[k], dtype=float) for k in ("B", "Q", "S"))
+    cols = [B, B / h, Q, Q / h, Q / z, Q / s]
+    return np.column_stack(cols) / S[:, None]
+
+
+def fit_joint(entries) -> tuple[tuple[float, float], tuple[float, float, float, float]]:
+    """The joint least squares of the beam factor and the foundation factor (docs/theory.md, Calibration):
+
+        S_FE ≈ β(h_f) B + b(h_f, z, s_R/m) Q_f,   β = a0 + a1/h_f,   b = c0 + c1/h_f + c2/z + c3/(s_R/m)
+
+    relative residuals (each row divided by S_FE) along the path of every entry with ``half`` in
+    :data:`JOINT_FIT_HALVES` (entries of other halves — the population's held-out half — are ignored);
+    ``entries``: dicts with ``half``, ``h_f``, ``z``, ``rim_modules`` and the arrays ``B``, ``Q``, ``S`` of
+    :func:`joint_terms`. Returns ((a0, a1), (c0, c1, c2, c3)), unrounded."""
+    import numpy as np
+
+    use = [e for e in entries if e["half"] in JOINT_FIT_HALVES]
+    if not use:
+        raise ValueError("fit_joint: no entry of the fit halves " + ", ".join(JOINT_FIT_HALVES))
+    A = np.vstack([_joint_design(e) for e in use])
+    p = np.linalg.lstsq(A, np.ones(len(A)), rcond=None)[0]
+    return (float(p[0]), float(p[1])), tuple(float(v) for v in p[2:])
+
+
 def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
     """Least squares of b on (1, 1/h_f, 1/z) and ρ on (1, 1/h_f², 1/z) over the fit set."""
     import numpy as np
@@ -199,4 +244,4 @@ def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[
 
 __all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "document", "read", "from_document",
            "resolve", "gear_quantities", "gear_validity", "validity", "validity_summary",
-           "fit_path", "fit_targets", "fit_coefficients", "neighbour_coupling"]
+           "fit_path", "fit_targets", "fit_coefficients", "fit_joint", "joint_terms", "neighbour_coupling"]

@@ -15,14 +15,16 @@ controls of the same construction are printed when their tables are in $GEARMOD_
 ``python tests/validation/pa_gears.py --build pa28x45_a20 ...`` into that folder; ``--record`` writes the
 measurement into calibration.json ``validity.extended``): the table is in
 docs/theory.md#calibration-validity-in-pressure-angle. Up to 22.5° every pair meets every target below; at
-25° pa50x50_a25 misses the PPTE target (+0.33 / −0.35 µm against 0.24 µm), so the range stops at 22.5°.
+25° pa30x43_a25 misses the PPTE target (+0.44 µm against 0.34 µm; since the calibration refit of issue 17
+pa50x50_a25 meets it), so the range stops at 22.5°.
 
 Tolerances. Pair level: the targets of the 20° out-of-sample check (its docstring: single-pair compliance
 5 % = issue 4's band; k_mean within 3 % and |ΔPPTE| ≤ max(5 % of the unmodified PPTE, 0.1 µm) = the
 project's 3-D FE issue targets; k_pp 6 % a REGRESSION VALUE, see TOL_K_PP). Per gear: the fit set's own worst residuals
 (calibration.json ``fit_set[].residuals``, read at run time, not copied): |b model − target| ≤ max over the
-fit set (0.051), |ρ model / target − 1| ≤ max over the fit set (0.135), single-tooth max |fast/FE − 1| ≤
-max over the fit set (0.134) — "within the fit set's residual band" is the claim that extends
+fit set (0.057), |ρ model / target − 1| ≤ max over the fit set (0.35), single-tooth max |fast/FE − 1| ≤
+max over the fit set (0.084; the fit set since the joint refit: the original 19 gears and the population's
+fit half) — "within the fit set's residual band" is the claim that extends
 ``validity.checked.pressure_angle_deg`` to 20 .. 25°.
 """
 
@@ -43,7 +45,7 @@ from fast_vs_fe import failures  # noqa: E402
 
 from gearmod.compliance import calibration as cal  # noqa: E402
 from gearmod.compliance import fe  # noqa: E402
-from gearmod.compliance.analytical import tooth_compliance  # noqa: E402
+from gearmod.compliance.analytical import rim_modules, tooth_compliance  # noqa: E402
 from gearmod.contact import ContactModel  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -83,13 +85,14 @@ def gear_residuals(geo, which: str, table) -> dict:
     shipped = cal.current()
     eps = cal.fit_path(geo, which, N_PATH)
     cross = np.diag(table.cross_q[table.T + 1])
-    t = cal.fit_targets(g, table.roll_rad, table.self_q, cross, eps, shipped.beam_factor)
+    h_f = g.rf / g.ri
+    t = cal.fit_targets(g, table.roll_rad, table.self_q, cross, eps, shipped.beam_factor_at(h_f))
     tc = tooth_compliance(g)
     err = (tc.at(eps, "q_tooth") + tc.at(eps, "q_foundation")) / np.interp(eps, table.roll_rad, table.self_q) - 1
-    h_f = g.rf / g.ri
+    s_r = rim_modules(g)
     return {"alpha_deg": math.degrees(g.alpha), "z": int(g.z), "h_f": h_f,
-            "b_model_minus_target": shipped.foundation_factor(h_f, g.z) - t["b"],
-            "rho_model_over_target_minus_1": shipped.rim_term(h_f, g.z) / t["rho"] - 1,
+            "b_model_minus_target": shipped.foundation_factor(h_f, g.z, s_r) - t["b"],
+            "rho_model_over_target_minus_1": shipped.rim_term(h_f, g.z, s_r) / t["rho"] - 1,
             "single_tooth_max_abs": float(np.abs(err).max()), "beta_ls": t["beta_ls"]}
 
 
@@ -176,8 +179,9 @@ def test_refit_keeps_the_extension():
 
 def test_range_ends_where_the_evidence_ends(measured):
     """Above the range a shipped pair misses a target (so the range is not widened further without new
-    evidence); inside it none does."""
-    assert all(failures(measured[n]) for n in ABOVE), {n: failures(measured[n]) for n in ABOVE}
+    evidence); inside it none does. (Since the calibration refit of issue 17 pa50x50_a25 meets the targets,
+    pa30x43_a25 misses the PPTE one: any shipped pair above the range missing is the claim.)"""
+    assert any(failures(measured[n]) for n in ABOVE), {n: failures(measured[n]) for n in ABOVE}
     assert not any(failures(measured[n]) for n in INSIDE), {n: failures(measured[n]) for n in INSIDE}
 
 
@@ -212,7 +216,7 @@ def test_fixture_keys_match_the_geometry():
     want = {f for n in NAMES for f in pa_gears.fixture_names(n)}
     assert want == shipped
     total = sum(f.stat().st_size for f in pa_gears.DATA.glob("fe_*.npz"))
-    assert total < 500_000  # small fixtures: 8 tables of about 53 kB each
+    assert total < 600_000  # small fixtures: 10 tables of about 53 kB each
 
 
 @pytest.mark.fe
@@ -328,8 +332,9 @@ def record(rows: list[dict], lo: float, hi: float, convergence: list[dict] | Non
                     "the 20 deg out-of-sample check (single-pair compliance 5 %, k_mean 3 %, |dPPTE| <= "
                     "max(5 % of the unmodified PPTE, 0.1 um), unmodified and a 15 um tip-relieved design). "
                     "Up to 22.5 deg every pair meets every target and every gear's residuals lie inside the fit "
-                    "set's; at 25 deg two of three pairs miss the PPTE target, so the range stops at 22.5 deg. "
-                    "The PPTE error grows with alpha (about 0.2-0.3 um at 22.5 deg against 0.01-0.18 um for the "
+                    "set's; at 25 deg a pair misses the PPTE target (results[].misses_targets), so the range stops at "
+                    "22.5 deg. "
+                    "The PPTE error grows with alpha (up to about 0.3 um at 22.5 deg against up to 0.19 um for the "
                     "20 deg controls of the same gears): an FE comparison, not a validation against measurement.",
         "command": "python tests/validation/pa_gears.py --build; GEARMOD_CACHE=<folder with the 20/25 deg "
                    "control tables: python tests/validation/pa_gears.py --build <names> there> "
@@ -338,8 +343,11 @@ def record(rows: list[dict], lo: float, hi: float, convergence: list[dict] | Non
         "commit": commit, "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "results": rows,
     }
+    old = next((x for x in doc["validity"].get("extended", []) if x["quantity"] == "pressure_angle_deg"), {})
     if convergence:
         ext["mesh_convergence"] = convergence
+    elif "mesh_convergence" in old:  # the FE reference's own mesh error: independent of the fast model, kept
+        ext["mesh_convergence"] = old["mesh_convergence"]
     v = doc["validity"]
     v["extended"] = [x for x in v.get("extended", []) if x["quantity"] != "pressure_angle_deg"] + [ext]
     v["checked"]["pressure_angle_deg"] = [min(min(fit), lo), max(max(fit), hi)]
