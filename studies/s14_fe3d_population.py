@@ -524,7 +524,8 @@ def end_depth_check(face_width_m: float = 0.02, n_face: int = 3) -> dict:
 def extension_range_and_terms(g) -> dict:
     """Whether gear ``g`` lies in the range of the calibration's population extension (fitted on this study's
     fit half: z, h_f and s_R/m of its gears; calibration.json ``population_extension.range``) and which of
-    its terms act on it (``thin_rim_foundation``: h_f < h_f0; ``rim_floor``: z < z0)."""
+    its terms act on it (``thin_rim_foundation``: h_f < h_f0 with c_h ≠ 0 — 0 since the joint refit, so it acts
+    on no gear; ``rim_floor``: z < z0)."""
     from gearmod.compliance.calibration_data import current, document
 
     ext, blk = current().extension, document().get("population_extension")
@@ -532,7 +533,8 @@ def extension_range_and_terms(g) -> dict:
         return {"extension_in_range": False, "extension_terms": []}
     q = {"teeth": g.z, "rim_ratio_h_f": g.rf / g.ri, "rim_modules": (g.rf - g.ri) / g.m}
     inside = all(lo - 1e-9 <= q[k] <= hi + 1e-9 for k, (lo, hi) in blk["range"].items())
-    terms = [n for n, on in (("thin_rim_foundation", q["rim_ratio_h_f"] < ext.h_f0), ("rim_floor", g.z < ext.z0)) if on]
+    terms = [n for n, on in (("thin_rim_foundation", q["rim_ratio_h_f"] < ext.h_f0 and ext.c_h != 0),
+                             ("rim_floor", g.z < ext.z0)) if on]
     return {"extension_in_range": inside, "extension_terms": terms}
 
 

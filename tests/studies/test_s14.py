@@ -74,12 +74,13 @@ def test_s14_quick_and_resume(tmp_path):
     worst = max(abs(e["independent_unmod"]["dk0_rel"]) for e in doc["errors"][held["id"]])
     assert summ["held-out"]["independent_unmod"]["max_abs_dk0_rel"] == pytest.approx(worst, rel=1e-12)
     # the fast model's fitted correction is the calibration's population extension, named with its values;
-    # quick mode's gears: g00 (z = 18, h_f 1.345) takes the rim floor, g01 (z = 35, h_f 1.225) the thin-rim term
+    # quick mode's gears: g00 (z = 18, h_f 1.345) takes the rim floor; g01 (z = 35, h_f 1.225) would take the
+    # thin-rim term, which the joint refit set to zero (c_h = 0), so none
     from gearmod.compliance.calibration_data import document
 
     assert doc["correction"]["values"] == document()["population_extension"]["values"]
     terms = {r["i"]: r["extension_terms"] for r in doc["rows"]}
-    assert terms == {0: ["rim_floor"], 1: ["thin_rim_foundation"]}
+    assert terms == {0: ["rim_floor"], 1: []}
     assert all(r["extension_in_range"] for r in doc["rows"])
     for row in doc["rows"]:
         assert row["n_dofs"] > 10_000 and row["slices"] >= 1
