@@ -57,26 +57,26 @@ def test_helical28x45_against_the_fast_model(cache):
     """k0 and PPTE of the unmodified, aligned helical28x45 (β = 15°, 8 slices, 16 samples): fe3d against
     the fast model with independent slices and with --face-coupling elastic.
 
-    Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model with the helical
-    narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.056 / 1.125 here):
-    k0 fe3d 535.50 N/µm; independent −1.64 %, elastic +2.05 %; PPTE fe3d 1.1032 µm, independent
-    −0.035 µm, elastic −0.056 µm (before the factor: +2.16 %, +5.86 %; −0.064, −0.124 µm). Both couplings
-    meet issue 17's targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified
-    PPTE or 0.1 µm; converged too: −1.64 % / −0.068 µm and +2.05 % / −0.041 µm, docs/REPRODUCTION.md
-    Study 14). helical28x45 is not among the gears the factor was fitted on.
+    Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model of the joint calibration
+    refit with the helical narrow-face axial factor refitted on it, gearmod.compliance.face_coupling.axial_factor,
+    1 + φ = 1.063 / 1.125 here; 2026-12-16): k0 fe3d 535.50 N/µm; independent −2.10 %, elastic +1.61 %; PPTE
+    fe3d 1.1032 µm, independent −0.033 µm, elastic −0.059 µm (before the factor and the refit: +2.16 %,
+    +5.86 %; −0.064, −0.124 µm). Both couplings meet issue 17's targets against the 3-D reference here (k0
+    within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm; the converged evaluation in
+    docs/REPRODUCTION.md, 3-D FE: helical pairs). helical28x45 is not among the gears the factor was fitted on.
     Bands: the measured value ± 1.5 points (k0) / ± 0.05 µm (PPTE), the tables' own uncertainty (the
     mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
     gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal →
     transverse projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured), a reversed face coordinate (fe3d k0
-    +1.0 %, PPTE −6.2 %, measured; both with 3 profile positions) or the factor left out (+3.8 points in
-    the independent k0) fails."""
+    +1.0 %, PPTE −6.2 %, measured; both with 3 profile positions) or the factor left out (independent k0
+    +1.84 %, measured: +3.9 points) fails."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
-    assert -0.0314 <= ki / k3 - 1 <= -0.0014, ki / k3
-    assert -0.085e-6 <= pi - p3 <= 0.015e-6, pi - p3
-    assert 0.0055 <= ke / k3 - 1 <= 0.0355, ke / k3
-    assert -0.106e-6 <= pe - p3 <= -0.006e-6, pe - p3
+    assert -0.0360 <= ki / k3 - 1 <= -0.0060, ki / k3
+    assert -0.083e-6 <= pi - p3 <= 0.017e-6, pi - p3
+    assert 0.0011 <= ke / k3 - 1 <= 0.0311, ke / k3
+    assert -0.109e-6 <= pe - p3 <= -0.009e-6, pe - p3
     for k, dp in ((ki, pi - p3), (ke, pe - p3)):  # issue 17's targets, met by both couplings
         assert abs(k / k3 - 1) <= 0.03 and abs(dp) <= 0.1e-6
 
