@@ -373,9 +373,9 @@ def refresh_fast(row: dict) -> dict:
 
 def axial_share(p: dict) -> dict:
     """``--axial-share``: the split of the 3-D reference's normal depth displacement of gear ``p``'s pinion into
-    its axial part u_z n_z and the rest (diagnostic of the narrow-face axial factor, docs/theory.md#helical-
-    narrow-faces-axial-deflection). The pinion's segment of the ``--stiffness fe3d`` table (TABLE_MESH, 9
-    profile positions, the study's S face cells) is solved for the cells' normal loads (as
+    its axial part u_z n_z and the rest (diagnostic of the narrow-face axial factor,
+    docs/theory.md#helical-narrow-faces-axial-deflection). The pinion's segment of the ``--stiffness fe3d``
+    table (TABLE_MESH, 9 profile positions, the study's S face cells) is solved for the cells' normal loads (as
     gearmod.compliance.fe3d.build_influence, SuperLU) and measured at the reference depth twice: along the
     contact normal n (the table's functional) and along its axial part (0, 0, n_z). Per profile position (2nd,
     middle, next-to-last of the grid) and face cell under a uniform line load at that position: the per-length

@@ -10,31 +10,33 @@ must be strictly below the *best* of the ten random searches. Why this margin is
 algorithm were no better than random search, its ten results and random search's ten would be
 exchangeable, and the median of one sample falls below the minimum of the other only if the
 five smallest of the twenty values all come from it: probability C(15,5)/C(20,10) = 3003/184756
-= 1.6 %. Ties (PPTE at M = 15 takes a few repeated values near the optimum, e.g. 1.353 and
-1.443 µm) count against the algorithm (strict ``<``). Multi-objective (NSGA-II): the same test
-on the hypervolume (pymoo HV, the run's reference point 1.1·max(F(baseline), F(unmodified))):
-the median hypervolume must exceed the largest of the ten random searches'.
+= 1.6 %. Ties (PPTE at M = 15 takes a few repeated values near the optimum, e.g. 1.278 µm on the
+calibration of 2026-12-16, 1.353 and 1.443 µm before) count against the algorithm (strict ``<``).
+Multi-objective (NSGA-II): the same test on the hypervolume (pymoo HV, the run's reference point
+1.1·max(F(baseline), F(unmodified))): the median hypervolume must exceed the largest of the ten random
+searches'.
 
-Measured on this branch (``python -m pytest tests/problems/test_efficacy.py -s`` prints them),
-median [range] over seeds 1..10, algorithm vs random search at the same budget:
+Measured 2026-12-16 on the refitted calibration (``python -m pytest tests/problems/test_efficacy.py -s``
+prints them), median [range] over seeds 1..10, algorithm vs random search at the same budget:
 
 ===========  =======  ======================  ======================
 algorithm    evals    algorithm               random search
 ===========  =======  ======================  ======================
-ga (real)    2500     1.353 [1.353..1.443]    1.560 [1.443..1.648] µm
-de           1000     1.353 [1.352..1.443]    1.601 [1.471..2.016] µm
-cmaes        ≤ 500    1.353 [1.353..1.353]    1.917 [1.471..2.225] µm
-pso          500      1.353 [1.353..1.443]    1.817 [1.471..2.225] µm
-nsga2 (bin)  1000     HV 13.07 [12.76..13.24]  HV 12.26 [11.61..12.56]
-nsga2 (real) 1000     HV 13.01 [12.47..13.14]  HV 12.26 [11.61..12.56]
-sweep        8362     1.475 (deterministic)   1.449 [1.353..1.606] µm
+ga (real)    2500     1.278 [1.278..1.712]    1.581 [1.511..1.632] µm
+de           1000     1.278 [1.278..1.559]    1.623 [1.511..2.038] µm
+cmaes        ≤ 500    1.278 [1.278..1.278]    1.872 [1.511..2.240] µm
+pso          500      1.278 [1.278..1.477]    1.713 [1.511..2.240] µm
+nsga2 (bin)  1000     HV 13.30 [12.60..13.55]  HV 12.32 [11.76..12.77]
+nsga2 (real) 1000     HV 13.24 [12.44..13.61]  HV 12.32 [11.76..12.77]
+sweep        8362     1.405 (deterministic)   1.472 [1.278..1.599] µm
 ===========  =======  ======================  ======================
 
 The method's GA (binary, 2 500 evaluations) is tested the same way in test_tractor_ga.py.
 The heuristic sweep (deterministic) must be below 0.95 × the median of the ten random searches
-with its 8 362 evaluations. It is *not* better than random search at all (1.475 µm against a
-median of 1.449 µm: 6th of 11): a strict expected failure records this finding, and turns into a
-failure if the sweep improves (or random search gets worse) so that the test is revisited.
+with its 8 362 evaluations. It is below the median but not by that margin (1.405 µm against a median of
+1.472 µm, 0.95 × 1.472 = 1.398; on the calibration before the 2026-12-16 refit it was not better at all,
+1.475 against 1.449 µm): a strict expected failure records this finding, and turns into a failure if the
+sweep improves (or random search gets worse) so that the test is revisited.
 """
 
 from __future__ import annotations
@@ -95,8 +97,8 @@ def test_nsga2_hypervolume_beats_random_search(real_model, random_search, encodi
     assert np.median(alg) > rnd.max(), msg
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the sweep (1.475 µm) is not better than random search "
-                                       "with its 8362 evaluations (median 1.449 µm over seeds 1..10)")
+@pytest.mark.xfail(strict=True, reason="measured: the sweep (1.405 µm) is not 5 % better than random search "
+                                       "with its 8362 evaluations (median 1.472 µm over seeds 1..10)")
 def test_sweep_beats_random_search(real_model, random_search):
     problem, _ = build_problem(RunSpec(samples=15))
     rec = run_optimisation(RunSpec(algorithm="sweep", samples=15))
