@@ -438,6 +438,50 @@ cdef extern from *:
             ex4[i] = ex[i];
         }
     }
+    /* the same for four lanes at their own positions of a spur (not phased) mesh (golden-section
+       refinement; scalar: the tail of _solve_springs per lane): rows as gm_gather_spur_body laid
+       them out, lane b's nsl[b] slots from entry t0[b]; an inactive lane's warm-start loads are
+       kept. Per lane the same operations in the same order as the scalar collect (an inert or
+       inactive row adds +0.0). */
+    static inline __attribute__((always_inline)) void gm_collect_spur_body(const int* t0, const int* nsl,
+            const int* kb, int Su, int n, const int* act, const int* vq, const double* pfac, const long* kind,
+            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+        int t, s, b, q, i, nt = 0, jb[GM_L];
+        const gm_v zero = GM_V4(0.0);
+        gm_v f, pm = zero, ex = zero, lj, fm, p, pf;
+        gm_i pos, in, kd, keep;
+        keep = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, GM_AND(keep, GM_LD(Fw + i * GM_L)));
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                jb[b] = live ? (q - kb[b]) * Su : -1;
+                pf[b] = pfac[q];
+            }
+            lj = zero;
+            fm = zero;
+            for (s = 0; s < Su; s++) {
+                i = (t * Su + s) * GM_L;
+                f = GM_LD(F + i);
+                for (b = 0; b < GM_L; b++) if (jb[b] >= 0) Fw[(jb[b] + s) * GM_L + b] = f[b];
+                pos = in & (f > zero);
+                lj = lj + GM_AND(pos, GM_LD(wt + i) * f);
+                fm = GM_SEL(pos & (f > fm), f, fm);
+            }
+            pos = fm > zero;
+            p = pf * gm_sqrt4(fm);
+            pm = GM_SEL(pos & (p > pm), p, pm);
+            ex = ex + GM_AND(kd, lj);
+        }
+        for (b = 0; b < GM_L; b++) {
+            pm4[b] = pm[b];
+            ex4[b] = ex[b];
+        }
+    }
     #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
         double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
         const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
@@ -496,6 +540,19 @@ cdef extern from *:
     static inline int gm_gather_spur(GM_GSPUR_ARGS) {
         return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
     }
+    #define GM_CSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act, \
+            const int* vq, const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
+            double* pm4, double* ex4
+    #define GM_CSPUR_PASS t0, nsl, kb, Su, n, act, vq, pfac, kind, wt, F, Fw, pm4, ex4
+    static void gm_cspur_base(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
+    #else
+    static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
+    #endif
+    static inline void gm_collect_spur(GM_CSPUR_ARGS) {
+        if (gm_isa) gm_cspur_avx2(GM_CSPUR_PASS); else gm_cspur_base(GM_CSPUR_PASS);
+    }
     """
     int gm_isa
     int gm_avx2_avail() nogil
@@ -518,6 +575,9 @@ cdef extern from *:
                        const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
                        int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
                        double* F) noexcept nogil
+    void gm_collect_spur(const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act,
+                         const int* vq, const double* pfac, const long* kind, const double* wt, const double* F,
+                         double* Fw, double* pm4, double* ex4) noexcept nogil
     void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
                          const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
                          double* pm4, double* ex4) noexcept nogil
@@ -747,6 +807,17 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
         gm_collect_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, J * Su, m.vq, m.pfac, m.kind, w.wt,
                         w.F, w.Fw, pm4, ex4)
         for b in range(L):
+            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
+            pmax[b] = pm4[b]
+            ext[b] = ex4[b] / W
+            _finish(m, dl[b], W, &ste[b], &st)
+            status[b] = st
+        return
+    if not m.phased:  # spur, lanes at their own positions: vectorised (t0, nsl, kbl from the gather)
+        gm_collect_spur(t0, nsl, kbl, Su, J * Su, act, m.vq, m.pfac, m.kind, w.wt, w.F, w.Fw, pm4, ex4)
+        for b in range(L):
+            if not act[b]:
+                continue
             st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
             pmax[b] = pm4[b]
             ext[b] = ex4[b] / W
