@@ -601,6 +601,7 @@ def _lane_log(str rule=None):
 
 cdef enum:
     LANES = 4  # designs per lockstep block (GM_L)
+    CHUNK = 32  # designs per OpenMP work item: coarse blocks of LANES, then one golden queue (multiple of LANES)
     GSTATE_NEW = 0  # golden-section lane states: start the next search
     GSTATE_G1 = 1  # waiting for the value at x1
     GSTATE_G2 = 2  # ... at x2
@@ -619,7 +620,8 @@ cdef struct Gold:
 
 
 cdef struct LaneWork:
-    # one thread's work space for a block of LANES designs (n = J x Su springs per design)
+    # one thread's work space for a chunk of CHUNK designs solved LANES at a time (n = J x Su springs
+    # per design)
     int n
     double* e
     double* lam0
@@ -637,20 +639,26 @@ cdef struct LaneWork:
     double* ctmp  # (Su,) one lane's crown
     double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
     int kd[4]  # relief kinds tk1, rk1, tk2, rk2 (one per batch)
-    double* ste  # (LANES, M) coarse STE of each lane
-    double* kv  # (M,) stiffness samples (one lane at a time)
+    double* ste  # (CHUNK, M) coarse STE of each design of the chunk
+    double* kv  # (M,) stiffness samples (one design at a time)
     double* hy  # (4 (M/2 + 1),)
-    Design ds[LANES]
-    Gold g[LANES]
-    # the block's outputs (per lane; sh/kh (LANES, max(nh, 1)))
-    double o_ppte[LANES]
-    double o_smax[LANES]
-    double o_smin[LANES]
-    double o_smean[LANES]
-    double o_kmean[LANES]
-    double o_pmax[LANES]
-    double o_ext[LANES]
-    long o_st[LANES]
+    Design ds[LANES]  # the design in each lane
+    # the chunk's designs between the coarse scan and the golden phase (a lane takes a design's
+    # state when it starts its searches)
+    Design cds[CHUNK]
+    double* cFw  # (CHUNK, n) warm-start loads at the end of each design's coarse scan
+    double* cP  # (CHUNK, 12)
+    double* ccrown  # (CHUNK, Su)
+    Gold g[CHUNK]
+    # the chunk's outputs (per design; sh/kh (CHUNK, max(nh, 1)))
+    double o_ppte[CHUNK]
+    double o_smax[CHUNK]
+    double o_smin[CHUNK]
+    double o_smean[CHUNK]
+    double o_kmean[CHUNK]
+    double o_pmax[CHUNK]
+    double o_ext[CHUNK]
+    long o_st[CHUNK]
     double* o_sh
     double* o_kh
 
@@ -675,11 +683,14 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.crown = gm_amalloc((<size_t>Su) * LANES)
     w.ctmp = gm_amalloc(Su)
     w.P = gm_amalloc(12 * LANES)
-    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * LANES)
+    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * CHUNK)
     w.kv = gm_amalloc(M if M > 0 else 1)
     w.hy = gm_amalloc(4 * (M // 2 + 1))
-    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
-    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    w.cFw = gm_amalloc((<size_t>n) * CHUNK)
+    w.cP = gm_amalloc(12 * CHUNK)
+    w.ccrown = gm_amalloc((<size_t>Su) * CHUNK)
+    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * CHUNK)
+    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * CHUNK)
     if fail:
         gm_afree(w.Fw)
         w.Fw = NULL
@@ -693,14 +704,15 @@ cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
     return not (w.e == NULL or w.lam0 == NULL or w.lfl == NULL or w.ilfl == NULL or w.wt == NULL
                 or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
                 or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
-                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL)
+                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL
+                or w.cFw == NULL or w.cP == NULL or w.ccrown == NULL)
 
 
 cdef void _lfree(LaneWork* w) noexcept nogil:
     gm_afree(w.e); gm_afree(w.lam0); gm_afree(w.lfl); gm_afree(w.ilfl); gm_afree(w.wt); gm_afree(w.F)
     gm_afree(w.fl); gm_afree(w.es); gm_afree(w.lam); gm_afree(w.ilam); gm_afree(w.wil); gm_afree(w.Fw)
     gm_afree(w.crown); gm_afree(w.ste); gm_afree(w.kv); gm_afree(w.hy); gm_afree(w.o_sh); gm_afree(w.o_kh)
-    gm_afree(w.ctmp); gm_afree(w.P)
+    gm_afree(w.ctmp); gm_afree(w.P); gm_afree(w.cFw); gm_afree(w.cP); gm_afree(w.ccrown)
 
 
 cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
@@ -964,27 +976,25 @@ cdef void _gapply(Gold* g, double val) noexcept nogil:
     g.state = GSTATE_NEW
 
 
-cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, int nh, bint converged,
-                        bint harmonics, const double* ctab, const double* stab, double* ppte, double* smax,
-                        double* smin, double* smean, double* kmean, double* pmax, double* ext, long* status,
-                        double* sh, double* kh) noexcept nogil:
-    """The per-design driver (_design_batch) for the LANES designs w.ds of a block, in lockstep:
-    the coarse scan (every lane at the same position), statistics, golden refinement (each lane
-    its own searches), harmonics. Outputs (LANES,) arrays, ``sh``/``kh`` (LANES, max(nh, 1)),
-    the coarse STE of lane b in w.ste[b * M:]."""
-    cdef int M = cm.M, L = LANES, nhm = nh if nh > 0 else 1, stride = fm.M // cm.M
-    cdef int k, b, i, c, hp
+cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, int c0) noexcept nogil:
+    """The coarse part of the per-design driver (_design_batch) for the LANES designs w.ds of a
+    block, in lockstep (every lane at the same position): the scan and the statistics of chunk
+    designs c0 .. c0 + LANES - 1 (outputs w.o_*[c0 + b], coarse STE in w.ste[(c0 + b) * M:]); in
+    converged mode also each design's searches (w.g[c0 + b]) and its lane state (design, relief
+    parameters, crown, warm-start loads) saved for the golden phase (_lanes_golden)."""
+    cdef int M = cm.M, L = LANES, n = w.n
+    cdef int k, b, i, c
     cdef int kk[LANES]
     cdef int act[LANES]
     cdef double s_[LANES]
     cdef double p_[LANES]
     cdef double e_[LANES]
     cdef long t_[LANES]
-    cdef double hi, lo, acc, kv, y, re_, im_, re2, im2, cc, sn, g
+    cdef double hi, lo, acc, kv, y
     cdef double* ste
-    cdef bint any_
     cdef Gold* gl
     for b in range(L):
+        c = c0 + b
         _crown_to(cm, &w.ds[b], w.ctmp)
         for i in range(cm.Su):
             w.crown[i * L + b] = w.ctmp[i]
@@ -1000,9 +1010,9 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
         w.P[36 + b] = w.ds[b].rs2
         w.P[40 + b] = w.ds[b].rm2
         w.P[44 + b] = w.ds[b].irl2
-        pmax[b] = 0.0
-        ext[b] = 0.0
-        status[b] = 0
+        w.o_pmax[c] = 0.0
+        w.o_ext[c] = 0.0
+        w.o_st[c] = 0
         act[b] = 1
     w.kd[0] = w.ds[0].tk1
     w.kd[1] = w.ds[0].rk1
@@ -1013,13 +1023,15 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
             kk[b] = k
         _lsolve(cm, w, kk, act, W, k > 0, s_, p_, e_, t_)
         for b in range(L):
-            w.ste[b * M + k] = s_[b]
-            if p_[b] > pmax[b]:
-                pmax[b] = p_[b]
-            ext[b] = ext[b] + e_[b]
-            status[b] = status[b] | t_[b]
+            c = c0 + b
+            w.ste[c * M + k] = s_[b]
+            if p_[b] > w.o_pmax[c]:
+                w.o_pmax[c] = p_[b]
+            w.o_ext[c] = w.o_ext[c] + e_[b]
+            w.o_st[c] = w.o_st[c] | t_[b]
     for b in range(L):
-        ste = w.ste + b * M
+        c = c0 + b
+        ste = w.ste + c * M
         hi = ste[0]
         lo = ste[0]
         acc = 0.0
@@ -1032,84 +1044,135 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
                 hi = y
             if y < lo:
                 lo = y
-        smean[b] = acc / M
-        kmean[b] = kv / M
-        ext[b] = ext[b] / M
-        smax[b] = hi
-        smin[b] = lo
-    if converged:
-        any_ = False
-        for b in range(L):
-            gl = &w.g[b]
-            ste = w.ste + b * M
+        w.o_smean[c] = acc / M
+        w.o_kmean[c] = kv / M
+        w.o_ext[c] = w.o_ext[c] / M
+        w.o_smax[c] = hi
+        w.o_smin[c] = lo
+        if converged:
+            gl = &w.g[c]
             _topk(ste, M, 1.0, gl.kx)
             _topk(ste, M, -1.0, &gl.kx[NTOP])
             gl.state = GSTATE_NEW
             gl.srch = 0
-            gl.hi = smax[b]
-            gl.lo = smin[b]
-            kk[b] = _gnext(fm, gl, stride)
-            act[b] = 1 if kk[b] >= 0 else 0
-            any_ = any_ or act[b]
-        while any_:
-            for b in range(L):  # an inactive lane's position is unused: keep it a valid index
-                if not act[b]:
-                    kk[b] = 0
-            _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
-            any_ = False
-            for b in range(L):
-                if not act[b]:
-                    continue
-                gl = &w.g[b]
-                g = gl.sign * s_[b]
-                if p_[b] > pmax[b]:
-                    pmax[b] = p_[b]
-                status[b] = status[b] | t_[b]
-                if gl.nc < GCACHE:
-                    gl.cidx[gl.nc] = gl.idx
-                    gl.cval[gl.nc] = g
-                    gl.nc = gl.nc + 1
-                _gapply(gl, g)
-                kk[b] = _gnext(fm, gl, stride)
-                act[b] = 1 if kk[b] >= 0 else 0
-                any_ = any_ or act[b]
-        for b in range(L):
-            smax[b] = w.g[b].hi
-            smin[b] = w.g[b].lo
-    for b in range(L):
-        ppte[b] = smax[b] - smin[b]
-    if not harmonics:
+            gl.hi = hi
+            gl.lo = lo
+            w.cds[c] = w.ds[b]
+            for i in range(12):
+                w.cP[c * 12 + i] = w.P[i * L + b]
+            for i in range(cm.Su):
+                w.ccrown[c * cm.Su + i] = w.crown[i * L + b]
+            for i in range(n):
+                w.cFw[c * n + i] = w.Fw[i * L + b]
+
+
+cdef inline void _lane_take(const Mesh* fm, LaneWork* w, int b, int* nxt, int nd, int stride, int* dl, int* kk,
+                            int* act) noexcept nogil:
+    """Lane b takes the next design of the chunk's queue that has a fine position to solve (its
+    saved state loaded into the lane); no design left: the lane goes idle."""
+    cdef int L = LANES, n = w.n, Su = fm.Su, d, k, i
+    while nxt[0] < nd:
+        d = nxt[0]
+        nxt[0] = d + 1
+        k = _gnext(fm, &w.g[d], stride)
+        if k < 0:  # no search (no local extreme): done
+            continue
+        w.ds[b] = w.cds[d]
+        for i in range(12):
+            w.P[i * L + b] = w.cP[d * 12 + i]
+        for i in range(Su):
+            w.crown[i * L + b] = w.ccrown[d * Su + i]
+        for i in range(n):
+            w.Fw[i * L + b] = w.cFw[d * n + i]
+        dl[b] = d
+        kk[b] = k
+        act[b] = 1
         return
-    hp = (M - 1) // 2
+    dl[b] = -1
+    kk[b] = 0  # an inactive lane's position is unused: keep it a valid index
+    act[b] = 0
+
+
+cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int stride) noexcept nogil:
+    """The golden-section refinement (converged mode) of the chunk's designs 0 .. nd - 1, LANES
+    at a time: each lane runs one design's searches (its own sequence of fine positions, cache and
+    warm-start loads, as the scalar _golden); a lane whose design is done takes the next design of
+    the chunk, so a block runs with idle lanes only at the chunk's end. A design's solves, their
+    order and its warm starts are those of the scalar driver, so its result does not depend on the
+    chunk's other designs."""
+    cdef int L = LANES, b, d, nxt = 0
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef int dl[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
+    cdef double g
+    cdef bint any_ = False
+    cdef Gold* gl
     for b in range(L):
-        ste = w.ste + b * M
-        for k in range(M):
-            w.kv[k] = W / ste[k]
+        _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
+        any_ = any_ or act[b]
+    while any_:
+        _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
+        any_ = False
+        for b in range(L):
+            if not act[b]:
+                continue
+            d = dl[b]
+            gl = &w.g[d]
+            g = gl.sign * s_[b]
+            if p_[b] > w.o_pmax[d]:
+                w.o_pmax[d] = p_[b]
+            w.o_st[d] = w.o_st[d] | t_[b]
+            if gl.nc < GCACHE:
+                gl.cidx[gl.nc] = gl.idx
+                gl.cval[gl.nc] = g
+                gl.nc = gl.nc + 1
+            _gapply(gl, g)
+            kk[b] = _gnext(fm, gl, stride)
+            if kk[b] < 0:
+                _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
+            any_ = any_ or act[b]
+    for d in range(nd):
+        w.o_smax[d] = w.g[d].hi
+        w.o_smin[d] = w.g[d].lo
+
+
+cdef void _lanes_harmonics(LaneWork* w, int M, double W, int nh, int d, const double* ctab,
+                           const double* stab) noexcept nogil:
+    """Harmonics of chunk design d's coarse STE and stiffness (as _design_batch)."""
+    cdef int nhm = nh if nh > 0 else 1, hp = (M - 1) // 2, k, i
+    cdef double re_, im_, re2, im2, cc, sn
+    cdef double* ste = w.ste + d * M
+    for k in range(M):
+        w.kv[k] = W / ste[k]
+    for k in range(1, hp + 1):
+        w.hy[4 * k] = ste[k] + ste[M - k]
+        w.hy[4 * k + 1] = ste[k] - ste[M - k]
+        w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+        w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
+    for i in range(nh):
+        re_ = ste[0]
+        im_ = 0.0
+        re2 = w.kv[0]
+        im2 = 0.0
         for k in range(1, hp + 1):
-            w.hy[4 * k] = ste[k] + ste[M - k]
-            w.hy[4 * k + 1] = ste[k] - ste[M - k]
-            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
-            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
-        for i in range(nh):
-            re_ = ste[0]
-            im_ = 0.0
-            re2 = w.kv[0]
-            im2 = 0.0
-            for k in range(1, hp + 1):
-                cc = ctab[i * M + k]
-                sn = stab[i * M + k]
-                re_ = re_ + w.hy[4 * k] * cc
-                im_ = im_ + w.hy[4 * k + 1] * sn
-                re2 = re2 + w.hy[4 * k + 2] * cc
-                im2 = im2 + w.hy[4 * k + 3] * sn
-            if 2 * hp + 2 == M:  # the Nyquist sample
-                k = hp + 1
-                re_ = re_ + ste[k] * ctab[i * M + k]
-                im_ = im_ + ste[k] * stab[i * M + k]
-                re2 = re2 + w.kv[k] * ctab[i * M + k]
-                im2 = im2 + w.kv[k] * stab[i * M + k]
-            sh[b * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
-            kh[b * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+            cc = ctab[i * M + k]
+            sn = stab[i * M + k]
+            re_ = re_ + w.hy[4 * k] * cc
+            im_ = im_ + w.hy[4 * k + 1] * sn
+            re2 = re2 + w.hy[4 * k + 2] * cc
+            im2 = im2 + w.hy[4 * k + 3] * sn
+        if 2 * hp + 2 == M:  # the Nyquist sample
+            k = hp + 1
+            re_ = re_ + ste[k] * ctab[i * M + k]
+            im_ = im_ + ste[k] * stab[i * M + k]
+            re2 = re2 + w.kv[k] * ctab[i * M + k]
+            im2 = im2 + w.kv[k] * stab[i * M + k]
+        w.o_sh[d * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+        w.o_kh[d * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
 
 
 cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows, const long[::1] kinds,
@@ -1118,12 +1181,13 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                        double[::1] ppte, double[::1] smax, double[::1] smin, double[::1] smean,
                        double[::1] kmean, double[::1] pmax, double[::1] ext, long[::1] status,
                        double[:, ::1] sh, double[:, ::1] kh) noexcept:
-    """evaluate_batch of the springs solver in lockstep blocks of LANES designs (OpenMP over blocks).
-    A block's leftover lanes (n not a multiple of LANES) hold copies of its first design and are
-    discarded: a lane's result does not depend on the other lanes, so neither on the block
-    composition nor on the thread count."""
-    cdef Py_ssize_t n = rows.shape[0], nblk = (n + LANES - 1) // LANES, blk, r, r0
-    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i
+    """evaluate_batch of the springs solver in chunks of CHUNK designs (OpenMP over chunks): the
+    coarse scan in lockstep blocks of LANES designs, then the golden phase of the whole chunk
+    LANES designs at a time (_lanes_golden). A block's leftover lanes (a chunk not a multiple of
+    LANES) hold copies of its first design and are discarded: a design's result does not depend on
+    the other designs, so neither on the chunk composition nor on the thread count."""
+    cdef Py_ssize_t n = rows.shape[0], nch = (n + CHUNK - 1) // CHUNK, ch, r, r0
+    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i, d, nd, bi, stride = fm.M // cm.M
     cdef LaneWork w
     cdef bint ok
     cdef double nan = np.nan
@@ -1132,13 +1196,12 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         w = _lalloc(cm.J, cm.Su, M, nh, fail)
         ok = _lalloc_ok(&w)
-        for blk in prange(nblk, schedule="dynamic", chunksize=4):  # a descheduled thread does not stall the rest
-            r0 = blk * LANES
+        for ch in prange(nch, schedule="dynamic", chunksize=1):  # a descheduled thread does not stall the rest
+            r0 = ch * CHUNK
+            nd = CHUNK if r0 + CHUNK <= n else n - r0
             if not ok:  # no work space: nothing is solved, the designs are flagged
-                for b in range(LANES):
-                    r = r0 + b
-                    if r >= n:
-                        break
+                for d in range(nd):
+                    r = r0 + d
                     status[r] = ST_ALLOC
                     ppte[r] = nan
                     smax[r] = nan
@@ -1153,28 +1216,31 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                         sh[r, k] = nan
                         kh[r, k] = nan
                 continue
-            for b in range(LANES):
-                r = r0 + b if r0 + b < n else r0
-                _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
-            _design_lanes(cm, fm, &w, W, nh, converged, harmonics, ctab, stab, w.o_ppte, w.o_smax, w.o_smin,
-                          w.o_smean, w.o_kmean, w.o_pmax, w.o_ext, w.o_st, w.o_sh, w.o_kh)
-            for b in range(LANES):
-                r = r0 + b
-                if r >= n:
-                    break
-                ppte[r] = w.o_ppte[b]
-                smax[r] = w.o_smax[b]
-                smin[r] = w.o_smin[b]
-                smean[r] = w.o_smean[b]
-                kmean[r] = w.o_kmean[b]
-                pmax[r] = w.o_pmax[b]
-                ext[r] = w.o_ext[b]
-                status[r] = w.o_st[b]
+            for bi in range((nd + LANES - 1) // LANES):
+                for b in range(LANES):
+                    d = bi * LANES + b
+                    r = r0 + d if d < nd else r0 + bi * LANES
+                    _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
+                _lanes_coarse(cm, &w, W, converged, bi * LANES)
+            if converged:
+                _lanes_golden(fm, &w, W, nd, stride)
+            for d in range(nd):
+                r = r0 + d
+                ppte[r] = w.o_smax[d] - w.o_smin[d]
+                smax[r] = w.o_smax[d]
+                smin[r] = w.o_smin[d]
+                smean[r] = w.o_smean[d]
+                kmean[r] = w.o_kmean[d]
+                pmax[r] = w.o_pmax[d]
+                ext[r] = w.o_ext[d]
+                status[r] = w.o_st[d]
                 for k in range(M):
-                    ste[r, k] = w.ste[b * M + k]
-                for i in range(nh):
-                    sh[r, i] = w.o_sh[b * nhm + i]
-                    kh[r, i] = w.o_kh[b * nhm + i]
+                    ste[r, k] = w.ste[d * M + k]
+                if harmonics:
+                    _lanes_harmonics(&w, M, W, nh, d, ctab, stab)
+                    for i in range(nh):
+                        sh[r, i] = w.o_sh[d * nhm + i]
+                        kh[r, i] = w.o_kh[d * nhm + i]
         _lfree(&w)
 
 
