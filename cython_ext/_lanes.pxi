@@ -121,10 +121,15 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L);
                 m = f <= vfl;
                 f0 = GM_SEL(m, vfl, f);
-                lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
-                it = one / lt;
-                il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
-                GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                if (gm_all(m)) {  /* no lane loaded above the floor (separated, inert): no log, no division */
+                    il = GM_LD(ilfl + i * GM_L);
+                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L));
+                } else {
+                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
+                    it = one / lt;
+                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                }
                 ei = GM_LD(e + i * GM_L) + vk * f0;
                 wi = GM_LD(wt + i * GM_L) * il;
                 GM_ST(es + i * GM_L, ei);
