@@ -399,6 +399,89 @@ cdef extern from *:
         }
         return nt * Su;
     }
+    /* the springs of four lanes at their own positions of a phased (helical) mesh (golden-section
+       refinement; scalar: _setup_phased's gather): lane b's nsl[b] window entries from t0[b]
+       (nsl[b] = 0: lane not active), one row each, inert rows after a lane's last entry (as
+       gm_gather_spur_body). Returns the row count. */
+    static inline __attribute__((always_inline)) int gm_gather_phased_body(const int* t0, const int* nsl,
+            const int* kb, const int* vq, const int* vs, const double* gap0, const double* roll1,
+            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
+            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+            double* F) {
+        int t, b, q, s, i, nt = 0;
+        const gm_v inf = GM_V4(INFINITY), one = GM_V4(1.0), fr = GM_V4(Fref), zero = GM_V4(0.0);
+        gm_v g0 = zero, r1 = zero, r2 = zero, l0 = zero, lf = zero, il = zero, cr = zero, wv = zero;
+        gm_v fw = zero, base;
+        gm_i in = {0, 0, 0, 0};
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        if (nt == 0) {  /* no lane active: one inert row */
+            GM_ST(e, inf); GM_ST(lam0, one); GM_ST(lfl, one); GM_ST(ilfl, zero);
+            GM_ST(wt, zero); GM_ST(F, zero);
+            return 1;
+        }
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                int u = live ? t0[b] + t : 0;
+                q = vq[u];
+                s = live ? vs[u] : 0;
+                in[b] = live ? -1 : 0;
+                g0[b] = gap0[q];
+                r1[b] = roll1[q];
+                r2[b] = roll2[q];
+                l0[b] = lam0m[q];
+                lf[b] = lflm[q];
+                il[b] = ilflm[q];
+                cr[b] = crown[s * GM_L + b];
+                wv[b] = swt[s];
+                fw[b] = live && warm ? Fw[(q - kb[b]) * GM_L + b] : 0.0;
+            }
+            base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
+            i = t * GM_L;
+            GM_ST(e + i, GM_SEL(in, base + cr, inf));
+            GM_ST(lam0 + i, GM_SEL(in, l0, one));
+            GM_ST(lfl + i, GM_SEL(in, lf, one));
+            GM_ST(ilfl + i, GM_AND(in, il));
+            GM_ST(wt + i, GM_AND(in, wv));
+            GM_ST(F + i, warm ? fw : GM_AND(in, fr));
+        }
+        return nt;
+    }
+    /* loads -> warm-start loads, peak pressure, extended load of four lanes at their own positions
+       of a phased mesh (scalar: _collect_phased per lane); an inactive lane's warm-start loads are
+       kept */
+    static inline __attribute__((always_inline)) void gm_collect_phased_body(const int* t0, const int* nsl,
+            const int* kb, int n, const int* act, const int* vq, const double* pfac, const long* kind,
+            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+        int t, b, q, i, nt = 0, jq[GM_L];
+        const gm_v zero = GM_V4(0.0);
+        gm_v f, pm = zero, ex = zero, p, pf = zero;
+        gm_i pos, in = {0, 0, 0, 0}, kd = {0, 0, 0, 0}, keep;
+        keep = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, GM_AND(keep, GM_LD(Fw + i * GM_L)));
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                jq[b] = live ? q - kb[b] : -1;
+                pf[b] = pfac[q];
+            }
+            f = GM_LD(F + t * GM_L);
+            for (b = 0; b < GM_L; b++) if (jq[b] >= 0) Fw[jq[b] * GM_L + b] = f[b];
+            pos = in & (f > zero);
+            p = pf * gm_sqrt4(f);
+            pm = GM_SEL(pos & (p > pm), p, pm);
+            ex = ex + GM_AND(pos & kd, GM_LD(wt + t * GM_L) * f);
+        }
+        for (b = 0; b < GM_L; b++) {
+            pm4[b] = pm[b];
+            ex4[b] = ex[b];
+        }
+    }
     /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
@@ -545,6 +628,32 @@ cdef extern from *:
     static inline int gm_gather_spur(GM_GSPUR_ARGS) {
         return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
     }
+    #define GM_GPH_ARGS const int* t0, const int* nsl, const int* kb, const int* vq, const int* vs, \
+            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
+            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
+            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
+            double* ilfl, double* wt, double* F
+    #define GM_GPH_PASS t0, nsl, kb, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, crown, Fw, Fref, \
+            warm, e, lam0, lfl, ilfl, wt, F
+    #define GM_CPH_ARGS const int* t0, const int* nsl, const int* kb, int n, const int* act, const int* vq, \
+            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, double* pm4, \
+            double* ex4
+    #define GM_CPH_PASS t0, nsl, kb, n, act, vq, pfac, kind, wt, F, Fw, pm4, ex4
+    static int gm_gph_base(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
+    static void gm_cph_base(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
+    __attribute__((target("avx2"))) static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
+    #else
+    static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
+    static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
+    #endif
+    static inline int gm_gather_phased(GM_GPH_ARGS) {
+        return gm_isa ? gm_gph_avx2(GM_GPH_PASS) : gm_gph_base(GM_GPH_PASS);
+    }
+    static inline void gm_collect_phased(GM_CPH_ARGS) {
+        if (gm_isa) gm_cph_avx2(GM_CPH_PASS); else gm_cph_base(GM_CPH_PASS);
+    }
     #define GM_CSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act, \
             const int* vq, const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
             double* pm4, double* ex4
@@ -580,6 +689,15 @@ cdef extern from *:
                        const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
                        int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
                        double* F) noexcept nogil
+    int gm_gather_phased(const int* t0, const int* nsl, const int* kb, const int* vq, const int* vs,
+                         const double* gap0, const double* roll1, const double* roll2,
+                         const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
+                         const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
+                         int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+                         double* F) noexcept nogil
+    void gm_collect_phased(const int* t0, const int* nsl, const int* kb, int n, const int* act, const int* vq,
+                           const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
+                           double* pm4, double* ex4) noexcept nogil
     void gm_collect_spur(const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act,
                          const int* vq, const double* pfac, const long* kind, const double* wt, const double* F,
                          double* Fw, double* pm4, double* ex4) noexcept nogil
@@ -732,9 +850,11 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
     scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
     keep their warm-start loads and outputs. All lanes active at one position (the coarse scan):
-    the vectorised gather and collect (gm_gather_same, gm_collect_same)."""
-    cdef int L = LANES, J = m.J, Su = m.Su, n = w.n
-    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1, nv
+    gm_gather_same, gm_collect_same; lanes at their own positions (golden phase): gm_gather_spur /
+    gm_collect_spur, gm_gather_phased / gm_collect_phased (helical). All vectorised, with the
+    scalar solver's operations per lane."""
+    cdef int L = LANES, J = m.J, Su = m.Su
+    cdef int b, kb = 0, nvmax = 1, nv
     cdef int nvl[LANES]
     cdef int stp[LANES]
     cdef int sth[LANES]
@@ -744,7 +864,7 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
     cdef int t0[LANES]
     cdef int nsl[LANES]
     cdef int kbl[LANES]
-    cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
+    cdef double floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef long st
     cdef bint same = True
     for b in range(L):
@@ -774,49 +894,14 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
             kbl[b] = k[b] * J
         nvmax = gm_gather_spur(t0, nsl, kbl, Su, m.vq, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl, m.swt,
                                w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
-    else:
-        for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
-            i = 0
-            if act[b]:
-                if m.phased:
-                    kb = k[b] * J * Su
-                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                        q = m.vq[t]
-                        s = m.vs[t]
-                        o = i * L + b
-                        w.e[o] = _base_sep_r(m, q, &w.ds[b]) + w.crown[s * L + b]
-                        w.lam0[o] = m.lam0[q]
-                        w.lfl[o] = m.lfl[q]
-                        w.ilfl[o] = m.ilfl[q]
-                        w.wt[o] = m.swt[s]
-                        w.F[o] = w.Fw[(q - kb) * L + b] if warm else Fref
-                        i = i + 1
-                else:
-                    kJ = k[b] * J
-                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                        kj = m.vq[t]
-                        j = kj - kJ
-                        base = _base_sep(m, kj, &w.ds[b])
-                        l0 = m.lam0[kj]
-                        lfl_ = m.lfl[kj]
-                        ilfl_ = m.ilfl[kj]
-                        for s in range(Su):
-                            o = i * L + b
-                            w.e[o] = base + w.crown[s * L + b]
-                            w.lam0[o] = l0
-                            w.lfl[o] = lfl_
-                            w.ilfl[o] = ilfl_
-                            w.wt[o] = m.swt[s]
-                            w.F[o] = w.Fw[(j * Su + s) * L + b] if warm else Fref
-                            i = i + 1
-            for i in range(i, nvmax):
-                o = i * L + b
-                w.e[o] = INFINITY
-                w.lam0[o] = 1.0
-                w.lfl[o] = 1.0
-                w.ilfl[o] = 0.0
-                w.wt[o] = 0.0
-                w.F[o] = 0.0
+    else:  # phased (helical), lanes at their own positions: entry by entry, vectorised
+        for b in range(L):
+            t0[b] = m.voff[k[b]] if act[b] else 0
+            nsl[b] = nvl[b]
+            kbl[b] = k[b] * J * Su
+        nvmax = gm_gather_phased(t0, nsl, kbl, m.vq, m.vs, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl,
+                                 m.swt, w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
+                                 w.F)
     gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
              w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
              HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_lane_vmin)
@@ -830,62 +915,17 @@ cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, doub
             _finish(m, dl[b], W, &ste[b], &st)
             status[b] = st
         return
-    if not m.phased:  # spur, lanes at their own positions: vectorised (t0, nsl, kbl from the gather)
+    # lanes at their own positions: vectorised (t0, nsl, kbl from the gather)
+    if m.phased:
+        gm_collect_phased(t0, nsl, kbl, J * Su, act, m.vq, m.pfac, m.kind, w.wt, w.F, w.Fw, pm4, ex4)
+    else:
         gm_collect_spur(t0, nsl, kbl, Su, J * Su, act, m.vq, m.pfac, m.kind, w.wt, w.F, w.Fw, pm4, ex4)
-        for b in range(L):
-            if not act[b]:
-                continue
-            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-            pmax[b] = pm4[b]
-            ext[b] = ex4[b] / W
-            _finish(m, dl[b], W, &ste[b], &st)
-            status[b] = st
-        return
-    for b in range(L):  # collect (scalar: the tail of _solve_springs / _collect_phased)
+    for b in range(L):
         if not act[b]:
             continue
         st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-        for i in range(J * Su):
-            w.Fw[i * L + b] = 0.0
-        pm = 0.0
-        ex = 0.0
-        i = 0
-        if m.phased:
-            kb = k[b] * J * Su
-            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                q = m.vq[t]
-                f = w.F[i * L + b]
-                w.Fw[(q - kb) * L + b] = f
-                if f > 0.0:
-                    p = m.pfac[q] * sqrt(f)
-                    if p > pm:
-                        pm = p
-                    if m.kind[q] != 0:
-                        ex = ex + w.wt[i * L + b] * f
-                i = i + 1
-        else:
-            kJ = k[b] * J
-            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                kj = m.vq[t]
-                j = kj - kJ
-                lj = 0.0
-                fm = 0.0
-                for s in range(Su):
-                    f = w.F[i * L + b]
-                    w.Fw[(j * Su + s) * L + b] = f
-                    if f > 0.0:
-                        lj = lj + w.wt[i * L + b] * f
-                        if f > fm:
-                            fm = f
-                    i = i + 1
-                if fm > 0.0:
-                    p = m.pfac[kj] * sqrt(fm)
-                    if p > pm:
-                        pm = p
-                if m.kind[kj] != 0:
-                    ex = ex + lj
-        pmax[b] = pm
-        ext[b] = ex / W
+        pmax[b] = pm4[b]
+        ext[b] = ex4[b] / W
         _finish(m, dl[b], W, &ste[b], &st)
         status[b] = st
 
