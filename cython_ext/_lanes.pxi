@@ -39,7 +39,10 @@ cdef extern from *:
     #define GM_V4(x) ((gm_v){(x), (x), (x), (x)})
     #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
     #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
-    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
+    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2, 2 AVX-512 (F, VL, DQ; still 4 lanes in ymm) */
+    /* the AVX-512 clones: the same source, 32 vector registers and mask registers; no contraction
+       (FMA comes with AVX-512F: fp-contract off keeps every product and sum rounded as written) */
+    #define GM_T512 __attribute__((target("avx2,avx512f,avx512vl,avx512dq"), optimize("fp-contract=off")))
     #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
     #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
     #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
@@ -50,6 +53,15 @@ cdef extern from *:
     static int gm_avx2_avail(void) {
     #if defined(__x86_64__) && defined(__GNUC__)
         __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
+    #else
+        return 0;
+    #endif
+    }
+    static int gm_avx512_avail(void) {
+    #if defined(__x86_64__) && defined(__GNUC__)
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f")
+            && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") ? 1 : 0;
     #else
         return 0;
     #endif
@@ -580,11 +592,15 @@ cdef extern from *:
     static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
+    GM_T512 static void gm_hertz_avx512(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
     #else
     static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
+    static void gm_hertz_avx512(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
     #endif
     static inline void gm_hertz(GM_HERTZ_ARGS) {
-        if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
+        if (gm_isa == 2) gm_hertz_avx512(GM_HERTZ_PASS);
+        else if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS);
+        else gm_hertz_base(GM_HERTZ_PASS);
     }
     #define GM_GATHER_ARGS int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs, \
             const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
@@ -601,16 +617,23 @@ cdef extern from *:
     static void gm_collect_base(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    GM_T512 static int gm_gather_avx512(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
     __attribute__((target("avx2"))) static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    GM_T512 static void gm_collect_avx512(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
     #else
     static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
+    static int gm_gather_avx512(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
     static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    static void gm_collect_avx512(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
     #endif
     static inline int gm_gather_same(GM_GATHER_ARGS) {
+        if (gm_isa == 2) return gm_gather_avx512(GM_GATHER_PASS);
         return gm_isa ? gm_gather_avx2(GM_GATHER_PASS) : gm_gather_base(GM_GATHER_PASS);
     }
     static inline void gm_collect_same(GM_COLLECT_ARGS) {
-        if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS); else gm_collect_base(GM_COLLECT_PASS);
+        if (gm_isa == 2) gm_collect_avx512(GM_COLLECT_PASS);
+        else if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS);
+        else gm_collect_base(GM_COLLECT_PASS);
     }
     #define GM_GSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, const int* vq, \
             const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
@@ -622,10 +645,13 @@ cdef extern from *:
     static int gm_gspur_base(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    GM_T512 static int gm_gspur_avx512(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
     #else
     static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
+    static int gm_gspur_avx512(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
     #endif
     static inline int gm_gather_spur(GM_GSPUR_ARGS) {
+        if (gm_isa == 2) return gm_gspur_avx512(GM_GSPUR_PASS);
         return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
     }
     #define GM_GPH_ARGS const int* t0, const int* nsl, const int* kb, const int* vq, const int* vs, \
@@ -643,16 +669,23 @@ cdef extern from *:
     static void gm_cph_base(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
+    GM_T512 static int gm_gph_avx512(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
     __attribute__((target("avx2"))) static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
+    GM_T512 static void gm_cph_avx512(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
     #else
     static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
+    static int gm_gph_avx512(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
     static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
+    static void gm_cph_avx512(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
     #endif
     static inline int gm_gather_phased(GM_GPH_ARGS) {
+        if (gm_isa == 2) return gm_gph_avx512(GM_GPH_PASS);
         return gm_isa ? gm_gph_avx2(GM_GPH_PASS) : gm_gph_base(GM_GPH_PASS);
     }
     static inline void gm_collect_phased(GM_CPH_ARGS) {
-        if (gm_isa) gm_cph_avx2(GM_CPH_PASS); else gm_cph_base(GM_CPH_PASS);
+        if (gm_isa == 2) gm_cph_avx512(GM_CPH_PASS);
+        else if (gm_isa) gm_cph_avx2(GM_CPH_PASS);
+        else gm_cph_base(GM_CPH_PASS);
     }
     #define GM_CSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act, \
             const int* vq, const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
@@ -661,15 +694,20 @@ cdef extern from *:
     static void gm_cspur_base(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
+    GM_T512 static void gm_cspur_avx512(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
     #else
     static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
+    static void gm_cspur_avx512(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
     #endif
     static inline void gm_collect_spur(GM_CSPUR_ARGS) {
-        if (gm_isa) gm_cspur_avx2(GM_CSPUR_PASS); else gm_cspur_base(GM_CSPUR_PASS);
+        if (gm_isa == 2) gm_cspur_avx512(GM_CSPUR_PASS);
+        else if (gm_isa) gm_cspur_avx2(GM_CSPUR_PASS);
+        else gm_cspur_base(GM_CSPUR_PASS);
     }
     """
     int gm_isa
     int gm_avx2_avail() nogil
+    int gm_avx512_avail() nogil
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
     void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
@@ -1289,22 +1327,36 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
         _lfree(&w)
 
 
-KERNEL_ISAS = ("auto", "baseline", "avx2")
+KERNEL_ISAS = ("auto", "baseline", "avx2", "avx512")
+
+
+def _cpu_has(str isa):
+    """Whether this CPU can run the lockstep clone ``isa`` ('baseline', 'avx2', 'avx512': AVX-512
+    F, VL and DQ); for tests and benchmarks."""
+    if isa not in KERNEL_ISAS[1:]:
+        raise ValueError(f"isa must be one of {KERNEL_ISAS[1:]}, got {isa!r}")
+    return isa == "baseline" or bool(gm_avx2_avail() if isa == "avx2" else gm_avx512_avail())
 
 
 def _kernel_isa(isa=None):
-    """The instruction set of the lockstep solver in use, 'baseline' (SSE2) or 'avx2'; ``isa``
-    'auto' | 'baseline' | 'avx2' switches it (ValueError for 'avx2' on a CPU without it). Not
-    thread-safe: for tests and benchmarks (the environment variable GEARMOD_KERNEL_ISA chooses it
-    at import)."""
+    """The instruction set of the lockstep solver in use, 'baseline' (SSE2), 'avx2' or 'avx512'
+    (AVX-512 F/VL/DQ: the same four lanes in 256-bit registers, with 32 of them and mask
+    registers); ``isa`` 'auto' | 'baseline' | 'avx2' | 'avx512' switches it ('auto': the widest the
+    CPU has; ValueError for one the CPU lacks). Not thread-safe: for tests and benchmarks (the
+    environment variable GEARMOD_KERNEL_ISA chooses it at import)."""
     global gm_isa
     if isa is not None:
         if isa not in KERNEL_ISAS:
             raise ValueError(f"kernel ISA must be one of {KERNEL_ISAS}, got {isa!r}")
         if isa == "avx2" and not gm_avx2_avail():
             raise ValueError("kernel ISA 'avx2': this CPU has no AVX2")
-        gm_isa = (1 if gm_avx2_avail() else 0) if isa == "auto" else (1 if isa == "avx2" else 0)
-    return "avx2" if gm_isa else "baseline"
+        if isa == "avx512" and not gm_avx512_avail():
+            raise ValueError("kernel ISA 'avx512': this CPU lacks AVX-512 F, VL or DQ")
+        if isa == "auto":
+            gm_isa = 2 if gm_avx512_avail() else (1 if gm_avx2_avail() else 0)
+        else:
+            gm_isa = {"baseline": 0, "avx2": 1, "avx512": 2}[isa]
+    return ("baseline", "avx2", "avx512")[gm_isa]
 
 
 def _isa_from_env():

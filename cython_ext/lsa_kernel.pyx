@@ -29,7 +29,7 @@ Structure
   its own fine positions, harmonics), work arrays [spring][lane], the Newton iterations as selects on
   GCC vector extensions, finished lanes frozen. A lane's result equals the scalar driver's bit for
   bit given the same logarithms, so it does not depend on the other designs of its block or on the
-  thread count. Used where the CPU has AVX2 (runtime dispatch, ``_kernel_isa``); elsewhere the
+  thread count. Used where the CPU has AVX2 or AVX-512 (runtime dispatch, ``_kernel_isa``); elsewhere the
   scalar driver (``_design_batch``) runs.
 
 Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one rule:
@@ -1433,7 +1433,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
     ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
     ``_lanes`` (test-only): the springs solver in lockstep blocks of LANES designs (True) or one
-    design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` 'avx2'),
+    design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` avx2 or avx512),
     else one at a time (the blocks' SSE2 build is slower than the scalar solver). Both give the same
     results bit for bit with the same logarithms (``_lane_log('scalar')``; tests/unit/test_kernel_lanes.py).
     """
@@ -1470,7 +1470,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef bint ok
     cdef double nan = np.nan
     if _lanes is None:
-        _lanes = gm_isa == 1
+        _lanes = gm_isa >= 1
     if _lanes and cm.solver == SOLVER_SPRINGS:
         _batch_lanes(&cm, &fm, rows, kinds, kargs, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0],
                      threads, _fail_alloc, ste, ppte, smax, smin, smean, kmean, pmax, ext, status, sh, kh)

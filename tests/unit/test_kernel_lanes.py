@@ -2,8 +2,8 @@
 
 Every lane performs the scalar solver's operations in the same order (selects instead of branches,
 +0.0 for an inactive spring, finished lanes frozen), so with the same logarithms a lane's result
-equals the scalar solver's bit for bit, whatever the other lanes of its block are. The AVX2 clone and
-the baseline (SSE2) build of the same code give the same IEEE results (no FMA contraction).
+equals the scalar solver's bit for bit, whatever the other lanes of its block are. The AVX2 and AVX-512
+clones and the baseline (SSE2) build of the same code give the same IEEE results (no FMA contraction).
 """
 
 import math
@@ -23,7 +23,9 @@ from gearmod.spec import load_case
 
 K = load("lsa_kernel")
 ROOT = Path(__file__).resolve().parents[2]
-AVX2 = K._kernel_isa() == "avx2"
+AVX2 = K._cpu_has("avx2")
+AVX512 = K._cpu_has("avx512")
+WIDEST = "avx512" if AVX512 else ("avx2" if AVX2 else "baseline")
 
 
 def _models():
@@ -77,12 +79,13 @@ def test_lanes_equal_the_scalar_solver_bit_for_bit(name, restore):
 def test_a_lane_does_not_depend_on_its_block(name, restore):
     # the default block log: design r alone (its block padded with copies of it), at another place
     # in a shuffled batch, and on 3 threads gives the same bits
+    # 70 designs: more than one chunk of the golden-phase queue (CHUNK = 32), the last one partial
     m = MODELS[name]
-    args = _args(m, 13, seed=5)
+    args = _args(m, 70, seed=5)
     ref = K.evaluate_batch(*args, threads=1, _lanes=True)
-    perm = np.random.default_rng(1).permutation(13)
+    perm = np.random.default_rng(1).permutation(70)
     shuf = K.evaluate_batch(*args[:2], np.ascontiguousarray(args[2][perm]), *args[3:], threads=3, _lanes=True)
-    for r in (0, 6, 12):
+    for r in (0, 6, 12, 33, 69):
         one = K.evaluate_batch(*args[:2], np.ascontiguousarray(args[2][r:r + 1]), *args[3:], threads=1, _lanes=True)
         i = int(np.flatnonzero(perm == r)[0])
         for k, v in ref.items():
@@ -92,12 +95,14 @@ def test_a_lane_does_not_depend_on_its_block(name, restore):
             np.testing.assert_array_equal(shuf[k][i], v[r], err_msg=f"{name} {k} shuffled, design {r}")
 
 
-@pytest.mark.skipif(not AVX2, reason="this CPU has no AVX2: only the baseline build of the lanes runs")
+@pytest.mark.parametrize("isa", ["avx2", "avx512"])
 @pytest.mark.parametrize("name", list(MODELS))
-def test_avx2_and_baseline_builds_agree_bit_for_bit(name, restore):
+def test_vector_clones_and_baseline_build_agree_bit_for_bit(name, isa, restore):
+    if not (AVX512 if isa == "avx512" else AVX2):
+        pytest.skip(f"this CPU has no {isa}")
     m = MODELS[name]
     args = _args(m, 21, seed=7)
-    K._kernel_isa("avx2")
+    K._kernel_isa(isa)
     a = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
     K._kernel_isa("baseline")
     b = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
@@ -105,16 +110,17 @@ def test_avx2_and_baseline_builds_agree_bit_for_bit(name, restore):
 
 
 def test_default_path_follows_the_isa(restore):
-    # default: lockstep blocks on AVX2, the scalar solver on the baseline ISA (same bits with the
+    # default: lockstep blocks on AVX2 / AVX-512, the scalar solver on the baseline ISA (same bits with the
     # scalar log rule, so the switch is checked through the block log's last-bit differences
     # where the vector log exists, and through the equality otherwise)
     m = MODELS["s15_S1"]
     args = _args(m, 9, seed=2)
     K._kernel_isa("baseline")
     _same(K.evaluate_batch(*args, threads=1), K.evaluate_batch(*args, threads=1, _lanes=False), "baseline")
-    if AVX2:
-        K._kernel_isa("avx2")
-        _same(K.evaluate_batch(*args, threads=1), K.evaluate_batch(*args, threads=1, _lanes=True), "avx2")
+    for isa, have in (("avx2", AVX2), ("avx512", AVX512)):
+        if have:
+            K._kernel_isa(isa)
+            _same(K.evaluate_batch(*args, threads=1), K.evaluate_batch(*args, threads=1, _lanes=True), isa)
 
 
 def test_isa_switch_rejects_unknown_names(restore):
@@ -123,17 +129,20 @@ def test_isa_switch_rejects_unknown_names(restore):
     with pytest.raises(ValueError, match="rule must be"):
         K._lane_log("fast")
     assert K._kernel_isa("baseline") == "baseline"
-    assert K._kernel_isa("auto") == ("avx2" if AVX2 else "baseline")
+    assert K._kernel_isa("auto") == WIDEST  # the widest the CPU has
+    if not AVX512:
+        with pytest.raises(ValueError, match="lacks AVX-512"):
+            K._kernel_isa("avx512")
 
 
 def test_bad_isa_environment_variable_is_one_clear_error():
     code = ("from gearmod.errors import GearmodInputError\n"
             "try:\n    from gearmod._ext import load; load('lsa_kernel')\n"
             "except GearmodInputError as e:\n    print('ERR', e)\n")
-    env = dict(os.environ, GEARMOD_KERNEL_ISA="avx512", PYTHONPATH=str(ROOT))
+    env = dict(os.environ, GEARMOD_KERNEL_ISA="avx1024", PYTHONPATH=str(ROOT))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(ROOT))
     assert out.returncode == 0, out.stderr
-    assert "ERR environment variable GEARMOD_KERNEL_ISA: 'avx512'" in out.stdout
+    assert "ERR environment variable GEARMOD_KERNEL_ISA: 'avx1024'" in out.stdout
     env["GEARMOD_KERNEL_ISA"] = "baseline"
     code = "from gearmod._ext import load; print(load('lsa_kernel')._kernel_isa())"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(ROOT))
