@@ -582,166 +582,139 @@ cdef extern from *:
             ex4[b] = ex[b];
         }
     }
-    #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
-        double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
-        const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
-        int plmax, int hmax, double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, \
-        int vlog, int vmin
-    #define GM_HERTZ_PASS nv, nvl, act, kap0, kap, W, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, \
-        wil, plmax, hmax, htolW, hquadW, hpredTW, dout, stp, sth, vlog, vmin
-    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
-    GM_T512 static void gm_hertz_avx512(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
-    #else
-    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
-    static void gm_hertz_avx512(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
-    #endif
-    static inline void gm_hertz(GM_HERTZ_ARGS) {
-        if (gm_isa == 2) gm_hertz_avx512(GM_HERTZ_PASS);
-        else if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS);
-        else gm_hertz_base(GM_HERTZ_PASS);
+    /* one kernel call per block solve: the mesh, the work arrays and the constants of a batch in a
+       context, so the gather, the Hertz Newton and the collect of a solve are inlined into one
+       function per instruction set (no per-call marshalling of some 30 arguments three times) */
+    typedef struct {
+        int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin;
+        const int* voff; const int* vq; const int* vs;
+        const double* gap0; const double* roll1; const double* roll2; const double* lam0m;
+        const double* lflm; const double* ilflm; const double* swt; const double* pfac; const long* kind;
+        const double* P; const int* kd; const double* crown;
+        double* Fw; double* e; double* lam0; double* lfl; double* ilfl; double* wt; double* F; double* fl;
+        double* es; double* lam; double* ilam; double* wil;
+        double kap, W, floor_, Fref, htolW, hquadW, hpredTW;
+    } gm_ctx;
+    /* all four lanes at position k (the coarse scan; scalar: _solve_springs / _setup_phased and
+       _collect_phased) */
+    static inline __attribute__((always_inline)) void gm_solve_same_body(const gm_ctx* c, int k, int warm,
+            double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+        const int act[GM_L] = {1, 1, 1, 1};
+        int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
+        int kb = k * c->J * (c->phased ? c->Su : 1);
+        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
+                            c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
+                            c->lfl, c->ilfl, c->wt, c->F);
+        if (nv == 0) {  /* no spring in the window (not a valid mesh): one inert row */
+            nv = 1;
+            GM_ST(c->e, GM_V4(INFINITY)); GM_ST(c->lam0, GM_V4(1.0)); GM_ST(c->lfl, GM_V4(1.0));
+            GM_ST(c->ilfl, GM_V4(0.0)); GM_ST(c->wt, GM_V4(0.0)); GM_ST(c->F, GM_V4(0.0));
+        }
+        for (b = 0; b < GM_L; b++) nvl[b] = (t1 - t0) * (c->phased ? 1 : c->Su);
+        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
+                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
+                      dout, stp, sth, c->vlog, c->vmin, direct);
+        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
     }
-    #define GM_GATHER_ARGS int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs, \
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
-            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0, \
-            double* lfl, double* ilfl, double* wt, double* F
-    #define GM_GATHER_PASS phased, t0, t1, kb, Su, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
-            crown, Fw, warm, Fref, e, lam0, lfl, ilfl, wt, F
-    #define GM_COLLECT_ARGS int phased, int t0, int t1, int kb, int Su, int n, const int* vq, \
-            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
+    /* lane b at its own position k[b] when act[b] (the golden phase) */
+    static inline __attribute__((always_inline)) void gm_solve_div_body(const gm_ctx* c, const int* k,
+            const int* act, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+        int t0[GM_L], nsl[GM_L], kbl[GM_L], nvl[GM_L], b, nv;
+        for (b = 0; b < GM_L; b++) {
+            int cnt = act[b] ? c->voff[k[b] + 1] - c->voff[k[b]] : 0;
+            t0[b] = act[b] ? c->voff[k[b]] : 0;
+            nsl[b] = cnt;
+            nvl[b] = cnt * (c->phased ? 1 : c->Su);
+            kbl[b] = k[b] * c->J * (c->phased ? c->Su : 1);
+        }
+        if (c->phased) {
+            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
+                                       c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
+                                       c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F);
+        } else {
+            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->gap0, c->roll1, c->roll2, c->lam0m, c->lflm,
+                                     c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
+                                     c->lam0, c->lfl, c->ilfl, c->wt, c->F);
+        }
+        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
+                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
+                      dout, stp, sth, c->vlog, c->vmin, direct);
+        if (c->phased) {
+            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+        } else {
+            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw,
+                                 pm4, ex4);
+        }
+    }
+    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4
+    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4
+    #define GM_DIV_ARGS const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth, \
             double* pm4, double* ex4
-    #define GM_COLLECT_PASS phased, t0, t1, kb, Su, n, vq, pfac, kind, wt, F, Fw, pm4, ex4
-    static int gm_gather_base(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    static void gm_collect_base(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #define GM_DIV_PASS c, k, act, warm, dout, stp, sth, pm4, ex4
+    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    GM_T512 static int gm_gather_avx512(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    __attribute__((target("avx2"))) static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
-    GM_T512 static void gm_collect_avx512(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
     #else
-    static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    static int gm_gather_avx512(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
-    static void gm_collect_avx512(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #endif
-    static inline int gm_gather_same(GM_GATHER_ARGS) {
-        if (gm_isa == 2) return gm_gather_avx512(GM_GATHER_PASS);
-        return gm_isa ? gm_gather_avx2(GM_GATHER_PASS) : gm_gather_base(GM_GATHER_PASS);
+    static inline void gm_solve_same(GM_SAME_ARGS) {
+        if (gm_isa == 2) gm_same_avx512(GM_SAME_PASS);
+        else if (gm_isa) gm_same_avx2(GM_SAME_PASS);
+        else gm_same_base(GM_SAME_PASS);
     }
-    static inline void gm_collect_same(GM_COLLECT_ARGS) {
-        if (gm_isa == 2) gm_collect_avx512(GM_COLLECT_PASS);
-        else if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS);
-        else gm_collect_base(GM_COLLECT_PASS);
-    }
-    #define GM_GSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, const int* vq, \
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
-            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
-            double* ilfl, double* wt, double* F
-    #define GM_GSPUR_PASS t0, nsl, kb, Su, vq, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
-            crown, Fw, Fref, warm, e, lam0, lfl, ilfl, wt, F
-    static int gm_gspur_base(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    GM_T512 static int gm_gspur_avx512(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #else
-    static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    static int gm_gspur_avx512(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #endif
-    static inline int gm_gather_spur(GM_GSPUR_ARGS) {
-        if (gm_isa == 2) return gm_gspur_avx512(GM_GSPUR_PASS);
-        return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
-    }
-    #define GM_GPH_ARGS const int* t0, const int* nsl, const int* kb, const int* vq, const int* vs, \
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
-            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
-            double* ilfl, double* wt, double* F
-    #define GM_GPH_PASS t0, nsl, kb, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, crown, Fw, Fref, \
-            warm, e, lam0, lfl, ilfl, wt, F
-    #define GM_CPH_ARGS const int* t0, const int* nsl, const int* kb, int n, const int* act, const int* vq, \
-            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, double* pm4, \
-            double* ex4
-    #define GM_CPH_PASS t0, nsl, kb, n, act, vq, pfac, kind, wt, F, Fw, pm4, ex4
-    static int gm_gph_base(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
-    static void gm_cph_base(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
-    GM_T512 static int gm_gph_avx512(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
-    __attribute__((target("avx2"))) static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
-    GM_T512 static void gm_cph_avx512(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
-    #else
-    static int gm_gph_avx2(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
-    static int gm_gph_avx512(GM_GPH_ARGS) { return gm_gather_phased_body(GM_GPH_PASS); }
-    static void gm_cph_avx2(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
-    static void gm_cph_avx512(GM_CPH_ARGS) { gm_collect_phased_body(GM_CPH_PASS); }
-    #endif
-    static inline int gm_gather_phased(GM_GPH_ARGS) {
-        if (gm_isa == 2) return gm_gph_avx512(GM_GPH_PASS);
-        return gm_isa ? gm_gph_avx2(GM_GPH_PASS) : gm_gph_base(GM_GPH_PASS);
-    }
-    static inline void gm_collect_phased(GM_CPH_ARGS) {
-        if (gm_isa == 2) gm_cph_avx512(GM_CPH_PASS);
-        else if (gm_isa) gm_cph_avx2(GM_CPH_PASS);
-        else gm_cph_base(GM_CPH_PASS);
-    }
-    #define GM_CSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act, \
-            const int* vq, const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
-            double* pm4, double* ex4
-    #define GM_CSPUR_PASS t0, nsl, kb, Su, n, act, vq, pfac, kind, wt, F, Fw, pm4, ex4
-    static void gm_cspur_base(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
-    GM_T512 static void gm_cspur_avx512(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
-    #else
-    static void gm_cspur_avx2(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
-    static void gm_cspur_avx512(GM_CSPUR_ARGS) { gm_collect_spur_body(GM_CSPUR_PASS); }
-    #endif
-    static inline void gm_collect_spur(GM_CSPUR_ARGS) {
-        if (gm_isa == 2) gm_cspur_avx512(GM_CSPUR_PASS);
-        else if (gm_isa) gm_cspur_avx2(GM_CSPUR_PASS);
-        else gm_cspur_base(GM_CSPUR_PASS);
+    static inline void gm_solve_div(GM_DIV_ARGS) {
+        if (gm_isa == 2) gm_div_avx512(GM_DIV_PASS);
+        else if (gm_isa) gm_div_avx2(GM_DIV_PASS);
+        else gm_div_base(GM_DIV_PASS);
     }
     """
+    ctypedef struct gm_ctx:
+        int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin
+        const int* voff
+        const int* vq
+        const int* vs
+        const double* gap0
+        const double* roll1
+        const double* roll2
+        const double* lam0m
+        const double* lflm
+        const double* ilflm
+        const double* swt
+        const double* pfac
+        const long* kind
+        const double* P
+        const int* kd
+        const double* crown
+        double* Fw
+        double* e
+        double* lam0
+        double* lfl
+        double* ilfl
+        double* wt
+        double* F
+        double* fl
+        double* es
+        double* lam
+        double* ilam
+        double* wil
+        double kap, W, floor_, Fref, htolW, hquadW, hpredTW
+    void gm_solve_same(const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4,
+                       double* ex4) noexcept nogil
+    void gm_solve_div(const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth,
+                      double* pm4, double* ex4) noexcept nogil
     int gm_isa
     int gm_avx2_avail() nogil
     int gm_avx512_avail() nogil
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
-    void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
-                  const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
-                  double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
-                  double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth,
-                  int vlog, int vmin) noexcept nogil
     int gm_vlog_min
-    int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
-                       const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
-                       const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
-                       const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
-                       double* lfl, double* ilfl, double* wt, double* F) noexcept nogil
-    int gm_gather_spur(const int* t0, const int* nsl, const int* kb, int Su, const int* vq,
-                       const double* gap0, const double* roll1, const double* roll2,
-                       const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
-                       const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
-                       int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
-                       double* F) noexcept nogil
-    int gm_gather_phased(const int* t0, const int* nsl, const int* kb, const int* vq, const int* vs,
-                         const double* gap0, const double* roll1, const double* roll2,
-                         const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
-                         const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
-                         int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
-                         double* F) noexcept nogil
-    void gm_collect_phased(const int* t0, const int* nsl, const int* kb, int n, const int* act, const int* vq,
-                           const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-                           double* pm4, double* ex4) noexcept nogil
-    void gm_collect_spur(const int* t0, const int* nsl, const int* kb, int Su, int n, const int* act,
-                         const int* vq, const double* pfac, const long* kind, const double* wt, const double* F,
-                         double* Fw, double* pm4, double* ex4) noexcept nogil
-    void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
-                         const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-                         double* pm4, double* ex4) noexcept nogil
 
 
 # the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
@@ -822,6 +795,8 @@ cdef struct LaneWork:
     long o_st[CHUNK]
     double* o_sh
     double* o_kh
+    gm_ctx cc  # the coarse and fine meshes' contexts of the solves (_ctx_init)
+    gm_ctx cf
 
 
 cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
@@ -876,88 +851,76 @@ cdef void _lfree(LaneWork* w) noexcept nogil:
     gm_afree(w.ctmp); gm_afree(w.P); gm_afree(w.cFw); gm_afree(w.cP); gm_afree(w.ccrown)
 
 
-cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
-    """Springs of position k (design-independent)."""
-    if m.phased:
-        return m.voff[k + 1] - m.voff[k]
-    return (m.voff[k + 1] - m.voff[k]) * m.Su
+cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept nogil:
+    """The solve context of mesh m on w's work arrays (gm_solve_same, gm_solve_div)."""
+    c.phased = m.phased
+    c.J = m.J
+    c.Su = m.Su
+    c.n = w.n
+    c.kap0 = 1 if m.kappa == 0.0 else 0
+    c.plmax = m.pl_maxit
+    c.hmax = HERTZ_MAXIT
+    c.vlog = gm_vlog_on
+    c.vmin = gm_lane_vmin
+    c.voff = m.voff
+    c.vq = m.vq
+    c.vs = m.vs
+    c.gap0 = m.gap0
+    c.roll1 = m.roll1
+    c.roll2 = m.roll2
+    c.lam0m = m.lam0
+    c.lflm = m.lfl
+    c.ilflm = m.ilfl
+    c.swt = m.swt
+    c.pfac = m.pfac
+    c.kind = m.kind
+    c.P = w.P
+    c.kd = w.kd
+    c.crown = w.crown
+    c.Fw = w.Fw
+    c.e = w.e
+    c.lam0 = w.lam0
+    c.lfl = w.lfl
+    c.ilfl = w.ilfl
+    c.wt = w.wt
+    c.F = w.F
+    c.fl = w.fl
+    c.es = w.es
+    c.lam = w.lam
+    c.ilam = w.ilam
+    c.wil = w.wil
+    c.kap = m.kappa
+    c.W = W
+    c.floor_ = FLOOR * W / m.S
+    c.Fref = W / m.S
+    c.htolW = HERTZ_TOL * W
+    c.hquadW = HERTZ_QUAD * W
+    c.hpredTW = HERTZ_PRED * HERTZ_TOL * W
 
 
-cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, double W, bint warm,
+cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, double W, bint warm,
                   double* ste, double* pmax, double* ext, long* status) noexcept nogil:
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
-    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
-    keep their warm-start loads and outputs. All lanes active at one position (the coarse scan):
-    gm_gather_same, gm_collect_same; lanes at their own positions (golden phase): gm_gather_spur /
-    gm_collect_spur, gm_gather_phased / gm_collect_phased (helical). All vectorised, with the
-    scalar solver's operations per lane."""
-    cdef int L = LANES, J = m.J, Su = m.Su
-    cdef int b, kb = 0, nvmax = 1, nv
-    cdef int nvl[LANES]
+    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the context c of
+    mesh m. Lanes not active keep their warm-start loads and outputs. All lanes active at one
+    position (the coarse scan): gm_solve_same (gm_gather_same, gm_hertz, gm_collect_same inlined);
+    lanes at their own positions (golden phase): gm_solve_div (gm_gather_spur / gm_collect_spur,
+    gm_gather_phased / gm_collect_phased for helical meshes). All vectorised, with the scalar
+    solver's operations per lane."""
+    cdef int L = LANES, b
     cdef int stp[LANES]
     cdef int sth[LANES]
     cdef double dl[LANES]
     cdef double pm4[LANES]
     cdef double ex4[LANES]
-    cdef int t0[LANES]
-    cdef int nsl[LANES]
-    cdef int kbl[LANES]
-    cdef double floor_ = FLOOR * W / m.S, Fref = W / m.S
     cdef long st
     cdef bint same = True
     for b in range(L):
-        nvl[b] = _lane_nv(m, k[b]) if act[b] else 0
-        if nvl[b] > nvmax:
-            nvmax = nvl[b]
         same = same and act[b] and k[b] == k[0]
     if same:
-        kb = k[0] * J * (Su if m.phased else 1)
-        nv = gm_gather_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, m.vq, m.vs, m.gap0, m.roll1,
-                            m.roll2, m.lam0, m.lfl, m.ilfl, m.swt, w.P, w.kd, w.crown, w.Fw, warm, Fref,
-                            w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
-        if nv == 0:  # no spring in the window (not a valid mesh): one inert row, as below
-            nv = 1
-            for b in range(L):
-                w.e[b] = INFINITY
-                w.lam0[b] = 1.0
-                w.lfl[b] = 1.0
-                w.ilfl[b] = 0.0
-                w.wt[b] = 0.0
-                w.F[b] = 0.0
-        nvmax = nv
-    elif not m.phased:  # spur, lanes at their own positions: slot by slot, vectorised
-        for b in range(L):
-            t0[b] = m.voff[k[b]] if act[b] else 0
-            nsl[b] = nvl[b] // Su
-            kbl[b] = k[b] * J
-        nvmax = gm_gather_spur(t0, nsl, kbl, Su, m.vq, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl, m.swt,
-                               w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
-    else:  # phased (helical), lanes at their own positions: entry by entry, vectorised
-        for b in range(L):
-            t0[b] = m.voff[k[b]] if act[b] else 0
-            nsl[b] = nvl[b]
-            kbl[b] = k[b] * J * Su
-        nvmax = gm_gather_phased(t0, nsl, kbl, m.vq, m.vs, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl,
-                                 m.swt, w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
-                                 w.F)
-    gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
-             w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
-             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_lane_vmin)
-    if same:
-        gm_collect_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, J * Su, m.vq, m.pfac, m.kind, w.wt,
-                        w.F, w.Fw, pm4, ex4)
-        for b in range(L):
-            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-            pmax[b] = pm4[b]
-            ext[b] = ex4[b] / W
-            _finish(m, dl[b], W, &ste[b], &st)
-            status[b] = st
-        return
-    # lanes at their own positions: vectorised (t0, nsl, kbl from the gather)
-    if m.phased:
-        gm_collect_phased(t0, nsl, kbl, J * Su, act, m.vq, m.pfac, m.kind, w.wt, w.F, w.Fw, pm4, ex4)
+        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4)
     else:
-        gm_collect_spur(t0, nsl, kbl, Su, J * Su, act, m.vq, m.pfac, m.kind, w.wt, w.F, w.Fw, pm4, ex4)
+        gm_solve_div(c, k, act, warm, dl, stp, sth, pm4, ex4)
     for b in range(L):
         if not act[b]:
             continue
@@ -1104,7 +1067,7 @@ cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, i
     for k in range(M):
         for b in range(L):
             kk[b] = k
-        _lsolve(cm, w, kk, act, W, k > 0, s_, p_, e_, t_)
+        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_)
         for b in range(L):
             c = c0 + b
             w.ste[c * M + k] = s_[b]
@@ -1198,7 +1161,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
         _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
         any_ = any_ or act[b]
     while any_:
-        _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
+        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_)
         any_ = False
         for b in range(L):
             if not act[b]:
@@ -1279,6 +1242,9 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         w = _lalloc(cm.J, cm.Su, M, nh, fail)
         ok = _lalloc_ok(&w)
+        if ok:
+            _ctx_init(&w.cc, cm, &w, W)
+            _ctx_init(&w.cf, fm, &w, W)
         for ch in prange(nch, schedule="dynamic", chunksize=1):  # a descheduled thread does not stall the rest
             r0 = ch * CHUNK
             nd = CHUNK if r0 + CHUNK <= n else n - r0
