@@ -13,19 +13,30 @@
 # composition or the thread count.
 #
 # The arithmetic is written with GCC vector extensions (4 doubles): in the baseline build they are
-# two SSE2 operations each; ``gm_hertz_avx2`` is the same code compiled for AVX2 (target attribute,
-# no FMA: no contraction, IEEE results equal to the baseline's), chosen at run time where the CPU
-# has AVX2 (``gm_isa``; GEARMOD_KERNEL_ISA=baseline|avx2 overrides it, _kernel_isa() for tests).
+# two SSE2 operations each; the ``*_avx2`` and ``*_avx512`` functions are the same code compiled for
+# AVX2 and AVX-512 (target attributes, no FMA: no contraction, IEEE results equal to the
+# baseline's), chosen at run time (``gm_isa``: the widest the CPU has;
+# GEARMOD_KERNEL_ISA=baseline|avx2|avx512 overrides it, _kernel_isa() for tests).
 #
 # Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
 # vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
 # fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
 # solver's.
 #
-# Converged mode: each lane runs its own golden-section state machine (the scalar _golden's sequence
-# of fine indices and cache rule); lanes at different fine positions are gathered into one block
-# padded to the block's largest spring count with inert springs (separation +inf, weight 0, inverse
-# compliance 0, load 0: never active, contributing +0.0 to every sum).
+# Converged mode: each lane runs one design's golden-section state machine (the scalar _golden's
+# sequence of fine indices and cache rule); lanes at different fine positions are gathered into one
+# block padded to the block's largest spring count with inert springs (separation +inf, weight 0,
+# inverse compliance 0, load 0: never active, contributing +0.0 to every sum). The golden phase of
+# a chunk of CHUNK designs is one queue: a lane whose design is done takes the next design's state
+# saved after its coarse scan (design, relief parameters, crown, warm-start loads), so lanes idle
+# only at the chunk's end.
+#
+# Instruction sets: the same C bodies are compiled three times (baseline SSE2, AVX2 and AVX-512
+# F/VL/DQ clones, target attributes, no FMA contraction) and chosen at run time (gm_isa). A block
+# solve is one call (gm_solve_same: all lanes at one position; gm_solve_div: lanes at their own
+# positions) on a per-thread context of the mesh and work arrays (gm_ctx). 8 lanes in 512-bit GCC
+# vectors were tried (2026-12-16) and were 2-4x slower: GCC scalarised the comparisons of the wide
+# generic vectors.
 
 cdef extern from *:
     """

@@ -24,20 +24,24 @@ Structure
   The scalar driver calls it with B = 1; the springs solver's batch runs in lockstep blocks
   instead (below, cython_ext/_lanes.pxi).
 - the springs solver's batch in LOCKSTEP blocks of LANES = 4 designs (``_batch_lanes``,
-  ``_design_lanes``, ``_lsolve``; cython_ext/_lanes.pxi): the same driver steps per lane (coarse
-  scan with every lane at the same position, statistics, each lane's own golden-section searches at
-  its own fine positions, harmonics), work arrays [spring][lane], the Newton iterations as selects on
-  GCC vector extensions, finished lanes frozen. A lane's result equals the scalar driver's bit for
-  bit given the same logarithms, so it does not depend on the other designs of its block or on the
-  thread count. Used where the CPU has AVX2 or AVX-512 (runtime dispatch, ``_kernel_isa``); elsewhere the
-  scalar driver (``_design_batch``) runs.
+  ``_lanes_coarse``, ``_lanes_golden``, ``_lsolve``; cython_ext/_lanes.pxi), in chunks of CHUNK =
+  32 designs per OpenMP work item: the coarse scan and statistics block by block with every lane at
+  the same position, then the chunk's golden-section searches as one queue (each lane runs one
+  design's searches at its own fine positions and, when they are done, takes the next design's
+  saved state), then the harmonics per design; work arrays [spring][lane], the Newton iterations
+  as selects on GCC vector extensions, finished lanes frozen. A design's result equals the scalar
+  driver's bit for bit given the same logarithms, so it does not depend on the other designs of
+  its block or chunk or on the thread count. Used where the CPU has AVX2 (runtime dispatch,
+  ``_kernel_isa``: an AVX2 and an AVX-512 clone); elsewhere the scalar driver (``_design_batch``)
+  runs.
 
 Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one rule:
 
 - golden section: both solvers reuse the value of a fine index already evaluated in the
   same search (no second solve; pressure and status were counted the first time);
 - OpenMP: ``schedule="dynamic", chunksize=16`` for both (a descheduled thread does not stall
-  the rest; every design is solved by one thread, so results do not depend on it);
+  the rest; every design is solved by one thread, so results do not depend on it; the lockstep
+  batch: dynamic over chunks of 32 designs);
 - Hertz Newton: one stopping rule (``_hertz_done``) for both: loads change by <= HERTZ_TOL W,
   or the predictive stop once the observed quadratic rate makes the next change negligible;
 - load floor: a load ``<= FLOOR W/S`` is at the floor, and takes the tabulated floor
@@ -54,8 +58,14 @@ Speed (studies/benchmarks/bench_kernel.py):
 - lockstep blocks of 4 designs (above): the kernel is instruction-bound, so the gain comes from
   doing four designs per instruction (AVX2: 4 doubles per operation; the code is compiled a second
   time for AVX2 through a ``target`` attribute, without FMA, so no contraction and IEEE results equal
-  to the baseline build's; no -march flag). Their Hertz logarithms are one vector-log call over the
-  block (``_lane_log``; the scalar rule below gives the scalar driver's bits);
+  to the baseline build's; no -march flag), and a third time for AVX-512 F/VL/DQ (the same 4 lanes
+  in 256-bit registers: 32 registers and mask registers; ``fp-contract=off`` since AVX-512F brings
+  FMA). Their Hertz logarithms are one vector-log call over the block (``_lane_log``; the scalar
+  rule below gives the scalar driver's bits), skipped for a row where no lane is loaded above the
+  floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
+  context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
+  the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
+  meshes;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
 - the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a
