@@ -41,6 +41,10 @@ def _libmvec() -> bool:
 
 
 MVEC = _libmvec()
+# x86-64 with GCC/Clang: no MMX registers in the kernel (GCC spilled to them without EMMS, leaving the
+# x87 state dirty for the caller: NaN in NumPy's long double FFT code; cython_ext/_lanes.pxi)
+NO_MMX = (["-mno-mmx"] if platform.machine() in ("x86_64", "AMD64") and platform.system() != "Windows"
+          else [])
 MACROS = [("GEARMOD_SRC_HASH", f'"{_source_hash()}"')]
 
 extensions = [
@@ -51,7 +55,7 @@ extensions = [
         # (docs/architecture.md#building-the-kernel: without -fopenmp prange is serial)
         # no -march: the AVX2 vector log is one function with a target attribute, used only
         # where the CPU has AVX2 (cython_ext/lsa_kernel.pyx gm_vlog)
-        extra_compile_args=["-O3", "-fopenmp"],
+        extra_compile_args=["-O3", "-fopenmp"] + NO_MMX,
         extra_link_args=["-fopenmp"] + (["-lmvec"] if MVEC else []),
         define_macros=MACROS + ([("GEARMOD_MVEC", "1")] if MVEC else []),
     ),

@@ -42,6 +42,14 @@ cdef extern from *:
     """
     #include <math.h>
     #include <stdlib.h>
+    #include <fenv.h>
+    /* the caller's floating-point exception flags, saved and restored around a lockstep batch: the
+       masked-out work of inert rows and idle lanes (e.g. (d - inf) * 0) raises IEEE "invalid", which
+       would otherwise stay set and surface as a spurious RuntimeWarning in the caller's next NumPy
+       call (the kernel reports non-finite results through its status bits instead) */
+    typedef struct { fexcept_t f; } gm_fe;
+    static void gm_fe_save(gm_fe* s) { fegetexceptflag(&s->f, FE_ALL_EXCEPT); }
+    static void gm_fe_restore(const gm_fe* s) { fesetexceptflag(&s->f, FE_ALL_EXCEPT); }
     #define GM_L 4
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
@@ -662,6 +670,10 @@ cdef extern from *:
     #define GM_DIV_ARGS const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth, \
             double* pm4, double* ex4
     #define GM_DIV_PASS c, k, act, warm, dout, stp, sth, pm4, ex4
+    /* setup.py compiles the kernel with -mno-mmx on x86-64: GCC otherwise spilled to %mm registers
+       in the baseline clone without an EMMS, which leaves the x87 stack tagged full and makes the
+       caller's next x87 (long double) code produce NaN ("invalid value" in NumPy's FFT;
+       tests/unit/test_kernel_lanes.py) */
     static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
     static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
@@ -686,6 +698,10 @@ cdef extern from *:
         else gm_div_base(GM_DIV_PASS);
     }
     """
+    ctypedef struct gm_fe:
+        pass
+    void gm_fe_save(gm_fe* s) noexcept nogil
+    void gm_fe_restore(const gm_fe* s) noexcept nogil
     ctypedef struct gm_ctx:
         int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin
         const int* voff
@@ -1248,8 +1264,10 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
     cdef LaneWork w
     cdef bint ok
     cdef double nan = np.nan
+    cdef gm_fe fe
     if n == 0:
         return
+    gm_fe_save(&fe)
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         w = _lalloc(cm.J, cm.Su, M, nh, fail)
         ok = _lalloc_ok(&w)
@@ -1302,6 +1320,7 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                         sh[r, i] = w.o_sh[d * nhm + i]
                         kh[r, i] = w.o_kh[d * nhm + i]
         _lfree(&w)
+    gm_fe_restore(&fe)
 
 
 KERNEL_ISAS = ("auto", "baseline", "avx2", "avx512")

@@ -10,6 +10,7 @@ import math
 import os
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -147,3 +148,21 @@ def test_bad_isa_environment_variable_is_one_clear_error():
     code = "from gearmod._ext import load; print(load('lsa_kernel')._kernel_isa())"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(ROOT))
     assert out.stdout.strip() == "baseline", out.stderr
+
+
+@pytest.mark.parametrize("isa", ["baseline", "avx2", "avx512"])
+def test_no_floating_point_flag_leaks_to_numpy(isa, restore):
+    # the blocks' masked-out work (inert rows: (d - inf) * 0) raises IEEE "invalid"; the kernel
+    # restores the caller's flags, else the caller's next NumPy FFT warns "invalid value
+    # encountered in rfft" on finite data (seen in the parity tests run after these). The baseline
+    # clone must also leave the x87 state clean (no MMX spills without EMMS: NaN from the FFT's
+    # long double code)
+    if not K._cpu_has(isa):
+        pytest.skip(f"this CPU has no {isa}")
+    K._kernel_isa(isa)
+    args = _args(MODELS["helical_conv_S8"], 9, seed=4)
+    np.add(np.ones(2), 1.0)  # a plain ufunc clears the status flags before its loop: a clean start
+    K.evaluate_batch(*args, threads=1, _lanes=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.fft.rfft(np.linspace(1.0, 2.0, 15))
