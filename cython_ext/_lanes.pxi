@@ -731,7 +731,7 @@ cdef extern from *:
         gm_v d[2], dcold[2], s1[2], s2[2], elo[2], ehi[2], dn, nd;
         gm_i pd[2], a, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
         int have_cold[2];
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             d[j] = dio[j];
             pd[j] = pdin[j];
             dcold[j] = zero;
@@ -744,7 +744,7 @@ cdef extern from *:
             }
         }
         for (it = 0; it < maxit && (r[0] || r[1]); it++) {
-            _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+            for (j = 0; j < 2; j++) {
                 need[j] = r[j] && !(it == 0 && pre[j]);
                 if (r[j] && !need[j]) {
                     s1[j] = pre[j][0]; s2[j] = pre[j][1]; elo[j] = pre[j][2]; ehi[j] = pre[j][3];
@@ -779,10 +779,10 @@ cdef extern from *:
                 gm_rows1(m, nv[0], es[0], wil[0], d[0], &s1[0], &s2[0], &elo[0], &ehi[0]);
                 gm_rows1(m, nv[1], es[1], wil[1], d[1], &s1[1], &s2[1], &elo[1], &ehi[1]);
             } else {
-                _Pragma("GCC unroll 2") for (j = 0; j < 2; j++)
+                for (j = 0; j < 2; j++)
                     if (need[j]) gm_rows1(0, nv[j], es[j], wil[j], d[j], &s1[j], &s2[j], &elo[j], &ehi[j]);
             }
-            _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+            for (j = 0; j < 2; j++) {
                 if (!r[j]) continue;
                 live = ~pd[j];
                 z = s1[j] == zero;
@@ -799,7 +799,7 @@ cdef extern from *:
                 if (gm_all(pd[j])) r[j] = 0;
             }
         }
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             if (!run[j]) continue;
             dio[j] = d[j];
             ret[j] = ~pd[j];
@@ -824,7 +824,7 @@ cdef extern from *:
         double* lam[2] = {c[0]->lam, c[1]->lam};
         double* wil[2] = {c[0]->wil, c[1]->wil};
         const gm_v* pre[2];
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             const gm_ctx* x = c[j];
             d[j] = zero;
             dprev[j] = inf;
@@ -837,9 +837,9 @@ cdef extern from *:
                             x->fl, x->es, x->lam, x->ilam, x->wil, x->vlog, x->vmin, direct, 0, d[j], acc[j]);
         }
         for (it = 0; it < hmax && (run[0] || run[1]); it++) {
-            _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) pre[j] = fused[j] ? acc[j] : NULL;
+            for (j = 0; j < 2; j++) pre[j] = fused[j] ? acc[j] : NULL;
             gm_pl_body2(nv, es, lam, wil, c[0]->W, d, it > 0, c[0]->plmax, hd, pre, run, pr);
-            _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+            for (j = 0; j < 2; j++) {
                 const gm_ctx* x = c[j];
                 if (!run[j]) continue;
                 plc[j] = plc[j] | pr[j];
@@ -874,7 +874,7 @@ cdef extern from *:
                                        direct, 1, d[j], acc[j]);
             }
         }
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             for (b = 0; b < GM_L; b++) {
                 dout[j][b] = d[j][b];
                 stp[j][b] = act[j][b] && plc[j][b] ? 1 : 0;
@@ -895,7 +895,7 @@ cdef extern from *:
         double* dp[2] = {dout, dout + GM_L};
         int* sp[2] = {stp, stp + GM_L};
         int* hp[2] = {sth, sth + GM_L};
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             const gm_ctx* x = c[j];
             const int* kj = k + j * GM_L;
             const int* aj = act + j * GM_L;
@@ -939,7 +939,7 @@ cdef extern from *:
             }
         }
         gm_hertz_body2(c, nv, nvlp, actp, dp, sp, hp, direct);
-        _Pragma("GCC unroll 2") for (j = 0; j < 2; j++) {
+        for (j = 0; j < 2; j++) {
             const gm_ctx* x = c[j];
             const int* kj = k + j * GM_L;
             if (!any[j]) continue;
