@@ -697,282 +697,6 @@ cdef extern from *:
         else if (gm_isa) gm_div_avx2(GM_DIV_PASS);
         else gm_div_base(GM_DIV_PASS);
     }
-    /* ---- two blocks interleaved (instruction-level parallelism, 2026-12-16): the PL Newton of a
-       block is one dependency chain (row sums, then a division, then the next pass); two
-       independent blocks A and B advanced in the same loop body give the CPU two chains to
-       overlap. Each block performs exactly the operations of gm_pl_body / gm_hertz_body in the
-       same order (its rows in order, the same selects and stops); a block whose lanes are all done
-       is no longer touched, as the single-block loop would have stopped. So every lane's result is
-       the single block's, bit for bit. */
-    static inline __attribute__((always_inline)) void gm_rows1(int i0, int i1, const double* es,
-            const double* wil, gm_v d, gm_v* s1, gm_v* s2, gm_v* elo, gm_v* ehi) {
-        long i;
-        gm_v ei, wi, a1 = *s1, a2 = *s2, lo = *elo, hi = *ehi;
-        gm_i a;
-        for (i = i0; i < i1; i++) {
-            ei = GM_LD(es + i * GM_L);
-            wi = GM_LD(wil + i * GM_L);
-            a = ei < d;
-            a1 = a1 + GM_AND(a, wi);
-            a2 = a2 + GM_AND(a, ei * wi);
-            lo = GM_SEL(a & (ei > lo), ei, lo);
-            hi = GM_SEL(~a & (ei < hi), ei, hi);
-        }
-        *s1 = a1; *s2 = a2; *elo = lo; *ehi = hi;
-    }
-    /* the PL Newton of blocks A (index 0) and B (1), each as gm_pl_body; run[j]: block j takes part
-       (its lanes not all done); ret[j]: gm_pl_body's return value for block j */
-    static inline __attribute__((always_inline)) void gm_pl_body2(const int* nv, double* const* es,
-            double* const* lam, double* const* wil, double W, gm_v* dio, int warm, int maxit,
-            const gm_i* pdin, const gm_v* const* pre, const int* run, gm_i* ret) {
-        int it, j, r[2], need[2];
-        const gm_v vW = {W, W, W, W}, inf = {INFINITY, INFINITY, INFINITY, INFINITY};
-        const gm_v zero = {0.0, 0.0, 0.0, 0.0};
-        gm_v d[2], dcold[2], s1[2], s2[2], elo[2], ehi[2], dn, nd;
-        gm_i pd[2], a, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
-        int have_cold[2];
-        for (j = 0; j < 2; j++) {
-            d[j] = dio[j];
-            pd[j] = pdin[j];
-            dcold[j] = zero;
-            have_cold[j] = 0;
-            r[j] = run[j];
-            if (r[j] && !warm) {
-                gm_cold(nv[j], es[j], lam[j], vW, &dcold[j]);
-                have_cold[j] = 1;
-                d[j] = GM_SEL(pd[j], d[j], dcold[j]);
-            }
-        }
-        for (it = 0; it < maxit && (r[0] || r[1]); it++) {
-            for (j = 0; j < 2; j++) {
-                need[j] = r[j] && !(it == 0 && pre[j]);
-                if (r[j] && !need[j]) {
-                    s1[j] = pre[j][0]; s2[j] = pre[j][1]; elo[j] = pre[j][2]; ehi[j] = pre[j][3];
-                } else {
-                    s1[j] = zero; s2[j] = zero; elo[j] = -inf; ehi[j] = inf;
-                }
-            }
-            if (need[0] && need[1]) {  /* both chains in one loop body, then the longer block's rest */
-                long i, m = nv[0] < nv[1] ? nv[0] : nv[1];
-                const double *e0 = es[0], *e1 = es[1], *w0 = wil[0], *w1 = wil[1];
-                gm_v ei, wi, fi, vi, p1 = s1[0], p2 = s2[0], pl = elo[0], ph = ehi[0];
-                gm_v q1 = s1[1], q2 = s2[1], ql = elo[1], qh = ehi[1], d0 = d[0], d1 = d[1];
-                gm_i b;
-                for (i = 0; i < m; i++) {
-                    ei = GM_LD(e0 + i * GM_L);
-                    wi = GM_LD(w0 + i * GM_L);
-                    fi = GM_LD(e1 + i * GM_L);
-                    vi = GM_LD(w1 + i * GM_L);
-                    a = ei < d0;
-                    b = fi < d1;
-                    p1 = p1 + GM_AND(a, wi);
-                    q1 = q1 + GM_AND(b, vi);
-                    p2 = p2 + GM_AND(a, ei * wi);
-                    q2 = q2 + GM_AND(b, fi * vi);
-                    pl = GM_SEL(a & (ei > pl), ei, pl);
-                    ql = GM_SEL(b & (fi > ql), fi, ql);
-                    ph = GM_SEL(~a & (ei < ph), ei, ph);
-                    qh = GM_SEL(~b & (fi < qh), fi, qh);
-                }
-                s1[0] = p1; s2[0] = p2; elo[0] = pl; ehi[0] = ph;
-                s1[1] = q1; s2[1] = q2; elo[1] = ql; ehi[1] = qh;
-                gm_rows1(m, nv[0], es[0], wil[0], d[0], &s1[0], &s2[0], &elo[0], &ehi[0]);
-                gm_rows1(m, nv[1], es[1], wil[1], d[1], &s1[1], &s2[1], &elo[1], &ehi[1]);
-            } else {
-                for (j = 0; j < 2; j++)
-                    if (need[j]) gm_rows1(0, nv[j], es[j], wil[j], d[j], &s1[j], &s2[j], &elo[j], &ehi[j]);
-            }
-            for (j = 0; j < 2; j++) {
-                if (!r[j]) continue;
-                live = ~pd[j];
-                z = s1[j] == zero;
-                dn = (vW + s2[j]) / s1[j];
-                c1 = (dn >= d[j]) & (it > 0 ? all : none);
-                c2 = (elo[j] < dn) & (ehi[j] >= dn);
-                if (!have_cold[j] && !gm_none(live & z)) {
-                    gm_cold(nv[j], es[j], lam[j], vW, &dcold[j]);
-                    have_cold[j] = 1;
-                }
-                nd = GM_SEL(z, dcold[j], dn);
-                d[j] = GM_SEL(live, nd, d[j]);
-                pd[j] = pd[j] | (live & ~z & (c1 | c2));
-                if (gm_all(pd[j])) r[j] = 0;
-            }
-        }
-        for (j = 0; j < 2; j++) {
-            if (!run[j]) continue;
-            dio[j] = d[j];
-            ret[j] = ~pd[j];
-        }
-    }
-    /* the Hertz Newton of blocks A and B (contexts c[0], c[1]: the same mesh and constants, their
-       own work arrays), each as gm_hertz_body; act[j], nvl[j]: block j's lanes; a block with no
-       active lane is skipped (outputs zero, as gm_hertz_body gives) */
-    static inline __attribute__((always_inline)) void gm_hertz_body2(const gm_ctx* const* c, const int* nv,
-            const int* const* nvl, const int* const* act, double* const* dout, int* const* stp,
-            int* const* sth, int direct) {
-        long i;
-        int it, b, j, run[2], fused[2] = {0, 0}, hmax = c[0]->hmax, kap0 = c[0]->kap0;
-        const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
-        const gm_v vtol = GM_V4(c[0]->htolW), vq = GM_V4(c[0]->hquadW), vp = GM_V4(c[0]->hpredTW);
-        const gm_i sgn = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL,
-                          0x7fffffffffffffffLL};
-        const gm_i all = {-1, -1, -1, -1}, none = {0, 0, 0, 0};
-        gm_v d[2], dprev[2], diff, esi, fn, f, df, acc[2][4];
-        gm_i hd[2], conv[2], plc[2], live, done, pr[2];
-        double* es[2] = {c[0]->es, c[1]->es};
-        double* lam[2] = {c[0]->lam, c[1]->lam};
-        double* wil[2] = {c[0]->wil, c[1]->wil};
-        const gm_v* pre[2];
-        for (j = 0; j < 2; j++) {
-            const gm_ctx* x = c[j];
-            d[j] = zero;
-            dprev[j] = inf;
-            conv[j] = none;
-            plc[j] = none;
-            hd[j] = (gm_i){act[j][0] ? 0 : -1, act[j][1] ? 0 : -1, act[j][2] ? 0 : -1, act[j][3] ? 0 : -1};
-            run[j] = !gm_all(hd[j]);
-            if (run[j])
-                gm_lin_body(nv[j], nvl[j], kap0, x->kap, x->floor_, x->e, x->lam0, x->lfl, x->ilfl, x->wt, x->F,
-                            x->fl, x->es, x->lam, x->ilam, x->wil, x->vlog, x->vmin, direct, 0, d[j], acc[j]);
-        }
-        for (it = 0; it < hmax && (run[0] || run[1]); it++) {
-            for (j = 0; j < 2; j++) pre[j] = fused[j] ? acc[j] : NULL;
-            gm_pl_body2(nv, es, lam, wil, c[0]->W, d, it > 0, c[0]->plmax, hd, pre, run, pr);
-            for (j = 0; j < 2; j++) {
-                const gm_ctx* x = c[j];
-                if (!run[j]) continue;
-                plc[j] = plc[j] | pr[j];
-                diff = zero;
-                for (i = 0; i < nv[j]; i++) {
-                    esi = GM_LD(x->es + i * GM_L);
-                    fn = GM_AND(esi < d[j], (d[j] - esi) * GM_LD(x->ilam + i * GM_L));
-                    f = GM_LD(x->F + i * GM_L);
-                    if (it > 0) {
-                        df = (gm_v)(((gm_i)(fn - f)) & sgn);
-                        diff = GM_SEL(df > diff, df, diff);
-                    }
-                    GM_ST(x->F + i * GM_L, GM_SEL(hd[j], f, fn));
-                }
-                live = ~hd[j];
-                if (kap0) {
-                    done = all;
-                } else {
-                    done = ((diff <= vtol) & (it > 0 ? all : none))
-                        | ((diff < dprev[j]) & (diff <= vq) & (diff * diff * diff <= vp * dprev[j] * dprev[j])
-                           & (it > 1 ? all : none));
-                }
-                conv[j] = conv[j] | (live & done);
-                hd[j] = hd[j] | (live & done);
-                dprev[j] = GM_SEL(live, diff, dprev[j]);
-                if (gm_all(hd[j])) {
-                    run[j] = 0;
-                    continue;
-                }
-                fused[j] = gm_lin_body(nv[j], nvl[j], kap0, x->kap, x->floor_, x->e, x->lam0, x->lfl, x->ilfl,
-                                       x->wt, x->F, x->fl, x->es, x->lam, x->ilam, x->wil, x->vlog, x->vmin,
-                                       direct, 1, d[j], acc[j]);
-            }
-        }
-        for (j = 0; j < 2; j++) {
-            for (b = 0; b < GM_L; b++) {
-                dout[j][b] = d[j][b];
-                stp[j][b] = act[j][b] && plc[j][b] ? 1 : 0;
-                sth[j][b] = act[j][b] && !conv[j][b] ? 1 : 0;
-            }
-        }
-    }
-    /* one solve of two blocks (2 GM_L lanes; lane b of block j is entry j * GM_L + b of k, act and
-       the outputs): per block the gather and collect of gm_solve_same_body (all its lanes active at
-       one position) or gm_solve_div_body, the Hertz Newtons interleaved (gm_hertz_body2) */
-    static inline __attribute__((always_inline)) void gm_solve2_body(const gm_ctx* cA, const gm_ctx* cB,
-            const int* k, const int* act, int warm, double* dout, int* stp, int* sth, double* pm4,
-            double* ex4, int direct) {
-        const gm_ctx* c[2] = {cA, cB};
-        int nv[2], nvl[2][GM_L], t0[2][GM_L], nsl[2][GM_L], kbl[2][GM_L], same[2], any[2], b, j;
-        const int* nvlp[2] = {nvl[0], nvl[1]};
-        const int* actp[2] = {act, act + GM_L};
-        double* dp[2] = {dout, dout + GM_L};
-        int* sp[2] = {stp, stp + GM_L};
-        int* hp[2] = {sth, sth + GM_L};
-        for (j = 0; j < 2; j++) {
-            const gm_ctx* x = c[j];
-            const int* kj = k + j * GM_L;
-            const int* aj = act + j * GM_L;
-            same[j] = 1;
-            any[j] = 0;
-            for (b = 0; b < GM_L; b++) {
-                same[j] = same[j] && aj[b] && kj[b] == kj[0];
-                any[j] = any[j] || aj[b];
-            }
-            nv[j] = 0;
-            if (!any[j]) continue;
-            if (same[j]) {
-                int t00 = x->voff[kj[0]], t11 = x->voff[kj[0] + 1];
-                int kb = kj[0] * x->J * (x->phased ? x->Su : 1);
-                nv[j] = gm_gather_body(x->phased, t00, t11, kb, x->Su, x->vq, x->vs, x->gap0, x->roll1, x->roll2,
-                                       x->lam0m, x->lflm, x->ilflm, x->swt, x->P, x->kd, x->crown, x->Fw, warm,
-                                       x->Fref, x->e, x->lam0, x->lfl, x->ilfl, x->wt, x->F);
-                if (nv[j] == 0) {
-                    nv[j] = 1;
-                    GM_ST(x->e, GM_V4(INFINITY)); GM_ST(x->lam0, GM_V4(1.0)); GM_ST(x->lfl, GM_V4(1.0));
-                    GM_ST(x->ilfl, GM_V4(0.0)); GM_ST(x->wt, GM_V4(0.0)); GM_ST(x->F, GM_V4(0.0));
-                }
-                for (b = 0; b < GM_L; b++) nvl[j][b] = (t11 - t00) * (x->phased ? 1 : x->Su);
-                continue;
-            }
-            for (b = 0; b < GM_L; b++) {
-                int cnt = aj[b] ? x->voff[kj[b] + 1] - x->voff[kj[b]] : 0;
-                t0[j][b] = aj[b] ? x->voff[kj[b]] : 0;
-                nsl[j][b] = cnt;
-                nvl[j][b] = cnt * (x->phased ? 1 : x->Su);
-                kbl[j][b] = kj[b] * x->J * (x->phased ? x->Su : 1);
-            }
-            if (x->phased) {
-                nv[j] = gm_gather_phased_body(t0[j], nsl[j], kbl[j], x->vq, x->vs, x->gap0, x->roll1, x->roll2,
-                                              x->lam0m, x->lflm, x->ilflm, x->swt, x->P, x->kd, x->crown, x->Fw,
-                                              x->Fref, warm, x->e, x->lam0, x->lfl, x->ilfl, x->wt, x->F);
-            } else {
-                nv[j] = gm_gather_spur_body(t0[j], nsl[j], kbl[j], x->Su, x->vq, x->gap0, x->roll1, x->roll2,
-                                            x->lam0m, x->lflm, x->ilflm, x->swt, x->P, x->kd, x->crown, x->Fw,
-                                            x->Fref, warm, x->e, x->lam0, x->lfl, x->ilfl, x->wt, x->F);
-            }
-        }
-        gm_hertz_body2(c, nv, nvlp, actp, dp, sp, hp, direct);
-        for (j = 0; j < 2; j++) {
-            const gm_ctx* x = c[j];
-            const int* kj = k + j * GM_L;
-            if (!any[j]) continue;
-            if (same[j]) {
-                int t00 = x->voff[kj[0]], t11 = x->voff[kj[0] + 1];
-                int kb = kj[0] * x->J * (x->phased ? x->Su : 1);
-                gm_collect_body(x->phased, t00, t11, kb, x->Su, x->n, x->vq, x->pfac, x->kind, x->wt, x->F, x->Fw,
-                                pm4 + j * GM_L, ex4 + j * GM_L);
-            } else if (x->phased) {
-                gm_collect_phased_body(t0[j], nsl[j], kbl[j], x->n, act + j * GM_L, x->vq, x->pfac, x->kind, x->wt,
-                                       x->F, x->Fw, pm4 + j * GM_L, ex4 + j * GM_L);
-            } else {
-                gm_collect_spur_body(t0[j], nsl[j], kbl[j], x->Su, x->n, act + j * GM_L, x->vq, x->pfac, x->kind,
-                                     x->wt, x->F, x->Fw, pm4 + j * GM_L, ex4 + j * GM_L);
-            }
-        }
-    }
-    #define GM_TWO_ARGS const gm_ctx* cA, const gm_ctx* cB, const int* k, const int* act, int warm, double* dout, \
-            int* stp, int* sth, double* pm4, double* ex4
-    #define GM_TWO_PASS cA, cB, k, act, warm, dout, stp, sth, pm4, ex4
-    static void gm_two_base(GM_TWO_ARGS) { gm_solve2_body(GM_TWO_PASS, 0); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_two_avx2(GM_TWO_ARGS) { gm_solve2_body(GM_TWO_PASS, GM_DIRECT); }
-    GM_T512 static void gm_two_avx512(GM_TWO_ARGS) { gm_solve2_body(GM_TWO_PASS, GM_DIRECT); }
-    #else
-    static void gm_two_avx2(GM_TWO_ARGS) { gm_solve2_body(GM_TWO_PASS, 0); }
-    static void gm_two_avx512(GM_TWO_ARGS) { gm_solve2_body(GM_TWO_PASS, 0); }
-    #endif
-    static inline void gm_solve_two(GM_TWO_ARGS) {
-        if (gm_isa == 2) gm_two_avx512(GM_TWO_PASS);
-        else if (gm_isa) gm_two_avx2(GM_TWO_PASS);
-        else gm_two_base(GM_TWO_PASS);
-    }
     """
     ctypedef struct gm_fe:
         pass
@@ -1012,8 +736,6 @@ cdef extern from *:
                        double* ex4) noexcept nogil
     void gm_solve_div(const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth,
                       double* pm4, double* ex4) noexcept nogil
-    void gm_solve_two(const gm_ctx* cA, const gm_ctx* cB, const int* k, const int* act, int warm, double* dout,
-                      int* stp, int* sth, double* pm4, double* ex4) noexcept nogil
     int gm_isa
     int gm_avx2_avail() nogil
     int gm_avx512_avail() nogil
@@ -1040,9 +762,7 @@ def _lane_log(str rule=None):
 
 cdef enum:
     LANES = 4  # designs per lockstep block (GM_L)
-    PAIR = 2  # blocks per solve, their Hertz Newtons interleaved (gm_solve_two)
-    LW = 8  # lanes per solve (PAIR x LANES): lane b is lane b % LANES of block b // LANES
-    CHUNK = 32  # designs per OpenMP work item: coarse pairs of blocks, then one golden queue (multiple of LW)
+    CHUNK = 32  # designs per OpenMP work item: coarse blocks of LANES, then one golden queue (multiple of LANES)
     GSTATE_NEW = 0  # golden-section lane states: start the next search
     GSTATE_G1 = 1  # waiting for the value at x1
     GSTATE_G2 = 2  # ... at x2
@@ -1061,9 +781,8 @@ cdef struct Gold:
 
 
 cdef struct LaneWork:
-    # one thread's work space for a chunk of CHUNK designs solved LW = PAIR x LANES at a time (n = J x Su
-    # springs per design); every per-lane array holds PAIR blocks one after the other (block j's part
-    # from j x its block size: _lix)
+    # one thread's work space for a chunk of CHUNK designs solved LANES at a time (n = J x Su springs
+    # per design)
     int n
     double* e
     double* lam0
@@ -1076,15 +795,15 @@ cdef struct LaneWork:
     double* lam
     double* ilam
     double* wil
-    double* Fw  # (PAIR, n, LANES) warm-start loads of each lane ([spring][lane])
-    double* crown  # (PAIR, Su, LANES)
+    double* Fw  # (n, LANES) warm-start loads of each lane ([spring][lane])
+    double* crown  # (Su, LANES)
     double* ctmp  # (Su,) one lane's crown
-    double* P  # (PAIR, 12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
+    double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
     int kd[4]  # relief kinds tk1, rk1, tk2, rk2 (one per batch)
     double* ste  # (CHUNK, M) coarse STE of each design of the chunk
     double* kv  # (M,) stiffness samples (one design at a time)
     double* hy  # (4 (M/2 + 1),)
-    Design ds[LW]  # the design in each lane
+    Design ds[LANES]  # the design in each lane
     # the chunk's designs between the coarse scan and the golden phase (a lane takes a design's
     # state when it starts its searches)
     Design cds[CHUNK]
@@ -1103,21 +822,14 @@ cdef struct LaneWork:
     long o_st[CHUNK]
     double* o_sh
     double* o_kh
-    gm_ctx cc  # the coarse and fine meshes' contexts of the solves (_ctx_init), block 0
+    gm_ctx cc  # the coarse and fine meshes' contexts of the solves (_ctx_init)
     gm_ctx cf
-    gm_ctx cc2  # ... block 1
-    gm_ctx cf2
-
-
-cdef inline int _lix(int b, int i, int rows) noexcept nogil:
-    """Index of row i of lane b (0 .. LW - 1) in a per-lane array of PAIR blocks of rows x LANES."""
-    return ((b // LANES) * rows + i) * LANES + b % LANES
 
 
 cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     cdef LaneWork w
     cdef int n = J * Su, i
-    cdef size_t nl = (<size_t>n) * LW
+    cdef size_t nl = (<size_t>n) * LANES
     w.n = n
     w.e = gm_amalloc(nl)
     w.lam0 = gm_amalloc(nl)
@@ -1131,9 +843,9 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.ilam = gm_amalloc(nl)
     w.wil = gm_amalloc(nl)
     w.Fw = gm_amalloc(nl)
-    w.crown = gm_amalloc((<size_t>Su) * LW)
+    w.crown = gm_amalloc((<size_t>Su) * LANES)
     w.ctmp = gm_amalloc(Su)
-    w.P = gm_amalloc(12 * LW)
+    w.P = gm_amalloc(12 * LANES)
     w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * CHUNK)
     w.kv = gm_amalloc(M if M > 0 else 1)
     w.hy = gm_amalloc(4 * (M // 2 + 1))
@@ -1146,7 +858,7 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
         gm_afree(w.Fw)
         w.Fw = NULL
     if w.fl != NULL:
-        for i in range(n * LW):
+        for i in range(n * LANES):
             w.fl[i] = 0.0
     return w
 
@@ -1166,9 +878,8 @@ cdef void _lfree(LaneWork* w) noexcept nogil:
     gm_afree(w.ctmp); gm_afree(w.P); gm_afree(w.cFw); gm_afree(w.cP); gm_afree(w.ccrown)
 
 
-cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W, int blk) noexcept nogil:
-    """The solve context of mesh m on block blk's part of w's work arrays (gm_solve_two)."""
-    cdef size_t o = (<size_t>blk) * w.n * LANES
+cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept nogil:
+    """The solve context of mesh m on w's work arrays (gm_solve_same, gm_solve_div)."""
     c.phased = m.phased
     c.J = m.J
     c.Su = m.Su
@@ -1190,21 +901,21 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W, int blk) no
     c.swt = m.swt
     c.pfac = m.pfac
     c.kind = m.kind
-    c.P = w.P + blk * 12 * LANES
+    c.P = w.P
     c.kd = w.kd
-    c.crown = w.crown + blk * m.Su * LANES
-    c.Fw = w.Fw + o
-    c.e = w.e + o
-    c.lam0 = w.lam0 + o
-    c.lfl = w.lfl + o
-    c.ilfl = w.ilfl + o
-    c.wt = w.wt + o
-    c.F = w.F + o
-    c.fl = w.fl + o
-    c.es = w.es + o
-    c.lam = w.lam + o
-    c.ilam = w.ilam + o
-    c.wil = w.wil + o
+    c.crown = w.crown
+    c.Fw = w.Fw
+    c.e = w.e
+    c.lam0 = w.lam0
+    c.lfl = w.lfl
+    c.ilfl = w.ilfl
+    c.wt = w.wt
+    c.F = w.F
+    c.fl = w.fl
+    c.es = w.es
+    c.lam = w.lam
+    c.ilam = w.ilam
+    c.wil = w.wil
     c.kap = m.kappa
     c.W = W
     c.floor_ = FLOOR * W / m.S
@@ -1214,25 +925,30 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W, int blk) no
     c.hpredTW = HERTZ_PRED * HERTZ_TOL * W
 
 
-cdef void _lsolve(const Mesh* m, const gm_ctx* c0, const gm_ctx* c1, const int* k, const int* act, double W,
-                  bint warm, double* ste, double* pmax, double* ext, long* status) noexcept nogil:
-    """Equilibrium of the LW designs of two blocks, lane b at position k[b] when act[b] (the
-    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the contexts c0,
-    c1 (blocks 0 and 1) of mesh m. Lanes not active keep their warm-start loads and outputs.
-    gm_solve_two: per block the gather and collect for all its lanes at one position (the coarse
-    scan: gm_gather_body, gm_collect_body) or at their own (golden phase: gm_gather_spur /
-    gm_collect_spur, gm_gather_phased / gm_collect_phased for helical meshes), the two blocks'
-    Hertz Newtons interleaved (gm_hertz_body2). All vectorised, with the scalar solver's
-    operations per lane."""
-    cdef int b
-    cdef int stp[LW]
-    cdef int sth[LW]
-    cdef double dl[LW]
-    cdef double pm4[LW]
-    cdef double ex4[LW]
+cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, double W, bint warm,
+                  double* ste, double* pmax, double* ext, long* status) noexcept nogil:
+    """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
+    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the context c of
+    mesh m. Lanes not active keep their warm-start loads and outputs. All lanes active at one
+    position (the coarse scan): gm_solve_same (gm_gather_same, gm_hertz, gm_collect_same inlined);
+    lanes at their own positions (golden phase): gm_solve_div (gm_gather_spur / gm_collect_spur,
+    gm_gather_phased / gm_collect_phased for helical meshes). All vectorised, with the scalar
+    solver's operations per lane."""
+    cdef int L = LANES, b
+    cdef int stp[LANES]
+    cdef int sth[LANES]
+    cdef double dl[LANES]
+    cdef double pm4[LANES]
+    cdef double ex4[LANES]
     cdef long st
-    gm_solve_two(c0, c1, k, act, warm, dl, stp, sth, pm4, ex4)
-    for b in range(LW):
+    cdef bint same = True
+    for b in range(L):
+        same = same and act[b] and k[b] == k[0]
+    if same:
+        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4)
+    else:
+        gm_solve_div(c, k, act, warm, dl, stp, sth, pm4, ex4)
+    for b in range(L):
         if not act[b]:
             continue
         st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
@@ -1333,63 +1049,60 @@ cdef void _gapply(Gold* g, double val) noexcept nogil:
     g.state = GSTATE_NEW
 
 
-cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, int c0, int nl) noexcept nogil:
-    """The coarse part of the per-design driver (_design_batch) for the first nl (LANES or LW)
-    designs w.ds of a pair of blocks, in lockstep (every lane at the same position): the scan and
-    the statistics of chunk designs c0 .. c0 + nl - 1 (outputs w.o_*[c0 + b], coarse STE in
-    w.ste[(c0 + b) * M:]); in converged mode also each design's searches (w.g[c0 + b]) and its
-    lane state (design, relief parameters, crown, warm-start loads) saved for the golden phase
-    (_lanes_golden). nl = LANES: block 1 is not solved."""
-    cdef int M = cm.M, n = w.n, Su = cm.Su
+cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, int c0) noexcept nogil:
+    """The coarse part of the per-design driver (_design_batch) for the LANES designs w.ds of a
+    block, in lockstep (every lane at the same position): the scan and the statistics of chunk
+    designs c0 .. c0 + LANES - 1 (outputs w.o_*[c0 + b], coarse STE in w.ste[(c0 + b) * M:]); in
+    converged mode also each design's searches (w.g[c0 + b]) and its lane state (design, relief
+    parameters, crown, warm-start loads) saved for the golden phase (_lanes_golden)."""
+    cdef int M = cm.M, L = LANES, n = w.n
     cdef int k, b, i, c
-    cdef int kk[LW]
-    cdef int act[LW]
-    cdef double s_[LW]
-    cdef double p_[LW]
-    cdef double e_[LW]
-    cdef long t_[LW]
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
     cdef double hi, lo, acc, kv, y
     cdef double* ste
     cdef Gold* gl
-    for b in range(LW):
-        act[b] = 1 if b < nl else 0
-        kk[b] = 0
-    for b in range(nl):
+    for b in range(L):
         c = c0 + b
         _crown_to(cm, &w.ds[b], w.ctmp)
-        for i in range(Su):
-            w.crown[_lix(b, i, Su)] = w.ctmp[i]
-        w.P[_lix(b, 0, 12)] = w.ds[b].ts1
-        w.P[_lix(b, 1, 12)] = w.ds[b].ta1
-        w.P[_lix(b, 2, 12)] = w.ds[b].itl1
-        w.P[_lix(b, 3, 12)] = w.ds[b].rs1
-        w.P[_lix(b, 4, 12)] = w.ds[b].rm1
-        w.P[_lix(b, 5, 12)] = w.ds[b].irl1
-        w.P[_lix(b, 6, 12)] = w.ds[b].ts2
-        w.P[_lix(b, 7, 12)] = w.ds[b].ta2
-        w.P[_lix(b, 8, 12)] = w.ds[b].itl2
-        w.P[_lix(b, 9, 12)] = w.ds[b].rs2
-        w.P[_lix(b, 10, 12)] = w.ds[b].rm2
-        w.P[_lix(b, 11, 12)] = w.ds[b].irl2
+        for i in range(cm.Su):
+            w.crown[i * L + b] = w.ctmp[i]
+        w.P[b] = w.ds[b].ts1
+        w.P[4 + b] = w.ds[b].ta1
+        w.P[8 + b] = w.ds[b].itl1
+        w.P[12 + b] = w.ds[b].rs1
+        w.P[16 + b] = w.ds[b].rm1
+        w.P[20 + b] = w.ds[b].irl1
+        w.P[24 + b] = w.ds[b].ts2
+        w.P[28 + b] = w.ds[b].ta2
+        w.P[32 + b] = w.ds[b].itl2
+        w.P[36 + b] = w.ds[b].rs2
+        w.P[40 + b] = w.ds[b].rm2
+        w.P[44 + b] = w.ds[b].irl2
         w.o_pmax[c] = 0.0
         w.o_ext[c] = 0.0
         w.o_st[c] = 0
+        act[b] = 1
     w.kd[0] = w.ds[0].tk1
     w.kd[1] = w.ds[0].rk1
     w.kd[2] = w.ds[0].tk2
     w.kd[3] = w.ds[0].rk2
     for k in range(M):
-        for b in range(nl):
+        for b in range(L):
             kk[b] = k
-        _lsolve(cm, &w.cc, &w.cc2, kk, act, W, k > 0, s_, p_, e_, t_)
-        for b in range(nl):
+        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_)
+        for b in range(L):
             c = c0 + b
             w.ste[c * M + k] = s_[b]
             if p_[b] > w.o_pmax[c]:
                 w.o_pmax[c] = p_[b]
             w.o_ext[c] = w.o_ext[c] + e_[b]
             w.o_st[c] = w.o_st[c] | t_[b]
-    for b in range(nl):
+    for b in range(L):
         c = c0 + b
         ste = w.ste + c * M
         hi = ste[0]
@@ -1419,18 +1132,18 @@ cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, i
             gl.lo = lo
             w.cds[c] = w.ds[b]
             for i in range(12):
-                w.cP[c * 12 + i] = w.P[_lix(b, i, 12)]
-            for i in range(Su):
-                w.ccrown[c * Su + i] = w.crown[_lix(b, i, Su)]
+                w.cP[c * 12 + i] = w.P[i * L + b]
+            for i in range(cm.Su):
+                w.ccrown[c * cm.Su + i] = w.crown[i * L + b]
             for i in range(n):
-                w.cFw[c * n + i] = w.Fw[_lix(b, i, n)]
+                w.cFw[c * n + i] = w.Fw[i * L + b]
 
 
 cdef inline void _lane_take(const Mesh* fm, LaneWork* w, int b, int* nxt, int nd, int stride, int* dl, int* kk,
                             int* act) noexcept nogil:
     """Lane b takes the next design of the chunk's queue that has a fine position to solve (its
     saved state loaded into the lane); no design left: the lane goes idle."""
-    cdef int n = w.n, Su = fm.Su, d, k, i
+    cdef int L = LANES, n = w.n, Su = fm.Su, d, k, i
     while nxt[0] < nd:
         d = nxt[0]
         nxt[0] = d + 1
@@ -1439,11 +1152,11 @@ cdef inline void _lane_take(const Mesh* fm, LaneWork* w, int b, int* nxt, int nd
             continue
         w.ds[b] = w.cds[d]
         for i in range(12):
-            w.P[_lix(b, i, 12)] = w.cP[d * 12 + i]
+            w.P[i * L + b] = w.cP[d * 12 + i]
         for i in range(Su):
-            w.crown[_lix(b, i, Su)] = w.ccrown[d * Su + i]
+            w.crown[i * L + b] = w.ccrown[d * Su + i]
         for i in range(n):
-            w.Fw[_lix(b, i, n)] = w.cFw[d * n + i]
+            w.Fw[i * L + b] = w.cFw[d * n + i]
         dl[b] = d
         kk[b] = k
         act[b] = 1
@@ -1454,20 +1167,20 @@ cdef inline void _lane_take(const Mesh* fm, LaneWork* w, int b, int* nxt, int nd
 
 
 cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int stride) noexcept nogil:
-    """The golden-section refinement (converged mode) of the chunk's designs 0 .. nd - 1, LW
-    (two blocks) at a time: each lane runs one design's searches (its own sequence of fine positions, cache and
+    """The golden-section refinement (converged mode) of the chunk's designs 0 .. nd - 1, LANES
+    at a time: each lane runs one design's searches (its own sequence of fine positions, cache and
     warm-start loads, as the scalar _golden); a lane whose design is done takes the next design of
     the chunk, so a block runs with idle lanes only at the chunk's end. A design's solves, their
     order and its warm starts are those of the scalar driver, so its result does not depend on the
     chunk's other designs."""
-    cdef int L = LW, b, d, nxt = 0
-    cdef int kk[LW]
-    cdef int act[LW]
-    cdef int dl[LW]
-    cdef double s_[LW]
-    cdef double p_[LW]
-    cdef double e_[LW]
-    cdef long t_[LW]
+    cdef int L = LANES, b, d, nxt = 0
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef int dl[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
     cdef double g
     cdef bint any_ = False
     cdef Gold* gl
@@ -1475,7 +1188,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
         _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
         any_ = any_ or act[b]
     while any_:
-        _lsolve(fm, &w.cf, &w.cf2, kk, act, W, True, s_, p_, e_, t_)
+        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_)
         any_ = False
         for b in range(L):
             if not act[b]:
@@ -1547,7 +1260,7 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
     LANES) hold copies of its first design and are discarded: a design's result does not depend on
     the other designs, so neither on the chunk composition nor on the thread count."""
     cdef Py_ssize_t n = rows.shape[0], nch = (n + CHUNK - 1) // CHUNK, ch, r, r0
-    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i, d, nd, bi, nb, stride = fm.M // cm.M
+    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i, d, nd, bi, stride = fm.M // cm.M
     cdef LaneWork w
     cdef bint ok
     cdef double nan = np.nan
@@ -1559,10 +1272,8 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
         w = _lalloc(cm.J, cm.Su, M, nh, fail)
         ok = _lalloc_ok(&w)
         if ok:
-            _ctx_init(&w.cc, cm, &w, W, 0)
-            _ctx_init(&w.cf, fm, &w, W, 0)
-            _ctx_init(&w.cc2, cm, &w, W, 1)
-            _ctx_init(&w.cf2, fm, &w, W, 1)
+            _ctx_init(&w.cc, cm, &w, W)
+            _ctx_init(&w.cf, fm, &w, W)
         for ch in prange(nch, schedule="dynamic", chunksize=1):  # a descheduled thread does not stall the rest
             r0 = ch * CHUNK
             nd = CHUNK if r0 + CHUNK <= n else n - r0
@@ -1583,13 +1294,12 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                         sh[r, k] = nan
                         kh[r, k] = nan
                 continue
-            for bi in range((nd + LW - 1) // LW):
-                nb = LW if bi * LW + LANES < nd else LANES  # block 1 beyond the chunk: not solved
-                for b in range(nb):
-                    d = bi * LW + b
-                    r = r0 + d if d < nd else r0 + bi * LW
+            for bi in range((nd + LANES - 1) // LANES):
+                for b in range(LANES):
+                    d = bi * LANES + b
+                    r = r0 + d if d < nd else r0 + bi * LANES
                     _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
-                _lanes_coarse(cm, &w, W, converged, bi * LW, nb)
+                _lanes_coarse(cm, &w, W, converged, bi * LANES)
             if converged:
                 _lanes_golden(fm, &w, W, nd, stride)
             for d in range(nd):
