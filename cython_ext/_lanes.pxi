@@ -774,6 +774,8 @@ cdef struct Gold:
     # one lane's golden-section state (scalar: the locals of _golden and the loop of _design_batch)
     int state, srch, idx, nc
     int kx[2 * NTOP]  # the searches: NTOP maxima then NTOP minima (coarse indices, -1 absent)
+    double kv[2 * NTOP]  # their coarse values
+    double dstep  # _coarse_step of the design's coarse STE (_dominated)
     int cidx[GCACHE]
     double cval[GCACHE]
     double a, b, x, x1, x2, g1, g2, best, na, nb, nx1, nx2, sign, hi, lo
@@ -972,10 +974,10 @@ cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
                 g.state = GSTATE_DONE
                 return -1
             ks = g.kx[g.srch]
-            if ks < 0:
+            g.sign = 1.0 if g.srch < NTOP else -1.0
+            if ks < 0 or _dominated(g.kv[g.srch], g.hi if g.srch < NTOP else g.lo, g.sign, g.dstep):
                 g.srch = g.srch + 1
                 continue
-            g.sign = 1.0 if g.srch < NTOP else -1.0
             g.a = (ks - 1.0) * stride
             g.b = (ks + 1.0) * stride
             g.x1 = g.b - GOLD * (g.b - g.a)
@@ -1126,6 +1128,9 @@ cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, i
             gl = &w.g[c]
             _topk(ste, M, 1.0, gl.kx)
             _topk(ste, M, -1.0, &gl.kx[NTOP])
+            for i in range(2 * NTOP):
+                gl.kv[i] = ste[gl.kx[i]] if gl.kx[i] >= 0 else 0.0
+            gl.dstep = _coarse_step(ste, M)
             gl.state = GSTATE_NEW
             gl.srch = 0
             gl.hi = hi

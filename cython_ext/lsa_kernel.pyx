@@ -175,6 +175,13 @@ SOLVERS = ("springs", "coupled")
 
 # Converged mode refines the NTOP best coarse local maxima (and minima): a narrow kink whose
 # coarse samples sit below two other local extrema is still found (gearmod/contact.py docstring).
+# A search (beyond the first of its kind) is skipped when its coarse extremum trails the best value
+# so far by more than DOMINANCE x the largest change between adjacent coarse samples (_dominated):
+# an assumption, measured (studies/benchmarks/bench_golden_skip.py, 2026-12-16): no search gained more
+# than 0.54 x that change over its coarse extremum on 1000 random designs per built-in case (10 slices),
+# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches, and the converged PPTE stays within
+# 0.001 µm of the 4096-position brute force (100 designs per case, 4 slices), as with every search run.
+cdef double DOMINANCE = 1.5
 cdef enum:
     NTOP = 3
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
@@ -1129,6 +1136,23 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
     return sign * best
 
 
+cdef inline double _coarse_step(const double* ste, int M) noexcept nogil:
+    """The largest change |y[k+1] - y[k]| between cyclically adjacent coarse samples [m]."""
+    cdef int k
+    cdef double dmax = 0.0, dy
+    for k in range(M):
+        dy = fabs(ste[(k + 1) % M] - ste[k])
+        if dy > dmax:
+            dmax = dy
+    return dmax
+
+
+cdef inline bint _dominated(double c, double best, double sign, double dstep) noexcept nogil:
+    """Whether a search around a coarse extremum of value c [m] cannot beat ``best`` [m] (sign +1
+    maxima, -1 minima; dstep: _coarse_step): sign c < sign best - DOMINANCE dstep (twin: the same)."""
+    return sign * c < sign * best - DOMINANCE * dstep
+
+
 cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int nh, bint converged,
                         bint harmonics, const double* ctab, const double* stab, double* ste,
                         double* ppte, double* smax, double* smin, double* smean, double* kmean,
@@ -1136,7 +1160,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
     (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
     cdef int M = cm.M, k, i, stride = fm.M // cm.M, hp
-    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
+    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_, dstep, sg
     cdef long t_
     _crown(cm, &w.ds, w)
     pmax[0] = 0.0
@@ -1166,11 +1190,13 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     kmean[0] = kv / M
     ext[0] = ext[0] / M
     if converged:
+        dstep = _coarse_step(ste, M)
         for i in range(2):
-            _topk(ste, M, 1.0 if i == 0 else -1.0, w.kx)
+            sg = 1.0 if i == 0 else -1.0
+            _topk(ste, M, sg, w.kx)
             for k in range(NTOP):
-                if w.kx[k] >= 0:
-                    v = _golden(fm, w.kx[k], stride, 1.0 if i == 0 else -1.0, W, w, pmax, status)
+                if w.kx[k] >= 0 and not _dominated(ste[w.kx[k]], hi if i == 0 else lo, sg, dstep):
+                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status)
                     if i == 0 and v > hi:
                         hi = v
                     if i == 1 and v < lo:

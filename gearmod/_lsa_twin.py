@@ -683,6 +683,15 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
 
 
 NTOP = 3  # coarse local extrema refined in converged mode (kernel: NTOP)
+DOMINANCE = 1.5  # kernel: DOMINANCE (a search whose coarse extremum trails the best so far by more
+# than DOMINANCE x the largest adjacent coarse change is skipped; an assumption, measured by
+# studies/benchmarks/bench_golden_skip.py)
+
+
+def _dominated(c, best, sign, dstep):
+    """Whether a search around coarse extrema of values c [m] cannot beat ``best`` [m] (sign +1
+    maxima, -1 minima; dstep: the largest adjacent coarse change [m]); kernel: _dominated."""
+    return sign * c < sign * best - DOMINANCE * dstep
 
 
 def _topk(y):
@@ -749,10 +758,15 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver
     lo = ste.min(axis=1)
     if converged:
         stride = fine.n_positions // M
+        dstep = np.abs(np.roll(ste, -1, axis=1) - ste).max(axis=1)  # kernel: _coarse_step
+        rr = np.arange(n)
         for sign in (1.0, -1.0):
             tops = _topk(sign * ste)
             for t in range(NTOP):
                 has = tops[:, t] >= 0
+                c = ste[rr, np.maximum(tops[:, t], 0)]
+                best = hi if sign > 0 else lo
+                has &= ~_dominated(c, best, sign, dstep)
                 if not has.any():
                     continue
                 v, p_, s_, Fn = _golden(fine, rows, kinds, kargs, W, np.where(has, tops[:, t], 0), stride, sign, Fw,

@@ -231,7 +231,8 @@ REF_SETTINGS = {  # tag: (settings, designs); recorded with the two former kerne
 @pytest.mark.parametrize("tag", list(REF_SETTINGS))
 def test_results_unchanged_from_the_former_kernels(case, tag):
     """BatchResult fields of seeded designs and analyze() of the baseline, as the former kernels
-    (lsa_kernel + lsa_coupled before their unification) gave them. Tolerance 1e-12 relative: the
+    (lsa_kernel + lsa_coupled before their unification) gave them (converged peak pressure: see
+    below). Tolerance 1e-12 relative: the
     springs solver is bit-identical; the coupled one now reuses golden-section values and stops
     its Hertz Newton predictively (loads within ~1e-16 W of the fixed point), measured 3.5e-14."""
     ref = np.load(REF)
@@ -249,6 +250,14 @@ def test_results_unchanged_from_the_former_kernels(case, tag):
         want = ref[f"{case}/{tag}/{key.removeprefix('batch/')}"]
         if key.endswith("status"):
             np.testing.assert_array_equal(x, want, err_msg=key)
+            continue
+        if key == "batch/max_pressure_Pa" and st.samples is None:
+            # converged mode skips dominated golden-section searches since kern7 (kernel DOMINANCE):
+            # their fine positions no longer enter the peak pressure, which can only fall. Measured
+            # here 9.2e-5 relative (kahraman1997, one design); the 1e-3 floor is an allowance, not a
+            # derived bound.
+            rel = (np.asarray(x) - want) / want
+            assert rel.max() <= 1e-12 and rel.min() >= -1e-3, f"{key}: relative change {rel.min():.2e}"
             continue
         scale = np.abs(want).max() if "harmonics" in key else np.maximum(np.abs(want), 1e-300)
         err = float(np.max(np.abs(np.asarray(x) - want) / scale)) if want.size else 0.0
@@ -327,3 +336,43 @@ def test_lead_modifications_kernel_equals_twin_and_mirrors(case):
     b.pinion.helix_slope_m = rng.uniform(-10e-6, 10e-6, 80)
     b.gear.end_II_mag_m = rng.uniform(0, 15e-6, 80)
     assert_same(m.evaluate_rows(b), m.evaluate_rows(b, backend="numpy"))
+
+
+def test_dominated_searches_are_skipped_without_changing_the_ppte():
+    # converged mode skips a golden-section search whose coarse extremum trails the best value so
+    # far by more than DOMINANCE x the largest adjacent coarse change (kernel and twin alike; the
+    # kernel = twin parity above runs with it). Here: the skip removes searches, and the PPTE equals
+    # the one with every search run (studies/benchmarks/bench_golden_skip.py measured no search
+    # gaining more than 0.54 x that change, so a skipped search cannot set the extremum; the
+    # tolerance 1e-9 relative is the twin's parity tolerance: warm starts differ after a skip).
+    from gearmod import _lsa_twin as twin
+
+    m = ContactModel("tractor28x43", ContactSettings(slices=4))
+    rows, kinds = random_rows(m, 40, seed=31)
+    inp = m.kernel_inputs()
+    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
+    dominated, keep, skipped = twin._dominated, twin.DOMINANCE, []
+
+    def counted(*a):
+        out = dominated(*a)
+        skipped.append(int(np.count_nonzero(out)))
+        return out
+
+    try:
+        twin._dominated = counted
+        skip = twin.evaluate_batch(*args)
+        n_skip = sum(skipped)
+        twin.DOMINANCE = np.inf
+        every = twin.evaluate_batch(*args)
+        n_every = sum(skipped) - n_skip
+    finally:
+        twin._dominated, twin.DOMINANCE = dominated, keep
+    assert n_skip > 0 and n_every == 0
+    assert np.all(skip["max_pressure_Pa"] <= every["max_pressure_Pa"] * (1 + 1e-12))
+    np.testing.assert_allclose(skip["ppte_m"], every["ppte_m"], rtol=1e-9, atol=0)
+    # the kernel skips the same searches: its result equals the twin's with the skip
+    from gearmod._ext import lsa_kernel as kernel
+
+    got = kernel.evaluate_batch(*args, harmonics=False)
+    np.testing.assert_allclose(got["max_pressure_Pa"], skip["max_pressure_Pa"], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(got["ppte_m"], skip["ppte_m"], rtol=1e-9, atol=0)
