@@ -12,7 +12,8 @@ Structure
 - ONE driver per design (``_design_batch``): coarse scan of the M positions (warm-started
   from the previous position), statistics (mean STE and stiffness, extrema), in converged
   mode golden-section refinement around the NTOP best coarse local maxima and minima on the
-  fine grid (with its evaluation cache), harmonics of STE and stiffness (on request,
+  fine grid (with its evaluation cache; a search that cannot beat the best so far by the
+  DOMINANCE margin is skipped, ``_dominated``), harmonics of STE and stiffness (on request,
   default on), the coarse STE samples (on request).
 - TWO per-position solvers behind one BLOCK interface (``_solve_block``: B designs, design
   b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
@@ -65,7 +66,8 @@ Speed (studies/benchmarks/bench_kernel.py):
   floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
   context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
   the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
-  meshes;
+  meshes; dominated golden-section searches skipped (DOMINANCE; about a third of them). Two
+  blocks interleaved per loop body (two Newton chains to overlap) were tried and were neutral;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
 - the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a

@@ -55,7 +55,13 @@ the two best coarse extrema were refined: its global STE minimum is a narrow kin
 coarse neighbours lie above two other coarse local minima. Refining the best three removes
 it: on 100 other random designs per case (4 slices) the converged PPTE is within 0.002 µm
 of the 4096-position brute force (max 2e-14 µm tractor28x43, 0.0019 µm kahraman1997), at
-~10 % more cost.
+~10 % more cost. A search beyond the first of its kind is skipped when its coarse extremum
+trails the best value so far by more than 1.5 × the largest change between adjacent coarse
+samples (an assumption: no search gained more than 0.54 × that change on 1000 random designs
+per case, 10 slices); re-measured with it (2026-12-16, studies/benchmarks/bench_golden_skip.py,
+100 random designs per case, 4 slices, seed 77): within 0.001 µm of the brute force (max
+2e-14 µm tractor28x43, 0.0010 µm kahraman1997, the same as with every search run), a third
+of the searches skipped.
 """
 
 from __future__ import annotations

@@ -254,8 +254,8 @@ def test_results_unchanged_from_the_former_kernels(case, tag):
         if key == "batch/max_pressure_Pa" and st.samples is None:
             # converged mode skips dominated golden-section searches since kern7 (kernel DOMINANCE):
             # their fine positions no longer enter the peak pressure, which can only fall. Measured
-            # here 9.2e-5 relative (kahraman1997, one design); the 1e-3 floor is an allowance, not a
-            # derived bound.
+            # here 9.2e-5 relative (kahraman1997, one design; up to 2.3 % on 1000 random designs,
+            # docs/theory.md); the 1e-3 floor is an allowance for these designs, not a derived bound.
             rel = (np.asarray(x) - want) / want
             assert rel.max() <= 1e-12 and rel.min() >= -1e-3, f"{key}: relative change {rel.min():.2e}"
             continue
