@@ -13,24 +13,43 @@
 # composition or the thread count.
 #
 # The arithmetic is written with GCC vector extensions (4 doubles): in the baseline build they are
-# two SSE2 operations each; ``gm_hertz_avx2`` is the same code compiled for AVX2 (target attribute,
-# no FMA: no contraction, IEEE results equal to the baseline's), chosen at run time where the CPU
-# has AVX2 (``gm_isa``; GEARMOD_KERNEL_ISA=baseline|avx2 overrides it, _kernel_isa() for tests).
+# two SSE2 operations each; the ``*_avx2`` and ``*_avx512`` functions are the same code compiled for
+# AVX2 and AVX-512 (target attributes, no FMA: no contraction, IEEE results equal to the
+# baseline's), chosen at run time (``gm_isa``: the widest the CPU has;
+# GEARMOD_KERNEL_ISA=baseline|avx2|avx512 overrides it, _kernel_isa() for tests).
 #
 # Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
 # vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
 # fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
 # solver's.
 #
-# Converged mode: each lane runs its own golden-section state machine (the scalar _golden's sequence
-# of fine indices and cache rule); lanes at different fine positions are gathered into one block
-# padded to the block's largest spring count with inert springs (separation +inf, weight 0, inverse
-# compliance 0, load 0: never active, contributing +0.0 to every sum).
+# Converged mode: each lane runs one design's golden-section state machine (the scalar _golden's
+# sequence of fine indices and cache rule); lanes at different fine positions are gathered into one
+# block padded to the block's largest spring count with inert springs (separation +inf, weight 0,
+# inverse compliance 0, load 0: never active, contributing +0.0 to every sum). The golden phase of
+# a chunk of CHUNK designs is one queue: a lane whose design is done takes the next design's state
+# saved after its coarse scan (design, relief parameters, crown, warm-start loads), so lanes idle
+# only at the chunk's end.
+#
+# Instruction sets: the same C bodies are compiled three times (baseline SSE2, AVX2 and AVX-512
+# F/VL/DQ clones, target attributes, no FMA contraction) and chosen at run time (gm_isa). A block
+# solve is one call (gm_solve_same: all lanes at one position; gm_solve_div: lanes at their own
+# positions) on a per-thread context of the mesh and work arrays (gm_ctx). 8 lanes in 512-bit GCC
+# vectors were tried (2026-12-16) and were 2-4x slower: GCC scalarised the comparisons of the wide
+# generic vectors.
 
 cdef extern from *:
     """
     #include <math.h>
     #include <stdlib.h>
+    #include <fenv.h>
+    /* the caller's floating-point exception flags, saved and restored around a lockstep batch: the
+       masked-out work of inert rows and idle lanes (e.g. (d - inf) * 0) raises IEEE "invalid", which
+       would otherwise stay set and surface as a spurious RuntimeWarning in the caller's next NumPy
+       call (the kernel reports non-finite results through its status bits instead) */
+    typedef struct { fexcept_t f; } gm_fe;
+    static void gm_fe_save(gm_fe* s) { fegetexceptflag(&s->f, FE_ALL_EXCEPT); }
+    static void gm_fe_restore(const gm_fe* s) { fesetexceptflag(&s->f, FE_ALL_EXCEPT); }
     #define GM_L 4
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
@@ -39,7 +58,10 @@ cdef extern from *:
     #define GM_V4(x) ((gm_v){(x), (x), (x), (x)})
     #define GM_SEL(m, a, b) ((gm_v)((((gm_i)(a)) & (m)) | (((gm_i)(b)) & ~(m))))
     #define GM_AND(m, a) ((gm_v)(((gm_i)(a)) & (m)))
-    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2 */
+    static int gm_isa = 0;  /* 0 baseline (SSE2), 1 AVX2, 2 AVX-512 (F, VL, DQ; still 4 lanes in ymm) */
+    /* the AVX-512 clones: the same source, 32 vector registers and mask registers; no contraction
+       (FMA comes with AVX-512F: fp-contract off keeps every product and sum rounded as written) */
+    #define GM_T512 __attribute__((target("avx2,avx512f,avx512vl,avx512dq"), optimize("fp-contract=off")))
     #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
     #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
     #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
@@ -50,6 +72,15 @@ cdef extern from *:
     static int gm_avx2_avail(void) {
     #if defined(__x86_64__) && defined(__GNUC__)
         __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
+    #else
+        return 0;
+    #endif
+    }
+    static int gm_avx512_avail(void) {
+    #if defined(__x86_64__) && defined(__GNUC__)
+        __builtin_cpu_init();
+        return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f")
+            && __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") ? 1 : 0;
     #else
         return 0;
     #endif
@@ -121,10 +152,15 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L);
                 m = f <= vfl;
                 f0 = GM_SEL(m, vfl, f);
-                lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
-                it = one / lt;
-                il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
-                GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                if (gm_all(m)) {  /* no lane loaded above the floor (separated, inert): no log, no division */
+                    il = GM_LD(ilfl + i * GM_L);
+                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L));
+                } else {
+                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
+                    it = one / lt;
+                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
+                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
+                }
                 ei = GM_LD(e + i * GM_L) + vk * f0;
                 wi = GM_LD(wt + i * GM_L) * il;
                 GM_ST(es + i * GM_L, ei);
@@ -394,6 +430,89 @@ cdef extern from *:
         }
         return nt * Su;
     }
+    /* the springs of four lanes at their own positions of a phased (helical) mesh (golden-section
+       refinement; scalar: _setup_phased's gather): lane b's nsl[b] window entries from t0[b]
+       (nsl[b] = 0: lane not active), one row each, inert rows after a lane's last entry (as
+       gm_gather_spur_body). Returns the row count. */
+    static inline __attribute__((always_inline)) int gm_gather_phased_body(const int* t0, const int* nsl,
+            const int* kb, const int* vq, const int* vs, const double* gap0, const double* roll1,
+            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
+            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
+            double* F) {
+        int t, b, q, s, i, nt = 0;
+        const gm_v inf = GM_V4(INFINITY), one = GM_V4(1.0), fr = GM_V4(Fref), zero = GM_V4(0.0);
+        gm_v g0 = zero, r1 = zero, r2 = zero, l0 = zero, lf = zero, il = zero, cr = zero, wv = zero;
+        gm_v fw = zero, base;
+        gm_i in = {0, 0, 0, 0};
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        if (nt == 0) {  /* no lane active: one inert row */
+            GM_ST(e, inf); GM_ST(lam0, one); GM_ST(lfl, one); GM_ST(ilfl, zero);
+            GM_ST(wt, zero); GM_ST(F, zero);
+            return 1;
+        }
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                int u = live ? t0[b] + t : 0;
+                q = vq[u];
+                s = live ? vs[u] : 0;
+                in[b] = live ? -1 : 0;
+                g0[b] = gap0[q];
+                r1[b] = roll1[q];
+                r2[b] = roll2[q];
+                l0[b] = lam0m[q];
+                lf[b] = lflm[q];
+                il[b] = ilflm[q];
+                cr[b] = crown[s * GM_L + b];
+                wv[b] = swt[s];
+                fw[b] = live && warm ? Fw[(q - kb[b]) * GM_L + b] : 0.0;
+            }
+            base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
+            i = t * GM_L;
+            GM_ST(e + i, GM_SEL(in, base + cr, inf));
+            GM_ST(lam0 + i, GM_SEL(in, l0, one));
+            GM_ST(lfl + i, GM_SEL(in, lf, one));
+            GM_ST(ilfl + i, GM_AND(in, il));
+            GM_ST(wt + i, GM_AND(in, wv));
+            GM_ST(F + i, warm ? fw : GM_AND(in, fr));
+        }
+        return nt;
+    }
+    /* loads -> warm-start loads, peak pressure, extended load of four lanes at their own positions
+       of a phased mesh (scalar: _collect_phased per lane); an inactive lane's warm-start loads are
+       kept */
+    static inline __attribute__((always_inline)) void gm_collect_phased_body(const int* t0, const int* nsl,
+            const int* kb, int n, const int* act, const int* vq, const double* pfac, const long* kind,
+            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+        int t, b, q, i, nt = 0, jq[GM_L];
+        const gm_v zero = GM_V4(0.0);
+        gm_v f, pm = zero, ex = zero, p, pf = zero;
+        gm_i pos, in = {0, 0, 0, 0}, kd = {0, 0, 0, 0}, keep;
+        keep = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, GM_AND(keep, GM_LD(Fw + i * GM_L)));
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                jq[b] = live ? q - kb[b] : -1;
+                pf[b] = pfac[q];
+            }
+            f = GM_LD(F + t * GM_L);
+            for (b = 0; b < GM_L; b++) if (jq[b] >= 0) Fw[jq[b] * GM_L + b] = f[b];
+            pos = in & (f > zero);
+            p = pf * gm_sqrt4(f);
+            pm = GM_SEL(pos & (p > pm), p, pm);
+            ex = ex + GM_AND(pos & kd, GM_LD(wt + t * GM_L) * f);
+        }
+        for (b = 0; b < GM_L; b++) {
+            pm4[b] = pm[b];
+            ex4[b] = ex[b];
+        }
+    }
     /* loads -> warm-start loads, peak pressure, extended load of the four lanes at one shared
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
@@ -438,89 +557,191 @@ cdef extern from *:
             ex4[i] = ex[i];
         }
     }
-    #define GM_HERTZ_ARGS int nv, const int* nvl, const int* act, int kap0, double kap, double W, \
-        double floor_, const double* e, const double* lam0, const double* lfl, const double* ilfl, \
-        const double* wt, double* F, double* fl, double* es, double* lam, double* ilam, double* wil, \
-        int plmax, int hmax, double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, \
-        int vlog, int vmin
-    #define GM_HERTZ_PASS nv, nvl, act, kap0, kap, W, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, \
-        wil, plmax, hmax, htolW, hquadW, hpredTW, dout, stp, sth, vlog, vmin
-    static void gm_hertz_base(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, GM_DIRECT); }
-    #else
-    static void gm_hertz_avx2(GM_HERTZ_ARGS) { gm_hertz_body(GM_HERTZ_PASS, 0); }
-    #endif
-    static inline void gm_hertz(GM_HERTZ_ARGS) {
-        if (gm_isa) gm_hertz_avx2(GM_HERTZ_PASS); else gm_hertz_base(GM_HERTZ_PASS);
+    /* the same for four lanes at their own positions of a spur (not phased) mesh (golden-section
+       refinement; scalar: the tail of _solve_springs per lane): rows as gm_gather_spur_body laid
+       them out, lane b's nsl[b] slots from entry t0[b]; an inactive lane's warm-start loads are
+       kept. Per lane the same operations in the same order as the scalar collect (an inert or
+       inactive row adds +0.0). */
+    static inline __attribute__((always_inline)) void gm_collect_spur_body(const int* t0, const int* nsl,
+            const int* kb, int Su, int n, const int* act, const int* vq, const double* pfac, const long* kind,
+            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+        int t, s, b, q, i, nt = 0, jb[GM_L];
+        const gm_v zero = GM_V4(0.0);
+        gm_v f, pm = zero, ex = zero, lj, fm, p, pf;
+        gm_i pos, in, kd, keep;
+        keep = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
+        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, GM_AND(keep, GM_LD(Fw + i * GM_L)));
+        for (b = 0; b < GM_L; b++) if (nsl[b] > nt) nt = nsl[b];
+        for (t = 0; t < nt; t++) {
+            for (b = 0; b < GM_L; b++) {
+                int live = t < nsl[b];
+                q = vq[live ? t0[b] + t : 0];
+                in[b] = live ? -1 : 0;
+                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                jb[b] = live ? (q - kb[b]) * Su : -1;
+                pf[b] = pfac[q];
+            }
+            lj = zero;
+            fm = zero;
+            for (s = 0; s < Su; s++) {
+                i = (t * Su + s) * GM_L;
+                f = GM_LD(F + i);
+                for (b = 0; b < GM_L; b++) if (jb[b] >= 0) Fw[(jb[b] + s) * GM_L + b] = f[b];
+                pos = in & (f > zero);
+                lj = lj + GM_AND(pos, GM_LD(wt + i) * f);
+                fm = GM_SEL(pos & (f > fm), f, fm);
+            }
+            pos = fm > zero;
+            p = pf * gm_sqrt4(fm);
+            pm = GM_SEL(pos & (p > pm), p, pm);
+            ex = ex + GM_AND(kd, lj);
+        }
+        for (b = 0; b < GM_L; b++) {
+            pm4[b] = pm[b];
+            ex4[b] = ex[b];
+        }
     }
-    #define GM_GATHER_ARGS int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs, \
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
-            const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0, \
-            double* lfl, double* ilfl, double* wt, double* F
-    #define GM_GATHER_PASS phased, t0, t1, kb, Su, vq, vs, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
-            crown, Fw, warm, Fref, e, lam0, lfl, ilfl, wt, F
-    #define GM_COLLECT_ARGS int phased, int t0, int t1, int kb, int Su, int n, const int* vq, \
-            const double* pfac, const long* kind, const double* wt, const double* F, double* Fw, \
+    /* one kernel call per block solve: the mesh, the work arrays and the constants of a batch in a
+       context, so the gather, the Hertz Newton and the collect of a solve are inlined into one
+       function per instruction set (no per-call marshalling of some 30 arguments three times) */
+    typedef struct {
+        int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin;
+        const int* voff; const int* vq; const int* vs;
+        const double* gap0; const double* roll1; const double* roll2; const double* lam0m;
+        const double* lflm; const double* ilflm; const double* swt; const double* pfac; const long* kind;
+        const double* P; const int* kd; const double* crown;
+        double* Fw; double* e; double* lam0; double* lfl; double* ilfl; double* wt; double* F; double* fl;
+        double* es; double* lam; double* ilam; double* wil;
+        double kap, W, floor_, Fref, htolW, hquadW, hpredTW;
+    } gm_ctx;
+    /* all four lanes at position k (the coarse scan; scalar: _solve_springs / _setup_phased and
+       _collect_phased) */
+    static inline __attribute__((always_inline)) void gm_solve_same_body(const gm_ctx* c, int k, int warm,
+            double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+        const int act[GM_L] = {1, 1, 1, 1};
+        int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
+        int kb = k * c->J * (c->phased ? c->Su : 1);
+        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
+                            c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
+                            c->lfl, c->ilfl, c->wt, c->F);
+        if (nv == 0) {  /* no spring in the window (not a valid mesh): one inert row */
+            nv = 1;
+            GM_ST(c->e, GM_V4(INFINITY)); GM_ST(c->lam0, GM_V4(1.0)); GM_ST(c->lfl, GM_V4(1.0));
+            GM_ST(c->ilfl, GM_V4(0.0)); GM_ST(c->wt, GM_V4(0.0)); GM_ST(c->F, GM_V4(0.0));
+        }
+        for (b = 0; b < GM_L; b++) nvl[b] = (t1 - t0) * (c->phased ? 1 : c->Su);
+        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
+                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
+                      dout, stp, sth, c->vlog, c->vmin, direct);
+        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+    }
+    /* lane b at its own position k[b] when act[b] (the golden phase) */
+    static inline __attribute__((always_inline)) void gm_solve_div_body(const gm_ctx* c, const int* k,
+            const int* act, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+        int t0[GM_L], nsl[GM_L], kbl[GM_L], nvl[GM_L], b, nv;
+        for (b = 0; b < GM_L; b++) {
+            int cnt = act[b] ? c->voff[k[b] + 1] - c->voff[k[b]] : 0;
+            t0[b] = act[b] ? c->voff[k[b]] : 0;
+            nsl[b] = cnt;
+            nvl[b] = cnt * (c->phased ? 1 : c->Su);
+            kbl[b] = k[b] * c->J * (c->phased ? c->Su : 1);
+        }
+        if (c->phased) {
+            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
+                                       c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
+                                       c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F);
+        } else {
+            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->gap0, c->roll1, c->roll2, c->lam0m, c->lflm,
+                                     c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
+                                     c->lam0, c->lfl, c->ilfl, c->wt, c->F);
+        }
+        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
+                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
+                      dout, stp, sth, c->vlog, c->vmin, direct);
+        if (c->phased) {
+            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+        } else {
+            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw,
+                                 pm4, ex4);
+        }
+    }
+    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4
+    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4
+    #define GM_DIV_ARGS const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth, \
             double* pm4, double* ex4
-    #define GM_COLLECT_PASS phased, t0, t1, kb, Su, n, vq, pfac, kind, wt, F, Fw, pm4, ex4
-    static int gm_gather_base(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    static void gm_collect_base(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    #define GM_DIV_PASS c, k, act, warm, dout, stp, sth, pm4, ex4
+    /* setup.py compiles the kernel with -mno-mmx on x86-64: GCC otherwise spilled to %mm registers
+       in the baseline clone without an EMMS, which leaves the x87 stack tagged full and makes the
+       caller's next x87 (long double) code produce NaN ("invalid value" in NumPy's FFT;
+       tests/unit/test_kernel_lanes.py) */
+    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    __attribute__((target("avx2"))) static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
     #else
-    static int gm_gather_avx2(GM_GATHER_ARGS) { return gm_gather_body(GM_GATHER_PASS); }
-    static void gm_collect_avx2(GM_COLLECT_ARGS) { gm_collect_body(GM_COLLECT_PASS); }
+    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
+    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #endif
-    static inline int gm_gather_same(GM_GATHER_ARGS) {
-        return gm_isa ? gm_gather_avx2(GM_GATHER_PASS) : gm_gather_base(GM_GATHER_PASS);
+    static inline void gm_solve_same(GM_SAME_ARGS) {
+        if (gm_isa == 2) gm_same_avx512(GM_SAME_PASS);
+        else if (gm_isa) gm_same_avx2(GM_SAME_PASS);
+        else gm_same_base(GM_SAME_PASS);
     }
-    static inline void gm_collect_same(GM_COLLECT_ARGS) {
-        if (gm_isa) gm_collect_avx2(GM_COLLECT_PASS); else gm_collect_base(GM_COLLECT_PASS);
-    }
-    #define GM_GSPUR_ARGS const int* t0, const int* nsl, const int* kb, int Su, const int* vq, \
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m, \
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd, \
-            const double* crown, const double* Fw, double Fref, int warm, double* e, double* lam0, double* lfl, \
-            double* ilfl, double* wt, double* F
-    #define GM_GSPUR_PASS t0, nsl, kb, Su, vq, gap0, roll1, roll2, lam0m, lflm, ilflm, swt, P, kd, \
-            crown, Fw, Fref, warm, e, lam0, lfl, ilfl, wt, F
-    static int gm_gspur_base(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #else
-    static int gm_gspur_avx2(GM_GSPUR_ARGS) { return gm_gather_spur_body(GM_GSPUR_PASS); }
-    #endif
-    static inline int gm_gather_spur(GM_GSPUR_ARGS) {
-        return gm_isa ? gm_gspur_avx2(GM_GSPUR_PASS) : gm_gspur_base(GM_GSPUR_PASS);
+    static inline void gm_solve_div(GM_DIV_ARGS) {
+        if (gm_isa == 2) gm_div_avx512(GM_DIV_PASS);
+        else if (gm_isa) gm_div_avx2(GM_DIV_PASS);
+        else gm_div_base(GM_DIV_PASS);
     }
     """
+    ctypedef struct gm_fe:
+        pass
+    void gm_fe_save(gm_fe* s) noexcept nogil
+    void gm_fe_restore(const gm_fe* s) noexcept nogil
+    ctypedef struct gm_ctx:
+        int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin
+        const int* voff
+        const int* vq
+        const int* vs
+        const double* gap0
+        const double* roll1
+        const double* roll2
+        const double* lam0m
+        const double* lflm
+        const double* ilflm
+        const double* swt
+        const double* pfac
+        const long* kind
+        const double* P
+        const int* kd
+        const double* crown
+        double* Fw
+        double* e
+        double* lam0
+        double* lfl
+        double* ilfl
+        double* wt
+        double* F
+        double* fl
+        double* es
+        double* lam
+        double* ilam
+        double* wil
+        double kap, W, floor_, Fref, htolW, hquadW, hpredTW
+    void gm_solve_same(const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4,
+                       double* ex4) noexcept nogil
+    void gm_solve_div(const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth,
+                      double* pm4, double* ex4) noexcept nogil
     int gm_isa
     int gm_avx2_avail() nogil
+    int gm_avx512_avail() nogil
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
-    void gm_hertz(int nv, const int* nvl, const int* act, int kap0, double kap, double W, double floor_,
-                  const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
-                  double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
-                  double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth,
-                  int vlog, int vmin) noexcept nogil
     int gm_vlog_min
-    int gm_gather_same(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
-                       const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
-                       const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
-                       const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
-                       double* lfl, double* ilfl, double* wt, double* F) noexcept nogil
-    int gm_gather_spur(const int* t0, const int* nsl, const int* kb, int Su, const int* vq,
-                       const double* gap0, const double* roll1, const double* roll2,
-                       const double* lam0m, const double* lflm, const double* ilflm, const double* swt,
-                       const double* P, const int* kd, const double* crown, const double* Fw, double Fref,
-                       int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
-                       double* F) noexcept nogil
-    void gm_collect_same(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
-                         const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-                         double* pm4, double* ex4) noexcept nogil
 
 
 # the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
@@ -541,6 +762,7 @@ def _lane_log(str rule=None):
 
 cdef enum:
     LANES = 4  # designs per lockstep block (GM_L)
+    CHUNK = 32  # designs per OpenMP work item: coarse blocks of LANES, then one golden queue (multiple of LANES)
     GSTATE_NEW = 0  # golden-section lane states: start the next search
     GSTATE_G1 = 1  # waiting for the value at x1
     GSTATE_G2 = 2  # ... at x2
@@ -552,6 +774,8 @@ cdef struct Gold:
     # one lane's golden-section state (scalar: the locals of _golden and the loop of _design_batch)
     int state, srch, idx, nc
     int kx[2 * NTOP]  # the searches: NTOP maxima then NTOP minima (coarse indices, -1 absent)
+    double kv[2 * NTOP]  # their coarse values
+    double dstep  # _coarse_step of the design's coarse STE (_dominated)
     int cidx[GCACHE]
     double cval[GCACHE]
     double a, b, x, x1, x2, g1, g2, best, na, nb, nx1, nx2, sign, hi, lo
@@ -559,7 +783,8 @@ cdef struct Gold:
 
 
 cdef struct LaneWork:
-    # one thread's work space for a block of LANES designs (n = J x Su springs per design)
+    # one thread's work space for a chunk of CHUNK designs solved LANES at a time (n = J x Su springs
+    # per design)
     int n
     double* e
     double* lam0
@@ -577,22 +802,30 @@ cdef struct LaneWork:
     double* ctmp  # (Su,) one lane's crown
     double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
     int kd[4]  # relief kinds tk1, rk1, tk2, rk2 (one per batch)
-    double* ste  # (LANES, M) coarse STE of each lane
-    double* kv  # (M,) stiffness samples (one lane at a time)
+    double* ste  # (CHUNK, M) coarse STE of each design of the chunk
+    double* kv  # (M,) stiffness samples (one design at a time)
     double* hy  # (4 (M/2 + 1),)
-    Design ds[LANES]
-    Gold g[LANES]
-    # the block's outputs (per lane; sh/kh (LANES, max(nh, 1)))
-    double o_ppte[LANES]
-    double o_smax[LANES]
-    double o_smin[LANES]
-    double o_smean[LANES]
-    double o_kmean[LANES]
-    double o_pmax[LANES]
-    double o_ext[LANES]
-    long o_st[LANES]
+    Design ds[LANES]  # the design in each lane
+    # the chunk's designs between the coarse scan and the golden phase (a lane takes a design's
+    # state when it starts its searches)
+    Design cds[CHUNK]
+    double* cFw  # (CHUNK, n) warm-start loads at the end of each design's coarse scan
+    double* cP  # (CHUNK, 12)
+    double* ccrown  # (CHUNK, Su)
+    Gold g[CHUNK]
+    # the chunk's outputs (per design; sh/kh (CHUNK, max(nh, 1)))
+    double o_ppte[CHUNK]
+    double o_smax[CHUNK]
+    double o_smin[CHUNK]
+    double o_smean[CHUNK]
+    double o_kmean[CHUNK]
+    double o_pmax[CHUNK]
+    double o_ext[CHUNK]
+    long o_st[CHUNK]
     double* o_sh
     double* o_kh
+    gm_ctx cc  # the coarse and fine meshes' contexts of the solves (_ctx_init)
+    gm_ctx cf
 
 
 cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
@@ -615,11 +848,14 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.crown = gm_amalloc((<size_t>Su) * LANES)
     w.ctmp = gm_amalloc(Su)
     w.P = gm_amalloc(12 * LANES)
-    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * LANES)
+    w.ste = gm_amalloc((<size_t>(M if M > 0 else 1)) * CHUNK)
     w.kv = gm_amalloc(M if M > 0 else 1)
     w.hy = gm_amalloc(4 * (M // 2 + 1))
-    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
-    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * LANES)
+    w.cFw = gm_amalloc((<size_t>n) * CHUNK)
+    w.cP = gm_amalloc(12 * CHUNK)
+    w.ccrown = gm_amalloc((<size_t>Su) * CHUNK)
+    w.o_sh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * CHUNK)
+    w.o_kh = gm_amalloc((<size_t>(nh if nh > 0 else 1)) * CHUNK)
     if fail:
         gm_afree(w.Fw)
         w.Fw = NULL
@@ -633,171 +869,93 @@ cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
     return not (w.e == NULL or w.lam0 == NULL or w.lfl == NULL or w.ilfl == NULL or w.wt == NULL
                 or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
                 or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
-                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL)
+                or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL
+                or w.cFw == NULL or w.cP == NULL or w.ccrown == NULL)
 
 
 cdef void _lfree(LaneWork* w) noexcept nogil:
     gm_afree(w.e); gm_afree(w.lam0); gm_afree(w.lfl); gm_afree(w.ilfl); gm_afree(w.wt); gm_afree(w.F)
     gm_afree(w.fl); gm_afree(w.es); gm_afree(w.lam); gm_afree(w.ilam); gm_afree(w.wil); gm_afree(w.Fw)
     gm_afree(w.crown); gm_afree(w.ste); gm_afree(w.kv); gm_afree(w.hy); gm_afree(w.o_sh); gm_afree(w.o_kh)
-    gm_afree(w.ctmp); gm_afree(w.P)
+    gm_afree(w.ctmp); gm_afree(w.P); gm_afree(w.cFw); gm_afree(w.cP); gm_afree(w.ccrown)
 
 
-cdef inline int _lane_nv(const Mesh* m, int k) noexcept nogil:
-    """Springs of position k (design-independent)."""
-    if m.phased:
-        return m.voff[k + 1] - m.voff[k]
-    return (m.voff[k + 1] - m.voff[k]) * m.Su
+cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept nogil:
+    """The solve context of mesh m on w's work arrays (gm_solve_same, gm_solve_div)."""
+    c.phased = m.phased
+    c.J = m.J
+    c.Su = m.Su
+    c.n = w.n
+    c.kap0 = 1 if m.kappa == 0.0 else 0
+    c.plmax = m.pl_maxit
+    c.hmax = HERTZ_MAXIT
+    c.vlog = gm_vlog_on
+    c.vmin = gm_lane_vmin
+    c.voff = m.voff
+    c.vq = m.vq
+    c.vs = m.vs
+    c.gap0 = m.gap0
+    c.roll1 = m.roll1
+    c.roll2 = m.roll2
+    c.lam0m = m.lam0
+    c.lflm = m.lfl
+    c.ilflm = m.ilfl
+    c.swt = m.swt
+    c.pfac = m.pfac
+    c.kind = m.kind
+    c.P = w.P
+    c.kd = w.kd
+    c.crown = w.crown
+    c.Fw = w.Fw
+    c.e = w.e
+    c.lam0 = w.lam0
+    c.lfl = w.lfl
+    c.ilfl = w.ilfl
+    c.wt = w.wt
+    c.F = w.F
+    c.fl = w.fl
+    c.es = w.es
+    c.lam = w.lam
+    c.ilam = w.ilam
+    c.wil = w.wil
+    c.kap = m.kappa
+    c.W = W
+    c.floor_ = FLOOR * W / m.S
+    c.Fref = W / m.S
+    c.htolW = HERTZ_TOL * W
+    c.hquadW = HERTZ_QUAD * W
+    c.hpredTW = HERTZ_PRED * HERTZ_TOL * W
 
 
-cdef void _lsolve(const Mesh* m, LaneWork* w, const int* k, const int* act, double W, bint warm,
+cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, double W, bint warm,
                   double* ste, double* pmax, double* ext, long* status) noexcept nogil:
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
-    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads). Lanes not active
-    keep their warm-start loads and outputs. All lanes active at one position (the coarse scan):
-    the vectorised gather and collect (gm_gather_same, gm_collect_same)."""
-    cdef int L = LANES, J = m.J, Su = m.Su, n = w.n
-    cdef int b, i, o, t, j, s, q, kj, kJ, kb, nvmax = 1, nv
-    cdef int nvl[LANES]
+    scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the context c of
+    mesh m. Lanes not active keep their warm-start loads and outputs. All lanes active at one
+    position (the coarse scan): gm_solve_same (gm_gather_same, gm_hertz, gm_collect_same inlined);
+    lanes at their own positions (golden phase): gm_solve_div (gm_gather_spur / gm_collect_spur,
+    gm_gather_phased / gm_collect_phased for helical meshes). All vectorised, with the scalar
+    solver's operations per lane."""
+    cdef int L = LANES, b
     cdef int stp[LANES]
     cdef int sth[LANES]
     cdef double dl[LANES]
     cdef double pm4[LANES]
     cdef double ex4[LANES]
-    cdef int t0[LANES]
-    cdef int nsl[LANES]
-    cdef int kbl[LANES]
-    cdef double base, l0, lfl_, ilfl_, floor_ = FLOOR * W / m.S, Fref = W / m.S, f, lj, fm, p, pm, ex
     cdef long st
     cdef bint same = True
     for b in range(L):
-        nvl[b] = _lane_nv(m, k[b]) if act[b] else 0
-        if nvl[b] > nvmax:
-            nvmax = nvl[b]
         same = same and act[b] and k[b] == k[0]
     if same:
-        kb = k[0] * J * (Su if m.phased else 1)
-        nv = gm_gather_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, m.vq, m.vs, m.gap0, m.roll1,
-                            m.roll2, m.lam0, m.lfl, m.ilfl, m.swt, w.P, w.kd, w.crown, w.Fw, warm, Fref,
-                            w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
-        if nv == 0:  # no spring in the window (not a valid mesh): one inert row, as below
-            nv = 1
-            for b in range(L):
-                w.e[b] = INFINITY
-                w.lam0[b] = 1.0
-                w.lfl[b] = 1.0
-                w.ilfl[b] = 0.0
-                w.wt[b] = 0.0
-                w.F[b] = 0.0
-        nvmax = nv
-    elif not m.phased:  # spur, lanes at their own positions: slot by slot, vectorised
-        for b in range(L):
-            t0[b] = m.voff[k[b]] if act[b] else 0
-            nsl[b] = nvl[b] // Su
-            kbl[b] = k[b] * J
-        nvmax = gm_gather_spur(t0, nsl, kbl, Su, m.vq, m.gap0, m.roll1, m.roll2, m.lam0, m.lfl, m.ilfl, m.swt,
-                               w.P, w.kd, w.crown, w.Fw, Fref, warm, w.e, w.lam0, w.lfl, w.ilfl, w.wt, w.F)
+        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4)
     else:
-        for b in range(L):  # gather: lane b's springs in rows 0..nvl[b]-1, inert rows after
-            i = 0
-            if act[b]:
-                if m.phased:
-                    kb = k[b] * J * Su
-                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                        q = m.vq[t]
-                        s = m.vs[t]
-                        o = i * L + b
-                        w.e[o] = _base_sep_r(m, q, &w.ds[b]) + w.crown[s * L + b]
-                        w.lam0[o] = m.lam0[q]
-                        w.lfl[o] = m.lfl[q]
-                        w.ilfl[o] = m.ilfl[q]
-                        w.wt[o] = m.swt[s]
-                        w.F[o] = w.Fw[(q - kb) * L + b] if warm else Fref
-                        i = i + 1
-                else:
-                    kJ = k[b] * J
-                    for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                        kj = m.vq[t]
-                        j = kj - kJ
-                        base = _base_sep(m, kj, &w.ds[b])
-                        l0 = m.lam0[kj]
-                        lfl_ = m.lfl[kj]
-                        ilfl_ = m.ilfl[kj]
-                        for s in range(Su):
-                            o = i * L + b
-                            w.e[o] = base + w.crown[s * L + b]
-                            w.lam0[o] = l0
-                            w.lfl[o] = lfl_
-                            w.ilfl[o] = ilfl_
-                            w.wt[o] = m.swt[s]
-                            w.F[o] = w.Fw[(j * Su + s) * L + b] if warm else Fref
-                            i = i + 1
-            for i in range(i, nvmax):
-                o = i * L + b
-                w.e[o] = INFINITY
-                w.lam0[o] = 1.0
-                w.lfl[o] = 1.0
-                w.ilfl[o] = 0.0
-                w.wt[o] = 0.0
-                w.F[o] = 0.0
-    gm_hertz(nvmax, nvl, act, 1 if m.kappa == 0.0 else 0, m.kappa, W, floor_, w.e, w.lam0, w.lfl, w.ilfl, w.wt,
-             w.F, w.fl, w.es, w.lam, w.ilam, w.wil, m.pl_maxit, HERTZ_MAXIT, HERTZ_TOL * W, HERTZ_QUAD * W,
-             HERTZ_PRED * HERTZ_TOL * W, dl, stp, sth, gm_vlog_on, gm_lane_vmin)
-    if same:
-        gm_collect_same(m.phased, m.voff[k[0]], m.voff[k[0] + 1], kb, Su, J * Su, m.vq, m.pfac, m.kind, w.wt,
-                        w.F, w.Fw, pm4, ex4)
-        for b in range(L):
-            st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-            pmax[b] = pm4[b]
-            ext[b] = ex4[b] / W
-            _finish(m, dl[b], W, &ste[b], &st)
-            status[b] = st
-        return
-    for b in range(L):  # collect (scalar: the tail of _solve_springs / _collect_phased)
+        gm_solve_div(c, k, act, warm, dl, stp, sth, pm4, ex4)
+    for b in range(L):
         if not act[b]:
             continue
         st = (ST_PL_MAXIT if stp[b] else 0) | (ST_HERTZ if sth[b] else 0)
-        for i in range(J * Su):
-            w.Fw[i * L + b] = 0.0
-        pm = 0.0
-        ex = 0.0
-        i = 0
-        if m.phased:
-            kb = k[b] * J * Su
-            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                q = m.vq[t]
-                f = w.F[i * L + b]
-                w.Fw[(q - kb) * L + b] = f
-                if f > 0.0:
-                    p = m.pfac[q] * sqrt(f)
-                    if p > pm:
-                        pm = p
-                    if m.kind[q] != 0:
-                        ex = ex + w.wt[i * L + b] * f
-                i = i + 1
-        else:
-            kJ = k[b] * J
-            for t in range(m.voff[k[b]], m.voff[k[b] + 1]):
-                kj = m.vq[t]
-                j = kj - kJ
-                lj = 0.0
-                fm = 0.0
-                for s in range(Su):
-                    f = w.F[i * L + b]
-                    w.Fw[(j * Su + s) * L + b] = f
-                    if f > 0.0:
-                        lj = lj + w.wt[i * L + b] * f
-                        if f > fm:
-                            fm = f
-                    i = i + 1
-                if fm > 0.0:
-                    p = m.pfac[kj] * sqrt(fm)
-                    if p > pm:
-                        pm = p
-                if m.kind[kj] != 0:
-                    ex = ex + lj
-        pmax[b] = pm
-        ext[b] = ex / W
+        pmax[b] = pm4[b]
+        ext[b] = ex4[b] / W
         _finish(m, dl[b], W, &ste[b], &st)
         status[b] = st
 
@@ -816,10 +974,10 @@ cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
                 g.state = GSTATE_DONE
                 return -1
             ks = g.kx[g.srch]
-            if ks < 0:
+            g.sign = 1.0 if g.srch < NTOP else -1.0
+            if ks < 0 or _dominated(g.kv[g.srch], g.hi if g.srch < NTOP else g.lo, g.sign, g.dstep):
                 g.srch = g.srch + 1
                 continue
-            g.sign = 1.0 if g.srch < NTOP else -1.0
             g.a = (ks - 1.0) * stride
             g.b = (ks + 1.0) * stride
             g.x1 = g.b - GOLD * (g.b - g.a)
@@ -893,27 +1051,25 @@ cdef void _gapply(Gold* g, double val) noexcept nogil:
     g.state = GSTATE_NEW
 
 
-cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, int nh, bint converged,
-                        bint harmonics, const double* ctab, const double* stab, double* ppte, double* smax,
-                        double* smin, double* smean, double* kmean, double* pmax, double* ext, long* status,
-                        double* sh, double* kh) noexcept nogil:
-    """The per-design driver (_design_batch) for the LANES designs w.ds of a block, in lockstep:
-    the coarse scan (every lane at the same position), statistics, golden refinement (each lane
-    its own searches), harmonics. Outputs (LANES,) arrays, ``sh``/``kh`` (LANES, max(nh, 1)),
-    the coarse STE of lane b in w.ste[b * M:]."""
-    cdef int M = cm.M, L = LANES, nhm = nh if nh > 0 else 1, stride = fm.M // cm.M
-    cdef int k, b, i, c, hp
+cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, int c0) noexcept nogil:
+    """The coarse part of the per-design driver (_design_batch) for the LANES designs w.ds of a
+    block, in lockstep (every lane at the same position): the scan and the statistics of chunk
+    designs c0 .. c0 + LANES - 1 (outputs w.o_*[c0 + b], coarse STE in w.ste[(c0 + b) * M:]); in
+    converged mode also each design's searches (w.g[c0 + b]) and its lane state (design, relief
+    parameters, crown, warm-start loads) saved for the golden phase (_lanes_golden)."""
+    cdef int M = cm.M, L = LANES, n = w.n
+    cdef int k, b, i, c
     cdef int kk[LANES]
     cdef int act[LANES]
     cdef double s_[LANES]
     cdef double p_[LANES]
     cdef double e_[LANES]
     cdef long t_[LANES]
-    cdef double hi, lo, acc, kv, y, re_, im_, re2, im2, cc, sn, g
+    cdef double hi, lo, acc, kv, y
     cdef double* ste
-    cdef bint any_
     cdef Gold* gl
     for b in range(L):
+        c = c0 + b
         _crown_to(cm, &w.ds[b], w.ctmp)
         for i in range(cm.Su):
             w.crown[i * L + b] = w.ctmp[i]
@@ -929,9 +1085,9 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
         w.P[36 + b] = w.ds[b].rs2
         w.P[40 + b] = w.ds[b].rm2
         w.P[44 + b] = w.ds[b].irl2
-        pmax[b] = 0.0
-        ext[b] = 0.0
-        status[b] = 0
+        w.o_pmax[c] = 0.0
+        w.o_ext[c] = 0.0
+        w.o_st[c] = 0
         act[b] = 1
     w.kd[0] = w.ds[0].tk1
     w.kd[1] = w.ds[0].rk1
@@ -940,15 +1096,17 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
     for k in range(M):
         for b in range(L):
             kk[b] = k
-        _lsolve(cm, w, kk, act, W, k > 0, s_, p_, e_, t_)
+        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_)
         for b in range(L):
-            w.ste[b * M + k] = s_[b]
-            if p_[b] > pmax[b]:
-                pmax[b] = p_[b]
-            ext[b] = ext[b] + e_[b]
-            status[b] = status[b] | t_[b]
+            c = c0 + b
+            w.ste[c * M + k] = s_[b]
+            if p_[b] > w.o_pmax[c]:
+                w.o_pmax[c] = p_[b]
+            w.o_ext[c] = w.o_ext[c] + e_[b]
+            w.o_st[c] = w.o_st[c] | t_[b]
     for b in range(L):
-        ste = w.ste + b * M
+        c = c0 + b
+        ste = w.ste + c * M
         hi = ste[0]
         lo = ste[0]
         acc = 0.0
@@ -961,84 +1119,138 @@ cdef void _design_lanes(const Mesh* cm, const Mesh* fm, LaneWork* w, double W, i
                 hi = y
             if y < lo:
                 lo = y
-        smean[b] = acc / M
-        kmean[b] = kv / M
-        ext[b] = ext[b] / M
-        smax[b] = hi
-        smin[b] = lo
-    if converged:
-        any_ = False
-        for b in range(L):
-            gl = &w.g[b]
-            ste = w.ste + b * M
+        w.o_smean[c] = acc / M
+        w.o_kmean[c] = kv / M
+        w.o_ext[c] = w.o_ext[c] / M
+        w.o_smax[c] = hi
+        w.o_smin[c] = lo
+        if converged:
+            gl = &w.g[c]
             _topk(ste, M, 1.0, gl.kx)
             _topk(ste, M, -1.0, &gl.kx[NTOP])
+            for i in range(2 * NTOP):
+                gl.kv[i] = ste[gl.kx[i]] if gl.kx[i] >= 0 else 0.0
+            gl.dstep = _coarse_step(ste, M)
             gl.state = GSTATE_NEW
             gl.srch = 0
-            gl.hi = smax[b]
-            gl.lo = smin[b]
-            kk[b] = _gnext(fm, gl, stride)
-            act[b] = 1 if kk[b] >= 0 else 0
-            any_ = any_ or act[b]
-        while any_:
-            for b in range(L):  # an inactive lane's position is unused: keep it a valid index
-                if not act[b]:
-                    kk[b] = 0
-            _lsolve(fm, w, kk, act, W, True, s_, p_, e_, t_)
-            any_ = False
-            for b in range(L):
-                if not act[b]:
-                    continue
-                gl = &w.g[b]
-                g = gl.sign * s_[b]
-                if p_[b] > pmax[b]:
-                    pmax[b] = p_[b]
-                status[b] = status[b] | t_[b]
-                if gl.nc < GCACHE:
-                    gl.cidx[gl.nc] = gl.idx
-                    gl.cval[gl.nc] = g
-                    gl.nc = gl.nc + 1
-                _gapply(gl, g)
-                kk[b] = _gnext(fm, gl, stride)
-                act[b] = 1 if kk[b] >= 0 else 0
-                any_ = any_ or act[b]
-        for b in range(L):
-            smax[b] = w.g[b].hi
-            smin[b] = w.g[b].lo
-    for b in range(L):
-        ppte[b] = smax[b] - smin[b]
-    if not harmonics:
+            gl.hi = hi
+            gl.lo = lo
+            w.cds[c] = w.ds[b]
+            for i in range(12):
+                w.cP[c * 12 + i] = w.P[i * L + b]
+            for i in range(cm.Su):
+                w.ccrown[c * cm.Su + i] = w.crown[i * L + b]
+            for i in range(n):
+                w.cFw[c * n + i] = w.Fw[i * L + b]
+
+
+cdef inline void _lane_take(const Mesh* fm, LaneWork* w, int b, int* nxt, int nd, int stride, int* dl, int* kk,
+                            int* act) noexcept nogil:
+    """Lane b takes the next design of the chunk's queue that has a fine position to solve (its
+    saved state loaded into the lane); no design left: the lane goes idle."""
+    cdef int L = LANES, n = w.n, Su = fm.Su, d, k, i
+    while nxt[0] < nd:
+        d = nxt[0]
+        nxt[0] = d + 1
+        k = _gnext(fm, &w.g[d], stride)
+        if k < 0:  # no search (no local extreme): done
+            continue
+        w.ds[b] = w.cds[d]
+        for i in range(12):
+            w.P[i * L + b] = w.cP[d * 12 + i]
+        for i in range(Su):
+            w.crown[i * L + b] = w.ccrown[d * Su + i]
+        for i in range(n):
+            w.Fw[i * L + b] = w.cFw[d * n + i]
+        dl[b] = d
+        kk[b] = k
+        act[b] = 1
         return
-    hp = (M - 1) // 2
+    dl[b] = -1
+    kk[b] = 0  # an inactive lane's position is unused: keep it a valid index
+    act[b] = 0
+
+
+cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int stride) noexcept nogil:
+    """The golden-section refinement (converged mode) of the chunk's designs 0 .. nd - 1, LANES
+    at a time: each lane runs one design's searches (its own sequence of fine positions, cache and
+    warm-start loads, as the scalar _golden); a lane whose design is done takes the next design of
+    the chunk, so a block runs with idle lanes only at the chunk's end. A design's solves, their
+    order and its warm starts are those of the scalar driver, so its result does not depend on the
+    chunk's other designs."""
+    cdef int L = LANES, b, d, nxt = 0
+    cdef int kk[LANES]
+    cdef int act[LANES]
+    cdef int dl[LANES]
+    cdef double s_[LANES]
+    cdef double p_[LANES]
+    cdef double e_[LANES]
+    cdef long t_[LANES]
+    cdef double g
+    cdef bint any_ = False
+    cdef Gold* gl
     for b in range(L):
-        ste = w.ste + b * M
-        for k in range(M):
-            w.kv[k] = W / ste[k]
+        _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
+        any_ = any_ or act[b]
+    while any_:
+        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_)
+        any_ = False
+        for b in range(L):
+            if not act[b]:
+                continue
+            d = dl[b]
+            gl = &w.g[d]
+            g = gl.sign * s_[b]
+            if p_[b] > w.o_pmax[d]:
+                w.o_pmax[d] = p_[b]
+            w.o_st[d] = w.o_st[d] | t_[b]
+            if gl.nc < GCACHE:
+                gl.cidx[gl.nc] = gl.idx
+                gl.cval[gl.nc] = g
+                gl.nc = gl.nc + 1
+            _gapply(gl, g)
+            kk[b] = _gnext(fm, gl, stride)
+            if kk[b] < 0:
+                _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
+            any_ = any_ or act[b]
+    for d in range(nd):
+        w.o_smax[d] = w.g[d].hi
+        w.o_smin[d] = w.g[d].lo
+
+
+cdef void _lanes_harmonics(LaneWork* w, int M, double W, int nh, int d, const double* ctab,
+                           const double* stab) noexcept nogil:
+    """Harmonics of chunk design d's coarse STE and stiffness (as _design_batch)."""
+    cdef int nhm = nh if nh > 0 else 1, hp = (M - 1) // 2, k, i
+    cdef double re_, im_, re2, im2, cc, sn
+    cdef double* ste = w.ste + d * M
+    for k in range(M):
+        w.kv[k] = W / ste[k]
+    for k in range(1, hp + 1):
+        w.hy[4 * k] = ste[k] + ste[M - k]
+        w.hy[4 * k + 1] = ste[k] - ste[M - k]
+        w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
+        w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
+    for i in range(nh):
+        re_ = ste[0]
+        im_ = 0.0
+        re2 = w.kv[0]
+        im2 = 0.0
         for k in range(1, hp + 1):
-            w.hy[4 * k] = ste[k] + ste[M - k]
-            w.hy[4 * k + 1] = ste[k] - ste[M - k]
-            w.hy[4 * k + 2] = w.kv[k] + w.kv[M - k]
-            w.hy[4 * k + 3] = w.kv[k] - w.kv[M - k]
-        for i in range(nh):
-            re_ = ste[0]
-            im_ = 0.0
-            re2 = w.kv[0]
-            im2 = 0.0
-            for k in range(1, hp + 1):
-                cc = ctab[i * M + k]
-                sn = stab[i * M + k]
-                re_ = re_ + w.hy[4 * k] * cc
-                im_ = im_ + w.hy[4 * k + 1] * sn
-                re2 = re2 + w.hy[4 * k + 2] * cc
-                im2 = im2 + w.hy[4 * k + 3] * sn
-            if 2 * hp + 2 == M:  # the Nyquist sample
-                k = hp + 1
-                re_ = re_ + ste[k] * ctab[i * M + k]
-                im_ = im_ + ste[k] * stab[i * M + k]
-                re2 = re2 + w.kv[k] * ctab[i * M + k]
-                im2 = im2 + w.kv[k] * stab[i * M + k]
-            sh[b * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
-            kh[b * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
+            cc = ctab[i * M + k]
+            sn = stab[i * M + k]
+            re_ = re_ + w.hy[4 * k] * cc
+            im_ = im_ + w.hy[4 * k + 1] * sn
+            re2 = re2 + w.hy[4 * k + 2] * cc
+            im2 = im2 + w.hy[4 * k + 3] * sn
+        if 2 * hp + 2 == M:  # the Nyquist sample
+            k = hp + 1
+            re_ = re_ + ste[k] * ctab[i * M + k]
+            im_ = im_ + ste[k] * stab[i * M + k]
+            re2 = re2 + w.kv[k] * ctab[i * M + k]
+            im2 = im2 + w.kv[k] * stab[i * M + k]
+        w.o_sh[d * nhm + i] = 2.0 * sqrt(re_ * re_ + im_ * im_) / M
+        w.o_kh[d * nhm + i] = 2.0 * sqrt(re2 * re2 + im2 * im2) / M
 
 
 cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows, const long[::1] kinds,
@@ -1047,27 +1259,32 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                        double[::1] ppte, double[::1] smax, double[::1] smin, double[::1] smean,
                        double[::1] kmean, double[::1] pmax, double[::1] ext, long[::1] status,
                        double[:, ::1] sh, double[:, ::1] kh) noexcept:
-    """evaluate_batch of the springs solver in lockstep blocks of LANES designs (OpenMP over blocks).
-    A block's leftover lanes (n not a multiple of LANES) hold copies of its first design and are
-    discarded: a lane's result does not depend on the other lanes, so neither on the block
-    composition nor on the thread count."""
-    cdef Py_ssize_t n = rows.shape[0], nblk = (n + LANES - 1) // LANES, blk, r, r0
-    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i
+    """evaluate_batch of the springs solver in chunks of CHUNK designs (OpenMP over chunks): the
+    coarse scan in lockstep blocks of LANES designs, then the golden phase of the whole chunk
+    LANES designs at a time (_lanes_golden). A block's leftover lanes (a chunk not a multiple of
+    LANES) hold copies of its first design and are discarded: a design's result does not depend on
+    the other designs, so neither on the chunk composition nor on the thread count."""
+    cdef Py_ssize_t n = rows.shape[0], nch = (n + CHUNK - 1) // CHUNK, ch, r, r0
+    cdef int M = cm.M, nhm = nh if nh > 0 else 1, b, k, i, d, nd, bi, stride = fm.M // cm.M
     cdef LaneWork w
     cdef bint ok
     cdef double nan = np.nan
+    cdef gm_fe fe
     if n == 0:
         return
+    gm_fe_save(&fe)
     with nogil, parallel(num_threads=threads if threads > 0 else 1):
         w = _lalloc(cm.J, cm.Su, M, nh, fail)
         ok = _lalloc_ok(&w)
-        for blk in prange(nblk, schedule="dynamic", chunksize=4):  # a descheduled thread does not stall the rest
-            r0 = blk * LANES
+        if ok:
+            _ctx_init(&w.cc, cm, &w, W)
+            _ctx_init(&w.cf, fm, &w, W)
+        for ch in prange(nch, schedule="dynamic", chunksize=1):  # a descheduled thread does not stall the rest
+            r0 = ch * CHUNK
+            nd = CHUNK if r0 + CHUNK <= n else n - r0
             if not ok:  # no work space: nothing is solved, the designs are flagged
-                for b in range(LANES):
-                    r = r0 + b
-                    if r >= n:
-                        break
+                for d in range(nd):
+                    r = r0 + d
                     status[r] = ST_ALLOC
                     ppte[r] = nan
                     smax[r] = nan
@@ -1082,47 +1299,65 @@ cdef void _batch_lanes(const Mesh* cm, const Mesh* fm, const double[:, ::1] rows
                         sh[r, k] = nan
                         kh[r, k] = nan
                 continue
-            for b in range(LANES):
-                r = r0 + b if r0 + b < n else r0
-                _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
-            _design_lanes(cm, fm, &w, W, nh, converged, harmonics, ctab, stab, w.o_ppte, w.o_smax, w.o_smin,
-                          w.o_smean, w.o_kmean, w.o_pmax, w.o_ext, w.o_st, w.o_sh, w.o_kh)
-            for b in range(LANES):
-                r = r0 + b
-                if r >= n:
-                    break
-                ppte[r] = w.o_ppte[b]
-                smax[r] = w.o_smax[b]
-                smin[r] = w.o_smin[b]
-                smean[r] = w.o_smean[b]
-                kmean[r] = w.o_kmean[b]
-                pmax[r] = w.o_pmax[b]
-                ext[r] = w.o_ext[b]
-                status[r] = w.o_st[b]
+            for bi in range((nd + LANES - 1) // LANES):
+                for b in range(LANES):
+                    d = bi * LANES + b
+                    r = r0 + d if d < nd else r0 + bi * LANES
+                    _design(&rows[r, 0], &kinds[0], &kargs[0], &w.ds[b])
+                _lanes_coarse(cm, &w, W, converged, bi * LANES)
+            if converged:
+                _lanes_golden(fm, &w, W, nd, stride)
+            for d in range(nd):
+                r = r0 + d
+                ppte[r] = w.o_smax[d] - w.o_smin[d]
+                smax[r] = w.o_smax[d]
+                smin[r] = w.o_smin[d]
+                smean[r] = w.o_smean[d]
+                kmean[r] = w.o_kmean[d]
+                pmax[r] = w.o_pmax[d]
+                ext[r] = w.o_ext[d]
+                status[r] = w.o_st[d]
                 for k in range(M):
-                    ste[r, k] = w.ste[b * M + k]
-                for i in range(nh):
-                    sh[r, i] = w.o_sh[b * nhm + i]
-                    kh[r, i] = w.o_kh[b * nhm + i]
+                    ste[r, k] = w.ste[d * M + k]
+                if harmonics:
+                    _lanes_harmonics(&w, M, W, nh, d, ctab, stab)
+                    for i in range(nh):
+                        sh[r, i] = w.o_sh[d * nhm + i]
+                        kh[r, i] = w.o_kh[d * nhm + i]
         _lfree(&w)
+    gm_fe_restore(&fe)
 
 
-KERNEL_ISAS = ("auto", "baseline", "avx2")
+KERNEL_ISAS = ("auto", "baseline", "avx2", "avx512")
+
+
+def _cpu_has(str isa):
+    """Whether this CPU can run the lockstep clone ``isa`` ('baseline', 'avx2', 'avx512': AVX-512
+    F, VL and DQ); for tests and benchmarks."""
+    if isa not in KERNEL_ISAS[1:]:
+        raise ValueError(f"isa must be one of {KERNEL_ISAS[1:]}, got {isa!r}")
+    return isa == "baseline" or bool(gm_avx2_avail() if isa == "avx2" else gm_avx512_avail())
 
 
 def _kernel_isa(isa=None):
-    """The instruction set of the lockstep solver in use, 'baseline' (SSE2) or 'avx2'; ``isa``
-    'auto' | 'baseline' | 'avx2' switches it (ValueError for 'avx2' on a CPU without it). Not
-    thread-safe: for tests and benchmarks (the environment variable GEARMOD_KERNEL_ISA chooses it
-    at import)."""
+    """The instruction set of the lockstep solver in use, 'baseline' (SSE2), 'avx2' or 'avx512'
+    (AVX-512 F/VL/DQ: the same four lanes in 256-bit registers, with 32 of them and mask
+    registers); ``isa`` 'auto' | 'baseline' | 'avx2' | 'avx512' switches it ('auto': the widest the
+    CPU has; ValueError for one the CPU lacks). Not thread-safe: for tests and benchmarks (the
+    environment variable GEARMOD_KERNEL_ISA chooses it at import)."""
     global gm_isa
     if isa is not None:
         if isa not in KERNEL_ISAS:
             raise ValueError(f"kernel ISA must be one of {KERNEL_ISAS}, got {isa!r}")
         if isa == "avx2" and not gm_avx2_avail():
             raise ValueError("kernel ISA 'avx2': this CPU has no AVX2")
-        gm_isa = (1 if gm_avx2_avail() else 0) if isa == "auto" else (1 if isa == "avx2" else 0)
-    return "avx2" if gm_isa else "baseline"
+        if isa == "avx512" and not gm_avx512_avail():
+            raise ValueError("kernel ISA 'avx512': this CPU lacks AVX-512 F, VL or DQ")
+        if isa == "auto":
+            gm_isa = 2 if gm_avx512_avail() else (1 if gm_avx2_avail() else 0)
+        else:
+            gm_isa = {"baseline": 0, "avx2": 1, "avx512": 2}[isa]
+    return ("baseline", "avx2", "avx512")[gm_isa]
 
 
 def _isa_from_env():

@@ -12,7 +12,8 @@ Structure
 - ONE driver per design (``_design_batch``): coarse scan of the M positions (warm-started
   from the previous position), statistics (mean STE and stiffness, extrema), in converged
   mode golden-section refinement around the NTOP best coarse local maxima and minima on the
-  fine grid (with its evaluation cache), harmonics of STE and stiffness (on request,
+  fine grid (with its evaluation cache; a search that cannot beat the best so far by the
+  DOMINANCE margin is skipped, ``_dominated``), harmonics of STE and stiffness (on request,
   default on), the coarse STE samples (on request).
 - TWO per-position solvers behind one BLOCK interface (``_solve_block``: B designs, design
   b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
@@ -24,20 +25,24 @@ Structure
   The scalar driver calls it with B = 1; the springs solver's batch runs in lockstep blocks
   instead (below, cython_ext/_lanes.pxi).
 - the springs solver's batch in LOCKSTEP blocks of LANES = 4 designs (``_batch_lanes``,
-  ``_design_lanes``, ``_lsolve``; cython_ext/_lanes.pxi): the same driver steps per lane (coarse
-  scan with every lane at the same position, statistics, each lane's own golden-section searches at
-  its own fine positions, harmonics), work arrays [spring][lane], the Newton iterations as selects on
-  GCC vector extensions, finished lanes frozen. A lane's result equals the scalar driver's bit for
-  bit given the same logarithms, so it does not depend on the other designs of its block or on the
-  thread count. Used where the CPU has AVX2 (runtime dispatch, ``_kernel_isa``); elsewhere the
-  scalar driver (``_design_batch``) runs.
+  ``_lanes_coarse``, ``_lanes_golden``, ``_lsolve``; cython_ext/_lanes.pxi), in chunks of CHUNK =
+  32 designs per OpenMP work item: the coarse scan and statistics block by block with every lane at
+  the same position, then the chunk's golden-section searches as one queue (each lane runs one
+  design's searches at its own fine positions and, when they are done, takes the next design's
+  saved state), then the harmonics per design; work arrays [spring][lane], the Newton iterations
+  as selects on GCC vector extensions, finished lanes frozen. A design's result equals the scalar
+  driver's bit for bit given the same logarithms, so it does not depend on the other designs of
+  its block or chunk or on the thread count. Used where the CPU has AVX2 (runtime dispatch,
+  ``_kernel_isa``: an AVX2 and an AVX-512 clone); elsewhere the scalar driver (``_design_batch``)
+  runs.
 
 Choices where the two former kernels (lsa_kernel, lsa_coupled) differed, now one rule:
 
 - golden section: both solvers reuse the value of a fine index already evaluated in the
   same search (no second solve; pressure and status were counted the first time);
 - OpenMP: ``schedule="dynamic", chunksize=16`` for both (a descheduled thread does not stall
-  the rest; every design is solved by one thread, so results do not depend on it);
+  the rest; every design is solved by one thread, so results do not depend on it; the lockstep
+  batch: dynamic over chunks of 32 designs);
 - Hertz Newton: one stopping rule (``_hertz_done``) for both: loads change by <= HERTZ_TOL W,
   or the predictive stop once the observed quadratic rate makes the next change negligible;
 - load floor: a load ``<= FLOOR W/S`` is at the floor, and takes the tabulated floor
@@ -54,8 +59,15 @@ Speed (studies/benchmarks/bench_kernel.py):
 - lockstep blocks of 4 designs (above): the kernel is instruction-bound, so the gain comes from
   doing four designs per instruction (AVX2: 4 doubles per operation; the code is compiled a second
   time for AVX2 through a ``target`` attribute, without FMA, so no contraction and IEEE results equal
-  to the baseline build's; no -march flag). Their Hertz logarithms are one vector-log call over the
-  block (``_lane_log``; the scalar rule below gives the scalar driver's bits);
+  to the baseline build's; no -march flag), and a third time for AVX-512 F/VL/DQ (the same 4 lanes
+  in 256-bit registers: 32 registers and mask registers; ``fp-contract=off`` since AVX-512F brings
+  FMA). Their Hertz logarithms are one vector-log call over the block (``_lane_log``; the scalar
+  rule below gives the scalar driver's bits), skipped for a row where no lane is loaded above the
+  floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
+  context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
+  the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
+  meshes; dominated golden-section searches skipped (DOMINANCE; about a third of them). Two
+  blocks interleaved per loop body (two Newton chains to overlap) were tried and were neutral;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
 - the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a
@@ -165,6 +177,13 @@ SOLVERS = ("springs", "coupled")
 
 # Converged mode refines the NTOP best coarse local maxima (and minima): a narrow kink whose
 # coarse samples sit below two other local extrema is still found (gearmod/contact.py docstring).
+# A search (beyond the first of its kind) is skipped when its coarse extremum trails the best value
+# so far by more than DOMINANCE x the largest change between adjacent coarse samples (_dominated):
+# an assumption, measured (studies/benchmarks/bench_golden_skip.py, 2026-12-16): no search gained more
+# than 0.54 x that change over its coarse extremum on 1000 random designs per built-in case (10 slices),
+# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches, and the converged PPTE stays within
+# 0.001 µm of the 4096-position brute force (100 designs per case, 4 slices), as with every search run.
+cdef double DOMINANCE = 1.5
 cdef enum:
     NTOP = 3
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
@@ -1119,6 +1138,23 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
     return sign * best
 
 
+cdef inline double _coarse_step(const double* ste, int M) noexcept nogil:
+    """The largest change |y[k+1] - y[k]| between cyclically adjacent coarse samples [m]."""
+    cdef int k
+    cdef double dmax = 0.0, dy
+    for k in range(M):
+        dy = fabs(ste[(k + 1) % M] - ste[k])
+        if dy > dmax:
+            dmax = dy
+    return dmax
+
+
+cdef inline bint _dominated(double c, double best, double sign, double dstep) noexcept nogil:
+    """Whether a search around a coarse extremum of value c [m] cannot beat ``best`` [m] (sign +1
+    maxima, -1 minima; dstep: _coarse_step): sign c < sign best - DOMINANCE dstep (twin: the same)."""
+    return sign * c < sign * best - DOMINANCE * dstep
+
+
 cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int nh, bint converged,
                         bint harmonics, const double* ctab, const double* stab, double* ste,
                         double* ppte, double* smax, double* smin, double* smean, double* kmean,
@@ -1126,7 +1162,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     """The per-design driver (twin: evaluate_batch): coarse scan, statistics, golden refinement
     (converged), harmonics (``harmonics``). ``w.ds`` holds the design; ``ste`` its (M,) row."""
     cdef int M = cm.M, k, i, stride = fm.M // cm.M, hp
-    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_
+    cdef double hi, lo, re_, im_, re2, im2, kv, acc, v, y, c, sn, s_, kt, p_, e_, dstep, sg
     cdef long t_
     _crown(cm, &w.ds, w)
     pmax[0] = 0.0
@@ -1156,11 +1192,13 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
     kmean[0] = kv / M
     ext[0] = ext[0] / M
     if converged:
+        dstep = _coarse_step(ste, M)
         for i in range(2):
-            _topk(ste, M, 1.0 if i == 0 else -1.0, w.kx)
+            sg = 1.0 if i == 0 else -1.0
+            _topk(ste, M, sg, w.kx)
             for k in range(NTOP):
-                if w.kx[k] >= 0:
-                    v = _golden(fm, w.kx[k], stride, 1.0 if i == 0 else -1.0, W, w, pmax, status)
+                if w.kx[k] >= 0 and not _dominated(ste[w.kx[k]], hi if i == 0 else lo, sg, dstep):
+                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status)
                     if i == 0 and v > hi:
                         hi = v
                     if i == 1 and v < lo:
@@ -1433,7 +1471,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
     ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
     ``_lanes`` (test-only): the springs solver in lockstep blocks of LANES designs (True) or one
-    design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` 'avx2'),
+    design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` avx2 or avx512),
     else one at a time (the blocks' SSE2 build is slower than the scalar solver). Both give the same
     results bit for bit with the same logarithms (``_lane_log('scalar')``; tests/unit/test_kernel_lanes.py).
     """
@@ -1470,7 +1508,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef bint ok
     cdef double nan = np.nan
     if _lanes is None:
-        _lanes = gm_isa == 1
+        _lanes = gm_isa >= 1
     if _lanes and cm.solver == SOLVER_SPRINGS:
         _batch_lanes(&cm, &fm, rows, kinds, kargs, W, nhh, converged, harmonics, &ctab[0, 0], &stab[0, 0],
                      threads, _fail_alloc, ste, ppte, smax, smin, smean, kmean, pmax, ext, status, sh, kh)
