@@ -78,7 +78,8 @@ from ..geometry import GearGeometry
 from ..io import atomic_write_bytes
 from .analytical import tooth_compliance
 from .fe import _inside, cache_dir, flank_points, roll_grid
-from .fe3d_mesh import SegmentMeshSettings, build_segment, clamp_2d, n_measured_for, require_fe, twist_rate
+from .fe3d_mesh import (SegmentMeshSettings, build_segment, clamp_2d, n_measured_for, require_fe, twist_rate,
+                        web_mesh_key)
 from .web_body import web_key
 
 FE3D_VERSION = 2  # 2: surface (work-conjugate) cross terms, near-field-corrected diagonal
@@ -333,6 +334,8 @@ def influence_key(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         d["hand"] = int(hand)
     if g.gear.has_web and web_shift_m != 0.0:  # the web's place on the face meshed (fe3d_mesh.web_z_table)
         d["web_shift_m"] = round(float(web_shift_m), 12)
+    if g.gear.has_web and any(web_mesh_key().values()):  # the web's own mesh sizes (fe3d_mesh.WEB_MESH)
+        d["web_mesh"] = web_mesh_key()
     blob = json.dumps(d, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:20]
 

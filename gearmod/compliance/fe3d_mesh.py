@@ -255,7 +255,8 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         web_vol: list[int] = []
         if dim == 3:
             if web:
-                n_lay, heights = _web_layers(st.n_layers, face_width_m, z_web)
+                hz = WEB_MESH["h_z"]
+                n_lay, heights = _web_layers(st.n_layers, face_width_m, z_web, hz * m / st.refine if hz else None)
                 out = occ.extrude([(2, s_) for s_ in surfs], 0.0, 0.0, face_width_m, numElements=n_lay,
                                   heights=heights)
             elif layered:
@@ -313,8 +314,11 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
         f.setNumber(th_fl, "SizeMax", hb)
         f.setNumber(th_fl, "DistMin", hf)
         f.setNumber(th_fl, "DistMax", hf + 2.0 * (hb - hf))
+        fields = [th_load, th_fl]
+        if web and dim == 3:
+            fields += _web_fields(f, m / st.refine, hb, [arc1, arc2])
         fmin = f.add("Min")
-        f.setNumbers(fmin, "FieldsList", [th_load, th_fl])
+        f.setNumbers(fmin, "FieldsList", fields)
         f.setAsBackgroundMesh(fmin)
         gmsh.option.setNumber("Mesh.MeshSizeExtendFromBoundary", 0)
         gmsh.option.setNumber("Mesh.MeshSizeFromPoints", 0)
@@ -351,6 +355,26 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
             "cut_angles_rad": [a_start, a_end], "groups": sorted(groups), "face_width_m": face_width_m,
             "twist_rad_per_m": float(twist_rad_per_m)}
     return p, t, info
+
+
+def _web_fields(f, scale: float, hb: float, junction: list[int]) -> list[int]:
+    """gmsh size fields of WEB_MESH (sizes × ``scale`` = m/refine [m]): h_junction within a band about the
+    rim's inner arc (``junction`` curves: the section's line where the web meets the rim), growing to ``hb``
+    as the flank fields do."""
+    out = []
+    if WEB_MESH["h_junction"]:
+        hj = WEB_MESH["h_junction"] * scale
+        d = f.add("Distance")
+        f.setNumbers(d, "CurvesList", junction)
+        f.setNumber(d, "Sampling", 200)
+        th = f.add("Threshold")
+        f.setNumber(th, "InField", d)
+        f.setNumber(th, "SizeMin", hj)
+        f.setNumber(th, "SizeMax", hb)
+        f.setNumber(th, "DistMin", 2 * hj)
+        f.setNumber(th, "DistMax", 2 * hj + 2.0 * (hb - hj))
+        out.append(th)
+    return out
 
 
 def clamp_2d(minfo: dict):
@@ -395,14 +419,28 @@ def web_z_table(g: GearGeometry, face_width_m: float, shift_m: float = 0.0) -> t
 
 
 WEB_MIN_LAYERS = 2  # P2 layers across the web's thickness at least (its bending; measured in fe3d_mesh docstring)
+# The webbed segment's own mesh sizes (× m, divided by SegmentMeshSettings.refine; used only when the gear has a
+# web, so a solid disc's mesh and cache keys are unchanged): h_junction in-plane within a band about the rim's
+# inner arc r_i (where the web meets the rim: the stress concentration), h_z the largest layer height of every
+# piece of the face (the rim's overhang beside the web included). None: not applied (the mesh before
+# 2026-12-16). Chosen by the convergence study in docs/theory.md#web-and-hub (studies/fe3d_web.py --mesh-check).
+WEB_MESH = dict(h_junction=0.6, h_z=1.8)
 
 
-def _web_layers(n_layers: int, b: float, z_web: tuple[float, float]) -> tuple[list[int], list[float]]:
+def web_mesh_key() -> dict:
+    """WEB_MESH for the cache key of a webbed gear's 3-D table (fe3d.influence_key)."""
+    return dict(WEB_MESH)
+
+
+def _web_layers(n_layers: int, b: float, z_web: tuple[float, float], h_z: float | None = None
+                ) -> tuple[list[int], list[float]]:
     """Layer counts and cumulative heights (fractions of b) of a webbed segment's extrusion: the face cut
     at the web's faces z₀, z₁ (empty pieces left out), each piece n_layers·(length/b) layers rounded, at
-    least 1 (the web's piece at least WEB_MIN_LAYERS), so that the web's faces are layer boundaries."""
+    least 1 (the web's piece at least WEB_MIN_LAYERS) and at least ⌈length/h_z⌉ (``h_z`` [m], None: no
+    bound), so that the web's faces are layer boundaries."""
     edges = [0.0] + [z for z in z_web if 1e-9 * b < z < b * (1 - 1e-9)] + [b]
-    n = [max(WEB_MIN_LAYERS if z_web[0] <= 0.5 * (z0 + z1) <= z_web[1] else 1, round(n_layers * (z1 - z0) / b))
+    n = [max(WEB_MIN_LAYERS if z_web[0] <= 0.5 * (z0 + z1) <= z_web[1] else 1, round(n_layers * (z1 - z0) / b),
+             math.ceil((z1 - z0) / h_z - 1e-9) if h_z else 1)
          for z0, z1 in zip(edges[:-1], edges[1:], strict=True)]
     return n, [z / b for z in edges[1:]]
 

@@ -3,7 +3,10 @@ with a thickness field, the 3-D segment carrying the web sector, and --stiffness
 
 Gear: tractor28x43's 43-tooth gear (b = 22.5 mm, root diameter 126.2 mm) on a rim of inner diameter
 108 mm (3 modules below the root) on a web ending at a 60 mm hub; the fe3d tables of --stiffness fe3d
-(TABLE_MESH, TABLE_GRID), 3 slices, 16 samples. Each build is cached per test (tmp cache); < 60 s in all.
+(TABLE_MESH, TABLE_GRID), 3 slices, 16 samples, with the webbed segment's pre-2026-12-16 mesh (``_tmp_cache``
+sets ``fe3d_mesh.WEB_MESH`` to None: the CI mesh; the default web mesh is the convergence study's,
+docs/theory.md#web-and-hub, and costs 2–3 times as much). Each build is cached per test (tmp cache);
+< 60 s in all.
 """
 
 from __future__ import annotations
@@ -23,7 +26,10 @@ pytestmark = [pytest.mark.fe, needs_fe]
 
 @pytest.fixture(autouse=True)
 def _tmp_cache(tmp_path, monkeypatch):
+    from gearmod.compliance import fe3d_mesh
+
     monkeypatch.setenv("GEARMOD_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(fe3d_mesh, "WEB_MESH", dict.fromkeys(fe3d_mesh.WEB_MESH))  # the CI mesh (docstring)
 
 
 def _pair(tw=None, hub=60.0, bore=108.0, off=0.0):
@@ -182,3 +188,30 @@ def test_weighted_form_with_unit_thickness_is_scikit_fems_elasticity():
     scale = abs(K0).max()
     assert abs(K1 - K0).max() <= 1e-12 * scale
     assert abs(weighted_elasticity(basis, lam, mu, np.full(mesh.t.shape[1], 0.5)) - 0.5 * K0).max() <= 1e-12 * scale
+
+
+def test_web_mesh_applies_to_webbed_gears_only():
+    """fe3d_mesh.WEB_MESH (the web's junction band and layer height) changes a webbed segment's mesh and its
+    cache key, and neither the mesh nor the key of a solid disc (whose tables and shipped fixture must not
+    change). The layers: the 8 mm centred web on the 22.5 mm face with n_layers = 4 was [1, 2, 1] (one P2
+    layer along the rim's 7.25 mm overhang); h_z = 1.8 m = 5.4 mm gives [2, 2, 2]."""
+    from gearmod.compliance import fe3d_mesh
+    from gearmod.compliance.fe3d import influence_key
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, _web_layers, build_segment
+    from gearmod.geometry import pair_geometry
+
+    assert _web_layers(4, 0.0225, (0.00725, 0.01525))[0] == [1, 2, 1]
+    assert _web_layers(4, 0.0225, (0.00725, 0.01525), 5.4e-3)[0] == [2, 2, 2]
+    st = SegmentMeshSettings(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
+    solid, web = pair_geometry(_pair(bore=60.0)).gear_, pair_geometry(_pair(tw=8.0)).gear_
+    meshes, keys = {}, {}
+    for label, wm in (("none", dict.fromkeys(fe3d_mesh.WEB_MESH)), ("default", dict(h_junction=0.6, h_z=1.8))):
+        fe3d_mesh.WEB_MESH = wm  # restored by the autouse fixture (monkeypatch)
+        meshes[label] = [build_segment(g, 0.0225, st, 2)[:2] for g in (solid, web)]
+        keys[label] = [influence_key(g, 0.0225, st, 2, 9, 3, 6, 2) for g in (solid, web)]
+    (ps0, ts0), (pw0, tw0) = meshes["none"]
+    (ps1, ts1), (pw1, tw1) = meshes["default"]
+    assert ps0.shape == ps1.shape and np.array_equal(ps0, ps1) and np.array_equal(ts0, ts1)
+    assert keys["none"][0] == keys["default"][0]
+    assert keys["none"][1] != keys["default"][1]
+    assert tw1.shape[1] > 1.5 * tw0.shape[1], (tw0.shape, tw1.shape)  # measured: 24.7 k -> 59.1 k P2 DOFs
