@@ -78,8 +78,15 @@ from ..geometry import GearGeometry
 from ..io import atomic_write_bytes
 from .analytical import tooth_compliance
 from .fe import _inside, cache_dir, flank_points, roll_grid
-from .fe3d_mesh import (SegmentMeshSettings, build_segment, clamp_2d, n_measured_for, require_fe, twist_rate,
-                        web_mesh_key)
+from .fe3d_mesh import (
+    SegmentMeshSettings,
+    build_segment,
+    clamp_2d,
+    n_measured_for,
+    require_fe,
+    twist_rate,
+    web_mesh_key,
+)
 from .web_body import web_key
 
 FE3D_VERSION = 2  # 2: surface (work-conjugate) cross terms, near-field-corrected diagonal
