@@ -19,7 +19,7 @@ Mesh check (``--mesh-check``): the webbed variants' fe3d k0 and PPTE with the ta
 layers × refine), both gears; ``--refine 1,1.5`` limits the levels, ``--quick`` the variants to t_w = 8 mm.
 
 Command: ``PYTHONPATH=. taskset -c 1 nice -n 10 python studies/fe3d_web.py [--quick] [--helical]
-[--mesh-check [--refine 1,1.5,2]]`` (docs/REPRODUCTION.md#3-d-fe-web-and-hub has the times).
+[--mesh-check [--refine 1,1.5,2]] [--former-web-mesh]`` (docs/REPRODUCTION.md#3-d-fe-web-and-hub has the times).
 ``--quick``: t_w = 22.5 and 8 mm and the 60 mm solid disc only. Writes ``fe3d_web.json``.
 """
 
@@ -135,9 +135,15 @@ def main(argv=None) -> int:
     ap.add_argument("--mesh-check", action="store_true", help="the webbed variants at 1.5x and 2x finer meshes")
     ap.add_argument("--refine", default="1,1.5,2", help="mesh-check refinement levels (comma-separated)")
     ap.add_argument("--only-checks", action="store_true", help="skip the main table (with --helical/--mesh-check)")
+    ap.add_argument("--former-web-mesh", action="store_true",
+                    help="the webbed tables without fe3d_mesh.WEB_MESH (the mesh before 2026-12-16, the CI tests')")
     args = ap.parse_args(argv)
     out = out_dir(args, NAME)
-    extra = {}
+    from gearmod.compliance import fe3d_mesh
+
+    if args.former_web_mesh:
+        fe3d_mesh.WEB_MESH = dict.fromkeys(fe3d_mesh.WEB_MESH)
+    extra = {"web_mesh": dict(fe3d_mesh.WEB_MESH)}
     if args.helical:
         extra["helical"] = helical_rows()
     if args.mesh_check:
