@@ -6,7 +6,7 @@ Gear: tractor28x43's 43-tooth gear (b = 22.5 mm, root diameter 126.2 mm) on a ri
 (TABLE_MESH, TABLE_GRID), 3 slices, 16 samples, with the webbed segment's pre-2026-12-16 mesh (``_tmp_cache``
 sets ``fe3d_mesh.WEB_MESH`` to None: the CI mesh; the default web mesh is the convergence study's,
 docs/theory.md#web-and-hub, and costs 2–3 times as much). Each build is cached per test (tmp cache);
-< 60 s in all.
+71 s wall, 69 s CPU for the file on a shared core (2026-12-16; the web-mesh test 10 s of it).
 """
 
 from __future__ import annotations
