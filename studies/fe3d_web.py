@@ -19,7 +19,8 @@ Mesh check (``--mesh-check``): the webbed variants' fe3d k0 and PPTE with the ta
 layers × refine), both gears; ``--refine 1,1.5`` limits the levels, ``--quick`` the variants to t_w = 8 mm.
 
 Command: ``PYTHONPATH=. taskset -c 1 nice -n 10 python studies/fe3d_web.py [--quick] [--helical]
-[--mesh-check [--refine 1,1.5,2]] [--former-web-mesh]`` (docs/REPRODUCTION.md#3-d-fe-web-and-hub has the times).
+[--mesh-check [--refine 1,1.5,2]] [--former-web-mesh]`` (docs/REPRODUCTION.md#3-d-fe-web-and-hub has the times:
+the main table with the default web mesh 776 s CPU, 2.2 GB, 2026-12-16).
 ``--quick``: t_w = 22.5 and 8 mm and the 60 mm solid disc only. Writes ``fe3d_web.json``.
 """
 
