@@ -5,7 +5,7 @@ Gear: tractor28x43's 43-tooth gear (b = 22.5 mm, root diameter 126.2 mm) on a ri
 108 mm (3 modules below the root) on a web ending at a 60 mm hub; the fe3d tables of --stiffness fe3d
 (TABLE_MESH, TABLE_GRID), 3 slices, 16 samples, with the webbed segment's pre-2026-12-16 mesh (``_tmp_cache``
 sets ``fe3d_mesh.WEB_MESH`` to None: the CI mesh; the default web mesh is the convergence study's,
-docs/theory.md#web-and-hub, and costs 2–3 times as much). Each build is cached per test (tmp cache);
+docs/theory.md#web-and-hub, and costs 5–8 times as much). Each build is cached per test (tmp cache);
 71 s wall, 69 s CPU for the file on a shared core (2026-12-16; the web-mesh test 10 s of it).
 """
 
