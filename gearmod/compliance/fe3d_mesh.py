@@ -51,8 +51,8 @@ of the other measured teeth, ``h_body`` elsewhere. A segment with a web adds :da
 / ``refine``): ``h_junction`` within a band about the rim's inner arc r_i, where the web meets the rim,
 and layers no higher than ``h_z`` in every piece of the face (the rim's overhang beside the web
 included); measured (tractor28x43's gear, 8 mm web, the segment's face-averaged line-load compliance
-at 3 profile positions): without them the coarse tables were 1.9–4.5 % too stiff against 1.5× finer
-sizes, with them 0.15–1.1 % (docs/theory.md#web-and-hub). gmsh is imported lazily (``fe`` extra).
+at 3 profile positions): without them the coarse tables were 1.9–4.5 % too stiff against the default
+refined 1.5×, with them 0.15–1.1 % (docs/theory.md#web-and-hub). gmsh is imported lazily (``fe`` extra).
 """
 
 from __future__ import annotations
