@@ -449,6 +449,8 @@ __all__ = ["body_table", "build_body_table", "pair_matrix_3d", "pair_matrices_ph
 # Convergence (docs/REPRODUCTION.md, Study 14, measured on population gears): the mesh within 1.1 % in k0 and
 # 0.14 µm in PPTE of 1.5x finer sections or 3x more layers; 9 profile positions within 0.3 % in k0 and
 # 0.05 µm in PPTE of 13 and 17 (3 positions, the grid before 2026-12-16: up to 3.8 % and 0.39 µm).
+# A gear on a web adds the web's own sizes (gearmod.compliance.fe3d_mesh.WEB_MESH, applied by build_segment;
+# converged within 1.4 % of 1.5x finer on the segment, docs/REPRODUCTION.md "3-D FE: web and hub").
 TABLE_MESH = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
 TABLE_GRID = dict(n_profile=9, n_quad=6, order=2, betti_check=True)
 
@@ -458,7 +460,8 @@ def fe3d_tables(model, *, build: bool = True):
     face width b_c as the table's face width for both gears (module docstring, Face widths), helical
     gears with their own hand (the gear's the pinion's opposite). From ``$GEARMOD_CACHE`` when present
     (keyed by the gear's shape incl. β, the face width, the mesh, the grid and the hand), else built
-    (needs the fe extra; 2–16 s per table with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14)."""
+    (needs the fe extra; 2–16 s per table with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14;
+    a webbed gear's table with fe3d_mesh.WEB_MESH about 1.5–4 min, docs/REPRODUCTION.md 3-D FE: web and hub)."""
     from .fe3d import influence
     from .fe3d_mesh import SegmentMeshSettings, gear_hand_sign
 
