@@ -64,7 +64,7 @@ import numpy as np
 
 from ..errors import GearmodInputError
 from ..geometry import GearGeometry
-from .fe_mesh import _flank_segments, _rot, compact_mesh, gmsh_session, require_fe  # noqa: F401 - require_fe re-exported (fe3d)
+from .fe_mesh import _flank_segments, _rot, compact_mesh, gmsh_session, require_fe, threshold_field  # noqa: F401 - require_fe re-exported (fe3d)
 
 
 @dataclass(frozen=True)
@@ -307,18 +307,8 @@ def build_segment(g: GearGeometry, face_width_m: float, st: SegmentMeshSettings,
                                               if k is not None and k != 0 and abs(k) <= T
                                               and nm in ("involute", "fillet")])
             f.setNumber(d_fl, "Sampling", 100)
-        th_load = f.add("Threshold")
-        f.setNumber(th_load, "InField", d_load)
-        f.setNumber(th_load, "SizeMin", hl)
-        f.setNumber(th_load, "SizeMax", hb)
-        f.setNumber(th_load, "DistMin", 2 * hl)
-        f.setNumber(th_load, "DistMax", 2 * hl + 2.0 * (hb - hl))
-        th_fl = f.add("Threshold")
-        f.setNumber(th_fl, "InField", d_fl)
-        f.setNumber(th_fl, "SizeMin", hf)
-        f.setNumber(th_fl, "SizeMax", hb)
-        f.setNumber(th_fl, "DistMin", hf)
-        f.setNumber(th_fl, "DistMax", hf + 2.0 * (hb - hf))
+        th_load = threshold_field(f, d_load, hl, hb, 2 * hl)
+        th_fl = threshold_field(f, d_fl, hf, hb, hf)
         fields = [th_load, th_fl]
         if web and dim == 3:
             fields += _web_fields(f, m / st.refine, hb, [arc1, arc2])
@@ -372,12 +362,7 @@ def _web_fields(f, scale: float, hb: float, junction: list[int]) -> list[int]:
         d = f.add("Distance")
         f.setNumbers(d, "CurvesList", junction)
         f.setNumber(d, "Sampling", 200)
-        th = f.add("Threshold")
-        f.setNumber(th, "InField", d)
-        f.setNumber(th, "SizeMin", hj)
-        f.setNumber(th, "SizeMax", hb)
-        f.setNumber(th, "DistMin", 2 * hj)
-        f.setNumber(th, "DistMax", 2 * hj + 2.0 * (hb - hj))
+        th = threshold_field(f, d, hj, hb, 2 * hj)
         out.append(th)
     return out
 

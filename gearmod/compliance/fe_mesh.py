@@ -83,6 +83,19 @@ def gmsh_session(model_name: str):
         gmsh.finalize()
 
 
+
+def threshold_field(f, in_field: int, size_min: float, size_max: float, dist_min: float) -> int:
+    """A gmsh Threshold size field on ``in_field`` (a Distance field): ``size_min`` [m] up to ``dist_min`` [m]
+    from its curves, growing linearly to ``size_max`` over 2 (size_max − size_min) beyond (the grading every
+    mesh of gearmod uses); returns the field's tag. ``f`` is ``gmsh.model.mesh.field``."""
+    th = f.add("Threshold")
+    f.setNumber(th, "InField", in_field)
+    f.setNumber(th, "SizeMin", size_min)
+    f.setNumber(th, "SizeMax", size_max)
+    f.setNumber(th, "DistMin", dist_min)
+    f.setNumber(th, "DistMax", dist_min + 2.0 * (size_max - size_min))
+    return th
+
 def _rot(pts: np.ndarray, k: int, z: int) -> np.ndarray:
     """Rotate points clockwise by 2πk/z (tooth k of gear_outline)."""
     a = -2.0 * math.pi * k / z
@@ -168,21 +181,11 @@ def build_mesh(g: GearGeometry, st: FEMeshSettings, *, web: bool = False):
         d_load = f.add("Distance")
         f.setNumbers(d_load, "CurvesList", flank_curves[0])
         f.setNumber(d_load, "Sampling", 400)
-        th_load = f.add("Threshold")
-        f.setNumber(th_load, "InField", d_load)
-        f.setNumber(th_load, "SizeMin", hl)
-        f.setNumber(th_load, "SizeMax", hb)
-        f.setNumber(th_load, "DistMin", 4 * hl)
-        f.setNumber(th_load, "DistMax", 4 * hl + 2.0 * (hb - hl))
+        th_load = threshold_field(f, d_load, hl, hb, 4 * hl)
         d_fl = f.add("Distance")
         f.setNumbers(d_fl, "CurvesList", [c for kk, cs in flank_curves.items() if kk != 0 for c in cs])
         f.setNumber(d_fl, "Sampling", 100)
-        th_fl = f.add("Threshold")
-        f.setNumber(th_fl, "InField", d_fl)
-        f.setNumber(th_fl, "SizeMin", hf)
-        f.setNumber(th_fl, "SizeMax", hb)
-        f.setNumber(th_fl, "DistMin", 2 * hf)
-        f.setNumber(th_fl, "DistMax", 2 * hf + 2.0 * (hb - hf))
+        th_fl = threshold_field(f, d_fl, hf, hb, 2 * hf)
         body = f.add("MathEval")
         r0 = g.rf - m
         f.setString(body, "F", f"min({hb}, max({ht}, {ht} + ({r0} - sqrt(x*x+y*y)) * 0.6))")
