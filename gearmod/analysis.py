@@ -176,16 +176,6 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     from .compliance.web_body import web_model_warnings  # a web the stiffness model ignores (docs/cases.md)
 
     out["model_warnings"] = list(out["model_warnings"]) + web_model_warnings(geo, st.stiffness)
-    if st.stiffness == "analytical" and not st.oracle:
-        # the fast model's helical narrow-face axial factor used outside its fit range (fe3d removes the
-        # factored tooth term, so it does not depend on it; docs/theory.md#helical-narrow-faces-axial-deflection)
-        from .compliance.face_coupling import axial_range_warnings
-        from .status import STATUS_OUTSIDE_FIT
-
-        axial = [f"helical axial factor: {w}" for w in axial_range_warnings(geo)]
-        if axial:
-            out["model_warnings"] += axial
-            out["validity_status"] = STATUS_OUTSIDE_FIT
     if st.stiffness == "analytical" and not st.oracle:  # nominal path and tip edge apart (gearmod.pressures)
         from .pressures import pressure_summary
 

@@ -138,9 +138,16 @@ def validity(pair, tooth_tables=None) -> list[GearValidity]:
 
 
 def validity_summary(pair, tooth_tables=None) -> dict:
-    """``{"validity_status": 64 | 0, "model_warnings": [messages]}`` of :func:`validity`."""
-    v = validity(pair, tooth_tables)
-    warnings = [r for gv in v for r in gv.reasons]
+    """``{"validity_status": 64 | 0, "model_warnings": [messages]}`` of :func:`validity`, and for a helical
+    pair the range messages of the fast model's narrow-face axial factor (prefixed ``helical axial factor:``;
+    gearmod.compliance.face_coupling.axial_range_warnings, docs/theory.md#helical-narrow-faces-axial-deflection)."""
+    from ..geometry import PairGeometry, pair_geometry
+    from ..spec import load_case
+    from .face_coupling import axial_range_warnings
+
+    geo = pair if isinstance(pair, PairGeometry) else pair_geometry(load_case(pair))
+    warnings = [r for gv in validity(geo, tooth_tables) for r in gv.reasons]
+    warnings += [f"helical axial factor: {w}" for w in axial_range_warnings(geo)]
     return {"validity_status": STATUS_OUTSIDE_FIT if warnings else STATUS_OK, "model_warnings": warnings}
 
 
