@@ -319,14 +319,20 @@ def main(argv=None):
     C.check(designs["GA PPTE"]["ppte_um"] < o["ppte_um"], "the PPTE design beats the original on PPTE (M = 15)")
     # the study's question: do the resonances come down with the harmonic content, as the
     # first-order prediction T̄ k̄_i/(2ζ) says? (quick mode: primary peak ratio 0.030 against the
-    # linear prediction's 0.024, i.e. 1.23 times it; median peak ratio over i = 1..7 0.46)
+    # linear prediction's 0.024; median peak ratio over i = 1..7 0.46)
     C.check("1" in peak_ratio, "the primary resonance window Ω = 1 was sampled for both designs")
     if "1" in peak_ratio:
         C.check(peak_ratio["1"] < 0.2, f"primary resonance peak ratio {peak_ratio['1']:.3f}: not removed with "
                                        "the first harmonic")
-        rr = peak_ratio["1"] / linear_ratio["1"]
+        # the harmonic design's own primary peak against its first-order prediction (full mode at f4e914c:
+        # 0.059 / 0.053 b = 1.11). Not the ratio of ratios to the original: the original loses contact
+        # on the downward sweep of the full mode (its primary peak 0.32 x its prediction), which the
+        # prediction does not model, so that ratio measures the original's contact loss, not the theory.
+        hq = next(q for q in h["dynamics"]["superharmonic_peaks"] if q["i"] == 1)
+        rr = hq["semi_amplitude"] / hq["linear_prediction"]
         # factor 2: the prediction has no contact loss and no coupling between harmonics
-        C.check(0.5 < rr < 2.0, f"primary peak ratio / linear-prediction ratio = {rr:.2f}: not within a factor 2")
+        C.check(0.5 < rr < 2.0, f"harmonic design: primary peak / its linear prediction = {rr:.2f}: not within "
+                                "a factor 2")
     C.check(float(np.median(list(peak_ratio.values()))) < 0.75,
             f"median superharmonic peak ratio {np.median(list(peak_ratio.values())):.2f}: the resonances do not "
             "come down with the harmonic content")

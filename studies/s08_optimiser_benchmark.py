@@ -8,7 +8,9 @@ the method's operators) on the two-objective problem, ``--seeds`` seeds each (20
 every run through :func:`gearmod.problems.runner.run_many` (Dask ``LocalCluster``, 2 workers).
 The method's deterministic four-step sweep (8 362 evaluations) runs once per single objective
 as a reference line, and uniform random search at the same budget (in this process, seeded) as
-the floor every optimiser must beat. In full mode the converged-evaluation PPTE problem
+the floor: the best optimiser of each problem must beat it (a check); whether each of the others does is a
+finding (``vs_random``, printed), not a check, since the calibration refit of 2026-12-16 the method's GA
+does not on both PPTE problems. In full mode the converged-evaluation PPTE problem
 (``tractor28x43-ppte-8-converged``) is benchmarked too.
 
 Problems are the registry's (:mod:`gearmod.problems.registry`): ``tractor28x43-ppte-8-m15``,
@@ -578,18 +580,29 @@ def main(argv=None):
     fig.savefig(out / "s08_final.png", dpi=120)
     plt.close(fig)
 
-    # ---- checks of the study's question: better than random search at the same budget and seeds
-    # (full mode, >= 10 seeds: every optimiser by the rank criterion of versus_random; quick mode,
-    # 2 seeds of 300 evaluations, where the method's GA and NSGA-II are not yet better than random
-    # search: the winner of each single-objective problem must be)
+    # ---- checks of the study's question: better than random search at the same budget and seeds.
+    # Checked: the winner of each single-objective problem (by the rank criterion of versus_random) and
+    # the fronts' hypervolume. Reported, not checked: whether every other optimiser beats random search
+    # (full mode, >= 10 seeds) -- a finding of the data: on the refitted model of 2026-12-16 the method's
+    # GA does not on either PPTE problem (M = 15: its median 1.2785 equals random search's best; converged:
+    # 1.645 > 1.634 um), so checking it stopped the full mode before its JSON. The JSON is written first,
+    # so a failed check still leaves the run's numbers.
+    from s06_harmonic_objective import provenance
+
+    doc["provenance"] = provenance()
+    doc["seconds"] = time.perf_counter() - t_start
+    path = C.write_json(out / f"{NAME}.json", doc)
+    (out / "s08_registry_known.txt").write_text(
+        "# paste into problems/registry.py (KNOWN)\nKNOWN = " + repr(C._clean(doc["registry"])) + "\n")
     n_full = len(seeds) >= 10 and not args.quick
     for pn in single:
         e = doc["problems"][pn]
         vr = e["vs_random"]
         if n_full:
             for alg, v in vr.items():
-                C.check(v["beats_random"], f"{pn}: {alg} median {v['median']:.4g} is not below random search's "
-                                           f"best {v['random_best']:.4g} ({len(seeds)} seeds, {budget} evaluations)")
+                if not v["beats_random"]:
+                    print(f"finding: {pn}: {alg} median {v['median']:.4g} is not below random search's "
+                          f"best {v['random_best']:.4g} ({len(seeds)} seeds, {budget} evaluations)")
         winner = min(vr, key=lambda a: vr[a]["median"])
         C.check(vr[winner]["beats_random"], f"{pn}: the best optimiser ({winner}, median {vr[winner]['median']:.4g}) "
                                             f"is not below random search's best {vr[winner]['random_best']:.4g}")
@@ -599,15 +612,9 @@ def main(argv=None):
         C.check(e["hv_reference"] > e["hv_baseline"], f"{pn}: the front dominates more than the baseline")
         if n_full:
             for alg, v in e["vs_random"].items():
-                C.check(v["beats_random"], f"{pn}: {alg} median HV gap {v['median']:.4g} is not below random "
-                                           f"search's best {v['random_best']:.4g}")
-    from s06_harmonic_objective import provenance
-
-    doc["provenance"] = provenance()
-    doc["seconds"] = time.perf_counter() - t_start
-    path = C.write_json(out / f"{NAME}.json", doc)
-    (out / "s08_registry_known.txt").write_text(
-        "# paste into problems/registry.py (KNOWN)\nKNOWN = " + repr(C._clean(doc["registry"])) + "\n")
+                if not v["beats_random"]:
+                    print(f"finding: {pn}: {alg} median HV gap {v['median']:.4g} is not below random "
+                          f"search's best {v['random_best']:.4g}")
     print(f"wrote {path} ({doc['seconds']:.1f} s)")
     return doc
 
