@@ -3,7 +3,10 @@
 Theory: docs/theory.md, section "Helical narrow faces: axial deflection"; the factor is
 gearmod.compliance.face_coupling.axial_factor,
 
-    q_tooth → (1 + φ) q_tooth,   φ = C sin²β_b ((r_a − r_i) / b)ⁿ    (each gear),
+    q_tooth → (1 + φ) q_tooth,   φ = C sin²β_b ((r_a − r_in) / b)ⁿ    (each gear),
+
+r_in = max(r_i, r_f − k m) where the 3-D reference clamps its segment (k = the reference's rim,
+gearmod.compliance.fe3d_mesh.SegmentMeshSettings().rim = 3 modules; face_coupling.axial_lever_m),
 
 on the fast model's tooth compliance of helical pairs (zero for spur). C and n by least squares
 (scipy.optimize.least_squares) of the relative k0 error k0_fast / k0_fe3d − 1 of the unmodified pair,
@@ -46,14 +49,16 @@ def helical_rows(path: Path, half: str) -> list[tuple[dict, dict]]:
     return out
 
 
-def k0_errors(gears, C: float, n: float) -> np.ndarray:
-    """k0_fast / k0_fe3d − 1 (unmodified, independent slices, each load) with the term (C, n)."""
+def k0_errors(gears, C: float, n: float, lever: float | None = -1.0) -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, independent slices, each load) with the term (C, n) and the lever's rim
+    modules ``lever`` (default: the reference's, :func:`lever_rim_modules`; None: the shipped block's)."""
     import s14_fe3d_population as s14
 
     from gearmod.compliance import face_coupling
     from gearmod.contact import ContactModel, ContactSettings
 
     face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
+    face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules() if lever == -1.0 else lever
     try:
         out = []
         for p, r in gears:
@@ -64,6 +69,16 @@ def k0_errors(gears, C: float, n: float) -> np.ndarray:
         return np.array(out)
     finally:
         face_coupling.AXIAL_OVERRIDE = None
+        face_coupling.AXIAL_LEVER_OVERRIDE = None
+
+
+def lever_rim_modules() -> float:
+    """k of the lever's r_in = max(r_i, r_f − k m): the reference's own segment rim (fe3d_mesh default, used by
+    fe3d_pair.TABLE_MESH), so the factor has no axial deflection where the reference has none."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings
+
+    return float(SegmentMeshSettings(**fe3d_pair.TABLE_MESH).rim)
 
 
 def stats(e: np.ndarray) -> dict:
@@ -86,17 +101,31 @@ def main(argv=None) -> int:
     sol = least_squares(lambda x: k0_errors(fit, x[0], x[1]), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
                         diff_step=1e-3, xtol=1e-4, ftol=1e-6)
     C, n = (round(float(v), 4) for v in sol.x)
-    summ = {"fit_half": {"before": stats(k0_errors(fit, 0.0, n)), "after": stats(k0_errors(fit, C, n))},
-            "held_out_half": {"before": stats(k0_errors(held, 0.0, n)), "after": stats(k0_errors(held, C, n))}}
+    from gearmod.compliance import face_coupling
+
+    old = face_coupling.data().get("helical_axial_deflection") or {}
+    old_cn = (old["values"]["C"], old["values"]["n"]) if old else (0.0, 1.0)
+    summ = {half: {"before": stats(k0_errors(g, 0.0, n)), "after": stats(k0_errors(g, C, n)),
+                   "previous_block": {**stats(k0_errors(g, *old_cn, lever=None)), "C_n": list(old_cn),
+                                      "lever_rim_modules": (old.get("lever") or {}).get("rim_modules")}}
+            for half, g in (("fit_half", fit), ("held_out_half", held))}
     import s14_fe3d_population as s14
 
     from gearmod.geometry import pair_geometry
 
+    k = lever_rim_modules()
+    face_coupling.AXIAL_LEVER_OVERRIDE = k
     geos = [pair_geometry(s14.spur_pair(p)).pinion for p, _ in fit]
-    ratio = [(g.ra - g.ri) / g.gear.face_width_m for g in geos]
-    block = {"form": "q_tooth -> (1 + phi) q_tooth, phi = C sin^2(beta_b) ((r_a - r_i) / b)^n, each gear of a helical "
-                     "pair (gearmod.compliance.face_coupling.axial_factor; docs/theory.md)",
+    ratio = [face_coupling.axial_lever_m(g) / g.gear.face_width_m for g in geos]
+    face_coupling.AXIAL_LEVER_OVERRIDE = None
+    block = {"form": "q_tooth -> (1 + phi) q_tooth, phi = C sin^2(beta_b) ((r_a - r_in) / b)^n, r_in = max(r_i, "
+                     "r_f - k m), each gear of a helical pair (gearmod.compliance.face_coupling.axial_factor; "
+                     "docs/theory.md)",
              "values": {"C": C, "n": n},
+             "lever": {"rim_modules": k,
+                       "what": "r_in = max(r_i, r_f - rim_modules * m), m the transverse module: the radius where "
+                               "the 3-D reference clamps its segment (fe3d_mesh.rim_radius, fe3d_pair.TABLE_MESH); "
+                               "the reference's body below it (the 2-D body term) takes no axial load"},
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
                            "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
                            "date": datetime.date.today().isoformat(),
@@ -104,12 +133,11 @@ def main(argv=None) -> int:
                                                     text=True).stdout.strip()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                        "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
-                       "note": "solid discs clamped at the bore (the FE reference); webs and other supports are "
-                               "outside the fit"},
+                       "note": "solid discs (the FE reference: 3-D segment clamped at r_in, 2-D body term down to "
+                               "the clamped bore); webs and other supports are outside the fit"},
              "summary": summ}
     print(json.dumps(block, indent=1))
     if args.write:
-        from gearmod.compliance import face_coupling
         from gearmod.io import write_json
 
         doc = json.loads(face_coupling.DATA_FILE.read_text())

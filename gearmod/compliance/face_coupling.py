@@ -316,6 +316,9 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
 #: (C, n) of :func:`axial_factor` in use when not None (studies: before/after and the fit); the shipped values
 #: are ``data()["helical_axial_deflection"]["values"]``
 AXIAL_OVERRIDE: tuple[float, float] | None = None
+#: rim modules k of :func:`axial_lever_m` in use when not None (studies/fit_helical_axial.py fits with the
+#: reference's own, ``fe3d_mesh.SegmentMeshSettings().rim``); the shipped value is the block's ``lever.rim_modules``
+AXIAL_LEVER_OVERRIDE: float | None = None
 
 
 def axial_coefficients() -> tuple[float, float]:
@@ -327,14 +330,34 @@ def axial_coefficients() -> tuple[float, float]:
     return (float(blk["values"]["C"]), float(blk["values"]["n"])) if blk else (0.0, 1.0)
 
 
+def axial_lever_m(g) -> float:
+    """The lever of :func:`axial_factor` [m]: r_a − r_in, from the tip radius r_a down to where the 3-D reference's
+    segment is clamped, r_in = max(r_i, r_f − k m) (k = ``lever.rim_modules`` of the shipped block, 3: the
+    segment's rim of ``gearmod.compliance.fe3d_mesh.rim_radius`` with ``fe3d_pair.TABLE_MESH``, m the module of the
+    gear's transverse section; a gear on a web: its hub radius, as rim_radius; outside the fit). Why: the
+    reference's body below r_in is its 2-D body term, which takes no axial load
+    (docs/theory.md#helical-pairs-with-fe3d), so the reference has no axial deflection below r_in and a factor
+    fitted to it must not have one either (Study 14: with the lever to the bore the thick rims, s_R = 5 m, were
+    too soft, g35 −5.7 %). A real gear's body below r_in does deflect axially: a limitation shared with the
+    reference. Without the ``lever`` entry (an older block) r_in = r_i, the bore."""
+    blk = data().get("helical_axial_deflection") or {}
+    k = AXIAL_LEVER_OVERRIDE if AXIAL_LEVER_OVERRIDE is not None else (blk.get("lever") or {}).get("rim_modules")
+    if g.gear.has_web and k is not None:
+        r_in = float(g.r_hub)
+    else:
+        r_in = float(g.ri) if k is None else max(float(g.ri), float(g.rf) - float(k) * float(g.m))
+    return max(float(g.ra) - r_in, 0.0)
+
+
 def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, float] | None = None) -> float:
     """φ (dimensionless) of a helical gear's narrow face: the fast model's tooth compliance is multiplied by
     1 + φ (docs/theory.md#helical-narrow-faces-axial-deflection),
 
-        φ = C sin²β_b ((r_a − r_i) / b)ⁿ,
+        φ = C sin²β_b (L / b)ⁿ,   L = r_a − r_in (:func:`axial_lever_m`),
 
-    r_a the tip radius, r_i the bore radius (where the FE reference clamps the gear), b the gear's face
-    width [m], β_b the base helix angle [rad]. Zero for spur gears.
+    r_a the tip radius, r_in = max(r_i, r_f − 3 m) the radius where the 3-D reference clamps its segment (the
+    bore r_i for rims up to 3 modules), b the gear's face width [m], β_b the base helix angle [rad]. Zero for
+    spur gears.
 
     What the 3-D FE shows (docs/REPRODUCTION.md Study 14, helical narrow faces): under the normal load of a
     face cell, the axial part u_z n_z of the normal displacement at the reference depth is sin²β_b of it on
@@ -343,28 +366,27 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     narrow faces (b/m = 3: 0.34–0.56 at β = 30°, 0.14 at 15°), nearly the same share at every profile
     position: the narrow tooth (and the body under it) deflects axially under the axial load component
     F_n sin β_b more than a wide one. That excess multiplies the tooth compliance. The form (the share
-    ∝ sin²β_b, the axial load's work on the axial displacement, and a power of the lever (r_a − r_i) over the
-    face width, the axial bending of the body between the bore and the tip as a plate of thickness b) is an
-    assumption, not taken from a source; C and n are fitted to the 3-D FE reference's k0 on the fit half of
+    ∝ sin²β_b, the axial load's work on the axial displacement, and a power of the lever L over the
+    face width, the axial bending of the body between the clamped radius and the tip as a plate of thickness b)
+    is an assumption, not taken from a source; C and n are fitted to the 3-D FE reference's k0 on the fit half of
     Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_axial.py).
-    With the shipped coefficients, (r_a − r_i)/b above the fit's largest (``range.lever_over_b``, 2.42) is held
-    at it — a face narrower than the fit's gears gets the factor of the narrowest fitted one, not a power-law
-    extrapolation (φ would grow without bound as b → 0); :func:`axial_range_warnings` names such a pair."""
+    With the shipped coefficients, L/b above the fit's largest (``range.lever_over_b``) is held at it — a face
+    narrower than the fit's gears gets the factor of the narrowest fitted one, not a power-law extrapolation
+    (φ would grow without bound as b → 0); :func:`axial_range_warnings` names such a pair."""
     c, n = axial_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
     sb = math.sin(float(beta_b_rad))
     if c == 0.0 or sb == 0.0:
         return 0.0
-    ratio = max(float(g.ra) - float(g.ri), 0.0) / float(face_width_m)
+    ratio = axial_lever_m(g) / float(face_width_m)
     blk = data().get("helical_axial_deflection")
     if blk and coeff is None:  # beyond the fit's largest lever / face width: held at it (not extrapolated)
         ratio = min(ratio, float(blk["range"]["lever_over_b"][1]))
     return c * sb * sb * ratio ** n
 
 
-
 def axial_range_warnings(geo) -> list[str]:
     """Messages for a helical pair (``PairGeometry``) outside the range of the shipped axial-factor fit
-    (``helical_axial_deflection.range``: β, b/m and (r_a − r_i)/b of its fit gears; a gear on a web is
+    (``helical_axial_deflection.range``: β, b/m and L/b (:func:`axial_lever_m`) of its fit gears; a gear on a web is
     outside: the fit is of solid discs clamped at the bore); empty for spur pairs and inside the range."""
     beta_b = float(geo.base_helix_angle_rad)
     blk = data().get("helical_axial_deflection")
@@ -377,7 +399,7 @@ def axial_range_warnings(geo) -> list[str]:
         out.append(f"helix angle {beta:.3g} deg outside the axial factor's fit range {lo:g} .. {hi:g} deg")
     for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
         b = float(g.gear.face_width_m)
-        for key, v in (("b_over_m", b / float(g.normal_module_m)), ("lever_over_b", (float(g.ra) - float(g.ri)) / b)):
+        for key, v in (("b_over_m", b / float(g.normal_module_m)), ("lever_over_b", axial_lever_m(g) / b)):
             lo, hi = rng[key]
             if not lo - 1e-9 <= v <= hi + 1e-9:
                 out.append(f"{which}: {key} = {v:.3g} outside the axial factor's fit range {lo:g} .. {hi:g}")
@@ -386,6 +408,6 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_OVERRIDE", "DATA_FILE", "axial_coefficients", "axial_factor", "axial_range_warnings", "blend",
-           "coupling_matrix", "data", "elastic_mesh_data", "gear_face_matrices", "kernel", "line_response", "params",
-           "profile_fraction"]
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "axial_coefficients", "axial_factor",
+           "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data", "elastic_mesh_data",
+           "gear_face_matrices", "kernel", "line_response", "params", "profile_fraction"]

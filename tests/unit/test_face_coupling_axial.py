@@ -46,9 +46,29 @@ def test_formula_on_helical28x45():
     C, n = face_coupling.axial_coefficients()
     sb2 = math.sin(m.geo.base_helix_angle_rad) ** 2
     for g, f in zip((m.geo.pinion, m.geo.gear_), m.axial_factors, strict=True):
-        phi = C * sb2 * ((g.ra - g.ri) / g.gear.face_width_m) ** n  # the documented form, written out
+        r_in = max(g.ri, g.rf - 3.0 * g.m)  # where the 3-D reference clamps its segment (3 modules of rim)
+        phi = C * sb2 * ((g.ra - r_in) / g.gear.face_width_m) ** n  # the documented form, written out
         assert f == pytest.approx(1.0 + phi, rel=1e-12)
         assert f > 1.0
+
+
+def test_lever_ends_where_the_reference_clamps_its_segment():
+    """The lever r_a − r_in ends at the 3-D reference's clamped radius (fe3d_mesh.rim_radius with the tables'
+    mesh, fe3d_pair.TABLE_MESH): the bore for a rim of up to 3 modules, 3 modules below the root circle for a
+    thicker one (the reference's body below it takes no axial load), and the fit block records that rim."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, rim_radius
+    from gearmod.spec import load_case
+
+    st = SegmentMeshSettings(**fe3d_pair.TABLE_MESH)
+    assert face_coupling.data()["helical_axial_deflection"]["lever"]["rim_modules"] == st.rim
+    pair = load_case("helical28x45")
+    for bore in (None, 0.5):  # the case's bore, and a small one (a rim far thicker than 3 modules)
+        p = pair if bore is None else dataclasses.replace(
+            pair, pinion=dataclasses.replace(pair.pinion, bore_diameter_m=bore * pair.pinion.root_diameter_m))
+        g = ContactModel(p).geo.pinion
+        assert face_coupling.axial_lever_m(g) == pytest.approx(g.ra - rim_radius(g, st), rel=1e-12)
+    assert rim_radius(g, st) > g.ri  # the thick rim: clamped above the bore
 
 
 def test_factor_falls_with_face_width_and_grows_with_helix_angle():
@@ -128,7 +148,7 @@ def test_factor_held_at_the_fit_edge_for_narrower_faces():
     hundreds); with explicit coefficients the bare formula."""
     g = ContactModel("helical28x45").geo.pinion
     top = face_coupling.data()["helical_axial_deflection"]["range"]["lever_over_b"][1]
-    b_edge = (g.ra - g.ri) / top
+    b_edge = face_coupling.axial_lever_m(g) / top
     bb = math.radians(14.0)
     edge = face_coupling.axial_factor(g, bb, b_edge)
     assert face_coupling.axial_factor(g, bb, 1e-4) == pytest.approx(edge, rel=1e-12)
