@@ -16,7 +16,9 @@ reference, same slices). The held-out half's errors are reported, not used. The 
 
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--write]``
 (about 2–4 min; ``--write`` stores the block ``helical_axial_deflection`` in
-gearmod/compliance/data/face_coupling.json, the rest unchanged).
+gearmod/compliance/data/face_coupling.json, the rest unchanged). ``--coupling elastic``: the same fit of the
+fast model with elastic face coupling, printed only (a diagnostic for issue 17 item 4: the shipped (C, n) are
+the independent slices'; about 10 min).
 """
 
 from __future__ import annotations
@@ -49,9 +51,10 @@ def helical_rows(path: Path, half: str) -> list[tuple[dict, dict]]:
     return out
 
 
-def k0_errors(gears, C: float, n: float, lever: float | None = -1.0) -> np.ndarray:
-    """k0_fast / k0_fe3d − 1 (unmodified, independent slices, each load) with the term (C, n) and the lever's rim
-    modules ``lever`` (default: the reference's, :func:`lever_rim_modules`; None: the shipped block's)."""
+def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent") -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, each load; ``coupling`` the fast model's face coupling, independent
+    slices by default) with the term (C, n) and the lever's rim modules ``lever`` (default: the reference's,
+    :func:`lever_rim_modules`; None: the shipped block's)."""
     import s14_fe3d_population as s14
 
     from gearmod.compliance import face_coupling
@@ -62,7 +65,7 @@ def k0_errors(gears, C: float, n: float, lever: float | None = -1.0) -> np.ndarr
     try:
         out = []
         for p, r in gears:
-            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"])))
+            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"]), face_coupling=coupling))
             for ld in r["loads"]:
                 res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
                 out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
@@ -94,21 +97,30 @@ def main(argv=None) -> int:
                     help="store the block helical_axial_deflection in face_coupling.json")
     ap.add_argument("--rows", type=Path, default=ROWS,
                     help="Study 14 rows.jsonl with the fe3d k0 (default: %(default)s)")
+    ap.add_argument("--coupling", choices=("independent", "elastic"), default="independent",
+                    help="the fast model fitted (default %(default)s, the shipped fit; 'elastic': a diagnostic, "
+                         "not written: what the elastic face coupling would get with its own C, n)")
     args = ap.parse_args(argv)
+    if args.write and args.coupling != "independent":
+        raise SystemExit("--write stores the fit of the independent slices only (the default model)")
+    cp = args.coupling
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows}")
-    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1]), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
+    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
                         diff_step=1e-3, xtol=1e-4, ftol=1e-6)
     C, n = (round(float(v), 4) for v in sol.x)
     from gearmod.compliance import face_coupling
 
     old = face_coupling.data().get("helical_axial_deflection") or {}
     old_cn = (old["values"]["C"], old["values"]["n"]) if old else (0.0, 1.0)
-    summ = {half: {"before": stats(k0_errors(g, 0.0, n)), "after": stats(k0_errors(g, C, n)),
-                   "previous_block": {**stats(k0_errors(g, *old_cn, lever=None)), "C_n": list(old_cn),
+    summ = {half: {"before": stats(k0_errors(g, 0.0, n, coupling=cp)), "after": stats(k0_errors(g, C, n, coupling=cp)),
+                   "previous_block": {**stats(k0_errors(g, *old_cn, lever=None, coupling=cp)), "C_n": list(old_cn),
                                       "lever_rim_modules": (old.get("lever") or {}).get("rim_modules")}}
             for half, g in (("fit_half", fit), ("held_out_half", held))}
+    if cp != "independent":
+        print(json.dumps({"coupling": cp, "values": {"C": C, "n": n}, "summary": summ}, indent=1))
+        return 0
     import s14_fe3d_population as s14
 
     from gearmod.geometry import pair_geometry

@@ -71,6 +71,7 @@ entries and the relieved designs kept, each row gains ``fast_refreshed``: the he
 and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
 helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
+``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
 ``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
 ``face_ends``, ``end_depth``) in ``--out``.
@@ -445,6 +446,53 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) ->
             out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
                         "dk0_rel_vs_row_fe3d": float(a.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
                         "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6})
+    return out
+
+
+#: ``--ppte-split``: at S ≤ this the reference itself is unconverged in S (fe3d's unmodified PPTE of g51, b/m 6 at
+#: β 30°, 8.00 / 3.13 / 1.55 µm at S = 1 / 2 / 3; g36 8.27 / 6.75 µm at S = 1 / 2; docs/REPRODUCTION.md Study 14)
+NARROW_SLICES = 3
+#: slice counts of ``--ppte-split``'s convergence step per face coupling (elastic: its (slots·slices)² matrices
+#: make 40 slow; the step to 20 is a lower bound of its discretisation error)
+SPLIT_SLICES = {"independent": 40, "elastic": 20}
+
+
+def ppte_split(p: dict, row: dict) -> list[dict]:
+    """``--ppte-split``: per load, face coupling and design of helical gear ``p`` (the row's torque, relieved design
+    and slices S), the fast model's PPTE at S (the current model) and at :data:`SPLIT_SLICES`, its error against
+    the row's fe3d PPTE (at S, the most its tables allow up to 10, Δz ≥ d) and the PPTE target limit. A gear-load is
+    *unconverged* when the fast model's own PPTE moves by more than the limit from S to the finer slicing (both
+    models slice the same contact lines with the same S, so the comparison at S is then one of discretisations;
+    the fe3d tables cannot be refined there: Δz ≥ d caps S), or when S ≤ :data:`NARROW_SLICES` (the reference's
+    own PPTE measured far from converged there; for the relieved design an extension of that evidence, an
+    assumption); else *converged* (not shown unconverged)."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    out = []
+    for ld in row["loads"]:
+        ref_u = ld["fe3d_unmod"]["ppte_um"]
+        limit = max(PPTE_TARGET_REL * ref_u, PPTE_TARGET_UM)
+        for name in FAST:
+            kw = {} if name == "independent" else {"face_coupling": "elastic"}
+            fine = SPLIT_SLICES[name]
+            vals = {}
+            for SS in (S, fine):
+                m = ContactModel(pair, ContactSettings(slices=SS, **kw))
+                mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+                for lab, mm in (("unmod", None), ("relieved", mods)):
+                    vals[(SS, lab)] = float(m.evaluate_rows(*m.rows_of(mm), ld["torque_Nm"]).ppte_m[0]) * 1e6
+            for lab in ("unmod", "relieved"):
+                d = vals[(S, lab)] - ld[f"fe3d_{lab}"]["ppte_um"]
+                step = vals[(fine, lab)] - vals[(S, lab)]
+                out.append({"id": row["id"], "half": row["half"], "b_over_m": row["b_over_m"],
+                            "beta_deg": row["beta_deg"], "S": S, "w_N_per_mm": ld["w_N_per_mm"], "model": name,
+                            "design": lab, "limit_um": limit, "dppte_um": d, "miss": abs(d) > limit,
+                            "S_fine": fine, "ppte_S_um": vals[(S, lab)], "ppte_fine_um": vals[(fine, lab)],
+                            "step_um": step, "unconverged": abs(step) > limit or S <= NARROW_SLICES,
+                            "reason": ("fast model's step" if abs(step) > limit else
+                                       f"S <= {NARROW_SLICES}" if S <= NARROW_SLICES else None)})
     return out
 
 
@@ -889,7 +937,8 @@ def _refresh_fast_main(args) -> int:
     done = _read_rows(src / "rows.jsonl")
     if not done:
         raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
-    dst = src.parent / (src.name + ("_fast_noaxial" if args.no_axial else "_fast"))
+    tail = "_fast_noaxial" if args.no_axial else (f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
+    dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
     rows = []
@@ -908,6 +957,35 @@ def _refresh_fast_main(args) -> int:
                           if isinstance(v[m], dict)} for k, v in summ.items() if k in ("fit", "held-out, spur",
                                                                                         "held-out, helical")}))
     print(f"{len(rows)} gears; table in {dst / 'table.md'}")
+    return 0
+
+
+def _ppte_split_main(args) -> int:
+    """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
+    with the held-out half's misses counted per model and design (unconverged / converged)."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    ids = ([i for i, p in enumerate(pop) if p.get("beta_deg")] if args.ppte_split == "helical"
+           else [int(i) for i in args.ppte_split.split(",")])
+    rows = [x for i in ids if "error" not in done[pop_id(pop[i])] for x in ppte_split(pop[i], done[pop_id(pop[i])])]
+    counts = {}
+    for half in ("fit", "held-out"):
+        for name in FAST:
+            for lab in ("unmod", "relieved"):
+                rs = [r for r in rows if r["half"] == half and r["model"] == name and r["design"] == lab]
+                counts[f"{half} {name} {lab}"] = {
+                    "gear_loads": len(rs), "miss": sum(r["miss"] for r in rs),
+                    "miss_unconverged": sum(r["miss"] and r["unconverged"] for r in rs),
+                    "miss_converged": sorted(f"{r['id'][:3]}@{r['w_N_per_mm']:g}" for r in rs
+                                             if r["miss"] and not r["unconverged"]),
+                    "unconverged": sum(r["unconverged"] for r in rs),
+                    "max_abs_dppte_converged_um": max([abs(r["dppte_um"]) for r in rs if not r["unconverged"]],
+                                                      default=None)}
+    for k, v in counts.items():
+        print(json.dumps({k: v}))
+    write_json(out / "ppte_split.json", {"study": NAME, "slices_fine": SPLIT_SLICES, "narrow_slices": NARROW_SLICES,
+                                         "counts": counts, "rows": rows})
     return 0
 
 
@@ -936,14 +1014,28 @@ def main(argv=None) -> int:
     ap.add_argument("--axial-share", default=None, metavar="IDS",
                     help="diagnostic: the axial share of the 3-D reference's normal displacement of these gears' "
                          "pinions (writes axial_share.json in --out; no pair solve)")
+    ap.add_argument("--ppte-split", default=None, metavar="IDS",
+                    help="diagnostic: the PPTE misses of these helical gears ('helical': all) split into those where "
+                         "the study's slices are unconverged and the rest (reads the rows in --out; ppte_split.json)")
+    ap.add_argument("--axial", default=None, metavar="C,N",
+                    help="diagnostic: the fast model with these narrow-face axial coefficients in place of the shipped "
+                         "ones (with --refresh-fast: written to <out>_fast_axial_C_N)")
     ap.add_argument("--no-axial", action="store_true",
                     help="the fast model without the helical narrow-face axial factor (face_coupling.json "
                          "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
     args = ap.parse_args(argv)
-    if args.no_axial:
+    if args.no_axial and args.axial:
+        ap.error("--axial and --no-axial exclude each other")
+    if args.no_axial or args.axial:
         from gearmod.compliance import face_coupling
 
-        face_coupling.AXIAL_OVERRIDE = (0.0, 1.0)
+        try:
+            cn = (0.0, 1.0) if args.no_axial else tuple(float(v) for v in args.axial.split(","))
+        except ValueError:
+            cn = ()
+        if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
+            ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
+        face_coupling.AXIAL_OVERRIDE = cn
     if args.refresh_fast:
         return _refresh_fast_main(args)
     if args.slice_check or args.face_ends or args.end_depth:
@@ -963,6 +1055,8 @@ def main(argv=None) -> int:
                 print(json.dumps({k: x}))
         write_json(out / "diagnostics.json", {"study": NAME, **res})
         return 0
+    if args.ppte_split:
+        return _ppte_split_main(args)
     if args.axial_share:
         out = out_dir(args, NAME)
         rows = [axial_share(population()[int(i)]) for i in args.axial_share.split(",")]

@@ -165,4 +165,50 @@ def test_s14_refresh_fast_reevaluates_only_the_fast_entries(monkeypatch, load_st
     a, b = new["loads"][0], row["loads"][0]
     assert a["fe3d_unmod"] == b["fe3d_unmod"] and a["relief_um"] == b["relief_um"]
     for k in ("independent_unmod", "elastic_unmod", "independent_relieved"):
-        assert a[k]["k0_N_per_m"] < 0.97 * b[k]["k0_N_per_m"]  # φ = 0.45 on each gear of g45 (b/m = 3, β = 30°)
+        assert a[k]["k0_N_per_m"] < 0.97 * b[k]["k0_N_per_m"]  # φ = 0.50 on each gear of g45 (b/m = 3, β = 30°)
+
+
+def test_s14_ppte_split_counts_a_miss_unconverged_by_the_fast_models_own_step(monkeypatch, load_study):
+    """--ppte-split (no FE): each record's PPTE error is the fast model's PPTE at the row's S minus the row's fe3d
+    PPTE, a miss when beyond max(5 % of the unmodified fe3d PPTE, 0.1 µm); unconverged when the fast model's own
+    step to the finer slicing exceeds that limit, or S is at most NARROW_SLICES (checked by moving it). g33 (β 15°,
+    b/m 6, S = 5) with a finer slicing of 8 / 6 slices to keep it short."""
+    s14 = load_study("s14_fe3d_population")
+    from gearmod.contact import ContactModel, ContactSettings
+
+    monkeypatch.setattr(s14, "SPLIT_SLICES", {"independent": 8, "elastic": 6})
+    p = s14.population()[33]
+    assert p["beta_deg"] == 15.0 and p["b_over_m"] == 6.0
+    pair, S, w = s14.spur_pair(p), 5, 360.0
+    m = ContactModel(pair, ContactSettings(slices=S))
+    geo = m.geo
+    T = w * 1e3 * geo.contact_width_m * np.cos(geo.base_helix_angle_rad) * geo.pinion.rb
+    fast_u = float(m.evaluate_rows(*m.rows_of(None), T).ppte_m[0]) * 1e6
+    ld = {"w_N_per_mm": w, "torque_Nm": T, "relief_um": 9.0,
+          "fe3d_unmod": {"ppte_um": fast_u - 0.5}, "fe3d_relieved": {"ppte_um": 1.0}}  # a miss of +0.5 µm unmod.
+    row = {"id": s14.pop_id(p), "half": p["half"], "b_over_m": 6.0, "beta_deg": 15.0, "slices": S, "loads": [ld]}
+    recs = {(r["model"], r["design"]): r for r in s14.ppte_split(p, row)}
+    assert set(recs) == {(n, d) for n in s14.FAST for d in ("unmod", "relieved")}
+    limit = max(0.05 * (fast_u - 0.5), 0.1)
+    ind = recs[("independent", "unmod")]
+    assert ind["ppte_S_um"] == pytest.approx(fast_u, rel=1e-12) and ind["dppte_um"] == pytest.approx(0.5, rel=1e-9)
+    assert ind["miss"] and ind["limit_um"] == pytest.approx(limit, rel=1e-12)
+    for r in recs.values():
+        assert r["S_fine"] == s14.SPLIT_SLICES[r["model"]]
+        assert r["step_um"] == pytest.approx(r["ppte_fine_um"] - r["ppte_S_um"], rel=1e-12)
+        assert r["unconverged"] == (abs(r["step_um"]) > r["limit_um"])  # S = 5 > NARROW_SLICES = 3
+        assert r["miss"] == (abs(r["dppte_um"]) > r["limit_um"])
+    monkeypatch.setattr(s14, "NARROW_SLICES", S)
+    assert all(r["unconverged"] and r["reason"] is not None for r in s14.ppte_split(p, row))
+
+
+def test_s14_axial_option_names_a_bad_value(load_study, capsys):
+    """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial."""
+    s14 = load_study("s14_fe3d_population")
+    for bad in ("1.0", "a,b", "-1,1", "nan,1"):
+        with pytest.raises(SystemExit):
+            s14.main(["--axial", bad, "--refresh-fast"])
+        assert "--axial" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        s14.main(["--axial", "1,1", "--no-axial", "--refresh-fast"])
+    assert "exclude each other" in capsys.readouterr().err
