@@ -71,7 +71,8 @@ entries and the relieved designs kept, each row gains ``fast_refreshed``: the he
 and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
 helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
-``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``),
+``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--ste-trace ID:LOAD:DESIGN``
+(:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
 ``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
 ``face_ends``, ``end_depth``) in ``--out``.
@@ -493,6 +494,31 @@ def ppte_split(p: dict, row: dict) -> list[dict]:
                             "step_um": step, "unconverged": abs(step) > limit or S <= NARROW_SLICES,
                             "reason": ("fast model's step" if abs(step) > limit else
                                        f"S <= {NARROW_SLICES}" if S <= NARROW_SLICES else None)})
+    return out
+
+
+def ste_trace(p: dict, row: dict, load_index: int, design: str, positions: int = 48) -> dict:
+    """``--ste-trace``: the STE over one mesh cycle (``positions`` uniform positions) of gear ``p`` at the row's load
+    ``load_index``, torque, relieved design and slices S, for fe3d (its cached tables), the fast model with
+    independent slices and with elastic coupling, and the independent slices at :data:`SPLIT_SLICES` (the
+    shape of a PPTE miss: a step, a plateau, a corner contact or an amplitude); per model the STE minus its
+    mean [µm], its peak-to-peak and the number of tooth pairs carrying more than 2 % of the load per position."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    ld = row["loads"][load_index]
+    S = int(row["slices"])
+    out = {"id": row["id"], "w_N_per_mm": ld["w_N_per_mm"], "design": design, "S": S, "models": {}}
+    for name, kw, SS in (("fe3d", {"stiffness": "fe3d"}, S), ("independent", {}, S),
+                         ("elastic", {"face_coupling": "elastic"}, S),
+                         ("independent_fine", {}, SPLIT_SLICES["independent"])):
+        m = ContactModel(spur_pair(p), ContactSettings(slices=SS, samples=positions, **kw))
+        mods = None if design == "unmod" else relieved(m.geo, ld["relief_um"] * 1e-6)
+        a = m.analyze(mods, ld["torque_Nm"])
+        ste = np.asarray(a.ste_m) * 1e6
+        loads = np.asarray(a.loads_N).reshape(positions, -1)
+        pairs = (loads > 0.02 * loads.sum(axis=1, keepdims=True)).sum(axis=1)
+        out["models"][name] = {"slices": SS, "ppte_um": float(ste.max() - ste.min()),
+                               "ste_minus_mean_um": (ste - ste.mean()).tolist(), "pairs_in_contact": pairs.tolist()}
     return out
 
 
@@ -937,7 +963,8 @@ def _refresh_fast_main(args) -> int:
     done = _read_rows(src / "rows.jsonl")
     if not done:
         raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
-    tail = "_fast_noaxial" if args.no_axial else (f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
+    tail = ("_fast_noaxial" if args.no_axial
+            else f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -1017,6 +1044,10 @@ def main(argv=None) -> int:
     ap.add_argument("--ppte-split", default=None, metavar="IDS",
                     help="diagnostic: the PPTE misses of these helical gears ('helical': all) split into those where "
                          "the study's slices are unconverged and the rest (reads the rows in --out; ppte_split.json)")
+    ap.add_argument("--ste-trace", default=None, metavar="ID:LOAD:DESIGN",
+                    help="diagnostic: the STE over a mesh cycle of gear ID at its load index LOAD (0: 120, "
+                         "1: 360 N/mm), DESIGN unmod or relieved, fe3d and the fast models (reads the rows in --out; "
+                         "writes ste_trace.json)")
     ap.add_argument("--axial", default=None, metavar="C,N",
                     help="diagnostic: the fast model with these narrow-face axial coefficients in place of the shipped "
                          "ones (with --refresh-fast: written to <out>_fast_axial_C_N)")
@@ -1057,6 +1088,20 @@ def main(argv=None) -> int:
         return 0
     if args.ppte_split:
         return _ppte_split_main(args)
+    if args.ste_trace:
+        gid, ld_i, design = (args.ste_trace.split(":") + ["", ""])[:3]
+        if design not in ("unmod", "relieved") or ld_i not in ("0", "1") or not gid.isdigit():
+            ap.error(f"--ste-trace: ID:LOAD:DESIGN with LOAD 0 or 1 and DESIGN unmod or relieved, "
+                     f"got {args.ste_trace!r}")
+        out = out_dir(args, NAME)
+        p = population()[int(gid)]
+        res = ste_trace(p, _read_rows(out / "rows.jsonl")[pop_id(p)], int(ld_i), design)
+        for name, v in res["models"].items():
+            print(json.dumps({"model": name, "slices": v["slices"], "ppte_um": round(v["ppte_um"], 4),
+                              "ste_minus_mean_um": [round(x, 2) for x in v["ste_minus_mean_um"][::2]],
+                              "pairs": "".join(str(x) for x in v["pairs_in_contact"])}))
+        write_json(out / "ste_trace.json", {"study": NAME, **res})
+        return 0
     if args.axial_share:
         out = out_dir(args, NAME)
         rows = [axial_share(population()[int(i)]) for i in args.axial_share.split(",")]

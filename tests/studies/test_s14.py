@@ -203,7 +203,8 @@ def test_s14_ppte_split_counts_a_miss_unconverged_by_the_fast_models_own_step(mo
 
 
 def test_s14_axial_option_names_a_bad_value(load_study, capsys):
-    """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial."""
+    """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial; and
+    --ste-trace's ID:LOAD:DESIGN checked before any model is built."""
     s14 = load_study("s14_fe3d_population")
     for bad in ("1.0", "a,b", "-1,1", "nan,1"):
         with pytest.raises(SystemExit):
@@ -212,3 +213,7 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     with pytest.raises(SystemExit):
         s14.main(["--axial", "1,1", "--no-axial", "--refresh-fast"])
     assert "exclude each other" in capsys.readouterr().err
+    for bad in ("33:2:unmod", "33:1:crowned", "g33:1:unmod", "33"):  # --ste-trace ID:LOAD:DESIGN
+        with pytest.raises(SystemExit):
+            s14.main(["--ste-trace", bad])
+        assert "--ste-trace" in capsys.readouterr().err
