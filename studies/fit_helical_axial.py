@@ -3,7 +3,10 @@
 Theory: docs/theory.md, section "Helical narrow faces: axial deflection"; the factor is
 gearmod.compliance.face_coupling.axial_factor,
 
-    q_tooth → (1 + φ) q_tooth,   φ = C sin²β_b ((r_a − r_i) / b)ⁿ    (each gear),
+    q_tooth → (1 + φ) q_tooth,   φ = C sin²β_b ((r_a − r_in) / b)ⁿ    (each gear),
+
+r_in = max(r_i, r_f − k m) where the 3-D reference clamps its segment (k = the reference's rim,
+gearmod.compliance.fe3d_mesh.SegmentMeshSettings().rim = 3 modules; face_coupling.axial_lever_m),
 
 on the fast model's tooth compliance of helical pairs (zero for spur). C and n by least squares
 (scipy.optimize.least_squares) of the relative k0 error k0_fast / k0_fe3d − 1 of the unmodified pair,
@@ -13,7 +16,9 @@ reference, same slices). The held-out half's errors are reported, not used. The 
 
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--write]``
 (about 2–4 min; ``--write`` stores the block ``helical_axial_deflection`` in
-gearmod/compliance/data/face_coupling.json, the rest unchanged).
+gearmod/compliance/data/face_coupling.json, the rest unchanged). ``--coupling elastic``: the same fit of the
+fast model with elastic face coupling, printed only (a diagnostic for issue 17 item 4: the shipped (C, n) are
+the independent slices'; about 10 min).
 """
 
 from __future__ import annotations
@@ -46,24 +51,37 @@ def helical_rows(path: Path, half: str) -> list[tuple[dict, dict]]:
     return out
 
 
-def k0_errors(gears, C: float, n: float) -> np.ndarray:
-    """k0_fast / k0_fe3d − 1 (unmodified, independent slices, each load) with the term (C, n)."""
+def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent") -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, each load; ``coupling`` the fast model's face coupling, independent
+    slices by default) with the term (C, n) and the lever's rim modules ``lever`` (default: the reference's,
+    :func:`lever_rim_modules`; None: the shipped block's)."""
     import s14_fe3d_population as s14
 
     from gearmod.compliance import face_coupling
     from gearmod.contact import ContactModel, ContactSettings
 
     face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
+    face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules() if lever == -1.0 else lever
     try:
         out = []
         for p, r in gears:
-            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"])))
+            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"]), face_coupling=coupling))
             for ld in r["loads"]:
                 res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
                 out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
         return np.array(out)
     finally:
         face_coupling.AXIAL_OVERRIDE = None
+        face_coupling.AXIAL_LEVER_OVERRIDE = None
+
+
+def lever_rim_modules() -> float:
+    """k of the lever's r_in = max(r_i, r_f − k m): the reference's own segment rim (fe3d_mesh default, used by
+    fe3d_pair.TABLE_MESH), so the factor has no axial deflection where the reference has none."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe3d_mesh import SegmentMeshSettings
+
+    return float(SegmentMeshSettings(**fe3d_pair.TABLE_MESH).rim)
 
 
 def stats(e: np.ndarray) -> dict:
@@ -79,24 +97,47 @@ def main(argv=None) -> int:
                     help="store the block helical_axial_deflection in face_coupling.json")
     ap.add_argument("--rows", type=Path, default=ROWS,
                     help="Study 14 rows.jsonl with the fe3d k0 (default: %(default)s)")
+    ap.add_argument("--coupling", choices=("independent", "elastic"), default="independent",
+                    help="the fast model fitted (default %(default)s, the shipped fit; 'elastic': a diagnostic, "
+                         "not written: what the elastic face coupling would get with its own C, n)")
     args = ap.parse_args(argv)
+    if args.write and args.coupling != "independent":
+        raise SystemExit("--write stores the fit of the independent slices only (the default model)")
+    cp = args.coupling
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows}")
-    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1]), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
+    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
                         diff_step=1e-3, xtol=1e-4, ftol=1e-6)
     C, n = (round(float(v), 4) for v in sol.x)
-    summ = {"fit_half": {"before": stats(k0_errors(fit, 0.0, n)), "after": stats(k0_errors(fit, C, n))},
-            "held_out_half": {"before": stats(k0_errors(held, 0.0, n)), "after": stats(k0_errors(held, C, n))}}
+    from gearmod.compliance import face_coupling
+
+    old = face_coupling.data().get("helical_axial_deflection") or {}
+    old_cn = (old["values"]["C"], old["values"]["n"]) if old else (0.0, 1.0)
+    summ = {half: {"before": stats(k0_errors(g, 0.0, n, coupling=cp)), "after": stats(k0_errors(g, C, n, coupling=cp)),
+                   "previous_block": {**stats(k0_errors(g, *old_cn, lever=None, coupling=cp)), "C_n": list(old_cn),
+                                      "lever_rim_modules": (old.get("lever") or {}).get("rim_modules")}}
+            for half, g in (("fit_half", fit), ("held_out_half", held))}
+    if cp != "independent":
+        print(json.dumps({"coupling": cp, "values": {"C": C, "n": n}, "summary": summ}, indent=1))
+        return 0
     import s14_fe3d_population as s14
 
     from gearmod.geometry import pair_geometry
 
+    k = lever_rim_modules()
+    face_coupling.AXIAL_LEVER_OVERRIDE = k
     geos = [pair_geometry(s14.spur_pair(p)).pinion for p, _ in fit]
-    ratio = [(g.ra - g.ri) / g.gear.face_width_m for g in geos]
-    block = {"form": "q_tooth -> (1 + phi) q_tooth, phi = C sin^2(beta_b) ((r_a - r_i) / b)^n, each gear of a helical "
-                     "pair (gearmod.compliance.face_coupling.axial_factor; docs/theory.md)",
+    ratio = [face_coupling.axial_lever_m(g) / g.gear.face_width_m for g in geos]
+    face_coupling.AXIAL_LEVER_OVERRIDE = None
+    block = {"form": "q_tooth -> (1 + phi) q_tooth, phi = C sin^2(beta_b) ((r_a - r_in) / b)^n, r_in = max(r_i, "
+                     "r_f - k m), each gear of a helical pair (gearmod.compliance.face_coupling.axial_factor; "
+                     "docs/theory.md)",
              "values": {"C": C, "n": n},
+             "lever": {"rim_modules": k,
+                       "what": "r_in = max(r_i, r_f - rim_modules * m), m the transverse module: the radius where "
+                               "the 3-D reference clamps its segment (fe3d_mesh.rim_radius, fe3d_pair.TABLE_MESH); "
+                               "the reference's body below it (the 2-D body term) takes no axial load"},
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
                            "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
                            "date": datetime.date.today().isoformat(),
@@ -104,12 +145,11 @@ def main(argv=None) -> int:
                                                     text=True).stdout.strip()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                        "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
-                       "note": "solid discs clamped at the bore (the FE reference); webs and other supports are "
-                               "outside the fit"},
+                       "note": "solid discs (the FE reference: 3-D segment clamped at r_in, 2-D body term down to "
+                               "the clamped bore); webs and other supports are outside the fit"},
              "summary": summ}
     print(json.dumps(block, indent=1))
     if args.write:
-        from gearmod.compliance import face_coupling
         from gearmod.io import write_json
 
         doc = json.loads(face_coupling.DATA_FILE.read_text())
