@@ -126,13 +126,13 @@ def test_khbeta_and_ppte_non_decreasing_in_misalignment(crown_um, beta):
         assert all(b >= a * (1 - 1e-9) for a, b in zip(kh, kh[1:], strict=False)), kh
         if crown_um == 0.0 and beta > 0.0:
             # PPTE: the helical pair. The spur tractor28x43 pair does NOT satisfy it in this model:
-            # its PPTE falls from 10.52 to 10.32 µm between f_ma = 0 and 20 µm and is 10.50 µm at
+            # its PPTE falls from 10.446 to 10.250 µm between f_ma = 0 and 20 µm and is 10.424 µm at
             # 40 µm (measured; the misaligned face takes up load gradually as the teeth enter)
             assert all(b >= a * (1 - 1e-9) for a, b in zip(pp, pp[1:], strict=False)), pp
 
 
 def test_spur_ppte_dip_under_misalignment_is_the_earlier_entering_contact():
-    # The spur tractor28x43 pair's PPTE falls under a moderate f_ma (10.52 -> 10.32 um at 20 um);
+    # The spur tractor28x43 pair's PPTE falls under a moderate f_ma (10.446 -> 10.250 um at 20 um);
     # docs/guide/helical.md explains it by the entering tooth's earlier (extended) contact. Checked
     # here: (1) the dip itself (strict), (2) the single-contact zone shrinks (strict: fewer positions
     # with one loaded slot), (3) where both are in single contact the STE shifts by f_ma/2 within 1 %
