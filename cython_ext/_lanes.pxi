@@ -992,15 +992,16 @@ cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
         for c in range(g.nc):
             if g.cidx[c] == idx:
                 hit = True
-                _gapply(g, g.cval[c])
+                _gapply(g, g.cval[c], stride)
                 break
         if not hit:
             g.idx = idx
             return idx
 
 
-cdef void _gapply(Gold* g, double val) noexcept nogil:
-    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden)."""
+cdef void _gapply(Gold* g, double val, int stride) noexcept nogil:
+    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden,
+    its early stop _beaten included)."""
     cdef double v, ge
     if g.state == GSTATE_G1:
         g.g1 = val
@@ -1024,7 +1025,8 @@ cdef void _gapply(Gold* g, double val) noexcept nogil:
         g.x2 = g.nx2
         if ge > g.best:
             g.best = ge
-    if g.b - g.a > 2.0:
+    if g.b - g.a > 2.0 and not _beaten(g.best, g.sign * (g.hi if g.srch < NTOP else g.lo), g.dstep,
+                                        g.b - g.a, stride):
         # equal grid points are a tie: keep the left part
         g.left = g.g1 >= g.g2 or floor(g.x1 + 0.5) == floor(g.x2 + 0.5)
         if g.left:
@@ -1208,7 +1210,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
                 gl.cidx[gl.nc] = gl.idx
                 gl.cval[gl.nc] = g
                 gl.nc = gl.nc + 1
-            _gapply(gl, g)
+            _gapply(gl, g, stride)
             kk[b] = _gnext(fm, gl, stride)
             if kk[b] < 0:
                 _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)

@@ -1098,8 +1098,9 @@ cdef inline double _gold_eval(const Mesh* fm, double x, double sign, double W, W
 
 
 cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double W, Work* w,
-                    double* pmax, long* status) noexcept nogil:
-    """Golden-section refinement on the fine grid (see _lsa_twin._golden)."""
+                    double* pmax, long* status, double top, double dstep) noexcept nogil:
+    """Golden-section refinement on the fine grid (see _lsa_twin._golden); stops before a step
+    once the bracket cannot beat ``top`` (sign x the best extremum so far [m], _beaten)."""
     cdef double a = (k_star - 1.0) * stride, b = (k_star + 1.0) * stride
     cdef double x1 = b - GOLD * (b - a), x2 = a + GOLD * (b - a)
     cdef double g1, g2, ge, best, na, nb, nx1, nx2
@@ -1111,6 +1112,8 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
     g2 = _gold_eval(fm, x2, sign, W, w, pmax, status, cidx, cval, &nc)
     best = g1 if g1 > g2 else g2
     while b - a > 2.0:
+        if _beaten(best, top, dstep, b - a, stride):
+            break
         # equal grid points are a tie: keep the left part
         left = g1 >= g2 or floor(x1 + 0.5) == floor(x2 + 0.5)
         if left:
@@ -1136,6 +1139,15 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
         if ge > best:
             best = ge
     return sign * best
+
+
+cdef inline bint _beaten(double best, double top, double dstep, double width, int stride) noexcept nogil:
+    """Whether a running golden-section search (its best value so far ``best``, sign x STE [m];
+    bracket ``width`` fine indices) cannot beat ``top`` (sign x the best extremum so far [m]):
+    best < top - DOMINANCE dstep width / (2 stride), _dominated's margin at the first step,
+    shrinking with the bracket (an assumption, measured: studies/benchmarks/bench_golden_skip.py;
+    twin: _beaten, the same expression)."""
+    return best < top - DOMINANCE * dstep * width / (2.0 * stride)
 
 
 cdef inline double _coarse_step(const double* ste, int M) noexcept nogil:
@@ -1198,7 +1210,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
             _topk(ste, M, sg, w.kx)
             for k in range(NTOP):
                 if w.kx[k] >= 0 and not _dominated(ste[w.kx[k]], hi if i == 0 else lo, sg, dstep):
-                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status)
+                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status, sg * (hi if i == 0 else lo), dstep)
                     if i == 0 and v > hi:
                         hi = v
                     if i == 1 and v < lo:

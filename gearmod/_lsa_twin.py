@@ -614,7 +614,8 @@ def gaps_and_loads(mesh, k, row, kinds, kargs, W):
 GCACHE = 64  # golden-section evaluations remembered per search (as the kernel)
 
 
-def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
+def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve, top=None, dstep=None, active=None,
+            trace=None):
     """Golden-section refinement of the STE extremum (sign +1 max, −1 min) per design.
 
     The bracket is two coarse intervals around the coarse extremum k_star, on the fine
@@ -622,6 +623,10 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
     takes the same number of steps. An index already evaluated in this search returns its
     first value (the kernel does not solve it again; here only the other designs are
     solved: value, pressure, status and warm-start loads of a cached design stay as they were).
+    With ``top`` (sign x the best extremum so far [m], per design) and ``dstep`` (_coarse_step
+    [m]), a design's search stops before a step once its bracket cannot beat ``top`` (``_beaten``;
+    kernel: the same test at the same point of the loop); a stopped design is not solved again.
+    Designs not ``active`` (default: all are) are not solved. ``trace`` (benchmarks only): called as trace(best, width, running) before every step.
     Returns (extremum [m], max pressure, status, warm-start loads).
     """
     Mf = fine.n_positions
@@ -632,10 +637,13 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
     nc = np.zeros(n, dtype=np.int64)
     state = {"F": F_warm, "pmax": np.zeros(n), "status": np.zeros(n, dtype=np.int64)}
 
+    # designs whose search goes on (_beaten stops the others)
+    run = np.ones(n, dtype=bool) if active is None else np.asarray(active, dtype=bool).copy()
+
     def g(x):
         idx = np.mod(np.floor(x + 0.5).astype(np.int64), Mf)
         hit = cidx == idx[:, None]
-        dup = hit.any(axis=1)
+        dup = hit.any(axis=1) | ~run  # a stopped design: nothing solved, its state kept
         cached = cval[rr, np.argmax(hit, axis=1)]
         if dup.all():
             return cached
@@ -669,6 +677,12 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
     g2 = g(x2)
     best = np.maximum(g1, g2)
     while (b - a > 2.0).any():
+        if trace is not None:
+            trace(best, b - a, run.copy())
+        if top is not None:
+            run &= ~_beaten(best, top, dstep, b - a, stride)
+            if not run.any():
+                break
         # equal grid points are a tie: keep the left part
         left = (g1 >= g2) | (np.floor(x1 + 0.5) == np.floor(x2 + 0.5))
         na = np.where(left, a, x1)
@@ -678,7 +692,7 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
         ge = g(np.where(left, nx1, nx2))
         g1, g2 = np.where(left, ge, g2), np.where(left, g1, ge)
         a, b, x1, x2 = na, nb, nx1, nx2
-        best = np.maximum(best, ge)
+        best = np.where(run, np.maximum(best, ge), best)
     return sign * best, state["pmax"], state["status"], state["F"]
 
 
@@ -692,6 +706,15 @@ def _dominated(c, best, sign, dstep):
     """Whether a search around coarse extrema of values c [m] cannot beat ``best`` [m] (sign +1
     maxima, -1 minima; dstep: the largest adjacent coarse change [m]); kernel: _dominated."""
     return sign * c < sign * best - DOMINANCE * dstep
+
+
+def _beaten(best, top, dstep, width, stride):
+    """Whether a running golden-section search, its best value so far ``best`` (sign x STE [m])
+    and its bracket ``width`` fine indices wide, cannot beat ``top`` (sign x the best extremum so
+    far [m]): best < top - DOMINANCE dstep width / (2 stride). At the first step (width 2 stride)
+    that is _dominated's margin; it shrinks with the bracket, an assumption measured by
+    studies/benchmarks/bench_golden_skip.py (kernel: _beaten, the same expression)."""
+    return best < top - DOMINANCE * dstep * width / (2.0 * stride)
 
 
 def _topk(y):
@@ -770,7 +793,7 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver
                 if not has.any():
                     continue
                 v, p_, s_, Fn = _golden(fine, rows, kinds, kargs, W, np.where(has, tops[:, t], 0), stride, sign, Fw,
-                                        solve)
+                                        solve, sign * best, dstep, has)
                 Fw = np.where(has[:, None, None], Fn, Fw)
                 if sign > 0:
                     hi = np.where(has, np.maximum(hi, v), hi)

@@ -47,11 +47,16 @@ def search_gains(case: str, n: int, seed: int) -> dict:
     b = random_designs(m.geo, m.pair.baseline, n, seed)
     inp = m.kernel_inputs()
     found = []  # per search: (sign, refined extremum per design)
+    steps = []  # per search: its (best so far, bracket width, running) before every step
     golden = twin._golden
+    stride = inp.fine.n_positions // inp.coarse.n_positions
 
-    def logged(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve):
-        r = golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve)
+    def logged(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve, *rest):
+        trace = []
+        r = golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve, *rest,
+                   trace=lambda best, width, run: trace.append((best.copy(), float(width[0]), run)))
         found.append((sign, r[0].copy()))
+        steps.append(trace)
         return r
 
     keep = twin.DOMINANCE
@@ -64,6 +69,9 @@ def search_gains(case: str, n: int, seed: int) -> dict:
     rr = np.arange(n)
     dstep = np.abs(np.roll(ste, -1, axis=1) - ste).max(axis=1)
     worst, skipped, total, i = 0.0, 0, 0, 0
+    # early stop (_beaten): the largest remaining gain of a running search (refined extremum - best so
+    # far) over D x width / (2 stride), width the bracket before that step; the searches it stops
+    worst_run, stopped = 0.0, 0
     for sign in (1.0, -1.0):
         tops = twin._topk(sign * ste)
         best = (sign * ste).max(axis=1)
@@ -76,10 +84,19 @@ def search_gains(case: str, n: int, seed: int) -> dict:
             c = (sign * ste)[rr, np.maximum(tops[:, t], 0)]
             gain = np.where(has, (v - c) / np.where(dstep > 0, dstep, np.inf), 0.0)
             worst = max(worst, float(gain.max()))
-            skipped += int((has & (c < best - keep * dstep)).sum())
+            skip = has & (c < best - keep * dstep)
+            skipped += int(skip.sum())
             total += int(has.sum())
+            run = has & ~skip
+            for bnow, width, _ in steps[i - 1]:
+                scale = dstep * width / (2.0 * stride)
+                rem = np.where(has, (v - bnow) / np.where(scale > 0, scale, np.inf), 0.0)
+                worst_run = max(worst_run, float(rem.max()))
+                run = run & ~(bnow < best - keep * scale)  # twin._beaten, sign-space values
+            stopped += int((run != (has & ~skip)).sum())
             best = np.where(has, np.maximum(best, v), best)
-    return {"designs": n, "max_gain_over_D": worst, "searches": total, "skipped": skipped}
+    return {"designs": n, "max_gain_over_D": worst, "searches": total, "skipped": skipped,
+            "max_remaining_gain_over_D_width": worst_run, "stopped": stopped}
 
 
 def dense_error(case: str, n: int, seed: int) -> dict:

@@ -389,3 +389,46 @@ def test_dominated_searches_are_skipped_without_changing_the_ppte():
     got = kernel.evaluate_batch(*args, harmonics=False)
     np.testing.assert_allclose(got["max_pressure_Pa"], skip["max_pressure_Pa"], rtol=1e-9, atol=0)
     np.testing.assert_allclose(got["ppte_m"], skip["ppte_m"], rtol=1e-9, atol=0)
+
+
+def test_beaten_searches_stop_early_without_changing_the_ppte():
+    # converged mode also stops a running golden-section search before a step once its best value
+    # trails the best extremum so far by more than DOMINANCE x the largest adjacent coarse change x
+    # its bracket width / two coarse intervals (_beaten; kernel and twin alike). Here: searches stop,
+    # and the PPTE equals the one with every search run to its end (bench_golden_skip.py measured no
+    # running search gaining more than 0.40 x that shrinking margin's scale, 1000 designs per case; the
+    # tolerance 1e-9 relative is the twin's parity tolerance: warm starts differ after a stop).
+    from gearmod import _lsa_twin as twin
+
+    m = ContactModel("kahraman1997", ContactSettings(slices=4))
+    rows, kinds = random_rows(m, 40, seed=32)
+    inp = m.kernel_inputs()
+    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
+    beaten, golden, stops = twin._beaten, twin._golden, []
+
+    def counted(*a):
+        out = beaten(*a)
+        stops.append(int(np.count_nonzero(out)))
+        return out
+
+    def full(*a, **k):  # every search runs to its end (no top: _beaten never asked)
+        return golden(*a[:10], active=a[12])
+
+    try:
+        twin._beaten = counted
+        stop = twin.evaluate_batch(*args)
+        twin._golden = full
+        every = twin.evaluate_batch(*args)
+    finally:
+        twin._beaten, twin._golden = beaten, golden
+    assert sum(stops) > 0
+    assert np.all(stop["max_pressure_Pa"] <= every["max_pressure_Pa"] * (1 + 1e-12))
+    np.testing.assert_allclose(stop["ppte_m"], every["ppte_m"], rtol=1e-9, atol=0)
+    # a stop changed a peak pressure beyond the parity tolerance (3e-7 here), so the kernel's below
+    # is seen to stop where the twin does
+    assert np.any(np.abs(stop["max_pressure_Pa"] / every["max_pressure_Pa"] - 1) > 1e-8)
+    from gearmod._ext import lsa_kernel as kernel
+
+    got = kernel.evaluate_batch(*args, harmonics=False)
+    np.testing.assert_allclose(got["max_pressure_Pa"], stop["max_pressure_Pa"], rtol=1e-9, atol=0)
+    np.testing.assert_allclose(got["ppte_m"], stop["ppte_m"], rtol=1e-9, atol=0)
