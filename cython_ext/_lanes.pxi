@@ -148,6 +148,14 @@ cdef extern from *:
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
         if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
+            /* the logarithms first, in a loop of their own: the vector call clobbers every vector
+               register, so inside the main loop below it cost a spill and a reload of a dozen live
+               values per call (2026-12-16: ~50 instructions a row); same values, same order */
+            for (i = 0; i < nv; i++) {
+                f = GM_LD(F + i * GM_L);
+                m = f <= vfl;
+                if (!gm_all(m)) GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
+            }
             for (i = 0; i < nv; i++) {
                 f = GM_LD(F + i * GM_L);
                 m = f <= vfl;
@@ -156,7 +164,7 @@ cdef extern from *:
                     il = GM_LD(ilfl + i * GM_L);
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L));
                 } else {
-                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
+                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_LD(fl + i * GM_L) + one);
                     it = one / lt;
                     il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
                     GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
