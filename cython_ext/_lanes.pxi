@@ -51,6 +51,7 @@ cdef extern from *:
     static void gm_fe_save(gm_fe* s) { fegetexceptflag(&s->f, FE_ALL_EXCEPT); }
     static void gm_fe_restore(const gm_fe* s) { fesetexceptflag(&s->f, FE_ALL_EXCEPT); }
     #define GM_L 4
+    #define GM_LOGPASS 8  /* rows from which a linearisation takes its logarithms in a pass of their own */
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
     #define GM_LD(p) (*(const gm_v*)(p))
@@ -148,40 +149,56 @@ cdef extern from *:
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
         if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
-            /* the logarithms first, in a loop of their own: the vector call clobbers every vector
-               register, so inside the main loop below it cost a spill and a reload of a dozen live
-               values per call (2026-12-16: ~50 instructions a row); same values, same order */
-            for (i = 0; i < nv; i++) {
-                f = GM_LD(F + i * GM_L);
-                m = f <= vfl;
-                if (!gm_all(m)) GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
-            }
-            for (i = 0; i < nv; i++) {
-                f = GM_LD(F + i * GM_L);
-                m = f <= vfl;
-                f0 = GM_SEL(m, vfl, f);
-                if (gm_all(m)) {  /* no lane loaded above the floor (separated, inert): no log, no division */
-                    il = GM_LD(ilfl + i * GM_L);
-                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L));
-                } else {
-                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_LD(fl + i * GM_L) + one);
-                    it = one / lt;
-                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
-                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
-                }
-                ei = GM_LD(e + i * GM_L) + vk * f0;
-                wi = GM_LD(wt + i * GM_L) * il;
-                GM_ST(es + i * GM_L, ei);
-                GM_ST(ilam + i * GM_L, il);
-                GM_ST(wil + i * GM_L, wi);
-                if (fuse) {
-                    a = ei < d;
-                    s1 = s1 + GM_AND(a, wi);
-                    s2 = s2 + GM_AND(a, ei * wi);
-                    elo = GM_SEL(a & (ei > elo), ei, elo);
-                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
+               call clobbers every vector register, so inside the main loop it costs a spill and a
+               reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
+               no lane above the floor is marked there (fl = -inf in lane 0: a log is finite, NaN or
+               +inf, never -inf). Fewer rows (one slice): the log inside the main loop (a second loop
+               cost ~2 % at 15 samples / 1 slice). Same values, same order either way. */
+            const int pre = nv >= GM_LOGPASS;
+            gm_v lg;
+            if (pre) {
+                for (i = 0; i < nv; i++) {
+                    f = GM_LD(F + i * GM_L);
+                    m = f <= vfl;
+                    if (gm_all(m)) fl[i * GM_L] = -INFINITY;
+                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
                 }
             }
+            /* the main loop twice, for a constant pre (GCC did not unswitch it) */
+            #define GM_LIN_ROW(PRE) \
+                f = GM_LD(F + i * GM_L); \
+                m = f <= vfl; \
+                f0 = GM_SEL(m, vfl, f); \
+                if ((PRE) ? fl[i * GM_L] == -INFINITY : gm_all(m)) {  /* no lane loaded above the floor \
+                                                                          (separated, inert): no log, no division */ \
+                    il = GM_LD(ilfl + i * GM_L); \
+                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
+                } else { \
+                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f)); \
+                    lt = GM_LD(lam0 + i * GM_L) - vk * (lg + one); \
+                    it = one / lt; \
+                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it); \
+                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt)); \
+                } \
+                ei = GM_LD(e + i * GM_L) + vk * f0; \
+                wi = GM_LD(wt + i * GM_L) * il; \
+                GM_ST(es + i * GM_L, ei); \
+                GM_ST(ilam + i * GM_L, il); \
+                GM_ST(wil + i * GM_L, wi); \
+                if (fuse) { \
+                    a = ei < d; \
+                    s1 = s1 + GM_AND(a, wi); \
+                    s2 = s2 + GM_AND(a, ei * wi); \
+                    elo = GM_SEL(a & (ei > elo), ei, elo); \
+                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi); \
+                }
+            if (pre) {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(1) }
+            } else {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(0) }
+            }
+            #undef GM_LIN_ROW
             if (fuse) {
                 acc[0] = s1;
                 acc[1] = s2;
