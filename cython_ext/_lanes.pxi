@@ -51,6 +51,8 @@ cdef extern from *:
     static void gm_fe_save(gm_fe* s) { fegetexceptflag(&s->f, FE_ALL_EXCEPT); }
     static void gm_fe_restore(const gm_fe* s) { fesetexceptflag(&s->f, FE_ALL_EXCEPT); }
     #define GM_L 4
+    #define GM_VREC 8  /* doubles per packed window entry (Mesh.vrec: gap0, roll1, roll2, lam0, lfl, ilfl, pfac,
+                          kind != 0) */
     #define GM_LOGPASS 8  /* rows from which a linearisation takes its logarithms in a pass of their own */
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
@@ -406,9 +408,7 @@ cdef extern from *:
        t0[b] (nsl[b] = 0: lane not active), Su rows per slot, inert rows (separation +inf, weight 0,
        inverse compliance 0, load 0) after a lane's last slot. Returns the row count. */
     static inline __attribute__((always_inline)) int gm_gather_spur_body(const int* t0, const int* nsl,
-            const int* kb, int Su, const int* vq, const double* gap0, const double* roll1,
-            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
-            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            const int* kb, int Su, const int* vq, const double* vrec, const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
             double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
             double* F) {
         int t, s, b, q, i, nt = 0, jb[GM_L];
@@ -424,15 +424,17 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
                 jb[b] = (q - kb[b]) * Su;
-                g0[b] = gap0[q];
-                r1[b] = roll1[q];
-                r2[b] = roll2[q];
-                l0[b] = lam0m[q];
-                lf[b] = lflm[q];
-                il[b] = ilflm[q];
+                g0[b] = r[0];
+                r1[b] = r[1];
+                r2[b] = r[2];
+                l0[b] = r[3];
+                lf[b] = r[4];
+                il[b] = r[5];
             }
             base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
             l0 = GM_SEL(in, l0, one);
@@ -460,9 +462,7 @@ cdef extern from *:
        (nsl[b] = 0: lane not active), one row each, inert rows after a lane's last entry (as
        gm_gather_spur_body). Returns the row count. */
     static inline __attribute__((always_inline)) int gm_gather_phased_body(const int* t0, const int* nsl,
-            const int* kb, const int* vq, const int* vs, const double* gap0, const double* roll1,
-            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
-            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            const int* kb, const int* vq, const int* vs, const double* vrec, const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
             double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
             double* F) {
         int t, b, q, s, i, nt = 0;
@@ -480,15 +480,16 @@ cdef extern from *:
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
                 int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
                 q = vq[u];
                 s = live ? vs[u] : 0;
                 in[b] = live ? -1 : 0;
-                g0[b] = gap0[q];
-                r1[b] = roll1[q];
-                r2[b] = roll2[q];
-                l0[b] = lam0m[q];
-                lf[b] = lflm[q];
-                il[b] = ilflm[q];
+                g0[b] = r[0];
+                r1[b] = r[1];
+                r2[b] = r[2];
+                l0[b] = r[3];
+                lf[b] = r[4];
+                il[b] = r[5];
                 cr[b] = crown[s * GM_L + b];
                 wv[b] = swt[s];
                 fw[b] = live && warm ? Fw[(q - kb[b]) * GM_L + b] : 0.0;
@@ -508,8 +509,7 @@ cdef extern from *:
        of a phased mesh (scalar: _collect_phased per lane); an inactive lane's warm-start loads are
        kept */
     static inline __attribute__((always_inline)) void gm_collect_phased_body(const int* t0, const int* nsl,
-            const int* kb, int n, const int* act, const int* vq, const double* pfac, const long* kind,
-            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+            const int* kb, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
         int t, b, q, i, nt = 0, jq[GM_L];
         const gm_v zero = GM_V4(0.0);
         gm_v f, pm = zero, ex = zero, p, pf = zero;
@@ -520,11 +520,13 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
-                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                kd[b] = live && r[7] != 0.0 ? -1 : 0;
                 jq[b] = live ? q - kb[b] : -1;
-                pf[b] = pfac[q];
+                pf[b] = r[6];
             }
             f = GM_LD(F + t * GM_L);
             for (b = 0; b < GM_L; b++) if (jq[b] >= 0) Fw[jq[b] * GM_L + b] = f[b];
@@ -588,8 +590,7 @@ cdef extern from *:
        kept. Per lane the same operations in the same order as the scalar collect (an inert or
        inactive row adds +0.0). */
     static inline __attribute__((always_inline)) void gm_collect_spur_body(const int* t0, const int* nsl,
-            const int* kb, int Su, int n, const int* act, const int* vq, const double* pfac, const long* kind,
-            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+            const int* kb, int Su, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
         int t, s, b, q, i, nt = 0, jb[GM_L];
         const gm_v zero = GM_V4(0.0);
         gm_v f, pm = zero, ex = zero, lj, fm, p, pf;
@@ -600,11 +601,13 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
-                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                kd[b] = live && r[7] != 0.0 ? -1 : 0;
                 jb[b] = live ? (q - kb[b]) * Su : -1;
-                pf[b] = pfac[q];
+                pf[b] = r[6];
             }
             lj = zero;
             fm = zero;
@@ -631,7 +634,7 @@ cdef extern from *:
        function per instruction set (no per-call marshalling of some 30 arguments three times) */
     typedef struct {
         int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin;
-        const int* voff; const int* vq; const int* vs;
+        const int* voff; const int* vq; const int* vs; const double* vrec;
         const double* gap0; const double* roll1; const double* roll2; const double* lam0m;
         const double* lflm; const double* ilflm; const double* swt; const double* pfac; const long* kind;
         const double* P; const int* kd; const double* crown;
@@ -672,22 +675,19 @@ cdef extern from *:
             kbl[b] = k[b] * c->J * (c->phased ? c->Su : 1);
         }
         if (c->phased) {
-            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
-                                       c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
+            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
                                        c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F);
         } else {
-            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->gap0, c->roll1, c->roll2, c->lam0m, c->lflm,
-                                     c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
+            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
                                      c->lam0, c->lfl, c->ilfl, c->wt, c->F);
         }
         gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
                       c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
                       dout, stp, sth, c->vlog, c->vmin, direct);
         if (c->phased) {
-            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         } else {
-            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw,
-                                 pm4, ex4);
+            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         }
     }
     #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4
@@ -732,6 +732,7 @@ cdef extern from *:
         const int* voff
         const int* vq
         const int* vs
+        const double* vrec
         const double* gap0
         const double* roll1
         const double* roll2
@@ -919,6 +920,7 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
     c.voff = m.voff
     c.vq = m.vq
     c.vs = m.vs
+    c.vrec = m.vrec
     c.gap0 = m.gap0
     c.roll1 = m.roll1
     c.roll2 = m.roll2

@@ -186,6 +186,7 @@ SOLVERS = ("springs", "coupled")
 cdef double DOMINANCE = 1.5
 cdef enum:
     NTOP = 3
+    VREC = 8  # doubles per packed window entry (Mesh.vrec)
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
     SOLVER_SPRINGS = 0
     SOLVER_COUPLED = 1
@@ -214,6 +215,8 @@ cdef struct Mesh:
     const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
     const int* vj  # phased: their slot j
     const int* vs  # phased: their solved slice s
+    const double* vrec  # (len(vq), VREC) their mesh values packed, one 64-byte line each (_mesh: gap0,
+    # roll1, roll2, lam0, lfl, ilfl, pfac, kind != 0), read by the golden phase's per-lane gathers
     const double* gap0
     const double* roll1
     const double* roll2
@@ -1256,6 +1259,7 @@ include "_lanes.pxi"
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
     cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, vj, vs, Cf
+    cdef public object vrec
 
 
 def _vector_log(on=None):
@@ -1298,6 +1302,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     cdef const int[::1] vq
     cdef const int[::1] vj
     cdef const int[::1] vs
+    cdef const double[::1] vrec
     cdef const double[:, :, ::1] C
     cdef const double[:, :, ::1] Cf
     S = md.crown_z_m.shape[0]
@@ -1394,6 +1399,19 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     js = h.vq % (m.J * m.Su) if phased else h.vq
     h.vj = np.ascontiguousarray((js // m.Su if phased else js % m.J).astype(np.int32))
     h.vs = np.ascontiguousarray((js % m.Su if phased else np.zeros_like(js)).astype(np.int32))
+    # the window entries' values packed in vq order, one 64-byte aligned record of VREC doubles each:
+    # a lane of the golden phase gathers its position's entries from consecutive lines of one array
+    # instead of eight arrays of the large fine mesh (helical: 4096 x J x Su entries each)
+    nrec = h.vq.shape[0]
+    buf = np.zeros(nrec * VREC + 8)
+    off = ((-buf.ctypes.data) % 64) // 8
+    rec = buf[off:off + nrec * VREC].reshape(nrec, VREC)
+    for c, a in enumerate((h.gap0, h.roll1, h.roll2, h.lam0, h.lfl, h.ilfl, h.pfac)):
+        rec[:, c] = a[h.vq]
+    rec[:, 7] = h.kind[h.vq] != 0
+    h.vrec = buf[off:off + nrec * VREC]
+    vrec = h.vrec
+    m.vrec = &vrec[0]
     vq = h.vq
     vj = h.vj
     vs = h.vs
