@@ -369,22 +369,22 @@ cdef extern from *:
     /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
        (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
     static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+            const double* vrec, const double* swt, const double* P, const int* kd,
             const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
             double* lfl, double* ilfl, double* wt, double* F) {
         int t, q, s, i = 0, j;
         gm_v base, fr = gm_splat(Fref);
         for (t = t0; t < t1; t++) {
+            const double* r = vrec + (size_t)t * GM_VREC;  /* gap0, roll1, roll2, lam0, lfl, ilfl of entry t */
             q = vq[t];
-            base = gm_splat(gap0[q]) + gm_relief4(gm_splat(roll1[q]), P, kd[0], kd[1])
-                + gm_relief4(gm_splat(roll2[q]), P + 24, kd[2], kd[3]);
+            base = gm_splat(r[0]) + gm_relief4(gm_splat(r[1]), P, kd[0], kd[1])
+                + gm_relief4(gm_splat(r[2]), P + 24, kd[2], kd[3]);
             if (phased) {
                 s = vs[t];
                 GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
-                GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
-                GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
-                GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                GM_ST(lam0 + i * GM_L, gm_splat(r[3]));
+                GM_ST(lfl + i * GM_L, gm_splat(r[4]));
+                GM_ST(ilfl + i * GM_L, gm_splat(r[5]));
                 GM_ST(wt + i * GM_L, gm_splat(swt[s]));
                 GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (q - kb) * GM_L) : fr);
                 i++;
@@ -392,9 +392,9 @@ cdef extern from *:
                 j = q - kb;
                 for (s = 0; s < Su; s++) {
                     GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
-                    GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
-                    GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
-                    GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                    GM_ST(lam0 + i * GM_L, gm_splat(r[3]));
+                    GM_ST(lfl + i * GM_L, gm_splat(r[4]));
+                    GM_ST(ilfl + i * GM_L, gm_splat(r[5]));
                     GM_ST(wt + i * GM_L, gm_splat(swt[s]));
                     GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (j * Su + s) * GM_L) : fr);
                     i++;
@@ -649,8 +649,7 @@ cdef extern from *:
         const int act[GM_L] = {1, 1, 1, 1};
         int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
         int kb = k * c->J * (c->phased ? c->Su : 1);
-        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
-                            c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
+        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
                             c->lfl, c->ilfl, c->wt, c->F);
         if (nv == 0) {  /* no spring in the window (not a valid mesh): one inert row */
             nv = 1;
