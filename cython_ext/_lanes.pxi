@@ -362,10 +362,23 @@ cdef extern from *:
         return GM_SEL(irl > zero, out + GM_LD(P + 16) * v, out);
     }
     static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    typedef double gm_v2 __attribute__((vector_size(16)));
+    static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
+        /* SSE2 sqrtpd on both halves (every x86-64 CPU; vsqrtpd in the AVX clones): correctly rounded
+           as sqrt(), without its per-value errno test and call */
+        gm_v2 lo = {x[0], x[1]}, hi = {x[2], x[3]};
+        lo = __builtin_ia32_sqrtpd(lo);
+        hi = __builtin_ia32_sqrtpd(hi);
+        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
+        return r;
+    }
+    #else
     static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
         gm_v r = {sqrt(x[0]), sqrt(x[1]), sqrt(x[2]), sqrt(x[3])};
         return r;
     }
+    #endif
     /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
        (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
     static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
