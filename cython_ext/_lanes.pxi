@@ -557,12 +557,22 @@ cdef extern from *:
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
             const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-            double* pm4, double* ex4) {
+            double* pm4, double* ex4, int pt0, int pt1, int pkb) {
+        /* pt0 <= pt1, pkb: the window entries of the lanes' previous solve (the coarse scan's position
+           k - 1), the only rows of Fw that are not zero (every collect leaves the rows outside its
+           window zero); pt0 < 0: unknown, every row is cleared */
         int t, q, s, i = 0, j;
         const gm_v zero = {0.0, 0.0, 0.0, 0.0};
         gm_v f, pm = zero, ex = zero, lj, fm, p;
         gm_i pos;
-        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        if (pt0 < 0) {
+            for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        } else if (phased) {
+            for (t = pt0; t < pt1; t++) GM_ST(Fw + (vq[t] - pkb) * GM_L, zero);
+        } else {
+            for (t = pt0; t < pt1; t++)
+                for (s = 0; s < Su; s++) GM_ST(Fw + ((vq[t] - pkb) * Su + s) * GM_L, zero);
+        }
         i = 0;
         for (t = t0; t < t1; t++) {
             q = vq[t];
@@ -658,7 +668,9 @@ cdef extern from *:
     /* all four lanes at position k (the coarse scan; scalar: _solve_springs / _setup_phased and
        _collect_phased) */
     static inline __attribute__((always_inline)) void gm_solve_same_body(const gm_ctx* c, int k, int warm,
-            double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+            double* dout, int* stp, int* sth, double* pm4, double* ex4, int prev, int direct) {
+        /* prev: the position of the lanes' previous solve on this context when known (the coarse scan:
+           k - 1), else -1 */
         const int act[GM_L] = {1, 1, 1, 1};
         int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
         int kb = k * c->J * (c->phased ? c->Su : 1);
@@ -673,7 +685,9 @@ cdef extern from *:
         gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
                       c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
                       dout, stp, sth, c->vlog, c->vmin, direct);
-        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4,
+                        prev >= 0 ? c->voff[prev] : -1, prev >= 0 ? c->voff[prev + 1] : -1,
+                        prev * c->J * (c->phased ? c->Su : 1));
     }
     /* lane b at its own position k[b] when act[b] (the golden phase) */
     static inline __attribute__((always_inline)) void gm_solve_div_body(const gm_ctx* c, const int* k,
@@ -702,8 +716,9 @@ cdef extern from *:
             gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         }
     }
-    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4
-    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4
+    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, \
+            int prev
+    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4, prev
     #define GM_DIV_ARGS const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth, \
             double* pm4, double* ex4
     #define GM_DIV_PASS c, k, act, warm, dout, stp, sth, pm4, ex4
@@ -771,7 +786,7 @@ cdef extern from *:
         double* wil
         double kap, W, floor_, Fref, htolW, hquadW, hpredTW
     void gm_solve_same(const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4,
-                       double* ex4) noexcept nogil
+                       double* ex4, int prev) noexcept nogil
     void gm_solve_div(const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth,
                       double* pm4, double* ex4) noexcept nogil
     int gm_isa
@@ -967,7 +982,7 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
 
 
 cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, double W, bint warm,
-                  double* ste, double* pmax, double* ext, long* status) noexcept nogil:
+                  double* ste, double* pmax, double* ext, long* status, int prev) noexcept nogil:
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
     scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the context c of
     mesh m. Lanes not active keep their warm-start loads and outputs. All lanes active at one
@@ -986,7 +1001,7 @@ cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, 
     for b in range(L):
         same = same and act[b] and k[b] == k[0]
     if same:
-        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4)
+        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4, prev)
     else:
         gm_solve_div(c, k, act, warm, dl, stp, sth, pm4, ex4)
     for b in range(L):
@@ -1137,7 +1152,7 @@ cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, i
     for k in range(M):
         for b in range(L):
             kk[b] = k
-        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_)
+        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_, k - 1)  # k - 1: the lanes' previous position
         for b in range(L):
             c = c0 + b
             w.ste[c * M + k] = s_[b]
@@ -1234,7 +1249,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
         _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
         any_ = any_ or act[b]
     while any_:
-        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_)
+        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_, -1)
         any_ = False
         for b in range(L):
             if not act[b]:
