@@ -13,7 +13,8 @@ Structure
   from the previous position), statistics (mean STE and stiffness, extrema), in converged
   mode golden-section refinement around the NTOP best coarse local maxima and minima on the
   fine grid (with its evaluation cache; a search that cannot beat the best so far by the
-  DOMINANCE margin is skipped, ``_dominated``), harmonics of STE and stiffness (on request,
+  DOMINANCE margin is skipped, ``_dominated``, and a running one stops once its bracket cannot,
+  ``_beaten``), harmonics of STE and stiffness (on request,
   default on), the coarse STE samples (on request).
 - TWO per-position solvers behind one BLOCK interface (``_solve_block``: B designs, design
   b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
@@ -66,7 +67,11 @@ Speed (studies/benchmarks/bench_kernel.py):
   floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
   context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
   the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
-  meshes; dominated golden-section searches skipped (DOMINANCE; about a third of them). Two
+  meshes, reading each window entry's mesh values from one packed 64-byte record (``Mesh.vrec``:
+  the fine helical mesh's arrays are megabytes); dominated golden-section searches skipped
+  (DOMINANCE; about a third of them) and beaten ones stopped early (about a third of the rest);
+  from 8 rows the linearisation's vector logarithms in a loop of their own (the vector call
+  clobbers every vector register: in the main loop it spilled a dozen values per row). Two
   blocks interleaved per loop body (two Newton chains to overlap) were tried and were neutral;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
@@ -181,8 +186,12 @@ SOLVERS = ("springs", "coupled")
 # so far by more than DOMINANCE x the largest change between adjacent coarse samples (_dominated):
 # an assumption, measured (studies/benchmarks/bench_golden_skip.py, 2026-12-16): no search gained more
 # than 0.54 x that change over its coarse extremum on 1000 random designs per built-in case (10 slices),
-# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches, and the converged PPTE stays within
-# 0.001 µm of the 4096-position brute force (100 designs per case, 4 slices), as with every search run.
+# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches. A running search stops before a step
+# once its best value trails the best so far by more than DOMINANCE x that change x its bracket width /
+# (2 stride) (_beaten: the same margin at the first step, shrinking with the bracket): no running
+# search gained more than 0.42 x that scale after any step (same designs; factor ~3.6), it stops
+# 26-38 % of the searches that run. The converged PPTE equals the one with every search run (100
+# designs per case, 4 slices, against the 4096-position brute force: gearmod/contact.py docstring).
 cdef double DOMINANCE = 1.5
 cdef enum:
     NTOP = 3

@@ -1,14 +1,21 @@
-"""Evidence for the converged evaluation's dominated-search skip (kernel and twin: DOMINANCE).
+"""Evidence for the converged evaluation's dominated-search skip and early stop (kernel and twin: DOMINANCE).
 
 Converged mode refines the NTOP = 3 best coarse local maxima and minima of the STE by golden
 section on the 4096-position fine grid. A search beyond the first of its kind is skipped when its
 coarse extremum c trails the best value so far by more than DOMINANCE x D (D: the largest change
 between adjacent coarse samples), i.e. it is assumed that no search gains more than D over its
-coarse extremum. This script measures, on the built-in cases:
+coarse extremum; a running search stops once its best value trails by more than that margin scaled
+by its bracket's width (2b). This script measures, on the built-in cases:
 
 1. the largest gain (refined extremum - coarse extremum) / D of every search, all searches run
    (the NumPy twin with the skip off), ``--designs`` seeded random designs per case, 10 slices;
 2. the share of searches the skip removes (same designs);
+2b. the early stop of a running search (``_beaten``: it stops before a step once its best value so far
+   trails the best extremum by more than DOMINANCE x D x width / (2 stride), width its bracket in fine
+   indices, stride the fine indices per coarse interval; at the first step that is the skip's margin):
+   the largest remaining gain (refined extremum - best value so far) / (D x width / (2 stride)) over
+   every step of every search (same designs, every search run to its end), and how many searches the
+   rule stops;
 3. the converged PPTE (kernel, skip on) against a brute-force evaluation at all 4096 positions
    (``--dense`` other random designs per case, 4 slices): largest and mean error [µm], and the
    largest error of the same evaluation with every search run (twin, skip off).
@@ -136,6 +143,8 @@ def main(argv=None):
         recs.append({"case": case, **{f"gain_{k}": v for k, v in g.items()}, **{f"dense_{k}": v for k, v in d.items()}})
         print(f"{case:14s} max gain/D {g['max_gain_over_D']:.3f} ({g['designs']} designs, 10 slices); "
               f"searches skipped {g['skipped']} of {g['searches']} ({100 * g['skipped'] / g['searches']:.0f} %); "
+              f"running searches: max remaining gain / (D x width / 2 stride) "
+              f"{g['max_remaining_gain_over_D_width']:.3f}, stopped early {g['stopped']}; "
               f"converged PPTE vs 4096-position brute force ({d['designs']} designs, 4 slices): "
               f"max {d['max_error_um']:.2g} µm, mean {d['mean_error_um']:.2g} µm "
               f"(every search run: max {d['max_error_all_searches_um']:.2g} µm)", flush=True)
