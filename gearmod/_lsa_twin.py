@@ -626,7 +626,8 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve, to
     With ``top`` (sign x the best extremum so far [m], per design) and ``dstep`` (_coarse_step
     [m]), a design's search stops before a step once its bracket cannot beat ``top`` (``_beaten``;
     kernel: the same test at the same point of the loop); a stopped design is not solved again.
-    Designs not ``active`` (default: all are) are not solved. ``trace`` (benchmarks only): called as trace(best, width, running) before every step.
+    Designs not ``active`` (default: all are) are not solved. ``trace`` (benchmarks only): called as
+    trace(best, width, running) before every step.
     Returns (extremum [m], max pressure, status, warm-start loads).
     """
     Mf = fine.n_positions

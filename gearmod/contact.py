@@ -58,10 +58,17 @@ of the 4096-position brute force (max 2e-14 µm tractor28x43, 0.0019 µm kahrama
 ~10 % more cost. A search beyond the first of its kind is skipped when its coarse extremum
 trails the best value so far by more than 1.5 × the largest change between adjacent coarse
 samples (an assumption: no search gained more than 0.54 × that change on 1000 random designs
-per case, 10 slices); re-measured with it (2026-12-16, studies/benchmarks/bench_golden_skip.py,
-100 random designs per case, 4 slices, seed 77): within 0.001 µm of the brute force (max
-2e-14 µm tractor28x43, 0.0010 µm kahraman1997, the same as with every search run), a third
-of the searches skipped.
+per case, 10 slices). A running search stops before a step once its best value trails the
+best so far by more than 1.5 × that change × its bracket width / two coarse intervals (the
+same margin at the first step, shrinking with the bracket; an assumption: no running search
+gained more than 0.42 × that scale after any step, same designs), a further 26-38 % of the
+searches. Re-measured with both (2026-12-16 kern8, studies/benchmarks/bench_golden_skip.py,
+100 random designs per case, 4 slices, seed 77): against the brute force max 0.0011 µm
+(tractor28x43) and 0.022 µm (kahraman1997), mean 1.1e-5 / 3.1e-4 µm, the same as with every
+search run to its end; main before the stop (f4e914c) gives the same 0.022 µm, where kern7
+had measured 0.0010 µm. That design's (one of 100) STE maximum is a narrow peak between two
+coarse samples on a rising stretch (no coarse local maximum near it, so no search refines it);
+the 0.002 µm bound stated above no longer holds for every design.
 """
 
 from __future__ import annotations
