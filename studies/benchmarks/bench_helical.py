@@ -10,7 +10,8 @@ with the harmonics (what the run records and maps ask for). Writes ``studies/out
 
 With ``--baseline-ref REF`` the helical kernel call (no harmonics) is also timed against the kernel
 at git ``REF`` (built as ``bench_kernel.py`` builds its baseline), interleaved in the same process,
-and the ratio new/REF printed.
+and the ratio new/REF printed; ``--baseline-so PATH`` instead takes a kernel already built by setup.py
+(``bench_kernel.py --baseline-so``: the same flags and libmvec as this build).
 
 Run: ``python studies/benchmarks/bench_helical.py [--designs N] [--repeats R] [--baseline-ref REF]``
 (~30 s; ``taskset -c 0`` pins it to one core)
@@ -50,17 +51,17 @@ def _rate(model, batch, repeats, harmonics):
     return len(batch) / float(np.median(ts))
 
 
-def _versus(ref, model, batch, repeats):
-    """Median CPU-time ratio REF / new of the kernel call without harmonics (interleaved)."""
+def _versus(ref, model, batch, repeats, so=None):
+    """Median CPU-time ratio REF (or the kernel ``so``) / new of the kernel call without harmonics (interleaved)."""
     import sys
 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from bench_kernel import baseline_kernel
+    from bench_kernel import baseline_kernel, prebuilt_kernel
 
     from gearmod._ext import load
 
     new = load("lsa_kernel")
-    base, commit = baseline_kernel(ref)
+    base, commit = prebuilt_kernel(so) if so else baseline_kernel(ref)
     inp = model.kernel_inputs()
     args = (inp.coarse, inp.fine, batch.rows, batch.kinds, *inp.args())
     ts = {"new": [], "base": []}
@@ -78,6 +79,7 @@ def main(argv=None):
     ap.add_argument("--designs", type=int, default=1000)
     ap.add_argument("--repeats", type=int, default=11)
     ap.add_argument("--baseline-ref", default=None, help="also time against the kernel at this git ref")
+    ap.add_argument("--baseline-so", default=None, help="also time against this kernel extension built by setup.py")
     ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_helical.json")
     a = ap.parse_args(argv)
     st = ContactSettings(slices=20)
@@ -96,8 +98,8 @@ def main(argv=None):
             verdict = ("met" if h >= TARGET else "NOT met") if not harm else "(records and maps)"
             print(f"{case:14s} {'with' if harm else 'without':>9s} {h:10.0f} {s:10.0f} {h / s:7.3f}  {verdict}",
                   flush=True)
-        if a.baseline_ref:
-            ratio, commit = _versus(a.baseline_ref, hm, b, a.repeats)
+        if a.baseline_ref or a.baseline_so:
+            ratio, commit = _versus(a.baseline_ref, hm, b, a.repeats, a.baseline_so)
             recs[-1].update(baseline_commit=commit, kernel_ratio_new_over_baseline=ratio)
             print(f"{case:14s} helical kernel call without harmonics, new / {commit}: {ratio:.3f}", flush=True)
     a.out.parent.mkdir(parents=True, exist_ok=True)

@@ -24,6 +24,9 @@ bodies ``evaluate_batch._omp_fn.0`` and, for the lockstep springs solver, ``_bat
 with and without harmonics are counted by callgrind
 (deterministic; valgrind needed, ~1 min per setting) on ``--cg-designs`` designs of
 tractor28x43 (the libm/libmvec logarithms they call included).
+With ``--baseline-so PATH`` the baseline is instead a kernel already built with setup.py (e.g. from
+``git archive REF cython_ext setup.py gearmod pyproject.toml`` unpacked and built in place: the same
+flags and libmvec as this build, a fair A/B of two revisions of the current kernel).
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
 Writes ``studies/out/bench_kernel.json``.
 
@@ -105,6 +108,23 @@ def baseline_kernel(ref: str):
     return mod, commit
 
 
+def prebuilt_kernel(path: str):
+    """A kernel extension built elsewhere by setup.py (``--baseline-so``), imported beside this one."""
+    new = load("lsa_kernel")  # this tree's first (its module name is the same)
+    name = "gearmod._ext.lsa_kernel"
+    keep = sys.modules.pop(name)
+    try:
+        spec = importlib.util.spec_from_file_location(name, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+    finally:
+        sys.modules[name] = keep
+    if mod is new:
+        raise SystemExit(f"--baseline-so {path} is this tree's own kernel")
+    p = Path(path).resolve()
+    return mod, p.parents[2].name if len(p.parents) > 2 else p.name  # <tree>/gearmod/_ext/lsa_kernel*.so
+
+
 def random_rows(model: ContactModel, n: int, seed: int):
     return random_designs(model.geo, model.pair.baseline, n, seed)
 
@@ -134,6 +154,8 @@ def main(argv=None):
                     help="designs per case: scale x (a) 20000, (b) 1000, (c) 8000 (default 1)")
     ap.add_argument("--repeats", type=int, default=11, help="timing repeats, median taken (default 11)")
     ap.add_argument("--baseline-ref", default="cbe0ba7", help="git ref of main's kernel (default cbe0ba7)")
+    ap.add_argument("--baseline-so", default=None,
+                    help="instead: a kernel extension (.so) already built by setup.py, e.g. of another revision")
     ap.add_argument("--instructions", action="store_true", help="also count instructions per design (callgrind)")
     ap.add_argument("--cg-designs", type=int, default=200, help="designs per callgrind run (default 200)")
     ap.add_argument("--cg-child", nargs=3, metavar=("SETTING", "N", "HARMONICS"), help=argparse.SUPPRESS)
@@ -141,9 +163,9 @@ def main(argv=None):
     ap.add_argument("--out", type=Path, default=ROOT / "studies" / "out" / "bench_kernel.json")
     a = ap.parse_args(argv)
     if a.cg_child:
-        return _cg_child(a.cg_child[0], int(a.cg_child[1]), a.cg_child[2] == "1", a.baseline_ref)
+        return _cg_child(a.cg_child[0], int(a.cg_child[1]), a.cg_child[2] == "1", a.baseline_ref, a.baseline_so)
     new = load("lsa_kernel")
-    base, commit = baseline_kernel(a.baseline_ref)
+    base, commit = prebuilt_kernel(a.baseline_so) if a.baseline_so else baseline_kernel(a.baseline_ref)
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
@@ -210,7 +232,7 @@ def main(argv=None):
     if a.instructions:
         print(f"\ninstructions per design (callgrind, tractor28x43, {a.cg_designs} designs, batch loop only)")
         for key in SETTINGS:
-            instr[key] = _instructions(key, a.cg_designs, a.baseline_ref)
+            instr[key] = _instructions(key, a.cg_designs, a.baseline_ref, a.baseline_so)
             i = instr[key]
             print(f"{LABELS[key]:28s} without harmonics: new {i['new']:9.0f} main {i['main']:9.0f}; "
                   f"with: new {i['new_h']:9.0f} main {i['main_h']:9.0f}; main with / new without "
@@ -226,10 +248,10 @@ def _isa(kernel) -> str:
     return kernel._kernel_isa() if hasattr(kernel, "_kernel_isa") else "none"
 
 
-def _cg_child(key: str, n: int, harmonics: bool, ref: str):
+def _cg_child(key: str, n: int, harmonics: bool, ref: str, so: str | None = None):
     """Under callgrind: one call of each kernel on n designs of tractor28x43 at setting ``key``."""
     new = load("lsa_kernel")
-    base, _ = baseline_kernel(ref)
+    base, _ = prebuilt_kernel(so) if so else baseline_kernel(ref)
     m = ContactModel("tractor28x43", SETTINGS[key])
     b = random_rows(m, n, seed=2026)
     inp = m.kernel_inputs()
@@ -239,10 +261,11 @@ def _cg_child(key: str, n: int, harmonics: bool, ref: str):
         k.evaluate_batch(*x, threads=1, harmonics=harmonics)
 
 
-def _instructions(key: str, n: int, ref: str) -> dict:
+def _instructions(key: str, n: int, ref: str, so: str | None = None) -> dict:
     """Instructions per design of both kernels' OpenMP batch bodies (inclusive callgrind costs),
     without harmonics (keys new, main) and with them (new_h, main_h)."""
-    baseline_kernel(ref)  # build outside valgrind
+    if not so:
+        baseline_kernel(ref)  # build outside valgrind
     got = {}
     for harm in (False, True):
         with tempfile.TemporaryDirectory() as tmp:
@@ -251,7 +274,8 @@ def _instructions(key: str, n: int, ref: str) -> dict:
             subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
                             "--toggle-collect=*evaluate_batch._omp_fn.0", "--toggle-collect=*_batch_lanes._omp_fn.0",
                             sys.executable, __file__,
-                            "--cg-child", key, str(n), "1" if harm else "0", "--baseline-ref", ref],
+                            "--cg-child", key, str(n), "1" if harm else "0", "--baseline-ref", ref]
+                           + (["--baseline-so", so] if so else []),
                            check=True, capture_output=True, env=env, cwd=str(ROOT))
             ann = subprocess.run(["callgrind_annotate", "--inclusive=yes", str(out)], check=True,
                                  capture_output=True, text=True).stdout
@@ -259,7 +283,7 @@ def _instructions(key: str, n: int, ref: str) -> dict:
         for line in ann.splitlines():  # a kernel's batch loop: its evaluate_batch body + its lockstep body
             for fn in ("evaluate_batch._omp_fn.0", "_batch_lanes._omp_fn.0"):
                 if fn in line:
-                    kern = "main" if "lsa_kernel_base" in line else "new"
+                    kern = "main" if "lsa_kernel_base" in line or (so and str(Path(so).resolve()) in line) else "new"
                     ir = float(line.split()[0].replace(",", ""))
                     seen[(kern, fn)] = max(seen.get((kern, fn), 0.0), ir)
         for (kern, _), ir in seen.items():
