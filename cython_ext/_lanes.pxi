@@ -106,7 +106,11 @@ cdef extern from *:
     #endif
     }
     static inline __attribute__((always_inline)) int gm_all(gm_i m) {
-        return (m[0] & m[1] & m[2] & m[3]) != 0;
+        /* the four lanes folded in the vector unit (two shuffles, two ands), one lane extracted */
+        const gm_i p1 = {2, 3, 0, 1}, p2 = {1, 0, 3, 2};
+        gm_i t = m & __builtin_shuffle(m, p1);
+        t = t & __builtin_shuffle(t, p2);
+        return t[0] != 0;
     }
     static inline __attribute__((always_inline)) int gm_none(gm_i m) {
         return (m[0] | m[1] | m[2] | m[3]) == 0;
