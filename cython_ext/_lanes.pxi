@@ -51,6 +51,9 @@ cdef extern from *:
     static void gm_fe_save(gm_fe* s) { fegetexceptflag(&s->f, FE_ALL_EXCEPT); }
     static void gm_fe_restore(const gm_fe* s) { fesetexceptflag(&s->f, FE_ALL_EXCEPT); }
     #define GM_L 4
+    #define GM_VREC 8  /* doubles per packed window entry (Mesh.vrec: gap0, roll1, roll2, lam0, lfl, ilfl, pfac,
+                          kind != 0) */
+    #define GM_LOGPASS 8  /* rows from which a linearisation takes its logarithms in a pass of their own */
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
     #define GM_LD(p) (*(const gm_v*)(p))
@@ -103,7 +106,11 @@ cdef extern from *:
     #endif
     }
     static inline __attribute__((always_inline)) int gm_all(gm_i m) {
-        return (m[0] & m[1] & m[2] & m[3]) != 0;
+        /* the four lanes folded in the vector unit (two shuffles, two ands), one lane extracted */
+        const gm_i p1 = {2, 3, 0, 1}, p2 = {1, 0, 3, 2};
+        gm_i t = m & __builtin_shuffle(m, p1);
+        t = t & __builtin_shuffle(t, p2);
+        return t[0] != 0;
     }
     static inline __attribute__((always_inline)) int gm_none(gm_i m) {
         return (m[0] | m[1] | m[2] | m[3]) == 0;
@@ -148,32 +155,56 @@ cdef extern from *:
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
         if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
-            for (i = 0; i < nv; i++) {
-                f = GM_LD(F + i * GM_L);
-                m = f <= vfl;
-                f0 = GM_SEL(m, vfl, f);
-                if (gm_all(m)) {  /* no lane loaded above the floor (separated, inert): no log, no division */
-                    il = GM_LD(ilfl + i * GM_L);
-                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L));
-                } else {
-                    lt = GM_LD(lam0 + i * GM_L) - vk * (GM_VLOG4(GM_SEL(m, one, f)) + one);
-                    it = one / lt;
-                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it);
-                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt));
-                }
-                ei = GM_LD(e + i * GM_L) + vk * f0;
-                wi = GM_LD(wt + i * GM_L) * il;
-                GM_ST(es + i * GM_L, ei);
-                GM_ST(ilam + i * GM_L, il);
-                GM_ST(wil + i * GM_L, wi);
-                if (fuse) {
-                    a = ei < d;
-                    s1 = s1 + GM_AND(a, wi);
-                    s2 = s2 + GM_AND(a, ei * wi);
-                    elo = GM_SEL(a & (ei > elo), ei, elo);
-                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
+               call clobbers every vector register, so inside the main loop it costs a spill and a
+               reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
+               no lane above the floor is marked there (fl = -inf in lane 0: a log is finite, NaN or
+               +inf, never -inf). Fewer rows (one slice): the log inside the main loop (a second loop
+               cost ~2 % at 15 samples / 1 slice). Same values, same order either way. */
+            const int pre = nv >= GM_LOGPASS;
+            gm_v lg;
+            if (pre) {
+                for (i = 0; i < nv; i++) {
+                    f = GM_LD(F + i * GM_L);
+                    m = f <= vfl;
+                    if (gm_all(m)) fl[i * GM_L] = -INFINITY;
+                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
                 }
             }
+            /* the main loop twice, for a constant pre (GCC did not unswitch it) */
+            #define GM_LIN_ROW(PRE) \
+                f = GM_LD(F + i * GM_L); \
+                m = f <= vfl; \
+                f0 = GM_SEL(m, vfl, f); \
+                if ((PRE) ? fl[i * GM_L] == -INFINITY : gm_all(m)) {  /* no lane loaded above the floor \
+                                                                          (separated, inert): no log, no division */ \
+                    il = GM_LD(ilfl + i * GM_L); \
+                    GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
+                } else { \
+                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f)); \
+                    lt = GM_LD(lam0 + i * GM_L) - vk * (lg + one); \
+                    it = one / lt; \
+                    il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it); \
+                    GM_ST(lam + i * GM_L, GM_SEL(m, GM_LD(lfl + i * GM_L), lt)); \
+                } \
+                ei = GM_LD(e + i * GM_L) + vk * f0; \
+                wi = GM_LD(wt + i * GM_L) * il; \
+                GM_ST(es + i * GM_L, ei); \
+                GM_ST(ilam + i * GM_L, il); \
+                GM_ST(wil + i * GM_L, wi); \
+                if (fuse) { \
+                    a = ei < d; \
+                    s1 = s1 + GM_AND(a, wi); \
+                    s2 = s2 + GM_AND(a, ei * wi); \
+                    elo = GM_SEL(a & (ei > elo), ei, elo); \
+                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi); \
+                }
+            if (pre) {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(1) }
+            } else {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(0) }
+            }
+            #undef GM_LIN_ROW
             if (fuse) {
                 acc[0] = s1;
                 acc[1] = s2;
@@ -335,29 +366,42 @@ cdef extern from *:
         return GM_SEL(irl > zero, out + GM_LD(P + 16) * v, out);
     }
     static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    typedef double gm_v2 __attribute__((vector_size(16)));
+    static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
+        /* SSE2 sqrtpd on both halves (every x86-64 CPU; vsqrtpd in the AVX clones): correctly rounded
+           as sqrt(), without its per-value errno test and call */
+        gm_v2 lo = {x[0], x[1]}, hi = {x[2], x[3]};
+        lo = __builtin_ia32_sqrtpd(lo);
+        hi = __builtin_ia32_sqrtpd(hi);
+        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
+        return r;
+    }
+    #else
     static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
         gm_v r = {sqrt(x[0]), sqrt(x[1]), sqrt(x[2]), sqrt(x[3])};
         return r;
     }
+    #endif
     /* the springs of one position shared by all four lanes (the coarse scan), rows [spring][lane]
        (scalar: the set-up loops of _solve_springs / _setup_phased); returns their number */
     static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
-            const double* gap0, const double* roll1, const double* roll2, const double* lam0m,
-            const double* lflm, const double* ilflm, const double* swt, const double* P, const int* kd,
+            const double* vrec, const double* swt, const double* P, const int* kd,
             const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
             double* lfl, double* ilfl, double* wt, double* F) {
         int t, q, s, i = 0, j;
         gm_v base, fr = gm_splat(Fref);
         for (t = t0; t < t1; t++) {
+            const double* r = vrec + (size_t)t * GM_VREC;  /* gap0, roll1, roll2, lam0, lfl, ilfl of entry t */
             q = vq[t];
-            base = gm_splat(gap0[q]) + gm_relief4(gm_splat(roll1[q]), P, kd[0], kd[1])
-                + gm_relief4(gm_splat(roll2[q]), P + 24, kd[2], kd[3]);
+            base = gm_splat(r[0]) + gm_relief4(gm_splat(r[1]), P, kd[0], kd[1])
+                + gm_relief4(gm_splat(r[2]), P + 24, kd[2], kd[3]);
             if (phased) {
                 s = vs[t];
                 GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
-                GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
-                GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
-                GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                GM_ST(lam0 + i * GM_L, gm_splat(r[3]));
+                GM_ST(lfl + i * GM_L, gm_splat(r[4]));
+                GM_ST(ilfl + i * GM_L, gm_splat(r[5]));
                 GM_ST(wt + i * GM_L, gm_splat(swt[s]));
                 GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (q - kb) * GM_L) : fr);
                 i++;
@@ -365,9 +409,9 @@ cdef extern from *:
                 j = q - kb;
                 for (s = 0; s < Su; s++) {
                     GM_ST(e + i * GM_L, base + GM_LD(crown + s * GM_L));
-                    GM_ST(lam0 + i * GM_L, gm_splat(lam0m[q]));
-                    GM_ST(lfl + i * GM_L, gm_splat(lflm[q]));
-                    GM_ST(ilfl + i * GM_L, gm_splat(ilflm[q]));
+                    GM_ST(lam0 + i * GM_L, gm_splat(r[3]));
+                    GM_ST(lfl + i * GM_L, gm_splat(r[4]));
+                    GM_ST(ilfl + i * GM_L, gm_splat(r[5]));
                     GM_ST(wt + i * GM_L, gm_splat(swt[s]));
                     GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (j * Su + s) * GM_L) : fr);
                     i++;
@@ -381,9 +425,7 @@ cdef extern from *:
        t0[b] (nsl[b] = 0: lane not active), Su rows per slot, inert rows (separation +inf, weight 0,
        inverse compliance 0, load 0) after a lane's last slot. Returns the row count. */
     static inline __attribute__((always_inline)) int gm_gather_spur_body(const int* t0, const int* nsl,
-            const int* kb, int Su, const int* vq, const double* gap0, const double* roll1,
-            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
-            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            const int* kb, int Su, const int* vq, const double* vrec, const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
             double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
             double* F) {
         int t, s, b, q, i, nt = 0, jb[GM_L];
@@ -399,15 +441,17 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
                 jb[b] = (q - kb[b]) * Su;
-                g0[b] = gap0[q];
-                r1[b] = roll1[q];
-                r2[b] = roll2[q];
-                l0[b] = lam0m[q];
-                lf[b] = lflm[q];
-                il[b] = ilflm[q];
+                g0[b] = r[0];
+                r1[b] = r[1];
+                r2[b] = r[2];
+                l0[b] = r[3];
+                lf[b] = r[4];
+                il[b] = r[5];
             }
             base = g0 + gm_relief4(r1, P, kd[0], kd[1]) + gm_relief4(r2, P + 24, kd[2], kd[3]);
             l0 = GM_SEL(in, l0, one);
@@ -435,9 +479,7 @@ cdef extern from *:
        (nsl[b] = 0: lane not active), one row each, inert rows after a lane's last entry (as
        gm_gather_spur_body). Returns the row count. */
     static inline __attribute__((always_inline)) int gm_gather_phased_body(const int* t0, const int* nsl,
-            const int* kb, const int* vq, const int* vs, const double* gap0, const double* roll1,
-            const double* roll2, const double* lam0m, const double* lflm, const double* ilflm,
-            const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
+            const int* kb, const int* vq, const int* vs, const double* vrec, const double* swt, const double* P, const int* kd, const double* crown, const double* Fw,
             double Fref, int warm, double* e, double* lam0, double* lfl, double* ilfl, double* wt,
             double* F) {
         int t, b, q, s, i, nt = 0;
@@ -455,15 +497,16 @@ cdef extern from *:
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
                 int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
                 q = vq[u];
                 s = live ? vs[u] : 0;
                 in[b] = live ? -1 : 0;
-                g0[b] = gap0[q];
-                r1[b] = roll1[q];
-                r2[b] = roll2[q];
-                l0[b] = lam0m[q];
-                lf[b] = lflm[q];
-                il[b] = ilflm[q];
+                g0[b] = r[0];
+                r1[b] = r[1];
+                r2[b] = r[2];
+                l0[b] = r[3];
+                lf[b] = r[4];
+                il[b] = r[5];
                 cr[b] = crown[s * GM_L + b];
                 wv[b] = swt[s];
                 fw[b] = live && warm ? Fw[(q - kb[b]) * GM_L + b] : 0.0;
@@ -483,8 +526,7 @@ cdef extern from *:
        of a phased mesh (scalar: _collect_phased per lane); an inactive lane's warm-start loads are
        kept */
     static inline __attribute__((always_inline)) void gm_collect_phased_body(const int* t0, const int* nsl,
-            const int* kb, int n, const int* act, const int* vq, const double* pfac, const long* kind,
-            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+            const int* kb, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
         int t, b, q, i, nt = 0, jq[GM_L];
         const gm_v zero = GM_V4(0.0);
         gm_v f, pm = zero, ex = zero, p, pf = zero;
@@ -495,11 +537,13 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
-                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                kd[b] = live && r[7] != 0.0 ? -1 : 0;
                 jq[b] = live ? q - kb[b] : -1;
-                pf[b] = pfac[q];
+                pf[b] = r[6];
             }
             f = GM_LD(F + t * GM_L);
             for (b = 0; b < GM_L; b++) if (jq[b] >= 0) Fw[jq[b] * GM_L + b] = f[b];
@@ -517,12 +561,22 @@ cdef extern from *:
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
             const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-            double* pm4, double* ex4) {
+            double* pm4, double* ex4, int pt0, int pt1, int pkb) {
+        /* pt0 <= pt1, pkb: the window entries of the lanes' previous solve (the coarse scan's position
+           k - 1), the only rows of Fw that are not zero (every collect leaves the rows outside its
+           window zero); pt0 < 0: unknown, every row is cleared */
         int t, q, s, i = 0, j;
         const gm_v zero = {0.0, 0.0, 0.0, 0.0};
         gm_v f, pm = zero, ex = zero, lj, fm, p;
         gm_i pos;
-        for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        if (pt0 < 0) {
+            for (i = 0; i < n; i++) GM_ST(Fw + i * GM_L, zero);
+        } else if (phased) {
+            for (t = pt0; t < pt1; t++) GM_ST(Fw + (vq[t] - pkb) * GM_L, zero);
+        } else {
+            for (t = pt0; t < pt1; t++)
+                for (s = 0; s < Su; s++) GM_ST(Fw + ((vq[t] - pkb) * Su + s) * GM_L, zero);
+        }
         i = 0;
         for (t = t0; t < t1; t++) {
             q = vq[t];
@@ -563,8 +617,7 @@ cdef extern from *:
        kept. Per lane the same operations in the same order as the scalar collect (an inert or
        inactive row adds +0.0). */
     static inline __attribute__((always_inline)) void gm_collect_spur_body(const int* t0, const int* nsl,
-            const int* kb, int Su, int n, const int* act, const int* vq, const double* pfac, const long* kind,
-            const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+            const int* kb, int Su, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
         int t, s, b, q, i, nt = 0, jb[GM_L];
         const gm_v zero = GM_V4(0.0);
         gm_v f, pm = zero, ex = zero, lj, fm, p, pf;
@@ -575,11 +628,13 @@ cdef extern from *:
         for (t = 0; t < nt; t++) {
             for (b = 0; b < GM_L; b++) {
                 int live = t < nsl[b];
-                q = vq[live ? t0[b] + t : 0];
+                int u = live ? t0[b] + t : 0;
+                const double* r = vrec + (size_t)u * GM_VREC;
+                q = vq[u];
                 in[b] = live ? -1 : 0;
-                kd[b] = live && kind[q] != 0 ? -1 : 0;
+                kd[b] = live && r[7] != 0.0 ? -1 : 0;
                 jb[b] = live ? (q - kb[b]) * Su : -1;
-                pf[b] = pfac[q];
+                pf[b] = r[6];
             }
             lj = zero;
             fm = zero;
@@ -606,7 +661,7 @@ cdef extern from *:
        function per instruction set (no per-call marshalling of some 30 arguments three times) */
     typedef struct {
         int phased, J, Su, n, kap0, plmax, hmax, vlog, vmin;
-        const int* voff; const int* vq; const int* vs;
+        const int* voff; const int* vq; const int* vs; const double* vrec;
         const double* gap0; const double* roll1; const double* roll2; const double* lam0m;
         const double* lflm; const double* ilflm; const double* swt; const double* pfac; const long* kind;
         const double* P; const int* kd; const double* crown;
@@ -617,12 +672,13 @@ cdef extern from *:
     /* all four lanes at position k (the coarse scan; scalar: _solve_springs / _setup_phased and
        _collect_phased) */
     static inline __attribute__((always_inline)) void gm_solve_same_body(const gm_ctx* c, int k, int warm,
-            double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
+            double* dout, int* stp, int* sth, double* pm4, double* ex4, int prev, int direct) {
+        /* prev: the position of the lanes' previous solve on this context when known (the coarse scan:
+           k - 1), else -1 */
         const int act[GM_L] = {1, 1, 1, 1};
         int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
         int kb = k * c->J * (c->phased ? c->Su : 1);
-        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
-                            c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
+        nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
                             c->lfl, c->ilfl, c->wt, c->F);
         if (nv == 0) {  /* no spring in the window (not a valid mesh): one inert row */
             nv = 1;
@@ -633,7 +689,9 @@ cdef extern from *:
         gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
                       c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
                       dout, stp, sth, c->vlog, c->vmin, direct);
-        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+        gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4,
+                        prev >= 0 ? c->voff[prev] : -1, prev >= 0 ? c->voff[prev + 1] : -1,
+                        prev * c->J * (c->phased ? c->Su : 1));
     }
     /* lane b at its own position k[b] when act[b] (the golden phase) */
     static inline __attribute__((always_inline)) void gm_solve_div_body(const gm_ctx* c, const int* k,
@@ -647,26 +705,24 @@ cdef extern from *:
             kbl[b] = k[b] * c->J * (c->phased ? c->Su : 1);
         }
         if (c->phased) {
-            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->gap0, c->roll1, c->roll2, c->lam0m,
-                                       c->lflm, c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
+            nv = gm_gather_phased_body(t0, nsl, kbl, c->vq, c->vs, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm,
                                        c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F);
         } else {
-            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->gap0, c->roll1, c->roll2, c->lam0m, c->lflm,
-                                     c->ilflm, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
+            nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
                                      c->lam0, c->lfl, c->ilfl, c->wt, c->F);
         }
         gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
                       c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
                       dout, stp, sth, c->vlog, c->vmin, direct);
         if (c->phased) {
-            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4);
+            gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         } else {
-            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw,
-                                 pm4, ex4);
+            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         }
     }
-    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4
-    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4
+    #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, \
+            int prev
+    #define GM_SAME_PASS c, k, warm, dout, stp, sth, pm4, ex4, prev
     #define GM_DIV_ARGS const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth, \
             double* pm4, double* ex4
     #define GM_DIV_PASS c, k, act, warm, dout, stp, sth, pm4, ex4
@@ -707,6 +763,7 @@ cdef extern from *:
         const int* voff
         const int* vq
         const int* vs
+        const double* vrec
         const double* gap0
         const double* roll1
         const double* roll2
@@ -733,7 +790,7 @@ cdef extern from *:
         double* wil
         double kap, W, floor_, Fref, htolW, hquadW, hpredTW
     void gm_solve_same(const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4,
-                       double* ex4) noexcept nogil
+                       double* ex4, int prev) noexcept nogil
     void gm_solve_div(const gm_ctx* c, const int* k, const int* act, int warm, double* dout, int* stp, int* sth,
                       double* pm4, double* ex4) noexcept nogil
     int gm_isa
@@ -894,6 +951,7 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
     c.voff = m.voff
     c.vq = m.vq
     c.vs = m.vs
+    c.vrec = m.vrec
     c.gap0 = m.gap0
     c.roll1 = m.roll1
     c.roll2 = m.roll2
@@ -928,7 +986,7 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
 
 
 cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, double W, bint warm,
-                  double* ste, double* pmax, double* ext, long* status) noexcept nogil:
+                  double* ste, double* pmax, double* ext, long* status, int prev) noexcept nogil:
     """Equilibrium of the LANES designs of a block, lane b at position k[b] when act[b] (the
     scalar _solve_springs, batch mode: no tangent stiffness, no slot loads), on the context c of
     mesh m. Lanes not active keep their warm-start loads and outputs. All lanes active at one
@@ -947,7 +1005,7 @@ cdef void _lsolve(const Mesh* m, const gm_ctx* c, const int* k, const int* act, 
     for b in range(L):
         same = same and act[b] and k[b] == k[0]
     if same:
-        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4)
+        gm_solve_same(c, k[0], warm, dl, stp, sth, pm4, ex4, prev)
     else:
         gm_solve_div(c, k, act, warm, dl, stp, sth, pm4, ex4)
     for b in range(L):
@@ -992,15 +1050,16 @@ cdef int _gnext(const Mesh* fm, Gold* g, int stride) noexcept nogil:
         for c in range(g.nc):
             if g.cidx[c] == idx:
                 hit = True
-                _gapply(g, g.cval[c])
+                _gapply(g, g.cval[c], stride)
                 break
         if not hit:
             g.idx = idx
             return idx
 
 
-cdef void _gapply(Gold* g, double val) noexcept nogil:
-    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden)."""
+cdef void _gapply(Gold* g, double val, int stride) noexcept nogil:
+    """Lane g receives the value sign * STE at its pending point (scalar: the body of _golden,
+    its early stop _beaten included)."""
     cdef double v, ge
     if g.state == GSTATE_G1:
         g.g1 = val
@@ -1024,7 +1083,8 @@ cdef void _gapply(Gold* g, double val) noexcept nogil:
         g.x2 = g.nx2
         if ge > g.best:
             g.best = ge
-    if g.b - g.a > 2.0:
+    if g.b - g.a > 2.0 and not _beaten(g.best, g.sign * (g.hi if g.srch < NTOP else g.lo), g.dstep,
+                                        g.b - g.a, stride):
         # equal grid points are a tie: keep the left part
         g.left = g.g1 >= g.g2 or floor(g.x1 + 0.5) == floor(g.x2 + 0.5)
         if g.left:
@@ -1096,7 +1156,7 @@ cdef void _lanes_coarse(const Mesh* cm, LaneWork* w, double W, bint converged, i
     for k in range(M):
         for b in range(L):
             kk[b] = k
-        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_)
+        _lsolve(cm, &w.cc, kk, act, W, k > 0, s_, p_, e_, t_, k - 1)  # k - 1: the lanes' previous position
         for b in range(L):
             c = c0 + b
             w.ste[c * M + k] = s_[b]
@@ -1193,7 +1253,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
         _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)
         any_ = any_ or act[b]
     while any_:
-        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_)
+        _lsolve(fm, &w.cf, kk, act, W, True, s_, p_, e_, t_, -1)
         any_ = False
         for b in range(L):
             if not act[b]:
@@ -1208,7 +1268,7 @@ cdef void _lanes_golden(const Mesh* fm, LaneWork* w, double W, int nd, int strid
                 gl.cidx[gl.nc] = gl.idx
                 gl.cval[gl.nc] = g
                 gl.nc = gl.nc + 1
-            _gapply(gl, g)
+            _gapply(gl, g, stride)
             kk[b] = _gnext(fm, gl, stride)
             if kk[b] < 0:
                 _lane_take(fm, w, b, &nxt, nd, stride, dl, kk, act)

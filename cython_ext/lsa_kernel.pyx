@@ -13,7 +13,8 @@ Structure
   from the previous position), statistics (mean STE and stiffness, extrema), in converged
   mode golden-section refinement around the NTOP best coarse local maxima and minima on the
   fine grid (with its evaluation cache; a search that cannot beat the best so far by the
-  DOMINANCE margin is skipped, ``_dominated``), harmonics of STE and stiffness (on request,
+  DOMINANCE margin is skipped, ``_dominated``, and a running one stops once its bracket cannot,
+  ``_beaten``), harmonics of STE and stiffness (on request,
   default on), the coarse STE samples (on request).
 - TWO per-position solvers behind one BLOCK interface (``_solve_block``: B designs, design
   b at mesh position k[b] with its own work space w[b], outputs (B,) arrays):
@@ -66,7 +67,11 @@ Speed (studies/benchmarks/bench_kernel.py):
   floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
   context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
   the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
-  meshes; dominated golden-section searches skipped (DOMINANCE; about a third of them). Two
+  meshes, reading each window entry's mesh values from one packed 64-byte record (``Mesh.vrec``:
+  the fine helical mesh's arrays are megabytes); dominated golden-section searches skipped
+  (DOMINANCE; about a third of them) and beaten ones stopped early (about a third of the rest);
+  from 8 rows the linearisation's vector logarithms in a loop of their own (the vector call
+  clobbers every vector register: in the main loop it spilled a dozen values per row). Two
   blocks interleaved per loop body (two Newton chains to overlap) were tried and were neutral;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
@@ -181,11 +186,16 @@ SOLVERS = ("springs", "coupled")
 # so far by more than DOMINANCE x the largest change between adjacent coarse samples (_dominated):
 # an assumption, measured (studies/benchmarks/bench_golden_skip.py, 2026-12-16): no search gained more
 # than 0.54 x that change over its coarse extremum on 1000 random designs per built-in case (10 slices),
-# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches, and the converged PPTE stays within
-# 0.001 µm of the 4096-position brute force (100 designs per case, 4 slices), as with every search run.
+# so 1.5 leaves a factor ~2.8; it removes ~1/3 of the searches. A running search stops before a step
+# once its best value trails the best so far by more than DOMINANCE x that change x its bracket width /
+# (2 stride) (_beaten: the same margin at the first step, shrinking with the bracket): no running
+# search gained more than 0.42 x that scale after any step (same designs; factor ~3.6), it stops
+# 26-38 % of the searches that run. The converged PPTE equals the one with every search run (100
+# designs per case, 4 slices, against the 4096-position brute force: gearmod/contact.py docstring).
 cdef double DOMINANCE = 1.5
 cdef enum:
     NTOP = 3
+    VREC = 8  # doubles per packed window entry (Mesh.vrec)
     GCACHE = 64  # golden-section evaluations remembered per search (one takes ~12 at stride 64)
     SOLVER_SPRINGS = 0
     SOLVER_COUPLED = 1
@@ -214,6 +224,8 @@ cdef struct Mesh:
     const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
     const int* vj  # phased: their slot j
     const int* vs  # phased: their solved slice s
+    const double* vrec  # (len(vq), VREC) their mesh values packed, one 64-byte line each (_mesh: gap0,
+    # roll1, roll2, lam0, lfl, ilfl, pfac, kind != 0), read by the golden phase's per-lane gathers
     const double* gap0
     const double* roll1
     const double* roll2
@@ -1098,8 +1110,9 @@ cdef inline double _gold_eval(const Mesh* fm, double x, double sign, double W, W
 
 
 cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double W, Work* w,
-                    double* pmax, long* status) noexcept nogil:
-    """Golden-section refinement on the fine grid (see _lsa_twin._golden)."""
+                    double* pmax, long* status, double top, double dstep) noexcept nogil:
+    """Golden-section refinement on the fine grid (see _lsa_twin._golden); stops before a step
+    once the bracket cannot beat ``top`` (sign x the best extremum so far [m], _beaten)."""
     cdef double a = (k_star - 1.0) * stride, b = (k_star + 1.0) * stride
     cdef double x1 = b - GOLD * (b - a), x2 = a + GOLD * (b - a)
     cdef double g1, g2, ge, best, na, nb, nx1, nx2
@@ -1111,6 +1124,8 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
     g2 = _gold_eval(fm, x2, sign, W, w, pmax, status, cidx, cval, &nc)
     best = g1 if g1 > g2 else g2
     while b - a > 2.0:
+        if _beaten(best, top, dstep, b - a, stride):
+            break
         # equal grid points are a tie: keep the left part
         left = g1 >= g2 or floor(x1 + 0.5) == floor(x2 + 0.5)
         if left:
@@ -1136,6 +1151,15 @@ cdef double _golden(const Mesh* fm, int k_star, int stride, double sign, double 
         if ge > best:
             best = ge
     return sign * best
+
+
+cdef inline bint _beaten(double best, double top, double dstep, double width, int stride) noexcept nogil:
+    """Whether a running golden-section search (its best value so far ``best``, sign x STE [m];
+    bracket ``width`` fine indices) cannot beat ``top`` (sign x the best extremum so far [m]):
+    best < top - DOMINANCE dstep width / (2 stride), _dominated's margin at the first step,
+    shrinking with the bracket (an assumption, measured: studies/benchmarks/bench_golden_skip.py;
+    twin: _beaten, the same expression)."""
+    return best < top - DOMINANCE * dstep * width / (2.0 * stride)
 
 
 cdef inline double _coarse_step(const double* ste, int M) noexcept nogil:
@@ -1198,7 +1222,7 @@ cdef void _design_batch(const Mesh* cm, const Mesh* fm, Work* w, double W, int n
             _topk(ste, M, sg, w.kx)
             for k in range(NTOP):
                 if w.kx[k] >= 0 and not _dominated(ste[w.kx[k]], hi if i == 0 else lo, sg, dstep):
-                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status)
+                    v = _golden(fm, w.kx[k], stride, sg, W, w, pmax, status, sg * (hi if i == 0 else lo), dstep)
                     if i == 0 and v > hi:
                         hi = v
                     if i == 1 and v < lo:
@@ -1244,6 +1268,7 @@ include "_lanes.pxi"
 cdef class _MeshHold:
     """Keeps the (contiguous) arrays a Mesh struct points into alive."""
     cdef public object gap0, roll1, roll2, lam0, pfac, kind, lfl, ilfl, cz, sw, C, fz1, fz2, lg, voff, vq, vj, vs, Cf
+    cdef public object vrec
 
 
 def _vector_log(on=None):
@@ -1286,6 +1311,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     cdef const int[::1] vq
     cdef const int[::1] vj
     cdef const int[::1] vs
+    cdef const double[::1] vrec
     cdef const double[:, :, ::1] C
     cdef const double[:, :, ::1] Cf
     S = md.crown_z_m.shape[0]
@@ -1382,6 +1408,19 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     js = h.vq % (m.J * m.Su) if phased else h.vq
     h.vj = np.ascontiguousarray((js // m.Su if phased else js % m.J).astype(np.int32))
     h.vs = np.ascontiguousarray((js % m.Su if phased else np.zeros_like(js)).astype(np.int32))
+    # the window entries' values packed in vq order, one 64-byte aligned record of VREC doubles each:
+    # a lane of the golden phase gathers its position's entries from consecutive lines of one array
+    # instead of eight arrays of the large fine mesh (helical: 4096 x J x Su entries each)
+    nrec = h.vq.shape[0]
+    buf = np.zeros(nrec * VREC + 8)
+    off = ((-buf.ctypes.data) % 64) // 8
+    rec = buf[off:off + nrec * VREC].reshape(nrec, VREC)
+    for c, a in enumerate((h.gap0, h.roll1, h.roll2, h.lam0, h.lfl, h.ilfl, h.pfac)):
+        rec[:, c] = a[h.vq]
+    rec[:, 7] = h.kind[h.vq] != 0
+    h.vrec = buf[off:off + nrec * VREC]
+    vrec = h.vrec
+    m.vrec = &vrec[0]
     vq = h.vq
     vj = h.vj
     vs = h.vs
