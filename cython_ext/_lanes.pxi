@@ -115,6 +115,31 @@ cdef extern from *:
     static inline __attribute__((always_inline)) int gm_none(gm_i m) {
         return (m[0] | m[1] | m[2] | m[3]) == 0;
     }
+    /* x86 MAXPD / MINPD per lane: a > b ? a : b and a < b ? a : b exactly (a NaN or equal operands:
+       b), so equal bit for bit to the selects they replace. One instruction for a compare, an and and
+       a blend on the loop-carried chains of the row loops (the running extrema). avx (a constant of
+       each clone, bit 2 of direct): the 256-bit form, which GCC expands only in the AVX clones (the
+       baseline clone's constant-false branch is removed before expansion); else SSE2 on both halves. */
+    typedef double gm_v2 __attribute__((vector_size(16)));
+    #if defined(__x86_64__) && defined(__GNUC__)
+    #define GM_MAX4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_maxpd256((a), (b)) : gm_max2x2((a), (b)))
+    #define GM_MIN4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_minpd256((a), (b)) : gm_min2x2((a), (b)))
+    static inline __attribute__((always_inline)) gm_v gm_max2x2(gm_v a, gm_v b) {
+        gm_v2 lo = __builtin_ia32_maxpd((gm_v2){a[0], a[1]}, (gm_v2){b[0], b[1]});
+        gm_v2 hi = __builtin_ia32_maxpd((gm_v2){a[2], a[3]}, (gm_v2){b[2], b[3]});
+        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
+        return r;
+    }
+    static inline __attribute__((always_inline)) gm_v gm_min2x2(gm_v a, gm_v b) {
+        gm_v2 lo = __builtin_ia32_minpd((gm_v2){a[0], a[1]}, (gm_v2){b[0], b[1]});
+        gm_v2 hi = __builtin_ia32_minpd((gm_v2){a[2], a[3]}, (gm_v2){b[2], b[3]});
+        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
+        return r;
+    }
+    #else
+    #define GM_MAX4(avx, a, b) GM_SEL((a) > (b), (a), (b))
+    #define GM_MIN4(avx, a, b) GM_SEL((a) < (b), (a), (b))
+    #endif
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
                                                               gm_v vW, gm_v* dcold) {
@@ -141,7 +166,8 @@ cdef extern from *:
         int b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
         const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
-        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = GM_V4(-INFINITY), ehi = GM_V4(INFINITY);
+        const gm_v ninf = GM_V4(-INFINITY), pinf = GM_V4(INFINITY);
+        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = ninf, ehi = pinf;
         gm_i m, a;
         if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
             for (i = 0; i < nv; i++) {
@@ -154,7 +180,7 @@ cdef extern from *:
             return 0;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
-        if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
+        if ((direct & 1) && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
             /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
                call clobbers every vector register, so inside the main loop it costs a spill and a
                reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
@@ -196,8 +222,8 @@ cdef extern from *:
                     a = ei < d; \
                     s1 = s1 + GM_AND(a, wi); \
                     s2 = s2 + GM_AND(a, ei * wi); \
-                    elo = GM_SEL(a & (ei > elo), ei, elo); \
-                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi); \
+                    elo = GM_MAX4(direct & 2, GM_SEL(a, ei, ninf), elo); \
+                    ehi = GM_MIN4(direct & 2, GM_SEL(a, pinf, ei), ehi); \
                 }
             if (pre) {
                 for (i = 0; i < nv; i++) { GM_LIN_ROW(1) }
@@ -241,7 +267,7 @@ cdef extern from *:
        ran out of maxit passes */
     static inline __attribute__((always_inline)) gm_i gm_pl_body(
             int nv, const double* es, const double* lam, const double* wil, double W, gm_v* dio,
-            int warm, int maxit, gm_i pd, const gm_v* pre) {
+            int warm, int maxit, gm_i pd, const gm_v* pre, int direct) {
         /* pre: the first pass's sums at d, taken by gm_lin_body (NULL: none) */
         long i;
         int it;
@@ -272,8 +298,8 @@ cdef extern from *:
                 a = ei < d;
                 s1 = s1 + GM_AND(a, wi);
                 s2 = s2 + GM_AND(a, ei * wi);
-                elo = GM_SEL(a & (ei > elo), ei, elo);
-                ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+                elo = GM_MAX4(direct & 2, GM_SEL(a, ei, -inf), elo);
+                ehi = GM_MIN4(direct & 2, GM_SEL(a, inf, ei), ehi);
             }
             }
             live = ~pd;
@@ -317,7 +343,7 @@ cdef extern from *:
         gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct,
                     0, d, acc);
         for (it = 0; it < hmax; it++) {
-            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL);
+            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL, direct);
             diff = zero;
             for (i = 0; i < nv; i++) {
                 esi = GM_LD(es + i * GM_L);
@@ -325,7 +351,7 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L);
                 if (it > 0) {
                     df = (gm_v)(((gm_i)(fn - f)) & sgn);
-                    diff = GM_SEL(df > diff, df, diff);
+                    diff = GM_MAX4(direct & 2, df, diff);
                 }
                 GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
             }
@@ -367,7 +393,6 @@ cdef extern from *:
     }
     static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
     #if defined(__x86_64__) && defined(__GNUC__)
-    typedef double gm_v2 __attribute__((vector_size(16)));
     static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
         /* SSE2 sqrtpd on both halves (every x86-64 CPU; vsqrtpd in the AVX clones): correctly rounded
            as sqrt(), without its per-value errno test and call */
@@ -733,10 +758,10 @@ cdef extern from *:
     static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
     static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
-    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
-    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
-    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
+    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
+    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
+    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     #else
     static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
     static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
