@@ -136,9 +136,13 @@ cdef extern from *:
         gm_v r = {lo[0], lo[1], hi[0], hi[1]};
         return r;
     }
+    /* every lane of a mask set: one VMOVMSKPD of the sign bits in the AVX clones (a mask lane is
+       all ones or all zeros), else gm_all's folds */
+    #define GM_ALL(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 15 : gm_all(m))
     #else
     #define GM_MAX4(avx, a, b) GM_SEL((a) > (b), (a), (b))
     #define GM_MIN4(avx, a, b) GM_SEL((a) < (b), (a), (b))
+    #define GM_ALL(avx, m) gm_all(m)
     #endif
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
@@ -193,7 +197,7 @@ cdef extern from *:
                 for (i = 0; i < nv; i++) {
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
-                    if (gm_all(m)) fl[i * GM_L] = -INFINITY;
+                    if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
                     else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
                 }
             }
@@ -202,7 +206,7 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L); \
                 m = f <= vfl; \
                 f0 = GM_SEL(m, vfl, f); \
-                if ((PRE) ? fl[i * GM_L] == -INFINITY : gm_all(m)) {  /* no lane loaded above the floor \
+                if ((PRE) ? fl[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
                                                                           (separated, inert): no log, no division */ \
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
@@ -314,7 +318,7 @@ cdef extern from *:
             nd = GM_SEL(z, dcold, dn);
             d = GM_SEL(live, nd, d);
             pd = pd | (live & ~z & (c1 | c2));
-            if (gm_all(pd)) break;
+            if (GM_ALL(direct & 2, pd)) break;
         }
         *dio = d;
         return ~pd;
@@ -365,7 +369,7 @@ cdef extern from *:
             conv = conv | (live & done);
             hd = hd | (live & done);
             dprev = GM_SEL(live, diff, dprev);
-            if (gm_all(hd)) break;
+            if (GM_ALL(direct & 2, hd)) break;
             fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog,
                                 vmin, direct, 1, d, acc);
         }
