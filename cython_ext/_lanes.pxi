@@ -139,21 +139,23 @@ cdef extern from *:
     /* every lane of a mask set: one VMOVMSKPD of the sign bits in the AVX clones (a mask lane is
        all ones or all zeros), else gm_all's folds */
     #define GM_ALL(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 15 : gm_all(m))
+    #define GM_NONE(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 0 : gm_none(m))
     #else
     #define GM_MAX4(avx, a, b) GM_SEL((a) > (b), (a), (b))
     #define GM_MIN4(avx, a, b) GM_SEL((a) < (b), (a), (b))
     #define GM_ALL(avx, m) gm_all(m)
+    #define GM_NONE(avx, m) gm_none(m)
     #endif
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
-                                                              gm_v vW, gm_v* dcold) {
+                                                              gm_v vW, gm_v* dcold, int avx) {
         long i;
         gm_v ei, emin = {INFINITY, INFINITY, INFINITY, INFINITY}, lmin = {0.0, 0.0, 0.0, 0.0};
         gm_i lt;
         for (i = 0; i < nv; i++) {
             ei = GM_LD(es + i * GM_L);
             lt = ei < emin;
-            emin = GM_SEL(lt, ei, emin);
+            emin = GM_MIN4(avx, ei, emin);  /* = GM_SEL(lt, ei, emin), off lmin's select */
             lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
         }
         *dcold = emin + vW * lmin;
@@ -281,7 +283,7 @@ cdef extern from *:
         gm_i a, lt, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
         int have_cold = 0;
         if (!warm) {
-            gm_cold(nv, es, lam, vW, &dcold);
+            gm_cold(nv, es, lam, vW, &dcold, direct & 2);
             have_cold = 1;
             d = GM_SEL(pd, d, dcold);
         }
@@ -311,8 +313,8 @@ cdef extern from *:
             dn = (vW + s2) / s1;
             c1 = (dn >= d) & (it > 0 ? all : none);
             c2 = (elo < dn) & (ehi >= dn);
-            if (!have_cold && !gm_none(live & z)) {  /* warm start left of every spring: restart cold */
-                gm_cold(nv, es, lam, vW, &dcold);
+            if (!have_cold && !GM_NONE(direct & 2, live & z)) {  /* warm start left of every spring: restart cold */
+                gm_cold(nv, es, lam, vW, &dcold, direct & 2);
                 have_cold = 1;
             }
             nd = GM_SEL(z, dcold, dn);
