@@ -119,23 +119,12 @@ cdef extern from *:
        b), so equal bit for bit to the selects they replace. One instruction for a compare, an and and
        a blend on the loop-carried chains of the row loops (the running extrema). avx (a constant of
        each clone, bit 2 of direct): the 256-bit form, which GCC expands only in the AVX clones (the
-       baseline clone's constant-false branch is removed before expansion); else SSE2 on both halves. */
+       baseline clone's constant-false branch is removed before expansion); else the select itself
+       (SSE2 MAXPD on both halves was ~1 % slower there). */
     typedef double gm_v2 __attribute__((vector_size(16)));
     #if defined(__x86_64__) && defined(__GNUC__)
-    #define GM_MAX4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_maxpd256((a), (b)) : gm_max2x2((a), (b)))
-    #define GM_MIN4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_minpd256((a), (b)) : gm_min2x2((a), (b)))
-    static inline __attribute__((always_inline)) gm_v gm_max2x2(gm_v a, gm_v b) {
-        gm_v2 lo = __builtin_ia32_maxpd((gm_v2){a[0], a[1]}, (gm_v2){b[0], b[1]});
-        gm_v2 hi = __builtin_ia32_maxpd((gm_v2){a[2], a[3]}, (gm_v2){b[2], b[3]});
-        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
-        return r;
-    }
-    static inline __attribute__((always_inline)) gm_v gm_min2x2(gm_v a, gm_v b) {
-        gm_v2 lo = __builtin_ia32_minpd((gm_v2){a[0], a[1]}, (gm_v2){b[0], b[1]});
-        gm_v2 hi = __builtin_ia32_minpd((gm_v2){a[2], a[3]}, (gm_v2){b[2], b[3]});
-        gm_v r = {lo[0], lo[1], hi[0], hi[1]};
-        return r;
-    }
+    #define GM_MAX4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_maxpd256((a), (b)) : GM_SEL((a) > (b), (a), (b)))
+    #define GM_MIN4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_minpd256((a), (b)) : GM_SEL((a) < (b), (a), (b)))
     /* every lane of a mask set: one VMOVMSKPD of the sign bits in the AVX clones (a mask lane is
        all ones or all zeros), else gm_all's folds */
     #define GM_ALL(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 15 : gm_all(m))
