@@ -115,16 +115,36 @@ cdef extern from *:
     static inline __attribute__((always_inline)) int gm_none(gm_i m) {
         return (m[0] | m[1] | m[2] | m[3]) == 0;
     }
+    /* x86 MAXPD / MINPD per lane: a > b ? a : b and a < b ? a : b exactly (a NaN or equal operands:
+       b), so equal bit for bit to the selects they replace. One instruction for a compare, an and and
+       a blend on the loop-carried chains of the row loops (the running extrema). avx (a constant of
+       each clone, bit 2 of direct): the 256-bit form, which GCC expands only in the AVX clones (the
+       baseline clone's constant-false branch is removed before expansion); else the select itself
+       (SSE2 MAXPD on both halves was ~1 % slower there). */
+    typedef double gm_v2 __attribute__((vector_size(16)));
+    #if defined(__x86_64__) && defined(__GNUC__)
+    #define GM_MAX4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_maxpd256((a), (b)) : GM_SEL((a) > (b), (a), (b)))
+    #define GM_MIN4(avx, a, b) ((avx) ? (gm_v)__builtin_ia32_minpd256((a), (b)) : GM_SEL((a) < (b), (a), (b)))
+    /* every lane of a mask set: one VMOVMSKPD of the sign bits in the AVX clones (a mask lane is
+       all ones or all zeros), else gm_all's folds */
+    #define GM_ALL(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 15 : gm_all(m))
+    #define GM_NONE(avx, m) ((avx) ? __builtin_ia32_movmskpd256((gm_v)(m)) == 0 : gm_none(m))
+    #else
+    #define GM_MAX4(avx, a, b) GM_SEL((a) > (b), (a), (b))
+    #define GM_MIN4(avx, a, b) GM_SEL((a) < (b), (a), (b))
+    #define GM_ALL(avx, m) gm_all(m)
+    #define GM_NONE(avx, m) gm_none(m)
+    #endif
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
-                                                              gm_v vW, gm_v* dcold) {
+                                                              gm_v vW, gm_v* dcold, int avx) {
         long i;
         gm_v ei, emin = {INFINITY, INFINITY, INFINITY, INFINITY}, lmin = {0.0, 0.0, 0.0, 0.0};
         gm_i lt;
         for (i = 0; i < nv; i++) {
             ei = GM_LD(es + i * GM_L);
             lt = ei < emin;
-            emin = GM_SEL(lt, ei, emin);
+            emin = GM_MIN4(avx, ei, emin);  /* = GM_SEL(lt, ei, emin), off lmin's select */
             lmin = GM_SEL(lt, GM_LD(lam + i * GM_L), lmin);
         }
         *dcold = emin + vW * lmin;
@@ -141,7 +161,8 @@ cdef extern from *:
         int b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
         const gm_v one = {1.0, 1.0, 1.0, 1.0}, zero = {0.0, 0.0, 0.0, 0.0};
-        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = GM_V4(-INFINITY), ehi = GM_V4(INFINITY);
+        const gm_v ninf = GM_V4(-INFINITY), pinf = GM_V4(INFINITY);
+        gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = ninf, ehi = pinf;
         gm_i m, a;
         if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
             for (i = 0; i < nv; i++) {
@@ -154,7 +175,7 @@ cdef extern from *:
             return 0;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
-        if (direct && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
+        if ((direct & 1) && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
             /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
                call clobbers every vector register, so inside the main loop it costs a spill and a
                reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
@@ -167,7 +188,7 @@ cdef extern from *:
                 for (i = 0; i < nv; i++) {
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
-                    if (gm_all(m)) fl[i * GM_L] = -INFINITY;
+                    if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
                     else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
                 }
             }
@@ -176,7 +197,7 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L); \
                 m = f <= vfl; \
                 f0 = GM_SEL(m, vfl, f); \
-                if ((PRE) ? fl[i * GM_L] == -INFINITY : gm_all(m)) {  /* no lane loaded above the floor \
+                if ((PRE) ? fl[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
                                                                           (separated, inert): no log, no division */ \
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
@@ -196,8 +217,8 @@ cdef extern from *:
                     a = ei < d; \
                     s1 = s1 + GM_AND(a, wi); \
                     s2 = s2 + GM_AND(a, ei * wi); \
-                    elo = GM_SEL(a & (ei > elo), ei, elo); \
-                    ehi = GM_SEL(~a & (ei < ehi), ei, ehi); \
+                    elo = GM_MAX4(direct & 2, GM_SEL(a, ei, ninf), elo); \
+                    ehi = GM_MIN4(direct & 2, GM_SEL(a, pinf, ei), ehi); \
                 }
             if (pre) {
                 for (i = 0; i < nv; i++) { GM_LIN_ROW(1) }
@@ -241,7 +262,7 @@ cdef extern from *:
        ran out of maxit passes */
     static inline __attribute__((always_inline)) gm_i gm_pl_body(
             int nv, const double* es, const double* lam, const double* wil, double W, gm_v* dio,
-            int warm, int maxit, gm_i pd, const gm_v* pre) {
+            int warm, int maxit, gm_i pd, const gm_v* pre, int direct) {
         /* pre: the first pass's sums at d, taken by gm_lin_body (NULL: none) */
         long i;
         int it;
@@ -251,7 +272,7 @@ cdef extern from *:
         gm_i a, lt, live, z, c1, c2, none = {0, 0, 0, 0}, all = {-1, -1, -1, -1};
         int have_cold = 0;
         if (!warm) {
-            gm_cold(nv, es, lam, vW, &dcold);
+            gm_cold(nv, es, lam, vW, &dcold, direct & 2);
             have_cold = 1;
             d = GM_SEL(pd, d, dcold);
         }
@@ -272,8 +293,8 @@ cdef extern from *:
                 a = ei < d;
                 s1 = s1 + GM_AND(a, wi);
                 s2 = s2 + GM_AND(a, ei * wi);
-                elo = GM_SEL(a & (ei > elo), ei, elo);
-                ehi = GM_SEL(~a & (ei < ehi), ei, ehi);
+                elo = GM_MAX4(direct & 2, GM_SEL(a, ei, -inf), elo);
+                ehi = GM_MIN4(direct & 2, GM_SEL(a, inf, ei), ehi);
             }
             }
             live = ~pd;
@@ -281,14 +302,14 @@ cdef extern from *:
             dn = (vW + s2) / s1;
             c1 = (dn >= d) & (it > 0 ? all : none);
             c2 = (elo < dn) & (ehi >= dn);
-            if (!have_cold && !gm_none(live & z)) {  /* warm start left of every spring: restart cold */
-                gm_cold(nv, es, lam, vW, &dcold);
+            if (!have_cold && !GM_NONE(direct & 2, live & z)) {  /* warm start left of every spring: restart cold */
+                gm_cold(nv, es, lam, vW, &dcold, direct & 2);
                 have_cold = 1;
             }
             nd = GM_SEL(z, dcold, dn);
             d = GM_SEL(live, nd, d);
             pd = pd | (live & ~z & (c1 | c2));
-            if (gm_all(pd)) break;
+            if (GM_ALL(direct & 2, pd)) break;
         }
         *dio = d;
         return ~pd;
@@ -317,7 +338,7 @@ cdef extern from *:
         gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct,
                     0, d, acc);
         for (it = 0; it < hmax; it++) {
-            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL);
+            plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL, direct);
             diff = zero;
             for (i = 0; i < nv; i++) {
                 esi = GM_LD(es + i * GM_L);
@@ -325,7 +346,7 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L);
                 if (it > 0) {
                     df = (gm_v)(((gm_i)(fn - f)) & sgn);
-                    diff = GM_SEL(df > diff, df, diff);
+                    diff = GM_MAX4(direct & 2, df, diff);
                 }
                 GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
             }
@@ -339,7 +360,7 @@ cdef extern from *:
             conv = conv | (live & done);
             hd = hd | (live & done);
             dprev = GM_SEL(live, diff, dprev);
-            if (gm_all(hd)) break;
+            if (GM_ALL(direct & 2, hd)) break;
             fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog,
                                 vmin, direct, 1, d, acc);
         }
@@ -367,7 +388,6 @@ cdef extern from *:
     }
     static inline __attribute__((always_inline)) gm_v gm_splat(double x) { gm_v r = {x, x, x, x}; return r; }
     #if defined(__x86_64__) && defined(__GNUC__)
-    typedef double gm_v2 __attribute__((vector_size(16)));
     static inline __attribute__((always_inline)) gm_v gm_sqrt4(gm_v x) {
         /* SSE2 sqrtpd on both halves (every x86-64 CPU; vsqrtpd in the AVX clones): correctly rounded
            as sqrt(), without its per-value errno test and call */
@@ -733,10 +753,10 @@ cdef extern from *:
     static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
     static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
     #if defined(__x86_64__) && defined(__GNUC__)
-    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
-    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
-    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
-    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
+    __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
+    GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
+    GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     #else
     static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
     static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
