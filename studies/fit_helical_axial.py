@@ -141,8 +141,8 @@ def main(argv=None) -> int:
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
                            "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
                            "date": datetime.date.today().isoformat(),
-                           "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                                    text=True).stdout.strip()},
+                           "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
+                                                    capture_output=True, text=True).stdout.strip()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                        "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
                        "note": "solid discs (the FE reference: 3-D segment clamped at r_in, 2-D body term down to "

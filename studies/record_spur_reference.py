@@ -61,7 +61,7 @@ def main(argv=None) -> int:
     for case in CASES:
         if recorded_keys(ref["show"][case], _run(["show", case]), case) != ref["show"][case]:
             raise SystemExit(f"gearmod show {case}: the geometry differs from the recorded one; not re-recording")
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+    commit = subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip() or "unknown"
     for case in CASES:
         ref["analyze"][case] = recorded_keys(ref["analyze"][case],
