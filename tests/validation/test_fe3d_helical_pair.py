@@ -59,14 +59,15 @@ def test_helical28x45_against_the_fast_model(cache):
 
     Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model of the joint calibration
     refit with the helical narrow-face axial factor refitted on it, its lever to the reference's clamped rim,
-    gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.026 / 1.029 here; 2026-12-16, seventh session):
+    gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.026 / 1.029 here; 2026-12-16, d17c2f9):
     k0 fe3d 535.50 N/µm; independent +0.67 %, elastic +4.39 %; PPTE fe3d 1.1032 µm, independent −0.059 µm,
     elastic −0.110 µm (with the lever to the bore, 1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm;
     before the factor and the refit: +2.16 %, +5.86 %; −0.064, −0.124 µm). The independent slices meet issue 17's
     targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm; the
     converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling misses both
-    (docs/REPRODUCTION.md, Study 14, Seventh session). helical28x45 is not among the gears the factor was fitted
-    on. Bands: PPTE and the elastic k0 the measured value ± 0.05 µm / ± 1.5 points, the tables' own uncertainty
+    (docs/REPRODUCTION.md, Study 14, *The axial factor's lever*). helical28x45 is not among the gears the factor
+    was fitted on. Bands: PPTE and the elastic k0 the measured value ± 0.05 µm / ± 1.5 points, the tables' own
+    uncertainty
     (the mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
     gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal → transverse
     projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a reversed face coordinate (fe3d k0 +1.0 %,
