@@ -987,14 +987,33 @@ def _refresh_fast_main(args) -> int:
     return 0
 
 
-def _ppte_split_main(args) -> int:
+def _diagnostic_gears(flag: str, ids: list[str], pop: list, done: dict) -> list[int] | str:
+    """The population indices ``ids`` of a diagnostic flag, each a gear with a finished row in --out; else the
+    reason (a message naming ``flag``) why not."""
+    for t in ids:
+        if not t.strip().isdigit() or int(t) >= len(pop):
+            return f"{flag}: {t!r} is not a gear of the population (0 .. {len(pop) - 1})"
+    out = [int(t) for t in ids]
+    for i in out:
+        if pop_id(pop[i]) not in done:
+            return (f"{flag}: gear {i} ({pop_id(pop[i])}) has no row in --out's rows.jsonl: run the study "
+                    "(or --refresh-fast) there first")
+    return out
+
+
+def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
     out = out_dir(args, NAME)
     done = _read_rows(out / "rows.jsonl")
     pop = population()
-    ids = ([i for i, p in enumerate(pop) if p.get("beta_deg")] if args.ppte_split == "helical"
-           else [int(i) for i in args.ppte_split.split(",")])
+    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
+           if args.ppte_split == "helical" else args.ppte_split.split(","))
+    ids = _diagnostic_gears("--ppte-split", ids, pop, done)
+    if isinstance(ids, str):
+        ap.error(ids)
+    if not ids:
+        ap.error("--ppte-split: no helical gear has a row in --out's rows.jsonl: run the study there first")
     rows = [x for i in ids if "error" not in done[pop_id(pop[i])] for x in ppte_split(pop[i], done[pop_id(pop[i])])]
     counts = {}
     for half in ("fit", "held-out"):
@@ -1087,15 +1106,19 @@ def main(argv=None) -> int:
         write_json(out / "diagnostics.json", {"study": NAME, **res})
         return 0
     if args.ppte_split:
-        return _ppte_split_main(args)
+        return _ppte_split_main(args, ap)
     if args.ste_trace:
         gid, ld_i, design = (args.ste_trace.split(":") + ["", ""])[:3]
         if design not in ("unmod", "relieved") or ld_i not in ("0", "1") or not gid.isdigit():
             ap.error(f"--ste-trace: ID:LOAD:DESIGN with LOAD 0 or 1 and DESIGN unmod or relieved, "
                      f"got {args.ste_trace!r}")
         out = out_dir(args, NAME)
-        p = population()[int(gid)]
-        res = ste_trace(p, _read_rows(out / "rows.jsonl")[pop_id(p)], int(ld_i), design)
+        pop, done = population(), _read_rows(out / "rows.jsonl")
+        ids = _diagnostic_gears("--ste-trace", [gid], pop, done)
+        if isinstance(ids, str):
+            ap.error(ids)
+        p = pop[ids[0]]
+        res = ste_trace(p, done[pop_id(p)], int(ld_i), design)
         for name, v in res["models"].items():
             print(json.dumps({"model": name, "slices": v["slices"], "ppte_um": round(v["ppte_um"], 4),
                               "ste_minus_mean_um": [round(x, 2) for x in v["ste_minus_mean_um"][::2]],

@@ -217,3 +217,22 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
         with pytest.raises(SystemExit):
             s14.main(["--ste-trace", bad])
         assert "--ste-trace" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (["--ppte-split", "99"], "--ppte-split: '99' is not a gear of the population"),
+    (["--ppte-split", "33,x"], "--ppte-split: 'x' is not a gear of the population"),
+    (["--ppte-split", "33"], "--ppte-split: gear 33"),
+    (["--ppte-split", "helical"], "--ppte-split: no helical gear has a row"),
+    (["--ste-trace", "999:1:unmod"], "--ste-trace: '999' is not a gear of the population"),
+    (["--ste-trace", "33:1:unmod"], "--ste-trace: gear 33"),
+    (["--ste-trace", "33:2:unmod"], "--ste-trace: ID:LOAD:DESIGN"),
+])
+def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
+    # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an
+    # empty --out) or a malformed ID:LOAD:DESIGN is one usage line naming the flag (exit 2), not a traceback
+    res = subprocess.run([sys.executable, str(ROOT / "studies" / "s14_fe3d_population.py"), *argv,
+                          "--out", str(tmp_path / "out")], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert "Traceback" not in res.stderr
+    assert says in res.stderr.strip().splitlines()[-1]
