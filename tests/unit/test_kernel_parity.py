@@ -351,7 +351,33 @@ def test_lead_modifications_kernel_equals_twin_and_mirrors(case):
     assert_same(m.evaluate_rows(b), m.evaluate_rows(b, backend="numpy"))
 
 
-def test_dominated_searches_are_skipped_without_changing_the_ppte():
+def _twin_batch_args(case: str, seed: int):
+    """evaluate_batch's arguments for 40 random designs of ``case`` (4 slices), kernel and twin alike."""
+    m = ContactModel(case, ContactSettings(slices=4))
+    rows, kinds = random_rows(m, 40, seed=seed)
+    inp = m.kernel_inputs()
+    return (inp.coarse, inp.fine, rows, kinds, *inp.args())
+
+
+def _counting(fn, counts: list):
+    """``fn`` that also appends how many designs it marked (a boolean array) to ``counts``."""
+    def counted(*a):
+        out = fn(*a)
+        counts.append(int(np.count_nonzero(out)))
+        return out
+
+    return counted
+
+
+def _assert_kernel_equals_twin(args, twin_result):
+    from gearmod._ext import lsa_kernel as kernel
+
+    got = kernel.evaluate_batch(*args, harmonics=False)
+    for key in ("max_pressure_Pa", "ppte_m"):
+        np.testing.assert_allclose(got[key], twin_result[key], rtol=1e-9, atol=0)
+
+
+def test_dominated_searches_are_skipped_without_changing_the_ppte(monkeypatch):
     # converged mode skips a golden-section search whose coarse extremum trails the best value so
     # far by more than DOMINANCE x the largest adjacent coarse change (kernel and twin alike; the
     # kernel = twin parity above runs with it). Here: the skip removes searches, and the PPTE equals
@@ -360,38 +386,23 @@ def test_dominated_searches_are_skipped_without_changing_the_ppte():
     # tolerance 1e-9 relative is the twin's parity tolerance: warm starts differ after a skip).
     from gearmod import _lsa_twin as twin
 
-    m = ContactModel("tractor28x43", ContactSettings(slices=4))
-    rows, kinds = random_rows(m, 40, seed=31)
-    inp = m.kernel_inputs()
-    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
-    dominated, keep, skipped = twin._dominated, twin.DOMINANCE, []
-
-    def counted(*a):
-        out = dominated(*a)
-        skipped.append(int(np.count_nonzero(out)))
-        return out
-
-    try:
-        twin._dominated = counted
-        skip = twin.evaluate_batch(*args)
-        n_skip = sum(skipped)
-        twin.DOMINANCE = np.inf
-        every = twin.evaluate_batch(*args)
-        n_every = sum(skipped) - n_skip
-    finally:
-        twin._dominated, twin.DOMINANCE = dominated, keep
+    args = _twin_batch_args("tractor28x43", seed=31)
+    skipped = []
+    monkeypatch.setattr(twin, "_dominated", _counting(twin._dominated, skipped))
+    skip = twin.evaluate_batch(*args)
+    n_skip = sum(skipped)
+    monkeypatch.setattr(twin, "DOMINANCE", np.inf)
+    every = twin.evaluate_batch(*args)
+    n_every = sum(skipped) - n_skip
+    monkeypatch.undo()
     assert n_skip > 0 and n_every == 0
     assert np.all(skip["max_pressure_Pa"] <= every["max_pressure_Pa"] * (1 + 1e-12))
     np.testing.assert_allclose(skip["ppte_m"], every["ppte_m"], rtol=1e-9, atol=0)
     # the kernel skips the same searches: its result equals the twin's with the skip
-    from gearmod._ext import lsa_kernel as kernel
-
-    got = kernel.evaluate_batch(*args, harmonics=False)
-    np.testing.assert_allclose(got["max_pressure_Pa"], skip["max_pressure_Pa"], rtol=1e-9, atol=0)
-    np.testing.assert_allclose(got["ppte_m"], skip["ppte_m"], rtol=1e-9, atol=0)
+    _assert_kernel_equals_twin(args, skip)
 
 
-def test_beaten_searches_stop_early_without_changing_the_ppte():
+def test_beaten_searches_stop_early_without_changing_the_ppte(monkeypatch):
     # converged mode also stops a running golden-section search before a step once its best value
     # trails the best extremum so far by more than DOMINANCE x the largest adjacent coarse change x
     # its bracket width / two coarse intervals (_beaten; kernel and twin alike). Here: searches stop,
@@ -400,35 +411,21 @@ def test_beaten_searches_stop_early_without_changing_the_ppte():
     # tolerance 1e-9 relative is the twin's parity tolerance: warm starts differ after a stop).
     from gearmod import _lsa_twin as twin
 
-    m = ContactModel("kahraman1997", ContactSettings(slices=4))
-    rows, kinds = random_rows(m, 40, seed=32)
-    inp = m.kernel_inputs()
-    args = (inp.coarse, inp.fine, rows, kinds, *inp.args())
-    beaten, golden, stops = twin._beaten, twin._golden, []
-
-    def counted(*a):
-        out = beaten(*a)
-        stops.append(int(np.count_nonzero(out)))
-        return out
+    args = _twin_batch_args("kahraman1997", seed=32)
+    golden, stops = twin._golden, []
 
     def full(*a, **k):  # every search runs to its end (no top: _beaten never asked)
         return golden(*a[:10], active=a[12])
 
-    try:
-        twin._beaten = counted
-        stop = twin.evaluate_batch(*args)
-        twin._golden = full
-        every = twin.evaluate_batch(*args)
-    finally:
-        twin._beaten, twin._golden = beaten, golden
+    monkeypatch.setattr(twin, "_beaten", _counting(twin._beaten, stops))
+    stop = twin.evaluate_batch(*args)
+    monkeypatch.setattr(twin, "_golden", full)
+    every = twin.evaluate_batch(*args)
+    monkeypatch.undo()
     assert sum(stops) > 0
     assert np.all(stop["max_pressure_Pa"] <= every["max_pressure_Pa"] * (1 + 1e-12))
     np.testing.assert_allclose(stop["ppte_m"], every["ppte_m"], rtol=1e-9, atol=0)
     # a stop changed a peak pressure beyond the parity tolerance (3e-7 here), so the kernel's below
     # is seen to stop where the twin does
     assert np.any(np.abs(stop["max_pressure_Pa"] / every["max_pressure_Pa"] - 1) > 1e-8)
-    from gearmod._ext import lsa_kernel as kernel
-
-    got = kernel.evaluate_batch(*args, harmonics=False)
-    np.testing.assert_allclose(got["max_pressure_Pa"], stop["max_pressure_Pa"], rtol=1e-9, atol=0)
-    np.testing.assert_allclose(got["ppte_m"], stop["ppte_m"], rtol=1e-9, atol=0)
+    _assert_kernel_equals_twin(args, stop)
