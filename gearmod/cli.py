@@ -599,9 +599,22 @@ def given_dests(parser: argparse.ArgumentParser, argv: list[str]) -> frozenset[s
     return frozenset(dests)
 
 
+def _internal(e: BaseException) -> int:
+    """A bug: one line asking for a report (GEARMOD_DEBUG=1 re-raises, showing the traceback)."""
+    import os
+
+    from .exit_status import INTERNAL
+
+    if os.environ.get("GEARMOD_DEBUG"):
+        raise e
+    sys.stderr.write(f"gearmod: internal error ({type(e).__name__}: {_one_line(e)[:300]}); please report it "
+                     "(GEARMOD_DEBUG=1 shows the traceback)\n")
+    return INTERNAL
+
+
 def main(argv=None) -> int:
     """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status (gearmod.exit_status)."""
-    from .exit_status import INPUT, INTERNAL, INTERRUPTED, OS
+    from .exit_status import INPUT, INTERRUPTED, OS
 
     try:
         parser = build_parser()
@@ -641,6 +654,13 @@ def main(argv=None) -> int:
     except BrokenPipeError:
         _quiet_stdout()
         return 0
+    except ImportError as e:  # the compiled kernel missing or stale (an installation error): the fix, one line
+        from ._ext import KernelNotBuilt
+
+        if not isinstance(e, KernelNotBuilt):
+            return _internal(e)
+        sys.stderr.write(f"gearmod: error: {_one_line(e)}\n")
+        return OS
     except OSError as e:  # an OS / output error: one line naming the path, its own status
         where = e.filename if e.filename is not None else "stdout"
         if e.filename is None:
@@ -651,13 +671,7 @@ def main(argv=None) -> int:
         sys.stderr.write("gearmod: error: out of memory (reduce --samples, --pop, --points or --harmonics)\n")
         return OS
     except Exception as e:  # a bug: one line asking for a report; GEARMOD_DEBUG=1 shows the traceback
-        import os
-
-        if os.environ.get("GEARMOD_DEBUG"):
-            raise
-        sys.stderr.write(f"gearmod: internal error ({type(e).__name__}: {_one_line(e)[:300]}); please report it "
-                         "(GEARMOD_DEBUG=1 shows the traceback)\n")
-        return INTERNAL
+        return _internal(e)
 
 
 if __name__ == "__main__":  # pragma: no cover

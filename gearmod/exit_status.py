@@ -7,8 +7,9 @@ code   name                   meaning
 1      ``INTERNAL``           a bug in gearmod (one line on stderr asks for a report)
 2      ``INPUT``              bad input: a flag, a spec/DESIGN file field, a run folder;
                               one line ``gearmod: error: <field>: <reason>``
-3      ``OS``                 an operating-system / output error (unwritable or full folder,
-                              --out is a file, stdout closed); one line ``gearmod: error: ...``
+3      ``OS``                 an operating-system / installation / output error (unwritable or
+                              full folder, --out is a file, stdout closed, the compiled kernel
+                              not built); one line ``gearmod: error: ...``
 4      ``INFEASIBLE``         the run finished but no design satisfied the constraints;
                               the reasons are counted in the summary and the run record
 5      ``OUTSIDE_VALIDITY``   results were written but lie outside the model's validity (e.g. a
@@ -32,7 +33,8 @@ TABLE = (
     (OK, "OK", "done; the result is inside the model's validity range"),
     (INTERNAL, "INTERNAL", "a bug in gearmod (one line on stderr asks for a report)"),
     (INPUT, "INPUT", "bad input: a flag, a spec/DESIGN file field, a run folder"),
-    (OS, "OS", "an operating-system or output error (unwritable or full folder, --out is a file, stdout closed)"),
+    (OS, "OS", "an operating-system, installation or output error (unwritable or full folder, --out is a file, "
+           "stdout closed, the compiled kernel not built)"),
     (INFEASIBLE, "INFEASIBLE", "the run finished but no design satisfied the constraints"),
     (OUTSIDE_VALIDITY, "OUTSIDE_VALIDITY", "results lie outside the model's validity range (flagged)"),
     (INTERRUPTED, "INTERRUPTED", "interrupted (SIGINT/SIGTERM); a resumable run keeps its checkpoint"),

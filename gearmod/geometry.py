@@ -179,6 +179,21 @@ class GearGeometry:
         R = np.asarray(radius, dtype=float)
         return self.psi_base - inv(np.arccos(np.clip(self.rb / R, -1.0, 1.0)))
 
+    def pointed_radius(self) -> float:
+        """Radius where the two involute flanks of the tooth meet, ψ(R) = 0 [m]: R = r_b / cos α with
+        inv α = tan α − α = ψ_b (the involute function; Newton's iteration from α = (3 ψ_b)^(1/3),
+        the series inv α ≈ α³/3)."""
+        c = float(self.psi_base)
+        if c <= 0.0:  # the flanks meet at or below the base circle
+            return float(self.rb)
+        a = (3.0 * c) ** (1.0 / 3.0)
+        for _ in range(60):
+            step = (math.tan(a) - a - c) / math.tan(a) ** 2  # d inv α / dα = tan² α
+            a = min(max(a - step, 1e-9), 0.5 * math.pi - 1e-9)
+            if abs(step) < 1e-15:
+                break
+        return self.rb / math.cos(a)
+
     def roll(self, radius):
         """Roll angle ε(R) = sqrt((R/r_b)² − 1) [rad]."""
         R = np.asarray(radius, dtype=float)
@@ -448,8 +463,8 @@ class GearGeometry:
             raise GearmodInputError(f"{n}.tip_diameter_mm", "tip lies below the form circle")
         if float(self.half_angle(self.ra)) <= 0.0:
             raise GearmodInputError(f"{n}.tip_diameter_mm",
-                                    "pointed tip (thickness at the tip "
-                                    f"{u.m_to_mm(self.thickness_at(self.ra)):.3f} mm)")
+                                    f"pointed tip: the flanks meet at {u.m_to_mm(2 * self.pointed_radius()):.3f} mm "
+                                    f"diameter, below the tip diameter {u.m_to_mm(2 * self.ra):.6g} mm")
         if g.tip_edge == "chamfer":
             if self.tip_round["tangency_radius"] <= self.r_form:
                 raise GearmodInputError(f"{n}.chamfer_leg_mm", "the chamfer reaches below the form circle")

@@ -272,14 +272,16 @@ def _parse_gear(t: Any, where: str, beta: float = 0.0) -> Gear:
         if abs(db - calc) > 0.01:
             raise GearmodInputError(f"{where}.base_diameter_mm",
                                     f"stated {db} mm but z·m_t·cos α_t = {calc:.3f} mm")
-    _check_mass_inertia(g, where)
     return g
 
 
 def _check_mass_inertia(g: Gear, where: str) -> None:
-    """A stated mass / inertia within :data:`MASS_RANGE_OF_DISC` of a solid disc (tip diameter × face width)."""
+    """A stated mass / inertia within :data:`MASS_RANGE_OF_DISC` of a solid disc (tip diameter × face width).
+
+    Run after the geometry checks (parse_case), so that a tip diameter that does not fit the tooth is
+    reported as such, not as an implausible mass; products, not powers, so that no size overflows."""
     r_a = g.tip_diameter_m / 2
-    m_disc = g.material.density_kg_per_m3 * math.pi * r_a**2 * g.face_width_m
+    m_disc = g.material.density_kg_per_m3 * math.pi * r_a * r_a * g.face_width_m
     lo, hi = MASS_RANGE_OF_DISC
     for key, v, ref, unit in (("mass_kg", g.mass_kg, m_disc, "kg"),
                               ("inertia_kg_m2", g.inertia_kg_m2, m_disc * r_a**2 / 2, "kg m^2")):
@@ -445,9 +447,12 @@ def parse_case(data: Any, *, default_name: str = "case", geometry: bool = True, 
         misalignment_m=misalignment,
     )
     if not geometry:
+        _check_masses(pair, c)
         return pair
-    # geometry validation (meshing) lives with the geometry
+    # geometry validation (meshing) lives with the geometry; the masses are checked against the
+    # validated tip diameters
     geo = pair_geometry(pair)
+    _check_masses(pair, c)
     if baseline:
         for which in ("pinion", "gear"):
             _validate_each_relief(mods.of(which), geo.gear(which), f"modifications.{which}", c)
@@ -460,6 +465,14 @@ def parse_case(data: Any, *, default_name: str = "case", geometry: bool = True, 
                                     "one): correct the thicknesses or centre distance, or remove backlash_mm"))
     c.check()
     return pair
+
+
+def _check_masses(pair: GearPair, c: _Collect) -> None:
+    """Both gears' stated mass and inertia (_check_mass_inertia), each error collected in ``c``."""
+    for which in ("pinion", "gear"):
+        with c:
+            _check_mass_inertia(getattr(pair, which), which)
+    c.check()
 
 
 def _parse_hands(data: dict, beta: float) -> str:

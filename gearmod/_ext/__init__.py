@@ -28,10 +28,15 @@ if not any(_here.glob("lsa_kernel*.so")) and not any(_here.glob("lsa_kernel*.pyd
         __path__.append(str(_dir))  # noqa: F821 - the package's own __path__
 
 
+class KernelNotBuilt(ImportError):
+    """The compiled kernel is missing or was built from other sources: an installation problem the
+    user fixes by building it (the CLI reports it on one line with exit status 3, OS)."""
+
+
 def load(name: str):
     """Import the compiled kernel ``name``; in a source checkout refuse one built from other sources.
 
-    Raises ImportError naming the fix when the binary's compiled-in ``SOURCE_HASH`` differs from
+    Raises KernelNotBuilt (an ImportError) naming the fix when the binary's compiled-in ``SOURCE_HASH`` differs from
     the digest of ``cython_ext/`` (an edited kernel not rebuilt, or a stale ``pip install .``).
     """
     import importlib
@@ -41,12 +46,12 @@ def load(name: str):
     try:
         mod = importlib.import_module(f"{__name__}.{name}")
     except ImportError as exc:
-        raise ImportError(f"gearmod's compiled kernel {name!r} is not built: run `pip install -e .` "
+        raise KernelNotBuilt(f"gearmod's compiled kernel {name!r} is not built: run `pip install -e .` "
                           f"(or `python setup.py build_ext --inplace`) in the repository root ({exc})") from exc
     if is_source_checkout():
         built, current = getattr(mod, "SOURCE_HASH", "unknown"), source_hash()
         if built != current:
-            raise ImportError(f"gearmod's compiled kernel {name!r} was built from other sources "
+            raise KernelNotBuilt(f"gearmod's compiled kernel {name!r} was built from other sources "
                               f"(digest {built}, cython_ext/ is {current}): rebuild it with "
                               "`python setup.py build_ext --inplace` or reinstall")
     return mod

@@ -12,7 +12,7 @@ import pytest
 
 from gearmod.errors import GearmodInputError
 
-from .conftest import builtin_toml
+from .conftest import builtin_toml, run_cli
 
 
 def test_tiny_bore_is_refused_not_overflow(tractor):
@@ -133,6 +133,45 @@ def test_implausible_spec_values_are_refused(table, key, value, field):
     d[table][key] = value
     with pytest.raises(GearmodInputError, match=field.replace(".", r"\.")):
         parse_case(d)
+
+
+@pytest.mark.parametrize("value", [1e308, 1e20, 400.0])
+def test_oversized_tip_is_refused_as_a_tip_not_as_a_mass(value):
+    """A tip diameter far beyond the tooth: was an OverflowError in the mass check (1e308) or blamed on
+    the stated mass_kg (1e20); the geometry check now runs first and names the tip and where the flanks
+    meet."""
+    from gearmod.geometry import GearGeometry
+    from gearmod.spec import parse_case
+
+    d = builtin_toml("kahraman1997")  # states mass_kg and inertia_kg_m2
+    d["pinion"]["tip_diameter_mm"] = value
+    with pytest.raises(GearmodInputError, match=r"pinion\.tip_diameter_mm: pointed tip") as e:
+        parse_case(d)
+    g = GearGeometry(parse_case(builtin_toml("kahraman1997")).pinion, "pinion")
+    assert f"meet at {2e3 * g.pointed_radius():.3f} mm" in str(e.value)
+
+
+def test_missing_kernel_is_one_line_and_status_os(capsys, monkeypatch):
+    """A kernel not built (or built from other sources) is an installation error: one line naming the
+    fix, exit status 3 (OS), not an internal error asking for a bug report."""
+    import importlib
+
+    from gearmod import engine
+    from gearmod.exit_status import OS
+
+    real = importlib.import_module
+
+    def no_kernel(name, *a, **k):
+        if name.endswith("_ext.lsa_kernel"):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(engine, "_KERNEL", {})
+    monkeypatch.setattr(importlib, "import_module", no_kernel)
+    code, out, err = run_cli(capsys, ["analyze", "tractor28x43", "--samples", "15"])
+    assert code == OS and out == "", (code, err)
+    assert err.count("\n") == 1 and err.startswith("gearmod: error: gearmod's compiled kernel 'lsa_kernel' is not "
+                                                    "built: run `pip install -e .`"), err
 
 
 def test_tiny_given_inertia_is_refused():

@@ -163,6 +163,8 @@ def test_tooth_checks_run_in_the_transverse_section():
         GearGeometry(pointed, "pinion", pair.helix_angle_rad).validate()
     g = GearGeometry(pointed, "pinion", pair.helix_angle_rad)
     assert g.thickness_at(g.ra) < 0  # the transverse tooth's tip thickness, which the check uses
+    # the diameter the message names: where the flanks meet (zero thickness, to the root finder's 1e-15 rad)
+    assert abs(g.thickness_at(g.pointed_radius())) < 1e-12 and g.r_form < g.pointed_radius() < g.ra
     # 9 teeth, x = 0.3, a standard-depth rack: the rack's tip line reaches below the base circle
     undercut = replace(pair.pinion, teeth=9, tip_diameter_m=9 * 3e-3 / math.cos(pair.helix_angle_rad) + 6e-3,
                        root_diameter_m=9 * 3e-3 / math.cos(pair.helix_angle_rad) - 7.5e-3 + 1.8e-3,
