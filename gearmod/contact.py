@@ -62,13 +62,16 @@ per case, 10 slices). A running search stops before a step once its best value t
 best so far by more than 1.5 × that change × its bracket width / two coarse intervals (the
 same margin at the first step, shrinking with the bracket; an assumption: no running search
 gained more than 0.42 × that scale after any step, same designs), a further 26-38 % of the
-searches. Re-measured with both (2026-12-16 kern8, studies/benchmarks/bench_golden_skip.py,
+searches. Re-measured with both (2026-12-16, commit 4ab0b80, studies/benchmarks/bench_golden_skip.py,
 100 random designs per case, 4 slices, seed 77): against the brute force max 0.0011 µm
 (tractor28x43) and 0.022 µm (kahraman1997), mean 1.1e-5 / 3.1e-4 µm, the same as with every
-search run to its end; main before the stop (f4e914c) gives the same 0.022 µm, where kern7
-had measured 0.0010 µm. That design's (one of 100) STE maximum is a narrow peak between two
-coarse samples on a rising stretch (no coarse local maximum near it, so no search refines it);
-the 0.002 µm bound stated above no longer holds for every design.
+search run to its end; main before the stop (f4e914c) gives the same 0.022 µm, where d036ea2
+had measured 0.0010 µm. That design's (one of 100) STE maximum is a cusp where a loaded tooth's
+separation has a kink (a linear relief's boundary), between two coarse samples on a rising stretch
+(no coarse local maximum near it, so no search brackets it); the next worst (0.0097 µm) has a cusp
+where end slices come into contact, inside a bracket beside a smooth local maximum, to which the
+golden section converges. The 0.002 µm bound stated above no longer
+holds for every design (docs/theory.md, converged evaluation).
 """
 
 from __future__ import annotations

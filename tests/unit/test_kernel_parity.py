@@ -265,7 +265,7 @@ def test_results_unchanged_from_the_former_kernels(case, tag, monkeypatch):
             np.testing.assert_array_equal(x, want, err_msg=key)
             continue
         if key == "batch/max_pressure_Pa" and st.samples is None:
-            # converged mode skips dominated golden-section searches since kern7 (kernel DOMINANCE):
+            # converged mode skips dominated golden-section searches since d036ea2 (kernel DOMINANCE):
             # their fine positions no longer enter the peak pressure, which can only fall. Measured
             # here 9.2e-5 relative (kahraman1997, one design; up to 2.3 % on 1000 random designs,
             # docs/theory.md); the 1e-3 floor is an allowance for these designs, not a derived bound.
