@@ -102,6 +102,10 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
             settings: ContactSettings | None = None, model: ContactModel | None = None) -> dict:
     """Everything ``gearmod analyze --json`` prints (docs/contract.md keys), SI converted to edge units."""
     pair = load_case(pair)
+    for name, v, kind in (("mods", mods, Modifications), ("settings", settings, ContactSettings),
+                          ("model", model, ContactModel)):
+        if v is not None and not isinstance(v, kind):  # was an AttributeError deep inside
+            raise GearmodInputError(name, f"must be a {kind.__name__} or None, got {type(v).__name__}")
     model = model or ContactModel(pair, settings or ContactSettings())
     st = model.settings
     if st.samples is not None and st.samples < 3:

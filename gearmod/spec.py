@@ -530,7 +530,12 @@ def load_case(case: str | Path | GearPair, *, baseline: bool = True, geometry: b
     a user's file is always checked)."""
     if isinstance(case, GearPair):
         return case
+    if not isinstance(case, (str, Path)):
+        raise GearmodInputError("CASE", f"must be a built-in case name, a TOML spec path or a GearPair, got "
+                                        f"{type(case).__name__}")
     name = str(case)
+    if not name.strip():
+        raise GearmodInputError("CASE", f"empty name (built-in cases: {', '.join(builtin_cases())})")
     if name in builtin_cases():
         text = resources.files("gearmod.cases").joinpath(f"{name}.toml").read_text(encoding="utf-8")
         return parse_case(tomllib.loads(text), default_name=name, geometry=geometry, baseline=baseline)

@@ -47,7 +47,7 @@ from pymoo.core.problem import Problem
 from .. import objectives as registry
 from ..errors import GearmodInputError
 from ..io import atomic_write_text
-from ..spec import GearPair, Modifications, load_design
+from ..spec import GearPair, Modifications, load_case, load_design
 from ..units import m_to_um
 from .variables import DesignSpace, make_space
 
@@ -237,6 +237,11 @@ class GearDesignProblem(Problem):
             from ..contact import ContactSettings
 
             ContactSettings(stiffness=stiffness, face_coupling=face_coupling)
+        if isinstance(pair, (str, Path)):  # a built-in case name or a TOML spec path, as for gearmod.analyze
+            pair = load_case(pair)
+        elif not isinstance(pair, GearPair):
+            raise GearmodInputError("pair", f"must be a GearPair, a built-in case name or a TOML spec path, got "
+                                            f"{type(pair).__name__}")
         self.pair = pair
         self.space = variables if isinstance(variables, DesignSpace) else make_space(pair, variables, relief)
         self.objective = objective
@@ -694,8 +699,9 @@ PROBLEM_CLASSES = {
 """The named problem classes; every other registered objective is a :class:`GearDesignProblem`."""
 
 
-def make_problem(pair: GearPair, objective: str = "ppte", **kw) -> GearDesignProblem:
-    """The problem of an objective name (a registered objective, or ``both``)."""
+def make_problem(pair: GearPair | str | Path, objective: str = "ppte", **kw) -> GearDesignProblem:
+    """The problem of an objective name (a registered objective, or ``both``); ``pair`` a GearPair, a
+    built-in case name or a TOML spec path (:func:`gearmod.load_case`)."""
     if objective == "dynamic":
         raise GearmodInputError(
             "--objective", "'dynamic' is an elementwise problem: use gearmod.problems.dynamic.make_dynamic_problem"

@@ -78,7 +78,15 @@ class HeuristicSweep(Algorithm):
     def __init__(self, steps=SWEEP_STEPS, start=None, **kwargs):
         kwargs.setdefault("termination", NoTermination())
         super().__init__(**kwargs)
-        self.steps = tuple((str(a), str(b), int(n)) for a, b, n in steps)
+        try:
+            self.steps = tuple((str(a), str(b), n) for a, b, n in steps)
+        except (TypeError, ValueError):
+            raise GearmodInputError("steps", "must be a sequence of (x_name, y_name, n) triples, "
+                                             f"got {steps!r:.80}") from None
+        for _, _, n in self.steps:
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+                raise GearmodInputError("--grid", f"grid points per axis must be an integer, got {n!r:.40}")
+        self.steps = tuple((a, b, int(n)) for a, b, n in self.steps)
         for _, _, n in self.steps:
             if n < 2:
                 raise GearmodInputError("--grid", f"a grid needs at least 2 points per axis, got {n}")

@@ -69,3 +69,23 @@ def test_array_sweep_equals_the_per_individual_sweep(which, tractor, fake_model,
         np.testing.assert_array_equal(m_new["values"], m_old["values"])
         np.testing.assert_array_equal(m_new["best"], m_old["best"])
         assert m_new["best_value"] == m_old["best_value"]
+
+
+@pytest.mark.parametrize("steps, field", [(0, "steps"), ([("a", "b")], "steps"), ([("a", "b", 5.5)], "--grid"),
+                                          ([("a", "b", "7")], "--grid"), ([("a", "b", True)], "--grid"),
+                                          ([("a", "b", 1)], "--grid")])
+def test_sweep_refuses_malformed_steps(steps, field):
+    """steps=0 was a TypeError ('int' object is not iterable); 5.5 / '7' points were truncated / parsed."""
+    with pytest.raises(GearmodInputError) as e:
+        HeuristicSweep(steps=steps)
+    assert e.value.field == field
+
+
+def test_problem_takes_a_case_name_and_refuses_other_types():
+    """make_problem('tractor28x43') was an AttributeError deep in the geometry (analyze takes a name)."""
+    from gearmod.problems.problems import make_problem
+
+    pr = make_problem("tractor28x43", "ppte", samples=15, slices=1)
+    assert pr.pair.name == "tractor28x43" and pr.n_var == 8
+    with pytest.raises(GearmodInputError, match=r"pair: must be a GearPair.*got int"):
+        make_problem(28, "ppte")

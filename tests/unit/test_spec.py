@@ -214,3 +214,21 @@ def test_geometry_does_not_import_spec():
         imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
         assert "spec" not in imported and "gearmod.spec" not in imported
     assert gearmod.spec_types.GearPair is __import__("gearmod.spec").spec.GearPair
+
+
+@pytest.mark.parametrize("case, reason", [("", "empty name"), ("  ", "empty name"), (None, "got NoneType"),
+                                          (5, "got int")])
+def test_load_case_refuses_an_empty_or_foreign_case(case, reason):
+    """An empty name was read as the folder '.'; None / 5 were looked up as the files 'None' / '5'."""
+    with pytest.raises(GearmodInputError, match=f"CASE: .*{reason}"):
+        load_case(case)
+
+
+@pytest.mark.parametrize("kw, field", [({"mods": "x"}, "mods"), ({"settings": 5}, "settings"),
+                                       ({"model": object()}, "model")])
+def test_analyze_refuses_arguments_of_the_wrong_type(kw, field):
+    """gearmod.analyze(case, mods='x') / settings=5 were AttributeErrors deep inside."""
+    import gearmod
+
+    with pytest.raises(GearmodInputError, match=f"{field}: must be a "):
+        gearmod.analyze("tractor28x43", **kw)
