@@ -160,9 +160,9 @@ class GearDesignProblem(Problem):
 
     Parameters
     ----------
-    pair : GearPair
-        The case (:func:`gearmod.load_case`); its baseline supplies the fixed root end rolls
-        and crowning.
+    pair : GearPair or str
+        The case, or a built-in case name / TOML spec path (as :func:`gearmod.load_case`); its
+        baseline supplies the fixed root end rolls and crowning.
     variables : {"8", "10", "reparam", "lead", "lead-pinion"} or DesignSpace, default "8"
         The design-vector space (:mod:`gearmod.problems.variables`): the method's 8 variables
         (start roll [deg] and magnitude [µm] of the four reliefs), 10 with free root ends, the
@@ -210,7 +210,7 @@ class GearDesignProblem(Problem):
 
     def __init__(
         self,
-        pair: GearPair,
+        pair: GearPair | str | Path,
         *,
         variables: str | int | DesignSpace = "8",
         relief: str | None = "linear",
