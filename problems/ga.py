@@ -36,6 +36,7 @@ from pymoo.operators.sampling.rnd import BinaryRandomSampling, FloatRandomSampli
 from pymoo.util.optimum import filter_optimum
 
 from ..errors import GearmodInputError
+from ._pymoo_kwargs import check_keywords
 
 POP_SIZE = 50
 P_CROSSOVER = 0.6
@@ -107,6 +108,7 @@ class MethodGA(GeneticAlgorithm):
         termination=None,
         **kwargs,
     ):
+        check_keywords("MethodGA", kwargs, ("repair", "advance_after_initial_infill"))
         if encoding not in ("binary", "real"):
             raise GearmodInputError("--encoding", f"must be 'binary' or 'real', got {encoding!r}")
         if isinstance(pop_size, bool) or not isinstance(pop_size, (int, np.integer)) or pop_size < 2:

@@ -15,6 +15,8 @@ one. Bits are ``bool`` (pymoo's bit-flip mutation uses ``~X``).
 
 from __future__ import annotations
 
+import operator
+
 import numpy as np
 from pymoo.core.problem import Problem
 
@@ -53,11 +55,18 @@ class GrayBinaryProblem(Problem):
     """
 
     def __init__(self, problem: Problem, bits=None):
+        if not isinstance(problem, Problem):  # was an AttributeError on problem.n_var
+            raise GearmodInputError("problem", f"must be a pymoo Problem (e.g. gearmod.PPTEProblem), got "
+                                               f"{type(problem).__name__}")
         self.problem = problem
         if bits is None:
             space = getattr(problem, "space", None)
             bits = [BITS_BY_UNIT[u] for u in space.units] if space is not None else [11] * problem.n_var
-        bits = [int(b) for b in bits]
+        try:
+            bits = [operator.index(b) for b in bits]
+        except TypeError:  # an int (bits=0), or a float / str count: was "'int' object is not iterable"
+            raise GearmodInputError("bits", f"must be a sequence of {problem.n_var} integer bit counts in 1..30, "
+                                            f"got {bits!r:.80}") from None
         if len(bits) != problem.n_var or any(b < 1 or b > 30 for b in bits):
             raise GearmodInputError("bits", f"need {problem.n_var} bit counts in 1..30, got {bits}")
         self.bits = tuple(bits)

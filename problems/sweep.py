@@ -31,6 +31,7 @@ from pymoo.core.termination import NoTermination
 from pymoo.util.optimum import filter_optimum
 
 from ..errors import GearmodInputError
+from ._pymoo_kwargs import check_keywords
 
 SWEEP_STEPS = (
     ("tip_start_pinion", "tip_start_gear", 50),
@@ -76,6 +77,7 @@ class HeuristicSweep(Algorithm):
     """
 
     def __init__(self, steps=SWEEP_STEPS, start=None, **kwargs):
+        check_keywords("HeuristicSweep", kwargs)
         kwargs.setdefault("termination", NoTermination())
         super().__init__(**kwargs)
         try:

@@ -1,6 +1,7 @@
 """Gray encoding: round trip exact to one quantum, adjacent codes one bit apart, 68 bits."""
 
 import numpy as np
+import pytest
 from gearmod.problems.gray import GrayBinaryProblem, gray_to_int, int_to_gray
 from gearmod.problems.problems import PPTEProblem
 from hypothesis import given, settings
@@ -73,3 +74,14 @@ def test_decode_formula(tractor, fake_model, bits):
     x = gp.decode(np.array([bits]))[0]
     ref = _decode_by_hand(bits, gp.lo, gp.hi, gp.bits)
     np.testing.assert_allclose(x, ref, rtol=1e-15, atol=0)
+
+
+@pytest.mark.parametrize("problem, bits, field", [("x", None, "problem"), (None, 0, "bits"), (None, [5.5] * 8, "bits"),
+                                                  (None, ["7"] * 8, "bits"), (None, [0] * 8, "bits")])
+def test_gray_refuses_a_foreign_problem_or_malformed_bits(problem, bits, field):
+    """GrayBinaryProblem('x') was an AttributeError, bits=0 "'int' object is not iterable", 5.5 truncated."""
+    from gearmod.errors import GearmodInputError
+
+    with pytest.raises(GearmodInputError) as e:
+        GrayBinaryProblem(problem if problem is not None else PPTEProblem("tractor28x43", samples=15), bits)
+    assert e.value.field == field

@@ -89,3 +89,16 @@ def test_problem_takes_a_case_name_and_refuses_other_types():
     assert pr.pair.name == "tractor28x43" and pr.n_var == 8
     with pytest.raises(GearmodInputError, match=r"pair: must be a GearPair.*got int"):
         make_problem(28, "ppte")
+
+
+def test_gearmod_algorithms_refuse_unknown_keywords():
+    """pymoo's Algorithm ignores a keyword it does not know: MethodGA(n_bits=8) ran with the defaults."""
+    from gearmod.problems.ga import MethodGA
+
+    with pytest.raises(TypeError, match=r"MethodGA\(\) got an unexpected keyword argument 'n_bits'"):
+        MethodGA(pop_size=10, n_bits=8)
+    with pytest.raises(TypeError, match=r"HeuristicSweep\(\) got an unexpected keyword argument 'stepz'"):
+        HeuristicSweep(stepz=())
+    ga = MethodGA(pop_size=10, seed=3, verbose=False, save_history=False)  # pymoo's own options pass
+    assert ga.pop_size == 10 and ga.seed == 3
+    assert HeuristicSweep(verbose=False).steps
