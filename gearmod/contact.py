@@ -960,7 +960,10 @@ class ContactModel:
         if mesh.kappa == 0.0:
             return math.inf
         lam = mesh.lam0[mesh.gap0 < 0.5 * BIG_GAP_M]
-        return float(np.exp(lam.min() / mesh.kappa - 1.0))
+        x = float(lam.min()) / mesh.kappa - 1.0
+        # beyond exp's range (a gear of thousands of teeth): no load limit in float64, the limit inf,
+        # without numpy's overflow warning
+        return math.exp(x) if x < 709.0 else math.inf
 
     def analyze(self, mods: Modifications | None = None, torque_Nm: float | None = None,
                 *, backend: str = "cython", n_positions: int | None = None) -> Analysis:

@@ -692,6 +692,12 @@ class PairGeometry:
         if self.rho_sap1 < 0 or self.loa_length_m - self.rho_tip1 < 0:
             raise GearmodInputError("pair.centre_distance_mm", "a tip reaches beyond the mating tangent point "
                                                                "(interference)")
+        if self.contact_ratio <= 0.0:  # the formulas' negative ratio: no contact at all, said so
+            raise GearmodInputError(
+                "pair.centre_distance_mm",
+                f"{u.m_to_mm(self.a):.3f} mm is too large for the tip diameters {u.m_to_mm(2 * p.ra):.3f} / "
+                f"{u.m_to_mm(2 * g.ra):.3f} mm: the teeth never touch (transverse contact ratio "
+                f"{self.contact_ratio:.4f} <= 0)")
         if self.helix_angle_rad != 0.0 and self.total_contact_ratio <= 1.0:
             raise GearmodInputError(
                 "pair.helix_angle_deg",

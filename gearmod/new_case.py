@@ -166,9 +166,36 @@ def case_document(*, teeth, module_mm, pressure_angle_deg=20.0, shift=(0.0,), fa
     }
 
 
-def new_case_toml(**kw) -> str:
-    """The validated case spec (TOML text) of :func:`case_document`'s inputs."""
-    from .spec import case_to_toml, parse_case
+# which new-case options set a spec value that the validation refuses (the spec field stays in the
+# message, in parentheses): the user gave the options, not the derived diameters or centre distance
+_OPTION_OF_KEY = {
+    "face_width_mm": "--face-width", "bore_diameter_mm": "--bore", "torque_Nm": "--torque",
+    "centre_distance_mm": "--shift/--backlash", "tip_diameter_mm": "--shift", "thickness_mm": "--shift",
+    "addendum_modification_mm": "--shift", "root_diameter_mm": "--teeth/--shift", "teeth": "--teeth",
+    "module_mm": "--module", "helix_angle_deg": "--helix-angle", "hand": "--hand", "name": "--name",
+}
 
-    pair = parse_case(case_document(**kw), default_name=kw.get("name", "new-case"))
+
+def _as_option(e: GearmodInputError) -> GearmodInputError:
+    """The error with its field named by the option(s) that set it, e.g. ``--bore (pinion.bore_diameter_mm)``."""
+    key = e.field.rsplit(".", 1)[-1]
+    opt = _OPTION_OF_KEY.get(key)
+    if opt is None:
+        return e
+    return GearmodInputError(f"{opt} ({e.field})", e.reason)
+
+
+def new_case_toml(**kw) -> str:
+    """The validated case spec (TOML text) of :func:`case_document`'s inputs; a validation error names
+    the option that set the refused value, with the spec field in parentheses."""
+    from .spec import case_to_toml, parse_case
+    from .spec_errors import SpecErrors
+
+    doc = case_document(**kw)
+    try:
+        pair = parse_case(doc, default_name=kw.get("name", "new-case"))
+    except SpecErrors as e:
+        raise SpecErrors([_as_option(x) for x in e.errors]) from None
+    except GearmodInputError as e:
+        raise _as_option(e) from None
     return case_to_toml(pair)

@@ -233,3 +233,18 @@ def test_whole_pair_scaled_out_of_range(scale):
     d["pair"]["centre_distance_mm"] *= scale
     with pytest.raises(GearmodInputError, match=r"module_mm"):
         parse_case(d)
+
+
+def test_thousands_of_teeth_raise_no_overflow_warning(capsys, tmp_path):
+    """`new-case --teeth 2000 3000` then `analyze`: numpy's 'overflow encountered in exp' (the Hertz term's
+    load limit, which is then inf) leaked to stderr before the outside-validity line; pytest turns
+    warnings into errors, so before the fix this was an internal error."""
+    from gearmod.exit_status import OUTSIDE_VALIDITY
+
+    case = tmp_path / "big.toml"
+    code, _, err = run_cli(capsys, ["new-case", "--teeth", "2000", "3000", "--module", "3", "--face-width", "20",
+                                    "--torque", "300", "--out", case])
+    assert code == 0, err
+    code, _, err = run_cli(capsys, ["analyze", case, "--samples", "15", "--slices", "1"])
+    assert code == OUTSIDE_VALIDITY and "Warning" not in err, err
+    assert err.startswith("gearmod: outside the model's validity: pinion: number of teeth z = 2000"), err

@@ -68,6 +68,14 @@ def test_new_case_writes_a_spec_that_analyze_accepts(tmp_path, capsys):
     (["--teeth", "28", "45", "--helix-angle", "-1", "--hand", "right"], "--helix-angle"),
     (["--teeth", "28", "45", "--helix-angle", "nan", "--hand", "right"], "--helix-angle"),
     (["--teeth", "28", "45", "--helix-angle", "15", "--hand", "Right"], "--hand"),
+    # refused derived values name the option that set them, the spec field in parentheses
+    (["--teeth", "6", "7"], "--teeth/--shift (pinion.root_diameter_mm): the generating rack undercuts"),
+    (["--teeth", "28", "43", "--bore", "0"], "--bore (pinion.bore_diameter_mm)"),
+    (["--teeth", "28", "43", "--shift", "5", "0"], "--shift (pinion.tip_diameter_mm)"),
+    # a centre distance beyond any contact: "never touch", not the formula's negative contact ratio as "< 1"
+    (["--teeth", "20", "40", "--backlash", "50"],
+     "--shift/--backlash (pair.centre_distance_mm): 163.095 mm is too large for the tip diameters 66.000 / "
+     "126.000 mm: the teeth never touch"),
 ])
 def test_new_case_bad_inputs_name_the_flag(tmp_path, capsys, argv, field):
     base = ["new-case", "--module", "3", "--face-width", "25", "--torque", "300", "--out", str(tmp_path / "x.toml")]
