@@ -542,7 +542,7 @@ def _map_factory(args):
 
     seed = _opt(args, "seed")
     return partial(make_robust_problem, scatter=sc, stat=_opt(args, "robust_stat") or "q95",
-                   draws=_opt(args, "draws"), scatter_seed=1 if seed is None else int(seed))
+                   draws=_opt(args, "draws"), scatter_seed=1 if seed is None else int(seed), scatter_flag="--scatter")
 
 
 def _family(prob, base, yname: str, n: int):

@@ -31,12 +31,13 @@ class RobustProblem(GearDesignProblem):
     """A problem whose objectives are a statistic over scatter draws (module docstring).
 
     ``scatter`` the SPEC text, ``stat`` the statistic, ``draws`` N, ``scatter_seed`` the seed of the
-    draws; every other keyword as :class:`GearDesignProblem`.
+    draws; ``scatter_flag`` the option its errors name (``optimize --robust-scatter``, ``map --scatter``);
+    every other keyword as :class:`GearDesignProblem`.
     """
 
     def __init__(self, pair, *, scatter: str, stat: str = "q95", draws: int = DEFAULT_DRAWS,
-                 scatter_seed: int = 1, **kw):
-        self.scatter_spec = parse_scatter(scatter, "--robust-scatter")
+                 scatter_seed: int = 1, scatter_flag: str = "--robust-scatter", **kw):
+        self.scatter_spec = parse_scatter(scatter, scatter_flag)
         if stat not in STATISTICS:
             raise GearmodInputError("--robust-stat", f"must be one of {', '.join(STATISTICS)}, got {stat!r}")
         self.stat = stat

@@ -64,6 +64,9 @@ def test_sensitivity_is_the_difference_quotient():
     (["optimize", "tractor28x43", "--algorithm", "de", "--robust-scatter", "magnitude=1um", "--robust-stat", "q99"],
      "--robust-stat"),
     (["map", "tractor28x43", "--draws", "5"], "--draws"),
+    # map's flag is --scatter (was named --robust-scatter, optimize's flag, in the error)
+    (["map", "tractor28x43", "--samples", "15", "--grid", "3", "--scatter", "wobble=1um"], "--scatter: unknown"),
+    (["optimize", "tractor28x43", "--robust-scatter", "wobble=1um"], "--robust-scatter: unknown"),
 ])
 def test_bad_scatter_input_exits_2_naming_the_flag(capsys, argv, field, tmp_path):
     code = main(argv + ["--out", str(tmp_path / "o")])
