@@ -40,6 +40,9 @@ from .inputs import DynamicInputs
 from .system import DynamicSystem, _cached, evaluate_elementwise, finite_positive
 
 SMOOTHING_KINDS = ("tanh", "exact")
+ZETA_MAX = 1.0  # an assumption: the model is for lightly damped meshes (mesh damping ratios are a few
+# percent); above critical damping the fixed-step integration subdivides more and more (measured, tractor28x43,
+# 3 speeds: ζ = 1 1.1 s, 30 8 s, 100 23 s and 0.9 GB, 1e9 exhausted the machine's memory)
 N_FIXED_PARAMETERS = 4  # Ω, ζ, T̄, σ̄ precede the k̄_i, φ_i in p
 
 
@@ -98,7 +101,7 @@ class GearMeshSystem(DynamicSystem):
     Raises
     ------
     GearmodInputError
-        ζ < 0, b ≤ 0, k0 ≤ 0, m_e ≤ 0, T_g ≤ 0, σ ≤ 0, z1 < 1, non-finite values, an unknown
+        ζ < 0 or ζ > ZETA_MAX, b ≤ 0, k0 ≤ 0, m_e ≤ 0, T_g ≤ 0, σ ≤ 0, z1 < 1, non-finite values, an unknown
         smoothing, more harmonics than the series holds, or a stiffness ripple that makes k(θ) ≤ 0.
     """
 
@@ -114,7 +117,10 @@ class GearMeshSystem(DynamicSystem):
         inp = self.inputs
         if not isinstance(inp, DynamicInputs):
             raise GearmodInputError("inputs", f"must be DynamicInputs, got {type(inp).__name__}")
-        finite_positive(self.zeta, "zeta", allow_zero=True)
+        if finite_positive(self.zeta, "zeta", allow_zero=True) > ZETA_MAX:
+            raise GearmodInputError("zeta", f"must be within 0 .. {ZETA_MAX:g} (critical damping), got {self.zeta:g}: "
+                                            "a gear mesh is lightly damped, and the integration's cost grows with "
+                                            "the damping (ζ = 100: 20× the time and 0.9 GB for 3 speeds)")
         finite_positive(self.sigma_per_m, "sigma_per_m")
         if self.smoothing not in SMOOTHING_KINDS:
             raise GearmodInputError("smoothing", f"must be one of {SMOOTHING_KINDS}, got {self.smoothing!r}")

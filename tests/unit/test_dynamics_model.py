@@ -42,6 +42,7 @@ def contact_loss_inputs():
     [
         ({"zeta": -0.01}, "zeta"),
         ({"zeta": float("nan")}, "zeta"),
+        ({"zeta": 1.5}, "zeta"),  # above critical: ζ = 1e9 exhausted the machine's memory (ZETA_MAX)
         ({"sigma_per_m": 0.0}, "sigma_per_m"),
         ({"smoothing": "cubic"}, "smoothing"),
         ({"n_harmonics": 3}, "n_harmonics"),
@@ -289,6 +290,7 @@ def _cli_args(*argv):
         (("--omega", "a:b"), "--omega"),
         (("--points", "1"), "--points"),
         (("--zeta", "-1"), "--zeta"),
+        (("--zeta", "1e9"), "--zeta"),
         (("--harmonics", "9"), "--harmonics"),
         (("--sigma", "0"), "--sigma"),
     ],
