@@ -60,6 +60,10 @@ def build_models(args, inputs_list: Sequence[DynamicInputs]) -> list[DynamicMode
                 raise GearmodInputError("pair.centre_distance_mm", NO_BACKLASH) from exc
             if exc.field in _FIELD_TO_OPTION:
                 raise GearmodInputError(_FIELD_TO_OPTION[exc.field], exc.reason) from exc
+            if exc.field == "stiffness" and "ripple" in exc.reason:  # the k(θ) series of this torque and design
+                raise GearmodInputError("--torque/--harmonics", f"the mesh stiffness of this torque and design: "
+                                        f"{exc.reason} (a torque at which the teeth stay in contact, or fewer "
+                                        "--harmonics)") from exc
             raise
     return models
 

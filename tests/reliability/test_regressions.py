@@ -248,3 +248,14 @@ def test_thousands_of_teeth_raise_no_overflow_warning(capsys, tmp_path):
     code, _, err = run_cli(capsys, ["analyze", case, "--samples", "15", "--slices", "1"])
     assert code == OUTSIDE_VALIDITY and "Warning" not in err, err
     assert err.startswith("gearmod: outside the model's validity: pinion: number of teeth z = 2000"), err
+
+
+def test_dynamics_stiffness_ripple_names_the_options(capsys):
+    """At 1e-9 N m the STE is the modifications' alone and k(θ)'s harmonics sum beyond k0: the error was
+    named 'stiffness', no option; it now names --torque/--harmonics, the options that change it."""
+    from .conftest import assert_error_line
+
+    code, out, err = run_cli(capsys, ["dynamics", "tractor28x43", "--samples", "15", "--points", "3",
+                                      "--torque", "1e-9", "--no-progress"])
+    assert_error_line(code, out, err, field="--torque/--harmonics")
+    assert "ripple" in err and "allows k(θ) <= 0" in err
