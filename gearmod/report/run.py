@@ -109,8 +109,9 @@ def _short(v) -> str:
     return s if len(s) <= 40 else s[:37] + "..."
 
 
-def detect_kind(doc) -> str:
-    """The kind of a record (see the module docstring) or a GearmodInputError for a foreign file."""
+def detect_kind(doc, name: str = RECORD) -> str:
+    """The kind of a record (see the module docstring) or a GearmodInputError for a foreign file
+    (``name``: the file read, for the message)."""
     if not isinstance(doc, dict):
         raise _bad("", f"must be a JSON object (a gearmod run record), got a {type(doc).__name__}")
     cmd = doc.get("command")
@@ -121,7 +122,7 @@ def detect_kind(doc) -> str:
     for kind, keys in SIGNATURES.items():
         if all(k in doc for k in keys):
             return kind
-    raise GearmodInputError("RUN_DIR", f"{RECORD} is not a gearmod run record (none of the keys of an optimize, "
+    raise GearmodInputError("RUN_DIR", f"{name} is not a gearmod run record (none of the keys of an optimize, "
                                        "map, dynamics or analyze record)")
 
 
@@ -258,6 +259,8 @@ def load_run(run_dir) -> RunFolder:
     if not p.is_dir():
         raise GearmodInputError("RUN_DIR", f"{p} is not a folder (give the folder that holds {RECORD})")
     rp = p / RECORD
+    if rp.exists() and not rp.is_file():
+        raise GearmodInputError("RUN_DIR", f"{rp} is not a regular file (a FIFO, device or folder is not read)")
     if not rp.is_file():  # `gearmod analyze|map|dynamics --out DIR` write DIR/<command>.json
         written = [p / f"{k}.json" for k in KINDS if k != "optimize" and (p / f"{k}.json").is_file()]
         if len(written) == 1:
@@ -273,15 +276,20 @@ def load_run(run_dir) -> RunFolder:
     except OSError as e:
         raise GearmodInputError("RUN_DIR", f"cannot read {rp}: {e.strerror or e}") from None
     try:
-        doc = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
-    except (UnicodeDecodeError, ValueError) as e:
-        msg = " ".join(str(e).split())
-        raise _bad("", f"damaged ({rp}: not valid JSON: {msg})") from None
-    kind = detect_kind(doc)
-    try:
-        CHECKS[kind](doc)
-    except RecursionError:  # pragma: no cover - absurdly nested JSON
-        raise _bad("", "damaged (nested too deeply)") from None
+        try:
+            doc = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+        except (UnicodeDecodeError, ValueError) as e:
+            msg = " ".join(str(e).split())
+            raise _bad("", f"damaged ({rp}: not valid JSON: {msg})") from None
+        kind = detect_kind(doc, rp.name)
+        try:
+            CHECKS[kind](doc)
+        except RecursionError:  # pragma: no cover - absurdly nested JSON
+            raise _bad("", "damaged (nested too deeply)") from None
+    except GearmodInputError as e:  # the checks name record.json: name the file read (analyze.json, ...)
+        if rp.name == RECORD or not e.field.startswith(RECORD):
+            raise
+        raise GearmodInputError(rp.name + e.field[len(RECORD):], e.reason) from None
     files = {}
     for f in sorted(p.iterdir()):
         if f.is_file() and not f.name.startswith("."):

@@ -237,6 +237,29 @@ def test_error_damaged_record(nsga_run, tmp_path, capsys, edit, field):
     assert not (tmp_path / "r.html").exists()
 
 
+@pytest.mark.parametrize("text, field", [
+    ("[1, 2]", "analyze.json: must be a JSON object"),
+    ('{"case": NaN}', "analyze.json: damaged"),
+    ('{"hello": 1}', "RUN_DIR: analyze.json is not a gearmod run record"),
+])
+def test_error_damaged_command_output_names_its_file(tmp_path, capsys, text, field):
+    """A folder of `analyze --out DIR` holds analyze.json: its errors named record.json, a file not there."""
+    run = tmp_path / "a"
+    run.mkdir()
+    (run / "analyze.json").write_text(text)
+    line = _err(capsys, [str(run), "--out", str(tmp_path / "r.html")])
+    assert line.startswith("gearmod: error: " + field), line
+
+
+def test_error_record_that_is_not_a_regular_file(tmp_path, capsys):
+    """record.json a link to /dev/zero was reported as 'no record.json'."""
+    run = tmp_path / "dev"
+    run.mkdir()
+    (run / "record.json").symlink_to("/dev/zero")
+    line = _err(capsys, [str(run), "--out", str(tmp_path / "r.html")])
+    assert line.startswith("gearmod: error: RUN_DIR: ") and "record.json is not a regular file" in line, line
+
+
 def test_error_case_not_builtin_or_mismatched(nsga_run, tmp_path, capsys):
     run = _damaged(nsga_run, tmp_path, lambda r: r.__setitem__("case", "my-pair"))
     line = _err(capsys, [str(run), "--out", str(tmp_path / "a.html")])
