@@ -7,6 +7,7 @@ equal the serial ones (up to ``seconds``).
 from __future__ import annotations
 
 from ..errors import GearmodInputError
+from .dask_client import connect
 from .optimise import run_optimisation
 from .runspec import RunSpec
 
@@ -49,5 +50,5 @@ def run_many(
             Client(cluster) as client,
         ):
             return dispatch(client)
-    with Client(address) as client:
+    with connect(address) as client:
         return dispatch(client)

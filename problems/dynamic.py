@@ -111,12 +111,14 @@ def _open_backend(stack: contextlib.ExitStack, dask: str | None, processes: int)
         from dask.distributed import Client, LocalCluster
         from pymoo.parallelization.dask import DaskParallelization
 
+        from .dask_client import connect
+
         if dask == "local":
             cluster = stack.enter_context(LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
                                                        dashboard_address=":0"))
             client = stack.enter_context(Client(cluster))
         else:
-            client = stack.enter_context(Client(dask))
+            client = stack.enter_context(connect(dask))
 
         def submit(fn, *args):
             return client.submit(fn, *args, pure=False).result

@@ -117,3 +117,21 @@ def test_bad_run_options():
         RunSpec(pop=0)
     with pytest.raises(GearmodInputError, match="--resume"):
         resume_run("/nonexistent/dir")
+
+
+@pytest.mark.parametrize("address, field, status", [
+    ("nonsense", "--dask: 'nonsense' is not a scheduler address", 2),
+    ("tcp://127.0.0.1:1", "--dask: cannot connect to a Dask scheduler", 3),
+])
+def test_bad_dask_address_is_one_line_naming_the_flag(capsys, address, field, status):
+    """--dask nonsense was an internal error (distributed's ValueError); an unreachable scheduler was
+    reported as 'stdout: Timed out ...' (an OSError without a file name)."""
+    import dask
+
+    from gearmod.cli import main
+
+    with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):  # not distributed's 30 s
+        code = main(["optimize", "tractor28x43", "--samples", "15", "--generations", "1", "--pop", "4",
+                     "--no-progress", "--dask", address])
+    err = capsys.readouterr().err
+    assert code == status and err.startswith(f"gearmod: error: {field}") and err.count("\n") == 1, err
