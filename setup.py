@@ -8,7 +8,6 @@ gearmod._ext.problem_path, the problems' per-call decode and checks). A failed c
 no silent pure-Python fallback in production (the NumPy twin is a test oracle).
 """
 
-import ctypes.util
 import hashlib
 import platform
 from pathlib import Path
@@ -26,25 +25,14 @@ def _source_hash() -> str:
     return h.hexdigest()[:16]
 
 
-def _libmvec() -> bool:
-    """glibc's vector math library is there (Linux x86-64, glibc >= 2.22): the kernel's Hertz
-    logarithms may use its AVX2 log, chosen at run time on CPUs that have AVX2 (lsa_kernel gm_vlog)."""
-    if platform.system() != "Linux" or platform.machine() not in ("x86_64", "AMD64"):
-        return False
-    lib, ver = platform.libc_ver()
-    try:
-        if lib != "glibc" or tuple(int(v) for v in ver.split(".")[:2]) < (2, 22):
-            return False
-    except ValueError:
-        return False
-    return ctypes.util.find_library("mvec") is not None
-
-
-MVEC = _libmvec()
 # x86-64 with GCC/Clang: no MMX registers in the kernel (GCC spilled to them without EMMS, leaving the
 # x87 state dirty for the caller: NaN in NumPy's long double FFT code; cython_ext/_lanes.pxi)
 NO_MMX = (["-mno-mmx"] if platform.machine() in ("x86_64", "AMD64") and platform.system() != "Windows"
           else [])
+# no contraction of a product and a sum into an FMA anywhere in the kernel (GCC's default on targets with
+# FMA, e.g. aarch64): its logarithm (gm_log1 / gm_vlog4) and the lockstep clones are written as separate
+# IEEE roundings so that every path gives the same bits (cython_ext/lsa_kernel.pyx)
+NO_CONTRACT = ["-ffp-contract=off"] if platform.system() != "Windows" else []
 MACROS = [("GEARMOD_SRC_HASH", f'"{_source_hash()}"')]
 
 extensions = [
@@ -53,11 +41,11 @@ extensions = [
         ["cython_ext/lsa_kernel.pyx"],
         # OpenMP parallelises the batch over designs
         # (docs/architecture.md#building-the-kernel: without -fopenmp prange is serial)
-        # no -march: the AVX2 vector log is one function with a target attribute, used only
-        # where the CPU has AVX2 (cython_ext/lsa_kernel.pyx gm_vlog)
-        extra_compile_args=["-O3", "-fopenmp"] + NO_MMX,
-        extra_link_args=["-fopenmp"] + (["-lmvec"] if MVEC else []),
-        define_macros=MACROS + ([("GEARMOD_MVEC", "1")] if MVEC else []),
+        # no -march: the AVX2 / AVX-512 clones of the lockstep solver are functions with target
+        # attributes, chosen at run time (cython_ext/_lanes.pxi gm_isa)
+        extra_compile_args=["-O3", "-fopenmp"] + NO_MMX + NO_CONTRACT,
+        extra_link_args=["-fopenmp"],
+        define_macros=MACROS,
     ),
     Extension(
         "gearmod._ext.problem_path",

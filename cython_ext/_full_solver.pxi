@@ -311,7 +311,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
                 f0 = w.Fw[gi] if warm else Fref
                 if f0 <= floor_:
                     f0 = floor_
-                w.lam[i] = l0 - kap * (log(f0) + 1.0)
+                w.lam[i] = l0 - kap * (gm_log1(f0) + 1.0)
                 w.es[i] = ev + kap * f0
     for a in range(n):  # the off-diagonal matrix (m.fblk: only the slot blocks, the rest is never read)
         row = &Ck[w.fg[a] * N]
@@ -354,7 +354,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
             f0 = w.F[i]
             if f0 <= floor_:
                 f0 = floor_
-            w.lam[i] = w.lam0[i] - kap * (log(f0) + 1.0)
+            w.lam[i] = w.lam0[i] - kap * (gm_log1(f0) + 1.0)
             w.es[i] = w.e[i] + kap * f0
     if not converged:
         st = st | ST_HERTZ
@@ -365,7 +365,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
             if w.F[i] > 0.0:
                 w.fidx[na] = i
                 na = na + 1
-                w.Fs[i] = w.lam0[i] - kap * (log(w.F[i]) + 1.0) if kap != 0.0 else w.lam0[i]
+                w.Fs[i] = w.lam0[i] - kap * (gm_log1(w.F[i]) + 1.0) if kap != 0.0 else w.lam0[i]
         _free_solve(n, na, w.Fs, w.Fold, m.fblk, S, w)
         for a in range(na):
             s1 = s1 + w.fr1[a]

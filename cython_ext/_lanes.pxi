@@ -53,7 +53,7 @@ cdef extern from *:
     #define GM_L 4
     #define GM_VREC 8  /* doubles per packed window entry (Mesh.vrec: gap0, roll1, roll2, lam0, lfl, ilfl, pfac,
                           kind != 0) */
-    #define GM_LOGPASS 8  /* rows from which a linearisation takes its logarithms in a pass of their own */
+    #define GM_LOGPASS 1  /* rows from which a linearisation takes its logarithms in a pass of their own */
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
     #define GM_LD(p) (*(const gm_v*)(p))
@@ -65,13 +65,8 @@ cdef extern from *:
     /* the AVX-512 clones: the same source, 32 vector registers and mask registers; no contraction
        (FMA comes with AVX-512F: fp-contract off keeps every product and sum rounded as written) */
     #define GM_T512 __attribute__((target("avx2,avx512f,avx512vl,avx512dq"), optimize("fp-contract=off")))
-    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
-    #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
-    #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
-    #else
-    #define GM_DIRECT 0
-    #define GM_VLOG4(x) (x)
-    #endif
+    #define GM_DIRECT 1  /* every clone takes the logarithms on its registers (gm_vlog4, inlined) */
+    #define GM_VLOG4(x, avx) ((gm_v)gm_vlog4((gm_lv)(x), (avx)))
     static int gm_avx2_avail(void) {
     #if defined(__x86_64__) && defined(__GNUC__)
         __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
@@ -189,7 +184,7 @@ cdef extern from *:
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
                     if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
-                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
+                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
                 }
             }
             /* the main loop twice, for a constant pre (GCC did not unswitch it) */
@@ -202,7 +197,7 @@ cdef extern from *:
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
                 } else { \
-                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f)); \
+                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f), direct & 2); \
                     lt = GM_LD(lam0 + i * GM_L) - vk * (lg + one); \
                     it = one / lt; \
                     il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it); \
@@ -234,13 +229,13 @@ cdef extern from *:
             }
             return fuse;
         }
-        if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
+        if (vlog) gm_vlog_n(nv * GM_L, F, floor_, fl);
         if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
             for (b = 0; b < GM_L; b++) {
                 if (vlog && nvl[b] >= vmin) continue;
                 for (i = 0; i < nvl[b]; i++) {
                     double x = F[i * GM_L + b];
-                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : log(x);
+                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : gm_log1(x);
                 }
             }
         }
@@ -750,18 +745,43 @@ cdef extern from *:
        in the baseline clone without an EMMS, which leaves the x87 stack tagged full and makes the
        caller's next x87 (long double) code produce NaN ("invalid value" in NumPy's FFT;
        tests/unit/test_kernel_lanes.py) */
-    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
     __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
     GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     #else
-    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
-    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    #endif
+    /* the logarithms of n values through one clone's inlined gm_vlog4 (tests: _log); a short tail is
+       padded with 1.0, so every value goes through the vector code */
+    #define GM_VLOG_ARR_BODY(AVX) \
+        long i, j; \
+        gm_lv v = GM_LS(1.0); \
+        for (i = 0; i + 4 <= n; i += 4) { \
+            memcpy(&v, x + i, sizeof v); \
+            v = gm_vlog4(v, (AVX)); \
+            memcpy(y + i, &v, sizeof v); \
+        } \
+        if (i < n) { \
+            v = GM_LS(1.0); \
+            for (j = 0; i + j < n; j++) v[j] = x[i + j]; \
+            v = gm_vlog4(v, (AVX)); \
+            for (j = 0; i + j < n; j++) y[i + j] = v[j]; \
+        }
+    static void gm_vlog_arr_base(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_vlog_arr_avx2(long n, const double* x, double* y) {
+        GM_VLOG_ARR_BODY(2) }
+    GM_T512 static void gm_vlog_arr_avx512(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(2) }
+    #else
+    static void gm_vlog_arr_avx2(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
+    static void gm_vlog_arr_avx512(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
     #endif
     static inline void gm_solve_same(GM_SAME_ARGS) {
         if (gm_isa == 2) gm_same_avx512(GM_SAME_PASS);
@@ -819,6 +839,9 @@ cdef extern from *:
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
     int gm_vlog_min
+    void gm_vlog_arr_base(long n, const double* x, double* y) noexcept nogil
+    void gm_vlog_arr_avx2(long n, const double* x, double* y) noexcept nogil
+    void gm_vlog_arr_avx512(long n, const double* x, double* y) noexcept nogil
 
 
 # the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
@@ -1438,6 +1461,37 @@ def _kernel_isa(isa=None):
         else:
             gm_isa = {"baseline": 0, "avx2": 1, "avx512": 2}[isa]
     return ("baseline", "avx2", "avx512")[gm_isa]
+
+
+def _log(x, str path="scalar"):
+    """The kernel's logarithm (gm_log1 / gm_vlog4) of every value of ``x`` (float64 array), through
+    ``path`` 'scalar' (gm_log1, the scalar solver's) or one lockstep clone's inlined vector code
+    'baseline' | 'avx2' | 'avx512' (ValueError for one the CPU lacks). Test-only (accuracy and
+    equality of the paths, tests/unit/test_kernel_vector_log.py)."""
+    cdef double[::1] xv = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    out = np.empty(xv.shape[0], dtype=np.float64)
+    cdef double[::1] yv = out
+    cdef long i, n = xv.shape[0]
+    if path not in ("scalar", "baseline", "avx2", "avx512"):
+        raise ValueError(f"path must be 'scalar', 'baseline', 'avx2' or 'avx512', got {path!r}")
+    if path == "avx2" and not gm_avx2_avail():
+        raise ValueError("path 'avx2': this CPU has no AVX2")
+    if path == "avx512" and not gm_avx512_avail():
+        raise ValueError("path 'avx512': this CPU lacks AVX-512 F, VL or DQ")
+    cdef int code = ("scalar", "baseline", "avx2", "avx512").index(path)
+    if n == 0:
+        return out
+    with nogil:
+        if code == 0:
+            for i in range(n):
+                yv[i] = gm_log1(xv[i])
+        elif code == 1:
+            gm_vlog_arr_base(n, &xv[0], &yv[0])
+        elif code == 2:
+            gm_vlog_arr_avx2(n, &xv[0], &yv[0])
+        else:
+            gm_vlog_arr_avx512(n, &xv[0], &yv[0])
+    return out
 
 
 def _isa_from_env():

@@ -93,68 +93,148 @@ import numpy as np
 
 cimport cython
 from cython.parallel cimport parallel, prange
-from libc.math cimport fabs, floor, log, sqrt, INFINITY
+from libc.math cimport fabs, floor, sqrt, INFINITY
 from libc.stdlib cimport malloc, free
 
 cdef extern from *:
     """
-    /* Natural log of n doubles for the Hertz linearisation (_linearise): glibc's libmvec
-       _ZGVdN4v_log (AVX2, four per call; a short tail is padded with 1.0, so every value of a
-       call goes through the same routine) for n >= gm_vlog_min when the build links libmvec
-       (GEARMOD_MVEC, setup.py: Linux x86-64 glibc) AND the CPU has AVX2
-       (__builtin_cpu_supports, checked once at import); otherwise the C library's scalar log. No -march flag: only this function is compiled
-       for AVX2 (target attribute), and it runs only on a CPU that has it. */
+    /* gearmod's own natural logarithm (the Hertz linearisation's ln F): one sequence of IEEE double
+       operations, written once for a scalar (gm_log1) and once for four lanes on GCC vector extensions
+       (gm_vlog4), so the scalar solver and every lockstep clone (baseline SSE2, AVX2, AVX-512) give the
+       same bits on any x86-64 CPU (and the scalar one elsewhere); no FMA contraction (setup.py builds
+       with -ffp-contract=off; the AVX-512 clones add fp-contract=off). Derived from the mathematics
+       (cython_ext/fit_log.py): x = 2^k m, m in [sqrt(1/2), sqrt(2)), f = m - 1 (exact), s = f / (2 + f),
+       ln m = 2 atanh(s) = f - (h - s (h + R(s^2))) with h = f^2 / 2 and R(z) = 2 atanh(s)/s - 2 =
+       z P(z), P a degree-6 Chebyshev fit; k ln 2 in a hi/lo split (k LN2HI exact). Accuracy, measured
+       against mpmath (tests/unit/test_kernel_vector_log.py): <= 1 ulp. Specials as C99 log: +inf ->
+       +inf, NaN -> NaN, +-0 -> -inf, x < 0 -> NaN; subnormals scaled by 2^54 first. */
     #include <math.h>
-    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
-    #include <immintrin.h>
-    __m256d _ZGVdN4v_log(__m256d);
-    static int gm_vlog_on = 0;
-    static int gm_vlog_avail(void) { __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0; }
-    __attribute__((target("avx2"))) static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
-        /* y = ln F, a load at or below floor_ taking ln 1 (the caller uses the floor tables
-           there); NaN stays NaN. Whole groups of four are loaded as vectors; a short tail is
-           read one by one (the empty asm keeps gcc from merging the reads into a vector load:
-           values stored one by one just before would stall store forwarding, ~20 ns a call) */
-        int i = 0, r;
-        double a0, a1, a2;
-        const __m256d one = _mm256_set1_pd(1.0), fl = _mm256_set1_pd(floor_);
-        __m256d v;
-        __m128d lo, hi;
-        for (; i + 4 <= n; i += 4) {
-            v = _mm256_loadu_pd(F + i);
-            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
-            _mm256_storeu_pd(y + i, _ZGVdN4v_log(v));
-        }
-        r = n - i;
-        if (r > 0) {
-            a0 = F[i];
-            a1 = r > 1 ? F[i + 1] : 1.0;
-            a2 = r > 2 ? F[i + 2] : 1.0;
-            __asm__("" : "+x"(a0), "+x"(a1), "+x"(a2));
-            v = _mm256_set_pd(1.0, a2, a1, a0);
-            v = _mm256_blendv_pd(v, one, _mm256_cmp_pd(v, fl, _CMP_LE_OQ));
-            v = _ZGVdN4v_log(v);
-            lo = _mm256_castpd256_pd128(v);
-            hi = _mm256_extractf128_pd(v, 1);
-            _mm_storel_pd(y + i, lo);
-            if (r > 1) _mm_storeh_pd(y + i + 1, lo);
-            if (r > 2) _mm_storel_pd(y + i + 2, hi);
-        }
-    }
-    #else  /* no libmvec: never called (gm_vlog_use is 0) */
-    static int gm_vlog_on = 0;
-    static int gm_vlog_avail(void) { return 0; }
-    static void gm_vlog_avx2(int n, const double* F, double floor_, double* y) {
-        (void)n; (void)F; (void)floor_; (void)y;
-    }
+    #include <float.h>
+    #include <stdint.h>
+    #include <string.h>
+    #if defined(__x86_64__) && defined(__GNUC__)
+    #include <immintrin.h>  /* the 256-bit builtins of the AVX clones (cython_ext/_lanes.pxi) */
     #endif
-    static const int gm_vlog_min = 4;  /* fewer: the scalar log (a vector call costs about three) */
+    /* cython_ext/fit_log.py: Chebyshev fit of P (degree 6) on [0, 17 - 12 sqrt 2]; |P error| 3.10e-16,
+       |R error| 9.30e-18 */
+    #define GM_LC1 0x1.5555555555558p-1  /* 0.666666666666667 */
+    #define GM_LC2 0x1.99999999952e2p-2  /* 0.39999999999899505 */
+    #define GM_LC3 0x1.2492492df148dp-2  /* 0.28571428625975487 */
+    #define GM_LC4 0x1.c71c62e5800a1p-3  /* 0.2222221113479508 */
+    #define GM_LC5 0x1.7462b4ab2ef6bp-3  /* 0.18182889125261723 */
+    #define GM_LC6 0x1.39fe606542ddep-3  /* 0.15331721600556042 */
+    #define GM_LC7 0x1.2b584aae78a57p-3  /* 0.14616449685043406 */
+    #define GM_LN2HI 0x1.62e42fefa3800p-1  /* 0.6931471805598903: ln 2's leading 42 bits */
+    #define GM_LN2LO 0x1.ef35793c76730p-45  /* 5.497923018708371e-14: ln 2 - GM_LN2HI */
+    /* bits(x) + GM_LOFF carries into the exponent field exactly when m would reach sqrt(2):
+       GM_LOFF = bits(1.0) - bits(sqrt(1/2) rounded down) */
+    #define GM_LOFF 0x00095f619980c433ULL
+    #define GM_EXPM 0xfff0000000000000ULL
+    #define GM_ONEB 0x3ff0000000000000ULL
+    #define GM_KMAG 0x4330000000000000ULL  /* bits(2^52): 2^52 + n for an integer 0 <= n < 2^52 */
+    #define GM_KOFF 0x1.00000000003ffp+52  /* 2^52 + 1023 */
+    /* the core, x positive and normal; adj (a constant): add kadj to k (the scaled subnormals) */
+    static inline __attribute__((always_inline)) double gm_log_core1(double x, int adj, double kadj) {
+        uint64_t ix, u, mb, kb;
+        double m, kd, f, s, z, w, r;
+        memcpy(&ix, &x, 8);
+        u = ix + GM_LOFF;
+        mb = (ix + GM_ONEB) - (u & GM_EXPM);
+        kb = (u >> 52) | GM_KMAG;
+        memcpy(&m, &mb, 8);
+        memcpy(&kd, &kb, 8);
+        kd = kd - GM_KOFF;
+        if (adj) kd = kd + kadj;
+        f = m - 1.0;
+        s = f / (2.0 + f);
+        z = s * s;
+        w = z * z;
+        r = z * (((GM_LC1 + z * GM_LC2) + w * (GM_LC3 + z * GM_LC4)) + (w * w) * ((GM_LC5 + z * GM_LC6) + w * GM_LC7));
+        return kd * GM_LN2HI - ((s * (f - r) - kd * GM_LN2LO) - f);
+    }
+    static inline double gm_log1(double x) {
+        if (__builtin_expect(!(x >= DBL_MIN && x <= DBL_MAX), 0)) {
+            if (x != x) return x + x;          /* NaN */
+            if (x == 0.0) return -INFINITY;
+            if (x < 0.0) return NAN;
+            if (x > DBL_MAX) return x;         /* +inf */
+            return gm_log_core1(x * 0x1p54, 1, -54.0);  /* subnormal */
+        }
+        return gm_log_core1(x, 0, 0.0);
+    }
+    typedef double gm_lv __attribute__((vector_size(32)));
+    typedef unsigned long long gm_lu __attribute__((vector_size(32)));
+    typedef long long gm_lm __attribute__((vector_size(32)));
+    #define GM_LS(c) ((gm_lv){(c), (c), (c), (c)})
+    #define GM_LU(c) ((gm_lu){(c), (c), (c), (c)})
+    /* four lanes, the same operations as gm_log1 lane by lane. A lane outside [DBL_MIN, DBL_MAX] (a
+       special or subnormal value: never in the kernel's normal work) sends the vector through the same
+       sequence once more with gm_log1's cases as selects (subnormal: x 2^54 and k - 54; NaN: x + x;
+       +-0: -inf; x < 0: NaN; +inf: +inf), so every lane still equals gm_log1. avx (a constant of the
+       caller): the lane test as one VMOVMSKPD */
+    static inline __attribute__((always_inline)) gm_lv gm_vlog4_core(gm_lv x, gm_lv kadj, int adj) {
+        gm_lu ix, u, mb, kb;
+        gm_lv m, kd, f, s, z, w, r;
+        ix = (gm_lu)x;
+        u = ix + GM_LU(GM_LOFF);
+        mb = (ix + GM_LU(GM_ONEB)) - (u & GM_LU(GM_EXPM));
+        kb = (u >> 52) | GM_LU(GM_KMAG);
+        m = (gm_lv)mb;
+        kd = (gm_lv)kb;
+        kd = kd - GM_LS(GM_KOFF);
+        if (adj) kd = kd + kadj;
+        f = m - GM_LS(1.0);
+        s = f / (GM_LS(2.0) + f);
+        z = s * s;
+        w = z * z;
+        r = z * (((GM_LS(GM_LC1) + z * GM_LS(GM_LC2)) + w * (GM_LS(GM_LC3) + z * GM_LS(GM_LC4)))
+                 + (w * w) * ((GM_LS(GM_LC5) + z * GM_LS(GM_LC6)) + w * GM_LS(GM_LC7)));
+        return kd * GM_LS(GM_LN2HI) - ((s * (f - r) - kd * GM_LS(GM_LN2LO)) - f);
+    }
+    static __attribute__((noinline, cold)) void gm_vlog4_special(const double* xp, double* rp) {
+        /* the cold path: gm_log1 itself per lane (scalar; the same operations) */
+        int b;
+        for (b = 0; b < 4; b++) rp[b] = gm_log1(xp[b]);
+    }
+    static inline __attribute__((always_inline)) gm_lv gm_vlog4(gm_lv x, int avx) {
+        gm_lv r = gm_vlog4_core(x, x, 0);
+        gm_lm ok = (x >= GM_LS(DBL_MIN)) & (x <= GM_LS(DBL_MAX));
+        int all;
+    #if defined(__x86_64__) && defined(__GNUC__)
+        all = avx ? __builtin_ia32_movmskpd256((gm_lv)ok) == 15 : (ok[0] & ok[1] & ok[2] & ok[3]) != 0;
+    #else
+        all = (ok[0] & ok[1] & ok[2] & ok[3]) != 0;
+    #endif
+        if (__builtin_expect(!all, 0)) {
+            double xa[4], ra[4];
+            memcpy(xa, &x, sizeof xa);
+            gm_vlog4_special(xa, ra);
+            memcpy(&r, ra, sizeof ra);
+        }
+        return r;
+    }
+    /* the logarithms of n loads (the scalar solver's _linearise): four at a time by gm_vlog4 (baseline
+       build), a load at or below floor_ taking ln 1 (the caller uses the floor tables there); the same
+       bits as gm_log1 value by value */
+    static void gm_vlog_n(int n, const double* F, double floor_, double* y) {
+        int i = 0, j;
+        gm_lv v, one = GM_LS(1.0), fl = GM_LS(floor_);
+        for (; i + 4 <= n; i += 4) {
+            memcpy(&v, F + i, sizeof v);
+            v = (gm_lv)((((gm_lm)v) & ~(gm_lm)(v <= fl)) | (((gm_lm)one) & (gm_lm)(v <= fl)));
+            v = gm_vlog4(v, 0);
+            memcpy(y + i, &v, sizeof v);
+        }
+        for (j = i; j < n; j++) y[j] = F[j] <= floor_ ? 0.0 : gm_log1(F[j]);
+    }
+    static int gm_vlog_on = 1;
+    static const int gm_vlog_min = 4;  /* fewer springs: gm_log1 one by one (same bits) */
     static inline int gm_vlog_use(int n) { return gm_vlog_on && n >= gm_vlog_min; }
     """
     int gm_vlog_on
-    int gm_vlog_avail() nogil
     int gm_vlog_use(int n) noexcept nogil
-    void gm_vlog_avx2(int n, const double* F, double floor_, double* y) noexcept nogil
+    void gm_vlog_n(int n, const double* F, double floor_, double* y) noexcept nogil
+    double gm_log1(double x) noexcept nogil
 
 from gearmod import status as _st
 from gearmod.design_batch import N_KINDS, ROW_LENGTH
@@ -176,7 +256,6 @@ cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
 cdef int LCP_MAXIT = 200
 cdef double GAP_TOL = 1e-12
-gm_vlog_on = gm_vlog_avail()  # the vector log wherever the build and the CPU have it (_vector_log)
 PL_MAXIT = 200  # piecewise-linear Newton cap (a test may lower it: evaluate_*(_pl_maxit=...))
 SOLVERS = ("springs", "coupled")
 
@@ -442,7 +521,7 @@ cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, dou
     cdef double f0, lam, il, kap = m.kappa
     cdef bint vec = gm_vlog_use(nv)
     if vec:
-        gm_vlog_avx2(nv, F, floor_, w.fl)
+        gm_vlog_n(nv, F, floor_, w.fl)
     for i in range(nv):
         f0 = F[i]
         if f0 <= floor_:
@@ -450,7 +529,7 @@ cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, dou
             lam = m.lfl[w.mi[i]]
             il = m.ilfl[w.mi[i]]
         else:
-            lam = w.lam0[i] - kap * ((w.fl[i] if vec else log(f0)) + 1.0)
+            lam = w.lam0[i] - kap * ((w.fl[i] if vec else gm_log1(f0)) + 1.0)
             il = 1.0 / lam
         w.lam[i] = lam
         w.es[i] = w.e[i] + kap * f0
@@ -492,7 +571,7 @@ cdef void _setup_phased(const Mesh* m, int k, const Design* ds, double W, Work* 
                     lam = m.lfl[q]
                     il = m.ilfl[q]
                 else:
-                    lam = l0 - kap * (log(f0) + 1.0)
+                    lam = l0 - kap * (gm_log1(f0) + 1.0)
                     il = 1.0 / lam
             w.es[nv] = ev + kap * f0
             w.lam[nv] = lam
@@ -529,7 +608,7 @@ cdef void _collect_phased(const Mesh* m, int k, double W, Work* w, bint detail, 
             if m.kind[q] != 0:
                 ex = ex + w.wt[i] * f
             if detail:
-                lt = w.lam0[i] if kap == 0.0 else w.lam0[i] - kap * (log(f) + 1.0)
+                lt = w.lam0[i] if kap == 0.0 else w.lam0[i] - kap * (gm_log1(f) + 1.0)
                 s1 = s1 + w.wt[i] / lt
         i = i + 1
     if detail:
@@ -650,7 +729,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
                             lam = lfl
                             il = ilfl
                         else:
-                            lam = l0 - kap * (log(f0) + 1.0)
+                            lam = l0 - kap * (gm_log1(f0) + 1.0)
                             il = 1.0 / lam
                     w.es[nv] = ev + kap * f0
                     w.lam[nv] = lam
@@ -705,7 +784,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
                 if f > fm:
                     fm = f
                 if detail:
-                    lt = w.lam0[i] if kap == 0.0 else w.lam0[i] - kap * (log(f) + 1.0)
+                    lt = w.lam0[i] if kap == 0.0 else w.lam0[i] - kap * (gm_log1(f) + 1.0)
                     s1 = s1 + w.wt[i] / lt
             i = i + 1
         if detail:
@@ -905,7 +984,7 @@ cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work*
                     f0 = floor_
                     w.lam[a * Su + b] = m.lfl[kJ + j]
                 else:
-                    w.lam[a * Su + b] = w.lam0[a] - kap * (log(f0) + 1.0)
+                    w.lam[a * Su + b] = w.lam0[a] - kap * (gm_log1(f0) + 1.0)
                 w.es[a * Su + b] = w.e[a * Su + b] + kap * f0
         for c in range(nv):
             w.Cs[a * J + c] = m.C[(kJ + j) * J + w.vs[c]] / m.Ls if c != a else 0.0
@@ -945,7 +1024,7 @@ cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work*
                 f0 = floor_
                 w.lam[i] = m.lfl[kJ + w.vs[i // Su]]
             else:
-                w.lam[i] = w.lam0[i // Su] - kap * (log(f0) + 1.0)
+                w.lam[i] = w.lam0[i // Su] - kap * (gm_log1(f0) + 1.0)
             w.es[i] = w.e[i] + kap * f0
     if not converged:
         st = st | ST_HERTZ
@@ -964,7 +1043,7 @@ cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work*
                         if a != c:
                             w.Mat[a * n + c] = w.Cs[w.idx[a] * J + w.idx[c]]
                         elif kap != 0.0:
-                            w.Mat[a * n + c] = w.lam0[w.idx[a]] - kap * (log(w.F[w.idx[a] * Su + b]) + 1.0)
+                            w.Mat[a * n + c] = w.lam0[w.idx[a]] - kap * (gm_log1(w.F[w.idx[a] * Su + b]) + 1.0)
                         else:
                             w.Mat[a * n + c] = w.lam0[w.idx[a]]
                     w.r1[a] = 1.0
@@ -1272,12 +1351,13 @@ cdef class _MeshHold:
 
 
 def _vector_log(on=None):
-    """Whether the Hertz linearisation takes its logarithms with the vector log (glibc libmvec,
-    AVX2; see gm_vlog_avx2); ``on`` True/False switches it (False: the C library's log; True only
-    where available) and returns the new state. Not thread-safe: for tests and benchmarks."""
+    """Whether the Hertz linearisation takes a position's logarithms four at a time (``gm_vlog4``, from
+    gm_vlog_min springs on) or one by one (``gm_log1``): the same operations, so the same bits either
+    way (tests/unit/test_kernel_vector_log.py); ``on`` True/False switches it and returns the new
+    state. Not thread-safe: for tests and benchmarks."""
     global gm_vlog_on
     if on is not None:
-        gm_vlog_on = 1 if on and gm_vlog_avail() else 0
+        gm_vlog_on = 1 if on else 0
     return bool(gm_vlog_on)
 
 
