@@ -146,7 +146,7 @@ cdef extern from *:
         kd = kd - GM_KOFF;
         if (adj) kd = kd + kadj;
         f = m - 1.0;
-        s = f / (2.0 + f);
+        s = f / (m + 1.0);  /* m + 1 = 2 + f, one rounding of the same sum, off f's latency */
         z = s * s;
         w = z * z;
         r = z * (((GM_LC1 + z * GM_LC2) + w * (GM_LC3 + z * GM_LC4)) + (w * w) * ((GM_LC5 + z * GM_LC6) + w * GM_LC7));
@@ -184,7 +184,7 @@ cdef extern from *:
         kd = kd - GM_LS(GM_KOFF);
         if (adj) kd = kd + kadj;
         f = m - GM_LS(1.0);
-        s = f / (GM_LS(2.0) + f);
+        s = f / (m + GM_LS(1.0));
         z = s * s;
         w = z * z;
         r = z * (((GM_LS(GM_LC1) + z * GM_LS(GM_LC2)) + w * (GM_LS(GM_LC3) + z * GM_LS(GM_LC4)))
