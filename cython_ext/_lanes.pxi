@@ -130,6 +130,51 @@ cdef extern from *:
     #define GM_ALL(avx, m) gm_all(m)
     #define GM_NONE(avx, m) gm_none(m)
     #endif
+    /* the logarithms of n loads (the scalar solver's _linearise and the lockstep fallback): four at a
+       time by gm_vlog4, a short tail padded with 1.0 (every value through the vector code), a load at or
+       below floor_ taking ln 1 (the caller uses the floor tables there); gm_log1's bits value by value.
+       The AVX2 clone where the CPU has it (gm_vlog_avx2: set at import, whatever the lockstep ISA) */
+    /* the tail's values read one by one into registers (the empty asm keeps GCC from merging the reads into
+       one vector load: values stored one by one just before stall store forwarding) */
+    #if defined(__x86_64__) && defined(__GNUC__)
+    #define GM_NOMERGE(a, b, c) __asm__("" : "+x"(a), "+x"(b), "+x"(c))
+    #else
+    #define GM_NOMERGE(a, b, c) ((void)0)
+    #endif
+    #define GM_VLOG_N_BODY(AVX) \
+        int i = 0; \
+        gm_lv v, one = GM_LS(1.0), fl = GM_LS(floor_); \
+        gm_lm le; \
+        for (; i + 4 <= n; i += 4) { \
+            memcpy(&v, F + i, sizeof v); \
+            le = v <= fl; \
+            v = (gm_lv)((((gm_lm)v) & ~le) | (((gm_lm)one) & le)); \
+            v = gm_vlog4(v, (AVX)); \
+            memcpy(y + i, &v, sizeof v); \
+        } \
+        if (i < n) { \
+            double a0 = F[i], a1 = i + 1 < n ? F[i + 1] : 1.0, a2 = i + 2 < n ? F[i + 2] : 1.0; \
+            GM_NOMERGE(a0, a1, a2); \
+            v = (gm_lv){a0, a1, a2, 1.0}; \
+            le = v <= fl; \
+            v = (gm_lv)((((gm_lm)v) & ~le) | (((gm_lm)one) & le)); \
+            v = gm_vlog4(v, (AVX)); \
+            y[i] = v[0]; \
+            if (i + 1 < n) y[i + 1] = v[1]; \
+            if (i + 2 < n) y[i + 2] = v[2]; \
+        }
+    static int gm_vlog_avx2 = 0;
+    static void gm_vlog_n_base(int n, const double* F, double floor_, double* y) { GM_VLOG_N_BODY(0) }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_vlog_n_avx2(int n, const double* F, double floor_, double* y) {
+        GM_VLOG_N_BODY(2) }
+    #else
+    static void gm_vlog_n_avx2(int n, const double* F, double floor_, double* y) { GM_VLOG_N_BODY(0) }
+    #endif
+    static void gm_vlog_n(int n, const double* F, double floor_, double* y) {
+        if (gm_vlog_avx2) gm_vlog_n_avx2(n, F, floor_, y);
+        else gm_vlog_n_base(n, F, floor_, y);
+    }
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
                                                               gm_v vW, gm_v* dcold, int avx) {
@@ -839,6 +884,7 @@ cdef extern from *:
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
     int gm_vlog_min
+    int gm_vlog_avx2
     void gm_vlog_arr_base(long n, const double* x, double* y) noexcept nogil
     void gm_vlog_arr_avx2(long n, const double* x, double* y) noexcept nogil
     void gm_vlog_arr_avx512(long n, const double* x, double* y) noexcept nogil
@@ -1506,4 +1552,5 @@ def _isa_from_env():
         raise GearmodInputError("environment variable GEARMOD_KERNEL_ISA", f"{v!r}: {exc}") from None
 
 
+gm_vlog_avx2 = gm_avx2_avail()  # the scalar solver's block logarithms (gm_vlog_n): same bits either way
 _isa_from_env()

@@ -213,22 +213,8 @@ cdef extern from *:
         }
         return r;
     }
-    /* the logarithms of n loads (the scalar solver's _linearise): four at a time by gm_vlog4 (baseline
-       build), a load at or below floor_ taking ln 1 (the caller uses the floor tables there); the same
-       bits as gm_log1 value by value */
-    static void gm_vlog_n(int n, const double* F, double floor_, double* y) {
-        int i = 0, j;
-        gm_lv v, one = GM_LS(1.0), fl = GM_LS(floor_);
-        for (; i + 4 <= n; i += 4) {
-            memcpy(&v, F + i, sizeof v);
-            v = (gm_lv)((((gm_lm)v) & ~(gm_lm)(v <= fl)) | (((gm_lm)one) & (gm_lm)(v <= fl)));
-            v = gm_vlog4(v, 0);
-            memcpy(y + i, &v, sizeof v);
-        }
-        for (j = i; j < n; j++) y[j] = F[j] <= floor_ ? 0.0 : gm_log1(F[j]);
-    }
     static int gm_vlog_on = 1;
-    static const int gm_vlog_min = 4;  /* fewer springs: gm_log1 one by one (same bits) */
+    static const int gm_vlog_min = 4;  /* springs from which _linearise takes its logs together (gm_vlog_n) */
     static inline int gm_vlog_use(int n) { return gm_vlog_on && n >= gm_vlog_min; }
     """
     int gm_vlog_on
