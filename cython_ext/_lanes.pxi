@@ -18,10 +18,10 @@
 # baseline's), chosen at run time (``gm_isa``: the widest the CPU has;
 # GEARMOD_KERNEL_ISA=baseline|avx2|avx512 overrides it, _kernel_isa() for tests).
 #
-# Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
-# vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
-# fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
-# solver's.
+# Logarithms of a linearisation: the kernel's own vector log (gm_vlog4, lsa_kernel.pyx) inlined over
+# the whole [spring][lane] block; with the scalar solver's rule per lane (_lane_log('scalar'): a lane
+# with fewer than gm_vlog_min springs takes gm_log1 one by one) the same bits, as gm_log1 and gm_vlog4
+# are the same operations: results stay the scalar solver's either way.
 #
 # Converged mode: each lane runs one design's golden-section state machine (the scalar _golden's
 # sequence of fine indices and cache rule); lanes at different fine positions are gathered into one
@@ -215,13 +215,14 @@ cdef extern from *:
             return 0;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
-        if ((direct & 1) && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
-            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
-               call clobbers every vector register, so inside the main loop it costs a spill and a
-               reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
+        if ((direct & 1) && vlog && vec_all) {  /* gm_vlog4 inlined on the registers (gm_vlog_n's bits) */
+            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: its rows are
+               independent, so their logarithms' latencies overlap (with glibc's libmvec, whose call
+               clobbered every vector register, this pass started at 8 rows); a row with
                no lane above the floor is marked there (fl = -inf in lane 0: a log is finite, NaN or
-               +inf, never -inf). Fewer rows (one slice): the log inside the main loop (a second loop
-               cost ~2 % at 15 samples / 1 slice). Same values, same order either way. */
+               +inf, never -inf). GM_LOGPASS 1 (every linearisation; 8 measured 0.99-1.01x of it with the
+               inlined log, 21 repeats, 2026-12-17); below it the log inside the main loop. Same values,
+               same order either way. */
             const int pre = nv >= GM_LOGPASS;
             gm_v lg;
             if (pre) {
@@ -275,7 +276,7 @@ cdef extern from *:
             return fuse;
         }
         if (vlog) gm_vlog_n(nv * GM_L, F, floor_, fl);
-        if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
+        if (!vlog || !vec_all) {  /* lanes below the block log's minimum: gm_log1 one by one (same bits) */
             for (b = 0; b < GM_L; b++) {
                 if (vlog && nvl[b] >= vmin) continue;
                 for (i = 0; i < nvl[b]; i++) {
@@ -896,8 +897,9 @@ cdef int gm_lane_vmin = 0
 
 
 def _lane_log(str rule=None):
-    """'block' (default: the vector log for every lane) or 'scalar' (the scalar solver's rule: a lane
-    with fewer than gm_vlog_min springs takes the C library's log); test-only switch, returns the rule."""
+    """'block' (default: the inlined vector log for every lane) or 'scalar' (the scalar solver's rule: a
+    lane with fewer than gm_vlog_min springs takes gm_log1 one by one; the same bits, another code path);
+    test-only switch, returns the rule."""
     global gm_lane_vmin
     if rule is not None:
         if rule not in ("block", "scalar"):

@@ -62,22 +62,24 @@ Speed (studies/benchmarks/bench_kernel.py):
   time for AVX2 through a ``target`` attribute, without FMA, so no contraction and IEEE results equal
   to the baseline build's; no -march flag), and a third time for AVX-512 F/VL/DQ (the same 4 lanes
   in 256-bit registers: 32 registers and mask registers; ``fp-contract=off`` since AVX-512F brings
-  FMA). Their Hertz logarithms are one vector-log call over the block (``_lane_log``; the scalar
-  rule below gives the scalar driver's bits), skipped for a row where no lane is loaded above the
-  floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
+  FMA). Their Hertz logarithms are the kernel's own vector log (``gm_vlog4``) inlined over the
+  block (the scalar driver's bits, whatever ``_lane_log``), skipped for a row where no lane is loaded
+  above the floor; one inlined function per block solve (gather, Hertz Newton, collect) on a per-thread mesh
   context (``gm_ctx``); the golden phase as a queue per chunk (no block runs with idle lanes before
   the chunk's end), its gathers and collects vectorised and branch-free for spur and helical
   meshes, reading each window entry's mesh values from one packed 64-byte record (``Mesh.vrec``:
   the fine helical mesh's arrays are megabytes); dominated golden-section searches skipped
   (DOMINANCE; about a third of them) and beaten ones stopped early (about a third of the rest);
-  from 8 rows the linearisation's vector logarithms in a loop of their own (the vector call
-  clobbers every vector register: in the main loop it spilled a dozen values per row). Two
+  the linearisation's logarithms in a loop of their own (``GM_LOGPASS``: independent rows overlap
+  the logarithm's latency; with libmvec, from 8 rows, because its call clobbered every vector
+  register). Two
   blocks interleaved per loop body (two Newton chains to overlap) were tried and were neutral;
 
 - mirrored face slices are solved once with weight 2 (MeshData.slice_weight);
-- the Hertz logarithms of a position's springs are taken together (``_linearise``): four at a
-  time by glibc's AVX2 vector log where the build and the CPU have it (``gm_vlog_avx2``, runtime
-  dispatch, no -march flag; 4+ springs), else by the C library's log;
+- the Hertz logarithms are gearmod's own (``gm_log1`` / ``gm_vlog4``: the same IEEE operations for
+  one value and for four lanes, no FMA contraction, <= 1 ulp; the same bits on every path and CPU),
+  a position's springs taken four at a time (``_linearise``, ``gm_vlog_n``, an AVX2 clone where the
+  CPU has it; 4+ springs), else one by one;
 - per design the reciprocal relief lengths (``_crown``), per mesh the list of each position's
   entries inside the window (``Mesh.voff``/``vq``): no division and no window test per position;
 - springs: 1/λ is stored per spring, unloaded springs take the tabulated floor compliance
@@ -501,8 +503,8 @@ cdef inline void _linearise(const Mesh* m, Work* w, int nv, const double* F, dou
     """The Hertz linearisation of springs 0..nv-1 at loads F: tangent compliance
     λ = λ0 − κ(ln F + 1), its inverse, weight / λ, separation shifted by κ F; a load at or below
     the floor takes the floor and the tabulated floor compliance (no log, no division). With
-    gm_vlog_use the logarithms are taken together by the vector log (gm_vlog_avx2), else one by
-    one (C library; twin: np.log)."""
+    gm_vlog_use the logarithms are taken together (gm_vlog_n), else one by one (gm_log1): the
+    same bits (twin: np.log)."""
     cdef int i
     cdef double f0, lam, il, kap = m.kappa
     cdef bint vec = gm_vlog_use(nv)

@@ -11,7 +11,7 @@ with the harmonics (what the run records and maps ask for). Writes ``studies/out
 With ``--baseline-ref REF`` the helical kernel call (no harmonics) is also timed against the kernel
 at git ``REF`` (built as ``bench_kernel.py`` builds its baseline), interleaved in the same process,
 and the ratio new/REF printed; ``--baseline-so PATH`` instead takes a kernel already built by setup.py
-(``bench_kernel.py --baseline-so``: the same flags and libmvec as this build).
+(``bench_kernel.py --baseline-so``: the same flags as this build).
 
 Run: ``python studies/benchmarks/bench_helical.py [--designs N] [--repeats R] [--baseline-ref REF]``
 (~30 s; ``taskset -c 0`` pins it to one core)

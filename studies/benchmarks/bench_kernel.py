@@ -3,7 +3,7 @@
 main's kernel (``cython_ext/lsa_kernel.pyx`` and the ``.pxi`` files it includes, at
 ``--baseline-ref``, default cbe0ba7, main before issue 13) is extracted with ``git show``,
 compiled once with the same flags as setup.py into a cache folder under the system temp
-directory (``lsa_kernel_base``, ~30 s the first time; without libmvec, so a baseline that has the
+directory (``lsa_kernel_base``, ~30 s the first time; without libmvec, so a baseline that had glibc's
 vector log runs its scalar log), and timed interleaved with the current kernel on the same
 designs, meshes and arguments:
 
@@ -17,16 +17,17 @@ with them, main's kernel with them (what main's PPTE path computed: it always as
 harmonics) and without. Ratios new/main of the medians: ``ppte`` (new without / main with: the
 PPTE objective's cost before and after; the headline, issue-13 targets (a) >= 2, (b) >= 2,
 (c) >= 2.5), ``harm`` (both with harmonics) and ``noharm`` (both without: the same work), and
-the largest relative difference of the outputs (the new kernel's logarithms may come from the
-AVX2 vector log, lsa_kernel ``_vector_log``: last-bit differences; 0 otherwise).
+the largest relative difference of the outputs (the new kernel's logarithms are its own, lsa_kernel
+``gm_log1`` / ``gm_vlog4``, within 1 ulp of the C library's: last-bit differences).
 With ``--instructions`` the instructions per design of both kernels' batch loops (the OpenMP
 bodies ``evaluate_batch._omp_fn.0`` and, for the lockstep springs solver, ``_batch_lanes._omp_fn.0``)
 with and without harmonics are counted by callgrind
 (deterministic; valgrind needed, ~1 min per setting) on ``--cg-designs`` designs of
-tractor28x43 (the libm/libmvec logarithms they call included).
+tractor28x43 (the libm/libmvec logarithms a former kernel calls included).
 With ``--baseline-so PATH`` the baseline is instead a kernel already built with setup.py (e.g. from
 ``git archive REF cython_ext setup.py gearmod pyproject.toml`` unpacked and built in place: the same
-flags and libmvec as this build, a fair A/B of two revisions of the current kernel).
+flags as this build, and libmvec where that revision linked it: a fair A/B of two revisions of the
+current kernel).
 With ``--twin`` the NumPy twin is also timed (issue-3 target: kernel >= 20x the twin).
 Writes ``studies/out/bench_kernel.json``.
 
@@ -169,7 +170,7 @@ def main(argv=None):
     reps = a.repeats
     print(f"designs per case {', '.join(f'({k}) {round(v * a.scale)}' for k, v in DESIGNS.items())}; "
           f"median of {reps} CPU times, threads=1; former kernel: {commit}")
-    print(f"vector log (AVX2, libmvec) in the new kernel: {'on' if new._vector_log() else 'off'}; "
+    print(f"block logarithms (gm_vlog4) in the new kernel's scalar solver: {'on' if new._vector_log() else 'off'}; "
           f"lockstep ISA: {_isa(new)} (GEARMOD_KERNEL_ISA)")
     print(f"{'setting':28s} {'case':14s} {'new/s':>9s} {'main/s':>9s} {'ppte':>6s} {'harm':>6s} {'noharm':>6s}"
           f" {'max rel':>8s}" + (f" {'twin/s':>8s} {'kernel/twin':>11s}" if a.twin else ""))

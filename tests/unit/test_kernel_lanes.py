@@ -65,10 +65,12 @@ def restore():
     K._vector_log(vlog)
 
 
+@pytest.mark.parametrize("rule", ["scalar", "block"])
 @pytest.mark.parametrize("name", list(MODELS))
-def test_lanes_equal_the_scalar_solver_bit_for_bit(name, restore):
-    # same logarithms as the scalar solver (its rule: the vector log from gm_vlog_min springs on)
-    K._lane_log("scalar")
+def test_lanes_equal_the_scalar_solver_bit_for_bit(name, rule, restore):
+    # the kernel's one logarithm (gm_log1 / gm_vlog4, the same bits): with the scalar solver's rule (the
+    # block log from gm_vlog_min springs on) and with the block log for every lane alike
+    K._lane_log(rule)
     m = MODELS[name]
     args = _args(m, 37, seed=3)  # 37: a block with leftover lanes
     lanes = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True)
@@ -111,9 +113,9 @@ def test_vector_clones_and_baseline_build_agree_bit_for_bit(name, isa, restore):
 
 
 def test_default_path_follows_the_isa(restore):
-    # default: lockstep blocks on AVX2 / AVX-512, the scalar solver on the baseline ISA (same bits with the
-    # scalar log rule, so the switch is checked through the block log's last-bit differences
-    # where the vector log exists, and through the equality otherwise)
+    # default: lockstep blocks on AVX2 / AVX-512, the scalar solver on the baseline ISA; every path takes
+    # the same bits (one logarithm, no contraction), so each default is checked for equality with the path
+    # it should take
     m = MODELS["s15_S1"]
     args = _args(m, 9, seed=2)
     K._kernel_isa("baseline")
