@@ -7,9 +7,9 @@ s = f / (2 + f) = (m - 1) / (m + 1), and
 
 so with z = s^2 and R(z) = 2 atanh(s) / s - 2 = sum_{n >= 1} 2 z^n / (2n + 1):
 
-    ln m = 2s + s R(z) = f - s f + s R(z) = f - (h - s (h + R(z))),   h = f^2 / 2
+    ln m = 2s + s R(z) = f - s f + s R(z) = f - s (f - R(z))
 
-(2s = f - s f since s (2 + f) = f; s f = h (1 - s) since f (1 - s) = 2 s). |s| <= 3 - 2 sqrt(2), so
+(2s = f - s f since s (2 + f) = f; the kernel evaluates the last form). |s| <= 3 - 2 sqrt(2), so
 z <= ZMAX = (3 - 2 sqrt(2))^2 = 17 - 12 sqrt(2) ~ 0.0294. R(z) = z P(z) with P a polynomial of degree
 DEG fitted here: a Chebyshev fit (mpmath.chebyfit, 60 digits) of P on [0, ZMAX], coefficients rounded
 to double. ln 2 is split as LN2_HI (its leading 42 bits, so k LN2_HI is exact for |k| < 2^11) plus

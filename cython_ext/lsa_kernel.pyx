@@ -106,9 +106,10 @@ cdef extern from *:
        same bits on any x86-64 CPU (and the scalar one elsewhere); no FMA contraction (setup.py builds
        with -ffp-contract=off; the AVX-512 clones add fp-contract=off). Derived from the mathematics
        (cython_ext/fit_log.py): x = 2^k m, m in [sqrt(1/2), sqrt(2)), f = m - 1 (exact), s = f / (2 + f),
-       ln m = 2 atanh(s) = f - (h - s (h + R(s^2))) with h = f^2 / 2 and R(z) = 2 atanh(s)/s - 2 =
-       z P(z), P a degree-6 Chebyshev fit; k ln 2 in a hi/lo split (k LN2HI exact). Accuracy, measured
-       against mpmath (tests/unit/test_kernel_vector_log.py): <= 1 ulp. Specials as C99 log: +inf ->
+       ln m = 2 atanh(s) = 2s + s R(s^2) = f - s (f - R(s^2)) (as 2s = f - s f) with R(z) = 2 atanh(s)/s
+       - 2 = z P(z), P a degree-6 Chebyshev fit (Estrin's scheme); k ln 2 in a hi/lo split (k LN2HI
+       exact). Accuracy against long double and mpmath (tests/unit/test_kernel_vector_log.py): <= 1 ulp
+       (max 0.89 ulp measured on 10^6 arguments). Specials as C99 log: +inf ->
        +inf, NaN -> NaN, +-0 -> -inf, x < 0 -> NaN; subnormals scaled by 2^54 first. */
     #include <math.h>
     #include <float.h>
@@ -169,12 +170,11 @@ cdef extern from *:
     typedef long long gm_lm __attribute__((vector_size(32)));
     #define GM_LS(c) ((gm_lv){(c), (c), (c), (c)})
     #define GM_LU(c) ((gm_lu){(c), (c), (c), (c)})
-    /* four lanes, the same operations as gm_log1 lane by lane. A lane outside [DBL_MIN, DBL_MAX] (a
-       special or subnormal value: never in the kernel's normal work) sends the vector through the same
-       sequence once more with gm_log1's cases as selects (subnormal: x 2^54 and k - 54; NaN: x + x;
-       +-0: -inf; x < 0: NaN; +inf: +inf), so every lane still equals gm_log1. avx (a constant of the
-       caller): the lane test as one VMOVMSKPD */
-    static inline __attribute__((always_inline)) gm_lv gm_vlog4_core(gm_lv x, gm_lv kadj, int adj) {
+    /* four lanes, the same operations as gm_log1's core lane by lane. When a lane is outside
+       [DBL_MIN, DBL_MAX] (a special or subnormal value: never in the kernel's normal work) the four
+       lanes are taken again by gm_log1 itself (a cold call), so every lane still equals gm_log1.
+       avx (a constant of the caller): the lane test as one VMOVMSKPD */
+    static inline __attribute__((always_inline)) gm_lv gm_vlog4_core(gm_lv x) {
         gm_lu ix, u, mb, kb;
         gm_lv m, kd, f, s, z, w, r;
         ix = (gm_lu)x;
@@ -184,7 +184,6 @@ cdef extern from *:
         m = (gm_lv)mb;
         kd = (gm_lv)kb;
         kd = kd - GM_LS(GM_KOFF);
-        if (adj) kd = kd + kadj;
         f = m - GM_LS(1.0);
         s = f / (m + GM_LS(1.0));
         z = s * s;
@@ -199,7 +198,7 @@ cdef extern from *:
         for (b = 0; b < 4; b++) rp[b] = gm_log1(xp[b]);
     }
     static inline __attribute__((always_inline)) gm_lv gm_vlog4(gm_lv x, int avx) {
-        gm_lv r = gm_vlog4_core(x, x, 0);
+        gm_lv r = gm_vlog4_core(x);
         gm_lm ok = (x >= GM_LS(DBL_MIN)) & (x <= GM_LS(DBL_MAX));
         int all;
     #if defined(__x86_64__) && defined(__GNUC__)

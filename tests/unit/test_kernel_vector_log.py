@@ -75,7 +75,7 @@ def test_within_one_ulp_of_mpmath():
     y = K._log(x, PATHS[-1])
     mp.mp.prec = 120
     worst = 0.0
-    for xi, yi in zip(x.tolist(), y.tolist()):
+    for xi, yi in zip(x.tolist(), y.tolist(), strict=True):
         r = mp.log(mp.mpf(xi))
         worst = max(worst, float(abs((mp.mpf(yi) - r) / math.ulp(float(r)))) if r != 0 else abs(yi))
     assert worst <= MAX_ULP, worst
