@@ -18,10 +18,10 @@
 # baseline's), chosen at run time (``gm_isa``: the widest the CPU has;
 # GEARMOD_KERNEL_ISA=baseline|avx2|avx512 overrides it, _kernel_isa() for tests).
 #
-# Logarithms of a linearisation: one vector-log call over the whole [spring][lane] block where the
-# vector log is on (gm_vlog_on), with the scalar solver's rule per lane (gm_vlog_min: a lane with
-# fewer springs takes the C library's log, as the scalar solver does), so results stay the scalar
-# solver's.
+# Logarithms of a linearisation: the kernel's own vector log (gm_vlog4, lsa_kernel.pyx) inlined over
+# the whole [spring][lane] block; with the scalar solver's rule per lane (_lane_log('scalar'): a lane
+# with fewer than gm_vlog_min springs takes gm_log1 one by one) the same bits, as gm_log1 and gm_vlog4
+# are the same operations: results stay the scalar solver's either way.
 #
 # Converged mode: each lane runs one design's golden-section state machine (the scalar _golden's
 # sequence of fine indices and cache rule); lanes at different fine positions are gathered into one
@@ -53,7 +53,7 @@ cdef extern from *:
     #define GM_L 4
     #define GM_VREC 8  /* doubles per packed window entry (Mesh.vrec: gap0, roll1, roll2, lam0, lfl, ilfl, pfac,
                           kind != 0) */
-    #define GM_LOGPASS 8  /* rows from which a linearisation takes its logarithms in a pass of their own */
+    #define GM_LOGPASS 1  /* rows from which a linearisation takes its logarithms in a pass of their own */
     typedef double gm_v __attribute__((vector_size(32)));
     typedef long long gm_i __attribute__((vector_size(32)));
     #define GM_LD(p) (*(const gm_v*)(p))
@@ -65,13 +65,8 @@ cdef extern from *:
     /* the AVX-512 clones: the same source, 32 vector registers and mask registers; no contraction
        (FMA comes with AVX-512F: fp-contract off keeps every product and sum rounded as written) */
     #define GM_T512 __attribute__((target("avx2,avx512f,avx512vl,avx512dq"), optimize("fp-contract=off")))
-    #if defined(GEARMOD_MVEC) && defined(__x86_64__) && defined(__GNUC__)
-    #define GM_DIRECT 1  /* the AVX2 clone calls libmvec's log on its registers */
-    #define GM_VLOG4(x) ((gm_v)_ZGVdN4v_log((__m256d)(x)))
-    #else
-    #define GM_DIRECT 0
-    #define GM_VLOG4(x) (x)
-    #endif
+    #define GM_DIRECT 1  /* every clone takes the logarithms on its registers (gm_vlog4, inlined) */
+    #define GM_VLOG4(x, avx) ((gm_v)gm_vlog4((gm_lv)(x), (avx)))
     static int gm_avx2_avail(void) {
     #if defined(__x86_64__) && defined(__GNUC__)
         __builtin_cpu_init(); return __builtin_cpu_supports("avx2") ? 1 : 0;
@@ -135,6 +130,51 @@ cdef extern from *:
     #define GM_ALL(avx, m) gm_all(m)
     #define GM_NONE(avx, m) gm_none(m)
     #endif
+    /* the logarithms of n loads (the scalar solver's _linearise and the lockstep fallback): four at a
+       time by gm_vlog4, a short tail padded with 1.0 (every value through the vector code), a load at or
+       below floor_ taking ln 1 (the caller uses the floor tables there); gm_log1's bits value by value.
+       The AVX2 clone where the CPU has it (gm_vlog_avx2: set at import, whatever the lockstep ISA) */
+    /* the tail's values read one by one into registers (the empty asm keeps GCC from merging the reads into
+       one vector load: values stored one by one just before stall store forwarding) */
+    #if defined(__x86_64__) && defined(__GNUC__)
+    #define GM_NOMERGE(a, b, c) __asm__("" : "+x"(a), "+x"(b), "+x"(c))
+    #else
+    #define GM_NOMERGE(a, b, c) ((void)0)
+    #endif
+    #define GM_VLOG_N_BODY(AVX) \
+        int i = 0; \
+        gm_lv v, one = GM_LS(1.0), fl = GM_LS(floor_); \
+        gm_lm le; \
+        for (; i + 4 <= n; i += 4) { \
+            memcpy(&v, F + i, sizeof v); \
+            le = v <= fl; \
+            v = (gm_lv)((((gm_lm)v) & ~le) | (((gm_lm)one) & le)); \
+            v = gm_vlog4(v, (AVX)); \
+            memcpy(y + i, &v, sizeof v); \
+        } \
+        if (i < n) { \
+            double a0 = F[i], a1 = i + 1 < n ? F[i + 1] : 1.0, a2 = i + 2 < n ? F[i + 2] : 1.0; \
+            GM_NOMERGE(a0, a1, a2); \
+            v = (gm_lv){a0, a1, a2, 1.0}; \
+            le = v <= fl; \
+            v = (gm_lv)((((gm_lm)v) & ~le) | (((gm_lm)one) & le)); \
+            v = gm_vlog4(v, (AVX)); \
+            y[i] = v[0]; \
+            if (i + 1 < n) y[i + 1] = v[1]; \
+            if (i + 2 < n) y[i + 2] = v[2]; \
+        }
+    static int gm_vlog_avx2 = 0;
+    static void gm_vlog_n_base(int n, const double* F, double floor_, double* y) { GM_VLOG_N_BODY(0) }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_vlog_n_avx2(int n, const double* F, double floor_, double* y) {
+        GM_VLOG_N_BODY(2) }
+    #else
+    static void gm_vlog_n_avx2(int n, const double* F, double floor_, double* y) { GM_VLOG_N_BODY(0) }
+    #endif
+    static void gm_vlog_n(int n, const double* F, double floor_, double* y) {
+        if (gm_vlog_avx2) gm_vlog_n_avx2(n, F, floor_, y);
+        else gm_vlog_n_base(n, F, floor_, y);
+    }
     /* cold start of the PL Newton: the first-touching spring carrying W alone (scalar: _pl_solve) */
     static inline __attribute__((always_inline)) void gm_cold(int nv, const double* es, const double* lam,
                                                               gm_v vW, gm_v* dcold, int avx) {
@@ -175,13 +215,14 @@ cdef extern from *:
             return 0;
         }
         for (b = 0; b < GM_L; b++) if (nvl[b] < vmin) vec_all = 0;
-        if ((direct & 1) && vlog && vec_all) {  /* the same log as gm_vlog_avx2, without the round trip */
-            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: the vector
-               call clobbers every vector register, so inside the main loop it costs a spill and a
-               reload of a dozen live values per row (2026-12-16: ~50 instructions a row); a row with
+        if ((direct & 1) && vlog && vec_all) {  /* gm_vlog4 inlined on the registers (gm_vlog_n's bits) */
+            /* with GM_LOGPASS rows or more, the logarithms first, in a loop of their own: its rows are
+               independent, so their logarithms' latencies overlap (with glibc's libmvec, whose call
+               clobbered every vector register, this pass started at 8 rows); a row with
                no lane above the floor is marked there (fl = -inf in lane 0: a log is finite, NaN or
-               +inf, never -inf). Fewer rows (one slice): the log inside the main loop (a second loop
-               cost ~2 % at 15 samples / 1 slice). Same values, same order either way. */
+               +inf, never -inf). GM_LOGPASS 1 (every linearisation; 8 measured 0.99-1.01x of it with the
+               inlined log, 21 repeats, 2026-12-17); below it the log inside the main loop. Same values,
+               same order either way. */
             const int pre = nv >= GM_LOGPASS;
             gm_v lg;
             if (pre) {
@@ -189,7 +230,7 @@ cdef extern from *:
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
                     if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
-                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f)));
+                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
                 }
             }
             /* the main loop twice, for a constant pre (GCC did not unswitch it) */
@@ -202,7 +243,7 @@ cdef extern from *:
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
                 } else { \
-                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f)); \
+                    lg = (PRE) ? GM_LD(fl + i * GM_L) : GM_VLOG4(GM_SEL(m, one, f), direct & 2); \
                     lt = GM_LD(lam0 + i * GM_L) - vk * (lg + one); \
                     it = one / lt; \
                     il = GM_SEL(m, GM_LD(ilfl + i * GM_L), it); \
@@ -234,13 +275,13 @@ cdef extern from *:
             }
             return fuse;
         }
-        if (vlog) gm_vlog_avx2(nv * GM_L, F, floor_, fl);
-        if (!vlog || !vec_all) {  /* lanes below the vector log's minimum: the C library's log */
+        if (vlog) gm_vlog_n(nv * GM_L, F, floor_, fl);
+        if (!vlog || !vec_all) {  /* lanes below the block log's minimum: gm_log1 one by one (same bits) */
             for (b = 0; b < GM_L; b++) {
                 if (vlog && nvl[b] >= vmin) continue;
                 for (i = 0; i < nvl[b]; i++) {
                     double x = F[i * GM_L + b];
-                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : log(x);
+                    fl[i * GM_L + b] = x <= floor_ ? 0.0 : gm_log1(x);
                 }
             }
         }
@@ -750,18 +791,43 @@ cdef extern from *:
        in the baseline clone without an EMMS, which leaves the x87 stack tagged full and makes the
        caller's next x87 (long double) code produce NaN ("invalid value" in NumPy's FFT;
        tests/unit/test_kernel_lanes.py) */
-    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_base(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_base(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
     #if defined(__x86_64__) && defined(__GNUC__)
     __attribute__((target("avx2"))) static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
     __attribute__((target("avx2"))) static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     GM_T512 static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT | 2); }
     GM_T512 static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT | 2); }
     #else
-    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
-    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, 0); }
-    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, 0); }
+    static void gm_same_avx2(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_avx2(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    static void gm_same_avx512(GM_SAME_ARGS) { gm_solve_same_body(GM_SAME_PASS, GM_DIRECT); }
+    static void gm_div_avx512(GM_DIV_ARGS) { gm_solve_div_body(GM_DIV_PASS, GM_DIRECT); }
+    #endif
+    /* the logarithms of n values through one clone's inlined gm_vlog4 (tests: _log); a short tail is
+       padded with 1.0, so every value goes through the vector code */
+    #define GM_VLOG_ARR_BODY(AVX) \
+        long i, j; \
+        gm_lv v = GM_LS(1.0); \
+        for (i = 0; i + 4 <= n; i += 4) { \
+            memcpy(&v, x + i, sizeof v); \
+            v = gm_vlog4(v, (AVX)); \
+            memcpy(y + i, &v, sizeof v); \
+        } \
+        if (i < n) { \
+            v = GM_LS(1.0); \
+            for (j = 0; i + j < n; j++) v[j] = x[i + j]; \
+            v = gm_vlog4(v, (AVX)); \
+            for (j = 0; i + j < n; j++) y[i + j] = v[j]; \
+        }
+    static void gm_vlog_arr_base(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
+    #if defined(__x86_64__) && defined(__GNUC__)
+    __attribute__((target("avx2"))) static void gm_vlog_arr_avx2(long n, const double* x, double* y) {
+        GM_VLOG_ARR_BODY(2) }
+    GM_T512 static void gm_vlog_arr_avx512(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(2) }
+    #else
+    static void gm_vlog_arr_avx2(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
+    static void gm_vlog_arr_avx512(long n, const double* x, double* y) { GM_VLOG_ARR_BODY(0) }
     #endif
     static inline void gm_solve_same(GM_SAME_ARGS) {
         if (gm_isa == 2) gm_same_avx512(GM_SAME_PASS);
@@ -819,6 +885,10 @@ cdef extern from *:
     double* gm_amalloc(size_t n) noexcept nogil
     void gm_afree(void* p) noexcept nogil
     int gm_vlog_min
+    int gm_vlog_avx2
+    void gm_vlog_arr_base(long n, const double* x, double* y) noexcept nogil
+    void gm_vlog_arr_avx2(long n, const double* x, double* y) noexcept nogil
+    void gm_vlog_arr_avx512(long n, const double* x, double* y) noexcept nogil
 
 
 # the vector log's minimum spring count per lane: 0, every lane's logarithms from the vector log (one
@@ -827,8 +897,9 @@ cdef int gm_lane_vmin = 0
 
 
 def _lane_log(str rule=None):
-    """'block' (default: the vector log for every lane) or 'scalar' (the scalar solver's rule: a lane
-    with fewer than gm_vlog_min springs takes the C library's log); test-only switch, returns the rule."""
+    """'block' (default: the inlined vector log for every lane) or 'scalar' (the scalar solver's rule: a
+    lane with fewer than gm_vlog_min springs takes gm_log1 one by one; the same bits, another code path);
+    test-only switch, returns the rule."""
     global gm_lane_vmin
     if rule is not None:
         if rule not in ("block", "scalar"):
@@ -1440,6 +1511,37 @@ def _kernel_isa(isa=None):
     return ("baseline", "avx2", "avx512")[gm_isa]
 
 
+def _log(x, str path="scalar"):
+    """The kernel's logarithm (gm_log1 / gm_vlog4) of every value of ``x`` (float64 array), through
+    ``path`` 'scalar' (gm_log1, the scalar solver's) or one lockstep clone's inlined vector code
+    'baseline' | 'avx2' | 'avx512' (ValueError for one the CPU lacks). Test-only (accuracy and
+    equality of the paths, tests/unit/test_kernel_vector_log.py)."""
+    cdef double[::1] xv = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    out = np.empty(xv.shape[0], dtype=np.float64)
+    cdef double[::1] yv = out
+    cdef long i, n = xv.shape[0]
+    if path not in ("scalar", "baseline", "avx2", "avx512"):
+        raise ValueError(f"path must be 'scalar', 'baseline', 'avx2' or 'avx512', got {path!r}")
+    if path == "avx2" and not gm_avx2_avail():
+        raise ValueError("path 'avx2': this CPU has no AVX2")
+    if path == "avx512" and not gm_avx512_avail():
+        raise ValueError("path 'avx512': this CPU lacks AVX-512 F, VL or DQ")
+    cdef int code = ("scalar", "baseline", "avx2", "avx512").index(path)
+    if n == 0:
+        return out
+    with nogil:
+        if code == 0:
+            for i in range(n):
+                yv[i] = gm_log1(xv[i])
+        elif code == 1:
+            gm_vlog_arr_base(n, &xv[0], &yv[0])
+        elif code == 2:
+            gm_vlog_arr_avx2(n, &xv[0], &yv[0])
+        else:
+            gm_vlog_arr_avx512(n, &xv[0], &yv[0])
+    return out
+
+
 def _isa_from_env():
     import os
 
@@ -1452,4 +1554,5 @@ def _isa_from_env():
         raise GearmodInputError("environment variable GEARMOD_KERNEL_ISA", f"{v!r}: {exc}") from None
 
 
+gm_vlog_avx2 = gm_avx2_avail()  # the scalar solver's block logarithms (gm_vlog_n): same bits either way
 _isa_from_env()
