@@ -67,7 +67,7 @@ def test_within_one_ulp_of_an_extended_precision_reference():
 def test_within_one_ulp_of_mpmath():
     # mpmath at 120 bits: the exact logarithm to far below an ulp, on the kernel's range and the
     # arguments the extended-precision sweep found worst (m near sqrt(2) and sqrt(1/2))
-    mp = pytest.importorskip("mpmath")
+    import mpmath as mp  # a test dependency (pyproject [test]): the check must run, not skip
     rng = np.random.default_rng(2)
     x = np.concatenate([np.exp(rng.uniform(math.log(1e-12), math.log(1e8), 3000)),
                         1.40 + 0.015 * rng.random(1000), 0.70 + 0.01 * rng.random(1000),
