@@ -169,3 +169,20 @@ def test_no_spec_citations_and_no_broken_docs_references():
     files = repository_files()
     problems = spec_citations(files) + broken_docs_references(files)
     assert not problems, f"{len(problems)} unresolved references:\n" + "\n".join(problems[:50])
+
+
+CONTROL = re.compile(r"[\x00-\x08\x0b\x0c\x0e-\x1f\x7f]")
+
+
+def test_text_files_hold_no_control_characters():
+    """A page written through a Python string without r'' turned \\frac and \\beta into form feed and
+    backspace (docs/theory.md, found 2026-12-17): the formula rendered broken. No text file of the
+    repository (code, docs, TOML) may hold a control character other than tab, newline and CR."""
+    bad = []
+    for p in repository_files():
+        # split("\n"), not splitlines(): splitlines breaks at a form feed, which would hide it
+        for i, line in enumerate(p.read_text(encoding="utf-8", errors="replace").split("\n"), 1):
+            m = CONTROL.search(line)
+            if m:
+                bad.append(f"{p.relative_to(ROOT)}:{i}: U+{ord(m.group()):04X}")
+    assert not bad, "\n".join(bad[:30])
