@@ -366,10 +366,12 @@ def refresh_fast(row: dict) -> dict:
                     raise RuntimeError(f"{name} {label} at {ld['w_N_per_mm']} N/mm: status {int(r.status[0])}")
                 ld[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
                                          "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+    from gearmod.compliance import face_coupling
     from gearmod.compliance.face_coupling import axial_coefficients, axial_range_warnings
 
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
-                             "axial_range_warnings": axial_range_warnings(models["independent"].geo)}
+                             "axial_range_warnings": axial_range_warnings(models["independent"].geo),
+                             "elastic_line_ends": bool(face_coupling.LINE_ENDS)}
     return new
 
 
@@ -965,6 +967,8 @@ def _refresh_fast_main(args) -> int:
         raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
     tail = ("_fast_noaxial" if args.no_axial
             else f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
+    if args.no_line_ends:
+        tail += "_nolineends"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -999,6 +1003,99 @@ def _diagnostic_gears(flag: str, ids: list[str], pop: list, done: dict) -> list[
             return (f"{flag}: gear {i} ({pop_id(pop[i])}) has no row in --out's rows.jsonl: run the study "
                     "(or --refresh-fast) there first")
     return out
+
+
+#: positions of the --line-split diagnostic (sampled, unmodified: the blocks are design-independent)
+LINE_SPLIT_POSITIONS = 24
+
+
+def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dict:
+    """``--line-split``: where the elastic face coupling's k0 of helical gear ``p`` departs from the 3-D reference
+    (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs"). At ``positions`` sampled mesh positions,
+    the row's S slices, no FE solve (the cached ``--stiffness fe3d`` tables): for every slot with at least two
+    slices on the path of contact (``mesh.kind`` 0, zero kinematic gap) the block of those springs in the spring
+    matrix of fe3d (tooth pair + body, Hertz on the diagonal), of the independent slices (diag λ₀) and of the
+    elastic coupling over the whole face (``face_coupling.LINE_ENDS`` False) and with the kernel reflected at the
+    contact line's ends (True). Per model, means over the slots of: the slot's stiffness under a uniform approach
+    1ᵀC⁻¹1 over fe3d's, and its deflection under a uniform load (row sums of C) over fe3d's; and the linearised
+    mesh stiffness (every slot of a position in series with the fast model's shared body term c_w; fe3d has none)
+    over fe3d's. The linear stiffness leaves out the Hertz term's logarithm (both models have the same)."""
+    from gearmod.compliance import face_coupling, fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    S, M = int(row["slices"]), int(positions)
+    pair = spur_pair(p)
+    ind = ContactModel(pair, ContactSettings(slices=S))
+    fe = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    mesh = ind.unmirrored(ind.mesh_data(M))
+    mats = {"fe3d": fe3d_pair.fe3d_mesh_data(fe, M).C_full}
+    keep = face_coupling.LINE_ENDS
+    try:
+        for name, flag in (("elastic_whole_face", False), ("elastic_line_ends", True)):
+            face_coupling.LINE_ENDS = flag
+            mats[name] = face_coupling.elastic_mesh_data(ContactModel(pair, ContactSettings(
+                slices=S, face_coupling="elastic")), M).C_full
+    finally:
+        face_coupling.LINE_ENDS = keep
+    J = mesh.gap0.shape[1]
+    lam0 = np.asarray(mesh.lam0).reshape(M, J * S)
+    on = ((np.asarray(mesh.gap0) < 0.5) & (np.asarray(mesh.kind) == 0)).reshape(M, J * S)
+    names = ("independent", *mats.keys())
+    slot = {n: [] for n in names}
+    rows_ = {n: [] for n in names}
+    mesh_k = {n: [] for n in names}
+    cw = float(mesh.windup_m_per_N)
+
+    def block(n, k, ix):
+        return np.diag(lam0[k, ix]) if n == "independent" else mats[n][k][np.ix_(ix, ix)]
+
+    for k in range(M):
+        a = np.flatnonzero(on[k])
+        one = np.ones(a.size)
+        for n in names:
+            kk = one @ np.linalg.solve(block(n, k, a), one)
+            mesh_k[n].append(1.0 / (1.0 / kk + (0.0 if n == "fe3d" else cw)))
+        for j in range(J):
+            ix = j * S + np.flatnonzero(on[k, j * S:(j + 1) * S])
+            if ix.size < 2:
+                continue
+            o = np.ones(ix.size)
+            ref = block("fe3d", k, ix)
+            kf, uf = o @ np.linalg.solve(ref, o), ref.sum(axis=1)
+            for n in names:
+                C = block(n, k, ix)
+                slot[n].append(float(o @ np.linalg.solve(C, o) / kf))
+                rows_[n].append(float(np.mean(C.sum(axis=1) / uf)))
+    kf = float(np.mean(mesh_k["fe3d"]))
+    out = {"id": pop_id(p), "half": p["half"], "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
+           "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"])}
+    for n in names:
+        out[n] = {"slot_stiffness_over_fe3d": float(np.mean(slot[n])) if slot[n] else None,
+                  "slot_uniform_load_deflection_over_fe3d": float(np.mean(rows_[n])) if rows_[n] else None,
+                  "linear_mesh_k_over_fe3d": float(np.mean(mesh_k[n]) / kf)}
+    return out
+
+
+def _line_split_main(args, ap) -> int:
+    """``--line-split``: :func:`line_split` of the chosen helical gears (``helical``: all with a row in --out), one
+    JSON line each, written to ``line_split.json`` in --out."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
+           if args.line_split == "helical" else args.line_split.split(","))
+    ids = _diagnostic_gears("--line-split", ids, pop, done)
+    if isinstance(ids, str):
+        ap.error(ids)
+    res = []
+    for i in ids:
+        r = done[pop_id(pop[i])]
+        if "error" in r or int(r["slices"]) < 2 or not pop[i].get("beta_deg"):
+            continue  # one slice (or spur): no coupling along a contact line
+        res.append(line_split(pop[i], r))
+        print(json.dumps(res[-1]))
+    write_json(out / "line_split.json", {"study": NAME, "positions": LINE_SPLIT_POSITIONS, "rows": res})
+    return 0
 
 
 def _ppte_split_main(args, ap) -> int:
@@ -1070,6 +1167,12 @@ def main(argv=None) -> int:
     ap.add_argument("--axial", default=None, metavar="C,N",
                     help="diagnostic: the fast model with these narrow-face axial coefficients in place of the shipped "
                          "ones (with --refresh-fast: written to <out>_fast_axial_C_N)")
+    ap.add_argument("--no-line-ends", action="store_true",
+                    help="the elastic face coupling of helical pairs over the whole face, as before the contact-line "
+                         "ends (face_coupling.LINE_ENDS False; with --refresh-fast: written to <out>_fast_nolineends)")
+    ap.add_argument("--line-split", default=None, metavar="IDS",
+                    help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
+                         "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
     ap.add_argument("--no-axial", action="store_true",
                     help="the fast model without the helical narrow-face axial factor (face_coupling.json "
                          "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
@@ -1086,8 +1189,14 @@ def main(argv=None) -> int:
         if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
             ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
         face_coupling.AXIAL_OVERRIDE = cn
+    if args.no_line_ends:
+        from gearmod.compliance import face_coupling
+
+        face_coupling.LINE_ENDS = False
     if args.refresh_fast:
         return _refresh_fast_main(args)
+    if args.line_split:
+        return _line_split_main(args, ap)
     if args.slice_check or args.face_ends or args.end_depth:
         out, res = out_dir(args, NAME), {}
         done = _read_rows(out / "rows.jsonl")

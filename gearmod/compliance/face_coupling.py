@@ -240,6 +240,89 @@ def blend(mats: np.ndarray, f_s: np.ndarray, *, fit: dict | None = None) -> np.n
     return out
 
 
+#: helical pairs: couple each slot's slices over the part of its contact line on the path of contact only, the
+#: kernel reflected at that part's ends (:func:`helical_line_blocks`); False: the whole face, as before
+#: (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs": the before/after of ``--refresh-fast``)
+LINE_ENDS: bool = True
+
+
+def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
+                       fit: dict | None = None) -> dict:
+    """{(lo, hi): (P, n, n)} coupling matrices A [1/m] of one gear for the loaded slices lo..hi (n = hi − lo + 1)
+    of its S slices (as :func:`gear_face_matrices`: width ``slice_width_m``, centres ``face_pos_m`` on its own
+    face [−b/2, b/2]), at each of the fit's P profile positions, for every contiguous range lo ≤ hi. The kernel is
+    reflected at the ends of the range where they lie inside the face (lo > 0, hi < S − 1), as it is at the free end
+    faces; at an end where the range reaches the end slice the face end and its unloaded overhang are those of
+    :func:`gear_face_matrices`. lo = 0, hi = S − 1 is :func:`gear_face_matrices` itself."""
+    fit = fit or data()["fit"]
+    zc = np.asarray(face_pos_m, dtype=float)
+    S, L, half = zc.shape[0], float(slice_width_m), 0.5 * float(face_width_m)
+    edges = zc[0] - 0.5 * L + np.arange(S + 1) * L
+    tol = 1e-9 * face_width_m
+    if edges[0] < -half - tol or edges[-1] > half + tol:
+        raise GearmodInputError("face_coupling", f"the slices [{edges[0]:g}, {edges[-1]:g}] m lie outside the "
+                                                 f"gear's face [{-half:g}, {half:g}] m")
+    out = {}
+    P = len(fit["profile_fraction"])
+    for lo in range(S):
+        for hi in range(lo, S):
+            left = lo == 0 and edges[0] > -half + tol  # the gear's own face end beyond the first slice
+            right = hi == S - 1 and edges[-1] < half - tol
+            full = np.concatenate([[-half] if left else [], edges[lo:hi + 2], [half] if right else []])
+            sl = slice(int(left), int(left) + hi - lo + 1)
+            out[(lo, hi)] = np.array([coupling_matrix(full, module_m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
+                                                      l2_over_m=fit["l2_over_m"][p])[sl, sl] for p in range(P)])
+    return out
+
+
+def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None) -> np.ndarray:
+    """(M, J, S, S) tooth part [m/N] of the elastic spring matrix of a helical pair before the transverse projection
+    (the sum over both gears of √(q_s q_t) A_st, docs/theory.md#in-the-contact-model), each slot j at each position
+    coupled over the part of its contact line on the path of contact only.
+
+    The part: the slices of slot j whose contact point lies on the involutes of both gears (``mesh.kind`` 0 inside
+    the window), a contiguous range lo..hi since the roll angle grows along the slices. Its slices are coupled by
+    :func:`line_face_matrices` (lo, hi): the kernel reflected at the range's ends inside the face, so a load uniform
+    along that part deflects each of its slices by c q, as the free end faces do for a spur face. The slot's other
+    slices (corner contacts past a tip, outside the window) stay uncoupled, q/L (the independent slices).
+
+    Why (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs", from the cached ``--stiffness fe3d``
+    tables of the population's 22 helical gears): a helical contact line ends inside the face where it leaves the
+    path of contact (at a tip, at the start of active profile). Under a uniform load along its part on the path,
+    the 3-D tooth pair's block of the reference deflects as the per-length 2-D compliance at each slice (its row
+    sums within ±4 % of the independent slices' q/L) while the kernel reflected only at the face ends lost 2–9 % to
+    the unloaded slices beyond the line's ends; one slot's stiffness under a uniform approach was 3–10 % above the
+    reference's, the independent slices' within ±4 %, and so the elastic k0 of the helical gears 4–11 % too stiff.
+    With the kernel reflected at those ends the slot stiffness is within −3.1 … +0.6 % of the reference's on every
+    helical gear with b/m ≥ 6. The reflection at an end inside the face is an assumption (no source) that the 3-D
+    tables support; the kernel itself is still the spur fit (its helical extrapolation)."""
+    fit = fit or data()["fit"]
+    M, J, S = mesh.gap0.shape
+    from ..engine import BIG_GAP_M
+
+    on = (np.asarray(mesh.gap0) < 0.5 * BIG_GAP_M) & (np.asarray(mesh.kind) == 0)  # (M, J, S) on the path of contact
+    has = on.any(axis=-1)
+    lo = np.argmax(on, axis=-1)
+    hi = S - 1 - np.argmax(on[..., ::-1], axis=-1)
+    s = np.arange(S)
+    inside = has[..., None] & (s >= lo[..., None]) & (s <= hi[..., None])
+    B = np.zeros((M, J, S, S))
+    ii = np.arange(S)
+    for qg, rg, gg, fp in zip(q, roll, gears, mesh.face_pos_m, strict=True):
+        mats = line_face_matrices(fp, slice_width_m, gg.gear.face_width_m, gg.normal_module_m, fit=fit)
+        f = profile_fraction(gg, rg)
+        for (l_, h_), A in mats.items():
+            kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
+            if kk.size == 0:
+                continue
+            r = np.arange(l_, h_ + 1)
+            qs = qg[kk[:, None], jj[:, None], r[None, :]]  # (n, w)
+            blk = np.sqrt(qs[:, :, None] * qs[:, None, :]) * blend(A, f[kk[:, None], jj[:, None], r[None, :]], fit=fit)
+            B[kk[:, None, None], jj[:, None, None], r[None, :, None], r[None, None, :]] += blk
+        B[:, :, ii, ii] += np.where(inside, 0.0, qg / slice_width_m)  # the rest uncoupled: q/L
+    return B
+
+
 def _gib(nbytes: float) -> str:
     """A byte count for a message: GiB from 1 GiB up, else MiB."""
     return f"{nbytes / 1024**3:.1f} GiB" if nbytes >= 1024**3 else f"{nbytes / 1024**2:.2f} MiB"
@@ -290,16 +373,22 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
     q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
     H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
-    if gear_matrices is None:
-        gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
-                         for g, gg in enumerate((geo.pinion, geo.gear_))]
-    B = np.zeros((M, J, S, S))
-    for q, r, mats, gg in ((q1, r1, gear_matrices[0], geo.pinion), (q2, r2, gear_matrices[1], geo.gear_)):
-        f = profile_fraction(gg, r)
-        if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
-            B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
-        else:
-            B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+    gears = (geo.pinion, geo.gear_)
+    if phased and LINE_ENDS and gear_matrices is None:
+        # helical: each slot's slices coupled over its contact line's part on the path of contact, the kernel
+        # reflected at that part's ends (:func:`helical_line_blocks`)
+        B = helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
+    else:
+        if gear_matrices is None:
+            gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
+                             for g, gg in enumerate(gears)]
+        B = np.zeros((M, J, S, S))
+        for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
+            f = profile_fraction(gg, r)
+            if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
+                B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
+            else:
+                B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
     B /= cb2
     ii = np.arange(S)
     B[:, :, ii, ii] += H
@@ -408,6 +497,7 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "axial_coefficients", "axial_factor",
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS", "axial_coefficients", "axial_factor",
            "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data", "elastic_mesh_data",
-           "gear_face_matrices", "kernel", "line_response", "params", "profile_fraction"]
+           "gear_face_matrices", "helical_line_blocks", "kernel", "line_face_matrices", "line_response", "params",
+           "profile_fraction"]
