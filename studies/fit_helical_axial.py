@@ -19,6 +19,11 @@ Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axia
 gearmod/compliance/data/face_coupling.json, the rest unchanged). ``--coupling elastic``: the same fit of the
 fast model with elastic face coupling, printed only (a diagnostic for issue 17 item 4: the shipped (C, n) are
 the independent slices'; about 10 min).
+
+``--line-ends``: the fit of the elastic face coupling's contact-line end reflection r ∈ [0, 1] instead
+(gearmod.compliance.face_coupling.helical_line_blocks, line_end_reflection; docs/theory.md, In the contact model):
+the same least squares of the unmodified k0 errors, both loads, fit half only, of the fast model with elastic face
+coupling and the shipped axial factor (C, n); ``--write`` stores the block ``helical_line_ends`` (about 1 min).
 """
 
 from __future__ import annotations
@@ -75,6 +80,65 @@ def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: s
         face_coupling.AXIAL_LEVER_OVERRIDE = None
 
 
+def line_end_errors(gears, r: float) -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, each load) of the fast model with elastic face coupling, the shipped axial
+    factor and the contact-line end reflection ``r`` (face_coupling.LINE_ENDS_OVERRIDE)."""
+    import s14_fe3d_population as s14
+
+    from gearmod.compliance import face_coupling
+    from gearmod.contact import ContactModel, ContactSettings
+
+    face_coupling.LINE_ENDS_OVERRIDE = float(r)
+    try:
+        out = []
+        for p, row in gears:
+            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(row["slices"]), face_coupling="elastic"))
+            for ld in row["loads"]:
+                res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+                out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
+        return np.array(out)
+    finally:
+        face_coupling.LINE_ENDS_OVERRIDE = None
+
+
+def fit_line_ends(fit, held, write: bool) -> int:
+    """``--line-ends``: r by bounded least squares (scipy.optimize.minimize_scalar on the sum of squares, r in
+    [0, 1]); prints the block and with ``write`` stores it as ``helical_line_ends`` in face_coupling.json."""
+    from scipy.optimize import minimize_scalar
+
+    from gearmod.compliance import face_coupling
+
+    sol = minimize_scalar(lambda r: float(np.sum(line_end_errors(fit, r) ** 2)), bounds=(0.0, 1.0), method="bounded",
+                          options={"xatol": 1e-3})
+    r = round(float(sol.x), 3)
+    summ = {half: {"before": stats(line_end_errors(g, 0.0)), "after": stats(line_end_errors(g, r)),
+                   "fully_reflected": stats(line_end_errors(g, 1.0))}
+            for half, g in (("fit_half", fit), ("held_out_half", held))}
+    block = {"form": "helical pairs, --face-coupling elastic: each slot's tooth block (1 - r) K_face + r K_line, K_face "
+                     "the kernel over the whole face, K_line over the slot's contact line on the path of contact, "
+                     "reflected at its ends (gearmod.compliance.face_coupling.helical_line_blocks; docs/theory.md)",
+             "values": {"reflection": r},
+             "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling with the shipped axial "
+                                   "factor, both loads (least squares over r in [0, 1])",
+                           "gears": [row["id"] for _, row in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
+                           "axial_C_n": list(face_coupling.axial_coefficients()),
+                           "date": datetime.date.today().isoformat(),
+                           "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
+                                                    capture_output=True, text=True).stdout.strip()},
+             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
+                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
+             "summary": summ}
+    print(json.dumps(block, indent=1))
+    if write:
+        from gearmod.io import write_json
+
+        doc = json.loads(face_coupling.DATA_FILE.read_text())
+        doc["helical_line_ends"] = block
+        write_json(face_coupling.DATA_FILE, doc, nonfinite="error")
+        print(f"wrote helical_line_ends to {face_coupling.DATA_FILE}")
+    return 0
+
+
 def lever_rim_modules() -> float:
     """k of the lever's r_in = max(r_i, r_f − k m): the reference's own segment rim (fe3d_mesh default, used by
     fe3d_pair.TABLE_MESH), so the factor has no axial deflection where the reference has none."""
@@ -100,13 +164,20 @@ def main(argv=None) -> int:
     ap.add_argument("--coupling", choices=("independent", "elastic"), default="independent",
                     help="the fast model fitted (default %(default)s, the shipped fit; 'elastic': a diagnostic, "
                          "not written: what the elastic face coupling would get with its own C, n)")
+    ap.add_argument("--line-ends", action="store_true",
+                    help="fit the elastic coupling's contact-line end reflection r instead (with --write: the block "
+                         "helical_line_ends)")
     args = ap.parse_args(argv)
+    if args.line_ends and args.coupling != "independent":
+        raise SystemExit("--line-ends fits the elastic coupling's reflection; --coupling does not apply")
     if args.write and args.coupling != "independent":
         raise SystemExit("--write stores the fit of the independent slices only (the default model)")
     cp = args.coupling
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows}")
+    if args.line_ends:
+        return fit_line_ends(fit, held, args.write)
     sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
                         diff_step=1e-3, xtol=1e-4, ftol=1e-6)
     C, n = (round(float(v), 4) for v in sol.x)

@@ -371,7 +371,7 @@ def refresh_fast(row: dict) -> dict:
 
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
                              "axial_range_warnings": axial_range_warnings(models["independent"].geo),
-                             "elastic_line_ends": bool(face_coupling.LINE_ENDS)}
+                             "elastic_line_end_reflection": face_coupling.line_end_reflection()}
     return new
 
 
@@ -1015,8 +1015,8 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
     the row's S slices, no FE solve (the cached ``--stiffness fe3d`` tables): for every slot with at least two
     slices on the path of contact (``mesh.kind`` 0, zero kinematic gap) the block of those springs in the spring
     matrix of fe3d (tooth pair + body, Hertz on the diagonal), of the independent slices (diag λ₀) and of the
-    elastic coupling over the whole face (``face_coupling.LINE_ENDS`` False) and with the kernel reflected at the
-    contact line's ends (True). Per model, means over the slots of: the slot's stiffness under a uniform approach
+    elastic coupling over the whole face (reflection r = 0, ``face_coupling.LINE_ENDS_OVERRIDE``), fully reflected at
+    the contact line's ends (r = 1) and with the shipped r (``face_coupling.line_end_reflection``). Per model, means over the slots of: the slot's stiffness under a uniform approach
     1ᵀC⁻¹1 over fe3d's, and its deflection under a uniform load (row sums of C) over fe3d's; and the linearised
     mesh stiffness (every slot of a position in series with the fast model's shared body term c_w; fe3d has none)
     over fe3d's. The linear stiffness leaves out the Hertz term's logarithm (both models have the same)."""
@@ -1029,14 +1029,14 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
     fe = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
     mesh = ind.unmirrored(ind.mesh_data(M))
     mats = {"fe3d": fe3d_pair.fe3d_mesh_data(fe, M).C_full}
-    keep = face_coupling.LINE_ENDS
+    keep = face_coupling.LINE_ENDS_OVERRIDE
     try:
-        for name, flag in (("elastic_whole_face", False), ("elastic_line_ends", True)):
-            face_coupling.LINE_ENDS = flag
+        for name, r in (("elastic_whole_face", 0.0), ("elastic_line_ends", 1.0), ("elastic_shipped", keep)):
+            face_coupling.LINE_ENDS_OVERRIDE = r
             mats[name] = face_coupling.elastic_mesh_data(ContactModel(pair, ContactSettings(
                 slices=S, face_coupling="elastic")), M).C_full
     finally:
-        face_coupling.LINE_ENDS = keep
+        face_coupling.LINE_ENDS_OVERRIDE = keep
     J = mesh.gap0.shape[1]
     lam0 = np.asarray(mesh.lam0).reshape(M, J * S)
     on = ((np.asarray(mesh.gap0) < 0.5) & (np.asarray(mesh.kind) == 0)).reshape(M, J * S)
@@ -1068,7 +1068,8 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
                 rows_[n].append(float(np.mean(C.sum(axis=1) / uf)))
     kf = float(np.mean(mesh_k["fe3d"]))
     out = {"id": pop_id(p), "half": p["half"], "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
-           "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"])}
+           "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"]),
+           "reflection_shipped": face_coupling.line_end_reflection()}
     for n in names:
         out[n] = {"slot_stiffness_over_fe3d": float(np.mean(slot[n])) if slot[n] else None,
                   "slot_uniform_load_deflection_over_fe3d": float(np.mean(rows_[n])) if rows_[n] else None,
@@ -1169,7 +1170,8 @@ def main(argv=None) -> int:
                          "ones (with --refresh-fast: written to <out>_fast_axial_C_N)")
     ap.add_argument("--no-line-ends", action="store_true",
                     help="the elastic face coupling of helical pairs over the whole face, as before the contact-line "
-                         "ends (face_coupling.LINE_ENDS False; with --refresh-fast: written to <out>_fast_nolineends)")
+                         "ends (face_coupling.LINE_ENDS_OVERRIDE 0; with --refresh-fast: written to "
+                         "<out>_fast_nolineends)")
     ap.add_argument("--line-split", default=None, metavar="IDS",
                     help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
                          "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
@@ -1192,7 +1194,7 @@ def main(argv=None) -> int:
     if args.no_line_ends:
         from gearmod.compliance import face_coupling
 
-        face_coupling.LINE_ENDS = False
+        face_coupling.LINE_ENDS_OVERRIDE = 0.0
     if args.refresh_fast:
         return _refresh_fast_main(args)
     if args.line_split:

@@ -240,10 +240,21 @@ def blend(mats: np.ndarray, f_s: np.ndarray, *, fit: dict | None = None) -> np.n
     return out
 
 
-#: helical pairs: couple each slot's slices over the part of its contact line on the path of contact only, the
-#: kernel reflected at that part's ends (:func:`helical_line_blocks`); False: the whole face, as before
-#: (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs": the before/after of ``--refresh-fast``)
-LINE_ENDS: bool = True
+#: the reflection r of the kernel at the ends of a helical contact line's part on the path of contact in use when not
+#: None (studies: the before/after and the fit, 0 = the whole face as before, 1 = fully reflected); the shipped value
+#: is ``data()["helical_line_ends"]["values"]["reflection"]`` (:func:`line_end_reflection`)
+LINE_ENDS_OVERRIDE: float | None = None
+
+
+def line_end_reflection() -> float:
+    """r ∈ [0, 1] of :func:`helical_line_blocks`: :data:`LINE_ENDS_OVERRIDE` when set, else the shipped fit
+    (``face_coupling.json`` ``helical_line_ends``; 0, the whole face, when the block is absent)."""
+    blk = data().get("helical_line_ends")
+    r = float(LINE_ENDS_OVERRIDE) if LINE_ENDS_OVERRIDE is not None else (
+        float(blk["values"]["reflection"]) if blk else 0.0)
+    if not 0.0 <= r <= 1.0:
+        raise GearmodInputError("face_coupling", f"the contact-line end reflection must lie in 0 .. 1, got {r!r}")
+    return r
 
 
 def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
@@ -278,7 +289,8 @@ def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, mo
 def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None) -> np.ndarray:
     """(M, J, S, S) tooth part [m/N] of the elastic spring matrix of a helical pair before the transverse projection
     (the sum over both gears of √(q_s q_t) A_st, docs/theory.md#in-the-contact-model), each slot j at each position
-    coupled over the part of its contact line on the path of contact only.
+    coupled over the part of its contact line on the path of contact only; :func:`elastic_mesh_data` takes the share
+    r = :func:`line_end_reflection` of it and 1 − r of the kernel over the whole face.
 
     The part: the slices of slot j whose contact point lies on the involutes of both gears (``mesh.kind`` 0 inside
     the window), a contiguous range lo..hi since the roll angle grows along the slices. Its slices are coupled by
@@ -374,21 +386,20 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
     H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
     gears = (geo.pinion, geo.gear_)
-    if phased and LINE_ENDS and gear_matrices is None:
-        # helical: each slot's slices coupled over its contact line's part on the path of contact, the kernel
-        # reflected at that part's ends (:func:`helical_line_blocks`)
-        B = helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
-    else:
-        if gear_matrices is None:
-            gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
-                             for g, gg in enumerate(gears)]
-        B = np.zeros((M, J, S, S))
+    refl = line_end_reflection() if phased and gear_matrices is None else 0.0
+    if gear_matrices is None:
+        gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
+                         for g, gg in enumerate(gears)]
+    B = np.zeros((M, J, S, S))
+    if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
         for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
             f = profile_fraction(gg, r)
             if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
                 B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
             else:
                 B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+    if refl > 0.0:  # helical: the share r of the kernel reflected at the contact line's ends (helical_line_blocks)
+        B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
     B /= cb2
     ii = np.arange(S)
     B[:, :, ii, ii] += H
@@ -497,7 +508,7 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS", "axial_coefficients", "axial_factor",
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "axial_coefficients", "axial_factor",
            "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data", "elastic_mesh_data",
-           "gear_face_matrices", "helical_line_blocks", "kernel", "line_face_matrices", "line_response", "params",
+           "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response", "params",
            "profile_fraction"]

@@ -227,3 +227,130 @@ def test_elastic_refuses_a_spring_matrix_beyond_the_memory_limit(capsys, monkeyp
     code, _, _ = _cli(capsys, "analyze", "kahraman1997", "--face-coupling", "elastic", "--samples", "16",
                       "--no-progress")
     assert code == 0
+
+
+def test_line_face_matrices_reflect_at_the_ends_inside_the_face():
+    """Every contiguous range lo..hi of the slices (face_coupling.line_face_matrices): symmetric, positive
+    definite, and a uniform load deflects every loaded slice as an uncoupled one (Σ_j A_ij L_j = 1, the kernel
+    reflected at the range's ends inside the face as at the free end faces; to the image truncation, 1e-5 as in
+    tests/unit/test_face_coupling.py); the whole range is gear_face_matrices. With an overhang the range that
+    reaches the end slice keeps the overhang's unloaded face (Σ < 1 there), one ending inside does not."""
+    m, L, S = 0.003, 0.004, 5
+    zc = (np.arange(S) + 0.5) * L - S * L / 2
+    for b in (S * L, S * L + 0.01):
+        mats = fc.line_face_matrices(zc, L, b, m)
+        assert set(mats) == {(lo, hi) for lo in range(S) for hi in range(lo, S)}
+        np.testing.assert_array_equal(mats[(0, S - 1)], fc.gear_face_matrices(zc, L, b, m))
+        for (lo, hi), A in mats.items():
+            n = hi - lo + 1
+            assert A.shape == (len(fc.data()["fit"]["profile_fraction"]), n, n)
+            np.testing.assert_allclose(A, A.transpose(0, 2, 1), rtol=1e-12)
+            assert np.linalg.eigvalsh(A).min() > 0
+            row = A @ np.full(n, L)
+            if b == S * L or 0 < lo and hi < S - 1:
+                np.testing.assert_allclose(row, 1.0, rtol=1e-5, err_msg=str((lo, hi)))
+        if b > S * L:
+            assert (mats[(0, 2)] @ np.full(3, L))[:, 0].max() < 1.0 - 1e-3  # the overhang at the face end
+        np.testing.assert_allclose(mats[(1, 3)] @ np.full(3, L), 1.0, rtol=1e-5)
+
+
+def _path_of_contact(model, M):
+    mesh = model.unmirrored(model.mesh_data(M))
+    return (mesh.gap0 < 0.5) & (mesh.kind == 0)
+
+
+def test_helical_slots_couple_only_their_contact_line_on_the_path(monkeypatch):
+    """helical28x45 (8 slices), the kernel fully reflected at the contact line's ends (r = 1,
+    face_coupling.LINE_ENDS_OVERRIDE): in every slot's block the slices on the path of contact (kind 0, in the
+    window) are coupled among themselves only; every other slice of the slot is uncoupled with the independent
+    model's λ₀ on the diagonal. Over the whole face (r = 0, the model before) the off-path slices were coupled to
+    the on-path ones: the test's first part fails there."""
+    monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", 1.0)
+    M, S = 12, 8
+    model = ContactModel("helical28x45", ContactSettings(samples=M, slices=S, face_coupling="elastic"))
+    on = _path_of_contact(model, M)
+    Cf = model.elastic_mesh_data(M).C_full.reshape(M, -1, S, on.shape[1], S)
+    lam0 = model.unmirrored(model.mesh_data(M)).lam0
+    n_checked = 0
+    for k in range(M):
+        for j in range(on.shape[1]):
+            blk = Cf[k, j, :, j, :]
+            off = ~on[k, j]
+            np.testing.assert_array_equal(blk[off][:, ~off], 0.0)
+            np.testing.assert_array_equal(blk[np.ix_(off, off)], np.diag(np.diag(blk)[off]))
+            np.testing.assert_allclose(np.diag(blk)[off], lam0[k, j][off], rtol=1e-12)
+            if on[k, j].sum() >= 3:
+                assert (blk[np.ix_(on[k, j], on[k, j])] > 0).all()  # coupled along the line
+                n_checked += 1
+    assert n_checked > 0
+    monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", 0.0)
+    old = ContactModel("helical28x45", ContactSettings(samples=M, slices=S, face_coupling="elastic"))
+    Co = old.elastic_mesh_data(M).C_full.reshape(Cf.shape)
+    k, j = next((k, j) for k in range(M) for j in range(on.shape[1]) if 0 < on[k, j].sum() < S)
+    assert np.abs(Co[k, j, :, j, :][on[k, j]][:, ~on[k, j]]).max() > 0  # the whole face coupled before
+
+
+def test_helical_on_path_block_is_the_documented_formula(monkeypatch):
+    """One slot of helical28x45 with slices lo..hi on the path, r = 1: the block's tooth part (the elastic matrix
+    minus the Hertz part H = λ₀ − (q₁ + q₂)/(L cos²β_b) on the diagonal) equals Σ_g √(q_s q_t) blend(A_g(lo, hi))
+    / cos²β_b to 1e-12 (face_coupling.helical_line_blocks, docs/theory.md#in-the-contact-model)."""
+    import math
+
+    monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", 1.0)
+    M, S = 12, 8
+    model = ContactModel("helical28x45", ContactSettings(samples=M, slices=S, face_coupling="elastic"))
+    on = _path_of_contact(model, M)
+    k, j = next((k, j) for k in range(M) for j in range(on.shape[1]) if 3 <= on[k, j].sum() < S)
+    ix = np.flatnonzero(on[k, j])
+    lo, hi = int(ix[0]), int(ix[-1])
+    mesh = model.unmirrored(model.mesh_data(M))
+    geo = model.geo
+    t1, t2 = model.tooth_tables
+    f1, f2 = model.axial_factors
+    Ls = geo.contact_width_m / S
+    cb2 = math.cos(model.helix[0]) ** 2
+    want = np.zeros((ix.size, ix.size))
+    qsum = 0.0
+    for g, (t, f, gg, roll) in enumerate(((t1, f1, geo.pinion, mesh.roll1), (t2, f2, geo.gear_, mesh.roll2))):
+        r = np.clip(roll[k, j, ix], t.roll_rad[0], t.roll_rad[-1])
+        q = f * t.at(r)
+        qsum = qsum + q
+        A = fc.line_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)[(lo, hi)]
+        want += np.sqrt(np.outer(q, q)) * fc.blend(A, fc.profile_fraction(gg, r))
+    want /= cb2
+    H = mesh.lam0[k, j, ix] - qsum / (Ls * cb2)
+    got = model.elastic_mesh_data(M).C_full.reshape(M, -1, S, on.shape[1], S)[k, j, ix][:, j, ix] - np.diag(H)
+    np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
+
+
+@pytest.mark.parametrize("fma_um,face_mm", [(0.0, None), (20.0, None), (0.0, 60.0)])
+def test_spur_elastic_matrices_unchanged_by_the_line_ends(fma_um, face_mm, monkeypatch):
+    """Spur pairs (every slice of a slot at one profile position): the contact-line end reflection is not used —
+    the elastic spring matrix with the shipped r, with r = 1 and with r = 0 (the model before) are the same bit
+    for bit (kahraman1997, aligned, misaligned, a 60 mm face). So the spur rows of Study 14 and every spur fixture
+    stay as they were."""
+    pair = _pair(fma_um=fma_um, face_mm=face_mm)
+    st = ContactSettings(samples=M, slices=6, face_coupling="elastic")
+    new = ContactModel(pair, st).elastic_mesh_data(M).C_full
+    for r in (0.0, 1.0):
+        monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", r)
+        np.testing.assert_array_equal(ContactModel(pair, st).elastic_mesh_data(M).C_full, new)
+
+
+def test_helical_shipped_reflection_blends_whole_face_and_line_ends(monkeypatch):
+    """The shipped r (face_coupling.json helical_line_ends, fitted on Study 14's fit half, 0 < r < 1): the helical
+    elastic matrix is (1 − r) of the whole-face one plus r of the fully reflected one (the Hertz diagonal common),
+    to rounding (1e-12 of the largest entry); an r outside 0 .. 1 is refused naming face_coupling."""
+    r = fc.line_end_reflection()
+    assert 0.0 < r < 1.0 and r == fc.data()["helical_line_ends"]["values"]["reflection"]
+    st = ContactSettings(samples=M, slices=8, face_coupling="elastic")
+    got = ContactModel("helical28x45", st).elastic_mesh_data(M).C_full
+    parts = []
+    for rr in (0.0, 1.0):
+        monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", rr)
+        parts.append(ContactModel("helical28x45", st).elastic_mesh_data(M).C_full)
+    np.testing.assert_allclose(got, (1 - r) * parts[0] + r * parts[1], rtol=0, atol=1e-12 * np.abs(got).max())
+    assert np.abs(parts[0] - parts[1]).max() > 1e-3 * np.abs(got).max()  # the two differ: the blend is a real one
+    monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", 1.5)
+    with pytest.raises(GearmodInputError, match="face_coupling"):
+        ContactModel("helical28x45", st).elastic_mesh_data(M)
