@@ -1067,13 +1067,45 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
                 slot[n].append(float(o @ np.linalg.solve(C, o) / kf))
                 rows_[n].append(float(np.mean(C.sum(axis=1) / uf)))
     kf = float(np.mean(mesh_k["fe3d"]))
-    out = {"id": pop_id(p), "half": p["half"], "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
+    out = {"tooth_profile": tooth_profile_split(fe), "id": pop_id(p), "half": p["half"], "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
            "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"]),
            "reflection_shipped": face_coupling.line_end_reflection()}
     for n in names:
         out[n] = {"slot_stiffness_over_fe3d": float(np.mean(slot[n])) if slot[n] else None,
                   "slot_uniform_load_deflection_over_fe3d": float(np.mean(rows_[n])) if rows_[n] else None,
                   "linear_mesh_k_over_fe3d": float(np.mean(mesh_k[n]) / kf)}
+    return out
+
+
+def tooth_profile_split(model) -> dict:
+    """The pinion's single-tooth compliance along the profile (the 3-D tables' interior roll angles ε_a), each over
+    the 2-D whole-gear FE table's self term at ε_a (plane strain, the transverse section, cached; the fe reference's
+    own table): ``fe3d`` the 3-D table under a load uniform over the face at ε_a (every face cell at ε_a, the
+    mid cell's per-length normal depth compliance) plus its 2-D body term B(ε_a); ``fast_2d`` the fast model's
+    q_local + the shared c_w L (its 2-D calibration error); ``fast`` with the helical axial factor, (1 + φ) q_local +
+    c_w L. A diagnostic of ``--line-split`` (normal and transverse compliances compared as the thin-slice model
+    does: docs/theory.md#helical-contact)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe import gear_table
+
+    t1, t2 = fe3d_pair.fe3d_tables(model)
+    b1, _ = fe3d_pair._body_tables(model, t1, t2)
+    g = model.geo.pinion
+    whole = gear_table(g, build=False)
+    ta = model.tooth_tables[0]
+    f1 = model.axial_factors[0]
+    S = t1.self_q.shape[1]
+    out = {"roll_rad": [], "fe3d": [], "fast_2d": [], "fast": []}
+    for a in range(1, len(t1.roll_rad) - 1):
+        e = float(t1.roll_rad[a])
+        G = t1.self_q[a, :, a, :]
+        u = 0.5 * (G + G.T).sum(axis=0)[S // 2] * t1.dz_m
+        w = float(whole.self_at(e))
+        q = float(ta.at(e))
+        out["roll_rad"].append(e)
+        out["fe3d"].append((u + float(b1.self_at(e))) / w)
+        out["fast_2d"].append((q + ta.windup_q) / w)
+        out["fast"].append((f1 * q + ta.windup_q) / w)
     return out
 
 
