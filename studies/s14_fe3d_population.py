@@ -1016,7 +1016,8 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
     slices on the path of contact (``mesh.kind`` 0, zero kinematic gap) the block of those springs in the spring
     matrix of fe3d (tooth pair + body, Hertz on the diagonal), of the independent slices (diag λ₀) and of the
     elastic coupling over the whole face (reflection r = 0, ``face_coupling.LINE_ENDS_OVERRIDE``), fully reflected at
-    the contact line's ends (r = 1) and with the shipped r (``face_coupling.line_end_reflection``). Per model, means over the slots of: the slot's stiffness under a uniform approach
+    the contact line's ends (r = 1) and with the shipped r (``face_coupling.line_end_reflection``). Per model, means
+    over the slots of: the slot's stiffness under a uniform approach
     1ᵀC⁻¹1 over fe3d's, and its deflection under a uniform load (row sums of C) over fe3d's; and the linearised
     mesh stiffness (every slot of a position in series with the fast model's shared body term c_w; fe3d has none)
     over fe3d's. The linear stiffness leaves out the Hertz term's logarithm (both models have the same)."""
@@ -1067,7 +1068,8 @@ def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dic
                 slot[n].append(float(o @ np.linalg.solve(C, o) / kf))
                 rows_[n].append(float(np.mean(C.sum(axis=1) / uf)))
     kf = float(np.mean(mesh_k["fe3d"]))
-    out = {"tooth_profile": tooth_profile_split(fe), "id": pop_id(p), "half": p["half"], "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
+    out = {"tooth_profile": tooth_profile_split(fe), "id": pop_id(p), "half": p["half"],
+           "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
            "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"]),
            "reflection_shipped": face_coupling.line_end_reflection()}
     for n in names:
@@ -1120,6 +1122,8 @@ def _line_split_main(args, ap) -> int:
     ids = _diagnostic_gears("--line-split", ids, pop, done)
     if isinstance(ids, str):
         ap.error(ids)
+    if not ids:
+        ap.error("--line-split: no helical gear has a row in --out's rows.jsonl: run the study there first")
     res = []
     for i in ids:
         r = done[pop_id(pop[i])]

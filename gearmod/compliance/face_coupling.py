@@ -265,25 +265,42 @@ def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, mo
     reflected at the ends of the range where they lie inside the face (lo > 0, hi < S − 1), as it is at the free end
     faces; at an end where the range reaches the end slice the face end and its unloaded overhang are those of
     :func:`gear_face_matrices`. lo = 0, hi = S − 1 is :func:`gear_face_matrices` itself."""
-    fit = fit or data()["fit"]
-    zc = np.asarray(face_pos_m, dtype=float)
-    S, L, half = zc.shape[0], float(slice_width_m), 0.5 * float(face_width_m)
+    S = np.asarray(face_pos_m).shape[0]
+    return {(lo, hi): _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo, hi, fit=fit)
+            for lo in range(S) for hi in range(lo, S)}
+
+
+def _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo: int, hi: int, *, fit=None) -> np.ndarray:
+    """(P, n, n) of :func:`line_face_matrices` for one range lo..hi (the shipped fit's cached)."""
+    zc = tuple(float(v) for v in np.asarray(face_pos_m, dtype=float))
+    args = (zc, float(slice_width_m), float(face_width_m), float(module_m), int(lo), int(hi))
+    return _line_matrix_cached(*args) if fit is None else _line_matrix_of(*args, fit)
+
+
+@functools.lru_cache(maxsize=512)
+def _line_matrix_cached(zc, L, b, m, lo, hi) -> np.ndarray:
+    out = _line_matrix_of(zc, L, b, m, lo, hi, data()["fit"])
+    out.flags.writeable = False
+    return out
+
+
+def _line_matrix_of(zc, L, b, m, lo, hi, fit) -> np.ndarray:
+    zc = np.asarray(zc, dtype=float)
+    S, half = zc.shape[0], 0.5 * b
     edges = zc[0] - 0.5 * L + np.arange(S + 1) * L
-    tol = 1e-9 * face_width_m
+    tol = 1e-9 * b
     if edges[0] < -half - tol or edges[-1] > half + tol:
         raise GearmodInputError("face_coupling", f"the slices [{edges[0]:g}, {edges[-1]:g}] m lie outside the "
                                                  f"gear's face [{-half:g}, {half:g}] m")
-    out = {}
-    P = len(fit["profile_fraction"])
-    for lo in range(S):
-        for hi in range(lo, S):
-            left = lo == 0 and edges[0] > -half + tol  # the gear's own face end beyond the first slice
-            right = hi == S - 1 and edges[-1] < half - tol
-            full = np.concatenate([[-half] if left else [], edges[lo:hi + 2], [half] if right else []])
-            sl = slice(int(left), int(left) + hi - lo + 1)
-            out[(lo, hi)] = np.array([coupling_matrix(full, module_m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
-                                                      l2_over_m=fit["l2_over_m"][p])[sl, sl] for p in range(P)])
-    return out
+    if not 0 <= lo <= hi < S:
+        raise GearmodInputError("face_coupling", f"slice range {lo}..{hi} outside 0..{S - 1}")
+    left = lo == 0 and edges[0] > -half + tol  # the gear's own face end beyond the first slice
+    right = hi == S - 1 and edges[-1] < half - tol
+    full = np.concatenate([[-half] if left else [], edges[lo:hi + 2], [half] if right else []])
+    sl = slice(int(left), int(left) + hi - lo + 1)
+    return np.array([coupling_matrix(full, m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
+                                     l2_over_m=fit["l2_over_m"][p])[sl, sl]
+                     for p in range(len(fit["profile_fraction"]))])
 
 
 def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None) -> np.ndarray:
@@ -320,13 +337,13 @@ def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict
     inside = has[..., None] & (s >= lo[..., None]) & (s <= hi[..., None])
     B = np.zeros((M, J, S, S))
     ii = np.arange(S)
+    ranges = sorted({(int(a), int(b)) for a, b in zip(lo[has], hi[has], strict=True)})
     for qg, rg, gg, fp in zip(q, roll, gears, mesh.face_pos_m, strict=True):
-        mats = line_face_matrices(fp, slice_width_m, gg.gear.face_width_m, gg.normal_module_m, fit=fit)
         f = profile_fraction(gg, rg)
-        for (l_, h_), A in mats.items():
+        for l_, h_ in ranges:  # only the ranges that occur
+            A = _line_matrix(fp, slice_width_m, gg.gear.face_width_m, gg.normal_module_m, l_, h_,
+                             fit=None if fit is data()["fit"] else fit)
             kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
-            if kk.size == 0:
-                continue
             r = np.arange(l_, h_ + 1)
             qs = qg[kk[:, None], jj[:, None], r[None, :]]  # (n, w)
             blk = np.sqrt(qs[:, :, None] * qs[:, None, :]) * blend(A, f[kk[:, None], jj[:, None], r[None, :]], fit=fit)
@@ -508,7 +525,7 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "axial_coefficients", "axial_factor",
-           "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data", "elastic_mesh_data",
-           "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response", "params",
-           "profile_fraction"]
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "axial_coefficients",
+           "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
+           "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection",
+           "line_face_matrices", "line_response", "params", "profile_fraction"]

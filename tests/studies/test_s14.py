@@ -227,6 +227,9 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--ste-trace", "999:1:unmod"], "--ste-trace: '999' is not a gear of the population"),
     (["--ste-trace", "33:1:unmod"], "--ste-trace: gear 33"),
     (["--ste-trace", "33:2:unmod"], "--ste-trace: ID:LOAD:DESIGN"),
+    (["--line-split", "99"], "--line-split: '99' is not a gear of the population"),
+    (["--line-split", "33"], "--line-split: gear 33"),
+    (["--line-split", "helical"], "--line-split: no helical gear has a row"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an

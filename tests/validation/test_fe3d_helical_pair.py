@@ -60,14 +60,16 @@ def test_helical28x45_against_the_fast_model(cache):
     Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model of the joint calibration
     refit with the helical narrow-face axial factor refitted on it, its lever to the reference's clamped rim,
     gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.026 / 1.029 here; 2026-12-16, d17c2f9):
-    k0 fe3d 535.50 N/µm; independent +0.67 %, elastic +4.39 %; PPTE fe3d 1.1032 µm, independent −0.059 µm,
-    elastic −0.110 µm (with the lever to the bore, 1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm;
+    k0 fe3d 535.50 N/µm; independent +0.67 %, elastic +2.13 %; PPTE fe3d 1.1032 µm, independent −0.059 µm,
+    elastic −0.177 µm (the elastic coupling with the contact-line end reflection r = 0.914,
+    gearmod.compliance.face_coupling.line_end_reflection, 2026-12-17; over the whole face before it: +4.39 %,
+    −0.110 µm; with the lever to the bore, 1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm;
     before the factor and the refit: +2.16 %, +5.86 %; −0.064, −0.124 µm). The independent slices meet issue 17's
     targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm; the
-    converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling misses both
-    (docs/REPRODUCTION.md, Study 14, *The axial factor's lever*). helical28x45 is not among the gears the factor
-    was fitted on. Bands: PPTE and the elastic k0 the measured value ± 0.05 µm / ± 1.5 points, the tables' own
-    uncertainty
+    converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling meets k0 and misses
+    the PPTE (docs/REPRODUCTION.md, Study 14, *Elastic coupling on helical pairs*). helical28x45 is not among the
+    gears the factor and r were fitted on. Bands: PPTE and the elastic k0 the measured value ± 0.05 µm / ± 1.5
+    points, the tables' own uncertainty
     (the mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
     gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal → transverse
     projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a reversed face coordinate (fe3d k0 +1.0 %,
@@ -80,8 +82,8 @@ def test_helical28x45_against_the_fast_model(cache):
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
     assert 0.0007 <= ki / k3 - 1 <= 0.0127, ki / k3
     assert -0.109e-6 <= pi - p3 <= -0.009e-6, pi - p3
-    assert 0.0289 <= ke / k3 - 1 <= 0.0589, ke / k3
-    assert -0.160e-6 <= pe - p3 <= -0.060e-6, pe - p3
+    assert 0.0063 <= ke / k3 - 1 <= 0.0363, ke / k3
+    assert -0.227e-6 <= pe - p3 <= -0.127e-6, pe - p3
     assert abs(ki / k3 - 1) <= 0.03 and abs(pi - p3) <= 0.1e-6  # issue 17's targets, met by independent slices
 
 
