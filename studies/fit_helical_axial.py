@@ -116,7 +116,8 @@ def fit_line_ends(fit, held, write: bool) -> int:
             for half, g in (("fit_half", fit), ("held_out_half", held))}
     block = {"form": "helical pairs, --face-coupling elastic: each slot's tooth block (1 - r) K_face + r K_line, "
                      "K_face the kernel over the whole face, K_line over the slot's contact line on the path of "
-                     "contact, reflected at its ends (gearmod.compliance.face_coupling.helical_line_blocks; docs/theory.md)",
+                     "contact, reflected at its ends (gearmod.compliance.face_coupling.helical_line_blocks; "
+                     "docs/theory.md)",
              "values": {"reflection": r},
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling with the shipped axial "
                                    "factor, both loads (least squares over r in [0, 1])",
