@@ -67,10 +67,15 @@ b/m = 3, one per half, about 20 s).
 
 Fast model only (docs/REPRODUCTION.md Study 14, helical narrow faces): ``--refresh-fast`` re-evaluates the
 fast-model entries of the rows in ``--out`` with the current fast model (:func:`refresh_fast`; the fe3d and fe
-entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n))
-and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
-helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
+entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n), its
+range warnings and the elastic coupling's contact-line end reflection r) and writes rows.jsonl, table.md and the JSON
+to ``<out>_fast`` (``--no-axial``: the fast model without the helical narrow-face axial factor,
+gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no-line-ends``: the elastic coupling of
+helical pairs over the whole face, r = 0, the model before gearmod.compliance.face_coupling.helical_line_blocks, to
+``<out>_fast_nolineends``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
+``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
+fast models against fe3d, and :func:`tooth_profile_split`),
 ``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
