@@ -42,6 +42,11 @@ slice) the slice-averaged deflection is u_i = c Σ_j A_ij F_j with
 symmetric, positive definite; uncoupled slices are A = diag(1/L_i) (the present fast model:
 slice compliance c/L_i). The double integrals are closed-form (:func:`_box2`).
 
+Helical pairs: a contact line ends inside the face where it leaves the path of contact; each slot's tooth block
+is (1 − r) the kernel over the whole face + r the kernel over the slot's slices on the path of contact, reflected
+at that part's ends (:func:`helical_line_blocks`, :func:`line_end_reflection`; r fitted on Study 14's helical fit
+half, ``helical_line_ends`` in the data; docs/theory.md#in-the-contact-model). Spur pairs do not use it.
+
 Data: ``gearmod/compliance/data/face_coupling.json`` (schema ``gearmod-face-coupling``), with the
 fit's provenance, residuals and its range (gear, b/m, profile positions); :func:`params` flags
 use outside the range via ``in_range``.
