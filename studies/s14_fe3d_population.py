@@ -67,10 +67,15 @@ b/m = 3, one per half, about 20 s).
 
 Fast model only (docs/REPRODUCTION.md Study 14, helical narrow faces): ``--refresh-fast`` re-evaluates the
 fast-model entries of the rows in ``--out`` with the current fast model (:func:`refresh_fast`; the fe3d and fe
-entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n))
-and writes rows.jsonl, table.md and the JSON to ``<out>_fast`` (``--no-axial``: the fast model without the
-helical narrow-face axial factor, gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``).
+entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n), its
+range warnings and the elastic coupling's contact-line end reflection r) and writes rows.jsonl, table.md and the JSON
+to ``<out>_fast`` (``--no-axial``: the fast model without the helical narrow-face axial factor,
+gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no-line-ends``: the elastic coupling of
+helical pairs over the whole face, r = 0, the model before gearmod.compliance.face_coupling.helical_line_blocks, to
+``<out>_fast_nolineends``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
+``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
+fast models against fe3d, and :func:`tooth_profile_split`),
 ``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -366,10 +371,12 @@ def refresh_fast(row: dict) -> dict:
                     raise RuntimeError(f"{name} {label} at {ld['w_N_per_mm']} N/mm: status {int(r.status[0])}")
                 ld[f"{name}_{label}"] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6,
                                          "ste_mean_um": float(r.ste_mean_m[0]) * 1e6}
+    from gearmod.compliance import face_coupling
     from gearmod.compliance.face_coupling import axial_coefficients, axial_range_warnings
 
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
-                             "axial_range_warnings": axial_range_warnings(models["independent"].geo)}
+                             "axial_range_warnings": axial_range_warnings(models["independent"].geo),
+                             "elastic_line_end_reflection": face_coupling.line_end_reflection()}
     return new
 
 
@@ -965,6 +972,8 @@ def _refresh_fast_main(args) -> int:
         raise SystemExit(f"--refresh-fast: no rows in {src / 'rows.jsonl'}")
     tail = ("_fast_noaxial" if args.no_axial
             else f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
+    if args.no_line_ends:
+        tail += "_nolineends"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -999,6 +1008,136 @@ def _diagnostic_gears(flag: str, ids: list[str], pop: list, done: dict) -> list[
             return (f"{flag}: gear {i} ({pop_id(pop[i])}) has no row in --out's rows.jsonl: run the study "
                     "(or --refresh-fast) there first")
     return out
+
+
+#: positions of the --line-split diagnostic (sampled, unmodified: the blocks are design-independent)
+LINE_SPLIT_POSITIONS = 24
+
+
+def line_split(p: dict, row: dict, positions: int = LINE_SPLIT_POSITIONS) -> dict:
+    """``--line-split``: where the elastic face coupling's k0 of helical gear ``p`` departs from the 3-D reference
+    (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs"). At ``positions`` sampled mesh positions,
+    the row's S slices, no FE solve (the cached ``--stiffness fe3d`` tables): for every slot with at least two
+    slices on the path of contact (``mesh.kind`` 0, zero kinematic gap) the block of those springs in the spring
+    matrix of fe3d (tooth pair + body, Hertz on the diagonal), of the independent slices (diag λ₀) and of the
+    elastic coupling over the whole face (reflection r = 0, ``face_coupling.LINE_ENDS_OVERRIDE``), fully reflected at
+    the contact line's ends (r = 1) and with the shipped r (``face_coupling.line_end_reflection``). Per model, means
+    over the slots of: the slot's stiffness under a uniform approach
+    1ᵀC⁻¹1 over fe3d's, and its deflection under a uniform load (row sums of C) over fe3d's; and the linearised
+    mesh stiffness (every slot of a position in series with the fast model's shared body term c_w; fe3d has none)
+    over fe3d's. The linear stiffness leaves out the Hertz term's logarithm (both models have the same)."""
+    from gearmod.compliance import face_coupling, fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    S, M = int(row["slices"]), int(positions)
+    pair = spur_pair(p)
+    ind = ContactModel(pair, ContactSettings(slices=S))
+    fe = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    mesh = ind.unmirrored(ind.mesh_data(M))
+    mats = {"fe3d": fe3d_pair.fe3d_mesh_data(fe, M).C_full}
+    keep = face_coupling.LINE_ENDS_OVERRIDE
+    try:
+        for name, r in (("elastic_whole_face", 0.0), ("elastic_line_ends", 1.0), ("elastic_shipped", keep)):
+            face_coupling.LINE_ENDS_OVERRIDE = r
+            mats[name] = face_coupling.elastic_mesh_data(ContactModel(pair, ContactSettings(
+                slices=S, face_coupling="elastic")), M).C_full
+    finally:
+        face_coupling.LINE_ENDS_OVERRIDE = keep
+    J = mesh.gap0.shape[1]
+    lam0 = np.asarray(mesh.lam0).reshape(M, J * S)
+    on = ((np.asarray(mesh.gap0) < 0.5) & (np.asarray(mesh.kind) == 0)).reshape(M, J * S)
+    names = ("independent", *mats.keys())
+    slot = {n: [] for n in names}
+    rows_ = {n: [] for n in names}
+    mesh_k = {n: [] for n in names}
+    cw = float(mesh.windup_m_per_N)
+
+    def block(n, k, ix):
+        return np.diag(lam0[k, ix]) if n == "independent" else mats[n][k][np.ix_(ix, ix)]
+
+    for k in range(M):
+        a = np.flatnonzero(on[k])
+        one = np.ones(a.size)
+        for n in names:
+            kk = one @ np.linalg.solve(block(n, k, a), one)
+            mesh_k[n].append(1.0 / (1.0 / kk + (0.0 if n == "fe3d" else cw)))
+        for j in range(J):
+            ix = j * S + np.flatnonzero(on[k, j * S:(j + 1) * S])
+            if ix.size < 2:
+                continue
+            o = np.ones(ix.size)
+            ref = block("fe3d", k, ix)
+            kf, uf = o @ np.linalg.solve(ref, o), ref.sum(axis=1)
+            for n in names:
+                C = block(n, k, ix)
+                slot[n].append(float(o @ np.linalg.solve(C, o) / kf))
+                rows_[n].append(float(np.mean(C.sum(axis=1) / uf)))
+    kf = float(np.mean(mesh_k["fe3d"]))
+    out = {"tooth_profile": tooth_profile_split(fe), "id": pop_id(p), "half": p["half"],
+           "beta_deg": float(p.get("beta_deg", 0.0)), "b_over_m": p["b_over_m"],
+           "sR": p["sR"], "z": p["z"], "S": S, "positions": M, "slots": len(slot["fe3d"]),
+           "reflection_shipped": face_coupling.line_end_reflection()}
+    for n in names:
+        out[n] = {"slot_stiffness_over_fe3d": float(np.mean(slot[n])) if slot[n] else None,
+                  "slot_uniform_load_deflection_over_fe3d": float(np.mean(rows_[n])) if rows_[n] else None,
+                  "linear_mesh_k_over_fe3d": float(np.mean(mesh_k[n]) / kf)}
+    return out
+
+
+def tooth_profile_split(model) -> dict:
+    """The pinion's single-tooth compliance along the profile (the 3-D tables' interior roll angles ε_a), each over
+    the 2-D whole-gear FE table's self term at ε_a (plane strain, the transverse section, cached; the fe reference's
+    own table): ``fe3d`` the 3-D table under a load uniform over the face at ε_a (every face cell at ε_a, the
+    mid cell's per-length normal depth compliance) plus its 2-D body term B(ε_a); ``fast_2d`` the fast model's
+    q_local + the shared c_w L (its 2-D calibration error); ``fast`` with the helical axial factor, (1 + φ) q_local +
+    c_w L. A diagnostic of ``--line-split`` (normal and transverse compliances compared as the thin-slice model
+    does: docs/theory.md#helical-contact)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.compliance.fe import gear_table
+
+    t1, t2 = fe3d_pair.fe3d_tables(model)
+    b1, _ = fe3d_pair._body_tables(model, t1, t2)
+    g = model.geo.pinion
+    whole = gear_table(g, build=False)
+    ta = model.tooth_tables[0]
+    f1 = model.axial_factors[0]
+    S = t1.self_q.shape[1]
+    out = {"roll_rad": [], "fe3d": [], "fast_2d": [], "fast": []}
+    for a in range(1, len(t1.roll_rad) - 1):
+        e = float(t1.roll_rad[a])
+        G = t1.self_q[a, :, a, :]
+        u = 0.5 * (G + G.T).sum(axis=0)[S // 2] * t1.dz_m
+        w = float(whole.self_at(e))
+        q = float(ta.at(e))
+        out["roll_rad"].append(e)
+        out["fe3d"].append((u + float(b1.self_at(e))) / w)
+        out["fast_2d"].append((q + ta.windup_q) / w)
+        out["fast"].append((f1 * q + ta.windup_q) / w)
+    return out
+
+
+def _line_split_main(args, ap) -> int:
+    """``--line-split``: :func:`line_split` of the chosen helical gears (``helical``: all with a row in --out), one
+    JSON line each, written to ``line_split.json`` in --out."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
+           if args.line_split == "helical" else args.line_split.split(","))
+    ids = _diagnostic_gears("--line-split", ids, pop, done)
+    if isinstance(ids, str):
+        ap.error(ids)
+    if not ids:
+        ap.error("--line-split: no helical gear has a row in --out's rows.jsonl: run the study there first")
+    res = []
+    for i in ids:
+        r = done[pop_id(pop[i])]
+        if "error" in r or int(r["slices"]) < 2 or not pop[i].get("beta_deg"):
+            continue  # one slice (or spur): no coupling along a contact line
+        res.append(line_split(pop[i], r))
+        print(json.dumps(res[-1]))
+    write_json(out / "line_split.json", {"study": NAME, "positions": LINE_SPLIT_POSITIONS, "rows": res})
+    return 0
 
 
 def _ppte_split_main(args, ap) -> int:
@@ -1070,6 +1209,13 @@ def main(argv=None) -> int:
     ap.add_argument("--axial", default=None, metavar="C,N",
                     help="diagnostic: the fast model with these narrow-face axial coefficients in place of the shipped "
                          "ones (with --refresh-fast: written to <out>_fast_axial_C_N)")
+    ap.add_argument("--no-line-ends", action="store_true",
+                    help="the elastic face coupling of helical pairs over the whole face, as before the contact-line "
+                         "ends (face_coupling.LINE_ENDS_OVERRIDE 0; with --refresh-fast: written to "
+                         "<out>_fast_nolineends)")
+    ap.add_argument("--line-split", default=None, metavar="IDS",
+                    help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
+                         "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
     ap.add_argument("--no-axial", action="store_true",
                     help="the fast model without the helical narrow-face axial factor (face_coupling.json "
                          "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
@@ -1086,8 +1232,14 @@ def main(argv=None) -> int:
         if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
             ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
         face_coupling.AXIAL_OVERRIDE = cn
+    if args.no_line_ends:
+        from gearmod.compliance import face_coupling
+
+        face_coupling.LINE_ENDS_OVERRIDE = 0.0
     if args.refresh_fast:
         return _refresh_fast_main(args)
+    if args.line_split:
+        return _line_split_main(args, ap)
     if args.slice_check or args.face_ends or args.end_depth:
         out, res = out_dir(args, NAME), {}
         done = _read_rows(out / "rows.jsonl")

@@ -42,6 +42,11 @@ slice) the slice-averaged deflection is u_i = c Σ_j A_ij F_j with
 symmetric, positive definite; uncoupled slices are A = diag(1/L_i) (the present fast model:
 slice compliance c/L_i). The double integrals are closed-form (:func:`_box2`).
 
+Helical pairs: a contact line ends inside the face where it leaves the path of contact; each slot's tooth block
+is (1 − r) the kernel over the whole face + r the kernel over the slot's slices on the path of contact, reflected
+at that part's ends (:func:`helical_line_blocks`, :func:`line_end_reflection`; r fitted on Study 14's helical fit
+half, ``helical_line_ends`` in the data; docs/theory.md#in-the-contact-model). Spur pairs do not use it.
+
 Data: ``gearmod/compliance/data/face_coupling.json`` (schema ``gearmod-face-coupling``), with the
 fit's provenance, residuals and its range (gear, b/m, profile positions); :func:`params` flags
 use outside the range via ``in_range``.
@@ -240,6 +245,118 @@ def blend(mats: np.ndarray, f_s: np.ndarray, *, fit: dict | None = None) -> np.n
     return out
 
 
+#: the reflection r of the kernel at the ends of a helical contact line's part on the path of contact in use when not
+#: None (studies: the before/after and the fit, 0 = the whole face as before, 1 = fully reflected); the shipped value
+#: is ``data()["helical_line_ends"]["values"]["reflection"]`` (:func:`line_end_reflection`)
+LINE_ENDS_OVERRIDE: float | None = None
+
+
+def line_end_reflection() -> float:
+    """r ∈ [0, 1] of :func:`helical_line_blocks`: :data:`LINE_ENDS_OVERRIDE` when set, else the shipped fit
+    (``face_coupling.json`` ``helical_line_ends``; 0, the whole face, when the block is absent)."""
+    blk = data().get("helical_line_ends")
+    r = float(LINE_ENDS_OVERRIDE) if LINE_ENDS_OVERRIDE is not None else (
+        float(blk["values"]["reflection"]) if blk else 0.0)
+    if not 0.0 <= r <= 1.0:
+        raise GearmodInputError("face_coupling", f"the contact-line end reflection must lie in 0 .. 1, got {r!r}")
+    return r
+
+
+def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
+                       fit: dict | None = None) -> dict:
+    """{(lo, hi): (P, n, n)} coupling matrices A [1/m] of one gear for the loaded slices lo..hi (n = hi − lo + 1)
+    of its S slices (as :func:`gear_face_matrices`: width ``slice_width_m``, centres ``face_pos_m`` on its own
+    face [−b/2, b/2]), at each of the fit's P profile positions, for every contiguous range lo ≤ hi. The kernel is
+    reflected at the ends of the range where they lie inside the face (lo > 0, hi < S − 1), as it is at the free end
+    faces; at an end where the range reaches the end slice the face end and its unloaded overhang are those of
+    :func:`gear_face_matrices`. lo = 0, hi = S − 1 is :func:`gear_face_matrices` itself."""
+    S = np.asarray(face_pos_m).shape[0]
+    return {(lo, hi): _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo, hi, fit=fit)
+            for lo in range(S) for hi in range(lo, S)}
+
+
+def _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo: int, hi: int, *, fit=None) -> np.ndarray:
+    """(P, n, n) of :func:`line_face_matrices` for one range lo..hi (the shipped fit's cached)."""
+    zc = tuple(float(v) for v in np.asarray(face_pos_m, dtype=float))
+    args = (zc, float(slice_width_m), float(face_width_m), float(module_m), int(lo), int(hi))
+    return _line_matrix_cached(*args) if fit is None else _line_matrix_of(*args, fit)
+
+
+@functools.lru_cache(maxsize=512)
+def _line_matrix_cached(zc, L, b, m, lo, hi) -> np.ndarray:
+    out = _line_matrix_of(zc, L, b, m, lo, hi, data()["fit"])
+    out.flags.writeable = False
+    return out
+
+
+def _line_matrix_of(zc, L, b, m, lo, hi, fit) -> np.ndarray:
+    zc = np.asarray(zc, dtype=float)
+    S, half = zc.shape[0], 0.5 * b
+    edges = zc[0] - 0.5 * L + np.arange(S + 1) * L
+    tol = 1e-9 * b
+    if edges[0] < -half - tol or edges[-1] > half + tol:
+        raise GearmodInputError("face_coupling", f"the slices [{edges[0]:g}, {edges[-1]:g}] m lie outside the "
+                                                 f"gear's face [{-half:g}, {half:g}] m")
+    if not 0 <= lo <= hi < S:
+        raise GearmodInputError("face_coupling", f"slice range {lo}..{hi} outside 0..{S - 1}")
+    left = lo == 0 and edges[0] > -half + tol  # the gear's own face end beyond the first slice
+    right = hi == S - 1 and edges[-1] < half - tol
+    full = np.concatenate([[-half] if left else [], edges[lo:hi + 2], [half] if right else []])
+    sl = slice(int(left), int(left) + hi - lo + 1)
+    return np.array([coupling_matrix(full, m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
+                                     l2_over_m=fit["l2_over_m"][p])[sl, sl]
+                     for p in range(len(fit["profile_fraction"]))])
+
+
+def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None) -> np.ndarray:
+    """(M, J, S, S) tooth part [m/N] of the elastic spring matrix of a helical pair before the transverse projection
+    (the sum over both gears of √(q_s q_t) A_st, docs/theory.md#in-the-contact-model), each slot j at each position
+    coupled over the part of its contact line on the path of contact only; :func:`elastic_mesh_data` takes the share
+    r = :func:`line_end_reflection` of it and 1 − r of the kernel over the whole face.
+
+    The part: the slices of slot j whose contact point lies on the involutes of both gears (``mesh.kind`` 0 inside
+    the window), a contiguous range lo..hi since the roll angle grows along the slices. Its slices are coupled by
+    :func:`line_face_matrices` (lo, hi): the kernel reflected at the range's ends inside the face, so a load uniform
+    along that part deflects each of its slices by c q, as the free end faces do for a spur face. The slot's other
+    slices (corner contacts past a tip, outside the window) stay uncoupled, q/L (the independent slices).
+
+    Why (docs/REPRODUCTION.md Study 14, "Elastic coupling on helical pairs", from the cached ``--stiffness fe3d``
+    tables of the population's 22 helical gears): a helical contact line ends inside the face where it leaves the
+    path of contact (at a tip, at the start of active profile). Under a uniform load along its part on the path,
+    the 3-D tooth pair's block of the reference deflects as the per-length 2-D compliance at each slice (its row
+    sums within ±4 % of the independent slices' q/L) while the kernel reflected only at the face ends lost 2–9 % to
+    the unloaded slices beyond the line's ends; one slot's stiffness under a uniform approach was 3–10 % above the
+    reference's, the independent slices' within ±4 %, and so the elastic k0 of the helical gears 4–11 % too stiff.
+    With the kernel reflected at those ends the slot stiffness is within −3.1 … +0.6 % of the reference's on every
+    helical gear with b/m ≥ 6. The reflection at an end inside the face is an assumption (no source) that the 3-D
+    tables support; the kernel itself is still the spur fit (its helical extrapolation)."""
+    fit = fit or data()["fit"]
+    M, J, S = mesh.gap0.shape
+    from ..engine import BIG_GAP_M
+
+    on = (np.asarray(mesh.gap0) < 0.5 * BIG_GAP_M) & (np.asarray(mesh.kind) == 0)  # (M, J, S) on the path of contact
+    has = on.any(axis=-1)
+    lo = np.argmax(on, axis=-1)
+    hi = S - 1 - np.argmax(on[..., ::-1], axis=-1)
+    s = np.arange(S)
+    inside = has[..., None] & (s >= lo[..., None]) & (s <= hi[..., None])
+    B = np.zeros((M, J, S, S))
+    ii = np.arange(S)
+    ranges = sorted({(int(a), int(b)) for a, b in zip(lo[has], hi[has], strict=True)})
+    for qg, rg, gg, fp in zip(q, roll, gears, mesh.face_pos_m, strict=True):
+        f = profile_fraction(gg, rg)
+        for l_, h_ in ranges:  # only the ranges that occur
+            A = _line_matrix(fp, slice_width_m, gg.gear.face_width_m, gg.normal_module_m, l_, h_,
+                             fit=None if fit is data()["fit"] else fit)
+            kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
+            r = np.arange(l_, h_ + 1)
+            qs = qg[kk[:, None], jj[:, None], r[None, :]]  # (n, w)
+            blk = np.sqrt(qs[:, :, None] * qs[:, None, :]) * blend(A, f[kk[:, None], jj[:, None], r[None, :]], fit=fit)
+            B[kk[:, None, None], jj[:, None, None], r[None, :, None], r[None, None, :]] += blk
+        B[:, :, ii, ii] += np.where(inside, 0.0, qg / slice_width_m)  # the rest uncoupled: q/L
+    return B
+
+
 def _gib(nbytes: float) -> str:
     """A byte count for a message: GiB from 1 GiB up, else MiB."""
     return f"{nbytes / 1024**3:.1f} GiB" if nbytes >= 1024**3 else f"{nbytes / 1024**2:.2f} MiB"
@@ -290,16 +407,21 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
     q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
     H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
+    gears = (geo.pinion, geo.gear_)
+    refl = line_end_reflection() if phased and gear_matrices is None else 0.0
     if gear_matrices is None:
         gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
-                         for g, gg in enumerate((geo.pinion, geo.gear_))]
+                         for g, gg in enumerate(gears)]
     B = np.zeros((M, J, S, S))
-    for q, r, mats, gg in ((q1, r1, gear_matrices[0], geo.pinion), (q2, r2, gear_matrices[1], geo.gear_)):
-        f = profile_fraction(gg, r)
-        if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
-            B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
-        else:
-            B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+    if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
+        for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
+            f = profile_fraction(gg, r)
+            if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
+                B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
+            else:
+                B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+    if refl > 0.0:  # helical: the share r of the kernel reflected at the contact line's ends (helical_line_blocks)
+        B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
     B /= cb2
     ii = np.arange(S)
     B[:, :, ii, ii] += H
@@ -408,6 +530,7 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "axial_coefficients", "axial_factor",
-           "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data", "elastic_mesh_data",
-           "gear_face_matrices", "kernel", "line_response", "params", "profile_fraction"]
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "axial_coefficients",
+           "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
+           "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection",
+           "line_face_matrices", "line_response", "params", "profile_fraction"]
