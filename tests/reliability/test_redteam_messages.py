@@ -53,8 +53,14 @@ def test_non_meshing_pair_names_the_spec_key():
     from gearmod.spec import load_case
 
     p = load_case("tractor28x43")
-    short = dataclasses.replace(p.pinion, tip_diameter_m=0.0875)  # short tips: contact ratio < 1
-    short_g = dataclasses.replace(p.gear, tip_diameter_m=0.1345)
+    short = dataclasses.replace(p.pinion, tip_diameter_m=0.0885)  # short tips: contact ratio 0.256 < 1
+    short_g = dataclasses.replace(p.gear, tip_diameter_m=0.1355)
     with pytest.raises(GearmodInputError, match="contact ratio is .* < 1") as info:
         pair_geometry(dataclasses.replace(p, pinion=short, gear=short_g))
-    assert info.value.field == "pair.centre_distance_mm" and "87.500 / 134.500 mm" in info.value.reason
+    assert info.value.field == "pair.centre_distance_mm" and "88.500 / 135.500 mm" in info.value.reason
+    # 1 mm shorter still, the tips no longer reach each other (contact ratio <= 0): said so
+    shorter = dataclasses.replace(p, pinion=dataclasses.replace(short, tip_diameter_m=0.0875),
+                                  gear=dataclasses.replace(short_g, tip_diameter_m=0.1345))
+    with pytest.raises(GearmodInputError, match="87.500 / 134.500 mm: the teeth never touch") as info:
+        pair_geometry(shorter)
+    assert info.value.field == "pair.centre_distance_mm"
