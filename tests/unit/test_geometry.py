@@ -255,8 +255,8 @@ def test_unreachable_centre_distance():
 
 def test_contact_ratio_below_one():
     p = _tractor()
-    short = replace(p.pinion, tip_diameter_m=0.0875)
-    short_g = replace(p.gear, tip_diameter_m=0.1345)
+    short = replace(p.pinion, tip_diameter_m=0.0885)  # contact ratio 0.256 (87.5 / 134.5 mm: <= 0, never touch)
+    short_g = replace(p.gear, tip_diameter_m=0.1355)
     with pytest.raises(GearmodInputError, match="contact ratio is .* < 1"):
         pair_geometry(replace(p, pinion=short, gear=short_g))
 
