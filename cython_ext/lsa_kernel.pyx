@@ -237,7 +237,7 @@ cdef long ST_ALLOC = _st.STATUS_ALLOC
 cdef double HERTZ_TOL = 1e-13
 cdef int HERTZ_MAXIT = 40
 cdef double HERTZ_QUAD = 1e-6  # predictive stop only once the load changes are below this x W ...
-cdef double HERTZ_PRED = 1e-3  # ... and the predicted next change is below this x HERTZ_TOL x W
+cdef double HERTZ_PRED = 1e-2  # ... and the predicted next change is below this x HERTZ_TOL x W (_hertz_done)
 cdef double FLOOR = 1e-9
 cdef double GOLD = 0.6180339887498949
 cdef double BIG_HALF = 0.5
@@ -451,9 +451,14 @@ cdef inline bint _hertz_done(int it, double diff, double dprev, double W) noexce
     """The Hertz Newton's stopping rule (both solvers; twin: _hertz_done).
 
     Stop when the loads changed by <= HERTZ_TOL W, or earlier when the observed quadratic
-    rate (C = Δ_n / Δ_{n-1}²) predicts a next change Δ_n³/Δ_{n-1}² <= 1e-3 HERTZ_TOL W (with
-    Δ_n <= 1e-6 W and contracting): that saves the confirming pass of most solves and leaves
-    the loads within ~1e-16 W of the fixed point. ``diff`` is meaningful for it > 0.
+    rate (C = Δ_n / Δ_{n-1}²) predicts a next change Δ_n³/Δ_{n-1}² <= HERTZ_PRED HERTZ_TOL W =
+    1e-15 W (with Δ_n <= 1e-6 W and contracting): that saves the confirming pass of most solves and
+    leaves the loads within ~1e-15 W of the fixed point, the rounding level of the load balance
+    Σ w F = W itself (a few tens of springs x 2.2e-16 W). HERTZ_PRED is an assumption, measured
+    (2026-12-17, 8000 random designs per built-in case at 15 samples, against 1e-3; bench_kernel.py
+    settings): outputs within 4e-14 relative (STE; PPTE 3.4e-13; the smallest harmonics 3.5e-11),
+    the same status; 1e-1 let mispredicted stops through (an extended load fraction 1.6e-4 off).
+    ``diff`` is meaningful for it > 0.
     """
     if it > 0 and diff <= HERTZ_TOL * W:
         return True

@@ -34,7 +34,7 @@ from .status import STATUS_HERTZ, STATUS_LCP, STATUS_NONFINITE, STATUS_PL_MAXIT,
 HERTZ_TOL = 1e-13  # Newton stops when max |ΔF| <= HERTZ_TOL * W
 HERTZ_MAXIT = 40
 HERTZ_QUAD = 1e-6  # predictive stop once the load changes are below this x W
-HERTZ_PRED = 1e-3  # ... and the predicted next change Δ³/Δ_prev² is below this x HERTZ_TOL x W
+HERTZ_PRED = 1e-2  # ... and the predicted next change Δ³/Δ_prev² is below this x HERTZ_TOL x W
 FLOOR = 1e-9  # F floor in the log term, relative to W / S
 GOLD = 0.6180339887498949
 BIG_HALF = 0.5  # slots with gap0 >= 0.5 m are outside the window
