@@ -243,7 +243,8 @@ def test_results_unchanged_from_the_former_kernels(case, tag, monkeypatch):
     (lsa_kernel + lsa_coupled before their unification) gave them (converged peak pressure: see
     below). Tolerance 1e-12 relative: the
     springs solver is bit-identical; the coupled one now reuses golden-section values and stops
-    its Hertz Newton predictively (loads within ~1e-16 W of the fixed point), measured 3.5e-14.
+    its Hertz Newton predictively (loads within ~1e-15 W of the fixed point: HERTZ_PRED, kernel
+    _hertz_done), measured 3.5e-14 with HERTZ_PRED 1e-3 (1e-2 since kern12: within the 1e-12).
     The fast model's compliance is computed with the calibration of the reference (_former_calibration)."""
     from gearmod.compliance import calibration_data
 
