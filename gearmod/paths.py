@@ -81,6 +81,8 @@ def prepare_out_dir(path: str | os.PathLike, flag: str = "--out") -> Path:
     try:
         if p.exists() and not p.is_dir():
             raise GearmodExit(OS, f"{flag}: {p} exists and is not a folder")
+        if p.is_symlink() and not p.exists():  # mkdir would say "File exists" of a name that leads nowhere
+            raise GearmodExit(OS, f"{flag}: {p} is a symbolic link that leads nowhere (a broken link or a link loop)")
         p.mkdir(parents=True, exist_ok=True)
     except GearmodExit:
         raise

@@ -259,3 +259,18 @@ def test_dynamics_stiffness_ripple_names_the_options(capsys):
                                       "--torque", "1e-9", "--no-progress"])
     assert_error_line(code, out, err, field="--torque/--harmonics")
     assert "ripple" in err and "allows k(θ) <= 0" in err
+
+
+@pytest.mark.parametrize("kind", ["loop", "broken"])
+def test_out_that_is_a_dangling_link_says_so(capsys, tmp_path, kind):
+    """--out a symlink loop or a broken link: was 'cannot create X: File exists'."""
+    from gearmod.exit_status import OS
+
+    out = tmp_path / "out"
+    if kind == "loop":
+        (tmp_path / "other").symlink_to(out)
+        out.symlink_to(tmp_path / "other")
+    else:
+        out.symlink_to(tmp_path / "missing" / "deeper")
+    code, _, err = run_cli(capsys, ["analyze", "tractor28x43", "--samples", "15", "--slices", "1", "--out", out])
+    assert code == OS and "is a symbolic link that leads nowhere" in err and err.count("\n") == 1, err
