@@ -123,6 +123,10 @@ def test_s07_pareto_front(quick_runs):
         # measured x1.16 and x1.21 in quick mode)
         rs = fr["random_search"]
         assert rs["n_evals"] == sum(evals) and fr["hypervolume"] >= 1.05 * rs["hypervolume"] > 0
+        # the full mode's printed finding (its margin is NSGA-II-path dependent, not checked there)
+        vr = fr["vs_random"]
+        assert vr["hv_ratio"] == pytest.approx(fr["hypervolume"] / rs["hypervolume"], rel=1e-12)
+        assert vr["margin_5pct"] == (vr["hv_ratio"] >= 1.05)
     FA, FB = np.array(A["front"]), np.array(B["front"])
     assert FA[0, 0] < o["ppte_um"] and FA[-1, 1] < o["harmonic_objective_um"]
     assert FB[0, 0] < o["ppte_um"] and FB[-1, 1] < o["ppte_worst_um"]
