@@ -194,9 +194,13 @@ cdef extern from *:
             int nv, const int* nvl, int kap0, double kap, double floor_, const double* e,
             const double* lam0, const double* lfl, const double* ilfl, const double* wt, const double* F,
             double* fl, double* es, double* lam, double* ilam, double* wil, int vlog, int vmin, int direct,
-            int fuse, gm_v d, gm_v* acc) {
+            int fuse, int logged, gm_i frz, double* mk, double* tmp, gm_v d, gm_v* acc) {
         /* fuse: also the sums of the next PL Newton's first pass at d (acc: s1, s2, elo, ehi; the same
-           operations in the same row order as gm_pl_body's pass); returns 1 when they were taken */
+           operations in the same row order as gm_pl_body's pass); returns 1 when they were taken.
+           logged: fl holds the logarithms of F (the warm logs), none are taken. frz: lanes whose fl
+           stays as it is (done lanes: the logarithms of their last linearisation, gm_hertz_body's
+           wl); mk: where a row's mark goes (lane 0; fl itself, or another array when lanes are
+           frozen); tmp: a row array the slow path may use */
         long i;
         int b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
@@ -204,6 +208,7 @@ cdef extern from *:
         const gm_v ninf = GM_V4(-INFINITY), pinf = GM_V4(INFINITY);
         gm_v f, f0, lt, it, il, ei, wi, s1 = zero, s2 = zero, elo = ninf, ehi = pinf;
         gm_i m, a;
+        const int fz = !GM_NONE(direct & 2, frz), sep = mk != fl;
         if (kap0) {  /* no Hertz term: f0 = 0, the constant compliance */
             for (i = 0; i < nv; i++) {
                 il = GM_LD(ilfl + i * GM_L);
@@ -223,14 +228,36 @@ cdef extern from *:
                +inf, never -inf). GM_LOGPASS 1 (every linearisation; 8 measured 0.99-1.01x of it with the
                inlined log, 21 repeats, 2026-12-17); below it the log inside the main loop. Same values,
                same order either way. */
-            const int pre = nv >= GM_LOGPASS;
+            const int pre = nv >= GM_LOGPASS || fz || logged;
             gm_v lg;
-            if (pre) {
+            if (pre && logged) {  /* fl holds each lane's logarithm of F (the warm logs): the marks only, and
+                                     log(1) = 0 for a lane at the floor, as the pass below leaves them */
+                for (i = 0; i < nv; i++) {
+                    m = GM_LD(F + i * GM_L) <= vfl;
+                    GM_ST(fl + i * GM_L, GM_SEL(m, zero, GM_LD(fl + i * GM_L)));
+                    mk[i * GM_L] = GM_ALL(direct & 2, m) ? -INFINITY : 0.0;
+                }
+            } else if (pre && fz) {  /* the done lanes keep their logarithms */
                 for (i = 0; i < nv; i++) {
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
-                    if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
-                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
+                    if (GM_ALL(direct & 2, m)) {
+                        mk[i * GM_L] = -INFINITY;
+                    } else {
+                        GM_ST(fl + i * GM_L, GM_SEL(frz, GM_LD(fl + i * GM_L), GM_VLOG4(GM_SEL(m, one, f), direct & 2)));
+                        mk[i * GM_L] = 0.0;
+                    }
+                }
+            } else if (pre) {
+                for (i = 0; i < nv; i++) {
+                    f = GM_LD(F + i * GM_L);
+                    m = f <= vfl;
+                    if (GM_ALL(direct & 2, m)) {
+                        mk[i * GM_L] = -INFINITY;
+                    } else {
+                        GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
+                        if (sep) mk[i * GM_L] = 0.0;
+                    }
                 }
             }
             /* the main loop twice, for a constant pre (GCC did not unswitch it) */
@@ -238,7 +265,7 @@ cdef extern from *:
                 f = GM_LD(F + i * GM_L); \
                 m = f <= vfl; \
                 f0 = GM_SEL(m, vfl, f); \
-                if ((PRE) ? fl[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
+                if ((PRE) ? mk[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
                                                                           (separated, inert): no log, no division */ \
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
@@ -275,8 +302,9 @@ cdef extern from *:
             }
             return fuse;
         }
-        if (vlog) gm_vlog_n(nv * GM_L, F, floor_, fl);
-        if (!vlog || !vec_all) {  /* lanes below the block log's minimum: gm_log1 one by one (same bits) */
+        if (fz && !logged) for (i = 0; i < nv; i++) GM_ST(tmp + i * GM_L, GM_LD(fl + i * GM_L));
+        if (vlog && !logged) gm_vlog_n(nv * GM_L, F, floor_, fl);
+        if (!logged && (!vlog || !vec_all)) {  /* lanes below the block log's minimum: gm_log1 one by one (same bits) */
             for (b = 0; b < GM_L; b++) {
                 if (vlog && nvl[b] >= vmin) continue;
                 for (i = 0; i < nvl[b]; i++) {
@@ -285,6 +313,7 @@ cdef extern from *:
                 }
             }
         }
+        if (fz && !logged) for (i = 0; i < nv; i++) GM_ST(fl + i * GM_L, GM_SEL(frz, GM_LD(tmp + i * GM_L), GM_LD(fl + i * GM_L)));
         for (i = 0; i < nv; i++) {
             f = GM_LD(F + i * GM_L);
             m = f <= vfl;
@@ -362,7 +391,13 @@ cdef extern from *:
             const double* e, const double* lam0, const double* lfl, const double* ilfl, const double* wt,
             double* F, double* fl, double* es, double* lam, double* ilam, double* wil, int plmax, int hmax,
             double htolW, double hquadW, double hpredTW, double* dout, int* stp, int* sth, int vlog, int vmin,
-            int direct) {
+            int direct, int wl, double* Fb, double* mk, gm_i* fa, gm_i* la) {
+        /* wl & 1: also each lane's last linearisation point and its logarithms (the warm start of the
+           lane's next solve: the scalar solver's Fold at its loop's exit): the loads alternate between
+           F and Fb (iteration it writes Fb when even, F when odd; a done lane's two are kept), the
+           logarithms of a done lane stay in fl (frozen), row marks in mk; out: fa the lanes whose
+           final loads are in F (else Fb), la those whose last linearisation point is. wl & 2: fl holds
+           the logarithms of the start loads F (the warm logs). wl = 0: the loads in F in place */
         long i;
         int it, b;
         const gm_v inf = {INFINITY, INFINITY, INFINITY, INFINITY}, zero = {0.0, 0.0, 0.0, 0.0};
@@ -372,24 +407,29 @@ cdef extern from *:
                           0x7fffffffffffffffLL};
         const gm_i all = {-1, -1, -1, -1}, none = {0, 0, 0, 0};
         gm_v d = zero, dprev = inf, diff, esi, fn, f, df;
-        gm_i hd, conv = none, plc = none, live, done;
+        gm_i hd, conv = none, plc = none, live, done, nd;
         hd = (gm_i){act[0] ? 0 : -1, act[1] ? 0 : -1, act[2] ? 0 : -1, act[3] ? 0 : -1};
         gm_v acc[4];
         int fused = 0;
+        double* src = F;
+        double* dst = (wl & 1) ? Fb : F;
+        double* mkp = (wl & 1) ? mk : fl;
+        gm_i fin = none;  /* lanes done at an odd iteration (final loads in F) */
         gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog, vmin, direct,
-                    0, d, acc);
+                    0, (wl & 2) != 0, none, mkp, Fb, d, acc);
         for (it = 0; it < hmax; it++) {
             plc = plc | gm_pl_body(nv, es, lam, wil, W, &d, it > 0, plmax, hd, fused ? acc : NULL, direct);
             diff = zero;
             for (i = 0; i < nv; i++) {
                 esi = GM_LD(es + i * GM_L);
                 fn = GM_AND(esi < d, (d - esi) * GM_LD(ilam + i * GM_L));
-                f = GM_LD(F + i * GM_L);
+                f = GM_LD(src + i * GM_L);
                 if (it > 0) {
                     df = (gm_v)(((gm_i)(fn - f)) & sgn);
                     diff = GM_MAX4(direct & 2, df, diff);
                 }
-                GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
+                if (wl & 1) GM_ST(dst + i * GM_L, GM_SEL(hd, GM_LD(dst + i * GM_L), fn));
+                else GM_ST(F + i * GM_L, GM_SEL(hd, f, fn));
             }
             live = ~hd;
             if (kap0) {
@@ -398,13 +438,25 @@ cdef extern from *:
                 done = ((diff <= vtol) & (it > 0 ? all : none))
                     | ((diff < dprev) & (diff <= vq) & (diff * diff * diff <= vp * dprev * dprev) & (it > 1 ? all : none));
             }
-            conv = conv | (live & done);
-            hd = hd | (live & done);
+            nd = live & done;
+            conv = conv | nd;
+            hd = hd | nd;
             dprev = GM_SEL(live, diff, dprev);
+            if (it & 1) fin = fin | nd;
             if (GM_ALL(direct & 2, hd)) break;
-            fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, F, fl, es, lam, ilam, wil, vlog,
-                                vmin, direct, 1, d, acc);
+            fused = gm_lin_body(nv, nvl, kap0, kap, floor_, e, lam0, lfl, ilfl, wt, dst, fl, es, lam, ilam, wil, vlog,
+                                vmin, direct, 1, 0, (wl & 1) ? hd : none, mkp, mk, d, acc);
+            if (wl & 1) {
+                src = dst;
+                dst = dst == F ? Fb : F;
+            }
         }
+        /* lanes at the Hertz cap (never done): last linearised at their final loads, written by the
+           last iteration hmax - 1 */
+        nd = ~hd;
+        if (hmax > 0 && ((hmax - 1) & 1)) fin = fin | nd;
+        *fa = fin;
+        *la = ~(fin ^ nd);  /* done lanes: the other buffer; capped lanes: the same */
         for (b = 0; b < GM_L; b++) {
             dout[b] = d[b];
             stp[b] = act[b] && plc[b] ? 1 : 0;
@@ -449,7 +501,8 @@ cdef extern from *:
     static inline __attribute__((always_inline)) int gm_gather_body(int phased, int t0, int t1, int kb, int Su, const int* vq, const int* vs,
             const double* vrec, const double* swt, const double* P, const int* kd,
             const double* crown, const double* Fw, int warm, double Fref, double* e, double* lam0,
-            double* lfl, double* ilfl, double* wt, double* F) {
+            double* lfl, double* ilfl, double* wt, double* F, const double* Lw, int logged, double* fl) {
+        /* logged (spur): also each slot's warm logarithms Lw into fl */
         int t, q, s, i = 0, j;
         gm_v base, fr = gm_splat(Fref);
         for (t = t0; t < t1; t++) {
@@ -475,6 +528,7 @@ cdef extern from *:
                     GM_ST(ilfl + i * GM_L, gm_splat(r[5]));
                     GM_ST(wt + i * GM_L, gm_splat(swt[s]));
                     GM_ST(F + i * GM_L, warm ? GM_LD(Fw + (j * Su + s) * GM_L) : fr);
+                    if (logged) GM_ST(fl + i * GM_L, GM_LD(Lw + (j * Su + s) * GM_L));
                     i++;
                 }
             }
@@ -622,7 +676,11 @@ cdef extern from *:
        position (scalar: the tail of _solve_springs / _collect_phased) */
     static inline __attribute__((always_inline)) void gm_collect_body(int phased, int t0, int t1, int kb, int Su, int n, const int* vq,
             const double* pfac, const long* kind, const double* wt, const double* F, double* Fw,
-            double* pm4, double* ex4, int pt0, int pt1, int pkb) {
+            double* pm4, double* ex4, int pt0, int pt1, int pkb, const double* Fb, gm_i fa, gm_i la,
+            const double* fl, double* Lw) {
+        /* Fb != NULL (spur, gm_hertz_body's wl): lane b's final loads in F when fa[b] (else Fb), its
+           last linearisation point (the warm-start loads) in F when la[b], its logarithms in fl (they
+           go to Lw, slots as Fw); Fb NULL: the loads and the warm start in F */
         /* pt0 <= pt1, pkb: the window entries of the lanes' previous solve (the coarse scan's position
            k - 1), the only rows of Fw that are not zero (every collect leaves the rows outside its
            window zero); pt0 < 0: unknown, every row is cleared */
@@ -654,8 +712,15 @@ cdef extern from *:
                 lj = zero;
                 fm = zero;
                 for (s = 0; s < Su; s++) {
-                    f = GM_LD(F + i * GM_L);
-                    GM_ST(Fw + (j * Su + s) * GM_L, f);
+                    if (Fb) {
+                        gm_v fA = GM_LD(F + i * GM_L), fB = GM_LD(Fb + i * GM_L);
+                        f = GM_SEL(fa, fA, fB);
+                        GM_ST(Fw + (j * Su + s) * GM_L, GM_SEL(la, fA, fB));
+                        GM_ST(Lw + (j * Su + s) * GM_L, GM_LD(fl + i * GM_L));
+                    } else {
+                        f = GM_LD(F + i * GM_L);
+                        GM_ST(Fw + (j * Su + s) * GM_L, f);
+                    }
                     pos = f > zero;
                     lj = lj + GM_AND(pos, GM_LD(wt + i * GM_L) * f);
                     fm = GM_SEL(pos & (f > fm), f, fm);
@@ -678,7 +743,10 @@ cdef extern from *:
        kept. Per lane the same operations in the same order as the scalar collect (an inert or
        inactive row adds +0.0). */
     static inline __attribute__((always_inline)) void gm_collect_spur_body(const int* t0, const int* nsl,
-            const int* kb, int Su, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4) {
+            const int* kb, int Su, int n, const int* act, const int* vq, const double* vrec, const double* wt, const double* F, double* Fw, double* pm4, double* ex4,
+            const double* Fb, gm_i fa, gm_i la) {
+        /* Fb != NULL: final loads and warm start (last linearisation point) of lane b in F when
+           fa[b] / la[b], else in Fb (gm_hertz_body's wl); NULL: both in F */
         int t, s, b, q, i, nt = 0, jb[GM_L];
         const gm_v zero = GM_V4(0.0);
         gm_v f, pm = zero, ex = zero, lj, fm, p, pf;
@@ -702,7 +770,13 @@ cdef extern from *:
             for (s = 0; s < Su; s++) {
                 i = (t * Su + s) * GM_L;
                 f = GM_LD(F + i);
-                for (b = 0; b < GM_L; b++) if (jb[b] >= 0) Fw[(jb[b] + s) * GM_L + b] = f[b];
+                if (Fb) {
+                    gm_v fB = GM_LD(Fb + i), fw = GM_SEL(la, f, fB);
+                    for (b = 0; b < GM_L; b++) if (jb[b] >= 0) Fw[(jb[b] + s) * GM_L + b] = fw[b];
+                    f = GM_SEL(fa, f, fB);
+                } else {
+                    for (b = 0; b < GM_L; b++) if (jb[b] >= 0) Fw[(jb[b] + s) * GM_L + b] = f[b];
+                }
                 pos = in & (f > zero);
                 lj = lj + GM_AND(pos, GM_LD(wt + i) * f);
                 fm = GM_SEL(pos & (f > fm), f, fm);
@@ -728,6 +802,7 @@ cdef extern from *:
         const double* P; const int* kd; const double* crown;
         double* Fw; double* e; double* lam0; double* lfl; double* ilfl; double* wt; double* F; double* fl;
         double* es; double* lam; double* ilam; double* wil;
+        double* Lw; double* Fp; double* Lr;  /* warm logs per slot; rows: gm_hertz_body's Fb and mk */
         double kap, W, floor_, Fref, htolW, hquadW, hpredTW;
     } gm_ctx;
     /* all four lanes at position k (the coarse scan; scalar: _solve_springs / _setup_phased and
@@ -738,26 +813,38 @@ cdef extern from *:
            k - 1), else -1 */
         const int act[GM_L] = {1, 1, 1, 1};
         int nvl[GM_L], b, nv, t0 = c->voff[k], t1 = c->voff[k + 1];
+        gm_i fa, la;
         int kb = k * c->J * (c->phased ? c->Su : 1);
+        /* spur with Hertz: the warm start is each lane's last linearisation point, and in the coarse scan
+           (prev >= 0: the previous solve was this one at k - 1) its logarithms are reused */
+        const int wl = !c->phased && !c->kap0;
+        const int logged = wl && warm && prev >= 0;
         nv = gm_gather_body(c->phased, t0, t1, kb, c->Su, c->vq, c->vs, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, warm, c->Fref, c->e, c->lam0,
-                            c->lfl, c->ilfl, c->wt, c->F);
+                            c->lfl, c->ilfl, c->wt, c->F, c->Lw, logged, c->fl);
         if (nv == 0) {  /* no spring in the window (not a valid mesh): one inert row */
             nv = 1;
             GM_ST(c->e, GM_V4(INFINITY)); GM_ST(c->lam0, GM_V4(1.0)); GM_ST(c->lfl, GM_V4(1.0));
             GM_ST(c->ilfl, GM_V4(0.0)); GM_ST(c->wt, GM_V4(0.0)); GM_ST(c->F, GM_V4(0.0));
         }
         for (b = 0; b < GM_L; b++) nvl[b] = (t1 - t0) * (c->phased ? 1 : c->Su);
-        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
-                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
-                      dout, stp, sth, c->vlog, c->vmin, direct);
+        /* wl as a constant in each call: the inlined body is specialised (no test of it per row) */
+        #define GM_HERTZ_SAME(WL) gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, \
+                      c->ilfl, c->wt, c->F, c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, \
+                      c->hquadW, c->hpredTW, dout, stp, sth, c->vlog, c->vmin, direct, (WL), c->Fp, c->Lr, &fa, &la)
+        if (logged && nv == (t1 - t0) * c->Su) GM_HERTZ_SAME(3);
+        else if (wl) GM_HERTZ_SAME(1);
+        else GM_HERTZ_SAME(0);
+        #undef GM_HERTZ_SAME
         gm_collect_body(c->phased, t0, t1, kb, c->Su, c->n, c->vq, c->pfac, c->kind, c->wt, c->F, c->Fw, pm4, ex4,
                         prev >= 0 ? c->voff[prev] : -1, prev >= 0 ? c->voff[prev + 1] : -1,
-                        prev * c->J * (c->phased ? c->Su : 1));
+                        prev * c->J * (c->phased ? c->Su : 1), wl ? c->Fp : NULL, fa, la, c->fl, c->Lw);
     }
     /* lane b at its own position k[b] when act[b] (the golden phase) */
     static inline __attribute__((always_inline)) void gm_solve_div_body(const gm_ctx* c, const int* k,
             const int* act, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, int direct) {
         int t0[GM_L], nsl[GM_L], kbl[GM_L], nvl[GM_L], b, nv;
+        const int wl = !c->phased && !c->kap0;  /* as gm_solve_same_body (no warm logs here) */
+        gm_i fa, la;
         for (b = 0; b < GM_L; b++) {
             int cnt = act[b] ? c->voff[k[b] + 1] - c->voff[k[b]] : 0;
             t0[b] = act[b] ? c->voff[k[b]] : 0;
@@ -772,13 +859,17 @@ cdef extern from *:
             nv = gm_gather_spur_body(t0, nsl, kbl, c->Su, c->vq, c->vrec, c->swt, c->P, c->kd, c->crown, c->Fw, c->Fref, warm, c->e,
                                      c->lam0, c->lfl, c->ilfl, c->wt, c->F);
         }
-        gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, c->ilfl, c->wt, c->F,
-                      c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, c->hquadW, c->hpredTW,
-                      dout, stp, sth, c->vlog, c->vmin, direct);
+        #define GM_HERTZ_DIV(WL) gm_hertz_body(nv, nvl, act, c->kap0, c->kap, c->W, c->floor_, c->e, c->lam0, c->lfl, \
+                      c->ilfl, c->wt, c->F, c->fl, c->es, c->lam, c->ilam, c->wil, c->plmax, c->hmax, c->htolW, \
+                      c->hquadW, c->hpredTW, dout, stp, sth, c->vlog, c->vmin, direct, (WL), c->Fp, c->Lr, &fa, &la)
+        if (wl) GM_HERTZ_DIV(1);
+        else GM_HERTZ_DIV(0);
+        #undef GM_HERTZ_DIV
         if (c->phased) {
             gm_collect_phased_body(t0, nsl, kbl, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
         } else {
-            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4);
+            gm_collect_spur_body(t0, nsl, kbl, c->Su, c->n, act, c->vq, c->vrec, c->wt, c->F, c->Fw, pm4, ex4,
+                                 wl ? c->Fp : NULL, fa, la);
         }
     }
     #define GM_SAME_ARGS const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4, double* ex4, \
@@ -874,6 +965,9 @@ cdef extern from *:
         double* lam
         double* ilam
         double* wil
+        double* Lw
+        double* Fp
+        double* Lr
         double kap, W, floor_, Fref, htolW, hquadW, hpredTW
     void gm_solve_same(const gm_ctx* c, int k, int warm, double* dout, int* stp, int* sth, double* pm4,
                        double* ex4, int prev) noexcept nogil
@@ -946,6 +1040,9 @@ cdef struct LaneWork:
     double* ilam
     double* wil
     double* Fw  # (n, LANES) warm-start loads of each lane ([spring][lane])
+    double* Lw  # (n, LANES) their logarithms (spur with Hertz, coarse scan: the warm logs)
+    double* Fp  # (n, LANES) rows: the second load buffer of gm_hertz_body (wl)
+    double* Lr  # (n, LANES) rows: gm_hertz_body's row marks (lane 0) and the slow path's scratch
     double* crown  # (Su, LANES)
     double* ctmp  # (Su,) one lane's crown
     double* P  # (12, LANES) the lanes' relief parameters (ts, ta, itl, rs, rm, irl per gear; gm_relief4)
@@ -993,6 +1090,9 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     w.ilam = gm_amalloc(nl)
     w.wil = gm_amalloc(nl)
     w.Fw = gm_amalloc(nl)
+    w.Lw = gm_amalloc(nl)
+    w.Fp = gm_amalloc(nl)
+    w.Lr = gm_amalloc(nl)
     w.crown = gm_amalloc((<size_t>Su) * LANES)
     w.ctmp = gm_amalloc(Su)
     w.P = gm_amalloc(12 * LANES)
@@ -1007,9 +1107,12 @@ cdef LaneWork _lalloc(int J, int Su, int M, int nh, bint fail) noexcept nogil:
     if fail:
         gm_afree(w.Fw)
         w.Fw = NULL
-    if w.fl != NULL:
+    if w.fl != NULL and w.Lw != NULL and w.Fp != NULL and w.Lr != NULL:
         for i in range(n * LANES):
             w.fl[i] = 0.0
+            w.Lw[i] = 0.0
+            w.Fp[i] = 0.0
+            w.Lr[i] = 0.0
     return w
 
 
@@ -1018,7 +1121,8 @@ cdef bint _lalloc_ok(const LaneWork* w) noexcept nogil:
                 or w.F == NULL or w.fl == NULL or w.es == NULL or w.lam == NULL or w.ilam == NULL
                 or w.wil == NULL or w.Fw == NULL or w.crown == NULL or w.ste == NULL or w.kv == NULL
                 or w.hy == NULL or w.ctmp == NULL or w.P == NULL or w.o_sh == NULL or w.o_kh == NULL
-                or w.cFw == NULL or w.cP == NULL or w.ccrown == NULL)
+                or w.cFw == NULL or w.cP == NULL or w.ccrown == NULL or w.Lw == NULL or w.Fp == NULL
+                or w.Lr == NULL)
 
 
 cdef void _lfree(LaneWork* w) noexcept nogil:
@@ -1026,6 +1130,7 @@ cdef void _lfree(LaneWork* w) noexcept nogil:
     gm_afree(w.fl); gm_afree(w.es); gm_afree(w.lam); gm_afree(w.ilam); gm_afree(w.wil); gm_afree(w.Fw)
     gm_afree(w.crown); gm_afree(w.ste); gm_afree(w.kv); gm_afree(w.hy); gm_afree(w.o_sh); gm_afree(w.o_kh)
     gm_afree(w.ctmp); gm_afree(w.P); gm_afree(w.cFw); gm_afree(w.cP); gm_afree(w.ccrown)
+    gm_afree(w.Lw); gm_afree(w.Fp); gm_afree(w.Lr)
 
 
 cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept nogil:
@@ -1056,6 +1161,9 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
     c.kd = w.kd
     c.crown = w.crown
     c.Fw = w.Fw
+    c.Lw = w.Lw
+    c.Fp = w.Fp
+    c.Lr = w.Lr
     c.e = w.e
     c.lam0 = w.lam0
     c.lfl = w.lfl

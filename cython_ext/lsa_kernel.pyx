@@ -687,6 +687,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
     cdef double diff, f, s1, lt, p, pm = 0.0, ex = 0.0, lj, fm, l0, ev, kap = m.kappa
     cdef double f0, lam, il, lfl, ilfl, dprev = INFINITY
     cdef double* tmp
+    cdef double* Fs
     cdef bint converged = False, vec
     cdef long st = 0
     if m.phased:
@@ -759,6 +760,9 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         return
     for i in range(J * Su):  # slots outside the window: no warm-start load
         w.Fw[i] = 0.0
+    # the warm start of the batch (not detail): the last linearisation point Fold, whose logarithms the
+    # lockstep solver keeps (gm_hertz_body's warm logs); detail (evaluate_positions): the loads it reports
+    Fs = w.F if detail or kap == 0.0 else w.Fold
     if detail:
         for j in range(J):
             loads[j] = 0.0
@@ -770,7 +774,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         fm = 0.0
         for s in range(Su):
             f = w.F[i]
-            w.Fw[j * Su + s] = f
+            w.Fw[j * Su + s] = Fs[i]
             if f > 0.0:
                 lj = lj + w.wt[i] * f
                 if f > fm:

@@ -212,7 +212,10 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
     previous position's), else W/S for every spring. Only the solved slices (weight > 0) are
     carried; each counts ``weight`` times in the sums (load balance, slot loads, tangent
     stiffness). Returns a dict of (n, ...) arrays; ``F`` (n, J, S) the loads of every slice,
-    ``F_solved`` (n, J, Su) those of the solved slices (the warm start of the next position);
+    ``F_solved`` (n, J, Su) those of the solved slices; ``F_warm`` (n, J, Su) the warm start of
+    the design's next solve in a batch (:func:`evaluate_batch`, :func:`_golden`): spur, with Hertz,
+    each design's last linearisation point (the kernel's Fold at its Newton's exit, whose
+    logarithms its lockstep solver keeps for the next position), else ``F_solved``;
     ``F`` and ``ktan`` only with ``detail``.
     """
     e, valid, wts = _separations(mesh, idx, rows, kinds, kargs, solved=True)
@@ -237,6 +240,7 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
     F_old = None
     d = None
     F = np.zeros(e.shape)
+    F_warm = np.zeros(e.shape)  # each design's last linearisation point
     active = np.ones(n, dtype=bool)  # designs still iterating
     dprev = np.full(n, np.inf)
     for it in range(HERTZ_MAXIT):
@@ -251,6 +255,7 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
             diff = np.abs(F - F_old).reshape(n, -1).max(axis=1)
             stop = _hertz_done(it, diff, dprev, W)
             dprev = np.where(active, diff, dprev)
+            F_warm = np.where((active & stop)[:, None, None], F_old, F_warm)
             active &= ~stop
             if not active.any():
                 break
@@ -262,6 +267,9 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
         wil = wts * ilam
     else:
         status[active] |= STATUS_HERTZ
+        F_warm = np.where(active[:, None, None], F, F_warm)  # last linearised at their final loads
+    if kappa == 0.0 or _phased(mesh):
+        F_warm = F
     cw = mesh.windup_m_per_N
     ste = d + cw * W
     act = F > 0.0
@@ -281,7 +289,8 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
     status |= np.where(np.isfinite(ste), 0, STATUS_NONFINITE)
     if detail:
         out["F"] = F if Su == S else F[:, :, _solved_slices(mesh)[2]]
-    out.update({"ste": ste, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F_solved": F})
+    out.update({"ste": ste, "loads": loads, "pmax": pmax, "ext": ext, "status": status, "F_solved": F,
+                "F_warm": F_warm})
     return out
 
 
@@ -587,6 +596,7 @@ def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
                                                             None if Fw is None else Fw[r], detail)
         out["ste"][r], out["ktan"][r], out["pmax"][r], out["ext"][r], out["status"][r] = ste, kt, pm, ex, st
         out["loads"][r], out["F_solved"][r] = ld, Fs
+    out["F_warm"] = out["F_solved"]
     if detail:
         out["F"] = out["F_solved"][:, :, full]
     else:
@@ -653,13 +663,13 @@ def _golden(fine, rows, kinds, kargs, W, k_star, stride, sign, F_warm, solve, to
             sel = np.flatnonzero(new)
             r = solve(fine, idx[sel], rows[sel], kinds, kargs, W, state["F"][sel], detail=False)
             F = state["F"].copy()
-            F[sel] = r["F_solved"]
+            F[sel] = r["F_warm"]
             state["F"] = F
             ste, pm, st = np.zeros(n), np.zeros(n), np.zeros(n, dtype=np.int64)
             ste[sel], pm[sel], st[sel] = r["ste"], r["pmax"], r["status"]
         else:
             r = solve(fine, idx, rows, kinds, kargs, W, state["F"], detail=False)
-            state["F"] = r["F_solved"]
+            state["F"] = r["F_warm"]
             ste, pm, st = r["ste"], r["pmax"], r["status"]
         state["pmax"] = np.where(new, np.maximum(state["pmax"], pm), state["pmax"])
         state["status"] = np.where(new, state["status"] | st, state["status"])
@@ -773,7 +783,7 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver
     Fw = None
     for k in range(M):
         r = solve(coarse, np.full(n, k), rows, kinds, kargs, W, Fw, False)
-        Fw = r["F_solved"]
+        Fw = r["F_warm"]
         ste[:, k] = r["ste"]
         pmax = np.maximum(pmax, r["pmax"])
         ext += r["ext"]
