@@ -199,8 +199,9 @@ cdef extern from *:
            operations in the same row order as gm_pl_body's pass); returns 1 when they were taken.
            logged: fl holds the logarithms of F (the warm logs), none are taken. frz: lanes whose fl
            stays as it is (done lanes: the logarithms of their last linearisation, gm_hertz_body's
-           wl); mk: where a row's mark goes (lane 0; fl itself, or another array when lanes are
-           frozen); tmp: a row array the slow path may use */
+           wl). mk: fl itself (rows with no lane above the floor marked in fl, lane 0), or another
+           array (gm_hertz_body's wl: no marks, fl only logarithms); tmp: a row array the slow path
+           may use */
         long i;
         int b, vec_all = 1;
         const gm_v vk = {kap, kap, kap, kap}, vfl = {floor_, floor_, floor_, floor_};
@@ -230,42 +231,33 @@ cdef extern from *:
                same order either way. */
             const int pre = nv >= GM_LOGPASS || fz || logged;
             gm_v lg;
-            if (pre && logged) {  /* fl holds each lane's logarithm of F (the warm logs): the marks only, and
-                                     log(1) = 0 for a lane at the floor, as the pass below leaves them */
-                for (i = 0; i < nv; i++) {
-                    m = GM_LD(F + i * GM_L) <= vfl;
-                    GM_ST(fl + i * GM_L, GM_SEL(m, zero, GM_LD(fl + i * GM_L)));
-                    mk[i * GM_L] = GM_ALL(direct & 2, m) ? -INFINITY : 0.0;
-                }
-            } else if (pre && fz) {  /* the done lanes keep their logarithms */
-                for (i = 0; i < nv; i++) {
-                    f = GM_LD(F + i * GM_L);
-                    m = f <= vfl;
-                    if (GM_ALL(direct & 2, m)) {
-                        mk[i * GM_L] = -INFINITY;
-                    } else {
-                        GM_ST(fl + i * GM_L, GM_SEL(frz, GM_LD(fl + i * GM_L), GM_VLOG4(GM_SEL(m, one, f), direct & 2)));
-                        mk[i * GM_L] = 0.0;
+            /* sep (gm_hertz_body's wl): no marks, the main loop tests the floor itself; with logged fl
+               holds each lane's logarithm of F already (the warm logs: no pass), with frz the done lanes
+               keep theirs. A lane at the floor never uses its fl (the selects below). */
+            if (pre && sep) {
+                if (!logged) {
+                    for (i = 0; i < nv; i++) {
+                        f = GM_LD(F + i * GM_L);
+                        m = f <= vfl;
+                        if (GM_ALL(direct & 2, m)) continue;
+                        lg = GM_VLOG4(GM_SEL(m, one, f), direct & 2);
+                        GM_ST(fl + i * GM_L, fz ? GM_SEL(frz, GM_LD(fl + i * GM_L), lg) : lg);
                     }
                 }
             } else if (pre) {
                 for (i = 0; i < nv; i++) {
                     f = GM_LD(F + i * GM_L);
                     m = f <= vfl;
-                    if (GM_ALL(direct & 2, m)) {
-                        mk[i * GM_L] = -INFINITY;
-                    } else {
-                        GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
-                        if (sep) mk[i * GM_L] = 0.0;
-                    }
+                    if (GM_ALL(direct & 2, m)) fl[i * GM_L] = -INFINITY;
+                    else GM_ST(fl + i * GM_L, GM_VLOG4(GM_SEL(m, one, f), direct & 2));
                 }
             }
             /* the main loop twice, for a constant pre (GCC did not unswitch it) */
-            #define GM_LIN_ROW(PRE) \
+            #define GM_LIN_ROW(PRE, MARK) \
                 f = GM_LD(F + i * GM_L); \
                 m = f <= vfl; \
                 f0 = GM_SEL(m, vfl, f); \
-                if ((PRE) ? mk[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
+                if ((MARK) ? fl[i * GM_L] == -INFINITY : GM_ALL(direct & 2, m)) {  /* no lane loaded above the floor \
                                                                           (separated, inert): no log, no division */ \
                     il = GM_LD(ilfl + i * GM_L); \
                     GM_ST(lam + i * GM_L, GM_LD(lfl + i * GM_L)); \
@@ -288,10 +280,12 @@ cdef extern from *:
                     elo = GM_MAX4(direct & 2, GM_SEL(a, ei, ninf), elo); \
                     ehi = GM_MIN4(direct & 2, GM_SEL(a, pinf, ei), ehi); \
                 }
-            if (pre) {
-                for (i = 0; i < nv; i++) { GM_LIN_ROW(1) }
+            if (pre && sep) {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(1, 0) }
+            } else if (pre) {
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(1, 1) }
             } else {
-                for (i = 0; i < nv; i++) { GM_LIN_ROW(0) }
+                for (i = 0; i < nv; i++) { GM_LIN_ROW(0, 0) }
             }
             #undef GM_LIN_ROW
             if (fuse) {
@@ -395,7 +389,7 @@ cdef extern from *:
         /* wl & 1: also each lane's last linearisation point and its logarithms (the warm start of the
            lane's next solve: the scalar solver's Fold at its loop's exit): the loads alternate between
            F and Fb (iteration it writes Fb when even, F when odd; a done lane's two are kept), the
-           logarithms of a done lane stay in fl (frozen), row marks in mk; out: fa the lanes whose
+           logarithms of a done lane stay in fl (frozen; no row marks, mk a scratch row array); out: fa the lanes whose
            final loads are in F (else Fb), la those whose last linearisation point is. wl & 2: fl holds
            the logarithms of the start loads F (the warm logs). wl = 0: the loads in F in place */
         long i;
