@@ -430,3 +430,35 @@ def test_beaten_searches_stop_early_without_changing_the_ppte(monkeypatch):
     # is seen to stop where the twin does
     assert np.any(np.abs(stop["max_pressure_Pa"] / every["max_pressure_Pa"] - 1) > 1e-8)
     _assert_kernel_equals_twin(args, stop)
+
+
+def test_twin_warm_start_is_the_last_linearisation_point():
+    """The batch warm start (``F_warm``, kern13): each design's last linearisation point, so the
+    kernel's lockstep solver can keep its logarithms. The point Hertz linearised at last differs
+    from the reported loads by the Newton's last change, which the stopping rule bounds by
+    HERTZ_QUAD W = 1e-6 W (_hertz_done); linearising there and solving gives the reported loads
+    again (the Newton's last iteration, repeated)."""
+    from gearmod import _lsa_twin as twin
+
+    m = ContactModel("kahraman1997", ContactSettings(samples=15, slices=4))
+    rows, kinds = random_rows(m, 6, seed=13)
+    inp = m.kernel_inputs()
+    W = inp.W
+    idx = np.full(6, 3)
+    warm = twin.solve_block(inp.coarse, idx - 1, rows, kinds, inp.kargs, W)["F_warm"]
+    r = twin.solve_block(inp.coarse, idx, rows, kinds, inp.kargs, W, warm, detail=False)
+    Fw, F = r["F_warm"], r["F_solved"]
+    step = np.abs(Fw - F).reshape(6, -1).max(axis=1)
+    assert np.all(step <= 1e-6 * W)
+    assert np.all(step > 0.0)  # not the reported loads themselves
+    # one linearisation at F_warm, one piecewise-linear solve: the reported loads (to rounding: the same
+    # active set, sums in another order than the Newton's; 1e-12 W is far below the 1e-6 W step bound)
+    e, valid, wts = twin._separations(inp.coarse, idx, rows, kinds, inp.kargs, solved=True)
+    lam0 = np.broadcast_to(twin._at(inp.coarse, "lam0", idx, twin._slice_sel(inp.coarse, True)), e.shape)
+    kap = inp.coarse.kappa
+    f0 = np.maximum(Fw, twin.FLOOR * W / inp.coarse.crown_z_m.shape[0])
+    lam = lam0 - kap * (np.log(f0) + 1.0)
+    es = e + kap * f0
+    d, _ = twin._pl_solve(es, lam, wts / lam, valid, W, r["ste"] - inp.coarse.windup_m_per_N * W)
+    again = np.where(valid & (es < d[:, None, None]), (d[:, None, None] - es) / lam, 0.0)
+    np.testing.assert_allclose(again, F, rtol=0, atol=1e-12 * W)
