@@ -56,25 +56,32 @@ def helical_rows(path: Path, half: str) -> list[tuple[dict, dict]]:
     return out
 
 
+def _k0_errors(gears, coupling: str) -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, each load) of the fast model with face coupling ``coupling`` and
+    whatever face_coupling overrides the caller has set."""
+    import s14_fe3d_population as s14
+
+    from gearmod.contact import ContactModel, ContactSettings
+
+    out = []
+    for p, row in gears:
+        m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(row["slices"]), face_coupling=coupling))
+        for ld in row["loads"]:
+            res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+            out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
+    return np.array(out)
+
+
 def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent") -> np.ndarray:
     """k0_fast / k0_fe3d − 1 (unmodified, each load; ``coupling`` the fast model's face coupling, independent
     slices by default) with the term (C, n) and the lever's rim modules ``lever`` (default: the reference's,
     :func:`lever_rim_modules`; None: the shipped block's)."""
-    import s14_fe3d_population as s14
-
     from gearmod.compliance import face_coupling
-    from gearmod.contact import ContactModel, ContactSettings
 
     face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
     face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules() if lever == -1.0 else lever
     try:
-        out = []
-        for p, r in gears:
-            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(r["slices"]), face_coupling=coupling))
-            for ld in r["loads"]:
-                res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
-                out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
-        return np.array(out)
+        return _k0_errors(gears, coupling)
     finally:
         face_coupling.AXIAL_OVERRIDE = None
         face_coupling.AXIAL_LEVER_OVERRIDE = None
@@ -83,20 +90,11 @@ def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: s
 def line_end_errors(gears, r: float) -> np.ndarray:
     """k0_fast / k0_fe3d − 1 (unmodified, each load) of the fast model with elastic face coupling, the shipped axial
     factor and the contact-line end reflection ``r`` (face_coupling.LINE_ENDS_OVERRIDE)."""
-    import s14_fe3d_population as s14
-
     from gearmod.compliance import face_coupling
-    from gearmod.contact import ContactModel, ContactSettings
 
     face_coupling.LINE_ENDS_OVERRIDE = float(r)
     try:
-        out = []
-        for p, row in gears:
-            m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(row["slices"]), face_coupling="elastic"))
-            for ld in row["loads"]:
-                res = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
-                out.append(float(res.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0)
-        return np.array(out)
+        return _k0_errors(gears, "elastic")
     finally:
         face_coupling.LINE_ENDS_OVERRIDE = None
 

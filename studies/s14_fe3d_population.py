@@ -1010,6 +1010,19 @@ def _diagnostic_gears(flag: str, ids: list[str], pop: list, done: dict) -> list[
     return out
 
 
+def _helical_diagnostic_gears(flag: str, value: str, ap, pop: list, done: dict) -> list[int]:
+    """The gears of a helical diagnostic flag (``helical``: every helical gear with a row in --out; else a
+    comma list), through :func:`_diagnostic_gears`; a bad choice ends with ``ap.error`` naming ``flag``."""
+    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
+           if value == "helical" else value.split(","))
+    ids = _diagnostic_gears(flag, ids, pop, done)
+    if isinstance(ids, str):
+        ap.error(ids)
+    if not ids:
+        ap.error(f"{flag}: no helical gear has a row in --out's rows.jsonl: run the study there first")
+    return ids
+
+
 #: positions of the --line-split diagnostic (sampled, unmodified: the blocks are design-independent)
 LINE_SPLIT_POSITIONS = 24
 
@@ -1122,13 +1135,7 @@ def _line_split_main(args, ap) -> int:
     out = out_dir(args, NAME)
     done = _read_rows(out / "rows.jsonl")
     pop = population()
-    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
-           if args.line_split == "helical" else args.line_split.split(","))
-    ids = _diagnostic_gears("--line-split", ids, pop, done)
-    if isinstance(ids, str):
-        ap.error(ids)
-    if not ids:
-        ap.error("--line-split: no helical gear has a row in --out's rows.jsonl: run the study there first")
+    ids = _helical_diagnostic_gears("--line-split", args.line_split, ap, pop, done)
     res = []
     for i in ids:
         r = done[pop_id(pop[i])]
@@ -1146,13 +1153,7 @@ def _ppte_split_main(args, ap) -> int:
     out = out_dir(args, NAME)
     done = _read_rows(out / "rows.jsonl")
     pop = population()
-    ids = ([str(i) for i, p in enumerate(pop) if p.get("beta_deg") and pop_id(p) in done]
-           if args.ppte_split == "helical" else args.ppte_split.split(","))
-    ids = _diagnostic_gears("--ppte-split", ids, pop, done)
-    if isinstance(ids, str):
-        ap.error(ids)
-    if not ids:
-        ap.error("--ppte-split: no helical gear has a row in --out's rows.jsonl: run the study there first")
+    ids = _helical_diagnostic_gears("--ppte-split", args.ppte_split, ap, pop, done)
     rows = [x for i in ids if "error" not in done[pop_id(pop[i])] for x in ppte_split(pop[i], done[pop_id(pop[i])])]
     counts = {}
     for half in ("fit", "held-out"):
