@@ -78,12 +78,18 @@ def test_nsga2_front_is_non_dominated_among_all_designs_evaluated(real_model, en
     m = Both(real_model)
     rec = run_optimisation(
         RunSpec(algorithm="nsga2", encoding=encoding, objective="both", samples=15, seed=1, generations=10), model=m
-    )  # 10 generations: with 6 the binary run's front had one member after the calibration refit of issue 17
-    #    (measured fronts: binary 1 at 6 and 8 generations, 3 at 10; real 4, 5, 3)
+    )  # at M = 15 the fronts collapse onto the PPTE plateau (1.2785 um), so their size is a matter of the
+    #    optimiser's path, which last-bit kernel changes move: measured with the kernel's own logarithm and warm
+    #    logarithms, binary 1, 1, 4, 5, 7, 3 and real 4, 2, 1, 1, 2, 1 members at 6, 8, 10, 12, 15, 20
+    #    generations. So the test does not ask for several members; the covering check below is the property,
+    #    and it is not trivial: the run's 500 designs (at least 400 finite) must each be dominated by a member.
     seen = np.column_stack([np.concatenate(m.ppte_um), np.concatenate(calls)])
     seen = seen[np.all(np.isfinite(seen), axis=1)]
     front = np.array([[e["ppte_um"], e["harmonic_objective_um"]] for e in rec["front"]])
-    assert len(front) >= 2
+    assert len(front) >= 1 and len(seen) >= 400, (len(front), len(seen))  # 10 generations of 50: 500 designs
+    for i, a in enumerate(front):  # the members do not dominate one another
+        others = np.delete(front, i, axis=0)
+        assert not np.any(np.all(others <= a, axis=1) & np.any(others < a, axis=1)), f"member {a} is dominated"
     tol = 1e-9
     for f in seen:
         assert np.any(np.all(front <= f + tol * np.abs(f), axis=1)), f"design {f} not covered by the front"
