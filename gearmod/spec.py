@@ -19,6 +19,7 @@ helix_angle_deg``, ``axial_offset_mm``, ``misalignment_um`` and ``[pinion] hand`
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -530,7 +531,7 @@ def load_case(case: str | Path | GearPair, *, baseline: bool = True, geometry: b
     a user's file is always checked)."""
     if isinstance(case, GearPair):
         return case
-    if not isinstance(case, (str, Path)):
+    if not isinstance(case, (str, os.PathLike)):
         raise GearmodInputError("CASE", f"must be a built-in case name, a TOML spec path or a GearPair, got "
                                         f"{type(case).__name__}")
     name = str(case)

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
@@ -237,7 +238,7 @@ class GearDesignProblem(Problem):
             from ..contact import ContactSettings
 
             ContactSettings(stiffness=stiffness, face_coupling=face_coupling)
-        if isinstance(pair, (str, Path)):  # a built-in case name or a TOML spec path, as for gearmod.analyze
+        if isinstance(pair, (str, os.PathLike)):  # a built-in case name or a TOML spec path, as for gearmod.analyze
             pair = load_case(pair)
         elif not isinstance(pair, GearPair):
             raise GearmodInputError("pair", f"must be a GearPair, a built-in case name or a TOML spec path, got "
