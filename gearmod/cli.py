@@ -542,6 +542,27 @@ def _one_line(text) -> str:
     return " ".join(str(text).splitlines())  # ONE line: a key may hold \r, \v, \x1c, \u2028 ... (issue 8)
 
 
+_DYNAMIC_FLAGS = {"dyn_rpm": "--rpm", "dyn_omega": "--omega", "dyn_points": "--points", "dyn_metric": "--metric",
+                  "dyn_harmonics": "--harmonics", "dyn_zeta": "--zeta"}
+
+
+def _check_flags_apply(args) -> None:
+    """A flag written on the command line that the run would not use is refused, not ignored: ``--robust``
+    without ``--torques``, ``dynamics --torques/--robust`` (a sweep is at one load, ``--torque``), and
+    ``optimize``'s dynamic-objective options without ``--objective dynamic`` (docs/contract.md)."""
+    given = getattr(args, "_given", frozenset())
+    if args.command == "dynamics":
+        for dest, flag in (("torques", "--torques"), ("robust", "--robust")):
+            if dest in given:
+                raise GearmodInputError(flag, "does not apply to dynamics: a speed sweep is at one load (--torque)")
+    elif "robust" in given and "torques" not in given:
+        raise GearmodInputError("--robust", "applies only with --torques (it aggregates over the loads)")
+    if args.command == "optimize" and "resume" not in given and getattr(args, "objective", None) != "dynamic":
+        for dest, flag in _DYNAMIC_FLAGS.items():
+            if dest in given:
+                raise GearmodInputError(flag, "applies only with --objective dynamic")
+
+
 def _check_paths_first(args) -> None:
     """Size flags (gearmod.limits), --plot and --out of every command are checked before any computation."""
     from .limits import check_size_flags
@@ -612,10 +633,19 @@ def _internal(e: BaseException) -> int:
     return INTERNAL
 
 
+def _as_given(e: GearmodInputError, args) -> GearmodInputError:
+    """``e`` naming the flag the user gave: the library checks a load as ``--torque`` (one torque), so an error on
+    one of ``--torques A,B,...`` names ``--torques``."""
+    if e.field == "--torque" and getattr(args, "torques", None) not in (None, ""):
+        return GearmodInputError("--torques", e.reason)
+    return e
+
+
 def main(argv=None) -> int:
     """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status (gearmod.exit_status)."""
     from .exit_status import INPUT, INTERRUPTED, OS
 
+    args = None
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -624,6 +654,7 @@ def main(argv=None) -> int:
             parser.print_help(sys.stderr)
             return INPUT
         _check_paths_first(args)
+        _check_flags_apply(args)
         COMMANDS[args.command](args)
         try:
             sys.stdout.flush()  # a full disk or closed stdout is an OS error, not an exit-time traceback
@@ -639,7 +670,7 @@ def main(argv=None) -> int:
             sys.stderr.write(f"gearmod: error: {_one_line(x)}\n")
         return INPUT
     except GearmodInputError as e:
-        sys.stderr.write(f"gearmod: error: {_one_line(e)}\n")
+        sys.stderr.write(f"gearmod: error: {_one_line(_as_given(e, args))}\n")
         return INPUT
     except GearmodExit as e:  # outputs written; the status says infeasible / outside validity (exit_status.py)
         if e.message:

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import re
 
 from .errors import GearmodInputError
 
@@ -247,8 +248,20 @@ def add_new_case_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print {case_file, toml} as JSON")
 
 
+#: a negative number as Python's float() reads it, for :class:`Parser`
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with the one-line error contract: a usage error is a GearmodInputError naming the command."""
+    """argparse with the one-line error contract: a usage error is a GearmodInputError naming the command.
+
+    Negative numbers in any notation (``-1e9``, ``-.5E-3``, ``-inf``, ``-nan``) are values, not options, so they
+    reach the flag's own check (argparse's own pattern knows only ``-1`` and ``-1.5``, and reported ``-1e9`` as
+    "expected one argument"). No gearmod option looks like a negative number."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # noqa: D401 - argparse hook
         raise GearmodInputError(self.prog.split()[-1] if " " in self.prog else "arguments", message)

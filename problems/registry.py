@@ -61,32 +61,36 @@ class BenchmarkProblem:
 
 
 # Filled from studies/s08_optimiser_benchmark.py, full mode (20 seeds x 2 500 evaluations of the method's GA,
-# DE, CMA-ES, PSO, NSGA-II and random search, plus the sweep), re-run at commit e9f452d after the calibration refit
-# of issue 17 item 6 (beta(h_f), b(h_f, z, s_R/m)); the study's two "better than random search" checks of the
-# method's GA failed on that model (ppte-8-m15: GA median 1.278 = random search's best 1.278; ppte-8: GA median
-# 1.645 > random's best 1.634), so the run went through with its checks reported, not fatal
-# (studies/out/s08_refit/, gitignored). Earlier values: commit c0da95e (the calibration of d0d7474). The study
-# writes the block to paste (s08_registry_known.txt; the converged entry's "-converged" dropped here);
+# DE, CMA-ES, PSO, NSGA-II and random search, plus the sweep), re-run at commit 87b3631 (the kernel's own
+# logarithm, the Hertz predictive stop and the warm logarithms of issue 13; their last-bit changes moved the
+# optimisers' paths). Each value is the lesser of the run's best and the earlier entry's design re-evaluated on that
+# model, and each front the non-dominated union of the runs and the earlier front's designs, so an entry only improves:
+# ppte-8-m15 1.230792 -> 1.230374 um, ppte-8 1.357576 -> 1.340772 um, harmonics-8-m15 unchanged (0.120792 um), the
+# both-8-m15 front's hypervolume 13.834357 -> 13.834975. The study's two "better than random search" checks of the
+# method's GA failed on that run as on the one before (ppte-8-m15: GA median 1.2785 = random search's best 1.2785;
+# ppte-8: GA median 1.6455 > random's best 1.6338), reported, not fatal (studies/out/s08_optimiser_benchmark/,
+# gitignored). Earlier values: commits e9f452d (after the calibration refit of issue 17 item 6) and c0da95e. The
+# study writes the block to paste (s08_registry_known.txt; the converged entry's "-converged" dropped here);
 # objective values in µm, design vectors in deg/µm. These are golden values of the current model:
 # tests/studies/test_studies_part2.py re-evaluates them and says when they are stale.
 KNOWN: dict[str, dict] = {
     "tractor28x43-ppte-8-m15": {
-        "best_known": 1.230791957300859,
-        "best_known_source": "s08_optimiser_benchmark at e9f452d (de seed 18)",
+        "best_known": 1.230373533264961,
+        "best_known_source": "s08_optimiser_benchmark at 87b3631 (de seed 18)",
         "best_known_x": [
-            27.49293015619156,
-            1.0536596620397725,
+            27.49415535546153,
+            1.0532407979264125,
             23.174802126384506,
-            14.265127877989578,
-            29.953921228674318,
-            2.6239159027544927,
-            25.55512884742524,
-            32.65884120308834,
+            21.085060002278823,
+            30.42803461969074,
+            2.2430549599477594,
+            25.383935672576392,
+            32.13271308974958,
         ],
     },
     "tractor28x43-harmonics-8-m15": {
-        "best_known": 0.1207917465821344,
-        "best_known_source": "s08_optimiser_benchmark at e9f452d (cmaes seed 13)",
+        "best_known": 0.12079174658213135,
+        "best_known_source": "s08_optimiser_benchmark at 87b3631 (cmaes seed 13)",
         "best_known_x": [
             27.583137172670934,
             0.6180884445939675,
@@ -99,38 +103,56 @@ KNOWN: dict[str, dict] = {
         ],
     },
     "tractor28x43-ppte-8": {
-        "best_known": 1.35757638653699,
-        "best_known_source": "s08_optimiser_benchmark at e9f452d (pso seed 20)",
+        "best_known": 1.3407724107743766,
+        "best_known_source": "s08_optimiser_benchmark at 87b3631 (pso seed 20)",
         "best_known_x": [
-            31.358397583665738,
-            11.31206875100211,
-            24.30824405609326,
-            39.195695380489916,
-            32.50253245801765,
-            6.331164232219296,
-            22.881531074358822,
-            11.1894707175036,
+            31.20503962470891,
+            10.375662200509666,
+            24.300176213298137,
+            39.878153452363684,
+            32.5465195644872,
+            8.960691575103743,
+            23.021594095653725,
+            10.726178383692217,
         ],
     },
     "tractor28x43-both-8-m15": {
         "reference_front": [
-            [1.230791957, 0.204165531],
-            [1.234672889, 0.182998574],
-            [1.245518797, 0.133080922],
-            [1.278450565, 0.121014373],
-            [1.387944261, 0.120791747],
+            [
+                1.230373533,
+                0.189069405,
+            ],
+            [
+                1.234672889,
+                0.182998574,
+            ],
+            [
+                1.245518797,
+                0.133080922,
+            ],
+            [
+                1.278450565,
+                0.121014373,
+            ],
+            [
+                1.387944261,
+                0.120791747,
+            ],
         ],
-        "reference_point": [11.08961281275361, 1.5241831738604632],
+        "reference_point": [
+            11.08961281275361,
+            1.524183173860463,
+        ],
         "reference_front_x": [
             [
-                27.49293015619156,
-                1.0536596620397725,
+                27.49415535546153,
+                1.0532407979264125,
                 23.174802126384506,
-                14.265127877989578,
-                29.953921228674318,
-                2.6239159027544927,
-                25.55512884742524,
-                32.65884120308834,
+                21.085060002278823,
+                30.42803461969074,
+                2.2430549599477594,
+                25.383935672576392,
+                32.13271308974958,
             ],
             [
                 30.81964825939445,
@@ -173,9 +195,9 @@ KNOWN: dict[str, dict] = {
                 25.793439596855485,
             ],
         ],
-        "best_known_hv": 13.834357330005275,
-        "best_known": 1.230791957,
-        "best_known_source": "s08_optimiser_benchmark at e9f452d (non-dominated union of all runs)",
+        "best_known_hv": 13.834974560687368,
+        "best_known": 1.230373533,
+        "best_known_source": "s08_optimiser_benchmark at 87b3631 (non-dominated union of all runs)",
     },
 }
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 
 import pytest
 
@@ -274,3 +275,56 @@ def test_out_that_is_a_dangling_link_says_so(capsys, tmp_path, kind):
         out.symlink_to(tmp_path / "missing" / "deeper")
     code, _, err = run_cli(capsys, ["analyze", "tractor28x43", "--samples", "15", "--slices", "1", "--out", out])
     assert code == OS and "is a symbolic link that leads nowhere" in err and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("value", ["-1e9", "-inf", "-nan", "-Infinity"])
+def test_negative_number_in_any_notation_reaches_the_flags_check(capsys, value):
+    """argparse reads only '-1' and '-1.5' as negative numbers: '--misalignment-um -1e9' was 'expected one
+    argument' (the value taken for an option). Every float notation now reaches the flag's own check."""
+    from .conftest import assert_error_line
+
+    code, out, err = run_cli(capsys, ["analyze", "helical28x45", "--samples", "15", "--misalignment-um", value])
+    assert_error_line(code, out, err, field="--misalignment-um")
+    assert "expected one argument" not in err and "must be a finite number" in err, err
+
+
+@pytest.mark.parametrize("value", ["-2.5E-3", "-.5e1"])
+def test_negative_exponent_notation_is_a_value(capsys, value):
+    """A valid negative misalignment in exponent notation runs (it was refused by argparse)."""
+    code, out, err = run_cli(capsys, ["analyze", "helical28x45", "--samples", "15", "--json",
+                                      "--misalignment-um", value])
+    assert code == 0, err
+    assert json.loads(out)["misalignment_um"] == float(value)
+
+
+def test_out_of_range_torque_in_a_list_names_torques(capsys):
+    """The contact model checks each load as '--torque'; given as --torques it names --torques."""
+    from .conftest import assert_error_line
+
+    for flag, value in (("--torques", "100,1e308"), ("--torque", "1e308")):
+        code, out, err = run_cli(capsys, ["analyze", "tractor28x43", "--samples", "15", "--slices", "1",
+                                          flag, value])
+        assert_error_line(code, out, err, field=flag)
+        assert "beyond the range of the contact model" in err, err
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["analyze", "tractor28x43", "--samples", "15", "--robust", "max"], "--robust"),
+    (["map", "tractor28x43", "--samples", "15", "--grid", "3", "--robust", "mean"], "--robust"),
+    (["optimize", "tractor28x43", "--samples", "15", "--robust", "max"], "--robust"),
+    (["dynamics", "tractor28x43", "--samples", "15", "--points", "3", "--torques", "100,200"], "--torques"),
+    (["dynamics", "tractor28x43", "--samples", "15", "--points", "3", "--robust", "max"], "--robust"),
+    (["optimize", "tractor28x43", "--samples", "15", "--zeta", "0.5"], "--zeta"),
+    (["optimize", "tractor28x43", "--samples", "15", "--objective", "both", "--rpm", "1:2"], "--rpm"),
+    (["optimize", "tractor28x43", "--samples", "15", "--points", "5"], "--points"),
+    (["optimize", "tractor28x43", "--samples", "15", "--metric", "dynamic_factor"], "--metric"),
+])
+def test_a_flag_the_run_would_ignore_is_refused(capsys, tmp_path, argv, field):
+    """These flags were accepted and silently ignored (found by fuzzing negative values: 'optimize --zeta -1e9'
+    ran a PPTE optimisation with exit 0). Refused before any computation, nothing written."""
+    from .conftest import assert_error_line
+
+    out = tmp_path / "run"
+    code, o, err = run_cli(capsys, [*argv, "--out", out])
+    assert_error_line(code, o, err, field=field)
+    assert not out.exists()
