@@ -332,7 +332,7 @@ cdef void _solve_full(const Mesh* m, int k, const Design* ds, double W, Work* w,
             f = W / tot
             for i in range(n):
                 w.Fst[i] = w.Fst[i] * f
-    for it in range(HERTZ_MAXIT):
+    for it in range(m.hertz_maxit):
         ok = _lcp_full(n, S, m.fblk, W, wstart, w, &d)
         if not ok:
             st = st | ST_LCP

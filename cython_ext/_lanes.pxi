@@ -1135,7 +1135,7 @@ cdef void _ctx_init(gm_ctx* c, const Mesh* m, LaneWork* w, double W) noexcept no
     c.n = w.n
     c.kap0 = 1 if m.kappa == 0.0 else 0
     c.plmax = m.pl_maxit
-    c.hmax = HERTZ_MAXIT
+    c.hmax = m.hertz_maxit
     c.vlog = gm_vlog_on
     c.vmin = gm_lane_vmin
     c.voff = m.voff

@@ -285,6 +285,7 @@ cdef struct Mesh:
     int Su  # slices actually solved (weight > 0, contact.MeshData.slice_weight)
     int solver  # SOLVER_SPRINGS or SOLVER_COUPLED
     int pl_maxit
+    int hertz_maxit  # the Hertz Newton's cap: HERTZ_MAXIT (a test may lower it: _hertz_maxit)
     int phased  # 1: gap0 .. kind are (M, J, Su) (a per-slice phase, helical), 0: (M, J)
     const int* voff  # (M + 1,) offsets into vq of each position's entries inside the window
     const int* vq  # their mesh index: phased (kJ + j) Su + s in (j, s) order, else kJ + j
@@ -731,7 +732,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
                 nv = nv + 1
         if vec:
             _linearise(m, w, nv, w.f0, floor_)
-    for it in range(HERTZ_MAXIT):
+    for it in range(m.hertz_maxit):
         d = _pl_solve(nv, w.es, w.lam, w.wil, W, d, it > 0, m.pl_maxit, &st)
         diff = 0.0
         for i in range(nv):
@@ -749,8 +750,11 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         tmp = w.Fold  # F becomes the previous iterate
         w.Fold = w.F
         w.F = tmp
-    if not converged:
-        st = st | ST_HERTZ
+    if not converged:  # at the cap: report the newest iterate (now Fold), as the lanes, the twin and the
+        st = st | ST_HERTZ  # coupled solvers do; it is also the last linearisation point (the warm start)
+        tmp = w.Fold
+        w.Fold = w.F
+        w.F = tmp
     s1 = 0.0
     i = 0
     if m.phased:
@@ -762,7 +766,7 @@ cdef void _solve_springs(const Mesh* m, int k, const Design* ds, double W, Work*
         w.Fw[i] = 0.0
     # the warm start of the batch (not detail): the last linearisation point Fold, whose logarithms the
     # lockstep solver keeps (gm_hertz_body's warm logs); detail (evaluate_positions): the loads it reports
-    Fs = w.F if detail or kap == 0.0 else w.Fold
+    Fs = w.F if detail or kap == 0.0 or not converged else w.Fold
     if detail:
         for j in range(J):
             loads[j] = 0.0
@@ -996,7 +1000,7 @@ cdef void _solve_coupled(const Mesh* m, int k, const Design* ds, double W, Work*
             wstart = True
             for i in range(nv * Su):
                 w.Fst[i] = w.Fst[i] * (W / tot)
-    for it in range(HERTZ_MAXIT):
+    for it in range(m.hertz_maxit):
         ok = _lcp(nv, Su, J, m.swt, W, wstart, w, &d)
         if not ok:
             st = st | ST_LCP
@@ -1461,6 +1465,7 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.phased = 1 if phased else 0
     m.solver = (SOLVER_FULL if full else SOLVER_COUPLED) if solver == "coupled" else SOLVER_SPRINGS
     m.pl_maxit = pl_maxit
+    m.hertz_maxit = HERTZ_MAXIT
     m.gap0 = &gap0[0]
     m.roll1 = &roll1[0]
     m.roll2 = &roll2[0]
@@ -1576,7 +1581,8 @@ def _trig(int nh, int M):
 
 def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::1] kargs,
                    double W, int nh, bint converged, int threads=1, *, solver=None, bint harmonics=True,
-                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, _lanes=None):
+                   bint ste_samples=False, int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, _lanes=None,
+                   int _hertz_maxit=0):
     """Objectives of n designs (same contract as gearmod._lsa_twin.evaluate_batch).
 
     ``rows`` (n, 22) in the gearmod.design_batch layout, ``kinds`` (6,), ``kargs`` (4,) =
@@ -1584,7 +1590,8 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     ``solver`` 'springs' or 'coupled' (default: 'coupled' when the mesh data carry C).
     ``harmonics`` False leaves ``ste_harmonics_m``/``k_harmonics_N_per_m`` None (not computed);
     ``ste_samples`` True adds ``ste_samples_m`` (n, M) the STE at the coarse grid.
-    ``_pl_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, a forced allocation failure);
+    ``_pl_maxit`` / ``_hertz_maxit`` / ``_fail_alloc``: test-only (the PL Newton cap, the Hertz Newton cap
+    (0: HERTZ_MAXIT), a forced allocation failure);
     ``_lanes`` (test-only): the springs solver in lockstep blocks of LANES designs (True) or one
     design at a time (False); default: the blocks where the CPU has AVX2 (``_kernel_isa()`` avx2 or avx512),
     else one at a time (the blocks' SSE2 build is slower than the scalar solver). Both give the same
@@ -1604,6 +1611,11 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
     cdef _MeshEntry ef = ec if fine is coarse else _mesh_cached(fine, W, solver, _pl_maxit)
     cdef Mesh cm = ec.m
     cdef Mesh fm = ef.m
+    if _hertz_maxit < 0:
+        raise ValueError("_hertz_maxit must be >= 1 (0: the default)")
+    if _hertz_maxit > 0:  # the local copies only: the cached meshes keep HERTZ_MAXIT
+        cm.hertz_maxit = _hertz_maxit
+        fm.hertz_maxit = _hertz_maxit
     if fm.Su != cm.Su or fm.J != cm.J:
         raise ValueError("coarse and fine meshes must have the same slots and solved slices")
     if fm.solver != cm.solver:
@@ -1671,7 +1683,7 @@ def evaluate_batch(coarse, fine, double[:, ::1] rows, long[::1] kinds, double[::
 
 
 def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs, double W, *, solver=None,
-                       int _pl_maxit=PL_MAXIT, bint _fail_alloc=False):
+                       int _pl_maxit=PL_MAXIT, bint _fail_alloc=False, int _hertz_maxit=0):
     """Every position of ``mesh`` for one design (same contract as the twin); MemoryError when
     the work space cannot be allocated."""
     solver = _solver_of(mesh, solver)
@@ -1681,6 +1693,10 @@ def evaluate_positions(mesh, double[::1] row, long[::1] kinds, double[::1] kargs
         raise ValueError("_pl_maxit must be >= 1")
     cdef _MeshHold h = _MeshHold()
     cdef Mesh m = _mesh(mesh, h, W, solver, _pl_maxit)
+    if _hertz_maxit < 0:
+        raise ValueError("_hertz_maxit must be >= 1 (0: the default)")
+    if _hertz_maxit > 0:
+        m.hertz_maxit = _hertz_maxit
     cdef int M = m.M, k
     cdef double[::1] ste = np.empty(M), ktan = np.empty(M), pmax = np.empty(M), ext = np.empty(M)
     cdef double[:, ::1] loads = np.zeros((M, m.J))

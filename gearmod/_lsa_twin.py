@@ -203,7 +203,7 @@ def _pl_solve(e, lam, wil, valid, W, d0=None, maxit=PL_MAXIT):
     return d, ~done
 
 
-def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_maxit=PL_MAXIT):
+def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_maxit=PL_MAXIT, hertz_maxit=HERTZ_MAXIT):
     """Equilibrium at positions idx (n,) for n designs, local springs (the kernel's _solve_springs).
 
     Hertz by Newton: each spring law F(λ0 − κ ln F) = d − e is linearised at the current
@@ -243,7 +243,7 @@ def solve_springs(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, pl_max
     F_warm = np.zeros(e.shape)  # each design's last linearisation point
     active = np.ones(n, dtype=bool)  # designs still iterating
     dprev = np.full(n, np.inf)
-    for it in range(HERTZ_MAXIT):
+    for it in range(hertz_maxit):
         dn, capped = _pl_solve(es, lam, wil, valid, W, d, pl_maxit)
         status[active & capped] |= STATUS_PL_MAXIT
         Fn = np.where(valid & (es < dn[:, None, None]), (dn[:, None, None] - es) * ilam, 0.0)
@@ -408,7 +408,7 @@ def lcp_solve(es, lam, Cs, w, W, F0):
     return F, d, LCP_MAXIT, False
 
 
-def _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_):
+def _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_, hertz_maxit=HERTZ_MAXIT):
     """The load-dependent Hertz iteration around the complementarity solve (both coupled solves:
     per-slice blocks and the full flank-grid matrix; kernel: _solve_coupled).
 
@@ -421,7 +421,7 @@ def _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_):
     Fold = None
     d = 0.0
     dprev = math.inf
-    for it in range(HERTZ_MAXIT):
+    for it in range(hertz_maxit):
         F, d, _, ok = lcp_solve(es, lam, Cs, w, W, Fst)
         if not ok:
             status |= STATUS_LCP
@@ -440,14 +440,14 @@ def _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_):
     return F, d, status
 
 
-def _solve_coupled_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
+def _solve_coupled_one(mesh, k, row, kinds, kargs, W, Fw, detail=True, hertz_maxit=HERTZ_MAXIT):
     """Equilibrium of one design at position k (the kernel's _solve_coupled).
 
     ``Fw`` (J, Su) warm-start loads of the solved slices or None (cold). Returns (ste, ktan,
     pmax, ext, status, loads (J,), F_solved (J, Su), F (nv, Su), δ, valid slots).
     """
     if getattr(mesh, "C_full", None) is not None:
-        return _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail)
+        return _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail, hertz_maxit)
     J = mesh.gap0.shape[1]
     S = mesh.crown_z_m.shape[0]
     zs, w, _ = _solved_slices(mesh)
@@ -478,7 +478,7 @@ def _solve_coupled_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
         tot = float((F0 * w[None, :]).sum())
         if tot > 0.0:
             Fst = F0 * (W / tot)
-    F, d, status = _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_)
+    F, d, status = _hertz_lcp(e, es, lam, lam0b, Cs, w, W, Fst, kappa, floor_, hertz_maxit)
     loads = np.zeros(J)
     s1 = 0.0
     pm = 0.0
@@ -509,7 +509,7 @@ def _solve_coupled_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
     return ste, ktan, pm, ex / W, status, loads, Fsol, F, d, vs
 
 
-def _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
+def _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail=True, hertz_maxit=HERTZ_MAXIT):
     """:func:`_solve_coupled_one` for mesh data with a full spring matrix ``C_full`` (M, J·S, J·S)
     [m/N], flat index j·S + s, Hertz constant part on its diagonal (gearmod.compliance.fe3d_pair):
     the springs (slot, slice) flattened into one slice of :func:`lcp_solve`, so the face and
@@ -547,7 +547,7 @@ def _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
         tot = float(F0.sum())
         if tot > 0.0:
             Fst = F0 * (W / tot)
-    F, d, status = _hertz_lcp(e, es, lam, lam0[:, None], Cs, w, W, Fst, kappa, floor_)
+    F, d, status = _hertz_lcp(e, es, lam, lam0[:, None], Cs, w, W, Fst, kappa, floor_, hertz_maxit)
     Ff = F[:, 0]
     s1 = float("nan")
     act = np.flatnonzero(Ff > 0.0)
@@ -580,7 +580,7 @@ def _solve_full_one(mesh, k, row, kinds, kargs, W, Fw, detail=True):
     return ste, ktan, pm, ex / W, status, loads, Fsol, Fm, d, vs
 
 
-def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
+def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, hertz_maxit=HERTZ_MAXIT):
     """Equilibrium at positions idx (n,) for n designs with the full influence matrix (same
     dict as :func:`solve_springs`; ``F`` the loads of every slice only with ``detail``)."""
     if _phased(mesh) and getattr(mesh, "C_full", None) is None:
@@ -593,7 +593,7 @@ def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
            "status": np.zeros(n, dtype=np.int64), "loads": np.zeros((n, J)), "F_solved": np.zeros((n, J, Su))}
     for r in range(n):
         ste, kt, pm, ex, st, ld, Fs, *_ = _solve_coupled_one(mesh, int(idx[r]), rows[r], kinds, kargs, W,
-                                                            None if Fw is None else Fw[r], detail)
+                                                            None if Fw is None else Fw[r], detail, hertz_maxit)
         out["ste"][r], out["ktan"][r], out["pmax"][r], out["ext"][r], out["status"][r] = ste, kt, pm, ex, st
         out["loads"][r], out["F_solved"][r] = ld, Fs
     out["F_warm"] = out["F_solved"]
@@ -604,13 +604,14 @@ def solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True):
     return out
 
 
-def solve_block(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, *, solver=None, pl_maxit=PL_MAXIT):
+def solve_block(mesh, idx, rows, kinds, kargs, W, Fw=None, detail=True, *, solver=None, pl_maxit=PL_MAXIT,
+                hertz_maxit=HERTZ_MAXIT):
     """The block interface of the solvers: B designs rows (B, 22), design b at position idx[b],
     warm-start loads Fw (B, J, Su) or None (cold). ``solver`` 'springs' or 'coupled' (default:
     'coupled' when the mesh data carry C)."""
     if _solver_of(mesh, solver) == "coupled":
-        return solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw, detail)
-    return solve_springs(mesh, idx, rows, kinds, kargs, W, Fw, detail, pl_maxit)
+        return solve_coupled(mesh, idx, rows, kinds, kargs, W, Fw, detail, hertz_maxit)
+    return solve_springs(mesh, idx, rows, kinds, kargs, W, Fw, detail, pl_maxit, hertz_maxit)
 
 
 def gaps_and_loads(mesh, k, row, kinds, kargs, W):
@@ -761,17 +762,18 @@ def _harmonics(y, nh):
 
 
 def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver=None, harmonics=True,
-                   ste_samples=False, _pl_maxit=PL_MAXIT):
+                   ste_samples=False, _pl_maxit=PL_MAXIT, _hertz_maxit=0):
     """Objectives of n designs: PPTE, STE/k harmonics, pressure, extended load, status.
 
     Same contract as the kernel's evaluate_batch (``solver``, ``harmonics``, ``ste_samples``,
-    the test-only ``_pl_maxit``).
+    the test-only ``_pl_maxit`` and ``_hertz_maxit``, 0 = HERTZ_MAXIT).
     """
     solver = _solver_of(coarse, solver)
     _solver_of(fine, solver)
 
     def solve(mesh, idx, rows_, kinds_, kargs_, W_, Fw, detail):
-        return solve_block(mesh, idx, rows_, kinds_, kargs_, W_, Fw, detail, solver=solver, pl_maxit=_pl_maxit)
+        return solve_block(mesh, idx, rows_, kinds_, kargs_, W_, Fw, detail, solver=solver, pl_maxit=_pl_maxit,
+                           hertz_maxit=_hertz_maxit or HERTZ_MAXIT)
 
     rows = np.atleast_2d(np.asarray(rows, dtype=float))
     n = rows.shape[0]
@@ -830,7 +832,7 @@ def evaluate_batch(coarse, fine, rows, kinds, kargs, W, nh, converged, *, solver
     return out
 
 
-def evaluate_positions(mesh, row, kinds, kargs, W, *, solver=None, _pl_maxit=PL_MAXIT):
+def evaluate_positions(mesh, row, kinds, kargs, W, *, solver=None, _pl_maxit=PL_MAXIT, _hertz_maxit=0):
     """Every position of ``mesh`` for one design: STE, tangent stiffness, loads, pressure."""
     M = mesh.n_positions
     rows = np.asarray(row, dtype=float)[None, :]
@@ -838,7 +840,8 @@ def evaluate_positions(mesh, row, kinds, kargs, W, *, solver=None, _pl_maxit=PL_
     acc = {k: [] for k in keys}
     Fw = None
     for k in range(M):  # sequential, warm-started like the kernel
-        r = solve_block(mesh, np.array([k]), rows, kinds, kargs, W, Fw, solver=solver, pl_maxit=_pl_maxit)
+        r = solve_block(mesh, np.array([k]), rows, kinds, kargs, W, Fw, solver=solver, pl_maxit=_pl_maxit,
+                        hertz_maxit=_hertz_maxit or HERTZ_MAXIT)
         Fw = r["F_solved"]
         for key in keys:
             acc[key].append(r[key][0])

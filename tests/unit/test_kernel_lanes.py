@@ -168,3 +168,26 @@ def test_no_floating_point_flag_leaks_to_numpy(isa, restore):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         np.fft.rfft(np.linspace(1.0, 2.0, 15))
+
+
+@pytest.mark.parametrize("cap", [2, 3])  # an even and an odd cap: the lanes' two load buffers alternate
+@pytest.mark.parametrize("name", ["s15_S10", "conv_S4", "helical_conv_S8"])
+def test_at_the_hertz_cap_lanes_scalar_and_twin_agree(name, cap, restore):
+    """A design whose Hertz Newton reaches the cap (flagged STATUS_HERTZ) reports the newest iterate in every
+    path. The scalar springs solver reported the iterate before it (its buffer swap), the lanes the newest."""
+    from gearmod import _lsa_twin as twin
+    from gearmod.status import STATUS_HERTZ
+
+    m = MODELS[name]
+    args = _args(m, 37, seed=3)
+    lanes = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=True, _hertz_maxit=cap)
+    scalar = K.evaluate_batch(*args, threads=1, ste_samples=True, _lanes=False, _hertz_maxit=cap)
+    capped = (scalar["status"] & STATUS_HERTZ) != 0
+    assert capped.any(), "the cap is not reached: the test would show nothing"
+    _same(lanes, scalar, f"{name} at a cap of {cap}")
+    tw = twin.evaluate_batch(*args, _hertz_maxit=cap)
+    np.testing.assert_array_equal(tw["status"], scalar["status"])
+    # the twin is the same algorithm in NumPy (its logarithm is numpy's): the parity tests' tolerance
+    np.testing.assert_allclose(tw["ppte_m"], scalar["ppte_m"], rtol=1e-9, atol=1e-15)
+    default = K.evaluate_batch(*args, threads=1)
+    assert not (default["status"] & STATUS_HERTZ).any()
