@@ -81,13 +81,17 @@ _MODEL_FIELDS = {"zeta": "--zeta", "n_harmonics": "--harmonics", "sigma_per_m": 
 def check_model(prob) -> None:
     """Build the baseline design's dynamic model once: a refused setting is an input error now."""
     try:
-        prob.design_model(prob.space.baseline_x())
+        model = prob.design_model(prob.space.baseline_x())
     except GearmodInputError as e:
         if e.field == "backlash_half_m":
             from ..dynamics.cli import NO_BACKLASH
 
             raise GearmodInputError("pair.centre_distance_mm", NO_BACKLASH) from None
         raise GearmodInputError(_MODEL_FIELDS.get(e.field, e.field), e.reason) from None
+    if prob.rpm_range is not None:  # the baseline's speeds (a design's ω_n differs from it by its modifications)
+        from ..dynamics.sweep import check_speeds
+
+        check_speeds(prob.omegas(model), "--rpm", np.linspace(*prob.rpm_range, prob.n_points))
 
 
 class DynamicMonitor:

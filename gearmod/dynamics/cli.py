@@ -29,7 +29,7 @@ from ..errors import GearmodInputError
 from .inputs import DynamicInputs
 from .model import DynamicModel
 from .orbits import continuation
-from .sweep import run_sweeps
+from .sweep import check_speeds, run_sweeps
 
 METHODS = DYNAMICS_METHODS
 SWEEPS = DYNAMICS_SWEEPS
@@ -87,9 +87,12 @@ def run(args, inputs_list: Sequence[DynamicInputs]) -> dict:
         lo, hi = parse_range(args.rpm, "--rpm")
         rpm = np.linspace(lo, hi, int(args.points))
         grids = [m.omega_from_rpm(rpm) for m in models]
+        for g in grids:
+            check_speeds(g, "--rpm", rpm)
     else:
         lo, hi = parse_range(args.omega, "--omega") if args.omega is not None else DEFAULT_OMEGA
         grids = [np.linspace(lo, hi, int(args.points)) for _ in models]
+        check_speeds(grids[0], "--omega")
     progress = not getattr(args, "no_progress", False)
     directions = ("up", "down") if args.sweep == "both" else (args.sweep,)
 

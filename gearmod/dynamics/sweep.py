@@ -292,12 +292,32 @@ def _sweep_task(args):
     return sweep(model, omegas, direction, settings, progress=progress, position=position)
 
 
+#: the lowest frequency ratio Ω = ω_m/ω_n a sweep integrates. Not from a source: a bound of cost. A speed's
+#: integration covers 1/Ω natural periods per mesh cycle and its transient decays over ~1/(ζΩ) cycles; measured
+#: (``dynamics tractor28x43 --omega A:1.1A --points 2 --sweep up --serial``, one core) 1.0 s at Ω = 0.05, 1.4 s at
+#: 0.01, 9.6 s at 0.001, 65 s at 0.0003 and more than 100 s at 0.0001 (cost ~ 1/Ω²). Below it the response is
+#: quasi-static (the static analysis, ``analyze``, is the answer). Ω = 0.001 is 7.6 rpm on tractor28x43, 3.5 rpm on
+#: kahraman1997 and 10 rpm on helical28x45.
+OMEGA_MIN = 1e-3
+
+
+def check_speeds(omegas, flag: str, rpm=None) -> None:
+    """Refuse a sweep whose lowest frequency ratio is below :data:`OMEGA_MIN` (naming ``flag``; ``rpm`` the
+    speeds [1/min] the user gave, for the message)."""
+    lo = float(np.min(omegas))
+    if lo < OMEGA_MIN:
+        at = f"{float(np.min(rpm)):g} rpm gives Ω = {lo:.3g}" if rpm is not None else f"Ω = {lo:.3g}"
+        raise GearmodInputError(flag, f"{at}, below the lowest frequency ratio a sweep integrates, Ω = {OMEGA_MIN:g} "
+                                      "(a speed's integration time grows as 1/Ω²; the response is quasi-static there: use analyze)")
+
+
 def omega_grid(start: float, stop: float, n_points: int) -> np.ndarray:
-    """n_points equally spaced frequency ratios from start to stop (ends included)."""
+    """n_points equally spaced frequency ratios from start to stop (ends included; start >= :data:`OMEGA_MIN`)."""
     if int(n_points) != n_points or n_points < 1:
         raise GearmodInputError("--points", f"must be a positive integer, got {n_points}")
     if not (math.isfinite(start) and math.isfinite(stop) and start > 0 and stop > start):
         raise GearmodInputError("--omega", f"needs 0 < A < B, got {start}:{stop}")
+    check_speeds([start], "--omega")
     return np.linspace(start, stop, int(n_points))
 
 

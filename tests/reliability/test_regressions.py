@@ -328,3 +328,31 @@ def test_a_flag_the_run_would_ignore_is_refused(capsys, tmp_path, argv, field):
     code, o, err = run_cli(capsys, [*argv, "--out", out])
     assert_error_line(code, o, err, field=field)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("argv, field", [
+    (["dynamics", "tractor28x43", "--rpm", "1:2", "--points", "3"], "--rpm"),
+    (["dynamics", "tractor28x43", "--omega", "1e-4:1e-3", "--points", "3"], "--omega"),
+    (["optimize", "tractor28x43", "--objective", "dynamic", "--rpm", "1:100", "--points", "3"], "--rpm"),
+    (["optimize", "tractor28x43", "--objective", "dynamic", "--omega", "1e-5:1", "--points", "3"], "--omega"),
+])
+def test_a_speed_too_low_to_integrate_is_refused(capsys, tmp_path, argv, field):
+    """'dynamics --rpm 1:2' ran for more than 100 s (a speed's integration grows as 1/Ω²): refused below
+    OMEGA_MIN before any integration, naming the flag and the speed."""
+    from gearmod.dynamics.sweep import OMEGA_MIN
+
+    from .conftest import assert_error_line
+
+    code, out, err = run_cli(capsys, [*argv, "--no-progress", "--out", tmp_path / "run"])
+    assert_error_line(code, out, err, field=field)
+    assert f"Ω = {OMEGA_MIN:g}" in err and "quasi-static" in err, err
+
+
+def test_the_lowest_speed_still_integrates(capsys, tmp_path):
+    """A low speed range above OMEGA_MIN still integrates (Ω = 0.011–0.012, about 1.4 s: the bound refuses only the
+    ranges whose cost explodes)."""
+    code, out, err = run_cli(capsys, ["dynamics", "tractor28x43", "--omega", "0.011:0.012", "--points", "2",
+                                      "--sweep", "up", "--serial", "--no-progress", "--json"])
+    assert code == 0, err
+    pts = json.loads(out)["points"]
+    assert len(pts) == 2 and all(p["success"] for p in pts)
