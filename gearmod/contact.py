@@ -508,9 +508,21 @@ class ContactModel:
     # ---- compliance tables
     @cached_property
     def tooth_tables(self):
+        """(pinion, gear) :class:`~gearmod.compliance.analytical.ToothCompliance` per unit face width. A helical
+        pair with the normal-section tooth (:func:`gearmod.compliance.face_coupling.normal_section_enabled`) gets
+        each gear's beam and local foundation parts of its normal section
+        (:func:`~gearmod.compliance.face_coupling.section_tooth_compliance`, docs/theory.md, Helical teeth: the
+        normal section); spur pairs and the oracle the transverse tables."""
         s = self.settings
-        return (tooth_compliance(self.geo.pinion, plane=s.plane, shared_windup=s.body_coupling),
-                tooth_compliance(self.geo.gear_, plane=s.plane, shared_windup=s.body_coupling))
+        out = (tooth_compliance(self.geo.pinion, plane=s.plane, shared_windup=s.body_coupling),
+               tooth_compliance(self.geo.gear_, plane=s.plane, shared_windup=s.body_coupling))
+        if self.geo.helix_angle_rad and not s.oracle:
+            from .compliance import face_coupling
+
+            if face_coupling.normal_section_enabled():
+                out = tuple(face_coupling.section_tooth_compliance(g, t, plane=s.plane)
+                            for g, t in zip((self.geo.pinion, self.geo.gear_), out, strict=True))
+        return out
 
     @cached_property
     def window(self) -> tuple[int, int, float, float]:

@@ -167,7 +167,21 @@ def main(argv=None) -> int:
     ap.add_argument("--line-ends", action="store_true",
                     help="fit the elastic coupling's contact-line end reflection r instead (with --write: the block "
                          "helical_line_ends)")
+    ap.add_argument("--normal-section", choices=("on", "off"), default=None,
+                    help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
+                         "(face_coupling.SECTION_OVERRIDE; default: the shipped choice)")
+    ap.add_argument("--no-line-ends", action="store_true",
+                    help="with --coupling elastic: the elastic coupling over the whole face, reflection r = 0 "
+                         "(face_coupling.LINE_ENDS_OVERRIDE)")
     args = ap.parse_args(argv)
+    from gearmod.compliance import face_coupling
+
+    if args.normal_section:
+        face_coupling.SECTION_OVERRIDE = args.normal_section == "on"
+    if args.no_line_ends:
+        if args.line_ends:
+            raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")
+        face_coupling.LINE_ENDS_OVERRIDE = 0.0
     if args.line_ends and args.coupling != "independent":
         raise SystemExit("--line-ends fits the elastic coupling's reflection; --coupling does not apply")
     if args.write and args.coupling != "independent":

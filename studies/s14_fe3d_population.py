@@ -376,7 +376,8 @@ def refresh_fast(row: dict) -> dict:
 
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
                              "axial_range_warnings": axial_range_warnings(models["independent"].geo),
-                             "elastic_line_end_reflection": face_coupling.line_end_reflection()}
+                             "elastic_line_end_reflection": face_coupling.line_end_reflection(),
+                             "normal_section": face_coupling.normal_section_enabled()}
     return new
 
 
@@ -974,6 +975,8 @@ def _refresh_fast_main(args) -> int:
             else f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
     if args.no_line_ends:
         tail += "_nolineends"
+    if args.normal_section:
+        tail += f"_section{args.normal_section}"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -1175,6 +1178,77 @@ def _ppte_split_main(args, ap) -> int:
     return 0
 
 
+def profile_tilt(p: dict, row: dict) -> dict:
+    """``--profile-tilt``: the pinion's single tooth along the profile of helical gear ``p`` (no FE solve, the
+    cached tables), as :func:`tooth_profile_split`: ``fe3d`` the 3-D table under a load uniform over the face
+    plus its body term, over the 2-D whole-gear FE's self term (the measured ratio), against what the
+    normal-section tooth predicts with no fit (docs/theory.md, Helical teeth: the normal section):
+    ``predicted`` = (the fast model's 2-D compliance with its beam and local foundation parts those of the
+    normal section, gearmod.compliance.face_coupling.section_tooth_compliance, the shared body term kept) / (the
+    same with the transverse parts), the part factors ``f_bending`` … ``f_foundation`` (normal section over
+    transverse) and the shares of the fast model's 2-D compliance. ``shape_rms`` the rms of the measured over the
+    predicted ratio, each normalised to its mean over the profile (``flat``: against a constant, the thin slice
+    with any flat factor)."""
+    from gearmod.compliance import face_coupling
+    from gearmod.compliance.analytical import normal_section_parts, tooth_compliance
+    from gearmod.contact import ContactModel, ContactSettings
+
+    S = int(row["slices"])
+    keep = face_coupling.SECTION_OVERRIDE
+    try:
+        face_coupling.SECTION_OVERRIDE = False  # the transverse tables in tooth_profile_split's fast entries
+        fe = ContactModel(spur_pair(p), ContactSettings(slices=S, stiffness="fe3d"))
+        tp = tooth_profile_split(fe)
+    finally:
+        face_coupling.SECTION_OVERRIDE = keep
+    g = fe.geo.pinion
+    eps = np.asarray(tp["roll_rad"])
+    tc = tooth_compliance(g)
+    ts = face_coupling.section_tooth_compliance(g, tc)
+    cw = tc.windup_q
+    t2d, s2d = tc.at(eps) + cw, ts.at(eps) + cw
+    qn = normal_section_parts(g, eps, math.cos(g.helix_angle_rad))
+    qt = normal_section_parts(g, eps, 1.0)
+    meas, pred = np.asarray(tp["fe3d"]), s2d / t2d
+
+    def shape(x):
+        x = x / x.mean()
+        return float(np.sqrt(np.mean((x - 1.0) ** 2)))
+
+    out = {"id": pop_id(p), "half": p["half"], "beta_deg": float(p["beta_deg"]), "b_over_m": p["b_over_m"],
+           "sR": p["sR"], "z": p["z"], "S": S, "roll_rad": eps.tolist(), "fe3d_over_2d": meas.tolist(),
+           "fast_2d_over_2d": tp["fast_2d"], "predicted": pred.tolist(),
+           "shape_rms": {"flat": shape(meas), "normal_section": shape(meas / pred)},
+           "share_bending": (tc.at(eps, "q_bending") / t2d).tolist(), "share_body": (cw / t2d).tolist()}
+    for k, name in enumerate(("bending", "shear", "axial", "foundation")):
+        out[f"f_{name}"] = (qn[k] / np.maximum(qt[k], 1e-300)).tolist()
+    return out
+
+
+def _profile_tilt_main(args, ap) -> int:
+    """``--profile-tilt``: :func:`profile_tilt` of the chosen helical gears, one line each and a summary (mean and
+    max of the shape rms, flat against normal section, per helix angle), written to ``profile_tilt.json``."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    ids = _helical_diagnostic_gears("--profile-tilt", args.profile_tilt, ap, pop, done)
+    res = [profile_tilt(pop[i], done[pop_id(pop[i])]) for i in ids if "error" not in done[pop_id(pop[i])]]
+    for r in res:
+        print(json.dumps({"id": r["id"][:3], "beta": r["beta_deg"], "b/m": r["b_over_m"], "sR": r["sR"],
+                          "fe3d/2d": [round(v, 3) for v in r["fe3d_over_2d"]],
+                          "predicted": [round(v, 3) for v in r["predicted"]],
+                          "shape_rms_%": {k: round(100 * v, 2) for k, v in r["shape_rms"].items()}}))
+    summ = {}
+    for beta in sorted({r["beta_deg"] for r in res}):
+        rs = [r for r in res if r["beta_deg"] == beta]
+        summ[f"beta {beta:g}"] = {k: {"mean": float(np.mean([r["shape_rms"][k] for r in rs])),
+                                      "max": float(np.max([r["shape_rms"][k] for r in rs]))}
+                                  for k in ("flat", "normal_section")}
+    print(json.dumps({"summary": summ}))
+    write_json(out / "profile_tilt.json", {"study": NAME, "summary": summ, "rows": res})
+    return 0
+
+
 def main(argv=None) -> int:
     ap = parser(NAME, __doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
@@ -1220,7 +1294,19 @@ def main(argv=None) -> int:
     ap.add_argument("--no-axial", action="store_true",
                     help="the fast model without the helical narrow-face axial factor (face_coupling.json "
                          "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
+    ap.add_argument("--normal-section", choices=("on", "off"), default=None,
+                    help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
+                         "(face_coupling.SECTION_OVERRIDE; default: the shipped choice; with --refresh-fast: "
+                         "written to <out>_fast_section<on|off>)")
+    ap.add_argument("--profile-tilt", default=None, metavar="IDS",
+                    help="diagnostic: the single tooth's 3-D over 2-D compliance along the profile of these helical "
+                         "gears ('helical': all) against the normal-section prediction, no fit (reads the rows in "
+                         "--out; writes profile_tilt.json)")
     args = ap.parse_args(argv)
+    if args.normal_section:
+        from gearmod.compliance import face_coupling
+
+        face_coupling.SECTION_OVERRIDE = args.normal_section == "on"
     if args.no_axial and args.axial:
         ap.error("--axial and --no-axial exclude each other")
     if args.no_axial or args.axial:
@@ -1239,6 +1325,8 @@ def main(argv=None) -> int:
         face_coupling.LINE_ENDS_OVERRIDE = 0.0
     if args.refresh_fast:
         return _refresh_fast_main(args)
+    if args.profile_tilt:
+        return _profile_tilt_main(args, ap)
     if args.line_split:
         return _line_split_main(args, ap)
     if args.slice_check or args.face_ends or args.end_depth:

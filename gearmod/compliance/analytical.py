@@ -274,3 +274,68 @@ def hertz_pressure_factor(R, E1, nu1, E2, nu2, width_m):
     """p0 = P sqrt(F): P = sqrt(E*/(π L R)) for two cylinders (Johnson 1985, §4.2) [Pa/√N]."""
     Estar = 1.0 / ((1 - nu1**2) / E1 + (1 - nu2**2) / E2)
     return np.sqrt(Estar / (math.pi * width_m * R))
+
+
+def normal_section_parts(g: GearGeometry, roll_rad, cos_beta: float, *, plane: str = "strain",
+                         calibration="fe") -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(q_bending, q_shear, q_axial, q_foundation) [m²/N per unit face width] at the roll angles ``roll_rad``
+    of a wide helical tooth taken as the prism of its normal section (docs/theory.md, Helical teeth: the
+    normal section), ``cos_beta`` = cos β of the helix angle at the reference circle [-].
+
+    The same potential-energy beam and Sainsot integrals as :func:`tooth_compliance` (and the same FE
+    calibration factors), on the section normal to the tooth line: every thickness of the transverse section
+    (the half-thickness h(y), the load point's offset x_c, Sainsot's root chord S_f) times cos β, heights
+    unchanged, the load angle to the centreline normal tan β_L → tan β_L cos β (the flank normal seen in that
+    section: tan α_n = tan α_t cos β), and the result times cos β, the tooth line's length dz / cos β per face
+    width dz carrying the load (a section's compliance per unit length of tooth line q_n is q_n cos β per unit
+    face width). Derived here from the thin-slice model's own terms; the prism (the normal section constant
+    along the tooth line at its reference-circle helix angle, the helix angle's change with radius left out) is
+    an assumption, the classical "virtual spur gear" view of a helical tooth, not quoted from a source. With
+    ``cos_beta`` = 1 the arrays are :func:`tooth_compliance`'s, bit for bit (tests/unit/test_normal_section.py)."""
+    cal = resolve_calibration(calibration)
+    c = float(cos_beta)
+    if not 0.0 < c <= 1.0:
+        raise GearmodInputError("pair.helix_angle_deg", f"cos(beta) must be in (0, 1] (|beta| < 90 deg), got {c!r}")
+    mat = g.gear.material
+    E, nu = mat.youngs_modulus_Pa, mat.poisson_ratio
+    f2d = plane_factor(nu, plane)
+    Ep = E / (1.0 - nu**2) if plane == "strain" else E
+    G = E / (2.0 * (1.0 + nu))
+    eps = np.asarray(roll_rad, dtype=float)
+    R = g.radius_at_roll(eps)
+    psi = g.half_angle(R)
+    xc, yc = R * np.sin(psi), R * np.cos(psi)
+    beta = np.arctan(eps) - psi  # load angle to the normal of the centreline (transverse)
+    if c != 1.0:
+        xc = xc * c
+        beta = np.arctan(np.tan(beta) * c)
+    yy, hh = g.half_thickness_table(600)
+    if c != 1.0:
+        hh = hh * c
+    qb = np.empty_like(eps)
+    qs = np.empty_like(eps)
+    qa = np.empty_like(eps)
+    cb, sb = np.cos(beta), np.sin(beta)
+    for k in range(len(eps)):
+        mask = yy <= yc[k]
+        y = np.append(yy[mask], yc[k])
+        h = np.interp(y, yy, hh)
+        arm = cb[k] * (yc[k] - y) - xc[k] * sb[k]
+        qb[k] = np.trapezoid(arm**2 / (Ep * (2.0 / 3.0) * h**3), y)
+        qs[k] = np.trapezoid(1.2 * cb[k] ** 2 / (G * 2.0 * h) * np.ones_like(y), y)
+        qa[k] = np.trapezoid(sb[k] ** 2 / (Ep * 2.0 * h) * np.ones_like(y), y)
+    theta_f = g.root_half_angle
+    h_f = g.rf / g.ri
+    co = sainsot_coefficients(theta_f, h_f)
+    S_f = 2.0 * g.rf * theta_f
+    if c != 1.0:
+        S_f = S_f * c
+    u_f = yc - xc * np.tan(beta) - g.rf
+    ratio = u_f / S_f
+    qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
+    qf = f2d * cal.foundation_factor(h_f, g.z, rim_modules(g)) * qf
+    beam = cal.beam_factor_at(h_f)
+    qb, qs, qa = beam * qb, beam * qs, beam * qa
+    if c != 1.0:
+        qb, qs, qa, qf = qb * c, qs * c, qa * c, qf * c
+    return qb, qs, qa, qf

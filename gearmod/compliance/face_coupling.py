@@ -530,7 +530,73 @@ def axial_range_warnings(geo) -> list[str]:
     return out
 
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "axial_coefficients",
-           "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
-           "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection",
-           "line_face_matrices", "line_response", "params", "profile_fraction"]
+# --------------------------------------------------------------------------- helical teeth: the normal section
+#: the normal-section tooth (:func:`section_tooth_compliance`) in use when not None (True / False: studies'
+#: before/after and the fit); the shipped choice is ``data()["helical_normal_section"]["enabled"]`` (False when
+#: the block is absent)
+SECTION_OVERRIDE: bool | None = None
+
+
+def normal_section_enabled() -> bool:
+    """True when helical pairs' tooth compliance is that of the normal section (:func:`section_tooth_compliance`):
+    :data:`SECTION_OVERRIDE` when set, else the shipped block ``helical_normal_section.enabled``."""
+    if SECTION_OVERRIDE is not None:
+        return bool(SECTION_OVERRIDE)
+    return bool((data().get("helical_normal_section") or {}).get("enabled", False))
+
+
+def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
+    """The tooth compliance table ``tc`` (:class:`gearmod.compliance.analytical.ToothCompliance` of gear ``g``'s
+    transverse section, per unit face width [m²/N]) of a helical gear with its beam and local foundation parts
+    those of the normal section (:func:`gearmod.compliance.analytical.normal_section_parts`, cos β of the gear's
+    reference helix angle): a profile-dependent helical factor on the parts (docs/theory.md, Helical teeth: the
+    normal section). Bending takes ≈ 1/cos²β (tip-dominated: 1.13 at β = 15°, 1.6–1.7 at 30°), shear ≈ 1, the
+    local foundation (Sainsot's term minus the shared wind-up c_w L) the ratio f_f of Sainsot's term on the
+    normal section over the transverse one (0.88 … 1.1 root → tip at 30°); the shared body term c_w, the half
+    thickness (Weber's depth) and the roll grid are unchanged. ``q_foundation`` is stored as
+    c_w L + f_f (q_f − c_w L) where q_f ≥ c_w L (else unchanged: the local part stays clipped at 0), so
+    ``q_local`` = q_tooth' + f_f max(q_f − c_w L, 0). Units of every array [m²/N]. Spur gears (β = 0) get
+    ``tc`` itself."""
+    import dataclasses
+
+    from .analytical import normal_section_parts
+
+    beta = float(g.helix_angle_rad)
+    if beta == 0.0:
+        return tc
+    qb, qs, qa, qf_n = normal_section_parts(g, tc.roll_rad, math.cos(beta), plane=plane, calibration=calibration)
+    _, _, _, qf_t = normal_section_parts(g, tc.roll_rad, 1.0, plane=plane, calibration=calibration)
+    w = float(tc.windup_q)
+    ff = qf_n / qf_t
+    qf = np.where(tc.q_foundation >= w, w + ff * (tc.q_foundation - w), tc.q_foundation)
+    return dataclasses.replace(tc, q_bending=qb, q_shear=qs, q_axial=qa, q_foundation=qf)
+
+
+
+def section_range_warnings(geo) -> list[str]:
+    """Messages for a helical pair (``PairGeometry``) outside the range over which the normal-section tooth was
+    evaluated against the 3-D reference (``helical_normal_section.range``: β and b/m of Study 14's helical gears),
+    when it is in use (:func:`normal_section_enabled`); empty for spur pairs, with it off, or inside the range. The
+    term has no fitted parameter: the range is that of its check, not of a fit."""
+    if float(geo.base_helix_angle_rad) == 0.0 or not normal_section_enabled():
+        return []
+    rng = (data().get("helical_normal_section") or {}).get("range")
+    if not rng:
+        return []
+    out = []
+    beta = math.degrees(float(geo.pinion.helix_angle_rad))
+    lo, hi = rng["beta_deg"]
+    if not lo - 1e-9 <= beta <= hi + 1e-9:
+        out.append(f"helix angle {beta:.3g} deg outside the range checked against the 3-D FE, {lo:g} .. {hi:g} deg")
+    for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
+        v = float(g.gear.face_width_m) / float(g.normal_module_m)
+        lo, hi = rng["b_over_m"]
+        if not lo - 1e-9 <= v <= hi + 1e-9:
+            out.append(f"{which}: b_over_m = {v:.3g} outside the range checked against the 3-D FE, {lo:g} .. {hi:g}")
+    return out
+
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "SECTION_OVERRIDE",
+           "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix",
+           "data", "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection",
+           "line_face_matrices", "line_response", "normal_section_enabled", "params", "profile_fraction",
+           "section_range_warnings", "section_tooth_compliance"]
