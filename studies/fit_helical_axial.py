@@ -24,6 +24,12 @@ the independent slices'; about 10 min).
 (gearmod.compliance.face_coupling.helical_line_blocks, line_end_reflection; docs/theory.md, In the contact model):
 the same least squares of the unmodified k0 errors, both loads, fit half only, of the fast model with elastic face
 coupling and the shipped axial factor (C, n); ``--write`` stores the block ``helical_line_ends`` (about 1 min).
+
+``--normal-section on|off``: any of these fits with the helical tooth's normal-section parts switched on or off
+(gearmod.compliance.face_coupling.SECTION_OVERRIDE; docs/theory.md, Helical teeth: the normal section);
+``--no-line-ends`` with ``--coupling elastic``: the elastic coupling over the whole face (r = 0). What
+docs/REPRODUCTION.md Study 14 (the g41 paragraph) reports: ``--normal-section on`` (independent), ``--coupling elastic
+--normal-section on --no-line-ends`` and ``--line-ends --normal-section on``, printed only.
 """
 
 from __future__ import annotations
@@ -177,7 +183,11 @@ def main(argv=None) -> int:
     from gearmod.compliance import face_coupling
 
     if args.normal_section:
-        face_coupling.SECTION_OVERRIDE = args.normal_section == "on"
+        on = args.normal_section == "on"
+        if args.write and on != bool((face_coupling.data().get("helical_normal_section") or {}).get("enabled")):
+            raise SystemExit("--write with --normal-section other than the shipped choice (helical_normal_section."
+                             "enabled in face_coupling.json) would store a fit of another model")
+        face_coupling.SECTION_OVERRIDE = on
     if args.no_line_ends:
         if args.line_ends:
             raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")

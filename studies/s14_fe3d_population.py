@@ -72,10 +72,12 @@ range warnings and the elastic coupling's contact-line end reflection r) and wri
 to ``<out>_fast`` (``--no-axial``: the fast model without the helical narrow-face axial factor,
 gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no-line-ends``: the elastic coupling of
 helical pairs over the whole face, r = 0, the model before gearmod.compliance.face_coupling.helical_line_blocks, to
-``<out>_fast_nolineends``).
+``<out>_fast_nolineends``; ``--normal-section on|off``: the helical tooth with or without its normal-section parts,
+gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
 ``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
-fast models against fe3d, and :func:`tooth_profile_split`),
+fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS|helical`` (:func:`profile_tilt`,
+``profile_tilt.json``: the single tooth's 3-D tilt along the profile against the normal-section prediction),
 ``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
