@@ -572,7 +572,6 @@ def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
     return dataclasses.replace(tc, q_bending=qb, q_shear=qs, q_axial=qa, q_foundation=qf)
 
 
-
 def section_range_warnings(geo) -> list[str]:
     """Messages for a helical pair (``PairGeometry``) outside the range over which the normal-section tooth was
     evaluated against the 3-D reference (``helical_normal_section.range``: β and b/m of Study 14's helical gears),
