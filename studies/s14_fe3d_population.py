@@ -68,7 +68,7 @@ b/m = 3, one per half, about 20 s).
 Fast model only (docs/REPRODUCTION.md Study 14, helical narrow faces): ``--refresh-fast`` re-evaluates the
 fast-model entries of the rows in ``--out`` with the current fast model (:func:`refresh_fast`; the fe3d and fe
 entries and the relieved designs kept, each row gains ``fast_refreshed``: the helical axial factor's (C, n), its
-range warnings, the elastic coupling's contact-line end reflection r and normal_section, whether the helical tooth's
+range warnings, the elastic coupling's contact-line end reflection r and ``normal_section``, whether the helical tooth's
 normal section was on) and writes rows.jsonl, table.md and the JSON
 to ``<out>_fast`` (``--no-axial``: the fast model without the helical narrow-face axial factor,
 gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no-line-ends``: the elastic coupling of
