@@ -178,41 +178,12 @@ def tooth_compliance(g: GearGeometry, *, plane: str = "strain", n_roll: int = 24
         or a :class:`gearmod.compliance.calibration.Calibration`.
     """
     cal = resolve_calibration(calibration)
-    mat = g.gear.material
-    E, nu = mat.youngs_modulus_Pa, mat.poisson_ratio
-    f2d = plane_factor(nu, plane)
-    Ep = E / (1.0 - nu**2) if plane == "strain" else E
-    G = E / (2.0 * (1.0 + nu))
     lo = 0.7 * g.roll_form_rad if roll_lo is None else roll_lo
     hi = g.tip_round["tangency_roll"]
     eps = np.linspace(lo, hi, n_roll)
-    R = g.radius_at_roll(eps)
-    psi = g.half_angle(R)
-    xc, yc = R * np.sin(psi), R * np.cos(psi)
-    beta = np.arctan(eps) - psi  # load angle to the normal of the centreline
-    yy, hh = g.half_thickness_table(600)
-    qb = np.empty_like(eps)
-    qs = np.empty_like(eps)
-    qa = np.empty_like(eps)
-    cb, sb = np.cos(beta), np.sin(beta)
-    for k in range(len(eps)):
-        mask = yy <= yc[k]
-        y = np.append(yy[mask], yc[k])
-        h = np.interp(y, yy, hh)
-        arm = cb[k] * (yc[k] - y) - xc[k] * sb[k]
-        qb[k] = np.trapezoid(arm**2 / (Ep * (2.0 / 3.0) * h**3), y)
-        qs[k] = np.trapezoid(1.2 * cb[k] ** 2 / (G * 2.0 * h) * np.ones_like(y), y)
-        qa[k] = np.trapezoid(sb[k] ** 2 / (Ep * 2.0 * h) * np.ones_like(y), y)
+    qb, qs, qa, qf, xc = _section_parts(g, eps, 1.0, plane, cal)
     theta_f = g.root_half_angle
     h_f = g.rf / g.ri
-    co = sainsot_coefficients(theta_f, h_f)
-    S_f = 2.0 * g.rf * theta_f
-    u_f = yc - xc * np.tan(beta) - g.rf
-    ratio = u_f / S_f
-    qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
-    qf = f2d * cal.foundation_factor(h_f, g.z, rim_modules(g)) * qf
-    beam = cal.beam_factor_at(h_f)
-    qb, qs, qa = beam * qb, beam * qs, beam * qa
     L_unit = 1.0
     windup = windup_compliance(g, L_unit, calibration=cal, plane=plane) if shared_windup else 0.0
     in_range = (SAINSOT_HF_RANGE[0] <= h_f <= SAINSOT_HF_RANGE[1]
@@ -292,20 +263,26 @@ def normal_section_parts(g: GearGeometry, roll_rad, cos_beta: float, *, plane: s
     along the tooth line at its reference-circle helix angle, the helix angle's change with radius left out) is
     an assumption, the classical "virtual spur gear" view of a helical tooth, not quoted from a source. With
     ``cos_beta`` = 1 the arrays are :func:`tooth_compliance`'s, bit for bit (tests/unit/test_normal_section.py)."""
-    cal = resolve_calibration(calibration)
     c = float(cos_beta)
     if not 0.0 < c <= 1.0:
         raise GearmodInputError("pair.helix_angle_deg", f"cos(beta) must be in (0, 1] (|beta| < 90 deg), got {c!r}")
+    return _section_parts(g, np.asarray(roll_rad, dtype=float), c, plane, resolve_calibration(calibration))[:4]
+
+
+def _section_parts(g: GearGeometry, eps: np.ndarray, c: float, plane: str, cal):
+    """(q_bending, q_shear, q_axial, q_foundation, x_c) of :func:`tooth_compliance` at the roll angles ``eps``
+    [rad] on the section whose thicknesses are c times the transverse ones (c = 1: the transverse section; c =
+    cos β: :func:`normal_section_parts`), with the calibration ``cal``."""
     mat = g.gear.material
     E, nu = mat.youngs_modulus_Pa, mat.poisson_ratio
     f2d = plane_factor(nu, plane)
     Ep = E / (1.0 - nu**2) if plane == "strain" else E
     G = E / (2.0 * (1.0 + nu))
-    eps = np.asarray(roll_rad, dtype=float)
     R = g.radius_at_roll(eps)
     psi = g.half_angle(R)
     xc, yc = R * np.sin(psi), R * np.cos(psi)
     beta = np.arctan(eps) - psi  # load angle to the normal of the centreline (transverse)
+    xc_t = xc
     if c != 1.0:
         xc = xc * c
         beta = np.arctan(np.tan(beta) * c)
@@ -338,4 +315,4 @@ def normal_section_parts(g: GearGeometry, roll_rad, cos_beta: float, *, plane: s
     qb, qs, qa = beam * qb, beam * qs, beam * qa
     if c != 1.0:
         qb, qs, qa, qf = qb * c, qs * c, qa * c, qf * c
-    return qb, qs, qa, qf
+    return qb, qs, qa, qf, xc_t
