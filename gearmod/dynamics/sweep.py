@@ -308,7 +308,8 @@ def check_speeds(omegas, flag: str, rpm=None) -> None:
     if lo < OMEGA_MIN:
         at = f"{float(np.min(rpm)):g} rpm gives Ω = {lo:.3g}" if rpm is not None else f"Ω = {lo:.3g}"
         raise GearmodInputError(flag, f"{at}, below the lowest frequency ratio a sweep integrates, Ω = {OMEGA_MIN:g} "
-                                      "(a speed's integration time grows as 1/Ω²; the response is quasi-static there: use analyze)")
+                                      "(a speed's integration time grows as 1/Ω²; the response is quasi-static "
+                                      "there: use analyze)")
 
 
 def omega_grid(start: float, stop: float, n_points: int) -> np.ndarray:
