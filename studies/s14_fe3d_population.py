@@ -433,9 +433,11 @@ def axial_share(p: dict) -> dict:
 
 def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) -> list[dict]:
     """``--slice-check``: gear ``p`` at 360 N/mm (the row's torque and relieved design) with S slices: the fast
-    model (independent slices; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the 3-D reference at
-    the S its tables allow (S ≤ the study's; tables built when missing). Δk0 against the row's fe3d k0; PPTE
-    unmodified and relieved [µm]."""
+    model (independent and elastic face coupling; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the
+    3-D reference (tables built when missing). Above the S its tables allow without a correction (⌊b/d⌋,
+    fe3d_pair.max_face_cells) the near-field correction of short cells applies (gearmod.compliance.near_field,
+    ``--near-field`` chooses when and the face-end assumption; the ContactModel's slice cap is lifted for it).
+    Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]."""
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
 
@@ -443,17 +445,21 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) ->
     ld = row["loads"][-1]
     out = []
     for S in slices:
-        for name in ("independent",) + (("fe3d",) if fe3d else ()):
-            kw = {"stiffness": "fe3d"} if name == "fe3d" else {}
-            m = ContactModel(pair, ContactSettings(slices=S, **kw))
-            if name == "fe3d" and S > fe3d_pair.max_face_cells(m.geo):
-                continue
-            mods = relieved(m.geo, ld["relief_um"] * 1e-6)
-            a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
-            b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
-                        "dk0_rel_vs_row_fe3d": float(a.k_mean_N_per_m[0]) / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
-                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6})
+        for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
+            kw = {"stiffness": "fe3d"} if name == "fe3d" else ({"face_coupling": "elastic"} if name == "elastic" else {})
+            with fe3d_pair.near_field_options(slice_cap=False):
+                m = ContactModel(pair, ContactSettings(slices=S, **kw))
+                mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+                a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+                b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+                nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
+            assert m.settings.slices == S
+            k0 = float(a.k_mean_N_per_m[0])
+            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
+                        "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
+                        "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
+                        "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None})
     return out
 
 
@@ -1192,7 +1198,12 @@ def main(argv=None) -> int:
     ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..",
                     help="diagnostic: the fast model (and with --with-fe3d the 3-D reference) of these gears at "
                          "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
-    ap.add_argument("--with-fe3d", action="store_true", help="with --slice-check: also fe3d (S <= its maximum)")
+    ap.add_argument("--with-fe3d", action="store_true",
+                    help="with --slice-check: also fe3d (above its old maximum ⌊b/d⌋ with the near-field correction)")
+    ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS]",
+                    help="diagnostic: when fe3d adds the near-field correction of short face cells (below_depth, the "
+                         "default; always; off) and its face-end assumption (mirror, the default; half_space); "
+                         "gearmod.compliance.fe3d_pair.NEAR_FIELD")
     ap.add_argument("--face-ends", default=None, metavar="IDS",
                     help="diagnostic: end-cell / mid-face compliance of these gears' fe3d tables (diagnostics.json)")
     ap.add_argument("--end-depth", action="store_true",
@@ -1241,6 +1252,17 @@ def main(argv=None) -> int:
         return _refresh_fast_main(args)
     if args.line_split:
         return _line_split_main(args, ap)
+    if args.near_field:
+        from gearmod.compliance import fe3d_pair
+        from gearmod.errors import GearmodInputError
+
+        mode, _, ends = args.near_field.partition(":")
+        try:
+            fe3d_pair.near_field_options(mode=mode, ends=ends or "mirror").__enter__()  # for the whole run
+        except GearmodInputError as exc:
+            ap.error(f"--near-field: {exc}")
+    if args.mesh:
+        set_table_mesh(args.mesh)
     if args.slice_check or args.face_ends or args.end_depth:
         out, res = out_dir(args, NAME), {}
         done = _read_rows(out / "rows.jsonl")
@@ -1287,8 +1309,6 @@ def main(argv=None) -> int:
         write_json(out / "axial_share.json",
                    {"study": NAME, "what": "axial share of the fe3d normal depth displacement", "rows": rows})
         return 0
-    if args.mesh:
-        set_table_mesh(args.mesh)
     if args.profile:
         set_table_profile(args.profile)
     out = out_dir(args, NAME)

@@ -28,10 +28,14 @@ rotated by 2πk/z): the cell-averaged normal displacement *on the flank surface*
 functional as the load, as the 2-D tables (:mod:`gearmod.compliance.fe`) do — a remote tooth
 has no near field to exclude, and a work-conjugate pair obeys Betti.
 
-The depth d is finite and Δz ≥ d is required (:func:`influence` refuses smaller cells): the
-average over a cell of length Δz of the field at depth d of a line load of the same length
-then differs from the per-length plane-strain value by the end effect of the cell, which
-the face-coupling terms of the neighbouring cells supply; no near-field correction is applied.
+The depth d is finite. For Δz ≥ d the average over a cell of length Δz of the field at depth d
+of a line load of the same length differs from the per-length plane-strain value by the end
+effect of the cell, which the face-coupling terms of the neighbouring cells supply. Shorter
+cells (Δz < d) are accepted: the tables are the same functional, and the pair model
+(:mod:`gearmod.compliance.fe3d_pair`) adds the half-space near field along the contact line
+(:mod:`gearmod.compliance.near_field`) that the depth measurement and the per-length Weber term
+then leave out (issue 17 item 2, "Δz ≥ d or a near-field correction"); the tables themselves
+carry no correction.
 
 Reciprocity. Only tooth 0 is loaded (n_profile × n_face right-hand sides, not teeth × grid):
 loads on tooth k follow by rotational invariance, g_k(a→b) meaning load on tooth 0 at a,
@@ -375,10 +379,6 @@ def build_influence(g: GearGeometry, face_width_m: float, st: SegmentMeshSetting
     inset = 0.02 * minfo["h_load_m"]
     tc = tooth_compliance(g, plane="strain")
     depth = np.interp(eps, tc.roll_rad, tc.half_thickness_m)
-    dz = face_width_m / n_face
-    if dz < float(depth.max()):
-        raise GearmodInputError("n_face", f"face cell Δz = {dz * 1e3:.3g} mm is below the reference depth "
-                                f"d = {depth.max() * 1e3:.3g} mm; use at most {int(face_width_m // depth.max())} cells")
     z_edges = np.linspace(0.0, face_width_m, n_face + 1)
     surf, deep, dirs, w = _cell_grid(g, eps, z_edges, n_quad, inset, twist)
     ncell = len(eps) * n_face

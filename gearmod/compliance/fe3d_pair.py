@@ -422,6 +422,7 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
     rows, kinds = model.rows_of(mods)
     J = mesh.gap0.shape[1]
     cb2 = cos2_beta_b(model)
+    nf = near_field_applies(model.geo, S)
     ste = np.empty(M)
     Fall = np.zeros((M, J, S))
     ok = True
@@ -432,6 +433,9 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
         e = e3[0][vs]
         C = pair_matrix_3d(tab1, tab2, mesh.roll1[k, vs], mesh.roll2[k, vs], face_coupling=face_coupling, body=body,
                            cos2_beta_b=cb2)
+        if nf:  # Δz < d (NEAR_FIELD), as fe3d_mesh_data
+            Nk = near_field_part(model.geo, tab1, tab2, mesh.roll1[k, vs], mesh.roll2[k, vs], phased=bool(mesh.phased))
+            C = C + (Nk if face_coupling else Nk * np.eye(len(vs) * S)) / cb2
         F, d, okk = solve_position(C, e, hertz_A[k, vs], float(mesh.kappa), W)
         ok &= okk
         ste[k] = d
@@ -471,11 +475,6 @@ def fe3d_tables(model, *, build: bool = True):
         phased = model.helix[2]
         b = geo.contact_width_m
         st = SegmentMeshSettings(**TABLE_MESH)
-        depth = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
-        if b / S < depth:
-            raise GearmodInputError("--slices", f"with --stiffness fe3d a face cell b/slices = {b / S * 1e3:.3g} mm "
-                                                f"must be at least the reference depth {depth * 1e3:.3g} mm: "
-                                                f"use at most {int(b // depth)} slices")
         # helical: T = ⌈ε_γ⌉ (fe3d_mesh: 2⌈ε_γ⌉ + 1 measured teeth); spur: ε_α, as before
         eps = geo.total_contact_ratio if phased else geo.contact_ratio
         out = []
@@ -497,11 +496,95 @@ def fe3d_tables(model, *, build: bool = True):
 
 
 def max_face_cells(geo) -> int:
-    """The most face cells (= contact-model slices) of --stiffness fe3d: ⌊b / d_max⌋, d_max the largest
-    reference depth of either gear, so that Δz ≥ d (fe3d docstring); at least 1. A ContactModel with
-    stiffness 'fe3d' caps its slices at it (the slices reported are the ones used)."""
+    """The most face cells (= contact-model slices) of --stiffness fe3d by default: ⌊b / d_max⌋, d_max the
+    largest reference depth of either gear, so that Δz ≥ d and no near-field correction is needed
+    (:data:`NEAR_FIELD`); at least 1. A ContactModel with stiffness 'fe3d' caps its slices at it (the slices
+    reported are the ones used). With ``NEAR_FIELD["slice_cap"]`` False (:func:`near_field_options`, an
+    internal switch for measurements) there is no cap: Δz < d takes the near-field correction."""
+    if not NEAR_FIELD["slice_cap"]:
+        return 10**6
     d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
     return max(1, int(geo.contact_width_m // d))
+
+
+#: The near-field correction of short face cells (:mod:`gearmod.compliance.near_field`; docs/theory.md#coupled-
+#: contact-over-the-3-d-flank-grid). ``mode``: "below_depth" (default) adds it to a slot's cells when the face cell
+#: Δz = b/S is below the largest reference depth of either gear (the rule the tables enforced before, so every
+#: result at Δz ≥ d is unchanged bit for bit), "always" at every Δz (measurement), "off" never. ``ends``: the
+#: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel
+#: caps fe3d's slices at ⌊b/d⌋ (:func:`max_face_cells`; True by default, so default runs keep their slices).
+#: Internal switches (no CLI flag): set them with :func:`near_field_options`.
+NEAR_FIELD = {"mode": "below_depth", "ends": "mirror", "slice_cap": True}
+NEAR_FIELD_MODES = ("below_depth", "always", "off")
+
+
+class near_field_options:
+    """Context manager setting :data:`NEAR_FIELD` (``mode``, ``ends``, ``slice_cap``) for its body, restoring
+    the previous values on exit (studies/s14_fe3d_population.py ``--near-field``; tests)."""
+
+    def __init__(self, **kw):
+        from .near_field import ENDS
+
+        bad = set(kw) - set(NEAR_FIELD)
+        if bad:
+            raise GearmodInputError("near_field", f"unknown option(s) {', '.join(sorted(bad))}")
+        if kw.get("mode", "below_depth") not in NEAR_FIELD_MODES:
+            raise GearmodInputError("near_field", f"mode must be one of {', '.join(NEAR_FIELD_MODES)}")
+        if kw.get("ends", "mirror") not in ENDS:
+            raise GearmodInputError("near_field", f"ends must be one of {', '.join(ENDS)}")
+        self.kw, self.old = kw, None
+
+    def __enter__(self):
+        self.old = dict(NEAR_FIELD)
+        NEAR_FIELD.update(self.kw)
+        return NEAR_FIELD
+
+    def __exit__(self, *exc):
+        NEAR_FIELD.clear()
+        NEAR_FIELD.update(self.old)
+        return False
+
+
+def near_field_applies(geo, S: int, mode: str | None = None) -> bool:
+    """Whether the near-field correction is added at S face cells (:data:`NEAR_FIELD` ``mode``)."""
+    mode = NEAR_FIELD["mode"] if mode is None else mode
+    if mode == "off":
+        return False
+    if mode == "always":
+        return True
+    d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
+    return geo.contact_width_m / S < d
+
+
+def near_field_part(geo, tab1, tab2, roll1, roll2, *, phased: bool, ends: str | None = None) -> np.ndarray:
+    """Near-field correction (…, J·S, J·S) [m/N] of the springs (slot j, face cell s) (flat j·S + s) for the
+    slots' roll angles ``roll1``/``roll2`` (…, J) (spur) or, ``phased``, the springs' own (…, J, S) (helical): within each
+    slot the pinion's plus the gear's :func:`gearmod.compliance.near_field.near_field_matrix` (their E, ν;
+    the reference depth of each table interpolated at the spring's roll angle, clipped to the table's range),
+    zero between slots (another contact line, another tooth pair). A normal compliance (normal load, normal
+    approach), to be divided by cos²β_b with the tables' entries. The cells' length along the contact line
+    is L = Δz / cos β_b (helical: the contact-line piece of one slice, the length the kernel's Weber term of a
+    slice takes, ``Lh`` of ContactModel.mesh_data; spur L = Δz)."""
+    from .near_field import near_field_matrix
+
+    ends = NEAR_FIELD["ends"] if ends is None else ends
+    S = tab1.self_q.shape[1]
+    b = float(tab1.z_edges_m[-1] - tab1.z_edges_m[0])
+    L = b / S / math.cos(geo.base_helix_angle_rad)
+    r1, r2 = np.asarray(roll1, float), np.asarray(roll2, float)
+    if not phased:  # spur: one roll angle per slot, the same for its cells
+        r1 = np.repeat(r1[..., None], S, axis=-1)
+        r2 = np.repeat(r2[..., None], S, axis=-1)
+    N = 0.0
+    for tab, g, r in ((tab1, geo.pinion, r1), (tab2, geo.gear_, r2)):
+        d = np.interp(np.clip(r, tab.roll_rad[0], tab.roll_rad[-1]), tab.roll_rad, tab.depth_m)
+        mat = g.gear.material
+        N = N + near_field_matrix(L, d, mat.youngs_modulus_Pa, mat.poisson_ratio, ends=ends)  # (…, J, S, S)
+    J = N.shape[-3]
+    out = np.zeros(N.shape[:-3] + (J, S, J, S))
+    for j in range(J):
+        out[..., j, :, j, :] = N[..., j, :, :]
+    return out.reshape(N.shape[:-3] + (J * S, J * S))
 
 
 def tooth_depth(g) -> np.ndarray:
@@ -555,12 +638,14 @@ def fe3d_mesh_data(model, M: int):
                 C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body)
                 C[np.arange(J * S), np.arange(J * S)] += np.repeat(hertz_A[k], S)
                 Cf[k] = C
+        if near_field_applies(model.geo, S):  # Δz < d (NEAR_FIELD): the half-space near field of short cells
+            Cf += near_field_part(model.geo, t1, t2, mesh.roll1, mesh.roll2, phased=phased) / cb2
         fields = {f: getattr(mesh, f) for f in mesh.__dataclass_fields__}
         Ls = model.geo.contact_width_m / S
         fields.update(windup_m_per_N=0.0, C=np.zeros((M, J, J)), slice_width_m=float(Ls))
         return FE3DMeshData(**fields, C_full=np.ascontiguousarray(Cf))
 
-    return model.cache.get(("fe3d_mesh", M), make)
+    return model.cache.get(("fe3d_mesh", M, NEAR_FIELD["mode"], NEAR_FIELD["ends"]), make)
 
 
 @dataclass(frozen=True)
