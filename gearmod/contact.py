@@ -492,7 +492,8 @@ class ContactModel:
             from .compliance import fe3d_pair
 
             n = fe3d_pair.max_face_cells(self.geo)
-            if self.settings.slices > n:  # face cells >= the reference depth (fe3d); shown as the slices used
+            if self.settings.slices > n:  # face cells >= the reference depth by default (fe3d_pair.NEAR_FIELD);
+                # shown as the slices used
                 self.settings = dataclasses.replace(self.settings, slices=n)
 
     def __getstate__(self):

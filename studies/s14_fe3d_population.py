@@ -446,7 +446,7 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) ->
     out = []
     for S in slices:
         for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
-            kw = {"stiffness": "fe3d"} if name == "fe3d" else ({"face_coupling": "elastic"} if name == "elastic" else {})
+            kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
             with fe3d_pair.near_field_options(slice_cap=False):
                 m = ContactModel(pair, ContactSettings(slices=S, **kw))
                 mods = relieved(m.geo, ld["relief_um"] * 1e-6)

@@ -15,7 +15,9 @@ symmetrised (its antisymmetric part is the tables' documented non-invariance).
 Hertz: the kernel's per-length Weber/Hertz term of each slot at slice width L = Δz (the constant part
 of the analytical λ₀ minus the analytical tooth term, as fe.py's ``hertz_A``, and the logarithmic
 part κ through the same Hertz linearisation) is added on the diagonal; fe3d measures the tooth-0
-block at the reference depth d with Δz ≥ d, so the near field is counted once (fe3d docstring).
+block at the reference depth d, so with Δz ≥ d the near field is counted once (fe3d docstring). For
+Δz < d the half-space near field along each slot's contact line is added (:func:`near_field_part`,
+:mod:`gearmod.compliance.near_field`; when, :data:`NEAR_FIELD`): nothing changes at Δz ≥ d.
 
 Body/rim term (:func:`body_table`): the 2-D whole gear's influence table (bore clamped,
 :func:`gearmod.compliance.fe.gear_table`) minus the same table of the 2-D segment (the 3-D segment's
@@ -558,8 +560,8 @@ def near_field_applies(geo, S: int, mode: str | None = None) -> bool:
 
 def near_field_part(geo, tab1, tab2, roll1, roll2, *, phased: bool, ends: str | None = None) -> np.ndarray:
     """Near-field correction (…, J·S, J·S) [m/N] of the springs (slot j, face cell s) (flat j·S + s) for the
-    slots' roll angles ``roll1``/``roll2`` (…, J) (spur) or, ``phased``, the springs' own (…, J, S) (helical): within each
-    slot the pinion's plus the gear's :func:`gearmod.compliance.near_field.near_field_matrix` (their E, ν;
+    slots' roll angles ``roll1``/``roll2`` (…, J) (spur) or, ``phased``, the springs' own (…, J, S) (helical):
+    within each slot the pinion's plus the gear's :func:`gearmod.compliance.near_field.near_field_matrix` (their E, ν;
     the reference depth of each table interpolated at the spring's roll angle, clipped to the table's range),
     zero between slots (another contact line, another tooth pair). A normal compliance (normal load, normal
     approach), to be divided by cos²β_b with the tables' entries. The cells' length along the contact line

@@ -25,15 +25,16 @@ point at horizontal distance r and depth z normally by
 
 at the surface u_z = P (1 − ν²)/(π E r). Along the line (offset x between the load and the measuring
 point, depth point d below the line): the approach kernel is
-K(x) = c [2(1 − ν)(1/|x| − 1/√(x² + d²)) − d²/(x² + d²)^{3/2}], c = (1 + ν)/(2π E) [m/N per m²... per
-unit line density], and with G'' = K (derived here)
+K(x) = c [2(1 − ν)(1/|x| − 1/√(x² + d²)) − d²/(x² + d²)^{3/2}] [m/N per newton of point load],
+c = (1 + ν)/(2π E), and with G'' = K (derived here)
 
-    G(x) = c [2(1 − ν)(|x| ln|x| − |x| − x asinh(x/d) + √(x² + d²)) − √(x² + d²)],
+    G(x) = c [2(1 − ν)(|x| ln|x| − |x| − x asinh(x/d) + √(x² + d²)) − √(x² + d²)]
 
-the double (cell-averaged) integral of two cells of length L at offset m cells is
-c-scaled (G((m+1)L) − 2 G(mL) + G((m−1)L)) / L², and the part of the line beyond one edge of a cell,
-averaged over the cell, (G(0) − G(L) + L G'(∞)) / L², G'(∞) = c [2(1 − ν) ln(d/2) − 1] (the limit of
-G' as x → ∞; the ln|x| of the two terms cancel there).
+(lengths in metres; the ln of a length cancels in every combination below). 1 N spread uniformly over
+a cell of length L, averaged over a cell m cells away: (G((m+1)L) − 2 G(mL) + G((m−1)L)) / L²; the
+part of the uniform line of density 1/L beyond one edge of a cell, averaged over the cell:
+(G(0) − G(L) + L G'(∞)) / L², G'(∞) = c [2(1 − ν) ln(d/2) − 1] (the limit of G' as x → ∞: the ln x of
+the two terms cancel there).
 
 Depth: the self term takes the cell's own d; two cells at different depths (a helical line crosses the
 profile, d varies along it) take the mean (d_i + d_j)/2 (assumption: symmetric, and the table's d at

@@ -103,16 +103,17 @@ def test_phased_interpolation_equals_the_spur_one_at_equal_roll_angles(spur_tabl
 
 
 def test_bad_inputs_name_their_flag(spur_table):
-    """Too many slices for the tables (a face cell below the reference depth), a spur segment's tables on
-    a helical pair, a spring matrix above the memory limit, and the 2-D fe tables on a helical pair:
-    one GearmodInputError each naming the flag; nothing is built."""
+    """A missing table with building off (12 slices: a face cell below the reference depth is no longer
+    refused, the near-field correction takes it, docs/theory.md#near-field-of-short-face-cells), a spur
+    segment's tables on a helical pair, a spring matrix above the memory limit, and the 2-D fe tables on a
+    helical pair: one GearmodInputError each naming the flag; nothing is built."""
     from gearmod.compliance import fe3d_pair as fp
     from gearmod.contact import ContactModel, ContactSettings
 
     helical = ContactModel("helical28x45", ContactSettings(samples=M, slices=12))
-    with pytest.raises(GearmodInputError, match="--slices") as ei:
+    with pytest.raises(GearmodInputError, match="--stiffness") as ei:
         fp.fe3d_tables(helical, build=False)
-    assert "at most 8 slices" in str(ei.value)
+    assert "no cached 3-D table" in str(ei.value)
     three = ContactModel("helical28x45", ContactSettings(samples=M, slices=3))
     with pytest.raises(GearmodInputError, match="--stiffness") as ei:
         fp.ste_fe3d(three, spur_table, spur_table)

@@ -50,7 +50,9 @@ def test_outside_term_equals_scipy_dblquad(L, d):
     to 1e-8 relative (measured ≤ 2e-14)."""
     from scipy import integrate
 
-    f = (lambda t, s: _kernel(s - t, d))
+    def f(t, s):
+        return _kernel(s - t, d)
+
     v = (integrate.dblquad(f, 0.0, L, L, 2 * L, epsabs=0.0, epsrel=1e-13)[0]
          + integrate.dblquad(f, 0.0, L, 2 * L, np.inf, epsabs=0.0, epsrel=1e-13)[0])
     assert nfm.outside_approach(L, d, E, NU) == pytest.approx(v / (L * L), rel=1e-8)

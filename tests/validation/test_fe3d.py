@@ -233,8 +233,8 @@ def test_input_errors():
 
     g, _ = _pinion()
     st = fe3d.SegmentMeshSettings(**COARSE)
-    with pytest.raises(GearmodInputError, match="n_face"):
-        fe3d.build_influence(g, 0.02, st, n_face=10)  # Δz = 2 mm < d ≈ 3.2 mm
+    with pytest.raises(GearmodInputError, match="n_face"):  # Δz < d is accepted (near field: fe3d_pair)
+        fe3d.build_influence(g, 0.02, st, n_face=0)
     with pytest.raises(GearmodInputError, match="poisson_ratio"):
         fe3d.lame(2e11, 0.5)
     with pytest.raises(GearmodInputError, match="teeth"):
