@@ -181,7 +181,11 @@ def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_
     A point on the curved flank can lie outside the chord of a coarse boundary element
     (sagitta h²/(8ρ)); it is moved in steps of ``step_m`` doubling each time (at most
     ``max_steps``) until an element contains it. The displacement fields measured there
-    are smooth, so the shift (≤ the sagitta) is immaterial.
+    are smooth, so the shift (≤ the sagitta) is immaterial. A 3-D point that this walk does not bring
+    inside is walked again from where it was along the transverse part of ``inward`` (its z component
+    dropped): on a helical flank the normal's axial component carries a point within a few µm of an end
+    face out of the face (short face cells, the near field of fe3d_pair); points the first walk places
+    are unchanged.
     """
     finder = mesh.element_finder()
     out = xy.copy()
@@ -191,14 +195,23 @@ def _inside(mesh, xy: np.ndarray, inward: np.ndarray, step_m: float = 5e-6, max_
     except ValueError:
         pass
     for i in range(len(out)):
-        step = step_m
-        for _ in range(max_steps):
-            try:
-                finder(*out[i: i + 1].T)
-                break
-            except ValueError:
-                out[i] += step * inward[i]
-                step *= 1.5
+        dirs = [inward[i]]
+        if out.shape[1] == 3 and np.any(inward[i][2:] != 0.0) and np.hypot(*inward[i][:2]) > 0.0:
+            t = np.array([inward[i][0], inward[i][1], 0.0])
+            dirs.append(t / np.linalg.norm(t))
+        for d in dirs:
+            out[i] = xy[i]
+            step = step_m
+            for _ in range(max_steps):
+                try:
+                    finder(*out[i: i + 1].T)
+                    break
+                except ValueError:
+                    out[i] += step * d
+                    step *= 1.5
+            else:
+                continue
+            break
         else:
             raise FEPointOutside(xy[i])
     return out
