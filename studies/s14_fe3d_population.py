@@ -454,11 +454,20 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) ->
                 b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
                 nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
             assert m.settings.slices == S
+            # the near field neglects the Hertz strip's width against the cell: L / a, a the Hertz half-width of
+            # the load per face width on one contact line (an upper bound of a), L = Δz / cos β_b
+            geo = m.geo
+            cb = math.cos(geo.base_helix_angle_rad)
+            m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
+            Es = 1.0 / sum((1 - mt.poisson_ratio**2) / mt.youngs_modulus_Pa for mt in (m1, m2))
+            rp1, rp2 = geo.rw1 * math.sin(geo.alpha_w), geo.rw2 * math.sin(geo.alpha_w)
+            a_h = math.sqrt(4.0 * ld["w_N_per_mm"] * 1e3 * cb * (rp1 * rp2 / (rp1 + rp2) / cb) / (math.pi * Es))
             k0 = float(a.k_mean_N_per_m[0])
             out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
                         "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
                         "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
                         "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
+                        "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
                         "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None})
     return out
 
