@@ -194,3 +194,24 @@ def test_coarse_table_below_the_depth_gives_finite_symmetric_pair_matrices(tmp_p
         Ct = C + N + np.diag(np.repeat(hertz_A[k, vs], 8))
         assert np.isfinite(Ct).all() and np.array_equal(N, N.T)
         assert np.linalg.eigvalsh(Ct).min() > 0
+
+
+def test_inside_walks_a_point_at_an_end_face_along_the_transverse_normal():
+    """fe._inside: a point just outside a flank and within a few µm of an end face, whose inward normal has
+    an axial component pointing out of the end (a helical flank at short face cells), is placed by the
+    second walk along the normal's transverse part; a point the first walk places moves exactly as before
+    (one step of 5 µm along the full normal), and one outside in every direction is still refused."""
+    pytest.importorskip("skfem")
+    from skfem import MeshTet
+
+    from gearmod.compliance.fe import FEPointOutside, _inside
+
+    mesh = MeshTet.init_tensor(*(np.linspace(0.0, 1e-2, 5),) * 3)
+    n = np.array([-1.0, 0.0, -0.5]) / math.sqrt(1.25)
+    pts = np.array([[1e-2 + 1e-6, 5e-3, 1e-7], [1e-2 + 1e-6, 5e-3, 5e-3]])
+    out = _inside(mesh, pts, np.array([n, n]))
+    assert out[0, 2] == 1e-7 and out[0, 0] < 1e-2 and out[0, 1] == 5e-3  # walked along (−1, 0, 0)
+    np.testing.assert_array_equal(out[1], pts[1] + 5e-6 * n)
+    mesh.element_finder()(*out.T)  # both inside now
+    with pytest.raises(FEPointOutside):
+        _inside(mesh, np.array([[2e-2, 5e-3, -1e-3]]), np.array([[1.0, 0.0, 0.0]]))
