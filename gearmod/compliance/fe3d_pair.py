@@ -659,4 +659,5 @@ class FE3DMeshData(FEMeshData):
 
     C_full: np.ndarray = None
 
-__all__ += ["FE3DMeshData", "check_tables", "cos2_beta_b", "fe3d_mesh_data", "fe3d_tables"]
+__all__ += ["FE3DMeshData", "check_tables", "cos2_beta_b", "fe3d_mesh_data", "fe3d_tables", "NEAR_FIELD",
+            "near_field_applies", "near_field_options", "near_field_part"]
