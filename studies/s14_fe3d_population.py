@@ -81,6 +81,9 @@ fast models against fe3d, and :func:`tooth_profile_split`),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
 ``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
 ``face_ends``, ``end_depth``) in ``--out``.
+``--near-field MODE[:ENDS[:uncapped]]`` sets gearmod.compliance.fe3d_pair.NEAR_FIELD for the run (the near-field
+correction of face cells shorter than the reference depth, docs/theory.md#near-field-of-short-face-cells);
+``uncapped`` gives the population run S = 10 on every gear (row ids suffixed); ``--slice-check`` lifts the cap itself.
 """
 
 from __future__ import annotations
@@ -192,6 +195,8 @@ def pop_id(p: dict) -> str:
         base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
     if fe3d_pair.TABLE_GRID["n_profile"] != DEFAULT_PROFILE:  # a profile-grid convergence check (--profile)
         base += f"_prof{fe3d_pair.TABLE_GRID['n_profile']}"
+    if not fe3d_pair.NEAR_FIELD["slice_cap"]:  # --near-field ...:uncapped (S = 10 below the reference depth)
+        base += f"_nf{fe3d_pair.NEAR_FIELD['mode']}_{fe3d_pair.NEAR_FIELD['ends']}_uncapped"
     return base
 
 
@@ -1209,10 +1214,11 @@ def main(argv=None) -> int:
                          "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
     ap.add_argument("--with-fe3d", action="store_true",
                     help="with --slice-check: also fe3d (above its old maximum ⌊b/d⌋ with the near-field correction)")
-    ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS]",
-                    help="diagnostic: when fe3d adds the near-field correction of short face cells (below_depth, the "
-                         "default; always; off) and its face-end assumption (mirror, the default; half_space); "
-                         "gearmod.compliance.fe3d_pair.NEAR_FIELD")
+    ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS[:uncapped]]",
+                    help="when fe3d adds the near-field correction of short face cells (below_depth, the default; "
+                         "always; off), its face-end assumption (mirror, the default; half_space) and, with "
+                         "'uncapped', the population's S = 10 for every gear instead of min(10, floor(b/d)) (row ids "
+                         "get '_nf<MODE>_<ENDS>_uncapped'); gearmod.compliance.fe3d_pair.NEAR_FIELD")
     ap.add_argument("--face-ends", default=None, metavar="IDS",
                     help="diagnostic: end-cell / mid-face compliance of these gears' fe3d tables (diagnostics.json)")
     ap.add_argument("--end-depth", action="store_true",
@@ -1265,9 +1271,11 @@ def main(argv=None) -> int:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError
 
-        mode, _, ends = args.near_field.partition(":")
-        try:
-            fe3d_pair.near_field_options(mode=mode, ends=ends or "mirror").__enter__()  # for the whole run
+        mode, ends, cap = (args.near_field.split(":") + ["", ""])[:3]
+        if cap not in ("", "uncapped"):
+            ap.error(f"--near-field: the third field must be 'uncapped' or empty, got {cap!r}")
+        try:  # for the whole run (the module switch, read at each model's construction and assembly)
+            fe3d_pair.near_field_options(mode=mode, ends=ends or "mirror", slice_cap=cap != "uncapped").__enter__()
         except GearmodInputError as exc:
             ap.error(f"--near-field: {exc}")
     if args.mesh:
