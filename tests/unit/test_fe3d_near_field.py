@@ -215,3 +215,27 @@ def test_inside_walks_a_point_at_an_end_face_along_the_transverse_normal():
     mesh.element_finder()(*out.T)  # both inside now
     with pytest.raises(FEPointOutside):
         _inside(mesh, np.array([[2e-2, 5e-3, -1e-3]]), np.array([[1.0, 0.0, 0.0]]))
+
+
+def test_module_solve_and_kernel_path_add_the_same_correction(fixture_model):
+    """With the correction on (``always`` on the fixture's cells), the module-level solve (fe3d_pair.ste_fe3d,
+    its own assembly) and the kernel's full-matrix path (fe3d_mesh_data → run_positions) give the same STE to
+    1e-9 relative (the Hertz stop rule's tolerance, as test_fe3d_pair.py), and it differs from the STE without
+    the correction (so both paths carry it)."""
+    from gearmod.compliance import fe3d_pair as fp
+    from gearmod.contact import ContactModel
+    from gearmod.engine import run_positions
+
+    model, _ = fixture_model
+    t1, t2 = fp.fe3d_tables(model, build=False)
+    body = fp._body_tables(model, t1, t2)
+    row, kinds = model.rows_of(None)
+    W = model.load_N()
+    ste0, _, _, _ = fp.ste_fe3d(model, t1, t2, None, 16, body=body)
+    with fp.near_field_options(mode="always"):
+        m = ContactModel(model.pair, model.settings)
+        det = run_positions(fp.fe3d_mesh_data(m, 16), row[0], kinds, m.kernel_args, W, backend="numpy")
+        ste, _, _, ok = fp.ste_fe3d(m, t1, t2, None, 16, body=body)
+    assert ok and (det["status"] == 0).all()
+    np.testing.assert_allclose(det["ste_m"], ste, rtol=1e-9, atol=0)
+    assert np.abs(ste - ste0).max() > 1e-6 * np.abs(ste0).max()
