@@ -59,15 +59,19 @@ def test_outside_term_equals_scipy_dblquad(L, d):
 
 
 def test_uniform_load_on_a_long_line_is_unchanged_and_the_correction_vanishes_for_long_cells():
-    """Row sum of N on a long line (2000 cells each side of the middle one) is 0 to 1e-6 of its
-    diagonal (the tail beyond ±2000 L and the cancellation in the second differences; measured 2e-7): a
+    """Row sum of N of the middle cell of a long line vanishes with the line's length: 3.4e-6 of its
+    diagonal with 500 cells each side (measured; bound 1e-5), falling as 1/n² (the far field of the
+    approach kernel, −ν d²/x³, summed beyond the ends; 16× less at 4 times the cells, measured): a
     uniform load keeps the FE's value. The correction vanishes against the Weber term (∝ 1/L) as L/d grows:
     N_ii L → 0 (measured: N_ii L at L = 100 d is 0.8 % of its value at L = d). Signs: the own cell's approach
     is reduced (N_ii < 0), the adjacent cells' added (N_ij > 0; farther cells are slightly negative: the
     point-load solution's depth point moves more than the surface beyond x ≈ 2.5 d)."""
     d = 4e-3
-    N = nfm.near_field_matrix(1.5e-3, np.full(4001, d), E, NU)
-    assert abs(N[2000].sum()) < 1e-6 * abs(N[2000, 2000])
+    rel = []
+    for n in (251, 1001):
+        N = nfm.near_field_matrix(1.5e-3, np.full(n, d), E, NU)
+        rel.append(abs(N[n // 2].sum() / N[n // 2, n // 2]))
+    assert rel[1] < 1e-5 and rel[1] < rel[0] / 10  # the tail beyond the line's ends, ∝ 1/n²
     NL = []
     for L in (4e-3, 4e-2, 4e-1):
         N = nfm.near_field_matrix(L, np.full(5, d), E, NU)
