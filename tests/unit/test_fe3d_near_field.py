@@ -65,7 +65,7 @@ def test_uniform_load_on_a_long_line_is_unchanged_and_the_correction_vanishes_fo
     uniform load keeps the FE's value. The correction vanishes against the Weber term (∝ 1/L) as L/d grows:
     N_ii L → 0 (measured: N_ii L at L = 100 d is 0.8 % of its value at L = d). Signs: the own cell's approach
     is reduced (N_ii < 0), the adjacent cells' added (N_ij > 0; farther cells are slightly negative: the
-    point-load solution's depth point moves more than the surface beyond x ≈ 2.5 d)."""
+    point-load solution's depth point moves more than the surface beyond x ≈ 1.3 d at ν = 0.3)."""
     d = 4e-3
     rel = []
     for n in (251, 1001):
