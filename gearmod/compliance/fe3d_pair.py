@@ -509,8 +509,8 @@ def max_face_cells(geo) -> int:
     return max(1, int(geo.contact_width_m // d))
 
 
-#: The near-field correction of short face cells (:mod:`gearmod.compliance.near_field`; docs/theory.md#coupled-
-#: contact-over-the-3-d-flank-grid). ``mode``: "below_depth" (default) adds it to a slot's cells when the face cell
+#: The near-field correction of short face cells (:mod:`gearmod.compliance.near_field`;
+#: docs/theory.md#near-field-of-short-face-cells). ``mode``: "below_depth" (default) adds it to a slot's cells when the face cell
 #: Δz = b/S is below the largest reference depth of either gear (the rule the tables enforced before, so every
 #: result at Δz ≥ d is unchanged bit for bit), "always" at every Δz (measurement), "off" never. ``ends``: the
 #: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel

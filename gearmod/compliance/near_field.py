@@ -1,5 +1,5 @@
 """Half-space near field along a contact line: the correction of the 3-D FE tables for face cells shorter
-than the reference depth (issue 17 item 2; docs/theory.md#3-d-finite-element-reference).
+than the reference depth (issue 17 item 2; docs/theory.md#near-field-of-short-face-cells).
 
 Why. The fe3d tables (:mod:`gearmod.compliance.fe3d`) measure the loaded tooth at the reference depth d
 below each cell; the contact model adds the kernel's per-length (2-D, Weber) Hertz term of each cell's
