@@ -510,12 +510,12 @@ def max_face_cells(geo) -> int:
 
 
 #: The near-field correction of short face cells (:mod:`gearmod.compliance.near_field`;
-#: docs/theory.md#near-field-of-short-face-cells). ``mode``: "below_depth" (default) adds it to a slot's cells when
-#: the face cell Δz = b/S is below the largest reference depth of either gear (the rule the tables enforced before, so every
-#: result at Δz ≥ d is unchanged bit for bit), "always" at every Δz (measurement), "off" never. ``ends``: the
-#: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel
-#: caps fe3d's slices at ⌊b/d⌋ (:func:`max_face_cells`; True by default, so default runs keep their slices).
-#: Internal switches (no CLI flag): set them with :func:`near_field_options`.
+#: docs/theory.md#near-field-of-short-face-cells). ``mode``: "below_depth" (default) adds it to a slot's cells when the
+#: face cell Δz = b/S is below the largest reference depth of either gear (the rule the tables enforced before, so
+#: every result at Δz ≥ d is unchanged bit for bit), "always" at every Δz (measurement), "off" never. ``ends``: the
+#: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel caps
+#: fe3d's slices at ⌊b/d⌋ (:func:`max_face_cells`; True by default, so default runs keep their slices). Internal
+#: switches (no CLI flag): set them with :func:`near_field_options`.
 NEAR_FIELD = {"mode": "below_depth", "ends": "mirror", "slice_cap": True}
 NEAR_FIELD_MODES = ("below_depth", "always", "off")
 
