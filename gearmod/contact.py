@@ -491,7 +491,7 @@ class ContactModel:
         if self.settings.stiffness == "fe3d":
             from .compliance import fe3d_pair
 
-            n = fe3d_pair.max_face_cells(self.geo)
+            n = fe3d_pair.max_face_cells(self.geo, self._hertz_half_width())
             if self.settings.slices > n:  # face cells >= the reference depth by default (fe3d_pair.NEAR_FIELD);
                 # shown as the slices used
                 self.settings = dataclasses.replace(self.settings, slices=n)

@@ -497,25 +497,40 @@ def fe3d_tables(model, *, build: bool = True):
     return model.cache.get(("fe3d_tables", model.settings.n_slices), make)
 
 
-def max_face_cells(geo) -> int:
-    """The most face cells (= contact-model slices) of --stiffness fe3d by default: ⌊b / d_max⌋, d_max the
-    largest reference depth of either gear, so that Δz ≥ d and no near-field correction is needed
-    (:data:`NEAR_FIELD`); at least 1. A ContactModel with stiffness 'fe3d' caps its slices at it (the slices
-    reported are the ones used). With ``NEAR_FIELD["slice_cap"]`` False (:func:`near_field_options`, an
-    internal switch for measurements) there is no cap: Δz < d takes the near-field correction."""
-    if not NEAR_FIELD["slice_cap"]:
+#: the shortest face cell, in Hertz half-widths along the contact line, that the near-field correction serves
+#: (docs/REPRODUCTION.md, Study 14, *The near-field correction of short face cells*, reading 6: sound at L/a = 2.2,
+#: broken at 2.0 on g37; the margin to 2.5 is an assumption)
+MIN_CELL_OVER_HERTZ = 2.5
+
+
+def max_face_cells(geo, hertz_half_width_m: float | None = None) -> int:
+    """The most face cells (= contact-model slices) of --stiffness fe3d: cells of at least
+    :data:`MIN_CELL_OVER_HERTZ` Hertz half-widths along the contact line, Δz / cos β_b ≥ 2.5 a, a the half-width
+    ``hertz_half_width_m`` [m] of the whole nominal load on one pair (ContactModel._hertz_half_width: the widest
+    contact of the nominal load); at least 1. Cells shorter than the reference depth d take the near-field
+    correction (:data:`NEAR_FIELD`). Without ``hertz_half_width_m`` (or with ``NEAR_FIELD["slice_cap"]`` set to
+    "depth") the rule before the correction, Δz ≥ d: ⌊b / d_max⌋, d_max the largest reference depth of either
+    gear. A ContactModel with stiffness 'fe3d' caps its slices at it (the slices reported are the ones used). With
+    ``NEAR_FIELD["slice_cap"]`` False (:func:`near_field_options`, an internal switch for measurements) there is
+    no cap."""
+    cap = NEAR_FIELD["slice_cap"]
+    if cap is False:
         return 10**6
-    d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
-    return max(1, int(geo.contact_width_m // d))
+    if hertz_half_width_m is None or cap == "depth":
+        d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
+        return max(1, int(geo.contact_width_m // d))
+    cell = MIN_CELL_OVER_HERTZ * float(hertz_half_width_m) * math.cos(float(geo.base_helix_angle_rad))
+    return max(1, int(geo.contact_width_m // cell))
 
 
 #: The near-field correction of short face cells (:mod:`gearmod.compliance.near_field`;
 #: docs/theory.md#near-field-of-short-face-cells). ``mode``: "below_depth" (default) adds it to a slot's cells when the
 #: face cell Δz = b/S is below the largest reference depth of either gear (the rule the tables enforced before, so
 #: every result at Δz ≥ d is unchanged bit for bit), "always" at every Δz (measurement), "off" never. ``ends``: the
-#: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel caps
-#: fe3d's slices at ⌊b/d⌋ (:func:`max_face_cells`; True by default, so default runs keep their slices). Internal
-#: switches (no CLI flag): set them with :func:`near_field_options`.
+#: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel's cap on
+#: fe3d's slices (:func:`max_face_cells`): True (default) cells of MIN_CELL_OVER_HERTZ Hertz half-widths, "depth"
+#: the rule before the correction (Δz ≥ d), False none. Internal switches (no CLI flag): set them with
+#: :func:`near_field_options`.
 NEAR_FIELD = {"mode": "below_depth", "ends": "mirror", "slice_cap": True}
 NEAR_FIELD_MODES = ("below_depth", "always", "off")
 
@@ -534,6 +549,8 @@ class near_field_options:
             raise GearmodInputError("near_field", f"mode must be one of {', '.join(NEAR_FIELD_MODES)}")
         if kw.get("ends", "mirror") not in ENDS:
             raise GearmodInputError("near_field", f"ends must be one of {', '.join(ENDS)}")
+        if kw.get("slice_cap", True) not in (True, False, "depth"):
+            raise GearmodInputError("near_field", "slice_cap must be True, False or 'depth'")
         self.kw, self.old = kw, None
 
     def __enter__(self):

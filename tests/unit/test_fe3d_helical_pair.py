@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import math
 import shutil
 from pathlib import Path
 
@@ -125,8 +126,14 @@ def test_bad_inputs_name_their_flag(spur_table):
     with pytest.raises(GearmodInputError, match="--stiffness") as ei:
         ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe"))
     assert "helical" in str(ei.value)
-    # fe3d slices are capped at the tables' limit, reported as the slices used (as for spur pairs)
-    assert ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe3d")).settings.slices == 8
+    # fe3d takes the default 10 slices (cells of 3 mm, below the reference depth: the near-field correction) and
+    # caps a request at cells of 2.5 Hertz half-widths of the nominal load along the contact line, reported as the
+    # slices used (as for spur pairs)
+    assert ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe3d")).settings.slices == 10
+    many = ContactModel("helical28x45", ContactSettings(samples=M, slices=200, stiffness="fe3d"))
+    a, geo = many._hertz_half_width(), many.geo
+    cap = int(geo.contact_width_m // (fp.MIN_CELL_OVER_HERTZ * a * math.cos(geo.base_helix_angle_rad)))
+    assert many.settings.slices == cap == fp.max_face_cells(geo, a) and 10 < cap < 200
 
 
 def test_batched_assembly_equals_the_per_position_one(spur_table):

@@ -44,10 +44,10 @@ def cache(tmp_path_factory):
         yield d
 
 
-def _ppte_k0(pair, **kw):
+def _ppte_k0(pair, slices=8, **kw):
     from gearmod.contact import ContactModel, ContactSettings
 
-    m = ContactModel(pair, ContactSettings(samples=M, slices=8, **kw))
+    m = ContactModel(pair, ContactSettings(samples=M, slices=slices, **kw))
     b = m.evaluate_rows(*m.rows_of(None))
     assert b.status[0] == 0
     return float(b.ppte_m[0]), float(b.k_mean_N_per_m[0])
@@ -99,7 +99,7 @@ def test_helical_matrix_symmetric_positive_and_the_twin_path(cache):
 
     model = ContactModel(CASE, ContactSettings(samples=M, stiffness="fe3d"))
     md = fp.fe3d_mesh_data(model, M)
-    assert md.phased and md.C_full.shape[1] == md.gap0.shape[1] * 8
+    assert md.phased and md.C_full.shape[1] == md.gap0.shape[1] * 10  # the default slices, none capped
     for k in range(M):
         C = md.C_full[k]
         assert np.array_equal(C, C.T)
@@ -123,7 +123,7 @@ def test_cli_analyze_map_dynamics_helical_fe3d(cache, tmp_path, monkeypatch):
     reported, the analyze k0 the module's (1e-9: the same sampled evaluation), the map's unmodified
     point its PPTE, the dynamics' natural frequency from that k0."""
     monkeypatch.setenv("PYTHONPATH", str(ROOT))
-    p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
+    p3, k3 = _ppte_k0(CASE, slices=10, stiffness="fe3d")  # the CLI's default slices (cells below the depth d)
 
     def run(*args):
         r = subprocess.run([sys.executable, "-m", "gearmod", *args, "--samples", str(M), "--json", "--no-progress"],
@@ -132,7 +132,7 @@ def test_cli_analyze_map_dynamics_helical_fe3d(cache, tmp_path, monkeypatch):
         return json.loads(r.stdout)
 
     d = run("analyze", CASE, "--stiffness", "fe3d")
-    assert d["stiffness_model"] == "fe3d" and d["slices"] == 8 and d["status"] == 0
+    assert d["stiffness_model"] == "fe3d" and d["slices"] == 10 and d["status"] == 0
     assert d["k0_N_per_m"] == pytest.approx(k3, rel=1e-9)
     assert d["ppte_um"] == pytest.approx(p3 * 1e6, rel=1e-9)
     mp = run("map", CASE, "--stiffness", "fe3d", "--x", "tip_start_pinion", "--y", "tip_mag_pinion",
