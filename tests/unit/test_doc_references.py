@@ -21,8 +21,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 DOCS = ROOT / "docs"
 SUFFIXES = {".py", ".pyx", ".pxi", ".md", ".toml", ".txt", ".cfg", ".rst"}
-SKIP_DIRS = {".git", "build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache", "out", "gearmod-out",
-             ".hypothesis", "node_modules"}
+SKIP_DIRS = {".git", "build", "_build", "dist", "__pycache__", ".pytest_cache", ".ruff_cache", "out", "gearmod-out",
+             ".hypothesis", "node_modules", "auto_examples"}
 THIS = Path(__file__).resolve()
 REFMAP = DOCS / "_refmap.tsv"
 
