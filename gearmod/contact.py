@@ -492,7 +492,7 @@ class ContactModel:
             from .compliance import fe3d_pair
 
             n = fe3d_pair.max_face_cells(self.geo, self._hertz_half_width())
-            if self.settings.slices > n:  # face cells >= the reference depth by default (fe3d_pair.NEAR_FIELD);
+            if self.settings.slices > n:  # cells of >= 2.5 Hertz half-widths (the near-field correction's limit);
                 # shown as the slices used
                 self.settings = dataclasses.replace(self.settings, slices=n)
 
