@@ -555,8 +555,8 @@ def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
     normal section over the transverse one (0.88 … 1.1 root → tip at 30°); the shared body term c_w, the half
     thickness (Weber's depth) and the roll grid are unchanged. ``q_foundation`` is stored as
     c_w L + f_f (q_f − c_w L) where q_f ≥ c_w L (else unchanged: the local part stays clipped at 0), so
-    ``q_local`` = q_tooth' + f_f max(q_f − c_w L, 0). Units of every array [m²/N]. Spur gears (β = 0) get
-    ``tc`` itself."""
+    ``q_local`` = q_tooth' + f_f max(q_f − c_w L, 0). Units of every array [m²/N]. ``plane`` and ``calibration``
+    are ``tc``'s (f_f divides by ``tc.q_foundation``). Spur gears (β = 0) get ``tc`` itself."""
     import dataclasses
 
     from .analytical import normal_section_parts
@@ -565,9 +565,8 @@ def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
     if beta == 0.0:
         return tc
     qb, qs, qa, qf_n = normal_section_parts(g, tc.roll_rad, math.cos(beta), plane=plane, calibration=calibration)
-    _, _, _, qf_t = normal_section_parts(g, tc.roll_rad, 1.0, plane=plane, calibration=calibration)
     w = float(tc.windup_q)
-    ff = qf_n / qf_t
+    ff = qf_n / tc.q_foundation  # Sainsot's term on the normal section over the transverse one (tc's, same grid)
     qf = np.where(tc.q_foundation >= w, w + ff * (tc.q_foundation - w), tc.q_foundation)
     return dataclasses.replace(tc, q_bending=qb, q_shear=qs, q_axial=qa, q_foundation=qf)
 

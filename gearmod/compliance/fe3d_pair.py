@@ -517,8 +517,7 @@ def max_face_cells(geo, hertz_half_width_m: float | None = None) -> int:
     if cap is False:
         return 10**6
     if hertz_half_width_m is None or cap == "depth":
-        d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
-        return max(1, int(geo.contact_width_m // d))
+        return max(1, int(geo.contact_width_m // _max_depth(geo)))
     cell = MIN_CELL_OVER_HERTZ * float(hertz_half_width_m) * math.cos(float(geo.base_helix_angle_rad))
     return max(1, int(geo.contact_width_m // cell))
 
@@ -571,8 +570,7 @@ def near_field_applies(geo, S: int, mode: str | None = None) -> bool:
         return False
     if mode == "always":
         return True
-    d = max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
-    return geo.contact_width_m / S < d
+    return geo.contact_width_m / S < _max_depth(geo)
 
 
 def near_field_part(geo, tab1, tab2, roll1, roll2, *, phased: bool, ends: str | None = None) -> np.ndarray:
@@ -604,6 +602,11 @@ def near_field_part(geo, tab1, tab2, roll1, roll2, *, phased: bool, ends: str | 
     for j in range(J):
         out[..., j, :, j, :] = N[..., j, :, :]
     return out.reshape(N.shape[:-3] + (J * S, J * S))
+
+
+def _max_depth(geo) -> float:
+    """The largest reference depth d [m] of either gear of the pair (:func:`tooth_depth`)."""
+    return max(float(np.max(tooth_depth(g))) for g in (geo.pinion, geo.gear_))
 
 
 def tooth_depth(g) -> np.ndarray:
