@@ -21,9 +21,12 @@ Split: gear i = 2j + s, s = i mod 2: s = 0 the fit half, s = 1 the held-out half
 11 + 11 helical, i = 32..53). The lattice puts every level of every axis in both halves, and both halves
 hold β = 15° and 30° gears (tests/studies/test_s14.py checks it).
 
-Per gear and load, the converged evaluation of four models at the same slices S = min(10, ⌊b/d⌋)
-(``fe3d_pair.max_face_cells``: Δz ≥ the reference depth d, the fe3d tables' requirement), through the
-library API (ContactModel.evaluate_rows, as ``gearmod analyze --stiffness ...`` builds its model):
+Per gear and load, the converged evaluation of four models at the same slices S = 10 on every gear (the fast
+model's default; the 3-D reference adds the near-field correction of face cells shorter than its reference depth d,
+Δz = b/S < d, gearmod.compliance.near_field; the cap of a ContactModel with ``stiffness="fe3d"``,
+``fe3d_pair.max_face_cells``, cells of >= 2.5 Hertz half-widths, allows S = 10 on every gear here: 11 .. 243; a gear
+it capped would get an error row), through the library API (ContactModel.evaluate_rows, as
+``gearmod analyze --stiffness ...`` builds its model):
 ``stiffness="fe3d"`` (the 3-D reference: coupled complementarity solve over the flank grid, the
 TABLE_MESH coarse tables), ``stiffness="fe"`` (2-D whole-gear plane strain FE, a diagnostic: fast − fe
 is the fast model's 2-D calibration error, fe − fe3d the 3-D effect; spur gears only: it refuses helical
@@ -84,9 +87,12 @@ fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
 ``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
 ``face_ends``, ``end_depth``) in ``--out``.
-``--near-field MODE[:ENDS[:uncapped]]`` sets gearmod.compliance.fe3d_pair.NEAR_FIELD for the run (the near-field
-correction of face cells shorter than the reference depth, docs/theory.md#near-field-of-short-face-cells);
-``uncapped`` gives the population run S = 10 on every gear (row ids suffixed); ``--slice-check`` lifts the cap itself.
+``--near-field MODE[:ENDS[:CAP]]`` sets gearmod.compliance.fe3d_pair.NEAR_FIELD for the run, inside a ``with``
+block (the near-field correction of face cells shorter than the reference depth,
+docs/theory.md#near-field-of-short-face-cells); CAP ``uncapped`` lifts the ContactModel's slice cap, ``depth`` the
+rule before the correction, S = min(10, ⌊b/d⌋) (the study's rows until 2026-12-17); any choice other than the default
+(below_depth, mirror, the library's cap) suffixes the row ids with ``_nf<MODE>_<ENDS>`` and ``_uncapped`` or
+``_depthcap``. ``--slice-check`` lifts the cap itself.
 """
 
 from __future__ import annotations
@@ -114,7 +120,7 @@ SR_LEVELS = (1.2, 2.0, 3.0, 5.0)  # rim thickness s_R / m below the root circle 
 B_LEVELS = (3.0, 6.0, 10.0, 20.0)  # face width b / m
 LOADS_N_PER_MM = (120.0, 360.0)  # load intensity F_bn / b [N/mm] (normal load per face width)
 N_GEARS = 32
-MAX_SLICES = 10  # the fast model's default slices; capped at fe3d_pair.max_face_cells (Δz ≥ d)
+MAX_SLICES = 10  # the fast model's default slices, the study's S on every gear (fe3d: near-field where Δz < d)
 QUICK_IDS = (0, 1)  # quick mode: the first gear of each half at b/m = 3 (cheapest table)
 #: the helical gears (i = 32..53, the same split rule: even i the fit half, odd the held-out half; each half
 #: has β = 15° and 30°), pinion right-hand, gear left-hand, pinion = gear otherwise; m, α the normal ones.
@@ -198,9 +204,16 @@ def pop_id(p: dict) -> str:
         base += f"_mesh{mesh.get('refine', 1.0):g}x{mesh['n_layers']}"
     if fe3d_pair.TABLE_GRID["n_profile"] != DEFAULT_PROFILE:  # a profile-grid convergence check (--profile)
         base += f"_prof{fe3d_pair.TABLE_GRID['n_profile']}"
-    if not fe3d_pair.NEAR_FIELD["slice_cap"]:  # --near-field ...:uncapped (S = 10 below the reference depth)
-        base += f"_nf{fe3d_pair.NEAR_FIELD['mode']}_{fe3d_pair.NEAR_FIELD['ends']}_uncapped"
+    nf = fe3d_pair.NEAR_FIELD
+    if (nf["mode"], nf["ends"], nf["slice_cap"]) != NEAR_FIELD_DEFAULT:  # a non-default --near-field choice
+        base += f"_nf{nf['mode']}_{nf['ends']}" + {False: "_uncapped", "depth": "_depthcap"}.get(nf["slice_cap"], "")
     return base
+
+
+#: the study's default near-field choice (no row-id suffix): gearmod.compliance.fe3d_pair.NEAR_FIELD as shipped
+NEAR_FIELD_DEFAULT = ("below_depth", "mirror", True)
+#: --near-field's third field CAP: NEAR_FIELD["slice_cap"]
+NEAR_FIELD_CAPS = {"": True, "uncapped": False, "depth": "depth"}
 
 
 def set_table_mesh(spec: str) -> dict:
@@ -303,14 +316,21 @@ MODELS = (("fe3d", dict(stiffness="fe3d")), ("fe", dict(stiffness="fe")), ("inde
 def run_pop_gear(p: dict) -> dict:
     """k0 and PPTE of gear ``p`` under both loads, unmodified and relieved, for the 3-D reference
     (``stiffness="fe3d"``) and the fast model (analytical, independent and elastic face coupling),
-    all at the converged evaluation with the same slices S = min(10, max_face_cells)."""
+    all at the converged evaluation with the same slices S = MAX_SLICES = 10 (the 3-D reference's near-field
+    correction where Δz < d). S is the one a ContactModel with stiffness "fe3d" keeps of MAX_SLICES (its cap,
+    fe3d_pair.max_face_cells; ``--near-field ...:depth`` the rule before the correction, min(10, ⌊b/d⌋)); a gear
+    whose cap is below the default's S = 10 raises (an error row), so the default rows are at S = 10 everywhere."""
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
 
     t0 = time.perf_counter()
     pair = spur_pair(p)
-    probe = ContactModel(pair, ContactSettings())
-    S = min(MAX_SLICES, fe3d_pair.max_face_cells(probe.geo))
+    probe = ContactModel(pair, ContactSettings(slices=MAX_SLICES, stiffness="fe3d"))
+    S = probe.settings.slices  # at most MAX_SLICES: the slices the fe3d model uses
+    nf = fe3d_pair.NEAR_FIELD
+    if S != MAX_SLICES and (nf["mode"], nf["ends"], nf["slice_cap"]) == NEAR_FIELD_DEFAULT:
+        raise RuntimeError(f"the fe3d slice cap (cells of >= {fe3d_pair.MIN_CELL_OVER_HERTZ} Hertz half-widths) "
+                           f"allows {S} slices, not the study's {MAX_SLICES}")
     models = {name: ContactModel(pair, ContactSettings(slices=S, **kw)) for name, kw in MODELS
               if not (name == "fe" and pair.helix_angle_rad)}  # fe refuses helical pairs: recorded absent
     geo = probe.geo
@@ -393,7 +413,7 @@ def axial_share(p: dict) -> dict:
     """``--axial-share``: the split of the 3-D reference's normal depth displacement of gear ``p``'s pinion into
     its axial part u_z n_z and the rest (diagnostic of the narrow-face axial factor,
     docs/theory.md#helical-narrow-faces-axial-deflection). The pinion's segment of the ``--stiffness fe3d``
-    table (TABLE_MESH, 9 profile positions, the study's S face cells) is solved for the cells' normal loads (as
+    table (TABLE_MESH, 9 profile positions, min(10, ⌊b/d⌋) face cells, Δz ≥ d) is solved for the cells' normal loads (as
     gearmod.compliance.fe3d.build_influence, SuperLU) and measured at the reference depth twice: along the
     contact normal n (the table's functional) and along its axial part (0, 0, n_z). Per profile position (2nd,
     middle, next-to-last of the grid) and face cell under a uniform line load at that position: the per-length
@@ -412,6 +432,7 @@ def axial_share(p: dict) -> dict:
     from gearmod.contact import ContactModel, ContactSettings
 
     geo = ContactModel(spur_pair(p), ContactSettings()).geo
+    # the depth rule Δz >= d (not the population's S = 10): the raw FE functional, no near-field correction
     S = min(MAX_SLICES, fe3d_pair.max_face_cells(geo))
     g, b = geo.pinion, geo.contact_width_m
     helical = bool(geo.base_helix_angle_rad)
@@ -554,7 +575,7 @@ def ste_trace(p: dict, row: dict, load_index: int, design: str, positions: int =
 
 
 def face_ends(p: dict) -> list[dict]:
-    """``--face-ends``: from gear ``p``'s --stiffness fe3d tables (the study's S face cells; cached or built),
+    """``--face-ends``: from gear ``p``'s --stiffness fe3d tables (min(10, ⌊b/d⌋) face cells, Δz ≥ d; cached or built),
     per gear (pinion, gear) and interior profile position ε_a: the per-length compliance of each end cell under
     a uniform load along the contact line through (ε_a, that cell's centre) over the compliance of the mid cell
     under the line through (ε_a, the mid cell's centre) — only the cells whose roll angle lies on the table's
@@ -565,6 +586,7 @@ def face_ends(p: dict) -> list[dict]:
     from gearmod.contact import ContactModel, ContactSettings
 
     pair = spur_pair(p)
+    # the depth rule Δz >= d (not the population's S = 10): the tables' own cells, no near-field correction
     S = min(MAX_SLICES, fe3d_pair.max_face_cells(ContactModel(pair, ContactSettings()).geo))
     m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
     out = []
@@ -1273,6 +1295,13 @@ def _profile_tilt_main(args, ap) -> int:
 
 
 def main(argv=None) -> int:
+    import contextlib
+
+    with contextlib.ExitStack() as stack:  # --near-field's options, left on return (module state restored)
+        return _main(argv, stack)
+
+
+def _main(argv, stack) -> int:
     ap = parser(NAME, __doc__.splitlines()[0])
     ap.add_argument("--fresh", action="store_true", help="ignore the rows already written")
     ap.add_argument("--no-segments", action="store_true", help="skip the helical segment rows (c3d/c2d)")
@@ -1291,11 +1320,13 @@ def main(argv=None) -> int:
                          "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
     ap.add_argument("--with-fe3d", action="store_true",
                     help="with --slice-check: also fe3d (above its old maximum ⌊b/d⌋ with the near-field correction)")
-    ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS[:uncapped]]",
+    ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS[:CAP]]",
                     help="when fe3d adds the near-field correction of short face cells (below_depth, the default; "
-                         "always; off), its face-end assumption (mirror, the default; half_space) and, with "
-                         "'uncapped', the population's S = 10 for every gear instead of min(10, floor(b/d)) (row ids "
-                         "get '_nf<MODE>_<ENDS>_uncapped'); gearmod.compliance.fe3d_pair.NEAR_FIELD")
+                         "always; off), its face-end assumption (mirror, the default; half_space) and its slice cap "
+                         "CAP (empty: the library's, which keeps S = 10 on every gear; 'uncapped': none; 'depth': the "
+                         "rule before the correction, S = min(10, floor(b/d)), the rows until 2026-12-17); a choice "
+                         "other than the default suffixes the row ids ('_nf<MODE>_<ENDS>', then '_uncapped' or "
+                         "'_depthcap'); gearmod.compliance.fe3d_pair.NEAR_FIELD")
     ap.add_argument("--face-ends", default=None, metavar="IDS",
                     help="diagnostic: end-cell / mid-face compliance of these gears' fe3d tables (diagnostics.json)")
     ap.add_argument("--end-depth", action="store_true",
@@ -1363,10 +1394,12 @@ def main(argv=None) -> int:
         from gearmod.errors import GearmodInputError
 
         mode, ends, cap = (args.near_field.split(":") + ["", ""])[:3]
-        if cap not in ("", "uncapped"):
-            ap.error(f"--near-field: the third field must be 'uncapped' or empty, got {cap!r}")
-        try:  # for the whole run (the module switch, read at each model's construction and assembly)
-            fe3d_pair.near_field_options(mode=mode, ends=ends or "mirror", slice_cap=cap != "uncapped").__enter__()
+        if cap not in NEAR_FIELD_CAPS:
+            ap.error(f"--near-field: the third field must be 'uncapped', 'depth' or empty, got {cap!r}")
+        try:  # for the rest of the run (the module switch, read at each model's construction and assembly); main's
+            # ExitStack restores it on return
+            stack.enter_context(fe3d_pair.near_field_options(mode=mode, ends=ends or "mirror",
+                                                             slice_cap=NEAR_FIELD_CAPS[cap]))
         except GearmodInputError as exc:
             ap.error(f"--near-field: {exc}")
     if args.mesh:

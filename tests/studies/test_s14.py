@@ -126,6 +126,41 @@ def test_s14_profile_option_keeps_its_rows_apart(monkeypatch, load_study):
         s14.set_table_profile(1)
 
 
+def test_s14_default_is_ten_slices_and_near_field_choices_keep_their_rows_apart(tmp_path, load_study, capsys):
+    """The study's default is S = 10 on every gear (the 3-D reference's near-field correction where Δz < d): the
+    ContactModel's fe3d slice cap (cells of >= 2.5 Hertz half-widths) keeps 10 on all 54 gears (no FE: the cap is
+    geometry), and those rows' ids carry no near-field mark; a non-default --near-field choice suffixes them (so a
+    run never resumes from another choice's rows). --near-field sets the module switch for the run inside a with
+    block: after main returns (here by a usage error) fe3d_pair.NEAR_FIELD is the shipped one again."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    s14 = load_study("s14_fe3d_population")
+    shipped = dict(fe3d_pair.NEAR_FIELD)
+    assert (shipped["mode"], shipped["ends"], shipped["slice_cap"]) == s14.NEAR_FIELD_DEFAULT
+    pop = s14.population()
+    for p in pop:
+        m = ContactModel(s14.spur_pair(p), ContactSettings(slices=s14.MAX_SLICES, stiffness="fe3d"))
+        assert m.settings.slices == s14.MAX_SLICES == 10, p["i"]
+    p = pop[45]  # β = 30°, b/m = 3: ⌊b/d⌋ = 2, so S = 10 takes the near-field correction
+    default_id = s14.pop_id(p)
+    assert "_nf" not in default_id and default_id.endswith("_b3_beta30")
+    for kw, tail in ((dict(slice_cap=False), "_nfbelow_depth_mirror_uncapped"),
+                     (dict(slice_cap="depth"), "_nfbelow_depth_mirror_depthcap"),
+                     (dict(mode="always", ends="half_space"), "_nfalways_half_space")):
+        with fe3d_pair.near_field_options(**kw):
+            assert s14.pop_id(p) == default_id + tail
+    assert s14.pop_id(p) == default_id
+    with pytest.raises(SystemExit):  # the gear has no row in the empty --out: a usage error after --near-field
+        s14.main(["--near-field", "always:half_space:uncapped", "--ste-trace", "45:1:unmod", "--out", str(tmp_path)])
+    assert "--ste-trace: gear 45" in capsys.readouterr().err
+    assert fe3d_pair.NEAR_FIELD == shipped
+    with pytest.raises(SystemExit):
+        s14.main(["--near-field", "below_depth:mirror:never", "--out", str(tmp_path)])
+    assert "--near-field: the third field" in capsys.readouterr().err
+    assert fe3d_pair.NEAR_FIELD == shipped
+
+
 def test_s14_refresh_fast_reevaluates_only_the_fast_entries(monkeypatch, load_study):
     """--refresh-fast (no FE): a row whose fast entries were computed without the helical axial factor is
     reproduced by refresh_fast with the factor off (to rounding), and with the shipped factor only the fast
