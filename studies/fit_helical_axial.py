@@ -23,7 +23,9 @@ the independent slices'; about 10 min).
 ``--line-ends``: the fit of the elastic face coupling's contact-line end reflection r ∈ [0, 1] instead
 (gearmod.compliance.face_coupling.helical_line_blocks, line_end_reflection; docs/theory.md, In the contact model):
 the same least squares of the unmodified k0 errors, both loads, fit half only, of the fast model with elastic face
-coupling and the shipped axial factor (C, n); ``--write`` stores the block ``helical_line_ends`` (about 1 min).
+coupling and the shipped axial factor (C, n) (``--axial C,N``: these instead, e.g. a refit not yet written; with
+``--write`` they must be the shipped ones, so the block records the factor it was fitted with); ``--write`` stores the
+block ``helical_line_ends`` (about 1 min; 10 slices on every gear: a few minutes).
 
 ``--normal-section on|off``: any of these fits with the helical tooth's normal-section parts switched on or off
 (gearmod.compliance.face_coupling.SECTION_OVERRIDE; docs/theory.md, Helical teeth: the normal section);
@@ -46,6 +48,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import numpy as np  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
+#: the reference the blocks record (Study 14's default rows since 2026-12-17: S = 10 on every gear)
+REFERENCE = "Study 14 rows, fe3d 9 profile positions, S = 10 on every gear (near-field correction where dz < d)"
 X0 = (1.0, 1.0)  # start (an assumption; the fit is insensitive to it, least_squares converges from it)
 
 
@@ -126,7 +130,7 @@ def fit_line_ends(fit, held, write: bool) -> int:
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling with the shipped axial "
                                    "factor, both loads (least squares over r in [0, 1])",
                            "gears": [row["id"] for _, row in fit],
-                           "reference": "Study 14 rows, fe3d 9 profile positions",
+                           "reference": REFERENCE,
                            "axial_C_n": list(face_coupling.axial_coefficients()),
                            "date": datetime.date.today().isoformat(),
                            "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
@@ -176,6 +180,9 @@ def main(argv=None) -> int:
     ap.add_argument("--normal-section", choices=("on", "off"), default=None,
                     help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
                          "(face_coupling.SECTION_OVERRIDE; default: the shipped choice)")
+    ap.add_argument("--axial", default=None, metavar="C,N",
+                    help="with --line-ends: fit r with this narrow-face axial factor instead of the shipped one "
+                         "(face_coupling.AXIAL_OVERRIDE; not with --write)")
     ap.add_argument("--no-line-ends", action="store_true",
                     help="with --coupling elastic: the elastic coupling over the whole face, reflection r = 0 "
                          "(face_coupling.LINE_ENDS_OVERRIDE)")
@@ -192,6 +199,18 @@ def main(argv=None) -> int:
         if args.line_ends:
             raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")
         face_coupling.LINE_ENDS_OVERRIDE = 0.0
+    if args.axial is not None:
+        try:
+            cn = tuple(float(v) for v in args.axial.split(","))
+        except ValueError:
+            cn = ()
+        if len(cn) != 2 or not all(np.isfinite(v) and v >= 0.0 for v in cn):
+            ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
+        if not args.line_ends:
+            ap.error("--axial applies to --line-ends only (the axial fit fits C, n itself)")
+        if args.write and cn != face_coupling.axial_coefficients():
+            ap.error("--axial with --write: the reflection would be stored with a factor that is not the shipped one")
+        face_coupling.AXIAL_OVERRIDE = cn
     if args.line_ends and args.coupling != "independent":
         raise SystemExit("--line-ends fits the elastic coupling's reflection; --coupling does not apply")
     if args.write and args.coupling != "independent":
@@ -234,7 +253,7 @@ def main(argv=None) -> int:
                                "the 3-D reference clamps its segment (fe3d_mesh.rim_radius, fe3d_pair.TABLE_MESH); "
                                "the reference's body below it (the 2-D body term) takes no axial load"},
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
-                           "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
+                           "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
                            "date": datetime.date.today().isoformat(),
                            "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
                                                     capture_output=True, text=True).stdout.strip()},

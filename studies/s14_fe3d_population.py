@@ -76,7 +76,8 @@ normal section was on) and writes rows.jsonl, table.md and the JSON
 to ``<out>_fast`` (``--no-axial``: the fast model without the helical narrow-face axial factor,
 gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no-line-ends``: the elastic coupling of
 helical pairs over the whole face, r = 0, the model before gearmod.compliance.face_coupling.helical_line_blocks, to
-``<out>_fast_nolineends``; ``--normal-section on|off``: the helical tooth with or without its normal-section parts,
+``<out>_fast_nolineends``; ``--reflection R``: that reflection r instead of the shipped one, the folder name gaining
+``_rR``; ``--normal-section on|off``: the helical tooth with or without its normal-section parts,
 gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
 ``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
@@ -1020,6 +1021,8 @@ def _refresh_fast_main(args) -> int:
             else f"_fast_axial_{args.axial.replace(',', '_')}" if args.axial else "_fast")
     if args.no_line_ends:
         tail += "_nolineends"
+    if args.reflection is not None:
+        tail += f"_r{args.reflection:g}"
     if args.normal_section:
         tail += f"_section{args.normal_section}"
     dst = src.parent / (src.name + tail)
@@ -1348,6 +1351,9 @@ def _main(argv, stack) -> int:
                     help="the elastic face coupling of helical pairs over the whole face, as before the contact-line "
                          "ends (face_coupling.LINE_ENDS_OVERRIDE 0; with --refresh-fast: written to "
                          "<out>_fast_nolineends)")
+    ap.add_argument("--reflection", type=float, default=None, metavar="R",
+                    help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
+                         "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
     ap.add_argument("--line-split", default=None, metavar="IDS",
                     help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
                          "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
@@ -1379,10 +1385,14 @@ def _main(argv, stack) -> int:
         if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
             ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
         face_coupling.AXIAL_OVERRIDE = cn
-    if args.no_line_ends:
+    if args.no_line_ends and args.reflection is not None:
+        ap.error("--reflection and --no-line-ends exclude each other")
+    if args.reflection is not None and not 0.0 <= args.reflection <= 1.0:  # also refuses nan
+        ap.error(f"--reflection: a number in 0 .. 1 expected, got {args.reflection!r}")
+    if args.no_line_ends or args.reflection is not None:
         from gearmod.compliance import face_coupling
 
-        face_coupling.LINE_ENDS_OVERRIDE = 0.0
+        face_coupling.LINE_ENDS_OVERRIDE = 0.0 if args.no_line_ends else float(args.reflection)
     if args.refresh_fast:
         return _refresh_fast_main(args)
     if args.profile_tilt:

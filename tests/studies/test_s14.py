@@ -248,6 +248,13 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     with pytest.raises(SystemExit):
         s14.main(["--axial", "1,1", "--no-axial", "--refresh-fast"])
     assert "exclude each other" in capsys.readouterr().err
+    for bad in ("1.5", "-0.1", "nan"):  # --reflection R: the contact-line end reflection, 0 .. 1
+        with pytest.raises(SystemExit):
+            s14.main(["--reflection", bad, "--refresh-fast"])
+        assert "--reflection: a number in 0 .. 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        s14.main(["--reflection", "0.5", "--no-line-ends", "--refresh-fast"])
+    assert "exclude each other" in capsys.readouterr().err
     for bad in ("33:2:unmod", "33:1:crowned", "g33:1:unmod", "33"):  # --ste-trace ID:LOAD:DESIGN
         with pytest.raises(SystemExit):
             s14.main(["--ste-trace", bad])

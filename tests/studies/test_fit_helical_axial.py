@@ -1,0 +1,23 @@
+"""studies/fit_helical_axial.py's argument checks (no fit run): ``--axial C,N`` (the factor the contact-line end
+reflection is fitted with) takes two non-negative numbers, only with ``--line-ends``, and never writes a reflection
+fitted with a factor other than the shipped one."""
+
+from __future__ import annotations
+
+import pytest
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (["--line-ends", "--axial", "1.0"], "--axial: two non-negative numbers"),
+    (["--line-ends", "--axial", "a,b"], "--axial: two non-negative numbers"),
+    (["--line-ends", "--axial=-1,1"], "--axial: two non-negative numbers"),
+    (["--line-ends", "--axial", "nan,1"], "--axial: two non-negative numbers"),
+    (["--axial", "1,1"], "--axial applies to --line-ends only"),
+    (["--line-ends", "--axial", "9,0.5", "--write"], "--axial with --write"),
+])
+def test_fit_helical_axial_refuses_bad_axial(load_study, capsys, argv, says):
+    fit = load_study("fit_helical_axial")
+    with pytest.raises(SystemExit) as exc:
+        fit.main(argv)
+    assert exc.value.code == 2
+    assert says in capsys.readouterr().err
