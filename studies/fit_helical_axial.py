@@ -12,7 +12,8 @@ on the fast model's tooth compliance of helical pairs (zero for spur). C and n b
 (scipy.optimize.least_squares) of the relative k0 error k0_fast / k0_fe3d − 1 of the unmodified pair,
 independent slices, both loads, over the helical gears of the FIT HALF of Study 14 only (even indices,
 11 gears); the fe3d k0 are the rows of studies/out/s14_fe3d_population/rows.jsonl (the 9-position
-reference, same slices: S = 10 on every gear since 2026-12-17). The held-out half's errors are reported, not used. The PPTE is not fitted.
+reference, same slices: S = 10 on every gear since 2026-12-17). The held-out half's errors are reported, not
+used. The PPTE is not fitted.
 
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--write]``
 (about 2–4 min; ``--write`` stores the block ``helical_axial_deflection`` in
