@@ -91,8 +91,10 @@ def test_s14_quick_and_resume(tmp_path):
             # +2.6, +2.8 % (z = 18) and −2.3 % (z = 35)); (2) a face of finite width is at most as soft as
             # plane stress: the elastic compliance grows by <= 1/(1 − ν²) = 1.099 (ν = 0.3), and the 3-D
             # reference is not stiffer than plane strain. So 0.97 <= k0_fast / k0_fe3d <= 1.099 × 1.03.
-            # Measured (b/m = 3, both loads; the fast model with the calibration's population extension,
-            # the 9-position fe3d tables): 1.013, 1.014 (z = 18) and 1.028, 1.030 (z = 35); with the earlier
+            # Measured (b/m = 3, both loads, S = 10, the study's default since 2026-12-17; the shipped fast model,
+            # the 9-position fe3d tables): 1.025, 1.026 (z = 18) and 1.029, 1.030 (z = 35). At the earlier
+            # S = min(10, floor(b/d)) = 3, 2 (the fast model with the calibration's population extension, the
+            # 9-position fe3d tables): 1.013, 1.014 (z = 18) and 1.028, 1.030 (z = 35); with the earlier
             # 3-position tables 1.052, 1.053 and 1.063, 1.064; before the extension 1.071, 1.075 and 1.041, 1.042.
             assert 0.97 <= ratio <= 1.099 * 1.03, (row["id"], ld["w_N_per_mm"], ratio)
             for model in ("fe3d", "independent", "elastic"):  # the relieved design relieves, in every model
