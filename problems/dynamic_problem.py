@@ -31,7 +31,7 @@ from pymoo.core.problem import ElementwiseProblem
 
 from ..dynamics.inputs import DynamicInputs
 from ..dynamics.model import DynamicModel
-from ..dynamics.sweep import DIRECTIONS, SweepSettings, omega_grid, sweep
+from ..dynamics.sweep import DIRECTIONS, OMEGA_MIN, SweepSettings, omega_grid, sweep
 from ..errors import GearmodInputError
 from ..objectives import FourierSeries
 
@@ -50,7 +50,9 @@ class DynamicDesignProblem(ElementwiseProblem):
     omega_range : (float, float) or None
         Range of Ω = ω_m/ω_n [-]. Exactly one of ``omega_range`` and ``rpm_range`` [1/min].
     rpm_range : (float, float) or None
-        Pinion speed range [rpm]; converted with each design's own ω_n.
+        Pinion speed range [rpm]; converted with each design's own ω_n. A design whose lowest speed falls
+        below Ω = :data:`gearmod.dynamics.sweep.OMEGA_MIN` is not swept: it gets F = ``penalty``, G = 1 and
+        the reason (its integration time grows as 1/Ω²; an API run is never left hanging on it).
     n_points : int
         Speeds per sweep.
     metric : {"semi_amplitude", "dynamic_factor"}
@@ -128,9 +130,14 @@ class DynamicDesignProblem(ElementwiseProblem):
             model = self.design_model(x)
         except GearmodInputError as exc:
             return self.penalty, 1.0, f"invalid design: {exc}"
+        omegas = self.omegas(model)
+        if float(np.min(omegas)) < OMEGA_MIN:  # rpm_range: this design's ω_n puts a speed below the bound
+            return self.penalty, 1.0, (f"rpm_range: {self.rpm_range[0]:g} rpm gives Ω = {float(np.min(omegas)):.3g} "
+                                       f"for this design, below the lowest frequency ratio a sweep integrates, "
+                                       f"Ω = {OMEGA_MIN:g}")
         values, failed, reason = [], 0, ""
         for d in self.directions:
-            for p in sweep(model, self.omegas(model), d, self.settings).points:
+            for p in sweep(model, omegas, d, self.settings).points:
                 v = getattr(p, self.metric)
                 if p.success and math.isfinite(v):
                     values.append(v)

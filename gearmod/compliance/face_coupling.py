@@ -50,6 +50,9 @@ half, ``helical_line_ends`` in the data; docs/theory.md#in-the-contact-model). S
 Data: ``gearmod/compliance/data/face_coupling.json`` (schema ``gearmod-face-coupling``), with the
 fit's provenance, residuals and its range (gear, b/m, profile positions); :func:`params` flags
 use outside the range via ``in_range``.
+
+The ``*_OVERRIDE`` module variables are switches of studies and tests inside one process: worker processes
+(a multiprocessing Pool, Dask workers) import this module afresh and use the shipped data.
 """
 
 from __future__ import annotations

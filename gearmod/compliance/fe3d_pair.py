@@ -529,7 +529,8 @@ def max_face_cells(geo, hertz_half_width_m: float | None = None) -> int:
 #: face-end assumption of :func:`gearmod.compliance.near_field.near_field_matrix`. ``slice_cap``: ContactModel's cap on
 #: fe3d's slices (:func:`max_face_cells`): True (default) cells of MIN_CELL_OVER_HERTZ Hertz half-widths, "depth"
 #: the rule before the correction (Δz ≥ d), False none. Internal switches (no CLI flag): set them with
-#: :func:`near_field_options`.
+#: :func:`near_field_options`; they hold in this process only (worker processes, a Pool's or Dask's, use the
+#: defaults).
 NEAR_FIELD = {"mode": "below_depth", "ends": "mirror", "slice_cap": True}
 NEAR_FIELD_MODES = ("below_depth", "always", "off")
 

@@ -319,3 +319,26 @@ def test_cli_run_json_and_plot(tmp_path):
     dirs = {(p["design"], p["direction"]) for p in doc["points"]}
     assert dirs >= {("synthetic", "up"), ("synthetic", "down"), ("B", "continuation")}
     assert plot.stat().st_size > 10_000
+
+
+def test_dynamic_problem_rpm_below_the_speed_bound_is_a_flagged_design_not_a_hang():
+    """An rpm_range whose lowest speed is below Ω = OMEGA_MIN for the design (the API path the CLI's baseline
+    check does not cover: DynamicDesignProblem built directly) gives F = penalty, G = 1 and a reason naming
+    rpm_range, without integrating (Ω = 1e-4 took more than 100 s per speed, gearmod.dynamics.sweep.OMEGA_MIN);
+    a range above the bound is swept as before."""
+    from gearmod.dynamics.model import DynamicModel
+    from gearmod.dynamics.sweep import OMEGA_MIN
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem, SyntheticDesignFamily
+
+    fam = SyntheticDesignFamily()
+    model = DynamicModel(fam(np.array([0.5])), zeta=0.03)
+    rpm_at = float(1.0 / model.omega_from_rpm(np.array([1.0]))[0])  # rpm per unit Ω
+    low = DynamicDesignProblem(fam, [0.0], [1.0], omega_range=None, rpm_range=(0.5 * OMEGA_MIN * rpm_at,
+                               1.2 * rpm_at), n_points=3, zeta=0.03, penalty=7.0)
+    f, g, reason = low.peak([0.5])
+    assert (f, g) == (7.0, 1.0)
+    assert "rpm_range" in reason and f"{OMEGA_MIN:g}" in reason
+    ok = DynamicDesignProblem(fam, [0.0], [1.0], omega_range=None, rpm_range=(0.9 * rpm_at, 1.05 * rpm_at),
+                              n_points=3, zeta=0.03, penalty=7.0)
+    f, g, reason = ok.peak([0.5])
+    assert g == 0.0 and f < 7.0 and reason == ""
