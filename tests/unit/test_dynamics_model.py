@@ -326,9 +326,10 @@ def test_dynamic_problem_rpm_below_the_speed_bound_is_a_flagged_design_not_a_han
     check does not cover: DynamicDesignProblem built directly) gives F = penalty, G = 1 and a reason naming
     rpm_range, without integrating (Ω = 1e-4 took more than 100 s per speed, gearmod.dynamics.sweep.OMEGA_MIN);
     a range above the bound is swept as before."""
+    from gearmod.problems.dynamic_problem import DynamicDesignProblem, SyntheticDesignFamily
+
     from gearmod.dynamics.model import DynamicModel
     from gearmod.dynamics.sweep import OMEGA_MIN
-    from gearmod.problems.dynamic_problem import DynamicDesignProblem, SyntheticDesignFamily
 
     fam = SyntheticDesignFamily()
     model = DynamicModel(fam(np.array([0.5])), zeta=0.03)
