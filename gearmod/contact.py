@@ -746,17 +746,24 @@ class ContactModel:
 
     @cached_property
     def axial_factors(self) -> tuple[float, float]:
-        """(1 + φ₁, 1 + φ₂): the factors on the pinion's and the gear's analytical tooth compliance of a
-        helical pair for the excess axial deflection of narrow helical teeth (1.0 for spur pairs and the
-        oracle; :func:`gearmod.compliance.face_coupling.axial_factor`,
-        docs/theory.md#helical-narrow-faces-axial-deflection). ``--stiffness fe3d`` removes the factored
-        tooth term (the 3-D tables hold the tooth's 3-D response); ``--face-coupling elastic`` couples it."""
+        """(1 + φ₁, 1 + φ₂): the factors on the pinion's and the gear's tooth compliance for narrow faces: with the
+        analytical stiffness the loss of the plane-strain constraint across a narrow face, spur or helical
+        (:func:`gearmod.compliance.face_coupling.narrow_face_factor`,
+        docs/theory.md#narrow-faces-the-plane-strain-constraint; not for the 2-D FE tables of ``fe``, a plane-strain
+        reference, nor the oracle; shipped off), plus for a helical pair the excess axial deflection of narrow
+        helical teeth (:func:`~gearmod.compliance.face_coupling.axial_factor`,
+        docs/theory.md#helical-narrow-faces-axial-deflection); 1.0 for a spur pair otherwise. ``--stiffness fe3d``
+        removes the factored tooth term (the 3-D tables hold the tooth's 3-D response); ``--face-coupling elastic``
+        couples it."""
         beta_b, _, phased = self.helix
-        if not phased:
+        narrow = self.settings.stiffness == "analytical" and not self.settings.oracle
+        if not phased and not narrow:
             return 1.0, 1.0
-        from .compliance.face_coupling import axial_factor
+        from .compliance.face_coupling import axial_factor, narrow_face_factor
 
-        return tuple(1.0 + axial_factor(g, beta_b, g.gear.face_width_m) for g in (self.geo.pinion, self.geo.gear_))
+        return tuple(1.0 + (narrow_face_factor(g, g.gear.face_width_m) if narrow else 0.0)
+                     + (axial_factor(g, beta_b, g.gear.face_width_m) if phased else 0.0)
+                     for g in (self.geo.pinion, self.geo.gear_))
 
     def _hertz_half_width(self) -> float:
         """Hertz half-width [m] of the nominal load W on one pair at the pitch point."""

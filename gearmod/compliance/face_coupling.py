@@ -509,6 +509,56 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     return c * sb * sb * ratio ** n
 
 
+#: (C₀, n₀) of :func:`narrow_face_factor` in use when not None (studies: before/after and the fit); the shipped values
+#: are ``data()["narrow_face"]["values"]`` (C₀ = 0 when the block is absent)
+NARROW_OVERRIDE: tuple[float, float] | None = None
+
+
+def narrow_coefficients() -> tuple[float, float]:
+    """(C₀, n₀) of :func:`narrow_face_factor`: :data:`NARROW_OVERRIDE` when set, else the shipped fit when its block
+    is enabled (``face_coupling.json`` ``narrow_face``, ``enabled``); else C₀ = 0 (no factor: shipped off until the
+    built-in results, goldens and registry are re-blessed with it,
+    docs/theory.md#narrow-faces-the-plane-strain-constraint)."""
+    if NARROW_OVERRIDE is not None:
+        return float(NARROW_OVERRIDE[0]), float(NARROW_OVERRIDE[1])
+    blk = data().get("narrow_face")
+    if not blk or not blk.get("enabled", False):
+        return 0.0, 1.0
+    return float(blk["values"]["C0"]), float(blk["values"]["n0"])
+
+
+def narrow_fit_coefficients() -> tuple[float, float]:
+    """(C₀, n₀) of the shipped ``narrow_face`` block, enabled or not ((0, 1) when absent): for studies that switch
+    the factor on (:data:`NARROW_OVERRIDE`)."""
+    blk = data().get("narrow_face")
+    return (float(blk["values"]["C0"]), float(blk["values"]["n0"])) if blk else (0.0, 1.0)
+
+
+def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None = None) -> float:
+    """φ₀ (dimensionless) of any gear's narrow face, spur or helical: the fast model's tooth compliance is
+    multiplied by 1 + φ₀ (+ the helical :func:`axial_factor`; docs/theory.md#narrow-faces-the-plane-strain-constraint),
+
+        φ₀ = C₀ (L / b)^n₀,   L = r_a − r_in (:func:`axial_lever_m`),
+
+    b the gear's face width [m]. What the 3-D FE shows (docs/REPRODUCTION.md Study 14, *Narrow faces: the
+    plane-strain constraint*): on narrow spur faces the fast model, calibrated against the plane-strain 2-D FE, is
+    too stiff against the 3-D reference (b/m = 3: +2.4 … +3.2 % in k0 on all 8 population gears), and the
+    plane-strain 2-D FE itself is as much stiffer (+1.6 … +3.0 %), while both agree on wide faces (b/m = 20:
+    −0.7 … +0.8 %): the 2-D model's constraint ε_z = 0 does not hold across a face about as wide as the tooth is
+    high. The form (a power of the same lever over the face width as the axial factor, a factor on the tooth
+    compliance) is an assumption, not from a source; C₀ and n₀ are fitted to the 3-D reference's k0 on the spur
+    gears of the fit half of Study 14 (``narrow_face`` in face_coupling.json, with its range;
+    studies/fit_narrow_face.py). L/b above the fit's largest (``range.lever_over_b``) is held at it."""
+    c, n = narrow_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
+    if c == 0.0:
+        return 0.0
+    ratio = axial_lever_m(g) / float(face_width_m)
+    blk = data().get("narrow_face")
+    if blk:  # beyond the fit's largest lever / face width: held at it (not extrapolated)
+        ratio = min(ratio, float(blk["range"]["lever_over_b"][1]))
+    return c * ratio ** n
+
+
 def axial_range_warnings(geo) -> list[str]:
     """Messages for a helical pair (``PairGeometry``) outside the range of the shipped axial-factor fit
     (``helical_axial_deflection.range``: β, b/m and L/b (:func:`axial_lever_m`) of its fit gears; a gear on a web is
@@ -596,8 +646,9 @@ def section_range_warnings(geo) -> list[str]:
             out.append(f"{which}: b_over_m = {v:.3g} outside the range checked against the 3-D FE, {lo:g} .. {hi:g}")
     return out
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "SECTION_OVERRIDE",
-           "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix",
-           "data", "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel", "line_end_reflection",
-           "line_face_matrices", "line_response", "normal_section_enabled", "params", "profile_fraction",
-           "section_range_warnings", "section_tooth_compliance"]
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE",
+           "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend",
+           "coupling_matrix", "data", "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel",
+           "line_end_reflection", "line_face_matrices", "line_response", "narrow_coefficients", "narrow_face_factor",
+           "narrow_fit_coefficients", "normal_section_enabled", "params", "profile_fraction", "section_range_warnings",
+           "section_tooth_compliance"]
