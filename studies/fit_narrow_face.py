@@ -90,6 +90,15 @@ def levers(gears) -> np.ndarray:
     return np.array(out)
 
 
+def _repo_relative(path: Path) -> str:
+    """``path`` relative to the repository when inside it (the block records no machine's absolute path)."""
+    root = Path(__file__).resolve().parent.parent
+    try:
+        return str(Path(path).resolve().relative_to(root))
+    except ValueError:
+        return Path(path).name
+
+
 def stats(e: np.ndarray) -> dict:
     return {"max_abs_dk0_rel": float(np.abs(e).max()), "rms_dk0_rel": float(np.sqrt(np.mean(e * e))),
             "mean_dk0_rel": float(e.mean())}
@@ -137,7 +146,7 @@ def main(argv=None) -> int:
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least "
                                    "squares), spur gears of the fit half",
                            "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
-                           "rows": str(args.rows), "date": datetime.date.today().isoformat(),
+                           "rows": _repo_relative(args.rows), "date": datetime.date.today().isoformat(),
                            "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
                                                     capture_output=True, text=True).stdout.strip()},
              "range": {"b_over_m": [3.0, 20.0], "lever_over_b": [round(lo, 3), round(hi, 3)],

@@ -78,7 +78,9 @@ gearmod.compliance.face_coupling.axial_factor, to ``<out>_fast_noaxial``; ``--no
 helical pairs over the whole face, r = 0, the model before gearmod.compliance.face_coupling.helical_line_blocks, to
 ``<out>_fast_nolineends``; ``--reflection R``: that reflection r instead of the shipped one, the folder name gaining
 ``_rR``; ``--normal-section on|off``: the helical tooth with or without its normal-section parts,
-gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``).
+gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``;
+``--narrow-face on|off``: with or without the narrow-face factor of the plane-strain constraint,
+gearmod.compliance.face_coupling.narrow_face_factor, shipped off, the folder name gaining ``_narrow<on|off>``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
 ``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
 fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS|helical`` (:func:`profile_tilt`,
@@ -406,7 +408,8 @@ def refresh_fast(row: dict) -> dict:
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
                              "axial_range_warnings": axial_range_warnings(models["independent"].geo),
                              "elastic_line_end_reflection": face_coupling.line_end_reflection(),
-                             "normal_section": face_coupling.normal_section_enabled()}
+                             "normal_section": face_coupling.normal_section_enabled(),
+                             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients())}
     return new
 
 
@@ -1025,6 +1028,8 @@ def _refresh_fast_main(args) -> int:
         tail += f"_r{args.reflection:g}"
     if args.normal_section:
         tail += f"_section{args.normal_section}"
+    if args.narrow_face:
+        tail += f"_narrow{args.narrow_face}"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -1364,6 +1369,11 @@ def _main(argv, stack) -> int:
                     help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
                          "(face_coupling.SECTION_OVERRIDE; default: the shipped choice; with --refresh-fast: "
                          "written to <out>_fast_section<on|off>)")
+    ap.add_argument("--narrow-face", choices=("on", "off"), default=None,
+                    help="with --refresh-fast: the fast model with (on: the fitted C0, n0 of face_coupling.json "
+                         "narrow_face) or without (off) the narrow-face factor of the plane-strain constraint "
+                         "(face_coupling.NARROW_OVERRIDE; default: the shipped choice, off; written to "
+                         "<out>_fast_narrow<on|off>)")
     ap.add_argument("--profile-tilt", default=None, metavar="IDS",
                     help="diagnostic: the single tooth's 3-D over 2-D compliance along the profile of these helical "
                          "gears ('helical': all) against the normal-section prediction, no fit (reads the rows in "
@@ -1393,6 +1403,14 @@ def _main(argv, stack) -> int:
         from gearmod.compliance import face_coupling
 
         face_coupling.LINE_ENDS_OVERRIDE = 0.0 if args.no_line_ends else float(args.reflection)
+    if args.narrow_face:
+        if not args.refresh_fast:
+            ap.error("--narrow-face applies to --refresh-fast only (the FE rows keep the shipped fast model)")
+        from gearmod.compliance import face_coupling
+
+        face_coupling.NARROW_OVERRIDE = (face_coupling.narrow_fit_coefficients() if args.narrow_face == "on"
+                                         else (0.0, 1.0))
+        stack.callback(setattr, face_coupling, "NARROW_OVERRIDE", None)
     if args.refresh_fast:
         return _refresh_fast_main(args)
     if args.profile_tilt:

@@ -283,3 +283,17 @@ def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, s
     assert res.returncode == 2, res.stderr[-2000:]
     assert "Traceback" not in res.stderr
     assert says in res.stderr.strip().splitlines()[-1]
+
+
+def test_s14_narrow_face_only_with_refresh_fast_and_restored(load_study, capsys, tmp_path):
+    """--narrow-face on|off re-evaluates the fast model only: without --refresh-fast it is refused naming the flag
+    (the FE rows keep the shipped fast model), and a refresh leaves face_coupling.NARROW_OVERRIDE as it found it."""
+    from gearmod.compliance import face_coupling
+
+    s14 = load_study("s14_fe3d_population")
+    with pytest.raises(SystemExit):
+        s14.main(["--narrow-face", "on", "--out", str(tmp_path)])
+    assert "--narrow-face applies to --refresh-fast only" in capsys.readouterr().err
+    with pytest.raises(SystemExit):  # no rows in the folder: refused, and the switch restored on the way out
+        s14.main(["--narrow-face", "on", "--refresh-fast", "--out", str(tmp_path)])
+    assert face_coupling.NARROW_OVERRIDE is None
