@@ -440,45 +440,78 @@ def axial_share(p: dict) -> dict:
             "profile_rows": out}
 
 
-def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) -> list[dict]:
-    """``--slice-check``: gear ``p`` at 360 N/mm (the row's torque and relieved design) with S slices: the fast
+def slice_check_row(done: dict, p: dict) -> dict:
+    """The row of gear ``p`` that ``--slice-check`` compares with: its id under the run's settings, or, under a
+    ``--mesh`` override (whose ids carry ``_mesh…``), the id with the default TABLE_MESH (the rows' own mesh)."""
+    from gearmod.compliance import fe3d_pair
+
+    pid = pop_id(p)
+    if pid not in done and "_mesh" in pid:
+        saved = fe3d_pair.TABLE_MESH
+        fe3d_pair.TABLE_MESH = dict(saved, refine=1.0, n_layers=4)
+        try:
+            pid = pop_id(p)
+        finally:
+            fe3d_pair.TABLE_MESH = saved
+    if pid not in done:
+        raise SystemExit(f"--slice-check: no row {pid!r} in --out's rows.jsonl (run the population first, or copy "
+                         "its rows.jsonl into --out)")
+    return done[pid]
+
+
+def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False, all_loads: bool = False) -> list[dict]:
+    """``--slice-check``: gear ``p`` at 360 N/mm (``all_loads``: at each of the row's loads, 120 and 360 N/mm; the
+    row's torque and relieved design) with S slices: the fast
     model (independent and elastic face coupling; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the
     3-D reference (tables built when missing). Above the S its tables allow without a correction (⌊b/d⌋,
     fe3d_pair.max_face_cells) the near-field correction of short cells applies (gearmod.compliance.near_field,
     ``--near-field`` chooses when and the face-end assumption; the ContactModel's slice cap is lifted for it).
-    Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]."""
+    Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]; for fe3d also its
+    tables' DOFs, solver and times (``meta`` of each table, as built)."""
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
 
     pair = spur_pair(p)
-    ld = row["loads"][-1]
+    loads = row["loads"] if all_loads else row["loads"][-1:]
     out = []
     for S in slices:
         for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
             kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
-            with fe3d_pair.near_field_options(slice_cap=False):
+            with fe3d_pair.near_field_options(slice_cap=False):  # one model per (S, name), its cache for every load
                 m = ContactModel(pair, ContactSettings(slices=S, **kw))
-                mods = relieved(m.geo, ld["relief_um"] * 1e-6)
-                a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
-                b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-                nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
-            assert m.settings.slices == S
-            # the near field neglects the Hertz strip's width against the cell: L / a, a the Hertz half-width of
-            # the load per face width on one contact line (an upper bound of a), L = Δz / cos β_b
-            geo = m.geo
-            cb = math.cos(geo.base_helix_angle_rad)
-            m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
-            Es = 1.0 / sum((1 - mt.poisson_ratio**2) / mt.youngs_modulus_Pa for mt in (m1, m2))
-            rp1, rp2 = geo.rw1 * math.sin(geo.alpha_w), geo.rw2 * math.sin(geo.alpha_w)
-            a_h = math.sqrt(4.0 * ld["w_N_per_mm"] * 1e3 * cb * (rp1 * rp2 / (rp1 + rp2) / cb) / (math.pi * Es))
-            k0 = float(a.k_mean_N_per_m[0])
-            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
-                        "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
-                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
-                        "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
-                        "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
-                        "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None})
+            for ld in loads:
+                out.append(_slice_entry(m, row, ld, S, name))
     return out
+
+
+def _slice_entry(m, row: dict, ld: dict, S: int, name: str) -> dict:
+    """One entry of :func:`slice_check`: model ``m`` (``name``, S slices) at load ``ld`` of ``row``."""
+    from gearmod.compliance import fe3d_pair
+
+    with fe3d_pair.near_field_options(slice_cap=False):
+        mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+        a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+        b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+        nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
+        tables = fe3d_pair.fe3d_tables(m) if name == "fe3d" else ()
+    assert m.settings.slices == S
+    # the near field neglects the Hertz strip's width against the cell: L / a, a the Hertz half-width of
+    # the load per face width on one contact line (an upper bound of a), L = Δz / cos β_b
+    geo = m.geo
+    cb = math.cos(geo.base_helix_angle_rad)
+    m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
+    Es = 1.0 / sum((1 - mt.poisson_ratio**2) / mt.youngs_modulus_Pa for mt in (m1, m2))
+    rp1, rp2 = geo.rw1 * math.sin(geo.alpha_w), geo.rw2 * math.sin(geo.alpha_w)
+    a_h = math.sqrt(4.0 * ld["w_N_per_mm"] * 1e3 * cb * (rp1 * rp2 / (rp1 + rp2) / cb) / (math.pi * Es))
+    k0 = float(a.k_mean_N_per_m[0])
+    return {"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
+            "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+            "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
+            "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
+            "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
+            "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None,
+            "tables": [{k: t.meta.get(k) for k in ("n_dofs", "solver", "t_factor_s", "t_solve_s", "t_total_s",
+                                                    "cg_iterations_max")} for t in tables] or None}
 
 
 #: ``--ppte-split``: at S ≤ this the reference itself is unconverged in S (fe3d's unmodified PPTE of g51, b/m 6 at
@@ -1376,9 +1409,13 @@ def main(argv=None) -> int:
         done = _read_rows(out / "rows.jsonl")
         if args.slice_check:
             ids, _, sl = args.slice_check.partition(":")
+            sl, _, which = sl.partition(":")
+            if which not in ("", "all"):
+                ap.error(f"--slice-check: the third field must be 'all' (both loads) or absent, got {which!r}")
             res["slice_check"] = [x for i in ids.split(",") for x in
                                   slice_check(population()[int(i)], [int(v) for v in sl.split(",")],
-                                              done[pop_id(population()[int(i)])], fe3d=args.with_fe3d)]
+                                              slice_check_row(done, population()[int(i)]), fe3d=args.with_fe3d,
+                                              all_loads=which == "all")]
         if args.face_ends:
             res["face_ends"] = [x for i in args.face_ends.split(",") for x in face_ends(population()[int(i)])]
         if args.end_depth:

@@ -155,7 +155,9 @@ def solve_spd(A, B, method: str = "auto", *, near_null=None, rtol: float = 1e-10
         try:
             from sksparse.cholmod import cholesky
         except ImportError as exc:
-            raise GearmodInputError("solver", "cholmod needs scikit-sparse (pip install scikit-sparse)") from exc
+            raise GearmodInputError("solver", "cholmod needs scikit-sparse (the fe-direct extra; it builds "
+                                               "against the system SuiteSparse, e.g. apt-get install "
+                                               "libsuitesparse-dev)") from exc
         F = cholesky(A)
         t1 = time.perf_counter()
         X = F(B)

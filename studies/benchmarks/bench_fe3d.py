@@ -13,7 +13,16 @@ measured in the same run.
 4 × refine; ``--refines`` to choose): the mid-face compliance under a uniform line load at three
 profile positions and its change against the previous refinement.
 
-Run: ``PYTHONPATH=. python studies/benchmarks/bench_fe3d.py [--meshes coarse medium] [--convergence] [--json FILE]``.
+``--table GEAR:S:LAYERS``: instead, the linear system of one ``--stiffness fe3d`` table of Study 14's population
+gear GEAR (studies/s14_fe3d_population.py; the pinion's table, TABLE_MESH with LAYERS layers along the face, S face
+cells, TABLE_GRID: 9 × S cells, 2 × 9 × S right-hand sides with the Betti check), captured where
+:func:`gearmod.compliance.fe3d.build_influence` calls ``solve_spd``; each solver of ``--solvers`` in its own
+subprocess solves its first ``--rhs`` right-hand sides (default all; AMG-CG costs per right-hand side, so give it a
+few) and reports its factor/setup time, time per right-hand side, peak RSS and the whole table's solve time
+extrapolated to all right-hand sides (measured when ``--rhs`` covers them), with the ratio to the first solver's.
+
+Run: ``PYTHONPATH=. python studies/benchmarks/bench_fe3d.py [--meshes coarse medium] [--convergence]
+[--table 41:20:10 --solvers cholmod amg --rhs 8] [--json FILE]``.
 Wall times depend on the machine and its load; nothing here is a test.
 """
 
@@ -71,6 +80,79 @@ print(json.dumps(out))
 """
 
 
+TABLE_CHILD = r"""
+import json, resource, sys, time
+from pathlib import Path
+import numpy as np
+sys.path.insert(0, str(Path("studies").resolve()))
+import s14_fe3d_population as s14
+from gearmod.compliance import fe3d, fe3d_pair
+from gearmod.contact import ContactModel, ContactSettings
+gid, S, layers = (int(v) for v in sys.argv[1].split(":"))
+method, n_rhs = sys.argv[2], int(sys.argv[3])
+fe3d_pair.TABLE_MESH = dict(fe3d_pair.TABLE_MESH, n_layers=layers)
+m = ContactModel(s14.spur_pair(s14.population()[gid]), ContactSettings(slices=S, stiffness="fe3d"))
+geo = m.geo
+got = {}
+
+
+class Captured(Exception):
+    pass
+
+
+def capture(A, B, method="auto", *, near_null=None, rtol=1e-10):
+    got.update(A=A, B=B, near_null=near_null)
+    raise Captured
+
+
+fe3d.solve_spd, solve = capture, fe3d.solve_spd
+from gearmod.compliance.fe3d_mesh import SegmentMeshSettings, gear_hand_sign
+t0 = time.perf_counter()
+try:
+    fe3d.build_influence(geo.pinion, geo.contact_width_m, SegmentMeshSettings(**fe3d_pair.TABLE_MESH),
+                         T=fe3d.n_measured_for(geo.total_contact_ratio), n_face=S,
+                         hand=gear_hand_sign(geo, "pinion"), **fe3d_pair.TABLE_GRID)
+except Captured:
+    pass
+A, B = got["A"], got["B"]
+out = {"n_free": int(A.shape[0]), "nnz_K": int(A.nnz), "n_rhs_table": int(B.shape[1]),
+       "t_mesh_assemble_s": time.perf_counter() - t0}
+if method != "none":
+    k = B.shape[1] if n_rhs <= 0 else min(n_rhs, B.shape[1])
+    X, si = solve(A, B[:, :k], method, near_null=got["near_null"])
+    out.update(si, n_rhs_solved=k, t_per_rhs_s=si["t_solve_s"] / k,
+               residual_rel=float(np.linalg.norm(A @ X - B[:, :k]) / np.linalg.norm(B[:, :k])))
+    out["t_table_solve_s"] = si["t_factor_s"] + out["t_per_rhs_s"] * B.shape[1]
+out["maxrss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps(out))
+"""
+
+
+def table_bench(spec: str, solvers: list[str], n_rhs: int, timeout: float) -> list[dict]:
+    """``--table``: the solvers on one population table's system (module docstring); ratios to the first."""
+    rows, base = [], None
+    for s in solvers:
+        try:
+            k = n_rhs or (8 if s == "amg" else 0)  # AMG-CG: 8 right-hand sides unless told
+            r = subprocess.run([sys.executable, "-c", TABLE_CHILD, spec, s, str(k)], capture_output=True, text=True,
+                               timeout=timeout)
+        except subprocess.TimeoutExpired:
+            rows.append({"table": spec, "solver": s, "error": f"timeout {timeout:.0f} s"})
+            print(json.dumps(rows[-1]), flush=True)
+            continue
+        if r.returncode != 0:
+            rows.append({"table": spec, "solver": s, "error": (r.stderr.strip().splitlines() or ["?"])[-1]})
+            print(json.dumps(rows[-1]), flush=True)
+            continue
+        row = {"table": spec, "solver": s, **json.loads(r.stdout.strip().splitlines()[-1])}
+        if s != "none":
+            base = base or row["t_table_solve_s"]
+            row["ratio_vs_first"] = row["t_table_solve_s"] / base
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    return rows
+
+
 def convergence(refines=(1.0, 1.5, 2.0)) -> list[dict]:
     """Mesh convergence of the line-load compliance (the tooth's k0 = 1/c per unit face width).
 
@@ -110,8 +192,14 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write the rows here")
     ap.add_argument("--convergence", action="store_true", help="mesh-convergence rows instead")
     ap.add_argument("--refines", nargs="+", type=float, default=[1.0, 1.5, 2.0], help="with --convergence")
+    ap.add_argument("--table", metavar="GEAR:S:LAYERS", help="one Study 14 population table's system instead")
+    ap.add_argument("--rhs", type=int, default=0, help="with --table: right-hand sides to solve (0: all; amg: "
+                    "the first N, default 8)")
     args = ap.parse_args(argv)
     rows = []
+    if args.table:
+        rows = table_bench(args.table, args.solvers, args.rhs or 0, args.timeout)
+        args.meshes = []
     if args.convergence:
         rows = convergence(args.refines)
         args.meshes = []
