@@ -440,6 +440,11 @@ def axial_share(p: dict) -> dict:
             "profile_rows": out}
 
 
+#: ``--slice-check``'s bound on one model's estimated spring matrix (gearmod.limits.MAX_ESTIMATE_BYTES, 2 GiB in
+#: the CLI): 6 GiB admits S = 40 at the converged evaluation's 4096 positions (4.9 GiB; a 24 GB machine)
+SLICE_CHECK_MAX_BYTES = 6 * 1024**3
+
+
 def slice_check_row(done: dict, p: dict) -> dict:
     """The row of gear ``p`` that ``--slice-check`` compares with: its id under the run's settings, or, under a
     ``--mesh`` override (whose ids carry ``_mesh…``), the id with the default TABLE_MESH (the rows' own mesh)."""
@@ -468,19 +473,36 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False, al
     ``--near-field`` chooses when and the face-end assumption; the ContactModel's slice cap is lifted for it).
     Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]; for fe3d also its
     tables' DOFs, solver and times (``meta`` of each table, as built)."""
+    import gc
+
+    from gearmod import limits
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.errors import GearmodInputError
 
     pair = spur_pair(p)
     loads = row["loads"] if all_loads else row["loads"][-1:]
     out = []
-    for S in slices:
-        for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
-            kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
-            with fe3d_pair.near_field_options(slice_cap=False):  # one model per (S, name), its cache for every load
-                m = ContactModel(pair, ContactSettings(slices=S, **kw))
-            for ld in loads:
-                out.append(_slice_entry(m, row, ld, S, name))
+    saved = limits.MAX_ESTIMATE_BYTES
+    # the full spring matrices of the elastic and fe3d models at S = 40 (4096 positions × (10·40)² doubles, 4.9 GiB)
+    # exceed the CLI's 2 GiB guard; this diagnostic allows SLICE_CHECK_MAX_BYTES, one model at a time
+    limits.MAX_ESTIMATE_BYTES = max(saved, SLICE_CHECK_MAX_BYTES)
+    try:
+        for S in slices:
+            for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
+                kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
+                with fe3d_pair.near_field_options(slice_cap=False):  # one model per (S, name), for every load
+                    m = ContactModel(pair, ContactSettings(slices=S, **kw))
+                for ld in loads:
+                    try:
+                        out.append(_slice_entry(m, row, ld, S, name))
+                    except GearmodInputError as exc:  # a spring matrix above SLICE_CHECK_MAX_BYTES
+                        out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
+                                    "refused": f"{exc.field}: {exc.reason}"})
+                del m
+                gc.collect()  # free the model's spring matrices before the next one's
+    finally:
+        limits.MAX_ESTIMATE_BYTES = saved
     return out
 
 

@@ -119,8 +119,9 @@ out = {"n_free": int(A.shape[0]), "nnz_K": int(A.nnz), "n_rhs_table": int(B.shap
        "t_mesh_assemble_s": time.perf_counter() - t0}
 if method != "none":
     k = B.shape[1] if n_rhs <= 0 else min(n_rhs, B.shape[1])
+    c0 = time.process_time()  # CPU time of this process: less sensitive than wall time to a shared core
     X, si = solve(A, B[:, :k], method, near_null=got["near_null"])
-    out.update(si, n_rhs_solved=k, t_per_rhs_s=si["t_solve_s"] / k,
+    out.update(si, n_rhs_solved=k, t_per_rhs_s=si["t_solve_s"] / k, cpu_solve_call_s=time.process_time() - c0,
                residual_rel=float(np.linalg.norm(A @ X - B[:, :k]) / np.linalg.norm(B[:, :k])))
     out["t_table_solve_s"] = si["t_factor_s"] + out["t_per_rhs_s"] * B.shape[1]
 out["maxrss_MB"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
