@@ -503,6 +503,30 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False, al
                 gc.collect()  # free the model's spring matrices before the next one's
     finally:
         limits.MAX_ESTIMATE_BYTES = saved
+    return _slice_vs_fe3d(out, row)
+
+
+def _slice_vs_fe3d(out: list[dict], row: dict) -> list[dict]:
+    """Each fast entry of :func:`slice_check` against the fe3d entry at its S and load (when run), and against the
+    row's fe3d (at the row's S): Δk0 relative, ΔPPTE [µm] unmodified and relieved, the PPTE target limit
+    max(5 % of the reference's unmodified PPTE, 0.1 µm) and the misses (k0 beyond 3 %, PPTE beyond the limit)."""
+    ref = {(e["S"], e["w_N_per_mm"]): e for e in out if e["model"] == "fe3d" and "refused" not in e}
+    rows = {ld["w_N_per_mm"]: ld for ld in row["loads"]}
+    for e in out:
+        if e["model"] == "fe3d" or "refused" in e:
+            continue
+        ld = rows[e["w_N_per_mm"]]
+        pairs = [("row", {"k0_N_per_m": ld["fe3d_unmod"]["k0_N_per_m"], "ppte_unmod_um": ld["fe3d_unmod"]["ppte_um"],
+                          "ppte_relieved_um": ld["fe3d_relieved"]["ppte_um"]})]
+        if (e["S"], e["w_N_per_mm"]) in ref:
+            pairs.append(("fe3d_same_S", ref[(e["S"], e["w_N_per_mm"])]))
+        for tag, r in pairs:
+            lim = max(PPTE_TARGET_REL * r["ppte_unmod_um"], PPTE_TARGET_UM)
+            dk = e["k0_N_per_m"] / r["k0_N_per_m"] - 1.0
+            du, dr = e["ppte_unmod_um"] - r["ppte_unmod_um"], e["ppte_relieved_um"] - r["ppte_relieved_um"]
+            e[f"vs_{tag}"] = {"dk0_rel": dk, "dppte_unmod_um": du, "dppte_relieved_um": dr, "ppte_limit_um": lim,
+                              "misses": [k for k, bad in (("k0", abs(dk) > K0_TARGET), ("ppte_unmod", abs(du) > lim),
+                                                          ("ppte_relieved", abs(dr) > lim)) if bad]}
     return out
 
 
