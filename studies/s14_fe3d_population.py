@@ -459,8 +459,8 @@ def slice_check_row(done: dict, p: dict) -> dict:
         finally:
             fe3d_pair.TABLE_MESH = saved
     if pid not in done:
-        raise SystemExit(f"--slice-check: no row {pid!r} in --out's rows.jsonl (run the population first, or copy "
-                         "its rows.jsonl into --out)")
+        raise LookupError(f"gear {p['i']} has no row {pid!r} in --out's rows.jsonl (run the population first, or "
+                          "copy its rows.jsonl into --out)")
     return done[pid]
 
 
@@ -1365,9 +1365,10 @@ def main(argv=None) -> int:
     ap.add_argument("--refresh-fast", action="store_true",
                     help="re-evaluate only the fast-model entries of the rows already in --out (fe3d, fe and the "
                          "relieved designs kept) and write them to <out>/../<name>_fast/; no FE is run")
-    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..",
+    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..[:all]",
                     help="diagnostic: the fast model (and with --with-fe3d the 3-D reference) of these gears at "
-                         "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
+                         "these slice counts, 360 N/mm (':all': both loads); each fast entry also against fe3d "
+                         "at its S (reads the rows in --out; writes diagnostics.json)")
     ap.add_argument("--with-fe3d", action="store_true",
                     help="with --slice-check: also fe3d (above its old maximum ⌊b/d⌋ with the near-field correction)")
     ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS[:uncapped]]",
@@ -1458,10 +1459,21 @@ def main(argv=None) -> int:
             sl, _, which = sl.partition(":")
             if which not in ("", "all"):
                 ap.error(f"--slice-check: the third field must be 'all' (both loads) or absent, got {which!r}")
-            res["slice_check"] = [x for i in ids.split(",") for x in
-                                  slice_check(population()[int(i)], [int(v) for v in sl.split(",")],
-                                              slice_check_row(done, population()[int(i)]), fe3d=args.with_fe3d,
-                                              all_loads=which == "all")]
+            pop = population()
+            try:
+                gears = [pop[int(i)] if int(i) >= 0 else pop[len(pop)] for i in ids.split(",")]
+                slices = [int(v) for v in sl.split(",")]
+            except (ValueError, IndexError):
+                ap.error(f"--slice-check: IDS:S,S[:all] with gear indices of the population (0..{len(pop) - 1}) "
+                         f"and slice counts, got {args.slice_check!r}")
+            if min(slices) < 1:
+                ap.error(f"--slice-check: slice counts must be >= 1, got {sl!r}")
+            try:
+                todo = [(p, slice_check_row(done, p)) for p in gears]
+            except LookupError as exc:
+                ap.error(f"--slice-check: {exc.args[0]}")
+            res["slice_check"] = [x for p, row in todo for x in
+                                  slice_check(p, slices, row, fe3d=args.with_fe3d, all_loads=which == "all")]
         if args.face_ends:
             res["face_ends"] = [x for i in args.face_ends.split(",") for x in face_ends(population()[int(i)])]
         if args.end_depth:
