@@ -465,45 +465,124 @@ def axial_share(p: dict) -> dict:
             "profile_rows": out}
 
 
-def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False) -> list[dict]:
-    """``--slice-check``: gear ``p`` at 360 N/mm (the row's torque and relieved design) with S slices: the fast
+#: ``--slice-check``'s bound on one model's estimated spring matrix (gearmod.limits.MAX_ESTIMATE_BYTES, 2 GiB in
+#: the CLI): 6 GiB admits S = 40 at the converged evaluation's 4096 positions (4.9 GiB; a 24 GB machine)
+SLICE_CHECK_MAX_BYTES = 6 * 1024**3
+
+
+def slice_check_row(done: dict, p: dict) -> dict:
+    """The row of gear ``p`` that ``--slice-check`` compares with: its id under the run's settings, or, under a
+    ``--mesh`` override (whose ids carry ``_mesh…``), the id with the default TABLE_MESH (the rows' own mesh)."""
+    from gearmod.compliance import fe3d_pair
+
+    pid = pop_id(p)
+    if pid not in done and "_mesh" in pid:
+        saved = fe3d_pair.TABLE_MESH
+        fe3d_pair.TABLE_MESH = dict(saved, refine=1.0, n_layers=4)
+        try:
+            pid = pop_id(p)
+        finally:
+            fe3d_pair.TABLE_MESH = saved
+    if pid not in done:
+        raise LookupError(f"gear {p['i']} has no row {pid!r} in --out's rows.jsonl (run the population first, or "
+                          "copy its rows.jsonl into --out)")
+    return done[pid]
+
+
+def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False, all_loads: bool = False) -> list[dict]:
+    """``--slice-check``: gear ``p`` at 360 N/mm (``all_loads``: at each of the row's loads, 120 and 360 N/mm; the
+    row's torque and relieved design) with S slices: the fast
     model (independent and elastic face coupling; its own convergence, no Δz ≥ d limit) and, with ``fe3d``, the
     3-D reference (tables built when missing). Above the S its tables allow without a correction (⌊b/d⌋,
     fe3d_pair.max_face_cells) the near-field correction of short cells applies (gearmod.compliance.near_field,
     ``--near-field`` chooses when and the face-end assumption; the ContactModel's slice cap is lifted for it).
-    Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]."""
+    Per entry: k0 [N/m], Δk0 against the row's fe3d k0, PPTE unmodified and relieved [µm]; for fe3d also its
+    tables' DOFs, solver and times (``meta`` of each table, as built)."""
+    import gc
+
+    from gearmod import limits
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.errors import GearmodInputError
 
     pair = spur_pair(p)
-    ld = row["loads"][-1]
+    loads = row["loads"] if all_loads else row["loads"][-1:]
     out = []
-    for S in slices:
-        for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
-            kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
-            with fe3d_pair.near_field_options(slice_cap=False):
-                m = ContactModel(pair, ContactSettings(slices=S, **kw))
-                mods = relieved(m.geo, ld["relief_um"] * 1e-6)
-                a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
-                b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-                nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
-            assert m.settings.slices == S
-            # the near field neglects the Hertz strip's width against the cell: L / a, a the Hertz half-width of
-            # the load per face width on one contact line (an upper bound of a), L = Δz / cos β_b
-            geo = m.geo
-            cb = math.cos(geo.base_helix_angle_rad)
-            m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
-            Es = 1.0 / sum((1 - mt.poisson_ratio**2) / mt.youngs_modulus_Pa for mt in (m1, m2))
-            rp1, rp2 = geo.rw1 * math.sin(geo.alpha_w), geo.rw2 * math.sin(geo.alpha_w)
-            a_h = math.sqrt(4.0 * ld["w_N_per_mm"] * 1e3 * cb * (rp1 * rp2 / (rp1 + rp2) / cb) / (math.pi * Es))
-            k0 = float(a.k_mean_N_per_m[0])
-            out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
-                        "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
-                        "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
-                        "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
-                        "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
-                        "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None})
+    saved = limits.MAX_ESTIMATE_BYTES
+    # the full spring matrices of the elastic and fe3d models at S = 40 (4096 positions × (10·40)² doubles, 4.9 GiB)
+    # exceed the CLI's 2 GiB guard; this diagnostic allows SLICE_CHECK_MAX_BYTES, one model at a time
+    limits.MAX_ESTIMATE_BYTES = max(saved, SLICE_CHECK_MAX_BYTES)
+    try:
+        for S in slices:
+            for name in ("independent", "elastic") + (("fe3d",) if fe3d else ()):
+                kw = {"fe3d": {"stiffness": "fe3d"}, "elastic": {"face_coupling": "elastic"}}.get(name, {})
+                with fe3d_pair.near_field_options(slice_cap=False):  # one model per (S, name), for every load
+                    m = ContactModel(pair, ContactSettings(slices=S, **kw))
+                for ld in loads:
+                    try:
+                        out.append(_slice_entry(m, row, ld, S, name))
+                    except GearmodInputError as exc:  # a spring matrix above SLICE_CHECK_MAX_BYTES
+                        out.append({"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"],
+                                    "refused": f"{exc.field}: {exc.reason}"})
+                del m
+                gc.collect()  # free the model's spring matrices before the next one's
+    finally:
+        limits.MAX_ESTIMATE_BYTES = saved
+    return _slice_vs_fe3d(out, row)
+
+
+def _slice_vs_fe3d(out: list[dict], row: dict) -> list[dict]:
+    """Each fast entry of :func:`slice_check` against the fe3d entry at its S and load (when run), and against the
+    row's fe3d (at the row's S): Δk0 relative, ΔPPTE [µm] unmodified and relieved, the PPTE target limit
+    max(5 % of the reference's unmodified PPTE, 0.1 µm) and the misses (k0 beyond 3 %, PPTE beyond the limit)."""
+    ref = {(e["S"], e["w_N_per_mm"]): e for e in out if e["model"] == "fe3d" and "refused" not in e}
+    rows = {ld["w_N_per_mm"]: ld for ld in row["loads"]}
+    for e in out:
+        if e["model"] == "fe3d" or "refused" in e:
+            continue
+        ld = rows[e["w_N_per_mm"]]
+        pairs = [("row", {"k0_N_per_m": ld["fe3d_unmod"]["k0_N_per_m"], "ppte_unmod_um": ld["fe3d_unmod"]["ppte_um"],
+                          "ppte_relieved_um": ld["fe3d_relieved"]["ppte_um"]})]
+        if (e["S"], e["w_N_per_mm"]) in ref:
+            pairs.append(("fe3d_same_S", ref[(e["S"], e["w_N_per_mm"])]))
+        for tag, r in pairs:
+            lim = max(PPTE_TARGET_REL * r["ppte_unmod_um"], PPTE_TARGET_UM)
+            dk = e["k0_N_per_m"] / r["k0_N_per_m"] - 1.0
+            du, dr = e["ppte_unmod_um"] - r["ppte_unmod_um"], e["ppte_relieved_um"] - r["ppte_relieved_um"]
+            e[f"vs_{tag}"] = {"dk0_rel": dk, "dppte_unmod_um": du, "dppte_relieved_um": dr, "ppte_limit_um": lim,
+                              "misses": [k for k, bad in (("k0", abs(dk) > K0_TARGET), ("ppte_unmod", abs(du) > lim),
+                                                          ("ppte_relieved", abs(dr) > lim)) if bad]}
     return out
+
+
+def _slice_entry(m, row: dict, ld: dict, S: int, name: str) -> dict:
+    """One entry of :func:`slice_check`: model ``m`` (``name``, S slices) at load ``ld`` of ``row``."""
+    from gearmod.compliance import fe3d_pair
+
+    with fe3d_pair.near_field_options(slice_cap=False):
+        mods = relieved(m.geo, ld["relief_um"] * 1e-6)
+        a = m.evaluate_rows(*m.rows_of(None), ld["torque_Nm"])
+        b = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+        nf = name == "fe3d" and fe3d_pair.near_field_applies(m.geo, S)
+        tables = fe3d_pair.fe3d_tables(m) if name == "fe3d" else ()
+    assert m.settings.slices == S
+    # the near field neglects the Hertz strip's width against the cell: L / a, a the Hertz half-width of
+    # the load per face width on one contact line (an upper bound of a), L = Δz / cos β_b
+    geo = m.geo
+    cb = math.cos(geo.base_helix_angle_rad)
+    m1, m2 = geo.pinion.gear.material, geo.gear_.gear.material
+    Es = 1.0 / sum((1 - mt.poisson_ratio**2) / mt.youngs_modulus_Pa for mt in (m1, m2))
+    rp1, rp2 = geo.rw1 * math.sin(geo.alpha_w), geo.rw2 * math.sin(geo.alpha_w)
+    a_h = math.sqrt(4.0 * ld["w_N_per_mm"] * 1e3 * cb * (rp1 * rp2 / (rp1 + rp2) / cb) / (math.pi * Es))
+    k0 = float(a.k_mean_N_per_m[0])
+    return {"id": row["id"], "model": name, "S": S, "w_N_per_mm": ld["w_N_per_mm"], "k0_N_per_m": k0,
+            "dk0_rel_vs_row_fe3d": k0 / ld["fe3d_unmod"]["k0_N_per_m"] - 1.0,
+            "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
+            "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
+            "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
+            "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None,
+            "tables": [{k: t.meta.get(k) for k in ("n_dofs", "solver", "t_factor_s", "t_solve_s", "t_total_s",
+                                                    "cg_iterations_max")} for t in tables] or None}
 
 
 #: ``--ppte-split``: at S ≤ this the reference itself is unconverged in S (fe3d's unmodified PPTE of g51, b/m 6 at
@@ -1323,9 +1402,10 @@ def _main(argv, stack) -> int:
     ap.add_argument("--refresh-fast", action="store_true",
                     help="re-evaluate only the fast-model entries of the rows already in --out (fe3d, fe and the "
                          "relieved designs kept) and write them to <out>/../<name>_fast/; no FE is run")
-    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..",
+    ap.add_argument("--slice-check", default=None, metavar="IDS:S,S,..[:all]",
                     help="diagnostic: the fast model (and with --with-fe3d the 3-D reference) of these gears at "
-                         "these slice counts, 360 N/mm (reads the rows in --out; writes diagnostics.json)")
+                         "these slice counts, 360 N/mm (':all': both loads); each fast entry also against fe3d "
+                         "at its S (reads the rows in --out; writes diagnostics.json)")
     ap.add_argument("--with-fe3d", action="store_true",
                     help="with --slice-check: also fe3d (above its old maximum ⌊b/d⌋ with the near-field correction)")
     ap.add_argument("--near-field", default=None, metavar="MODE[:ENDS[:CAP]]",
@@ -1437,9 +1517,24 @@ def _main(argv, stack) -> int:
         done = _read_rows(out / "rows.jsonl")
         if args.slice_check:
             ids, _, sl = args.slice_check.partition(":")
-            res["slice_check"] = [x for i in ids.split(",") for x in
-                                  slice_check(population()[int(i)], [int(v) for v in sl.split(",")],
-                                              done[pop_id(population()[int(i)])], fe3d=args.with_fe3d)]
+            sl, _, which = sl.partition(":")
+            if which not in ("", "all"):
+                ap.error(f"--slice-check: the third field must be 'all' (both loads) or absent, got {which!r}")
+            pop = population()
+            try:
+                gears = [pop[int(i)] if int(i) >= 0 else pop[len(pop)] for i in ids.split(",")]
+                slices = [int(v) for v in sl.split(",")]
+            except (ValueError, IndexError):
+                ap.error(f"--slice-check: IDS:S,S[:all] with gear indices of the population (0..{len(pop) - 1}) "
+                         f"and slice counts, got {args.slice_check!r}")
+            if min(slices) < 1:
+                ap.error(f"--slice-check: slice counts must be >= 1, got {sl!r}")
+            try:
+                todo = [(p, slice_check_row(done, p)) for p in gears]
+            except LookupError as exc:
+                ap.error(f"--slice-check: {exc.args[0]}")
+            res["slice_check"] = [x for p, row in todo for x in
+                                  slice_check(p, slices, row, fe3d=args.with_fe3d, all_loads=which == "all")]
         if args.face_ends:
             res["face_ends"] = [x for i in args.face_ends.split(",") for x in face_ends(population()[int(i)])]
         if args.end_depth:
