@@ -45,6 +45,27 @@ def write_json(path: Path, doc: dict) -> Path:
     return atomic_write_text(path, dumps(doc, nonfinite="error", indent=1))
 
 
+def git_commit() -> str:
+    """The checkout's commit as ``git describe --always --dirty --abbrev=7`` prints it (a fit block's provenance)."""
+    import subprocess
+
+    return subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"], capture_output=True,
+                          text=True).stdout.strip()
+
+
+def write_data_block(data_file: Path, key: str, block: dict) -> None:
+    """Store ``block`` as ``key`` of a shipped data file (gearmod/compliance/data/*.json), the rest unchanged
+    (gearmod.io.write_json: atomic, refuses NaN/inf)."""
+    import json
+
+    from gearmod.io import write_json as _write
+
+    doc = json.loads(Path(data_file).read_text(encoding="utf-8"))
+    doc[key] = block
+    _write(data_file, doc, nonfinite="error")
+    print(f"wrote {key} to {data_file}")
+
+
 def check(condition: bool, message: str) -> None:
     """A sanity check of what the study shows; failing ones end the script with status 1."""
     if not condition:

@@ -40,13 +40,13 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
+from _common import git_commit, write_data_block  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
 #: the reference the blocks record (Study 14's default rows since 2026-12-17: S = 10 on every gear)
@@ -134,19 +134,13 @@ def fit_line_ends(fit, held, write: bool) -> int:
                            "reference": REFERENCE,
                            "axial_C_n": list(face_coupling.axial_coefficients()),
                            "date": datetime.date.today().isoformat(),
-                           "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
-                                                    capture_output=True, text=True).stdout.strip()},
+                           "commit": git_commit()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                        "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
              "summary": summ}
     print(json.dumps(block, indent=1))
     if write:
-        from gearmod.io import write_json
-
-        doc = json.loads(face_coupling.DATA_FILE.read_text())
-        doc["helical_line_ends"] = block
-        write_json(face_coupling.DATA_FILE, doc, nonfinite="error")
-        print(f"wrote helical_line_ends to {face_coupling.DATA_FILE}")
+        write_data_block(face_coupling.DATA_FILE, "helical_line_ends", block)
     return 0
 
 
@@ -256,8 +250,7 @@ def main(argv=None) -> int:
              "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
                            "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
                            "date": datetime.date.today().isoformat(),
-                           "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
-                                                    capture_output=True, text=True).stdout.strip()},
+                           "commit": git_commit()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                        "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
                        "note": "solid discs (the FE reference: 3-D segment clamped at r_in, 2-D body term down to "
@@ -265,12 +258,7 @@ def main(argv=None) -> int:
              "summary": summ}
     print(json.dumps(block, indent=1))
     if args.write:
-        from gearmod.io import write_json
-
-        doc = json.loads(face_coupling.DATA_FILE.read_text())
-        doc["helical_axial_deflection"] = block
-        write_json(face_coupling.DATA_FILE, doc, nonfinite="error")
-        print(f"wrote helical_axial_deflection to {face_coupling.DATA_FILE}")
+        write_data_block(face_coupling.DATA_FILE, "helical_axial_deflection", block)
     return 0
 
 

@@ -26,13 +26,13 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
+from _common import git_commit, write_data_block  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
 PHI_SAMPLES = (0.0, 0.03, 0.06)  # uniform φ₀ of the interpolant (the fitted φ₀ lie in 0 … 0.05: inside it)
@@ -147,20 +147,14 @@ def main(argv=None) -> int:
                                    "squares), spur gears of the fit half",
                            "gears": [r["id"] for _, r in fit], "reference": "Study 14 rows, fe3d 9 profile positions",
                            "rows": _repo_relative(args.rows), "date": datetime.date.today().isoformat(),
-                           "commit": subprocess.run(["git", "describe", "--always", "--dirty", "--abbrev=7"],
-                                                    capture_output=True, text=True).stdout.strip()},
+                           "commit": git_commit()},
              "range": {"b_over_m": [3.0, 20.0], "lever_over_b": [round(lo, 3), round(hi, 3)],
                        "note": "solid discs clamped at r_in (the FE reference); webs and other supports are outside "
                                "the fit"},
              "summary": summ}
     print(json.dumps(block, indent=1))
     if args.write:
-        from gearmod.io import write_json
-
-        doc = json.loads(face_coupling.DATA_FILE.read_text())
-        doc["narrow_face"] = block
-        write_json(face_coupling.DATA_FILE, doc, nonfinite="error")
-        print(f"wrote narrow_face to {face_coupling.DATA_FILE}")
+        write_data_block(face_coupling.DATA_FILE, "narrow_face", block)
     return 0
 
 
