@@ -509,8 +509,8 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     return c * sb * sb * ratio ** n
 
 
-#: (C₀, n₀) of :func:`narrow_face_factor` in use when not None (studies: before/after and the fit); the shipped values
-#: are ``data()["narrow_face"]["values"]`` (C₀ = 0 when the block is absent)
+#: (C₀, n₀) of :func:`narrow_face_factor` in use when not None (studies: before/after and the fit); else the shipped
+#: values ``data()["narrow_face"]["values"]`` when the block is ``enabled`` (it is not), C₀ = 0 otherwise
 NARROW_OVERRIDE: tuple[float, float] | None = None
 
 
@@ -542,13 +542,14 @@ def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None
 
     b the gear's face width [m]. What the 3-D FE shows (docs/REPRODUCTION.md Study 14, *Narrow faces: the
     plane-strain constraint*): on narrow spur faces the fast model, calibrated against the plane-strain 2-D FE, is
-    too stiff against the 3-D reference (b/m = 3: +2.4 … +3.2 % in k0 on all 8 population gears), and the
-    plane-strain 2-D FE itself is as much stiffer (+1.6 … +3.0 %), while both agree on wide faces (b/m = 20:
-    −0.7 … +0.8 %): the 2-D model's constraint ε_z = 0 does not hold across a face about as wide as the tooth is
-    high. The form (a power of the same lever over the face width as the axial factor, a factor on the tooth
-    compliance) is an assumption, not from a source; C₀ and n₀ are fitted to the 3-D reference's k0 on the spur
-    gears of the fit half of Study 14 (``narrow_face`` in face_coupling.json, with its range;
-    studies/fit_narrow_face.py). L/b above the fit's largest (``range.lever_over_b``) is held at it."""
+    too stiff against the 3-D reference (b/m = 3: +1.8 … +3.2 % in k0 on all 8 population gears), and the
+    plane-strain 2-D FE itself is as much stiffer (+0.6 … +3.2 %), while both agree with it on wide faces
+    (b/m = 20: fast −2.5 … +0.8 %, 2-D FE −1.4 … 0.0 %): the 2-D model's constraint ε_z = 0 does not hold across a
+    face about as wide as the tooth is high. The form (a power of the same lever over the face width as the axial
+    factor, a factor on the tooth compliance) is an assumption, not from a source; C₀ and n₀ are fitted to the 3-D
+    reference's k0 on the spur gears of the fit half of Study 14 (``narrow_face`` in face_coupling.json, with its
+    range; studies/fit_narrow_face.py). L/b above the fit's largest (``range.lever_over_b``) is held at it. Shipped
+    off (:func:`narrow_coefficients`)."""
     c, n = narrow_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
     if c == 0.0:
         return 0.0
