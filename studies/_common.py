@@ -66,6 +66,20 @@ def write_data_block(data_file: Path, key: str, block: dict) -> None:
     print(f"wrote {key} to {data_file}")
 
 
+def axial_pair(ap: argparse.ArgumentParser, text: str) -> tuple[float, float]:
+    """``--axial C,N``: two finite non-negative numbers (the helical axial factor's C and n), else a usage error
+    naming the flag (exit 2)."""
+    import math
+
+    try:
+        cn = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        cn = ()
+    if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
+        ap.error(f"--axial: two non-negative numbers C,N expected, got {text!r}")
+    return cn
+
+
 def check(condition: bool, message: str) -> None:
     """A sanity check of what the study shows; failing ones end the script with status 1."""
     if not condition:

@@ -46,7 +46,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from _common import git_commit, write_data_block  # noqa: E402
+from _common import axial_pair, git_commit, write_data_block  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
 #: the reference the blocks record (Study 14's default rows since 2026-12-17: S = 10 on every gear)
@@ -195,12 +195,7 @@ def main(argv=None) -> int:
             raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")
         face_coupling.LINE_ENDS_OVERRIDE = 0.0
     if args.axial is not None:
-        try:
-            cn = tuple(float(v) for v in args.axial.split(","))
-        except ValueError:
-            cn = ()
-        if len(cn) != 2 or not all(np.isfinite(v) and v >= 0.0 for v in cn):
-            ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
+        cn = axial_pair(ap, args.axial)
         if not args.line_ends:
             ap.error("--axial applies to --line-ends only (the axial fit fits C, n itself)")
         if args.write and cn != face_coupling.axial_coefficients():

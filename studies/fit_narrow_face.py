@@ -136,7 +136,8 @@ def main(argv=None) -> int:
         summ[half] = {"before": stats(k0_fast(g, (0.0, 1.0)) / r - 1.0),
                       "after": stats(k0_fast(g, (C0, n0)) / r - 1.0),
                       "previous_block": {**stats(k0_fast(g, old_cn) / r - 1.0), "C0_n0": list(old_cn)}}
-    lo, hi = float(levers(fit + held).min()), float(levers(fit + held).max())
+    lev_all = levers(fit + held)
+    lo, hi = float(lev_all.min()), float(lev_all.max())
     keep = {k: old[k] for k in ("enabled", "why_off") if k in old}  # the switch is a decision, not the fit's
     block = {**keep,
              "form": "q_tooth -> (1 + phi0) q_tooth, phi0 = C0 ((r_a - r_in) / b)^n0, r_in = max(r_i, r_f - 3 m), "

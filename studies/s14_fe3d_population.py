@@ -110,7 +110,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
-from _common import out_dir, parser, write_json  # noqa: E402
+from _common import axial_pair, out_dir, parser, write_json  # noqa: E402
 
 NAME = "s14_fe3d_population"
 
@@ -1468,13 +1468,7 @@ def _main(argv, stack) -> int:
     if args.no_axial or args.axial:
         from gearmod.compliance import face_coupling
 
-        try:
-            cn = (0.0, 1.0) if args.no_axial else tuple(float(v) for v in args.axial.split(","))
-        except ValueError:
-            cn = ()
-        if len(cn) != 2 or not all(math.isfinite(v) and v >= 0.0 for v in cn):
-            ap.error(f"--axial: two non-negative numbers C,N expected, got {args.axial!r}")
-        face_coupling.AXIAL_OVERRIDE = cn
+        face_coupling.AXIAL_OVERRIDE = (0.0, 1.0) if args.no_axial else axial_pair(ap, args.axial)
     if args.no_line_ends and args.reflection is not None:
         ap.error("--reflection and --no-line-ends exclude each other")
     if args.reflection is not None and not 0.0 <= args.reflection <= 1.0:  # also refuses nan
