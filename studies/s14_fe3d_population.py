@@ -43,7 +43,11 @@ studies/fit_population_extension.py; the JSON's ``correction`` names it and its 
 ``extension_in_range`` and ``extension_terms`` (docs/REPRODUCTION.md, Study 14).
 
 Mesh: ``--mesh REFINE:LAYERS`` rebuilds the tables on a finer mesh for a convergence check of the
-pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another ``--out``).
+pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another ``--out``). LAYERS is a floor:
+a wide helical face takes the layers of gearmod.compliance.fe3d_pair.table_layers if they are more (the
+helix advance per layer; ``--mesh 1:4`` is the default mesh). Each row records the layers its tables had
+(``mesh.n_layers``); a finished row with fewer than the rule gives now (the 4-layer rows of the wide helical
+gears before the rule) is recomputed, not resumed (:func:`row_layers_stale`).
 
 JSON keys (``s14_fe3d_population.json``): ``study``, ``provenance``, ``quick``, ``n_gears``, ``n_ok``,
 ``axes``, ``targets``, ``correction`` (:func:`correction`), ``width_effect_diagnostic`` (:func:`width_effect`),
@@ -222,7 +226,8 @@ NEAR_FIELD_CAPS = {"": True, "uncapped": False, "depth": "depth"}
 def set_table_mesh(spec: str) -> dict:
     """``--mesh REFINE:LAYERS``: replace refine and n_layers of the mesh ``--stiffness fe3d`` builds its
     tables on (the module attribute gearmod.compliance.fe3d_pair.TABLE_MESH, read at each table build;
-    the disk cache is keyed by the mesh, so the tables do not mix). For the convergence rows only."""
+    the disk cache is keyed by the mesh, so the tables do not mix). For the convergence rows only. LAYERS is a
+    floor: gearmod.compliance.fe3d_pair.table_layers raises it on a wide helical face."""
     from gearmod.compliance import fe3d_pair
 
     try:
@@ -371,7 +376,8 @@ def run_pop_gear(p: dict) -> dict:
     t1, _ = fe3d_pair.fe3d_tables(models["fe3d"])
     row.update(n_profile=int(len(t1.roll_rad)), n_dofs=int(t1.meta["n_dofs"]), solver=t1.meta.get("solver"),
                T=int(t1.meta["T"]),
-               table_build_s=float(t1.meta.get("t_total_s", float("nan"))), mesh=dict(fe3d_pair.TABLE_MESH))
+               table_build_s=float(t1.meta.get("t_total_s", float("nan"))),
+               mesh=dict(fe3d_pair.TABLE_MESH, n_layers=int(t1.meta["mesh"]["n_layers"])))
     row["t_s"] = time.perf_counter() - t0
     return row
 
@@ -427,7 +433,6 @@ def axial_share(p: dict) -> dict:
     from gearmod.compliance import fe3d, fe3d_pair
     from gearmod.compliance.fe import roll_grid
     from gearmod.compliance.fe3d_mesh import (
-        SegmentMeshSettings,
         build_segment,
         gear_hand_sign,
         n_measured_for,
@@ -441,7 +446,7 @@ def axial_share(p: dict) -> dict:
     g, b = geo.pinion, geo.contact_width_m
     helical = bool(geo.base_helix_angle_rad)
     tw = twist_rate(g, gear_hand_sign(geo, "pinion")) if helical else 0.0
-    st = SegmentMeshSettings(**fe3d_pair.TABLE_MESH)
+    st = fe3d_pair.table_mesh_settings(g, b)
     T = n_measured_for(geo.total_contact_ratio if helical else geo.contact_ratio)
     pts, tets, minfo = build_segment(g, b, st, T, twist_rad_per_m=tw)
     eps = roll_grid(g, DEFAULT_PROFILE)
@@ -468,6 +473,21 @@ def axial_share(p: dict) -> dict:
 #: ``--slice-check``'s bound on one model's estimated spring matrix (gearmod.limits.MAX_ESTIMATE_BYTES, 2 GiB in
 #: the CLI): 6 GiB admits S = 40 at the converged evaluation's 4096 positions (4.9 GiB; a 24 GB machine)
 SLICE_CHECK_MAX_BYTES = 6 * 1024**3
+
+
+def row_layers_stale(row: dict, p: dict) -> str | None:
+    """Why the finished ``row`` of gear ``p`` is not of the layers its 3-D tables take now
+    (gearmod.compliance.fe3d_pair.table_layers: the helical layer rule; a row without a recorded layer count is
+    of TABLE_MESH's 4), or None. Error rows are kept as they are (the default command resumes them)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    if "error" in row:
+        return None
+    geo = ContactModel(spur_pair(p), ContactSettings()).geo
+    want = fe3d_pair.table_layers(geo.pinion, geo.contact_width_m)
+    have = int((row.get("mesh") or {}).get("n_layers", 4))
+    return None if have == want else f"its tables have {have} layers along the face, the rule gives {want}"
 
 
 def slice_check_row(done: dict, p: dict) -> dict:
@@ -580,7 +600,7 @@ def _slice_entry(m, row: dict, ld: dict, S: int, name: str) -> dict:
             "ppte_unmod_um": float(a.ppte_m[0]) * 1e6, "ppte_relieved_um": float(b.ppte_m[0]) * 1e6,
             "near_field": dict(fe3d_pair.NEAR_FIELD, applied=nf) if name == "fe3d" else None,
             "cell_over_hertz_half_width": geo.contact_width_m / S / cb / a_h,
-            "n_layers": fe3d_pair.TABLE_MESH.get("n_layers") if name == "fe3d" else None,
+            "n_layers": tables[0].meta["mesh"]["n_layers"] if tables else None,
             "tables": [{k: t.meta.get(k) for k in ("n_dofs", "solver", "t_factor_s", "t_solve_s", "t_total_s",
                                                     "cg_iterations_max")} for t in tables] or None}
 
@@ -1395,7 +1415,8 @@ def _main(argv, stack) -> int:
     ap.add_argument("--gears", default=None, help="comma-separated population indices to run (default all)")
     ap.add_argument("--mesh", default=None, metavar="REFINE:LAYERS",
                     help="3-D table mesh override for a convergence check: fe3d_pair.TABLE_MESH with refine and "
-                         "n_layers replaced (default: the --stiffness fe3d mesh)")
+                         "n_layers replaced (LAYERS a floor: wide helical faces take fe3d_pair.table_layers' if "
+                         "more; default: the --stiffness fe3d mesh)")
     ap.add_argument("--profile", type=int, default=None, metavar="N",
                     help="profile positions of the 3-D tables for a convergence check (default: the --stiffness "
                          "fe3d grid, 9)")
@@ -1584,7 +1605,10 @@ def _main(argv, stack) -> int:
     rows = []
     for p in pop:
         gid = pop_id(p)
-        if gid in done:
+        stale = gid in done and row_layers_stale(done[gid], p)
+        if stale:  # a row of the 4 layers before the helical layer rule: recomputed, the new row appended
+            print(json.dumps({"id": gid, "recomputed": stale}), flush=True)
+        if gid in done and not stale:
             rows.append(done[gid])
             continue
         try:

@@ -446,7 +446,7 @@ def ste_fe3d(model, tab1, tab2, mods=None, M: int = 16, *, face_coupling: bool =
 
 
 __all__ = ["body_table", "build_body_table", "pair_matrix_3d", "pair_matrices_phased", "solve_position", "ste_fe3d",
-           "fe3d_model_inputs"]
+           "fe3d_model_inputs", "table_layers", "table_mesh_settings"]
 
 
 # --------------------------------------------------------------------------- ContactModel path (--stiffness fe3d)
@@ -454,11 +454,44 @@ __all__ = ["body_table", "build_body_table", "pair_matrix_3d", "pair_matrices_ph
 # tests/validation/test_fe3d.py COARSE), 9 profile positions, the contact model's slices as face cells.
 # Convergence (docs/REPRODUCTION.md, Study 14, measured on population gears): the mesh within 1.1 % in k0 and
 # 0.14 µm in PPTE of 1.5x finer sections or 3x more layers; 9 profile positions within 0.3 % in k0 and
-# 0.05 µm in PPTE of 13 and 17 (3 positions, the grid before 2026-12-16: up to 3.8 % and 0.39 µm).
+# 0.05 µm in PPTE of 13 and 17 (3 positions, the grid before 2026-12-16: up to 3.8 % and 0.39 µm). The layers
+# are a floor: a wide helical face takes more (table_layers; within 0.4 % in k0 and 0.02 µm of twice as many).
 # A gear on a web adds the web's own sizes (gearmod.compliance.fe3d_mesh.WEB_MESH, applied by build_segment;
 # converged within 1.4 % of 1.5x finer on the segment, docs/REPRODUCTION.md "3-D FE: web and hub").
 TABLE_MESH = dict(h_load=0.6, h_flank=1.0, h_body=2.0, n_layers=4)
 TABLE_GRID = dict(n_profile=9, n_quad=6, order=2, betti_check=True)
+#: The layers of a helical table (:func:`table_layers`): the helix advance per layer at the reference circle,
+#: ℓ tan β, at most this many loaded-flank element sizes h_load·m/refine. A measured rule, not derived: the
+#: layered mesh is a prism mesh twisted node by node (gearmod.compliance.fe3d_mesh.build_segment), so a layer whose
+#: top section is turned by more than about one flank element against its bottom is a row of sheared tetrahedra,
+#: and too stiff. Measured (docs/REPRODUCTION.md, Study 14, *Layers of the wide helical tables*): g41 (β 30°, b 60 mm,
+#: advance 2.9 m_t per layer with 4 layers) k0 −4.4 % from 4 to 10 layers and −0.85 % from 10 to 20; helical28x45
+#: (β 15°, 30 mm, advance 0.65 m_t with 4 layers) −0.30 % from 4 to 12; spur faces are not twisted (≤ 0.17 % at b/m
+#: 20). 1.25 × 0.6 m = 0.75 m: 4 layers (TABLE_MESH) on every built-in case and on every face up to b/m 10 at β 15°
+#: and b/m 6 at β 30°, so their tables and cache keys are unchanged.
+MAX_LAYER_SHIFT = 1.25
+
+
+def table_layers(g, face_width_m: float, mesh: dict | None = None) -> int:
+    """Layers along the face of gear ``g``'s 3-D table over ``face_width_m`` [m]: ``mesh`` (default
+    :data:`TABLE_MESH`) n_layers, raised on a helical gear until the helix advance per layer at the reference
+    circle, (b / n) tan β, is at most :data:`MAX_LAYER_SHIFT` loaded-flank element sizes h_load·m / refine (m the
+    transverse module, the section mesh's unit). Spur: n_layers."""
+    mesh = TABLE_MESH if mesh is None else mesh
+    n = int(mesh["n_layers"])
+    beta = float(g.helix_angle_rad)
+    if beta == 0.0:
+        return n
+    h = MAX_LAYER_SHIFT * float(mesh["h_load"]) * float(g.m) / float(mesh.get("refine", 1.0))
+    return max(n, math.ceil(float(face_width_m) * math.tan(abs(beta)) / h - 1e-9))
+
+
+def table_mesh_settings(g, face_width_m: float):
+    """The :class:`gearmod.compliance.fe3d_mesh.SegmentMeshSettings` of gear ``g``'s ``--stiffness fe3d`` table
+    over ``face_width_m`` [m]: :data:`TABLE_MESH` with the layers of :func:`table_layers`."""
+    from .fe3d_mesh import SegmentMeshSettings
+
+    return SegmentMeshSettings(**dict(TABLE_MESH, n_layers=table_layers(g, face_width_m)))
 
 
 def fe3d_tables(model, *, build: bool = True):
@@ -466,17 +499,17 @@ def fe3d_tables(model, *, build: bool = True):
     face width b_c as the table's face width for both gears (module docstring, Face widths), helical
     gears with their own hand (the gear's the pinion's opposite). From ``$GEARMOD_CACHE`` when present
     (keyed by the gear's shape incl. β, the face width, the mesh, the grid and the hand), else built
-    (needs the fe extra; 2–16 s per table with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14;
-    a webbed gear's table with fe3d_mesh.WEB_MESH about 1.5–4 min, docs/REPRODUCTION.md 3-D FE: web and hub)."""
+    (needs the fe extra; 2–16 s per table with TABLE_MESH and TABLE_GRID, docs/REPRODUCTION.md Study 14; a wide
+    helical face takes more layers, :func:`table_layers`; a webbed gear's table with fe3d_mesh.WEB_MESH about
+    1.5–4 min, docs/REPRODUCTION.md 3-D FE: web and hub)."""
     from .fe3d import influence
-    from .fe3d_mesh import SegmentMeshSettings, gear_hand_sign
+    from .fe3d_mesh import gear_hand_sign
 
     def make():
         geo = model.geo
         S = model.settings.n_slices
         phased = model.helix[2]
         b = geo.contact_width_m
-        st = SegmentMeshSettings(**TABLE_MESH)
         # helical: T = ⌈ε_γ⌉ (fe3d_mesh: 2⌈ε_γ⌉ + 1 measured teeth); spur: ε_α, as before
         eps = geo.total_contact_ratio if phased else geo.contact_ratio
         out = []
@@ -484,8 +517,8 @@ def fe3d_tables(model, *, build: bool = True):
             hand = gear_hand_sign(geo, which) if phased else None
             shift = geo.face_centre_offsets_m[k] if g.gear.has_web else 0.0  # the web's place on the common face
             try:
-                out.append(influence(g, b, st, contact_ratio=eps, n_face=S, build=build, hand=hand,
-                                     web_shift_m=shift, **TABLE_GRID))
+                out.append(influence(g, b, table_mesh_settings(g, b), contact_ratio=eps, n_face=S, build=build,
+                                     hand=hand, web_shift_m=shift, **TABLE_GRID))
             except FileNotFoundError as exc:
                 raise GearmodInputError("--stiffness", f"fe3d: no cached 3-D table ({exc}) and building it is off"
                                         ) from exc

@@ -128,6 +128,28 @@ def test_s14_profile_option_keeps_its_rows_apart(monkeypatch, load_study):
         s14.set_table_profile(1)
 
 
+def test_s14_rows_of_fewer_layers_than_the_rule_are_recomputed(load_study):
+    """A finished row whose 3-D tables have fewer layers along the face than fe3d_pair.table_layers gives now (the
+    4-layer rows of the wide helical gears before the layer rule) is stale, so the default command recomputes it
+    rather than resuming a reference of another mesh; rows of the rule's layers, spur rows and error rows are
+    resumed."""
+    from gearmod.compliance import fe3d_pair
+
+    s14 = load_study("s14_fe3d_population")
+    pop = s14.population()
+    wide = next(p for p in pop if p.get("beta_deg") == 30.0 and p["b_over_m"] == 20.0)
+    spur = next(p for p in pop if not p.get("beta_deg") and p["b_over_m"] == 20.0)
+    mesh4 = dict(fe3d_pair.TABLE_MESH)
+    why = s14.row_layers_stale({"id": s14.pop_id(wide), "mesh": mesh4}, wide)
+    assert why and "4 layers" in why
+    n = int(why.split("gives ")[1])
+    assert n > 4
+    assert s14.row_layers_stale({"id": s14.pop_id(wide), "mesh": dict(mesh4, n_layers=n)}, wide) is None
+    assert s14.row_layers_stale({"id": s14.pop_id(wide)}, wide)  # no layers recorded: the 4 of before
+    assert s14.row_layers_stale({"id": s14.pop_id(spur), "mesh": mesh4}, spur) is None
+    assert s14.row_layers_stale({"id": s14.pop_id(wide), "error": "x"}, wide) is None
+
+
 def test_s14_default_is_ten_slices_and_near_field_choices_keep_their_rows_apart(tmp_path, load_study, capsys):
     """The study's default is S = 10 on every gear (the 3-D reference's near-field correction where Δz < d): the
     ContactModel's fe3d slice cap (cells of >= 2.5 Hertz half-widths) keeps 10 on all 54 gears (no FE: the cap is
