@@ -898,7 +898,12 @@ class ContactModel:
         threads of :func:`gearmod.engine.auto_threads`."""
         if symmetric is None:
             symmetric = rows_lead_symmetric(rows)
-        inputs, work = self._inputs_and_work(torque_Nm, symmetric)
+        partial = self._partial_fine()
+        if partial is None:
+            inputs, work = self._inputs_and_work(torque_Nm, symmetric)
+        else:  # a full-matrix model, converged: its fine spring matrices only where the golden search can go
+            inputs = self._partial_inputs(partial, torque_Nm)
+            work = _engine.design_work(inputs)
         impl = _engine.kernel(backend)
         if backend == "cython":
             if threads is None:  # auto_threads without its per-call work sum when the batch is small
@@ -907,10 +912,63 @@ class ContactModel:
             kw = {"threads": threads}
         else:
             kw = {}
+        if partial is not None:
+            self._fill_partial(partial, impl, inputs, rows, kinds, kw)
         out = impl.evaluate_batch(inputs.coarse, inputs.fine, rows, kinds, inputs.kargs, inputs.W,
                                   inputs.n_harmonics, inputs.converged, solver=inputs.solver,
                                   harmonics=harmonics, ste_samples=ste_samples, **kw)
         return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)
+
+    def _partial_fine(self):
+        """The :class:`gearmod.engine.PartialFullMatrix` of the fine grid when the evaluation is converged and the
+        model's mesh data carry a full spring matrix (``stiffness`` 'fe3d', ``face_coupling`` 'elastic') and
+        :data:`gearmod.engine.PARTIAL_FINE` is on; else None (the fine data built whole, as before). Cached."""
+        st = self.settings
+        full_matrix = st.stiffness == "fe3d" or (st.stiffness == "analytical" and self.elastic)
+        if not _engine.PARTIAL_FINE or st.samples is not None or not full_matrix:
+            return None
+        if st.stiffness == "fe3d":
+            self._refuse_fe("fe3d")
+            from .compliance import fe3d_pair
+
+            return fe3d_pair.fe3d_partial_mesh_data(self, CONVERGED_FINE)
+        from .compliance import face_coupling
+
+        return self.cache.get(("elastic_mesh_partial", CONVERGED_FINE),
+                              lambda: face_coupling.elastic_partial_mesh_data(self, CONVERGED_FINE))
+
+    def _partial_inputs(self, partial, torque_Nm) -> KernelInputs:
+        """The converged kernel inputs with ``partial``'s mesh data as the fine grid (filled by
+        :meth:`_fill_partial` before the kernel call) and the coarse grid whole."""
+        st = self.settings
+        if st.stiffness == "fe3d":
+            from .compliance import fe3d_pair
+
+            coarse = fe3d_pair.fe3d_mesh_data(self, CONVERGED_COARSE)
+        else:
+            coarse = self.elastic_mesh_data(CONVERGED_COARSE)
+        return KernelInputs(coarse, partial.mesh, self.kernel_args, self.load_N(torque_Nm), n_harmonics(None), True,
+                            "coupled")
+
+    def _fill_partial(self, partial, impl, inputs: KernelInputs, rows, kinds, kw) -> None:
+        """Build ``partial``'s spring matrices where the converged evaluation of ``rows`` can look: at every fine
+        position when the batch's brackets would cover most of them anyway (2·NTOP brackets of 2·stride + 1
+        positions per design, at least half the grid), else at the brackets of the designs' coarse extrema
+        (:func:`gearmod.engine.golden_positions`) from one coarse pass of the kernel (the pass the converged call
+        repeats, the same values). Once half the grid is built the rest is too, so repeated calls stop paying
+        the extra coarse pass. Nothing to do once every position is built."""
+        from ._lsa_twin import NTOP
+
+        if partial.complete:
+            return
+        Mf, Mc = inputs.fine.n_positions, inputs.coarse.n_positions
+        stride = Mf // Mc
+        if 2 * NTOP * (2 * stride + 1) * rows.shape[0] >= Mf // 2 or partial.filled.mean() >= 0.5:
+            partial.ensure(None)
+            return
+        r = impl.evaluate_batch(inputs.coarse, inputs.coarse, rows, kinds, inputs.kargs, inputs.W, inputs.n_harmonics,
+                                False, solver=inputs.solver, harmonics=False, ste_samples=True, **kw)
+        partial.ensure(_engine.golden_positions(r["ste_samples_m"], Mf))
 
     def _inputs_and_work(self, torque_Nm, symmetric: bool) -> tuple[KernelInputs, int]:
         """(:meth:`inputs_for_rows` of :meth:`_kernel_inputs_cached` at ``torque_Nm`` for rows whose lead

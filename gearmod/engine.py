@@ -115,6 +115,77 @@ class KernelInputs:
         return (self.kargs, self.W, self.n_harmonics, self.converged)
 
 
+# ---- partial fine data of full-matrix models (converged mode)
+#: Converged mode refines each design's STE extrema on the fine grid by golden section inside a bracket of one
+#: coarse interval either side of its NTOP best coarse local maxima and minima (the kernel's _golden and _topk;
+#: twin gearmod._lsa_twin). A full-matrix model (``C_full``: --stiffness fe3d, --face-coupling elastic) therefore
+#: needs its (slots·slices)² spring matrix at those fine positions only: ContactModel builds it there
+#: (:class:`PartialFullMatrix`, docs/architecture.md#partial-fine-data), the results the same as with every fine
+#: position built. False: every fine position built up front (the behaviour before; tests and benchmarks).
+PARTIAL_FINE = True
+#: the per-position fields of :class:`MeshData` (first axis: positions)
+PER_POSITION_FIELDS = ("positions_m", "gap0", "roll1", "roll2", "lam0", "pfac", "kind", "below_form")
+
+
+def take_positions(mesh: MeshData, idx: np.ndarray) -> MeshData:
+    """``mesh`` at the positions ``idx`` only (its per-position fields indexed; the rest shared)."""
+    import dataclasses
+
+    return dataclasses.replace(mesh, **{f: np.asarray(getattr(mesh, f))[idx] for f in PER_POSITION_FIELDS})
+
+
+def golden_positions(ste_coarse: np.ndarray, n_fine: int) -> np.ndarray:
+    """The fine-grid indices converged mode can evaluate for designs whose coarse STE samples are ``ste_coarse``
+    (n, M) [m]: for each design and sign, the brackets k*·stride ± stride (stride = n_fine // M, cyclic) around the
+    NTOP best coarse local extrema k* (:func:`gearmod._lsa_twin._topk`, the kernel's scan on the same values), sorted
+    and unique. A superset of the positions the kernel's golden search visits (it skips dominated extrema and stops
+    early; it never leaves a bracket)."""
+    from ._lsa_twin import _topk
+
+    y = np.atleast_2d(np.asarray(ste_coarse, dtype=float))
+    stride = n_fine // y.shape[1]
+    centres = np.concatenate([_topk(sign * y).ravel() for sign in (1.0, -1.0)])
+    centres = np.unique(centres[centres >= 0])
+    span = np.arange(-stride, stride + 1)
+    return np.unique(np.mod(centres[:, None] * stride + span[None, :], n_fine))
+
+
+class PartialFullMatrix:
+    """Fine mesh data of a full-matrix model whose spring matrix ``C_full`` (M, n, n) [m/N] is built only at the
+    positions asked for (:meth:`ensure`). ``mesh``: the mesh data, every per-position field complete, ``C_full``
+    allocated by ``np.zeros`` (pages never written cost no memory) and filled in place; ``fill(idx)`` returns the
+    spring matrices (len(idx), n, n) of positions ``idx``, the same entries the full build has there;
+    ``field``: the option named in a refusal. Not thread-safe (like the model cache it lives in)."""
+
+    def __init__(self, mesh: MeshData, fill, field: str):
+        self.mesh, self.fill, self.field = mesh, fill, field
+        self.filled = np.zeros(mesh.n_positions, dtype=bool)
+
+    @property
+    def complete(self) -> bool:
+        return bool(self.filled.all())
+
+    def ensure(self, idx=None) -> MeshData:
+        """``mesh`` with ``C_full`` built at positions ``idx`` (None: all); refuses (``field``) when the built
+        positions' matrices would exceed :data:`gearmod.limits.MAX_ESTIMATE_BYTES`."""
+        from . import limits
+
+        M = self.mesh.n_positions
+        idx = np.arange(M) if idx is None else np.asarray(idx, dtype=np.int64)
+        todo = idx[~self.filled[idx]]
+        if todo.size:
+            n = self.mesh.C_full.shape[1]
+            need = 8.0 * (int(self.filled.sum()) + todo.size) * n * n
+            if need > limits.MAX_ESTIMATE_BYTES:
+                raise GearmodInputError(self.field, f"a {need / 1024**3:.1f} GiB spring matrix at {todo.size} more "
+                                                    f"fine positions ({n} springs; limit "
+                                                    f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
+                                                    "--slices or --samples")
+            self.mesh.C_full[todo] = self.fill(todo)
+            self.filled[todo] = True
+        return self.mesh
+
+
 def n_harmonics(samples: int | None) -> int:
     """Harmonics computed from M coarse samples: N_HARMONICS, ⌊(M−1)/2⌋ below M = 2·N_HARMONICS + 1."""
     if samples is not None and samples < 2 * N_HARMONICS + 1:

@@ -386,55 +386,83 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     of :func:`gear_face_matrices` (tests)."""
     from .fe3d_pair import FE3DMeshData
 
+    fields, fill = _elastic_parts(model, M, gear_matrices, full=True)
+    return FE3DMeshData(**fields, C_full=np.ascontiguousarray(fill(np.arange(M))))
+
+
+def elastic_partial_mesh_data(model, M: int):
+    """:func:`elastic_mesh_data` as a :class:`gearmod.engine.PartialFullMatrix`: ``C_full`` built only at the
+    positions its ``ensure`` is given (converged mode's golden brackets), the same entries there (bit for bit:
+    every operation is per position)."""
+    from ..engine import PartialFullMatrix
+    from .fe3d_pair import FE3DMeshData, _zeros_c_full
+
+    fields, fill = _elastic_parts(model, M, None, full=False)
+    n = fields["gap0"].shape[1] * fields["crown_z_m"].shape[0]
+    return PartialFullMatrix(FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--face-coupling")), fill,
+                             "--face-coupling")
+
+
+def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
+    """(the FE3DMeshData fields but ``C_full``, fill) of :func:`elastic_mesh_data`; ``fill(idx)`` the spring
+    matrices (len(idx), J·S, J·S) [m/N] at positions ``idx``; ``full``: refuse a whole C_full above
+    MAX_ESTIMATE_BYTES first."""
+    from ..engine import take_positions
+
     geo = model.geo
-    mesh = model.unmirrored(model.mesh_data(M))
+    mesh_all = model.unmirrored(model.mesh_data(M))
     t1, t2 = model.tooth_tables
     beta_b, _, phased = model.helix
     cb2 = math.cos(beta_b) ** 2 if phased else 1.0
-    S = mesh.crown_z_m.shape[0]
-    J = mesh.gap0.shape[1]
+    S = mesh_all.crown_z_m.shape[0]
+    J = mesh_all.gap0.shape[1]
     need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
-    if need > limits.MAX_ESTIMATE_BYTES:
+    if full and need > limits.MAX_ESTIMATE_BYTES:
         raise GearmodInputError("--face-coupling", f"'elastic' at {S} slices and {M} positions needs a "
                                                    f"{_gib(need)} spring matrix (positions × (slots·slices)², "
                                                    f"{J} slots; limit {_gib(limits.MAX_ESTIMATE_BYTES)}): "
                                                    "use fewer --slices or --samples")
     Ls = geo.contact_width_m / S
-
-    def per_slice(a):  # (M, J) or (M, J, S) -> (M, J, S)
-        a = np.asarray(a, dtype=float)
-        return a if a.ndim == 3 else np.broadcast_to(a[:, :, None], (M, J, S))
-
-    r1 = np.clip(per_slice(mesh.roll1), t1.roll_rad[0], t1.roll_rad[-1])
-    r2 = np.clip(per_slice(mesh.roll2), t2.roll_rad[0], t2.roll_rad[-1])
-    f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
-    q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
-    H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
     gears = (geo.pinion, geo.gear_)
     refl = line_end_reflection() if phased and gear_matrices is None else 0.0
     if gear_matrices is None:
-        gear_matrices = [gear_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
+        gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
                          for g, gg in enumerate(gears)]
-    B = np.zeros((M, J, S, S))
-    if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
-        for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
-            f = profile_fraction(gg, r)
-            if not phased:  # one profile position per slot: blend once per (M, J), not per slice pair
-                B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (M, J, 1, 1) blend x (S, S) matrices
-            else:
-                B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
-    if refl > 0.0:  # helical: the share r of the kernel reflected at the contact line's ends (helical_line_blocks)
-        B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
-    B /= cb2
-    ii = np.arange(S)
-    B[:, :, ii, ii] += H
-    Cf = np.zeros((M, J, S, J, S))
-    for j in range(J):
-        Cf[:, j, :, j, :] = B[:, j]
-    Cf = Cf.reshape(M, J * S, J * S)
-    fields = {f_: getattr(mesh, f_) for f_ in mesh.__dataclass_fields__}
+    f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
+
+    def fill(idx):
+        mesh = take_positions(mesh_all, idx)
+        K = len(idx)
+
+        def per_slice(a):  # (K, J) or (K, J, S) -> (K, J, S)
+            a = np.asarray(a, dtype=float)
+            return a if a.ndim == 3 else np.broadcast_to(a[:, :, None], (K, J, S))
+
+        r1 = np.clip(per_slice(mesh.roll1), t1.roll_rad[0], t1.roll_rad[-1])
+        r2 = np.clip(per_slice(mesh.roll2), t2.roll_rad[0], t2.roll_rad[-1])
+        q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
+        H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
+        B = np.zeros((K, J, S, S))
+        if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
+            for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
+                f = profile_fraction(gg, r)
+                if not phased:  # one profile position per slot: blend once per (K, J), not per slice pair
+                    B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (K, J, 1, 1) blend x (S, S) matrices
+                else:
+                    B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+        if refl > 0.0:  # helical: the share r of the kernel reflected at the contact line's ends (helical_line_blocks)
+            B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
+        B /= cb2
+        ii = np.arange(S)
+        B[:, :, ii, ii] += H
+        Cf = np.zeros((K, J, S, J, S))
+        for j in range(J):
+            Cf[:, j, :, j, :] = B[:, j]
+        return Cf.reshape(K, J * S, J * S)
+
+    fields = {f_: getattr(mesh_all, f_) for f_ in mesh_all.__dataclass_fields__}
     fields.update(C=np.zeros((M, J, J)), slice_width_m=float(Ls))
-    return FE3DMeshData(**fields, C_full=np.ascontiguousarray(Cf))
+    return fields, fill
 
 
 # --------------------------------------------------------------------------- helical narrow faces: axial deflection
@@ -649,7 +677,7 @@ def section_range_warnings(geo) -> list[str]:
 
 __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE",
            "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend",
-           "coupling_matrix", "data", "elastic_mesh_data", "gear_face_matrices", "helical_line_blocks", "kernel",
-           "line_end_reflection", "line_face_matrices", "line_response", "narrow_coefficients", "narrow_face_factor",
-           "narrow_fit_coefficients", "normal_section_enabled", "params", "profile_fraction", "section_range_warnings",
-           "section_tooth_compliance"]
+           "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
+           "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response",
+           "narrow_coefficients", "narrow_face_factor", "narrow_fit_coefficients", "normal_section_enabled", "params",
+           "profile_fraction", "section_range_warnings", "section_tooth_compliance"]

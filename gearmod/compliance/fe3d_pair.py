@@ -666,42 +666,88 @@ def fe3d_mesh_data(model, M: int):
     solve (cached on the model): gaps, roll angles, pressure factors from the analytical path (every
     slice solved), tooth + neighbour + face coupling from the 3-D tables, the 2-D body term, the Hertz
     constant part on the diagonal; no separate wind-up (the body term replaces it)."""
+    J, S = _fe3d_guard(model, M, full=True)
+
+    def make():
+        fields, fill = _fe3d_parts(model, M)
+        return FE3DMeshData(**fields, C_full=np.ascontiguousarray(fill(np.arange(M))))
+
+    return model.cache.get(("fe3d_mesh", M, NEAR_FIELD["mode"], NEAR_FIELD["ends"]), make)
+
+
+def fe3d_partial_mesh_data(model, M: int):
+    """:func:`fe3d_mesh_data` as a :class:`gearmod.engine.PartialFullMatrix` (cached on the model): ``C_full``
+    built only at the positions its ``ensure`` is given (converged mode's golden brackets), the same entries
+    there."""
+    from ..engine import PartialFullMatrix
+
+    J, S = _fe3d_guard(model, M, full=False)
+
+    def make():
+        fields, fill = _fe3d_parts(model, M)
+        return PartialFullMatrix(FE3DMeshData(**fields, C_full=_zeros_c_full(M, J * S, "--stiffness")), fill,
+                                 "--stiffness")
+
+    return model.cache.get(("fe3d_mesh_partial", M, NEAR_FIELD["mode"], NEAR_FIELD["ends"]), make)
+
+
+def _zeros_c_full(M: int, n: int, field: str) -> np.ndarray:
+    """np.zeros((M, n, n)): pages not written cost no memory; a refusal naming ``field`` if even the address
+    space cannot be had (MemoryError)."""
+    try:
+        return np.zeros((M, n, n))
+    except MemoryError as exc:
+        raise GearmodInputError(field, f"no address space for a {8.0 * M * n * n / 1024**3:.1f} GiB spring matrix "
+                                       f"({M} positions, {n} springs): use fewer --slices or --samples") from exc
+
+
+def _fe3d_guard(model, M: int, *, full: bool) -> tuple[int, int]:
+    """(J, S) of ``model``; refuses the oracle mode and, ``full``, a C_full above MAX_ESTIMATE_BYTES."""
     if model.settings.oracle:
         raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
     J, S = model.n_slots, model.settings.n_slices
     need = 8.0 * M * (J * S) ** 2  # bytes of C_full, dense (M, J·S, J·S) float64
-    if need > limits.MAX_ESTIMATE_BYTES:
+    if full and need > limits.MAX_ESTIMATE_BYTES:
         raise GearmodInputError("--stiffness", f"fe3d at {S} slices and {M} positions needs a "
                                                f"{need / 1024**3:.1f} GiB spring matrix (positions × "
                                                f"(slots·slices)², {J} slots; limit "
                                                f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
                                                "--slices or --samples")
+    return J, S
 
-    def make():
-        t1, t2 = fe3d_tables(model)
-        body = model.cache.get(("fe3d_body", model.settings.n_slices), lambda: _body_tables(model, t1, t2))
-        mesh, hertz_A = fe3d_model_inputs(model, M)
-        phased = bool(mesh.phased)
-        cb2 = cos2_beta_b(model)
-        J = mesh.gap0.shape[1]
-        S = mesh.crown_z_m.shape[0]
+
+def _fe3d_parts(model, M: int):
+    """(the FE3DMeshData fields but ``C_full``, fill) of :func:`fe3d_mesh_data`: ``fill(idx)`` the spring matrices
+    (len(idx), J·S, J·S) [m/N] at positions ``idx`` — the same computation position by position (helical: in
+    chunks of positions, so equal to rounding)."""
+    t1, t2 = fe3d_tables(model)
+    body = model.cache.get(("fe3d_body", model.settings.n_slices), lambda: _body_tables(model, t1, t2))
+    mesh, hertz_A = fe3d_model_inputs(model, M)
+    phased = bool(mesh.phased)
+    cb2 = cos2_beta_b(model)
+    J = mesh.gap0.shape[1]
+    S = mesh.crown_z_m.shape[0]
+    nf = near_field_applies(model.geo, S)  # Δz < d (NEAR_FIELD): the half-space near field of short cells
+
+    def fill(idx):
+        K = len(idx)
+        r1, r2, hA = mesh.roll1[idx], mesh.roll2[idx], hertz_A[idx]
         if phased:  # all positions at once (the spur loop below is kept as it was: bit-identical)
-            Cf = pair_matrices_phased(t1, t2, mesh.roll1, mesh.roll2, body=body, cos2_beta_b=cb2)
-            Cf[:, np.arange(J * S), np.arange(J * S)] += hertz_A.reshape(M, J * S)
+            Cf = pair_matrices_phased(t1, t2, r1, r2, body=body, cos2_beta_b=cb2)
+            Cf[:, np.arange(J * S), np.arange(J * S)] += hA.reshape(K, J * S)
         else:
-            Cf = np.empty((M, J * S, J * S))
-            for k in range(M):
-                C = pair_matrix_3d(t1, t2, mesh.roll1[k], mesh.roll2[k], body=body)
-                C[np.arange(J * S), np.arange(J * S)] += np.repeat(hertz_A[k], S)
+            Cf = np.empty((K, J * S, J * S))
+            for k in range(K):
+                C = pair_matrix_3d(t1, t2, r1[k], r2[k], body=body)
+                C[np.arange(J * S), np.arange(J * S)] += np.repeat(hA[k], S)
                 Cf[k] = C
-        if near_field_applies(model.geo, S):  # Δz < d (NEAR_FIELD): the half-space near field of short cells
-            Cf += near_field_part(model.geo, t1, t2, mesh.roll1, mesh.roll2, phased=phased) / cb2
-        fields = {f: getattr(mesh, f) for f in mesh.__dataclass_fields__}
-        Ls = model.geo.contact_width_m / S
-        fields.update(windup_m_per_N=0.0, C=np.zeros((M, J, J)), slice_width_m=float(Ls))
-        return FE3DMeshData(**fields, C_full=np.ascontiguousarray(Cf))
+        if nf:
+            Cf += near_field_part(model.geo, t1, t2, r1, r2, phased=phased) / cb2
+        return Cf
 
-    return model.cache.get(("fe3d_mesh", M, NEAR_FIELD["mode"], NEAR_FIELD["ends"]), make)
+    fields = {f: getattr(mesh, f) for f in mesh.__dataclass_fields__}
+    fields.update(windup_m_per_N=0.0, C=np.zeros((M, J, J)), slice_width_m=float(model.geo.contact_width_m / S))
+    return fields, fill
 
 
 @dataclass(frozen=True)
@@ -713,5 +759,5 @@ class FE3DMeshData(FEMeshData):
 
     C_full: np.ndarray = None
 
-__all__ += ["FE3DMeshData", "check_tables", "cos2_beta_b", "fe3d_mesh_data", "fe3d_tables", "NEAR_FIELD",
-            "near_field_applies", "near_field_options", "near_field_part"]
+__all__ += ["FE3DMeshData", "check_tables", "cos2_beta_b", "fe3d_mesh_data", "fe3d_partial_mesh_data", "fe3d_tables",
+            "NEAR_FIELD", "near_field_applies", "near_field_options", "near_field_part"]
