@@ -471,7 +471,9 @@ def axial_share(p: dict) -> dict:
 
 
 #: ``--slice-check``'s bound on one model's estimated spring matrix (gearmod.limits.MAX_ESTIMATE_BYTES, 2 GiB in
-#: the CLI): 6 GiB admits S = 40 at the converged evaluation's 4096 positions (4.9 GiB; a 24 GB machine)
+#: the CLI): 6 GiB admitted S = 40 at the converged evaluation's 4096 fine positions (4.9 GiB) before the partial
+#: fine data (gearmod.engine.PartialFullMatrix: the guard counts the positions built, about a fifth of them for one
+#: design, so S = 40 now fits the CLI's 2 GiB too); kept for batches and larger S
 SLICE_CHECK_MAX_BYTES = 6 * 1024**3
 
 
@@ -529,8 +531,9 @@ def slice_check(p: dict, slices: list[int], row: dict, *, fe3d: bool = False, al
     loads = row["loads"] if all_loads else row["loads"][-1:]
     out = []
     saved = limits.MAX_ESTIMATE_BYTES
-    # the full spring matrices of the elastic and fe3d models at S = 40 (4096 positions × (10·40)² doubles, 4.9 GiB)
-    # exceed the CLI's 2 GiB guard; this diagnostic allows SLICE_CHECK_MAX_BYTES, one model at a time
+    # the spring matrices of the elastic and fe3d models at S = 40 (4096 fine positions × (10·40)² doubles, 4.9 GiB
+    # if all were built; the partial fine data build about a fifth); this diagnostic allows SLICE_CHECK_MAX_BYTES,
+    # one model at a time
     limits.MAX_ESTIMATE_BYTES = max(saved, SLICE_CHECK_MAX_BYTES)
     try:
         for S in slices:
