@@ -157,6 +157,8 @@ class PartialFullMatrix:
     spring matrices (len(idx), n, n) of positions ``idx``, the same entries the full build has there;
     ``field``: the option named in a refusal. Not thread-safe (like the model cache it lives in)."""
 
+    CHUNK = 256  # positions built per fill call (fe3d_pair.pair_matrices_phased's own chunk)
+
     def __init__(self, mesh: MeshData, fill, field: str):
         self.mesh, self.fill, self.field = mesh, fill, field
         self.filled = np.zeros(mesh.n_positions, dtype=bool)
@@ -181,8 +183,10 @@ class PartialFullMatrix:
                                                     f"fine positions ({n} springs; limit "
                                                     f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
                                                     "--slices or --samples")
-            self.mesh.C_full[todo] = self.fill(todo)
-            self.filled[todo] = True
+            for k in range(0, todo.size, self.CHUNK):  # in chunks: no second whole-size array beside C_full
+                part = todo[k:k + self.CHUNK]
+                self.mesh.C_full[part] = self.fill(part)
+                self.filled[part] = True
         return self.mesh
 
 

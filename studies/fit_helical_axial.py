@@ -178,6 +178,10 @@ def main(argv=None) -> int:
     ap.add_argument("--axial", default=None, metavar="C,N",
                     help="with --line-ends: fit r with this narrow-face axial factor instead of the shipped one "
                          "(face_coupling.AXIAL_OVERRIDE; not with --write)")
+    ap.add_argument("--exponent", type=float, default=None, metavar="N",
+                    help="fit C only, with the exponent n fixed at N (e.g. 2: a tooth bent axially across its face "
+                         "width, deflection ~ (h/b)^2; docs/REPRODUCTION.md Study 14); printed and, with --write, "
+                         "stored like the free fit")
     ap.add_argument("--no-line-ends", action="store_true",
                     help="with --coupling elastic: the elastic coupling over the whole face, reflection r = 0 "
                          "(face_coupling.LINE_ENDS_OVERRIDE)")
@@ -201,6 +205,10 @@ def main(argv=None) -> int:
         if args.write and cn != face_coupling.axial_coefficients():
             ap.error("--axial with --write: the reflection would be stored with a factor that is not the shipped one")
         face_coupling.AXIAL_OVERRIDE = cn
+    if args.exponent is not None and not (0.0 < args.exponent <= 4.0):
+        ap.error(f"--exponent must be in (0, 4], got {args.exponent!r}")
+    if args.exponent is not None and args.line_ends:
+        ap.error("--exponent applies to the axial fit, not to --line-ends")
     if args.line_ends and args.coupling != "independent":
         raise SystemExit("--line-ends fits the elastic coupling's reflection; --coupling does not apply")
     if args.write and args.coupling != "independent":
@@ -211,9 +219,15 @@ def main(argv=None) -> int:
         raise SystemExit(f"no helical fit-half rows in {args.rows}")
     if args.line_ends:
         return fit_line_ends(fit, held, args.write)
-    sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
-                        diff_step=1e-3, xtol=1e-4, ftol=1e-6)
-    C, n = (round(float(v), 4) for v in sol.x)
+    if args.exponent is not None:
+        nx = float(args.exponent)
+        sol = least_squares(lambda x: k0_errors(fit, x[0], nx, coupling=cp), X0[:1], bounds=([0.0], [50.0]),
+                            diff_step=1e-3, xtol=1e-4, ftol=1e-6)
+        C, n = round(float(sol.x[0]), 4), nx
+    else:
+        sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
+                            diff_step=1e-3, xtol=1e-4, ftol=1e-6)
+        C, n = (round(float(v), 4) for v in sol.x)
     from gearmod.compliance import face_coupling
 
     old = face_coupling.data().get("helical_axial_deflection") or {}
@@ -242,7 +256,8 @@ def main(argv=None) -> int:
                        "what": "r_in = max(r_i, r_f - rim_modules * m), m the transverse module: the radius where "
                                "the 3-D reference clamps its segment (fe3d_mesh.rim_radius, fe3d_pair.TABLE_MESH); "
                                "the reference's body below it (the 2-D body term) takes no axial load"},
-             "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares)",
+             "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, independent slices, both loads (least squares"
+                                   + (f" of C, n fixed at {n:g})" if args.exponent is not None else ")"),
                            "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
                            "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},

@@ -1,6 +1,7 @@
 """studies/fit_helical_axial.py's argument checks (no fit run): ``--axial C,N`` (the factor the contact-line end
 reflection is fitted with) takes two non-negative numbers, only with ``--line-ends``, and never writes a reflection
-fitted with a factor other than the shipped one."""
+fitted with a factor other than the shipped one; ``--exponent N`` (C fitted with n fixed) takes 0 < N ≤ 4 and not
+with ``--line-ends``."""
 
 from __future__ import annotations
 
@@ -14,6 +15,10 @@ import pytest
     (["--line-ends", "--axial", "nan,1"], "--axial: two non-negative numbers"),
     (["--axial", "1,1"], "--axial applies to --line-ends only"),
     (["--line-ends", "--axial", "9,0.5", "--write"], "--axial with --write"),
+    (["--exponent", "0"], "--exponent must be in (0, 4]"),
+    (["--exponent", "nan"], "--exponent must be in (0, 4]"),
+    (["--exponent", "5"], "--exponent must be in (0, 4]"),
+    (["--exponent", "2", "--line-ends"], "--exponent applies to the axial fit"),
 ])
 def test_fit_helical_axial_refuses_bad_axial(load_study, capsys, argv, says):
     fit = load_study("fit_helical_axial")
