@@ -47,36 +47,19 @@ def test_elastic_partial_fine_equals_the_whole_grid(case, monkeypatch):
     assert ("elastic_mesh", engine.CONVERGED_FINE) in m0.cache
 
 
-def _batch(model, n):
-    """n designs: the unmodified pair and n − 1 linear tip reliefs on both gears (4, 8, … µm over half the
-    addendum's roll) with crowning, so their STE extrema sit at different positions."""
-    from gearmod.spec import GearModifications, Modifications, Relief
-
-    geo = model.geo
-    rows, kinds = [], None
-    for i in range(n):
-        mods = None
-        if i:
-            def one(gg, a=4e-6 * i):
-                start = gg.roll_tip_rad - 0.5 * (geo.contact_ratio - 1.0) * geo.base_pitch_m / gg.rb
-                return GearModifications(tip=Relief(1, start, a), crowning_m=0.5 * a)
-
-            mods = Modifications(one(geo.pinion), one(geo.gear_))
-        r, kinds = model.rows_of(mods)
-        rows.append(r[0])
-    return np.vstack(rows), kinds
-
-
 @pytest.mark.parametrize("n", [2, 4])
-def test_partial_fine_batches_equal_the_whole_grid(n, monkeypatch):
+def test_partial_fine_batches_equal_the_whole_grid(n, monkeypatch, tip_relief_batch):
     """Batches below and above the fill-everything threshold (3 designs at 64/4096 positions): equal results."""
-    _, full = _evaluate("tractor28x43", monkeypatch, False, lambda m: _batch(m, n), slices=8, face_coupling="elastic")
-    m1, part = _evaluate("tractor28x43", monkeypatch, True, lambda m: _batch(m, n), slices=8, face_coupling="elastic")
+    def rows(m):
+        return tip_relief_batch(m, n)
+
+    _, full = _evaluate("tractor28x43", monkeypatch, False, rows, slices=8, face_coupling="elastic")
+    m1, part = _evaluate("tractor28x43", monkeypatch, True, rows, slices=8, face_coupling="elastic")
     _equal(full, part)
     p = m1._partial_fine()
     assert (p.filled.mean() < 1.0) == (n < 3)
     # a second call on the same model reuses what is built and gives the same results again
-    again = m1.evaluate_rows(*_batch(m1, n))
+    again = m1.evaluate_rows(*tip_relief_batch(m1, n))
     _equal(full, again)
 
 

@@ -196,35 +196,19 @@ def test_left_hand_pair_is_the_mirrored_right_hand_pair(cache):
     assert abs(np.ptp(ste[1]) / np.ptp(ste[0]) - 1) < 5e-3
 
 
-def test_partial_fine_fe3d_equals_the_whole_grid(cache, monkeypatch):
+def test_partial_fine_fe3d_equals_the_whole_grid(cache, monkeypatch, tip_relief_batch):
     """helical28x45 with --stiffness fe3d, converged (the default 10 slices): one design and a batch of four (which
     builds the whole grid in chunks) give bit for bit the results of the fine spring matrices built whole
     (gearmod.engine.PARTIAL_FINE; docs/architecture.md, Partial fine data); one design builds < 1/3 of the grid."""
     from gearmod import engine
     from gearmod.contact import ContactModel, ContactSettings
-    from gearmod.spec import GearModifications, Modifications, Relief
-
-    def batch(model, n):
-        geo = model.geo
-        rows, kinds = [], None
-        for i in range(n):
-            mods = None
-            if i:
-                def one(gg, a=4e-6 * i):
-                    start = gg.roll_tip_rad - 0.5 * (geo.contact_ratio - 1.0) * geo.base_pitch_m / gg.rb
-                    return GearModifications(tip=Relief(1, start, a), crowning_m=0.5 * a)
-
-                mods = Modifications(one(geo.pinion), one(geo.gear_))
-            r, kinds = model.rows_of(mods)
-            rows.append(r[0])
-        return np.vstack(rows), kinds
 
     for n in (1, 4):
         got = {}
         for partial in (False, True):
             monkeypatch.setattr(engine, "PARTIAL_FINE", partial)
             model = ContactModel(CASE, ContactSettings(stiffness="fe3d"))
-            got[partial] = model.evaluate_rows(*batch(model, n))
+            got[partial] = model.evaluate_rows(*tip_relief_batch(model, n))
             if partial:
                 p = model._partial_fine()
                 assert (p.filled.mean() < 1.0 / 3.0) if n == 1 else p.complete
