@@ -893,9 +893,27 @@ class ContactModel:
 
     def _run(self, rows, kinds, torque_Nm, backend, harmonics, ste_samples, threads,
              symmetric: bool | None = None) -> BatchResult:
-        """The kernel call on valid rows and kinds: the kernel inputs of (torque, lead symmetry) from
-        :meth:`_inputs_and_work` (``symmetric`` None: :func:`rows_lead_symmetric` of ``rows``), the
+        """The kernel call on valid rows and kinds: the kernel inputs of :meth:`_prepared_inputs`, the
         threads of :func:`gearmod.engine.auto_threads`."""
+        inputs, impl, kw = self._prepared_inputs(rows, kinds, torque_Nm, backend, threads, symmetric)
+        out = impl.evaluate_batch(inputs.coarse, inputs.fine, rows, kinds, inputs.kargs, inputs.W,
+                                  inputs.n_harmonics, inputs.converged, solver=inputs.solver,
+                                  harmonics=harmonics, ste_samples=ste_samples, **kw)
+        return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)
+
+    def inputs_for_batch(self, rows, kinds, torque_Nm: float | None = None) -> KernelInputs:
+        """The kernel inputs the evaluation of design ``rows`` (valid rows and kinds, the model's layout) uses at
+        ``torque_Nm``: :meth:`inputs_for_rows` of :meth:`kernel_inputs`, except that a full-matrix model in
+        converged mode gets its fine spring matrices built where these designs' golden search can go
+        (:meth:`_fill_partial`; the rest of the fine grid left unbuilt). For callers that run the kernel on the
+        designs themselves (gearmod.pressures)."""
+        return self._prepared_inputs(rows, kinds, torque_Nm, "cython", None, None)[0]
+
+    def _prepared_inputs(self, rows, kinds, torque_Nm, backend, threads, symmetric):
+        """(inputs, kernel implementation, its keyword arguments) for ``rows``: the kernel inputs of (torque, lead
+        symmetry) from :meth:`_inputs_and_work` (``symmetric`` None: :func:`rows_lead_symmetric` of ``rows``), or,
+        for a full-matrix model in converged mode, the partial fine data filled for ``rows``
+        (:meth:`_partial_fine`); the threads of :func:`gearmod.engine.auto_threads` when ``threads`` is None."""
         if symmetric is None:
             symmetric = rows_lead_symmetric(rows)
         partial = self._partial_fine()
@@ -914,10 +932,7 @@ class ContactModel:
             kw = {}
         if partial is not None:
             self._fill_partial(partial, impl, inputs, rows, kinds, kw)
-        out = impl.evaluate_batch(inputs.coarse, inputs.fine, rows, kinds, inputs.kargs, inputs.W,
-                                  inputs.n_harmonics, inputs.converged, solver=inputs.solver,
-                                  harmonics=harmonics, ste_samples=ste_samples, **kw)
-        return BatchResult(W=inputs.W, n_harmonics=inputs.n_harmonics, evaluation=self.settings.evaluation, **out)
+        return inputs, impl, kw
 
     def _partial_fine(self):
         """The :class:`gearmod.engine.PartialFullMatrix` of the fine grid when the evaluation is converged and the

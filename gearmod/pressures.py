@@ -51,7 +51,7 @@ def pressure_split(model, rows, kinds, torque_Nm: float | None = None) -> dict:
     Returns {nominal_max_pressure_Pa, edge_max_pressure_Pa, max_pressure_Pa, extended_load_fraction}.
     """
     batch = as_batch(rows, kinds)
-    inputs = model.inputs_for_rows(model.kernel_inputs(torque_Nm), batch.rows)
+    inputs = model.inputs_for_batch(batch.rows, batch.kinds, torque_Nm)
     full = run_batch(inputs, batch, harmonics=False)
     nom = run_batch(_masked(inputs, True), batch, harmonics=False)
     edge = run_batch(_masked(inputs, False), batch, harmonics=False)

@@ -103,3 +103,21 @@ def test_partial_fine_refusal_names_the_option(monkeypatch):
     with pytest.raises(GearmodInputError) as e:
         m.evaluate_rows(*m.rows_of(None))
     assert e.value.field == "--face-coupling"
+
+
+def test_pressure_split_with_partial_fine_equals_the_whole_grid(monkeypatch):
+    """gearmod.pressures' three kernel calls (all springs, the nominal path's, the edge's) on the partial fine data
+    filled for their designs and torque: the same maxima as on the whole grid, at the nominal torque and above."""
+    from gearmod.pressures import pressure_split
+
+    got = {}
+    for partial in (False, True):
+        monkeypatch.setattr(engine, "PARTIAL_FINE", partial)
+        m = ContactModel(load_case("helical28x45"), ContactSettings(slices=10, face_coupling="elastic"))
+        rows, kinds = m.rows_of(None)
+        got[partial] = [pressure_split(m, rows, kinds, T) for T in (None, 1.5 * m.pair.torque_Nm)]
+        if partial:
+            assert not m._partial_fine().complete
+    for a, b in zip(got[False], got[True], strict=True):
+        for k in a:
+            assert np.array_equal(a[k], b[k]), k
