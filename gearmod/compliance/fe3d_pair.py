@@ -666,7 +666,7 @@ def fe3d_mesh_data(model, M: int):
     solve (cached on the model): gaps, roll angles, pressure factors from the analytical path (every
     slice solved), tooth + neighbour + face coupling from the 3-D tables, the 2-D body term, the Hertz
     constant part on the diagonal; no separate wind-up (the body term replaces it)."""
-    J, S = _fe3d_guard(model, M, full=True)
+    _fe3d_guard(model, M, full=True)
 
     def make():
         fields, fill = _fe3d_parts(model, M)
@@ -681,11 +681,12 @@ def fe3d_partial_mesh_data(model, M: int):
     there."""
     from ..engine import PartialFullMatrix
 
-    J, S = _fe3d_guard(model, M, full=False)
+    _fe3d_guard(model, M, full=False)
 
     def make():
         fields, fill = _fe3d_parts(model, M)
-        return PartialFullMatrix(FE3DMeshData(**fields, C_full=_zeros_c_full(M, J * S, "--stiffness")), fill,
+        n = fields["gap0"].shape[1] * fields["crown_z_m"].shape[0]  # the springs fill() returns: slots × slices
+        return PartialFullMatrix(FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--stiffness")), fill,
                                  "--stiffness")
 
     return model.cache.get(("fe3d_mesh_partial", M, NEAR_FIELD["mode"], NEAR_FIELD["ends"]), make)
@@ -701,8 +702,8 @@ def _zeros_c_full(M: int, n: int, field: str) -> np.ndarray:
                                        f"({M} positions, {n} springs): use fewer --slices or --samples") from exc
 
 
-def _fe3d_guard(model, M: int, *, full: bool) -> tuple[int, int]:
-    """(J, S) of ``model``; refuses the oracle mode and, ``full``, a C_full above MAX_ESTIMATE_BYTES."""
+def _fe3d_guard(model, M: int, *, full: bool) -> None:
+    """Refuses the oracle mode and, ``full``, a C_full of ``model`` at M positions above MAX_ESTIMATE_BYTES."""
     if model.settings.oracle:
         raise GearmodInputError("--stiffness", "the oracle mode (constant pair stiffness) has no FE compliances")
     J, S = model.n_slots, model.settings.n_slices
@@ -713,7 +714,6 @@ def _fe3d_guard(model, M: int, *, full: bool) -> tuple[int, int]:
                                                f"(slots·slices)², {J} slots; limit "
                                                f"{limits.MAX_ESTIMATE_BYTES / 1024**3:.1f} GiB): use fewer "
                                                "--slices or --samples")
-    return J, S
 
 
 def _fe3d_parts(model, M: int):
