@@ -228,7 +228,6 @@ def main(argv=None) -> int:
         sol = least_squares(lambda x: k0_errors(fit, x[0], x[1], coupling=cp), X0, bounds=([0.0, 0.0], [50.0, 4.0]),
                             diff_step=1e-3, xtol=1e-4, ftol=1e-6)
         C, n = (round(float(v), 4) for v in sol.x)
-    from gearmod.compliance import face_coupling
 
     old = face_coupling.data().get("helical_axial_deflection") or {}
     old_cn = (old["values"]["C"], old["values"]["n"]) if old else (0.0, 1.0)
