@@ -762,7 +762,8 @@ class ContactModel:
         from .compliance.face_coupling import axial_factor, narrow_face_factor
 
         return tuple(1.0 + (narrow_face_factor(g, g.gear.face_width_m) if narrow else 0.0)
-                     + (axial_factor(g, beta_b, g.gear.face_width_m) if phased else 0.0)
+                     + (axial_factor(g, beta_b, g.gear.face_width_m, coupling=self.settings.face_coupling)
+                        if phased else 0.0)
                      for g in (self.geo.pinion, self.geo.gear_))
 
     def _hertz_half_width(self) -> float:

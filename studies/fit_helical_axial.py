@@ -49,6 +49,8 @@ import numpy as np  # noqa: E402
 from _common import axial_pair, git_commit, write_data_block  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
+#: the shipped snapshot of the default rows (s14_fe3d_population's docstring, *Snapshot*): ``--rows`` on a fresh machine
+SNAPSHOT = Path(__file__).resolve().parent / "data" / "s14_fe3d_population_rows.jsonl"
 #: the reference the blocks record (Study 14's default rows since 2026-12-17: S = 10 on every gear)
 REFERENCE = "Study 14 rows, fe3d 9 profile positions, S = 10 on every gear (near-field correction where dz < d)"
 X0 = (1.0, 1.0)  # start (an assumption; the fit is insensitive to it, least_squares converges from it)
@@ -132,7 +134,7 @@ def fit_line_ends(fit, held, write: bool) -> int:
                                    "factor, both loads (least squares over r in [0, 1])",
                            "gears": [row["id"] for _, row in fit],
                            "reference": REFERENCE,
-                           "axial_C_n": list(face_coupling.axial_coefficients()),
+                           "axial_C_n": list(face_coupling.axial_coefficients("elastic")),
                            "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
@@ -142,6 +144,22 @@ def fit_line_ends(fit, held, write: bool) -> int:
     if write:
         write_data_block(face_coupling.DATA_FILE, "helical_line_ends", block)
     return 0
+
+
+def elastic_entry(old: dict) -> dict:
+    """The elastic coupling's own (C, n) of a new block (face_coupling.axial_coefficients("elastic")): the previous
+    block's ``elastic`` entry, unchanged; a block without one (before 2026-12-17) hands its own values on, since the
+    elastic coupling used them. ``--write`` refits the independent slices only: the elastic coupling's own fits did
+    not improve its held-out maxima (docs/REPRODUCTION.md Study 14, *A factor per face coupling*)."""
+    if "elastic" in old:
+        return old["elastic"]
+    if not old:
+        return {"values": {"C": 0.0, "n": 1.0}, "what": "no previous block: no factor"}
+    return {"values": dict(old["values"]),
+            "what": "the elastic coupling's (C, n): the values it used before the independent slices got their own "
+                    "fit (the previous block's, fitted on the independent slices; kept because the elastic "
+                    "coupling's own fits did not improve its held-out maxima)",
+            "fitted_on": old.get("fitted_on"), "summary": old.get("summary")}
 
 
 def lever_rim_modules() -> float:
@@ -202,7 +220,7 @@ def main(argv=None) -> int:
         cn = axial_pair(ap, args.axial)
         if not args.line_ends:
             ap.error("--axial applies to --line-ends only (the axial fit fits C, n itself)")
-        if args.write and cn != face_coupling.axial_coefficients():
+        if args.write and cn != face_coupling.axial_coefficients("elastic"):
             ap.error("--axial with --write: the reflection would be stored with a factor that is not the shipped one")
         face_coupling.AXIAL_OVERRIDE = cn
     if args.exponent is not None and not (0.0 < args.exponent <= 4.0):
@@ -216,7 +234,8 @@ def main(argv=None) -> int:
     cp = args.coupling
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
-        raise SystemExit(f"no helical fit-half rows in {args.rows}")
+        raise SystemExit(f"no helical fit-half rows in {args.rows} (without a Study 14 run: --rows {SNAPSHOT}, the "
+                         f"shipped snapshot)")
     if args.line_ends:
         return fit_line_ends(fit, held, args.write)
     if args.exponent is not None:
@@ -230,7 +249,7 @@ def main(argv=None) -> int:
         C, n = (round(float(v), 4) for v in sol.x)
 
     old = face_coupling.data().get("helical_axial_deflection") or {}
-    old_cn = (old["values"]["C"], old["values"]["n"]) if old else (0.0, 1.0)
+    old_cn = face_coupling.axial_coefficients(cp) if old else (0.0, 1.0)
     summ = {half: {"before": stats(k0_errors(g, 0.0, n, coupling=cp)), "after": stats(k0_errors(g, C, n, coupling=cp)),
                    "previous_block": {**stats(k0_errors(g, *old_cn, lever=None, coupling=cp)), "C_n": list(old_cn),
                                       "lever_rim_modules": (old.get("lever") or {}).get("rim_modules")}}
@@ -264,7 +283,8 @@ def main(argv=None) -> int:
                        "lever_over_b": [round(float(min(ratio)), 3), round(float(max(ratio)), 3)],
                        "note": "solid discs (the FE reference: 3-D segment clamped at r_in, 2-D body term down to "
                                "the clamped bore); webs and other supports are outside the fit"},
-             "summary": summ}
+             "summary": summ,
+             "elastic": elastic_entry(old)}
     print(json.dumps(block, indent=1))
     if args.write:
         write_data_block(face_coupling.DATA_FILE, "helical_axial_deflection", block)

@@ -42,6 +42,13 @@ calibration.json ``population_extension``), fitted on this study's fit half agai
 studies/fit_population_extension.py; the JSON's ``correction`` names it and its values, each row records
 ``extension_in_range`` and ``extension_terms`` (docs/REPRODUCTION.md, Study 14).
 
+Snapshot: ``studies/data/s14_fe3d_population_rows.jsonl`` is a copy of the default rows (the 3-D reference the
+shipped fits and docs/REPRODUCTION.md's current tables come from; tests/studies/test_s14_snapshot.py checks it is
+the whole population and of the shipped fast model). On a fresh machine, without the 3-D tables, copy it to
+``studies/out/s14_fe3d_population/rows.jsonl``: the default command then resumes all 54 gears in seconds (table,
+JSON, figure), ``--refresh-fast`` re-evaluates the fast entries and studies/fit_helical_axial.py refits on it.
+After a change of the fast model or of the reference, refresh or rerun the rows and copy them back.
+
 Mesh: ``--mesh REFINE:LAYERS`` rebuilds the tables on a finer mesh for a convergence check of the
 pair's k0 and PPTE (row ids then carry ``_mesh<refine>x<layers>``; use another ``--out``). LAYERS is a floor:
 a wide helical face takes the layers of gearmod.compliance.fe3d_pair.table_layers if they are more (the
@@ -412,6 +419,7 @@ def refresh_fast(row: dict) -> dict:
     from gearmod.compliance.face_coupling import axial_coefficients, axial_range_warnings
 
     new["fast_refreshed"] = {"helical_axial_C_n": list(axial_coefficients()),
+                             "helical_axial_C_n_elastic": list(axial_coefficients("elastic")),
                              "axial_range_warnings": axial_range_warnings(models["independent"].geo),
                              "elastic_line_end_reflection": face_coupling.line_end_reflection(),
                              "normal_section": face_coupling.normal_section_enabled(),

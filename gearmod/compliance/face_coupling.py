@@ -474,13 +474,26 @@ AXIAL_OVERRIDE: tuple[float, float] | None = None
 AXIAL_LEVER_OVERRIDE: float | None = None
 
 
-def axial_coefficients() -> tuple[float, float]:
-    """(C, n) of :func:`axial_factor`: :data:`AXIAL_OVERRIDE` when set, else the shipped fit
-    (``face_coupling.json`` ``helical_axial_deflection``; C = 0 when the block is absent)."""
+#: the face couplings with their own (C, n) in the shipped block (``helical_axial_deflection.<coupling>.values``);
+#: any other coupling (the independent slices, the default model) takes the block's ``values``
+AXIAL_OWN_COUPLINGS = ("elastic",)
+
+
+def axial_coefficients(coupling: str = "independent") -> tuple[float, float]:
+    """(C, n) of :func:`axial_factor` for the fast model with face coupling ``coupling`` (``independent`` or
+    ``elastic``, as ``ContactSettings.face_coupling``): :data:`AXIAL_OVERRIDE` when set (for either coupling),
+    else the shipped fit (``face_coupling.json`` ``helical_axial_deflection``: its ``values`` for the independent
+    slices, its ``elastic.values`` for the elastic coupling when that entry is there; C = 0 when the block is
+    absent). Why a factor per coupling: the factor is fitted to the 3-D reference's k0 through the model it
+    corrects, and the two couplings carry the face differently
+    (docs/theory.md#helical-narrow-faces-axial-deflection)."""
     if AXIAL_OVERRIDE is not None:
         return float(AXIAL_OVERRIDE[0]), float(AXIAL_OVERRIDE[1])
     blk = data().get("helical_axial_deflection")
-    return (float(blk["values"]["C"]), float(blk["values"]["n"])) if blk else (0.0, 1.0)
+    if not blk:
+        return 0.0, 1.0
+    vals = (blk.get(coupling) or {}).get("values", blk["values"]) if coupling in AXIAL_OWN_COUPLINGS else blk["values"]
+    return float(vals["C"]), float(vals["n"])
 
 
 def axial_lever_m(g) -> float:
@@ -502,7 +515,8 @@ def axial_lever_m(g) -> float:
     return max(float(g.ra) - r_in, 0.0)
 
 
-def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, float] | None = None) -> float:
+def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, float] | None = None,
+                 coupling: str = "independent") -> float:
     """φ (dimensionless) of a helical gear's narrow face: the fast model's tooth compliance is multiplied by
     1 + φ (docs/theory.md#helical-narrow-faces-axial-deflection),
 
@@ -522,11 +536,13 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     ∝ sin²β_b, the axial load's work on the axial displacement, and a power of the lever L over the
     face width, the axial bending of the body between the clamped radius and the tip as a plate of thickness b)
     is an assumption, not taken from a source; C and n are fitted to the 3-D FE reference's k0 on the fit half of
-    Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_axial.py).
+    Study 14 (``helical_axial_deflection`` in face_coupling.json, with its range; studies/fit_helical_axial.py),
+    one pair per face ``coupling`` (:func:`axial_coefficients`: the independent slices n = 2 fixed, the elastic
+    coupling its own; docs/theory.md, *A factor per face coupling*) unless ``coeff`` gives them.
     With the shipped coefficients, L/b above the fit's largest (``range.lever_over_b``) is held at it — a face
     narrower than the fit's gears gets the factor of the narrowest fitted one, not a power-law extrapolation
     (φ would grow without bound as b → 0); :func:`axial_range_warnings` names such a pair."""
-    c, n = axial_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
+    c, n = axial_coefficients(coupling) if coeff is None else (float(coeff[0]), float(coeff[1]))
     sb = math.sin(float(beta_b_rad))
     if c == 0.0 or sb == 0.0:
         return 0.0
@@ -675,8 +691,9 @@ def section_range_warnings(geo) -> list[str]:
             out.append(f"{which}: b_over_m = {v:.3g} outside the range checked against the 3-D FE, {lo:g} .. {hi:g}")
     return out
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "DATA_FILE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE",
-           "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend",
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DATA_FILE", "LINE_ENDS_OVERRIDE",
+           "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m",
+           "axial_range_warnings", "blend",
            "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
            "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response",
            "narrow_coefficients", "narrow_face_factor", "narrow_fit_coefficients", "normal_section_enabled", "params",

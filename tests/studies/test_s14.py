@@ -221,6 +221,7 @@ def test_s14_refresh_fast_reevaluates_only_the_fast_entries(monkeypatch, load_st
     monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", None)
     new = s14.refresh_fast(row)
     assert new["fast_refreshed"]["helical_axial_C_n"] == list(face_coupling.axial_coefficients())
+    assert new["fast_refreshed"]["helical_axial_C_n_elastic"] == list(face_coupling.axial_coefficients("elastic"))
     a, b = new["loads"][0], row["loads"][0]
     assert a["fe3d_unmod"] == b["fe3d_unmod"] and a["relief_um"] == b["relief_um"]
     for k in ("independent_unmod", "elastic_unmod", "independent_relieved"):

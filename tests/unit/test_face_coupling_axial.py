@@ -173,3 +173,40 @@ def test_analyze_reports_the_range_warnings():
     d = analyze(narrow, settings=st)
     assert any(w.startswith("helical axial factor: pinion: b_over_m = 2") for w in d["model_warnings"]), d
     assert d["validity_status"] == STATUS_OUTSIDE_FIT
+
+
+def test_each_face_coupling_takes_its_own_shipped_coefficients():
+    """The shipped block holds the independent slices' (C, n) in ``values`` and the elastic coupling's in
+    ``elastic.values`` (docs/theory.md#helical-narrow-faces-axial-deflection, *A factor per face coupling*); each
+    ContactModel takes its coupling's, and AXIAL_OVERRIDE replaces both."""
+    blk = face_coupling.data()["helical_axial_deflection"]
+    ind, ela = face_coupling.axial_coefficients(), face_coupling.axial_coefficients("elastic")
+    assert ind == (blk["values"]["C"], blk["values"]["n"])
+    assert ela == (blk["elastic"]["values"]["C"], blk["elastic"]["values"]["n"])
+    assert ind != ela  # two fits: the test would pass vacuously with one
+    g = ContactModel("helical28x45").geo.pinion
+    bb, b = ContactModel("helical28x45").geo.base_helix_angle_rad, g.gear.face_width_m
+    for cp, cn in (("independent", ind), ("elastic", ela)):
+        m = ContactModel("helical28x45", ContactSettings(slices=2, face_coupling=cp))
+        assert m.axial_factors[0] == pytest.approx(1.0 + face_coupling.axial_factor(g, bb, b, cn), rel=1e-12)
+        assert face_coupling.axial_factor(g, bb, b, coupling=cp) == face_coupling.axial_factor(g, bb, b, cn)
+    f_ind = ContactModel("helical28x45", ContactSettings(slices=2)).axial_factors
+    f_ela = ContactModel("helical28x45", ContactSettings(slices=2, face_coupling="elastic")).axial_factors
+    assert f_ind != f_ela
+
+
+def test_override_applies_to_both_couplings(monkeypatch):
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", (0.5, 1.5))
+    assert face_coupling.axial_coefficients() == face_coupling.axial_coefficients("elastic") == (0.5, 1.5)
+
+
+def test_fit_keeps_the_elastic_entry(load_study):
+    """studies/fit_helical_axial.py --write refits the independent slices only: the new block carries the previous
+    block's elastic entry unchanged, and a block without one hands its own values on to the elastic coupling."""
+    fit = load_study("fit_helical_axial")
+    blk = face_coupling.data()["helical_axial_deflection"]
+    assert fit.elastic_entry(blk) == blk["elastic"]
+    older = {k: v for k, v in blk.items() if k != "elastic"}
+    e = fit.elastic_entry(older)
+    assert e["values"] == blk["values"] and e["fitted_on"] == blk["fitted_on"]
+    assert fit.elastic_entry({})["values"] == {"C": 0.0, "n": 1.0}

@@ -53,12 +53,17 @@ def _rows(model, crowning_m=0.0):
 @pytest.mark.parametrize("case,fma_um,crown_um", [("kahraman1997", 20.0, 0.0), ("kahraman1997", 0.0, 15.0),
                                                    ("helical28x45", 10.0, 5.0)])
 @pytest.mark.parametrize("backend", ["cython", "numpy"])  # the kernel's full solver and its twin
-def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backend):
+def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backend, monkeypatch):
     """Elastic coupling with A = diag(1/L_s) (the uncoupled kernel) is the independent model: same
     PPTE, STE and k0 to 1e-9 relative against the compiled kernel's springs solver (the full-matrix
     LCP and the springs' piecewise-linear Newton are exact solves of the same problem; the residual is
     the Hertz iteration's stop rule, |ΔF| ≤ 1e-13 W). Non-uniform loads along the face (misalignment,
-    crowning; helical: each slice at its own profile position) so that every slice differs."""
+    crowning; helical: each slice at its own profile position) so that every slice differs. Both models
+    take the elastic coupling's helical axial factor (each coupling has its own shipped one,
+    face_coupling.axial_coefficients), so only the coupling differs."""
+    from gearmod.compliance import face_coupling
+
+    monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", face_coupling.axial_coefficients("elastic"))
     pair = _pair(case, fma_um=fma_um)
     ind = ContactModel(pair, ContactSettings(samples=M))
     ela = _uncoupled(ContactModel(pair, ContactSettings(samples=M, face_coupling="elastic")))

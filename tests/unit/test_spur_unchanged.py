@@ -2,7 +2,10 @@
 --json`` and ``gearmod show CASE --json`` of both built-in spur cases against the numbers recorded at
 commit 65e200d, before any helical code (tests/data/spur_reference_issue16.json).
 
-Geometry (``show``): exact equality; the helical code skips every conversion at β = 0. Analysis:
+Geometry (``show``): equal to 1e-15 relative (a few units in the last place); the helical code skips every
+conversion at β = 0, so on the machine that recorded them the numbers are bit for bit the same, but NumPy's
+vectorised math may round the last bit differently on another CPU (seen: tractor28x43's equivalent mass, 2 ulps
+apart on an AMD EPYC, 2026-12-17), and any real conversion moves a number by far more. Analysis:
 1e-12 relative, the engine's own "results unchanged" tolerance (tests/unit/test_kernel_parity.py:
 the springs solver is bit-identical, 1e-12 leaves room for rounding-only refactors; the issue's
 requirement is 1e-9). Keys added since (new outputs) are allowed; recorded keys must stay.
@@ -41,7 +44,7 @@ def _compare(got, want, path, rel):
 
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])
 def test_show_geometry_unchanged(case, capsys):
-    _compare(_run(capsys, ["show", case]), REF["show"][case], case, rel=0.0)
+    _compare(_run(capsys, ["show", case]), REF["show"][case], case, rel=1e-15)
 
 
 @pytest.mark.parametrize("case", ["kahraman1997", "tractor28x43"])

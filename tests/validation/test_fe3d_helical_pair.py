@@ -58,13 +58,15 @@ def test_helical28x45_against_the_fast_model(cache):
     the fast model with independent slices and with --face-coupling elastic.
 
     Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model of the joint calibration
-    refit with the helical narrow-face axial factor refitted on it, its lever to the reference's clamped rim,
-    gearmod.compliance.face_coupling.axial_factor, 1 + φ = 1.026 / 1.029 here; 2026-12-16, d17c2f9):
-    k0 fe3d 535.50 N/µm; independent +0.67 %, elastic +2.13 %; PPTE fe3d 1.1032 µm, independent −0.059 µm,
-    elastic −0.177 µm (the elastic coupling with the contact-line end reflection r = 0.914,
-    gearmod.compliance.face_coupling.line_end_reflection, 2026-12-17; over the whole face before it: +4.39 %,
-    −0.110 µm; with the lever to the bore, 1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm;
-    before the factor and the refit: +2.16 %, +5.86 %; −0.064, −0.124 µm). The independent slices meet issue 17's
+    refit with the helical narrow-face axial factor per face coupling, gearmod.compliance.face_coupling.
+    axial_coefficients: independent slices n = 2, 1 + φ = 1.014 / 1.016 here, the elastic coupling 1.026 / 1.029;
+    2026-12-17, docs/REPRODUCTION.md 3-D FE: helical pairs): k0 fe3d 535.50 N/µm; independent +1.21 %, elastic
+    +2.31 %; PPTE fe3d 1.1032 µm, independent −0.063 µm, elastic −0.192 µm (the elastic coupling with the
+    contact-line end reflection r = 0.825, gearmod.compliance.face_coupling.line_end_reflection; with r = 0.914
+    +2.13 %, −0.177 µm; over the whole face before it: +4.39 %, −0.110 µm). With the factor shared by both
+    couplings (1.026 / 1.029, d17c2f9) the independent slices were +0.67 %, −0.059 µm; with the lever to the bore,
+    1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm; before the factor and the refit: +2.16 %, +5.86 %;
+    −0.064, −0.124 µm). The independent slices meet issue 17's
     targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm; the
     converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling meets k0 and misses
     the PPTE (docs/REPRODUCTION.md, Study 14, *Elastic coupling on helical pairs*). helical28x45 is not among the
@@ -73,17 +75,18 @@ def test_helical28x45_against_the_fast_model(cache):
     (the mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
     gears, docs/REPRODUCTION.md Study 14; not shown for this gear), and so that an omitted normal → transverse
     projection (fe3d k0 +3.1 %, PPTE −3.7 %, measured) or a reversed face coordinate (fe3d k0 +1.0 %,
-    PPTE −6.2 %, measured; both with 3 profile positions) fails; the independent k0 ± 0.6 points, narrower than
-    that uncertainty, so that the factor left out (independent k0 +1.84 %, measured: +1.2 points) fails — a
+    PPTE −6.2 %, measured; both with 3 profile positions) fails; the independent k0 ± 0.5 points, narrower than
+    that uncertainty, so that the factor left out (independent k0 +1.84 %, measured: +0.63 points) and the elastic
+    coupling's factor taken by the independent slices (+0.67 %: −0.54 points) fail — a
     regression band of one deterministic computation (the 3-D tables rebuild bit for bit,
     tests/validation/test_fe3d.py::test_beta0_segment_matches_shipped_fixture), not an accuracy claim."""
     p3, k3 = _ppte_k0(CASE, stiffness="fe3d")
     pi, ki = _ppte_k0(CASE)
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
-    assert 0.0007 <= ki / k3 - 1 <= 0.0127, ki / k3
-    assert -0.109e-6 <= pi - p3 <= -0.009e-6, pi - p3
-    assert 0.0063 <= ke / k3 - 1 <= 0.0363, ke / k3
-    assert -0.227e-6 <= pe - p3 <= -0.127e-6, pe - p3
+    assert 0.0071 <= ki / k3 - 1 <= 0.0171, ki / k3
+    assert -0.113e-6 <= pi - p3 <= -0.013e-6, pi - p3
+    assert 0.0081 <= ke / k3 - 1 <= 0.0381, ke / k3
+    assert -0.242e-6 <= pe - p3 <= -0.142e-6, pe - p3
     assert abs(ki / k3 - 1) <= 0.03 and abs(pi - p3) <= 0.1e-6  # issue 17's targets, met by independent slices
 
 

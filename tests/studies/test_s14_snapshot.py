@@ -1,0 +1,69 @@
+"""The shipped snapshot of Study 14's rows (studies/data/s14_fe3d_population_rows.jsonl): the 3-D reference the
+shipped fits and docs/REPRODUCTION.md's current Study 14 tables come from, kept in the repository so that a fresh
+machine can refit and re-tabulate without rebuilding the 54 gears' 3-D tables (about 30 min on both cores).
+
+What could go wrong and is checked here: the snapshot missing gears or holding error rows; its fast entries being of
+another fast model than the shipped one (a model change without ``--refresh-fast`` of the snapshot: the tables in
+REPRODUCTION would then not be of the shipped model); the shipped axial factor not being the fit to these rows."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SNAPSHOT = Path(__file__).resolve().parents[2] / "studies" / "data" / "s14_fe3d_population_rows.jsonl"
+FAST = ("independent_unmod", "independent_relieved", "elastic_unmod", "elastic_relieved")
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return {r["id"]: r for r in map(json.loads, SNAPSHOT.read_text(encoding="utf-8").splitlines()) if r}
+
+
+def test_snapshot_is_the_whole_population_at_the_current_rule(load_study, rows):
+    s14 = load_study("s14_fe3d_population")
+    pop = s14.population()
+    assert sorted(rows) == sorted(s14.pop_id(p) for p in pop)  # every gear, nothing else
+    for p in pop:
+        r = rows[s14.pop_id(p)]
+        assert "error" not in r, r["id"]
+        assert r["slices"] == 10 and r["n_profile"] == 9  # the study's defaults (S = 10, 9 profile positions)
+        assert s14.row_layers_stale(r, p) is None, r["id"]  # the 3-D tables of the current layer rule
+        assert len(r["loads"]) == 2 and all("fe3d_unmod" in ld and "fe3d_relieved" in ld for ld in r["loads"])
+
+
+@pytest.mark.parametrize("gear", ["g00", "g31", "g37", "g45", "g41"])
+def test_fast_entries_are_the_shipped_fast_model(load_study, rows, gear):
+    """--refresh-fast with the shipped model reproduces the snapshot's fast entries. Tolerance 1e-9 relative: the
+    refresh of the same rows agreed to 7e-15 (docs/REPRODUCTION.md Study 14, *A factor per face coupling*); a
+    change of the fast model moves k0 by 1e-3 or more (the axial factor's change moved helical k0 by up to 4 %)."""
+    s14 = load_study("s14_fe3d_population")
+    row = next(r for k, r in rows.items() if k.startswith(gear + "_"))
+    new = s14.refresh_fast(row)
+    for a, b in zip(new["loads"], row["loads"], strict=True):
+        for k in FAST:
+            for q in ("k0_N_per_m", "ppte_um"):
+                assert a[k][q] == pytest.approx(b[k][q], rel=1e-9), (gear, k, q)
+
+
+def test_shipped_axial_factor_is_the_fit_to_the_snapshot(load_study, rows):
+    """The shipped independent-slice factor (C, n = 2) is the least-squares C of studies/fit_helical_axial.py on the
+    snapshot's fit half: its recorded k0 errors are these rows' and the sum of squares rises either side of C
+    (±1 %: the fit rounds C to 4 digits, 1e-4 relative, far inside)."""
+    from gearmod.compliance import face_coupling
+
+    fit = load_study("fit_helical_axial")
+    gears = fit.helical_rows(SNAPSHOT, "fit")
+    assert len(gears) == 11
+    blk = face_coupling.data()["helical_axial_deflection"]
+    C, n = face_coupling.axial_coefficients()
+    assert n == 2.0 and "fixed at 2" in blk["fitted_on"]["what"]
+    e = fit.k0_errors(gears, C, n)
+    assert fit.stats(e)["max_abs_dk0_rel"] == pytest.approx(blk["summary"]["fit_half"]["after"]["max_abs_dk0_rel"],
+                                                            rel=1e-9)
+    sse = float(np.sum(e * e))
+    for c in (0.99 * C, 1.01 * C):
+        assert float(np.sum(fit.k0_errors(gears, c, n) ** 2)) > sse
