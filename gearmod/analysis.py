@@ -180,6 +180,8 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     from .compliance.web_body import web_model_warnings  # a web the stiffness model ignores (docs/cases.md)
 
     out["model_warnings"] = list(out["model_warnings"]) + web_model_warnings(geo, st.stiffness)
+    if st.stiffness == "analytical" and not st.oracle:  # fitted factors on the tooth compliance, stated with the result
+        out["tooth_compliance_factors"] = tooth_compliance_factors(model)
     if st.stiffness == "analytical" and not st.oracle:  # nominal path and tip edge apart (gearmod.pressures)
         from .pressures import pressure_summary
 
@@ -188,6 +190,25 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     out["positions_note"] = ("the method's samples" if st.samples is not None else
                              f"{an.mesh.n_positions} display positions; objectives from the converged evaluation")
     return out
+
+
+def tooth_compliance_factors(model) -> dict:
+    """``tooth_compliance_factors`` of analyze's JSON (docs/contract.md): the factors 1 + φ the fast model puts on
+    each gear's tooth compliance (``ContactModel.axial_factors``): the helical narrow-face axial factor
+    (docs/theory.md#helical-narrow-faces-axial-deflection; its (C, n) those of the model's face coupling) and the
+    plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; shipped off, C₀ = 0).
+    Both are fits to the 3-D FE reference on Study 14's fit half, not values from a source, so the document names
+    them beside the numbers they change. Dimensionless."""
+    from .compliance import face_coupling
+
+    f1, f2 = model.axial_factors
+    helical = bool(model.helix[2])
+    return {"pinion": float(f1), "gear": float(f2),
+            "helical_axial_C_n": list(face_coupling.axial_coefficients(model.settings.face_coupling)) if helical
+            else None,
+            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
+            "source": "fitted to the 3-D FE reference (Study 14's fit half; gearmod/compliance/data/face_coupling.json"
+                      " helical_axial_deflection, narrow_face)"}
 
 
 def face_load(an) -> dict:

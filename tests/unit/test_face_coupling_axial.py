@@ -210,3 +210,23 @@ def test_fit_keeps_the_elastic_entry(load_study):
     e = fit.elastic_entry(older)
     assert e["values"] == blk["values"] and e["fitted_on"] == blk["fitted_on"]
     assert fit.elastic_entry({})["values"] == {"C": 0.0, "n": 1.0}
+
+
+@pytest.mark.parametrize(("case", "coupling"), [("helical28x45", "independent"), ("helical28x45", "elastic"),
+                                                ("kahraman1997", "independent")])
+def test_analyze_states_the_fitted_factors(case, coupling):
+    """analyze's ``tooth_compliance_factors`` (docs/contract.md) are the model's own 1 + φ and the (C, n) of its
+    face coupling; a spur pair's are 1 with no axial coefficients."""
+    from gearmod.analysis import analyze
+    from gearmod.spec import load_case
+
+    st = ContactSettings(samples=8, slices=2, face_coupling=coupling)
+    d = analyze(load_case(case), settings=st)["tooth_compliance_factors"]
+    m = ContactModel(case, st)
+    assert (d["pinion"], d["gear"]) == m.axial_factors
+    if case == "kahraman1997":
+        assert d["helical_axial_C_n"] is None and m.axial_factors == (1.0, 1.0)
+    else:
+        assert d["helical_axial_C_n"] == list(face_coupling.axial_coefficients(coupling))
+        assert d["pinion"] > 1.0 and d["gear"] > 1.0
+    assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients())
