@@ -201,11 +201,9 @@ def tooth_compliance_factors(model) -> dict:
     them beside the numbers they change. Dimensionless."""
     from .compliance import face_coupling
 
-    f1, f2 = model.axial_factors
-    helical = bool(model.helix[2])
+    f1, f2 = model.axial_factors  # a spur pair: the axial factor's φ = 0 (sin²β_b = 0) whatever its (C, n)
     return {"pinion": float(f1), "gear": float(f2),
-            "helical_axial_C_n": list(face_coupling.axial_coefficients(model.settings.face_coupling)) if helical
-            else None,
+            "helical_axial_C_n": list(face_coupling.axial_coefficients(model.settings.face_coupling)),
             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
             "source": "fitted to the 3-D FE reference (Study 14's fit half; gearmod/compliance/data/face_coupling.json"
                       " helical_axial_deflection, narrow_face)"}

@@ -216,7 +216,7 @@ def test_fit_keeps_the_elastic_entry(load_study):
                                                 ("kahraman1997", "independent")])
 def test_analyze_states_the_fitted_factors(case, coupling):
     """analyze's ``tooth_compliance_factors`` (docs/contract.md) are the model's own 1 + φ and the (C, n) of its
-    face coupling; a spur pair's are 1 with no axial coefficients."""
+    face coupling; a spur pair's are 1 (its φ = 0 whatever the coefficients: sin²β_b = 0)."""
     from gearmod.analysis import analyze
     from gearmod.spec import load_case
 
@@ -224,9 +224,9 @@ def test_analyze_states_the_fitted_factors(case, coupling):
     d = analyze(load_case(case), settings=st)["tooth_compliance_factors"]
     m = ContactModel(case, st)
     assert (d["pinion"], d["gear"]) == m.axial_factors
+    assert d["helical_axial_C_n"] == list(face_coupling.axial_coefficients(coupling))
     if case == "kahraman1997":
-        assert d["helical_axial_C_n"] is None and m.axial_factors == (1.0, 1.0)
+        assert m.axial_factors == (1.0, 1.0)
     else:
-        assert d["helical_axial_C_n"] == list(face_coupling.axial_coefficients(coupling))
         assert d["pinion"] > 1.0 and d["gear"] > 1.0
     assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients())
