@@ -15,11 +15,13 @@ independent slices, both loads, over the helical gears of the FIT HALF of Study 
 reference, same slices: S = 10 on every gear since 2026-12-17). The held-out half's errors are reported, not
 used. The PPTE is not fitted.
 
-Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--write]``
-(about 2–4 min; ``--write`` stores the block ``helical_axial_deflection`` in
-gearmod/compliance/data/face_coupling.json, the rest unchanged). ``--coupling elastic``: the same fit of the
-fast model with elastic face coupling, printed only (a diagnostic for issue 17 item 4: the shipped (C, n) are
-the independent slices'; about 10 min).
+Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axial.py [--exponent 2] [--write]
+[--rows studies/data/s14_fe3d_population_rows.jsonl]`` (about 1–4 min; ``--write`` stores the block
+``helical_axial_deflection`` in gearmod/compliance/data/face_coupling.json, the rest unchanged; the shipped fit is
+``--exponent 2``, n fixed). The block's ``values`` are the independent slices'; its ``elastic`` entry, the elastic
+coupling's own (C, n) (face_coupling.axial_coefficients("elastic")), is carried over unchanged by ``--write``
+(:func:`elastic_entry`). ``--coupling elastic``: the same fit of the fast model with elastic face coupling, printed
+only (a diagnostic for issue 17 item 4; about 10 min).
 
 ``--line-ends``: the fit of the elastic face coupling's contact-line end reflection r ∈ [0, 1] instead
 (gearmod.compliance.face_coupling.helical_line_blocks, line_end_reflection; docs/theory.md, In the contact model):
