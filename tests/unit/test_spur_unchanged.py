@@ -4,7 +4,7 @@ commit 65e200d, before any helical code (tests/data/spur_reference_issue16.json)
 
 Geometry (``show``): equal to 1e-15 relative (a few units in the last place); the helical code skips every
 conversion at β = 0, so on the machine that recorded them the numbers are bit for bit the same, but NumPy's
-vectorised math may round the last bit differently on another CPU (seen: tractor28x43's equivalent mass, 2 ulps
+vectorised math may round the last bits differently on another CPU (seen: tractor28x43's equivalent mass, 4 ulps
 apart on an AMD EPYC, 2026-12-17), and any real conversion moves a number by far more. Analysis:
 1e-12 relative, the engine's own "results unchanged" tolerance (tests/unit/test_kernel_parity.py:
 the springs solver is bit-identical, 1e-12 leaves room for rounding-only refactors; the issue's
