@@ -151,12 +151,14 @@ def fit_line_ends(fit, held, write: bool) -> int:
 def elastic_entry(old: dict) -> dict:
     """The elastic coupling's own (C, n) of a new block (face_coupling.axial_coefficients("elastic")): the previous
     block's ``elastic`` entry, unchanged; a block without one (before 2026-12-17) hands its own values on, since the
-    elastic coupling used them. ``--write`` refits the independent slices only: the elastic coupling's own fits did
-    not improve its held-out maxima (docs/REPRODUCTION.md Study 14, *A factor per face coupling*)."""
+    elastic coupling used them; with no previous block the entry has no values, so the elastic coupling shares the
+    new fit, as before the factor per coupling. ``--write`` refits the independent slices only: the elastic
+    coupling's own fits did not improve its held-out maxima (docs/REPRODUCTION.md Study 14, *A factor per face
+    coupling*)."""
     if "elastic" in old:
         return old["elastic"]
-    if not old:
-        return {"values": {"C": 0.0, "n": 1.0}, "what": "no previous block: no factor"}
+    if not old:  # no "values": axial_coefficients("elastic") falls back to the block's own, the independent fit
+        return {"what": "no previous block: the elastic coupling takes the independent slices' values"}
     return {"values": dict(old["values"]),
             "what": "the elastic coupling's (C, n): the values it used before the independent slices got their own "
                     "fit (the previous block's, fitted on the independent slices; kept because the elastic "

@@ -200,16 +200,20 @@ def test_override_applies_to_both_couplings(monkeypatch):
     assert face_coupling.axial_coefficients() == face_coupling.axial_coefficients("elastic") == (0.5, 1.5)
 
 
-def test_fit_keeps_the_elastic_entry(load_study):
+def test_fit_keeps_the_elastic_entry(load_study, monkeypatch):
     """studies/fit_helical_axial.py --write refits the independent slices only: the new block carries the previous
-    block's elastic entry unchanged, and a block without one hands its own values on to the elastic coupling."""
+    block's elastic entry unchanged, a block without one hands its own values on to the elastic coupling, and with no
+    previous block the elastic coupling shares the new fit."""
     fit = load_study("fit_helical_axial")
     blk = face_coupling.data()["helical_axial_deflection"]
     assert fit.elastic_entry(blk) == blk["elastic"]
     older = {k: v for k, v in blk.items() if k != "elastic"}
     e = fit.elastic_entry(older)
     assert e["values"] == blk["values"] and e["fitted_on"] == blk["fitted_on"]
-    assert fit.elastic_entry({})["values"] == {"C": 0.0, "n": 1.0}
+    first = {**blk, "elastic": fit.elastic_entry({})}  # a first fit: the elastic coupling shares its values
+    assert "values" not in first["elastic"]
+    monkeypatch.setattr(face_coupling, "data", lambda: {"helical_axial_deflection": first})
+    assert face_coupling.axial_coefficients("elastic") == face_coupling.axial_coefficients()
 
 
 @pytest.mark.parametrize(("case", "coupling"), [("helical28x45", "independent"), ("helical28x45", "elastic"),
