@@ -175,7 +175,8 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     # Python warning; the FE and oracle stiffness models do not use the calibration
     from .compliance.calibration import validity_summary
 
-    out.update(validity_summary(geo, model.tooth_tables) if st.stiffness == "analytical" and not st.oracle
+    fast = st.stiffness == "analytical" and not st.oracle
+    out.update(validity_summary(geo, model.tooth_tables, st.face_coupling) if fast
                else {"validity_status": 0, "model_warnings": []})
     from .compliance.web_body import web_model_warnings  # a web the stiffness model ignores (docs/cases.md)
 

@@ -510,7 +510,8 @@ class ContactModel:
     @cached_property
     def tooth_tables(self):
         """(pinion, gear) :class:`~gearmod.compliance.analytical.ToothCompliance` per unit face width. A helical
-        pair with the normal-section tooth (:func:`gearmod.compliance.face_coupling.normal_section_enabled`) gets
+        pair with the normal-section tooth (:func:`gearmod.compliance.face_coupling.normal_section_enabled` of the
+        settings' ``face_coupling``: the elastic coupling's since 2026-12-17) gets
         each gear's beam and local foundation parts of its normal section
         (:func:`~gearmod.compliance.face_coupling.section_tooth_compliance`, docs/theory.md, Helical teeth: the
         normal section); spur pairs and the oracle the transverse tables."""
@@ -520,7 +521,7 @@ class ContactModel:
         if self.geo.helix_angle_rad and not s.oracle:
             from .compliance import face_coupling
 
-            if face_coupling.normal_section_enabled():
+            if face_coupling.normal_section_enabled(s.face_coupling):
                 out = tuple(face_coupling.section_tooth_compliance(g, t, plane=s.plane)
                             for g, t in zip((self.geo.pinion, self.geo.gear_), out, strict=True))
         return out

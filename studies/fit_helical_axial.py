@@ -87,6 +87,33 @@ def _k0_errors(gears, coupling: str) -> np.ndarray:
     return np.array(out)
 
 
+#: the issue's targets (issue 17 item 6) the ``--targets`` residuals are divided by: |Δk0| 3 % and |ΔPPTE| the larger
+#: of 5 % of the unmodified fe3d PPTE and 0.1 µm (s14_fe3d_population's miss rule)
+K0_TARGET, PPTE_SHARE, PPTE_FLOOR_UM = 0.03, 0.05, 0.1
+
+
+def _target_errors(gears, coupling: str) -> np.ndarray:
+    """The ``--targets`` residuals of the fast model with face coupling ``coupling`` (and the caller's face_coupling
+    overrides): per gear and load, for the unmodified pair and the row's relieved design, (k0_fast / k0_fe3d − 1) /
+    :data:`K0_TARGET` and (PPTE_fast − PPTE_fe3d) / max(:data:`PPTE_SHARE` PPTE_fe3d,unmod, :data:`PPTE_FLOOR_UM`):
+    each error in units of its target, so 1 is a miss by the study's rule."""
+    import s14_fe3d_population as s14
+
+    from gearmod.contact import ContactModel, ContactSettings
+
+    out = []
+    for p, row in gears:
+        m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(row["slices"]), face_coupling=coupling))
+        for ld in row["loads"]:
+            lim = max(PPTE_SHARE * ld["fe3d_unmod"]["ppte_um"], PPTE_FLOOR_UM)
+            for label, mm in (("unmod", None), ("relieved", s14.relieved(m.geo, ld["relief_um"] * 1e-6))):
+                res = m.evaluate_rows(*m.rows_of(mm), ld["torque_Nm"])
+                ref = ld[f"fe3d_{label}"]
+                out.append((float(res.k_mean_N_per_m[0]) / ref["k0_N_per_m"] - 1.0) / K0_TARGET)
+                out.append((float(res.ppte_m[0]) * 1e6 - ref["ppte_um"]) / lim)
+    return np.array(out)
+
+
 def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent") -> np.ndarray:
     """k0_fast / k0_fe3d − 1 (unmodified, each load; ``coupling`` the fast model's face coupling, independent
     slices by default) with the term (C, n) and the lever's rim modules ``lever`` (default: the reference's,
@@ -127,24 +154,118 @@ def fit_line_ends(fit, held, write: bool) -> int:
     summ = {half: {"before": stats(line_end_errors(g, 0.0)), "after": stats(line_end_errors(g, r)),
                    "fully_reflected": stats(line_end_errors(g, 1.0))}
             for half, g in (("fit_half", fit), ("held_out_half", held))}
-    block = {"form": "helical pairs, --face-coupling elastic: each slot's tooth block (1 - r) K_face + r K_line, "
-                     "K_face the kernel over the whole face, K_line over the slot's contact line on the path of "
-                     "contact, reflected at its ends (gearmod.compliance.face_coupling.helical_line_blocks; "
-                     "docs/theory.md)",
-             "values": {"reflection": r},
-             "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling with the shipped axial "
-                                   "factor, both loads (least squares over r in [0, 1])",
-                           "gears": [row["id"] for _, row in fit],
-                           "reference": REFERENCE,
-                           "axial_C_n": list(face_coupling.axial_coefficients("elastic")),
-                           "date": datetime.date.today().isoformat(),
-                           "commit": git_commit()},
-             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
-                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
-             "summary": summ}
+    block = line_ends_block(fit, r, face_coupling.axial_coefficients("elastic"), summ,
+                            "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling with the shipped axial factor, "
+                            "both loads (least squares over r in [0, 1])")
     print(json.dumps(block, indent=1))
     if write:
         write_data_block(face_coupling.DATA_FILE, "helical_line_ends", block)
+    return 0
+
+
+def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
+    """The ``helical_line_ends`` block of face_coupling.json for the reflection ``r`` fitted on ``fit`` with the
+    elastic coupling's axial factor ``axial_cn``."""
+    from gearmod.compliance import face_coupling
+
+    return {"form": "helical pairs, --face-coupling elastic: each slot's tooth block (1 - r) K_face + r K_line, "
+                    "K_face the kernel over the whole face, K_line over the slot's contact line on the path of "
+                    "contact, reflected at its ends (gearmod.compliance.face_coupling.helical_line_blocks; "
+                    "docs/theory.md)",
+            "values": {"reflection": float(r)},
+            "fitted_on": {"what": what, "gears": [row["id"] for _, row in fit], "reference": REFERENCE,
+                          "axial_C_n": [float(v) for v in axial_cn],
+                          "normal_section": face_coupling.normal_section_enabled("elastic"),
+                          "date": datetime.date.today().isoformat(), "commit": git_commit()},
+            "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
+                      "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
+            "summary": summ}
+
+
+def joint_errors(gears, C: float, n: float, r: float, targets: bool = False) -> np.ndarray:
+    """k0_fast / k0_fe3d − 1 (unmodified, each load) of the fast model with elastic face coupling, the axial factor
+    (C, n) and the contact-line end reflection ``r``; with ``targets`` the residuals of :func:`_target_errors`."""
+    from gearmod.compliance import face_coupling
+
+    if not targets:
+        face_coupling.LINE_ENDS_OVERRIDE = float(r)
+        try:
+            return k0_errors(gears, C, n, coupling="elastic")
+        finally:
+            face_coupling.LINE_ENDS_OVERRIDE = None
+    face_coupling.LINE_ENDS_OVERRIDE = float(r)
+    face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
+    face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules()
+    try:
+        return _target_errors(gears, "elastic")
+    finally:
+        face_coupling.LINE_ENDS_OVERRIDE = None
+        face_coupling.AXIAL_OVERRIDE = None
+        face_coupling.AXIAL_LEVER_OVERRIDE = None
+
+
+def target_stats(e: np.ndarray) -> dict:
+    """Summary of :func:`_target_errors` residuals (k0 and PPTE interleaved): the largest of each in units of its
+    target and the number of misses (> 1)."""
+    k, p = np.abs(e[0::2]), np.abs(e[1::2])
+    return {"max_k0_over_target": float(k.max()), "max_ppte_over_target": float(p.max()),
+            "k0_misses": int((k > 1).sum()), "ppte_misses": int((p > 1).sum()), "rms": float(np.sqrt(np.mean(e * e)))}
+
+
+def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: bool = False) -> int:
+    """``--coupling elastic --line-ends``: the elastic coupling's own axial factor C (and n unless ``exponent`` fixes
+    it) and its contact-line end reflection r together, by bounded least squares of the fit half's unmodified k0
+    errors (both loads), with the elastic coupling's shipped tooth (normal section or not, the data's choice). One
+    joint fit, since the two trade against each other (fitting them in turn does not settle: r 0.303 → 0.418
+    after one round, docs/REPRODUCTION.md Study 14, *The elastic coupling's tooth: the normal section*). With
+    ``write`` stores the elastic entry of ``helical_axial_deflection`` (its other entries unchanged) and the block
+    ``helical_line_ends``."""
+    from scipy.optimize import least_squares
+
+    from gearmod.compliance import face_coupling
+
+    if exponent is None:
+        x0, lo, hi = (1.0, 1.0, 0.5), [0.0, 0.0, 0.0], [50.0, 4.0, 1.0]
+        unpack = tuple
+    else:
+        x0, lo, hi = (1.0, 0.5), [0.0, 0.0], [50.0, 1.0]
+
+        def unpack(x):
+            return x[0], exponent, x[1]
+    sol = least_squares(lambda x: joint_errors(fit, *unpack(x), targets=targets), x0, bounds=(lo, hi),
+                        diff_step=1e-3, xtol=1e-4, ftol=1e-6)
+    C, n, r = unpack(sol.x)
+    C, n, r = round(float(C), 4), round(float(n), 4), round(float(r), 3)
+    shipped = (*face_coupling.axial_coefficients("elastic"), face_coupling.line_end_reflection())
+    summ = {half: {"shipped": {**stats(joint_errors(g, *shipped)), "C_n_r": list(shipped)},
+                   "after": stats(joint_errors(g, C, n, r))}
+            for half, g in (("fit_half", fit), ("held_out_half", held))}
+    if targets:
+        for half, g in (("fit_half", fit), ("held_out_half", held)):
+            summ[half]["targets_shipped"] = target_stats(joint_errors(g, *shipped, targets=True))
+            summ[half]["targets_after"] = target_stats(joint_errors(g, C, n, r, targets=True))
+    obj = ("(k0_fast / k0_fe3d - 1) / 3 % and (PPTE_fast - PPTE_fe3d) / max(5 % PPTE_fe3d,unmod, 0.1 um), "
+           "unmodified and relieved" if targets else "k0_fast / k0_fe3d - 1, unmodified")
+    what = (f"{obj}, elastic face coupling, both loads (least squares of C" + ("" if exponent is not None else ", n")
+            + " and r together" + (f", n fixed at {n:g})" if exponent is not None else ")"))
+    entry = {"values": {"C": C, "n": n},
+             "what": "the elastic coupling's own (C, n), fitted together with its contact-line end reflection "
+                     f"r = {r:g} (helical_line_ends), with its tooth's normal section "
+                     f"{'on' if face_coupling.normal_section_enabled('elastic') else 'off'}",
+             "fitted_on": {"what": what, "gears": [row["id"] for _, row in fit], "reference": REFERENCE,
+                           "normal_section": face_coupling.normal_section_enabled("elastic"),
+                           "line_end_reflection": r, "date": datetime.date.today().isoformat(),
+                           "commit": git_commit()},
+             "summary": summ}
+    line = line_ends_block(fit, r, (C, n), summ, what)
+    print(json.dumps({"coupling": "elastic", "reflection": r, **entry}, indent=1))
+    if write:
+        old = face_coupling.data().get("helical_axial_deflection") or {}
+        if not old:
+            raise SystemExit("--write: face_coupling.json has no helical_axial_deflection block (fit the independent "
+                             "slices first)")
+        write_data_block(face_coupling.DATA_FILE, "helical_axial_deflection", {**old, "elastic": entry})
+        write_data_block(face_coupling.DATA_FILE, "helical_line_ends", line)
     return 0
 
 
@@ -207,14 +328,19 @@ def main(argv=None) -> int:
     ap.add_argument("--no-line-ends", action="store_true",
                     help="with --coupling elastic: the elastic coupling over the whole face, reflection r = 0 "
                          "(face_coupling.LINE_ENDS_OVERRIDE)")
+    ap.add_argument("--targets", action="store_true",
+                    help="with --coupling elastic --line-ends: fit C (n) and r to the issue's two targets, k0 and "
+                         "PPTE of the unmodified pair and the relieved design, each residual in units of its target "
+                         "(3 %%; max(5 %% of the unmodified fe3d PPTE, 0.1 um)), instead of the unmodified k0 alone")
     args = ap.parse_args(argv)
     from gearmod.compliance import face_coupling
 
     if args.normal_section:
         on = args.normal_section == "on"
-        if args.write and on != bool((face_coupling.data().get("helical_normal_section") or {}).get("enabled")):
-            raise SystemExit("--write with --normal-section other than the shipped choice (helical_normal_section."
-                             "enabled in face_coupling.json) would store a fit of another model")
+        written = "elastic" if args.line_ends else args.coupling  # the coupling whose fit --write would store
+        if args.write and on != face_coupling.normal_section_enabled(written):
+            raise SystemExit(f"--write with --normal-section other than the shipped choice of the {written} coupling "
+                             "(helical_normal_section in face_coupling.json) would store a fit of another model")
         face_coupling.SECTION_OVERRIDE = on
     if args.no_line_ends:
         if args.line_ends:
@@ -229,17 +355,22 @@ def main(argv=None) -> int:
         face_coupling.AXIAL_OVERRIDE = cn
     if args.exponent is not None and not (0.0 < args.exponent <= 4.0):
         ap.error(f"--exponent must be in (0, 4], got {args.exponent!r}")
-    if args.exponent is not None and args.line_ends:
-        ap.error("--exponent applies to the axial fit, not to --line-ends")
-    if args.line_ends and args.coupling != "independent":
-        raise SystemExit("--line-ends fits the elastic coupling's reflection; --coupling does not apply")
-    if args.write and args.coupling != "independent":
-        raise SystemExit("--write stores the fit of the independent slices only (the default model)")
+    if args.exponent is not None and args.line_ends and args.coupling != "elastic":
+        ap.error("--exponent applies to the axial fit (or, with --coupling elastic --line-ends, the joint fit), not to "
+                 "--line-ends alone")
+    if args.write and args.no_line_ends:
+        raise SystemExit("--write with --no-line-ends would store a fit of another model (r = 0, not the shipped r)")
     cp = args.coupling
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows} (without a Study 14 run: --rows {SNAPSHOT}, the "
                          f"shipped snapshot)")
+    if args.targets and not (args.line_ends and args.coupling == "elastic"):
+        ap.error("--targets applies to the joint fit, --coupling elastic --line-ends")
+    if args.line_ends and args.coupling == "elastic":
+        if args.axial is not None:
+            ap.error("--axial with --coupling elastic --line-ends: the joint fit fits the axial factor itself")
+        return fit_elastic_joint(fit, held, args.exponent, args.write, args.targets)
     if args.line_ends:
         return fit_line_ends(fit, held, args.write)
     if args.exponent is not None:
@@ -259,7 +390,20 @@ def main(argv=None) -> int:
                                       "lever_rim_modules": (old.get("lever") or {}).get("rim_modules")}}
             for half, g in (("fit_half", fit), ("held_out_half", held))}
     if cp != "independent":
-        print(json.dumps({"coupling": cp, "values": {"C": C, "n": n}, "summary": summ}, indent=1))
+        entry = {"values": {"C": C, "n": n},
+                 "what": "the elastic coupling's own (C, n), fitted with its shipped tooth (normal section: "
+                         f"{face_coupling.normal_section_enabled(cp)}) and contact-line end reflection "
+                         f"r = {face_coupling.line_end_reflection():g}",
+                 "fitted_on": {"what": "k0_fast / k0_fe3d - 1, unmodified, elastic face coupling, both loads (least "
+                                       "squares" + (f" of C, n fixed at {n:g})" if args.exponent is not None else ")"),
+                               "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
+                               "normal_section": face_coupling.normal_section_enabled(cp),
+                               "line_end_reflection": face_coupling.line_end_reflection(),
+                               "date": datetime.date.today().isoformat(), "commit": git_commit()},
+                 "summary": summ}
+        print(json.dumps({"coupling": cp, **entry}, indent=1))
+        if args.write:  # the block's other entries (the independent slices' values, lever, range) unchanged
+            write_data_block(face_coupling.DATA_FILE, "helical_axial_deflection", {**old, cp: entry})
         return 0
     import s14_fe3d_population as s14
 

@@ -423,6 +423,7 @@ def refresh_fast(row: dict) -> dict:
                              "axial_range_warnings": axial_range_warnings(models["independent"].geo),
                              "elastic_line_end_reflection": face_coupling.line_end_reflection(),
                              "normal_section": face_coupling.normal_section_enabled(),
+                             "normal_section_elastic": face_coupling.normal_section_enabled("elastic"),
                              "narrow_face_C0_n0": list(face_coupling.narrow_coefficients())}
     return new
 

@@ -137,12 +137,12 @@ def validity(pair, tooth_tables=None) -> list[GearValidity]:
     return out
 
 
-def validity_summary(pair, tooth_tables=None) -> dict:
+def validity_summary(pair, tooth_tables=None, coupling: str = "independent") -> dict:
     """``{"validity_status": 64 | 0, "model_warnings": [messages]}`` of :func:`validity`, and for a helical
     pair the range messages of the fast model's narrow-face axial factor (prefixed ``helical axial factor:``;
     gearmod.compliance.face_coupling.axial_range_warnings, docs/theory.md#helical-narrow-faces-axial-deflection) and,
-    with the normal-section tooth in use, its checked range (prefixed ``helical normal section:``;
-    gearmod.compliance.face_coupling.section_range_warnings)."""
+    with the normal-section tooth in use by the model's face ``coupling``, its checked range (prefixed ``helical
+    normal section:``; gearmod.compliance.face_coupling.section_range_warnings)."""
     from ..geometry import PairGeometry, pair_geometry
     from ..spec import load_case
     from .face_coupling import axial_range_warnings, section_range_warnings
@@ -150,7 +150,7 @@ def validity_summary(pair, tooth_tables=None) -> dict:
     geo = pair if isinstance(pair, PairGeometry) else pair_geometry(load_case(pair))
     warnings = [r for gv in validity(geo, tooth_tables) for r in gv.reasons]
     warnings += [f"helical axial factor: {w}" for w in axial_range_warnings(geo)]
-    warnings += [f"helical normal section: {w}" for w in section_range_warnings(geo)]
+    warnings += [f"helical normal section: {w}" for w in section_range_warnings(geo, coupling)]
     return {"validity_status": STATUS_OUTSIDE_FIT if warnings else STATUS_OK, "model_warnings": warnings}
 
 

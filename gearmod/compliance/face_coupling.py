@@ -629,18 +629,21 @@ def axial_range_warnings(geo) -> list[str]:
 
 
 # --------------------------------------------------------------------------- helical teeth: the normal section
-#: the normal-section tooth (:func:`section_tooth_compliance`) in use when not None (True / False: studies'
-#: before/after and the fit); the shipped choice is ``data()["helical_normal_section"]["enabled"]`` (False when
-#: the block is absent)
+#: the normal-section tooth (:func:`section_tooth_compliance`) in use when not None, for every face coupling (True /
+#: False: studies' before/after and the fits); the shipped choice is per coupling (:func:`normal_section_enabled`)
 SECTION_OVERRIDE: bool | None = None
 
 
-def normal_section_enabled() -> bool:
-    """True when helical pairs' tooth compliance is that of the normal section (:func:`section_tooth_compliance`):
-    :data:`SECTION_OVERRIDE` when set, else the shipped block ``helical_normal_section.enabled``."""
+def normal_section_enabled(coupling: str = "independent") -> bool:
+    """True when the helical tooth compliance of the fast model with face ``coupling`` (``ContactSettings.
+    face_coupling``) is that of the normal section (:func:`section_tooth_compliance`): :data:`SECTION_OVERRIDE` when
+    set, else the shipped block ``helical_normal_section``: ``enabled`` (every coupling) or ``coupling`` listed in
+    its ``couplings`` (since 2026-12-17 the elastic coupling's; False when the block is absent). Why per coupling:
+    docs/theory.md, Helical teeth: the normal section."""
     if SECTION_OVERRIDE is not None:
         return bool(SECTION_OVERRIDE)
-    return bool((data().get("helical_normal_section") or {}).get("enabled", False))
+    blk = data().get("helical_normal_section") or {}
+    return bool(blk.get("enabled", False)) or coupling in (blk.get("couplings") or ())
 
 
 def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
@@ -669,12 +672,12 @@ def section_tooth_compliance(g, tc, *, plane: str = "strain", calibration="fe"):
     return dataclasses.replace(tc, q_bending=qb, q_shear=qs, q_axial=qa, q_foundation=qf)
 
 
-def section_range_warnings(geo) -> list[str]:
+def section_range_warnings(geo, coupling: str = "independent") -> list[str]:
     """Messages for a helical pair (``PairGeometry``) outside the range over which the normal-section tooth was
     evaluated against the 3-D reference (``helical_normal_section.range``: β and b/m of Study 14's helical gears),
-    when it is in use (:func:`normal_section_enabled`); empty for spur pairs, with it off, or inside the range. The
-    term has no fitted parameter: the range is that of its check, not of a fit."""
-    if float(geo.base_helix_angle_rad) == 0.0 or not normal_section_enabled():
+    when the model with face ``coupling`` uses it (:func:`normal_section_enabled`); empty for spur pairs, with it
+    off, or inside the range. The term has no fitted parameter: the range is that of its check, not of a fit."""
+    if float(geo.base_helix_angle_rad) == 0.0 or not normal_section_enabled(coupling):
         return []
     rng = (data().get("helical_normal_section") or {}).get("range")
     if not rng:

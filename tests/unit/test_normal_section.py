@@ -127,3 +127,39 @@ def test_range_warnings_only_with_the_section_in_use(monkeypatch, section):
     section(False)
     doc["helical_normal_section"]["range"]["beta_deg"] = [20.0, 30.0]
     assert fc.section_range_warnings(hel) == []
+
+
+def test_the_choice_is_per_face_coupling(monkeypatch, section):
+    """The block's ``couplings`` list switches the normal section on for those face couplings only: the shipped data
+    list the elastic coupling (docs/theory.md, Helical teeth: the normal section, *Per face coupling*), so an elastic
+    helical model's tooth tables are the normal section's and the independent slices' the transverse ones; the
+    override still sets every coupling; the range messages follow the model's coupling."""
+    from gearmod.compliance.calibration import validity_summary
+
+    section(None)
+    blk = fc.data()["helical_normal_section"]
+    assert not blk.get("enabled") and blk["couplings"] == ["elastic"]
+    assert fc.normal_section_enabled("elastic") is True
+    assert fc.normal_section_enabled("independent") is False and fc.normal_section_enabled() is False
+    ind = ContactModel("helical28x45", ContactSettings())
+    ela = ContactModel("helical28x45", ContactSettings(face_coupling="elastic"))
+    for t_i, t_e, g in zip(ind.tooth_tables, ela.tooth_tables, (ind.geo.pinion, ind.geo.gear_), strict=True):
+        assert np.array_equal(t_i.q_bending, analytical.tooth_compliance(g).q_bending)
+        want = fc.section_tooth_compliance(g, analytical.tooth_compliance(g))
+        for name in PARTS:
+            assert np.array_equal(getattr(t_e, name), getattr(want, name)), name
+        assert np.all(t_e.q_bending > t_i.q_bending)  # ≈ 1/cos²β on the tip-dominated bending
+    section(False)
+    assert fc.normal_section_enabled("elastic") is False
+    section(True)
+    assert fc.normal_section_enabled("independent") is True
+    section(None)
+    doc = dict(fc.data())
+    doc["helical_normal_section"] = {**blk, "range": {"beta_deg": [20.0, 30.0], "b_over_m": [3.0, 20.0]}}
+    monkeypatch.setattr(fc, "data", lambda: doc)
+    hel = ind.geo
+    assert fc.section_range_warnings(hel) == [] and fc.section_range_warnings(hel, "independent") == []
+    assert len(fc.section_range_warnings(hel, "elastic")) == 1
+    assert not any(w.startswith("helical normal section:") for w in validity_summary(hel)["model_warnings"])
+    assert any(w.startswith("helical normal section:")
+               for w in validity_summary(hel, coupling="elastic")["model_warnings"])
