@@ -197,7 +197,9 @@ def tooth_compliance_factors(model) -> dict:
     """``tooth_compliance_factors`` of analyze's JSON (docs/contract.md): the factors 1 + φ the fast model puts on
     each gear's tooth compliance (``ContactModel.axial_factors``): the helical narrow-face axial factor
     (docs/theory.md#helical-narrow-faces-axial-deflection; its (C, n) those of the model's face coupling) and the
-    plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; shipped off, C₀ = 0).
+    plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; shipped off, C₀ = 0);
+    ``helical_normal_section``: whether the tooth tables are the normal section's (a helical pair with the elastic
+    coupling, docs/theory.md#helical-teeth-the-normal-section), not a factor but the tooth the factors multiply.
     Both are fits to the 3-D FE reference on Study 14's fit half, not values from a source, so the document names
     them beside the numbers they change. Dimensionless."""
     from .compliance import face_coupling
@@ -206,6 +208,8 @@ def tooth_compliance_factors(model) -> dict:
     return {"pinion": float(f1), "gear": float(f2),
             "helical_axial_C_n": list(face_coupling.axial_coefficients(model.settings.face_coupling)),
             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
+            "helical_normal_section": bool(model.geo.helix_angle_rad)
+            and face_coupling.normal_section_enabled(model.settings.face_coupling),
             "source": "fitted to the 3-D FE reference (Study 14's fit half; gearmod/compliance/data/face_coupling.json"
                       " helical_axial_deflection, narrow_face)"}
 

@@ -220,7 +220,8 @@ def test_fit_keeps_the_elastic_entry(load_study, monkeypatch):
                                                 ("kahraman1997", "independent")])
 def test_analyze_states_the_fitted_factors(case, coupling):
     """analyze's ``tooth_compliance_factors`` (docs/contract.md) are the model's own 1 + φ and the (C, n) of its
-    face coupling; a spur pair's are 1 (its φ = 0 whatever the coefficients: sin²β_b = 0)."""
+    face coupling; a spur pair's are 1 (its φ = 0 whatever the coefficients: sin²β_b = 0). ``helical_normal_section``
+    says which tooth the factors multiply: the normal section on the helical pair with elastic coupling only."""
     from gearmod.analysis import analyze
     from gearmod.spec import load_case
 
@@ -234,3 +235,4 @@ def test_analyze_states_the_fitted_factors(case, coupling):
     else:
         assert d["pinion"] > 1.0 and d["gear"] > 1.0
     assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients())
+    assert d["helical_normal_section"] is (case == "helical28x45" and coupling == "elastic")

@@ -60,10 +60,12 @@ def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backen
     the Hertz iteration's stop rule, |ΔF| ≤ 1e-13 W). Non-uniform loads along the face (misalignment,
     crowning; helical: each slice at its own profile position) so that every slice differs. Both models
     take the elastic coupling's helical axial factor (each coupling has its own shipped one,
-    face_coupling.axial_coefficients), so only the coupling differs."""
+    face_coupling.axial_coefficients) and its tooth (the normal section, face_coupling.normal_section_enabled),
+    so only the coupling differs."""
     from gearmod.compliance import face_coupling
 
     monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", face_coupling.axial_coefficients("elastic"))
+    monkeypatch.setattr(face_coupling, "SECTION_OVERRIDE", face_coupling.normal_section_enabled("elastic"))
     pair = _pair(case, fma_um=fma_um)
     ind = ContactModel(pair, ContactSettings(samples=M))
     ela = _uncoupled(ContactModel(pair, ContactSettings(samples=M, face_coupling="elastic")))
