@@ -20,8 +20,15 @@ Run: ``GEARMOD_CACHE=... PYTHONPATH=. nice -n 10 python studies/fit_helical_axia
 ``helical_axial_deflection`` in gearmod/compliance/data/face_coupling.json, the rest unchanged; the shipped fit is
 ``--exponent 2``, n fixed). The block's ``values`` are the independent slices'; its ``elastic`` entry, the elastic
 coupling's own (C, n) (face_coupling.axial_coefficients("elastic")), is carried over unchanged by ``--write``
-(:func:`elastic_entry`). ``--coupling elastic``: the same fit of the fast model with elastic face coupling, printed
-only (a diagnostic for issue 17 item 4; about 10 min).
+(:func:`elastic_entry`). ``--coupling elastic``: the same fit of the fast model with elastic face coupling (about
+10 min; with ``--write`` it stores the ``elastic`` entry only).
+
+``--coupling elastic --line-ends [--exponent 2] [--targets]``: the elastic coupling's C (and n) and its contact-line
+end reflection r fitted together (:func:`fit_elastic_joint`; ``--targets``: the residuals are k0 and PPTE of the
+unmodified pair and the relieved design, each divided by issue 17's target, :func:`_target_errors`); ``--write``
+stores the ``elastic`` entry and ``helical_line_ends``. The shipped elastic coupling is ``--coupling elastic
+--line-ends --exponent 2 --targets --write`` with its tooth the normal section (docs/REPRODUCTION.md Study 14, *The
+elastic coupling's tooth: the normal section*; 7–9 min).
 
 ``--line-ends``: the fit of the elastic face coupling's contact-line end reflection r ∈ [0, 1] instead
 (gearmod.compliance.face_coupling.helical_line_blocks, line_end_reflection; docs/theory.md, In the contact model):
@@ -273,9 +280,9 @@ def elastic_entry(old: dict) -> dict:
     """The elastic coupling's own (C, n) of a new block (face_coupling.axial_coefficients("elastic")): the previous
     block's ``elastic`` entry, unchanged; a block without one (before 2026-12-17) hands its own values on, since the
     elastic coupling used them; with no previous block the entry has no values, so the elastic coupling shares the
-    new fit, as before the factor per coupling. ``--write`` refits the independent slices only: the elastic
-    coupling's own fits did not improve its held-out maxima (docs/REPRODUCTION.md Study 14, *A factor per face
-    coupling*)."""
+    new fit, as before the factor per coupling. ``--write`` of the independent slices' fit leaves the elastic
+    coupling's entry alone: that one is refitted by ``--coupling elastic [--line-ends] --write``
+    (docs/REPRODUCTION.md Study 14, *The elastic coupling's tooth: the normal section*)."""
     if "elastic" in old:
         return old["elastic"]
     if not old:  # no "values": axial_coefficients("elastic") falls back to the block's own, the independent fit
@@ -310,8 +317,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rows", type=Path, default=ROWS,
                     help="Study 14 rows.jsonl with the fe3d k0 (default: %(default)s)")
     ap.add_argument("--coupling", choices=("independent", "elastic"), default="independent",
-                    help="the fast model fitted (default %(default)s, the shipped fit; 'elastic': a diagnostic, "
-                         "not written: what the elastic face coupling would get with its own C, n)")
+                    help="the fast model fitted (default %(default)s; 'elastic': the elastic face coupling's own "
+                         "C, n, with --line-ends jointly with its reflection r; --write stores its entry)")
     ap.add_argument("--line-ends", action="store_true",
                     help="fit the elastic coupling's contact-line end reflection r instead (with --write: the block "
                          "helical_line_ends)")

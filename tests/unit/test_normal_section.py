@@ -148,7 +148,9 @@ def test_the_choice_is_per_face_coupling(monkeypatch, section):
         want = fc.section_tooth_compliance(g, analytical.tooth_compliance(g))
         for name in PARTS:
             assert np.array_equal(getattr(t_e, name), getattr(want, name)), name
-        assert np.all(t_e.q_bending > t_i.q_bending)  # ≈ 1/cos²β on the tip-dominated bending
+        # bending ≈ 1/cos²β at the tip (1.13 at β = 15°, theory; 1.11 here), less where the load line passes near
+        # the section's root
+        assert t_e.q_bending[-1] > 1.05 * t_i.q_bending[-1]
     section(False)
     assert fc.normal_section_enabled("elastic") is False
     section(True)
