@@ -222,7 +222,8 @@ def target_stats(e: np.ndarray) -> dict:
 def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: bool = False) -> int:
     """``--coupling elastic --line-ends``: the elastic coupling's own axial factor C (and n unless ``exponent`` fixes
     it) and its contact-line end reflection r together, by bounded least squares of the fit half's unmodified k0
-    errors (both loads), with the elastic coupling's shipped tooth (normal section or not, the data's choice). One
+    errors (both loads; with ``targets`` the residuals of :func:`_target_errors`), with the elastic coupling's
+    shipped tooth (normal section or not, the data's choice). One
     joint fit, since the two trade against each other (fitting them in turn does not settle: r 0.303 → 0.418
     after one round, docs/REPRODUCTION.md Study 14, *The elastic coupling's tooth: the normal section*). With
     ``write`` stores the elastic entry of ``helical_axial_deflection`` (its other entries unchanged) and the block
@@ -244,12 +245,13 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
     C, n, r = unpack(sol.x)
     C, n, r = round(float(C), 4), round(float(n), 4), round(float(r), 3)
     shipped = (*face_coupling.axial_coefficients("elastic"), face_coupling.line_end_reflection())
-    summ = {half: {"shipped": {**stats(joint_errors(g, *shipped)), "C_n_r": list(shipped)},
+    # "previous": the data's C, n, r before this fit, with the tooth of this fit (the normal section or not)
+    summ = {half: {"previous": {**stats(joint_errors(g, *shipped)), "C_n_r": list(shipped)},
                    "after": stats(joint_errors(g, C, n, r))}
             for half, g in (("fit_half", fit), ("held_out_half", held))}
     if targets:
         for half, g in (("fit_half", fit), ("held_out_half", held)):
-            summ[half]["targets_shipped"] = target_stats(joint_errors(g, *shipped, targets=True))
+            summ[half]["targets_previous"] = target_stats(joint_errors(g, *shipped, targets=True))
             summ[half]["targets_after"] = target_stats(joint_errors(g, C, n, r, targets=True))
     obj = ("(k0_fast / k0_fe3d - 1) / 3 % and (PPTE_fast - PPTE_fe3d) / max(5 % PPTE_fe3d,unmod, 0.1 um), "
            "unmodified and relieved" if targets else "k0_fast / k0_fe3d - 1, unmodified")
@@ -409,6 +411,9 @@ def main(argv=None) -> int:
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}
         print(json.dumps({"coupling": cp, **entry}, indent=1))
+        if args.write and not old:
+            raise SystemExit("--write: face_coupling.json has no helical_axial_deflection block (fit the independent "
+                             "slices first)")
         if args.write:  # the block's other entries (the independent slices' values, lever, range) unchanged
             write_data_block(face_coupling.DATA_FILE, "helical_axial_deflection", {**old, cp: entry})
         return 0

@@ -67,3 +67,37 @@ def test_shipped_axial_factor_is_the_fit_to_the_snapshot(load_study, rows):
     sse = float(np.sum(e * e))
     for c in (0.99 * C, 1.01 * C):
         assert float(np.sum(fit.k0_errors(gears, c, n) ** 2)) > sse
+
+
+def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
+    """The elastic coupling's shipped C, n and reflection r (helical_axial_deflection.elastic, helical_line_ends) are
+    the ones ``fit_helical_axial.py --coupling elastic --line-ends --exponent 2 --targets --write`` recorded: the two
+    blocks name each other's values and the normal-section tooth, and the recorded target statistics of both halves
+    are those of the snapshot's elastic entries, which test_fast_entries_are_the_shipped_fast_model ties to the
+    shipped model (no model is evaluated here: the joint fit's objective costs 9 s per evaluation on the 11 gears,
+    and a minimum check needs five, too slow for this CI's margin; the fit is reproduced by the command above,
+    7–9 min)."""
+    from gearmod.compliance import face_coupling
+
+    fit = load_study("fit_helical_axial")
+    ela = face_coupling.data()["helical_axial_deflection"]["elastic"]
+    line = face_coupling.data()["helical_line_ends"]
+    C, n = face_coupling.axial_coefficients("elastic")
+    r = face_coupling.line_end_reflection()
+    assert (C, n) == (ela["values"]["C"], ela["values"]["n"]) and n == 2.0
+    assert ela["fitted_on"]["line_end_reflection"] == r and line["fitted_on"]["axial_C_n"] == [C, n]
+    assert ela["fitted_on"]["normal_section"] is True is line["fitted_on"]["normal_section"]
+    assert face_coupling.normal_section_enabled("elastic")
+    for half, key in (("fit", "fit_half"), ("held-out", "held_out_half")):
+        res = []
+        for _, row in fit.helical_rows(SNAPSHOT, half):
+            for ld in row["loads"]:
+                lim = max(fit.PPTE_SHARE * ld["fe3d_unmod"]["ppte_um"], fit.PPTE_FLOOR_UM)
+                for d in ("unmod", "relieved"):
+                    a, b = ld[f"elastic_{d}"], ld[f"fe3d_{d}"]
+                    res += [(a["k0_N_per_m"] / b["k0_N_per_m"] - 1) / fit.K0_TARGET,
+                            (a["ppte_um"] - b["ppte_um"]) / lim]
+        got, want = fit.target_stats(np.array(res)), ela["summary"][key]["targets_after"]
+        assert got["k0_misses"] == want["k0_misses"] and got["ppte_misses"] == want["ppte_misses"], half
+        for q in ("max_k0_over_target", "max_ppte_over_target", "rms"):
+            assert got[q] == pytest.approx(want[q], rel=1e-9), (half, q)
