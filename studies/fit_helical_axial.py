@@ -311,8 +311,6 @@ def stats(e: np.ndarray) -> dict:
 
 
 def main(argv=None) -> int:
-    from scipy.optimize import least_squares
-
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--write", action="store_true",
                     help="store the block helical_axial_deflection in face_coupling.json")
@@ -344,41 +342,58 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     from gearmod.compliance import face_coupling
 
+    # every check before any face_coupling switch is set, so a refused command leaves the module as it was
+    joint = args.line_ends and args.coupling == "elastic"
     if args.normal_section:
-        on = args.normal_section == "on"
         written = "elastic" if args.line_ends else args.coupling  # the coupling whose fit --write would store
-        if args.write and on != face_coupling.normal_section_enabled(written):
+        if args.write and (args.normal_section == "on") != face_coupling.normal_section_enabled(written):
             raise SystemExit(f"--write with --normal-section other than the shipped choice of the {written} coupling "
                              "(helical_normal_section in face_coupling.json) would store a fit of another model")
-        face_coupling.SECTION_OVERRIDE = on
-    if args.no_line_ends:
-        if args.line_ends:
-            raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")
-        face_coupling.LINE_ENDS_OVERRIDE = 0.0
+    if args.no_line_ends and args.line_ends:
+        raise SystemExit("--no-line-ends fixes r = 0; --line-ends fits r")
+    if args.write and args.no_line_ends:
+        raise SystemExit("--write with --no-line-ends would store a fit of another model (r = 0, not the shipped r)")
+    cn = None
     if args.axial is not None:
         cn = axial_pair(ap, args.axial)
         if not args.line_ends:
             ap.error("--axial applies to --line-ends only (the axial fit fits C, n itself)")
+        if joint:
+            ap.error("--axial with --coupling elastic --line-ends: the joint fit fits the axial factor itself")
         if args.write and cn != face_coupling.axial_coefficients("elastic"):
             ap.error("--axial with --write: the reflection would be stored with a factor that is not the shipped one")
-        face_coupling.AXIAL_OVERRIDE = cn
     if args.exponent is not None and not (0.0 < args.exponent <= 4.0):
         ap.error(f"--exponent must be in (0, 4], got {args.exponent!r}")
-    if args.exponent is not None and args.line_ends and args.coupling != "elastic":
+    if args.exponent is not None and args.line_ends and not joint:
         ap.error("--exponent applies to the axial fit (or, with --coupling elastic --line-ends, the joint fit), not to "
                  "--line-ends alone")
-    if args.write and args.no_line_ends:
-        raise SystemExit("--write with --no-line-ends would store a fit of another model (r = 0, not the shipped r)")
-    cp = args.coupling
+    if args.targets and not joint:
+        ap.error("--targets applies to the joint fit, --coupling elastic --line-ends")
     fit, held = helical_rows(args.rows, "fit"), helical_rows(args.rows, "held-out")
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows} (without a Study 14 run: --rows {SNAPSHOT}, the "
                          f"shipped snapshot)")
-    if args.targets and not (args.line_ends and args.coupling == "elastic"):
-        ap.error("--targets applies to the joint fit, --coupling elastic --line-ends")
-    if args.line_ends and args.coupling == "elastic":
-        if args.axial is not None:
-            ap.error("--axial with --coupling elastic --line-ends: the joint fit fits the axial factor itself")
+    keep = (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE)
+    if args.normal_section:
+        face_coupling.SECTION_OVERRIDE = args.normal_section == "on"
+    if args.no_line_ends:
+        face_coupling.LINE_ENDS_OVERRIDE = 0.0
+    if cn is not None:
+        face_coupling.AXIAL_OVERRIDE = cn
+    try:
+        return _run(args, fit, held)
+    finally:
+        face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE = keep
+
+
+def _run(args, fit, held) -> int:
+    """The fit :func:`main` asked for, its arguments checked and the face_coupling switches set."""
+    from scipy.optimize import least_squares
+
+    from gearmod.compliance import face_coupling
+
+    cp = args.coupling
+    if args.line_ends and cp == "elastic":
         return fit_elastic_joint(fit, held, args.exponent, args.write, args.targets)
     if args.line_ends:
         return fit_line_ends(fit, held, args.write)
