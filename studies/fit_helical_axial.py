@@ -324,7 +324,8 @@ def main(argv=None) -> int:
                          "helical_line_ends)")
     ap.add_argument("--normal-section", choices=("on", "off"), default=None,
                     help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
-                         "(face_coupling.SECTION_OVERRIDE; default: the shipped choice)")
+                         "(face_coupling.SECTION_OVERRIDE; default: the shipped choice per coupling, on for the "
+                         "elastic coupling, off for the independent slices)")
     ap.add_argument("--axial", default=None, metavar="C,N",
                     help="with --line-ends: fit r with this narrow-face axial factor instead of the shipped one "
                          "(face_coupling.AXIAL_OVERRIDE; not with --write)")

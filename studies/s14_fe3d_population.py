@@ -1479,8 +1479,9 @@ def _main(argv, stack) -> int:
                     help="the fast model without the helical narrow-face axial factor (face_coupling.json "
                          "helical_axial_deflection; with --refresh-fast: the 'before' rows)")
     ap.add_argument("--normal-section", choices=("on", "off"), default=None,
-                    help="the fast model's helical tooth with (on) or without (off) its normal-section parts "
-                         "(face_coupling.SECTION_OVERRIDE; default: the shipped choice; with --refresh-fast: "
+                    help="the fast model's helical tooth with (on) or without (off) its normal-section parts, in "
+                         "both couplings (face_coupling.SECTION_OVERRIDE; default: the shipped choice per coupling, "
+                         "on for the elastic coupling, off for the independent slices; with --refresh-fast: "
                          "written to <out>_fast_section<on|off>)")
     ap.add_argument("--narrow-face", choices=("on", "off"), default=None,
                     help="with --refresh-fast: the fast model with (on: the fitted C0, n0 of face_coupling.json "
