@@ -112,25 +112,38 @@ def _target_errors(gears, coupling: str) -> np.ndarray:
     for p, row in gears:
         m = ContactModel(s14.spur_pair(p), ContactSettings(slices=int(row["slices"]), face_coupling=coupling))
         for ld in row["loads"]:
-            lim = max(PPTE_SHARE * ld["fe3d_unmod"]["ppte_um"], PPTE_FLOOR_UM)
+            fast = {}
             for label, mm in (("unmod", None), ("relieved", s14.relieved(m.geo, ld["relief_um"] * 1e-6))):
                 res = m.evaluate_rows(*m.rows_of(mm), ld["torque_Nm"])
-                ref = ld[f"fe3d_{label}"]
-                out.append((float(res.k_mean_N_per_m[0]) / ref["k0_N_per_m"] - 1.0) / K0_TARGET)
-                out.append((float(res.ppte_m[0]) * 1e6 - ref["ppte_um"]) / lim)
+                fast[label] = {"k0_N_per_m": float(res.k_mean_N_per_m[0]), "ppte_um": float(res.ppte_m[0]) * 1e6}
+            out += target_residuals(ld, fast)
     return np.array(out)
 
 
-def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent") -> np.ndarray:
+def target_residuals(ld: dict, fast: dict) -> list[float]:
+    """The four ``--targets`` residuals of one load ``ld`` of a Study 14 row (its ``fe3d_unmod``, ``fe3d_relieved``)
+    for the fast model's entries ``fast`` (``{"unmod": {"k0_N_per_m", "ppte_um"}, "relieved": {...}}``, a row's
+    entries' form): k0, PPTE of the unmodified pair, then of the relieved design."""
+    lim = max(PPTE_SHARE * ld["fe3d_unmod"]["ppte_um"], PPTE_FLOOR_UM)
+    out = []
+    for label in ("unmod", "relieved"):
+        ref, got = ld[f"fe3d_{label}"], fast[label]
+        out += [(got["k0_N_per_m"] / ref["k0_N_per_m"] - 1.0) / K0_TARGET, (got["ppte_um"] - ref["ppte_um"]) / lim]
+    return out
+
+
+def k0_errors(gears, C: float, n: float, lever: float | None = -1.0, coupling: str = "independent",
+              of=_k0_errors) -> np.ndarray:
     """k0_fast / k0_fe3d − 1 (unmodified, each load; ``coupling`` the fast model's face coupling, independent
     slices by default) with the term (C, n) and the lever's rim modules ``lever`` (default: the reference's,
-    :func:`lever_rim_modules`; None: the shipped block's)."""
+    :func:`lever_rim_modules`; None: the shipped block's); ``of``: the residuals taken (:func:`_target_errors` for
+    ``--targets``)."""
     from gearmod.compliance import face_coupling
 
     face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
     face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules() if lever == -1.0 else lever
     try:
-        return _k0_errors(gears, coupling)
+        return of(gears, coupling)
     finally:
         face_coupling.AXIAL_OVERRIDE = None
         face_coupling.AXIAL_LEVER_OVERRIDE = None
@@ -194,21 +207,11 @@ def joint_errors(gears, C: float, n: float, r: float, targets: bool = False) -> 
     (C, n) and the contact-line end reflection ``r``; with ``targets`` the residuals of :func:`_target_errors`."""
     from gearmod.compliance import face_coupling
 
-    if not targets:
-        face_coupling.LINE_ENDS_OVERRIDE = float(r)
-        try:
-            return k0_errors(gears, C, n, coupling="elastic")
-        finally:
-            face_coupling.LINE_ENDS_OVERRIDE = None
     face_coupling.LINE_ENDS_OVERRIDE = float(r)
-    face_coupling.AXIAL_OVERRIDE = (float(C), float(n))
-    face_coupling.AXIAL_LEVER_OVERRIDE = lever_rim_modules()
     try:
-        return _target_errors(gears, "elastic")
+        return k0_errors(gears, C, n, coupling="elastic", of=_target_errors if targets else _k0_errors)
     finally:
         face_coupling.LINE_ENDS_OVERRIDE = None
-        face_coupling.AXIAL_OVERRIDE = None
-        face_coupling.AXIAL_LEVER_OVERRIDE = None
 
 
 def target_stats(e: np.ndarray) -> dict:
@@ -244,14 +247,14 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                         diff_step=1e-3, xtol=1e-4, ftol=1e-6)
     C, n, r = unpack(sol.x)
     C, n, r = round(float(C), 4), round(float(n), 4), round(float(r), 3)
-    shipped = (*face_coupling.axial_coefficients("elastic"), face_coupling.line_end_reflection())
+    previous = (*face_coupling.axial_coefficients("elastic"), face_coupling.line_end_reflection())
     # "previous": the data's C, n, r before this fit, with the tooth of this fit (the normal section or not)
-    summ = {half: {"previous": {**stats(joint_errors(g, *shipped)), "C_n_r": list(shipped)},
+    summ = {half: {"previous": {**stats(joint_errors(g, *previous)), "C_n_r": list(previous)},
                    "after": stats(joint_errors(g, C, n, r))}
             for half, g in (("fit_half", fit), ("held_out_half", held))}
     if targets:
         for half, g in (("fit_half", fit), ("held_out_half", held)):
-            summ[half]["targets_previous"] = target_stats(joint_errors(g, *shipped, targets=True))
+            summ[half]["targets_previous"] = target_stats(joint_errors(g, *previous, targets=True))
             summ[half]["targets_after"] = target_stats(joint_errors(g, C, n, r, targets=True))
     obj = ("(k0_fast / k0_fe3d - 1) / 3 % and (PPTE_fast - PPTE_fe3d) / max(5 % PPTE_fe3d,unmod, 0.1 um), "
            "unmodified and relieved" if targets else "k0_fast / k0_fe3d - 1, unmodified")

@@ -89,15 +89,11 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     assert ela["fitted_on"]["normal_section"] is True is line["fitted_on"]["normal_section"]
     assert face_coupling.normal_section_enabled("elastic")
     for half, key in (("fit", "fit_half"), ("held-out", "held_out_half")):
-        res = []
-        for _, row in fit.helical_rows(SNAPSHOT, half):
-            for ld in row["loads"]:
-                lim = max(fit.PPTE_SHARE * ld["fe3d_unmod"]["ppte_um"], fit.PPTE_FLOOR_UM)
-                for d in ("unmod", "relieved"):
-                    a, b = ld[f"elastic_{d}"], ld[f"fe3d_{d}"]
-                    res += [(a["k0_N_per_m"] / b["k0_N_per_m"] - 1) / fit.K0_TARGET,
-                            (a["ppte_um"] - b["ppte_um"]) / lim]
+        res = [v for _, row in fit.helical_rows(SNAPSHOT, half) for ld in row["loads"]
+               for v in fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})]
         got, want = fit.target_stats(np.array(res)), ela["summary"][key]["targets_after"]
         assert got["k0_misses"] == want["k0_misses"] and got["ppte_misses"] == want["ppte_misses"], half
+        # 1e-9: the fit's and the refresh's evaluations are the same computation (the refresh reproduced stored
+        # entries to 7e-15, docs/REPRODUCTION.md Study 14); another C or r moves these by 1e-3 or more
         for q in ("max_k0_over_target", "max_ppte_over_target", "rms"):
             assert got[q] == pytest.approx(want[q], rel=1e-9), (half, q)
