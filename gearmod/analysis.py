@@ -207,7 +207,7 @@ def tooth_compliance_factors(model) -> dict:
     f1, f2 = model.axial_factors  # a spur pair: the axial factor's φ = 0 (sin²β_b = 0) whatever its (C, n)
     return {"pinion": float(f1), "gear": float(f2),
             "helical_axial_C_n": list(face_coupling.axial_coefficients(model.settings.face_coupling)),
-            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
+            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(model.settings.face_coupling)),
             "helical_normal_section": bool(model.geo.helix_angle_rad)
             and face_coupling.normal_section_enabled(model.settings.face_coupling),
             "source": "fitted to the 3-D FE reference (Study 14's fit half; gearmod/compliance/data/face_coupling.json"

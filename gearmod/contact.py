@@ -751,8 +751,8 @@ class ContactModel:
         analytical stiffness the loss of the plane-strain constraint across a narrow face, spur or helical
         (:func:`gearmod.compliance.face_coupling.narrow_face_factor`,
         docs/theory.md#narrow-faces-the-plane-strain-constraint; not for the 2-D FE tables of ``fe``, a plane-strain
-        reference, nor the oracle; shipped off), plus for a helical pair the excess axial deflection of narrow
-        helical teeth (:func:`~gearmod.compliance.face_coupling.axial_factor`,
+        reference, nor the oracle; shipped for the elastic coupling only), plus for a helical pair the excess axial
+        deflection of narrow helical teeth (:func:`~gearmod.compliance.face_coupling.axial_factor`,
         docs/theory.md#helical-narrow-faces-axial-deflection); 1.0 for a spur pair otherwise. ``--stiffness fe3d``
         removes the factored tooth term (the 3-D tables hold the tooth's 3-D response); ``--face-coupling elastic``
         couples it."""
@@ -762,8 +762,9 @@ class ContactModel:
             return 1.0, 1.0
         from .compliance.face_coupling import axial_factor, narrow_face_factor
 
-        return tuple(1.0 + (narrow_face_factor(g, g.gear.face_width_m) if narrow else 0.0)
-                     + (axial_factor(g, beta_b, g.gear.face_width_m, coupling=self.settings.face_coupling)
+        coupling = self.settings.face_coupling
+        return tuple(1.0 + (narrow_face_factor(g, g.gear.face_width_m, coupling=coupling) if narrow else 0.0)
+                     + (axial_factor(g, beta_b, g.gear.face_width_m, coupling=coupling)
                         if phased else 0.0)
                      for g in (self.geo.pinion, self.geo.gear_))
 

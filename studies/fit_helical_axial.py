@@ -196,6 +196,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
             "fitted_on": {"what": what, "gears": [row["id"] for _, row in fit], "reference": REFERENCE,
                           "axial_C_n": [float(v) for v in axial_cn],
                           "normal_section": face_coupling.normal_section_enabled("elastic"),
+                          "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
@@ -266,6 +267,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                      f"{'on' if face_coupling.normal_section_enabled('elastic') else 'off'}",
              "fitted_on": {"what": what, "gears": [row["id"] for _, row in fit], "reference": REFERENCE,
                            "normal_section": face_coupling.normal_section_enabled("elastic"),
+                           "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "summary": summ}
@@ -426,6 +428,7 @@ def _run(args, fit, held) -> int:
                                        "squares" + (f" of C, n fixed at {n:g})" if args.exponent is not None else ")"),
                                "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
                                "normal_section": face_coupling.normal_section_enabled(cp),
+                               "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(cp)),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}

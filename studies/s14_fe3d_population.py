@@ -424,7 +424,8 @@ def refresh_fast(row: dict) -> dict:
                              "elastic_line_end_reflection": face_coupling.line_end_reflection(),
                              "normal_section": face_coupling.normal_section_enabled(),
                              "normal_section_elastic": face_coupling.normal_section_enabled("elastic"),
-                             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients())}
+                             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
+                             "narrow_face_C0_n0_elastic": list(face_coupling.narrow_coefficients("elastic"))}
     return new
 
 

@@ -553,21 +553,31 @@ def axial_factor(g, beta_b_rad: float, face_width_m: float, coeff: tuple[float, 
     return c * sb * sb * ratio ** n
 
 
-#: (C₀, n₀) of :func:`narrow_face_factor` in use when not None (studies: before/after and the fit); else the shipped
-#: values ``data()["narrow_face"]["values"]`` when the block is ``enabled`` (it is not), C₀ = 0 otherwise
+#: (C₀, n₀) of :func:`narrow_face_factor` in use when not None, for every face coupling (studies: before/after and the
+#: fit); else the shipped values ``data()["narrow_face"]["values"]`` for the couplings the block lists (``couplings``:
+#: the elastic coupling) or every coupling when it is ``enabled`` (it is not), C₀ = 0 otherwise
 NARROW_OVERRIDE: tuple[float, float] | None = None
 
 
-def narrow_coefficients() -> tuple[float, float]:
-    """(C₀, n₀) of :func:`narrow_face_factor`: :data:`NARROW_OVERRIDE` when set, else the shipped fit when its block
-    is enabled (``face_coupling.json`` ``narrow_face``, ``enabled``); else C₀ = 0 (no factor: shipped off until the
-    built-in results, goldens and registry are re-blessed with it,
-    docs/theory.md#narrow-faces-the-plane-strain-constraint)."""
+def narrow_enabled(coupling: str = "independent") -> bool:
+    """True when the shipped narrow-face factor applies to the fast model with face ``coupling``
+    (``ContactSettings.face_coupling``): the ``narrow_face`` block ``enabled`` (every coupling) or ``coupling`` listed
+    in its ``couplings`` (since 2026-12-17 the elastic coupling's; False when the block is absent). Why per coupling:
+    docs/theory.md#narrow-faces-the-plane-strain-constraint."""
+    blk = data().get("narrow_face") or {}
+    return bool(blk.get("enabled", False)) or coupling in (blk.get("couplings") or ())
+
+
+def narrow_coefficients(coupling: str = "independent") -> tuple[float, float]:
+    """(C₀, n₀) of :func:`narrow_face_factor` for the fast model with face ``coupling``: :data:`NARROW_OVERRIDE` when
+    set, else the shipped fit when :func:`narrow_enabled` (``face_coupling.json`` ``narrow_face``: the elastic
+    coupling); else C₀ = 0 (no factor: the independent slices, the default model, keep the built-in results until they
+    are re-blessed with it, docs/theory.md#narrow-faces-the-plane-strain-constraint)."""
     if NARROW_OVERRIDE is not None:
         return float(NARROW_OVERRIDE[0]), float(NARROW_OVERRIDE[1])
-    blk = data().get("narrow_face")
-    if not blk or not blk.get("enabled", False):
+    if not narrow_enabled(coupling):
         return 0.0, 1.0
+    blk = data()["narrow_face"]
     return float(blk["values"]["C0"]), float(blk["values"]["n0"])
 
 
@@ -578,7 +588,8 @@ def narrow_fit_coefficients() -> tuple[float, float]:
     return (float(blk["values"]["C0"]), float(blk["values"]["n0"])) if blk else (0.0, 1.0)
 
 
-def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None = None) -> float:
+def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None = None, *,
+                       coupling: str = "independent") -> float:
     """φ₀ (dimensionless) of any gear's narrow face, spur or helical: the fast model's tooth compliance is
     multiplied by 1 + φ₀ (+ the helical :func:`axial_factor`; docs/theory.md#narrow-faces-the-plane-strain-constraint),
 
@@ -593,8 +604,8 @@ def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None
     factor, a factor on the tooth compliance) is an assumption, not from a source; C₀ and n₀ are fitted to the 3-D
     reference's k0 on the spur gears of the fit half of Study 14 (``narrow_face`` in face_coupling.json, with its
     range; studies/fit_narrow_face.py). L/b above the fit's largest (``range.lever_over_b``) is held at it. Shipped
-    off (:func:`narrow_coefficients`)."""
-    c, n = narrow_coefficients() if coeff is None else (float(coeff[0]), float(coeff[1]))
+    for the elastic coupling only (:func:`narrow_coefficients` of ``coupling``; ``coeff`` given: those)."""
+    c, n = narrow_coefficients(coupling) if coeff is None else (float(coeff[0]), float(coeff[1]))
     if c == 0.0:
         return 0.0
     ratio = axial_lever_m(g) / float(face_width_m)
@@ -699,5 +710,6 @@ __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DAT
            "axial_range_warnings", "blend",
            "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
            "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response",
-           "narrow_coefficients", "narrow_face_factor", "narrow_fit_coefficients", "normal_section_enabled", "params",
+           "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
+           "normal_section_enabled", "params",
            "profile_fraction", "section_range_warnings", "section_tooth_compliance"]

@@ -188,7 +188,8 @@ def test_each_face_coupling_takes_its_own_shipped_coefficients():
     bb, b = ContactModel("helical28x45").geo.base_helix_angle_rad, g.gear.face_width_m
     for cp, cn in (("independent", ind), ("elastic", ela)):
         m = ContactModel("helical28x45", ContactSettings(slices=2, face_coupling=cp))
-        assert m.axial_factors[0] == pytest.approx(1.0 + face_coupling.axial_factor(g, bb, b, cn), rel=1e-12)
+        phi0 = face_coupling.narrow_face_factor(g, b, coupling=cp)  # the narrow-face factor: the elastic coupling's
+        assert m.axial_factors[0] == pytest.approx(1.0 + phi0 + face_coupling.axial_factor(g, bb, b, cn), rel=1e-12)
         assert face_coupling.axial_factor(g, bb, b, coupling=cp) == face_coupling.axial_factor(g, bb, b, cn)
     f_ind = ContactModel("helical28x45", ContactSettings(slices=2)).axial_factors
     f_ela = ContactModel("helical28x45", ContactSettings(slices=2, face_coupling="elastic")).axial_factors
@@ -217,11 +218,13 @@ def test_fit_keeps_the_elastic_entry(load_study, monkeypatch):
 
 
 @pytest.mark.parametrize(("case", "coupling"), [("helical28x45", "independent"), ("helical28x45", "elastic"),
-                                                ("kahraman1997", "independent")])
+                                                ("kahraman1997", "independent"), ("kahraman1997", "elastic")])
 def test_analyze_states_the_fitted_factors(case, coupling):
     """analyze's ``tooth_compliance_factors`` (docs/contract.md) are the model's own 1 + φ and the (C, n) of its
-    face coupling; a spur pair's are 1 (its φ = 0 whatever the coefficients: sin²β_b = 0). ``helical_normal_section``
-    says which tooth the factors multiply: the normal section on the helical pair with elastic coupling only."""
+    face coupling; a spur pair's are 1 with the independent slices (the axial φ = 0 whatever the coefficients:
+    sin²β_b = 0; the narrow-face factor off) and 1 + φ₀ with the elastic coupling (the narrow-face factor, its (C₀, n₀)
+    stated). ``helical_normal_section`` says which tooth the factors multiply: the normal section on the helical pair
+    with elastic coupling only."""
     from gearmod.analysis import analyze
     from gearmod.spec import load_case
 
@@ -230,9 +233,10 @@ def test_analyze_states_the_fitted_factors(case, coupling):
     m = ContactModel(case, st)
     assert (d["pinion"], d["gear"]) == m.axial_factors
     assert d["helical_axial_C_n"] == list(face_coupling.axial_coefficients(coupling))
-    if case == "kahraman1997":
+    if case == "kahraman1997" and coupling == "independent":
         assert m.axial_factors == (1.0, 1.0)
     else:
         assert d["pinion"] > 1.0 and d["gear"] > 1.0
-    assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients())
+    assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients(coupling))
+    assert (d["narrow_face_C0_n0"][0] > 0.0) is (coupling == "elastic")
     assert d["helical_normal_section"] is (case == "helical28x45" and coupling == "elastic")

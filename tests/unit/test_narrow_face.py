@@ -1,6 +1,6 @@
 """The narrow-face factor of the fast model, the plane-strain constraint (gearmod.compliance.face_coupling.
-narrow_face_factor; docs/theory.md#narrow-faces-the-plane-strain-constraint): shipped off (every result unchanged bit
-for bit), the documented formula when switched on, where it enters λ₀ (spur and helical, analytical stiffness only),
+narrow_face_factor; docs/theory.md#narrow-faces-the-plane-strain-constraint): shipped for the elastic coupling only
+(the independent slices, the default, unchanged bit for bit), the documented formula when switched on, where it enters λ₀ (spur and helical, analytical stiffness only),
 and that the fit block is a fit-half fit that improved its held-out half."""
 
 from __future__ import annotations
@@ -12,9 +12,10 @@ from gearmod.compliance import face_coupling
 from gearmod.contact import ContactModel, ContactSettings
 
 
-def test_shipped_off_and_spur_unchanged_bit_for_bit(monkeypatch):
+def test_shipped_off_for_the_default_and_spur_unchanged_bit_for_bit(monkeypatch):
     blk = face_coupling.data()["narrow_face"]
     assert blk["enabled"] is False and face_coupling.narrow_coefficients() == (0.0, 1.0)
+    assert face_coupling.narrow_coefficients("independent") == (0.0, 1.0)
     m = ContactModel("kahraman1997", ContactSettings(slices=4))
     assert m.axial_factors == (1.0, 1.0)
     lam = m.mesh_data(64).lam0
@@ -68,3 +69,27 @@ def test_lever_over_face_width_is_held_at_the_fit_range():
         face_coupling.narrow_face_factor(g, at_edge, coeff), rel=1e-12)
     b = g.gear.face_width_m
     assert face_coupling.narrow_face_factor(g, b, coeff) > face_coupling.narrow_face_factor(g, 2 * b, coeff) > 0.0
+
+
+def test_the_choice_is_per_face_coupling(monkeypatch):
+    """The shipped block lists the elastic coupling (``couplings``): its model takes the fitted (C₀, n₀) on a spur
+    pair, the independent slices none; the override sets both; without the block neither."""
+    blk = face_coupling.data()["narrow_face"]
+    assert blk["couplings"] == ["elastic"] and face_coupling.narrow_enabled("elastic")
+    assert not face_coupling.narrow_enabled("independent")
+    assert face_coupling.narrow_coefficients("elastic") == face_coupling.narrow_fit_coefficients()
+    el = ContactModel("kahraman1997", ContactSettings(slices=4, face_coupling="elastic"))
+    g = el.geo.pinion
+    phi0 = face_coupling.narrow_face_factor(g, g.gear.face_width_m, face_coupling.narrow_fit_coefficients())
+    assert el.axial_factors[0] == pytest.approx(1.0 + phi0, rel=1e-12) and phi0 > 0.0
+    ind = ContactModel("kahraman1997", ContactSettings(slices=4))
+    assert ind.axial_factors == (1.0, 1.0)
+    # the elastic model's tooth term is the factored one: its λ0 above the independent slices' where both solve
+    lam_i, lam_e = ind.mesh_data(32).lam0, el.mesh_data(32).lam0
+    ok = np.isfinite(lam_i) & (lam_i < 1.0)
+    assert np.all(lam_e[ok] > lam_i[ok])
+    monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", (0.0, 1.0))
+    assert face_coupling.narrow_coefficients("elastic") == (0.0, 1.0)
+    monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", None)
+    monkeypatch.setattr(face_coupling, "data", lambda: {})
+    assert not face_coupling.narrow_enabled("elastic") and face_coupling.narrow_coefficients("elastic") == (0.0, 1.0)
