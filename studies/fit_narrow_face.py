@@ -138,7 +138,8 @@ def main(argv=None) -> int:
                       "previous_block": {**stats(k0_fast(g, old_cn) / r - 1.0), "C0_n0": list(old_cn)}}
     lev_all = levers(fit + held)
     lo, hi = float(lev_all.min()), float(lev_all.max())
-    keep = {k: old[k] for k in ("enabled", "couplings", "why_off") if k in old}  # the switch is a decision, not the fit's
+    # the switch (which couplings take it) is a decision, not the fit's
+    keep = {k: old[k] for k in ("enabled", "couplings", "why_off") if k in old}
     block = {**keep,
              "form": "q_tooth -> (1 + phi0) q_tooth, phi0 = C0 ((r_a - r_in) / b)^n0, r_in = max(r_i, r_f - 3 m), "
                      "each gear, spur or helical, analytical stiffness (gearmod.compliance.face_coupling."

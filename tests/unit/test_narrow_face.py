@@ -1,7 +1,8 @@
 """The narrow-face factor of the fast model, the plane-strain constraint (gearmod.compliance.face_coupling.
 narrow_face_factor; docs/theory.md#narrow-faces-the-plane-strain-constraint): shipped for the elastic coupling only
-(the independent slices, the default, unchanged bit for bit), the documented formula when switched on, where it enters λ₀ (spur and helical, analytical stiffness only),
-and that the fit block is a fit-half fit that improved its held-out half."""
+(the independent slices, the default, unchanged bit for bit), the documented formula when switched on, where it
+enters λ₀ (spur and helical, analytical stiffness only), and that the fit block is a fit-half fit that improved its
+held-out half."""
 
 from __future__ import annotations
 
