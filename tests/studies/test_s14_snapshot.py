@@ -72,11 +72,11 @@ def test_shipped_axial_factor_is_the_fit_to_the_snapshot(load_study, rows):
 def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     """The elastic coupling's shipped C, n and reflection r (helical_axial_deflection.elastic, helical_line_ends) are
     the ones ``fit_helical_axial.py --coupling elastic --line-ends --exponent 2 --targets --write`` recorded: the two
-    blocks name each other's values and the normal-section tooth, and the recorded target statistics of both halves
-    are those of the snapshot's elastic entries, which test_fast_entries_are_the_shipped_fast_model ties to the
-    shipped model (no model is evaluated here: the joint fit's objective costs 9 s per evaluation on the 11 gears,
-    and a minimum check needs five, too slow for this CI's margin; the fit is reproduced by the command above,
-    7–9 min)."""
+    blocks name each other's values, the normal-section tooth and the narrow-face factor, and the recorded target
+    statistics of both halves are those of the snapshot's elastic entries, which
+    test_fast_entries_are_the_shipped_fast_model ties to the shipped model (no model is evaluated here: the joint
+    fit's objective costs 9 s per evaluation on the 11 gears, and a minimum check needs five, too slow for this CI's
+    margin; the fit is reproduced by the command above, 7–9 min)."""
     from gearmod.compliance import face_coupling
 
     fit = load_study("fit_helical_axial")
@@ -88,6 +88,10 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     assert ela["fitted_on"]["line_end_reflection"] == r and line["fitted_on"]["axial_C_n"] == [C, n]
     assert ela["fitted_on"]["normal_section"] is True is line["fitted_on"]["normal_section"]
     assert face_coupling.normal_section_enabled("elastic")
+    # fitted with the elastic coupling's shipped narrow-face factor in place (face_coupling.narrow_coefficients)
+    want_narrow = list(face_coupling.narrow_coefficients("elastic"))
+    assert want_narrow[0] > 0.0
+    assert ela["fitted_on"]["narrow_face_C0_n0"] == want_narrow == line["fitted_on"]["narrow_face_C0_n0"]
     for half, key in (("fit", "fit_half"), ("held-out", "held_out_half")):
         res = [v for _, row in fit.helical_rows(SNAPSHOT, half) for ld in row["loads"]
                for v in fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})]

@@ -60,12 +60,13 @@ def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backen
     the Hertz iteration's stop rule, |ΔF| ≤ 1e-13 W). Non-uniform loads along the face (misalignment,
     crowning; helical: each slice at its own profile position) so that every slice differs. Both models
     take the elastic coupling's helical axial factor (each coupling has its own shipped one,
-    face_coupling.axial_coefficients) and its tooth (the normal section, face_coupling.normal_section_enabled),
-    so only the coupling differs."""
+    face_coupling.axial_coefficients), its tooth (the normal section, face_coupling.normal_section_enabled) and its
+    narrow-face factor (face_coupling.narrow_coefficients), so only the coupling differs."""
     from gearmod.compliance import face_coupling
 
     monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", face_coupling.axial_coefficients("elastic"))
     monkeypatch.setattr(face_coupling, "SECTION_OVERRIDE", face_coupling.normal_section_enabled("elastic"))
+    monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", face_coupling.narrow_coefficients("elastic"))
     pair = _pair(case, fma_um=fma_um)
     ind = ContactModel(pair, ContactSettings(samples=M))
     ela = _uncoupled(ContactModel(pair, ContactSettings(samples=M, face_coupling="elastic")))
@@ -81,7 +82,7 @@ def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backen
     np.testing.assert_allclose(db.detail["slice_loads_N"], da.detail["slice_loads_N"], rtol=0, atol=1e-9 * ind.load_N())
 
 
-def test_wide_face_uniform_load_k0_equals_independent():
+def test_wide_face_uniform_load_k0_equals_independent(monkeypatch):
     """b/m = 20 (kahraman1997's gears with a 60 mm face), unmodified and aligned: every slice of a slot
     has the same separation, so the load is uniform along the face and, the kernel being reflected at
     the free end faces, Σ_j A_ij L_j = 1: a uniform load deflects every slice by c q exactly as the
@@ -89,7 +90,12 @@ def test_wide_face_uniform_load_k0_equals_independent():
     to the image truncation of the reflected kernel (< 1e-5 per row, tests/unit/test_face_coupling.py;
     bound 1e-5). What the model leaves out is the 3-D end/mid-face ratio under a uniform load, 0.95–1.03
     in the fit's data (face_coupling.json ``end_over_mid_uniform``). With a crowned pinion the load is not
-    uniform and the coupled k0 differs (> 0.5 %: the switch is a real one)."""
+    uniform and the coupled k0 differs (> 0.5 %: the switch is a real one). Both models take the elastic coupling's
+    narrow-face factor (face_coupling.narrow_coefficients; 1 + φ₀ = 1.006 at this b/m), so only the coupling
+    differs."""
+    from gearmod.compliance import face_coupling
+
+    monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", face_coupling.narrow_coefficients("elastic"))
     pair = _pair(face_mm=60.0)
     ind = ContactModel(pair, ContactSettings(samples=M, slices=20))
     ela = ContactModel(pair, ContactSettings(samples=M, slices=20, face_coupling="elastic"))

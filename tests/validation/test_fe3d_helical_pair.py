@@ -59,12 +59,14 @@ def test_helical28x45_against_the_fast_model(cache):
 
     Measured (the tables' 9 profile positions, fe3d_pair.TABLE_GRID; the fast model of the joint calibration
     refit with the helical narrow-face axial factor per face coupling, gearmod.compliance.face_coupling.
-    axial_coefficients: independent slices n = 2, 1 + φ = 1.014 / 1.016 here, the elastic coupling 1.011 / 1.013;
-    2026-12-17, docs/REPRODUCTION.md 3-D FE: helical pairs): k0 fe3d 535.50 N/µm; independent +1.21 %, elastic
-    +3.38 %; PPTE fe3d 1.1032 µm, independent −0.063 µm, elastic −0.146 µm (the elastic coupling with its tooth's
-    normal section, C 0.7742, n 2 and the contact-line end reflection r = 0.209, fitted together,
-    gearmod.compliance.face_coupling.normal_section_enabled, line_end_reflection; with the transverse tooth and
-    r = 0.825 +2.31 %, −0.192 µm; r = 0.914 +2.13 %, −0.177 µm; over the whole face before it: +4.39 %, −0.110 µm).
+    axial_coefficients: independent slices n = 2, 1 + φ = 1.014 / 1.016 here, the elastic coupling 1.022 / 1.024
+    with its narrow-face factor, face_coupling.narrow_coefficients; 2026-12-17, docs/REPRODUCTION.md 3-D FE: helical
+    pairs): k0 fe3d 535.50 N/µm; independent +1.21 %, elastic +2.94 %; PPTE fe3d 1.1032 µm, independent −0.063 µm,
+    elastic −0.139 µm (the elastic coupling with its tooth's normal section, its narrow-face factor, C 0.7001, n 2 and
+    the contact-line end reflection r = 0.204, fitted together, gearmod.compliance.face_coupling.
+    normal_section_enabled, line_end_reflection; without the narrow-face factor, C 0.7742, r = 0.209: +3.38 %,
+    −0.146 µm; with the transverse tooth and r = 0.825 +2.31 %, −0.192 µm; r = 0.914 +2.13 %, −0.177 µm; over the
+    whole face before it: +4.39 %, −0.110 µm).
     With the factor shared by both
     couplings (1.026 / 1.029, d17c2f9) the independent slices were +0.67 %, −0.059 µm; with the lever to the bore,
     1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm; before the factor and the refit: +2.16 %, +5.86 %;
@@ -87,8 +89,8 @@ def test_helical28x45_against_the_fast_model(cache):
     pe, ke = _ppte_k0(CASE, face_coupling="elastic")
     assert 0.0071 <= ki / k3 - 1 <= 0.0171, ki / k3
     assert -0.113e-6 <= pi - p3 <= -0.013e-6, pi - p3
-    assert 0.0188 <= ke / k3 - 1 <= 0.0488, ke / k3
-    assert -0.196e-6 <= pe - p3 <= -0.096e-6, pe - p3
+    assert 0.0144 <= ke / k3 - 1 <= 0.0444, ke / k3
+    assert -0.189e-6 <= pe - p3 <= -0.089e-6, pe - p3
     assert abs(ki / k3 - 1) <= 0.03 and abs(pi - p3) <= 0.1e-6  # issue 17's targets, met by independent slices
 
 
