@@ -91,12 +91,15 @@ helical pairs over the whole face, r = 0, the model before gearmod.compliance.fa
 ``_rR``; ``--normal-section on|off``: the helical tooth with or without its normal-section parts,
 gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``;
 ``--narrow-face on|off``: with or without the narrow-face factor of the plane-strain constraint,
-gearmod.compliance.face_coupling.narrow_face_factor, shipped off, the folder name gaining ``_narrow<on|off>``).
+gearmod.compliance.face_coupling.narrow_face_factor, for both couplings (shipped: the elastic coupling's only), the
+folder name gaining ``_narrow<on|off>``).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
 ``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
 fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS|helical`` (:func:`profile_tilt`,
 ``profile_tilt.json``: the single tooth's 3-D tilt along the profile against the normal-section prediction),
-``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--ste-trace ID:LOAD:DESIGN``
+``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--corner-growth IDS|helical``
+(:func:`corner_growth`, ``corner_growth.json``: k0's growth with the load with and without the corner contacts),
+``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
 ``--end-depth`` (:func:`end_depth_check`); the last three write ``diagnostics.json`` (keys ``slice_check``,
@@ -1315,6 +1318,45 @@ def _line_split_main(args, ap) -> int:
     return 0
 
 
+def corner_growth(p: dict, row: dict, models: tuple = ("fe3d",) + FAST) -> dict:
+    """``--corner-growth``: where the fast models' k0 grows faster with the load than the 3-D reference's (helical
+    pairs; docs/REPRODUCTION.md Study 14, *The elastic coupling with the narrow-face factor*). The unmodified pair of
+    gear ``p`` at the row's loads (its torques) and S slices, converged evaluation, per model of ``models`` (names of
+    MODELS): k0 [N/m] with the corner contacts past the tips (``ContactSettings.extended_contact``, the rows' model)
+    and without them (contact on the path of contact only), and the growth k0(last load) / k0(first load) − 1 of
+    each. Where the two growths of a model differ, the corner contacts carry the load dependence."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    kws = dict(MODELS)
+    out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)), "slices": row["slices"],
+           "w_N_per_mm": [ld["w_N_per_mm"] for ld in row["loads"]], "models": {}}
+    for name in models:
+        rec = {}
+        for tag, ext in (("extended", True), ("path_only", False)):
+            mdl = ContactModel(pair, ContactSettings(slices=int(row["slices"]), extended_contact=ext, **kws[name]))
+            k = [float(mdl.evaluate_rows(*mdl.rows_of(None), ld["torque_Nm"]).k_mean_N_per_m[0]) for ld in row["loads"]]
+            rec[tag] = {"k0_N_per_m": k, "growth": k[-1] / k[0] - 1.0}
+        out["models"][name] = rec
+    return out
+
+
+def _corner_growth_main(args, ap) -> int:
+    """``--corner-growth``: :func:`corner_growth` of the chosen gears (``helical``: every helical gear with a row in
+    --out), one line each, written to ``corner_growth.json`` in --out."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    ids = _helical_diagnostic_gears("--corner-growth", args.corner_growth, ap, pop, done)
+    res = [corner_growth(pop[i], done[pop_id(pop[i])]) for i in ids if "error" not in done[pop_id(pop[i])]]
+    for r in res:
+        print(json.dumps({"id": r["id"][:3], **{f"{n} growth % (extended, path only)":
+                                                [round(100 * m[t]["growth"], 2) for t in ("extended", "path_only")]
+                                                for n, m in r["models"].items()}}))
+    write_json(out / "corner_growth.json", {"study": NAME, "rows": res})
+    return 0
+
+
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
@@ -1473,6 +1515,10 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
+    ap.add_argument("--corner-growth", default=None, metavar="IDS",
+                    help="diagnostic: k0 of these gears ('helical': all helical) at both loads with and without the "
+                         "corner contacts past the tips, fe3d and the fast models (reads the rows in --out; writes "
+                         "corner_growth.json)")
     ap.add_argument("--line-split", default=None, metavar="IDS",
                     help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
                          "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
@@ -1486,9 +1532,9 @@ def _main(argv, stack) -> int:
                          "written to <out>_fast_section<on|off>)")
     ap.add_argument("--narrow-face", choices=("on", "off"), default=None,
                     help="with --refresh-fast: the fast model with (on: the fitted C0, n0 of face_coupling.json "
-                         "narrow_face) or without (off) the narrow-face factor of the plane-strain constraint "
-                         "(face_coupling.NARROW_OVERRIDE; default: the shipped choice, off; written to "
-                         "<out>_fast_narrow<on|off>)")
+                         "narrow_face) or without (off) the narrow-face factor of the plane-strain constraint, both "
+                         "couplings (face_coupling.NARROW_OVERRIDE; default: the shipped choice, the elastic "
+                         "coupling's only; written to <out>_fast_narrow<on|off>)")
     ap.add_argument("--profile-tilt", default=None, metavar="IDS",
                     help="diagnostic: the single tooth's 3-D over 2-D compliance along the profile of these helical "
                          "gears ('helical': all) against the normal-section prediction, no fit (reads the rows in "
@@ -1526,6 +1572,8 @@ def _main(argv, stack) -> int:
         return _profile_tilt_main(args, ap)
     if args.line_split:
         return _line_split_main(args, ap)
+    if args.corner_growth:
+        return _corner_growth_main(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError

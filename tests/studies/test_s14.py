@@ -262,6 +262,35 @@ def test_s14_ppte_split_counts_a_miss_unconverged_by_the_fast_models_own_step(mo
     assert all(r["unconverged"] and r["reason"] is not None for r in s14.ppte_split(p, row))
 
 
+def test_s14_corner_growth_splits_k0_growth_by_the_corner_contacts(load_study):
+    """--corner-growth (fast models only here: no FE): per model k0 at the row's loads with the corner contacts past
+    the tips (the rows' model, equal to a plain evaluation) and without them; the corner contacts only add stiffness
+    (k0 path only ≤ extended), and the growth is k0(last load) / k0(first) − 1 of each. g45 (β 30°, b/m 3) at
+    S = 4 to keep it short."""
+    s14 = load_study("s14_fe3d_population")
+    from gearmod.contact import ContactModel, ContactSettings
+
+    p = s14.population()[45]
+    pair = s14.spur_pair(p)
+    m = ContactModel(pair, ContactSettings(slices=4))
+    geo = m.geo
+    loads = [{"w_N_per_mm": w, "torque_Nm": w * 1e3 * geo.contact_width_m * np.cos(geo.base_helix_angle_rad)
+              * geo.pinion.rb} for w in (120.0, 360.0)]
+    row = {"id": s14.pop_id(p), "half": p["half"], "beta_deg": 30.0, "slices": 4, "loads": loads}
+    res = s14.corner_growth(p, row, models=s14.FAST)
+    assert set(res["models"]) == set(s14.FAST) and res["w_N_per_mm"] == [120.0, 360.0]
+    k_plain = float(m.evaluate_rows(*m.rows_of(None), loads[0]["torque_Nm"]).k_mean_N_per_m[0])
+    ind = res["models"]["independent"]
+    assert ind["extended"]["k0_N_per_m"][0] == pytest.approx(k_plain, rel=1e-12)
+    for rec in res["models"].values():
+        for tag in ("extended", "path_only"):
+            k = rec[tag]["k0_N_per_m"]
+            assert rec[tag]["growth"] == pytest.approx(k[1] / k[0] - 1.0, rel=1e-12) and rec[tag]["growth"] > 0.0
+        assert all(a <= b * (1 + 1e-12) for a, b in zip(rec["path_only"]["k0_N_per_m"], rec["extended"]["k0_N_per_m"],
+                                                          strict=True))
+        assert rec["path_only"]["k0_N_per_m"][1] < rec["extended"]["k0_N_per_m"][1] * (1 - 1e-3)  # they carry load
+
+
 def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial; and
     --ste-trace's ID:LOAD:DESIGN checked before any model is built."""
@@ -297,6 +326,9 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--line-split", "99"], "--line-split: '99' is not a gear of the population"),
     (["--line-split", "33"], "--line-split: gear 33"),
     (["--line-split", "helical"], "--line-split: no helical gear has a row"),
+    (["--corner-growth", "99"], "--corner-growth: '99' is not a gear of the population"),
+    (["--corner-growth", "33"], "--corner-growth: gear 33"),
+    (["--corner-growth", "helical"], "--corner-growth: no helical gear has a row"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an
