@@ -1194,6 +1194,15 @@ def _helical_diagnostic_gears(flag: str, value: str, ap, pop: list, done: dict) 
     return ids
 
 
+def _diagnostic_run(args, ap, flag: str, value: str):
+    """(--out's folder, the population, its finished rows by id, the gears chosen by ``flag``'s ``value``) of a
+    helical diagnostic (:func:`_helical_diagnostic_gears`: a bad choice ends with ``ap.error`` naming ``flag``)."""
+    out = out_dir(args, NAME)
+    done = _read_rows(out / "rows.jsonl")
+    pop = population()
+    return out, pop, done, _helical_diagnostic_gears(flag, value, ap, pop, done)
+
+
 #: positions of the --line-split diagnostic (sampled, unmodified: the blocks are design-independent)
 LINE_SPLIT_POSITIONS = 24
 
@@ -1303,10 +1312,7 @@ def tooth_profile_split(model) -> dict:
 def _line_split_main(args, ap) -> int:
     """``--line-split``: :func:`line_split` of the chosen helical gears (``helical``: all with a row in --out), one
     JSON line each, written to ``line_split.json`` in --out."""
-    out = out_dir(args, NAME)
-    done = _read_rows(out / "rows.jsonl")
-    pop = population()
-    ids = _helical_diagnostic_gears("--line-split", args.line_split, ap, pop, done)
+    out, pop, done, ids = _diagnostic_run(args, ap, "--line-split", args.line_split)
     res = []
     for i in ids:
         r = done[pop_id(pop[i])]
@@ -1344,10 +1350,7 @@ def corner_growth(p: dict, row: dict, models: tuple = ("fe3d",) + FAST) -> dict:
 def _corner_growth_main(args, ap) -> int:
     """``--corner-growth``: :func:`corner_growth` of the chosen gears (``helical``: every helical gear with a row in
     --out), one line each, written to ``corner_growth.json`` in --out."""
-    out = out_dir(args, NAME)
-    done = _read_rows(out / "rows.jsonl")
-    pop = population()
-    ids = _helical_diagnostic_gears("--corner-growth", args.corner_growth, ap, pop, done)
+    out, pop, done, ids = _diagnostic_run(args, ap, "--corner-growth", args.corner_growth)
     res = [corner_growth(pop[i], done[pop_id(pop[i])]) for i in ids if "error" not in done[pop_id(pop[i])]]
     for r in res:
         print(json.dumps({"id": r["id"][:3], **{f"{n} growth % (extended, path only)":
@@ -1360,10 +1363,7 @@ def _corner_growth_main(args, ap) -> int:
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
-    out = out_dir(args, NAME)
-    done = _read_rows(out / "rows.jsonl")
-    pop = population()
-    ids = _helical_diagnostic_gears("--ppte-split", args.ppte_split, ap, pop, done)
+    out, pop, done, ids = _diagnostic_run(args, ap, "--ppte-split", args.ppte_split)
     rows = [x for i in ids if "error" not in done[pop_id(pop[i])] for x in ppte_split(pop[i], done[pop_id(pop[i])])]
     counts = {}
     for half in ("fit", "held-out"):
@@ -1435,10 +1435,7 @@ def profile_tilt(p: dict, row: dict) -> dict:
 def _profile_tilt_main(args, ap) -> int:
     """``--profile-tilt``: :func:`profile_tilt` of the chosen helical gears, one line each and a summary (mean and
     max of the shape rms, flat against normal section, per helix angle), written to ``profile_tilt.json``."""
-    out = out_dir(args, NAME)
-    done = _read_rows(out / "rows.jsonl")
-    pop = population()
-    ids = _helical_diagnostic_gears("--profile-tilt", args.profile_tilt, ap, pop, done)
+    out, pop, done, ids = _diagnostic_run(args, ap, "--profile-tilt", args.profile_tilt)
     res = [profile_tilt(pop[i], done[pop_id(pop[i])]) for i in ids if "error" not in done[pop_id(pop[i])]]
     for r in res:
         print(json.dumps({"id": r["id"][:3], "beta": r["beta_deg"], "b/m": r["b_over_m"], "sR": r["sR"],
