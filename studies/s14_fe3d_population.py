@@ -99,6 +99,8 @@ fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS
 ``profile_tilt.json``: the single tooth's 3-D tilt along the profile against the normal-section prediction),
 ``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--corner-growth IDS|helical``
 (:func:`corner_growth`, ``corner_growth.json``: k0's growth with the load with and without the corner contacts),
+``--cross-profile IDS|helical`` (:func:`cross_profile`, ``cross_profile.json``: the 3-D tooth's coupling across
+profile positions),
 ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -1360,6 +1362,54 @@ def _corner_growth_main(args, ap) -> int:
     return 0
 
 
+def cross_profile(p: dict, row: dict) -> dict:
+    """``--cross-profile``: how the pinion's tooth couples its profile positions, the 3-D reference against the
+    elastic coupling's tooth block (docs/REPRODUCTION.md Study 14, *The elastic coupling with the narrow-face
+    factor*). From the cached ``--stiffness fe3d`` table of gear ``p`` at the row's S (no FE solve): for a load
+    uniform along the face at profile position a (1 N on every face cell) the depth displacement at the mid-face
+    cell at position b, U_ab = Σ_j self_q[a, j, b, mid] [m/N], and its correlation R_ab = U_ab / √(U_aa U_bb). The
+    elastic coupling's block √(q_a q_b) A (:func:`gearmod.compliance.face_coupling.elastic_mesh_data`) has
+    R_ab = 1 for every pair: the geometric mean of the two positions' compliances. Also the ratio of the mid-cell
+    self-compliances, fe3d / fast (self_q[a, mid, a, mid] against q_a A_mid,mid at the position's profile
+    fraction). Profile positions: the table's roll grid (root → tip)."""
+    from gearmod.compliance import face_coupling as fc
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    t1, _ = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
+    fast = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
+    g = fast.geo.pinion
+    tooth, _ = fast.tooth_tables
+    eps = np.asarray(t1.roll_rad)
+    mid = t1.self_q.shape[1] // 2
+    U = t1.self_q[:, :, :, mid].sum(axis=1)  # (a, b): load uniform along the face at a, measured at (b, mid)
+    R = U / np.sqrt(np.outer(np.diag(U), np.diag(U)))
+    zc = 0.5 * (t1.z_edges_m[:-1] + t1.z_edges_m[1:]) - 0.5 * (t1.z_edges_m[0] + t1.z_edges_m[-1])
+    mats = fc.gear_face_matrices(zc, t1.dz_m, g.gear.face_width_m, g.normal_module_m)
+    f = fc.profile_fraction(g, eps)
+    q = fast.axial_factors[0] * tooth.at(np.clip(eps, tooth.roll_rad[0], tooth.roll_rad[-1]))
+    self_ratio = [float(t1.self_q[a, mid, a, mid] / (q[a] * fc.blend(mats, np.full(len(zc), f[a]))[mid, mid]))
+                  for a in range(len(eps))]
+    return {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)), "slices": S,
+            "roll_rad": eps.tolist(), "profile_fraction": f.tolist(), "R": R.tolist(),
+            "self_ratio_fe3d_over_fast": self_ratio}
+
+
+def _cross_profile_main(args, ap) -> int:
+    """``--cross-profile``: :func:`cross_profile` of the chosen helical gears, one line each (R from the table's
+    middle profile position to each, and the self-compliance ratios), written to ``cross_profile.json``."""
+    out, pop, done, ids = _diagnostic_run(args, ap, "--cross-profile", args.cross_profile)
+    res = [cross_profile(pop[i], done[pop_id(pop[i])]) for i in ids if "error" not in done[pop_id(pop[i])]]
+    for r in res:
+        mid = len(r["roll_rad"]) // 2
+        print(json.dumps({"id": r["id"][:3], "R mid-profile -> each": [round(v, 2) for v in r["R"][mid]],
+                          "self fe3d/fast": [round(v, 2) for v in r["self_ratio_fe3d_over_fast"]]}))
+    write_json(out / "cross_profile.json", {"study": NAME, "rows": res})
+    return 0
+
+
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
@@ -1512,6 +1562,10 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
+    ap.add_argument("--cross-profile", default=None, metavar="IDS",
+                    help="diagnostic: the correlation of these helical gears' pinion tooth across profile positions "
+                         "in the 3-D table against the elastic coupling's geometric mean (reads the rows in --out; "
+                         "writes cross_profile.json)")
     ap.add_argument("--corner-growth", default=None, metavar="IDS",
                     help="diagnostic: k0 of these gears ('helical': all helical) at both loads with and without the "
                          "corner contacts past the tips, fe3d and the fast models (reads the rows in --out; writes "
@@ -1571,6 +1625,8 @@ def _main(argv, stack) -> int:
         return _line_split_main(args, ap)
     if args.corner_growth:
         return _corner_growth_main(args, ap)
+    if args.cross_profile:
+        return _cross_profile_main(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError

@@ -291,6 +291,41 @@ def test_s14_corner_growth_splits_k0_growth_by_the_corner_contacts(load_study):
         assert rec["path_only"]["k0_N_per_m"][1] < rec["extended"]["k0_N_per_m"][1] * (1 - 1e-3)  # they carry load
 
 
+def test_s14_cross_profile_correlation_of_a_known_table(monkeypatch, load_study):
+    """--cross-profile on a synthetic 3-D table (no FE): self_q[a, j, b, l] = c_a c_b ρ^|a−b| K_jl with K symmetric,
+    so the uniform-face response at the mid cell is U_ab = c_a c_b ρ^|a−b| Σ_j K_j,mid and R_ab = ρ^|a−b| exactly;
+    the self ratio is the table's mid-cell diagonal over the fast block's q_a A_mid,mid."""
+    import types
+
+    s14 = load_study("s14_fe3d_population")
+    from gearmod.compliance import face_coupling as fc
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    p = s14.population()[45]
+    pair = s14.spur_pair(p)
+    fast = ContactModel(pair, ContactSettings(slices=4, face_coupling="elastic"))
+    tooth, _ = fast.tooth_tables
+    eps = np.linspace(tooth.roll_rad[0], tooth.roll_rad[-1], 5)
+    S, b, rho = 4, fast.geo.contact_width_m, 0.8
+    edges = np.linspace(-b / 2, b / 2, S + 1)
+    c = np.linspace(1.0, 2.0, 5) * 1e-9
+    K = np.exp(-np.abs(np.subtract.outer(np.arange(S), np.arange(S))) / 1.5)
+    dist = np.abs(np.subtract.outer(np.arange(5), np.arange(5)))
+    self_q = np.einsum("a,b,ab,jl->ajbl", c, c, rho ** dist, K) * 1e9
+    tab = types.SimpleNamespace(roll_rad=eps, z_edges_m=edges, self_q=self_q, dz_m=b / S)
+    monkeypatch.setattr(fe3d_pair, "fe3d_tables", lambda model, **kw: (tab, tab))
+    row = {"id": s14.pop_id(p), "half": p["half"], "beta_deg": 30.0, "slices": S, "loads": []}
+    res = s14.cross_profile(p, row)
+    np.testing.assert_allclose(res["R"], rho ** dist, rtol=1e-12)
+    g = fast.geo.pinion
+    mats = fc.gear_face_matrices(0.5 * (edges[:-1] + edges[1:]), b / S, g.gear.face_width_m, g.normal_module_m)
+    f = fc.profile_fraction(g, eps)
+    q = fast.axial_factors[0] * tooth.at(eps)
+    want = [self_q[a, 2, a, 2] / (q[a] * fc.blend(mats, np.full(S, f[a]))[2, 2]) for a in range(5)]
+    np.testing.assert_allclose(res["self_ratio_fe3d_over_fast"], want, rtol=1e-12)
+
+
 def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial; and
     --ste-trace's ID:LOAD:DESIGN checked before any model is built."""
@@ -326,6 +361,8 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--line-split", "99"], "--line-split: '99' is not a gear of the population"),
     (["--line-split", "33"], "--line-split: gear 33"),
     (["--line-split", "helical"], "--line-split: no helical gear has a row"),
+    (["--cross-profile", "99"], "--cross-profile: '99' is not a gear of the population"),
+    (["--cross-profile", "helical"], "--cross-profile: no helical gear has a row"),
     (["--corner-growth", "99"], "--corner-growth: '99' is not a gear of the population"),
     (["--corner-growth", "33"], "--corner-growth: gear 33"),
     (["--corner-growth", "helical"], "--corner-growth: no helical gear has a row"),
