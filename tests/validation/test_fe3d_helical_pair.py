@@ -72,8 +72,9 @@ def test_helical28x45_against_the_fast_model(cache):
     1 + φ = 1.063 / 1.125: −2.10 %, +1.61 %, −0.033, −0.059 µm; before the factor and the refit: +2.16 %, +5.86 %;
     −0.064, −0.124 µm). The independent slices meet issue 17's
     targets against the 3-D reference here (k0 within 3 %, |ΔPPTE| ≤ 5 % of the unmodified PPTE or 0.1 µm; the
-    converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling misses both, narrowly
-    (docs/REPRODUCTION.md, Study 14, *The elastic coupling's tooth: the normal section*). helical28x45 is not among the
+    converged evaluation in docs/REPRODUCTION.md, 3-D FE: helical pairs), the elastic coupling meets k0 (+2.94 %) and
+    misses the PPTE (−0.139 µm; without its narrow-face factor it missed both, narrowly; docs/REPRODUCTION.md, Study
+    14, *The elastic coupling with the narrow-face factor*). helical28x45 is not among the
     gears the factor and r were fitted on. Bands: PPTE and the elastic k0 the measured value ± 0.05 µm / ± 1.5
     points, the tables' own uncertainty
     (the mesh within 1.1 % / 0.12 µm and the 9-position grid within 0.3 % / 0.05 µm of finer ones on population
