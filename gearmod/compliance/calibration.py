@@ -142,15 +142,18 @@ def validity_summary(pair, tooth_tables=None, coupling: str = "independent") -> 
     pair the range messages of the fast model's narrow-face axial factor (prefixed ``helical axial factor:``;
     gearmod.compliance.face_coupling.axial_range_warnings, docs/theory.md#helical-narrow-faces-axial-deflection) and,
     with the normal-section tooth in use by the model's face ``coupling``, its checked range (prefixed ``helical
-    normal section:``; gearmod.compliance.face_coupling.section_range_warnings)."""
+    normal section:``; gearmod.compliance.face_coupling.section_range_warnings); spur or helical, with the
+    narrow-face factor in use by that coupling, its fit range (prefixed ``narrow-face factor:``;
+    gearmod.compliance.face_coupling.narrow_range_warnings)."""
     from ..geometry import PairGeometry, pair_geometry
     from ..spec import load_case
-    from .face_coupling import axial_range_warnings, section_range_warnings
+    from .face_coupling import axial_range_warnings, narrow_range_warnings, section_range_warnings
 
     geo = pair if isinstance(pair, PairGeometry) else pair_geometry(load_case(pair))
     warnings = [r for gv in validity(geo, tooth_tables) for r in gv.reasons]
     warnings += [f"helical axial factor: {w}" for w in axial_range_warnings(geo)]
     warnings += [f"helical normal section: {w}" for w in section_range_warnings(geo, coupling)]
+    warnings += [f"narrow-face factor: {w}" for w in narrow_range_warnings(geo, coupling)]
     return {"validity_status": STATUS_OUTSIDE_FIT if warnings else STATUS_OK, "model_warnings": warnings}
 
 

@@ -615,6 +615,29 @@ def narrow_face_factor(g, face_width_m: float, coeff: tuple[float, float] | None
     return c * ratio ** n
 
 
+def narrow_range_warnings(geo, coupling: str = "independent") -> list[str]:
+    """Messages for a pair (``PairGeometry``, spur or helical) outside the range of the shipped narrow-face fit
+    (``narrow_face.range``: b/m and L/b (:func:`axial_lever_m`) of Study 14's spur gears; L/b above it is held at its
+    largest, :func:`narrow_face_factor`; a gear on a web is outside: the fit is of solid discs clamped at r_in), when
+    the model with face ``coupling`` takes the factor (:func:`narrow_coefficients`: the elastic coupling); empty
+    otherwise and inside the range."""
+    blk = data().get("narrow_face")
+    if not blk or narrow_coefficients(coupling)[0] == 0.0:
+        return []
+    rng, out = blk["range"], []
+    for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
+        b = float(g.gear.face_width_m)
+        for key, v in (("b_over_m", b / float(g.normal_module_m)), ("lever_over_b", axial_lever_m(g) / b)):
+            lo, hi = rng[key]
+            if not lo - 1e-9 <= v <= hi + 1e-9:
+                held = " (held at its largest)" if key == "lever_over_b" and v > hi else ""
+                out.append(f"{which}: {key} = {v:.3g} outside the narrow-face factor's fit range {lo:g} .. {hi:g}"
+                           f"{held}")
+        if g.gear.has_web:
+            out.append(f"{which}: on a web; the narrow-face factor was fitted on solid discs clamped at the bore")
+    return out
+
+
 def axial_range_warnings(geo) -> list[str]:
     """Messages for a helical pair (``PairGeometry``) outside the range of the shipped axial-factor fit
     (``helical_axial_deflection.range``: β, b/m and L/b (:func:`axial_lever_m`) of its fit gears; a gear on a web is
@@ -711,5 +734,5 @@ __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DAT
            "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
            "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response",
            "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
-           "normal_section_enabled", "params",
+           "narrow_range_warnings", "normal_section_enabled", "params",
            "profile_fraction", "section_range_warnings", "section_tooth_compliance"]

@@ -94,3 +94,28 @@ def test_the_choice_is_per_face_coupling(monkeypatch):
     monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", None)
     monkeypatch.setattr(face_coupling, "data", lambda: {})
     assert not face_coupling.narrow_enabled("elastic") and face_coupling.narrow_coefficients("elastic") == (0.0, 1.0)
+
+
+def test_outside_the_fit_range_is_flagged_for_the_coupling_that_takes_it():
+    """analyze's validity (docs/contract.md, Outside the model's validity): a face outside the narrow-face fit's range
+    (b/m 3–20, L/b up to 1.8, held there) is flagged with the elastic coupling, which takes the factor (status 64,
+    messages prefixed ``narrow-face factor:``), and not with the independent slices, which do not; the built-in
+    kahraman1997 (b/m 6.7) is inside."""
+    import dataclasses
+
+    from gearmod.analysis import analyze
+    from gearmod.compliance.calibration import STATUS_OUTSIDE_FIT, validity_summary
+    from gearmod.spec import load_case
+
+    assert validity_summary("kahraman1997", coupling="elastic")["model_warnings"] == []
+    pair = load_case("kahraman1997")
+    for b_mm, says in ((6.0, ("b_over_m = 2 outside", "lever_over_b = 2.78", "(held at its largest)")),
+                       (90.0, ("b_over_m = 30 outside",))):
+        p = dataclasses.replace(pair, pinion=dataclasses.replace(pair.pinion, face_width_m=b_mm * 1e-3),
+                                gear=dataclasses.replace(pair.gear, face_width_m=b_mm * 1e-3))
+        d = analyze(p, settings=ContactSettings(samples=8, slices=2, face_coupling="elastic"))
+        msgs = [w for w in d["model_warnings"] if w.startswith("narrow-face factor: pinion:")]
+        assert msgs and all(any(s in m for m in msgs) for s in says), d["model_warnings"]
+        assert d["validity_status"] == STATUS_OUTSIDE_FIT
+        ind = analyze(p, settings=ContactSettings(samples=8, slices=2))
+        assert not any(w.startswith("narrow-face factor:") for w in ind["model_warnings"])
