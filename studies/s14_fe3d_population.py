@@ -1562,14 +1562,13 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
-    ap.add_argument("--cross-profile", default=None, metavar="IDS",
-                    help="diagnostic: the correlation of these helical gears' pinion tooth across profile positions "
-                         "in the 3-D table against the elastic coupling's geometric mean (reads the rows in --out; "
-                         "writes cross_profile.json)")
-    ap.add_argument("--corner-growth", default=None, metavar="IDS",
-                    help="diagnostic: k0 of these gears ('helical': all helical) at both loads with and without the "
-                         "corner contacts past the tips, fe3d and the fast models (reads the rows in --out; writes "
-                         "corner_growth.json)")
+    for flag, text in (("--cross-profile", "the correlation of these helical gears' pinion tooth across profile "
+                                           "positions in the 3-D table against the elastic coupling's geometric mean "
+                                           "(reads the rows in --out; writes cross_profile.json)"),
+                       ("--corner-growth", "k0 of these gears ('helical': all helical) at both loads with and without "
+                                           "the corner contacts past the tips, fe3d and the fast models (reads the "
+                                           "rows in --out; writes corner_growth.json)")):
+        ap.add_argument(flag, default=None, metavar="IDS", help=f"diagnostic: {text}")
     ap.add_argument("--line-split", default=None, metavar="IDS",
                     help="diagnostic: the tooth-pair blocks of these helical gears ('helical': all) along their "
                          "contact lines, fast models against fe3d (reads the rows in --out; writes line_split.json)")
