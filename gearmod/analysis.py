@@ -197,7 +197,8 @@ def tooth_compliance_factors(model) -> dict:
     """``tooth_compliance_factors`` of analyze's JSON (docs/contract.md): the factors 1 + φ the fast model puts on
     each gear's tooth compliance (``ContactModel.axial_factors``): the helical narrow-face axial factor
     (docs/theory.md#helical-narrow-faces-axial-deflection; its (C, n) those of the model's face coupling) and the
-    plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; shipped off, C₀ = 0);
+    plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; its (C₀, n₀) those of
+    the model's face coupling: the fitted ones with the elastic coupling, C₀ = 0 with the independent slices);
     ``helical_normal_section``: whether the tooth tables are the normal section's (a helical pair with the elastic
     coupling, docs/theory.md#helical-teeth-the-normal-section), not a factor but the tooth the factors multiply.
     Both are fits to the 3-D FE reference on Study 14's fit half, not values from a source, so the document names
