@@ -200,7 +200,9 @@ def tooth_compliance_factors(model) -> dict:
     plane-strain narrow-face factor (docs/theory.md#narrow-faces-the-plane-strain-constraint; its (C₀, n₀) those of
     the model's face coupling: the fitted ones with the elastic coupling, C₀ = 0 with the independent slices);
     ``helical_normal_section``: whether the tooth tables are the normal section's (a helical pair with the elastic
-    coupling, docs/theory.md#helical-teeth-the-normal-section), not a factor but the tooth the factors multiply.
+    coupling, docs/theory.md#helical-teeth-the-normal-section), not a factor but the tooth the factors multiply;
+    ``split_beam``: whether the tooth tables take the split-beam calibration (separate bending and shear factors: the
+    elastic coupling's, docs/theory.md#calibration-the-split-beam).
     Both are fits to the 3-D FE reference on Study 14's fit half, not values from a source, so the document names
     them beside the numbers they change. Dimensionless."""
     from .compliance import face_coupling
@@ -211,6 +213,7 @@ def tooth_compliance_factors(model) -> dict:
             "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(model.settings.face_coupling)),
             "helical_normal_section": bool(model.geo.helix_angle_rad)
             and face_coupling.normal_section_enabled(model.settings.face_coupling),
+            "split_beam": model.calibration.shear_factor is not None,
             "source": "fitted to the 3-D FE reference (Study 14's fit half; gearmod/compliance/data/face_coupling.json"
                       " helical_axial_deflection, narrow_face)"}
 

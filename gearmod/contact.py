@@ -516,15 +516,26 @@ class ContactModel:
         (:func:`~gearmod.compliance.face_coupling.section_tooth_compliance`, docs/theory.md, Helical teeth: the
         normal section); spur pairs and the oracle the transverse tables."""
         s = self.settings
-        out = (tooth_compliance(self.geo.pinion, plane=s.plane, shared_windup=s.body_coupling),
-               tooth_compliance(self.geo.gear_, plane=s.plane, shared_windup=s.body_coupling))
+        cal = self.calibration
+        out = (tooth_compliance(self.geo.pinion, plane=s.plane, shared_windup=s.body_coupling, calibration=cal),
+               tooth_compliance(self.geo.gear_, plane=s.plane, shared_windup=s.body_coupling, calibration=cal))
         if self.geo.helix_angle_rad and not s.oracle:
             from .compliance import face_coupling
 
             if face_coupling.normal_section_enabled(s.face_coupling):
-                out = tuple(face_coupling.section_tooth_compliance(g, t, plane=s.plane)
+                out = tuple(face_coupling.section_tooth_compliance(g, t, plane=s.plane, calibration=cal)
                             for g, t in zip((self.geo.pinion, self.geo.gear_), out, strict=True))
         return out
+
+    @cached_property
+    def calibration(self):
+        """The FE calibration of the fast tooth tables (:class:`~gearmod.compliance.calibration_data.Calibration`):
+        that of the settings' face coupling (:func:`~gearmod.compliance.calibration_data.for_coupling`: the
+        split-beam calibration with the elastic coupling, the joint one with the independent slices;
+        docs/theory.md, Calibration: the split beam)."""
+        from .compliance.calibration_data import for_coupling
+
+        return for_coupling(self.settings.face_coupling)
 
     @cached_property
     def window(self) -> tuple[int, int, float, float]:
@@ -729,8 +740,8 @@ class ContactModel:
             lam0 = (lam0 + kappa * math.log(cb)) / cb**2
             kappa = kappa / cb**2
             pfac = pfac / math.sqrt(cb)
-        cw = (windup_compliance(p, geo.contact_width_m, plane=st.plane)
-              + windup_compliance(g, geo.contact_width_m, plane=st.plane)
+        cw = (windup_compliance(p, geo.contact_width_m, plane=st.plane, calibration=self.calibration)
+              + windup_compliance(g, geo.contact_width_m, plane=st.plane, calibration=self.calibration)
               if st.body_coupling else 0.0)
         edge = u.um_to_m(st.window_gap_um) if st.extended_contact else BIG_GAP_M
         c = np.ascontiguousarray

@@ -147,7 +147,8 @@ def _row(eid, case, which, rule, geo, g, ref, shipped, key, fixture, half):
         },
         "fe_reference": ref,
     }
-    joint = {"half": half, "h_f": h_f, "z": int(g.z), "rim_modules": s_r, "B": B, "Q": Q, "S": S}
+    joint = {"half": half, "h_f": h_f, "z": int(g.z), "rim_modules": s_r, "B": B, "Q": Q, "S": S,
+             "Bb": cal.bending_term(g, eps)}
     return row, joint
 
 
@@ -180,10 +181,14 @@ def run_fit(doc: dict, quick: bool) -> dict:
         rows.append(row)
         joint.append(j)
     beam, found = cal.fit_joint(joint)
+    split = cal.fit_joint(joint, split=True)
     orig = [r for r in rows if r["half"] == "original"]  # ρ: the original fit (its target does not depend on β)
     _, cr = cal.fit_coefficients([r["h_f"] for r in orig], [r["z"] for r in orig],
                                  [r["targets"]["b"] for r in orig], [r["targets"]["rho"] for r in orig])
     return {"rows": rows, "joint": joint, "beam_factor": beam, "foundation": found, "shared_rim": cr,
+            "split": {"bending": split[0], "shear_axial": split[1], "foundation": split[2]},
+            "rms": {"joint": cal.fit_residual_rms(joint, (beam, found)),
+                    "split": cal.fit_residual_rms(joint, split, split=True)},
             "rebuilt_max_rel_diff": max(diffs) if diffs else None}
 
 
@@ -199,7 +204,44 @@ def compare(doc: dict, fit: dict) -> tuple[list[dict], list[str]]:
             if not ok:
                 failures.append(f"{name} c{i}: refit {f:.6g} rounds to {round(f, d)} at {d} decimals, "
                                 f"shipped {v}")
+    blk = doc.get(cal.SPLIT_BLOCK)
+    for name in SPLIT_PARTS if blk is not None else ():
+        for i, (v, f) in enumerate(zip(blk["values"][name], fit["split"][name], strict=True)):
+            ok = round(f, SPLIT_DECIMALS) == v
+            table.append({"coefficient": f"split_beam.{name}[{i}]", "shipped": v, "decimals": SPLIT_DECIMALS,
+                          "refit": f, "rel_diff": f / v - 1, "reproduced": ok})
+            if not ok:
+                failures.append(f"split_beam {name}[{i}]: refit {f:.6g} rounds to {round(f, SPLIT_DECIMALS)}, "
+                                f"shipped {v}")
     return table, failures
+
+
+SPLIT_PARTS = ("bending", "shear_axial", "foundation")
+SPLIT_DECIMALS = 4
+
+
+def split_block(old: dict, fit: dict) -> dict:
+    """The ``split_beam`` block of calibration.json from ``fit`` (values rounded to 4 decimals); its ``couplings``
+    those of ``old``'s block, else the elastic coupling's."""
+    prev = old.get(cal.SPLIT_BLOCK) or {}
+    return {
+        "form": "beta_b = a0 + a1/h_f on the PE bending term q_b; beta_s = a2 + a3/h_f on the shear and axial terms "
+                "q_s, q_a; b = max(c0 + c1/h_f + c2/z + c3/(s_R/m), 0) on Sainsot's q_f; the rim term rho and the "
+                "population extension those of 'coefficients'",
+        "values": {k: [round(v, SPLIT_DECIMALS) for v in fit["split"][k]] for k in SPLIT_PARTS},
+        "couplings": prev.get("couplings", ["elastic"]),
+        "target": "the joint least squares of fit_method.joint with bending and shear + axial as two terms "
+                  "(gearmod.compliance.calibration.fit_joint(split=True)), same fit set and rows",
+        "fit_rms": {"joint": round(fit["rms"]["joint"], 5), "split": round(fit["rms"]["split"], 5),
+                    "what": "rms over the fit set's path points of (model / S_FE - 1), the fit's own residual"},
+        "assumption": "the split is an assumption (no source): one factor on all three PE terms leaves a hump of "
+                      "the fast/FE ratio in mid-path (up to +4 % over its path ends on profile-shifted gears), "
+                      "which raises the unmodified PPTE; separate bending and shear factors remove it (docs/"
+                      "theory.md, Calibration: the split beam). Used by the couplings listed; the independent "
+                      "slices keep the joint factors and every built-in result",
+        "provenance": {"script": "studies/fit_calibration.py --write --split", "commit": _git_commit(),
+                       "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ")},
+    }
 
 
 def _git_commit() -> str:
@@ -300,8 +342,9 @@ def document(old: dict, fit: dict) -> dict:
             "note": NOTE,
             **({"extended": extended} if extended else {}),
         },
-        # the population extension (studies/fit_population_extension.py) is kept as it is
+        # the population extension (studies/fit_population_extension.py) and the split beam are kept as they are
         **({"population_extension": old["population_extension"]} if "population_extension" in old else {}),
+        **({cal.SPLIT_BLOCK: old[cal.SPLIT_BLOCK]} if cal.SPLIT_BLOCK in old else {}),
         "provenance": {"script": "studies/fit_calibration.py", "commit": _git_commit(),
                        "date": datetime.datetime.now(datetime.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
                        "coefficients_first_fitted": "commit d0d7474 (2026-12-13)",
@@ -336,7 +379,12 @@ def main(argv=None) -> int:
                                                          "calibration.json (coefficient values kept)")
     ap.add_argument("--refit", action="store_true", help="with --write: store the refitted coefficient values "
                                                          "(rounded to their decimals) instead of keeping them")
+    ap.add_argument("--split", action="store_true", help="with --write: (re)write the split_beam block with the "
+                                                         "refitted split-beam values (docs/theory.md, Calibration: "
+                                                         "the split beam)")
     args = ap.parse_args(argv)
+    if args.split and not args.write:
+        ap.error("--split needs --write")
     if args.write and args.quick:
         ap.error("--write needs the full mode (FE rebuilt)")
     if args.refit and not args.write:
@@ -346,12 +394,16 @@ def main(argv=None) -> int:
     if args.refit:
         doc = with_refitted_values(doc, fit)
         fit = run_fit(doc, quick=False)  # residuals of the refitted model (cached FE tables)
+    if args.split:
+        doc = {**doc, cal.SPLIT_BLOCK: split_block(doc, fit)}
     table, failures = compare(doc, fit)
     print(f"{'coefficient':18s} {'shipped':>10s} {'refit':>12s} {'rel diff':>10s}")
     for t in table:
         print(f"{t['coefficient']:18s} {t['shipped']:>10g} {t['refit']:>12.6g} {t['rel_diff']:>+10.2e}"
               f"{'' if t['reproduced'] else '  NOT REPRODUCED'}")
     rows = fit["rows"]
+    print(f"fit residual rms (model / S_FE - 1 over the fit set): joint {fit['rms']['joint']:.4f}, split beam "
+          f"{fit['rms']['split']:.4f}")
     if fit["rebuilt_max_rel_diff"] is not None:
         print(f"rebuilt FE reference vs stored: max rel diff {fit['rebuilt_max_rel_diff']:.2e}")
     for half in ("original", "fit"):

@@ -56,6 +56,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _common import axial_pair, git_commit, write_data_block  # noqa: E402
+from gearmod.compliance.calibration_data import split_enabled  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"
 #: the shipped snapshot of the default rows (s14_fe3d_population's docstring, *Snapshot*): ``--rows`` on a fresh machine
@@ -197,6 +198,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
                           "axial_C_n": [float(v) for v in axial_cn],
                           "normal_section": face_coupling.normal_section_enabled("elastic"),
                           "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
+                          "split_beam": split_enabled("elastic"),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
@@ -268,6 +270,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
              "fitted_on": {"what": what, "gears": [row["id"] for _, row in fit], "reference": REFERENCE,
                            "normal_section": face_coupling.normal_section_enabled("elastic"),
                            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
+                           "split_beam": split_enabled("elastic"),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "summary": summ}
@@ -429,6 +432,7 @@ def _run(args, fit, held) -> int:
                                "gears": [r["id"] for _, r in fit], "reference": REFERENCE,
                                "normal_section": face_coupling.normal_section_enabled(cp),
                                "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(cp)),
+                               "split_beam": split_enabled(cp),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}

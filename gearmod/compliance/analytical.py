@@ -311,8 +311,8 @@ def _section_parts(g: GearGeometry, eps: np.ndarray, c: float, plane: str, cal):
     ratio = u_f / S_f
     qf = cb**2 / E * (co["L"] * ratio**2 + co["M"] * ratio + co["P"] * (1.0 + co["Q"] * np.tan(beta) ** 2))
     qf = f2d * cal.foundation_factor(h_f, g.z, rim_modules(g)) * qf
-    beam = cal.beam_factor_at(h_f)
-    qb, qs, qa = beam * qb, beam * qs, beam * qa
+    beam, shear = cal.beam_factor_at(h_f), cal.shear_factor_at(h_f)
+    qb, qs, qa = beam * qb, shear * qs, shear * qa
     if c != 1.0:
         qb, qs, qa, qf = qb * c, qs * c, qa * c, qf * c
     return qb, qs, qa, qf, xc_t

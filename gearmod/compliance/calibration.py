@@ -19,13 +19,18 @@ from .calibration_data import (  # noqa: F401 - re-exported
     NONE,
     SCHEMA,
     SCHEMA_VERSION,
+    SPLIT_BLOCK,
     UNCALIBRATED,
     Calibration,
     current,
+    current_split,
     document,
+    for_coupling,
     from_document,
     read,
     resolve,
+    split_enabled,
+    split_from_document,
 )
 
 
@@ -216,16 +221,26 @@ def joint_terms(g, roll_rad, self_q, eps):
     return tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation"), np.interp(eps, roll_rad, self_q)
 
 
-def _joint_design(e):
+def bending_term(g, eps):
+    """The uncalibrated PE bending term along ``eps`` [m²/N] (the split fit's B_b; B − B_b is shear + axial)."""
+    return tooth_compliance(g, calibration=None).at(eps, "q_bending")
+
+
+def _joint_design(e, split: bool = False):
     import numpy as np
 
     h, z, s = e["h_f"], e["z"], e["rim_modules"]
     B, Q, S = (np.asarray(e[k], dtype=float) for k in ("B", "Q", "S"))
-    cols = [B, B / h, Q, Q / h, Q / z, Q / s]
+    if split:
+        Bb = np.asarray(e["Bb"], dtype=float)
+        Bs = B - Bb
+        cols = [Bb, Bb / h, Bs, Bs / h, Q, Q / h, Q / z, Q / s]
+    else:
+        cols = [B, B / h, Q, Q / h, Q / z, Q / s]
     return np.column_stack(cols) / S[:, None]
 
 
-def fit_joint(entries) -> tuple[tuple[float, float], tuple[float, float, float, float]]:
+def fit_joint(entries, *, split: bool = False):
     """The joint least squares of the beam factor and the foundation factor (docs/theory.md, Calibration):
 
         S_FE ≈ β(h_f) B + b(h_f, z, s_R/m) Q_f,   β = a0 + a1/h_f,   b = c0 + c1/h_f + c2/z + c3/(s_R/m)
@@ -233,15 +248,33 @@ def fit_joint(entries) -> tuple[tuple[float, float], tuple[float, float, float, 
     relative residuals (each row divided by S_FE) along the path of every entry with ``half`` in
     :data:`JOINT_FIT_HALVES` (entries of other halves — the population's held-out half — are ignored);
     ``entries``: dicts with ``half``, ``h_f``, ``z``, ``rim_modules`` and the arrays ``B``, ``Q``, ``S`` of
-    :func:`joint_terms`. Returns ((a0, a1), (c0, c1, c2, c3)), unrounded."""
+    :func:`joint_terms`. Returns ((a0, a1), (c0, c1, c2, c3)), unrounded.
+
+    ``split=True``: the split beam (block ``split_beam``), bending and shear + axial with factors of their own,
+
+        S_FE ≈ β_b(h_f) B_b + β_s(h_f) (B − B_b) + b Q_f,   β_b = a0 + a1/h_f,   β_s = a2 + a3/h_f,
+
+    ``B_b`` (:func:`bending_term`) in each entry as ``Bb``; returns ((a0, a1), (a2, a3), (c0, c1, c2, c3))."""
     import numpy as np
 
     use = [e for e in entries if e["half"] in JOINT_FIT_HALVES]
     if not use:
         raise ValueError("fit_joint: no entry of the fit halves " + ", ".join(JOINT_FIT_HALVES))
-    A = np.vstack([_joint_design(e) for e in use])
-    p = np.linalg.lstsq(A, np.ones(len(A)), rcond=None)[0]
-    return (float(p[0]), float(p[1])), tuple(float(v) for v in p[2:])
+    A = np.vstack([_joint_design(e, split) for e in use])
+    p = [float(v) for v in np.linalg.lstsq(A, np.ones(len(A)), rcond=None)[0]]
+    if split:
+        return (p[0], p[1]), (p[2], p[3]), tuple(p[4:])
+    return (p[0], p[1]), tuple(p[2:])
+
+
+def fit_residual_rms(entries, calibration_values, *, split: bool = False, halves=JOINT_FIT_HALVES) -> float:
+    """rms of the relative residual (β B + b Q_f)/S_FE − 1 along the path over the entries of ``halves``, for the
+    coefficients ``calibration_values`` as :func:`fit_joint` returns them (rounded or not) [-]."""
+    import numpy as np
+
+    p = np.concatenate([np.asarray(v, dtype=float) for v in calibration_values])
+    r = [(_joint_design(e, split) @ p) - 1.0 for e in entries if e["half"] in halves]
+    return float(np.sqrt(np.mean(np.concatenate(r) ** 2)))
 
 
 def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
@@ -255,6 +288,8 @@ def fit_coefficients(h_f, z, b, rho) -> tuple[tuple[float, float, float], tuple[
     return tuple(float(v) for v in cb), tuple(float(v) for v in cr)
 
 
-__all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "document", "read", "from_document",
+__all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "current_split", "document", "for_coupling",
+           "read", "from_document", "split_enabled", "split_from_document",
            "resolve", "gear_quantities", "gear_validity", "validity", "validity_summary",
-           "fit_path", "fit_targets", "fit_coefficients", "fit_joint", "joint_terms", "neighbour_coupling"]
+           "fit_path", "fit_targets", "fit_coefficients", "fit_joint", "fit_residual_rms", "joint_terms",
+           "bending_term", "neighbour_coupling"]

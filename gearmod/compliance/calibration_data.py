@@ -6,7 +6,9 @@ The validity check and the fit helpers live in :mod:`gearmod.compliance.calibrat
 The fast model (:mod:`gearmod.compliance.analytical`) multiplies three of its terms by factors
 fitted against gearmod's own whole-gear plane-strain FE reference (:mod:`gearmod.compliance.fe`):
 
-- the potential-energy beam terms (bending, shear, axial) by β(h_f) = a0 + a1/h_f;
+- the potential-energy beam terms (bending, shear, axial) by β(h_f) = a0 + a1/h_f; the split-beam
+  calibration (block ``split_beam``, the elastic face coupling's: :func:`for_coupling`) has its own factor
+  β_b(h_f) on bending and β_s(h_f) on shear and axial, and its own foundation coefficients (issue 17);
 - Sainsot's fillet-foundation term by b(h_f, z, s_R/m) = max(c0 + c1/h_f + c2/z + c3/(s_R/m), 0)
   (β and b one joint least squares; the earlier three-term b and constant β are still read);
 - the shared body term gains a rim part ρ(h_f, z)/(E L), ρ = max(c0 + c1/h_f² + c2/z, 0),
@@ -53,6 +55,8 @@ class Calibration:
     extension : the population extension outside the fit's range (issue 17; ``population_extension``
         of ``data/calibration.json``, :class:`Extension`); None: none (the terms above alone)
     beam_hf : a1 of β(h_f) [-]
+    shear_factor, shear_hf : a2, a3 of the split beam's shear-and-axial factor β_s(h_f) = a2 + a3/h_f [-]
+        (``split_beam`` of ``data/calibration.json``); None: shear and axial take β(h_f) as bending does
     """
 
     beam_factor: float
@@ -60,10 +64,20 @@ class Calibration:
     shared_rim: tuple[float, float, float]
     extension: Extension | None = None
     beam_hf: float = 0.0
+    shear_factor: float | None = None
+    shear_hf: float = 0.0
 
     def beam_factor_at(self, h_f: float) -> float:
-        """β(h_f) = a0 + a1/h_f [-] (h_f = r_f/r_i)."""
+        """β(h_f) = a0 + a1/h_f [-] (h_f = r_f/r_i): the factor of the PE bending term (and of shear and axial
+        unless the calibration is split)."""
         return self.beam_factor + self.beam_hf / h_f
+
+    def shear_factor_at(self, h_f: float) -> float:
+        """The factor of the PE shear and axial terms [-]: β_s(h_f) = a2 + a3/h_f of a split calibration, else
+        β(h_f)."""
+        if self.shear_factor is None:
+            return self.beam_factor_at(h_f)
+        return self.shear_factor + self.shear_hf / h_f
 
     def foundation_factor(self, h_f: float, z: int, rim_modules: float | None = None) -> float:
         """b [-]; ``rim_modules`` s_R/m (needed when the foundation form has its rim-thickness terms c3, c4)."""
@@ -138,6 +152,53 @@ def from_document(doc: dict) -> Calibration:
     a0, a1 = (float(beam["value"]), 0.0) if "values" not in beam else (float(v) for v in beam["values"])
     return Calibration(a0, tuple(float(v) for v in co["foundation"]["values"]),
                        tuple(float(v) for v in co["shared_rim"]["values"]), extension, a1)
+
+
+#: the block of ``data/calibration.json`` with the split-beam calibration (issue 17)
+SPLIT_BLOCK = "split_beam"
+
+
+def split_from_document(doc: dict) -> Calibration | None:
+    """The split-beam calibration of ``doc`` (its ``split_beam`` block: bending factor β_b = a0 + a1/h_f, shear and
+    axial factor β_s = a2 + a3/h_f, foundation c0..c3; the rim term and the population extension those of the
+    joint calibration), or None when the document has no such block."""
+    blk = doc.get(SPLIT_BLOCK)
+    if blk is None:
+        return None
+    base = from_document(doc)
+    v = blk["values"]
+    (a0, a1), (a2, a3) = (tuple(float(x) for x in v[k]) for k in ("bending", "shear_axial"))
+    return Calibration(a0, tuple(float(x) for x in v["foundation"]), base.shared_rim, base.extension, a1, a2, a3)
+
+
+#: the split-beam calibration in use when not None, for every face coupling (True / False: studies' before/after
+#: and the fits in one process); the shipped choice is per coupling (:func:`split_enabled`)
+SPLIT_OVERRIDE: bool | None = None
+
+
+def split_enabled(coupling: str = "independent") -> bool:
+    """True when the fast model with face ``coupling`` (``ContactSettings.face_coupling``) uses the split-beam
+    calibration: :data:`SPLIT_OVERRIDE` when set, else ``coupling`` listed in the shipped block's ``couplings``
+    (the elastic coupling's since 2026-12-17; the independent slices, the default, keep the joint calibration and
+    every built-in result). Why per coupling: docs/theory.md, Calibration: the split beam."""
+    if SPLIT_OVERRIDE is not None:
+        return bool(SPLIT_OVERRIDE)
+    blk = document().get(SPLIT_BLOCK) or {}
+    return coupling in (blk.get("couplings") or ())
+
+
+@functools.lru_cache(maxsize=1)
+def current_split() -> Calibration:
+    """The shipped split-beam calibration (``split_beam`` of ``data/calibration.json``, read once)."""
+    cal = split_from_document(document())
+    if cal is None:
+        raise RuntimeError(f"{DATA_FILE.name}: no {SPLIT_BLOCK} block")
+    return cal
+
+
+def for_coupling(coupling: str = "independent") -> Calibration:
+    """The shipped calibration the fast model with face ``coupling`` uses (:func:`split_enabled`)."""
+    return current_split() if split_enabled(coupling) else current()
 
 
 @functools.lru_cache(maxsize=1)

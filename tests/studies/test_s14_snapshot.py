@@ -78,6 +78,7 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     fit's objective costs 9 s per evaluation on the 11 gears, and a minimum check needs five, too slow for this CI's
     margin; the fit is reproduced by the command above, 7–9 min)."""
     from gearmod.compliance import face_coupling
+    from gearmod.compliance.calibration_data import split_enabled
 
     fit = load_study("fit_helical_axial")
     ela = face_coupling.data()["helical_axial_deflection"]["elastic"]
@@ -92,6 +93,8 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     want_narrow = list(face_coupling.narrow_coefficients("elastic"))
     assert want_narrow[0] > 0.0
     assert ela["fitted_on"]["narrow_face_C0_n0"] == want_narrow == line["fitted_on"]["narrow_face_C0_n0"]
+    # ... and with its tooth tables of the split-beam calibration (calibration_data.split_enabled)
+    assert ela["fitted_on"]["split_beam"] is True is line["fitted_on"]["split_beam"] is split_enabled("elastic")
     for half, key in (("fit", "fit_half"), ("held-out", "held_out_half")):
         res = [v for _, row in fit.helical_rows(SNAPSHOT, half) for ld in row["loads"]
                for v in fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})]

@@ -115,7 +115,7 @@ def test_joint_refit_reproduces_the_shipped_values_and_ignores_the_held_out_half
     doc = document()
     fit = fc.run_fit(doc, quick=True)  # the FE reference stored in calibration.json
     table, failures = fc.compare(doc, fit)
-    assert failures == [] and len(table) == 2 + 4 + 3
+    assert failures == [] and len(table) == 2 + 4 + 3 + 2 + 2 + 4  # joint beam, foundation, rim; split beam
     beam, found = cal.fit_joint(fit["joint"])
     # spoiled entries of the held-out half (and of no half the fit knows) leave the fit unchanged
     spoiled = [dict(e, half=half, S=3.0 * np.asarray(e["S"]), B=0.1 * np.asarray(e["B"]))

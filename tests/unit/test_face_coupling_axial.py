@@ -240,3 +240,4 @@ def test_analyze_states_the_fitted_factors(case, coupling):
     assert d["narrow_face_C0_n0"] == list(face_coupling.narrow_coefficients(coupling))
     assert (d["narrow_face_C0_n0"][0] > 0.0) is (coupling == "elastic")
     assert d["helical_normal_section"] is (case == "helical28x45" and coupling == "elastic")
+    assert d["split_beam"] is (coupling == "elastic")  # the split-beam calibration: the elastic coupling's
