@@ -56,6 +56,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _common import axial_pair, git_commit, write_data_block  # noqa: E402
+
 from gearmod.compliance.calibration_data import split_enabled  # noqa: E402
 
 ROWS = Path(__file__).resolve().parent / "out" / "s14_fe3d_population" / "rows.jsonl"

@@ -72,7 +72,8 @@ def test_the_calibration_is_chosen_per_face_coupling():
     assert np.array_equal(ind.tooth_tables[0].q_local, joint_tab.q_local)  # the default: bit for bit
     split_tab = tooth_compliance(ela.geo.pinion, calibration=cd.current_split())
     assert np.array_equal(ela.tooth_tables[0].q_local, split_tab.q_local)
-    assert np.max(np.abs(ela.tooth_tables[0].q_local / joint_tab.q_local - 1)) > 1e-2  # the two differ (≈ 10 % at the root)
+    # the two differ (by about 10 % at the root)
+    assert np.max(np.abs(ela.tooth_tables[0].q_local / joint_tab.q_local - 1)) > 1e-2
     cd.SPLIT_OVERRIDE = True
     assert cd.for_coupling("independent") is cd.current_split()
     cd.SPLIT_OVERRIDE = False
