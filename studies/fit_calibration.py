@@ -34,6 +34,13 @@ calibration.json, so the quick mode re-derives the fit with neither gmsh nor a c
     python studies/fit_calibration.py --write                   # full, then rewrite calibration.json
                                                                 # (coefficient values kept)
     python studies/fit_calibration.py --write --refit           # ... storing the refitted values
+    python studies/fit_calibration.py --write --split           # ... (re)writing the split_beam block with the
+                                                                # refitted split-beam values (the rest kept)
+
+Split beam (block ``split_beam``, the elastic face coupling's calibration; docs/theory.md, Calibration: the split
+beam): the same least squares with the bending term and the shear + axial terms as two columns each,
+S_FE ≈ β_b(h_f) B_b + β_s(h_f) (B − B_b) + b q_f (gearmod.compliance.calibration.fit_joint(split=True)); the check
+covers its values too.
 """
 
 from __future__ import annotations

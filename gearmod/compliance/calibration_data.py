@@ -172,7 +172,8 @@ def split_from_document(doc: dict) -> Calibration | None:
 
 
 #: the split-beam calibration in use when not None, for every face coupling (True / False: studies' before/after
-#: and the fits in one process); the shipped choice is per coupling (:func:`split_enabled`)
+#: and the fits in one process: worker processes import this module afresh and use the shipped choice); the
+#: shipped choice is per coupling (:func:`split_enabled`)
 SPLIT_OVERRIDE: bool | None = None
 
 

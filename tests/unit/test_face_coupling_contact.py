@@ -61,12 +61,14 @@ def test_uncoupled_matrices_reproduce_independent(case, fma_um, crown_um, backen
     crowning; helical: each slice at its own profile position) so that every slice differs. Both models
     take the elastic coupling's helical axial factor (each coupling has its own shipped one,
     face_coupling.axial_coefficients), its tooth (the normal section, face_coupling.normal_section_enabled) and its
-    narrow-face factor (face_coupling.narrow_coefficients), so only the coupling differs."""
-    from gearmod.compliance import face_coupling
+    narrow-face factor (face_coupling.narrow_coefficients) and its split-beam calibration
+    (calibration_data.split_enabled), so only the coupling differs."""
+    from gearmod.compliance import calibration_data, face_coupling
 
     monkeypatch.setattr(face_coupling, "AXIAL_OVERRIDE", face_coupling.axial_coefficients("elastic"))
     monkeypatch.setattr(face_coupling, "SECTION_OVERRIDE", face_coupling.normal_section_enabled("elastic"))
     monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", face_coupling.narrow_coefficients("elastic"))
+    monkeypatch.setattr(calibration_data, "SPLIT_OVERRIDE", calibration_data.split_enabled("elastic"))
     pair = _pair(case, fma_um=fma_um)
     ind = ContactModel(pair, ContactSettings(samples=M))
     ela = _uncoupled(ContactModel(pair, ContactSettings(samples=M, face_coupling="elastic")))
@@ -91,11 +93,12 @@ def test_wide_face_uniform_load_k0_equals_independent(monkeypatch):
     bound 1e-5). What the model leaves out is the 3-D end/mid-face ratio under a uniform load, 0.95–1.03
     in the fit's data (face_coupling.json ``end_over_mid_uniform``). With a crowned pinion the load is not
     uniform and the coupled k0 differs (> 0.5 %: the switch is a real one). Both models take the elastic coupling's
-    narrow-face factor (face_coupling.narrow_coefficients; 1 + φ₀ = 1.006 at this b/m), so only the coupling
-    differs."""
-    from gearmod.compliance import face_coupling
+    narrow-face factor (face_coupling.narrow_coefficients; 1 + φ₀ = 1.006 at this b/m) and split-beam calibration
+    (calibration_data.split_enabled), so only the coupling differs."""
+    from gearmod.compliance import calibration_data, face_coupling
 
     monkeypatch.setattr(face_coupling, "NARROW_OVERRIDE", face_coupling.narrow_coefficients("elastic"))
+    monkeypatch.setattr(calibration_data, "SPLIT_OVERRIDE", calibration_data.split_enabled("elastic"))
     pair = _pair(face_mm=60.0)
     ind = ContactModel(pair, ContactSettings(samples=M, slices=20))
     ela = ContactModel(pair, ContactSettings(samples=M, slices=20, face_coupling="elastic"))

@@ -143,14 +143,16 @@ def test_the_choice_is_per_face_coupling(monkeypatch, section):
     assert fc.normal_section_enabled("independent") is False and fc.normal_section_enabled() is False
     ind = ContactModel("helical28x45", ContactSettings())
     ela = ContactModel("helical28x45", ContactSettings(face_coupling="elastic"))
+    cal = ela.calibration  # the elastic coupling's calibration (the split beam: tests/unit/test_calibration_split.py)
     for t_i, t_e, g in zip(ind.tooth_tables, ela.tooth_tables, (ind.geo.pinion, ind.geo.gear_), strict=True):
         assert np.array_equal(t_i.q_bending, analytical.tooth_compliance(g).q_bending)
-        want = fc.section_tooth_compliance(g, analytical.tooth_compliance(g))
+        want = fc.section_tooth_compliance(g, analytical.tooth_compliance(g, calibration=cal), calibration=cal)
         for name in PARTS:
             assert np.array_equal(getattr(t_e, name), getattr(want, name)), name
         # bending ≈ 1/cos²β at the tip (1.13 at β = 15°, theory; 1.11 here), less where the load line passes near
-        # the section's root
-        assert t_e.q_bending[-1] > 1.05 * t_i.q_bending[-1]
+        # the section's root: against the transverse tooth of the same calibration
+        transverse = analytical.tooth_compliance(g, calibration=cal)
+        assert t_e.q_bending[-1] > 1.05 * transverse.q_bending[-1]
     section(False)
     assert fc.normal_section_enabled("elastic") is False
     section(True)
