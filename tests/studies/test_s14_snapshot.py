@@ -104,3 +104,22 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
         # entries to 7e-15, docs/REPRODUCTION.md Study 14); another C or r moves these by 1e-3 or more
         for q in ("max_k0_over_target", "max_ppte_over_target", "rms"):
             assert got[q] == pytest.approx(want[q], rel=1e-9), (half, q)
+
+
+def test_elastic_coupling_meets_the_targets_on_the_held_out_spur_and_15_degree_gears(load_study, rows):
+    """docs/REPRODUCTION.md Study 14, *The elastic coupling with the split beam*: with the shipped elastic coupling
+    every held-out spur gear and every held-out β = 15° gear meets both of issue 17's targets (k0 within 3 %; |ΔPPTE|
+    within max(5 % of the unmodified PPTE, 0.1 µm)), unmodified and relieved, at both loads, and the misses left are
+    the 15 on the β = 30° gears (5 of 6). The snapshot's elastic entries are the shipped model's
+    (test_fast_entries_are_the_shipped_fast_model), so a model change that loses a target here fails."""
+    fit = load_study("fit_helical_axial")
+    misses: dict[int, list[str]] = {0: [], 15: [], 30: []}
+    for r in rows.values():
+        if r["half"] != "held-out":
+            continue
+        beta = round(r.get("beta_deg", 0.0) or 0.0)
+        for ld in r["loads"]:
+            res = fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})
+            misses[beta] += [r["id"][:3]] * int(np.sum(np.abs(res) > 1.0))
+    assert misses[0] == [] and misses[15] == [], misses
+    assert len(misses[30]) == 15 and sorted(set(misses[30])) == ["g35", "g41", "g45", "g49", "g51"]

@@ -108,7 +108,7 @@ def test_fit_script_reproduces_the_shipped_coefficients(tmp_path):
     rep = json.loads((tmp_path / "fit_calibration.json").read_text())
     doc = cal.read(cal.DATA_FILE)
     got = {t["coefficient"]: t for t in rep["coefficients"]}
-    assert len(got) == 2 + 4 + 3
+    assert len(got) == 2 + 4 + 3 + 2 + 2 + 4  # joint beam, foundation, rim; the split beam's three parts
     for name in ("beam_factor", "foundation", "shared_rim"):
         co = doc["coefficients"][name]
         for i, (v, d) in enumerate(zip(co["values"], co["decimals"], strict=True)):
@@ -117,6 +117,10 @@ def test_fit_script_reproduces_the_shipped_coefficients(tmp_path):
             # 4 significant digits): the refit must round to them
             assert round(f, d) == v, (name, i, f, v)
             assert abs(f / v - 1) < 1e-3, (name, i, f, v)
+    for name, values in doc["split_beam"]["values"].items():  # the split beam: 4 decimals
+        for i, v in enumerate(values):
+            f = got[f"split_beam.{name}[{i}]"]["refit"]
+            assert round(f, 4) == v and abs(f / v - 1) < 1e-3, (name, i, f, v)
 
 
 def test_fit_recomputes_targets_from_the_uncalibrated_model():
