@@ -1,6 +1,7 @@
 """Run identity and authenticated checkpoints (issue 12; docs/contract.md#resuming-a-run).
 
-Identity. Every run folder holds ``identity.json``: the gearmod version, the algorithm, the run's
+Identity. Every run folder holds ``identity.json``: the gearmod version, the digest of the fast model's fitted
+data (:func:`model_data_digest`: a refit changes results without a new version), the algorithm, the run's
 settings (the :class:`~gearmod.problems.runspec.RunSpec` fields but the case, plus the dynamic
 objective's options), the case name and the case digest (SHA-256 of the canonical case TOML,
 :func:`gearmod.spec.case_to_toml`), and ``spec_hash``, the SHA-256 of all of them. The hash is also
@@ -74,6 +75,21 @@ def case_keys(pair) -> dict:
     return flat
 
 
+#: the fast model's fitted data (gearmod/compliance/data): a refit changes results under the same gearmod version
+MODEL_DATA_FILES = ("calibration.json", "face_coupling.json")
+
+
+def model_data_digest() -> str:
+    """SHA-256 over the shipped fast-model data files (:data:`MODEL_DATA_FILES`, their names and bytes): the FE
+    calibration and the face coupling's fits. A run resumed under other data would mix two models' evaluations."""
+    from ..compliance.calibration_data import DATA_FILE
+
+    h = hashlib.sha256()
+    for name in MODEL_DATA_FILES:
+        h.update(name.encode("utf-8") + b"\0" + (DATA_FILE.parent / name).read_bytes() + b"\0")
+    return h.hexdigest()
+
+
 def run_identity(spec, extra: dict | None = None, pair=None) -> dict:
     """The identity of a run (module docstring); ``extra``: objective-specific options (dynamic)."""
     settings = {k: v for k, v in spec.to_json().items() if k not in ("case", "label")}
@@ -81,6 +97,7 @@ def run_identity(spec, extra: dict | None = None, pair=None) -> dict:
         settings["options"] = extra
     ident = {
         "gearmod": gearmod_version(),
+        "model_data": model_data_digest(),
         "algorithm": spec.algorithm,
         "settings": settings,
         "case": spec.case_name,
@@ -115,7 +132,10 @@ def check_identity(stored: dict, current: dict, where: Path) -> None:
             raise GearmodInputError("--resume", f"{where} belongs to another run: the CASE given is not the "
                                                 f"case of this run: {names}")
     what = {"case_digest": "the CASE given is not the case of this run (its content differs)",
-            "gearmod": "the run was made by another gearmod version"}.get(key, f"{key} differs")
+            "gearmod": "the run was made by another gearmod version",
+            "model_data": "model_data differs, the run was made with other fast-model data (a refit of "
+                          "gearmod/compliance/data/calibration.json or face_coupling.json, or a run older than this "
+                          "check); start a new run"}.get(key, f"{key} differs")
     more = f" (and {len(diffs) - 1} more)" if len(diffs) > 1 else ""
     raise GearmodInputError("--resume", f"{where} belongs to another run: {what}: stored {a!r}, "
                                         f"now {b!r}{more}")

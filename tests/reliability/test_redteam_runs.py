@@ -357,3 +357,35 @@ def test_fuzz_damaged_checkpoints_are_never_unpickled(slow, finished, monkeypatc
 
     ran = fuzz("redteam damaged checkpoints", 40, strategy, body, slow=slow)
     assert ran >= 40
+
+
+def test_resume_under_other_model_data_is_refused_naming_it(finished, tmp_path, capsys, monkeypatch):
+    """A refit of the fast model's data (calibration.json, face_coupling.json) changes every evaluation under the same
+    gearmod version; resuming a run made with the old data would mix two models in one record, so ``--resume``
+    refuses it naming ``model_data``, and the folder is left as it was. The digest is of the shipped files' bytes."""
+    from gearmod.problems import identity
+
+    R = _copy(finished, tmp_path)
+    assert json.loads((R / "identity.json").read_text())["model_data"] == identity.model_data_digest()
+    before = digest_tree(R)
+    monkeypatch.setattr(identity, "model_data_digest", lambda: "0" * 64)  # the data as another refit left it
+    _, _, err = cli_case(capsys, "1", ["optimize", *RUN[:1], "--resume", R], field="--resume")
+    assert "model_data" in err and "fast-model data" in err
+    assert_unchanged("1", before, R)
+
+
+def test_model_data_digest_follows_the_data_files(tmp_path, monkeypatch):
+    """The digest changes when a data file's bytes change (one digit of one coefficient) and not otherwise."""
+    from gearmod.problems import identity
+
+    from gearmod.compliance import calibration_data
+
+    d0 = identity.model_data_digest()
+    assert d0 == identity.model_data_digest() and len(d0) == 64
+    for name in identity.MODEL_DATA_FILES:
+        (tmp_path / name).write_bytes((calibration_data.DATA_FILE.parent / name).read_bytes())
+    monkeypatch.setattr(calibration_data, "DATA_FILE", tmp_path / "calibration.json")
+    assert identity.model_data_digest() == d0
+    f = tmp_path / "face_coupling.json"
+    f.write_bytes(f.read_bytes().replace(b'"C": 0.7434', b'"C": 0.7435', 1))
+    assert identity.model_data_digest() != d0
