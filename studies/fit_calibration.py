@@ -122,7 +122,7 @@ def _row(eid, case, which, rule, geo, g, ref, shipped, key, fixture, half):
     h_f = g.rf / g.ri
     t = cal.fit_targets(g, ref["roll_rad"], ref["self_q_m2_per_N"], ref["cross_next_diag_m2_per_N"], eps,
                         shipped.beam_factor_at(h_f))
-    B, Q, S = cal.joint_terms(g, ref["roll_rad"], ref["self_q_m2_per_N"], eps)
+    B, Q, S, Bb = cal.joint_terms(g, ref["roll_rad"], ref["self_q_m2_per_N"], eps)
     # residuals of the shipped (calibrated) fast model against the FE, this gear
     tc = tooth_compliance(g, calibration=shipped)
     q_fast = tc.at(eps, "q_tooth") + tc.at(eps, "q_foundation")  # one loaded tooth sees all of Sainsot
@@ -154,8 +154,7 @@ def _row(eid, case, which, rule, geo, g, ref, shipped, key, fixture, half):
         },
         "fe_reference": ref,
     }
-    joint = {"half": half, "h_f": h_f, "z": int(g.z), "rim_modules": s_r, "B": B, "Q": Q, "S": S,
-             "Bb": cal.bending_term(g, eps)}
+    joint = {"half": half, "h_f": h_f, "z": int(g.z), "rim_modules": s_r, "B": B, "Q": Q, "S": S, "Bb": Bb}
     return row, joint
 
 
@@ -199,6 +198,11 @@ def run_fit(doc: dict, quick: bool) -> dict:
             "rebuilt_max_rel_diff": max(diffs) if diffs else None}
 
 
+#: the parts of the split_beam block (calibration.json) and the decimals its values are written with
+SPLIT_PARTS = ("bending", "shear_axial", "foundation")
+SPLIT_DECIMALS = 4
+
+
 def compare(doc: dict, fit: dict) -> tuple[list[dict], list[str]]:
     """Refit vs shipped, per coefficient; failures where the rounded refit differs from the shipped value."""
     table, failures = [], []
@@ -221,10 +225,6 @@ def compare(doc: dict, fit: dict) -> tuple[list[dict], list[str]]:
                 failures.append(f"split_beam {name}[{i}]: refit {f:.6g} rounds to {round(f, SPLIT_DECIMALS)}, "
                                 f"shipped {v}")
     return table, failures
-
-
-SPLIT_PARTS = ("bending", "shear_axial", "foundation")
-SPLIT_DECIMALS = 4
 
 
 def split_block(old: dict, fit: dict) -> dict:

@@ -213,17 +213,14 @@ JOINT_FIT_HALVES = ("original", "fit")
 
 
 def joint_terms(g, roll_rad, self_q, eps):
-    """(B, Q_f, S) along ``eps``: the uncalibrated PE beam terms, Sainsot's uncalibrated term and the FE self
-    term at the reference depth [m²/N] (the inputs of :func:`fit_joint`)."""
+    """(B, Q_f, S, B_b) along ``eps``: the uncalibrated PE beam terms, Sainsot's uncalibrated term, the FE self
+    term at the reference depth and the uncalibrated PE bending term alone (the split fit's B_b; B − B_b is shear +
+    axial) [m²/N] (the inputs of :func:`fit_joint`), from one uncalibrated table."""
     import numpy as np
 
     tc = tooth_compliance(g, calibration=None)
-    return tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation"), np.interp(eps, roll_rad, self_q)
-
-
-def bending_term(g, eps):
-    """The uncalibrated PE bending term along ``eps`` [m²/N] (the split fit's B_b; B − B_b is shear + axial)."""
-    return tooth_compliance(g, calibration=None).at(eps, "q_bending")
+    return (tc.at(eps, "q_tooth"), tc.at(eps, "q_foundation"), np.interp(eps, roll_rad, self_q),
+            tc.at(eps, "q_bending"))
 
 
 def _joint_design(e, split: bool = False):
@@ -254,7 +251,8 @@ def fit_joint(entries, *, split: bool = False):
 
         S_FE ≈ β_b(h_f) B_b + β_s(h_f) (B − B_b) + b Q_f,   β_b = a0 + a1/h_f,   β_s = a2 + a3/h_f,
 
-    ``B_b`` (:func:`bending_term`) in each entry as ``Bb``; returns ((a0, a1), (a2, a3), (c0, c1, c2, c3))."""
+    ``B_b`` (the fourth array of :func:`joint_terms`) in each entry as ``Bb``; returns ((a0, a1), (a2, a3),
+    (c0, c1, c2, c3))."""
     import numpy as np
 
     use = [e for e in entries if e["half"] in JOINT_FIT_HALVES]
@@ -292,4 +290,4 @@ __all__ = ["Calibration", "UNCALIBRATED", "GearValidity", "current", "current_sp
            "read", "from_document", "split_enabled", "split_from_document",
            "resolve", "gear_quantities", "gear_validity", "validity", "validity_summary",
            "fit_path", "fit_targets", "fit_coefficients", "fit_joint", "fit_residual_rms", "joint_terms",
-           "bending_term", "neighbour_coupling"]
+           "neighbour_coupling"]

@@ -375,7 +375,7 @@ def test_resume_under_other_model_data_is_refused_naming_it(finished, tmp_path, 
 
 
 def test_model_data_digest_follows_the_data_files(tmp_path, monkeypatch):
-    """The digest changes when a data file's bytes change (one digit of one coefficient) and not otherwise."""
+    """The digest changes when a data file's bytes change (one byte appended) and not otherwise."""
     from gearmod.problems import identity
 
     from gearmod.compliance import calibration_data
@@ -387,5 +387,5 @@ def test_model_data_digest_follows_the_data_files(tmp_path, monkeypatch):
     monkeypatch.setattr(calibration_data, "DATA_FILE", tmp_path / "calibration.json")
     assert identity.model_data_digest() == d0
     f = tmp_path / "face_coupling.json"
-    f.write_bytes(f.read_bytes().replace(b'"C": 0.7434', b'"C": 0.7435', 1))
+    f.write_bytes(f.read_bytes() + b"\n")  # one byte more, nothing else
     assert identity.model_data_digest() != d0
