@@ -200,6 +200,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
                           "normal_section": face_coupling.normal_section_enabled("elastic"),
                           "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                           "split_beam": split_enabled("elastic"),
+                          "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
@@ -272,6 +273,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                            "normal_section": face_coupling.normal_section_enabled("elastic"),
                            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                            "split_beam": split_enabled("elastic"),
+                          "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "summary": summ}
@@ -434,6 +436,7 @@ def _run(args, fit, held) -> int:
                                "normal_section": face_coupling.normal_section_enabled(cp),
                                "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(cp)),
                                "split_beam": split_enabled(cp),
+                               "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}

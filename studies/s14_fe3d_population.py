@@ -429,6 +429,7 @@ def refresh_fast(row: dict) -> dict:
                              "elastic_line_end_reflection": face_coupling.line_end_reflection(),
                              "normal_section": face_coupling.normal_section_enabled(),
                              "normal_section_elastic": face_coupling.normal_section_enabled("elastic"),
+                             "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                              "narrow_face_C0_n0": list(face_coupling.narrow_coefficients()),
                              "narrow_face_C0_n0_elastic": list(face_coupling.narrow_coefficients("elastic"))}
     return new
@@ -1387,7 +1388,7 @@ def cross_profile(p: dict, row: dict) -> dict:
     U = t1.self_q[:, :, :, mid].sum(axis=1)  # (a, b): load uniform along the face at a, measured at (b, mid)
     R = U / np.sqrt(np.outer(np.diag(U), np.diag(U)))
     zc = 0.5 * (t1.z_edges_m[:-1] + t1.z_edges_m[1:]) - 0.5 * (t1.z_edges_m[0] + t1.z_edges_m[-1])
-    mats = fc.gear_face_matrices(zc, t1.dz_m, g.gear.face_width_m, g.normal_module_m)
+    mats = fc.gear_face_matrices(zc, t1.dz_m, g.gear.face_width_m, fc.kernel_module_m(g))
     f = fc.profile_fraction(g, eps)
     q = fast.axial_factors[0] * tooth.at(np.clip(eps, tooth.roll_rad[0], tooth.roll_rad[-1]))
     self_ratio = [float(t1.self_q[a, mid, a, mid] / (q[a] * fc.blend(mats, np.full(len(zc), f[a]))[mid, mid]))

@@ -208,6 +208,37 @@ def profile_fraction(g, roll_rad) -> np.ndarray:
     return (np.asarray(roll_rad, dtype=float) - lo) / (hi - lo)
 
 
+#: True/False: the kernel's lengths along the face of a helical gear with/without the helix (:func:`kernel_module_m`)
+#: in use when not None (studies: the before/after); the shipped choice is ``data()["helical_kernel_length"]["enabled"]``
+KERNEL_LENGTH_OVERRIDE: bool | None = None
+
+
+def helix_kernel_length_enabled() -> bool:
+    """True when :func:`kernel_module_m` takes the helix into account: :data:`KERNEL_LENGTH_OVERRIDE` when set, else the
+    shipped block ``helical_kernel_length``'s ``enabled`` (False when the block is absent)."""
+    if KERNEL_LENGTH_OVERRIDE is not None:
+        return bool(KERNEL_LENGTH_OVERRIDE)
+    return bool((data().get("helical_kernel_length") or {}).get("enabled", False))
+
+
+def kernel_module_m(g) -> float:
+    """The length unit [m] of gear ``g``'s kernel along the face (axial) coordinate z: the kernel's lengths are
+    λᵢ = ℓᵢ × this. Spur: the module. Helical (:func:`helix_kernel_length_enabled`): m_n cos β, β the reference helix
+    angle (docs/theory.md#elastic-coupling-along-the-face, *Helical teeth: the kernel along the tooth*).
+
+    Why: the kernel is the spur fit, a function of the distance along a straight tooth in units of its module. A
+    helical tooth is that tooth in its normal section (module m_n) swept along its helix, so two points of one
+    profile position a face distance Δz apart are Δz / cos β apart along the tooth, and the kernel's decay lengths,
+    ℓᵢ m_n along the tooth, are ℓᵢ m_n cos β in z. The normal-section tooth compliance takes the same 1/cos β for the
+    tooth line's length per face width (:func:`section_tooth_compliance`). No parameter is fitted; the radius at
+    which to take the helix angle (reference β, not β_b or the local β_r) is an assumption: at β = 30° cos β is
+    0.866, cos β_b 0.883. Effect on Study 14 (docs/REPRODUCTION.md Study 14): the β = 30° gears' elastic k0 falls
+    by about 1 point."""
+    m = float(g.normal_module_m)
+    b = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
+    return m * math.cos(b) if b and helix_kernel_length_enabled() else m
+
+
 def gear_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
                        fit: dict | None = None) -> np.ndarray:
     """(P, S, S) coupling matrices A [1/m] of one gear at each of the fit's P profile positions, for its S
@@ -349,7 +380,7 @@ def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict
     for qg, rg, gg, fp in zip(q, roll, gears, mesh.face_pos_m, strict=True):
         f = profile_fraction(gg, rg)
         for l_, h_ in ranges:  # only the ranges that occur
-            A = _line_matrix(fp, slice_width_m, gg.gear.face_width_m, gg.normal_module_m, l_, h_,
+            A = _line_matrix(fp, slice_width_m, gg.gear.face_width_m, kernel_module_m(gg), l_, h_,
                              fit=None if fit is data()["fit"] else fit)
             kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
             r = np.arange(l_, h_ + 1)
@@ -426,7 +457,7 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
     gears = (geo.pinion, geo.gear_)
     refl = line_end_reflection() if phased and gear_matrices is None else 0.0
     if gear_matrices is None:
-        gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, gg.normal_module_m)
+        gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, kernel_module_m(gg))
                          for g, gg in enumerate(gears)]
     f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
 
@@ -729,10 +760,10 @@ def section_range_warnings(geo, coupling: str = "independent") -> list[str]:
     return out
 
 __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DATA_FILE", "LINE_ENDS_OVERRIDE",
-           "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m",
+           "KERNEL_LENGTH_OVERRIDE", "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m",
            "axial_range_warnings", "blend",
            "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
-           "helical_line_blocks", "kernel", "line_end_reflection", "line_face_matrices", "line_response",
+           "helical_line_blocks", "helix_kernel_length_enabled", "kernel", "kernel_module_m", "line_end_reflection", "line_face_matrices", "line_response",
            "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
            "narrow_range_warnings", "normal_section_enabled", "params",
            "profile_fraction", "section_range_warnings", "section_tooth_compliance"]
