@@ -142,13 +142,23 @@ def _n_images(b: float, lam: float) -> int:
 
 def coupling_matrix(z_edges_m, module_m: float, profile_fraction: float = 0.5, *, fit: dict | None = None,
                     beta: float | None = None, l1_over_m: float | None = None,
-                    l2_over_m: float | None = None) -> np.ndarray:
+                    l2_over_m: float | None = None, ends: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
     """(S, S) slice coupling matrix A [1/m] (module docstring) for slice edges ``z_edges_m``
     (S + 1 increasing values, the face from z_edges[0] to z_edges[-1]) of a tooth of module
     ``module_m`` at a profile position; from the shipped fit (the matrices of the two bracketing
     fitted positions blended linearly: the fit is not unique, so parameters are not interpolated)
     unless all three parameters are given. u_i = c Σ_j A_ij F_j; A = diag(1/L_i) would be
-    uncoupled slices."""
+    uncoupled slices.
+
+    ``ends`` (ρ₀, ρ₁): the weights of the kernel's first images at the face ends z_edges[0] and z_edges[-1] (1, 1:
+    the free end faces of the module docstring; a helical tooth's acute and obtuse ends, :func:`face_end_weights`):
+    the free ends' images plus (ρ − 1) times the first image at that end (of a load at z' on a face 0 … b: −z' at
+    the first end, 2b − z' at the other), so A stays symmetric and, unlike weights on every image, bounded for any
+    face width. A uniform load on a wide face then deflects it by c q (1 + (ρ − 1) G(d)) at the distance d from an
+    end, G(d) = ∫_d^∞ k the kernel's tail (G(0) = 1/2): an end with ρ > 1 is softer, ρ < 1 stiffer."""
+    r0, r1 = (float(v) for v in ends)
+    if not (0.0 <= r0 <= 3.0 and 0.0 <= r1 <= 3.0):
+        raise GearmodInputError("face_coupling", f"end weights must lie in 0 .. 3, got {ends!r}")
     z = np.asarray(z_edges_m, dtype=float)
     if z.ndim != 1 or z.size < 2 or not np.all(np.isfinite(z)) or not np.all(np.diff(z) > 0):
         raise GearmodInputError("z_edges_m", "slice edges must be at least two finite, increasing values")
@@ -158,8 +168,8 @@ def coupling_matrix(z_edges_m, module_m: float, profile_fraction: float = 0.5, *
         if not (beta is None and l1_over_m is None and l2_over_m is None):
             raise GearmodInputError("face_coupling", "give all of beta, l1_over_m, l2_over_m or none")
         p = params(profile_fraction, fit=fit)  # blend of the bracketing fits' matrices (kernels)
-        return ((1.0 - p["t"]) * coupling_matrix(z, module_m, **p["lo"])
-                + p["t"] * coupling_matrix(z, module_m, **p["hi"]))
+        return ((1.0 - p["t"]) * coupling_matrix(z, module_m, **p["lo"], ends=(r0, r1))
+                + p["t"] * coupling_matrix(z, module_m, **p["hi"], ends=(r0, r1)))
     beta, l1, l2 = float(beta), float(l1_over_m), float(l2_over_m)
     if not (0.0 <= beta <= 1.0 and l1 > 0 and l2 > 0):
         raise GearmodInputError("face_coupling", f"need 0 ≤ β ≤ 1 and ℓ₁, ℓ₂ > 0, got {beta}, {l1}, {l2}")
@@ -176,6 +186,9 @@ def coupling_matrix(z_edges_m, module_m: float, profile_fraction: float = 0.5, *
             for sgn in (1.0, -1.0):
                 lo, hi = (x[:-1] + 2 * k * b, x[1:] + 2 * k * b) if sgn > 0 else (2 * k * b - x[1:], 2 * k * b - x[:-1])
                 A += w * _box2(a1, a2, lo[None, :], hi[None, :], lam, shape)
+        for rho, (lo, hi) in ((r0, (-x[1:], -x[:-1])), (r1, (2 * b - x[1:], 2 * b - x[:-1]))):
+            if rho != 1.0:  # the excess (or deficit) of the first image at that end
+                A += (rho - 1.0) * w * _box2(a1, a2, lo[None, :], hi[None, :], lam, shape)
     return A / (L[:, None] * L[None, :])
 
 
@@ -209,7 +222,8 @@ def profile_fraction(g, roll_rad) -> np.ndarray:
 
 
 #: True/False: the kernel's lengths along the face of a helical gear with/without the helix (:func:`kernel_module_m`)
-#: in use when not None (studies: the before/after); the shipped choice is ``data()["helical_kernel_length"]["enabled"]``
+#: in use when not None (studies: the before/after); the shipped choice is
+#: ``data()["helical_kernel_length"]["enabled"]``
 KERNEL_LENGTH_OVERRIDE: bool | None = None
 
 
@@ -239,13 +253,56 @@ def kernel_module_m(g) -> float:
     return m * math.cos(b) if b and helix_kernel_length_enabled() else m
 
 
+#: (a, o) of :func:`face_end_weights` in use when not None (studies: before/after and the fit; (0, 0): free ends as
+#: spur); the shipped values are ``data()["helical_face_ends"]["values"]``
+FACE_ENDS_OVERRIDE: tuple[float, float] | None = None
+
+
+def face_end_coefficients() -> tuple[float, float]:
+    """(a, o) of :func:`face_end_weights`: :data:`FACE_ENDS_OVERRIDE` when set, else the shipped fit (``face_coupling.
+    json`` ``helical_face_ends``; (0, 0), free ends, when the block is absent)."""
+    if FACE_ENDS_OVERRIDE is not None:
+        a, o = FACE_ENDS_OVERRIDE
+    else:
+        v = (data().get("helical_face_ends") or {}).get("values") or {}
+        a, o = v.get("acute", 0.0), v.get("obtuse", 0.0)
+    a, o = float(a), float(o)
+    if not (math.isfinite(a) and math.isfinite(o) and a >= 0.0 and o >= 0.0):
+        raise GearmodInputError("face_coupling", f"the face-end coefficients must be finite and ≥ 0, got {(a, o)!r}")
+    return a, o
+
+
+def face_end_weights(g, hand_sign: int, which: int) -> tuple[float, float]:
+    """(ρ₀, ρ₁): the image weights of :func:`coupling_matrix` at gear ``g``'s face ends z = −b/2 and +b/2 (its own face
+    coordinate, the pair's direction), ``which`` 0 the pinion, 1 the gear, ``hand_sign`` the pair's
+    (:attr:`gearmod.geometry.PairGeometry.hand_sign`, +1 a right-hand pinion). Spur: (1, 1), the free ends.
+
+    Helical (docs/theory.md#elastic-coupling-along-the-face, *Helical teeth: acute and obtuse face ends*): the loaded
+    flank of a helical tooth meets one end face at an acute angle and the other at an obtuse one, the acute end the
+    one the tooth's axial load points to. ρ = 1 + a tan β at the acute end (softer), 1 − o tan β at the obtuse end
+    (stiffer), β the reference helix angle, (a, o) :func:`face_end_coefficients` fitted to the 3-D reference's
+    single-tooth tables (``studies/fit_helical_ends.py``). Which end: the pinion's acute end is +b/2 for a
+    right-hand pinion (the axial load on it, hand_sign sin β_b F along +z for the model's drive flank), the gear's
+    the other; found so in the 3-D tables of Study 14 (right-hand pinions: the pinion's table cell 0, which is the
+    model's slice S − 1, is the softer end, the gear's the stiffer)."""
+    b = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
+    if b == 0.0:
+        return 1.0, 1.0
+    a, o = face_end_coefficients()
+    t = math.tan(abs(b))
+    acute, obtuse = min(1.0 + a * t, 3.0), max(1.0 - o * t, 0.0)
+    plus = (hand_sign >= 0) == (which == 0)  # the acute end at +b/2: a right-hand pinion, or a left-hand pinion's gear
+    return (obtuse, acute) if plus else (acute, obtuse)
+
+
 def gear_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
-                       fit: dict | None = None) -> np.ndarray:
+                       fit: dict | None = None, ends: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
     """(P, S, S) coupling matrices A [1/m] of one gear at each of the fit's P profile positions, for its S
     loaded slices of width ``slice_width_m`` centred at ``face_pos_m`` (S,) on its own face [−b/2, b/2]
     (b = ``face_width_m``). Where the gear's face is wider than the contact width the unloaded overhang
     is part of the face: it is cut as extra slices that carry no load, and A is the block of the loaded
-    ones (exact for slice-averaged deflections: an unloaded slice adds nothing to the sums)."""
+    ones (exact for slice-averaged deflections: an unloaded slice adds nothing to the sums). ``ends``: the image
+    weights at the gear's face ends −b/2, +b/2 (:func:`coupling_matrix`, :func:`face_end_weights`)."""
     fit = fit or data()["fit"]
     zc = np.asarray(face_pos_m, dtype=float)
     S, L, half = zc.shape[0], float(slice_width_m), 0.5 * float(face_width_m)
@@ -258,7 +315,8 @@ def gear_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, mo
     full = np.concatenate([[-half] if lo else [], edges, [half] if hi else []])
     sl = slice(int(lo), int(lo) + S)
     out = [coupling_matrix(full, module_m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
-                           l2_over_m=fit["l2_over_m"][p])[sl, sl] for p in range(len(fit["profile_fraction"]))]
+                           l2_over_m=fit["l2_over_m"][p], ends=ends)[sl, sl]
+           for p in range(len(fit["profile_fraction"]))]
     return np.array(out)
 
 
@@ -297,33 +355,36 @@ def line_end_reflection() -> float:
 
 
 def line_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
-                       fit: dict | None = None) -> dict:
+                       fit: dict | None = None, ends: tuple[float, float] = (1.0, 1.0)) -> dict:
     """{(lo, hi): (P, n, n)} coupling matrices A [1/m] of one gear for the loaded slices lo..hi (n = hi − lo + 1)
     of its S slices (as :func:`gear_face_matrices`: width ``slice_width_m``, centres ``face_pos_m`` on its own
     face [−b/2, b/2]), at each of the fit's P profile positions, for every contiguous range lo ≤ hi. The kernel is
     reflected at the ends of the range where they lie inside the face (lo > 0, hi < S − 1), as it is at the free end
     faces; at an end where the range reaches the end slice the face end and its unloaded overhang are those of
-    :func:`gear_face_matrices`. lo = 0, hi = S − 1 is :func:`gear_face_matrices` itself."""
+    :func:`gear_face_matrices`. lo = 0, hi = S − 1 is :func:`gear_face_matrices` itself. ``ends``: the image
+    weights at the gear's face ends (:func:`coupling_matrix`); a range's end inside the face keeps weight 1."""
     S = np.asarray(face_pos_m).shape[0]
-    return {(lo, hi): _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo, hi, fit=fit)
+    return {(lo, hi): _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo, hi, fit=fit, ends=ends)
             for lo in range(S) for hi in range(lo, S)}
 
 
-def _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo: int, hi: int, *, fit=None) -> np.ndarray:
+def _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo: int, hi: int, *, fit=None,
+                 ends: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
     """(P, n, n) of :func:`line_face_matrices` for one range lo..hi (the shipped fit's cached)."""
     zc = tuple(float(v) for v in np.asarray(face_pos_m, dtype=float))
-    args = (zc, float(slice_width_m), float(face_width_m), float(module_m), int(lo), int(hi))
+    args = (zc, float(slice_width_m), float(face_width_m), float(module_m), int(lo), int(hi),
+            float(ends[0]), float(ends[1]))
     return _line_matrix_cached(*args) if fit is None else _line_matrix_of(*args, fit)
 
 
 @functools.lru_cache(maxsize=512)
-def _line_matrix_cached(zc, L, b, m, lo, hi) -> np.ndarray:
-    out = _line_matrix_of(zc, L, b, m, lo, hi, data()["fit"])
+def _line_matrix_cached(zc, L, b, m, lo, hi, r0=1.0, r1=1.0) -> np.ndarray:
+    out = _line_matrix_of(zc, L, b, m, lo, hi, r0, r1, data()["fit"])
     out.flags.writeable = False
     return out
 
 
-def _line_matrix_of(zc, L, b, m, lo, hi, fit) -> np.ndarray:
+def _line_matrix_of(zc, L, b, m, lo, hi, r0, r1, fit) -> np.ndarray:
     zc = np.asarray(zc, dtype=float)
     S, half = zc.shape[0], 0.5 * b
     edges = zc[0] - 0.5 * L + np.arange(S + 1) * L
@@ -337,8 +398,9 @@ def _line_matrix_of(zc, L, b, m, lo, hi, fit) -> np.ndarray:
     right = hi == S - 1 and edges[-1] < half - tol
     full = np.concatenate([[-half] if left else [], edges[lo:hi + 2], [half] if right else []])
     sl = slice(int(left), int(left) + hi - lo + 1)
+    ends = (r0 if lo == 0 else 1.0, r1 if hi == S - 1 else 1.0)  # a contact line's end inside the face: weight 1
     return np.array([coupling_matrix(full, m, beta=fit["beta"][p], l1_over_m=fit["l1_over_m"][p],
-                                     l2_over_m=fit["l2_over_m"][p])[sl, sl]
+                                     l2_over_m=fit["l2_over_m"][p], ends=ends)[sl, sl]
                      for p in range(len(fit["profile_fraction"]))])
 
 
@@ -377,11 +439,12 @@ def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict
     B = np.zeros((M, J, S, S))
     ii = np.arange(S)
     ranges = sorted({(int(a), int(b)) for a, b in zip(lo[has], hi[has], strict=True)})
-    for qg, rg, gg, fp in zip(q, roll, gears, mesh.face_pos_m, strict=True):
+    for g, (qg, rg, gg, fp) in enumerate(zip(q, roll, gears, mesh.face_pos_m, strict=True)):
         f = profile_fraction(gg, rg)
+        ends = face_end_weights(gg, int(getattr(mesh, "hand_sign", 1)), g)
         for l_, h_ in ranges:  # only the ranges that occur
             A = _line_matrix(fp, slice_width_m, gg.gear.face_width_m, kernel_module_m(gg), l_, h_,
-                             fit=None if fit is data()["fit"] else fit)
+                             fit=None if fit is data()["fit"] else fit, ends=ends)
             kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
             r = np.arange(l_, h_ + 1)
             qs = qg[kk[:, None], jj[:, None], r[None, :]]  # (n, w)
@@ -457,7 +520,9 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
     gears = (geo.pinion, geo.gear_)
     refl = line_end_reflection() if phased and gear_matrices is None else 0.0
     if gear_matrices is None:
-        gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, kernel_module_m(gg))
+        gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, kernel_module_m(gg),
+                                            ends=face_end_weights(gg, int(mesh_all.hand_sign), g) if phased
+                                            else (1.0, 1.0))
                          for g, gg in enumerate(gears)]
     f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
 
@@ -759,11 +824,11 @@ def section_range_warnings(geo, coupling: str = "independent") -> list[str]:
             out.append(f"{which}: b_over_m = {v:.3g} outside the range checked against the 3-D FE, {lo:g} .. {hi:g}")
     return out
 
-__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DATA_FILE", "LINE_ENDS_OVERRIDE",
-           "KERNEL_LENGTH_OVERRIDE", "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m",
-           "axial_range_warnings", "blend",
-           "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "gear_face_matrices",
-           "helical_line_blocks", "helix_kernel_length_enabled", "kernel", "kernel_module_m", "line_end_reflection", "line_face_matrices", "line_response",
-           "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
-           "narrow_range_warnings", "normal_section_enabled", "params",
-           "profile_fraction", "section_range_warnings", "section_tooth_compliance"]
+__all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DATA_FILE", "FACE_ENDS_OVERRIDE",
+           "KERNEL_LENGTH_OVERRIDE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients",
+           "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
+           "elastic_mesh_data", "elastic_partial_mesh_data", "face_end_coefficients", "face_end_weights",
+           "gear_face_matrices", "helical_line_blocks", "helix_kernel_length_enabled", "kernel", "kernel_module_m",
+           "line_end_reflection", "line_face_matrices", "line_response", "narrow_coefficients", "narrow_enabled",
+           "narrow_face_factor", "narrow_fit_coefficients", "narrow_range_warnings", "normal_section_enabled",
+           "params", "profile_fraction", "section_range_warnings", "section_tooth_compliance"]
