@@ -22,7 +22,8 @@ Modes:
   solve): writes the reference shapes to ``studies/data/s14_helical_end_shapes.json`` (shipped, so the fit runs on
   a fresh machine).
 - default: the fit from that file; prints (a, o) and the residuals of both halves; ``--write`` stores the block
-  ``helical_face_ends`` in gearmod/compliance/data/face_coupling.json (the rest unchanged).
+  ``helical_face_ends`` in gearmod/compliance/data/face_coupling.json (the rest unchanged; its ``enabled``, false
+  since the pair model is not better with it on Study 14's fit half, carried over).
 - ``--quick``: the fit and a check that it reproduces the shipped block's values (seconds; CI).
 
 Run: ``PYTHONPATH=. python studies/fit_helical_ends.py [--write]`` (seconds).
@@ -147,8 +148,12 @@ def fit(shapes: dict) -> dict:
     return {"a": a, "o": o, "fit_gears": [g["id"] for g in fit_g], "summary": summ}
 
 
-def block(res: dict) -> dict:
-    return {"form": "helical pairs, --face-coupling elastic: the kernel's images at a face end weigh "
+def block(res: dict, old: dict | None = None) -> dict:
+    """The ``helical_face_ends`` block of the fit ``res``; ``enabled`` and ``why_not_enabled`` carried over from the
+    previous block ``old`` (whether the pair model uses the ends is Study 14's choice, not the shape fit's)."""
+    old = old or {}
+    keep = {k: old[k] for k in ("enabled", "why_not_enabled") if k in old}
+    return {**({"enabled": False} | keep), "form": "helical pairs, --face-coupling elastic: the kernel's images at a face end weigh "
                     "rho = 1 + a tan(beta) at the tooth's acute end and 1 - o tan(beta) at its obtuse end (1: the free "
                     "ends of spur teeth); the acute end the one the tooth's axial load points to: +b/2 of a "
                     "right-hand pinion (gearmod.compliance.face_coupling.face_end_weights; docs/theory.md)",
@@ -182,7 +187,7 @@ def main(argv=None) -> int:
     res = fit(json.loads(SHAPES.read_text()))
     print(json.dumps(res, indent=1))
     if args.quick:
-        shipped = (fc.data().get("helical_face_ends") or {}).get("values") or {}
+        shipped = dict(zip(("acute", "obtuse"), fc.fitted_face_end_coefficients(), strict=True))
         got = {"acute": res["a"], "obtuse": res["o"]}
         bad = {k: (shipped.get(k), v) for k, v in got.items()
                if shipped.get(k) is None or not math.isclose(shipped[k], v, abs_tol=2e-4)}
@@ -191,7 +196,7 @@ def main(argv=None) -> int:
             return 1
         print("ok: the fit reproduces the shipped helical_face_ends")
     if args.write:
-        write_data_block(fc.DATA_FILE, "helical_face_ends", block(res))
+        write_data_block(fc.DATA_FILE, "helical_face_ends", block(res, fc.data().get("helical_face_ends")))
         print(f"wrote helical_face_ends to {fc.DATA_FILE}")
     return 0
 

@@ -260,16 +260,25 @@ FACE_ENDS_OVERRIDE: tuple[float, float] | None = None
 
 def face_end_coefficients() -> tuple[float, float]:
     """(a, o) of :func:`face_end_weights`: :data:`FACE_ENDS_OVERRIDE` when set, else the shipped fit (``face_coupling.
-    json`` ``helical_face_ends``; (0, 0), free ends, when the block is absent)."""
+    json`` ``helical_face_ends``) when its ``enabled`` is true, else (0, 0), free ends. Shipped: fitted, not enabled
+    (the block's ``why_not_enabled``; docs/REPRODUCTION.md Study 14, *Acute and obtuse face ends*); a study switches
+    it on with ``FACE_ENDS_OVERRIDE = fitted_face_end_coefficients()``."""
     if FACE_ENDS_OVERRIDE is not None:
         a, o = FACE_ENDS_OVERRIDE
+    elif (data().get("helical_face_ends") or {}).get("enabled", False):
+        a, o = fitted_face_end_coefficients()
     else:
-        v = (data().get("helical_face_ends") or {}).get("values") or {}
-        a, o = v.get("acute", 0.0), v.get("obtuse", 0.0)
+        a, o = 0.0, 0.0
     a, o = float(a), float(o)
     if not (math.isfinite(a) and math.isfinite(o) and a >= 0.0 and o >= 0.0):
         raise GearmodInputError("face_coupling", f"the face-end coefficients must be finite and ≥ 0, got {(a, o)!r}")
     return a, o
+
+
+def fitted_face_end_coefficients() -> tuple[float, float]:
+    """(a, o) of the shipped block ``helical_face_ends`` whether enabled or not ((0, 0) when absent)."""
+    v = (data().get("helical_face_ends") or {}).get("values") or {}
+    return float(v.get("acute", 0.0)), float(v.get("obtuse", 0.0))
 
 
 def face_end_weights(g, hand_sign: int, which: int) -> tuple[float, float]:
@@ -828,7 +837,8 @@ __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DAT
            "KERNEL_LENGTH_OVERRIDE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients",
            "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
            "elastic_mesh_data", "elastic_partial_mesh_data", "face_end_coefficients", "face_end_weights",
-           "gear_face_matrices", "helical_line_blocks", "helix_kernel_length_enabled", "kernel", "kernel_module_m",
-           "line_end_reflection", "line_face_matrices", "line_response", "narrow_coefficients", "narrow_enabled",
-           "narrow_face_factor", "narrow_fit_coefficients", "narrow_range_warnings", "normal_section_enabled",
-           "params", "profile_fraction", "section_range_warnings", "section_tooth_compliance"]
+           "fitted_face_end_coefficients", "gear_face_matrices", "helical_line_blocks", "helix_kernel_length_enabled",
+           "kernel", "kernel_module_m", "line_end_reflection", "line_face_matrices", "line_response",
+           "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
+           "narrow_range_warnings", "normal_section_enabled", "params", "profile_fraction", "section_range_warnings",
+           "section_tooth_compliance"]
