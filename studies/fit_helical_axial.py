@@ -201,6 +201,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
                           "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                           "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
+                          "face_ends": list(face_coupling.face_end_coefficients()),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
@@ -274,6 +275,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                            "narrow_face_C0_n0": list(face_coupling.narrow_coefficients("elastic")),
                            "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
+                          "face_ends": list(face_coupling.face_end_coefficients()),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "summary": summ}
@@ -437,6 +439,7 @@ def _run(args, fit, held) -> int:
                                "narrow_face_C0_n0": list(face_coupling.narrow_coefficients(cp)),
                                "split_beam": split_enabled(cp),
                                "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
+                               "face_ends": list(face_coupling.face_end_coefficients()),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}

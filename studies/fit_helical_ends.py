@@ -153,10 +153,12 @@ def block(res: dict, old: dict | None = None) -> dict:
     previous block ``old`` (whether the pair model uses the ends is Study 14's choice, not the shape fit's)."""
     old = old or {}
     keep = {k: old[k] for k in ("enabled", "why_not_enabled") if k in old}
-    return {**({"enabled": False} | keep), "form": "helical pairs, --face-coupling elastic: the kernel's images at a face end weigh "
-                    "rho = 1 + a tan(beta) at the tooth's acute end and 1 - o tan(beta) at its obtuse end (1: the free "
-                    "ends of spur teeth); the acute end the one the tooth's axial load points to: +b/2 of a "
-                    "right-hand pinion (gearmod.compliance.face_coupling.face_end_weights; docs/theory.md)",
+    form = ("helical pairs, --face-coupling elastic: the kernel's first image at a face end weighs rho = 1 + a "
+            "tan(beta) at the tooth's acute end and 1 - o tan(beta) at its obtuse end (the free ends' images plus "
+            "rho - 1 times the first one; 1: the free ends of spur teeth); the acute end the one the tooth's axial "
+            "load points to: +b/2 of a right-hand pinion (gearmod.compliance.face_coupling.face_end_weights; "
+            "docs/theory.md)")
+    return {**({"enabled": False} | keep), "form": form,
             "values": {"acute": res["a"], "obtuse": res["o"]},
             "fitted_on": {"what": "the 3-D single-tooth response along the face under a load uniform along it, over "
                                   "its mid-face cell's, interior profile positions, both gears; least squares of a, o "

@@ -95,6 +95,11 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
     assert ela["fitted_on"]["narrow_face_C0_n0"] == want_narrow == line["fitted_on"]["narrow_face_C0_n0"]
     # ... and with its tooth tables of the split-beam calibration (calibration_data.split_enabled)
     assert ela["fitted_on"]["split_beam"] is True is line["fitted_on"]["split_beam"] is split_enabled("elastic")
+    # ... with the kernel along the helical tooth (kernel_module_m) and free face ends (face_end_coefficients)
+    assert (ela["fitted_on"]["helix_kernel_length"] is True is line["fitted_on"]["helix_kernel_length"]
+            is face_coupling.helix_kernel_length_enabled())
+    ends = list(face_coupling.face_end_coefficients())
+    assert ela["fitted_on"]["face_ends"] == line["fitted_on"]["face_ends"] == ends
     for half, key in (("fit", "fit_half"), ("held-out", "held_out_half")):
         res = [v for _, row in fit.helical_rows(SNAPSHOT, half) for ld in row["loads"]
                for v in fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})]
@@ -107,10 +112,11 @@ def test_shipped_elastic_coupling_is_the_joint_fit_recorded(load_study, rows):
 
 
 def test_elastic_coupling_meets_the_targets_on_the_held_out_spur_and_15_degree_gears(load_study, rows):
-    """docs/REPRODUCTION.md Study 14, *The elastic coupling with the split beam*: with the shipped elastic coupling
-    every held-out spur gear and every held-out β = 15° gear meets both of issue 17's targets (k0 within 3 %; |ΔPPTE|
-    within max(5 % of the unmodified PPTE, 0.1 µm)), unmodified and relieved, at both loads, and the misses left are
-    the 15 on the β = 30° gears (5 of 6). The snapshot's elastic entries are the shipped model's
+    """docs/REPRODUCTION.md Study 14, *The elastic coupling with the split beam* and *The kernel along the helical
+    tooth*: with the shipped elastic coupling every held-out spur gear and every held-out β = 15° gear meets both of
+    issue 17's targets (k0 within 3 %; |ΔPPTE| within max(5 % of the unmodified PPTE, 0.1 µm)), unmodified and
+    relieved, at both loads, and the misses left are the 9 on the β = 30° gears (4 of 6; 15 on 5 before the kernel
+    along the tooth). The snapshot's elastic entries are the shipped model's
     (test_fast_entries_are_the_shipped_fast_model), so a model change that loses a target here fails."""
     fit = load_study("fit_helical_axial")
     misses: dict[int, list[str]] = {0: [], 15: [], 30: []}
@@ -122,4 +128,4 @@ def test_elastic_coupling_meets_the_targets_on_the_held_out_spur_and_15_degree_g
             res = fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})
             misses[beta] += [r["id"][:3]] * int(np.sum(np.abs(res) > 1.0))
     assert misses[0] == [] and misses[15] == [], misses
-    assert len(misses[30]) == 15 and sorted(set(misses[30])) == ["g35", "g41", "g45", "g49", "g51"]
+    assert len(misses[30]) == 9 and sorted(set(misses[30])) == ["g39", "g45", "g49", "g51"]
