@@ -8,9 +8,9 @@ tooth's acute end and 1 − o tan β at its obtuse end (free ends: ρ = 1).
 The reference: under a load uniform along the face at one profile position (1 N on every face cell), the normal
 depth displacement of each face cell of the loaded tooth, from the cached ``--stiffness fe3d`` single-tooth tables
 of Study 14's helical gears (pinion and gear, S = 10 cells), each divided by its mid-face cell's (cell S // 2):
-the shape of the tooth's response along the face. On a spur tooth it is flat within 2–6 % (both ends alike); on a
-helical tooth the pinion's acute end is 18–37 % above the mid-face cell at β = 30°, its obtuse end 13–25 % below
-(7–15 % and 12–16 % at β = 15°), the gear's mirrored. The fast model's shape is the row sums of its coupling
+the shape of the tooth's response along the face. On a spur tooth both ends are alike, 2–4 % below mid-face; on a
+helical tooth the pinion's acute end is 9–38 % above the mid-face cell at β = 30°, its obtuse end 3–29 % below
+(3–15 % and 3–18 % at β = 15°), the gear's mirrored. The fast model's shape is the row sums of its coupling
 matrix (:func:`gearmod.compliance.face_coupling.coupling_matrix` with the gear's end weights, the kernel at the
 profile position, lengths ``kernel_module_m``), divided the same way. a and o by least squares of the shape
 differences (every interior profile position of the roll grid, every cell, both gears) over the helical gears of

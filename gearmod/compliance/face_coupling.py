@@ -246,8 +246,8 @@ def kernel_module_m(g) -> float:
     ℓᵢ m_n along the tooth, are ℓᵢ m_n cos β in z. The normal-section tooth compliance takes the same 1/cos β for the
     tooth line's length per face width (:func:`section_tooth_compliance`). No parameter is fitted; the radius at
     which to take the helix angle (reference β, not β_b or the local β_r) is an assumption: at β = 30° cos β is
-    0.866, cos β_b 0.883. Effect on Study 14 (docs/REPRODUCTION.md Study 14): the β = 30° gears' elastic k0 falls
-    by about 1 point."""
+    0.866, cos β_b 0.883. Effect on Study 14 (docs/REPRODUCTION.md Study 14, *The kernel along the helical tooth*):
+    the β = 30° gears' elastic k0 falls by 0.5–1.1 points with C and r not refitted."""
     m = float(g.normal_module_m)
     b = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
     return m * math.cos(b) if b and helix_kernel_length_enabled() else m
@@ -290,7 +290,8 @@ def face_end_weights(g, hand_sign: int, which: int) -> tuple[float, float]:
     flank of a helical tooth meets one end face at an acute angle and the other at an obtuse one, the acute end the
     one the tooth's axial load points to. ρ = 1 + a tan β at the acute end (softer), 1 − o tan β at the obtuse end
     (stiffer), β the reference helix angle, (a, o) :func:`face_end_coefficients` fitted to the 3-D reference's
-    single-tooth tables (``studies/fit_helical_ends.py``). Which end: the pinion's acute end is +b/2 for a
+    single-tooth tables (``studies/fit_helical_ends.py``; shipped not enabled, so (1, 1) unless a study sets
+    :data:`FACE_ENDS_OVERRIDE`). Which end: the pinion's acute end is +b/2 for a
     right-hand pinion (the axial load on it, hand_sign sin β_b F along +z for the model's drive flank), the gear's
     the other; found so in the 3-D tables of Study 14 (right-hand pinions: the pinion's table cell 0, which is the
     model's slice S − 1, is the softer end, the gear's the stiffer)."""

@@ -319,7 +319,9 @@ def test_s14_cross_profile_correlation_of_a_known_table(monkeypatch, load_study)
     res = s14.cross_profile(p, row)
     np.testing.assert_allclose(res["R"], rho ** dist, rtol=1e-12)
     g = fast.geo.pinion
-    mats = fc.gear_face_matrices(0.5 * (edges[:-1] + edges[1:]), b / S, g.gear.face_width_m, fc.kernel_module_m(g))
+    ends = fc.face_end_weights(g, fast.geo.hand_sign, 0)[::-1]  # (1, 1) while the ends are not enabled
+    mats = fc.gear_face_matrices(0.5 * (edges[:-1] + edges[1:]), b / S, g.gear.face_width_m, fc.kernel_module_m(g),
+                                 ends=ends)
     f = fc.profile_fraction(g, eps)
     q = fast.axial_factors[0] * tooth.at(eps)
     want = [self_q[a, 2, a, 2] / (q[a] * fc.blend(mats, np.full(S, f[a]))[2, 2]) for a in range(5)]

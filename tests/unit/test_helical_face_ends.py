@@ -118,7 +118,7 @@ def test_the_3d_reference_puts_the_softer_end_where_the_rule_does():
     """Against the shipped 3-D shapes (Study 14's 22 helical gears, right-hand pinions, in the model's slice order):
     the pinion's last slice (+b/2) deflects more than its first under a load uniform along the face, at every
     interior profile position, and the gear's the other way: the end face_end_weights makes softer. Spur teeth
-    (not in the file) are symmetric within 2–6 % (docs/theory.md)."""
+    (not in the file) are symmetric, both ends 2–4 % stiffer than mid-face (docs/theory.md)."""
     doc = json.loads(SHAPES.read_text())
     assert len(doc["gears"]) == 22
     for ent in doc["gears"]:
