@@ -2,17 +2,18 @@
 items 4 and 6).
 
 Theory: docs/theory.md#elastic-coupling-along-the-face, *Helical teeth: acute and obtuse face ends*; the model is
-gearmod.compliance.face_coupling.face_end_weights: the kernel's images at a face end weigh ρ = 1 + a tan β at the
-tooth's acute end and 1 − o tan β at its obtuse end (free ends: ρ = 1).
+gearmod.compliance.face_coupling.face_end_weights: the kernel's first image at a face end weighs ρ = 1 + a tan β at
+the tooth's acute end and 1 − o tan β at its obtuse end (the free ends' images plus ρ − 1 times the first one; free
+ends: ρ = 1).
 
 The reference: under a load uniform along the face at one profile position (1 N on every face cell), the normal
 depth displacement of each face cell of the loaded tooth, from the cached ``--stiffness fe3d`` single-tooth tables
 of Study 14's helical gears (pinion and gear, S = 10 cells), each divided by its mid-face cell's (cell S // 2):
 the shape of the tooth's response along the face. On a spur tooth both ends are alike, 2–4 % below mid-face; on a
-helical tooth the pinion's acute end is 9–38 % above the mid-face cell at β = 30°, its obtuse end 3–29 % below
-(3–15 % and 3–18 % at β = 15°), the gear's mirrored. The fast model's shape is the row sums of its coupling
-matrix (:func:`gearmod.compliance.face_coupling.coupling_matrix` with the gear's end weights, the kernel at the
-profile position, lengths ``kernel_module_m``), divided the same way. a and o by least squares of the shape
+helical tooth the acute end is 9–38 % above the mid-face cell at β = 30°, the obtuse end 3–29 % below (3–15 % and
+3–18 % at β = 15°; both gears, interior profile positions), the gear's ends mirrored from the pinion's. The fast
+model's shape is the row sums of its coupling matrix (:func:`gearmod.compliance.face_coupling.coupling_matrix` with
+the gear's end weights, the kernel at the profile position, lengths ``kernel_module_m``), divided the same way. a and o by least squares of the shape
 differences (every interior profile position of the roll grid, every cell, both gears) over the helical gears of
 the FIT HALF of Study 14 only; the held-out half's residuals are reported, not used.
 
@@ -24,9 +25,10 @@ Modes:
 - default: the fit from that file; prints (a, o) and the residuals of both halves; ``--write`` stores the block
   ``helical_face_ends`` in gearmod/compliance/data/face_coupling.json (the rest unchanged; its ``enabled``, false
   since the pair model is not better with it on Study 14's fit half, carried over).
-- ``--quick``: the fit and a check that it reproduces the shipped block's values (seconds; CI).
+- ``--quick``: the fit and a check that it reproduces the shipped block's values (about 20 s; the unit test
+  tests/unit/test_helical_face_ends.py runs the same fit).
 
-Run: ``PYTHONPATH=. python studies/fit_helical_ends.py [--write]`` (seconds).
+Run: ``PYTHONPATH=. python studies/fit_helical_ends.py [--write]`` (about 20 s).
 """
 
 from __future__ import annotations
