@@ -13,9 +13,10 @@ the shape of the tooth's response along the face. On a spur tooth both ends are 
 helical tooth the acute end is 9–38 % above the mid-face cell at β = 30°, the obtuse end 3–29 % below (3–15 % and
 3–18 % at β = 15°; both gears, interior profile positions), the gear's ends mirrored from the pinion's. The fast
 model's shape is the row sums of its coupling matrix (:func:`gearmod.compliance.face_coupling.coupling_matrix` with
-the gear's end weights, the kernel at the profile position, lengths ``kernel_module_m``), divided the same way. a and o by least squares of the shape
-differences (every interior profile position of the roll grid, every cell, both gears) over the helical gears of
-the FIT HALF of Study 14 only; the held-out half's residuals are reported, not used.
+the gear's end weights, the kernel at the profile position, lengths ``kernel_module_m``), divided the same way.
+a and o by least squares of the shape differences (every interior profile position of the roll grid, every cell,
+both gears) over the helical gears of the FIT HALF of Study 14 only; the held-out half's residuals are reported, not
+used.
 
 Modes:
 
