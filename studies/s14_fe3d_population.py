@@ -1388,8 +1388,9 @@ def cross_profile(p: dict, row: dict) -> dict:
     U = t1.self_q[:, :, :, mid].sum(axis=1)  # (a, b): load uniform along the face at a, measured at (b, mid)
     R = U / np.sqrt(np.outer(np.diag(U), np.diag(U)))
     zc = 0.5 * (t1.z_edges_m[:-1] + t1.z_edges_m[1:]) - 0.5 * (t1.z_edges_m[0] + t1.z_edges_m[-1])
-    ends = fc.face_end_weights(g, fast.geo.hand_sign, 0)  # the model's face frame; a helical table's is mirrored
-    ends = ends[::-1] if g.helix_angle_rad else ends  # (gearmod.compliance.fe3d_pair, Helical pairs: cell S − 1 − s)
+    # the model's end weights in the table's frame: a helical table's is mirrored (fe3d_pair, Helical pairs: cell
+    # S − 1 − s); a spur gear's are (1, 1)
+    ends = fc.face_end_weights(g, fast.geo.hand_sign, 0)[::-1]
     mats = fc.gear_face_matrices(zc, t1.dz_m, g.gear.face_width_m, fc.kernel_module_m(g), ends=ends)
     f = fc.profile_fraction(g, eps)
     q = fast.axial_factors[0] * tooth.at(np.clip(eps, tooth.roll_rad[0], tooth.roll_rad[-1]))

@@ -388,7 +388,7 @@ def _line_matrix(face_pos_m, slice_width_m, face_width_m, module_m, lo: int, hi:
 
 
 @functools.lru_cache(maxsize=512)
-def _line_matrix_cached(zc, L, b, m, lo, hi, r0=1.0, r1=1.0) -> np.ndarray:
+def _line_matrix_cached(zc, L, b, m, lo, hi, r0, r1) -> np.ndarray:
     out = _line_matrix_of(zc, L, b, m, lo, hi, r0, r1, data()["fit"])
     out.flags.writeable = False
     return out

@@ -331,7 +331,8 @@ def test_helical_on_path_block_is_the_documented_formula(monkeypatch):
         r = np.clip(roll[k, j, ix], t.roll_rad[0], t.roll_rad[-1])
         q = f * t.at(r)
         qsum = qsum + q
-        A = fc.line_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, fc.kernel_module_m(gg))[(lo, hi)]
+        A = fc.line_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, fc.kernel_module_m(gg),
+                                  ends=fc.face_end_weights(gg, int(mesh.hand_sign), g))[(lo, hi)]
         want += np.sqrt(np.outer(q, q)) * fc.blend(A, fc.profile_fraction(gg, r))
     want /= cb2
     H = mesh.lam0[k, j, ix] - qsum / (Ls * cb2)

@@ -126,18 +126,21 @@ def test_the_3d_reference_puts_the_softer_end_where_the_rule_does():
         pin, gear = (np.asarray(g["shape"])[1:-1] for g in ent["gears"])
         assert (pin[:, -1] > pin[:, 0]).all(), ent["id"]
         assert (gear[:, 0] > gear[:, -1]).all(), ent["id"]
-        # the asymmetry grows with the helix angle: at 30° at least 1.35× the β = 15° gears' smallest
         ent["asym"] = float(np.mean(pin[:, -1] - pin[:, 0]))
-    small15 = min(e["asym"] for e in doc["gears"] if e["beta_deg"] == 15.0)
-    assert all(e["asym"] > 1.35 * small15 for e in doc["gears"] if e["beta_deg"] == 30.0)
+    # the asymmetry grows with the helix angle as the model's tan β does: the smallest at 30° is 2.15× the smallest
+    # at 15° in this file (tan 30° / tan 15° = 2.15); 1.5× leaves a margin and still fails if the two were alike
+    small = {b: min(e["asym"] for e in doc["gears"] if e["beta_deg"] == b) for b in (15.0, 30.0)}
+    assert small[30.0] > 1.5 * small[15.0]
 
 
 def test_fit_reproduces_the_shipped_block_and_beats_free_ends_on_the_held_out_half(load_study):
     """studies/fit_helical_ends.py on the shipped shapes: the fitted (a, o) are the data's, and on the held-out half
-    the shape residual falls to under a third of the free ends' at each helix angle."""
+    the shape residual falls below 1/2.5 of the free ends' at each helix angle (measured 1/2.9 at 15°, 1/3.6 at 30°:
+    the bound leaves a margin and fails for a fit that does not find the ends)."""
     fit = load_study("fit_helical_ends")
     res = fit.fit(json.loads(SHAPES.read_text()))
     a, o = fc.fitted_face_end_coefficients()
+    # 2e-4: the fit rounds a and o to 4 decimals before it stores them
     assert res["a"] == pytest.approx(a, abs=2e-4) and res["o"] == pytest.approx(o, abs=2e-4)
     for beta, s in res["summary"]["held_out_half"]["by_beta"].items():
         assert s["fitted"]["rms"] < s["free_ends"]["rms"] / 2.5, beta
