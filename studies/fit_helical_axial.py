@@ -202,6 +202,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
                           "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                           "face_ends": list(face_coupling.face_end_coefficients()),
+                          "section_skew": face_coupling.helix_skew_enabled(),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
                       "note": "the helical gears of Study 14's fit half (solid discs); spur pairs do not use it"},
@@ -276,6 +277,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                            "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                           "face_ends": list(face_coupling.face_end_coefficients()),
+                          "section_skew": face_coupling.helix_skew_enabled(),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
              "summary": summ}
@@ -440,6 +442,7 @@ def _run(args, fit, held) -> int:
                                "split_beam": split_enabled(cp),
                                "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                                "face_ends": list(face_coupling.face_end_coefficients()),
+                               "section_skew": face_coupling.helix_skew_enabled(),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},
                  "summary": summ}

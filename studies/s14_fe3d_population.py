@@ -100,7 +100,8 @@ fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS
 ``--ppte-split IDS|helical`` (:func:`ppte_split`, ``ppte_split.json``), ``--corner-growth IDS|helical``
 (:func:`corner_growth`, ``corner_growth.json``: k0's growth with the load with and without the corner contacts),
 ``--cross-profile IDS|helical`` (:func:`cross_profile`, ``cross_profile.json``: the 3-D tooth's coupling across
-profile positions),
+profile positions), ``--tooth-block IDS|helical`` (:func:`tooth_block`, ``tooth_block.json``: the 3-D reference with its
+tooth tables transformed, which part of the tooth carries the PPTE),
 ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -1414,6 +1415,90 @@ def _cross_profile_main(args, ap) -> int:
     return 0
 
 
+def tooth_block_geometric_mean(self_q: np.ndarray) -> np.ndarray:
+    """A 3-D single-tooth table ``self_q`` [a (load profile position), t (load face cell), b (measured position), s
+    (measured cell)] with its coupling across profile positions replaced by the geometric mean of the two positions'
+    own face blocks, √(Q_aa,ts Q_bb,ts) elementwise (negative entries of the own blocks taken as 0): the structure of
+    the elastic coupling's block √(q_a q_b) A (whose own blocks are proportional, so its correlation R_ab of
+    :func:`cross_profile` is 1) with the reference's own coupling along the face. The own blocks (a = b) are
+    unchanged."""
+    Q = np.asarray(self_q, dtype=float)
+    D = np.clip(np.einsum("atas->ats", Q), 0.0, None)  # (P, S, S) the own face blocks
+    return np.transpose(np.sqrt(D[:, None] * D[None, :]), (0, 2, 1, 3))
+
+
+def tooth_block_symmetric_ends(self_q: np.ndarray) -> np.ndarray:
+    """``self_q`` (as :func:`tooth_block_geometric_mean`) made symmetric between its two face ends: the mean of the
+    table and its mirror along the face, ½ (Q_a,t,b,s + Q_a,S−1−t,b,S−1−s). A spur tooth's table is so already
+    (both ends alike); a helical tooth's acute end is softer and its obtuse end stiffer (docs/REPRODUCTION.md Study
+    14, *Acute and obtuse face ends*), and this keeps their mean and removes the difference. The sum over the face
+    of any load's response is unchanged."""
+    Q = np.asarray(self_q, dtype=float)
+    return 0.5 * (Q + Q[:, ::-1, :, ::-1])
+
+
+#: ``--tooth-block`` variants of the 3-D reference: its single-tooth tables as built and transformed
+TOOTH_BLOCK_VARIANTS = (("as_built", None), ("geometric_mean", tooth_block_geometric_mean),
+                        ("symmetric_ends", tooth_block_symmetric_ends))
+
+
+def tooth_block(p: dict, row: dict) -> dict:
+    """``--tooth-block``: which part of the 3-D tooth the fast model's PPTE misses (docs/REPRODUCTION.md Study 14,
+    *What the fast model's helical PPTE lacks*). The 3-D reference of gear ``p`` (its cached tables, the row's S,
+    loads, torques and relieved design; no FE solve) evaluated with its single-tooth tables (both gears') as built and
+    transformed (:data:`TOOTH_BLOCK_VARIANTS`: the coupling across profile positions replaced by the geometric mean,
+    :func:`tooth_block_geometric_mean`, what the elastic coupling assumes; the two face ends made alike,
+    :func:`tooth_block_symmetric_ends`, what every fast model assumes); the neighbour-tooth and body terms as built.
+    Per variant, load and design: k0 [N/m] and PPTE [µm]. Where a transform moves the PPTE, that part of the tooth
+    carries it."""
+    import dataclasses
+
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    t1, t2 = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
+    out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
+           "b_over_m": row.get("b_over_m"), "slices": S, "variants": {}}
+    for name, fn in TOOTH_BLOCK_VARIANTS:
+        m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+        if fn is not None:
+            m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(
+                dataclasses.replace(t, self_q=fn(t.self_q)) for t in (t1, t2))
+        recs = []
+        for ld in row["loads"]:
+            rec = {"w_N_per_mm": ld["w_N_per_mm"]}
+            for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
+                r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+                rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
+            recs.append(rec)
+        out["variants"][name] = recs
+    return out
+
+
+def _tooth_block_main(args, ap) -> int:
+    """``--tooth-block``: :func:`tooth_block` of the chosen helical gears, one line each (PPTE per variant, load and
+    design, with the row's fe3d and elastic PPTE beside), written to ``tooth_block.json`` in --out."""
+    out, pop, done, ids = _diagnostic_run(args, ap, "--tooth-block", args.tooth_block)
+    res = []
+    for i in ids:
+        row = done[pop_id(pop[i])]
+        if "error" in row:
+            continue
+        res.append(tooth_block(pop[i], row))
+        line = {"id": row["id"][:3], "b/m": row.get("b_over_m")}
+        for j, ld in enumerate(row["loads"]):
+            for lab in ("unmod", "relieved"):
+                line[f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)"] = (
+                    [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
+                    + [round(v[j][lab]["ppte_um"], 3) for v in res[-1]["variants"].values()])
+        print(json.dumps(line), flush=True)
+    write_json(out / "tooth_block.json", {"study": NAME, "variants": [n for n, _ in TOOTH_BLOCK_VARIANTS],
+                                          "rows": res})
+    return 0
+
+
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
@@ -1566,6 +1651,10 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
+    ap.add_argument("--tooth-block", default=None, metavar="IDS",
+                    help="diagnostic: the 3-D reference of these helical gears ('helical': all) with its single-tooth "
+                         "tables as built, with the coupling across profile positions replaced by the geometric mean "
+                         "and with its face ends made alike (reads the rows in --out; writes tooth_block.json)")
     for flag, text in (("--cross-profile", "the correlation of these helical gears' pinion tooth across profile "
                                            "positions in the 3-D table against the elastic coupling's geometric mean "
                                            "(reads the rows in --out; writes cross_profile.json)"),
@@ -1630,6 +1719,8 @@ def _main(argv, stack) -> int:
         return _corner_growth_main(args, ap)
     if args.cross_profile:
         return _cross_profile_main(args, ap)
+    if args.tooth_block:
+        return _tooth_block_main(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError

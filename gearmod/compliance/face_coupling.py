@@ -305,6 +305,83 @@ def face_end_weights(g, hand_sign: int, which: int) -> tuple[float, float]:
     return (obtuse, acute) if plus else (acute, obtuse)
 
 
+#: True/False: the helical tooth's coupling across profile positions along its normal sections (:func:`skew_offsets_m`)
+#: in use when not None (studies: the before/after); the shipped choice is ``data()["helical_section_skew"]["enabled"]``
+SKEW_OVERRIDE: bool | None = None
+
+
+def helix_skew_enabled() -> bool:
+    """True when the elastic coupling of a helical tooth couples its profile positions along the tooth's normal
+    sections (:func:`skew_offsets_m`): :data:`SKEW_OVERRIDE` when set, else the shipped block
+    ``helical_section_skew``'s ``enabled`` (False when the block is absent)."""
+    if SKEW_OVERRIDE is not None:
+        return bool(SKEW_OVERRIDE)
+    return bool((data().get("helical_section_skew") or {}).get("enabled", False))
+
+
+def skew_offsets_m(g, roll_rad, hand_sign: int, which: int) -> np.ndarray:
+    """c(ε) [m] of gear ``g``'s contact points at roll angles ``roll_rad`` (any shape): the kernel along the face acts
+    on ζ = z − c(ε), so a load at face position z' and profile position ε' deflects the tooth at profile position ε
+    most at z = z' + c(ε) − c(ε') (docs/theory.md#elastic-coupling-along-the-face, *Helical teeth: the normal
+    sections*). Zero for spur gears and when :func:`helix_skew_enabled` is false.
+
+        c(ε) = s_g r sin β cos β ψ(r(ε)),   r(ε) = r_b √(1 + ε²),
+
+    r the reference radius, β the reference helix angle, ψ the flank's polar half-angle (transverse section,
+    :meth:`gearmod.geometry.GearGeometry.half_angle`), s_g = −h for the pinion and +h for the gear, h the pair's
+    ``hand_sign`` (+1 a right-hand pinion), z the model's face coordinate.
+
+    Why (geometry, no fit): a tooth bends in its normal sections, the planes normal to its helix; the normal section
+    through a flank point contains the radial line there, so a second flank point of the same section at another
+    radius lies where r Δθ sin β + Δz cos β = 0 along the flank, θ = θ_c(z) + ψ(r) with the tooth's centre line
+    θ_c = z tan β / r (to first order in the offsets, at the reference radius): Δz = −r sin β cos β Δψ. The 3-D
+    tables of Study 14 show this offset as the centroid of a cross-profile response (docs/REPRODUCTION.md Study 14,
+    *The tooth's normal sections*): on the β = 15° and 30° gears with b/m = 20 the centroid of the response at the
+    profile position three quarters up the roll grid to a load a quarter up is 0.15–0.28 modules along the face,
+    the formula 0.16–0.22; between the grid's second and eighth positions, near the root, the formula gives about
+    two thirds of the tables' shift. The sign s_g is the 3-D tables' (their face cells in the model's order)."""
+    b = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
+    eps = np.asarray(roll_rad, dtype=float)
+    if b == 0.0 or not helix_skew_enabled():
+        return np.zeros_like(eps)
+    sign = (1.0 if which == 1 else -1.0) * (1.0 if hand_sign >= 0 else -1.0)
+    r = float(g.rb) * np.sqrt(1.0 + eps * eps)
+    return sign * float(g.r) * math.sin(abs(b)) * math.cos(b) * g.half_angle(r)
+
+
+def skew_correction(f_s, c_s, x_lo, x_hi, module_m: float, *, fit: dict | None = None) -> np.ndarray:
+    """(..., n, n) [1/m]: what the normal sections add to a helical tooth's coupling matrix (:func:`blend` of
+    :func:`coupling_matrix`) of n slices with cells [x_lo, x_hi] (n,) [m] along the face, at the slices' profile
+    fractions ``f_s`` (..., n) and normal-section offsets ``c_s`` (..., n) [m] (:func:`skew_offsets_m`): the kernel's
+    direct term between the slices at the distance z_s − z_t − (c_s − c_t) in place of z_s − z_t,
+
+        ΔA_st = Σ_p w_p(f_st) [D_p(c_s − c_t) − D_p(0)]_st,   D_p(δ)_st = ∫_s ∫_t k_p(z − z' − δ) dz' dz / (L_s L_t),
+
+    k_p the kernel at the fit's profile position p, w_p the weights of :func:`blend`. The kernel's images at the end
+    faces are not displaced (a load's image about an end plane lying between the two sections' ends, at ζ = −(c_s +
+    c_t)/2, is the distance z_s + z_t from the response, as without the offsets), nor are its translations by 2kb (a
+    change below e^{−2b/λ} δ/λ of the direct term's: 0.6 % of it at b/m = 3 with the kernel's longest λ, 1.7 m, and
+    δ = 0.3 m). Symmetric: entry (t, s) is the same integral with the cells exchanged and δ reversed. Zero where
+    c_s = c_t (one profile position: a spur slot)."""
+    fit = fit or data()["fit"]
+    x = np.asarray(fit["profile_fraction"], dtype=float)
+    f = np.asarray(f_s, dtype=float)
+    c = np.asarray(c_s, dtype=float)
+    fst = 0.5 * (f[..., :, None] + f[..., None, :])
+    d = c[..., :, None] - c[..., None, :]
+    x_lo, x_hi = np.asarray(x_lo, dtype=float), np.asarray(x_hi, dtype=float)
+    a1, a2, b1, b2 = x_lo[:, None], x_hi[:, None], x_lo[None, :], x_hi[None, :]
+    L = x_hi - x_lo
+    out = 0.0
+    for p in range(x.shape[0]):
+        moved = 0.0
+        for w, shape, lam in _parts(fit["beta"][p], fit["l1_over_m"][p], fit["l2_over_m"][p], module_m):
+            if w != 0.0:
+                moved = moved + w * (_box2(a1, a2, b1 + d, b2 + d, lam, shape) - _box2(a1, a2, b1, b2, lam, shape))
+        out = out + np.interp(fst, x, np.eye(x.shape[0])[p]) * moved
+    return out / (L[:, None] * L[None, :])
+
+
 def gear_face_matrices(face_pos_m, slice_width_m: float, face_width_m: float, module_m: float, *,
                        fit: dict | None = None, ends: tuple[float, float] = (1.0, 1.0)) -> np.ndarray:
     """(P, S, S) coupling matrices A [1/m] of one gear at each of the fit's P profile positions, for its S
@@ -414,7 +491,17 @@ def _line_matrix_of(zc, L, b, m, lo, hi, r0, r1, fit) -> np.ndarray:
                      for p in range(len(fit["profile_fraction"]))])
 
 
-def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None) -> np.ndarray:
+def _face_cells(face_pos_m, slice_width_m: float, face_width_m: float):
+    """(x_lo, x_hi, b): the cells of all S slices on the gear's face [−b/2, b/2], measured from −b/2 (what
+    :func:`skew_correction` takes)."""
+    zc = np.asarray(face_pos_m, dtype=float)
+    L, half = float(slice_width_m), 0.5 * float(face_width_m)
+    edges = zc[0] - 0.5 * L + np.arange(zc.shape[0] + 1) * L + half
+    return edges[:-1], edges[1:], float(face_width_m)
+
+
+def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None,
+                        skew=None) -> np.ndarray:
     """(M, J, S, S) tooth part [m/N] of the elastic spring matrix of a helical pair before the transverse projection
     (the sum over both gears of √(q_s q_t) A_st, docs/theory.md#in-the-contact-model), each slot j at each position
     coupled over the part of its contact line on the path of contact only; :func:`elastic_mesh_data` takes the share
@@ -458,7 +545,10 @@ def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict
             kk, jj = np.nonzero(has & (lo == l_) & (hi == h_))
             r = np.arange(l_, h_ + 1)
             qs = qg[kk[:, None], jj[:, None], r[None, :]]  # (n, w)
-            blk = np.sqrt(qs[:, :, None] * qs[:, None, :]) * blend(A, f[kk[:, None], jj[:, None], r[None, :]], fit=fit)
+            Ab = blend(A, f[kk[:, None], jj[:, None], r[None, :]], fit=fit)
+            if skew is not None:  # the normal sections' correction of the whole face's slices (skew_correction)
+                Ab = Ab + skew[g][kk[:, None, None], jj[:, None, None], r[None, :, None], r[None, None, :]]
+            blk = np.sqrt(qs[:, :, None] * qs[:, None, :]) * Ab
             B[kk[:, None, None], jj[:, None, None], r[None, :, None], r[None, None, :]] += blk
         B[:, :, ii, ii] += np.where(inside, 0.0, qg / slice_width_m)  # the rest uncoupled: q/L
     return B
@@ -529,6 +619,7 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
     Ls = geo.contact_width_m / S
     gears = (geo.pinion, geo.gear_)
     refl = line_end_reflection() if phased and gear_matrices is None else 0.0
+    own_matrices = gear_matrices is None  # the normal sections' offsets need the shipped kernel's matrices
     if gear_matrices is None:
         gear_matrices = [gear_face_matrices(mesh_all.face_pos_m[g], Ls, gg.gear.face_width_m, kernel_module_m(gg),
                                             ends=face_end_weights(gg, int(mesh_all.hand_sign), g) if phased
@@ -549,15 +640,26 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
         q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
         H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
         B = np.zeros((K, J, S, S))
+        skew = None  # helical: the normal sections' correction (K, J, S, S) per gear, when any offset is non-zero
+        if phased and own_matrices:
+            cs = [skew_offsets_m(gg, r, int(mesh_all.hand_sign), g) for g, (gg, r) in enumerate(zip(gears, (r1, r2),
+                                                                                                strict=True))]
+            if any(np.any(c) for c in cs):
+                skew = tuple(skew_correction(profile_fraction(gg, r), c, *_face_cells(mesh_all.face_pos_m[g], Ls,
+                                                                                        gg.gear.face_width_m)[:2],
+                                             kernel_module_m(gg))
+                             for g, (gg, r, c) in enumerate(zip(gears, (r1, r2), cs, strict=True)))
         if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
-            for q, r, mats, gg in ((q1, r1, gear_matrices[0], gears[0]), (q2, r2, gear_matrices[1], gears[1])):
+            for g_, (q, r, mats, gg) in enumerate(((q1, r1, gear_matrices[0], gears[0]),
+                                                   (q2, r2, gear_matrices[1], gears[1]))):
                 f = profile_fraction(gg, r)
                 if not phased:  # one profile position per slot: blend once per (K, J), not per slice pair
                     B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (K, J, 1, 1) blend x (S, S) matrices
                 else:
-                    B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * blend(mats, f)
+                    A = blend(mats, f) if skew is None else blend(mats, f) + skew[g_]
+                    B += np.sqrt(q[:, :, :, None] * q[:, :, None, :]) * A
         if refl > 0.0:  # helical: the share r of the kernel reflected at the contact line's ends (helical_line_blocks)
-            B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls)
+            B = (1.0 - refl) * B + refl * helical_line_blocks(mesh, (q1, q2), (r1, r2), gears, Ls, skew=skew)
         B /= cb2
         ii = np.arange(S)
         B[:, :, ii, ii] += H

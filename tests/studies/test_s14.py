@@ -328,6 +328,36 @@ def test_s14_cross_profile_correlation_of_a_known_table(monkeypatch, load_study)
     np.testing.assert_allclose(res["self_ratio_fe3d_over_fast"], want, rtol=1e-12)
 
 
+def test_s14_tooth_block_transforms(load_study):
+    """--tooth-block's transforms of a 3-D single-tooth table Q[a, t, b, s]: the geometric mean keeps the own face
+    blocks (a = b) and gives every cross-profile block √(Q_aa Q_bb) elementwise, so where the own blocks are
+    proportional (the elastic coupling's are, c_a K) the uniform-face correlation R_ab of :func:`cross_profile` is
+    1; the symmetric ends are the mean of Q and its mirror along the face, so they are
+    mirror-invariant, leave a mirror-symmetric table alone and keep every load's total response along the face."""
+    s14 = load_study("s14_fe3d_population")
+    rng = np.random.default_rng(7)
+    P, S = 4, 5
+    X = rng.normal(size=(P * S, P * S))
+    Q = (X @ X.T + P * S * np.eye(P * S)).reshape(P, S, P, S) * 1e-10  # SPD, no symmetry along the face
+    G = s14.tooth_block_geometric_mean(Q)
+    for a in range(P):
+        np.testing.assert_array_equal(G[a, :, a, :], np.clip(Q[a, :, a, :], 0.0, None))
+    D = np.clip(np.einsum("atas->ats", Q), 0.0, None)
+    np.testing.assert_allclose(G[1, :, 3, :], np.sqrt(D[1] * D[3]), rtol=1e-12)
+    assert not np.allclose(G, Q, rtol=1e-3, atol=0.0)  # the random table's cross blocks are not geometric means
+    c = np.array([1.0, 1.5, 2.0, 3.0])  # own blocks proportional (c_a K): R_ab = 1, as the elastic block's
+    Qp = np.einsum("a,b,ts->atbs", c, c, D[0]) * 0.5 + 0.5 * Q  # cross blocks free, own blocks c_a² K + ½ Q_aa
+    Qp[np.arange(P), :, np.arange(P), :] = np.einsum("a,ts->ats", c * c, D[0])
+    U = s14.tooth_block_geometric_mean(Qp)[:, :, :, S // 2].sum(axis=1)
+    np.testing.assert_allclose(U / np.sqrt(np.outer(np.diag(U), np.diag(U))), np.ones((P, P)), rtol=1e-12)
+    E = s14.tooth_block_symmetric_ends(Q)
+    np.testing.assert_allclose(E, E[:, ::-1, :, ::-1], rtol=1e-15)
+    np.testing.assert_allclose(E.sum(axis=(1, 3)), Q.sum(axis=(1, 3)), rtol=1e-12)
+    np.testing.assert_allclose(s14.tooth_block_symmetric_ends(E), E, rtol=1e-15)
+    assert not np.allclose(E, Q, rtol=1e-3, atol=0.0)
+    assert [n for n, _ in s14.TOOTH_BLOCK_VARIANTS] == ["as_built", "geometric_mean", "symmetric_ends"]
+
+
 def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     """--axial C,N: two non-negative numbers, else a usage error naming the flag; not with --no-axial; and
     --ste-trace's ID:LOAD:DESIGN checked before any model is built."""
