@@ -101,7 +101,9 @@ fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS
 (:func:`corner_growth`, ``corner_growth.json``: k0's growth with the load with and without the corner contacts),
 ``--cross-profile IDS|helical`` (:func:`cross_profile`, ``cross_profile.json``: the 3-D tooth's coupling across
 profile positions), ``--tooth-block IDS|helical`` (:func:`tooth_block`, ``tooth_block.json``: the 3-D reference with its
-tooth tables transformed, which part of the tooth carries the PPTE),
+tooth tables transformed, which part of the tooth carries the PPTE), ``--section-skew IDS|helical``
+(:func:`section_skew`, ``section_skew.json``: the 3-D tooth's response along the face at other profile positions
+against the normal sections' offsets),
 ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -1415,6 +1417,67 @@ def _cross_profile_main(args, ap) -> int:
     return 0
 
 
+def section_skew(p: dict, row: dict) -> dict:
+    """``--section-skew``: where a helical tooth's response at another profile position lies along the face, the 3-D
+    reference against :func:`gearmod.compliance.face_coupling.skew_offsets_m` (docs/REPRODUCTION.md Study 14, *The
+    tooth's normal sections*). From the cached ``--stiffness fe3d`` tables of gear ``p`` at the row's S (no FE
+    solve), per gear of the pair: for a load on the mid-face cell at profile position a, the centroid along the face
+    of the depth displacement at position b, Σ_s z_s Q[a, mid, b, s] / Σ_s Q[a, mid, b, s] − z_mid [m] (the tables'
+    face order), for every pair of the roll grid's interior positions; and the formula's c(ε_b) − c(ε_a) in the same
+    order (a table's cell is the model's slice S − 1 − s, so the model's offset with its sign reversed). On a face
+    wide against the kernel the centroid is the shift of the response (a uniform load on the cell keeps the first
+    moment); near a face end the end's image biases it."""
+    from gearmod.compliance import face_coupling as fc
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    mdl = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    tabs = fe3d_pair.fe3d_tables(mdl)
+    keep = fc.SKEW_OVERRIDE
+    fc.SKEW_OVERRIDE = True
+    try:
+        out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
+               "b_over_m": row.get("b_over_m"), "slices": S, "gears": []}
+        for which, (g, t) in enumerate(zip((mdl.geo.pinion, mdl.geo.gear_), tabs, strict=True)):
+            Q = np.asarray(t.self_q)
+            P, mid = Q.shape[0], Q.shape[1] // 2
+            zc = (np.arange(Q.shape[1]) - mid) * t.dz_m
+            c = -fc.skew_offsets_m(g, np.asarray(t.roll_rad), int(mdl.geo.hand_sign), which)  # the tables' order
+            idx = list(range(1, P - 1))
+            cen = [[float((Q[a, mid, b_] * zc).sum() / Q[a, mid, b_].sum()) for b_ in idx] for a in idx]
+            pred = [[float(c[b_] - c[a]) for b_ in idx] for a in idx]
+            out["gears"].append({"positions": idx, "roll_rad": [float(v) for v in t.roll_rad],
+                                 "module_m": float(g.normal_module_m), "centroid_m": cen, "formula_m": pred})
+        return out
+    finally:
+        fc.SKEW_OVERRIDE = keep
+
+
+def _section_skew_main(args, ap) -> int:
+    """``--section-skew``: :func:`section_skew` of the chosen helical gears, one line each (the shift from the roll
+    grid's second to its next-to-last position and from a quarter to three quarters up, tables and formula, in
+    modules), written to ``section_skew.json`` in --out."""
+    out, pop, done, ids = _diagnostic_run(args, ap, "--section-skew", args.section_skew)
+    res = []
+    for i in ids:
+        row = done[pop_id(pop[i])]
+        if "error" in row or not pop[i].get("beta_deg"):
+            continue
+        res.append(section_skew(pop[i], row))
+        line = {"id": row["id"][:3], "b/m": row.get("b_over_m")}
+        for nm, ge in zip(("pinion", "gear"), res[-1]["gears"], strict=True):
+            n, m = len(ge["positions"]), ge["module_m"]
+            q1, q3 = n // 4, n - 1 - n // 4
+            line[f"{nm} shift/m (tables, formula): outer, quarters"] = [
+                round(ge["centroid_m"][0][-1] / m, 3), round(ge["formula_m"][0][-1] / m, 3),
+                round(ge["centroid_m"][q1][q3] / m, 3), round(ge["formula_m"][q1][q3] / m, 3)]
+        print(json.dumps(line), flush=True)
+    write_json(out / "section_skew.json", {"study": NAME, "rows": res})
+    return 0
+
+
 def tooth_block_geometric_mean(self_q: np.ndarray) -> np.ndarray:
     """A 3-D single-tooth table ``self_q`` [a (load profile position), t (load face cell), b (measured position), s
     (measured cell)] with its coupling across profile positions replaced by the geometric mean of the two positions'
@@ -1651,6 +1714,10 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
+    ap.add_argument("--section-skew", default=None, metavar="IDS",
+                    help="diagnostic: where the 3-D tooth of these helical gears ('helical': all) responds along the "
+                         "face at another profile position, against the normal-section offsets of the elastic "
+                         "coupling (reads the rows in --out; writes section_skew.json)")
     ap.add_argument("--tooth-block", default=None, metavar="IDS",
                     help="diagnostic: the 3-D reference of these helical gears ('helical': all) with its single-tooth "
                          "tables as built, with the coupling across profile positions replaced by the geometric mean "
@@ -1721,6 +1788,8 @@ def _main(argv, stack) -> int:
         return _cross_profile_main(args, ap)
     if args.tooth_block:
         return _tooth_block_main(args, ap)
+    if args.section_skew:
+        return _section_skew_main(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError

@@ -309,7 +309,8 @@ def test_helical_slots_couple_only_their_contact_line_on_the_path(monkeypatch):
 def test_helical_on_path_block_is_the_documented_formula(monkeypatch):
     """One slot of helical28x45 with slices lo..hi on the path, r = 1: the block's tooth part (the elastic matrix
     minus the Hertz part H = λ₀ − (q₁ + q₂)/(L cos²β_b) on the diagonal) equals Σ_g √(q_s q_t) blend(A_g(lo, hi))
-    / cos²β_b to 1e-12 (face_coupling.helical_line_blocks, docs/theory.md#in-the-contact-model)."""
+    / cos²β_b, with the normal sections' skew_correction of those slices added to the blend, to 1e-12
+    (face_coupling.helical_line_blocks, docs/theory.md#in-the-contact-model)."""
     import math
 
     monkeypatch.setattr(fc, "LINE_ENDS_OVERRIDE", 1.0)
@@ -333,7 +334,11 @@ def test_helical_on_path_block_is_the_documented_formula(monkeypatch):
         qsum = qsum + q
         A = fc.line_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, fc.kernel_module_m(gg),
                                   ends=fc.face_end_weights(gg, int(mesh.hand_sign), g))[(lo, hi)]
-        want += np.sqrt(np.outer(q, q)) * fc.blend(A, fc.profile_fraction(gg, r))
+        fr = fc.profile_fraction(gg, r)
+        xl, xh, _ = fc._face_cells(mesh.face_pos_m[g], Ls, gg.gear.face_width_m)
+        sk = fc.skew_correction(fr, fc.skew_offsets_m(gg, r, int(mesh.hand_sign), g), xl[ix], xh[ix],
+                                fc.kernel_module_m(gg))  # the normal sections (zero when switched off)
+        want += np.sqrt(np.outer(q, q)) * (fc.blend(A, fr) + sk)
     want /= cb2
     H = mesh.lam0[k, j, ix] - qsum / (Ls * cb2)
     got = model.elastic_mesh_data(M).C_full.reshape(M, -1, S, on.shape[1], S)[k, j, ix][:, j, ix] - np.diag(H)
