@@ -1500,9 +1500,20 @@ def tooth_block_symmetric_ends(self_q: np.ndarray) -> np.ndarray:
     return 0.5 * (Q + Q[:, ::-1, :, ::-1])
 
 
+def tooth_block_unskewed(self_q: np.ndarray) -> np.ndarray:
+    """``self_q`` (as :func:`tooth_block_geometric_mean`) with every block between two profile positions made
+    symmetric along the face, ½ (Q_a,t,b,s + Q_a,s,b,t): a load at face cell t and position a then deflects position b
+    alike at t + k and t − k, which removes the shift of the response along the face between profile positions
+    (docs/REPRODUCTION.md Study 14, *What the helical PPTE misses and the tooth's normal sections*) and keeps the
+    face ends. Reciprocity (Q_a,t,b,s = Q_b,s,a,t) is kept; the own blocks (a = b) are symmetric already."""
+    Q = np.asarray(self_q, dtype=float)
+    return 0.5 * (Q + np.transpose(Q, (0, 3, 2, 1)))
+
+
 #: ``--tooth-block`` variants of the 3-D reference: its single-tooth tables as built and transformed
 TOOTH_BLOCK_VARIANTS = (("as_built", None), ("geometric_mean", tooth_block_geometric_mean),
-                        ("symmetric_ends", tooth_block_symmetric_ends))
+                        ("symmetric_ends", tooth_block_symmetric_ends), ("unskewed", tooth_block_unskewed),
+                        ("unskewed_symmetric_ends", lambda q: tooth_block_symmetric_ends(tooth_block_unskewed(q))))
 
 
 def tooth_block(p: dict, row: dict) -> dict:
@@ -1510,8 +1521,10 @@ def tooth_block(p: dict, row: dict) -> dict:
     *What the fast model's helical PPTE lacks*). The 3-D reference of gear ``p`` (its cached tables, the row's S,
     loads, torques and relieved design; no FE solve) evaluated with its single-tooth tables (both gears') as built and
     transformed (:data:`TOOTH_BLOCK_VARIANTS`: the coupling across profile positions replaced by the geometric mean,
-    :func:`tooth_block_geometric_mean`, what the elastic coupling assumes; the two face ends made alike,
-    :func:`tooth_block_symmetric_ends`, what every fast model assumes); the neighbour-tooth and body terms as built.
+    :func:`tooth_block_geometric_mean`, what the elastic coupling assumed before its normal sections; the two face
+    ends made alike, :func:`tooth_block_symmetric_ends`, what every fast model assumes; the shift along the face
+    between profile positions removed, :func:`tooth_block_unskewed`; both); the neighbour-tooth and body terms as
+    built.
     Per variant, load and design: k0 [N/m] and PPTE [µm]. Where a transform moves the PPTE, that part of the tooth
     carries it."""
     import dataclasses

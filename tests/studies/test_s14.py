@@ -333,7 +333,8 @@ def test_s14_tooth_block_transforms(load_study):
     blocks (a = b) and gives every cross-profile block √(Q_aa Q_bb) elementwise, so where the own blocks are
     proportional (the elastic coupling's are, c_a K) the uniform-face correlation R_ab of :func:`cross_profile` is
     1; the symmetric ends are the mean of Q and its mirror along the face, so they are
-    mirror-invariant, leave a mirror-symmetric table alone and keep every load's total response along the face."""
+    mirror-invariant, leave a mirror-symmetric table alone and keep every load's total response along the face; the
+    unskewed table has every block symmetric along the face, keeps reciprocity and every load's total response."""
     s14 = load_study("s14_fe3d_population")
     rng = np.random.default_rng(7)
     P, S = 4, 5
@@ -355,7 +356,14 @@ def test_s14_tooth_block_transforms(load_study):
     np.testing.assert_allclose(E.sum(axis=(1, 3)), Q.sum(axis=(1, 3)), rtol=1e-12)
     np.testing.assert_allclose(s14.tooth_block_symmetric_ends(E), E, rtol=1e-15)
     assert not np.allclose(E, Q, rtol=1e-3, atol=0.0)
-    assert [n for n, _ in s14.TOOTH_BLOCK_VARIANTS] == ["as_built", "geometric_mean", "symmetric_ends"]
+    U = s14.tooth_block_unskewed(Q)
+    np.testing.assert_allclose(U, np.transpose(U, (0, 3, 2, 1)), rtol=1e-15)  # each block symmetric along the face
+    np.testing.assert_allclose(U, np.transpose(U, (2, 3, 0, 1)), rtol=1e-15)  # reciprocity kept
+    np.testing.assert_allclose(U.sum(axis=(1, 3)), Q.sum(axis=(1, 3)), rtol=1e-12)
+    np.testing.assert_allclose(s14.tooth_block_unskewed(U), U, rtol=1e-15)
+    assert not np.allclose(U, Q, rtol=1e-3, atol=0.0)
+    assert [n for n, _ in s14.TOOTH_BLOCK_VARIANTS] == ["as_built", "geometric_mean", "symmetric_ends", "unskewed",
+                                                        "unskewed_symmetric_ends"]
 
 
 def test_s14_axial_option_names_a_bad_value(load_study, capsys):
