@@ -45,7 +45,9 @@ slice compliance c/L_i). The double integrals are closed-form (:func:`_box2`).
 Helical pairs: a contact line ends inside the face where it leaves the path of contact; each slot's tooth block
 is (1 − r) the kernel over the whole face + r the kernel over the slot's slices on the path of contact, reflected
 at that part's ends (:func:`helical_line_blocks`, :func:`line_end_reflection`; r fitted on Study 14's helical fit
-half, ``helical_line_ends`` in the data; docs/theory.md#in-the-contact-model). Spur pairs do not use it.
+half, ``helical_line_ends`` in the data; docs/theory.md#in-the-contact-model). Spur pairs do not use it. Two slices
+of a helical contact line at different profile positions couple along the tooth's normal sections: the kernel's
+direct term at z_s − z_t − (c_s − c_t) (:func:`skew_offsets_m`, :func:`skew_correction`; ``helical_section_skew``).
 
 Data: ``gearmod/compliance/data/face_coupling.json`` (schema ``gearmod-face-coupling``), with the
 fit's provenance, residuals and its range (gear, b/m, profile positions); :func:`params` flags

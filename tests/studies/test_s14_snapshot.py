@@ -116,16 +116,48 @@ def test_elastic_coupling_meets_the_targets_on_the_held_out_spur_and_15_degree_g
     tooth*: with the shipped elastic coupling every held-out spur gear and every held-out β = 15° gear meets both of
     issue 17's targets (k0 within 3 %; |ΔPPTE| within max(5 % of the unmodified PPTE, 0.1 µm)), unmodified and
     relieved, at both loads, and the misses left are the 9 on the β = 30° gears (4 of 6; 15 on 5 before the kernel
-    along the tooth). The snapshot's elastic entries are the shipped model's
-    (test_fast_entries_are_the_shipped_fast_model), so a model change that loses a target here fails."""
+    along the tooth), all of them PPTE: since the tooth's normal sections no held-out gear misses k0 (g49's +3.07 %
+    before). The snapshot's elastic entries are the shipped model's (test_fast_entries_are_the_shipped_fast_model),
+    so a model change that loses a target here fails."""
     fit = load_study("fit_helical_axial")
     misses: dict[int, list[str]] = {0: [], 15: [], 30: []}
+    k0_misses = []
     for r in rows.values():
         if r["half"] != "held-out":
             continue
         beta = round(r.get("beta_deg", 0.0) or 0.0)
         for ld in r["loads"]:
-            res = fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")})
+            res = np.asarray(fit.target_residuals(ld, {d: ld[f"elastic_{d}"] for d in ("unmod", "relieved")}))
             misses[beta] += [r["id"][:3]] * int(np.sum(np.abs(res) > 1.0))
+            k0_misses += [r["id"][:3]] * int(np.sum(np.abs(res[0::2]) > 1.0))
     assert misses[0] == [] and misses[15] == [], misses
     assert len(misses[30]) == 9 and sorted(set(misses[30])) == ["g39", "g45", "g49", "g51"]
+    assert k0_misses == []
+
+
+def test_tooth_block_extract_supports_the_readings(rows):
+    """docs/REPRODUCTION.md Study 14, *What the helical PPTE misses and the tooth's normal sections*, on the shipped
+    ``--tooth-block helical`` extract (studies/data/s14_tooth_block.json, the 3-D reference's tables transformed):
+    its as-built variant is these rows' fe3d; the cross-profile geometric mean moves no PPTE by more than 0.075 µm
+    (measured 0.069); making the face ends alike lowers the unmodified PPTE at 360 N/mm of every β = 30° gear with
+    b/m ≤ 10 by at least 0.08 µm (measured 0.09–0.85) and moves no b/m = 20 gear's by more than 0.07 µm (0.06, g42);
+    removing the shift between profile positions stiffens every β = 30° gear's k0, by 0.5–2.2 % (0.59–2.14)."""
+    data = json.loads((SNAPSHOT.parent / "s14_tooth_block.json").read_text(encoding="utf-8"))
+    assert len(data["rows"]) == 22
+    for t in data["rows"]:
+        v = t["variants"]
+        for j, ld in enumerate(rows[t["id"]]["loads"]):
+            for d in ("unmod", "relieved"):
+                built = v["as_built"][j][d]
+                assert built["ppte_um"] == pytest.approx(ld[f"fe3d_{d}"]["ppte_um"], rel=1e-9)
+                assert built["k0_N_per_m"] == pytest.approx(ld[f"fe3d_{d}"]["k0_N_per_m"], rel=1e-9)
+                assert abs(v["geometric_mean"][j][d]["ppte_um"] - built["ppte_um"]) <= 0.075
+        if t["beta_deg"] != 30.0:
+            continue
+        drop = v["as_built"][1]["unmod"]["ppte_um"] - v["symmetric_ends"][1]["unmod"]["ppte_um"]
+        if t["b_over_m"] <= 10.0:
+            assert drop >= 0.08, t["id"]
+        else:
+            assert abs(drop) <= 0.07, t["id"]
+        gain = v["unskewed"][1]["unmod"]["k0_N_per_m"] / v["as_built"][1]["unmod"]["k0_N_per_m"] - 1.0
+        assert 0.005 < gain < 0.022, (t["id"], gain)
