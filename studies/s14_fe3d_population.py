@@ -1419,14 +1419,14 @@ def _cross_profile_main(args, ap) -> int:
 
 def section_skew(p: dict, row: dict) -> dict:
     """``--section-skew``: where a helical tooth's response at another profile position lies along the face, the 3-D
-    reference against :func:`gearmod.compliance.face_coupling.skew_offsets_m` (docs/REPRODUCTION.md Study 14, *The
-    tooth's normal sections*). From the cached ``--stiffness fe3d`` tables of gear ``p`` at the row's S (no FE
-    solve), per gear of the pair: for a load on the mid-face cell at profile position a, the centroid along the face
-    of the depth displacement at position b, Σ_s z_s Q[a, mid, b, s] / Σ_s Q[a, mid, b, s] − z_mid [m] (the tables'
-    face order), for every pair of the roll grid's interior positions; and the formula's c(ε_b) − c(ε_a) in the same
-    order (a table's cell is the model's slice S − 1 − s, so the model's offset with its sign reversed). On a face
-    wide against the kernel the centroid is the shift of the response (a uniform load on the cell keeps the first
-    moment); near a face end the end's image biases it."""
+    reference against :func:`gearmod.compliance.face_coupling.skew_offsets_m` (docs/REPRODUCTION.md Study 14, *What
+    the helical PPTE misses and the tooth's normal sections*). From the cached ``--stiffness fe3d`` tables of gear
+    ``p`` at the row's S (no FE solve), per gear of the pair: for a load on the mid-face cell at profile position a,
+    the centroid along the face of the depth displacement at position b, Σ_s z_s Q[a, mid, b, s] / Σ_s Q[a, mid, b, s]
+    − z_mid [m] (the tables' face order), for every pair of the roll grid's interior positions; and the formula's
+    c(ε_b) − c(ε_a) in the same order (a table's cell is the model's slice S − 1 − s, so the model's offset with its
+    sign reversed). On a face wide against the kernel the centroid is the shift of the response (a uniform load on the
+    cell keeps the first moment); near a face end the end's image biases it."""
     from gearmod.compliance import face_coupling as fc
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
@@ -1727,17 +1727,18 @@ def _main(argv, stack) -> int:
     ap.add_argument("--reflection", type=float, default=None, metavar="R",
                     help="the elastic face coupling's contact-line end reflection R in [0, 1] in place of the shipped "
                          "one (face_coupling.LINE_ENDS_OVERRIDE; with --refresh-fast: written to <out>_fast..._rR)")
-    ap.add_argument("--section-skew", default=None, metavar="IDS",
-                    help="diagnostic: where the 3-D tooth of these helical gears ('helical': all) responds along the "
-                         "face at another profile position, against the normal-section offsets of the elastic "
-                         "coupling (reads the rows in --out; writes section_skew.json)")
-    ap.add_argument("--tooth-block", default=None, metavar="IDS",
-                    help="diagnostic: the 3-D reference of these helical gears ('helical': all) with its single-tooth "
-                         "tables as built, with the coupling across profile positions replaced by the geometric mean "
-                         "and with its face ends made alike (reads the rows in --out; writes tooth_block.json)")
     for flag, text in (("--cross-profile", "the correlation of these helical gears' pinion tooth across profile "
                                            "positions in the 3-D table against the elastic coupling's geometric mean "
                                            "(reads the rows in --out; writes cross_profile.json)"),
+                       ("--section-skew", "where the 3-D tooth of these helical gears ('helical': all) responds "
+                                          "along the face at another profile position, against the normal-section "
+                                          "offsets of the elastic coupling (reads the rows in --out; writes "
+                                          "section_skew.json)"),
+                       ("--tooth-block", "the 3-D reference of these helical gears ('helical': all) with its "
+                                         "single-tooth tables as built and transformed: the coupling across profile "
+                                         "positions by the geometric mean, the face ends made alike, the shift "
+                                         "between profile positions removed, both (reads the rows in --out; writes "
+                                         "tooth_block.json)"),
                        ("--corner-growth", "k0 of these gears ('helical': all helical) at both loads with and without "
                                            "the corner contacts past the tips, fe3d and the fast models (reads the "
                                            "rows in --out; writes corner_growth.json)")):

@@ -338,11 +338,11 @@ def skew_offsets_m(g, roll_rad, hand_sign: int, which: int) -> np.ndarray:
     radius lies where r Δθ sin β + Δz cos β = 0 along the flank, θ = θ_c(z) + ψ(r) with the tooth's centre line
     θ_c = z tan β / r (to first order in the offsets, at the reference radius): Δz = −r sin β cos β Δψ. The 3-D
     tables of Study 14 show this offset as the centroid of a cross-profile response (docs/REPRODUCTION.md Study 14,
-    *The tooth's normal sections*; ``studies/s14_fe3d_population.py --section-skew``): on its five gears with
-    b/m = 20 (β 15° and 30°) the centroid of the response three quarters up the roll grid to a load a quarter up
-    lies 0.061–0.28 normal modules along the face, the formula 0.084–0.22 (0.76–1.38 × the tables); from the grid's
-    second position, near the root, to its next-to-last the formula gives 0.59–0.92 × the tables' shift. The sign s_g
-    is the 3-D tables' (their face cells in the model's order)."""
+    *What the helical PPTE misses and the tooth's normal sections*; ``studies/s14_fe3d_population.py
+    --section-skew``): on its five gears with b/m = 20 (β 15° and 30°) the centroid of the response three quarters up
+    the roll grid to a load a quarter up lies 0.061–0.28 normal modules along the face, the formula 0.084–0.22
+    (0.76–1.38 × the tables); from the grid's second position, near the root, to its next-to-last the formula gives
+    0.59–0.92 × the tables' shift. The sign s_g is the 3-D tables' (their face cells in the model's order)."""
     b = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
     eps = np.asarray(roll_rad, dtype=float)
     if b == 0.0 or not helix_skew_enabled():

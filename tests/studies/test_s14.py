@@ -406,6 +406,10 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--corner-growth", "99"], "--corner-growth: '99' is not a gear of the population"),
     (["--corner-growth", "33"], "--corner-growth: gear 33"),
     (["--corner-growth", "helical"], "--corner-growth: no helical gear has a row"),
+    (["--tooth-block", "99"], "--tooth-block: '99' is not a gear of the population"),
+    (["--tooth-block", "helical"], "--tooth-block: no helical gear has a row"),
+    (["--section-skew", "33"], "--section-skew: gear 33"),
+    (["--section-skew", "helical"], "--section-skew: no helical gear has a row"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an

@@ -122,8 +122,9 @@ def test_elastic_matrix_adds_the_correction_and_stays_spd(monkeypatch):
 
 def test_normal_sections_soften_the_helical_mesh(monkeypatch):
     """The direction of the effect: with the normal sections the helical28x45 elastic k0 falls (the 3-D reference
-    of Study 14 with its cross-profile shift removed is 0.8–2.1 % stiffer, docs/REPRODUCTION.md Study 14, *The
-    tooth's normal sections*), by less than 3 %; with the offsets' sign reversed it would rise."""
+    of Study 14 with its cross-profile shift removed is 0.6–2.1 % stiffer, docs/REPRODUCTION.md Study 14, *What the
+    helical PPTE misses and the tooth's normal sections*), by less than 3 %; with the offsets' sign reversed it would
+    rise."""
     k = {}
     for on in (False, True):
         monkeypatch.setattr(fc, "SKEW_OVERRIDE", on)
