@@ -336,7 +336,8 @@ def skew_offsets_m(g, roll_rad, hand_sign: int, which: int) -> np.ndarray:
     Why (geometry, no fit): a tooth bends in its normal sections, the planes normal to its helix; the normal section
     through a flank point contains the radial line there, so a second flank point of the same section at another
     radius lies where r Δθ sin β + Δz cos β = 0 along the flank, θ = θ_c(z) + ψ(r) with the tooth's centre line
-    θ_c = z tan β / r (to first order in the offsets, at the reference radius): Δz = −r sin β cos β Δψ. The 3-D
+    θ_c = z tan β / r (to first order in the offsets, at the reference radius: an assumption, as is leaving the
+    kernel's end images undisplaced, :func:`skew_correction`; no source): Δz = −r sin β cos β Δψ. The 3-D
     tables of Study 14 show this offset as the centroid of a cross-profile response (docs/REPRODUCTION.md Study 14,
     *What the helical PPTE misses and the tooth's normal sections*; ``studies/s14_fe3d_population.py
     --section-skew``): on its five gears with b/m = 20 (β 15° and 30°) the centroid of the response three quarters up
