@@ -496,12 +496,12 @@ def _line_matrix_of(zc, L, b, m, lo, hi, r0, r1, fit) -> np.ndarray:
 
 
 def _face_cells(face_pos_m, slice_width_m: float, face_width_m: float):
-    """(x_lo, x_hi, b): the cells of all S slices on the gear's face [−b/2, b/2], measured from −b/2 (what
-    :func:`skew_correction` takes)."""
+    """(x_lo, x_hi): the cells of all S slices on the gear's face [−b/2, b/2] (b = ``face_width_m``), measured from
+    −b/2 (what :func:`skew_correction` takes)."""
     zc = np.asarray(face_pos_m, dtype=float)
     L, half = float(slice_width_m), 0.5 * float(face_width_m)
     edges = zc[0] - 0.5 * L + np.arange(zc.shape[0] + 1) * L + half
-    return edges[:-1], edges[1:], float(face_width_m)
+    return edges[:-1], edges[1:]
 
 
 def helical_line_blocks(mesh, q, roll, gears, slice_width_m: float, *, fit: dict | None = None,
@@ -644,19 +644,18 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
         q1, q2 = f1 * t1.at(r1), f2 * t2.at(r2)
         H = per_slice(mesh.lam0) - (q1 + q2) / (Ls * cb2)
         B = np.zeros((K, J, S, S))
+        fr = [profile_fraction(gg, r) for gg, r in zip(gears, (r1, r2), strict=True)]
         skew = None  # helical: the normal sections' correction (K, J, S, S) per gear, when any offset is non-zero
         if phased and own_matrices:
             cs = [skew_offsets_m(gg, r, int(mesh_all.hand_sign), g) for g, (gg, r) in enumerate(zip(gears, (r1, r2),
                                                                                                 strict=True))]
             if any(np.any(c) for c in cs):
-                skew = tuple(skew_correction(profile_fraction(gg, r), c, *_face_cells(mesh_all.face_pos_m[g], Ls,
-                                                                                        gg.gear.face_width_m)[:2],
-                                             kernel_module_m(gg))
-                             for g, (gg, r, c) in enumerate(zip(gears, (r1, r2), cs, strict=True)))
+                skew = tuple(skew_correction(fr[g], cs[g], *_face_cells(mesh_all.face_pos_m[g], Ls,
+                                                                          gg.gear.face_width_m), kernel_module_m(gg))
+                             for g, gg in enumerate(gears))
         if refl < 1.0:  # the kernel over the whole face (spur always; helical with r < 1: its share 1 − r)
-            for g_, (q, r, mats, gg) in enumerate(((q1, r1, gear_matrices[0], gears[0]),
-                                                   (q2, r2, gear_matrices[1], gears[1]))):
-                f = profile_fraction(gg, r)
+            for g_, (q, mats) in enumerate(((q1, gear_matrices[0]), (q2, gear_matrices[1]))):
+                f = fr[g_]
                 if not phased:  # one profile position per slot: blend once per (K, J), not per slice pair
                     B += q[:, :, :, None] * blend(mats, f[:, :, :1])  # (K, J, 1, 1) blend x (S, S) matrices
                 else:

@@ -335,7 +335,7 @@ def test_helical_on_path_block_is_the_documented_formula(monkeypatch):
         A = fc.line_face_matrices(mesh.face_pos_m[g], Ls, gg.gear.face_width_m, fc.kernel_module_m(gg),
                                   ends=fc.face_end_weights(gg, int(mesh.hand_sign), g))[(lo, hi)]
         fr = fc.profile_fraction(gg, r)
-        xl, xh, _ = fc._face_cells(mesh.face_pos_m[g], Ls, gg.gear.face_width_m)
+        xl, xh = fc._face_cells(mesh.face_pos_m[g], Ls, gg.gear.face_width_m)
         sk = fc.skew_correction(fr, fc.skew_offsets_m(gg, r, int(mesh.hand_sign), g), xl[ix], xh[ix],
                                 fc.kernel_module_m(gg))  # the normal sections (zero when switched off)
         want += np.sqrt(np.outer(q, q)) * (fc.blend(A, fr) + sk)

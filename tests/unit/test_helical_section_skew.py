@@ -54,9 +54,10 @@ def _direct(z_lo, z_hi, delta, beta, l1, l2, m, n=400):
 
 def test_correction_is_the_displaced_direct_term():
     """skew_correction against the documented formula by quadrature: entry (s, t) of the blended direct term at the
-    distance z_s − z_t − (c_s − c_t) less that at z_s − z_t, for cells of 0.8 module (two adjacent, one apart, and a
-    cell with itself) at two profile fractions; the midpoint rule on 400 × 400 points is good to 1e-4 of the entry
-    (the kernel's cusp at 0 within a cell: an O(h) error of the rule, h = 1/400 of the cell)."""
+    distance z_s − z_t − (c_s − c_t) less that at z_s − z_t, for cells of 0.8 module (adjacent, one and two apart)
+    at blended profile fractions; asserted to 1e-5 of the entry: the midpoint rule on 400 × 400 points has the
+    kernel's cusp inside the cells (an O(h²) error away from it, O(h) at it, h = 1/400 of a cell) and measured
+    2.4e-7 here. A cell with itself is 0 (c_s = c_t), as is every entry of a constant offset."""
     m = 3e-3
     fit = fc.data()["fit"]
     x_lo = np.array([0.0, 0.8, 1.6, 2.4]) * m
@@ -66,7 +67,7 @@ def test_correction_is_the_displaced_direct_term():
     got = fc.skew_correction(f, c, x_lo, x_hi, m)
     np.testing.assert_allclose(got, got.T, rtol=1e-12)
     P = np.asarray(fit["profile_fraction"])
-    for s, t in ((0, 1), (1, 3), (2, 2), (3, 0)):
+    for s, t in ((0, 1), (1, 3), (2, 0), (3, 0)):
         fst = 0.5 * (f[s] + f[t])
         want = 0.0
         for p in range(P.size):
@@ -76,7 +77,8 @@ def test_correction_is_the_displaced_direct_term():
             args = (fit["beta"][p], fit["l1_over_m"][p], fit["l2_over_m"][p], m)
             cells = ((x_lo[s], x_lo[t]), (x_hi[s], x_hi[t]))
             want += w * (_direct(*cells, c[s] - c[t], *args) - _direct(*cells, 0.0, *args))
-        assert got[s, t] == pytest.approx(want, rel=1e-3, abs=1e-4 * abs(got).max())
+        assert got[s, t] == pytest.approx(want, rel=1e-5)
+    np.testing.assert_array_equal(np.diag(got), np.zeros(4))
     np.testing.assert_array_equal(fc.skew_correction(f, np.full(4, 0.7e-3), x_lo, x_hi, m), np.zeros((4, 4)))
 
 
@@ -102,7 +104,7 @@ def test_elastic_matrix_adds_the_correction_and_stays_spd(monkeypatch):
         r = np.clip(roll, t[g].roll_rad[0], t[g].roll_rad[-1])
         q = f[g] * t[g].at(r)
         c = fc.skew_offsets_m(gg, r, int(mesh.hand_sign), g)
-        xl, xh, _ = fc._face_cells(mesh.face_pos_m[g], model.geo.contact_width_m / S, gg.gear.face_width_m)
+        xl, xh = fc._face_cells(mesh.face_pos_m[g], model.geo.contact_width_m / S, gg.gear.face_width_m)
         want += np.sqrt(q[..., :, None] * q[..., None, :]) * fc.skew_correction(fc.profile_fraction(gg, r), c, xl, xh,
                                                                                fc.kernel_module_m(gg))
     diff = (mats[True] - mats[False]).reshape(M, J, S, J, S)
