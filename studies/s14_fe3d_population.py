@@ -104,6 +104,9 @@ profile positions), ``--tooth-block IDS|helical`` (:func:`tooth_block`, ``tooth_
 tooth tables transformed, which part of the tooth carries the PPTE), ``--section-skew IDS|helical``
 (:func:`section_skew`, ``section_skew.json``: the 3-D tooth's response along the face at other profile positions
 against the normal sections' offsets),
+``--neighbour-blocks IDS|helical`` (:func:`neighbour_blocks`, ``neighbour_blocks.json``: the 3-D reference's
+neighbour-tooth blocks along the face against the normal sections, and the PPTE with them made uniform along the face
+or removed),
 ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -1575,6 +1578,129 @@ def _tooth_block_main(args, ap) -> int:
     return 0
 
 
+def neighbour_blocks_face_uniform(cross_q: np.ndarray) -> np.ndarray:
+    """The neighbour-tooth blocks ``cross_q`` [k (tooth offset, T + k), a (load profile position), t (load face cell),
+    b (measured position), s (measured cell)] of a 3-D table with every block made uniform along the face: for each
+    pair of profile positions the mean over the load and the measured cells, so 1 N on any cell of the loaded tooth
+    moves every cell of tooth k alike (a coupling between slots that does not see the face, as a 2-D table gives). The
+    sum over the cells of every block, and reciprocity between offsets k and −k, are kept. The entry of offset 0 (the
+    loaded tooth itself, ``self_q``'s) is left as it is."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T = (C.shape[0] - 1) // 2
+    for k in range(C.shape[0]):
+        if k != T:
+            C[k] = np.broadcast_to(C[k].mean(axis=(1, 3), keepdims=True), C[k].shape)
+    return C
+
+
+def neighbour_blocks_removed(cross_q: np.ndarray) -> np.ndarray:
+    """``cross_q`` (as :func:`neighbour_blocks_face_uniform`) with every neighbour block set to 0: a load on one tooth
+    no longer moves the others (the body term, a separate table, stays)."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T = (C.shape[0] - 1) // 2
+    C[:T] = 0.0
+    C[T + 1:] = 0.0
+    return C
+
+
+#: ``--neighbour-blocks`` variants of the 3-D reference, all with the face ends made alike (what every fast model
+#: assumes, :func:`tooth_block_symmetric_ends`): its neighbour-tooth blocks as built, uniform along the face, removed
+NEIGHBOUR_BLOCK_VARIANTS = (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform),
+                            ("removed", neighbour_blocks_removed))
+
+
+def neighbour_offset_m(g, k: int, which: int, hand_sign: int) -> float:
+    """Where along the face [m] (the 3-D tables' order) tooth k of gear ``g`` responds most to a load on tooth 0, by
+    the normal sections (derived here; docs/REPRODUCTION.md Study 14, *The neighbour teeth*): on the pitch cylinder
+    developed flat, the normal section through a point of tooth 0 (the plane at right angles to the tooth line, at β
+    to the axis) meets tooth k, k p_t away at the same z, k p_n = k π m_n further along the section and
+    k π m_n sin β along the axis (p_t cos β = p_n). A first-order form on the reference cylinder (the root, where the
+    teeth meet, has another helix angle), no fit. The sign: + for the pinion's tooth +1 with a right-hand pinion
+    (``hand_sign`` +1, ``which`` 0, as found in Study 14's tables), reversed for the gear and for the other hand (the
+    hand not checked: Study 14's pinions are all right-hand). Spur: 0."""
+    beta = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
+    sign = (1 if which == 0 else -1) * (1 if hand_sign >= 0 else -1)
+    return float(sign * k * math.pi * float(g.normal_module_m) * math.sin(beta)) + 0.0  # no -0.0 for spur
+
+
+def neighbour_blocks(p: dict, row: dict) -> dict:
+    """``--neighbour-blocks``: what the 3-D reference's neighbour-tooth blocks (``cross_q``: a load on tooth 0
+    deflecting the teeth beside it) do along the face (docs/REPRODUCTION.md Study 14, *The neighbour teeth*). From
+    the cached tables of gear ``p`` at the row's S (no FE solve):
+
+    * ``gears``: per gear of the pair, for a load on each of the two mid-face cells at the mid profile position, the
+      centroid along the face of tooth k's response (k = ±1, summed over its profile positions), relative to the
+      load's cell [m] (the tables' order; a face end's image biases it on narrow faces), against
+      :func:`neighbour_offset_m`;
+    * ``variants``: the 3-D reference with its face ends made alike and the neighbour blocks as built, uniform along
+      the face and removed (:data:`NEIGHBOUR_BLOCK_VARIANTS`), per load and design k0 [N/m] and PPTE [µm]. The fast
+      model has no neighbour coupling of its own (its calibration carries the 2-D one, uniform along the face), so
+      the move from ``symmetric_ends`` to ``face_uniform`` is what a face-blind neighbour coupling costs."""
+    import dataclasses
+
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    mdl = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    tabs = fe3d_pair.fe3d_tables(mdl)
+    out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
+           "b_over_m": row.get("b_over_m"), "slices": S, "gears": [], "variants": {}}
+    for which, (g, t) in enumerate(zip((mdl.geo.pinion, mdl.geo.gear_), tabs, strict=True)):
+        T, A = int(t.T), t.self_q.shape[0]
+        zc = (np.arange(S) - (S - 1) / 2.0) * t.dz_m
+        rec = {"module_m": float(g.normal_module_m), "profile_position": A // 2}
+        for k in (-1, 1):
+            cen = []
+            for c in (S // 2 - 1, S // 2):
+                u = np.asarray(t.cross_q[T + k])[A // 2, c].sum(axis=0)  # (s,): tooth k's response per cell
+                cen.append(float((u * zc).sum() / u.sum() - zc[c]))
+            rec[f"tooth_{k:+d}"] = {"centroid_m": float(np.mean(cen)),
+                                   "formula_m": neighbour_offset_m(g, k, which, int(mdl.geo.hand_sign))}
+        out["gears"].append(rec)
+    for name, fn in NEIGHBOUR_BLOCK_VARIANTS:
+        m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+        m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(
+            dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
+                                cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
+        recs = []
+        for ld in row["loads"]:
+            rec = {"w_N_per_mm": ld["w_N_per_mm"]}
+            for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
+                r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+                rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
+            recs.append(rec)
+        out["variants"][name] = recs
+    return out
+
+
+def _neighbour_blocks_main(args, ap) -> int:
+    """``--neighbour-blocks``: :func:`neighbour_blocks` of the chosen gears (``helical``: every helical gear with a row;
+    spur gears by id, as controls), one line each (tooth ±1's shift along the face over the normal sections' and the
+    PPTE per variant at the higher load), written to ``neighbour_blocks.json`` in --out."""
+    out, pop, done, ids = _diagnostic_run(args, ap, "--neighbour-blocks", args.neighbour_blocks)
+    res = []
+    for i in ids:
+        row = done[pop_id(pop[i])]
+        if "error" in row:
+            continue
+        res.append(neighbour_blocks(pop[i], row))
+        line = {"id": row["id"][:3], "beta": row.get("beta_deg", 0.0), "b/m": row.get("b_over_m")}
+        for nm, ge in zip(("pinion", "gear"), res[-1]["gears"], strict=True):
+            line[f"{nm} shift/m tooth -1, +1 (tables, formula)"] = [
+                round(ge[f"tooth_{k:+d}"][f] / ge["module_m"], 3) for k in (-1, 1) for f in ("centroid_m", "formula_m")]
+        ld = row["loads"][-1]
+        for lab in ("unmod", "relieved"):
+            line[f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)"] = (
+                [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
+                + [round(v[-1][lab]["ppte_um"], 3) for v in res[-1]["variants"].values()])
+        print(json.dumps(line), flush=True)
+    write_json(out / "neighbour_blocks.json", {"study": NAME, "variants": [n for n, _ in NEIGHBOUR_BLOCK_VARIANTS],
+                                               "rows": res})
+    return 0
+
+
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
@@ -1739,6 +1865,11 @@ def _main(argv, stack) -> int:
                                          "positions by the geometric mean, the face ends made alike, the shift "
                                          "between profile positions removed, both (reads the rows in --out; writes "
                                          "tooth_block.json)"),
+                       ("--neighbour-blocks", "the 3-D reference's neighbour-tooth blocks of these gears "
+                                              "('helical': all helical; spur ids as controls): tooth +-1's response "
+                                              "along the face against the normal sections, and the PPTE with them "
+                                              "as built, uniform along the face, removed, face ends made alike "
+                                              "(reads the rows in --out; writes neighbour_blocks.json)"),
                        ("--corner-growth", "k0 of these gears ('helical': all helical) at both loads with and without "
                                            "the corner contacts past the tips, fe3d and the fast models (reads the "
                                            "rows in --out; writes corner_growth.json)")):
@@ -1804,6 +1935,8 @@ def _main(argv, stack) -> int:
         return _tooth_block_main(args, ap)
     if args.section_skew:
         return _section_skew_main(args, ap)
+    if args.neighbour_blocks:
+        return _neighbour_blocks_main(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError

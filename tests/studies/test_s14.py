@@ -11,6 +11,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -328,6 +329,45 @@ def test_s14_cross_profile_correlation_of_a_known_table(monkeypatch, load_study)
     np.testing.assert_allclose(res["self_ratio_fe3d_over_fast"], want, rtol=1e-12)
 
 
+def test_s14_neighbour_block_transforms_and_offsets(load_study):
+    """--neighbour-blocks' transforms of a 3-D table's neighbour blocks C[T + k, a, t, b, s]: uniform along the face
+    keeps every block's sum over its cells and reciprocity between offsets k and −k (C_k[a, t, b, s] = C_−k[b, s, a,
+    t]), makes each block constant over t and s and is idempotent; removing sets every neighbour block to 0; neither
+    touches the loaded tooth's own entry (offset 0, not a number in the tables). The normal sections' offset of tooth k
+    is k π m_n sin β along the face: 0 for spur, reversed for the gear and for a left-hand pinion."""
+    from types import SimpleNamespace
+
+    s14 = load_study("s14_fe3d_population")
+    rng = np.random.default_rng(11)
+    T, P, S = 2, 3, 4
+    C = np.empty((2 * T + 1, P, S, P, S))
+    for k in range(1, T + 1):
+        C[T + k] = rng.normal(size=(P, S, P, S))
+        C[T - k] = np.transpose(C[T + k], (2, 3, 0, 1))  # reciprocity
+    C[T] = np.nan
+    U = s14.neighbour_blocks_face_uniform(C)
+    assert np.isnan(U[T]).all()
+    for k in range(2 * T + 1):
+        if k == T:
+            continue
+        np.testing.assert_allclose(U[k].sum(axis=(1, 3)), C[k].sum(axis=(1, 3)), rtol=1e-12)
+        np.testing.assert_allclose(U[k], np.broadcast_to(U[k][:, :1, :, :1], U[k].shape), rtol=1e-15)
+        np.testing.assert_allclose(U[2 * T - k], np.transpose(U[k], (2, 3, 0, 1)), rtol=1e-12)
+    assert not np.allclose(U[T + 1], C[T + 1])
+    np.testing.assert_allclose(s14.neighbour_blocks_face_uniform(U)[T + 1], U[T + 1], rtol=1e-15)
+    R = s14.neighbour_blocks_removed(C)
+    assert np.isnan(R[T]).all() and not R[:T].any() and not R[T + 1:].any()
+    assert [n for n, _ in s14.NEIGHBOUR_BLOCK_VARIANTS] == ["symmetric_ends", "face_uniform", "removed"]
+    g = SimpleNamespace(helix_angle_rad=math.radians(30.0), normal_module_m=0.003)
+    want = math.pi * 0.003 * 0.5
+    assert s14.neighbour_offset_m(g, +1, 0, +1) == pytest.approx(want, rel=1e-12)
+    assert s14.neighbour_offset_m(g, -1, 0, +1) == pytest.approx(-want, rel=1e-12)
+    assert s14.neighbour_offset_m(g, +1, 1, +1) == pytest.approx(-want, rel=1e-12)
+    assert s14.neighbour_offset_m(g, +1, 0, -1) == pytest.approx(-want, rel=1e-12)
+    assert s14.neighbour_offset_m(g, +2, 0, +1) == pytest.approx(2 * want, rel=1e-12)
+    assert s14.neighbour_offset_m(SimpleNamespace(helix_angle_rad=0.0, normal_module_m=0.003), 1, 0, 1) == 0.0
+
+
 def test_s14_tooth_block_transforms(load_study):
     """--tooth-block's transforms of a 3-D single-tooth table Q[a, t, b, s]: the geometric mean keeps the own face
     blocks (a = b) and gives every cross-profile block √(Q_aa Q_bb) elementwise, so where the own blocks are
@@ -410,6 +450,9 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--tooth-block", "helical"], "--tooth-block: no helical gear has a row"),
     (["--section-skew", "33"], "--section-skew: gear 33"),
     (["--section-skew", "helical"], "--section-skew: no helical gear has a row"),
+    (["--neighbour-blocks", "99"], "--neighbour-blocks: '99' is not a gear of the population"),
+    (["--neighbour-blocks", "33"], "--neighbour-blocks: gear 33"),
+    (["--neighbour-blocks", "helical"], "--neighbour-blocks: no helical gear has a row"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an

@@ -161,3 +161,50 @@ def test_tooth_block_extract_supports_the_readings(rows):
             assert abs(drop) <= 0.07, t["id"]
         gain = v["unskewed"][1]["unmod"]["k0_N_per_m"] / v["as_built"][1]["unmod"]["k0_N_per_m"] - 1.0
         assert 0.005 < gain < 0.022, (t["id"], gain)
+
+
+def test_neighbour_blocks_extract_supports_the_readings(rows):
+    """docs/REPRODUCTION.md Study 14, *The neighbour teeth*, on the shipped ``--neighbour-blocks`` extract
+    (studies/data/s14_neighbour_blocks.json: the 3-D reference's neighbour-tooth blocks, the face ends made alike).
+    Its symmetric-ends variant is the ``--tooth-block`` extract's (the same reference and transform: equal to 1e-9).
+    Spur controls (g08, g09, g30, g31): tooth ±1 responds with no shift along the face (|centroid| ≤ 0.03 m_n,
+    measured 0.027) and making its block uniform along the face moves no PPTE by more than 0.02 µm (measured 0.013)
+    nor k0 by more than 0.1 % (0.075 %), where removing it moves the unmodified PPTE at 360 N/mm by more than 0.5 µm on
+    g09, g30, g31 (0.63–0.89): the coupling matters, and a spur pair's is face-blind. Helical b/m = 20: the shift is
+    0.85–1.05 × the normal sections' k π m_n sin β, with its sign (measured 0.87–1.02). β = 30°: the face-uniform
+    variant is stiffer at every load and design (k0 +0.3 … +2.0 %) and moves the 360 N/mm PPTE of g35, g36, g39 and
+    g44 by more than 0.3 µm (0.315–0.331)."""
+    data = json.loads((SNAPSHOT.parent / "s14_neighbour_blocks.json").read_text(encoding="utf-8"))
+    blocks = {t["id"]: t for t in json.loads((SNAPSHOT.parent / "s14_tooth_block.json").read_text(
+        encoding="utf-8"))["rows"]}
+    got = {t["id"]: t for t in data["rows"]}
+    assert sorted(got) == sorted([i for i in rows if i[:3] in ("g08", "g09", "g30", "g31")] + list(blocks))
+    for i, t in got.items():
+        v = t["variants"]
+        assert len(v["symmetric_ends"]) == len(rows[i]["loads"]) == 2
+        move = [v["face_uniform"][j][d]["ppte_um"] - v["symmetric_ends"][j][d]["ppte_um"]
+                for j in range(2) for d in ("unmod", "relieved")]
+        stiff = [v["face_uniform"][j][d]["k0_N_per_m"] / v["symmetric_ends"][j][d]["k0_N_per_m"] - 1.0
+                 for j in range(2) for d in ("unmod", "relieved")]
+        if i in blocks:
+            for j in range(2):
+                for d in ("unmod", "relieved"):
+                    for q in ("ppte_um", "k0_N_per_m"):
+                        assert v["symmetric_ends"][j][d][q] == pytest.approx(
+                            blocks[i]["variants"]["symmetric_ends"][j][d][q], rel=1e-9)
+        if t["beta_deg"] == 0.0:
+            assert all(abs(g[f"tooth_{k:+d}"]["centroid_m"]) <= 0.03 * g["module_m"] for g in t["gears"]
+                       for k in (-1, 1)), i
+            assert max(map(abs, move)) <= 0.02 and max(map(abs, stiff)) <= 1e-3, i
+            if i[:3] != "g08":
+                assert v["removed"][1]["unmod"]["ppte_um"] - v["symmetric_ends"][1]["unmod"]["ppte_um"] > 0.5, i
+            continue
+        if t["b_over_m"] == 20.0:
+            for g in t["gears"]:
+                for k in (-1, 1):
+                    ratio = g[f"tooth_{k:+d}"]["centroid_m"] / g[f"tooth_{k:+d}"]["formula_m"]
+                    assert 0.85 <= ratio <= 1.05, (i, k, ratio)
+        if t["beta_deg"] == 30.0:
+            assert all(0.003 <= s <= 0.021 for s in stiff), (i, stiff)
+            if i[:3] in ("g35", "g36", "g39", "g44"):
+                assert max(abs(x) for x in move[2:]) > 0.3, (i, move)
