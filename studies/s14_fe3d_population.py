@@ -1541,19 +1541,28 @@ def tooth_block(p: dict, row: dict) -> dict:
     out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
            "b_over_m": row.get("b_over_m"), "slices": S, "variants": {}}
     for name, fn in TOOTH_BLOCK_VARIANTS:
-        m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
-        if fn is not None:
-            m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(
-                dataclasses.replace(t, self_q=fn(t.self_q)) for t in (t1, t2))
-        recs = []
-        for ld in row["loads"]:
-            rec = {"w_N_per_mm": ld["w_N_per_mm"]}
-            for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
-                r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-                rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
-            recs.append(rec)
-        out["variants"][name] = recs
+        out["variants"][name] = _fe3d_with_tables(
+            pair, S, row, None if fn is None else tuple(dataclasses.replace(t, self_q=fn(t.self_q)) for t in (t1, t2)))
     return out
+
+
+def _fe3d_with_tables(pair, S: int, row: dict, tables) -> list[dict]:
+    """The 3-D reference of ``pair`` at S slices with its tables replaced by ``tables`` ((pinion, gear); None: as
+    built), at each of ``row``'s loads (its torques) unmodified and with its relieved design (:func:`relieved` of the
+    row's ``relief_um``): per load ``w_N_per_mm`` and per design k0 [N/m] and PPTE [µm]."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+    if tables is not None:
+        m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(tables)
+    recs = []
+    for ld in row["loads"]:
+        rec = {"w_N_per_mm": ld["w_N_per_mm"]}
+        for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
+            r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+            rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
+        recs.append(rec)
+    return recs
 
 
 def _tooth_block_main(args, ap) -> int:
@@ -1660,18 +1669,9 @@ def neighbour_blocks(p: dict, row: dict) -> dict:
                                    "formula_m": neighbour_offset_m(g, k, which, int(mdl.geo.hand_sign))}
         out["gears"].append(rec)
     for name, fn in NEIGHBOUR_BLOCK_VARIANTS:
-        m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
-        m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(
+        out["variants"][name] = _fe3d_with_tables(pair, S, row, tuple(
             dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
-                                cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
-        recs = []
-        for ld in row["loads"]:
-            rec = {"w_N_per_mm": ld["w_N_per_mm"]}
-            for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
-                r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-                rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
-            recs.append(rec)
-        out["variants"][name] = recs
+                                cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs))
     return out
 
 
