@@ -1203,6 +1203,14 @@ def _helical_diagnostic_gears(flag: str, value: str, ap, pop: list, done: dict) 
     return ids
 
 
+def _finished(ids: list[int], pop: list, done: dict):
+    """(population entry, its row) of each gear ``ids`` whose row in ``done`` is not an error row, in order."""
+    for i in ids:
+        row = done[pop_id(pop[i])]
+        if "error" not in row:
+            yield pop[i], row
+
+
 def _diagnostic_run(args, ap, flag: str, value: str):
     """(--out's folder, the population, its finished rows by id, the gears chosen by ``flag``'s ``value``) of a
     helical diagnostic (:func:`_helical_diagnostic_gears`: a bad choice ends with ``ap.error`` naming ``flag``)."""
@@ -1570,11 +1578,8 @@ def _tooth_block_main(args, ap) -> int:
     design, with the row's fe3d and elastic PPTE beside), written to ``tooth_block.json`` in --out."""
     out, pop, done, ids = _diagnostic_run(args, ap, "--tooth-block", args.tooth_block)
     res = []
-    for i in ids:
-        row = done[pop_id(pop[i])]
-        if "error" in row:
-            continue
-        res.append(tooth_block(pop[i], row))
+    for p, row in _finished(ids, pop, done):
+        res.append(tooth_block(p, row))
         line = {"id": row["id"][:3], "b/m": row.get("b_over_m")}
         for j, ld in enumerate(row["loads"]):
             for lab in ("unmod", "relieved"):
@@ -1681,11 +1686,8 @@ def _neighbour_blocks_main(args, ap) -> int:
     PPTE per variant at the higher load), written to ``neighbour_blocks.json`` in --out."""
     out, pop, done, ids = _diagnostic_run(args, ap, "--neighbour-blocks", args.neighbour_blocks)
     res = []
-    for i in ids:
-        row = done[pop_id(pop[i])]
-        if "error" in row:
-            continue
-        res.append(neighbour_blocks(pop[i], row))
+    for p, row in _finished(ids, pop, done):
+        res.append(neighbour_blocks(p, row))
         line = {"id": row["id"][:3], "beta": row.get("beta_deg", 0.0), "b/m": row.get("b_over_m")}
         for nm, ge in zip(("pinion", "gear"), res[-1]["gears"], strict=True):
             line[f"{nm} shift/m tooth -1, +1 (tables, formula)"] = [
