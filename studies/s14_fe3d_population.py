@@ -1629,9 +1629,10 @@ def neighbour_offset_m(g, k: int, which: int, hand_sign: int) -> float:
     developed flat, the normal section through a point of tooth 0 (the plane at right angles to the tooth line, at β
     to the axis) meets tooth k, k p_t away at the same z, k p_n = k π m_n further along the section and
     k π m_n sin β along the axis (p_t cos β = p_n). A first-order form on the reference cylinder (the root, where the
-    teeth meet, has another helix angle), no fit. The sign: + for the pinion's tooth +1 with a right-hand pinion
-    (``hand_sign`` +1, ``which`` 0, as found in Study 14's tables), reversed for the gear and for the other hand (the
-    hand not checked: Study 14's pinions are all right-hand). Spur: 0."""
+    teeth meet, has another helix angle), no fit. The sign follows the gear's own hand: + for tooth +1 of a
+    right-hand gear (a right-hand pinion, ``hand_sign`` +1 and ``which`` 0, or the gear of a left-hand pinion), − for
+    a left-hand one; found so in Study 14's tables for both hands (its pinions are right-hand and its gears, alike
+    otherwise, left-hand: a left-hand pinion's table is such a gear's). Spur: 0."""
     beta = float(getattr(g, "helix_angle_rad", 0.0) or 0.0)
     sign = (1 if which == 0 else -1) * (1 if hand_sign >= 0 else -1)
     return float(sign * k * math.pi * float(g.normal_module_m) * math.sin(beta)) + 0.0  # no -0.0 for spur
