@@ -1926,20 +1926,12 @@ def _main(argv, stack) -> int:
         stack.callback(setattr, face_coupling, "NARROW_OVERRIDE", None)
     if args.refresh_fast:
         return _refresh_fast_main(args)
-    if args.profile_tilt:
-        return _profile_tilt_main(args, ap)
-    if args.line_split:
-        return _line_split_main(args, ap)
-    if args.corner_growth:
-        return _corner_growth_main(args, ap)
-    if args.cross_profile:
-        return _cross_profile_main(args, ap)
-    if args.tooth_block:
-        return _tooth_block_main(args, ap)
-    if args.section_skew:
-        return _section_skew_main(args, ap)
-    if args.neighbour_blocks:
-        return _neighbour_blocks_main(args, ap)
+    for flag, run in (("profile_tilt", _profile_tilt_main), ("line_split", _line_split_main),
+                      ("corner_growth", _corner_growth_main), ("cross_profile", _cross_profile_main),
+                      ("tooth_block", _tooth_block_main), ("section_skew", _section_skew_main),
+                      ("neighbour_blocks", _neighbour_blocks_main)):  # the helical diagnostics, first given wins
+        if getattr(args, flag):
+            return run(args, ap)
     if args.near_field:
         from gearmod.compliance import fe3d_pair
         from gearmod.errors import GearmodInputError
