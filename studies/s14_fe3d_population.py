@@ -106,7 +106,9 @@ tooth tables transformed, which part of the tooth carries the PPTE), ``--section
 against the normal sections' offsets),
 ``--neighbour-blocks IDS|helical`` (:func:`neighbour_blocks`, ``neighbour_blocks.json``: the 3-D reference's
 neighbour-tooth blocks along the face against the normal sections, and the PPTE with them made uniform along the face
-or removed),
+or removed), ``--slot-coupling IDS|helical`` (:func:`slot_coupling`, ``slot_coupling.json``: how the fast model and
+the 3-D reference split the compliance between a slot's own tooth pair and the next, and the reference with the fast
+model's own blocks),
 ``--ste-trace ID:LOAD:DESIGN``
 (:func:`ste_trace`, ``ste_trace.json``),
 ``--slice-check IDS:S,S`` [``--with-fe3d``] (:func:`slice_check`), ``--face-ends IDS`` (:func:`face_ends`),
@@ -1704,6 +1706,176 @@ def _neighbour_blocks_main(args, ap) -> int:
     return 0
 
 
+#: positions of the --slot-coupling block means (sampled, unmodified: the blocks are design-independent)
+SLOT_COUPLING_POSITIONS = 64
+
+
+def slot_block_means(C: np.ndarray, on: np.ndarray, max_offset: int = 2) -> dict:
+    """The mean entry [m/N] of spring matrices ``C`` (K, J·S, J·S) (flat index j·S + s) over the pairs of slices that
+    are both on the path of contact (``on`` (K, J, S)), per slot offset |j − k| = 0 … ``max_offset`` (key ``"0"``,
+    ``"1"``, …; None where no pair is on the path): 1 N spread evenly over slot k's slices moves slot j's by that mean
+    (metres), so offset 0 is a slot's own compliance and offset 1 the coupling to the next tooth."""
+    K, J, S = on.shape
+    blocks = np.asarray(C, dtype=float).reshape(K, J, S, J, S)
+    out = {}
+    for d in range(max_offset + 1):
+        tot, n = 0.0, 0
+        for j in range(J):
+            for k in (j - d, j + d) if d else (j,):
+                if 0 <= k < J:
+                    w = on[:, j, :, None] & on[:, k, None, :]
+                    tot += float(blocks[:, j, :, k, :][w].sum())
+                    n += int(w.sum())
+        out[str(d)] = tot / n if n else None
+    return out
+
+
+def fast_within_slots(C_fast: np.ndarray, C_ref: np.ndarray, S: int, shared_m_per_N: float) -> np.ndarray:
+    """The reference's spring matrices ``C_ref`` (K, J·S, J·S) with every slot's own block (its S × S diagonal
+    block) replaced by the fast model's ``C_fast`` plus its shared series compliance ``shared_m_per_N`` [m/N] (the
+    wind-up, moved into the matrix: a series term adds to every entry); the blocks between slots stay the
+    reference's. With ``C_ref`` = ``C_fast`` + shared everywhere it is ``C_ref``."""
+    out = np.array(C_ref, dtype=float, copy=True)
+    n = out.shape[-1]
+    for a in range(0, n, S):
+        out[:, a:a + S, a:a + S] = C_fast[:, a:a + S, a:a + S] + shared_m_per_N
+    return out
+
+
+def _same_positions(row: dict, fast: dict, ref: dict) -> None:
+    """Refuses (RuntimeError naming the gear) mesh fields of the fast model and the reference at other positions."""
+    for f in ("roll1", "roll2"):
+        if not np.allclose(np.asarray(fast[f]), np.asarray(ref[f]), rtol=0.0, atol=1e-12):
+            raise RuntimeError(f"{row['id']}: the fast model's and the reference's positions differ ({f})")
+
+
+def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
+    """The elastic coupling of ``pair`` at S slices with its spring matrices replaced: ``fill_of(C_fast, shared, idx,
+    M)`` gives the matrices at positions ``idx`` of the M-position grid from the coupling's own (``C_fast`` there,
+    without the wind-up) and its wind-up ``shared`` [m/N], which the evaluation then leaves out (it is in the matrix).
+    ``ref_at(idx, M)`` (the reference's fields and matrices) checks that both models have the same positions. At each
+    of ``row``'s loads unmodified and relieved (:func:`_fe3d_with_tables`'s records)."""
+    from gearmod.compliance import face_coupling
+    from gearmod.compliance.fe3d_pair import FE3DMeshData, _zeros_c_full
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.engine import CONVERGED_COARSE, CONVERGED_FINE, PartialFullMatrix
+
+    m = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
+    for M, partial in ((CONVERGED_COARSE, False), (CONVERGED_FINE, True)):
+        fields, fill = face_coupling._elastic_parts(m, M, None, full=not partial)
+        _same_positions(row, fields, ref_at(np.arange(1), M)[0])
+        shared = float(fields["windup_m_per_N"])
+        fields = dict(fields, windup_m_per_N=0.0)
+
+        def fill2(idx, fill=fill, shared=shared, M=M):
+            return fill_of(fill(idx), shared, idx, M)
+
+        if partial:
+            n = fields["gap0"].shape[1] * S
+            m.cache[("elastic_mesh_partial", M)] = PartialFullMatrix(
+                FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--slot-coupling")), fill2, "--slot-coupling")
+        else:
+            m.cache[("elastic_mesh", M)] = FE3DMeshData(**fields, C_full=np.ascontiguousarray(fill2(np.arange(M))))
+    recs = []
+    for ld in row["loads"]:
+        rec = {"w_N_per_mm": ld["w_N_per_mm"]}
+        for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
+            r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+            rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
+        recs.append(rec)
+    return recs
+
+
+#: ``--slot-coupling`` variants (:func:`slot_coupling`): the elastic coupling with its wind-up in the matrix (a check),
+#: the reference (face ends made alike) under the fast model's own blocks, and the same with the reference's
+#: neighbour-tooth blocks uniform along the face first (:func:`neighbour_blocks_face_uniform`)
+SLOT_COUPLING_VARIANTS = ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
+
+
+def slot_coupling(p: dict, row: dict) -> dict:
+    """``--slot-coupling``: how the fast model (the elastic coupling) and the 3-D reference split a gear pair's
+    compliance between a slot's own tooth pair and the others (docs/REPRODUCTION.md Study 14, *The coupling between
+    slots*). The reference has its face ends made alike (:func:`tooth_block_symmetric_ends`, what the fast model
+    assumes; its cached tables at the row's S, no FE solve):
+
+    * ``block_means``: :func:`slot_block_means` of both models' spring matrices at
+      :data:`SLOT_COUPLING_POSITIONS` positions (unmodified) for slot offsets 0, 1, 2, the fast model's with its
+      wind-up added (its only coupling between slots, the same at every offset), and that wind-up
+      ``shared_m_per_N`` [m/N];
+    * ``variants`` (:data:`SLOT_COUPLING_VARIANTS`): ``fast_in_matrix``, the elastic coupling with its wind-up moved
+      into the matrix (a check: the row's elastic values); ``fast_within``, the reference with every slot's own
+      block the elastic coupling's (:func:`fast_within_slots`): the fast model's tooth pair with the reference's
+      coupling between slots; ``fast_within_face_uniform``, the same with the reference's neighbour-tooth blocks
+      made uniform along the face (:func:`neighbour_blocks_face_uniform`): that coupling's size without its place
+      along the face. Per load and design k0 [N/m] and PPTE [µm]."""
+    import dataclasses
+
+    from gearmod.compliance import face_coupling, fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.engine import BIG_GAP_M
+
+    pair = spur_pair(p)
+    S = int(row["slices"])
+    refs, ref_fill = {}, {}
+    for name, fn in (("as_built", None), ("face_uniform", neighbour_blocks_face_uniform)):
+        refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+        refs[name].cache[("fe3d_tables", S)] = tuple(
+            dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
+                                cross_q=t.cross_q if fn is None else fn(t.cross_q))
+            for t in fe3d_pair.fe3d_tables(refs[name]))
+
+    def ref_at(idx, M, which="as_built"):
+        if (M, which) not in ref_fill:
+            ref_fill[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
+        fields, fill = ref_fill[M, which]
+        return fields, fill(idx)
+
+    el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
+    M = SLOT_COUPLING_POSITIONS
+    fields, fill = face_coupling._elastic_parts(el, M, None, full=True)
+    rfields, Cr = ref_at(np.arange(M), M)
+    _same_positions(row, fields, rfields)
+    shared = float(fields["windup_m_per_N"])
+    gap = np.asarray(fields["gap0"])
+    J = gap.shape[1]
+    on = np.broadcast_to(gap[:, :, None] if gap.ndim == 2 else gap, (M, J, S)) < 0.5 * BIG_GAP_M
+    out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
+           "b_over_m": row.get("b_over_m"), "slices": S, "shared_m_per_N": shared,
+           "block_means": {"fast": slot_block_means(fill(np.arange(M)) + shared, on),
+                           "reference": slot_block_means(Cr, on)}, "variants": {}}
+    fills = {"fast_in_matrix": lambda Cf, sh, idx, M: Cf + sh,
+             "fast_within": lambda Cf, sh, idx, M: fast_within_slots(Cf, ref_at(idx, M)[1], S, sh),
+             "fast_within_face_uniform": lambda Cf, sh, idx, M: fast_within_slots(
+                 Cf, ref_at(idx, M, "face_uniform")[1], S, sh)}
+    for name in SLOT_COUPLING_VARIANTS:
+        out["variants"][name] = _slot_coupling_fast(pair, S, row, fills[name], ref_at)
+    return out
+
+
+def _slot_coupling_main(args, ap) -> int:
+    """``--slot-coupling``: :func:`slot_coupling` of the chosen gears (``helical``: every helical gear with a row; spur
+    gears by id, as controls), one line each (the fast over the reference block means per slot offset and the PPTE at
+    the higher load), written to ``slot_coupling.json`` in --out."""
+    out, pop, done, ids = _diagnostic_run(args, ap, "--slot-coupling", args.slot_coupling)
+    res = []
+    for p, row in _finished(ids, pop, done):
+        res.append(slot_coupling(p, row))
+        bm = res[-1]["block_means"]
+        line = {"id": row["id"][:3], "beta": row.get("beta_deg", 0.0), "b/m": row.get("b_over_m"),
+                "fast/reference per slot offset 0, 1, 2": [
+                    None if bm["reference"][d] is None or bm["fast"][d] is None
+                    else round(bm["fast"][d] / bm["reference"][d], 3) for d in ("0", "1", "2")]}
+        ld = row["loads"][-1]
+        for lab in ("unmod", "relieved"):
+            line[f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)"] = (
+                [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
+                + [round(v[-1][lab]["ppte_um"], 3) for v in res[-1]["variants"].values()])
+        print(json.dumps(line), flush=True)
+    write_json(out / "slot_coupling.json", {"study": NAME, "variants": list(SLOT_COUPLING_VARIANTS),
+                                            "positions": SLOT_COUPLING_POSITIONS, "rows": res})
+    return 0
+
+
 def _ppte_split_main(args, ap) -> int:
     """``--ppte-split``: :func:`ppte_split` of the chosen helical gears, written to ``ppte_split.json`` in --out,
     with the held-out half's misses counted per model and design (unconverged / converged)."""
@@ -1873,6 +2045,11 @@ def _main(argv, stack) -> int:
                                               "along the face against the normal sections, and the PPTE with them "
                                               "as built, uniform along the face, removed, face ends made alike "
                                               "(reads the rows in --out; writes neighbour_blocks.json)"),
+                       ("--slot-coupling", "how the fast model and the 3-D reference (face ends made alike) split the "
+                                           "compliance between a slot's own tooth pair and the next of these gears "
+                                           "('helical': all helical; spur ids as controls): their block means per "
+                                           "slot offset, and the reference with the fast model's own blocks (reads "
+                                           "the rows in --out; writes slot_coupling.json)"),
                        ("--corner-growth", "k0 of these gears ('helical': all helical) at both loads with and without "
                                            "the corner contacts past the tips, fe3d and the fast models (reads the "
                                            "rows in --out; writes corner_growth.json)")):
@@ -1929,7 +2106,8 @@ def _main(argv, stack) -> int:
     for flag, run in (("profile_tilt", _profile_tilt_main), ("line_split", _line_split_main),
                       ("corner_growth", _corner_growth_main), ("cross_profile", _cross_profile_main),
                       ("tooth_block", _tooth_block_main), ("section_skew", _section_skew_main),
-                      ("neighbour_blocks", _neighbour_blocks_main)):  # the helical diagnostics, first given wins
+                      ("neighbour_blocks", _neighbour_blocks_main),
+                      ("slot_coupling", _slot_coupling_main)):  # the helical diagnostics, first given wins
         if getattr(args, flag):
             return run(args, ap)
     if args.near_field:

@@ -368,6 +368,40 @@ def test_s14_neighbour_block_transforms_and_offsets(load_study):
     assert s14.neighbour_offset_m(SimpleNamespace(helix_angle_rad=0.0, normal_module_m=0.003), 1, 0, 1) == 0.0
 
 
+def test_s14_slot_coupling_block_means_and_fast_within(load_study):
+    """--slot-coupling's helpers on spring matrices C (K, J·S, J·S). The block mean of slot offset d is the mean entry
+    over the slice pairs both on the path of contact of every slot pair |j − k| = d (both orders), so a matrix made of
+    one constant per offset gives that constant back, and slices off the path do not count; an offset no pair reaches
+    is None. fast_within_slots puts the fast model's own blocks plus its shared series term under the reference's
+    blocks between slots: with the reference equal to fast + shared everywhere it is the reference, and otherwise its
+    blocks between slots are the reference's and its own blocks the fast model's + shared."""
+    s14 = load_study("s14_fe3d_population")
+    rng = np.random.default_rng(5)
+    K, J, S = 3, 3, 4
+    level = {0: 5.0, 1: 0.7, 2: 0.2}
+    C = np.zeros((K, J, S, J, S))
+    for j in range(J):
+        for k in range(J):
+            C[:, j, :, k, :] = level[abs(j - k)]
+    on = np.ones((K, J, S), dtype=bool)
+    on[:, 0, 0] = False  # a slice off the path: its entries (set huge) must not count
+    C[:, 0, 0, :, :] = 1e9
+    C[:, :, :, 0, 0] = 1e9
+    got = s14.slot_block_means(C.reshape(K, J * S, J * S), on)
+    assert got == pytest.approx({"0": 5.0, "1": 0.7, "2": 0.2}, rel=1e-12)
+    assert s14.slot_block_means(C.reshape(K, J * S, J * S), on, max_offset=3)["3"] is None
+    Cf = rng.normal(size=(K, J * S, J * S))
+    shared = 0.25
+    np.testing.assert_array_equal(s14.fast_within_slots(Cf, Cf + shared, S, shared), Cf + shared)
+    Cr = rng.normal(size=(K, J * S, J * S))
+    H = s14.fast_within_slots(Cf, Cr, S, shared)
+    for j in range(J):
+        for k in range(J):
+            a, b = slice(j * S, (j + 1) * S), slice(k * S, (k + 1) * S)
+            np.testing.assert_array_equal(H[:, a, b], Cf[:, a, b] + shared if j == k else Cr[:, a, b])
+    assert s14.SLOT_COUPLING_VARIANTS == ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
+
+
 def test_s14_tooth_block_transforms(load_study):
     """--tooth-block's transforms of a 3-D single-tooth table Q[a, t, b, s]: the geometric mean keeps the own face
     blocks (a = b) and gives every cross-profile block √(Q_aa Q_bb) elementwise, so where the own blocks are
@@ -453,6 +487,9 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--neighbour-blocks", "99"], "--neighbour-blocks: '99' is not a gear of the population"),
     (["--neighbour-blocks", "33"], "--neighbour-blocks: gear 33"),
     (["--neighbour-blocks", "helical"], "--neighbour-blocks: no helical gear has a row"),
+    (["--slot-coupling", "99"], "--slot-coupling: '99' is not a gear of the population"),
+    (["--slot-coupling", "33"], "--slot-coupling: gear 33"),
+    (["--slot-coupling", "helical"], "--slot-coupling: no helical gear has a row"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an

@@ -208,3 +208,61 @@ def test_neighbour_blocks_extract_supports_the_readings(rows):
             assert all(0.003 <= s <= 0.021 for s in stiff), (i, stiff)
             if i[:3] in ("g35", "g36", "g39", "g44"):
                 assert max(abs(x) for x in move[2:]) > 0.3, (i, move)
+
+
+def test_slot_coupling_extract_supports_the_readings(rows):
+    """docs/REPRODUCTION.md Study 14, *The coupling between slots*, on the shipped ``--slot-coupling`` extract
+    (studies/data/s14_slot_coupling.json: the fast model's and the 3-D reference's (face ends made alike) spring
+    matrices, block means per slot offset, and the reference under the fast model's own blocks).
+
+    The routing check: the elastic coupling with its wind-up moved into the matrix is the snapshot's elastic entries
+    (1e-9 relative; measured 1e-14: the same solve with the series term summed in another place). The split: a slot's
+    own block is within 2 % of the reference's on the spur controls (measured 0.985–1.011) and up to 9 % softer at
+    β = 30° (1.004–1.090), while the fast model's coupling to the next slot (its wind-up, the same for every slot
+    offset) is 0.30–0.75 × the reference's at β = 30° (measured 0.308–0.706; g49's 0.114, its rim term clipped to 0),
+    where the spur controls' is 0.95–1.25 × (0.953–1.241; the thin-rim z = 50 g06 0.663) and β = 15° 0.6–1.0 ×
+    (0.620–0.969). Under the fast model's own blocks the reference comes out softer at β = 30° (k0 −0.5 … −7.5 % at
+    every load and design, but g48 within ±0.3 %: the fitted axial factor carries the coupling the fast model lacks),
+    and its relieved PPTE
+    at 360 N/mm lands within 0.15 µm of the reference's on g34, g35, g39, g41, g44, g48, g49, g50, g51 (measured ≤ 0.14;
+    the elastic coupling's own is off by up to 0.74 µm there) but not on g36 or g45 (0.87, 0.31 µm), nor on g42, whose
+    error is its own blocks' (0.26 µm, the elastic coupling's 0.24)."""
+    data = json.loads((SNAPSHOT.parent / "s14_slot_coupling.json").read_text(encoding="utf-8"))
+    blocks = {t["id"]: t for t in json.loads((SNAPSHOT.parent / "s14_tooth_block.json").read_text(
+        encoding="utf-8"))["rows"]}
+    got = {t["id"]: t for t in data["rows"]}
+    spur = [i for i in rows if i[:3] in ("g06", "g08", "g09", "g17", "g30", "g31")]
+    assert sorted(got) == sorted(spur + list(blocks))
+    assert data["variants"] == ["fast_in_matrix", "fast_within", "fast_within_face_uniform"]
+    for i, t in got.items():
+        v, bm = t["variants"], t["block_means"]
+        for j, ld in enumerate(rows[i]["loads"]):
+            for d in ("unmod", "relieved"):
+                for q in ("ppte_um", "k0_N_per_m"):
+                    assert v["fast_in_matrix"][j][d][q] == pytest.approx(ld[f"elastic_{d}"][q], rel=1e-9), (i, j, d)
+        own, nxt = bm["fast"]["0"] / bm["reference"]["0"], bm["fast"]["1"] / bm["reference"]["1"]
+        if t["beta_deg"] == 0.0:
+            assert abs(own - 1.0) <= 0.02, (i, own)
+            assert 0.95 <= nxt <= 1.25 or i[:3] == "g06", (i, nxt)
+            continue
+        if t["beta_deg"] == 15.0:
+            assert 0.6 <= nxt <= 1.0, (i, nxt)
+            continue
+        assert 1.0 <= own <= 1.09, (i, own)
+        assert 0.30 <= nxt <= 0.75 or i[:3] == "g49", (i, nxt)
+        sym = blocks[i]["variants"]["symmetric_ends"]
+        soft = [v["fast_within"][j][d]["k0_N_per_m"] / sym[j][d]["k0_N_per_m"] - 1.0
+                for j in range(2) for d in ("unmod", "relieved")]
+        if i[:3] == "g48":
+            assert all(abs(s) <= 0.003 for s in soft), (i, soft)
+        else:
+            assert all(-0.076 <= s <= -0.004 for s in soft), (i, soft)
+        err = v["fast_within"][1]["relieved"]["ppte_um"] - sym[1]["relieved"]["ppte_um"]
+        if i[:3] in ("g36", "g45"):
+            assert abs(err) > 0.3, (i, err)
+        elif i[:3] == "g42":
+            assert 0.2 < err < 0.3, (i, err)
+        else:
+            assert abs(err) <= 0.15, (i, err)
+    assert got[[i for i in got if i[:3] == "g49"][0]]["block_means"]["fast"]["1"] < 0.2 * got[
+        [i for i in got if i[:3] == "g49"][0]]["block_means"]["reference"]["1"]
