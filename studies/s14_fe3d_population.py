@@ -1556,6 +1556,19 @@ def tooth_block(p: dict, row: dict) -> dict:
     return out
 
 
+def _loads_and_designs(m, row: dict) -> list[dict]:
+    """Model ``m`` at each of ``row``'s loads (its torques) unmodified and with its relieved design (:func:`relieved`
+    of the row's ``relief_um``): per load ``w_N_per_mm`` and per design k0 [N/m] and PPTE [µm]."""
+    recs = []
+    for ld in row["loads"]:
+        rec = {"w_N_per_mm": ld["w_N_per_mm"]}
+        for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
+            r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
+            rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
+        recs.append(rec)
+    return recs
+
+
 def _fe3d_with_tables(pair, S: int, row: dict, tables) -> list[dict]:
     """The 3-D reference of ``pair`` at S slices with its tables replaced by ``tables`` ((pinion, gear); None: as
     built), at each of ``row``'s loads (its torques) unmodified and with its relieved design (:func:`relieved` of the
@@ -1565,14 +1578,7 @@ def _fe3d_with_tables(pair, S: int, row: dict, tables) -> list[dict]:
     m = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
     if tables is not None:
         m.cache[("fe3d_tables", m.settings.n_slices)] = tuple(tables)
-    recs = []
-    for ld in row["loads"]:
-        rec = {"w_N_per_mm": ld["w_N_per_mm"]}
-        for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
-            r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-            rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
-        recs.append(rec)
-    return recs
+    return _loads_and_designs(m, row)
 
 
 def _tooth_block_main(args, ap) -> int:
@@ -1683,6 +1689,15 @@ def neighbour_blocks(p: dict, row: dict) -> dict:
     return out
 
 
+def _higher_load_ppte(row: dict, variants: dict) -> dict:
+    """A diagnostic's progress-line entries: per design the PPTE [µm] at ``row``'s higher load, the row's fe3d and
+    elastic values and then each of ``variants``' (name: per-load records)."""
+    ld = row["loads"][-1]
+    return {f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)":
+            [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
+            + [round(v[-1][lab]["ppte_um"], 3) for v in variants.values()] for lab in ("unmod", "relieved")}
+
+
 def _neighbour_blocks_main(args, ap) -> int:
     """``--neighbour-blocks``: :func:`neighbour_blocks` of the chosen gears (``helical``: every helical gear with a row;
     spur gears by id, as controls), one line each (tooth ±1's shift along the face over the normal sections' and the
@@ -1695,12 +1710,7 @@ def _neighbour_blocks_main(args, ap) -> int:
         for nm, ge in zip(("pinion", "gear"), res[-1]["gears"], strict=True):
             line[f"{nm} shift/m tooth -1, +1 (tables, formula)"] = [
                 round(ge[f"tooth_{k:+d}"][f] / ge["module_m"], 3) for k in (-1, 1) for f in ("centroid_m", "formula_m")]
-        ld = row["loads"][-1]
-        for lab in ("unmod", "relieved"):
-            line[f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)"] = (
-                [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
-                + [round(v[-1][lab]["ppte_um"], 3) for v in res[-1]["variants"].values()])
-        print(json.dumps(line), flush=True)
+        print(json.dumps({**line, **_higher_load_ppte(row, res[-1]["variants"])}), flush=True)
     write_json(out / "neighbour_blocks.json", {"study": NAME, "variants": [n for n, _ in NEIGHBOUR_BLOCK_VARIANTS],
                                                "rows": res})
     return 0
@@ -1754,7 +1764,7 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
     M)`` gives the matrices at positions ``idx`` of the M-position grid from the coupling's own (``C_fast`` there,
     without the wind-up) and its wind-up ``shared`` [m/N], which the evaluation then leaves out (it is in the matrix).
     ``ref_at(idx, M)`` (the reference's fields and matrices) checks that both models have the same positions. At each
-    of ``row``'s loads unmodified and relieved (:func:`_fe3d_with_tables`'s records)."""
+    of ``row``'s loads unmodified and relieved (:func:`_loads_and_designs`)."""
     from gearmod.compliance import face_coupling
     from gearmod.compliance.fe3d_pair import FE3DMeshData, _zeros_c_full
     from gearmod.contact import ContactModel, ContactSettings
@@ -1776,14 +1786,7 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
                 FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--slot-coupling")), fill2, "--slot-coupling")
         else:
             m.cache[("elastic_mesh", M)] = FE3DMeshData(**fields, C_full=np.ascontiguousarray(fill2(np.arange(M))))
-    recs = []
-    for ld in row["loads"]:
-        rec = {"w_N_per_mm": ld["w_N_per_mm"]}
-        for lab, mods in (("unmod", None), ("relieved", relieved(m.geo, ld["relief_um"] * 1e-6))):
-            r = m.evaluate_rows(*m.rows_of(mods), ld["torque_Nm"])
-            rec[lab] = {"k0_N_per_m": float(r.k_mean_N_per_m[0]), "ppte_um": float(r.ppte_m[0]) * 1e6}
-        recs.append(rec)
-    return recs
+    return _loads_and_designs(m, row)
 
 
 #: ``--slot-coupling`` variants (:func:`slot_coupling`): the elastic coupling with its wind-up in the matrix (a check),
@@ -1865,12 +1868,7 @@ def _slot_coupling_main(args, ap) -> int:
                 "fast/reference per slot offset 0, 1, 2": [
                     None if bm["reference"][d] is None or bm["fast"][d] is None
                     else round(bm["fast"][d] / bm["reference"][d], 3) for d in ("0", "1", "2")]}
-        ld = row["loads"][-1]
-        for lab in ("unmod", "relieved"):
-            line[f"{ld['w_N_per_mm']:g} {lab} PPTE um (rows fe3d, elastic | variants)"] = (
-                [round(ld[f"fe3d_{lab}"]["ppte_um"], 3), round(ld[f"elastic_{lab}"]["ppte_um"], 3)]
-                + [round(v[-1][lab]["ppte_um"], 3) for v in res[-1]["variants"].values()])
-        print(json.dumps(line), flush=True)
+        print(json.dumps({**line, **_higher_load_ppte(row, res[-1]["variants"])}), flush=True)
     write_json(out / "slot_coupling.json", {"study": NAME, "variants": list(SLOT_COUPLING_VARIANTS),
                                             "positions": SLOT_COUPLING_POSITIONS, "rows": res})
     return 0
