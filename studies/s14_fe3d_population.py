@@ -1765,11 +1765,14 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
     without the wind-up) and its wind-up ``shared`` [m/N], which the evaluation then leaves out (it is in the matrix).
     ``ref_at(idx, M)`` (the reference's fields and matrices) checks that both models have the same positions. At each
     of ``row``'s loads unmodified and relieved (:func:`_loads_and_designs`)."""
+    from gearmod import engine
     from gearmod.compliance import face_coupling
     from gearmod.compliance.fe3d_pair import FE3DMeshData, _zeros_c_full
     from gearmod.contact import ContactModel, ContactSettings
     from gearmod.engine import CONVERGED_COARSE, CONVERGED_FINE, PartialFullMatrix
 
+    if not engine.PARTIAL_FINE:  # the converged evaluation would build its own fine grid past the cache entry below
+        raise RuntimeError("--slot-coupling needs gearmod.engine.PARTIAL_FINE (the fine grid's partial build)")
     m = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     for M, partial in ((CONVERGED_COARSE, False), (CONVERGED_FINE, True)):
         fields, fill = face_coupling._elastic_parts(m, M, None, full=not partial)
@@ -1786,7 +1789,10 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
                 FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--slot-coupling")), fill2, "--slot-coupling")
         else:
             m.cache[("elastic_mesh", M)] = FE3DMeshData(**fields, C_full=np.ascontiguousarray(fill2(np.arange(M))))
-    return _loads_and_designs(m, row)
+    recs = _loads_and_designs(m, row)
+    if not m.cache[("elastic_mesh_partial", CONVERGED_FINE)].filled.any():  # the evaluation took its matrices
+        raise RuntimeError(f"{row['id']}: --slot-coupling's spring matrices were not used (the model's cache keys)")
+    return recs
 
 
 #: ``--slot-coupling`` variants (:func:`slot_coupling`): the elastic coupling with its wind-up in the matrix (a check),

@@ -374,7 +374,8 @@ def test_s14_slot_coupling_block_means_and_fast_within(load_study):
     one constant per offset gives that constant back, and slices off the path do not count; an offset no pair reaches
     is None. fast_within_slots puts the fast model's own blocks plus its shared series term under the reference's
     blocks between slots: with the reference equal to fast + shared everywhere it is the reference, and otherwise its
-    blocks between slots are the reference's and its own blocks the fast model's + shared."""
+    blocks between slots are the reference's and its own blocks the fast model's + shared. (That the evaluation takes
+    the matrices is checked at run time: the partial fine grid must have been filled.)"""
     s14 = load_study("s14_fe3d_population")
     rng = np.random.default_rng(5)
     K, J, S = 3, 3, 4
@@ -400,6 +401,18 @@ def test_s14_slot_coupling_block_means_and_fast_within(load_study):
             a, b = slice(j * S, (j + 1) * S), slice(k * S, (k + 1) * S)
             np.testing.assert_array_equal(H[:, a, b], Cf[:, a, b] + shared if j == k else Cr[:, a, b])
     assert s14.SLOT_COUPLING_VARIANTS == ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
+
+
+def test_s14_slot_coupling_refuses_without_the_partial_fine_grid(load_study, monkeypatch):
+    """--slot-coupling puts its spring matrices in the elastic model's cache at the converged grids; without the
+    partial fine grid (gearmod.engine.PARTIAL_FINE off) the evaluation would build the fine grid's own matrices and
+    the variants would silently be the elastic coupling: refused before anything is built."""
+    from gearmod import engine
+
+    s14 = load_study("s14_fe3d_population")
+    monkeypatch.setattr(engine, "PARTIAL_FINE", False)
+    with pytest.raises(RuntimeError, match="PARTIAL_FINE"):
+        s14._slot_coupling_fast(None, 10, {"id": "g49"}, None, None)
 
 
 def test_s14_tooth_block_transforms(load_study):
