@@ -92,7 +92,9 @@ helical pairs over the whole face, r = 0, the model before gearmod.compliance.fa
 gearmod.compliance.face_coupling.section_tooth_compliance, the folder name gaining ``_section<on|off>``;
 ``--narrow-face on|off``: with or without the narrow-face factor of the plane-strain constraint,
 gearmod.compliance.face_coupling.narrow_face_factor, for both couplings (shipped: the elastic coupling's only), the
-folder name gaining ``_narrow<on|off>``).
+folder name gaining ``_narrow<on|off>``; ``--fast-face-ends on|off``: with or without the helical tooth's acute and
+obtuse face ends, gearmod.compliance.face_coupling.face_end_weights (shipped: off), the folder name gaining
+``_ends<on|off>``; it also applies to ``--slot-coupling``, whose output name gains ``--axial``'s and its tail).
 Diagnostics (no pair rows written): ``--axial-share IDS`` (:func:`axial_share`, ``axial_share.json``),
 ``--line-split IDS|helical`` (:func:`line_split`, ``line_split.json``: the tooth-pair blocks along the contact lines,
 fast models against fe3d, and :func:`tooth_profile_split`), ``--profile-tilt IDS|helical`` (:func:`profile_tilt`,
@@ -1138,6 +1140,13 @@ def _read_rows(path: Path) -> dict:
     return done
 
 
+def _fast_options_tail(args) -> str:
+    """The file-name tail of a diagnostic run with another fast model: ``_axial_C_N`` (``--axial``) and
+    ``_ends<on|off>`` (``--fast-face-ends``); empty for the shipped one."""
+    return ((f"_axial_{args.axial.replace(',', '_')}" if args.axial else "")
+            + (f"_ends{args.fast_face_ends}" if args.fast_face_ends else ""))
+
+
 def _refresh_fast_main(args) -> int:
     """``--refresh-fast``: read the rows of the output folder, re-evaluate their fast-model entries
     (:func:`refresh_fast`), write rows.jsonl, table.md and the JSON to the folder ``<out>_fast`` (or
@@ -1156,6 +1165,8 @@ def _refresh_fast_main(args) -> int:
         tail += f"_section{args.normal_section}"
     if args.narrow_face:
         tail += f"_narrow{args.narrow_face}"
+    if args.fast_face_ends:
+        tail += f"_ends{args.fast_face_ends}"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -1816,7 +1827,12 @@ def slot_coupling(p: dict, row: dict) -> dict:
       block the elastic coupling's (:func:`fast_within_slots`): the fast model's tooth pair with the reference's
       coupling between slots; ``fast_within_face_uniform``, the same with the reference's neighbour-tooth blocks
       made uniform along the face (:func:`neighbour_blocks_face_uniform`): that coupling's size without its place
-      along the face. Per load and design k0 [N/m] and PPTE [µm]."""
+      along the face. Per load and design k0 [N/m] and PPTE [µm]. Making the reference's ends alike changes only its
+      own blocks, which these variants replace: the variants are also those of the reference as built, with the
+      fast model's own blocks in place of its own; so with the fast model's face ends on (``--fast-face-ends on``)
+      and another axial factor (``--axial``), ``fast_within`` against the rows' fe3d is the reference with everything
+      but its coupling between slots the fast model's. The fast model is the process's (``face_coupling``'s
+      overrides)."""
     import dataclasses
 
     from gearmod.compliance import face_coupling, fe3d_pair
@@ -1826,14 +1842,14 @@ def slot_coupling(p: dict, row: dict) -> dict:
     pair = spur_pair(p)
     S = int(row["slices"])
     refs, ref_fill = {}, {}
-    for name, fn in (("as_built", None), ("face_uniform", neighbour_blocks_face_uniform)):
+    for name, fn in (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform)):
         refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
         refs[name].cache[("fe3d_tables", S)] = tuple(
             dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
                                 cross_q=t.cross_q if fn is None else fn(t.cross_q))
             for t in fe3d_pair.fe3d_tables(refs[name]))
 
-    def ref_at(idx, M, which="as_built"):
+    def ref_at(idx, M, which="symmetric_ends"):
         if (M, which) not in ref_fill:
             ref_fill[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
         fields, fill = ref_fill[M, which]
@@ -1864,7 +1880,8 @@ def slot_coupling(p: dict, row: dict) -> dict:
 def _slot_coupling_main(args, ap) -> int:
     """``--slot-coupling``: :func:`slot_coupling` of the chosen gears (``helical``: every helical gear with a row; spur
     gears by id, as controls), one line each (the fast over the reference block means per slot offset and the PPTE at
-    the higher load), written to ``slot_coupling.json`` in --out."""
+    the higher load), written to ``slot_coupling.json`` in --out (``slot_coupling_axial_C_N_ends<on|off>.json`` and
+    the like with ``--axial`` or ``--fast-face-ends``: :func:`_fast_options_tail`)."""
     out, pop, done, ids = _diagnostic_run(args, ap, "--slot-coupling", args.slot_coupling)
     res = []
     for p, row in _finished(ids, pop, done):
@@ -1875,8 +1892,11 @@ def _slot_coupling_main(args, ap) -> int:
                     None if bm["reference"][d] is None or bm["fast"][d] is None
                     else round(bm["fast"][d] / bm["reference"][d], 3) for d in ("0", "1", "2")]}
         print(json.dumps({**line, **_higher_load_ppte(row, res[-1]["variants"])}), flush=True)
-    write_json(out / "slot_coupling.json", {"study": NAME, "variants": list(SLOT_COUPLING_VARIANTS),
-                                            "positions": SLOT_COUPLING_POSITIONS, "rows": res})
+    tail = _fast_options_tail(args)
+    write_json(out / f"slot_coupling{tail}.json", {
+        "study": NAME, "variants": list(SLOT_COUPLING_VARIANTS), "positions": SLOT_COUPLING_POSITIONS,
+        **({"fast_options": {"axial": args.axial, "fast_face_ends": args.fast_face_ends}} if tail else {}),
+        "rows": res})
     return 0
 
 
@@ -2074,6 +2094,11 @@ def _main(argv, stack) -> int:
                          "narrow_face) or without (off) the narrow-face factor of the plane-strain constraint, both "
                          "couplings (face_coupling.NARROW_OVERRIDE; default: the shipped choice, the elastic "
                          "coupling's only; written to <out>_fast_narrow<on|off>)")
+    ap.add_argument("--fast-face-ends", choices=("on", "off"), default=None,
+                    help="with --refresh-fast or --slot-coupling: the fast model with (on: the fitted a, o of "
+                         "face_coupling.json helical_face_ends) or without (off) the acute and obtuse face ends "
+                         "(face_coupling.FACE_ENDS_OVERRIDE; default: the shipped choice, off; written to "
+                         "<out>_fast_ends<on|off>, slot_coupling_ends<on|off>.json)")
     ap.add_argument("--profile-tilt", default=None, metavar="IDS",
                     help="diagnostic: the single tooth's 3-D over 2-D compliance along the profile of these helical "
                          "gears ('helical': all) against the normal-section prediction, no fit (reads the rows in "
@@ -2105,6 +2130,14 @@ def _main(argv, stack) -> int:
         face_coupling.NARROW_OVERRIDE = (face_coupling.narrow_fit_coefficients() if args.narrow_face == "on"
                                          else (0.0, 1.0))
         stack.callback(setattr, face_coupling, "NARROW_OVERRIDE", None)
+    if args.fast_face_ends:
+        if not (args.refresh_fast or args.slot_coupling):
+            ap.error("--fast-face-ends applies to --refresh-fast and --slot-coupling only")
+        from gearmod.compliance import face_coupling
+
+        face_coupling.FACE_ENDS_OVERRIDE = (face_coupling.fitted_face_end_coefficients()
+                                            if args.fast_face_ends == "on" else (0.0, 0.0))
+        stack.callback(setattr, face_coupling, "FACE_ENDS_OVERRIDE", None)
     if args.refresh_fast:
         return _refresh_fast_main(args)
     for flag, run in (("profile_tilt", _profile_tilt_main), ("line_split", _line_split_main),

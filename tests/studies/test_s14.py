@@ -401,6 +401,11 @@ def test_s14_slot_coupling_block_means_and_fast_within(load_study):
             a, b = slice(j * S, (j + 1) * S), slice(k * S, (k + 1) * S)
             np.testing.assert_array_equal(H[:, a, b], Cf[:, a, b] + shared if j == k else Cr[:, a, b])
     assert s14.SLOT_COUPLING_VARIANTS == ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
+    from types import SimpleNamespace  # the output's name says which fast model the run had
+
+    assert s14._fast_options_tail(SimpleNamespace(axial=None, fast_face_ends=None)) == ""
+    assert s14._fast_options_tail(SimpleNamespace(axial="0.35,2", fast_face_ends="on")) == "_axial_0.35_2_endson"
+    assert s14._fast_options_tail(SimpleNamespace(axial=None, fast_face_ends="off")) == "_endsoff"
 
 
 def test_s14_slot_coupling_refuses_without_the_partial_fine_grid(load_study, monkeypatch):
@@ -503,6 +508,8 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--slot-coupling", "99"], "--slot-coupling: '99' is not a gear of the population"),
     (["--slot-coupling", "33"], "--slot-coupling: gear 33"),
     (["--slot-coupling", "helical"], "--slot-coupling: no helical gear has a row"),
+    (["--fast-face-ends", "on"], "--fast-face-ends applies to --refresh-fast and --slot-coupling only"),
+    (["--fast-face-ends", "on", "--tooth-block", "33"], "--fast-face-ends applies to --refresh-fast and"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an

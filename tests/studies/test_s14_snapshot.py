@@ -266,3 +266,40 @@ def test_slot_coupling_extract_supports_the_readings(rows):
             assert abs(err) <= 0.15, (i, err)
     assert got[[i for i in got if i[:3] == "g49"][0]]["block_means"]["fast"]["1"] < 0.2 * got[
         [i for i in got if i[:3] == "g49"][0]]["block_means"]["reference"]["1"]
+
+
+#: docs/REPRODUCTION.md Study 14, *The coupling between slots*, the oracle table: (axial C, fast face ends) → misses of
+#: the issue's targets on the fit half and the held-out half of the twelve β = 30° gears, for the reference's coupling
+#: between slots under the fast model's own blocks (``--slot-coupling`` with ``--axial C,2 --fast-face-ends``)
+ORACLE_MISSES = {("0", "on"): (18, 12), ("0.2", "on"): (16, 13), ("0.35", "on"): (12, 6),
+                 ("0.7066", "on"): (12, 13), ("0.35", "off"): (23, 20)}
+
+
+@pytest.mark.parametrize("axial, ends", sorted(ORACLE_MISSES))
+def test_slot_coupling_oracle_extracts_give_the_table(load_study, rows, axial, ends):
+    """The shipped oracle runs (studies/data/s14_slot_coupling_axial_<C>_2_ends<on|off>.json): the reference's
+    coupling between slots under the fast model's own blocks, the fast model with the axial C given and its face
+    ends (the 3-D shapes' a, o) on or off, against the snapshot's fe3d entries (the reference as built: the swap
+    replaces the blocks that making the ends alike changes). The misses are counted with the study's own targets
+    (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)) at both loads and designs, and are the table's. The run
+    records its fast options, and with the ends on the relieved PPTE's misses at C 0.35 are on g45 and g51 only."""
+    s14 = load_study("s14_fe3d_population")
+    data = json.loads((SNAPSHOT.parent / f"s14_slot_coupling_axial_{axial}_2_ends{ends}.json").read_text(
+        encoding="utf-8"))
+    assert data["fast_options"] == {"axial": f"{axial},2", "fast_face_ends": ends}
+    got = {t["id"]: t for t in data["rows"]}
+    assert sorted(got) == sorted(i for i, r in rows.items() if r.get("beta_deg") == 30.0)
+    miss = {"fit": 0, "held-out": 0}
+    relieved_ppte = set()
+    for i, t in got.items():
+        for ld, rec in zip(rows[i]["loads"], t["variants"]["fast_within"], strict=True):
+            lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
+            for d in ("unmod", "relieved"):
+                dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
+                dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
+                miss[t["half"]] += (abs(dk) > s14.K0_TARGET) + (abs(dp) > lim)
+                if d == "relieved" and abs(dp) > lim and t["half"] == "held-out":
+                    relieved_ppte.add(i[:3])
+    assert (miss["fit"], miss["held-out"]) == ORACLE_MISSES[axial, ends]
+    if (axial, ends) == ("0.35", "on"):
+        assert relieved_ppte == {"g45", "g51"}
