@@ -1766,7 +1766,8 @@ def fast_within_slots(C_fast: np.ndarray, C_ref: np.ndarray, S: int, shared_m_pe
 def _same_positions(row: dict, fast: dict, ref: dict) -> None:
     """Refuses (RuntimeError naming the gear) mesh fields of the fast model and the reference at other positions."""
     for f in ("roll1", "roll2"):
-        if not np.allclose(np.asarray(fast[f]), np.asarray(ref[f]), rtol=0.0, atol=1e-12):
+        a, b = np.asarray(fast[f]), np.asarray(ref[f])
+        if a.shape != b.shape or not np.allclose(a, b, rtol=0.0, atol=1e-12):
             raise RuntimeError(f"{row['id']}: the fast model's and the reference's positions differ ({f})")
 
 

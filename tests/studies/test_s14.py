@@ -406,6 +406,12 @@ def test_s14_slot_coupling_block_means_and_fast_within(load_study):
     assert s14._fast_options_tail(SimpleNamespace(axial=None, fast_face_ends=None)) == ""
     assert s14._fast_options_tail(SimpleNamespace(axial="0.35,2", fast_face_ends="on")) == "_axial_0.35_2_endson"
     assert s14._fast_options_tail(SimpleNamespace(axial=None, fast_face_ends="off")) == "_endsoff"
+    grid = {"roll1": np.zeros((4, J, S)), "roll2": np.zeros((4, J, S))}  # both models' positions must be the same
+    s14._same_positions({"id": "g49"}, grid, dict(grid))
+    for other in ({"roll1": np.zeros((4, J + 1, S)), "roll2": grid["roll2"]},
+                  {"roll1": grid["roll1"], "roll2": np.full((4, J, S), 1e-6)}):
+        with pytest.raises(RuntimeError, match="g49: the fast model's and the reference's positions differ"):
+            s14._same_positions({"id": "g49"}, grid, other)
 
 
 def test_s14_slot_coupling_refuses_without_the_partial_fine_grid(load_study, monkeypatch):
