@@ -273,6 +273,9 @@ def test_slot_coupling_extract_supports_the_readings(rows):
 #: between slots under the fast model's own blocks (``--slot-coupling`` with ``--axial C,2 --fast-face-ends``)
 ORACLE_MISSES = {("0", "on"): (18, 12), ("0.2", "on"): (16, 13), ("0.35", "on"): (12, 6),
                  ("0.7066", "on"): (12, 13), ("0.35", "off"): (23, 20)}
+#: the same with the reference's neighbour blocks face-uniform (``fast_within_face_uniform``)
+ORACLE_MISSES_FACE_UNIFORM = {("0", "on"): (18, 21), ("0.2", "on"): (18, 17), ("0.35", "on"): (15, 9),
+                              ("0.7066", "on"): (11, 17), ("0.35", "off"): (21, 18)}
 
 
 @pytest.mark.parametrize("axial, ends", sorted(ORACLE_MISSES))
@@ -281,25 +284,27 @@ def test_slot_coupling_oracle_extracts_give_the_table(load_study, rows, axial, e
     coupling between slots under the fast model's own blocks, the fast model with the axial C given and its face
     ends (the 3-D shapes' a, o) on or off, against the snapshot's fe3d entries (the reference as built: the swap
     replaces the blocks that making the ends alike changes). The misses are counted with the study's own targets
-    (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)) at both loads and designs, and are the table's. The run
-    records its fast options, and with the ends on the relieved PPTE's misses at C 0.35 are on g45 and g51 only."""
+    (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)) at both loads and designs, and are the table's, for the
+    reference's neighbour blocks as built and face-uniform. The run records its fast options, and with the ends on the
+    held-out relieved PPTE's misses at C 0.35 are on g45 and g51 only."""
     s14 = load_study("s14_fe3d_population")
     data = json.loads((SNAPSHOT.parent / f"s14_slot_coupling_axial_{axial}_2_ends{ends}.json").read_text(
         encoding="utf-8"))
     assert data["fast_options"] == {"axial": f"{axial},2", "fast_face_ends": ends}
     got = {t["id"]: t for t in data["rows"]}
     assert sorted(got) == sorted(i for i, r in rows.items() if r.get("beta_deg") == 30.0)
-    miss = {"fit": 0, "held-out": 0}
-    relieved_ppte = set()
-    for i, t in got.items():
-        for ld, rec in zip(rows[i]["loads"], t["variants"]["fast_within"], strict=True):
-            lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
-            for d in ("unmod", "relieved"):
-                dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
-                dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
-                miss[t["half"]] += (abs(dk) > s14.K0_TARGET) + (abs(dp) > lim)
-                if d == "relieved" and abs(dp) > lim and t["half"] == "held-out":
-                    relieved_ppte.add(i[:3])
-    assert (miss["fit"], miss["held-out"]) == ORACLE_MISSES[axial, ends]
-    if (axial, ends) == ("0.35", "on"):
-        assert relieved_ppte == {"g45", "g51"}
+    for variant, want in (("fast_within", ORACLE_MISSES), ("fast_within_face_uniform", ORACLE_MISSES_FACE_UNIFORM)):
+        miss = {"fit": 0, "held-out": 0}
+        relieved_ppte = set()
+        for i, t in got.items():
+            for ld, rec in zip(rows[i]["loads"], t["variants"][variant], strict=True):
+                lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
+                for d in ("unmod", "relieved"):
+                    dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
+                    dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
+                    miss[t["half"]] += (abs(dk) > s14.K0_TARGET) + (abs(dp) > lim)
+                    if d == "relieved" and abs(dp) > lim and t["half"] == "held-out":
+                        relieved_ppte.add(i[:3])
+        assert (miss["fit"], miss["held-out"]) == want[axial, ends], variant
+        if (axial, ends, variant) == ("0.35", "on", "fast_within"):
+            assert relieved_ppte == {"g45", "g51"}
