@@ -1771,31 +1771,41 @@ def _same_positions(row: dict, fast: dict, ref: dict) -> None:
             raise RuntimeError(f"{row['id']}: the fast model's and the reference's positions differ ({f})")
 
 
-def _slot_coupling_fast(pair, S: int, row: dict, fill_of, ref_at) -> list[dict]:
+def _elastic_parts_in_matrix(el, row: dict, ref_at) -> dict:
+    """Per converged grid M (coarse, fine) the elastic coupling ``el``'s mesh fields with the wind-up left out, its
+    spring-matrix fill (without the wind-up) and that wind-up [m/N]: what :func:`_slot_coupling_fast` evaluates,
+    built once for all variants. ``ref_at(idx, M)`` (the reference's fields and matrices): both models must have the
+    same positions (:func:`_same_positions`)."""
+    from gearmod.compliance import face_coupling
+    from gearmod.engine import CONVERGED_COARSE, CONVERGED_FINE
+
+    parts = {}
+    for M in (CONVERGED_COARSE, CONVERGED_FINE):
+        fields, fill = face_coupling._elastic_parts(el, M, None, full=M == CONVERGED_COARSE)
+        _same_positions(row, fields, ref_at(np.arange(1), M)[0])
+        parts[M] = (dict(fields, windup_m_per_N=0.0), fill, float(fields["windup_m_per_N"]))
+    return parts
+
+
+def _slot_coupling_fast(pair, S: int, row: dict, fill_of, parts: dict) -> list[dict]:
     """The elastic coupling of ``pair`` at S slices with its spring matrices replaced: ``fill_of(C_fast, shared, idx,
     M)`` gives the matrices at positions ``idx`` of the M-position grid from the coupling's own (``C_fast`` there,
-    without the wind-up) and its wind-up ``shared`` [m/N], which the evaluation then leaves out (it is in the matrix).
-    ``ref_at(idx, M)`` (the reference's fields and matrices) checks that both models have the same positions. At each
-    of ``row``'s loads unmodified and relieved (:func:`_loads_and_designs`)."""
+    without the wind-up) and its wind-up ``shared`` [m/N], which the evaluation then leaves out (it is in the matrix);
+    ``parts`` :func:`_elastic_parts_in_matrix`. At each of ``row``'s loads unmodified and relieved
+    (:func:`_loads_and_designs`)."""
     from gearmod import engine
-    from gearmod.compliance import face_coupling
     from gearmod.compliance.fe3d_pair import FE3DMeshData, _zeros_c_full
     from gearmod.contact import ContactModel, ContactSettings
-    from gearmod.engine import CONVERGED_COARSE, CONVERGED_FINE, PartialFullMatrix
+    from gearmod.engine import CONVERGED_FINE, PartialFullMatrix
 
     if not engine.PARTIAL_FINE:  # the converged evaluation would build its own fine grid past the cache entry below
         raise RuntimeError("--slot-coupling needs gearmod.engine.PARTIAL_FINE (the fine grid's partial build)")
     m = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
-    for M, partial in ((CONVERGED_COARSE, False), (CONVERGED_FINE, True)):
-        fields, fill = face_coupling._elastic_parts(m, M, None, full=not partial)
-        _same_positions(row, fields, ref_at(np.arange(1), M)[0])
-        shared = float(fields["windup_m_per_N"])
-        fields = dict(fields, windup_m_per_N=0.0)
-
+    for M, (fields, fill, shared) in parts.items():
         def fill2(idx, fill=fill, shared=shared, M=M):
             return fill_of(fill(idx), shared, idx, M)
 
-        if partial:
+        if M == CONVERGED_FINE:
             n = fields["gap0"].shape[1] * S
             m.cache[("elastic_mesh_partial", M)] = PartialFullMatrix(
                 FE3DMeshData(**fields, C_full=_zeros_c_full(M, n, "--slot-coupling")), fill2, "--slot-coupling")
@@ -1842,13 +1852,13 @@ def slot_coupling(p: dict, row: dict) -> dict:
 
     pair = spur_pair(p)
     S = int(row["slices"])
+    tabs = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
     refs, ref_fill = {}, {}
     for name, fn in (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform)):
         refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
         refs[name].cache[("fe3d_tables", S)] = tuple(
             dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
-                                cross_q=t.cross_q if fn is None else fn(t.cross_q))
-            for t in fe3d_pair.fe3d_tables(refs[name]))
+                                cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
 
     def ref_at(idx, M, which="symmetric_ends"):
         if (M, which) not in ref_fill:
@@ -1873,8 +1883,9 @@ def slot_coupling(p: dict, row: dict) -> dict:
              "fast_within": lambda Cf, sh, idx, M: fast_within_slots(Cf, ref_at(idx, M)[1], S, sh),
              "fast_within_face_uniform": lambda Cf, sh, idx, M: fast_within_slots(
                  Cf, ref_at(idx, M, "face_uniform")[1], S, sh)}
+    parts = _elastic_parts_in_matrix(el, row, ref_at)
     for name in SLOT_COUPLING_VARIANTS:
-        out["variants"][name] = _slot_coupling_fast(pair, S, row, fills[name], ref_at)
+        out["variants"][name] = _slot_coupling_fast(pair, S, row, fills[name], parts)
     return out
 
 

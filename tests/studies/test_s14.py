@@ -423,7 +423,7 @@ def test_s14_slot_coupling_refuses_without_the_partial_fine_grid(load_study, mon
     s14 = load_study("s14_fe3d_population")
     monkeypatch.setattr(engine, "PARTIAL_FINE", False)
     with pytest.raises(RuntimeError, match="PARTIAL_FINE"):
-        s14._slot_coupling_fast(None, 10, {"id": "g49"}, None, None)
+        s14._slot_coupling_fast(None, 10, {"id": "g49"}, None, {})
 
 
 def test_s14_tooth_block_transforms(load_study):

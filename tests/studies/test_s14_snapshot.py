@@ -264,8 +264,8 @@ def test_slot_coupling_extract_supports_the_readings(rows):
             assert 0.2 < err < 0.3, (i, err)
         else:
             assert abs(err) <= 0.15, (i, err)
-    assert got[[i for i in got if i[:3] == "g49"][0]]["block_means"]["fast"]["1"] < 0.2 * got[
-        [i for i in got if i[:3] == "g49"][0]]["block_means"]["reference"]["1"]
+    g49 = next(t["block_means"] for i, t in got.items() if i[:3] == "g49")
+    assert g49["fast"]["1"] < 0.2 * g49["reference"]["1"]  # its rim term clipped to 0 (measured 0.114)
 
 
 #: docs/REPRODUCTION.md Study 14, *The coupling between slots*, the oracle table: (axial C, fast face ends) → misses of
