@@ -1,0 +1,270 @@
+"""Study 14 diagnostic: what a fast model's coupling between slots has to carry of the 3-D reference's neighbour-tooth
+blocks (issue 17 item 6; docs/REPRODUCTION.md Study 14, *What a coupling between slots has to carry*).
+
+The reference (``--stiffness fe3d``, its cached tables: no FE solve) with every slot's own block the fast model's
+(the elastic coupling, as ``s14_fe3d_population.py --slot-coupling``'s ``fast_within``), and its neighbour-tooth tables
+``cross_q[T + k]`` (k ≠ 0; load on tooth 0 at profile position a, face cell j; measured on tooth k at b, cell l) as
+built or transformed (:data:`VARIANTS`):
+
+* ``as_built``: as built (``--slot-coupling``'s ``fast_within`` again, the same run's baseline);
+* ``translation_invariant``: every entry the mean over the cell pairs of its offset l − j along the face, per pair of
+  profile positions (:func:`translation_invariant`): the coupling a function of the distance along the face only,
+  no face ends;
+* ``separable``: that table's best rank-1 approximation P_k(a, b) F_k(l − j) per tooth offset (:func:`separable`): a
+  profile part times a face part;
+* ``donor_shape``: the tables of a donor gear, another gear of the fit half with the same β and b/m
+  (:func:`donor_of`), each tooth offset's block normalised by its mean and scaled by the gear's own block mean
+  (:func:`donor_shape`): the donor's shape with the gear's size.
+
+Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the row's fe3d entries; the misses are
+counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the
+single-gear sizes (:func:`neighbour_over_own`): the mean coefficient of tooth ±1, ±2 over the mean own-tooth
+coefficient, both at equal profile positions, of the gear's pinion table and of its spur twin (the same gear with
+β = 0; its table built when absent, seconds; a twin the geometry refuses, an undercut pinion, is recorded so).
+
+Run (the Study 14 rows in --out, as the study's other diagnostics): ``GEARMOD_CACHE=... PYTHONPATH=. python
+studies/s14_neighbour_shape.py IDS|helical [--axial C,N] [--fast-face-ends on|off] [--out DIR]``; writes
+``neighbour_shape<tail>.json`` in --out (tail ``_axial_C_N``, ``_ends<on|off>``). About 1.5 min a gear with cached
+tables. Shipped run: ``studies/data/s14_neighbour_shape_axial_0.35_2_endson.json`` (the 12 β = 30° gears).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np  # noqa: E402
+import s14_fe3d_population as s14  # noqa: E402
+from _common import axial_pair, write_json  # noqa: E402
+
+NAME = "s14_neighbour_shape"
+#: the reference's neighbour-tooth tables under the fast model's own blocks (module docstring)
+VARIANTS = ("as_built", "translation_invariant", "separable", "donor_shape")
+
+
+def _offset_classes(nf: int) -> np.ndarray:
+    """(nf, nf) the offset l − j of face cells (load j, measured l), shifted to 0 .. 2 nf − 2."""
+    return np.arange(nf)[None, :] - np.arange(nf)[:, None] + nf - 1
+
+
+def _face_profile(block: np.ndarray) -> np.ndarray:
+    """(n_a, n_b, 2 nf − 1): the mean of ``block`` [a, j, b, l] over the cell pairs of each offset l − j."""
+    na, nf, nb, _ = block.shape
+    D = _offset_classes(nf)
+    moved = block.transpose(0, 2, 1, 3)  # (a, b, j, l)
+    return np.stack([moved[:, :, D == d].mean(axis=-1) for d in range(2 * nf - 1)], axis=-1)
+
+
+def _spread(F: np.ndarray, nf: int) -> np.ndarray:
+    """The block [a, j, b, l] = F[a, b, l − j] of a face profile F (:func:`_face_profile`)."""
+    return F[:, :, _offset_classes(nf)].transpose(0, 2, 1, 3)
+
+
+def translation_invariant(cross_q: np.ndarray) -> np.ndarray:
+    """``cross_q`` (2T + 1, n_a, nf, n_a, nf) [m/N] with every neighbour block (k ≠ T) the mean over the cell pairs of
+    equal offset l − j, per pair of profile positions: the sum of each offset class is kept, and so is reciprocity
+    between tooth offsets k and −k (C_k[a, j, b, l] = C_−k[b, l, a, j]) where the tables have it. Row T (the loaded
+    tooth, NaN in the tables) is left as it is."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T, nf = (C.shape[0] - 1) // 2, C.shape[2]
+    for k in range(C.shape[0]):
+        if k != T:
+            C[k] = _spread(_face_profile(C[k]), nf)
+    return C
+
+
+def separable(cross_q: np.ndarray) -> np.ndarray:
+    """:func:`translation_invariant` with each neighbour block's face profile F[a, b, d] replaced by its best rank-1
+    approximation P(a, b) F(d) (the first singular triple of F reshaped (n_a n_b, 2 nf − 1)). Reciprocity is kept:
+    the profile of offset −k is offset k's with rows and columns permuted, and so is its first singular triple."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T, nf = (C.shape[0] - 1) // 2, C.shape[2]
+    for k in range(C.shape[0]):
+        if k != T:
+            F = _face_profile(C[k])
+            U, s, Vt = np.linalg.svd(F.reshape(-1, F.shape[-1]), full_matrices=False)
+            C[k] = _spread((s[0] * np.outer(U[:, 0], Vt[0])).reshape(F.shape), nf)
+    return C
+
+
+def donor_shape(cross_q: np.ndarray, donor_cross_q: np.ndarray) -> np.ndarray:
+    """``cross_q``'s neighbour blocks with the shape of ``donor_cross_q``'s at the same tooth offset k − T (aligned
+    by offset: the two tables may have other T), each scaled so that its mean is ``cross_q``'s: the donor's shape,
+    the gear's own size. A tooth offset the donor does not have, or whose mean is not positive in either table,
+    keeps the gear's own block. Refuses (ValueError) tables over other flank grids."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    D = np.asarray(donor_cross_q, dtype=float)
+    if C.shape[1:] != D.shape[1:]:
+        raise ValueError(f"the donor's flank grid {D.shape[1:]} is not the gear's {C.shape[1:]}")
+    T, Td = (C.shape[0] - 1) // 2, (D.shape[0] - 1) // 2
+    for k in range(-T, T + 1):
+        if k == 0 or abs(k) > Td:
+            continue
+        own, don = float(C[T + k].mean()), float(D[Td + k].mean())
+        if own > 0.0 and don > 0.0:
+            C[T + k] = D[Td + k] * (own / don)
+    return C
+
+
+def neighbour_over_own(tab) -> dict:
+    """Single-gear sizes of a 3-D table (gearmod.compliance.fe3d.SegmentInfluence): for tooth offsets k = ±1, ±2 (the
+    ones it has) the mean of ``cross_q[T + k, a, j, a, l]`` over profile positions a and cell pairs (j, l), over the
+    same mean of the own tooth's ``self_q[a, j, a, l]`` (keys ``"-2"`` … ``"2"``): how much 1 N spread over the face
+    at one profile position moves the neighbour tooth against the loaded one."""
+    na = tab.self_q.shape[0]
+    ii = np.arange(na)
+    own = float(tab.self_q[ii, :, ii, :].mean())
+    T = tab.T
+    return {str(k): float(tab.cross_q[T + k][ii, :, ii, :].mean()) / own for k in (-2, -1, 1, 2) if abs(k) <= T}
+
+
+def donor_of(p: dict, pop: list, done: dict) -> dict | None:
+    """The donor of gear ``p`` for ``donor_shape``: the first gear of the fit half (by index) other than ``p`` with the
+    same β and b/m and a finished row in ``done``; None when there is none (the variant is then left out)."""
+    for q in pop:
+        row = done.get(s14.pop_id(q))
+        if (q["i"] != p["i"] and q["half"] == "fit" and row is not None and "error" not in row
+                and q.get("beta_deg", 0.0) == p.get("beta_deg", 0.0) and q["b_over_m"] == p["b_over_m"]):
+            return q
+    return None
+
+
+def _twin_sizes(p: dict, S: int) -> dict:
+    """:func:`neighbour_over_own` of gear ``p``'s spur twin (β = 0), or ``{"refused": reason}`` when its geometry is
+    refused (gearmod.errors.GearmodInputError)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+    from gearmod.errors import GearmodInputError
+
+    try:
+        twin = ContactModel(s14.spur_pair(dict(p, beta_deg=0.0)), ContactSettings(slices=S, stiffness="fe3d"))
+        return neighbour_over_own(fe3d_pair.fe3d_tables(twin)[0])
+    except GearmodInputError as exc:
+        return {"refused": str(exc)}
+
+
+def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict:
+    """The variants (module docstring) of helical gear ``p`` with its Study 14 ``row``; ``donor`` (population entry,
+    row) for ``donor_shape`` or None. The fast model is the process's (``face_coupling``'s overrides)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    pair = s14.spur_pair(p)
+    S = int(row["slices"])
+    tabs = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
+    tables = {"as_built": tabs,
+              "translation_invariant": tuple(dataclasses.replace(t, cross_q=translation_invariant(t.cross_q))
+                                             for t in tabs),
+              "separable": tuple(dataclasses.replace(t, cross_q=separable(t.cross_q)) for t in tabs)}
+    if donor is not None:
+        if int(donor[1]["slices"]) != S:
+            raise RuntimeError(f"{row['id']}: the donor {donor[1]['id']} has {donor[1]['slices']} slices, not {S}")
+        dtabs = fe3d_pair.fe3d_tables(ContactModel(s14.spur_pair(donor[0]), ContactSettings(slices=S,
+                                                                                             stiffness="fe3d")))
+        tables["donor_shape"] = tuple(dataclasses.replace(t, cross_q=donor_shape(t.cross_q, d.cross_q))
+                                      for t, d in zip(tabs, dtabs, strict=True))
+    refs, fills = {}, {}
+    for name, tb in tables.items():
+        refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+        refs[name].cache[("fe3d_tables", S)] = tb
+
+    def ref_at(idx, M, which="as_built"):
+        if (M, which) not in fills:
+            fills[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
+        fields, fill = fills[M, which]
+        return fields, fill(idx)
+
+    el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
+    parts = s14._elastic_parts_in_matrix(el, row, ref_at)
+    out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
+           "b_over_m": row.get("b_over_m"), "slices": S, "donor": None if donor is None else donor[1]["id"],
+           "single_gear": {"helical": neighbour_over_own(tabs[0]), "spur_twin": _twin_sizes(p, S)},
+           "variants": {}}
+    for name in VARIANTS:
+        if name not in tables:
+            out["variants"][name] = None
+            continue
+        out["variants"][name] = s14._slot_coupling_fast(
+            pair, S, row, lambda Cf, sh, idx, M, name=name: s14.fast_within_slots(Cf, ref_at(idx, M, name)[1], S, sh),
+            parts)
+    return out
+
+
+def misses(rows: dict, results: list[dict]) -> dict:
+    """Per variant: the misses of the fit half and the held-out half against ``rows``' fe3d entries (by id) with the
+    study's targets, and the held-out gears whose relieved PPTE misses (``relieved_ppte_held_out``); a variant left
+    out of a gear (no donor) is left out of its counts (``gears``: how many it counts)."""
+    out = {}
+    for name in VARIANTS:
+        cnt = {"fit": 0, "held-out": 0, "gears": 0, "relieved_ppte_held_out": []}
+        for res in results:
+            recs = res["variants"].get(name)
+            if recs is None:
+                continue
+            cnt["gears"] += 1
+            for ld, rec in zip(rows[res["id"]]["loads"], recs, strict=True):
+                lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
+                for d in ("unmod", "relieved"):
+                    dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
+                    dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
+                    cnt[res["half"]] += int(abs(dk) > s14.K0_TARGET) + int(abs(dp) > lim)
+                    if d == "relieved" and abs(dp) > lim and res["half"] == "held-out":
+                        if res["id"][:3] not in cnt["relieved_ppte_held_out"]:
+                            cnt["relieved_ppte_held_out"].append(res["id"][:3])
+        out[name] = cnt
+    return out
+
+
+def main(argv=None) -> int:
+    from gearmod.compliance import face_coupling
+
+    ap = argparse.ArgumentParser(prog=f"studies/{NAME}.py", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", default=None, help=f"the Study 14 folder with its rows.jsonl, where the result is written "
+                                                f"(default studies/out/{s14.NAME})")
+    ap.add_argument("gears", metavar="IDS|helical",
+                    help="population indices of helical gears with a Study 14 row in --out ('helical': all)")
+    ap.add_argument("--axial", default=None, metavar="C,N", help="the fast model's helical axial factor (C, n)")
+    ap.add_argument("--fast-face-ends", choices=("on", "off"), default=None,
+                    help="the fast model with (on: the fitted a, o of face_coupling.json helical_face_ends) or without "
+                         "(off) the acute and obtuse face ends (default: the shipped choice, off)")
+    args = ap.parse_args(argv)
+    axial = axial_pair(ap, args.axial) if args.axial else None  # checked before the rows are read
+    out, pop, done, ids = s14._diagnostic_run(args, ap, "IDS", args.gears)
+    spur = [str(i) for i in ids if not pop[i].get("beta_deg")]
+    if spur:
+        ap.error(f"IDS: {', '.join(spur)} {'is a spur gear' if len(spur) == 1 else 'are spur gears'}; "
+                 "this diagnostic is of helical pairs")
+    keep = face_coupling.AXIAL_OVERRIDE, face_coupling.FACE_ENDS_OVERRIDE
+    try:
+        if axial is not None:
+            face_coupling.AXIAL_OVERRIDE = axial
+        if args.fast_face_ends:
+            face_coupling.FACE_ENDS_OVERRIDE = (face_coupling.fitted_face_end_coefficients()
+                                                if args.fast_face_ends == "on" else (0.0, 0.0))
+        res = []
+        for p, row in s14._finished(ids, pop, done):
+            d = donor_of(p, pop, done)
+            res.append(neighbour_shape(p, row, None if d is None else (d, done[s14.pop_id(d)])))
+            print(json.dumps({"id": row["id"][:3], "donor": None if d is None else res[-1]["donor"][:3],
+                              "single_gear": res[-1]["single_gear"],
+                              **s14._higher_load_ppte(row, {k: v for k, v in res[-1]["variants"].items() if v})}),
+                  flush=True)
+    finally:
+        face_coupling.AXIAL_OVERRIDE, face_coupling.FACE_ENDS_OVERRIDE = keep
+    counts = misses(done, res)
+    print(json.dumps({"misses (fit, held-out)": {k: [v["fit"], v["held-out"]] for k, v in counts.items()}}))
+    tail = s14._fast_options_tail(args)
+    write_json(out / f"neighbour_shape{tail}.json", {
+        "study": NAME, "variants": list(VARIANTS), "fast_options": {"axial": args.axial,
+                                                                    "fast_face_ends": args.fast_face_ends},
+        "misses": counts, "rows": res})
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,200 @@
+"""studies/s14_neighbour_shape.py: the transforms of the 3-D reference's neighbour-tooth tables, the single-gear sizes,
+the donor choice, the refusals of its command line, and the shipped run's readings
+(studies/data/s14_neighbour_shape_axial_0.35_2_endson.json; docs/REPRODUCTION.md Study 14, *What a coupling between
+slots has to carry*)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = ROOT / "studies" / "data"
+SNAPSHOT = DATA / "s14_fe3d_population_rows.jsonl"
+EXTRACT = DATA / "s14_neighbour_shape_axial_0.35_2_endson.json"
+
+
+def _reciprocal_table(rng, T: int, na: int, nf: int) -> np.ndarray:
+    """A random (2T + 1, na, nf, na, nf) table with C_k[a, j, b, l] = C_−k[b, l, a, j] (what the 3-D tables have by
+    Betti and rotational invariance) and row T NaN, as the tables."""
+    C = np.full((2 * T + 1, na, nf, na, nf), np.nan)
+    for k in range(1, T + 1):
+        X = rng.uniform(0.1, 1.0, size=(na, nf, na, nf))
+        C[T + k] = X
+        C[T - k] = X.transpose(2, 3, 0, 1)
+    return C
+
+
+@pytest.fixture
+def ns(load_study):
+    return load_study("s14_neighbour_shape")
+
+
+def test_translation_invariant_and_separable_tables(ns):
+    """translation_invariant: each neighbour block a function of the face offset l − j only (per profile pair), each
+    offset class's sum kept, reciprocity between k and −k kept, row T untouched (NaN), and a table that is already
+    translation-invariant unchanged. separable: the face profile F[a, b, d] of each block of rank 1, reciprocity kept,
+    and a table already separable unchanged."""
+    rng = np.random.default_rng(17)
+    T, na, nf = 2, 3, 5
+    C = _reciprocal_table(rng, T, na, nf)
+    ti = ns.translation_invariant(C)
+    D = np.arange(nf)[None, :] - np.arange(nf)[:, None]
+    for k in range(2 * T + 1):
+        if k == T:
+            assert np.isnan(ti[k]).all()
+            continue
+        for d in range(-nf + 1, nf):
+            cls = ti[k].transpose(0, 2, 1, 3)[:, :, D == d]  # (a, b, pairs of offset d)
+            np.testing.assert_allclose(cls, cls[:, :, :1] * np.ones_like(cls), rtol=1e-13)
+            np.testing.assert_allclose(cls.sum(-1), C[k].transpose(0, 2, 1, 3)[:, :, D == d].sum(-1), rtol=1e-12)
+    for k in range(1, T + 1):
+        np.testing.assert_allclose(ti[T + k], ti[T - k].transpose(2, 3, 0, 1), rtol=1e-13)
+    np.testing.assert_allclose(ns.translation_invariant(ti)[T + 1], ti[T + 1], rtol=1e-13)
+    sep = ns.separable(C)
+    for k in range(1, T + 1):
+        F = ns._face_profile(sep[T + k])
+        s = np.linalg.svd(F.reshape(-1, F.shape[-1]), compute_uv=False)
+        assert s[1] < 1e-12 * s[0]  # rank 1
+        np.testing.assert_allclose(sep[T + k], sep[T - k].transpose(2, 3, 0, 1), rtol=1e-12)
+    np.testing.assert_allclose(ns.separable(sep)[T + 1], sep[T + 1], rtol=1e-12)
+    assert not np.allclose(ti[T + 1], C[T + 1])  # the random table was not translation-invariant: it did change
+
+
+def test_donor_shape_keeps_the_size_and_aligns_by_tooth_offset(ns):
+    """donor_shape: each neighbour block is the donor's block at the same tooth offset scaled to the gear's own mean;
+    with another T (a donor with fewer teeth measured) the offsets align, and an offset the donor lacks keeps the
+    gear's block; a block whose mean is not positive keeps the gear's; other flank grids are refused."""
+    rng = np.random.default_rng(3)
+    C = _reciprocal_table(rng, 3, 2, 4)
+    D = _reciprocal_table(rng, 2, 2, 4)
+    out = ns.donor_shape(C, D)
+    for k in (-2, -1, 1, 2):
+        assert out[3 + k].mean() == pytest.approx(C[3 + k].mean(), rel=1e-12)
+        np.testing.assert_allclose(out[3 + k] / out[3 + k].mean(), D[2 + k] / D[2 + k].mean(), rtol=1e-12)
+    for k in (-3, 3):
+        np.testing.assert_array_equal(out[3 + k], C[3 + k])
+    D2 = D.copy()
+    D2[3] = -D2[3]  # a donor block of negative mean
+    np.testing.assert_array_equal(ns.donor_shape(C, D2)[4], C[4])
+    with pytest.raises(ValueError, match="the donor's flank grid"):
+        ns.donor_shape(C, _reciprocal_table(rng, 3, 2, 5))
+
+
+def test_neighbour_over_own_is_the_mean_ratio_at_equal_profile_positions(ns):
+    """neighbour_over_own: the mean of cross_q[T + k, a, :, a, :] over a and the cell pairs over the same mean of
+    self_q; entries at other profile pairs (a ≠ b) do not count, and only the offsets the table has are given."""
+    na, nf, T = 3, 4, 1
+    self_q = np.full((na, nf, na, nf), 1e9)  # off the profile diagonal: must not count
+    cross = np.full((2 * T + 1, na, nf, na, nf), 1e9)
+    for a in range(na):
+        self_q[a, :, a, :] = 2.0
+        cross[T - 1, a, :, a, :] = 0.5
+        cross[T + 1, a, :, a, :] = 0.5
+    got = ns.neighbour_over_own(SimpleNamespace(self_q=self_q, cross_q=cross, T=T))
+    assert got == pytest.approx({"-1": 0.25, "1": 0.25})
+
+
+def test_donor_of_is_a_fit_gear_of_the_same_helix_and_face(load_study, ns):
+    """donor_of: another gear of the fit half with the same β and b/m and a finished row; none for the only such
+    gear (g48 is the fit half's only β = 30°, b/m = 6 gear) or when the candidates have no row or an error row."""
+    s14 = load_study("s14_fe3d_population")
+    pop = s14.population()
+    done = {s14.pop_id(p): {"id": s14.pop_id(p)} for p in pop}
+    by = {p["i"]: p for p in pop}
+    assert ns.donor_of(by[49], pop, done)["i"] == 48
+    assert ns.donor_of(by[51], pop, done)["i"] == 48
+    assert ns.donor_of(by[45], pop, done)["i"] == 36
+    assert ns.donor_of(by[36], pop, done)["i"] == 44
+    assert ns.donor_of(by[48], pop, done) is None
+    for q in (by[36], by[44]):
+        done[s14.pop_id(q)] = {"id": s14.pop_id(q), "error": "x"}
+    assert ns.donor_of(by[45], pop, done) is None
+
+
+@pytest.mark.parametrize(("argv", "says"), [
+    (["99"], "IDS: '99' is not a gear of the population"),
+    (["33,x"], "IDS: 'x' is not a gear of the population"),
+    (["helical"], "IDS: no helical gear has a row"),
+    (["49"], "IDS: gear 49"),
+    (["1"], "IDS: 1 is a spur gear; this diagnostic is of helical pairs"),
+    (["49", "--axial", "1,x"], "--axial: two non-negative numbers C,N expected"),
+    (["49", "--fast-face-ends", "maybe"], "--fast-face-ends: invalid choice"),
+])
+def test_neighbour_shape_refusals(tmp_path, argv, says):
+    """A bad gear list, gears without rows in --out, a spur gear, a bad --axial or --fast-face-ends: one usage line
+    naming the argument (exit 2), no traceback. --out holds the snapshot's row of gear 1 (a spur gear) only."""
+    out = tmp_path / "out"
+    out.mkdir()
+    spur = next(line for line in SNAPSHOT.read_text(encoding="utf-8").splitlines() if line.startswith('{"id": "g01_'))
+    (out / "rows.jsonl").write_text(spur + "\n", encoding="utf-8")
+    res = subprocess.run([sys.executable, str(ROOT / "studies" / "s14_neighbour_shape.py"), *argv, "--out", str(out)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 2, res.stderr[-2000:]
+    assert "Traceback" not in res.stderr
+    assert says in res.stderr.strip().splitlines()[-1]
+
+
+def test_neighbour_shape_extract_supports_the_readings(ns):
+    """The shipped run (the 12 β = 30° gears, the fast model with axial C 0.35 and the 3-D face ends) against the
+    snapshot's fe3d entries: the misses it records are recounted with the study's targets, and docs/REPRODUCTION.md's
+    readings hold (the bounds are the measured ranges, rounded outwards in the last digit):
+
+    * ``as_built`` is ``--slot-coupling``'s ``fast_within`` of the same fast model, bit for bit (one computation);
+    * the neighbour tables without their face ends (``translation_invariant``) lose what the reference's coupling
+      gains: held-out misses 6 → 15, relieved PPTE misses on five held-out gears against two;
+    * a profile part times a face part (``separable``) is the translation-invariant table to 0.2 % in k0 and 0.05 µm
+      in PPTE;
+    * a donor's shape at b/m 6 and 20 gives the gear's own results to 0.7 % in k0 and 0.05 µm in PPTE, at b/m = 10
+      (g34, z = 50, to g35 and g39, z = 25 and 18) up to 1.9 % softer;
+    * single gear, the next tooth's mean coefficient over the own tooth's is the spur twin's × 0.93–1.17 at b/m ≥ 6
+      and × 1.14–1.82 at b/m = 3; g39's twin (z = 18, x = 0) is refused as undercut."""
+    rows = {r["id"]: r for r in map(json.loads, SNAPSHOT.read_text(encoding="utf-8").splitlines()) if r}
+    data = json.loads(EXTRACT.read_text(encoding="utf-8"))
+    assert data["fast_options"] == {"axial": "0.35,2", "fast_face_ends": "on"}
+    assert data["variants"] == list(ns.VARIANTS)
+    got = {t["id"]: t for t in data["rows"]}
+    assert sorted(got) == sorted(i for i, r in rows.items() if r.get("beta_deg") == 30.0)
+    counts = ns.misses(rows, data["rows"])
+    assert counts == data["misses"]
+    assert {k: (v["fit"], v["held-out"], v["gears"]) for k, v in counts.items()} == {
+        "as_built": (12, 6, 12), "translation_invariant": (14, 15, 12), "separable": (14, 15, 12),
+        "donor_shape": (15, 12, 10)}
+    assert counts["as_built"]["relieved_ppte_held_out"] == ["g45", "g51"]
+    assert sorted(counts["translation_invariant"]["relieved_ppte_held_out"]) == ["g35", "g39", "g45", "g49", "g51"]
+    oracle = json.loads((DATA / "s14_slot_coupling_axial_0.35_2_endson.json").read_text(encoding="utf-8"))
+    for t in oracle["rows"]:
+        assert got[t["id"]]["variants"]["as_built"] == t["variants"]["fast_within"]
+
+    def gaps(t, a, b):
+        dk, dp = [], []
+        for x, y in zip(t["variants"][a], t["variants"][b], strict=True):
+            for d in ("unmod", "relieved"):
+                dk.append(y[d]["k0_N_per_m"] / x[d]["k0_N_per_m"] - 1.0)
+                dp.append(y[d]["ppte_um"] - x[d]["ppte_um"])
+        return np.array(dk), np.array(dp)
+
+    for t in got.values():
+        dk, dp = gaps(t, "translation_invariant", "separable")
+        assert np.abs(dk).max() < 0.002 and np.abs(dp).max() < 0.05, t["id"]
+        if t["donor"] is None:
+            assert t["id"][:3] in ("g34", "g48") and t["variants"]["donor_shape"] is None
+            continue
+        dk, dp = gaps(t, "as_built", "donor_shape")
+        if t["b_over_m"] in (6.0, 20.0):
+            assert np.abs(dk).max() < 0.007 and np.abs(dp).max() < 0.05, t["id"]
+        if t["id"][:3] in ("g35", "g39"):
+            assert t["donor"].startswith("g34_") and -0.019 < dk.min() < -0.004 and dk.max() < 0.0, t["id"]
+    for t in got.values():
+        twin, hel = t["single_gear"]["spur_twin"], t["single_gear"]["helical"]
+        if t["id"].startswith("g39_"):
+            assert "undercut" in twin["refused"]
+            continue
+        ratio = hel["1"] / twin["1"]
+        assert (0.93 <= ratio <= 1.17) if t["b_over_m"] >= 6 else (1.14 <= ratio <= 1.82), (t["id"], ratio)
