@@ -12,6 +12,9 @@ built or transformed (:data:`VARIANTS`):
   no face ends;
 * ``separable``: that table's best rank-1 approximation P_k(a, b) F_k(l − j) per tooth offset (:func:`separable`): a
   profile part times a face part;
+* ``toeplitz_hankel``: every neighbour block's best approximation T(l − j) + H(l + j) per pair of profile positions
+  (:func:`toeplitz_hankel`): a kernel of the distance along the face plus one of the distance to the face ends (where
+  the image of a load at a free end lands), what the method of images of the own tooth's kernel has with one kernel;
 * ``donor_shape``: the tables of a donor gear, another gear of the fit half with the same β and b/m
   (:func:`donor_of`), each tooth offset's block normalised by its mean and scaled by the gear's own block mean
   (:func:`donor_shape`): the donor's shape with the gear's size.
@@ -44,7 +47,7 @@ from _common import axial_pair, write_json  # noqa: E402
 
 NAME = "s14_neighbour_shape"
 #: the reference's neighbour-tooth tables under the fast model's own blocks (module docstring)
-VARIANTS = ("as_built", "translation_invariant", "separable", "donor_shape")
+VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "donor_shape")
 
 
 def _offset_classes(nf: int) -> np.ndarray:
@@ -89,6 +92,28 @@ def separable(cross_q: np.ndarray) -> np.ndarray:
             F = _face_profile(C[k])
             U, s, Vt = np.linalg.svd(F.reshape(-1, F.shape[-1]), full_matrices=False)
             C[k] = _spread((s[0] * np.outer(U[:, 0], Vt[0])).reshape(F.shape), nf)
+    return C
+
+
+def toeplitz_hankel(cross_q: np.ndarray) -> np.ndarray:
+    """``cross_q`` (2T + 1, n_a, nf, n_a, nf) [m/N] with every neighbour block (k ≠ T) replaced, per pair of profile
+    positions (a, b), by its least-squares approximation T_ab(l − j) + H_ab(l + j) over the face cells (j load, l
+    measured): a Toeplitz part, a function of the distance along the face, plus a Hankel part, a function of the
+    distance of the load's image at a face end (l + j: the lower end; a function of l + j also serves the upper end,
+    2 nf − 2 − (l + j)). The basis is closed under j ↔ l, so reciprocity between k and −k is kept; a table of that form
+    is unchanged (the minimum-norm solution only splits a constant between the parts)."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T, na, nf = (C.shape[0] - 1) // 2, C.shape[1], C.shape[2]
+    j, l_ = np.meshgrid(np.arange(nf), np.arange(nf), indexing="ij")
+    X = np.zeros((nf * nf, 4 * nf - 2))
+    rows = np.arange(nf * nf)
+    X[rows, (l_ - j).ravel() + nf - 1] = 1.0
+    X[rows, (l_ + j).ravel() + 2 * nf - 1] = 1.0
+    P = X @ np.linalg.pinv(X)  # the projection onto the Toeplitz + Hankel matrices
+    for k in range(C.shape[0]):
+        if k != T:
+            Y = C[k].transpose(1, 3, 0, 2).reshape(nf * nf, na * na)  # rows (j, l), columns (a, b)
+            C[k] = (P @ Y).reshape(nf, nf, na, na).transpose(2, 0, 3, 1)
     return C
 
 
@@ -160,7 +185,8 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
     tables = {"as_built": tabs,
               "translation_invariant": tuple(dataclasses.replace(t, cross_q=translation_invariant(t.cross_q))
                                              for t in tabs),
-              "separable": tuple(dataclasses.replace(t, cross_q=separable(t.cross_q)) for t in tabs)}
+              "separable": tuple(dataclasses.replace(t, cross_q=separable(t.cross_q)) for t in tabs),
+              "toeplitz_hankel": tuple(dataclasses.replace(t, cross_q=toeplitz_hankel(t.cross_q)) for t in tabs)}
     if donor is not None:
         if int(donor[1]["slices"]) != S:
             raise RuntimeError(f"{row['id']}: the donor {donor[1]['id']} has {donor[1]['slices']} slices, not {S}")

@@ -67,6 +67,33 @@ def test_translation_invariant_and_separable_tables(ns):
     assert not np.allclose(ti[T + 1], C[T + 1])  # the random table was not translation-invariant: it did change
 
 
+def test_toeplitz_hankel_is_the_projection_onto_distance_and_end_kernels(ns):
+    """toeplitz_hankel: a table of the form T(l − j) + H(l + j) per profile pair is unchanged; a random reciprocal table
+    keeps its reciprocity; the approximation is at least as close as the translation-invariant one (whose Toeplitz
+    matrices it contains: both are orthogonal projections, the mean per offset class is the Toeplitz one) and, with
+    the face ends, closer on a table that has them; row T untouched."""
+    rng = np.random.default_rng(11)
+    T, na, nf = 1, 2, 5
+    j, l_ = np.meshgrid(np.arange(nf), np.arange(nf), indexing="ij")
+    Tt, H = rng.uniform(size=(na, na, 2 * nf - 1)), rng.uniform(size=(na, na, 2 * nf - 1))
+    B = (Tt[:, :, l_ - j + nf - 1] + H[:, :, l_ + j]).transpose(0, 2, 1, 3)  # [a, j, b, l]
+    C = np.full((2 * T + 1, na, nf, na, nf), np.nan)
+    C[T + 1], C[T - 1] = B, B.transpose(2, 3, 0, 1)
+    got = ns.toeplitz_hankel(C)
+    np.testing.assert_allclose(got[T + 1], B, rtol=1e-12)
+    assert np.isnan(got[T]).all()
+    R = _reciprocal_table(rng, T, na, nf)
+    th, ti = ns.toeplitz_hankel(R), ns.translation_invariant(R)
+    np.testing.assert_allclose(th[T + 1], th[T - 1].transpose(2, 3, 0, 1), rtol=1e-12)
+    err_th, err_ti = np.linalg.norm(th[T + 1] - R[T + 1]), np.linalg.norm(ti[T + 1] - R[T + 1])
+    assert err_th <= err_ti + 1e-12
+    E = np.full((2 * T + 1, na, nf, na, nf), np.nan)  # a Toeplitz block plus a bump where load and measure share an end
+    E[T + 1] = (Tt[:, :, l_ - j + nf - 1] + 3.0 * np.exp(-(l_ + j))[None, None]).transpose(0, 2, 1, 3)
+    E[T - 1] = E[T + 1].transpose(2, 3, 0, 1)
+    assert np.linalg.norm(ns.toeplitz_hankel(E)[T + 1] - E[T + 1]) < 1e-9 < np.linalg.norm(
+        ns.translation_invariant(E)[T + 1] - E[T + 1])
+
+
 def test_donor_shape_keeps_the_size_and_aligns_by_tooth_offset(ns):
     """donor_shape: each neighbour block is the donor's block at the same tooth offset scaled to the gear's own mean;
     with another T (a donor with fewer teeth measured) the offsets align, and an offset the donor lacks keeps the
@@ -151,6 +178,8 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
       gains: held-out misses 6 → 15, relieved PPTE misses on five held-out gears against two;
     * a profile part times a face part (``separable``) is the translation-invariant table to 0.2 % in k0 and 0.05 µm
       in PPTE;
+    * a kernel of the distance along the face plus one of the distance to the face ends (``toeplitz_hankel``) gives
+      most of it back: misses 13 / 8, k0 within 0.1 % of as built and the PPTE within 0.031 µm (g35, g39: 0.11 µm);
     * a donor's shape at b/m 6 and 20 gives the gear's own results to 0.7 % in k0 and 0.05 µm in PPTE, at b/m = 10
       (g34, z = 50, to g35 and g39, z = 25 and 18) up to 1.9 % softer;
     * single gear, the next tooth's mean coefficient over the own tooth's is the spur twin's × 0.93–1.17 at b/m ≥ 6
@@ -165,9 +194,10 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     assert counts == data["misses"]
     assert {k: (v["fit"], v["held-out"], v["gears"]) for k, v in counts.items()} == {
         "as_built": (12, 6, 12), "translation_invariant": (14, 15, 12), "separable": (14, 15, 12),
-        "donor_shape": (15, 12, 10)}
+        "toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10)}
     assert counts["as_built"]["relieved_ppte_held_out"] == ["g45", "g51"]
     assert sorted(counts["translation_invariant"]["relieved_ppte_held_out"]) == ["g35", "g39", "g45", "g49", "g51"]
+    assert sorted(counts["toeplitz_hankel"]["relieved_ppte_held_out"]) == ["g39", "g45", "g49", "g51"]
     oracle = json.loads((DATA / "s14_slot_coupling_axial_0.35_2_endson.json").read_text(encoding="utf-8"))
     for t in oracle["rows"]:
         assert got[t["id"]]["variants"]["as_built"] == t["variants"]["fast_within"]
@@ -183,6 +213,9 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     for t in got.values():
         dk, dp = gaps(t, "translation_invariant", "separable")
         assert np.abs(dk).max() < 0.002 and np.abs(dp).max() < 0.05, t["id"]
+        dk, dp = gaps(t, "as_built", "toeplitz_hankel")
+        lim = 0.11 if t["id"][:3] in ("g35", "g39") else 0.031
+        assert np.abs(dk).max() < 0.001 and np.abs(dp).max() < lim, t["id"]
         if t["donor"] is None:
             assert t["id"][:3] in ("g34", "g48") and t["variants"]["donor_shape"] is None
             continue
