@@ -14,7 +14,7 @@ built or transformed (:data:`VARIANTS`):
   profile part times a face part;
 * ``toeplitz_hankel``: every neighbour block's best approximation T(l − j) + H(l + j) per pair of profile positions
   (:func:`toeplitz_hankel`): a kernel of the distance along the face plus one of the distance to the face ends (where
-  the image of a load at a free end lands), what the method of images of the own tooth's kernel has with one kernel;
+  the image of a load at a free end lands; the own tooth's kernel has such a part too, its images of the same kernel);
 * ``donor_shape``: the tables of a donor gear, another gear of the fit half with the same β and b/m
   (:func:`donor_of`), each tooth offset's block normalised by its mean and scaled by the gear's own block mean
   (:func:`donor_shape`): the donor's shape with the gear's size.
@@ -27,8 +27,9 @@ coefficient, both at equal profile positions, of the gear's pinion table and of 
 
 Run (the Study 14 rows in --out, as the study's other diagnostics): ``GEARMOD_CACHE=... PYTHONPATH=. python
 studies/s14_neighbour_shape.py IDS|helical [--axial C,N] [--fast-face-ends on|off] [--out DIR]``; writes
-``neighbour_shape<tail>.json`` in --out (tail ``_axial_C_N``, ``_ends<on|off>``). About 1.5 min a gear with cached
-tables. Shipped run: ``studies/data/s14_neighbour_shape_axial_0.35_2_endson.json`` (the 12 β = 30° gears).
+``neighbour_shape<tail>.json`` in --out (tail ``_axial_C_N``, ``_ends<on|off>``). About 50 s a gear with cached
+tables (2026-12-18; a spur twin's table not cached adds seconds). Shipped run:
+``studies/data/s14_neighbour_shape_axial_0.35_2_endson.json`` (the 12 β = 30° gears).
 """
 
 from __future__ import annotations
