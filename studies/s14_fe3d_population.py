@@ -1823,6 +1823,28 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, parts: dict) -> list[d
 SLOT_COUPLING_VARIANTS = ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
 
 
+def references_at(pair, S: int, tables: dict, default: str):
+    """``ref_at(idx, M, which=default)``: the mesh fields and the spring matrices at positions ``idx`` of the
+    M-position grid of the 3-D reference of ``pair`` at S slices with ``tables[which]`` (its (pinion, gear) 3-D tables,
+    as built or transformed) in place of its own; each (M, which) built once. What the diagnostics that swap the
+    reference's tables evaluate (``--slot-coupling``, studies/s14_neighbour_shape.py)."""
+    from gearmod.compliance import fe3d_pair
+    from gearmod.contact import ContactModel, ContactSettings
+
+    refs, fills = {}, {}
+    for name, tb in tables.items():
+        refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
+        refs[name].cache[("fe3d_tables", S)] = tb
+
+    def ref_at(idx, M, which=default):
+        if (M, which) not in fills:
+            fills[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
+        fields, fill = fills[M, which]
+        return fields, fill(idx)
+
+    return ref_at
+
+
 def slot_coupling(p: dict, row: dict) -> dict:
     """``--slot-coupling``: how the fast model (the elastic coupling) and the 3-D reference split a gear pair's
     compliance between a slot's own tooth pair and the others (docs/REPRODUCTION.md Study 14, *The coupling between
@@ -1853,19 +1875,10 @@ def slot_coupling(p: dict, row: dict) -> dict:
     pair = spur_pair(p)
     S = int(row["slices"])
     tabs = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
-    refs, ref_fill = {}, {}
-    for name, fn in (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform)):
-        refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
-        refs[name].cache[("fe3d_tables", S)] = tuple(
-            dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
-                                cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
-
-    def ref_at(idx, M, which="symmetric_ends"):
-        if (M, which) not in ref_fill:
-            ref_fill[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
-        fields, fill = ref_fill[M, which]
-        return fields, fill(idx)
-
+    ref_at = references_at(pair, S, {name: tuple(
+        dataclasses.replace(t, self_q=tooth_block_symmetric_ends(t.self_q),
+                            cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
+        for name, fn in (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform))}, "symmetric_ends")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     M = SLOT_COUPLING_POSITIONS
     fields, fill = face_coupling._elastic_parts(el, M, None, full=True)

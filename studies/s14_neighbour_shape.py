@@ -195,17 +195,7 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
                                                                                              stiffness="fe3d")))
         tables["donor_shape"] = tuple(dataclasses.replace(t, cross_q=donor_shape(t.cross_q, d.cross_q))
                                       for t, d in zip(tabs, dtabs, strict=True))
-    refs, fills = {}, {}
-    for name, tb in tables.items():
-        refs[name] = ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d"))
-        refs[name].cache[("fe3d_tables", S)] = tb
-
-    def ref_at(idx, M, which="as_built"):
-        if (M, which) not in fills:
-            fills[M, which] = fe3d_pair._fe3d_parts(refs[which], M)
-        fields, fill = fills[M, which]
-        return fields, fill(idx)
-
+    ref_at = s14.references_at(pair, S, tables, "as_built")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     parts = s14._elastic_parts_in_matrix(el, row, ref_at)
     out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
