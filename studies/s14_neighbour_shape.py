@@ -15,6 +15,8 @@ built or transformed (:data:`VARIANTS`):
 * ``toeplitz_hankel``: every neighbour block's best approximation T(l − j) + H(l + j) per pair of profile positions
   (:func:`toeplitz_hankel`): a kernel of the distance along the face plus one of the distance to the face ends (where
   the image of a load at a free end lands; the own tooth's kernel has such a part too, its images of the same kernel);
+* ``separable_toeplitz_hankel``: that approximation's best rank-1 approximation over the profile pairs per tooth
+  offset (:func:`separable_toeplitz_hankel`): a profile part P_k(a, b) times a face part T_k(l − j) + H_k(l + j);
 * ``donor_shape``: the tables of a donor gear, another gear of the fit half with the same β and b/m
   (:func:`donor_of`), each tooth offset's block normalised by its mean and scaled by the gear's own block mean
   (:func:`donor_shape`): the donor's shape with the gear's size.
@@ -48,7 +50,8 @@ from _common import axial_pair, write_json  # noqa: E402
 
 NAME = "s14_neighbour_shape"
 #: the reference's neighbour-tooth tables under the fast model's own blocks (module docstring)
-VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "donor_shape")
+VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "separable_toeplitz_hankel",
+            "donor_shape")
 
 
 def _offset_classes(nf: int) -> np.ndarray:
@@ -115,6 +118,21 @@ def toeplitz_hankel(cross_q: np.ndarray) -> np.ndarray:
         if k != T:
             Y = C[k].transpose(1, 3, 0, 2).reshape(nf * nf, na * na)  # rows (j, l), columns (a, b)
             C[k] = (P @ Y).reshape(nf, nf, na, na).transpose(2, 0, 3, 1)
+    return C
+
+
+def separable_toeplitz_hankel(cross_q: np.ndarray) -> np.ndarray:
+    """:func:`toeplitz_hankel` with each neighbour block [a, j, b, l] replaced by its best rank-1 approximation over the
+    profile pairs (a, b) against the cell pairs (j, l) (the first singular triple): P(a, b) G(j, l), G of the Toeplitz
+    + Hankel form (the right singular vector lies in the block's row space, which is of that form). Reciprocity is
+    kept: offset −k's matrix is offset k's with rows and columns permuted, and so is its first singular triple."""
+    C = toeplitz_hankel(cross_q)
+    T, na, nf = (C.shape[0] - 1) // 2, C.shape[1], C.shape[2]
+    for k in range(C.shape[0]):
+        if k != T:
+            Y = C[k].transpose(0, 2, 1, 3).reshape(na * na, nf * nf)  # rows (a, b), columns (j, l)
+            U, s, Vt = np.linalg.svd(Y, full_matrices=False)
+            C[k] = (s[0] * np.outer(U[:, 0], Vt[0])).reshape(na, na, nf, nf).transpose(0, 2, 1, 3)
     return C
 
 
@@ -187,7 +205,9 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
               "translation_invariant": tuple(dataclasses.replace(t, cross_q=translation_invariant(t.cross_q))
                                              for t in tabs),
               "separable": tuple(dataclasses.replace(t, cross_q=separable(t.cross_q)) for t in tabs),
-              "toeplitz_hankel": tuple(dataclasses.replace(t, cross_q=toeplitz_hankel(t.cross_q)) for t in tabs)}
+              "toeplitz_hankel": tuple(dataclasses.replace(t, cross_q=toeplitz_hankel(t.cross_q)) for t in tabs),
+              "separable_toeplitz_hankel": tuple(dataclasses.replace(t, cross_q=separable_toeplitz_hankel(t.cross_q))
+                                                 for t in tabs)}
     if donor is not None:
         if int(donor[1]["slices"]) != S:
             raise RuntimeError(f"{row['id']}: the donor {donor[1]['id']} has {donor[1]['slices']} slices, not {S}")

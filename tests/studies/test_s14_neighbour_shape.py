@@ -71,7 +71,8 @@ def test_toeplitz_hankel_is_the_projection_onto_distance_and_end_kernels(ns):
     """toeplitz_hankel: a table of the form T(l − j) + H(l + j) per profile pair is unchanged; a random reciprocal table
     keeps its reciprocity; the approximation is at least as close as the translation-invariant one (whose Toeplitz
     matrices it contains: both are orthogonal projections, the mean per offset class is the Toeplitz one) and, with
-    the face ends, closer on a table that has them; row T untouched."""
+    the face ends, closer on a table that has them; row T untouched. separable_toeplitz_hankel: its rank-1 part over
+    profile pairs, still of the form, reciprocal, and exact on a table P(a, b) G(j, l) of the form."""
     rng = np.random.default_rng(11)
     T, na, nf = 1, 2, 5
     j, l_ = np.meshgrid(np.arange(nf), np.arange(nf), indexing="ij")
@@ -92,6 +93,21 @@ def test_toeplitz_hankel_is_the_projection_onto_distance_and_end_kernels(ns):
     E[T - 1] = E[T + 1].transpose(2, 3, 0, 1)
     assert np.linalg.norm(ns.toeplitz_hankel(E)[T + 1] - E[T + 1]) < 1e-9 < np.linalg.norm(
         ns.translation_invariant(E)[T + 1] - E[T + 1])
+    # separable_toeplitz_hankel: rank 1 over profile pairs against cell pairs, of the Toeplitz + Hankel form,
+    # reciprocal, and a table already of that form (P(a, b) times a Toeplitz + Hankel G) unchanged
+    st = ns.separable_toeplitz_hankel(R)
+    for k in (T - 1, T + 1):
+        Y = st[k].transpose(0, 2, 1, 3).reshape(na * na, nf * nf)
+        sv = np.linalg.svd(Y, compute_uv=False)
+        assert sv[1] < 1e-12 * sv[0]
+        np.testing.assert_allclose(ns.toeplitz_hankel(st)[k], st[k], rtol=1e-10, atol=1e-14)
+    np.testing.assert_allclose(st[T + 1], st[T - 1].transpose(2, 3, 0, 1), rtol=1e-10)
+    P = rng.uniform(size=(na, na))
+    G = Tt[0, 0][l_ - j + nf - 1] + H[0, 0][l_ + j]
+    S1 = np.full_like(C, np.nan)
+    S1[T + 1] = (P[:, :, None, None] * G[None, None]).transpose(0, 2, 1, 3)
+    S1[T - 1] = S1[T + 1].transpose(2, 3, 0, 1)
+    np.testing.assert_allclose(ns.separable_toeplitz_hankel(S1)[T + 1], S1[T + 1], rtol=1e-10)
 
 
 def test_donor_shape_keeps_the_size_and_aligns_by_tooth_offset(ns):
@@ -180,6 +196,7 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
       in PPTE;
     * a kernel of the distance along the face plus one of the distance to the face ends (``toeplitz_hankel``) gives
       most of it back: misses 13 / 8, k0 within 0.1 % of as built and the PPTE within 0.031 µm (g35, g39: 0.11 µm);
+      and a profile part times such a face part (``separable_toeplitz_hankel``) is that to 0.2 % and 0.05 µm;
     * a donor's shape at b/m 6 and 20 gives the gear's own results to 0.7 % in k0 and 0.05 µm in PPTE, at b/m = 10
       (g34, z = 50, to g35 and g39, z = 25 and 18) up to 1.9 % softer;
     * single gear, the next tooth's mean coefficient over the own tooth's is the spur twin's × 0.93–1.17 at b/m ≥ 6
@@ -194,7 +211,7 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     assert counts == data["misses"]
     assert {k: (v["fit"], v["held-out"], v["gears"]) for k, v in counts.items()} == {
         "as_built": (12, 6, 12), "translation_invariant": (14, 15, 12), "separable": (14, 15, 12),
-        "toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10)}
+        "toeplitz_hankel": (13, 8, 12), "separable_toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10)}
     assert counts["as_built"]["relieved_ppte_held_out"] == ["g45", "g51"]
     assert sorted(counts["translation_invariant"]["relieved_ppte_held_out"]) == ["g35", "g39", "g45", "g49", "g51"]
     assert sorted(counts["toeplitz_hankel"]["relieved_ppte_held_out"]) == ["g39", "g45", "g49", "g51"]
@@ -216,6 +233,8 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
         dk, dp = gaps(t, "as_built", "toeplitz_hankel")
         lim = 0.11 if t["id"][:3] in ("g35", "g39") else 0.031
         assert np.abs(dk).max() < 0.001 and np.abs(dp).max() < lim, t["id"]
+        dk, dp = gaps(t, "toeplitz_hankel", "separable_toeplitz_hankel")
+        assert np.abs(dk).max() < 0.002 and np.abs(dp).max() < 0.05, t["id"]
         if t["donor"] is None:
             assert t["id"][:3] in ("g34", "g48") and t["variants"]["donor_shape"] is None
             continue
