@@ -1845,6 +1845,24 @@ def references_at(pair, S: int, tables: dict, default: str):
     return ref_at
 
 
+def pair_block_means(el, ref_at, row: dict) -> tuple[dict, float]:
+    """(``{"fast": …, "reference": …}``, the fast model's wind-up [m/N]): :func:`slot_block_means` at
+    :data:`SLOT_COUPLING_POSITIONS` positions (unmodified) of the elastic coupling ``el`` with its wind-up added (its
+    only coupling between slots) and of the reference ``ref_at(idx, M)`` gives (:func:`references_at`), over the slice
+    pairs on the path of contact; both at the same positions (:func:`_same_positions`, naming ``row["id"]``)."""
+    from gearmod.compliance import face_coupling
+    from gearmod.engine import BIG_GAP_M
+
+    M, S = SLOT_COUPLING_POSITIONS, int(el.settings.n_slices)
+    fields, fill = face_coupling._elastic_parts(el, M, None, full=True)
+    rfields, Cr = ref_at(np.arange(M), M)
+    _same_positions(row, fields, rfields)
+    shared = float(fields["windup_m_per_N"])
+    gap = np.asarray(fields["gap0"])
+    on = np.broadcast_to(gap[:, :, None] if gap.ndim == 2 else gap, (M, gap.shape[1], S)) < 0.5 * BIG_GAP_M
+    return {"fast": slot_block_means(fill(np.arange(M)) + shared, on), "reference": slot_block_means(Cr, on)}, shared
+
+
 def slot_coupling(p: dict, row: dict) -> dict:
     """``--slot-coupling``: how the fast model (the elastic coupling) and the 3-D reference split a gear pair's
     compliance between a slot's own tooth pair and the others (docs/REPRODUCTION.md Study 14, *The coupling between
@@ -1868,9 +1886,8 @@ def slot_coupling(p: dict, row: dict) -> dict:
       overrides)."""
     import dataclasses
 
-    from gearmod.compliance import face_coupling, fe3d_pair
+    from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
-    from gearmod.engine import BIG_GAP_M
 
     pair = spur_pair(p)
     S = int(row["slices"])
@@ -1880,18 +1897,10 @@ def slot_coupling(p: dict, row: dict) -> dict:
                             cross_q=t.cross_q if fn is None else fn(t.cross_q)) for t in tabs)
         for name, fn in (("symmetric_ends", None), ("face_uniform", neighbour_blocks_face_uniform))}, "symmetric_ends")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
-    M = SLOT_COUPLING_POSITIONS
-    fields, fill = face_coupling._elastic_parts(el, M, None, full=True)
-    rfields, Cr = ref_at(np.arange(M), M)
-    _same_positions(row, fields, rfields)
-    shared = float(fields["windup_m_per_N"])
-    gap = np.asarray(fields["gap0"])
-    J = gap.shape[1]
-    on = np.broadcast_to(gap[:, :, None] if gap.ndim == 2 else gap, (M, J, S)) < 0.5 * BIG_GAP_M
+    means, shared = pair_block_means(el, ref_at, row)
     out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
            "b_over_m": row.get("b_over_m"), "slices": S, "shared_m_per_N": shared,
-           "block_means": {"fast": slot_block_means(fill(np.arange(M)) + shared, on),
-                           "reference": slot_block_means(Cr, on)}, "variants": {}}
+           "block_means": means, "variants": {}}
     fills = {"fast_in_matrix": lambda Cf, sh, idx, M: Cf + sh,
              "fast_within": lambda Cf, sh, idx, M: fast_within_slots(Cf, ref_at(idx, M)[1], S, sh),
              "fast_within_face_uniform": lambda Cf, sh, idx, M: fast_within_slots(

@@ -25,7 +25,9 @@ Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the 
 counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the
 single-gear sizes (:func:`neighbour_over_own`): the mean coefficient of tooth ±1, ±2 over the mean own-tooth
 coefficient, both at equal profile positions, of the gear's pinion table and of its spur twin (the same gear with
-β = 0; its table built when absent, seconds; a twin the geometry refuses, an undercut pinion, is recorded so).
+β = 0; its table built when absent, seconds; a twin the geometry refuses, an undercut pinion, is recorded so); and
+the pair's block means per slot offset, fast model and reference (``pair_block_means``, as ``--slot-coupling``'s),
+of the gear and of its spur twin.
 
 Run (the Study 14 rows in --out, as the study's other diagnostics): ``GEARMOD_CACHE=... PYTHONPATH=. python
 studies/s14_neighbour_shape.py IDS|helical [--axial C,N] [--fast-face-ends on|off] [--out DIR]``; writes
@@ -178,18 +180,35 @@ def donor_of(p: dict, pop: list, done: dict) -> dict | None:
     return None
 
 
-def _twin_sizes(p: dict, S: int) -> dict:
-    """:func:`neighbour_over_own` of gear ``p``'s spur twin (β = 0), or ``{"refused": reason}`` when its geometry is
-    refused (gearmod.errors.GearmodInputError)."""
+def _symmetric_ends(tabs) -> tuple:
+    """The (pinion, gear) 3-D tables with their own tooth's face ends made alike (``--slot-coupling``'s reference)."""
+    return tuple(dataclasses.replace(t, self_q=s14.tooth_block_symmetric_ends(t.self_q)) for t in tabs)
+
+
+def _pair_means(pair, S: int, tabs, row: dict) -> dict:
+    """``s14.pair_block_means`` of ``pair`` (the elastic coupling; the reference with ``tabs``, face ends made alike,
+    as ``--slot-coupling``) with the fast model's wind-up ``shared_m_per_N`` [m/N]."""
+    from gearmod.contact import ContactModel, ContactSettings
+
+    ref_at = s14.references_at(pair, S, {"symmetric_ends": _symmetric_ends(tabs)}, "symmetric_ends")
+    means, shared = s14.pair_block_means(ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic")),
+                                         ref_at, row)
+    return {**means, "shared_m_per_N": shared}
+
+
+def _twin(p: dict, S: int, row: dict) -> tuple[dict, dict]:
+    """(:func:`neighbour_over_own`, :func:`_pair_means`) of gear ``p``'s spur twin (β = 0), each ``{"refused":
+    reason}`` when its geometry is refused (gearmod.errors.GearmodInputError)."""
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
     from gearmod.errors import GearmodInputError
 
     try:
-        twin = ContactModel(s14.spur_pair(dict(p, beta_deg=0.0)), ContactSettings(slices=S, stiffness="fe3d"))
-        return neighbour_over_own(fe3d_pair.fe3d_tables(twin)[0])
+        pair = s14.spur_pair(dict(p, beta_deg=0.0))
+        tabs = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
     except GearmodInputError as exc:
-        return {"refused": str(exc)}
+        return {"refused": str(exc)}, {"refused": str(exc)}
+    return neighbour_over_own(tabs[0]), _pair_means(pair, S, tabs, {"id": f"{row['id']} (spur twin)"})
 
 
 def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict:
@@ -218,9 +237,11 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
     ref_at = s14.references_at(pair, S, tables, "as_built")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     parts = s14._elastic_parts_in_matrix(el, row, ref_at)
+    twin_sizes, twin_means = _twin(p, S, row)
     out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
            "b_over_m": row.get("b_over_m"), "slices": S, "donor": None if donor is None else donor[1]["id"],
-           "single_gear": {"helical": neighbour_over_own(tabs[0]), "spur_twin": _twin_sizes(p, S)},
+           "single_gear": {"helical": neighbour_over_own(tabs[0]), "spur_twin": twin_sizes},
+           "pair_block_means": {"helical": _pair_means(pair, S, tabs, row), "spur_twin": twin_means},
            "variants": {}}
     for name in VARIANTS:
         if name not in tables:

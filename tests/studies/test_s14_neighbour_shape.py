@@ -200,7 +200,10 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     * a donor's shape at b/m 6 and 20 gives the gear's own results to 0.7 % in k0 and 0.05 µm in PPTE, at b/m = 10
       (g34, z = 50, to g35 and g39, z = 25 and 18) up to 1.9 % softer;
     * single gear, the next tooth's mean coefficient over the own tooth's is the spur twin's × 0.93–1.17 at b/m ≥ 6
-      and × 1.14–1.82 at b/m = 3; g39's twin (z = 18, x = 0) is refused as undercut."""
+      and × 1.14–1.82 at b/m = 3; g39's twin (z = 18, x = 0) is refused as undercut;
+    * the pair's next-slot coupling from the spur twin to the helical gear grows 1.09–1.72 × in the reference (b/m ≥ 6;
+      1.78–3.40 × at b/m = 3) and shrinks to 0.69–0.87 × in the fast model; the helical reference's block means are
+      ``--slot-coupling``'s, bit for bit."""
     rows = {r["id"]: r for r in map(json.loads, SNAPSHOT.read_text(encoding="utf-8").splitlines()) if r}
     data = json.loads(EXTRACT.read_text(encoding="utf-8"))
     assert data["fast_options"] == {"axial": "0.35,2", "fast_face_ends": "on"}
@@ -243,10 +246,21 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
             assert np.abs(dk).max() < 0.007 and np.abs(dp).max() < 0.05, t["id"]
         if t["id"][:3] in ("g35", "g39"):
             assert t["donor"].startswith("g34_") and -0.019 < dk.min() < -0.004 and dk.max() < 0.0, t["id"]
+    slot = {t["id"]: t for t in json.loads((DATA / "s14_slot_coupling.json").read_text(encoding="utf-8"))["rows"]}
     for t in got.values():
         twin, hel = t["single_gear"]["spur_twin"], t["single_gear"]["helical"]
+        pm = t["pair_block_means"]
+        assert pm["helical"]["reference"] == slot[t["id"]]["block_means"]["reference"]  # one computation
         if t["id"].startswith("g39_"):
-            assert "undercut" in twin["refused"]
+            assert "undercut" in twin["refused"] and "undercut" in pm["spur_twin"]["refused"]
             continue
         ratio = hel["1"] / twin["1"]
         assert (0.93 <= ratio <= 1.17) if t["b_over_m"] >= 6 else (1.14 <= ratio <= 1.82), (t["id"], ratio)
+        # the pair's next-slot coupling from the spur twin to beta = 30 deg: the reference's grows, the fast model's
+        # shared term shrinks; on the twins the fast model is 0.82-1.45 x the reference's below (g49 5.3)
+        h, w = pm["helical"], pm["spur_twin"]
+        ref_growth, fast_growth = h["reference"]["1"] / w["reference"]["1"], h["fast"]["1"] / w["fast"]["1"]
+        assert (1.08 <= ref_growth <= 1.73) if t["b_over_m"] >= 6 else (1.77 <= ref_growth <= 3.41), t["id"]
+        assert 0.68 <= fast_growth <= 0.88, t["id"]
+        twin_ratio = w["reference"]["1"] / w["fast"]["1"]
+        assert (5.2 <= twin_ratio <= 5.3) if t["id"].startswith("g49_") else (0.81 <= twin_ratio <= 1.46), t["id"]
