@@ -28,8 +28,16 @@ def parser(name: str, doc: str) -> argparse.ArgumentParser:
 
 
 def out_dir(args, name: str) -> Path:
+    """The study's output folder (``--out``, default ``studies/out/<name>``), created when absent. A path that exists
+    and is not a folder, or one that cannot be created, ends the script with a message naming --out (status 1), not
+    a traceback."""
     d = Path(args.out) if args.out else ROOT / "out" / name
-    d.mkdir(parents=True, exist_ok=True)
+    if d.exists() and not d.is_dir():
+        raise SystemExit(f"--out: {d} exists and is not a folder")
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise SystemExit(f"--out: cannot create the folder {d}: {exc.strerror or exc}") from exc
     return d
 
 

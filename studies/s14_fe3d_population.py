@@ -1131,12 +1131,27 @@ def figure(rows: list[dict], path: Path) -> None:
 
 
 def _read_rows(path: Path) -> dict:
+    """The rows of a rows file (one JSON object with an ``"id"`` per line; the last of a repeated id wins), by id; {}
+    when it does not exist. A file that cannot be read or a line that is not such an object (an interrupted write, a
+    foreign file) ends the script with a message naming the file and the line (status 1): resuming must not guess."""
     done = {}
-    if path.exists():
-        for line in path.read_text().splitlines():
-            if line.strip():
-                r = json.loads(line)
-                done[r["id"]] = r
+    if not path.exists():
+        return done
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SystemExit(f"{path}: cannot be read as the study's rows ({exc})") from exc
+    for n, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        try:
+            r = json.loads(line)
+        except json.JSONDecodeError as exc:
+            raise SystemExit(f"{path}, line {n}: not a row of the study ({exc.msg}); an interrupted write leaves an "
+                             "incomplete last line: remove it, and that gear is run again") from exc
+        if not isinstance(r, dict) or not isinstance(r.get("id"), str):
+            raise SystemExit(f"{path}, line {n}: not a row of the study (a JSON object with an 'id')")
+        done[r["id"]] = r
     return done
 
 

@@ -264,3 +264,29 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
         assert 0.68 <= fast_growth <= 0.88, t["id"]
         twin_ratio = w["reference"]["1"] / w["fast"]["1"]
         assert (5.2 <= twin_ratio <= 5.3) if t["id"].startswith("g49_") else (0.81 <= twin_ratio <= 1.46), t["id"]
+
+
+@pytest.mark.parametrize("script", [["s14_neighbour_shape.py", "49"],
+                                    ["s14_fe3d_population.py", "--slot-coupling", "49"]])
+def test_foreign_out_and_broken_rows_end_with_a_message(tmp_path, script):
+    """--out naming a file, a rows.jsonl cut by an interrupted write (its last line incomplete), and a rows.jsonl of
+    something else: each ends the script with one message naming --out or the file and its line (status 1), no
+    traceback and nothing written (the Study 14 diagnostics share studies/_common.out_dir and the rows reader)."""
+    row = SNAPSHOT.read_text(encoding="utf-8").splitlines()[0]
+    cases = {"file": (None, "exists and is not a folder"),
+             "torn": (row + "\n" + row[:40], "rows.jsonl, line 2: not a row of the study"),
+             "foreign": ('[1, 2]\n', "rows.jsonl, line 1: not a row of the study (a JSON object with an 'id')")}
+    for name, (rows, says) in cases.items():
+        out = tmp_path / name
+        if rows is None:
+            out.write_text("not a folder", encoding="utf-8")
+        else:
+            out.mkdir()
+            (out / "rows.jsonl").write_text(rows, encoding="utf-8")
+        res = subprocess.run([sys.executable, str(ROOT / "studies" / script[0]), *script[1:], "--out", str(out)],
+                             capture_output=True, text=True, timeout=120)
+        assert res.returncode == 1, (name, res.stderr[-2000:])
+        assert "Traceback" not in res.stderr, name
+        assert says in res.stderr.strip().splitlines()[-1], name
+        if rows is not None:
+            assert sorted(p.name for p in out.iterdir()) == ["rows.jsonl"], name
