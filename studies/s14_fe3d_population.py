@@ -1838,6 +1838,34 @@ def _slot_coupling_fast(pair, S: int, row: dict, fill_of, parts: dict) -> list[d
 SLOT_COUPLING_VARIANTS = ("fast_in_matrix", "fast_within", "fast_within_face_uniform")
 
 
+def target_misses(rows: dict, results: list[dict], variants) -> dict:
+    """Per variant of ``variants``: the misses of issue 17's targets (:data:`K0_TARGET`; PPTE within
+    max(:data:`PPTE_TARGET_REL` × the unmodified fe3d PPTE, :data:`PPTE_TARGET_UM`)) at every load, unmodified and
+    relieved, of a diagnostic's ``results`` (each with ``id``, ``half`` and ``variants``: name → per-load records of
+    k0 and PPTE) against ``rows``' fe3d entries (by id): the ``fit`` and ``held-out`` counts, the ``gears`` counted (a
+    variant that is None for a gear leaves it out) and the held-out gears whose relieved PPTE misses
+    (``relieved_ppte_held_out``, in the results' order)."""
+    out = {}
+    for name in variants:
+        cnt = {"fit": 0, "held-out": 0, "gears": 0, "relieved_ppte_held_out": []}
+        for res in results:
+            recs = res["variants"].get(name)
+            if recs is None:
+                continue
+            cnt["gears"] += 1
+            for ld, rec in zip(rows[res["id"]]["loads"], recs, strict=True):
+                lim = max(PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], PPTE_TARGET_UM)
+                for d in ("unmod", "relieved"):
+                    dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
+                    dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
+                    cnt[res["half"]] += int(abs(dk) > K0_TARGET) + int(abs(dp) > lim)
+                    if (d == "relieved" and abs(dp) > lim and res["half"] == "held-out"
+                            and res["id"][:3] not in cnt["relieved_ppte_held_out"]):
+                        cnt["relieved_ppte_held_out"].append(res["id"][:3])
+        out[name] = cnt
+    return out
+
+
 def references_at(pair, S: int, tables: dict, default: str):
     """``ref_at(idx, M, which=default)``: the mesh fields and the spring matrices at positions ``idx`` of the
     M-position grid of the 3-D reference of ``pair`` at S slices with ``tables[which]`` (its (pinion, gear) 3-D tables,

@@ -254,28 +254,8 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
 
 
 def misses(rows: dict, results: list[dict]) -> dict:
-    """Per variant: the misses of the fit half and the held-out half against ``rows``' fe3d entries (by id) with the
-    study's targets, and the held-out gears whose relieved PPTE misses (``relieved_ppte_held_out``); a variant left
-    out of a gear (no donor) is left out of its counts (``gears``: how many it counts)."""
-    out = {}
-    for name in VARIANTS:
-        cnt = {"fit": 0, "held-out": 0, "gears": 0, "relieved_ppte_held_out": []}
-        for res in results:
-            recs = res["variants"].get(name)
-            if recs is None:
-                continue
-            cnt["gears"] += 1
-            for ld, rec in zip(rows[res["id"]]["loads"], recs, strict=True):
-                lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
-                for d in ("unmod", "relieved"):
-                    dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
-                    dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
-                    cnt[res["half"]] += int(abs(dk) > s14.K0_TARGET) + int(abs(dp) > lim)
-                    if d == "relieved" and abs(dp) > lim and res["half"] == "held-out":
-                        if res["id"][:3] not in cnt["relieved_ppte_held_out"]:
-                            cnt["relieved_ppte_held_out"].append(res["id"][:3])
-        out[name] = cnt
-    return out
+    """:func:`s14_fe3d_population.target_misses` of every variant (:data:`VARIANTS`)."""
+    return s14.target_misses(rows, results, VARIANTS)
 
 
 def main(argv=None) -> int:

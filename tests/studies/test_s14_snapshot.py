@@ -293,18 +293,9 @@ def test_slot_coupling_oracle_extracts_give_the_table(load_study, rows, axial, e
     assert data["fast_options"] == {"axial": f"{axial},2", "fast_face_ends": ends}
     got = {t["id"]: t for t in data["rows"]}
     assert sorted(got) == sorted(i for i, r in rows.items() if r.get("beta_deg") == 30.0)
+    counts = s14.target_misses(rows, data["rows"], ("fast_within", "fast_within_face_uniform"))
     for variant, want in (("fast_within", ORACLE_MISSES), ("fast_within_face_uniform", ORACLE_MISSES_FACE_UNIFORM)):
-        miss = {"fit": 0, "held-out": 0}
-        relieved_ppte = set()
-        for i, t in got.items():
-            for ld, rec in zip(rows[i]["loads"], t["variants"][variant], strict=True):
-                lim = max(s14.PPTE_TARGET_REL * ld["fe3d_unmod"]["ppte_um"], s14.PPTE_TARGET_UM)
-                for d in ("unmod", "relieved"):
-                    dk = rec[d]["k0_N_per_m"] / ld[f"fe3d_{d}"]["k0_N_per_m"] - 1.0
-                    dp = rec[d]["ppte_um"] - ld[f"fe3d_{d}"]["ppte_um"]
-                    miss[t["half"]] += (abs(dk) > s14.K0_TARGET) + (abs(dp) > lim)
-                    if d == "relieved" and abs(dp) > lim and t["half"] == "held-out":
-                        relieved_ppte.add(i[:3])
-        assert (miss["fit"], miss["held-out"]) == want[axial, ends], variant
-        if (axial, ends, variant) == ("0.35", "on", "fast_within"):
-            assert relieved_ppte == {"g45", "g51"}
+        assert (counts[variant]["fit"], counts[variant]["held-out"], counts[variant]["gears"]) == (
+            *want[axial, ends], 12), variant
+    if (axial, ends) == ("0.35", "on"):
+        assert sorted(counts["fast_within"]["relieved_ppte_held_out"]) == ["g45", "g51"]
