@@ -510,6 +510,9 @@ def cmd_dynamics(args):
     designs = _design_list(args, pair)
     nh = args.harmonics if args.harmonics is not None else pair.dynamic_harmonics
     samples = args.samples or max(20, 2 * nh + 1)
+    if args.samples and args.harmonics is None and nh > (samples - 1) // 2:  # the user's --samples is the short one
+        raise GearmodInputError("--samples", f"{samples} samples resolve at most {(samples - 1) // 2} harmonics; the "
+                                             f"case's {nh} need --samples >= {2 * nh + 1} (or give --harmonics)")
     torque = args.torque
     st = ContactSettings(samples=samples, stiffness=args.stiffness, face_coupling=args.face_coupling)
     out = _out_dir(args)
@@ -546,10 +549,16 @@ _DYNAMIC_FLAGS = {"dyn_rpm": "--rpm", "dyn_omega": "--omega", "dyn_points": "--p
                   "dyn_harmonics": "--harmonics", "dyn_zeta": "--zeta"}
 
 
+#: the optimisers that start from a design (``optimize --design``: problems/algorithms.py builds the others without)
+_START_DESIGN_ALGORITHMS = ("sweep", "cmaes")
+
+
 def _check_flags_apply(args) -> None:
     """A flag written on the command line that the run would not use is refused, not ignored: ``--robust``
-    without ``--torques``, ``dynamics --torques/--robust`` (a sweep is at one load, ``--torque``), and
-    ``optimize``'s dynamic-objective options without ``--objective dynamic`` (docs/contract.md)."""
+    without ``--torques``, ``dynamics --torques/--robust`` (a sweep is at one load, ``--torque``),
+    ``optimize``'s dynamic-objective options without ``--objective dynamic``, ``optimize --design`` with an
+    algorithm that takes no start design, ``--generations`` with ``--evals``, ``dynamics --sigma`` with ``--smoothing
+    exact``, and an empty ``--out`` (docs/contract.md)."""
     given = getattr(args, "_given", frozenset())
     if args.command == "dynamics":
         for dest, flag in (("torques", "--torques"), ("robust", "--robust")):
@@ -561,6 +570,17 @@ def _check_flags_apply(args) -> None:
         for dest, flag in _DYNAMIC_FLAGS.items():
             if dest in given:
                 raise GearmodInputError(flag, "applies only with --objective dynamic")
+    if args.command == "optimize" and "resume" not in given:
+        alg = getattr(args, "algorithm", None) or "ga"
+        if "design" in given and alg not in _START_DESIGN_ALGORITHMS:
+            raise GearmodInputError("--design", f"is the start design of {' and '.join(_START_DESIGN_ALGORITHMS)}; "
+                                                f"--algorithm {alg} does not start from a design")
+        if "generations" in given and "evals" in given:
+            raise GearmodInputError("--generations", "give --generations or --evals, not both (one budget)")
+    if args.command == "dynamics" and "sigma" in given and getattr(args, "smoothing", None) == "exact":
+        raise GearmodInputError("--sigma", "sets the tanh smoothing; --smoothing exact has none")
+    if "out" in given and getattr(args, "out", None) == "":
+        raise GearmodInputError("--out", "is empty (give a path, or leave --out out for the default)")
 
 
 def _check_paths_first(args) -> None:
@@ -572,7 +592,11 @@ def _check_paths_first(args) -> None:
     if getattr(args, "plot", None):
         check_plot_path(args.plot)
     out = getattr(args, "out", None)
-    if out and args.command != "new-case":  # new-case's --out is the spec FILE it writes
+    if out and args.command == "report":  # report's --out is the FILE.html it writes: an existing file is replaced
+        from .report.run import check_out_path
+
+        check_out_path(out, getattr(args, "run_dir", None) or ".")
+    elif out and args.command != "new-case":  # new-case's --out is the spec FILE it writes
         if "\x00" in str(out):
             raise GearmodInputError("--out", "the path contains a NUL character")
         from pathlib import Path
@@ -641,8 +665,64 @@ def _as_given(e: GearmodInputError, args) -> GearmodInputError:
     return e
 
 
+class _StatusSafeStderr:
+    """stderr for the length of :func:`main`: a write that fails (stderr closed, ``2>/dev/full``) is dropped, so the
+    exit status still says what happened (a script that reads only the status is not misled by an exit 1)."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self._stream.write(text)
+        except (OSError, ValueError):  # closed or full: nothing more can be said there
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self._stream.flush()
+        except (OSError, ValueError):
+            pass
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)
+
+
+def _raise_interrupt(signum, frame):  # noqa: ARG001 - the signal module's handler signature
+    """SIGTERM as Ctrl-C: the same path out (checkpoint kept, worker pools closed, exit 130)."""
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
-    """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status (gearmod.exit_status)."""
+    """Entry point of ``gearmod`` and ``python -m gearmod``; returns the exit status (gearmod.exit_status).
+
+    For its length SIGTERM is handled as SIGINT (docs/contract.md: both exit 130, a resumable run keeping its
+    checkpoint; worker processes are spawned, so they keep the default handlers), stderr writes cannot fail
+    (:class:`_StatusSafeStderr`) and a closed stdout (file descriptor 1 not open) is refused before anything runs, as
+    an OS error (exit 3)."""
+    import os
+    import signal
+    import threading
+
+    from .exit_status import OS
+
+    keep_err, keep_term = sys.stderr, None
+    sys.stderr = _StatusSafeStderr(sys.stderr if sys.stderr is not None else open(os.devnull, "w"))  # noqa: SIM115
+    try:
+        if threading.current_thread() is threading.main_thread():
+            keep_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        if sys.stdout is None:
+            sys.stderr.write("gearmod: error: stdout: closed (file descriptor 1 is not open)\n")
+            return OS
+        return _main(argv)
+    finally:
+        if keep_term is not None:
+            signal.signal(signal.SIGTERM, keep_term)
+        sys.stderr = keep_err
+
+
+def _main(argv=None) -> int:
+    """:func:`main` without its stream and signal set-up."""
     from .exit_status import INPUT, INTERRUPTED, OS
 
     args = None
@@ -693,8 +773,14 @@ def main(argv=None) -> int:
         sys.stderr.write(f"gearmod: error: {_one_line(e)}\n")
         return OS
     except OSError as e:  # an OS / output error: one line naming the path, its own status
-        where = e.filename if e.filename is not None else "stdout"
-        if e.filename is None:
+        import errno
+
+        # an error of a descriptor names no file: it is stdout's only if a write to stdout can give it
+        # (a full disk or device, a closed descriptor), not e.g. ftruncate's EINVAL or a timed-out socket
+        on_stdout = e.filename is None and e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO,
+                                                       errno.EBADF, errno.EPIPE)
+        where = e.filename if e.filename is not None else ("stdout" if on_stdout else "operating-system error")
+        if on_stdout:
             _quiet_stdout()
         sys.stderr.write(f"gearmod: error: {_one_line(where)}: {_one_line(e.strerror or e)}\n")
         return OS

@@ -239,7 +239,7 @@ def add_new_case_arguments(parser) -> None:
     parser.add_argument("--face-width", type=float, nargs="+", required=True, metavar="MM", help="face widths [mm]")
     parser.add_argument("--torque", type=float, required=True, metavar="NM", help="nominal pinion torque [N m]")
     parser.add_argument("--backlash", type=float, default=0.1, metavar="MM",
-                        help="normal backlash [mm] set by the centre distance (default 0.1)")
+                        help="normal backlash [mm] set by the centre distance, at least 1e-5 (default 0.1)")
     parser.add_argument("--bore", type=float, nargs="+", default=None, metavar="MM",
                         help="bore diameters [mm] (default: half the root diameter)")
     parser.add_argument("--name", default=None, help="case name (default: the file's stem)")

@@ -39,6 +39,10 @@ __all__ = ["involute", "inverse_involute", "operating_pressure_angle", "new_case
 ADDENDUM = 1.0  # h_aP / m (basic rack, assumption)
 DEDENDUM = 1.25  # h_fP / m (basic rack, assumption)
 HOB_TIP_RADIUS = 0.25  # ρ_fP / m (basic rack, assumption)
+#: the smallest ``--backlash`` [mm]: the spec writes the centre distance to 6 decimals (1e-6 mm) and the
+#: thicknesses to 12 digits, so a smaller one (zero included) could be written as a negative backlash,
+#: which every command refuses; 1e-5 mm moves the centre distance by 5e-6 mm or more, five rounding steps
+MIN_BACKLASH_MM = 1e-5
 
 
 def involute(phi: float) -> float:
@@ -73,7 +77,13 @@ def _pair_values(name, option, values, n=2):
     if len(vals) != n:
         raise GearmodInputError(option, f"give one value or one per gear (pinion gear), got {len(vals)}")
     for v in vals:
-        if not math.isfinite(float(v)):
+        try:
+            finite = math.isfinite(float(v))
+        except OverflowError:  # an integer beyond the float range (--teeth 1 followed by 400 zeros)
+            raise GearmodInputError(option, "must be a finite number, got an integer too large for a float "
+                                            f"(about {int(abs(int(v)).bit_length() * math.log10(2)) + 1} "
+                                            "digits)") from None
+        if not finite:
             raise GearmodInputError(option, f"must be finite, got {v!r}")
     return vals
 
@@ -94,8 +104,10 @@ def case_document(*, teeth, module_mm, pressure_angle_deg=20.0, shift=(0.0,), fa
         raise GearmodInputError("--pressure-angle", f"must be within 10 .. 35 deg, got {pressure_angle_deg!r}")
     if any(v < 6 for v in z):
         raise GearmodInputError("--teeth", f"each gear needs at least 6 teeth, got {z}")
-    if not (math.isfinite(float(backlash_mm)) and float(backlash_mm) >= 0):
-        raise GearmodInputError("--backlash", f"must be >= 0 [mm], got {backlash_mm!r}")
+    if not (math.isfinite(float(backlash_mm)) and float(backlash_mm) >= MIN_BACKLASH_MM):
+        raise GearmodInputError("--backlash", f"must be at least {MIN_BACKLASH_MM:g} mm, got {backlash_mm!r} (the "
+                                              "centre distance is written to 1e-6 mm: a smaller backlash, zero "
+                                              "included, can be written as a negative one)")
     b_deg = float(helix_angle_deg)
     if not (math.isfinite(b_deg) and 0.0 <= b_deg < 45.0):
         raise GearmodInputError("--helix-angle", f"must be within 0 .. 45 deg (45 excluded), got {helix_angle_deg!r}")
@@ -187,15 +199,20 @@ def _as_option(e: GearmodInputError) -> GearmodInputError:
 
 def new_case_toml(**kw) -> str:
     """The validated case spec (TOML text) of :func:`case_document`'s inputs; a validation error names
-    the option that set the refused value, with the spec field in parentheses."""
+    the option that set the refused value, with the spec field in parentheses. The text is validated as
+    written (its numbers rounded), so that ``gearmod analyze`` accepts what is written."""
+    import tomllib
+
     from .spec import case_to_toml, parse_case
     from .spec_errors import SpecErrors
 
     doc = case_document(**kw)
     try:
         pair = parse_case(doc, default_name=kw.get("name", "new-case"))
+        text = case_to_toml(pair)
+        parse_case(tomllib.loads(text), default_name=kw.get("name", "new-case"))
     except SpecErrors as e:
         raise SpecErrors([_as_option(x) for x in e.errors]) from None
     except GearmodInputError as e:
         raise _as_option(e) from None
-    return case_to_toml(pair)
+    return text

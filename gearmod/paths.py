@@ -2,7 +2,10 @@
 
 - :func:`read_input_text` reads a CASE or DESIGN file only if it is a regular file of at most
   :data:`MAX_INPUT_BYTES` (a FIFO would block forever, a character device fill memory): one
-  :class:`~gearmod.errors.GearmodInputError` naming the flag otherwise.
+  :class:`~gearmod.errors.GearmodInputError` naming the flag otherwise. :func:`read_input_bytes` does the
+  same for the files of a run folder (``--resume``, ``gearmod report``; bounded by
+  :data:`gearmod.limits.MAX_RUN_FILE_BYTES`) and :func:`read_regular_bytes`, the check itself, for the
+  checkpoint key.
 - :func:`folder_component` turns a user-chosen name (a case's ``name``) into one safe path
   component for the default output folder ``gearmod-out/<...>``: no ``/``, ``..``, NUL, control
   characters, at most :data:`MAX_COMPONENT_BYTES` bytes; a changed name gets a short digest so that two
@@ -12,6 +15,8 @@
 - :class:`RunLock` holds an advisory ``fcntl.flock`` on ``<out>/.gearmod.lock`` for the life of a
   run: a second run on the same folder is refused (naming the pid and host of the holder); the
   kernel releases the lock when its holder dies (SIGKILL included), so a killed run leaves no stale lock.
+  A lock file that is a symbolic link, a FIFO or anything but a regular file is refused, never followed
+  (a copied folder's link would otherwise have the run truncate the file it points to).
 - :func:`check_plot_path` validates a ``--plot`` path before any computation.
 
 Only the standard library is imported here (the CLI's start-up path).
@@ -34,30 +39,52 @@ LOCK_FILE = ".gearmod.lock"
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
+class RefusedFile(Exception):
+    """A file :func:`read_regular_bytes` does not read (not a regular file, or above its size limit); the
+    message names the path."""
+
+
+def read_regular_bytes(path: str | os.PathLike, max_bytes: int) -> bytes:
+    """The bytes of ``path`` if it is a regular file (a link to one is followed) of at most ``max_bytes``
+    bytes, read without ever blocking: ``stat`` first, then ``open`` with ``O_NONBLOCK`` and ``fstat``
+    (a FIFO would block forever, a character device fill memory; a file swapped in between is caught).
+
+    Raises :class:`RefusedFile` for anything else, and ``OSError`` (``FileNotFoundError`` included) or
+    ``ValueError`` (a NUL in the path) as the system gives them: callers turn both into their own line."""
+    p = Path(path)
+    st = os.stat(p)  # stat never blocks, unlike open() on a FIFO
+    if not stat.S_ISREG(st.st_mode):
+        raise RefusedFile(f"{p} is not a regular file (a FIFO, device or folder is not read)")
+    if st.st_size > max_bytes:
+        raise RefusedFile(f"{p} is {st.st_size} bytes; the limit is {max_bytes} bytes")
+    fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced between stat and open
+            raise RefusedFile(f"{p} is not a regular file")
+        data = f.read(max_bytes + 1)
+    if len(data) > max_bytes:
+        raise RefusedFile(f"{p} is larger than the limit of {max_bytes} bytes")
+    return data
+
+
+def read_input_bytes(path: str | os.PathLike, flag: str, *, max_bytes: int = MAX_INPUT_BYTES) -> bytes:
+    """:func:`read_regular_bytes`, every refusal or OS error as one ``GearmodInputError(flag, ...)`` naming
+    the path (CASE and DESIGN files; the files of a run folder, gearmod.limits.MAX_RUN_FILE_BYTES)."""
+    try:
+        return read_regular_bytes(path, max_bytes)
+    except RefusedFile as e:
+        raise GearmodInputError(flag, str(e)) from None
+    except (OSError, ValueError) as e:  # ValueError: a NUL in the path
+        raise GearmodInputError(flag, f"cannot read {Path(path)}: {getattr(e, 'strerror', None) or e}") from None
+
+
 def read_input_text(path: str | os.PathLike, flag: str, *, max_bytes: int = MAX_INPUT_BYTES) -> str:
     """UTF-8 text of a regular file of at most ``max_bytes`` bytes; ``GearmodInputError(flag, ...)`` else."""
-    p = Path(path)
-    try:
-        st = os.stat(p)  # stat never blocks, unlike open() on a FIFO
-    except (OSError, ValueError) as e:  # ValueError: a NUL in the path
-        raise GearmodInputError(flag, f"cannot read {p}: {getattr(e, 'strerror', None) or e}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise GearmodInputError(flag, f"{p} is not a regular file (a FIFO, device or folder is not read)")
-    if st.st_size > max_bytes:
-        raise GearmodInputError(flag, f"{p} is {st.st_size} bytes; the limit is {max_bytes} bytes")
-    try:
-        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as f:
-            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):  # replaced between stat and open
-                raise GearmodInputError(flag, f"{p} is not a regular file")
-            data = f.read(max_bytes + 1)
-    except OSError as e:
-        raise GearmodInputError(flag, f"cannot read {p}: {e.strerror or e}") from None
-    if len(data) > max_bytes:
-        raise GearmodInputError(flag, f"{p} is larger than the limit of {max_bytes} bytes")
+    data = read_input_bytes(path, flag, max_bytes=max_bytes)
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
+        p = Path(path)
         raise GearmodInputError(flag, f"cannot read {p}: not UTF-8 text ({e.reason} at byte {e.start})") from None
 
 
@@ -107,9 +134,24 @@ class RunLock:
         import fcntl
 
         try:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            st = os.lstat(self.path)  # never follows a link, never blocks
+        except FileNotFoundError:
+            st = None
         except OSError as e:
             raise _os_exit(self.path, e, f"{self.flag}: cannot create the lock file") from None
+        if st is not None and not stat.S_ISREG(st.st_mode):
+            raise self._not_regular(st.st_mode)
+        try:  # O_NOFOLLOW: a link put there between lstat and open is not followed (ELOOP)
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+                         | getattr(os, "O_NONBLOCK", 0), 0o644)
+        except OSError as e:
+            if os.path.islink(self.path):
+                raise self._not_regular(stat.S_IFLNK) from None
+            raise _os_exit(self.path, e, f"{self.flag}: cannot create the lock file") from None
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):  # replaced between lstat and open
+            os.close(fd)
+            raise self._not_regular(mode)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -119,10 +161,19 @@ class RunLock:
                 os.close(fd)
             raise GearmodInputError(self.flag, f"{self.path.parent} is in use by another gearmod run "
                                                f"({holder}); wait for it or choose another folder") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
+        try:
+            os.ftruncate(fd, 0)
+            os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
+        except OSError as e:  # a full disk: name the lock file (an OSError of a descriptor names no file)
+            os.close(fd)
+            raise _os_exit(self.path, e, f"{self.flag}: cannot write the lock file") from None
         self.fd = fd
         return self
+
+    def _not_regular(self, mode: int) -> GearmodInputError:
+        what = "a symbolic link" if stat.S_ISLNK(mode) else "not a regular file"
+        return GearmodInputError(self.flag, f"{self.path} (the run folder's lock) is {what}; it is not opened: "
+                                            "delete it and run again")
 
     def release(self) -> None:
         if self.fd is not None:

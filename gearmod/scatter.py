@@ -253,7 +253,8 @@ def parse_scatter(text: str, field_name: str = FIELD) -> ScatterSpec:
                 raise GearmodInputError(field_name, f"{name}: range {m['a']}:{m['b']} must have A < B")
             if q.kind == "variant" and (a < q.lower or b > q.upper):
                 raise GearmodInputError(field_name, f"{name}: range {m['a']}:{m['b']}{unit} leaves the quantity's "
-                                                    f"domain [{q.lower:g}, {q.upper:g}] m")
+                                                    f"domain [{q.lower / scale:g}, {q.upper / scale:g}]"
+                                                    f"{unit or ' (a factor)'}")
             item = Item(q, lo=a, hi=b, dist=dist, shared=shared, text=raw)
         items.append(item)
     if not items:

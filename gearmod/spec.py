@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import math
 import os
+import re
+import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
@@ -93,6 +95,13 @@ def pair_geometry(pair):
 
 
 # --------------------------------------------------------------------------- helpers
+def _huge_integer(name: str, v: int) -> GearmodInputError:
+    """The error of an integer beyond the float range (TOML allows ``torque_Nm = 1`` and 400 zeros:
+    ``float()`` raised OverflowError, an internal error)."""
+    return GearmodInputError(name, f"must be a finite number, got an integer too large for a float "
+                                   f"(about {int(v.bit_length() * math.log10(2)) + 1} digits)")
+
+
 def _number(table: dict, key: str, where: str, *, positive=True, allow_zero=False, default=None):
     """Read a finite real number from a TOML table, naming the field on error."""
     name = f"{where}.{key}" if where else key
@@ -103,12 +112,18 @@ def _number(table: dict, key: str, where: str, *, positive=True, allow_zero=Fals
     v = table[key]
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise GearmodInputError(name, f"must be a number, got {type(v).__name__} {v!r}")
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:
+        raise _huge_integer(name, v) from None
     if not math.isfinite(v):
         raise GearmodInputError(name, f"must be finite, got {v}")
     if positive and (v < 0 or (v == 0 and not allow_zero)):
         raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {v:g}")
     return v
+
+
+_MAX_FLOAT_INT = int(sys.float_info.max)  # the largest integer float() converts
 
 
 def _integer(table: dict, key: str, where: str, lo: int):
@@ -118,6 +133,8 @@ def _integer(table: dict, key: str, where: str, lo: int):
     v = table[key]
     if isinstance(v, bool) or not isinstance(v, int):
         raise GearmodInputError(name, f"must be an integer, got {v!r}")
+    if abs(v) > _MAX_FLOAT_INT:  # the geometry computes with it as a float (OverflowError)
+        raise _huge_integer(name, v)
     if v < lo:
         raise GearmodInputError(name, f"must be >= {lo}, got {v}")
     return int(v)
@@ -520,8 +537,35 @@ def _read_toml(path: Path, field_name: str) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise GearmodInputError(field_name, f"malformed TOML in {path}: {e}") from None
+    except ValueError as e:  # an integer longer than Python's int-string limit (4300 digits)
+        raise _long_integer_error(text, path, field_name, e) from None
     except RecursionError:  # arrays/inline tables nested ~1000 deep
         raise GearmodInputError(field_name, f"{path} nests arrays or tables too deeply") from None
+
+
+_TABLE_LINE = re.compile(r"^\s*\[\[?\s*([^\]\[]+?)\s*\]\]?\s*(#.*)?$")  # [table] or [[array]]
+_INTEGER_LINE = re.compile(r"^\s*([A-Za-z0-9_\-.\"' ]+?)\s*=\s*[+-]?(\d(?:_?\d)*)\s*(#.*)?$")  # key = 123
+
+
+def _long_integer_error(text: str, path, field_name: str, e: ValueError) -> GearmodInputError:
+    """tomllib's ValueError for an integer of more digits than ``sys.get_int_max_str_digits()``, as an
+    error naming the key (``pair.torque_Nm: must be a finite number``) when it is a plain ``key = value``
+    line, else naming the file's flag (``CASE``/``--design``)."""
+    limit = sys.get_int_max_str_digits()
+    table = ""
+    for line in text.splitlines():
+        t = _TABLE_LINE.match(line)
+        if t:
+            table = t.group(1).replace(" ", "")
+            continue
+        m = _INTEGER_LINE.match(line)
+        if m and len(m.group(2).replace("_", "")) > limit:
+            key = m.group(1).strip().strip("\"'")
+            digits = len(m.group(2).replace("_", ""))
+            return GearmodInputError(f"{table}.{key}" if table else key,
+                                     f"must be a finite number, got an integer of {digits} digits")
+    what = " ".join(str(e).split())[:120]
+    return GearmodInputError(field_name, f"malformed TOML in {path}: {what}")
 
 
 def load_case(case: str | Path | GearPair, *, baseline: bool = True, geometry: bool = True) -> GearPair:

@@ -10,7 +10,9 @@ run is a deterministic function of the pickled state, so a resume from any check
 result; a kill loses at most that interval of work. ``spec.json`` holds the run's
 :class:`~gearmod.problems.runspec.RunSpec`. :func:`load_checkpoint` and :func:`read_spec` read
 them back for :func:`gearmod.problems.optimise.resume_run`, naming ``--resume`` when a file is
-damaged.
+damaged, too large (:data:`gearmod.limits.MAX_RUN_FILE_BYTES`, ``MAX_RUN_SPEC_BYTES``) or not a regular
+file (a FIFO or a link to a device is never opened for reading). :func:`remove_previous_run` clears a
+folder's previous run for a new one.
 """
 
 from __future__ import annotations
@@ -31,6 +33,9 @@ from .runspec import RunSpec
 CHECKPOINT = "checkpoint.pkl"
 SPEC_FILE = "spec.json"
 CHECKPOINT_SECONDS = 30.0  # default interval between checkpoints [s] (every generation cost +45 % on a GA run)
+#: what a run of ``gearmod optimize`` writes into its folder besides spec.json and identity.json (records.py,
+#: problems/dynamic.py, the figure of problems/cli.py); :func:`remove_previous_run` removes them
+RUN_OUTPUTS = (CHECKPOINT, "record.json", "best_design.toml", "designs.csv", "history.csv", "optimize.png")
 
 
 def checkpoint_interval() -> float:
@@ -180,18 +185,26 @@ class RunMonitor:
 def load_checkpoint(path: Path, spec_hash: str = "", *, trust: bool = False):
     """The pickled algorithm of a checkpoint, its signature verified first (:func:`identity.verify`);
     ``GearmodInputError('--resume', ...)`` when it is foreign, of another run or damaged."""
+    from ..limits import MAX_RUN_FILE_BYTES
+    from ..paths import read_input_bytes
     from .identity import verify
 
-    try:
-        blob = Path(path).read_bytes()
-    except OSError as e:
-        raise GearmodInputError("--resume", f"cannot read {path}: {e.strerror or e}") from None
+    blob = read_input_bytes(path, "--resume", max_bytes=MAX_RUN_FILE_BYTES)  # a FIFO or device is refused
     payload = verify(blob, Path(path), spec_hash, trust=trust)
     try:
         return pickle.loads(payload)
     except Exception as e:  # a truncated or foreign file: say so, never a traceback
         raise GearmodInputError("--resume", f"{path} is damaged ({type(e).__name__}: {e}); "
                                             "delete it to restart the run from its seed") from None
+
+
+def remove_previous_run(out: Path) -> None:
+    """A new (not resumed) run into ``out`` replaces the run that was there: the previous run's
+    :data:`RUN_OUTPUTS` are removed before anything else (the checkpoint first, so that it is never resumed
+    later), so that an interrupted new run leaves no old results beside its own spec.json for ``gearmod
+    report`` to take as its own. Only these names: the user's other files in the folder stay."""
+    for name in RUN_OUTPUTS:
+        (Path(out) / name).unlink(missing_ok=True)  # a link is removed, never what it points to
 
 
 def write_spec(out: Path, spec: RunSpec, options: dict | None = None) -> Path:
@@ -204,19 +217,20 @@ def write_spec(out: Path, spec: RunSpec, options: dict | None = None) -> Path:
 
 def read_spec(out: Path, case=None) -> RunSpec:
     """The RunSpec of a checkpointed run directory (``--resume DIR``)."""
-    out = Path(out)
-    if not (out / SPEC_FILE).exists():
-        raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
     return read_spec_options(out, case)[0]
 
 
 def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
     """(RunSpec, the objective's extra options or None) of a run directory (``spec.json``)."""
+    from ..limits import MAX_RUN_SPEC_BYTES
+    from ..paths import read_input_bytes
+
     out = Path(out)
-    if not (out / SPEC_FILE).exists():
+    if not (out / SPEC_FILE).exists() and not (out / SPEC_FILE).is_symlink():
         raise GearmodInputError("--resume", f"{out} holds no checkpointed run ({SPEC_FILE} missing)")
+    raw = read_input_bytes(out / SPEC_FILE, "--resume", max_bytes=MAX_RUN_SPEC_BYTES)  # a FIFO is refused
     try:
-        d = json.loads((out / SPEC_FILE).read_text())
+        d = json.loads(raw.decode("utf-8"))
         if not isinstance(d, dict):
             raise ValueError("not a JSON object")
         # face_coupling: written only when not the default (RunSpec.to_json), so runs made before it resume
@@ -229,6 +243,8 @@ def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
         return RunSpec.from_json(d, case=case), options
     except GearmodInputError:
         raise
+    except RecursionError:
+        raise GearmodInputError("--resume", f"{out / SPEC_FILE} is damaged (JSON nested too deeply)") from None
     except (OSError, UnicodeDecodeError, ValueError, TypeError, KeyError) as e:
         raise GearmodInputError("--resume", f"{out / SPEC_FILE} is damaged or not a gearmod run spec: "
                                             f"{type(e).__name__}: {e}") from None

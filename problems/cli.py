@@ -414,7 +414,7 @@ def run_map(args) -> dict:
     key = MAP_VALUE_KEYS[objective]
     new_problem = _map_factory(args)  # make_problem, or the robust problem under --scatter
     if xname == "torque":
-        T0 = pair.torque_Nm
+        T0 = float(torques[0]) if torques and len(torques) == 1 else pair.torque_Nm  # --torque X: around X
         xv = (
             np.asarray(torques, dtype=float)
             if torques and len(torques) > 1
@@ -438,6 +438,9 @@ def run_map(args) -> dict:
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         ix, iy = prob.space.index(xname, "--x"), prob.space.index(yname, "--y") if yname != RELIEF_SCALE else None
         if iy is None:
+            if not _opt(args, "y"):  # the default y: --x has no pinion/gear counterpart
+                raise GearmodInputError("--y", f"missing: --x {xname} has no pinion/gear counterpart to pair it with; "
+                                               "give --y (a design parameter)")
             raise GearmodInputError("--y", f"'{RELIEF_SCALE}' is for a Harris map (--x torque)")
         if ix == iy:
             raise GearmodInputError("--y", "x and y must be different parameters")
@@ -477,7 +480,7 @@ def run_map(args) -> dict:
         "harris": xname == "torque",
         "base_params": prob.params(base),
         "base_label": "baseline" if design is None else getattr(design, "label", "design"),
-        "nominal_torque_Nm": float(pair.torque_Nm),
+        "nominal_torque_Nm": float(T0 if xname == "torque" else pair.torque_Nm),
         "misalignment_um": m_to_um(float(pair.misalignment_m)),
         "excluded_points": _excluded(codes),
     }

@@ -165,7 +165,7 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
     from ..exit_status import INFEASIBLE, GearmodExit
     from ..paths import RunLock, prepare_out_dir
     from . import dynamic_run as dr
-    from .checkpoint import CHECKPOINT, write_spec
+    from .checkpoint import CHECKPOINT, remove_previous_run, write_spec
     from .gray import GrayBinaryProblem
     from .identity import check_identity, read_identity, run_identity, write_identity
     from .runner import build_algorithm, versions
@@ -189,8 +189,9 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
     ident = run_identity(spec, extra=options, pair=pair)
     out = lock = None
     if out_dir is not None:
-        out = prepare_out_dir(out_dir)
-        lock = RunLock(out).acquire()
+        flag = "--resume" if resume else "--out"
+        out = prepare_out_dir(out_dir, flag)
+        lock = RunLock(out, flag).acquire()
     stack = contextlib.ExitStack()
     try:
         if out is not None:
@@ -202,8 +203,8 @@ def run_dynamic_optimisation(spec, *, rpm_range=None, omega_range=None, n_points
                                                     f"{CHECKPOINT} to restart it from its seed")
             if stored is not None:
                 check_identity(stored, ident, out)
-            if not resume:
-                (out / CHECKPOINT).unlink(missing_ok=True)
+            if not resume:  # a new run replaces the folder's run: its outputs go first (checkpoint.pkl first)
+                remove_previous_run(out)
             if not resume or stored is None:
                 write_spec(out, spec, options)
                 write_identity(out, ident)

@@ -148,12 +148,20 @@ def write_identity(out: Path, ident: dict) -> Path:
 
 
 def read_identity(out: Path) -> dict | None:
+    """The run's ``identity.json`` (None when there is none); ``GearmodInputError('--resume', ...)`` when it
+    is not a regular file, too large (gearmod.limits.MAX_RUN_SPEC_BYTES), damaged or not an identity."""
+    from ..limits import MAX_RUN_SPEC_BYTES
+    from ..paths import read_input_bytes
+
     p = Path(out) / IDENTITY_FILE
-    if not p.exists():
+    if not p.exists() and not p.is_symlink():
         return None
+    raw = read_input_bytes(p, "--resume", max_bytes=MAX_RUN_SPEC_BYTES)  # a FIFO or device is refused
     try:
-        d = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+        d = json.loads(raw.decode("utf-8"))
+    except RecursionError:
+        raise GearmodInputError("--resume", f"{p} is damaged (JSON nested too deeply)") from None
+    except (UnicodeDecodeError, ValueError) as e:
         raise GearmodInputError("--resume", f"{p} is damaged ({type(e).__name__}: {e})") from None
     if not isinstance(d, dict) or not isinstance(d.get("spec_hash"), str):
         raise GearmodInputError("--resume", f"{p} is not a gearmod run identity")
@@ -170,24 +178,33 @@ def key_path() -> Path:
 
 
 def user_key() -> bytes:
-    """The per-user checkpoint key (created 0600 on first use); GearmodExit(OS) if it cannot be."""
+    """The per-user checkpoint key (created 0600 on first use); GearmodExit(OS) if it cannot be, or if the
+    path is not a regular file of at most gearmod.limits.MAX_KEY_BYTES bytes (a FIFO or /dev/zero is never
+    read: it would block or fill memory)."""
+    from ..limits import MAX_KEY_BYTES
+    from ..paths import RefusedFile, read_regular_bytes
+
     p = key_path()
     try:
         try:
-            data = p.read_bytes()
+            data = read_regular_bytes(p, MAX_KEY_BYTES)
         except FileNotFoundError:
             p.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
             try:
                 fd = os.open(p, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
             except FileExistsError:  # another run created it meanwhile
-                return p.read_bytes()
-            with os.fdopen(fd, "wb") as f:
-                f.write(secrets.token_bytes(32))
-                f.flush()
-                os.fsync(f.fileno())
-            data = p.read_bytes()
-    except OSError as e:
-        raise GearmodExit(OS, f"checkpoint key {p}: {e.strerror or e} (set XDG_CONFIG_HOME or "
+                fd = None
+            if fd is not None:
+                with os.fdopen(fd, "wb") as f:
+                    f.write(secrets.token_bytes(32))
+                    f.flush()
+                    os.fsync(f.fileno())
+            data = read_regular_bytes(p, MAX_KEY_BYTES)
+    except RefusedFile as e:
+        raise GearmodExit(OS, f"checkpoint key {e}: the key must be a small regular file (GEARMOD_CHECKPOINT_KEY "
+                              "or XDG_CONFIG_HOME chooses where it is)") from None
+    except (OSError, ValueError) as e:  # ValueError: a NUL in GEARMOD_CHECKPOINT_KEY
+        raise GearmodExit(OS, f"checkpoint key {p}: {getattr(e, 'strerror', None) or e} (set XDG_CONFIG_HOME or "
                               "GEARMOD_CHECKPOINT_KEY to a writable place outside the run folder)") from None
     if len(data) < 16:
         raise GearmodExit(OS, f"checkpoint key {p} is too short ({len(data)} bytes): delete it to make a new one")
@@ -220,7 +237,7 @@ def verify(blob: bytes, path: Path, spec_hash: str, *, trust: bool = False) -> b
             raise ValueError("no header line")
         header = json.loads(rest[:nl].decode("ascii"))
         stored_hash, mac = str(header["spec_hash"]), str(header["hmac"])
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as e:
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError, RecursionError) as e:
         raise GearmodInputError("--resume", f"{path} is damaged (bad header: {e}); delete it to restart the "
                                             "run from its seed") from None
     payload = rest[nl + 1:]

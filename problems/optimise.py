@@ -11,7 +11,8 @@ algorithm state (checked for ga, nsga2, sweep, de, pso; cmaes is re-run from its
 A run folder is locked for the life of the run (:class:`gearmod.paths.RunLock`); it holds the run's
 identity (:mod:`gearmod.problems.identity`), checked before anything is resumed: a checkpoint, spec or
 CASE of another run is refused, and so is an unsigned or foreign checkpoint unless ``trust``.
-A fresh run into a folder replaces the run that was there (its checkpoint is removed first).
+A fresh run into a folder replaces the run that was there: the previous run's outputs
+(:data:`~gearmod.problems.checkpoint.RUN_OUTPUTS`, the checkpoint first) are removed before anything else.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from pathlib import Path
 from ..paths import RunLock, prepare_out_dir
 from ..spec import GearPair
 from .algorithms import RERUN_ON_RESUME, build_algorithm
-from .checkpoint import CHECKPOINT, RunMonitor, load_checkpoint, read_spec, write_spec
+from .checkpoint import CHECKPOINT, RunMonitor, load_checkpoint, read_spec, remove_previous_run, write_spec
 from .gray import GrayBinaryProblem
 from .records import make_record, reference_point, write_outputs
 from .runspec import RunSpec, build_problem
@@ -46,8 +47,9 @@ def run_optimisation(
     from_checkpoint = (resume and out_dir is not None and spec.algorithm not in RERUN_ON_RESUME
                        and (Path(out_dir) / CHECKPOINT).exists())
     fresh = None if from_checkpoint else build_algorithm(spec, problem)  # validates the algorithm's options
-    out = None if out_dir is None else prepare_out_dir(out_dir)
-    lock = None if out is None else RunLock(out).acquire()
+    flag = "--resume" if resume else "--out"
+    out = None if out_dir is None else prepare_out_dir(out_dir, flag)
+    lock = None if out is None else RunLock(out, flag).acquire()
     try:
         return _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_problem, fresh)
     finally:
@@ -81,7 +83,9 @@ def _run_locked(spec, out, progress, resume, trust, _stop_after, problem, algo_p
                                                 f"{CHECKPOINT} to restart it from its seed")
         if stored is not None:
             check_identity(stored, ident, out)
-        if not resume:  # a new run replaces the folder's run: never resume the old checkpoint later
+        if not resuming:  # a new run replaces the folder's run: its outputs go first (checkpoint.pkl first)
+            remove_previous_run(out)
+        elif not resume:  # cmaes, re-run from its seed: never resume the old checkpoint later
             (out / CHECKPOINT).unlink(missing_ok=True)
         if not resuming or stored is None:
             write_spec(out, spec)

@@ -130,8 +130,11 @@ def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torq
     if stiffness not in STIFFNESS:
         raise GearmodInputError("--stiffness", f"must be one of {STIFFNESS}, got {stiffness!r}")
     if samples is not None:
-        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-            raise GearmodInputError("--samples", f"must be an integer >= 2, got {samples!r}")
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 3:
+            # 2 samples resolve no harmonic: the harmonic columns every record and map hold were the mean
+            # (NaN, a RuntimeWarning) and the max (ValueError) of an empty array; analyze refuses them too
+            raise GearmodInputError("--samples", f"must be an integer >= 3 (3 samples per mesh cycle resolve one "
+                                                 f"STE harmonic), got {samples!r}")
         for obj in objs:
             if samples < obj.min_samples:
                 raise GearmodInputError(

@@ -62,8 +62,10 @@ def cmd_report(args) -> dict:
 
 
 def main(argv=None) -> int:
-    """``gearmod report`` on its own (tests, ``python -m``): exit status 0, or 2 with one error line."""
+    """``gearmod report`` on its own (tests, ``python -m``): exit status 0, or 2 (bad input) or 3 (an output
+    error) with one error line."""
     from ..cli_args import Parser as _Parser
+    from ..exit_status import GearmodExit
 
     try:
         ap = add_arguments(_Parser(prog="gearmod report", description="a run as one HTML page"))
@@ -73,6 +75,9 @@ def main(argv=None) -> int:
     except GearmodInputError as e:
         sys.stderr.write("gearmod: error: " + " ".join(str(e).splitlines()) + "\n")
         return 2
+    except GearmodExit as e:  # an output error (--out cannot be written): its own status
+        sys.stderr.write("gearmod: error: " + " ".join(e.message.splitlines()) + "\n")
+        return e.status
     except SystemExit as e:  # --help
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
     except KeyboardInterrupt:
@@ -99,8 +104,10 @@ def make_report(run_dir, out=None, *, dynamics: bool = False, case=None, slices:
     text = render(layout, title)
     try:
         atomic_write_text(path, text)
-    except OSError as e:
-        raise GearmodInputError("--out", f"cannot write {path}: {e.strerror or e}") from None
+    except OSError as e:  # an output error (docs/contract.md#exit-status): exit 3
+        from ..exit_status import OS, GearmodExit
+
+        raise GearmodExit(OS, f"--out: cannot write {path}: {e.strerror or e}") from None
     return path
 
 

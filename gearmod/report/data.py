@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import units as u
 from ..errors import GearmodInputError
+from ..limits import MAX_SAMPLES
 from ..spec import GearPair, Modifications, builtin_cases, design_to_toml, load_case, load_design
 
 RELIEF_POINTS = 121  # roll-angle samples of a relief chart per gear
@@ -96,8 +97,10 @@ def optimize_context(run, case_opt, slices_opt) -> Context:
     if tuple(space.names) != names:
         raise GearmodInputError("record.json:baseline.params", f"keys differ from design space {key!r}")
     samples = rec.get("samples_per_cycle", st.get("samples_per_cycle", spec.get("samples")))
-    if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int) or samples < 3):
-        raise GearmodInputError("record.json:samples_per_cycle", f"must be an integer >= 3 or null, got {samples!r}")
+    if samples is not None and (isinstance(samples, bool) or not isinstance(samples, int)
+                                or not 3 <= samples <= MAX_SAMPLES):  # 10**9 ran out of memory
+        raise GearmodInputError("record.json:samples_per_cycle",
+                                f"must be an integer in 3..{MAX_SAMPLES} or null, got {samples!r:.40}")
     stiffness = st.get("stiffness", spec.get("stiffness", "analytical"))
     if stiffness not in ("analytical", "fe"):
         raise GearmodInputError("record.json:settings.stiffness", f"must be 'analytical' or 'fe', got {stiffness!r}")

@@ -13,7 +13,10 @@ A run folder holds ``record.json``, the JSON document of the command that made i
 
 The kind of a record is its ``"command"`` key when present (written by ``save_run_json``),
 else recognised by its keys. Every problem is a :class:`~gearmod.errors.GearmodInputError`
-naming ``RUN_DIR`` (the folder) or ``record.json:<key path>`` (the damaged entry).
+naming ``RUN_DIR`` (the folder) or ``record.json:<key path>`` (the damaged entry). The files read
+(the record, ``spec.json``, ``design.toml``) must be regular files (a FIFO or a link to a device is
+refused naming ``RUN_DIR``, never opened) within :mod:`gearmod.limits`'s bounds (``MAX_RUN_FILE_BYTES``,
+``MAX_RUN_SPEC_BYTES``; a DESIGN file's ``gearmod.paths.MAX_INPUT_BYTES``).
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 
 from ..errors import GearmodInputError
+from ..limits import MAX_RUN_FILE_BYTES, MAX_RUN_SPEC_BYTES
+from ..paths import read_input_bytes, read_input_text
 
 RECORD = "record.json"
 KINDS = ("optimize", "map", "dynamics", "analyze")
@@ -65,7 +70,13 @@ def _bad(where: str, reason: str) -> GearmodInputError:
 
 
 def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(float(v))
+    """A finite number; an integer too large for a float (JSON allows ``1`` and 400 zeros) is not."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def need(doc: dict, key: str, where: str, kinds, *, optional: bool = False, nullable: bool = False):
@@ -105,6 +116,8 @@ def num_list(doc: dict, key: str, where: str, *, nullable_items: bool = True, op
 
 
 def _short(v) -> str:
+    if isinstance(v, int) and not isinstance(v, bool) and not _is_num(v):
+        return f"an integer too large for a float (about {int(abs(v).bit_length() * math.log10(2)) + 1} digits)"
     s = repr(v)
     return s if len(s) <= 40 else s[:37] + "..."
 
@@ -143,12 +156,54 @@ def _check_entry(e, where: str, names: tuple | None) -> None:
     need(e, "status", where, "int", optional=True)
 
 
+def _check_settings(st: dict) -> None:
+    """The ``settings`` of an optimize record (docs/contract.md#optimize-json-keys): every key the report
+    reads, of its type; the loads finite gear loads (inf, 0 or a negative load gave an empty report)."""
+    from ..limits import MAX_TORQUES
+    from ..spec_types import MAX_TORQUE_NM, MIN_TORQUE_NM, RELIEF_TYPES
+
+    w = "settings"
+    for k in ("objective", "robust", "evaluation", "stiffness", "face_coupling", "algorithm_class"):
+        need(st, k, w, "str", optional=True)
+    need(st, "variables", w, ("str", "int"), optional=True)
+    relief = need(st, "relief", w, "str", optional=True)
+    if relief is not None and relief not in RELIEF_TYPES:
+        raise _bad(f"{w}.relief", f"must be one of {', '.join(RELIEF_TYPES)} or null, got {_short(relief)}")
+    for k in ("samples_per_cycle", "slices", "pop", "generations", "evals"):
+        need(st, k, w, "int", optional=True)
+    for k in ("max_pressure_MPa", "misalignment_um"):
+        need(st, k, w, "num", optional=True)
+    torques = num_list(st, "torques_Nm", w, nullable_items=False, optional=True)
+    if torques is not None:
+        if not 1 <= len(torques) <= MAX_TORQUES:
+            raise _bad(f"{w}.torques_Nm", f"must hold 1 to {MAX_TORQUES} loads, got {len(torques)}")
+        for i, t in enumerate(torques):
+            if not MIN_TORQUE_NM <= t <= MAX_TORQUE_NM:
+                raise _bad(f"{w}.torques_Nm[{i}]", f"{t:g} N m is not a gear load (allowed {MIN_TORQUE_NM:g} .. "
+                                                   f"{MAX_TORQUE_NM:g} N m)")
+    units = need(st, "objective_units", w, "list", optional=True)
+    for i, x in enumerate(units or ()):
+        if not isinstance(x, str):
+            raise _bad(f"{w}.objective_units[{i}]", f"must be a string, got {_short(x)}")
+    bounds = need(st, "bounds", w, "list", optional=True)
+    for i, b in enumerate(bounds or ()):
+        where = f"{w}.bounds[{i}]"
+        if not isinstance(b, dict):
+            raise _bad(where, f"must be an object (name, unit, lower, upper), got {_short(b)}")
+        need(b, "name", where, "str")
+        need(b, "unit", where, "str", optional=True)
+        need(b, "lower", where, "num", nullable=True)
+        need(b, "upper", where, "num", nullable=True)
+
+
 def check_optimize(doc: dict) -> None:
     for k in ("case", "algorithm", "objective"):
         need(doc, k, "", "str")
     need(doc, "n_evals", "", "int")
     need(doc, "seed", "", "int", optional=True)
-    need(doc, "settings", "", "dict", optional=True)
+    st = need(doc, "settings", "", "dict", optional=True)
+    if st is not None:
+        _check_settings(st)
     need(doc, "versions", "", "dict", optional=True)
     _check_entry(doc["baseline"], "baseline", None)
     names = tuple(doc["baseline"]["params"])
@@ -164,7 +219,8 @@ def check_optimize(doc: dict) -> None:
         for i, p in enumerate(h):
             if not isinstance(p, dict):
                 raise _bad(f"history[{i}]", f"must be an object, got {_short(p)}")
-            need(p, "n_evals", f"history[{i}]", "int")
+            if not _is_num(need(p, "n_evals", f"history[{i}]", "int")):  # plotted: within the float range
+                raise _bad(f"history[{i}].n_evals", f"must be a finite number, got {_short(p['n_evals'])}")
             need(p, "best", f"history[{i}]", "num", nullable=True)
     else:
         n = num_list(h, "n_evals", "history", nullable_items=False)
@@ -271,13 +327,12 @@ def load_run(run_dir) -> RunFolder:
         else:
             raise GearmodInputError("RUN_DIR", f"{p} is not a gearmod run folder (no {RECORD} and no "
                                                "analyze.json, map.json or dynamics.json; see docs/guide/report.md)")
-    try:
-        raw = rp.read_bytes()
-    except OSError as e:
-        raise GearmodInputError("RUN_DIR", f"cannot read {rp}: {e.strerror or e}") from None
+    raw = read_input_bytes(rp, "RUN_DIR", max_bytes=MAX_RUN_FILE_BYTES)  # replaced by a FIFO since: refused
     try:
         try:
             doc = json.loads(raw.decode("utf-8"), parse_constant=_no_constant)
+        except RecursionError:
+            raise _bad("", f"damaged ({rp}: JSON nested too deeply)") from None
         except (UnicodeDecodeError, ValueError) as e:
             msg = " ".join(str(e).split())
             raise _bad("", f"damaged ({rp}: not valid JSON: {msg})") from None
@@ -302,19 +357,21 @@ def load_run(run_dir) -> RunFolder:
         path=p, kind=kind, record=doc, files=files, record_sha256=hashlib.sha256(raw).hexdigest(),
         record_mtime_utc=datetime.fromtimestamp(st.st_mtime, UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
     )
-    if kind == "optimize" and (p / "spec.json").is_file():
+    sp = p / "spec.json"
+    if kind == "optimize" and (sp.exists() or sp.is_symlink()):
+        raw_spec = read_input_bytes(sp, "RUN_DIR", max_bytes=MAX_RUN_SPEC_BYTES)  # a FIFO or device: refused
         try:
-            spec = json.loads((p / "spec.json").read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, ValueError) as e:
-            raise GearmodInputError("spec.json", f"damaged ({p / 'spec.json'}: {' '.join(str(e).split())})") from None
+            spec = json.loads(raw_spec.decode("utf-8"))
+        except RecursionError:
+            raise GearmodInputError("spec.json", f"damaged ({sp}: JSON nested too deeply)") from None
+        except (UnicodeDecodeError, ValueError) as e:
+            raise GearmodInputError("spec.json", f"damaged ({sp}: {' '.join(str(e).split())})") from None
         if not isinstance(spec, dict):
             raise GearmodInputError("spec.json", f"must be a JSON object, got a {type(spec).__name__}")
         run.spec = spec
-    if kind == "analyze" and (p / "design.toml").is_file():
-        try:
-            run.design_toml = (p / "design.toml").read_text(encoding="utf-8")
-        except (OSError, UnicodeDecodeError) as e:
-            raise GearmodInputError("design.toml", f"cannot read {p / 'design.toml'}: {e}") from None
+    dp = p / "design.toml"
+    if kind == "analyze" and (dp.exists() or dp.is_symlink()):
+        run.design_toml = read_input_text(dp, "RUN_DIR")  # a DESIGN file's limits; a FIFO or device: refused
     return run
 
 
@@ -348,15 +405,28 @@ def save_run_json(doc: dict, folder, *, command: str | None = None) -> Path:
 
 
 def check_out_path(out, run_dir: Path) -> Path:
-    """The report's file name (default RUN_DIR/report.html), checked before any work is done."""
+    """The report's file name (default RUN_DIR/report.html), checked before any work is done.
+
+    ``--out`` is a file, as ``--plot`` (:func:`gearmod.paths.check_plot_path`): an existing regular file is
+    replaced (as ``RUN_DIR/report.html`` is); a folder at the path, a name without ``.html`` or a missing
+    folder is bad input (GearmodInputError, exit 2); a device, FIFO or socket at the path (it is never
+    replaced) or a folder or file that cannot be written is an output error (GearmodExit, exit 3).
+    """
+    from ..exit_status import OS, GearmodExit
+
+    if "\x00" in str(out if out is not None else run_dir):
+        raise GearmodInputError("--out", "the path contains a NUL character")
     p = Path(out) if out is not None else Path(run_dir) / "report.html"
-    if p.exists() and p.is_dir():
+    if p.is_dir():
         raise GearmodInputError("--out", f"{p} is a folder: give a file name ending in .html")
     if p.suffix.lower() not in (".html", ".htm"):
         raise GearmodInputError("--out", f"{p}: use a file name ending in .html")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise GearmodInputError("--out", f"folder {parent} does not exist")
+    if p.exists() and not p.is_file():  # follows links: a link to /dev/null is a device
+        raise GearmodExit(OS, f"--out: {p} exists and is not a regular file (a device, FIFO or socket is not "
+                              "replaced)")
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise GearmodInputError("--out", f"{p} is not writable")
+        raise GearmodExit(OS, f"--out: {p} is not writable")
     return p

@@ -275,8 +275,10 @@ def test_error_out_not_writable_or_a_folder(nsga_run, tmp_path, capsys):
     f = tmp_path / "afile"
     f.write_text("")
     assert "--out:" in _err(capsys, [str(nsga_run), "--out", str(f / "r.html")])  # parent is a file
-    # not writable: /proc refuses new files even for root
-    assert "--out:" in _err(capsys, [str(nsga_run), "--out", "/proc/gearmod-report.html"])
+    # not writable: /proc refuses new files even for root; an output error, exit 3 (docs/contract.md#exit-status)
+    assert main([str(nsga_run), "--out", "/proc/gearmod-report.html"]) == 3
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("gearmod: error: --out: "), lines
 
 
 def test_error_bad_option_values(nsga_run, tmp_path, capsys):
