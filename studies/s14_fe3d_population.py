@@ -200,17 +200,24 @@ def population() -> list[dict]:
         j, s = divmod(i, 2)
         z = Z_LEVELS[(j + 2 * s) % 5]
         hf = HF_LEVELS[(j // 8 + j + s) % 2]
-        x = X_LEVELS[(j // 4 + j + 2 * s) % 4]
-        lo = hf - 0.25 * (1 - math.sin(ALPHA)) - z * math.sin(ALPHA) ** 2 / 2 + 0.02  # ρ_f = 0.25 m (kahraman1997)
-        x_level = x
-        if lo > X_LEVELS[0]:  # map the levels onto [x_min + 0.02, X_max] (order and distinctness kept)
-            x = round(lo + (x - X_LEVELS[0]) * (X_LEVELS[-1] - lo) / (X_LEVELS[-1] - X_LEVELS[0]), 3)
-        out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=x, x_level=x_level, hf=hf,
+        x_level = X_LEVELS[(j // 4 + j + 2 * s) % 4]
+        out.append(dict(i=i, half="fit" if s == 0 else "held-out", z=z, x=spur_shift(z, hf, x_level),
+                        x_level=x_level, hf=hf,
                         sR=SR_LEVELS[(3 * (j // 4) + j + 1 + s) % 4], b_over_m=B_LEVELS[(j + s) % 4]))
     for k, h in enumerate(HELICAL):  # the helical gears, i = 32.., the same split rule (i mod 2)
         i = N_GEARS + k
         out.append(dict(i=i, half="fit" if i % 2 == 0 else "held-out", x_level=h["x"], **h))
     return out
+
+
+def spur_shift(z: int, hf: float, x_level: float) -> float:
+    """The shift x of a spur gear of the population with z teeth, dedendum h_f/m and lattice level ``x_level``
+    (:func:`population`'s shift rule): the level itself where x_min + 0.02 ≤ X[0], else the level mapped linearly onto
+    [x_min + 0.02, X[-1]] (rounded to 0.001)."""
+    lo = hf - 0.25 * (1 - math.sin(ALPHA)) - z * math.sin(ALPHA) ** 2 / 2 + 0.02  # ρ_f = 0.25 m (kahraman1997)
+    if lo > X_LEVELS[0]:  # map the levels onto [x_min + 0.02, X_max] (order and distinctness kept)
+        return round(lo + (x_level - X_LEVELS[0]) * (X_LEVELS[-1] - lo) / (X_LEVELS[-1] - X_LEVELS[0]), 3)
+    return x_level
 
 
 ALPHA = math.radians(20.0)

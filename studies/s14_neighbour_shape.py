@@ -19,21 +19,33 @@ built or transformed (:data:`VARIANTS`):
   offset (:func:`separable_toeplitz_hankel`): a profile part P_k(a, b) times a face part T_k(l − j) + H_k(l + j);
 * ``donor_shape``: the tables of a donor gear, another gear of the fit half with the same β and b/m
   (:func:`donor_of`), each tooth offset's block normalised by its mean and scaled by the gear's own block mean
-  (:func:`donor_shape`): the donor's shape with the gear's size.
+  (:func:`donor_shape`): the donor's shape with the gear's size;
+* ``spur_twin``: the neighbour-tooth tables of the gear's spur twin (:func:`twin_of`: β = 0, otherwise the same) as
+  they are, on both gears of the pair (:func:`spur_twin_tables`): a spur gear's neighbour teeth, with their face ends,
+  in place of the helical gear's;
+* ``spur_twin_shifted``: the same moved along the face by the normal section's offset k π m_n sin β (tooth k; the sign
+  of the gear's hand, as the helical tables have it: docs/REPRODUCTION.md, *The neighbour teeth*);
+* ``spur_twin_translation_invariant``, ``spur_twin_toeplitz_hankel``: the twin's tables through
+  :func:`translation_invariant` (no face ends) and :func:`toeplitz_hankel` (a kernel of the distance along the face
+  plus one of the distance to the ends);
+* ``spur_twin_uniform``: the twin's blocks each uniform over the face cells (its mean over the cell pairs, per pair of
+  profile positions): a face-blind coupling of the twin's size and profile dependence.
 
 Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the row's fe3d entries; the misses are
 counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the
 single-gear sizes (:func:`neighbour_over_own`): the mean coefficient of tooth ±1, ±2 over the mean own-tooth
 coefficient, both at equal profile positions, of the gear's pinion table and of its spur twin (the same gear with
-β = 0; its table built when absent, seconds; a twin the geometry refuses, an undercut pinion, is recorded so); and
+β = 0, :func:`twin_of`: an undercut spur tooth takes the spur population's shift; its table built when absent,
+seconds); and
 the pair's block means per slot offset, fast model and reference (``pair_block_means``, as ``--slot-coupling``'s),
 of the gear and of its spur twin.
 
 Run (the Study 14 rows in --out, as the study's other diagnostics): ``GEARMOD_CACHE=... PYTHONPATH=. python
 studies/s14_neighbour_shape.py IDS|helical [--axial C,N] [--fast-face-ends on|off] [--out DIR]``; writes
-``neighbour_shape<tail>.json`` in --out (tail ``_axial_C_N``, ``_ends<on|off>``). About 50 s a gear with cached
-tables (2026-12-18; a spur twin's table not cached adds seconds). Shipped run:
-``studies/data/s14_neighbour_shape_axial_0.35_2_endson.json`` (the 12 β = 30° gears).
+``neighbour_shape<tail>.json`` in --out (tail ``_axial_C_N``, ``_ends<on|off>``). With cached tables 1.5–3 min a
+gear on a core shared with other work (2026-12-18; about 50 s without the spur-twin variants); a spur twin's table
+not cached adds seconds. Shipped run: ``studies/data/s14_neighbour_shape_axial_0.35_2_endson.json`` (the 12 β = 30°
+gears).
 """
 
 from __future__ import annotations
@@ -53,7 +65,12 @@ from _common import axial_pair, write_json  # noqa: E402
 NAME = "s14_neighbour_shape"
 #: the reference's neighbour-tooth tables under the fast model's own blocks (module docstring)
 VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "separable_toeplitz_hankel",
-            "donor_shape")
+            "donor_shape", "spur_twin", "spur_twin_shifted", "spur_twin_translation_invariant",
+            "spur_twin_toeplitz_hankel", "spur_twin_uniform")
+#: the variants built from the spur twin's table (None when the twin is refused)
+TWIN_VARIANTS = VARIANTS[6:]
+#: the hands of the study's helical pairs (s14_fe3d_population.spur_pair): the pinion right-hand (+1), the gear left
+HANDS = (1, -1)
 
 
 def _offset_classes(nf: int) -> np.ndarray:
@@ -157,6 +174,72 @@ def donor_shape(cross_q: np.ndarray, donor_cross_q: np.ndarray) -> np.ndarray:
     return C
 
 
+def spur_twin_tables(cross_q: np.ndarray, z_edges_m, twin_cross_q: np.ndarray, twin_z_edges_m, *,
+                     shift_m: float = 0.0) -> np.ndarray:
+    """``cross_q`` (2T + 1, n_a, nf, n_a, nf) [m/N] with every neighbour block (k ≠ T) the spur twin's at the same tooth
+    offset k (aligned by offset: the tables may have other T; an offset the twin does not have is 0), at equal profile
+    indices (the two tables' profile grids span their own active flanks), moved along the face by k ``shift_m`` [m]:
+    entry [a, j, b, l] = twin[a, z_j + k s/2, b, z_l − k s/2] (bilinear in the cell centres, clamped at the first and
+    last cell), so the response to a load at z_j is centred at z_j + k s where the twin's is at z_j, and reciprocity
+    (C_k[a, j, b, l] = C_−k[b, l, a, j]) is kept. Refuses (ValueError) tables over other face cells or profile
+    counts."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    D = np.asarray(twin_cross_q, dtype=float)
+    ze, zt = np.asarray(z_edges_m, dtype=float), np.asarray(twin_z_edges_m, dtype=float)
+    if C.shape[1:] != D.shape[1:] or ze.shape != zt.shape or not np.allclose(ze, zt, rtol=0.0, atol=1e-12):
+        raise ValueError(f"the twin's flank grid {D.shape[1:]} (face edges {zt.round(6).tolist()}) is not the "
+                         f"gear's {C.shape[1:]} ({ze.round(6).tolist()})")
+    T, Td, nf = (C.shape[0] - 1) // 2, (D.shape[0] - 1) // 2, C.shape[2]
+    zc = 0.5 * (ze[1:] + ze[:-1])
+    cells = np.arange(nf)
+
+    def weights(zq):  # (nf, nf): row i the interpolation weights of the cells at zq[i]
+        x = np.clip(np.interp(zq, zc, cells), 0.0, nf - 1.0)
+        i0 = np.minimum(np.floor(x).astype(int), nf - 2)
+        W = np.zeros((nf, nf))
+        W[cells, i0] = 1.0 - (x - i0)
+        W[cells, i0 + 1] += x - i0
+        return W
+
+    for k in range(-T, T + 1):
+        if k == 0:
+            continue
+        if abs(k) > Td:
+            C[T + k] = 0.0
+            continue
+        Wj, Wl = weights(zc + k * shift_m / 2.0), weights(zc - k * shift_m / 2.0)
+        C[T + k] = np.einsum("jp,apbq,lq->ajbl", Wj, D[Td + k], Wl)
+    return C
+
+
+def uniform_blocks(cross_q: np.ndarray) -> np.ndarray:
+    """``cross_q`` with every neighbour block (k ≠ T) uniform over the face cells: per pair of profile positions the
+    mean over the cell pairs (sum and reciprocity kept)."""
+    C = np.array(cross_q, dtype=float, copy=True)
+    T = (C.shape[0] - 1) // 2
+    for k in range(C.shape[0]):
+        if k != T:
+            C[k] = np.broadcast_to(C[k].mean(axis=(1, 3), keepdims=True), C[k].shape)
+    return C
+
+
+def twin_of(p: dict) -> tuple[dict, str | None]:
+    """(the spur twin of helical gear ``p``, a note or None): the same gear with β = 0; when the geometry refuses its
+    shift (undercut: the spur tooth has fewer virtual teeth than the helical one's z/cos³β), the shift the spur
+    population gives that z, h_f and lattice level (``s14_fe3d_population.spur_shift``), with a note saying so."""
+    from gearmod.errors import GearmodInputError
+    from gearmod.geometry import pair_geometry
+
+    twin = dict(p, beta_deg=0.0)
+    try:
+        pair_geometry(s14.spur_pair(twin))
+        return twin, None
+    except GearmodInputError as exc:
+        x = s14.spur_shift(int(p["z"]), float(p["hf"]), float(p.get("x_level", p["x"])))
+        return dict(twin, x=x), (f"x = {p['x']:g} refused ({exc}); the spur population's shift x = {x:g} for z "
+                                 f"{p['z']}, h_f {p['hf']:g} m")
+
+
 def neighbour_over_own(tab) -> dict:
     """Single-gear sizes of a 3-D table (gearmod.compliance.fe3d.SegmentInfluence): for tooth offsets k = ±1, ±2 (the
     ones it has) the mean of ``cross_q[T + k, a, j, a, l]`` over profile positions a and cell pairs (j, l), over the
@@ -196,19 +279,21 @@ def _pair_means(pair, S: int, tabs, row: dict) -> dict:
     return {**means, "shared_m_per_N": shared}
 
 
-def _twin(p: dict, S: int, row: dict) -> tuple[dict, dict]:
-    """(:func:`neighbour_over_own`, :func:`_pair_means`) of gear ``p``'s spur twin (β = 0), each ``{"refused":
-    reason}`` when its geometry is refused (gearmod.errors.GearmodInputError)."""
+def _twin(p: dict, S: int, row: dict):
+    """(the spur twin's 3-D tables or None, :func:`neighbour_over_own`, :func:`_pair_means`, its note) of gear ``p``
+    (:func:`twin_of`); the sizes ``{"refused": reason}`` when even the population's shift is refused
+    (gearmod.errors.GearmodInputError)."""
     from gearmod.compliance import fe3d_pair
     from gearmod.contact import ContactModel, ContactSettings
     from gearmod.errors import GearmodInputError
 
+    twin, note = twin_of(p)
     try:
-        pair = s14.spur_pair(dict(p, beta_deg=0.0))
+        pair = s14.spur_pair(twin)
         tabs = fe3d_pair.fe3d_tables(ContactModel(pair, ContactSettings(slices=S, stiffness="fe3d")))
     except GearmodInputError as exc:
-        return {"refused": str(exc)}, {"refused": str(exc)}
-    return neighbour_over_own(tabs[0]), _pair_means(pair, S, tabs, {"id": f"{row['id']} (spur twin)"})
+        return None, {"refused": str(exc)}, {"refused": str(exc)}, note
+    return tabs, neighbour_over_own(tabs[0]), _pair_means(pair, S, tabs, {"id": f"{row['id']} (spur twin)"}), note
 
 
 def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict:
@@ -234,12 +319,28 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
                                                                                              stiffness="fe3d")))
         tables["donor_shape"] = tuple(dataclasses.replace(t, cross_q=donor_shape(t.cross_q, d.cross_q))
                                       for t, d in zip(tabs, dtabs, strict=True))
+    twin_tabs, twin_sizes, twin_means, twin_note = _twin(p, S, row)
+    if twin_tabs is not None:
+        tw = twin_tabs[0]  # pinion = gear: one table
+        shift = np.pi * pair.pinion.module_m * np.sin(np.radians(float(p["beta_deg"])))  # π m_n sin β [m]
+
+        def from_twin(shift_m=0.0, then=None):
+            out_ = []
+            for t, hand in zip(tabs, HANDS, strict=True):
+                C = spur_twin_tables(t.cross_q, t.z_edges_m, tw.cross_q, tw.z_edges_m, shift_m=hand * shift_m)
+                out_.append(dataclasses.replace(t, cross_q=C if then is None else then(C)))
+            return tuple(out_)
+
+        tables.update(spur_twin=from_twin(), spur_twin_shifted=from_twin(shift),
+                      spur_twin_translation_invariant=from_twin(then=translation_invariant),
+                      spur_twin_toeplitz_hankel=from_twin(then=toeplitz_hankel),
+                      spur_twin_uniform=from_twin(then=uniform_blocks))
     ref_at = s14.references_at(pair, S, tables, "as_built")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     parts = s14._elastic_parts_in_matrix(el, row, ref_at)
-    twin_sizes, twin_means = _twin(p, S, row)
     out = {"id": row["id"], "half": row["half"], "beta_deg": float(row.get("beta_deg", 0.0)),
            "b_over_m": row.get("b_over_m"), "slices": S, "donor": None if donor is None else donor[1]["id"],
+           "spur_twin_note": twin_note,
            "single_gear": {"helical": neighbour_over_own(tabs[0]), "spur_twin": twin_sizes},
            "pair_block_means": {"helical": _pair_means(pair, S, tabs, row), "spur_twin": twin_means},
            "variants": {}}

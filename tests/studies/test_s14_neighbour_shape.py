@@ -130,6 +130,53 @@ def test_donor_shape_keeps_the_size_and_aligns_by_tooth_offset(ns):
         ns.donor_shape(C, _reciprocal_table(rng, 3, 2, 5))
 
 
+def test_spur_twin_tables_align_by_offset_shift_and_keep_reciprocity(ns):
+    """spur_twin_tables: at zero shift each neighbour block is the twin's at the same tooth offset (an offset the twin
+    lacks is 0; the loaded row untouched); a translation-invariant twin shifted by two cells is the same kernel moved
+    by k·2 cells (inside the face), with reciprocity between k and −k kept for any table; other grids are refused.
+    uniform_blocks: every block its mean over the cell pairs per profile pair."""
+    rng = np.random.default_rng(5)
+    C = _reciprocal_table(rng, 2, 2, 8)
+    D = _reciprocal_table(rng, 1, 2, 8)
+    ze = np.linspace(0.0, 8e-3, 9)  # cells of 1 mm
+    out = ns.spur_twin_tables(C, ze, D, ze)
+    np.testing.assert_array_equal(out[3], D[2])
+    np.testing.assert_array_equal(out[1], D[0])
+    assert not np.any(out[0]) and not np.any(out[4])
+    assert np.isnan(out[2]).all()
+    sh = ns.spur_twin_tables(C, ze, D, ze, shift_m=2e-3)
+    np.testing.assert_allclose(sh[3], sh[1].transpose(2, 3, 0, 1), rtol=1e-12)  # C_k[a,j,b,l] = C_-k[b,l,a,j]
+    f = rng.uniform(0.1, 1.0, size=(2, 2, 15))  # a kernel of l - j per profile pair
+    ti = np.full((3, 2, 8, 2, 8), np.nan)
+    d = np.arange(8)[None, :] - np.arange(8)[:, None] + 7  # [j, l] -> l - j + 7
+    ti[2] = f[:, :, d].transpose(0, 2, 1, 3)
+    ti[0] = ti[2].transpose(2, 3, 0, 1)
+    moved = ns.spur_twin_tables(C, ze, ti, ze, shift_m=2e-3)
+    for j in range(1, 6):  # load and measure points inside the face after the half shifts (±1 cell)
+        for l_ in range(3, 7):
+            np.testing.assert_allclose(moved[3][:, j, :, l_], ti[2][:, j, :, l_ - 2], rtol=1e-12)
+    with pytest.raises(ValueError, match="the twin's flank grid"):
+        ns.spur_twin_tables(C, ze, D, np.linspace(0.0, 9e-3, 9))
+    u = ns.uniform_blocks(C)
+    for k in (0, 1, 3, 4):
+        np.testing.assert_allclose(u[k], np.broadcast_to(C[k].mean(axis=(1, 3), keepdims=True), C[k].shape))
+    assert u[3].sum() == pytest.approx(C[3].sum(), rel=1e-12)
+
+
+def test_twin_of_keeps_the_shift_unless_the_spur_tooth_is_undercut(load_study, ns):
+    """twin_of: the gear with β = 0; g39's (z = 18, x = 0) is undercut as a spur gear, so it takes the spur
+    population's shift for z 18, h_f 1.40 m and the level 0 (0.288), with a note saying so."""
+    s14 = load_study("s14_fe3d_population")
+    by = {p["i"]: p for p in s14.population()}
+    twin, note = ns.twin_of(by[49])
+    assert note is None and twin["beta_deg"] == 0.0 and twin["x"] == by[49]["x"]
+    twin, note = ns.twin_of(by[39])
+    assert twin["x"] == s14.spur_shift(18, 1.40, 0.0) == 0.288
+    assert "undercut" in note and "0.288" in note
+    spur18 = [p for p in s14.population() if p["z"] == 18 and not p.get("beta_deg")]
+    assert spur18 and all(p["x"] == s14.spur_shift(18, p["hf"], p["x_level"]) > p["x_level"] for p in spur18)
+
+
 def test_neighbour_over_own_is_the_mean_ratio_at_equal_profile_positions(ns):
     """neighbour_over_own: the mean of cross_q[T + k, a, :, a, :] over a and the cell pairs over the same mean of
     self_q; entries at other profile pairs (a ≠ b) do not count, and only the offsets the table has are given."""
@@ -200,7 +247,14 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     * a donor's shape at b/m 6 and 20 gives the gear's own results to 0.7 % in k0 and 0.05 µm in PPTE, at b/m = 10
       (g34, z = 50, to g35 and g39, z = 25 and 18) up to 1.9 % softer;
     * single gear, the next tooth's mean coefficient over the own tooth's is the spur twin's × 0.93–1.17 at b/m ≥ 6
-      and × 1.14–1.82 at b/m = 3; g39's twin (z = 18, x = 0) is refused as undercut;
+      and × 1.14–1.82 at b/m = 3; g39's twin (z = 18, x = 0 is undercut as a spur gear) takes the spur population's
+      shift 0.288 and is × 0.77;
+    * the spur twin's neighbour tables in place of the gear's own (``spur_twin``) give misses 14 / 5 (held-out
+      relieved PPTE misses g35, g39), a distance plus end kernel of them (``spur_twin_toeplitz_hankel``) the same
+      results to 0.006 µm and 1e-4 in k0 (13 / 5); without their face ends (``spur_twin_translation_invariant``)
+      14 / 12, face-uniform (``spur_twin_uniform``) 13 / 13, moved by the normal section's offset
+      (``spur_twin_shifted``) 16 / 7; against the gear's own tables (as built) k0 within 0.9 % on the b/m ≥ 6 gears
+      but g35 and g51 (within 2.7 %), 0.7–7.6 % stiffer at b/m = 3;
     * the pair's next-slot coupling from the spur twin to the helical gear grows 1.09–1.72 × in the reference (b/m ≥ 6;
       1.78–3.40 × at b/m = 3) and shrinks to 0.69–0.87 × in the fast model; the helical reference's block means are
       ``--slot-coupling``'s, bit for bit."""
@@ -214,10 +268,14 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
     assert counts == data["misses"]
     assert {k: (v["fit"], v["held-out"], v["gears"]) for k, v in counts.items()} == {
         "as_built": (12, 6, 12), "translation_invariant": (14, 15, 12), "separable": (14, 15, 12),
-        "toeplitz_hankel": (13, 8, 12), "separable_toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10)}
+        "toeplitz_hankel": (13, 8, 12), "separable_toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10),
+        "spur_twin": (14, 5, 12), "spur_twin_shifted": (16, 7, 12), "spur_twin_translation_invariant": (14, 12, 12),
+        "spur_twin_toeplitz_hankel": (13, 5, 12), "spur_twin_uniform": (13, 13, 12)}
     assert counts["as_built"]["relieved_ppte_held_out"] == ["g45", "g51"]
     assert sorted(counts["translation_invariant"]["relieved_ppte_held_out"]) == ["g35", "g39", "g45", "g49", "g51"]
     assert sorted(counts["toeplitz_hankel"]["relieved_ppte_held_out"]) == ["g39", "g45", "g49", "g51"]
+    for name in ("spur_twin", "spur_twin_toeplitz_hankel"):
+        assert sorted(counts[name]["relieved_ppte_held_out"]) == ["g35", "g39"]
     oracle = json.loads((DATA / "s14_slot_coupling_axial_0.35_2_endson.json").read_text(encoding="utf-8"))
     for t in oracle["rows"]:
         assert got[t["id"]]["variants"]["as_built"] == t["variants"]["fast_within"]
@@ -251,11 +309,20 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
         twin, hel = t["single_gear"]["spur_twin"], t["single_gear"]["helical"]
         pm = t["pair_block_means"]
         assert pm["helical"]["reference"] == slot[t["id"]]["block_means"]["reference"]  # one computation
-        if t["id"].startswith("g39_"):
-            assert "undercut" in twin["refused"] and "undercut" in pm["spur_twin"]["refused"]
-            continue
+        dk, dp = gaps(t, "spur_twin", "spur_twin_toeplitz_hankel")
+        assert np.abs(dk).max() < 1e-4 and np.abs(dp).max() < 0.006, t["id"]
+        dk, _ = gaps(t, "as_built", "spur_twin")
+        if t["b_over_m"] == 3.0:
+            assert 0.006 < dk.min() and dk.max() < 0.08, t["id"]
+        else:
+            assert np.abs(dk).max() < (0.028 if t["id"][:3] in ("g35", "g51") else 0.009), t["id"]
         ratio = hel["1"] / twin["1"]
-        assert (0.93 <= ratio <= 1.17) if t["b_over_m"] >= 6 else (1.14 <= ratio <= 1.82), (t["id"], ratio)
+        if t["id"].startswith("g39_"):  # its x = 0 spur twin is undercut: the spur population's shift instead
+            assert "undercut" in t["spur_twin_note"] and "0.288" in t["spur_twin_note"]
+            assert 0.76 <= ratio <= 0.78, ratio
+        else:
+            assert t["spur_twin_note"] is None
+            assert (0.93 <= ratio <= 1.17) if t["b_over_m"] >= 6 else (1.14 <= ratio <= 1.82), (t["id"], ratio)
         # the pair's next-slot coupling from the spur twin to beta = 30 deg: the reference's grows, the fast model's
         # shared term shrinks; on the twins the fast model is 0.82-1.45 x the reference's below (g49 5.3)
         h, w = pm["helical"], pm["spur_twin"]
