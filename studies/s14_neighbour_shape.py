@@ -29,7 +29,8 @@ built or transformed (:data:`VARIANTS`):
   :func:`translation_invariant` (no face ends) and :func:`toeplitz_hankel` (a kernel of the distance along the face
   plus one of the distance to the ends);
 * ``spur_twin_uniform``: the twin's blocks each uniform over the face cells (its mean over the cell pairs, per pair of
-  profile positions): a face-blind coupling of the twin's size and profile dependence.
+  profile positions, ``s14_fe3d_population.neighbour_blocks_face_uniform``): a face-blind coupling of the twin's size
+  and profile dependence.
 
 Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the row's fe3d entries; the misses are
 counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the
@@ -212,17 +213,6 @@ def spur_twin_tables(cross_q: np.ndarray, z_edges_m, twin_cross_q: np.ndarray, t
     return C
 
 
-def uniform_blocks(cross_q: np.ndarray) -> np.ndarray:
-    """``cross_q`` with every neighbour block (k ≠ T) uniform over the face cells: per pair of profile positions the
-    mean over the cell pairs (sum and reciprocity kept)."""
-    C = np.array(cross_q, dtype=float, copy=True)
-    T = (C.shape[0] - 1) // 2
-    for k in range(C.shape[0]):
-        if k != T:
-            C[k] = np.broadcast_to(C[k].mean(axis=(1, 3), keepdims=True), C[k].shape)
-    return C
-
-
 def twin_of(p: dict) -> tuple[dict, str | None]:
     """(the spur twin of helical gear ``p``, a note or None): the same gear with β = 0; when the geometry refuses its
     shift (undercut: the spur tooth has fewer virtual teeth than the helical one's z/cos³β), the shift the spur
@@ -334,7 +324,7 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
         tables.update(spur_twin=from_twin(), spur_twin_shifted=from_twin(shift),
                       spur_twin_translation_invariant=from_twin(then=translation_invariant),
                       spur_twin_toeplitz_hankel=from_twin(then=toeplitz_hankel),
-                      spur_twin_uniform=from_twin(then=uniform_blocks))
+                      spur_twin_uniform=from_twin(then=s14.neighbour_blocks_face_uniform))
     ref_at = s14.references_at(pair, S, tables, "as_built")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     parts = s14._elastic_parts_in_matrix(el, row, ref_at)

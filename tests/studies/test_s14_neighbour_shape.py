@@ -133,8 +133,7 @@ def test_donor_shape_keeps_the_size_and_aligns_by_tooth_offset(ns):
 def test_spur_twin_tables_align_by_offset_shift_and_keep_reciprocity(ns):
     """spur_twin_tables: at zero shift each neighbour block is the twin's at the same tooth offset (an offset the twin
     lacks is 0; the loaded row untouched); a translation-invariant twin shifted by two cells is the same kernel moved
-    by k·2 cells (inside the face), with reciprocity between k and −k kept for any table; other grids are refused.
-    uniform_blocks: every block its mean over the cell pairs per profile pair."""
+    by k·2 cells (inside the face), with reciprocity between k and −k kept for any table; other grids are refused."""
     rng = np.random.default_rng(5)
     C = _reciprocal_table(rng, 2, 2, 8)
     D = _reciprocal_table(rng, 1, 2, 8)
@@ -157,10 +156,6 @@ def test_spur_twin_tables_align_by_offset_shift_and_keep_reciprocity(ns):
             np.testing.assert_allclose(moved[3][:, j, :, l_], ti[2][:, j, :, l_ - 2], rtol=1e-12)
     with pytest.raises(ValueError, match="the twin's flank grid"):
         ns.spur_twin_tables(C, ze, D, np.linspace(0.0, 9e-3, 9))
-    u = ns.uniform_blocks(C)
-    for k in (0, 1, 3, 4):
-        np.testing.assert_allclose(u[k], np.broadcast_to(C[k].mean(axis=(1, 3), keepdims=True), C[k].shape))
-    assert u[3].sum() == pytest.approx(C[3].sum(), rel=1e-12)
 
 
 def test_twin_of_keeps_the_shift_unless_the_spur_tooth_is_undercut(load_study, ns):
