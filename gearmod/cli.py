@@ -275,13 +275,20 @@ def cmd_new_case(args):
     out = Path(args.out)
     if out.suffix.lower() != ".toml":
         raise GearmodInputError("--out", f"{args.out}: use a .toml file name")
+    if out.is_dir():  # --force replaces a file, never a folder
+        raise GearmodInputError("--out", f"{args.out} is a folder: give a file name ending in .toml")
     if out.exists() and not args.force:
         raise GearmodInputError("--out", f"{args.out} exists (give --force to overwrite)")
     text = new_case_toml(teeth=args.teeth, module_mm=args.module, pressure_angle_deg=args.pressure_angle,
                          shift=args.shift, face_width_mm=args.face_width, torque_Nm=args.torque,
                          name=args.name or out.stem, backlash_mm=args.backlash, bore_diameter_mm=args.bore,
                          helix_angle_deg=args.helix_angle, hand=args.hand)
-    atomic_write_text(out, text)
+    try:
+        atomic_write_text(out, text)
+    except OSError as e:  # the error names the hidden temporary file: name the user's path and flag instead
+        from .exit_status import OS, GearmodExit
+
+        raise GearmodExit(OS, f"--out: cannot write {args.out}: {e.strerror or e}") from None
     if args.json:
         _emit(args, {"case_file": str(out), "toml": text}, "")
     else:

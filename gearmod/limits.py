@@ -45,8 +45,14 @@ def _int(args, dest):
     return v if isinstance(v, int) and not isinstance(v, bool) else None
 
 
-def check_size_flags(args) -> None:
-    """Refuse a size flag above its bound, or a combination whose memory estimate exceeds the limit."""
+def check_size_flags(args, names: dict | None = None) -> None:
+    """Refuse a size flag above its bound, or a combination whose memory estimate exceeds the limit.
+
+    ``names``: the name each flag has in the error (default the flag itself): a run's spec.json read back
+    on ``--resume`` names its keys (:func:`gearmod.problems.runspec.check_stored`)."""
+    def name(flag):
+        return flag if names is None else names.get(flag, flag)
+
     for dest, flag, hi in (("samples", "--samples", MAX_SAMPLES), ("slices", "--slices", MAX_SLICES),
                            ("pop", "--pop", MAX_POP), ("generations", "--generations", MAX_GENERATIONS),
                            ("evals", "--evals", MAX_EVALS), ("points", "--points", MAX_POINTS),
@@ -54,19 +60,20 @@ def check_size_flags(args) -> None:
                            ("dyn_harmonics", "--harmonics", MAX_HARMONICS)):
         v = _int(args, dest)
         if v is not None and v > hi:
-            raise GearmodInputError(flag, f"{v} is above the limit {hi} (docs/contract.md#file-limits)")
+            raise GearmodInputError(name(flag), f"{v} is above the limit {hi} (docs/contract.md#file-limits)")
     torques = getattr(args, "torques", None)
     if torques is not None:  # counted before the items are parsed (20 000 loads ran on and on)
         n = torques.count(",") + 1 if isinstance(torques, str) else len(torques)
         if n > MAX_TORQUES:
-            raise GearmodInputError("--torques", f"{n} loads are above the limit {MAX_TORQUES} "
-                                                 "(docs/contract.md#file-limits)")
+            raise GearmodInputError(name("--torques"), f"{n} loads are above the limit {MAX_TORQUES} "
+                                                       "(docs/contract.md#file-limits)")
     samples = _int(args, "samples")
     if samples is not None:
-        slices = _int(args, "slices") or 10
+        slices = _int(args, "slices")
         rows = _int(args, "pop") or 1
-        est = samples * slices * rows * BYTES_PER_SAMPLE_SLICE
+        est = samples * (slices or 10) * rows * BYTES_PER_SAMPLE_SLICE
         if est > MAX_ESTIMATE_BYTES:
-            what = "--samples × --slices" + (" × --pop" if rows > 1 else "")
-            raise GearmodInputError("--samples", f"{what} needs about {est / 1024**3:.1f} GiB (limit "
-                                                 f"{MAX_ESTIMATE_BYTES / 1024**3:g} GiB): use fewer samples")
+            what = " × ".join(name(f) for f, used in (("--samples", True), ("--slices", slices is not None),
+                                                      ("--pop", rows > 1)) if used)
+            raise GearmodInputError(name("--samples"), f"{what} needs about {est / 1024**3:.1f} GiB (limit "
+                                                       f"{MAX_ESTIMATE_BYTES / 1024**3:g} GiB): use fewer samples")

@@ -12,7 +12,7 @@ Grammar (``SPEC``: items separated by commas, no spaces needed)::
     VALUE := X            (± half-width X about the nominal value)
            | A ":" B      (a range; see below)
     UNIT  := um | mm | m | deg | rad | MPa | GPa | %
-    OPTION:= uniform (default) | normal | shared
+    OPTION:= uniform (default) | normal | shared   (each at most once; uniform or normal, not both)
 
 - ``X`` with a unit is an absolute ± half-width; ``X%`` a relative one (± X % of the nominal value).
   With ``~normal`` the value is the standard deviation instead (no range allowed).
@@ -209,8 +209,14 @@ def parse_scatter(text: str, field_name: str = FIELD) -> ScatterSpec:
         q = QUANTITIES[name]
         value, *opts = value.split("~")
         dist, shared = "uniform", False
-        for o in opts:
+        for i, o in enumerate(opts):
+            if o in opts[:i]:  # ~normal~normal: a repeated option is a typo, not ignored
+                raise GearmodInputError(field_name, f"{name}: {raw!r} gives ~{o} twice")
             if o in ("uniform", "normal"):
+                other = next((p for p in opts[:i] if p in ("uniform", "normal")), None)
+                if other is not None:  # ~normal~uniform: the last one must not silently win
+                    raise GearmodInputError(field_name, f"{name}: {raw!r} gives two distributions (~{other} and "
+                                                        f"~{o}): give one")
                 dist = o
             elif o == "shared":
                 shared = True

@@ -18,6 +18,7 @@ helix_angle_deg``, ``axial_offset_mm``, ``misalignment_um`` and ``[pinion] hand`
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -25,6 +26,7 @@ import sys
 import tomllib
 from importlib import resources
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 from . import units as u
@@ -54,6 +56,8 @@ from .spec_types import (
     Modifications,
     Rating,
     Relief,
+    check_gear_fields,
+    check_material_fields,
 )
 
 __all__ = [
@@ -243,54 +247,95 @@ def parse_modifications(t: Any, where: str = "", label: str = "design") -> Modif
 
 def _parse_gear(t: Any, where: str, beta: float = 0.0) -> Gear:
     """A [pinion]/[gear] table; ``beta`` the pair's helix angle [rad] (the base-diameter check value is
-    transverse: d_b = z m_n cos α_t / cos β)."""
-    _check_keys(t, _GEAR_KEYS, where)
-    teeth = _integer(t, "teeth", where, 6)
-    m = _number(t, "module_mm", where)
-    alpha = _number(t, "pressure_angle_deg", where)
-    x_mm = _number(t, "addendum_modification_mm", where, positive=False, default=math.nan)
+    transverse: d_b = z m_n cos α_t / cos β).
+
+    Every independent error of the table is reported at once (:class:`SpecErrors`): each key is read on its
+    own, then the Material and Gear checks run on the keys that could be read
+    (:func:`~gearmod.spec_types.check_gear_fields`). Skipped, as derived from an invalid key: the thickness
+    computed from addendum_modification_mm when the module, pressure angle or shift is invalid, and the
+    base_diameter_mm check value when the teeth, module or pressure angle is invalid."""
+    c = _Collect()
+    with c:
+        _check_keys(t, _GEAR_KEYS, where)
+    if not isinstance(t, dict):
+        c.check()
+    bad: set[str] = set()  # the Gear fields whose key could not be read
+
+    def read(field, fn, *a, **kw):
+        with c:
+            return fn(*a, **kw)
+        bad.add(field)  # reached only when fn raised (the collector recorded its error)
+
+    def opt(key, field, conv=None, **kw):  # an optional key: None when not given or not read
+        if key not in t:
+            return None
+        v = read(field, _number, t, key, where, **kw)
+        return v if v is None or conv is None else conv(v)
+
+    def req(key, field, **kw):  # a required length [mm -> m]: None when not read
+        v = read(field, _number, t, key, where, **kw)
+        return None if v is None else u.mm_to_m(v)
+
+    teeth = read("teeth", _integer, t, "teeth", where, 6)
+    m = read("module_m", _number, t, "module_mm", where)
+    alpha = read("pressure_angle_rad", _number, t, "pressure_angle_deg", where)
+    x_mm = read("addendum_modification_m", _number, t, "addendum_modification_mm", where, positive=False,
+                default=math.nan)
+    s = None
     if "thickness_mm" in t:
-        s = _number(t, "thickness_mm", where)
-    elif math.isfinite(x_mm):
-        # no thinning: s = m(π/2 + 2x tan α)
-        s = m * (math.pi / 2) + 2 * x_mm * math.tan(math.radians(alpha))
-        if s <= 0:
-            raise GearmodInputError(f"{where}.addendum_modification_mm", "gives a non-positive tooth thickness")
-    else:
-        raise GearmodInputError(f"{where}.thickness_mm", "missing (give it or addendum_modification_mm)")
-    mat = Material(
-        u.mpa_to_pa(_number(t, "youngs_modulus_MPa", where)),
-        _number(t, "poisson_ratio", where, allow_zero=True),
-        _number(t, "density_kg_per_mm3", where, default=7.85e-6) * u.KG_PER_MM3,
-    )
-    g = Gear(
+        s = read("thickness_m", _number, t, "thickness_mm", where)
+    elif x_mm is not None and math.isfinite(x_mm):
+        if m is not None and alpha is not None:
+            # no thinning: s = m(π/2 + 2x tan α)
+            s = m * (math.pi / 2) + 2 * x_mm * math.tan(math.radians(alpha))
+            if s <= 0:
+                c.errors.append(GearmodInputError(f"{where}.addendum_modification_mm",
+                                                  "gives a non-positive tooth thickness"))
+                s = None
+    elif x_mm is not None:
+        c.errors.append(GearmodInputError(f"{where}.thickness_mm", "missing (give it or addendum_modification_mm)"))
+    if s is None:
+        bad.add("thickness_m")
+    e_mpa = read("youngs_modulus_Pa", _number, t, "youngs_modulus_MPa", where)
+    nu = read("poisson_ratio", _number, t, "poisson_ratio", where, allow_zero=True)
+    rho = read("density_kg_per_m3", _number, t, "density_kg_per_mm3", where, default=7.85e-6)
+    mat_fields = {"youngs_modulus_Pa": None if e_mpa is None else u.mpa_to_pa(e_mpa), "poisson_ratio": nu,
+                  "density_kg_per_m3": None if rho is None else rho * u.KG_PER_MM3}
+    with c:  # the checks of the material keys that could be read (adds the invalid ones to bad)
+        check_material_fields(SimpleNamespace(**mat_fields), bad)
+    mat = Material(**mat_fields) if bad.isdisjoint(mat_fields) else None
+    fields = dict(
         teeth=teeth,
-        module_m=u.mm_to_m(m),
-        pressure_angle_rad=u.deg_to_rad(alpha),
-        face_width_m=u.mm_to_m(_number(t, "face_width_mm", where)),
-        thickness_m=u.mm_to_m(s),
-        tip_diameter_m=u.mm_to_m(_number(t, "tip_diameter_mm", where)),
-        root_diameter_m=u.mm_to_m(_number(t, "root_diameter_mm", where)),
-        bore_diameter_m=u.mm_to_m(_number(t, "bore_diameter_mm", where)),
-        hob_tip_radius_m=u.mm_to_m(_number(t, "hob_tip_radius_mm", where, allow_zero=True)),
+        module_m=None if m is None else u.mm_to_m(m),
+        pressure_angle_rad=None if alpha is None else u.deg_to_rad(alpha),
+        face_width_m=req("face_width_mm", "face_width_m"),
+        thickness_m=None if s is None else u.mm_to_m(s),
+        tip_diameter_m=req("tip_diameter_mm", "tip_diameter_m"),
+        root_diameter_m=req("root_diameter_mm", "root_diameter_m"),
+        bore_diameter_m=req("bore_diameter_mm", "bore_diameter_m"),
+        hob_tip_radius_m=req("hob_tip_radius_mm", "hob_tip_radius_m", allow_zero=True),
         material=mat,
-        addendum_modification_m=u.mm_to_m(x_mm) if math.isfinite(x_mm) else None,
-        tip_round_radius_m=(u.mm_to_m(_number(t, "tip_round_radius_mm", where, allow_zero=True))
-                            if "tip_round_radius_mm" in t else None),
-        mass_kg=_number(t, "mass_kg", where) if "mass_kg" in t else None,
-        inertia_kg_m2=_number(t, "inertia_kg_m2", where) if "inertia_kg_m2" in t else None,
-        **_tip_edge_fields(t, where),
-        **_web_fields(t, where),
+        addendum_modification_m=u.mm_to_m(x_mm) if x_mm is not None and math.isfinite(x_mm) else None,
+        tip_round_radius_m=opt("tip_round_radius_mm", "tip_round_radius_m", u.mm_to_m, allow_zero=True),
+        mass_kg=opt("mass_kg", "mass_kg"),
+        inertia_kg_m2=opt("inertia_kg_m2", "inertia_kg_m2"),
+        **_tip_edge_fields(t, where, opt, c, bad),
+        **_web_fields(t, opt),
     )
-    if "base_diameter_mm" in t:  # a stated check value: must agree with z m cos α
-        db = _number(t, "base_diameter_mm", where)
+    defaults = {f.name: f.default for f in dataclasses.fields(Gear)}
+    with c:  # the Gear checks of the keys that could be read (adds the fields found invalid to bad)
+        check_gear_fields(SimpleNamespace(**{**defaults, **fields}), bad)
+    if "base_diameter_mm" in t and bad.isdisjoint({"teeth", "module_m", "pressure_angle_rad"}):
+        # a stated check value: must agree with z m cos α
+        db = read("base_diameter", _number, t, "base_diameter_mm", where)
         calc = teeth * m * math.cos(math.radians(alpha))
         if beta != 0.0:  # transverse section (ISO 21771): m_t = m_n / cos β, tan α_t = tan α_n / cos β
             calc = teeth * m / math.cos(beta) * math.cos(math.atan(math.tan(math.radians(alpha)) / math.cos(beta)))
-        if abs(db - calc) > 0.01:
-            raise GearmodInputError(f"{where}.base_diameter_mm",
-                                    f"stated {db} mm but z·m_t·cos α_t = {calc:.3f} mm")
-    return g
+        if db is not None and abs(db - calc) > 0.01:
+            c.errors.append(GearmodInputError(f"{where}.base_diameter_mm",
+                                              f"stated {db} mm but z·m_t·cos α_t = {calc:.3f} mm"))
+    c.check()
+    return Gear(**fields)
 
 
 def _check_mass_inertia(g: Gear, where: str) -> None:
@@ -331,30 +376,34 @@ BACKLASH_TOL_MM = 0.01
 BACKLASH_TOL_REL = 0.05
 
 
-def _tip_edge_fields(t: dict, where: str) -> dict:
-    """``tip_edge`` and the chamfer keys of a [pinion]/[gear] table (docs/cases.md#tip-edge)."""
+def _tip_edge_fields(t: dict, where: str, opt, c: _Collect, bad: set) -> dict:
+    """``tip_edge`` and the chamfer keys of a [pinion]/[gear] table (docs/cases.md#tip-edge), only those given;
+    ``opt`` reads an optional number (_parse_gear), errors go to ``c`` and the unread fields to ``bad``."""
     out = {}
     if "tip_edge" in t:
         if not isinstance(t["tip_edge"], str):
-            raise GearmodInputError(f"{where}.tip_edge", f"must be \"round\" or \"chamfer\", got {t['tip_edge']!r}")
-        out["tip_edge"] = t["tip_edge"]
+            c.errors.append(GearmodInputError(f"{where}.tip_edge",
+                                              f"must be \"round\" or \"chamfer\", got {t['tip_edge']!r}"))
+            bad.add("tip_edge")
+        else:
+            out["tip_edge"] = t["tip_edge"]
     for key, field, conv in (("chamfer_leg_mm", "chamfer_leg_m", u.mm_to_m),
                              ("chamfer_angle_deg", "chamfer_angle_rad", u.deg_to_rad),
                              ("chamfer_corner_radius_mm", "chamfer_corner_radius_m", u.mm_to_m)):
         if key in t:
-            out[field] = conv(_number(t, key, where))
+            out[field] = opt(key, field, conv)
     return out
 
 
-def _web_fields(t: dict, where: str) -> dict:
+def _web_fields(t: dict, opt) -> dict:
     """The web keys of a [pinion]/[gear] table (docs/cases.md#web-and-hub), only those given (a solid
-    disc's Gear has none set)."""
+    disc's Gear has none set); ``opt`` reads an optional number (_parse_gear)."""
     out = {}
     for key, field, kw in (("web_thickness_mm", "web_thickness_m", {}),
                            ("web_offset_mm", "web_offset_m", {"positive": False}),
                            ("hub_diameter_mm", "hub_diameter_m", {})):
         if key in t:
-            out[field] = u.mm_to_m(_number(t, key, where, **kw))
+            out[field] = opt(key, field, u.mm_to_m, **kw)
     return out
 
 

@@ -13,6 +13,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from .errors import GearmodInputError
+from .spec_errors import ErrorCollector
 
 RELIEF_TYPES = {"linear": 1, "parabolic": 2}
 RELIEF_NAMES = {v: k for k, v in RELIEF_TYPES.items()}
@@ -56,6 +57,140 @@ def _finite_field(obj, name: str, value: float, *, positive: bool, allow_zero: b
         raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {value:g}")
 
 
+class _FieldChecks:
+    """The independent checks of one table's fields, every error collected (a spec reports every error it
+    holds at once, docs/contract.md#exit-status). ``if k.ok(*fields):`` guards a check by the fields it
+    reads; ``with k.of(field):`` records its error (in order) and marks ``field`` invalid, so that a check
+    that depends on an invalid field is skipped rather than reported as a second, derived error. ``bad``:
+    fields already invalid (a key of a spec that could not be read); a set given is updated with the fields
+    found invalid. :meth:`check` raises them all."""
+
+    def __init__(self, bad=()):
+        self.errors = ErrorCollector()
+        self.bad = bad if isinstance(bad, set) else set(bad)
+        self._field = ""
+
+    def ok(self, *fields: str) -> bool:
+        return self.bad.isdisjoint(fields)
+
+    def of(self, field: str) -> _FieldChecks:
+        self._field = field
+        return self
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, et, ev, tb):
+        if self.errors.__exit__(et, ev, tb):
+            self.bad.add(self._field)
+            return True
+        return False
+
+    def check(self) -> None:
+        self.errors.check()
+
+
+def check_material_fields(m, bad=()) -> None:
+    """The checks of :class:`Material` on any object with its fields (``bad``: fields not to check; a set is
+    updated with those found invalid); each field's errors are independent of the others'."""
+    k = _FieldChecks(bad)
+    for f, name in (("youngs_modulus_Pa", "youngs_modulus"), ("density_kg_per_m3", "density"),
+                    ("poisson_ratio", "poisson_ratio")):
+        if k.ok(f):
+            with k.of(f):
+                _finite_field(m, name, getattr(m, f), positive=f != "poisson_ratio")
+    if k.ok("poisson_ratio"):
+        with k.of("poisson_ratio"):
+            if not 0.0 <= m.poisson_ratio < 0.5:
+                raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {m.poisson_ratio}")
+    if k.ok("youngs_modulus_Pa"):
+        with k.of("youngs_modulus_Pa"):
+            lo, hi = YOUNGS_RANGE_PA
+            if not lo <= m.youngs_modulus_Pa <= hi:
+                hint = " (a steel is about 206000 MPa: was it given in GPa?)" if m.youngs_modulus_Pa < lo else ""
+                raise GearmodInputError("youngs_modulus", f"{m.youngs_modulus_Pa / 1e6:g} MPa is not a gear "
+                                                          f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa){hint}")
+    if k.ok("density_kg_per_m3"):
+        with k.of("density_kg_per_m3"):
+            lo, hi = DENSITY_RANGE_KG_PER_M3
+            if not lo <= m.density_kg_per_m3 <= hi:
+                raise GearmodInputError("density", f"{m.density_kg_per_m3:g} kg/m^3 is not a gear material "
+                                                   f"(allowed {lo:g} .. {hi:g} kg/m^3)")
+    k.check()
+
+
+def check_gear_fields(g, bad=()) -> None:
+    """The checks of :class:`Gear` on any object with its fields (``bad``: fields not to check, e.g. keys of
+    a spec that could not be read; a set is updated with those found invalid), every independent error
+    reported. Skipped, as derived from another invalid field: the ranges in modules (face width, addendum
+    modification, tip round) when the module is invalid, root < tip and bore < root when a diameter is
+    invalid, the tip edge and the web (each one check over its own fields) when a field they read is invalid."""
+    k = _FieldChecks(bad)
+    if k.ok("teeth"):
+        with k.of("teeth"):
+            if isinstance(g.teeth, bool) or not isinstance(g.teeth, int) or g.teeth < 6:
+                raise GearmodInputError("teeth", f"must be an integer >= 6, got {g.teeth!r}")
+    for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
+                 "bore_diameter_m", "hob_tip_radius_m"):
+        if k.ok(name):
+            with k.of(name):
+                _finite_field(g, name, getattr(g, name), positive=True, allow_zero=name == "hob_tip_radius_m")
+    if k.ok("module_m"):
+        with k.of("module_m"):
+            if not MODULE_RANGE_M[0] <= g.module_m <= MODULE_RANGE_M[1]:
+                raise GearmodInputError("module_m", f"{g.module_m * 1e3:g} mm is outside "
+                                                    f"{MODULE_RANGE_M[0] * 1e3:g} .. {MODULE_RANGE_M[1] * 1e3:g} mm")
+    if k.ok("module_m", "face_width_m"):
+        with k.of("face_width_m"):
+            lo, hi = FACE_WIDTH_RANGE_MODULES
+            if not lo * g.module_m <= g.face_width_m <= hi * g.module_m:
+                raise GearmodInputError("face_width_m", f"{g.face_width_m * 1e3:g} mm is outside {lo:g} .. "
+                                                        f"{hi:g} modules")
+    if k.ok("pressure_angle_rad"):
+        with k.of("pressure_angle_rad"):
+            _finite_field(g, "pressure_angle", g.pressure_angle_rad, positive=True)
+            if not math.radians(5) < g.pressure_angle_rad < math.radians(40):
+                raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
+    if g.addendum_modification_m is not None and k.ok("addendum_modification_m", "module_m"):
+        with k.of("addendum_modification_m"):
+            _finite_field(g, "addendum_modification", g.addendum_modification_m, positive=False)
+            if abs(g.addendum_modification_m) > MAX_ADDENDUM_MODIFICATION_MODULES * g.module_m:
+                raise GearmodInputError("addendum_modification_mm",
+                                        f"|x m| = {abs(g.addendum_modification_m) * 1e3:g} mm exceeds "
+                                        f"{MAX_ADDENDUM_MODIFICATION_MODULES:g} modules")
+    for name in ("tip_round_radius_m", "mass_kg", "inertia_kg_m2"):
+        v = getattr(g, name)
+        if v is not None and k.ok(name):
+            with k.of(name):
+                _finite_field(g, name, v, positive=True, allow_zero=name == "tip_round_radius_m")
+    rt = g.tip_round_radius_m
+    if rt is not None and k.ok("tip_round_radius_m", "module_m"):
+        with k.of("tip_round_radius_m"):
+            if 0 < rt < MIN_TIP_ROUND_MODULES * g.module_m:
+                raise GearmodInputError("tip_round_radius_m", f"{rt * 1e3:g} mm is below {MIN_TIP_ROUND_MODULES:g} "
+                                                              "module: effectively a sharp corner")
+    if k.ok("root_diameter_m", "tip_diameter_m"):
+        with k.of("root_diameter_m"):
+            if g.root_diameter_m >= g.tip_diameter_m:
+                raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
+    if k.ok("bore_diameter_m", "root_diameter_m"):
+        with k.of("bore_diameter_m"):
+            if g.bore_diameter_m >= g.root_diameter_m:
+                raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
+    if k.ok("tip_edge", "chamfer_leg_m", "chamfer_angle_rad", "chamfer_corner_radius_m", "tip_round_radius_m",
+            "module_m"):
+        with k.of("tip_edge"):
+            _check_tip_edge(g)
+    if k.ok("web_thickness_m", "web_offset_m", "hub_diameter_m", "face_width_m", "bore_diameter_m"):
+        with k.of("web_thickness_m"):
+            _check_web(g)
+    k.check()
+
+
+def _chamfer_corner(g) -> float:
+    return 0.05 * g.module_m if g.chamfer_corner_radius_m is None else g.chamfer_corner_radius_m
+
+
 # --------------------------------------------------------------------------- dataclasses
 @dataclass(frozen=True)
 class Material:
@@ -66,20 +201,7 @@ class Material:
     density_kg_per_m3: float = 7850.0
 
     def __post_init__(self):
-        _finite_field(self, "youngs_modulus", self.youngs_modulus_Pa, positive=True)
-        _finite_field(self, "density", self.density_kg_per_m3, positive=True)
-        _finite_field(self, "poisson_ratio", self.poisson_ratio, positive=False)
-        if not 0.0 <= self.poisson_ratio < 0.5:
-            raise GearmodInputError("poisson_ratio", f"must be in [0, 0.5), got {self.poisson_ratio}")
-        lo, hi = YOUNGS_RANGE_PA
-        if not lo <= self.youngs_modulus_Pa <= hi:
-            hint = " (a steel is about 206000 MPa: was it given in GPa?)" if self.youngs_modulus_Pa < lo else ""
-            raise GearmodInputError("youngs_modulus", f"{self.youngs_modulus_Pa / 1e6:g} MPa is not a gear "
-                                                      f"material (allowed {lo / 1e6:g} .. {hi / 1e6:g} MPa){hint}")
-        lo, hi = DENSITY_RANGE_KG_PER_M3
-        if not lo <= self.density_kg_per_m3 <= hi:
-            raise GearmodInputError("density", f"{self.density_kg_per_m3:g} kg/m^3 is not a gear material "
-                                               f"(allowed {lo:g} .. {hi:g} kg/m^3)")
+        check_material_fields(self)
 
 
 @dataclass(frozen=True)
@@ -116,42 +238,7 @@ class Gear:
     hub_diameter_m: float | None = None
 
     def __post_init__(self):
-        if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or self.teeth < 6:
-            raise GearmodInputError("teeth", f"must be an integer >= 6, got {self.teeth!r}")
-        for name in ("module_m", "face_width_m", "thickness_m", "tip_diameter_m", "root_diameter_m",
-                     "bore_diameter_m", "hob_tip_radius_m"):
-            _finite_field(self, name, getattr(self, name), positive=True,
-                          allow_zero=name == "hob_tip_radius_m")
-        if not MODULE_RANGE_M[0] <= self.module_m <= MODULE_RANGE_M[1]:
-            raise GearmodInputError("module_m", f"{self.module_m * 1e3:g} mm is outside {MODULE_RANGE_M[0] * 1e3:g} "
-                                                f".. {MODULE_RANGE_M[1] * 1e3:g} mm")
-        lo, hi = FACE_WIDTH_RANGE_MODULES
-        if not lo * self.module_m <= self.face_width_m <= hi * self.module_m:
-            raise GearmodInputError("face_width_m", f"{self.face_width_m * 1e3:g} mm is outside {lo:g} .. {hi:g} "
-                                                    "modules")
-        _finite_field(self, "pressure_angle", self.pressure_angle_rad, positive=True)
-        if not math.radians(5) < self.pressure_angle_rad < math.radians(40):
-            raise GearmodInputError("pressure_angle_deg", "must be between 5 and 40 degrees")
-        if self.addendum_modification_m is not None:
-            _finite_field(self, "addendum_modification", self.addendum_modification_m, positive=False)
-            if abs(self.addendum_modification_m) > MAX_ADDENDUM_MODIFICATION_MODULES * self.module_m:
-                raise GearmodInputError("addendum_modification_mm",
-                                        f"|x m| = {abs(self.addendum_modification_m) * 1e3:g} mm exceeds "
-                                        f"{MAX_ADDENDUM_MODIFICATION_MODULES:g} modules")
-        for name in ("tip_round_radius_m", "mass_kg", "inertia_kg_m2"):
-            v = getattr(self, name)
-            if v is not None:
-                _finite_field(self, name, v, positive=True, allow_zero=name == "tip_round_radius_m")
-        rt = self.tip_round_radius_m
-        if rt is not None and 0 < rt < MIN_TIP_ROUND_MODULES * self.module_m:
-            raise GearmodInputError("tip_round_radius_m", f"{rt * 1e3:g} mm is below {MIN_TIP_ROUND_MODULES:g} "
-                                                          "module: effectively a sharp corner")
-        if self.root_diameter_m >= self.tip_diameter_m:
-            raise GearmodInputError("root_diameter_mm", "must be smaller than the tip diameter")
-        if self.bore_diameter_m >= self.root_diameter_m:
-            raise GearmodInputError("bore_diameter_mm", "must be smaller than the root diameter")
-        _check_tip_edge(self)
-        _check_web(self)
+        check_gear_fields(self)
 
     @property
     def has_web(self) -> bool:
@@ -161,7 +248,7 @@ class Gear:
     @property
     def chamfer_corner_m(self) -> float:
         """Corner radius of both corners of a chamfer [m]; default 0.05·m (an assumption)."""
-        return 0.05 * self.module_m if self.chamfer_corner_radius_m is None else self.chamfer_corner_radius_m
+        return _chamfer_corner(self)
 
     @property
     def tip_round_m(self) -> float:
@@ -234,9 +321,10 @@ def _check_tip_edge(g) -> None:
     m = g.module_m
     if g.chamfer_corner_radius_m is not None and g.chamfer_corner_radius_m < MIN_TIP_ROUND_MODULES * m:
         raise GearmodInputError("chamfer_corner_radius_m", "is below 0.001 module: effectively a sharp corner")
-    if g.chamfer_leg_m < 2.5 * g.chamfer_corner_m:
+    corner = _chamfer_corner(g)
+    if g.chamfer_leg_m < 2.5 * corner:
         raise GearmodInputError("chamfer_leg_m", f"{g.chamfer_leg_m * 1e3:g} mm is too short for corners of "
-                                                 f"{g.chamfer_corner_m * 1e3:g} mm (at least 2.5 corner radii)")
+                                                 f"{corner * 1e3:g} mm (at least 2.5 corner radii)")
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ import numpy as np
 
 from ..errors import GearmodInputError
 from ..io import atomic_write_bytes, atomic_write_text
-from .runspec import RunSpec
+from .runspec import RunSpec, check_stored
 
 CHECKPOINT = "checkpoint.pkl"
 SPEC_FILE = "spec.json"
@@ -221,7 +221,8 @@ def read_spec(out: Path, case=None) -> RunSpec:
 
 
 def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
-    """(RunSpec, the objective's extra options or None) of a run directory (``spec.json``)."""
+    """(RunSpec, the objective's extra options or None) of a run directory (``spec.json``), checked as a fresh
+    run's flags are (:func:`~gearmod.problems.runspec.check_stored`)."""
     from ..limits import MAX_RUN_SPEC_BYTES
     from ..paths import read_input_bytes
 
@@ -240,7 +241,9 @@ def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
         options = d.pop("options", None)
         if options is not None and not isinstance(options, dict):
             raise ValueError("options is not a JSON object")
-        return RunSpec.from_json(d, case=case), options
+        spec = RunSpec.from_json(d, case=case)
+        check_stored(spec, out / SPEC_FILE, options)  # the size limits and start design of a fresh run
+        return spec, options
     except GearmodInputError:
         raise
     except RecursionError:

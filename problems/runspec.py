@@ -3,14 +3,17 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from ..errors import GearmodInputError
-from ..spec import GearPair, load_case
+from ..spec import GearPair, builtin_cases, load_case
+from ..spec_types import _is_finite_number  # a float, an int within the float range, finite
 from .algorithms import ALGORITHMS, ENCODINGS, REGISTRY
 from .gray import GrayBinaryProblem
 from .problems import GearDesignProblem, make_problem
+from .variables import make_space
 
 
 @dataclass(frozen=True)
@@ -97,9 +100,50 @@ class RunSpec:
         if case is not None:
             d["case"] = case
         for k in ("torques_Nm", "start"):
-            if d.get(k) is not None:
+            if d.get(k) is not None and (k != "start" or isinstance(d[k], list)):  # another start: check_stored
                 d[k] = tuple(d[k])
         return cls(**d)
+
+
+#: the flags of gearmod.limits.check_size_flags as the keys of a run's spec.json (and its dynamic options)
+_STORED_SIZE_KEYS = {"--samples": "samples", "--pop": "pop", "--generations": "generations", "--evals": "evals",
+                     "--torques": "torques_Nm", "--points": "options.points", "--harmonics": "options.harmonics"}
+
+
+def check_stored(spec: RunSpec, path, options: dict | None = None) -> None:
+    """The checks a fresh run's flags get, for a spec read back from a run folder (``--resume DIR``,
+    :func:`gearmod.problems.checkpoint.read_spec_options`), so that a crafted spec.json cannot pass them:
+
+    - the size limits (:func:`gearmod.limits.check_size_flags`: ``samples``, ``pop``, ``generations``,
+      ``evals``, the number of ``torques_Nm``, the memory estimate samples × pop; the dynamic objective's
+      ``options.points`` and ``options.harmonics``);
+    - ``start`` (the start design of sweep and cmaes, :func:`gearmod.problems.algorithms.build_algorithm`):
+      finite numbers, as many as the design space has variables (checked when the case is known: a GearPair
+      or a built-in name). A value outside the bounds is clipped into them by the algorithm, as a fresh
+      run's start (``DesignSpace.from_modifications``) is.
+
+    Errors name ``--resume``, the file and the key (GearmodInputError)."""
+    from ..limits import check_size_flags
+
+    options = options or {}
+    sizes = SimpleNamespace(samples=spec.samples, pop=spec.pop, generations=spec.generations, evals=spec.evals,
+                            torques=spec.torques_Nm, dyn_points=options.get("points"),
+                            dyn_harmonics=options.get("harmonics"))
+    try:
+        check_size_flags(sizes, names=_STORED_SIZE_KEYS)
+    except GearmodInputError as e:  # "samples 100000 is above ...", "samples × pop needs about ..."
+        what = e.reason if e.reason.startswith(e.field) else f"{e.field} {e.reason}"
+        raise GearmodInputError("--resume", f"{path}: {what}") from None
+    if spec.start is None:
+        return
+    n = None
+    if isinstance(spec.case, GearPair) or spec.case in builtin_cases():
+        n = make_space(load_case(spec.case), spec.variables, spec.relief).n_var
+    ok = isinstance(spec.start, tuple) and all(map(_is_finite_number, spec.start))
+    if not ok or (n is not None and len(spec.start) != n):
+        what = f"{n} finite numbers (one per variable of --variables {spec.variables})" if n is not None else \
+            "finite numbers"
+        raise GearmodInputError("--resume", f"{path}: start must be {what}, got {spec.start!r:.80}")
 
 
 def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]:

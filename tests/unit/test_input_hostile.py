@@ -1,5 +1,13 @@
-"""Hostile inputs of the fuzz report (items 3, 4, 6, 7, 11, 13): each class is an input error (exit 2) or an
-output error (exit 3) with one line naming the field or flag, never an internal error (docs/contract.md#exit-status).
+"""Hostile inputs of the fuzz report (items 3, 4, 6, 7, 8, 11, 13, 16, 17): each class is an input error (exit 2) or
+an output error (exit 3) with one line naming the field or flag, never an internal error
+(docs/contract.md#exit-status).
+
+- 8: a resumed run's ``spec.json`` is checked as a fresh run's flags are (problems.runspec.check_stored): its
+  ``start`` (length, finite numbers; clipped into the bounds as a fresh start is) and the size limits of
+  gearmod.limits, named ``--resume: DIR/spec.json: <key> ...``;
+- 16: every independent field error of a [pinion]/[gear] table is reported at once;
+- 17: ``new-case --out`` names the user's path, never the hidden temporary file; a ``--scatter`` item with two
+  distributions or a repeated option is refused.
 
 The commands run in this process (``gearmod.cli.main``, as tests/unit/test_cli.py does), except where the test
 is about stderr itself (raw NumPy warnings), which runs ``python -m gearmod`` with a timeout.
@@ -7,15 +15,20 @@ is about stderr itself (raw NumPy warnings), which runs ``python -m gearmod`` wi
 
 from __future__ import annotations
 
+import dataclasses
+import errno
 import json
 import os
+import shutil
 import subprocess
 import sys
 from argparse import Namespace
+from pathlib import Path
 
 import pytest
 
 from gearmod.cli import main
+from gearmod.errors import GearmodInputError
 
 BIG = "1" + "0" * 400  # an integer too large for a float
 HUGE = "1" + "0" * 5000  # longer than Python's 4300-digit int-string limit
@@ -29,24 +42,20 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def assert_error(code, err, field, status=2):
-    """Exit ``status``, one line ``gearmod: error: <field>...: <reason>``, no internal error."""
+def error_lines(code, err, status=2) -> list[str]:
+    """The stderr lines (each ``gearmod: error: ...``) of a refusal with exit ``status``."""
     assert code == status, err[-2000:]
+    assert "internal error" not in err and "Traceback" not in err, err
     lines = err.strip("\n").splitlines()
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(f"gearmod: error: {field}"), lines[0][:300]
-    assert "internal error" not in err and "Traceback" not in err
+    assert all(x.startswith("gearmod: error: ") for x in lines), lines
+    return [x.removeprefix("gearmod: error: ") for x in lines]
 
 
-@pytest.fixture(scope="module")
-def spec_text():
-    import io
-    from contextlib import redirect_stdout
-
-    buf = io.StringIO()
-    with redirect_stdout(buf):
-        assert main(["show", "tractor28x43"]) == 0
-    return buf.getvalue()
+def assert_error(code, err, field, status=2) -> str:
+    """Exit ``status``, one line ``gearmod: error: <field>...``, no internal error; the line without its prefix."""
+    lines = error_lines(code, err, status)
+    assert len(lines) == 1 and lines[0].startswith(field), lines
+    return lines[0]
 
 
 @pytest.fixture(scope="module")
@@ -64,19 +73,22 @@ def map_run(tmp_path_factory):
     return d
 
 
-def _damaged_record(src, dst, edit, raw=None):
-    """A copy of run folder ``src`` whose record.json is edited by ``edit(d)``; ``raw`` replaces JSON strings
-    by literal text (an integer JSON allows but a float cannot hold)."""
-    import shutil
-
-    shutil.copytree(src, dst)
-    p = dst / "record.json"
+def _edit_json(p: Path, edit, raw=None) -> dict:
+    """Edit the JSON file ``p`` by ``edit(d)``; ``raw`` replaces JSON strings by literal text (NaN, an integer JSON
+    allows but a float cannot hold). Returns the edited document."""
     d = json.loads(p.read_text())
     edit(d)
     text = json.dumps(d)
     for k, v in (raw or {}).items():
         text = text.replace(json.dumps(k), v)
     p.write_text(text)
+    return d
+
+
+def _damaged_record(src, dst, edit, raw=None):
+    """A copy of run folder ``src`` whose record.json is edited by ``edit(d)`` (:func:`_edit_json`)."""
+    shutil.copytree(src, dst)
+    _edit_json(dst / "record.json", edit, raw)
     return dst
 
 
@@ -236,3 +248,227 @@ def test_new_case_spec_is_validated_as_written(capsys, tmp_path, monkeypatch):
     code, _, err = run(capsys, *argv, "--out", out2)
     assert_error(code, err, "--shift/--backlash (pair.centre_distance_mm): ")
     assert not out2.exists()
+
+
+# --------------------------------------------------------------------------- item 8: spec.json on --resume
+@pytest.fixture(scope="module")
+def keyed_run(tmp_path_factory):
+    """A tiny ga run folder, made with a checkpoint key of this module (never the user's own)."""
+    base = tmp_path_factory.mktemp("hostile_more")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("GEARMOD_CHECKPOINT_KEY", str(base / "checkpoint.key"))
+        assert main(["optimize", "tractor28x43", *TINY_OPT, "--out", str(base / "runA")]) == 0
+        yield base / "runA"
+
+
+def forged(src: Path, dst: Path, edit, raw: dict | None = None) -> Path:
+    """A copy of run folder ``src`` whose spec.json is edited by ``edit(d)`` (``raw`` replaces JSON strings by
+    literal text, e.g. NaN), with its identity rebuilt to match and no checkpoint or record: the legal state of
+    a run that died before its first checkpoint (the fuzz report's forge.py)."""
+    from gearmod.problems.identity import run_identity, write_identity
+    from gearmod.problems.runspec import RunSpec
+
+    shutil.copytree(src, dst)
+    for name in ("checkpoint.pkl", "record.json", ".gearmod.lock"):
+        (dst / name).unlink(missing_ok=True)
+    d = _edit_json(dst / "spec.json", edit, raw)
+    try:  # an identity that matches the forged spec, where the spec can be built at all
+        write_identity(dst, run_identity(RunSpec.from_json(d)))
+    except (GearmodInputError, TypeError, ValueError, OverflowError):
+        pass
+    return dst
+
+
+def _cmaes(start):
+    def edit(d):
+        d.update(algorithm="cmaes", encoding="real", generations=None, evals=8, start=start)
+    return edit
+
+
+@pytest.mark.parametrize("start, raw", [
+    ([1, 2, 3], None),  # a wrong length: a broadcasting error before
+    (["nan"] * 8, {"nan": "NaN"}),  # NaN: "argument of inverse must be within the given bounds"
+    (["a"] * 8, None),  # "could not convert string to float"
+    ("abcdefgh", None),
+    (5, None),
+    ([True] * 8, None),
+    ([{"x": 1}] * 8, None),
+    (["big"] * 8, {"big": "1" + "0" * 400}),  # an integer beyond the float range
+    ([1.0] * 9, None),
+])
+def test_resumed_start_is_checked(capsys, tmp_path, monkeypatch, keyed_run, start, raw):
+    monkeypatch.setenv("GEARMOD_CHECKPOINT_KEY", str(tmp_path / "key"))
+    d = forged(keyed_run, tmp_path / "C", _cmaes(start), raw)
+    code, out, err = run(capsys, "optimize", "tractor28x43", "--resume", d, "--no-progress")
+    line = assert_error(code, err, "--resume")
+    assert line.startswith(f"--resume: {d / 'spec.json'}: start must be 8 finite numbers"), line
+    assert out == ""
+
+
+def test_resumed_start_outside_the_bounds_is_clipped_as_a_fresh_start(capsys, tmp_path, monkeypatch, keyed_run):
+    monkeypatch.setenv("GEARMOD_CHECKPOINT_KEY", str(tmp_path / "key"))
+    d = forged(keyed_run, tmp_path / "C", _cmaes([1e6, -1e6] * 4))
+    code, out, err = run(capsys, "optimize", "tractor28x43", "--resume", d, "--no-progress", "--json")
+    assert code == 0, err[-2000:]
+    assert json.loads(out)["algorithm"] == "cmaes"
+
+
+@pytest.mark.parametrize("edit, message", [
+    ({"samples": 100000}, "samples 100000 is above the limit 65536"),
+    ({"pop": 20000}, "pop 20000 is above the limit 10000"),
+    ({"generations": 10**7}, "generations 10000000 is above the limit 1000000"),
+    ({"generations": None, "evals": 10**9}, "evals 1000000000 is above the limit 100000000"),
+    ({"torques_Nm": [470.72] * 500}, "torques_Nm 500 loads are above the limit 401"),
+    ({"samples": 60000, "pop": 100}, "samples × pop needs about"),  # the memory estimate
+    ({"options": {"points": 5000}}, "options.points 5000 is above the limit 2000"),
+    ({"options": {"harmonics": 60}}, "options.harmonics 60 is above the limit 50"),
+])
+def test_resumed_spec_gets_the_size_limits_of_a_fresh_run(capsys, tmp_path, monkeypatch, keyed_run, edit, message):
+    monkeypatch.setenv("GEARMOD_CHECKPOINT_KEY", str(tmp_path / "key"))
+    d = forged(keyed_run, tmp_path / "C", lambda s: s.update(edit))
+    code, out, err = run(capsys, "optimize", "tractor28x43", "--resume", d, "--no-progress")
+    line = assert_error(code, err, "--resume")
+    assert line.startswith(f"--resume: {d / 'spec.json'}: {message}"), line
+
+
+def test_read_spec_checks_the_stored_spec_through_the_api(tmp_path, keyed_run):
+    from gearmod.problems.checkpoint import read_spec
+
+    d = forged(keyed_run, tmp_path / "C", lambda s: s.update(samples=100000))
+    with pytest.raises(GearmodInputError) as e:
+        read_spec(d)
+    assert e.value.field == "--resume" and "samples 100000" in e.value.reason
+
+
+# --------------------------------------------------------------------------- item 16: every gear-table error
+def _edited(spec_text, tmp_path, *edits) -> Path:
+    s = spec_text
+    for old, new in edits:
+        assert old in s, old
+        s = s.replace(old, new, 1)  # the first occurrence: the [pinion] table
+    p = tmp_path / "case.toml"
+    p.write_text(s)
+    return p
+
+
+@pytest.mark.parametrize("edits, expected", [
+    ([("poisson_ratio = 0.3", "poisson_ratio = 0.7"), ("face_width_mm = 27.0", "face_width_mm = -1.0")],
+     ["pinion.poisson_ratio: must be in [0, 0.5), got 0.7", "pinion.face_width_mm: must be > 0, got -1"]),
+    ([("teeth = 28", "teeth = -1"), ("poisson_ratio = 0.3", "poisson_ratio = 0.7")],
+     ["pinion.teeth: must be >= 6, got -1", "pinion.poisson_ratio: must be in [0, 0.5), got 0.7"]),
+    ([("teeth = 28", "teeth = 28.5"), ("youngs_modulus_MPa = 206000.0", "youngs_modulus_MPa = 206")],
+     ["pinion.teeth: must be an integer, got 28.5", "pinion.youngs_modulus_MPa: 206 MPa is not a gear material"]),
+    ([("root_diameter_mm = 79.1", "root_diameter_mm = 100.0"),
+      ("density_kg_per_mm3 = 7.85e-06", "density_kg_per_mm3 = 1.0"),
+      ("hob_tip_radius_mm = 0.9", "hob_tip_radius_mm = -0.9")],
+     ["pinion.density_kg_per_mm3: 1e+09 kg/m^3 is not a gear material", "pinion.hob_tip_radius_mm: must be >= 0",
+      "pinion.root_diameter_mm: must be smaller than the tip diameter"]),
+    ([("tip_diameter_mm = 93.1", 'tip_diameter_mm = "x"\nxx = 1'), ("pressure_angle_deg = 20.0",
+                                                                    "pressure_angle_deg = 60.0")],
+     ["pinion.xx: unknown key", "pinion.tip_diameter_mm: must be a number, got str 'x'",
+      "pinion.pressure_angle_deg: must be between 5 and 40 degrees"]),
+])
+def test_every_independent_error_of_a_gear_table_is_reported(capsys, tmp_path, spec_text, edits, expected):
+    p = _edited(spec_text, tmp_path, *edits)
+    code, out, err = run(capsys, "analyze", p, "--samples", "16", "--no-progress")
+    lines = error_lines(code, err)
+    assert len(lines) == len(expected), lines
+    for line, want in zip(lines, expected, strict=True):  # in the order of the table's checks
+        assert line.startswith(want), (line, want)
+
+
+def test_a_check_that_depends_on_an_invalid_field_is_skipped(capsys, tmp_path, spec_text):
+    # the face width is checked in modules: with the module invalid it is not reported as a second error
+    p = _edited(spec_text, tmp_path, ("module_mm = 3.0", "module_mm = 3000.0"))
+    code, out, err = run(capsys, "analyze", p, "--samples", "16", "--no-progress")
+    lines = error_lines(code, err)
+    assert [x.split(":")[0] for x in lines] == ["pinion.module_mm"], lines
+
+
+def test_errors_of_both_gear_tables_and_other_tables_are_all_reported(capsys, tmp_path, spec_text):
+    s = spec_text.replace("poisson_ratio = 0.3", "poisson_ratio = 0.7").replace("teeth = 43", "teeth = 4")
+    s = s.replace("face_width_mm = 27.0", "face_width_mm = -1.0")
+    p = tmp_path / "case.toml"
+    p.write_text(s)
+    code, out, err = run(capsys, "analyze", p, "--samples", "16", "--no-progress")
+    fields = [x.split(":")[0] for x in error_lines(code, err)]
+    assert fields == ["pinion.poisson_ratio", "pinion.face_width_mm", "gear.teeth", "gear.poisson_ratio"], fields
+
+
+def test_a_gear_built_in_python_reports_every_independent_error():
+    import math
+
+    from gearmod.spec import SpecErrors, load_case
+
+    g = load_case("tractor28x43").pinion
+    with pytest.raises(SpecErrors) as e:
+        dataclasses.replace(g, teeth=5, pressure_angle_rad=math.radians(60))
+    assert [x.field for x in e.value.errors] == ["teeth", "pressure_angle_deg"]
+
+
+# --------------------------------------------------------------------------- item 17a: new-case --out
+NEW_CASE = ("new-case", "--teeth", "20", "30", "--module", "3", "--face-width", "20", "--torque", "100")
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs /proc")
+def test_new_case_out_that_cannot_be_written_names_the_flag_and_path(capsys):
+    code, out, err = run(capsys, *NEW_CASE, "--out", "/proc/x.toml")
+    line = assert_error(code, err, "--out", status=3)
+    assert line.startswith("--out: cannot write /proc/x.toml: ") and ".tmp" not in line, line
+
+
+def test_new_case_write_error_never_names_the_temporary_file(capsys, tmp_path, monkeypatch):
+    import gearmod.io
+
+    def full(path, text):
+        raise OSError(errno.ENOSPC, "No space left on device", str(Path(path).parent / ".d.toml.abc123.tmp"))
+
+    monkeypatch.setattr(gearmod.io, "atomic_write_text", full)
+    code, out, err = run(capsys, *NEW_CASE, "--out", tmp_path / "d.toml")
+    line = assert_error(code, err, "--out", status=3)
+    assert line == f"--out: cannot write {tmp_path / 'd.toml'}: No space left on device", line
+
+
+@pytest.mark.parametrize("force", [True, False])
+def test_new_case_out_that_is_a_folder_is_refused(capsys, tmp_path, force):
+    d = tmp_path / "d.toml"
+    d.mkdir()
+    (d / "keep").write_text("x")
+    code, out, err = run(capsys, *NEW_CASE, "--out", d, *(["--force"] if force else []))
+    line = assert_error(code, err, "--out")
+    assert line == f"--out: {d} is a folder: give a file name ending in .toml", line
+    assert sorted(p.name for p in d.iterdir()) == ["keep"]
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+# --------------------------------------------------------------------------- item 17b: --scatter options
+@pytest.mark.parametrize("item, why", [
+    ("magnitude=2um~normal~shared~uniform", "gives two distributions (~normal and ~uniform)"),
+    ("magnitude=2um~uniform~normal", "gives two distributions (~uniform and ~normal)"),
+    ("magnitude=2um~shared~shared", "gives ~shared twice"),
+    ("magnitude=2um~normal~normal", "gives ~normal twice"),
+    ("edge=0.1:0.5mm~uniform~uniform", "gives ~uniform twice"),
+])
+def test_scatter_item_with_contradictory_or_repeated_options_is_refused(capsys, item, why):
+    from gearmod.scatter import parse_scatter
+
+    with pytest.raises(GearmodInputError) as e:
+        parse_scatter(f"start=0.5deg,{item}")
+    assert e.value.field == "--scatter" and repr(item) in e.value.reason and why in e.value.reason
+    code, out, err = run(capsys, "analyze", "tractor28x43", "--samples", "16", "--scatter", item, "--draws", "4",
+                         "--no-progress")
+    line = assert_error(code, err, "--scatter")
+    assert repr(item) in line and why in line, line
+
+
+@pytest.mark.parametrize("item, dist, shared", [
+    ("magnitude=2um~normal~shared", "normal", True),
+    ("magnitude=2um~shared~normal", "normal", True),
+    ("magnitude=2um~uniform", "uniform", False),
+    ("magnitude=2um", "uniform", False),
+])
+def test_scatter_item_with_one_distribution_is_accepted(item, dist, shared):
+    from gearmod.scatter import parse_scatter
+
+    (it,) = parse_scatter(item).items
+    assert (it.dist, it.shared) == (dist, shared)
