@@ -38,9 +38,11 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> Path:
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
+        if isinstance(e, OSError) and e.filename is None:  # a write to the descriptor (full disk): name the file
+            raise OSError(e.errno, e.strerror or str(e), str(path)) from e
         raise
     return path
 

@@ -252,3 +252,27 @@ def test_an_interrupted_new_run_leaves_no_outputs_of_the_previous_run(run_folder
     code, err = gearmod(["report", d, "--out", tmp_path / "r.html"], key_env, tmp_path)
     assert code == 2, err
     assert_one_error(err, "RUN_DIR", str(d))
+
+
+def test_a_failed_write_names_the_file_not_stdout(tmp_path, monkeypatch, capsys):
+    """A full disk while a result file is written (an OSError of a descriptor, no file name) names that file, not
+    stdout, and is an OS error (exit 3); the temporary file is removed."""
+    import errno
+
+    from gearmod import io as gio
+    from gearmod.cli import main
+
+    real_fsync = gio.os.fsync
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(gio.os, "fsync", full)
+    out = tmp_path / "res"
+    code = main(["analyze", "tractor28x43", "--samples", "16", "--no-progress", "--out", str(out)])
+    monkeypatch.setattr(gio.os, "fsync", real_fsync)
+    err = capsys.readouterr().err
+    assert code == 3, err
+    line = err.strip().splitlines()[-1]
+    assert line.startswith(f"gearmod: error: {out}") and "No space left on device" in line, line
+    assert not [f for f in out.iterdir() if f.name.endswith(".tmp")]
