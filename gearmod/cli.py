@@ -175,9 +175,25 @@ def _out_dir(args):
     out = getattr(args, "out", None)
     if not out:
         return None
+    from pathlib import Path
+
     from .paths import prepare_out_dir
 
-    return prepare_out_dir(out)  # a file, device or uncreatable path: one line naming --out, status OS
+    existed = Path(out).exists()
+    path = prepare_out_dir(out)  # a file, device or uncreatable path: one line naming --out, status OS
+    if not existed:  # refused input later leaves no empty folder behind (_drop_empty_out)
+        args._created_out = path
+    return path
+
+
+def _drop_empty_out(args) -> None:
+    """After an input error: remove the ``--out`` folder :func:`_out_dir` created if the run wrote nothing there."""
+    path = getattr(args, "_created_out", None) if args is not None else None
+    if path is not None:
+        try:
+            path.rmdir()  # only an empty folder
+        except OSError:
+            pass
 
 
 def _figure_path(args, out, name: str):
@@ -753,10 +769,12 @@ def _main(argv=None) -> int:
             return OS
         return 0
     except SpecErrors as e:  # every error of a spec at once: one line each
+        _drop_empty_out(args)
         for x in e.errors:
             sys.stderr.write(f"gearmod: error: {_one_line(x)}\n")
         return INPUT
     except GearmodInputError as e:
+        _drop_empty_out(args)
         sys.stderr.write(f"gearmod: error: {_one_line(_as_given(e, args))}\n")
         return INPUT
     except GearmodExit as e:  # outputs written; the status says infeasible / outside validity (exit_status.py)

@@ -170,13 +170,13 @@ def test_record_settings_of_the_wrong_type_name_the_key(capsys, tmp_path, opt_ru
 ])
 def test_two_samples_refused_naming_samples_without_warnings(tmp_path, argv):
     """2 samples resolve no STE harmonic: refused before any computation (as analyze does), one line on
-    stderr and no NumPy warning; no file written."""
+    stderr and no NumPy warning; no file written and no folder left behind (cli._drop_empty_out)."""
     out = tmp_path / "S2"
     env = {**os.environ, "PYTHONWARNINGS": "default"}
     p = subprocess.run([sys.executable, "-m", "gearmod", *argv, "--out", str(out)], capture_output=True,
                        text=True, timeout=120, env=env, cwd=tmp_path)
     assert_error(p.returncode, p.stderr, "--samples: must be an integer >= 3")
-    assert p.stdout == "" and not (out.exists() and any(out.iterdir()))  # no file written
+    assert p.stdout == "" and not out.exists()
 
 
 # --------------------------------------------------------------------------- item 4 (fuzz §3)
