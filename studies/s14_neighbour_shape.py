@@ -68,8 +68,6 @@ NAME = "s14_neighbour_shape"
 VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "separable_toeplitz_hankel",
             "donor_shape", "spur_twin", "spur_twin_shifted", "spur_twin_translation_invariant",
             "spur_twin_toeplitz_hankel", "spur_twin_uniform")
-#: the variants built from the spur twin's table (None when the twin is refused)
-TWIN_VARIANTS = VARIANTS[6:]
 #: the hands of the study's helical pairs (s14_fe3d_population.spur_pair): the pinion right-hand (+1), the gear left
 HANDS = (1, -1)
 
