@@ -295,6 +295,10 @@ def cmd_new_case(args):
         raise GearmodInputError("--out", f"{args.out} is a folder: give a file name ending in .toml")
     if out.exists() and not args.force:
         raise GearmodInputError("--out", f"{args.out} exists (give --force to overwrite)")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():  # a file's folder is not created (as report --out FILE.html; docs/contract.md)
+        raise GearmodInputError("--out", f"{parent} is not a folder" if parent.exists()
+                                else f"folder {parent} does not exist")
     text = new_case_toml(teeth=args.teeth, module_mm=args.module, pressure_angle_deg=args.pressure_angle,
                          shift=args.shift, face_width_mm=args.face_width, torque_Nm=args.torque,
                          name=args.name or out.stem, backlash_mm=args.backlash, bore_diameter_mm=args.bore,
@@ -606,11 +610,22 @@ def _check_flags_apply(args) -> None:
         raise GearmodInputError("--out", "is empty (give a path, or leave --out out for the default)")
 
 
-def _check_paths_first(args) -> None:
-    """Size flags (gearmod.limits), --plot and --out of every command are checked before any computation."""
-    from .limits import check_size_flags
-    from .paths import check_plot_path
+#: the path options whose paths the JSON results name (json_file, plot, out_dir, case_file, report ...)
+_NAMED_PATHS = (("out", "--out"), ("plot", "--plot"), ("resume", "--resume"))
 
+
+def _check_paths_first(args) -> None:
+    """Size flags (gearmod.limits), --plot and --out of every command are checked before any computation;
+    a path the results name must be valid UTF-8 (gearmod.paths.check_utf8_path)."""
+    from .limits import check_size_flags
+    from .paths import check_plot_path, check_utf8_path
+
+    named = list(_NAMED_PATHS)
+    if args.command == "report" and not getattr(args, "out", None):  # the report is RUN_DIR/report.html
+        named.append(("run_dir", "RUN_DIR"))
+    for dest, flag in named:
+        if getattr(args, dest, None):
+            check_utf8_path(getattr(args, dest), flag)
     check_size_flags(args)
     if getattr(args, "plot", None):
         check_plot_path(args.plot)

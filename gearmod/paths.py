@@ -18,6 +18,8 @@
   A lock file that is a symbolic link, a FIFO or anything but a regular file is refused, never followed
   (a copied folder's link would otherwise have the run truncate the file it points to).
 - :func:`check_plot_path` validates a ``--plot`` path before any computation.
+- :func:`check_utf8_path` refuses a path gearmod would name in its JSON results (``--out``, ``--plot``,
+  ``--resume``, the report's file) when the path is not valid UTF-8.
 
 Only the standard library is imported here (the CLI's start-up path).
 """
@@ -186,6 +188,26 @@ class RunLock:
     def __exit__(self, *exc):
         self.release()
         return False
+
+
+def check_utf8_path(path, flag: str) -> None:
+    """Refuse ``path`` (GearmodInputError naming ``flag``) unless it is valid UTF-8 text.
+
+    A file name whose bytes are not UTF-8 reaches Python as lone surrogates (``os.fsdecode(b"x\\xff")`` is
+    ``"x\\udcff"``). The JSON results name the files gearmod writes, and JSON can hold such a name only as the
+    escape ``"\\udcff"``: a lone surrogate, not Unicode text, which a reader refuses or reads as U+FFFD (not
+    the file's name). The message shows the undecodable bytes as ``\\xff``."""
+    text = str(path)
+    try:
+        text.encode("utf-8")
+    except UnicodeEncodeError:
+        try:
+            raw = text.encode("utf-8", "surrogateescape")  # the bytes os.fsencode gives on POSIX
+        except UnicodeEncodeError:  # a surrogate no file name decodes to (built in Python)
+            raw = text.encode("utf-8", "backslashreplace")
+        shown = raw.decode("utf-8", "backslashreplace")
+        raise GearmodInputError(flag, f"{shown} is not valid UTF-8; gearmod's JSON results name their files and "
+                                      "must be able to write the path") from None
 
 
 def check_plot_path(path, flag: str = "--plot") -> Path:

@@ -5,6 +5,7 @@
 but the units and the error type, so that :mod:`gearmod.geometry` (which derives the geometry of
 a pair) and :mod:`gearmod.spec` (which reads, validates and writes case and DESIGN files, and
 re-exports these names) both build on them without importing each other in a cycle.
+:func:`is_finite_number` is the number test of their checks (also of ``problems.runspec.check_stored``).
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ N_HARMONICS_RANGE = (1, 50)  # assumption: generous; the dynamic model needs 2n 
 MIN_TIP_ROUND_MODULES = 1e-3  # a 1e-300 mm tip round overflowed 1/R (a sharp corner is refused anyway)
 
 
-def _is_finite_number(value) -> bool:
+def is_finite_number(value) -> bool:
     """A real number that is finite as a float (an integer beyond the float range is not: OverflowError)."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         return False
@@ -51,7 +52,7 @@ def _is_finite_number(value) -> bool:
 
 
 def _finite_field(obj, name: str, value: float, *, positive: bool, allow_zero: bool = False):
-    if not _is_finite_number(value):
+    if not is_finite_number(value):
         raise GearmodInputError(name, f"must be a finite number, got {value!r:.60}")
     if positive and (value < 0 or (value == 0 and not allow_zero)):
         raise GearmodInputError(name, f"must be {'>= 0' if allow_zero else '> 0'}, got {value:g}")
@@ -484,7 +485,7 @@ class GearPair:
         if not isinstance(self.baseline, Modifications):
             raise GearmodInputError("modifications", f"must be Modifications, got {type(self.baseline).__name__}")
         _finite_field(self, "pair.centre_distance_mm", self.centre_distance_m, positive=True)
-        if not _is_finite_number(self.torque_Nm) or self.torque_Nm <= 0:
+        if not is_finite_number(self.torque_Nm) or self.torque_Nm <= 0:
             raise GearmodInputError("pair.torque_Nm", f"must be a finite number > 0, got {self.torque_Nm!r:.60}")
         if not MIN_TORQUE_NM <= self.torque_Nm <= MAX_TORQUE_NM:
             raise GearmodInputError("pair.torque_Nm", f"{self.torque_Nm:g} N m is not a gear load (allowed "

@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import GearmodInputError
 from ..spec import GearPair, builtin_cases, load_case
-from ..spec_types import _is_finite_number  # a float, an int within the float range, finite
+from ..spec_types import is_finite_number  # a float, an int within the float range, finite
 from .algorithms import ALGORITHMS, ENCODINGS, REGISTRY
 from .gray import GrayBinaryProblem
 from .problems import GearDesignProblem, make_problem
@@ -139,7 +139,7 @@ def check_stored(spec: RunSpec, path, options: dict | None = None) -> None:
     n = None
     if isinstance(spec.case, GearPair) or spec.case in builtin_cases():
         n = make_space(load_case(spec.case), spec.variables, spec.relief).n_var
-    ok = isinstance(spec.start, tuple) and all(map(_is_finite_number, spec.start))
+    ok = isinstance(spec.start, tuple) and all(map(is_finite_number, spec.start))
     if not ok or (n is not None and len(spec.start) != n):
         what = f"{n} finite numbers (one per variable of --variables {spec.variables})" if n is not None else \
             "finite numbers"

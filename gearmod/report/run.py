@@ -31,7 +31,7 @@ from pathlib import Path
 
 from ..errors import GearmodInputError
 from ..limits import MAX_RUN_FILE_BYTES, MAX_RUN_SPEC_BYTES
-from ..paths import read_input_bytes, read_input_text
+from ..paths import check_utf8_path, read_input_bytes, read_input_text
 
 RECORD = "record.json"
 KINDS = ("optimize", "map", "dynamics", "analyze")
@@ -408,8 +408,9 @@ def check_out_path(out, run_dir: Path) -> Path:
     """The report's file name (default RUN_DIR/report.html), checked before any work is done.
 
     ``--out`` is a file, as ``--plot`` (:func:`gearmod.paths.check_plot_path`): an existing regular file is
-    replaced (as ``RUN_DIR/report.html`` is); a folder at the path, a name without ``.html`` or a missing
-    folder is bad input (GearmodInputError, exit 2); a device, FIFO or socket at the path (it is never
+    replaced (as ``RUN_DIR/report.html`` is); a folder at the path, a name without ``.html``, a path that is not
+    valid UTF-8 (:func:`gearmod.paths.check_utf8_path`) or a missing folder is bad input (GearmodInputError,
+    exit 2); a device, FIFO or socket at the path (it is never
     replaced) or a folder or file that cannot be written is an output error (GearmodExit, exit 3).
     """
     from ..exit_status import OS, GearmodExit
@@ -417,6 +418,7 @@ def check_out_path(out, run_dir: Path) -> Path:
     if "\x00" in str(out if out is not None else run_dir):
         raise GearmodInputError("--out", "the path contains a NUL character")
     p = Path(out) if out is not None else Path(run_dir) / "report.html"
+    check_utf8_path(p, "--out" if out is not None else "RUN_DIR")  # the JSON names the report
     if p.is_dir():
         raise GearmodInputError("--out", f"{p} is a folder: give a file name ending in .html")
     if p.suffix.lower() not in (".html", ".htm"):

@@ -7,7 +7,10 @@ an output error (exit 3) with one line naming the field or flag, never an intern
   gearmod.limits, named ``--resume: DIR/spec.json: <key> ...``;
 - 16: every independent field error of a [pinion]/[gear] table is reported at once;
 - 17: ``new-case --out`` names the user's path, never the hidden temporary file; a ``--scatter`` item with two
-  distributions or a repeated option is refused.
+  distributions or a repeated option is refused;
+- review leftovers: a path the results name that is not valid UTF-8 is refused naming its flag
+  (gearmod.paths.check_utf8_path); ``new-case --out`` in a missing folder is refused, the folder not created;
+  ``problems.runspec`` uses the public ``gearmod.spec_types.is_finite_number``.
 
 The commands run in this process (``gearmod.cli.main``, as tests/unit/test_cli.py does), except where the test
 is about stderr itself (raw NumPy warnings), which runs ``python -m gearmod`` with a timeout.
@@ -472,3 +475,99 @@ def test_scatter_item_with_one_distribution_is_accepted(item, dist, shared):
 
     (it,) = parse_scatter(item).items
     assert (it.dist, it.shared) == (dist, shared)
+
+
+# --------------------------------------------------------------------------- review leftovers
+NOT_UTF8 = os.fsdecode(b"x\xff")  # on Linux "x\udcff": a lone surrogate, not Unicode text
+UTF8_REASON = "is not valid UTF-8; gearmod's JSON results name their files and must be able to write the path"
+
+
+def _not_utf8_names_allowed(folder: Path) -> None:
+    """Skip unless the file system takes a name whose bytes are not UTF-8 (ZFS utf8only, APFS refuse it)."""
+    probe = os.path.join(os.fsencode(folder), b"probe\xff")
+    try:
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT, 0o644))
+    except OSError as e:
+        pytest.skip(f"the file system refuses a name that is not UTF-8 ({e.strerror})")
+    os.unlink(probe)
+
+
+def _shown(path) -> str:
+    """The path as the error line shows it: the undecodable bytes as ``\\xff``."""
+    return os.fsencode(str(path)).decode("utf-8", "backslashreplace")
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (("analyze", "tractor28x43", "--samples", "16", "--no-progress", "--json", "--out", "{p}"), "--out"),
+    (("analyze", "tractor28x43", "--samples", "16", "--no-progress", "--plot", "{p}.png"), "--plot"),
+    (("map", "tractor28x43", "--grid", "2", "--samples", "16", "--no-progress", "--out", "{p}"), "--out"),
+    (("optimize", "tractor28x43", *TINY_OPT, "--out", "{p}"), "--out"),
+    (("optimize", "tractor28x43", "--resume", "{p}"), "--resume"),
+    (("dynamics", "tractor28x43", "--points", "3", "--no-progress", "--out", "{p}"), "--out"),
+    (("show", "tractor28x43", "--json", "--plot", "{p}.png"), "--plot"),
+    ((*NEW_CASE, "--json", "--out", "{p}.toml"), "--out"),
+    (("report", "{d}", "--out", "{p}.html"), "--out"),
+    (("report", "{p}"), "RUN_DIR"),
+])
+def test_path_that_is_not_utf8_is_refused_naming_the_flag(capsys, tmp_path, argv, flag):
+    """A path the JSON results would name (json_file, plot, out_dir, case_file, report) that is not valid UTF-8
+    is refused before anything runs: exit 2, one line naming the flag, nothing created. The JSON held it as the
+    escape "\\udcff", which a strict reader refuses or reads as U+FFFD (not the file's name)."""
+    _not_utf8_names_allowed(tmp_path)
+    p = os.path.join(str(tmp_path), NOT_UTF8)
+    if flag in ("--resume", "RUN_DIR"):
+        os.mkdir(p)  # the folder exists: the refusal is the name's, not a missing folder's
+    given = [a.replace("{p}", p).replace("{d}", str(tmp_path)) for a in argv]
+    code, out, err = run(capsys, *given)
+    line = assert_error(code, err, flag)
+    target = next(a for a in given if a.startswith(p))
+    assert line == f"{flag}: {_shown(target)} {UTF8_REASON}", line
+    assert out == ""
+    assert sorted(os.listdir(tmp_path)) == ([NOT_UTF8] if flag in ("--resume", "RUN_DIR") else []), \
+        os.listdir(tmp_path)
+
+
+def test_case_and_design_files_with_a_name_that_is_not_utf8_are_read(capsys, tmp_path, spec_text):
+    """CASE and --design paths are not named in the results: any file name is read (the spec's own ``name``
+    and the design's ``label`` are what the JSON holds), and the JSON is valid UTF-8 text."""
+    _not_utf8_names_allowed(tmp_path)
+    case = Path(tmp_path, NOT_UTF8 + ".toml")
+    case.write_text(spec_text)
+    design = Path(tmp_path, NOT_UTF8 + "-design.toml")
+    design.write_text('label = "mine"\n[pinion]\ncrowning_um = 5.0\n')
+    code, out, err = run(capsys, "analyze", case, "--design", design, "--samples", "16", "--no-progress", "--json")
+    assert code == 0, err
+    out.encode("utf-8")  # no lone surrogate
+    doc = json.loads(out)
+    assert (doc["case"], doc["design"]) == ("tractor28x43", "mine")
+
+
+@pytest.mark.parametrize("parent_is_a_file", [False, True])
+def test_new_case_out_in_a_missing_folder_is_refused(capsys, tmp_path, parent_is_a_file):
+    """new-case --out FILE.toml does not create FILE's folder (as report --out FILE.html): exit 2 naming --out and
+    the folder; nothing is created."""
+    parent = tmp_path / "f"
+    if parent_is_a_file:
+        parent.write_text("x")
+    out = parent / "sub" / "x.toml" if not parent_is_a_file else parent / "x.toml"
+    code, stdout, err = run(capsys, *NEW_CASE, "--out", out)
+    line = assert_error(code, err, "--out")
+    want = f"--out: {parent} is not a folder" if parent_is_a_file else f"--out: folder {out.parent} does not exist"
+    assert line == want, line
+    assert stdout == "" and sorted(p.name for p in tmp_path.iterdir()) == (["f"] if parent_is_a_file else [])
+
+
+def test_is_finite_number_is_public_and_runspec_imports_it():
+    """problems.runspec checks a stored start with gearmod.spec_types.is_finite_number, the public name (it
+    imported the private ``_is_finite_number`` across the package boundary)."""
+    import ast
+
+    from gearmod.spec_types import is_finite_number
+
+    assert [is_finite_number(v) for v in (1.5, 3, -0.0)] == [True, True, True]
+    assert not any(is_finite_number(v) for v in (True, float("nan"), float("inf"), 10**400, "1", None))
+    src = Path(__file__).resolve().parents[2] / "problems" / "runspec.py"
+    names = {(n.module, a.name) for n in ast.walk(ast.parse(src.read_text(encoding="utf-8")))
+             if isinstance(n, ast.ImportFrom) for a in n.names}
+    assert ("spec_types", "is_finite_number") in names
+    assert not [x for x in names if x[0] == "spec_types" and x[1].startswith("_")], names
