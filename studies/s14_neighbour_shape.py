@@ -31,6 +31,10 @@ built or transformed (:data:`VARIANTS`):
 * ``spur_twin_uniform``: the twin's blocks each uniform over the face cells (its mean over the cell pairs, per pair of
   profile positions, ``s14_fe3d_population.neighbour_blocks_face_uniform``): a face-blind coupling of the twin's size
   and profile dependence.
+* ``spur_twin_kernel``: the twin's blocks each its profile part times the fitted face kernel
+  (:func:`spur_kernel_tables`: a Gaussian along the face with images at the free ends, its width from the rim and z,
+  fitted on the 32 spur gears by ``studies/fit_spur_neighbour_kernel.py``, :func:`kernel_coeffs`): the twin's size
+  and profile dependence with a fast face shape.
 
 Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the row's fe3d entries; the misses are
 counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the
@@ -67,7 +71,7 @@ NAME = "s14_neighbour_shape"
 #: the reference's neighbour-tooth tables under the fast model's own blocks (module docstring)
 VARIANTS = ("as_built", "translation_invariant", "separable", "toeplitz_hankel", "separable_toeplitz_hankel",
             "donor_shape", "spur_twin", "spur_twin_shifted", "spur_twin_translation_invariant",
-            "spur_twin_toeplitz_hankel", "spur_twin_uniform")
+            "spur_twin_toeplitz_hankel", "spur_twin_uniform", "spur_twin_kernel")
 #: the hands of the study's helical pairs (s14_fe3d_population.spur_pair): the pinion right-hand (+1), the gear left
 HANDS = (1, -1)
 
@@ -211,6 +215,51 @@ def spur_twin_tables(cross_q: np.ndarray, z_edges_m, twin_cross_q: np.ndarray, t
     return C
 
 
+def profile_face_parts(block: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(P [n_a, n_b], G [nf, nf]) of a neighbour block [a, j, b, l]: the first singular triple of the block reshaped
+    (profile pairs (a, b), cell pairs (j, l)), scaled so that G's mean row sum is 1 (G the face shape, P the size
+    per pair of profile positions: P[a, b] G[j, l] ≈ block[a, j, b, l]). The sign is the one with G's sum
+    positive."""
+    na, nf = block.shape[0], block.shape[1]
+    Y = block.transpose(0, 2, 1, 3).reshape(na * na, nf * nf)
+    U, s, Vt = np.linalg.svd(Y, full_matrices=False)
+    G = Vt[0].reshape(nf, nf)
+    scale = G.sum() / nf
+    return (s[0] * scale * U[:, 0]).reshape(na, na), G / scale
+
+
+def spur_kernel_tables(cross_q: np.ndarray, z_edges_m, module_m: float, z: int, rim_modules: float,
+                       coeffs: dict) -> np.ndarray:
+    """``cross_q`` (2T + 1, n_a, nf, n_a, nf) [m/N] of a spur gear with every neighbour block (k ≠ T)
+    P_k(a, b) G_k(j, l): its own profile part (:func:`profile_face_parts`, the size) times the fitted face kernel
+    (gearmod.compliance.face_coupling.neighbour_image_kernel with σ = neighbour_kernel_sigma × ``module_m`` and the
+    weight w of ``coeffs[str(min(|k|, 2))]``, the block ``neighbour_kernel``'s classes; the tooth after next and
+    beyond take the class 2 kernel, an assumption). The row T (the loaded tooth) is left as it is."""
+    from gearmod.compliance.face_coupling import neighbour_image_kernel, neighbour_kernel_sigma
+
+    C = np.array(cross_q, dtype=float, copy=True)
+    T = (C.shape[0] - 1) // 2
+    ze = np.asarray(z_edges_m, dtype=float) / float(module_m)
+    for k in range(-T, T + 1):
+        if k == 0:
+            continue
+        if not np.any(C[T + k]):  # an offset the tables do not have (spur_twin_tables: 0)
+            continue
+        c = coeffs[str(min(abs(k), 2))]
+        P, _ = profile_face_parts(C[T + k])
+        G = neighbour_image_kernel(ze, neighbour_kernel_sigma(c, z, rim_modules), float(c["w"]))
+        C[T + k] = P[:, None, :, None] * G[None, :, None, :]
+    return C
+
+
+def kernel_coeffs() -> dict:
+    """The fitted classes of the shipped block ``neighbour_kernel`` (gearmod/compliance/data/face_coupling.json,
+    studies/fit_spur_neighbour_kernel.py): {"1": {a, b, c, w, …}, "2": …}."""
+    from gearmod.compliance import face_coupling
+
+    return face_coupling.data()["neighbour_kernel"]["classes"]
+
+
 def twin_of(p: dict) -> tuple[dict, str | None]:
     """(the spur twin of helical gear ``p``, a note or None): the same gear with β = 0; when the geometry refuses its
     shift (undercut: the spur tooth has fewer virtual teeth than the helical one's z/cos³β), the shift the spur
@@ -322,7 +371,9 @@ def neighbour_shape(p: dict, row: dict, donor: tuple[dict, dict] | None) -> dict
         tables.update(spur_twin=from_twin(), spur_twin_shifted=from_twin(shift),
                       spur_twin_translation_invariant=from_twin(then=translation_invariant),
                       spur_twin_toeplitz_hankel=from_twin(then=toeplitz_hankel),
-                      spur_twin_uniform=from_twin(then=s14.neighbour_blocks_face_uniform))
+                      spur_twin_uniform=from_twin(then=s14.neighbour_blocks_face_uniform),
+                      spur_twin_kernel=from_twin(then=lambda C: spur_kernel_tables(
+                          C, tabs[0].z_edges_m, pair.pinion.module_m, int(p["z"]), float(p["sR"]), kernel_coeffs())))
     ref_at = s14.references_at(pair, S, tables, "as_built")
     el = ContactModel(pair, ContactSettings(slices=S, face_coupling="elastic"))
     parts = s14._elastic_parts_in_matrix(el, row, ref_at)

@@ -211,6 +211,31 @@ def windup_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: 
     return (torsion + rim) / width_m
 
 
+def torsion_compliance(g: GearGeometry, width_m: float) -> float:
+    """The annulus-torsion part c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L) of :func:`windup_compliance` [m/N] (the
+    module docstring; the body's rigid rotation, the same along the line of action at every contact point)."""
+    mat = g.gear.material
+    G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
+    return g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G) / width_m
+
+
+def normal_section_rim_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: str = "strain") -> float:
+    """The FE-calibrated rim part ρ/(E L) of :func:`windup_compliance` [m/N] of the gear's normal section: its spur
+    twin, the gear with the same teeth z, normal module m_n, dedendum, shift and rim thickness r_f − r_i at β = 0
+    (radii r − z (m_t − m_n)/2, m_t the transverse module; ρ(h_f, z, s_R/m) at h_f = r_f/r_i and s_R/m = (r_f −
+    r_i)/m_n of that section). A spur gear's is its own rim part. The rim part is the neighbour teeth's share of
+    the 2-D calibration's shared body term (the module docstring: "rim deformation under the loaded tooth felt by
+    its neighbours"); on a helical gear the neighbour teeth are the normal section's (docs/REPRODUCTION.md Study 14,
+    *The spur twin's neighbour teeth*: the spur twin's 3-D neighbour tables serve the helical pair about as well as
+    its own). Per unit of the normal load along the flank normal: the caller projects it onto the transverse line
+    of action (÷ cos²β_b, gearmod.compliance.face_coupling.slot_coupling_blocks)."""
+    mat = g.gear.material
+    shift = 0.5 * g.z * (g.m - g.normal_module_m)
+    rf, ri = g.rf - shift, g.ri - shift
+    rim = resolve_calibration(calibration).rim_term(rf / ri, g.z, (g.rf - g.ri) / g.normal_module_m)
+    return rim / mat.youngs_modulus_Pa * plane_factor(mat.poisson_ratio, plane) / width_m
+
+
 def rim_modules(g: GearGeometry) -> float:
     """Rim thickness below the root circle in modules, s_R/m = (r_f − r_i)/m [-] (m the module of the section
     the 2-D terms are of: transverse for a helical gear); the calibration's rim floor reads it."""

@@ -630,6 +630,10 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
                                             else (1.0, 1.0))
                          for g, gg in enumerate(gears)]
     f1, f2 = model.axial_factors  # helical narrow faces: the tooth term as the independent model's (axial_factor)
+    windup = float(mesh_all.windup_m_per_N)
+    slots = None  # the coupling between slots along the face (slot_coupling_blocks), in place of the series wind-up
+    if own_matrices and model.settings.body_coupling and neighbour_kernel_enabled("elastic"):
+        slots = slot_coupling_blocks(geo, S, plane=model.settings.plane, calibration=model.calibration)
 
     def fill(idx):
         mesh = take_positions(mesh_all, idx)
@@ -669,11 +673,129 @@ def _elastic_parts(model, M: int, gear_matrices, *, full: bool):
         Cf = np.zeros((K, J, S, J, S))
         for j in range(J):
             Cf[:, j, :, j, :] = B[:, j]
+        if slots is not None:  # the wind-up in the matrix within a slot; between slots c_t + R[|d|]
+            ct, R = slots
+            for j in range(J):
+                Cf[:, j, :, j, :] += windup
+                for c in range(J):
+                    if c != j:
+                        Cf[:, j, :, c, :] = ct + R[min(abs(c - j), 2)]
         return Cf.reshape(K, J * S, J * S)
 
     fields = {f_: getattr(mesh_all, f_) for f_ in mesh_all.__dataclass_fields__}
     fields.update(C=np.zeros((M, J, J)), slice_width_m=float(Ls))
+    if slots is not None:
+        fields.update(windup_m_per_N=0.0)  # in the matrix (fill)
     return fields, fill
+
+
+# --------------------------------------------------------------------------- the neighbour teeth along the face
+#: True / False: the coupling between slots along the face (:func:`slot_coupling_blocks`) on / off for the elastic
+#: coupling when not None (studies: before/after and the fits); the shipped choice is ``data()["neighbour_kernel"]``:
+#: ``enabled`` or the coupling listed in its ``couplings``
+NEIGHBOUR_KERNEL_OVERRIDE: bool | None = None
+
+
+def neighbour_kernel_enabled(coupling: str = "independent") -> bool:
+    """True when the fast model with face ``coupling`` couples its slots along the face (:func:`slot_coupling_blocks`):
+    :data:`NEIGHBOUR_KERNEL_OVERRIDE` when set (the elastic coupling only: the independent slices have no matrix of
+    their own), else the shipped block ``neighbour_kernel`` (its ``couplings``); False when the block is absent."""
+    if coupling != "elastic":
+        return False
+    if NEIGHBOUR_KERNEL_OVERRIDE is not None:
+        return bool(NEIGHBOUR_KERNEL_OVERRIDE)
+    blk = data().get("neighbour_kernel") or {}
+    return bool(blk.get("enabled", False)) or coupling in (blk.get("couplings") or ())
+
+
+def _cell_mean_gauss(d, h: float, sigma: float):
+    """The mean over two cells of width ``h`` whose centres lie ``d`` apart of a unit-integral Gaussian of the
+    distance along the face with standard deviation ``sigma`` (one length unit; result 1/length): (I(d + h) − 2 I(d)
+    + I(d − h)) / h², I the second antiderivative, I(u) = u Φ(u/σ) + σ φ(u/σ) (Φ, φ the standard normal's
+    distribution and density)."""
+    from scipy.special import erf
+
+    def second(u):
+        return (u * 0.5 * (1.0 + erf(u / (sigma * math.sqrt(2.0))))
+                + sigma * np.exp(-0.5 * (u / sigma) ** 2) / math.sqrt(2.0 * math.pi))
+
+    return (second(d + h) - 2.0 * second(d) + second(d - h)) / h ** 2
+
+
+def neighbour_image_kernel(z_edges, sigma: float, w: float) -> np.ndarray:
+    """(nf, nf) the face shape G[j, l] (load in cell j, response in cell l) of the coupling between slots: a Gaussian
+    of the distance along the face with standard deviation ``sigma`` plus its images at the two free face ends with
+    weight ``w``,
+
+        G[j, l] ∝ g(z_l − z_j) + w [g(z_l + z_j) + g(2 b − z_l − z_j)],
+
+    each term the mean over the two cells (:func:`_cell_mean_gauss`), z from one face end, b the face width (the cell
+    edges ``z_edges`` and ``sigma`` in one length unit), scaled to a mean row sum of 1: G is the shape along the
+    face, not the size (a face-uniform coupling is G = 1/nf). Symmetric in j ↔ l and under the face's mirror. The
+    form is an assumption read off the spur gears' 3-D neighbour tables (their decay along the face is a Gaussian's
+    to 3–4 % rms of the peak, their free ends an image of weight 1; docs/REPRODUCTION.md Study 14, *A fast face
+    kernel of the spur neighbour teeth*), not taken from a source."""
+    ze = np.asarray(z_edges, dtype=float)
+    z = 0.5 * (ze[1:] + ze[:-1]) - ze[0]
+    b, h = float(ze[-1] - ze[0]), float(ze[1] - ze[0])
+    zj, zl = z[:, None], z[None, :]
+    G = _cell_mean_gauss(zl - zj, h, sigma) + w * (_cell_mean_gauss(zl + zj, h, sigma)
+                                                   + _cell_mean_gauss(2.0 * b - zl - zj, h, sigma))
+    return G * (len(z) / G.sum())
+
+
+def neighbour_kernel_sigma(coeff: dict, z: int, rim_modules: float) -> float:
+    """σ/m_n of :func:`neighbour_image_kernel` for one tooth-offset class ``coeff`` (keys a, b, c of the
+    ``neighbour_kernel`` block's ``classes``) of a gear with ``z`` teeth and rim s_R/m_n = ``rim_modules``:
+    σ/m_n = a + b min(s_R/m_n, 3) + c 18/z. The rim is taken to 3 modules because the 3-D segment the kernel is
+    fitted to is clamped 3 modules below the root circle (:func:`axial_lever_m`). The form is an assumption;
+    a, b, c are fitted on the 32 spur gears of Study 14 (studies/fit_spur_neighbour_kernel.py)."""
+    return float(coeff["a"]) + float(coeff["b"]) * min(float(rim_modules), 3.0) + float(coeff["c"]) * 18.0 / float(z)
+
+
+def gear_neighbour_kernels(g, z_edges_m, classes: dict | None = None) -> dict[int, np.ndarray]:
+    """{1: G₁, 2: G₂} (nf, nf) the face shapes (:func:`neighbour_image_kernel`) of gear ``g`` (a GearGeometry) over
+    the face cells with edges ``z_edges_m`` [m]: tooth offset ±1 and |k| ≥ 2 (the tooth after next and beyond take
+    class 2's, an assumption), σ of :func:`neighbour_kernel_sigma` at the gear's z and rim (r_f − r_i)/m_n, in normal
+    modules. ``classes``: the block's ``classes`` (default the shipped ones)."""
+    cls = data()["neighbour_kernel"]["classes"] if classes is None else classes
+    mn = float(g.normal_module_m)
+    ze = np.asarray(z_edges_m, dtype=float) / mn
+    rim = (float(g.rf) - float(g.ri)) / mn
+    return {k: neighbour_image_kernel(ze, neighbour_kernel_sigma(cls[str(k)], int(g.z), rim), float(cls[str(k)]["w"]))
+            for k in (1, 2)}
+
+
+def slot_coupling_blocks(geo, S: int, plane: str = "strain", calibration="fe") -> tuple[float, np.ndarray]:
+    """(c_t [m/N], R (3, S, S) [m/N]): the elastic coupling's compliance between two slots whose teeth are d apart,
+    c_t + R[min(|d|, 2)] (R[0] unused, zeros), in the place of the shared wind-up between slots
+    (docs/theory.md#the-neighbour-teeth-along-the-face):
+
+    * c_t = Σ_g c_w,g, the gears' annulus torsion (:func:`gearmod.compliance.analytical.torsion_compliance`): the
+      body's rigid rotation, the same at every contact point, face-blind;
+    * R[k][s, t] = Σ_g S G_g,k[s, t] r_g / cos²β_b: each gear's rim part r_g of the shared term, of its normal section
+      (:func:`gearmod.compliance.analytical.normal_section_rim_compliance`: the neighbour teeth's share of the 2-D
+      calibration), projected onto the transverse line of action (÷ cos²β_b, as the 3-D tables' normal compliances
+      are, gearmod.compliance.fe3d_pair; spur 1), spread along the face by the gear's kernel
+      (:func:`gear_neighbour_kernels` over the S slices of the contact width). A face-uniform G (1/S) gives back
+      the rim part of the series wind-up, unchanged for a spur pair, whose neighbour coupling the 2-D calibration
+      carries (Study 14: face-blind on spur pairs).
+
+    Within a slot the shared term stays the series wind-up (torsion and the transverse section's rim part: the 2-D
+    calibration's own-slot share, with which the elastic coupling's own blocks and the axial factor are fitted)."""
+    from .analytical import normal_section_rim_compliance, torsion_compliance
+
+    b = float(geo.contact_width_m)
+    cb2 = math.cos(float(geo.base_helix_angle_rad)) ** 2
+    ze = np.linspace(-0.5 * b, 0.5 * b, S + 1)
+    ct = 0.0
+    R = np.zeros((3, S, S))
+    for g in (geo.pinion, geo.gear_):
+        ct += torsion_compliance(g, b)
+        r = normal_section_rim_compliance(g, b, calibration=calibration, plane=plane) / cb2
+        for k, G in gear_neighbour_kernels(g, ze).items():
+            R[k] += S * r * G
+    return ct, R
 
 
 # --------------------------------------------------------------------------- helical narrow faces: axial deflection
@@ -940,11 +1062,12 @@ def section_range_warnings(geo, coupling: str = "independent") -> list[str]:
     return out
 
 __all__ = ["AXIAL_LEVER_OVERRIDE", "AXIAL_OVERRIDE", "AXIAL_OWN_COUPLINGS", "DATA_FILE", "FACE_ENDS_OVERRIDE",
-           "KERNEL_LENGTH_OVERRIDE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE", "SECTION_OVERRIDE", "axial_coefficients",
-           "axial_factor", "axial_lever_m", "axial_range_warnings", "blend", "coupling_matrix", "data",
-           "elastic_mesh_data", "elastic_partial_mesh_data", "face_end_coefficients", "face_end_weights",
-           "fitted_face_end_coefficients", "gear_face_matrices", "helical_line_blocks", "helix_kernel_length_enabled",
-           "kernel", "kernel_module_m", "line_end_reflection", "line_face_matrices", "line_response",
-           "narrow_coefficients", "narrow_enabled", "narrow_face_factor", "narrow_fit_coefficients",
-           "narrow_range_warnings", "normal_section_enabled", "params", "profile_fraction", "section_range_warnings",
-           "section_tooth_compliance"]
+           "KERNEL_LENGTH_OVERRIDE", "LINE_ENDS_OVERRIDE", "NARROW_OVERRIDE", "NEIGHBOUR_KERNEL_OVERRIDE",
+           "SECTION_OVERRIDE", "axial_coefficients", "axial_factor", "axial_lever_m", "axial_range_warnings", "blend",
+           "coupling_matrix", "data", "elastic_mesh_data", "elastic_partial_mesh_data", "face_end_coefficients",
+           "face_end_weights", "fitted_face_end_coefficients", "gear_face_matrices", "gear_neighbour_kernels",
+           "helical_line_blocks", "helix_kernel_length_enabled", "kernel", "kernel_module_m", "line_end_reflection",
+           "line_face_matrices", "line_response", "narrow_coefficients", "narrow_enabled", "narrow_face_factor",
+           "narrow_fit_coefficients", "narrow_range_warnings", "neighbour_image_kernel", "neighbour_kernel_enabled",
+           "neighbour_kernel_sigma", "normal_section_enabled", "params", "profile_fraction", "section_range_warnings",
+           "section_tooth_compliance", "slot_coupling_blocks"]

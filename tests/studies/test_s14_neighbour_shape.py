@@ -158,6 +158,80 @@ def test_spur_twin_tables_align_by_offset_shift_and_keep_reciprocity(ns):
         ns.spur_twin_tables(C, ze, D, np.linspace(0.0, 9e-3, 9))
 
 
+def test_image_kernel_is_a_cell_mean_gaussian_with_end_images():
+    """face_coupling.neighbour_image_kernel: symmetric (j ↔ l and the face's mirror), mean row sum 1; without images (w = 0) on a face much
+    wider than σ a row far from the ends is the cell mean of the Gaussian (its sum over the cells 1/h of a unit
+    integral: checked against a midpoint quadrature of the two cells); images of weight 1 fold the kernel back at a
+    free end, so that for σ ≫ b the kernel tends to uniform, and for w = 0 the end rows lose the half of the kernel
+    beyond the end."""
+    from gearmod.compliance import face_coupling as fc
+
+    ze = np.linspace(0.0, 20.0, 21)  # 20 cells of 1 (units of m_n)
+    G = fc.neighbour_image_kernel(ze, 2.5, 1.0)
+    np.testing.assert_allclose(G, G.T, rtol=0.0, atol=1e-12)  # round-off of the erf differences
+    np.testing.assert_allclose(G, G[::-1, ::-1], rtol=0.0, atol=1e-12)
+    assert G.sum(axis=1).mean() == pytest.approx(1.0, rel=1e-12)
+    u = (np.arange(400) + 0.5) / 400.0  # midpoint rule in each cell
+    g = np.exp(-0.5 * ((10.0 + u[None, :] - 8.0 - u[:, None]) / 2.5) ** 2) / (2.5 * np.sqrt(2.0 * np.pi))
+    assert fc._cell_mean_gauss(2.0, 1.0, 2.5) == pytest.approx(g.mean(), rel=1e-5)
+    G0 = fc.neighbour_image_kernel(ze, 2.5, 0.0)
+    assert G0[0].sum() / G0[10].sum() == pytest.approx(0.5, abs=0.1)  # the end row: half its kernel lost
+    assert G[0].sum() / G[10].sum() == pytest.approx(1.0, abs=0.05)  # folded back by the image
+    wide = fc.neighbour_image_kernel(np.linspace(0.0, 3.0, 11), 50.0, 1.0)
+    np.testing.assert_allclose(wide, 0.1, rtol=2e-3)
+
+
+def test_spur_kernel_tables_keep_the_profile_part_and_the_size(ns):
+    """spur_kernel_tables: a table that is already P_k(a, b) times the fitted kernel is returned as it is (the
+    profile part and the size are the table's own, only the face shape is replaced); any table keeps each block's
+    sum over the profile and face pairs to the rank-1 approximation's, keeps reciprocity (C_k[a, j, b, l] =
+    C_−k[b, l, a, j]) and the loaded row; an all-zero block stays zero; neighbour_kernel_sigma is the documented form
+    with the rim taken to 3 modules."""
+    from gearmod.compliance import face_coupling as fc
+
+    coeffs = {"1": {"a": 1.6, "b": 0.35, "c": 0.5, "w": 1.0}, "2": {"a": 2.7, "b": 0.5, "c": 0.0, "w": 1.2}}
+    assert fc.neighbour_kernel_sigma(coeffs["1"], 36, 5.0) == pytest.approx(1.6 + 0.35 * 3.0 + 0.5 * 0.5)
+    assert fc.neighbour_kernel_sigma(coeffs["1"], 18, 1.2) == pytest.approx(1.6 + 0.35 * 1.2 + 0.5)
+    m, nf, na = 2e-3, 8, 3
+    ze = np.linspace(0.0, 10 * m, nf + 1)
+    rng = np.random.default_rng(3)
+    C = np.full((5, na, nf, na, nf), np.nan)
+    for k in (1, 2):
+        P = rng.uniform(0.5, 1.0, size=(na, na))
+        G = fc.neighbour_image_kernel(ze / m, fc.neighbour_kernel_sigma(coeffs[str(k)], 25, 2.0), coeffs[str(k)]["w"])
+        C[2 + k] = P[:, None, :, None] * G[None, :, None, :]
+        C[2 - k] = C[2 + k].transpose(2, 3, 0, 1)
+    np.testing.assert_allclose(ns.spur_kernel_tables(C, ze, m, 25, 2.0, coeffs)[[0, 1, 3, 4]], C[[0, 1, 3, 4]],
+                               rtol=1e-10)
+    R = _reciprocal_table(rng, 2, na, nf)
+    R[0] = 0.0
+    R[4] = 0.0
+    out = ns.spur_kernel_tables(R, ze, m, 25, 2.0, coeffs)
+    assert np.isnan(out[2]).all() and not np.any(out[0]) and not np.any(out[4])
+    np.testing.assert_allclose(out[3], out[1].transpose(2, 3, 0, 1), rtol=1e-10)
+    P, G = ns.profile_face_parts(R[3])
+    assert out[3].sum() == pytest.approx(P.sum() * G.sum(), rel=1e-10)
+    assert G.sum(axis=1).mean() == pytest.approx(1.0, rel=1e-12)
+
+
+def test_fitted_spur_neighbour_kernel_data():
+    """The shipped fit (studies/fit_spur_neighbour_kernel.py --write: face_coupling.json's ``neighbour_kernel``) has both classes with the form's keys, the
+    fit on the 32 spur gears and its check on the twelve β = 30° gears' spur twins, each with rms and worst gear
+    within what docs/REPRODUCTION.md quotes (rms ≤ 0.045, worst ≤ 0.28 of a gear's largest entry, the worst at
+    b/m = 3), and k = ±1's end image weight 1 to 1e-3 (a free end)."""
+    from gearmod.compliance import face_coupling as fc
+
+    doc = fc.data()["neighbour_kernel"]
+    assert set(doc["classes"]) == {"1", "2"}
+    for c in doc["classes"].values():
+        assert {"a", "b", "c", "w", "fit", "check", "sigma_over_m_range"} <= set(c)
+        for part in ("fit", "check"):
+            assert c[part]["rms"] <= 0.045 and c[part]["worst"]["max_rel"] <= 0.28
+            assert c[part]["worst"]["id"].split(" ")[0].endswith(("_b3", "_b3_beta30")), c[part]["worst"]
+    assert doc["classes"]["1"]["w"] == pytest.approx(1.0, abs=1e-3)
+    assert "32 spur gears" in doc["fitted_on"]
+
+
 def test_twin_of_keeps_the_shift_unless_the_spur_tooth_is_undercut(load_study, ns):
     """twin_of: the gear with β = 0; g39's (z = 18, x = 0) is undercut as a spur gear, so it takes the spur
     population's shift for z 18, h_f 1.40 m and the level 0 (0.288), with a note saying so."""
@@ -250,6 +324,8 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
       14 / 12, face-uniform (``spur_twin_uniform``) 13 / 13, moved by the normal section's offset
       (``spur_twin_shifted``) 16 / 7; against the gear's own tables (as built) k0 within 0.9 % on the b/m ≥ 6 gears
       but g35 and g51 (within 2.7 %), 0.7–7.6 % stiffer at b/m = 3;
+    * the twin's profile part times the fitted face kernel (``spur_twin_kernel``) gives misses 14 / 4 (no held-out
+      relieved PPTE miss), the twin's results to 0.4 % in k0 and 0.022 µm in PPTE (g35, g39: 0.125 µm);
     * the pair's next-slot coupling from the spur twin to the helical gear grows 1.09–1.72 × in the reference (b/m ≥ 6;
       1.78–3.40 × at b/m = 3) and shrinks to 0.69–0.87 × in the fast model; the helical reference's block means are
       ``--slot-coupling``'s, bit for bit."""
@@ -265,7 +341,8 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
         "as_built": (12, 6, 12), "translation_invariant": (14, 15, 12), "separable": (14, 15, 12),
         "toeplitz_hankel": (13, 8, 12), "separable_toeplitz_hankel": (13, 8, 12), "donor_shape": (15, 12, 10),
         "spur_twin": (14, 5, 12), "spur_twin_shifted": (16, 7, 12), "spur_twin_translation_invariant": (14, 12, 12),
-        "spur_twin_toeplitz_hankel": (13, 5, 12), "spur_twin_uniform": (13, 13, 12)}
+        "spur_twin_toeplitz_hankel": (13, 5, 12), "spur_twin_uniform": (13, 13, 12), "spur_twin_kernel": (14, 4, 12)}
+    assert counts["spur_twin_kernel"]["relieved_ppte_held_out"] == []
     assert counts["as_built"]["relieved_ppte_held_out"] == ["g45", "g51"]
     assert sorted(counts["translation_invariant"]["relieved_ppte_held_out"]) == ["g35", "g39", "g45", "g49", "g51"]
     assert sorted(counts["toeplitz_hankel"]["relieved_ppte_held_out"]) == ["g39", "g45", "g49", "g51"]
@@ -306,6 +383,9 @@ def test_neighbour_shape_extract_supports_the_readings(ns):
         assert pm["helical"]["reference"] == slot[t["id"]]["block_means"]["reference"]  # one computation
         dk, dp = gaps(t, "spur_twin", "spur_twin_toeplitz_hankel")
         assert np.abs(dk).max() < 1e-4 and np.abs(dp).max() < 0.006, t["id"]
+        dk, dp = gaps(t, "spur_twin", "spur_twin_kernel")  # the fitted face kernel in place of the twin's face shape
+        assert np.abs(dk).max() < 0.004 and np.abs(dp).max() < (0.125 if t["id"][:3] in ("g35", "g39") else 0.022), \
+            t["id"]
         dk, _ = gaps(t, "as_built", "spur_twin")
         if t["b_over_m"] == 3.0:
             assert 0.006 < dk.min() and dk.max() < 0.08, t["id"]
