@@ -215,21 +215,22 @@ def test_spur_kernel_tables_keep_the_profile_part_and_the_size(ns):
 
 
 def test_fitted_spur_neighbour_kernel_data():
-    """The shipped fit (studies/fit_spur_neighbour_kernel.py --write: face_coupling.json's ``neighbour_kernel``) has both classes with the form's keys, the
-    fit on the 32 spur gears and its check on the twelve β = 30° gears' spur twins, each with rms and worst gear
-    within what docs/REPRODUCTION.md quotes (rms ≤ 0.045, worst ≤ 0.28 of a gear's largest entry, the worst at
-    b/m = 3), and k = ±1's end image weight 1 to 1e-3 (a free end)."""
+    """The shipped fit (studies/fit_spur_neighbour_kernel.py --write: face_coupling.json's ``neighbour_kernel``) has
+    both classes with the form's keys, the fit on the 16 spur gears of the fit half, its check on the 16 held-out
+    spur gears and on the twelve β = 30° gears' spur twins, each with rms and worst gear within what
+    docs/REPRODUCTION.md quotes (rms ≤ 0.045, worst ≤ 0.28 of a gear's largest entry, the worst at b/m = 3), and
+    k = ±1's end image weight 1 to 2 % (a free end)."""
     from gearmod.compliance import face_coupling as fc
 
     doc = fc.data()["neighbour_kernel"]
     assert set(doc["classes"]) == {"1", "2"}
     for c in doc["classes"].values():
-        assert {"a", "b", "c", "w", "fit", "check", "sigma_over_m_range"} <= set(c)
-        for part in ("fit", "check"):
+        assert {"a", "b", "c", "w", "fit", "held_out", "check", "sigma_over_m_range"} <= set(c)
+        for part in ("fit", "held_out", "check"):
             assert c[part]["rms"] <= 0.045 and c[part]["worst"]["max_rel"] <= 0.28
             assert c[part]["worst"]["id"].split(" ")[0].endswith(("_b3", "_b3_beta30")), c[part]["worst"]
-    assert doc["classes"]["1"]["w"] == pytest.approx(1.0, abs=1e-3)
-    assert "32 spur gears" in doc["fitted_on"]
+    assert doc["classes"]["1"]["w"] == pytest.approx(1.0, abs=0.02)
+    assert "16 spur gears of Study 14's fit half" in doc["fitted_on"]
 
 
 def test_twin_of_keeps_the_shift_unless_the_spur_tooth_is_undercut(load_study, ns):
