@@ -37,6 +37,11 @@ coupling and the shipped axial factor (C, n) (``--axial C,N``: these instead, e.
 ``--write`` they must be the shipped ones, so the block records the factor it was fitted with); ``--write`` stores the
 block ``helical_line_ends`` (about 1 min; 10 slices on every gear: a few minutes).
 
+``--neighbour-kernel on --face-ends on`` with ``--coupling elastic [--line-ends ...]``: the fit of the elastic
+coupling with its slots coupled along the face (gearmod.compliance.face_coupling.slot_coupling_blocks) and the
+acute and obtuse face ends, both fitted but not enabled; printed only (docs/REPRODUCTION.md Study 14, *The
+elastic coupling with the neighbour kernel*).
+
 ``--normal-section on|off``: any of these fits with the helical tooth's normal-section parts switched on or off
 (gearmod.compliance.face_coupling.SECTION_OVERRIDE; docs/theory.md, Helical teeth: the normal section);
 ``--no-line-ends`` with ``--coupling elastic``: the elastic coupling over the whole face (r = 0). What
@@ -202,6 +207,7 @@ def line_ends_block(fit, r: float, axial_cn, summ: dict, what: str) -> dict:
                           "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                           "face_ends": list(face_coupling.face_end_coefficients()),
+                          "neighbour_kernel": face_coupling.neighbour_kernel_enabled("elastic"),
                           "section_skew": face_coupling.helix_skew_enabled(),
                           "date": datetime.date.today().isoformat(), "commit": git_commit()},
             "range": {"beta_deg": [15.0, 30.0], "b_over_m": [3.0, 20.0],
@@ -277,6 +283,7 @@ def fit_elastic_joint(fit, held, exponent: float | None, write: bool, targets: b
                            "split_beam": split_enabled("elastic"),
                           "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                           "face_ends": list(face_coupling.face_end_coefficients()),
+                          "neighbour_kernel": face_coupling.neighbour_kernel_enabled("elastic"),
                           "section_skew": face_coupling.helix_skew_enabled(),
                            "line_end_reflection": r, "date": datetime.date.today().isoformat(),
                            "commit": git_commit()},
@@ -355,10 +362,24 @@ def main(argv=None) -> int:
                     help="with --coupling elastic --line-ends: fit C (n) and r to the issue's two targets, k0 and "
                          "PPTE of the unmodified pair and the relieved design, each residual in units of its target "
                          "(3 %%; max(5 %% of the unmodified fe3d PPTE, 0.1 um)), instead of the unmodified k0 alone")
+    ap.add_argument("--neighbour-kernel", choices=("on", "off"), default=None,
+                    help="with --coupling elastic: the elastic coupling's slots coupled along the face (on: "
+                         "face_coupling.slot_coupling_blocks) or through the series wind-up (off) "
+                         "(face_coupling.NEIGHBOUR_KERNEL_OVERRIDE; default: the shipped choice, off; not with "
+                         "--write)")
+    ap.add_argument("--face-ends", choices=("on", "off"), default=None,
+                    help="with --coupling elastic: the fast model with (on: the fitted a, o of helical_face_ends) or "
+                         "without (off) the acute and obtuse face ends (face_coupling.FACE_ENDS_OVERRIDE; default: "
+                         "the shipped choice, off; not with --write)")
     args = ap.parse_args(argv)
     from gearmod.compliance import face_coupling
 
     # every check before any face_coupling switch is set, so a refused command leaves the module as it was
+    for flag, value in (("--neighbour-kernel", args.neighbour_kernel), ("--face-ends", args.face_ends)):
+        if value and args.coupling != "elastic":
+            ap.error(f"{flag} applies to --coupling elastic only")
+        if value and args.write:
+            ap.error(f"{flag} with --write would store a fit of another model than the shipped one")
     joint = args.line_ends and args.coupling == "elastic"
     if args.normal_section:
         written = "elastic" if args.line_ends else args.coupling  # the coupling whose fit --write would store
@@ -389,7 +410,13 @@ def main(argv=None) -> int:
     if not fit:
         raise SystemExit(f"no helical fit-half rows in {args.rows} (without a Study 14 run: --rows {SNAPSHOT}, the "
                          f"shipped snapshot)")
-    keep = (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE)
+    keep = (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE,
+            face_coupling.NEIGHBOUR_KERNEL_OVERRIDE, face_coupling.FACE_ENDS_OVERRIDE)
+    if args.neighbour_kernel:
+        face_coupling.NEIGHBOUR_KERNEL_OVERRIDE = args.neighbour_kernel == "on"
+    if args.face_ends:
+        face_coupling.FACE_ENDS_OVERRIDE = (face_coupling.fitted_face_end_coefficients() if args.face_ends == "on"
+                                            else (0.0, 0.0))
     if args.normal_section:
         face_coupling.SECTION_OVERRIDE = args.normal_section == "on"
     if args.no_line_ends:
@@ -399,7 +426,8 @@ def main(argv=None) -> int:
     try:
         return _run(args, fit, held)
     finally:
-        face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE = keep
+        (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE,
+         face_coupling.NEIGHBOUR_KERNEL_OVERRIDE, face_coupling.FACE_ENDS_OVERRIDE) = keep
 
 
 def _run(args, fit, held) -> int:
@@ -442,6 +470,7 @@ def _run(args, fit, held) -> int:
                                "split_beam": split_enabled(cp),
                                "helix_kernel_length": face_coupling.helix_kernel_length_enabled(),
                                "face_ends": list(face_coupling.face_end_coefficients()),
+                               "neighbour_kernel": face_coupling.neighbour_kernel_enabled("elastic"),
                                "section_skew": face_coupling.helix_skew_enabled(),
                                "line_end_reflection": face_coupling.line_end_reflection(),
                                "date": datetime.date.today().isoformat(), "commit": git_commit()},

@@ -1189,6 +1189,8 @@ def _refresh_fast_main(args) -> int:
         tail += f"_narrow{args.narrow_face}"
     if args.fast_face_ends:
         tail += f"_ends{args.fast_face_ends}"
+    if args.neighbour_kernel:
+        tail += f"_kernel{args.neighbour_kernel}"
     dst = src.parent / (src.name + tail)
     dst.mkdir(parents=True, exist_ok=True)
     want = None if not args.gears else {pop_id(population()[int(i)]) for i in args.gears.split(",")}
@@ -2183,6 +2185,11 @@ def _main(argv, stack) -> int:
                          "face_coupling.json helical_face_ends) or without (off) the acute and obtuse face ends "
                          "(face_coupling.FACE_ENDS_OVERRIDE; default: the shipped choice, off; written to "
                          "<out>_fast_ends<on|off>, slot_coupling_ends<on|off>.json)")
+    ap.add_argument("--neighbour-kernel", choices=("on", "off"), default=None,
+                    help="with --refresh-fast: the elastic coupling's slots coupled along the face (on: "
+                         "face_coupling.slot_coupling_blocks, the spur neighbour kernel) or through the series wind-up "
+                         "(off) (face_coupling.NEIGHBOUR_KERNEL_OVERRIDE; default: the shipped choice, off; written to "
+                         "<out>_fast..._kernel<on|off>)")
     ap.add_argument("--profile-tilt", default=None, metavar="IDS",
                     help="diagnostic: the single tooth's 3-D over 2-D compliance along the profile of these helical "
                          "gears ('helical': all) against the normal-section prediction, no fit (reads the rows in "
@@ -2222,6 +2229,13 @@ def _main(argv, stack) -> int:
         face_coupling.FACE_ENDS_OVERRIDE = (face_coupling.fitted_face_end_coefficients()
                                             if args.fast_face_ends == "on" else (0.0, 0.0))
         stack.callback(setattr, face_coupling, "FACE_ENDS_OVERRIDE", None)
+    if args.neighbour_kernel:
+        if not args.refresh_fast:
+            ap.error("--neighbour-kernel applies to --refresh-fast only (the FE rows keep the shipped fast model)")
+        from gearmod.compliance import face_coupling
+
+        face_coupling.NEIGHBOUR_KERNEL_OVERRIDE = args.neighbour_kernel == "on"
+        stack.callback(setattr, face_coupling, "NEIGHBOUR_KERNEL_OVERRIDE", None)
     if args.refresh_fast:
         return _refresh_fast_main(args)
     for flag, run in (("profile_tilt", _profile_tilt_main), ("line_split", _line_split_main),

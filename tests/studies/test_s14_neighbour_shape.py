@@ -158,29 +158,6 @@ def test_spur_twin_tables_align_by_offset_shift_and_keep_reciprocity(ns):
         ns.spur_twin_tables(C, ze, D, np.linspace(0.0, 9e-3, 9))
 
 
-def test_image_kernel_is_a_cell_mean_gaussian_with_end_images():
-    """face_coupling.neighbour_image_kernel: symmetric (j ↔ l and the face's mirror), mean row sum 1; without images (w = 0) on a face much
-    wider than σ a row far from the ends is the cell mean of the Gaussian (its sum over the cells 1/h of a unit
-    integral: checked against a midpoint quadrature of the two cells); images of weight 1 fold the kernel back at a
-    free end, so that for σ ≫ b the kernel tends to uniform, and for w = 0 the end rows lose the half of the kernel
-    beyond the end."""
-    from gearmod.compliance import face_coupling as fc
-
-    ze = np.linspace(0.0, 20.0, 21)  # 20 cells of 1 (units of m_n)
-    G = fc.neighbour_image_kernel(ze, 2.5, 1.0)
-    np.testing.assert_allclose(G, G.T, rtol=0.0, atol=1e-12)  # round-off of the erf differences
-    np.testing.assert_allclose(G, G[::-1, ::-1], rtol=0.0, atol=1e-12)
-    assert G.sum(axis=1).mean() == pytest.approx(1.0, rel=1e-12)
-    u = (np.arange(400) + 0.5) / 400.0  # midpoint rule in each cell
-    g = np.exp(-0.5 * ((10.0 + u[None, :] - 8.0 - u[:, None]) / 2.5) ** 2) / (2.5 * np.sqrt(2.0 * np.pi))
-    assert fc._cell_mean_gauss(2.0, 1.0, 2.5) == pytest.approx(g.mean(), rel=1e-5)
-    G0 = fc.neighbour_image_kernel(ze, 2.5, 0.0)
-    assert G0[0].sum() / G0[10].sum() == pytest.approx(0.5, abs=0.1)  # the end row: half its kernel lost
-    assert G[0].sum() / G[10].sum() == pytest.approx(1.0, abs=0.05)  # folded back by the image
-    wide = fc.neighbour_image_kernel(np.linspace(0.0, 3.0, 11), 50.0, 1.0)
-    np.testing.assert_allclose(wide, 0.1, rtol=2e-3)
-
-
 def test_spur_kernel_tables_keep_the_profile_part_and_the_size(ns):
     """spur_kernel_tables: a table that is already P_k(a, b) times the fitted kernel is returned as it is (the
     profile part and the size are the table's own, only the face shape is replaced); any table keeps each block's

@@ -20,6 +20,25 @@ def _model(case: str, S: int = 6, **kw) -> ContactModel:
     return ContactModel(case, ContactSettings(samples=M, slices=S, face_coupling="elastic", **kw))
 
 
+def test_image_kernel_is_a_cell_mean_gaussian_with_end_images():
+    """face_coupling.neighbour_image_kernel: symmetric (j ↔ l and the face's mirror), mean row sum 1; the cell mean
+    of the Gaussian checked against a midpoint quadrature of the two cells; for w = 0 an end row loses about half its
+    kernel beyond the end, images of weight 1 fold it back at a free end, and for σ ≫ b the kernel is uniform."""
+    ze = np.linspace(0.0, 20.0, 21)  # 20 cells of 1 (units of m_n)
+    G = fc.neighbour_image_kernel(ze, 2.5, 1.0)
+    np.testing.assert_allclose(G, G.T, rtol=0.0, atol=1e-12)  # round-off of the erf differences
+    np.testing.assert_allclose(G, G[::-1, ::-1], rtol=0.0, atol=1e-12)
+    assert G.sum(axis=1).mean() == pytest.approx(1.0, rel=1e-12)
+    u = (np.arange(400) + 0.5) / 400.0  # midpoint rule in each cell
+    g = np.exp(-0.5 * ((10.0 + u[None, :] - 8.0 - u[:, None]) / 2.5) ** 2) / (2.5 * np.sqrt(2.0 * np.pi))
+    assert fc._cell_mean_gauss(2.0, 1.0, 2.5) == pytest.approx(g.mean(), rel=1e-5)
+    G0 = fc.neighbour_image_kernel(ze, 2.5, 0.0)
+    assert G0[0].sum() / G0[10].sum() == pytest.approx(0.5, abs=0.1)  # the end row: half its kernel lost
+    assert G[0].sum() / G[10].sum() == pytest.approx(1.0, abs=0.05)  # folded back by the image
+    wide = fc.neighbour_image_kernel(np.linspace(0.0, 3.0, 11), 50.0, 1.0)
+    np.testing.assert_allclose(wide, 0.1, rtol=2e-3)
+
+
 @pytest.mark.parametrize("case", ["tractor28x43", "helical28x45"])
 def test_torsion_plus_rim_is_the_wind_up_and_the_normal_section_rim_of_a_spur_gear_its_own(case):
     """analytical.windup_compliance = torsion_compliance + the rim part; on a spur gear normal_section_rim_compliance
