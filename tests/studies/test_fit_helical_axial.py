@@ -25,6 +25,12 @@ import pytest
     (["--coupling", "elastic", "--line-ends", "--axial", "1,1"], "the joint fit fits the axial factor itself"),
     (["--normal-section", "on", "--coupling", "elastic", "--line-ends", "--axial", "1,1"],
      "the joint fit fits the axial factor itself"),
+    (["--neighbour-kernel", "on"], "--neighbour-kernel applies to --coupling elastic only"),
+    (["--face-ends", "on", "--line-ends"], "--face-ends applies to --coupling elastic only"),
+    (["--coupling", "elastic", "--line-ends", "--neighbour-kernel", "on", "--write"],
+     "--neighbour-kernel with --write would store a fit of another model"),
+    (["--coupling", "elastic", "--line-ends", "--face-ends", "off", "--write"],
+     "--face-ends with --write would store a fit of another model"),
 ])
 def test_fit_helical_axial_refuses_bad_axial(load_study, capsys, argv, says):
     """Each refused command exits 2 naming its flag, and leaves the face_coupling switches as they were (the checks
@@ -32,9 +38,13 @@ def test_fit_helical_axial_refuses_bad_axial(load_study, capsys, argv, says):
     from gearmod.compliance import face_coupling
 
     fit = load_study("fit_helical_axial")
-    before = (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE)
+    def switches():
+        return (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE,
+                face_coupling.NEIGHBOUR_KERNEL_OVERRIDE, face_coupling.FACE_ENDS_OVERRIDE)
+
+    before = switches()
     with pytest.raises(SystemExit) as exc:
         fit.main(argv)
     assert exc.value.code == 2
     assert says in capsys.readouterr().err
-    assert (face_coupling.SECTION_OVERRIDE, face_coupling.LINE_ENDS_OVERRIDE, face_coupling.AXIAL_OVERRIDE) == before
+    assert switches() == before

@@ -516,6 +516,8 @@ def test_s14_axial_option_names_a_bad_value(load_study, capsys):
     (["--slot-coupling", "helical"], "--slot-coupling: no helical gear has a row"),
     (["--fast-face-ends", "on"], "--fast-face-ends applies to --refresh-fast and --slot-coupling only"),
     (["--fast-face-ends", "on", "--tooth-block", "33"], "--fast-face-ends applies to --refresh-fast and"),
+    (["--neighbour-kernel", "on"], "--neighbour-kernel applies to --refresh-fast only"),
+    (["--neighbour-kernel", "on", "--slot-coupling", "33"], "--neighbour-kernel applies to --refresh-fast only"),
 ])
 def test_s14_diagnostics_refuse_unknown_gears_and_missing_rows(tmp_path, argv, says):
     # the diagnostic flags read the rows of --out: an id outside the population, a gear without a row there (an
