@@ -579,9 +579,11 @@ def elastic_mesh_data(model, M: int, *, gear_matrices=None):
     :func:`blend` at the slices' profile fractions), H_s the rest of the analytical diagonal λ0 (the Hertz
     constant part; helical: with the transverse projection, docs/theory.md#helical-contact), β_b = 0 for spur.
     Different slots are not coupled (the analytical model has no neighbour-tooth term besides the shared
-    body term, which stays the separate series term ``windup_m_per_N``). With A = diag(1/L_s) (uncoupled
-    slices) C_j = diag(λ0), the independent model. ``gear_matrices`` (2, P, S, S): matrices to use in place
-    of :func:`gear_face_matrices` (tests)."""
+    body term, which stays the separate series term ``windup_m_per_N``), unless the coupling between slots along the
+    face is on (:func:`neighbour_kernel_enabled`, not shipped): then the wind-up is in the matrix, within a slot on
+    every entry and between slots as :func:`slot_coupling_blocks`, and ``windup_m_per_N`` is 0. With
+    A = diag(1/L_s) (uncoupled slices) C_j = diag(λ0), the independent model. ``gear_matrices`` (2, P, S, S):
+    matrices to use in place of :func:`gear_face_matrices` (tests)."""
     from .fe3d_pair import FE3DMeshData
 
     fields, fill = _elastic_parts(model, M, gear_matrices, full=True)
