@@ -15,7 +15,8 @@ held-out half and on the **spur twins of the twelve β = 30° gears** (the same 
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. python studies/fit_spur_neighbour_kernel.py [--write]`` (the cached 3-D tables
 of the spur gears and of the twins: no FE solve when they are cached, else each builds, minutes; about 1 min with
 them cached). ``--write`` stores the block ``neighbour_kernel`` in gearmod/compliance/data/face_coupling.json (the
-rest unchanged; the block's ``couplings``, the face couplings that use it, are carried over).
+rest unchanged; the block's ``couplings``, the face couplings that use it, and its ``why_not_enabled`` are carried
+over).
 """
 
 from __future__ import annotations
@@ -114,7 +115,8 @@ def main(argv=None) -> int:
               + f"; twins rms {doc['classes'][str(k)]['check']['rms']:.4f}, "
                 f"worst {doc['classes'][str(k)]['check']['worst']}", flush=True)
     old = face_coupling.data().get("neighbour_kernel") or {}
-    doc["couplings"] = list(old.get("couplings", []))
+    doc["couplings"] = list(old.get("couplings", []))  # the switch and its reason are not the fit's: carried over
+    doc.update({k: old[k] for k in ("enabled", "why_not_enabled") if k in old})
     doc["written_at"] = datetime.date.today().isoformat()
     if args.write:
         write_data_block(face_coupling.DATA_FILE, "neighbour_kernel", doc)
