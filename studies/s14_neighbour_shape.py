@@ -33,8 +33,8 @@ built or transformed (:data:`VARIANTS`):
   and profile dependence.
 * ``spur_twin_kernel``: the twin's blocks each its profile part times the fitted face kernel
   (:func:`spur_kernel_tables`: a Gaussian along the face with images at the free ends, its width from the rim and z,
-  fitted on the 32 spur gears by ``studies/fit_spur_neighbour_kernel.py``, :func:`kernel_coeffs`): the twin's size
-  and profile dependence with a fast face shape.
+  fitted on the fit half's 16 spur gears by ``studies/fit_spur_neighbour_kernel.py``, :func:`kernel_coeffs`): the
+  twin's size and profile dependence with a fast face shape.
 
 Each at the row's two loads, unmodified and relieved (k0 and PPTE), against the row's fe3d entries; the misses are
 counted with the study's targets (k0 3 %, PPTE max(5 % of the unmodified PPTE, 0.1 µm)). Per gear also the

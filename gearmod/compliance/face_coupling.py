@@ -751,7 +751,7 @@ def neighbour_kernel_sigma(coeff: dict, z: int, rim_modules: float) -> float:
     ``neighbour_kernel`` block's ``classes``) of a gear with ``z`` teeth and rim s_R/m_n = ``rim_modules``:
     σ/m_n = a + b min(s_R/m_n, 3) + c 18/z. The rim is taken to 3 modules because the 3-D segment the kernel is
     fitted to is clamped 3 modules below the root circle (:func:`axial_lever_m`). The form is an assumption;
-    a, b, c are fitted on the 32 spur gears of Study 14 (studies/fit_spur_neighbour_kernel.py)."""
+    a, b, c are fitted on the 16 spur gears of Study 14's fit half (studies/fit_spur_neighbour_kernel.py)."""
     return float(coeff["a"]) + float(coeff["b"]) * min(float(rim_modules), 3.0) + float(coeff["c"]) * 18.0 / float(z)
 
 
