@@ -13,10 +13,10 @@ held-out half and on the **spur twins of the twelve β = 30° gears** (the same 
 ``s14_neighbour_shape.twin_of``): rms and worst gear per class.
 
 Run: ``GEARMOD_CACHE=... PYTHONPATH=. python studies/fit_spur_neighbour_kernel.py [--write]`` (the cached 3-D tables
-of the spur gears and of the twins: no FE solve when they are cached, else each builds, minutes; about 1 min with
-them cached). ``--write`` stores the block ``neighbour_kernel`` in gearmod/compliance/data/face_coupling.json (the
-rest unchanged; the block's ``couplings``, the face couplings that use it, and its ``why_not_enabled`` are carried
-over).
+of the spur gears and of the twins: no FE solve when they are cached, else each builds, minutes; 2 s with them
+cached, 2026-12-18). ``--write`` stores the block ``neighbour_kernel`` in
+gearmod/compliance/data/face_coupling.json (the rest unchanged; the block's ``couplings``, the face couplings that use
+it, and its ``why_not_enabled`` are carried over).
 """
 
 from __future__ import annotations

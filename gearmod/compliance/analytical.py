@@ -203,20 +203,28 @@ def plane_factor(nu: float, plane: str) -> float:
 def windup_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: str = "strain") -> float:
     """Shared body compliance along the LOA [m/N]: annulus torsion c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L)
     plus the FE-calibrated rim term ρ(h_f, z)/(E L) (module docstring; ρ = 0 for ``calibration=None``)."""
+    return (_annulus_torsion(g) + _rim_part(g, g.rf / g.ri, rim_modules(g), calibration, plane)) / width_m
+
+
+def _annulus_torsion(g: GearGeometry) -> float:
+    """r_b²(1/r_i² − 1/r_f²)/(4π G) [m²/N]: the annulus torsion per unit width (module docstring)."""
     mat = g.gear.material
     G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
-    torsion = g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
-    rim = resolve_calibration(calibration).rim_term(g.rf / g.ri, g.z, rim_modules(g)) / mat.youngs_modulus_Pa
+    return g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G)
+
+
+def _rim_part(g: GearGeometry, h_f: float, rim_mod: float, calibration, plane: str) -> float:
+    """ρ(h_f, z, s_R/m)/E times the plane factor [m²/N]: the calibrated rim part per unit width (module docstring)."""
+    mat = g.gear.material
+    rim = resolve_calibration(calibration).rim_term(h_f, g.z, rim_mod) / mat.youngs_modulus_Pa
     rim *= plane_factor(mat.poisson_ratio, plane)
-    return (torsion + rim) / width_m
+    return rim
 
 
 def torsion_compliance(g: GearGeometry, width_m: float) -> float:
     """The annulus-torsion part c_w = r_b²(1/r_i² − 1/r_f²)/(4π G L) of :func:`windup_compliance` [m/N] (the
     module docstring; the body's rigid rotation, the same along the line of action at every contact point)."""
-    mat = g.gear.material
-    G = mat.youngs_modulus_Pa / (2.0 * (1.0 + mat.poisson_ratio))
-    return g.rb**2 * (1.0 / g.ri**2 - 1.0 / g.rf**2) / (4.0 * math.pi * G) / width_m
+    return _annulus_torsion(g) / width_m
 
 
 def normal_section_rim_compliance(g: GearGeometry, width_m: float, calibration="fe", plane: str = "strain") -> float:
@@ -229,11 +237,9 @@ def normal_section_rim_compliance(g: GearGeometry, width_m: float, calibration="
     *The spur twin's neighbour teeth*: the spur twin's 3-D neighbour tables serve the helical pair about as well as
     its own). Per unit of the normal load along the flank normal: the caller projects it onto the transverse line
     of action (÷ cos²β_b, gearmod.compliance.face_coupling.slot_coupling_blocks)."""
-    mat = g.gear.material
     shift = 0.5 * g.z * (g.m - g.normal_module_m)
     rf, ri = g.rf - shift, g.ri - shift
-    rim = resolve_calibration(calibration).rim_term(rf / ri, g.z, (g.rf - g.ri) / g.normal_module_m)
-    return rim / mat.youngs_modulus_Pa * plane_factor(mat.poisson_ratio, plane) / width_m
+    return _rim_part(g, rf / ri, (g.rf - g.ri) / g.normal_module_m, calibration, plane) / width_m
 
 
 def rim_modules(g: GearGeometry) -> float:
