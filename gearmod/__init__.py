@@ -148,6 +148,7 @@ def analyze(
     torque_Nm: float | None = None,
     settings: ContactSettings | None = None,
     model: ContactModel | None = None,
+    slice_check: bool | dict = True,
 ) -> dict:
     """Analyse a case and a design: the document ``gearmod analyze --json`` prints.
 
@@ -168,6 +169,10 @@ def analyze(
         (``samples=None``), 10 face slices, analytical stiffness.
     model : ContactModel, optional
         A model to reuse (its settings win over ``settings``).
+    slice_check : bool or dict, optional
+        True (default): the design is evaluated again at twice the slices and the step reported
+        (``slice_convergence``; an unconverged PPTE step adds a line to ``numerical_warnings``,
+        :mod:`gearmod.slicing`); False skips it; a dict is a check already made of this design and load.
 
     Returns
     -------
@@ -190,7 +195,7 @@ def analyze(
     """
     from .analysis import analyze as _analyze
 
-    return _analyze(pair, mods, torque_Nm=torque_Nm, settings=settings, model=model)
+    return _analyze(pair, mods, torque_Nm=torque_Nm, settings=settings, model=model, slice_check=slice_check)
 
 
 __all__ = [

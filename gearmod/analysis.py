@@ -99,13 +99,23 @@ def _gear_summary(g) -> dict:
 
 
 def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_Nm: float | None = None,
-            settings: ContactSettings | None = None, model: ContactModel | None = None) -> dict:
-    """Everything ``gearmod analyze --json`` prints (docs/contract.md keys), SI converted to edge units."""
+            settings: ContactSettings | None = None, model: ContactModel | None = None,
+            slice_check: bool | dict = True) -> dict:
+    """Everything ``gearmod analyze --json`` prints (docs/contract.md keys), SI converted to edge units.
+
+    ``slice_check``: True (default) evaluates the design again at twice the slices and reports the step
+    (``slice_convergence``, :func:`gearmod.slicing.slice_convergence`; an unconverged step adds a line to
+    ``numerical_warnings``); False skips it (``slice_convergence.checked`` False); a dict is a check already
+    made of this design and load (``--slices auto``, :func:`gearmod.slicing.auto_slices`).
+    """
     pair = load_case(pair)
     for name, v, kind in (("mods", mods, Modifications), ("settings", settings, ContactSettings),
                           ("model", model, ContactModel)):
         if v is not None and not isinstance(v, kind):  # was an AttributeError deep inside
             raise GearmodInputError(name, f"must be a {kind.__name__} or None, got {type(v).__name__}")
+    if not isinstance(slice_check, (bool, dict)):
+        raise GearmodInputError("slice_check", f"must be true, false or a check's dict, got "
+                                               f"{type(slice_check).__name__}")
     model = model or ContactModel(pair, settings or ContactSettings())
     st = model.settings
     if st.samples is not None and st.samples < 3:
@@ -187,6 +197,16 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
         from .pressures import pressure_summary
 
         out["pressures"] = pressure_summary(model, mods, torque_Nm)
+    from . import slicing
+
+    if isinstance(slice_check, dict):
+        conv = slice_check
+    elif slice_check:
+        conv = slicing.slice_convergence(model, mods, torque_Nm, out["ppte_um"], k0)
+    else:
+        conv = {"checked": False, "slices": st.n_slices, "reason": "not requested"}
+    out["slice_convergence"] = conv
+    out["numerical_warnings"] = [w for w in (slicing.warning(conv),) if w]
     out["positions"] = positions
     out["positions_note"] = ("the method's samples" if st.samples is not None else
                              f"{an.mesh.n_positions} display positions; objectives from the converged evaluation")

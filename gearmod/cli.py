@@ -68,7 +68,9 @@ def build_parser() -> argparse.ArgumentParser:
     cli_args.add_new_case_arguments(p)
     p = sub.add_parser("analyze", help="geometry, STE and mesh stiffness over one mesh cycle")
     _common(p, multi_design=True)
-    p.add_argument("--slices", type=int, default=10, metavar="S", help="face slices (default 10)")
+    p.add_argument("--slices", type=cli_args.slices_value, default=10, metavar="S|auto",
+                   help="face slices (default 10); auto: the smallest of 10, 20, 40, 80 whose PPTE changes by at "
+                        "most max(2 %% of the PPTE, 0.02 um) at twice the slices")
     p.add_argument("--hertz", default="weber", metavar="weber|constant")
     p.add_argument("--plane", default="strain", metavar="strain|stress",
                    help="2-D elastic terms: plane strain or stress (default strain)")
@@ -329,21 +331,30 @@ def cmd_analyze(args):
         raise GearmodInputError("--draws", "applies only with --scatter")
     if args.robust is not None and args.robust not in _ROBUST:
         raise GearmodInputError("--robust", f"must be mean or max, got {args.robust!r}")
-    st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=args.slices, hertz=args.hertz,
-                         plane=args.plane, face_coupling=args.face_coupling)
+    auto = args.slices == "auto"
+    st = ContactSettings(samples=args.samples, stiffness=args.stiffness, slices=10 if auto else args.slices,
+                         hertz=args.hertz, plane=args.plane, face_coupling=args.face_coupling)
     out = _out_dir(args)
     fig = _figure_path(args, out, "analyze")
+    tried = None
+    if auto:  # resolved once, on the first design at the first load (gearmod.slicing.auto_slices)
+        from .slicing import auto_slices
+
+        st, tried = auto_slices(pair, designs[0], torques[0], st)
     model = None
     per_design = []
-    for mods in designs:
+    for i, mods in enumerate(designs):
         docs = []
-        for t in torques:
-            d = analyze(pair, mods, torque_Nm=t, settings=st, model=model)
+        for k, t in enumerate(torques):
+            check = tried[-1] if tried and i == 0 and k == 0 else True
+            d = analyze(pair, mods, torque_Nm=t, settings=st, model=model, slice_check=check)
             docs.append(d)
             if model is None:
                 model = ContactModel(pair, st)
         per_design.append(docs)
     doc = _analyze_doc(per_design, args.robust)
+    if tried is not None:
+        doc["slices_auto"] = tried
     if args.scatter is not None:  # the first design under scatter (docs/contract.md#scatter)
         from .scatter import analyze_scatter
 
@@ -364,7 +375,7 @@ def cmd_analyze(args):
 
 def _analyze_doc(per_design, robust) -> dict:
     keys = ("torque_Nm", "ppte_um", "harmonic_objective_um", "k0_N_per_m", "max_contact_pressure_MPa",
-            "extended_contact_load_fraction", "status")
+            "extended_contact_load_fraction", "status", "slice_convergence")
 
     def one(docs):
         d = dict(docs[0])
@@ -385,6 +396,10 @@ def _analyze_doc(per_design, robust) -> dict:
     if len(designs) > 1:
         doc["designs"] = designs
     reasons = _validity([x for docs in per_design for x in docs])
+    numerical = []
+    for x in (x for docs in per_design for x in docs):  # every design and load, tagged as _validity does
+        numerical += [f"{x['design']} at T1 = {x['torque_Nm']:.6g} N m: {w}" for w in x["numerical_warnings"]]
+    doc["numerical_warnings"] = numerical
     doc["outside_validity"] = bool(reasons)
     doc["outside_validity_reasons"] = reasons
     return doc
@@ -445,6 +460,16 @@ def _format_analyze(d: dict) -> str:
         lines.append("  load per face width, cycle mean [N/mm] at z [mm]: "
                      + " ".join(f"{z:.1f}:{v:.0f}" for z, v in zip(w["z_mm"], w["w_mean_N_per_mm"], strict=True)))
     for w in d.get("model_warnings", []):
+        lines.append(f"warning: {w}")
+    conv = d.get("slice_convergence") or {}
+    if conv.get("checked"):
+        lines.append(f"slice check: PPTE {conv['ppte_um_check']:.3f} um at {conv['slices_check']} slices (step "
+                     f"{conv['ppte_step_um']:+.3f} um, tolerance {conv['tolerance_um']:.3f} um: "
+                     f"{'converged' if conv['converged'] else 'NOT converged'}), k0 step "
+                     f"{100 * conv['k0_step_rel']:+.3f} %" + ("   (--slices auto)" if d.get("slices_auto") else ""))
+    elif conv:
+        lines.append(f"slice check: not made ({conv['reason']})")
+    for w in d.get("numerical_warnings", []):
         lines.append(f"warning: {w}")
     for r in d.get("load_range", []):
         lines.append(f"  T1 {r['torque_Nm']:9.2f} N m: PPTE {r['ppte_um']:.3f} um, harmonics "

@@ -15,7 +15,8 @@ import re
 
 from .errors import GearmodInputError
 
-__all__ = ["torques_of", "parse_range", "add_misalignment_argument", "with_misalignment"]
+__all__ = ["torques_of", "parse_range", "add_misalignment_argument", "with_misalignment", "slices_value",
+           "add_slices_argument"]
 
 MISALIGNMENT_MAX_UM = 1000.0  # |f_ma| bound: a micro-geometry deviation (as the modifications' 1 mm)
 
@@ -154,6 +155,7 @@ def add_optimize_arguments(parser) -> None:
         help="maximum contact pressure constraint [MPa]",
     )
     parser.add_argument("--resume", default=None, metavar="DIR", help="continue a checkpointed run in DIR")
+    add_slices_argument(parser)
     add_robust_arguments(parser)
     parser.add_argument("--trust-checkpoint", dest="trust_checkpoint", action="store_true",
                         help="with --resume: accept a checkpoint signed by another user or machine (unpickling "
@@ -198,6 +200,7 @@ def add_map_arguments(parser) -> None:
                         help=f"objective: {'|'.join(objective_names())} (default ppte)")
     parser.add_argument("--variables", default="8", help=f"design variables: {'|'.join(SPACE_NAMES)}")
     parser.add_argument("--relief", default="linear", help="relief type: linear|parabolic")
+    add_slices_argument(parser)
 
 
 def add_dynamics_arguments(parser):
@@ -250,6 +253,25 @@ def add_new_case_arguments(parser) -> None:
 
 #: a negative number as Python's float() reads it, for :class:`Parser`
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
+def slices_value(text: str):
+    """``analyze --slices``: an integer (its range is checked with the other size flags and by ContactSettings)
+    or ``auto`` (gearmod.slicing.auto_slices)."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer in 1..200 or auto, got {text!r}") from None
+
+
+def add_slices_argument(parser) -> None:
+    """``--slices S|auto`` of ``optimize`` and ``map`` (analyze has its own, default 10): None = the model's 10."""
+    parser.add_argument("--slices", type=slices_value, default=None, metavar="S|auto",
+                        help="face slices of every evaluation (default 10); auto: the smallest of 10, 20, 40, 80 whose "
+                             "PPTE changes by at most max(2 %% of the PPTE, 0.02 um) at twice the slices, resolved "
+                             "once on the start design (the baseline unless --design) at the first load")
 
 
 class Parser(argparse.ArgumentParser):

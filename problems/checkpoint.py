@@ -234,8 +234,8 @@ def read_spec_options(out: Path, case=None) -> tuple[RunSpec, dict | None]:
         d = json.loads(raw.decode("utf-8"))
         if not isinstance(d, dict):
             raise ValueError("not a JSON object")
-        # face_coupling: written only when not the default (RunSpec.to_json), so runs made before it resume
-        missing = sorted(set(RunSpec.__dataclass_fields__) - set(d) - {"label", "face_coupling"})
+        # face_coupling, slices: written only when not the default (RunSpec.to_json), so runs made before them resume
+        missing = sorted(set(RunSpec.__dataclass_fields__) - set(d) - {"label", "face_coupling", "slices"})
         if missing:  # a spec.json of {} started a default run (issue 12)
             raise GearmodInputError("--resume", f"{out / SPEC_FILE} is incomplete (missing {', '.join(missing)})")
         options = d.pop("options", None)

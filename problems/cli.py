@@ -66,6 +66,26 @@ def _samples(args):
     return None if s is None else int(s)
 
 
+def _slices(args, pair, design):
+    """``--slices``: None (the model's 10), an integer, or ``auto`` resolved once on the start design (the case's
+    baseline unless ``--design``) at the first load (gearmod.slicing.auto_slices); the checks made are kept as
+    ``args._slices_auto`` for the run's document."""
+    s = _opt(args, "slices")
+    if s != "auto":
+        return s
+    if getattr(args, "_slices_auto", None) is not None:
+        return args._slices_auto[-1]["slices"]
+    from ..contact import ContactSettings
+    from ..slicing import auto_slices
+
+    st = ContactSettings(samples=_samples(args), stiffness=_opt(args, "stiffness") or "analytical",
+                         face_coupling=_opt(args, "face_coupling") or "independent")
+    mods = design if isinstance(design, Modifications) else pair.baseline
+    st, tried = auto_slices(pair, mods, (torques_of(args) or (None,))[0], st)
+    args._slices_auto = tried
+    return st.slices
+
+
 # --------------------------------------------------------------------------- optimize
 def spec_from_args(args) -> RunSpec:
     """The RunSpec of parsed ``optimize`` arguments (validated)."""
@@ -94,6 +114,7 @@ def spec_from_args(args) -> RunSpec:
         samples=_samples(args),
         stiffness=_opt(args, "stiffness") or "analytical",
         face_coupling=_opt(args, "face_coupling") or "independent",
+        slices=_slices(args, pair, design) if _opt(args, "objective") != "dynamic" else None,
         max_pressure_MPa=_opt(args, "max_pressure"),
         seed=1 if seed is None else int(seed),
         pop=_opt(args, "pop"),
@@ -155,6 +176,9 @@ def run_optimize(args) -> dict:
 
         if _opt(args, "max_pressure") is not None or (torques_of(args) or (None,))[1:]:
             raise GearmodInputError("--objective", "dynamic takes one --torque; --torques/--max-pressure do not apply")
+        if _opt(args, "slices") is not None:
+            raise GearmodInputError("--slices", "applies to the static objectives; --objective dynamic evaluates its "
+                                                "contact model at 10 slices")
         spec = spec_from_args(args)
         out = Path(_opt(args, "out") or Path("gearmod-out") / _default_folder(spec, "dynamic"))
         rec = run_dynamic_optimisation(spec, options=raw_options(args), out_dir=out, progress=progress,
@@ -170,6 +194,8 @@ def run_optimize(args) -> dict:
             rec = run_optimisation(spec, out_dir=out, progress=progress, model=model)
     if _opt(args, "objective") == "dynamic" and _opt(args, "dask"):
         rec["dask"] = "local cluster" if _opt(args, "dask") == "local" else str(_opt(args, "dask"))
+    if getattr(args, "_slices_auto", None) is not None:
+        rec["slices_auto"] = args._slices_auto
     plot = _opt(args, "plot") or (out / "optimize.png")  # the run folder always holds its figure
     rec["plot_file"] = str(plot_optimize(rec, plot))
     rec["out_dir"] = str(out)
@@ -231,10 +257,12 @@ def format_optimize(rec: dict) -> str:
     """Human-readable summary of an optimize record."""
     m = rec.get("samples_per_cycle")
     where = f" on Dask ({rec['dask']})" if rec.get("dask") else ""
+    S = (rec.get("settings") or {}).get("slices", 10)
     lines = [
         f"case {rec['case']}: {rec['algorithm']} ({rec.get('encoding')}) on {rec['objective']}, "
         f"{rec['n_evals']} evaluations in {rec['seconds']:.2f} s{where}, seed {rec['seed']} "
-        f"({rec.get('evaluation')}{'' if m is None else f' M={m}'})"
+        f"({rec.get('evaluation')}{'' if m is None else f' M={m}'}{'' if S == 10 else f', {S} slices'}"
+        f"{' (--slices auto)' if rec.get('slices_auto') else ''})"
     ]
 
     def row(tag, e):
@@ -406,6 +434,7 @@ def run_map(args) -> dict:
         "samples": _samples(args),
         "stiffness": _opt(args, "stiffness") or "analytical",
         "face_coupling": _opt(args, "face_coupling") or "independent",
+        "slices": _slices(args, pair, _opt(args, "design")),
         "model": _opt(args, "_model"),
     }
     if yname == "torque":
@@ -477,6 +506,7 @@ def run_map(args) -> dict:
         "evaluation": prob.evaluation,
         "samples_per_cycle": prob.samples,
         "face_coupling": getattr(prob, "face_coupling", "independent"),
+        "slices": prob.settings()["slices"],
         "harris": xname == "torque",
         "base_params": prob.params(base),
         "base_label": "baseline" if design is None else getattr(design, "label", "design"),
@@ -484,6 +514,8 @@ def run_map(args) -> dict:
         "misalignment_um": m_to_um(float(pair.misalignment_m)),
         "excluded_points": _excluded(codes),
     }
+    if getattr(args, "_slices_auto", None) is not None:
+        doc["slices_auto"] = args._slices_auto
     doc["map_warnings"] = _flat_axes(vals, xname, yname)
     doc["infeasible"] = best is None
     doc["infeasible_reasons"] = [f"{c} of {codes.size} points: {r}" for r, c in doc["excluded_points"].items()]
@@ -575,7 +607,9 @@ def format_map(doc: dict) -> str:
     n_pts = len(doc["x_values"]) * len(doc["y_values"])
     head = (
         f"case {doc['case']}: {doc['objective']} map over {doc['x']} [{_u(doc.get('x_unit'))}] × {doc['y']} "
-        f"[{_u(doc.get('y_unit'))}] ({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']})"
+        f"[{_u(doc.get('y_unit'))}] ({len(doc['x_values'])}×{len(doc['y_values'])}, {doc['evaluation']}"
+        f"{'' if doc.get('slices', 10) == 10 else ', ' + str(doc['slices']) + ' slices'}"
+        f"{' (--slices auto)' if doc.get('slices_auto') else ''})"
     ).replace(" []", "")
     lines = [head]
     if b is None:

@@ -269,6 +269,7 @@ _RESUME_CHECKED = {
     "samples": ("--samples", None, "samples"),
     "stiffness": ("--stiffness", "analytical", "stiffness"),
     "face_coupling": ("--face-coupling", "independent", "face_coupling"),
+    "slices": ("--slices", None, "slices"),
     "max_pressure": ("--max-pressure", None, "max_pressure_MPa"),
     "seed": ("--seed", None, "seed"),
     "pop": ("--pop", None, "pop"),

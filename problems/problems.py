@@ -66,6 +66,12 @@ _FIXED_PROBLEM_KEYWORDS = frozenset({"n_var", "n_obj", "n_ieq_constr", "n_eq_con
 HARMONIC_FIELDS = ("ste_harmonics_m", "k_harmonics_N_per_m")
 
 
+def _default_slices() -> int:
+    from ..contact import ContactSettings
+
+    return ContactSettings().slices
+
+
 def contact_model(
     pair: GearPair, samples: int | None = None, stiffness: str = "analytical", slices: int | None = None,
     face_coupling: str = "independent",
@@ -643,6 +649,7 @@ class GearDesignProblem(Problem):
             "samples_per_cycle": self.samples,
             "stiffness": self.stiffness,
             "face_coupling": self.face_coupling,
+            "slices": self.slices if self.slices is not None else _default_slices(),
             "max_pressure_MPa": self.max_pressure_MPa,
             "misalignment_um": m_to_um(float(self.pair.misalignment_m)),
             "objective_units": list(self.objective_names),

@@ -31,6 +31,7 @@ class RunSpec:
     samples: int | None = None
     stiffness: str = "analytical"
     face_coupling: str = "independent"  # --face-coupling (gearmod.contact.ContactSettings.face_coupling)
+    slices: int | None = None  # --slices (None: the contact model's 10; "auto" is resolved before the spec)
     max_pressure_MPa: float | None = None
     seed: int = 1
     pop: int | None = None
@@ -62,6 +63,9 @@ class RunSpec:
                 raise GearmodInputError(f"--{name}", f"must be an integer >= 1, got {v!r}")
         if self.pop is not None and self.pop < 2:
             raise GearmodInputError("--pop", f"must be >= 2, got {self.pop}")
+        if self.slices is not None and (isinstance(self.slices, bool) or not isinstance(self.slices, (int, np.integer))
+                                        or not 1 <= self.slices <= 200):
+            raise GearmodInputError("--slices", f"must be an integer in 1..200, got {self.slices!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
             raise GearmodInputError("--seed", f"must be an integer >= 0, got {self.seed!r}")
 
@@ -88,6 +92,8 @@ class RunSpec:
         d["encoding"] = self.resolved_encoding
         if d.get("face_coupling") == "independent":  # the default: the identities of earlier runs stay valid
             del d["face_coupling"]
+        if d.get("slices") is None:  # likewise
+            d.pop("slices", None)
         if d.get("torques_Nm") is not None:
             d["torques_Nm"] = list(d["torques_Nm"])
         if d.get("start") is not None:
@@ -171,6 +177,7 @@ def build_problem(spec: RunSpec, model=None) -> tuple[GearDesignProblem, object]
         samples=spec.samples,
         stiffness=spec.stiffness,
         face_coupling=spec.face_coupling,
+        slices=spec.slices,
         max_pressure_MPa=spec.max_pressure_MPa,
         model=model,
         **robust_kw,
