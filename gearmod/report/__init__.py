@@ -144,6 +144,9 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
         r = d.record.get("ppte_um")
         if r is not None and math.isfinite(d.panels["ppte_um"]):
             worst = max(worst, abs(r - d.panels["ppte_um"]) / max(abs(d.panels["ppte_um"]), 1e-12))
+    note = _slice_note(ctx, [d for d in designs if d.marks and d.panels] + ([base] if base.panels else []))
+    if note:
+        ctx.notes.append(note)
     single_load = len((rec.get("settings") or {}).get("torques_Nm") or [None]) <= 1
     if worst > 1e-6 and single_load:
         ctx.notes.append(f"the re-analysis differs from the record (PPTE up to {100 * worst:.2g} % apart): the run "
@@ -196,6 +199,31 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
                       case=ctx.pair.name),
     ]
     return column(*sections), f"gearmod report: {rec['case']} {rec['algorithm']} {rec['objective']}"
+
+
+def _slice_note(ctx, designs) -> str | None:
+    """A note on the face slices of the re-analysis (gearmod.slicing): each design again at twice the slices.
+
+    ``designs`` the marked designs and the baseline, analysed; None when none could be checked."""
+    from ..slicing import slice_convergence
+
+    parts, steps = [], []
+    for d in designs:
+        conv = slice_convergence(ctx.model(), d.mods, ctx.torque_Nm, d.panels["ppte_um"])
+        if not conv.get("checked"):
+            return f"slice check not made: {conv['reason']}"
+        steps.append(abs(conv["ppte_step_um"]))
+        if not conv["converged"]:
+            parts.append(f"{d.label} {conv['ppte_step_um']:+.3f} µm (tolerance {conv['tolerance_um']:.3f} µm)")
+    if not steps:
+        return None
+    S = ctx.slices
+    if parts:
+        return (f"slice check: from {S} to {2 * S} face slices the PPTE of " + ", ".join(parts) + " changes by more "
+                "than its tolerance max(2 % of the PPTE, 0.02 µm): the run's slices do not resolve the contact lines "
+                "(docs/theory.md#slice-convergence; rerun the optimisation with --slices auto)")
+    return (f"slice check: from {S} to {2 * S} face slices the PPTE of the marked designs and the baseline moves by at "
+            f"most {max(steps):.3f} µm, within its tolerance (docs/theory.md#slice-convergence)")
 
 
 def _map(run: RunFolder, *, case, slices, dynamics):
@@ -263,6 +291,7 @@ def _analyze(run: RunFolder, *, case, slices, dynamics):
             "max_contact_pressure_MPa", "extended_contact_load_fraction", "status_message")
     settings = {k: doc.get(k) for k in keys if k in doc}
     notes = [] if mods is not None else ["no design.toml beside the record: the relief charts are not drawn"]
+    notes += [f"slice check: {w}" for w in doc.get("numerical_warnings") or [] if isinstance(w, str)]
     summary = (f"design {page.esc(doc['design'])} at T1 = {page.fmt(doc['torque_Nm'])} N m: PPTE "
                f"{page.fmt(doc['ppte_um'], '.4f')} µm, max contact pressure "
                f"{page.fmt(doc.get('max_contact_pressure_MPa'), '.0f')} MPa")

@@ -218,8 +218,7 @@ def analyse(ctx: Context, design: Design) -> dict:
     an = model.analyze(design.mods, ctx.torque_Nm, n_positions=DISPLAY_POSITIONS)
     b = an.batch
     W = an.W
-    loads = np.asarray(an.loads_N, dtype=float)  # (M, J)
-    ext = np.asarray(an.mesh.kind) != 0
+    loads = np.asarray(an.loads_N, dtype=float)  # (M, J), summed over the face slices
     geo = model.geo
     rel = {}
     for which, g in (("pinion", geo.pinion), ("gear", geo.gear_)):
@@ -229,7 +228,9 @@ def analyse(ctx: Context, design: Design) -> dict:
         "ste_um": np.asarray(an.ste_m, dtype=float) * 1e6,
         "k_N_per_um": W / np.asarray(an.ste_m, dtype=float) / 1e6,
         "share": loads / W,  # (M, J)
-        "extended_share": np.where(ext, loads, 0.0).sum(axis=1) / W,
+        # the kernel's own fraction: on a helical pair the kind is per slice (M, J, S), the loads per slot; it
+        # equals the sum of the extended slots' loads / W on spur pairs (checked to 0 on the built-in cases)
+        "extended_share": np.asarray(an.detail["extended_load_fraction"], dtype=float),
         "relief_pinion_um": rel["pinion"],
         "relief_gear_um": rel["gear"],
         "ppte_um": float(b.ppte_m[0]) * 1e6,

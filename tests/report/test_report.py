@@ -326,3 +326,34 @@ def test_a_folder_written_by_out_is_a_run_folder(tmp_path, argv):
     assert (tmp_path / "r.html").stat().st_size > 100_000
     (out / "record.json").write_text("{}")  # a record.json wins over <command>.json: and this one is damaged
     assert report_main([str(out), "--out", str(tmp_path / "r2.html")]) == 2
+
+
+def test_helical_optimize_run_reports_its_slice_check(tmp_path, bokeh_models):
+    """A helical run's report ended in an internal error (the kernel's per-slice contact kinds (M, J, S) against
+    the per-slot loads (M, J)); it now draws, and says that the run's 10 slices do not resolve helical28x45's
+    contact lines (its PPTE moves by about 0.05-0.06 µm at 20 slices, docs/theory.md#slice-convergence)."""
+    from gearmod.cli import main as cli
+
+    run = tmp_path / "helical"
+    assert cli(["optimize", "helical28x45", "--pop", "4", "--generations", "1", "--samples", "15", "--out", str(run),
+                "--no-progress"]) == 0
+    html = _html(make_report(run, tmp_path / "h.html"))
+    m = bokeh_models(html)
+    assert list(m["designs"]["data"]["label"]) == ["best", "baseline"] and all(m["panels"]["data"]["has"])
+    assert "slice check: from 10 to 20 face slices the PPTE of best" in html
+    run2 = tmp_path / "helical20"
+    assert cli(["optimize", "helical28x45", "--pop", "4", "--generations", "1", "--samples", "15", "--slices", "40",
+                "--out", str(run2), "--no-progress"]) == 0
+    html = _html(make_report(run2, tmp_path / "h2.html"))
+    assert "slice check: from 40 to 80 face slices the PPTE of the marked designs and the baseline moves by" in html
+
+
+def test_analyze_report_carries_the_numerical_warnings(tmp_path, capsys):
+    from gearmod.cli import main as cli
+
+    assert cli(["analyze", "helical28x45", "--samples", "15", "--json", "--no-progress"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["numerical_warnings"]  # 10 slices do not resolve helical28x45 (docs/theory.md#slice-convergence)
+    save_run_json(doc, tmp_path / "an", command="analyze")
+    html = _html(make_report(tmp_path / "an", tmp_path / "an.html"))
+    assert "slice check: baseline at T1 = 300 N m: the PPTE changes by" in html
