@@ -75,7 +75,7 @@ def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N
     results (``k0_N_per_m`` None: ``k0_step_rel`` None). Returns ``checked`` False with a ``reason`` when 2S cannot be evaluated (fe3d, the oracle, a
     limit, a spring matrix refused by its memory guard), else ``slices``, ``slices_check``,
     ``ppte_um_check``, ``ppte_step_um`` (2S minus S), ``k0_step_rel``, ``tolerance_um`` and ``converged``
-    (|step| ≤ tolerance).
+    (the step within the tolerance, in magnitude).
     """
     from .contact import ContactModel
 
