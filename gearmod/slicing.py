@@ -72,8 +72,9 @@ def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N
     """The ``slice_convergence`` of one analysis: the same design and load at twice the slices.
 
     ``model`` the :class:`~gearmod.contact.ContactModel` of the analysis, ``ppte_um`` and ``k0_N_per_m`` its
-    results (``k0_N_per_m`` None: ``k0_step_rel`` None). Returns ``checked`` False with a ``reason`` when 2S cannot be evaluated (fe3d, the oracle, a
-    limit, a spring matrix refused by its memory guard), else ``slices``, ``slices_check``,
+    results (``k0_N_per_m`` None: ``k0_step_rel`` None). Returns ``checked`` False with a ``reason`` when 2S
+    cannot be evaluated (fe3d, the oracle, a limit, a spring matrix refused by its memory guard), else
+    ``slices``, ``slices_check``,
     ``ppte_um_check``, ``ppte_step_um`` (2S minus S), ``k0_step_rel``, ``tolerance_um`` and ``converged``
     (the step within the tolerance, in magnitude).
     """
@@ -91,7 +92,8 @@ def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N
     step = ppte2 - ppte_um
     tol = tolerance_um(ppte_um)
     return {"checked": True, "slices": S, "slices_check": 2 * S, "ppte_um_check": ppte2, "ppte_step_um": step,
-            "k0_step_rel": None if k0_N_per_m is None else k2 / k0_N_per_m - 1.0, "tolerance_um": tol, "converged": abs(step) <= tol}
+            "k0_step_rel": None if k0_N_per_m is None else k2 / k0_N_per_m - 1.0, "tolerance_um": tol,
+            "converged": abs(step) <= tol}
 
 
 def warning(conv: dict) -> str | None:

@@ -66,6 +66,16 @@ def _samples(args):
     return None if s is None else int(s)
 
 
+def _check_held(space, design) -> None:
+    """Refuse a ``--design`` whose parts the design space holds at other values (DesignSpace.held_changes): the
+    run or map would silently not be of that design (they took the case's values)."""
+    changes = space.held_changes(design)
+    if changes:
+        raise GearmodInputError("--design", f"design {design.label!r}: " + "; ".join(changes) + ". The run would not "
+                                "be of this design: use --variables lead or lead-pinion for lead modifications, "
+                                "--variables 10 for the root-relief end rolls, or make them the case's own")
+
+
 def _slices(args, pair, design):
     """``--slices``: None (the model's 10), an integer, or ``auto`` resolved once on the start design (the case's
     baseline unless ``--design``) at the first load (gearmod.slicing.auto_slices); the checks made are kept as
@@ -100,6 +110,7 @@ def spec_from_args(args) -> RunSpec:
             relief=_opt(args, "relief", "linear"),
             model=_NoModel(),
         )
+        _check_held(prob.space, design)
         start = tuple(float(v) for v in prob.space.from_modifications(design))
     seed = _opt(args, "seed")
     return RunSpec(
@@ -450,6 +461,8 @@ def run_map(args) -> dict:
             else np.linspace(0.1, 2.0, n) * T0
         )
         prob = new_problem(pair, objective, torques_Nm=None, **kw)
+        if design is not None:
+            _check_held(prob.space, design)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
         vals = np.empty((len(yv), len(xv)))
@@ -464,7 +477,12 @@ def run_map(args) -> dict:
         y_unit = "-" if yname == RELIEF_SCALE else prob.space.units[prob.space.index(yname)]
     else:
         prob = new_problem(pair, objective, torques_Nm=torques, **kw)
+        if design is not None:
+            _check_held(prob.space, design)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
+        if xname not in prob.space.names and "x" not in getattr(args, "_given", {"x"}):  # the default --x
+            raise GearmodInputError("--x", f"missing: the default {xname} is not a parameter of --variables "
+                                           f"{prob.space.key}; give --x (one of {', '.join(prob.space.names)})")
         ix, iy = prob.space.index(xname, "--x"), prob.space.index(yname, "--y") if yname != RELIEF_SCALE else None
         if iy is None:
             if not _opt(args, "y"):  # the default y: --x has no pinion/gear counterpart

@@ -129,8 +129,14 @@ def check_identity(stored: dict, current: dict, where: Path) -> None:
         keys = list(_differences(stored["case_keys"], current.get("case_keys") or {}))
         if keys:  # name the case's own key(s) that differ (an identity older than case_keys cannot)
             names = ", ".join(f"{k} (stored {x!r}, now {y!r})" for k, x, y in keys)
+            hint = ""
+            for k, x, _ in keys:  # --misalignment-um changes the case's pair.misalignment_um and is not stored
+                if k == "pair.misalignment_um":
+                    hint = (f"; the run's mesh misalignment was {x!r} um (its case's or --misalignment-um): give "
+                            f"--misalignment-um {x!r} with --resume" if x is not None else
+                            "; the run had no mesh misalignment: resume without --misalignment-um")
             raise GearmodInputError("--resume", f"{where} belongs to another run: the CASE given is not the "
-                                                f"case of this run: {names}")
+                                                f"case of this run: {names}{hint}")
     what = {"case_digest": "the CASE given is not the case of this run (its content differs)",
             "gearmod": "the run was made by another gearmod version",
             "model_data": "model_data differs, the run was made with other fast-model data (a refit of "

@@ -96,6 +96,15 @@ _LEAD = GEAR_FIELDS[6:]  # lead fields (end reliefs, helix slope): the baseline'
 _c = gear_column  # _c(g, field): the kernel-row column of field of gear g (0 pinion, 1 gear)
 
 
+def _user(field: str, v: float) -> str:
+    """A kernel-row field of one gear in the DESIGN file's units (deg, µm, mm)."""
+    if field.endswith("_rad"):
+        return f"{field[:-4]} {float(v) / units.DEG:.4g} deg"
+    if field.endswith("_len_m"):
+        return f"{field[:-2]} {float(v) * 1e3:.4g} mm"
+    return f"{field[:-2]} {float(v) * 1e6:.4g} um"
+
+
 def _deg(rad):
     return np.asarray(rad, dtype=float) / units.DEG
 
@@ -291,6 +300,48 @@ class DesignSpace:
     def from_modifications(self, mods: Modifications) -> np.ndarray:
         """Design vector of ``mods`` (clipped into the bounds)."""
         raise NotImplementedError
+
+    def held_changes(self, mods: Modifications, tol_m: float = 1e-9) -> list[str]:
+        """What of the design ``mods`` this space does not vary and holds at other values: one line per gear and
+        field (root-relief end roll, crowning, end reliefs, helix slope, relief kinds), empty when a run can start
+        from ``mods`` as it is, up to clipping its variables into their bounds.
+
+        The held parts are the rows' columns that no design vector changes (decoded at the bounds and at random
+        vectors) and the space's relief kinds. A field counts only when it changes the gear's removal: the profile
+        removal over form .. tip or the lead removal over the face, by more than ``tol_m`` [m] (so a relief of
+        zero magnitude, whose start or kind does not act, is not reported)."""
+        from ..modifications import lead_removal, profile_removal
+
+        row_d, kinds_d = design_row(mods, self.geo)
+        rng = np.random.default_rng(0)
+        X = np.vstack([self.xl, self.xu, self.xl + (self.xu - self.xl) * rng.random((6, self.n_var))])
+        rows, kinds = self.decode(X)
+        held = np.all(rows == rows[0], axis=0)
+        row_h = np.where(held, rows[0], row_d)
+        kinds = np.array(kinds, dtype=np.int64)
+        kinds[:4] = kinds_d[:4]  # the profile reliefs' kinds are --relief's, set on purpose (linear by default)
+        mods_h = row_to_modifications(row_h, kinds)
+        out = []
+        for g, (which, gg) in enumerate((("pinion", self.geo.pinion), ("gear", self.geo.gear_))):
+            a, b = mods.of(which), mods_h.of(which)
+            eps = np.linspace(gg.roll_form_rad, gg.roll_tip_rad, 401)
+            z = np.linspace(-0.5, 0.5, 201) * float(gg.gear.face_width_m)
+            w = float(gg.gear.face_width_m)
+            dp = np.max(np.abs(profile_removal(eps, a, gg.roll_tip_rad, gg.roll_form_rad)
+                               - profile_removal(eps, b, gg.roll_tip_rad, gg.roll_form_rad)))
+            dl = np.max(np.abs(lead_removal(z, a, w, 1.0) - lead_removal(z, b, w, 1.0)))
+            for part, d, fields in (("profile", dp, (_RE,)), ("lead", dl, (_CB, *_LEAD))):
+                if d <= tol_m:
+                    continue
+                what = [f"{_user(f, row_d[_c(g, f)])} where the run holds {_user(f, row_h[_c(g, f)])}"
+                        for f in fields if row_d[_c(g, f)] != row_h[_c(g, f)]]
+                if part == "lead" and int(kinds_d[4 + g]) != int(kinds[4 + g]):
+                    name = {v: k for k, v in RELIEF_TYPES.items()}
+                    what.append(f"end_relief_type {name[int(kinds_d[4 + g])]} where the run holds "
+                                f"{name[int(kinds[4 + g])]}")
+                out.append(f"the {which}'s {part} modification differs from what --variables {self.key} holds, by up "
+                           f"to {d * 1e6:.3g} um: {', '.join(what)}")
+        return out
 
     def baseline_x(self) -> np.ndarray:
         """The case's baseline design as a vector (clipped into the bounds)."""

@@ -96,6 +96,11 @@ def make_report(run_dir, out=None, *, dynamics: bool = False, case=None, slices:
         import bokeh  # noqa: F401
     except ImportError:  # pragma: no cover - a core dependency
         raise GearmodInputError("report", "needs Bokeh: pip install bokeh") from None
+    if run.kind != "optimize":  # flags the report of this folder would not use are refused (docs/contract.md)
+        for flag, given in (("--dynamics", dynamics), ("--slices", slices is not None)):
+            if given:
+                raise GearmodInputError(flag, f"applies to the report of an optimize run, whose designs it "
+                                              f"re-analyses; {run.path} is a {run.kind} folder, shown as recorded")
     builder = {"optimize": _optimize, "map": _map, "dynamics": _dynamics, "analyze": _analyze}[run.kind]
     layout, title = builder(run, case=case, slices=slices, dynamics=dynamics)
     from ..io import atomic_write_text
@@ -169,7 +174,7 @@ def _optimize(run: RunFolder, *, case, slices, dynamics):
         "objective": rec["objective"], "seed": rec.get("seed"), "evaluations": rec["n_evals"],
         "generations": rec.get("n_generations"), "wall time [s]": rec.get("seconds"),
         "evaluation": str(rec.get("evaluation")) + ("" if ctx.samples is None else f", {ctx.samples} samples/cycle"),
-        "variables / relief": f"{D.space_key_of(ctx.space.names)} / {ctx.space.relief}",
+        "variables / relief": f"{ctx.space.key} / {ctx.space.relief}",
         "loads [N m]": st.get("torques_Nm") or ctx.torque_Nm, "robust": st.get("robust"),
         "stiffness": ctx.stiffness, "max pressure constraint [MPa]": st.get("max_pressure_MPa"),
         "re-analysis": f"{ctx.slices} face slices, T1 = {ctx.torque_Nm:g} N m",
@@ -243,7 +248,7 @@ def _map(run: RunFolder, *, case, slices, dynamics):
     summary = (f"{page.esc(doc['objective'])} map over {page.esc(doc['x'])} × {page.esc(doc['y'])}; best "
                f"{page.fmt(b.get('value_um'), '.4f')} at {page.esc(doc['x'])} = {page.fmt(b.get('x'))}, "
                f"{page.esc(doc['y'])} = {page.fmt(b.get('y'))}")
-    notes = [] if not dynamics else ["--dynamics applies to optimize runs; ignored for a map"]
+    notes = []
     sections = [page.header(f"gearmod report: {pair.name}, design map", summary, notes),
                 page.inputs_section(run, pair, settings), page.geometry_section(pair),
                 page.div("<h2>Map</h2>"), page.map_figure(doc)]

@@ -47,14 +47,18 @@ def resolve_case(name: str, case_opt) -> GearPair:
 
 
 def space_key_of(names) -> str:
-    from ..problems.variables import NAMES_8, NAMES_10, NAMES_REPARAM
+    """The design space whose variables are ``names`` (a record without ``settings.variables``)."""
+    from ..problems.variables import NAMES_8, NAMES_10, NAMES_LEAD, NAMES_LEAD_PINION, NAMES_REPARAM
 
     names = tuple(names)
-    for key, ref in (("8", NAMES_8), ("10", NAMES_10), ("reparam", NAMES_REPARAM)):
+    spaces = (("8", NAMES_8), ("10", NAMES_10), ("reparam", NAMES_REPARAM), ("lead", NAMES_LEAD),
+              ("lead-pinion", NAMES_LEAD_PINION))
+    for key, ref in spaces:
         if names == ref:
             return key
     raise GearmodInputError(f"{'record.json'}:baseline.params",
-                            f"variables {', '.join(names)} are none of the design spaces 8, 10, reparam")
+                            f"variables {', '.join(names)} are none of the design spaces "
+                            f"{', '.join(k for k, _ in spaces)}")
 
 
 @dataclass

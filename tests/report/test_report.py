@@ -357,3 +357,25 @@ def test_analyze_report_carries_the_numerical_warnings(tmp_path, capsys):
     save_run_json(doc, tmp_path / "an", command="analyze")
     html = _html(make_report(tmp_path / "an", tmp_path / "an.html"))
     assert "slice check: baseline at T1 = 300 N m: the PPTE changes by" in html
+
+
+def test_lead_space_run_reports_its_space(tmp_path, bokeh_models):
+    """A run with --variables lead or lead-pinion was refused: "none of the design spaces 8, 10, reparam"."""
+    from gearmod.cli import main as cli
+
+    for key in ("lead", "lead-pinion"):
+        run = tmp_path / key
+        assert cli(["optimize", "kahraman1997", "--variables", key, "--pop", "4", "--generations", "1", "--samples",
+                    "15", "--out", str(run), "--no-progress"]) == 0
+        html = _html(make_report(run, tmp_path / f"{key}.html"))
+        assert f"{key} / linear" in html
+        assert list(bokeh_models(html)["designs"]["data"]["label"]) == ["best", "baseline"]
+
+
+@pytest.mark.parametrize("kind", ["map", "dynamics", "analyze"])
+@pytest.mark.parametrize("flag", [["--dynamics"], ["--slices", "20"]])
+def test_flags_of_an_optimize_report_are_refused_on_other_folders(json_runs, kind, flag, tmp_path, capsys):
+    code = main([str(json_runs[kind]), "--out", str(tmp_path / "r.html"), *flag])
+    err = capsys.readouterr().err
+    assert code == 2 and f"gearmod: error: {flag[0]}: applies to the report of an optimize run" in err
+    assert not (tmp_path / "r.html").exists()

@@ -84,3 +84,23 @@ def test_errors_name_what_the_user_wrote(capsys, argv, says):
     """The flag named is the one the user gave (not the default it met), in the user's units."""
     code, _, err = _run(capsys, argv)
     assert code == 2 and err.startswith(f"gearmod: error: {says}"), err
+
+
+def test_map_reparam_without_x_says_the_default_is_not_in_the_space(capsys):
+    code, _, err = _run(capsys, ["map", "kahraman1997", "--variables", "reparam", "--grid", "2", *TINY])
+    assert code == 2 and err.startswith("gearmod: error: --x: missing: the default tip_mag_pinion is not a parameter "
+                                        "of --variables reparam; give --x (one of recess_start,"), err
+    code, _, err = _run(capsys, ["map", "kahraman1997", "--variables", "reparam", "--x", "tip_mag_pinion", *TINY])
+    assert code == 2 and "--x: unknown parameter 'tip_mag_pinion'" in err  # given by the user: their value named
+
+
+def test_resume_names_the_misalignment_to_give(capsys, tmp_path):
+    out = tmp_path / "run"
+    argv = ["optimize", "kahraman1997", "--pop", "4", "--generations", "1", "--out", str(out), *TINY]
+    code, _, _ = _run(capsys, [*argv, "--misalignment-um", "15"])
+    assert code == 0
+    code, _, err = _run(capsys, ["optimize", "kahraman1997", "--resume", str(out), *TINY])
+    assert code == 2 and "pair.misalignment_um (stored 15.0, now None)" in err
+    assert "give --misalignment-um 15.0 with --resume" in err
+    code, _, _ = _run(capsys, ["optimize", "kahraman1997", "--resume", str(out), "--misalignment-um", "15", *TINY])
+    assert code == 0
