@@ -31,7 +31,7 @@ from .limits import BYTES_PER_SAMPLE_SLICE, MAX_ESTIMATE_BYTES, MAX_SLICES
 
 #: the tolerance of the PPTE step S → 2S: this fraction of the PPTE ...
 REL_TOLERANCE = 0.02
-#: ... or this many µm, whichever is larger (a choice: a tenth of the 0.1 µm PPTE target the fast model is
+#: ... or this many µm, whichever is larger (a choice: a fifth of the 0.1 µm PPTE target the fast model is
 #: validated to against the 3-D FE in issue 17, and 2 % of the PPTE a design is ranked by)
 ABS_TOLERANCE_UM = 0.02
 #: the slice counts ``--slices auto`` tries, in order (each checked against twice its slices)
