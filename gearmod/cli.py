@@ -566,7 +566,13 @@ def cmd_dynamics(args):
         raise GearmodInputError("--samples", f"{samples} samples resolve at most {(samples - 1) // 2} harmonics; the "
                                              f"case's {nh} need --samples >= {2 * nh + 1} (or give --harmonics)")
     torque = args.torque
-    st = ContactSettings(samples=samples, stiffness=args.stiffness, face_coupling=args.face_coupling)
+    st = ContactSettings(samples=samples, stiffness=args.stiffness, face_coupling=args.face_coupling,
+                         slices=args.slices if isinstance(args.slices, int) else 10)
+    tried = None
+    if args.slices == "auto":  # resolved once, on the first design (gearmod.slicing.auto_slices)
+        from .slicing import auto_slices
+
+        st, tried = auto_slices(pair, designs[0], torque, st)
     out = _out_dir(args)
     fig = _figure_path(args, out, "af")
     if fig is not None:
@@ -578,6 +584,9 @@ def cmd_dynamics(args):
     doc = dyn_cli.run(args, inputs)
     doc["case"] = pair.name
     doc["face_coupling"] = st.face_coupling
+    doc["slices"] = st.n_slices
+    if tried is not None:
+        doc["slices_auto"] = tried
     doc.setdefault("seconds", time.perf_counter() - t0)
     _write_doc(out, "dynamics", doc)
     _emit(args, doc, dyn_cli.format_summary(doc, table=getattr(args, "table", False)))

@@ -223,6 +223,7 @@ def add_dynamics_arguments(parser):
                    help="tanh-smoothed backlash or the exact piecewise dead zone (default tanh)")
     g.add_argument("--serial", action="store_true", help="run the sweeps in this process (no worker pool)")
     g.add_argument("--table", action="store_true", help="print the table of every speed after the summary")
+    add_slices_argument(g)
     if not any("--no-progress" in a.option_strings for a in parser._actions):
         g.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     return parser

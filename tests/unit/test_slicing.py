@@ -146,3 +146,14 @@ def test_runspec_refuses_bad_slices(bad):
     with pytest.raises(GearmodInputError) as e:
         RunSpec(case="kahraman1997", slices=bad)
     assert e.value.field == "--slices"
+
+
+def test_dynamics_takes_the_slices(capsys):
+    code, doc = _run(capsys, ["dynamics", "kahraman1997", "--points", "3", "--serial", "--slices", "3"])
+    assert code == 0 and doc["slices"] == 3 and "slices_auto" not in doc
+    code, doc = _run(capsys, ["dynamics", "helical28x45", "--points", "3", "--serial", "--slices", "auto"])
+    assert code == 0 and doc["slices"] == doc["slices_auto"][-1]["slices"] >= 10
+    code = main(["dynamics", "kahraman1997", "--points", "3", "--serial", "--slices", "auto", "--stiffness", "fe3d",
+                 "--no-progress"])
+    assert code == 2 and "gearmod: error: --slices: 'auto' does not apply to --stiffness fe3d" in \
+        capsys.readouterr().err
