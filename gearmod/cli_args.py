@@ -257,8 +257,8 @@ _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infin
 
 
 def slices_value(text: str):
-    """``analyze --slices``: an integer (its range is checked with the other size flags and by ContactSettings)
-    or ``auto`` (gearmod.slicing.auto_slices)."""
+    """``--slices``: an integer (its range is checked with the other size flags and by ContactSettings) or
+    ``auto`` (gearmod.slicing.auto_slices)."""
     if text.strip().lower() == "auto":
         return "auto"
     try:
@@ -268,11 +268,12 @@ def slices_value(text: str):
 
 
 def add_slices_argument(parser) -> None:
-    """``--slices S|auto`` of ``optimize`` and ``map`` (analyze has its own, default 10): None = the model's 10."""
+    """``--slices S|auto`` of ``optimize``, ``map`` and ``dynamics`` (analyze has its own, default 10): None = the
+    model's 10."""
     parser.add_argument("--slices", type=slices_value, default=None, metavar="S|auto",
                         help="face slices of every evaluation (default 10); auto: the smallest of 10, 20, 40, 80 whose "
                              "PPTE changes by at most max(2 %% of the PPTE, 0.02 um) at twice the slices, resolved "
-                             "once on the start design (the baseline unless --design) at the first load")
+                             "once on the start or first design (the baseline unless --design) at the first load")
 
 
 class Parser(argparse.ArgumentParser):
