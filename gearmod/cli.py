@@ -338,9 +338,10 @@ def cmd_analyze(args):
     fig = _figure_path(args, out, "analyze")
     tried = None
     if auto:  # resolved once, on the first design at the first load (gearmod.slicing.auto_slices)
-        from .slicing import auto_slices
+        from .slicing import auto_slices, check_resolved_size
 
         st, tried = auto_slices(pair, designs[0], torques[0], st)
+        check_resolved_size(args, st.slices)
     model = None
     per_design = []
     for i, mods in enumerate(designs):
@@ -570,9 +571,10 @@ def cmd_dynamics(args):
                          slices=args.slices if isinstance(args.slices, int) else 10)
     tried = None
     if args.slices == "auto":  # resolved once, on the first design (gearmod.slicing.auto_slices)
-        from .slicing import auto_slices
+        from .slicing import auto_slices, check_resolved_size
 
         st, tried = auto_slices(pair, designs[0], torque, st)
+        check_resolved_size(args, st.slices)
     out = _out_dir(args)
     fig = _figure_path(args, out, "af")
     if fig is not None:

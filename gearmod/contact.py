@@ -179,7 +179,7 @@ class ContactSettings:
             if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 2:
                 raise GearmodInputError("--samples", f"must be an integer >= 2, got {self.samples!r}")
         if isinstance(self.slices, bool) or not isinstance(self.slices, int) or not 1 <= self.slices <= 200:
-            raise GearmodInputError("slices", f"must be an integer in 1..200, got {self.slices!r}")
+            raise GearmodInputError("--slices", f"must be an integer in 1..200, got {self.slices!r}")
         if self.hertz not in ("weber", "constant"):
             raise GearmodInputError("hertz", f"must be 'weber' or 'constant', got {self.hertz!r}")
         if self.plane not in ("strain", "stress"):

@@ -102,8 +102,8 @@ def warning(conv: dict) -> str | None:
         return None
     return (f"the PPTE changes by {conv['ppte_step_um']:+.3f} um from {conv['slices']} to {conv['slices_check']} "
             f"face slices, more than the tolerance {conv['tolerance_um']:.3f} um (max(2 % of the PPTE, 0.02 um)): "
-            f"the slices do not resolve the contact lines; use --slices auto or more slices "
-            f"(docs/theory.md#slice-convergence)")
+            f"the slices do not resolve the contact lines; give more slices (--slices auto tries up to "
+            f"{AUTO_SEQUENCE[-1]}) (docs/theory.md#slice-convergence)")
 
 
 def auto_slices(pair, mods, torque_Nm: float | None, settings) -> tuple[object, list[dict]]:
@@ -141,5 +141,18 @@ def auto_slices(pair, mods, torque_Nm: float | None, settings) -> tuple[object, 
     return chosen, tried
 
 
-__all__ = ["ABS_TOLERANCE_UM", "AUTO_SEQUENCE", "REL_TOLERANCE", "auto_slices", "slice_convergence",
-           "tolerance_um", "warning"]
+def check_resolved_size(args, slices: int) -> None:
+    """The CLI's size-flag memory estimate (gearmod.limits.check_size_flags: samples × slices × pop) again, with
+    the slices ``--slices auto`` resolved to; before, it was made with 10."""
+    from types import SimpleNamespace
+
+    from .limits import check_size_flags
+
+    try:
+        check_size_flags(SimpleNamespace(**{**vars(args), "slices": slices}))
+    except GearmodInputError as e:
+        raise GearmodInputError(e.field, f"{e.reason} (--slices auto resolved to {slices})") from None
+
+
+__all__ = ["ABS_TOLERANCE_UM", "AUTO_SEQUENCE", "REL_TOLERANCE", "auto_slices", "check_resolved_size",
+           "slice_convergence", "tolerance_um", "warning"]

@@ -72,8 +72,9 @@ def _check_held(space, design) -> None:
     changes = space.held_changes(design)
     if changes:
         raise GearmodInputError("--design", f"design {design.label!r}: " + "; ".join(changes) + ". The run would not "
-                                "be of this design: use --variables lead or lead-pinion for lead modifications, "
-                                "--variables 10 for the root-relief end rolls, or make them the case's own")
+                                "be of this design: give --relief for the relief kind, --variables lead or "
+                                "lead-pinion for lead modifications, --variables 10 for the root-relief end rolls, "
+                                "or make them (and an end-relief type) the case's own")
 
 
 def _slices(args, pair, design):
@@ -86,12 +87,13 @@ def _slices(args, pair, design):
     if getattr(args, "_slices_auto", None) is not None:
         return args._slices_auto[-1]["slices"]
     from ..contact import ContactSettings
-    from ..slicing import auto_slices
+    from ..slicing import auto_slices, check_resolved_size
 
     st = ContactSettings(samples=_samples(args), stiffness=_opt(args, "stiffness") or "analytical",
                          face_coupling=_opt(args, "face_coupling") or "independent")
     mods = design if isinstance(design, Modifications) else pair.baseline
     st, tried = auto_slices(pair, mods, (torques_of(args) or (None,))[0], st)
+    check_resolved_size(args, st.slices)
     args._slices_auto = tried
     return st.slices
 

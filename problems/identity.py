@@ -305,6 +305,11 @@ def check_resume_flags(args, spec, options: dict | None, out: Path) -> None:
         given = getattr(args, dest, default)
         if given is None or (given == default and dest not in written):
             continue
+        if dest == "slices":  # auto was resolved when the run started: the run's own count; none given = 10
+            stored = spec.slices if spec.slices is not None else 10
+            if given != "auto" and int(given) != stored:
+                refuse(flag, stored, given)
+            continue
         if isinstance(field, tuple):
             stored = (options or {}).get(field[1])
         else:

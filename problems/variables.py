@@ -303,8 +303,9 @@ class DesignSpace:
 
     def held_changes(self, mods: Modifications, tol_m: float = 1e-9) -> list[str]:
         """What of the design ``mods`` this space does not vary and holds at other values: one line per gear and
-        field (root-relief end roll, crowning, end reliefs, helix slope, relief kinds), empty when a run can start
-        from ``mods`` as it is, up to clipping its variables into their bounds.
+        part (root-relief end roll, relief kinds of ``--relief``, crowning, end reliefs, helix slope, end-relief
+        type), empty when a run can start from ``mods`` as it is, up to its variables' own projection (clipping
+        into the bounds; the means of two ends in ``lead``; ``reparam``'s shared starts).
 
         The held parts are the rows' columns that no design vector changes (decoded at the bounds and at random
         vectors) and the space's relief kinds. A field counts only when it changes the gear's removal: the profile
@@ -318,8 +319,7 @@ class DesignSpace:
         rows, kinds = self.decode(X)
         held = np.all(rows == rows[0], axis=0)
         row_h = np.where(held, rows[0], row_d)
-        kinds = np.array(kinds, dtype=np.int64)
-        kinds[:4] = kinds_d[:4]  # the profile reliefs' kinds are --relief's, set on purpose (linear by default)
+        kinds = np.array(kinds, dtype=np.int64)  # the profile reliefs' kinds: --relief's; the end reliefs': the case's
         mods_h = row_to_modifications(row_h, kinds)
         out = []
         for g, (which, gg) in enumerate((("pinion", self.geo.pinion), ("gear", self.geo.gear_))):
@@ -335,8 +335,12 @@ class DesignSpace:
                     continue
                 what = [f"{_user(f, row_d[_c(g, f)])} where the run holds {_user(f, row_h[_c(g, f)])}"
                         for f in fields if row_d[_c(g, f)] != row_h[_c(g, f)]]
+                name = {v: k for k, v in RELIEF_TYPES.items()}
+                if part == "profile":
+                    what += [f"{r} relief {name[int(kinds_d[2 * g + i])]} where the run holds "
+                             f"{name[int(kinds[2 * g + i])]} (--relief)" for i, r in enumerate(("tip", "root"))
+                             if int(kinds_d[2 * g + i]) != int(kinds[2 * g + i])]
                 if part == "lead" and int(kinds_d[4 + g]) != int(kinds[4 + g]):
-                    name = {v: k for k, v in RELIEF_TYPES.items()}
                     what.append(f"end_relief_type {name[int(kinds_d[4 + g])]} where the run holds "
                                 f"{name[int(kinds[4 + g])]}")
                 out.append(f"the {which}'s {part} modification differs from what --variables {self.key} holds, by up "

@@ -99,8 +99,10 @@ def make_report(run_dir, out=None, *, dynamics: bool = False, case=None, slices:
     if run.kind != "optimize":  # flags the report of this folder would not use are refused (docs/contract.md)
         for flag, given in (("--dynamics", dynamics), ("--slices", slices is not None)):
             if given:
+                article = "an" if run.kind[0] in "aeiou" else "a"
                 raise GearmodInputError(flag, f"applies to the report of an optimize run, whose designs it "
-                                              f"re-analyses; {run.path} is a {run.kind} folder, shown as recorded")
+                                              f"re-analyses; {run.path} is {article} {run.kind} folder, shown as "
+                                              f"recorded")
     builder = {"optimize": _optimize, "map": _map, "dynamics": _dynamics, "analyze": _analyze}[run.kind]
     layout, title = builder(run, case=case, slices=slices, dynamics=dynamics)
     from ..io import atomic_write_text

@@ -39,10 +39,21 @@ def test_held_changes_name_what_each_space_would_replace(crowned):
 @pytest.mark.parametrize("key", ["8", "10", "reparam", "lead", "lead-pinion"])
 def test_the_baseline_and_every_decoded_design_are_held_as_they_are(case, key):
     pair = gearmod.load_case(case)
-    space = make_space(pair, key, "parabolic")  # the profile kinds are --relief's: not a held change
-    assert space.held_changes(pair.baseline) == []
+    assert make_space(pair, key).held_changes(pair.baseline) == []
+    space = make_space(pair, key, "parabolic")
     x = 0.5 * (space.xl + space.xu)
     assert space.held_changes(space.to_modifications(x)) == []
+
+
+def test_a_relief_kind_other_than_relief_s_is_a_held_change():
+    """A parabolic design evaluated under the default --relief linear ran as linear (another PPTE, exit 0)."""
+    pair = gearmod.load_case("tractor28x43")
+    para = make_space(pair, "8", "parabolic")
+    m = para.to_modifications(0.5 * (para.xl + para.xu))
+    out = make_space(pair, "8").held_changes(m)
+    assert len(out) == 2 and "tip relief parabolic where the run holds linear (--relief)" in out[0]
+    assert make_space(pair, "8").held_changes(pair.baseline) == []
+    assert "root relief linear where the run holds parabolic" in para.held_changes(pair.baseline)[0]
 
 
 def test_a_zero_magnitude_relief_does_not_count():

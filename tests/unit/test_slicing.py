@@ -157,3 +157,24 @@ def test_dynamics_takes_the_slices(capsys):
                  "--no-progress"])
     assert code == 2 and "gearmod: error: --slices: 'auto' does not apply to --stiffness fe3d" in \
         capsys.readouterr().err
+
+
+def test_resume_takes_the_runs_own_slices(tmp_path, capsys):
+    argv = ["optimize", "helical28x45", "--generations", "1", "--pop", "4", "--samples", "15"]
+    auto, plain = tmp_path / "auto", tmp_path / "plain"
+    assert _run(capsys, [*argv, "--slices", "auto", "--out", str(auto)])[0] == 0
+    assert _run(capsys, [*argv, "--out", str(plain)])[0] == 0
+    # auto was resolved when the run started (20 here): --slices auto on --resume is the run's own count
+    assert _run(capsys, ["optimize", "helical28x45", "--resume", str(auto), "--slices", "auto"])[0] == 0
+    assert _run(capsys, ["optimize", "helical28x45", "--resume", str(auto), "--slices", "20"])[0] == 0
+    assert _run(capsys, ["optimize", "helical28x45", "--resume", str(plain), "--slices", "10"])[0] == 0  # the default
+    code = main(["optimize", "helical28x45", "--resume", str(plain), "--slices", "20", "--no-progress"])
+    assert code == 2 and "--slices: differs from the run being resumed" in capsys.readouterr().err
+
+
+def test_auto_slices_are_held_to_the_memory_estimate(capsys, tmp_path):
+    """--samples 120 --pop 2000 is refused at 20 slices (2.3 GiB); auto resolved to 20 passed the check made at 10."""
+    code = main(["optimize", "helical28x45", "--samples", "120", "--pop", "2000", "--slices", "auto", "--out",
+                 str(tmp_path / "o"), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--slices auto resolved to 20" in err and "GiB" in err
