@@ -63,9 +63,24 @@ def _refusal(model, slices_check: int) -> str | None:
 
 
 def _objectives(model, mods, torque_Nm: float | None) -> tuple[float, float]:
-    rows, kinds = model.rows_of(mods)
-    b = model.evaluate_rows(rows, kinds, torque_Nm, harmonics=False)
-    return u.m_to_um(float(b.ppte_m[0])), float(b.k_mean_N_per_m[0])
+    """(PPTE [µm], k0 [N/m]) of one design and load, kept in the model's cache (``--slices auto`` evaluates each
+    count's model twice: as the finer model of one check and as the coarser of the next)."""
+    def build():
+        rows, kinds = model.rows_of(mods)
+        b = model.evaluate_rows(rows, kinds, torque_Nm, harmonics=False)
+        return u.m_to_um(float(b.ppte_m[0])), float(b.k_mean_N_per_m[0])
+
+    return model.cache.get(("slice_objectives", mods, torque_Nm), build)
+
+
+def _fine_model(model):
+    """The model at twice the slices, kept in the model's cache (one per analysis model, not one per design or
+    load: analyze over several loads and the report's marked designs share it)."""
+    from .contact import ContactModel
+
+    S = model.settings.n_slices
+    return model.cache.get(("slice_check_model", 2 * S),
+                           lambda: ContactModel(model.pair, dataclasses.replace(model.settings, slices=2 * S)))
 
 
 def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N_per_m: float | None = None) -> dict:
@@ -78,13 +93,11 @@ def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N
     ``ppte_um_check``, ``ppte_step_um`` (2S minus S), ``k0_step_rel``, ``tolerance_um`` and ``converged``
     (the step within the tolerance, in magnitude).
     """
-    from .contact import ContactModel
-
     S = model.settings.n_slices
     why = _refusal(model, 2 * S)
     if why is not None:
         return _not_checked(S, why)
-    fine = ContactModel(model.pair, dataclasses.replace(model.settings, slices=2 * S))
+    fine = _fine_model(model)
     try:
         ppte2, k2 = _objectives(fine, mods, torque_Nm)
     except GearmodInputError as e:  # the elastic coupling's spring-matrix guard at 2S
@@ -120,10 +133,11 @@ def auto_slices(pair, mods, torque_Nm: float | None, settings) -> tuple[object, 
         raise GearmodInputError("--slices", "'auto' does not apply to --stiffness fe3d: its 3-D tables are built "
                                             "per slice count (minutes each); give the slices")
     tried: list[dict] = []
-    chosen = None
+    chosen = model = None
     for S in AUTO_SEQUENCE:
         st = dataclasses.replace(settings, slices=S)
-        model = ContactModel(pair, st)
+        # the sequence doubles: the previous check's finer model (and its objectives) is this count's
+        model = _fine_model(model) if model is not None and 2 * model.settings.n_slices == S else ContactModel(pair, st)
         if _refusal(model, 2 * S) is not None:
             break
         try:
