@@ -197,6 +197,9 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
         from .pressures import pressure_summary
 
         out["pressures"] = pressure_summary(model, mods, torque_Nm)
+    from .compliance.accuracy import fast_model_accuracy  # the population's measured error (docs/theory.md)
+
+    out["fast_model_accuracy"] = fast_model_accuracy(model, torque_Nm)
     from . import slicing
 
     if isinstance(slice_check, dict):

@@ -472,6 +472,9 @@ def _format_analyze(d: dict) -> str:
         lines.append(f"slice check: not made ({conv['reason']})")
     for w in d.get("numerical_warnings", []):
         lines.append(f"warning: {w}")
+    from .compliance.accuracy import text_lines
+
+    lines.extend(text_lines(d.get("fast_model_accuracy") or {}))
     for r in d.get("load_range", []):
         lines.append(f"  T1 {r['torque_Nm']:9.2f} N m: PPTE {r['ppte_um']:.3f} um, harmonics "
                      f"{r['harmonic_objective_um']:.4f} um, max pressure {r['max_contact_pressure_MPa']:.0f} MPa"

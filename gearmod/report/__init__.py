@@ -284,6 +284,19 @@ def _dynamics(run: RunFolder, *, case, slices, dynamics):
     return column(*sections), f"gearmod report: {pair.name} dynamics"
 
 
+def _accuracy_notes(acc) -> list[str]:
+    """The record's ``fast_model_accuracy`` statement as notes (docs/theory.md#fast-model-accuracy); none when absent
+    (a record of an older gearmod) or not applying, one saying so when it is not of the expected form."""
+    from ..compliance.accuracy import text_lines
+
+    if not isinstance(acc, dict):
+        return []
+    try:
+        return [line.strip() for line in text_lines(acc)]
+    except (KeyError, TypeError, ValueError, AttributeError, IndexError):
+        return ["fast-model accuracy: the record's statement is not of the expected form (not shown)"]
+
+
 def _analyze(run: RunFolder, *, case, slices, dynamics):
     from bokeh.layouts import column
 
@@ -299,6 +312,7 @@ def _analyze(run: RunFolder, *, case, slices, dynamics):
     settings = {k: doc.get(k) for k in keys if k in doc}
     notes = [] if mods is not None else ["no design.toml beside the record: the relief charts are not drawn"]
     notes += [f"slice check: {w}" for w in doc.get("numerical_warnings") or [] if isinstance(w, str)]
+    notes += _accuracy_notes(doc.get("fast_model_accuracy"))
     summary = (f"design {page.esc(doc['design'])} at T1 = {page.fmt(doc['torque_Nm'])} N m: PPTE "
                f"{page.fmt(doc['ppte_um'], '.4f')} µm, max contact pressure "
                f"{page.fmt(doc.get('max_contact_pressure_MPa'), '.0f')} MPa")

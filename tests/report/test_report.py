@@ -357,6 +357,11 @@ def test_analyze_report_carries_the_numerical_warnings(tmp_path, capsys):
     save_run_json(doc, tmp_path / "an", command="analyze")
     html = _html(make_report(tmp_path / "an", tmp_path / "an.html"))
     assert "slice check: baseline at T1 = 300 N m: the PPTE changes by" in html
+    assert "fast-model accuracy (face coupling independent" in html  # the record's statement, as a note
+    doc["fast_model_accuracy"] = {"applies": True, "cells": 3}  # a forged statement is not a traceback
+    save_run_json(doc, tmp_path / "an2", command="analyze")
+    html = _html(make_report(tmp_path / "an2", tmp_path / "an2.html"))
+    assert "statement is not of the expected form" in html
 
 
 def test_lead_space_run_reports_its_space(tmp_path, bokeh_models):
