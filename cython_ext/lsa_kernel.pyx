@@ -314,6 +314,8 @@ cdef struct Mesh:
     double kappa
     double cw
     double edge
+    int has_lf  # 1: lf holds the lead frame (MeshData.lead_frame_m) and the lead separation is counted from its minimum
+    double lf[6]  # (z_lo, z_hi, off1, off2, slope, intercept): common face, gears' face centres, lead_gap_m's line
 
 
 cdef struct Work:
@@ -429,6 +431,65 @@ cdef inline double _lead1(double z, double b, double cb, double eim, double eil,
     return out
 
 
+cdef inline double _lead_at(const Mesh* m, const Design* d, double z) noexcept nogil:
+    """Both gears' lead removal + the design-independent lead gap at pair coordinate z [m] (the lead frame lf)."""
+    return _lead1(z - m.lf[2], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
+        + _lead1(z - m.lf[3], d.b2, d.cb2, d.eim2, d.eil2, d.eiim2, d.eiil2, d.hs2, d.ek2, -m.hand) \
+        + (m.lf[4] * z + m.lf[5])
+
+
+cdef inline void _add_break(double* p, int* n, double v, double lo, double hi) noexcept nogil:
+    if v > lo and v < hi:
+        p[n[0]] = v
+        n[0] += 1
+
+
+cdef double _lead_min(const Mesh* m, const Design* d) noexcept nogil:
+    """The minimum over the common face [z_lo, z_hi] of :func:`_lead_at` (twin: _lsa_twin.lead_min): the faces' first
+    touch. Between the end reliefs' breakpoints the sum is a quadratic in z (crowning, parabolic or linear end
+    reliefs, helix slopes, the misalignment line), so each interval's minimum is at an end or at the vertex of the
+    parabola through its ends and midpoint (exact up to rounding; docs/theory.md#helical-geometry, *Lead
+    modifications and misalignment*)."""
+    cdef double p[6]
+    cdef int n = 0, i, k
+    cdef double lo = m.lf[0], hi = m.lf[1], a, b, La, Lb, Lm, A, B, u, cand, best, t
+    if d.eil1 > 0.0 and d.eim1 != 0.0:
+        _add_break(p, &n, m.lf[2] - 0.5 * d.b1 + d.eil1, lo, hi)
+    if d.eiil1 > 0.0 and d.eiim1 != 0.0:
+        _add_break(p, &n, m.lf[2] + 0.5 * d.b1 - d.eiil1, lo, hi)
+    if d.eil2 > 0.0 and d.eim2 != 0.0:
+        _add_break(p, &n, m.lf[3] - 0.5 * d.b2 + d.eil2, lo, hi)
+    if d.eiil2 > 0.0 and d.eiim2 != 0.0:
+        _add_break(p, &n, m.lf[3] + 0.5 * d.b2 - d.eiil2, lo, hi)
+    for i in range(1, n):  # insertion sort of the (at most 4) breakpoints
+        t = p[i]
+        k = i - 1
+        while k >= 0 and p[k] > t:
+            p[k + 1] = p[k]
+            k -= 1
+        p[k + 1] = t
+    best = INFINITY
+    a = lo
+    La = _lead_at(m, d, lo)
+    for i in range(n + 1):
+        b = p[i] if i < n else hi
+        Lb = _lead_at(m, d, b)
+        cand = La if La < Lb else Lb
+        if b > a:
+            Lm = _lead_at(m, d, 0.5 * (a + b))
+            A = 0.5 * (La + Lb) - Lm
+            B = 0.5 * (Lb - La)
+            if A > 0.0:
+                u = -B / (2.0 * A)
+                if u > -1.0 and u < 1.0 and Lm - B * B / (4.0 * A) < cand:
+                    cand = Lm - B * B / (4.0 * A)
+        if cand < best:
+            best = cand
+        a = b
+        La = Lb
+    return best
+
+
 cdef inline void _crown(const Mesh* m, Design* d, Work* w) noexcept nogil:
     _crown_to(m, d, w.crown)
 
@@ -442,10 +503,11 @@ cdef inline void _crown_to(const Mesh* m, Design* d, double* crown) noexcept nog
     d.irl1 = 1.0 / (d.rs1 - d.re1) if d.rs1 - d.re1 > 0.0 and d.rm1 != 0.0 else 0.0
     d.itl2 = 1.0 / (d.tip2 - d.ts2) if d.tip2 - d.ts2 > 0.0 and d.ta2 != 0.0 else 0.0
     d.irl2 = 1.0 / (d.rs2 - d.re2) if d.rs2 - d.re2 > 0.0 and d.rm2 != 0.0 else 0.0
+    cdef double ref = _lead_min(m, d) if m.has_lf else 0.0
     for s in range(m.Su):
         crown[s] = _lead1(m.fz1[s], d.b1, d.cb1, d.eim1, d.eil1, d.eiim1, d.eiil1, d.hs1, d.ek1, m.hand) \
             + _lead1(m.fz2[s], d.b2, d.cb2, d.eim2, d.eil2, d.eiim2, d.eiil2, d.hs2, d.ek2, -m.hand) \
-            + m.lgap[s]
+            + m.lgap[s] - ref
 
 
 cdef inline bint _hertz_done(int it, double diff, double dprev, double W) noexcept nogil:
@@ -1532,6 +1594,15 @@ cdef Mesh _mesh(object md, _MeshHold h, double W, str solver, int pl_maxit) exce
     m.kappa = md.kappa
     m.cw = md.windup_m_per_N
     m.edge = md.window_edge_gap_m
+    lf = getattr(md, "lead_frame_m", None)
+    m.has_lf = 0
+    if lf is not None:
+        lf = np.asarray(lf, dtype=np.float64)
+        if lf.shape != (6,) or not np.isfinite(lf).all() or not lf[0] < lf[1]:
+            raise ValueError(f"lead_frame_m must be 6 finite numbers with z_lo < z_hi, got {lf!r}")
+        for i in range(6):
+            m.lf[i] = lf[i]
+        m.has_lf = 1
     return m
 
 

@@ -139,8 +139,51 @@ def lead_separation(mesh, rows, kinds, kargs, solved=False):
     lg = np.zeros(z.shape[0]) if lg is None else np.asarray(lg, dtype=float)
     P1, P2 = rows[:, :_G2], rows[:, _G2:]
     k = np.asarray(kinds)
-    return (_lead_gear(fp[0, sel], P1, b1, int(k[4]), h) + _lead_gear(fp[1, sel], P2, b2, int(k[5]), -h)
-            + lg[sel][None, :])
+    out = (_lead_gear(fp[0, sel], P1, b1, int(k[4]), h) + _lead_gear(fp[1, sel], P2, b2, int(k[5]), -h)
+           + lg[sel][None, :])
+    lf = getattr(mesh, "lead_frame_m", None)
+    return out if lf is None else out - lead_min(lf, rows, kinds, kargs, h)[:, None]
+
+
+def lead_min(lf, rows, kinds, kargs, h):
+    """(n,) the minimum over the common face of both gears' lead removal plus the lead gap line (the kernel's
+    _lead_min, step for step): ``lf`` MeshData.lead_frame_m (z_lo, z_hi, off1, off2, slope, intercept)."""
+    lo, hi, o1, o2, a_, c_ = (float(v) for v in lf)
+    b1, b2 = float(kargs[2]), float(kargs[3])
+    k = np.asarray(kinds)
+    out = np.empty(rows.shape[0])
+    for i, r in enumerate(np.asarray(rows, dtype=float)):
+        P1, P2 = r[None, :_G2], r[None, _G2:]
+
+        def at(z, P1=P1, P2=P2):
+            zz = np.array([z])
+            return float((_lead_gear(zz - o1, P1, b1, int(k[4]), h) + _lead_gear(zz - o2, P2, b2, int(k[5]), -h))[0, 0]
+                         + (a_ * z + c_))
+
+        br = []
+        for P, o, b in ((P1[0], o1, b1), (P2[0], o2, b2)):
+            if P[_EIL] > 0.0 and P[_EIM] != 0.0:
+                br.append(o - 0.5 * b + P[_EIL])
+            if P[_EIIL] > 0.0 and P[_EIIM] != 0.0:
+                br.append(o + 0.5 * b - P[_EIIL])
+        pts = [lo, *sorted(v for v in br if lo < v < hi), hi]
+        best = math.inf
+        La = at(lo)
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            Lb = at(b)
+            cand = La if La < Lb else Lb
+            if b > a:
+                Lm = at(0.5 * (a + b))
+                A = 0.5 * (La + Lb) - Lm
+                B = 0.5 * (Lb - La)
+                if A > 0.0:
+                    u = -B / (2.0 * A)
+                    if -1.0 < u < 1.0 and Lm - B * B / (4.0 * A) < cand:
+                        cand = Lm - B * B / (4.0 * A)
+            best = min(best, cand)
+            La = Lb
+        out[i] = best
+    return out
 
 
 def _separations(mesh, idx, rows, kinds, kargs, solved=False):

@@ -20,19 +20,20 @@ from .io import dumps
 from .spec_errors import SpecErrors
 
 
-def _common(p: argparse.ArgumentParser, *, case=True, design=True, torque=True, multi_design=False):
+def _common(p: argparse.ArgumentParser, *, case=True, design=True, torque=True, multi_design=False,
+            samples_help="the method's M samples per mesh cycle (default: converged evaluation)"):
     if case:
         p.add_argument("case", metavar="CASE", help="built-in case name or path to a TOML spec")
     if torque:
         p.add_argument("--torque", type=float, default=None, metavar="NM", help="pinion torque [N m]")
         p.add_argument("--torques", default=None, metavar="A,B,...", help="load list [N m]")
         p.add_argument("--robust", default=None, metavar="mean|max", help="aggregate over --torques")
-    p.add_argument("--samples", type=int, default=None, metavar="M",
-                   help="the method's M samples per mesh cycle (default: converged evaluation)")
+    p.add_argument("--samples", type=int, default=None, metavar="M", help=samples_help)
     p.add_argument("--stiffness", default="analytical", metavar="analytical|fe|fe3d")
     p.add_argument("--face-coupling", dest="face_coupling", default="independent", metavar="independent|elastic",
                    help="elastic coupling of the face slices (default independent; elastic: analytical stiffness, "
-                        "full-matrix solve, not yet validated on a population)")
+                        "full-matrix solve; its measured accuracy against the 3-D reference is printed with each "
+                        "analysis, docs/theory.md#fast-model-accuracy)")
     if design and multi_design:  # several designs compared in one run, in the order baseline, unmodified, files
         p.add_argument("--design", action="append", default=None, metavar="FILE",
                        help="DESIGN file (TOML); repeatable, combinable with --baseline/--unmodified")
@@ -84,7 +85,8 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     cli_args.add_optimize_arguments(p)
     p = sub.add_parser("dynamics", help="amplitude-frequency diagram of the dynamic model")
-    _common(p, multi_design=True)
+    _common(p, multi_design=True, samples_help="samples per mesh cycle of the static analysis k(t) is taken from "
+                                               "(default max(20, 2 N + 1), N the --harmonics)")
     cli_args.add_dynamics_arguments(p)
     p = sub.add_parser("report", help="a run as one self-contained interactive HTML page")
     cli_args.add_report_arguments(p)
@@ -593,8 +595,16 @@ def cmd_dynamics(args):
     if tried is not None:
         doc["slices_auto"] = tried
     doc.setdefault("seconds", time.perf_counter() - t0)
+    from .slicing import check_designs  # the static STE of each design at 2S (docs/theory.md#slice-convergence)
+
+    checks, doc["numerical_warnings"] = check_designs(pair, designs, torque, st)
+    doc["slice_convergence"] = checks[0]
+    for entry, conv in zip(doc.get("designs") or [], checks, strict=False):
+        if isinstance(entry, dict):
+            entry["slice_convergence"] = conv
     _write_doc(out, "dynamics", doc)
-    _emit(args, doc, dyn_cli.format_summary(doc, table=getattr(args, "table", False)))
+    text = dyn_cli.format_summary(doc, table=getattr(args, "table", False))
+    _emit(args, doc, "\n".join([text.rstrip(), *(f"warning: {w}" for w in doc["numerical_warnings"])]))
 
 
 def cmd_report(args):

@@ -216,7 +216,7 @@ def add_dynamics_arguments(parser):
                    help="sweep, continuation of periodic orbits, or both (default sweep)")
     g.add_argument("--zeta", type=float, default=0.01, metavar="Z", help="mesh damping ratio (default 0.01)")
     g.add_argument("--harmonics", type=int, default=None, metavar="N",
-                   help="stiffness harmonics kept in k(t) (default: all the analysis provides)")
+                   help="stiffness harmonics kept in k(t) (default: the case's [analysis] n_harmonics, else 7)")
     g.add_argument("--sigma", type=float, default=1e8, metavar="S",
                    help="backlash smoothing σ [1/m], σ̄ = σ·b (default 1e8, the method's)")
     g.add_argument("--smoothing", choices=SMOOTHING_NAMES, default="tanh",

@@ -620,6 +620,16 @@ class ContactModel:
         lead_gap = h * fma * zc / bc + abs(fma) / 2.0
         return zc, fp, lead_gap
 
+    def _lead_frame(self) -> np.ndarray:
+        """MeshData.lead_frame_m: (z_lo, z_hi, off1, off2, slope, intercept), the common face ±b_c/2, the gears'
+        face centres in the pair frame and the misalignment line h f_ma / b_c, |f_ma|/2 of :meth:`_slice_layout`."""
+        geo = self.geo
+        bc = geo.contact_width_m
+        off = geo.face_centre_offsets_m
+        fma = float(self.pair.misalignment_m)
+        return np.array([-bc / 2.0, bc / 2.0, float(off[0]), float(off[1]), self.helix[1] * fma / bc,
+                         abs(fma) / 2.0])
+
     def _phase_slots(self, zc) -> int:
         """Slots added at each end of the window of a helical pair for its slices' phases h z_s tan β_b
         (0 for spur or one slice); ``zc`` the slice centres of :meth:`_slice_layout`."""
@@ -754,7 +764,7 @@ class ContactModel:
                         np.ascontiguousarray(zc), _slice_weights(zc, geo.contact_width_m, symmetric),
                         float(kappa), float(cw), float(edge), phased=phased,
                         face_pos_m=np.ascontiguousarray(face_pos), lead_gap_m=np.ascontiguousarray(lead_gap),
-                        hand_sign=hand)
+                        hand_sign=hand, lead_frame_m=self._lead_frame())
 
     @cached_property
     def axial_factors(self) -> tuple[float, float]:

@@ -58,7 +58,8 @@ class MeshData:
     Lead (issue 16): ``face_pos_m`` (2, S) the slice centres on each gear's own face coordinate
     (None: ``crown_z_m`` for both, aligned faces); the kernel adds per slice the lead
     modifications of both gears (crowning, end reliefs, helix slope with ``hand_sign``) and the
-    design-independent ``lead_gap_m`` (S,) (the mesh misalignment; None: zero). ``phased``
+    design-independent ``lead_gap_m`` (S,) (the mesh misalignment; None: zero), less the design's minimum of that sum
+    over the common face when ``lead_frame_m`` is given (the contact model always gives it). ``phased``
     (helical): every slice has its own mesh phase, so the gap, roll, compliance, pressure and
     kind arrays carry a slice axis; only the springs solver takes such data.
     """
@@ -81,6 +82,12 @@ class MeshData:
     face_pos_m: np.ndarray | None = None  # (2, S) slice centres on the pinion's / gear's own face [m]
     lead_gap_m: np.ndarray | None = None  # (S,) design-independent separation (misalignment) [m]
     hand_sign: float = 1.0  # +1 right-hand pinion (and spur), -1 left-hand
+    # (6,) (z_lo, z_hi, off1, off2, slope, intercept) [m, m, m, m, -, m]: the common face [z_lo, z_hi] in the pair
+    # frame, each gear's face centre there (face_pos = z - off), and lead_gap_m = slope z + intercept; when given the
+    # kernel counts each design's lead separation from its minimum over the common face (the faces' first touch:
+    # docs/theory.md#helical-geometry, *Lead modifications and misalignment*); None: from each term's own zero
+    # (the model before)
+    lead_frame_m: np.ndarray | None = None
 
     @property
     def n_positions(self) -> int:

@@ -109,6 +109,26 @@ def slice_convergence(model, mods, torque_Nm: float | None, ppte_um: float, k0_N
             "converged": abs(step) <= tol}
 
 
+def check_designs(pair, designs, torque_Nm: float | None, settings) -> tuple[list[dict], list[str]]:
+    """The slice check of each design of a run that is not an ``analyze`` (``dynamics``): per design its
+    :func:`slice_convergence` at ``torque_Nm`` with ``settings`` (one model, shared), tagged with ``design`` (its
+    label), and the warnings of the unconverged ones, each prefixed with the design and load as analyze's are."""
+    from .contact import ContactModel
+
+    model = ContactModel(pair, settings)
+    T = pair.torque_Nm if torque_Nm is None else torque_Nm
+    checks, warnings = [], []
+    for d in designs:
+        label = d.label if d is not None else "baseline"
+        ppte, k0 = _objectives(model, d, T)
+        conv = {"design": label, **slice_convergence(model, d, T, ppte, k0)}
+        checks.append(conv)
+        w = warning(conv)
+        if w:
+            warnings.append(f"{label} at T1 = {T:.6g} N m: {w}")
+    return checks, warnings
+
+
 def warning(conv: dict) -> str | None:
     """The one-line warning of an unconverged check (analyze's ``numerical_warnings``), or None."""
     if not conv.get("checked") or conv["converged"]:

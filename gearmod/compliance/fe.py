@@ -81,7 +81,7 @@ from ..engine import BIG_GAP_M, MeshData, as_batch, kernel, run_batch, run_posit
 from ..errors import GearmodInputError
 from ..geometry import GearGeometry
 from ..status import STATUS_LCP  # noqa: F401 - re-exported: coupled solver's pivoting hit its cap
-from .analytical import tooth_compliance
+from .analytical import tooth_compliance, torsion_compliance
 from .fe_mesh import FEMeshSettings, build_mesh, require_fe
 from .web_body import thickness_factor, web_key
 
@@ -503,7 +503,8 @@ class FEMeshData(MeshData):
 
     ``lam0`` holds the diagonal per slice, C[k, j, j]/L_s + Hertz constant part, as the
     uncoupled kernel's; the coupled kernel takes the off-diagonals C[k, j, l]/L_s
-    (``slice_width_m`` L_s). ``windup_m_per_N`` is 0: the wind-up is inside C.
+    (``slice_width_m`` L_s). ``windup_m_per_N`` is the bodies' annulus torsion, taken out of C (the same in every
+    entry; docs/theory.md#coupled-solve-for-finite-element-compliances).
     """
 
     C: np.ndarray = None
@@ -571,11 +572,15 @@ def _build_fe_mesh_data(model, M: int, fe_settings: FEMeshSettings | None) -> FE
     Ls = geo.contact_width_m / model.settings.n_slices
     hertz_A, r1c, r2c = hertz_constant_part(model, base)
     C = pair_matrix(geo, t1, t2, r1c, r2c)
+    # the bodies' rigid rotation (annulus torsion) is the same at every contact point of the face: out of the
+    # per-slice matrix into the shared series term
+    shared = torsion_compliance(geo.pinion, 1.0) + torsion_compliance(geo.gear_, 1.0)  # [m²/N]
+    C = np.ascontiguousarray(C - shared)
     J = C.shape[1]
     jj = np.arange(J)
     lam0 = np.ascontiguousarray(C[:, jj, jj] / Ls + hertz_A)
     fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
-    fields.update(lam0=lam0, windup_m_per_N=0.0, C=C, slice_width_m=float(Ls))
+    fields.update(lam0=lam0, windup_m_per_N=shared / geo.contact_width_m, C=C, slice_width_m=float(Ls))
     return FEMeshData(**fields)
 
 

@@ -245,10 +245,15 @@ def test_results_unchanged_from_the_former_kernels(case, tag, monkeypatch):
     springs solver is bit-identical; the coupled one now reuses golden-section values and stops
     its Hertz Newton predictively (loads within ~1e-15 W of the fixed point: HERTZ_PRED, kernel
     _hertz_done), measured 3.5e-14 with HERTZ_PRED 1e-3 (1e-2 since kern12: within the 1e-12).
-    The fast model's compliance is computed with the calibration of the reference (_former_calibration)."""
+    The fast model's compliance is computed with the calibration of the reference (_former_calibration), and the fe
+    tags with its fe model (the bodies' torsion inside each slice's matrix, as before 2026-12-18)."""
     from gearmod.compliance import calibration_data
 
     monkeypatch.setattr(calibration_data, "current", _former_calibration)
+    if tag.startswith("fe"):  # the fe model of the reference: the bodies' torsion inside each slice's matrix (no
+        from gearmod.compliance import fe  # shared term; docs/theory.md#coupled-solve-for-finite-element-compliances)
+
+        monkeypatch.setattr(fe, "torsion_compliance", lambda g, width_m: 0.0)
     ref = np.load(REF)
     st, n = REF_SETTINGS[tag]
     m = ContactModel(case, st)

@@ -159,6 +159,19 @@ def test_dynamics_takes_the_slices(capsys):
         capsys.readouterr().err
 
 
+def test_dynamics_checks_its_designs_slices(capsys):
+    # the contract lists slice_convergence and numerical_warnings for dynamics too (they were missing until
+    # 2026-12-18): helical28x45 at 10 slices is not converged (docs/theory.md#slice-convergence), kahraman1997 is
+    code, doc = _run(capsys, ["dynamics", "helical28x45", "--points", "3", "--serial", "--omega", "0.9:1.1"])
+    assert code == 0 and doc["slice_convergence"]["checked"] and not doc["slice_convergence"]["converged"]
+    assert doc["designs"][0]["slice_convergence"] == doc["slice_convergence"]
+    assert doc["numerical_warnings"][0].startswith("baseline at T1 = 300 N m: the PPTE changes by")
+    assert main(["dynamics", "helical28x45", "--points", "3", "--serial", "--omega", "0.9:1.1", "--no-progress"]) == 0
+    assert "warning: baseline at T1 = 300 N m: the PPTE changes by" in capsys.readouterr().out
+    code, doc = _run(capsys, ["dynamics", "kahraman1997", "--points", "3", "--serial", "--omega", "0.9:1.1"])
+    assert code == 0 and doc["slice_convergence"]["converged"] and doc["numerical_warnings"] == []
+
+
 def test_resume_takes_the_runs_own_slices(tmp_path, capsys):
     argv = ["optimize", "helical28x45", "--generations", "1", "--pop", "4", "--samples", "15"]
     auto, plain = tmp_path / "auto", tmp_path / "plain"

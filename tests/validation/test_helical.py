@@ -175,9 +175,10 @@ def test_khbeta_about_one_aligned_unmodified(helical):
 
 def test_pinion_helix_slope_cancels_the_misalignment():
     # f_Hβ = −f_ma on the pinion (equal face widths: b_1 = b_c) removes the misalignment
-    # separation h f_ma z/b_c exactly; the constants |f_Hβ|/2 (slope) and |f_ma|/2 (misalignment,
-    # counted from first contact) remain: PPTE and K_Hβ equal the aligned pair's, the STE is shifted
-    # by their sum |f_ma| (1e-9 relative: rounding only).
+    # separation h f_ma z/b_c exactly, and the lead separation is counted from its minimum over the
+    # face (the faces' first touch; before 2026-12-18 the two terms' constants |f_Hβ|/2 and |f_ma|/2
+    # stayed, a free play of |f_ma| in the STE and k0 about halved): PPTE, K_Hβ and the STE itself
+    # equal the aligned pair's (1e-9 relative: rounding only).
     fma = 25e-6
     aligned, an0 = _khb(_helical())
     mods = Modifications(GearModifications(helix_slope_m=-fma), GearModifications())
@@ -186,7 +187,7 @@ def test_pinion_helix_slope_cancels_the_misalignment():
     assert mis["khbeta"] > aligned["khbeta"] + 0.1  # the misalignment matters ...
     assert fixed["khbeta"] == pytest.approx(aligned["khbeta"], rel=1e-9)  # ... and is cancelled
     assert _rel(an1.batch.ppte_m, an0.batch.ppte_m) <= 1e-9
-    np.testing.assert_allclose(an1.detail["ste_m"], an0.detail["ste_m"] + fma, rtol=1e-9)
+    np.testing.assert_allclose(an1.detail["ste_m"], an0.detail["ste_m"], rtol=1e-9)
 
 
 def test_left_hand_is_the_mirrored_right_hand():
