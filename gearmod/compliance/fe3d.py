@@ -474,18 +474,73 @@ def clamped_dofs(basis, minfo: dict, st: SegmentMeshSettings) -> np.ndarray:
 
 
 
+def arrays_digest(*arrays) -> str:
+    """sha256 of the arrays' float64 bytes in C order (the tables' ``meta["arrays_sha256"]``: a cached table whose
+    numbers were changed after it was written is refused, :func:`load_influence`)."""
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
 def save_influence(tab: SegmentInfluence, path) -> None:
-    """Write the coefficients as an npz (no pickle; meta as a JSON string), atomically."""
+    """Write the coefficients as an npz (no pickle; meta as a JSON string with the arrays' digest), atomically."""
     buf = io.BytesIO()
+    meta = {**tab.meta, "arrays_sha256": arrays_digest(tab.roll_rad, tab.z_edges_m, tab.depth_m, tab.self_q,
+                                                       tab.cross_q)}
     np.savez_compressed(buf, roll_rad=tab.roll_rad, z_edges_m=tab.z_edges_m, depth_m=tab.depth_m,
-                        self_q=tab.self_q, cross_q=tab.cross_q, meta=json.dumps(tab.meta))
+                        self_q=tab.self_q, cross_q=tab.cross_q, meta=json.dumps(meta))
     atomic_write_bytes(path, buf.getvalue())
 
 
 def load_influence(path) -> SegmentInfluence:
-    with np.load(path, allow_pickle=False) as d:
-        return SegmentInfluence(d["roll_rad"], d["z_edges_m"], d["depth_m"], d["self_q"], d["cross_q"],
-                                json.loads(str(d["meta"])))
+    """Read a segment's coefficients; :class:`gearmod.compliance.fe.DamagedTable` when the file is truncated,
+    foreign, inconsistent in shape, not finite where it must be, or its numbers differ from the digest it was
+    written with (files of an earlier gearmod carry no digest: their shapes and values are checked only)."""
+    import zipfile
+
+    from .fe import DamagedTable
+
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as d:  # our handle: closed on a bad zip too
+            tab = SegmentInfluence(d["roll_rad"], d["z_edges_m"], d["depth_m"], d["self_q"], d["cross_q"],
+                                   json.loads(str(d["meta"])))
+    except (zipfile.BadZipFile, OSError, EOFError, KeyError, ValueError, TypeError) as e:
+        raise DamagedTable(f"{path}: {type(e).__name__}: {e}") from None
+    na = tab.roll_rad.shape[0] if tab.roll_rad.ndim == 1 else -1
+    nf = tab.z_edges_m.shape[0] - 1 if tab.z_edges_m.ndim == 1 else -1
+    c = tab.cross_q
+    ok = (na >= 1 and nf >= 1 and isinstance(tab.meta, dict) and tab.depth_m.shape == (na,)
+          and tab.self_q.shape == (na, nf, na, nf) and c.ndim == 5 and c.shape[0] % 2 == 1
+          and c.shape[1:] == (na, nf, na, nf) and np.isfinite(tab.roll_rad).all() and np.isfinite(tab.z_edges_m).all()
+          and bool(np.all(np.diff(tab.z_edges_m) > 0)) and np.isfinite(tab.depth_m).all()
+          and np.isfinite(tab.self_q).all() and bool(np.all(np.einsum("ajaj->aj", tab.self_q) > 0)))
+    if ok:
+        T = (c.shape[0] - 1) // 2
+        ok = bool(np.isfinite(np.delete(c, T, axis=0)).all())
+    if not ok:
+        raise DamagedTable(f"{path}: inconsistent shapes or values")
+    want = tab.meta.get("arrays_sha256")
+    if want is not None and want != arrays_digest(tab.roll_rad, tab.z_edges_m, tab.depth_m, tab.self_q, c):
+        raise DamagedTable(f"{path}: its numbers differ from the digest they were written with")
+    return tab
+
+
+def _cached_or_none(path, what: str):
+    """``load(path)`` of a cache file, or None (after a message on stderr and removing it) when it is damaged."""
+    import sys
+
+    from .fe import DamagedTable
+
+    try:
+        return what(path)
+    except DamagedTable as e:
+        sys.stderr.write(f"gearmod: the 3-D FE cache file {path} is damaged ({e}); rebuilding it\n")
+        try:
+            path.unlink()
+        except OSError:
+            pass
+        return None
 
 
 def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMeshSettings | None = None, *,
@@ -508,7 +563,9 @@ def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMes
     key = influence_key(g, b, st, T, n_profile, n_face, n_quad, order, betti_check, hand, web_shift_m)
     path = cache_dir() / f"fe3d_{key}.npz"
     if path.exists():
-        return load_influence(path)
+        tab = _cached_or_none(path, load_influence)
+        if tab is not None:
+            return tab
     if not build:
         raise FileNotFoundError(path.name)
     tab = build_influence(g, b, st, T=T, n_profile=n_profile, n_face=n_face, n_quad=n_quad, order=order,

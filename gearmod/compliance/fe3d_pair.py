@@ -141,6 +141,33 @@ def _slot_blocks(tab, sign: int, nv: int) -> np.ndarray:
 BODY_VERSION = 1
 
 
+def _load_body_table(path, key: str):
+    """A cached body table (:func:`body_table`); :class:`gearmod.compliance.fe.DamagedTable` when truncated, foreign,
+    inconsistent or not what its digest says (files of an earlier gearmod carry none: shapes and values only)."""
+    import json
+    import zipfile
+
+    from .fe import DamagedTable, GearFETable
+    from .fe3d import arrays_digest
+
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
+            tab = GearFETable(z["roll_rad"], z["self_q"], z["cross_q"], z["depth_m"], {"key": key})
+            meta = json.loads(str(z["meta"])) if "meta" in z.files else {}
+    except (zipfile.BadZipFile, OSError, EOFError, KeyError, ValueError, TypeError) as e:
+        raise DamagedTable(f"{path}: {type(e).__name__}: {e}") from None
+    n = tab.roll_rad.shape[0] if tab.roll_rad.ndim == 1 else -1
+    ok = (n >= 2 and tab.self_q.shape == (n,) and tab.depth_m.shape == (n,) and tab.cross_q.ndim == 3
+          and tab.cross_q.shape[1:] == (n, n) and isinstance(meta, dict) and np.isfinite(tab.roll_rad).all()
+          and np.isfinite(tab.self_q).all() and np.isfinite(tab.depth_m).all())
+    if not ok:
+        raise DamagedTable(f"{path}: inconsistent shapes or values")
+    want = meta.get("arrays_sha256")
+    if want is not None and want != arrays_digest(tab.roll_rad, tab.self_q, tab.cross_q, tab.depth_m):
+        raise DamagedTable(f"{path}: its numbers differ from the digest they were written with")
+    return tab
+
+
 def body_table(g, tab3d, *, plane: str = "strain", build: bool = True):
     """:func:`build_body_table` from the disk cache (``$GEARMOD_CACHE``, ``fe3dbody_<key>.npz``: the gear's
     shape, the segment's rim radius and T, the 2-D whole-gear table's mesh, BODY_VERSION), else built
@@ -150,8 +177,8 @@ def body_table(g, tab3d, *, plane: str = "strain", build: bool = True):
     import json
 
     from ..io import atomic_write_bytes
-    from .fe import GearFETable, cache_dir, gear_table
-    from .fe3d import _shape_key
+    from .fe import cache_dir, gear_table
+    from .fe3d import _cached_or_none, _shape_key, arrays_digest
 
     whole = gear_table(g, plane=plane)  # a web: the 2-D model with its thickness field (web_body)
     d = {"gear": _shape_key(g), "r_in": round(float(tab3d.meta["r_in_m"]), 12), "T": int(tab3d.meta["T"]),
@@ -159,13 +186,15 @@ def body_table(g, tab3d, *, plane: str = "strain", build: bool = True):
     key = hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:20]
     path = cache_dir() / f"fe3dbody_{key}.npz"
     if path.exists():
-        with np.load(path) as z:
-            return GearFETable(z["roll_rad"], z["self_q"], z["cross_q"], z["depth_m"], {"key": key})
+        tab = _cached_or_none(path, lambda p: _load_body_table(p, key))
+        if tab is not None:
+            return tab
     if not build:
         raise FileNotFoundError(path.name)
     tab = build_body_table(g, tab3d, plane=plane)
     buf = _io.BytesIO()
-    np.savez(buf, roll_rad=tab.roll_rad, self_q=tab.self_q, cross_q=tab.cross_q, depth_m=tab.depth_m)
+    np.savez(buf, roll_rad=tab.roll_rad, self_q=tab.self_q, cross_q=tab.cross_q, depth_m=tab.depth_m,
+             meta=json.dumps({"arrays_sha256": arrays_digest(tab.roll_rad, tab.self_q, tab.cross_q, tab.depth_m)}))
     try:
         atomic_write_bytes(path, buf.getvalue())
     except OSError:  # read-only cache: keep it in memory only
