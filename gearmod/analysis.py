@@ -9,6 +9,7 @@ the dynamics).
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
@@ -116,6 +117,12 @@ def analyze(pair: GearPair | str, mods: Modifications | None = None, *, torque_N
     if not isinstance(slice_check, (bool, dict)):
         raise GearmodInputError("slice_check", f"must be true, false or a check's dict, got "
                                                f"{type(slice_check).__name__}")
+    if isinstance(slice_check, dict) and not {"checked", "slices"} <= set(slice_check):
+        raise GearmodInputError("slice_check", "a check's dict has the keys 'checked' and 'slices' "
+                                               "(gearmod.slicing.slice_convergence), got "
+                                               f"{sorted(slice_check)!r}")
+    if isinstance(torque_Nm, numbers.Real) and not isinstance(torque_Nm, bool):
+        torque_Nm = float(torque_Nm)  # a numpy float32 or a Fraction: the number it is (checked by the model)
     model = model or ContactModel(pair, settings or ContactSettings())
     st = model.settings
     if st.samples is not None and st.samples < 3:

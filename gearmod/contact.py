@@ -135,6 +135,11 @@ FACE_COUPLINGS = ("independent", "elastic")
 STIFFNESS_MODELS = ("analytical", "fe", "fe3d")  # ContactSettings.stiffness / --stiffness
 
 
+def _is_integer(v) -> bool:
+    """An integer, Python's or numpy's, not a bool."""
+    return isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+
+
 def _is_real(x) -> bool:
     return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
 
@@ -175,11 +180,15 @@ class ContactSettings:
     face_coupling: str = "independent"
 
     def __post_init__(self):
+        from .limits import MAX_SAMPLES, MAX_SLICES
+
         if self.samples is not None:
-            if isinstance(self.samples, bool) or not isinstance(self.samples, int) or self.samples < 2:
-                raise GearmodInputError("--samples", f"must be an integer >= 2, got {self.samples!r}")
-        if isinstance(self.slices, bool) or not isinstance(self.slices, int) or not 1 <= self.slices <= 200:
-            raise GearmodInputError("--slices", f"must be an integer in 1..200, got {self.slices!r}")
+            if not _is_integer(self.samples) or not 2 <= self.samples <= MAX_SAMPLES:
+                raise GearmodInputError("--samples", f"must be an integer in 2..{MAX_SAMPLES}, got {self.samples!r}")
+            object.__setattr__(self, "samples", int(self.samples))  # a numpy integer: the int it is
+        if not _is_integer(self.slices) or not 1 <= self.slices <= MAX_SLICES:
+            raise GearmodInputError("--slices", f"must be an integer in 1..{MAX_SLICES}, got {self.slices!r}")
+        object.__setattr__(self, "slices", int(self.slices))
         if self.hertz not in ("weber", "constant"):
             raise GearmodInputError("hertz", f"must be 'weber' or 'constant', got {self.hertz!r}")
         if self.plane not in ("strain", "stress"):

@@ -582,6 +582,8 @@ def _read_toml(path: Path, field_name: str) -> dict:
     from .paths import read_input_text
 
     text = read_input_text(path, field_name)
+    if text.startswith("\ufeff"):  # a UTF-8 byte-order mark (Windows editors): not TOML, but no content either
+        text = text[1:]
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -644,6 +646,8 @@ def load_case(case: str | Path | GearPair, *, baseline: bool = True, geometry: b
 
 def load_design(path: str | Path, pair: GearPair | None = None) -> Modifications:
     """Read a DESIGN file (docs/contract.md); validated against ``pair`` when given."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise GearmodInputError("--design", f"must be the path of a DESIGN file, got {type(path).__name__}")
     p = Path(path)
     data = _read_toml(p, "--design")
     _check_keys(data, {"case", "label", "pinion", "gear"}, "design")

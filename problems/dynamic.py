@@ -24,6 +24,8 @@ The run record holds the same keys as the other objectives, plus ``dynamic`` set
 from __future__ import annotations
 
 import contextlib
+import math
+import numbers
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -85,6 +87,11 @@ def make_dynamic_problem(pair: GearPair | str, *, variables: str = "8", relief: 
         samples = max(20, 2 * n_harmonics + 1)
     if rpm_range is None and omega_range is None:
         rpm_range = (500.0, 22000.0)
+    ContactSettings(samples=samples, stiffness=stiffness, face_coupling=face_coupling)  # refused here, not per design
+    if torque_Nm is not None and (isinstance(torque_Nm, bool) or not isinstance(torque_Nm, numbers.Real)
+                                  or not math.isfinite(float(torque_Nm)) or not float(torque_Nm) > 0):
+        raise GearmodInputError("torque_Nm", f"must be None (the case's) or a finite number > 0 [N m], got "
+                                             f"{torque_Nm!r}")
     space = make_space(pair, variables, relief)
     kw = {"elementwise_runner": elementwise_runner} if elementwise_runner is not None else {}
     prob = DynamicDesignProblem(
@@ -111,19 +118,28 @@ def _open_backend(stack: contextlib.ExitStack, dask: str | None, processes: int)
         from dask.distributed import Client, LocalCluster
         from pymoo.parallelization.dask import DaskParallelization
 
-        from .dask_client import connect
+        from .dask_client import connect, guarded_runner
 
         if dask == "local":
             cluster = stack.enter_context(LocalCluster(n_workers=processes, threads_per_worker=1, processes=True,
                                                        dashboard_address=":0"))
             client = stack.enter_context(Client(cluster))
-        else:
-            client = stack.enter_context(connect(dask))
 
-        def submit(fn, *args):
-            return client.submit(fn, *args, pure=False).result
+            def submit(fn, *args):
+                return client.submit(fn, *args, pure=False).result
 
-        return DaskParallelization(client), submit
+            return DaskParallelization(client), submit
+        import logging
+
+        # a lost scheduler is the one line of guarded_runner, not distributed's tracebacks (its loggers have levels
+        # of their own, from dask's logging configuration: each is silenced, and restored when the run ends)
+        names = ["distributed", *(n for n in list(logging.root.manager.loggerDict) if n.startswith("distributed."))]
+        saved = [(lg, lg.level) for lg in map(logging.getLogger, names)]
+        for lg, _ in saved:
+            lg.setLevel(logging.CRITICAL)
+        stack.callback(lambda: [lg.setLevel(level) for lg, level in saved])  # after the client closes (LIFO)
+        client = stack.enter_context(connect(dask))
+        return guarded_runner(client, dask)
     import multiprocessing as mp
 
     from pymoo.parallelization.starmap import StarmapParallelization

@@ -29,11 +29,14 @@ from dataclasses import dataclass
 import numpy as np
 from pymoo.core.problem import ElementwiseProblem
 
+from .. import limits
 from ..dynamics.inputs import DynamicInputs
+from ..dynamics.mesh import check_model_settings
 from ..dynamics.model import DynamicModel
 from ..dynamics.sweep import DIRECTIONS, OMEGA_MIN, SweepSettings, omega_grid, sweep
 from ..errors import GearmodInputError
 from ..objectives import FourierSeries
+from .problems import check_passthrough_keywords
 
 METRICS = ("semi_amplitude", "dynamic_factor")
 
@@ -94,13 +97,30 @@ class DynamicDesignProblem(ElementwiseProblem):
             raise GearmodInputError("metric", f"must be one of {METRICS}, got {metric!r}")
         if (omega_range is None) == (rpm_range is None):
             raise GearmodInputError("omega_range", "give exactly one of omega_range and rpm_range")
+        name = "omega_range" if omega_range is not None else "rpm_range"
         rng = omega_range if omega_range is not None else rpm_range
-        omega_grid(float(rng[0]), float(rng[1]), n_points)  # validates the range and the count
+        try:
+            lo, hi = (float(v) for v in rng)
+        except (TypeError, ValueError):
+            raise GearmodInputError(name, f"must be two numbers (low, high), got {rng!r}") from None
+        if isinstance(n_points, bool) or not isinstance(n_points, (int, np.integer)) \
+                or not 1 <= n_points <= limits.MAX_POINTS:
+            raise GearmodInputError("n_points", f"must be an integer in 1..{limits.MAX_POINTS}, got {n_points!r}")
+        omega_grid(lo, hi, int(n_points))  # validates the range and the count
+        if isinstance(directions, str) or not len(tuple(directions)):
+            raise GearmodInputError("directions", f"must be a non-empty sequence of {DIRECTIONS}, got {directions!r}")
         for d in directions:
             if d not in DIRECTIONS:
                 raise GearmodInputError("directions", f"must be in {DIRECTIONS}, got {d!r}")
-        if not (math.isfinite(penalty) and penalty > 0):
+        if not (isinstance(penalty, (int, float, np.integer, np.floating)) and math.isfinite(penalty) and penalty > 0):
             raise GearmodInputError("penalty", f"must be finite and > 0, got {penalty}")
+        check_model_settings(zeta, sigma_per_m, smoothing, n_harmonics)
+        if n_harmonics == 0:
+            raise GearmodInputError("n_harmonics", "must be >= 1 for an optimisation: with no stiffness harmonic "
+                                                   "the model has no excitation and every design scores the same")
+        if settings is not None and not isinstance(settings, SweepSettings):
+            raise GearmodInputError("settings", f"must be SweepSettings, got {type(settings).__name__}")
+        check_passthrough_keywords(type(self), kwargs)
         kwargs.setdefault("exclude_from_serialization", ["evaluated"])  # the record stays in this process
         super().__init__(n_var=len(xl), n_obj=1, n_ieq_constr=1, xl=xl, xu=xu, **kwargs)
         self.evaluated = {}  # design bytes -> (F, G, reason) of the designs this problem evaluated
@@ -125,7 +145,13 @@ class DynamicDesignProblem(ElementwiseProblem):
         return model.omega_from_rpm(np.linspace(*self.rpm_range, self.n_points))
 
     def peak(self, x) -> tuple[float, float, str]:
-        """(F, G, reason) of design x: peak metric, failed-point fraction, first failure message."""
+        """(F, G, reason) of design x: peak metric, failed-point fraction, first failure message. A design outside
+        the bounds (or not finite) is not evaluated: the penalty, G = 1 (as the static problems treat it)."""
+        x = np.asarray(x, dtype=float)
+        tol = 1e-9 * np.maximum(1.0, np.abs(self.xu - self.xl))
+        if x.shape != self.xl.shape or not np.isfinite(x).all() or (x < self.xl - tol).any() \
+                or (x > self.xu + tol).any():
+            return self.penalty, 1.0, "outside the design space's bounds (or not finite): not evaluated"
         try:
             model = self.design_model(x)
         except GearmodInputError as exc:

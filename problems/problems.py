@@ -129,6 +129,33 @@ def _reason(code: int, messages: dict) -> str:
     return "; ".join(bits) if bits else f"kernel status {code}"
 
 
+def pymoo_keywords(base=None) -> frozenset:
+    """The keyword parameters of pymoo's ``Problem.__init__`` (or ``base``'s): what a gearmod problem passes
+    through to pymoo."""
+    import inspect
+
+    from pymoo.core.problem import Problem
+
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return frozenset(n for n, p in inspect.signature((base or Problem).__init__).parameters.items()
+                     if p.kind in kinds and n != "self")
+
+
+def check_passthrough_keywords(cls, kwargs) -> None:
+    """Refuse a keyword that is neither ``cls``'s own parameter nor pymoo's (pymoo's ``Problem`` takes and drops
+    unknown keywords, so a misspelt ``sample=15`` would run converged, unseen), naming it and the closest name."""
+    import difflib
+    import inspect
+
+    unknown = sorted(set(kwargs) - pymoo_keywords())
+    if not unknown:
+        return
+    own = [n for n in inspect.signature(cls.__init__).parameters if n not in ("self", "kwargs")]
+    close = difflib.get_close_matches(unknown[0], own + sorted(pymoo_keywords()), n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    raise GearmodInputError(unknown[0], f"is not a parameter of {cls.__name__} nor of pymoo's Problem{hint}")
+
+
 def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques_Nm):
     objs = registry.resolve(objective)  # GearmodInputError("--objective", ...) for an unknown name
     if robust not in ROBUST:
@@ -136,11 +163,15 @@ def _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torq
     if stiffness not in STIFFNESS:
         raise GearmodInputError("--stiffness", f"must be one of {STIFFNESS}, got {stiffness!r}")
     if samples is not None:
+        from ..limits import MAX_SAMPLES
+
         if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 3:
             # 2 samples resolve no harmonic: the harmonic columns every record and map hold were the mean
             # (NaN, a RuntimeWarning) and the max (ValueError) of an empty array; analyze refuses them too
             raise GearmodInputError("--samples", f"must be an integer >= 3 (3 samples per mesh cycle resolve one "
                                                  f"STE harmonic), got {samples!r}")
+        if samples > MAX_SAMPLES:
+            raise GearmodInputError("--samples", f"must be at most {MAX_SAMPLES}, got {samples!r}")
         for obj in objs:
             if samples < obj.min_samples:
                 raise GearmodInputError(
@@ -240,7 +271,11 @@ class GearDesignProblem(Problem):
         if fixed:
             raise GearmodInputError(fixed[0], "is fixed by the design space and the objective; it cannot be "
                                               "passed to a gearmod problem")
+        check_passthrough_keywords(type(self), kwargs)
         objective = objective or type(self).objective
+        if torques_Nm is not None and (isinstance(torques_Nm, (str, bytes)) or not hasattr(torques_Nm, "__len__")):
+            raise GearmodInputError("--torques", f"must be a sequence of torques [N m] (e.g. [400.0]), got "
+                                                 f"{torques_Nm!r}")
         torques = (None,) if torques_Nm is None or len(torques_Nm) == 0 else tuple(torques_Nm)
         _check_options(objective, robust, samples, stiffness, max_pressure_MPa, torques)
         if face_coupling != "independent":  # its errors name --face-coupling (gearmod.contact)
@@ -626,7 +661,11 @@ class GearDesignProblem(Problem):
         return self.space.design_toml(x, label)
 
     def write_design(self, x, path: str | Path, label: str = "design") -> Path:
-        """Write the DESIGN file of x atomically; returns the path."""
+        """Write the DESIGN file of x (one design vector) atomically; returns the path."""
+        if np.ndim(x) != 1:
+            raise GearmodInputError("x", f"must be one design vector (1-D), got an array of shape {np.shape(x)}")
+        if not isinstance(path, (str, os.PathLike)) or Path(path).is_dir():
+            raise GearmodInputError("path", f"must be the path of a file to write, got {path!r}")
         return atomic_write_text(Path(path), self.design_toml(x, label))
 
     def x_from_design(self, design: Modifications | str | Path) -> np.ndarray:

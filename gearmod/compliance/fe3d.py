@@ -520,7 +520,7 @@ def load_influence(path) -> SegmentInfluence:
         ok = bool(np.isfinite(np.delete(c, T, axis=0)).all())
     if not ok:
         raise DamagedTable(f"{path}: inconsistent shapes or values")
-    want = tab.meta.get("arrays_sha256")
+    want = tab.meta.pop("arrays_sha256", None)  # the file's, not the table's: the meta read is the meta written
     if want is not None and want != arrays_digest(tab.roll_rad, tab.z_edges_m, tab.depth_m, tab.self_q, c):
         raise DamagedTable(f"{path}: its numbers differ from the digest they were written with")
     return tab

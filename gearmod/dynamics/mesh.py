@@ -81,6 +81,24 @@ def mesh_parameter_names(n_harmonics: int) -> tuple:
             *(f"phi_{i}" for i in range(1, n_harmonics + 1)))
 
 
+def check_model_settings(zeta, sigma_per_m, smoothing, n_harmonics=None) -> None:
+    """The checks of :class:`GearMeshSystem`'s settings that do not need its inputs (a problem makes them once, at
+    construction): 0 <= ζ <= ZETA_MAX, σ finite > 0, a known smoothing, ``n_harmonics`` None or an integer in
+    0..MAX_HARMONICS (whether the series holds that many is the model's check)."""
+    from ..limits import MAX_HARMONICS
+
+    if finite_positive(zeta, "zeta", allow_zero=True) > ZETA_MAX:
+        raise GearmodInputError("zeta", f"must be within 0 .. {ZETA_MAX:g} (critical damping), got {zeta:g}: "
+                                        "a gear mesh is lightly damped, and the integration's cost grows with "
+                                        "the damping (ζ = 100: 20× the time and 0.9 GB for 3 speeds)")
+    finite_positive(sigma_per_m, "sigma_per_m")
+    if smoothing not in SMOOTHING_KINDS:
+        raise GearmodInputError("smoothing", f"must be one of {SMOOTHING_KINDS}, got {smoothing!r}")
+    if n_harmonics is not None and (isinstance(n_harmonics, bool) or not isinstance(n_harmonics, (int, np.integer))
+                                    or not 0 <= n_harmonics <= MAX_HARMONICS):
+        raise GearmodInputError("n_harmonics", f"must be None or an integer in 0..{MAX_HARMONICS}, got {n_harmonics!r}")
+
+
 @dataclass(frozen=True)
 class GearMeshSystem(DynamicSystem):
     """Base of the gear systems built on the mesh law k̄(θ) f̄(x̄) (see the module); abstract.
@@ -117,13 +135,7 @@ class GearMeshSystem(DynamicSystem):
         inp = self.inputs
         if not isinstance(inp, DynamicInputs):
             raise GearmodInputError("inputs", f"must be DynamicInputs, got {type(inp).__name__}")
-        if finite_positive(self.zeta, "zeta", allow_zero=True) > ZETA_MAX:
-            raise GearmodInputError("zeta", f"must be within 0 .. {ZETA_MAX:g} (critical damping), got {self.zeta:g}: "
-                                            "a gear mesh is lightly damped, and the integration's cost grows with "
-                                            "the damping (ζ = 100: 20× the time and 0.9 GB for 3 speeds)")
-        finite_positive(self.sigma_per_m, "sigma_per_m")
-        if self.smoothing not in SMOOTHING_KINDS:
-            raise GearmodInputError("smoothing", f"must be one of {SMOOTHING_KINDS}, got {self.smoothing!r}")
+        check_model_settings(self.zeta, self.sigma_per_m, self.smoothing)
         k0 = finite_positive(inp.stiffness.mean, "stiffness.mean (k0)")
         finite_positive(inp.equivalent_mass_kg, "equivalent_mass_kg")
         finite_positive(inp.backlash_half_m, "backlash_half_m")

@@ -135,3 +135,78 @@ def test_bad_dask_address_is_one_line_naming_the_flag(capsys, address, field, st
                      "--no-progress", "--dask", address])
     err = capsys.readouterr().err
     assert code == status and err.startswith(f"gearmod: error: {field}") and err.count("\n") == 1, err
+
+
+def test_a_service_that_never_answers_the_handshake_is_exit_3(capsys):
+    """A TCP service that accepts the connection but is not a Dask scheduler (an HTTP server) held
+    ``Client(address)`` for ever: the address is now probed for the scheduler's handshake within dask's connect
+    timeout (here 1 s), one line naming --dask, exit status 3."""
+    import socket
+    import threading
+
+    import dask
+
+    from gearmod.cli import main
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(4)
+    held = []
+
+    def accept():
+        while True:
+            try:
+                held.append(srv.accept()[0])  # accept and never answer
+            except OSError:
+                return
+
+    threading.Thread(target=accept, daemon=True).start()
+    try:
+        with dask.config.set({"distributed.comm.timeouts.connect": "1s"}):
+            code = main(["optimize", "tractor28x43", "--samples", "15", "--generations", "1", "--pop", "4",
+                         "--no-progress", "--dask", f"tcp://127.0.0.1:{srv.getsockname()[1]}"])
+    finally:
+        srv.close()
+        for c in held:
+            c.close()
+    err = capsys.readouterr().err
+    assert code == 3 and err.startswith("gearmod: error: --dask: cannot connect to a Dask scheduler") \
+        and "sent no Dask handshake within 1 s: not a Dask scheduler" in err and err.count("\n") == 1, err
+
+
+def test_a_lost_scheduler_is_a_connection_error_naming_the_flag():
+    """A scheduler that dies mid-run cancelled the futures: 'internal error (FutureCancelledError ...)', exit 1,
+    with distributed's tracebacks. The guarded runner names --dask (exit status 3); a design's own error passes."""
+    import pickle
+
+    from gearmod.problems import dask_client
+
+    class FutureCancelledError(Exception):
+        pass
+
+    class Future:
+        def __init__(self, exc):
+            self.exc = exc
+
+        def result(self):
+            raise self.exc
+
+    class Client:
+        status = "running"
+
+        def __init__(self, exc):
+            self.exc = exc
+
+        def submit(self, f, *a, **k):
+            return Future(self.exc)
+
+    runner, submit = dask_client.guarded_runner(Client(FutureCancelledError("scheduler-connection-lost")), "tcp://h:1")
+    with pytest.raises(ConnectionError) as e:
+        runner(len, [1, 2])
+    assert e.value.filename == "--dask" and "lost the Dask scheduler at tcp://h:1" in e.value.strerror
+    with pytest.raises(ConnectionError):
+        submit(len, 1)()
+    runner, submit = dask_client.guarded_runner(Client(ValueError("a design's own error")), "tcp://h:1")
+    with pytest.raises(ValueError, match="own error"):
+        runner(len, [1])
+    assert "client" not in pickle.loads(pickle.dumps(runner)).__dict__  # sent to workers without the client

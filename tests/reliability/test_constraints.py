@@ -134,8 +134,9 @@ def test_run_record_counts_the_flagged_designs(tractor, tmp_path):
 
 # --------------------------------------------------------------------------- the dynamic objective
 def test_dynamic_problem_designs_beyond_the_bounds_are_violations():
-    """DynamicDesignProblem: an invalid design (the contact model refuses it) gets G = 1, the finite
-    penalty and its reason — no exception, no NaN."""
+    """DynamicDesignProblem: a design beyond the bounds gets G = 1, the finite penalty and its reason, and is not
+    evaluated (since 2026-12-18; before, the contact model was asked and a design it took could be feasible) — no
+    exception, no NaN."""
     from gearmod.problems.dynamic import make_dynamic_problem
 
     prob = make_dynamic_problem("kahraman1997", omega_range=(0.9, 1.05), n_points=2, samples=20)
@@ -145,7 +146,8 @@ def test_dynamic_problem_designs_beyond_the_bounds_are_violations():
     F, G, R = prob.evaluate(X, return_values_of=["F", "G", "reason"])
     assert np.all(np.isfinite(F)) and np.all(np.isfinite(G))
     assert G[0, 0] > 0 and G[1, 0] > 0 and F[0, 0] == prob.penalty and F[1, 0] == prob.penalty
-    assert "invalid design" in str(R[0]) and "invalid design" in str(R[1])
+    assert "outside the design space's bounds" in str(R[0]) and "outside the design space's bounds" in str(R[1])
+    assert G[2, 0] == 0.0 and F[2, 0] < prob.penalty  # the upper bound itself is inside
 
 
 def test_dynamic_run_record_counts_failures(capsys, tmp_path):

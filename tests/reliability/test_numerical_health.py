@@ -61,7 +61,8 @@ def test_casadi_dynamics_prints_no_warnings(capfd):
     code = main(["dynamics", "kahraman1997", "--points", "3", "--serial", "--no-progress", "--json"])
     out, err = capfd.readouterr()
     assert code == 0, err[-2000:]
-    assert "WARNING" not in out.upper().replace('"WARNING"', "") and "WARNING" not in err.upper(), err[-2000:]
+    out = out.upper().replace('"WARNING"', "").replace('"NUMERICAL_WARNINGS"', "")  # the keys, not a warning
+    assert "WARNING" not in out and "WARNING" not in err.upper(), err[-2000:]
 
 
 # --------------------------------------------------------------------------- wall time

@@ -99,8 +99,9 @@ def test_the_shipped_and_a_rewritten_table_are_read(tmp_path):
     shutil.copy(_table_file(), path)
     a = fe3d.load_influence(path)  # an earlier gearmod's file: no digest, its shapes and values checked
     fe3d.save_influence(a, path)
+    assert "arrays_sha256" in json.loads(str(np.load(path)["meta"]))  # written with its digest, checked on reading
     b = fe3d.load_influence(path)
-    assert "arrays_sha256" in b.meta and np.array_equal(a.self_q, b.self_q)
+    assert b.meta == a.meta and np.array_equal(a.self_q, b.self_q)
 
 
 @pytest.mark.parametrize("kind", ["truncated", "scaled"])

@@ -119,9 +119,9 @@ def test_bad_inputs_name_their_flag(spur_table):
     with pytest.raises(GearmodInputError, match="--stiffness") as ei:
         fp.ste_fe3d(three, spur_table, spur_table)
     assert "helix angle" in str(ei.value)
-    big = ContactModel("helical28x45", ContactSettings(samples=100_000, slices=8, stiffness="fe3d"))
+    big = ContactModel("helical28x45", ContactSettings(samples=65_536, slices=20, stiffness="fe3d"))  # MAX_SAMPLES
     with pytest.raises(GearmodInputError, match="--stiffness") as ei:
-        fp.fe3d_mesh_data(big, 100_000)
+        fp.fe3d_mesh_data(big, 65_536)
     assert "GiB" in str(ei.value) and "--samples" in str(ei.value)
     with pytest.raises(GearmodInputError, match="--stiffness") as ei:
         ContactModel("helical28x45", ContactSettings(samples=M, stiffness="fe"))
