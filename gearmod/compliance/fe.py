@@ -432,11 +432,25 @@ def build_gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_rol
 
 
 def save_table(tab: GearFETable, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, roll_rad=tab.roll_rad, self_q=tab.self_q, cross_q=tab.cross_q,
+    """Write an FE table atomically (a temporary file of its own in the same folder, then a rename: two processes
+    building the same table do not write into one temporary file)."""
+    import io
+
+    from ..io import atomic_write_bytes
+
+    buf = io.BytesIO()
+    np.savez_compressed(buf, roll_rad=tab.roll_rad, self_q=tab.self_q, cross_q=tab.cross_q,
                         depth_m=tab.depth_m, meta=json.dumps(tab.meta))
-    os.replace(tmp, path)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def unwritable_cache(path, exc: OSError) -> None:
+    """The one line on stderr when a table cannot be cached (kept in memory for this run only; the next builds it
+    again): a read-only, full or missing cache folder was dropped silently, every run paying the build."""
+    import sys
+
+    sys.stderr.write(f"gearmod: cannot write the cache file {path} ({exc.strerror or exc}): the table is kept for "
+                     "this run only; set GEARMOD_CACHE to a writable folder to keep it\n")
 
 
 class DamagedTable(ValueError):
@@ -491,8 +505,8 @@ def gear_table(g: GearGeometry, st: FEMeshSettings | None = None, *, n_roll: int
     tab = build_gear_table(g, st, n_roll=n_roll, plane=plane)
     try:
         save_table(tab, cache_dir() / name)
-    except OSError:  # read-only cache: keep the result in memory only
-        pass
+    except OSError as e:  # read-only cache: keep the result in memory only
+        unwritable_cache(cache_dir() / name, e)
     return tab
 
 

@@ -572,8 +572,10 @@ def influence(g: GearGeometry, face_width_m: float | None = None, st: SegmentMes
                           solver=solver, betti_check=betti_check, hand=hand, web_shift_m=web_shift_m)
     try:
         save_influence(tab, path)
-    except OSError:  # read-only cache: keep the result in memory only
-        pass
+    except OSError as e:  # read-only cache: keep the result in memory only
+        from .fe import unwritable_cache
+
+        unwritable_cache(path, e)
     return tab
 
 

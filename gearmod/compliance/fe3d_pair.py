@@ -197,8 +197,10 @@ def body_table(g, tab3d, *, plane: str = "strain", build: bool = True):
              meta=json.dumps({"arrays_sha256": arrays_digest(tab.roll_rad, tab.self_q, tab.cross_q, tab.depth_m)}))
     try:
         atomic_write_bytes(path, buf.getvalue())
-    except OSError:  # read-only cache: keep it in memory only
-        pass
+    except OSError as e:  # read-only cache: keep it in memory only
+        from .fe import unwritable_cache
+
+        unwritable_cache(path, e)
     return tab
 
 

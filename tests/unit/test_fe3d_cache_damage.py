@@ -137,3 +137,19 @@ def test_a_damaged_body_table_is_refused(tmp_path):
     with pytest.raises(DamagedTable, match="digest"):
         _load_body_table(path, "k")
     assert zipfile.is_zipfile(path)
+
+
+def test_a_cache_that_cannot_be_written_is_said(tmp_path, monkeypatch, capsys):
+    """A cache folder that cannot be written (here: below a regular file) was dropped silently, every run paying the
+    build; the table is still returned, and one line says it is kept for this run only."""
+    mod = _script()
+    tab = fe3d.load_influence(_table_file())
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("GEARMOD_CACHE", str(blocker / "cache"))
+    monkeypatch.setattr(fe3d, "build_influence", lambda *a, **k: tab)  # no meshing: the fixture stands for a build
+    g, st, eps_a = mod.fixture_inputs()
+    got = fe3d.influence(g, mod.FACE_WIDTH_M, st, contact_ratio=eps_a, **mod.GRID)
+    assert got is tab
+    err = capsys.readouterr().err
+    assert "gearmod: cannot write the cache file" in err and "kept for this run only" in err
