@@ -211,6 +211,17 @@ def _figure_path(args, out, name: str):
     return None
 
 
+def _case_digest(case) -> str | None:
+    """sha256 of the CASE's canonical TOML as a report loads it (by name or spec, no flags: ``gearmod.report`` checks
+    that the case it draws is the run's); None when the case loads only with the run's flags."""
+    from .problems.identity import case_digest
+
+    try:
+        return case_digest(case)
+    except GearmodInputError:
+        return None
+
+
 def _write_doc(out, name: str, doc: dict) -> None:
     if out is not None:
         from .io import write_json
@@ -371,6 +382,12 @@ def cmd_analyze(args):
         from .plots import plot_analysis
 
         doc["plot"] = str(plot_analysis(doc, fig, others=[d[0] for d in per_design[1:]]))
+    doc["case_digest"] = _case_digest(args.case)
+    if out is not None and designs[0] is not pair.baseline:  # the report draws this design's reliefs, not the
+        from .io import atomic_write_text  # case's baseline of the same label (a design labelled "baseline")
+        from .spec import design_to_toml
+
+        atomic_write_text(out / "design.toml", design_to_toml(designs[0], pair.name))
     _write_doc(out, "analyze", doc)
     _emit(args, doc, _format_analyze(doc))
     _finish(doc)
@@ -537,6 +554,7 @@ def _format_extras(d: dict) -> list:
 def cmd_map(args):
     from .problems import cli as prob_cli
 
+    digest = _case_digest(args.case)
     args.case = _load_case(args)
     args.design = _load_designs(args, args.case)
     out = _out_dir(args)
@@ -544,6 +562,7 @@ def cmd_map(args):
     if fig is not None:
         args.plot = str(fig)
     doc = prob_cli.run_map(args)
+    doc["case_digest"] = digest
     _write_doc(out, "map", doc)
     _emit(args, doc, prob_cli.format_map(doc))
     _finish(doc)
@@ -602,6 +621,7 @@ def cmd_dynamics(args):
     for entry, conv in zip(doc.get("designs") or [], checks, strict=False):
         if isinstance(entry, dict):
             entry["slice_convergence"] = conv
+    doc["case_digest"] = _case_digest(args.case)
     _write_doc(out, "dynamics", doc)
     text = dyn_cli.format_summary(doc, table=getattr(args, "table", False))
     _emit(args, doc, "\n".join([text.rstrip(), *(f"warning: {w}" for w in doc["numerical_warnings"])]))

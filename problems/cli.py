@@ -455,6 +455,7 @@ def run_map(args) -> dict:
     design = _opt(args, "design")
     key = MAP_VALUE_KEYS[objective]
     new_problem = _map_factory(args)  # make_problem, or the robust problem under --scatter
+    clipped = None  # a Harris family's relief_scale beyond the bounds (_family_clipped)
     if xname == "torque":
         T0 = float(torques[0]) if torques and len(torques) == 1 else pair.torque_Nm  # --torque X: around X
         xv = (
@@ -467,6 +468,7 @@ def run_map(args) -> dict:
             _check_held(prob.space, design)
         base = prob.space.baseline_x() if design is None else prob.space.from_modifications(design)
         yv, X = _family(prob, base, yname, n)
+        clipped = _family_clipped(prob, base, yname, yv)
         vals = np.empty((len(yv), len(xv)))
         codes = []
         for j, T in enumerate(xv):
@@ -536,7 +538,7 @@ def run_map(args) -> dict:
     }
     if getattr(args, "_slices_auto", None) is not None:
         doc["slices_auto"] = args._slices_auto
-    doc["map_warnings"] = _flat_axes(vals, xname, yname)
+    doc["map_warnings"] = _flat_axes(vals, xname, yname) + ([clipped] if clipped else [])
     doc["infeasible"] = best is None
     doc["infeasible_reasons"] = [f"{c} of {codes.size} points: {r}" for r, c in doc["excluded_points"].items()]
     doc["outside_validity"] = False  # excluded points are left out (null), never reported as values
@@ -614,6 +616,22 @@ def _family(prob, base, yname: str, n: int):
     X = np.repeat(base[None, :], n, axis=0)
     X[:, iy] = yv
     return yv, X
+
+
+def _family_clipped(prob, base, yname: str, yv) -> str | None:
+    """The warning of a ``relief_scale`` family whose scaled magnitudes leave the design space's bounds (clipped there,
+    so those curves are of the clipped design, not of s times the base), or None."""
+    if yname != RELIEF_SCALE:
+        return None
+    mags = np.array([u == "um" for u in prob.space.units])
+    want = base[mags][None, :] * np.asarray(yv)[:, None]
+    over = (want > prob.xu[mags] + 1e-12) | (want < prob.xl[mags] - 1e-12)
+    if not over.any():
+        return None
+    s_first = float(np.asarray(yv)[over.any(axis=1)][0])
+    return (f"relief_scale: from s = {s_first:g} some relief magnitudes of the base design times s leave the design "
+            f"space's bounds ({float(prob.xl[mags].min()):g} .. {float(prob.xu[mags].max()):g} µm) and are clipped "
+            "there: those curves are of the clipped design, not of s times the base")
 
 
 def _u(unit) -> str:

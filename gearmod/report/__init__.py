@@ -240,7 +240,7 @@ def _map(run: RunFolder, *, case, slices, dynamics):
     from . import page
 
     doc = run.record
-    pair = D.resolve_case(doc["case"], case)
+    pair = D.resolve_case(doc["case"], case, doc.get("case_digest"))
     b = doc.get("best") or {}
     settings = {k: doc.get(k) for k in ("x", "y", "objective", "value_key", "evaluation", "samples_per_cycle",
                                         "harris", "x_unit")}
@@ -266,7 +266,7 @@ def _dynamics(run: RunFolder, *, case, slices, dynamics):
     from . import page
 
     doc = run.record
-    pair = D.resolve_case(doc["case"], case)
+    pair = D.resolve_case(doc["case"], case, doc.get("case_digest"))
     curves = D.dynamics_curves_of_record(doc)
     has_rpm = all(all(math.isfinite(v) for v in c["rpm"]) for dirs in curves.values() for c in dirs.values())
     settings = {"zeta": doc["zeta"], "ω_n of the first design [rad/s]": doc.get("omega_n_rad_per_s"),
@@ -304,7 +304,7 @@ def _analyze(run: RunFolder, *, case, slices, dynamics):
     from . import page
 
     doc = run.record
-    pair = D.resolve_case(doc["case"], case)
+    pair = D.resolve_case(doc["case"], case, doc.get("case_digest"))
     mods = D.analyze_design_mods(run, pair)
     keys = ("design", "torque_Nm", "normal_load_N", "evaluation", "samples_per_cycle", "stiffness_model", "slices",
             "hertz", "ppte_um", "ste_mean_um", "harmonic_objective_um", "k0_N_per_m", "k_pp_N_per_m",

@@ -34,16 +34,28 @@ UNIT_LABEL = {"deg": "deg", "um": "µm", "1": "-", "mm": "mm"}
 
 
 # --------------------------------------------------------------------------- the case
-def resolve_case(name: str, case_opt) -> GearPair:
-    """The run's case: ``--case`` when given (its name must match), else the built-in case."""
+def resolve_case(name: str, case_opt, digest: str | None = None) -> GearPair:
+    """The run's case: ``--case`` when given (its name must match), else the built-in case. With the run's
+    ``case_digest`` (analyze, map and dynamics documents since 2026-12-18) the case must be the run's, not only
+    of its name: a spec file named like a built-in case (``gearmod show tractor28x43`` edited) was drawn as the
+    built-in, its geometry, spec and reliefs, silently."""
     if case_opt is not None:
         pair = load_case(case_opt)
         if pair.name != name:
             raise GearmodInputError("--case", f"{case_opt} is case {pair.name!r}, the run is of case {name!r}")
-        return pair
-    if name not in builtin_cases():
+    elif name not in builtin_cases():
         raise GearmodInputError("--case", f"the run's case {name!r} is not built-in: give its TOML spec with --case")
-    return load_case(name)
+    else:
+        pair = load_case(name)
+    if isinstance(digest, str):
+        from ..problems.identity import case_digest
+
+        if case_digest(pair) != digest:
+            what = (f"{case_opt} is not the run's case {name!r}" if case_opt is not None else
+                    f"the run's case {name!r} is not the built-in case of that name")
+            raise GearmodInputError("--case", f"{what} (its content differs): give the run's own TOML spec with "
+                                              "--case")
+    return pair
 
 
 def space_key_of(names) -> str:

@@ -103,3 +103,26 @@ def test_containers_and_paths_of_the_wrong_kind_are_refused(tmp_path):
     _refused(lambda: pr.write_design(np.vstack([x0, x0]), tmp_path / "a.toml"), "x")  # was a broadcast error
     _refused(lambda: pr.write_design(x0, tmp_path), "path")  # a folder: was IsADirectoryError
     assert pr.write_design(x0, tmp_path / "d.toml").read_text().startswith("case = \"kahraman1997\"")
+
+
+def test_a_harris_family_beyond_the_bounds_is_said(tmp_path, capsys):
+    """relief_scale s times the base design's magnitudes was clipped at the design space's bound (40 µm) without a
+    word: the 's = 2' curve of a 30 µm design was the 40 µm design's."""
+    import json
+    import re
+
+    from gearmod.cli import main
+
+    assert main(["show", "tractor28x43"]) == 0
+    text = capsys.readouterr().out
+    mods = re.sub(r"\[modifications\.", "[", text[text.index("[modifications"):])
+    d = tmp_path / "d30.toml"
+    d.write_text('case = "tractor28x43"\nlabel = "m30"\n' + re.sub(r"magnitude_um = [0-9.]+", "magnitude_um = 30.0",
+                                                                   mods), encoding="utf-8")
+    assert main(["map", "tractor28x43", "--x", "torque", "--design", str(d), "--grid", "3", "--samples", "15",
+                 "--json", "--no-progress"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert any(w.startswith("relief_scale: from s = 2 ") and "clipped" in w for w in doc["map_warnings"])
+    assert main(["map", "tractor28x43", "--x", "torque", "--grid", "3", "--samples", "15", "--json",
+                 "--no-progress"]) == 0
+    assert not any("relief_scale" in w for w in json.loads(capsys.readouterr().out)["map_warnings"])

@@ -384,3 +384,44 @@ def test_flags_of_an_optimize_report_are_refused_on_other_folders(json_runs, kin
     err = capsys.readouterr().err
     assert code == 2 and f"gearmod: error: {flag[0]}: applies to the report of an optimize run" in err
     assert not (tmp_path / "r.html").exists()
+
+
+def test_a_spec_named_like_a_built_in_case_is_not_drawn_as_the_built_in(tmp_path, capsys):
+    """A spec file whose name is a built-in's (``gearmod show tractor28x43`` edited, or ``new-case --name``) was drawn
+    as the built-in case (its geometry, spec and reliefs) with exit 0; the run's case_digest now refuses that."""
+    from gearmod.cli import main as cli
+
+    spec = tmp_path / "n2.toml"
+    assert cli(["new-case", "--teeth", "28", "43", "--module", "3", "--face-width", "25", "--torque", "400",
+                "--name", "tractor28x43", "--out", str(spec)]) == 0
+    for cmd in (["analyze", str(spec), "--samples", "15"],
+                ["map", str(spec), "--x", "tip_start_pinion", "--y", "tip_start_gear", "--grid", "2", "--samples",
+                 "15"]):
+        run = tmp_path / cmd[0]
+        assert cli([*cmd, "--out", str(run), "--no-progress"]) == 0
+        capsys.readouterr()
+        assert main([str(run), "--out", str(tmp_path / f"{cmd[0]}.html")]) == 2
+        assert "is not the built-in case of that name (its content differs)" in capsys.readouterr().err
+        assert main([str(run), "--out", str(tmp_path / f"{cmd[0]}.html"), "--case", str(spec)]) == 0
+    run = tmp_path / "builtin"
+    assert cli(["analyze", "tractor28x43", "--samples", "15", "--out", str(run), "--no-progress"]) == 0
+    assert main([str(run), "--out", str(tmp_path / "b.html")]) == 0
+
+
+def test_an_analyze_folder_keeps_its_design_file(tmp_path, capsys):
+    """A design labelled like the case's baseline got the case's reliefs drawn (its STE was the design's): an analyze
+    folder of a --design run now holds the design's own design.toml, which the report draws."""
+    from gearmod.cli import main as cli
+    from gearmod.report import data as D
+    from gearmod.report.run import load_run
+
+    d = tmp_path / "d.toml"
+    d.write_text('case = "tractor28x43"\nlabel = "baseline"\n[pinion.tip]\ntype = "linear"\nstart_roll_deg = 25.0\n'
+                 'magnitude_um = 20.0\n[gear]\n', encoding="utf-8")
+    run = tmp_path / "an"
+    assert cli(["analyze", "tractor28x43", "--design", str(d), "--samples", "15", "--out", str(run),
+                "--no-progress"]) == 0
+    r = load_run(run)
+    pair = D.resolve_case(r.record["case"], None, r.record.get("case_digest"))
+    mods = D.analyze_design_mods(r, pair)
+    assert mods.pinion.tip.magnitude_m == pytest.approx(20e-6) and pair.baseline.pinion.tip.magnitude_m != 20e-6
