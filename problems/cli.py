@@ -457,6 +457,13 @@ def run_map(args) -> dict:
     new_problem = _map_factory(args)  # make_problem, or the robust problem under --scatter
     clipped = None  # a Harris family's relief_scale beyond the bounds (_family_clipped)
     if xname == "torque":
+        given = getattr(args, "_given", None)  # the CLI's written flags (a parser default is not a choice)
+        if ("robust" in given) if given is not None else _opt(args, "robust") not in (None, "mean"):
+            raise GearmodInputError("--robust", "does not apply to a Harris map (--x torque): its loads are the x "
+                                                "axis, nothing is aggregated over them")
+        if torques and len(torques) > 1 and not all(b > a for a, b in zip(torques, torques[1:], strict=False)):
+            raise GearmodInputError("--torques", f"a Harris map's loads are its x axis: give them increasing and "
+                                                 f"distinct, got {','.join(f'{t:g}' for t in torques)}")
         T0 = float(torques[0]) if torques and len(torques) == 1 else pair.torque_Nm  # --torque X: around X
         xv = (
             np.asarray(torques, dtype=float)
@@ -533,6 +540,10 @@ def run_map(args) -> dict:
         "base_params": prob.params(base),
         "base_label": "baseline" if design is None else getattr(design, "label", "design"),
         "nominal_torque_Nm": float(T0 if xname == "torque" else pair.torque_Nm),
+        # the loads each point of a design map is evaluated at (its robust statistic over several: "robust")
+        "torques_Nm": None if xname == "torque" else [float(pair.torque_Nm if t is None else t)
+                                                      for t in prob.torques_Nm],
+        "robust": None if xname == "torque" or len(prob.torques_Nm) < 2 else prob.robust,
         "misalignment_um": m_to_um(float(pair.misalignment_m)),
         "excluded_points": _excluded(codes),
     }
@@ -650,6 +661,10 @@ def format_map(doc: dict) -> str:
         f"{' (--slices auto)' if doc.get('slices_auto') else ''})"
     ).replace(" []", "")
     lines = [head]
+    ts = doc.get("torques_Nm")
+    if ts:
+        lines.append(f"  at T1 = {', '.join(f'{t:g}' for t in ts)} N m"
+                     + (f" ({doc['robust']} over the loads)" if doc.get("robust") else ""))
     if b is None:
         lines.append("  no evaluable point (exit status 4):")
     else:

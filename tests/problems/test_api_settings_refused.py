@@ -126,3 +126,22 @@ def test_a_harris_family_beyond_the_bounds_is_said(tmp_path, capsys):
     assert main(["map", "tractor28x43", "--x", "torque", "--grid", "3", "--samples", "15", "--json",
                  "--no-progress"]) == 0
     assert not any("relief_scale" in w for w in json.loads(capsys.readouterr().out)["map_warnings"])
+
+
+def test_harris_map_loads_and_robust_and_a_design_maps_loads(capsys):
+    """A Harris map's --robust was accepted and ignored (its loads are the x axis), unsorted --torques drew curves
+    that doubled back (and its report was refused); a design map did not say which loads it was evaluated at."""
+    import json
+
+    from gearmod.cli import main
+
+    base = ["map", "tractor28x43", "--grid", "2", "--samples", "15", "--no-progress"]
+    assert main([*base, "--x", "torque", "--torques", "100,200,300", "--robust", "max"]) == 2
+    assert "gearmod: error: --robust: does not apply to a Harris map" in capsys.readouterr().err
+    assert main([*base, "--x", "torque", "--torques", "300,100,200"]) == 2
+    assert "gearmod: error: --torques: a Harris map's loads are its x axis" in capsys.readouterr().err
+    assert main([*base, "--torques", "200,300", "--robust", "max", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["torques_Nm"] == [200.0, 300.0] and doc["robust"] == "max"
+    assert main([*base, "--torque", "200"]) == 0
+    assert "  at T1 = 200 N m\n" in capsys.readouterr().out
