@@ -214,7 +214,7 @@ def _figure_path(args, out, name: str):
 def _case_digest(case) -> str | None:
     """sha256 of the CASE's canonical TOML as a report loads it (by name or spec, no flags: ``gearmod.report`` checks
     that the case it draws is the run's); None when the case loads only with the run's flags."""
-    from .problems.identity import case_digest
+    from .spec import case_digest
 
     try:
         return case_digest(case)

@@ -860,6 +860,14 @@ def _hand(pair: GearPair, which: str) -> dict:
     return {"hand": pair.pinion_hand if which == "pinion" else other}
 
 
+def case_digest(pair) -> str:
+    """SHA-256 of the canonical TOML of a case (a GearPair, built-in name or spec path; :func:`case_to_toml`): the
+    run identity's ``case_digest`` and the ``case_digest`` of analyze, map and dynamics documents."""
+    import hashlib
+
+    return hashlib.sha256(case_to_toml(load_case(pair)).encode("utf-8")).hexdigest()
+
+
 def case_to_toml(pair: GearPair) -> str:
     """The case as a TOML spec that :func:`load_case` reads back to an identical pair."""
     head = [f"name = {_fmt(pair.name)}", f"source = {_fmt(pair.source)}"]

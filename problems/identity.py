@@ -42,10 +42,10 @@ def _sha256(text: str) -> str:
 
 
 def case_digest(pair) -> str:
-    """SHA-256 of the canonical TOML of a case (:func:`gearmod.spec.case_to_toml`)."""
-    from ..spec import case_to_toml, load_case
+    """SHA-256 of the canonical TOML of a case (:func:`gearmod.spec.case_digest`)."""
+    from ..spec import case_digest as digest
 
-    return _sha256(case_to_toml(load_case(pair)))
+    return digest(pair)
 
 
 def gearmod_version() -> str:

@@ -48,7 +48,7 @@ def resolve_case(name: str, case_opt, digest: str | None = None) -> GearPair:
     else:
         pair = load_case(name)
     if isinstance(digest, str):
-        from ..problems.identity import case_digest
+        from ..spec import case_digest
 
         if case_digest(pair) != digest:
             what = (f"{case_opt} is not the run's case {name!r}" if case_opt is not None else
